@@ -1,0 +1,56 @@
+"""mdhcal: kinematic calibration of heavy-load industrial robots.
+
+The data flow, stage by stage::
+
+    mdh -> urdf -> robot -> measurements -> parameters -> jacobian -> identify
+        -> compensate / export -> metrics / report -> viz -> cli
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+from .exceptions import CompensationError, IdentificationError, InputError, MdhcalError, ModelError
+from .mdh import LinkInertia, MdhLink, MdhTable, link_transform, load_mdh_yaml, save_mdh_yaml
+from .robot import MdhRobot, Robot
+from .urdf import table_to_urdf, write_urdf
+
+try:
+    __version__ = version("mdhcal")
+except PackageNotFoundError:  # running from a source tree
+    __version__ = "0.0.0+local"
+
+DATA_DIR = Path(__file__).parent / "data"
+
+
+def default_model_path() -> Path:
+    """The MD-H table of the heavy-load arm (KR210 R2700 class) shipped with mdhcal."""
+    return DATA_DIR / "kr210_r2700.mdh.yaml"
+
+
+def load_default_table() -> MdhTable:
+    """The nominal MD-H table of the heavy-load arm."""
+    return load_mdh_yaml(default_model_path())
+
+
+__all__ = [
+    "CompensationError",
+    "IdentificationError",
+    "InputError",
+    "LinkInertia",
+    "MdhLink",
+    "MdhRobot",
+    "MdhTable",
+    "MdhcalError",
+    "ModelError",
+    "Robot",
+    "__version__",
+    "default_model_path",
+    "link_transform",
+    "load_default_table",
+    "load_mdh_yaml",
+    "save_mdh_yaml",
+    "table_to_urdf",
+    "write_urdf",
+]

@@ -1,0 +1,113 @@
+"""YAML reading that remembers line numbers, for errors that point at a line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .exceptions import InputError
+
+
+class LineDict(dict):
+    """A dict from YAML that knows the 1-based line of each key.
+
+    Attributes:
+        lines: key -> line number; ``start_line`` is the mapping's own line.
+    """
+
+    lines: dict[str, int]
+    start_line: int | None = None
+
+
+class _LineLoader(yaml.SafeLoader):
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> LineDict:
+        mapping = LineDict(super().construct_mapping(node, deep=True))
+        mapping.lines = {}
+        mapping.start_line = node.start_mark.line + 1
+        for key_node, _ in node.value:
+            mapping.lines[str(key_node.value)] = key_node.start_mark.line + 1
+        return mapping
+
+
+_LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _LineLoader.construct_mapping)
+
+
+def read_yaml(path: str | Path) -> Any:
+    """Read a YAML file; syntax errors become :class:`InputError` with the line."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as err:
+        raise InputError(f"cannot read file: {err.strerror}", path=path) from err
+    try:
+        return yaml.load(text, Loader=_LineLoader)  # noqa: S506 - SafeLoader subclass
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        line = None if mark is None else mark.line + 1
+        raise InputError(f"invalid YAML: {getattr(err, 'problem', err)}", path=path, line=line) from err
+
+
+def line_of(mapping: Any, key: str | None = None) -> int | None:
+    """Line of ``key`` in a mapping read by :func:`read_yaml`, if known."""
+    if not isinstance(mapping, LineDict):
+        return None
+    if key is not None and key in mapping.lines:
+        return mapping.lines[key]
+    return mapping.start_line
+
+
+def get_number(
+    mapping: dict, key: str, *, path: Path | None, default: float | None = None, required: bool = True
+) -> float | None:
+    """A finite number from ``mapping[key]``, or an error naming file, line and key."""
+    if key not in mapping or mapping[key] is None:
+        if required and default is None:
+            raise InputError("missing value", path=path, line=line_of(mapping), field=key)
+        return default
+    value = mapping[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"expected a number, got {value!r}", path=path, line=line_of(mapping, key), field=key)
+    value = float(value)
+    if value != value or value in (float("inf"), float("-inf")):
+        raise InputError("value is not finite", path=path, line=line_of(mapping, key), field=key)
+    return value
+
+
+def get_vector(
+    mapping: dict, key: str, size: int, *, path: Path | None, default: list[float] | None = None
+) -> list[float]:
+    """A list of ``size`` finite numbers from ``mapping[key]``."""
+    if key not in mapping or mapping[key] is None:
+        if default is None:
+            raise InputError("missing value", path=path, line=line_of(mapping), field=key)
+        return list(default)
+    value = mapping[key]
+    ok = isinstance(value, list) and len(value) == size
+    ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    if not ok or any(float(v) != float(v) or abs(float(v)) == float("inf") for v in value):
+        raise InputError(
+            f"expected a list of {size} finite numbers, got {value!r}",
+            path=path,
+            line=line_of(mapping, key),
+            field=key,
+        )
+    return [float(v) for v in value]
+
+
+class _Dumper(yaml.SafeDumper):
+    pass
+
+
+def _float_representer(dumper: yaml.SafeDumper, value: float) -> yaml.ScalarNode:
+    return dumper.represent_scalar("tag:yaml.org,2002:float", repr(float(value)))
+
+
+_Dumper.add_representer(float, _float_representer)
+
+
+def dump_yaml(data: Any, header: str = "") -> str:
+    """YAML text with full float precision, keys in insertion order."""
+    body = yaml.dump(data, Dumper=_Dumper, sort_keys=False, default_flow_style=None, width=100)
+    return header + body
