@@ -255,16 +255,25 @@ class MdhRobot(Robot):
 
     def with_table(self, table: MdhTable) -> MdhRobot:
         """A copy whose joint placements are those of ``table`` (same joints and names)."""
+        robot = MdhRobot(pin.Model(self.model), self.table, self.target_offset)
+        robot.assign_table(table)
+        return robot
+
+    def assign_table(self, table: MdhTable) -> None:
+        """Put ``table`` into this robot's joint placements, in place.
+
+        For solvers that own a private working copy (from :meth:`with_table`);
+        everyone else should use :meth:`with_table`.
+        """
         if table.joint_names != self.table.joint_names:
             raise ModelError(f"table joints {table.joint_names} differ from {self.table.joint_names}")
-        model = pin.Model(self.model)
         origins = joint_origins(table)
         for jid, name in zip(self._joint_ids, table.joint_names):
-            model.jointPlacements[jid] = pin.SE3(origins[name])
+            self.model.jointPlacements[jid] = pin.SE3(origins[name])
         flange = pin.SE3(origins[FLANGE_JOINT])
         for fid, relative in self._tool_frames.items():
-            model.frames[fid].placement = flange * relative
-        return MdhRobot(model, table, self.target_offset)
+            self.model.frames[fid].placement = flange * relative
+        self.table = table
 
     def with_target_offset(self, target_offset: Sequence[float]) -> MdhRobot:
         """A copy with the measured point at ``target_offset`` [m] in the flange frame."""

@@ -1,0 +1,117 @@
+"""What the data can determine: rank, condition number, null space, base set.
+
+Everything here is found numerically from the column-scaled identification
+Jacobian (SVD and QR with column pivoting), never from a list: which MD-H
+errors a position-only data set cannot separate depends on the geometry and
+on where the target sphere sits on the flange (see the paper notes, item 4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+
+Array = npt.NDArray[np.float64]
+
+RANK_RTOL = 1e-7  # singular values below RANK_RTOL * s_max count as zero
+_ZERO_COLUMN = 1e-12  # [m per unit] a column that moves no point at all
+
+
+@dataclass(frozen=True)
+class Identifiability:
+    """Rank analysis of a scaled Jacobian.
+
+    Attributes:
+        names: Parameter names, one per column.
+        singular_values: Of the scaled Jacobian, descending, shape (P,).
+        rank: Numerical rank.
+        condition_number: s_max / s_min over the first ``rank`` singular values.
+        base: Indices of a maximal independent column set (QR pivots), ascending.
+        held: Indices held at nominal (the complement of ``base``).
+        null_space: Directions the data cannot see, in scaled coordinates, shape (P, P - rank).
+        individually_identifiable: (P,) bool, True where the unit vector is
+            orthogonal to the null space (the parameter alone is determined).
+    """
+
+    names: tuple[str, ...]
+    singular_values: Array
+    rank: int
+    condition_number: float
+    base: tuple[int, ...]
+    held: tuple[int, ...]
+    null_space: Array
+    individually_identifiable: Array
+
+    def combinations(self, threshold: float = 0.05) -> list[str]:
+        """Each unidentifiable direction as a readable combination, e.g. ``'0.707 dd2 - 0.707 dd3'``.
+
+        The null space is rotated to reduced row-echelon form over the held
+        parameters, so each direction names one held parameter and the base
+        parameters it trades with.
+        """
+        if self.null_space.shape[1] == 0:
+            return []
+        basis = _echelon(self.null_space, self.held)
+        out = []
+        for vector in basis.T:
+            vector = vector / np.abs(vector).max()
+            terms = [(self.names[i], vector[i]) for i in np.argsort(-np.abs(vector)) if abs(vector[i]) > threshold]
+            out.append(_format_combination(terms))
+        return out
+
+
+def analyse(jacobian_scaled: Array, names: list[str] | tuple[str, ...], rtol: float = RANK_RTOL) -> Identifiability:
+    """Rank, null space and a base parameter set of a column-scaled Jacobian.
+
+    Args:
+        jacobian_scaled: Shape (K, P), columns of comparable size (unit norm,
+            or zero for a parameter that moves nothing).
+        names: Parameter names, length P.
+        rtol: Relative singular-value threshold of the numerical rank.
+    """
+    _, singular, vt = np.linalg.svd(jacobian_scaled, full_matrices=False)
+    p = jacobian_scaled.shape[1]
+    s_full = np.zeros(p)
+    s_full[: len(singular)] = singular
+    s_max = s_full[0] if p else 0.0
+    rank = int(np.count_nonzero(s_full > rtol * s_max)) if s_max > _ZERO_COLUMN else 0
+    null_space = vt[rank:].T
+    _, _, pivots = scipy.linalg.qr(jacobian_scaled, mode="economic", pivoting=True)
+    base = tuple(sorted(int(i) for i in pivots[:rank]))
+    held = tuple(sorted(set(range(p)) - set(base)))
+    leak = np.linalg.norm(null_space, axis=1) if null_space.size else np.zeros(p)
+    condition = float(s_full[0] / s_full[rank - 1]) if rank else float("inf")
+    return Identifiability(
+        names=tuple(names),
+        singular_values=s_full,
+        rank=rank,
+        condition_number=condition,
+        base=base,
+        held=held,
+        null_space=null_space,
+        individually_identifiable=leak < 1e-6,
+    )
+
+
+def _echelon(null_space: Array, held: tuple[int, ...]) -> Array:
+    """Null-space basis B with B[held] = I (each direction owns one held parameter)."""
+    block = null_space[list(held)]  # (P - rank, P - rank), invertible for a QR base set
+    try:
+        return null_space @ np.linalg.inv(block)
+    except np.linalg.LinAlgError:
+        return null_space
+
+
+def _format_combination(terms: list[tuple[str, float]]) -> str:
+    if len(terms) == 1:
+        return f"{terms[0][0]} (no effect on the measured points)"
+    text = ""
+    for k, (name, coef) in enumerate(terms):
+        sign = "-" if coef < 0 else "+"
+        magnitude = abs(coef)
+        piece = name if abs(magnitude - 1.0) < 1e-3 else f"{magnitude:.3g} {name}"
+        text += (f"-{piece}" if sign == "-" else piece) if k == 0 else f" {sign} {piece}"
+    return text
