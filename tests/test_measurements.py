@@ -1,0 +1,356 @@
+"""Measurement sets: CSV reading with line-exact errors, writing, round trips, views."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mdhcal import InputError, MdhTable
+from mdhcal.measurements import MeasurementSet, load_measurements, save_measurements
+
+DEG, MM = np.pi / 180.0, 1e-3
+
+# Lines: 1 comment, 2 header, 3 P1, 4 comment, 5 P2, 6 P3.
+BASE = """# measurements of the test arm
+pose,set,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,x_mm,y_mm,z_mm
+P1,identification,0,0,0,0,10,0,1765.5,0.25,1866
+# a comment between rows
+P2,validation,10,20,-30,40,50,60,1001,1002,1003
+P3,,-10,5,-20,30,-40,100,2001,2002,2003
+"""
+
+
+def _write(tmp_path: Path, text: str, name: str = "poses.csv") -> Path:
+    path = tmp_path / name
+    path.write_bytes(text.encode("utf-8"))
+    return path
+
+
+def _replace(*pairs: tuple[str, str]) -> Callable[[str], str]:
+    def edit(text: str) -> str:
+        for old, new in pairs:
+            assert old in text, old
+            text = text.replace(old, new, 1)
+        return text
+
+    return edit
+
+
+def _with_column(name: str, values: tuple[str, str, str]) -> Callable[[str], str]:
+    """Append a column to the header and to the three rows."""
+    ends = ("1866", "1003", "2003")
+    return _replace(("z_mm\n", f"z_mm,{name}\n"), *((end, f"{end},{v}") for end, v in zip(ends, values, strict=True)))
+
+
+def _only_header(text: str) -> str:
+    return "\n".join(text.splitlines()[:2]) + "\n# no rows, only comments\n\n"
+
+
+# edit of BASE, line, field, message pattern
+FAILURES = [
+    pytest.param(_replace(("x_mm,y_mm,z_mm", "x_mm,y_mm")), 2, "z_mm", "missing required column", id="missing column"),
+    pytest.param(
+        _replace(("z_mm\n", "z_mm,speed\n")), 2, "speed", r"unknown column \(known: pose, set", id="unknown column"
+    ),
+    pytest.param(
+        _replace(("q3_deg,q4_deg", "q3_deg,q2_deg")),
+        2,
+        "q2_deg",
+        r"duplicate column \(columns 4 and 6\)",
+        id="duplicate column",
+    ),
+    pytest.param(_replace(("z_mm\n", "z_mm,\n")), 2, None, r"empty column name \(column 12\)", id="empty column name"),
+    pytest.param(_replace(("10,20,-30", "10,20,abc")), 5, "q3_deg", "not a number: 'abc'", id="non-numeric"),
+    pytest.param(_replace(("1001", "1.0.1")), 5, "x_mm", r"not a number: '1\.0\.1'", id="two points"),
+    pytest.param(_replace(("2002", "nan")), 6, "y_mm", "value is not finite: 'nan'", id="nan"),
+    pytest.param(_replace(("1003", "-inf")), 5, "z_mm", "value is not finite: '-inf'", id="inf"),
+    pytest.param(_replace(("1003", "1e999")), 5, "z_mm", "value is not finite: '1e999'", id="overflow"),
+    pytest.param(_replace(("1001,", ",")), 5, "x_mm", "empty cell", id="empty required"),
+    pytest.param(_replace(("-10,5", "-10,")), 6, "q2_deg", "empty cell", id="empty joint"),
+    pytest.param(
+        _replace(("P3,", "P1,")), 6, "pose", r"duplicate pose id 'P1' \(first on line 3\)", id="duplicate pose"
+    ),
+    pytest.param(_replace(("P2,", ",")), 5, "pose", "empty pose id", id="empty pose"),
+    pytest.param(_replace(("P2,", '"#2",')), 5, "pose", "starts with '#'", id="pose like comment"),
+    pytest.param(
+        _replace(("10,20,-30", "10,90,-30")),
+        5,
+        "q2_deg",
+        "90 deg is above the upper limit 85 deg of joint_2",
+        id="above limit",
+    ),
+    pytest.param(
+        _replace(("30,-40,100", "30,-130,100")),
+        6,
+        "q5_deg",
+        "-130 deg is below the lower limit -122.5 deg",
+        id="below limit",
+    ),
+    pytest.param(
+        _replace((",q6_deg", "")),
+        2,
+        "q6_deg",
+        "missing joint columns q6_deg: the model has 6 joints, the file 5",
+        id="fewer joints",
+    ),
+    pytest.param(
+        _replace((",q4_deg", ""), (",q6_deg", "")), 2, "q4_deg", "missing joint columns q4_deg, q6_deg", id="two fewer"
+    ),
+    pytest.param(
+        _replace(("q6_deg,", "q6_deg,q7_deg,q8_deg,")),
+        2,
+        "q7_deg",
+        "more joint columns than the model's 6 joints: q7_deg, q8_deg",
+        id="more joints",
+    ),
+    pytest.param(_only_header, 2, None, "no data rows after the header", id="no rows"),
+    pytest.param(
+        _replace(("1001,1002,1003", "1001,1002")),
+        5,
+        "z_mm",
+        "expected 11 cells as in the header, got 10",
+        id="short row",
+    ),
+    pytest.param(_replace(("2003", "2003,7")), 6, None, "expected 11 cells as in the header, got 12", id="long row"),
+    pytest.param(
+        _replace(("validation", "training")),
+        5,
+        "set",
+        "set must be 'identification', 'validation' or empty, got 'training'",
+        id="bad set",
+    ),
+    pytest.param(
+        _with_column("sigma_mm", ("0.01", "0", "0.02")), 5, "sigma_mm", "sigma must be > 0, got 0", id="sigma zero"
+    ),
+    pytest.param(_with_column("sigma_mm", ("0.01", "0.01", "")), 6, "sigma_mm", "empty cell", id="sigma empty"),
+    pytest.param(
+        _with_column("payload_kg", ("0", "210", "-5")),
+        6,
+        "payload_kg",
+        "payload must be >= 0, got -5",
+        id="payload negative",
+    ),
+    pytest.param(
+        _with_column("temperature_c", ("20", "warm", "21")),
+        5,
+        "temperature_c",
+        "not a number: 'warm'",
+        id="temperature text",
+    ),
+    pytest.param(
+        _replace(("x_mm,y_mm,z_mm", "x1_mm,y1_mm,z1_mm"), ("1001,1002", "1001,")),
+        5,
+        "y1_mm",
+        "sphere partly empty: give all of x1_mm, y1_mm, z1_mm",
+        id="partly empty sphere",
+    ),
+    pytest.param(_replace(("1001,1002,1003", ",,")), 5, "x_mm", "empty cell", id="plain sphere empty"),
+    pytest.param(_replace(("z_mm\n", "z_mm,y2_mm,x2_mm,z2_mm\n")), 2, "x2_mm", "cannot be mixed", id="mixed spheres"),
+    pytest.param(
+        _replace(("x_mm,y_mm,z_mm", "x1_mm,y1_mm,z1_mm,x3_mm,y3_mm,z3_mm")),
+        2,
+        "x2_mm",
+        r"sphere columns run x1_mm\.\.z3_mm",
+        id="sphere gap",
+    ),
+    pytest.param(
+        _replace(("x_mm,y_mm,z_mm", "x1_mm,y1_mm,z1_mm,x2_mm,z2_mm")),
+        2,
+        "y2_mm",
+        "missing required column",
+        id="incomplete sphere",
+    ),
+    pytest.param(
+        lambda t: "# frame: world\n" + t, 1, "frame", "frame must be 'base' or 'tracker', got 'world'", id="bad frame"
+    ),
+    pytest.param(
+        lambda t: "# frame: tracker\n" + t + "# frame: base\n",
+        8,
+        "frame",
+        "frame 'base' contradicts frame 'tracker' of line 1",
+        id="two frames",
+    ),
+    pytest.param(_replace(("P2,", '"P2"x",')), 5, None, "invalid CSV", id="bad quote"),
+]
+
+
+@pytest.mark.parametrize(("edit", "line", "field", "pattern"), FAILURES)
+def test_bad_input_names_file_line_and_column(
+    tmp_path: Path, table: MdhTable, edit: Callable[[str], str], line: int, field: str | None, pattern: str
+) -> None:
+    path = _write(tmp_path, edit(BASE))
+    with pytest.raises(InputError, match=pattern) as info:
+        load_measurements(path, table)
+    err = info.value
+    assert (err.path, err.line, err.field) == (path, line, field)
+    assert str(err).startswith(f"{path}, line {line}")
+
+
+def test_unreadable_and_empty_files(tmp_path: Path, table: MdhTable) -> None:
+    with pytest.raises(InputError, match="cannot read file") as info:
+        load_measurements(tmp_path / "missing.csv", table)
+    assert info.value.line is None
+    with pytest.raises(InputError, match="no header row"):
+        load_measurements(_write(tmp_path, "# nothing but a comment\n\n"), table)
+
+
+def test_base_file_values_units_and_lines(tmp_path: Path, table: MdhTable) -> None:
+    path = _write(tmp_path, BASE)
+    ms = load_measurements(path, table)
+    assert len(ms) == 3 and ms.n_joints == 6 and ms.n_targets == 1
+    np.testing.assert_allclose(ms.q[0], np.array([0, 0, 0, 0, 10, 0]) * DEG, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(ms.q[1], np.array([10, 20, -30, 40, 50, 60]) * DEG, rtol=1e-15)
+    np.testing.assert_allclose(ms.single_point()[0], [1.7655, 0.00025, 1.866], rtol=1e-15)
+    np.testing.assert_allclose(ms.points[2, 0], [2.001, 2.002, 2.003], rtol=1e-15)
+    assert ms.pose_ids == ("P1", "P2", "P3")
+    assert ms.sets == ("identification", "validation", "")
+    assert ms.lines == (3, 5, 6)
+    assert ms.frame == "base" and ms.source == path
+    np.testing.assert_array_equal(ms.payload_kg, np.zeros(3))
+    assert ms.temperature_c is None and ms.sigma is None
+    assert ms.row_label(1) == f"pose 'P2' ({path} line 5)"
+
+
+def test_default_ids_crlf_bom_blank_lines_and_tracker_frame(tmp_path: Path, table: MdhTable) -> None:
+    text = BASE.replace("P1,", "").replace("P2,", "").replace("P3,", "").replace("pose,", "")
+    text = "\ufeff" + text.replace("\n", "\r\n").replace("# a comment", "\r\n# a comment") + "# frame: Tracker\r\n"
+    ms = load_measurements(_write(tmp_path, text), table)
+    assert ms.pose_ids == ("1", "2", "3")
+    assert ms.lines == (3, 6, 7)  # the blank line 4 counts, as do the comments
+    assert ms.frame == "tracker"
+    np.testing.assert_allclose(ms.points[1, 0], [1.001, 1.002, 1.003], rtol=1e-15)
+
+
+def test_columns_in_any_order_and_optional_columns(tmp_path: Path, table: MdhTable) -> None:
+    text = (
+        "z_mm,q6_deg,q5_deg,q4_deg,q3_deg,q2_deg,q1_deg,y_mm,x_mm,sigma_mm,payload_kg,temperature_c,set\n"
+        "3,6,5,4,3,2,1,2,1,0.015,210,20.5,validation\n"
+        " 30 , 60 ,50,40,30,20,10,20,10,2.5e-2,0,21,\n"
+    )
+    ms = load_measurements(_write(tmp_path, text), table)
+    np.testing.assert_allclose(ms.q, np.array([[1, 2, 3, 4, 5, 6], [10, 20, 30, 40, 50, 60]]) * DEG, rtol=1e-15)
+    np.testing.assert_allclose(ms.single_point(), np.array([[1, 2, 3], [10, 20, 30]]) * MM, rtol=1e-15)
+    np.testing.assert_allclose(ms.sigma, [15e-6, 25e-6], rtol=1e-15)
+    np.testing.assert_array_equal(ms.payload_kg, [210.0, 0.0])
+    np.testing.assert_array_equal(ms.temperature_c, [20.5, 21.0])
+    assert ms.sets == ("validation", "")
+
+
+def test_joint_values_at_the_limits_are_accepted(tmp_path: Path, table: MdhTable) -> None:
+    text = BASE.replace("10,20,-30,40,50,60", "185,-50,78,-350,122.5,350")
+    ms = load_measurements(_write(tmp_path, text), table)
+    np.testing.assert_allclose(ms.q[1], np.array([185, -50, 78, -350, 122.5, 350]) * DEG, rtol=1e-15)
+    assert ms.q[1, 0] == table.upper_limits[0] and ms.q[1, 1] == table.lower_limits[1]
+
+
+def test_several_spheres_with_empty_cells(tmp_path: Path, table: MdhTable) -> None:
+    text = (
+        "pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,x1_mm,y1_mm,z1_mm,x2_mm,y2_mm,z2_mm,x3_mm,y3_mm,z3_mm\n"
+        "A,0,0,0,0,10,0,1,2,3,,,,7,8,9\n"
+        "B,0,0,0,0,10,0, , , ,4,5,6,,,\n"
+    )
+    ms = load_measurements(_write(tmp_path, text), table)
+    assert ms.n_targets == 3
+    np.testing.assert_array_equal(ms.visible, [[True, False, True], [False, True, False]])
+    np.testing.assert_allclose(ms.points[0, 2], [7e-3, 8e-3, 9e-3], rtol=1e-15)
+    np.testing.assert_allclose(ms.points[1, 1], [4e-3, 5e-3, 6e-3], rtol=1e-15)
+    assert np.isnan(ms.points[1, 0]).all() and np.isnan(ms.points[1, 2]).all()
+    with pytest.raises(ValueError, match="3 target spheres, not one"):
+        ms.single_point()
+
+
+def _random_set(table: MdhTable, rng: np.random.Generator, m: int, n_targets: int) -> MeasurementSet:
+    points = rng.normal(0.0, 1.5, size=(m, n_targets, 3))
+    if n_targets > 1:
+        points[rng.random((m, n_targets)) < 0.3] = np.nan
+    return MeasurementSet(
+        q=rng.uniform(table.lower_limits, table.upper_limits, size=(m, table.n_joints)),
+        points=points,
+        pose_ids=tuple(f"pose {i}, take 2" if i == 3 else f"R{i:02d}" for i in range(m)),
+        sets=tuple(rng.choice(["", "identification", "validation"], size=m)),
+        payload_kg=rng.uniform(0.0, 210.0, size=m),
+        temperature_c=rng.normal(20.0, 2.0, size=m),
+        sigma=rng.uniform(5e-6, 2e-5, size=m),
+        frame="tracker",
+    )
+
+
+@pytest.mark.parametrize("n_targets", [1, 3])
+def test_save_load_round_trip(tmp_path: Path, table: MdhTable, rng: np.random.Generator, n_targets: int) -> None:
+    ms = _random_set(table, rng, 20, n_targets)
+    path = tmp_path / "round.csv"
+    save_measurements(ms, path, joint_names_count=6)
+    back = load_measurements(path, table)
+    np.testing.assert_allclose(back.q, ms.q, rtol=1e-12, atol=1e-300)
+    np.testing.assert_allclose(back.points, ms.points, rtol=1e-12)  # NaN positions must match too
+    for name in ("payload_kg", "temperature_c", "sigma"):
+        np.testing.assert_allclose(getattr(back, name), getattr(ms, name), rtol=1e-12)
+    assert (back.pose_ids, back.sets, back.frame) == (ms.pose_ids, ms.sets, "tracker")
+    assert back.lines == tuple(range(3, 23))  # line 1 is the frame comment, line 2 the header
+
+
+def test_minimal_set_writes_minimal_columns(tmp_path: Path, table: MdhTable) -> None:
+    ms = MeasurementSet(q=np.zeros((2, 6)) + [0, 0, 0, 0, 0.2, 0], points=[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]])
+    path = tmp_path / "min.csv"
+    save_measurements(ms, path)
+    lines = path.read_text().splitlines()
+    assert lines[0] == "pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,x_mm,y_mm,z_mm"
+    assert lines[2].split(",")[0] == "2" and lines[2].split(",")[-3:] == ["4000.0", "5000.0", "6000.0"]
+    assert load_measurements(path, table).frame == "base"
+    with pytest.raises(ValueError, match="6 joint values per row, the model 7"):
+        save_measurements(ms, path, joint_names_count=7)
+
+
+def test_one_sphere_not_always_seen_is_written_numbered(tmp_path: Path, table: MdhTable) -> None:
+    ms = MeasurementSet(q=np.zeros((2, 6)), points=[[1.0, 2.0, 3.0], [np.nan] * 3])
+    path = tmp_path / "hidden.csv"
+    save_measurements(ms, path)
+    assert "x1_mm,y1_mm,z1_mm" in path.read_text().splitlines()[0]
+    np.testing.assert_array_equal(load_measurements(path, table).visible, [[True], [False]])
+
+
+def test_subset_and_split_keep_file_order(tmp_path: Path, table: MdhTable) -> None:
+    ms = load_measurements(_write(tmp_path, BASE), table)
+    part = ms.subset([2, 0])
+    assert part.pose_ids == ("P1", "P3") and part.lines == (3, 6)
+    np.testing.assert_array_equal(part.q, ms.q[[0, 2]])
+    assert ms.subset(np.array([False, True, True])).pose_ids == ("P2", "P3")
+    assert ms.subset([-1]).pose_ids == ("P3",)
+    identification, validation = ms.split()
+    assert identification.pose_ids == ("P1", "P3") and validation.pose_ids == ("P2",)
+    assert validation.lines == (5,) and validation.source == ms.source
+    with pytest.raises(ValueError, match="repeated row indices"):
+        ms.subset([1, 1])
+    with pytest.raises(IndexError, match="out of range"):
+        ms.subset([3])
+    with pytest.raises(ValueError, match=r"mask: expected shape \(3,\)"):
+        ms.subset([True, False])
+
+
+def test_arrays_are_read_only(tmp_path: Path, table: MdhTable) -> None:
+    ms = load_measurements(_write(tmp_path, BASE), table)
+    for array in (ms.q, ms.points, ms.payload_kg):
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] = 1.0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "pattern"),
+    [
+        ({"pose_ids": ("a", "a")}, "duplicate pose ids"),
+        ({"pose_ids": ("a", " b")}, "surrounding blanks"),
+        ({"sets": ("train", "")}, "sets must be"),
+        ({"points": [[1.0, np.nan, 3.0], [1.0, 2.0, 3.0]]}, "all finite or all NaN"),
+        ({"sigma": [1e-5, 0.0]}, "sigma must be finite and > 0"),
+        ({"payload_kg": [1.0]}, r"payload_kg: expected shape \(2,\)"),
+        ({"frame": "world"}, "frame must be one of"),
+        ({"lines": (3,)}, "expected 2 line numbers or none"),
+    ],
+)
+def test_measurement_set_checks_its_fields(kwargs: dict, pattern: str) -> None:
+    fields = {"q": np.zeros((2, 6)), "points": np.ones((2, 3))} | kwargs
+    with pytest.raises(ValueError, match=pattern):
+        MeasurementSet(**fields)
