@@ -86,7 +86,7 @@ def test_yaml_round_trip_is_exact(table: MdhTable, rng: np.random.Generator, tmp
     path = tmp_path / "t.mdh.yaml"
     save_mdh_yaml(perturbed, path, header="test table")
     again = load_mdh_yaml(path)
-    assert_tables_close(again, perturbed, atol=1e-15)
+    assert_tables_close(again, perturbed, atol=1e-13)  # 15 significant digits in mm / deg
     assert path.read_text().startswith("# test table\n")
 
 

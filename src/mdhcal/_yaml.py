@@ -41,6 +41,11 @@ def read_yaml(path: str | Path) -> Any:
         text = path.read_text(encoding="utf-8")
     except OSError as err:
         raise InputError(f"cannot read file: {err.strerror}", path=path) from err
+    return parse_yaml(text, path)
+
+
+def parse_yaml(text: str, path: Path | None = None) -> Any:
+    """Parse YAML text, remembering lines; errors name ``path`` and the line."""
     try:
         return yaml.load(text, Loader=_LineLoader)  # noqa: S506 - SafeLoader subclass
     except yaml.YAMLError as err:
@@ -101,7 +106,12 @@ class _Dumper(yaml.SafeDumper):
 
 
 def _float_representer(dumper: yaml.SafeDumper, value: float) -> yaml.ScalarNode:
-    return dumper.represent_scalar("tag:yaml.org,2002:float", repr(float(value)))
+    # 15 significant digits: unit conversions (deg <-> rad, mm <-> m) then
+    # round-trip to the same text, so writing a file read back is a fixed point.
+    value = float(value)
+    if value != value or value in (float("inf"), float("-inf")):
+        return dumper.represent_float(value)
+    return dumper.represent_scalar("tag:yaml.org,2002:float", repr(float(f"{value:.15g}")))
 
 
 _Dumper.add_representer(float, _float_representer)
@@ -111,3 +121,4 @@ def dump_yaml(data: Any, header: str = "") -> str:
     """YAML text with full float precision, keys in insertion order."""
     body = yaml.dump(data, Dumper=_Dumper, sort_keys=False, default_flow_style=None, width=100)
     return header + body
+_Dumper.add_representer(LineDict, lambda dumper, value: dumper.represent_dict(dict(value)))

@@ -44,26 +44,34 @@ class Identifiability:
     held: tuple[int, ...]
     null_space: Array
     individually_identifiable: Array
+    to_display: Array
 
     def combinations(self, threshold: float = 0.05) -> list[str]:
-        """Each unidentifiable direction as a readable combination, e.g. ``'0.707 dd2 - 0.707 dd3'``.
+        """Each unidentifiable direction as a readable combination, e.g. ``'dd3 - dd2'``.
 
-        The null space is rotated to reduced row-echelon form over the held
-        parameters, so each direction names one held parameter and the base
-        parameters it trades with.
+        Moving the parameters along such a direction (coefficients in mm and
+        deg) changes no measured point. The null space is rotated so that each
+        direction holds one held parameter with coefficient 1, followed by the
+        base parameters that absorb it.
         """
         if self.null_space.shape[1] == 0:
             return []
-        basis = _echelon(self.null_space, self.held)
+        basis = _echelon(self.null_space, self.held) * self.to_display[:, None]
         out = []
-        for vector in basis.T:
-            vector = vector / np.abs(vector).max()
-            terms = [(self.names[i], vector[i]) for i in np.argsort(-np.abs(vector)) if abs(vector[i]) > threshold]
+        for held, vector in zip(self.held, basis.T):
+            vector = vector / vector[held]
+            order = [held] + [int(i) for i in np.argsort(-np.abs(vector)) if i != held]
+            terms = [(self.names[i], vector[i]) for i in order if abs(vector[i]) > threshold]
             out.append(_format_combination(terms))
         return out
 
 
-def analyse(jacobian_scaled: Array, names: list[str] | tuple[str, ...], rtol: float = RANK_RTOL) -> Identifiability:
+def analyse(
+    jacobian_scaled: Array,
+    names: list[str] | tuple[str, ...],
+    rtol: float = RANK_RTOL,
+    to_display: Array | None = None,
+) -> Identifiability:
     """Rank, null space and a base parameter set of a column-scaled Jacobian.
 
     Args:
@@ -71,6 +79,8 @@ def analyse(jacobian_scaled: Array, names: list[str] | tuple[str, ...], rtol: fl
             or zero for a parameter that moves nothing).
         names: Parameter names, length P.
         rtol: Relative singular-value threshold of the numerical rank.
+        to_display: Factor from scaled coordinates to display units (mm, deg)
+            per column, for :meth:`Identifiability.combinations`.
     """
     _, singular, vt = np.linalg.svd(jacobian_scaled, full_matrices=False)
     p = jacobian_scaled.shape[1]
@@ -93,6 +103,7 @@ def analyse(jacobian_scaled: Array, names: list[str] | tuple[str, ...], rtol: fl
         held=held,
         null_space=null_space,
         individually_identifiable=leak < 1e-6,
+        to_display=np.ones(p) if to_display is None else np.asarray(to_display, dtype=float),
     )
 
 

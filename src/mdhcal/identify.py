@@ -208,7 +208,9 @@ def solve(
     r, jac = problem.stacked(x)
     scale = np.linalg.norm(jac, axis=0)
     usable = scale > 1e-12 * max(scale.max(), 1e-300)
-    analysis = analyse(jac / np.where(usable, scale, 1.0), problem.parameters.names)
+    safe_scale = np.where(usable, scale, 1.0)
+    to_display = problem.parameters.display_factors() / safe_scale
+    analysis = analyse(jac / safe_scale, problem.parameters.names, to_display=to_display)
     free = np.array(analysis.base, dtype=int)
     if len(free) == 0:
         raise IdentificationError("no parameter moves the measured points", parameters=len(x))

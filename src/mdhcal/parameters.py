@@ -231,3 +231,25 @@ PAPER_TABLE5_MM_DEG: dict[str, float] = {
     "dalpha1": 0.000, "dalpha2": 0.012, "dalpha3": 0.021, "dalpha4": -0.086, "dalpha5": -0.075, "dalpha6": 0.032,
     "dbeta2": 0.000,
 }  # fmt: skip
+
+
+def parameter_from_name(name: str) -> Parameter:
+    """The parameter a name stands for: ``dtheta3``, ``dbeta2``, ``target1_x``, ...
+
+    Raises:
+        InputError: for a name that follows none of the patterns.
+    """
+    import re
+
+    match = re.fullmatch(r"d(theta|d|a|alpha|beta)(\d+)", name)
+    if match:
+        return kinematic_parameter(match.group(1), int(match.group(2)))
+    match = re.fullmatch(r"target(\d+)_([xyz])", name)
+    if match:
+        return Parameter(name, TARGET, match.group(2), int(match.group(1)), "m")
+    raise InputError(f"unknown parameter name {name!r}", field=name)
+
+
+def target_parameters(n_targets: int) -> ParameterSet:
+    """Offsets of ``n_targets`` spheres in the flange frame: target<s>_x, _y, _z."""
+    return ParameterSet(tuple(parameter_from_name(f"target{s}_{a}") for s in range(1, n_targets + 1) for a in "xyz"))

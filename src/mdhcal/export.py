@@ -1,0 +1,244 @@
+"""Corrected model files: calibration file, corrected MD-H table, corrected URDF.
+
+The calibration file (YAML, mm and deg) is the record of one calibration: the
+nominal table it applies to, every parameter with value, std, unit and status
+(identified or held at nominal), the target offsets, the metrics, the data
+file's SHA-256, the date and the mdhcal version. :func:`load_calibration`
+reads it back into the same corrected model, and exporting a loaded
+calibration writes the same files again (a fixed point): the numbers in the
+file, in mm and deg, are the source of truth.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+import yourdfpy
+
+from . import __version__
+from ._yaml import dump_yaml, line_of, parse_yaml, read_yaml
+from .exceptions import InputError
+from .mdh import MdhTable, _link_from_dict, mdh_to_dict, save_mdh_yaml
+from .parameters import ParameterSet, apply_errors, parameter_from_name
+from .result import IdentificationResult
+from .robot import MdhRobot
+from .urdf import apply_table, set_target_offset, table_to_urdf, write_urdf
+
+Array = npt.NDArray[np.float64]
+
+CALIBRATION_FORMAT = "mdhcal-calibration/1"
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """A calibration as stored in a file.
+
+    Attributes:
+        nominal_table: The table the errors apply to.
+        parameters: All candidate parameters, in order.
+        values_display: Errors in mm / deg, shape (P,).
+        std_display: One-sigma in mm / deg (0 for held), shape (P,).
+        status: ``identified`` or ``held`` per parameter.
+        target_offsets_mm: Sphere positions in the flange frame, shape (S, 3).
+        metadata: Everything else in the file (metrics, hashes, date, version...).
+    """
+
+    nominal_table: MdhTable
+    parameters: ParameterSet
+    values_display: Array
+    std_display: Array
+    status: tuple[str, ...]
+    target_offsets_mm: Array
+    metadata: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def values(self) -> Array:
+        """Errors in SI units, shape (P,)."""
+        return self.values_display / self.parameters.display_factors()
+
+    @property
+    def target_offsets(self) -> Array:
+        """Sphere positions in the flange frame [m], shape (S, 3)."""
+        return self.target_offsets_mm / 1e3
+
+    @property
+    def corrected_table(self) -> MdhTable:
+        return apply_errors(self.nominal_table, self.parameters, self.values)
+
+    def corrected_robot(self) -> MdhRobot:
+        """The calibrated model, measured point at the first target offset."""
+        return MdhRobot.from_table(self.corrected_table, self.target_offsets[0])
+
+    def nominal_robot(self) -> MdhRobot:
+        return MdhRobot.from_table(self.nominal_table, self.target_offsets[0])
+
+    @classmethod
+    def from_result(
+        cls, result: IdentificationResult, *, data_path: str | Path | None = None, extra: dict | None = None
+    ) -> Calibration:
+        """The calibration of an identification result."""
+        factors = result.parameters.display_factors()
+        metadata = {
+            "created": _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),
+            "mdhcal_version": __version__,
+            "data": _data_record(data_path, len(result.pose_ids)),
+            "method": result.method,
+            "rank": int(result.rank),
+            "n_parameters": len(result.parameters),
+            "condition_number": float(result.condition_number),
+            "iterations": result.iterations,
+            "converged": bool(result.converged),
+            "unidentifiable": list(result.unidentifiable),
+            "metrics": {"before": result.before.to_dict(), "after": result.after.to_dict()},
+            **(extra or {}),
+        }
+        raw = cls(
+            nominal_table=result.nominal_table,
+            parameters=result.parameters,
+            values_display=np.asarray(result.values) * factors,
+            std_display=np.asarray(result.std) * factors,
+            status=tuple("identified" if n in result.identified else "held" for n in result.parameters.names),
+            target_offsets_mm=np.asarray(result.target_offsets) * 1e3,
+            metadata=metadata,
+        )
+        # Hold exactly the numbers the file will hold, so that the model made
+        # now and the one read back from the file are the same to the bit.
+        return calibration_from_data(parse_yaml(dump_yaml(calibration_to_dict(raw))), None)
+
+
+def _data_record(data_path: str | Path | None, n_poses: int) -> dict:
+    record: dict[str, object] = {"n_poses": n_poses}
+    if data_path is not None:
+        path = Path(data_path)
+        record["file"] = str(path)
+        record["sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
+    return record
+
+
+def calibration_to_dict(calibration: Calibration) -> dict:
+    """The YAML form of a calibration."""
+    params = {}
+    for p, value, std, status in zip(
+        calibration.parameters, calibration.values_display, calibration.std_display, calibration.status
+    ):
+        params[p.name] = {"value": float(value), "std": float(std), "unit": p.display_unit, "status": status}
+    meta = dict(calibration.metadata)
+    head = {key: meta.pop(key) for key in ("created", "mdhcal_version") if key in meta}
+    return {
+        "format": CALIBRATION_FORMAT,
+        **head,
+        "parameters": params,
+        "target_offsets_mm": [[float(v) for v in row] for row in calibration.target_offsets_mm],
+        **meta,
+        "nominal_table": mdh_to_dict(calibration.nominal_table),
+    }
+
+
+def save_calibration(calibration: Calibration, path: str | Path) -> Path:
+    """Write the calibration file."""
+    header = (
+        "# mdhcal calibration file. Values are errors added to the nominal MD-H table\n"
+        "# below (mm and deg); 'held' parameters stayed at nominal because the data\n"
+        "# cannot separate them (see 'unidentifiable').\n"
+    )
+    path = Path(path)
+    path.write_text(dump_yaml(calibration_to_dict(calibration), header=header), encoding="utf-8")
+    return path
+
+
+def load_calibration(path: str | Path) -> Calibration:
+    """Read a calibration file.
+
+    Raises:
+        InputError: naming the file, line and key of the first bad entry.
+    """
+    path = Path(path)
+    return calibration_from_data(read_yaml(path), path)
+
+
+def calibration_from_data(data: object, path: Path | None) -> Calibration:
+    """A calibration from parsed YAML (``path`` is named in errors)."""
+    if not isinstance(data, dict) or data.get("format") != CALIBRATION_FORMAT:
+        raise InputError(f"not an mdhcal calibration file (expected format: {CALIBRATION_FORMAT})", path=path, line=1, field="format")
+    table = _nominal_table(data, path)
+    entries = _mapping(data, "parameters", path)
+    parameters, values, stds, status = [], [], [], []
+    for name, entry in entries.items():
+        where = {"path": path, "line": line_of(entries, name), "field": name}
+        try:
+            parameter = parameter_from_name(name)
+        except InputError as err:
+            raise InputError(err.reason, **where) from None
+        if not isinstance(entry, dict) or entry.get("status") not in ("identified", "held"):
+            raise InputError("expected {value, std, unit, status: identified|held}", **where)
+        if entry.get("unit") != parameter.display_unit:
+            raise InputError(f"unit must be {parameter.display_unit!r}, got {entry.get('unit')!r}", **where)
+        for key in ("value", "std"):
+            if not isinstance(entry.get(key), (int, float)) or not np.isfinite(entry[key]):
+                raise InputError(f"'{key}' must be a finite number", **where)
+        parameters.append(parameter)
+        values.append(float(entry["value"]))
+        stds.append(float(entry["std"]))
+        status.append(entry["status"])
+    offsets = np.array(data.get("target_offsets_mm", [[0.0, 0.0, 0.0]]), dtype=float).reshape(-1, 3)
+    known = {"format", "parameters", "target_offsets_mm", "nominal_table"}
+    return Calibration(
+        nominal_table=table,
+        parameters=ParameterSet(tuple(parameters)),
+        values_display=np.array(values),
+        std_display=np.array(stds),
+        status=tuple(status),
+        target_offsets_mm=offsets,
+        metadata={k: v for k, v in data.items() if k not in known},
+    )
+
+
+def _mapping(data: dict, key: str, path: Path) -> dict:
+    value = data.get(key)
+    if not isinstance(value, dict) or not value:
+        raise InputError("expected a non-empty mapping", path=path, line=line_of(data, key), field=key)
+    return value
+
+
+def _nominal_table(data: dict, path: Path) -> MdhTable:
+    block = _mapping(data, "nominal_table", path)
+    links = block.get("links")
+    if not isinstance(links, list) or not links:
+        raise InputError("expected a list of links", path=path, line=line_of(block, "links"), field="links")
+    return MdhTable(links=tuple(_link_from_dict(e, i, path) for i, e in enumerate(links)), name=str(block.get("name", "robot")))
+
+
+def corrected_urdf(calibration: Calibration, nominal_urdf: yourdfpy.URDF | None = None) -> yourdfpy.URDF:
+    """The corrected URDF: the nominal one with corrected joint origins and target offset."""
+    nominal_urdf = nominal_urdf or table_to_urdf(calibration.nominal_table)
+    return set_target_offset(apply_table(nominal_urdf, calibration.corrected_table), calibration.target_offsets[0])
+
+
+def export_calibration(
+    calibration: Calibration, out_dir: str | Path, *, nominal_urdf: yourdfpy.URDF | None = None
+) -> dict[str, Path]:
+    """Write calibration.yaml, corrected.mdh.yaml and corrected.urdf into ``out_dir``.
+
+    Returns:
+        Kind -> written path.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {
+        "calibration": out / "calibration.yaml",
+        "table": out / "corrected.mdh.yaml",
+        "urdf": out / "corrected.urdf",
+    }
+    save_calibration(calibration, paths["calibration"])
+    header = (
+        f"Corrected MD-H table of {calibration.nominal_table.name}: nominal + identified errors.\n"
+        f"Written by mdhcal {__version__} from {paths['calibration'].name}."
+    )
+    save_mdh_yaml(calibration.corrected_table, paths["table"], header=header)
+    write_urdf(corrected_urdf(calibration, nominal_urdf), paths["urdf"])
+    return paths

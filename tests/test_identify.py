@@ -1,0 +1,161 @@
+"""Identification on simulated data: the paper's experiment, identifiability, solvers, errors."""
+
+from __future__ import annotations
+
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from mdhcal import IdentificationError, MdhRobot, MdhTable
+from mdhcal.identify import build_identification_problem, solve
+from mdhcal.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
+from mdhcal.result import identify, pose_errors
+from mdhcal.simulate import simulate_experiment
+
+
+def _validation_rmse(result, nominal: MdhRobot, validation) -> float:
+    robot = result.corrected_robot(nominal)
+    errors = validation.points[:, 0] - robot.measured_points(validation.q)
+    return float(np.sqrt(np.mean(np.sum(errors**2, axis=1))))
+
+
+def _experiment(table: MdhTable, offset_mm, seed: int = 0):
+    experiment = simulate_experiment(table, target_offset=np.asarray(offset_mm) * 1e-3, seed=seed)
+    nominal = MdhRobot.from_table(table).with_target_offset(np.asarray(offset_mm) * 1e-3)
+    return experiment, nominal
+
+
+@pytest.fixture(scope="module")
+def paper_run(table: MdhTable):
+    experiment, nominal = _experiment(table, (60.0, 40.0, 100.0))
+    result = identify(build_identification_problem(nominal, experiment.identification))
+    return experiment, nominal, result
+
+
+def test_paper_experiment_validates_near_the_noise_floor(paper_run) -> None:
+    experiment, nominal, result = paper_run
+    before = nominal.measured_points(experiment.validation.q) - experiment.validation.points[:, 0]
+    rmse_before = np.sqrt(np.mean(np.sum(before**2, axis=1)))
+    assert rmse_before > 1e-3  # several mm before
+    assert _validation_rmse(result, nominal, experiment.validation) < 0.022e-3
+    assert result.after.total.rmse < 0.022e-3 < result.before.total.rmse
+    assert result.converged and result.method == "damped"
+
+
+def test_identifiable_parameters_are_recovered_within_four_sigma(paper_run) -> None:
+    experiment, _, result = paper_run
+    truth = result.parameters.from_dict(PAPER_TABLE5_MM_DEG, display_units=True)
+    checked = 0
+    for name in result.individually_identifiable:
+        i = result.parameters.index(name)
+        assert result.std[i] > 0
+        assert abs(result.values[i] - truth[i]) < 4 * result.std[i], name
+        checked += 1
+    assert checked >= 15
+    # a data set with the sphere off the flange axis still cannot separate d2 and d3
+    assert any("dd2" in c and "dd3" in c for c in result.unidentifiable)
+
+
+def test_reported_null_directions_really_leave_the_points_unchanged(paper_run, table: MdhTable) -> None:
+    """Independent check with the plain numpy MD-H product: move along each null direction."""
+    experiment, nominal, result = paper_run
+    problem = build_identification_problem(nominal, experiment.identification)
+    solution = solve(problem)
+    analysis = solution.identifiability
+    _, jac = problem.stacked(np.zeros(len(problem.parameters)))
+    scale = np.linalg.norm(jac, axis=0)
+    params = problem.parameters
+    offset = nominal.target_offset
+    q = experiment.identification.q[:10]
+
+    def points(x: np.ndarray) -> np.ndarray:
+        corrected = apply_errors(table, params, x)
+        return np.array([corrected.flange_transform(qk) @ np.append(offset, 1.0) for qk in q])[:, :3]
+
+    for direction in analysis.null_space.T:
+        physical = direction / np.where(scale > 0, scale, 1.0)
+        physical *= 1e-4 / np.abs(physical).max()  # 0.1 mm or 0.1 mrad
+        assert np.abs(points(physical) - points(np.zeros(len(params)))).max() < 1e-9
+    # and a base direction does move them
+    assert np.abs(points(params.from_dict({"da2": 1e-4})) - points(np.zeros(len(params)))).max() > 5e-5
+
+
+def test_sphere_on_the_flange_axis_names_the_blind_directions(table: MdhTable) -> None:
+    experiment, nominal = _experiment(table, (0.0, 0.0, 0.0), seed=1)
+    result = identify(build_identification_problem(nominal, experiment.identification))
+    assert result.rank < len(result.parameters)
+    assert any(c.startswith("dtheta6") for c in result.unidentifiable)
+    assert "dtheta6" in result.held and "da6" in result.identified  # the tool-point error stays in
+    assert _validation_rmse(result, nominal, experiment.validation) < 0.022e-3
+    summary = result.to_dict()
+    assert summary["unidentifiable"] and summary["rank"] == result.rank
+
+
+def test_json_contract(paper_run) -> None:
+    _, _, result = paper_run
+    data = json.loads(json.dumps(result.to_dict(), allow_nan=False))
+    for key in ("parameters", "identified", "unidentifiable", "rank", "condition_number", "iterations", "method"):
+        assert key in data
+    assert set(data["parameters"]) == set(data["identified"])
+    assert data["parameters"]["da1"]["unit"] == "mm" and data["parameters"]["dtheta3"]["unit"] == "deg"
+    assert data["parameters"]["da1"]["value"] == pytest.approx(2.235, abs=0.05)
+    for stage in ("before", "after"):
+        assert set(data[stage]) == {"mean_mm", "max_mm", "rmse_mm", "x", "y", "z"}
+        assert set(data[stage]["x"]) == {"mean_mm", "max_mm", "rmse_mm"}
+    assert data["after"]["rmse_mm"] == pytest.approx(result.after.total.rmse * 1e3)
+    assert len(data["history"]) == data["iterations"] + 1
+
+
+def test_every_method_runs_and_records_its_history(paper_run) -> None:
+    experiment, nominal, damped = paper_run
+    problem = build_identification_problem(nominal, experiment.identification)
+    ls = identify(problem, method="ls")
+    gd = identify(problem, method="gd", max_iterations=200)
+    assert _validation_rmse(ls, nominal, experiment.validation) < 0.022e-3
+    assert gd.after.total.rmse < 0.2 * gd.before.total.rmse  # slow but going down
+    residuals = [h.residual_rms for h in gd.history]
+    assert all(b <= a * (1 + 1e-12) for a, b in zip(residuals, residuals[1:]))  # monotone
+    assert [h.damping for h in damped.history][0] > damped.history[-1].damping  # lambda shrinks on success
+    assert damped.iterations < 20 and gd.iterations == 200 and not gd.converged
+
+
+def test_damped_beats_direct_least_squares_on_clustered_poses(table: MdhTable) -> None:
+    offset = np.array([0.06, 0.04, 0.1])
+    nominal = MdhRobot.from_table(table).with_target_offset(offset)
+    params = ParameterSet.kinematic(table)
+    true = nominal.with_table(apply_errors(table, params, params.from_dict(PAPER_TABLE5_MM_DEG, display_units=True)))
+    wins = []
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        q_cluster = np.radians([20, 10, -20, 30, 40, 10]) + rng.uniform(-1, 1, (12, 6)) * np.radians(8)
+        data = SimpleNamespace(
+            q=q_cluster,
+            points=true.measured_points(q_cluster) + rng.normal(0, 1e-5, (12, 3)),
+            pose_ids=[str(i) for i in range(12)],
+        )
+        experiment = simulate_experiment(table, target_offset=offset, seed=100 + seed)
+        problem = build_identification_problem(nominal, data)
+        errors = [_validation_rmse(identify(problem, method=m), nominal, experiment.validation) for m in ("damped", "ls")]
+        wins.append(errors[0] < errors[1])
+    assert all(wins)
+
+
+def test_degenerate_problems_raise(table: MdhTable, paper_run) -> None:
+    experiment, nominal, _ = paper_run
+    few = experiment.identification.subset(np.arange(5))  # 15 equations, 25 parameters
+    with pytest.raises(IdentificationError, match="fewer equations than parameters"):
+        solve(build_identification_problem(nominal, few))
+    bad = SimpleNamespace(
+        q=np.full((50, 6), np.nan), points=experiment.identification.points, pose_ids=experiment.identification.pose_ids
+    )
+    with pytest.raises(IdentificationError, match="not finite"):
+        solve(build_identification_problem(nominal, bad))
+    with pytest.raises(IdentificationError, match="unknown method"):
+        solve(build_identification_problem(nominal, experiment.identification), method="newton")
+
+
+def test_pose_errors_skip_missing_spheres() -> None:
+    residuals = np.array([[[1.0, 2.0, 2.0], [np.nan] * 3]])
+    np.testing.assert_array_equal(pose_errors(residuals), [[1.0, 2.0, 2.0]])
