@@ -71,6 +71,7 @@ def analyse(
     names: list[str] | tuple[str, ...],
     rtol: float = RANK_RTOL,
     to_display: Array | None = None,
+    priority: tuple[int, ...] = (),
 ) -> Identifiability:
     """Rank, null space and a base parameter set of a column-scaled Jacobian.
 
@@ -81,6 +82,8 @@ def analyse(
         rtol: Relative singular-value threshold of the numerical rank.
         to_display: Factor from scaled coordinates to display units (mm, deg)
             per column, for :meth:`Identifiability.combinations`.
+        priority: Columns to keep in the base set before any other (e.g. the
+            tracker-to-base transform, so that dtheta1 and dd1 are held instead).
     """
     _, singular, vt = np.linalg.svd(jacobian_scaled, full_matrices=False)
     p = jacobian_scaled.shape[1]
@@ -89,8 +92,7 @@ def analyse(
     s_max = s_full[0] if p else 0.0
     rank = int(np.count_nonzero(s_full > rtol * s_max)) if s_max > _ZERO_COLUMN else 0
     null_space = vt[rank:].T
-    _, _, pivots = scipy.linalg.qr(jacobian_scaled, mode="economic", pivoting=True)
-    base = tuple(sorted(int(i) for i in pivots[:rank]))
+    base = tuple(sorted(_base_columns(jacobian_scaled, rank, rtol * s_max, priority)))
     held = tuple(sorted(set(range(p)) - set(base)))
     leak = np.linalg.norm(null_space, axis=1) if null_space.size else np.zeros(p)
     condition = float(s_full[0] / s_full[rank - 1]) if rank else float("inf")
@@ -105,6 +107,23 @@ def analyse(
         individually_identifiable=leak < 1e-6,
         to_display=np.ones(p) if to_display is None else np.asarray(to_display, dtype=float),
     )
+
+
+def _base_columns(jac: Array, rank: int, tol: float, priority: tuple[int, ...]) -> list[int]:
+    """A maximal independent column set: ``priority`` columns first, then QR pivots."""
+    chosen: list[int] = []
+    basis = np.zeros((jac.shape[0], 0))
+    for i in priority:  # Gram-Schmidt over the preferred columns
+        residual = jac[:, i] - basis @ (basis.T @ jac[:, i])
+        norm = np.linalg.norm(residual)
+        if norm > tol:
+            chosen.append(int(i))
+            basis = np.column_stack([basis, residual / norm])
+    rest = [i for i in range(jac.shape[1]) if i not in chosen]
+    projected = jac[:, rest] - basis @ (basis.T @ jac[:, rest])
+    _, _, pivots = scipy.linalg.qr(projected, mode="economic", pivoting=True)
+    chosen += [rest[int(k)] for k in pivots[: rank - len(chosen)]]
+    return chosen
 
 
 def _echelon(null_space: Array, held: tuple[int, ...]) -> Array:

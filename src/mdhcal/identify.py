@@ -18,7 +18,7 @@ the paper), columns are scaled to unit norm so mm and rad are comparable.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -26,134 +26,18 @@ import scipy.linalg
 
 from .exceptions import IdentificationError
 from .identifiability import Identifiability, analyse
-from .jacobian import identification_jacobian
-from .parameters import KINEMATIC, TARGET, ParameterSet, apply_errors
-from .robot import MdhRobot
+from .robust import LOSSES, observation_weights
+from .parameters import BASE, TARGET
+from .problem import DEFAULT_PRIOR, DEFAULT_SIGMA, IdentificationProblem, build_identification_problem
+
+__all__ = ["DEFAULT_PRIOR", "DEFAULT_SIGMA", "IdentificationProblem", "build_identification_problem", "solve"]
 
 Array = npt.NDArray[np.float64]
 
-DEFAULT_SIGMA = 1e-5  # [m] laser tracker, +-0.01 mm
-DEFAULT_PRIOR = {"m": 5e-3, "rad": 5e-3}  # [m], [rad] one-sigma size of MD-H errors
 METHODS = ("damped", "ls", "gd")
 # Stop when a step changes the fit by less than this many sigmas (whitened, scaled units).
 STEP_TOLERANCE = 1e-4
-
-
-@dataclass(frozen=True)
-class IdentificationProblem:
-    """The data and the columns of one identification.
-
-    Attributes:
-        nominal: The nominal model (its table is the start, x = 0).
-        parameters: All candidate parameters (columns).
-        q: Joint values [rad], shape (M, n).
-        measured: Measured sphere centres [m], shape (M, S, 3); NaN where not seen.
-        visible: shape (M, S) bool.
-        sigma: Measurement std per pose [m], shape (M,).
-        target_offsets: Start (or known) sphere positions in the flange [m], shape (S, 3).
-        pose_ids: One id per pose.
-        prior_sigma: Prior std per parameter [SI], inf for none, shape (P,).
-    """
-
-    nominal: MdhRobot
-    parameters: ParameterSet
-    q: Array
-    measured: Array
-    visible: Array
-    sigma: Array
-    target_offsets: Array
-    pose_ids: tuple[str, ...]
-    prior_sigma: Array
-    _work: MdhRobot = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "_work", self.nominal.with_table(self.nominal.table))
-
-    @property
-    def n_equations(self) -> int:
-        return 3 * int(self.visible.sum())
-
-    @property
-    def row_sigma(self) -> Array:
-        """Measurement std of each stacked residual row [m], shape (K,)."""
-        per_sphere = np.broadcast_to(self.sigma[:, None], self.visible.shape)[self.visible]
-        return np.repeat(per_sphere, 3)
-
-    def model(self, x: Array, *, copy: bool = True) -> tuple[MdhRobot, Array]:
-        """The robot and target offsets at parameter values ``x`` (SI, shape (P,)).
-
-        With ``copy=False`` the problem's private working robot is reused
-        (valid until the next call); solvers use that in their inner loop.
-        """
-        table = apply_errors(self.nominal.table, self.parameters, x)
-        if copy:
-            robot = self.nominal.with_table(table)
-        else:
-            robot = self._work
-            robot.assign_table(table)
-        offsets = self.target_offsets.copy()
-        for k in self.parameters.group_indices(TARGET):
-            p = self.parameters.parameters[k]
-            offsets[p.index - 1, "xyz".index(p.kind)] += x[k]
-        return robot, offsets
-
-    def evaluate(self, x: Array) -> tuple[Array, Array]:
-        """Residuals (measured - model) [m], shape (M, S, 3), and dp/dx, shape (M, S, 3, P)."""
-        robot, offsets = self.model(x, copy=False)
-        points, jac = identification_jacobian(robot, self.q, self.parameters, offsets)
-        return self.measured - points, jac
-
-    def stacked(self, x: Array) -> tuple[Array, Array]:
-        """Whitened residual (K,) and Jacobian (K, P) over the visible spheres."""
-        residual, jac = self.evaluate(x)
-        weight = (1.0 / self.sigma)[:, None, None] * np.ones(residual.shape)
-        rows = self.visible
-        return (residual * weight)[rows].reshape(-1), (jac * weight[..., None])[rows].reshape(-1, len(self.parameters))
-
-
-def build_identification_problem(
-    nominal: MdhRobot,
-    measurements,
-    parameters: ParameterSet | None = None,
-    *,
-    target_offsets: npt.ArrayLike | None = None,
-    prior: dict[str, float] | None = None,
-    default_sigma: float = DEFAULT_SIGMA,
-) -> IdentificationProblem:
-    """Gather everything an identification needs.
-
-    Args:
-        nominal: Nominal model; ``nominal.target_offset`` is the default sphere offset.
-        measurements: A :class:`mdhcal.measurements.MeasurementSet` in the base frame.
-        parameters: Columns; default the full Eq. (4) vector of the table.
-        target_offsets: Known (or starting) sphere offsets [m], shape (S, 3).
-        prior: Prior std of kinematic errors per SI unit (``{"m": .., "rad": ..}``);
-            ``{}`` switches the prior off.
-        default_sigma: Measurement std [m] where the data give none.
-    """
-    parameters = parameters or ParameterSet.kinematic(nominal.table)
-    measured = np.asarray(measurements.points, dtype=float)
-    if measured.ndim == 2:
-        measured = measured[:, None, :]
-    n_targets = measured.shape[1]
-    if target_offsets is None:
-        target_offsets = np.tile(nominal.target_offset, (n_targets, 1))
-    offsets = np.asarray(target_offsets, dtype=float).reshape(n_targets, 3)
-    sigma = getattr(measurements, "sigma", None)
-    sigma = np.full(len(measured), default_sigma) if sigma is None else np.asarray(sigma, dtype=float)
-    prior = DEFAULT_PRIOR if prior is None else prior
-    prior_sigma = np.array([prior.get(p.unit, np.inf) if p.group == KINEMATIC else np.inf for p in parameters])
-    return IdentificationProblem(
-        nominal=nominal,
-        parameters=parameters,
-        q=np.asarray(measurements.q, dtype=float),
-        measured=measured,
-        visible=np.all(np.isfinite(measured), axis=2),
-        sigma=sigma,
-        target_offsets=offsets,
-        pose_ids=tuple(measurements.pose_ids),
-        prior_sigma=prior_sigma,
-    )
+IRLS_ROUNDS = 20  # reweighting rounds of a robust loss
 
 
 @dataclass(frozen=True)
@@ -178,12 +62,14 @@ class Solution:
     covariance: Array
     variance_factor: float
     free: Array = field(repr=False)
+    weights: Array = field(repr=False, default=None)
 
 
 def solve(
     problem: IdentificationProblem,
     *,
     method: str = "damped",
+    loss: str = "linear",
     max_iterations: int | None = None,
     tolerance: float = 1e-10,
     initial_damping: float = 1e-3,
@@ -193,7 +79,8 @@ def solve(
     Args:
         problem: From :func:`build_identification_problem`.
         method: ``damped``, ``ls`` or ``gd``.
-        max_iterations: Iteration cap (default 100, or 2000 for ``gd``).
+        loss: ``linear`` (least squares), ``huber`` or ``cauchy`` (IRLS around the solver).
+        max_iterations: Iteration cap per solve (default 100, or 2000 for ``gd``).
         tolerance: Stop when the relative decrease of the cost is below this.
         initial_damping: Starting lambda of the damped method (scaled units).
 
@@ -203,22 +90,46 @@ def solve(
     """
     if method not in METHODS:
         raise IdentificationError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    if loss not in LOSSES:
+        raise IdentificationError(f"unknown loss {loss!r}; choose one of {', '.join(LOSSES)}")
     _check_problem(problem)
     x = np.zeros(len(problem.parameters))
-    r, jac = problem.stacked(x)
+    _, jac = problem.stacked(x)
     scale = np.linalg.norm(jac, axis=0)
     usable = scale > 1e-12 * max(scale.max(), 1e-300)
     safe_scale = np.where(usable, scale, 1.0)
     to_display = problem.parameters.display_factors() / safe_scale
-    analysis = analyse(jac / safe_scale, problem.parameters.names, to_display=to_display)
+    _, structural = problem.stacked(x, consistent=True)
+    # Registration first: where a kinematic error and the tracker transform or a
+    # sphere offset have the same effect, the kinematic one is held at nominal.
+    priority = tuple(int(i) for g in (BASE, TARGET) for i in problem.parameters.group_indices(g))
+    analysis = analyse(structural / safe_scale, problem.parameters.names, to_display=to_display, priority=priority)
     free = np.array(analysis.base, dtype=int)
     if len(free) == 0:
         raise IdentificationError("no parameter moves the measured points", parameters=len(x))
     solver = {"damped": _damped, "ls": _least_squares, "gd": _gradient_descent}[method]
     cap = max_iterations or (2000 if method == "gd" else 100)
-    x, history, converged = solver(problem, free, scale[free], cap, tolerance, initial_damping)
-    covariance, factor = _covariance(problem, x, free)
-    return Solution(x, tuple(history), converged, analysis, covariance, factor, free)
+    weights = np.ones(problem.visible.shape)
+    history: list[Iteration] = []
+    for _ in range(1 if loss == "linear" else IRLS_ROUNDS):
+        x, rounds, converged = solver(problem, free, scale[free], cap, tolerance, initial_damping, weights, x)
+        history += [replace(h, iteration=len(history) + i) for i, h in enumerate(rounds)]
+        new_weights = observation_weights(loss, observation_norms(problem, x)[problem.visible])
+        change = np.abs(new_weights - weights[problem.visible]).max()
+        weights = np.ones(problem.visible.shape)
+        weights[problem.visible] = new_weights
+        if change < 1e-3:
+            break
+    if loss == "linear":
+        weights = np.ones(problem.visible.shape)
+    covariance, factor = _covariance(problem, x, free, weights)
+    return Solution(x, tuple(history), converged, analysis, covariance, factor, free, weights)
+
+
+def observation_norms(problem: IdentificationProblem, x: Array) -> Array:
+    """Whitened residual norm per pose and sphere, shape (M, S); NaN where not seen."""
+    residual, _ = problem.evaluate(x)
+    return np.linalg.norm(residual, axis=2) / problem.sigma[:, None]
 
 
 def _check_problem(problem: IdentificationProblem) -> None:
@@ -248,11 +159,11 @@ def _rms(problem: IdentificationProblem, r: Array) -> float:
     return float(np.sqrt(np.mean((r * problem.row_sigma) ** 2)))
 
 
-def _damped(problem, free, scale, cap, tolerance, damping):
+def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
     """Levenberg-Marquardt on Eq. (8)-(9) in column-scaled coordinates."""
-    x = np.zeros(len(problem.parameters))
+    x = x0.copy()
     prior = _prior_weights(problem, free)
-    r, jac = problem.stacked(x)
+    r, jac = problem.stacked(x, weights)
     cost = _cost(r, x, prior, free)
     history = [Iteration(0, _rms(problem, r), damping, 0.0, True)]
     for k in range(1, cap + 1):
@@ -262,7 +173,7 @@ def _damped(problem, free, scale, cap, tolerance, damping):
         step = scipy.linalg.solve(normal + damping * np.eye(len(free)), gradient, assume_a="pos")
         trial = x.copy()
         trial[free] += step / scale
-        r_new, jac_new = problem.stacked(trial)
+        r_new, jac_new = problem.stacked(trial, weights)
         cost_new = _cost(r_new, trial, prior, free)
         accepted = bool(np.isfinite(cost_new) and cost_new < cost)
         history.append(Iteration(k, _rms(problem, r_new if accepted else r), damping, float(np.linalg.norm(step)), accepted))
@@ -279,10 +190,10 @@ def _damped(problem, free, scale, cap, tolerance, damping):
     return x, history, False
 
 
-def _least_squares(problem, free, scale, cap, tolerance, _damping):
+def _least_squares(problem, free, scale, cap, tolerance, _damping, weights, x0):
     """Gauss-Newton with the direct normal-equation solve of Eq. (7)."""
-    x = np.zeros(len(problem.parameters))
-    r, jac = problem.stacked(x)
+    x = x0.copy()
+    r, jac = problem.stacked(x, weights)
     cost = float(r @ r)
     history = [Iteration(0, _rms(problem, r), 0.0, 0.0, True)]
     for k in range(1, cap + 1):
@@ -298,7 +209,7 @@ def _least_squares(problem, free, scale, cap, tolerance, _damping):
             ) from err
         x = x.copy()
         x[free] += step / scale
-        r, jac = problem.stacked(x)
+        r, jac = problem.stacked(x, weights)
         cost_new = float(r @ r)
         if not np.isfinite(cost_new):
             raise IdentificationError("direct least squares diverged", iteration=k)
@@ -309,10 +220,10 @@ def _least_squares(problem, free, scale, cap, tolerance, _damping):
     return x, history, False
 
 
-def _gradient_descent(problem, free, scale, cap, tolerance, _damping):
+def _gradient_descent(problem, free, scale, cap, tolerance, _damping, weights, x0):
     """Steepest descent in scaled coordinates with an Armijo backtracking line search."""
-    x = np.zeros(len(problem.parameters))
-    r, jac = problem.stacked(x)
+    x = x0.copy()
+    r, jac = problem.stacked(x, weights)
     cost = float(r @ r)
     step_size = 1.0
     history = [Iteration(0, _rms(problem, r), step_size, 0.0, True)]
@@ -322,7 +233,7 @@ def _gradient_descent(problem, free, scale, cap, tolerance, _damping):
         while True:
             trial = x.copy()
             trial[free] += step_size * gradient / scale
-            r_new, jac_new = problem.stacked(trial)
+            r_new, jac_new = problem.stacked(trial, weights)
             cost_new = float(r_new @ r_new)
             if cost_new <= cost - 1e-4 * step_size * float(gradient @ gradient) or step_size < 1e-20:
                 break
@@ -336,14 +247,14 @@ def _gradient_descent(problem, free, scale, cap, tolerance, _damping):
     return x, history, False
 
 
-def _covariance(problem: IdentificationProblem, x: Array, free: Array) -> tuple[Array, float]:
+def _covariance(problem: IdentificationProblem, x: Array, free: Array, weights: Array) -> tuple[Array, float]:
     """Posterior covariance of the free parameters [SI^2], and the variance factor.
 
     ``(J^T W J + P)^-1`` scaled by the a-posteriori variance factor
     ``|r_w|^2 / (K - F)``, so that a noise larger than the stated sigma widens
     the standard deviations instead of hiding.
     """
-    r, jac = problem.stacked(x)
+    r, jac = problem.stacked(x, weights)
     jf = jac[:, free]
     normal = jf.T @ jf + np.diag(_prior_weights(problem, free))
     dof = max(len(r) - len(free), 1)
@@ -353,3 +264,22 @@ def _covariance(problem: IdentificationProblem, x: Array, free: Array) -> tuple[
     except scipy.linalg.LinAlgError as err:
         raise IdentificationError("normal matrix is singular at the solution", parameters=len(free)) from err
     return covariance, factor
+
+
+def refine_start(problem: IdentificationProblem) -> IdentificationProblem:
+    """A better start for the tracker transform and unknown sphere offsets.
+
+    With the kinematics at nominal, the base and target groups alone are fitted
+    (a well-posed problem); the problem then restarts from that registration.
+    The rank analysis of the full problem is done there, not at offsets of 0,
+    where every sphere would sit at the flange origin.
+    """
+    groups = [p for p in problem.parameters if p.group in (BASE, TARGET)]
+    if not groups:
+        return problem
+    from .parameters import ParameterSet
+
+    reduced = replace(problem, parameters=ParameterSet(tuple(groups)), prior_sigma=np.full(len(groups), np.inf))
+    solution = solve(reduced, method="damped")
+    _, offsets = reduced.model(solution.values)
+    return replace(problem, target_offsets=offsets, base_start=reduced.base_transform(solution.values))

@@ -247,9 +247,32 @@ def parameter_from_name(name: str) -> Parameter:
     match = re.fullmatch(r"target(\d+)_([xyz])", name)
     if match:
         return Parameter(name, TARGET, match.group(2), int(match.group(1)), "m")
+    match = re.fullmatch(r"base_(tx|ty|tz|rx|ry|rz)", name)
+    if match:
+        kind = match.group(1)
+        return Parameter(name, BASE, kind, 0, "m" if kind[0] == "t" else "rad")
     raise InputError(f"unknown parameter name {name!r}", field=name)
 
 
 def target_parameters(n_targets: int) -> ParameterSet:
     """Offsets of ``n_targets`` spheres in the flange frame: target<s>_x, _y, _z."""
     return ParameterSet(tuple(parameter_from_name(f"target{s}_{a}") for s in range(1, n_targets + 1) for a in "xyz"))
+
+
+_BASE_KINDS = ("tx", "ty", "tz", "rx", "ry", "rz")
+
+
+def base_parameters() -> ParameterSet:
+    """The tracker-to-base transform as a left perturbation: base_tx..base_tz [m], base_rx..base_rz [rad]."""
+    return ParameterSet(tuple(Parameter(f"base_{k}", BASE, k, 0, "m" if k[0] == "t" else "rad") for k in _BASE_KINDS))
+
+
+def group_parameters(group: str, table: MdhTable, n_targets: int = 1) -> ParameterSet:
+    """All parameters of a named group (``kinematic``, ``base``, ``target``)."""
+    if group == KINEMATIC:
+        return ParameterSet.kinematic(table)
+    if group == BASE:
+        return base_parameters()
+    if group == TARGET:
+        return target_parameters(n_targets)
+    raise InputError(f"unknown parameter group {group!r} (known: kinematic, base, target)", field="params")

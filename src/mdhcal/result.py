@@ -15,11 +15,16 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from .identify import IdentificationProblem, Iteration, Solution, solve
+import pinocchio as pin
+
+from .identify import IdentificationProblem, Iteration, Solution, observation_norms, refine_start, solve
+from .jacobian import predict_points
 from .mdh import MdhTable
 from .metrics import Metrics, compute_metrics
-from .parameters import ParameterSet
+from .parameters import BASE, TARGET, ParameterSet
+from .problem import build_identification_problem
 from .robot import MdhRobot
+from .robust import flag_outliers
 
 Array = npt.NDArray[np.float64]
 
@@ -80,6 +85,12 @@ class IdentificationResult:
     pose_ids: tuple[str, ...]
     before: Metrics
     after: Metrics
+    loss: str = "linear"
+    frame: str = "base"
+    base_transform: Array | None = None
+    weights: Array | None = None
+    outliers: tuple[tuple[str, float], ...] = ()
+    free: tuple[int, ...] = ()
 
     @property
     def iterations(self) -> int:
@@ -92,6 +103,37 @@ class IdentificationResult:
     def corrected_robot(self, nominal: MdhRobot) -> MdhRobot:
         """The calibrated model: ``nominal`` with the corrected table and target offset."""
         return nominal.with_table(self.corrected_table).with_target_offset(self.target_offsets[0])
+
+    def target_offsets_std(self) -> Array:
+        """One-sigma of the sphere offsets [m], 0 where known, shape (S, 3)."""
+        out = np.zeros_like(np.asarray(self.target_offsets))
+        for k in self.parameters.group_indices(TARGET):
+            p = self.parameters.parameters[k]
+            out[p.index - 1, "xyz".index(p.kind)] = self.std[k]
+        return out
+
+    def base_transform_summary(self) -> dict | None:
+        """The identified tracker-to-base transform: xyz_mm, rpy_deg (URDF) and their std."""
+        if self.base_transform is None:
+            return None
+        indices = self.parameters.group_indices(BASE)
+        free = [k for k in indices if k in self.free]
+        position = {k: i for i, k in enumerate(self.free)}
+        cov_delta = np.zeros((6, 6))
+        order = "tx ty tz rx ry rz".split()
+        slots = [order.index(self.parameters.parameters[k].kind) for k in free]
+        sub = self.covariance[np.ix_([position[k] for k in free], [position[k] for k in free])]
+        cov_delta[np.ix_(slots, slots)] = sub
+        gradient = _pose_gradient(self.base_transform)
+        cov = gradient @ cov_delta @ gradient.T
+        std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        return {
+            "xyz_mm": [float(v * 1e3) for v in self.base_transform[:3, 3]],
+            "rpy_deg": [float(np.degrees(v)) for v in pin.rpy.matrixToRpy(self.base_transform[:3, :3])],
+            "xyz_std_mm": [float(v * 1e3) for v in std[:3]],
+            "rpy_std_deg": [float(np.degrees(v)) for v in std[3:]],
+            "maps": "tracker coordinates to base coordinates: p_base = R p_tracker + t",
+        }
 
     def to_dict(self) -> dict:
         """The JSON contract (mm and deg)."""
@@ -118,7 +160,14 @@ class IdentificationResult:
                  "step_norm": h.step_norm, "accepted": h.accepted}
                 for h in self.history
             ],  # fmt: skip
-            "target_offsets_mm": [[float(v * 1e3) for v in row] for row in self.target_offsets],
+            "target_offsets_mm": [
+                {"sphere": s + 1, "xyz_mm": [float(v * 1e3) for v in row], "std_mm": [float(v * 1e3) for v in std]}
+                for s, (row, std) in enumerate(zip(self.target_offsets, self.target_offsets_std()))
+            ],
+            "frame": self.frame,
+            "base_transform": self.base_transform_summary(),
+            "loss": self.loss,
+            "outliers": [{"pose": pose, "residual_mm": mm} for pose, mm in self.outliers],
             "n_poses": len(self.pose_ids),
             "before": self.before.to_dict(),
             "after": self.after.to_dict(),
@@ -131,7 +180,21 @@ def pose_errors(residuals: Array) -> Array:
     return flat[np.all(np.isfinite(flat), axis=1)]
 
 
-def identify(problem: IdentificationProblem, *, method: str = "damped", **options) -> IdentificationResult:
+def _pose_gradient(transform: Array) -> Array:
+    """d(xyz, rpy)/d(delta) of Exp(delta) . transform, by central differences, shape (6, 6)."""
+    from .problem import base_perturbation
+
+    def pose(delta: Array) -> Array:
+        moved = base_perturbation(delta) @ transform
+        return np.concatenate([moved[:3, 3], pin.rpy.matrixToRpy(moved[:3, :3])])
+
+    h = 1e-7
+    return np.column_stack([(pose(h * e) - pose(-h * e)) / (2 * h) for e in np.eye(6)])
+
+
+def identify(
+    problem: IdentificationProblem, *, method: str = "damped", loss: str = "linear", **options
+) -> IdentificationResult:
     """Identify the parameters of ``problem`` and package the result.
 
     Args:
@@ -142,11 +205,12 @@ def identify(problem: IdentificationProblem, *, method: str = "damped", **option
     Raises:
         IdentificationError: when the identification cannot be done.
     """
-    solution = solve(problem, method=method, **options)
-    return _package(problem, solution, method)
+    problem = refine_start(problem)
+    solution = solve(problem, method=method, loss=loss, **options)
+    return _package(problem, solution, method, loss)
 
 
-def _package(problem: IdentificationProblem, solution: Solution, method: str) -> IdentificationResult:
+def _package(problem: IdentificationProblem, solution: Solution, method: str, loss: str) -> IdentificationResult:
     names = problem.parameters.names
     free = solution.free
     std = np.zeros(len(names))
@@ -182,4 +246,65 @@ def _package(problem: IdentificationProblem, solution: Solution, method: str) ->
         pose_ids=problem.pose_ids,
         before=compute_metrics(pose_errors(residual_before)),
         after=compute_metrics(pose_errors(residual_after)),
+        loss=loss,
+        frame=problem.frame,
+        base_transform=_readonly(problem.base_transform(solution.values)) if problem.frame == "tracker" else None,
+        weights=_readonly(solution.weights),
+        outliers=_outliers(problem, solution.values, residual_after),
+        free=tuple(int(i) for i in free),
     )
+
+
+def _outliers(problem: IdentificationProblem, x: Array, residuals: Array) -> tuple[tuple[str, float], ...]:
+    """Flagged poses with their largest sphere residual [mm]."""
+    norms = observation_norms(problem, x)
+    flagged = flag_outliers(norms, problem.visible)
+    miss = np.nanmax(np.linalg.norm(residuals, axis=2), axis=1)
+    return tuple((problem.pose_ids[i], float(miss[i] * 1e3)) for i in flagged)
+
+
+def residuals_in_base(
+    robot: MdhRobot, measurements, target_offsets: Array, base_transform: Array | None = None
+) -> Array:
+    """measured - predicted in the base frame for a measurement set [m], shape (M, S, 3).
+
+    Args:
+        robot: The model to check (nominal or calibrated).
+        measurements: A MeasurementSet (points in the base or the tracker frame).
+        target_offsets: Sphere offsets in the flange [m], shape (S, 3).
+        base_transform: Tracker-to-base transform for tracker-frame data.
+    """
+    measured = np.asarray(measurements.points, dtype=float)
+    if measured.ndim == 2:
+        measured = measured[:, None, :]
+    if getattr(measurements, "frame", "base") == "tracker":
+        if base_transform is None:
+            raise ValueError("tracker-frame data need the identified base transform")
+        measured = measured @ base_transform[:3, :3].T + base_transform[:3, 3]
+    offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
+    if offsets.shape[0] != measured.shape[1]:
+        raise ValueError(f"{measured.shape[1]} spheres in the data, {offsets.shape[0]} target offsets")
+    return measured - predict_points(robot, measurements.q, offsets)
+
+
+def predicted_rmse(result: IdentificationResult, nominal: MdhRobot, measurements, sigma: float | None = None) -> float:
+    """Comprehensive RMSE the parameter covariance predicts for ``measurements`` [m].
+
+    E|r|^2 = trace(J_f C J_f^T) + 3 sigma^2 per observation, with J_f the columns
+    of the identified parameters at the calibrated model.
+    """
+    problem = build_identification_problem(
+        result.corrected_robot(nominal),
+        measurements,
+        result.parameters,
+        target_offsets=result.target_offsets,
+        frame=getattr(measurements, "frame", "base"),
+    )
+    if result.base_transform is not None:
+        object.__setattr__(problem, "base_start", np.asarray(result.base_transform))
+    _, jac = problem.evaluate(np.zeros(len(result.parameters)))
+    jf = jac[..., list(result.free)][problem.visible]  # (K, 3, F)
+    model_var = np.einsum("kif,fg,kig->k", jf, result.covariance, jf)
+    noise = problem.sigma if sigma is None else np.full(len(problem.sigma), sigma)
+    noise_var = 3 * np.broadcast_to(noise[:, None], problem.visible.shape)[problem.visible] ** 2
+    return float(np.sqrt(np.mean(model_var + noise_var)))

@@ -13,7 +13,7 @@ the paper also held non-geometric sources. The simulator does not inflate them.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -353,9 +353,60 @@ def simulate_experiment(
 
 __all__ = [
     "Experiment",
+    "corrupt",
+    "hide_cells",
+    "in_tracker_frame",
     "pose_constraints",
     "sample_poses",
     "simulate_experiment",
     "simulate_measurements",
+    "tracker_transform",
     "true_table",
 ]
+
+
+# --- real-cell effects: tracker frame, missing cells, outliers ---------------
+
+
+def tracker_transform(
+    distance_m: float = 4.0, yaw_deg: float = 130.0, tilt_deg: float = 2.0, height_m: float = 0.5
+) -> Array:
+    """A tracker-to-base transform: tracker ``distance_m`` away, turned and tilted, shape (4, 4).
+
+    p_base = T p_tracker.
+    """
+    from scipy.spatial.transform import Rotation
+
+    transform = np.eye(4)
+    transform[:3, :3] = Rotation.from_euler("zx", [yaw_deg, tilt_deg], degrees=True).as_matrix()
+    transform[:3, 3] = [distance_m * np.cos(np.radians(yaw_deg + 30.0)), distance_m * np.sin(np.radians(yaw_deg + 30.0)), height_m]
+    return transform
+
+
+def in_tracker_frame(measurements: MeasurementSet, base_from_tracker: npt.ArrayLike) -> MeasurementSet:
+    """The same measurements expressed in the tracker frame (``frame='tracker'``)."""
+    transform = np.asarray(base_from_tracker, dtype=float)
+    inverse = np.linalg.inv(transform)
+    points = measurements.points @ inverse[:3, :3].T + inverse[:3, 3]
+    return replace(measurements, points=points, frame="tracker")
+
+
+def hide_cells(measurements: MeasurementSet, fraction: float, rng: np.random.Generator) -> MeasurementSet:
+    """Blank a ``fraction`` of the sphere observations (NaN), keeping one sphere per pose."""
+    points = np.array(measurements.points)
+    m, s = points.shape[:2]
+    hidden = rng.random((m, s)) < fraction
+    hidden[np.arange(m), rng.integers(0, s, m)] = False  # every pose keeps a sphere
+    points[hidden] = np.nan
+    return replace(measurements, points=points)
+
+
+def corrupt(
+    measurements: MeasurementSet, indices: Sequence[int], rng: np.random.Generator, low_mm: float = 1.0, high_mm: float = 3.0
+) -> MeasurementSet:
+    """Add gross errors (random direction, size in [low, high] mm) to the poses ``indices``."""
+    points = np.array(measurements.points)
+    for i in indices:
+        direction = rng.normal(size=3)
+        points[i] += direction / np.linalg.norm(direction) * rng.uniform(low_mm, high_mm) * _MM
+    return replace(measurements, points=points)
