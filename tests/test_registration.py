@@ -64,7 +64,8 @@ def test_tracker_frame_four_metres_away(cell) -> None:
     assert np.linalg.norm(error[:3, 3]) < 0.05e-3
     assert np.degrees(np.linalg.norm(pin.log3(error[:3, :3]))) < 0.001
     summary = result.to_dict()["base_transform"]
-    assert summary["rpy_deg"][2] == pytest.approx(130.0, abs=0.01)
+    np.testing.assert_allclose(summary["rpy_deg"], np.degrees(pin.rpy.matrixToRpy(gauge_truth[:3, :3])), atol=1e-3)
+    np.testing.assert_allclose(summary["xyz_mm"], gauge_truth[:3, 3] * 1e3, atol=0.05)
     assert all(0 < s < 0.05 for s in summary["xyz_std_mm"])
 
 
