@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 
 from mdhcal import MdhRobot, MdhTable
+from mdhcal.export import Calibration, load_calibration, save_calibration
 from mdhcal.mdh import link_transform
 from mdhcal.problem import build_identification_problem, rigid_fit
 from mdhcal.result import identify, predicted_rmse, residuals_in_base
@@ -45,7 +46,7 @@ def test_rigid_fit_recovers_any_placement(rng) -> None:
     np.testing.assert_allclose(rigid_fit(points, moved), transform, atol=1e-12)
 
 
-def test_tracker_frame_four_metres_away(cell) -> None:
+def test_tracker_frame_four_metres_away(cell, tmp_path) -> None:
     nominal, true, params, values, q_id, q_val, rng = cell
     base_from_tracker = tracker_transform(distance_m=4.0, yaw_deg=130.0, tilt_deg=2.0)
     data = in_tracker_frame(simulate_measurements(true, q_id, rng, target_offsets=OFFSET), base_from_tracker)
@@ -63,6 +64,11 @@ def test_tracker_frame_four_metres_away(cell) -> None:
     error = np.linalg.inv(gauge_truth) @ result.base_transform
     assert np.linalg.norm(error[:3, 3]) < 0.05e-3
     assert np.degrees(np.linalg.norm(pin.log3(error[:3, :3]))) < 0.001
+    # the calibration file holds the transform, and validates the same way
+    calibration = load_calibration(save_calibration(Calibration.from_result(result), tmp_path / "calibration.yaml"))
+    np.testing.assert_allclose(calibration.base_transform, result.base_transform, atol=1e-12)
+    np.testing.assert_allclose(calibration.residuals(check), residuals_in_base(calibrated, check, result.target_offsets, result.base_transform), atol=1e-9)
+    assert calibration.frame == "tracker" and calibration.metadata["base_transform"]["xyz_std_mm"][0] > 0
     summary = result.to_dict()["base_transform"]
     np.testing.assert_allclose(summary["rpy_deg"], np.degrees(pin.rpy.matrixToRpy(gauge_truth[:3, :3])), atol=1e-3)
     np.testing.assert_allclose(summary["xyz_mm"], gauge_truth[:3, 3] * 1e3, atol=0.05)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
+import pinocchio as pin
 import yourdfpy
 
 from . import __version__
@@ -25,7 +26,7 @@ from ._yaml import dump_yaml, line_of, parse_yaml, read_yaml
 from .exceptions import InputError
 from .mdh import MdhTable, _link_from_dict, mdh_to_dict, save_mdh_yaml
 from .parameters import ParameterSet, apply_errors, parameter_from_name
-from .result import IdentificationResult
+from .result import IdentificationResult, residuals_in_base
 from .robot import MdhRobot
 from .urdf import apply_table, set_target_offset, table_to_urdf, write_urdf
 
@@ -77,6 +78,31 @@ class Calibration:
     def nominal_robot(self) -> MdhRobot:
         return MdhRobot.from_table(self.nominal_table, self.target_offsets[0])
 
+    @property
+    def frame(self) -> str:
+        """``base`` or ``tracker``: the frame of the data this calibration came from."""
+        return str(self.metadata.get("frame", "base"))
+
+    @property
+    def base_transform(self) -> Array | None:
+        """Identified tracker-to-base transform (4, 4), or None for base-frame data."""
+        record = self.metadata.get("base_transform")
+        if not record:
+            return None
+        transform = np.eye(4)
+        transform[:3, :3] = pin.rpy.rpyToMatrix(*np.radians(record["rpy_deg"]))
+        transform[:3, 3] = np.asarray(record["xyz_mm"], dtype=float) / 1e3
+        return transform
+
+    def residuals(self, measurements, *, calibrated: bool = True) -> Array:
+        """measured - predicted in the base frame [m], shape (M, S, 3), for the calibrated or nominal model.
+
+        Tracker-frame data go through the identified base transform (for the
+        nominal model too: registration is not part of the robot).
+        """
+        robot = self.corrected_robot() if calibrated else self.nominal_robot()
+        return residuals_in_base(robot, measurements, self.target_offsets, self.base_transform)
+
     @classmethod
     def from_result(
         cls, result: IdentificationResult, *, data_path: str | Path | None = None, extra: dict | None = None
@@ -95,6 +121,11 @@ class Calibration:
             "converged": bool(result.converged),
             "unidentifiable": list(result.unidentifiable),
             "metrics": {"before": result.before.to_dict(), "after": result.after.to_dict()},
+            "frame": result.frame,
+            "loss": result.loss,
+            "base_transform": result.base_transform_summary(),
+            "target_offsets_std_mm": [[float(v * 1e3) for v in row] for row in result.target_offsets_std()],
+            "outliers": [{"pose": pose, "residual_mm": mm} for pose, mm in result.outliers],
             **(extra or {}),
         }
         raw = cls(
