@@ -99,7 +99,8 @@ def solve(
     usable = scale > 1e-12 * max(scale.max(), 1e-300)
     safe_scale = np.where(usable, scale, 1.0)
     to_display = problem.parameters.display_factors() / safe_scale
-    _, structural = problem.stacked(x, consistent=True)
+    has_base = len(problem.parameters.group_indices(BASE)) > 0
+    structural = problem.stacked(x, consistent=True)[1] if has_base else jac
     # Registration first: where a kinematic error and the tracker transform or a
     # sphere offset have the same effect, the kinematic one is held at nominal.
     priority = tuple(int(i) for g in (BASE, TARGET) for i in problem.parameters.group_indices(g))
