@@ -25,7 +25,7 @@ from . import __version__
 from ._yaml import dump_yaml, line_of, parse_yaml, read_yaml
 from .exceptions import InputError
 from .mdh import MdhTable, _link_from_dict, mdh_to_dict, save_mdh_yaml
-from .parameters import ParameterSet, apply_errors, parameter_from_name
+from .parameters import COMPLIANCE, ParameterSet, apply_errors, parameter_from_name
 from .result import IdentificationResult, residuals_in_base
 from .robot import MdhRobot
 from .urdf import apply_table, set_target_offset, table_to_urdf, write_urdf
@@ -94,6 +94,11 @@ class Calibration:
         transform[:3, 3] = np.asarray(record["xyz_mm"], dtype=float) / 1e3
         return transform
 
+    @property
+    def compliance(self) -> dict[int, float]:
+        """Identified joint compliances: 1-based joint -> c [rad/(N m)] (empty when none)."""
+        return {p.index: float(v) for p, v in zip(self.parameters, self.values) if p.group == COMPLIANCE}
+
     def residuals(self, measurements, *, calibrated: bool = True) -> Array:
         """measured - predicted in the base frame [m], shape (M, S, 3), for the calibrated or nominal model.
 
@@ -101,7 +106,8 @@ class Calibration:
         nominal model too: registration is not part of the robot).
         """
         robot = self.corrected_robot() if calibrated else self.nominal_robot()
-        return residuals_in_base(robot, measurements, self.target_offsets, self.base_transform)
+        compliance = self.compliance if calibrated else None
+        return residuals_in_base(robot, measurements, self.target_offsets, self.base_transform, compliance)
 
     @classmethod
     def from_result(

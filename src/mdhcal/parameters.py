@@ -32,7 +32,7 @@ _KINDS = ("theta", "d", "a", "alpha", "beta")
 _ANGULAR = {"theta", "alpha", "beta", "rx", "ry", "rz"}
 
 # Unit of each SI unit at the file / CLI boundary, and the factor SI -> display.
-_DISPLAY = {"rad": ("deg", 180.0 / np.pi), "m": ("mm", 1e3), "rad/(N m)": ("rad/(N m)", 1.0)}
+_DISPLAY = {"rad": ("deg", 180.0 / np.pi), "m": ("mm", 1e3), "rad/(N m)": ("urad/(kN m)", 1e9)}
 
 
 @dataclass(frozen=True)
@@ -247,6 +247,9 @@ def parameter_from_name(name: str) -> Parameter:
     match = re.fullmatch(r"target(\d+)_([xyz])", name)
     if match:
         return Parameter(name, TARGET, match.group(2), int(match.group(1)), "m")
+    match = re.fullmatch(r"c(\d+)", name)
+    if match:
+        return Parameter(name, COMPLIANCE, "c", int(match.group(1)), "rad/(N m)")
     match = re.fullmatch(r"base_(tx|ty|tz|rx|ry|rz)", name)
     if match:
         kind = match.group(1)
@@ -267,6 +270,11 @@ def base_parameters() -> ParameterSet:
     return ParameterSet(tuple(Parameter(f"base_{k}", BASE, k, 0, "m" if k[0] == "t" else "rad") for k in _BASE_KINDS))
 
 
+def compliance_parameters(joints: Iterable[int] = (2, 3)) -> ParameterSet:
+    """Joint compliances c<i> [rad/(N m)]: dq_i = c_i tau_i (gravity and payload)."""
+    return ParameterSet(tuple(parameter_from_name(f"c{i}") for i in joints))
+
+
 def group_parameters(group: str, table: MdhTable, n_targets: int = 1) -> ParameterSet:
     """All parameters of a named group (``kinematic``, ``base``, ``target``)."""
     if group == KINEMATIC:
@@ -275,4 +283,6 @@ def group_parameters(group: str, table: MdhTable, n_targets: int = 1) -> Paramet
         return base_parameters()
     if group == TARGET:
         return target_parameters(n_targets)
-    raise InputError(f"unknown parameter group {group!r} (known: kinematic, base, target)", field="params")
+    if group == COMPLIANCE:
+        return compliance_parameters()
+    raise InputError(f"unknown parameter group {group!r} (known: kinematic, base, target, compliance)", field="params")

@@ -21,7 +21,19 @@ import pinocchio as pin
 
 from .exceptions import IdentificationError
 from .jacobian import identification_jacobian, predict_points
-from .parameters import BASE, KINEMATIC, TARGET, ParameterSet, apply_errors, base_parameters, target_parameters
+from .compliance import DEFAULT_PAYLOAD_COM, gravity_torques
+from .parameters import (
+    BASE,
+    COMPLIANCE,
+    KINEMATIC,
+    TARGET,
+    ParameterSet,
+    apply_errors,
+    base_parameters,
+    compliance_parameters,
+    kinematic_parameter,
+    target_parameters,
+)
 from .robot import MdhRobot
 
 Array = npt.NDArray[np.float64]
@@ -86,6 +98,7 @@ class IdentificationProblem:
     prior_sigma: Array
     frame: str = "base"
     base_start: Array = field(default_factory=lambda: np.eye(4))
+    torques: Array | None = None
     _work: MdhRobot = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -126,6 +139,14 @@ class IdentificationProblem:
             offsets[p.index - 1, "xyz".index(p.kind)] += x[k]
         return robot, offsets
 
+    def deflection(self, x: Array) -> Array:
+        """Joint deflection c_i tau_i at ``x`` [rad], shape (M, n); zeros without compliance."""
+        dq = np.zeros_like(self.q)
+        for k in self.parameters.group_indices(COMPLIANCE):
+            joint = self.parameters.parameters[k].index
+            dq[:, joint - 1] += x[k] * self.torques[:, joint - 1]
+        return dq
+
     def measured_in_base(self, x: Array) -> Array:
         """Measured points mapped to the base frame [m], shape (M, S, 3)."""
         transform = self.base_transform(x)
@@ -140,12 +161,22 @@ class IdentificationProblem:
         analysis must see undisturbed by the residual.
         """
         robot, offsets = self.model(x, copy=False)
-        kinematic = ParameterSet(tuple(p for p in self.parameters if p.group != BASE))
-        points, jac_kin = identification_jacobian(robot, self.q, kinematic, offsets)
+        geometric = ParameterSet(tuple(p for p in self.parameters if p.group in (KINEMATIC, TARGET)))
+        compliance = [p for p in self.parameters if p.group == COMPLIANCE]
+        joint_columns = ParameterSet(tuple(kinematic_parameter("theta", p.index) for p in compliance))
+        points, jac_all = identification_jacobian(
+            robot, self.q + self.deflection(x), geometric + ParameterSet(tuple(
+                p for p in joint_columns if p.name not in geometric.names)), offsets
+        )  # fmt: skip
+        columns = geometric.names + [p.name for p in joint_columns if p.name not in geometric.names]
         measured = self.measured_in_base(x)
         jac = np.zeros(points.shape + (len(self.parameters),))
-        not_base = np.array([p.group != BASE for p in self.parameters])
-        jac[..., not_base] = jac_kin
+        for k, p in enumerate(self.parameters):
+            if p.group in (KINEMATIC, TARGET):
+                jac[..., k] = jac_all[..., columns.index(p.name)]
+            elif p.group == COMPLIANCE:  # exact: J_i(q + dq) tau_i
+                theta = jac_all[..., columns.index(f"dtheta{p.index}")]
+                jac[..., k] = theta * self.torques[:, None, None, p.index - 1]
         base = self.parameters.group_indices(BASE)
         if len(base):
             # d(T p)/d(delta) = [I, -[T p]x]; residual = T p - model, so the "model" column is its negative
@@ -186,6 +217,8 @@ def build_identification_problem(
     frame: str | None = None,
     prior: dict[str, float] | None = None,
     default_sigma: float = DEFAULT_SIGMA,
+    compliance: tuple[int, ...] = (),
+    payload_com: npt.ArrayLike = DEFAULT_PAYLOAD_COM,
 ) -> IdentificationProblem:
     """Gather everything an identification needs.
 
@@ -201,6 +234,9 @@ def build_identification_problem(
         prior: Prior std of kinematic errors per SI unit (``{"m": .., "rad": ..}``);
             ``{}`` switches the prior off.
         default_sigma: Measurement std [m] where the data give none.
+        compliance: 1-based joints whose compliance joins the default columns
+            (e.g. (2, 3)); needs ``payload_kg`` in the data for loaded poses.
+        payload_com: Payload centre of mass in the flange frame [m], shape (3,).
     """
     measured = np.asarray(measurements.points, dtype=float)
     if measured.ndim == 2:
@@ -220,12 +256,18 @@ def build_identification_problem(
             parameters = parameters + base_parameters()
         if identify_targets:
             parameters = parameters + target_parameters(n_targets)
+        if compliance:
+            parameters = parameters + compliance_parameters(compliance)
     sigma = getattr(measurements, "sigma", None)
     sigma = np.full(len(measured), default_sigma) if sigma is None else np.asarray(sigma, dtype=float)
     prior = DEFAULT_PRIOR if prior is None else prior
     prior_sigma = np.array([prior.get(p.unit, np.inf) if p.group == KINEMATIC else np.inf for p in parameters])
     q = np.asarray(measurements.q, dtype=float)
     visible = np.all(np.isfinite(measured), axis=2)
+    torques = None
+    if len(parameters.group_indices(COMPLIANCE)):
+        payload = np.asarray(getattr(measurements, "payload_kg", None) if getattr(measurements, "payload_kg", None) is not None else 0.0)
+        torques = gravity_torques(nominal, q, payload, payload_com)
     base_start = np.eye(4)
     if frame == "tracker":
         base_start = _registration_start(nominal, q, measured, visible, offsets)
@@ -241,6 +283,7 @@ def build_identification_problem(
         prior_sigma=prior_sigma,
         frame=frame,
         base_start=base_start,
+        torques=torques,
     )
 
 

@@ -21,7 +21,7 @@ from .identify import IdentificationProblem, Iteration, Solution, observation_no
 from .jacobian import predict_points
 from .mdh import MdhTable
 from .metrics import Metrics, compute_metrics
-from .parameters import BASE, TARGET, ParameterSet
+from .parameters import BASE, COMPLIANCE, TARGET, ParameterSet
 from .problem import build_identification_problem
 from .robot import MdhRobot
 from .robust import flag_outliers
@@ -103,6 +103,11 @@ class IdentificationResult:
     def corrected_robot(self, nominal: MdhRobot) -> MdhRobot:
         """The calibrated model: ``nominal`` with the corrected table and target offset."""
         return nominal.with_table(self.corrected_table).with_target_offset(self.target_offsets[0])
+
+    @property
+    def compliance(self) -> dict[int, float]:
+        """Identified joint compliances: 1-based joint -> c [rad/(N m)]."""
+        return {p.index: float(self.values[k]) for k, p in enumerate(self.parameters) if p.group == COMPLIANCE}
 
     def target_offsets_std(self) -> Array:
         """One-sigma of the sphere offsets [m], 0 where known, shape (S, 3)."""
@@ -264,7 +269,12 @@ def _outliers(problem: IdentificationProblem, x: Array, residuals: Array) -> tup
 
 
 def residuals_in_base(
-    robot: MdhRobot, measurements, target_offsets: Array, base_transform: Array | None = None
+    robot: MdhRobot,
+    measurements,
+    target_offsets: Array,
+    base_transform: Array | None = None,
+    compliance: dict[int, float] | None = None,
+    payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
 ) -> Array:
     """measured - predicted in the base frame for a measurement set [m], shape (M, S, 3).
 
@@ -273,6 +283,8 @@ def residuals_in_base(
         measurements: A MeasurementSet (points in the base or the tracker frame).
         target_offsets: Sphere offsets in the flange [m], shape (S, 3).
         base_transform: Tracker-to-base transform for tracker-frame data.
+        compliance: Joint -> c [rad/(N m)]; the arm is predicted at q + c tau(q, payload_kg).
+        payload_com: Payload centre of mass in the flange frame [m].
     """
     measured = np.asarray(measurements.points, dtype=float)
     if measured.ndim == 2:
@@ -284,7 +296,13 @@ def residuals_in_base(
     offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
     if offsets.shape[0] != measured.shape[1]:
         raise ValueError(f"{measured.shape[1]} spheres in the data, {offsets.shape[0]} target offsets")
-    return measured - predict_points(robot, measurements.q, offsets)
+    q = np.asarray(measurements.q, dtype=float)
+    if compliance:
+        from .compliance import deflection
+
+        payload = getattr(measurements, "payload_kg", None)
+        q = q + deflection(robot, q, compliance, 0.0 if payload is None else payload, payload_com)
+    return measured - predict_points(robot, q, offsets)
 
 
 def predicted_rmse(result: IdentificationResult, nominal: MdhRobot, measurements, sigma: float | None = None) -> float:

@@ -218,6 +218,8 @@ def simulate_measurements(
     pose_prefix: str = "P",
     sets: str | Sequence[str] | None = None,
     payload_kg: float | npt.ArrayLike | None = None,
+    compliance: Mapping[int, float] | None = None,
+    payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
 ) -> MeasurementSet:
     """What the laser tracker measures on the true robot, in the base frame.
 
@@ -234,6 +236,9 @@ def simulate_measurements(
         pose_prefix: Pose ids are ``P001``, ``P002``, ... for prefix ``P``.
         sets: Set of every row, or one per row; None for ''.
         payload_kg: Payload [kg], scalar or shape (M,); None for 0.
+        compliance: 1-based joint -> compliance [rad/(N m)]; the arm then sits at
+            q + c tau(q, payload) (see :mod:`mdhcal.compliance`). None: rigid.
+        payload_com: Payload centre of mass in the flange frame [m].
 
     Returns:
         The set; ``sigma`` is ``noise_mm`` for every row (None when it is 0).
@@ -247,12 +252,17 @@ def simulate_measurements(
     offsets = true_robot.target_offset[None, :] if target_offsets is None else np.asarray(target_offsets, float)
     if offsets.ndim != 2 or offsets.shape[1] != 3 or len(offsets) == 0:
         raise ValueError(f"expected target_offsets of shape (S, 3), got {offsets.shape}")
-    flange = true_robot.flange_poses(q) if m else np.zeros((0, 4, 4))
+    payload = np.zeros(m) if payload_kg is None else np.broadcast_to(np.asarray(payload_kg, dtype=float), (m,))
+    q_arm = q
+    if compliance and m:
+        from .compliance import deflection
+
+        q_arm = q + deflection(true_robot, q, compliance, payload, payload_com)
+    flange = true_robot.flange_poses(q_arm) if m else np.zeros((0, 4, 4))
     points = np.einsum("mij,sj->msi", flange[:, :3, :3], offsets) + flange[:, None, :3, 3]
     points = points + rng.normal(0.0, noise_mm * _MM, size=points.shape)
     width = max(3, len(str(m)))
     set_names = ("",) * m if sets is None else (sets,) * m if isinstance(sets, str) else tuple(sets)
-    payload = np.zeros(m) if payload_kg is None else np.broadcast_to(np.asarray(payload_kg, dtype=float), (m,))
     return MeasurementSet(
         q=q,
         points=points,
