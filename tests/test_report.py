@@ -1,0 +1,166 @@
+"""HTML report: self-contained, states the numbers, real embedded figures, outliers, escaping, bad input."""
+
+from __future__ import annotations
+
+import base64
+import io
+import re
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+
+from mdhcal import MdhRobot, MdhTable
+from mdhcal.identify import build_identification_problem
+from mdhcal.metrics import compute_metrics
+from mdhcal.report import write_report
+from mdhcal.result import identify
+from mdhcal.simulate import simulate_experiment
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+OUTLIERS = [("V007", 0.052), ("V031", 0.047)]
+
+
+@pytest.fixture(scope="module")
+def run(table: MdhTable):
+    """50 identification and 50 validation poses of the paper's experiment, identified."""
+    offset = np.array([60.0, 40.0, 100.0]) * 1e-3
+    experiment = simulate_experiment(table, target_offset=offset, seed=0)
+    nominal = MdhRobot.from_table(table).with_target_offset(offset)
+    result = identify(build_identification_problem(nominal, experiment.identification))
+    validation = experiment.validation
+    before = validation.points[:, 0] - nominal.measured_points(validation.q)
+    after = validation.points[:, 0] - result.corrected_robot(nominal).measured_points(validation.q)
+    return result, validation, before, after
+
+
+@pytest.fixture(scope="module")
+def report(run, tmp_path_factory) -> str:
+    result, validation, before, after = run
+    path = write_report(
+        tmp_path_factory.mktemp("report") / "report.html",
+        result,
+        validation_residuals_before=before,
+        validation_residuals_after=after,
+        validation_pose_ids=validation.pose_ids,
+        outliers=OUTLIERS,
+        sensitivity_table="link  sensitivity\n3     high\n",
+        extra_sections=[("Operator notes", "payload <none> & cold start")],
+    )
+    assert path.is_file()
+    return path.read_text(encoding="utf-8")
+
+
+def _element(page: str, element_id: str) -> str:
+    match = re.search(rf'<(\w+)[^>]*id="{element_id}"[^>]*>(.*?)</\1>', page, re.S)
+    assert match, element_id
+    return match.group(2)
+
+
+def test_report_is_self_contained(report: str) -> None:
+    assert report.startswith("<!DOCTYPE html>")
+    assert not re.search(r"""(src|href)\s*=\s*["']?\s*(https?:)?//""", report, re.I)
+    assert "<script" not in report.lower() and "<link" not in report.lower()
+    assert "@import" not in report and "url(" not in report
+
+
+def test_headline_and_verdict_state_the_validation_numbers(run, report: str) -> None:
+    result, _, before, after = run
+    headline = _element(report, "headline")
+    rmse_before, rmse_after = compute_metrics(before).total.rmse, compute_metrics(after).total.rmse
+    assert rmse_after < 0.03e-3 < 1e-3 < rmse_before  # the data are what the headline is about
+    assert "validation poses" in headline
+    assert f"{rmse_before * 1e3:.3f} mm" in headline and f"{rmse_after * 1e3:.3f} mm" in headline
+    eta = (rmse_before - rmse_after) / rmse_before * 100
+    assert f"{eta:.1f}&nbsp;% better" in headline
+    verdict = _element(report, "verdict")
+    assert f"rank {result.rank} of {len(result.parameters)} parameters" in verdict
+    assert f"{len(result.held)} held at nominal" in verdict and result.held[0] in verdict
+    assert "at the measurement-noise floor" in verdict and "0.010 mm per axis" in verdict  # sigma recovered
+    assert "converged after" in verdict
+
+
+def test_parameters_identifiability_and_tables_appear(run, report: str) -> None:
+    result, _, _, _ = run
+    parameters = _element(report, "parameters")
+    for name in result.identified:
+        i = result.parameters.index(name)
+        p = result.parameters.parameters[i]
+        row = rf"<td>{name}</td><td class=num>([+-][0-9.]+)</td><td class=num>±([0-9.]+)</td><td>{p.display_unit}</td>"
+        match = re.search(row, parameters)
+        assert match, name
+        decimals = len(match.group(1).split(".")[1])
+        assert float(match.group(1)) == pytest.approx(result.values[i] * p.to_display, abs=0.51 * 10**-decimals)
+        assert float(match.group(2)) == pytest.approx(result.std[i] * p.to_display, abs=0.51 * 10**-decimals)
+    for name in result.held:
+        assert re.search(rf'<tr class="held"><td>{name}</td><td class=num>0 \(nominal\)</td>', parameters)
+    identifiability = _element(report, "identifiability")
+    assert f"Rank {result.rank} of {len(result.parameters)}" in identifiability
+    assert f"condition number {result.condition_number:.3g}" in identifiability
+    for combination in result.unidentifiable:
+        assert f"<code>{combination}</code>" in identifiability
+    assert "changes no measured point" in identifiability
+    tables = _element(report, "tables")
+    assert tables.count("<h3>Table 6") == 2 and tables.count("<h3>Table 7") == 2  # validation and identification
+    assert "<th>Comprehensive error (mm)</th>" in tables and "<td>Comprehensive RMSE</td>" in tables
+    assert f"<td class=num>{result.after.total.rmse * 1e3:.3f}</td>" in tables
+
+
+def test_embedded_figures_are_real_pngs(report: str) -> None:
+    images = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', report)
+    assert len(images) >= 4
+    for encoded in images:
+        data = base64.b64decode(encoded, validate=True)
+        assert data.startswith(PNG_SIGNATURE)
+        pixels = imread(io.BytesIO(data), format="png")
+        assert pixels.shape[0] > 200 and pixels.shape[1] > 500
+        assert pixels[..., :3].std() > 0.05  # drawn, not one colour
+
+
+def test_outliers_box_near_the_top_only_when_given(run, report: str, tmp_path) -> None:
+    box = _element(report, "outliers")
+    assert "Flagged outlier poses (2)" in box
+    assert "<td>V007</td><td class=num>0.052</td>" in box and "<td>V031</td>" in box
+    assert report.index('id="outliers"') < report.index('id="poses"')
+    result = run[0]
+    plain = write_report(tmp_path / "plain.html", result).read_text(encoding="utf-8")
+    assert 'id="outliers"' not in plain
+    empty = write_report(tmp_path / "empty.html", result, outliers=[]).read_text(encoding="utf-8")
+    assert "no pose was flagged." in _element(empty, "outliers") and 'class="outliers"' not in empty  # no alarm
+
+
+def test_without_validation_the_headline_says_identification_poses(run, tmp_path) -> None:
+    result = run[0]
+    page = write_report(tmp_path / "id.html", result).read_text(encoding="utf-8")
+    headline = _element(page, "headline")
+    assert "identification poses" in headline and f"{result.after.total.rmse * 1e3:.3f} mm" in headline
+    assert "not an independent check" in page
+    assert 'id="sensitivity"' not in page
+
+
+def test_text_is_escaped_and_sections_are_added(run, report: str, tmp_path) -> None:
+    assert "payload &lt;none&gt; &amp; cold start" in _element(report, "extra1")
+    assert "<pre>link  sensitivity\n3     high\n</pre>" in _element(report, "sensitivity")
+    page = write_report(
+        tmp_path / "t.html", run[0], title="<script>x</script>", sensitivity_table="<table><tr><td>1</td></tr></table>"
+    )
+    text = page.read_text(encoding="utf-8")
+    assert "<script>" not in text and "&lt;script&gt;x&lt;/script&gt;" in text
+    assert "<table><tr><td>1</td></tr></table>" in _element(text, "sensitivity")  # HTML is inserted as given
+
+
+def test_bad_input_is_rejected(run, tmp_path) -> None:
+    result, _, before, after = run
+    with pytest.raises(ValueError, match="both before and after"):
+        write_report(tmp_path / "r.html", result, validation_residuals_before=before)
+    with pytest.raises(ValueError, match="both before and after"):
+        write_report(tmp_path / "r.html", result, validation_before=result.before)
+    with pytest.raises(ValueError, match="shape"):
+        write_report(tmp_path / "r.html", result, validation_residuals_before=before[:, :2],
+                     validation_residuals_after=after[:, :2])  # fmt: skip
+    with pytest.raises(ValueError, match="3 pose ids, 50 and 50"):
+        write_report(tmp_path / "r.html", result, validation_residuals_before=before,
+                     validation_residuals_after=after, validation_pose_ids=["a", "b", "c"])  # fmt: skip
+    with pytest.raises(ValueError, match="external resource"):
+        write_report(tmp_path / "r.html", result, extra_sections=[("x", '<p><img src="https://e.com/a.png"></p>')])
+    assert not (tmp_path / "r.html").exists()
