@@ -94,6 +94,14 @@ class Calibration:
         transform[:3, 3] = np.asarray(record["xyz_mm"], dtype=float) / 1e3
         return transform
 
+    def covariance(self) -> tuple[list[str], Array]:
+        """Names and covariance [SI^2] of the identified parameters (from the file)."""
+        record = self.metadata.get("covariance") or {"parameters": [], "matrix": []}
+        names = list(record["parameters"])
+        factors = np.array([self.parameters.parameters[self.parameters.index(n)].to_display for n in names])
+        matrix = np.asarray(record["matrix"], dtype=float).reshape(len(names), len(names))
+        return names, matrix / np.outer(factors, factors) if names else matrix
+
     @property
     def compliance(self) -> dict[int, float]:
         """Identified joint compliances: 1-based joint -> c [rad/(N m)] (empty when none)."""
@@ -131,6 +139,7 @@ class Calibration:
             "loss": result.loss,
             "base_transform": result.base_transform_summary(),
             "target_offsets_std_mm": [[float(v * 1e3) for v in row] for row in result.target_offsets_std()],
+            "covariance": _covariance_record(result),
             "outliers": [{"pose": pose, "residual_mm": mm} for pose, mm in result.outliers],
             **(extra or {}),
         }
@@ -146,6 +155,14 @@ class Calibration:
         # Hold exactly the numbers the file will hold, so that the model made
         # now and the one read back from the file are the same to the bit.
         return calibration_from_data(parse_yaml(dump_yaml(calibration_to_dict(raw))), None)
+
+
+def _covariance_record(result: IdentificationResult) -> dict:
+    """Covariance of the identified parameters in display units (mm, deg, ...)."""
+    names = list(result.identified)
+    factors = np.array([result.parameters.parameters[result.parameters.index(n)].to_display for n in names])
+    matrix = np.asarray(result.covariance) * np.outer(factors, factors)
+    return {"parameters": names, "matrix": [[float(v) for v in row] for row in matrix]}
 
 
 def _data_record(data_path: str | Path | None, n_poses: int) -> dict:

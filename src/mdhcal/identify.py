@@ -73,6 +73,8 @@ def solve(
     max_iterations: int | None = None,
     tolerance: float = 1e-10,
     initial_damping: float = 1e-3,
+    start: Array | None = None,
+    known_sigma: bool = False,
 ) -> Solution:
     """Solve the identification problem.
 
@@ -83,6 +85,9 @@ def solve(
         max_iterations: Iteration cap per solve (default 100, or 2000 for ``gd``).
         tolerance: Stop when the relative decrease of the cost is below this.
         initial_damping: Starting lambda of the damped method (scaled units).
+        start: Starting parameter values [SI], shape (P,); default zeros (nominal).
+        known_sigma: Trust the stated measurement sigma (variance factor 1)
+            instead of estimating it from the residuals; for updates with few poses.
 
     Raises:
         IdentificationError: too few equations, non-finite data, a singular
@@ -93,7 +98,7 @@ def solve(
     if loss not in LOSSES:
         raise IdentificationError(f"unknown loss {loss!r}; choose one of {', '.join(LOSSES)}")
     _check_problem(problem)
-    x = np.zeros(len(problem.parameters))
+    x = np.zeros(len(problem.parameters)) if start is None else np.array(start, dtype=float)
     _, jac = problem.stacked(x)
     scale = np.linalg.norm(jac, axis=0)
     usable = scale > 1e-12 * max(scale.max(), 1e-300)
@@ -124,6 +129,8 @@ def solve(
     if loss == "linear":
         weights = np.ones(problem.visible.shape)
     covariance, factor = _covariance(problem, x, free, weights)
+    if known_sigma:
+        covariance, factor = covariance / factor, 1.0
     return Solution(x, tuple(history), converged, analysis, covariance, factor, free, weights)
 
 
@@ -138,7 +145,7 @@ def _check_problem(problem: IdentificationProblem) -> None:
         raise IdentificationError("joint values are not finite")
     if not np.all(np.isfinite(problem.sigma)) or np.any(problem.sigma <= 0):
         raise IdentificationError("measurement sigma must be positive and finite")
-    if problem.n_equations < len(problem.parameters):
+    if problem.n_equations < len(problem.parameters) and not problem.informative_prior:
         raise IdentificationError(
             "fewer equations than parameters",
             equations=problem.n_equations,
@@ -147,12 +154,13 @@ def _check_problem(problem: IdentificationProblem) -> None:
 
 
 def _prior_weights(problem: IdentificationProblem, free: Array) -> Array:
-    """Diagonal of the prior term in whitened units, 1 / sigma_j^2, shape (F,)."""
-    return 1.0 / problem.prior_sigma[free] ** 2
+    """Prior information of the free parameters in whitened units, shape (F, F)."""
+    return problem.prior_precision[np.ix_(free, free)]
 
 
-def _cost(r: Array, x: Array, prior: Array, free: Array) -> float:
-    return float(r @ r + np.sum(prior * x[free] ** 2))
+def _cost(r: Array, x: Array, prior: Array, free: Array, mean: Array) -> float:
+    offset = x[free] - mean[free]
+    return float(r @ r + offset @ prior @ offset)
 
 
 def _rms(problem: IdentificationProblem, r: Array) -> float:
@@ -165,17 +173,18 @@ def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
     x = x0.copy()
     prior = _prior_weights(problem, free)
     r, jac = problem.stacked(x, weights)
-    cost = _cost(r, x, prior, free)
+    mean = problem.prior_mean
+    cost = _cost(r, x, prior, free, mean)
     history = [Iteration(0, _rms(problem, r), damping, 0.0, True)]
     for k in range(1, cap + 1):
         js = jac[:, free] / scale
-        normal = js.T @ js + np.diag(prior / scale**2)
-        gradient = js.T @ r - (prior / scale) * x[free]
+        normal = js.T @ js + prior / np.outer(scale, scale)
+        gradient = js.T @ r - (prior @ (x[free] - mean[free])) / scale
         step = scipy.linalg.solve(normal + damping * np.eye(len(free)), gradient, assume_a="pos")
         trial = x.copy()
         trial[free] += step / scale
         r_new, jac_new = problem.stacked(trial, weights)
-        cost_new = _cost(r_new, trial, prior, free)
+        cost_new = _cost(r_new, trial, prior, free, mean)
         accepted = bool(np.isfinite(cost_new) and cost_new < cost)
         history.append(Iteration(k, _rms(problem, r_new if accepted else r), damping, float(np.linalg.norm(step)), accepted))
         if accepted:
@@ -257,7 +266,7 @@ def _covariance(problem: IdentificationProblem, x: Array, free: Array, weights: 
     """
     r, jac = problem.stacked(x, weights)
     jf = jac[:, free]
-    normal = jf.T @ jf + np.diag(_prior_weights(problem, free))
+    normal = jf.T @ jf + _prior_weights(problem, free)
     dof = max(len(r) - len(free), 1)
     factor = float(r @ r) / dof
     try:
@@ -280,7 +289,12 @@ def refine_start(problem: IdentificationProblem) -> IdentificationProblem:
         return problem
     from .parameters import ParameterSet
 
-    reduced = replace(problem, parameters=ParameterSet(tuple(groups)), prior_sigma=np.full(len(groups), np.inf))
+    reduced = replace(
+        problem,
+        parameters=ParameterSet(tuple(groups)),
+        prior_mean=np.zeros(len(groups)),
+        prior_precision=np.zeros((len(groups), len(groups))),
+    )
     solution = solve(reduced, method="damped")
     _, offsets = reduced.model(solution.values)
     return replace(problem, target_offsets=offsets, base_start=reduced.base_transform(solution.values))

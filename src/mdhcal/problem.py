@@ -82,7 +82,9 @@ class IdentificationProblem:
         sigma: Measurement std per pose [m], shape (M,).
         target_offsets: Start (or known) sphere positions in the flange [m], shape (S, 3).
         pose_ids: One id per pose.
-        prior_sigma: Prior std per parameter [SI], inf for none, shape (P,).
+        prior_mean: Prior mean of the parameters [SI], shape (P,).
+        prior_precision: Prior information (inverse covariance) [1/SI^2], shape (P, P);
+            zero rows and columns for parameters without a prior.
         frame: ``base`` or ``tracker``.
         base_start: T0, the tracker-to-base start transform, shape (4, 4).
     """
@@ -95,10 +97,12 @@ class IdentificationProblem:
     sigma: Array
     target_offsets: Array
     pose_ids: tuple[str, ...]
-    prior_sigma: Array
+    prior_mean: Array
+    prior_precision: Array
     frame: str = "base"
     base_start: Array = field(default_factory=lambda: np.eye(4))
     torques: Array | None = None
+    informative_prior: bool = False
     _work: MdhRobot = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -262,6 +266,7 @@ def build_identification_problem(
     sigma = np.full(len(measured), default_sigma) if sigma is None else np.asarray(sigma, dtype=float)
     prior = DEFAULT_PRIOR if prior is None else prior
     prior_sigma = np.array([prior.get(p.unit, np.inf) if p.group == KINEMATIC else np.inf for p in parameters])
+    prior_precision = np.diag(1.0 / prior_sigma**2)
     q = np.asarray(measurements.q, dtype=float)
     visible = np.all(np.isfinite(measured), axis=2)
     torques = None
@@ -280,7 +285,8 @@ def build_identification_problem(
         sigma=sigma,
         target_offsets=offsets,
         pose_ids=tuple(measurements.pose_ids),
-        prior_sigma=prior_sigma,
+        prior_mean=np.zeros(len(parameters)),
+        prior_precision=prior_precision,
         frame=frame,
         base_start=base_start,
         torques=torques,

@@ -1,0 +1,96 @@
+"""Online update with the old calibration as prior, and measurement fusion by weighted least squares."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from mdhcal import MdhRobot, MdhTable
+from mdhcal.export import Calibration, load_calibration, save_calibration
+from mdhcal.parameters import apply_errors
+from mdhcal.problem import build_identification_problem
+from mdhcal.result import identify
+from mdhcal.simulate import sample_poses, simulate_measurements, true_table
+from mdhcal.update import update_calibration
+
+OFFSET = np.array([[0.06, 0.04, 0.1]])
+
+
+def _rmse(residuals: np.ndarray) -> float:
+    flat = residuals.reshape(-1, 3)
+    return float(np.sqrt(np.mean(np.sum(flat**2, axis=1))))
+
+
+def _calibrate(nominal: MdhRobot, data) -> Calibration:
+    return Calibration.from_result(identify(build_identification_problem(nominal, data, target_offsets=OFFSET)))
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_ten_poses_update_a_drifted_robot(table: MdhTable, seed: int, tmp_path) -> None:
+    rng = np.random.default_rng(seed)
+    nominal = MdhRobot.from_table(table, OFFSET[0])
+    true_tab, params, values = true_table(table, "table5")
+    true = MdhRobot.from_table(true_tab, OFFSET[0])
+    old_path = save_calibration(
+        _calibrate(nominal, simulate_measurements(true, sample_poses(table, 50, rng), rng, target_offsets=OFFSET)),
+        tmp_path / "old.yaml",
+    )
+    old = load_calibration(old_path)
+    drifted_values = values.copy()
+    drifted_values[params.index("dtheta2")] += np.radians(0.01)
+    drifted_values[params.index("da2")] += 0.05e-3
+    drifted = MdhRobot.from_table(apply_errors(table, params, drifted_values), OFFSET[0])
+
+    def measure(n: int):
+        return simulate_measurements(drifted, sample_poses(table, n, rng), rng, target_offsets=OFFSET)
+
+    few, many, check = measure(10), measure(50), measure(50)
+    _, updated = update_calibration(old, few, parent_path=old_path)
+    full = _rmse(_calibrate(nominal, many).residuals(check))
+    alone = _rmse(_calibrate(nominal, few).residuals(check))
+    after = _rmse(updated.residuals(check))
+    assert _rmse(old.residuals(check)) > 0.2e-3  # the drift is visible
+    assert after < 1.2 * full
+    assert after < 0.8 * alone
+    # the change lands on the parameters that drifted
+    change = (updated.values - old.values) * params.display_factors()
+    assert change[params.index("dtheta2")] == pytest.approx(0.01, abs=0.002)
+    assert change[params.index("da2")] == pytest.approx(0.05, abs=0.01)
+    parent = updated.metadata["parent"]
+    assert parent["created"] == old.metadata["created"] and len(parent["sha256"]) == 64
+    reread = load_calibration(save_calibration(updated, tmp_path / "new.yaml"))
+    assert reread.metadata["parent"] == parent
+
+
+def test_weighted_fusion_of_two_instruments(table: MdhTable) -> None:
+    nominal = MdhRobot.from_table(table, OFFSET[0])
+    true = MdhRobot.from_table(true_table(table, "table5")[0], OFFSET[0])
+    scores = []
+    for seed in range(6):
+        rng = np.random.default_rng(100 + seed)
+        tracker = simulate_measurements(true, sample_poses(table, 30, rng), rng, noise_mm=0.01, target_offsets=OFFSET)
+        arm = simulate_measurements(true, sample_poses(table, 30, rng), rng, noise_mm=0.05, target_offsets=OFFSET)
+        check = simulate_measurements(true, sample_poses(table, 50, rng), rng, noise_mm=0.0, target_offsets=OFFSET)
+        both = replace(
+            tracker,
+            q=np.vstack([tracker.q, arm.q]),
+            points=np.vstack([tracker.points, arm.points]),
+            pose_ids=tracker.pose_ids + tuple(f"A{i}" for i in range(30)),
+            sets=tracker.sets + arm.sets,
+            payload_kg=np.zeros(60),
+            sigma=np.r_[tracker.sigma, arm.sigma],
+        )
+        unweighted = replace(both, sigma=None)
+        weighted_result = identify(build_identification_problem(nominal, both, target_offsets=OFFSET))
+        errors = [
+            _rmse(Calibration.from_result(weighted_result).residuals(check)),
+            _rmse(_calibrate(nominal, unweighted).residuals(check)),
+            _rmse(_calibrate(nominal, tracker).residuals(check)),
+        ]
+        scores.append(errors)
+        # the covariance is reported in mm and deg, and honest: variance factor near 1
+        assert 0.5 < weighted_result.variance_factor < 2.0
+    weighted, plain, precise_only = np.mean(scores, axis=0)
+    assert weighted < plain and weighted < precise_only
