@@ -34,8 +34,35 @@ def load_default_table() -> MdhTable:
     return load_mdh_yaml(default_model_path())
 
 
+# The later stages import the ones before them; importing them here, after the
+# model layer, keeps the arrows pointing one way.
+from .measurements import MeasurementSet, load_measurements, save_measurements  # noqa: E402
+from .parameters import ParameterSet, apply_errors  # noqa: E402
+from .problem import IdentificationProblem, build_identification_problem  # noqa: E402
+from .result import IdentificationResult, identify  # noqa: E402
+from .compensate import CompensationResult, corrected_joint_commands  # noqa: E402
+from .export import Calibration, export_calibration, load_calibration  # noqa: E402
+from .metrics import Metrics, compute_metrics  # noqa: E402
+
+
 __all__ = [
+    "Calibration",
     "CompensationError",
+    "CompensationResult",
+    "IdentificationProblem",
+    "IdentificationResult",
+    "MeasurementSet",
+    "Metrics",
+    "ParameterSet",
+    "apply_errors",
+    "build_identification_problem",
+    "compute_metrics",
+    "corrected_joint_commands",
+    "export_calibration",
+    "identify",
+    "load_calibration",
+    "load_measurements",
+    "save_measurements",
     "IdentificationError",
     "InputError",
     "LinkInertia",
