@@ -354,3 +354,49 @@ def test_measurement_set_checks_its_fields(kwargs: dict, pattern: str) -> None:
     fields = {"q": np.zeros((2, 6)), "points": np.ones((2, 3))} | kwargs
     with pytest.raises(ValueError, match=pattern):
         MeasurementSet(**fields)
+
+
+def test_si_columns_and_joint_named_columns(tmp_path) -> None:
+    from mdhcal import load_default_table
+
+    table = load_default_table()
+    names = ",".join(f"{name}_rad" for name in table.joint_names)
+    path = tmp_path / "si.csv"
+    path.write_text(f"pose,{names},x_m,y_m,z_m\nA,0.1,0.2,-0.3,0.4,0.5,0.6,1.5,0.25,1.75\n")
+    ms = load_measurements(path, table)
+    np.testing.assert_allclose(ms.q[0], [0.1, 0.2, -0.3, 0.4, 0.5, 0.6])
+    np.testing.assert_allclose(ms.points[0, 0], [1.5, 0.25, 1.75])
+    mixed = tmp_path / "mixed.csv"
+    mixed.write_text("q1_deg,joint_2_rad,q3_deg,q4_deg,q5_deg,q6_deg,x1_m,y1_m,z1_m\n10,0.2,-30,40,50,60,1,2,3\n")
+    ms = load_measurements(mixed, table)
+    assert ms.q[0, 0] == pytest.approx(np.radians(10)) and ms.q[0, 1] == pytest.approx(0.2)
+    assert ms.points[0, 0, 2] == pytest.approx(3.0)
+
+
+@pytest.mark.parametrize(
+    ("header", "row", "field", "message"),
+    [
+        ("q1_mm,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,x_mm,y_mm,z_mm", "1,2,3,4,5,6,1,2,3", "q1_mm", "revolute"),
+        (
+            "q1_deg,joint_1_rad,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,x_mm,y_mm,z_mm",
+            "1,2,3,4,5,6,7,1,2,3",
+            "joint_1_rad",
+            "two columns",
+        ),
+        ("q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,x_mm,y_m,z_mm", "1,2,3,4,5,6,1,2,3", None, "mix units"),
+        (
+            "q1_rad,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,x_mm,y_mm,z_mm",
+            "4,2,3,4,5,6,1,2,3",
+            "q1_rad",
+            "above the upper limit 3.22886 rad",
+        ),
+    ],
+)
+def test_unit_errors_name_the_column(tmp_path, header, row, field, message) -> None:
+    from mdhcal import load_default_table
+
+    path = tmp_path / "bad.csv"
+    path.write_text(f"{header}\n{row}\n")
+    with pytest.raises(InputError, match=message) as info:
+        load_measurements(path, load_default_table())
+    assert info.value.field == field

@@ -42,8 +42,10 @@ _MM = 1e-3  # mm -> m
 _DEG = np.pi / 180.0  # deg -> rad
 _LIMIT_TOL = 1e-9  # [rad] slack on joint limits, for values written at the limit
 _AXES = ("x", "y", "z")
-_JOINT_RE = re.compile(r"q([1-9][0-9]*)_deg")
-_POINT_RE = re.compile(r"([xyz])([1-9][0-9]*)?_mm")
+_JOINT_RE = re.compile(r"q([1-9][0-9]*)_(deg|rad|mm|m)")
+_POINT_RE = re.compile(r"([xyz])([1-9][0-9]*)?_(mm|m)")
+_UNITS = {"deg": _DEG, "rad": 1.0, "mm": _MM, "m": 1.0}  # unit -> SI factor
+_ANGULAR = ("deg", "rad")
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _NONFINITE_RE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
 _FRAME_RE = re.compile(r"#\s*frame\s*:(.*)$", re.IGNORECASE)
@@ -255,6 +257,8 @@ class _Layout:
     names: tuple[str, ...]
     joints: tuple[int, ...]  # column of q1..qN
     spheres: tuple[tuple[int, int, int], ...]  # columns of x, y, z of each sphere
+    joint_units: tuple[str, ...]  # unit of each joint column
+    point_unit: str  # unit of the sphere columns
     numbered: bool
     optional: dict[str, int]
 
@@ -279,7 +283,7 @@ def load_measurements(path: str | Path, table: MdhTable) -> MeasurementSet:
     except OSError as err:
         raise InputError(f"cannot read file: {err.strerror}", path=path) from err
     header_line, header, rows, frame = _scan(text, path)
-    layout = _parse_header(header, header_line, table.n_joints, path)
+    layout = _parse_header(header, header_line, table, path)
     if not rows:
         raise InputError("no data rows after the header", path=path, line=header_line)
     parser = _RowParser(layout, table, path)
@@ -323,47 +327,86 @@ def _scan(text: str, path: Path) -> tuple[int, list[str], list[tuple[int, list[s
     return header_line, header, rows, frame
 
 
-def _parse_header(names: list[str], line: int, n_joints: int, path: Path) -> _Layout:
+def _joint_column(name: str, table: MdhTable) -> tuple[int, str] | None:
+    """(1-based joint, unit) of a joint column: ``q3_deg``, ``q1_m`` or ``<joint name>_rad``."""
+    match = _JOINT_RE.fullmatch(name)
+    if match:
+        return int(match.group(1)), match.group(2)
+    for j, joint in enumerate(table.joint_names, start=1):
+        for unit in _UNITS:
+            if name == f"{joint}_{unit}":
+                return j, unit
+    return None
+
+
+def _parse_header(names: list[str], line: int, table: MdhTable, path: Path) -> _Layout:
     def fail(reason: str, column: str | None) -> InputError:
         return InputError(reason, path=path, line=line, field=column)
 
+    n_joints = table.n_joints
     position: dict[str, int] = {}
-    joints: dict[int, int] = {}
+    joints: dict[int, tuple[int, str]] = {}
     plain: dict[str, int] = {}
     numbered: dict[tuple[str, int], int] = {}
+    point_units: set[str] = set()
     for k, name in enumerate(names):
         if not name:
             raise fail(f"empty column name (column {k + 1})", None)
         if name in position:
             raise fail(f"duplicate column (columns {position[name] + 1} and {k + 1})", name)
         position[name] = k
-        joint, point = _JOINT_RE.fullmatch(name), _POINT_RE.fullmatch(name)
+        joint, point = _joint_column(name, table), _POINT_RE.fullmatch(name)
         if joint:
-            joints[int(joint.group(1))] = k
-        elif point and point.group(2) is None:
-            plain[point.group(1)] = k
+            if joint[0] in joints:
+                raise fail(f"joint {joint[0]} has two columns: {names[joints[joint[0]][0]]} and {name}", name)
+            joints[joint[0]] = (k, joint[1])
+            _check_joint_unit(table, joint, fail, name)
         elif point:
-            numbered[(point.group(1), int(point.group(2)))] = k
+            point_units.add(point.group(3))
+            if point.group(2) is None:
+                plain[point.group(1)] = k
+            else:
+                numbered[(point.group(1), int(point.group(2)))] = k
         elif name not in OPTIONAL_COLUMNS:
-            known = f"{', '.join(OPTIONAL_COLUMNS)}, q1_deg..q{n_joints}_deg, x_mm, y_mm, z_mm or x1_mm, y1_mm, ..."
+            known = (
+                f"{', '.join(OPTIONAL_COLUMNS)}, q1_deg..q{n_joints}_deg (or _rad, or named after the joints: "
+                f"{table.joint_names[0]}_deg, ...), x_mm, y_mm, z_mm (or _m) or x1_mm, y1_mm, ..."
+            )
             raise fail(f"unknown column (known: {known})", name)
+    if len(point_units) > 1:
+        raise fail("sphere columns mix units: use _mm or _m for all of them", None)
     extra = sorted(i for i in joints if i > n_joints)
     if extra:
-        listed = ", ".join(f"q{i}_deg" for i in extra)
-        raise fail(f"more joint columns than the model's {n_joints} joints: {listed}", f"q{extra[0]}_deg")
+        listed = ", ".join(names[joints[i][0]] for i in extra)
+        raise fail(f"more joint columns than the model's {n_joints} joints: {listed}", names[joints[extra[0]][0]])
     missing = [i for i in range(1, n_joints + 1) if i not in joints]
     if missing:
         listed = ", ".join(f"q{i}_deg" for i in missing)
         reason = f"missing joint columns {listed}: the model has {n_joints} joints, the file {len(joints)}"
         raise fail(reason, f"q{missing[0]}_deg")
-    spheres = _sphere_columns(plain, numbered, fail)
+    spheres = _sphere_columns(plain, numbered, fail, point_units.pop() if point_units else "mm")
     optional = {name: position[name] for name in OPTIONAL_COLUMNS if name in position}
-    joint_columns = tuple(joints[i] for i in range(1, n_joints + 1))
-    return _Layout(tuple(names), joint_columns, spheres, bool(numbered), optional)
+    joint_columns = tuple(joints[i][0] for i in range(1, n_joints + 1))
+    units = tuple(joints[i][1] for i in range(1, n_joints + 1))
+    point_unit = _POINT_RE.fullmatch(names[spheres[0][0]]).group(3)
+    return _Layout(tuple(names), joint_columns, spheres, units, point_unit, bool(numbered), optional)
+
+
+def _check_joint_unit(table: MdhTable, joint: tuple[int, str], fail, name: str) -> None:
+    index, unit = joint
+    if index > table.n_joints:
+        return
+    prismatic = getattr(table.links[index - 1], "joint_type", "revolute") == "prismatic"
+    if prismatic == (unit in _ANGULAR):
+        kind = "prismatic (use _m or _mm)" if prismatic else "revolute (use _deg or _rad)"
+        raise fail(f"joint {index} ({table.joint_names[index - 1]}) is {kind}", name)
 
 
 def _sphere_columns(
-    plain: dict[str, int], numbered: dict[tuple[str, int], int], fail: Callable[[str, str | None], InputError]
+    plain: dict[str, int],
+    numbered: dict[tuple[str, int], int],
+    fail: Callable[[str, str | None], InputError],
+    unit: str = "mm",
 ) -> tuple[tuple[int, int, int], ...]:
     """Columns of x, y, z of each sphere, checked complete."""
     if plain and numbered:
@@ -372,14 +415,14 @@ def _sphere_columns(
     if not numbered:
         for axis in _AXES:
             if axis not in plain:
-                raise fail("missing required column", f"{axis}_mm")
+                raise fail("missing required column", f"{axis}_{unit}")
         return ((plain["x"], plain["y"], plain["z"]),)
     n_spheres = max(index for _, index in numbered)
     for index in range(1, n_spheres + 1):
         for axis in _AXES:
             if (axis, index) not in numbered:
-                reason = f"missing required column (sphere columns run x1_mm..z{n_spheres}_mm)"
-                raise fail(reason, f"{axis}{index}_mm")
+                reason = f"missing required column (sphere columns run x1_{unit}..z{n_spheres}_{unit})"
+                raise fail(reason, f"{axis}{index}_{unit}")
     return tuple(tuple(numbered[(axis, s)] for axis in _AXES) for s in range(1, n_spheres + 1))
 
 
@@ -430,15 +473,15 @@ class _RowParser:
     def _joints(self, line: int, cells: list[str]) -> list[float]:
         values = []
         for j, k in enumerate(self.layout.joints):
-            column = self.layout.names[k]
-            value_deg = _number(cells[k], self.path, line, column)
-            value = value_deg * _DEG
+            column, unit = self.layout.names[k], self.layout.joint_units[j]
+            given = _number(cells[k], self.path, line, column)
+            value = given * _UNITS[unit]
             link = self.table.links[j]
             if value < link.q_min - _LIMIT_TOL:
-                reason = f"{value_deg:g} deg is below the lower limit {link.q_min / _DEG:g} deg of {link.joint_name}"
+                reason = f"{given:g} {unit} is below the lower limit {link.q_min / _UNITS[unit]:g} {unit} of {link.joint_name}"
                 raise self._fail(reason, line, column)
             if value > link.q_max + _LIMIT_TOL:
-                reason = f"{value_deg:g} deg is above the upper limit {link.q_max / _DEG:g} deg of {link.joint_name}"
+                reason = f"{given:g} {unit} is above the upper limit {link.q_max / _UNITS[unit]:g} {unit} of {link.joint_name}"
                 raise self._fail(reason, line, column)
             values.append(value)
         return values
@@ -452,7 +495,8 @@ class _RowParser:
             given = ", ".join(self.layout.names[k] for k in columns)
             raise self._fail(f"sphere partly empty: give all of {given} or leave all three empty", line, empty)
         names = self.layout.names
-        return [_number(text, self.path, line, names[k]) * _MM for text, k in zip(texts, columns, strict=True)]
+        factor = _UNITS[self.layout.point_unit]
+        return [_number(text, self.path, line, names[k]) * factor for text, k in zip(texts, columns, strict=True)]
 
     def _pose_id(self, line: int, cells: list[str]) -> str:
         if "pose" not in self.layout.optional:
@@ -501,7 +545,9 @@ class _RowParser:
 # --- writing ------------------------------------------------------------------
 
 
-def save_measurements(ms: MeasurementSet, path: str | Path, joint_names_count: int | None = None) -> None:
+def save_measurements(
+    ms: MeasurementSet, path: str | Path, joint_names_count: int | None = None, table: MdhTable | None = None
+) -> None:
     """Write a set in the format :func:`load_measurements` reads.
 
     Floats are written at repr precision, so a reload reproduces the values to
@@ -516,12 +562,18 @@ def save_measurements(ms: MeasurementSet, path: str | Path, joint_names_count: i
         path: The CSV file to write.
         joint_names_count: The model's joint count, when known: the set's q
             must have that many columns (a guard against the wrong model).
+        table: The model, when known: prismatic joints are then written in mm.
     """
     n = ms.n_joints
     if joint_names_count is not None and joint_names_count != n:
         raise ValueError(f"the set has {n} joint values per row, the model {joint_names_count}")
     numbered = ms.n_targets > 1 or not bool(np.all(ms.visible))
-    header = ["pose"] + (["set"] if any(ms.sets) else []) + [f"q{j + 1}_deg" for j in range(n)]
+    prismatic = [
+        table is not None and getattr(link, "joint_type", "revolute") == "prismatic"
+        for link in (table.links if table is not None else [None] * n)
+    ]
+    joint_units = ["mm" if p else "deg" for p in prismatic]
+    header = ["pose"] + (["set"] if any(ms.sets) else []) + [f"q{j + 1}_{u}" for j, u in enumerate(joint_units)]
     if numbered:
         header += [f"{axis}{s + 1}_mm" for s in range(ms.n_targets) for axis in _AXES]
     else:
@@ -537,7 +589,7 @@ def save_measurements(ms: MeasurementSet, path: str | Path, joint_names_count: i
         writer.writerow(header)
         for i in range(len(ms)):
             row = [ms.pose_ids[i]] + ([ms.sets[i]] if "set" in header else [])
-            row += [repr(float(v / _DEG)) for v in ms.q[i]]
+            row += [repr(float(v / _UNITS[u])) for v, u in zip(ms.q[i], joint_units)]
             for point in ms.points[i]:
                 row += ["", "", ""] if np.isnan(point[0]) else [repr(float(v / _MM)) for v in point]
             row += [repr(float(ms.payload_kg[i]))] * with_payload
