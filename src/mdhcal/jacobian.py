@@ -13,6 +13,12 @@ z its z axis and x' = R_link_i Rz(theta_offset_i) e_x::
 where o_i = o_link_i + d_i z + a_i x' is the origin of frame i. A rotation error
 about a unit axis u through o moves p by u x (p - o); a translation along u
 moves it by u. Target-offset parameters move p by the flange rotation's column.
+
+The same columns hold for a prismatic joint i: ``link_i`` is frame i-1 moved by
+q_i along z, so o_link_i lies on the same z line (dtheta_i is still a rotation
+about it) and dd_i is joint i's own Jacobian column. The table's ``base`` is
+inside Pinocchio's placements and its ``tool`` inside the flange, so both are
+covered; they are fixed, not parameters.
 """
 
 from __future__ import annotations
@@ -49,7 +55,7 @@ def identification_jacobian(
 
     Args:
         robot: The model at the current parameters.
-        q: Joint values [rad], shape (M, n).
+        q: Joint values [rad, m for prismatic joints], shape (M, n).
         parameters: Columns; kinematic and target groups are handled here.
         target_offsets: Sphere centres in the flange frame [m], shape (S, 3).
 
@@ -60,7 +66,7 @@ def identification_jacobian(
     table = robot.table
     offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
     joints = robot.joint_placements(q)  # (M, n, 4, 4): placement of link_i
-    flange = joints[:, -1] @ table.links[-1].transform(0.0)
+    flange = joints[:, -1] @ table.transform_flange_to_link_n()
     points = flange[:, None, :3, 3] + np.einsum("mij,sj->msi", flange[:, :3, :3], offsets)
 
     columns = _kinematic_columns(joints, table, points)

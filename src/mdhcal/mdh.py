@@ -6,9 +6,18 @@ The link transform is the product of Eq. (1)'s text, not its printed matrix
     T_i = Rz(theta_offset_i + q_i) . Tz(d_i) . Tx(a_i) . Rx(alpha_i) . Ry(beta_i)
 
 Joint i turns about z_(i-1); ``T_i`` is the placement of frame i in frame i-1.
-Frame 0 is the base, frame N the flange. Inside the package every length is in
-metres and every angle in radians; the YAML file uses mm and deg, with the unit
-in each key (``d_mm``, ``alpha_deg``).
+A prismatic joint slides along z_(i-1) instead: d is its joint variable,
+``T_i = Rz(theta_offset_i) . Tz(d_i + q_i) . Tx(a_i) . Rx(alpha_i) . Ry(beta_i)``.
+
+A table may carry two fixed transforms: ``base``, the placement of MD-H frame 0
+in the robot's base (URDF root) frame, and ``tool``, the placement of the tip
+(the ``flange`` frame of the URDF) in frame N. Both default to the identity, so
+frame 0 is the base and frame N the flange::
+
+    transform_flange_to_base(q) = base . T_1(q_1) ... T_N(q_N) . tool
+
+Inside the package every length is in metres and every angle in radians; the
+YAML file uses mm and deg, with the unit in each key (``d_mm``, ``alpha_deg``).
 """
 
 from __future__ import annotations
@@ -24,8 +33,16 @@ from .exceptions import InputError
 
 Array = npt.NDArray[np.float64]
 
+REVOLUTE = "revolute"
+PRISMATIC = "prismatic"
+JOINT_TYPES = (REVOLUTE, PRISMATIC)
+
+Transform = tuple[tuple[float, float, float, float], ...]
+IDENTITY: Transform = tuple(tuple(float(v) for v in row) for row in np.eye(4))
+
 _LINK_KEYS = {
     "joint",
+    "joint_type",
     "theta_offset_deg",
     "d_mm",
     "a_mm",
@@ -33,13 +50,25 @@ _LINK_KEYS = {
     "beta_deg",
     "q_min_deg",
     "q_max_deg",
+    "q_min_mm",
+    "q_max_mm",
     "effort_nm",
+    "effort_n",
     "velocity_deg_s",
+    "velocity_mm_s",
     "mass_kg",
     "com_mm",
     "inertia_kg_m2",
     "radius_mm",
 }
+# Keys whose unit depends on the joint type: (revolute key, prismatic key).
+_TYPED_KEYS = (
+    ("q_min_deg", "q_min_mm"),
+    ("q_max_deg", "q_max_mm"),
+    ("effort_nm", "effort_n"),
+    ("velocity_deg_s", "velocity_mm_s"),
+)
+_TRANSFORM_KEYS = {"xyz_mm", "rpy_deg"}
 
 
 @dataclass(frozen=True)
@@ -63,17 +92,19 @@ class MdhLink:
 
     Attributes:
         theta_offset: Joint angle at q_i = 0 [rad].
-        d: Offset along z_(i-1) [m].
+        d: Offset along z_(i-1) [m] (at q_i = 0 for a prismatic joint).
         a: Length along the rotated x axis [m].
         alpha: Twist about that x axis [rad].
         beta: Rotation about the new y axis [rad], or None when the link
             carries no beta parameter (then it is 0 and is never identified).
         joint_name: Name of joint i in the URDF.
-        q_min, q_max: Joint limits [rad], in this table's zero.
-        effort: Joint effort limit [N m].
-        velocity: Joint velocity limit [rad/s].
+        q_min, q_max: Joint limits [rad] ([m] for a prismatic joint), in this table's zero.
+        effort: Joint effort limit [N m] ([N] for a prismatic joint).
+        velocity: Joint velocity limit [rad/s] ([m/s] for a prismatic joint).
         inertia: Mass properties of the moving body, or None.
         radius: Radius of the drawn link [m] (visual only).
+        joint_type: ``"revolute"`` (q_i adds to theta) or ``"prismatic"``
+            (q_i adds to d).
     """
 
     theta_offset: float
@@ -88,38 +119,60 @@ class MdhLink:
     velocity: float = 2.0
     inertia: LinkInertia | None = None
     radius: float = 0.05
+    joint_type: str = REVOLUTE
+
+    def __post_init__(self) -> None:
+        if self.joint_type not in JOINT_TYPES:
+            raise ValueError(f"joint_type must be one of {JOINT_TYPES}, got {self.joint_type!r}")
 
     @property
     def has_beta(self) -> bool:
         """True when beta is a parameter of this link."""
         return self.beta is not None
 
+    @property
+    def is_prismatic(self) -> bool:
+        """True when q_i is a length added to d."""
+        return self.joint_type == PRISMATIC
+
     def transform(self, q: float = 0.0) -> Array:
-        """Placement of frame i in frame i-1 at joint value ``q`` [rad], shape (4, 4)."""
+        """Placement of frame i in frame i-1 at joint value ``q`` [rad or m], shape (4, 4)."""
+        if self.is_prismatic:
+            return link_transform(self.theta_offset, self.d + q, self.a, self.alpha, self.beta or 0.0)
         return link_transform(self.theta_offset + q, self.d, self.a, self.alpha, self.beta or 0.0)
 
 
 @dataclass(frozen=True)
 class MdhTable:
-    """An MD-H table of a serial arm with revolute joints.
+    """An MD-H table of a serial arm with revolute and prismatic joints.
 
     Attributes:
         links: The links, base to flange.
         name: Robot name (used for the URDF).
+        comment: Free text written as the YAML header (not compared).
+        base: Placement of MD-H frame 0 in the base frame, a 4x4 homogeneous
+            transform stored as a tuple of 4 row tuples [m]; any (4, 4) array
+            is accepted. Default identity.
+        tool: Placement of the tip (the URDF ``flange`` frame) in frame N, as
+            ``base``. Default identity.
     """
 
     links: tuple[MdhLink, ...]
     name: str = "robot"
     comment: str = field(default="", compare=False)
+    base: Transform = IDENTITY
+    tool: Transform = IDENTITY
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "links", tuple(self.links))
+        object.__setattr__(self, "base", _as_transform_tuple(self.base, "base"))
+        object.__setattr__(self, "tool", _as_transform_tuple(self.tool, "tool"))
         names = [link.joint_name or f"joint_{i + 1}" for i, link in enumerate(self.links)]
         if any(not link.joint_name for link in self.links):
             object.__setattr__(
                 self,
                 "links",
-                tuple(replace(link, joint_name=n) for link, n in zip(self.links, names)),
+                tuple(replace(link, joint_name=n) for link, n in zip(self.links, names, strict=True)),
             )
         if len(set(names)) != len(names):
             raise ValueError(f"joint names are not unique: {names}")
@@ -133,33 +186,83 @@ class MdhTable:
         return tuple(link.joint_name for link in self.links)
 
     @property
+    def joint_types(self) -> tuple[str, ...]:
+        """``"revolute"`` or ``"prismatic"`` per link."""
+        return tuple(link.joint_type for link in self.links)
+
+    @property
+    def base_transform(self) -> Array:
+        """Placement of MD-H frame 0 in the base frame, shape (4, 4), a fresh copy."""
+        return np.array(self.base, dtype=float)
+
+    @property
+    def tool_transform(self) -> Array:
+        """Placement of the tip (URDF ``flange``) in MD-H frame N, shape (4, 4), a fresh copy."""
+        return np.array(self.tool, dtype=float)
+
+    @property
+    def has_base(self) -> bool:
+        """True when ``base`` is not the identity."""
+        return self.base != IDENTITY
+
+    @property
+    def has_tool(self) -> bool:
+        """True when ``tool`` is not the identity."""
+        return self.tool != IDENTITY
+
+    @property
     def beta_links(self) -> tuple[int, ...]:
         """1-based indices of the links that carry a beta parameter."""
         return tuple(i + 1 for i, link in enumerate(self.links) if link.has_beta)
 
     @property
     def lower_limits(self) -> Array:
-        """Lower joint limits [rad], shape (n,)."""
+        """Lower joint limits [rad, m for prismatic joints], shape (n,)."""
         return np.array([link.q_min for link in self.links])
 
     @property
     def upper_limits(self) -> Array:
-        """Upper joint limits [rad], shape (n,)."""
+        """Upper joint limits [rad, m for prismatic joints], shape (n,)."""
         return np.array([link.q_max for link in self.links])
 
-    def flange_transform(self, q: npt.ArrayLike) -> Array:
-        """Placement of the flange (frame N) in the base, Eq. (2), shape (4, 4).
+    def transform_flange_to_link_n(self) -> Array:
+        """Placement of the flange in the URDF frame ``link_N``: ``T_N(0) . tool``, shape (4, 4).
 
-        A plain numpy product of the link transforms; Pinocchio does the same
-        through the URDF (``mdhcal.robot``).
+        ``link_N`` is frame N-1 moved by q_N, the frame Pinocchio places for joint N.
+        """
+        last = self.links[-1].transform(0.0)
+        # multiply only when needed, so that identity-tool URDFs stay byte-identical
+        return last @ self.tool_transform if self.has_tool else last
+
+    def flange_transform(self, q: npt.ArrayLike) -> Array:
+        """Placement of the flange in the base, Eq. (2), shape (4, 4).
+
+        ``base . T_1(q_1) ... T_N(q_N) . tool``; without base and tool the
+        flange is frame N. A plain numpy product of the link transforms;
+        Pinocchio does the same through the URDF (``mdhcal.robot``).
+
+        Args:
+            q: Joint values [rad, m for prismatic joints], shape (N,).
         """
         q = np.asarray(q, dtype=float)
         if q.shape != (self.n_joints,):
             raise ValueError(f"expected {self.n_joints} joint values, got shape {q.shape}")
-        transform = np.eye(4)
-        for link, qi in zip(self.links, q):
+        transform = self.base_transform
+        for link, qi in zip(self.links, q, strict=True):
             transform = transform @ link.transform(qi)
-        return transform
+        return transform @ self.tool_transform if self.has_tool else transform
+
+
+def _as_transform_tuple(value: object, name: str) -> Transform:
+    """A rigid 4x4 transform as a tuple of row tuples, or ValueError."""
+    matrix = np.asarray(value, dtype=float)
+    if matrix.shape != (4, 4) or not np.all(np.isfinite(matrix)):
+        raise ValueError(f"{name} must be a finite 4x4 transform, got shape {matrix.shape}")
+    rotation = matrix[:3, :3]
+    rigid = np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-9) and np.linalg.det(rotation) > 0
+    if not rigid or not np.array_equal(matrix[3], [0.0, 0.0, 0.0, 1.0]):
+        raise ValueError(f"{name} must be a rigid transform (rotation and last row 0 0 0 1)")
+    return tuple(tuple(float(v) for v in row) for row in matrix)
 
 
 def rot_x(angle: float) -> Array:
@@ -178,6 +281,27 @@ def rot_z(angle: float) -> Array:
     """Rotation about z by ``angle`` [rad], shape (3, 3)."""
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rpy_to_matrix(rpy: npt.ArrayLike) -> Array:
+    """URDF roll-pitch-yaw (fixed axes, R = Rz(yaw) Ry(pitch) Rx(roll)) [rad] -> rotation, shape (3, 3)."""
+    roll, pitch, yaw = np.asarray(rpy, dtype=float).reshape(3)
+    return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
+
+
+def matrix_to_rpy(rotation: npt.ArrayLike) -> Array:
+    """Rotation, shape (3, 3) -> URDF (roll, pitch, yaw) [rad], shape (3,).
+
+    Accurate to rounding everywhere, also near pitch = +-90 deg where roll and
+    yaw are ill-defined: yaw and pitch come from the first column, and roll
+    from what is left, ``(Rz(yaw) Ry(pitch))^T R``, so the three always
+    rebuild ``R`` (the textbook formulas lose ~1e-7 there).
+    """
+    r = np.asarray(rotation, dtype=float)
+    yaw = np.arctan2(r[1, 0], r[0, 0])
+    pitch = np.arctan2(-r[2, 0], np.hypot(r[0, 0], r[1, 0]))
+    rest = (rot_z(yaw) @ rot_y(pitch)).T @ r  # = Rx(roll)
+    return np.array([np.arctan2(rest[2, 1], rest[1, 1]), pitch, yaw])
 
 
 def link_transform(theta: float, d: float, a: float, alpha: float, beta: float = 0.0) -> Array:
@@ -204,21 +328,57 @@ def load_mdh_yaml(path: str | Path) -> MdhTable:
         InputError: naming the file, line and key of the first bad entry.
     """
     path = Path(path)
-    data = read_yaml(path)
+    return mdh_from_dict(read_yaml(path), path=path, default_name=path.stem.split(".")[0])
+
+
+def mdh_from_dict(data: object, path: Path | None = None, default_name: str = "robot") -> MdhTable:
+    """The table from its YAML form (:func:`mdh_to_dict`), checked.
+
+    Args:
+        data: Mapping with ``name``, ``links`` and optional ``base`` / ``tool``.
+        path: File the data came from, for error messages.
+        default_name: Name when ``data`` has none.
+
+    Raises:
+        InputError: naming the file, line and key of the first bad entry.
+    """
     if not isinstance(data, dict):
         raise InputError("expected a mapping with 'name' and 'links'", path=path, line=1)
     links_data = data.get("links")
     if not isinstance(links_data, list) or not links_data:
         raise InputError("expected a non-empty list of links", path=path, line=line_of(data, "links"), field="links")
     links = tuple(_link_from_dict(entry, i, path) for i, entry in enumerate(links_data))
-    name = str(data.get("name", path.stem.split(".")[0]))
+    name = str(data.get("name", default_name))
+    fixed = {key: _transform_from_dict(data, key, path) for key in ("base", "tool") if data.get(key) is not None}
     try:
-        return MdhTable(links=links, name=name)
+        return MdhTable(links=links, name=name, **fixed)
     except ValueError as err:
         raise InputError(str(err), path=path, line=line_of(data, "links"), field="joint") from err
 
 
-def _link_from_dict(entry: object, index: int, path: Path) -> MdhLink:
+def _transform_from_dict(data: dict, key: str, path: Path | None) -> Array:
+    """``{xyz_mm: [x, y, z], rpy_deg: [roll, pitch, yaw]}`` -> 4x4 [m]."""
+    entry = data[key]
+    if not isinstance(entry, dict):
+        raise InputError("expected a mapping with xyz_mm and rpy_deg", path=path, line=line_of(data, key), field=key)
+    unknown = sorted(set(entry) - _TRANSFORM_KEYS)
+    if unknown:
+        reason = f"unknown key in {key} (known: {', '.join(sorted(_TRANSFORM_KEYS))})"
+        raise InputError(reason, path=path, line=line_of(entry, unknown[0]), field=unknown[0])
+    transform = np.eye(4)
+    transform[:3, 3] = np.array(get_vector(entry, "xyz_mm", 3, path=path, default=[0.0] * 3)) * 1e-3
+    transform[:3, :3] = rpy_to_matrix(np.radians(get_vector(entry, "rpy_deg", 3, path=path, default=[0.0] * 3)))
+    return transform
+
+
+def _transform_to_dict(transform: Array) -> dict[str, list[float]]:
+    return {
+        "xyz_mm": [float(v * 1e3) for v in transform[:3, 3]],
+        "rpy_deg": [float(np.degrees(v)) for v in matrix_to_rpy(transform[:3, :3])],
+    }
+
+
+def _link_from_dict(entry: object, index: int, path: Path | None) -> MdhLink:
     if not isinstance(entry, dict):
         raise InputError(f"link {index + 1} is not a mapping", path=path)
     unknown = sorted(set(entry) - _LINK_KEYS)
@@ -229,16 +389,33 @@ def _link_from_dict(entry: object, index: int, path: Path) -> MdhLink:
             line=line_of(entry, unknown[0]),
             field=unknown[0],
         )
+    joint_type = str(entry.get("joint_type") or REVOLUTE)
+    if joint_type not in JOINT_TYPES:
+        reason = f"joint_type must be one of {', '.join(JOINT_TYPES)}, got {joint_type!r}"
+        raise InputError(reason, path=path, line=line_of(entry, "joint_type"), field="joint_type")
+    prismatic = joint_type == PRISMATIC
+    for revolute_key, prismatic_key in _TYPED_KEYS:
+        wrong, right = (revolute_key, prismatic_key) if prismatic else (prismatic_key, revolute_key)
+        if entry.get(wrong) is not None:
+            reason = f"a {joint_type} joint takes '{right}', not '{wrong}'"
+            raise InputError(reason, path=path, line=line_of(entry, wrong), field=wrong)
     mm, deg = 1e-3, np.pi / 180.0
 
     def num(key: str, default: float | None = None) -> float:
         return get_number(entry, key, path=path, default=default)
 
     beta = None if entry.get("beta_deg") is None else num("beta_deg") * deg
-    q_min, q_max = num("q_min_deg", -180.0) * deg, num("q_max_deg", 180.0) * deg
+    if prismatic:
+        q_min_key, q_max_key = "q_min_mm", "q_max_mm"
+        q_min, q_max = num(q_min_key) * mm, num(q_max_key) * mm
+        effort, velocity = num("effort_n", 1000.0), num("velocity_mm_s", 250.0) * mm
+    else:
+        q_min_key, q_max_key = "q_min_deg", "q_max_deg"
+        q_min, q_max = num(q_min_key, -180.0) * deg, num(q_max_key, 180.0) * deg
+        effort, velocity = num("effort_nm", 1000.0), num("velocity_deg_s", 120.0) * deg
     if q_min >= q_max:
         raise InputError(
-            "q_min_deg must be below q_max_deg", path=path, line=line_of(entry, "q_min_deg"), field="q_min_deg"
+            f"{q_min_key} must be below {q_max_key}", path=path, line=line_of(entry, q_min_key), field=q_min_key
         )
     inertia = None
     if entry.get("mass_kg") is not None:
@@ -257,37 +434,59 @@ def _link_from_dict(entry: object, index: int, path: Path) -> MdhLink:
         joint_name=str(entry.get("joint") or f"joint_{index + 1}"),
         q_min=q_min,
         q_max=q_max,
-        effort=num("effort_nm", 1000.0),
-        velocity=num("velocity_deg_s", 120.0) * deg,
+        effort=effort,
+        velocity=velocity,
         inertia=inertia,
         radius=num("radius_mm", 50.0) * mm,
+        joint_type=joint_type,
     )
 
 
 def mdh_to_dict(table: MdhTable) -> dict:
-    """The YAML form of a table (mm, deg), as plain Python data."""
+    """The YAML form of a table (mm, deg), as plain Python data.
+
+    ``base`` and ``tool`` appear only when they are not the identity, and
+    ``joint_type`` only for prismatic links, whose limits are in mm (``q_min_mm``,
+    ``q_max_mm``), effort in N (``effort_n``) and velocity in mm/s.
+    """
     deg = 180.0 / np.pi
     links = []
     for link in table.links:
-        entry: dict[str, object] = {
-            "joint": link.joint_name,
-            "theta_offset_deg": float(link.theta_offset * deg),
-            "d_mm": float(link.d * 1e3),
-            "a_mm": float(link.a * 1e3),
-            "alpha_deg": float(link.alpha * deg),
-            "beta_deg": None if link.beta is None else float(link.beta * deg),
-            "q_min_deg": float(link.q_min * deg),
-            "q_max_deg": float(link.q_max * deg),
-            "effort_nm": float(link.effort),
-            "velocity_deg_s": float(link.velocity * deg),
-            "radius_mm": float(link.radius * 1e3),
-        }
+        entry: dict[str, object] = {"joint": link.joint_name}
+        if link.is_prismatic:
+            entry["joint_type"] = link.joint_type
+        entry.update(
+            {
+                "theta_offset_deg": float(link.theta_offset * deg),
+                "d_mm": float(link.d * 1e3),
+                "a_mm": float(link.a * 1e3),
+                "alpha_deg": float(link.alpha * deg),
+                "beta_deg": None if link.beta is None else float(link.beta * deg),
+            }
+        )
+        if link.is_prismatic:
+            entry["q_min_mm"] = float(link.q_min * 1e3)
+            entry["q_max_mm"] = float(link.q_max * 1e3)
+            entry["effort_n"] = float(link.effort)
+            entry["velocity_mm_s"] = float(link.velocity * 1e3)
+        else:
+            entry["q_min_deg"] = float(link.q_min * deg)
+            entry["q_max_deg"] = float(link.q_max * deg)
+            entry["effort_nm"] = float(link.effort)
+            entry["velocity_deg_s"] = float(link.velocity * deg)
+        entry["radius_mm"] = float(link.radius * 1e3)
         if link.inertia is not None:
             entry["mass_kg"] = float(link.inertia.mass)
             entry["com_mm"] = [float(c * 1e3) for c in link.inertia.com]
             entry["inertia_kg_m2"] = [float(v) for v in link.inertia.inertia]
         links.append(entry)
-    return {"name": table.name, "links": links}
+    out: dict[str, object] = {"name": table.name}
+    if table.has_base:
+        out["base"] = _transform_to_dict(table.base_transform)
+    if table.has_tool:
+        out["tool"] = _transform_to_dict(table.tool_transform)
+    out["links"] = links
+    return out
 
 
 def save_mdh_yaml(table: MdhTable, path: str | Path, header: str = "") -> None:

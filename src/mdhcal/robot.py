@@ -215,7 +215,10 @@ class MdhRobot(Robot):
 
     The URDF comes from :func:`mdhcal.urdf.table_to_urdf`; :meth:`with_table`
     maps another table (e.g. nominal plus identified errors) onto the joint
-    origins of a copy of the Pinocchio model.
+    origins of a copy of the Pinocchio model. Joints may be revolute or
+    prismatic; the table's ``base`` is the first joint's placement and its
+    ``tool`` is inside the flange placement, so the flange frame is the tip and
+    the base frame is the URDF root (``base_link``).
 
     Attributes:
         table: The MD-H table the joint placements currently hold.
@@ -231,6 +234,10 @@ class MdhRobot(Robot):
         self._joint_ids = [self.joint_id(name) for name in table.joint_names]
         if self._joint_ids != list(range(1, table.n_joints + 1)) or self.nq != table.n_joints:
             raise ModelError("the MD-H joints must be the model's joints, in chain order")
+        for jid, link in zip(self._joint_ids, table.links, strict=True):
+            kind = self.model.joints[jid].shortname()  # JointModelRZ, JointModelPZ, ...
+            if kind.startswith("JointModelP") != link.is_prismatic:
+                raise ModelError(f"joint '{link.joint_name}' is {kind} in the model but {link.joint_type} in the table")
         self._tool_frames = self._frames_after_flange()
 
     @classmethod
@@ -262,13 +269,16 @@ class MdhRobot(Robot):
     def assign_table(self, table: MdhTable) -> None:
         """Put ``table`` into this robot's joint placements, in place.
 
-        For solvers that own a private working copy (from :meth:`with_table`);
+        Every MD-H parameter, ``base`` and ``tool`` included, may change; the
+        joint names and types may not. For solvers that own a private working copy (from :meth:`with_table`);
         everyone else should use :meth:`with_table`.
         """
         if table.joint_names != self.table.joint_names:
             raise ModelError(f"table joints {table.joint_names} differ from {self.table.joint_names}")
+        if table.joint_types != self.table.joint_types:
+            raise ModelError(f"table joint types {table.joint_types} differ from {self.table.joint_types}")
         origins = joint_origins(table)
-        for jid, name in zip(self._joint_ids, table.joint_names):
+        for jid, name in zip(self._joint_ids, table.joint_names, strict=True):
             self.model.jointPlacements[jid] = pin.SE3(origins[name])
         flange = pin.SE3(origins[FLANGE_JOINT])
         for fid, relative in self._tool_frames.items():

@@ -1,11 +1,22 @@
 """MD-H table <-> URDF, through yourdfpy.
 
 Each MD-H link becomes the origin of the next joint: the URDF frame ``link_i``
-is frame i-1 turned by q_i about its z axis, and the origin of joint i+1 in
-``link_i`` is ``T_i(q=0) = Rz(theta_offset) . Tz(d) . Tx(a) . Rx(alpha) . Ry(beta)``.
+is frame i-1 turned by q_i about its z axis (moved by q_i along it for a
+prismatic joint), and the origin of joint i+1 in ``link_i`` is
+``T_i(q=0) = Rz(theta_offset) . Tz(d) . Tx(a) . Rx(alpha) . Ry(beta)``.
 The last link's transform is the origin of the fixed joint ``flange_joint``;
 beta is the y-rotation inside that origin. A fixed frame ``smr`` holds the
 measured point (the target sphere) at a configurable offset in the flange frame.
+
+The table's fixed transforms map onto the two ends of that chain::
+
+    origin of joint_1     = base                 (frame 0 in base_link)
+    origin of joint_(i+1) = T_i(0)
+    origin of flange_joint = T_N(0) . tool       (the flange is the tip)
+
+so ``link_1`` at q_1 = 0 is MD-H frame 0, and ``flange`` is the tool frame. A
+prismatic joint is a URDF ``prismatic`` joint along z, its limits in metres.
+With identity base and tool (the default) nothing changes.
 
 yourdfpy converts a 4x4 origin to URDF rpy (fixed axes, R = Rz(yaw) Ry(pitch)
 Rx(roll)) itself; we never write ``rpy = (alpha, beta, theta)``.
@@ -21,7 +32,7 @@ import numpy.typing as npt
 import yourdfpy
 
 from .exceptions import InputError, ModelError
-from .mdh import MdhTable
+from .mdh import MdhTable, matrix_to_rpy, rpy_to_matrix
 
 Array = npt.NDArray[np.float64]
 
@@ -56,27 +67,31 @@ def table_to_urdf(table: MdhTable, target_offset: Sequence[float] = (0.0, 0.0, 0
         yourdfpy.Material(name="joint", color=yourdfpy.Color(rgba=np.array(_JOINT_RGBA))),
         yourdfpy.Material(name="base", color=yourdfpy.Color(rgba=np.array(_BASE_RGBA))),
     ]
+    reserved = {FLANGE_JOINT, POINT_JOINT} & set(table.joint_names)
+    if reserved:
+        raise ModelError(f"joint names {sorted(reserved)} are reserved for the frames the URDF adds")
+    origins = joint_origins(table)
     links = [_base_link(table)]
     joints = []
     parent = BASE_LINK
-    origin = np.eye(4)
     for i, link in enumerate(table.links, start=1):
         links.append(_arm_link(table, i))
         joints.append(
             yourdfpy.Joint(
                 name=link.joint_name,
-                type="revolute",
+                type=link.joint_type,
                 parent=parent,
                 child=link_name(i),
-                origin=origin,
+                origin=origins[link.joint_name],
                 axis=np.array([0.0, 0.0, 1.0]),
                 limit=yourdfpy.Limit(effort=link.effort, velocity=link.velocity, lower=link.q_min, upper=link.q_max),
             )
         )
         parent = link_name(i)
-        origin = link.transform(0.0)
     links.append(_flange_link(table))
-    joints.append(yourdfpy.Joint(name=FLANGE_JOINT, type="fixed", parent=parent, child=FLANGE_FRAME, origin=origin))
+    joints.append(
+        yourdfpy.Joint(name=FLANGE_JOINT, type="fixed", parent=parent, child=FLANGE_FRAME, origin=origins[FLANGE_JOINT])
+    )
     links.append(yourdfpy.Link(name=POINT_FRAME))
     joints.append(
         yourdfpy.Joint(
@@ -88,11 +103,15 @@ def table_to_urdf(table: MdhTable, target_offset: Sequence[float] = (0.0, 0.0, 0
 
 
 def joint_origins(table: MdhTable) -> dict[str, Array]:
-    """Joint name -> URDF origin (4x4) that the table gives, flange joint included."""
-    origins = {table.links[0].joint_name: np.eye(4)}
+    """Joint name -> URDF origin (4x4) that the table gives, flange joint included.
+
+    The first joint's origin is the table's ``base``; the flange joint's is
+    ``T_N(0) . tool``.
+    """
+    origins = {table.links[0].joint_name: table.base_transform}
     for i in range(1, table.n_joints):
         origins[table.links[i].joint_name] = table.links[i - 1].transform(0.0)
-    origins[FLANGE_JOINT] = table.links[-1].transform(0.0)
+    origins[FLANGE_JOINT] = table.transform_flange_to_link_n()
     return origins
 
 
@@ -100,6 +119,8 @@ def apply_table(urdf: yourdfpy.URDF, table: MdhTable) -> yourdfpy.URDF:
     """A copy of ``urdf`` whose joint origins are those of ``table``.
 
     Names, limits, inertias and visuals are kept; only joint origins change.
+    ``urdf`` must have the layout of :func:`table_to_urdf`; to correct any
+    other URDF, see :func:`mdhcal.extract.corrected_urdf_from_extraction`.
     """
     robot = _copy_robot(urdf.robot)
     by_name = {joint.name: joint for joint in robot.joints}
@@ -107,6 +128,10 @@ def apply_table(urdf: yourdfpy.URDF, table: MdhTable) -> yourdfpy.URDF:
         if name not in by_name:
             raise ModelError(f"URDF '{robot.name}' has no joint '{name}' to take the MD-H origin")
         by_name[name].origin = origin
+    for link in table.links:
+        urdf_type = by_name[link.joint_name].type
+        if (urdf_type == "prismatic") != link.is_prismatic:
+            raise ModelError(f"joint '{link.joint_name}' is {urdf_type} in the URDF but {link.joint_type} in the table")
     return yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False)
 
 
@@ -123,11 +148,46 @@ def set_target_offset(urdf: yourdfpy.URDF, target_offset: Sequence[float]) -> yo
 
 
 def urdf_to_string(urdf: yourdfpy.URDF) -> str:
-    """URDF XML text."""
+    """URDF XML text.
+
+    Origins are written as yourdfpy writes them, except where its rpy would not
+    rebuild the origin to 1e-12 (near pitch = +-90 deg, where it loses ~1e-7);
+    there :func:`mdhcal.mdh.matrix_to_rpy` writes an accurate one. Mesh file
+    names are written as they are stored (yourdfpy would resolve them).
+    """
     # yourdfpy's write_xml_string drops its keyword arguments; format the tree ourselves.
     from lxml import etree
 
-    return etree.tostring(urdf.write_xml(), xml_declaration=True, encoding="UTF-8", pretty_print=True).decode("utf-8")
+    writer = _PreciseOriginURDF(
+        robot=urdf.robot, build_scene_graph=False, load_meshes=False, filename_handler=_keep_filename
+    )
+    return etree.tostring(writer.write_xml(), xml_declaration=True, encoding="UTF-8", pretty_print=True).decode("utf-8")
+
+
+def _keep_filename(fname: str) -> str:
+    return fname
+
+
+def origin_attributes(origin: Array) -> dict[str, str]:
+    """URDF ``xyz`` and ``rpy`` attribute text of a 4x4 origin, accurate to rounding."""
+    origin = np.asarray(origin, dtype=float)
+    return {
+        "xyz": " ".join(str(float(v)) for v in origin[:3, 3]),
+        "rpy": " ".join(str(float(v)) for v in matrix_to_rpy(origin[:3, :3])),
+    }
+
+
+class _PreciseOriginURDF(yourdfpy.URDF):
+    """yourdfpy's writer with origins that survive the text round trip."""
+
+    def _write_origin(self, xml_parent, origin) -> None:
+        super()._write_origin(xml_parent, origin)
+        if origin is None:
+            return
+        element = xml_parent[-1]
+        rpy = np.array([float(v) for v in element.get("rpy").split()])
+        if np.abs(rpy_to_matrix(rpy) - np.asarray(origin)[:3, :3]).max() > 1e-12:
+            element.set("rpy", origin_attributes(origin)["rpy"])
 
 
 def write_urdf(urdf: yourdfpy.URDF, path: str | Path) -> None:
