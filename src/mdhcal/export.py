@@ -24,7 +24,7 @@ import yourdfpy
 from . import __version__
 from ._yaml import dump_yaml, line_of, parse_yaml, read_yaml
 from .exceptions import InputError
-from .mdh import MdhTable, _link_from_dict, mdh_to_dict, save_mdh_yaml
+from .mdh import MdhTable, mdh_from_dict, mdh_to_dict, save_mdh_yaml
 from .parameters import COMPLIANCE, ParameterSet, apply_errors, parameter_from_name
 from .result import IdentificationResult, residuals_in_base
 from .robot import MdhRobot
@@ -260,11 +260,7 @@ def _mapping(data: dict, key: str, path: Path) -> dict:
 
 
 def _nominal_table(data: dict, path: Path) -> MdhTable:
-    block = _mapping(data, "nominal_table", path)
-    links = block.get("links")
-    if not isinstance(links, list) or not links:
-        raise InputError("expected a list of links", path=path, line=line_of(block, "links"), field="links")
-    return MdhTable(links=tuple(_link_from_dict(e, i, path) for i, e in enumerate(links)), name=str(block.get("name", "robot")))
+    return mdh_from_dict(_mapping(data, "nominal_table", path), path)
 
 
 def corrected_urdf(calibration: Calibration, nominal_urdf: yourdfpy.URDF | None = None) -> yourdfpy.URDF:

@@ -155,6 +155,8 @@ class MdhTable:
             is accepted. Default identity.
         tool: Placement of the tip (the URDF ``flange`` frame) in frame N, as
             ``base``. Default identity.
+        controller_map: How the controller's joint values map to the model's
+            (:class:`mdhcal.joints.JointMap`), or None when they are the same.
     """
 
     links: tuple[MdhLink, ...]
@@ -162,6 +164,7 @@ class MdhTable:
     comment: str = field(default="", compare=False)
     base: Transform = IDENTITY
     tool: Transform = IDENTITY
+    controller_map: object = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "links", tuple(self.links))
@@ -184,6 +187,21 @@ class MdhTable:
     @property
     def joint_names(self) -> tuple[str, ...]:
         return tuple(link.joint_name for link in self.links)
+
+    @property
+    def display_factors(self) -> Array:
+        """SI -> file unit of each joint variable: deg for revolute, mm for prismatic, shape (n,)."""
+        return np.array([1e3 if link.joint_type == "prismatic" else 180.0 / np.pi for link in self.links])
+
+    def to_model_joints(self, q_controller: npt.ArrayLike) -> Array:
+        """Model joint variables from controller values [SI], through ``controller_map``."""
+        q = np.asarray(q_controller, dtype=float)
+        return q if self.controller_map is None else self.controller_map.to_model(q)
+
+    def to_controller_joints(self, q_model: npt.ArrayLike) -> Array:
+        """Controller joint values from model variables [SI], through ``controller_map``."""
+        q = np.asarray(q_model, dtype=float)
+        return q if self.controller_map is None else self.controller_map.to_controller(q)
 
     @property
     def joint_types(self) -> tuple[str, ...]:
@@ -351,9 +369,15 @@ def mdh_from_dict(data: object, path: Path | None = None, default_name: str = "r
     name = str(data.get("name", default_name))
     fixed = {key: _transform_from_dict(data, key, path) for key in ("base", "tool") if data.get(key) is not None}
     try:
-        return MdhTable(links=links, name=name, **fixed)
+        table = MdhTable(links=links, name=name, **fixed)
     except ValueError as err:
         raise InputError(str(err), path=path, line=line_of(data, "links"), field="joint") from err
+    if data.get("controller_map") is not None:
+        from .joints import joint_map_from_yaml
+
+        mapping = joint_map_from_yaml(data["controller_map"], table.display_factors, path, data)
+        table = replace(table, controller_map=mapping)
+    return table
 
 
 def _transform_from_dict(data: dict, key: str, path: Path | None) -> Array:
@@ -485,6 +509,10 @@ def mdh_to_dict(table: MdhTable) -> dict:
         out["base"] = _transform_to_dict(table.base_transform)
     if table.has_tool:
         out["tool"] = _transform_to_dict(table.tool_transform)
+    if table.controller_map is not None and not table.controller_map.is_identity:
+        from .joints import joint_map_to_yaml
+
+        out["controller_map"] = joint_map_to_yaml(table.controller_map, table.display_factors)
     out["links"] = links
     return out
 

@@ -471,12 +471,19 @@ class _RowParser:
         self.lines.append(line)
 
     def _joints(self, line: int, cells: list[str]) -> list[float]:
+        raw = []
+        for j, k in enumerate(self.layout.joints):
+            column, unit = self.layout.names[k], self.layout.joint_units[j]
+            raw.append(_number(cells[k], self.path, line, column) * _UNITS[unit])
+        model = self.table.to_model_joints(np.array(raw))  # the model file's controller map
         values = []
         for j, k in enumerate(self.layout.joints):
             column, unit = self.layout.names[k], self.layout.joint_units[j]
-            given = _number(cells[k], self.path, line, column)
-            value = given * _UNITS[unit]
+            value = float(model[j])
+            given = value / _UNITS[unit]
             link = self.table.links[j]
+            if self.table.controller_map is not None:
+                column = f"{column} (model value after the controller map)"
             if value < link.q_min - _LIMIT_TOL:
                 reason = f"{given:g} {unit} is below the lower limit {link.q_min / _UNITS[unit]:g} {unit} of {link.joint_name}"
                 raise self._fail(reason, line, column)
@@ -589,7 +596,8 @@ def save_measurements(
         writer.writerow(header)
         for i in range(len(ms)):
             row = [ms.pose_ids[i]] + ([ms.sets[i]] if "set" in header else [])
-            row += [repr(float(v / _UNITS[u])) for v, u in zip(ms.q[i], joint_units)]
+            q_file = ms.q[i] if table is None else table.to_controller_joints(ms.q[i])
+            row += [repr(float(v / _UNITS[u])) for v, u in zip(q_file, joint_units)]
             for point in ms.points[i]:
                 row += ["", "", ""] if np.isnan(point[0]) else [repr(float(v / _MM)) for v in point]
             row += [repr(float(ms.payload_kg[i]))] * with_payload
