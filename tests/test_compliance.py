@@ -43,7 +43,7 @@ def test_deflection_is_c_times_gravity_torque_and_realistic(loaded_cell) -> None
     q = validation.q
     dq = deflection(true, q, SIMULATOR_COMPLIANCE, validation.payload_kg)
     tau = true.gravity_torques(q, validation.payload_kg, "flange")
-    np.testing.assert_allclose(dq[:, 1], 5e-8 * tau[:, 1])
+    np.testing.assert_allclose(dq[:, 1], -5e-8 * tau[:, 1])  # a sag: against the holding torque
     np.testing.assert_allclose(dq[:, [0, 3, 4, 5]], 0.0)
     moved = np.linalg.norm(true.measured_points(q + dq) - true.measured_points(q), axis=1) * 1e3
     assert 0.05 < moved.min() and 1.0 < moved.max() < 3.0  # a tenth of a mm to about 2 mm
@@ -87,3 +87,11 @@ def test_compensation_with_compliance_reaches_a_210_kg_target(loaded_cell, table
     q_rigid = rigid.q_commands
     missed = true.measured_points(q_rigid + deflection(true, q_rigid, SIMULATOR_COMPLIANCE, 210.0))
     assert np.linalg.norm(missed - promise, axis=1).mean() > 0.3e-3
+
+
+def test_the_arm_sags_under_gravity(loaded_cell) -> None:
+    _, true, _, _ = loaded_cell
+    q = np.radians([[0.0, 60.0, -60.0, 0.0, 30.0, 0.0]])  # reaching forward
+    dq = deflection(true, q, SIMULATOR_COMPLIANCE, 210.0)
+    drop = (true.measured_points(q + dq) - true.measured_points(q))[0]
+    assert drop[2] < -1.0e-3 and abs(drop[1]) < 1e-9  # down by more than a mm, not sideways

@@ -2,13 +2,15 @@
 
 Deflection model::
 
-    dq_i = c_i * tau_i(q, payload)
+    dq_i = -c_i * tau_i(q, payload)
 
 ``tau`` is the gravity torque from Pinocchio (``computeGeneralizedGravity``
 with the URDF inertias) plus a point-mass payload at ``payload_com`` in the
-flange frame (mass from the CSV's ``payload_kg``). ``c_i`` [rad/(N m)] is the
-compliance of joint i. The arm then sits at ``q + dq``: the measured point is
-FK(q + dq). The identification column of ``c_i`` is exact: J_i(q + dq) tau_i.
+flange frame (mass from the CSV's ``payload_kg``): the torque the drive must
+hold. ``c_i`` [rad/(N m)] is the compliance of joint i, positive for a real
+joint: the link sags by tau / k behind the motor, in the direction of gravity.
+The arm then sits at ``q + dq``: the measured point is FK(q + dq). The
+identification column of ``c_i`` is exact: -J_i(q + dq) tau_i.
 
 Values used by the simulator (documented estimates for a 210 kg-class arm):
 c2 = 5e-8 and c3 = 1e-7 rad/(N m) (stiffness 20 and 10 MN m/rad). At full
@@ -49,7 +51,7 @@ def deflection(
     payload_kg: npt.ArrayLike = 0.0,
     payload_com: Sequence[float] = DEFAULT_PAYLOAD_COM,
 ) -> Array:
-    """Joint deflection dq = c tau [rad], shape (M, n).
+    """Joint deflection dq = -c tau [rad] (a sag under gravity), shape (M, n).
 
     Args:
         robot: Model whose inertias give the torques.
@@ -62,7 +64,7 @@ def deflection(
     tau = gravity_torques(robot, q, payload_kg, payload_com)
     out = np.zeros_like(q)
     for joint, c in compliance.items():
-        out[:, joint - 1] = c * tau[:, joint - 1]
+        out[:, joint - 1] = -c * tau[:, joint - 1]
     return out
 
 

@@ -144,11 +144,11 @@ class IdentificationProblem:
         return robot, offsets
 
     def deflection(self, x: Array) -> Array:
-        """Joint deflection c_i tau_i at ``x`` [rad], shape (M, n); zeros without compliance."""
+        """Joint deflection -c_i tau_i at ``x`` [rad] (:mod:`mdhcal.compliance`), shape (M, n)."""
         dq = np.zeros_like(self.q)
         for k in self.parameters.group_indices(COMPLIANCE):
             joint = self.parameters.parameters[k].index
-            dq[:, joint - 1] += x[k] * self.torques[:, joint - 1]
+            dq[:, joint - 1] -= x[k] * self.torques[:, joint - 1]
         return dq
 
     def measured_in_base(self, x: Array) -> Array:
@@ -178,9 +178,9 @@ class IdentificationProblem:
         for k, p in enumerate(self.parameters):
             if p.group in (KINEMATIC, TARGET):
                 jac[..., k] = jac_all[..., columns.index(p.name)]
-            elif p.group == COMPLIANCE:  # exact: J_i(q + dq) tau_i
+            elif p.group == COMPLIANCE:  # exact: -J_i(q + dq) tau_i
                 theta = jac_all[..., columns.index(f"dtheta{p.index}")]
-                jac[..., k] = theta * self.torques[:, None, None, p.index - 1]
+                jac[..., k] = -theta * self.torques[:, None, None, p.index - 1]
         base = self.parameters.group_indices(BASE)
         if len(base):
             # d(T p)/d(delta) = [I, -[T p]x]; residual = T p - model, so the "model" column is its negative
@@ -223,6 +223,7 @@ def build_identification_problem(
     default_sigma: float = DEFAULT_SIGMA,
     compliance: tuple[int, ...] = (),
     payload_com: npt.ArrayLike = DEFAULT_PAYLOAD_COM,
+    torques: npt.ArrayLike | None = None,
 ) -> IdentificationProblem:
     """Gather everything an identification needs.
 
@@ -241,6 +242,9 @@ def build_identification_problem(
         compliance: 1-based joints whose compliance joins the default columns
             (e.g. (2, 3)); needs ``payload_kg`` in the data for loaded poses.
         payload_com: Payload centre of mass in the flange frame [m], shape (3,).
+        torques: Gravity torques per pose [N m], shape (M, n), when they come from
+            elsewhere (e.g. the inertias of an original URDF the table was extracted
+            from); default: from the nominal model's inertias and ``payload_kg``.
     """
     measured = np.asarray(measurements.points, dtype=float)
     if measured.ndim == 2:
@@ -269,8 +273,9 @@ def build_identification_problem(
     prior_precision = np.diag(1.0 / prior_sigma**2)
     q = np.asarray(measurements.q, dtype=float)
     visible = np.all(np.isfinite(measured), axis=2)
-    torques = None
-    if len(parameters.group_indices(COMPLIANCE)):
+    if torques is not None:
+        torques = np.asarray(torques, dtype=float).reshape(len(measured), nominal.nq)
+    elif len(parameters.group_indices(COMPLIANCE)):
         payload = np.asarray(getattr(measurements, "payload_kg", None) if getattr(measurements, "payload_kg", None) is not None else 0.0)
         torques = gravity_torques(nominal, q, payload, payload_com)
     base_start = np.eye(4)
