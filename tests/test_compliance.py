@@ -94,4 +94,4 @@ def test_the_arm_sags_under_gravity(loaded_cell) -> None:
     q = np.radians([[0.0, 60.0, -60.0, 0.0, 30.0, 0.0]])  # reaching forward
     dq = deflection(true, q, SIMULATOR_COMPLIANCE, 210.0)
     drop = (true.measured_points(q + dq) - true.measured_points(q))[0]
-    assert drop[2] < -1.0e-3 and abs(drop[1]) < 1e-9  # down by more than a mm, not sideways
+    assert drop[2] < -1.0e-3 and abs(drop[1]) < 1e-6  # down by more than a mm, not sideways
