@@ -1,0 +1,69 @@
+"""Real data: the TIAGo motion-capture benchmark (FIGAROH's protocol), as a regression guard."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from .conftest import ROOT
+
+_SPEC = importlib.util.spec_from_file_location("benchmark_tiago", ROOT / "scripts" / "benchmark_tiago.py")
+benchmark = importlib.util.module_from_spec(_SPEC)
+_SPEC.loader.exec_module(benchmark)
+
+pytestmark = pytest.mark.skipif(
+    not (benchmark.DATA / benchmark.TRAIN).is_file(), reason=f"TIAGo data not found in {benchmark.DATA}"
+)
+
+
+@pytest.fixture(scope="module")
+def tiago():
+    return benchmark.load()
+
+
+def test_the_real_data_load_through_the_csv_reader(tiago) -> None:
+    extraction, robot, train, check = tiago
+    assert (len(train), len(check)) == (37, 62)
+    assert train.frame == "tracker" and train.n_targets == 4
+    assert robot.table.links[0].is_prismatic and robot.nq == 8
+    # 4 markers of one rigid body: their distances never change
+    spread = np.linalg.norm(train.points[:, 0] - train.points[:, 2], axis=1)
+    assert np.ptp(spread) < 1e-6  # below a micrometre
+
+
+def test_beats_figaroh_with_fewer_parameters(tiago, tmp_path: Path) -> None:
+    extraction, robot, train, check = tiago
+    model = benchmark.models(robot.table)["mdhcal: cross-validated MD-H subset"]
+    row = benchmark.evaluate(robot, train, check, model)
+    # FIGAROH: 30 parameters, 3.22 mm validation RMSE, 12.23 mm max (marker BL)
+    assert row["parameters"] < 30
+    assert row["rmse"] < 3.05e0  # reached: 3.02 mm
+    assert row["max"] < 12.23
+    # and the corrected URDF of this robot reproduces the identified model
+    from mdhcal.extract import corrected_urdf_xml
+    from mdhcal.robot import Robot
+
+    text = corrected_urdf_xml(benchmark.DATA / benchmark.URDF, extraction, row["result"].corrected_table)
+    path = tmp_path / "tiago_corrected.urdf"
+    path.write_text(text)
+    corrected = Robot.from_urdf(path)
+    import pinocchio as pin
+
+    q_model = check.q[:5]
+    expected = row["result"].corrected_robot(robot).flange_poses(q_model)
+    for qk, pose in zip(q_model, expected):
+        full = pin.neutral(corrected.model)
+        for name, value in zip(robot.table.joint_names, qk):
+            full[corrected.model.idx_qs[corrected.model.getJointId(name)]] = value
+        got = corrected.frame_placement(full, benchmark.TIP_FRAME)
+        np.testing.assert_allclose(got, pose, atol=1e-9)
+
+
+def test_registration_only_and_offsets_are_worse(tiago) -> None:
+    _, robot, train, check = tiago
+    rows = {name: benchmark.evaluate(robot, train, check, p) for name, p in benchmark.models(robot.table).items()}
+    assert rows["mdhcal: registration only"]["rmse"] > rows["mdhcal: joint offsets"]["rmse"] > rows[
+        "mdhcal: cross-validated MD-H subset"]["rmse"]  # fmt: skip
