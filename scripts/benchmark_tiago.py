@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "tiago"
+DATA = Path(__file__).resolve().parents[1] / "tests" / "data" / "tiago"  # copied from ../shared/data/tiago
 URDF = "tiago_48_schunk.urdf"
 TRAIN = "qualisys_2021-11-30_static_postures.csv"
 VALIDATION = "qualisys_2021-11-26_static_postures.csv"
@@ -144,7 +144,7 @@ def select(robot, train) -> tuple[str, ...]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--select", action="store_true", help="re-run the cross-validated parameter selection")
-    parser.add_argument("--data", help="folder with the TIAGo files (default ../shared/data/tiago)")
+    parser.add_argument("--data", help="folder with the TIAGo files (default tests/data/tiago)")
     parser.add_argument("--out", help="write the corrected TIAGo URDF of the selected model here")
     args = parser.parse_args()
     extraction, robot, train, check = load(args.data)
