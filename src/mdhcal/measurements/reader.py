@@ -1,253 +1,35 @@
-"""Measurement sets: controller joint values and laser-tracker points, CSV I/O.
-
-The CSV file has one row per pose and a header row. Lines that start with
-``#`` are comments wherever they are (they still count for line numbers);
-blank lines are skipped. Columns, in any order:
-
-- ``q1_deg`` .. ``qN_deg`` (required): joint values from the controller, N =
-  the model's number of joints.
-- ``x_mm, y_mm, z_mm`` (one target sphere) or ``x1_mm, y1_mm, z1_mm, x2_mm,
-  ...`` (numbered spheres, required): measured sphere centres. The three cells
-  of a numbered sphere may be left empty together (not seen at that pose).
-- ``pose`` (id, default "1", "2", ...), ``set`` (``identification``,
-  ``validation`` or empty), ``payload_kg``, ``temperature_c``, ``sigma_mm``
-  (measurement std of the row, > 0): optional. When one of the numeric
-  optional columns is present, every row must fill it.
-
-A comment ``# frame: tracker`` or ``# frame: base`` says in which frame the
-points are given (default base). Inside the package everything is SI (m, rad).
-"""
+"""Reading a measurement CSV, with one error naming the file, line and column."""
 
 from __future__ import annotations
 
 import csv
-import re
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 
-from .exceptions import InputError
-from .mdh import MdhTable
+from ..exceptions import InputError
+from ..mdh import MdhTable
+from ._units import (
+    _ANGULAR,
+    _AXES,
+    _FRAME_RE,
+    _JOINT_RE,
+    _LIMIT_TOL,
+    _MM,
+    _NONFINITE_RE,
+    _NUMBER_RE,
+    _POINT_RE,
+    _UNITS,
+    FRAMES,
+    OPTIONAL_COLUMNS,
+    SET_NAMES,
+)
+from .dataset import MeasurementSet, pose_id_problem
 
 Array = npt.NDArray[np.float64]
-
-FRAMES = ("base", "tracker")
-SET_NAMES = ("identification", "validation")
-OPTIONAL_COLUMNS = ("pose", "set", "payload_kg", "temperature_c", "sigma_mm")
-
-_MM = 1e-3  # mm -> m
-_DEG = np.pi / 180.0  # deg -> rad
-_LIMIT_TOL = 1e-9  # [rad] slack on joint limits, for values written at the limit
-_AXES = ("x", "y", "z")
-_JOINT_RE = re.compile(r"q([1-9][0-9]*)_(deg|rad|mm|m)")
-_POINT_RE = re.compile(r"([xyz])([1-9][0-9]*)?_(mm|m)")
-_UNITS = {"deg": _DEG, "rad": 1.0, "mm": _MM, "m": 1.0}  # unit -> SI factor
-_ANGULAR = ("deg", "rad")
-_NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
-_NONFINITE_RE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
-_FRAME_RE = re.compile(r"#\s*frame\s*:(.*)$", re.IGNORECASE)
-
-
-def _empty() -> Array:
-    return np.zeros(0)
-
-
-def _read_only(values: npt.ArrayLike, shape: tuple[int, ...], name: str) -> Array:
-    out = np.array(values, dtype=float)
-    if out.shape != shape:
-        raise ValueError(f"{name}: expected shape {shape}, got {out.shape}")
-    out.setflags(write=False)
-    return out
-
-
-def pose_id_problem(pose_id: str) -> str | None:
-    """Why ``pose_id`` cannot be a pose id (None when it can).
-
-    Ids must be non-empty, without surrounding blanks or line breaks, and must
-    not start with ``#`` (the line would read back as a comment).
-    """
-    if not pose_id:
-        return "empty pose id"
-    if pose_id != pose_id.strip() or "\n" in pose_id or "\r" in pose_id:
-        return f"pose id {pose_id!r} has surrounding blanks or a line break"
-    if pose_id.startswith("#"):
-        return f"pose id {pose_id!r} starts with '#'"
-    return None
-
-
-@dataclass(frozen=True, eq=False)
-class MeasurementSet:
-    """Joint values and measured target-sphere centres, one row per pose.
-
-    Rows keep the order of the file. Arrays are read-only. Equality is
-    identity (compare the fields to compare two sets).
-
-    Attributes:
-        q: Joint values from the controller [rad], shape (M, N).
-        points: Measured sphere centres [m], shape (M, S, 3); NaN where a
-            sphere was not seen. A (M, 3) array is taken as S = 1.
-        pose_ids: Pose id of each row; default "1", "2", ...
-        sets: ``identification``, ``validation`` or '' for each row; default ''.
-        payload_kg: Payload of each row [kg], shape (M,); default zeros.
-        temperature_c: Temperature of each row [deg C], shape (M,), or None.
-        sigma: Measurement std of each row [m], shape (M,), or None.
-        frame: ``base`` or ``tracker``: the frame the points are given in.
-        source: The file the set was read from, or None.
-        lines: 1-based file line of each row; () when not read from a file.
-    """
-
-    q: Array
-    points: Array
-    pose_ids: tuple[str, ...] = ()
-    sets: tuple[str, ...] = ()
-    payload_kg: Array = field(default_factory=_empty)
-    temperature_c: Array | None = None
-    sigma: Array | None = None
-    frame: str = "base"
-    source: Path | None = None
-    lines: tuple[int, ...] = ()
-
-    def __post_init__(self) -> None:
-        q = np.array(self.q, dtype=float)
-        if q.ndim != 2:
-            raise ValueError(f"q: expected shape (M, N), got {q.shape}")
-        m = len(q)
-        points = np.array(self.points, dtype=float)
-        if points.ndim == 2:
-            points = points[:, None, :]
-        if points.ndim != 3 or points.shape[0] != m or points.shape[1] < 1 or points.shape[2] != 3:
-            raise ValueError(f"points: expected shape ({m}, S, 3), got {np.shape(self.points)}")
-        if not np.all(np.isfinite(q)):
-            raise ValueError("q: joint values must be finite")
-        seen = np.isfinite(points)
-        if np.any(seen.any(axis=2) != seen.all(axis=2)) or np.any(np.isinf(points)):
-            raise ValueError("points: each sphere's x, y, z must be all finite or all NaN")
-        self._set("q", _read_only(q, q.shape, "q"))
-        self._set("points", _read_only(points, points.shape, "points"))
-        self._check_ids(m)
-        payload = np.zeros(m) if np.size(self.payload_kg) == 0 and m > 0 else self.payload_kg
-        payload = _read_only(payload, (m,), "payload_kg")
-        if not np.all(np.isfinite(payload)) or np.any(payload < 0.0):
-            raise ValueError("payload_kg must be finite and >= 0")
-        self._set("payload_kg", payload)
-        if self.temperature_c is not None:
-            temperature = _read_only(self.temperature_c, (m,), "temperature_c")
-            if not np.all(np.isfinite(temperature)):
-                raise ValueError("temperature_c must be finite")
-            self._set("temperature_c", temperature)
-        if self.sigma is not None:
-            sigma = _read_only(self.sigma, (m,), "sigma")
-            if not np.all(np.isfinite(sigma) & (sigma > 0.0)):
-                raise ValueError("sigma must be finite and > 0")
-            self._set("sigma", sigma)
-        if self.frame not in FRAMES:
-            raise ValueError(f"frame must be one of {FRAMES}, got {self.frame!r}")
-        self._set("source", None if self.source is None else Path(self.source))
-        self._set("lines", tuple(int(n) for n in self.lines))
-        if self.lines and len(self.lines) != m:
-            raise ValueError(f"lines: expected {m} line numbers or none, got {len(self.lines)}")
-
-    def _set(self, name: str, value: object) -> None:
-        object.__setattr__(self, name, value)
-
-    def _check_ids(self, m: int) -> None:
-        ids = tuple(self.pose_ids) or tuple(str(i + 1) for i in range(m))
-        sets = tuple(self.sets) or ("",) * m
-        if len(ids) != m or len(sets) != m:
-            raise ValueError(f"expected {m} pose ids and sets, got {len(ids)} and {len(sets)}")
-        for pose_id in ids:
-            problem = pose_id_problem(pose_id) if isinstance(pose_id, str) else "pose ids must be strings"
-            if problem:
-                raise ValueError(problem)
-        if len(set(ids)) != m:
-            raise ValueError(f"duplicate pose ids: {sorted({i for i in ids if ids.count(i) > 1})}")
-        bad = sorted({s for s in sets if s not in ("", *SET_NAMES)})
-        if bad:
-            raise ValueError(f"sets must be '', 'identification' or 'validation', got {bad}")
-        self._set("pose_ids", ids)
-        self._set("sets", sets)
-
-    # --- views --------------------------------------------------------------
-
-    def __len__(self) -> int:
-        return len(self.q)
-
-    @property
-    def n_joints(self) -> int:
-        return int(self.q.shape[1])
-
-    @property
-    def n_targets(self) -> int:
-        """Number of target spheres S."""
-        return int(self.points.shape[1])
-
-    @property
-    def visible(self) -> npt.NDArray[np.bool_]:
-        """True where a sphere was seen, shape (M, S)."""
-        return ~np.isnan(self.points[:, :, 0])
-
-    def single_point(self) -> Array:
-        """The points of a one-sphere set [m], shape (M, 3) (NaN rows where not seen)."""
-        if self.n_targets != 1:
-            raise ValueError(f"the set has {self.n_targets} target spheres, not one")
-        return self.points[:, 0, :]
-
-    def row_label(self, index: int) -> str:
-        """``pose 'P001' (file.csv line 5)``: where row ``index`` comes from, for messages."""
-        label = f"pose {self.pose_ids[index]!r}"
-        if self.lines:
-            where = f"{self.source} line {self.lines[index]}" if self.source else f"line {self.lines[index]}"
-            label += f" ({where})"
-        return label
-
-    def subset(self, indices_or_mask: npt.ArrayLike) -> MeasurementSet:
-        """The rows selected by a boolean mask (M,) or by integer indices.
-
-        Rows keep this set's order whatever the order of the indices.
-
-        Raises:
-            ValueError: on a mask of the wrong length or repeated indices.
-            IndexError: on an index out of range.
-        """
-        selector = np.asarray(indices_or_mask)
-        m = len(self)
-        if selector.dtype == bool:
-            if selector.shape != (m,):
-                raise ValueError(f"mask: expected shape ({m},), got {selector.shape}")
-            rows = np.flatnonzero(selector)
-        else:
-            if selector.size and not np.issubdtype(selector.dtype, np.integer):
-                raise ValueError(f"indices must be integers or a boolean mask, got dtype {selector.dtype}")
-            index = selector.astype(int).reshape(-1)
-            if np.any((index < -m) | (index >= m)):
-                raise IndexError(f"row index out of range for {m} rows")
-            index = np.where(index < 0, index + m, index)
-            if len(np.unique(index)) != len(index):
-                raise ValueError("repeated row indices")
-            rows = np.sort(index)
-        return MeasurementSet(
-            q=self.q[rows],
-            points=self.points[rows],
-            pose_ids=tuple(self.pose_ids[i] for i in rows),
-            sets=tuple(self.sets[i] for i in rows),
-            payload_kg=self.payload_kg[rows],
-            temperature_c=None if self.temperature_c is None else self.temperature_c[rows],
-            sigma=None if self.sigma is None else self.sigma[rows],
-            frame=self.frame,
-            source=self.source,
-            lines=tuple(self.lines[i] for i in rows) if self.lines else (),
-        )
-
-    def split(self) -> tuple[MeasurementSet, MeasurementSet]:
-        """(identification, validation) rows; rows whose set is '' are identification."""
-        validation = np.array([s == "validation" for s in self.sets], dtype=bool)
-        return self.subset(~validation), self.subset(validation)
-
-
-# --- reading ------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -547,73 +329,3 @@ class _RowParser:
             source=self.path,
             lines=tuple(self.lines),
         )
-
-
-# --- writing ------------------------------------------------------------------
-
-
-def save_measurements(
-    ms: MeasurementSet, path: str | Path, joint_names_count: int | None = None, table: MdhTable | None = None
-) -> None:
-    """Write a set in the format :func:`load_measurements` reads.
-
-    Floats are written at repr precision, so a reload reproduces the values to
-    about 1e-15 relative (deg -> rad and mm -> m conversions). Columns: pose,
-    set (if any row has one), q1_deg..qN_deg, x_mm, y_mm, z_mm (one sphere seen
-    at every pose) or x1_mm, y1_mm, z1_mm, ... (otherwise), payload_kg (if any
-    is non-zero), temperature_c and sigma_mm (if present). A tracker-frame set
-    gets a ``# frame: tracker`` comment on the first line.
-
-    Args:
-        ms: The set.
-        path: The CSV file to write.
-        joint_names_count: The model's joint count, when known: the set's q
-            must have that many columns (a guard against the wrong model).
-        table: The model, when known: prismatic joints are then written in mm.
-    """
-    n = ms.n_joints
-    if joint_names_count is not None and joint_names_count != n:
-        raise ValueError(f"the set has {n} joint values per row, the model {joint_names_count}")
-    numbered = ms.n_targets > 1 or not bool(np.all(ms.visible))
-    prismatic = [
-        table is not None and getattr(link, "joint_type", "revolute") == "prismatic"
-        for link in (table.links if table is not None else [None] * n)
-    ]
-    joint_units = ["mm" if p else "deg" for p in prismatic]
-    header = ["pose"] + (["set"] if any(ms.sets) else []) + [f"q{j + 1}_{u}" for j, u in enumerate(joint_units)]
-    if numbered:
-        header += [f"{axis}{s + 1}_mm" for s in range(ms.n_targets) for axis in _AXES]
-    else:
-        header += [f"{axis}_mm" for axis in _AXES]
-    with_payload = bool(np.any(ms.payload_kg != 0.0))
-    header += ["payload_kg"] * with_payload
-    header += ["temperature_c"] * (ms.temperature_c is not None) + ["sigma_mm"] * (ms.sigma is not None)
-    path = Path(path)
-    with path.open("w", encoding="utf-8", newline="") as stream:
-        if ms.frame == "tracker":
-            stream.write("# frame: tracker\n")
-        writer = csv.writer(stream, lineterminator="\n")
-        writer.writerow(header)
-        for i in range(len(ms)):
-            row = [ms.pose_ids[i]] + ([ms.sets[i]] if "set" in header else [])
-            q_file = ms.q[i] if table is None else table.to_controller_joints(ms.q[i])
-            row += [repr(float(v / _UNITS[u])) for v, u in zip(q_file, joint_units)]
-            for point in ms.points[i]:
-                row += ["", "", ""] if np.isnan(point[0]) else [repr(float(v / _MM)) for v in point]
-            row += [repr(float(ms.payload_kg[i]))] * with_payload
-            if ms.temperature_c is not None:
-                row.append(repr(float(ms.temperature_c[i])))
-            if ms.sigma is not None:
-                row.append(repr(float(ms.sigma[i] / _MM)))
-            writer.writerow(row)
-
-
-__all__ = [
-    "FRAMES",
-    "OPTIONAL_COLUMNS",
-    "SET_NAMES",
-    "MeasurementSet",
-    "load_measurements",
-    "pose_id_problem",
-    "save_measurements",
-]

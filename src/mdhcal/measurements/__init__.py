@@ -1,0 +1,36 @@
+"""Measurement sets: controller joint values and laser-tracker points, CSV I/O.
+
+The CSV file has one row per pose and a header row. Lines that start with
+``#`` are comments wherever they are (they still count for line numbers);
+blank lines are skipped. Columns, in any order:
+
+- ``q1_deg`` .. ``qN_deg`` (required): joint values from the controller, N =
+  the model's number of joints.
+- ``x_mm, y_mm, z_mm`` (one target sphere) or ``x1_mm, y1_mm, z1_mm, x2_mm,
+  ...`` (numbered spheres, required): measured sphere centres. The three cells
+  of a numbered sphere may be left empty together (not seen at that pose).
+- ``pose`` (id, default "1", "2", ...), ``set`` (``identification``,
+  ``validation`` or empty), ``payload_kg``, ``temperature_c``, ``sigma_mm``
+  (measurement std of the row, > 0): optional. When one of the numeric
+  optional columns is present, every row must fill it.
+
+A comment ``# frame: tracker`` or ``# frame: base`` says in which frame the
+points are given (default base). Inside the package everything is SI (m, rad).
+"""
+
+from __future__ import annotations
+
+from ._units import FRAMES, OPTIONAL_COLUMNS, SET_NAMES
+from .dataset import MeasurementSet, pose_id_problem
+from .reader import load_measurements
+from .writer import save_measurements
+
+__all__ = [
+    "FRAMES",
+    "OPTIONAL_COLUMNS",
+    "SET_NAMES",
+    "MeasurementSet",
+    "load_measurements",
+    "pose_id_problem",
+    "save_measurements",
+]

@@ -1,0 +1,209 @@
+"""The measurement set: joint values, measured points and their metadata (SI)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from ._units import FRAMES, SET_NAMES
+
+Array = npt.NDArray[np.float64]
+
+
+def _empty() -> Array:
+    return np.zeros(0)
+
+
+def _read_only(values: npt.ArrayLike, shape: tuple[int, ...], name: str) -> Array:
+    out = np.array(values, dtype=float)
+    if out.shape != shape:
+        raise ValueError(f"{name}: expected shape {shape}, got {out.shape}")
+    out.setflags(write=False)
+    return out
+
+
+def pose_id_problem(pose_id: str) -> str | None:
+    """Why ``pose_id`` cannot be a pose id (None when it can).
+
+    Ids must be non-empty, without surrounding blanks or line breaks, and must
+    not start with ``#`` (the line would read back as a comment).
+    """
+    if not pose_id:
+        return "empty pose id"
+    if pose_id != pose_id.strip() or "\n" in pose_id or "\r" in pose_id:
+        return f"pose id {pose_id!r} has surrounding blanks or a line break"
+    if pose_id.startswith("#"):
+        return f"pose id {pose_id!r} starts with '#'"
+    return None
+
+
+@dataclass(frozen=True, eq=False)
+class MeasurementSet:
+    """Joint values and measured target-sphere centres, one row per pose.
+
+    Rows keep the order of the file. Arrays are read-only. Equality is
+    identity (compare the fields to compare two sets).
+
+    Attributes:
+        q: Joint values from the controller [rad], shape (M, N).
+        points: Measured sphere centres [m], shape (M, S, 3); NaN where a
+            sphere was not seen. A (M, 3) array is taken as S = 1.
+        pose_ids: Pose id of each row; default "1", "2", ...
+        sets: ``identification``, ``validation`` or '' for each row; default ''.
+        payload_kg: Payload of each row [kg], shape (M,); default zeros.
+        temperature_c: Temperature of each row [deg C], shape (M,), or None.
+        sigma: Measurement std of each row [m], shape (M,), or None.
+        frame: ``base`` or ``tracker``: the frame the points are given in.
+        source: The file the set was read from, or None.
+        lines: 1-based file line of each row; () when not read from a file.
+    """
+
+    q: Array
+    points: Array
+    pose_ids: tuple[str, ...] = ()
+    sets: tuple[str, ...] = ()
+    payload_kg: Array = field(default_factory=_empty)
+    temperature_c: Array | None = None
+    sigma: Array | None = None
+    frame: str = "base"
+    source: Path | None = None
+    lines: tuple[int, ...] = ()
+
+    def __post_init__(self) -> None:
+        q = np.array(self.q, dtype=float)
+        if q.ndim != 2:
+            raise ValueError(f"q: expected shape (M, N), got {q.shape}")
+        m = len(q)
+        points = np.array(self.points, dtype=float)
+        if points.ndim == 2:
+            points = points[:, None, :]
+        if points.ndim != 3 or points.shape[0] != m or points.shape[1] < 1 or points.shape[2] != 3:
+            raise ValueError(f"points: expected shape ({m}, S, 3), got {np.shape(self.points)}")
+        if not np.all(np.isfinite(q)):
+            raise ValueError("q: joint values must be finite")
+        seen = np.isfinite(points)
+        if np.any(seen.any(axis=2) != seen.all(axis=2)) or np.any(np.isinf(points)):
+            raise ValueError("points: each sphere's x, y, z must be all finite or all NaN")
+        self._set("q", _read_only(q, q.shape, "q"))
+        self._set("points", _read_only(points, points.shape, "points"))
+        self._check_ids(m)
+        payload = np.zeros(m) if np.size(self.payload_kg) == 0 and m > 0 else self.payload_kg
+        payload = _read_only(payload, (m,), "payload_kg")
+        if not np.all(np.isfinite(payload)) or np.any(payload < 0.0):
+            raise ValueError("payload_kg must be finite and >= 0")
+        self._set("payload_kg", payload)
+        if self.temperature_c is not None:
+            temperature = _read_only(self.temperature_c, (m,), "temperature_c")
+            if not np.all(np.isfinite(temperature)):
+                raise ValueError("temperature_c must be finite")
+            self._set("temperature_c", temperature)
+        if self.sigma is not None:
+            sigma = _read_only(self.sigma, (m,), "sigma")
+            if not np.all(np.isfinite(sigma) & (sigma > 0.0)):
+                raise ValueError("sigma must be finite and > 0")
+            self._set("sigma", sigma)
+        if self.frame not in FRAMES:
+            raise ValueError(f"frame must be one of {FRAMES}, got {self.frame!r}")
+        self._set("source", None if self.source is None else Path(self.source))
+        self._set("lines", tuple(int(n) for n in self.lines))
+        if self.lines and len(self.lines) != m:
+            raise ValueError(f"lines: expected {m} line numbers or none, got {len(self.lines)}")
+
+    def _set(self, name: str, value: object) -> None:
+        object.__setattr__(self, name, value)
+
+    def _check_ids(self, m: int) -> None:
+        ids = tuple(self.pose_ids) or tuple(str(i + 1) for i in range(m))
+        sets = tuple(self.sets) or ("",) * m
+        if len(ids) != m or len(sets) != m:
+            raise ValueError(f"expected {m} pose ids and sets, got {len(ids)} and {len(sets)}")
+        for pose_id in ids:
+            problem = pose_id_problem(pose_id) if isinstance(pose_id, str) else "pose ids must be strings"
+            if problem:
+                raise ValueError(problem)
+        if len(set(ids)) != m:
+            raise ValueError(f"duplicate pose ids: {sorted({i for i in ids if ids.count(i) > 1})}")
+        bad = sorted({s for s in sets if s not in ("", *SET_NAMES)})
+        if bad:
+            raise ValueError(f"sets must be '', 'identification' or 'validation', got {bad}")
+        self._set("pose_ids", ids)
+        self._set("sets", sets)
+
+    # --- views --------------------------------------------------------------
+
+    def __len__(self) -> int:
+        return len(self.q)
+
+    @property
+    def n_joints(self) -> int:
+        return int(self.q.shape[1])
+
+    @property
+    def n_targets(self) -> int:
+        """Number of target spheres S."""
+        return int(self.points.shape[1])
+
+    @property
+    def visible(self) -> npt.NDArray[np.bool_]:
+        """True where a sphere was seen, shape (M, S)."""
+        return ~np.isnan(self.points[:, :, 0])
+
+    def single_point(self) -> Array:
+        """The points of a one-sphere set [m], shape (M, 3) (NaN rows where not seen)."""
+        if self.n_targets != 1:
+            raise ValueError(f"the set has {self.n_targets} target spheres, not one")
+        return self.points[:, 0, :]
+
+    def row_label(self, index: int) -> str:
+        """``pose 'P001' (file.csv line 5)``: where row ``index`` comes from, for messages."""
+        label = f"pose {self.pose_ids[index]!r}"
+        if self.lines:
+            where = f"{self.source} line {self.lines[index]}" if self.source else f"line {self.lines[index]}"
+            label += f" ({where})"
+        return label
+
+    def subset(self, indices_or_mask: npt.ArrayLike) -> MeasurementSet:
+        """The rows selected by a boolean mask (M,) or by integer indices.
+
+        Rows keep this set's order whatever the order of the indices.
+
+        Raises:
+            ValueError: on a mask of the wrong length or repeated indices.
+            IndexError: on an index out of range.
+        """
+        selector = np.asarray(indices_or_mask)
+        m = len(self)
+        if selector.dtype == bool:
+            if selector.shape != (m,):
+                raise ValueError(f"mask: expected shape ({m},), got {selector.shape}")
+            rows = np.flatnonzero(selector)
+        else:
+            if selector.size and not np.issubdtype(selector.dtype, np.integer):
+                raise ValueError(f"indices must be integers or a boolean mask, got dtype {selector.dtype}")
+            index = selector.astype(int).reshape(-1)
+            if np.any((index < -m) | (index >= m)):
+                raise IndexError(f"row index out of range for {m} rows")
+            index = np.where(index < 0, index + m, index)
+            if len(np.unique(index)) != len(index):
+                raise ValueError("repeated row indices")
+            rows = np.sort(index)
+        return MeasurementSet(
+            q=self.q[rows],
+            points=self.points[rows],
+            pose_ids=tuple(self.pose_ids[i] for i in rows),
+            sets=tuple(self.sets[i] for i in rows),
+            payload_kg=self.payload_kg[rows],
+            temperature_c=None if self.temperature_c is None else self.temperature_c[rows],
+            sigma=None if self.sigma is None else self.sigma[rows],
+            frame=self.frame,
+            source=self.source,
+            lines=tuple(self.lines[i] for i in rows) if self.lines else (),
+        )
+
+    def split(self) -> tuple[MeasurementSet, MeasurementSet]:
+        """(identification, validation) rows; rows whose set is '' are identification."""
+        validation = np.array([s == "validation" for s in self.sets], dtype=bool)
+        return self.subset(~validation), self.subset(validation)

@@ -1,0 +1,68 @@
+"""Writing a measurement set in the format the reader reads."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from ..mdh import MdhTable
+from ._units import _AXES, _MM, _UNITS
+from .dataset import MeasurementSet
+
+
+def save_measurements(
+    ms: MeasurementSet, path: str | Path, joint_names_count: int | None = None, table: MdhTable | None = None
+) -> None:
+    """Write a set in the format :func:`load_measurements` reads.
+
+    Floats are written at repr precision, so a reload reproduces the values to
+    about 1e-15 relative (deg -> rad and mm -> m conversions). Columns: pose,
+    set (if any row has one), q1_deg..qN_deg, x_mm, y_mm, z_mm (one sphere seen
+    at every pose) or x1_mm, y1_mm, z1_mm, ... (otherwise), payload_kg (if any
+    is non-zero), temperature_c and sigma_mm (if present). A tracker-frame set
+    gets a ``# frame: tracker`` comment on the first line.
+
+    Args:
+        ms: The set.
+        path: The CSV file to write.
+        joint_names_count: The model's joint count, when known: the set's q
+            must have that many columns (a guard against the wrong model).
+        table: The model, when known: prismatic joints are then written in mm.
+    """
+    n = ms.n_joints
+    if joint_names_count is not None and joint_names_count != n:
+        raise ValueError(f"the set has {n} joint values per row, the model {joint_names_count}")
+    numbered = ms.n_targets > 1 or not bool(np.all(ms.visible))
+    prismatic = [
+        table is not None and getattr(link, "joint_type", "revolute") == "prismatic"
+        for link in (table.links if table is not None else [None] * n)
+    ]
+    joint_units = ["mm" if p else "deg" for p in prismatic]
+    header = ["pose"] + (["set"] if any(ms.sets) else []) + [f"q{j + 1}_{u}" for j, u in enumerate(joint_units)]
+    if numbered:
+        header += [f"{axis}{s + 1}_mm" for s in range(ms.n_targets) for axis in _AXES]
+    else:
+        header += [f"{axis}_mm" for axis in _AXES]
+    with_payload = bool(np.any(ms.payload_kg != 0.0))
+    header += ["payload_kg"] * with_payload
+    header += ["temperature_c"] * (ms.temperature_c is not None) + ["sigma_mm"] * (ms.sigma is not None)
+    path = Path(path)
+    with path.open("w", encoding="utf-8", newline="") as stream:
+        if ms.frame == "tracker":
+            stream.write("# frame: tracker\n")
+        writer = csv.writer(stream, lineterminator="\n")
+        writer.writerow(header)
+        for i in range(len(ms)):
+            row = [ms.pose_ids[i]] + ([ms.sets[i]] if "set" in header else [])
+            q_file = ms.q[i] if table is None else table.to_controller_joints(ms.q[i])
+            row += [repr(float(v / _UNITS[u])) for v, u in zip(q_file, joint_units)]
+            for point in ms.points[i]:
+                row += ["", "", ""] if np.isnan(point[0]) else [repr(float(v / _MM)) for v in point]
+            row += [repr(float(ms.payload_kg[i]))] * with_payload
+            if ms.temperature_c is not None:
+                row.append(repr(float(ms.temperature_c[i])))
+            if ms.sigma is not None:
+                row.append(repr(float(ms.sigma[i] / _MM)))
+            writer.writerow(row)
