@@ -1,0 +1,105 @@
+"""The ``mdhcal`` command line: ``build_parser()`` and ``main(argv)``.
+
+Exit codes: 0 success; 1 bad data, or a calibration that cannot be done (one
+line ``mdhcal: error: ...`` on stderr naming file, line and field; the
+traceback only with ``--debug``); 2 usage errors. The jobs themselves live in
+:mod:`mdhcal.workflow`; the modules here, one per subcommand, parse arguments
+and print.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import traceback
+from collections.abc import Sequence
+
+from .. import __version__
+from ..exceptions import MdhcalError
+from ..workflow import OptionError
+from . import compensate, demo, identify, plan_poses, sensitivity, simulate, update, validate, view
+from ._common import EXIT_CODES
+
+COMMANDS = (demo, simulate, identify, validate, update, compensate, sensitivity, plan_poses, view)
+# Options whose value may start with '-' (a negative coordinate or angle).
+_SIGNED_OPTIONS = ("--target-offset-mm", "--tracker-mm", "--payload-com-mm", "--tracker-yaw-deg", "--tracker-tilt-deg")
+_SIGNED_VALUE = re.compile(r"-\.?[0-9][0-9eE.,+\- ]*")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``mdhcal`` argument parser with its subcommands."""
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help="show the full traceback of an error"
+    )
+    common.add_argument(
+        "-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress lines on stderr"
+    )
+    parser = argparse.ArgumentParser(
+        prog="mdhcal",
+        description="Kinematic calibration of heavy-load industrial robots: MD-H model with beta, "
+        "laser-tracker data, damped least squares, corrected URDF and joint commands.",
+        epilog=f"Start with 'mdhcal demo'. 'mdhcal COMMAND --help' describes each command.\n\n{EXIT_CODES}",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"mdhcal {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show the full traceback of an error")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for command in COMMANDS:
+        command.add(sub, common)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(_join_signed_values(sys.argv[1:] if argv is None else list(argv)))
+    except SystemExit as stop:  # --help, --version, usage errors
+        return stop.code if isinstance(stop.code, int) else 0 if stop.code is None else 2
+    try:
+        return args.handler(args)
+    except OptionError as err:
+        return _fail(args, f"mdhcal {args.command}: error: {err}", 2)
+    except MdhcalError as err:
+        return _fail(args, f"mdhcal: error: {err}", 1)
+    except BrokenPipeError:  # stdout closed early, e.g. '| head'
+        sys.stderr.close()
+        return 1
+    except OSError as err:
+        where = f"{err.filename}: " if err.filename else ""
+        return _fail(args, f"mdhcal: error: {where}{err.strerror or err}", 1)
+    except KeyboardInterrupt:
+        return _fail(args, "mdhcal: interrupted", 130)
+    except Exception as err:  # a bug: say so, keep the traceback for --debug
+        message = f"mdhcal: internal error: {type(err).__name__}: {err} (run with --debug for the traceback)"
+        return _fail(args, message, 1)
+
+
+def _join_signed_values(argv: list[str]) -> list[str]:
+    """``--tracker-mm -3759,1368,500`` -> ``--tracker-mm=-3759,1368,500``.
+
+    argparse takes a value that starts with '-' (and is not a plain number) for an option.
+    """
+    out: list[str] = []
+    k = 0
+    while k < len(argv):
+        if argv[k] in _SIGNED_OPTIONS and k + 1 < len(argv) and _SIGNED_VALUE.fullmatch(argv[k + 1]):
+            out.append(f"{argv[k]}={argv[k + 1]}")
+            k += 2
+        else:
+            out.append(argv[k])
+            k += 1
+    return out
+
+
+def _fail(args: argparse.Namespace, message: str, code: int) -> int:
+    if getattr(args, "debug", False):
+        traceback.print_exc()
+    print(" ".join(message.split("\n")), file=sys.stderr)
+    return code
+
+
+__all__ = ["build_parser", "main"]

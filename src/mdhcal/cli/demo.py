@@ -1,0 +1,70 @@
+"""``mdhcal demo``: the paper's experiment, simulated, end to end."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from ..workflow import DEMO_TARGET_OFFSET_MM, run_demo
+from ._common import Progress, add_model, load_model_noted, seed, subparser
+from ._print import explain_held, outlier_line, print_identifiability, print_metric_tables
+
+DEFAULT_DIR = "mdhcal-demo"
+_CAPTIONS = {
+    "data": "simulated tracker data (identification + validation rows, 'set' column)",
+    "true_errors": "the simulated robot's true MD-H errors",
+    "calibration": "identified errors, std, status, metrics",
+    "table": "corrected MD-H table",
+    "urdf": "corrected URDF",
+    "report": "HTML report (open in a browser)",
+    "scene": "3-D scene (meshcat, open in a browser)",
+}
+
+
+def add(sub, common) -> None:
+    p = subparser(
+        sub,
+        common,
+        "demo",
+        "the paper's experiment, simulated, end to end",
+        "Simulate the paper's experiment on the heavy-load arm (Table 5 errors, 50 identification and 50 "
+        "validation poses, tracker sigma 0.01 mm, target sphere at (60, 40, 100) mm on the flange), then identify, "
+        "validate on the held-out poses, export, and write the report (with Table 8, the sensitivity) and the 3-D "
+        "scene. Prints Tables 6 and 7.",
+        "writes into DIR: data.csv (simulated data, 'set' column), true_errors.yaml, calibration.yaml,\n"
+        "corrected.mdh.yaml, corrected.urdf, report.html, scene.html",
+    )
+    p.add_argument("--out", metavar="DIR", default=DEFAULT_DIR, help=f"output folder (default ./{DEFAULT_DIR})")
+    p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of poses and noise (default 0)")
+    add_model(p)
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    model = load_model_noted(args.model)
+    started = time.perf_counter()
+    outcome = run_demo(args.out, seed=args.seed, model=model, progress=Progress(6, not args.quiet))
+    ident = outcome.identification
+    result, validation = ident.result, ident.validation
+    offset = ", ".join(f"{v:g}" for v in DEMO_TARGET_OFFSET_MM)
+    out = sys.stdout
+    print(f"mdhcal demo: the paper's experiment, simulated on {model.table.name} (seed {args.seed})", file=out)
+    print(
+        f"  true errors: the paper's Table 5; {ident.n_identification} identification + {len(validation.labels)} "
+        f"validation poses; tracker sigma 0.01 mm; target sphere at ({offset}) mm on the flange\n",
+        file=out,
+    )
+    print_identifiability(result, out)
+    for line in explain_held(result, model.table.n_joints):
+        print(f"  {line}", file=out)
+    print(f"{outlier_line(result)}\n", file=out)
+    print_metric_tables(validation.before, validation.after, f"the {len(validation.labels)} validation poses", out)
+    print(f"Wrote to {Path(args.out)}{'/' if not str(args.out).endswith('/') else ''}:", file=out)
+    for kind, path in outcome.files.items():
+        print(f"  {path.name:<20} {_CAPTIONS.get(kind, '')}", file=out)
+    print(f"Next: mdhcal validate --calibration {ident.files['calibration']} --data {outcome.files['data']}", file=out)
+    if not args.quiet:
+        print(f"done in {time.perf_counter() - started:.1f} s", file=sys.stderr)
+    return 0

@@ -1,0 +1,190 @@
+"""``mdhcal identify``: identify the MD-H errors from tracker data."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from ..measurements import load_measurements
+from ..workflow import read_outliers_comment, run_identification
+from ._common import (
+    FRAMES,
+    LOSSES,
+    METHODS,
+    Progress,
+    add_json,
+    add_model,
+    add_offset,
+    joint_list,
+    load_model_noted,
+    mm_triple,
+    note,
+    subparser,
+)
+from ._print import (
+    outlier_line,
+    print_identifiability,
+    print_measurement_model,
+    print_metric_tables,
+    print_parameters,
+    validation_rmse_line,
+)
+
+_DESCRIPTION = (
+    "Identify the MD-H errors from laser-tracker data and write the calibration. If the CSV has a 'set' "
+    "column, rows marked 'validation' are held out and reported as validation; all other rows identify."
+)
+
+_EPILOG = (
+    "writes into DIR: calibration.yaml, corrected.mdh.yaml, corrected.urdf, report.html (with the\n"
+    "flagged outlier poses and Table 8, the sensitivity over the identification poses)\n\n"
+    "--params: comma-separated names (dd3, dalpha2, dbeta2, target1_x, base_rz, c2, ...) and groups:\n"
+    "  kinematic  the MD-H errors of Eq. (4)      base    tracker-to-base transform (tracker-frame data)\n"
+    "  target     sphere offsets in the flange    compliance  joint compliance c2, c3 (needs payload_kg)\n"
+    "  theta, d, a, alpha, beta (one MD-H kind)   link1..link6 (one link's errors)\n"
+    "  '-name' drops a name or group: --params=-link6 (from the default) or --params=kinematic,-dbeta2;\n"
+    "  a list that starts with '-' needs the '=' form.\n"
+    "Parameters the data cannot separate are found by rank analysis and held at nominal.\n\n"
+    "--frame: base (points in the robot base frame) or tracker (points in the tracker's own frame;\n"
+    "the tracker-to-base transform is identified with the errors). Default: the '# frame:' comment of\n"
+    "the data file, else base.\n"
+    "--compliance 2,3: also identify the compliance c_i [rad/(N m)] of these joints, dq_i = -c_i tau_i,\n"
+    "with tau the gravity torque of the arm and of the payload_kg column's payload at --payload-com-mm.\n"
+    "--loss huber|cauchy: down-weights poses with gross errors; flagged poses are listed either way.\n\n"
+    "target offset: --target-offset-mm, else the '# target_offset_mm:' comment of the data file\n"
+    "(mdhcal simulate writes one), else unknown: identified (several spheres or tracker frame) or 0,0,0.\n"
+    "--identify-targets identifies them also when given (the given values are the start).\n\n"
+    "--json: the keys of the identification result (parameters, identified, held, rank, base_transform,\n"
+    "target_offsets_mm, outliers, ...) plus validation {n_points, before, after, improvement_percent,\n"
+    "predicted_rmse_mm}, data and outputs.\n\n"
+    "examples:\n  mdhcal identify --data data.csv --out calib\n"
+    "  mdhcal identify --data cell.csv --out calib --loss huber --compliance 2,3"
+)
+
+
+def add(sub, common) -> None:
+    p = subparser(
+        sub,
+        common,
+        "identify",
+        "identify the MD-H errors from tracker data",
+        _DESCRIPTION,
+        _EPILOG,
+    )
+    p.add_argument("--data", metavar="FILE", required=True, help="measurement CSV")
+    p.add_argument("--out", metavar="DIR", required=True, help="output folder (created if needed)")
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        default="damped",
+        help="damped least squares (default), direct least squares (ls), gradient descent (gd)",
+    )
+    p.add_argument(
+        "--loss",
+        choices=LOSSES,
+        default="linear",
+        help="linear least squares (default), or a robust loss that down-weights outlier poses",
+    )
+    p.add_argument(
+        "--params",
+        metavar="LIST",
+        help="parameters to identify (default: kinematic, plus base for tracker-frame data, plus target "
+        "when the sphere offsets are not given and there are several spheres or the tracker frame, plus "
+        "the --compliance joints)",
+    )
+    p.add_argument("--frame", choices=FRAMES, help="frame of the measured points (default: the file's '# frame:')")
+    p.add_argument("--compliance", metavar="JOINTS", type=joint_list, help="identify these joints' compliance: 2,3")
+    p.add_argument(
+        "--payload-com-mm", metavar="X,Y,Z", type=mm_triple, help="payload centre of mass in the flange frame [mm]"
+    )
+    add_offset(p, "see below")
+    p.add_argument(
+        "--identify-targets",
+        action="store_true",
+        help="identify the sphere offsets even when they are given (the given ones are the start)",
+    )
+    add_json(p, "the result")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html")
+    add_model(p)
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    text = sys.stderr if args.json else sys.stdout
+    model = load_model_noted(args.model)
+    data = load_measurements(args.data, model.table)
+    n_validation = sum(s == "validation" for s in data.sets)
+    steps = 2 + (n_validation > 0) + (not args.no_report)
+    outcome = run_identification(
+        model,
+        data,
+        args.out,
+        method=args.method,
+        loss=args.loss,
+        params=args.params,
+        target_offsets_mm=args.target_offset_mm,
+        identify_targets=True if args.identify_targets else None,
+        frame=args.frame,
+        compliance=args.compliance or (),
+        payload_com_mm=args.payload_com_mm,
+        report=not args.no_report,
+        progress=Progress(steps, not args.quiet),
+    )
+    for line in outcome.notes:
+        note(line)
+    result = outcome.result
+    print(
+        f"data: {args.data}: {outcome.n_identification} identification rows, {n_validation} validation rows, "
+        f"{data.n_targets} sphere(s), {result.frame} frame",
+        file=text,
+    )
+    print_identifiability(result, text)
+    print_parameters(result, text)
+    print_measurement_model(result, outcome.offsets_source, text)
+    if outcome.validation is not None:
+        validation = outcome.validation
+        print_metric_tables(validation.before, validation.after, f"the {n_validation} validation poses", text)
+        print(validation_rmse_line(validation.after.total.rmse, outcome.predicted_rmse) + "\n", file=text)
+    else:
+        print("no validation rows: Tables 6 and 7 below are the fit on the identification poses\n", file=text)
+        print_metric_tables(result.before, result.after, f"the {len(result.pose_ids)} identification poses", text)
+    print(outlier_line(result), file=text)
+    _compare_with_simulated_outliers(result, data.source, text)
+    print("wrote: " + ", ".join(str(p) for p in outcome.files.values()), file=text)
+    if args.json:
+        json.dump(_payload(args, outcome, n_validation), sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    return 0
+
+
+def _compare_with_simulated_outliers(result, source, out) -> None:
+    """For simulated data: the flags against the '# outliers' comment."""
+    truth = set(read_outliers_comment(source)) if source is not None else set()
+    if not truth:
+        return
+    flagged = {pid for pid, _ in result.outliers}
+    found, missed, extra = truth & flagged, sorted(truth - flagged), sorted(flagged - truth)
+    print(
+        f"  the data's '# outliers' comment names {len(truth)}: {len(found)} flagged"
+        + (f", missed {', '.join(missed)}" if missed else "")
+        + (f"; flagged but not in the comment: {', '.join(extra)}" if extra else ""),
+        file=out,
+    )
+
+
+def _payload(args: argparse.Namespace, outcome, n_validation: int) -> dict:
+    payload = outcome.result.to_dict()
+    validation = None
+    if outcome.validation is not None:
+        predicted = None if outcome.predicted_rmse is None else outcome.predicted_rmse * 1e3
+        validation = {**outcome.validation.to_dict(), "predicted_rmse_mm": predicted}
+    payload["validation"] = validation
+    payload["data"] = {
+        "file": str(args.data),
+        "n_identification": outcome.n_identification,
+        "n_validation": n_validation,
+        "target_offsets_source": outcome.offsets_source,
+    }
+    payload["outputs"] = {kind: str(path) for kind, path in outcome.files.items()}
+    return payload

@@ -1,0 +1,120 @@
+"""``mdhcal plan-poses``: the measurement poses that identify the errors best."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..exceptions import MdhcalError
+from ..workflow import DEMO_TARGET_OFFSET_MM, OptionError, make_output_dir, run_plan, write_targets
+from ._common import FRAMES, Progress, add_model, add_offset, load_model_noted, mm_triple, positive_int, seed, subparser
+
+PLANNED_MARK = "planned by mdhcal"
+CRITERIA = ("d", "o1")
+
+
+def add(sub, common) -> None:
+    offset = ", ".join(f"{v:g}" for v in DEMO_TARGET_OFFSET_MM)
+    p = subparser(
+        sub,
+        common,
+        "plan-poses",
+        "plan the measurement poses (D- or O1-optimal)",
+        "Draw a pool of measurable candidate poses (inside the joint limits, away from singularities, no "
+        "self-collision or floor contact, and with --tracker-mm the sphere facing the tracker in its line of "
+        "sight), then choose the N that maximise an observability index of the identifiable parameters (greedy "
+        "start, then exchanges). Prints the D and O1 indices and the condition number of the chosen set against "
+        "a random set of the same size from the same pool.",
+        "output CSV (a joint-target file): '#' comment lines, then the header pose,q1_deg,...,q6_deg and\n"
+        "one row per pose (ids M001, M002, ...). 'mdhcal compensate --targets' reads it as it is; after\n"
+        "measuring, add the columns x_mm, y_mm, z_mm (x1_mm, y1_mm, z1_mm, x2_mm, ... for several spheres)\n"
+        "and, for tracker-frame points, a '# frame: tracker' line: it is then a measurement CSV for\n"
+        "'mdhcal identify'. The comment lines record the plan; they do not set the sphere offset.\n\n"
+        "criteria: d = log det(J^T J) (D-optimal), o1 = det(J^T J)^(1/2F) / sqrt(N) (Borm & Menq); for a\n"
+        "fixed N they choose the same poses. J is the identification Jacobian with columns scaled by the\n"
+        "pool's RMS, over the F parameters the pool can separate.\n"
+        f"--target-offset-mm: the sphere(s) of the plan (default {offset}); the facing check uses the first.\n"
+        "--frame tracker (default with --tracker-mm): the tracker-to-base transform is identified with\n"
+        "the errors, so its six columns are planned for too.\n\n"
+        "example: mdhcal plan-poses --n 50 --tracker-mm -3759,1368,500 -o poses.csv",
+    )
+    p.add_argument("--n", dest="n_poses", metavar="N", type=positive_int, required=True, help="number of poses")
+    p.add_argument("--tracker-mm", metavar="X,Y,Z", type=mm_triple, help="tracker head in the base frame [mm]")
+    p.add_argument("--pool", metavar="K", type=positive_int, default=5000, help="candidate poses (default 5000)")
+    p.add_argument("--criterion", choices=CRITERIA, default="d", help="d (default) or o1")
+    p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of the pool and the search (default 0)")
+    p.add_argument("--frame", choices=FRAMES, help="frame the points will be measured in (see below)")
+    add_offset(p, f"default {offset}")
+    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write")
+    p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not plan it")
+    add_model(p)
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.n_poses > args.pool:
+        raise OptionError("--n", f"cannot choose {args.n_poses} poses from a pool of {args.pool}")
+    output = Path(args.output)
+    _guard(output, args.force)
+    model = load_model_noted(args.model)
+    offsets_mm = np.array(args.target_offset_mm or [DEMO_TARGET_OFFSET_MM], dtype=float)
+    frame = args.frame or ("tracker" if args.tracker_mm else "base")
+    tracker = None if args.tracker_mm is None else np.array(args.tracker_mm) * 1e-3
+    steps = Progress(3, not args.quiet)
+    steps(f"drawing {args.pool} candidate poses{' the tracker can see' if tracker is not None else ''}")
+    outcome = run_plan(model.table, args.n_poses, pool_size=args.pool, criterion=args.criterion, seed=args.seed,
+                       tracker_position=tracker, target_offsets=offsets_mm * 1e-3, frame=frame,
+                       progress=_percent(steps, args.n_poses, not args.quiet))  # fmt: skip
+    plan = outcome.plan
+    steps(f"writing {output}")
+    make_output_dir(output.parent)
+    spheres = "; ".join("(" + ", ".join(f"{v:g}" for v in row) + ")" for row in offsets_mm)
+    where = "no tracker check" if tracker is None else f"tracker at ({', '.join(f'{v:g}' for v in args.tracker_mm)}) mm"
+    comments = [
+        f"{PLANNED_MARK}: {args.n_poses} of {outcome.pool_size} candidate poses, criterion {args.criterion}, "
+        f"seed {args.seed}, model {model.table.name}, {frame} frame, {where}",
+        f"planned for sphere(s) at {spheres} mm in the flange frame",
+        f"D = {plan.log_det:.6g}, O1 = {plan.o1:.6g}, condition number {plan.condition_number:.6g}",
+    ]
+    write_targets(output, model.table, plan.q, outcome.pose_ids, comments)
+    print(f"wrote {output}: {args.n_poses} poses chosen from {outcome.pool_size} candidates "
+          f"(criterion {args.criterion}, seed {args.seed}, {frame} frame)")  # fmt: skip
+    held = f"; not separable by the pool, left out: {', '.join(plan.held)}" if plan.held else ""
+    print(f"scored {len(plan.parameters)} identifiable parameters{held}")
+    _print_scores(plan, outcome.random_scores)
+    return 0
+
+
+def _guard(output: Path, force: bool) -> None:
+    if output.exists() and not force:
+        with output.open(encoding="utf-8", errors="replace") as stream:
+            if PLANNED_MARK not in stream.readline():
+                raise MdhcalError(f"{output}: exists and was not planned by mdhcal; refusing to overwrite it "
+                                  "(choose another file, or --force)")  # fmt: skip
+
+
+def _percent(steps: Progress, n_poses: int, enabled: bool):
+    steps(f"choosing {n_poses} poses (greedy start, then exchanges)")
+    shown = [0]
+
+    def report(fraction: float) -> None:
+        tenth = int(fraction * 5 + 1e-9) * 20
+        if enabled and tenth > shown[0]:
+            shown[0] = tenth
+            print(f"      {tenth:3d} %", file=sys.stderr, flush=True)
+
+    return report
+
+
+def _print_scores(plan, random_scores: dict[str, float]) -> None:
+    rows = [
+        ("D index, log det(J^T J)", f"{plan.log_det:.2f}", f"{random_scores['log_det']:.2f}"),
+        ("O1 index", f"{plan.o1:.4f}", f"{random_scores['o1']:.4f}"),
+        ("condition number", f"{plan.condition_number:.2f}", f"{random_scores['condition_number']:.2f}"),
+    ]
+    print(f"{'':<26}{'planned':>10}  {'random (same pool and size)':>28}")
+    for label, planned, random in rows:
+        print(f"{label:<26}{planned:>10}  {random:>28}")

@@ -1,0 +1,107 @@
+"""``mdhcal sensitivity``: the paper's Table 8 with numbers, the ranking and the paper's claim."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from ..export import load_calibration
+from ..parameters import KINEMATIC, ParameterSet
+from ..robot import MdhRobot
+from ..sensitivity import ANGLE_UNIT, LENGTH_UNIT, format_ranking, format_table8
+from ..workflow import (
+    DEMO_TARGET_OFFSET_MM,
+    OptionError,
+    load_targets,
+    paper_claim_sentence,
+    read_target_offsets_comment,
+    sample_workspace,
+    workspace_sensitivity,
+)
+from ._common import add_model, add_offset, load_model_noted, positive_int, seed, subparser
+
+DEFAULT_POSES = 50
+
+
+def add(sub, common) -> None:
+    offset = ", ".join(f"{v:g}" for v in DEMO_TARGET_OFFSET_MM)
+    p = subparser(
+        sub,
+        common,
+        "sensitivity",
+        "Table 8: how far each MD-H error moves the measured point",
+        f"For every MD-H error, the RMS and maximum displacement of the measured point per unit error "
+        f"({ANGLE_UNIT} for angles, {LENGTH_UNIT} for lengths) over a set of poses, from the identification "
+        "Jacobian; the paper's Table 8 with numbers, every parameter ranked, and whether the paper's claim (base, "
+        "shoulder and elbow angles and the first link lengths matter more than the wrist terms) holds.",
+        f"poses: the joint values of --data (every row), else --poses N sampled as 'mdhcal simulate' does\n"
+        f"(default {DEFAULT_POSES}, seed 0).\n"
+        "model: --calibration (the calibrated model, its parameters), else --model (nominal).\n"
+        "sphere: --target-offset-mm, else the '# target_offset_mm:' comment of --data, else the\n"
+        f"calibration's offsets, else ({offset}) mm.\n"
+        "--json: {angle_unit, length_unit, n_poses, parameters [{name, unit, rms_mm, max_mm, rank, group}],\n"
+        "ranking, table8, paper_claim {holds, explanation}} only.\n\n"
+        "example: mdhcal sensitivity --poses 200 --seed 1",
+    )
+    source = p.add_mutually_exclusive_group()
+    source.add_argument("--data", metavar="FILE", help="measurement (or joint-target) CSV whose poses to use")
+    source.add_argument("--poses", metavar="N", type=positive_int, help=f"sample N poses (default {DEFAULT_POSES})")
+    p.add_argument("--seed", metavar="K", type=seed, help="seed of the sampled poses (default 0)")
+    p.add_argument("--calibration", metavar="FILE", help="calibration.yaml: evaluate at the calibrated model")
+    add_offset(p, "default: see below")
+    p.add_argument("--json", action="store_true", help="print the sensitivity as JSON on stdout, nothing else")
+    add_model(p)
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.calibration and args.model:
+        raise OptionError("--calibration", "the calibration holds its model: drop --model")
+    if args.data and args.seed is not None:
+        raise OptionError("--seed", "seeds the sampled poses: drop it with --data")
+    calibration = load_calibration(args.calibration) if args.calibration else None
+    if calibration is not None:
+        table, robot = calibration.nominal_table, calibration.corrected_robot()
+        parameters = ParameterSet(tuple(p for p in calibration.parameters if p.group == KINEMATIC))
+        model_text = f"the calibrated {table.name} of {args.calibration}"
+    else:
+        table = load_model_noted(args.model).table
+        robot, parameters = MdhRobot.from_table(table), ParameterSet.kinematic(table)
+        model_text = f"nominal {table.name}"
+    if args.data:
+        q, poses_text = load_targets(args.data, table).q, f"the {{n}} poses of {args.data}"
+    else:
+        n, k = args.poses or DEFAULT_POSES, args.seed or 0
+        q, poses_text = sample_workspace(table, n, k), f"{{n}} sampled poses (seed {k})"
+    offsets, offsets_text = _offsets(args, calibration)
+    sensitivity = workspace_sensitivity(robot, q, parameters, offsets)
+    if args.json:
+        json.dump(sensitivity.to_dict(), sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    spheres = "; ".join("(" + ", ".join(f"{v * 1e3:g}" for v in row) + ")" for row in offsets)
+    print(f"Sensitivity of the measured point: {model_text}, {poses_text.format(n=len(q))}, "
+          f"sphere(s) at {spheres} mm ({offsets_text})\n")  # fmt: skip
+    print("Table 8. Error sources and their effect on position")
+    print(format_table8(sensitivity))
+    print("Ranking by RMS displacement per unit error")
+    print(format_ranking(sensitivity))
+    holds, sentence = paper_claim_sentence(sensitivity)
+    verdict = {True: "holds", False: "does not hold", None: "cannot be checked"}[holds]
+    print(f"Verdict on the paper's claim: {verdict}. {sentence}")
+    return 0
+
+
+def _offsets(args: argparse.Namespace, calibration) -> tuple[np.ndarray, str]:
+    if args.target_offset_mm:
+        return np.array(args.target_offset_mm, dtype=float) * 1e-3, "from --target-offset-mm"
+    if args.data:
+        comment = read_target_offsets_comment(args.data)
+        if comment is not None:
+            return comment, f"from the '# target_offset_mm' comment of {args.data}"
+    if calibration is not None:
+        return np.asarray(calibration.target_offsets), "from the calibration"
+    return np.array([DEMO_TARGET_OFFSET_MM]) * 1e-3, "the default; --target-offset-mm to change"

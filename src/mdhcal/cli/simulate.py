@@ -1,0 +1,198 @@
+"""``mdhcal simulate``: write simulated laser-tracker data (CSV)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..compliance import SIMULATOR_COMPLIANCE
+from ..workflow import (
+    DEFAULT_SPHERE_OFFSETS_MM,
+    TRACKER_TILT_DEG,
+    TRACKER_YAW_DEG,
+    OptionError,
+    load_errors,
+    simulate_data,
+    tracker_pose,
+    write_simulated,
+)
+from ._common import (
+    FRAMES,
+    add_model,
+    add_offset,
+    count,
+    finite,
+    fraction,
+    load_model_noted,
+    mm_triple,
+    non_negative,
+    payload_list,
+    positive_int,
+    seed,
+    subparser,
+)
+
+_COMPLIANCE_TEXT = ", ".join(f"c{j} = {c:g}" for j, c in sorted(SIMULATOR_COMPLIANCE.items()))
+_TRACKER_OPTIONS = ("tracker_mm", "tracker_yaw_deg", "tracker_tilt_deg")
+_DEFAULT_TRACKER_MM = ", ".join(f"{v * 1e3:.0f}" for v in tracker_pose()[:3, 3])
+
+
+_DESCRIPTION = (
+    "Simulate a robot with known MD-H errors measured by a laser tracker, and write the data in the "
+    "measurement CSV format (q1_deg..q6_deg, x_mm, y_mm, z_mm or x1_mm.. per sphere, sigma_mm, pose, [set], "
+    "[payload_kg]). Real-cell effects on request: tracker frame, several spheres, empty cells, outlier poses, "
+    "payloads and joint deflection."
+)
+
+_EPILOG = (
+    "--errors FILE: YAML or JSON mapping MD-H error names to values in mm / deg, e.g.\n"
+    "  dd2: 0.208\n  dtheta3: -0.102\n"
+    "(names not given are 0), or a calibration.yaml (its identified values).\n"
+    "--split: N identification rows then N validation rows (2N in all, 'set' column).\n"
+    "--frame tracker: the points are written in the tracker frame ('# frame: tracker'), the tracker head\n"
+    f"  at --tracker-mm in the base frame (default {_DEFAULT_TRACKER_MM} mm: 4 m from the base axis at azimuth\n"
+    "  yaw + 30 deg, 0.5 m high), turned by --tracker-yaw-deg about the base z axis and tilted by\n"
+    "  --tracker-tilt-deg; the true transform is written as a comment.\n"
+    "--spheres N: N target spheres (default offsets, or one --target-offset-mm per sphere);\n"
+    "  --missing F leaves a fraction F of the sphere cells empty (every pose keeps one sphere).\n"
+    "--outliers K: K identification poses get a gross error of 1-3 mm; their ids are written in a\n"
+    "  '# outliers: ...' comment, to check against the flags of 'mdhcal identify --loss huber'.\n"
+    "--payloads 0,105,210: the poses take these payloads in turn (payload_kg column).\n"
+    f"--compliance: the joints sag under gravity and payload, dq = -c tau, with {_COMPLIANCE_TEXT}\n"
+    "  rad/(N m) (stiffness 20 and 10 MN m/rad; about 2 mm at the flange at full reach with 210 kg);\n"
+    "  identify them with 'mdhcal identify --compliance 2,3'.\n"
+    "The file starts with '# simulated by mdhcal' and '# target_offset_mm: X, Y, Z', which\n"
+    "'mdhcal identify' reads. An existing file is only replaced if mdhcal simulated it (or with --force).\n\n"
+    "examples:\n  mdhcal simulate --poses 50 --split -o data.csv\n"
+    "  mdhcal simulate --poses 40 --split --frame tracker --spheres 3 --missing 0.1 --outliers 3 -o cell.csv"
+)
+
+
+def add(sub, common) -> None:
+    p = subparser(
+        sub,
+        common,
+        "simulate",
+        "write simulated laser-tracker data (CSV)",
+        _DESCRIPTION,
+        _EPILOG,
+    )
+    p.add_argument(
+        "--poses", metavar="N", type=positive_int, required=True, help="number of poses (per set with --split)"
+    )
+    p.add_argument(
+        "--errors",
+        metavar="table5|random|FILE",
+        default="table5",
+        help="true MD-H errors: the paper's Table 5 (default), random (0.5 mm / 0.05 deg std), or a file",
+    )
+    p.add_argument(
+        "--noise-mm", metavar="S", type=non_negative, default=0.01, help="tracker noise std per axis [mm] (0.01)"
+    )
+    p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of errors, poses and noise (default 0)")
+    add_offset(p, f"default {', '.join(f'{v:g}' for v in DEFAULT_SPHERE_OFFSETS_MM[0])} (more spheres: see below)")
+    p.add_argument("--spheres", metavar="N", type=positive_int, help="number of target spheres (default 1)")
+    p.add_argument("--split", action="store_true", help="write N identification and N validation rows")
+    p.add_argument("--frame", choices=FRAMES, default="base", help="frame of the written points (default base)")
+    p.add_argument("--tracker-mm", metavar="X,Y,Z", type=mm_triple, help="tracker head in the base frame [mm]")
+    p.add_argument(
+        "--tracker-yaw-deg", metavar="A", type=finite, help=f"tracker yaw [deg] (default {TRACKER_YAW_DEG:g})"
+    )
+    p.add_argument(
+        "--tracker-tilt-deg", metavar="B", type=finite, help=f"tracker tilt [deg] (default {TRACKER_TILT_DEG:g})"
+    )
+    p.add_argument("--missing", metavar="F", type=fraction, default=0.0, help="fraction of sphere cells left empty")
+    p.add_argument("--outliers", metavar="K", type=count, default=0, help="identification poses corrupted by 1-3 mm")
+    p.add_argument("--payloads", metavar="KG,..", type=payload_list, help="payloads [kg] the poses are spread over")
+    p.add_argument("--compliance", action="store_true", help=f"joint deflection: {_COMPLIANCE_TEXT} rad/(N m)")
+    p.add_argument("--payload-com-mm", metavar="X,Y,Z", type=mm_triple, help="payload centre of mass in the flange "
+                   "frame [mm] (default 0,0,0; give the same to 'identify')")  # fmt: skip
+    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write")
+    p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not simulate it")
+    add_model(p)
+    p.set_defaults(handler=run)
+
+
+def _offsets(args: argparse.Namespace) -> list[tuple[float, float, float]]:
+    given = args.target_offset_mm
+    n = args.spheres or (len(given) if given else 1)
+    if given:
+        if len(given) != n:
+            raise OptionError("--target-offset-mm", f"--spheres {n} needs {n} offsets, {len(given)} given")
+        return given
+    if n > len(DEFAULT_SPHERE_OFFSETS_MM):
+        limit = len(DEFAULT_SPHERE_OFFSETS_MM)
+        raise OptionError("--spheres", f"more than {limit} spheres need one --target-offset-mm each")
+    return list(DEFAULT_SPHERE_OFFSETS_MM[:n])
+
+
+def _tracker(args: argparse.Namespace):
+    given = [name for name in _TRACKER_OPTIONS if getattr(args, name) is not None]
+    if args.frame != "tracker":
+        if given:
+            raise OptionError(f"--{given[0].replace('_', '-')}", "needs --frame tracker")
+        return None
+    yaw = TRACKER_YAW_DEG if args.tracker_yaw_deg is None else args.tracker_yaw_deg
+    tilt = TRACKER_TILT_DEG if args.tracker_tilt_deg is None else args.tracker_tilt_deg
+    return tracker_pose(args.tracker_mm, yaw, tilt)
+
+
+def run(args: argparse.Namespace) -> int:
+    model = load_model_noted(args.model)
+    offsets = _offsets(args)
+    transform = _tracker(args)
+    if args.payload_com_mm is not None and not args.compliance:
+        raise OptionError("--payload-com-mm", "needs --compliance (the payload only matters for the deflection)")
+    errors = args.errors if args.errors in ("table5", "random") else load_errors(args.errors, model.table)
+    simulation = simulate_data(
+        model,
+        args.poses,
+        errors=errors,
+        noise_mm=args.noise_mm,
+        seed=args.seed,
+        target_offsets_mm=offsets,
+        split=args.split,
+        base_from_tracker=transform,
+        missing=args.missing,
+        n_outliers=args.outliers,
+        payloads_kg=args.payloads or (),
+        compliance=SIMULATOR_COMPLIANCE if args.compliance else None,
+        payload_com_mm=args.payload_com_mm or (0.0, 0.0, 0.0),
+    )
+    source = args.errors if args.errors in ("table5", "random") else Path(args.errors).name
+    rows = f"{args.poses} identification + {args.poses} validation poses" if args.split else f"{args.poses} poses"
+    effects = _effects(args, len(offsets))
+    description = f"errors {source}, {rows}, noise {args.noise_mm:g} mm, seed {args.seed}, model {model.table.name}"
+    description += "".join(f", {e}" for e in effects)
+    path = write_simulated(
+        simulation.data,
+        Path(args.output),
+        offsets,
+        description,
+        comments=simulation.comments,
+        table=model.table,
+        force=args.force,
+    )
+    print(f"wrote {path}: {len(simulation.data)} rows ({rows}), errors {source}, noise {args.noise_mm:g} mm")
+    if effects:
+        print(f"  {'; '.join(effects)}")
+    if simulation.outliers:
+        print(f"  outlier poses (see the '# outliers' comment): {', '.join(simulation.outliers)}")
+    return 0
+
+
+def _effects(args: argparse.Namespace, n_spheres: int) -> list[str]:
+    effects = []
+    if n_spheres > 1:
+        effects.append(f"{n_spheres} spheres")
+    if args.missing:
+        effects.append(f"{args.missing:.0%} of the sphere cells empty")
+    if args.frame == "tracker":
+        effects.append("tracker frame")
+    if args.outliers:
+        effects.append(f"{args.outliers} outlier poses (1-3 mm)")
+    if args.payloads:
+        effects.append(f"payloads {', '.join(f'{v:g}' for v in args.payloads)} kg")
+    if args.compliance:
+        effects.append(f"joint compliance {_COMPLIANCE_TEXT} rad/(N m)")
+    return effects

@@ -1,0 +1,84 @@
+"""``mdhcal update``: refresh a calibration with a few new poses (the old one is the prior)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from ..export import load_calibration
+from ..measurements import load_measurements
+from ..workflow import run_update
+from ..workflow.updating import Comparison, largest
+from ._common import LOSSES, METHODS, Progress, add_json, subparser
+from ._print import outlier_line, print_identifiability
+
+
+def add(sub, common) -> None:
+    p = subparser(
+        sub,
+        common,
+        "update",
+        "refresh a calibration with a few new poses",
+        "Update an existing calibration with a few new measured poses (after wear, maintenance or a crash): the "
+        "previous values and their covariance are the prior, widened by a drift that is learnt from the new "
+        "poses, so only the parameters the new data show to have moved change. Tracker-frame data are "
+        "registered afresh (the tracker has usually moved).",
+        "writes into DIR: calibration.yaml (its 'parent' records the previous file's sha256 and date,\n"
+        "'update' the learnt drift), corrected.mdh.yaml, corrected.urdf, report.html.\n"
+        "Rows whose set is 'validation' are held out and compared; all others update.\n"
+        "Prints the learnt drift (one sigma per parameter since the previous calibration), the changes,\n"
+        "and the previous against the updated calibration on the new poses.\n\n"
+        "example: mdhcal update --calibration calib/calibration.yaml --data week12.csv --out calib-week12",
+    )
+    p.add_argument("--calibration", metavar="FILE", required=True, help="the previous calibration.yaml")
+    p.add_argument("--data", metavar="FILE", required=True, help="measurement CSV of the new poses")
+    p.add_argument("--out", metavar="DIR", required=True, help="output folder (not the previous one's)")
+    p.add_argument("--method", choices=METHODS, default="damped", help="solver (default damped)")
+    p.add_argument("--loss", choices=LOSSES, default="linear", help="linear (default) or a robust loss")
+    add_json(p, "the result")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    text = sys.stderr if args.json else sys.stdout
+    previous = load_calibration(args.calibration)
+    data = load_measurements(args.data, previous.nominal_table)
+    steps = 2 + any(s == "validation" for s in data.sets) + (not args.no_report)
+    outcome = run_update(previous, args.calibration, data, args.out, method=args.method, loss=args.loss,
+                         report=not args.no_report, progress=Progress(steps, not args.quiet))  # fmt: skip
+    units = {p.name: p.display_unit for p in outcome.calibration.parameters}
+    print(f"update of {args.calibration} (created {previous.metadata.get('created', 'unknown')}) with "
+          f"{outcome.n_poses} new poses of {args.data} ({data.frame} frame)", file=text)  # fmt: skip
+    print_identifiability(outcome.result, text)
+    drift = ", ".join(f"{n} {v:.4g} {units[n]}" for n, v in largest(outcome.drift, 10))
+    print(f"drift learnt since the previous calibration (one sigma): {drift or 'none, nothing moved'}", file=text)
+    changes = ", ".join(f"{n} {v:+.4g} {units[n]}" for n, v in largest(outcome.changes))
+    print(f"largest changes (updated - previous): {changes or 'none'}", file=text)
+    print(_comparison_line(f"the {outcome.n_poses} new poses (the fit)", outcome.on_new), file=text)
+    if outcome.on_validation is not None:
+        print(_comparison_line("the validation poses", outcome.on_validation), file=text)
+    print(outlier_line(outcome.result), file=text)
+    print("wrote: " + ", ".join(str(p) for p in outcome.files.values()), file=text)
+    if args.json:
+        payload = outcome.result.to_dict()
+        payload["update"] = {
+            "parent": outcome.calibration.metadata.get("parent"),
+            "drift_learnt": outcome.drift,
+            "changes": outcome.changes,
+            "new_poses": outcome.on_new.to_dict(),
+            "validation": None if outcome.on_validation is None else outcome.on_validation.to_dict(),
+        }
+        payload["outputs"] = {kind: str(path) for kind, path in outcome.files.items()}
+        json.dump(payload, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    return 0
+
+
+def _comparison_line(where: str, comparison: Comparison) -> str:
+    before, after = comparison.previous.total, comparison.updated.total
+    return (
+        f"on {where}: comprehensive RMSE previous {before.rmse * 1e3:.4f} -> updated {after.rmse * 1e3:.4f} mm, "
+        f"max {before.max * 1e3:.4f} -> {after.max * 1e3:.4f} mm"
+    )

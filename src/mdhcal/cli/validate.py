@@ -1,0 +1,61 @@
+"""``mdhcal validate``: accuracy before and after a calibration on measured poses."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ..export import load_calibration
+from ..measurements import load_measurements
+from ..workflow import evaluate, select_rows
+from ._common import note, subparser
+from ._print import print_metric_tables
+
+
+def add(sub, common) -> None:
+    p = subparser(
+        sub,
+        common,
+        "validate",
+        "accuracy before and after a calibration on measured poses",
+        "Compare the nominal and the calibrated model with measured poses: Tables 6 and 7 of the paper and the "
+        "improvement eta of Eq. (14) per metric.",
+        "--rows auto: the rows whose set is 'validation' if the file has any, else all rows.\n"
+        "--json: {before, after, improvement_percent, ...}; before/after as in the identify JSON.\n\n"
+        "example: mdhcal validate --calibration calib/calibration.yaml --data data.csv",
+    )
+    p.add_argument("--calibration", metavar="FILE", required=True, help="calibration.yaml from 'mdhcal identify'")
+    p.add_argument("--data", metavar="FILE", required=True, help="measurement CSV")
+    p.add_argument(
+        "--rows",
+        choices=("auto", "all", "validation", "identification"),
+        default="auto",
+        help="which rows to evaluate (default auto)",
+    )
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON on stdout")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    calibration = load_calibration(args.calibration)
+    data = load_measurements(args.data, calibration.nominal_table)
+    rows, which = select_rows(data, args.rows)
+    evaluation = evaluate(rows, calibration)
+    where = f"the {len(rows)} {'' if which == 'all' else which + ' '}poses of {Path(args.data).name}"
+    if args.json:
+        payload = {
+            "calibration": str(args.calibration),
+            "data": str(args.data),
+            "rows": which,
+            "n_poses": len(rows),
+            **evaluation.to_dict(),
+        }
+        json.dump(payload, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    if which == "all" and any(s == "identification" for s in data.sets):
+        note("these rows include identification poses: that part is the fit, not an independent check")
+    print_metric_tables(evaluation.before, evaluation.after, where, sys.stdout)
+    return 0

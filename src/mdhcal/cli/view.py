@@ -1,0 +1,107 @@
+"""``mdhcal view``: 3-D scene of a calibration (meshcat)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..export import load_calibration
+from ..measurements import MeasurementSet, load_measurements
+from ..workflow import (
+    OptionError,
+    evaluate,
+    guard_outputs,
+    make_output_dir,
+    nominal_calibration,
+    representative_row,
+    resolve_target_offsets,
+    scene_points,
+    scene_robots,
+    write_scene,
+)
+from ._common import add_model, add_offset, load_model_noted, subparser
+
+
+def add(sub, common) -> None:
+    p = subparser(
+        sub,
+        common,
+        "view",
+        "3-D scene of a calibration (meshcat)",
+        "Show the nominal arm (ghost) and the calibrated arm, with measured points coloured by their residual "
+        "and the errors before and after as magnified arrows. Opens a meshcat server and prints its URL (Ctrl-C "
+        "stops it), or writes the scene as one self-contained HTML file with --html.",
+        "--pose: a pose id of the data, or a 1-based row number; default: the pose with the median error\n"
+        "before calibration (the home pose without --data).\n\n"
+        "example: mdhcal view --calibration calib/calibration.yaml --data data.csv --html scene.html",
+    )
+    p.add_argument("--calibration", metavar="FILE", help="calibration.yaml (default: the nominal model only)")
+    p.add_argument("--data", metavar="FILE", help="measurement CSV whose points to show")
+    p.add_argument("--pose", metavar="K", help="pose to draw the arms at")
+    p.add_argument("--html", metavar="FILE", help="write a self-contained HTML file instead of serving")
+    p.add_argument("--open", action="store_true", help="also open the viewer in the web browser")
+    add_offset(p, "without --calibration only (default: as for identify)")
+    add_model(p)
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.calibration and (args.model or args.target_offset_mm):
+        raise OptionError(
+            "--calibration", "the calibration holds its model and offsets: drop --model / --target-offset-mm"
+        )
+    if args.pose is not None and not args.data:
+        raise OptionError("--pose", "needs --data")
+    calibration = load_calibration(args.calibration) if args.calibration else None
+    table = calibration.nominal_table if calibration else load_model_noted(args.model).table
+    data = load_measurements(args.data, table) if args.data else None
+    if calibration is None:
+        offsets = resolve_target_offsets(args.target_offset_mm, data)[0] if data else None
+        if data is None and args.target_offset_mm:
+            offsets = np.array(args.target_offset_mm) * 1e-3
+        if offsets is None:
+            offsets = np.zeros((data.n_targets if data else 1, 3))
+        calibration = nominal_calibration(table, offsets)
+    evaluation = evaluate(data, calibration) if data is not None else None
+    q = np.clip(np.zeros(table.n_joints), table.lower_limits, table.upper_limits)
+    if data is not None:
+        q = data.q[_pose_row(args.pose, data) if args.pose is not None else representative_row(evaluation)]
+    if args.html:
+        html = Path(args.html)
+        guard_outputs([html], [Path(p) for p in (args.calibration, args.data) if p])
+        make_output_dir(html.parent)
+        path = write_scene(html, calibration, q, evaluation)
+        print(f"wrote {path}")
+        return 0
+    return _serve(calibration, q, evaluation, args.open)
+
+
+def _serve(calibration, q, evaluation, open_browser: bool) -> int:
+    """The live meshcat viewer until Ctrl-C."""
+    from ..viz import close_viewer, open_viewer
+
+    nominal, calibrated = scene_robots(calibration)
+    vis = open_viewer(nominal, calibrated, q, open_browser=open_browser, **scene_points(evaluation))
+    print("press Ctrl-C to stop the viewer", file=sys.stderr, flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        close_viewer(vis)
+    return 0
+
+
+def _pose_row(pose: str, data: MeasurementSet) -> int:
+    if pose in data.pose_ids:
+        return data.pose_ids.index(pose)
+    if pose.isdigit() and 1 <= int(pose) <= len(data):
+        return int(pose) - 1
+    raise OptionError(
+        "--pose", f"no pose {pose!r} in {data.source} (ids such as {data.pose_ids[0]!r}, or 1..{len(data)})"
+    )
