@@ -270,9 +270,20 @@ def corrected_urdf(calibration: Calibration, nominal_urdf: yourdfpy.URDF | None 
 
 
 def export_calibration(
-    calibration: Calibration, out_dir: str | Path, *, nominal_urdf: yourdfpy.URDF | None = None
+    calibration: Calibration,
+    out_dir: str | Path,
+    *,
+    nominal_urdf: yourdfpy.URDF | None = None,
+    urdf_text=None,
 ) -> dict[str, Path]:
     """Write calibration.yaml, corrected.mdh.yaml and corrected.urdf into ``out_dir``.
+
+    Args:
+        calibration: What to write.
+        out_dir: Folder (created).
+        nominal_urdf: The URDF to correct (generated from the table by default).
+        urdf_text: ``corrected table -> URDF text``, for a robot whose own URDF
+            is to be corrected in place (:func:`mdhcal.extract.corrected_urdf_xml`).
 
     Returns:
         Kind -> written path.
@@ -290,5 +301,8 @@ def export_calibration(
         f"Written by mdhcal {__version__} from {paths['calibration'].name}."
     )
     save_mdh_yaml(calibration.corrected_table, paths["table"], header=header)
-    write_urdf(corrected_urdf(calibration, nominal_urdf), paths["urdf"])
+    if urdf_text is not None:
+        paths["urdf"].write_text(urdf_text(calibration.corrected_table), encoding="utf-8")
+    else:
+        write_urdf(corrected_urdf(calibration, nominal_urdf), paths["urdf"])
     return paths

@@ -58,9 +58,28 @@ _EPILOG = (
     "--json: the keys of the identification result (parameters, identified, held, rank, base_transform,\n"
     "target_offsets_mm, outliers, ...) plus validation {n_points, before, after, improvement_percent,\n"
     "predicted_rmse_mm}, data and outputs.\n\n"
+    "--urdf robot.urdf --base-frame B --tip-frame T: any serial robot. The MD-H table of the chain\n"
+    "B -> T is extracted from the URDF (beta for parallel axes, prismatic joints, base and tool\n"
+    "transforms; other joints stay at 0); joint columns may be named after the URDF joints\n"
+    "(arm_1_joint_rad, torso_lift_joint_m, ...); corrected.urdf is that URDF with the chain's joint\n"
+    "origins corrected and everything else kept.\n\n"
     "examples:\n  mdhcal identify --data data.csv --out calib\n"
     "  mdhcal identify --data cell.csv --out calib --loss huber --compliance 2,3"
 )
+
+
+def load_chain_model(args: argparse.Namespace):
+    """--urdf with --base-frame and --tip-frame: the MD-H model extracted from any URDF."""
+    from ..workflow.model import OptionError, load_urdf_model
+
+    if args.model:
+        raise OptionError("--urdf", "give either --model or --urdf, not both")
+    if not args.base_frame or not args.tip_frame:
+        raise OptionError("--urdf", "needs --base-frame and --tip-frame")
+    model = load_urdf_model(args.urdf, args.base_frame, args.tip_frame)
+    for text in model.notes:
+        note(text)
+    return model
 
 
 def add(sub, common) -> None:
@@ -107,12 +126,24 @@ def add(sub, common) -> None:
     add_json(p, "the result")
     p.add_argument("--no-report", action="store_true", help="do not write report.html")
     add_model(p)
+    p.add_argument("--urdf", metavar="FILE", help="calibrate any serial robot: its URDF (instead of --model)")
+    p.add_argument("--base-frame", metavar="B", help="with --urdf: the frame the chain starts at (e.g. base_link)")
+    p.add_argument("--tip-frame", metavar="T", help="with --urdf: the frame that carries the targets (e.g. tool0)")
+    p.add_argument("--limit-margin-deg", type=float, default=0.0, metavar="A",
+                   help="accept joint values up to A deg past the revolute limits (default 0: refuse them)")
+    p.add_argument("--limit-margin-mm", type=float, default=0.0, metavar="L",
+                   help="accept joint values up to L mm past the prismatic limits (default 0)")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     text = sys.stderr if args.json else sys.stdout
-    model = load_model_noted(args.model)
+    model = load_chain_model(args) if args.urdf else load_model_noted(args.model)
+    if args.limit_margin_deg or args.limit_margin_mm:
+        from ..workflow.model import widen_limits
+
+        model = widen_limits(model, args.limit_margin_deg, args.limit_margin_mm)
+        note(model.notes[-1])
     data = load_measurements(args.data, model.table)
     n_validation = sum(s == "validation" for s in data.sets)
     steps = 2 + (n_validation > 0) + (not args.no_report)

@@ -125,7 +125,12 @@ def run_identification(
     calibration, evaluation, predicted = _calibrate(result, nominal, data.source, validation, extra, notes, progress)
     progress(f"exporting the calibration to {out}")
     make_output_dir(out)
-    files = export_calibration(calibration, out, nominal_urdf=model.urdf)
+    files = export_calibration(
+        calibration,
+        out,
+        nominal_urdf=model.urdf,
+        urdf_text=model.corrected_urdf_text if model.extraction is not None else None,
+    )
     if report:
         progress("writing report.html")
         files["report"] = write_identification_report(out / "report.html", result, nominal, ident.q, evaluation)

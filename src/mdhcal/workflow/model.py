@@ -55,6 +55,54 @@ class Model:
     source: Path
     urdf: yourdfpy.URDF | None = None
     notes: tuple[str, ...] = ()
+    extraction: object = None  # mdhcal.extract.MdhExtraction when the table came from any URDF
+
+    def corrected_urdf_text(self, corrected: MdhTable) -> str | None:
+        """The user's own URDF with the corrected chain, every other element kept (or None)."""
+        if self.extraction is None:
+            return None
+        from ..extract import corrected_urdf_xml
+
+        return corrected_urdf_xml(self.source, self.extraction, corrected)
+
+
+def widen_limits(model: Model, margin_deg: float = 0.0, margin_mm: float = 0.0) -> Model:
+    """The model with joint limits widened by a margin (for values read back just past a limit)."""
+    if margin_deg == 0.0 and margin_mm == 0.0:
+        return model
+    from dataclasses import replace
+
+    links = tuple(
+        replace(link, q_min=link.q_min - m, q_max=link.q_max + m)
+        for link in model.table.links
+        for m in [margin_mm * 1e-3 if link.joint_type == "prismatic" else np.radians(margin_deg)]
+    )
+    table = replace(model.table, links=links)
+    extraction = None if model.extraction is None else replace(model.extraction, table=table)
+    note = f"joint limits widened by {margin_deg:g} deg / {margin_mm:g} mm for reading the data"
+    return replace(model, table=table, extraction=extraction, notes=model.notes + (note,))
+
+
+def load_urdf_model(path: str | Path, base_frame: str, tip_frame: str) -> Model:
+    """The MD-H model of the chain ``base_frame`` -> ``tip_frame`` of any URDF.
+
+    Raises:
+        InputError: on a missing or unreadable URDF or unknown frames.
+    """
+    from ..extract import extract_mdh
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("URDF file not found", path=path)
+    try:
+        extraction = extract_mdh(path, base_frame, tip_frame)
+    except ModelError as err:
+        raise InputError(str(err), path=path, field="--base-frame/--tip-frame") from err
+    note = (
+        f"{path.name}: chain {base_frame} -> {tip_frame}, joints {', '.join(extraction.table.joint_names)}; "
+        "other joints stay at 0"
+    )
+    return Model(extraction.table, path, None, (note,), extraction)
 
 
 def load_model(path: str | Path | None) -> Model:
