@@ -845,7 +845,7 @@ def test_update_refuses_bad_combinations(previous: Path, cell: Path, data: Path,
     assert_one_line_error(err, "calibration.yaml", "refusing to overwrite")
     code, _, err = run("update", "--calibration", previous, "--data", cell, "--out", tmp_path / "o")
     assert code == 1
-    assert_one_line_error(err, "cell.csv", "field 'frame'", "no tracker transform")
+    assert_one_line_error(err, "cell.csv", "the data have 6 joints and 3 spheres, calibration.yaml 6 and 1")
     lines = data.read_text().splitlines()
     lines[4] = lines[4].replace("identification", "calibration")
     bad = tmp_path / "bad.csv"

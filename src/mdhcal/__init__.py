@@ -43,6 +43,8 @@ from .result import IdentificationResult, identify  # noqa: E402
 from .compensate import CompensationResult, corrected_joint_commands  # noqa: E402
 from .export import Calibration, export_calibration, load_calibration  # noqa: E402
 from .metrics import Metrics, compute_metrics  # noqa: E402
+from .extract import MdhExtraction, corrected_urdf_xml, extract_mdh  # noqa: E402
+from .update import update_calibration  # noqa: E402
 
 
 __all__ = [
@@ -51,6 +53,7 @@ __all__ = [
     "CompensationResult",
     "IdentificationProblem",
     "IdentificationResult",
+    "MdhExtraction",
     "MeasurementSet",
     "Metrics",
     "ParameterSet",
@@ -58,11 +61,14 @@ __all__ = [
     "build_identification_problem",
     "compute_metrics",
     "corrected_joint_commands",
+    "corrected_urdf_xml",
+    "extract_mdh",
     "export_calibration",
     "identify",
     "load_calibration",
     "load_measurements",
     "save_measurements",
+    "update_calibration",
     "IdentificationError",
     "InputError",
     "LinkInertia",

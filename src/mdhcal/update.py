@@ -28,7 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .export import Calibration
-from .parameters import BASE, COMPLIANCE, KINEMATIC
+from .parameters import BASE, COMPLIANCE, KINEMATIC, base_parameters
 from .problem import build_identification_problem
 from .result import IdentificationResult, _package
 from .identify import refine_start, solve
@@ -47,6 +47,7 @@ def update_calibration(
     loss: str = "linear",
     parent_path: str | Path | None = None,
     learn_drift: bool = True,
+    data_path: str | Path | None = None,
 ) -> tuple[IdentificationResult, Calibration]:
     """Update ``calibration`` with new ``measurements``.
 
@@ -56,6 +57,7 @@ def update_calibration(
         drift: One-sigma drift per SI unit since the last calibration.
         method, loss: As for :func:`mdhcal.result.identify`.
         parent_path: The previous calibration file, recorded as the parent (hash, date).
+        data_path: The new data file, recorded with its hash.
         learn_drift: Learn Q from the data (ARD); else use ``drift`` as given.
 
     Returns:
@@ -64,6 +66,8 @@ def update_calibration(
     drift = DEFAULT_DRIFT if drift is None else drift
     nominal = calibration.nominal_robot()
     parameters = calibration.parameters
+    if getattr(measurements, "frame", "base") == "tracker" and not len(parameters.group_indices(BASE)):
+        parameters = parameters + base_parameters()  # the new session's tracker placement
     problem = build_identification_problem(
         nominal,
         measurements,
@@ -72,16 +76,17 @@ def update_calibration(
         frame=getattr(measurements, "frame", "base"),
         prior={},
     )
-    mean = _prior_mean(calibration)
+    mean = np.zeros(len(parameters))  # parameters added after the old ones (a new tracker) start at 0
+    mean[: len(calibration.parameters)] = _prior_mean(calibration)
     problem = replace(problem, prior_mean=mean, informative_prior=True)
     problem = refine_start(problem)
     growth = np.array([drift.get(q.unit, 0.0) ** 2 for q in parameters])
     if learn_drift:
         growth = _learn_drift(problem, calibration, growth)
-    problem = replace(problem, prior_precision=_prior_precision(calibration, growth))
+    problem = replace(problem, prior_precision=_prior_precision(calibration, growth, len(parameters)))
     solution = solve(problem, method=method, loss=loss, start=mean, known_sigma=True)
     result = _package(problem, solution, method, loss)
-    new = Calibration.from_result(result, extra={"parent": _parent_record(calibration, parent_path), "update": {
+    new = Calibration.from_result(result, data_path=data_path, extra={"parent": _parent_record(calibration, parent_path), "update": {
         "drift_start": {unit: float(v) for unit, v in drift.items()}, "learn_drift": learn_drift,
         "drift_learnt": {n: float(np.sqrt(g) * q.to_display) for n, g, q in zip(parameters.names, growth, parameters)
                          if g > 0 and np.sqrt(g) * q.to_display > 1e-6},
@@ -104,9 +109,8 @@ def _previous_covariance(calibration: Calibration) -> tuple[list[int], Array]:
     return index, covariance[np.ix_(keep, keep)]
 
 
-def _prior_precision(calibration: Calibration, growth: Array) -> Array:
-    """Prior information [1/SI^2]: inverse of (previous covariance + diag(growth)), shape (P, P)."""
-    p = len(calibration.parameters)
+def _prior_precision(calibration: Calibration, growth: Array, p: int) -> Array:
+    """Prior information [1/SI^2]: inverse of (previous covariance + diag(growth)), shape (p, p)."""
     index, covariance = _previous_covariance(calibration)
     precision = np.zeros((p, p))
     if index:

@@ -11,7 +11,7 @@ from ..exceptions import IdentificationError, InputError
 from ..export import Calibration, export_calibration
 from ..measurements import MeasurementSet
 from ..metrics import Metrics, compute_metrics
-from ..parameters import BASE, COMPLIANCE, KINEMATIC
+from ..parameters import COMPLIANCE, KINEMATIC
 from ..result import IdentificationResult, pose_errors
 from ..update import update_calibration
 from .evaluation import Evaluation, calibration_residuals, evaluate
@@ -130,11 +130,11 @@ def run_update(
 
 
 def _check_fit(previous: Calibration, previous_path: Path, data: MeasurementSet) -> None:
-    """Raise when the new data cannot update ``previous`` (frame, joints, spheres)."""
-    if data.frame == "tracker" and not len(previous.parameters.group_indices(BASE)):
-        reason = (f"tracker-frame points, but {previous_path.name} was made from base-frame data and has no "
-                  "tracker transform to refresh; run 'mdhcal identify' on these data instead")  # fmt: skip
-        raise InputError(reason, path=data.source, field="frame")
+    """Raise when the new data cannot update ``previous`` (joints, spheres).
+
+    Tracker-frame data are fine even for a base-frame calibration: the update
+    registers the new tracker placement with the robot's parameters.
+    """
     if data.n_joints != previous.nominal_table.n_joints or data.n_targets != len(previous.target_offsets):
         reason = (f"the data have {data.n_joints} joints and {data.n_targets} spheres, {previous_path.name} "
                   f"{previous.nominal_table.n_joints} and {len(previous.target_offsets)}")  # fmt: skip
