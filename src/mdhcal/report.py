@@ -37,7 +37,7 @@ h2{font-size:19px;margin:30px 0 8px;border-bottom:1px solid #ddd}.meta{color:#66
 table{border-collapse:collapse;margin:6px 0 12px;font-size:14px}th,td{padding:3px 10px;border-bottom:1px solid #e3e3e3}
 th{background:#f0f2f5;text-align:left}td.num{text-align:right;font-variant-numeric:tabular-nums}
 figure{margin:8px 0 18px}figure img{max-width:100%}
-code,pre{font:13px ui-monospace,Menlo,monospace}pre{background:#f6f8fa;padding:8px}
+code,pre{font:13px ui-monospace,Menlo,monospace}pre{background:#f6f8fa;padding:8px;overflow-x:auto;max-width:100%}
 """
 _EXTERNAL = re.compile(r"""(src|href|url)\s*[=(]\s*["']?\s*(https?:)?//|<script[^>]*\bsrc""", re.I)
 
