@@ -37,13 +37,14 @@ from .compensate import CompensationResult
 from .exceptions import InputError
 from .mdh import MdhTable
 from .measurements import pose_id_problem
+from .measurements._units import _UNITS
+from .measurements.reader import joint_column
 
 Array = npt.NDArray[np.float64]
 
 CARTESIAN_COLUMNS = ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")
 _IGNORED_COLUMNS = re.compile(r"[xyz][0-9]*_(mm|m)|set|sigma_mm|temperature_c")
-_JOINT_RE = re.compile(r"q([1-9][0-9]*)_(deg|rad|mm|m)")
-_UNITS = {"deg": np.pi / 180.0, "rad": 1.0, "mm": 1e-3, "m": 1.0}  # unit -> SI factor
+
 _LIMIT_TOL = 1e-9  # [rad or m]
 
 
@@ -104,18 +105,6 @@ def load_targets(path: str | Path, table: MdhTable) -> Targets:
     return Targets(np.array(q), tuple(ids), np.array(payload) if "payload_kg" in header else None, tuple(numbers))
 
 
-def _joint_column(name: str, table: MdhTable) -> tuple[int, str] | None:
-    """(1-based joint, unit) of a joint column: ``q3_deg``, ``q1_m`` or ``<joint name>_rad``."""
-    match = _JOINT_RE.fullmatch(name)
-    if match:
-        return int(match.group(1)), match.group(2)
-    for j, joint in enumerate(table.joint_names, start=1):
-        for unit in _UNITS:
-            if name == f"{joint}_{unit}":
-                return j, unit
-    return None
-
-
 def _check_header(header: list[str], table: MdhTable, path: Path, line: int) -> list[tuple[str, str]]:
     """(column, unit) of each joint in order; raises on an unknown, duplicate or missing column."""
     found: dict[int, tuple[str, str]] = {}
@@ -123,7 +112,7 @@ def _check_header(header: list[str], table: MdhTable, path: Path, line: int) -> 
     for k, name in enumerate(header):
         if name in header[:k]:
             raise InputError("duplicate column", path=path, line=line, field=name)
-        joint = _joint_column(name, table)
+        joint = joint_column(name, table)
         if joint is not None and 1 <= joint[0] <= table.n_joints:
             if joint[0] in found:
                 raise InputError(f"joint {joint[0]} has two columns", path=path, line=line, field=name)

@@ -109,7 +109,7 @@ def _scan(text: str, path: Path) -> tuple[int, list[str], list[tuple[int, list[s
     return header_line, header, rows, frame
 
 
-def _joint_column(name: str, table: MdhTable) -> tuple[int, str] | None:
+def joint_column(name: str, table: MdhTable) -> tuple[int, str] | None:
     """(1-based joint, unit) of a joint column: ``q3_deg``, ``q1_m`` or ``<joint name>_rad``."""
     match = _JOINT_RE.fullmatch(name)
     if match:
@@ -137,7 +137,7 @@ def _parse_header(names: list[str], line: int, table: MdhTable, path: Path) -> _
         if name in position:
             raise fail(f"duplicate column (columns {position[name] + 1} and {k + 1})", name)
         position[name] = k
-        joint, point = _joint_column(name, table), _POINT_RE.fullmatch(name)
+        joint, point = joint_column(name, table), _POINT_RE.fullmatch(name)
         if joint:
             if joint[0] in joints:
                 raise fail(f"joint {joint[0]} has two columns: {names[joints[joint[0]][0]]} and {name}", name)
