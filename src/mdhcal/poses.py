@@ -21,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
+from ._arrays import read_only
 from .exceptions import IdentificationError
 from .identifiability import analyse
 from .jacobian import identification_jacobian
@@ -38,10 +39,6 @@ _GREEDY_RIDGE = 1e-6  # added to the scaled information matrix while it is still
 _EXCHANGE_TOL = 1e-9  # least log-det gain of an accepted exchange
 
 
-def _readonly(array: npt.ArrayLike, dtype: type = float) -> np.ndarray:
-    out = np.array(array, dtype=dtype)
-    out.setflags(write=False)
-    return out
 
 
 # --- geometry: link capsules, segment distances ------------------------------
@@ -335,8 +332,8 @@ def pool_information(
     return PoolInformation(
         parameters=ParameterSet(tuple(parameters.parameters[i] for i in base)),
         held=tuple(parameters.names[i] for i in analysis.held),
-        scale=_readonly(safe[base]),
-        blocks=_readonly(jac[:, :, base] / safe[base]),
+        scale=read_only(safe[base]),
+        blocks=read_only(jac[:, :, base] / safe[base]),
     )
 
 
@@ -458,8 +455,8 @@ def plan_poses(
     scores = info.scores(chosen)
     to_criterion = (lambda v: v) if criterion == "d" else (lambda v: _o1(v, f, n))
     return PosePlan(
-        q=_readonly(pool[chosen]),
-        indices=_readonly(chosen, dtype=int),
+        q=read_only(pool[chosen]),
+        indices=read_only(chosen, dtype=int),
         criterion=criterion,
         value=scores["log_det"] if criterion == "d" else scores["o1"],
         log_det=scores["log_det"],

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-
 import pinocchio as pin
 
+from ._arrays import read_only
 from .identify import IdentificationProblem, Iteration, Solution, observation_norms, refine_start, solve
 from .jacobian import predict_points
 from .mdh import MdhTable
@@ -29,10 +29,6 @@ from .robust import flag_outliers
 Array = npt.NDArray[np.float64]
 
 
-def _readonly(array: npt.ArrayLike) -> Array:
-    out = np.array(array, dtype=float)
-    out.setflags(write=False)
-    return out
 
 
 @dataclass(frozen=True)
@@ -229,32 +225,32 @@ def _package(problem: IdentificationProblem, solution: Solution, method: str, lo
     return IdentificationResult(
         method=method,
         parameters=problem.parameters,
-        values=_readonly(solution.values),
-        std=_readonly(std),
+        values=read_only(solution.values),
+        std=read_only(std),
         identified=tuple(names[i] for i in free),
         held=tuple(names[i] for i in analysis.held),
         unidentifiable=tuple(analysis.combinations()),
         individually_identifiable=tuple(n for n, ok in zip(names, analysis.individually_identifiable) if ok),
-        covariance=_readonly(solution.covariance),
-        correlation=_readonly(correlation),
+        covariance=read_only(solution.covariance),
+        correlation=read_only(correlation),
         rank=analysis.rank,
         condition_number=analysis.condition_number,
-        singular_values=_readonly(analysis.singular_values),
+        singular_values=read_only(analysis.singular_values),
         history=solution.history,
         converged=solution.converged,
         variance_factor=solution.variance_factor,
         nominal_table=problem.nominal.table,
         corrected_table=robot.table,
-        target_offsets=_readonly(offsets),
-        residuals_before=_readonly(residual_before),
-        residuals_after=_readonly(residual_after),
+        target_offsets=read_only(offsets),
+        residuals_before=read_only(residual_before),
+        residuals_after=read_only(residual_after),
         pose_ids=problem.pose_ids,
         before=compute_metrics(pose_errors(residual_before)),
         after=compute_metrics(pose_errors(residual_after)),
         loss=loss,
         frame=problem.frame,
-        base_transform=_readonly(problem.base_transform(solution.values)) if problem.frame == "tracker" else None,
-        weights=_readonly(solution.weights),
+        base_transform=read_only(problem.base_transform(solution.values)) if problem.frame == "tracker" else None,
+        weights=read_only(solution.weights),
         outliers=_outliers(problem, solution.values, residual_after),
         free=tuple(int(i) for i in free),
     )

@@ -36,6 +36,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import numpy.typing as npt
 
+from ._arrays import read_only
 from .exceptions import InputError
 from .jacobian import identification_jacobian
 from .parameters import KINEMATIC, TARGET, Parameter, ParameterSet
@@ -83,10 +84,6 @@ CLAIM_HIGH = ("dtheta1", "dtheta2", "dtheta3", "da1", "da2")
 CLAIM_WRIST = PAPER_TABLE8[5][1]
 
 
-def _read_only(values: npt.ArrayLike) -> Array:
-    out = np.array(values, dtype=float)
-    out.setflags(write=False)
-    return out
 
 
 @dataclass(frozen=True)
@@ -222,10 +219,10 @@ def compute_sensitivity(
     return Sensitivity(
         names=tuple(params.names),
         units=labels,
-        unit_si=_read_only(unit_si),
-        per_point_mm=_read_only(per_point),
-        rms_mm=_read_only(rms),
-        max_mm=_read_only(per_point.max(axis=(0, 1))),
+        unit_si=read_only(unit_si),
+        per_point_mm=read_only(per_point),
+        rms_mm=read_only(rms),
+        max_mm=read_only(per_point.max(axis=(0, 1))),
         ranking=ranking,
         ranks=ranks,
         groups=_groups(params, grouping),
