@@ -151,10 +151,16 @@ def main() -> None:
     if args.select:
         print("forward selection (5-fold CV on 11-30):")
         print("  selected:", ", ".join(select(robot, train)))
-    print(
-        f"\n{'model':48s} {'params':>6s} {'fit RMSE':>9s} {'val RMSE':>9s} {'val mean':>9s} {'val max':>8s} {'val RMSE, 4 markers':>20s}"
+    columns = (
+        ("params", 6),
+        ("fit RMSE", 9),
+        ("val RMSE", 9),
+        ("val mean", 9),
+        ("val max", 8),
+        ("val RMSE, 4 markers", 20),
     )
-    for name, count, fit, rmse, mean, worst in FIGAROH:
+    print(f"\n{'model':48s} " + " ".join(f"{title:>{width}s}" for title, width in columns))
+    for name, count, fit, rmse, _mean, worst in FIGAROH:
         print(f"{name:48s} {count:6d} {fit:9.2f} {rmse:9.2f} {'-':>9s} {worst:8.2f} {'-':>20s}")
     last = None
     for name, parameters in models(robot.table).items():

@@ -50,7 +50,9 @@ def test_one_sphere_cannot_see_the_flange_roll(table: MdhTable) -> None:
     q_targets = sample_poses(table, 50, rng, wrist_range_deg=150.0)
     commands = corrected_joint_commands(nominal, result.corrected_robot(nominal), q_targets)
     ok = commands.ok
-    point = np.linalg.norm(true.measured_points(commands.q_commands[ok]) - nominal.measured_points(q_targets[ok]), axis=1)
+    point = np.linalg.norm(
+        true.measured_points(commands.q_commands[ok]) - nominal.measured_points(q_targets[ok]), axis=1
+    )
     assert point.max() < 0.05e-3
     angles = [
         np.degrees(np.linalg.norm(pin.log3(a[:3, :3].T @ b[:3, :3])))

@@ -58,7 +58,9 @@ def test_geometry_alone_cannot_explain_the_deflection_but_compliance_does(loaded
         part = validation.subset(validation.payload_kg == payload)
         stiff = _rmse(residuals_in_base(rigid.corrected_robot(nominal), part, rigid.target_offsets))
         bent = _rmse(
-            residuals_in_base(elastic.corrected_robot(nominal), part, elastic.target_offsets, compliance=elastic.compliance)
+            residuals_in_base(
+                elastic.corrected_robot(nominal), part, elastic.target_offsets, compliance=elastic.compliance
+            )
         )
         assert stiff > 5 * noise_floor  # several times the noise floor (about 0.3 and 0.56 mm measured)
         assert bent < 0.03e-3

@@ -54,7 +54,9 @@ def test_corrected_urdf_keeps_everything_but_joint_origins(calibrated, table: Md
         assert len(before.visuals) == len(after.visuals)
     for before, after in zip(nominal.robot.joints, corrected.robot.joints):
         assert before.limit == after.limit and before.type == after.type
-    moved = [j.name for j, k in zip(nominal.robot.joints, corrected.robot.joints) if not np.allclose(j.origin, k.origin)]
+    moved = [
+        j.name for j, k in zip(nominal.robot.joints, corrected.robot.joints) if not np.allclose(j.origin, k.origin)
+    ]
     assert "joint_2" in moved and "smr_joint" in moved
 
 

@@ -137,7 +137,9 @@ def test_damped_beats_direct_least_squares_on_clustered_poses(table: MdhTable) -
         )
         experiment = simulate_experiment(table, target_offset=offset, seed=100 + seed)
         problem = build_identification_problem(nominal, data)
-        errors = [_validation_rmse(identify(problem, method=m), nominal, experiment.validation) for m in ("damped", "ls")]
+        errors = [
+            _validation_rmse(identify(problem, method=m), nominal, experiment.validation) for m in ("damped", "ls")
+        ]
         wins.append(errors[0] < errors[1])
     assert all(wins)
 

@@ -7,7 +7,7 @@ import pytest
 
 from mdhcal import MdhRobot, MdhTable
 from mdhcal.jacobian import identification_jacobian, predict_points
-from mdhcal.parameters import ParameterSet, Parameter, apply_errors
+from mdhcal.parameters import Parameter, ParameterSet, apply_errors
 
 from .conftest import perturbed_table, random_configurations
 

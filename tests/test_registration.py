@@ -67,7 +67,11 @@ def test_tracker_frame_four_metres_away(cell, tmp_path) -> None:
     # the calibration file holds the transform, and validates the same way
     calibration = load_calibration(save_calibration(Calibration.from_result(result), tmp_path / "calibration.yaml"))
     np.testing.assert_allclose(calibration.base_transform, result.base_transform, atol=1e-12)
-    np.testing.assert_allclose(calibration.residuals(check), residuals_in_base(calibrated, check, result.target_offsets, result.base_transform), atol=1e-9)
+    np.testing.assert_allclose(
+        calibration.residuals(check),
+        residuals_in_base(calibrated, check, result.target_offsets, result.base_transform),
+        atol=1e-9,
+    )
     assert calibration.frame == "tracker" and calibration.metadata["base_transform"]["xyz_std_mm"][0] > 0
     summary = result.to_dict()["base_transform"]
     np.testing.assert_allclose(summary["rpy_deg"], np.degrees(pin.rpy.matrixToRpy(gauge_truth[:3, :3])), atol=1e-3)
@@ -123,7 +127,11 @@ def test_predicted_validation_rmse_is_honest(cell) -> None:
     for offsets in (OFFSET, SPHERES):
         data = simulate_measurements(true, q_id, rng, target_offsets=offsets)
         check = simulate_measurements(true, q_val, rng, target_offsets=offsets)
-        result = identify(build_identification_problem(nominal.with_target_offset(offsets[0]), data, target_offsets=offsets if len(offsets) == 1 else None))
+        result = identify(
+            build_identification_problem(
+                nominal.with_target_offset(offsets[0]), data, target_offsets=offsets if len(offsets) == 1 else None
+            )
+        )
         measured = _rmse(residuals_in_base(result.corrected_robot(nominal), check, result.target_offsets))
         predicted = predicted_rmse(result, nominal, check)
         assert abs(predicted - measured) < 0.3 * measured

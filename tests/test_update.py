@@ -104,8 +104,12 @@ def test_update_a_base_frame_calibration_with_data_from_a_new_tracker_placement(
     true = MdhRobot.from_table(true_table(table, "table5")[0], OFFSET[0])
     old = _calibrate(nominal, simulate_measurements(true, sample_poses(table, 50, rng), rng, target_offsets=OFFSET))
     placement = tracker_transform(distance_m=3.5, yaw_deg=-40.0, tilt_deg=1.0)
-    new = in_tracker_frame(simulate_measurements(true, sample_poses(table, 15, rng), rng, target_offsets=OFFSET), placement)
-    check = in_tracker_frame(simulate_measurements(true, sample_poses(table, 50, rng), rng, target_offsets=OFFSET), placement)
+    new = in_tracker_frame(
+        simulate_measurements(true, sample_poses(table, 15, rng), rng, target_offsets=OFFSET), placement
+    )
+    check = in_tracker_frame(
+        simulate_measurements(true, sample_poses(table, 50, rng), rng, target_offsets=OFFSET), placement
+    )
     result, updated = update_calibration(old, new)
     assert result.base_transform is not None and "base_rx" in result.identified
     assert _rmse(updated.residuals(check)) < 0.03e-3

@@ -36,16 +36,15 @@ def load_default_table() -> MdhTable:
 
 # The later stages import the ones before them; importing them here, after the
 # model layer, keeps the arrows pointing one way.
+from .compensate import CompensationResult, corrected_joint_commands  # noqa: E402
+from .export import Calibration, export_calibration, load_calibration  # noqa: E402
+from .extract import MdhExtraction, corrected_urdf_xml, extract_mdh  # noqa: E402
 from .measurements import MeasurementSet, load_measurements, save_measurements  # noqa: E402
+from .metrics import Metrics, compute_metrics  # noqa: E402
 from .parameters import ParameterSet, apply_errors  # noqa: E402
 from .problem import IdentificationProblem, build_identification_problem  # noqa: E402
 from .result import IdentificationResult, identify  # noqa: E402
-from .compensate import CompensationResult, corrected_joint_commands  # noqa: E402
-from .export import Calibration, export_calibration, load_calibration  # noqa: E402
-from .metrics import Metrics, compute_metrics  # noqa: E402
-from .extract import MdhExtraction, corrected_urdf_xml, extract_mdh  # noqa: E402
 from .update import update_calibration  # noqa: E402
-
 
 __all__ = [
     "Calibration",

@@ -121,4 +121,6 @@ def dump_yaml(data: Any, header: str = "") -> str:
     """YAML text with full float precision, keys in insertion order."""
     body = yaml.dump(data, Dumper=_Dumper, sort_keys=False, default_flow_style=None, width=100)
     return header + body
+
+
 _Dumper.add_representer(LineDict, lambda dumper, value: dumper.represent_dict(dict(value)))

@@ -38,7 +38,10 @@ DEFAULT_PAYLOAD_COM = (0.0, 0.0, 0.0)  # [m] in the flange frame
 
 
 def gravity_torques(
-    robot: MdhRobot, q: npt.ArrayLike, payload_kg: npt.ArrayLike = 0.0, payload_com: Sequence[float] = DEFAULT_PAYLOAD_COM
+    robot: MdhRobot,
+    q: npt.ArrayLike,
+    payload_kg: npt.ArrayLike = 0.0,
+    payload_com: Sequence[float] = DEFAULT_PAYLOAD_COM,
 ) -> Array:
     """Gravity torques [N m] of the arm and payload at ``q`` [rad], shape (M, n)."""
     return robot.gravity_torques(q, payload_kg=payload_kg, payload_frame=FLANGE_FRAME, payload_com=payload_com)
@@ -69,7 +72,10 @@ def deflection(
 
 
 def deflection_function(
-    robot: MdhRobot, compliance: Mapping[int, float], payload_kg: float = 0.0, payload_com: Sequence[float] = DEFAULT_PAYLOAD_COM
+    robot: MdhRobot,
+    compliance: Mapping[int, float],
+    payload_kg: float = 0.0,
+    payload_com: Sequence[float] = DEFAULT_PAYLOAD_COM,
 ):
     """``q -> dq`` for :func:`mdhcal.compensate.corrected_joint_commands` (one payload)."""
 

@@ -218,7 +218,9 @@ def load_calibration(path: str | Path) -> Calibration:
 def calibration_from_data(data: object, path: Path | None) -> Calibration:
     """A calibration from parsed YAML (``path`` is named in errors)."""
     if not isinstance(data, dict) or data.get("format") != CALIBRATION_FORMAT:
-        raise InputError(f"not an mdhcal calibration file (expected format: {CALIBRATION_FORMAT})", path=path, line=1, field="format")
+        raise InputError(
+            f"not an mdhcal calibration file (expected format: {CALIBRATION_FORMAT})", path=path, line=1, field="format"
+        )
     table = _nominal_table(data, path)
     entries = _mapping(data, "parameters", path)
     parameters, values, stds, status = [], [], [], []

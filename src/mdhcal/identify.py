@@ -26,9 +26,9 @@ import scipy.linalg
 
 from .exceptions import IdentificationError
 from .identifiability import Identifiability, analyse
-from .robust import LOSSES, observation_weights
 from .parameters import BASE, TARGET
 from .problem import DEFAULT_PRIOR, DEFAULT_SIGMA, IdentificationProblem, build_identification_problem
+from .robust import LOSSES, observation_weights
 
 __all__ = ["DEFAULT_PRIOR", "DEFAULT_SIGMA", "IdentificationProblem", "build_identification_problem", "solve"]
 
@@ -186,7 +186,9 @@ def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
         r_new, jac_new = problem.stacked(trial, weights)
         cost_new = _cost(r_new, trial, prior, free, mean)
         accepted = bool(np.isfinite(cost_new) and cost_new < cost)
-        history.append(Iteration(k, _rms(problem, r_new if accepted else r), damping, float(np.linalg.norm(step)), accepted))
+        history.append(
+            Iteration(k, _rms(problem, r_new if accepted else r), damping, float(np.linalg.norm(step)), accepted)
+        )
         if accepted:
             decrease = (cost - cost_new) / max(cost, 1e-300)
             x, r, jac, cost = trial, r_new, jac_new, cost_new

@@ -39,8 +39,6 @@ _GREEDY_RIDGE = 1e-6  # added to the scaled information matrix while it is still
 _EXCHANGE_TOL = 1e-9  # least log-det gain of an accepted exchange
 
 
-
-
 # --- geometry: link capsules, segment distances ------------------------------
 
 

@@ -19,9 +19,9 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from .compliance import DEFAULT_PAYLOAD_COM, gravity_torques
 from .exceptions import IdentificationError
 from .jacobian import identification_jacobian, predict_points
-from .compliance import DEFAULT_PAYLOAD_COM, gravity_torques
 from .parameters import (
     BASE,
     COMPLIANCE,
@@ -276,7 +276,9 @@ def build_identification_problem(
     if torques is not None:
         torques = np.asarray(torques, dtype=float).reshape(len(measured), nominal.nq)
     elif len(parameters.group_indices(COMPLIANCE)):
-        payload = np.asarray(getattr(measurements, "payload_kg", None) if getattr(measurements, "payload_kg", None) is not None else 0.0)
+        payload = np.asarray(
+            getattr(measurements, "payload_kg", None) if getattr(measurements, "payload_kg", None) is not None else 0.0
+        )
         torques = gravity_torques(nominal, q, payload, payload_com)
     base_start = np.eye(4)
     if frame == "tracker":

@@ -29,8 +29,6 @@ from .robust import flag_outliers
 Array = npt.NDArray[np.float64]
 
 
-
-
 @dataclass(frozen=True)
 class IdentificationResult:
     """What an identification found.
@@ -142,7 +140,11 @@ class IdentificationResult:
         for i, p in enumerate(self.parameters):
             if p.name in self.identified:
                 f = p.to_display
-                params[p.name] = {"value": float(self.values[i] * f), "std": float(self.std[i] * f), "unit": p.display_unit}
+                params[p.name] = {
+                    "value": float(self.values[i] * f),
+                    "std": float(self.std[i] * f),
+                    "unit": p.display_unit,
+                }
         return {
             "method": self.method,
             "parameters": params,
@@ -157,8 +159,13 @@ class IdentificationResult:
             "converged": self.converged,
             "variance_factor": self.variance_factor,
             "history": [
-                {"iteration": h.iteration, "residual_rms_mm": h.residual_rms * 1e3, "lambda": h.damping,
-                 "step_norm": h.step_norm, "accepted": h.accepted}
+                {
+                    "iteration": h.iteration,
+                    "residual_rms_mm": h.residual_rms * 1e3,
+                    "lambda": h.damping,
+                    "step_norm": h.step_norm,
+                    "accepted": h.accepted,
+                }
                 for h in self.history
             ],  # fmt: skip
             "target_offsets_mm": [

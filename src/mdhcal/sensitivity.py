@@ -84,8 +84,6 @@ CLAIM_HIGH = ("dtheta1", "dtheta2", "dtheta3", "da1", "da2")
 CLAIM_WRIST = PAPER_TABLE8[5][1]
 
 
-
-
 @dataclass(frozen=True)
 class SensitivityGroup:
     """One row of Table 8: a named set of parameters.

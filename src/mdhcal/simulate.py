@@ -389,7 +389,11 @@ def tracker_transform(
 
     transform = np.eye(4)
     transform[:3, :3] = Rotation.from_euler("zx", [yaw_deg, tilt_deg], degrees=True).as_matrix()
-    transform[:3, 3] = [distance_m * np.cos(np.radians(yaw_deg + 30.0)), distance_m * np.sin(np.radians(yaw_deg + 30.0)), height_m]
+    transform[:3, 3] = [
+        distance_m * np.cos(np.radians(yaw_deg + 30.0)),
+        distance_m * np.sin(np.radians(yaw_deg + 30.0)),
+        height_m,
+    ]
     return transform
 
 
@@ -412,7 +416,11 @@ def hide_cells(measurements: MeasurementSet, fraction: float, rng: np.random.Gen
 
 
 def corrupt(
-    measurements: MeasurementSet, indices: Sequence[int], rng: np.random.Generator, low_mm: float = 1.0, high_mm: float = 3.0
+    measurements: MeasurementSet,
+    indices: Sequence[int],
+    rng: np.random.Generator,
+    low_mm: float = 1.0,
+    high_mm: float = 3.0,
 ) -> MeasurementSet:
     """Add gross errors (random direction, size in [low, high] mm) to the poses ``indices``."""
     points = np.array(measurements.points)

@@ -28,10 +28,10 @@ import numpy as np
 import numpy.typing as npt
 
 from .export import Calibration
+from .identify import refine_start, solve
 from .parameters import BASE, COMPLIANCE, KINEMATIC, base_parameters
 from .problem import build_identification_problem
 from .result import IdentificationResult, _package
-from .identify import refine_start, solve
 
 Array = npt.NDArray[np.float64]
 
@@ -86,11 +86,19 @@ def update_calibration(
     problem = replace(problem, prior_precision=_prior_precision(calibration, growth, len(parameters)))
     solution = solve(problem, method=method, loss=loss, start=mean, known_sigma=True)
     result = _package(problem, solution, method, loss)
-    new = Calibration.from_result(result, data_path=data_path, extra={"parent": _parent_record(calibration, parent_path), "update": {
-        "drift_start": {unit: float(v) for unit, v in drift.items()}, "learn_drift": learn_drift,
-        "drift_learnt": {n: float(np.sqrt(g) * q.to_display) for n, g, q in zip(parameters.names, growth, parameters)
-                         if g > 0 and np.sqrt(g) * q.to_display > 1e-6},
-        "poses": len(result.pose_ids)}})  # fmt: skip
+    learnt = {
+        n: float(np.sqrt(g) * q.to_display)
+        for n, g, q in zip(parameters.names, growth, parameters)
+        if g > 0 and np.sqrt(g) * q.to_display > 1e-6
+    }
+    record = {
+        "drift_start": {unit: float(v) for unit, v in drift.items()},
+        "learn_drift": learn_drift,
+        "drift_learnt": learnt,
+        "poses": len(result.pose_ids),
+    }
+    extra = {"parent": _parent_record(calibration, parent_path), "update": record}
+    new = Calibration.from_result(result, data_path=data_path, extra=extra)
     return result, new
 
 

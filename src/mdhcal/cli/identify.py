@@ -129,10 +129,20 @@ def add(sub, common) -> None:
     p.add_argument("--urdf", metavar="FILE", help="calibrate any serial robot: its URDF (instead of --model)")
     p.add_argument("--base-frame", metavar="B", help="with --urdf: the frame the chain starts at (e.g. base_link)")
     p.add_argument("--tip-frame", metavar="T", help="with --urdf: the frame that carries the targets (e.g. tool0)")
-    p.add_argument("--limit-margin-deg", type=float, default=0.0, metavar="A",
-                   help="accept joint values up to A deg past the revolute limits (default 0: refuse them)")
-    p.add_argument("--limit-margin-mm", type=float, default=0.0, metavar="L",
-                   help="accept joint values up to L mm past the prismatic limits (default 0)")
+    p.add_argument(
+        "--limit-margin-deg",
+        type=float,
+        default=0.0,
+        metavar="A",
+        help="accept joint values up to A deg past the revolute limits (default 0: refuse them)",
+    )
+    p.add_argument(
+        "--limit-margin-mm",
+        type=float,
+        default=0.0,
+        metavar="L",
+        help="accept joint values up to L mm past the prismatic limits (default 0)",
+    )
     p.set_defaults(handler=run)
 
 

@@ -267,10 +267,12 @@ class _RowParser:
             if self.table.controller_map is not None:
                 column = f"{column} (model value after the controller map)"
             if value < link.q_min - _LIMIT_TOL:
-                reason = f"{given:g} {unit} is below the lower limit {link.q_min / _UNITS[unit]:g} {unit} of {link.joint_name}"
+                limit = link.q_min / _UNITS[unit]
+                reason = f"{given:g} {unit} is below the lower limit {limit:g} {unit} of {link.joint_name}"
                 raise self._fail(reason, line, column)
             if value > link.q_max + _LIMIT_TOL:
-                reason = f"{given:g} {unit} is above the upper limit {link.q_max / _UNITS[unit]:g} {unit} of {link.joint_name}"
+                limit = link.q_max / _UNITS[unit]
+                reason = f"{given:g} {unit} is above the upper limit {limit:g} {unit} of {link.joint_name}"
                 raise self._fail(reason, line, column)
             values.append(value)
         return values
