@@ -156,6 +156,30 @@ def test_iteration_limit_reports_the_remaining_error(nominal, true_robot, table)
     assert not one_step.ok.any() and (one_step.position_error < 0.01 * miss).all()
 
 
+@pytest.mark.parametrize("max_iterations", [500, 10**9])
+def test_a_stalled_row_stops_with_a_status_and_finite_values(nominal, true_robot, table, max_iterations) -> None:
+    # 2 deg from the stretched elbow the true arm is too short: LM stalls at a 2 mm miss, every step is
+    # rejected and the damping grew 10x per step until it overflowed (then NaN, then an SVD crash).
+    stuck = np.deg2rad([50.7, -36.97, -90.12, 131.86, -60.24, 6.19])
+    well_posed = _well_posed_poses(table, 2, seed=3)
+    q_nom = np.vstack([well_posed[0], stuck, well_posed[1]])
+    result = corrected_joint_commands(nominal, true_robot, q_nom, max_iterations=max_iterations)
+    for name in ("q_commands", "cartesian_targets", "position_error", "orientation_error"):
+        assert np.all(np.isfinite(getattr(result, name))), name
+    assert result.ok.tolist() == [True, False, True]
+    assert 20 < result.iterations[1] < 500  # stopped by the damping bound, not by max_iterations
+    assert result.status[1] == (
+        f"no convergence: {result.position_error[1] * 1e3:.3g} mm / {np.rad2deg(result.orientation_error[1]):.3g} deg"
+        f" after {result.iterations[1]} iterations (stalled: no step lowers the error)"
+    )
+    reached, promise = _fk(true_robot.table, result.q_commands[1:2]), _fk(table, q_nom[1:2])
+    miss = np.linalg.norm(reached[0, :3, 3] - promise[0, :3, 3])
+    assert 1e-3 < miss < 3e-3 and result.position_error[1] == pytest.approx(miss, abs=1e-12)  # the last iterate
+    alone = corrected_joint_commands(nominal, true_robot, well_posed, max_iterations=max_iterations)
+    np.testing.assert_array_equal(result.q_commands[[0, 2]], alone.q_commands)
+    np.testing.assert_array_equal(result.iterations[[0, 2]], alone.iterations)
+
+
 def test_near_wrist_singularity_a_large_correction_is_flagged(nominal, true_robot) -> None:
     q_nom = np.array([[0.3, 0.2, -0.5, 0.5, 0.5 * DEG, 0.1]])
     result = corrected_joint_commands(nominal, true_robot, q_nom)

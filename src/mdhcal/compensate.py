@@ -47,6 +47,9 @@ DEFAULT_ORIENTATION_TOLERANCE = 1e-7  # [rad]: 0.27 um at 2.7 m reach
 DEFAULT_MAX_ITERATIONS = 20
 DEFAULT_MAX_CORRECTION = float(np.deg2rad(5.0))  # [rad] per joint
 _MIN_DAMPING = 1e-10  # [m^2 ~ rad^2], keeps the normal equations regular at a singularity
+# [m^2 ~ rad^2]: above it a step is below 1e-9 |e| rad (J^T J is a few m^2 at most), so a row
+# whose rejected steps have pushed its damping this far has stalled and stops (no overflow).
+_MAX_DAMPING = 1e10
 OK = "ok"
 
 _CARTESIAN_COLUMNS = ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")
@@ -159,7 +162,9 @@ def corrected_joint_commands(
             ``|d(dq)/dq|`` (small for real compliance); the solution is exact.
         position_tolerance: Flange position error to reach [m].
         orientation_tolerance: Flange rotation error to reach [rad].
-        max_iterations: Steps per target before it is reported as not converged.
+        max_iterations: Steps per target before it is reported as not converged. A
+            target stops earlier, also not converged, once no step lowers its error
+            (its damping passed a bound: a local minimum or an unreachable pose).
         max_correction: Largest allowed ``|q_cmd - q_nom|`` per joint [rad].
 
     Returns:
@@ -179,7 +184,7 @@ def corrected_joint_commands(
             q_nom, q_nom, np.empty((0, 4, 4)), empty, empty, np.empty(0, int), (), nominal.table.joint_names
         )
     targets = nominal.flange_poses(q_nom)
-    q_cmd, error, iterations = _solve(
+    q_cmd, error, iterations, stalled = _solve(
         calibrated, targets, q_nom, deflection, position_tolerance, orientation_tolerance, max_iterations
     )
     position_error = np.linalg.norm(error[:, :3], axis=1)
@@ -194,6 +199,7 @@ def corrected_joint_commands(
         position_error,
         orientation_error,
         iterations,
+        stalled,
         (lower, upper),
         max_correction,
         nominal.table.joint_names,
@@ -242,19 +248,24 @@ def _solve(
     position_tolerance: float,
     orientation_tolerance: float,
     max_iterations: int,
-) -> tuple[Array, Array, npt.NDArray[np.int64]]:
+) -> tuple[Array, Array, npt.NDArray[np.int64], npt.NDArray[np.bool_]]:
     """Levenberg-Marquardt over all targets; only unconverged rows are evaluated.
 
     A step is kept when it lowers the row's error norm (then that row's damping
     scale drops, to at least 1); otherwise it is rejected and the scale grows 10x.
+    A row whose damping passes ``_MAX_DAMPING`` has stalled (a local minimum,
+    an unreachable target): it stops with its last iterate, so the damping stays
+    finite and only finite steps reach the solver and the kinematics.
 
     Returns:
-        Commands [rad] (N, n), final errors [m, rad] (N, 6), steps taken (N,).
+        Commands [rad] (N, n), final errors [m, rad] (N, 6), steps taken (N,),
+        stalled rows (N,).
     """
     q = q_start.copy()
     error, jac = _error_and_jacobian(robot, q, targets, deflection)
     iterations = np.zeros(len(q), dtype=np.int64)
     scale = np.ones(len(q))
+    stalled = np.zeros(len(q), dtype=bool)
 
     def unconverged(e: Array) -> npt.NDArray[np.bool_]:
         return (np.linalg.norm(e[:, :3], axis=1) > position_tolerance) | (
@@ -267,15 +278,18 @@ def _solve(
         if rows.size == 0:
             break
         q_trial = q[rows] + _damped_step(jac[rows], error[rows], scale[rows])
-        e_trial, j_trial = _error_and_jacobian(robot, q_trial, targets[rows], deflection)
-        better = np.linalg.norm(e_trial, axis=1) < np.linalg.norm(error[rows], axis=1)
-        kept = rows[better]
-        q[kept], error[kept], jac[kept] = q_trial[better], e_trial[better], j_trial[better]
+        better = np.zeros(rows.size, dtype=bool)
+        finite = np.flatnonzero(np.all(np.isfinite(q_trial), axis=1))  # a non-finite step is rejected
+        e_trial, j_trial = _error_and_jacobian(robot, q_trial[finite], targets[rows[finite]], deflection)
+        better[finite] = np.linalg.norm(e_trial, axis=1) < np.linalg.norm(error[rows[finite]], axis=1)
+        kept, kept_trial = rows[better], better[finite]
+        q[kept], error[kept], jac[kept] = q_trial[better], e_trial[kept_trial], j_trial[kept_trial]
         scale[kept] = np.maximum(scale[kept] / 10.0, 1.0)
         scale[rows[~better]] *= 10.0
         iterations[rows] += 1
-        active[rows] = unconverged(error[rows])
-    return q, error, iterations
+        stalled[rows] = _damping(error[rows], scale[rows]) > _MAX_DAMPING
+        active[rows] = unconverged(error[rows]) & ~stalled[rows]
+    return q, error, iterations, stalled & unconverged(error)
 
 
 def _damped_step(jac: Array, error: Array, scale: Array) -> Array:
@@ -290,10 +304,15 @@ def _damped_step(jac: Array, error: Array, scale: Array) -> Array:
     Returns:
         Joint steps [rad], shape (M, n).
     """
-    damping = scale * (np.einsum("ki,ki->k", error, error) + _MIN_DAMPING)
+    damping = _damping(error, scale)
     jac_t = jac.transpose(0, 2, 1)
     normal = jac_t @ jac + damping[:, None, None] * np.eye(jac.shape[2])
     return -np.linalg.solve(normal, jac_t @ error[:, :, None])[:, :, 0]
+
+
+def _damping(error: Array, scale: Array) -> Array:
+    """LM damping ``scale (|e|^2 + min)`` [m^2 ~ rad^2], shape (M,) from errors (M, 6) and scales (M,)."""
+    return scale * (np.einsum("ki,ki->k", error, error) + _MIN_DAMPING)
 
 
 def _error_and_jacobian(
@@ -386,6 +405,7 @@ def _statuses(
     position_error: Array,
     orientation_error: Array,
     iterations: npt.NDArray[np.int64],
+    stalled: npt.NDArray[np.bool_],
     limits: tuple[Array, Array],
     max_correction: float,
     joint_names: tuple[str, ...],
@@ -402,7 +422,7 @@ def _statuses(
         if not converged[k]:
             reasons.append(
                 f"no convergence: {position_error[k] * 1e3:.3g} mm / {deg(orientation_error[k]):.3g} deg"
-                f" after {iterations[k]} iterations"
+                f" after {iterations[k]} iterations" + (" (stalled: no step lowers the error)" if stalled[k] else "")
             )
         outside = [
             f"{joint_names[j]} = {deg(q_cmd[k, j]):.3f} deg < {deg(lower[j]):.3f} deg" for j in np.flatnonzero(below[k])
