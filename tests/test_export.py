@@ -102,14 +102,33 @@ def test_zero_error_gives_back_the_nominal_urdf(calibrated, table: MdhTable) -> 
         (("status: identified", "status: maybe"), r"expected \{value, std, unit, status"),
         (("format: mdhcal-calibration/1", "format: other"), r"not an mdhcal calibration file"),
         (("  dd1:", "  dq1:"), r"field 'dq1': unknown parameter name"),
+        (("- [60.0, 40.0, 100.0]", "- [60.0, 40.0]"), r"field 'target_offsets_mm': expected rows of 3 finite numbers"),
+        (("frame: base", "frame: trakcer"), r"field 'frame': frame must be 'base' or 'tracker'"),
+        (("status: held", "status: held, extra: 1"), None),
+        (("value: 0.0, std: 0.0", "value: true, std: 0.0"), r"'value' must be a finite number, got True"),
+        (("  parameters: [dtheta1, ", "  parameters: [dq9, "), r"field 'covariance'"),
     ],
 )
 def test_bad_calibration_files_name_the_line(calibrated, tmp_path, edit, message) -> None:
     _, _, paths, _ = calibrated
     text = paths["calibration"].read_text()
-    assert edit[0] in text
+    assert edit[0] in text, edit[0]
     bad = tmp_path / "bad.yaml"
     bad.write_text(text.replace(edit[0], edit[1], 1))
+    if message is None:  # an extra key in a parameter entry is tolerated
+        assert load_calibration(bad).parameters.names
+        return
     with pytest.raises(InputError, match=message) as info:
         load_calibration(bad)
     assert info.value.line is not None and "bad.yaml" in str(info.value)
+
+
+def test_numbers_with_an_exponent_and_no_dot_are_numbers(calibrated, tmp_path) -> None:
+    """PyYAML alone reads 1e-3 as a string; a hand-edited file must not fail on it."""
+    _, _, paths, _ = calibrated
+    text = paths["calibration"].read_text()
+    edited = tmp_path / "edited.yaml"
+    edited.write_text(text.replace("dd2: {value: 0.0,", "dd2: {value: 1e-3,", 1).replace("dd3: {value: 0.0,", "dd3: {value: 1e-3,", 1))
+    loaded = load_calibration(edited)
+    changed = [loaded.values_display[loaded.parameters.index(n)] for n in ("dd2", "dd3")]
+    assert 1e-3 in changed

@@ -113,6 +113,8 @@ def test_outliers_are_flagged_and_the_robust_loss_ignores_them(cell) -> None:
     plain = identify(build_identification_problem(robot, dirty))
     robust = identify(build_identification_problem(robot, dirty), loss="huber")
     assert validation(robust) < 1.25 * reference
+    # honest uncertainty also with outliers in the fit: the robust scale, not |r_w|^2
+    assert abs(predicted_rmse(robust, nominal, check) - validation(robust)) < 0.3 * validation(robust)
     assert validation(plain) > 3 * reference  # least squares is dragged by 3 bad poses
     expected = {clean.pose_ids[i] for i in bad_rows}
     assert {pose for pose, _ in robust.outliers} == expected

@@ -197,8 +197,9 @@ def save_calibration(calibration: Calibration, path: str | Path) -> Path:
     """Write the calibration file."""
     header = (
         "# mdhcal calibration file. Values are errors added to the nominal MD-H table\n"
-        "# below (mm and deg); 'held' parameters stayed at nominal because the data\n"
-        "# cannot separate them (see 'unidentifiable').\n"
+        "# below (mm and deg). 'held' parameters were not estimated because the data\n"
+        "# cannot separate them (see 'unidentifiable'): they stay at nominal, or, after\n"
+        "# an update, at the previous calibration's value.\n"
     )
     path = Path(path)
     path.write_text(dump_yaml(calibration_to_dict(calibration), header=header), encoding="utf-8")
@@ -235,13 +236,21 @@ def calibration_from_data(data: object, path: Path | None) -> Calibration:
         if entry.get("unit") != parameter.display_unit:
             raise InputError(f"unit must be {parameter.display_unit!r}, got {entry.get('unit')!r}", **where)
         for key in ("value", "std"):
-            if not isinstance(entry.get(key), (int, float)) or not np.isfinite(entry[key]):
-                raise InputError(f"'{key}' must be a finite number", **where)
+            value = entry.get(key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+                raise InputError(f"'{key}' must be a finite number, got {value!r}", **where)
+        if entry["std"] < 0:
+            raise InputError("'std' must be >= 0", **where)
         parameters.append(parameter)
         values.append(float(entry["value"]))
         stds.append(float(entry["std"]))
         status.append(entry["status"])
-    offsets = np.array(data.get("target_offsets_mm", [[0.0, 0.0, 0.0]]), dtype=float).reshape(-1, 3)
+    offsets = _number_rows(data, "target_offsets_mm", path, default=[[0.0, 0.0, 0.0]])
+    _check_metadata(data, path)
+    unknown = set((data.get("covariance") or {}).get("parameters", [])) - {p.name for p in parameters}
+    if unknown:
+        reason = f"covariance names parameters that are not in 'parameters': {sorted(unknown)}"
+        raise InputError(reason, path=path, line=line_of(data, "covariance"), field="covariance")
     known = {"format", "parameters", "target_offsets_mm", "nominal_table"}
     return Calibration(
         nominal_table=table,
@@ -252,6 +261,56 @@ def calibration_from_data(data: object, path: Path | None) -> Calibration:
         target_offsets_mm=offsets,
         metadata={k: v for k, v in data.items() if k not in known},
     )
+
+
+def _number_rows(data: dict, key: str, path: Path | None, default: list | None = None, size: int = 3) -> Array:
+    """A list of rows of ``size`` finite numbers (or one row), as an array (N, size)."""
+    value = data.get(key, default)
+    rows = value if isinstance(value, list) and value and isinstance(value[0], list) else [value]
+    good = isinstance(value, list) and all(
+        isinstance(row, list)
+        and len(row) == size
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) for v in row)
+        for row in rows
+    )
+    if not good:
+        raise InputError(
+            f"expected rows of {size} finite numbers, got {value!r}", path=path, line=line_of(data, key), field=key
+        )
+    return np.array(rows, dtype=float).reshape(-1, size)
+
+
+def _check_metadata(data: dict, path: Path | None) -> None:
+    """The parts of the file that change the model: frame, tracker transform, covariance."""
+    frame = data.get("frame", "base")
+    if frame not in ("base", "tracker"):
+        raise InputError(
+            f"frame must be 'base' or 'tracker', got {frame!r}", path=path, line=line_of(data, "frame"), field="frame"
+        )
+    transform = data.get("base_transform")
+    if transform is not None:
+        if not isinstance(transform, dict):
+            raise InputError(
+                "expected xyz_mm and rpy_deg", path=path, line=line_of(data, "base_transform"), field="base_transform"
+            )
+        for key in ("xyz_mm", "rpy_deg"):
+            _number_rows(transform, key, path)
+    if frame == "tracker" and transform is None:
+        raise InputError(
+            "a tracker-frame calibration needs its base_transform",
+            path=path,
+            line=line_of(data, "frame"),
+            field="base_transform",
+        )
+    covariance = data.get("covariance")
+    if covariance is not None:
+        names = covariance.get("parameters") if isinstance(covariance, dict) else None
+        where = {"path": path, "line": line_of(data, "covariance"), "field": "covariance"}
+        if not isinstance(names, list):
+            raise InputError("expected {parameters: [...], matrix: [[...]]}", **where)
+        matrix = _number_rows(covariance, "matrix", path, size=len(names)) if names else np.zeros((0, 0))
+        if matrix.shape != (len(names), len(names)) or not np.allclose(matrix, matrix.T, rtol=1e-9, atol=1e-30):
+            raise InputError(f"matrix must be a symmetric {len(names)}x{len(names)} matrix", **where)
 
 
 def _mapping(data: dict, key: str, path: Path) -> dict:

@@ -28,7 +28,7 @@ from .exceptions import IdentificationError
 from .identifiability import Identifiability, analyse
 from .parameters import BASE, TARGET
 from .problem import DEFAULT_PRIOR, DEFAULT_SIGMA, IdentificationProblem, build_identification_problem
-from .robust import LOSSES, observation_weights
+from .robust import LOSSES, observation_weights, robust_scale
 
 __all__ = ["DEFAULT_PRIOR", "DEFAULT_SIGMA", "IdentificationProblem", "build_identification_problem", "solve"]
 
@@ -131,6 +131,12 @@ def solve(
     covariance, factor = _covariance(problem, x, free, weights)
     if known_sigma:
         covariance, factor = covariance / factor, 1.0
+    elif loss != "linear":
+        # The weighted residuals of down-weighted outliers still inflate |r_w|^2;
+        # the noise level of a robust fit is the robust scale of the residuals.
+        robust = robust_scale(observation_norms(problem, x)[problem.visible]) ** 2
+        dof_correction = problem.n_equations / max(problem.n_equations - len(free), 1)
+        covariance, factor = covariance * (robust * dof_correction / factor), robust * dof_correction
     return Solution(x, tuple(history), converged, analysis, covariance, factor, free, weights)
 
 

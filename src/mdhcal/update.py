@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .exceptions import InputError
 from .export import Calibration
 from .identify import refine_start, solve
 from .parameters import BASE, COMPLIANCE, KINEMATIC, base_parameters
@@ -64,6 +65,12 @@ def update_calibration(
         The identification result of the update and the new calibration.
     """
     drift = DEFAULT_DRIFT if drift is None else drift
+    if not calibration.covariance()[0]:
+        raise InputError(
+            "the calibration has no covariance block: an update needs the previous uncertainty as its prior",
+            path=parent_path,
+            field="covariance",
+        )
     nominal = calibration.nominal_robot()
     parameters = calibration.parameters
     if getattr(measurements, "frame", "base") == "tracker" and not len(parameters.group_indices(BASE)):
