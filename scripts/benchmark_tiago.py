@@ -2,6 +2,7 @@
 
     python scripts/benchmark_tiago.py            # the fixed models (about 10 s)
     python scripts/benchmark_tiago.py --select   # also re-run the cross-validated selection (minutes)
+    python scripts/benchmark_tiago.py --write-csv tiago  # the CLI's inputs (see the README session), then exit
 
 Protocol (FIGAROH's): identify on the 2021-11-30 set (37 poses), validate on
 the 2021-11-26 set (62 poses, another day), position of marker BL. The
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import shutil
 import tempfile
 from dataclasses import replace
 from pathlib import Path
@@ -61,6 +63,23 @@ def convert(source: Path, target: Path, joint_names: tuple[str, ...]) -> Path:
             cells += [row[f"{a}{s}"] for s in range(1, 5) for a in "xyz"] + [row["marker_std_mm"]]
             writer.writerow(cells)
     return target
+
+
+def converted_name(source: str) -> str:
+    """``qualisys_2021-11-30_static_postures.csv`` -> ``tiago_2021-11-30.csv``."""
+    return f"tiago_{Path(source).stem[9:19]}.csv"
+
+
+def write_csv(target: Path, directory: Path | None = None) -> list[Path]:
+    """Both measurement sets as mdhcal CSVs and a copy of the URDF, in ``target``: the CLI's inputs."""
+    from mdhcal.extract import extract_mdh
+
+    directory = data_dir(directory)
+    joint_names = extract_mdh(directory / URDF, BASE_FRAME, TIP_FRAME).table.joint_names
+    target.mkdir(parents=True, exist_ok=True)
+    written = [convert(directory / name, target / converted_name(name), joint_names) for name in (TRAIN, VALIDATION)]
+    written.append(Path(shutil.copyfile(directory / URDF, target / URDF)))
+    return written
 
 
 def load(directory: Path | None = None):
@@ -146,7 +165,14 @@ def main() -> None:
     parser.add_argument("--select", action="store_true", help="re-run the cross-validated parameter selection")
     parser.add_argument("--data", help="folder with the TIAGo files (default tests/data/tiago)")
     parser.add_argument("--out", help="write the corrected TIAGo URDF of the selected model here")
+    parser.add_argument("--write-csv", metavar="DIR",
+                        help=f"write {converted_name(TRAIN)}, {converted_name(VALIDATION)} (mdhcal measurement CSVs) "
+                             f"and a copy of {URDF} into DIR, then exit")  # fmt: skip
     args = parser.parse_args()
+    if args.write_csv:
+        for path in write_csv(Path(args.write_csv), args.data):
+            print(f"wrote {path}")
+        return
     extraction, robot, train, check = load(args.data)
     if args.select:
         print("forward selection (5-fold CV on 11-30):")
