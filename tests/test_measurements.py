@@ -309,7 +309,34 @@ def test_one_sphere_not_always_seen_is_written_numbered(tmp_path: Path, table: M
     path = tmp_path / "hidden.csv"
     save_measurements(ms, path)
     assert "x1_mm,y1_mm,z1_mm" in path.read_text().splitlines()[0]
-    np.testing.assert_array_equal(load_measurements(path, table).visible, [[True], [False]])
+    # a pose where no sphere was seen at all carries no measurement: refused on reading
+    with pytest.raises(InputError, match="line 3, field 'x1_mm': no sphere was measured at this pose"):
+        load_measurements(path, table)
+
+
+def test_sigma_per_sphere(tmp_path: Path, table: MdhTable) -> None:
+    path = tmp_path / "sigma.csv"
+    header = "pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,x1_mm,y1_mm,z1_mm,x2_mm,y2_mm,z2_mm,sigma1_mm,sigma2_mm"
+    path.write_text(f"{header}\nA,0,0,0,0,10,0,1,2,3,4,5,6,0.01,0.05\nB,0,0,0,0,10,0,1,2,3,,,,0.02,\n")
+    ms = load_measurements(path, table)
+    np.testing.assert_allclose(ms.sigma[0], [1e-5, 5e-5])
+    assert ms.sigma[1, 0] == pytest.approx(2e-5) and np.isnan(ms.sigma[1, 1])
+    save_measurements(ms, tmp_path / "again.csv")
+    again = load_measurements(tmp_path / "again.csv", table)
+    np.testing.assert_allclose(again.sigma, ms.sigma, equal_nan=True)
+    for row, message in (
+        ("C,0,0,0,0,10,0,1,2,3,4,5,6,0.01,", "field 'sigma2_mm': empty cell"),
+        ("C,0,0,0,0,10,0,1,2,3,,,,0.01,0.05", "field 'sigma2_mm': sphere 2 was not seen"),
+        ("C,0,0,0,0,10,0,1,2,3,4,5,6,0.01,-1", "field 'sigma2_mm': sigma must be > 0"),
+    ):
+        bad = tmp_path / "bad.csv"
+        bad.write_text(f"{header}\n{row}\n")
+        with pytest.raises(InputError, match=message):
+            load_measurements(bad, table)
+    both = tmp_path / "both.csv"
+    both.write_text(f"{header},sigma_mm\nA,0,0,0,0,10,0,1,2,3,4,5,6,0.01,0.05,0.01\n")
+    with pytest.raises(InputError, match="not both"):
+        load_measurements(both, table)
 
 
 def test_subset_and_split_keep_file_order(tmp_path: Path, table: MdhTable) -> None:

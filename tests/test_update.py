@@ -113,3 +113,25 @@ def test_update_a_base_frame_calibration_with_data_from_a_new_tracker_placement(
     result, updated = update_calibration(old, new)
     assert result.base_transform is not None and "base_rx" in result.identified
     assert _rmse(updated.residuals(check)) < 0.03e-3
+
+
+def test_sigma_per_sphere_weights_each_sphere(table: MdhTable) -> None:
+    """Two spheres seen by instruments of different noise: one sigma column per sphere."""
+    spheres = np.array([[0.06, 0.04, 0.1], [-0.08, 0.07, 0.05]])
+    nominal = MdhRobot.from_table(table, spheres[0])
+    true = MdhRobot.from_table(true_table(table, "table5")[0], spheres[0])
+    scores = []
+    for seed in range(4):
+        rng = np.random.default_rng(200 + seed)
+        q = sample_poses(table, 30, rng)
+        exact = simulate_measurements(true, q, rng, noise_mm=0.0, target_offsets=spheres)
+        noise = np.stack([rng.normal(0, 1e-5, (30, 3)), rng.normal(0, 1e-4, (30, 3))], axis=1)
+        sigma = np.tile([1e-5, 1e-4], (30, 1))
+        data = replace(exact, points=exact.points + noise, sigma=sigma)
+        check = simulate_measurements(true, sample_poses(table, 50, rng), rng, noise_mm=0.0, target_offsets=spheres)
+        weighted = identify(build_identification_problem(nominal, data, target_offsets=spheres))
+        plain = identify(build_identification_problem(nominal, replace(data, sigma=None), target_offsets=spheres))
+        assert 0.5 < weighted.variance_factor < 2.0
+        scores.append([_rmse(Calibration.from_result(r).residuals(check)) for r in (weighted, plain)])
+    weighted_rmse, plain_rmse = np.mean(scores, axis=0)
+    assert weighted_rmse < 0.8 * plain_rmse

@@ -143,7 +143,7 @@ def solve(
 def observation_norms(problem: IdentificationProblem, x: Array) -> Array:
     """Whitened residual norm per pose and sphere, shape (M, S); NaN where not seen."""
     residual, _ = problem.evaluate(x)
-    return np.linalg.norm(residual, axis=2) / problem.sigma[:, None]
+    return np.linalg.norm(residual, axis=2) / problem.sigma
 
 
 def _check_problem(problem: IdentificationProblem) -> None:

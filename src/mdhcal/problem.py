@@ -79,7 +79,7 @@ class IdentificationProblem:
         q: Joint values [rad], shape (M, n).
         measured: Measured sphere centres in the instrument frame [m], shape (M, S, 3); NaN where not seen.
         visible: shape (M, S) bool.
-        sigma: Measurement std per pose [m], shape (M,).
+        sigma: Measurement std per pose and sphere [m], shape (M, S).
         target_offsets: Start (or known) sphere positions in the flange [m], shape (S, 3).
         pose_ids: One id per pose.
         prior_mean: Prior mean of the parameters [SI], shape (P,).
@@ -115,8 +115,7 @@ class IdentificationProblem:
     @property
     def row_sigma(self) -> Array:
         """Measurement std of each stacked residual row [m], shape (K,)."""
-        per_sphere = np.broadcast_to(self.sigma[:, None], self.visible.shape)[self.visible]
-        return np.repeat(per_sphere, 3)
+        return np.repeat(self.sigma[self.visible], 3)
 
     def base_transform(self, x: Array) -> Array:
         """Tracker-to-base transform at ``x``, shape (4, 4) (identity in the base frame)."""
@@ -203,7 +202,7 @@ class IdentificationProblem:
             consistent: See :meth:`evaluate`.
         """
         residual, jac = self.evaluate(x, consistent)
-        weight = np.broadcast_to((1.0 / self.sigma)[:, None], self.visible.shape)
+        weight = 1.0 / self.sigma
         if weights is not None:
             weight = weight * np.sqrt(weights)
         weight = weight[..., None] * np.ones(3)
@@ -268,6 +267,9 @@ def build_identification_problem(
             parameters = parameters + compliance_parameters(compliance)
     sigma = getattr(measurements, "sigma", None)
     sigma = np.full(len(measured), default_sigma) if sigma is None else np.asarray(sigma, dtype=float)
+    if sigma.ndim == 1:  # one sigma per row, or one per row and sphere
+        sigma = sigma[:, None]
+    sigma = np.array(np.broadcast_to(sigma, (len(measured), n_targets)))
     prior = DEFAULT_PRIOR if prior is None else prior
     prior_sigma = np.array([prior.get(p.unit, np.inf) if p.group == KINEMATIC else np.inf for p in parameters])
     prior_precision = np.diag(1.0 / prior_sigma**2)

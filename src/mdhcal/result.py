@@ -326,6 +326,6 @@ def predicted_rmse(result: IdentificationResult, nominal: MdhRobot, measurements
     _, jac = problem.evaluate(np.zeros(len(result.parameters)))
     jf = jac[..., list(result.free)][problem.visible]  # (K, 3, F)
     model_var = np.einsum("kif,fg,kig->k", jf, result.covariance, jf)
-    noise = problem.sigma if sigma is None else np.full(len(problem.sigma), sigma)
-    noise_var = 3 * np.broadcast_to(noise[:, None], problem.visible.shape)[problem.visible] ** 2
+    noise = problem.sigma if sigma is None else np.full(problem.sigma.shape, sigma)
+    noise_var = 3 * noise[problem.visible] ** 2
     return float(np.sqrt(np.mean(model_var + noise_var)))

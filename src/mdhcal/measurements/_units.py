@@ -20,4 +20,5 @@ _UNITS = {"deg": _DEG, "rad": 1.0, "mm": _MM, "m": 1.0}  # unit -> SI factor
 _ANGULAR = ("deg", "rad")
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _NONFINITE_RE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
+_SIGMA_RE = re.compile(r"sigma([1-9][0-9]*)_mm")
 _FRAME_RE = re.compile(r"#\s*frame\s*:(.*)$", re.IGNORECASE)

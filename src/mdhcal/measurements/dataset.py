@@ -55,7 +55,8 @@ class MeasurementSet:
         sets: ``identification``, ``validation`` or '' for each row; default ''.
         payload_kg: Payload of each row [kg], shape (M,); default zeros.
         temperature_c: Temperature of each row [deg C], shape (M,), or None.
-        sigma: Measurement std of each row [m], shape (M,), or None.
+        sigma: Measurement std [m] of each row, shape (M,), or of each row and
+            sphere, shape (M, S) (NaN where the sphere was not seen), or None.
         frame: ``base`` or ``tracker``: the frame the points are given in.
         source: The file the set was read from, or None.
         lines: 1-based file line of each row; () when not read from a file.
@@ -101,9 +102,11 @@ class MeasurementSet:
                 raise ValueError("temperature_c must be finite")
             self._set("temperature_c", temperature)
         if self.sigma is not None:
-            sigma = _read_only(self.sigma, (m,), "sigma")
-            if not np.all(np.isfinite(sigma) & (sigma > 0.0)):
-                raise ValueError("sigma must be finite and > 0")
+            per_sphere = np.ndim(self.sigma) == 2
+            sigma = _read_only(self.sigma, (m, self.points.shape[1]) if per_sphere else (m,), "sigma")
+            seen = np.all(np.isfinite(self.points), axis=2) if per_sphere else np.ones(m, dtype=bool)
+            if not np.all(np.isfinite(sigma[seen]) & (sigma[seen] > 0.0)):
+                raise ValueError("sigma must be finite and > 0 (for every sphere seen)")
             self._set("sigma", sigma)
         if self.frame not in FRAMES:
             raise ValueError(f"frame must be one of {FRAMES}, got {self.frame!r}")

@@ -22,6 +22,7 @@ from ._units import (
     _NONFINITE_RE,
     _NUMBER_RE,
     _POINT_RE,
+    _SIGMA_RE,
     _UNITS,
     FRAMES,
     OPTIONAL_COLUMNS,
@@ -43,6 +44,7 @@ class _Layout:
     point_unit: str  # unit of the sphere columns
     numbered: bool
     optional: dict[str, int]
+    sphere_sigmas: tuple[int, ...] = ()  # columns sigma1_mm..sigmaS_mm, if given
 
 
 def load_measurements(path: str | Path, table: MdhTable) -> MeasurementSet:
@@ -131,6 +133,7 @@ def _parse_header(names: list[str], line: int, table: MdhTable, path: Path) -> _
     plain: dict[str, int] = {}
     numbered: dict[tuple[str, int], int] = {}
     point_units: set[str] = set()
+    sigmas: dict[int, int] = {}
     for k, name in enumerate(names):
         if not name:
             raise fail(f"empty column name (column {k + 1})", None)
@@ -149,6 +152,8 @@ def _parse_header(names: list[str], line: int, table: MdhTable, path: Path) -> _
                 plain[point.group(1)] = k
             else:
                 numbered[(point.group(1), int(point.group(2)))] = k
+        elif _SIGMA_RE.fullmatch(name):
+            sigmas[int(_SIGMA_RE.fullmatch(name).group(1))] = k
         elif name not in OPTIONAL_COLUMNS:
             known = (
                 f"{', '.join(OPTIONAL_COLUMNS)}, q1_deg..q{n_joints}_deg (or _rad, or named after the joints: "
@@ -168,10 +173,25 @@ def _parse_header(names: list[str], line: int, table: MdhTable, path: Path) -> _
         raise fail(reason, f"q{missing[0]}_deg")
     spheres = _sphere_columns(plain, numbered, fail, point_units.pop() if point_units else "mm")
     optional = {name: position[name] for name in OPTIONAL_COLUMNS if name in position}
+    sphere_sigmas = _sigma_columns(sigmas, len(spheres), "sigma_mm" in optional, fail)
     joint_columns = tuple(joints[i][0] for i in range(1, n_joints + 1))
     units = tuple(joints[i][1] for i in range(1, n_joints + 1))
     point_unit = _POINT_RE.fullmatch(names[spheres[0][0]]).group(3)
-    return _Layout(tuple(names), joint_columns, spheres, units, point_unit, bool(numbered), optional)
+    return _Layout(tuple(names), joint_columns, spheres, units, point_unit, bool(numbered), optional, sphere_sigmas)
+
+
+def _sigma_columns(sigmas: dict[int, int], n_spheres: int, per_row: bool, fail) -> tuple[int, ...]:
+    """Columns sigma1_mm..sigmaS_mm: all spheres or none, and not beside sigma_mm."""
+    if not sigmas:
+        return ()
+    if per_row:
+        raise fail("give sigma_mm (one per row) or sigma1_mm, sigma2_mm, ... (one per sphere), not both", "sigma_mm")
+    wanted = set(range(1, n_spheres + 1))
+    if set(sigmas) != wanted:
+        odd = sorted(set(sigmas) ^ wanted)[0]
+        reason = f"per-sphere sigma columns must be sigma1_mm..sigma{n_spheres}_mm, one per sphere"
+        raise fail(reason, f"sigma{odd}_mm")
+    return tuple(sigmas[s] for s in range(1, n_spheres + 1))
 
 
 def _check_joint_unit(table: MdhTable, joint: tuple[int, str], fail, name: str) -> None:
@@ -233,6 +253,7 @@ class _RowParser:
         self.id_lines: dict[str, int] = {}
         self.sets: list[str] = []
         self.numbers: dict[str, list[float]] = {"payload_kg": [], "temperature_c": [], "sigma_mm": []}
+        self.sphere_sigma: list[list[float]] = []
         self.lines: list[int] = []
 
     def _fail(self, reason: str, line: int, column: str | None) -> InputError:
@@ -244,7 +265,13 @@ class _RowParser:
             column = names[len(cells)] if len(cells) < len(names) else None
             raise self._fail(f"expected {len(names)} cells as in the header, got {len(cells)}", line, column)
         self.q.append(self._joints(line, cells))
-        self.points.append([self._sphere(line, cells, columns) for columns in self.layout.spheres])
+        points = [self._sphere(line, cells, columns) for columns in self.layout.spheres]
+        if all(np.isnan(p[0]) for p in points):
+            first = self.layout.names[self.layout.spheres[0][0]]
+            raise self._fail("no sphere was measured at this pose (every sphere cell is empty)", line, first)
+        self.points.append(points)
+        if self.layout.sphere_sigmas:
+            self.sphere_sigma.append(self._sphere_sigmas(line, cells, points))
         self.ids.append(self._pose_id(line, cells))
         self.sets.append(self._set_name(line, cells))
         for name, values in self.numbers.items():
@@ -309,6 +336,22 @@ class _RowParser:
             raise self._fail(f"set must be 'identification', 'validation' or empty, got {value!r}", line, "set")
         return value
 
+    def _sphere_sigmas(self, line: int, cells: list[str], points: list[list[float]]) -> list[float]:
+        """sigma<s>_mm of each sphere [m]: required where the sphere was seen, empty where not."""
+        out = []
+        for s, (k, point) in enumerate(zip(self.layout.sphere_sigmas, points), start=1):
+            column = self.layout.names[k]
+            if np.isnan(point[0]):
+                if cells[k]:
+                    raise self._fail(f"sphere {s} was not seen: leave {column} empty", line, column)
+                out.append(np.nan)
+                continue
+            value = _number(cells[k], self.path, line, column)
+            if value <= 0.0:
+                raise self._fail(f"sigma must be > 0, got {value:g}", line, column)
+            out.append(value * _MM)
+        return out
+
     def _optional_number(self, line: int, cells: list[str], name: str) -> float:
         value = _number(cells[self.layout.optional[name]], self.path, line, name)
         if name == "payload_kg" and value < 0.0:
@@ -316,6 +359,13 @@ class _RowParser:
         if name == "sigma_mm" and value <= 0.0:
             raise self._fail(f"sigma must be > 0, got {value:g}", line, name)
         return value
+
+    def _sigma(self, m: int) -> Array | None:
+        if self.layout.sphere_sigmas:
+            return np.array(self.sphere_sigma).reshape(m, -1)
+        if "sigma_mm" in self.layout.optional:
+            return np.array(self.numbers["sigma_mm"]) * _MM
+        return None
 
     def result(self, frame: str) -> MeasurementSet:
         m, optional = len(self.q), self.layout.optional
@@ -326,7 +376,7 @@ class _RowParser:
             sets=tuple(self.sets),
             payload_kg=np.array(self.numbers["payload_kg"]) if "payload_kg" in optional else np.zeros(m),
             temperature_c=np.array(self.numbers["temperature_c"]) if "temperature_c" in optional else None,
-            sigma=np.array(self.numbers["sigma_mm"]) * _MM if "sigma_mm" in optional else None,
+            sigma=self._sigma(m),
             frame=frame,
             source=self.path,
             lines=tuple(self.lines),

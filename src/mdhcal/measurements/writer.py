@@ -47,7 +47,12 @@ def save_measurements(
         header += [f"{axis}_mm" for axis in _AXES]
     with_payload = bool(np.any(ms.payload_kg != 0.0))
     header += ["payload_kg"] * with_payload
-    header += ["temperature_c"] * (ms.temperature_c is not None) + ["sigma_mm"] * (ms.sigma is not None)
+    per_sphere = ms.sigma is not None and np.ndim(ms.sigma) == 2
+    header += ["temperature_c"] * (ms.temperature_c is not None)
+    if per_sphere:
+        header += [f"sigma{s + 1}_mm" for s in range(ms.n_targets)]
+    elif ms.sigma is not None:
+        header.append("sigma_mm")
     path = Path(path)
     with path.open("w", encoding="utf-8", newline="") as stream:
         if ms.frame == "tracker":
@@ -63,6 +68,8 @@ def save_measurements(
             row += [repr(float(ms.payload_kg[i]))] * with_payload
             if ms.temperature_c is not None:
                 row.append(repr(float(ms.temperature_c[i])))
-            if ms.sigma is not None:
+            if per_sphere:
+                row += ["" if not np.isfinite(v) else repr(float(v / _MM)) for v in ms.sigma[i]]
+            elif ms.sigma is not None:
                 row.append(repr(float(ms.sigma[i] / _MM)))
             writer.writerow(row)
