@@ -937,3 +937,21 @@ def test_controller_joint_map_goes_through_simulate_plan_and_compensate(tmp_path
     calibration = load_calibration(tmp_path / "c" / "calibration.yaml")
     reached = calibration.corrected_robot().flange_poses(q_cmd)[:, :3, 3]
     np.testing.assert_allclose(reached, calibration.nominal_robot().flange_poses(q_nom)[:, :3, 3], atol=1e-6)
+
+
+def test_plan_poses_acceptance_angle(tmp_path: Path) -> None:
+    from mdhcal.targets import load_targets
+
+    # A tracker 1 m above the base sees the sphere within 30 deg of its axis in 0.2 % of the samples.
+    narrow = ("plan-poses", "--n", 50, "--tracker-mm", "0,0,1000", "--pool", 500, "-o", tmp_path / "p.csv", "-q")
+    code, _, err = run(*narrow)
+    assert code == 1
+    assert_one_line_error(err, "cannot plan 50 poses: only ", "of 500 poses pass", "--acceptance-deg", "--pool")
+    assert not (tmp_path / "p.csv").exists()
+    code, _, err = run("plan-poses", "--n", 10, "--tracker-mm", "0,0,1000", "--pool", 100, "--acceptance-deg", 90,
+                       "-o", tmp_path / "p.csv", "-q")  # fmt: skip
+    assert code == 0, err
+    assert len(load_targets(tmp_path / "p.csv", load_default_table()).pose_ids) == 10
+    for bad in ("0", "181", "wide"):
+        code, _, err = run("plan-poses", "--n", 5, "--acceptance-deg", bad, "-o", tmp_path / "q.csv")
+        assert code == 2 and "--acceptance-deg" in err

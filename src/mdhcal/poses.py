@@ -250,6 +250,7 @@ def candidate_pool(
         raise ValueError(
             f"only {have} of {n} poses pass after {drawn} sampled poses ({100.0 * passed / max(drawn, 1):.2f} % "
             "accepted); move the tracker, widen acceptance_deg or raise max_candidates"
+            " (mdhcal plan-poses: --tracker-mm, --acceptance-deg, or a smaller --pool)"
         )
     return np.concatenate(accepted, axis=0) if accepted else np.zeros((0, table.n_joints))
 

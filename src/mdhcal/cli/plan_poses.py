@@ -10,7 +10,18 @@ import numpy as np
 
 from ..exceptions import MdhcalError
 from ..workflow import DEMO_TARGET_OFFSET_MM, OptionError, make_output_dir, run_plan, write_targets
-from ._common import FRAMES, Progress, add_model, add_offset, load_model_noted, mm_triple, positive_int, seed, subparser
+from ._common import (
+    FRAMES,
+    Progress,
+    add_model,
+    add_offset,
+    load_model_noted,
+    mm_triple,
+    positive,
+    positive_int,
+    seed,
+    subparser,
+)
 
 PLANNED_MARK = "planned by mdhcal"
 CRITERIA = ("d", "o1")
@@ -24,10 +35,10 @@ def add(sub, common) -> None:
         "plan-poses",
         "plan the measurement poses (D- or O1-optimal)",
         "Draw a pool of measurable candidate poses (inside the joint limits, away from singularities, no "
-        "self-collision or floor contact, and with --tracker-mm the sphere facing the tracker in its line of "
-        "sight), then choose the N that maximise an observability index of the identifiable parameters (greedy "
-        "start, then exchanges). Prints the D and O1 indices and the condition number of the chosen set against "
-        "a random set of the same size from the same pool.",
+        "self-collision or floor contact, and with --tracker-mm the sphere facing the tracker, within "
+        "--acceptance-deg, in its line of sight), then choose the N that maximise an observability index of the "
+        "identifiable parameters (greedy start, then exchanges). Prints the D and O1 indices and the condition "
+        "number of the chosen set against a random set of the same size from the same pool.",
         "output CSV (a joint-target file): '#' comment lines, then the header pose,q1_deg,...,q6_deg and\n"
         "one row per pose (ids M001, M002, ...). 'mdhcal compensate --targets' reads it as it is; after\n"
         "measuring, add the columns x_mm, y_mm, z_mm (x1_mm, y1_mm, z1_mm, x2_mm, ... for several spheres)\n"
@@ -43,6 +54,8 @@ def add(sub, common) -> None:
     )
     p.add_argument("--n", dest="n_poses", metavar="N", type=positive_int, required=True, help="number of poses")
     p.add_argument("--tracker-mm", metavar="X,Y,Z", type=mm_triple, help="tracker head in the base frame [mm]")
+    p.add_argument("--acceptance-deg", metavar="A", type=_acceptance, default=30.0,
+                   help="half-angle of the sphere's acceptance cone, with --tracker-mm (default 30)")  # fmt: skip
     p.add_argument("--pool", metavar="K", type=positive_int, default=5000, help="candidate poses (default 5000)")
     p.add_argument("--criterion", choices=CRITERIA, default="d", help="d (default) or o1")
     p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of the pool and the search (default 0)")
@@ -66,7 +79,8 @@ def run(args: argparse.Namespace) -> int:
     steps = Progress(3, not args.quiet)
     steps(f"drawing {args.pool} candidate poses{' the tracker can see' if tracker is not None else ''}")
     outcome = run_plan(model.table, args.n_poses, pool_size=args.pool, criterion=args.criterion, seed=args.seed,
-                       tracker_position=tracker, target_offsets=offsets_mm * 1e-3, frame=frame,
+                       tracker_position=tracker, acceptance_deg=args.acceptance_deg,
+                       target_offsets=offsets_mm * 1e-3, frame=frame,
                        progress=_percent(steps, args.n_poses, not args.quiet))  # fmt: skip
     plan = outcome.plan
     steps(f"writing {output}")
@@ -86,6 +100,14 @@ def run(args: argparse.Namespace) -> int:
     print(f"scored {len(plan.parameters)} identifiable parameters{held}")
     _print_scores(plan, outcome.random_scores)
     return 0
+
+
+def _acceptance(text: str) -> float:
+    """An acceptance half-angle in (0, 180] deg."""
+    value = positive(text)
+    if value > 180.0:
+        raise argparse.ArgumentTypeError(f"expected an angle in (0, 180] deg, got {text!r}")
+    return value
 
 
 def _guard(output: Path, force: bool) -> None:

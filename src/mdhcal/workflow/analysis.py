@@ -105,6 +105,7 @@ def run_plan(
     criterion: str = "d",
     seed: int = 0,
     tracker_position: Sequence[float] | None = None,
+    acceptance_deg: float = 30.0,
     target_offsets: npt.ArrayLike = ((0.0, 0.0, 0.0),),
     frame: str = "base",
     progress: Callable[[float], None] | None = None,
@@ -119,6 +120,7 @@ def run_plan(
         seed: Seed of the pool, the exchange order and the random comparison set.
         tracker_position: Tracker head in the base frame [m], shape (3,); None
             for no facing / line-of-sight check.
+        acceptance_deg: Half-angle of the sphere's acceptance cone [deg].
         target_offsets: Sphere centres in the flange frame [m], shape (S, 3);
             the facing check uses the first.
         frame: ``tracker`` adds the tracker-to-base transform to the planned columns.
@@ -135,7 +137,7 @@ def run_plan(
     parameters = ParameterSet.kinematic(table) + (base_parameters() if frame == "tracker" else ParameterSet(()))
     try:
         pool = candidate_pool(table, pool_size, rng_pool, tracker_position=tracker_position,
-                              target_offset=tuple(offsets[0]), robot=robot)  # fmt: skip
+                              acceptance_deg=acceptance_deg, target_offset=tuple(offsets[0]), robot=robot)  # fmt: skip
         report = None if progress is None else (lambda done, total: progress(done / total))
         plan = plan_poses(robot, pool, n_poses, criterion=criterion, parameters=parameters, target_offsets=offsets,
                           progress=report, rng=rng_plan)  # fmt: skip
