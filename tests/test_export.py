@@ -128,7 +128,9 @@ def test_numbers_with_an_exponent_and_no_dot_are_numbers(calibrated, tmp_path) -
     _, _, paths, _ = calibrated
     text = paths["calibration"].read_text()
     edited = tmp_path / "edited.yaml"
-    edited.write_text(text.replace("dd2: {value: 0.0,", "dd2: {value: 1e-3,", 1).replace("dd3: {value: 0.0,", "dd3: {value: 1e-3,", 1))
+    edited.write_text(
+        text.replace("dd2: {value: 0.0,", "dd2: {value: 1e-3,", 1).replace("dd3: {value: 0.0,", "dd3: {value: 1e-3,", 1)
+    )
     loaded = load_calibration(edited)
     changed = [loaded.values_display[loaded.parameters.index(n)] for n in ("dd2", "dd3")]
     assert 1e-3 in changed
