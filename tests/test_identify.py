@@ -106,6 +106,7 @@ def test_json_contract(paper_run) -> None:
         assert set(data[stage]["x"]) == {"mean_mm", "max_mm", "rmse_mm"}
     assert data["after"]["rmse_mm"] == pytest.approx(result.after.total.rmse * 1e3)
     assert len(data["history"]) == data["iterations"] + 1
+    assert data["warnings"] == []  # a well-spread experiment at the noise floor
 
 
 def test_every_method_runs_and_records_its_history(paper_run) -> None:

@@ -180,7 +180,9 @@ def _verdict(result: IdentificationResult, rmse_after: float, sigma: float | Non
     held = f" ({html.escape(', '.join(result.held))})" if result.held else ""
     rank = f"rank {result.rank} of {len(result.parameters)} parameters, {len(result.held)} held at nominal{held}"
     text = f"{floor} &middot; {conv} after {result.iterations} iterations &middot; {rank}."
-    return text, at_floor and result.converged
+    warnings = getattr(result, "warnings", ())
+    text += "".join(f"<br><b>Warning:</b> {html.escape(w)}" for w in warnings)
+    return text, at_floor and result.converged and not warnings
 
 
 def _outlier_box(outliers: Sequence[tuple[str, float]] | None) -> str:

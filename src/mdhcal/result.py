@@ -21,12 +21,15 @@ from .identify import IdentificationProblem, Iteration, Solution, observation_no
 from .jacobian import predict_points
 from .mdh import MdhTable
 from .metrics import Metrics, compute_metrics
-from .parameters import BASE, COMPLIANCE, TARGET, ParameterSet
+from .parameters import BASE, COMPLIANCE, KINEMATIC, TARGET, ParameterSet
 from .problem import build_identification_problem
 from .robot import MdhRobot
 from .robust import flag_outliers
 
 Array = npt.NDArray[np.float64]
+
+ILL_CONDITIONED = 1e3  # condition number of the scaled Jacobian beyond which the result is flagged
+WEAK_STD_DISPLAY = 0.01  # [mm or deg] std below which a parameter is precise enough, significant or not
 
 
 @dataclass(frozen=True)
@@ -97,6 +100,37 @@ class IdentificationResult:
     def corrected_robot(self, nominal: MdhRobot) -> MdhRobot:
         """The calibrated model: ``nominal`` with the corrected table and target offset."""
         return nominal.with_table(self.corrected_table).with_target_offset(self.target_offsets[0])
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """What a user must know before trusting the result (empty when all is well)."""
+        out = []
+        if self.condition_number > ILL_CONDITIONED:
+            out.append(
+                f"ill-conditioned (condition number {self.condition_number:.3g} > {ILL_CONDITIONED:g}): the poses do "
+                "not spread over the workspace, so predictions away from them can be worse than the nominal model; "
+                "measure more, better spread poses (mdhcal plan-poses)"
+            )
+        weak = [
+            name
+            for name in self.identified
+            if self.parameters.parameters[self.parameters.index(name)].group == KINEMATIC
+            and self.std[self.parameters.index(name)] > abs(self.values[self.parameters.index(name)])
+            and self.std[self.parameters.index(name)]
+            * self.parameters.parameters[self.parameters.index(name)].to_display
+            > WEAK_STD_DISPLAY
+        ]
+        if len(weak) > len(self.identified) // 4:
+            out.append(f"{len(weak)} parameters are not significant (std above their value and above 0.01 mm/deg): "
+                       f"{', '.join(weak)}")  # fmt: skip
+        if self.variance_factor > 25.0 and self.loss == "linear":
+            out.append(
+                f"the residuals are {np.sqrt(self.variance_factor):.1f} times the stated measurement sigma: the model "
+                "misses an effect (compliance, thermal, a wrong target offset) or the sigma is too small"
+            )
+        if not self.converged:
+            out.append("the solver did not converge within its iteration cap")
+        return tuple(out)
 
     @property
     def compliance(self) -> dict[int, float]:
@@ -176,6 +210,7 @@ class IdentificationResult:
             "base_transform": self.base_transform_summary(),
             "loss": self.loss,
             "outliers": [{"pose": pose, "residual_mm": mm} for pose, mm in self.outliers],
+            "warnings": list(self.warnings),
             "n_poses": len(self.pose_ids),
             "before": self.before.to_dict(),
             "after": self.after.to_dict(),

@@ -31,6 +31,8 @@ def print_identifiability(result: IdentificationResult, out: TextIO) -> None:
         f"{result.after.total.rmse * 1e3:.3f} mm",
         file=out,
     )
+    for warning in result.warnings:
+        print(f"WARNING: {warning}", file=out)
 
 
 def explain_held(result: IdentificationResult, n_joints: int) -> list[str]:
