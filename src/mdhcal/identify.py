@@ -120,6 +120,8 @@ def solve(
     for _ in range(1 if loss == "linear" else IRLS_ROUNDS):
         x, rounds, converged = solver(problem, free, scale[free], cap, tolerance, initial_damping, weights, x)
         history += [replace(h, iteration=len(history) + i) for i, h in enumerate(rounds)]
+        if loss == "linear":
+            break
         new_weights = observation_weights(loss, observation_norms(problem, x)[problem.visible])
         change = np.abs(new_weights - weights[problem.visible]).max()
         weights = np.ones(problem.visible.shape)

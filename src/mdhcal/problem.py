@@ -104,9 +104,11 @@ class IdentificationProblem:
     torques: Array | None = None
     informative_prior: bool = False
     _work: MdhRobot = field(init=False, repr=False, compare=False)
+    _cache: list = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_work", self.nominal.with_table(self.nominal.table))
+        object.__setattr__(self, "_cache", [])  # the last evaluations: solvers ask twice for the same x
 
     @property
     def n_equations(self) -> int:
@@ -163,6 +165,17 @@ class IdentificationProblem:
         exact dependencies (base_rz with dtheta1, base_tz with dd1) the rank
         analysis must see undisturbed by the residual.
         """
+        key = (np.asarray(x, dtype=float).tobytes(), consistent)
+        for cached_key, value in self._cache:
+            if cached_key == key:
+                return value
+        value = self._evaluate(x, consistent)
+        for array in value:
+            array.setflags(write=False)
+        self._cache[:] = [(key, value)] + self._cache[:1]
+        return value
+
+    def _evaluate(self, x: Array, consistent: bool) -> tuple[Array, Array]:
         robot, offsets = self.model(x, copy=False)
         geometric = ParameterSet(tuple(p for p in self.parameters if p.group in (KINEMATIC, TARGET)))
         compliance = [p for p in self.parameters if p.group == COMPLIANCE]
