@@ -103,6 +103,12 @@ class Calibration:
         return names, matrix / np.outer(factors, factors) if names else matrix
 
     @property
+    def payload_com(self) -> Array:
+        """Payload centre of mass in the flange frame [m] (``payload_com_mm`` in the file; default 0)."""
+        value = self.metadata.get("payload_com_mm") or (0.0, 0.0, 0.0)
+        return np.asarray(value, dtype=float).reshape(3) / 1e3
+
+    @property
     def compliance(self) -> dict[int, float]:
         """Identified joint compliances: 1-based joint -> c [rad/(N m)] (empty when none)."""
         return {p.index: float(v) for p, v in zip(self.parameters, self.values) if p.group == COMPLIANCE}
@@ -115,7 +121,9 @@ class Calibration:
         """
         robot = self.corrected_robot() if calibrated else self.nominal_robot()
         compliance = self.compliance if calibrated else None
-        return residuals_in_base(robot, measurements, self.target_offsets, self.base_transform, compliance)
+        return residuals_in_base(
+            robot, measurements, self.target_offsets, self.base_transform, compliance, self.payload_com
+        )
 
     @classmethod
     def from_result(
@@ -282,6 +290,8 @@ def _number_rows(data: dict, key: str, path: Path | None, default: list | None =
 
 def _check_metadata(data: dict, path: Path | None) -> None:
     """The parts of the file that change the model: frame, tracker transform, covariance."""
+    if data.get("payload_com_mm") is not None:
+        _number_rows(data, "payload_com_mm", path)
     frame = data.get("frame", "base")
     if frame not in ("base", "tracker"):
         raise InputError(

@@ -82,6 +82,7 @@ def update_calibration(
         target_offsets=np.asarray(calibration.target_offsets),
         frame=getattr(measurements, "frame", "base"),
         prior={},
+        payload_com=calibration.payload_com,
     )
     mean = np.zeros(len(parameters))  # parameters added after the old ones (a new tracker) start at 0
     mean[: len(calibration.parameters)] = _prior_mean(calibration)

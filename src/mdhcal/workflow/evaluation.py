@@ -22,7 +22,7 @@ Array = npt.NDArray[np.float64]
 
 def payload_com(calibration: Calibration) -> Array:
     """The payload centre of mass in the flange frame the calibration's compliances assume [m], shape (3,)."""
-    return np.asarray(calibration.metadata.get("payload_com_mm") or (0.0, 0.0, 0.0), dtype=float) / 1e3
+    return calibration.payload_com
 
 
 def calibration_residuals(
