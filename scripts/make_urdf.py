@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mdhcal.mdh import load_mdh_yaml
+from mdhcal.mdh_yaml import load_mdh_yaml
 from mdhcal.urdf import table_to_urdf, write_urdf
 
 ROOT = Path(__file__).resolve().parents[1]

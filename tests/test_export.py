@@ -9,7 +9,7 @@ import yourdfpy
 from mdhcal import InputError, MdhRobot, MdhTable, Robot
 from mdhcal.export import Calibration, corrected_urdf, export_calibration, load_calibration
 from mdhcal.identify import build_identification_problem
-from mdhcal.mdh import load_mdh_yaml
+from mdhcal.mdh_yaml import load_mdh_yaml
 from mdhcal.result import identify
 from mdhcal.simulate import simulate_experiment
 from mdhcal.urdf import table_to_urdf, urdf_to_string

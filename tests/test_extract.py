@@ -14,7 +14,8 @@ import yourdfpy
 from mdhcal import InputError, MdhRobot, MdhTable, ModelError, load_mdh_yaml, save_mdh_yaml
 from mdhcal.extract import MdhExtraction, corrected_urdf_from_extraction, corrected_urdf_xml, extract_mdh
 from mdhcal.jacobian import identification_jacobian
-from mdhcal.mdh import MdhLink, matrix_to_rpy, mdh_to_dict, rpy_to_matrix
+from mdhcal.mdh import MdhLink, matrix_to_rpy, rpy_to_matrix
+from mdhcal.mdh_yaml import mdh_to_dict
 from mdhcal.parameters import ParameterSet, apply_errors, target_parameters
 from mdhcal.urdf import load_urdf, table_to_urdf, urdf_to_string
 

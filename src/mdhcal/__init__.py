@@ -12,7 +12,8 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from .exceptions import CompensationError, IdentificationError, InputError, MdhcalError, ModelError
-from .mdh import LinkInertia, MdhLink, MdhTable, link_transform, load_mdh_yaml, save_mdh_yaml
+from .mdh import LinkInertia, MdhLink, MdhTable, link_transform
+from .mdh_yaml import load_mdh_yaml, save_mdh_yaml
 from .robot import MdhRobot, Robot
 from .urdf import table_to_urdf, write_urdf
 

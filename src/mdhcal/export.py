@@ -24,7 +24,8 @@ import yourdfpy
 from . import __version__
 from ._yaml import dump_yaml, line_of, parse_yaml, read_yaml
 from .exceptions import InputError
-from .mdh import MdhTable, mdh_from_dict, mdh_to_dict, save_mdh_yaml
+from .mdh import MdhTable
+from .mdh_yaml import mdh_from_dict, mdh_to_dict, save_mdh_yaml
 from .parameters import COMPLIANCE, ParameterSet, apply_errors, parameter_from_name
 from .result import IdentificationResult, residuals_in_base
 from .robot import MdhRobot

@@ -17,7 +17,8 @@ from .. import default_model_path
 from .._yaml import line_of, read_yaml
 from ..exceptions import InputError, MdhcalError, ModelError
 from ..export import CALIBRATION_FORMAT
-from ..mdh import MdhTable, load_mdh_yaml
+from ..mdh import MdhTable
+from ..mdh_yaml import load_mdh_yaml
 from ..parameters import KINEMATIC, TARGET, Parameter, ParameterSet, group_parameters, parameter_from_name
 from ..urdf import POINT_JOINT, apply_table, joint_origins, load_urdf
 
