@@ -19,8 +19,13 @@ from collections import Counter
 import numpy as np
 
 from mdhcal import MdhRobot, load_default_table
-from mdhcal.compensate import CompensationResult, Deflection, cartesian_target_columns, corrected_joint_commands
-from mdhcal.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
+from mdhcal.calibration.compensation import (
+    CompensationResult,
+    Deflection,
+    cartesian_target_columns,
+    corrected_joint_commands,
+)
+from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
 
 TARGET_OFFSET = (0.06, 0.04, 0.1)  # [m]
 COMPLIANCE = 2e-7  # [rad/(N m)] per joint, for the deflection run

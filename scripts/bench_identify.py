@@ -15,11 +15,11 @@ import time
 import numpy as np
 
 from mdhcal import MdhRobot, load_default_table
-from mdhcal.identify import solve
-from mdhcal.jacobian import identification_jacobian, predict_points
-from mdhcal.parameters import ParameterSet, apply_errors
-from mdhcal.problem import build_identification_problem
-from mdhcal.simulate import sample_poses, simulate_measurements, true_table
+from mdhcal.identification.jacobian import identification_jacobian, predict_points
+from mdhcal.identification.parameters import ParameterSet, apply_errors
+from mdhcal.identification.problem import build_identification_problem
+from mdhcal.identification.solvers import solve
+from mdhcal.simulation import sample_poses, simulate_measurements, true_table
 
 OFFSET = np.array([[0.06, 0.04, 0.1]])
 

@@ -2,9 +2,9 @@
 
     python scripts/bench_poses.py [--poses 50] [--pools 1000 5000 20000] [--seed 0] [--tracker]
 
-The pool is :func:`mdhcal.poses.candidate_pool` on the shipped arm with the
+The pool is :func:`mdhcal.analysis.planning.candidate_pool` on the shipped arm with the
 sphere at (60, 40, 100) mm in the flange; smaller pools are the first rows of
-the largest. The planning time covers everything :func:`mdhcal.poses.plan_poses`
+the largest. The planning time covers everything :func:`mdhcal.analysis.planning.plan_poses`
 does: the pool's Jacobian, the rank analysis, the greedy start and the
 exchange. Target: 50 poses from 5,000 in under 10 s. BLAS is held to one
 thread (set before numpy loads). With ``--tracker`` the time to build a
@@ -22,7 +22,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mdhcal import MdhRobot, load_default_table  # noqa: E402
-from mdhcal.poses import candidate_pool, plan_poses, pool_information  # noqa: E402
+from mdhcal.analysis.planning import candidate_pool, plan_poses, pool_information  # noqa: E402
 
 TARGET_OFFSET = (0.06, 0.04, 0.1)  # [m]
 TRACKER = (3.0, -2.0, 1.0)  # [m] in the base frame

@@ -72,7 +72,7 @@ def converted_name(source: str) -> str:
 
 def write_csv(target: Path, directory: Path | None = None) -> list[Path]:
     """Both measurement sets as mdhcal CSVs and a copy of the URDF, in ``target``: the CLI's inputs."""
-    from mdhcal.extract import extract_mdh
+    from mdhcal.model.extract import extract_mdh
 
     directory = data_dir(directory)
     joint_names = extract_mdh(directory / URDF, BASE_FRAME, TIP_FRAME).table.joint_names
@@ -85,7 +85,7 @@ def write_csv(target: Path, directory: Path | None = None) -> list[Path]:
 def load(directory: Path | None = None):
     """Extracted MD-H model, nominal robot and both measurement sets."""
     from mdhcal import MdhRobot, load_measurements
-    from mdhcal.extract import extract_mdh
+    from mdhcal.model.extract import extract_mdh
 
     directory = data_dir(directory)
     extraction = extract_mdh(directory / URDF, BASE_FRAME, TIP_FRAME)
@@ -107,7 +107,7 @@ def load(directory: Path | None = None):
 
 def models(table) -> dict[str, object]:
     """Parameter sets compared (registration = tracker transform + 4 marker offsets)."""
-    from mdhcal.parameters import ParameterSet, base_parameters, kinematic_parameter, target_parameters
+    from mdhcal.identification.parameters import ParameterSet, base_parameters, kinematic_parameter, target_parameters
 
     registration = base_parameters() + target_parameters(4)
     offsets = ParameterSet(
@@ -124,8 +124,8 @@ def models(table) -> dict[str, object]:
 
 def evaluate(robot, train, check, parameters) -> dict[str, float]:
     """Identify on ``train``, validate on ``check``: numbers in mm."""
-    from mdhcal.problem import build_identification_problem
-    from mdhcal.result import identify, residuals_in_base
+    from mdhcal.identification.problem import build_identification_problem
+    from mdhcal.identification.result import identify, residuals_in_base
 
     result = identify(build_identification_problem(robot, train, parameters, frame="tracker"))
     residual = residuals_in_base(result.corrected_robot(robot), check, result.target_offsets, result.base_transform)
@@ -145,8 +145,8 @@ def evaluate(robot, train, check, parameters) -> dict[str, float]:
 
 def select(robot, train) -> tuple[str, ...]:
     """Re-run the forward selection on the identification set."""
-    from mdhcal.parameters import ParameterSet, base_parameters, target_parameters
-    from mdhcal.selection import forward_selection
+    from mdhcal.identification.parameters import ParameterSet, base_parameters, target_parameters
+    from mdhcal.identification.selection import forward_selection
 
     table = robot.table
     base = models(table)["mdhcal: joint offsets"]
@@ -197,7 +197,7 @@ def main() -> None:
     print("\nmm; validation = marker BL on the 62 poses of 11-26 with the 11-30 registration; "
           "params = parameters estimated (after the rank analysis)")  # fmt: skip
     if args.out:
-        from mdhcal.extract import corrected_urdf_xml
+        from mdhcal.model.extract import corrected_urdf_xml
 
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)

@@ -14,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from mdhcal import MdhRobot, load_default_table
-from mdhcal.problem import build_identification_problem
-from mdhcal.result import identify, residuals_in_base
-from mdhcal.simulate import sample_poses, simulate_measurements, true_table
+from mdhcal.identification.problem import build_identification_problem
+from mdhcal.identification.result import identify, residuals_in_base
+from mdhcal.simulation import sample_poses, simulate_measurements, true_table
 
 OFFSET = np.array([[0.06, 0.04, 0.1]])
 

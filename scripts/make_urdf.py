@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mdhcal.mdh_yaml import load_mdh_yaml
-from mdhcal.urdf import table_to_urdf, write_urdf
+from mdhcal.model.mdh_yaml import load_mdh_yaml
+from mdhcal.model.urdf import table_to_urdf, write_urdf
 
 ROOT = Path(__file__).resolve().parents[1]
 

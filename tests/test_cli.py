@@ -17,13 +17,14 @@ import numpy as np
 import pytest
 
 from mdhcal import MdhRobot, default_model_path, load_default_table
+from mdhcal.calibration.files import load_calibration
 from mdhcal.cli import build_parser, main
-from mdhcal.export import load_calibration
-from mdhcal.jacobian import predict_points
+from mdhcal.cli._files import SIMULATED_MARK, concatenate
+from mdhcal.cli._model import OptionError, select_parameters
+from mdhcal.identification.jacobian import predict_points
+from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
 from mdhcal.measurements import load_measurements, save_measurements
-from mdhcal.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
-from mdhcal.simulate import in_tracker_frame, simulate_experiment, tracker_transform
-from mdhcal.workflow import SIMULATED_MARK, OptionError, concatenate, select_parameters
+from mdhcal.simulation import in_tracker_frame, simulate_experiment, tracker_transform
 
 COMMANDS = ("demo", "simulate", "identify", "validate", "update", "compensate", "sensitivity", "plan-poses", "view")
 OFFSET_M = np.array([0.06, 0.04, 0.1])  # the simulator's default sphere offset
@@ -422,7 +423,7 @@ def test_view_writes_a_self_contained_html_scene(identified, data: Path, tmp_pat
 
 def test_view_serves_until_ctrl_c(identified, monkeypatch: pytest.MonkeyPatch) -> None:
     import mdhcal.cli.view
-    import mdhcal.viz
+    import mdhcal.report.scene
 
     calls: dict[str, object] = {}
 
@@ -434,8 +435,8 @@ def test_view_serves_until_ctrl_c(identified, monkeypatch: pytest.MonkeyPatch) -
     def interrupt(_seconds: float) -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(mdhcal.viz, "open_viewer", fake_open)
-    monkeypatch.setattr(mdhcal.viz, "close_viewer", lambda vis: calls.setdefault("closed", vis))
+    monkeypatch.setattr(mdhcal.report.scene, "open_viewer", fake_open)
+    monkeypatch.setattr(mdhcal.report.scene, "close_viewer", lambda vis: calls.setdefault("closed", vis))
     monkeypatch.setattr(mdhcal.cli.view.time, "sleep", interrupt)
     out, _, _ = identified
     code, stdout, err = run("view", "--calibration", out / "calibration.yaml")
@@ -640,7 +641,7 @@ def compliant(loaded: Path, tmp_path_factory) -> tuple[Path, dict, str]:
 
 
 def test_simulate_payloads_and_compliance(loaded: Path, tmp_path: Path) -> None:
-    from mdhcal.compliance import SIMULATOR_COMPLIANCE, deflection
+    from mdhcal.model.compliance import SIMULATOR_COMPLIANCE, deflection
 
     assert SIMULATOR_COMPLIANCE == {2: 5e-8, 3: 1e-7}
     code, helptext, _ = run("simulate", "--help")
@@ -709,7 +710,7 @@ def test_bad_payload_cell_exits_1_naming_line_and_field(loaded: Path, tmp_path: 
 
 
 def test_compensate_makes_up_for_the_deflection_per_payload(compliant, loaded: Path, tmp_path: Path) -> None:
-    from mdhcal.compliance import deflection
+    from mdhcal.model.compliance import deflection
 
     out, _, _ = compliant
     calibration = load_calibration(out / "calibration.yaml")
@@ -752,8 +753,8 @@ def test_sensitivity_prints_table8_ranking_and_the_verdict() -> None:
 
 
 def test_sensitivity_json_is_the_sensitivity_of_those_poses(identified, data: Path) -> None:
-    from mdhcal.sensitivity import compute_sensitivity
-    from mdhcal.simulate import sample_poses
+    from mdhcal.analysis.sensitivity import compute_sensitivity
+    from mdhcal.simulation import sample_poses
 
     table = load_default_table()
     code, out, _ = run("sensitivity", "--poses", 15, "--seed", 4, "--target-offset-mm", "10,-20,150", "--json")
@@ -860,8 +861,8 @@ def test_update_refuses_bad_combinations(previous: Path, cell: Path, data: Path,
 
 
 def test_plan_poses_writes_targets_and_beats_a_random_set(identified, tmp_path: Path) -> None:
-    from mdhcal.targets import load_targets
-    from mdhcal.workflow import run_plan
+    from mdhcal.cli._analysis import run_plan
+    from mdhcal.measurements.targets import load_targets
 
     path = tmp_path / "plan" / "poses.csv"
     code, out, err = run("plan-poses", "--n", 15, "--pool", 300, "--seed", 5, "--tracker-mm", "-3759,1368,500",
@@ -907,8 +908,8 @@ def test_plan_poses_checks(tmp_path: Path) -> None:
 def test_controller_joint_map_goes_through_simulate_plan_and_compensate(tmp_path: Path) -> None:
     """A FANUC-like controller (J3 against the horizontal, J5 flipped): every joint column is a controller value."""
     from mdhcal import save_mdh_yaml
-    from mdhcal.joints import JointMap
-    from mdhcal.targets import load_targets
+    from mdhcal.measurements.targets import load_targets
+    from mdhcal.model.joints import JointMap
 
     table = load_default_table()
     matrix, offset = np.eye(6), np.zeros(6)
@@ -940,7 +941,7 @@ def test_controller_joint_map_goes_through_simulate_plan_and_compensate(tmp_path
 
 
 def test_plan_poses_acceptance_angle(tmp_path: Path) -> None:
-    from mdhcal.targets import load_targets
+    from mdhcal.measurements.targets import load_targets
 
     # A tracker 1 m above the base sees the sphere within 30 deg of its axis in 0.2 % of the samples.
     narrow = ("plan-poses", "--n", 50, "--tracker-mm", "0,0,1000", "--pool", 500, "-o", tmp_path / "p.csv", "-q")

@@ -8,8 +8,8 @@ import shutil
 import numpy as np
 import pinocchio as pin
 
+from mdhcal.calibration.files import load_calibration
 from mdhcal.cli import main
-from mdhcal.export import load_calibration
 
 from .conftest import ROOT
 
@@ -21,7 +21,7 @@ FRAMES = ["--base-frame", benchmark.BASE_FRAME, "--tip-frame", benchmark.TIP_FRA
 
 
 def _prepare(tmp_path):
-    from mdhcal.extract import extract_mdh
+    from mdhcal.model.extract import extract_mdh
 
     urdf = tmp_path / "tiago.urdf"
     shutil.copy(benchmark.DATA / benchmark.URDF, urdf)

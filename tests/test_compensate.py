@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from mdhcal import CompensationError, MdhRobot, MdhTable
-from mdhcal.compensate import (
+from mdhcal.calibration.compensation import (
     DEFAULT_ORIENTATION_TOLERANCE,
     DEFAULT_POSITION_TOLERANCE,
     CompensationResult,
@@ -18,7 +18,7 @@ from mdhcal.compensate import (
     cartesian_target_columns,
     corrected_joint_commands,
 )
-from mdhcal.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
+from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
 
 OFFSET = np.array([0.06, 0.04, 0.1])  # measured point in the flange [m]
 DEG = np.pi / 180.0

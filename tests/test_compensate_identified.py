@@ -6,10 +6,10 @@ import numpy as np
 import pinocchio as pin
 
 from mdhcal import MdhRobot, MdhTable
-from mdhcal.compensate import corrected_joint_commands
-from mdhcal.problem import build_identification_problem
-from mdhcal.result import identify
-from mdhcal.simulate import sample_poses, simulate_measurements, true_table
+from mdhcal.calibration.compensation import corrected_joint_commands
+from mdhcal.identification.problem import build_identification_problem
+from mdhcal.identification.result import identify
+from mdhcal.simulation import sample_poses, simulate_measurements, true_table
 
 OFFSETS = np.array([[0.06, 0.04, 0.1], [-0.08, 0.07, 0.05], [0.02, -0.09, 0.12]])
 

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from mdhcal import MdhRobot, MdhTable
-from mdhcal.compensate import corrected_joint_commands
-from mdhcal.compliance import SIMULATOR_COMPLIANCE, deflection, deflection_function
-from mdhcal.export import Calibration, load_calibration, save_calibration
-from mdhcal.problem import build_identification_problem
-from mdhcal.result import identify, residuals_in_base
-from mdhcal.simulate import sample_poses, simulate_measurements, true_table
+from mdhcal.calibration.compensation import corrected_joint_commands
+from mdhcal.calibration.files import Calibration, load_calibration, save_calibration
+from mdhcal.identification.problem import build_identification_problem
+from mdhcal.identification.result import identify, residuals_in_base
+from mdhcal.model.compliance import SIMULATOR_COMPLIANCE, deflection, deflection_function
+from mdhcal.simulation import sample_poses, simulate_measurements, true_table
 
 OFFSET = np.array([[0.06, 0.04, 0.1]])
 

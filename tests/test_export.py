@@ -7,12 +7,12 @@ import pytest
 import yourdfpy
 
 from mdhcal import InputError, MdhRobot, MdhTable, Robot
-from mdhcal.export import Calibration, corrected_urdf, export_calibration, load_calibration
-from mdhcal.identify import build_identification_problem
-from mdhcal.mdh_yaml import load_mdh_yaml
-from mdhcal.result import identify
-from mdhcal.simulate import simulate_experiment
-from mdhcal.urdf import table_to_urdf, urdf_to_string
+from mdhcal.calibration.files import Calibration, corrected_urdf, export_calibration, load_calibration
+from mdhcal.identification.result import identify
+from mdhcal.identification.solvers import build_identification_problem
+from mdhcal.model.mdh_yaml import load_mdh_yaml
+from mdhcal.model.urdf import table_to_urdf, urdf_to_string
+from mdhcal.simulation import simulate_experiment
 
 from .conftest import assert_tables_close, random_configurations
 

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from mdhcal import IdentificationError, MdhRobot, MdhTable
-from mdhcal.identify import build_identification_problem, solve
-from mdhcal.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
-from mdhcal.result import identify, pose_errors
-from mdhcal.simulate import simulate_experiment
+from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
+from mdhcal.identification.result import identify, pose_errors
+from mdhcal.identification.solvers import build_identification_problem, solve
+from mdhcal.simulation import simulate_experiment
 
 
 def _validation_rmse(result, nominal: MdhRobot, validation) -> float:

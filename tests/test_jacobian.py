@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from mdhcal import MdhRobot, MdhTable
-from mdhcal.jacobian import identification_jacobian, predict_points
-from mdhcal.parameters import Parameter, ParameterSet, apply_errors
+from mdhcal.identification.jacobian import identification_jacobian, predict_points
+from mdhcal.identification.parameters import Parameter, ParameterSet, apply_errors
 
 from .conftest import perturbed_table, random_configurations
 

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from mdhcal import InputError, MdhRobot, MdhTable, load_mdh_yaml, save_mdh_yaml
-from mdhcal.joints import JointMap
+from mdhcal.identification.problem import build_identification_problem
+from mdhcal.identification.result import identify
 from mdhcal.measurements import load_measurements, save_measurements
-from mdhcal.problem import build_identification_problem
-from mdhcal.result import identify
-from mdhcal.simulate import sample_poses, simulate_measurements, true_table
+from mdhcal.model.joints import JointMap
+from mdhcal.simulation import sample_poses, simulate_measurements, true_table
 
 OFFSET = np.array([[0.06, 0.04, 0.1]])
 

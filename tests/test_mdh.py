@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from mdhcal import InputError, MdhTable, link_transform, load_mdh_yaml, save_mdh_yaml
-from mdhcal.mdh import MdhLink
+from mdhcal import InputError, MdhTable, load_mdh_yaml, save_mdh_yaml
+from mdhcal.model.mdh import MdhLink, link_transform
 
 from .conftest import ROOT, assert_tables_close, perturbed_table
 

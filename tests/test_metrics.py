@@ -7,7 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from mdhcal.metrics import ErrorStats, Metrics, compute_metrics, format_table6, format_table7, improvement_percent
+from mdhcal.identification.metrics import (
+    ErrorStats,
+    Metrics,
+    compute_metrics,
+    format_table6,
+    format_table7,
+    improvement_percent,
+)
 
 # Three errors [mm] whose norms are whole numbers: |(3, 4, 0)| = 5, |(-1, 2, -2)| = 3, |(0, -6, 8)| = 10.
 SMALL_MM = np.array([[3.0, 4.0, 0.0], [-1.0, 2.0, -2.0], [0.0, -6.0, 8.0]])

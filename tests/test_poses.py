@@ -8,9 +8,7 @@ import numpy as np
 import pytest
 
 from mdhcal import MdhRobot, MdhTable
-from mdhcal.jacobian import identification_jacobian
-from mdhcal.parameters import ParameterSet
-from mdhcal.poses import (
+from mdhcal.analysis.planning import (
     candidate_pool,
     collision_constraints,
     plan_poses,
@@ -18,9 +16,11 @@ from mdhcal.poses import (
     segment_distances,
     tracker_constraints,
 )
-from mdhcal.problem import build_identification_problem
-from mdhcal.result import identify, residuals_in_base
-from mdhcal.simulate import pose_constraints, sample_poses, simulate_measurements, true_table
+from mdhcal.identification.jacobian import identification_jacobian
+from mdhcal.identification.parameters import ParameterSet
+from mdhcal.identification.problem import build_identification_problem
+from mdhcal.identification.result import identify, residuals_in_base
+from mdhcal.simulation import pose_constraints, sample_poses, simulate_measurements, true_table
 
 DEG = np.pi / 180.0
 OFFSET = np.array([0.060, 0.040, 0.100])  # [m] target sphere in the flange frame

@@ -7,11 +7,11 @@ import pinocchio as pin
 import pytest
 
 from mdhcal import MdhRobot, MdhTable
-from mdhcal.export import Calibration, load_calibration, save_calibration
-from mdhcal.mdh import link_transform
-from mdhcal.problem import build_identification_problem, rigid_fit
-from mdhcal.result import identify, predicted_rmse, residuals_in_base
-from mdhcal.simulate import (
+from mdhcal.calibration.files import Calibration, load_calibration, save_calibration
+from mdhcal.identification.problem import build_identification_problem, rigid_fit
+from mdhcal.identification.result import identify, predicted_rmse, residuals_in_base
+from mdhcal.model.mdh import link_transform
+from mdhcal.simulation import (
     corrupt,
     hide_cells,
     in_tracker_frame,

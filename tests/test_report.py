@@ -11,11 +11,11 @@ import pytest
 from matplotlib.image import imread
 
 from mdhcal import MdhRobot, MdhTable
-from mdhcal.identify import build_identification_problem
-from mdhcal.metrics import compute_metrics
-from mdhcal.report import write_report
-from mdhcal.result import identify
-from mdhcal.simulate import simulate_experiment
+from mdhcal.identification.metrics import compute_metrics
+from mdhcal.identification.result import identify
+from mdhcal.identification.solvers import build_identification_problem
+from mdhcal.report.html import write_report
+from mdhcal.simulation import simulate_experiment
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 OUTLIERS = [("V007", 0.052), ("V031", 0.047)]

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from mdhcal import MdhRobot, MdhTable, ModelError, Robot
-from mdhcal.urdf import table_to_urdf, write_urdf
+from mdhcal.model.urdf import table_to_urdf, write_urdf
 
 from .conftest import ROOT, example_robot_urdf, perturbed_table, random_configurations
 

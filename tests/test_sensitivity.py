@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from mdhcal import InputError, MdhRobot, MdhTable
-from mdhcal.parameters import ParameterSet, apply_errors
-from mdhcal.sensitivity import (
+from mdhcal.analysis.sensitivity import (
     CLAIM_HIGH,
     CLAIM_WRIST,
     PAPER_TABLE8,
@@ -21,7 +20,8 @@ from mdhcal.sensitivity import (
     rank_by_rms,
     table8_rows,
 )
-from mdhcal.simulate import sample_poses
+from mdhcal.identification.parameters import ParameterSet, apply_errors
+from mdhcal.simulation import sample_poses
 
 from .conftest import perturbed_table
 

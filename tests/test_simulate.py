@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from mdhcal import InputError, MdhRobot, MdhTable
-from mdhcal.metrics import compute_metrics
-from mdhcal.parameters import Parameter, ParameterSet
-from mdhcal.simulate import pose_constraints, sample_poses, simulate_experiment, simulate_measurements, true_table
+from mdhcal.identification.metrics import compute_metrics
+from mdhcal.identification.parameters import Parameter, ParameterSet
+from mdhcal.simulation import pose_constraints, sample_poses, simulate_experiment, simulate_measurements, true_table
 
 DEG, MM = np.pi / 180.0, 1e-3
 

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from mdhcal import MdhRobot, MdhTable
-from mdhcal.export import Calibration, load_calibration, save_calibration
-from mdhcal.parameters import apply_errors
-from mdhcal.problem import build_identification_problem
-from mdhcal.result import identify
-from mdhcal.simulate import sample_poses, simulate_measurements, true_table
-from mdhcal.update import update_calibration
+from mdhcal.calibration.files import Calibration, load_calibration, save_calibration
+from mdhcal.calibration.update import update_calibration
+from mdhcal.identification.parameters import apply_errors
+from mdhcal.identification.problem import build_identification_problem
+from mdhcal.identification.result import identify
+from mdhcal.simulation import sample_poses, simulate_measurements, true_table
 
 OFFSET = np.array([[0.06, 0.04, 0.1]])
 
@@ -97,7 +97,7 @@ def test_weighted_fusion_of_two_instruments(table: MdhTable) -> None:
 
 
 def test_update_a_base_frame_calibration_with_data_from_a_new_tracker_placement(table: MdhTable) -> None:
-    from mdhcal.simulate import in_tracker_frame, tracker_transform
+    from mdhcal.simulation import in_tracker_frame, tracker_transform
 
     rng = np.random.default_rng(9)
     nominal = MdhRobot.from_table(table, OFFSET[0])

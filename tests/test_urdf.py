@@ -6,7 +6,7 @@ import numpy as np
 import yourdfpy
 
 from mdhcal import MdhTable
-from mdhcal.urdf import apply_table, load_urdf, table_to_urdf, urdf_to_string, write_urdf
+from mdhcal.model.urdf import apply_table, load_urdf, table_to_urdf, urdf_to_string, write_urdf
 
 from .conftest import ROOT, perturbed_table, random_configurations
 

@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 import umsgpack
 
-from mdhcal import MdhRobot, load_default_table, viz
-from mdhcal.urdf import table_to_urdf
+from mdhcal import MdhRobot, load_default_table
+from mdhcal.model.urdf import table_to_urdf
+from mdhcal.report import scene as viz
 
 from .conftest import perturbed_table
 

@@ -3,7 +3,7 @@
 Exit codes: 0 success; 1 bad data, or a calibration that cannot be done (one
 line ``mdhcal: error: ...`` on stderr naming file, line and field; the
 traceback only with ``--debug``); 2 usage errors. The jobs themselves live in
-:mod:`mdhcal.workflow`; the modules here, one per subcommand, parse arguments
+private helpers (``_model``, ``_files``, ``_identification``, ...); the modules here, one per subcommand, parse arguments
 and print.
 """
 
@@ -15,11 +15,11 @@ import sys
 import traceback
 from collections.abc import Sequence
 
-from .. import __version__
+from .._version import __version__
 from ..exceptions import MdhcalError
-from ..workflow import OptionError
 from . import compensate, demo, identify, plan_poses, sensitivity, simulate, update, validate, view
 from ._common import EXIT_CODES
+from ._model import OptionError
 
 COMMANDS = (demo, simulate, identify, validate, update, compensate, sensitivity, plan_poses, view)
 # Options whose value may start with '-' (a negative coordinate or angle).

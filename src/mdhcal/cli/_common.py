@@ -6,7 +6,7 @@ import argparse
 import math
 import sys
 
-from ..workflow import Model, load_model
+from ._model import Model, load_model
 
 METHODS = ("damped", "ls", "gd")
 LOSSES = ("linear", "huber", "cauchy")
@@ -172,7 +172,7 @@ def note(text: str) -> None:
 
 
 def load_model_noted(path: str | None) -> Model:
-    """:func:`mdhcal.workflow.load_model`, its remarks printed as notes."""
+    """:func:`._model.load_model`, its remarks printed as notes."""
     model = load_model(path)
     for text in model.notes:
         note(text)

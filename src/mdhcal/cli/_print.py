@@ -6,9 +6,9 @@ from typing import TextIO
 
 import numpy as np
 
-from ..metrics import Metrics, format_table6, format_table7
-from ..parameters import COMPLIANCE
-from ..result import IdentificationResult
+from ..identification.metrics import Metrics, format_table6, format_table7
+from ..identification.parameters import COMPLIANCE
+from ..identification.result import IdentificationResult
 
 
 def print_identifiability(result: IdentificationResult, out: TextIO) -> None:

@@ -8,10 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..calibration.files import load_calibration
+from ..calibration.payloads import compensate, write_compensation
 from ..exceptions import MdhcalError
-from ..export import load_calibration
-from ..workflow import compensate, guard_outputs, load_targets, make_output_dir, write_compensation
+from ..measurements.targets import load_targets
 from ._common import positive, subparser
+from ._files import guard_outputs, make_output_dir
 
 
 def add(sub, common) -> None:

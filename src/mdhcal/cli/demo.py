@@ -7,9 +7,9 @@ import sys
 import time
 from pathlib import Path
 
-from ..workflow import DEMO_TARGET_OFFSET_MM, run_demo
 from ._common import Progress, add_model, load_model_noted, seed, subparser
 from ._print import explain_held, outlier_line, print_identifiability, print_metric_tables
+from ._simulation import DEMO_TARGET_OFFSET_MM, run_demo
 
 DEFAULT_DIR = "mdhcal-demo"
 _CAPTIONS = {

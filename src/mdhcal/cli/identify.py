@@ -7,7 +7,6 @@ import json
 import sys
 
 from ..measurements import load_measurements
-from ..workflow import read_outliers_comment, run_identification
 from ._common import (
     FRAMES,
     LOSSES,
@@ -22,6 +21,8 @@ from ._common import (
     note,
     subparser,
 )
+from ._files import read_outliers_comment
+from ._identification import run_identification
 from ._print import (
     outlier_line,
     print_identifiability,
@@ -70,7 +71,7 @@ _EPILOG = (
 
 def load_chain_model(args: argparse.Namespace):
     """--urdf with --base-frame and --tip-frame: the MD-H model extracted from any URDF."""
-    from ..workflow.model import OptionError, load_urdf_model
+    from ._model import OptionError, load_urdf_model
 
     if args.model:
         raise OptionError("--urdf", "give either --model or --urdf, not both")
@@ -150,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
     text = sys.stderr if args.json else sys.stdout
     model = load_chain_model(args) if args.urdf else load_model_noted(args.model)
     if args.limit_margin_deg or args.limit_margin_mm:
-        from ..workflow.model import widen_limits
+        from ._model import widen_limits
 
         model = widen_limits(model, args.limit_margin_deg, args.limit_margin_mm)
         note(model.notes[-1])

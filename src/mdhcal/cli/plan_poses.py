@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import MdhcalError
-from ..workflow import DEMO_TARGET_OFFSET_MM, OptionError, make_output_dir, run_plan, write_targets
+from ..measurements.targets import write_targets
+from ._analysis import run_plan
 from ._common import (
     FRAMES,
     Progress,
@@ -22,6 +23,9 @@ from ._common import (
     seed,
     subparser,
 )
+from ._files import make_output_dir
+from ._model import OptionError
+from ._simulation import DEMO_TARGET_OFFSET_MM
 
 PLANNED_MARK = "planned by mdhcal"
 CRITERIA = ("d", "o1")

@@ -8,20 +8,16 @@ import sys
 
 import numpy as np
 
-from ..export import load_calibration
-from ..parameters import KINEMATIC, ParameterSet
-from ..robot import MdhRobot
-from ..sensitivity import ANGLE_UNIT, LENGTH_UNIT, format_ranking, format_table8
-from ..workflow import (
-    DEMO_TARGET_OFFSET_MM,
-    OptionError,
-    load_targets,
-    paper_claim_sentence,
-    read_target_offsets_comment,
-    sample_workspace,
-    workspace_sensitivity,
-)
+from ..analysis.sensitivity import ANGLE_UNIT, LENGTH_UNIT, format_ranking, format_table8
+from ..calibration.files import load_calibration
+from ..identification.parameters import KINEMATIC, ParameterSet
+from ..measurements.targets import load_targets
+from ..model.robot import MdhRobot
+from ._analysis import paper_claim_sentence, sample_workspace, workspace_sensitivity
 from ._common import add_model, add_offset, load_model_noted, positive_int, seed, subparser
+from ._files import read_target_offsets_comment
+from ._model import OptionError
+from ._simulation import DEMO_TARGET_OFFSET_MM
 
 DEFAULT_POSES = 50
 

@@ -5,17 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..compliance import SIMULATOR_COMPLIANCE
-from ..workflow import (
-    DEFAULT_SPHERE_OFFSETS_MM,
-    TRACKER_TILT_DEG,
-    TRACKER_YAW_DEG,
-    OptionError,
-    load_errors,
-    simulate_data,
-    tracker_pose,
-    write_simulated,
-)
+from ..model.compliance import SIMULATOR_COMPLIANCE
 from ._common import (
     FRAMES,
     add_model,
@@ -31,6 +21,9 @@ from ._common import (
     seed,
     subparser,
 )
+from ._files import write_simulated
+from ._model import OptionError, load_errors
+from ._simulation import DEFAULT_SPHERE_OFFSETS_MM, TRACKER_TILT_DEG, TRACKER_YAW_DEG, simulate_data, tracker_pose
 
 _COMPLIANCE_TEXT = ", ".join(f"c{j} = {c:g}" for j, c in sorted(SIMULATOR_COMPLIANCE.items()))
 _TRACKER_OPTIONS = ("tracker_mm", "tracker_yaw_deg", "tracker_tilt_deg")

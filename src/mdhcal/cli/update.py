@@ -6,12 +6,11 @@ import argparse
 import json
 import sys
 
-from ..export import load_calibration
+from ..calibration.files import load_calibration
 from ..measurements import load_measurements
-from ..workflow import run_update
-from ..workflow.updating import Comparison, largest
 from ._common import LOSSES, METHODS, Progress, add_json, subparser
 from ._print import outlier_line, print_identifiability
+from ._updating import Comparison, largest, run_update
 
 
 def add(sub, common) -> None:

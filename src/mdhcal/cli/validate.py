@@ -7,10 +7,11 @@ import json
 import sys
 from pathlib import Path
 
-from ..export import load_calibration
+from ..calibration.evaluation import evaluate
+from ..calibration.files import load_calibration
 from ..measurements import load_measurements
-from ..workflow import evaluate, select_rows
 from ._common import note, subparser
+from ._files import select_rows
 from ._print import print_metric_tables
 
 

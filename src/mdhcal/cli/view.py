@@ -9,21 +9,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..export import load_calibration
+from ..calibration.evaluation import evaluate, nominal_calibration, representative_row
+from ..calibration.files import load_calibration
 from ..measurements import MeasurementSet, load_measurements
-from ..workflow import (
-    OptionError,
-    evaluate,
-    guard_outputs,
-    make_output_dir,
-    nominal_calibration,
-    representative_row,
-    resolve_target_offsets,
-    scene_points,
-    scene_robots,
-    write_scene,
-)
 from ._common import add_model, add_offset, load_model_noted, subparser
+from ._files import guard_outputs, make_output_dir, resolve_target_offsets
+from ._model import OptionError
+from ._scene import scene_points, scene_robots, write_scene
 
 
 def add(sub, common) -> None:
@@ -82,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _serve(calibration, q, evaluation, open_browser: bool) -> int:
     """The live meshcat viewer until Ctrl-C."""
-    from ..viz import close_viewer, open_viewer
+    from ..report.scene import close_viewer, open_viewer
 
     nominal, calibrated = scene_robots(calibration)
     vis = open_viewer(nominal, calibrated, q, open_browser=open_browser, **scene_points(evaluation))

@@ -11,7 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import InputError
-from ..mdh import MdhTable
+from ..model.mdh import MdhTable
 from ._units import (
     _ANGULAR,
     _AXES,

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..mdh import MdhTable
+from ..model.mdh import MdhTable
 from ._units import _AXES, _MM, _UNITS
 from .dataset import MeasurementSet
 

@@ -1,0 +1,446 @@
+"""Corrected joint commands for a controller that keeps its nominal model.
+
+The controller turns joint values into poses with its nominal kinematics. To
+make the real (calibrated) arm reach the flange pose that the nominal program
+promises, each nominal joint target ``q_nom`` is replaced by the command
+``q_cmd`` that solves, in position and orientation (6-D)::
+
+    T_cal(q_cmd + dq(q_cmd)) = T_nom(q_nom)
+
+where ``dq`` is an optional joint deflection (joint compliance under load, say;
+zero when not given). The solver is Levenberg-Marquardt on the calibrated
+model, seeded with ``q_nom`` and batched over targets: Pinocchio gives each
+target's flange pose and LOCAL_WORLD_ALIGNED frame Jacobian, numpy solves the
+n x n damped normal equations of all targets at once.
+
+The error is written in base axes, ``e = [p - p_d, log(R R_d^T)]``: its first
+half is the flange position error [m], the norm of its second half the
+rotation angle [rad]. Its Jacobian is the frame Jacobian with the inverse left
+Jacobian of SO(3) on the rotation rows (exact, not the small-angle identity).
+
+Only rows whose status is ``"ok"`` may be sent to the robot. A row that does
+not reach the tolerances, leaves the joint limits or moves a joint further than
+``max_correction`` (a sign of a pose near a singularity) carries a status that
+says which and by how much.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+from scipy.spatial.transform import Rotation
+
+from ..exceptions import CompensationError
+from ..model.robot import MdhRobot
+from ..model.urdf import FLANGE_FRAME
+
+Array = npt.NDArray[np.float64]
+Deflection = Callable[[Array], Array]
+"""Joint deflection model: commands [rad], shape (M, n) -> deflections [rad], shape (M, n)."""
+
+DEFAULT_POSITION_TOLERANCE = 1e-7  # [m]: 0.1 um, 100x below the tracker's 0.01 mm noise
+DEFAULT_ORIENTATION_TOLERANCE = 1e-7  # [rad]: 0.27 um at 2.7 m reach
+DEFAULT_MAX_ITERATIONS = 20
+DEFAULT_MAX_CORRECTION = float(np.deg2rad(5.0))  # [rad] per joint
+_MIN_DAMPING = 1e-10  # [m^2 ~ rad^2], keeps the normal equations regular at a singularity
+# [m^2 ~ rad^2]: above it a step is below 1e-9 |e| rad (J^T J is a few m^2 at most), so a row
+# whose rejected steps have pushed its damping this far has stalled and stops (no overflow).
+_MAX_DAMPING = 1e10
+OK = "ok"
+
+_CARTESIAN_COLUMNS = ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")
+
+
+@dataclass(frozen=True, eq=False)
+class CompensationResult:
+    """Corrected joint commands, one row per nominal target.
+
+    Arrays are read-only copies. ``eq=False``: compare arrays explicitly.
+
+    Attributes:
+        q_nominal: The nominal program's joint targets [rad], shape (N, n).
+        q_commands: Corrected joint commands [rad], shape (N, n). Rows that are
+            not ok hold the last iterate, for diagnosis only.
+        cartesian_targets: Nominal-model flange pose at ``q_commands``, the
+            Cartesian target to send to a controller that takes poses [m], shape (N, 4, 4).
+        position_error: Calibrated flange position at the command minus the
+            nominal promise, norm [m], shape (N,).
+        orientation_error: Angle of the flange rotation error [rad], shape (N,).
+        iterations: Levenberg-Marquardt steps taken (0 when ``q_nominal`` already fits), shape (N,).
+        status: ``"ok"`` or the reasons the row must not be sent, length N.
+        joint_names: Names of the joints, in the order of the columns of q.
+    """
+
+    q_nominal: Array
+    q_commands: Array
+    cartesian_targets: Array
+    position_error: Array
+    orientation_error: Array
+    iterations: npt.NDArray[np.int64]
+    status: tuple[str, ...]
+    joint_names: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        n_rows, n_joints = np.shape(self.q_commands)
+        shapes = {
+            "q_nominal": (n_rows, n_joints),
+            "cartesian_targets": (n_rows, 4, 4),
+            "position_error": (n_rows,),
+            "orientation_error": (n_rows,),
+            "iterations": (n_rows,),
+        }
+        for name, shape in [("q_commands", (n_rows, n_joints)), *shapes.items()]:
+            value = np.array(getattr(self, name), dtype=np.int64 if name == "iterations" else np.float64)
+            if value.shape != shape:
+                raise ValueError(f"{name} has shape {value.shape}, expected {shape}")
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "status", tuple(self.status))
+        object.__setattr__(self, "joint_names", tuple(self.joint_names))
+        if len(self.status) != n_rows or len(self.joint_names) != n_joints:
+            raise ValueError(f"expected {n_rows} statuses and {n_joints} joint names")
+
+    @property
+    def ok(self) -> npt.NDArray[np.bool_]:
+        """True for the rows that may be sent, shape (N,)."""
+        return np.array([s == OK for s in self.status], dtype=bool)
+
+    @property
+    def n_ok(self) -> int:
+        return int(np.count_nonzero(self.ok))
+
+    def to_rows(self) -> list[dict[str, float | int | str]]:
+        """One dict per target, with the units in the keys (for CSV export).
+
+        Keys: ``q1_deg``..``qn_deg`` (corrected commands), ``x_mm``..``yaw_deg``
+        (:func:`cartesian_target_columns` of the Cartesian targets),
+        ``position_error_mm``, ``orientation_error_deg``, ``iterations``, ``status``.
+        """
+        columns: dict[str, npt.NDArray] = {
+            f"q{j + 1}_deg": np.rad2deg(self.q_commands[:, j]) for j in range(self.q_commands.shape[1])
+        }
+        columns.update(cartesian_target_columns(self.cartesian_targets))
+        columns["position_error_mm"] = self.position_error * 1e3
+        columns["orientation_error_deg"] = np.rad2deg(self.orientation_error)
+        columns["iterations"] = self.iterations
+        rows: list[dict[str, float | int | str]] = [
+            {key: value[k].item() for key, value in columns.items()} for k in range(len(self.status))
+        ]
+        for row, status in zip(rows, self.status, strict=True):
+            row["status"] = status
+        return rows
+
+
+def corrected_joint_commands(
+    nominal: MdhRobot,
+    calibrated: MdhRobot,
+    q_nominal: npt.ArrayLike,
+    *,
+    deflection: Deflection | None = None,
+    position_tolerance: float = DEFAULT_POSITION_TOLERANCE,
+    orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
+    max_iterations: int = DEFAULT_MAX_ITERATIONS,
+    max_correction: float = DEFAULT_MAX_CORRECTION,
+) -> CompensationResult:
+    """Joint commands that make the calibrated arm reach the nominal program's poses.
+
+    Solves ``T_cal(q_cmd + deflection(q_cmd)) = T_nom(q_nom)`` for the flange,
+    position and orientation, by damped Gauss-Newton seeded with ``q_nom``.
+    Since the flange pose matches, so does every point fixed in the flange.
+
+    Args:
+        nominal: The model the controller runs (same joints as ``calibrated``).
+        calibrated: The identified model of the real arm.
+        q_nominal: Nominal joint targets [rad], shape (N, n) or (n,).
+        deflection: Optional joint deflection ``q_cmd (M, n) -> dq (M, n)`` [rad]:
+            the arm then sits at ``q_cmd + dq``. Its own Jacobian is neglected,
+            so the iteration converges linearly at a rate of about
+            ``|d(dq)/dq|`` (small for real compliance); the solution is exact.
+        position_tolerance: Flange position error to reach [m].
+        orientation_tolerance: Flange rotation error to reach [rad].
+        max_iterations: Steps per target before it is reported as not converged. A
+            target stops earlier, also not converged, once no step lowers its error
+            (its damping passed a bound: a local minimum or an unreachable pose).
+        max_correction: Largest allowed ``|q_cmd - q_nom|`` per joint [rad].
+
+    Returns:
+        The commands, their Cartesian targets, errors and per-row status. The
+        joint limits are those of the nominal table (what the controller
+        enforces), narrowed to the calibrated table's if it states tighter ones;
+        they apply to ``q_cmd``, not to the deflected ``q_cmd + dq``.
+
+    Raises:
+        CompensationError: on mismatched robots, bad targets or settings, or a
+            deflection that returns the wrong shape or non-finite values.
+    """
+    q_nom = _check_inputs(nominal, calibrated, q_nominal, position_tolerance, orientation_tolerance, max_iterations)
+    if len(q_nom) == 0:
+        empty = np.empty(0)
+        return CompensationResult(
+            q_nom, q_nom, np.empty((0, 4, 4)), empty, empty, np.empty(0, int), (), nominal.table.joint_names
+        )
+    targets = nominal.flange_poses(q_nom)
+    q_cmd, error, iterations, stalled = _solve(
+        calibrated, targets, q_nom, deflection, position_tolerance, orientation_tolerance, max_iterations
+    )
+    position_error = np.linalg.norm(error[:, :3], axis=1)
+    orientation_error = np.linalg.norm(error[:, 3:], axis=1)
+    converged = (position_error <= position_tolerance) & (orientation_error <= orientation_tolerance)
+    lower = np.maximum(nominal.table.lower_limits, calibrated.table.lower_limits)
+    upper = np.minimum(nominal.table.upper_limits, calibrated.table.upper_limits)
+    status = _statuses(
+        q_cmd,
+        q_nom,
+        converged,
+        position_error,
+        orientation_error,
+        iterations,
+        stalled,
+        (lower, upper),
+        max_correction,
+        nominal.table.joint_names,
+    )
+    return CompensationResult(
+        q_nominal=q_nom,
+        q_commands=q_cmd,
+        cartesian_targets=nominal.flange_poses(q_cmd),
+        position_error=position_error,
+        orientation_error=orientation_error,
+        iterations=iterations,
+        status=status,
+        joint_names=nominal.table.joint_names,
+    )
+
+
+def cartesian_target_columns(poses: npt.ArrayLike) -> dict[str, Array]:
+    """Poses as controller columns: position in mm, URDF roll-pitch-yaw in deg.
+
+    The angles satisfy ``R = Rz(yaw) . Ry(pitch) . Rx(roll)`` (fixed axes, the
+    URDF ``rpy``), with pitch in [-90, 90] deg.
+
+    Args:
+        poses: Homogeneous transforms [m], shape (N, 4, 4) or (4, 4).
+
+    Returns:
+        ``x_mm``, ``y_mm``, ``z_mm``, ``roll_deg``, ``pitch_deg``, ``yaw_deg``, each shape (N,).
+    """
+    poses = np.asarray(poses, dtype=float)
+    if poses.ndim == 2:
+        poses = poses[None]
+    if poses.ndim != 3 or poses.shape[1:] != (4, 4):
+        raise ValueError(f"expected poses of shape (N, 4, 4), got {poses.shape}")
+    values = np.column_stack([poses[:, :3, 3] * 1e3, np.rad2deg(_rpy(poses[:, :3, :3]))])
+    return {name: values[:, i].copy() for i, name in enumerate(_CARTESIAN_COLUMNS)}
+
+
+# --- solver ---------------------------------------------------------------
+
+
+def _solve(
+    robot: MdhRobot,
+    targets: Array,
+    q_start: Array,
+    deflection: Deflection | None,
+    position_tolerance: float,
+    orientation_tolerance: float,
+    max_iterations: int,
+) -> tuple[Array, Array, npt.NDArray[np.int64], npt.NDArray[np.bool_]]:
+    """Levenberg-Marquardt over all targets; only unconverged rows are evaluated.
+
+    A step is kept when it lowers the row's error norm (then that row's damping
+    scale drops, to at least 1); otherwise it is rejected and the scale grows 10x.
+    A row whose damping passes ``_MAX_DAMPING`` has stalled (a local minimum,
+    an unreachable target): it stops with its last iterate, so the damping stays
+    finite and only finite steps reach the solver and the kinematics.
+
+    Returns:
+        Commands [rad] (N, n), final errors [m, rad] (N, 6), steps taken (N,),
+        stalled rows (N,).
+    """
+    q = q_start.copy()
+    error, jac = _error_and_jacobian(robot, q, targets, deflection)
+    iterations = np.zeros(len(q), dtype=np.int64)
+    scale = np.ones(len(q))
+    stalled = np.zeros(len(q), dtype=bool)
+
+    def unconverged(e: Array) -> npt.NDArray[np.bool_]:
+        return (np.linalg.norm(e[:, :3], axis=1) > position_tolerance) | (
+            np.linalg.norm(e[:, 3:], axis=1) > orientation_tolerance
+        )
+
+    active = unconverged(error)
+    for _ in range(max_iterations):
+        rows = np.flatnonzero(active)
+        if rows.size == 0:
+            break
+        q_trial = q[rows] + _damped_step(jac[rows], error[rows], scale[rows])
+        better = np.zeros(rows.size, dtype=bool)
+        finite = np.flatnonzero(np.all(np.isfinite(q_trial), axis=1))  # a non-finite step is rejected
+        e_trial, j_trial = _error_and_jacobian(robot, q_trial[finite], targets[rows[finite]], deflection)
+        better[finite] = np.linalg.norm(e_trial, axis=1) < np.linalg.norm(error[rows[finite]], axis=1)
+        kept, kept_trial = rows[better], better[finite]
+        q[kept], error[kept], jac[kept] = q_trial[better], e_trial[kept_trial], j_trial[kept_trial]
+        scale[kept] = np.maximum(scale[kept] / 10.0, 1.0)
+        scale[rows[~better]] *= 10.0
+        iterations[rows] += 1
+        stalled[rows] = _damping(error[rows], scale[rows]) > _MAX_DAMPING
+        active[rows] = unconverged(error[rows]) & ~stalled[rows]
+    return q, error, iterations, stalled & unconverged(error)
+
+
+def _damped_step(jac: Array, error: Array, scale: Array) -> Array:
+    """Batched LM step ``-(J^T J + lambda I)^-1 J^T e``, ``lambda = scale (|e|^2 + min)``.
+
+    The damping vanishes with the error, so convergence stays quadratic
+    (Sugihara's choice), and stays finite at a singular Jacobian.
+
+    Args:
+        jac: Error Jacobians, shape (M, 6, n). error: shape (M, 6). scale: shape (M,).
+
+    Returns:
+        Joint steps [rad], shape (M, n).
+    """
+    damping = _damping(error, scale)
+    jac_t = jac.transpose(0, 2, 1)
+    normal = jac_t @ jac + damping[:, None, None] * np.eye(jac.shape[2])
+    return -np.linalg.solve(normal, jac_t @ error[:, :, None])[:, :, 0]
+
+
+def _damping(error: Array, scale: Array) -> Array:
+    """LM damping ``scale (|e|^2 + min)`` [m^2 ~ rad^2], shape (M,) from errors (M, 6) and scales (M,)."""
+    return scale * (np.einsum("ki,ki->k", error, error) + _MIN_DAMPING)
+
+
+def _error_and_jacobian(
+    robot: MdhRobot, q: Array, targets: Array, deflection: Deflection | None
+) -> tuple[Array, Array]:
+    """Pose error of the (deflected) arm at commands ``q`` and its Jacobian in q.
+
+    Returns:
+        ``[p - p_d, log(R R_d^T)]`` [m, rad], shape (M, 6); d(error)/dq, shape (M, 6, n),
+        with the deflection's own Jacobian neglected.
+    """
+    q_arm = q if deflection is None else q + _deflections(deflection, q)
+    poses = robot.flange_poses(q_arm)
+    jac = robot.frame_jacobians(q_arm, FLANGE_FRAME)
+    error = _pose_error(poses, targets)
+    jac[:, 3:, :] = _inverse_left_jacobian_so3(error[:, 3:]) @ jac[:, 3:, :]
+    return error, jac
+
+
+def _pose_error(poses: Array, targets: Array) -> Array:
+    """``[p - p_d, log(R R_d^T)]`` in base axes [m, rad], shape (M, 6), from (M, 4, 4) each."""
+    relative = poses[:, :3, :3] @ targets[:, :3, :3].transpose(0, 2, 1)
+    rotation = Rotation.from_matrix(relative).as_rotvec()
+    return np.column_stack([poses[:, :3, 3] - targets[:, :3, 3], rotation])
+
+
+def _inverse_left_jacobian_so3(phi: Array) -> Array:
+    """``d log(exp(w) R) / dw`` at ``log R = phi``, shape (M, 3, 3) from (M, 3) [rad].
+
+    ``J_l^-1(phi) = I - K/2 + (1/t^2 - (1 + cos t) / (2 t sin t)) K^2`` with
+    ``K = [phi]x``, ``t = |phi|``; the factor's series is used below t = 1e-4.
+    """
+    t = np.linalg.norm(phi, axis=1)
+    small = t < 1e-4
+    t_safe = np.where(small, 1.0, t)
+    exact = 1.0 / t_safe**2 - (1.0 + np.cos(t_safe)) / np.maximum(2.0 * t_safe * np.sin(t_safe), 1e-300)
+    factor = np.where(small, 1.0 / 12.0 + t**2 / 720.0, exact)
+    skew = np.zeros((len(phi), 3, 3))
+    skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -phi[:, 2], phi[:, 1], -phi[:, 0]
+    skew -= skew.transpose(0, 2, 1)
+    return np.eye(3) - 0.5 * skew + factor[:, None, None] * (skew @ skew)
+
+
+def _deflections(deflection: Deflection, q: Array) -> Array:
+    """Call the deflection model and check what it returns, shape (M, n) [rad]."""
+    dq = np.asarray(deflection(q.copy()), dtype=float)
+    if dq.shape != q.shape:
+        raise CompensationError(f"deflection returned shape {dq.shape} for joint values of shape {q.shape}")
+    if not np.all(np.isfinite(dq)):
+        raise CompensationError("deflection returned non-finite values")
+    return dq
+
+
+# --- checks and reports ---------------------------------------------------
+
+
+def _check_inputs(
+    nominal: MdhRobot,
+    calibrated: MdhRobot,
+    q_nominal: npt.ArrayLike,
+    position_tolerance: float,
+    orientation_tolerance: float,
+    max_iterations: int,
+) -> Array:
+    """The nominal targets as a float array of shape (N, n), after checking the settings."""
+    if nominal.table.joint_names != calibrated.table.joint_names:
+        raise CompensationError(
+            f"nominal joints {nominal.table.joint_names} differ from calibrated {calibrated.table.joint_names}"
+        )
+    n = nominal.table.n_joints
+    q = np.array(q_nominal, dtype=float)
+    if q.ndim == 1:
+        q = q[None, :]
+    if q.ndim != 2 or q.shape[1] != n:
+        raise CompensationError(f"expected nominal joint targets of shape (N, {n}), got {np.shape(q_nominal)}")
+    bad = np.flatnonzero(~np.all(np.isfinite(q), axis=1))
+    if bad.size:
+        raise CompensationError(f"nominal joint targets are not finite in row {bad[0]}")
+    if not (position_tolerance > 0.0 and orientation_tolerance > 0.0):
+        raise CompensationError("tolerances must be positive")
+    if max_iterations < 0:
+        raise CompensationError("max_iterations must be >= 0")
+    return q
+
+
+def _statuses(
+    q_cmd: Array,
+    q_nom: Array,
+    converged: npt.NDArray[np.bool_],
+    position_error: Array,
+    orientation_error: Array,
+    iterations: npt.NDArray[np.int64],
+    stalled: npt.NDArray[np.bool_],
+    limits: tuple[Array, Array],
+    max_correction: float,
+    joint_names: tuple[str, ...],
+) -> tuple[str, ...]:
+    """``"ok"``, or every reason a row must not be sent, joined by ``"; "``."""
+    lower, upper = limits
+    below, above = q_cmd < lower, q_cmd > upper
+    too_far = np.abs(q_cmd - q_nom) > max_correction
+    bad = ~converged | np.any(below | above | too_far, axis=1)
+    status = [OK] * len(q_cmd)
+    deg = np.rad2deg
+    for k in np.flatnonzero(bad):
+        reasons = []
+        if not converged[k]:
+            reasons.append(
+                f"no convergence: {position_error[k] * 1e3:.3g} mm / {deg(orientation_error[k]):.3g} deg"
+                f" after {iterations[k]} iterations" + (" (stalled: no step lowers the error)" if stalled[k] else "")
+            )
+        outside = [
+            f"{joint_names[j]} = {deg(q_cmd[k, j]):.3f} deg < {deg(lower[j]):.3f} deg" for j in np.flatnonzero(below[k])
+        ]
+        outside += [
+            f"{joint_names[j]} = {deg(q_cmd[k, j]):.3f} deg > {deg(upper[j]):.3f} deg" for j in np.flatnonzero(above[k])
+        ]
+        if outside:
+            reasons.append("outside joint limits: " + ", ".join(outside))
+        moves = [
+            f"{joint_names[j]} moves {deg(abs(q_cmd[k, j] - q_nom[k, j])):.3f} deg" for j in np.flatnonzero(too_far[k])
+        ]
+        if moves:
+            reasons.append(f"correction too large (max {deg(max_correction):.3f} deg): " + ", ".join(moves))
+        status[k] = "; ".join(reasons)
+    return tuple(status)
+
+
+def _rpy(rotations: Array) -> Array:
+    """URDF roll, pitch, yaw [rad] of each rotation, shape (N, 3) from (N, 3, 3)."""
+    return np.array([pin.rpy.matrixToRpy(r) for r in rotations]).reshape(len(rotations), 3)

@@ -1,0 +1,137 @@
+"""Measured points against the nominal and a calibrated model; the 3-D scene of that comparison."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from ..exceptions import InputError
+from ..identification.metrics import Metrics, compute_metrics
+from ..identification.parameters import ParameterSet
+from ..identification.result import residuals_in_base
+from ..measurements import MeasurementSet
+from ..model.mdh import MdhTable
+from .files import Calibration
+
+Array = npt.NDArray[np.float64]
+
+
+def payload_com(calibration: Calibration) -> Array:
+    """The payload centre of mass in the flange frame the calibration's compliances assume [m], shape (3,)."""
+    return calibration.payload_com
+
+
+def calibration_residuals(
+    calibration: Calibration, data: MeasurementSet, *, calibrated: bool = True, base_transform: Array | None = None
+) -> Array:
+    """measured - predicted in the base frame [m], shape (M, S, 3), as :meth:`Calibration.residuals`.
+
+    The calibrated model includes the calibration's joint compliances with its
+    payload centre of mass (``payload_com_mm`` in the file). ``base_transform``
+    replaces the calibration's tracker transform (an update re-registers it).
+    """
+    robot = calibration.corrected_robot() if calibrated else calibration.nominal_robot()
+    transform = calibration.base_transform if base_transform is None else base_transform
+    compliance = calibration.compliance if calibrated else None
+    return residuals_in_base(robot, data, calibration.target_offsets, transform, compliance, payload_com(calibration))
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """Measured points against the nominal and the calibrated model, one row per seen sphere.
+
+    Attributes:
+        labels: Pose id of each row (``id/s`` for sphere s when there are several).
+        rows: The data row of each row, shape (K,).
+        measured, predicted_before, predicted_after: Points in the base frame [m], shape (K, 3).
+        before, after: Metrics of measured - predicted.
+    """
+
+    labels: tuple[str, ...]
+    rows: npt.NDArray[np.int64]
+    measured: Array
+    predicted_before: Array
+    predicted_after: Array
+    before: Metrics
+    after: Metrics
+
+    @property
+    def residuals_before(self) -> Array:
+        return self.measured - self.predicted_before
+
+    @property
+    def residuals_after(self) -> Array:
+        return self.measured - self.predicted_after
+
+    def to_dict(self) -> dict:
+        from ..identification.metrics import improvement_percent
+
+        try:
+            eta = improvement_percent(self.before, self.after)
+        except ValueError:
+            eta = None
+        return {
+            "n_points": len(self.labels),
+            "before": self.before.to_dict(),
+            "after": self.after.to_dict(),
+            "improvement_percent": eta,
+        }
+
+
+def evaluate(data: MeasurementSet, calibration: Calibration) -> Evaluation:
+    """Accuracy of the nominal and the calibrated model of ``calibration`` on ``data``.
+
+    Points are compared in the base frame; tracker-frame data go through the
+    calibration's tracker transform (for the nominal model too).
+
+    Raises:
+        InputError: when the data's joints, spheres or frame do not fit the calibration.
+    """
+    n_joints, offsets = calibration.nominal_table.n_joints, calibration.target_offsets
+    if data.n_joints != n_joints or data.n_targets != len(offsets):
+        raise InputError(
+            f"the data have {data.n_joints} joints and {data.n_targets} spheres, the calibration "
+            f"{n_joints} and {len(offsets)}",
+            path=data.source,
+        )
+    if data.frame == "tracker" and calibration.base_transform is None:
+        raise InputError(
+            "points in the tracker frame, but the calibration has no tracker transform (it was made "
+            "from base-frame data)",
+            path=data.source,
+            field="frame",
+        )
+    after = calibration_residuals(calibration, data, calibrated=True)
+    before = calibration_residuals(calibration, data, calibrated=False)
+    seen = data.visible & np.all(np.isfinite(after), axis=2)
+    transform = np.eye(4) if data.frame == "base" else calibration.base_transform
+    measured = (data.points @ transform[:3, :3].T + transform[:3, 3])[seen]
+    pose_ids = np.repeat(np.asarray(data.pose_ids, dtype=object)[:, None], data.n_targets, axis=1)
+    spheres = np.broadcast_to(np.arange(1, data.n_targets + 1), seen.shape)
+    labels = [
+        pid if data.n_targets == 1 else f"{pid}/{k}" for pid, k in zip(pose_ids[seen], spheres[seen], strict=True)
+    ]
+    return Evaluation(
+        labels=tuple(labels),
+        rows=np.nonzero(seen)[0],
+        measured=measured,
+        predicted_before=measured - before[seen],
+        predicted_after=measured - after[seen],
+        before=compute_metrics(before[seen]),
+        after=compute_metrics(after[seen]),
+    )
+
+
+def representative_row(evaluation: Evaluation) -> int:
+    """The data row (pose) whose error before calibration is the median one."""
+    norms = np.linalg.norm(evaluation.residuals_before, axis=1)
+    return int(evaluation.rows[np.argsort(norms)[len(norms) // 2]])
+
+
+def nominal_calibration(table: MdhTable, target_offsets: Array) -> Calibration:
+    """A calibration that changes nothing: to view or evaluate the nominal model alone."""
+    parameters = ParameterSet.kinematic(table)
+    zeros = np.zeros(len(parameters))
+    return Calibration(table, parameters, zeros, zeros, ("held",) * len(parameters), np.asarray(target_offsets) * 1e3)

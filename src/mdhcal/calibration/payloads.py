@@ -1,0 +1,108 @@
+"""``mdhcal compensate`` as a function: corrected joint commands, with the calibration's joint compliance."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from ..measurements.targets import CARTESIAN_COLUMNS, Targets, controller_cells, file_units
+from ..model.compliance import deflection_function
+from ..model.mdh import MdhTable
+from .compensation import CompensationResult, corrected_joint_commands
+from .evaluation import payload_com
+from .files import Calibration
+
+
+@dataclass(frozen=True, eq=False)
+class Compensation:
+    """Corrected commands of a target file.
+
+    Attributes:
+        result: One row per target, in the file's order.
+        payloads_kg: The payloads the deflection was compensated for (one IK
+            run each); () when the calibration has no compliance.
+    """
+
+    result: CompensationResult
+    payloads_kg: tuple[float, ...] = ()
+
+
+def compensate(calibration: Calibration, targets: Targets, *, max_correction: float) -> Compensation:
+    """Joint commands that make the calibrated arm reach the nominal program's flange poses.
+
+    When the calibration holds joint compliances, the arm is taken to sit at
+    ``q_cmd - c tau(q_cmd, payload)`` (:mod:`mdhcal.model.compliance`); rows are grouped by their ``payload_kg``
+    (0 kg without that column) and each group is solved with its deflection
+    (:func:`mdhcal.model.compliance.deflection_function` on the calibrated model).
+
+    Args:
+        calibration: The calibration.
+        targets: The nominal joint targets.
+        max_correction: Largest allowed change of a joint [rad].
+    """
+    nominal, calibrated = calibration.nominal_robot(), calibration.corrected_robot()
+    compliance = calibration.compliance
+    if not compliance:
+        return Compensation(corrected_joint_commands(nominal, calibrated, targets.q, max_correction=max_correction))
+    payload = np.zeros(len(targets.q)) if targets.payload_kg is None else np.asarray(targets.payload_kg, dtype=float)
+    com = payload_com(calibration)
+    parts = []
+    for value in np.unique(payload):
+        rows = np.nonzero(payload == value)[0]
+        bend = deflection_function(calibrated, compliance, payload_kg=float(value), payload_com=com)
+        part = corrected_joint_commands(nominal, calibrated, targets.q[rows], deflection=bend,
+                                        max_correction=max_correction)  # fmt: skip
+        parts.append((rows, part))
+    return Compensation(_merge(parts, len(payload)), tuple(float(v) for v in np.unique(payload)))
+
+
+def _merge(parts: list[tuple[np.ndarray, CompensationResult]], n_rows: int) -> CompensationResult:
+    """One result from per-group results, rows back in the targets' order."""
+    first = parts[0][1]
+    values = {}
+    for spec in fields(CompensationResult):
+        if spec.name == "joint_names":
+            values[spec.name] = first.joint_names
+        elif spec.name == "status":
+            status = [""] * n_rows
+            for rows, part in parts:
+                for row, text in zip(rows, part.status, strict=True):
+                    status[row] = text
+            values[spec.name] = tuple(status)
+        else:
+            template = np.asarray(getattr(first, spec.name))
+            merged = np.zeros((n_rows, *template.shape[1:]), dtype=template.dtype)
+            for rows, part in parts:
+                merged[rows] = getattr(part, spec.name)
+            values[spec.name] = merged
+    return CompensationResult(**values)
+
+
+def write_compensation(path: Path, table: MdhTable, targets: Targets, result: CompensationResult) -> Path:
+    """One row per target: pose, [payload_kg], corrected q1_deg.., Cartesian flange target, errors, status.
+
+    The commands are controller values (through the model's controller map),
+    in deg (revolute) or mm (prismatic). Rows whose status is not ``ok`` get
+    empty command and target cells, so that they cannot be sent by mistake;
+    the status says why.
+    """
+    rows = result.to_rows()
+    units = file_units(table)
+    joints = [f"q{j + 1}_{u}" for j, u in enumerate(units)]
+    header = ["pose"] + ["payload_kg"] * (targets.payload_kg is not None) + joints + list(CARTESIAN_COLUMNS)
+    header += ["position_error_mm", "orientation_error_deg", "status"]
+    with path.open("w", encoding="utf-8", newline="") as stream:
+        writer = csv.writer(stream, lineterminator="\n")
+        writer.writerow(header)
+        for k, row in enumerate(rows):
+            ok = row["status"] == "ok"
+            cells = [targets.pose_ids[k]]
+            cells += [repr(float(targets.payload_kg[k]))] if targets.payload_kg is not None else []
+            cells += controller_cells(table, result.q_commands[k], units) if ok else [""] * len(joints)
+            cells += [repr(float(row[name])) if ok else "" for name in CARTESIAN_COLUMNS]
+            cells += [f"{row['position_error_mm']:.6g}", f"{row['orientation_error_deg']:.6g}", row["status"]]
+            writer.writerow(cells)
+    return path

@@ -1,0 +1,175 @@
+"""Online update: a few new poses refresh an old calibration (Table 10, "online parameter update").
+
+A maximum a-posteriori step: the previous estimate and its covariance are the
+prior, widened by the drift since (a random walk, i.e. additive prior
+inflation)::
+
+    prior mean  = previous values
+    prior cov   = previous covariance + Q,   Q = diag(q_j^2)
+
+Wear and maintenance move a few parameters, not all: so Q is not fixed but
+learnt from the new poses by automatic relevance determination (MacKay's
+evidence updates on the linearised problem, starting from ``drift``: 0.05 mm
+for lengths, 0.01 deg for angles, one sigma). Parameters whose change the data
+do not support get q_j -> 0 and keep their old value; the few that moved get
+the room they need. ``learn_drift=False`` uses the fixed ``drift`` instead.
+The tracker-to-base transform gets no prior: the tracker has usually moved, so
+it is registered afresh. The measurement sigma is taken as stated (variance
+factor 1), since a handful of poses cannot estimate it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from ..exceptions import InputError
+from ..identification.parameters import BASE, COMPLIANCE, KINEMATIC, base_parameters
+from ..identification.problem import build_identification_problem
+from ..identification.result import IdentificationResult, _package
+from ..identification.solvers import refine_start, solve
+from .files import Calibration
+
+Array = npt.NDArray[np.float64]
+
+DEFAULT_DRIFT = {"m": 0.05e-3, "rad": np.radians(0.01), "rad/(N m)": 5e-9}  # one sigma per update
+
+
+def update_calibration(
+    calibration: Calibration,
+    measurements,
+    *,
+    drift: dict[str, float] | None = None,
+    method: str = "damped",
+    loss: str = "linear",
+    parent_path: str | Path | None = None,
+    learn_drift: bool = True,
+    data_path: str | Path | None = None,
+) -> tuple[IdentificationResult, Calibration]:
+    """Update ``calibration`` with new ``measurements``.
+
+    Args:
+        calibration: The previous calibration (with its covariance).
+        measurements: A few new poses (MeasurementSet).
+        drift: One-sigma drift per SI unit since the last calibration.
+        method, loss: As for :func:`mdhcal.identification.result.identify`.
+        parent_path: The previous calibration file, recorded as the parent (hash, date).
+        data_path: The new data file, recorded with its hash.
+        learn_drift: Learn Q from the data (ARD); else use ``drift`` as given.
+
+    Returns:
+        The identification result of the update and the new calibration.
+    """
+    drift = DEFAULT_DRIFT if drift is None else drift
+    if not calibration.covariance()[0]:
+        raise InputError(
+            "the calibration has no covariance block: an update needs the previous uncertainty as its prior",
+            path=parent_path,
+            field="covariance",
+        )
+    nominal = calibration.nominal_robot()
+    parameters = calibration.parameters
+    if getattr(measurements, "frame", "base") == "tracker" and not len(parameters.group_indices(BASE)):
+        parameters = parameters + base_parameters()  # the new session's tracker placement
+    problem = build_identification_problem(
+        nominal,
+        measurements,
+        parameters,
+        target_offsets=np.asarray(calibration.target_offsets),
+        frame=getattr(measurements, "frame", "base"),
+        prior={},
+        payload_com=calibration.payload_com,
+    )
+    mean = np.zeros(len(parameters))  # parameters added after the old ones (a new tracker) start at 0
+    mean[: len(calibration.parameters)] = _prior_mean(calibration)
+    problem = replace(problem, prior_mean=mean, informative_prior=True)
+    problem = refine_start(problem)
+    growth = np.array([drift.get(q.unit, 0.0) ** 2 for q in parameters])
+    if learn_drift:
+        growth = _learn_drift(problem, calibration, growth)
+    problem = replace(problem, prior_precision=_prior_precision(calibration, growth, len(parameters)))
+    solution = solve(problem, method=method, loss=loss, start=mean, known_sigma=True)
+    result = _package(problem, solution, method, loss)
+    learnt = {
+        n: float(np.sqrt(g) * q.to_display)
+        for n, g, q in zip(parameters.names, growth, parameters)
+        if g > 0 and np.sqrt(g) * q.to_display > 1e-6
+    }
+    record = {
+        "drift_start": {unit: float(v) for unit, v in drift.items()},
+        "learn_drift": learn_drift,
+        "drift_learnt": learnt,
+        "poses": len(result.pose_ids),
+    }
+    extra = {"parent": _parent_record(calibration, parent_path), "update": record}
+    new = Calibration.from_result(result, data_path=data_path, extra=extra)
+    return result, new
+
+
+def _prior_mean(calibration: Calibration) -> Array:
+    """Previous values [SI] of the robot's own parameters, 0 for registration ones, shape (P,)."""
+    own = [q.group in (KINEMATIC, COMPLIANCE) for q in calibration.parameters]
+    return np.where(own, calibration.values, 0.0)
+
+
+def _previous_covariance(calibration: Calibration) -> tuple[list[int], Array]:
+    """Indices (robot's own, identified) and their previous covariance [SI^2]."""
+    names, covariance = calibration.covariance()
+    parameters = calibration.parameters
+    keep = [k for k, n in enumerate(names) if parameters.parameters[parameters.index(n)].group != BASE]
+    index = [parameters.index(names[k]) for k in keep]
+    return index, covariance[np.ix_(keep, keep)]
+
+
+def _prior_precision(calibration: Calibration, growth: Array, p: int) -> Array:
+    """Prior information [1/SI^2]: inverse of (previous covariance + diag(growth)), shape (p, p)."""
+    index, covariance = _previous_covariance(calibration)
+    precision = np.zeros((p, p))
+    if index:
+        block = covariance + np.diag(growth[index])
+        precision[np.ix_(index, index)] = np.linalg.pinv(block, hermitian=True)
+    return precision
+
+
+def _learn_drift(problem, calibration: Calibration, growth: Array, rounds: int = 200) -> Array:
+    """ARD on the drift variances q_j^2 (MacKay's fixed point), on the linearised update.
+
+    Model: r = J (u + delta) + e, u ~ N(0, C_previous), delta_j ~ N(0, q_j^2),
+    e white (the residuals are whitened). Returns the learnt q^2 [SI^2], shape (P,).
+    """
+    index, covariance = _previous_covariance(calibration)
+    if not index:
+        return growth
+    r, jac = problem.stacked(problem.prior_mean)
+    j = jac[:, index]
+    q2 = np.maximum(growth[index], 1e-30)
+    for _ in range(rounds):
+        prior = covariance + np.diag(q2)
+        # posterior of delta: Cov = Q - Q J^T S^-1 J Q with S = J P J^T + I
+        s = j @ prior @ j.T + np.eye(len(r))
+        solve_r = np.linalg.solve(s, r)
+        gain = np.diag(q2) @ j.T
+        mu = gain @ solve_r
+        sigma_diag = q2 - np.einsum("ik,ki->i", gain, np.linalg.solve(s, gain.T))
+        gamma = np.clip(1.0 - sigma_diag / q2, 1e-12, 1.0)
+        updated = np.clip(mu**2 / gamma, 1e-30, growth[index] * 100.0)
+        if np.max(np.abs(np.log(updated) - np.log(q2))) < 1e-3:
+            q2 = updated
+            break
+        q2 = updated
+    out = np.zeros_like(growth)
+    out[index] = q2
+    return out
+
+
+def _parent_record(calibration: Calibration, parent_path: str | Path | None) -> dict:
+    record = {"created": calibration.metadata.get("created")}
+    if parent_path is not None:
+        path = Path(parent_path)
+        record["file"] = str(path)
+        record["sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
+    return record

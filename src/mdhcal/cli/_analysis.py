@@ -1,0 +1,150 @@
+"""Pose-set analysis for the command line: Table 8 (sensitivity) and measurement-pose planning.
+
+Both look at the identification Jacobian over a set of joint values, before
+any measurement: :func:`workspace_sensitivity` says how far each parameter
+error moves the measured point, :func:`run_plan` chooses the poses that make
+the identification best conditioned.
+"""
+
+from __future__ import annotations
+
+import html
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from ..analysis.sensitivity import Sensitivity, check_paper_claim, compute_sensitivity, format_table8
+from ..exceptions import InputError, MdhcalError
+from ..identification.parameters import ParameterSet, base_parameters
+from ..model.mdh import MdhTable
+from ..model.robot import MdhRobot
+from ..simulation import sample_poses
+
+Array = npt.NDArray[np.float64]
+
+
+# --- sensitivity (Table 8) ----------------------------------------------------
+
+
+def sample_workspace(table: MdhTable, n_poses: int, seed: int) -> Array:
+    """``n_poses`` well-spread joint configurations [rad], shape (n, N), as the simulator samples them.
+
+    Raises:
+        MdhcalError: when the sampler cannot meet its constraints.
+    """
+    try:
+        return sample_poses(table, n_poses, np.random.default_rng(seed))
+    except ValueError as err:
+        raise MdhcalError(f"cannot sample {n_poses} poses: {err}") from err
+
+
+def workspace_sensitivity(
+    robot: MdhRobot, q: npt.ArrayLike, parameters: ParameterSet, target_offsets: npt.ArrayLike
+) -> Sensitivity | None:
+    """Table 8's numbers over the poses ``q`` [rad], shape (M, n); None without kinematic parameters.
+
+    Args:
+        robot: The model to evaluate at (nominal or calibrated).
+        parameters: Kinematic parameters (angles and lengths).
+        target_offsets: Sphere centres in the flange frame [m], shape (S, 3).
+    """
+    if len(parameters) == 0:
+        return None
+    return compute_sensitivity(robot, q, parameters, np.asarray(target_offsets, dtype=float).reshape(-1, 3))
+
+
+def paper_claim_sentence(sensitivity: Sensitivity) -> tuple[bool | None, str]:
+    """The verdict on the paper's ranking claim and why; ``None`` when it cannot be checked."""
+    try:
+        holds, text = check_paper_claim(sensitivity)
+    except InputError as err:
+        return None, f"The paper's ranking claim cannot be checked here: {err.reason}."
+    return holds, text
+
+
+def sensitivity_report_html(sensitivity: Sensitivity | None) -> str | None:
+    """The report's Table 8 section: the table with numbers, then the verdict sentence."""
+    if sensitivity is None:
+        return None
+    holds, sentence = paper_claim_sentence(sensitivity)
+    verdict = {True: "The paper's claim holds.", False: "The paper's claim does not hold.", None: ""}[holds]
+    return (
+        f"<pre>{html.escape(format_table8(sensitivity))}</pre>\n"
+        f"<p><strong>{html.escape(verdict)}</strong> {html.escape(sentence)}</p>"
+    )
+
+
+# --- pose planning ------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class PlanOutcome:
+    """What :func:`run_plan` did.
+
+    Attributes:
+        plan: The chosen poses and their indices (:class:`mdhcal.analysis.planning.PosePlan`).
+        pool_size: Number of candidate poses.
+        random_scores: ``log_det``, ``o1``, ``condition_number`` of a random
+            subset of the same size from the same pool.
+        pose_ids: One per planned pose (``M001``...).
+    """
+
+    plan: object
+    pool_size: int
+    random_scores: dict[str, float]
+    pose_ids: tuple[str, ...]
+
+
+def run_plan(
+    table: MdhTable,
+    n_poses: int,
+    *,
+    pool_size: int = 5000,
+    criterion: str = "d",
+    seed: int = 0,
+    tracker_position: Sequence[float] | None = None,
+    acceptance_deg: float = 30.0,
+    target_offsets: npt.ArrayLike = ((0.0, 0.0, 0.0),),
+    frame: str = "base",
+    progress: Callable[[float], None] | None = None,
+) -> PlanOutcome:
+    """Draw a pool of measurable poses and choose ``n_poses`` of them (:mod:`mdhcal.analysis.planning`).
+
+    Args:
+        table: The nominal table.
+        n_poses: Number of poses to plan.
+        pool_size: Number of candidates drawn.
+        criterion: ``d`` or ``o1``.
+        seed: Seed of the pool, the exchange order and the random comparison set.
+        tracker_position: Tracker head in the base frame [m], shape (3,); None
+            for no facing / line-of-sight check.
+        acceptance_deg: Half-angle of the sphere's acceptance cone [deg].
+        target_offsets: Sphere centres in the flange frame [m], shape (S, 3);
+            the facing check uses the first.
+        frame: ``tracker`` adds the tracker-to-base transform to the planned columns.
+        progress: Called with the fraction done of the planning, 0..1.
+
+    Raises:
+        MdhcalError: when the pool cannot be drawn or the poses cannot be planned.
+    """
+    from ..analysis.planning import candidate_pool, plan_poses, pool_information
+
+    offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
+    rng_pool, rng_plan, rng_random = np.random.default_rng(seed).spawn(3)
+    robot = MdhRobot.from_table(table, offsets[0])
+    parameters = ParameterSet.kinematic(table) + (base_parameters() if frame == "tracker" else ParameterSet(()))
+    try:
+        pool = candidate_pool(table, pool_size, rng_pool, tracker_position=tracker_position,
+                              acceptance_deg=acceptance_deg, target_offset=tuple(offsets[0]), robot=robot)  # fmt: skip
+        report = None if progress is None else (lambda done, total: progress(done / total))
+        plan = plan_poses(robot, pool, n_poses, criterion=criterion, parameters=parameters, target_offsets=offsets,
+                          progress=report, rng=rng_plan)  # fmt: skip
+    except ValueError as err:
+        raise MdhcalError(f"cannot plan {n_poses} poses: {err}") from err
+    info = pool_information(robot, pool, parameters=parameters, target_offsets=offsets)
+    random_scores = info.scores(np.sort(rng_random.choice(len(pool), n_poses, replace=False)))
+    width = max(3, len(str(n_poses)))
+    ids = tuple(f"M{k + 1:0{width}d}" for k in range(n_poses))
+    return PlanOutcome(plan, len(pool), random_scores, ids)

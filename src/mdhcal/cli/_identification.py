@@ -1,0 +1,246 @@
+"""``mdhcal identify`` as a function: identify, validate on held-out rows, export, report."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from ..calibration.evaluation import Evaluation, evaluate
+from ..calibration.files import Calibration, export_calibration
+from ..exceptions import IdentificationError, InputError
+from ..identification.parameters import COMPLIANCE, KINEMATIC, ParameterSet
+from ..identification.problem import build_identification_problem
+from ..identification.result import IdentificationResult, identify, predicted_rmse
+from ..measurements import MeasurementSet
+from ..model.robot import MdhRobot
+from ._analysis import sensitivity_report_html, workspace_sensitivity
+from ._files import guard_outputs, make_output_dir, resolve_target_offsets
+from ._model import Model, OptionError, select_parameters
+
+Array = npt.NDArray[np.float64]
+Progress = Callable[[str], None]
+
+OUTPUT_NAMES = ("calibration.yaml", "corrected.mdh.yaml", "corrected.urdf", "report.html")
+
+
+def _silent(_: str) -> None:
+    pass
+
+
+@dataclass(frozen=True, eq=False)
+class IdentifyOutcome:
+    """What :func:`run_identification` did.
+
+    Attributes:
+        result: The identification.
+        calibration: As written to ``calibration.yaml``.
+        validation: Accuracy on the validation rows, or None when there are none.
+        predicted_rmse: The comprehensive RMSE the parameter covariance predicts on
+            the validation rows [m], or None (no validation rows, or not computable).
+        n_identification: Number of identification rows.
+        offsets_source: Where the target offsets came from.
+        files: Kind -> written path.
+        notes: Remarks for the user.
+    """
+
+    result: IdentificationResult
+    calibration: Calibration
+    validation: Evaluation | None
+    predicted_rmse: float | None
+    n_identification: int
+    offsets_source: str
+    files: dict[str, Path]
+    notes: tuple[str, ...] = ()
+
+
+def check_joints(joints: Sequence[int], n_joints: int, option: str) -> tuple[int, ...]:
+    """1-based joint numbers, each once and within the model.
+
+    Raises:
+        OptionError: naming ``option``.
+    """
+    joints = tuple(int(j) for j in joints)
+    bad = [j for j in joints if not 1 <= j <= n_joints]
+    if bad:
+        raise OptionError(option, f"joint {bad[0]} does not exist (the model has joints 1..{n_joints})")
+    if len(set(joints)) != len(joints):
+        raise OptionError(option, "a joint is named twice")
+    return joints
+
+
+def run_identification(
+    model: Model,
+    data: MeasurementSet,
+    out_dir: str | Path,
+    *,
+    method: str = "damped",
+    loss: str = "linear",
+    params: str | None = None,
+    target_offsets_mm: Sequence[Sequence[float]] | None = None,
+    identify_targets: bool | None = None,
+    frame: str | None = None,
+    compliance: Sequence[int] = (),
+    payload_com_mm: Sequence[float] | None = None,
+    report: bool = True,
+    progress: Progress = _silent,
+) -> IdentifyOutcome:
+    """Identify on the identification rows, validate on the validation rows, write the files.
+
+    Rows whose ``set`` is ``validation`` are held out; all others identify.
+    Writes ``calibration.yaml``, ``corrected.mdh.yaml``, ``corrected.urdf`` and
+    (with ``report``) ``report.html`` into ``out_dir``.
+
+    Args:
+        identify_targets: Identify the sphere offsets (starting from the given ones); default
+            when they are not given and the data have several spheres or the tracker frame.
+        frame: ``base`` or ``tracker``; default the data's (its ``# frame:`` comment).
+        compliance: 1-based joints whose compliance to identify (uses ``payload_kg``).
+        payload_com_mm: Payload centre of mass in the flange frame [mm]; default 0, 0, 0.
+
+    Raises:
+        MdhcalError: when the data cannot be used or the identification cannot be done.
+    """
+    out = Path(out_dir)
+    guard_outputs([out / n for n in OUTPUT_NAMES], [data.source, model.source])
+    compliance = check_joints(compliance, model.table.n_joints, "--compliance")
+    notes = []
+    if frame is not None and frame != data.frame:
+        notes.append(f"--frame {frame}: the points are taken as {frame}-frame (the data file says {data.frame})")
+        data = replace(data, frame=frame)
+    offsets, source = resolve_target_offsets(target_offsets_mm, data)
+    ident, validation = data.split()
+    if len(ident) == 0:
+        raise InputError("no identification rows (every row is in the validation set)", path=data.source, field="set")
+    nominal = MdhRobot.from_table(model.table, (0.0, 0.0, 0.0) if offsets is None else offsets[0])
+    com = np.zeros(3) if payload_com_mm is None else np.asarray(payload_com_mm, dtype=float) * 1e-3
+    options = {"target_offsets": offsets, "identify_targets": identify_targets, "frame": ident.frame,
+               "compliance": compliance, "payload_com": com}  # fmt: skip
+    problem = _problem(nominal, ident, model, params, options)
+    extra = {"target_offsets_source": source, **_compliance_record(problem, ident, payload_com_mm, com, notes)}
+    result = _solve(problem, ident, method, loss, progress)
+    calibration, evaluation, predicted = _calibrate(result, nominal, data.source, validation, extra, notes, progress)
+    progress(f"exporting the calibration to {out}")
+    make_output_dir(out)
+    files = export_calibration(
+        calibration,
+        out,
+        nominal_urdf=model.urdf,
+        urdf_text=model.corrected_urdf_text if model.extraction is not None else None,
+    )
+    if report:
+        progress("writing report.html")
+        files["report"] = write_identification_report(out / "report.html", result, nominal, ident.q, evaluation)
+    return IdentifyOutcome(result, calibration, evaluation, predicted, len(ident), source, files, tuple(notes))
+
+
+def _problem(nominal: MdhRobot, ident: MeasurementSet, model: Model, params: str | None, options: dict):
+    """The identification problem, with the columns ``--params`` names (default: the package's)."""
+    try:
+        problem = build_identification_problem(nominal, ident, None, **options)
+        if params is not None:
+            parameters = select_parameters(params, model.table, problem.parameters, ident.n_targets)
+            problem = build_identification_problem(nominal, ident, parameters, **options)
+    except IdentificationError as err:
+        raise IdentificationError(f"{_where(ident)}cannot identify from {len(ident)} poses: {err}") from err
+    return problem
+
+
+def _where(data: MeasurementSet) -> str:
+    return f"{data.source}: " if data.source else ""
+
+
+def _solve(problem, ident: MeasurementSet, method: str, loss: str, progress: Progress) -> IdentificationResult:
+    n = len(ident)
+    progress(f"identifying {len(problem.parameters)} parameters from {n} poses ({method}, {loss} loss)")
+    try:
+        return identify(problem, method=method, loss=loss)
+    except IdentificationError as err:
+        raise IdentificationError(f"{_where(ident)}cannot identify from {n} poses: {err}") from err
+
+
+def _compliance_record(problem, ident: MeasurementSet, payload_com_mm, com: Array, notes: list[str]) -> dict:
+    """``payload_com_mm`` for the calibration file when compliances are identified; checks the option."""
+    if not len(problem.parameters.group_indices(COMPLIANCE)):
+        if payload_com_mm is not None:
+            raise OptionError("--payload-com-mm", "needs --compliance (or compliance parameters in --params)")
+        return {}
+    if not np.any(ident.payload_kg > 0):
+        notes.append("every identification row has payload_kg 0: the compliances are seen through the arm's own weight")
+    return {"payload_com_mm": [float(v) * 1e3 for v in com]}
+
+
+def _calibrate(
+    result: IdentificationResult,
+    nominal: MdhRobot,
+    source: Path | None,
+    validation: MeasurementSet,
+    extra: dict,
+    notes: list[str],
+    progress: Progress,
+) -> tuple[Calibration, Evaluation | None, float | None]:
+    """The calibration of ``result``, with its accuracy on the validation rows (if any) in the file."""
+    calibration = Calibration.from_result(result, data_path=source, extra=extra)
+    if not len(validation):
+        return calibration, None, None
+    progress(f"validating on {len(validation)} held-out poses")
+    evaluation = evaluate(validation, calibration)
+    predicted = _predicted_rmse(result, nominal, validation, notes)
+    extra = {**extra, "validation": {"n_poses": len(validation), **evaluation.to_dict(),
+                                     "predicted_rmse_mm": _mm(predicted)}}  # fmt: skip
+    return Calibration.from_result(result, data_path=source, extra=extra), evaluation, predicted
+
+
+def _predicted_rmse(
+    result: IdentificationResult, nominal: MdhRobot, validation: MeasurementSet, notes: list[str]
+) -> float | None:
+    try:
+        return predicted_rmse(result, nominal, validation)
+    except IdentificationError as err:
+        notes.append(f"no predicted validation RMSE: {err}")
+        return None
+
+
+def _mm(value: float | None) -> float | None:
+    return None if value is None else float(value * 1e3)
+
+
+def write_identification_report(
+    path: Path,
+    result: IdentificationResult,
+    nominal: MdhRobot,
+    q: Array,
+    evaluation: Evaluation | None,
+    extra_sections: Sequence[tuple[str, str]] = (),
+    title: str = "mdhcal calibration report",
+) -> Path:
+    """report.html: headline, flagged poses, figures, parameters, Tables 6-8.
+
+    Table 8 (sensitivity) is computed over the identification poses ``q`` [rad],
+    shape (M, n), at the nominal model with the result's sphere offsets.
+    """
+    from ..report.html import write_report
+
+    kinematic = ParameterSet(tuple(p for p in result.parameters if p.group == KINEMATIC))
+    sensitivity = workspace_sensitivity(nominal, q, kinematic, np.asarray(result.target_offsets))
+    common = {
+        "outliers": list(result.outliers),
+        "sensitivity_table": sensitivity_report_html(sensitivity),
+        "extra_sections": list(extra_sections) or None,
+        "title": title,
+    }
+    if evaluation is None:
+        return write_report(path, result, **common)
+    return write_report(
+        path,
+        result,
+        validation_before=evaluation.before,
+        validation_after=evaluation.after,
+        validation_residuals_before=evaluation.residuals_before,
+        validation_residuals_after=evaluation.residuals_after,
+        validation_pose_ids=evaluation.labels,
+        **common,
+    )

@@ -1,0 +1,38 @@
+"""The meshcat scene of a calibration and its evaluation, for ``view`` and the report link."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from ..calibration.evaluation import Evaluation
+from ..calibration.files import Calibration
+from ..model.robot import MdhRobot
+
+Array = npt.NDArray[np.float64]
+
+
+def scene_robots(calibration: Calibration) -> tuple[MdhRobot, MdhRobot]:
+    """The nominal and the calibrated robot of a calibration, measured point at the first sphere."""
+    return MdhRobot.from_table(calibration.nominal_table, calibration.target_offsets[0]), calibration.corrected_robot()
+
+
+def scene_points(evaluation: Evaluation | None) -> dict[str, Array]:
+    """The keyword arguments of :func:`mdhcal.report.scene.build_scene` for the points of ``evaluation``."""
+    if evaluation is None:
+        return {}
+    return {
+        "measured": evaluation.measured,
+        "predicted_before": evaluation.predicted_before,
+        "predicted_after": evaluation.predicted_after,
+    }
+
+
+def write_scene(path: Path, calibration: Calibration, q: Array, evaluation: Evaluation | None) -> Path:
+    """The meshcat scene at ``q`` [rad], shape (n,), with the points of ``evaluation``, as one HTML file."""
+    from ..report.scene import write_static_html
+
+    nominal, calibrated = scene_robots(calibration)
+    return write_static_html(path, nominal, calibrated, q, **scene_points(evaluation))

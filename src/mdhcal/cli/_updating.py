@@ -1,0 +1,185 @@
+"""``mdhcal update`` as a function: a few new poses refresh an old calibration (mdhcal.calibration.update)."""
+
+from __future__ import annotations
+
+import html
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..calibration.evaluation import Evaluation, calibration_residuals, evaluate
+from ..calibration.files import Calibration, export_calibration
+from ..calibration.update import update_calibration
+from ..exceptions import IdentificationError, InputError
+from ..identification.metrics import Metrics, compute_metrics
+from ..identification.parameters import COMPLIANCE, KINEMATIC
+from ..identification.result import IdentificationResult, pose_errors
+from ..measurements import MeasurementSet
+from ._files import guard_outputs, make_output_dir
+from ._identification import OUTPUT_NAMES, write_identification_report
+
+Progress = Callable[[str], None]
+
+
+def _silent(_: str) -> None:
+    pass
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """The previous and the updated calibration on the same poses.
+
+    Attributes:
+        n_points: Sphere observations compared.
+        previous, updated: Accuracy of each [m].
+    """
+
+    n_points: int
+    previous: Metrics
+    updated: Metrics
+
+    def to_dict(self) -> dict:
+        return {"n_points": self.n_points, "previous": self.previous.to_dict(), "updated": self.updated.to_dict()}
+
+
+@dataclass(frozen=True, eq=False)
+class UpdateOutcome:
+    """What :func:`run_update` did.
+
+    Attributes:
+        result: The identification of the update.
+        calibration: The new calibration, as written (its ``parent`` is the previous file).
+        drift: Learnt one-sigma drift per parameter since the previous calibration [mm, deg, ...].
+        changes: New minus previous value of each parameter that moved [mm, deg, ...].
+        on_new: Previous against updated calibration on the update poses (the fit).
+        on_validation: The same on the validation rows, or None.
+        validation: Nominal against updated model on the validation rows, or None.
+        n_poses: Number of update poses.
+        files: Kind -> written path.
+    """
+
+    result: IdentificationResult
+    calibration: Calibration
+    drift: dict[str, float]
+    changes: dict[str, float]
+    on_new: Comparison
+    on_validation: Comparison | None
+    validation: Evaluation | None
+    n_poses: int
+    files: dict[str, Path]
+
+
+def run_update(
+    previous: Calibration,
+    previous_path: str | Path,
+    data: MeasurementSet,
+    out_dir: str | Path,
+    *,
+    method: str = "damped",
+    loss: str = "linear",
+    report: bool = True,
+    progress: Progress = _silent,
+) -> UpdateOutcome:
+    """Update ``previous`` with the identification rows of ``data``; write the new calibration.
+
+    Rows whose ``set`` is ``validation`` are held out and compared. Writes
+    ``calibration.yaml`` (its ``parent`` records the previous file's hash and
+    date), ``corrected.mdh.yaml``, ``corrected.urdf`` and ``report.html``.
+
+    For tracker-frame data the tracker is registered afresh; the previous
+    calibration is then judged through the new registration, so that the
+    comparison shows the change of the robot, not of the tracker.
+
+    Raises:
+        MdhcalError: when the data do not fit the calibration or the update cannot be done.
+    """
+    out, previous_path = Path(out_dir), Path(previous_path)
+    guard_outputs([out / n for n in OUTPUT_NAMES], [data.source, previous_path])
+    _check_fit(previous, previous_path, data)
+    ident, validation = data.split()
+    if len(ident) == 0:
+        raise InputError("no update rows (every row is in the validation set)", path=data.source, field="set")
+    progress(f"updating {previous_path.name} with {len(ident)} new poses ({method}, {loss} loss)")
+    try:
+        result, raw = update_calibration(previous, ident, method=method, loss=loss, parent_path=previous_path)
+    except IdentificationError as err:
+        raise IdentificationError(f"{data.source}: cannot update from {len(ident)} poses: {err}") from err
+    extra = {key: raw.metadata[key] for key in ("parent", "update")}
+    if "payload_com_mm" in previous.metadata:
+        extra["payload_com_mm"] = previous.metadata["payload_com_mm"]
+    calibration = Calibration.from_result(result, data_path=data.source, extra=extra)
+    on_new = compare(previous, calibration, ident)
+    on_validation, evaluation = None, None
+    if len(validation):
+        progress(f"comparing on {len(validation)} held-out poses")
+        on_validation, evaluation = compare(previous, calibration, validation), evaluate(validation, calibration)
+        extra["validation"] = {"n_poses": len(validation), **evaluation.to_dict(), "previous": on_validation.to_dict()}
+        calibration = Calibration.from_result(result, data_path=data.source, extra=extra)
+    drift, changes = dict(calibration.metadata["update"]["drift_learnt"]), _changes(previous, calibration)
+    progress(f"exporting the updated calibration to {out}")
+    make_output_dir(out)
+    files = export_calibration(calibration, out)
+    outcome = UpdateOutcome(result, calibration, drift, changes, on_new, on_validation, evaluation, len(ident), files)
+    if report:
+        progress("writing report.html")
+        section = ("Update of the previous calibration", update_report_html(outcome, previous_path))
+        files["report"] = write_identification_report(out / "report.html", result, previous.nominal_robot(),
+                                                      ident.q, evaluation, [section],
+                                                      title="mdhcal calibration update report")  # fmt: skip
+    return outcome
+
+
+def _check_fit(previous: Calibration, previous_path: Path, data: MeasurementSet) -> None:
+    """Raise when the new data cannot update ``previous`` (joints, spheres).
+
+    Tracker-frame data are fine even for a base-frame calibration: the update
+    registers the new tracker placement with the robot's parameters.
+    """
+    if data.n_joints != previous.nominal_table.n_joints or data.n_targets != len(previous.target_offsets):
+        reason = (f"the data have {data.n_joints} joints and {data.n_targets} spheres, {previous_path.name} "
+                  f"{previous.nominal_table.n_joints} and {len(previous.target_offsets)}")  # fmt: skip
+        raise InputError(reason, path=data.source)
+
+
+def _changes(previous: Calibration, updated: Calibration) -> dict[str, float]:
+    """Updated minus previous value of the robot's own parameters that moved [mm, deg, ...]."""
+    change = updated.values_display - previous.values_display
+    own = [p.group in (KINEMATIC, COMPLIANCE) for p in updated.parameters]
+    return {p.name: float(c) for p, c, mine in zip(updated.parameters, change, own, strict=True)
+            if mine and abs(c) > 1e-9}  # fmt: skip
+
+
+def compare(previous: Calibration, updated: Calibration, data: MeasurementSet) -> Comparison:
+    """Both calibrations on ``data``; tracker-frame points go through the updated registration."""
+    transform = updated.base_transform if data.frame == "tracker" else None
+    before = pose_errors(calibration_residuals(previous, data, base_transform=transform))
+    after = pose_errors(calibration_residuals(updated, data))
+    return Comparison(len(after), compute_metrics(before), compute_metrics(after))
+
+
+def update_report_html(outcome: UpdateOutcome, previous_path: Path) -> str:
+    """The report's update section: parent, learnt drift, changes, previous against updated."""
+    parent = outcome.calibration.metadata.get("parent", {})
+    units = {p.name: p.display_unit for p in outcome.calibration.parameters}
+    rows = [f"<tr><td>{html.escape(n)}</td><td>{outcome.drift.get(n, 0.0):.4g}</td><td>{c:+.4g}</td>"
+            f"<td>{html.escape(units[n])}</td></tr>" for n, c in outcome.changes.items()]  # fmt: skip
+    lines = [
+        f"<p>Previous calibration: {html.escape(str(previous_path))} (created {html.escape(str(parent.get('created')))}"
+        f", sha256 {html.escape(str(parent.get('sha256', ''))[:12])}...), updated with {outcome.n_poses} new poses. "
+        "The previous values and covariance are the prior; the drift since is learnt from the new poses.</p>",
+    ]
+    compared = (("the update poses (fit)", outcome.on_new), ("the validation poses", outcome.on_validation))
+    for label, comparison in compared:
+        if comparison is not None:
+            lines.append(
+                f"<p>Comprehensive RMSE on {label}: previous {comparison.previous.total.rmse * 1e3:.4f} mm, "
+                f"updated {comparison.updated.total.rmse * 1e3:.4f} mm ({comparison.n_points} points).</p>"
+            )
+    lines.append("<table><tr><th>parameter</th><th>drift learnt (1 sigma)</th><th>change</th><th>unit</th></tr>"
+                 + "".join(rows) + "</table>")  # fmt: skip
+    return "<div>" + "\n".join(lines) + "</div>"
+
+
+def largest(values: dict[str, float], k: int = 6) -> list[tuple[str, float]]:
+    """The ``k`` entries of largest magnitude."""
+    return sorted(values.items(), key=lambda item: -abs(item[1]))[:k]

@@ -1,0 +1,36 @@
+"""From data to parameters: the error vector, the Jacobian, the problem, the solvers, the result.
+
+Build, then solve: :func:`build_identification_problem` returns the problem
+(Jacobian, residual, scaling, names), :func:`identify` solves it.
+"""
+
+from __future__ import annotations
+
+from .identifiability import Identifiability, analyse
+from .jacobian import identification_jacobian, predict_points
+from .metrics import ErrorStats, Metrics, compute_metrics, improvement_percent
+from .parameters import Parameter, ParameterSet, apply_errors
+from .problem import IdentificationProblem, build_identification_problem
+from .result import IdentificationResult, identify, residuals_in_base
+from .selection import Selection, forward_selection
+
+__all__ = [
+    "ErrorStats",
+    "IdentificationProblem",
+    "IdentificationResult",
+    "Identifiability",
+    "Metrics",
+    "Parameter",
+    "ParameterSet",
+    "Selection",
+    "analyse",
+    "apply_errors",
+    "build_identification_problem",
+    "compute_metrics",
+    "forward_selection",
+    "identification_jacobian",
+    "identify",
+    "improvement_percent",
+    "predict_points",
+    "residuals_in_base",
+]

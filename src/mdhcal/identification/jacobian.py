@@ -1,0 +1,113 @@
+"""The identification Jacobian dp/dx (Eq. 5), analytic, from Pinocchio placements.
+
+For the measured point p (a target sphere fixed in the flange frame) and link i
+with URDF frame ``link_i`` (frame i-1 turned by q_i, placement from Pinocchio),
+z its z axis and x' = R_link_i Rz(theta_offset_i) e_x::
+
+    dtheta_i : z  x (p - o_link_i)        (joint i's own Jacobian column)
+    dd_i     : z                          (translation along z)
+    da_i     : x'                         (translation along x')
+    dalpha_i : x' x (p - o_i)             (rotation about x' through frame i's origin)
+    dbeta_i  : y_i x (p - o_i)            (rotation about frame i's y axis)
+
+where o_i = o_link_i + d_i z + a_i x' is the origin of frame i. A rotation error
+about a unit axis u through o moves p by u x (p - o); a translation along u
+moves it by u. Target-offset parameters move p by the flange rotation's column.
+
+The same columns hold for a prismatic joint i: ``link_i`` is frame i-1 moved by
+q_i along z, so o_link_i lies on the same z line (dtheta_i is still a rotation
+about it) and dd_i is joint i's own Jacobian column. The table's ``base`` is
+inside Pinocchio's placements and its ``tool`` inside the flange, so both are
+covered; they are fixed, not parameters.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from ..model.robot import MdhRobot
+from .parameters import KINEMATIC, TARGET, ParameterSet
+
+Array = npt.NDArray[np.float64]
+
+
+def predict_points(robot: MdhRobot, q: npt.ArrayLike, target_offsets: npt.ArrayLike) -> Array:
+    """Base-frame positions of the target spheres.
+
+    Args:
+        robot: The model (its table holds the current parameters).
+        q: Joint values [rad], shape (M, n).
+        target_offsets: Sphere centres in the flange frame [m], shape (S, 3).
+
+    Returns:
+        Positions [m], shape (M, S, 3).
+    """
+    flange = robot.flange_poses(q)
+    offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
+    return flange[:, None, :3, 3] + np.einsum("mij,sj->msi", flange[:, :3, :3], offsets)
+
+
+def identification_jacobian(
+    robot: MdhRobot, q: npt.ArrayLike, parameters: ParameterSet, target_offsets: npt.ArrayLike
+) -> tuple[Array, Array]:
+    """Analytic dp/dx for every pose, sphere and parameter.
+
+    Args:
+        robot: The model at the current parameters.
+        q: Joint values [rad, m for prismatic joints], shape (M, n).
+        parameters: Columns; kinematic and target groups are handled here.
+        target_offsets: Sphere centres in the flange frame [m], shape (S, 3).
+
+    Returns:
+        ``(points, jacobian)``: predicted positions [m], shape (M, S, 3), and
+        dp/dx, shape (M, S, 3, P), in m per SI unit of each parameter.
+    """
+    table = robot.table
+    offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
+    joints = robot.joint_placements(q)  # (M, n, 4, 4): placement of link_i
+    flange = joints[:, -1] @ table.transform_flange_to_link_n()
+    points = flange[:, None, :3, 3] + np.einsum("mij,sj->msi", flange[:, :3, :3], offsets)
+
+    columns = _kinematic_columns(joints, table, points)
+    m, s = points.shape[:2]
+    jac = np.zeros((m, s, 3, len(parameters)))
+    for k, p in enumerate(parameters):
+        if p.group == KINEMATIC:
+            jac[..., k] = columns[p.kind][p.index - 1]
+        elif p.group == TARGET:
+            axis = "xyz".index(p.kind)
+            jac[:, p.index - 1, :, k] = flange[:, :3, axis]
+        else:
+            raise ValueError(f"parameter group {p.group!r} has no Jacobian here ({p.name})")
+    return points, jac
+
+
+def _kinematic_columns(joints: Array, table, points: Array) -> dict[str, Array]:
+    """Per kind: dp/dparam for every link at once, shape (n, M, S, 3)."""
+    rotation = joints[:, :, :3, :3]  # (M, n, 3, 3)
+    origin = joints[:, :, :3, 3]  # (M, n, 3)
+    theta = np.array([link.theta_offset for link in table.links])
+    alpha = np.array([link.alpha for link in table.links])
+    d = np.array([link.d for link in table.links])
+    a = np.array([link.a for link in table.links])
+    c, s = np.cos(theta), np.sin(theta)
+    zeros = np.zeros_like(theta)
+    # x' = R Rz(theta_offset) e_x; y axis of frame i = R Rz(theta_offset) Rx(alpha) e_y (Ry keeps y)
+    x_local = np.stack([c, s, zeros], axis=1)
+    y_local = np.stack([-s * np.cos(alpha), c * np.cos(alpha), np.sin(alpha)], axis=1)
+    z = rotation[..., 2]
+    x_prime = np.einsum("mnij,nj->mni", rotation, x_local)
+    y_frame = np.einsum("mnij,nj->mni", rotation, y_local)
+    frame_origin = origin + d[None, :, None] * z + a[None, :, None] * x_prime
+    lever_joint = points[:, None, :, :] - origin[:, :, None, :]  # (M, n, S, 3)
+    lever_frame = points[:, None, :, :] - frame_origin[:, :, None, :]
+    shape = lever_joint.shape
+    columns = {
+        "theta": np.cross(z[:, :, None, :], lever_joint),
+        "d": np.broadcast_to(z[:, :, None, :], shape),
+        "a": np.broadcast_to(x_prime[:, :, None, :], shape),
+        "alpha": np.cross(x_prime[:, :, None, :], lever_frame),
+        "beta": np.cross(y_frame[:, :, None, :], lever_frame),
+    }
+    return {kind: np.moveaxis(value, 1, 0) for kind, value in columns.items()}

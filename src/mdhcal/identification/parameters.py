@@ -1,0 +1,288 @@
+"""The error-parameter vector: names, units, groups, selection, application.
+
+The kinematic group is Eq. (4) in its order::
+
+    dtheta1..N, dd1..N, da1..N, dalpha1..N, dbeta<k> (for each link k with a beta)
+
+Later blocks join as named groups with their own names: the tracker-to-base
+transform (``base``), target-sphere offsets (``target``), joint compliances
+(``compliance``). A :class:`ParameterSet` is an ordered list of
+:class:`Parameter`; values are plain arrays in SI units (m, rad, rad/(N m)).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+import numpy.typing as npt
+
+from ..exceptions import InputError
+from ..model.mdh import MdhTable
+
+Array = npt.NDArray[np.float64]
+
+KINEMATIC = "kinematic"
+BASE = "base"
+TARGET = "target"
+COMPLIANCE = "compliance"
+
+_KINDS = ("theta", "d", "a", "alpha", "beta")
+_ANGULAR = {"theta", "alpha", "beta", "rx", "ry", "rz"}
+
+# Unit of each SI unit at the file / CLI boundary, and the factor SI -> display.
+_DISPLAY = {"rad": ("deg", 180.0 / np.pi), "m": ("mm", 1e3), "rad/(N m)": ("urad/(kN m)", 1e9)}
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One error parameter.
+
+    Attributes:
+        name: e.g. ``dtheta2``, ``dd1``, ``dbeta2``, ``base_tx``, ``target1_x``, ``c2``.
+        group: ``kinematic``, ``base``, ``target`` or ``compliance``.
+        kind: ``theta``, ``d``, ``a``, ``alpha``, ``beta`` for kinematic ones;
+            ``tx``..``rz`` for base; ``x``, ``y``, ``z`` for targets; ``c`` for compliance.
+        index: 1-based link, sphere or joint number; 0 for base parameters.
+        unit: SI unit: ``m``, ``rad`` or ``rad/(N m)``.
+    """
+
+    name: str
+    group: str
+    kind: str
+    index: int
+    unit: str
+
+    @property
+    def display_unit(self) -> str:
+        """Unit used in files and on the command line (mm, deg)."""
+        return _DISPLAY[self.unit][0]
+
+    @property
+    def to_display(self) -> float:
+        """Factor from SI to the display unit."""
+        return _DISPLAY[self.unit][1]
+
+
+def kinematic_parameter(kind: str, link: int) -> Parameter:
+    """The MD-H error parameter of ``kind`` on ``link`` (1-based)."""
+    if kind not in _KINDS:
+        raise ValueError(f"unknown MD-H parameter kind {kind!r}")
+    return Parameter(f"d{kind}{link}", KINEMATIC, kind, link, "rad" if kind in _ANGULAR else "m")
+
+
+@dataclass(frozen=True)
+class ParameterSet:
+    """An ordered set of error parameters (the columns of the identification Jacobian)."""
+
+    parameters: tuple[Parameter, ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "parameters", tuple(self.parameters))
+        names = self.names
+        if len(set(names)) != len(names):
+            dup = sorted({n for n in names if names.count(n) > 1})
+            raise ValueError(f"duplicate parameter names: {dup}")
+
+    # --- construction -----------------------------------------------------
+
+    @classmethod
+    def kinematic(cls, table: MdhTable, extra_beta_links: Iterable[int] = ()) -> ParameterSet:
+        """The full MD-H error vector of Eq. (4) for ``table``.
+
+        Args:
+            table: The nominal table; its beta links get a dbeta parameter.
+            extra_beta_links: More 1-based links to give a beta error.
+        """
+        n = table.n_joints
+        beta_links = sorted(set(table.beta_links) | set(extra_beta_links))
+        if any(not 1 <= k <= n for k in beta_links):
+            raise ValueError(f"beta links must be in 1..{n}, got {beta_links}")
+        params = [kinematic_parameter(kind, i) for kind in _KINDS[:4] for i in range(1, n + 1)]
+        params += [kinematic_parameter("beta", k) for k in beta_links]
+        return cls(tuple(params))
+
+    def __add__(self, other: ParameterSet) -> ParameterSet:
+        return ParameterSet(self.parameters + other.parameters)
+
+    def __len__(self) -> int:
+        return len(self.parameters)
+
+    def __iter__(self):
+        return iter(self.parameters)
+
+    @property
+    def names(self) -> list[str]:
+        return [p.name for p in self.parameters]
+
+    def index(self, name: str) -> int:
+        """Position of parameter ``name``."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise KeyError(f"no parameter {name!r} (known: {', '.join(self.names)})") from None
+
+    def select(self, names: Sequence[str]) -> ParameterSet:
+        """The subset ``names``, kept in this set's order.
+
+        Raises:
+            InputError: naming the first unknown parameter.
+        """
+        unknown = [n for n in names if n not in self.names]
+        if unknown:
+            raise InputError(f"unknown parameter {unknown[0]!r} (known: {', '.join(self.names)})", field="params")
+        wanted = set(names)
+        return ParameterSet(tuple(p for p in self.parameters if p.name in wanted))
+
+    def without(self, names: Iterable[str]) -> ParameterSet:
+        drop = set(names)
+        return ParameterSet(tuple(p for p in self.parameters if p.name not in drop))
+
+    def group_indices(self, group: str) -> Array:
+        """Positions of the parameters of ``group``, shape (k,)."""
+        return np.array([i for i, p in enumerate(self.parameters) if p.group == group], dtype=int)
+
+    def group(self, group: str) -> ParameterSet:
+        return ParameterSet(tuple(p for p in self.parameters if p.group == group))
+
+    # --- values -----------------------------------------------------------
+
+    def display_factors(self) -> Array:
+        """SI -> display (mm, deg) factor per parameter, shape (n,)."""
+        return np.array([p.to_display for p in self.parameters])
+
+    def to_dict(self, values: npt.ArrayLike) -> dict[str, float]:
+        """name -> value in SI units."""
+        values = np.asarray(values, dtype=float)
+        return {p.name: float(v) for p, v in zip(self.parameters, values)}
+
+    def from_dict(self, values: Mapping[str, float], *, display_units: bool = False) -> Array:
+        """Vector from name -> value; names not given are 0.
+
+        Args:
+            values: name -> value, in SI, or in mm/deg when ``display_units``.
+        """
+        unknown = sorted(set(values) - set(self.names))
+        if unknown:
+            raise InputError(f"unknown parameter {unknown[0]!r} (known: {', '.join(self.names)})", field=unknown[0])
+        out = np.zeros(len(self))
+        for i, p in enumerate(self.parameters):
+            if p.name in values:
+                out[i] = float(values[p.name]) / (p.to_display if display_units else 1.0)
+        return out
+
+
+def apply_errors(table: MdhTable, parameters: ParameterSet, values: npt.ArrayLike) -> MdhTable:
+    """The table corrected by the kinematic errors in ``values`` (nominal + dx).
+
+    Parameters of other groups are ignored here; their owners apply them.
+    A beta error on a link without beta gives that link a beta.
+
+    Args:
+        table: The nominal table.
+        parameters: Layout of ``values``.
+        values: Errors in SI units, shape (len(parameters),).
+    """
+    values = np.asarray(values, dtype=float)
+    if values.shape != (len(parameters),):
+        raise ValueError(f"expected {len(parameters)} values, got shape {values.shape}")
+    deltas: list[dict[str, float]] = [dict.fromkeys(_KINDS, 0.0) for _ in table.links]
+    has_beta = [link.has_beta for link in table.links]
+    for p, v in zip(parameters, values):
+        if p.group != KINEMATIC:
+            continue
+        if not 1 <= p.index <= table.n_joints:
+            raise ValueError(f"parameter {p.name} refers to link {p.index}; the table has {table.n_joints}")
+        deltas[p.index - 1][p.kind] += v
+        has_beta[p.index - 1] |= p.kind == "beta"
+    links = []
+    for link, delta, beta_on in zip(table.links, deltas, has_beta):
+        links.append(
+            replace(
+                link,
+                theta_offset=link.theta_offset + delta["theta"],
+                d=link.d + delta["d"],
+                a=link.a + delta["a"],
+                alpha=link.alpha + delta["alpha"],
+                beta=((link.beta or 0.0) + delta["beta"]) if beta_on else None,
+            )
+        )
+    return replace(table, links=tuple(links))
+
+
+def table_difference(corrected: MdhTable, nominal: MdhTable, parameters: ParameterSet) -> Array:
+    """The kinematic error vector that takes ``nominal`` to ``corrected`` (SI), shape (n,)."""
+    out = np.zeros(len(parameters))
+    for i, p in enumerate(parameters):
+        if p.group != KINEMATIC:
+            continue
+        one, two = corrected.links[p.index - 1], nominal.links[p.index - 1]
+        attr = "theta_offset" if p.kind == "theta" else p.kind
+        out[i] = (getattr(one, attr) or 0.0) - (getattr(two, attr) or 0.0)
+    return out
+
+
+# The paper's Table 5 (mm and deg), the default true error of the simulator.
+PAPER_TABLE5_MM_DEG: dict[str, float] = {
+    "dtheta1": 0.000, "dtheta2": 0.000, "dtheta3": -0.102, "dtheta4": -0.021, "dtheta5": -0.018, "dtheta6": 0.023,
+    "dd1": 0.626, "dd2": 0.208, "dd3": 0.162, "dd4": 0.246, "dd5": 0.028, "dd6": 0.203,
+    "da1": 2.235, "da2": -1.838, "da3": -1.396, "da4": 0.208, "da5": 0.032, "da6": -0.027,
+    "dalpha1": 0.000, "dalpha2": 0.012, "dalpha3": 0.021, "dalpha4": -0.086, "dalpha5": -0.075, "dalpha6": 0.032,
+    "dbeta2": 0.000,
+}  # fmt: skip
+
+
+def parameter_from_name(name: str) -> Parameter:
+    """The parameter a name stands for: ``dtheta3``, ``dbeta2``, ``target1_x``, ...
+
+    Raises:
+        InputError: for a name that follows none of the patterns.
+    """
+    import re
+
+    match = re.fullmatch(r"d(theta|d|a|alpha|beta)(\d+)", name)
+    if match:
+        return kinematic_parameter(match.group(1), int(match.group(2)))
+    match = re.fullmatch(r"target(\d+)_([xyz])", name)
+    if match:
+        return Parameter(name, TARGET, match.group(2), int(match.group(1)), "m")
+    match = re.fullmatch(r"c(\d+)", name)
+    if match:
+        return Parameter(name, COMPLIANCE, "c", int(match.group(1)), "rad/(N m)")
+    match = re.fullmatch(r"base_(tx|ty|tz|rx|ry|rz)", name)
+    if match:
+        kind = match.group(1)
+        return Parameter(name, BASE, kind, 0, "m" if kind[0] == "t" else "rad")
+    raise InputError(f"unknown parameter name {name!r}", field=name)
+
+
+def target_parameters(n_targets: int) -> ParameterSet:
+    """Offsets of ``n_targets`` spheres in the flange frame: target<s>_x, _y, _z."""
+    return ParameterSet(tuple(parameter_from_name(f"target{s}_{a}") for s in range(1, n_targets + 1) for a in "xyz"))
+
+
+_BASE_KINDS = ("tx", "ty", "tz", "rx", "ry", "rz")
+
+
+def base_parameters() -> ParameterSet:
+    """The tracker-to-base transform as a left perturbation: base_tx..base_tz [m], base_rx..base_rz [rad]."""
+    return ParameterSet(tuple(Parameter(f"base_{k}", BASE, k, 0, "m" if k[0] == "t" else "rad") for k in _BASE_KINDS))
+
+
+def compliance_parameters(joints: Iterable[int] = (2, 3)) -> ParameterSet:
+    """Joint compliances c<i> [rad/(N m)]: dq_i = c_i tau_i (gravity and payload)."""
+    return ParameterSet(tuple(parameter_from_name(f"c{i}") for i in joints))
+
+
+def group_parameters(group: str, table: MdhTable, n_targets: int = 1) -> ParameterSet:
+    """All parameters of a named group (``kinematic``, ``base``, ``target``)."""
+    if group == KINEMATIC:
+        return ParameterSet.kinematic(table)
+    if group == BASE:
+        return base_parameters()
+    if group == TARGET:
+        return target_parameters(n_targets)
+    if group == COMPLIANCE:
+        return compliance_parameters()
+    raise InputError(f"unknown parameter group {group!r} (known: kinematic, base, target, compliance)", field="params")

@@ -1,0 +1,323 @@
+"""The identification problem: model, data, columns, and the measurement model.
+
+The measurement model maps what the instrument reports to the base frame::
+
+    r = T_base_from_tracker . p_measured  -  p_model(q; kinematic errors, target offsets)
+
+In the base frame (the paper's set-up) ``T`` is the identity. In the tracker
+frame it is identified jointly: ``T = Exp(delta) . T0`` with ``T0`` from a
+closed-form rigid fit (Kabsch) of the nominal points onto the measured ones
+and ``delta`` = (base_tx, base_ty, base_tz, base_rx, base_ry, base_rz), a left
+perturbation in base axes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from ..exceptions import IdentificationError
+from ..model.compliance import DEFAULT_PAYLOAD_COM, gravity_torques
+from ..model.robot import MdhRobot
+from .jacobian import identification_jacobian, predict_points
+from .parameters import (
+    BASE,
+    COMPLIANCE,
+    KINEMATIC,
+    TARGET,
+    ParameterSet,
+    apply_errors,
+    base_parameters,
+    compliance_parameters,
+    kinematic_parameter,
+    target_parameters,
+)
+
+Array = npt.NDArray[np.float64]
+
+DEFAULT_SIGMA = 1e-5  # [m] laser tracker, +-0.01 mm
+DEFAULT_PRIOR = {"m": 5e-3, "rad": 5e-3}  # [m], [rad] one-sigma size of MD-H errors
+
+
+def rigid_fit(source: Array, target: Array) -> Array:
+    """Closed-form rigid transform T minimising |T source - target| (Kabsch/Umeyama, no scale).
+
+    Args:
+        source, target: Corresponding points [m], shape (K, 3), K >= 3 not collinear.
+
+    Returns:
+        T, shape (4, 4).
+    """
+    from scipy.spatial.transform import Rotation
+
+    c_source, c_target = source.mean(axis=0), target.mean(axis=0)
+    rotation, _ = Rotation.align_vectors(target - c_target, source - c_source)
+    transform = np.eye(4)
+    transform[:3, :3] = rotation.as_matrix()
+    transform[:3, 3] = c_target - transform[:3, :3] @ c_source
+    return transform
+
+
+def base_perturbation(delta: Array) -> Array:
+    """Exp of the 6-vector (translation [m], rotation vector [rad]) as a 4x4 transform."""
+    transform = np.eye(4)
+    transform[:3, :3] = pin.exp3(np.asarray(delta[3:], dtype=float))
+    transform[:3, 3] = delta[:3]
+    return transform
+
+
+@dataclass(frozen=True)
+class IdentificationProblem:
+    """The data and the columns of one identification.
+
+    Attributes:
+        nominal: The nominal model (its table is the start, x = 0).
+        parameters: All candidate parameters (columns).
+        q: Joint values [rad], shape (M, n).
+        measured: Measured sphere centres in the instrument frame [m], shape (M, S, 3); NaN where not seen.
+        visible: shape (M, S) bool.
+        sigma: Measurement std per pose and sphere [m], shape (M, S).
+        target_offsets: Start (or known) sphere positions in the flange [m], shape (S, 3).
+        pose_ids: One id per pose.
+        prior_mean: Prior mean of the parameters [SI], shape (P,).
+        prior_precision: Prior information (inverse covariance) [1/SI^2], shape (P, P);
+            zero rows and columns for parameters without a prior.
+        frame: ``base`` or ``tracker``.
+        base_start: T0, the tracker-to-base start transform, shape (4, 4).
+    """
+
+    nominal: MdhRobot
+    parameters: ParameterSet
+    q: Array
+    measured: Array
+    visible: Array
+    sigma: Array
+    target_offsets: Array
+    pose_ids: tuple[str, ...]
+    prior_mean: Array
+    prior_precision: Array
+    frame: str = "base"
+    base_start: Array = field(default_factory=lambda: np.eye(4))
+    torques: Array | None = None
+    informative_prior: bool = False
+    _work: MdhRobot = field(init=False, repr=False, compare=False)
+    _cache: list = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_work", self.nominal.with_table(self.nominal.table))
+        object.__setattr__(self, "_cache", [])  # the last evaluations: solvers ask twice for the same x
+
+    @property
+    def n_equations(self) -> int:
+        return 3 * int(self.visible.sum())
+
+    @property
+    def row_sigma(self) -> Array:
+        """Measurement std of each stacked residual row [m], shape (K,)."""
+        return np.repeat(self.sigma[self.visible], 3)
+
+    def base_transform(self, x: Array) -> Array:
+        """Tracker-to-base transform at ``x``, shape (4, 4) (identity in the base frame)."""
+        delta = np.zeros(6)
+        for k in self.parameters.group_indices(BASE):
+            delta["tx ty tz rx ry rz".split().index(self.parameters.parameters[k].kind)] = x[k]
+        return base_perturbation(delta) @ self.base_start
+
+    def model(self, x: Array, *, copy: bool = True) -> tuple[MdhRobot, Array]:
+        """The robot and target offsets at parameter values ``x`` (SI, shape (P,)).
+
+        With ``copy=False`` the problem's private working robot is reused
+        (valid until the next call); solvers use that in their inner loop.
+        """
+        table = apply_errors(self.nominal.table, self.parameters, x)
+        if copy:
+            robot = self.nominal.with_table(table)
+        else:
+            robot = self._work
+            robot.assign_table(table)
+        offsets = self.target_offsets.copy()
+        for k in self.parameters.group_indices(TARGET):
+            p = self.parameters.parameters[k]
+            offsets[p.index - 1, "xyz".index(p.kind)] += x[k]
+        return robot, offsets
+
+    def deflection(self, x: Array) -> Array:
+        """Joint deflection -c_i tau_i at ``x`` [rad] (:mod:`mdhcal.model.compliance`), shape (M, n)."""
+        dq = np.zeros_like(self.q)
+        for k in self.parameters.group_indices(COMPLIANCE):
+            joint = self.parameters.parameters[k].index
+            dq[:, joint - 1] -= x[k] * self.torques[:, joint - 1]
+        return dq
+
+    def measured_in_base(self, x: Array) -> Array:
+        """Measured points mapped to the base frame [m], shape (M, S, 3)."""
+        transform = self.base_transform(x)
+        return self.measured @ transform[:3, :3].T + transform[:3, 3]
+
+    def evaluate(self, x: Array, consistent: bool = False) -> tuple[Array, Array]:
+        """Residuals (measured - model, base frame) [m], shape (M, S, 3), and d(model)/dx, shape (M, S, 3, P).
+
+        With ``consistent=True`` the base-rotation columns use the model points
+        instead of the measured ones: the Jacobian of noise-free data, whose
+        exact dependencies (base_rz with dtheta1, base_tz with dd1) the rank
+        analysis must see undisturbed by the residual.
+        """
+        key = (np.asarray(x, dtype=float).tobytes(), consistent)
+        for cached_key, value in self._cache:
+            if cached_key == key:
+                return value
+        value = self._evaluate(x, consistent)
+        for array in value:
+            array.setflags(write=False)
+        self._cache[:] = [(key, value)] + self._cache[:1]
+        return value
+
+    def _evaluate(self, x: Array, consistent: bool) -> tuple[Array, Array]:
+        robot, offsets = self.model(x, copy=False)
+        geometric = ParameterSet(tuple(p for p in self.parameters if p.group in (KINEMATIC, TARGET)))
+        compliance = [p for p in self.parameters if p.group == COMPLIANCE]
+        joint_columns = ParameterSet(tuple(kinematic_parameter("theta", p.index) for p in compliance))
+        points, jac_all = identification_jacobian(
+            robot, self.q + self.deflection(x), geometric + ParameterSet(tuple(
+                p for p in joint_columns if p.name not in geometric.names)), offsets
+        )  # fmt: skip
+        columns = geometric.names + [p.name for p in joint_columns if p.name not in geometric.names]
+        measured = self.measured_in_base(x)
+        jac = np.zeros(points.shape + (len(self.parameters),))
+        for k, p in enumerate(self.parameters):
+            if p.group in (KINEMATIC, TARGET):
+                jac[..., k] = jac_all[..., columns.index(p.name)]
+            elif p.group == COMPLIANCE:  # exact: -J_i(q + dq) tau_i
+                theta = jac_all[..., columns.index(f"dtheta{p.index}")]
+                jac[..., k] = -theta * self.torques[:, None, None, p.index - 1]
+        base = self.parameters.group_indices(BASE)
+        if len(base):
+            # d(T p)/d(delta) = [I, -[T p]x]; residual = T p - model, so the "model" column is its negative
+            columns = {"tx": 0, "ty": 1, "tz": 2}
+            for k in base:
+                kind = self.parameters.parameters[k].kind
+                if kind in columns:
+                    jac[..., columns[kind], k] = -1.0
+                else:
+                    axis = np.eye(3)["xyz".index(kind[1])]
+                    jac[..., k] = -np.cross(axis, points if consistent else np.nan_to_num(measured))
+        return measured - points, jac
+
+    def stacked(self, x: Array, weights: Array | None = None, consistent: bool = False) -> tuple[Array, Array]:
+        """Whitened residual (K,) and Jacobian (K, P) over the visible spheres.
+
+        Args:
+            x: Parameter values [SI], shape (P,).
+            weights: Extra per-observation weights (robust loss), shape (M, S).
+            consistent: See :meth:`evaluate`.
+        """
+        residual, jac = self.evaluate(x, consistent)
+        weight = 1.0 / self.sigma
+        if weights is not None:
+            weight = weight * np.sqrt(weights)
+        weight = weight[..., None] * np.ones(3)
+        rows = self.visible
+        return (residual * weight)[rows].reshape(-1), (jac * weight[..., None])[rows].reshape(-1, len(self.parameters))
+
+
+def build_identification_problem(
+    nominal: MdhRobot,
+    measurements,
+    parameters: ParameterSet | None = None,
+    *,
+    target_offsets: npt.ArrayLike | None = None,
+    identify_targets: bool | None = None,
+    frame: str | None = None,
+    prior: dict[str, float] | None = None,
+    default_sigma: float = DEFAULT_SIGMA,
+    compliance: tuple[int, ...] = (),
+    payload_com: npt.ArrayLike = DEFAULT_PAYLOAD_COM,
+    torques: npt.ArrayLike | None = None,
+) -> IdentificationProblem:
+    """Gather everything an identification needs.
+
+    Args:
+        nominal: Nominal model; ``nominal.target_offset`` is the default sphere offset.
+        measurements: A :class:`mdhcal.measurements.MeasurementSet`.
+        parameters: Columns; default: Eq. (4)'s vector, plus the base group in the
+            tracker frame, plus the target group when the offsets are identified.
+        target_offsets: Known (or starting) sphere offsets [m], shape (S, 3).
+        identify_targets: Identify the sphere offsets; default: when none are given
+            and the data have several spheres or are in the tracker frame.
+        frame: ``base`` or ``tracker``; default: the measurement set's frame.
+        prior: Prior std of kinematic errors per SI unit (``{"m": .., "rad": ..}``);
+            ``{}`` switches the prior off.
+        default_sigma: Measurement std [m] where the data give none.
+        compliance: 1-based joints whose compliance joins the default columns
+            (e.g. (2, 3)); needs ``payload_kg`` in the data for loaded poses.
+        payload_com: Payload centre of mass in the flange frame [m], shape (3,).
+        torques: Gravity torques per pose [N m], shape (M, n), when they come from
+            elsewhere (e.g. the inertias of an original URDF the table was extracted
+            from); default: from the nominal model's inertias and ``payload_kg``.
+    """
+    measured = np.asarray(measurements.points, dtype=float)
+    if measured.ndim == 2:
+        measured = measured[:, None, :]
+    n_targets = measured.shape[1]
+    frame = frame or getattr(measurements, "frame", "base") or "base"
+    if frame not in ("base", "tracker"):
+        raise IdentificationError(f"unknown frame {frame!r}; use 'base' or 'tracker'")
+    if identify_targets is None:
+        identify_targets = target_offsets is None and (n_targets > 1 or frame == "tracker")
+    if target_offsets is None:
+        target_offsets = np.tile(nominal.target_offset, (n_targets, 1))
+    offsets = np.asarray(target_offsets, dtype=float).reshape(n_targets, 3)
+    if parameters is None:
+        parameters = ParameterSet.kinematic(nominal.table)
+        if frame == "tracker":
+            parameters = parameters + base_parameters()
+        if identify_targets:
+            parameters = parameters + target_parameters(n_targets)
+        if compliance:
+            parameters = parameters + compliance_parameters(compliance)
+    sigma = getattr(measurements, "sigma", None)
+    sigma = np.full(len(measured), default_sigma) if sigma is None else np.asarray(sigma, dtype=float)
+    if sigma.ndim == 1:  # one sigma per row, or one per row and sphere
+        sigma = sigma[:, None]
+    sigma = np.array(np.broadcast_to(sigma, (len(measured), n_targets)))
+    prior = DEFAULT_PRIOR if prior is None else prior
+    prior_sigma = np.array([prior.get(p.unit, np.inf) if p.group == KINEMATIC else np.inf for p in parameters])
+    prior_precision = np.diag(1.0 / prior_sigma**2)
+    q = np.asarray(measurements.q, dtype=float)
+    visible = np.all(np.isfinite(measured), axis=2)
+    if torques is not None:
+        torques = np.asarray(torques, dtype=float).reshape(len(measured), nominal.nq)
+    elif len(parameters.group_indices(COMPLIANCE)):
+        payload = np.asarray(
+            getattr(measurements, "payload_kg", None) if getattr(measurements, "payload_kg", None) is not None else 0.0
+        )
+        torques = gravity_torques(nominal, q, payload, payload_com)
+    base_start = np.eye(4)
+    if frame == "tracker":
+        base_start = _registration_start(nominal, q, measured, visible, offsets)
+    return IdentificationProblem(
+        nominal=nominal,
+        parameters=parameters,
+        q=q,
+        measured=measured,
+        visible=visible,
+        sigma=sigma,
+        target_offsets=offsets,
+        pose_ids=tuple(measurements.pose_ids),
+        prior_mean=np.zeros(len(parameters)),
+        prior_precision=prior_precision,
+        frame=frame,
+        base_start=base_start,
+        torques=torques,
+    )
+
+
+def _registration_start(nominal: MdhRobot, q: Array, measured: Array, visible: Array, offsets: Array) -> Array:
+    """Kabsch fit of the measured (tracker) points onto the nominal (base) ones."""
+    predicted = predict_points(nominal, q, offsets)
+    if visible.sum() < 3:
+        raise IdentificationError("the tracker frame needs at least 3 measured points", points=int(visible.sum()))
+    return rigid_fit(measured[visible], predicted[visible])

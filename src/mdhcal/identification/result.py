@@ -1,0 +1,366 @@
+"""The identification result: values, uncertainty, identifiability, metrics, JSON.
+
+:func:`identify` is the one call the command line makes: solve the problem,
+then package the numbers as an :class:`IdentificationResult` whose
+:meth:`~IdentificationResult.to_dict` is the JSON contract::
+
+    parameters (name -> {value, std, unit}), identified, held, unidentifiable,
+    rank, condition_number, iterations, method, converged, before, after, ...
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from .._arrays import read_only
+from ..model.mdh import MdhTable
+from ..model.robot import MdhRobot
+from .jacobian import predict_points
+from .metrics import Metrics, compute_metrics
+from .parameters import BASE, COMPLIANCE, KINEMATIC, TARGET, ParameterSet
+from .problem import build_identification_problem
+from .robust import flag_outliers
+from .solvers import IdentificationProblem, Iteration, Solution, observation_norms, refine_start, solve
+
+Array = npt.NDArray[np.float64]
+
+ILL_CONDITIONED = 1e3  # condition number of the scaled Jacobian beyond which the result is flagged
+WEAK_STD_DISPLAY = 0.01  # [mm or deg] std below which a parameter is precise enough, significant or not
+
+
+@dataclass(frozen=True)
+class IdentificationResult:
+    """What an identification found.
+
+    Attributes:
+        method: ``damped``, ``ls`` or ``gd``.
+        parameters: All candidate parameters.
+        values: Identified errors [SI], 0 for held ones, shape (P,).
+        std: One-sigma uncertainty [SI], 0 for held ones, shape (P,).
+        identified: Names estimated from the data.
+        held: Names held at nominal (the data cannot separate them).
+        unidentifiable: The directions the data cannot see, as combinations.
+        individually_identifiable: Names whose value alone the data determine.
+        covariance: Of the identified parameters [SI^2], shape (F, F).
+        correlation: shape (F, F).
+        rank, condition_number, singular_values: Of the scaled Jacobian.
+        history: One record per iteration.
+        converged: Whether the solver met its tolerance.
+        variance_factor: |r_w|^2 / (K - F); near 1 when sigma is right.
+        nominal_table, corrected_table: Before and after.
+        target_offsets: Sphere positions in the flange [m], shape (S, 3).
+        residuals_before, residuals_after: measured - model [m], shape (M, S, 3).
+        pose_ids: One per pose.
+        before, after: Metrics on the identification poses.
+    """
+
+    method: str
+    parameters: ParameterSet
+    values: Array
+    std: Array
+    identified: tuple[str, ...]
+    held: tuple[str, ...]
+    unidentifiable: tuple[str, ...]
+    individually_identifiable: tuple[str, ...]
+    covariance: Array
+    correlation: Array
+    rank: int
+    condition_number: float
+    singular_values: Array
+    history: tuple[Iteration, ...]
+    converged: bool
+    variance_factor: float
+    nominal_table: MdhTable
+    corrected_table: MdhTable
+    target_offsets: Array
+    residuals_before: Array
+    residuals_after: Array
+    pose_ids: tuple[str, ...]
+    before: Metrics
+    after: Metrics
+    loss: str = "linear"
+    frame: str = "base"
+    base_transform: Array | None = None
+    weights: Array | None = None
+    outliers: tuple[tuple[str, float], ...] = ()
+    free: tuple[int, ...] = ()
+
+    @property
+    def iterations(self) -> int:
+        return len(self.history) - 1
+
+    def value(self, name: str) -> float:
+        """Identified value of ``name`` [SI]."""
+        return float(self.values[self.parameters.index(name)])
+
+    def corrected_robot(self, nominal: MdhRobot) -> MdhRobot:
+        """The calibrated model: ``nominal`` with the corrected table and target offset."""
+        return nominal.with_table(self.corrected_table).with_target_offset(self.target_offsets[0])
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """What a user must know before trusting the result (empty when all is well)."""
+        out = []
+        if self.condition_number > ILL_CONDITIONED:
+            out.append(
+                f"ill-conditioned (condition number {self.condition_number:.3g} > {ILL_CONDITIONED:g}): the poses do "
+                "not spread over the workspace, so predictions away from them can be worse than the nominal model; "
+                "measure more, better spread poses (mdhcal plan-poses)"
+            )
+        weak = [
+            name
+            for name in self.identified
+            if self.parameters.parameters[self.parameters.index(name)].group == KINEMATIC
+            and self.std[self.parameters.index(name)] > abs(self.values[self.parameters.index(name)])
+            and self.std[self.parameters.index(name)]
+            * self.parameters.parameters[self.parameters.index(name)].to_display
+            > WEAK_STD_DISPLAY
+        ]
+        if len(weak) > len(self.identified) // 4:
+            out.append(f"{len(weak)} parameters are not significant (std above their value and above 0.01 mm/deg): "
+                       f"{', '.join(weak)}")  # fmt: skip
+        if self.variance_factor > 25.0 and self.loss == "linear":
+            out.append(
+                f"the residuals are {np.sqrt(self.variance_factor):.1f} times the stated measurement sigma: the model "
+                "misses an effect (compliance, thermal, a wrong target offset) or the sigma is too small"
+            )
+        if not self.converged:
+            out.append("the solver did not converge within its iteration cap")
+        return tuple(out)
+
+    @property
+    def compliance(self) -> dict[int, float]:
+        """Identified joint compliances: 1-based joint -> c [rad/(N m)]."""
+        return {p.index: float(self.values[k]) for k, p in enumerate(self.parameters) if p.group == COMPLIANCE}
+
+    def target_offsets_std(self) -> Array:
+        """One-sigma of the sphere offsets [m], 0 where known, shape (S, 3)."""
+        out = np.zeros_like(np.asarray(self.target_offsets))
+        for k in self.parameters.group_indices(TARGET):
+            p = self.parameters.parameters[k]
+            out[p.index - 1, "xyz".index(p.kind)] = self.std[k]
+        return out
+
+    def base_transform_summary(self) -> dict | None:
+        """The identified tracker-to-base transform: xyz_mm, rpy_deg (URDF) and their std."""
+        if self.base_transform is None:
+            return None
+        indices = self.parameters.group_indices(BASE)
+        free = [k for k in indices if k in self.free]
+        position = {k: i for i, k in enumerate(self.free)}
+        cov_delta = np.zeros((6, 6))
+        order = "tx ty tz rx ry rz".split()
+        slots = [order.index(self.parameters.parameters[k].kind) for k in free]
+        sub = self.covariance[np.ix_([position[k] for k in free], [position[k] for k in free])]
+        cov_delta[np.ix_(slots, slots)] = sub
+        gradient = _pose_gradient(self.base_transform)
+        cov = gradient @ cov_delta @ gradient.T
+        std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        return {
+            "xyz_mm": [float(v * 1e3) for v in self.base_transform[:3, 3]],
+            "rpy_deg": [float(np.degrees(v)) for v in pin.rpy.matrixToRpy(self.base_transform[:3, :3])],
+            "xyz_std_mm": [float(v * 1e3) for v in std[:3]],
+            "rpy_std_deg": [float(np.degrees(v)) for v in std[3:]],
+            "maps": "tracker coordinates to base coordinates: p_base = R p_tracker + t",
+        }
+
+    def to_dict(self) -> dict:
+        """The JSON contract (mm and deg)."""
+        params = {}
+        for i, p in enumerate(self.parameters):
+            if p.name in self.identified:
+                f = p.to_display
+                params[p.name] = {
+                    "value": float(self.values[i] * f),
+                    "std": float(self.std[i] * f),
+                    "unit": p.display_unit,
+                }
+        return {
+            "method": self.method,
+            "parameters": params,
+            "identified": list(self.identified),
+            "held": list(self.held),
+            "unidentifiable": list(self.unidentifiable),
+            "individually_identifiable": list(self.individually_identifiable),
+            "rank": self.rank,
+            "n_parameters": len(self.parameters),
+            "condition_number": float(self.condition_number),
+            "iterations": self.iterations,
+            "converged": self.converged,
+            "variance_factor": self.variance_factor,
+            "history": [
+                {
+                    "iteration": h.iteration,
+                    "residual_rms_mm": h.residual_rms * 1e3,
+                    "lambda": h.damping,
+                    "step_norm": h.step_norm,
+                    "accepted": h.accepted,
+                }
+                for h in self.history
+            ],  # fmt: skip
+            "target_offsets_mm": [
+                {"sphere": s + 1, "xyz_mm": [float(v * 1e3) for v in row], "std_mm": [float(v * 1e3) for v in std]}
+                for s, (row, std) in enumerate(zip(self.target_offsets, self.target_offsets_std()))
+            ],
+            "frame": self.frame,
+            "base_transform": self.base_transform_summary(),
+            "loss": self.loss,
+            "outliers": [{"pose": pose, "residual_mm": mm} for pose, mm in self.outliers],
+            "warnings": list(self.warnings),
+            "n_poses": len(self.pose_ids),
+            "before": self.before.to_dict(),
+            "after": self.after.to_dict(),
+        }
+
+
+def pose_errors(residuals: Array) -> Array:
+    """Visible sphere residuals stacked as rows [m], shape (K, 3)."""
+    flat = residuals.reshape(-1, 3)
+    return flat[np.all(np.isfinite(flat), axis=1)]
+
+
+def _pose_gradient(transform: Array) -> Array:
+    """d(xyz, rpy)/d(delta) of Exp(delta) . transform, by central differences, shape (6, 6)."""
+    from .problem import base_perturbation
+
+    def pose(delta: Array) -> Array:
+        moved = base_perturbation(delta) @ transform
+        return np.concatenate([moved[:3, 3], pin.rpy.matrixToRpy(moved[:3, :3])])
+
+    h = 1e-7
+    return np.column_stack([(pose(h * e) - pose(-h * e)) / (2 * h) for e in np.eye(6)])
+
+
+def identify(
+    problem: IdentificationProblem, *, method: str = "damped", loss: str = "linear", **options
+) -> IdentificationResult:
+    """Identify the parameters of ``problem`` and package the result.
+
+    Args:
+        problem: From :func:`mdhcal.identification.solvers.build_identification_problem`.
+        method: ``damped`` (default), ``ls`` or ``gd``.
+        **options: Passed to :func:`mdhcal.identification.solvers.solve`.
+
+    Raises:
+        IdentificationError: when the identification cannot be done.
+    """
+    problem = refine_start(problem)
+    solution = solve(problem, method=method, loss=loss, **options)
+    return _package(problem, solution, method, loss)
+
+
+def _package(problem: IdentificationProblem, solution: Solution, method: str, loss: str) -> IdentificationResult:
+    names = problem.parameters.names
+    free = solution.free
+    std = np.zeros(len(names))
+    std[free] = np.sqrt(np.diag(solution.covariance))
+    outer = np.outer(std[free], std[free])
+    correlation = solution.covariance / np.where(outer > 0, outer, 1.0)
+    robot, offsets = problem.model(solution.values)
+    residual_before, _ = problem.evaluate(np.zeros(len(names)))
+    residual_after, _ = problem.evaluate(solution.values)
+    analysis = solution.identifiability
+    return IdentificationResult(
+        method=method,
+        parameters=problem.parameters,
+        values=read_only(solution.values),
+        std=read_only(std),
+        identified=tuple(names[i] for i in free),
+        held=tuple(names[i] for i in analysis.held),
+        unidentifiable=tuple(analysis.combinations()),
+        individually_identifiable=tuple(n for n, ok in zip(names, analysis.individually_identifiable) if ok),
+        covariance=read_only(solution.covariance),
+        correlation=read_only(correlation),
+        rank=analysis.rank,
+        condition_number=analysis.condition_number,
+        singular_values=read_only(analysis.singular_values),
+        history=solution.history,
+        converged=solution.converged,
+        variance_factor=solution.variance_factor,
+        nominal_table=problem.nominal.table,
+        corrected_table=robot.table,
+        target_offsets=read_only(offsets),
+        residuals_before=read_only(residual_before),
+        residuals_after=read_only(residual_after),
+        pose_ids=problem.pose_ids,
+        before=compute_metrics(pose_errors(residual_before)),
+        after=compute_metrics(pose_errors(residual_after)),
+        loss=loss,
+        frame=problem.frame,
+        base_transform=read_only(problem.base_transform(solution.values)) if problem.frame == "tracker" else None,
+        weights=read_only(solution.weights),
+        outliers=_outliers(problem, solution.values, residual_after),
+        free=tuple(int(i) for i in free),
+    )
+
+
+def _outliers(problem: IdentificationProblem, x: Array, residuals: Array) -> tuple[tuple[str, float], ...]:
+    """Flagged poses with their largest sphere residual [mm]."""
+    norms = observation_norms(problem, x)
+    flagged = flag_outliers(norms, problem.visible)
+    miss = np.nanmax(np.linalg.norm(residuals, axis=2), axis=1)
+    return tuple((problem.pose_ids[i], float(miss[i] * 1e3)) for i in flagged)
+
+
+def residuals_in_base(
+    robot: MdhRobot,
+    measurements,
+    target_offsets: Array,
+    base_transform: Array | None = None,
+    compliance: dict[int, float] | None = None,
+    payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
+) -> Array:
+    """measured - predicted in the base frame for a measurement set [m], shape (M, S, 3).
+
+    Args:
+        robot: The model to check (nominal or calibrated).
+        measurements: A MeasurementSet (points in the base or the tracker frame).
+        target_offsets: Sphere offsets in the flange [m], shape (S, 3).
+        base_transform: Tracker-to-base transform for tracker-frame data.
+        compliance: Joint -> c [rad/(N m)]; the arm is predicted at q + c tau(q, payload_kg).
+        payload_com: Payload centre of mass in the flange frame [m].
+    """
+    measured = np.asarray(measurements.points, dtype=float)
+    if measured.ndim == 2:
+        measured = measured[:, None, :]
+    if getattr(measurements, "frame", "base") == "tracker":
+        if base_transform is None:
+            raise ValueError("tracker-frame data need the identified base transform")
+        measured = measured @ base_transform[:3, :3].T + base_transform[:3, 3]
+    offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
+    if offsets.shape[0] != measured.shape[1]:
+        raise ValueError(f"{measured.shape[1]} spheres in the data, {offsets.shape[0]} target offsets")
+    q = np.asarray(measurements.q, dtype=float)
+    if compliance:
+        from ..model.compliance import deflection
+
+        payload = getattr(measurements, "payload_kg", None)
+        q = q + deflection(robot, q, compliance, 0.0 if payload is None else payload, payload_com)
+    return measured - predict_points(robot, q, offsets)
+
+
+def predicted_rmse(result: IdentificationResult, nominal: MdhRobot, measurements, sigma: float | None = None) -> float:
+    """Comprehensive RMSE the parameter covariance predicts for ``measurements`` [m].
+
+    E|r|^2 = trace(J_f C J_f^T) + 3 sigma^2 per observation, with J_f the columns
+    of the identified parameters at the calibrated model.
+    """
+    problem = build_identification_problem(
+        result.corrected_robot(nominal),
+        measurements,
+        result.parameters,
+        target_offsets=result.target_offsets,
+        frame=getattr(measurements, "frame", "base"),
+    )
+    if result.base_transform is not None:
+        object.__setattr__(problem, "base_start", np.asarray(result.base_transform))
+    _, jac = problem.evaluate(np.zeros(len(result.parameters)))
+    jf = jac[..., list(result.free)][problem.visible]  # (K, 3, F)
+    model_var = np.einsum("kif,fg,kig->k", jf, result.covariance, jf)
+    noise = problem.sigma if sigma is None else np.full(problem.sigma.shape, sigma)
+    noise_var = 3 * noise[problem.visible] ** 2
+    return float(np.sqrt(np.mean(model_var + noise_var)))

@@ -1,0 +1,124 @@
+"""Choosing the parameters by cross-validation: fewer parameters that predict better.
+
+Real data are not the paper's simulation: the model is never exact, and every
+extra parameter also fits noise and unmodelled effects. Forward selection adds,
+one at a time, the candidate parameter that lowers the K-fold cross-validated
+RMSE most (folds are whole poses), and stops when no candidate lowers it by
+more than ``min_gain``. Only the identification data are used; a held-out
+validation set stays untouched.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from ..model.robot import MdhRobot
+from .parameters import ParameterSet
+from .problem import build_identification_problem
+from .result import identify, residuals_in_base
+
+Array = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Selection:
+    """The outcome of a forward selection.
+
+    Attributes:
+        parameters: The chosen columns (always-on first, then in the order added).
+        steps: (name added, cross-validated RMSE [m]) per step; the first is the start.
+    """
+
+    parameters: ParameterSet
+    steps: tuple[tuple[str, float], ...]
+
+
+def _subset(measurements, index: Array):
+    """Rows ``index`` of a measurement set (MeasurementSet or a simple namespace)."""
+    if hasattr(measurements, "subset"):
+        return measurements.subset(index)
+    fields = {k: v for k, v in vars(measurements).items()}
+    for key in ("q", "points", "sigma", "payload_kg"):
+        if fields.get(key) is not None:
+            fields[key] = np.asarray(fields[key])[index]
+    fields["pose_ids"] = [measurements.pose_ids[i] for i in index]
+    return type(measurements)(**fields)
+
+
+def cross_validated_rmse(
+    nominal: MdhRobot,
+    measurements,
+    parameters: ParameterSet,
+    folds: Sequence[Array],
+    *,
+    build: Callable[..., object] = build_identification_problem,
+    **options,
+) -> float:
+    """Comprehensive RMSE [m] of each fold predicted by a fit on the other folds."""
+    errors = []
+    everything = np.arange(len(measurements.q))
+    for fold in folds:
+        train = np.setdiff1d(everything, fold)
+        result = identify(build(nominal, _subset(measurements, train), parameters, **options))
+        check = _subset(measurements, np.sort(fold))
+        errors.append(
+            residuals_in_base(
+                result.corrected_robot(nominal), check, result.target_offsets, result.base_transform
+            ).reshape(-1, 3)
+        )
+    stacked = np.vstack(errors)
+    stacked = stacked[np.all(np.isfinite(stacked), axis=1)]
+    return float(np.sqrt(np.mean(np.sum(stacked**2, axis=1))))
+
+
+def forward_selection(
+    nominal: MdhRobot,
+    measurements,
+    always: ParameterSet,
+    candidates: ParameterSet,
+    *,
+    n_folds: int = 5,
+    min_gain: float = 0.01,
+    seed: int = 0,
+    progress: Callable[[str, float], None] | None = None,
+    **options,
+) -> Selection:
+    """Greedy forward selection of ``candidates`` on top of ``always``, by K-fold CV.
+
+    Args:
+        nominal: Nominal model.
+        measurements: Identification data only.
+        always: Columns kept in every model (e.g. joint offsets and registration).
+        candidates: Columns that may be added.
+        n_folds: Folds of whole poses.
+        min_gain: Stop when the best candidate lowers the CV RMSE by less than this fraction.
+        seed: Seed of the fold split.
+        progress: Called with (name added, CV RMSE [m]) after each step.
+        **options: Passed to :func:`build_identification_problem` (e.g. ``frame``).
+    """
+    rng = np.random.default_rng(seed)
+    folds = np.array_split(rng.permutation(len(measurements.q)), n_folds)
+    chosen = always
+    best = cross_validated_rmse(nominal, measurements, chosen, folds, **options)
+    steps = [("(start)", best)]
+    remaining = list(candidates)
+    while remaining:
+        scores = [
+            cross_validated_rmse(nominal, measurements, chosen + ParameterSet((p,)), folds, **options)
+            for p in remaining
+        ]
+        k = int(np.argmin(scores))
+        if scores[k] > best * (1.0 - min_gain):
+            break
+        chosen, best = chosen + ParameterSet((remaining[k],)), scores[k]
+        steps.append((remaining.pop(k).name, best))
+        if progress is not None:
+            progress(*steps[-1])
+    return Selection(parameters=chosen, steps=tuple(steps))
+
+
+__all__ = ["Selection", "cross_validated_rmse", "forward_selection"]

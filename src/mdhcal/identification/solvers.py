@@ -1,0 +1,310 @@
+"""Build the identification problem, then solve it (Eqs. 6-9, Table 3).
+
+``build_identification_problem`` gathers the model, the data and the parameter
+columns; ``identify`` solves the nonlinear least-squares problem by
+re-linearising at every iteration (paper notes, item 5):
+
+- ``damped`` (default): Eq. (9) with adaptive lambda (Table 3): lambda shrinks
+  after a step that lowers the residual and grows after one that raises it.
+  The kinematic errors also carry a weak Gaussian prior (default 5 mm and
+  5 mrad) so that directions the data hardly see stay finite; directions the
+  data cannot see at all are found by the rank analysis and held at nominal.
+- ``ls``: direct least squares, Eq. (7), the baseline.
+- ``gd``: gradient descent with a backtracking line search (Table 9).
+
+Rows are whitened by the measurement sigma (default 0.01 mm, the tracker of
+the paper), columns are scaled to unit norm so mm and rad are comparable.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+
+from ..exceptions import IdentificationError
+from .identifiability import Identifiability, analyse
+from .parameters import BASE, TARGET
+from .problem import DEFAULT_PRIOR, DEFAULT_SIGMA, IdentificationProblem, build_identification_problem
+from .robust import LOSSES, observation_weights, robust_scale
+
+__all__ = ["DEFAULT_PRIOR", "DEFAULT_SIGMA", "IdentificationProblem", "build_identification_problem", "solve"]
+
+Array = npt.NDArray[np.float64]
+
+METHODS = ("damped", "ls", "gd")
+# Stop when a step changes the fit by less than this many sigmas (whitened, scaled units).
+STEP_TOLERANCE = 1e-4
+IRLS_ROUNDS = 20  # reweighting rounds of a robust loss
+
+
+@dataclass(frozen=True)
+class Iteration:
+    """One solver iteration: residual RMS per coordinate [m], lambda, scaled step norm."""
+
+    iteration: int
+    residual_rms: float
+    damping: float
+    step_norm: float
+    accepted: bool
+
+
+@dataclass(frozen=True)
+class Solution:
+    """The raw output of a solver, before it becomes an IdentificationResult."""
+
+    values: Array
+    history: tuple[Iteration, ...]
+    converged: bool
+    identifiability: Identifiability
+    covariance: Array
+    variance_factor: float
+    free: Array = field(repr=False)
+    weights: Array = field(repr=False, default=None)
+
+
+def solve(
+    problem: IdentificationProblem,
+    *,
+    method: str = "damped",
+    loss: str = "linear",
+    max_iterations: int | None = None,
+    tolerance: float = 1e-10,
+    initial_damping: float = 1e-3,
+    start: Array | None = None,
+    known_sigma: bool = False,
+) -> Solution:
+    """Solve the identification problem.
+
+    Args:
+        problem: From :func:`build_identification_problem`.
+        method: ``damped``, ``ls`` or ``gd``.
+        loss: ``linear`` (least squares), ``huber`` or ``cauchy`` (IRLS around the solver).
+        max_iterations: Iteration cap per solve (default 100, or 2000 for ``gd``).
+        tolerance: Stop when the relative decrease of the cost is below this.
+        initial_damping: Starting lambda of the damped method (scaled units).
+        start: Starting parameter values [SI], shape (P,); default zeros (nominal).
+        known_sigma: Trust the stated measurement sigma (variance factor 1)
+            instead of estimating it from the residuals; for updates with few poses.
+
+    Raises:
+        IdentificationError: too few equations, non-finite data, a singular
+            normal matrix (``ls``), or no improvement possible.
+    """
+    if method not in METHODS:
+        raise IdentificationError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    if loss not in LOSSES:
+        raise IdentificationError(f"unknown loss {loss!r}; choose one of {', '.join(LOSSES)}")
+    _check_problem(problem)
+    x = np.zeros(len(problem.parameters)) if start is None else np.array(start, dtype=float)
+    _, jac = problem.stacked(x)
+    scale = np.linalg.norm(jac, axis=0)
+    usable = scale > 1e-12 * max(scale.max(), 1e-300)
+    safe_scale = np.where(usable, scale, 1.0)
+    to_display = problem.parameters.display_factors() / safe_scale
+    has_base = len(problem.parameters.group_indices(BASE)) > 0
+    structural = problem.stacked(x, consistent=True)[1] if has_base else jac
+    # Registration first: where a kinematic error and the tracker transform or a
+    # sphere offset have the same effect, the kinematic one is held at nominal.
+    priority = tuple(int(i) for g in (BASE, TARGET) for i in problem.parameters.group_indices(g))
+    analysis = analyse(structural / safe_scale, problem.parameters.names, to_display=to_display, priority=priority)
+    free = np.array(analysis.base, dtype=int)
+    if len(free) == 0:
+        raise IdentificationError("no parameter moves the measured points", parameters=len(x))
+    solver = {"damped": _damped, "ls": _least_squares, "gd": _gradient_descent}[method]
+    cap = max_iterations or (2000 if method == "gd" else 100)
+    weights = np.ones(problem.visible.shape)
+    history: list[Iteration] = []
+    for _ in range(1 if loss == "linear" else IRLS_ROUNDS):
+        x, rounds, converged = solver(problem, free, scale[free], cap, tolerance, initial_damping, weights, x)
+        history += [replace(h, iteration=len(history) + i) for i, h in enumerate(rounds)]
+        if loss == "linear":
+            break
+        new_weights = observation_weights(loss, observation_norms(problem, x)[problem.visible])
+        change = np.abs(new_weights - weights[problem.visible]).max()
+        weights = np.ones(problem.visible.shape)
+        weights[problem.visible] = new_weights
+        if change < 1e-3:
+            break
+    if loss == "linear":
+        weights = np.ones(problem.visible.shape)
+    covariance, factor = _covariance(problem, x, free, weights)
+    if known_sigma:
+        covariance, factor = covariance / factor, 1.0
+    elif loss != "linear":
+        # The weighted residuals of down-weighted outliers still inflate |r_w|^2;
+        # the noise level of a robust fit is the robust scale of the residuals.
+        robust = robust_scale(observation_norms(problem, x)[problem.visible]) ** 2
+        dof_correction = problem.n_equations / max(problem.n_equations - len(free), 1)
+        covariance, factor = covariance * (robust * dof_correction / factor), robust * dof_correction
+    return Solution(x, tuple(history), converged, analysis, covariance, factor, free, weights)
+
+
+def observation_norms(problem: IdentificationProblem, x: Array) -> Array:
+    """Whitened residual norm per pose and sphere, shape (M, S); NaN where not seen."""
+    residual, _ = problem.evaluate(x)
+    return np.linalg.norm(residual, axis=2) / problem.sigma
+
+
+def _check_problem(problem: IdentificationProblem) -> None:
+    if not np.all(np.isfinite(problem.q)):
+        raise IdentificationError("joint values are not finite")
+    if not np.all(np.isfinite(problem.sigma)) or np.any(problem.sigma <= 0):
+        raise IdentificationError("measurement sigma must be positive and finite")
+    if problem.n_equations < len(problem.parameters) and not problem.informative_prior:
+        raise IdentificationError(
+            "fewer equations than parameters",
+            equations=problem.n_equations,
+            parameters=len(problem.parameters),
+        )
+
+
+def _prior_weights(problem: IdentificationProblem, free: Array) -> Array:
+    """Prior information of the free parameters in whitened units, shape (F, F)."""
+    return problem.prior_precision[np.ix_(free, free)]
+
+
+def _cost(r: Array, x: Array, prior: Array, free: Array, mean: Array) -> float:
+    offset = x[free] - mean[free]
+    return float(r @ r + offset @ prior @ offset)
+
+
+def _rms(problem: IdentificationProblem, r: Array) -> float:
+    """Residual RMS per coordinate in metres (whitening undone row by row)."""
+    return float(np.sqrt(np.mean((r * problem.row_sigma) ** 2)))
+
+
+def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
+    """Levenberg-Marquardt on Eq. (8)-(9) in column-scaled coordinates."""
+    x = x0.copy()
+    prior = _prior_weights(problem, free)
+    r, jac = problem.stacked(x, weights)
+    mean = problem.prior_mean
+    cost = _cost(r, x, prior, free, mean)
+    history = [Iteration(0, _rms(problem, r), damping, 0.0, True)]
+    for k in range(1, cap + 1):
+        js = jac[:, free] / scale
+        normal = js.T @ js + prior / np.outer(scale, scale)
+        gradient = js.T @ r - (prior @ (x[free] - mean[free])) / scale
+        step = scipy.linalg.solve(normal + damping * np.eye(len(free)), gradient, assume_a="pos")
+        trial = x.copy()
+        trial[free] += step / scale
+        r_new, jac_new = problem.stacked(trial, weights)
+        cost_new = _cost(r_new, trial, prior, free, mean)
+        accepted = bool(np.isfinite(cost_new) and cost_new < cost)
+        history.append(
+            Iteration(k, _rms(problem, r_new if accepted else r), damping, float(np.linalg.norm(step)), accepted)
+        )
+        if accepted:
+            decrease = (cost - cost_new) / max(cost, 1e-300)
+            x, r, jac, cost = trial, r_new, jac_new, cost_new
+            damping = max(damping / 10.0, 1e-12)
+            if decrease < tolerance or np.linalg.norm(step) < STEP_TOLERANCE:
+                return x, history, True
+        else:
+            damping *= 10.0
+            if damping > 1e12:
+                return x, history, True  # no further decrease possible: at the minimum
+    return x, history, False
+
+
+def _least_squares(problem, free, scale, cap, tolerance, _damping, weights, x0):
+    """Gauss-Newton with the direct normal-equation solve of Eq. (7)."""
+    x = x0.copy()
+    r, jac = problem.stacked(x, weights)
+    cost = float(r @ r)
+    history = [Iteration(0, _rms(problem, r), 0.0, 0.0, True)]
+    for k in range(1, cap + 1):
+        js = jac[:, free] / scale
+        try:
+            step = scipy.linalg.solve(js.T @ js, js.T @ r, assume_a="pos")
+        except (np.linalg.LinAlgError, scipy.linalg.LinAlgError) as err:
+            s = np.linalg.svd(js, compute_uv=False)
+            raise IdentificationError(
+                "direct least squares: the normal matrix J^T J is singular",
+                rank=int(np.sum(s > 1e-12 * s[0])),
+                condition_number=f"{s[0] / s[-1]:.3g}",
+            ) from err
+        x = x.copy()
+        x[free] += step / scale
+        r, jac = problem.stacked(x, weights)
+        cost_new = float(r @ r)
+        if not np.isfinite(cost_new):
+            raise IdentificationError("direct least squares diverged", iteration=k)
+        history.append(Iteration(k, _rms(problem, r), 0.0, float(np.linalg.norm(step)), True))
+        if abs(cost - cost_new) <= tolerance * max(cost, 1e-300) or np.linalg.norm(step) < STEP_TOLERANCE:
+            return x, history, True
+        cost = cost_new
+    return x, history, False
+
+
+def _gradient_descent(problem, free, scale, cap, tolerance, _damping, weights, x0):
+    """Steepest descent in scaled coordinates with an Armijo backtracking line search."""
+    x = x0.copy()
+    r, jac = problem.stacked(x, weights)
+    cost = float(r @ r)
+    step_size = 1.0
+    history = [Iteration(0, _rms(problem, r), step_size, 0.0, True)]
+    for k in range(1, cap + 1):
+        js = jac[:, free] / scale
+        gradient = js.T @ r
+        while True:
+            trial = x.copy()
+            trial[free] += step_size * gradient / scale
+            r_new, jac_new = problem.stacked(trial, weights)
+            cost_new = float(r_new @ r_new)
+            if cost_new <= cost - 1e-4 * step_size * float(gradient @ gradient) or step_size < 1e-20:
+                break
+            step_size /= 2.0
+        history.append(Iteration(k, _rms(problem, r_new), step_size, float(step_size * np.linalg.norm(gradient)), True))
+        decrease = (cost - cost_new) / max(cost, 1e-300)
+        x, r, jac, cost = trial, r_new, jac_new, cost_new
+        step_size *= 2.0
+        if decrease < tolerance:
+            return x, history, True
+    return x, history, False
+
+
+def _covariance(problem: IdentificationProblem, x: Array, free: Array, weights: Array) -> tuple[Array, float]:
+    """Posterior covariance of the free parameters [SI^2], and the variance factor.
+
+    ``(J^T W J + P)^-1`` scaled by the a-posteriori variance factor
+    ``|r_w|^2 / (K - F)``, so that a noise larger than the stated sigma widens
+    the standard deviations instead of hiding.
+    """
+    r, jac = problem.stacked(x, weights)
+    jf = jac[:, free]
+    normal = jf.T @ jf + _prior_weights(problem, free)
+    dof = max(len(r) - len(free), 1)
+    factor = float(r @ r) / dof
+    try:
+        covariance = scipy.linalg.inv(normal) * factor
+    except scipy.linalg.LinAlgError as err:
+        raise IdentificationError("normal matrix is singular at the solution", parameters=len(free)) from err
+    return covariance, factor
+
+
+def refine_start(problem: IdentificationProblem) -> IdentificationProblem:
+    """A better start for the tracker transform and unknown sphere offsets.
+
+    With the kinematics at nominal, the base and target groups alone are fitted
+    (a well-posed problem); the problem then restarts from that registration.
+    The rank analysis of the full problem is done there, not at offsets of 0,
+    where every sphere would sit at the flange origin.
+    """
+    groups = [p for p in problem.parameters if p.group in (BASE, TARGET)]
+    if not groups:
+        return problem
+    from .parameters import ParameterSet
+
+    reduced = replace(
+        problem,
+        parameters=ParameterSet(tuple(groups)),
+        prior_mean=np.zeros(len(groups)),
+        prior_precision=np.zeros((len(groups), len(groups))),
+    )
+    solution = solve(reduced, method="damped")
+    _, offsets = reduced.model(solution.values)
+    return replace(problem, target_offsets=offsets, base_start=reduced.base_transform(solution.values))

@@ -1,0 +1,190 @@
+"""Joint-target CSV files: the nominal program to compensate, planned poses, corrected commands.
+
+A joint-target file follows the conventions of the measurement CSV
+(:mod:`mdhcal.measurements`): lines that start with ``#`` are comments
+(counted for line numbers), blank lines are skipped, one header row, then
+one row per pose. Columns:
+
+- ``q1_deg`` .. ``qN_deg`` (required): nominal joint targets as the controller
+  reports them, one column per joint; ``_rad``, ``_mm`` (prismatic) or ``_m``
+  instead of ``_deg``, or the joint's name (``joint_2_deg``), as in a
+  measurement CSV. The model file's controller map turns them into model
+  joint values (:mod:`mdhcal.model.joints`), whose limits are checked;
+- ``pose`` (id, default "1", "2", ...) and ``payload_kg`` (>= 0): optional;
+- the measured-point columns of a measurement file (``x_mm``, ``x1_mm``, ...,
+  ``set``, ``sigma_mm``, ``temperature_c``) are ignored, so a data file can
+  serve as targets.
+
+Written files (planned poses, corrected commands) hold controller values:
+``q<j>_deg`` for revolute and ``q<j>_mm`` for prismatic joints.
+``mdhcal plan-poses`` writes ``pose,q1_deg..qN_deg``: after measuring, add the
+``x_mm, y_mm, z_mm`` columns (or ``x1_mm, y1_mm, z1_mm, x2_mm, ...`` for
+several spheres) and the file is a measurement CSV for ``mdhcal identify``.
+"""
+
+from __future__ import annotations
+
+import csv
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from ..exceptions import InputError
+from ..model.mdh import MdhTable
+from . import pose_id_problem
+from ._units import _UNITS
+from .reader import joint_column
+
+Array = npt.NDArray[np.float64]
+
+CARTESIAN_COLUMNS = ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")
+_IGNORED_COLUMNS = re.compile(r"[xyz][0-9]*_(mm|m)|set|sigma_mm|temperature_c")
+
+_LIMIT_TOL = 1e-9  # [rad or m]
+
+
+@dataclass(frozen=True, eq=False)
+class Targets:
+    """Nominal joint targets read from a CSV file.
+
+    Attributes:
+        q: Model joint targets [rad or m], shape (N, n) (after the controller map).
+        pose_ids: One per row (default "1", "2", ...).
+        payload_kg: Per row [kg], shape (N,), or None when the file has no payload column.
+        lines: 1-based file line of each row.
+    """
+
+    q: Array
+    pose_ids: tuple[str, ...]
+    payload_kg: Array | None
+    lines: tuple[int, ...]
+
+
+def load_targets(path: str | Path, table: MdhTable) -> Targets:
+    """Read nominal joint targets: ``q1_deg``..``qn_deg``, optional ``pose`` and ``payload_kg``.
+
+    Raises:
+        InputError: naming the file, line and column of the first problem.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except OSError as err:
+        raise InputError(f"cannot read file: {err.strerror}", path=path) from err
+    lines = [
+        (k, line)
+        for k, line in enumerate(text.splitlines(), start=1)
+        if line.strip() and not line.lstrip().startswith("#")
+    ]
+    if not lines:
+        raise InputError("no header row", path=path)
+    header_line, header = lines[0][0], [c.strip() for c in next(csv.reader([lines[0][1]]))]
+    joints = _check_header(header, table, path, header_line)
+    if len(lines) == 1:
+        raise InputError("no data rows after the header", path=path, line=header_line)
+    q, ids, payload, numbers = [], [], [], []
+    for number, line in lines[1:]:
+        cells = [c.strip() for c in next(csv.reader([line]))]
+        if len(cells) != len(header):
+            raise InputError(f"expected {len(header)} cells as in the header, got {len(cells)}", path=path, line=number)
+        row = dict(zip(header, cells, strict=True))
+        q.append(_joint_values(row, joints, table, path, number))
+        pose = row.get("pose", str(len(ids) + 1))
+        problem = pose_id_problem(pose) or (f"duplicate pose id {pose!r}" if pose in ids else None)
+        if problem:
+            raise InputError(problem, path=path, line=number, field="pose")
+        ids.append(pose)
+        if "payload_kg" in row:
+            payload.append(_cell_number(row["payload_kg"], path, number, "payload_kg", minimum=0.0))
+        numbers.append(number)
+    return Targets(np.array(q), tuple(ids), np.array(payload) if "payload_kg" in header else None, tuple(numbers))
+
+
+def _check_header(header: list[str], table: MdhTable, path: Path, line: int) -> list[tuple[str, str]]:
+    """(column, unit) of each joint in order; raises on an unknown, duplicate or missing column."""
+    found: dict[int, tuple[str, str]] = {}
+    units = file_units(table)
+    for k, name in enumerate(header):
+        if name in header[:k]:
+            raise InputError("duplicate column", path=path, line=line, field=name)
+        joint = joint_column(name, table)
+        if joint is not None and 1 <= joint[0] <= table.n_joints:
+            if joint[0] in found:
+                raise InputError(f"joint {joint[0]} has two columns", path=path, line=line, field=name)
+            found[joint[0]] = (name, joint[1])
+        elif name not in ("pose", "payload_kg") and not _IGNORED_COLUMNS.fullmatch(name):
+            known = f"pose, q1_{units[0]}..q{table.n_joints}_{units[-1]}, payload_kg"
+            raise InputError(f"unknown column (known: {known})", path=path, line=line, field=name)
+    for j in range(1, table.n_joints + 1):
+        if j not in found:
+            raise InputError("missing required column", path=path, line=line, field=f"q{j}_{units[j - 1]}")
+    return [found[j] for j in range(1, table.n_joints + 1)]
+
+
+def file_units(table: MdhTable) -> list[str]:
+    """The unit mdhcal writes each joint in: deg (revolute) or mm (prismatic)."""
+    return ["mm" if link.joint_type == "prismatic" else "deg" for link in table.links]
+
+
+def _joint_values(row: dict[str, str], joints: list[tuple[str, str]], table: MdhTable, path: Path, line: int) -> list:
+    """Model joint values [rad or m] of one row: units, controller map, then the model's limits."""
+    raw = np.array([_cell_number(row[name], path, line, name) * _UNITS[unit] for name, unit in joints])
+    model = np.asarray(table.to_model_joints(raw), dtype=float)
+    for (name, unit), value, link in zip(joints, model, table.links, strict=True):
+        if not link.q_min - _LIMIT_TOL <= value <= link.q_max + _LIMIT_TOL:
+            factor = _UNITS[unit]
+            where = name if table.controller_map is None else f"{name} (model value after the controller map)"
+            reason = (f"{value / factor:g} {unit} is outside the limits [{link.q_min / factor:g}, "
+                      f"{link.q_max / factor:g}] {unit} of {link.joint_name}")  # fmt: skip
+            raise InputError(reason, path=path, line=line, field=where)
+    return [float(v) for v in model]
+
+
+def _cell_number(cell: str, path: Path, line: int, column: str, minimum: float | None = None) -> float:
+    try:
+        value = float(cell) if cell else float("nan")
+    except ValueError:
+        raise InputError(f"not a number: {cell!r}", path=path, line=line, field=column) from None
+    if not np.isfinite(value):
+        reason = "empty cell" if not cell else f"value is not finite: {cell!r}"
+        raise InputError(reason, path=path, line=line, field=column)
+    if minimum is not None and value < minimum:
+        raise InputError(f"must be >= {minimum:g}, got {value:g}", path=path, line=line, field=column)
+    return value
+
+
+def write_targets(
+    path: str | Path, table: MdhTable, q: npt.ArrayLike, pose_ids: Sequence[str], comments: Sequence[str] = ()
+) -> Path:
+    """Write joint targets ``pose,q1_deg..qn_deg`` (controller values) that :func:`load_targets` reads back.
+
+    Args:
+        path: The CSV file.
+        table: The model (joint types, controller map).
+        q: Model joint targets [rad or m], shape (N, n).
+        pose_ids: One per row.
+        comments: Lines written first, each prefixed with ``# ``.
+    """
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    units = file_units(table)
+    path = Path(path)
+    with path.open("w", encoding="utf-8", newline="") as stream:
+        for line in comments:
+            stream.write(f"# {line}\n")
+        writer = csv.writer(stream, lineterminator="\n")
+        writer.writerow(["pose"] + [f"q{j + 1}_{u}" for j, u in enumerate(units)])
+        for pose, row in zip(pose_ids, q, strict=True):
+            writer.writerow([pose] + controller_cells(table, row, units))
+    return path
+
+
+def controller_cells(table: MdhTable, q_model: Array, units: list[str]) -> list[str]:
+    q_file = np.asarray(table.to_controller_joints(q_model), dtype=float)
+    return [repr(float(v / _UNITS[u])) for v, u in zip(q_file, units, strict=True)]
+
+
+__all__ = ["CARTESIAN_COLUMNS", "Targets", "controller_cells", "file_units", "load_targets", "write_targets"]

@@ -1,0 +1,35 @@
+"""What the arm is: MD-H links and tables, their files, URDF, joint maps, the Pinocchio robot, gravity.
+
+The first stage: nothing here knows measurements or parameters.
+"""
+
+from __future__ import annotations
+
+from .compliance import deflection, deflection_function, gravity_torques
+from .extract import MdhExtraction, corrected_urdf_xml, extract_mdh
+from .joints import JointMap
+from .mdh import LinkInertia, MdhLink, MdhTable, link_transform
+from .mdh_yaml import load_mdh_yaml, save_mdh_yaml
+from .robot import MdhRobot, Robot
+from .urdf import load_urdf, table_to_urdf, write_urdf
+
+__all__ = [
+    "JointMap",
+    "LinkInertia",
+    "MdhExtraction",
+    "MdhLink",
+    "MdhRobot",
+    "MdhTable",
+    "Robot",
+    "corrected_urdf_xml",
+    "deflection",
+    "deflection_function",
+    "extract_mdh",
+    "gravity_torques",
+    "link_transform",
+    "load_mdh_yaml",
+    "load_urdf",
+    "save_mdh_yaml",
+    "table_to_urdf",
+    "write_urdf",
+]

@@ -1,0 +1,245 @@
+"""MD-H tables in YAML: mm and deg, the unit in every key (``d_mm``, ``alpha_deg``).
+
+Errors name the file, the line and the key of the first bad entry.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from .._yaml import dump_yaml, get_number, get_vector, line_of, read_yaml
+from ..exceptions import InputError
+from .mdh import (
+    JOINT_TYPES,
+    PRISMATIC,
+    REVOLUTE,
+    Array,
+    LinkInertia,
+    MdhLink,
+    MdhTable,
+    matrix_to_rpy,
+    rpy_to_matrix,
+)
+
+_LINK_KEYS = {
+    "joint",
+    "joint_type",
+    "theta_offset_deg",
+    "d_mm",
+    "a_mm",
+    "alpha_deg",
+    "beta_deg",
+    "q_min_deg",
+    "q_max_deg",
+    "q_min_mm",
+    "q_max_mm",
+    "effort_nm",
+    "effort_n",
+    "velocity_deg_s",
+    "velocity_mm_s",
+    "mass_kg",
+    "com_mm",
+    "inertia_kg_m2",
+    "radius_mm",
+}
+# Keys whose unit depends on the joint type: (revolute key, prismatic key).
+_TYPED_KEYS = (
+    ("q_min_deg", "q_min_mm"),
+    ("q_max_deg", "q_max_mm"),
+    ("effort_nm", "effort_n"),
+    ("velocity_deg_s", "velocity_mm_s"),
+)
+_TRANSFORM_KEYS = {"xyz_mm", "rpy_deg"}
+
+
+def load_mdh_yaml(path: str | Path) -> MdhTable:
+    """Read an MD-H table from YAML (mm and deg, unit in each key).
+
+    Raises:
+        InputError: naming the file, line and key of the first bad entry.
+    """
+    path = Path(path)
+    return mdh_from_dict(read_yaml(path), path=path, default_name=path.stem.split(".")[0])
+
+
+def mdh_from_dict(data: object, path: Path | None = None, default_name: str = "robot") -> MdhTable:
+    """The table from its YAML form (:func:`mdh_to_dict`), checked.
+
+    Args:
+        data: Mapping with ``name``, ``links`` and optional ``base`` / ``tool``.
+        path: File the data came from, for error messages.
+        default_name: Name when ``data`` has none.
+
+    Raises:
+        InputError: naming the file, line and key of the first bad entry.
+    """
+    if not isinstance(data, dict):
+        raise InputError("expected a mapping with 'name' and 'links'", path=path, line=1)
+    links_data = data.get("links")
+    if not isinstance(links_data, list) or not links_data:
+        raise InputError("expected a non-empty list of links", path=path, line=line_of(data, "links"), field="links")
+    links = tuple(_link_from_dict(entry, i, path) for i, entry in enumerate(links_data))
+    name = str(data.get("name", default_name))
+    fixed = {key: _transform_from_dict(data, key, path) for key in ("base", "tool") if data.get(key) is not None}
+    try:
+        table = MdhTable(links=links, name=name, **fixed)
+    except ValueError as err:
+        raise InputError(str(err), path=path, line=line_of(data, "links"), field="joint") from err
+    if data.get("controller_map") is not None:
+        from .joints import joint_map_from_yaml
+
+        mapping = joint_map_from_yaml(data["controller_map"], table.display_factors, path, data)
+        table = replace(table, controller_map=mapping)
+    return table
+
+
+def _transform_from_dict(data: dict, key: str, path: Path | None) -> Array:
+    """``{xyz_mm: [x, y, z], rpy_deg: [roll, pitch, yaw]}`` -> 4x4 [m]."""
+    entry = data[key]
+    if not isinstance(entry, dict):
+        raise InputError("expected a mapping with xyz_mm and rpy_deg", path=path, line=line_of(data, key), field=key)
+    unknown = sorted(set(entry) - _TRANSFORM_KEYS)
+    if unknown:
+        reason = f"unknown key in {key} (known: {', '.join(sorted(_TRANSFORM_KEYS))})"
+        raise InputError(reason, path=path, line=line_of(entry, unknown[0]), field=unknown[0])
+    transform = np.eye(4)
+    transform[:3, 3] = np.array(get_vector(entry, "xyz_mm", 3, path=path, default=[0.0] * 3)) * 1e-3
+    transform[:3, :3] = rpy_to_matrix(np.radians(get_vector(entry, "rpy_deg", 3, path=path, default=[0.0] * 3)))
+    return transform
+
+
+def _transform_to_dict(transform: Array) -> dict[str, list[float]]:
+    return {
+        "xyz_mm": [float(v * 1e3) for v in transform[:3, 3]],
+        "rpy_deg": [float(np.degrees(v)) for v in matrix_to_rpy(transform[:3, :3])],
+    }
+
+
+def _link_from_dict(entry: object, index: int, path: Path | None) -> MdhLink:
+    if not isinstance(entry, dict):
+        raise InputError(f"link {index + 1} is not a mapping", path=path)
+    unknown = sorted(set(entry) - _LINK_KEYS)
+    if unknown:
+        raise InputError(
+            f"unknown key in link {index + 1} (known: {', '.join(sorted(_LINK_KEYS))})",
+            path=path,
+            line=line_of(entry, unknown[0]),
+            field=unknown[0],
+        )
+    joint_type = str(entry.get("joint_type") or REVOLUTE)
+    if joint_type not in JOINT_TYPES:
+        reason = f"joint_type must be one of {', '.join(JOINT_TYPES)}, got {joint_type!r}"
+        raise InputError(reason, path=path, line=line_of(entry, "joint_type"), field="joint_type")
+    prismatic = joint_type == PRISMATIC
+    for revolute_key, prismatic_key in _TYPED_KEYS:
+        wrong, right = (revolute_key, prismatic_key) if prismatic else (prismatic_key, revolute_key)
+        if entry.get(wrong) is not None:
+            reason = f"a {joint_type} joint takes '{right}', not '{wrong}'"
+            raise InputError(reason, path=path, line=line_of(entry, wrong), field=wrong)
+    mm, deg = 1e-3, np.pi / 180.0
+
+    def num(key: str, default: float | None = None) -> float:
+        return get_number(entry, key, path=path, default=default)
+
+    beta = None if entry.get("beta_deg") is None else num("beta_deg") * deg
+    if prismatic:
+        q_min_key, q_max_key = "q_min_mm", "q_max_mm"
+        q_min, q_max = num(q_min_key) * mm, num(q_max_key) * mm
+        effort, velocity = num("effort_n", 1000.0), num("velocity_mm_s", 250.0) * mm
+    else:
+        q_min_key, q_max_key = "q_min_deg", "q_max_deg"
+        q_min, q_max = num(q_min_key, -180.0) * deg, num(q_max_key, 180.0) * deg
+        effort, velocity = num("effort_nm", 1000.0), num("velocity_deg_s", 120.0) * deg
+    if q_min >= q_max:
+        raise InputError(
+            f"{q_min_key} must be below {q_max_key}", path=path, line=line_of(entry, q_min_key), field=q_min_key
+        )
+    inertia = None
+    if entry.get("mass_kg") is not None:
+        mass = num("mass_kg")
+        if mass <= 0:
+            raise InputError("mass must be positive", path=path, line=line_of(entry, "mass_kg"), field="mass_kg")
+        com = get_vector(entry, "com_mm", 3, path=path, default=[0.0, 0.0, 0.0])
+        tensor = get_vector(entry, "inertia_kg_m2", 6, path=path, default=[0.0] * 6)
+        inertia = LinkInertia(mass=mass, com=tuple(c * mm for c in com), inertia=tuple(tensor))
+    return MdhLink(
+        theta_offset=num("theta_offset_deg") * deg,
+        d=num("d_mm") * mm,
+        a=num("a_mm") * mm,
+        alpha=num("alpha_deg") * deg,
+        beta=beta,
+        joint_name=str(entry.get("joint") or f"joint_{index + 1}"),
+        q_min=q_min,
+        q_max=q_max,
+        effort=effort,
+        velocity=velocity,
+        inertia=inertia,
+        radius=num("radius_mm", 50.0) * mm,
+        joint_type=joint_type,
+    )
+
+
+def mdh_to_dict(table: MdhTable) -> dict:
+    """The YAML form of a table (mm, deg), as plain Python data.
+
+    ``base`` and ``tool`` appear only when they are not the identity, and
+    ``joint_type`` only for prismatic links, whose limits are in mm (``q_min_mm``,
+    ``q_max_mm``), effort in N (``effort_n``) and velocity in mm/s.
+    """
+    deg = 180.0 / np.pi
+    links = []
+    for link in table.links:
+        entry: dict[str, object] = {"joint": link.joint_name}
+        if link.is_prismatic:
+            entry["joint_type"] = link.joint_type
+        entry.update(
+            {
+                "theta_offset_deg": float(link.theta_offset * deg),
+                "d_mm": float(link.d * 1e3),
+                "a_mm": float(link.a * 1e3),
+                "alpha_deg": float(link.alpha * deg),
+                "beta_deg": None if link.beta is None else float(link.beta * deg),
+            }
+        )
+        if link.is_prismatic:
+            entry["q_min_mm"] = float(link.q_min * 1e3)
+            entry["q_max_mm"] = float(link.q_max * 1e3)
+            entry["effort_n"] = float(link.effort)
+            entry["velocity_mm_s"] = float(link.velocity * 1e3)
+        else:
+            entry["q_min_deg"] = float(link.q_min * deg)
+            entry["q_max_deg"] = float(link.q_max * deg)
+            entry["effort_nm"] = float(link.effort)
+            entry["velocity_deg_s"] = float(link.velocity * deg)
+        entry["radius_mm"] = float(link.radius * 1e3)
+        if link.inertia is not None:
+            entry["mass_kg"] = float(link.inertia.mass)
+            entry["com_mm"] = [float(c * 1e3) for c in link.inertia.com]
+            entry["inertia_kg_m2"] = [float(v) for v in link.inertia.inertia]
+        links.append(entry)
+    out: dict[str, object] = {"name": table.name}
+    if table.has_base:
+        out["base"] = _transform_to_dict(table.base_transform)
+    if table.has_tool:
+        out["tool"] = _transform_to_dict(table.tool_transform)
+    if table.controller_map is not None and not table.controller_map.is_identity:
+        from .joints import joint_map_to_yaml
+
+        out["controller_map"] = joint_map_to_yaml(table.controller_map, table.display_factors)
+    out["links"] = links
+    return out
+
+
+def save_mdh_yaml(table: MdhTable, path: str | Path, header: str = "") -> None:
+    """Write a table as YAML that :func:`load_mdh_yaml` reads back exactly."""
+    text = dump_yaml(mdh_to_dict(table), header=_comment_block(header or table.comment))
+    Path(path).write_text(text, encoding="utf-8")
+
+
+def _comment_block(text: str) -> str:
+    if not text:
+        return ""
+    return "".join(f"# {line}".rstrip() + "\n" for line in text.strip().splitlines())

@@ -1,0 +1,430 @@
+"""A virtual robot and laser tracker: true tables, pose sampling, measurements.
+
+The paper's experiment in simulation: a "true" robot is the nominal MD-H table
+plus known parameter errors (by default the paper's Table 5); the controller
+reports joint values; the tracker measures the target-sphere centre with
+Gaussian noise of 0.01 mm per axis (notes on the paper, item 6).
+
+Table 5's errors alone give about 2-3 mm mean error before calibration over
+the workspace, not the paper's 5.78 mm (notes, item 3): the measured errors of
+the paper also held non-geometric sources. The simulator does not inflate them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+import numpy.typing as npt
+from scipy.stats import qmc
+
+from .identification.parameters import KINEMATIC, PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
+from .measurements import MeasurementSet
+from .model.mdh import MdhTable
+from .model.robot import MdhRobot
+
+Array = npt.NDArray[np.float64]
+
+_MM = 1e-3
+_DEG = np.pi / 180.0
+
+
+def true_table(
+    nominal: MdhTable,
+    errors: str | Mapping[str, float] = "table5",
+    *,
+    rng: np.random.Generator | None = None,
+    scale_mm: float = 0.5,
+    scale_deg: float = 0.05,
+    parameters: ParameterSet | None = None,
+) -> tuple[MdhTable, ParameterSet, Array]:
+    """The "true" robot's table: nominal plus known kinematic errors.
+
+    Args:
+        nominal: The nominal table.
+        errors: ``"table5"`` (the paper's Table 5), ``"random"`` (normal errors
+            with std ``scale_mm`` on lengths and ``scale_deg`` on angles, drawn
+            from ``rng``), or name -> error in mm / deg (others are 0).
+        rng: Random generator, needed for ``"random"``.
+        scale_mm: Std of random length errors [mm].
+        scale_deg: Std of random angle errors [deg].
+        parameters: The error layout; default ``ParameterSet.kinematic(nominal)``.
+            Kinematic parameters only.
+
+    Returns:
+        (true table, parameters, error values [m, rad], read-only, shape (len(parameters),)).
+
+    Raises:
+        ValueError: on an unknown ``errors`` keyword, a missing ``rng`` or
+            non-kinematic parameters.
+        InputError: on an error name that ``parameters`` does not hold.
+    """
+    parameters = ParameterSet.kinematic(nominal) if parameters is None else parameters
+    other = [p.name for p in parameters if p.group != KINEMATIC]
+    if other:
+        raise ValueError(f"true_table makes kinematic errors only; got {other}")
+    if isinstance(errors, str):
+        if errors == "table5":
+            values = parameters.from_dict(PAPER_TABLE5_MM_DEG, display_units=True)
+        elif errors == "random":
+            if rng is None:
+                raise ValueError("errors='random' needs rng")
+            scales = np.array([scale_mm * _MM if p.unit == "m" else scale_deg * _DEG for p in parameters])
+            values = rng.normal(0.0, 1.0, size=len(parameters)) * scales
+        else:
+            raise ValueError(f"errors must be 'table5', 'random' or a mapping, got {errors!r}")
+    else:
+        values = parameters.from_dict(errors, display_units=True)
+    values = np.array(values, dtype=float)
+    values.setflags(write=False)
+    return apply_errors(nominal, parameters, values), parameters, values
+
+
+def _latin_hypercube(dimension: int, rng: np.random.Generator) -> qmc.LatinHypercube:
+    try:
+        return qmc.LatinHypercube(d=dimension, rng=rng)
+    except TypeError:  # scipy < 1.15 calls it seed
+        return qmc.LatinHypercube(d=dimension, seed=rng)
+
+
+def _sampling_limits(table: MdhTable, wrist_range_deg: float | None) -> tuple[Array, Array]:
+    lower, upper = table.lower_limits, table.upper_limits
+    if wrist_range_deg is not None:
+        for j in (table.n_joints - 3, table.n_joints - 1):  # joints 4 and 6 of a 6R arm
+            lower[j] = max(lower[j], -wrist_range_deg * _DEG)
+            upper[j] = min(upper[j], wrist_range_deg * _DEG)
+    if np.any(lower >= upper):
+        raise ValueError(f"empty joint range with wrist_range_deg={wrist_range_deg}")
+    return lower, upper
+
+
+def pose_constraints(
+    robot: MdhRobot,
+    q: npt.ArrayLike,
+    *,
+    min_q5_deg: float = 5.0,
+    min_flange_height_m: float = 0.3,
+    min_wrist_radius_m: float = 0.4,
+) -> dict[str, npt.NDArray[np.bool_]]:
+    """Which poses satisfy each constraint of :func:`sample_poses`.
+
+    The wrist is the last three joints (4, 5, 6 of a 6R arm); its centre is the
+    origin of frame N-2, where the axes of joints 5 and 6 meet that of joint 4.
+
+    Args:
+        robot: The robot (its table gives the geometry).
+        q: Joint values [rad], shape (M, N).
+        min_q5_deg: Least angle between the axes of joints 4 and 6 [deg]; it is
+            |q5| for the shipped arm. 0 is the wrist singularity.
+        min_flange_height_m: Least z of the flange origin in the base [m].
+        min_wrist_radius_m: Least distance of the wrist centre from the axis of
+            joint 1 [m] (the shoulder singularity).
+
+    Returns:
+        ``{"flange_height", "wrist", "shoulder"}`` -> True where satisfied, each shape (M,).
+    """
+    n = robot.nq
+    if n < 4:
+        raise ValueError(f"pose constraints need an arm with a 3-joint wrist, got {n} joints")
+    frames = robot.joint_placements(q)  # frame j-1 turned by q_j, for each joint j
+    flange = robot.flange_poses(q)
+    axis_4, axis_6 = frames[:, n - 3, :3, 2], frames[:, n - 1, :3, 2]
+    cos_wrist = np.clip(np.abs(np.sum(axis_4 * axis_6, axis=1)), 0.0, 1.0)
+    wrist = frames[:, n - 2, :3, 3]
+    axis_1, origin_1 = frames[:, 0, :3, 2], frames[:, 0, :3, 3]
+    lever = wrist - origin_1
+    radial = lever - np.sum(lever * axis_1, axis=1)[:, None] * axis_1
+    return {
+        "flange_height": flange[:, 2, 3] >= min_flange_height_m,
+        "wrist": np.arccos(cos_wrist) >= min_q5_deg * _DEG,
+        "shoulder": np.linalg.norm(radial, axis=1) >= min_wrist_radius_m,
+    }
+
+
+def sample_poses(
+    table: MdhTable,
+    n: int,
+    rng: np.random.Generator,
+    *,
+    min_q5_deg: float = 5.0,
+    min_flange_height_m: float = 0.3,
+    min_wrist_radius_m: float = 0.4,
+    wrist_range_deg: float | None = 180.0,
+    robot: MdhRobot | None = None,
+    max_candidates: int | None = None,
+) -> Array:
+    """Well-spread joint configurations inside the limits, away from singularities.
+
+    Candidates come from a Latin hypercube over the joint ranges (seeded by
+    ``rng``); those that violate a constraint of :func:`pose_constraints` are
+    rejected, and further hypercubes fill the gap. Candidates are kept in the
+    order drawn.
+
+    Args:
+        table: The model whose limits and geometry are used.
+        n: Number of poses.
+        rng: Random generator (the only source of randomness).
+        min_q5_deg, min_flange_height_m, min_wrist_radius_m: See :func:`pose_constraints`.
+        wrist_range_deg: Keep joints 4 and 6 within +- this [deg]; None for
+            their full limits.
+        robot: ``MdhRobot.from_table(table)``, if already built.
+        max_candidates: Give up after this many candidates (default 100 n + 1000).
+
+    Returns:
+        Joint values [rad], shape (n, N).
+
+    Raises:
+        ValueError: when fewer than ``n`` candidates pass within ``max_candidates``.
+    """
+    if n < 0:
+        raise ValueError(f"n must be >= 0, got {n}")
+    robot = MdhRobot.from_table(table) if robot is None else robot
+    lower, upper = _sampling_limits(table, wrist_range_deg)
+    limit = 100 * n + 1000 if max_candidates is None else max_candidates
+    accepted: list[Array] = []
+    have, drawn, passed = 0, 0, 0
+    while have < n and drawn < limit:
+        rate = max(passed / drawn, 0.05) if drawn else 1.0
+        size = min(int(np.ceil((n - have) / rate * 1.1)) + 1, limit - drawn)
+        unit = _latin_hypercube(table.n_joints, rng).random(size)
+        candidates = qmc.scale(unit, lower, upper)
+        checks = pose_constraints(
+            robot,
+            candidates,
+            min_q5_deg=min_q5_deg,
+            min_flange_height_m=min_flange_height_m,
+            min_wrist_radius_m=min_wrist_radius_m,
+        )
+        ok = np.logical_and.reduce(list(checks.values()))
+        drawn, passed = drawn + size, passed + int(ok.sum())
+        accepted.append(candidates[ok][: n - have])
+        have += len(accepted[-1])
+    if have < n:
+        raise ValueError(
+            f"only {have} of {n} poses pass the constraints after {drawn} candidates "
+            f"({100.0 * passed / max(drawn, 1):.1f} % accepted); relax the constraints or raise max_candidates"
+        )
+    return np.concatenate(accepted, axis=0) if accepted else np.zeros((0, table.n_joints))
+
+
+def simulate_measurements(
+    true_robot: MdhRobot,
+    q: npt.ArrayLike,
+    rng: np.random.Generator,
+    *,
+    noise_mm: float = 0.01,
+    target_offsets: npt.ArrayLike | None = None,
+    pose_prefix: str = "P",
+    sets: str | Sequence[str] | None = None,
+    payload_kg: float | npt.ArrayLike | None = None,
+    compliance: Mapping[int, float] | None = None,
+    payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
+) -> MeasurementSet:
+    """What the laser tracker measures on the true robot, in the base frame.
+
+    Measured point = true FK of the sphere centre + N(0, noise^2) per axis.
+    The model is purely geometric: ``payload_kg`` is recorded, not simulated.
+
+    Args:
+        true_robot: The true robot.
+        q: Joint values the controller reports [rad], shape (M, N).
+        rng: Random generator for the noise.
+        noise_mm: Tracker noise std per axis [mm]; 0 for exact data.
+        target_offsets: Sphere centres in the flange frame [m], shape (S, 3);
+            None for the robot's own ``target_offset``.
+        pose_prefix: Pose ids are ``P001``, ``P002``, ... for prefix ``P``.
+        sets: Set of every row, or one per row; None for ''.
+        payload_kg: Payload [kg], scalar or shape (M,); None for 0.
+        compliance: 1-based joint -> compliance [rad/(N m)]; the arm then sits at
+            q + c tau(q, payload) (see :mod:`mdhcal.model.compliance`). None: rigid.
+        payload_com: Payload centre of mass in the flange frame [m].
+
+    Returns:
+        The set; ``sigma`` is ``noise_mm`` for every row (None when it is 0).
+    """
+    if noise_mm < 0.0:
+        raise ValueError(f"noise_mm must be >= 0, got {noise_mm}")
+    q = np.array(q, dtype=float)
+    if q.ndim != 2 or q.shape[1] != true_robot.nq:
+        raise ValueError(f"expected q of shape (M, {true_robot.nq}), got {q.shape}")
+    m = len(q)
+    offsets = true_robot.target_offset[None, :] if target_offsets is None else np.asarray(target_offsets, float)
+    if offsets.ndim != 2 or offsets.shape[1] != 3 or len(offsets) == 0:
+        raise ValueError(f"expected target_offsets of shape (S, 3), got {offsets.shape}")
+    payload = np.zeros(m) if payload_kg is None else np.broadcast_to(np.asarray(payload_kg, dtype=float), (m,))
+    q_arm = q
+    if compliance and m:
+        from .model.compliance import deflection
+
+        q_arm = q + deflection(true_robot, q, compliance, payload, payload_com)
+    flange = true_robot.flange_poses(q_arm) if m else np.zeros((0, 4, 4))
+    points = np.einsum("mij,sj->msi", flange[:, :3, :3], offsets) + flange[:, None, :3, 3]
+    points = points + rng.normal(0.0, noise_mm * _MM, size=points.shape)
+    width = max(3, len(str(m)))
+    set_names = ("",) * m if sets is None else (sets,) * m if isinstance(sets, str) else tuple(sets)
+    return MeasurementSet(
+        q=q,
+        points=points,
+        pose_ids=tuple(f"{pose_prefix}{i + 1:0{width}d}" for i in range(m)),
+        sets=set_names,
+        payload_kg=payload,
+        sigma=np.full(m, noise_mm * _MM) if noise_mm > 0.0 else None,
+        frame="base",
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class Experiment:
+    """The paper's experiment, simulated.
+
+    Attributes:
+        nominal: The nominal table (what the controller believes).
+        true: The true table (nominal + ``true_values``).
+        parameters: Layout of ``true_values``.
+        true_values: The true errors [m, rad], read-only, shape (len(parameters),).
+        identification: Measurements at the identification poses (ids ``I001``...).
+        validation: Measurements at other poses (ids ``V001``...).
+        target_offset: Sphere centre in the flange frame [m], read-only, shape (3,).
+        noise_mm: Tracker noise std per axis [mm].
+        seed: The seed everything was drawn from.
+    """
+
+    nominal: MdhTable
+    true: MdhTable
+    parameters: ParameterSet
+    true_values: Array
+    identification: MeasurementSet
+    validation: MeasurementSet
+    target_offset: Array
+    noise_mm: float
+    seed: int
+
+    def nominal_robot(self) -> MdhRobot:
+        """The nominal robot with the experiment's target offset."""
+        return MdhRobot.from_table(self.nominal, self.target_offset)
+
+    def true_robot(self) -> MdhRobot:
+        """The true robot with the experiment's target offset."""
+        return MdhRobot.from_table(self.true, self.target_offset)
+
+
+def simulate_experiment(
+    nominal: MdhTable,
+    *,
+    errors: str | Mapping[str, float] = "table5",
+    n_identification: int = 50,
+    n_validation: int = 50,
+    noise_mm: float = 0.01,
+    target_offset: Sequence[float] = (0.0, 0.0, 0.0),
+    seed: int = 0,
+) -> Experiment:
+    """The paper's experiment in one call: true robot, poses, tracker data.
+
+    Identification and validation poses are two separate samples of
+    :func:`sample_poses` (checked on the nominal model, as a planner would).
+    Errors, poses and noise use independent streams spawned from ``seed``, so
+    changing ``errors`` or ``noise_mm`` keeps the poses.
+
+    Args:
+        nominal: The nominal table.
+        errors: As in :func:`true_table`.
+        n_identification, n_validation: Number of poses of each set.
+        noise_mm: Tracker noise std per axis [mm].
+        target_offset: Sphere centre in the flange frame [m], shape (3,).
+        seed: Seed of everything random.
+    """
+    rng_errors, rng_poses, rng_noise = np.random.default_rng(seed).spawn(3)
+    true, parameters, values = true_table(nominal, errors, rng=rng_errors)
+    offset = np.array(target_offset, dtype=float).reshape(3)
+    offset.setflags(write=False)
+    nominal_robot = MdhRobot.from_table(nominal, offset)
+    true_robot = nominal_robot.with_table(true)
+    q_id = sample_poses(nominal, n_identification, rng_poses, robot=nominal_robot)
+    q_val = sample_poses(nominal, n_validation, rng_poses, robot=nominal_robot)
+    identification = simulate_measurements(
+        true_robot, q_id, rng_noise, noise_mm=noise_mm, pose_prefix="I", sets="identification"
+    )
+    validation = simulate_measurements(
+        true_robot, q_val, rng_noise, noise_mm=noise_mm, pose_prefix="V", sets="validation"
+    )
+    return Experiment(
+        nominal=nominal,
+        true=true,
+        parameters=parameters,
+        true_values=values,
+        identification=identification,
+        validation=validation,
+        target_offset=offset,
+        noise_mm=float(noise_mm),
+        seed=seed,
+    )
+
+
+__all__ = [
+    "Experiment",
+    "corrupt",
+    "hide_cells",
+    "in_tracker_frame",
+    "pose_constraints",
+    "sample_poses",
+    "simulate_experiment",
+    "simulate_measurements",
+    "tracker_transform",
+    "true_table",
+]
+
+
+# --- real-cell effects: tracker frame, missing cells, outliers ---------------
+
+
+def tracker_transform(
+    distance_m: float = 4.0, yaw_deg: float = 130.0, tilt_deg: float = 2.0, height_m: float = 0.5
+) -> Array:
+    """A tracker-to-base transform: tracker ``distance_m`` away, turned and tilted, shape (4, 4).
+
+    p_base = T p_tracker.
+    """
+    from scipy.spatial.transform import Rotation
+
+    transform = np.eye(4)
+    transform[:3, :3] = Rotation.from_euler("zx", [yaw_deg, tilt_deg], degrees=True).as_matrix()
+    transform[:3, 3] = [
+        distance_m * np.cos(np.radians(yaw_deg + 30.0)),
+        distance_m * np.sin(np.radians(yaw_deg + 30.0)),
+        height_m,
+    ]
+    return transform
+
+
+def in_tracker_frame(measurements: MeasurementSet, base_from_tracker: npt.ArrayLike) -> MeasurementSet:
+    """The same measurements expressed in the tracker frame (``frame='tracker'``)."""
+    transform = np.asarray(base_from_tracker, dtype=float)
+    inverse = np.linalg.inv(transform)
+    points = measurements.points @ inverse[:3, :3].T + inverse[:3, 3]
+    return replace(measurements, points=points, frame="tracker")
+
+
+def hide_cells(measurements: MeasurementSet, fraction: float, rng: np.random.Generator) -> MeasurementSet:
+    """Blank a ``fraction`` of the sphere observations (NaN), keeping one sphere per pose."""
+    points = np.array(measurements.points)
+    m, s = points.shape[:2]
+    hidden = rng.random((m, s)) < fraction
+    hidden[np.arange(m), rng.integers(0, s, m)] = False  # every pose keeps a sphere
+    points[hidden] = np.nan
+    return replace(measurements, points=points)
+
+
+def corrupt(
+    measurements: MeasurementSet,
+    indices: Sequence[int],
+    rng: np.random.Generator,
+    low_mm: float = 1.0,
+    high_mm: float = 3.0,
+) -> MeasurementSet:
+    """Add gross errors (random direction, size in [low, high] mm) to the poses ``indices``."""
+    points = np.array(measurements.points)
+    for i in indices:
+        direction = rng.normal(size=3)
+        points[i] += direction / np.linalg.norm(direction) * rng.uniform(low_mm, high_mm) * _MM
+    return replace(measurements, points=points)
