@@ -15,8 +15,9 @@ from mdhcal import InputError, MdhRobot, MdhTable, ModelError, load_mdh_yaml, sa
 from mdhcal.identification.jacobian import identification_jacobian
 from mdhcal.identification.parameters import ParameterSet, apply_errors, target_parameters
 from mdhcal.model.extract import MdhExtraction, corrected_urdf_from_extraction, corrected_urdf_xml, extract_mdh
-from mdhcal.model.mdh import MdhLink, matrix_to_rpy, rpy_to_matrix
+from mdhcal.model.mdh import MdhLink
 from mdhcal.model.mdh_yaml import mdh_to_dict
+from mdhcal.model.rotations import matrix_to_rpy, rpy_to_matrix
 from mdhcal.model.urdf import load_urdf, table_to_urdf, urdf_to_string
 
 from .conftest import ROOT, assert_tables_close, example_robot_urdf, perturbed_table

@@ -69,3 +69,16 @@ class IdentificationError(MdhcalError):
 
 class CompensationError(MdhcalError):
     """Corrected joint commands that cannot be computed."""
+
+
+class PoolTooSmall(MdhcalError, ValueError):
+    """Fewer candidate poses pass the constraints than were asked for.
+
+    Attributes:
+        found: How many passed.
+        wanted: How many were asked for.
+    """
+
+    def __init__(self, reason: str, *, found: int, wanted: int) -> None:
+        self.found, self.wanted = found, wanted
+        super().__init__(reason)

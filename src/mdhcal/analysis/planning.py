@@ -2,7 +2,7 @@
 
 :func:`candidate_pool` draws poses that the cell can measure: inside the joint
 limits, away from singularities and with the flange above the floor
-(:func:`mdhcal.simulation.sample_poses`), free of gross self-collision and floor
+(:func:`mdhcal.analysis.sampling.sample_poses`), free of gross self-collision and floor
 contact (links as capsules), and, with a tracker position, with the target
 sphere facing the tracker and in its line of sight.
 
@@ -22,13 +22,13 @@ import numpy.typing as npt
 import scipy.linalg
 
 from .._arrays import read_only
-from ..exceptions import IdentificationError
+from ..exceptions import IdentificationError, PoolTooSmall
 from ..identification.identifiability import analyse
 from ..identification.jacobian import identification_jacobian
 from ..identification.parameters import BASE, TARGET, ParameterSet
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
-from ..simulation import sample_poses
+from .sampling import sample_poses
 
 Array = npt.NDArray[np.float64]
 Progress = Callable[[int, int], None]
@@ -202,7 +202,7 @@ def candidate_pool(
 ) -> Array:
     """Measurable candidate poses for :func:`plan_poses`.
 
-    Poses come from :func:`mdhcal.simulation.sample_poses` (Latin hypercube
+    Poses come from :func:`mdhcal.analysis.sampling.sample_poses` (Latin hypercube
     inside the joint limits, wrist and shoulder singularities and flange height
     checked); those that fail :func:`collision_constraints` or, with a tracker,
     :func:`tracker_constraints` are rejected and more are drawn.
@@ -220,7 +220,7 @@ def candidate_pool(
         max_candidates: Give up after this many poses from ``sample_poses``
             (default 200 n + 10000).
         **sampling: ``min_q5_deg``, ``min_flange_height_m``, ``min_wrist_radius_m``,
-            ``wrist_range_deg`` of :func:`mdhcal.simulation.sample_poses`.
+            ``wrist_range_deg`` of :func:`mdhcal.analysis.sampling.sample_poses`.
 
     Returns:
         Joint values [rad], shape (n, N), in the order drawn.
@@ -247,10 +247,11 @@ def candidate_pool(
         accepted.append(q[ok][: n - have])
         have += len(accepted[-1])
     if have < n:
-        raise ValueError(
+        raise PoolTooSmall(
             f"only {have} of {n} poses pass after {drawn} sampled poses ({100.0 * passed / max(drawn, 1):.2f} % "
-            "accepted); move the tracker, widen acceptance_deg or raise max_candidates"
-            " (mdhcal plan-poses: --tracker-mm, --acceptance-deg, or a smaller --pool)"
+            "accepted); move the tracker, widen acceptance_deg or raise max_candidates",
+            found=have,
+            wanted=n,
         )
     return np.concatenate(accepted, axis=0) if accepted else np.zeros((0, table.n_joints))
 

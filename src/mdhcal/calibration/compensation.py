@@ -31,11 +31,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
 from ..exceptions import CompensationError
 from ..model.robot import MdhRobot
+from ..model.rotations import matrices_to_rpy
 from ..model.urdf import FLANGE_FRAME
 
 Array = npt.NDArray[np.float64]
@@ -443,4 +443,4 @@ def _statuses(
 
 def _rpy(rotations: Array) -> Array:
     """URDF roll, pitch, yaw [rad] of each rotation, shape (N, 3) from (N, 3, 3)."""
-    return np.array([pin.rpy.matrixToRpy(r) for r in rotations]).reshape(len(rotations), 3)
+    return matrices_to_rpy(rotations)

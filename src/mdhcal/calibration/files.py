@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
-import pinocchio as pin
 import yourdfpy
 
 from .._version import __version__
@@ -29,6 +28,7 @@ from ..identification.result import IdentificationResult, residuals_in_base
 from ..model.mdh import MdhTable
 from ..model.mdh_yaml import mdh_from_dict, mdh_to_dict, save_mdh_yaml
 from ..model.robot import MdhRobot
+from ..model.rotations import rpy_to_matrix
 from ..model.urdf import apply_table, set_target_offset, table_to_urdf, write_urdf
 
 Array = npt.NDArray[np.float64]
@@ -91,7 +91,7 @@ class Calibration:
         if not record:
             return None
         transform = np.eye(4)
-        transform[:3, :3] = pin.rpy.rpyToMatrix(*np.radians(record["rpy_deg"]))
+        transform[:3, :3] = rpy_to_matrix(np.radians(record["rpy_deg"]))
         transform[:3, 3] = np.asarray(record["xyz_mm"], dtype=float) / 1e3
         return transform
 

@@ -3,8 +3,8 @@
 Exit codes: 0 success; 1 bad data, or a calibration that cannot be done (one
 line ``mdhcal: error: ...`` on stderr naming file, line and field; the
 traceback only with ``--debug``); 2 usage errors. The jobs themselves live in
-private helpers (``_model``, ``_files``, ``_identification``, ...); the modules here, one per subcommand, parse arguments
-and print.
+private helpers (``_model``, ``_files``, ``_identification``, ...); the modules
+here, one per subcommand, parse arguments and print.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..analysis.sensitivity import Sensitivity, check_paper_claim, compute_sensitivity, format_table8
-from ..exceptions import InputError, MdhcalError
+from ..exceptions import InputError, MdhcalError, PoolTooSmall
 from ..identification.parameters import ParameterSet, base_parameters
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
@@ -141,6 +141,10 @@ def run_plan(
         report = None if progress is None else (lambda done, total: progress(done / total))
         plan = plan_poses(robot, pool, n_poses, criterion=criterion, parameters=parameters, target_offsets=offsets,
                           progress=report, rng=rng_plan)  # fmt: skip
+    except PoolTooSmall as err:
+        raise MdhcalError(
+            f"cannot plan {n_poses} poses: {err} (--tracker-mm, --acceptance-deg, or a smaller --pool)"
+        ) from err
     except ValueError as err:
         raise MdhcalError(f"cannot plan {n_poses} poses: {err}") from err
     info = pool_information(robot, pool, parameters=parameters, target_offsets=offsets)

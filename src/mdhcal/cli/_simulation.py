@@ -17,13 +17,13 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
-import pinocchio as pin
 
 from ..calibration.evaluation import representative_row
 from ..exceptions import InputError, MdhcalError
 from ..identification.parameters import ParameterSet
 from ..measurements import MeasurementSet, load_measurements
 from ..model.robot import MdhRobot
+from ..model.rotations import matrix_to_rpy
 from ..simulation import corrupt, hide_cells, in_tracker_frame, sample_poses, simulate_measurements, true_table
 from ..simulation import tracker_transform as _tracker_transform
 from ._files import concatenate, make_output_dir, write_simulated
@@ -70,7 +70,7 @@ def tracker_pose(position_mm: Sequence[float] | None = None, yaw_deg: float = TR
 def transform_text(transform: Array) -> str:
     """``xyz_mm X, Y, Z; rpy_deg R, P, Y`` (URDF roll-pitch-yaw)."""
     xyz = ", ".join(f"{v * 1e3:.6g}" for v in transform[:3, 3])
-    rpy = ", ".join(f"{np.degrees(v):.6g}" for v in pin.rpy.matrixToRpy(np.asarray(transform[:3, :3])))
+    rpy = ", ".join(f"{np.degrees(v):.6g}" for v in matrix_to_rpy(np.asarray(transform[:3, :3])))
     return f"xyz_mm {xyz}; rpy_deg {rpy}"
 
 

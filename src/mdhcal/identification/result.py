@@ -14,11 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-import pinocchio as pin
 
 from .._arrays import read_only
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
+from ..model.rotations import matrix_to_rpy
 from .jacobian import predict_points
 from .metrics import Metrics, compute_metrics
 from .parameters import BASE, COMPLIANCE, KINEMATIC, TARGET, ParameterSet
@@ -109,7 +109,7 @@ class IdentificationResult:
             out.append(
                 f"ill-conditioned (condition number {self.condition_number:.3g} > {ILL_CONDITIONED:g}): the poses do "
                 "not spread over the workspace, so predictions away from them can be worse than the nominal model; "
-                "measure more, better spread poses (mdhcal plan-poses)"
+                "measure more, better spread poses (pose planning chooses them)"
             )
         weak = [
             name
@@ -162,7 +162,7 @@ class IdentificationResult:
         std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
         return {
             "xyz_mm": [float(v * 1e3) for v in self.base_transform[:3, 3]],
-            "rpy_deg": [float(np.degrees(v)) for v in pin.rpy.matrixToRpy(self.base_transform[:3, :3])],
+            "rpy_deg": [float(np.degrees(v)) for v in matrix_to_rpy(self.base_transform[:3, :3])],
             "xyz_std_mm": [float(v * 1e3) for v in std[:3]],
             "rpy_std_deg": [float(np.degrees(v)) for v in std[3:]],
             "maps": "tracker coordinates to base coordinates: p_base = R p_tracker + t",
@@ -229,7 +229,7 @@ def _pose_gradient(transform: Array) -> Array:
 
     def pose(delta: Array) -> Array:
         moved = base_perturbation(delta) @ transform
-        return np.concatenate([moved[:3, 3], pin.rpy.matrixToRpy(moved[:3, :3])])
+        return np.concatenate([moved[:3, 3], matrix_to_rpy(moved[:3, :3])])
 
     h = 1e-7
     return np.column_stack([(pose(h * e) - pose(-h * e)) / (2 * h) for e in np.eye(6)])

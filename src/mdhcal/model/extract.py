@@ -59,7 +59,8 @@ import numpy.typing as npt
 import yourdfpy
 
 from ..exceptions import ModelError
-from .mdh import PRISMATIC, REVOLUTE, MdhLink, MdhTable, rot_z
+from .mdh import PRISMATIC, REVOLUTE, MdhLink, MdhTable
+from .rotations import rot_z
 from .urdf import load_urdf, origin_attributes
 
 Array = npt.NDArray[np.float64]

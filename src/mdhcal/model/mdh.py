@@ -28,6 +28,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import numpy.typing as npt
 
+from .rotations import rot_x, rot_y, rot_z
+
 Array = npt.NDArray[np.float64]
 
 REVOLUTE = "revolute"
@@ -248,45 +250,6 @@ def _as_transform_tuple(value: object, name: str) -> Transform:
     if not rigid or not np.array_equal(matrix[3], [0.0, 0.0, 0.0, 1.0]):
         raise ValueError(f"{name} must be a rigid transform (rotation and last row 0 0 0 1)")
     return tuple(tuple(float(v) for v in row) for row in matrix)
-
-
-def rot_x(angle: float) -> Array:
-    """Rotation about x by ``angle`` [rad], shape (3, 3)."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def rot_y(angle: float) -> Array:
-    """Rotation about y by ``angle`` [rad], shape (3, 3)."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def rot_z(angle: float) -> Array:
-    """Rotation about z by ``angle`` [rad], shape (3, 3)."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def rpy_to_matrix(rpy: npt.ArrayLike) -> Array:
-    """URDF roll-pitch-yaw (fixed axes, R = Rz(yaw) Ry(pitch) Rx(roll)) [rad] -> rotation, shape (3, 3)."""
-    roll, pitch, yaw = np.asarray(rpy, dtype=float).reshape(3)
-    return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
-
-
-def matrix_to_rpy(rotation: npt.ArrayLike) -> Array:
-    """Rotation, shape (3, 3) -> URDF (roll, pitch, yaw) [rad], shape (3,).
-
-    Accurate to rounding everywhere, also near pitch = +-90 deg where roll and
-    yaw are ill-defined: yaw and pitch come from the first column, and roll
-    from what is left, ``(Rz(yaw) Ry(pitch))^T R``, so the three always
-    rebuild ``R`` (the textbook formulas lose ~1e-7 there).
-    """
-    r = np.asarray(rotation, dtype=float)
-    yaw = np.arctan2(r[1, 0], r[0, 0])
-    pitch = np.arctan2(-r[2, 0], np.hypot(r[0, 0], r[1, 0]))
-    rest = (rot_z(yaw) @ rot_y(pitch)).T @ r  # = Rx(roll)
-    return np.array([np.arctan2(rest[2, 1], rest[1, 1]), pitch, yaw])
 
 
 def link_transform(theta: float, d: float, a: float, alpha: float, beta: float = 0.0) -> Array:

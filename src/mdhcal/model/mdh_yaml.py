@@ -20,9 +20,8 @@ from .mdh import (
     LinkInertia,
     MdhLink,
     MdhTable,
-    matrix_to_rpy,
-    rpy_to_matrix,
 )
+from .rotations import matrix_to_rpy, rpy_to_matrix
 
 _LINK_KEYS = {
     "joint",

@@ -32,7 +32,8 @@ import numpy.typing as npt
 import yourdfpy
 
 from ..exceptions import InputError, ModelError
-from .mdh import MdhTable, matrix_to_rpy, rpy_to_matrix
+from .mdh import MdhTable
+from .rotations import matrix_to_rpy, rpy_to_matrix
 
 Array = npt.NDArray[np.float64]
 

@@ -1,0 +1,83 @@
+"""Rotations and rigid transforms: the one home of roll-pitch-yaw in mdhcal.
+
+URDF's convention throughout: roll-pitch-yaw about fixed axes,
+``R = Rz(yaw) Ry(pitch) Rx(roll)``, angles in rad.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+Array = npt.NDArray[np.float64]
+
+
+def rot_x(angle: float) -> Array:
+    """Rotation about x by ``angle`` [rad], shape (3, 3)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_y(angle: float) -> Array:
+    """Rotation about y by ``angle`` [rad], shape (3, 3)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rot_z(angle: float) -> Array:
+    """Rotation about z by ``angle`` [rad], shape (3, 3)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rpy_to_matrix(rpy: npt.ArrayLike) -> Array:
+    """URDF roll-pitch-yaw (fixed axes, R = Rz(yaw) Ry(pitch) Rx(roll)) [rad] -> rotation, shape (3, 3)."""
+    roll, pitch, yaw = np.asarray(rpy, dtype=float).reshape(3)
+    return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
+
+
+def matrix_to_rpy(rotation: npt.ArrayLike) -> Array:
+    """Rotation, shape (3, 3) -> URDF (roll, pitch, yaw) [rad], shape (3,).
+
+    Accurate to rounding everywhere, also near pitch = +-90 deg where roll and
+    yaw are ill-defined: yaw and pitch come from the first column, and roll
+    from what is left, ``(Rz(yaw) Ry(pitch))^T R``, so the three always
+    rebuild ``R`` (the textbook formulas lose ~1e-7 there).
+    """
+    r = np.asarray(rotation, dtype=float)
+    yaw = np.arctan2(r[1, 0], r[0, 0])
+    pitch = np.arctan2(-r[2, 0], np.hypot(r[0, 0], r[1, 0]))
+    rest = (rot_z(yaw) @ rot_y(pitch)).T @ r  # = Rx(roll)
+    return np.array([np.arctan2(rest[2, 1], rest[1, 1]), pitch, yaw])
+
+
+def matrices_to_rpy(rotations: npt.ArrayLike) -> Array:
+    """:func:`matrix_to_rpy` of each rotation, shape (M, 3, 3) -> (M, 3) [rad]."""
+    stack = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+    return np.array([matrix_to_rpy(r) for r in stack]).reshape(len(stack), 3)
+
+
+def transform_from_xyz_rpy(xyz: npt.ArrayLike, rpy: npt.ArrayLike) -> Array:
+    """The 4x4 transform of a translation [m] and a URDF roll-pitch-yaw [rad]."""
+    transform = np.eye(4)
+    transform[:3, :3] = rpy_to_matrix(rpy)
+    transform[:3, 3] = np.asarray(xyz, dtype=float).reshape(3)
+    return transform
+
+
+def xyz_rpy_from_transform(transform: npt.ArrayLike) -> tuple[Array, Array]:
+    """Translation [m], shape (3,), and URDF roll-pitch-yaw [rad], shape (3,), of a 4x4 transform."""
+    matrix = np.asarray(transform, dtype=float)
+    return matrix[:3, 3].copy(), matrix_to_rpy(matrix[:3, :3])
+
+
+__all__ = [
+    "matrices_to_rpy",
+    "matrix_to_rpy",
+    "rot_x",
+    "rot_y",
+    "rot_z",
+    "rpy_to_matrix",
+    "transform_from_xyz_rpy",
+    "xyz_rpy_from_transform",
+]
