@@ -8,6 +8,7 @@ from typing import Any
 
 import yaml
 
+from ._text import read_text
 from .exceptions import InputError
 
 
@@ -24,11 +25,17 @@ class LineDict(dict):
 
 class _LineLoader(yaml.SafeLoader):
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> LineDict:
-        mapping = LineDict(super().construct_mapping(node, deep=True))
-        mapping.lines = {}
-        mapping.start_line = node.start_mark.line + 1
+        lines: dict[str, int] = {}
         for key_node, _ in node.value:
-            mapping.lines[str(key_node.value)] = key_node.start_mark.line + 1
+            key = str(key_node.value)
+            if key in lines:  # PyYAML would keep the last one in silence
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key '{key}' (first on line {lines[key]})", key_node.start_mark
+                )
+            lines[key] = key_node.start_mark.line + 1
+        mapping = LineDict(super().construct_mapping(node, deep=True))
+        mapping.lines = lines
+        mapping.start_line = node.start_mark.line + 1
         return mapping
 
 
@@ -54,11 +61,7 @@ _LineLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+012
 def read_yaml(path: str | Path) -> Any:
     """Read a YAML file; syntax errors become :class:`InputError` with the line."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        raise InputError(f"cannot read file: {err.strerror}", path=path) from err
-    return parse_yaml(text, path)
+    return parse_yaml(read_text(path), path)
 
 
 def parse_yaml(text: str, path: Path | None = None) -> Any:
@@ -69,6 +72,8 @@ def parse_yaml(text: str, path: Path | None = None) -> Any:
         mark = getattr(err, "problem_mark", None)
         line = None if mark is None else mark.line + 1
         raise InputError(f"invalid YAML: {getattr(err, 'problem', err)}", path=path, line=line) from err
+    except RecursionError:
+        raise InputError("invalid YAML: nested too deeply", path=path) from None
 
 
 def line_of(mapping: Any, key: str | None = None) -> int | None:

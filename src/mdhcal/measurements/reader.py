@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .._text import read_text
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
 from ._units import (
@@ -62,10 +63,7 @@ def load_measurements(path: str | Path, table: MdhTable) -> MeasurementSet:
             first problem.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as err:
-        raise InputError(f"cannot read file: {err.strerror}", path=path) from err
+    text = read_text(path, encoding="utf-8-sig")
     header_line, header, rows, frame = _scan(text, path)
     layout = _parse_header(header, header_line, table, path)
     if not rows:
