@@ -1,0 +1,136 @@
+"""Hostile and broken input: each case gives exit 1, one line naming the file and line, and no output.
+
+Every test reproduces one class of defect and asserts three things: the exit
+code, the message (file, line or field), and the state of the output folder
+(untouched, or a complete new set).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+from pathlib import Path
+
+import pytest
+
+from mdhcal import default_model_path
+from mdhcal.cli import main
+
+
+def run(*argv: object) -> tuple[int, str, str]:
+    """main(argv) with stdout and stderr captured: (exit code, stdout, stderr)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(a) for a in argv])
+    return code, out.getvalue(), err.getvalue()
+
+
+def one_error_line(err: str, *fragments: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    line = lines[0]
+    assert line.startswith("mdhcal: error: ") and "internal error" not in line and "Traceback" not in err, err
+    assert len(line) < 400, f"{len(line)} characters"
+    for fragment in fragments:
+        assert fragment in line, (fragment, line)
+    return line
+
+
+def snapshot(folder: Path) -> dict[str, bytes]:
+    """Every file under ``folder`` with its bytes ({} when there is no folder)."""
+    if not folder.exists():
+        return {}
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("sim") / "data.csv"
+    code, _, err = run("simulate", "--poses", 12, "--split", "--seed", 3, "-o", path, "-q")
+    assert code == 0, err
+    return path
+
+
+@pytest.fixture(scope="module")
+def calibrated(data: Path, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("calib") / "calib"
+    code, _, err = run("identify", "--data", data, "--out", out, "--no-report", "-q")
+    assert code == 0, err
+    return out
+
+
+# --- encodings ---------------------------------------------------------------------------------------------------
+
+ENCODINGS = {
+    "utf-16": lambda text: text.encode("utf-16"),
+    "latin-1": lambda text: ("# café\n" + text).encode("latin-1"),
+    "binary": lambda text: b"\x00\x01\x02\xff\xfe" + text.encode(),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(ENCODINGS))
+def test_a_data_file_that_is_not_utf8_names_file_and_line(kind: str, data: Path, tmp_path: Path) -> None:
+    text = data.read_text(encoding="utf-8")
+    bad = tmp_path / f"{kind}.csv"
+    bad.write_bytes(ENCODINGS[kind](text))
+    out = tmp_path / "out"
+    code, _, err = run("identify", "--data", bad, "--out", out, "-q")
+    assert code == 1
+    line = one_error_line(err, str(bad), "line ", "not UTF-8")
+    if kind == "latin-1":
+        assert "line 1:" in line  # the é is on the first line
+    assert snapshot(out) == {}
+
+
+@pytest.mark.parametrize("kind", sorted(ENCODINGS))
+def test_a_model_or_calibration_file_that_is_not_utf8_names_the_file(
+    kind: str, calibrated: Path, data: Path, tmp_path: Path
+) -> None:
+    model = tmp_path / "model.mdh.yaml"
+    model.write_bytes(ENCODINGS[kind](default_model_path().read_text(encoding="utf-8")))
+    code, _, err = run("identify", "--model", model, "--data", data, "--out", tmp_path / "out", "-q")
+    assert code == 1
+    one_error_line(err, str(model), "not UTF-8")
+    assert snapshot(tmp_path / "out") == {}
+
+    calibration = tmp_path / "calibration.yaml"
+    calibration.write_bytes(ENCODINGS[kind]((calibrated / "calibration.yaml").read_text(encoding="utf-8")))
+    code, _, err = run("validate", "--calibration", calibration, "--data", data)
+    assert code == 1
+    one_error_line(err, str(calibration), "not UTF-8")
+
+
+# --- YAML keys and nesting ---------------------------------------------------------------------------------------
+
+
+def test_a_duplicate_yaml_key_is_refused_with_both_lines(data: Path, tmp_path: Path) -> None:
+    lines = default_model_path().read_text(encoding="utf-8").splitlines()
+    at = next(k for k, line in enumerate(lines) if line.strip().startswith("d_mm:"))
+    lines.insert(at + 1, lines[at].replace(lines[at].strip(), "d_mm: 1200.0"))  # a second d_mm in the same link
+    model = tmp_path / "dup.mdh.yaml"
+    model.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    out = tmp_path / "out"
+    code, _, err = run("identify", "--model", model, "--data", data, "--out", out, "-q")
+    assert code == 1
+    one_error_line(err, str(model), f"line {at + 2}", "duplicate key 'd_mm'", f"first on line {at + 1}")
+    assert snapshot(out) == {}
+
+
+def test_yaml_nested_20000_deep_is_an_error_not_a_crash(data: Path, tmp_path: Path) -> None:
+    deep = tmp_path / "deep.yaml"
+    deep.write_text("[" * 20000 + "]" * 20000 + "\n", encoding="utf-8")
+    code, _, err = run("validate", "--calibration", deep, "--data", data)
+    assert code == 1
+    one_error_line(err, str(deep), "nested too deeply")
+    code, _, err = run("identify", "--model", deep, "--data", data, "--out", tmp_path / "out", "-q")
+    assert code == 1
+    one_error_line(err, str(deep), "nested too deeply")
+    assert snapshot(tmp_path / "out") == {}
+
+
+def test_a_good_calibration_still_validates(calibrated: Path, data: Path) -> None:
+    """The checks above refuse only broken files: the same calibration, intact, validates."""
+    code, out, err = run("validate", "--calibration", calibrated / "calibration.yaml", "--data", data, "--json")
+    assert code == 0, err
+    assert json.loads(out)["after"]["rmse_mm"] < 0.05
