@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import shutil
 
 import numpy as np
@@ -11,22 +10,18 @@ import pinocchio as pin
 from mdhcal.calibration.files import load_calibration
 from mdhcal.cli import main
 
-from .conftest import ROOT
+from . import tiago as tiago_data
 
-_SPEC = importlib.util.spec_from_file_location("benchmark_tiago", ROOT / "scripts" / "benchmark_tiago.py")
-benchmark = importlib.util.module_from_spec(_SPEC)
-_SPEC.loader.exec_module(benchmark)
-
-FRAMES = ["--base-frame", benchmark.BASE_FRAME, "--tip-frame", benchmark.TIP_FRAME]
+FRAMES = ["--base-frame", tiago_data.BASE_FRAME, "--tip-frame", tiago_data.TIP_FRAME]
 
 
 def _prepare(tmp_path):
     from mdhcal.model.extract import extract_mdh
 
     urdf = tmp_path / "tiago.urdf"
-    shutil.copy(benchmark.DATA / benchmark.URDF, urdf)
-    table = extract_mdh(urdf, benchmark.BASE_FRAME, benchmark.TIP_FRAME).table
-    data = benchmark.convert(benchmark.DATA / benchmark.TRAIN, tmp_path / "tiago.csv", table.joint_names)
+    shutil.copy(tiago_data.DATA / tiago_data.URDF, urdf)
+    table = extract_mdh(urdf, tiago_data.BASE_FRAME, tiago_data.TIP_FRAME).table
+    data = tiago_data.convert(tiago_data.DATA / tiago_data.TRAIN, tmp_path / "tiago.csv", table.joint_names)
     return urdf, data
 
 
@@ -47,7 +42,7 @@ def test_identify_from_any_urdf_writes_that_robot_corrected(tmp_path, capsys) ->
     for name, value in zip(calibration.nominal_table.joint_names, q):
         full[corrected.idx_qs[corrected.getJointId(name)]] = value
     pin.framesForwardKinematics(corrected, data_model, full)
-    tip = data_model.oMf[corrected.getFrameId(benchmark.TIP_FRAME)].homogeneous
+    tip = data_model.oMf[corrected.getFrameId(tiago_data.TIP_FRAME)].homogeneous
     np.testing.assert_allclose(tip, calibration.corrected_table.flange_transform(q), atol=1e-9)
 
 
@@ -59,6 +54,6 @@ def test_urdf_data_past_a_limit_and_usage_errors(tmp_path, capsys) -> None:
     assert code == 1 and "line 6, field 'torso_lift_joint_m'" in err and "Traceback" not in err
     assert main(["identify", "--urdf", str(urdf), "--data", str(data), "--out", out]) == 2
     assert "needs --base-frame and --tip-frame" in capsys.readouterr().err
-    code = main(["identify", "--urdf", str(urdf), "--base-frame", "nowhere", "--tip-frame", benchmark.TIP_FRAME,
+    code = main(["identify", "--urdf", str(urdf), "--base-frame", "nowhere", "--tip-frame", tiago_data.TIP_FRAME,
                  "--data", str(data), "--out", out, "-q"])  # fmt: skip
     assert code == 1 and "nowhere" in capsys.readouterr().err

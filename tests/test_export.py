@@ -14,7 +14,7 @@ from mdhcal.model.mdh_yaml import load_mdh_yaml
 from mdhcal.model.urdf import table_to_urdf, urdf_to_string
 from mdhcal.simulation import simulate_experiment
 
-from .conftest import assert_tables_close, random_configurations
+from .helpers import assert_tables_close, random_configurations
 
 OFFSET = np.array([0.06, 0.04, 0.1])
 

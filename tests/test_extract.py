@@ -20,7 +20,7 @@ from mdhcal.model.mdh_yaml import mdh_to_dict
 from mdhcal.model.rotations import matrix_to_rpy, rpy_to_matrix
 from mdhcal.model.urdf import load_urdf, table_to_urdf, urdf_to_string
 
-from .conftest import ROOT, assert_tables_close, example_robot_urdf, perturbed_table
+from .helpers import ROOT, assert_tables_close, example_robot_urdf, perturbed_table
 
 TIAGO = Path("/work/shared/data/tiago/tiago_48_schunk.urdf")
 KR210 = ROOT / "urdf" / "kr210_r2700.urdf"

@@ -23,7 +23,7 @@ from mdhcal.analysis.sensitivity import (
 from mdhcal.identification.parameters import ParameterSet, apply_errors
 from mdhcal.simulation import sample_poses
 
-from .conftest import perturbed_table
+from .helpers import perturbed_table
 
 UNIT_RAD = np.deg2rad(0.01)
 UNIT_M = 1e-4

@@ -2,26 +2,19 @@
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from .conftest import ROOT
+from . import tiago as tiago_data
 
-_SPEC = importlib.util.spec_from_file_location("benchmark_tiago", ROOT / "scripts" / "benchmark_tiago.py")
-benchmark = importlib.util.module_from_spec(_SPEC)
-_SPEC.loader.exec_module(benchmark)
-
-pytestmark = pytest.mark.skipif(
-    not (benchmark.DATA / benchmark.TRAIN).is_file(), reason=f"TIAGo data not found in {benchmark.DATA}"
-)
+pytestmark = pytest.mark.skipif(not tiago_data.available(), reason=f"TIAGo data not found in {tiago_data.DATA}")
 
 
 @pytest.fixture(scope="module")
-def tiago():
-    return benchmark.load()
+def tiago(tmp_path_factory):
+    return tiago_data.load(tmp_path_factory.mktemp("tiago"))
 
 
 def test_the_real_data_load_through_the_csv_reader(tiago) -> None:
@@ -36,8 +29,8 @@ def test_the_real_data_load_through_the_csv_reader(tiago) -> None:
 
 def test_beats_figaroh_with_fewer_parameters(tiago, tmp_path: Path) -> None:
     extraction, robot, train, check = tiago
-    model = benchmark.models(robot.table)["mdhcal: cross-validated MD-H subset"]
-    row = benchmark.evaluate(robot, train, check, model)
+    model = tiago_data.models(robot.table)["cross-validated MD-H subset"]
+    row = tiago_data.evaluate(robot, train, check, model)
     # FIGAROH: 30 parameters, 3.22 mm validation RMSE, 12.23 mm max (marker BL)
     assert row["parameters"] < 30
     assert row["rmse"] < 3.05e0  # reached: 3.02 mm
@@ -46,7 +39,7 @@ def test_beats_figaroh_with_fewer_parameters(tiago, tmp_path: Path) -> None:
     from mdhcal.model.extract import corrected_urdf_xml
     from mdhcal.model.robot import Robot
 
-    text = corrected_urdf_xml(benchmark.DATA / benchmark.URDF, extraction, row["result"].corrected_table)
+    text = corrected_urdf_xml(tiago_data.DATA / tiago_data.URDF, extraction, row["result"].corrected_table)
     path = tmp_path / "tiago_corrected.urdf"
     path.write_text(text)
     corrected = Robot.from_urdf(path)
@@ -58,12 +51,12 @@ def test_beats_figaroh_with_fewer_parameters(tiago, tmp_path: Path) -> None:
         full = pin.neutral(corrected.model)
         for name, value in zip(robot.table.joint_names, qk):
             full[corrected.model.idx_qs[corrected.model.getJointId(name)]] = value
-        got = corrected.frame_placement(full, benchmark.TIP_FRAME)
+        got = corrected.frame_placement(full, tiago_data.TIP_FRAME)
         np.testing.assert_allclose(got, pose, atol=1e-9)
 
 
 def test_registration_only_and_offsets_are_worse(tiago) -> None:
     _, robot, train, check = tiago
-    rows = {name: benchmark.evaluate(robot, train, check, p) for name, p in benchmark.models(robot.table).items()}
-    assert rows["mdhcal: registration only"]["rmse"] > rows["mdhcal: joint offsets"]["rmse"] > rows[
-        "mdhcal: cross-validated MD-H subset"]["rmse"]  # fmt: skip
+    models = tiago_data.models(robot.table)
+    rmse = {name: tiago_data.evaluate(robot, train, check, p)["rmse"] for name, p in models.items()}
+    assert rmse["registration only"] > rmse["joint offsets"] > rmse["cross-validated MD-H subset"]

@@ -8,7 +8,7 @@ import yourdfpy
 from mdhcal import MdhTable
 from mdhcal.model.urdf import apply_table, load_urdf, table_to_urdf, urdf_to_string, write_urdf
 
-from .conftest import ROOT, perturbed_table, random_configurations
+from .helpers import ROOT, perturbed_table, random_configurations
 
 
 def test_committed_urdf_is_regenerated_from_the_table(table: MdhTable) -> None:

@@ -1,0 +1,61 @@
+"""Shared test helpers: repository paths, example-robot-data URDFs, random tables and joint values.
+
+Fixtures live in ``conftest.py`` (which may call these); tests import helpers
+from here, never from ``conftest``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from importlib.metadata import distribution
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mdhcal import MdhTable
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def example_robot_urdf(relative: str) -> Path:
+    """A URDF of example-robot-data, found through the installed distribution."""
+    dist = distribution("example-robot-data")
+    for file in dist.files or []:
+        if str(file).replace("\\", "/").endswith(relative):
+            return Path(dist.locate_file(file))
+    raise FileNotFoundError(f"example-robot-data has no {relative}")
+
+
+def perturbed_table(table: MdhTable, rng: np.random.Generator, beta_links: tuple[int, ...] = (2, 3, 5)) -> MdhTable:
+    """The table with random errors on every parameter and beta on ``beta_links``."""
+    links = []
+    for i, link in enumerate(table.links, start=1):
+        beta = rng.normal(0.0, 0.02) if (i in beta_links or link.has_beta) else None
+        links.append(
+            replace(
+                link,
+                theta_offset=link.theta_offset + rng.normal(0.0, 0.02),
+                d=link.d + rng.normal(0.0, 0.005),
+                a=link.a + rng.normal(0.0, 0.005),
+                alpha=link.alpha + rng.normal(0.0, 0.02),
+                beta=beta,
+            )
+        )
+    return replace(table, links=tuple(links))
+
+
+def random_configurations(table: MdhTable, rng: np.random.Generator, n: int) -> np.ndarray:
+    """Uniform joint values inside the table's limits [rad], shape (n, N)."""
+    return rng.uniform(table.lower_limits, table.upper_limits, size=(n, table.n_joints))
+
+
+def assert_tables_close(first: MdhTable, second: MdhTable, atol: float = 1e-12) -> None:
+    """Same joints, betas and limits; parameters equal to ``atol`` [m, rad]."""
+    assert first.joint_names == second.joint_names
+    assert first.beta_links == second.beta_links
+    for one, two in zip(first.links, second.links):
+        for name in ("theta_offset", "d", "a", "alpha", "q_min", "q_max"):
+            assert getattr(one, name) == pytest.approx(getattr(two, name), abs=atol), name
+        assert (one.beta or 0.0) == pytest.approx(two.beta or 0.0, abs=atol)
+        assert (one.inertia is None) == (two.inertia is None)
