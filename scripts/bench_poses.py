@@ -2,7 +2,7 @@
 
     python scripts/bench_poses.py [--poses 50] [--pools 1000 5000 20000] [--seed 0] [--tracker]
 
-The pool is :func:`mdhcal.analysis.planning.candidate_pool` on the shipped arm with the
+The pool is :func:`mdhcal.analysis.candidates.candidate_pool` on the shipped arm with the
 sphere at (60, 40, 100) mm in the flange; smaller pools are the first rows of
 the largest. The planning time covers everything :func:`mdhcal.analysis.planning.plan_poses`
 does: the pool's Jacobian, the rank analysis, the greedy start and the
@@ -22,7 +22,9 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mdhcal import MdhRobot, load_default_table  # noqa: E402
-from mdhcal.analysis.planning import candidate_pool, plan_poses, pool_information  # noqa: E402
+from mdhcal.analysis.candidates import candidate_pool  # noqa: E402
+from mdhcal.analysis.information import pool_information  # noqa: E402
+from mdhcal.analysis.planning import plan_poses  # noqa: E402
 
 TARGET_OFFSET = (0.06, 0.04, 0.1)  # [m]
 TRACKER = (3.0, -2.0, 1.0)  # [m] in the base frame

@@ -8,14 +8,9 @@ import numpy as np
 import pytest
 
 from mdhcal import MdhRobot, MdhTable
-from mdhcal.analysis.planning import (
-    candidate_pool,
-    collision_constraints,
-    plan_poses,
-    pool_information,
-    segment_distances,
-    tracker_constraints,
-)
+from mdhcal.analysis.candidates import candidate_pool, collision_constraints, segment_distances, tracker_constraints
+from mdhcal.analysis.information import pool_information
+from mdhcal.analysis.planning import plan_poses
 from mdhcal.identification.jacobian import identification_jacobian
 from mdhcal.identification.parameters import ParameterSet
 from mdhcal.identification.problem import build_identification_problem

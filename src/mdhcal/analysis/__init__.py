@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from .planning import PosePlan, candidate_pool, plan_poses
+from .candidates import candidate_pool
+from .planning import PosePlan, plan_poses
 from .sensitivity import Sensitivity, compute_sensitivity
 
 __all__ = ["PosePlan", "Sensitivity", "candidate_pool", "compute_sensitivity", "plan_poses"]

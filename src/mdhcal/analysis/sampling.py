@@ -1,6 +1,6 @@
 """Joint configurations to measure or to judge: well spread, inside the limits, away from singularities.
 
-Both pose planning (:mod:`.planning`) and the simulated experiment
+Both the candidate pool of pose planning (:mod:`.candidates`) and the simulated experiment
 (:mod:`mdhcal.simulation`) draw their poses here.
 """
 

@@ -129,7 +129,9 @@ def run_plan(
     Raises:
         MdhcalError: when the pool cannot be drawn or the poses cannot be planned.
     """
-    from ..analysis.planning import candidate_pool, plan_poses, pool_information
+    from ..analysis.candidates import candidate_pool
+    from ..analysis.information import pool_information
+    from ..analysis.planning import plan_poses
 
     offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
     rng_pool, rng_plan, rng_random = np.random.default_rng(seed).spawn(3)
