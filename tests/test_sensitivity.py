@@ -9,17 +9,14 @@ import pytest
 
 from mdhcal import InputError, MdhRobot, MdhTable
 from mdhcal.analysis.sensitivity import (
-    CLAIM_HIGH,
-    CLAIM_WRIST,
-    PAPER_TABLE8,
     check_paper_claim,
-    compact_names,
     compute_sensitivity,
     format_ranking,
     format_table8,
     rank_by_rms,
     table8_rows,
 )
+from mdhcal.analysis.table8 import CLAIM_HIGH, CLAIM_WRIST, PAPER_TABLE8, compact_names
 from mdhcal.identification.parameters import ParameterSet, apply_errors
 from mdhcal.simulation import sample_poses
 

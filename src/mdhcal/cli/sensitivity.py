@@ -8,7 +8,8 @@ import sys
 
 import numpy as np
 
-from ..analysis.sensitivity import ANGLE_UNIT, LENGTH_UNIT, format_ranking, format_table8
+from ..analysis.sensitivity import format_ranking, format_table8
+from ..analysis.table8 import ANGLE_UNIT, LENGTH_UNIT
 from ..calibration.files import load_calibration
 from ..identification.parameters import KINEMATIC, ParameterSet
 from ..measurements.targets import load_targets
