@@ -197,7 +197,7 @@ def main() -> None:
     print("\nmm; validation = marker BL on the 62 poses of 11-26 with the 11-30 registration; "
           "params = parameters estimated (after the rank analysis)")  # fmt: skip
     if args.out:
-        from mdhcal.model.extract import corrected_urdf_xml
+        from mdhcal.model.urdf_correction import corrected_urdf_xml
 
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)

@@ -14,11 +14,12 @@ import yourdfpy
 from mdhcal import InputError, MdhRobot, MdhTable, ModelError, load_mdh_yaml, save_mdh_yaml
 from mdhcal.identification.jacobian import identification_jacobian
 from mdhcal.identification.parameters import ParameterSet, apply_errors, target_parameters
-from mdhcal.model.extract import MdhExtraction, corrected_urdf_from_extraction, corrected_urdf_xml, extract_mdh
+from mdhcal.model.extract import MdhExtraction, extract_mdh
 from mdhcal.model.mdh import MdhLink
 from mdhcal.model.mdh_yaml import mdh_to_dict
 from mdhcal.model.rotations import matrix_to_rpy, rpy_to_matrix
 from mdhcal.model.urdf import load_urdf, table_to_urdf, urdf_to_string
+from mdhcal.model.urdf_correction import corrected_urdf_from_extraction, corrected_urdf_xml
 
 from .conftest import ROOT, assert_tables_close, example_robot_urdf, perturbed_table
 

@@ -43,8 +43,8 @@ def test_beats_figaroh_with_fewer_parameters(tiago, tmp_path: Path) -> None:
     assert row["rmse"] < 3.05e0  # reached: 3.02 mm
     assert row["max"] < 12.23
     # and the corrected URDF of this robot reproduces the identified model
-    from mdhcal.model.extract import corrected_urdf_xml
     from mdhcal.model.robot import Robot
+    from mdhcal.model.urdf_correction import corrected_urdf_xml
 
     text = corrected_urdf_xml(benchmark.DATA / benchmark.URDF, extraction, row["result"].corrected_table)
     path = tmp_path / "tiago_corrected.urdf"

@@ -69,7 +69,7 @@ class Model:
         """The user's own URDF with the corrected chain, every other element kept (or None)."""
         if self.extraction is None:
             return None
-        from ..model.extract import corrected_urdf_xml
+        from ..model.urdf_correction import corrected_urdf_xml
 
         return corrected_urdf_xml(self.source, self.extraction, corrected)
 

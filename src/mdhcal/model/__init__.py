@@ -6,12 +6,13 @@ The first stage: nothing here knows measurements or parameters.
 from __future__ import annotations
 
 from .compliance import deflection, deflection_function, gravity_torques
-from .extract import MdhExtraction, corrected_urdf_xml, extract_mdh
+from .extract import MdhExtraction, extract_mdh
 from .joints import JointMap
 from .mdh import LinkInertia, MdhLink, MdhTable, link_transform
 from .mdh_yaml import load_mdh_yaml, save_mdh_yaml
 from .robot import MdhRobot, Robot
 from .urdf import load_urdf, table_to_urdf, write_urdf
+from .urdf_correction import corrected_urdf_xml
 
 __all__ = [
     "JointMap",

@@ -121,7 +121,7 @@ def apply_table(urdf: yourdfpy.URDF, table: MdhTable) -> yourdfpy.URDF:
 
     Names, limits, inertias and visuals are kept; only joint origins change.
     ``urdf`` must have the layout of :func:`table_to_urdf`; to correct any
-    other URDF, see :func:`mdhcal.model.extract.corrected_urdf_from_extraction`.
+    other URDF, see :func:`mdhcal.model.urdf_correction.corrected_urdf_from_extraction`.
     """
     robot = _copy_robot(urdf.robot)
     by_name = {joint.name: joint for joint in robot.joints}
