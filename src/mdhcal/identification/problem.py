@@ -21,6 +21,7 @@ import pinocchio as pin
 
 from ..exceptions import IdentificationError
 from ..model.compliance import DEFAULT_PAYLOAD_COM, gravity_torques
+from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from .jacobian import identification_jacobian, predict_points
 from .parameters import (
@@ -258,61 +259,107 @@ def build_identification_problem(
             elsewhere (e.g. the inertias of an original URDF the table was extracted
             from); default: from the nominal model's inertias and ``payload_kg``.
     """
-    measured = np.asarray(measurements.points, dtype=float)
-    if measured.ndim == 2:
-        measured = measured[:, None, :]
+    measured, frame = _measured_in_frame(measurements, frame)  # (M, S, 3) [m]
     n_targets = measured.shape[1]
-    frame = frame or getattr(measurements, "frame", "base") or "base"
-    if frame not in ("base", "tracker"):
-        raise IdentificationError(f"unknown frame {frame!r}; use 'base' or 'tracker'")
-    if identify_targets is None:
-        identify_targets = target_offsets is None and (n_targets > 1 or frame == "tracker")
-    if target_offsets is None:
-        target_offsets = np.tile(nominal.target_offset, (n_targets, 1))
-    offsets = np.asarray(target_offsets, dtype=float).reshape(n_targets, 3)
+    offsets, identify_targets = _sphere_offsets(nominal, target_offsets, identify_targets, n_targets, frame)
     if parameters is None:
-        parameters = ParameterSet.kinematic(nominal.table)
-        if frame == "tracker":
-            parameters = parameters + base_parameters()
-        if identify_targets:
-            parameters = parameters + target_parameters(n_targets)
-        if compliance:
-            parameters = parameters + compliance_parameters(compliance)
-    sigma = getattr(measurements, "sigma", None)
-    sigma = np.full(len(measured), default_sigma) if sigma is None else np.asarray(sigma, dtype=float)
-    if sigma.ndim == 1:  # one sigma per row, or one per row and sphere
-        sigma = sigma[:, None]
-    sigma = np.array(np.broadcast_to(sigma, (len(measured), n_targets)))
-    prior = DEFAULT_PRIOR if prior is None else prior
-    prior_sigma = np.array([prior.get(p.unit, np.inf) if p.group == KINEMATIC else np.inf for p in parameters])
-    prior_precision = np.diag(1.0 / prior_sigma**2)
+        parameters = _default_parameters(nominal.table, frame, identify_targets, n_targets, compliance)
     q = np.asarray(measurements.q, dtype=float)
     visible = np.all(np.isfinite(measured), axis=2)
-    if torques is not None:
-        torques = np.asarray(torques, dtype=float).reshape(len(measured), nominal.nq)
-    elif len(parameters.group_indices(COMPLIANCE)):
-        payload = np.asarray(
-            getattr(measurements, "payload_kg", None) if getattr(measurements, "payload_kg", None) is not None else 0.0
-        )
-        torques = gravity_torques(nominal, q, payload, payload_com)
-    base_start = np.eye(4)
-    if frame == "tracker":
-        base_start = _registration_start(nominal, q, measured, visible, offsets)
     return IdentificationProblem(
         nominal=nominal,
         parameters=parameters,
         q=q,
         measured=measured,
         visible=visible,
-        sigma=sigma,
+        sigma=_point_sigma(getattr(measurements, "sigma", None), len(measured), n_targets, default_sigma),
         target_offsets=offsets,
         pose_ids=tuple(measurements.pose_ids),
         prior_mean=np.zeros(len(parameters)),
-        prior_precision=prior_precision,
+        prior_precision=_prior_precision(parameters, DEFAULT_PRIOR if prior is None else prior),
         frame=frame,
-        base_start=base_start,
-        torques=torques,
+        torques=_pose_torques(nominal, measurements, q, len(measured), parameters, torques, payload_com),
+        base_start=_registration_start(nominal, q, measured, visible, offsets) if frame == "tracker" else np.eye(4),
     )
+
+
+def _measured_in_frame(measurements, frame: str | None) -> tuple[Array, str]:
+    """The measured points [m], shape (M, S, 3), and their frame (``base`` or ``tracker``)."""
+    measured = np.asarray(measurements.points, dtype=float)
+    if measured.ndim == 2:
+        measured = measured[:, None, :]
+    frame = frame or getattr(measurements, "frame", "base") or "base"
+    if frame not in ("base", "tracker"):
+        raise IdentificationError(f"unknown frame {frame!r}; use 'base' or 'tracker'")
+    return measured, frame
+
+
+def _sphere_offsets(
+    nominal: MdhRobot,
+    target_offsets: npt.ArrayLike | None,
+    identify_targets: bool | None,
+    n_targets: int,
+    frame: str,
+) -> tuple[Array, bool]:
+    """The start sphere offsets [m], shape (S, 3), and whether to identify them.
+
+    Without offsets, every sphere starts at ``nominal.target_offset``; the
+    offsets are identified by default when none are given and there are
+    several spheres or the data are in the tracker frame.
+    """
+    if identify_targets is None:
+        identify_targets = target_offsets is None and (n_targets > 1 or frame == "tracker")
+    if target_offsets is None:
+        target_offsets = np.tile(nominal.target_offset, (n_targets, 1))
+    return np.asarray(target_offsets, dtype=float).reshape(n_targets, 3), identify_targets
+
+
+def _default_parameters(
+    table: MdhTable, frame: str, identify_targets: bool, n_targets: int, compliance: tuple[int, ...]
+) -> ParameterSet:
+    """Eq. (4)'s vector, plus the base group in the tracker frame, the targets and the compliances asked for."""
+    parameters = ParameterSet.kinematic(table)
+    if frame == "tracker":
+        parameters = parameters + base_parameters()
+    if identify_targets:
+        parameters = parameters + target_parameters(n_targets)
+    if compliance:
+        parameters = parameters + compliance_parameters(compliance)
+    return parameters
+
+
+def _point_sigma(sigma: npt.ArrayLike | None, n_poses: int, n_targets: int, default_sigma: float) -> Array:
+    """Measurement std per pose and sphere [m], shape (M, S), from one per row, one per row and sphere, or none."""
+    sigma = np.full(n_poses, default_sigma) if sigma is None else np.asarray(sigma, dtype=float)
+    if sigma.ndim == 1:  # one sigma per row, or one per row and sphere
+        sigma = sigma[:, None]
+    return np.array(np.broadcast_to(sigma, (n_poses, n_targets)))
+
+
+def _prior_precision(parameters: ParameterSet, prior: dict[str, float]) -> Array:
+    """Diagonal prior information [1/SI^2], shape (P, P): kinematic parameters by unit, zero for the others."""
+    prior_sigma = np.array([prior.get(p.unit, np.inf) if p.group == KINEMATIC else np.inf for p in parameters])
+    return np.diag(1.0 / prior_sigma**2)
+
+
+def _pose_torques(
+    nominal: MdhRobot,
+    measurements,
+    q: Array,
+    n_poses: int,
+    parameters: ParameterSet,
+    torques: npt.ArrayLike | None,
+    payload_com: npt.ArrayLike,
+) -> Array | None:
+    """Gravity torques per pose [N m], shape (M, n): given, from the model when compliance is identified, or None."""
+    if torques is not None:
+        return np.asarray(torques, dtype=float).reshape(n_poses, nominal.nq)
+    if len(parameters.group_indices(COMPLIANCE)):
+        payload = np.asarray(
+            getattr(measurements, "payload_kg", None) if getattr(measurements, "payload_kg", None) is not None else 0.0
+        )
+        return gravity_torques(nominal, q, payload, payload_com)
+    return None
 
 
 def _registration_start(nominal: MdhRobot, q: Array, measured: Array, visible: Array, offsets: Array) -> Array:
