@@ -34,25 +34,10 @@ def save_measurements(
     n = ms.n_joints
     if joint_names_count is not None and joint_names_count != n:
         raise ValueError(f"the set has {n} joint values per row, the model {joint_names_count}")
-    numbered = ms.n_targets > 1 or not bool(np.all(ms.visible))
-    prismatic = [
-        table is not None and getattr(link, "joint_type", "revolute") == "prismatic"
-        for link in (table.links if table is not None else [None] * n)
-    ]
-    joint_units = ["mm" if p else "deg" for p in prismatic]
-    header = ["pose"] + (["set"] if any(ms.sets) else []) + [f"q{j + 1}_{u}" for j, u in enumerate(joint_units)]
-    if numbered:
-        header += [f"{axis}{s + 1}_mm" for s in range(ms.n_targets) for axis in _AXES]
-    else:
-        header += [f"{axis}_mm" for axis in _AXES]
+    joint_units = _joint_units(table, n)
     with_payload = bool(np.any(ms.payload_kg != 0.0))
-    header += ["payload_kg"] * with_payload
     per_sphere = ms.sigma is not None and np.ndim(ms.sigma) == 2
-    header += ["temperature_c"] * (ms.temperature_c is not None)
-    if per_sphere:
-        header += [f"sigma{s + 1}_mm" for s in range(ms.n_targets)]
-    elif ms.sigma is not None:
-        header.append("sigma_mm")
+    header = _header(ms, joint_units, with_payload, per_sphere)
     path = Path(path)
     with path.open("w", encoding="utf-8", newline="") as stream:
         if ms.frame == "tracker":
@@ -73,3 +58,29 @@ def save_measurements(
             elif ms.sigma is not None:
                 row.append(repr(float(ms.sigma[i] / _MM)))
             writer.writerow(row)
+
+
+def _joint_units(table: MdhTable | None, n: int) -> list[str]:
+    """The file unit of each of the ``n`` joints: ``mm`` for the table's prismatic joints, else ``deg``."""
+    prismatic = [
+        table is not None and getattr(link, "joint_type", "revolute") == "prismatic"
+        for link in (table.links if table is not None else [None] * n)
+    ]
+    return ["mm" if p else "deg" for p in prismatic]
+
+
+def _header(ms: MeasurementSet, joint_units: list[str], with_payload: bool, per_sphere: bool) -> list[str]:
+    """The column names: pose, set, joints, points (numbered when there are several spheres or gaps), the rest."""
+    numbered = ms.n_targets > 1 or not bool(np.all(ms.visible))
+    header = ["pose"] + (["set"] if any(ms.sets) else []) + [f"q{j + 1}_{u}" for j, u in enumerate(joint_units)]
+    if numbered:
+        header += [f"{axis}{s + 1}_mm" for s in range(ms.n_targets) for axis in _AXES]
+    else:
+        header += [f"{axis}_mm" for axis in _AXES]
+    header += ["payload_kg"] * with_payload
+    header += ["temperature_c"] * (ms.temperature_c is not None)
+    if per_sphere:
+        header += [f"sigma{s + 1}_mm" for s in range(ms.n_targets)]
+    elif ms.sigma is not None:
+        header.append("sigma_mm")
+    return header
