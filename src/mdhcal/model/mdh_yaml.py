@@ -12,6 +12,7 @@ import numpy as np
 
 from .._yaml import dump_yaml, get_number, get_vector, line_of, read_yaml
 from ..exceptions import InputError
+from ..units import MM
 from .mdh import (
     JOINT_TYPES,
     PRISMATIC,
@@ -118,6 +119,46 @@ def _transform_to_dict(transform: Array) -> dict[str, list[float]]:
 
 
 def _link_from_dict(entry: object, index: int, path: Path | None) -> MdhLink:
+    joint_type = _link_joint_type(entry, index, path)
+    prismatic = joint_type == PRISMATIC
+    mm, deg = 1e-3, np.pi / 180.0
+
+    def num(key: str, default: float | None = None) -> float:
+        return get_number(entry, key, path=path, default=default)
+
+    beta = None if entry.get("beta_deg") is None else num("beta_deg") * deg
+    if prismatic:
+        q_min_key, q_max_key = "q_min_mm", "q_max_mm"
+        q_min, q_max = num(q_min_key) * mm, num(q_max_key) * mm
+        effort, velocity = num("effort_n", 1000.0), num("velocity_mm_s", 250.0) * mm
+    else:
+        q_min_key, q_max_key = "q_min_deg", "q_max_deg"
+        q_min, q_max = num(q_min_key, -180.0) * deg, num(q_max_key, 180.0) * deg
+        effort, velocity = num("effort_nm", 1000.0), num("velocity_deg_s", 120.0) * deg
+    if q_min >= q_max:
+        raise InputError(
+            f"{q_min_key} must be below {q_max_key}", path=path, line=line_of(entry, q_min_key), field=q_min_key
+        )
+    inertia = _link_inertia(entry, path)
+    return MdhLink(
+        theta_offset=num("theta_offset_deg") * deg,
+        d=num("d_mm") * mm,
+        a=num("a_mm") * mm,
+        alpha=num("alpha_deg") * deg,
+        beta=beta,
+        joint_name=str(entry.get("joint") or f"joint_{index + 1}"),
+        q_min=q_min,
+        q_max=q_max,
+        effort=effort,
+        velocity=velocity,
+        inertia=inertia,
+        radius=num("radius_mm", 50.0) * mm,
+        joint_type=joint_type,
+    )
+
+
+def _link_joint_type(entry: object, index: int, path: Path | None) -> str:
+    """The link's ``joint_type``, after checking that ``entry`` is a mapping of known keys in that type's units."""
     if not isinstance(entry, dict):
         raise InputError(f"link {index + 1} is not a mapping", path=path)
     unknown = sorted(set(entry) - _LINK_KEYS)
@@ -138,47 +179,19 @@ def _link_from_dict(entry: object, index: int, path: Path | None) -> MdhLink:
         if entry.get(wrong) is not None:
             reason = f"a {joint_type} joint takes '{right}', not '{wrong}'"
             raise InputError(reason, path=path, line=line_of(entry, wrong), field=wrong)
-    mm, deg = 1e-3, np.pi / 180.0
+    return joint_type
 
-    def num(key: str, default: float | None = None) -> float:
-        return get_number(entry, key, path=path, default=default)
 
-    beta = None if entry.get("beta_deg") is None else num("beta_deg") * deg
-    if prismatic:
-        q_min_key, q_max_key = "q_min_mm", "q_max_mm"
-        q_min, q_max = num(q_min_key) * mm, num(q_max_key) * mm
-        effort, velocity = num("effort_n", 1000.0), num("velocity_mm_s", 250.0) * mm
-    else:
-        q_min_key, q_max_key = "q_min_deg", "q_max_deg"
-        q_min, q_max = num(q_min_key, -180.0) * deg, num(q_max_key, 180.0) * deg
-        effort, velocity = num("effort_nm", 1000.0), num("velocity_deg_s", 120.0) * deg
-    if q_min >= q_max:
-        raise InputError(
-            f"{q_min_key} must be below {q_max_key}", path=path, line=line_of(entry, q_min_key), field=q_min_key
-        )
-    inertia = None
-    if entry.get("mass_kg") is not None:
-        mass = num("mass_kg")
-        if mass <= 0:
-            raise InputError("mass must be positive", path=path, line=line_of(entry, "mass_kg"), field="mass_kg")
-        com = get_vector(entry, "com_mm", 3, path=path, default=[0.0, 0.0, 0.0])
-        tensor = get_vector(entry, "inertia_kg_m2", 6, path=path, default=[0.0] * 6)
-        inertia = LinkInertia(mass=mass, com=tuple(c * mm for c in com), inertia=tuple(tensor))
-    return MdhLink(
-        theta_offset=num("theta_offset_deg") * deg,
-        d=num("d_mm") * mm,
-        a=num("a_mm") * mm,
-        alpha=num("alpha_deg") * deg,
-        beta=beta,
-        joint_name=str(entry.get("joint") or f"joint_{index + 1}"),
-        q_min=q_min,
-        q_max=q_max,
-        effort=effort,
-        velocity=velocity,
-        inertia=inertia,
-        radius=num("radius_mm", 50.0) * mm,
-        joint_type=joint_type,
-    )
+def _link_inertia(entry: dict, path: Path | None) -> LinkInertia | None:
+    """The link's mass, centre of mass [m] and inertia tensor, or None without ``mass_kg``."""
+    if entry.get("mass_kg") is None:
+        return None
+    mass = get_number(entry, "mass_kg", path=path)
+    if mass <= 0:
+        raise InputError("mass must be positive", path=path, line=line_of(entry, "mass_kg"), field="mass_kg")
+    com = get_vector(entry, "com_mm", 3, path=path, default=[0.0, 0.0, 0.0])
+    tensor = get_vector(entry, "inertia_kg_m2", 6, path=path, default=[0.0] * 6)
+    return LinkInertia(mass=mass, com=tuple(c * MM for c in com), inertia=tuple(tensor))
 
 
 def mdh_to_dict(table: MdhTable) -> dict:
