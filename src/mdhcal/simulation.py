@@ -126,13 +126,7 @@ def simulate_measurements(
     if offsets.ndim != 2 or offsets.shape[1] != 3 or len(offsets) == 0:
         raise ValueError(f"expected target_offsets of shape (S, 3), got {offsets.shape}")
     payload = np.zeros(m) if payload_kg is None else np.broadcast_to(np.asarray(payload_kg, dtype=float), (m,))
-    q_arm = q
-    if compliance and m:
-        from .model.compliance import deflection
-
-        q_arm = q + deflection(true_robot, q, compliance, payload, payload_com)
-    flange = true_robot.flange_poses(q_arm) if m else np.zeros((0, 4, 4))
-    points = np.einsum("mij,sj->msi", flange[:, :3, :3], offsets) + flange[:, None, :3, 3]
+    points = _true_points(true_robot, q, offsets, payload, compliance, payload_com)
     points = points + rng.normal(0.0, noise_mm * _MM, size=points.shape)
     width = max(3, len(str(m)))
     set_names = ("",) * m if sets is None else (sets,) * m if isinstance(sets, str) else tuple(sets)
@@ -145,6 +139,33 @@ def simulate_measurements(
         sigma=np.full(m, noise_mm * _MM) if noise_mm > 0.0 else None,
         frame="base",
     )
+
+
+def _true_points(
+    robot: MdhRobot,
+    q: Array,
+    offsets: Array,
+    payload: Array,
+    compliance: Mapping[int, float] | None,
+    payload_com: npt.ArrayLike,
+) -> Array:
+    """Sphere centres [m], shape (M, S, 3), of ``robot`` at ``q`` (M, N), deflected by its compliance if any.
+
+    Args:
+        robot: The true robot.
+        q: Joint values the controller reports [rad], shape (M, N).
+        offsets: Sphere centres in the flange frame [m], shape (S, 3).
+        payload: Payload per pose [kg], shape (M,).
+        compliance, payload_com: As in :func:`simulate_measurements`.
+    """
+    m = len(q)
+    q_arm = q
+    if compliance and m:
+        from .model.compliance import deflection
+
+        q_arm = q + deflection(robot, q, compliance, payload, payload_com)
+    flange = robot.flange_poses(q_arm) if m else np.zeros((0, 4, 4))
+    return np.einsum("mij,sj->msi", flange[:, :3, :3], offsets) + flange[:, None, :3, 3]
 
 
 @dataclass(frozen=True, eq=False)
