@@ -125,14 +125,7 @@ def sample_poses(
         size = min(int(np.ceil((n - have) / rate * 1.1)) + 1, limit - drawn)
         unit = _latin_hypercube(table.n_joints, rng).random(size)
         candidates = qmc.scale(unit, lower, upper)
-        checks = pose_constraints(
-            robot,
-            candidates,
-            min_q5_deg=min_q5_deg,
-            min_flange_height_m=min_flange_height_m,
-            min_wrist_radius_m=min_wrist_radius_m,
-        )
-        ok = np.logical_and.reduce(list(checks.values()))
+        ok = _satisfies_constraints(robot, candidates, min_q5_deg, min_flange_height_m, min_wrist_radius_m)
         drawn, passed = drawn + size, passed + int(ok.sum())
         accepted.append(candidates[ok][: n - have])
         have += len(accepted[-1])
@@ -142,6 +135,20 @@ def sample_poses(
             f"({100.0 * passed / max(drawn, 1):.1f} % accepted); relax the constraints or raise max_candidates"
         )
     return np.concatenate(accepted, axis=0) if accepted else np.zeros((0, table.n_joints))
+
+
+def _satisfies_constraints(
+    robot: MdhRobot, q: Array, min_q5_deg: float, min_flange_height_m: float, min_wrist_radius_m: float
+) -> npt.NDArray[np.bool_]:
+    """True where a pose satisfies every constraint of :func:`pose_constraints`, shape (M,)."""
+    checks = pose_constraints(
+        robot,
+        q,
+        min_q5_deg=min_q5_deg,
+        min_flange_height_m=min_flange_height_m,
+        min_wrist_radius_m=min_wrist_radius_m,
+    )
+    return np.logical_and.reduce(list(checks.values()))
 
 
 __all__ = ["pose_constraints", "sample_poses"]
