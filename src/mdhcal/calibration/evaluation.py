@@ -1,4 +1,12 @@
-"""Measured points against the nominal and a calibrated model; the 3-D scene of that comparison."""
+"""Measured points against the nominal and a calibrated model; the 3-D scene of that comparison.
+
+"Before" is the nominal model at its best, as in :attr:`IdentificationResult.before`:
+nominal kinematics with its own tracker-to-base registration (tracker-frame
+data) and, when the calibration identified them, its own sphere offsets, both
+fitted to the data being scored (:func:`nominal_residuals`). "After" is the
+calibration as identified, registration and offsets included. So ``evaluate``
+on the identification poses reproduces the identification's before and after.
+"""
 
 from __future__ import annotations
 
@@ -7,10 +15,12 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InputError
+from ..exceptions import IdentificationError, InputError
 from ..identification.metrics import Metrics, compute_metrics
-from ..identification.parameters import ParameterSet
+from ..identification.parameters import TARGET, ParameterSet, base_parameters
+from ..identification.problem import build_identification_problem
 from ..identification.result import residuals_in_base
+from ..identification.solvers import refine_start
 from ..measurements import MeasurementSet
 from ..model.mdh import MdhTable
 from .files import Calibration
@@ -38,6 +48,36 @@ def calibration_residuals(
     return residuals_in_base(robot, data, calibration.target_offsets, transform, compliance, payload_com(calibration))
 
 
+def nominal_residuals(calibration: Calibration, data: MeasurementSet) -> Array:
+    """measured - predicted of the nominal model at its best on ``data``, base frame [m], shape (M, S, 3).
+
+    The kinematics are nominal (no errors, no compliance). Fitted to ``data``,
+    with the kinematics held, as the identification does before it starts
+    (:func:`mdhcal.identification.solvers.refine_start`): the tracker-to-base
+    transform for tracker-frame data, and the sphere offsets when the
+    calibration identified them (its ``target`` parameters; otherwise its
+    offsets are taken as known). Base-frame data with known offsets need no fit.
+
+    Raises:
+        IdentificationError: when the registration cannot be fitted to ``data`` (too few points).
+    """
+    parameters = calibration.parameters.group(TARGET)
+    if data.frame == "tracker":
+        parameters = base_parameters() + parameters
+    if not len(parameters):
+        return calibration_residuals(calibration, data, calibrated=False)
+    try:
+        problem = build_identification_problem(calibration.nominal_robot(), data, parameters,
+                                               target_offsets=calibration.target_offsets, frame=data.frame,
+                                               prior={})  # fmt: skip
+        residuals, _ = refine_start(problem).evaluate(np.zeros(len(parameters)))
+    except IdentificationError as err:
+        where = f"{data.source}: " if data.source else ""
+        reason = f"{where}cannot fit the nominal model's registration to {len(data)} poses: {err}"
+        raise IdentificationError(reason) from err
+    return np.array(residuals)
+
+
 @dataclass(frozen=True, eq=False)
 class Evaluation:
     """Measured points against the nominal and the calibrated model, one row per seen sphere.
@@ -45,8 +85,10 @@ class Evaluation:
     Attributes:
         labels: Pose id of each row (``id/s`` for sphere s when there are several).
         rows: The data row of each row, shape (K,).
-        measured, predicted_before, predicted_after: Points in the base frame [m], shape (K, 3).
-        before, after: Metrics of measured - predicted.
+        measured: Points in the base frame, through the calibration's registration [m], shape (K, 3).
+        predicted_before, predicted_after: ``measured`` minus the residual of the nominal model
+            (:func:`nominal_residuals`, its own registration) or of the calibration [m], shape (K, 3).
+        before, after: Metrics of those residuals.
     """
 
     labels: tuple[str, ...]
@@ -83,11 +125,15 @@ class Evaluation:
 def evaluate(data: MeasurementSet, calibration: Calibration) -> Evaluation:
     """Accuracy of the nominal and the calibrated model of ``calibration`` on ``data``.
 
-    Points are compared in the base frame; tracker-frame data go through the
-    calibration's tracker transform (for the nominal model too).
+    Points are compared in the base frame. After: the calibration as
+    identified (tracker-frame data go through its tracker transform). Before:
+    the nominal model with its own registration and sphere offsets fitted to
+    ``data`` (:func:`nominal_residuals`), the definition of the identification's
+    ``before``.
 
     Raises:
         InputError: when the data's joints, spheres or frame do not fit the calibration.
+        IdentificationError: when the nominal model's registration cannot be fitted to ``data``.
     """
     n_joints, offsets = calibration.nominal_table.n_joints, calibration.target_offsets
     if data.n_joints != n_joints or data.n_targets != len(offsets):
@@ -104,8 +150,8 @@ def evaluate(data: MeasurementSet, calibration: Calibration) -> Evaluation:
             field="frame",
         )
     after = calibration_residuals(calibration, data, calibrated=True)
-    before = calibration_residuals(calibration, data, calibrated=False)
-    seen = data.visible & np.all(np.isfinite(after), axis=2)
+    before = nominal_residuals(calibration, data)
+    seen = data.visible & np.all(np.isfinite(after), axis=2) & np.all(np.isfinite(before), axis=2)
     transform = np.eye(4) if data.frame == "base" else calibration.base_transform
     measured = (data.points @ transform[:3, :3].T + transform[:3, 3])[seen]
     pose_ids = np.repeat(np.asarray(data.pose_ids, dtype=object)[:, None], data.n_targets, axis=1)

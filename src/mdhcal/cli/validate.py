@@ -23,6 +23,9 @@ def add(sub, common) -> None:
         "accuracy before and after a calibration on measured poses",
         "Compare the nominal and the calibrated model with measured poses: Tables 6 and 7 of the paper and the "
         "improvement eta of Eq. (14) per metric.",
+        "before: the nominal model at its best on these poses: nominal kinematics with its own\n"
+        "tracker-to-base transform (tracker-frame data) and sphere offsets (when the calibration identified\n"
+        "them) fitted to them, as identify's 'before'. after: the calibration as identified.\n"
         "--rows auto: the rows whose set is 'validation' if the file has any, else all rows.\n"
         "--json: {before, after, improvement_percent, ...}; before/after as in the identify JSON.\n\n"
         "example: mdhcal validate --calibration calib/calibration.yaml --data data.csv",
