@@ -6,7 +6,8 @@ import argparse
 import math
 import sys
 
-from ._model import Model, load_model
+from ..model.mdh import MdhTable
+from ._model import Model, load_model, widen_limits
 
 METHODS = ("damped", "ls", "gd")
 LOSSES = ("linear", "huber", "cauchy")
@@ -150,6 +151,33 @@ def add_json(p: argparse.ArgumentParser, what: str) -> None:
     p.add_argument(
         "--json", action="store_true", help=f"print {what} as JSON on stdout (human-readable text goes to stderr)"
     )
+
+
+def add_limit_margin(p: argparse.ArgumentParser) -> None:
+    """``--limit-margin-deg`` / ``--limit-margin-mm``: a tolerance for reading the measurement file."""
+    p.add_argument(
+        "--limit-margin-deg",
+        type=non_negative,
+        default=0.0,
+        metavar="A",
+        help="read joint values up to A deg past the revolute limits (default 0: refuse them); "
+        "the model keeps its limits",
+    )
+    p.add_argument(
+        "--limit-margin-mm",
+        type=non_negative,
+        default=0.0,
+        metavar="L",
+        help="read joint values up to L mm past the prismatic limits (default 0)",
+    )
+
+
+def reading_table(table: MdhTable, args: argparse.Namespace) -> MdhTable:
+    """The table to read the measurement file with: the limits widened by ``--limit-margin-*`` (noted)."""
+    if not (args.limit_margin_deg or args.limit_margin_mm):
+        return table
+    note(f"joint limits widened by {args.limit_margin_deg:g} deg / {args.limit_margin_mm:g} mm for reading the data")
+    return widen_limits(table, args.limit_margin_deg, args.limit_margin_mm)
 
 
 # --- output ---------------------------------------------------------------------

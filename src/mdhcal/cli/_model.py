@@ -28,6 +28,7 @@ from ..model.mdh import MdhTable
 from ..model.mdh_yaml import load_mdh_yaml
 from ..model.urdf import POINT_JOINT, apply_table, joint_origins, load_urdf
 from ..resources import default_model_path
+from ..units import DEG, MM
 
 _KINDS = ("theta", "d", "a", "alpha", "beta")
 
@@ -74,21 +75,26 @@ class Model:
         return corrected_urdf_xml(self.source, self.extraction, corrected)
 
 
-def widen_limits(model: Model, margin_deg: float = 0.0, margin_mm: float = 0.0) -> Model:
-    """The model with joint limits widened by a margin (for values read back just past a limit)."""
+def widen_limits(table: MdhTable, margin_deg: float = 0.0, margin_mm: float = 0.0) -> MdhTable:
+    """The table with joint limits widened by a margin, to read data that sit just past a limit.
+
+    A reading tolerance only: identify, validate and write with the real table.
+
+    Args:
+        table: The model's table.
+        margin_deg: Added to both limits of each revolute joint [deg].
+        margin_mm: Added to both limits of each prismatic joint [mm].
+    """
     if margin_deg == 0.0 and margin_mm == 0.0:
-        return model
+        return table
     from dataclasses import replace
 
     links = tuple(
         replace(link, q_min=link.q_min - m, q_max=link.q_max + m)
-        for link in model.table.links
-        for m in [margin_mm * 1e-3 if link.joint_type == "prismatic" else np.radians(margin_deg)]
+        for link in table.links
+        for m in [margin_mm * MM if link.joint_type == "prismatic" else margin_deg * DEG]
     )
-    table = replace(model.table, links=links)
-    extraction = None if model.extraction is None else replace(model.extraction, table=table)
-    note = f"joint limits widened by {margin_deg:g} deg / {margin_mm:g} mm for reading the data"
-    return replace(model, table=table, extraction=extraction, notes=model.notes + (note,))
+    return replace(table, links=links)
 
 
 def load_urdf_model(path: str | Path, base_frame: str, tip_frame: str) -> Model:

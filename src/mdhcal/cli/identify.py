@@ -13,12 +13,14 @@ from ._common import (
     METHODS,
     Progress,
     add_json,
+    add_limit_margin,
     add_model,
     add_offset,
     joint_list,
     load_model_noted,
     mm_triple,
     note,
+    reading_table,
     subparser,
 )
 from ._files import read_outliers_comment
@@ -130,32 +132,14 @@ def add(sub, common) -> None:
     p.add_argument("--urdf", metavar="FILE", help="calibrate any serial robot: its URDF (instead of --model)")
     p.add_argument("--base-frame", metavar="B", help="with --urdf: the frame the chain starts at (e.g. base_link)")
     p.add_argument("--tip-frame", metavar="T", help="with --urdf: the frame that carries the targets (e.g. tool0)")
-    p.add_argument(
-        "--limit-margin-deg",
-        type=float,
-        default=0.0,
-        metavar="A",
-        help="accept joint values up to A deg past the revolute limits (default 0: refuse them)",
-    )
-    p.add_argument(
-        "--limit-margin-mm",
-        type=float,
-        default=0.0,
-        metavar="L",
-        help="accept joint values up to L mm past the prismatic limits (default 0)",
-    )
+    add_limit_margin(p)
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     text = sys.stderr if args.json else sys.stdout
     model = load_chain_model(args) if args.urdf else load_model_noted(args.model)
-    if args.limit_margin_deg or args.limit_margin_mm:
-        from ._model import widen_limits
-
-        model = widen_limits(model, args.limit_margin_deg, args.limit_margin_mm)
-        note(model.notes[-1])
-    data = load_measurements(args.data, model.table)
+    data = load_measurements(args.data, reading_table(model.table, args))
     n_validation = sum(s == "validation" for s in data.sets)
     steps = 2 + (n_validation > 0) + (not args.no_report)
     outcome = run_identification(

@@ -8,7 +8,7 @@ import sys
 
 from ..calibration.files import load_calibration
 from ..measurements import load_measurements
-from ._common import LOSSES, METHODS, Progress, add_json, subparser
+from ._common import LOSSES, METHODS, Progress, add_json, add_limit_margin, reading_table, subparser
 from ._print import outlier_line, print_identifiability
 from ._updating import Comparison, largest, run_update
 
@@ -37,13 +37,14 @@ def add(sub, common) -> None:
     p.add_argument("--loss", choices=LOSSES, default="linear", help="linear (default) or a robust loss")
     add_json(p, "the result")
     p.add_argument("--no-report", action="store_true", help="do not write report.html")
+    add_limit_margin(p)
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     text = sys.stderr if args.json else sys.stdout
     previous = load_calibration(args.calibration)
-    data = load_measurements(args.data, previous.nominal_table)
+    data = load_measurements(args.data, reading_table(previous.nominal_table, args))
     steps = 2 + any(s == "validation" for s in data.sets) + (not args.no_report)
     outcome = run_update(previous, args.calibration, data, args.out, method=args.method, loss=args.loss,
                          report=not args.no_report, progress=Progress(steps, not args.quiet))  # fmt: skip

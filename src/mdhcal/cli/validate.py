@@ -10,7 +10,7 @@ from pathlib import Path
 from ..calibration.evaluation import evaluate
 from ..calibration.files import load_calibration
 from ..measurements import load_measurements
-from ._common import note, subparser
+from ._common import add_limit_margin, note, reading_table, subparser
 from ._files import select_rows
 from ._print import print_metric_tables
 
@@ -39,12 +39,13 @@ def add(sub, common) -> None:
         help="which rows to evaluate (default auto)",
     )
     p.add_argument("--json", action="store_true", help="print the metrics as JSON on stdout")
+    add_limit_margin(p)
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     calibration = load_calibration(args.calibration)
-    data = load_measurements(args.data, calibration.nominal_table)
+    data = load_measurements(args.data, reading_table(calibration.nominal_table, args))
     rows, which = select_rows(data, args.rows)
     evaluation = evaluate(rows, calibration)
     where = f"the {len(rows)} {'' if which == 'all' else which + ' '}poses of {Path(args.data).name}"

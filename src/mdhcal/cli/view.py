@@ -12,7 +12,7 @@ import numpy as np
 from ..calibration.evaluation import evaluate, nominal_calibration, representative_row
 from ..calibration.files import load_calibration
 from ..measurements import MeasurementSet, load_measurements
-from ._common import add_model, add_offset, load_model_noted, subparser
+from ._common import add_limit_margin, add_model, add_offset, load_model_noted, reading_table, subparser
 from ._files import guard_outputs, make_output_dir, resolve_target_offsets
 from ._model import OptionError
 from ._scene import scene_points, scene_robots, write_scene
@@ -38,6 +38,7 @@ def add(sub, common) -> None:
     p.add_argument("--open", action="store_true", help="also open the viewer in the web browser")
     add_offset(p, "without --calibration only (default: as for identify)")
     add_model(p)
+    add_limit_margin(p)
     p.set_defaults(handler=run)
 
 
@@ -50,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("--pose", "needs --data")
     calibration = load_calibration(args.calibration) if args.calibration else None
     table = calibration.nominal_table if calibration else load_model_noted(args.model).table
-    data = load_measurements(args.data, table) if args.data else None
+    data = load_measurements(args.data, reading_table(table, args)) if args.data else None
     if calibration is None:
         offsets = resolve_target_offsets(args.target_offset_mm, data)[0] if data else None
         if data is None and args.target_offset_mm:
