@@ -389,10 +389,17 @@ def test_compensate_commands_reach_the_nominal_poses_on_the_calibrated_arm(ident
 def test_compensate_bad_targets_and_no_row_ok(identified, data: Path, tmp_path: Path) -> None:
     out, _, _ = identified
     calibration = out / "calibration.yaml"
+    # a target past a limit (q2 <= 85 deg) is refused in its row, not with the whole file
     bad = _targets(data, tmp_path / "bad.csv", ["HIGH,0,95,0,0,30,0,0"])
     code, _, err = run("compensate", "--calibration", calibration, "--targets", bad, "-o", tmp_path / "c.csv")
+    assert code == 0 and "1 of 6 rows are not ok (HIGH)" in err
+    high = list(csv.DictReader((tmp_path / "c.csv").open()))[-1]
+    assert high["status"].startswith("target outside joint limits: joint_2 = 95.000 deg > 85.000 deg")
+    assert high["q2_deg"] == "" and high["x_mm"] == ""
+    bad.write_text(bad.read_text().replace("HIGH,0,95,", "HIGH,0,x,"))
+    code, _, err = run("compensate", "--calibration", calibration, "--targets", bad, "-o", tmp_path / "d.csv")
     assert code == 1
-    assert_one_line_error(err, "bad.csv", "line 7", "field 'q2_deg'", "outside the limits")
+    assert_one_line_error(err, "bad.csv", "line 7", "field 'q2_deg'", "not a number")
     good = _targets(data, tmp_path / "good.csv", [])
     code, _, err = run("compensate", "--calibration", calibration, "--targets", good, "-o", tmp_path / "c.csv",
                        "--max-correction-deg", "1e-9")  # fmt: skip

@@ -18,10 +18,12 @@ half is the flange position error [m], the norm of its second half the
 rotation angle [rad]. Its Jacobian is the frame Jacobian with the inverse left
 Jacobian of SO(3) on the rotation rows (exact, not the small-angle identity).
 
-Only rows whose status is ``"ok"`` may be sent to the robot. A row that does
-not reach the tolerances, leaves the joint limits or moves a joint further than
-``max_correction`` (a sign of a pose near a singularity) carries a status that
-says which and by how much.
+Only rows whose status is ``"ok"`` may be sent to the robot. A row whose
+nominal target already lies outside the joint limits, or whose command does not
+reach the tolerances, leaves the joint limits or moves a joint further than
+``max_correction`` (revolute, rad) or ``max_prismatic_correction`` (prismatic,
+m) (a sign of a pose near a singularity) carries a status that says which and
+by how much, in deg for revolute and mm for prismatic joints.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from ..exceptions import CompensationError
 from ..model.robot import MdhRobot
 from ..model.rotations import matrices_to_rpy
 from ..model.urdf import FLANGE_FRAME
+from ..units import DEG, MM
 
 Array = npt.NDArray[np.float64]
 Deflection = Callable[[Array], Array]
@@ -45,7 +48,11 @@ Deflection = Callable[[Array], Array]
 DEFAULT_POSITION_TOLERANCE = 1e-7  # [m]: 0.1 um, 100x below the tracker's 0.01 mm noise
 DEFAULT_ORIENTATION_TOLERANCE = 1e-7  # [rad]: 0.27 um at 2.7 m reach
 DEFAULT_MAX_ITERATIONS = 20
-DEFAULT_MAX_CORRECTION = float(np.deg2rad(5.0))  # [rad] per joint
+DEFAULT_MAX_CORRECTION = 5.0 * DEG  # [rad] per revolute joint
+# [m] per prismatic joint: calibration moves a joint by about its length errors (mm); 50 mm is what
+# the 5 deg bound allows at a 0.57 m lever arm, far beyond any calibration, so it flags a singular pose.
+DEFAULT_MAX_PRISMATIC_CORRECTION = 50.0 * MM
+_TARGET_LIMIT_TOLERANCE = 1e-9  # [rad or m]: a nominal target written at its limit is inside
 _MIN_DAMPING = 1e-10  # [m^2 ~ rad^2], keeps the normal equations regular at a singularity
 # [m^2 ~ rad^2]: above it a step is below 1e-9 |e| rad (J^T J is a few m^2 at most), so a row
 # whose rejected steps have pushed its damping this far has stalled and stops (no overflow).
@@ -145,6 +152,7 @@ def corrected_joint_commands(
     orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
     max_correction: float = DEFAULT_MAX_CORRECTION,
+    max_prismatic_correction: float = DEFAULT_MAX_PRISMATIC_CORRECTION,
 ) -> CompensationResult:
     """Joint commands that make the calibrated arm reach the nominal program's poses.
 
@@ -165,13 +173,15 @@ def corrected_joint_commands(
         max_iterations: Steps per target before it is reported as not converged. A
             target stops earlier, also not converged, once no step lowers its error
             (its damping passed a bound: a local minimum or an unreachable pose).
-        max_correction: Largest allowed ``|q_cmd - q_nom|`` per joint [rad].
+        max_correction: Largest allowed ``|q_cmd - q_nom|`` of a revolute joint [rad].
+        max_prismatic_correction: Largest allowed ``|q_cmd - q_nom|`` of a prismatic joint [m].
 
     Returns:
         The commands, their Cartesian targets, errors and per-row status. The
         joint limits are those of the nominal table (what the controller
         enforces), narrowed to the calibrated table's if it states tighter ones;
-        they apply to ``q_cmd``, not to the deflected ``q_cmd + dq``.
+        they apply to ``q_cmd``, not to the deflected ``q_cmd + dq``. A row whose
+        ``q_nom`` lies outside them is not ok either (its command is still computed).
 
     Raises:
         CompensationError: on mismatched robots, bad targets or settings, or a
@@ -192,6 +202,7 @@ def corrected_joint_commands(
     converged = (position_error <= position_tolerance) & (orientation_error <= orientation_tolerance)
     lower = np.maximum(nominal.table.lower_limits, calibrated.table.lower_limits)
     upper = np.minimum(nominal.table.upper_limits, calibrated.table.upper_limits)
+    prismatic = np.array([t == "prismatic" for t in nominal.table.joint_types])
     status = _statuses(
         q_cmd,
         q_nom,
@@ -201,8 +212,8 @@ def corrected_joint_commands(
         iterations,
         stalled,
         (lower, upper),
-        max_correction,
-        nominal.table.joint_names,
+        np.where(prismatic, max_prismatic_correction, max_correction),
+        (nominal.table.joint_names, prismatic),
     )
     return CompensationResult(
         q_nominal=q_nom,
@@ -407,38 +418,61 @@ def _statuses(
     iterations: npt.NDArray[np.int64],
     stalled: npt.NDArray[np.bool_],
     limits: tuple[Array, Array],
-    max_correction: float,
-    joint_names: tuple[str, ...],
+    max_correction: Array,
+    joints: tuple[tuple[str, ...], npt.NDArray[np.bool_]],
 ) -> tuple[str, ...]:
-    """``"ok"``, or every reason a row must not be sent, joined by ``"; "``."""
+    """``"ok"``, or every reason a row must not be sent, joined by ``"; "``.
+
+    Args:
+        limits: Lower and upper joint limits [rad or m], shape (n,) each.
+        max_correction: Largest allowed ``|q_cmd - q_nom|`` per joint [rad or m], shape (n,).
+        joints: Names, and whether each joint is prismatic (n,).
+    """
     lower, upper = limits
+    names, prismatic = joints
+    tol = _TARGET_LIMIT_TOLERANCE
+    target_below, target_above = q_nom < lower - tol, q_nom > upper + tol
     below, above = q_cmd < lower, q_cmd > upper
     too_far = np.abs(q_cmd - q_nom) > max_correction
-    bad = ~converged | np.any(below | above | too_far, axis=1)
+    bad = ~converged | np.any(target_below | target_above | below | above | too_far, axis=1)
     status = [OK] * len(q_cmd)
-    deg = np.rad2deg
+
+    def outside(q: Array, low: npt.NDArray[np.bool_], high: npt.NDArray[np.bool_]) -> str:
+        return ", ".join(
+            [f"{names[j]} = {joint_amount(q[j], prismatic[j])} < {joint_amount(lower[j], prismatic[j])}"
+             for j in np.flatnonzero(low)]
+            + [f"{names[j]} = {joint_amount(q[j], prismatic[j])} > {joint_amount(upper[j], prismatic[j])}"
+               for j in np.flatnonzero(high)]
+        )  # fmt: skip
+
     for k in np.flatnonzero(bad):
         reasons = []
+        if np.any(target_below[k] | target_above[k]):
+            reasons.append("target outside joint limits: " + outside(q_nom[k], target_below[k], target_above[k]))
         if not converged[k]:
             reasons.append(
-                f"no convergence: {position_error[k] * 1e3:.3g} mm / {deg(orientation_error[k]):.3g} deg"
+                f"no convergence: {position_error[k] / MM:.3g} mm / {orientation_error[k] / DEG:.3g} deg"
                 f" after {iterations[k]} iterations" + (" (stalled: no step lowers the error)" if stalled[k] else "")
             )
-        outside = [
-            f"{joint_names[j]} = {deg(q_cmd[k, j]):.3f} deg < {deg(lower[j]):.3f} deg" for j in np.flatnonzero(below[k])
-        ]
-        outside += [
-            f"{joint_names[j]} = {deg(q_cmd[k, j]):.3f} deg > {deg(upper[j]):.3f} deg" for j in np.flatnonzero(above[k])
-        ]
-        if outside:
-            reasons.append("outside joint limits: " + ", ".join(outside))
-        moves = [
-            f"{joint_names[j]} moves {deg(abs(q_cmd[k, j] - q_nom[k, j])):.3f} deg" for j in np.flatnonzero(too_far[k])
-        ]
-        if moves:
-            reasons.append(f"correction too large (max {deg(max_correction):.3f} deg): " + ", ".join(moves))
+        if np.any(below[k] | above[k]):
+            reasons.append("outside joint limits: " + outside(q_cmd[k], below[k], above[k]))
+        far = np.flatnonzero(too_far[k])
+        if far.size:
+            bounds = ", ".join(dict.fromkeys(joint_amount(max_correction[j], prismatic[j]) for j in far))
+            moves = [f"{names[j]} moves {joint_amount(abs(q_cmd[k, j] - q_nom[k, j]), prismatic[j])}" for j in far]
+            reasons.append(f"correction too large (max {bounds}): " + ", ".join(moves))
         status[k] = "; ".join(reasons)
     return tuple(status)
+
+
+def joint_amount(value: float, prismatic: bool) -> str:
+    """One joint's value or change in its display unit: ``"12.345 mm"`` (prismatic) or ``"1.234 deg"``.
+
+    Args:
+        value: [m] for a prismatic joint, [rad] for a revolute one.
+        prismatic: The joint's type.
+    """
+    return f"{value / MM:.3f} mm" if prismatic else f"{value / DEG:.3f} deg"
 
 
 def _rpy(rotations: Array) -> Array:

@@ -11,7 +11,12 @@ import numpy as np
 from ..measurements.targets import CARTESIAN_COLUMNS, Targets, controller_cells, file_units
 from ..model.compliance import deflection_function
 from ..model.mdh import MdhTable
-from .compensation import CompensationResult, corrected_joint_commands
+from .compensation import (
+    DEFAULT_MAX_CORRECTION,
+    DEFAULT_MAX_PRISMATIC_CORRECTION,
+    CompensationResult,
+    corrected_joint_commands,
+)
 from .evaluation import payload_com
 from .files import Calibration
 
@@ -30,7 +35,13 @@ class Compensation:
     payloads_kg: tuple[float, ...] = ()
 
 
-def compensate(calibration: Calibration, targets: Targets, *, max_correction: float) -> Compensation:
+def compensate(
+    calibration: Calibration,
+    targets: Targets,
+    *,
+    max_correction: float = DEFAULT_MAX_CORRECTION,
+    max_prismatic_correction: float = DEFAULT_MAX_PRISMATIC_CORRECTION,
+) -> Compensation:
     """Joint commands that make the calibrated arm reach the nominal program's flange poses.
 
     When the calibration holds joint compliances, the arm is taken to sit at
@@ -41,20 +52,21 @@ def compensate(calibration: Calibration, targets: Targets, *, max_correction: fl
     Args:
         calibration: The calibration.
         targets: The nominal joint targets.
-        max_correction: Largest allowed change of a joint [rad].
+        max_correction: Largest allowed change of a revolute joint [rad].
+        max_prismatic_correction: Largest allowed change of a prismatic joint [m].
     """
     nominal, calibrated = calibration.nominal_robot(), calibration.corrected_robot()
     compliance = calibration.compliance
+    bounds = {"max_correction": max_correction, "max_prismatic_correction": max_prismatic_correction}
     if not compliance:
-        return Compensation(corrected_joint_commands(nominal, calibrated, targets.q, max_correction=max_correction))
+        return Compensation(corrected_joint_commands(nominal, calibrated, targets.q, **bounds))
     payload = np.zeros(len(targets.q)) if targets.payload_kg is None else np.asarray(targets.payload_kg, dtype=float)
     com = payload_com(calibration)
     parts = []
     for value in np.unique(payload):
         rows = np.nonzero(payload == value)[0]
         bend = deflection_function(calibrated, compliance, payload_kg=float(value), payload_com=com)
-        part = corrected_joint_commands(nominal, calibrated, targets.q[rows], deflection=bend,
-                                        max_correction=max_correction)  # fmt: skip
+        part = corrected_joint_commands(nominal, calibrated, targets.q[rows], deflection=bend, **bounds)
         parts.append((rows, part))
     return Compensation(_merge(parts, len(payload)), tuple(float(v) for v in np.unique(payload)))
 
@@ -82,18 +94,22 @@ def _merge(parts: list[tuple[np.ndarray, CompensationResult]], n_rows: int) -> C
 
 
 def write_compensation(path: Path, table: MdhTable, targets: Targets, result: CompensationResult) -> Path:
-    """One row per target: pose, [payload_kg], corrected q1_deg.., Cartesian flange target, errors, status.
+    """One row per target: pose, [payload_kg], corrected joint commands, Cartesian flange target, errors, status.
 
-    The commands are controller values (through the model's controller map),
-    in deg (revolute) or mm (prismatic). Rows whose status is not ``ok`` get
-    empty command and target cells, so that they cannot be sent by mistake;
-    the status says why.
+    The commands are controller values (through the model's controller map) in
+    the joint columns of the targets file, same names, order and units
+    (``torso_lift_joint_m, arm_1_joint_rad, ...`` or ``q1_deg..``); mdhcal's
+    own ``q<j>_deg`` / ``q<j>_mm`` when ``targets`` does not name them. Rows
+    whose status is not ``ok`` get empty command and target cells, so that they
+    cannot be sent by mistake; the status says why.
     """
     rows = result.to_rows()
-    units = file_units(table)
-    joints = [f"q{j + 1}_{u}" for j, u in enumerate(units)]
-    header = ["pose"] + ["payload_kg"] * (targets.payload_kg is not None) + joints + list(CARTESIAN_COLUMNS)
+    columns, units, order = _joint_columns(table, targets)
+    header = ["pose"] + ["payload_kg"] * (targets.payload_kg is not None) + columns + list(CARTESIAN_COLUMNS)
     header += ["position_error_mm", "orientation_error_deg", "status"]
+    model_units = [""] * len(order)
+    for unit, j in zip(units, order, strict=True):
+        model_units[j] = unit
     with path.open("w", encoding="utf-8", newline="") as stream:
         writer = csv.writer(stream, lineterminator="\n")
         writer.writerow(header)
@@ -101,8 +117,17 @@ def write_compensation(path: Path, table: MdhTable, targets: Targets, result: Co
             ok = row["status"] == "ok"
             cells = [targets.pose_ids[k]]
             cells += [repr(float(targets.payload_kg[k]))] if targets.payload_kg is not None else []
-            cells += controller_cells(table, result.q_commands[k], units) if ok else [""] * len(joints)
+            commands = controller_cells(table, result.q_commands[k], model_units)
+            cells += [commands[j] for j in order] if ok else [""] * len(columns)
             cells += [repr(float(row[name])) if ok else "" for name in CARTESIAN_COLUMNS]
             cells += [f"{row['position_error_mm']:.6g}", f"{row['orientation_error_deg']:.6g}", row["status"]]
             writer.writerow(cells)
     return path
+
+
+def _joint_columns(table: MdhTable, targets: Targets) -> tuple[list[str], list[str], list[int]]:
+    """Joint column names, their units and their 0-based model joints, in the order to write them."""
+    if targets.joint_columns:
+        return list(targets.joint_columns), list(targets.joint_units), list(targets.joint_indices)
+    units = file_units(table)
+    return [f"q{j + 1}_{u}" for j, u in enumerate(units)], units, list(range(table.n_joints))

@@ -6,12 +6,12 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-
+from ..calibration.compensation import DEFAULT_MAX_PRISMATIC_CORRECTION
 from ..calibration.files import load_calibration
 from ..calibration.payloads import compensate, write_compensation
 from ..exceptions import MdhcalError
 from ..measurements.targets import load_targets
+from ..units import DEG, MM
 from ._common import positive, subparser
 from ._files import guard_outputs, make_output_dir
 
@@ -26,12 +26,16 @@ def add(sub, common) -> None:
         "pose the nominal model promises (position and orientation), and the Cartesian flange target to send to "
         "a controller that takes poses. When the calibration holds joint compliances (identify --compliance), "
         "the command also makes up for the joints' deflection under gravity and each row's payload.",
-        "targets CSV: comment lines '#', a header, one row per pose: q1_deg..q6_deg (required), pose and\n"
-        "payload_kg (optional; with joint compliances in the calibration, rows are solved per payload,\n"
-        "0 kg without the column). A measurement CSV and a 'mdhcal plan-poses' file work too.\n"
-        "output CSV: pose, [payload_kg], q1_deg..q6_deg (corrected), x_mm, y_mm, z_mm, roll_deg, pitch_deg,\n"
-        "yaw_deg (URDF rpy of the flange), position_error_mm, orientation_error_deg, status.\n"
-        "Only rows whose status is 'ok' may be sent; other rows have empty commands and say why.\n"
+        "targets CSV: comment lines '#', a header, one row per pose: q1_deg..q6_deg (required; or _rad, _mm,\n"
+        "_m, or the joint's name: torso_lift_joint_m), pose and payload_kg (optional; with joint compliances\n"
+        "in the calibration, rows are solved per payload, 0 kg without the column). A measurement CSV and a\n"
+        "'mdhcal plan-poses' file work too.\n"
+        "output CSV: pose, [payload_kg], the targets' joint columns (same names, order and units; corrected\n"
+        "controller values), x_mm, y_mm, z_mm, roll_deg, pitch_deg, yaw_deg (URDF rpy of the flange),\n"
+        "position_error_mm, orientation_error_deg, status.\n"
+        "Only rows whose status is 'ok' may be sent; other rows have empty commands and say why: a target\n"
+        "outside the model's joint limits, a command outside them, no convergence, or a correction larger\n"
+        "than --max-correction-deg (revolute) / --max-correction-mm (prismatic).\n"
         "Exit 0 when at least one row is ok (the others are counted on stderr), 1 when none is.\n\n"
         "example: mdhcal compensate --calibration calib/calibration.yaml --targets program.csv -o corrected.csv",
     )
@@ -43,7 +47,14 @@ def add(sub, common) -> None:
         metavar="DEG",
         type=positive,
         default=5.0,
-        help="largest allowed change of a joint (default 5 deg; more means a near-singular pose)",
+        help="largest allowed change of a revolute joint (default 5 deg; more means a near-singular pose)",
+    )
+    p.add_argument(
+        "--max-correction-mm",
+        metavar="MM",
+        type=positive,
+        default=DEFAULT_MAX_PRISMATIC_CORRECTION / MM,
+        help=f"largest allowed change of a prismatic joint (default {DEFAULT_MAX_PRISMATIC_CORRECTION / MM:g} mm)",
     )
     p.set_defaults(handler=run)
 
@@ -52,8 +63,13 @@ def run(args: argparse.Namespace) -> int:
     output = Path(args.output)
     guard_outputs([output], [Path(args.targets), Path(args.calibration)])
     calibration = load_calibration(args.calibration)
-    targets = load_targets(args.targets, calibration.nominal_table)
-    done = compensate(calibration, targets, max_correction=float(np.deg2rad(args.max_correction_deg)))
+    targets = load_targets(args.targets, calibration.nominal_table, check_limits=False)  # judged per row
+    done = compensate(
+        calibration,
+        targets,
+        max_correction=args.max_correction_deg * DEG,
+        max_prismatic_correction=args.max_correction_mm * MM,
+    )
     result = done.result
     make_output_dir(output.parent)
     write_compensation(output, calibration.nominal_table, targets, result)

@@ -9,14 +9,17 @@ one row per pose. Columns:
   reports them, one column per joint; ``_rad``, ``_mm`` (prismatic) or ``_m``
   instead of ``_deg``, or the joint's name (``joint_2_deg``), as in a
   measurement CSV. The model file's controller map turns them into model
-  joint values (:mod:`mdhcal.model.joints`), whose limits are checked;
+  joint values (:mod:`mdhcal.model.joints`), whose limits are checked (unless
+  the caller judges each row itself: ``mdhcal compensate`` refuses a row past
+  a limit in its status, not the whole file);
 - ``pose`` (id, default "1", "2", ...) and ``payload_kg`` (>= 0): optional;
 - the measured-point columns of a measurement file (``x_mm``, ``x1_mm``, ...,
   ``set``, ``sigma_mm``, ``temperature_c``) are ignored, so a data file can
   serve as targets.
 
-Written files (planned poses, corrected commands) hold controller values:
-``q<j>_deg`` for revolute and ``q<j>_mm`` for prismatic joints.
+Written files hold controller values: planned poses ``q<j>_deg`` for revolute
+and ``q<j>_mm`` for prismatic joints; corrected commands the joint columns of
+their targets file, names and units (:attr:`Targets.joint_columns`).
 ``mdhcal plan-poses`` writes ``pose,q1_deg..qN_deg``: after measuring, add the
 ``x_mm, y_mm, z_mm`` columns (or ``x1_mm, y1_mm, z1_mm, x2_mm, ...`` for
 several spheres) and the file is a measurement CSV for ``mdhcal identify``.
@@ -56,16 +59,30 @@ class Targets:
         pose_ids: One per row (default "1", "2", ...).
         payload_kg: Per row [kg], shape (N,), or None when the file has no payload column.
         lines: 1-based file line of each row.
+        joint_columns: The file's joint columns (``q1_deg``, ``torso_lift_joint_m``), in
+            the order of the file; () when not read from a file (then mdhcal's own
+            ``q<j>_deg`` / ``q<j>_mm`` are written).
+        joint_units: Their units (``deg``, ``rad``, ``mm``, ``m``), same order.
+        joint_indices: The 0-based model joint of each of them, same order.
     """
 
     q: Array
     pose_ids: tuple[str, ...]
     payload_kg: Array | None
     lines: tuple[int, ...]
+    joint_columns: tuple[str, ...] = ()
+    joint_units: tuple[str, ...] = ()
+    joint_indices: tuple[int, ...] = ()
 
 
-def load_targets(path: str | Path, table: MdhTable) -> Targets:
+def load_targets(path: str | Path, table: MdhTable, *, check_limits: bool = True) -> Targets:
     """Read nominal joint targets: ``q1_deg``..``qn_deg``, optional ``pose`` and ``payload_kg``.
+
+    Args:
+        path: The CSV file.
+        table: The model (joint names and types, controller map, limits).
+        check_limits: Refuse the file when a target lies outside the joint limits;
+            False leaves that to the caller (per row).
 
     Raises:
         InputError: naming the file, line and column of the first problem.
@@ -92,7 +109,7 @@ def load_targets(path: str | Path, table: MdhTable) -> Targets:
         if len(cells) != len(header):
             raise InputError(f"expected {len(header)} cells as in the header, got {len(cells)}", path=path, line=number)
         row = dict(zip(header, cells, strict=True))
-        q.append(_joint_values(row, joints, table, path, number))
+        q.append(_joint_values(row, joints, table, path, number, check_limits))
         pose = row.get("pose", str(len(ids) + 1))
         problem = pose_id_problem(pose) or (f"duplicate pose id {pose!r}" if pose in ids else None)
         if problem:
@@ -101,7 +118,16 @@ def load_targets(path: str | Path, table: MdhTable) -> Targets:
         if "payload_kg" in row:
             payload.append(_cell_number(row["payload_kg"], path, number, "payload_kg", minimum=0.0))
         numbers.append(number)
-    return Targets(np.array(q), tuple(ids), np.array(payload) if "payload_kg" in header else None, tuple(numbers))
+    order = sorted(range(len(joints)), key=lambda j: header.index(joints[j][0]))
+    return Targets(
+        np.array(q),
+        tuple(ids),
+        np.array(payload) if "payload_kg" in header else None,
+        tuple(numbers),
+        joint_columns=tuple(joints[j][0] for j in order),
+        joint_units=tuple(joints[j][1] for j in order),
+        joint_indices=tuple(order),
+    )
 
 
 def _check_header(header: list[str], table: MdhTable, path: Path, line: int) -> list[tuple[str, str]]:
@@ -130,12 +156,14 @@ def file_units(table: MdhTable) -> list[str]:
     return ["mm" if link.joint_type == "prismatic" else "deg" for link in table.links]
 
 
-def _joint_values(row: dict[str, str], joints: list[tuple[str, str]], table: MdhTable, path: Path, line: int) -> list:
-    """Model joint values [rad or m] of one row: units, controller map, then the model's limits."""
+def _joint_values(
+    row: dict[str, str], joints: list[tuple[str, str]], table: MdhTable, path: Path, line: int, check_limits: bool
+) -> list:
+    """Model joint values [rad or m] of one row: units, controller map, then (optionally) the model's limits."""
     raw = np.array([_cell_number(row[name], path, line, name) * _UNITS[unit] for name, unit in joints])
     model = np.asarray(table.to_model_joints(raw), dtype=float)
     for (name, unit), value, link in zip(joints, model, table.links, strict=True):
-        if not link.q_min - _LIMIT_TOL <= value <= link.q_max + _LIMIT_TOL:
+        if check_limits and not link.q_min - _LIMIT_TOL <= value <= link.q_max + _LIMIT_TOL:
             factor = _UNITS[unit]
             where = name if table.controller_map is None else f"{name} (model value after the controller map)"
             reason = (f"{value / factor:g} {unit} is outside the limits [{link.q_min / factor:g}, "
