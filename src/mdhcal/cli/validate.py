@@ -10,7 +10,7 @@ from pathlib import Path
 from ..calibration.evaluation import evaluate
 from ..calibration.files import load_calibration
 from ..measurements import load_measurements
-from ._common import note, subparser
+from ._common import add_limit_margin, note, reading_table, subparser
 from ._files import select_rows
 from ._print import print_metric_tables
 
@@ -23,6 +23,9 @@ def add(sub, common) -> None:
         "accuracy before and after a calibration on measured poses",
         "Compare the nominal and the calibrated model with measured poses: Tables 6 and 7 of the paper and the "
         "improvement eta of Eq. (14) per metric.",
+        "before: the nominal model at its best on these poses: nominal kinematics with its own\n"
+        "tracker-to-base transform (tracker-frame data) and sphere offsets (when the calibration identified\n"
+        "them) fitted to them, as identify's 'before'. after: the calibration as identified.\n"
         "--rows auto: the rows whose set is 'validation' if the file has any, else all rows.\n"
         "--json: {before, after, improvement_percent, ...}; before/after as in the identify JSON.\n\n"
         "example: mdhcal validate --calibration calib/calibration.yaml --data data.csv",
@@ -36,12 +39,13 @@ def add(sub, common) -> None:
         help="which rows to evaluate (default auto)",
     )
     p.add_argument("--json", action="store_true", help="print the metrics as JSON on stdout")
+    add_limit_margin(p)
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     calibration = load_calibration(args.calibration)
-    data = load_measurements(args.data, calibration.nominal_table)
+    data = load_measurements(args.data, reading_table(calibration.nominal_table, args))
     rows, which = select_rows(data, args.rows)
     evaluation = evaluate(rows, calibration)
     where = f"the {len(rows)} {'' if which == 'all' else which + ' '}poses of {Path(args.data).name}"
