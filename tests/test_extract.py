@@ -192,7 +192,12 @@ def _perturbed(table: MdhTable, rng: np.random.Generator) -> MdhTable:
     shift = np.eye(4)
     shift[:3, :3] = pin.exp3(rng.normal(0.0, 0.01, 3))
     shift[:3, 3] = rng.normal(0.0, 0.003, 3)
-    return replace(table, links=tuple(links), base=table.base_transform @ shift, tool=shift @ table.tool_transform)
+    return replace(
+        table,
+        links=tuple(links),
+        base=table.transform_frame0_to_base @ shift,
+        tool=shift @ table.transform_flange_to_frame_n,
+    )
 
 
 def _assert_only_chain_origins_changed(original: yourdfpy.URDF, corrected: yourdfpy.URDF, changed: set[str]) -> None:
@@ -326,14 +331,14 @@ def test_table_with_base_and_tool_is_frozen_comparable_and_hashable(tiago: MdhEx
     again = replace(table)
     assert again == table and hash(again) == hash(table)
     assert replace(table, tool=np.eye(4)) != table
-    transform = table.base_transform
+    transform = table.transform_frame0_to_base
     transform[0, 3] = 5.0  # a copy: the table does not change
-    assert table.base_transform[0, 3] == pytest.approx(-0.062)
+    assert table.transform_frame0_to_base[0, 3] == pytest.approx(-0.062)
     q = np.full(8, 0.1)
-    expected = table.base_transform
+    expected = table.transform_frame0_to_base
     for link, qi in zip(table.links, q, strict=True):
         expected = expected @ link.transform(qi)
-    np.testing.assert_allclose(table.flange_transform(q), expected @ table.tool_transform, atol=1e-15)
+    np.testing.assert_allclose(table.flange_transform(q), expected @ table.transform_flange_to_frame_n, atol=1e-15)
 
 
 def test_yaml_round_trip_with_prismatic_joint_base_and_tool(tiago: MdhExtraction, rng, tmp_path) -> None:
@@ -346,8 +351,8 @@ def test_yaml_round_trip_with_prismatic_joint_base_and_tool(tiago: MdhExtraction
     again = load_mdh_yaml(path)
     assert_tables_close(again, table, atol=1e-12)
     assert again.joint_types == table.joint_types
-    np.testing.assert_allclose(again.base_transform, table.base_transform, atol=1e-13)
-    np.testing.assert_allclose(again.tool_transform, table.tool_transform, atol=1e-13)
+    np.testing.assert_allclose(again.transform_frame0_to_base, table.transform_frame0_to_base, atol=1e-13)
+    np.testing.assert_allclose(again.transform_flange_to_frame_n, table.transform_flange_to_frame_n, atol=1e-13)
     assert "base" not in mdh_to_dict(replace(table, base=np.eye(4)))
     bad = tmp_path / "bad.mdh.yaml"
     bad.write_text(text.replace("q_max_mm: 350.0", "q_max_deg: 350.0", 1))
@@ -363,8 +368,10 @@ def test_urdf_of_a_prismatic_table_and_the_calibration_layer(tiago: MdhExtractio
     urdf = table_to_urdf(table)
     torso = urdf.joint_map["torso_lift_joint"]
     assert torso.type == "prismatic" and (torso.limit.lower, torso.limit.upper) == (0.0, 0.35)
-    np.testing.assert_allclose(torso.origin, table.base_transform, atol=1e-15)  # base: origin of the first joint
-    expected_flange = table.links[-1].transform(0.0) @ table.tool_transform  # tool: inside flange_joint
+    np.testing.assert_allclose(
+        torso.origin, table.transform_frame0_to_base, atol=1e-15
+    )  # base: origin of the first joint
+    expected_flange = table.links[-1].transform(0.0) @ table.transform_flange_to_frame_n  # tool: inside flange_joint
     np.testing.assert_allclose(urdf.joint_map["flange_joint"].origin, expected_flange, atol=1e-15)
     robot = MdhRobot.from_table(table, target_offset=(0.01, 0.02, 0.03))
     perturbed = _perturbed(table, rng)
@@ -413,7 +420,7 @@ def test_identification_jacobian_with_prismatic_joint_base_and_tool(tiago: MdhEx
     relative = np.abs(jac - numeric).max(axis=(0, 1, 2)) / np.maximum(scale, 1e-12)
     assert relative.max() < 1e-6, dict(zip(parameters.names, relative, strict=True))
     # the prismatic joint's d column is its joint Jacobian column: the torso axis in the base
-    axis = nominal.base_transform[:3, 2]
+    axis = nominal.transform_frame0_to_base[:3, 2]
     np.testing.assert_allclose(jac[..., parameters.index("dd1")], np.broadcast_to(axis, points.shape), atol=1e-12)
     assert np.count_nonzero(scale > 1e-3) >= 35
 

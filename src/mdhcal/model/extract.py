@@ -256,7 +256,7 @@ def corrected_urdf_xml(path: str | Path, extraction: MdhExtraction, corrected_ta
 
 def _link_frames(table: MdhTable) -> list[Array]:
     """MD-H frame ``link_j`` at q = 0 (frame j-1) in the base, for each joint j."""
-    frames = [table.base_transform]
+    frames = [table.transform_frame0_to_base]
     for link in table.links[:-1]:
         frames.append(frames[-1] @ link.transform(0.0))
     return frames

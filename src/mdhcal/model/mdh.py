@@ -178,13 +178,13 @@ class MdhTable:
         return tuple(link.joint_type for link in self.links)
 
     @property
-    def base_transform(self) -> Array:
-        """Placement of MD-H frame 0 in the base frame, shape (4, 4), a fresh copy."""
+    def transform_frame0_to_base(self) -> Array:
+        """Placement of MD-H frame 0 in the base frame (``base``), shape (4, 4), a fresh copy."""
         return np.array(self.base, dtype=float)
 
     @property
-    def tool_transform(self) -> Array:
-        """Placement of the tip (URDF ``flange``) in MD-H frame N, shape (4, 4), a fresh copy."""
+    def transform_flange_to_frame_n(self) -> Array:
+        """Placement of the tip (URDF ``flange``) in MD-H frame N (``tool``), shape (4, 4), a fresh copy."""
         return np.array(self.tool, dtype=float)
 
     @property
@@ -219,7 +219,7 @@ class MdhTable:
         """
         last = self.links[-1].transform(0.0)
         # multiply only when needed, so that identity-tool URDFs stay byte-identical
-        return last @ self.tool_transform if self.has_tool else last
+        return last @ self.transform_flange_to_frame_n if self.has_tool else last
 
     def flange_transform(self, q: npt.ArrayLike) -> Array:
         """Placement of the flange in the base, Eq. (2), shape (4, 4).
@@ -234,10 +234,10 @@ class MdhTable:
         q = np.asarray(q, dtype=float)
         if q.shape != (self.n_joints,):
             raise ValueError(f"expected {self.n_joints} joint values, got shape {q.shape}")
-        transform = self.base_transform
+        transform = self.transform_frame0_to_base
         for link, qi in zip(self.links, q, strict=True):
             transform = transform @ link.transform(qi)
-        return transform @ self.tool_transform if self.has_tool else transform
+        return transform @ self.transform_flange_to_frame_n if self.has_tool else transform
 
 
 def _as_transform_tuple(value: object, name: str) -> Transform:

@@ -221,9 +221,9 @@ def mdh_to_dict(table: MdhTable) -> dict:
         links.append(entry)
     out: dict[str, object] = {"name": table.name}
     if table.has_base:
-        out["base"] = _transform_to_dict(table.base_transform)
+        out["base"] = _transform_to_dict(table.transform_frame0_to_base)
     if table.has_tool:
-        out["tool"] = _transform_to_dict(table.tool_transform)
+        out["tool"] = _transform_to_dict(table.transform_flange_to_frame_n)
     if table.controller_map is not None and not table.controller_map.is_identity:
         from .joints import joint_map_to_yaml
 

@@ -109,7 +109,7 @@ def joint_origins(table: MdhTable) -> dict[str, Array]:
     The first joint's origin is the table's ``base``; the flange joint's is
     ``T_N(0) . tool``.
     """
-    origins = {table.links[0].joint_name: table.base_transform}
+    origins = {table.links[0].joint_name: table.transform_frame0_to_base}
     for i in range(1, table.n_joints):
         origins[table.links[i].joint_name] = table.links[i - 1].transform(0.0)
     origins[FLANGE_JOINT] = table.transform_flange_to_link_n()
