@@ -128,7 +128,9 @@ def evaluate(robot, train, check, parameters) -> dict[str, float]:
     from mdhcal.identification.result import identify, residuals_in_base
 
     result = identify(build_identification_problem(robot, train, parameters, frame="tracker"))
-    residual = residuals_in_base(result.corrected_robot(robot), check, result.target_offsets, result.base_transform)
+    residual = residuals_in_base(
+        result.corrected_robot(robot), check, result.target_offsets, result.transform_tracker_to_base
+    )
     marker_bl = np.linalg.norm(residual[:, 0], axis=1) * 1e3
     every = np.linalg.norm(residual.reshape(-1, 3), axis=1) * 1e3
     fit = np.linalg.norm(result.residuals_after[:, 0], axis=1) * 1e3

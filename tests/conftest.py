@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import fields, is_dataclass, replace
 from importlib.metadata import distribution
 from pathlib import Path
 
@@ -70,3 +70,26 @@ def assert_tables_close(first: MdhTable, second: MdhTable, atol: float = 1e-12) 
             assert getattr(one, name) == pytest.approx(getattr(two, name), abs=atol), name
         assert (one.beta or 0.0) == pytest.approx(two.beta or 0.0, abs=atol)
         assert (one.inertia is None) == (two.inertia is None)
+
+
+def assert_same_to_the_bit(first: object, second: object, where: str = "") -> None:
+    """Equal values, arrays equal to the bit (same shape, dtype and bytes), through dataclasses and containers."""
+    if isinstance(first, np.ndarray) or isinstance(second, np.ndarray):
+        a, b = np.asarray(first), np.asarray(second)
+        assert a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes(), where
+    elif is_dataclass(first) and not isinstance(first, type):
+        assert type(first) is type(second), where
+        for f in fields(first):
+            assert_same_to_the_bit(getattr(first, f.name), getattr(second, f.name), f"{where}.{f.name}")
+    elif isinstance(first, dict):
+        assert isinstance(second, dict) and list(first) == list(second), where
+        for key in first:
+            assert_same_to_the_bit(first[key], second[key], f"{where}[{key!r}]")
+    elif isinstance(first, (list, tuple)):
+        assert type(first) is type(second) and len(first) == len(second), where
+        for k, (a, b) in enumerate(zip(first, second, strict=True)):
+            assert_same_to_the_bit(a, b, f"{where}[{k}]")
+    elif isinstance(first, float):
+        assert isinstance(second, float) and np.float64(first).tobytes() == np.float64(second).tobytes(), where
+    else:
+        assert type(first) is type(second) and first == second, where

@@ -25,6 +25,7 @@ from mdhcal.identification.jacobian import predict_points
 from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
 from mdhcal.measurements import load_measurements, save_measurements
 from mdhcal.simulation import in_tracker_frame, simulate_experiment, tracker_transform
+from mdhcal.units import MM
 
 COMMANDS = ("demo", "simulate", "identify", "validate", "update", "compensate", "sensitivity", "plan-poses", "view")
 OFFSET_M = np.array([0.06, 0.04, 0.1])  # the simulator's default sphere offset
@@ -201,7 +202,7 @@ def test_identify_json_is_the_only_stdout_and_holds_the_contract(identified) -> 
 
 def test_identify_uses_the_offset_comment_of_the_data(identified) -> None:
     out, payload, _ = identified
-    np.testing.assert_allclose(load_calibration(out / "calibration.yaml").target_offsets_mm, [[60.0, 40.0, 100.0]])
+    np.testing.assert_allclose(load_calibration(out / "calibration.yaml").target_offsets, [[0.06, 0.04, 0.1]])
     assert "target_offset_mm" in payload["data"]["target_offsets_source"]
 
 
@@ -217,7 +218,7 @@ def test_validate_agrees_with_the_validation_of_identify(identified, data: Path)
         (1 - report["after"]["x"]["max_mm"] / report["before"]["x"]["max_mm"]) * 100
     )
     calibration = load_calibration(out / "calibration.yaml")
-    assert calibration.metadata["validation"]["after"]["rmse_mm"] == pytest.approx(report["after"]["rmse_mm"])
+    assert calibration.validation.after.total.rmse / MM == pytest.approx(report["after"]["rmse_mm"])
 
 
 def test_validate_text_prints_tables_6_and_7_and_rows_all(identified, data: Path) -> None:
@@ -331,7 +332,7 @@ def test_tracker_frame_data_identify_the_registration_and_validate_through_it(id
     assert payload["validation"]["after"]["rmse_mm"] < 0.05 < 1.0 < payload["validation"]["before"]["rmse_mm"]
     assert "tracker-to-base transform" in err
     calibration = load_calibration(out / "calibration.yaml")
-    np.testing.assert_allclose(calibration.base_transform[:3, 3], transform[:3, 3], atol=2e-3)
+    np.testing.assert_allclose(calibration.transform_tracker_to_base[:3, 3], transform[:3, 3], atol=2e-3)
     code, _, err = run("validate", "--calibration", identified[0] / "calibration.yaml", "--data", path)
     assert code == 1
     assert_one_line_error(err, "tracker.csv", "field 'frame'", "no tracker transform")
@@ -467,15 +468,15 @@ def test_demo_runs_the_papers_experiment_end_to_end(tmp_path: Path) -> None:
         assert (out / name).is_file(), name
         assert name in stdout
     calibration = load_calibration(out / "calibration.yaml")
-    validation = calibration.metadata["validation"]
-    assert validation["n_poses"] == 50
-    assert validation["after"]["rmse_mm"] < 0.03 and validation["before"]["rmse_mm"] > 1.0
+    validation = calibration.validation
+    assert validation.n_poses == 50
+    assert validation.after.total.rmse < 0.03 * MM and validation.before.total.rmse > 1.0 * MM
     table = load_default_table()
     ms = load_measurements(out / "data.csv", table)
     _, held_out = ms.split()
     predicted = predict_points(calibration.corrected_robot(), held_out.q, calibration.target_offsets)
     residual = held_out.points - predicted
-    assert np.sqrt(np.mean(np.sum(residual**2, axis=2))) * 1e3 == pytest.approx(validation["after"]["rmse_mm"])
+    assert np.sqrt(np.mean(np.sum(residual**2, axis=2))) == pytest.approx(validation.after.total.rmse)
     code, stdout, _ = run("simulate", "--poses", 3, "--errors", out / "true_errors.yaml", "-o", out / "again.csv")
     assert code == 0
 
@@ -578,7 +579,7 @@ def test_identify_tracker_cell_reports_transform_offsets_outliers_and_predicted_
     assert "Flagged outlier poses (3)" in report and all(pid in report for pid in flagged)
     assert "Base joint angle error" in report and "paper&#x27;s claim" in report  # Table 8 with the verdict
     calibration = load_calibration(out / "calibration.yaml")
-    assert calibration.metadata["validation"]["predicted_rmse_mm"] == pytest.approx(validation["predicted_rmse_mm"])
+    assert calibration.validation.predicted_rmse / MM == pytest.approx(validation["predicted_rmse_mm"])
 
 
 def test_identify_frame_option_overrides_the_file(cell: Path, tmp_path: Path) -> None:
@@ -691,7 +692,8 @@ def test_identify_payload_com_is_used_and_recorded(tmp_path: Path) -> None:
         assert code == 0, err
         results[com] = json.loads(stdout)
     assert results["0,0,400"]["parameters"]["c3"]["value"] == pytest.approx(100.0, rel=0.05)
-    assert load_calibration(tmp_path / "0,0,400" / "calibration.yaml").metadata["payload_com_mm"] == [0.0, 0.0, 400.0]
+    com = load_calibration(tmp_path / "0,0,400" / "calibration.yaml").payload_com
+    np.testing.assert_array_equal(com, [0.0, 0.0, 400.0 * MM])
     right, wrong = (results[c]["parameters"]["c2"]["value"] for c in ("0,0,400", "0,0,0"))
     assert abs(right - 50.0) < abs(wrong - 50.0)
 
@@ -829,10 +831,12 @@ def test_update_learns_the_drift_and_records_its_parent(previous: Path, tmp_path
         compared = payload["update"][where]
         assert compared["previous"]["rmse_mm"] > 0.15 > 0.04 > compared["updated"]["rmse_mm"]
     calibration = load_calibration(out / "calibration.yaml")
-    parent = calibration.metadata["parent"]
-    assert parent["sha256"] == hashlib.sha256(previous.read_bytes()).hexdigest()
-    assert parent["created"] == load_calibration(previous).metadata["created"]
-    assert calibration.metadata["update"]["drift_learnt"] == pytest.approx(drift)
+    parent = calibration.provenance.parent
+    assert parent.sha256 == hashlib.sha256(previous.read_bytes()).hexdigest() and parent.file == str(previous)
+    assert parent.created == load_calibration(previous).provenance.created
+    to_display = {p.name: p.to_display for p in calibration.parameters}
+    learnt = calibration.provenance.update.drift_learnt  # [SI]
+    assert {n: v * to_display[n] for n, v in learnt.items()} == pytest.approx(drift)
     for name in ("corrected.mdh.yaml", "corrected.urdf", "report.html"):
         assert (out / name).is_file() and str(out / name) in payload["outputs"].values()
     assert "Update of the previous calibration" in (out / "report.html").read_text()

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from mdhcal import MdhRobot, MdhTable
+from mdhcal.calibration.calibration import Calibration
 from mdhcal.calibration.compensation import corrected_joint_commands
-from mdhcal.calibration.files import Calibration, load_calibration, save_calibration
+from mdhcal.calibration.files import load_calibration, save_calibration
 from mdhcal.identification.problem import build_identification_problem
 from mdhcal.identification.result import identify, residuals_in_base
 from mdhcal.model.compliance import SIMULATOR_COMPLIANCE, deflection, deflection_function

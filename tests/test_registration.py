@@ -7,7 +7,8 @@ import pinocchio as pin
 import pytest
 
 from mdhcal import MdhRobot, MdhTable
-from mdhcal.calibration.files import Calibration, load_calibration, save_calibration
+from mdhcal.calibration.calibration import Calibration
+from mdhcal.calibration.files import load_calibration, save_calibration
 from mdhcal.identification.problem import build_identification_problem, rigid_fit
 from mdhcal.identification.result import identify, predicted_rmse, residuals_in_base
 from mdhcal.model.mdh import link_transform
@@ -20,6 +21,8 @@ from mdhcal.simulation import (
     tracker_transform,
     true_table,
 )
+
+from .conftest import assert_same_to_the_bit
 
 OFFSET = np.array([[0.06, 0.04, 0.1]])
 SPHERES = np.array([[0.1, 0.0, 0.05], [-0.05, 0.09, 0.06], [-0.05, -0.09, 0.04]])
@@ -48,31 +51,40 @@ def test_rigid_fit_recovers_any_placement(rng) -> None:
 
 def test_tracker_frame_four_metres_away(cell, tmp_path) -> None:
     nominal, true, params, values, q_id, q_val, rng = cell
-    base_from_tracker = tracker_transform(distance_m=4.0, yaw_deg=130.0, tilt_deg=2.0)
-    data = in_tracker_frame(simulate_measurements(true, q_id, rng, target_offsets=OFFSET), base_from_tracker)
-    check = in_tracker_frame(simulate_measurements(true, q_val, rng, target_offsets=OFFSET), base_from_tracker)
+    transform_tracker_to_base = tracker_transform(distance_m=4.0, yaw_deg=130.0, tilt_deg=2.0)
+    data = in_tracker_frame(simulate_measurements(true, q_id, rng, target_offsets=OFFSET), transform_tracker_to_base)
+    check = in_tracker_frame(simulate_measurements(true, q_val, rng, target_offsets=OFFSET), transform_tracker_to_base)
     assert data.frame == "tracker"
     result = identify(build_identification_problem(nominal, data, target_offsets=OFFSET))
     calibrated = result.corrected_robot(nominal)
-    assert _rmse(residuals_in_base(calibrated, check, result.target_offsets, result.base_transform)) < 0.03e-3
+    assert (
+        _rmse(residuals_in_base(calibrated, check, result.target_offsets, result.transform_tracker_to_base)) < 0.03e-3
+    )
     # base_tz trades with dd1 and base_rz with dtheta1: the kinematic ones are held,
     # so the identified transform is the truth seen through the true link 1 offsets.
     assert {"dd1", "dtheta1"} <= set(result.held)
     assert any("dd1" in c and "base_tz" in c for c in result.unidentifiable)
     true_link1 = link_transform(values[params.index("dtheta1")], values[params.index("dd1")], 0.0, 0.0)
-    gauge_truth = np.linalg.inv(true_link1) @ base_from_tracker
-    error = np.linalg.inv(gauge_truth) @ result.base_transform
+    gauge_truth = np.linalg.inv(true_link1) @ transform_tracker_to_base
+    error = np.linalg.inv(gauge_truth) @ result.transform_tracker_to_base
     assert np.linalg.norm(error[:3, 3]) < 0.05e-3
     assert np.degrees(np.linalg.norm(pin.log3(error[:3, :3]))) < 0.001
     # the calibration file holds the transform, and validates the same way
-    calibration = load_calibration(save_calibration(Calibration.from_result(result), tmp_path / "calibration.yaml"))
-    np.testing.assert_allclose(calibration.base_transform, result.base_transform, atol=1e-12)
+    made = Calibration.from_result(result)
+    calibration = load_calibration(save_calibration(made, tmp_path / "calibration.yaml"))
+    assert_same_to_the_bit(calibration, made)
+    np.testing.assert_allclose(calibration.transform_tracker_to_base, result.transform_tracker_to_base, atol=1e-12)
     np.testing.assert_allclose(
         calibration.residuals(check),
-        residuals_in_base(calibrated, check, result.target_offsets, result.base_transform),
+        residuals_in_base(calibrated, check, result.target_offsets, result.transform_tracker_to_base),
         atol=1e-9,
     )
-    assert calibration.frame == "tracker" and calibration.metadata["base_transform"]["xyz_std_mm"][0] > 0
+    assert calibration.frame == "tracker" and calibration.registration.xyz_std[0] > 0
+    np.testing.assert_allclose(
+        np.concatenate([calibration.registration.xyz_std, calibration.registration.rpy_std]),
+        result.transform_tracker_to_base_std(),
+        rtol=1e-12,
+    )
     summary = result.to_dict()["base_transform"]
     np.testing.assert_allclose(summary["rpy_deg"], np.degrees(pin.rpy.matrixToRpy(gauge_truth[:3, :3])), atol=1e-3)
     np.testing.assert_allclose(summary["xyz_mm"], gauge_truth[:3, 3] * 1e3, atol=0.05)
@@ -118,7 +130,7 @@ def test_outliers_are_flagged_and_the_robust_loss_ignores_them(cell) -> None:
     assert validation(plain) > 3 * reference  # least squares is dragged by 3 bad poses
     expected = {clean.pose_ids[i] for i in bad_rows}
     assert {pose for pose, _ in robust.outliers} == expected
-    assert all(1.0 < mm < 3.5 for _, mm in robust.outliers)
+    assert all(1.0e-3 < residual < 3.5e-3 for _, residual in robust.outliers)  # [m]
     assert robust.to_dict()["outliers"][0]["residual_mm"] > 1.0
     assert identify(build_identification_problem(robot, dirty), loss="cauchy").outliers
     assert identify(build_identification_problem(robot, clean)).outliers == ()

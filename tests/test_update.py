@@ -8,12 +8,15 @@ import numpy as np
 import pytest
 
 from mdhcal import MdhRobot, MdhTable
-from mdhcal.calibration.files import Calibration, load_calibration, save_calibration
+from mdhcal.calibration.calibration import Calibration
+from mdhcal.calibration.files import load_calibration, save_calibration
 from mdhcal.calibration.update import update_calibration
 from mdhcal.identification.parameters import apply_errors
 from mdhcal.identification.problem import build_identification_problem
 from mdhcal.identification.result import identify
 from mdhcal.simulation import sample_poses, simulate_measurements, true_table
+
+from .conftest import assert_same_to_the_bit
 
 OFFSET = np.array([[0.06, 0.04, 0.1]])
 
@@ -58,10 +61,11 @@ def test_ten_poses_update_a_drifted_robot(table: MdhTable, seed: int, tmp_path) 
     change = (updated.values - old.values) * params.display_factors()
     assert change[params.index("dtheta2")] == pytest.approx(0.01, abs=0.002)
     assert change[params.index("da2")] == pytest.approx(0.05, abs=0.01)
-    parent = updated.metadata["parent"]
-    assert parent["created"] == old.metadata["created"] and len(parent["sha256"]) == 64
+    parent = updated.provenance.parent
+    assert parent.created == old.provenance.created and len(parent.sha256) == 64 and parent.file == str(old_path)
     reread = load_calibration(save_calibration(updated, tmp_path / "new.yaml"))
-    assert reread.metadata["parent"] == parent
+    assert reread.provenance == updated.provenance
+    assert_same_to_the_bit(reread, updated)  # the update's calibration holds its file's numbers
 
 
 def test_weighted_fusion_of_two_instruments(table: MdhTable) -> None:
@@ -111,7 +115,7 @@ def test_update_a_base_frame_calibration_with_data_from_a_new_tracker_placement(
         simulate_measurements(true, sample_poses(table, 50, rng), rng, target_offsets=OFFSET), placement
     )
     result, updated = update_calibration(old, new)
-    assert result.base_transform is not None and "base_rx" in result.identified
+    assert result.transform_tracker_to_base is not None and "base_rx" in result.identified
     assert _rmse(updated.residuals(check)) < 0.03e-3
 
 

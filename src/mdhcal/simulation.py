@@ -270,9 +270,9 @@ def tracker_transform(
     return transform
 
 
-def in_tracker_frame(measurements: MeasurementSet, base_from_tracker: npt.ArrayLike) -> MeasurementSet:
+def in_tracker_frame(measurements: MeasurementSet, transform_tracker_to_base: npt.ArrayLike) -> MeasurementSet:
     """The same measurements expressed in the tracker frame (``frame='tracker'``)."""
-    transform = np.asarray(base_from_tracker, dtype=float)
+    transform = np.asarray(transform_tracker_to_base, dtype=float)
     inverse = np.linalg.inv(transform)
     points = measurements.points @ inverse[:3, :3].T + inverse[:3, 3]
     return replace(measurements, points=points, frame="tracker")

@@ -1,11 +1,13 @@
-"""Using an identification result: the Calibration, its files, evaluation, online update, compensation."""
+"""Using an identification result: the SI Calibration and its records, its files, evaluation, update, compensation."""
 
 from __future__ import annotations
 
+from .calibration import Calibration
 from .compensation import CompensationResult, corrected_joint_commands
 from .evaluation import Evaluation, evaluate
-from .files import Calibration, export_calibration, load_calibration, save_calibration
+from .files import export_calibration, load_calibration, save_calibration
 from .payloads import Compensation, compensate
+from .records import IdentificationRecord, ParameterCovariance, Provenance, TrackerRegistration, ValidationRecord
 from .update import update_calibration
 
 __all__ = [
@@ -13,6 +15,11 @@ __all__ = [
     "Compensation",
     "CompensationResult",
     "Evaluation",
+    "IdentificationRecord",
+    "ParameterCovariance",
+    "Provenance",
+    "TrackerRegistration",
+    "ValidationRecord",
     "compensate",
     "corrected_joint_commands",
     "evaluate",

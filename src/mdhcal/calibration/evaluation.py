@@ -13,7 +13,7 @@ from ..identification.parameters import ParameterSet
 from ..identification.result import residuals_in_base
 from ..measurements import MeasurementSet
 from ..model.mdh import MdhTable
-from .files import Calibration
+from .calibration import Calibration
 
 Array = npt.NDArray[np.float64]
 
@@ -24,16 +24,21 @@ def payload_com(calibration: Calibration) -> Array:
 
 
 def calibration_residuals(
-    calibration: Calibration, data: MeasurementSet, *, calibrated: bool = True, base_transform: Array | None = None
+    calibration: Calibration,
+    data: MeasurementSet,
+    *,
+    calibrated: bool = True,
+    transform_tracker_to_base: Array | None = None,
 ) -> Array:
     """measured - predicted in the base frame [m], shape (M, S, 3), as :meth:`Calibration.residuals`.
 
     The calibrated model includes the calibration's joint compliances with its
-    payload centre of mass (``payload_com_mm`` in the file). ``base_transform``
-    replaces the calibration's tracker transform (an update re-registers it).
+    payload centre of mass. ``transform_tracker_to_base`` (shape (4, 4))
+    replaces the calibration's own (an update re-registers the tracker).
     """
     robot = calibration.corrected_robot() if calibrated else calibration.nominal_robot()
-    transform = calibration.base_transform if base_transform is None else base_transform
+    own = calibration.transform_tracker_to_base
+    transform = own if transform_tracker_to_base is None else transform_tracker_to_base
     compliance = calibration.compliance if calibrated else None
     return residuals_in_base(robot, data, calibration.target_offsets, transform, compliance, payload_com(calibration))
 
@@ -96,7 +101,7 @@ def evaluate(data: MeasurementSet, calibration: Calibration) -> Evaluation:
             f"{n_joints} and {len(offsets)}",
             path=data.source,
         )
-    if data.frame == "tracker" and calibration.base_transform is None:
+    if data.frame == "tracker" and calibration.transform_tracker_to_base is None:
         raise InputError(
             "points in the tracker frame, but the calibration has no tracker transform (it was made "
             "from base-frame data)",
@@ -106,7 +111,7 @@ def evaluate(data: MeasurementSet, calibration: Calibration) -> Evaluation:
     after = calibration_residuals(calibration, data, calibrated=True)
     before = calibration_residuals(calibration, data, calibrated=False)
     seen = data.visible & np.all(np.isfinite(after), axis=2)
-    transform = np.eye(4) if data.frame == "base" else calibration.base_transform
+    transform = np.eye(4) if data.frame == "base" else calibration.transform_tracker_to_base
     measured = (data.points @ transform[:3, :3].T + transform[:3, 3])[seen]
     pose_ids = np.repeat(np.asarray(data.pose_ids, dtype=object)[:, None], data.n_targets, axis=1)
     spheres = np.broadcast_to(np.arange(1, data.n_targets + 1), seen.shape)
@@ -134,4 +139,4 @@ def nominal_calibration(table: MdhTable, target_offsets: Array) -> Calibration:
     """A calibration that changes nothing: to view or evaluate the nominal model alone."""
     parameters = ParameterSet.kinematic(table)
     zeros = np.zeros(len(parameters))
-    return Calibration(table, parameters, zeros, zeros, ("held",) * len(parameters), np.asarray(target_offsets) * 1e3)
+    return Calibration(table, parameters, zeros, zeros, ("held",) * len(parameters), np.asarray(target_offsets))

@@ -11,9 +11,9 @@ import numpy as np
 from ..measurements.targets import CARTESIAN_COLUMNS, Targets, controller_cells, file_units
 from ..model.compliance import deflection_function
 from ..model.mdh import MdhTable
+from .calibration import Calibration
 from .compensation import CompensationResult, corrected_joint_commands
 from .evaluation import payload_com
-from .files import Calibration
 
 
 @dataclass(frozen=True, eq=False)

@@ -32,7 +32,8 @@ from ..identification.parameters import BASE, COMPLIANCE, KINEMATIC, base_parame
 from ..identification.problem import build_identification_problem
 from ..identification.result import IdentificationResult, _package
 from ..identification.solvers import refine_start, solve
-from .files import Calibration
+from .calibration import Calibration
+from .records import ParentRecord, UpdateRecord
 
 Array = npt.NDArray[np.float64]
 
@@ -65,7 +66,7 @@ def update_calibration(
         The identification result of the update and the new calibration.
     """
     drift = DEFAULT_DRIFT if drift is None else drift
-    if not calibration.covariance()[0]:
+    if calibration.covariance is None or not calibration.covariance.names:
         raise InputError(
             "the calibration has no covariance block: an update needs the previous uncertainty as its prior",
             path=parent_path,
@@ -95,18 +96,13 @@ def update_calibration(
     solution = solve(problem, method=method, loss=loss, start=mean, known_sigma=True)
     result = _package(problem, solution, method, loss)
     learnt = {
-        n: float(np.sqrt(g) * q.to_display)
+        n: float(np.sqrt(g))
         for n, g, q in zip(parameters.names, growth, parameters)
-        if g > 0 and np.sqrt(g) * q.to_display > 1e-6
+        if g > 0 and np.sqrt(g) * q.to_display > 1e-6  # above 1e-6 mm, deg, ...
     }
-    record = {
-        "drift_start": {unit: float(v) for unit, v in drift.items()},
-        "learn_drift": learn_drift,
-        "drift_learnt": learnt,
-        "poses": len(result.pose_ids),
-    }
-    extra = {"parent": _parent_record(calibration, parent_path), "update": record}
-    new = Calibration.from_result(result, data_path=data_path, extra=extra)
+    record = UpdateRecord({unit: float(v) for unit, v in drift.items()}, learn_drift, learnt, len(result.pose_ids))
+    new = Calibration.from_result(result, data_path=data_path, payload_com=calibration.payload_com,
+                                  parent=_parent_record(calibration, parent_path), update=record)  # fmt: skip
     return result, new
 
 
@@ -118,7 +114,7 @@ def _prior_mean(calibration: Calibration) -> Array:
 
 def _previous_covariance(calibration: Calibration) -> tuple[list[int], Array]:
     """Indices (robot's own, identified) and their previous covariance [SI^2]."""
-    names, covariance = calibration.covariance()
+    names, covariance = calibration.covariance.names, calibration.covariance.matrix
     parameters = calibration.parameters
     keep = [k for k, n in enumerate(names) if parameters.parameters[parameters.index(n)].group != BASE]
     index = [parameters.index(names[k]) for k in keep]
@@ -166,10 +162,9 @@ def _learn_drift(problem, calibration: Calibration, growth: Array, rounds: int =
     return out
 
 
-def _parent_record(calibration: Calibration, parent_path: str | Path | None) -> dict:
-    record = {"created": calibration.metadata.get("created")}
-    if parent_path is not None:
-        path = Path(parent_path)
-        record["file"] = str(path)
-        record["sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
-    return record
+def _parent_record(calibration: Calibration, parent_path: str | Path | None) -> ParentRecord:
+    created = calibration.provenance.created
+    if parent_path is None:
+        return ParentRecord(created)
+    path = Path(parent_path)
+    return ParentRecord(created, str(path), hashlib.sha256(path.read_bytes()).hexdigest())

@@ -9,14 +9,17 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation, evaluate
-from ..calibration.files import Calibration, export_calibration
+from ..calibration.files import export_calibration
+from ..calibration.records import ValidationRecord
 from ..exceptions import IdentificationError, InputError
 from ..identification.parameters import COMPLIANCE, KINEMATIC, ParameterSet
 from ..identification.problem import build_identification_problem
 from ..identification.result import IdentificationResult, identify, predicted_rmse
 from ..measurements import MeasurementSet
 from ..model.robot import MdhRobot
+from ..units import MM
 from ._analysis import sensitivity_report_html, workspace_sensitivity
 from ._files import guard_outputs, make_output_dir, resolve_target_offsets
 from ._model import Model, OptionError, select_parameters
@@ -120,9 +123,10 @@ def run_identification(
     options = {"target_offsets": offsets, "identify_targets": identify_targets, "frame": ident.frame,
                "compliance": compliance, "payload_com": com}  # fmt: skip
     problem = _problem(nominal, ident, model, params, options)
-    extra = {"target_offsets_source": source, **_compliance_record(problem, ident, payload_com_mm, com, notes)}
+    _check_payload_com(problem, ident, payload_com_mm, notes)
+    records = {"data_path": data.source, "payload_com": com, "target_offsets_source": source}
     result = _solve(problem, ident, method, loss, progress)
-    calibration, evaluation, predicted = _calibrate(result, nominal, data.source, validation, extra, notes, progress)
+    calibration, evaluation, predicted = _calibrate(result, nominal, validation, records, notes, progress)
     progress(f"exporting the calibration to {out}")
     make_output_dir(out)
     files = export_calibration(
@@ -162,36 +166,34 @@ def _solve(problem, ident: MeasurementSet, method: str, loss: str, progress: Pro
         raise IdentificationError(f"{_where(ident)}cannot identify from {n} poses: {err}") from err
 
 
-def _compliance_record(problem, ident: MeasurementSet, payload_com_mm, com: Array, notes: list[str]) -> dict:
-    """``payload_com_mm`` for the calibration file when compliances are identified; checks the option."""
+def _check_payload_com(problem, ident: MeasurementSet, payload_com_mm, notes: list[str]) -> None:
+    """``--payload-com-mm`` only with compliances; a note when no row carries a payload."""
     if not len(problem.parameters.group_indices(COMPLIANCE)):
         if payload_com_mm is not None:
             raise OptionError("--payload-com-mm", "needs --compliance (or compliance parameters in --params)")
-        return {}
+        return
     if not np.any(ident.payload_kg > 0):
         notes.append("every identification row has payload_kg 0: the compliances are seen through the arm's own weight")
-    return {"payload_com_mm": [float(v) * 1e3 for v in com]}
 
 
 def _calibrate(
     result: IdentificationResult,
     nominal: MdhRobot,
-    source: Path | None,
     validation: MeasurementSet,
-    extra: dict,
+    records: dict,
     notes: list[str],
     progress: Progress,
 ) -> tuple[Calibration, Evaluation | None, float | None]:
-    """The calibration of ``result``, with its accuracy on the validation rows (if any) in the file."""
-    calibration = Calibration.from_result(result, data_path=source, extra=extra)
+    """The calibration of ``result`` (``records``: keywords of :meth:`Calibration.from_result`), validated."""
+    calibration = Calibration.from_result(result, **records)
     if not len(validation):
         return calibration, None, None
     progress(f"validating on {len(validation)} held-out poses")
     evaluation = evaluate(validation, calibration)
     predicted = _predicted_rmse(result, nominal, validation, notes)
-    extra = {**extra, "validation": {"n_poses": len(validation), **evaluation.to_dict(),
-                                     "predicted_rmse_mm": _mm(predicted)}}  # fmt: skip
-    return Calibration.from_result(result, data_path=source, extra=extra), evaluation, predicted
+    record = ValidationRecord.of(len(validation), len(evaluation.labels), evaluation.before, evaluation.after,
+                                 predicted_rmse=predicted)  # fmt: skip
+    return Calibration.from_result(result, **records, validation=record), evaluation, predicted
 
 
 def _predicted_rmse(
@@ -202,10 +204,6 @@ def _predicted_rmse(
     except IdentificationError as err:
         notes.append(f"no predicted validation RMSE: {err}")
         return None
-
-
-def _mm(value: float | None) -> float | None:
-    return None if value is None else float(value * 1e3)
 
 
 def write_identification_report(
@@ -227,7 +225,7 @@ def write_identification_report(
     kinematic = ParameterSet(tuple(p for p in result.parameters if p.group == KINEMATIC))
     sensitivity = workspace_sensitivity(nominal, q, kinematic, np.asarray(result.target_offsets))
     common = {
-        "outliers": list(result.outliers),
+        "outliers": [(pose, residual / MM) for pose, residual in result.outliers],  # the report shows mm
         "sensitivity_table": sensitivity_report_html(sensitivity),
         "extra_sections": list(extra_sections) or None,
         "title": title,

@@ -9,6 +9,7 @@ import numpy as np
 from ..identification.metrics import Metrics, format_table6, format_table7
 from ..identification.parameters import COMPLIANCE
 from ..identification.result import IdentificationResult
+from ..units import MM
 
 
 def print_identifiability(result: IdentificationResult, out: TextIO) -> None:
@@ -78,7 +79,7 @@ def _with_std(values, stds, digits: int) -> str:
 
 def print_measurement_model(result: IdentificationResult, offsets_source: str, out: TextIO) -> None:
     """Tracker transform, sphere offsets and joint compliances, each with its one-sigma."""
-    transform = result.base_transform_summary()
+    transform = result.transform_tracker_to_base_summary()
     if transform:
         print(
             "tracker-to-base transform (identified; p_base = R p_tracker + t):\n"
@@ -108,7 +109,7 @@ def outlier_line(result: IdentificationResult) -> str:
     """One line: none flagged, or the flagged poses with their residual."""
     if not result.outliers:
         return f"outliers: none flagged ({result.loss} loss)"
-    flagged = ", ".join(f"{pid} ({mm:.3f} mm)" for pid, mm in result.outliers)
+    flagged = ", ".join(f"{pid} ({residual / MM:.3f} mm)" for pid, residual in result.outliers)
     return (
         f"outliers: {len(result.outliers)} flagged (improbably large residual for the noise of the others, "
         f"{result.loss} loss): {flagged}"

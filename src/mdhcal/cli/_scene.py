@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation
-from ..calibration.files import Calibration
 from ..model.robot import MdhRobot
 
 Array = npt.NDArray[np.float64]

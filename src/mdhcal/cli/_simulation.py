@@ -83,7 +83,7 @@ class Simulation:
         parameters, true_values: The true kinematic errors [SI], shape (P,).
         target_offsets: True sphere centres in the flange frame [m], shape (S, 3).
         outliers: Ids of the corrupted poses.
-        base_from_tracker: The true tracker transform, or None for base-frame data.
+        transform_tracker_to_base: The true tracker transform, or None for base-frame data.
         compliance: The true joint compliances, joint -> c [rad/(N m)].
         comments: Lines for the data file (truth a user can check the identification against).
     """
@@ -93,7 +93,7 @@ class Simulation:
     true_values: Array
     target_offsets: Array
     outliers: tuple[str, ...] = ()
-    base_from_tracker: Array | None = None
+    transform_tracker_to_base: Array | None = None
     compliance: Mapping[int, float] = field(default_factory=dict)
     comments: tuple[str, ...] = ()
 
@@ -107,7 +107,7 @@ def simulate_data(
     seed: int = 0,
     target_offsets_mm: npt.ArrayLike = (DEMO_TARGET_OFFSET_MM,),
     split: bool = False,
-    base_from_tracker: Array | None = None,
+    transform_tracker_to_base: Array | None = None,
     missing: float = 0.0,
     n_outliers: int = 0,
     payloads_kg: Sequence[float] = (),
@@ -122,7 +122,7 @@ def simulate_data(
 
     Args:
         target_offsets_mm: Sphere centres in the flange frame [mm], shape (S, 3).
-        base_from_tracker: Write tracker-frame points through this transform (see :func:`tracker_pose`).
+        transform_tracker_to_base: Write tracker-frame points through this transform (see :func:`tracker_pose`).
         missing: Fraction of sphere observations left empty (every pose keeps one); needs S >= 2.
         n_outliers: Identification poses whose points get a gross error of 1-3 mm.
         payloads_kg: Payloads the poses are spread over, in turn (``payload_kg`` column).
@@ -157,12 +157,13 @@ def simulate_data(
         sets = [hide_cells(s, missing, rng_missing) for s in sets]
     corrupted = np.sort(rng_outliers.choice(n_poses, n_outliers, replace=False)) if n_outliers else np.zeros(0, int)
     sets[0] = corrupt(sets[0], corrupted, rng_outliers) if n_outliers else sets[0]
-    if base_from_tracker is not None:
-        sets = [in_tracker_frame(s, base_from_tracker) for s in sets]
+    if transform_tracker_to_base is not None:
+        sets = [in_tracker_frame(s, transform_tracker_to_base) for s in sets]
     data = sets[0] if len(sets) == 1 else concatenate(*sets)
     outliers = tuple(sets[0].pose_ids[i] for i in corrupted)
-    return Simulation(data, parameters, values, offsets, outliers, base_from_tracker, dict(compliance or {}),
-                      _comments(outliers, base_from_tracker, compliance, payloads_kg, payload_com_mm))  # fmt: skip
+    comments = _comments(outliers, transform_tracker_to_base, compliance, payloads_kg, payload_com_mm)
+    return Simulation(data, parameters, values, offsets, outliers, transform_tracker_to_base, dict(compliance or {}),
+                      comments)  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)
@@ -189,12 +190,12 @@ def _measure(truth: _Truth, q_sets: list[Array], rng: np.random.Generator, noise
     return out
 
 
-def _comments(outliers, base_from_tracker, compliance, payloads_kg, payload_com_mm) -> tuple[str, ...]:
+def _comments(outliers, transform_tracker_to_base, compliance, payloads_kg, payload_com_mm) -> tuple[str, ...]:
     lines = []
     if outliers:
         lines.append(f"outliers: {', '.join(outliers)}")
-    if base_from_tracker is not None:
-        lines.append(f"true tracker transform (p_base = R p_tracker + t): {transform_text(base_from_tracker)}")
+    if transform_tracker_to_base is not None:
+        lines.append(f"true tracker transform (p_base = R p_tracker + t): {transform_text(transform_tracker_to_base)}")
     if compliance:
         values = ", ".join(f"c{j} = {c:g}" for j, c in sorted(compliance.items()))
         com = ", ".join(f"{v:g}" for v in payload_com_mm)

@@ -7,11 +7,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation, calibration_residuals, evaluate
-from ..calibration.files import Calibration, export_calibration
+from ..calibration.files import export_calibration
+from ..calibration.records import Comparison, ParentRecord, ValidationRecord
 from ..calibration.update import update_calibration
 from ..exceptions import IdentificationError, InputError
-from ..identification.metrics import Metrics, compute_metrics
+from ..identification.metrics import compute_metrics
 from ..identification.parameters import COMPLIANCE, KINEMATIC
 from ..identification.result import IdentificationResult, pose_errors
 from ..measurements import MeasurementSet
@@ -23,23 +25,6 @@ Progress = Callable[[str], None]
 
 def _silent(_: str) -> None:
     pass
-
-
-@dataclass(frozen=True)
-class Comparison:
-    """The previous and the updated calibration on the same poses.
-
-    Attributes:
-        n_points: Sphere observations compared.
-        previous, updated: Accuracy of each [m].
-    """
-
-    n_points: int
-    previous: Metrics
-    updated: Metrics
-
-    def to_dict(self) -> dict:
-        return {"n_points": self.n_points, "previous": self.previous.to_dict(), "updated": self.updated.to_dict()}
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,18 +89,18 @@ def run_update(
         result, raw = update_calibration(previous, ident, method=method, loss=loss, parent_path=previous_path)
     except IdentificationError as err:
         raise IdentificationError(f"{data.source}: cannot update from {len(ident)} poses: {err}") from err
-    extra = {key: raw.metadata[key] for key in ("parent", "update")}
-    if "payload_com_mm" in previous.metadata:
-        extra["payload_com_mm"] = previous.metadata["payload_com_mm"]
-    calibration = Calibration.from_result(result, data_path=data.source, extra=extra)
+    records = {"data_path": data.source, "payload_com": raw.payload_com, "parent": raw.provenance.parent,
+               "update": raw.provenance.update}  # fmt: skip
+    calibration = Calibration.from_result(result, **records)
     on_new = compare(previous, calibration, ident)
     on_validation, evaluation = None, None
     if len(validation):
         progress(f"comparing on {len(validation)} held-out poses")
         on_validation, evaluation = compare(previous, calibration, validation), evaluate(validation, calibration)
-        extra["validation"] = {"n_poses": len(validation), **evaluation.to_dict(), "previous": on_validation.to_dict()}
-        calibration = Calibration.from_result(result, data_path=data.source, extra=extra)
-    drift, changes = dict(calibration.metadata["update"]["drift_learnt"]), _changes(previous, calibration)
+        record = ValidationRecord.of(len(validation), len(evaluation.labels), evaluation.before, evaluation.after,
+                                     previous=on_validation)  # fmt: skip
+        calibration = Calibration.from_result(result, **records, validation=record)
+    drift, changes = _drift(calibration), _changes(previous, calibration)
     progress(f"exporting the updated calibration to {out}")
     make_output_dir(out)
     files = export_calibration(calibration, out)
@@ -143,29 +128,36 @@ def _check_fit(previous: Calibration, previous_path: Path, data: MeasurementSet)
 
 def _changes(previous: Calibration, updated: Calibration) -> dict[str, float]:
     """Updated minus previous value of the robot's own parameters that moved [mm, deg, ...]."""
-    change = updated.values_display - previous.values_display
-    own = [p.group in (KINEMATIC, COMPLIANCE) for p in updated.parameters]
-    return {p.name: float(c) for p, c, mine in zip(updated.parameters, change, own, strict=True)
-            if mine and abs(c) > 1e-9}  # fmt: skip
+    before = dict(zip(previous.parameters.names, previous.values, strict=True))
+    change = {p.name: float((v - before[p.name]) * p.to_display) for p, v in zip(updated.parameters, updated.values)
+              if p.group in (KINEMATIC, COMPLIANCE) and p.name in before}  # fmt: skip
+    return {name: c for name, c in change.items() if abs(c) > 1e-9}
+
+
+def _drift(calibration: Calibration) -> dict[str, float]:
+    """The learnt drift of an updated calibration, per parameter [mm, deg, ...]."""
+    parameters = calibration.parameters
+    learnt = calibration.provenance.update.drift_learnt
+    return {n: float(v * parameters.parameters[parameters.index(n)].to_display) for n, v in learnt.items()}
 
 
 def compare(previous: Calibration, updated: Calibration, data: MeasurementSet) -> Comparison:
     """Both calibrations on ``data``; tracker-frame points go through the updated registration."""
-    transform = updated.base_transform if data.frame == "tracker" else None
-    before = pose_errors(calibration_residuals(previous, data, base_transform=transform))
+    transform = updated.transform_tracker_to_base if data.frame == "tracker" else None
+    before = pose_errors(calibration_residuals(previous, data, transform_tracker_to_base=transform))
     after = pose_errors(calibration_residuals(updated, data))
     return Comparison(len(after), compute_metrics(before), compute_metrics(after))
 
 
 def update_report_html(outcome: UpdateOutcome, previous_path: Path) -> str:
     """The report's update section: parent, learnt drift, changes, previous against updated."""
-    parent = outcome.calibration.metadata.get("parent", {})
+    parent = outcome.calibration.provenance.parent or ParentRecord(None)
     units = {p.name: p.display_unit for p in outcome.calibration.parameters}
     rows = [f"<tr><td>{html.escape(n)}</td><td>{outcome.drift.get(n, 0.0):.4g}</td><td>{c:+.4g}</td>"
             f"<td>{html.escape(units[n])}</td></tr>" for n, c in outcome.changes.items()]  # fmt: skip
     lines = [
-        f"<p>Previous calibration: {html.escape(str(previous_path))} (created {html.escape(str(parent.get('created')))}"
-        f", sha256 {html.escape(str(parent.get('sha256', ''))[:12])}...), updated with {outcome.n_poses} new poses. "
+        f"<p>Previous calibration: {html.escape(str(previous_path))} (created {html.escape(str(parent.created))}"
+        f", sha256 {html.escape(str(parent.sha256 or ''))[:12]}...), updated with {outcome.n_poses} new poses. "
         "The previous values and covariance are the prior; the drift since is learnt from the new poses.</p>",
     ]
     compared = (("the update poses (fit)", outcome.on_new), ("the validation poses", outcome.on_validation))

@@ -145,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         target_offsets_mm=offsets,
         split=args.split,
-        base_from_tracker=transform,
+        transform_tracker_to_base=transform,
         missing=args.missing,
         n_outliers=args.outliers,
         payloads_kg=args.payloads or (),

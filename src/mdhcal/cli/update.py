@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 
@@ -48,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     outcome = run_update(previous, args.calibration, data, args.out, method=args.method, loss=args.loss,
                          report=not args.no_report, progress=Progress(steps, not args.quiet))  # fmt: skip
     units = {p.name: p.display_unit for p in outcome.calibration.parameters}
-    print(f"update of {args.calibration} (created {previous.metadata.get('created', 'unknown')}) with "
+    print(f"update of {args.calibration} (created {previous.provenance.created or 'unknown'}) with "
           f"{outcome.n_poses} new poses of {args.data} ({data.frame} frame)", file=text)  # fmt: skip
     print_identifiability(outcome.result, text)
     drift = ", ".join(f"{n} {v:.4g} {units[n]}" for n, v in largest(outcome.drift, 10))
@@ -63,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         payload = outcome.result.to_dict()
         payload["update"] = {
-            "parent": outcome.calibration.metadata.get("parent"),
+            "parent": dataclasses.asdict(parent) if (parent := outcome.calibration.provenance.parent) else None,
             "drift_learnt": outcome.drift,
             "changes": outcome.changes,
             "new_poses": outcome.on_new.to_dict(),

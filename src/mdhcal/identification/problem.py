@@ -2,7 +2,7 @@
 
 The measurement model maps what the instrument reports to the base frame::
 
-    r = T_base_from_tracker . p_measured  -  p_model(q; kinematic errors, target offsets)
+    r = T_tracker_to_base . p_measured  -  p_model(q; kinematic errors, target offsets)
 
 In the base frame (the paper's set-up) ``T`` is the identity. In the tracker
 frame it is identified jointly: ``T = Exp(delta) . T0`` with ``T0`` from a
@@ -86,7 +86,8 @@ class IdentificationProblem:
         prior_precision: Prior information (inverse covariance) [1/SI^2], shape (P, P);
             zero rows and columns for parameters without a prior.
         frame: ``base`` or ``tracker``.
-        base_start: T0, the tracker-to-base start transform, shape (4, 4).
+        transform_tracker_to_base_start: T0, the start of the tracker-to-base transform
+            (``p_base = T0 p_tracker``), shape (4, 4).
     """
 
     nominal: MdhRobot
@@ -100,7 +101,7 @@ class IdentificationProblem:
     prior_mean: Array
     prior_precision: Array
     frame: str = "base"
-    base_start: Array = field(default_factory=lambda: np.eye(4))
+    transform_tracker_to_base_start: Array = field(default_factory=lambda: np.eye(4))
     torques: Array | None = None
     informative_prior: bool = False
     _work: MdhRobot = field(init=False, repr=False, compare=False)
@@ -119,12 +120,12 @@ class IdentificationProblem:
         """Measurement std of each stacked residual row [m], shape (K,)."""
         return np.repeat(self.sigma[self.visible], 3)
 
-    def base_transform(self, x: Array) -> Array:
-        """Tracker-to-base transform at ``x``, shape (4, 4) (identity in the base frame)."""
+    def transform_tracker_to_base(self, x: Array) -> Array:
+        """Tracker-to-base transform at ``x`` (``p_base = T p_tracker``), shape (4, 4); identity in the base frame."""
         delta = np.zeros(6)
         for k in self.parameters.group_indices(BASE):
             delta["tx ty tz rx ry rz".split().index(self.parameters.parameters[k].kind)] = x[k]
-        return base_perturbation(delta) @ self.base_start
+        return base_perturbation(delta) @ self.transform_tracker_to_base_start
 
     def model(self, x: Array, *, copy: bool = True) -> tuple[MdhRobot, Array]:
         """The robot and target offsets at parameter values ``x`` (SI, shape (P,)).
@@ -154,7 +155,7 @@ class IdentificationProblem:
 
     def measured_in_base(self, x: Array) -> Array:
         """Measured points mapped to the base frame [m], shape (M, S, 3)."""
-        transform = self.base_transform(x)
+        transform = self.transform_tracker_to_base(x)
         return self.measured @ transform[:3, :3].T + transform[:3, 3]
 
     def evaluate(self, x: Array, consistent: bool = False) -> tuple[Array, Array]:
@@ -295,9 +296,9 @@ def build_identification_problem(
             getattr(measurements, "payload_kg", None) if getattr(measurements, "payload_kg", None) is not None else 0.0
         )
         torques = gravity_torques(nominal, q, payload, payload_com)
-    base_start = np.eye(4)
+    start = np.eye(4)
     if frame == "tracker":
-        base_start = _registration_start(nominal, q, measured, visible, offsets)
+        start = _registration_start(nominal, q, measured, visible, offsets)
     return IdentificationProblem(
         nominal=nominal,
         parameters=parameters,
@@ -310,7 +311,7 @@ def build_identification_problem(
         prior_mean=np.zeros(len(parameters)),
         prior_precision=prior_precision,
         frame=frame,
-        base_start=base_start,
+        transform_tracker_to_base_start=start,
         torques=torques,
     )
 

@@ -30,6 +30,7 @@ Array = npt.NDArray[np.float64]
 
 ILL_CONDITIONED = 1e3  # condition number of the scaled Jacobian beyond which the result is flagged
 WEAK_STD_DISPLAY = 0.01  # [mm or deg] std below which a parameter is precise enough, significant or not
+TRACKER_TO_BASE = "tracker coordinates to base coordinates: p_base = R p_tracker + t"
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,13 @@ class IdentificationResult:
         residuals_before, residuals_after: measured - model [m], shape (M, S, 3).
         pose_ids: One per pose.
         before, after: Metrics on the identification poses.
+        loss: ``linear``, ``huber`` or ``cauchy``.
+        frame: ``base`` or ``tracker``: the frame of the measured points.
+        transform_tracker_to_base: The identified placement of the tracker in the base
+            (``p_base = T p_tracker``), shape (4, 4); None for base-frame data.
+        weights: Robust weight per pose and sphere.
+        outliers: Flagged poses as (pose id, largest sphere residual [m]).
+        free: Indices of the identified parameters.
     """
 
     method: str
@@ -84,7 +92,7 @@ class IdentificationResult:
     after: Metrics
     loss: str = "linear"
     frame: str = "base"
-    base_transform: Array | None = None
+    transform_tracker_to_base: Array | None = None
     weights: Array | None = None
     outliers: tuple[tuple[str, float], ...] = ()
     free: tuple[int, ...] = ()
@@ -145,9 +153,9 @@ class IdentificationResult:
             out[p.index - 1, "xyz".index(p.kind)] = self.std[k]
         return out
 
-    def base_transform_summary(self) -> dict | None:
-        """The identified tracker-to-base transform: xyz_mm, rpy_deg (URDF) and their std."""
-        if self.base_transform is None:
+    def transform_tracker_to_base_std(self) -> Array | None:
+        """One-sigma of the tracker-to-base transform's xyz [m] and URDF rpy [rad], shape (6,); None for base frame."""
+        if self.transform_tracker_to_base is None:
             return None
         indices = self.parameters.group_indices(BASE)
         free = [k for k in indices if k in self.free]
@@ -157,15 +165,22 @@ class IdentificationResult:
         slots = [order.index(self.parameters.parameters[k].kind) for k in free]
         sub = self.covariance[np.ix_([position[k] for k in free], [position[k] for k in free])]
         cov_delta[np.ix_(slots, slots)] = sub
-        gradient = _pose_gradient(self.base_transform)
+        gradient = _pose_gradient(self.transform_tracker_to_base)
         cov = gradient @ cov_delta @ gradient.T
-        std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        return np.sqrt(np.clip(np.diag(cov), 0.0, None))
+
+    def transform_tracker_to_base_summary(self) -> dict | None:
+        """The identified tracker-to-base transform for JSON: xyz_mm, rpy_deg (URDF) and their std."""
+        std = self.transform_tracker_to_base_std()
+        if std is None:
+            return None
+        transform = self.transform_tracker_to_base
         return {
-            "xyz_mm": [float(v * 1e3) for v in self.base_transform[:3, 3]],
-            "rpy_deg": [float(np.degrees(v)) for v in matrix_to_rpy(self.base_transform[:3, :3])],
+            "xyz_mm": [float(v * 1e3) for v in transform[:3, 3]],
+            "rpy_deg": [float(np.degrees(v)) for v in matrix_to_rpy(transform[:3, :3])],
             "xyz_std_mm": [float(v * 1e3) for v in std[:3]],
             "rpy_std_deg": [float(np.degrees(v)) for v in std[3:]],
-            "maps": "tracker coordinates to base coordinates: p_base = R p_tracker + t",
+            "maps": TRACKER_TO_BASE,
         }
 
     def to_dict(self) -> dict:
@@ -207,9 +222,9 @@ class IdentificationResult:
                 for s, (row, std) in enumerate(zip(self.target_offsets, self.target_offsets_std()))
             ],
             "frame": self.frame,
-            "base_transform": self.base_transform_summary(),
+            "base_transform": self.transform_tracker_to_base_summary(),
             "loss": self.loss,
-            "outliers": [{"pose": pose, "residual_mm": mm} for pose, mm in self.outliers],
+            "outliers": [{"pose": pose, "residual_mm": float(residual * 1e3)} for pose, residual in self.outliers],
             "warnings": list(self.warnings),
             "n_poses": len(self.pose_ids),
             "before": self.before.to_dict(),
@@ -291,7 +306,9 @@ def _package(problem: IdentificationProblem, solution: Solution, method: str, lo
         after=compute_metrics(pose_errors(residual_after)),
         loss=loss,
         frame=problem.frame,
-        base_transform=read_only(problem.base_transform(solution.values)) if problem.frame == "tracker" else None,
+        transform_tracker_to_base=(
+            read_only(problem.transform_tracker_to_base(solution.values)) if problem.frame == "tracker" else None
+        ),
         weights=read_only(solution.weights),
         outliers=_outliers(problem, solution.values, residual_after),
         free=tuple(int(i) for i in free),
@@ -299,18 +316,18 @@ def _package(problem: IdentificationProblem, solution: Solution, method: str, lo
 
 
 def _outliers(problem: IdentificationProblem, x: Array, residuals: Array) -> tuple[tuple[str, float], ...]:
-    """Flagged poses with their largest sphere residual [mm]."""
+    """Flagged poses with their largest sphere residual [m]."""
     norms = observation_norms(problem, x)
     flagged = flag_outliers(norms, problem.visible)
     miss = np.nanmax(np.linalg.norm(residuals, axis=2), axis=1)
-    return tuple((problem.pose_ids[i], float(miss[i] * 1e3)) for i in flagged)
+    return tuple((problem.pose_ids[i], float(miss[i])) for i in flagged)
 
 
 def residuals_in_base(
     robot: MdhRobot,
     measurements,
     target_offsets: Array,
-    base_transform: Array | None = None,
+    transform_tracker_to_base: Array | None = None,
     compliance: dict[int, float] | None = None,
     payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
 ) -> Array:
@@ -320,7 +337,7 @@ def residuals_in_base(
         robot: The model to check (nominal or calibrated).
         measurements: A MeasurementSet (points in the base or the tracker frame).
         target_offsets: Sphere offsets in the flange [m], shape (S, 3).
-        base_transform: Tracker-to-base transform for tracker-frame data.
+        transform_tracker_to_base: ``p_base = T p_tracker`` for tracker-frame data, shape (4, 4).
         compliance: Joint -> c [rad/(N m)]; the arm is predicted at q + c tau(q, payload_kg).
         payload_com: Payload centre of mass in the flange frame [m].
     """
@@ -328,9 +345,10 @@ def residuals_in_base(
     if measured.ndim == 2:
         measured = measured[:, None, :]
     if getattr(measurements, "frame", "base") == "tracker":
-        if base_transform is None:
-            raise ValueError("tracker-frame data need the identified base transform")
-        measured = measured @ base_transform[:3, :3].T + base_transform[:3, 3]
+        transform = transform_tracker_to_base
+        if transform is None:
+            raise ValueError("tracker-frame data need the identified tracker-to-base transform")
+        measured = measured @ transform[:3, :3].T + transform[:3, 3]
     offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
     if offsets.shape[0] != measured.shape[1]:
         raise ValueError(f"{measured.shape[1]} spheres in the data, {offsets.shape[0]} target offsets")
@@ -356,8 +374,8 @@ def predicted_rmse(result: IdentificationResult, nominal: MdhRobot, measurements
         target_offsets=result.target_offsets,
         frame=getattr(measurements, "frame", "base"),
     )
-    if result.base_transform is not None:
-        object.__setattr__(problem, "base_start", np.asarray(result.base_transform))
+    if result.transform_tracker_to_base is not None:
+        object.__setattr__(problem, "transform_tracker_to_base_start", np.asarray(result.transform_tracker_to_base))
     _, jac = problem.evaluate(np.zeros(len(result.parameters)))
     jf = jac[..., list(result.free)][problem.visible]  # (K, 3, F)
     model_var = np.einsum("kif,fg,kig->k", jf, result.covariance, jf)

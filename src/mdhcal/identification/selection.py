@@ -67,7 +67,7 @@ def cross_validated_rmse(
         check = _subset(measurements, np.sort(fold))
         errors.append(
             residuals_in_base(
-                result.corrected_robot(nominal), check, result.target_offsets, result.base_transform
+                result.corrected_robot(nominal), check, result.target_offsets, result.transform_tracker_to_base
             ).reshape(-1, 3)
         )
     stacked = np.vstack(errors)

@@ -307,4 +307,5 @@ def refine_start(problem: IdentificationProblem) -> IdentificationProblem:
     )
     solution = solve(reduced, method="damped")
     _, offsets = reduced.model(solution.values)
-    return replace(problem, target_offsets=offsets, base_start=reduced.base_transform(solution.values))
+    start = reduced.transform_tracker_to_base(solution.values)
+    return replace(problem, target_offsets=offsets, transform_tracker_to_base_start=start)

@@ -1,0 +1,263 @@
+"""The calibration file's form of a calibration: the one place where its mm and deg are made and read.
+
+:func:`to_file_dict` turns a calibration's SI fields into the YAML mapping of
+``calibration.yaml`` (mm, deg and the parameters' display units);
+:func:`from_file_dict` checks such a mapping and turns it back into the
+fields. The arithmetic is the one the file has always been written and read
+with, so that the same numbers keep their SI values to the bit and a file
+read back and written again is the same file:
+
+- out: ``x * to_display`` for parameters, ``x * 1000`` for mm, ``x * 180/pi`` for deg;
+- in: ``x / to_display`` for parameters, ``x / 1000`` for mm, ``x * DEG`` for deg.
+
+The file holds 15 significant digits (:func:`mdhcal._yaml.dump_yaml`), so
+``in(out(x))`` is not ``x``; :func:`round_trip` gives the fields a file holds.
+Fields are passed by name (``Calibration(**fields)``), so that this module
+needs the record types but not the :class:`~mdhcal.calibration.calibration.Calibration`
+class, whose :meth:`~mdhcal.calibration.calibration.Calibration.from_result` uses it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .._yaml import dump_yaml, line_of, parse_yaml
+from ..exceptions import InputError
+from ..identification.parameters import COMPLIANCE, ParameterSet, parameter_from_name
+from ..identification.result import TRACKER_TO_BASE
+from ..model.mdh_yaml import mdh_from_dict, mdh_to_dict
+from ..units import DEG
+from ._file_records import (
+    DEG_PER_RAD,
+    MM_PER_M,
+    FileError,
+    data_dict,
+    identification_head,
+    number_rows,
+    outliers_list,
+    provenance_tail,
+    read_identification,
+    read_provenance,
+    read_validation,
+    to_rows,
+    validation_dict,
+)
+from .records import ParameterCovariance, TrackerRegistration
+
+Array = npt.NDArray[np.float64]
+Fields = dict[str, Any]
+
+CALIBRATION_FORMAT = "mdhcal-calibration/1"
+
+_IDENTIFICATION_KEYS = ("method", "rank", "n_parameters", "condition_number", "iterations", "converged",
+                        "unidentifiable", "metrics", "loss", "outliers")  # fmt: skip
+_KNOWN_KEYS = ("format", "created", "mdhcal_version", "parameters", "target_offsets_mm", "data", "frame",
+               "base_transform", "target_offsets_std_mm", "covariance", "target_offsets_source", "parent",
+               "update", "payload_com_mm", "validation", "nominal_table", *_IDENTIFICATION_KEYS)  # fmt: skip
+
+
+def to_file_dict(fields: Mapping[str, Any]) -> dict:
+    """The YAML mapping of a calibration's fields (mm, deg), keys in the file's order.
+
+    ``payload_com_mm`` is written when the calibration has compliance
+    parameters (or a payload centre of mass other than 0).
+    """
+    parameters: ParameterSet = fields["parameters"]
+    provenance, identification = fields["provenance"], fields["identification"]
+    out: dict[str, object] = {"format": CALIBRATION_FORMAT}
+    if provenance.created is not None:
+        out["created"] = provenance.created
+    if provenance.mdhcal_version is not None:
+        out["mdhcal_version"] = provenance.mdhcal_version
+    out["parameters"] = {
+        p.name: {"value": float(v * p.to_display), "std": float(s * p.to_display), "unit": p.display_unit,
+                 "status": status}
+        for p, v, s, status in zip(parameters, fields["values"], fields["std"], fields["status"], strict=True)
+    }  # fmt: skip
+    out["target_offsets_mm"] = to_rows(fields["target_offsets"], MM_PER_M)
+    if provenance.data is not None:
+        out["data"] = data_dict(provenance.data)
+    if identification is not None:
+        out.update(identification_head(identification))
+    out["frame"] = fields["frame"]
+    if identification is not None:
+        out["loss"] = identification.loss
+    out["base_transform"] = _registration_dict(fields["registration"])
+    if fields["target_offsets_std"] is not None:
+        out["target_offsets_std_mm"] = to_rows(fields["target_offsets_std"], MM_PER_M)
+    if fields["covariance"] is not None:
+        out["covariance"] = _covariance_dict(fields["covariance"], parameters)
+    if identification is not None:
+        out["outliers"] = outliers_list(identification)
+    out.update(provenance_tail(provenance))
+    com = np.asarray(fields["payload_com"], dtype=float)
+    if len(parameters.group_indices(COMPLIANCE)) or np.any(com != 0.0):
+        out["payload_com_mm"] = [float(v * MM_PER_M) for v in com]
+    if fields["validation"] is not None:
+        out["validation"] = validation_dict(fields["validation"])
+    out["nominal_table"] = mdh_to_dict(fields["nominal_table"])
+    return out
+
+
+def from_file_dict(data: object, path: Path | None) -> Fields:
+    """A calibration's fields from the parsed YAML of a calibration file (``path`` is named in errors).
+
+    Raises:
+        InputError: naming the file, line and key of the first bad entry.
+    """
+    try:
+        return _read(data, path)
+    except FileError as err:
+        raise InputError(err.reason, path=path, line=err.line, field=err.field) from None
+
+
+def round_trip(fields: Mapping[str, Any]) -> Fields:
+    """The fields as their calibration file gives them back (its mm and deg, to 15 digits)."""
+    return from_file_dict(parse_yaml(dump_yaml(to_file_dict(fields))), None)
+
+
+def _registration_dict(registration: TrackerRegistration | None) -> dict | None:
+    if registration is None:
+        return None
+    return {
+        "xyz_mm": [float(v * MM_PER_M) for v in registration.xyz],
+        "rpy_deg": [float(v * DEG_PER_RAD) for v in registration.rpy],
+        "xyz_std_mm": [float(v * MM_PER_M) for v in registration.xyz_std],
+        "rpy_std_deg": [float(v * DEG_PER_RAD) for v in registration.rpy_std],
+        "maps": TRACKER_TO_BASE,
+    }
+
+
+def _covariance_dict(covariance: ParameterCovariance, parameters: ParameterSet) -> dict:
+    """Names and matrix in display units (mm^2, mm deg, ...)."""
+    factors = _display_factors(parameters, covariance.names)
+    matrix = covariance.matrix * np.outer(factors, factors)
+    return {"parameters": list(covariance.names), "matrix": [[float(v) for v in row] for row in matrix]}
+
+
+def _display_factors(parameters: ParameterSet, names: tuple[str, ...]) -> Array:
+    return np.array([parameters.parameters[parameters.index(n)].to_display for n in names])
+
+
+def _read(data: object, path: Path | None) -> Fields:
+    if not isinstance(data, dict) or data.get("format") != CALIBRATION_FORMAT:
+        raise FileError(f"not an mdhcal calibration file (expected format: {CALIBRATION_FORMAT})", 1, "format")
+    unknown = [key for key in data if key not in _KNOWN_KEYS]
+    if unknown:
+        raise FileError(f"unknown key (known: {', '.join(_KNOWN_KEYS)})", line_of(data, unknown[0]), unknown[0])
+    fields: Fields = {"nominal_table": mdh_from_dict(_mapping(data, "nominal_table"), path)}
+    fields.update(_read_parameters(_mapping(data, "parameters")))
+    offsets = number_rows(data, "target_offsets_mm", default=[[0.0, 0.0, 0.0]]) / MM_PER_M
+    fields["target_offsets"] = offsets
+    fields["frame"] = _read_frame(data)
+    fields["registration"] = _read_registration(data, fields["frame"])
+    fields["covariance"] = _read_covariance(data, fields["parameters"])
+    fields["payload_com"] = np.zeros(3)
+    if data.get("payload_com_mm") is not None:
+        fields["payload_com"] = number_rows(data, "payload_com_mm").reshape(3) / MM_PER_M
+    fields["target_offsets_std"] = None
+    if data.get("target_offsets_std_mm") is not None:
+        std = number_rows(data, "target_offsets_std_mm")
+        if std.shape != offsets.shape:
+            raise FileError(f"expected {len(offsets)} rows of 3 numbers, one per target offset",
+                            line_of(data, "target_offsets_std_mm"), "target_offsets_std_mm")  # fmt: skip
+        fields["target_offsets_std"] = std / MM_PER_M
+    fields["provenance"] = read_provenance(data)
+    fields["identification"] = _read_identification(data)
+    fields["validation"] = None if data.get("validation") is None else read_validation(data)
+    return fields
+
+
+def _mapping(data: dict, key: str) -> dict:
+    value = data.get(key)
+    if not isinstance(value, dict) or not value:
+        raise FileError("expected a non-empty mapping", line_of(data, key), key)
+    return value
+
+
+def _read_parameters(entries: dict) -> Fields:
+    """Parameters, values and std [SI], status, from the ``parameters`` mapping."""
+    parameters, values, stds, status = [], [], [], []
+    for name, entry in entries.items():
+        line = line_of(entries, name)
+        try:
+            parameter = parameter_from_name(name)
+        except InputError as err:
+            raise FileError(err.reason, line, name) from None
+        if not isinstance(entry, dict) or entry.get("status") not in ("identified", "held"):
+            raise FileError("expected {value, std, unit, status: identified|held}", line, name)
+        if entry.get("unit") != parameter.display_unit:
+            raise FileError(f"unit must be {parameter.display_unit!r}, got {entry.get('unit')!r}", line, name)
+        for key in ("value", "std"):
+            value = entry.get(key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+                raise FileError(f"'{key}' must be a finite number, got {value!r}", line, name)
+        if entry["std"] < 0:
+            raise FileError("'std' must be >= 0", line, name)
+        parameters.append(parameter)
+        values.append(float(entry["value"]))
+        stds.append(float(entry["std"]))
+        status.append(entry["status"])
+    parameters = ParameterSet(tuple(parameters))
+    factors = parameters.display_factors()
+    return {"parameters": parameters, "values": np.array(values) / factors, "std": np.array(stds) / factors,
+            "status": tuple(status)}  # fmt: skip
+
+
+def _read_frame(data: dict) -> str:
+    frame = data.get("frame", "base")
+    if frame not in ("base", "tracker"):
+        raise FileError(f"frame must be 'base' or 'tracker', got {frame!r}", line_of(data, "frame"), "frame")
+    return frame
+
+
+def _read_registration(data: dict, frame: str) -> TrackerRegistration | None:
+    record = data.get("base_transform")
+    if record is None:
+        if frame == "tracker":
+            raise FileError("a tracker-frame calibration needs its base_transform", line_of(data, "frame"),
+                            "base_transform")  # fmt: skip
+        return None
+    if not isinstance(record, dict):
+        raise FileError("expected xyz_mm and rpy_deg", line_of(data, "base_transform"), "base_transform")
+    where = "base_transform."
+    xyz, rpy = (number_rows(record, key, where=where).reshape(3) for key in ("xyz_mm", "rpy_deg"))
+    xyz_std, rpy_std = (number_rows(record, key, default=[0.0, 0.0, 0.0], where=where).reshape(3)
+                        for key in ("xyz_std_mm", "rpy_std_deg"))  # fmt: skip
+    return TrackerRegistration(xyz / MM_PER_M, rpy * DEG, xyz_std / MM_PER_M, rpy_std * DEG)
+
+
+def _read_covariance(data: dict, parameters: ParameterSet) -> ParameterCovariance | None:
+    record = data.get("covariance")
+    if record is None:
+        return None
+    line = line_of(data, "covariance")
+    names = record.get("parameters") if isinstance(record, dict) else None
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise FileError("expected {parameters: [...], matrix: [[...]]}", line, "covariance")
+    unknown = set(names) - set(parameters.names)
+    if unknown:
+        raise FileError(f"covariance names parameters that are not in 'parameters': {sorted(unknown)}", line,
+                        "covariance")  # fmt: skip
+    matrix = number_rows(record, "matrix", size=len(names), where="covariance.") if names else np.zeros((0, 0))
+    if matrix.shape != (len(names), len(names)) or not np.allclose(matrix, matrix.T, rtol=1e-9, atol=1e-30):
+        raise FileError(f"matrix must be a symmetric {len(names)}x{len(names)} matrix", line, "covariance")
+    factors = _display_factors(parameters, tuple(names))
+    return ParameterCovariance(tuple(names), matrix / np.outer(factors, factors) if names else matrix)
+
+
+def _read_identification(data: dict):
+    """The identification record when the file has one (all its keys), else None."""
+    present = [key for key in _IDENTIFICATION_KEYS if key in data]
+    if not present:
+        return None
+    missing = [key for key in _IDENTIFICATION_KEYS if key not in data]
+    if missing:
+        raise FileError(f"the identification record ({', '.join(present)}) lacks {', '.join(missing)}",
+                        line_of(data, present[0]), missing[0])  # fmt: skip
+    return read_identification(data)

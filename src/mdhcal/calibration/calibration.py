@@ -1,0 +1,203 @@
+"""The calibration: identified errors on a nominal MD-H table, and their record, in SI units.
+
+A :class:`Calibration` is what a calibration file holds, as numbers the
+package computes with: errors [m, rad, rad/(N m)], target offsets [m], the
+tracker registration [m, rad], covariance [SI^2], metrics [m]. The file
+(:mod:`mdhcal.calibration.files`) writes them in mm and deg; reading it gives
+the same calibration back, to the bit.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from .._arrays import read_only
+from .._version import __version__
+from ..identification.parameters import COMPLIANCE, ParameterSet, apply_errors
+from ..identification.result import IdentificationResult, residuals_in_base
+from ..model.mdh import MdhTable
+from ..model.robot import MdhRobot
+from . import _file_format
+from .records import (
+    DataRecord,
+    IdentificationRecord,
+    ParameterCovariance,
+    ParentRecord,
+    Provenance,
+    TrackerRegistration,
+    UpdateRecord,
+    ValidationRecord,
+)
+
+Array = npt.NDArray[np.float64]
+
+STATUSES = ("identified", "held")
+FRAMES = ("base", "tracker")
+
+
+@dataclass(frozen=True, eq=False)
+class Calibration:
+    """A calibration: errors added to a nominal MD-H table, with what the calibration file records.
+
+    Attributes:
+        nominal_table: The table the errors apply to.
+        parameters: All candidate parameters, in order.
+        values: Errors [SI], shape (P,).
+        std: One-sigma [SI], 0 for held parameters, shape (P,).
+        status: ``identified`` or ``held`` per parameter.
+        target_offsets: Sphere positions in the flange frame [m], shape (S, 3).
+        frame: ``base`` or ``tracker``: the frame of the data the calibration came from.
+        registration: The identified tracker placement (tracker-frame data), or None.
+        covariance: Of the identified parameters, or None when not recorded.
+        payload_com: Payload centre of mass in the flange frame that the joint
+            compliances assume [m], shape (3,).
+        target_offsets_std: One-sigma of ``target_offsets`` [m], shape (S, 3), or None.
+        provenance: Date, version, data file, parent calibration.
+        identification: Rank, conditioning, convergence and metrics of the identification, or None.
+        validation: Accuracy on held-out poses, or None.
+    """
+
+    nominal_table: MdhTable
+    parameters: ParameterSet
+    values: Array
+    std: Array
+    status: tuple[str, ...]
+    target_offsets: Array
+    frame: str = "base"
+    registration: TrackerRegistration | None = None
+    covariance: ParameterCovariance | None = None
+    payload_com: Array = field(default_factory=lambda: np.zeros(3))
+    target_offsets_std: Array | None = None
+    provenance: Provenance = field(default_factory=Provenance)
+    identification: IdentificationRecord | None = None
+    validation: ValidationRecord | None = None
+
+    def __post_init__(self) -> None:
+        n = len(self.parameters)
+        for name in ("values", "std"):
+            array = read_only(getattr(self, name))
+            if array.shape != (n,):
+                raise ValueError(f"{name} must have shape ({n},) for {n} parameters, got {array.shape}")
+            object.__setattr__(self, name, array)
+        object.__setattr__(self, "status", tuple(self.status))
+        if len(self.status) != n or not set(self.status) <= set(STATUSES):
+            raise ValueError(f"status must be one of {STATUSES} for each of the {n} parameters")
+        offsets = read_only(self.target_offsets).reshape(-1, 3)
+        object.__setattr__(self, "target_offsets", offsets)
+        object.__setattr__(self, "payload_com", read_only(self.payload_com).reshape(3))
+        if self.target_offsets_std is not None:
+            object.__setattr__(self, "target_offsets_std", read_only(self.target_offsets_std).reshape(offsets.shape))
+        if self.frame not in FRAMES:
+            raise ValueError(f"frame must be one of {FRAMES}, got {self.frame!r}")
+        if self.frame == "tracker" and self.registration is None:
+            raise ValueError("a tracker-frame calibration needs its tracker registration")
+
+    @property
+    def transform_tracker_to_base(self) -> Array | None:
+        """The identified tracker placement, ``p_base = T p_tracker``, shape (4, 4); None without registration."""
+        return None if self.registration is None else self.registration.transform_tracker_to_base
+
+    @property
+    def corrected_table(self) -> MdhTable:
+        """The nominal table plus the errors."""
+        return apply_errors(self.nominal_table, self.parameters, self.values)
+
+    def corrected_robot(self) -> MdhRobot:
+        """The calibrated model, measured point at the first target offset."""
+        return MdhRobot.from_table(self.corrected_table, self.target_offsets[0])
+
+    def nominal_robot(self) -> MdhRobot:
+        """The nominal model, measured point at the first target offset."""
+        return MdhRobot.from_table(self.nominal_table, self.target_offsets[0])
+
+    @property
+    def compliance(self) -> dict[int, float]:
+        """Identified joint compliances: 1-based joint -> c [rad/(N m)] (empty when none)."""
+        return {p.index: float(v) for p, v in zip(self.parameters, self.values) if p.group == COMPLIANCE}
+
+    def residuals(self, measurements, *, calibrated: bool = True) -> Array:
+        """measured - predicted in the base frame [m], shape (M, S, 3), for the calibrated or nominal model.
+
+        Tracker-frame data go through the identified tracker-to-base transform
+        (for the nominal model too: registration is not part of the robot).
+        """
+        robot = self.corrected_robot() if calibrated else self.nominal_robot()
+        compliance = self.compliance if calibrated else None
+        return residuals_in_base(
+            robot, measurements, self.target_offsets, self.transform_tracker_to_base, compliance, self.payload_com
+        )
+
+    @classmethod
+    def from_result(
+        cls,
+        result: IdentificationResult,
+        *,
+        data_path: str | Path | None = None,
+        payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
+        target_offsets_source: str | None = None,
+        parent: ParentRecord | None = None,
+        update: UpdateRecord | None = None,
+        validation: ValidationRecord | None = None,
+    ) -> Calibration:
+        """The calibration of an identification result, holding exactly the numbers its file will hold.
+
+        Args:
+            result: The identification.
+            data_path: The measurement file, recorded with its SHA-256.
+            payload_com: Payload centre of mass in the flange frame the compliances assume [m], shape (3,).
+            target_offsets_source: Where the start target offsets came from.
+            parent, update: For an online update: the previous calibration and the drift.
+            validation: Accuracy on held-out poses.
+        """
+        transform = result.transform_tracker_to_base
+        registration = (
+            None if transform is None else TrackerRegistration.of(transform, result.transform_tracker_to_base_std())
+        )
+        provenance = Provenance(
+            created=_dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),
+            mdhcal_version=__version__,
+            data=_data_record(data_path, len(result.pose_ids)),
+            target_offsets_source=target_offsets_source,
+            parent=parent,
+            update=update,
+        )
+        raw = cls(
+            nominal_table=result.nominal_table,
+            parameters=result.parameters,
+            values=result.values,
+            std=result.std,
+            status=tuple("identified" if n in result.identified else "held" for n in result.parameters.names),
+            target_offsets=result.target_offsets,
+            frame=result.frame,
+            registration=registration,
+            covariance=ParameterCovariance(tuple(result.identified), result.covariance),
+            payload_com=payload_com,
+            target_offsets_std=result.target_offsets_std(),
+            provenance=provenance,
+            identification=IdentificationRecord.of(result),
+            validation=validation,
+        )
+        # Hold exactly the numbers the file will hold, so that the model made
+        # now and the one read back from the file are the same to the bit.
+        return cls(**_file_format.round_trip(field_values(raw)))
+
+
+def field_values(calibration: Calibration) -> dict[str, object]:
+    """The calibration's fields by name (not copied)."""
+    return {f.name: getattr(calibration, f.name) for f in fields(calibration)}
+
+
+def _data_record(data_path: str | Path | None, n_poses: int) -> DataRecord:
+    if data_path is None:
+        return DataRecord(n_poses)
+    path = Path(data_path)
+    return DataRecord(n_poses, str(path), hashlib.sha256(path.read_bytes()).hexdigest())
+
+
+__all__ = ["Calibration", "field_values"]
