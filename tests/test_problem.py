@@ -132,7 +132,7 @@ def test_every_column_matches_central_differences(problems, family: str, groups:
 def test_registration_columns_match_at_the_start_and_translations_everywhere(problems) -> None:
     """At x = 0 (T = T0, the Kabsch start) all six columns; away from it the translations."""
     problem = problems["registration"]
-    assert problem.frame == "tracker" and np.linalg.norm(problem.base_start[:3, 3]) > 3.0
+    assert problem.frame == "tracker" and np.linalg.norm(problem.transform_tracker_to_base_start[:3, 3]) > 3.0
     errors, scales = _column_errors(problem, np.zeros(6))
     assert max(errors.values()) < TOLERANCE, errors
     assert min(scales.values()) > 0.5, scales  # rotations: the points' distance from the base origin

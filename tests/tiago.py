@@ -92,7 +92,9 @@ def models(table) -> dict[str, ParameterSet]:
 def evaluate(robot: MdhRobot, train: MeasurementSet, check: MeasurementSet, parameters: ParameterSet) -> dict:
     """Identify on ``train``, validate on ``check``: ``parameters`` (count), ``rmse``, ``max`` of marker BL [mm]."""
     result = identify(build_identification_problem(robot, train, parameters, frame="tracker"))
-    residual = residuals_in_base(result.corrected_robot(robot), check, result.target_offsets, result.base_transform)
+    residual = residuals_in_base(
+        result.corrected_robot(robot), check, result.target_offsets, result.transform_tracker_to_base
+    )
     marker_bl = np.linalg.norm(residual[:, 0], axis=1) / MM
     return {
         "parameters": len(result.free),

@@ -34,8 +34,7 @@ def decode_text(data: bytes, path: str | Path | None, *, encoding: str = "utf-8"
         column = err.start - (data.rfind(b"\n", 0, err.start) + 1) + 1
         hint = " (UTF-16?)" if data[:2] in (b"\xff\xfe", b"\xfe\xff") else ""
         raise InputError(
-            f"not UTF-8 text{hint}: byte 0x{data[err.start]:02x} at byte {column} of the line "
-            "(save the file as UTF-8)",
+            f"not UTF-8 text{hint}: byte 0x{data[err.start]:02x} at byte {column} of the line (save the file as UTF-8)",
             path=path,
             line=line,
         ) from None

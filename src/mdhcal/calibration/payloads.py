@@ -11,6 +11,7 @@ import numpy as np
 from ..measurements.targets import CARTESIAN_COLUMNS, Targets, controller_cells, file_units
 from ..model.compliance import deflection_function
 from ..model.mdh import MdhTable
+from .calibration import Calibration
 from .compensation import (
     DEFAULT_MAX_CORRECTION,
     DEFAULT_MAX_PRISMATIC_CORRECTION,
@@ -18,7 +19,6 @@ from .compensation import (
     corrected_joint_commands,
 )
 from .evaluation import payload_com
-from .files import Calibration
 
 
 @dataclass(frozen=True, eq=False)
