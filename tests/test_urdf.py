@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
+import pytest
+import trimesh.transformations
 import yourdfpy
 
 from mdhcal import MdhTable
-from mdhcal.model.urdf import apply_table, load_urdf, table_to_urdf, urdf_to_string, write_urdf
+from mdhcal.exceptions import ModelError
+from mdhcal.model.rotations import rpy_to_matrix, transform_from_xyz_rpy
+from mdhcal.model.urdf import apply_table, load_urdf, set_target_offset, table_to_urdf, urdf_to_string, write_urdf
+from mdhcal.model.urdf_layout import table_urdf_text
 
 from .conftest import ROOT, perturbed_table, random_configurations
 
@@ -69,3 +76,48 @@ def test_apply_table_changes_only_joint_origins(table: MdhTable, rng) -> None:
     fresh = table_to_urdf(perturbed)
     for joint in fresh.robot.joints:
         np.testing.assert_allclose(corrected.joint_map[joint.name].origin, joint.origin, atol=1e-15)
+
+
+def _odd_table(table: MdhTable, rng) -> MdhTable:
+    """A perturbed table with a prismatic first joint, a base, and a tool that puts the flange at pitch ~90 deg.
+
+    There the textbook rpy of the flange origin (yourdfpy's) is far off, and the writers must use an accurate one.
+    """
+    links = list(perturbed_table(table, rng).links)
+    links[0] = replace(links[0], joint_type="prismatic", q_min=-0.5, q_max=0.5)
+    base = transform_from_xyz_rpy([0.1, -0.2, 0.3], [0.3, -0.2, 0.1])
+    flange = transform_from_xyz_rpy([0.01, 0.02, 0.25], [0.4, np.pi / 2 - 1e-15, -0.7])
+    tool = np.linalg.inv(links[-1].transform(0.0)) @ flange
+    return replace(table, links=tuple(links), base=base, tool=tool)
+
+
+def test_urdf_text_without_yourdfpy_is_the_yourdfpy_text(table: MdhTable, rng) -> None:
+    assert table_urdf_text(table) == urdf_to_string(table_to_urdf(table))
+    for candidate in (perturbed_table(table, rng), _odd_table(table, rng)):
+        offset = rng.normal(0.0, 0.1, 3)
+        assert table_urdf_text(candidate, offset) == urdf_to_string(table_to_urdf(candidate, offset))
+        errors = perturbed_table(candidate, rng)  # the nominal's looks, the perturbed origins
+        corrected = set_target_offset(apply_table(table_to_urdf(candidate), errors), offset)
+        assert table_urdf_text(errors, offset, nominal=candidate) == urdf_to_string(corrected)
+
+
+def test_urdf_text_near_pitch_90_deg_rebuilds_the_flange(table: MdhTable, rng, tmp_path) -> None:
+    odd = _odd_table(table, rng)
+    expected = odd.transform_flange_to_link_n()
+    textbook = rpy_to_matrix(trimesh.transformations.euler_from_matrix(expected))
+    assert np.abs(textbook - expected[:3, :3]).max() > 1e-6  # the case the accurate rpy is for
+    path = tmp_path / "odd.urdf"
+    path.write_text(table_urdf_text(odd), encoding="utf-8")
+    urdf = load_urdf(path)  # parsed back from rpy text
+    np.testing.assert_allclose(urdf.joint_map["flange_joint"].origin, expected, atol=1e-12)
+    np.testing.assert_allclose(urdf.joint_map[odd.joint_names[0]].origin, odd.base_transform, atol=1e-15)
+    assert urdf.joint_map[odd.joint_names[0]].type == "prismatic"
+
+
+def test_urdf_text_refuses_other_joints_than_the_nominal(table: MdhTable, rng) -> None:
+    odd = _odd_table(table, rng)
+    with pytest.raises(ModelError, match="differ from the nominal"):
+        table_urdf_text(odd, nominal=table)
+    renamed = replace(table, links=(replace(table.links[0], joint_name="smr_joint"), *table.links[1:]))
+    with pytest.raises(ModelError, match="reserved"):
+        table_urdf_text(renamed)

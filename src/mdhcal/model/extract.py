@@ -53,15 +53,18 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
-import yourdfpy
 
 from ..exceptions import ModelError
 from .mdh import PRISMATIC, REVOLUTE, MdhLink, MdhTable
 from .rotations import rot_z
 from .urdf import load_urdf, origin_attributes
+
+if TYPE_CHECKING:
+    import yourdfpy
 
 Array = npt.NDArray[np.float64]
 
@@ -187,6 +190,8 @@ def corrected_urdf_from_extraction(
             joint's own child link and the correction moves it off that axis
             (no joint after it to carry the tool).
     """
+    import yourdfpy
+
     source = _as_urdf(urdf)
     robot = copy.deepcopy(source.robot)
     chain = chain_joints(robot, extraction.base_frame, extraction.tip_frame)
@@ -314,6 +319,8 @@ def chain_joints(robot: yourdfpy.Robot, base_frame: str, tip_frame: str) -> list
 
 
 def _as_urdf(urdf: str | Path | yourdfpy.URDF) -> yourdfpy.URDF:
+    import yourdfpy
+
     return urdf if isinstance(urdf, yourdfpy.URDF) else load_urdf(urdf)
 
 

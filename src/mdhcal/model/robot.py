@@ -18,7 +18,7 @@ import pinocchio as pin
 
 from ..exceptions import InputError, ModelError
 from .mdh import MdhTable
-from .urdf import FLANGE_FRAME, FLANGE_JOINT, POINT_FRAME, POINT_JOINT, joint_origins, table_to_urdf, urdf_to_string
+from .urdf_layout import FLANGE_FRAME, FLANGE_JOINT, POINT_FRAME, POINT_JOINT, joint_origins, table_urdf_text
 
 Array = npt.NDArray[np.float64]
 
@@ -213,7 +213,7 @@ class Robot:
 class MdhRobot(Robot):
     """A robot built from an MD-H table: the calibration layer.
 
-    The URDF comes from :func:`mdhcal.model.urdf.table_to_urdf`; :meth:`with_table`
+    The URDF is :func:`mdhcal.model.urdf_layout.table_urdf_text`; :meth:`with_table`
     maps another table (e.g. nominal plus identified errors) onto the joint
     origins of a copy of the Pinocchio model. Joints may be revolute or
     prismatic; the table's ``base`` is the first joint's placement and its
@@ -243,7 +243,7 @@ class MdhRobot(Robot):
     @classmethod
     def from_table(cls, table: MdhTable, target_offset: Sequence[float] = (0.0, 0.0, 0.0)) -> MdhRobot:
         """Generate the URDF of ``table`` and load it into Pinocchio."""
-        xml = urdf_to_string(table_to_urdf(table, target_offset))
+        xml = table_urdf_text(table, target_offset)
         model = pin.buildModelFromXML(xml)
         return cls(model, table, target_offset)
 
