@@ -17,13 +17,14 @@ import numpy as np
 import pytest
 
 from mdhcal import MdhRobot, default_model_path, load_default_table
-from mdhcal.calibration.files import load_calibration
+from mdhcal.calibration.files import corrected_urdf, load_calibration
 from mdhcal.cli import build_parser, main
 from mdhcal.cli._files import SIMULATED_MARK, concatenate
 from mdhcal.cli._model import OptionError, select_parameters
 from mdhcal.identification.jacobian import predict_points
 from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
 from mdhcal.measurements import load_measurements, save_measurements
+from mdhcal.model.urdf import urdf_to_string
 from mdhcal.simulation import in_tracker_frame, simulate_experiment, tracker_transform
 
 COMMANDS = ("demo", "simulate", "identify", "validate", "update", "compensate", "sensitivity", "plan-poses", "view")
@@ -197,6 +198,12 @@ def test_identify_json_is_the_only_stdout_and_holds_the_contract(identified) -> 
     for name in ("calibration.yaml", "corrected.mdh.yaml", "corrected.urdf", "report.html"):
         assert (out / name).is_file()
         assert payload["outputs"] and str(out / name) in payload["outputs"].values()
+
+
+def test_identify_writes_the_corrected_urdf_the_library_writes(identified) -> None:
+    out, _, _ = identified  # the command line writes it without yourdfpy
+    expected = urdf_to_string(corrected_urdf(load_calibration(out / "calibration.yaml")))
+    assert (out / "corrected.urdf").read_text(encoding="utf-8") == expected
 
 
 def test_identify_uses_the_offset_comment_of_the_data(identified) -> None:
@@ -835,6 +842,7 @@ def test_update_learns_the_drift_and_records_its_parent(previous: Path, tmp_path
     assert calibration.metadata["update"]["drift_learnt"] == pytest.approx(drift)
     for name in ("corrected.mdh.yaml", "corrected.urdf", "report.html"):
         assert (out / name).is_file() and str(out / name) in payload["outputs"].values()
+    assert (out / "corrected.urdf").read_text(encoding="utf-8") == urdf_to_string(corrected_urdf(calibration))
     assert "Update of the previous calibration" in (out / "report.html").read_text()
     assert "drift learnt since the previous calibration (one sigma): " in err and "dtheta2" in err
     assert re.search(r"on the 12 new poses \(the fit\): comprehensive RMSE previous 0\.\d+ -> updated 0\.0\d+ mm", err)

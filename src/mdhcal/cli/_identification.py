@@ -16,7 +16,9 @@ from ..identification.parameters import COMPLIANCE, KINEMATIC, ParameterSet
 from ..identification.problem import build_identification_problem
 from ..identification.result import IdentificationResult, identify, predicted_rmse
 from ..measurements import MeasurementSet
+from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
+from ..model.urdf_layout import table_urdf_text
 from ._analysis import sensitivity_report_html, workspace_sensitivity
 from ._files import guard_outputs, make_output_dir, resolve_target_offsets
 from ._model import Model, OptionError, select_parameters
@@ -126,15 +128,28 @@ def run_identification(
     progress(f"exporting the calibration to {out}")
     make_output_dir(out)
     files = export_calibration(
-        calibration,
-        out,
-        nominal_urdf=model.urdf,
-        urdf_text=model.corrected_urdf_text if model.extraction is not None else None,
+        calibration, out, nominal_urdf=model.urdf, urdf_text=corrected_urdf_text(model, calibration)
     )
     if report:
         progress("writing report.html")
         files["report"] = write_identification_report(out / "report.html", result, nominal, ident.q, evaluation)
     return IdentifyOutcome(result, calibration, evaluation, predicted, len(ident), source, files, tuple(notes))
+
+
+def corrected_urdf_text(model: Model | None, calibration: Calibration) -> Callable[[MdhTable], str] | None:
+    """How ``corrected.urdf`` is written: corrected table -> URDF text, or None for ``export_calibration``'s own way.
+
+    The user's URDF is corrected in place when the table came from it; the
+    URDF generated from the table (``model`` None or without a URDF) is
+    written by :func:`mdhcal.model.urdf_layout.table_urdf_text`, the text
+    ``export_calibration`` would write, without importing yourdfpy.
+    """
+    if model is not None and model.extraction is not None:
+        return model.corrected_urdf_text
+    if model is not None and model.urdf is not None:
+        return None
+    offset, nominal = calibration.target_offsets[0], calibration.nominal_table
+    return lambda corrected: table_urdf_text(corrected, offset, nominal=nominal)
 
 
 def _problem(nominal: MdhRobot, ident: MeasurementSet, model: Model, params: str | None, options: dict):

@@ -16,7 +16,7 @@ from ..identification.parameters import COMPLIANCE, KINEMATIC
 from ..identification.result import IdentificationResult, pose_errors
 from ..measurements import MeasurementSet
 from ._files import guard_outputs, make_output_dir
-from ._identification import OUTPUT_NAMES, write_identification_report
+from ._identification import OUTPUT_NAMES, corrected_urdf_text, write_identification_report
 
 Progress = Callable[[str], None]
 
@@ -118,7 +118,7 @@ def run_update(
     drift, changes = dict(calibration.metadata["update"]["drift_learnt"]), _changes(previous, calibration)
     progress(f"exporting the updated calibration to {out}")
     make_output_dir(out)
-    files = export_calibration(calibration, out)
+    files = export_calibration(calibration, out, urdf_text=corrected_urdf_text(None, calibration))
     outcome = UpdateOutcome(result, calibration, drift, changes, on_new, on_validation, evaluation, len(ident), files)
     if report:
         progress("writing report.html")
