@@ -243,6 +243,7 @@ __all__ = [
     "sample_poses",
     "simulate_experiment",
     "simulate_measurements",
+    "tracker_position",
     "tracker_transform",
     "true_table",
 ]
@@ -256,18 +257,23 @@ def tracker_transform(
 ) -> Array:
     """A tracker-to-base transform: tracker ``distance_m`` away, turned and tilted, shape (4, 4).
 
-    p_base = T p_tracker.
+    p_base = T p_tracker; the tracker head is at :func:`tracker_position`.
     """
     from scipy.spatial.transform import Rotation
 
     transform = np.eye(4)
     transform[:3, :3] = Rotation.from_euler("zx", [yaw_deg, tilt_deg], degrees=True).as_matrix()
-    transform[:3, 3] = [
-        distance_m * np.cos(np.radians(yaw_deg + 30.0)),
-        distance_m * np.sin(np.radians(yaw_deg + 30.0)),
-        height_m,
-    ]
+    transform[:3, 3] = tracker_position(distance_m, yaw_deg, height_m)
     return transform
+
+
+def tracker_position(distance_m: float = 4.0, yaw_deg: float = 130.0, height_m: float = 0.5) -> Array:
+    """The head of :func:`tracker_transform` in the base frame [m], shape (3,).
+
+    ``distance_m`` from the base z axis at azimuth ``yaw_deg + 30`` deg, ``height_m`` high.
+    """
+    azimuth = np.radians(yaw_deg + 30.0)
+    return np.array([distance_m * np.cos(azimuth), distance_m * np.sin(azimuth), height_m])
 
 
 def in_tracker_frame(measurements: MeasurementSet, base_from_tracker: npt.ArrayLike) -> MeasurementSet:

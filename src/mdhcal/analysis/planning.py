@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
 
 from .._arrays import read_only
 from ..exceptions import IdentificationError, PoolTooSmall
@@ -471,6 +470,8 @@ def plan_poses(
 
 def _inverse(matrix: Array) -> Array:
     """Inverse of a symmetric positive-definite matrix by Cholesky."""
+    import scipy.linalg
+
     factor = scipy.linalg.cho_factor(matrix)
     return scipy.linalg.cho_solve(factor, np.eye(len(matrix)))
 

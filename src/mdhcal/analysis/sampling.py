@@ -6,18 +6,24 @@ Both pose planning (:mod:`.planning`) and the simulated experiment
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import numpy.typing as npt
-from scipy.stats import qmc
 
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..units import DEG
 
+if TYPE_CHECKING:
+    from scipy.stats import qmc
+
 Array = npt.NDArray[np.float64]
 
 
 def _latin_hypercube(dimension: int, rng: np.random.Generator) -> qmc.LatinHypercube:
+    from scipy.stats import qmc  # scipy.stats takes ~0.5 s to import: only when poses are drawn
+
     try:
         return qmc.LatinHypercube(d=dimension, rng=rng)
     except TypeError:  # scipy < 1.15 calls it seed
@@ -113,6 +119,8 @@ def sample_poses(
     Raises:
         ValueError: when fewer than ``n`` candidates pass within ``max_candidates``.
     """
+    from scipy.stats import qmc
+
     if n < 0:
         raise ValueError(f"n must be >= 0, got {n}")
     robot = MdhRobot.from_table(table) if robot is None else robot

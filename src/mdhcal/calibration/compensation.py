@@ -31,7 +31,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial.transform import Rotation
 
 from ..exceptions import CompensationError
 from ..model.robot import MdhRobot
@@ -334,6 +333,8 @@ def _error_and_jacobian(
 
 def _pose_error(poses: Array, targets: Array) -> Array:
     """``[p - p_d, log(R R_d^T)]`` in base axes [m, rad], shape (M, 6), from (M, 4, 4) each."""
+    from scipy.spatial.transform import Rotation
+
     relative = poses[:, :3, :3] @ targets[:, :3, :3].transpose(0, 2, 1)
     rotation = Rotation.from_matrix(relative).as_rotvec()
     return np.column_stack([poses[:, :3, 3] - targets[:, :3, 3], rotation])

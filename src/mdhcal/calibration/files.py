@@ -15,10 +15,10 @@ import datetime as _dt
 import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
-import yourdfpy
 
 from .._version import __version__
 from .._yaml import dump_yaml, line_of, parse_yaml, read_yaml
@@ -30,6 +30,9 @@ from ..model.mdh_yaml import mdh_from_dict, mdh_to_dict, save_mdh_yaml
 from ..model.robot import MdhRobot
 from ..model.rotations import rpy_to_matrix
 from ..model.urdf import apply_table, set_target_offset, table_to_urdf, write_urdf
+
+if TYPE_CHECKING:
+    import yourdfpy
 
 Array = npt.NDArray[np.float64]
 

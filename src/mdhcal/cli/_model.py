@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import yourdfpy
 
 from .._yaml import line_of, read_yaml
 from ..calibration.files import CALIBRATION_FORMAT
@@ -28,6 +28,9 @@ from ..model.mdh import MdhTable
 from ..model.mdh_yaml import load_mdh_yaml
 from ..model.urdf import POINT_JOINT, apply_table, joint_origins, load_urdf
 from ..resources import default_model_path
+
+if TYPE_CHECKING:
+    import yourdfpy
 
 _KINDS = ("theta", "d", "a", "alpha", "beta")
 

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
 
 Array = npt.NDArray[np.float64]
 
@@ -111,6 +110,8 @@ def analyse(
 
 def _base_columns(jac: Array, rank: int, tol: float, priority: tuple[int, ...]) -> list[int]:
     """A maximal independent column set: ``priority`` columns first, then QR pivots."""
+    import scipy.linalg
+
     chosen: list[int] = []
     basis = np.zeros((jac.shape[0], 0))
     for i in priority:  # Gram-Schmidt over the preferred columns

@@ -22,7 +22,6 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
 
 from ..exceptions import IdentificationError
 from .identifiability import Identifiability, analyse
@@ -178,6 +177,8 @@ def _rms(problem: IdentificationProblem, r: Array) -> float:
 
 def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
     """Levenberg-Marquardt on Eq. (8)-(9) in column-scaled coordinates."""
+    import scipy.linalg
+
     x = x0.copy()
     prior = _prior_weights(problem, free)
     r, jac = problem.stacked(x, weights)
@@ -212,6 +213,8 @@ def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
 
 def _least_squares(problem, free, scale, cap, tolerance, _damping, weights, x0):
     """Gauss-Newton with the direct normal-equation solve of Eq. (7)."""
+    import scipy.linalg
+
     x = x0.copy()
     r, jac = problem.stacked(x, weights)
     cost = float(r @ r)
@@ -274,6 +277,8 @@ def _covariance(problem: IdentificationProblem, x: Array, free: Array, weights: 
     ``|r_w|^2 / (K - F)``, so that a noise larger than the stated sigma widens
     the standard deviations instead of hiding.
     """
+    import scipy.linalg
+
     r, jac = problem.stacked(x, weights)
     jf = jac[:, free]
     normal = jf.T @ jf + _prior_weights(problem, free)
