@@ -1,4 +1,9 @@
-"""YAML reading that remembers line numbers, for errors that point at a line."""
+"""YAML reading that remembers line numbers, for errors that point at a line.
+
+libyaml (PyYAML's C parser and emitter) reads and writes when PyYAML has it,
+several times faster than the pure-Python classes, with the same data,
+lines and text; a syntax error is worded by the pure-Python parser.
+"""
 
 from __future__ import annotations
 
@@ -22,7 +27,12 @@ class LineDict(dict):
     start_line: int | None = None
 
 
-class _LineLoader(yaml.SafeLoader):
+_LIBYAML = getattr(yaml, "__with_libyaml__", False)
+
+
+class _LineMappings:
+    """Mappings as :class:`LineDict` (mixed into a SafeLoader)."""
+
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> LineDict:
         mapping = LineDict(super().construct_mapping(node, deep=True))
         mapping.lines = {}
@@ -32,7 +42,13 @@ class _LineLoader(yaml.SafeLoader):
         return mapping
 
 
-_LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _LineLoader.construct_mapping)
+class _PythonLineLoader(_LineMappings, yaml.SafeLoader):
+    pass
+
+
+class _LineLoader(_LineMappings, yaml.CSafeLoader if _LIBYAML else yaml.SafeLoader):
+    pass
+
 
 # YAML 1.1 (PyYAML) reads 1e-3 or 6.75e2 without a dot as a string; people
 # write them, so they are floats here (as in YAML 1.2).
@@ -44,11 +60,20 @@ _FLOAT = re.compile(
     |\.(?:nan|NaN|NAN))$""",
     re.X,
 )
-_LineLoader.yaml_implicit_resolvers = {
-    key: [(tag, regexp) for tag, regexp in value if tag != "tag:yaml.org,2002:float"]
-    for key, value in yaml.SafeLoader.yaml_implicit_resolvers.items()
-}
-_LineLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
+
+
+def _configure(loader: type) -> None:
+    """LineDict mappings and YAML 1.2 floats for ``loader``."""
+    loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, loader.construct_mapping)
+    loader.yaml_implicit_resolvers = {
+        key: [(tag, regexp) for tag, regexp in value if tag != "tag:yaml.org,2002:float"]
+        for key, value in yaml.SafeLoader.yaml_implicit_resolvers.items()
+    }
+    loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
+
+
+_configure(_PythonLineLoader)
+_configure(_LineLoader)
 
 
 def read_yaml(path: str | Path) -> Any:
@@ -65,10 +90,20 @@ def parse_yaml(text: str, path: Path | None = None) -> Any:
     """Parse YAML text, remembering lines; errors name ``path`` and the line."""
     try:
         return yaml.load(text, Loader=_LineLoader)  # noqa: S506 - SafeLoader subclass
-    except yaml.YAMLError as err:
+    except yaml.YAMLError as fast_error:
+        err = _python_error(text) or fast_error
         mark = getattr(err, "problem_mark", None)
         line = None if mark is None else mark.line + 1
         raise InputError(f"invalid YAML: {getattr(err, 'problem', err)}", path=path, line=line) from err
+
+
+def _python_error(text: str) -> yaml.YAMLError | None:
+    """The pure-Python parser's error on ``text`` (its wording, whichever parser failed first)."""
+    try:
+        yaml.load(text, Loader=_PythonLineLoader)  # noqa: S506 - SafeLoader subclass
+    except yaml.YAMLError as err:
+        return err
+    return None
 
 
 def line_of(mapping: Any, key: str | None = None) -> int | None:
@@ -118,7 +153,7 @@ def get_vector(
     return [float(v) for v in value]
 
 
-class _Dumper(yaml.SafeDumper):
+class _Dumper(yaml.CSafeDumper if _LIBYAML else yaml.SafeDumper):
     pass
 
 
