@@ -55,3 +55,14 @@ def test_every_subcommand_through_the_console_script(tmp_path: Path) -> None:
     (tmp_path / "bad.csv").write_text("pose,q1_deg\nA,1\n")
     done = _run("identify", "--data", "bad.csv", "--out", "o", cwd=tmp_path)
     assert done.returncode == 1 and done.stderr.count("\n") == 1 and "bad.csv, line 1" in done.stderr
+
+
+@pytest.mark.parametrize("how", ["console script", "python -m mdhcal"])
+def test_version_and_help_through_both_entry_points(how: str, tmp_path: Path) -> None:
+    from mdhcal import __version__
+
+    command = [_script()] if how == "console script" else [sys.executable, "-m", "mdhcal"]
+    done = subprocess.run([*command, "--version"], capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    assert done.returncode == 0 and done.stdout.strip() == f"mdhcal {__version__}", done.stderr
+    done = subprocess.run([*command, "--help"], capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    assert done.returncode == 0 and done.stdout.startswith("usage: mdhcal ") and "identify" in done.stdout

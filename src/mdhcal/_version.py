@@ -1,12 +1,11 @@
-"""The installed mdhcal version."""
+"""The mdhcal version: the one place it is written (pyproject.toml reads it from here).
+
+A literal, not ``importlib.metadata.version("mdhcal")``: that import costs more
+than the rest of ``mdhcal --version``, and a source tree has no metadata.
+"""
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("mdhcal")
-except PackageNotFoundError:  # running from a source tree
-    __version__ = "0.0.0+local"
+__version__ = "0.1.0"
 
 __all__ = ["__version__"]
