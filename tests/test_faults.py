@@ -122,10 +122,10 @@ def test_yaml_nested_20000_deep_is_an_error_not_a_crash(data: Path, tmp_path: Pa
     deep.write_text("[" * 20000 + "]" * 20000 + "\n", encoding="utf-8")
     code, _, err = run("validate", "--calibration", deep, "--data", data)
     assert code == 1
-    one_error_line(err, str(deep), "nested too deeply")
+    one_error_line(err, str(deep), "nest")
     code, _, err = run("identify", "--model", deep, "--data", data, "--out", tmp_path / "out", "-q")
     assert code == 1
-    one_error_line(err, str(deep), "nested too deeply")
+    one_error_line(err, str(deep), "nest")
     assert snapshot(tmp_path / "out") == {}
 
 

@@ -12,8 +12,7 @@ exporting a loaded calibration writes the same files again (a fixed point).
 from __future__ import annotations
 
 from pathlib import Path
-
-import yourdfpy
+from typing import TYPE_CHECKING
 
 from .._version import __version__
 from .._yaml import dump_yaml, read_yaml
@@ -21,6 +20,9 @@ from ..model.mdh_yaml import save_mdh_yaml
 from ..model.urdf import apply_table, set_target_offset, table_to_urdf, write_urdf
 from ._file_format import CALIBRATION_FORMAT, from_file_dict, to_file_dict
 from .calibration import Calibration, field_values
+
+if TYPE_CHECKING:
+    import yourdfpy
 
 HEADER = (
     "# mdhcal calibration file. Values are errors added to the nominal MD-H table\n"
@@ -81,7 +83,7 @@ def export_calibration(
         out_dir: Folder (created).
         nominal_urdf: The URDF to correct (generated from the table by default).
         urdf_text: ``corrected table -> URDF text``, for a robot whose own URDF
-            is to be corrected in place (:func:`mdhcal.model.extract.corrected_urdf_xml`).
+            is to be corrected in place (:func:`mdhcal.model.urdf_correction.corrected_urdf_xml`).
 
     Returns:
         Kind -> written path.

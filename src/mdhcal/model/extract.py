@@ -46,15 +46,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
-import yourdfpy
 
 from ..exceptions import ModelError
 from ._urdf_chain import MOVING, as_urdf, axis_line, chain_joints, inverse_transform, is_moving, zero_placements
 from .mdh import MdhLink, MdhTable
 from .rotations import rot_z
+
+if TYPE_CHECKING:
+    import yourdfpy
 
 Array = npt.NDArray[np.float64]
 
