@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from mdhcal import IdentificationError, MdhRobot, MdhTable
+from mdhcal.identification.identifiability import UnidentifiableDirection
 from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
 from mdhcal.identification.result import identify, pose_errors
 from mdhcal.identification.solvers import build_identification_problem, solve
 from mdhcal.simulation import simulate_experiment
+from mdhcal.units import DEG, MM
 
 
 def _validation_rmse(result, nominal: MdhRobot, validation) -> float:
@@ -55,7 +58,8 @@ def test_identifiable_parameters_are_recovered_within_four_sigma(paper_run) -> N
         checked += 1
     assert checked >= 15
     # a data set with the sphere off the flange axis still cannot separate d2 and d3
-    assert any("dd2" in c and "dd3" in c for c in result.unidentifiable)
+    (d2_d3,) = [d for d in result.unidentifiable if set(d.names) == {"dd2", "dd3"}]
+    np.testing.assert_allclose(d2_d3.coefficients, [1.0, -1.0], atol=1e-9)  # parallel axes 2 and 3: only d2 + d3
 
 
 def test_reported_null_directions_really_leave_the_points_unchanged(paper_run, table: MdhTable) -> None:
@@ -86,11 +90,62 @@ def test_sphere_on_the_flange_axis_names_the_blind_directions(table: MdhTable) -
     experiment, nominal = _experiment(table, (0.0, 0.0, 0.0), seed=1)
     result = identify(build_identification_problem(nominal, experiment.identification))
     assert result.rank < len(result.parameters)
-    assert any(c.startswith("dtheta6") for c in result.unidentifiable)
+    (blind,) = [d for d in result.unidentifiable if d.held == "dtheta6"]
+    assert blind.names == ("dtheta6",) and str(blind) == "dtheta6 (no effect on the measured points)"
     assert "dtheta6" in result.held and "da6" in result.identified  # the tool-point error stays in
     assert _validation_rmse(result, nominal, experiment.validation) < 0.022e-3
     summary = result.to_dict()
     assert summary["unidentifiable"] and summary["rank"] == result.rank
+
+
+def _null_space_residual(problem, direction) -> float:
+    """|J_s v_s| / |v_s| with the problem's Jacobian, columns scaled to unit norm (0 for a null direction)."""
+    _, jac = problem.stacked(np.zeros(len(problem.parameters)))
+    scale = np.linalg.norm(jac, axis=0)
+    scale = np.where(scale > 1e-12 * scale.max(), scale, 1.0)
+    scaled = direction.vector(problem.parameters.names) * scale
+    return float(np.linalg.norm((jac / scale) @ scaled) / np.linalg.norm(scaled))
+
+
+@pytest.mark.parametrize("offset_mm", [(0.0, 0.0, 100.0), (60.0, 40.0, 100.0)])
+def test_unidentifiable_directions_are_null_directions_of_the_jacobian(table: MdhTable, offset_mm) -> None:
+    experiment, nominal = _experiment(table, offset_mm, seed=1)
+    problem = build_identification_problem(nominal, experiment.identification)
+    result = identify(problem)
+    assert len(result.unidentifiable) == len(result.held) == len(result.parameters) - result.rank
+    assert [d.held for d in result.unidentifiable] == list(result.held)
+    for direction in result.unidentifiable:
+        assert direction.coefficients[0] == 1.0 and not direction.coefficients.flags.writeable
+        assert _null_space_residual(problem, direction) < 1e-7, str(direction)
+    (theta6,) = [d for d in result.unidentifiable if d.held == "dtheta6"]
+    x, y, z = offset_mm
+    if x == y == 0.0:  # a sphere on the flange axis does not move when joint 6 turns
+        assert theta6.names == ("dtheta6",)
+        assert str(theta6) == "dtheta6 (no effect on the measured points)"
+    else:  # off the axis, a turn of the flange is a shift of link 6 plus a tilt
+        assert theta6.names == ("dtheta6", "da6", "dalpha6", "dd6")
+        expected_mm_deg = [1.0, y * DEG, x / z, -x * y / z * DEG]  # mm or deg per deg of dtheta6
+        np.testing.assert_allclose(theta6.display_coefficients(), expected_mm_deg, rtol=1e-6)
+        np.testing.assert_allclose(theta6.coefficients, [1.0, y * MM, x / z, -x * y / z * MM], rtol=1e-6)
+        assert str(theta6) == "dtheta6 + 0.698 da6 + 0.6 dalpha6 - 0.419 dd6"
+    # a direction that moves the points fails the check
+    moving = replace(theta6, names=("da2",), coefficients=np.ones(1), to_display=np.ones(1))
+    assert _null_space_residual(problem, moving) > 0.1
+
+
+def test_direction_text_keeps_the_terms_above_the_threshold() -> None:
+    direction = UnidentifiableDirection(
+        names=("dtheta5", "da5", "dd5"),
+        coefficients=[1.0, 5.5 * MM / DEG, -0.01 * MM / DEG],
+        to_display=[1 / DEG, 1 / MM, 1 / MM],
+    )
+    assert direction.held == "dtheta5"
+    assert direction.terms() == (("dtheta5", 1.0), ("da5", pytest.approx(5.5)))
+    assert str(direction) == "dtheta5 + 5.5 da5"
+    assert direction.format(threshold=0.001) == "dtheta5 + 5.5 da5 - 0.01 dd5"
+    np.testing.assert_allclose(direction.vector(["dd5", "x", "dtheta5", "da5"]), [-0.01 * MM / DEG, 0, 1, 5.5 * MM / DEG])
+    with pytest.raises(ValueError, match="one coefficient and one display factor per name"):
+        UnidentifiableDirection(names=("da5",), coefficients=[1.0, 2.0], to_display=[1.0])
 
 
 def test_json_contract(paper_run) -> None:
@@ -107,6 +162,10 @@ def test_json_contract(paper_run) -> None:
     assert data["after"]["rmse_mm"] == pytest.approx(result.after.total.rmse * 1e3)
     assert len(data["history"]) == data["iterations"] + 1
     assert data["warnings"] == []  # a well-spread experiment at the noise floor
+    assert data["unidentifiable"] == [str(d) for d in result.unidentifiable]
+    (d2_d3,) = [d for d in data["unidentifiable_directions"] if set(d["names"]) == {"dd2", "dd3"}]
+    assert d2_d3["held"] == d2_d3["names"][0] and d2_d3["coefficients"] == pytest.approx([1.0, -1.0])
+    assert f"{d2_d3['names'][0]} - {d2_d3['names'][1]}" in data["unidentifiable"]
 
 
 def test_every_method_runs_and_records_its_history(paper_run) -> None:

@@ -58,7 +58,7 @@ def test_tracker_frame_four_metres_away(cell, tmp_path) -> None:
     # base_tz trades with dd1 and base_rz with dtheta1: the kinematic ones are held,
     # so the identified transform is the truth seen through the true link 1 offsets.
     assert {"dd1", "dtheta1"} <= set(result.held)
-    assert any("dd1" in c and "base_tz" in c for c in result.unidentifiable)
+    assert any({"dd1", "base_tz"} <= set(d.names) for d in result.unidentifiable)
     true_link1 = link_transform(values[params.index("dtheta1")], values[params.index("dd1")], 0.0, 0.0)
     gauge_truth = np.linalg.inv(true_link1) @ base_from_tracker
     error = np.linalg.inv(gauge_truth) @ result.base_transform

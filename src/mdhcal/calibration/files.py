@@ -142,7 +142,7 @@ class Calibration:
             "condition_number": float(result.condition_number),
             "iterations": result.iterations,
             "converged": bool(result.converged),
-            "unidentifiable": list(result.unidentifiable),
+            "unidentifiable": [str(direction) for direction in result.unidentifiable],
             "metrics": {"before": result.before.to_dict(), "after": result.after.to_dict()},
             "frame": result.frame,
             "loss": result.loss,

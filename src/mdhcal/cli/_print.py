@@ -18,8 +18,8 @@ def print_identifiability(result: IdentificationResult, out: TextIO) -> None:
         f"{held}; condition number {result.condition_number:.3g} (scaled Jacobian)",
         file=out,
     )
-    for combination in result.unidentifiable:
-        print(f"  not separable (mm, deg): {combination}", file=out)
+    for direction in result.unidentifiable:
+        print(f"  not separable (mm, deg): {direction.format()}", file=out)
     state = (
         f"converged in {result.iterations} iterations"
         if result.converged
@@ -41,8 +41,8 @@ def explain_held(result: IdentificationResult, n_joints: int) -> list[str]:
         return ["Every parameter is identifiable from these data."]
     lines = []
     by_name = {p.name: p for p in result.parameters}
-    for combination in result.unidentifiable:
-        terms = [by_name[t] for t in combination.replace("-", " ").replace("+", " ").split() if t in by_name]
+    for direction in result.unidentifiable:
+        terms = [by_name[name] for name, _ in direction.terms()]
         kinds, links = {p.kind for p in terms}, sorted(p.index for p in terms)
         if kinds == {"d"} and len(links) == 2 and links[1] == links[0] + 1:
             i, k = links

@@ -14,10 +14,80 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
+from .._arrays import read_only
+
 Array = npt.NDArray[np.float64]
 
 RANK_RTOL = 1e-7  # singular values below RANK_RTOL * s_max count as zero
 _ZERO_COLUMN = 1e-12  # [m per unit] a column that moves no point at all
+# A parameter takes part in a direction when its scaled coefficient is above this
+# fraction of the largest one (columns have unit norm, so what is left out moves
+# the points by less than this, relatively).
+_INVOLVED_RTOL = 1e-9
+DISPLAY_THRESHOLD = 0.05  # [mm or deg per mm or deg] smaller coefficients are left out of the text
+
+
+@dataclass(frozen=True, eq=False)
+class UnidentifiableDirection:
+    """A direction in parameter space that changes no measured point.
+
+    Moving the parameters by ``t * coefficients`` (any small ``t``) leaves every
+    measured point where it was, to first order: ``J @ vector(names) = 0`` for
+    the identification Jacobian ``J`` [m per SI unit]. The first name is the
+    parameter held at nominal for this direction (coefficient 1); the others
+    are the base parameters that absorb it, by decreasing size in mm and deg.
+
+    Attributes:
+        names: Parameters taking part, the held one first, length D.
+        coefficients: Per name [SI per SI unit of the held parameter], read-only,
+            shape (D,); ``coefficients[0] == 1``.
+        to_display: SI -> display (mm, deg) factor per name, read-only, shape (D,).
+    """
+
+    names: tuple[str, ...]
+    coefficients: Array
+    to_display: Array
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "names", tuple(self.names))
+        object.__setattr__(self, "coefficients", read_only(self.coefficients))
+        object.__setattr__(self, "to_display", read_only(self.to_display))
+        if not self.names or self.coefficients.shape != (len(self.names),) or self.to_display.shape != (len(self.names),):
+            raise ValueError(
+                f"a direction needs one coefficient and one display factor per name, got {len(self.names)} names, "
+                f"coefficients of shape {self.coefficients.shape}, display factors of shape {self.to_display.shape}"
+            )
+
+    @property
+    def held(self) -> str:
+        """The parameter held at nominal for this direction."""
+        return self.names[0]
+
+    def vector(self, names: tuple[str, ...] | list[str]) -> Array:
+        """The direction over a full parameter list [SI], zero for parameters not taking part, shape (P,)."""
+        out = np.zeros(len(names))
+        index = {name: k for k, name in enumerate(names)}
+        for name, value in zip(self.names, self.coefficients):
+            out[index[name]] = value
+        return out
+
+    def display_coefficients(self) -> Array:
+        """Coefficients in display units (mm, deg) per mm or deg of the held parameter, shape (D,)."""
+        return self.coefficients * self.to_display / self.to_display[0]
+
+    def terms(self, threshold: float = DISPLAY_THRESHOLD) -> tuple[tuple[str, float], ...]:
+        """(name, display coefficient) of the held parameter and of those above ``threshold`` (mm, deg)."""
+        display = self.display_coefficients()
+        return tuple(
+            (name, float(c)) for k, (name, c) in enumerate(zip(self.names, display)) if k == 0 or abs(c) > threshold
+        )
+
+    def format(self, threshold: float = DISPLAY_THRESHOLD) -> str:
+        """Readable text, e.g. ``'dd3 - dd2'`` or ``'dtheta6 + 0.698 da6 + 0.6 dalpha6 - 0.419 dd6'`` (mm, deg)."""
+        return _format_combination(list(self.terms(threshold)))
+
+    def __str__(self) -> str:
+        return self.format()
 
 
 @dataclass(frozen=True)
@@ -34,6 +104,9 @@ class Identifiability:
         null_space: Directions the data cannot see, in scaled coordinates, shape (P, P - rank).
         individually_identifiable: (P,) bool, True where the unit vector is
             orthogonal to the null space (the parameter alone is determined).
+        to_display: Factor from scaled coordinates to display units (mm, deg), shape (P,).
+        scale: Column norms the Jacobian was divided by [m per SI unit], shape (P,):
+            a value in scaled coordinates is ``scale`` times its SI value.
     """
 
     names: tuple[str, ...]
@@ -45,25 +118,34 @@ class Identifiability:
     null_space: Array
     individually_identifiable: Array
     to_display: Array
+    scale: Array
 
-    def combinations(self, threshold: float = 0.05) -> list[str]:
-        """Each unidentifiable direction as a readable combination, e.g. ``'dd3 - dd2'``.
+    def directions(self) -> tuple[UnidentifiableDirection, ...]:
+        """The unidentifiable directions, one per held parameter.
 
-        Moving the parameters along such a direction (coefficients in mm and
-        deg) changes no measured point. The null space is rotated so that each
-        direction holds one held parameter with coefficient 1, followed by the
-        base parameters that absorb it.
+        The null space is rotated so that each direction holds one held
+        parameter with coefficient 1, followed by the base parameters that
+        absorb it. Moving the parameters along such a direction changes no
+        measured point.
         """
         if self.null_space.shape[1] == 0:
-            return []
-        basis = _echelon(self.null_space, self.held) * self.to_display[:, None]
+            return ()
+        basis = _echelon(self.null_space, self.held)  # scaled coordinates, shape (P, P - rank)
         out = []
         for held, vector in zip(self.held, basis.T):
             vector = vector / vector[held]
-            order = [held] + [int(i) for i in np.argsort(-np.abs(vector)) if i != held]
-            terms = [(self.names[i], vector[i]) for i in order if abs(vector[i]) > threshold]
-            out.append(_format_combination(terms))
-        return out
+            involved = np.abs(vector) > _INVOLVED_RTOL * np.abs(vector).max()
+            display = vector * self.to_display
+            order = [held] + [int(i) for i in np.argsort(-np.abs(display)) if i != held and involved[i]]
+            si = vector[order] / self.scale[order]
+            out.append(
+                UnidentifiableDirection(
+                    names=tuple(self.names[i] for i in order),
+                    coefficients=si / si[0],
+                    to_display=self.to_display[order] * self.scale[order],
+                )
+            )
+        return tuple(out)
 
 
 def analyse(
@@ -72,6 +154,7 @@ def analyse(
     rtol: float = RANK_RTOL,
     to_display: Array | None = None,
     priority: tuple[int, ...] = (),
+    scale: Array | None = None,
 ) -> Identifiability:
     """Rank, null space and a base parameter set of a column-scaled Jacobian.
 
@@ -81,9 +164,11 @@ def analyse(
         names: Parameter names, length P.
         rtol: Relative singular-value threshold of the numerical rank.
         to_display: Factor from scaled coordinates to display units (mm, deg)
-            per column, for :meth:`Identifiability.combinations`.
+            per column, for :meth:`Identifiability.directions` (default 1).
         priority: Columns to keep in the base set before any other (e.g. the
             tracker-to-base transform, so that dtheta1 and dd1 are held instead).
+        scale: The positive factors the columns were divided by [m per SI unit],
+            shape (P,), so that the directions are given in SI (default 1).
     """
     _, singular, vt = np.linalg.svd(jacobian_scaled, full_matrices=False)
     p = jacobian_scaled.shape[1]
@@ -106,6 +191,7 @@ def analyse(
         null_space=null_space,
         individually_identifiable=leak < 1e-6,
         to_display=np.ones(p) if to_display is None else np.asarray(to_display, dtype=float),
+        scale=np.ones(p) if scale is None else np.asarray(scale, dtype=float),
     )
 
 

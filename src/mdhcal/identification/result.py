@@ -19,6 +19,7 @@ from .._arrays import read_only
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
+from .identifiability import UnidentifiableDirection
 from .jacobian import predict_points
 from .metrics import Metrics, compute_metrics
 from .parameters import BASE, COMPLIANCE, KINEMATIC, TARGET, ParameterSet
@@ -43,7 +44,7 @@ class IdentificationResult:
         std: One-sigma uncertainty [SI], 0 for held ones, shape (P,).
         identified: Names estimated from the data.
         held: Names held at nominal (the data cannot separate them).
-        unidentifiable: The directions the data cannot see, as combinations.
+        unidentifiable: The directions the data cannot see, one per held parameter.
         individually_identifiable: Names whose value alone the data determine.
         covariance: Of the identified parameters [SI^2], shape (F, F).
         correlation: shape (F, F).
@@ -64,7 +65,7 @@ class IdentificationResult:
     std: Array
     identified: tuple[str, ...]
     held: tuple[str, ...]
-    unidentifiable: tuple[str, ...]
+    unidentifiable: tuple[UnidentifiableDirection, ...]
     individually_identifiable: tuple[str, ...]
     covariance: Array
     correlation: Array
@@ -184,7 +185,11 @@ class IdentificationResult:
             "parameters": params,
             "identified": list(self.identified),
             "held": list(self.held),
-            "unidentifiable": list(self.unidentifiable),
+            "unidentifiable": [str(d) for d in self.unidentifiable],
+            "unidentifiable_directions": [
+                {"held": d.held, "names": list(d.names), "coefficients": [float(c) for c in d.display_coefficients()]}
+                for d in self.unidentifiable
+            ],
             "individually_identifiable": list(self.individually_identifiable),
             "rank": self.rank,
             "n_parameters": len(self.parameters),
@@ -271,7 +276,7 @@ def _package(problem: IdentificationProblem, solution: Solution, method: str, lo
         std=read_only(std),
         identified=tuple(names[i] for i in free),
         held=tuple(names[i] for i in analysis.held),
-        unidentifiable=tuple(analysis.combinations()),
+        unidentifiable=analysis.directions(),
         individually_identifiable=tuple(n for n, ok in zip(names, analysis.individually_identifiable) if ok),
         covariance=read_only(solution.covariance),
         correlation=read_only(correlation),

@@ -109,7 +109,9 @@ def solve(
     # Registration first: where a kinematic error and the tracker transform or a
     # sphere offset have the same effect, the kinematic one is held at nominal.
     priority = tuple(int(i) for g in (BASE, TARGET) for i in problem.parameters.group_indices(g))
-    analysis = analyse(structural / safe_scale, problem.parameters.names, to_display=to_display, priority=priority)
+    analysis = analyse(
+        structural / safe_scale, problem.parameters.names, to_display=to_display, priority=priority, scale=safe_scale
+    )
     free = np.array(analysis.base, dtype=int)
     if len(free) == 0:
         raise IdentificationError("no parameter moves the measured points", parameters=len(x))

@@ -249,7 +249,7 @@ def _parameters_section(result: IdentificationResult) -> str:
 def _identifiability_section(result: IdentificationResult, singular_png: str) -> str:
     text = (f"<p>Rank {result.rank} of {len(result.parameters)} parameters; condition number "
             f"{result.condition_number:.3g} of the column-scaled identification Jacobian.</p>")  # fmt: skip
-    items = "".join(f"<li><code>{html.escape(c)}</code></li>" for c in result.unidentifiable)
+    items = "".join(f"<li><code>{html.escape(str(c))}</code></li>" for c in result.unidentifiable)
     text += ("<p>The data cannot see these combinations (coefficients in mm and deg): moving the parameters "
              "along them changes no measured point, so one parameter of each was held at nominal and the others "
              f"absorb it.</p><ul>{items}</ul>") if items else "<p>Every parameter is identifiable.</p>"  # fmt: skip
