@@ -143,7 +143,9 @@ def test_direction_text_keeps_the_terms_above_the_threshold() -> None:
     assert direction.terms() == (("dtheta5", 1.0), ("da5", pytest.approx(5.5)))
     assert str(direction) == "dtheta5 + 5.5 da5"
     assert direction.format(threshold=0.001) == "dtheta5 + 5.5 da5 - 0.01 dd5"
-    np.testing.assert_allclose(direction.vector(["dd5", "x", "dtheta5", "da5"]), [-0.01 * MM / DEG, 0, 1, 5.5 * MM / DEG])
+    np.testing.assert_allclose(
+        direction.vector(["dd5", "x", "dtheta5", "da5"]), [-0.01 * MM / DEG, 0, 1, 5.5 * MM / DEG]
+    )
     with pytest.raises(ValueError, match="one coefficient and one display factor per name"):
         UnidentifiableDirection(names=("da5",), coefficients=[1.0, 2.0], to_display=[1.0])
 

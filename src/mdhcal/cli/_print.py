@@ -23,7 +23,7 @@ def print_identifiability(result: IdentificationResult, out: TextIO) -> None:
     state = (
         f"converged in {result.iterations} iterations"
         if result.converged
-        else f"NOT converged after {result.iterations} iterations"
+        else f"NOT converged after {result.iterations} iterations ({result.stop_reason.value})"
     )
     print(
         f"Identification ({result.method}, {result.loss} loss): {state}; comprehensive RMSE on the "

@@ -6,13 +6,14 @@ Build, then solve: :func:`build_identification_problem` returns the problem
 
 from __future__ import annotations
 
-from .identifiability import Identifiability, analyse
+from .identifiability import Identifiability, UnidentifiableDirection, analyse
 from .jacobian import identification_jacobian, predict_points
 from .metrics import ErrorStats, Metrics, compute_metrics, improvement_percent
 from .parameters import Parameter, ParameterSet, apply_errors
 from .problem import IdentificationProblem, build_identification_problem
 from .result import IdentificationResult, identify, residuals_in_base
 from .selection import Selection, forward_selection
+from .solvers import StopReason
 
 __all__ = [
     "ErrorStats",
@@ -23,6 +24,8 @@ __all__ = [
     "Parameter",
     "ParameterSet",
     "Selection",
+    "StopReason",
+    "UnidentifiableDirection",
     "analyse",
     "apply_errors",
     "build_identification_problem",

@@ -52,7 +52,11 @@ class UnidentifiableDirection:
         object.__setattr__(self, "names", tuple(self.names))
         object.__setattr__(self, "coefficients", read_only(self.coefficients))
         object.__setattr__(self, "to_display", read_only(self.to_display))
-        if not self.names or self.coefficients.shape != (len(self.names),) or self.to_display.shape != (len(self.names),):
+        if (
+            not self.names
+            or self.coefficients.shape != (len(self.names),)
+            or self.to_display.shape != (len(self.names),)
+        ):
             raise ValueError(
                 f"a direction needs one coefficient and one display factor per name, got {len(self.names)} names, "
                 f"coefficients of shape {self.coefficients.shape}, display factors of shape {self.to_display.shape}"

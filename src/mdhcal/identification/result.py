@@ -5,7 +5,7 @@ then package the numbers as an :class:`IdentificationResult` whose
 :meth:`~IdentificationResult.to_dict` is the JSON contract::
 
     parameters (name -> {value, std, unit}), identified, held, unidentifiable,
-    rank, condition_number, iterations, method, converged, before, after, ...
+    rank, condition_number, iterations, method, converged, stop_reason, before, after, ...
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from .metrics import Metrics, compute_metrics
 from .parameters import BASE, COMPLIANCE, KINEMATIC, TARGET, ParameterSet
 from .problem import build_identification_problem
 from .robust import flag_outliers
-from .solvers import IdentificationProblem, Iteration, Solution, observation_norms, refine_start, solve
+from .solvers import IdentificationProblem, Iteration, Solution, StopReason, observation_norms, refine_start, solve
 
 Array = npt.NDArray[np.float64]
 
@@ -51,6 +51,7 @@ class IdentificationResult:
         rank, condition_number, singular_values: Of the scaled Jacobian.
         history: One record per iteration.
         converged: Whether the solver met its tolerance.
+        stop_reason: Why the solver stopped (``StopReason.CONVERGED`` exactly when ``converged``).
         variance_factor: |r_w|^2 / (K - F); near 1 when sigma is right.
         nominal_table, corrected_table: Before and after.
         target_offsets: Sphere positions in the flange [m], shape (S, 3).
@@ -74,6 +75,7 @@ class IdentificationResult:
     singular_values: Array
     history: tuple[Iteration, ...]
     converged: bool
+    stop_reason: StopReason
     variance_factor: float
     nominal_table: MdhTable
     corrected_table: MdhTable
@@ -130,7 +132,7 @@ class IdentificationResult:
                 "misses an effect (compliance, thermal, a wrong target offset) or the sigma is too small"
             )
         if not self.converged:
-            out.append("the solver did not converge within its iteration cap")
+            out.append(self.stop_reason.explanation)
         return tuple(out)
 
     @property
@@ -196,6 +198,7 @@ class IdentificationResult:
             "condition_number": float(self.condition_number),
             "iterations": self.iterations,
             "converged": self.converged,
+            "stop_reason": self.stop_reason.value,
             "variance_factor": self.variance_factor,
             "history": [
                 {
@@ -285,6 +288,7 @@ def _package(problem: IdentificationProblem, solution: Solution, method: str, lo
         singular_values=read_only(analysis.singular_values),
         history=solution.history,
         converged=solution.converged,
+        stop_reason=solution.stop_reason,
         variance_factor=solution.variance_factor,
         nominal_table=problem.nominal.table,
         corrected_table=robot.table,

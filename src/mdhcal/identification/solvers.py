@@ -19,6 +19,7 @@ the paper), columns are scaled to unit norm so mm and rad are comparable.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from enum import Enum
 
 import numpy as np
 import numpy.typing as npt
@@ -30,7 +31,14 @@ from .parameters import BASE, TARGET
 from .problem import DEFAULT_PRIOR, DEFAULT_SIGMA, IdentificationProblem, build_identification_problem
 from .robust import LOSSES, observation_weights, robust_scale
 
-__all__ = ["DEFAULT_PRIOR", "DEFAULT_SIGMA", "IdentificationProblem", "build_identification_problem", "solve"]
+__all__ = [
+    "DEFAULT_PRIOR",
+    "DEFAULT_SIGMA",
+    "IdentificationProblem",
+    "StopReason",
+    "build_identification_problem",
+    "solve",
+]
 
 Array = npt.NDArray[np.float64]
 
@@ -38,6 +46,43 @@ METHODS = ("damped", "ls", "gd")
 # Stop when a step changes the fit by less than this many sigmas (whitened, scaled units).
 STEP_TOLERANCE = 1e-4
 IRLS_ROUNDS = 20  # reweighting rounds of a robust loss
+WEIGHT_TOLERANCE = 1e-3  # a robust fit has settled when no observation weight changes by more
+MIN_DAMPING = 1e-12  # [scaled units] the smallest lambda of the damped method
+MAX_DAMPING = 1e12  # [scaled units] lambda beyond which the damped method gives up
+# Gradient descent: the line search gives up once the decrease it asks for is below
+# this fraction of the cost (its round-off), where no comparison of costs means anything.
+ROUND_OFF = 1e-14
+
+
+class StopReason(str, Enum):
+    """Why a solver stopped. Only ``CONVERGED`` means that it met its tolerance."""
+
+    CONVERGED = "converged"
+    """The cost or the step became smaller than the tolerance (or the weights of a robust loss settled)."""
+    MAX_ITERATIONS = "max_iterations"
+    """The iteration cap was reached first."""
+    DAMPING_LIMIT = "damping_limit"
+    """Damped method: every step raised the cost until lambda passed ``MAX_DAMPING``."""
+    LINE_SEARCH_FAILED = "line_search_failed"
+    """Gradient descent: no step size lowered the cost enough (Armijo) before the round-off of the cost."""
+    REWEIGHTING_LIMIT = "reweighting_limit"
+    """Robust loss: the observation weights still changed after ``IRLS_ROUNDS`` reweightings."""
+
+    def __str__(self) -> str:
+        return self.value
+
+    @property
+    def explanation(self) -> str:
+        """What the reason means for the result, in words (empty for ``CONVERGED``)."""
+        return {
+            StopReason.CONVERGED: "",
+            StopReason.MAX_ITERATIONS: "the solver did not converge within its iteration cap",
+            StopReason.DAMPING_LIMIT: "the solver stopped before converging: no step lowered the cost, however damped",
+            StopReason.LINE_SEARCH_FAILED: "the solver stopped before converging: the line search found no step "
+            "that lowers the cost",
+            StopReason.REWEIGHTING_LIMIT: f"the robust loss did not settle: the observation weights still changed "
+            f"after {IRLS_ROUNDS} reweightings",
+        }[self]
 
 
 @dataclass(frozen=True)
@@ -53,11 +98,15 @@ class Iteration:
 
 @dataclass(frozen=True)
 class Solution:
-    """The raw output of a solver, before it becomes an IdentificationResult."""
+    """The raw output of a solver, before it becomes an IdentificationResult.
+
+    ``converged`` is True exactly when ``stop_reason`` is ``StopReason.CONVERGED``.
+    """
 
     values: Array
     history: tuple[Iteration, ...]
     converged: bool
+    stop_reason: StopReason
     identifiability: Identifiability
     covariance: Array
     variance_factor: float
@@ -120,7 +169,7 @@ def solve(
     weights = np.ones(problem.visible.shape)
     history: list[Iteration] = []
     for _ in range(1 if loss == "linear" else IRLS_ROUNDS):
-        x, rounds, converged = solver(problem, free, scale[free], cap, tolerance, initial_damping, weights, x)
+        x, rounds, reason = solver(problem, free, scale[free], cap, tolerance, initial_damping, weights, x)
         history += [replace(h, iteration=len(history) + i) for i, h in enumerate(rounds)]
         if loss == "linear":
             break
@@ -128,8 +177,11 @@ def solve(
         change = np.abs(new_weights - weights[problem.visible]).max()
         weights = np.ones(problem.visible.shape)
         weights[problem.visible] = new_weights
-        if change < 1e-3:
+        if change < WEIGHT_TOLERANCE:
             break
+    else:  # the weights never settled (a linear loss always breaks out)
+        if reason == StopReason.CONVERGED:
+            reason = StopReason.REWEIGHTING_LIMIT
     if loss == "linear":
         weights = np.ones(problem.visible.shape)
     covariance, factor = _covariance(problem, x, free, weights)
@@ -141,7 +193,17 @@ def solve(
         robust = robust_scale(observation_norms(problem, x)[problem.visible]) ** 2
         dof_correction = problem.n_equations / max(problem.n_equations - len(free), 1)
         covariance, factor = covariance * (robust * dof_correction / factor), robust * dof_correction
-    return Solution(x, tuple(history), converged, analysis, covariance, factor, free, weights)
+    return Solution(
+        values=x,
+        history=tuple(history),
+        converged=reason == StopReason.CONVERGED,
+        stop_reason=reason,
+        identifiability=analysis,
+        covariance=covariance,
+        variance_factor=factor,
+        free=free,
+        weights=weights,
+    )
 
 
 def observation_norms(problem: IdentificationProblem, x: Array) -> Array:
@@ -202,14 +264,19 @@ def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
         if accepted:
             decrease = (cost - cost_new) / max(cost, 1e-300)
             x, r, jac, cost = trial, r_new, jac_new, cost_new
-            damping = max(damping / 10.0, 1e-12)
+            damping = max(damping / 10.0, MIN_DAMPING)
             if decrease < tolerance or np.linalg.norm(step) < STEP_TOLERANCE:
-                return x, history, True
+                return x, history, StopReason.CONVERGED
         else:
+            # Rejected at the minimum itself (round-off): the undamped Gauss-Newton step
+            # is negligible, or so is the decrease g^T N^-1 g that it promises.
+            undamped = scipy.linalg.solve(normal + MIN_DAMPING * np.eye(len(free)), gradient, assume_a="pos")
+            if np.linalg.norm(undamped) < STEP_TOLERANCE or undamped @ gradient < tolerance * cost:
+                return x, history, StopReason.CONVERGED
             damping *= 10.0
-            if damping > 1e12:
-                return x, history, True  # no further decrease possible: at the minimum
-    return x, history, False
+            if damping > MAX_DAMPING:
+                return x, history, StopReason.DAMPING_LIMIT
+    return x, history, StopReason.MAX_ITERATIONS
 
 
 def _least_squares(problem, free, scale, cap, tolerance, _damping, weights, x0):
@@ -237,9 +304,9 @@ def _least_squares(problem, free, scale, cap, tolerance, _damping, weights, x0):
             raise IdentificationError("direct least squares diverged", iteration=k)
         history.append(Iteration(k, _rms(problem, r), 0.0, float(np.linalg.norm(step)), True))
         if abs(cost - cost_new) <= tolerance * max(cost, 1e-300) or np.linalg.norm(step) < STEP_TOLERANCE:
-            return x, history, True
+            return x, history, StopReason.CONVERGED
         cost = cost_new
-    return x, history, False
+    return x, history, StopReason.MAX_ITERATIONS
 
 
 def _gradient_descent(problem, free, scale, cap, tolerance, _damping, weights, x0):
@@ -252,21 +319,28 @@ def _gradient_descent(problem, free, scale, cap, tolerance, _damping, weights, x
     for k in range(1, cap + 1):
         js = jac[:, free] / scale
         gradient = js.T @ r
+        slope = float(gradient @ gradient)
         while True:
             trial = x.copy()
             trial[free] += step_size * gradient / scale
             r_new, jac_new = problem.stacked(trial, weights)
             cost_new = float(r_new @ r_new)
-            if cost_new <= cost - 1e-4 * step_size * float(gradient @ gradient) or step_size < 1e-20:
+            if cost_new < cost - 1e-4 * step_size * slope:  # Armijo
                 break
             step_size /= 2.0
+            if 1e-4 * step_size * slope <= ROUND_OFF * cost:  # no step lowers the cost: keep the last point
+                history.append(Iteration(k, _rms(problem, r), step_size, 0.0, False))
+                # At the minimum itself the best decrease along the gradient, |g|^4 / |J g|^2, is negligible.
+                promised = slope**2 / max(float(np.sum((js @ gradient) ** 2)), 1e-300)
+                at_minimum = promised <= tolerance * cost
+                return x, history, StopReason.CONVERGED if at_minimum else StopReason.LINE_SEARCH_FAILED
         history.append(Iteration(k, _rms(problem, r_new), step_size, float(step_size * np.linalg.norm(gradient)), True))
         decrease = (cost - cost_new) / max(cost, 1e-300)
         x, r, jac, cost = trial, r_new, jac_new, cost_new
         step_size *= 2.0
         if decrease < tolerance:
-            return x, history, True
-    return x, history, False
+            return x, history, StopReason.CONVERGED
+    return x, history, StopReason.MAX_ITERATIONS
 
 
 def _covariance(problem: IdentificationProblem, x: Array, free: Array, weights: Array) -> tuple[Array, float]:
