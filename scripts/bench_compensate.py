@@ -43,8 +43,8 @@ def _report(
     n = len(result.status)
     print(f"{label}: {n} targets in {seconds:.3f} s = {n / seconds:,.0f} corrected commands/s")
     print(f"  ok: {result.n_ok} / {n}; mean iterations {result.iterations.mean():.2f}")
-    for reason, count in Counter(s.split(":")[0] for s in result.status if s != "ok").most_common():
-        print(f"  not ok, {reason}: {count}")
+    for code, count in Counter(code for s in result.status if not s.ok for code in s.codes).most_common():
+        print(f"  not ok, {code.value}: {count}")
     ok = result.ok
     q_arm = result.q_commands if deflection is None else result.q_commands + deflection(result.q_commands)
     miss = np.linalg.norm(calibrated.measured_points(q_arm) - nominal.measured_points(result.q_nominal), axis=1)

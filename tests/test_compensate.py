@@ -18,6 +18,7 @@ from mdhcal.calibration.compensation import (
     cartesian_target_columns,
     corrected_joint_commands,
 )
+from mdhcal.calibration.status import RowStatus, StatusCode
 from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
 
 OFFSET = np.array([0.06, 0.04, 0.1])  # measured point in the flange [m]
@@ -65,7 +66,8 @@ def _angle(first: np.ndarray, second: np.ndarray) -> np.ndarray:
 def test_true_robot_at_corrected_commands_reaches_nominal_promise(nominal, true_robot, table) -> None:
     q_nom = _well_posed_poses(table, 100)
     result = corrected_joint_commands(nominal, true_robot, q_nom)
-    assert result.status == ("ok",) * 100 and result.ok.all()
+    assert result.status_text == ("ok",) * 100 and result.ok.all()
+    assert all(s.ok and s.code is StatusCode.OK and s.reasons == () for s in result.status)
     promise = _fk(table, q_nom)
     reached = _fk(true_robot.table, result.q_commands)
     point_error = np.linalg.norm(_point(reached) - _point(promise), axis=1)
@@ -112,12 +114,17 @@ def test_joint_offsets_are_undone_exactly_and_limits_reported(nominal, table) ->
     )
     result = corrected_joint_commands(nominal, calibrated, q_nom)
     np.testing.assert_allclose(result.q_commands, q_nom + np.deg2rad([0.0, -0.1, 0.0, 0.0, 0.1, 0.0]), atol=1e-9)
-    assert result.status == (
+    assert result.status_text == (
         "outside joint limits: joint_5 = 122.550 deg > 122.500 deg",
         "outside joint limits: joint_2 = -50.050 deg < -50.000 deg",
         "ok",
     )
     assert result.ok.tolist() == [False, False, True]
+    assert [s.codes for s in result.status] == [(StatusCode.JOINT_LIMIT,)] * 2 + [(StatusCode.OK,)]
+    ((above,), (below,)) = (result.status[0].reasons, result.status[1].reasons)
+    assert (above.joint, above.name, below.joint, below.name) == (4, "joint_5", 1, "joint_2")
+    assert above.value == result.q_commands[0, 4] and above.limit == table.upper_limits[4]  # SI, from the model
+    assert below.value == result.q_commands[1, 1] and below.limit == table.lower_limits[1]
     assert result.position_error.max() < DEFAULT_POSITION_TOLERANCE  # converged; only the limits fail
 
 
@@ -134,11 +141,14 @@ def test_unreachable_target_at_stretched_elbow_is_not_ok(nominal, true_robot, ta
     q_nom = np.array([[0.3, 0.2, STRETCHED_ELBOW, 0.5, 0.7, 0.1]])
     result = corrected_joint_commands(nominal, true_robot, q_nom)
     assert not result.ok[0]
-    assert result.status[0].startswith("no convergence: ") and result.status[0].endswith(" after 20 iterations")
+    text = result.status_text[0]
+    assert text.startswith("no convergence: ") and text.endswith(" after 20 iterations")
+    (reason,) = result.status[0].reasons
+    assert reason.code is StatusCode.NOT_CONVERGED and reason.iterations == 20 and not reason.stalled
     reached, promise = _fk(true_robot.table, result.q_commands), _fk(table, q_nom)
     miss = np.linalg.norm(reached[0, :3, 3] - promise[0, :3, 3])
     assert miss > 0.1e-3 and result.position_error[0] == pytest.approx(miss, abs=1e-12)
-    assert f"{miss * 1e3:.3g} mm" in result.status[0]
+    assert f"{miss * 1e3:.3g} mm" in text and reason.position_error == result.position_error[0]
 
 
 def test_iteration_limit_reports_the_remaining_error(nominal, true_robot, table) -> None:
@@ -150,7 +160,7 @@ def test_iteration_limit_reports_the_remaining_error(nominal, true_robot, table)
     assert not untouched.ok.any()
     assert all(
         s == f"no convergence: {m * 1e3:.3g} mm / {np.rad2deg(a):.3g} deg after 0 iterations"
-        for s, m, a in zip(untouched.status, miss, untouched.orientation_error, strict=True)
+        for s, m, a in zip(untouched.status_text, miss, untouched.orientation_error, strict=True)
     )
     one_step = corrected_joint_commands(nominal, true_robot, q_nom, max_iterations=1)
     assert not one_step.ok.any() and (one_step.position_error < 0.01 * miss).all()
@@ -168,7 +178,8 @@ def test_a_stalled_row_stops_with_a_status_and_finite_values(nominal, true_robot
         assert np.all(np.isfinite(getattr(result, name))), name
     assert result.ok.tolist() == [True, False, True]
     assert 20 < result.iterations[1] < 500  # stopped by the damping bound, not by max_iterations
-    assert result.status[1] == (
+    assert result.status[1].reasons[0].stalled and result.status[1].code is StatusCode.NOT_CONVERGED
+    assert result.status_text[1] == (
         f"no convergence: {result.position_error[1] * 1e3:.3g} mm / {np.rad2deg(result.orientation_error[1]):.3g} deg"
         f" after {result.iterations[1]} iterations (stalled: no step lowers the error)"
     )
@@ -186,8 +197,41 @@ def test_near_wrist_singularity_a_large_correction_is_flagged(nominal, true_robo
     assert result.position_error[0] < DEFAULT_POSITION_TOLERANCE  # solved, but joints 4 and 6 swing
     moves = np.rad2deg(np.abs(result.q_commands[0] - q_nom[0]))
     assert moves[3] > 5.0 and moves[5] > 5.0
-    assert result.status[0].startswith("correction too large (max 5.000 deg): joint_4 moves")
+    assert result.status_text[0].startswith("correction too large (max 5.000 deg): joint_4 moves")
+    assert result.status[0].codes == (StatusCode.CORRECTION_TOO_LARGE,)
+    large = result.status[0].reasons
+    assert [(r.joint, r.name) for r in large] == [(j, f"joint_{j + 1}") for j in np.flatnonzero(moves > 5.0)]
+    assert all(r.amount == pytest.approx(moves[r.joint] * DEG, rel=1e-12) and r.limit == 5.0 * DEG for r in large)
+    assert result.status_text[0] == "correction too large (max 5.000 deg): " + ", ".join(
+        f"joint_{j + 1} moves {moves[j]:.3f} deg" for j in np.flatnonzero(moves > 5.0)
+    )
     assert corrected_joint_commands(nominal, true_robot, q_nom, max_correction=np.inf).ok.all()
+
+
+def test_a_prismatic_joint_is_reported_in_mm(table: MdhTable) -> None:
+    # joint 1 made a slide (0 to 350 mm) with a 2 mm d1 error; the revolute joints are reported in deg
+    slide = replace(table.links[0], joint_type="prismatic", q_min=0.0, q_max=0.35)
+    nominal_table = replace(table, links=(slide, *table.links[1:]))
+    calibrated_table = replace(nominal_table, links=(replace(slide, d=slide.d + 0.002), *table.links[1:]))
+    nominal, calibrated = MdhRobot.from_table(nominal_table), MdhRobot.from_table(calibrated_table)
+    q_nom = np.array([[0.0, 0.3, -0.5, 0.5, 0.7, 0.1], [0.1, 0.3, -0.5, 0.5, 0.7, 0.1]])
+    result = corrected_joint_commands(nominal, calibrated, q_nom)
+    assert result.joint_types == ("prismatic",) + ("revolute",) * 5
+    assert result.position_error.max() < DEFAULT_POSITION_TOLERANCE and result.ok.tolist() == [False, True]
+    (below,) = result.status[0].reasons
+    assert below.value == result.q_commands[0, 0] < 0.0 and below.limit == 0.0  # SI: metres
+    assert result.status_text[0] == f"outside joint limits: joint_1 = {result.q_commands[0, 0] * 1e3:.3f} mm < 0.000 mm"
+    # 0.3 mm on the slide, 0.3 mrad on the revolute joints: each joint says its own limit in its own unit
+    tight = corrected_joint_commands(nominal, calibrated, q_nom[1:], max_correction=3e-4)
+    change = np.abs(tight.q_commands[0] - q_nom[1])
+    units = [("mm", 1e3)] + [("deg", 180.0 / np.pi)] * 5
+    expected = [
+        f"joint_{j + 1} moves {change[j] * units[j][1]:.3f} {units[j][0]} (max {3e-4 * units[j][1]:.3f} {units[j][0]})"
+        for j in np.flatnonzero(change > 3e-4)
+    ]
+    assert expected[0].startswith("joint_1 moves") and any("deg (max 0.017 deg)" in e for e in expected)
+    assert tight.status_text == ("correction too large: " + ", ".join(expected),)
+    assert tight.to_rows()[0]["status"] == tight.status_text[0]
 
 
 def _deflection(q: np.ndarray) -> np.ndarray:
@@ -272,8 +316,8 @@ def test_rows_and_read_only_result(nominal, true_robot, table) -> None:
     ]
     assert rows[1]["q5_deg"] == pytest.approx(np.rad2deg(result.q_commands[1, 4]), abs=1e-12)
     assert rows[0]["z_mm"] == pytest.approx(_fk(table, result.q_commands[:1])[0, 2, 3] * 1e3, abs=1e-9)
-    assert rows[0]["status"] == "ok" and rows[1]["status"] == result.status[1]
-    assert result.status[1].startswith("outside joint limits: joint_5 = 122.5")  # Table 5 pushes q5 past 122.5 deg
+    assert rows[0]["status"] == "ok" and rows[1]["status"] == result.status_text[1]
+    assert result.status_text[1].startswith("outside joint limits: joint_5 = 122.5")  # Table 5 pushes q5 past 122.5 deg
     assert isinstance(rows[0]["iterations"], int)
     with pytest.raises(ValueError, match="read-only"):
         result.q_commands[0, 0] = 0.0
@@ -285,9 +329,12 @@ def test_rows_and_read_only_result(nominal, true_robot, table) -> None:
             result.position_error,
             result.orientation_error,
             result.iterations,
-            ("ok",),
+            (RowStatus(),),
             result.joint_names,
+            result.joint_types,
         )
+    with pytest.raises(ValueError, match="RowStatus"):
+        replace(result, status=("ok", "ok"))
 
 
 def test_bad_input_is_refused(nominal, table) -> None:

@@ -6,6 +6,7 @@ from .compensation import CompensationResult, corrected_joint_commands
 from .evaluation import Evaluation, evaluate
 from .files import Calibration, export_calibration, load_calibration, save_calibration
 from .payloads import Compensation, compensate
+from .status import RowStatus, StatusCode
 from .update import update_calibration
 
 __all__ = [
@@ -13,6 +14,8 @@ __all__ = [
     "Compensation",
     "CompensationResult",
     "Evaluation",
+    "RowStatus",
+    "StatusCode",
     "compensate",
     "corrected_joint_commands",
     "evaluate",

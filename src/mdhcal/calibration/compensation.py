@@ -18,10 +18,10 @@ half is the flange position error [m], the norm of its second half the
 rotation angle [rad]. Its Jacobian is the frame Jacobian with the inverse left
 Jacobian of SO(3) on the rotation rows (exact, not the small-angle identity).
 
-Only rows whose status is ``"ok"`` may be sent to the robot. A row that does
-not reach the tolerances, leaves the joint limits or moves a joint further than
-``max_correction`` (a sign of a pose near a singularity) carries a status that
-says which and by how much.
+Only rows whose status is ok may be sent to the robot. A row that does not
+reach the tolerances, leaves the joint limits or moves a joint further than
+``max_correction`` (a sign of a pose near a singularity) carries a status
+(:class:`~mdhcal.calibration.status.RowStatus`) that says which and by how much.
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ from ..exceptions import CompensationError
 from ..model.robot import MdhRobot
 from ..model.rotations import matrices_to_rpy
 from ..model.urdf import FLANGE_FRAME
+from .status import JointLimitExceeded, LargeCorrection, NotConverged, Reason, RowStatus
 
 Array = npt.NDArray[np.float64]
 Deflection = Callable[[Array], Array]
@@ -50,7 +51,6 @@ _MIN_DAMPING = 1e-10  # [m^2 ~ rad^2], keeps the normal equations regular at a s
 # [m^2 ~ rad^2]: above it a step is below 1e-9 |e| rad (J^T J is a few m^2 at most), so a row
 # whose rejected steps have pushed its damping this far has stalled and stops (no overflow).
 _MAX_DAMPING = 1e10
-OK = "ok"
 
 _CARTESIAN_COLUMNS = ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")
 
@@ -71,8 +71,10 @@ class CompensationResult:
             nominal promise, norm [m], shape (N,).
         orientation_error: Angle of the flange rotation error [rad], shape (N,).
         iterations: Levenberg-Marquardt steps taken (0 when ``q_nominal`` already fits), shape (N,).
-        status: ``"ok"`` or the reasons the row must not be sent, length N.
+        status: Per row, ok or the reasons the row must not be sent, length N.
         joint_names: Names of the joints, in the order of the columns of q.
+        joint_types: ``revolute`` or ``prismatic`` per joint (the status text
+            gives a joint's values in deg or mm).
     """
 
     q_nominal: Array
@@ -81,8 +83,9 @@ class CompensationResult:
     position_error: Array
     orientation_error: Array
     iterations: npt.NDArray[np.int64]
-    status: tuple[str, ...]
+    status: tuple[RowStatus, ...]
     joint_names: tuple[str, ...]
+    joint_types: tuple[str, ...]
 
     def __post_init__(self) -> None:
         n_rows, n_joints = np.shape(self.q_commands)
@@ -101,13 +104,21 @@ class CompensationResult:
             object.__setattr__(self, name, value)
         object.__setattr__(self, "status", tuple(self.status))
         object.__setattr__(self, "joint_names", tuple(self.joint_names))
-        if len(self.status) != n_rows or len(self.joint_names) != n_joints:
-            raise ValueError(f"expected {n_rows} statuses and {n_joints} joint names")
+        object.__setattr__(self, "joint_types", tuple(self.joint_types))
+        if len(self.status) != n_rows or len(self.joint_names) != n_joints or len(self.joint_types) != n_joints:
+            raise ValueError(f"expected {n_rows} statuses, {n_joints} joint names and {n_joints} joint types")
+        if not all(isinstance(s, RowStatus) for s in self.status):
+            raise ValueError("every status must be a RowStatus")
 
     @property
     def ok(self) -> npt.NDArray[np.bool_]:
         """True for the rows that may be sent, shape (N,)."""
-        return np.array([s == OK for s in self.status], dtype=bool)
+        return np.array([s.ok for s in self.status], dtype=bool)
+
+    @property
+    def status_text(self) -> tuple[str, ...]:
+        """The CSV ``status`` text of each row: ``ok`` or its reasons (deg or mm per joint), length N."""
+        return tuple(s.format(self.joint_types) for s in self.status)
 
     @property
     def n_ok(self) -> int:
@@ -130,7 +141,7 @@ class CompensationResult:
         rows: list[dict[str, float | int | str]] = [
             {key: value[k].item() for key, value in columns.items()} for k in range(len(self.status))
         ]
-        for row, status in zip(rows, self.status, strict=True):
+        for row, status in zip(rows, self.status_text, strict=True):
             row["status"] = status
         return rows
 
@@ -181,7 +192,15 @@ def corrected_joint_commands(
     if len(q_nom) == 0:
         empty = np.empty(0)
         return CompensationResult(
-            q_nom, q_nom, np.empty((0, 4, 4)), empty, empty, np.empty(0, int), (), nominal.table.joint_names
+            q_nom,
+            q_nom,
+            np.empty((0, 4, 4)),
+            empty,
+            empty,
+            np.empty(0, int),
+            (),
+            nominal.table.joint_names,
+            nominal.table.joint_types,
         )
     targets = nominal.flange_poses(q_nom)
     q_cmd, error, iterations, stalled = _solve(
@@ -213,6 +232,7 @@ def corrected_joint_commands(
         iterations=iterations,
         status=status,
         joint_names=nominal.table.joint_names,
+        joint_types=nominal.table.joint_types,
     )
 
 
@@ -409,35 +429,30 @@ def _statuses(
     limits: tuple[Array, Array],
     max_correction: float,
     joint_names: tuple[str, ...],
-) -> tuple[str, ...]:
-    """``"ok"``, or every reason a row must not be sent, joined by ``"; "``."""
+) -> tuple[RowStatus, ...]:
+    """Per row: ok (no reasons), or every reason it must not be sent, values in SI."""
     lower, upper = limits
     below, above = q_cmd < lower, q_cmd > upper
-    too_far = np.abs(q_cmd - q_nom) > max_correction
+    change = np.abs(q_cmd - q_nom)
+    allowed = np.broadcast_to(np.asarray(max_correction, dtype=float), q_cmd.shape[1:])  # per joint
+    too_far = change > allowed
     bad = ~converged | np.any(below | above | too_far, axis=1)
-    status = [OK] * len(q_cmd)
-    deg = np.rad2deg
+    status = [RowStatus()] * len(q_cmd)
     for k in np.flatnonzero(bad):
-        reasons = []
+        reasons: list[Reason] = []
         if not converged[k]:
-            reasons.append(
-                f"no convergence: {position_error[k] * 1e3:.3g} mm / {deg(orientation_error[k]):.3g} deg"
-                f" after {iterations[k]} iterations" + (" (stalled: no step lowers the error)" if stalled[k] else "")
-            )
-        outside = [
-            f"{joint_names[j]} = {deg(q_cmd[k, j]):.3f} deg < {deg(lower[j]):.3f} deg" for j in np.flatnonzero(below[k])
+            solver = (float(position_error[k]), float(orientation_error[k]), int(iterations[k]), bool(stalled[k]))
+            reasons.append(NotConverged(*solver))
+        for outside, limit in ((below, lower), (above, upper)):
+            reasons += [
+                JointLimitExceeded(int(j), joint_names[j], float(q_cmd[k, j]), float(limit[j]))
+                for j in np.flatnonzero(outside[k])
+            ]
+        reasons += [
+            LargeCorrection(int(j), joint_names[j], float(change[k, j]), float(allowed[j]))
+            for j in np.flatnonzero(too_far[k])
         ]
-        outside += [
-            f"{joint_names[j]} = {deg(q_cmd[k, j]):.3f} deg > {deg(upper[j]):.3f} deg" for j in np.flatnonzero(above[k])
-        ]
-        if outside:
-            reasons.append("outside joint limits: " + ", ".join(outside))
-        moves = [
-            f"{joint_names[j]} moves {deg(abs(q_cmd[k, j] - q_nom[k, j])):.3f} deg" for j in np.flatnonzero(too_far[k])
-        ]
-        if moves:
-            reasons.append(f"correction too large (max {deg(max_correction):.3f} deg): " + ", ".join(moves))
-        status[k] = "; ".join(reasons)
+        status[k] = RowStatus(tuple(reasons))
     return tuple(status)
 
 

@@ -64,13 +64,13 @@ def _merge(parts: list[tuple[np.ndarray, CompensationResult]], n_rows: int) -> C
     first = parts[0][1]
     values = {}
     for spec in fields(CompensationResult):
-        if spec.name == "joint_names":
-            values[spec.name] = first.joint_names
+        if spec.name in ("joint_names", "joint_types"):
+            values[spec.name] = getattr(first, spec.name)
         elif spec.name == "status":
-            status = [""] * n_rows
+            status = [None] * n_rows
             for rows, part in parts:
-                for row, text in zip(rows, part.status, strict=True):
-                    status[row] = text
+                for row, row_status in zip(rows, part.status, strict=True):
+                    status[row] = row_status
             values[spec.name] = tuple(status)
         else:
             template = np.asarray(getattr(first, spec.name))
@@ -97,8 +97,7 @@ def write_compensation(path: Path, table: MdhTable, targets: Targets, result: Co
     with path.open("w", encoding="utf-8", newline="") as stream:
         writer = csv.writer(stream, lineterminator="\n")
         writer.writerow(header)
-        for k, row in enumerate(rows):
-            ok = row["status"] == "ok"
+        for k, (row, ok) in enumerate(zip(rows, result.ok, strict=True)):
             cells = [targets.pose_ids[k]]
             cells += [repr(float(targets.payload_kg[k]))] if targets.payload_kg is not None else []
             cells += controller_cells(table, result.q_commands[k], units) if ok else [""] * len(joints)

@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     if n_ok == 0:
         raise MdhcalError(f"{args.targets}: no target could be corrected (see the status column of {output})")
     if n_ok < n:
-        bad = [pid for pid, s in zip(targets.pose_ids, result.status, strict=True) if s != "ok"]
+        bad = [pid for pid, ok in zip(targets.pose_ids, result.ok, strict=True) if not ok]
         shown = ", ".join(bad[:5]) + (", ..." if len(bad) > 5 else "")
         print(
             f"mdhcal: warning: {n - n_ok} of {n} rows are not ok ({shown}); they have no commands, "

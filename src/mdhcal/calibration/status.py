@@ -1,0 +1,176 @@
+"""Why a corrected joint command may or may not be sent: a code per reason, the numbers in SI.
+
+:func:`mdhcal.calibration.compensation.corrected_joint_commands` gives every
+target a :class:`RowStatus`: no reasons (``ok``, the row may be sent) or the
+reasons it must not be, each with its :class:`StatusCode` and its numbers in
+SI. :meth:`RowStatus.format` writes the text of the CSV ``status`` column,
+with each joint's values in deg (revolute) or mm (prismatic)::
+
+    no convergence: 2.05 mm / 0.0123 deg after 20 iterations (stalled: no step lowers the error)
+    outside joint limits: joint_5 = 122.550 deg > 122.500 deg
+    correction too large (max 5.000 deg): joint_4 moves 11.380 deg, joint_6 moves 11.379 deg
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import Enum
+from typing import ClassVar
+
+from ..model.mdh import PRISMATIC
+from ..units import DEG, MM
+
+__all__ = ["JointLimitExceeded", "LargeCorrection", "NotConverged", "Reason", "RowStatus", "StatusCode", "joint_unit"]
+
+
+class StatusCode(str, Enum):
+    """The kinds of reason a row must not be sent; ``OK`` when there is none."""
+
+    OK = "ok"
+    NOT_CONVERGED = "not_converged"
+    JOINT_LIMIT = "joint_limit"
+    CORRECTION_TOO_LARGE = "correction_too_large"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class NotConverged:
+    """The solver did not reach the tolerances.
+
+    Attributes:
+        position_error: Remaining flange position error [m].
+        orientation_error: Remaining flange rotation angle [rad].
+        iterations: Steps taken.
+        stalled: True when it stopped because no step lowered the error (a local
+            minimum or an unreachable pose), before its iteration cap.
+    """
+
+    code: ClassVar[StatusCode] = StatusCode.NOT_CONVERGED
+    position_error: float
+    orientation_error: float
+    iterations: int
+    stalled: bool = False
+
+    def format(self) -> str:
+        text = (
+            f"no convergence: {self.position_error / MM:.3g} mm / {self.orientation_error / DEG:.3g} deg"
+            f" after {self.iterations} iterations"
+        )
+        return text + (" (stalled: no step lowers the error)" if self.stalled else "")
+
+
+@dataclass(frozen=True)
+class JointLimitExceeded:
+    """A command outside a joint limit.
+
+    Attributes:
+        joint: 0-based joint index.
+        name: Joint name.
+        value: The command [rad, m for a prismatic joint].
+        limit: The limit it passes [rad, m]: the lower one when ``value < limit``, else the upper one.
+    """
+
+    code: ClassVar[StatusCode] = StatusCode.JOINT_LIMIT
+    joint: int
+    name: str
+    value: float
+    limit: float
+
+    def format(self, joint_types: Sequence[str]) -> str:
+        factor, unit = joint_unit(joint_types[self.joint])
+        side = "<" if self.value < self.limit else ">"
+        return f"{self.name} = {self.value / factor:.3f} {unit} {side} {self.limit / factor:.3f} {unit}"
+
+
+@dataclass(frozen=True)
+class LargeCorrection:
+    """A joint that the correction moves further than allowed (a sign of a pose near a singularity).
+
+    Attributes:
+        joint: 0-based joint index.
+        name: Joint name.
+        amount: ``|q_cmd - q_nom|`` [rad, m for a prismatic joint].
+        limit: The largest allowed change [rad, m].
+    """
+
+    code: ClassVar[StatusCode] = StatusCode.CORRECTION_TOO_LARGE
+    joint: int
+    name: str
+    amount: float
+    limit: float
+
+    def format(self, joint_types: Sequence[str], *, with_limit: bool = False) -> str:
+        factor, unit = joint_unit(joint_types[self.joint])
+        text = f"{self.name} moves {self.amount / factor:.3f} {unit}"
+        return text + (f" (max {self.limit / factor:.3f} {unit})" if with_limit else "")
+
+    def limit_text(self, joint_types: Sequence[str]) -> str:
+        factor, unit = joint_unit(joint_types[self.joint])
+        return f"{self.limit / factor:.3f} {unit}"
+
+
+Reason = NotConverged | JointLimitExceeded | LargeCorrection
+"""One reason a row must not be sent."""
+
+
+@dataclass(frozen=True)
+class RowStatus:
+    """Whether one corrected command may be sent, and if not, every reason why.
+
+    Attributes:
+        reasons: Nothing for a row that may be sent; else the solver's, then the
+            joint limits' (lower ones first), then the large corrections, by joint.
+    """
+
+    reasons: tuple[Reason, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "reasons", tuple(self.reasons))
+
+    @property
+    def ok(self) -> bool:
+        """True when the row may be sent."""
+        return not self.reasons
+
+    @property
+    def codes(self) -> tuple[StatusCode, ...]:
+        """The distinct codes of the reasons, in order; ``(OK,)`` for a row that may be sent."""
+        if not self.reasons:
+            return (StatusCode.OK,)
+        return tuple(dict.fromkeys(reason.code for reason in self.reasons))
+
+    @property
+    def code(self) -> StatusCode:
+        """The first code: ``OK``, else the first reason's."""
+        return self.codes[0]
+
+    def format(self, joint_types: Sequence[str]) -> str:
+        """The CSV ``status`` text: ``ok``, or the reasons joined by ``"; "``.
+
+        Args:
+            joint_types: ``revolute`` or ``prismatic`` per joint (the model's
+                ``MdhTable.joint_types``): a joint's values are written in deg or mm.
+        """
+        if self.ok:
+            return StatusCode.OK.value
+        parts = [reason.format() for reason in self.reasons if isinstance(reason, NotConverged)]
+        outside = [reason.format(joint_types) for reason in self.reasons if isinstance(reason, JointLimitExceeded)]
+        if outside:
+            parts.append("outside joint limits: " + ", ".join(outside))
+        moves = [reason for reason in self.reasons if isinstance(reason, LargeCorrection)]
+        limits = {reason.limit_text(joint_types) for reason in moves}
+        if len(limits) == 1:  # one limit in one unit: said once
+            parts.append(
+                f"correction too large (max {limits.pop()}): " + ", ".join(m.format(joint_types) for m in moves)
+            )
+        elif moves:
+            parts.append("correction too large: " + ", ".join(m.format(joint_types, with_limit=True) for m in moves))
+        return "; ".join(parts)
+
+
+def joint_unit(joint_type: str) -> tuple[float, str]:
+    """SI per display unit and its name for a joint variable: ``(MM, "mm")`` if prismatic, else ``(DEG, "deg")``."""
+    return (MM, "mm") if joint_type == PRISMATIC else (DEG, "deg")
