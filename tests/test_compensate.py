@@ -128,6 +128,25 @@ def test_joint_offsets_are_undone_exactly_and_limits_reported(nominal, table) ->
     assert result.position_error.max() < DEFAULT_POSITION_TOLERANCE  # converged; only the limits fail
 
 
+def test_a_target_outside_the_joint_limits_is_not_ok(nominal, true_robot, table) -> None:
+    q_nom = np.deg2rad([[10.0, 20.0, -60.0, 30.0, 40.0, 5.0], [10.0, 95.0, -60.0, 30.0, 40.0, 5.0]])
+    assert q_nom[1, 1] > table.upper_limits[1]  # 95 deg, past joint 2's upper limit of 85 deg
+    result = corrected_joint_commands(nominal, true_robot, q_nom)
+    assert result.ok.tolist() == [True, False] and result.position_error[1] < DEFAULT_POSITION_TOLERANCE  # computed
+    target = result.status[1].reasons[0]
+    assert target.code is StatusCode.TARGET_OUTSIDE_LIMITS and (target.joint, target.name) == (1, "joint_2")
+    assert target.value == q_nom[1, 1] and target.limit == table.upper_limits[1]
+    text = result.status_text[1]
+    upper = np.rad2deg(table.upper_limits[1])
+    assert text.split("; ")[0] == f"target outside joint limits: joint_2 = 95.000 deg > {upper:.3f} deg"
+    at_limit = q_nom[:1].copy()
+    at_limit[0, 1] = table.upper_limits[1] + 1e-10  # written at the limit: inside
+    assert not any(
+        r.code is StatusCode.TARGET_OUTSIDE_LIMITS
+        for r in corrected_joint_commands(nominal, true_robot, at_limit).status[0].reasons
+    )
+
+
 def test_unreachable_target_at_stretched_elbow_is_not_ok(nominal, true_robot, table) -> None:
     # Table 5 makes the true arm shorter: fully stretched, it cannot reach the nominal stretched pose.
     def reach(tab: MdhTable, q3: float) -> float:
@@ -221,16 +240,14 @@ def test_a_prismatic_joint_is_reported_in_mm(table: MdhTable) -> None:
     (below,) = result.status[0].reasons
     assert below.value == result.q_commands[0, 0] < 0.0 and below.limit == 0.0  # SI: metres
     assert result.status_text[0] == f"outside joint limits: joint_1 = {result.q_commands[0, 0] * 1e3:.3f} mm < 0.000 mm"
-    # 0.3 mm on the slide, 0.3 mrad on the revolute joints: each joint says its own limit in its own unit
+    # 0.3 mm on the slide, 0.3 mrad on the revolute joints: each bound in its own unit
     tight = corrected_joint_commands(nominal, calibrated, q_nom[1:], max_correction=3e-4)
     change = np.abs(tight.q_commands[0] - q_nom[1])
     units = [("mm", 1e3)] + [("deg", 180.0 / np.pi)] * 5
-    expected = [
-        f"joint_{j + 1} moves {change[j] * units[j][1]:.3f} {units[j][0]} (max {3e-4 * units[j][1]:.3f} {units[j][0]})"
-        for j in np.flatnonzero(change > 3e-4)
-    ]
-    assert expected[0].startswith("joint_1 moves") and any("deg (max 0.017 deg)" in e for e in expected)
-    assert tight.status_text == ("correction too large: " + ", ".join(expected),)
+    far = np.flatnonzero(change > 3e-4)
+    moves = [f"joint_{j + 1} moves {change[j] * units[j][1]:.3f} {units[j][0]}" for j in far]
+    assert far[0] == 0 and len(far) > 1
+    assert tight.status_text == ("correction too large (max 0.300 mm, 0.017 deg): " + ", ".join(moves),)
     assert tight.to_rows()[0]["status"] == tight.status_text[0]
 
 

@@ -18,10 +18,13 @@ half is the flange position error [m], the norm of its second half the
 rotation angle [rad]. Its Jacobian is the frame Jacobian with the inverse left
 Jacobian of SO(3) on the rotation rows (exact, not the small-angle identity).
 
-Only rows whose status is ok may be sent to the robot. A row that does not
-reach the tolerances, leaves the joint limits or moves a joint further than
+Only rows whose status is ok may be sent to the robot. A row whose nominal
+target already lies outside the joint limits, or whose command does not reach
+the tolerances, leaves the joint limits or moves a joint further than
 ``max_correction`` (a sign of a pose near a singularity) carries a status
-(:class:`~mdhcal.calibration.status.RowStatus`) that says which and by how much.
+(:class:`~mdhcal.calibration.status.RowStatus`: a code and the numbers in SI per
+reason) that says which and by how much, in deg for revolute and mm for
+prismatic joints.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ from ..exceptions import CompensationError
 from ..model.robot import MdhRobot
 from ..model.rotations import matrices_to_rpy
 from ..model.urdf import FLANGE_FRAME
-from .status import JointLimitExceeded, LargeCorrection, NotConverged, Reason, RowStatus
+from .status import JointLimitExceeded, LargeCorrection, NotConverged, Reason, RowStatus, TargetOutsideLimits
 
 Array = npt.NDArray[np.float64]
 Deflection = Callable[[Array], Array]
@@ -47,6 +50,7 @@ DEFAULT_POSITION_TOLERANCE = 1e-7  # [m]: 0.1 um, 100x below the tracker's 0.01 
 DEFAULT_ORIENTATION_TOLERANCE = 1e-7  # [rad]: 0.27 um at 2.7 m reach
 DEFAULT_MAX_ITERATIONS = 20
 DEFAULT_MAX_CORRECTION = float(np.deg2rad(5.0))  # [rad] per joint
+_TARGET_LIMIT_TOLERANCE = 1e-9  # [rad or m]: a nominal target written at its limit is inside
 _MIN_DAMPING = 1e-10  # [m^2 ~ rad^2], keeps the normal equations regular at a singularity
 # [m^2 ~ rad^2]: above it a step is below 1e-9 |e| rad (J^T J is a few m^2 at most), so a row
 # whose rejected steps have pushed its damping this far has stalled and stops (no overflow).
@@ -182,7 +186,8 @@ def corrected_joint_commands(
         The commands, their Cartesian targets, errors and per-row status. The
         joint limits are those of the nominal table (what the controller
         enforces), narrowed to the calibrated table's if it states tighter ones;
-        they apply to ``q_cmd``, not to the deflected ``q_cmd + dq``.
+        they apply to ``q_cmd``, not to the deflected ``q_cmd + dq``. A row whose
+        ``q_nom`` lies outside them is not ok either (its command is still computed).
 
     Raises:
         CompensationError: on mismatched robots, bad targets or settings, or a
@@ -427,27 +432,38 @@ def _statuses(
     iterations: npt.NDArray[np.int64],
     stalled: npt.NDArray[np.bool_],
     limits: tuple[Array, Array],
-    max_correction: float,
+    max_correction: float | Array,
     joint_names: tuple[str, ...],
 ) -> tuple[RowStatus, ...]:
-    """Per row: ok (no reasons), or every reason it must not be sent, values in SI."""
+    """Per row: ok (no reasons), or every reason it must not be sent, values in SI.
+
+    Args:
+        limits: Lower and upper joint limits [rad or m], shape (n,) each.
+        max_correction: Largest allowed ``|q_cmd - q_nom|`` [rad or m], one for all joints or shape (n,).
+    """
     lower, upper = limits
+    tol = _TARGET_LIMIT_TOLERANCE
+    target_below, target_above = q_nom < lower - tol, q_nom > upper + tol
     below, above = q_cmd < lower, q_cmd > upper
     change = np.abs(q_cmd - q_nom)
     allowed = np.broadcast_to(np.asarray(max_correction, dtype=float), q_cmd.shape[1:])  # per joint
     too_far = change > allowed
-    bad = ~converged | np.any(below | above | too_far, axis=1)
+    bad = ~converged | np.any(target_below | target_above | below | above | too_far, axis=1)
     status = [RowStatus()] * len(q_cmd)
     for k in np.flatnonzero(bad):
-        reasons: list[Reason] = []
+        reasons: list[Reason] = [
+            TargetOutsideLimits(int(j), joint_names[j], float(q_nom[k, j]), float(limit[j]))
+            for outside, limit in ((target_below, lower), (target_above, upper))
+            for j in np.flatnonzero(outside[k])
+        ]
         if not converged[k]:
             solver = (float(position_error[k]), float(orientation_error[k]), int(iterations[k]), bool(stalled[k]))
             reasons.append(NotConverged(*solver))
-        for outside, limit in ((below, lower), (above, upper)):
-            reasons += [
-                JointLimitExceeded(int(j), joint_names[j], float(q_cmd[k, j]), float(limit[j]))
-                for j in np.flatnonzero(outside[k])
-            ]
+        reasons += [
+            JointLimitExceeded(int(j), joint_names[j], float(q_cmd[k, j]), float(limit[j]))
+            for outside, limit in ((below, lower), (above, upper))
+            for j in np.flatnonzero(outside[k])
+        ]
         reasons += [
             LargeCorrection(int(j), joint_names[j], float(change[k, j]), float(allowed[j]))
             for j in np.flatnonzero(too_far[k])

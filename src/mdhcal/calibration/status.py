@@ -6,9 +6,11 @@ reasons it must not be, each with its :class:`StatusCode` and its numbers in
 SI. :meth:`RowStatus.format` writes the text of the CSV ``status`` column,
 with each joint's values in deg (revolute) or mm (prismatic)::
 
+    target outside joint limits: joint_2 = 95.000 deg > 85.000 deg
     no convergence: 2.05 mm / 0.0123 deg after 20 iterations (stalled: no step lowers the error)
     outside joint limits: joint_5 = 122.550 deg > 122.500 deg
     correction too large (max 5.000 deg): joint_4 moves 11.380 deg, joint_6 moves 11.379 deg
+    correction too large (max 5.000 deg, 50.000 mm): joint_4 moves 11.380 deg, torso moves 61.000 mm
 """
 
 from __future__ import annotations
@@ -21,13 +23,23 @@ from typing import ClassVar
 from ..model.mdh import PRISMATIC
 from ..units import DEG, MM
 
-__all__ = ["JointLimitExceeded", "LargeCorrection", "NotConverged", "Reason", "RowStatus", "StatusCode", "joint_unit"]
+__all__ = [
+    "JointLimitExceeded",
+    "LargeCorrection",
+    "NotConverged",
+    "Reason",
+    "RowStatus",
+    "StatusCode",
+    "TargetOutsideLimits",
+    "joint_unit",
+]
 
 
 class StatusCode(str, Enum):
     """The kinds of reason a row must not be sent; ``OK`` when there is none."""
 
     OK = "ok"
+    TARGET_OUTSIDE_LIMITS = "target_outside_limits"
     NOT_CONVERGED = "not_converged"
     JOINT_LIMIT = "joint_limit"
     CORRECTION_TOO_LARGE = "correction_too_large"
@@ -54,7 +66,8 @@ class NotConverged:
     iterations: int
     stalled: bool = False
 
-    def format(self) -> str:
+    def format(self, joint_types: Sequence[str] = ()) -> str:
+        """``no convergence: <mm> / <deg> after <n> iterations[ (stalled...)]`` (no joint in it)."""
         text = (
             f"no convergence: {self.position_error / MM:.3g} mm / {self.orientation_error / DEG:.3g} deg"
             f" after {self.iterations} iterations"
@@ -80,9 +93,24 @@ class JointLimitExceeded:
     limit: float
 
     def format(self, joint_types: Sequence[str]) -> str:
+        """``<name> = <value> <unit> < or > <limit> <unit>``, deg or mm by the joint's type."""
         factor, unit = joint_unit(joint_types[self.joint])
         side = "<" if self.value < self.limit else ">"
         return f"{self.name} = {self.value / factor:.3f} {unit} {side} {self.limit / factor:.3f} {unit}"
+
+
+@dataclass(frozen=True)
+class TargetOutsideLimits(JointLimitExceeded):
+    """A nominal target already outside a joint limit (its command is still computed).
+
+    Attributes:
+        joint: 0-based joint index.
+        name: Joint name.
+        value: The nominal target [rad, m for a prismatic joint].
+        limit: The limit it passes [rad, m].
+    """
+
+    code: ClassVar[StatusCode] = StatusCode.TARGET_OUTSIDE_LIMITS
 
 
 @dataclass(frozen=True)
@@ -102,17 +130,18 @@ class LargeCorrection:
     amount: float
     limit: float
 
-    def format(self, joint_types: Sequence[str], *, with_limit: bool = False) -> str:
+    def format(self, joint_types: Sequence[str]) -> str:
+        """``<name> moves <amount> <unit>``, deg or mm by the joint's type."""
         factor, unit = joint_unit(joint_types[self.joint])
-        text = f"{self.name} moves {self.amount / factor:.3f} {unit}"
-        return text + (f" (max {self.limit / factor:.3f} {unit})" if with_limit else "")
+        return f"{self.name} moves {self.amount / factor:.3f} {unit}"
 
     def limit_text(self, joint_types: Sequence[str]) -> str:
+        """The bound in the joint's unit, e.g. ``5.000 deg``."""
         factor, unit = joint_unit(joint_types[self.joint])
         return f"{self.limit / factor:.3f} {unit}"
 
 
-Reason = NotConverged | JointLimitExceeded | LargeCorrection
+Reason = TargetOutsideLimits | NotConverged | JointLimitExceeded | LargeCorrection
 """One reason a row must not be sent."""
 
 
@@ -121,8 +150,9 @@ class RowStatus:
     """Whether one corrected command may be sent, and if not, every reason why.
 
     Attributes:
-        reasons: Nothing for a row that may be sent; else the solver's, then the
-            joint limits' (lower ones first), then the large corrections, by joint.
+        reasons: Nothing for a row that may be sent; else the target's limits, the
+            solver's, the command's limits (lower ones first), then the large
+            corrections, by joint.
     """
 
     reasons: tuple[Reason, ...] = ()
@@ -156,18 +186,19 @@ class RowStatus:
         """
         if self.ok:
             return StatusCode.OK.value
-        parts = [reason.format() for reason in self.reasons if isinstance(reason, NotConverged)]
-        outside = [reason.format(joint_types) for reason in self.reasons if isinstance(reason, JointLimitExceeded)]
-        if outside:
-            parts.append("outside joint limits: " + ", ".join(outside))
-        moves = [reason for reason in self.reasons if isinstance(reason, LargeCorrection)]
-        limits = {reason.limit_text(joint_types) for reason in moves}
-        if len(limits) == 1:  # one limit in one unit: said once
-            parts.append(
-                f"correction too large (max {limits.pop()}): " + ", ".join(m.format(joint_types) for m in moves)
-            )
-        elif moves:
-            parts.append("correction too large: " + ", ".join(m.format(joint_types, with_limit=True) for m in moves))
+
+        def of_kind(kind: type) -> list:
+            return [reason for reason in self.reasons if type(reason) is kind]  # exact: a target is not a command
+
+        parts = []
+        if target := of_kind(TargetOutsideLimits):
+            parts.append("target outside joint limits: " + ", ".join(r.format(joint_types) for r in target))
+        parts += [reason.format(joint_types) for reason in of_kind(NotConverged)]
+        if outside := of_kind(JointLimitExceeded):
+            parts.append("outside joint limits: " + ", ".join(r.format(joint_types) for r in outside))
+        if moves := of_kind(LargeCorrection):
+            bounds = ", ".join(dict.fromkeys(r.limit_text(joint_types) for r in moves))  # each distinct bound once
+            parts.append(f"correction too large (max {bounds}): " + ", ".join(r.format(joint_types) for r in moves))
         return "; ".join(parts)
 
 

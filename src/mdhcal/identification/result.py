@@ -4,7 +4,8 @@
 then package the numbers as an :class:`IdentificationResult` whose
 :meth:`~IdentificationResult.to_dict` is the JSON contract::
 
-    parameters (name -> {value, std, unit}), identified, held, unidentifiable,
+    parameters (name -> {value, std, unit}), identified, held, unidentifiable
+    (text), unidentifiable_directions ({held, names, coefficients} in mm and deg),
     rank, condition_number, iterations, method, converged, stop_reason, before, after, ...
 """
 
