@@ -77,7 +77,7 @@ def test_calibration_file_reads_back_the_same_model(calibrated) -> None:
     provenance, record = loaded.provenance, loaded.identification
     assert len(provenance.data.sha256) == 64 and provenance.mdhcal_version and provenance.data.n_poses == 50
     assert record.after.total.rmse == pytest.approx(result.after.total.rmse, rel=1e-13)
-    assert record.rank == result.rank and record.unidentifiable == result.unidentifiable
+    assert record.rank == result.rank and record.unidentifiable == tuple(str(d) for d in result.unidentifiable)
     assert provenance.created.startswith("20")
     i = result.parameters.index("da1")
     assert loaded.std[i] == pytest.approx(result.std[i], rel=1e-13)

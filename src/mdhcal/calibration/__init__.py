@@ -8,6 +8,7 @@ from .evaluation import Evaluation, evaluate
 from .files import export_calibration, load_calibration, save_calibration
 from .payloads import Compensation, compensate
 from .records import IdentificationRecord, ParameterCovariance, Provenance, TrackerRegistration, ValidationRecord
+from .status import RowStatus, StatusCode
 from .update import update_calibration
 
 __all__ = [
@@ -20,6 +21,8 @@ __all__ = [
     "Provenance",
     "TrackerRegistration",
     "ValidationRecord",
+    "RowStatus",
+    "StatusCode",
     "compensate",
     "corrected_joint_commands",
     "evaluate",

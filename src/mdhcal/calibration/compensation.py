@@ -18,12 +18,14 @@ half is the flange position error [m], the norm of its second half the
 rotation angle [rad]. Its Jacobian is the frame Jacobian with the inverse left
 Jacobian of SO(3) on the rotation rows (exact, not the small-angle identity).
 
-Only rows whose status is ``"ok"`` may be sent to the robot. A row whose
-nominal target already lies outside the joint limits, or whose command does not
-reach the tolerances, leaves the joint limits or moves a joint further than
+Only rows whose status is ok may be sent to the robot. A row whose nominal
+target already lies outside the joint limits, or whose command does not reach
+the tolerances, leaves the joint limits or moves a joint further than
 ``max_correction`` (revolute, rad) or ``max_prismatic_correction`` (prismatic,
-m) (a sign of a pose near a singularity) carries a status that says which and
-by how much, in deg for revolute and mm for prismatic joints.
+m) (a sign of a pose near a singularity) carries a status
+(:class:`~mdhcal.calibration.status.RowStatus`: a code and the numbers in SI per
+reason) that says which and by how much, in deg for revolute and mm for
+prismatic joints.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from ..model.robot import MdhRobot
 from ..model.rotations import matrices_to_rpy
 from ..model.urdf import FLANGE_FRAME
 from ..units import DEG, MM
+from .status import JointLimitExceeded, LargeCorrection, NotConverged, Reason, RowStatus, TargetOutsideLimits
 
 Array = npt.NDArray[np.float64]
 Deflection = Callable[[Array], Array]
@@ -56,7 +59,6 @@ _MIN_DAMPING = 1e-10  # [m^2 ~ rad^2], keeps the normal equations regular at a s
 # [m^2 ~ rad^2]: above it a step is below 1e-9 |e| rad (J^T J is a few m^2 at most), so a row
 # whose rejected steps have pushed its damping this far has stalled and stops (no overflow).
 _MAX_DAMPING = 1e10
-OK = "ok"
 
 _CARTESIAN_COLUMNS = ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")
 
@@ -77,8 +79,10 @@ class CompensationResult:
             nominal promise, norm [m], shape (N,).
         orientation_error: Angle of the flange rotation error [rad], shape (N,).
         iterations: Levenberg-Marquardt steps taken (0 when ``q_nominal`` already fits), shape (N,).
-        status: ``"ok"`` or the reasons the row must not be sent, length N.
+        status: Per row, ok or the reasons the row must not be sent, length N.
         joint_names: Names of the joints, in the order of the columns of q.
+        joint_types: ``revolute`` or ``prismatic`` per joint (the status text
+            gives a joint's values in deg or mm).
     """
 
     q_nominal: Array
@@ -87,8 +91,9 @@ class CompensationResult:
     position_error: Array
     orientation_error: Array
     iterations: npt.NDArray[np.int64]
-    status: tuple[str, ...]
+    status: tuple[RowStatus, ...]
     joint_names: tuple[str, ...]
+    joint_types: tuple[str, ...]
 
     def __post_init__(self) -> None:
         n_rows, n_joints = np.shape(self.q_commands)
@@ -107,13 +112,21 @@ class CompensationResult:
             object.__setattr__(self, name, value)
         object.__setattr__(self, "status", tuple(self.status))
         object.__setattr__(self, "joint_names", tuple(self.joint_names))
-        if len(self.status) != n_rows or len(self.joint_names) != n_joints:
-            raise ValueError(f"expected {n_rows} statuses and {n_joints} joint names")
+        object.__setattr__(self, "joint_types", tuple(self.joint_types))
+        if len(self.status) != n_rows or len(self.joint_names) != n_joints or len(self.joint_types) != n_joints:
+            raise ValueError(f"expected {n_rows} statuses, {n_joints} joint names and {n_joints} joint types")
+        if not all(isinstance(s, RowStatus) for s in self.status):
+            raise ValueError("every status must be a RowStatus")
 
     @property
     def ok(self) -> npt.NDArray[np.bool_]:
         """True for the rows that may be sent, shape (N,)."""
-        return np.array([s == OK for s in self.status], dtype=bool)
+        return np.array([s.ok for s in self.status], dtype=bool)
+
+    @property
+    def status_text(self) -> tuple[str, ...]:
+        """The CSV ``status`` text of each row: ``ok`` or its reasons (deg or mm per joint), length N."""
+        return tuple(s.format(self.joint_types) for s in self.status)
 
     @property
     def n_ok(self) -> int:
@@ -136,7 +149,7 @@ class CompensationResult:
         rows: list[dict[str, float | int | str]] = [
             {key: value[k].item() for key, value in columns.items()} for k in range(len(self.status))
         ]
-        for row, status in zip(rows, self.status, strict=True):
+        for row, status in zip(rows, self.status_text, strict=True):
             row["status"] = status
         return rows
 
@@ -190,7 +203,15 @@ def corrected_joint_commands(
     if len(q_nom) == 0:
         empty = np.empty(0)
         return CompensationResult(
-            q_nom, q_nom, np.empty((0, 4, 4)), empty, empty, np.empty(0, int), (), nominal.table.joint_names
+            q_nom,
+            q_nom,
+            np.empty((0, 4, 4)),
+            empty,
+            empty,
+            np.empty(0, int),
+            (),
+            nominal.table.joint_names,
+            nominal.table.joint_types,
         )
     targets = nominal.flange_poses(q_nom)
     q_cmd, error, iterations, stalled = _solve(
@@ -212,7 +233,7 @@ def corrected_joint_commands(
         stalled,
         (lower, upper),
         np.where(prismatic, max_prismatic_correction, max_correction),
-        (nominal.table.joint_names, prismatic),
+        nominal.table.joint_names,
     )
     return CompensationResult(
         q_nominal=q_nom,
@@ -223,6 +244,7 @@ def corrected_joint_commands(
         iterations=iterations,
         status=status,
         joint_names=nominal.table.joint_names,
+        joint_types=nominal.table.joint_types,
     )
 
 
@@ -419,61 +441,44 @@ def _statuses(
     iterations: npt.NDArray[np.int64],
     stalled: npt.NDArray[np.bool_],
     limits: tuple[Array, Array],
-    max_correction: Array,
-    joints: tuple[tuple[str, ...], npt.NDArray[np.bool_]],
-) -> tuple[str, ...]:
-    """``"ok"``, or every reason a row must not be sent, joined by ``"; "``.
+    max_correction: float | Array,
+    joint_names: tuple[str, ...],
+) -> tuple[RowStatus, ...]:
+    """Per row: ok (no reasons), or every reason it must not be sent, values in SI.
 
     Args:
         limits: Lower and upper joint limits [rad or m], shape (n,) each.
-        max_correction: Largest allowed ``|q_cmd - q_nom|`` per joint [rad or m], shape (n,).
-        joints: Names, and whether each joint is prismatic (n,).
+        max_correction: Largest allowed ``|q_cmd - q_nom|`` [rad or m], one for all joints or shape (n,).
     """
     lower, upper = limits
-    names, prismatic = joints
     tol = _TARGET_LIMIT_TOLERANCE
     target_below, target_above = q_nom < lower - tol, q_nom > upper + tol
     below, above = q_cmd < lower, q_cmd > upper
-    too_far = np.abs(q_cmd - q_nom) > max_correction
+    change = np.abs(q_cmd - q_nom)
+    allowed = np.broadcast_to(np.asarray(max_correction, dtype=float), q_cmd.shape[1:])  # per joint
+    too_far = change > allowed
     bad = ~converged | np.any(target_below | target_above | below | above | too_far, axis=1)
-    status = [OK] * len(q_cmd)
-
-    def outside(q: Array, low: npt.NDArray[np.bool_], high: npt.NDArray[np.bool_]) -> str:
-        return ", ".join(
-            [f"{names[j]} = {joint_amount(q[j], prismatic[j])} < {joint_amount(lower[j], prismatic[j])}"
-             for j in np.flatnonzero(low)]
-            + [f"{names[j]} = {joint_amount(q[j], prismatic[j])} > {joint_amount(upper[j], prismatic[j])}"
-               for j in np.flatnonzero(high)]
-        )  # fmt: skip
-
+    status = [RowStatus()] * len(q_cmd)
     for k in np.flatnonzero(bad):
-        reasons = []
-        if np.any(target_below[k] | target_above[k]):
-            reasons.append("target outside joint limits: " + outside(q_nom[k], target_below[k], target_above[k]))
+        reasons: list[Reason] = [
+            TargetOutsideLimits(int(j), joint_names[j], float(q_nom[k, j]), float(limit[j]))
+            for outside, limit in ((target_below, lower), (target_above, upper))
+            for j in np.flatnonzero(outside[k])
+        ]
         if not converged[k]:
-            reasons.append(
-                f"no convergence: {position_error[k] / MM:.3g} mm / {orientation_error[k] / DEG:.3g} deg"
-                f" after {iterations[k]} iterations" + (" (stalled: no step lowers the error)" if stalled[k] else "")
-            )
-        if np.any(below[k] | above[k]):
-            reasons.append("outside joint limits: " + outside(q_cmd[k], below[k], above[k]))
-        far = np.flatnonzero(too_far[k])
-        if far.size:
-            bounds = ", ".join(dict.fromkeys(joint_amount(max_correction[j], prismatic[j]) for j in far))
-            moves = [f"{names[j]} moves {joint_amount(abs(q_cmd[k, j] - q_nom[k, j]), prismatic[j])}" for j in far]
-            reasons.append(f"correction too large (max {bounds}): " + ", ".join(moves))
-        status[k] = "; ".join(reasons)
+            solver = (float(position_error[k]), float(orientation_error[k]), int(iterations[k]), bool(stalled[k]))
+            reasons.append(NotConverged(*solver))
+        reasons += [
+            JointLimitExceeded(int(j), joint_names[j], float(q_cmd[k, j]), float(limit[j]))
+            for outside, limit in ((below, lower), (above, upper))
+            for j in np.flatnonzero(outside[k])
+        ]
+        reasons += [
+            LargeCorrection(int(j), joint_names[j], float(change[k, j]), float(allowed[j]))
+            for j in np.flatnonzero(too_far[k])
+        ]
+        status[k] = RowStatus(tuple(reasons))
     return tuple(status)
-
-
-def joint_amount(value: float, prismatic: bool) -> str:
-    """One joint's value or change in its display unit: ``"12.345 mm"`` (prismatic) or ``"1.234 deg"``.
-
-    Args:
-        value: [m] for a prismatic joint, [rad] for a revolute one.
-        prismatic: The joint's type.
-    """
-    return f"{value / MM:.3f} mm" if prismatic else f"{value / DEG:.3f} deg"
 
 
 def _rpy(rotations: Array) -> Array:

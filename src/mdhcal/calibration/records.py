@@ -192,7 +192,7 @@ class IdentificationRecord:
             condition_number=float(result.condition_number),
             iterations=result.iterations,
             converged=bool(result.converged),
-            unidentifiable=tuple(result.unidentifiable),
+            unidentifiable=tuple(str(direction) for direction in result.unidentifiable),
             before=result.before,
             after=result.after,
             outliers=tuple((str(pose), float(residual)) for pose, residual in result.outliers),

@@ -4,8 +4,9 @@
 then package the numbers as an :class:`IdentificationResult` whose
 :meth:`~IdentificationResult.to_dict` is the JSON contract::
 
-    parameters (name -> {value, std, unit}), identified, held, unidentifiable,
-    rank, condition_number, iterations, method, converged, before, after, ...
+    parameters (name -> {value, std, unit}), identified, held, unidentifiable
+    (text), unidentifiable_directions ({held, names, coefficients} in mm and deg),
+    rank, condition_number, iterations, method, converged, stop_reason, before, after, ...
 """
 
 from __future__ import annotations
@@ -19,12 +20,13 @@ from .._arrays import read_only
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
+from .identifiability import UnidentifiableDirection
 from .jacobian import predict_points
 from .metrics import Metrics, compute_metrics
 from .parameters import BASE, COMPLIANCE, KINEMATIC, TARGET, ParameterSet
 from .problem import build_identification_problem
 from .robust import flag_outliers
-from .solvers import IdentificationProblem, Iteration, Solution, observation_norms, refine_start, solve
+from .solvers import IdentificationProblem, Iteration, Solution, StopReason, observation_norms, refine_start, solve
 
 Array = npt.NDArray[np.float64]
 
@@ -44,13 +46,14 @@ class IdentificationResult:
         std: One-sigma uncertainty [SI], 0 for held ones, shape (P,).
         identified: Names estimated from the data.
         held: Names held at nominal (the data cannot separate them).
-        unidentifiable: The directions the data cannot see, as combinations.
+        unidentifiable: The directions the data cannot see, one per held parameter.
         individually_identifiable: Names whose value alone the data determine.
         covariance: Of the identified parameters [SI^2], shape (F, F).
         correlation: shape (F, F).
         rank, condition_number, singular_values: Of the scaled Jacobian.
         history: One record per iteration.
         converged: Whether the solver met its tolerance.
+        stop_reason: Why the solver stopped (``StopReason.CONVERGED`` exactly when ``converged``).
         variance_factor: |r_w|^2 / (K - F); near 1 when sigma is right.
         nominal_table, corrected_table: Before and after.
         target_offsets: Sphere positions in the flange [m], shape (S, 3).
@@ -72,7 +75,7 @@ class IdentificationResult:
     std: Array
     identified: tuple[str, ...]
     held: tuple[str, ...]
-    unidentifiable: tuple[str, ...]
+    unidentifiable: tuple[UnidentifiableDirection, ...]
     individually_identifiable: tuple[str, ...]
     covariance: Array
     correlation: Array
@@ -81,6 +84,7 @@ class IdentificationResult:
     singular_values: Array
     history: tuple[Iteration, ...]
     converged: bool
+    stop_reason: StopReason
     variance_factor: float
     nominal_table: MdhTable
     corrected_table: MdhTable
@@ -137,7 +141,7 @@ class IdentificationResult:
                 "misses an effect (compliance, thermal, a wrong target offset) or the sigma is too small"
             )
         if not self.converged:
-            out.append("the solver did not converge within its iteration cap")
+            out.append(self.stop_reason.explanation)
         return tuple(out)
 
     @property
@@ -199,13 +203,18 @@ class IdentificationResult:
             "parameters": params,
             "identified": list(self.identified),
             "held": list(self.held),
-            "unidentifiable": list(self.unidentifiable),
+            "unidentifiable": [str(d) for d in self.unidentifiable],
+            "unidentifiable_directions": [
+                {"held": d.held, "names": list(d.names), "coefficients": [float(c) for c in d.display_coefficients()]}
+                for d in self.unidentifiable
+            ],
             "individually_identifiable": list(self.individually_identifiable),
             "rank": self.rank,
             "n_parameters": len(self.parameters),
             "condition_number": float(self.condition_number),
             "iterations": self.iterations,
             "converged": self.converged,
+            "stop_reason": self.stop_reason.value,
             "variance_factor": self.variance_factor,
             "history": [
                 {
@@ -286,7 +295,7 @@ def _package(problem: IdentificationProblem, solution: Solution, method: str, lo
         std=read_only(std),
         identified=tuple(names[i] for i in free),
         held=tuple(names[i] for i in analysis.held),
-        unidentifiable=tuple(analysis.combinations()),
+        unidentifiable=analysis.directions(),
         individually_identifiable=tuple(n for n, ok in zip(names, analysis.individually_identifiable) if ok),
         covariance=read_only(solution.covariance),
         correlation=read_only(correlation),
@@ -295,6 +304,7 @@ def _package(problem: IdentificationProblem, solution: Solution, method: str, lo
         singular_values=read_only(analysis.singular_values),
         history=solution.history,
         converged=solution.converged,
+        stop_reason=solution.stop_reason,
         variance_factor=solution.variance_factor,
         nominal_table=problem.nominal.table,
         corrected_table=robot.table,
