@@ -141,11 +141,6 @@ def test_registration_columns_match_at_the_start_and_translations_everywhere(pro
     assert max(e for name, e in errors.items() if name not in ROTATIONS) < TOLERANCE, errors
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the base rotation columns are e_k x (T p), the derivative at delta = 0 only; at delta != 0 the "
-    "exact column is (Jl(w) e_k) x (T p - t), w, t = delta's rotation and translation (about 2e-3 off here)",
-)
 @pytest.mark.parametrize("family", ["registration", "mixed"])
 def test_registration_rotation_columns_away_from_the_start(problems, family: str) -> None:
     problem = problems[family]

@@ -123,10 +123,14 @@ class IdentificationProblem:
 
     def transform_tracker_to_base(self, x: Array) -> Array:
         """Tracker-to-base transform at ``x`` (``p_base = T p_tracker``), shape (4, 4); identity in the base frame."""
+        return base_perturbation(self.base_delta(x)) @ self.transform_tracker_to_base_start
+
+    def base_delta(self, x: Array) -> Array:
+        """The registration group of ``x`` as (tx, ty, tz [m], rx, ry, rz [rad]), shape (6,); zeros if absent."""
         delta = np.zeros(6)
         for k in self.parameters.group_indices(BASE):
             delta["tx ty tz rx ry rz".split().index(self.parameters.parameters[k].kind)] = x[k]
-        return base_perturbation(delta) @ self.transform_tracker_to_base_start
+        return delta
 
     def model(self, x: Array, *, copy: bool = True) -> tuple[MdhRobot, Array]:
         """The robot and target offsets at parameter values ``x`` (SI, shape (P,)).
@@ -197,15 +201,19 @@ class IdentificationProblem:
                 jac[..., k] = -theta * self.torques[:, None, None, p.index - 1]
         base = self.parameters.group_indices(BASE)
         if len(base):
-            # d(T p)/d(delta) = [I, -[T p]x]; residual = T p - model, so the "model" column is its negative
+            # T p = Exp(w) (T0 p) + t, so d(T p)/dt = I and d(T p)/dw_k = (Jl(w) e_k) x (T p - t), with
+            # Jl the left Jacobian of SO(3) (Pinocchio's Jexp3 is the right one, Jl = Jexp3^T). The residual
+            # is T p - model, so the "model" column is the negative.
             columns = {"tx": 0, "ty": 1, "tz": 2}
+            delta = self.base_delta(x)
+            left_jacobian = pin.Jexp3(delta[3:]).T
+            lever = (points if consistent else np.nan_to_num(measured)) - delta[:3]
             for k in base:
                 kind = self.parameters.parameters[k].kind
                 if kind in columns:
                     jac[..., columns[kind], k] = -1.0
                 else:
-                    axis = np.eye(3)["xyz".index(kind[1])]
-                    jac[..., k] = -np.cross(axis, points if consistent else np.nan_to_num(measured))
+                    jac[..., k] = -np.cross(left_jacobian[:, "xyz".index(kind[1])], lever)
         return measured - points, jac
 
     def stacked(self, x: Array, weights: Array | None = None, consistent: bool = False) -> tuple[Array, Array]:

@@ -1,0 +1,1 @@
+"""Hostile and broken input: one test module per class of defect (issue: trustworthy outputs)."""
