@@ -31,10 +31,8 @@ from ..exceptions import InputError
 from ..identification.parameters import COMPLIANCE, ParameterSet, parameter_from_name
 from ..identification.result import TRACKER_TO_BASE
 from ..model.mdh_yaml import mdh_from_dict, mdh_to_dict
-from ..units import DEG
+from ..units import DEG, DEG_PER_RAD, MM_PER_M
 from ._file_records import (
-    DEG_PER_RAD,
-    MM_PER_M,
     FileError,
     data_dict,
     identification_head,

@@ -16,7 +16,7 @@ from .._yaml import line_of
 from ..exceptions import InputError
 from ..identification.metrics import Metrics
 from ..identification.parameters import parameter_from_name
-from ..units import DEG, MM
+from ..units import MM_PER_M
 from .records import (
     Comparison,
     DataRecord,
@@ -28,9 +28,6 @@ from .records import (
 )
 
 Array = npt.NDArray[np.float64]
-
-MM_PER_M = 1.0 / MM  # exactly 1000.0
-DEG_PER_RAD = 1.0 / DEG  # the same double as 180 / pi
 
 
 @dataclass
