@@ -23,11 +23,9 @@ from .identification.parameters import KINEMATIC, PAPER_TABLE5_MM_DEG, Parameter
 from .measurements import MeasurementSet
 from .model.mdh import MdhTable
 from .model.robot import MdhRobot
+from .units import DEG, MM
 
 Array = npt.NDArray[np.float64]
-
-_MM = 1e-3
-_DEG = np.pi / 180.0
 
 
 def true_table(
@@ -70,7 +68,7 @@ def true_table(
         elif errors == "random":
             if rng is None:
                 raise ValueError("errors='random' needs rng")
-            scales = np.array([scale_mm * _MM if p.unit == "m" else scale_deg * _DEG for p in parameters])
+            scales = np.array([scale_mm * MM if p.unit == "m" else scale_deg * DEG for p in parameters])
             values = rng.normal(0.0, 1.0, size=len(parameters)) * scales
         else:
             raise ValueError(f"errors must be 'table5', 'random' or a mapping, got {errors!r}")
@@ -127,7 +125,7 @@ def simulate_measurements(
         raise ValueError(f"expected target_offsets of shape (S, 3), got {offsets.shape}")
     payload = np.zeros(m) if payload_kg is None else np.broadcast_to(np.asarray(payload_kg, dtype=float), (m,))
     points = _true_points(true_robot, q, offsets, payload, compliance, payload_com)
-    points = points + rng.normal(0.0, noise_mm * _MM, size=points.shape)
+    points = points + rng.normal(0.0, noise_mm * MM, size=points.shape)
     width = max(3, len(str(m)))
     set_names = ("",) * m if sets is None else (sets,) * m if isinstance(sets, str) else tuple(sets)
     return MeasurementSet(
@@ -136,7 +134,7 @@ def simulate_measurements(
         pose_ids=tuple(f"{pose_prefix}{i + 1:0{width}d}" for i in range(m)),
         sets=set_names,
         payload_kg=payload,
-        sigma=np.full(m, noise_mm * _MM) if noise_mm > 0.0 else None,
+        sigma=np.full(m, noise_mm * MM) if noise_mm > 0.0 else None,
         frame="base",
     )
 
@@ -283,7 +281,7 @@ def tracker_transform(
     from scipy.spatial.transform import Rotation
 
     transform = np.eye(4)
-    transform[:3, :3] = Rotation.from_euler("zx", [yaw_deg, tilt_deg], degrees=True).as_matrix()
+    transform[:3, :3] = Rotation.from_euler("zx", [yaw_deg * DEG, tilt_deg * DEG]).as_matrix()
     transform[:3, 3] = tracker_position(distance_m, yaw_deg, height_m)
     return transform
 
@@ -293,7 +291,7 @@ def tracker_position(distance_m: float = 4.0, yaw_deg: float = 130.0, height_m: 
 
     ``distance_m`` from the base z axis at azimuth ``yaw_deg + 30`` deg, ``height_m`` high.
     """
-    azimuth = np.radians(yaw_deg + 30.0)
+    azimuth = (yaw_deg + 30.0) * DEG
     return np.array([distance_m * np.cos(azimuth), distance_m * np.sin(azimuth), height_m])
 
 
@@ -326,5 +324,5 @@ def corrupt(
     points = np.array(measurements.points)
     for i in indices:
         direction = rng.normal(size=3)
-        points[i] += direction / np.linalg.norm(direction) * rng.uniform(low_mm, high_mm) * _MM
+        points[i] += direction / np.linalg.norm(direction) * rng.uniform(low_mm, high_mm) * MM
     return replace(measurements, points=points)

@@ -35,6 +35,7 @@ from ..exceptions import InputError
 from ..identification.jacobian import identification_jacobian
 from ..identification.parameters import ParameterSet
 from ..model.robot import MdhRobot
+from ..units import DEG, MM, MM_PER_M
 from .table8 import (
     ANGLE_UNIT,
     ANGLE_UNIT_DEG,
@@ -52,10 +53,9 @@ from .table8 import (
 
 Array = npt.NDArray[np.float64]
 
-_UNITS = {"rad": (ANGLE_UNIT, np.deg2rad(ANGLE_UNIT_DEG)), "m": (LENGTH_UNIT, LENGTH_UNIT_MM * 1e-3)}
+_UNITS = {"rad": (ANGLE_UNIT, ANGLE_UNIT_DEG * DEG), "m": (LENGTH_UNIT, LENGTH_UNIT_MM * MM)}
 TIE_RTOL = 1e-9  # relative difference below which two rms values tie
 ZERO_MM = 1e-9  # [mm per unit] displacements below this count as zero
-_TO_MM = 1e3
 
 
 @dataclass(frozen=True)
@@ -168,7 +168,7 @@ def compute_sensitivity(
         grouping = "paper" if robot.table.n_joints == 6 else "kind"
     labels, unit_si = _units(params)
     _, jac = identification_jacobian(robot, q, params, offsets)
-    per_point = np.linalg.norm(jac, axis=2) * unit_si * _TO_MM  # (M, S, P)
+    per_point = np.linalg.norm(jac, axis=2) * unit_si * MM_PER_M  # (M, S, P) [mm]
     rms = np.sqrt(np.mean(per_point**2, axis=(0, 1)))
     ranking, ranks = rank_by_rms(params.names, rms)
     return Sensitivity(
@@ -356,7 +356,7 @@ def _by_unit(sensitivity: Sensitivity, high: list[str], wrist: list[str]) -> str
             " Every length error moves the point by exactly its own size at every pose (its Jacobian column is a "
             "unit vector), so no length error can rank above another; only angular errors grow with the lever arm."
         )
-    lever = LENGTH_UNIT_MM * 1e-3 / np.deg2rad(ANGLE_UNIT_DEG)
+    lever = LENGTH_UNIT_MM * MM / (ANGLE_UNIT_DEG * DEG)  # [m]
     out.append(
         f" Angles against lengths depend on the units: {ANGLE_UNIT} at a {lever:.3f} m lever moves {LENGTH_UNIT}."
     )

@@ -24,6 +24,7 @@ _ZERO_COLUMN = 1e-12  # [m per unit] a column that moves no point at all
 # the points by less than this, relatively).
 _INVOLVED_RTOL = 1e-9
 DISPLAY_THRESHOLD = 0.05  # [mm or deg per mm or deg] smaller coefficients are left out of the text
+_UNIT_COEFFICIENT_RTOL = 1e-3  # a coefficient this close to 1 is written without it ("+ dd2", not "+ 1 dd2")
 
 
 @dataclass(frozen=True, eq=False)
@@ -233,6 +234,6 @@ def _format_combination(terms: list[tuple[str, float]]) -> str:
     for k, (name, coef) in enumerate(terms):
         sign = "-" if coef < 0 else "+"
         magnitude = abs(coef)
-        piece = name if abs(magnitude - 1.0) < 1e-3 else f"{magnitude:.3g} {name}"
+        piece = name if abs(magnitude - 1.0) < _UNIT_COEFFICIENT_RTOL else f"{magnitude:.3g} {name}"
         text += (f"-{piece}" if sign == "-" else piece) if k == 0 else f" {sign} {piece}"
     return text

@@ -18,9 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from ..units import MM_PER_M
+
 Array = npt.NDArray[np.float64]
 
-_TO_MM = 1e3
 _STATS = ("mean", "max", "rmse")
 _AXES = ("x", "y", "z")
 _STAT_WORDS = {"max": "maximum error", "mean": "mean error", "rmse": "RMSE"}
@@ -52,7 +53,7 @@ class ErrorStats:
 
     def to_dict(self) -> dict[str, float]:
         """``{"mean_mm", "max_mm", "rmse_mm"}`` in mm."""
-        return {f"{name}_mm": float(getattr(self, name) * _TO_MM) for name in _STATS}
+        return {f"{name}_mm": float(getattr(self, name) * MM_PER_M) for name in _STATS}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, float], where: str = "") -> ErrorStats:
@@ -65,7 +66,7 @@ class ErrorStats:
             value = data[key]
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
                 raise ValueError(f"{where}{key!r} must be a finite number, got {value!r}")
-            values[name] = float(value) / _TO_MM
+            values[name] = float(value) / MM_PER_M
         return cls(**values)
 
 
@@ -172,7 +173,7 @@ def format_table6(before: Metrics, after: Metrics) -> str:
         for stage, metrics in (("Before calibration", before), ("After calibration", after)):
             stats = [getattr(metrics, axis) for axis in (*_AXES, "total")]
             word = _STAT_WORDS[name][:1].upper() + _STAT_WORDS[name][1:]
-            rows.append([word, stage, *(f"{getattr(s, name) * _TO_MM:.3f}" for s in stats)])
+            rows.append([word, stage, *(f"{getattr(s, name) * MM_PER_M:.3f}" for s in stats)])
     return _layout(header, rows, n_text=2)
 
 
@@ -185,7 +186,9 @@ def format_table7(before: Metrics, after: Metrics) -> str:
             one, two = getattr(getattr(before, axis), name), getattr(getattr(after, axis), name)
             label = "Comprehensive" if axis == "total" else f"{axis}-axis"
             eta = _eta(one, two, f"{label} {_STAT_WORDS[name]}")
-            rows.append([f"{label} {_STAT_WORDS[name]}", f"{one * _TO_MM:.3f}", f"{two * _TO_MM:.3f}", f"{eta:.2f}"])
+            rows.append(
+                [f"{label} {_STAT_WORDS[name]}", f"{one * MM_PER_M:.3f}", f"{two * MM_PER_M:.3f}", f"{eta:.2f}"]
+            )
     return _layout(header, rows, n_text=1)
 
 

@@ -20,6 +20,7 @@ import numpy.typing as npt
 
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
+from ..units import DEG_PER_RAD, MM_PER_M
 
 Array = npt.NDArray[np.float64]
 
@@ -32,7 +33,7 @@ _KINDS = ("theta", "d", "a", "alpha", "beta")
 _ANGULAR = {"theta", "alpha", "beta", "rx", "ry", "rz"}
 
 # Unit of each SI unit at the file / CLI boundary, and the factor SI -> display.
-_DISPLAY = {"rad": ("deg", 180.0 / np.pi), "m": ("mm", 1e3), "rad/(N m)": ("urad/(kN m)", 1e9)}
+_DISPLAY = {"rad": ("deg", DEG_PER_RAD), "m": ("mm", MM_PER_M), "rad/(N m)": ("urad/(kN m)", 1e9)}
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ from .._arrays import read_only
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
+from ..units import DEG_PER_RAD, MM_PER_M
 from .identifiability import UnidentifiableDirection
 from .jacobian import predict_points
 from .metrics import Metrics, compute_metrics
@@ -180,15 +181,15 @@ class IdentificationResult:
             return None
         transform = self.transform_tracker_to_base
         return {
-            "xyz_mm": [float(v * 1e3) for v in transform[:3, 3]],
-            "rpy_deg": [float(np.degrees(v)) for v in matrix_to_rpy(transform[:3, :3])],
-            "xyz_std_mm": [float(v * 1e3) for v in std[:3]],
-            "rpy_std_deg": [float(np.degrees(v)) for v in std[3:]],
+            "xyz_mm": [float(v * MM_PER_M) for v in transform[:3, 3]],
+            "rpy_deg": [float(v * DEG_PER_RAD) for v in matrix_to_rpy(transform[:3, :3])],
+            "xyz_std_mm": [float(v * MM_PER_M) for v in std[:3]],
+            "rpy_std_deg": [float(v * DEG_PER_RAD) for v in std[3:]],
             "maps": TRACKER_TO_BASE,
         }
 
     def to_dict(self) -> dict:
-        """The JSON contract (mm and deg)."""
+        """The JSON contract: a writer's form of the result, in mm and deg (factors from :mod:`mdhcal.units`)."""
         params = {}
         for i, p in enumerate(self.parameters):
             if p.name in self.identified:
@@ -219,7 +220,7 @@ class IdentificationResult:
             "history": [
                 {
                     "iteration": h.iteration,
-                    "residual_rms_mm": h.residual_rms * 1e3,
+                    "residual_rms_mm": h.residual_rms * MM_PER_M,
                     "lambda": h.damping,
                     "step_norm": h.step_norm,
                     "accepted": h.accepted,
@@ -227,13 +228,17 @@ class IdentificationResult:
                 for h in self.history
             ],  # fmt: skip
             "target_offsets_mm": [
-                {"sphere": s + 1, "xyz_mm": [float(v * 1e3) for v in row], "std_mm": [float(v * 1e3) for v in std]}
+                {
+                    "sphere": s + 1,
+                    "xyz_mm": [float(v * MM_PER_M) for v in row],
+                    "std_mm": [float(v * MM_PER_M) for v in std],
+                }
                 for s, (row, std) in enumerate(zip(self.target_offsets, self.target_offsets_std()))
             ],
             "frame": self.frame,
             "base_transform": self.transform_tracker_to_base_summary(),
             "loss": self.loss,
-            "outliers": [{"pose": pose, "residual_mm": float(residual * 1e3)} for pose, residual in self.outliers],
+            "outliers": [{"pose": pose, "residual_mm": float(residual * MM_PER_M)} for pose, residual in self.outliers],
             "warnings": list(self.warnings),
             "n_poses": len(self.pose_ids),
             "before": self.before.to_dict(),

@@ -1,22 +1,20 @@
-"""Column names, units and constants of the measurement CSV."""
+"""Column names, units and constants of the measurement CSV (the unit factors come from :mod:`mdhcal.units`)."""
 
 from __future__ import annotations
 
 import re
 
-import numpy as np
+from ..units import SI_FACTORS
 
 FRAMES = ("base", "tracker")
 SET_NAMES = ("identification", "validation")
 OPTIONAL_COLUMNS = ("pose", "set", "payload_kg", "temperature_c", "sigma_mm")
 
-_MM = 1e-3  # mm -> m
-_DEG = np.pi / 180.0  # deg -> rad
 _LIMIT_TOL = 1e-9  # [rad] slack on joint limits, for values written at the limit
 _AXES = ("x", "y", "z")
 _JOINT_RE = re.compile(r"q([1-9][0-9]*)_(deg|rad|mm|m)")
 _POINT_RE = re.compile(r"([xyz])([1-9][0-9]*)?_(mm|m)")
-_UNITS = {"deg": _DEG, "rad": 1.0, "mm": _MM, "m": 1.0}  # unit -> SI factor
+_UNITS = SI_FACTORS  # unit -> SI factor
 _ANGULAR = ("deg", "rad")
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _NONFINITE_RE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)

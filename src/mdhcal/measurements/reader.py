@@ -13,13 +13,13 @@ import numpy.typing as npt
 from .._text import read_text
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
+from ..units import MM
 from ._units import (
     _ANGULAR,
     _AXES,
     _FRAME_RE,
     _JOINT_RE,
     _LIMIT_TOL,
-    _MM,
     _NONFINITE_RE,
     _NUMBER_RE,
     _POINT_RE,
@@ -347,7 +347,7 @@ class _RowParser:
             value = _number(cells[k], self.path, line, column)
             if value <= 0.0:
                 raise self._fail(f"sigma must be > 0, got {value:g}", line, column)
-            out.append(value * _MM)
+            out.append(value * MM)
         return out
 
     def _optional_number(self, line: int, cells: list[str], name: str) -> float:
@@ -362,7 +362,7 @@ class _RowParser:
         if self.layout.sphere_sigmas:
             return np.array(self.sphere_sigma).reshape(m, -1)
         if "sigma_mm" in self.layout.optional:
-            return np.array(self.numbers["sigma_mm"]) * _MM
+            return np.array(self.numbers["sigma_mm"]) * MM
         return None
 
     def result(self, frame: str) -> MeasurementSet:

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from ..model.mdh import MdhTable
-from ._units import _AXES, _MM, _UNITS
+from ..units import MM
+from ._units import _AXES, _UNITS
 from .dataset import MeasurementSet
 
 
@@ -49,14 +50,14 @@ def save_measurements(
             q_file = ms.q[i] if table is None else table.to_controller_joints(ms.q[i])
             row += [repr(float(v / _UNITS[u])) for v, u in zip(q_file, joint_units)]
             for point in ms.points[i]:
-                row += ["", "", ""] if np.isnan(point[0]) else [repr(float(v / _MM)) for v in point]
+                row += ["", "", ""] if np.isnan(point[0]) else [repr(float(v / MM)) for v in point]
             row += [repr(float(ms.payload_kg[i]))] * with_payload
             if ms.temperature_c is not None:
                 row.append(repr(float(ms.temperature_c[i])))
             if per_sphere:
-                row += ["" if not np.isfinite(v) else repr(float(v / _MM)) for v in ms.sigma[i]]
+                row += ["" if not np.isfinite(v) else repr(float(v / MM)) for v in ms.sigma[i]]
             elif ms.sigma is not None:
-                row.append(repr(float(ms.sigma[i] / _MM)))
+                row.append(repr(float(ms.sigma[i] / MM)))
             writer.writerow(row)
 
 

@@ -52,6 +52,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import ModelError
+from ..units import DEG
 from ._urdf_chain import MOVING, as_urdf, axis_line, chain_joints, inverse_transform, is_moving, zero_placements
 from .mdh import MdhLink, MdhTable
 from .rotations import rot_z
@@ -124,7 +125,7 @@ def extract_mdh(
         raise ModelError(f"no moving joint between '{base_frame}' and '{tip_frame}'")
     placements, tip = zero_placements(chain)
     axes = [axis_line(placements[joint.name], joint) for joint in moving]
-    tolerance = max(np.radians(parallel_tolerance_deg), _ANGLE_FLOOR)
+    tolerance = max(parallel_tolerance_deg * DEG, _ANGLE_FLOOR)
 
     frame = _frame_zero(axes[0])
     base = frame

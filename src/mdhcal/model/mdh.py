@@ -28,6 +28,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import numpy.typing as npt
 
+from ..units import DEG_PER_RAD, MM_PER_M
 from .rotations import rot_x, rot_y, rot_z
 
 Array = npt.NDArray[np.float64]
@@ -35,6 +36,7 @@ Array = npt.NDArray[np.float64]
 REVOLUTE = "revolute"
 PRISMATIC = "prismatic"
 JOINT_TYPES = (REVOLUTE, PRISMATIC)
+DEFAULT_EFFORT = 1000.0  # [N m] ([N] for a prismatic joint) effort limit of a link that states none
 
 Transform = tuple[tuple[float, float, float, float], ...]
 IDENTITY: Transform = tuple(tuple(float(v) for v in row) for row in np.eye(4))
@@ -84,7 +86,7 @@ class MdhLink:
     joint_name: str = ""
     q_min: float = -np.pi
     q_max: float = np.pi
-    effort: float = 1000.0
+    effort: float = DEFAULT_EFFORT
     velocity: float = 2.0
     inertia: LinkInertia | None = None
     radius: float = 0.05
@@ -160,7 +162,7 @@ class MdhTable:
     @property
     def display_factors(self) -> Array:
         """SI -> file unit of each joint variable: deg for revolute, mm for prismatic, shape (n,)."""
-        return np.array([1e3 if link.joint_type == "prismatic" else 180.0 / np.pi for link in self.links])
+        return np.array([MM_PER_M if link.joint_type == "prismatic" else DEG_PER_RAD for link in self.links])
 
     def to_model_joints(self, q_controller: npt.ArrayLike) -> Array:
         """Model joint variables from controller values [SI], through ``controller_map``."""

@@ -12,8 +12,9 @@ import numpy as np
 
 from .._yaml import dump_yaml, get_number, get_vector, line_of, read_yaml
 from ..exceptions import InputError
-from ..units import MM
+from ..units import DEG, DEG_PER_RAD, MM, MM_PER_M
 from .mdh import (
+    DEFAULT_EFFORT,
     JOINT_TYPES,
     PRISMATIC,
     REVOLUTE,
@@ -106,45 +107,44 @@ def _transform_from_dict(data: dict, key: str, path: Path | None) -> Array:
         reason = f"unknown key in {key} (known: {', '.join(sorted(_TRANSFORM_KEYS))})"
         raise InputError(reason, path=path, line=line_of(entry, unknown[0]), field=unknown[0])
     transform = np.eye(4)
-    transform[:3, 3] = np.array(get_vector(entry, "xyz_mm", 3, path=path, default=[0.0] * 3)) * 1e-3
-    transform[:3, :3] = rpy_to_matrix(np.radians(get_vector(entry, "rpy_deg", 3, path=path, default=[0.0] * 3)))
+    transform[:3, 3] = np.array(get_vector(entry, "xyz_mm", 3, path=path, default=[0.0] * 3)) * MM
+    transform[:3, :3] = rpy_to_matrix(np.array(get_vector(entry, "rpy_deg", 3, path=path, default=[0.0] * 3)) * DEG)
     return transform
 
 
 def _transform_to_dict(transform: Array) -> dict[str, list[float]]:
     return {
-        "xyz_mm": [float(v * 1e3) for v in transform[:3, 3]],
-        "rpy_deg": [float(np.degrees(v)) for v in matrix_to_rpy(transform[:3, :3])],
+        "xyz_mm": [float(v * MM_PER_M) for v in transform[:3, 3]],
+        "rpy_deg": [float(v * DEG_PER_RAD) for v in matrix_to_rpy(transform[:3, :3])],
     }
 
 
 def _link_from_dict(entry: object, index: int, path: Path | None) -> MdhLink:
     joint_type = _link_joint_type(entry, index, path)
     prismatic = joint_type == PRISMATIC
-    mm, deg = 1e-3, np.pi / 180.0
 
     def num(key: str, default: float | None = None) -> float:
         return get_number(entry, key, path=path, default=default)
 
-    beta = None if entry.get("beta_deg") is None else num("beta_deg") * deg
+    beta = None if entry.get("beta_deg") is None else num("beta_deg") * DEG
     if prismatic:
         q_min_key, q_max_key = "q_min_mm", "q_max_mm"
-        q_min, q_max = num(q_min_key) * mm, num(q_max_key) * mm
-        effort, velocity = num("effort_n", 1000.0), num("velocity_mm_s", 250.0) * mm
+        q_min, q_max = num(q_min_key) * MM, num(q_max_key) * MM
+        effort, velocity = num("effort_n", DEFAULT_EFFORT), num("velocity_mm_s", 250.0) * MM
     else:
         q_min_key, q_max_key = "q_min_deg", "q_max_deg"
-        q_min, q_max = num(q_min_key, -180.0) * deg, num(q_max_key, 180.0) * deg
-        effort, velocity = num("effort_nm", 1000.0), num("velocity_deg_s", 120.0) * deg
+        q_min, q_max = num(q_min_key, -180.0) * DEG, num(q_max_key, 180.0) * DEG
+        effort, velocity = num("effort_nm", DEFAULT_EFFORT), num("velocity_deg_s", 120.0) * DEG
     if q_min >= q_max:
         raise InputError(
             f"{q_min_key} must be below {q_max_key}", path=path, line=line_of(entry, q_min_key), field=q_min_key
         )
     inertia = _link_inertia(entry, path)
     return MdhLink(
-        theta_offset=num("theta_offset_deg") * deg,
-        d=num("d_mm") * mm,
-        a=num("a_mm") * mm,
-        alpha=num("alpha_deg") * deg,
+        theta_offset=num("theta_offset_deg") * DEG,
+        d=num("d_mm") * MM,
+        a=num("a_mm") * MM,
+        alpha=num("alpha_deg") * DEG,
         beta=beta,
         joint_name=str(entry.get("joint") or f"joint_{index + 1}"),
         q_min=q_min,
@@ -152,7 +152,7 @@ def _link_from_dict(entry: object, index: int, path: Path | None) -> MdhLink:
         effort=effort,
         velocity=velocity,
         inertia=inertia,
-        radius=num("radius_mm", 50.0) * mm,
+        radius=num("radius_mm", 50.0) * MM,
         joint_type=joint_type,
     )
 
@@ -201,7 +201,6 @@ def mdh_to_dict(table: MdhTable) -> dict:
     ``joint_type`` only for prismatic links, whose limits are in mm (``q_min_mm``,
     ``q_max_mm``), effort in N (``effort_n``) and velocity in mm/s.
     """
-    deg = 180.0 / np.pi
     links = []
     for link in table.links:
         entry: dict[str, object] = {"joint": link.joint_name}
@@ -209,27 +208,27 @@ def mdh_to_dict(table: MdhTable) -> dict:
             entry["joint_type"] = link.joint_type
         entry.update(
             {
-                "theta_offset_deg": float(link.theta_offset * deg),
-                "d_mm": float(link.d * 1e3),
-                "a_mm": float(link.a * 1e3),
-                "alpha_deg": float(link.alpha * deg),
-                "beta_deg": None if link.beta is None else float(link.beta * deg),
+                "theta_offset_deg": float(link.theta_offset * DEG_PER_RAD),
+                "d_mm": float(link.d * MM_PER_M),
+                "a_mm": float(link.a * MM_PER_M),
+                "alpha_deg": float(link.alpha * DEG_PER_RAD),
+                "beta_deg": None if link.beta is None else float(link.beta * DEG_PER_RAD),
             }
         )
         if link.is_prismatic:
-            entry["q_min_mm"] = float(link.q_min * 1e3)
-            entry["q_max_mm"] = float(link.q_max * 1e3)
+            entry["q_min_mm"] = float(link.q_min * MM_PER_M)
+            entry["q_max_mm"] = float(link.q_max * MM_PER_M)
             entry["effort_n"] = float(link.effort)
-            entry["velocity_mm_s"] = float(link.velocity * 1e3)
+            entry["velocity_mm_s"] = float(link.velocity * MM_PER_M)
         else:
-            entry["q_min_deg"] = float(link.q_min * deg)
-            entry["q_max_deg"] = float(link.q_max * deg)
+            entry["q_min_deg"] = float(link.q_min * DEG_PER_RAD)
+            entry["q_max_deg"] = float(link.q_max * DEG_PER_RAD)
             entry["effort_nm"] = float(link.effort)
-            entry["velocity_deg_s"] = float(link.velocity * deg)
-        entry["radius_mm"] = float(link.radius * 1e3)
+            entry["velocity_deg_s"] = float(link.velocity * DEG_PER_RAD)
+        entry["radius_mm"] = float(link.radius * MM_PER_M)
         if link.inertia is not None:
             entry["mass_kg"] = float(link.inertia.mass)
-            entry["com_mm"] = [float(c * 1e3) for c in link.inertia.com]
+            entry["com_mm"] = [float(c * MM_PER_M) for c in link.inertia.com]
             entry["inertia_kg_m2"] = [float(v) for v in link.inertia.inertia]
         links.append(entry)
     out: dict[str, object] = {"name": table.name}

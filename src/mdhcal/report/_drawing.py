@@ -13,6 +13,7 @@ import numpy.typing as npt
 
 from ..model.robot import MdhRobot
 from ..model.urdf import table_to_urdf
+from ..units import DEG, MM_PER_M
 from ._meshes import RESIDUAL_STOPS, arrow_mesh, box_around, hex_color, residual_colors, sphere_mesh, translation
 
 if TYPE_CHECKING:
@@ -159,7 +160,7 @@ def style_view(vis: meshcat.Visualizer, content: Array) -> None:
     right = np.cross(up, back)
     # The nearest distance at which every point is inside the view, for an aspect of 4:3 or wider.
     corners = content - center
-    tan_half = np.tan(np.radians(_CAMERA_FOV_DEG) / 2.0) * np.array([4.0 / 3.0, 1.0])
+    tan_half = np.tan(_CAMERA_FOV_DEG * DEG / 2.0) * np.array([4.0 / 3.0, 1.0])
     need = corners @ back + np.max(np.abs(corners @ np.column_stack([right, up])) / tan_half, axis=1)
     eye = 1.15 * float(need.max()) * back  # 15 % margin
     vis["/Cameras/default"].set_transform(np.eye(4))
@@ -173,7 +174,7 @@ def draw_legend(vis: meshcat.Visualizer, scale: float, vmax: float, points: bool
     """The legend image, fixed to the top left of the camera's view (for a view at least as wide as high)."""
     g = meshcat_geometry()
 
-    half = float(np.tan(np.radians(_CAMERA_FOV_DEG) / 2.0))  # half the view's height at 1 m in front
+    half = float(np.tan(_CAMERA_FOV_DEG * DEG / 2.0))  # half the view's height at 1 m in front
     width = 0.85 * half  # [m] at 1 m in front of the camera
 
     class Plane(g.Geometry):  # three.js PlaneGeometry, which meshcat 0.3.2 lacks; in its x-y plane [m]
@@ -217,7 +218,7 @@ def _legend_png(scale: float, vmax: float, points: bool, before: bool, after: bo
     if vmax > 0.0:
         bar = fig.add_axes((0.6, 0.62, 0.34, 0.07))
         gradient = residual_colors(np.linspace(0.0, vmax, 256), vmax)[None]
-        bar.imshow(gradient, aspect="auto", extent=(0.0, vmax * 1e3, 0.0, 1.0))
+        bar.imshow(gradient, aspect="auto", extent=(0.0, vmax * MM_PER_M, 0.0, 1.0))
         bar.set_yticks([])
         bar.tick_params(labelsize=7, length=2, pad=1)
         bar.set_title("residual after [mm]", fontsize=7.5, pad=2)
