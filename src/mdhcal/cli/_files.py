@@ -18,6 +18,7 @@ import numpy.typing as npt
 from ..exceptions import InputError, MdhcalError
 from ..measurements import MeasurementSet, save_measurements
 from ..model.mdh import MdhTable
+from ..units import MM
 from ._model import OptionError
 
 Array = npt.NDArray[np.float64]
@@ -50,7 +51,7 @@ def read_target_offsets_comment(path: str | Path) -> Array | None:
     if offsets.ndim != 2 or offsets.shape[1:] != (3,) or not np.all(np.isfinite(offsets)):
         reason = "expected X, Y, Z in mm (';' between spheres)"
         raise InputError(reason, path=path, line=number, field="target_offset_mm")
-    return offsets * 1e-3
+    return offsets * MM
 
 
 def read_outliers_comment(path: str | Path) -> tuple[str, ...]:
@@ -67,7 +68,7 @@ def resolve_target_offsets(
     """Sphere offsets [m], shape (S, 3), and where they came from; None when neither option nor comment gives them."""
     n = data.n_targets
     if option_mm:
-        offsets, source = np.array(option_mm, dtype=float) * 1e-3, "from --target-offset-mm"
+        offsets, source = np.array(option_mm, dtype=float) * MM, "from --target-offset-mm"
     else:
         offsets = read_target_offsets_comment(data.source) if data.source is not None else None
         if offsets is None:

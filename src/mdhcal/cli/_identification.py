@@ -121,7 +121,7 @@ def run_identification(
     if len(ident) == 0:
         raise InputError("no identification rows (every row is in the validation set)", path=data.source, field="set")
     nominal = MdhRobot.from_table(model.table, (0.0, 0.0, 0.0) if offsets is None else offsets[0])
-    com = np.zeros(3) if payload_com_mm is None else np.asarray(payload_com_mm, dtype=float) * 1e-3
+    com = np.zeros(3) if payload_com_mm is None else np.asarray(payload_com_mm, dtype=float) * MM
     options = {"target_offsets": offsets, "identify_targets": identify_targets, "frame": ident.frame,
                "compliance": compliance, "payload_com": com}  # fmt: skip
     problem = _problem(nominal, ident, model, params, options)

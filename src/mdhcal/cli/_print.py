@@ -9,7 +9,7 @@ import numpy as np
 from ..identification.metrics import Metrics, format_table6, format_table7
 from ..identification.parameters import COMPLIANCE
 from ..identification.result import IdentificationResult
-from ..units import MM
+from ..units import MM, MM_PER_M
 
 
 def print_identifiability(result: IdentificationResult, out: TextIO) -> None:
@@ -28,8 +28,8 @@ def print_identifiability(result: IdentificationResult, out: TextIO) -> None:
     )
     print(
         f"Identification ({result.method}, {result.loss} loss): {state}; comprehensive RMSE on the "
-        f"{len(result.pose_ids)} identification poses {result.before.total.rmse * 1e3:.3f} -> "
-        f"{result.after.total.rmse * 1e3:.3f} mm",
+        f"{len(result.pose_ids)} identification poses {result.before.total.rmse * MM_PER_M:.3f} -> "
+        f"{result.after.total.rmse * MM_PER_M:.3f} mm",
         file=out,
     )
     for warning in result.warnings:
@@ -93,8 +93,8 @@ def print_measurement_model(result: IdentificationResult, offsets_source: str, o
     else:
         state = f"given, {offsets_source}"
     print(f"target offsets in the flange frame ({state}):", file=out)
-    std = result.target_offsets_std() * 1e3
-    for s, row in enumerate(np.asarray(result.target_offsets) * 1e3):
+    std = result.target_offsets_std() * MM_PER_M
+    for s, row in enumerate(np.asarray(result.target_offsets) * MM_PER_M):
         text = _with_std(row, std[s], 3) if identified else ", ".join(f"{v:.3f}" for v in row)
         print(f"  sphere {s + 1}: ({text}) mm", file=out)
     for k, p in enumerate(result.parameters):
@@ -129,8 +129,8 @@ def print_metric_tables(before: Metrics, after: Metrics, where: str, out: TextIO
 def validation_rmse_line(measured_m: float, predicted_m: float | None) -> str:
     """Measured against predicted comprehensive RMSE on the validation poses."""
     if predicted_m is None:
-        return f"validation RMSE: measured {measured_m * 1e3:.4f} mm (no prediction)"
+        return f"validation RMSE: measured {measured_m * MM_PER_M:.4f} mm (no prediction)"
     return (
-        f"validation RMSE: measured {measured_m * 1e3:.4f} mm, predicted {predicted_m * 1e3:.4f} mm "
+        f"validation RMSE: measured {measured_m * MM_PER_M:.4f} mm, predicted {predicted_m * MM_PER_M:.4f} mm "
         "(from the parameter covariance and the tracker sigma)"
     )

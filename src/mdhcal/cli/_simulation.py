@@ -26,6 +26,7 @@ from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
 from ..simulation import corrupt, hide_cells, in_tracker_frame, sample_poses, simulate_measurements, true_table
 from ..simulation import tracker_transform as _tracker_transform
+from ..units import DEG_PER_RAD, MM, MM_PER_M
 from ._files import concatenate, make_output_dir, write_simulated
 from ._identification import IdentifyOutcome, run_identification
 from ._model import Model, OptionError, load_model
@@ -63,14 +64,14 @@ def tracker_pose(position_mm: Sequence[float] | None = None, yaw_deg: float = TR
     """
     transform = _tracker_transform(yaw_deg=yaw_deg, tilt_deg=tilt_deg)
     if position_mm is not None:
-        transform[:3, 3] = np.asarray(position_mm, dtype=float) * 1e-3
+        transform[:3, 3] = np.asarray(position_mm, dtype=float) * MM
     return transform
 
 
 def transform_text(transform: Array) -> str:
     """``xyz_mm X, Y, Z; rpy_deg R, P, Y`` (URDF roll-pitch-yaw)."""
-    xyz = ", ".join(f"{v * 1e3:.6g}" for v in transform[:3, 3])
-    rpy = ", ".join(f"{np.degrees(v):.6g}" for v in matrix_to_rpy(np.asarray(transform[:3, :3])))
+    xyz = ", ".join(f"{v * MM_PER_M:.6g}" for v in transform[:3, 3])
+    rpy = ", ".join(f"{v * DEG_PER_RAD:.6g}" for v in matrix_to_rpy(np.asarray(transform[:3, :3])))
     return f"xyz_mm {xyz}; rpy_deg {rpy}"
 
 
@@ -133,7 +134,7 @@ def simulate_data(
         OptionError: on effects that do not fit (outliers, missing cells).
         MdhcalError: when the errors do not fit the model or the poses cannot be sampled.
     """
-    offsets = np.asarray(target_offsets_mm, dtype=float).reshape(-1, 3) * 1e-3
+    offsets = np.asarray(target_offsets_mm, dtype=float).reshape(-1, 3) * MM
     if missing > 0.0 and len(offsets) < 2:
         raise OptionError("--missing", "needs --spheres 2 or more (every pose keeps at least one sphere)")
     if n_outliers > n_poses:
@@ -151,7 +152,7 @@ def simulate_data(
     except ValueError as err:  # the pose sampler cannot meet its constraints
         raise MdhcalError(f"{model.source}: cannot simulate: {err}") from err
     truth = _Truth(nominal.with_table(true), offsets, tuple(payloads_kg), compliance or None,
-                   np.asarray(payload_com_mm, dtype=float) * 1e-3)  # fmt: skip
+                   np.asarray(payload_com_mm, dtype=float) * MM)  # fmt: skip
     sets = _measure(truth, q_sets, rng_noise, noise_mm, split)
     if missing > 0.0:
         sets = [hide_cells(s, missing, rng_missing) for s in sets]

@@ -17,6 +17,7 @@ from ..identification.metrics import compute_metrics
 from ..identification.parameters import COMPLIANCE, KINEMATIC
 from ..identification.result import IdentificationResult, pose_errors
 from ..measurements import MeasurementSet
+from ..units import MM_PER_M
 from ._files import guard_outputs, make_output_dir
 from ._identification import OUTPUT_NAMES, corrected_urdf_text, write_identification_report
 
@@ -164,8 +165,8 @@ def update_report_html(outcome: UpdateOutcome, previous_path: Path) -> str:
     for label, comparison in compared:
         if comparison is not None:
             lines.append(
-                f"<p>Comprehensive RMSE on {label}: previous {comparison.previous.total.rmse * 1e3:.4f} mm, "
-                f"updated {comparison.updated.total.rmse * 1e3:.4f} mm ({comparison.n_points} points).</p>"
+                f"<p>Comprehensive RMSE on {label}: previous {comparison.previous.total.rmse * MM_PER_M:.4f} mm, "
+                f"updated {comparison.updated.total.rmse * MM_PER_M:.4f} mm ({comparison.n_points} points).</p>"
             )
     lines.append("<table><tr><th>parameter</th><th>drift learnt (1 sigma)</th><th>change</th><th>unit</th></tr>"
                  + "".join(rows) + "</table>")  # fmt: skip

@@ -7,6 +7,7 @@ import json
 import sys
 
 from ..measurements import load_measurements
+from ..units import MM_PER_M
 from ._common import (
     FRAMES,
     LOSSES,
@@ -203,7 +204,7 @@ def _payload(args: argparse.Namespace, outcome, n_validation: int) -> dict:
     payload = outcome.result.to_dict()
     validation = None
     if outcome.validation is not None:
-        predicted = None if outcome.predicted_rmse is None else outcome.predicted_rmse * 1e3
+        predicted = None if outcome.predicted_rmse is None else outcome.predicted_rmse * MM_PER_M
         validation = {**outcome.validation.to_dict(), "predicted_rmse_mm": predicted}
     payload["validation"] = validation
     payload["data"] = {

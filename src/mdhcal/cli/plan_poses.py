@@ -10,6 +10,7 @@ import numpy as np
 
 from ..exceptions import MdhcalError
 from ..measurements.targets import write_targets
+from ..units import MM
 from ._analysis import run_plan
 from ._common import (
     FRAMES,
@@ -79,12 +80,12 @@ def run(args: argparse.Namespace) -> int:
     model = load_model_noted(args.model)
     offsets_mm = np.array(args.target_offset_mm or [DEMO_TARGET_OFFSET_MM], dtype=float)
     frame = args.frame or ("tracker" if args.tracker_mm else "base")
-    tracker = None if args.tracker_mm is None else np.array(args.tracker_mm) * 1e-3
+    tracker = None if args.tracker_mm is None else np.array(args.tracker_mm) * MM
     steps = Progress(3, not args.quiet)
     steps(f"drawing {args.pool} candidate poses{' the tracker can see' if tracker is not None else ''}")
     outcome = run_plan(model.table, args.n_poses, pool_size=args.pool, criterion=args.criterion, seed=args.seed,
                        tracker_position=tracker, acceptance_deg=args.acceptance_deg,
-                       target_offsets=offsets_mm * 1e-3, frame=frame,
+                       target_offsets=offsets_mm * MM, frame=frame,
                        progress=_percent(steps, args.n_poses, not args.quiet))  # fmt: skip
     plan = outcome.plan
     steps(f"writing {output}")

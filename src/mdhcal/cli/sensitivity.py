@@ -14,6 +14,7 @@ from ..calibration.files import load_calibration
 from ..identification.parameters import KINEMATIC, ParameterSet
 from ..measurements.targets import load_targets
 from ..model.robot import MdhRobot
+from ..units import MM, MM_PER_M
 from ._analysis import paper_claim_sentence, sample_workspace, workspace_sensitivity
 from ._common import add_model, add_offset, load_model_noted, positive_int, seed, subparser
 from ._files import read_target_offsets_comment
@@ -79,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
         json.dump(sensitivity.to_dict(), sys.stdout, indent=2)
         sys.stdout.write("\n")
         return 0
-    spheres = "; ".join("(" + ", ".join(f"{v * 1e3:g}" for v in row) + ")" for row in offsets)
+    spheres = "; ".join("(" + ", ".join(f"{v * MM_PER_M:g}" for v in row) + ")" for row in offsets)
     print(f"Sensitivity of the measured point: {model_text}, {poses_text.format(n=len(q))}, "
           f"sphere(s) at {spheres} mm ({offsets_text})\n")  # fmt: skip
     print("Table 8. Error sources and their effect on position")
@@ -94,11 +95,11 @@ def run(args: argparse.Namespace) -> int:
 
 def _offsets(args: argparse.Namespace, calibration) -> tuple[np.ndarray, str]:
     if args.target_offset_mm:
-        return np.array(args.target_offset_mm, dtype=float) * 1e-3, "from --target-offset-mm"
+        return np.array(args.target_offset_mm, dtype=float) * MM, "from --target-offset-mm"
     if args.data:
         comment = read_target_offsets_comment(args.data)
         if comment is not None:
             return comment, f"from the '# target_offset_mm' comment of {args.data}"
     if calibration is not None:
         return np.asarray(calibration.target_offsets), "from the calibration"
-    return np.array([DEMO_TARGET_OFFSET_MM]) * 1e-3, "the default; --target-offset-mm to change"
+    return np.array([DEMO_TARGET_OFFSET_MM]) * MM, "the default; --target-offset-mm to change"

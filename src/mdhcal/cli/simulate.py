@@ -7,6 +7,7 @@ from pathlib import Path
 
 from ..model.compliance import SIMULATOR_COMPLIANCE
 from ..simulation import tracker_position
+from ..units import MM_PER_M
 from ._common import (
     FRAMES,
     add_model,
@@ -28,7 +29,8 @@ from ._simulation import DEFAULT_SPHERE_OFFSETS_MM, TRACKER_TILT_DEG, TRACKER_YA
 
 _COMPLIANCE_TEXT = ", ".join(f"c{j} = {c:g}" for j, c in sorted(SIMULATOR_COMPLIANCE.items()))
 _TRACKER_OPTIONS = ("tracker_mm", "tracker_yaw_deg", "tracker_tilt_deg")
-_DEFAULT_TRACKER_MM = ", ".join(f"{v * 1e3:.0f}" for v in tracker_position(yaw_deg=TRACKER_YAW_DEG))  # tracker_pose()'s
+# tracker_pose()'s
+_DEFAULT_TRACKER_MM = ", ".join(f"{v * MM_PER_M:.0f}" for v in tracker_position(yaw_deg=TRACKER_YAW_DEG))
 
 
 _DESCRIPTION = (

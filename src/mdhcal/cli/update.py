@@ -9,6 +9,7 @@ import sys
 
 from ..calibration.files import load_calibration
 from ..measurements import load_measurements
+from ..units import MM_PER_M
 from ._common import LOSSES, METHODS, Progress, add_json, add_limit_margin, reading_table, subparser
 from ._print import outlier_line, print_identifiability
 from ._updating import Comparison, largest, run_update
@@ -80,6 +81,6 @@ def run(args: argparse.Namespace) -> int:
 def _comparison_line(where: str, comparison: Comparison) -> str:
     before, after = comparison.previous.total, comparison.updated.total
     return (
-        f"on {where}: comprehensive RMSE previous {before.rmse * 1e3:.4f} -> updated {after.rmse * 1e3:.4f} mm, "
-        f"max {before.max * 1e3:.4f} -> {after.max * 1e3:.4f} mm"
+        f"on {where}: comprehensive RMSE previous {before.rmse * MM_PER_M:.4f} -> "
+        f"updated {after.rmse * MM_PER_M:.4f} mm, max {before.max * MM_PER_M:.4f} -> {after.max * MM_PER_M:.4f} mm"
     )

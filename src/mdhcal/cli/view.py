@@ -12,6 +12,7 @@ import numpy as np
 from ..calibration.evaluation import evaluate, nominal_calibration, representative_row
 from ..calibration.files import load_calibration
 from ..measurements import MeasurementSet, load_measurements
+from ..units import MM
 from ._common import add_limit_margin, add_model, add_offset, load_model_noted, reading_table, subparser
 from ._files import guard_outputs, make_output_dir, resolve_target_offsets
 from ._model import OptionError
@@ -55,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     if calibration is None:
         offsets = resolve_target_offsets(args.target_offset_mm, data)[0] if data else None
         if data is None and args.target_offset_mm:
-            offsets = np.array(args.target_offset_mm) * 1e-3
+            offsets = np.array(args.target_offset_mm) * MM
         if offsets is None:
             offsets = np.zeros((data.n_targets if data else 1, 3))
         calibration = nominal_calibration(table, offsets)
