@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ast
 import itertools
+import math
 from pathlib import Path
 
 import pytest
@@ -182,3 +183,160 @@ def test_library_errors_do_not_name_cli_flags_or_commands() -> None:
                 if flag.search(text) or command.search(text):
                     offenders.append(f"{module_name(path)}:{node.lineno}")
     assert not offenders, f"library errors that name CLI flags or commands: {offenders}"
+
+
+# --- unit factors: mdhcal.units holds the only ones ----------------------------------------------------------------
+
+_MM_FACTORS = (1e3, 1e-3)  # 1000.0 is 1e3
+_DEG_FACTORS = (math.pi / 180.0, 180.0 / math.pi)  # a pasted 0.017453292519943295 or 57.29577951308232
+_ANGLE_FUNCTIONS = {"radians", "degrees", "deg2rad", "rad2deg"}  # np.*, math.*, and the same names imported bare
+_UNIT_NAMES = {"MM", "DEG", "MM_PER_M", "DEG_PER_RAD"}
+# Names whose whole value is 1e3 or 1e-3 for a reason that is not mm <-> m.
+NOT_UNITS = {
+    "ILL_CONDITIONED",  # identification/result.py: a condition number
+    "WEIGHT_TOLERANCE",  # identification/solvers.py: a change of robust weights
+    "initial_damping",  # identification/solvers.py: the first Levenberg-Marquardt lambda
+    "DEFAULT_EFFORT",  # model/mdh.py: 1000 N m (N)
+    "_UNIT_COEFFICIENT_RTOL",  # identification/identifiability.py: how close to 1 a coefficient is written as 1
+}
+# Being edited in parallel; the lead removes the exemption after merging.
+UNIT_EXEMPT = {
+    "mdhcal.calibration.compensation",
+    "mdhcal.identification.solvers",
+    "mdhcal.calibration.update",
+    "mdhcal.report.html",
+}
+
+
+def unit_conversions(source: str) -> list[str]:
+    """Every unit conversion in ``source`` that bypasses :mod:`mdhcal.units`, as ``"line: what"``.
+
+    Numbers and names are read from the syntax tree, so comments and
+    docstrings may say 1e-3 or np.radians. Flagged: a float 1e3 or 1e-3 anywhere
+    (an int 1000 only as a factor) unless it is the whole value of a name in
+    :data:`NOT_UNITS`; 180 times or over pi; a pasted pi/180 or 180/pi;
+    calls of radians, degrees, deg2rad, rad2deg; a ``degrees=`` keyword;
+    copies of the units' factors (``_MM = MM``, ``1.0 / MM``).
+    """
+    tree = ast.parse(source)
+    allowed: set[int] = set()  # ids of constants that are the whole value of a NOT_UNITS name
+    factors: set[int] = set()  # ids of constants that are an operand of * or /
+    found: list[str] = []
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Assign, ast.AnnAssign)):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            names = {t.id if isinstance(t, ast.Name) else getattr(t, "attr", None) for t in targets}
+            if names <= NOT_UNITS and node.value is not None:
+                allowed.add(id(node.value))
+            if _is_unit_copy(node.value):
+                found.append(f"{node.lineno}: a copy of a unit factor")
+        elif isinstance(node, ast.arguments):
+            positional = node.posonlyargs + node.args
+            pairs = list(zip(positional[len(positional) - len(node.defaults) :], node.defaults))
+            pairs += [(a, d) for a, d in zip(node.kwonlyargs, node.kw_defaults) if d is not None]
+            allowed |= {id(d) for a, d in pairs if a.arg in NOT_UNITS}
+        elif isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Mult, ast.Div)):
+            factors |= {id(side) for side in (node.left, node.right)}
+            if any(_number(side) == 180 for side in (node.left, node.right)) and _mentions_pi(node):
+                found.append(f"{node.lineno}: 180 and pi")
+        elif isinstance(node, ast.AugAssign) and isinstance(node.op, (ast.Mult, ast.Div)):
+            factors.add(id(node.value))
+        elif isinstance(node, ast.Call):
+            name = node.func.attr if isinstance(node.func, ast.Attribute) else getattr(node.func, "id", None)
+            if name in _ANGLE_FUNCTIONS:
+                found.append(f"{node.lineno}: {name}()")
+            if any(k.arg == "degrees" for k in node.keywords):
+                found.append(f"{node.lineno}: degrees= keyword")
+    for node in ast.walk(tree):
+        value = _number(node)
+        if value is None or id(node) in allowed:
+            continue
+        if value in _DEG_FACTORS or (value in _MM_FACTORS and (isinstance(value, float) or id(node) in factors)):
+            found.append(f"{node.lineno}: {value!r}")
+    return sorted(set(found), key=lambda s: int(s.split(":")[0]))
+
+
+def _number(node: ast.AST) -> float | None:
+    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
+        return node.value
+    return None
+
+
+def _mentions_pi(node: ast.AST) -> bool:
+    return any(isinstance(n, ast.Attribute) and n.attr == "pi" or isinstance(n, ast.Name) and n.id == "pi"
+               for n in ast.walk(node))  # fmt: skip
+
+
+def _is_unit_copy(value: ast.AST | None) -> bool:
+    """``MM``, ``units.DEG`` or ``1.0 / MM`` as the whole value of an assignment."""
+
+    def unit(n: ast.AST) -> bool:
+        return isinstance(n, ast.Name) and n.id in _UNIT_NAMES or isinstance(n, ast.Attribute) and n.attr in _UNIT_NAMES
+
+    if isinstance(value, ast.BinOp) and isinstance(value.op, ast.Div):
+        return _number(value.left) == 1 and unit(value.right)
+    return value is not None and unit(value)
+
+
+_UNIT_CHECKED = [p for p in MODULES if module_name(p) not in {"mdhcal.units", *UNIT_EXEMPT}]
+
+
+@pytest.mark.parametrize("path", _UNIT_CHECKED, ids=module_name)
+def test_unit_factors_come_from_units(path: Path) -> None:
+    """mm and deg are converted with mdhcal.units' factors only (MM, DEG, MM_PER_M, DEG_PER_RAD)."""
+    found = unit_conversions(path.read_text(encoding="utf-8"))
+    assert not found, f"{module_name(path)} converts units without mdhcal.units: {found}"
+
+
+def test_unit_exemptions_name_existing_modules() -> None:
+    assert UNIT_EXEMPT <= _names(), f"stale exemptions: {sorted(UNIT_EXEMPT - _names())}"
+
+
+@pytest.mark.parametrize(
+    "source",
+    [
+        "x = y * 1e3",
+        "x = y / 1000.0",
+        "x = 1000 * y",
+        "x *= 1e-3",
+        "x = f'{y * 1e3:.3f} mm'",
+        "_TO_MM = 1e3",
+        "mm, deg = 1e-3, 0.017453292519943295",
+        "x = {'m': ('mm', 1e3)}",
+        "f(y, 1e-3)",
+        "x = np.pi / 180.0",
+        "x = 180 / math.pi",
+        "x = y * np.pi / 180",
+        "x = 57.29577951308232 * y",
+        "x = np.radians(y)",
+        "x = np.rad2deg(y)",
+        "x = math.degrees(y)",
+        "x = radians(y)",
+        "r = Rotation.from_euler('zx', y, degrees=True)",
+        "_MM = MM",
+        "_DEG = units.DEG",
+        "MM_PER_M = 1.0 / MM",
+        "def f(scale=1e-3): pass",
+    ],
+)
+def test_unit_check_flags(source: str) -> None:
+    assert unit_conversions(source), source
+
+
+@pytest.mark.parametrize(
+    "source",
+    [
+        '"""1e-3 m is 1 mm; np.radians would do."""',
+        "x = y * MM  # not y * 1e-3",
+        "x = y * MM_PER_M",
+        "ILL_CONDITIONED = 1e3",
+        "def solve(initial_damping: float = 1e-3): pass",
+        "x = y < 1e-9",
+        "node.set_property('renderOrder', 1000)",
+        "x = np.linspace(0.0, 2.0 * np.pi, 13)",
+        "x = q_max_deg * 180.0",
+        "x = (MM, 'mm') if prismatic else (DEG, 'deg')",
+    ],
+)
+def test_unit_check_passes(source: str) -> None:
+    assert not unit_conversions(source), source
