@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import ModelError
+from ._urdf_tree import check_robot_tree
 from .mdh import PRISMATIC, REVOLUTE
 from .urdf import load_urdf
 
@@ -28,8 +29,9 @@ def chain_joints(robot: yourdfpy.Robot, base_frame: str, tip_frame: str) -> list
     """URDF joints from ``base_frame`` down to ``tip_frame``, in chain order.
 
     Raises:
-        ModelError: for an unknown link or a tip that is not below the base.
+        ModelError: for a robot that is not a tree, an unknown link or a tip that is not below the base.
     """
+    check_robot_tree(robot)
     names = [link.name for link in robot.links]
     for frame in (base_frame, tip_frame):
         if frame not in names:

@@ -17,6 +17,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ..exceptions import InputError, ModelError
+from ._urdf_tree import read_urdf_xml
 from .mdh import MdhTable
 from .urdf_layout import FLANGE_FRAME, FLANGE_JOINT, POINT_FRAME, POINT_JOINT, joint_origins, table_urdf_text
 
@@ -50,7 +51,11 @@ class Robot:
 
     @classmethod
     def from_urdf(cls, path: str | Path) -> Robot:
-        """Load a URDF file (meshes are not needed)."""
+        """Load a URDF file (meshes are not needed).
+
+        Raises:
+            InputError: as :meth:`from_urdf_string`, naming the file.
+        """
         path = Path(path)
         if not path.is_file():
             raise InputError("URDF file not found", path=path)
@@ -58,7 +63,17 @@ class Robot:
 
     @classmethod
     def from_urdf_string(cls, xml: str, source: str = "<string>") -> Robot:
-        """Build from URDF XML text."""
+        """Build from URDF XML text.
+
+        The text is parsed strictly and checked to be a tree with finite joint
+        origins and axes (:func:`mdhcal.model._urdf_tree.read_urdf_xml`) before
+        Pinocchio reads it.
+
+        Raises:
+            InputError: for XML that is not well-formed or a robot that is not a tree.
+            ModelError: when Pinocchio cannot build the model.
+        """
+        read_urdf_xml(xml.encode("utf-8"), source)
         try:
             model = pin.buildModelFromXML(xml)
         except (RuntimeError, ValueError) as err:

@@ -13,6 +13,8 @@ Rx(roll)) itself; we never write ``rpy = (alpha, beta, theta)``.
 from __future__ import annotations
 
 import functools
+import io
+import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -21,6 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import InputError, ModelError
+from ._urdf_tree import read_urdf_xml
 from .mdh import MdhTable
 from .urdf_layout import (
     BASE_LINK,
@@ -169,19 +172,36 @@ def write_urdf(urdf: yourdfpy.URDF, path: str | Path) -> None:
 def load_urdf(path: str | Path) -> yourdfpy.URDF:
     """Read a URDF with yourdfpy; meshes are not loaded.
 
+    The XML is parsed strictly and checked to be a tree first
+    (:func:`mdhcal.model._urdf_tree.read_urdf_xml`): yourdfpy gets a
+    well-formed document without entities, so it never falls back to its
+    recovering parser.
+
     Raises:
-        InputError: if the file cannot be read or parsed.
+        InputError: if the file cannot be read, is not well-formed XML (with
+            its line), is not a tree, or has a joint origin or axis that is not
+            finite (naming the joint).
     """
     import yourdfpy
+    from lxml import etree
 
     path = Path(path)
     if not path.is_file():
         raise InputError("URDF file not found", path=path)
     try:
-        return yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False)
-    except Exception as err:  # yourdfpy/lxml raise many types; keep the message
-        line = getattr(err, "lineno", None)
-        raise InputError(f"cannot parse URDF: {err}", path=path, line=line) from err
+        data = path.read_bytes()
+    except OSError as err:
+        raise InputError(f"cannot read URDF: {err.strerror or err}", path=path) from err
+    root = read_urdf_xml(data, path).getroot()
+    try:
+        return yourdfpy.URDF.load(
+            io.BytesIO(etree.tostring(root, encoding="UTF-8")),
+            build_scene_graph=False,
+            load_meshes=False,
+            mesh_dir=os.path.dirname(str(path)),
+        )
+    except Exception as err:  # yourdfpy raises many types; keep the message
+        raise InputError(f"cannot parse URDF: {err}", path=path, line=getattr(err, "lineno", None)) from err
 
 
 def _copy_robot(robot: yourdfpy.Robot) -> yourdfpy.Robot:

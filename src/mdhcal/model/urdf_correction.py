@@ -23,6 +23,7 @@ import numpy.typing as npt
 
 from ..exceptions import ModelError
 from ._urdf_chain import as_urdf, axis_line, chain_joints, inverse_transform, joint_origin, zero_placements
+from ._urdf_tree import read_urdf_xml
 from .extract import MdhExtraction
 from .mdh import MdhTable
 from .urdf import load_urdf, origin_attributes
@@ -115,7 +116,7 @@ def corrected_urdf_xml(path: str | Path, extraction: MdhExtraction, corrected_ta
 
     original = load_urdf(path)
     corrected = corrected_urdf_from_extraction(original, extraction, corrected_table)
-    tree = etree.parse(str(path))
+    tree = read_urdf_xml(Path(path).read_bytes(), path)
     elements = {element.get("name"): element for element in tree.getroot().findall("joint")}
     for before, after in zip(original.robot.joints, corrected.robot.joints, strict=True):
         if np.abs(joint_origin(before) - joint_origin(after)).max() < 1e-13:
