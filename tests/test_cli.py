@@ -442,8 +442,8 @@ def test_view_serves_until_ctrl_c(identified, monkeypatch: pytest.MonkeyPatch) -
 
     calls: dict[str, object] = {}
 
-    def fake_open(nominal, calibrated, q, *, open_browser=False, **scene):
-        calls["q"], calls["scene"] = np.asarray(q), scene
+    def fake_open(nominal, calibrated, q, *, host, open_browser=False, **scene):
+        calls["q"], calls["scene"], calls["host"] = np.asarray(q), scene, host
         print("meshcat viewer: http://127.0.0.1:7000/static/")
         return "vis"
 
@@ -456,7 +456,7 @@ def test_view_serves_until_ctrl_c(identified, monkeypatch: pytest.MonkeyPatch) -
     out, _, _ = identified
     code, stdout, err = run("view", "--calibration", out / "calibration.yaml")
     assert code == 0 and "http://127.0.0.1" in stdout and "Ctrl-C" in err
-    assert calls["closed"] == "vis" and calls["scene"] == {}
+    assert calls["closed"] == "vis" and calls["scene"] == {} and calls["host"] == "127.0.0.1"
     np.testing.assert_array_equal(calls["q"], np.zeros(6))  # the home pose without data
     code, _, err = run("view", "--calibration", out / "calibration.yaml", "--model", default_model_path())
     assert code == 2 and "--calibration" in err

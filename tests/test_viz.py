@@ -196,12 +196,12 @@ def _chromium() -> str | None:
 def test_static_html_is_self_contained_and_renders_the_arm_in_chromium(
     calibration: dict, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    started = []
-    start = viz._start_visualizer
-    monkeypatch.setattr(viz, "_start_visualizer", lambda: started.append(start()) or started[-1])
+    def no_server(*args: object, **kwargs: object) -> None:
+        raise AssertionError("write_static_html started a server")
+
+    monkeypatch.setattr(viz, "start_server", no_server)
     args = {k: calibration[k] for k in ("measured", "predicted_before", "predicted_after")}
     path = viz.write_static_html(tmp_path / "scene.html", calibration["nominal"], calibration["calibrated"], Q, **args)
-    assert started and started[0].window.server_proc.poll() is not None  # the meshcat server was stopped
     html = path.read_text(encoding="utf-8")
     assert not re.search(r"<script[^>]*\bsrc\s*=|<link\b|<img\b|<iframe\b", html, re.IGNORECASE)
     # Only XML namespace names, and the viewer's websocket default, used by viewer.connect(), never called here.

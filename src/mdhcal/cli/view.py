@@ -3,8 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import ipaddress
+import signal
 import sys
+import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -25,8 +30,9 @@ def add(sub, common) -> None:
         "view",
         "3-D scene of a calibration (meshcat)",
         "Show the nominal arm (ghost) and the calibrated arm, with measured points coloured by their residual "
-        "and the errors before and after as magnified arrows. Opens a meshcat server and prints its URL (Ctrl-C "
-        "stops it), or writes the scene as one self-contained HTML file with --html.",
+        "and the errors before and after as magnified arrows. Opens a meshcat server on this machine only "
+        "(127.0.0.1; --host to widen) and prints its URL (Ctrl-C or SIGTERM stops it), or writes the scene as one "
+        "self-contained HTML file with --html (no server).",
         "--pose: a pose id of the data, or a 1-based row number; default: the pose with the median error\n"
         "before calibration (the home pose without --data).\n\n"
         "example: mdhcal view --calibration calib/calibration.yaml --data data.csv --html scene.html",
@@ -36,6 +42,11 @@ def add(sub, common) -> None:
     p.add_argument("--pose", metavar="K", help="pose to draw the arms at")
     p.add_argument("--html", metavar="FILE", help="write a self-contained HTML file instead of serving")
     p.add_argument("--open", action="store_true", help="also open the viewer in the web browser")
+    p.add_argument(
+        "--host",
+        metavar="ADDR",
+        help="address the live viewer listens on (default 127.0.0.1: this machine only; 0.0.0.0: every interface)",
+    )
     add_offset(p, "without --calibration only (default: as for identify)")
     add_model(p)
     add_limit_margin(p)
@@ -49,6 +60,8 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.pose is not None and not args.data:
         raise OptionError("--pose", "needs --data")
+    if args.host is not None and args.html:
+        raise OptionError("--host", "is for the live viewer; --html starts no server")
     calibration = load_calibration(args.calibration) if args.calibration else None
     table = calibration.nominal_table if calibration else load_model_noted(args.model).table
     data = load_measurements(args.data, reading_table(table, args)) if args.data else None
@@ -70,24 +83,64 @@ def run(args: argparse.Namespace) -> int:
         path = write_scene(html, calibration, q, evaluation)
         print(f"wrote {path}")
         return 0
-    return _serve(calibration, q, evaluation, args.open)
+    return _serve(calibration, q, evaluation, args.open, args.host)
 
 
-def _serve(calibration, q, evaluation, open_browser: bool) -> int:
-    """The live meshcat viewer until Ctrl-C."""
-    from ..report.scene import close_viewer, open_viewer
+def _serve(calibration, q, evaluation, open_browser: bool, host: str | None) -> int:
+    """The live meshcat viewer until Ctrl-C or SIGTERM; either stops its server."""
+    from ..report.scene import VIEWER_HOST, close_viewer, open_viewer
 
+    host = VIEWER_HOST if host is None else host
+    if not _is_loopback(host):
+        print(
+            f"mdhcal: warning: the viewer listens on {host}, not on this machine only: anyone who can reach it "
+            "can open the viewer",
+            file=sys.stderr,
+            flush=True,
+        )
     nominal, calibrated = scene_robots(calibration)
-    vis = open_viewer(nominal, calibrated, q, open_browser=open_browser, **scene_points(evaluation))
-    print("press Ctrl-C to stop the viewer", file=sys.stderr, flush=True)
-    try:
-        while True:
-            time.sleep(3600)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        close_viewer(vis)
+    with _sigterm_stops():
+        vis = open_viewer(nominal, calibrated, q, host=host, open_browser=open_browser, **scene_points(evaluation))
+        print("press Ctrl-C to stop the viewer", file=sys.stderr, flush=True)
+        try:
+            while True:
+                time.sleep(3600)
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM
+            pass
+        finally:
+            close_viewer(vis)
     return 0
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM arrived: handled as Ctrl-C."""
+
+
+@contextlib.contextmanager
+def _sigterm_stops() -> Iterator[None]:
+    """SIGTERM raises :class:`_Terminated` (so ``finally`` blocks run) while inside; the old handler after."""
+    if threading.current_thread() is not threading.main_thread():  # signal handlers live in the main thread
+        yield
+        return
+
+    def terminate(signum: int, frame: object) -> None:
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one would cut the cleanup short
+        raise _Terminated
+
+    previous = signal.signal(signal.SIGTERM, terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _is_loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
 
 
 def _pose_row(pose: str, data: MeasurementSet) -> int:

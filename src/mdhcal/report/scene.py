@@ -17,16 +17,16 @@ in metres. meshcat 0.3.2 always orbits the world origin, so the scene under
 ``/meshcat`` (and the grid and axes with it) is shifted to put the middle of
 the arm and the points there. meshcat is imported only where it is needed.
 
-This module builds the scene, serves it (:func:`open_viewer`) and exports it
-(:func:`write_static_html`); the drawing itself is :mod:`._drawing`, its plain-numpy
-geometry :mod:`._meshes`.
+This module builds the scene, serves it (:func:`open_viewer`, on 127.0.0.1
+unless told otherwise; the server is :mod:`._meshcat_server`) and exports it
+(:func:`write_static_html`, offline: no server, no socket); the drawing
+itself is :mod:`._drawing`, its plain-numpy geometry :mod:`._meshes`.
 """
 
 from __future__ import annotations
 
 import contextlib
 import io
-from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -48,6 +48,7 @@ from ._drawing import (
     meshcat_geometry,
     style_view,
 )
+from ._meshcat_server import start_server, stop_server
 from ._meshes import box_corners, hex_color, residual_colors
 
 if TYPE_CHECKING:
@@ -59,6 +60,7 @@ SCENE_PATH = "calibration"  # everything build_scene draws, under the visualizer
 NOMINAL_PATH = "nominal (ghost)"
 CALIBRATED_PATH = "calibrated"
 
+VIEWER_HOST = "127.0.0.1"  # the live viewer listens on this machine only, unless told otherwise
 DEFAULT_ERROR_LENGTH = 0.3  # [m] drawn length of the largest error before calibration
 
 
@@ -141,8 +143,8 @@ def write_static_html(
 ) -> Path:
     """Write the scene of :func:`build_scene` as one self-contained HTML file (no network needed).
 
-    A meshcat server on 127.0.0.1 holds the scene while it is exported and is
-    stopped before this returns.
+    The scene is built offline, by meshcat's own scene tree and HTML writer:
+    no server is started and no socket is opened.
 
     Args:
         path: The HTML file to write.
@@ -152,29 +154,43 @@ def write_static_html(
     Returns:
         The path written.
     """
+    meshcat_geometry()
+    import meshcat
+
     path = Path(path)
-    with _local_visualizer() as vis:
-        build_scene(vis, nominal, calibrated, q, **scene)
-        html = vis.static_html()
-    path.write_text(html, encoding="utf-8")
+    vis = meshcat.Visualizer(window=_OfflineWindow())
+    build_scene(vis, nominal, calibrated, q, **scene)
+    path.write_text(vis.static_html(), encoding="utf-8")
     return path
 
 
 def open_viewer(
-    nominal: MdhRobot, calibrated: MdhRobot, q: npt.ArrayLike, *, open_browser: bool = False, **scene: Any
+    nominal: MdhRobot,
+    calibrated: MdhRobot,
+    q: npt.ArrayLike,
+    *,
+    host: str = VIEWER_HOST,
+    open_browser: bool = False,
+    **scene: Any,
 ) -> meshcat.Visualizer:
     """Start a meshcat server, draw the scene and print the viewer's URL.
 
-    The server runs until :func:`close_viewer` or the end of the process.
+    The server listens on ``host`` only (meshcat's own server would listen on
+    every interface); it runs until :func:`close_viewer`, the end of this
+    process, or this process being killed (it watches its parent).
 
     Args:
         nominal, calibrated, q, **scene: As in :func:`build_scene`.
+        host: The address the viewer listens on; the default is this machine only.
         open_browser: Also open the URL in the default web browser.
 
     Returns:
         The visualizer, to redraw with :func:`build_scene` or to close.
+
+    Raises:
+        OSError: when the server cannot listen on ``host``.
     """
-    vis = _start_visualizer()
+    vis = _start_visualizer(host)
     try:
         build_scene(vis, nominal, calibrated, q, **scene)
     except BaseException:
@@ -188,31 +204,81 @@ def open_viewer(
 
 def close_viewer(vis: meshcat.Visualizer) -> None:
     """Close the visualizer's socket and stop the meshcat server it started."""
-    vis.window.zmq_socket.close(linger=0)
+    socket = getattr(vis.window, "zmq_socket", None)
+    if socket is not None:
+        socket.close(linger=0)
     proc = getattr(vis.window, "server_proc", None)
-    if proc is not None and proc.poll() is None:
-        proc.kill()
-        proc.wait(timeout=10)
+    if proc is not None:
+        stop_server(proc)
 
 
 # --- private helpers ------------------------------------------------------
 
 
-def _start_visualizer() -> meshcat.Visualizer:
+def _start_visualizer(host: str) -> meshcat.Visualizer:
     meshcat_geometry()
     import meshcat
 
-    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; open_viewer prints ours
-        return meshcat.Visualizer()
-
-
-@contextlib.contextmanager
-def _local_visualizer() -> Iterator[meshcat.Visualizer]:
-    vis = _start_visualizer()
+    proc, zmq_url, _ = start_server(host)
     try:
-        yield vis
-    finally:
-        close_viewer(vis)
+        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; open_viewer prints ours
+            vis = meshcat.Visualizer(zmq_url=zmq_url)
+    except BaseException:
+        stop_server(proc)
+        raise
+    vis.window.server_proc = proc
+    return vis
+
+
+class _OfflineWindow:
+    """A meshcat window without a server: meshcat's bridge code keeps the scene tree and writes the HTML.
+
+    ``send`` frames each command as meshcat's ``ViewerWindow.send`` does and
+    hands it to ``ZMQWebSocketBridge.handle_zmq`` (:class:`_Bridge`), which
+    answers into a reply box instead of a socket.
+    """
+
+    server_proc = None
+    web_url = None
+
+    def __init__(self) -> None:
+        self._bridge = _Bridge()
+
+    def send(self, command: Any) -> None:
+        import umsgpack
+
+        data = command.lower()
+        reply = self._bridge.handle([data["type"].encode("utf-8"), data["path"].encode("utf-8"), umsgpack.packb(data)])
+        if reply != b"ok":
+            raise RuntimeError(f"meshcat refused a {data['type']} command: {reply!r}")
+
+    def get_scene(self) -> str:
+        return self._bridge.handle([b"get_scene"]).decode("utf-8")
+
+
+class _Bridge:
+    """The state ``ZMQWebSocketBridge.handle_zmq`` uses (tree, websocket_pool, zmq_socket), with no sockets."""
+
+    def __init__(self) -> None:
+        from meshcat.servers.tree import SceneTree
+
+        self.tree = SceneTree()
+        self.websocket_pool: set[object] = set()  # no viewer is connected
+        self.zmq_socket = self
+        self._reply = b""
+
+    def handle(self, frames: list[bytes]) -> bytes:
+        from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+        self._reply = b""
+        ZMQWebSocketBridge.handle_zmq(self, frames)
+        return self._reply
+
+    def send(self, reply: bytes) -> None:  # as zmq_socket
+        self._reply = reply
+
+    def forward_to_websockets(self, frames: list[bytes]) -> None:
+        """Nothing to forward to."""
 
 
 def _check_points(*arrays: npt.ArrayLike | None) -> tuple[Array | None, ...]:
@@ -241,6 +307,7 @@ __all__ = [
     "NOMINAL_PATH",
     "POINTS_PATH",
     "SCENE_PATH",
+    "VIEWER_HOST",
     "build_scene",
     "close_viewer",
     "draw_robot",

@@ -1,0 +1,157 @@
+"""The meshcat server of the live viewer, listening on one address only.
+
+meshcat 0.3.2's own server (``meshcat-server``, ``meshcat.servers.zmqserver``)
+serves the viewer on every interface (0.0.0.0 and [::]); this one serves it
+on ``--host`` (127.0.0.1 unless told otherwise) and keeps meshcat's command
+socket (ZeroMQ) on 127.0.0.1. It stops when it is killed or when the process
+that started it (``--parent``) is gone.
+
+:func:`start_server` runs it as ``python -m mdhcal.report._meshcat_server
+--host H --parent PID`` and reads the ``zmq_url=...`` and ``web_url=...`` (or
+``error=...``) lines it prints on stdout, as meshcat's server does;
+:func:`stop_server` kills it. Only the standard library is imported at the top:
+the parent imports this module too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import atexit
+import ipaddress
+import os
+import selectors
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+COMMAND_HOST = "127.0.0.1"  # meshcat's ZeroMQ command socket: never wider
+PARENT_POLL_MS = 500
+STARTUP_TIMEOUT = 30.0  # [s]
+
+
+def start_server(host: str, timeout: float = STARTUP_TIMEOUT) -> tuple[subprocess.Popen, str, str]:
+    """Start the server in its own session; it is killed at exit if :func:`stop_server` was not called.
+
+    Args:
+        host: The address (or host name) the viewer listens on.
+        timeout: How long to wait for the server to listen [s].
+
+    Returns:
+        The server process, the ZeroMQ URL of its command socket and the viewer's URL.
+
+    Raises:
+        OSError: when the server cannot listen on ``host`` or does not start in time.
+    """
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(__file__).resolve().parents[2]), env.get("PYTHONPATH")]))
+    command = [sys.executable, "-u", "-m", __name__, "--host", host, "--parent", str(os.getpid())]
+    proc = subprocess.Popen(
+        command, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env,
+        start_new_session=True,  # Ctrl-C reaches mdhcal, which stops the server
+    )  # fmt: skip
+    try:
+        values = _startup_lines(proc, timeout)
+    except BaseException:
+        stop_server(proc)
+        raise
+    atexit.register(stop_server, proc)
+    if "error" in values:
+        stop_server(proc)
+        raise OSError(f"the meshcat server cannot listen on {host}: {values['error']}")
+    return proc, values["zmq_url"], values["web_url"]
+
+
+def stop_server(proc: subprocess.Popen) -> None:
+    """Kill the server and reap it (nothing happens if it has already stopped)."""
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait(timeout=10)
+    if proc.stdout is not None:
+        proc.stdout.close()
+
+
+def _startup_lines(proc: subprocess.Popen, timeout: float) -> dict[str, str]:
+    """``key=value`` lines of the server until ``web_url`` or ``error``; raw reads, so select sees every byte."""
+    deadline = time.monotonic() + timeout
+    buffer, values = b"", {}
+    with selectors.DefaultSelector() as selector:
+        selector.register(proc.stdout, selectors.EVENT_READ)
+        while "web_url" not in values and "error" not in values:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 or not selector.select(remaining):
+                raise OSError(f"the meshcat server did not start within {timeout:.0f} s")
+            chunk = os.read(proc.stdout.fileno(), 65536)
+            if not chunk:
+                raise OSError(f"the meshcat server exited at start (exit code {proc.wait(timeout=10)})")
+            buffer += chunk
+            *lines, buffer = buffer.split(b"\n")
+            for line in lines:
+                key, _, value = line.decode("utf-8", "replace").strip().partition("=")
+                values[key] = value
+    return values
+
+
+def display_url(host: str, port: int) -> str:
+    """The viewer's URL for a browser: a wildcard address becomes this machine's name, IPv6 gets brackets."""
+    if host in ("", "0.0.0.0", "::"):
+        host = socket.gethostname()
+    else:
+        try:
+            if ipaddress.ip_address(host).version == 6:
+                host = f"[{host}]"
+        except ValueError:
+            pass  # a host name
+    return f"http://{host}:{port}/static/"
+
+
+def serve(host: str, parent: int | None) -> None:
+    """Start the bridge on ``host``, print its URLs and run until stopped or orphaned."""
+    import tornado.ioloop
+    import tornado.netutil
+    from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+    for probe in tornado.netutil.bind_sockets(0, address=host):  # a clear error for an address not ours
+        probe.close()
+
+    class _Bridge(ZMQWebSocketBridge):
+        def make_app(self):  # meshcat calls app.listen(port) with no address: every interface
+            app = super().make_app()
+            listen = app.listen
+            app.listen = lambda port, **kwargs: listen(port, address=host, **kwargs)
+            return app
+
+    bridge = _Bridge(host=COMMAND_HOST)
+    bridge.web_url = display_url(host, bridge.fileserver_port)  # what `url` returns to the visualizer
+    print(f"zmq_url={bridge.zmq_url}", flush=True)
+    print(f"web_url={bridge.web_url}", flush=True)
+    sys.stdout = open(os.devnull, "w")  # nobody reads our stdout any more
+    if parent is not None:
+
+        def stop_if_orphaned() -> None:
+            if os.getppid() != parent:
+                tornado.ioloop.IOLoop.current().stop()
+
+        tornado.ioloop.PeriodicCallback(stop_if_orphaned, PARENT_POLL_MS).start()
+    bridge.run()
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--host", default="127.0.0.1", help="address the viewer listens on")
+    parser.add_argument("--parent", type=int, help="stop when this process is no longer our parent")
+    args = parser.parse_args(argv)
+    try:
+        serve(args.host, args.parent)
+    except KeyboardInterrupt:
+        pass
+    except Exception as err:  # report why we could not start, on the line the parent reads
+        print(f"error={type(err).__name__}: {err}", flush=True)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
