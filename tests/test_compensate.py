@@ -9,12 +9,11 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from mdhcal import CompensationError, MdhRobot, MdhTable
+from mdhcal.calibration._inverse_kinematics import error_and_jacobian, pose_error
 from mdhcal.calibration.compensation import (
     DEFAULT_ORIENTATION_TOLERANCE,
     DEFAULT_POSITION_TOLERANCE,
     CompensationResult,
-    _error_and_jacobian,
-    _pose_error,
     cartesian_target_columns,
     corrected_joint_commands,
 )
@@ -285,13 +284,13 @@ def test_deflection_hook(nominal, true_robot, table) -> None:
 def test_error_jacobian_matches_finite_differences(true_robot, table, rng) -> None:
     qs = rng.uniform(table.lower_limits, table.upper_limits, size=(5, 6))
     targets = true_robot.flange_poses(qs + rng.normal(0.0, 0.2, size=qs.shape))  # rotation errors ~0.3 rad
-    _, jac = _error_and_jacobian(true_robot, qs, targets, None)
+    _, jac = error_and_jacobian(true_robot, qs, targets, None)
     h = 1e-6
     for j in range(6):
         step = np.zeros(6)
         step[j] = h
-        plus = _pose_error(true_robot.flange_poses(qs + step), targets)
-        minus = _pose_error(true_robot.flange_poses(qs - step), targets)
+        plus = pose_error(true_robot.flange_poses(qs + step), targets)
+        minus = pose_error(true_robot.flange_poses(qs - step), targets)
         np.testing.assert_allclose(jac[:, :, j], (plus - minus) / (2 * h), atol=1e-7)
 
 

@@ -8,15 +8,10 @@ promises, each nominal joint target ``q_nom`` is replaced by the command
     T_cal(q_cmd + dq(q_cmd)) = T_nom(q_nom)
 
 where ``dq`` is an optional joint deflection (joint compliance under load, say;
-zero when not given). The solver is Levenberg-Marquardt on the calibrated
-model, seeded with ``q_nom`` and batched over targets: Pinocchio gives each
-target's flange pose and LOCAL_WORLD_ALIGNED frame Jacobian, numpy solves the
-n x n damped normal equations of all targets at once.
-
-The error is written in base axes, ``e = [p - p_d, log(R R_d^T)]``: its first
-half is the flange position error [m], the norm of its second half the
-rotation angle [rad]. Its Jacobian is the frame Jacobian with the inverse left
-Jacobian of SO(3) on the rotation rows (exact, not the small-angle identity).
+zero when not given). The solver (:mod:`mdhcal.calibration._inverse_kinematics`)
+is Levenberg-Marquardt on the calibrated model, seeded with ``q_nom`` and
+batched over targets; its error is ``[p - p_d, log(R R_d^T)]`` in base axes
+[m, rad].
 
 Only rows whose status is ok may be sent to the robot. A row whose nominal
 target already lies outside the joint limits, or whose command does not reach
@@ -30,22 +25,20 @@ prismatic joints.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import CompensationError
+from ..model.mdh import PRISMATIC
 from ..model.robot import MdhRobot
 from ..model.rotations import matrices_to_rpy
-from ..model.urdf import FLANGE_FRAME
 from ..units import DEG, MM
+from ._inverse_kinematics import Deflection, PoseSolution, solve
 from .status import JointLimitExceeded, LargeCorrection, NotConverged, Reason, RowStatus, TargetOutsideLimits
 
 Array = npt.NDArray[np.float64]
-Deflection = Callable[[Array], Array]
-"""Joint deflection model: commands [rad], shape (M, n) -> deflections [rad], shape (M, n)."""
 
 DEFAULT_POSITION_TOLERANCE = 1e-7  # [m]: 0.1 um, 100x below the tracker's 0.01 mm noise
 DEFAULT_ORIENTATION_TOLERANCE = 1e-7  # [rad]: 0.27 um at 2.7 m reach
@@ -55,10 +48,10 @@ DEFAULT_MAX_CORRECTION = 5.0 * DEG  # [rad] per revolute joint
 # the 5 deg bound allows at a 0.57 m lever arm, far beyond any calibration, so it flags a singular pose.
 DEFAULT_MAX_PRISMATIC_CORRECTION = 50.0 * MM
 _TARGET_LIMIT_TOLERANCE = 1e-9  # [rad or m]: a nominal target written at its limit is inside
-_MIN_DAMPING = 1e-10  # [m^2 ~ rad^2], keeps the normal equations regular at a singularity
-# [m^2 ~ rad^2]: above it a step is below 1e-9 |e| rad (J^T J is a few m^2 at most), so a row
-# whose rejected steps have pushed its damping this far has stalled and stops (no overflow).
-_MAX_DAMPING = 1e10
+# The CSV factors from SI, exactly 1000.0 and the double np.rad2deg multiplies by (dividing by MM or
+# DEG instead would round differently in the last bit of some values).
+_MM_PER_M = 1.0 / MM
+_DEG_PER_RAD = 1.0 / DEG
 
 _CARTESIAN_COLUMNS = ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")
 
@@ -140,11 +133,11 @@ class CompensationResult:
         ``position_error_mm``, ``orientation_error_deg``, ``iterations``, ``status``.
         """
         columns: dict[str, npt.NDArray] = {
-            f"q{j + 1}_deg": np.rad2deg(self.q_commands[:, j]) for j in range(self.q_commands.shape[1])
+            f"q{j + 1}_deg": self.q_commands[:, j] * _DEG_PER_RAD for j in range(self.q_commands.shape[1])
         }
         columns.update(cartesian_target_columns(self.cartesian_targets))
-        columns["position_error_mm"] = self.position_error * 1e3
-        columns["orientation_error_deg"] = np.rad2deg(self.orientation_error)
+        columns["position_error_mm"] = self.position_error * _MM_PER_M
+        columns["orientation_error_deg"] = self.orientation_error * _DEG_PER_RAD
         columns["iterations"] = self.iterations
         rows: list[dict[str, float | int | str]] = [
             {key: value[k].item() for key, value in columns.items()} for k in range(len(self.status))
@@ -201,51 +194,12 @@ def corrected_joint_commands(
     """
     q_nom = _check_inputs(nominal, calibrated, q_nominal, position_tolerance, orientation_tolerance, max_iterations)
     if len(q_nom) == 0:
-        empty = np.empty(0)
-        return CompensationResult(
-            q_nom,
-            q_nom,
-            np.empty((0, 4, 4)),
-            empty,
-            empty,
-            np.empty(0, int),
-            (),
-            nominal.table.joint_names,
-            nominal.table.joint_types,
-        )
+        return _no_targets(nominal, q_nom)
     targets = nominal.flange_poses(q_nom)
-    q_cmd, error, iterations, stalled = _solve(
-        calibrated, targets, q_nom, deflection, position_tolerance, orientation_tolerance, max_iterations
-    )
-    position_error = np.linalg.norm(error[:, :3], axis=1)
-    orientation_error = np.linalg.norm(error[:, 3:], axis=1)
-    converged = (position_error <= position_tolerance) & (orientation_error <= orientation_tolerance)
-    lower = np.maximum(nominal.table.lower_limits, calibrated.table.lower_limits)
-    upper = np.minimum(nominal.table.upper_limits, calibrated.table.upper_limits)
-    prismatic = np.array([t == "prismatic" for t in nominal.table.joint_types])
-    status = _statuses(
-        q_cmd,
-        q_nom,
-        converged,
-        position_error,
-        orientation_error,
-        iterations,
-        stalled,
-        (lower, upper),
-        np.where(prismatic, max_prismatic_correction, max_correction),
-        nominal.table.joint_names,
-    )
-    return CompensationResult(
-        q_nominal=q_nom,
-        q_commands=q_cmd,
-        cartesian_targets=nominal.flange_poses(q_cmd),
-        position_error=position_error,
-        orientation_error=orientation_error,
-        iterations=iterations,
-        status=status,
-        joint_names=nominal.table.joint_names,
-        joint_types=nominal.table.joint_types,
-    )
+    found = solve(calibrated, targets, q_nom, deflection, position_tolerance, orientation_tolerance, max_iterations)
+    bounds = np.where(_is_prismatic(nominal), max_prismatic_correction, max_correction)
+    status = _statuses(q_nom, found, _joint_limits(nominal, calibrated), bounds, nominal.table.joint_names)
+    return _result(nominal, q_nom, found, status)
 
 
 def cartesian_target_columns(poses: npt.ArrayLike) -> dict[str, Array]:
@@ -265,139 +219,8 @@ def cartesian_target_columns(poses: npt.ArrayLike) -> dict[str, Array]:
         poses = poses[None]
     if poses.ndim != 3 or poses.shape[1:] != (4, 4):
         raise ValueError(f"expected poses of shape (N, 4, 4), got {poses.shape}")
-    values = np.column_stack([poses[:, :3, 3] * 1e3, np.rad2deg(_rpy(poses[:, :3, :3]))])
+    values = np.column_stack([poses[:, :3, 3] * _MM_PER_M, matrices_to_rpy(poses[:, :3, :3]) * _DEG_PER_RAD])
     return {name: values[:, i].copy() for i, name in enumerate(_CARTESIAN_COLUMNS)}
-
-
-# --- solver ---------------------------------------------------------------
-
-
-def _solve(
-    robot: MdhRobot,
-    targets: Array,
-    q_start: Array,
-    deflection: Deflection | None,
-    position_tolerance: float,
-    orientation_tolerance: float,
-    max_iterations: int,
-) -> tuple[Array, Array, npt.NDArray[np.int64], npt.NDArray[np.bool_]]:
-    """Levenberg-Marquardt over all targets; only unconverged rows are evaluated.
-
-    A step is kept when it lowers the row's error norm (then that row's damping
-    scale drops, to at least 1); otherwise it is rejected and the scale grows 10x.
-    A row whose damping passes ``_MAX_DAMPING`` has stalled (a local minimum,
-    an unreachable target): it stops with its last iterate, so the damping stays
-    finite and only finite steps reach the solver and the kinematics.
-
-    Returns:
-        Commands [rad] (N, n), final errors [m, rad] (N, 6), steps taken (N,),
-        stalled rows (N,).
-    """
-    q = q_start.copy()
-    error, jac = _error_and_jacobian(robot, q, targets, deflection)
-    iterations = np.zeros(len(q), dtype=np.int64)
-    scale = np.ones(len(q))
-    stalled = np.zeros(len(q), dtype=bool)
-
-    def unconverged(e: Array) -> npt.NDArray[np.bool_]:
-        return (np.linalg.norm(e[:, :3], axis=1) > position_tolerance) | (
-            np.linalg.norm(e[:, 3:], axis=1) > orientation_tolerance
-        )
-
-    active = unconverged(error)
-    for _ in range(max_iterations):
-        rows = np.flatnonzero(active)
-        if rows.size == 0:
-            break
-        q_trial = q[rows] + _damped_step(jac[rows], error[rows], scale[rows])
-        better = np.zeros(rows.size, dtype=bool)
-        finite = np.flatnonzero(np.all(np.isfinite(q_trial), axis=1))  # a non-finite step is rejected
-        e_trial, j_trial = _error_and_jacobian(robot, q_trial[finite], targets[rows[finite]], deflection)
-        better[finite] = np.linalg.norm(e_trial, axis=1) < np.linalg.norm(error[rows[finite]], axis=1)
-        kept, kept_trial = rows[better], better[finite]
-        q[kept], error[kept], jac[kept] = q_trial[better], e_trial[kept_trial], j_trial[kept_trial]
-        scale[kept] = np.maximum(scale[kept] / 10.0, 1.0)
-        scale[rows[~better]] *= 10.0
-        iterations[rows] += 1
-        stalled[rows] = _damping(error[rows], scale[rows]) > _MAX_DAMPING
-        active[rows] = unconverged(error[rows]) & ~stalled[rows]
-    return q, error, iterations, stalled & unconverged(error)
-
-
-def _damped_step(jac: Array, error: Array, scale: Array) -> Array:
-    """Batched LM step ``-(J^T J + lambda I)^-1 J^T e``, ``lambda = scale (|e|^2 + min)``.
-
-    The damping vanishes with the error, so convergence stays quadratic
-    (Sugihara's choice), and stays finite at a singular Jacobian.
-
-    Args:
-        jac: Error Jacobians, shape (M, 6, n). error: shape (M, 6). scale: shape (M,).
-
-    Returns:
-        Joint steps [rad], shape (M, n).
-    """
-    damping = _damping(error, scale)
-    jac_t = jac.transpose(0, 2, 1)
-    normal = jac_t @ jac + damping[:, None, None] * np.eye(jac.shape[2])
-    return -np.linalg.solve(normal, jac_t @ error[:, :, None])[:, :, 0]
-
-
-def _damping(error: Array, scale: Array) -> Array:
-    """LM damping ``scale (|e|^2 + min)`` [m^2 ~ rad^2], shape (M,) from errors (M, 6) and scales (M,)."""
-    return scale * (np.einsum("ki,ki->k", error, error) + _MIN_DAMPING)
-
-
-def _error_and_jacobian(
-    robot: MdhRobot, q: Array, targets: Array, deflection: Deflection | None
-) -> tuple[Array, Array]:
-    """Pose error of the (deflected) arm at commands ``q`` and its Jacobian in q.
-
-    Returns:
-        ``[p - p_d, log(R R_d^T)]`` [m, rad], shape (M, 6); d(error)/dq, shape (M, 6, n),
-        with the deflection's own Jacobian neglected.
-    """
-    q_arm = q if deflection is None else q + _deflections(deflection, q)
-    poses = robot.flange_poses(q_arm)
-    jac = robot.frame_jacobians(q_arm, FLANGE_FRAME)
-    error = _pose_error(poses, targets)
-    jac[:, 3:, :] = _inverse_left_jacobian_so3(error[:, 3:]) @ jac[:, 3:, :]
-    return error, jac
-
-
-def _pose_error(poses: Array, targets: Array) -> Array:
-    """``[p - p_d, log(R R_d^T)]`` in base axes [m, rad], shape (M, 6), from (M, 4, 4) each."""
-    from scipy.spatial.transform import Rotation
-
-    relative = poses[:, :3, :3] @ targets[:, :3, :3].transpose(0, 2, 1)
-    rotation = Rotation.from_matrix(relative).as_rotvec()
-    return np.column_stack([poses[:, :3, 3] - targets[:, :3, 3], rotation])
-
-
-def _inverse_left_jacobian_so3(phi: Array) -> Array:
-    """``d log(exp(w) R) / dw`` at ``log R = phi``, shape (M, 3, 3) from (M, 3) [rad].
-
-    ``J_l^-1(phi) = I - K/2 + (1/t^2 - (1 + cos t) / (2 t sin t)) K^2`` with
-    ``K = [phi]x``, ``t = |phi|``; the factor's series is used below t = 1e-4.
-    """
-    t = np.linalg.norm(phi, axis=1)
-    small = t < 1e-4
-    t_safe = np.where(small, 1.0, t)
-    exact = 1.0 / t_safe**2 - (1.0 + np.cos(t_safe)) / np.maximum(2.0 * t_safe * np.sin(t_safe), 1e-300)
-    factor = np.where(small, 1.0 / 12.0 + t**2 / 720.0, exact)
-    skew = np.zeros((len(phi), 3, 3))
-    skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -phi[:, 2], phi[:, 1], -phi[:, 0]
-    skew -= skew.transpose(0, 2, 1)
-    return np.eye(3) - 0.5 * skew + factor[:, None, None] * (skew @ skew)
-
-
-def _deflections(deflection: Deflection, q: Array) -> Array:
-    """Call the deflection model and check what it returns, shape (M, n) [rad]."""
-    dq = np.asarray(deflection(q.copy()), dtype=float)
-    if dq.shape != q.shape:
-        raise CompensationError(f"deflection returned shape {dq.shape} for joint values of shape {q.shape}")
-    if not np.all(np.isfinite(dq)):
-        raise CompensationError("deflection returned non-finite values")
-    return dq
 
 
 # --- checks and reports ---------------------------------------------------
@@ -432,14 +255,42 @@ def _check_inputs(
     return q
 
 
+def _result(nominal: MdhRobot, q_nom: Array, found: PoseSolution, status: tuple[RowStatus, ...]) -> CompensationResult:
+    """The solved rows with their Cartesian targets, the nominal model's flange poses at the commands."""
+    return CompensationResult(
+        q_nominal=q_nom,
+        q_commands=found.q,
+        cartesian_targets=nominal.flange_poses(found.q),
+        position_error=found.position_error,
+        orientation_error=found.orientation_error,
+        iterations=found.iterations,
+        status=status,
+        joint_names=nominal.table.joint_names,
+        joint_types=nominal.table.joint_types,
+    )
+
+
+def _no_targets(nominal: MdhRobot, q_nom: Array) -> CompensationResult:
+    """The result for no targets: nothing is solved (the deflection model is not called)."""
+    empty, names, types = np.empty(0), nominal.table.joint_names, nominal.table.joint_types
+    return CompensationResult(q_nom, q_nom, np.empty((0, 4, 4)), empty, empty, np.empty(0, int), (), names, types)
+
+
+def _is_prismatic(robot: MdhRobot) -> npt.NDArray[np.bool_]:
+    """True for the prismatic joints, shape (n,)."""
+    return np.array([t == PRISMATIC for t in robot.table.joint_types])
+
+
+def _joint_limits(nominal: MdhRobot, calibrated: MdhRobot) -> tuple[Array, Array]:
+    """The nominal table's limits (the controller's), narrowed to the calibrated table's [rad or m], (n,) each."""
+    lower = np.maximum(nominal.table.lower_limits, calibrated.table.lower_limits)
+    upper = np.minimum(nominal.table.upper_limits, calibrated.table.upper_limits)
+    return lower, upper
+
+
 def _statuses(
-    q_cmd: Array,
     q_nom: Array,
-    converged: npt.NDArray[np.bool_],
-    position_error: Array,
-    orientation_error: Array,
-    iterations: npt.NDArray[np.int64],
-    stalled: npt.NDArray[np.bool_],
+    found: PoseSolution,
     limits: tuple[Array, Array],
     max_correction: float | Array,
     joint_names: tuple[str, ...],
@@ -447,9 +298,13 @@ def _statuses(
     """Per row: ok (no reasons), or every reason it must not be sent, values in SI.
 
     Args:
+        q_nom: Nominal joint targets [rad or m], shape (N, n).
+        found: The solver's commands and errors.
         limits: Lower and upper joint limits [rad or m], shape (n,) each.
         max_correction: Largest allowed ``|q_cmd - q_nom|`` [rad or m], one for all joints or shape (n,).
+        joint_names: Names of the joints, length n.
     """
+    q_cmd, converged = found.q, found.converged
     lower, upper = limits
     tol = _TARGET_LIMIT_TOLERANCE
     target_below, target_above = q_nom < lower - tol, q_nom > upper + tol
@@ -466,8 +321,8 @@ def _statuses(
             for j in np.flatnonzero(outside[k])
         ]
         if not converged[k]:
-            solver = (float(position_error[k]), float(orientation_error[k]), int(iterations[k]), bool(stalled[k]))
-            reasons.append(NotConverged(*solver))
+            errors = float(found.position_error[k]), float(found.orientation_error[k])
+            reasons.append(NotConverged(*errors, int(found.iterations[k]), bool(found.stalled[k])))
         reasons += [
             JointLimitExceeded(int(j), joint_names[j], float(q_cmd[k, j]), float(limit[j]))
             for outside, limit in ((below, lower), (above, upper))
@@ -479,8 +334,3 @@ def _statuses(
         ]
         status[k] = RowStatus(tuple(reasons))
     return tuple(status)
-
-
-def _rpy(rotations: Array) -> Array:
-    """URDF roll, pitch, yaw [rad] of each rotation, shape (N, 3) from (N, 3, 3)."""
-    return matrices_to_rpy(rotations)
