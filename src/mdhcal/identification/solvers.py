@@ -18,8 +18,10 @@ the paper), columns are scaled to unit norm so mm and rad are comparable.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from enum import Enum
+from functools import partial
 
 import numpy as np
 import numpy.typing as npt
@@ -113,6 +115,10 @@ class Solution:
     weights: Array = field(repr=False, default=None)
 
 
+SolverRun = tuple[Array, list[Iteration], StopReason]
+"""What a solver returns: the values [SI] (P,), its iterations, why it stopped."""
+
+
 def solve(
     problem: IdentificationProblem,
     *,
@@ -141,12 +147,38 @@ def solve(
         IdentificationError: too few equations, non-finite data, a singular
             normal matrix (``ls``), or no improvement possible.
     """
-    if method not in METHODS:
-        raise IdentificationError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
-    if loss not in LOSSES:
-        raise IdentificationError(f"unknown loss {loss!r}; choose one of {', '.join(LOSSES)}")
-    _check_problem(problem)
+    _check_problem(problem, method, loss)
     x = np.zeros(len(problem.parameters)) if start is None else np.array(start, dtype=float)
+    analysis, scale = _identifiability(problem, x)
+    free = np.array(analysis.base, dtype=int)
+    if len(free) == 0:
+        raise IdentificationError("no parameter moves the measured points", parameters=len(x))
+    solver = {"damped": _damped, "ls": _least_squares, "gd": _gradient_descent}[method]
+    cap = max_iterations or (2000 if method == "gd" else 100)
+    run = partial(solver, problem, free, scale[free], cap, tolerance, initial_damping)
+    x, history, reason, weights = _reweighted(problem, run, loss, x)
+    covariance, factor = _uncertainty(problem, x, free, weights, loss, known_sigma)
+    return Solution(
+        values=x,
+        history=tuple(history),
+        converged=reason == StopReason.CONVERGED,
+        stop_reason=reason,
+        identifiability=analysis,
+        covariance=covariance,
+        variance_factor=factor,
+        free=free,
+        weights=weights,
+    )
+
+
+def _identifiability(problem: IdentificationProblem, x: Array) -> tuple[Identifiability, Array]:
+    """The rank analysis at ``x`` in column-scaled units, and the column norms of the Jacobian, shape (P,).
+
+    A column that moves no point keeps a scale of 1 for the analysis (which
+    then holds it at nominal). With a base group the analysis sees the
+    consistent Jacobian (:meth:`IdentificationProblem.evaluate`), so that the
+    residual does not blur the exact dependencies between base and kinematic columns.
+    """
     _, jac = problem.stacked(x)
     scale = np.linalg.norm(jac, axis=0)
     usable = scale > 1e-12 * max(scale.max(), 1e-300)
@@ -160,15 +192,26 @@ def solve(
     analysis = analyse(
         structural / safe_scale, problem.parameters.names, to_display=to_display, priority=priority, scale=safe_scale
     )
-    free = np.array(analysis.base, dtype=int)
-    if len(free) == 0:
-        raise IdentificationError("no parameter moves the measured points", parameters=len(x))
-    solver = {"damped": _damped, "ls": _least_squares, "gd": _gradient_descent}[method]
-    cap = max_iterations or (2000 if method == "gd" else 100)
+    return analysis, scale
+
+
+def _reweighted(
+    problem: IdentificationProblem, run: Callable[[Array, Array], SolverRun], loss: str, x: Array
+) -> tuple[Array, list[Iteration], StopReason, Array]:
+    """Solve once (linear loss) or in IRLS rounds (robust loss) from ``x``.
+
+    Args:
+        run: The solver with its settings bound: ``run(weights, x0)``, weights
+            of shape (M, S), start [SI] of shape (P,).
+
+    Returns:
+        The values [SI] (P,), the history of all rounds, the stop reason and the
+        observation weights, shape (M, S) (all 1 for a linear loss).
+    """
     weights = np.ones(problem.visible.shape)
     history: list[Iteration] = []
     for _ in range(1 if loss == "linear" else IRLS_ROUNDS):
-        x, rounds, reason = solver(problem, free, scale[free], cap, tolerance, initial_damping, weights, x)
+        x, rounds, reason = run(weights, x)
         history += [replace(h, iteration=len(history) + i) for i, h in enumerate(rounds)]
         if loss == "linear":
             break
@@ -183,26 +226,23 @@ def solve(
             reason = StopReason.REWEIGHTING_LIMIT
     if loss == "linear":
         weights = np.ones(problem.visible.shape)
+    return x, history, reason, weights
+
+
+def _uncertainty(
+    problem: IdentificationProblem, x: Array, free: Array, weights: Array, loss: str, known_sigma: bool
+) -> tuple[Array, float]:
+    """The covariance of the free parameters [SI^2] (F, F) and the variance factor, for the loss and sigma."""
     covariance, factor = _covariance(problem, x, free, weights)
     if known_sigma:
-        covariance, factor = covariance / factor, 1.0
-    elif loss != "linear":
+        return covariance / factor, 1.0
+    if loss != "linear":
         # The weighted residuals of down-weighted outliers still inflate |r_w|^2;
         # the noise level of a robust fit is the robust scale of the residuals.
         robust = robust_scale(observation_norms(problem, x)[problem.visible]) ** 2
         dof_correction = problem.n_equations / max(problem.n_equations - len(free), 1)
-        covariance, factor = covariance * (robust * dof_correction / factor), robust * dof_correction
-    return Solution(
-        values=x,
-        history=tuple(history),
-        converged=reason == StopReason.CONVERGED,
-        stop_reason=reason,
-        identifiability=analysis,
-        covariance=covariance,
-        variance_factor=factor,
-        free=free,
-        weights=weights,
-    )
+        return covariance * (robust * dof_correction / factor), robust * dof_correction
+    return covariance, factor
 
 
 def observation_norms(problem: IdentificationProblem, x: Array) -> Array:
@@ -211,7 +251,12 @@ def observation_norms(problem: IdentificationProblem, x: Array) -> Array:
     return np.linalg.norm(residual, axis=2) / problem.sigma
 
 
-def _check_problem(problem: IdentificationProblem) -> None:
+def _check_problem(problem: IdentificationProblem, method: str, loss: str) -> None:
+    """Raise on an unknown method or loss, non-finite data or too few equations."""
+    if method not in METHODS:
+        raise IdentificationError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    if loss not in LOSSES:
+        raise IdentificationError(f"unknown loss {loss!r}; choose one of {', '.join(LOSSES)}")
     if not np.all(np.isfinite(problem.q)):
         raise IdentificationError("joint values are not finite")
     if not np.all(np.isfinite(problem.sigma)) or np.any(problem.sigma <= 0):
@@ -353,18 +398,22 @@ def _covariance(problem: IdentificationProblem, x: Array, free: Array, weights: 
     ``|r_w|^2 / (K - F)``, so that a noise larger than the stated sigma widens
     the standard deviations instead of hiding.
     """
-    import scipy.linalg
-
     r, jac = problem.stacked(x, weights)
     jf = jac[:, free]
     normal = jf.T @ jf + _prior_weights(problem, free)
     dof = max(len(r) - len(free), 1)
     factor = float(r @ r) / dof
+    return _inverse(normal) * factor, factor
+
+
+def _inverse(normal: Array) -> Array:
+    """Inverse of the normal matrix (F, F)."""
+    import scipy.linalg
+
     try:
-        covariance = scipy.linalg.inv(normal) * factor
+        return scipy.linalg.inv(normal)
     except scipy.linalg.LinAlgError as err:
-        raise IdentificationError("normal matrix is singular at the solution", parameters=len(free)) from err
-    return covariance, factor
+        raise IdentificationError("normal matrix is singular at the solution", parameters=len(normal)) from err
 
 
 def refine_start(problem: IdentificationProblem) -> IdentificationProblem:
