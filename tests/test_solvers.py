@@ -10,6 +10,7 @@ import pytest
 
 from mdhcal import MdhRobot, MdhTable
 from mdhcal.cli._print import print_identifiability
+from mdhcal.exceptions import IdentificationError
 from mdhcal.identification import solvers
 from mdhcal.identification.problem import IdentificationProblem, build_identification_problem
 from mdhcal.identification.result import identify
@@ -114,3 +115,19 @@ def test_the_result_and_the_cli_line_carry_the_reason(problem) -> None:
     out = io.StringIO()
     print_identifiability(good, out)
     assert f"converged in {good.iterations} iterations;" in out.getvalue() and "NOT" not in out.getvalue()
+
+
+def test_the_covariance_is_the_inverse_normal_matrix_by_cholesky_or_lu(problem, rng) -> None:
+    solution = solve(problem)
+    residual, jac = problem.stacked(solution.values)
+    free = solution.free
+    normal = jac[:, free].T @ jac[:, free] + problem.prior_precision[np.ix_(free, free)]
+    factor = float(residual @ residual) / (len(residual) - len(free))
+    np.testing.assert_allclose(solution.covariance, np.linalg.inv(normal) * factor, rtol=1e-9, atol=0.0)
+    assert solution.variance_factor == pytest.approx(factor, rel=1e-12)
+    indefinite = np.diag([2.0, -4.0, 8.0])  # Cholesky rejects it; LU inverts it
+    np.testing.assert_allclose(solvers._inverse(indefinite), np.diag([0.5, -0.25, 0.125]), rtol=1e-15)
+    a = rng.normal(size=(40, 6))
+    np.testing.assert_allclose(solvers._inverse(a.T @ a) @ (a.T @ a), np.eye(6), atol=1e-12)
+    with pytest.raises(IdentificationError, match="normal matrix is singular at the solution"):
+        solvers._inverse(np.zeros((3, 3)))

@@ -407,13 +407,23 @@ def _covariance(problem: IdentificationProblem, x: Array, free: Array, weights: 
 
 
 def _inverse(normal: Array) -> Array:
-    """Inverse of the normal matrix (F, F)."""
+    """Inverse of the normal matrix (F, F): by Cholesky where it is positive definite, the usual case.
+
+    A 25 x 25 Cholesky solve takes a few tens of microseconds; ``scipy.linalg.inv``
+    (LU) took 50-150 ms now and then on a loaded machine (OpenBLAS threads), so
+    it is left for a matrix that Cholesky rejects, where it decides whether the
+    matrix is singular.
+    """
     import scipy.linalg
 
     try:
-        return scipy.linalg.inv(normal)
-    except scipy.linalg.LinAlgError as err:
-        raise IdentificationError("normal matrix is singular at the solution", parameters=len(normal)) from err
+        cholesky = scipy.linalg.cho_factor(normal)
+    except scipy.linalg.LinAlgError:  # not positive definite in floating point
+        try:
+            return scipy.linalg.inv(normal)
+        except scipy.linalg.LinAlgError as err:
+            raise IdentificationError("normal matrix is singular at the solution", parameters=len(normal)) from err
+    return scipy.linalg.cho_solve(cholesky, np.eye(len(normal)))
 
 
 def refine_start(problem: IdentificationProblem) -> IdentificationProblem:
