@@ -12,6 +12,7 @@ from mdhcal import MdhRobot, MdhTable
 from mdhcal.cli._print import print_identifiability
 from mdhcal.exceptions import IdentificationError
 from mdhcal.identification import solvers
+from mdhcal.identification._uncertainty import normal_inverse
 from mdhcal.identification.problem import IdentificationProblem, build_identification_problem
 from mdhcal.identification.result import identify
 from mdhcal.identification.solvers import StopReason, solve
@@ -126,8 +127,8 @@ def test_the_covariance_is_the_inverse_normal_matrix_by_cholesky_or_lu(problem, 
     np.testing.assert_allclose(solution.covariance, np.linalg.inv(normal) * factor, rtol=1e-9, atol=0.0)
     assert solution.variance_factor == pytest.approx(factor, rel=1e-12)
     indefinite = np.diag([2.0, -4.0, 8.0])  # Cholesky rejects it; LU inverts it
-    np.testing.assert_allclose(solvers._inverse(indefinite), np.diag([0.5, -0.25, 0.125]), rtol=1e-15)
+    np.testing.assert_allclose(normal_inverse(indefinite), np.diag([0.5, -0.25, 0.125]), rtol=1e-15)
     a = rng.normal(size=(40, 6))
-    np.testing.assert_allclose(solvers._inverse(a.T @ a) @ (a.T @ a), np.eye(6), atol=1e-12)
+    np.testing.assert_allclose(normal_inverse(a.T @ a) @ (a.T @ a), np.eye(6), atol=1e-12)
     with pytest.raises(IdentificationError, match="normal matrix is singular at the solution"):
-        solvers._inverse(np.zeros((3, 3)))
+        normal_inverse(np.zeros((3, 3)))

@@ -225,14 +225,19 @@ def candidate_pool(
         drawn, passed = drawn + size, passed + int(ok.sum())
         accepted = np.concatenate([accepted, q[ok][: n - len(accepted)]], axis=0)
     if len(accepted) < n:
-        raise PoolTooSmall(
-            f"only {len(accepted)} of {n} poses pass after {drawn} sampled poses "
-            f"({100.0 * passed / max(drawn, 1):.2f} % accepted); move the tracker, widen acceptance_deg or raise "
-            "max_candidates",
-            found=len(accepted),
-            wanted=n,
-        )
+        raise _too_few(len(accepted), n, drawn, passed)
     return accepted
+
+
+def _too_few(found: int, wanted: int, drawn: int, passed: int) -> PoolTooSmall:
+    """The error for a pool that stayed short: how many passed of how many drawn."""
+    return PoolTooSmall(
+        f"only {found} of {wanted} poses pass after {drawn} sampled poses "
+        f"({100.0 * passed / max(drawn, 1):.2f} % accepted); move the tracker, widen acceptance_deg or raise "
+        "max_candidates",
+        found=found,
+        wanted=wanted,
+    )
 
 
 def _batch_size(missing: int, drawn: int, passed: int, room: int) -> int:

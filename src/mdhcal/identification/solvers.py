@@ -27,10 +27,11 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import IdentificationError
+from ._uncertainty import observation_norms, posterior_covariance
 from .identifiability import Identifiability, analyse
 from .parameters import BASE, TARGET
 from .problem import DEFAULT_PRIOR, DEFAULT_SIGMA, IdentificationProblem, build_identification_problem
-from .robust import LOSSES, observation_weights, robust_scale
+from .robust import LOSSES, observation_weights
 
 __all__ = [
     "DEFAULT_PRIOR",
@@ -157,7 +158,7 @@ def solve(
     cap = max_iterations or (2000 if method == "gd" else 100)
     run = partial(solver, problem, free, scale[free], cap, tolerance, initial_damping)
     x, history, reason, weights = _reweighted(problem, run, loss, x)
-    covariance, factor = _uncertainty(problem, x, free, weights, loss, known_sigma)
+    covariance, factor = posterior_covariance(problem, x, free, weights, loss != "linear", known_sigma)
     return Solution(
         values=x,
         history=tuple(history),
@@ -227,28 +228,6 @@ def _reweighted(
     if loss == "linear":
         weights = np.ones(problem.visible.shape)
     return x, history, reason, weights
-
-
-def _uncertainty(
-    problem: IdentificationProblem, x: Array, free: Array, weights: Array, loss: str, known_sigma: bool
-) -> tuple[Array, float]:
-    """The covariance of the free parameters [SI^2] (F, F) and the variance factor, for the loss and sigma."""
-    covariance, factor = _covariance(problem, x, free, weights)
-    if known_sigma:
-        return covariance / factor, 1.0
-    if loss != "linear":
-        # The weighted residuals of down-weighted outliers still inflate |r_w|^2;
-        # the noise level of a robust fit is the robust scale of the residuals.
-        robust = robust_scale(observation_norms(problem, x)[problem.visible]) ** 2
-        dof_correction = problem.n_equations / max(problem.n_equations - len(free), 1)
-        return covariance * (robust * dof_correction / factor), robust * dof_correction
-    return covariance, factor
-
-
-def observation_norms(problem: IdentificationProblem, x: Array) -> Array:
-    """Whitened residual norm per pose and sphere, shape (M, S); NaN where not seen."""
-    residual, _ = problem.evaluate(x)
-    return np.linalg.norm(residual, axis=2) / problem.sigma
 
 
 def _check_problem(problem: IdentificationProblem, method: str, loss: str) -> None:
@@ -389,41 +368,6 @@ def _gradient_descent(problem, free, scale, cap, tolerance, _damping, weights, x
         if decrease < tolerance:
             return x, history, StopReason.CONVERGED
     return x, history, StopReason.MAX_ITERATIONS
-
-
-def _covariance(problem: IdentificationProblem, x: Array, free: Array, weights: Array) -> tuple[Array, float]:
-    """Posterior covariance of the free parameters [SI^2], and the variance factor.
-
-    ``(J^T W J + P)^-1`` scaled by the a-posteriori variance factor
-    ``|r_w|^2 / (K - F)``, so that a noise larger than the stated sigma widens
-    the standard deviations instead of hiding.
-    """
-    r, jac = problem.stacked(x, weights)
-    jf = jac[:, free]
-    normal = jf.T @ jf + _prior_weights(problem, free)
-    dof = max(len(r) - len(free), 1)
-    factor = float(r @ r) / dof
-    return _inverse(normal) * factor, factor
-
-
-def _inverse(normal: Array) -> Array:
-    """Inverse of the normal matrix (F, F): by Cholesky where it is positive definite, the usual case.
-
-    A 25 x 25 Cholesky solve takes a few tens of microseconds; ``scipy.linalg.inv``
-    (LU) took 50-150 ms now and then on a loaded machine (OpenBLAS threads), so
-    it is left for a matrix that Cholesky rejects, where it decides whether the
-    matrix is singular.
-    """
-    import scipy.linalg
-
-    try:
-        cholesky = scipy.linalg.cho_factor(normal)
-    except scipy.linalg.LinAlgError:  # not positive definite in floating point
-        try:
-            return scipy.linalg.inv(normal)
-        except scipy.linalg.LinAlgError as err:
-            raise IdentificationError("normal matrix is singular at the solution", parameters=len(normal)) from err
-    return scipy.linalg.cho_solve(cholesky, np.eye(len(normal)))
 
 
 def refine_start(problem: IdentificationProblem) -> IdentificationProblem:
