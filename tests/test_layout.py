@@ -201,8 +201,6 @@ NOT_UNITS = {
 }
 # Being edited in parallel; the lead removes the exemption after merging.
 UNIT_EXEMPT = {
-    "mdhcal.calibration.compensation",
-    "mdhcal.identification.solvers",
     "mdhcal.calibration.update",
     "mdhcal.report.html",
 }

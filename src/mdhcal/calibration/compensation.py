@@ -34,7 +34,7 @@ from ..exceptions import CompensationError
 from ..model.mdh import PRISMATIC
 from ..model.robot import MdhRobot
 from ..model.rotations import matrices_to_rpy
-from ..units import DEG, MM
+from ..units import DEG, DEG_PER_RAD, MM, MM_PER_M
 from ._inverse_kinematics import Deflection, PoseSolution, solve
 from .status import JointLimitExceeded, LargeCorrection, NotConverged, Reason, RowStatus, TargetOutsideLimits
 
@@ -48,10 +48,6 @@ DEFAULT_MAX_CORRECTION = 5.0 * DEG  # [rad] per revolute joint
 # the 5 deg bound allows at a 0.57 m lever arm, far beyond any calibration, so it flags a singular pose.
 DEFAULT_MAX_PRISMATIC_CORRECTION = 50.0 * MM
 _TARGET_LIMIT_TOLERANCE = 1e-9  # [rad or m]: a nominal target written at its limit is inside
-# The CSV factors from SI, exactly 1000.0 and the double np.rad2deg multiplies by (dividing by MM or
-# DEG instead would round differently in the last bit of some values).
-_MM_PER_M = 1.0 / MM
-_DEG_PER_RAD = 1.0 / DEG
 
 _CARTESIAN_COLUMNS = ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")
 
@@ -133,11 +129,11 @@ class CompensationResult:
         ``position_error_mm``, ``orientation_error_deg``, ``iterations``, ``status``.
         """
         columns: dict[str, npt.NDArray] = {
-            f"q{j + 1}_deg": self.q_commands[:, j] * _DEG_PER_RAD for j in range(self.q_commands.shape[1])
+            f"q{j + 1}_deg": self.q_commands[:, j] * DEG_PER_RAD for j in range(self.q_commands.shape[1])
         }
         columns.update(cartesian_target_columns(self.cartesian_targets))
-        columns["position_error_mm"] = self.position_error * _MM_PER_M
-        columns["orientation_error_deg"] = self.orientation_error * _DEG_PER_RAD
+        columns["position_error_mm"] = self.position_error * MM_PER_M
+        columns["orientation_error_deg"] = self.orientation_error * DEG_PER_RAD
         columns["iterations"] = self.iterations
         rows: list[dict[str, float | int | str]] = [
             {key: value[k].item() for key, value in columns.items()} for k in range(len(self.status))
@@ -219,7 +215,7 @@ def cartesian_target_columns(poses: npt.ArrayLike) -> dict[str, Array]:
         poses = poses[None]
     if poses.ndim != 3 or poses.shape[1:] != (4, 4):
         raise ValueError(f"expected poses of shape (N, 4, 4), got {poses.shape}")
-    values = np.column_stack([poses[:, :3, 3] * _MM_PER_M, matrices_to_rpy(poses[:, :3, :3]) * _DEG_PER_RAD])
+    values = np.column_stack([poses[:, :3, 3] * MM_PER_M, matrices_to_rpy(poses[:, :3, :3]) * DEG_PER_RAD])
     return {name: values[:, i].copy() for i, name in enumerate(_CARTESIAN_COLUMNS)}
 
 
