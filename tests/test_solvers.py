@@ -101,11 +101,16 @@ def test_the_result_and_the_cli_line_carry_the_reason(problem) -> None:
     result = identify(problem, max_iterations=1)
     assert not result.converged and result.stop_reason is StopReason.MAX_ITERATIONS
     assert result.to_dict()["stop_reason"] == "max_iterations" and result.to_dict()["converged"] is False
-    assert "the solver did not converge within its iteration cap" in result.warnings
+    # no convergence makes the result untrustworthy: a problem, and the first warning
+    assert [p.code for p in result.problems()] == ["not_converged"]
+    assert (
+        result.warnings[0]
+        == "not trustworthy: not converged (max_iterations): the solver did not converge within its iteration cap"
+    )
     out = io.StringIO()
     print_identifiability(result, out)
     assert "Identification (damped, linear loss): NOT converged after 1 iterations (max_iterations);" in out.getvalue()
-    assert "WARNING: the solver did not converge within its iteration cap" in out.getvalue()
+    assert "WARNING: not trustworthy: not converged (max_iterations): the solver did not converge" in out.getvalue()
     uphill = identify(_uphill(problem))
     assert uphill.stop_reason is StopReason.DAMPING_LIMIT
     assert any("no step lowered the cost" in w for w in uphill.warnings)

@@ -123,9 +123,16 @@ def line_of(mapping: Any, key: str | None = None) -> int | None:
 
 
 def get_number(
-    mapping: dict, key: str, *, path: Path | None, default: float | None = None, required: bool = True
+    mapping: dict,
+    key: str,
+    *,
+    path: Path | None,
+    default: float | None = None,
+    required: bool = True,
+    bounds: tuple[float, float] | None = None,
 ) -> float | None:
-    """A finite number from ``mapping[key]``, or an error naming file, line and key."""
+    """A finite number from ``mapping[key]`` (within ``bounds``, a physical range), or an error naming file,
+    line and key."""
     if key not in mapping or mapping[key] is None:
         if required and default is None:
             raise InputError("missing value", path=path, line=line_of(mapping), field=key)
@@ -136,13 +143,32 @@ def get_number(
     value = float(value)
     if value != value or value in (float("inf"), float("-inf")):
         raise InputError("value is not finite", path=path, line=line_of(mapping, key), field=key)
+    check_bounds([value], bounds, mapping, key, path)
     return value
 
 
+def check_bounds(
+    values: list[float], bounds: tuple[float, float] | None, mapping: dict, key: str, path: Path | None
+) -> None:
+    """Raise naming file, line and key when a value is outside ``bounds`` (low, high), in the key's unit."""
+    if bounds is None:
+        return
+    for value in values:
+        if not bounds[0] <= value <= bounds[1]:
+            reason = f"{value:g} is outside the physical range {bounds[0]:g} to {bounds[1]:g}"
+            raise InputError(reason, path=path, line=line_of(mapping, key), field=key)
+
+
 def get_vector(
-    mapping: dict, key: str, size: int, *, path: Path | None, default: list[float] | None = None
+    mapping: dict,
+    key: str,
+    size: int,
+    *,
+    path: Path | None,
+    default: list[float] | None = None,
+    bounds: tuple[float, float] | None = None,
 ) -> list[float]:
-    """A list of ``size`` finite numbers from ``mapping[key]``."""
+    """A list of ``size`` finite numbers from ``mapping[key]``, each within ``bounds`` (a physical range)."""
     if key not in mapping or mapping[key] is None:
         if default is None:
             raise InputError("missing value", path=path, line=line_of(mapping), field=key)
@@ -157,6 +183,7 @@ def get_vector(
             line=line_of(mapping, key),
             field=key,
         )
+    check_bounds([float(v) for v in value], bounds, mapping, key, path)
     return [float(v) for v in value]
 
 

@@ -28,7 +28,15 @@ import numpy.typing as npt
 
 from .._yaml import dump_yaml, line_of, parse_yaml
 from ..exceptions import InputError
-from ..identification.parameters import COMPLIANCE, ParameterSet, parameter_from_name
+from ..identification.parameters import (
+    BASE,
+    COMPLIANCE,
+    KINEMATIC,
+    TARGET,
+    Parameter,
+    ParameterSet,
+    parameter_from_name,
+)
 from ..identification.result import TRACKER_TO_BASE
 from ..model.mdh_yaml import mdh_from_dict, mdh_to_dict
 from ..units import DEG
@@ -54,11 +62,20 @@ Fields = dict[str, Any]
 
 CALIBRATION_FORMAT = "mdhcal-calibration/1"
 
+# Physical ranges [SI]: a parameter's |value| and std beyond them are refused. An MD-H error over 1 m or
+# 180 deg is another arm; a tracker within 100 m; a sphere within 10 m of the flange; a compliance of
+# 0.01 rad/(N m) would let 100 N m turn a joint by a radian.
+_PARAMETER_RANGE = {(KINEMATIC, "m"): 1.0, (KINEMATIC, "rad"): np.pi, (BASE, "m"): 100.0, (BASE, "rad"): 2 * np.pi,
+                    (TARGET, "m"): 10.0, (COMPLIANCE, "rad/(N m)"): 1e-2}  # fmt: skip
+_OFFSET_RANGE_MM = 1e4  # sphere offsets, their std and the payload centre of mass: within 10 m of the flange
+_TRACKER_RANGE_MM, _TRACKER_RANGE_DEG = 1e5, 360.0  # the tracker placement: within 100 m, angles within a turn
+
 _IDENTIFICATION_KEYS = ("method", "rank", "n_parameters", "condition_number", "iterations", "converged",
                         "unidentifiable", "metrics", "loss", "outliers")  # fmt: skip
 _KNOWN_KEYS = ("format", "created", "mdhcal_version", "parameters", "target_offsets_mm", "data", "frame",
                "base_transform", "target_offsets_std_mm", "covariance", "target_offsets_source", "parent",
-               "update", "payload_com_mm", "validation", "nominal_table", *_IDENTIFICATION_KEYS)  # fmt: skip
+               "update", "payload_com_mm", "validation", "nominal_table", "warnings",
+               *_IDENTIFICATION_KEYS)  # fmt: skip
 
 
 def to_file_dict(fields: Mapping[str, Any]) -> dict:
@@ -94,6 +111,8 @@ def to_file_dict(fields: Mapping[str, Any]) -> dict:
         out["covariance"] = _covariance_dict(fields["covariance"], parameters)
     if identification is not None:
         out["outliers"] = outliers_list(identification)
+        if identification.warnings:
+            out["warnings"] = list(identification.warnings)
     out.update(provenance_tail(provenance))
     com = np.asarray(fields["payload_com"], dtype=float)
     if len(parameters.group_indices(COMPLIANCE)) or np.any(com != 0.0):
@@ -152,17 +171,20 @@ def _read(data: object, path: Path | None) -> Fields:
         raise FileError(f"unknown key (known: {', '.join(_KNOWN_KEYS)})", line_of(data, unknown[0]), unknown[0])
     fields: Fields = {"nominal_table": mdh_from_dict(_mapping(data, "nominal_table"), path)}
     fields.update(_read_parameters(_mapping(data, "parameters")))
-    offsets = number_rows(data, "target_offsets_mm", default=[[0.0, 0.0, 0.0]]) / MM_PER_M
+    offsets = _within(number_rows(data, "target_offsets_mm", default=[[0.0, 0.0, 0.0]]), _OFFSET_RANGE_MM, data,
+                      "target_offsets_mm") / MM_PER_M  # fmt: skip
     fields["target_offsets"] = offsets
     fields["frame"] = _read_frame(data)
     fields["registration"] = _read_registration(data, fields["frame"])
     fields["covariance"] = _read_covariance(data, fields["parameters"])
     fields["payload_com"] = np.zeros(3)
     if data.get("payload_com_mm") is not None:
-        fields["payload_com"] = number_rows(data, "payload_com_mm").reshape(3) / MM_PER_M
+        com = _within(number_rows(data, "payload_com_mm"), _OFFSET_RANGE_MM, data, "payload_com_mm")
+        fields["payload_com"] = com.reshape(3) / MM_PER_M
     fields["target_offsets_std"] = None
     if data.get("target_offsets_std_mm") is not None:
-        std = number_rows(data, "target_offsets_std_mm")
+        std = _within(number_rows(data, "target_offsets_std_mm"), _OFFSET_RANGE_MM, data, "target_offsets_std_mm",
+                      low=0.0)  # fmt: skip
         if std.shape != offsets.shape:
             raise FileError(f"expected {len(offsets)} rows of 3 numbers, one per target offset",
                             line_of(data, "target_offsets_std_mm"), "target_offsets_std_mm")  # fmt: skip
@@ -171,6 +193,16 @@ def _read(data: object, path: Path | None) -> Fields:
     fields["identification"] = _read_identification(data)
     fields["validation"] = None if data.get("validation") is None else read_validation(data)
     return fields
+
+
+def _within(values: Array, bound: float, data: dict, key: str, where: str = "", low: float | None = None) -> Array:
+    """``values`` when each lies within [``low`` (default -bound), ``bound``], else a FileError naming the key."""
+    low = -bound if low is None else low
+    bad = values[(values < low) | (values > bound)]
+    if bad.size:
+        raise FileError(f"{bad[0]:g} is outside the physical range {low:g} to {bound:g}", line_of(data, key),
+                        where + key)  # fmt: skip
+    return values
 
 
 def _mapping(data: dict, key: str) -> dict:
@@ -199,6 +231,7 @@ def _read_parameters(entries: dict) -> Fields:
                 raise FileError(f"'{key}' must be a finite number, got {value!r}", line, name)
         if entry["std"] < 0:
             raise FileError("'std' must be >= 0", line, name)
+        _check_parameter_range(parameter, entry, line, name)
         parameters.append(parameter)
         values.append(float(entry["value"]))
         stds.append(float(entry["std"]))
@@ -207,6 +240,19 @@ def _read_parameters(entries: dict) -> Fields:
     factors = parameters.display_factors()
     return {"parameters": parameters, "values": np.array(values) / factors, "std": np.array(stds) / factors,
             "status": tuple(status)}  # fmt: skip
+
+
+def _check_parameter_range(parameter: Parameter, entry: dict, line: int | None, name: str) -> None:
+    """A value or std beyond the parameter's physical range (``_PARAMETER_RANGE``) is a FileError."""
+    bound = _PARAMETER_RANGE.get((parameter.group, parameter.unit))
+    if bound is None:
+        return
+    limit = bound * parameter.to_display
+    for key in ("value", "std"):
+        if abs(entry[key]) > limit:
+            unit = parameter.display_unit
+            raise FileError(f"'{key}' {entry[key]:g} {unit} is outside the physical range +-{limit:g} {unit}", line,
+                            name)  # fmt: skip
 
 
 def _read_frame(data: dict) -> str:
@@ -226,9 +272,13 @@ def _read_registration(data: dict, frame: str) -> TrackerRegistration | None:
     if not isinstance(record, dict):
         raise FileError("expected xyz_mm and rpy_deg", line_of(data, "base_transform"), "base_transform")
     where = "base_transform."
-    xyz, rpy = (number_rows(record, key, where=where).reshape(3) for key in ("xyz_mm", "rpy_deg"))
-    xyz_std, rpy_std = (number_rows(record, key, default=[0.0, 0.0, 0.0], where=where).reshape(3)
-                        for key in ("xyz_std_mm", "rpy_std_deg"))  # fmt: skip
+    ranges = {"xyz_mm": _TRACKER_RANGE_MM, "rpy_deg": _TRACKER_RANGE_DEG, "xyz_std_mm": _TRACKER_RANGE_MM,
+              "rpy_std_deg": _TRACKER_RANGE_DEG}  # fmt: skip
+    xyz, rpy, xyz_std, rpy_std = (
+        _within(number_rows(record, key, default=None if "std" not in key else [0.0] * 3, where=where), bound,
+                record, key, where, low=0.0 if "std" in key else None).reshape(3)
+        for key, bound in ranges.items()
+    )  # fmt: skip
     return TrackerRegistration(xyz / MM_PER_M, rpy * DEG, xyz_std / MM_PER_M, rpy_std * DEG)
 
 

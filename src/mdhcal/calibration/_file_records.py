@@ -135,7 +135,9 @@ def _read_update(entry: dict) -> UpdateRecord:
     learnt = _mapping(entry, "drift_learnt", where)
     for key, mapping in (("drift_start", start), ("drift_learnt", learnt)):
         for name in mapping:
-            _number(mapping, name, f"{where}{key}.")
+            if _number(mapping, name, f"{where}{key}.") < 0.0:
+                raise FileError(f"a one-sigma drift must be >= 0, got {mapping[name]!r}", line_of(mapping, name),
+                                f"{where}{key}.{name}")  # fmt: skip
     drift_learnt = {}
     for name, value in learnt.items():
         try:
@@ -189,6 +191,9 @@ def read_identification(data: dict) -> IdentificationRecord:
     outliers = tuple(
         (_text(e, "pose", "outliers."), _number(e, "residual_mm", "outliers.") / MM_PER_M) for e in entries
     )
+    warnings = data.get("warnings") or []
+    if not isinstance(warnings, list) or not all(isinstance(w, str) for w in warnings):
+        raise FileError(f"expected a list of text, got {warnings!r}", line_of(data, "warnings"), "warnings")
     return IdentificationRecord(
         method=_text(data, "method"),
         loss=_text(data, "loss"),
@@ -201,6 +206,7 @@ def read_identification(data: dict) -> IdentificationRecord:
         before=_metrics(metrics, "before", "metrics."),
         after=_metrics(metrics, "after", "metrics."),
         outliers=outliers,
+        warnings=tuple(warnings),
     )
 
 

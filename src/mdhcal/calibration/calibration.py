@@ -144,6 +144,7 @@ class Calibration:
         parent: ParentRecord | None = None,
         update: UpdateRecord | None = None,
         validation: ValidationRecord | None = None,
+        warnings: tuple[str, ...] = (),
     ) -> Calibration:
         """The calibration of an identification result, holding exactly the numbers its file will hold.
 
@@ -154,6 +155,7 @@ class Calibration:
             target_offsets_source: Where the start target offsets came from.
             parent, update: For an online update: the previous calibration and the drift.
             validation: Accuracy on held-out poses.
+            warnings: Why it is not trustworthy besides the result's own problems (e.g. an update's drift).
         """
         transform = result.transform_tracker_to_base
         registration = (
@@ -180,7 +182,7 @@ class Calibration:
             payload_com=payload_com,
             target_offsets_std=result.target_offsets_std(),
             provenance=provenance,
-            identification=IdentificationRecord.of(result),
+            identification=IdentificationRecord.of(result, tuple(warnings)),
             validation=validation,
         )
         # Hold exactly the numbers the file will hold, so that the model made

@@ -168,6 +168,7 @@ class IdentificationRecord:
         unidentifiable: The directions the data cannot see, as combinations.
         before, after: Accuracy on the identification poses [m].
         outliers: Flagged poses as (pose id, largest sphere residual [m]).
+        warnings: Why the calibration is not trustworthy, when it was written anyway (empty when it is).
     """
 
     method: str
@@ -181,9 +182,11 @@ class IdentificationRecord:
     before: Metrics
     after: Metrics
     outliers: tuple[tuple[str, float], ...] = ()
+    warnings: tuple[str, ...] = ()
 
     @classmethod
-    def of(cls, result: IdentificationResult) -> IdentificationRecord:
+    def of(cls, result: IdentificationResult, warnings: tuple[str, ...] = ()) -> IdentificationRecord:
+        """The record of ``result``; its problems and ``warnings`` (e.g. an update's) are the warnings."""
         return cls(
             method=result.method,
             loss=result.loss,
@@ -196,6 +199,7 @@ class IdentificationRecord:
             before=result.before,
             after=result.after,
             outliers=tuple((str(pose), float(residual)) for pose, residual in result.outliers),
+            warnings=tuple(f"not trustworthy: {p.message}" for p in result.problems()) + tuple(warnings),
         )
 
 

@@ -28,16 +28,19 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import InputError
-from ..identification.parameters import BASE, COMPLIANCE, KINEMATIC, base_parameters
-from ..identification.problem import build_identification_problem
+from ..identification.parameters import BASE, COMPLIANCE, KINEMATIC, Parameter, ParameterSet, base_parameters
+from ..identification.problem import IdentificationProblem, build_identification_problem
 from ..identification.result import IdentificationResult, _package
 from ..identification.solvers import refine_start, solve
+from ..identification.trust import Finding
 from .calibration import Calibration
 from .records import ParentRecord, UpdateRecord
 
 Array = npt.NDArray[np.float64]
 
 DEFAULT_DRIFT = {"m": 0.05e-3, "rad": np.radians(0.01), "rad/(N m)": 5e-9}  # one sigma per update
+DRIFT_LIMIT = 10.0  # a change beyond this many prior sigmas (previous std and drift) is not a drift
+DRIFT_BEYOND_PRIOR = "drift_beyond_prior"
 
 
 def update_calibration(
@@ -64,46 +67,116 @@ def update_calibration(
 
     Returns:
         The identification result of the update and the new calibration.
+
+    Raises:
+        InputError: the calibration has no covariance, or one that is not positive definite.
     """
     drift = DEFAULT_DRIFT if drift is None else drift
+    check_prior_covariance(calibration, parent_path)
+    problem = update_problem(calibration, measurements)
+    parameters = problem.parameters
+    growth = np.array([drift.get(q.unit, 0.0) ** 2 for q in parameters])
+    if learn_drift:
+        growth = _learn_drift(problem, calibration, growth)
+    problem = replace(problem, prior_precision=_prior_precision(calibration, growth, len(parameters)))
+    solution = solve(problem, method=method, loss=loss, start=problem.prior_mean, known_sigma=True)
+    result = _package(problem, solution, method, loss)
+    record = UpdateRecord({unit: float(v) for unit, v in drift.items()}, learn_drift, _learnt(parameters, growth),
+                          len(result.pose_ids))  # fmt: skip
+    new = Calibration.from_result(result, data_path=data_path, payload_com=calibration.payload_com,
+                                  parent=_parent_record(calibration, parent_path), update=record)  # fmt: skip
+    return result, new
+
+
+def check_prior_covariance(calibration: Calibration, path: str | Path | None = None) -> None:
+    """Raise unless ``calibration`` has a covariance that can be a prior: positive definite (a Cholesky).
+
+    The check is on the correlation matrix, so that parameters in m and rad weigh alike.
+
+    Raises:
+        InputError: naming ``path`` and the covariance field.
+    """
     if calibration.covariance is None or not calibration.covariance.names:
         raise InputError(
             "the calibration has no covariance block: an update needs the previous uncertainty as its prior",
-            path=parent_path,
+            path=path,
             field="covariance",
         )
-    nominal = calibration.nominal_robot()
+    names, matrix = calibration.covariance.names, calibration.covariance.matrix
+    variance = np.diag(matrix)
+    bad = [n for n, v in zip(names, variance) if not v > 0.0]
+    try:
+        if bad:
+            raise np.linalg.LinAlgError
+        np.linalg.cholesky(matrix / np.sqrt(np.outer(variance, variance)))
+    except np.linalg.LinAlgError:
+        where = f" (the variance of {bad[0]} is {variance[names.index(bad[0])]:.3g})" if bad else ""
+        reason = (f"the covariance matrix is not positive definite{where}: it cannot be the prior of an update "
+                  "(a Cholesky factorisation fails)")  # fmt: skip
+        raise InputError(reason, path=path, field="covariance.matrix") from None
+
+
+def update_problem(calibration: Calibration, measurements) -> IdentificationProblem:
+    """The update's problem: the calibration's parameters (plus a tracker placement for tracker-frame data),
+    the previous values as prior mean and start (0 for the tracker placement), no prior precision yet."""
     parameters = calibration.parameters
-    if getattr(measurements, "frame", "base") == "tracker" and not len(parameters.group_indices(BASE)):
+    frame = getattr(measurements, "frame", "base")
+    if frame == "tracker" and not len(parameters.group_indices(BASE)):
         parameters = parameters + base_parameters()  # the new session's tracker placement
     problem = build_identification_problem(
-        nominal,
+        calibration.nominal_robot(),
         measurements,
         parameters,
         target_offsets=np.asarray(calibration.target_offsets),
-        frame=getattr(measurements, "frame", "base"),
+        frame=frame,
         prior={},
         payload_com=calibration.payload_com,
     )
     mean = np.zeros(len(parameters))  # parameters added after the old ones (a new tracker) start at 0
     mean[: len(calibration.parameters)] = _prior_mean(calibration)
-    problem = replace(problem, prior_mean=mean, informative_prior=True)
-    problem = refine_start(problem)
-    growth = np.array([drift.get(q.unit, 0.0) ** 2 for q in parameters])
-    if learn_drift:
-        growth = _learn_drift(problem, calibration, growth)
-    problem = replace(problem, prior_precision=_prior_precision(calibration, growth, len(parameters)))
-    solution = solve(problem, method=method, loss=loss, start=mean, known_sigma=True)
-    result = _package(problem, solution, method, loss)
-    learnt = {
-        n: float(np.sqrt(g))
-        for n, g, q in zip(parameters.names, growth, parameters)
-        if g > 0 and np.sqrt(g) * q.to_display > 1e-6  # above 1e-6 mm, deg, ...
+    return refine_start(replace(problem, prior_mean=mean, informative_prior=True))
+
+
+def changes_beyond_prior(
+    previous: Calibration, updated: Calibration, limit: float = DRIFT_LIMIT
+) -> tuple[Finding, ...]:
+    """The robot's own parameters that moved more than ``limit`` prior sigmas, largest first.
+
+    The prior sigma of a change is sqrt(previous std^2 + drift^2), with the drift the
+    update allowed (learnt or given). A change beyond it is not a drift: another arm,
+    or a crash that needs a new calibration. Parameters the previous calibration held
+    have no prior (the update is free to move them) and are not judged.
+    """
+    names = previous.parameters.names
+    before = {
+        n: v for n, v, status in zip(names, previous.values, previous.status, strict=True) if status == "identified"
     }
-    record = UpdateRecord({unit: float(v) for unit, v in drift.items()}, learn_drift, learnt, len(result.pose_ids))
-    new = Calibration.from_result(result, data_path=data_path, payload_com=calibration.payload_com,
-                                  parent=_parent_record(calibration, parent_path), update=record)  # fmt: skip
-    return result, new
+    std = dict(zip(names, previous.std, strict=True))
+    drift = updated.provenance.update.drift_learnt if updated.provenance.update is not None else {}
+    out = []
+    for p, value in zip(updated.parameters, updated.values):
+        if p.group in (KINEMATIC, COMPLIANCE) and p.name in before:
+            change, sigma = value - before[p.name], max(float(np.hypot(std[p.name], drift.get(p.name, 0.0))), 1e-15)
+            if abs(change) > limit * sigma:
+                out.append(_drift_finding(p, change, sigma))
+    return tuple(sorted(out, key=lambda f: -f.details["sigmas"]))
+
+
+def _drift_finding(p: Parameter, change: float, sigma: float) -> Finding:
+    """``p`` moved by ``change`` [SI], beyond its prior sigma [SI]."""
+    f, unit, ratio = p.to_display, p.display_unit, abs(change) / sigma
+    message = (f"{p.name} changed by {change * f:+.4g} {unit}, {ratio:.3g} times its prior sigma ({sigma * f:.3g} "
+               f"{unit}: previous std and the drift allowed): not a drift; another arm, or a change that needs a new "
+               "calibration")  # fmt: skip
+    details = {"parameter": p.name, "change": float(change * f), "unit": unit, "prior_sigma": float(sigma * f),
+               "sigmas": float(ratio)}  # fmt: skip
+    return Finding(DRIFT_BEYOND_PRIOR, message, details)
+
+
+def _learnt(parameters: ParameterSet, growth: Array) -> dict[str, float]:
+    """One-sigma drift per parameter [SI], those above 1e-6 mm, deg, ..."""
+    return {n: float(np.sqrt(g)) for n, g, q in zip(parameters.names, growth, parameters)
+            if g > 0 and np.sqrt(g) * q.to_display > 1e-6}  # fmt: skip
 
 
 def _prior_mean(calibration: Calibration) -> Array:

@@ -25,6 +25,7 @@ from ..units import MM
 from ._analysis import sensitivity_report_html, workspace_sensitivity
 from ._files import guard_outputs, make_output_dir, resolve_target_offsets
 from ._model import Model, OptionError, select_parameters
+from ._trust import refuse_impossible_points, refuse_untrusted
 
 Array = npt.NDArray[np.float64]
 Progress = Callable[[str], None]
@@ -91,6 +92,7 @@ def run_identification(
     compliance: Sequence[int] = (),
     payload_com_mm: Sequence[float] | None = None,
     report: bool = True,
+    accept_untrusted: bool = False,
     progress: Progress = _silent,
 ) -> IdentifyOutcome:
     """Identify on the identification rows, validate on the validation rows, write the files.
@@ -105,9 +107,12 @@ def run_identification(
         frame: ``base`` or ``tracker``; default the data's (its ``# frame:`` comment).
         compliance: 1-based joints whose compliance to identify (uses ``payload_kg``).
         payload_com_mm: Payload centre of mass in the flange frame [mm]; default 0, 0, 0.
+        accept_untrusted: Write a result that is not trustworthy (its problems then go into every output).
 
     Raises:
-        MdhcalError: when the data cannot be used or the identification cannot be done.
+        MdhcalError: when the data cannot be used or the identification cannot be done, when the
+            measured points cannot be the arm's, or (without ``accept_untrusted``) when the result is
+            not trustworthy; nothing is written then.
     """
     out = Path(out_dir)
     guard_outputs([out / n for n in OUTPUT_NAMES], [data.source, model.source])
@@ -126,8 +131,10 @@ def run_identification(
                "compliance": compliance, "payload_com": com}  # fmt: skip
     problem = _problem(nominal, ident, model, params, options)
     _check_payload_com(problem, ident, payload_com_mm, notes)
+    refuse_impossible_points(problem, ident)
     records = {"data_path": data.source, "payload_com": com, "target_offsets_source": source}
     result = _solve(problem, ident, method, loss, progress)
+    refuse_untrusted(result.problems(), ident, accept_untrusted, notes)
     calibration, evaluation, predicted = _calibrate(result, nominal, validation, records, notes, progress)
     progress(f"exporting the calibration to {out}")
     make_output_dir(out)

@@ -11,7 +11,7 @@ from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation, calibration_residuals, evaluate
 from ..calibration.files import export_calibration
 from ..calibration.records import Comparison, ParentRecord, ValidationRecord
-from ..calibration.update import update_calibration
+from ..calibration.update import changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
 from ..exceptions import IdentificationError, InputError
 from ..identification.metrics import compute_metrics
 from ..identification.parameters import COMPLIANCE, KINEMATIC
@@ -19,6 +19,7 @@ from ..identification.result import IdentificationResult, pose_errors
 from ..measurements import MeasurementSet
 from ._files import guard_outputs, make_output_dir
 from ._identification import OUTPUT_NAMES, corrected_urdf_text, write_identification_report
+from ._trust import refuse_impossible_points, refuse_untrusted
 
 Progress = Callable[[str], None]
 
@@ -41,6 +42,9 @@ class UpdateOutcome:
         validation: Nominal against updated model on the validation rows, or None.
         n_poses: Number of update poses.
         files: Kind -> written path.
+        beyond_prior: Why the update is not trustworthy besides the result's problems
+            (parameters moved far beyond their prior), as written with ``accept_untrusted``.
+        notes: Remarks for the user.
     """
 
     result: IdentificationResult
@@ -52,6 +56,8 @@ class UpdateOutcome:
     validation: Evaluation | None
     n_poses: int
     files: dict[str, Path]
+    beyond_prior: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
 
 
 def run_update(
@@ -63,6 +69,7 @@ def run_update(
     method: str = "damped",
     loss: str = "linear",
     report: bool = True,
+    accept_untrusted: bool = False,
     progress: Progress = _silent,
 ) -> UpdateOutcome:
     """Update ``previous`` with the identification rows of ``data``; write the new calibration.
@@ -75,8 +82,13 @@ def run_update(
     calibration is then judged through the new registration, so that the
     comparison shows the change of the robot, not of the tracker.
 
+    The update is refused (nothing written) when the points cannot be the arm's,
+    and, unless ``accept_untrusted``, when it is not trustworthy: the result's
+    problems (rank far below the model's, no convergence, residuals far above
+    sigma) or a parameter moved far beyond its prior (another arm).
+
     Raises:
-        MdhcalError: when the data do not fit the calibration or the update cannot be done.
+        MdhcalError: when the data do not fit the calibration or the update cannot be done or is refused.
     """
     out, previous_path = Path(out_dir), Path(previous_path)
     guard_outputs([out / n for n in OUTPUT_NAMES], [data.source, previous_path])
@@ -85,12 +97,17 @@ def run_update(
     if len(ident) == 0:
         raise InputError("no update rows (every row is in the validation set)", path=data.source, field="set")
     progress(f"updating {previous_path.name} with {len(ident)} new poses ({method}, {loss} loss)")
-    try:
-        result, raw = update_calibration(previous, ident, method=method, loss=loss, parent_path=previous_path)
-    except IdentificationError as err:
-        raise IdentificationError(f"{data.source}: cannot update from {len(ident)} poses: {err}") from err
-    records = {"data_path": data.source, "payload_com": raw.payload_com, "parent": raw.provenance.parent,
-               "update": raw.provenance.update}  # fmt: skip
+    result, raw = _update(previous, previous_path, ident, method, loss)
+    beyond = changes_beyond_prior(previous, raw)
+    notes: list[str] = []
+    refuse_untrusted(result.problems() + beyond, ident, accept_untrusted, notes)
+    records = {
+        "data_path": data.source,
+        "payload_com": raw.payload_com,
+        "parent": raw.provenance.parent,
+        "update": raw.provenance.update,
+        "warnings": tuple(f"not trustworthy: {f.message}" for f in beyond),
+    }
     calibration = Calibration.from_result(result, **records)
     on_new = compare(previous, calibration, ident)
     on_validation, evaluation = None, None
@@ -104,7 +121,8 @@ def run_update(
     progress(f"exporting the updated calibration to {out}")
     make_output_dir(out)
     files = export_calibration(calibration, out, urdf_text=corrected_urdf_text(None, calibration))
-    outcome = UpdateOutcome(result, calibration, drift, changes, on_new, on_validation, evaluation, len(ident), files)
+    outcome = UpdateOutcome(result, calibration, drift, changes, on_new, on_validation, evaluation, len(ident), files,
+                            records["warnings"], tuple(notes))  # fmt: skip
     if report:
         progress("writing report.html")
         section = ("Update of the previous calibration", update_report_html(outcome, previous_path))
@@ -112,6 +130,21 @@ def run_update(
                                                       ident.q, evaluation, [section],
                                                       title="mdhcal calibration update report")  # fmt: skip
     return outcome
+
+
+def _update(previous: Calibration, previous_path: Path, ident: MeasurementSet, method: str, loss: str):
+    """``update_calibration``, once the prior and the points are known to be usable."""
+    check_prior_covariance(previous, previous_path)
+    failed = f"{ident.source}: cannot update from {len(ident)} poses"
+    try:
+        problem = update_problem(previous, ident)
+    except IdentificationError as err:
+        raise IdentificationError(f"{failed}: {err}") from err
+    refuse_impossible_points(problem, ident)
+    try:
+        return update_calibration(previous, ident, method=method, loss=loss, parent_path=previous_path)
+    except IdentificationError as err:
+        raise IdentificationError(f"{failed}: {err}") from err
 
 
 def _check_fit(previous: Calibration, previous_path: Path, data: MeasurementSet) -> None:
@@ -159,6 +192,7 @@ def update_report_html(outcome: UpdateOutcome, previous_path: Path) -> str:
         f"<p>Previous calibration: {html.escape(str(previous_path))} (created {html.escape(str(parent.created))}"
         f", sha256 {html.escape(str(parent.sha256 or ''))[:12]}...), updated with {outcome.n_poses} new poses. "
         "The previous values and covariance are the prior; the drift since is learnt from the new poses.</p>",
+        *(f'<p class="verdict warn"><b>Warning:</b> {html.escape(w)}</p>' for w in outcome.beyond_prior),
     ]
     compared = (("the update poses (fit)", outcome.on_new), ("the validation poses", outcome.on_validation))
     for label, comparison in compared:

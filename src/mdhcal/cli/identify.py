@@ -33,6 +33,7 @@ from ._print import (
     print_parameters,
     validation_rmse_line,
 )
+from ._trust import add_accept_untrusted
 
 _DESCRIPTION = (
     "Identify the MD-H errors from laser-tracker data and write the calibration. If the CSV has a 'set' "
@@ -49,6 +50,10 @@ _EPILOG = (
     "  '-name' drops a name or group: --params=-link6 (from the default) or --params=kinematic,-dbeta2;\n"
     "  a list that starts with '-' needs the '=' form.\n"
     "Parameters the data cannot separate are found by rank analysis and held at nominal.\n\n"
+    "refused (exit 1, nothing written): measured points that cannot be the arm's (another unit, the\n"
+    "tracker's frame, a bad row), and a result that is not trustworthy: a rank below 0.9 of the rank\n"
+    "the same parameters reach on well-spread poses, no convergence, residuals above 100 sigma.\n"
+    "--accept-untrusted writes such a result anyway, marked in every output.\n\n"
     "--frame: base (points in the robot base frame) or tracker (points in the tracker's own frame;\n"
     "the tracker-to-base transform is identified with the errors). Default: the '# frame:' comment of\n"
     "the data file, else base.\n"
@@ -126,6 +131,7 @@ def add(sub, common) -> None:
         action="store_true",
         help="identify the sphere offsets even when they are given (the given ones are the start)",
     )
+    add_accept_untrusted(p, "rank far below the model's, not converged, residuals far above sigma")
     add_json(p, "the result")
     p.add_argument("--no-report", action="store_true", help="do not write report.html")
     add_model(p)
@@ -155,6 +161,7 @@ def run(args: argparse.Namespace) -> int:
         compliance=args.compliance or (),
         payload_com_mm=args.payload_com_mm,
         report=not args.no_report,
+        accept_untrusted=args.accept_untrusted,
         progress=Progress(steps, not args.quiet),
     )
     for line in outcome.notes:

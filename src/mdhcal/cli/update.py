@@ -9,8 +9,9 @@ import sys
 
 from ..calibration.files import load_calibration
 from ..measurements import load_measurements
-from ._common import LOSSES, METHODS, Progress, add_json, add_limit_margin, reading_table, subparser
+from ._common import LOSSES, METHODS, Progress, add_json, add_limit_margin, note, reading_table, subparser
 from ._print import outlier_line, print_identifiability
+from ._trust import add_accept_untrusted
 from ._updating import Comparison, largest, run_update
 
 
@@ -29,6 +30,11 @@ def add(sub, common) -> None:
         "Rows whose set is 'validation' are held out and compared; all others update.\n"
         "Prints the learnt drift (one sigma per parameter since the previous calibration), the changes,\n"
         "and the previous against the updated calibration on the new poses.\n\n"
+        "refused (exit 1, nothing written): a previous covariance that is not positive definite, measured\n"
+        "points that cannot be the arm's, and an update that is not trustworthy: a rank below 0.9 of what\n"
+        "as many well-spread poses give, no convergence, residuals above 100 sigma, or a parameter that\n"
+        "moved more than 10 prior sigmas (previous std and drift; another arm). --accept-untrusted writes\n"
+        "the latter anyway, marked in every output.\n\n"
         "example: mdhcal update --calibration calib/calibration.yaml --data week12.csv --out calib-week12",
     )
     p.add_argument("--calibration", metavar="FILE", required=True, help="the previous calibration.yaml")
@@ -36,6 +42,8 @@ def add(sub, common) -> None:
     p.add_argument("--out", metavar="DIR", required=True, help="output folder (not the previous one's)")
     p.add_argument("--method", choices=METHODS, default="damped", help="solver (default damped)")
     p.add_argument("--loss", choices=LOSSES, default="linear", help="linear (default) or a robust loss")
+    add_accept_untrusted(p, "rank far below the model's, not converged, residuals far above sigma, a change "
+                         "far beyond its prior")  # fmt: skip
     add_json(p, "the result")
     p.add_argument("--no-report", action="store_true", help="do not write report.html")
     add_limit_margin(p)
@@ -48,11 +56,16 @@ def run(args: argparse.Namespace) -> int:
     data = load_measurements(args.data, reading_table(previous.nominal_table, args))
     steps = 2 + any(s == "validation" for s in data.sets) + (not args.no_report)
     outcome = run_update(previous, args.calibration, data, args.out, method=args.method, loss=args.loss,
-                         report=not args.no_report, progress=Progress(steps, not args.quiet))  # fmt: skip
+                         report=not args.no_report, accept_untrusted=args.accept_untrusted,
+                         progress=Progress(steps, not args.quiet))  # fmt: skip
+    for line in outcome.notes:
+        note(line)
     units = {p.name: p.display_unit for p in outcome.calibration.parameters}
     print(f"update of {args.calibration} (created {previous.provenance.created or 'unknown'}) with "
           f"{outcome.n_poses} new poses of {args.data} ({data.frame} frame)", file=text)  # fmt: skip
     print_identifiability(outcome.result, text)
+    for warning in outcome.beyond_prior:
+        print(f"WARNING: {warning}", file=text)
     drift = ", ".join(f"{n} {v:.4g} {units[n]}" for n, v in largest(outcome.drift, 10))
     print(f"drift learnt since the previous calibration (one sigma): {drift or 'none, nothing moved'}", file=text)
     changes = ", ".join(f"{n} {v:+.4g} {units[n]}" for n, v in largest(outcome.changes))
@@ -64,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
     print("wrote: " + ", ".join(str(p) for p in outcome.files.values()), file=text)
     if args.json:
         payload = outcome.result.to_dict()
+        payload["warnings"] += list(outcome.beyond_prior)
         payload["update"] = {
             "parent": dataclasses.asdict(parent) if (parent := outcome.calibration.provenance.parent) else None,
             "drift_learnt": outcome.drift,

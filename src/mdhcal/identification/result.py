@@ -23,15 +23,14 @@ from ..model.rotations import matrix_to_rpy
 from .identifiability import UnidentifiableDirection
 from .jacobian import predict_points
 from .metrics import Metrics, compute_metrics
-from .parameters import BASE, COMPLIANCE, KINEMATIC, TARGET, ParameterSet
+from .parameters import BASE, COMPLIANCE, TARGET, ParameterSet
 from .problem import build_identification_problem
-from .robust import flag_outliers
+from .robust import flag_outliers, robust_scale
 from .solvers import IdentificationProblem, Iteration, Solution, StopReason, observation_norms, refine_start, solve
+from .trust import Finding, generic_rank, joint_spread, result_problems, result_warnings
 
 Array = npt.NDArray[np.float64]
 
-ILL_CONDITIONED = 1e3  # condition number of the scaled Jacobian beyond which the result is flagged
-WEAK_STD_DISPLAY = 0.01  # [mm or deg] std below which a parameter is precise enough, significant or not
 TRACKER_TO_BASE = "tracker coordinates to base coordinates: p_base = R p_tracker + t"
 
 
@@ -67,6 +66,10 @@ class IdentificationResult:
         weights: Robust weight per pose and sphere.
         outliers: Flagged poses as (pose id, largest sphere residual [m]).
         free: Indices of the identified parameters.
+        generic_rank: The rank the same parameters reach on as many well-spread poses, or None.
+        joint_spread: Range of each joint's values in the data [rad or m], shape (n,), or None.
+        sigma_ratio: Residual RMS per axis after the fit in measurement sigmas (a median-based
+            scale for a robust loss); NaN when not computed.
     """
 
     method: str
@@ -100,6 +103,9 @@ class IdentificationResult:
     weights: Array | None = None
     outliers: tuple[tuple[str, float], ...] = ()
     free: tuple[int, ...] = ()
+    generic_rank: int | None = None
+    joint_spread: Array | None = None
+    sigma_ratio: float = float("nan")
 
     @property
     def iterations(self) -> int:
@@ -113,36 +119,14 @@ class IdentificationResult:
         """The calibrated model: ``nominal`` with the corrected table and target offset."""
         return nominal.with_table(self.corrected_table).with_target_offset(self.target_offsets[0])
 
+    def problems(self) -> tuple[Finding, ...]:
+        """Why the result is not trustworthy (empty when it is): see :mod:`mdhcal.identification.trust`."""
+        return result_problems(self)
+
     @property
     def warnings(self) -> tuple[str, ...]:
-        """What a user must know before trusting the result (empty when all is well)."""
-        out = []
-        if self.condition_number > ILL_CONDITIONED:
-            out.append(
-                f"ill-conditioned (condition number {self.condition_number:.3g} > {ILL_CONDITIONED:g}): the poses do "
-                "not spread over the workspace, so predictions away from them can be worse than the nominal model; "
-                "measure more, better spread poses (pose planning chooses them)"
-            )
-        weak = [
-            name
-            for name in self.identified
-            if self.parameters.parameters[self.parameters.index(name)].group == KINEMATIC
-            and self.std[self.parameters.index(name)] > abs(self.values[self.parameters.index(name)])
-            and self.std[self.parameters.index(name)]
-            * self.parameters.parameters[self.parameters.index(name)].to_display
-            > WEAK_STD_DISPLAY
-        ]
-        if len(weak) > len(self.identified) // 4:
-            out.append(f"{len(weak)} parameters are not significant (std above their value and above 0.01 mm/deg): "
-                       f"{', '.join(weak)}")  # fmt: skip
-        if self.variance_factor > 25.0 and self.loss == "linear":
-            out.append(
-                f"the residuals are {np.sqrt(self.variance_factor):.1f} times the stated measurement sigma: the model "
-                "misses an effect (compliance, thermal, a wrong target offset) or the sigma is too small"
-            )
-        if not self.converged:
-            out.append(self.stop_reason.explanation)
-        return tuple(out)
+        """What a user must know before trusting the result, its problems first (empty when all is well)."""
+        return result_warnings(self, self.problems())
 
     @property
     def compliance(self) -> dict[int, float]:
@@ -235,6 +219,7 @@ class IdentificationResult:
             "loss": self.loss,
             "outliers": [{"pose": pose, "residual_mm": float(residual * 1e3)} for pose, residual in self.outliers],
             "warnings": list(self.warnings),
+            "problems": [finding.to_dict() for finding in self.problems()],
             "n_poses": len(self.pose_ids),
             "before": self.before.to_dict(),
             "after": self.after.to_dict(),
@@ -322,7 +307,18 @@ def _package(problem: IdentificationProblem, solution: Solution, method: str, lo
         weights=read_only(solution.weights),
         outliers=_outliers(problem, solution.values, residual_after),
         free=tuple(int(i) for i in free),
+        generic_rank=generic_rank(problem),
+        joint_spread=read_only(joint_spread(problem.q)),
+        sigma_ratio=_sigma_ratio(problem, solution, loss),
     )
+
+
+def _sigma_ratio(problem: IdentificationProblem, solution: Solution, loss: str) -> float:
+    """Residual RMS per axis in sigmas (linear loss), or the median-based scale of a robust loss."""
+    if loss != "linear":
+        return robust_scale(observation_norms(problem, solution.values)[problem.visible])
+    r, _ = problem.stacked(solution.values)
+    return float(np.sqrt(np.mean(r**2))) if len(r) else float("nan")
 
 
 def _outliers(problem: IdentificationProblem, x: Array, residuals: Array) -> tuple[tuple[str, float], ...]:

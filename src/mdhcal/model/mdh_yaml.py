@@ -1,6 +1,10 @@
 """MD-H tables in YAML: mm and deg, the unit in every key (``d_mm``, ``alpha_deg``).
 
-Errors name the file, the line and the key of the first bad entry.
+Errors name the file, the line and the key of the first bad entry. Values outside
+physical ranges are refused: lengths (d, a, centres of mass, base and tool
+offsets, prismatic limits) beyond 100 m, offsets, twists, beta and roll-pitch-yaw
+beyond 360 deg, revolute limits beyond ten turns, negative effort, velocity or
+radius, a non-positive mass, and limits whose minimum is not below the maximum.
 """
 
 from __future__ import annotations
@@ -53,6 +57,11 @@ _TYPED_KEYS = (
     ("velocity_deg_s", "velocity_mm_s"),
 )
 _TRANSFORM_KEYS = {"xyz_mm", "rpy_deg"}
+# Physical ranges a value is refused outside of (in the file's units).
+LENGTH_RANGE_MM = (-1e5, 1e5)  # 100 m: lengths, offsets, prismatic limits, centres of mass
+ANGLE_RANGE_DEG = (-360.0, 360.0)  # offsets, twists, beta, roll-pitch-yaw
+LIMIT_RANGE_DEG = (-3600.0, 3600.0)  # revolute joint limits: ten turns
+POSITIVE = (0.0, float("inf"))  # effort, velocity, radius
 
 
 def load_mdh_yaml(path: str | Path) -> MdhTable:
@@ -106,8 +115,10 @@ def _transform_from_dict(data: dict, key: str, path: Path | None) -> Array:
         reason = f"unknown key in {key} (known: {', '.join(sorted(_TRANSFORM_KEYS))})"
         raise InputError(reason, path=path, line=line_of(entry, unknown[0]), field=unknown[0])
     transform = np.eye(4)
-    transform[:3, 3] = np.array(get_vector(entry, "xyz_mm", 3, path=path, default=[0.0] * 3)) * 1e-3
-    transform[:3, :3] = rpy_to_matrix(np.radians(get_vector(entry, "rpy_deg", 3, path=path, default=[0.0] * 3)))
+    xyz = get_vector(entry, "xyz_mm", 3, path=path, default=[0.0] * 3, bounds=LENGTH_RANGE_MM)
+    rpy = get_vector(entry, "rpy_deg", 3, path=path, default=[0.0] * 3, bounds=ANGLE_RANGE_DEG)
+    transform[:3, 3] = np.array(xyz) * 1e-3
+    transform[:3, :3] = rpy_to_matrix(np.radians(rpy))
     return transform
 
 
@@ -123,28 +134,28 @@ def _link_from_dict(entry: object, index: int, path: Path | None) -> MdhLink:
     prismatic = joint_type == PRISMATIC
     mm, deg = 1e-3, np.pi / 180.0
 
-    def num(key: str, default: float | None = None) -> float:
-        return get_number(entry, key, path=path, default=default)
+    def num(key: str, default: float | None = None, bounds: tuple[float, float] = LENGTH_RANGE_MM) -> float:
+        return get_number(entry, key, path=path, default=default, bounds=bounds)
 
-    beta = None if entry.get("beta_deg") is None else num("beta_deg") * deg
+    beta = None if entry.get("beta_deg") is None else num("beta_deg", bounds=ANGLE_RANGE_DEG) * deg
     if prismatic:
         q_min_key, q_max_key = "q_min_mm", "q_max_mm"
         q_min, q_max = num(q_min_key) * mm, num(q_max_key) * mm
-        effort, velocity = num("effort_n", 1000.0), num("velocity_mm_s", 250.0) * mm
+        effort, velocity = num("effort_n", 1000.0, POSITIVE), num("velocity_mm_s", 250.0, POSITIVE) * mm
     else:
         q_min_key, q_max_key = "q_min_deg", "q_max_deg"
-        q_min, q_max = num(q_min_key, -180.0) * deg, num(q_max_key, 180.0) * deg
-        effort, velocity = num("effort_nm", 1000.0), num("velocity_deg_s", 120.0) * deg
+        q_min, q_max = num(q_min_key, -180.0, LIMIT_RANGE_DEG) * deg, num(q_max_key, 180.0, LIMIT_RANGE_DEG) * deg
+        effort, velocity = num("effort_nm", 1000.0, POSITIVE), num("velocity_deg_s", 120.0, POSITIVE) * deg
     if q_min >= q_max:
         raise InputError(
             f"{q_min_key} must be below {q_max_key}", path=path, line=line_of(entry, q_min_key), field=q_min_key
         )
     inertia = _link_inertia(entry, path)
     return MdhLink(
-        theta_offset=num("theta_offset_deg") * deg,
+        theta_offset=num("theta_offset_deg", bounds=ANGLE_RANGE_DEG) * deg,
         d=num("d_mm") * mm,
         a=num("a_mm") * mm,
-        alpha=num("alpha_deg") * deg,
+        alpha=num("alpha_deg", bounds=ANGLE_RANGE_DEG) * deg,
         beta=beta,
         joint_name=str(entry.get("joint") or f"joint_{index + 1}"),
         q_min=q_min,
@@ -152,7 +163,7 @@ def _link_from_dict(entry: object, index: int, path: Path | None) -> MdhLink:
         effort=effort,
         velocity=velocity,
         inertia=inertia,
-        radius=num("radius_mm", 50.0) * mm,
+        radius=num("radius_mm", 50.0, (0.0, LENGTH_RANGE_MM[1])) * mm,
         joint_type=joint_type,
     )
 
@@ -189,7 +200,7 @@ def _link_inertia(entry: dict, path: Path | None) -> LinkInertia | None:
     mass = get_number(entry, "mass_kg", path=path)
     if mass <= 0:
         raise InputError("mass must be positive", path=path, line=line_of(entry, "mass_kg"), field="mass_kg")
-    com = get_vector(entry, "com_mm", 3, path=path, default=[0.0, 0.0, 0.0])
+    com = get_vector(entry, "com_mm", 3, path=path, default=[0.0, 0.0, 0.0], bounds=LENGTH_RANGE_MM)
     tensor = get_vector(entry, "inertia_kg_m2", 6, path=path, default=[0.0] * 6)
     return LinkInertia(mass=mass, com=tuple(c * MM for c in com), inertia=tuple(tensor))
 

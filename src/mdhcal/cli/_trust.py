@@ -1,0 +1,75 @@
+"""Refusing what cannot be trusted (mdhcal.identification.trust): one error line, before any file is written.
+
+Data that cannot be the arm's (another unit, another frame, a bad row) are
+always refused. A result that is not trustworthy (rank far below the model's,
+no convergence, residuals far above sigma, or an update that moved a parameter
+far beyond its prior) is refused unless ``--accept-untrusted`` is given: then
+it is written with its problems in every output (calibration.yaml's
+``warnings``, the report's verdict, the WARNING lines and the JSON).
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+
+from ..exceptions import IdentificationError
+from ..identification.problem import IdentificationProblem
+from ..identification.trust import BAD_ROW, FRAME, Finding, check_points
+from ..measurements import MeasurementSet
+
+ACCEPT_UNTRUSTED = "--accept-untrusted"
+
+
+def add_accept_untrusted(p: argparse.ArgumentParser, what: str) -> None:
+    """``--accept-untrusted``: write a result that is not trustworthy, marked as such."""
+    p.add_argument(
+        ACCEPT_UNTRUSTED,
+        action="store_true",
+        help=f"write the calibration even when it is not trustworthy ({what}); its problems are then "
+        "recorded in calibration.yaml, the report, the printed WARNING lines and the JSON",
+    )
+
+
+def refuse_impossible_points(problem: IdentificationProblem, data: MeasurementSet) -> None:
+    """Raise when the measured points cannot be this arm's (units, frame, a bad row).
+
+    Raises:
+        IdentificationError: one line naming the data file and what is likely wrong.
+    """
+    findings = check_points(problem)
+    if findings:
+        raise IdentificationError(f"{_where(data)}nothing written: {located(findings[0], data)}")
+
+
+def refuse_untrusted(problems: Sequence[Finding], data: MeasurementSet, accept: bool, notes: list[str]) -> None:
+    """Raise for a result with ``problems`` unless ``accept``; then add a note.
+
+    Raises:
+        IdentificationError: one line with the first problem (and the codes of the others).
+    """
+    if not problems:
+        return
+    if accept:
+        notes.append(f"{ACCEPT_UNTRUSTED}: writing a calibration that is not trustworthy "
+                     f"({', '.join(p.code for p in problems)}); every output says so")  # fmt: skip
+        return
+    others = f"; also {', '.join(p.code for p in problems[1:])}" if len(problems) > 1 else ""
+    raise IdentificationError(
+        f"{_where(data)}calibration not written, not trustworthy: {located(problems[0], data)}{others} "
+        f"({ACCEPT_UNTRUSTED} writes it anyway, marked)"
+    )
+
+
+def located(finding: Finding, data: MeasurementSet) -> str:
+    """The finding's message; for a bad row with the file line of its pose."""
+    index = finding.details.get("index")
+    if finding.code == BAD_ROW and index is not None and data.lines:
+        return f"{finding.message} (line {data.lines[index]})"
+    if finding.code == FRAME and data.frame == "base":
+        return f"{finding.message} (--frame tracker)"
+    return finding.message
+
+
+def _where(data: MeasurementSet) -> str:
+    return f"{data.source}: " if data.source else ""

@@ -1,0 +1,329 @@
+"""Whether an identification can be trusted: findings that make a result an error, and softer warnings.
+
+A result is not trustworthy (an error, not a warning under a green headline) when
+
+- the rank is far below the model's: ``rank < RANK_FRACTION * generic rank``, where the
+  generic rank is the rank the same parameters reach on as many well-spread poses
+  (random joint values within the limits; 23 of 25 for the shipped arm with one sphere).
+  On the shipped arm one joint held still costs 4 of the 23 (rank 19, 0.83 of it) and,
+  for joint 3, leaves the calibration about 50 % worse than the nominal model on general
+  poses; joint 6 taking two values only costs 1 (rank 22) and is harmless. So 0.9: a
+  rank of 20 or less is refused, 21 and 22 are a warning;
+- the solver did not converge;
+- the residuals are far above the measurement sigma: their RMS per axis after the fit
+  (a median-based scale for a robust loss) above ``SIGMA_RATIO_LIMIT`` sigmas. Real arms
+  calibrated with a geometric model leave a few sigmas of a 0.01 mm tracker; units,
+  frame or rows gone wrong leave thousands.
+
+Before any identification, :func:`check_points` finds measured points that cannot be
+this arm's: another unit (the cloud of points ``UNIT_RATIO`` times wider or narrower
+than the model puts it), another frame (base-frame points far from the arm that a rigid
+transform maps onto it), or a bad row (a point farther than ``FAR_FRACTION`` of the
+arm's reach from where it should be while the others fit).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from ..model.mdh import MdhTable
+from ..units import MM
+from .identifiability import analyse
+from .jacobian import predict_points
+from .parameters import KINEMATIC, ParameterSet
+from .problem import rigid_fit
+from .solvers import StopReason
+
+if TYPE_CHECKING:
+    from .problem import IdentificationProblem
+
+Array = npt.NDArray[np.float64]
+
+RANK_FRACTION = 0.9  # a rank below this fraction of the generic rank is refused
+SIGMA_RATIO_LIMIT = 100.0  # residual RMS per axis after the fit, in measurement sigmas, beyond which it is refused
+BAD_ROW_FACTOR = 100.0  # one pose whose residual is this many times the median of the others is a bad row
+SPREAD_FRACTION = 0.05  # a joint whose values span less than this fraction of its range barely moves
+UNIT_RATIO = 10.0  # measured points this many times wider (or narrower) than the model's: another unit
+FAR_FRACTION = 0.5  # a point farther than this fraction of the reach from where it should be is not of this arm
+ILL_CONDITIONED = 1e3  # condition number of the scaled Jacobian beyond which the result is flagged
+WEAK_STD_DISPLAY = 0.01  # [mm or deg] std below which a parameter is precise enough, significant or not
+_LISTED = 5  # names listed in a message before "and N more"
+
+RANK_DEFICIENT = "rank_deficient"
+NOT_CONVERGED = "not_converged"
+RESIDUALS_ABOVE_SIGMA = "residuals_above_sigma"
+BAD_ROW = "bad_row"
+UNITS = "units"
+FRAME = "frame"
+NOT_THIS_ARM = "not_this_arm"
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One reason not to trust a result or a data set.
+
+    Attributes:
+        code: ``rank_deficient``, ``not_converged``, ``residuals_above_sigma``, ``bad_row``,
+            ``units``, ``frame`` or ``not_this_arm``.
+        message: What is wrong and what to do, in words (no file names).
+        details: The numbers behind it (JSON-ready): ranks, names, joints, pose index, ratios.
+    """
+
+    code: str
+    message: str
+    details: dict = field(default_factory=dict, compare=False)
+
+    def to_dict(self) -> dict:
+        """The JSON form: code, message and the details."""
+        return {"code": self.code, "message": self.message, **self.details}
+
+
+class Judged(Protocol):
+    """What the judgement needs of a result (:class:`~mdhcal.identification.result.IdentificationResult` has it)."""
+
+    parameters: ParameterSet
+    values: npt.NDArray[np.float64]
+    std: npt.NDArray[np.float64]
+    identified: tuple[str, ...]
+    held: tuple[str, ...]
+    rank: int
+    generic_rank: int | None
+    condition_number: float
+    converged: bool
+    stop_reason: StopReason
+    variance_factor: float
+    sigma_ratio: float
+    loss: str
+    nominal_table: MdhTable
+    joint_spread: npt.NDArray[np.float64] | None
+    residuals_after: npt.NDArray[np.float64]
+    pose_ids: tuple[str, ...]
+
+
+def generic_rank(problem: IdentificationProblem, seed: int = 0) -> int:
+    """The rank the problem's parameters reach on as many well-spread poses (as many as poses with a
+    measured point, at most one per parameter).
+
+    The poses are uniform within the joint limits (revolute ones within +-180 deg),
+    the points the nominal model's, in the problem's frame and with its target offsets.
+    """
+    table = problem.nominal.table
+    seen = int(np.count_nonzero(problem.visible.any(axis=1)))  # poses with a measured point
+    n = max(1, min(seen, len(problem.parameters)))
+    q = np.random.default_rng(seed).uniform(*_sampling_box(table), size=(n, table.n_joints))
+    points = predict_points(problem.nominal, q, problem.target_offsets)
+    start = problem.transform_tracker_to_base_start  # points in the instrument frame: T0^-1 p
+    measured = (points - start[:3, 3]) @ start[:3, :3]
+    torques = None
+    if problem.torques is not None:
+        from ..model.compliance import gravity_torques
+
+        torques = gravity_torques(problem.nominal, q)
+    spread = replace(problem, q=q, measured=measured, visible=np.ones(measured.shape[:2], dtype=bool),
+                     sigma=np.ones(measured.shape[:2]), pose_ids=tuple(str(k) for k in range(n)),
+                     torques=torques)  # fmt: skip
+    _, jac = spread.stacked(np.zeros(len(problem.parameters)), consistent=True)
+    scale = np.linalg.norm(jac, axis=0)
+    return analyse(jac / np.where(scale > 0, scale, 1.0), problem.parameters.names).rank
+
+
+def joint_spread(q: npt.ArrayLike) -> Array:
+    """Range of each joint's values in the data [rad or m], shape (n,)."""
+    q = np.asarray(q, dtype=float)
+    return np.ptp(q, axis=0) if len(q) else np.zeros(q.shape[1])
+
+
+def still_joints(table: MdhTable, spread: Array) -> tuple[int, ...]:
+    """1-based joints whose values span less than ``SPREAD_FRACTION`` of their (sampling) range."""
+    low, high = _sampling_box(table)
+    return tuple(int(j) + 1 for j in np.flatnonzero(np.asarray(spread) < SPREAD_FRACTION * (high - low)))
+
+
+def reach(table: MdhTable, target_offsets: npt.ArrayLike) -> float:
+    """An upper bound of the distance of a measured point from the base origin [m]."""
+    total = np.linalg.norm(table.transform_frame0_to_base[:3, 3]) + np.linalg.norm(
+        table.transform_flange_to_frame_n[:3, 3]
+    )
+    total += float(np.max(np.linalg.norm(np.asarray(target_offsets, dtype=float).reshape(-1, 3), axis=1)))
+    for link in table.links:
+        stroke = max(abs(link.q_min), abs(link.q_max)) if link.is_prismatic else 0.0
+        total += abs(link.a) + abs(link.d) + stroke
+    return float(total)
+
+
+def check_points(problem: IdentificationProblem) -> tuple[Finding, ...]:
+    """Measured points that cannot be this arm's: another unit, another frame, or bad rows (empty when fine).
+
+    Compares the measured points with the nominal model's at the same joint values:
+    the spread of the two clouds (a unit), each point's distance from its cloud's
+    median (a row; the same in any frame), and in the base frame the distances
+    between the two with and without a rigid fit (a frame).
+    """
+    rows, spheres = np.nonzero(problem.visible)
+    if len(rows) == 0:
+        return ()
+    measured = problem.measured[rows, spheres]
+    predicted = predict_points(problem.nominal, problem.q, problem.target_offsets)[rows, spheres]
+    size = reach(problem.nominal.table, problem.target_offsets)
+    units = _unit_finding(measured, predicted, size, problem.frame)
+    if units is not None:
+        return (units,)
+    off = np.abs(_from_median(measured) - _from_median(predicted))
+    far = off > FAR_FRACTION * size
+    if np.count_nonzero(far) > max(1, len(off) // 10):
+        return (_mismatch(np.count_nonzero(far), len(off), size),)
+    if np.any(far):
+        worst = int(np.argmax(off))
+        index = int(rows[worst])
+        message = (f"pose {problem.pose_ids[index]!r} is {off[worst]:.4g} m off where the arm puts it, beyond its "
+                   f"reach of {size:.3g} m, while the other points fit: a bad row (a typo, or another unit in that "
+                   "row)")  # fmt: skip
+        return (Finding(BAD_ROW, message, {"pose": problem.pose_ids[index], "index": index, "off_m": float(off[worst]),
+                                           "rows": int(np.count_nonzero(far))}),)  # fmt: skip
+    if problem.frame == "base":
+        return _frame_findings(measured, predicted, size)
+    return ()
+
+
+def _unit_finding(measured: Array, predicted: Array, size: float, frame: str) -> Finding | None:
+    """Points in another unit: the measured cloud ``UNIT_RATIO`` times wider or narrower than the model's."""
+    spread_measured, spread_predicted = np.median(_from_median(measured)), np.median(_from_median(predicted))
+    if spread_predicted > 0.01 * size:
+        ratio, what = spread_measured / spread_predicted, "spread"
+    elif frame == "base":  # the poses hardly differ: compare the distances from the base instead
+        ratio, what = np.median(np.linalg.norm(measured, axis=1)) / np.median(np.linalg.norm(predicted, axis=1)), "lie"
+    else:
+        return None
+    if 1.0 / UNIT_RATIO <= ratio <= UNIT_RATIO:
+        return None
+    likely = ("likely in mm, read as metres" if 300 < ratio < 3000 else
+              "likely in metres, read as mm" if 1 / 3000 < ratio < 1 / 300 else "likely in another unit")  # fmt: skip
+    where = "spread" if what == "spread" else "lie from the base"
+    message = (
+        f"the measured points {where} {ratio:.4g} times as far as the model's at the same joint values (the "
+        f"arm reaches {size:.3g} m): the positions are {likely}; check the unit of the x, y, z columns"
+    )
+    return Finding(UNITS, message, {"ratio": float(ratio), "reach_m": size})
+
+
+def _frame_findings(measured: Array, predicted: Array, size: float) -> tuple[Finding, ...]:
+    """Base-frame points far from the arm: another frame when a rigid transform fits them, else another arm."""
+    off = np.linalg.norm(measured - predicted, axis=1)
+    if np.median(off) <= FAR_FRACTION * size:
+        return ()
+    if len(measured) >= 3:
+        transform = rigid_fit(measured, predicted)
+        fitted = np.linalg.norm(measured @ transform[:3, :3].T + transform[:3, 3] - predicted, axis=1)
+        rms = float(np.sqrt(np.mean(fitted**2)))
+        if rms < 0.1 * FAR_FRACTION * size:
+            message = (f"the measured points lie {np.median(off):.3g} m (median) from where the model puts them in "
+                       f"the base frame, but a rigid transform maps them within {rms / MM:.3g} mm: they are "
+                       "likely in the tracker's frame, not the base frame")  # fmt: skip
+            return (Finding(FRAME, message, {"median_off_m": float(np.median(off)), "rigid_rms_m": rms}),)
+    return (_mismatch(int(np.count_nonzero(off > FAR_FRACTION * size)), len(off), size),)
+
+
+def _mismatch(n_far: int, n: int, size: float) -> Finding:
+    message = (
+        f"{n_far} of {n} measured points lie farther than half the arm's reach ({size:.3g} m) from where "
+        "the nominal model puts them: the data are not of this arm or model (or the joint columns are wrong)"
+    )
+    return Finding(NOT_THIS_ARM, message, {"far": n_far, "points": n, "reach_m": size})
+
+
+def _from_median(points: Array) -> Array:
+    """Distance of each point from the coordinate-wise median of the cloud [m], shape (K,)."""
+    return np.linalg.norm(points - np.median(points, axis=0), axis=1)
+
+
+def _sampling_box(table: MdhTable) -> tuple[Array, Array]:
+    """Joint limits [rad or m], revolute ones within +-pi."""
+    low, high = np.array(table.lower_limits, dtype=float), np.array(table.upper_limits, dtype=float)
+    revolute = np.array([not link.is_prismatic for link in table.links])
+    low[revolute], high[revolute] = np.maximum(low[revolute], -np.pi), np.minimum(high[revolute], np.pi)
+    return low, high
+
+
+def result_problems(result: Judged) -> tuple[Finding, ...]:
+    """Why ``result`` is not trustworthy: rank far below the model's, no convergence, residuals far above sigma."""
+    out = []
+    if result.generic_rank is not None and result.rank < RANK_FRACTION * result.generic_rank:
+        out.append(_rank_finding(result))
+    if not result.converged:
+        out.append(Finding(NOT_CONVERGED, f"not converged ({result.stop_reason.value}): "
+                           f"{result.stop_reason.explanation}", {"stop_reason": result.stop_reason.value}))  # fmt: skip
+    if np.isfinite(result.sigma_ratio) and result.sigma_ratio > SIGMA_RATIO_LIMIT:
+        out.append(_residual_finding(result))
+    return tuple(out)
+
+
+def _rank_finding(result: Judged) -> Finding:
+    held = list(result.held)
+    names = ", ".join(held[:_LISTED]) + (f", +{len(held) - _LISTED} more" if len(held) > _LISTED else "")
+    joints = still_joints(result.nominal_table, result.joint_spread) if result.joint_spread is not None else ()
+    move = (f"the poses must move joint{'s' if len(joints) > 1 else ''} {', '.join(map(str, joints))} (barely "
+            f"varied in the data)" if joints else "spread the poses over the workspace")  # fmt: skip
+    message = f"{_rank_text(result)}: the data cannot see {len(held)} parameters ({names}); {move}"
+    details = {"rank": result.rank, "generic_rank": result.generic_rank, "n_parameters": len(result.parameters),
+               "unseen": held, "still_joints": list(joints)}  # fmt: skip
+    return Finding(RANK_DEFICIENT, message, details)
+
+
+def _rank_text(result: Judged) -> str:
+    return f"rank {result.rank} of {len(result.parameters)} (well-spread poses reach {result.generic_rank})"
+
+
+def _residual_finding(result: Judged) -> Finding:
+    """Residuals far above sigma; a bad row when one pose misses by orders more than the others."""
+    miss = np.nanmax(np.linalg.norm(np.asarray(result.residuals_after), axis=2), axis=1)
+    ratio = f"{result.sigma_ratio:.4g}"
+    if len(miss) > 2:
+        worst = int(np.nanargmax(miss))
+        rest = float(np.nanmedian(np.delete(miss, worst)))
+        if miss[worst] > BAD_ROW_FACTOR * max(rest, 1e-12):
+            pose = result.pose_ids[worst]
+            message = (f"after the fit, pose {pose!r} misses by {miss[worst] / MM:.4g} mm, {miss[worst] / rest:.3g} "
+                       f"times the median of the other poses (residuals {ratio} times sigma): a bad row")  # fmt: skip
+            return Finding(BAD_ROW, message, {"pose": pose, "index": worst, "miss_m": float(miss[worst]),
+                                              "sigma_ratio": float(result.sigma_ratio)})  # fmt: skip
+    message = (
+        f"the residuals after the fit are {ratio} times the measurement sigma (above {SIGMA_RATIO_LIMIT:g}): "
+        "the model does not fit these data (units, frame, target offset, another arm, or the sigma is wrong)"
+    )
+    return Finding(RESIDUALS_ABOVE_SIGMA, message, {"sigma_ratio": float(result.sigma_ratio)})
+
+
+def result_warnings(result: Judged, problems: tuple[Finding, ...]) -> tuple[str, ...]:
+    """What a user must know before trusting ``result``: its ``problems`` first, then softer remarks."""
+    out = [f"not trustworthy: {p.message}" for p in problems]
+    codes = {p.code for p in problems}
+    if RANK_DEFICIENT not in codes and result.generic_rank is not None and result.rank < result.generic_rank:
+        out.append(f"{_rank_text(result)}: predictions away from the measured poses can be worse than the nominal "
+                   "model")  # fmt: skip
+    if result.condition_number > ILL_CONDITIONED:
+        out.append(
+            f"ill-conditioned (condition number {result.condition_number:.3g} > {ILL_CONDITIONED:g}): the poses do "
+            "not spread over the workspace, so predictions away from them can be worse than the nominal model; "
+            "measure more, better spread poses (pose planning chooses them)"
+        )
+    weak = []
+    for name in result.identified:
+        k = result.parameters.index(name)
+        parameter = result.parameters.parameters[k]
+        std = result.std[k]
+        significant = std <= abs(result.values[k]) or std * parameter.to_display <= WEAK_STD_DISPLAY
+        if parameter.group == KINEMATIC and not significant:
+            weak.append(name)
+    if len(weak) > len(result.identified) // 4:
+        out.append(f"{len(weak)} parameters are not significant (std above their value and above 0.01 mm/deg): "
+                   f"{', '.join(weak)}")  # fmt: skip
+    if result.variance_factor > 25.0 and result.loss == "linear" and not codes & {RESIDUALS_ABOVE_SIGMA, BAD_ROW}:
+        out.append(
+            f"the residuals are {np.sqrt(result.variance_factor):.1f} times the stated measurement sigma: the model "
+            "misses an effect (compliance, thermal, a wrong target offset) or the sigma is too small"
+        )
+    return tuple(out)
