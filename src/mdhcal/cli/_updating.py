@@ -16,6 +16,7 @@ from ..exceptions import IdentificationError, InputError
 from ..identification.metrics import compute_metrics
 from ..identification.parameters import COMPLIANCE, KINEMATIC
 from ..identification.result import IdentificationResult, pose_errors
+from ..identification.trust import Finding
 from ..measurements import MeasurementSet
 from ._files import guard_outputs, make_output_dir
 from ._identification import OUTPUT_NAMES, corrected_urdf_text, write_identification_report
@@ -42,8 +43,7 @@ class UpdateOutcome:
         validation: Nominal against updated model on the validation rows, or None.
         n_poses: Number of update poses.
         files: Kind -> written path.
-        beyond_prior: Why the update is not trustworthy besides the result's problems
-            (parameters moved far beyond their prior), as written with ``accept_untrusted``.
+        beyond_prior: Parameters that moved far beyond their prior (written with ``accept_untrusted``).
         notes: Remarks for the user.
     """
 
@@ -56,7 +56,7 @@ class UpdateOutcome:
     validation: Evaluation | None
     n_poses: int
     files: dict[str, Path]
-    beyond_prior: tuple[str, ...] = ()
+    beyond_prior: tuple[Finding, ...] = ()
     notes: tuple[str, ...] = ()
 
 
@@ -122,7 +122,7 @@ def run_update(
     make_output_dir(out)
     files = export_calibration(calibration, out, urdf_text=corrected_urdf_text(None, calibration))
     outcome = UpdateOutcome(result, calibration, drift, changes, on_new, on_validation, evaluation, len(ident), files,
-                            records["warnings"], tuple(notes))  # fmt: skip
+                            beyond, tuple(notes))  # fmt: skip
     if report:
         progress("writing report.html")
         section = ("Update of the previous calibration", update_report_html(outcome, previous_path))
@@ -192,7 +192,10 @@ def update_report_html(outcome: UpdateOutcome, previous_path: Path) -> str:
         f"<p>Previous calibration: {html.escape(str(previous_path))} (created {html.escape(str(parent.created))}"
         f", sha256 {html.escape(str(parent.sha256 or ''))[:12]}...), updated with {outcome.n_poses} new poses. "
         "The previous values and covariance are the prior; the drift since is learnt from the new poses.</p>",
-        *(f'<p class="verdict warn"><b>Warning:</b> {html.escape(w)}</p>' for w in outcome.beyond_prior),
+        *(
+            f'<p class="verdict warn"><b>Not trustworthy</b> (written on request): {html.escape(f.message)}</p>'
+            for f in outcome.beyond_prior
+        ),
     ]
     compared = (("the update poses (fit)", outcome.on_new), ("the validation poses", outcome.on_validation))
     for label, comparison in compared:

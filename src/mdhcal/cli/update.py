@@ -64,8 +64,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"update of {args.calibration} (created {previous.provenance.created or 'unknown'}) with "
           f"{outcome.n_poses} new poses of {args.data} ({data.frame} frame)", file=text)  # fmt: skip
     print_identifiability(outcome.result, text)
-    for warning in outcome.beyond_prior:
-        print(f"WARNING: {warning}", file=text)
+    for finding in outcome.beyond_prior:
+        print(f"WARNING: not trustworthy: {finding.message}", file=text)
     drift = ", ".join(f"{n} {v:.4g} {units[n]}" for n, v in largest(outcome.drift, 10))
     print(f"drift learnt since the previous calibration (one sigma): {drift or 'none, nothing moved'}", file=text)
     changes = ", ".join(f"{n} {v:+.4g} {units[n]}" for n, v in largest(outcome.changes))
@@ -77,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
     print("wrote: " + ", ".join(str(p) for p in outcome.files.values()), file=text)
     if args.json:
         payload = outcome.result.to_dict()
-        payload["warnings"] += list(outcome.beyond_prior)
+        payload["warnings"] += [f"not trustworthy: {f.message}" for f in outcome.beyond_prior]
+        payload["problems"] += [f.to_dict() for f in outcome.beyond_prior]
         payload["update"] = {
             "parent": dataclasses.asdict(parent) if (parent := outcome.calibration.provenance.parent) else None,
             "drift_learnt": outcome.drift,

@@ -45,7 +45,9 @@ Array = npt.NDArray[np.float64]
 
 RANK_FRACTION = 0.9  # a rank below this fraction of the generic rank is refused
 SIGMA_RATIO_LIMIT = 100.0  # residual RMS per axis after the fit, in measurement sigmas, beyond which it is refused
-BAD_ROW_FACTOR = 100.0  # one pose whose residual is this many times the median of the others is a bad row
+# Residuals far above sigma come from one bad row when its pose misses by this many times the median of
+# the others and this many times the next worst (a linear fit spreads a bad row over the others).
+BAD_ROW_FACTOR, BAD_ROW_GAP = 5.0, 3.0
 SPREAD_FRACTION = 0.05  # a joint whose values span less than this fraction of its range barely moves
 UNIT_RATIO = 10.0  # measured points this many times wider (or narrower) than the model's: another unit
 FAR_FRACTION = 0.5  # a point farther than this fraction of the reach from where it should be is not of this arm
@@ -282,12 +284,13 @@ def _residual_finding(result: Judged) -> Finding:
     miss = np.nanmax(np.linalg.norm(np.asarray(result.residuals_after), axis=2), axis=1)
     ratio = f"{result.sigma_ratio:.4g}"
     if len(miss) > 2:
-        worst = int(np.nanargmax(miss))
-        rest = float(np.nanmedian(np.delete(miss, worst)))
-        if miss[worst] > BAD_ROW_FACTOR * max(rest, 1e-12):
+        order = np.argsort(-np.nan_to_num(miss, nan=-1.0))
+        worst, rest, second = int(order[0]), float(np.nanmedian(miss[order[1:]])), float(miss[order[1]])
+        if miss[worst] > max(BAD_ROW_FACTOR * rest, BAD_ROW_GAP * second):
             pose = result.pose_ids[worst]
             message = (f"after the fit, pose {pose!r} misses by {miss[worst] / MM:.4g} mm, {miss[worst] / rest:.3g} "
-                       f"times the median of the other poses (residuals {ratio} times sigma): a bad row")  # fmt: skip
+                       f"times the median of the other poses (residuals {ratio} times sigma): a bad row (a robust "
+                       "loss would down-weight it)")  # fmt: skip
             return Finding(BAD_ROW, message, {"pose": pose, "index": worst, "miss_m": float(miss[worst]),
                                               "sigma_ratio": float(result.sigma_ratio)})  # fmt: skip
     message = (

@@ -161,7 +161,10 @@ def _header(title: str, result: IdentificationResult, view: _Evaluation, sigma: 
     headline = (f"Comprehensive RMSE on {view.where} poses: <span class=\"nw\">{_mm(before)} mm &rarr; "
                 f"{_mm(after)} mm</span>{gain}")  # fmt: skip
     verdict, good = _verdict(result, after, sigma)
-    return (f'<h1>{html.escape(title)}</h1><p class="meta">{meta}</p>'
+    problems = getattr(result, "problems", lambda: ())()
+    untrusted = (f'<p class="verdict warn" id="untrusted"><b>Not trustworthy</b> (written on request): '
+                 f"{'<br>'.join(html.escape(p.message) for p in problems)}</p>" if problems else "")  # fmt: skip
+    return (f'<h1>{html.escape(title)}</h1><p class="meta">{meta}</p>{untrusted}'
             f'<p class="headline" id="headline">{headline}</p>{note}'
             f'<p class="verdict {"ok" if good else "warn"}" id="verdict">{verdict}</p>')  # fmt: skip
 
