@@ -16,6 +16,13 @@ the room they need. ``learn_drift=False`` uses the fixed ``drift`` instead.
 The tracker-to-base transform gets no prior: the tracker has usually moved, so
 it is registered afresh. The measurement sigma is taken as stated (variance
 factor 1), since a handful of poses cannot estimate it.
+
+The prior must be usable: :func:`check_prior_covariance` refuses a covariance
+that is not positive definite. And a change is judged against it:
+:func:`changes_beyond_prior` finds parameters that moved more than
+``DRIFT_LIMIT`` (10) prior sigmas, sqrt(previous std^2 + drift^2) with the drift
+the update allowed (at most 10 times ``drift``, so a move of more than about
+5 mm or 1 deg): that is another arm, or a change that needs a new calibration.
 """
 
 from __future__ import annotations

@@ -31,15 +31,17 @@ def add_accept_untrusted(p: argparse.ArgumentParser, what: str) -> None:
     )
 
 
-def refuse_impossible_points(problem: IdentificationProblem, data: MeasurementSet) -> None:
+def refuse_impossible_points(problem: IdentificationProblem, data: MeasurementSet, frame_option: bool = True) -> None:
     """Raise when the measured points cannot be this arm's (units, frame, a bad row).
+
+    ``frame_option``: the command has ``--frame`` (else the data file's ``# frame:`` comment is the way).
 
     Raises:
         IdentificationError: one line naming the data file and what is likely wrong.
     """
     findings = check_points(problem)
     if findings:
-        raise IdentificationError(f"{_where(data)}nothing written: {located(findings[0], data)}")
+        raise IdentificationError(f"{_where(data)}nothing written: {located(findings[0], data, frame_option)}")
 
 
 def refuse_untrusted(problems: Sequence[Finding], data: MeasurementSet, accept: bool, notes: list[str]) -> None:
@@ -61,13 +63,13 @@ def refuse_untrusted(problems: Sequence[Finding], data: MeasurementSet, accept: 
     )
 
 
-def located(finding: Finding, data: MeasurementSet) -> str:
-    """The finding's message; for a bad row with the file line of its pose."""
+def located(finding: Finding, data: MeasurementSet, frame_option: bool = True) -> str:
+    """The finding's message; for a bad row with the file line of its pose, for a frame with the way to say so."""
     index = finding.details.get("index")
     if finding.code == BAD_ROW and index is not None and data.lines:
         return f"{finding.message} (line {data.lines[index]})"
     if finding.code == FRAME and data.frame == "base":
-        return f"{finding.message} (--frame tracker)"
+        return f"{finding.message} ({'--frame tracker' if frame_option else 'a # frame: tracker line in the data'})"
     return finding.message
 
 

@@ -140,7 +140,7 @@ def _update(previous: Calibration, previous_path: Path, ident: MeasurementSet, m
         problem = update_problem(previous, ident)
     except IdentificationError as err:
         raise IdentificationError(f"{failed}: {err}") from err
-    refuse_impossible_points(problem, ident)
+    refuse_impossible_points(problem, ident, frame_option=False)
     try:
         return update_calibration(previous, ident, method=method, loss=loss, parent_path=previous_path)
     except IdentificationError as err:

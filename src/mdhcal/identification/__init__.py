@@ -14,9 +14,11 @@ from .problem import IdentificationProblem, build_identification_problem
 from .result import IdentificationResult, identify, residuals_in_base
 from .selection import Selection, forward_selection
 from .solvers import StopReason
+from .trust import Finding, check_points
 
 __all__ = [
     "ErrorStats",
+    "Finding",
     "IdentificationProblem",
     "IdentificationResult",
     "Identifiability",
@@ -29,6 +31,7 @@ __all__ = [
     "analyse",
     "apply_errors",
     "build_identification_problem",
+    "check_points",
     "compute_metrics",
     "forward_selection",
     "identification_jacobian",
