@@ -1,6 +1,10 @@
 """MD-H tables in YAML: mm and deg, the unit in every key (``d_mm``, ``alpha_deg``).
 
-Errors name the file, the line and the key of the first bad entry.
+Errors name the file, the line and the key of the first bad entry. Values outside
+physical ranges are refused: lengths (d, a, centres of mass, base and tool
+offsets, prismatic limits) beyond 100 m, offsets, twists, beta and roll-pitch-yaw
+beyond 360 deg, revolute limits beyond ten turns, negative effort, velocity or
+radius, a non-positive mass, and limits whose minimum is not below the maximum.
 """
 
 from __future__ import annotations
@@ -54,6 +58,11 @@ _TYPED_KEYS = (
     ("velocity_deg_s", "velocity_mm_s"),
 )
 _TRANSFORM_KEYS = {"xyz_mm", "rpy_deg"}
+# Physical ranges a value is refused outside of (in the file's units).
+LENGTH_RANGE_MM = (-1e5, 1e5)  # 100 m: lengths, offsets, prismatic limits, centres of mass
+ANGLE_RANGE_DEG = (-360.0, 360.0)  # offsets, twists, beta, roll-pitch-yaw
+LIMIT_RANGE_DEG = (-3600.0, 3600.0)  # revolute joint limits: ten turns
+POSITIVE = (0.0, float("inf"))  # effort, velocity, radius
 
 
 def load_mdh_yaml(path: str | Path) -> MdhTable:
@@ -107,8 +116,10 @@ def _transform_from_dict(data: dict, key: str, path: Path | None) -> Array:
         reason = f"unknown key in {key} (known: {', '.join(sorted(_TRANSFORM_KEYS))})"
         raise InputError(reason, path=path, line=line_of(entry, unknown[0]), field=unknown[0])
     transform = np.eye(4)
-    transform[:3, 3] = np.array(get_vector(entry, "xyz_mm", 3, path=path, default=[0.0] * 3)) * MM
-    transform[:3, :3] = rpy_to_matrix(np.array(get_vector(entry, "rpy_deg", 3, path=path, default=[0.0] * 3)) * DEG)
+    xyz = get_vector(entry, "xyz_mm", 3, path=path, default=[0.0] * 3, bounds=LENGTH_RANGE_MM)
+    rpy = get_vector(entry, "rpy_deg", 3, path=path, default=[0.0] * 3, bounds=ANGLE_RANGE_DEG)
+    transform[:3, 3] = np.array(xyz) * MM
+    transform[:3, :3] = rpy_to_matrix(np.array(rpy) * DEG)
     return transform
 
 
@@ -123,28 +134,28 @@ def _link_from_dict(entry: object, index: int, path: Path | None) -> MdhLink:
     joint_type = _link_joint_type(entry, index, path)
     prismatic = joint_type == PRISMATIC
 
-    def num(key: str, default: float | None = None) -> float:
-        return get_number(entry, key, path=path, default=default)
+    def num(key: str, default: float | None = None, bounds: tuple[float, float] = LENGTH_RANGE_MM) -> float:
+        return get_number(entry, key, path=path, default=default, bounds=bounds)
 
-    beta = None if entry.get("beta_deg") is None else num("beta_deg") * DEG
+    beta = None if entry.get("beta_deg") is None else num("beta_deg", bounds=ANGLE_RANGE_DEG) * DEG
     if prismatic:
         q_min_key, q_max_key = "q_min_mm", "q_max_mm"
         q_min, q_max = num(q_min_key) * MM, num(q_max_key) * MM
-        effort, velocity = num("effort_n", DEFAULT_EFFORT), num("velocity_mm_s", 250.0) * MM
+        effort, velocity = num("effort_n", DEFAULT_EFFORT, POSITIVE), num("velocity_mm_s", 250.0, POSITIVE) * MM
     else:
         q_min_key, q_max_key = "q_min_deg", "q_max_deg"
-        q_min, q_max = num(q_min_key, -180.0) * DEG, num(q_max_key, 180.0) * DEG
-        effort, velocity = num("effort_nm", DEFAULT_EFFORT), num("velocity_deg_s", 120.0) * DEG
+        q_min, q_max = num(q_min_key, -180.0, LIMIT_RANGE_DEG) * DEG, num(q_max_key, 180.0, LIMIT_RANGE_DEG) * DEG
+        effort, velocity = num("effort_nm", DEFAULT_EFFORT, POSITIVE), num("velocity_deg_s", 120.0, POSITIVE) * DEG
     if q_min >= q_max:
         raise InputError(
             f"{q_min_key} must be below {q_max_key}", path=path, line=line_of(entry, q_min_key), field=q_min_key
         )
     inertia = _link_inertia(entry, path)
     return MdhLink(
-        theta_offset=num("theta_offset_deg") * DEG,
+        theta_offset=num("theta_offset_deg", bounds=ANGLE_RANGE_DEG) * DEG,
         d=num("d_mm") * MM,
         a=num("a_mm") * MM,
-        alpha=num("alpha_deg") * DEG,
+        alpha=num("alpha_deg", bounds=ANGLE_RANGE_DEG) * DEG,
         beta=beta,
         joint_name=str(entry.get("joint") or f"joint_{index + 1}"),
         q_min=q_min,
@@ -152,7 +163,7 @@ def _link_from_dict(entry: object, index: int, path: Path | None) -> MdhLink:
         effort=effort,
         velocity=velocity,
         inertia=inertia,
-        radius=num("radius_mm", 50.0) * MM,
+        radius=num("radius_mm", 50.0, (0.0, LENGTH_RANGE_MM[1])) * MM,
         joint_type=joint_type,
     )
 
@@ -189,7 +200,7 @@ def _link_inertia(entry: dict, path: Path | None) -> LinkInertia | None:
     mass = get_number(entry, "mass_kg", path=path)
     if mass <= 0:
         raise InputError("mass must be positive", path=path, line=line_of(entry, "mass_kg"), field="mass_kg")
-    com = get_vector(entry, "com_mm", 3, path=path, default=[0.0, 0.0, 0.0])
+    com = get_vector(entry, "com_mm", 3, path=path, default=[0.0, 0.0, 0.0], bounds=LENGTH_RANGE_MM)
     tensor = get_vector(entry, "inertia_kg_m2", 6, path=path, default=[0.0] * 6)
     return LinkInertia(mass=mass, com=tuple(c * MM for c in com), inertia=tuple(tensor))
 
