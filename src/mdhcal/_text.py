@@ -1,4 +1,4 @@
-"""Reading a text file as UTF-8, with an error that says where the first bad byte is."""
+"""Reading a text file as UTF-8, with an error that says where the first bad byte is; values short in errors."""
 
 from __future__ import annotations
 
@@ -40,4 +40,10 @@ def decode_text(data: bytes, path: str | Path | None, *, encoding: str = "utf-8"
         ) from None
 
 
-__all__ = ["decode_text", "read_text"]
+def brief(value: object, limit: int = 60) -> str:
+    """``repr(value)``, cut to about ``limit`` characters with `` ...`` (a whole array does not belong in an error)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 4].rstrip() + " ..."
+
+
+__all__ = ["brief", "decode_text", "read_text"]

@@ -7,13 +7,14 @@ worded by the pure-Python parser. Files are written by the pure-Python emitter.
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from ._text import read_text
+from ._text import brief, read_text
 from .exceptions import InputError
 
 
@@ -122,6 +123,21 @@ def line_of(mapping: Any, key: str | None = None) -> int | None:
     return mapping.start_line
 
 
+def is_number(value: object) -> bool:
+    """True for an int or float (not a bool), as YAML reads a number."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def is_finite_number(value: object) -> bool:
+    """True for a number that is a finite double (a whole number of 400 digits is not)."""
+    if not is_number(value):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int beyond the doubles
+        return False
+
+
 def get_number(
     mapping: dict, key: str, *, path: Path | None, default: float | None = None, required: bool = True
 ) -> float | None:
@@ -131,12 +147,11 @@ def get_number(
             raise InputError("missing value", path=path, line=line_of(mapping), field=key)
         return default
     value = mapping[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(f"expected a number, got {value!r}", path=path, line=line_of(mapping, key), field=key)
-    value = float(value)
-    if value != value or value in (float("inf"), float("-inf")):
+    if not is_number(value):
+        raise InputError(f"expected a number, got {brief(value)}", path=path, line=line_of(mapping, key), field=key)
+    if not is_finite_number(value):
         raise InputError("value is not finite", path=path, line=line_of(mapping, key), field=key)
-    return value
+    return float(value)
 
 
 def get_vector(
@@ -148,11 +163,9 @@ def get_vector(
             raise InputError("missing value", path=path, line=line_of(mapping), field=key)
         return list(default)
     value = mapping[key]
-    ok = isinstance(value, list) and len(value) == size
-    ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-    if not ok or any(float(v) != float(v) or abs(float(v)) == float("inf") for v in value):
+    if not (isinstance(value, list) and len(value) == size and all(is_finite_number(v) for v in value)):
         raise InputError(
-            f"expected a list of {size} finite numbers, got {value!r}",
+            f"expected a list of {size} finite numbers, got {brief(value)}",
             path=path,
             line=line_of(mapping, key),
             field=key,

@@ -26,9 +26,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .._yaml import dump_yaml, line_of, parse_yaml
+from .._text import brief
+from .._yaml import dump_yaml, is_finite_number, line_of, parse_yaml
 from ..exceptions import InputError
-from ..identification.parameters import COMPLIANCE, ParameterSet, parameter_from_name
+from ..identification.parameters import COMPLIANCE, ParameterSet, parameter_from_name, parameter_misfit
 from ..identification.result import TRACKER_TO_BASE
 from ..model.mdh_yaml import mdh_from_dict, mdh_to_dict
 from ..units import DEG
@@ -151,15 +152,15 @@ def _read(data: object, path: Path | None) -> Fields:
     if unknown:
         raise FileError(f"unknown key (known: {', '.join(_KNOWN_KEYS)})", line_of(data, unknown[0]), unknown[0])
     fields: Fields = {"nominal_table": mdh_from_dict(_mapping(data, "nominal_table"), path)}
-    fields.update(_read_parameters(_mapping(data, "parameters")))
     offsets = number_rows(data, "target_offsets_mm", default=[[0.0, 0.0, 0.0]]) / MM_PER_M
+    fields.update(_read_parameters(_mapping(data, "parameters"), fields["nominal_table"].n_joints, len(offsets)))
     fields["target_offsets"] = offsets
     fields["frame"] = _read_frame(data)
     fields["registration"] = _read_registration(data, fields["frame"])
     fields["covariance"] = _read_covariance(data, fields["parameters"])
     fields["payload_com"] = np.zeros(3)
     if data.get("payload_com_mm") is not None:
-        fields["payload_com"] = number_rows(data, "payload_com_mm").reshape(3) / MM_PER_M
+        fields["payload_com"] = number_rows(data, "payload_com_mm", one=True) / MM_PER_M
     fields["target_offsets_std"] = None
     if data.get("target_offsets_std_mm") is not None:
         std = number_rows(data, "target_offsets_std_mm")
@@ -180,23 +181,28 @@ def _mapping(data: dict, key: str) -> dict:
     return value
 
 
-def _read_parameters(entries: dict) -> Fields:
-    """Parameters, values and std [SI], status, from the ``parameters`` mapping."""
+def _read_parameters(entries: dict, n_joints: int, n_targets: int) -> Fields:
+    """Parameters, values and std [SI], status, from the ``parameters`` mapping (for the robot and its spheres)."""
     parameters, values, stds, status = [], [], [], []
     for name, entry in entries.items():
-        line = line_of(entries, name)
+        line = line_of(entries, str(name))
+        if not isinstance(name, str):
+            raise FileError(f"a parameter name is text, got {brief(name)}", line, str(name))
         try:
             parameter = parameter_from_name(name)
         except InputError as err:
             raise FileError(err.reason, line, name) from None
+        misfit = parameter_misfit(parameter, n_joints, n_targets)
+        if misfit:
+            raise FileError(misfit, line, name)
         if not isinstance(entry, dict) or entry.get("status") not in ("identified", "held"):
             raise FileError("expected {value, std, unit, status: identified|held}", line, name)
         if entry.get("unit") != parameter.display_unit:
             raise FileError(f"unit must be {parameter.display_unit!r}, got {entry.get('unit')!r}", line, name)
         for key in ("value", "std"):
             value = entry.get(key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-                raise FileError(f"'{key}' must be a finite number, got {value!r}", line, name)
+            if not is_finite_number(value):
+                raise FileError(f"'{key}' must be a finite number, got {brief(value)}", line, name)
         if entry["std"] < 0:
             raise FileError("'std' must be >= 0", line, name)
         parameters.append(parameter)
@@ -212,7 +218,7 @@ def _read_parameters(entries: dict) -> Fields:
 def _read_frame(data: dict) -> str:
     frame = data.get("frame", "base")
     if frame not in ("base", "tracker"):
-        raise FileError(f"frame must be 'base' or 'tracker', got {frame!r}", line_of(data, "frame"), "frame")
+        raise FileError(f"frame must be 'base' or 'tracker', got {brief(frame)}", line_of(data, "frame"), "frame")
     return frame
 
 
@@ -226,8 +232,8 @@ def _read_registration(data: dict, frame: str) -> TrackerRegistration | None:
     if not isinstance(record, dict):
         raise FileError("expected xyz_mm and rpy_deg", line_of(data, "base_transform"), "base_transform")
     where = "base_transform."
-    xyz, rpy = (number_rows(record, key, where=where).reshape(3) for key in ("xyz_mm", "rpy_deg"))
-    xyz_std, rpy_std = (number_rows(record, key, default=[0.0, 0.0, 0.0], where=where).reshape(3)
+    xyz, rpy = (number_rows(record, key, where=where, one=True) for key in ("xyz_mm", "rpy_deg"))
+    xyz_std, rpy_std = (number_rows(record, key, default=[0.0, 0.0, 0.0], where=where, one=True)
                         for key in ("xyz_std_mm", "rpy_std_deg"))  # fmt: skip
     return TrackerRegistration(xyz / MM_PER_M, rpy * DEG, xyz_std / MM_PER_M, rpy_std * DEG)
 
@@ -244,11 +250,35 @@ def _read_covariance(data: dict, parameters: ParameterSet) -> ParameterCovarianc
     if unknown:
         raise FileError(f"covariance names parameters that are not in 'parameters': {sorted(unknown)}", line,
                         "covariance")  # fmt: skip
+    twice = next((n for k, n in enumerate(names) if n in names[:k]), None)
+    if twice is not None:
+        raise FileError(f"covariance names {twice!r} twice", line, "covariance")
     matrix = number_rows(record, "matrix", size=len(names), where="covariance.") if names else np.zeros((0, 0))
-    if matrix.shape != (len(names), len(names)) or not np.allclose(matrix, matrix.T, rtol=1e-9, atol=1e-30):
-        raise FileError(f"matrix must be a symmetric {len(names)}x{len(names)} matrix", line, "covariance")
+    if matrix.shape != (len(names), len(names)):
+        raise FileError(f"matrix must be a symmetric {len(names)}x{len(names)} matrix, got {len(matrix)} rows", line,
+                        "covariance")  # fmt: skip
+    problem = _covariance_problem(matrix, names)
+    if problem:
+        raise FileError(problem, line_of(record, "matrix"), "covariance")
     factors = _display_factors(parameters, tuple(names))
     return ParameterCovariance(tuple(names), matrix / np.outer(factors, factors) if names else matrix)
+
+
+def _covariance_problem(matrix: Array, names: list[str]) -> str | None:
+    """Why ``matrix`` (F, F) is no covariance (asymmetric, a negative variance, not positive semi-definite), or None."""
+    asymmetric = ~np.isclose(matrix, matrix.T, rtol=1e-9, atol=1e-30)
+    if asymmetric.any():
+        i, j = np.argwhere(asymmetric)[0]
+        return f"matrix[{i}][{j}] is {matrix[i, j]:.6g} but matrix[{j}][{i}] is {matrix[j, i]:.6g}: not symmetric"
+    variances = np.diag(matrix)
+    if np.any(variances < 0.0):
+        k = int(np.argmax(variances < 0.0))
+        return f"matrix[{k}][{k}], the variance of {names[k]}, is {variances[k]:.6g}: a variance cannot be negative"
+    scale = np.where(variances > 0.0, np.sqrt(np.where(variances > 0.0, variances, 1.0)), 1.0)
+    lowest = np.linalg.eigvalsh(matrix / np.outer(scale, scale))[0] if len(matrix) else 0.0
+    if lowest < -1e-9:  # the correlations admit no real vector: some combination has a negative variance
+        return f"matrix is not positive semi-definite (its correlation matrix has eigenvalue {lowest:.3g})"
+    return None
 
 
 def _read_identification(data: dict):

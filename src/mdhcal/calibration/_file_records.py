@@ -12,7 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from .._yaml import line_of
+from .._text import brief
+from .._yaml import is_finite_number, line_of
 from ..exceptions import InputError
 from ..identification.metrics import Metrics
 from ..identification.parameters import parameter_from_name
@@ -42,17 +43,41 @@ class FileError(Exception):
     field: str
 
 
-def number_rows(data: dict, key: str, *, default: list | None = None, size: int = 3, where: str = "") -> Array:
-    """A list of rows of ``size`` finite numbers (or one row), as an array (N, size)."""
+def number_rows(
+    data: dict, key: str, *, default: list | None = None, size: int = 3, where: str = "", one: bool = False
+) -> Array:
+    """A list of rows of ``size`` finite numbers (or one row), as an array (N, size).
+
+    With ``one``, exactly one flat row, returned with shape (size,). The error
+    names the first bad entry (``... but matrix[3][4] is nan``), not the whole value.
+    """
     value = data.get(key, default)
-    rows = value if isinstance(value, list) and value and isinstance(value[0], list) else [value]
-    good = isinstance(value, list) and all(
-        isinstance(row, list) and len(row) == size and all(_is_number(v) and np.isfinite(v) for v in row)
-        for row in rows
-    )
-    if not good:
-        raise FileError(f"expected rows of {size} finite numbers, got {value!r}", line_of(data, key), where + key)
-    return np.array(rows, dtype=float).reshape(-1, size)
+    problem = _rows_problem(value, size, one, key)
+    if problem:
+        raise FileError(problem, line_of(data, key), where + key)
+    array = np.array(value, dtype=float)
+    return array.reshape(size) if one else array.reshape(-1, size)
+
+
+def _rows_problem(value: object, size: int, one: bool, name: str) -> str | None:
+    """What is wrong with ``value`` as rows of ``size`` finite numbers, or None."""
+    flat = isinstance(value, list) and not any(isinstance(row, list) for row in value)
+    wanted = f"a list of {size} finite numbers" if one or flat else f"rows of {size} finite numbers"
+    if not isinstance(value, list) or not value:
+        return f"expected {wanted}, got {brief(value)}"
+    if one and not flat:
+        return f"expected one row of {size} finite numbers, got {len(value)} rows"
+    rows = [value] if flat else value
+    for i, row in enumerate(rows):
+        at = name if flat else f"{name}[{i}]"
+        if not isinstance(row, list):
+            return f"expected {wanted}, but {at} is {brief(row)}"
+        if len(row) != size:
+            return f"expected {wanted}, but {at} has {len(row)}"
+        for j, entry in enumerate(row):
+            if not is_finite_number(entry):
+                return f"expected {wanted}, but {at}[{j}] is {brief(entry)}"
+    return None
 
 
 def to_rows(array: npt.ArrayLike, factor: float) -> list[list[float]]:
@@ -60,8 +85,9 @@ def to_rows(array: npt.ArrayLike, factor: float) -> list[list[float]]:
     return [[float(v * factor) for v in row] for row in np.asarray(array, dtype=float).reshape(-1, 3)]
 
 
-def _is_number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+def _is_float(value: object) -> bool:
+    """A float, finite or not (nan, inf)."""
+    return isinstance(value, float)
 
 
 def _get(data: dict, key: str, where: str, kind: str, check) -> object:
@@ -69,7 +95,7 @@ def _get(data: dict, key: str, where: str, kind: str, check) -> object:
         raise FileError("missing key", line_of(data), where + key)
     value = data[key]
     if not check(value):
-        raise FileError(f"expected {kind}, got {value!r}", line_of(data, key), where + key)
+        raise FileError(f"expected {kind}, got {brief(value)}", line_of(data, key), where + key)
     return value
 
 
@@ -85,7 +111,7 @@ def _integer(data: dict, key: str, where: str = "") -> int:
 
 
 def _number(data: dict, key: str, where: str = "", finite: bool = True) -> float:
-    return float(_get(data, key, where, "a number", lambda v: _is_number(v) and (np.isfinite(v) or not finite)))
+    return float(_get(data, key, where, "a number", lambda v: is_finite_number(v) or (not finite and _is_float(v))))
 
 
 def _flag(data: dict, key: str, where: str = "") -> bool:
@@ -138,6 +164,9 @@ def _read_update(entry: dict) -> UpdateRecord:
             _number(mapping, name, f"{where}{key}.")
     drift_learnt = {}
     for name, value in learnt.items():
+        if not isinstance(name, str):
+            raise FileError(f"a parameter name is text, got {brief(name)}", line_of(learnt, str(name)),
+                            f"{where}drift_learnt.{name}")  # fmt: skip
         try:
             drift_learnt[name] = float(value / parameter_from_name(name).to_display)
         except InputError as err:
@@ -252,7 +281,7 @@ def read_validation(data: dict) -> ValidationRecord:
 
 def _is_percent_mapping(value: object) -> bool:
     return isinstance(value, dict) and all(
-        (_is_number(v) and np.isfinite(v)) or (isinstance(v, dict) and all(_is_number(w) for w in v.values()))
+        is_finite_number(v) or (isinstance(v, dict) and all(is_finite_number(w) or _is_float(w) for w in v.values()))
         for v in value.values()
     )
 

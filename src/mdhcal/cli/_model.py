@@ -13,16 +13,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .._yaml import line_of, read_yaml
+from .._text import brief
+from .._yaml import is_finite_number, line_of, read_yaml
 from ..calibration.files import CALIBRATION_FORMAT
 from ..exceptions import InputError, MdhcalError, ModelError
 from ..identification.parameters import (
     KINEMATIC,
-    TARGET,
     Parameter,
     ParameterSet,
     group_parameters,
     parameter_from_name,
+    parameter_misfit,
 )
 from ..model.mdh import MdhTable
 from ..model.mdh_yaml import load_mdh_yaml
@@ -221,9 +222,10 @@ def parameter_from_option(name: str, table: MdhTable, n_targets: int) -> Paramet
     except InputError:
         parameter = None
     if parameter is not None:
-        limit = n_targets if parameter.group == TARGET else table.n_joints
-        if 1 <= parameter.index <= limit or parameter.index == 0:
-            return parameter
+        misfit = parameter_misfit(parameter, table.n_joints, n_targets)
+        if misfit:
+            raise OptionError("--params", misfit)
+        return parameter
     groups = ", ".join(parameter_groups(table, n_targets))
     raise OptionError("--params", f"unknown parameter or group {name!r} (groups: {groups}; names like dd3)")
 
@@ -255,7 +257,7 @@ def load_errors(path: str | Path, table: MdhTable) -> dict[str, float]:
         where = {"path": path, "line": line_of(lines, str(name)), "field": str(name)}
         if name not in known:
             raise InputError(f"unknown MD-H error (known: {', '.join(sorted(known))})", **where)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-            raise InputError(f"expected a finite number (mm or deg), got {value!r}", **where)
+        if not is_finite_number(value):
+            raise InputError(f"expected a finite number (mm or deg), got {brief(value)}", **where)
         out[str(name)] = float(value)
     return out

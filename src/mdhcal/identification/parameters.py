@@ -241,13 +241,13 @@ def parameter_from_name(name: str) -> Parameter:
     """
     import re
 
-    match = re.fullmatch(r"d(theta|d|a|alpha|beta)(\d+)", name)
+    match = re.fullmatch(r"d(theta|d|a|alpha|beta)([1-9]\d*)", name)
     if match:
         return kinematic_parameter(match.group(1), int(match.group(2)))
-    match = re.fullmatch(r"target(\d+)_([xyz])", name)
+    match = re.fullmatch(r"target([1-9]\d*)_([xyz])", name)
     if match:
         return Parameter(name, TARGET, match.group(2), int(match.group(1)), "m")
-    match = re.fullmatch(r"c(\d+)", name)
+    match = re.fullmatch(r"c([1-9]\d*)", name)
     if match:
         return Parameter(name, COMPLIANCE, "c", int(match.group(1)), "rad/(N m)")
     match = re.fullmatch(r"base_(tx|ty|tz|rx|ry|rz)", name)
@@ -255,6 +255,20 @@ def parameter_from_name(name: str) -> Parameter:
         kind = match.group(1)
         return Parameter(name, BASE, kind, 0, "m" if kind[0] == "t" else "rad")
     raise InputError(f"unknown parameter name {name!r}", field=name)
+
+
+def parameter_misfit(parameter: Parameter, n_joints: int, n_targets: int | None = None) -> str | None:
+    """Why ``parameter`` does not fit a robot of ``n_joints`` joints (and ``n_targets`` spheres), or None.
+
+    Joints, links and spheres count from 1; the words name the parameter and the count, e.g.
+    ``dd9 is for joint 9, but the robot has 6 joints``.
+    """
+    if parameter.group in (KINEMATIC, COMPLIANCE) and not 1 <= parameter.index <= n_joints:
+        return f"{parameter.name} is for joint {parameter.index}, but the robot has {n_joints} joints"
+    if parameter.group == TARGET and n_targets is not None and not 1 <= parameter.index <= n_targets:
+        spheres = "is 1 target sphere" if n_targets == 1 else f"are {n_targets} target spheres"
+        return f"{parameter.name} is for target sphere {parameter.index}, but there {spheres}"
+    return None
 
 
 def target_parameters(n_targets: int) -> ParameterSet:

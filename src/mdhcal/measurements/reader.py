@@ -19,6 +19,8 @@ from ._units import (
     _FRAME_RE,
     _JOINT_RE,
     _LIMIT_TOL,
+    _MAX_DISTANCE,
+    _MIN_SIGMA,
     _MM,
     _NONFINITE_RE,
     _NUMBER_RE,
@@ -240,6 +242,15 @@ def _number(cell: str, path: Path, line: int, column: str) -> float:
     return value
 
 
+def _sigma_problem(value_mm: float) -> str | None:
+    """Why ``value_mm`` cannot be a sigma [mm]: not > 0, or so small that its weight overflows."""
+    if value_mm <= 0.0:
+        return f"sigma must be > 0, got {value_mm:g}"
+    if value_mm * _MM < _MIN_SIGMA:
+        return f"sigma must be at least {_MIN_SIGMA / _MM:g} mm, got {value_mm:g}"
+    return None
+
+
 class _RowParser:
     """Checks and collects data rows, one at a time."""
 
@@ -310,9 +321,15 @@ class _RowParser:
             empty = self.layout.names[columns[texts.index("")]]
             given = ", ".join(self.layout.names[k] for k in columns)
             raise self._fail(f"sphere partly empty: give all of {given} or leave all three empty", line, empty)
-        names = self.layout.names
-        factor = _UNITS[self.layout.point_unit]
-        return [_number(text, self.path, line, names[k]) * factor for text, k in zip(texts, columns, strict=True)]
+        names, unit = self.layout.names, self.layout.point_unit
+        point = [
+            _number(text, self.path, line, names[k]) * _UNITS[unit] for text, k in zip(texts, columns, strict=True)
+        ]
+        for value, k in zip(point, columns, strict=True):
+            if abs(value) > _MAX_DISTANCE:
+                reason = f"{value / _UNITS[unit]:g} {unit} is more than {_MAX_DISTANCE:g} m away: not a tracker reading"
+                raise self._fail(reason, line, names[k])
+        return point
 
     def _pose_id(self, line: int, cells: list[str]) -> str:
         if "pose" not in self.layout.optional:
@@ -345,8 +362,8 @@ class _RowParser:
                 out.append(np.nan)
                 continue
             value = _number(cells[k], self.path, line, column)
-            if value <= 0.0:
-                raise self._fail(f"sigma must be > 0, got {value:g}", line, column)
+            if _sigma_problem(value):
+                raise self._fail(_sigma_problem(value), line, column)
             out.append(value * _MM)
         return out
 
@@ -354,8 +371,8 @@ class _RowParser:
         value = _number(cells[self.layout.optional[name]], self.path, line, name)
         if name == "payload_kg" and value < 0.0:
             raise self._fail(f"payload must be >= 0, got {value:g}", line, name)
-        if name == "sigma_mm" and value <= 0.0:
-            raise self._fail(f"sigma must be > 0, got {value:g}", line, name)
+        if name == "sigma_mm" and _sigma_problem(value):
+            raise self._fail(_sigma_problem(value), line, name)
         return value
 
     def _sigma(self, m: int) -> Array | None:

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .._text import read_text
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
 from . import pose_id_problem
@@ -88,10 +89,7 @@ def load_targets(path: str | Path, table: MdhTable, *, check_limits: bool = True
         InputError: naming the file, line and column of the first problem.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as err:
-        raise InputError(f"cannot read file: {err.strerror}", path=path) from err
+    text = read_text(path, encoding="utf-8-sig")
     lines = [
         (k, line)
         for k, line in enumerate(text.splitlines(), start=1)
