@@ -16,10 +16,11 @@ import traceback
 from collections.abc import Sequence
 
 from .._version import __version__
-from ..exceptions import MdhcalError
+from ..exceptions import InputError, MdhcalError
 from . import compensate, demo, identify, plan_poses, sensitivity, simulate, update, validate, view
 from ._common import EXIT_CODES
 from ._model import OptionError
+from ._stderr import MESSAGE_LIMIT, library_warnings, one_line
 
 COMMANDS = (demo, simulate, identify, validate, update, compensate, sensitivity, plan_poses, view)
 # Options whose value may start with '-' (a negative coordinate or angle).
@@ -60,22 +61,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as stop:  # --help, --version, usage errors
         return stop.code if isinstance(stop.code, int) else 0 if stop.code is None else 2
     try:
-        return args.handler(args)
+        with library_warnings():
+            return args.handler(args)
     except OptionError as err:
-        return _fail(args, f"mdhcal {args.command}: error: {err}", 2)
+        return _fail(args, f"mdhcal {args.command}: error: ", 2, str(err))
     except MdhcalError as err:
-        return _fail(args, f"mdhcal: error: {err}", 1)
+        where, what = _error_parts(err)
+        return _fail(args, f"mdhcal: error: {where}", 1, what)
     except BrokenPipeError:  # stdout closed early, e.g. '| head'
         sys.stderr.close()
         return 1
     except OSError as err:
         where = f"{err.filename}: " if err.filename else ""
-        return _fail(args, f"mdhcal: error: {where}{err.strerror or err}", 1)
+        return _fail(args, f"mdhcal: error: {where}", 1, str(err.strerror or err))
     except KeyboardInterrupt:
         return _fail(args, "mdhcal: interrupted", 130)
     except Exception as err:  # a bug: say so, keep the traceback for --debug
-        message = f"mdhcal: internal error: {type(err).__name__}: {err} (run with --debug for the traceback)"
-        return _fail(args, message, 1)
+        detail = one_line(f"{type(err).__name__}: ", str(err), MESSAGE_LIMIT - 80)
+        return _fail(args, "mdhcal: internal error: ", 1, f"{detail} (run with --debug for the traceback)")
 
 
 def _join_signed_values(argv: list[str]) -> list[str]:
@@ -95,11 +98,20 @@ def _join_signed_values(argv: list[str]) -> list[str]:
     return out
 
 
-def _fail(args: argparse.Namespace, message: str, code: int) -> int:
+def _fail(args: argparse.Namespace, head: str, code: int, body: str = "") -> int:
+    """Print ``head + body`` as one line (:func:`~mdhcal.cli._stderr.one_line`); the traceback first with --debug."""
     if getattr(args, "debug", False):
         traceback.print_exc()
-    print(" ".join(message.split("\n")), file=sys.stderr)
+    print(one_line(head, body), file=sys.stderr)
     return code
+
+
+def _error_parts(err: MdhcalError) -> tuple[str, str]:
+    """(where, what): an InputError's ``file, line N, field 'x': `` and its reason; ``("", message)`` else."""
+    message = str(err)
+    if isinstance(err, InputError) and err.reason and message.endswith(err.reason) and message != err.reason:
+        return message[: -len(err.reason)], err.reason
+    return "", message
 
 
 __all__ = ["build_parser", "main"]
