@@ -155,7 +155,8 @@ def test_continuous_joint_on_the_chain_uses_cos_sin_in_pinocchio(table: MdhTable
     model = _pin_model(urdf)
     assert model.nq == 7
     extraction = extract_mdh(urdf, "base_link", "flange")
-    assert (extraction.table.links[3].q_min, extraction.table.links[3].q_max) == (-np.pi, np.pi)
+    assert (extraction.table.links[3].q_min, extraction.table.links[3].q_max) == (-np.inf, np.inf)  # no limits
+    assert extraction.table.links[3].is_continuous and not extraction.table.links[2].is_continuous
     qs = _configurations(extraction.table, rng, 100)
     expected = _pin_tip_poses(model, extraction, qs)
     position, rotation = _fk_errors(expected, np.array([extraction.table.flange_transform(q) for q in qs]))

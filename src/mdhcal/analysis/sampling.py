@@ -31,8 +31,11 @@ def _latin_hypercube(dimension: int, rng: np.random.Generator) -> qmc.LatinHyper
 
 
 def _sampling_limits(table: MdhTable, wrist_range_deg: float | None) -> tuple[Array, Array]:
-    lower, upper = table.lower_limits, table.upper_limits
-    if wrist_range_deg is not None:
+    """The joint ranges to draw from [rad, m], shape (N,) each: a continuous joint's is [-pi, pi]."""
+    continuous = np.array([link.is_continuous for link in table.links])
+    lower = np.where(continuous, -np.pi, table.lower_limits)
+    upper = np.where(continuous, np.pi, table.upper_limits)
+    if wrist_range_deg is not None and table.n_joints >= 4:  # fewer: pose_constraints says why not
         for j in (table.n_joints - 3, table.n_joints - 1):  # joints 4 and 6 of a 6R arm
             lower[j] = max(lower[j], -wrist_range_deg * DEG)
             upper[j] = min(upper[j], wrist_range_deg * DEG)

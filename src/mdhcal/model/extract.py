@@ -27,7 +27,7 @@ base frame and its ``tool`` the tip frame in frame N, so the fixed joints before
 the first moving joint and after the last one end up there. A prismatic joint
 gives a prismatic link (d is its variable); its line runs through its URDF joint
 frame's origin. The joint variable is the URDF's (same sign, same zero), so the
-table's limits are the URDF's; a continuous joint gets [-pi, pi].
+table's limits are the URDF's; a continuous joint has none (q_min -inf, q_max +inf).
 
 Joints that are not on the chain are not part of the model: the table is the
 chain with them at zero. Mimic joints on the chain are held at zero too (their
@@ -236,7 +236,9 @@ def _mdh_link(joint: yourdfpy.Joint, theta: float, d: float, a: float, alpha: fl
     limit = joint.limit
     bounded = joint.type != "continuous" and limit is not None and limit.lower is not None and limit.upper is not None
     extras = {}
-    if bounded and limit.lower < limit.upper:
+    if joint.type == "continuous":
+        extras.update(q_min=-np.inf, q_max=np.inf)
+    elif bounded and limit.lower < limit.upper:
         extras.update(q_min=float(limit.lower), q_max=float(limit.upper))
     if limit is not None and limit.effort is not None:
         extras["effort"] = float(limit.effort)

@@ -67,7 +67,8 @@ class MdhLink:
         beta: Rotation about the new y axis [rad], or None when the link
             carries no beta parameter (then it is 0 and is never identified).
         joint_name: Name of joint i in the URDF.
-        q_min, q_max: Joint limits [rad] ([m] for a prismatic joint), in this table's zero.
+        q_min, q_max: Joint limits [rad] ([m] for a prismatic joint), in this table's zero;
+            -inf and +inf for a revolute joint without limits (URDF ``continuous``).
         effort: Joint effort limit [N m] ([N] for a prismatic joint).
         velocity: Joint velocity limit [rad/s] ([m/s] for a prismatic joint).
         inertia: Mass properties of the moving body, or None.
@@ -93,6 +94,17 @@ class MdhLink:
     def __post_init__(self) -> None:
         if self.joint_type not in JOINT_TYPES:
             raise ValueError(f"joint_type must be one of {JOINT_TYPES}, got {self.joint_type!r}")
+        unlimited = (self.q_min == -np.inf, self.q_max == np.inf)
+        if any(unlimited) and not (all(unlimited) and self.joint_type == REVOLUTE):
+            raise ValueError(
+                f"joint {self.joint_name!r}: only a revolute joint may be without limits, and then without both "
+                f"(q_min -inf and q_max +inf), got [{self.q_min}, {self.q_max}]"
+            )
+
+    @property
+    def is_continuous(self) -> bool:
+        """True for a revolute joint without limits (URDF ``continuous``): q_min -inf, q_max +inf."""
+        return self.q_min == -np.inf and self.q_max == np.inf
 
     @property
     def has_beta(self) -> bool:
@@ -204,12 +216,12 @@ class MdhTable:
 
     @property
     def lower_limits(self) -> Array:
-        """Lower joint limits [rad, m for prismatic joints], shape (n,)."""
+        """Lower joint limits [rad, m for prismatic joints], shape (n,); -inf for a continuous joint."""
         return np.array([link.q_min for link in self.links])
 
     @property
     def upper_limits(self) -> Array:
-        """Upper joint limits [rad, m for prismatic joints], shape (n,)."""
+        """Upper joint limits [rad, m for prismatic joints], shape (n,); +inf for a continuous joint."""
         return np.array([link.q_max for link in self.links])
 
     def transform_flange_to_link_n(self) -> Array:

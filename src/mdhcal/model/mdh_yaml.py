@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._text import brief
 from .._yaml import dump_yaml, get_number, get_vector, line_of, read_yaml
 from ..exceptions import InputError
 from ..units import MM
@@ -23,6 +24,7 @@ from .mdh import (
     MdhTable,
 )
 from .rotations import matrix_to_rpy, rpy_to_matrix
+from .urdf_layout import FLANGE_JOINT, POINT_JOINT
 
 _LINK_KEYS = {
     "joint",
@@ -34,6 +36,7 @@ _LINK_KEYS = {
     "beta_deg",
     "q_min_deg",
     "q_max_deg",
+    "continuous",
     "q_min_mm",
     "q_max_mm",
     "effort_nm",
@@ -53,6 +56,7 @@ _TYPED_KEYS = (
     ("velocity_deg_s", "velocity_mm_s"),
 )
 _TRANSFORM_KEYS = {"xyz_mm", "rpy_deg"}
+_TABLE_KEYS = ("name", "base", "tool", "controller_map", "links")
 
 
 def load_mdh_yaml(path: str | Path) -> MdhTable:
@@ -81,8 +85,13 @@ def mdh_from_dict(data: object, path: Path | None = None, default_name: str = "r
     links_data = data.get("links")
     if not isinstance(links_data, list) or not links_data:
         raise InputError("expected a non-empty list of links", path=path, line=line_of(data, "links"), field="links")
+    unknown = [key for key in data if key not in _TABLE_KEYS]
+    if unknown:
+        reason = f"unknown key (known: {', '.join(_TABLE_KEYS)})"
+        raise InputError(reason, path=path, line=line_of(data, str(unknown[0])), field=str(unknown[0]))
     links = tuple(_link_from_dict(entry, i, path) for i, entry in enumerate(links_data))
-    name = str(data.get("name", default_name))
+    _check_joint_names(links, links_data, path)
+    name = _printable(data, "name", path, default_name)
     fixed = {key: _transform_from_dict(data, key, path) for key in ("base", "tool") if data.get(key) is not None}
     try:
         table = MdhTable(links=links, name=name, **fixed)
@@ -94,6 +103,32 @@ def mdh_from_dict(data: object, path: Path | None = None, default_name: str = "r
         mapping = joint_map_from_yaml(data["controller_map"], table.display_factors, path, data)
         table = replace(table, controller_map=mapping)
     return table
+
+
+def _check_joint_names(links: tuple[MdhLink, ...], entries: list, path: Path | None) -> None:
+    """Each joint its own name, none of those the URDF adds (``flange_joint``, ``smr_joint``)."""
+    first: dict[str, int | None] = {}
+    for link, entry in zip(links, entries, strict=True):
+        line = line_of(entry, "joint")
+        if link.joint_name in (FLANGE_JOINT, POINT_JOINT):
+            reason = f"joint name {link.joint_name!r} is reserved for a frame the URDF adds"
+            raise InputError(reason, path=path, line=line, field="joint")
+        if link.joint_name in first:
+            where = "" if first[link.joint_name] is None else f" (first on line {first[link.joint_name]})"
+            reason = f"joint name {link.joint_name!r} is used twice{where}: each joint needs its own name"
+            raise InputError(reason, path=path, line=line, field="joint")
+        first[link.joint_name] = line
+
+
+def _printable(entry: dict, key: str, path: Path | None, default: str) -> str:
+    """``entry[key]`` as printable text (a URDF name; a number is its digits), or ``default`` when empty."""
+    name = entry.get(key)
+    if name is None or name == "":
+        return default
+    if isinstance(name, bool) or not isinstance(name, (str, int)) or not str(name).isprintable():
+        reason = f"expected printable text, got {brief(name)}"
+        raise InputError(reason, path=path, line=line_of(entry, key), field=key)
+    return str(name)
 
 
 def _transform_from_dict(data: dict, key: str, path: Path | None) -> Array:
@@ -133,7 +168,10 @@ def _link_from_dict(entry: object, index: int, path: Path | None) -> MdhLink:
         effort, velocity = num("effort_n", 1000.0), num("velocity_mm_s", 250.0) * mm
     else:
         q_min_key, q_max_key = "q_min_deg", "q_max_deg"
-        q_min, q_max = num(q_min_key, -180.0) * deg, num(q_max_key, 180.0) * deg
+        if _continuous(entry, path):
+            q_min, q_max = -np.inf, np.inf
+        else:
+            q_min, q_max = num(q_min_key, -180.0) * deg, num(q_max_key, 180.0) * deg
         effort, velocity = num("effort_nm", 1000.0), num("velocity_deg_s", 120.0) * deg
     if q_min >= q_max:
         raise InputError(
@@ -146,7 +184,7 @@ def _link_from_dict(entry: object, index: int, path: Path | None) -> MdhLink:
         a=num("a_mm") * mm,
         alpha=num("alpha_deg") * deg,
         beta=beta,
-        joint_name=str(entry.get("joint") or f"joint_{index + 1}"),
+        joint_name=_printable(entry, "joint", path, f"joint_{index + 1}"),
         q_min=q_min,
         q_max=q_max,
         effort=effort,
@@ -155,6 +193,21 @@ def _link_from_dict(entry: object, index: int, path: Path | None) -> MdhLink:
         radius=num("radius_mm", 50.0) * mm,
         joint_type=joint_type,
     )
+
+
+def _continuous(entry: dict, path: Path | None) -> bool:
+    """``continuous: true``: a revolute joint without limits (then it has no q_min_deg, q_max_deg)."""
+    value = entry.get("continuous")
+    if value is None or value is False:
+        return False
+    if value is not True:
+        reason = f"expected true or false, got {brief(value)}"
+        raise InputError(reason, path=path, line=line_of(entry, "continuous"), field="continuous")
+    for key in ("q_min_deg", "q_max_deg"):
+        if entry.get(key) is not None:
+            reason = f"a continuous joint has no limits: remove {key} or 'continuous: true'"
+            raise InputError(reason, path=path, line=line_of(entry, key), field=key)
+    return True
 
 
 def _link_joint_type(entry: object, index: int, path: Path | None) -> str:
@@ -171,9 +224,12 @@ def _link_joint_type(entry: object, index: int, path: Path | None) -> str:
         )
     joint_type = str(entry.get("joint_type") or REVOLUTE)
     if joint_type not in JOINT_TYPES:
-        reason = f"joint_type must be one of {', '.join(JOINT_TYPES)}, got {joint_type!r}"
+        reason = f"joint_type must be one of {', '.join(JOINT_TYPES)}, got {brief(joint_type)}"
         raise InputError(reason, path=path, line=line_of(entry, "joint_type"), field="joint_type")
     prismatic = joint_type == PRISMATIC
+    if prismatic and entry.get("continuous") is not None:
+        reason = "only a revolute joint can be continuous"
+        raise InputError(reason, path=path, line=line_of(entry, "continuous"), field="continuous")
     for revolute_key, prismatic_key in _TYPED_KEYS:
         wrong, right = (revolute_key, prismatic_key) if prismatic else (prismatic_key, revolute_key)
         if entry.get(wrong) is not None:
@@ -199,7 +255,8 @@ def mdh_to_dict(table: MdhTable) -> dict:
 
     ``base`` and ``tool`` appear only when they are not the identity, and
     ``joint_type`` only for prismatic links, whose limits are in mm (``q_min_mm``,
-    ``q_max_mm``), effort in N (``effort_n``) and velocity in mm/s.
+    ``q_max_mm``), effort in N (``effort_n``) and velocity in mm/s. A revolute
+    joint without limits has ``continuous: true`` instead of ``q_min_deg`` and ``q_max_deg``.
     """
     deg = 180.0 / np.pi
     links = []
@@ -221,6 +278,10 @@ def mdh_to_dict(table: MdhTable) -> dict:
             entry["q_max_mm"] = float(link.q_max * 1e3)
             entry["effort_n"] = float(link.effort)
             entry["velocity_mm_s"] = float(link.velocity * 1e3)
+        elif link.is_continuous:
+            entry["continuous"] = True
+            entry["effort_nm"] = float(link.effort)
+            entry["velocity_deg_s"] = float(link.velocity * deg)
         else:
             entry["q_min_deg"] = float(link.q_min * deg)
             entry["q_max_deg"] = float(link.q_max * deg)

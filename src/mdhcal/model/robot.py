@@ -10,6 +10,7 @@ Pinocchio's ``oMi``/``oMf`` ("placement of i in the world") appear only here.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -242,8 +243,15 @@ class MdhRobot(Robot):
 
     @classmethod
     def from_table(cls, table: MdhTable, target_offset: Sequence[float] = (0.0, 0.0, 0.0)) -> MdhRobot:
-        """Generate the URDF of ``table`` and load it into Pinocchio."""
-        xml = table_urdf_text(table, target_offset)
+        """Generate the URDF of ``table`` and load it into Pinocchio.
+
+        Pinocchio gives a URDF ``continuous`` joint two coordinates (cos, sin);
+        here every joint has one, so a continuous joint is built as a revolute
+        one (Pinocchio's own limits are not used).
+        """
+        one_angle = replace(table, links=tuple(replace(link, q_min=-np.pi, q_max=np.pi) if link.is_continuous
+                                               else link for link in table.links))  # fmt: skip
+        xml = table_urdf_text(one_angle, target_offset)
         model = pin.buildModelFromXML(xml)
         return cls(model, table, target_offset)
 

@@ -12,8 +12,10 @@ Rx(roll)) itself; we never write ``rpy = (alpha, beta, theta)``.
 
 from __future__ import annotations
 
+import contextlib
 import functools
-from collections.abc import Sequence
+import logging
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -37,6 +39,7 @@ from .urdf_layout import (
     origin_attributes,
     precise_rpy,
     translation,
+    urdf_joint_type,
 )
 
 if TYPE_CHECKING:
@@ -63,15 +66,16 @@ def table_to_urdf(table: MdhTable, target_offset: Sequence[float] = (0.0, 0.0, 0
     joints = []
     parent = BASE_LINK
     for i, link in enumerate(table.links, start=1):
+        lower, upper = (None, None) if link.is_continuous else (link.q_min, link.q_max)
         joints.append(
             yourdfpy.Joint(
                 name=link.joint_name,
-                type=link.joint_type,
+                type=urdf_joint_type(link),
                 parent=parent,
                 child=link_name(i),
                 origin=origins[link.joint_name],
                 axis=np.array([0.0, 0.0, 1.0]),
-                limit=yourdfpy.Limit(effort=link.effort, velocity=link.velocity, lower=link.q_min, upper=link.q_max),
+                limit=yourdfpy.Limit(effort=link.effort, velocity=link.velocity, lower=lower, upper=upper),
             )
         )
         parent = link_name(i)
@@ -177,11 +181,39 @@ def load_urdf(path: str | Path) -> yourdfpy.URDF:
     path = Path(path)
     if not path.is_file():
         raise InputError("URDF file not found", path=path)
+    with _held_log_records("yourdfpy") as records:
+        try:
+            urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False)
+        except Exception as err:  # yourdfpy/lxml raise many types; keep the message
+            raise _parse_error(err, records, path) from err
+    for record in records:  # it loaded: its warnings go on to its log
+        logging.getLogger(record.name).handle(record)
+    return urdf
+
+
+@contextlib.contextmanager
+def _held_log_records(name: str) -> Iterator[list[logging.LogRecord]]:
+    """The log records of logger ``name`` (and below) in the block, held back from the log."""
+    records: list[logging.LogRecord] = []
+    handler = logging.Handler(logging.WARNING)
+    handler.emit = records.append  # type: ignore[method-assign]
+    logger = logging.getLogger(name)
+    saved = logger.handlers, logger.propagate
+    logger.handlers, logger.propagate = [handler], False
     try:
-        return yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False)
-    except Exception as err:  # yourdfpy/lxml raise many types; keep the message
-        line = getattr(err, "lineno", None)
-        raise InputError(f"cannot parse URDF: {err}", path=path, line=line) from err
+        yield records
+    finally:
+        logger.handlers, logger.propagate = saved
+
+
+def _parse_error(err: Exception, records: list[logging.LogRecord], path: Path) -> InputError:
+    """One error of a failed load: yourdfpy logs the XML error, then fails on what it recovered."""
+    first = next((r for r in records if r.levelno >= logging.ERROR), None)
+    cause = None if first is None else first.msg
+    if isinstance(cause, Exception):  # lxml's XMLSyntaxError: its words and line, without the file again
+        line = getattr(cause, "lineno", None)
+        return InputError(f"invalid XML: {getattr(cause, 'msg', None) or cause}", path=path, line=line)
+    return InputError(f"cannot parse URDF: {err}", path=path, line=getattr(err, "lineno", None))
 
 
 def _copy_robot(robot: yourdfpy.Robot) -> yourdfpy.Robot:

@@ -15,7 +15,8 @@ The table's fixed transforms map onto the two ends of that chain::
     origin of flange_joint = T_N(0) . tool       (the flange is the tip)
 
 so ``link_1`` at q_1 = 0 is MD-H frame 0, and ``flange`` is the tool frame. A
-prismatic joint is a URDF ``prismatic`` joint along z, its limits in metres.
+prismatic joint is a URDF ``prismatic`` joint along z, its limits in metres; a
+revolute joint without limits is a URDF ``continuous`` joint (no lower, no upper).
 With identity base and tool (the default) nothing changes.
 
 :func:`table_urdf_text` writes that URDF with lxml alone: the very text that
@@ -36,7 +37,7 @@ import numpy.typing as npt
 from lxml import etree
 
 from ..exceptions import ModelError
-from .mdh import MdhTable
+from .mdh import MdhLink, MdhTable
 from .rotations import matrix_to_rpy, rpy_to_matrix
 
 Array = npt.NDArray[np.float64]
@@ -111,6 +112,11 @@ def joint_origins(table: MdhTable) -> dict[str, Array]:
     return origins
 
 
+def urdf_joint_type(link: MdhLink) -> str:
+    """The URDF type of a link's joint: ``revolute``, ``prismatic``, or ``continuous`` (revolute, no limits)."""
+    return "continuous" if link.is_continuous else link.joint_type
+
+
 def check_joint_names(table: MdhTable) -> None:
     """Raise :class:`ModelError` when a joint takes a name of the frames the URDF adds."""
     reserved = {FLANGE_JOINT, POINT_JOINT} & set(table.joint_names)
@@ -182,9 +188,12 @@ def table_urdf_text(
     origins = joint_origins(table)
     parent = BASE_LINK
     for i, link in enumerate(looks.links, start=1):
-        joint = _write_joint(robot, link.joint_name, link.joint_type, parent, link_name(i), origins[link.joint_name])
+        kind = urdf_joint_type(link)
+        joint = _write_joint(robot, link.joint_name, kind, parent, link_name(i), origins[link.joint_name])
         etree.SubElement(joint, "axis", attrib={"xyz": "0.0 0.0 1.0"})
-        limit = {"effort": link.effort, "velocity": link.velocity, "lower": link.q_min, "upper": link.q_max}
+        limit = {"effort": link.effort, "velocity": link.velocity}
+        if not link.is_continuous:
+            limit.update(lower=link.q_min, upper=link.q_max)
         etree.SubElement(joint, "limit", attrib={k: str(v) for k, v in limit.items()})
         parent = link_name(i)
     _write_joint(robot, FLANGE_JOINT, "fixed", parent, FLANGE_FRAME, origins[FLANGE_JOINT])
@@ -314,4 +323,5 @@ __all__ = [
     "precise_rpy",
     "table_urdf_text",
     "translation",
+    "urdf_joint_type",
 ]
