@@ -134,3 +134,41 @@ def test_tables_of_any_length() -> None:
     np.testing.assert_allclose(table.flange_transform(np.zeros(9)), expected, atol=1e-12)
     with pytest.raises(ValueError, match="unique"):
         MdhTable(links=(replace(links[0], joint_name="j"), replace(links[1], joint_name="j")))
+
+
+def test_a_continuous_joint_reads_and_writes_without_limits(table: MdhTable, tmp_path) -> None:
+    text = (ROOT / "urdf" / "kr210_r2700.mdh.yaml").read_text()
+    path = tmp_path / "c.mdh.yaml"
+    path.write_text(text.replace("  q_min_deg: -185.0\n  q_max_deg: 185.0\n", "  continuous: true\n", 1))
+    read = load_mdh_yaml(path)
+    assert read.links[0].is_continuous and (read.links[0].q_min, read.links[0].q_max) == (-np.inf, np.inf)
+    assert not any(link.is_continuous for link in read.links[1:])
+    again = tmp_path / "again.mdh.yaml"
+    save_mdh_yaml(read, again)
+    written = again.read_text()
+    first = written[written.index("- joint: joint_1") : written.index("- joint: joint_2")]
+    assert "continuous: true" in first and "q_min_deg" not in first
+    assert load_mdh_yaml(again) == read
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ("  q_min_deg: -185.0\n", "  continuous: true\n  q_min_deg: -185.0\n", "a continuous joint has no limits"),
+        ("  q_min_deg: -185.0\n", "  continuous: 1\n", "field 'continuous': expected true or false"),
+    ],
+)
+def test_a_continuous_joint_with_limits_or_no_flag_is_refused(tmp_path, old, new, message) -> None:
+    text = (ROOT / "urdf" / "kr210_r2700.mdh.yaml").read_text()
+    path = tmp_path / "bad.mdh.yaml"
+    path.write_text(text.replace(old, new, 1))
+    with pytest.raises(InputError, match=message):
+        load_mdh_yaml(path)
+
+
+def test_only_a_revolute_joint_may_be_without_limits() -> None:
+    with pytest.raises(ValueError, match="only a revolute joint may be without limits"):
+        MdhLink(0.0, 0.1, 0.2, 0.3, q_min=-np.inf, q_max=1.0)
+    with pytest.raises(ValueError, match="only a revolute joint may be without limits"):
+        MdhLink(0.0, 0.1, 0.2, 0.3, q_min=-np.inf, q_max=np.inf, joint_type="prismatic")
+    assert MdhLink(0.0, 0.1, 0.2, 0.3, q_min=-np.inf, q_max=np.inf).is_continuous

@@ -9,7 +9,7 @@ import pytest
 import trimesh.transformations
 import yourdfpy
 
-from mdhcal import MdhTable
+from mdhcal import MdhRobot, MdhTable
 from mdhcal.exceptions import ModelError
 from mdhcal.model.rotations import rpy_to_matrix, transform_from_xyz_rpy
 from mdhcal.model.urdf import apply_table, load_urdf, set_target_offset, table_to_urdf, urdf_to_string, write_urdf
@@ -121,3 +121,22 @@ def test_urdf_text_refuses_other_joints_than_the_nominal(table: MdhTable, rng) -
     renamed = replace(table, links=(replace(table.links[0], joint_name="smr_joint"), *table.links[1:]))
     with pytest.raises(ModelError, match="reserved"):
         table_urdf_text(renamed)
+
+
+def test_a_continuous_joint_is_written_continuous_and_turns_past_180_deg(table: MdhTable, rng, tmp_path) -> None:
+    links = list(perturbed_table(table, rng).links)
+    links[0] = replace(links[0], q_min=-np.inf, q_max=np.inf)  # joint_1 without limits
+    continuous = replace(table, links=tuple(links))
+    text = table_urdf_text(continuous)
+    assert text == urdf_to_string(table_to_urdf(continuous))  # lxml and yourdfpy write the same
+    path = tmp_path / "continuous.urdf"
+    path.write_text(text, encoding="utf-8")
+    joint = load_urdf(path).joint_map["joint_1"]
+    assert joint.type == "continuous" and (joint.limit.lower, joint.limit.upper) == (None, None)
+    assert joint.limit.effort == links[0].effort
+    robot = MdhRobot.from_table(continuous)  # one angle per joint, as every other joint
+    assert robot.nq == 6
+    q = random_configurations(table, rng, 5)
+    q[:, 0] = np.radians([182.6, -270.0, 359.0, -181.0, 725.0])
+    expected = np.array([continuous.flange_transform(qk) for qk in q])  # the plain numpy product
+    np.testing.assert_allclose(robot.flange_poses(q), expected, atol=1e-12)

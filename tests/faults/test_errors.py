@@ -63,27 +63,38 @@ def _edited_calibration(calibrated: Path, tmp_path: Path, edit) -> tuple[Path, s
 # --- 1. a covariance that is no covariance: refused on load --------------------------------------------------
 
 
-def _nan(m: list) -> None:
-    m[3][4] = m[4][3] = float("nan")
+def _nan(cov: dict) -> None:
+    cov["matrix"][3][4] = cov["matrix"][4][3] = float("nan")
 
 
-def _negated(m: list) -> None:  # negative definite
-    m[:] = [[-v for v in row] for row in m]
+def _negated(cov: dict) -> None:  # negative definite
+    cov["matrix"] = [[-v for v in row] for row in cov["matrix"]]
 
 
-def _asymmetric(m: list) -> None:
-    m[1][5] += 1e-3 * abs(m[1][1])
+def _asymmetric(cov: dict) -> None:
+    cov["matrix"][1][5] += 1e-3 * abs(cov["matrix"][1][1])
 
 
-def _indefinite(m: list) -> None:  # positive variances, a correlation of 2
+def _indefinite(cov: dict) -> None:  # positive variances, a correlation of 2
+    m = cov["matrix"]
     m[0][1] = m[1][0] = 2.0 * float(np.sqrt(m[0][0] * m[1][1]))
 
 
+def _twice(cov: dict) -> None:
+    cov["parameters"][1] = cov["parameters"][0]
+
+
+def _held(cov: dict) -> None:
+    cov["parameters"][2] = "dd3"  # held at nominal: it has no variance
+
+
 COVARIANCES = {
-    "nan": (_nan, "matrix[3][4] is nan"),
-    "negative definite": (_negated, "matrix[0][0], the variance of dtheta1, is -"),
-    "asymmetric": (_asymmetric, "matrix[1][5] is"),
-    "indefinite": (_indefinite, "not positive semi-definite"),
+    "nan": (_nan, r"^  matrix:", "matrix[3][4] is nan"),
+    "negative definite": (_negated, r"^  matrix:", "matrix[0][0], the variance of dtheta1, is -"),
+    "asymmetric": (_asymmetric, r"^  matrix:", "matrix[1][5] is"),
+    "indefinite": (_indefinite, r"^  matrix:", "not positive semi-definite"),
+    "a name twice": (_twice, r"^covariance:", "names 'dtheta1' twice"),
+    "a held parameter": (_held, r"^covariance:", "names 'dd3', which is held"),
 }
 
 
@@ -91,12 +102,11 @@ COVARIANCES = {
 def test_a_covariance_that_is_no_covariance_is_refused_on_load(
     case: str, calibrated: Path, data: Path, tmp_path: Path
 ) -> None:
-    edit, words = COVARIANCES[case]
-    path, text = _edited_calibration(calibrated, tmp_path, lambda d: edit(d["covariance"]["matrix"]))
-    matrix_line = _line_of(text, r"^  matrix:")
+    edit, where, words = COVARIANCES[case]
+    path, text = _edited_calibration(calibrated, tmp_path, lambda d: edit(d["covariance"]))
     code, _, err = run("validate", "--calibration", path, "--data", data)
     assert code == 1
-    _short(one_error_line(err, str(path), f"line {matrix_line}", "field 'covariance", words))
+    _short(one_error_line(err, str(path), f"line {_line_of(text, where)}", "field 'covariance", words))
     out = tmp_path / "updated"
     code, _, err = run("update", "--calibration", path, "--data", data, "--out", out, "--no-report", "-q")
     assert code == 1

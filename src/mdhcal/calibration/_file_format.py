@@ -157,7 +157,7 @@ def _read(data: object, path: Path | None) -> Fields:
     fields["target_offsets"] = offsets
     fields["frame"] = _read_frame(data)
     fields["registration"] = _read_registration(data, fields["frame"])
-    fields["covariance"] = _read_covariance(data, fields["parameters"])
+    fields["covariance"] = _read_covariance(data, fields["parameters"], fields["status"])
     fields["payload_com"] = np.zeros(3)
     if data.get("payload_com_mm") is not None:
         fields["payload_com"] = number_rows(data, "payload_com_mm", one=True) / MM_PER_M
@@ -238,7 +238,8 @@ def _read_registration(data: dict, frame: str) -> TrackerRegistration | None:
     return TrackerRegistration(xyz / MM_PER_M, rpy * DEG, xyz_std / MM_PER_M, rpy_std * DEG)
 
 
-def _read_covariance(data: dict, parameters: ParameterSet) -> ParameterCovariance | None:
+def _read_covariance(data: dict, parameters: ParameterSet, status: tuple[str, ...]) -> ParameterCovariance | None:
+    """The covariance of identified parameters: names known, once each, not held; a covariance matrix."""
     record = data.get("covariance")
     if record is None:
         return None
@@ -253,6 +254,9 @@ def _read_covariance(data: dict, parameters: ParameterSet) -> ParameterCovarianc
     twice = next((n for k, n in enumerate(names) if n in names[:k]), None)
     if twice is not None:
         raise FileError(f"covariance names {twice!r} twice", line, "covariance")
+    held = next((n for n in names if status[parameters.index(n)] == "held"), None)
+    if held is not None:
+        raise FileError(f"covariance names {held!r}, which is held (not identified)", line, "covariance")
     matrix = number_rows(record, "matrix", size=len(names), where="covariance.") if names else np.zeros((0, 0))
     if matrix.shape != (len(names), len(names)):
         raise FileError(f"matrix must be a symmetric {len(names)}x{len(names)} matrix, got {len(matrix)} rows", line,

@@ -53,8 +53,8 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 
 @contextlib.contextmanager
 def library_warnings(level: int = logging.WARNING) -> Iterator[None]:
-    """Within the block, the libraries' log records of ``level`` and above and Python's warnings
-    print as one-line ``mdhcal: warning: ...``."""
+    """Within the block, the libraries' log records of ``level`` and above and Python's warnings print as
+    one-line ``mdhcal: warning: ...`` (deprecations, which are for developers, not at all)."""
     handler = _WarningLines(level)
     saved = []
     for name in LIBRARY_LOGGERS:
@@ -65,6 +65,8 @@ def library_warnings(level: int = logging.WARNING) -> Iterator[None]:
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
+            for developers_only in (DeprecationWarning, PendingDeprecationWarning):
+                warnings.simplefilter("ignore", developers_only)
             yield
     finally:
         for logger, propagate in saved:
