@@ -179,8 +179,8 @@ def test_one_x_of_1e9_mm_is_a_bad_row_named_with_its_line(base: Path, tmp_path: 
     out = tmp_path / "out"
     code, _, err = run("identify", "--data", data, "--out", out, "-q")
     assert code == 1
-    text = one_error_line(err, str(data), "nothing written", f"pose '{pose}'", "a bad row", f"(line {line})")
-    assert "1e+06 m off" in text  # 1e9 mm = 1e6 m from where the arm puts it
+    # the reader refuses the cell itself: 1e9 mm = 1000 km cannot be a tracker reading
+    one_error_line(err, str(data), f"line {line}", "field 'x_mm'", "1e+09 mm", "not a tracker reading")
     assert snapshot(out) == {}
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
-from ..exceptions import IdentificationError
+from ..exceptions import InputError
 from ..identification.problem import IdentificationProblem
 from ..identification.trust import BAD_ROW, FRAME, Finding, check_points
 from ..measurements import MeasurementSet
@@ -41,7 +41,7 @@ def refuse_impossible_points(problem: IdentificationProblem, data: MeasurementSe
     """
     findings = check_points(problem)
     if findings:
-        raise IdentificationError(f"{_where(data)}nothing written: {located(findings[0], data, frame_option)}")
+        raise InputError(f"nothing written: {located(findings[0], data, frame_option)}", path=data.source)
 
 
 def refuse_untrusted(problems: Sequence[Finding], data: MeasurementSet, accept: bool, notes: list[str]) -> None:
@@ -57,9 +57,10 @@ def refuse_untrusted(problems: Sequence[Finding], data: MeasurementSet, accept: 
                      f"({', '.join(p.code for p in problems)}); every output says so")  # fmt: skip
         return
     others = f"; also {', '.join(p.code for p in problems[1:])}" if len(problems) > 1 else ""
-    raise IdentificationError(
-        f"{_where(data)}calibration not written, not trustworthy: {located(problems[0], data)}{others} "
-        f"({ACCEPT_UNTRUSTED} writes it anyway, marked)"
+    raise InputError(  # an InputError naming the data file: the line cap applies to the reason, not the path
+        f"calibration not written, not trustworthy: {located(problems[0], data)}{others} "
+        f"({ACCEPT_UNTRUSTED} writes it anyway, marked)",
+        path=data.source,
     )
 
 

@@ -53,7 +53,7 @@ UNIT_RATIO = 10.0  # measured points this many times wider (or narrower) than th
 FAR_FRACTION = 0.5  # a point farther than this fraction of the reach from where it should be is not of this arm
 ILL_CONDITIONED = 1e3  # condition number of the scaled Jacobian beyond which the result is flagged
 WEAK_STD_DISPLAY = 0.01  # [mm or deg] std below which a parameter is precise enough, significant or not
-_LISTED = 5  # names listed in a message before "and N more"
+_LISTED = 3  # names listed in a message before "and N more"
 
 RANK_DEFICIENT = "rank_deficient"
 NOT_CONVERGED = "not_converged"
