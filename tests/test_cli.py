@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from mdhcal import MdhRobot, default_model_path, load_default_table
+from mdhcal._runs import mark_markup, read_run_id
 from mdhcal.calibration.files import corrected_urdf, load_calibration
 from mdhcal.cli import build_parser, main
 from mdhcal.cli._files import SIMULATED_MARK, concatenate
@@ -202,9 +203,10 @@ def test_identify_json_is_the_only_stdout_and_holds_the_contract(identified) -> 
 
 
 def test_identify_writes_the_corrected_urdf_the_library_writes(identified) -> None:
-    out, _, _ = identified  # the command line writes it without yourdfpy
+    out, _, _ = identified  # the command line writes it without yourdfpy; with the run comment of its set
     expected = urdf_to_string(corrected_urdf(load_calibration(out / "calibration.yaml")))
-    assert (out / "corrected.urdf").read_text(encoding="utf-8") == expected
+    run_id = read_run_id(out / "calibration.yaml")
+    assert (out / "corrected.urdf").read_text(encoding="utf-8") == mark_markup(expected, run_id)
 
 
 def test_identify_uses_the_offset_comment_of_the_data(identified) -> None:
@@ -857,7 +859,8 @@ def test_update_learns_the_drift_and_records_its_parent(previous: Path, tmp_path
     assert {n: v * to_display[n] for n, v in learnt.items()} == pytest.approx(drift)
     for name in ("corrected.mdh.yaml", "corrected.urdf", "report.html"):
         assert (out / name).is_file() and str(out / name) in payload["outputs"].values()
-    assert (out / "corrected.urdf").read_text(encoding="utf-8") == urdf_to_string(corrected_urdf(calibration))
+    expected = mark_markup(urdf_to_string(corrected_urdf(calibration)), read_run_id(out / "calibration.yaml"))
+    assert (out / "corrected.urdf").read_text(encoding="utf-8") == expected
     assert "Update of the previous calibration" in (out / "report.html").read_text()
     assert "drift learnt since the previous calibration (one sigma): " in err and "dtheta2" in err
     assert re.search(r"on the 12 new poses \(the fit\): comprehensive RMSE previous 0\.\d+ -> updated 0\.0\d+ mm", err)

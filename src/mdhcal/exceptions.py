@@ -67,6 +67,20 @@ class IdentificationError(MdhcalError):
         super().__init__(f"{reason} ({extra})" if extra else reason)
 
 
+class OutputError(MdhcalError):
+    """An output that cannot be written safely: a file mdhcal did not write, a symbolic link,
+    a folder another run is writing.
+
+    Attributes:
+        path: The file or folder in the way.
+    """
+
+    def __init__(self, reason: str, *, path: str | Path) -> None:
+        self.path = Path(path)
+        self.reason = reason
+        super().__init__(f"{self.path}: {reason}")
+
+
 class CompensationError(MdhcalError):
     """Corrected joint commands that cannot be computed."""
 

@@ -139,6 +139,7 @@ class Calibration:
         result: IdentificationResult,
         *,
         data_path: str | Path | None = None,
+        data_sha256: str | None = None,
         payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
         target_offsets_source: str | None = None,
         parent: ParentRecord | None = None,
@@ -150,6 +151,8 @@ class Calibration:
         Args:
             result: The identification.
             data_path: The measurement file, recorded with its SHA-256.
+            data_sha256: That SHA-256 (hex) when the file cannot be read at ``data_path``
+                (data from standard input, a file not yet in its place); default: read it.
             payload_com: Payload centre of mass in the flange frame the compliances assume [m], shape (3,).
             target_offsets_source: Where the start target offsets came from.
             parent, update: For an online update: the previous calibration and the drift.
@@ -162,7 +165,7 @@ class Calibration:
         provenance = Provenance(
             created=_dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),
             mdhcal_version=__version__,
-            data=_data_record(data_path, len(result.pose_ids)),
+            data=_data_record(data_path, len(result.pose_ids), data_sha256),
             target_offsets_source=target_offsets_source,
             parent=parent,
             update=update,
@@ -193,11 +196,11 @@ def field_values(calibration: Calibration) -> dict[str, object]:
     return {f.name: getattr(calibration, f.name) for f in fields(calibration)}
 
 
-def _data_record(data_path: str | Path | None, n_poses: int) -> DataRecord:
+def _data_record(data_path: str | Path | None, n_poses: int, sha256: str | None = None) -> DataRecord:
     if data_path is None:
-        return DataRecord(n_poses)
+        return DataRecord(n_poses, sha256=sha256)
     path = Path(data_path)
-    return DataRecord(n_poses, str(path), hashlib.sha256(path.read_bytes()).hexdigest())
+    return DataRecord(n_poses, str(path), sha256 or hashlib.sha256(path.read_bytes()).hexdigest())
 
 
 __all__ = ["Calibration", "field_values"]

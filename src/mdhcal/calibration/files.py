@@ -7,6 +7,11 @@ file's SHA-256, the date and the mdhcal version. :func:`load_calibration`
 reads it into a :class:`~mdhcal.calibration.calibration.Calibration` (SI
 units; the conversion is :mod:`mdhcal.calibration._file_format`'s), and
 exporting a loaded calibration writes the same files again (a fixed point).
+
+Written with a run id (:mod:`mdhcal._runs`), each file carries it as a comment:
+``# mdhcal run: ID`` in the YAML files, ``<!-- mdhcal run: ID -->`` in the URDF.
+The files of one run are one set; :func:`check_calibration_set` refuses a
+calibration file whose siblings come from another run.
 """
 
 from __future__ import annotations
@@ -14,10 +19,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from .._runs import mark_markup, read_run_id, run_comment
 from .._version import __version__
 from .._yaml import dump_yaml, read_yaml
+from ..exceptions import InputError
 from ..model.mdh_yaml import save_mdh_yaml
-from ..model.urdf import apply_table, set_target_offset, table_to_urdf, write_urdf
+from ..model.urdf import apply_table, set_target_offset, table_to_urdf, urdf_to_string
 from ._file_format import CALIBRATION_FORMAT, from_file_dict, to_file_dict
 from .calibration import Calibration, field_values
 
@@ -30,6 +37,9 @@ HEADER = (
     "# cannot separate them (see 'unidentifiable'): they stay at nominal, or, after\n"
     "# an update, at the previous calibration's value.\n"
 )
+# The files written beside calibration.yaml: those of every set, then those of some.
+SET_FILES = ("corrected.mdh.yaml", "corrected.urdf")
+OTHER_SET_FILES = ("report.html", "scene.html", "data.csv", "true_errors.yaml")
 
 
 def calibration_to_dict(calibration: Calibration) -> dict:
@@ -46,10 +56,11 @@ def calibration_from_data(data: object, path: Path | None) -> Calibration:
     return Calibration(**from_file_dict(data, path))
 
 
-def save_calibration(calibration: Calibration, path: str | Path) -> Path:
-    """Write the calibration file."""
+def save_calibration(calibration: Calibration, path: str | Path, *, run_id: str | None = None) -> Path:
+    """Write the calibration file; with ``run_id``, its header ends with the ``# mdhcal run: ID`` comment."""
     path = Path(path)
-    path.write_text(dump_yaml(calibration_to_dict(calibration), header=HEADER), encoding="utf-8")
+    header = HEADER + (run_comment(run_id) + "\n" if run_id is not None else "")
+    path.write_text(dump_yaml(calibration_to_dict(calibration), header=header), encoding="utf-8")
     return path
 
 
@@ -75,8 +86,13 @@ def export_calibration(
     *,
     nominal_urdf: yourdfpy.URDF | None = None,
     urdf_text=None,
+    run_id: str | None = None,
 ) -> dict[str, Path]:
     """Write calibration.yaml, corrected.mdh.yaml and corrected.urdf into ``out_dir``.
+
+    The files are written in place, one after the other; ``mdhcal identify``
+    writes them into a staged folder that replaces its output folder as a
+    whole (:class:`mdhcal._atomic.StagedSet`).
 
     Args:
         calibration: What to write.
@@ -84,6 +100,7 @@ def export_calibration(
         nominal_urdf: The URDF to correct (generated from the table by default).
         urdf_text: ``corrected table -> URDF text``, for a robot whose own URDF
             is to be corrected in place (:func:`mdhcal.model.urdf_correction.corrected_urdf_xml`).
+        run_id: The run the files belong to, written in each as a comment; None: no run comment.
 
     Returns:
         Kind -> written path.
@@ -95,23 +112,54 @@ def export_calibration(
         "table": out / "corrected.mdh.yaml",
         "urdf": out / "corrected.urdf",
     }
-    save_calibration(calibration, paths["calibration"])
+    save_calibration(calibration, paths["calibration"], run_id=run_id)
     header = (
         f"Corrected MD-H table of {calibration.nominal_table.name}: nominal + identified errors.\n"
         f"Written by mdhcal {__version__} from {paths['calibration'].name}."
     )
+    if run_id is not None:
+        header += "\n" + run_comment(run_id)[2:]  # save_mdh_yaml puts the '# '
     save_mdh_yaml(calibration.corrected_table, paths["table"], header=header)
     if urdf_text is not None:
-        paths["urdf"].write_text(urdf_text(calibration.corrected_table), encoding="utf-8")
+        text = urdf_text(calibration.corrected_table)
     else:
-        write_urdf(corrected_urdf(calibration, nominal_urdf), paths["urdf"])
+        text = urdf_to_string(corrected_urdf(calibration, nominal_urdf))
+    paths["urdf"].write_text(text if run_id is None else mark_markup(text, run_id), encoding="utf-8")
     return paths
+
+
+def check_calibration_set(path: str | Path) -> str | None:
+    """Refuse a calibration file whose sibling files come from another run; its run id, or None.
+
+    A calibration file alone, or written without a run id (mdhcal 0.1.0) beside
+    files without one, is fine. Otherwise ``corrected.mdh.yaml`` and
+    ``corrected.urdf`` beside it must carry its run id, and the other files
+    of a set (report, scene, the demo's data) must not carry another one.
+
+    Raises:
+        InputError: naming the calibration file and the sibling of another run.
+    """
+    path = Path(path)
+    own = read_run_id(path)
+    for name in SET_FILES + OTHER_SET_FILES:
+        sibling = path.parent / name
+        if sibling == path or not sibling.is_file():
+            continue
+        other = read_run_id(sibling)
+        if other == own or (other is None and (own is None or name not in SET_FILES)):
+            continue
+        mine = f"run {own}" if own else "no run id (mdhcal 0.1.0)"
+        theirs = f"run {other}" if other else "no run id"
+        raise InputError(f"is not of the same run as {sibling} beside it ({mine}, {name}: {theirs}); "
+                         "use the files of one run together", path=path)  # fmt: skip
+    return own
 
 
 __all__ = [
     "CALIBRATION_FORMAT",
     "calibration_from_data",
     "calibration_to_dict",
+    "check_calibration_set",
     "corrected_urdf",
     "export_calibration",
     "load_calibration",

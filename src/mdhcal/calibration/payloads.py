@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -19,6 +20,9 @@ from .compensation import (
     corrected_joint_commands,
 )
 from .evaluation import payload_com
+
+# The last columns of a corrected-commands file (what tells one from any other CSV).
+COMPENSATION_COLUMNS = ("position_error_mm", "orientation_error_deg", "status")
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,25 +107,32 @@ def write_compensation(path: Path, table: MdhTable, targets: Targets, result: Co
     whose status is not ``ok`` get empty command and target cells, so that they
     cannot be sent by mistake; the status says why.
     """
+    path = Path(path)
+    path.write_text(compensation_csv(table, targets, result), encoding="utf-8", newline="")
+    return path
+
+
+def compensation_csv(table: MdhTable, targets: Targets, result: CompensationResult) -> str:
+    """The text :func:`write_compensation` writes; its header ends with :data:`COMPENSATION_COLUMNS`."""
     rows = result.to_rows()
     columns, units, order = _joint_columns(table, targets)
     header = ["pose"] + ["payload_kg"] * (targets.payload_kg is not None) + columns + list(CARTESIAN_COLUMNS)
-    header += ["position_error_mm", "orientation_error_deg", "status"]
+    header += list(COMPENSATION_COLUMNS)
     model_units = [""] * len(order)
     for unit, j in zip(units, order, strict=True):
         model_units[j] = unit
-    with path.open("w", encoding="utf-8", newline="") as stream:
-        writer = csv.writer(stream, lineterminator="\n")
-        writer.writerow(header)
-        for k, (row, ok) in enumerate(zip(rows, result.ok, strict=True)):
-            cells = [targets.pose_ids[k]]
-            cells += [repr(float(targets.payload_kg[k]))] if targets.payload_kg is not None else []
-            commands = controller_cells(table, result.q_commands[k], model_units)
-            cells += [commands[j] for j in order] if ok else [""] * len(columns)
-            cells += [repr(float(row[name])) if ok else "" for name in CARTESIAN_COLUMNS]
-            cells += [f"{row['position_error_mm']:.6g}", f"{row['orientation_error_deg']:.6g}", row["status"]]
-            writer.writerow(cells)
-    return path
+    stream = io.StringIO(newline="")
+    writer = csv.writer(stream, lineterminator="\n")
+    writer.writerow(header)
+    for k, (row, ok) in enumerate(zip(rows, result.ok, strict=True)):
+        cells = [targets.pose_ids[k]]
+        cells += [repr(float(targets.payload_kg[k]))] if targets.payload_kg is not None else []
+        commands = controller_cells(table, result.q_commands[k], model_units)
+        cells += [commands[j] for j in order] if ok else [""] * len(columns)
+        cells += [repr(float(row[name])) if ok else "" for name in CARTESIAN_COLUMNS]
+        cells += [f"{row['position_error_mm']:.6g}", f"{row['orientation_error_deg']:.6g}", row["status"]]
+        writer.writerow(cells)
+    return stream.getvalue()
 
 
 def _joint_columns(table: MdhTable, targets: Targets) -> tuple[list[str], list[str], list[int]]:

@@ -1,4 +1,4 @@
-"""Data files of a run: comments mdhcal writes and reads back, row selection, safe output paths.
+"""Data files of a run: comments mdhcal writes and reads back, row selection, simulated data.
 
 Target offsets (the sphere centres in the flange frame) come, in this order,
 from the command line, from a ``# target_offset_mm: X, Y, Z`` comment in the
@@ -8,6 +8,7 @@ data file (``mdhcal simulate`` writes one; several spheres are separated by
 
 from __future__ import annotations
 
+import contextlib
 import re
 from collections.abc import Sequence
 from pathlib import Path
@@ -15,10 +16,13 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InputError, MdhcalError
-from ..measurements import MeasurementSet, save_measurements
+from .._runs import run_comment
+from ..exceptions import InputError
+from ..measurements import MeasurementSet
+from ..measurements.writer import measurements_csv
 from ..model.mdh import MdhTable
 from ._model import OptionError
+from ._outputs import first_line, guard_outputs, make_output_dir, write_output  # noqa: F401  (moved to ._outputs; still importable here)
 
 Array = npt.NDArray[np.float64]
 
@@ -27,19 +31,22 @@ _OFFSET_RE = re.compile(r"#\s*target_offsets?_mm\s*:(.*)$", re.IGNORECASE)
 _OUTLIERS_RE = re.compile(r"#\s*outliers\s*:(.*)$", re.IGNORECASE)
 
 
-def _comment(path: Path, pattern: re.Pattern[str]) -> tuple[int, str] | None:
-    """Line number and value of the first comment that matches ``pattern``."""
-    with Path(path).open(encoding="utf-8-sig") as stream:
-        for number, line in enumerate(stream, start=1):
+def _comment(path: Path, pattern: re.Pattern[str], text: str | None = None) -> tuple[int, str] | None:
+    """Line number and value of the first comment that matches ``pattern`` (in ``text`` when given)."""
+    with Path(path).open(encoding="utf-8-sig") if text is None else contextlib.nullcontext(text.splitlines()) as lines:
+        for number, line in enumerate(lines, start=1):
             match = pattern.match(line.strip())
             if match:
                 return number, match.group(1)
     return None
 
 
-def read_target_offsets_comment(path: str | Path) -> Array | None:
-    """The ``# target_offset_mm: X, Y, Z[; X, Y, Z]`` comment of a data file [m], shape (S, 3), or None."""
-    found = _comment(Path(path), _OFFSET_RE)
+def read_target_offsets_comment(path: str | Path, text: str | None = None) -> Array | None:
+    """The ``# target_offset_mm: X, Y, Z[; X, Y, Z]`` comment of a data file [m], shape (S, 3), or None.
+
+    ``text``: the file's text, when it is not to be read from ``path`` (standard input).
+    """
+    found = _comment(Path(path), _OFFSET_RE, text)
     if found is None:
         return None
     number, text = found
@@ -53,23 +60,26 @@ def read_target_offsets_comment(path: str | Path) -> Array | None:
     return offsets * 1e-3
 
 
-def read_outliers_comment(path: str | Path) -> tuple[str, ...]:
+def read_outliers_comment(path: str | Path, text: str | None = None) -> tuple[str, ...]:
     """The pose ids of a ``# outliers: I004, I011`` comment (``mdhcal simulate --outliers``); () when none."""
-    found = _comment(Path(path), _OUTLIERS_RE)
+    found = _comment(Path(path), _OUTLIERS_RE, text)
     if found is None or found[1].strip() in ("", "none"):
         return ()
     return tuple(pid.strip() for pid in found[1].split(",") if pid.strip())
 
 
 def resolve_target_offsets(
-    option_mm: Sequence[Sequence[float]] | None, data: MeasurementSet
+    option_mm: Sequence[Sequence[float]] | None, data: MeasurementSet, text: str | None = None
 ) -> tuple[Array | None, str]:
-    """Sphere offsets [m], shape (S, 3), and where they came from; None when neither option nor comment gives them."""
+    """Sphere offsets [m], shape (S, 3), and where they came from; None when neither option nor comment gives them.
+
+    ``text``: the data file's text, when it is not to be read from ``data.source`` (standard input).
+    """
     n = data.n_targets
     if option_mm:
         offsets, source = np.array(option_mm, dtype=float) * 1e-3, "from --target-offset-mm"
     else:
-        offsets = read_target_offsets_comment(data.source) if data.source is not None else None
+        offsets = read_target_offsets_comment(data.source, text) if data.source is not None else None
         if offsets is None:
             return None, "not given, start at zero"
         source = f"from the '# target_offset_mm' comment of {data.source.name}"
@@ -118,54 +128,47 @@ def format_offsets_mm(offsets_mm: npt.ArrayLike) -> str:
     return "; ".join(", ".join(f"{v:.10g}" for v in row) for row in np.atleast_2d(offsets_mm))
 
 
+def simulated_csv(
+    data: MeasurementSet,
+    offsets_mm: npt.ArrayLike,
+    description: str,
+    *,
+    comments: Sequence[str] = (),
+    table: MdhTable | None = None,
+    run_id: str | None = None,
+) -> str:
+    """The text of a simulated data file.
+
+    It starts with a ``# simulated by mdhcal`` comment, the target-offset
+    comment that :func:`resolve_target_offsets` reads back, the run comment
+    (with ``run_id``, for a file of a set), and ``comments`` (each written
+    as ``# text``); a tracker-frame set then has its ``# frame: tracker``
+    comment. With ``table`` the joint columns are the controller's values (its
+    controller map) in deg or mm (prismatic joints).
+    """
+    head = [f"{SIMULATED_MARK}: {description}", f"# target_offset_mm: {format_offsets_mm(offsets_mm)}"]
+    head += ([run_comment(run_id)] if run_id is not None else []) + [f"# {line}" for line in comments]
+    return "\n".join(head) + "\n" + measurements_csv(data, table=table)
+
+
+def is_simulated(path: Path) -> bool:
+    """Whether a file starts with the ``# simulated by mdhcal`` comment."""
+    return first_line(path).startswith(SIMULATED_MARK)
+
+
 def write_simulated(
     data: MeasurementSet,
-    path: Path,
+    path: str | Path,
     offsets_mm: npt.ArrayLike,
     description: str,
     *,
     comments: Sequence[str] = (),
     table: MdhTable | None = None,
     force: bool = False,
-) -> Path:
-    """Write simulated data; never over a file that mdhcal did not simulate (unless ``force``).
+) -> Path | None:
+    """Write simulated data (:func:`simulated_csv`; ``-``: standard output); the path, or None for ``-``.
 
-    The file starts with a ``# simulated by mdhcal`` comment, the target-offset
-    comment that :func:`resolve_target_offsets` reads back, and ``comments``
-    (each written as ``# text``); a tracker-frame set then has its
-    ``# frame: tracker`` comment. With ``table`` the joint columns are the
-    controller's values (its controller map) in deg or mm (prismatic joints).
+    Never over a file that mdhcal did not simulate (unless ``force``), never through a symbolic link.
     """
-    path = Path(path)
-    if path.exists() and not force:
-        with path.open(encoding="utf-8", errors="replace") as stream:
-            if not stream.readline().startswith(SIMULATED_MARK):
-                raise MdhcalError(
-                    f"{path}: exists and was not simulated by mdhcal; refusing to overwrite it "
-                    "(choose another file, or --force)"
-                )
-    make_output_dir(path.parent)
-    save_measurements(data, path, table=table)
-    head = [f"{SIMULATED_MARK}: {description}", f"# target_offset_mm: {format_offsets_mm(offsets_mm)}"]
-    head += [f"# {line}" for line in comments]
-    body = path.read_text(encoding="utf-8")
-    path.write_text("\n".join(head) + "\n" + body, encoding="utf-8")
-    return path
-
-
-def make_output_dir(path: str | Path) -> Path:
-    """Create an output folder (and its parents); a clear error when that is impossible."""
-    path = Path(path)
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise MdhcalError(f"{path}: cannot create the output folder: {err.strerror or err}") from err
-    return path
-
-
-def guard_outputs(outputs: Sequence[Path], inputs: Sequence[Path | None]) -> None:
-    """Refuse to write over an input file of the same run."""
-    for out in outputs:
-        for source in inputs:
-            if source is not None and out.exists() and source.exists() and out.samefile(source):
-                raise MdhcalError(f"{out}: is an input of this run; refusing to overwrite it (choose another output)")
+    text = simulated_csv(data, offsets_mm, description, comments=comments, table=table)
+    return write_output(path, text, mine=is_simulated, what="simulated by mdhcal", force=force)

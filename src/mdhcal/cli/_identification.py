@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .._atomic import StagedSet
 from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.files import export_calibration
@@ -23,8 +24,9 @@ from ..model.robot import MdhRobot
 from ..model.urdf_layout import table_urdf_text
 from ..units import MM
 from ._analysis import sensitivity_report_html, workspace_sensitivity
-from ._files import guard_outputs, make_output_dir, resolve_target_offsets
+from ._files import resolve_target_offsets
 from ._model import Model, OptionError, select_parameters
+from ._outputs import prepare_set, text_sha256, write_set
 
 Array = npt.NDArray[np.float64]
 Progress = Callable[[str], None]
@@ -92,14 +94,20 @@ def run_identification(
     payload_com_mm: Sequence[float] | None = None,
     report: bool = True,
     progress: Progress = _silent,
+    data_text: str | None = None,
+    staged: StagedSet | None = None,
 ) -> IdentifyOutcome:
     """Identify on the identification rows, validate on the validation rows, write the files.
 
     Rows whose ``set`` is ``validation`` are held out; all others identify.
     Writes ``calibration.yaml``, ``corrected.mdh.yaml``, ``corrected.urdf`` and
-    (with ``report``) ``report.html`` into ``out_dir``.
+    (with ``report``) ``report.html``, one set that replaces ``out_dir`` when
+    complete (:mod:`._outputs`).
 
     Args:
+        data_text: The data file's text when it is not on disk at ``data.source``
+            (standard input, the demo's data not yet in place): its comments and hash.
+        staged: Write into this set (which holds more files) instead; its owner commits it.
         identify_targets: Identify the sphere offsets (starting from the given ones); default
             when they are not given and the data have several spheres or the tracker frame.
         frame: ``base`` or ``tracker``; default the data's (its ``# frame:`` comment).
@@ -110,13 +118,12 @@ def run_identification(
         MdhcalError: when the data cannot be used or the identification cannot be done.
     """
     out = Path(out_dir)
-    guard_outputs([out / n for n in OUTPUT_NAMES], [data.source, model.source])
+    notes = [] if staged is not None else prepare_set(out, [data.source, model.source])
     compliance = check_joints(compliance, model.table.n_joints, "--compliance")
-    notes = []
     if frame is not None and frame != data.frame:
         notes.append(f"--frame {frame}: the points are taken as {frame}-frame (the data file says {data.frame})")
         data = replace(data, frame=frame)
-    offsets, source = resolve_target_offsets(target_offsets_mm, data)
+    offsets, source = resolve_target_offsets(target_offsets_mm, data, data_text)
     ident, validation = data.split()
     if len(ident) == 0:
         raise InputError("no identification rows (every row is in the validation set)", path=data.source, field="set")
@@ -126,18 +133,23 @@ def run_identification(
                "compliance": compliance, "payload_com": com}  # fmt: skip
     problem = _problem(nominal, ident, model, params, options)
     _check_payload_com(problem, ident, payload_com_mm, notes)
-    records = {"data_path": data.source, "payload_com": com, "target_offsets_source": source}
+    records = {"data_path": data.source, "data_sha256": text_sha256(data_text), "payload_com": com,
+               "target_offsets_source": source}  # fmt: skip
     result = _solve(problem, ident, method, loss, progress)
     calibration, evaluation, predicted = _calibrate(result, nominal, validation, records, notes, progress)
     progress(f"exporting the calibration to {out}")
-    make_output_dir(out)
-    files = export_calibration(
-        calibration, out, nominal_urdf=model.urdf, urdf_text=corrected_urdf_text(model, calibration)
-    )
-    if report:
-        progress("writing report.html")
-        files["report"] = write_identification_report(out / "report.html", result, nominal, ident.q, evaluation)
-    return IdentifyOutcome(result, calibration, evaluation, predicted, len(ident), source, files, tuple(notes))
+
+    def write(folder: Path, run_id: str) -> dict[str, Path]:
+        urdf_text = corrected_urdf_text(model, calibration)
+        files = export_calibration(calibration, folder, nominal_urdf=model.urdf, urdf_text=urdf_text, run_id=run_id)
+        if report:
+            progress("writing report.html")
+            files["report"] = write_identification_report(folder / "report.html", result, nominal, ident.q,
+                                                          evaluation, run_id=run_id)  # fmt: skip
+        return files
+
+    files, written = write_set(out, write, staged)
+    return IdentifyOutcome(result, calibration, evaluation, predicted, len(ident), source, files, (*notes, *written))
 
 
 def corrected_urdf_text(model: Model | None, calibration: Calibration) -> Callable[[MdhTable], str] | None:
@@ -229,6 +241,7 @@ def write_identification_report(
     evaluation: Evaluation | None,
     extra_sections: Sequence[tuple[str, str]] = (),
     title: str = "mdhcal calibration report",
+    run_id: str | None = None,
 ) -> Path:
     """report.html: headline, flagged poses, figures, parameters, Tables 6-8.
 
@@ -244,6 +257,7 @@ def write_identification_report(
         "sensitivity_table": sensitivity_report_html(sensitivity),
         "extra_sections": list(extra_sections) or None,
         "title": title,
+        "run_id": run_id,
     }
     if evaluation is None:
         return write_report(path, result, **common)

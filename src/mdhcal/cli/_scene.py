@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .._runs import mark_markup
 from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation
 from ..model.robot import MdhRobot
@@ -30,9 +31,17 @@ def scene_points(evaluation: Evaluation | None) -> dict[str, Array]:
     }
 
 
-def write_scene(path: Path, calibration: Calibration, q: Array, evaluation: Evaluation | None) -> Path:
-    """The meshcat scene at ``q`` [rad], shape (n,), with the points of ``evaluation``, as one HTML file."""
+def write_scene(
+    path: Path, calibration: Calibration, q: Array, evaluation: Evaluation | None, run_id: str | None = None
+) -> Path:
+    """The meshcat scene at ``q`` [rad], shape (n,), with the points of ``evaluation``, as one HTML file.
+
+    ``run_id``: the run the file belongs to, written as ``<!-- mdhcal run: ID -->``.
+    """
     from ..report.scene import write_static_html
 
     nominal, calibrated = scene_robots(calibration)
-    return write_static_html(path, nominal, calibrated, q, **scene_points(evaluation))
+    path = write_static_html(path, nominal, calibrated, q, **scene_points(evaluation))
+    if run_id is not None:
+        path.write_text(mark_markup(path.read_text(encoding="utf-8"), run_id), encoding="utf-8")
+    return path

@@ -18,6 +18,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .._atomic import StagedSet
+from .._runs import run_comment
 from ..calibration.evaluation import representative_row
 from ..exceptions import InputError, MdhcalError
 from ..identification.parameters import ParameterSet
@@ -26,9 +28,10 @@ from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
 from ..simulation import corrupt, hide_cells, in_tracker_frame, sample_poses, simulate_measurements, true_table
 from ..simulation import tracker_transform as _tracker_transform
-from ._files import concatenate, make_output_dir, write_simulated
+from ._files import concatenate, simulated_csv
 from ._identification import IdentifyOutcome, run_identification
 from ._model import Model, OptionError, load_model
+from ._outputs import prepare_set, replaced_notes
 from ._scene import write_scene
 
 Array = npt.NDArray[np.float64]
@@ -203,10 +206,11 @@ def _comments(outliers, transform_tracker_to_base, compliance, payloads_kg, payl
     return tuple(lines)
 
 
-def write_true_errors(path: Path, simulation: Simulation) -> Path:
-    """The simulated robot's errors as an ``--errors`` file (mm / deg)."""
+def write_true_errors(path: Path, simulation: Simulation, run_id: str | None = None) -> Path:
+    """The simulated robot's errors as an ``--errors`` file (mm / deg); with ``run_id``, its run comment."""
     values = simulation.true_values * simulation.parameters.display_factors()
     lines = ["# True MD-H errors of the simulated robot (mm / deg): mdhcal simulate --errors this-file"]
+    lines += [run_comment(run_id)] if run_id is not None else []
     lines += [f"{p.name}: {float(v)!r}" for p, v in zip(simulation.parameters, values, strict=True)]
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
@@ -214,11 +218,12 @@ def write_true_errors(path: Path, simulation: Simulation) -> Path:
 
 @dataclass(frozen=True, eq=False)
 class DemoOutcome:
-    """What :func:`run_demo` did: the simulation, the identification, the files."""
+    """What :func:`run_demo` did: the simulation, the identification, the files, remarks for the user."""
 
     simulation: Simulation
     identification: IdentifyOutcome
     files: dict[str, Path]
+    notes: tuple[str, ...] = ()
 
 
 def run_demo(
@@ -227,26 +232,34 @@ def run_demo(
     """The paper's experiment on the shipped arm: simulate, identify, validate, export, report, scene.
 
     Table 5 errors, 50 identification and 50 validation poses, tracker sigma
-    0.01 mm, the sphere at :data:`DEMO_TARGET_OFFSET_MM` on the flange.
+    0.01 mm, the sphere at :data:`DEMO_TARGET_OFFSET_MM` on the flange. All
+    files (data.csv, true_errors.yaml, the identification's, scene.html) are
+    one set that replaces ``out_dir`` when complete (:mod:`._outputs`).
     """
     model = load_model(None) if model is None else model
-    out = make_output_dir(out_dir)
+    out = Path(out_dir)
+    notes = prepare_set(out, [model.source])
     progress(f"simulating {DEMO_POSES} + {DEMO_POSES} poses on {model.table.name} with Table 5 errors")
     simulation = simulate_data(model, DEMO_POSES, seed=seed, split=True)
     description = (
         f"Table 5 errors, {DEMO_POSES} identification + {DEMO_POSES} validation poses, "
         f"noise {DEMO_NOISE_MM} mm, seed {seed}"
     )
-    data_path = out / "data.csv"
-    files = {
-        "data": write_simulated(simulation.data, data_path, [DEMO_TARGET_OFFSET_MM], description, table=model.table)
-    }
-    files["true_errors"] = write_true_errors(out / "true_errors.yaml", simulation)
-    loaded = load_measurements(files["data"], model.table)
-    outcome = run_identification(model, loaded, out, progress=progress)
-    files.update(outcome.files)
-    progress("writing the meshcat scene scene.html")
-    validation = outcome.validation
-    q = loaded.split()[1].q[representative_row(validation)]
-    files["scene"] = write_scene(out / "scene.html", outcome.calibration, q, validation)
-    return DemoOutcome(simulation, outcome, files)
+    with StagedSet(out) as staged:
+        folder = staged.folder
+        text = simulated_csv(simulation.data, [DEMO_TARGET_OFFSET_MM], description, table=model.table,
+                             run_id=staged.run_id)  # fmt: skip
+        (folder / "data.csv").write_text(text, encoding="utf-8", newline="")
+        write_true_errors(folder / "true_errors.yaml", simulation, staged.run_id)
+        # the data as they will be in place: errors and the calibration's record name out/data.csv
+        loaded = load_measurements(out / "data.csv", model.table, text=text)
+        outcome = run_identification(model, loaded, out, progress=progress, data_text=text, staged=staged)
+        progress("writing the meshcat scene scene.html")
+        validation = outcome.validation
+        q = loaded.split()[1].q[representative_row(validation)]
+        write_scene(folder / "scene.html", outcome.calibration, q, validation, run_id=staged.run_id)
+        replaced = staged.commit()
+    files = {"data": out / "data.csv", "true_errors": out / "true_errors.yaml", **outcome.files,
+             "scene": out / "scene.html"}  # fmt: skip
+    notes += [*outcome.notes, *replaced_notes(out, replaced), *staged.notes]
+    return DemoOutcome(simulation, outcome, files, tuple(notes))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import html
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..calibration.calibration import Calibration
@@ -17,8 +17,8 @@ from ..identification.metrics import compute_metrics
 from ..identification.parameters import COMPLIANCE, KINEMATIC
 from ..identification.result import IdentificationResult, pose_errors
 from ..measurements import MeasurementSet
-from ._files import guard_outputs, make_output_dir
-from ._identification import OUTPUT_NAMES, corrected_urdf_text, write_identification_report
+from ._identification import corrected_urdf_text, write_identification_report
+from ._outputs import prepare_set, text_sha256, write_set
 
 Progress = Callable[[str], None]
 
@@ -41,6 +41,7 @@ class UpdateOutcome:
         validation: Nominal against updated model on the validation rows, or None.
         n_poses: Number of update poses.
         files: Kind -> written path.
+        notes: Remarks for the user (leftovers of an interrupted run, an earlier set replaced).
     """
 
     result: IdentificationResult
@@ -52,6 +53,7 @@ class UpdateOutcome:
     validation: Evaluation | None
     n_poses: int
     files: dict[str, Path]
+    notes: tuple[str, ...] = ()
 
 
 def run_update(
@@ -64,12 +66,15 @@ def run_update(
     loss: str = "linear",
     report: bool = True,
     progress: Progress = _silent,
+    data_text: str | None = None,
 ) -> UpdateOutcome:
     """Update ``previous`` with the identification rows of ``data``; write the new calibration.
 
     Rows whose ``set`` is ``validation`` are held out and compared. Writes
     ``calibration.yaml`` (its ``parent`` records the previous file's hash and
-    date), ``corrected.mdh.yaml``, ``corrected.urdf`` and ``report.html``.
+    date), ``corrected.mdh.yaml``, ``corrected.urdf`` and ``report.html``: one
+    set that replaces ``out_dir`` when complete (:mod:`._outputs`).
+    ``data_text``: the data's text when it came from standard input (its hash).
 
     For tracker-frame data the tracker is registered afresh; the previous
     calibration is then judged through the new registration, so that the
@@ -79,7 +84,7 @@ def run_update(
         MdhcalError: when the data do not fit the calibration or the update cannot be done.
     """
     out, previous_path = Path(out_dir), Path(previous_path)
-    guard_outputs([out / n for n in OUTPUT_NAMES], [data.source, previous_path])
+    notes = prepare_set(out, [data.source, previous_path])
     _check_fit(previous, previous_path, data)
     ident, validation = data.split()
     if len(ident) == 0:
@@ -89,8 +94,8 @@ def run_update(
         result, raw = update_calibration(previous, ident, method=method, loss=loss, parent_path=previous_path)
     except IdentificationError as err:
         raise IdentificationError(f"{data.source}: cannot update from {len(ident)} poses: {err}") from err
-    records = {"data_path": data.source, "payload_com": raw.payload_com, "parent": raw.provenance.parent,
-               "update": raw.provenance.update}  # fmt: skip
+    records = {"data_path": data.source, "data_sha256": text_sha256(data_text), "payload_com": raw.payload_com,
+               "parent": raw.provenance.parent, "update": raw.provenance.update}  # fmt: skip
     calibration = Calibration.from_result(result, **records)
     on_new = compare(previous, calibration, ident)
     on_validation, evaluation = None, None
@@ -102,16 +107,20 @@ def run_update(
         calibration = Calibration.from_result(result, **records, validation=record)
     drift, changes = _drift(calibration), _changes(previous, calibration)
     progress(f"exporting the updated calibration to {out}")
-    make_output_dir(out)
-    files = export_calibration(calibration, out, urdf_text=corrected_urdf_text(None, calibration))
-    outcome = UpdateOutcome(result, calibration, drift, changes, on_new, on_validation, evaluation, len(ident), files)
-    if report:
-        progress("writing report.html")
-        section = ("Update of the previous calibration", update_report_html(outcome, previous_path))
-        files["report"] = write_identification_report(out / "report.html", result, previous.nominal_robot(),
-                                                      ident.q, evaluation, [section],
-                                                      title="mdhcal calibration update report")  # fmt: skip
-    return outcome
+    outcome = UpdateOutcome(result, calibration, drift, changes, on_new, on_validation, evaluation, len(ident), {})
+
+    def write(folder: Path, run_id: str) -> dict[str, Path]:
+        files = export_calibration(calibration, folder, urdf_text=corrected_urdf_text(None, calibration), run_id=run_id)
+        if report:
+            progress("writing report.html")
+            section = ("Update of the previous calibration", update_report_html(outcome, previous_path))
+            files["report"] = write_identification_report(folder / "report.html", result, previous.nominal_robot(),
+                                                          ident.q, evaluation, [section], run_id=run_id,
+                                                          title="mdhcal calibration update report")  # fmt: skip
+        return files
+
+    files, written = write_set(out, write)
+    return replace(outcome, files=files, notes=(*notes, *written))
 
 
 def _check_fit(previous: Calibration, previous_path: Path, data: MeasurementSet) -> None:

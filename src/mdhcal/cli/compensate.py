@@ -7,13 +7,13 @@ import sys
 from pathlib import Path
 
 from ..calibration.compensation import DEFAULT_MAX_PRISMATIC_CORRECTION
-from ..calibration.files import load_calibration
-from ..calibration.payloads import compensate, write_compensation
+from ..calibration.files import check_calibration_set, load_calibration
+from ..calibration.payloads import COMPENSATION_COLUMNS, compensate, compensation_csv
 from ..exceptions import MdhcalError
 from ..measurements.targets import load_targets
 from ..units import DEG, MM
 from ._common import positive, subparser
-from ._files import guard_outputs, make_output_dir
+from ._outputs import check_output, csv_input, first_line, shown, write_output
 
 
 def add(sub, common) -> None:
@@ -36,12 +36,16 @@ def add(sub, common) -> None:
         "Only rows whose status is 'ok' may be sent; other rows have empty commands and say why: a target\n"
         "outside the model's joint limits, a command outside them, no convergence, or a correction larger\n"
         "than --max-correction-deg (revolute) / --max-correction-mm (prismatic).\n"
-        "Exit 0 when at least one row is ok (the others are counted on stderr), 1 when none is.\n\n"
+        "Exit 0 when at least one row is ok (the others are counted on stderr), 1 when none is.\n"
+        "'-' reads the targets from standard input (--targets -) or writes the CSV to standard output\n"
+        "(-o -; the other lines then go to stderr). An existing FILE is only replaced if mdhcal wrote it\n"
+        "(or with --force); a symbolic link never is.\n\n"
         "example: mdhcal compensate --calibration calib/calibration.yaml --targets program.csv -o corrected.csv",
     )
     p.add_argument("--calibration", metavar="FILE", required=True, help="calibration.yaml")
-    p.add_argument("--targets", metavar="FILE", required=True, help="nominal joint targets CSV")
-    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write")
+    p.add_argument("--targets", metavar="FILE", required=True, help="nominal joint targets CSV ('-': stdin)")
+    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
+    p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not write it")
     p.add_argument(
         "--max-correction-deg",
         metavar="DEG",
@@ -59,11 +63,20 @@ def add(sub, common) -> None:
     p.set_defaults(handler=run)
 
 
+def is_compensation(path: Path) -> bool:
+    """Whether a file's header is that of corrected commands (``pose,...,position_error_mm,...,status``)."""
+    header = first_line(path).strip().split(",")
+    return header[:1] == ["pose"] and tuple(header[-len(COMPENSATION_COLUMNS) :]) == COMPENSATION_COLUMNS
+
+
 def run(args: argparse.Namespace) -> int:
-    output = Path(args.output)
-    guard_outputs([output], [Path(args.targets), Path(args.calibration)])
+    rules = {"mine": is_compensation, "what": "written by mdhcal compensate", "force": args.force,
+             "inputs": [args.targets, args.calibration]}  # fmt: skip
+    check_output(args.output, **rules)  # before the work
+    check_calibration_set(args.calibration)
     calibration = load_calibration(args.calibration)
-    targets = load_targets(args.targets, calibration.nominal_table, check_limits=False)  # judged per row
+    path, text = csv_input(args.targets)
+    targets = load_targets(path, calibration.nominal_table, check_limits=False, text=text)  # judged per row
     done = compensate(
         calibration,
         targets,
@@ -71,22 +84,24 @@ def run(args: argparse.Namespace) -> int:
         max_prismatic_correction=args.max_correction_mm * MM,
     )
     result = done.result
-    make_output_dir(output.parent)
-    write_compensation(output, calibration.nominal_table, targets, result)
+    written = write_output(args.output, compensation_csv(calibration.nominal_table, targets, result), **rules)
+    output = shown(args.output) if written is None else written
+    info = sys.stderr if written is None else sys.stdout  # stdout holds the CSV alone
     n, n_ok = len(result.status), result.n_ok
-    print(f"wrote {output}: {n} rows, {n_ok} ok")
+    print(f"wrote {'the CSV to standard output' if written is None else output}: {n} rows, {n_ok} ok", file=info)
     if done.payloads_kg:
         values = ", ".join(f"c{j} = {c:.4g}" for j, c in sorted(calibration.compliance.items()))
         payloads = ", ".join(f"{v:g}" for v in done.payloads_kg)
         without = "" if targets.payload_kg is not None else " (no payload_kg column: 0 kg)"
-        print(f"  joint deflection compensated ({values} rad/(N m)) at payloads {payloads} kg{without}")
+        print(f"  joint deflection compensated ({values} rad/(N m)) at payloads {payloads} kg{without}", file=info)
     if n_ok == 0:
-        raise MdhcalError(f"{args.targets}: no target could be corrected (see the status column of {output})")
+        where = "the CSV" if written is None else output
+        raise MdhcalError(f"{shown(args.targets)}: no target could be corrected (see the status column of {where})")
     if n_ok < n:
         bad = [pid for pid, ok in zip(targets.pose_ids, result.ok, strict=True) if not ok]
-        shown = ", ".join(bad[:5]) + (", ..." if len(bad) > 5 else "")
+        listed = ", ".join(bad[:5]) + (", ..." if len(bad) > 5 else "")
         print(
-            f"mdhcal: warning: {n - n_ok} of {n} rows are not ok ({shown}); they have no commands, "
+            f"mdhcal: warning: {n - n_ok} of {n} rows are not ok ({listed}); they have no commands, "
             "see the status column",
             file=sys.stderr,
         )

@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from ._common import Progress, add_model, load_model_noted, seed, subparser
+from ._common import Progress, add_model, load_model_noted, note, seed, subparser
 from ._print import explain_held, outlier_line, print_identifiability, print_metric_tables
 from ._simulation import DEMO_TARGET_OFFSET_MM, run_demo
 
@@ -46,6 +46,8 @@ def run(args: argparse.Namespace) -> int:
     model = load_model_noted(args.model)
     started = time.perf_counter()
     outcome = run_demo(args.out, seed=args.seed, model=model, progress=Progress(6, not args.quiet))
+    for line in outcome.notes:
+        note(line)
     ident = outcome.identification
     result, validation = ident.result, ident.validation
     offset = ", ".join(f"{v:g}" for v in DEMO_TARGET_OFFSET_MM)

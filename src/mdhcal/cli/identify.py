@@ -6,7 +6,6 @@ import argparse
 import json
 import sys
 
-from ..measurements import load_measurements
 from ._common import (
     FRAMES,
     LOSSES,
@@ -25,6 +24,7 @@ from ._common import (
 )
 from ._files import read_outliers_comment
 from ._identification import run_identification
+from ._outputs import load_data, shown
 from ._print import (
     outlier_line,
     print_identifiability,
@@ -94,7 +94,7 @@ def add(sub, common) -> None:
         _DESCRIPTION,
         _EPILOG,
     )
-    p.add_argument("--data", metavar="FILE", required=True, help="measurement CSV")
+    p.add_argument("--data", metavar="FILE", required=True, help="measurement CSV ('-': standard input)")
     p.add_argument("--out", metavar="DIR", required=True, help="output folder (created if needed)")
     p.add_argument(
         "--method",
@@ -139,7 +139,7 @@ def add(sub, common) -> None:
 def run(args: argparse.Namespace) -> int:
     text = sys.stderr if args.json else sys.stdout
     model = load_chain_model(args) if args.urdf else load_model_noted(args.model)
-    data = load_measurements(args.data, reading_table(model.table, args))
+    data, data_text = load_data(args.data, reading_table(model.table, args))
     n_validation = sum(s == "validation" for s in data.sets)
     steps = 2 + (n_validation > 0) + (not args.no_report)
     outcome = run_identification(
@@ -156,12 +156,13 @@ def run(args: argparse.Namespace) -> int:
         payload_com_mm=args.payload_com_mm,
         report=not args.no_report,
         progress=Progress(steps, not args.quiet),
+        data_text=data_text,
     )
     for line in outcome.notes:
         note(line)
     result = outcome.result
     print(
-        f"data: {args.data}: {outcome.n_identification} identification rows, {n_validation} validation rows, "
+        f"data: {shown(args.data)}: {outcome.n_identification} identification rows, {n_validation} validation rows, "
         f"{data.n_targets} sphere(s), {result.frame} frame",
         file=text,
     )
@@ -176,7 +177,7 @@ def run(args: argparse.Namespace) -> int:
         print("no validation rows: Tables 6 and 7 below are the fit on the identification poses\n", file=text)
         print_metric_tables(result.before, result.after, f"the {len(result.pose_ids)} identification poses", text)
     print(outlier_line(result), file=text)
-    _compare_with_simulated_outliers(result, data.source, text)
+    _compare_with_simulated_outliers(result, data.source, data_text, text)
     print("wrote: " + ", ".join(str(p) for p in outcome.files.values()), file=text)
     if args.json:
         json.dump(_payload(args, outcome, n_validation), sys.stdout, indent=2)
@@ -184,9 +185,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _compare_with_simulated_outliers(result, source, out) -> None:
+def _compare_with_simulated_outliers(result, source, data_text, out) -> None:
     """For simulated data: the flags against the '# outliers' comment."""
-    truth = set(read_outliers_comment(source)) if source is not None else set()
+    truth = set(read_outliers_comment(source, data_text)) if source is not None else set()
     if not truth:
         return
     flagged = {pid for pid, _ in result.outliers}
@@ -207,7 +208,7 @@ def _payload(args: argparse.Namespace, outcome, n_validation: int) -> dict:
         validation = {**outcome.validation.to_dict(), "predicted_rmse_mm": predicted}
     payload["validation"] = validation
     payload["data"] = {
-        "file": str(args.data),
+        "file": shown(args.data),
         "n_identification": outcome.n_identification,
         "n_validation": n_validation,
         "target_offsets_source": outcome.offsets_source,

@@ -8,8 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import MdhcalError
-from ..measurements.targets import write_targets
+from ..measurements.targets import targets_csv
 from ._analysis import run_plan
 from ._common import (
     FRAMES,
@@ -23,8 +22,8 @@ from ._common import (
     seed,
     subparser,
 )
-from ._files import make_output_dir
 from ._model import OptionError
+from ._outputs import check_output, first_line, shown, write_output
 from ._simulation import DEMO_TARGET_OFFSET_MM
 
 PLANNED_MARK = "planned by mdhcal"
@@ -65,7 +64,7 @@ def add(sub, common) -> None:
     p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of the pool and the search (default 0)")
     p.add_argument("--frame", choices=FRAMES, help="frame the points will be measured in (see below)")
     add_offset(p, f"default {offset}")
-    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write")
+    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
     p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not plan it")
     add_model(p)
     p.set_defaults(handler=run)
@@ -74,8 +73,8 @@ def add(sub, common) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.n_poses > args.pool:
         raise OptionError("--n", f"cannot choose {args.n_poses} poses from a pool of {args.pool}")
-    output = Path(args.output)
-    _guard(output, args.force)
+    rules = {"mine": _is_planned, "what": "planned by mdhcal", "force": args.force}
+    check_output(args.output, **rules)  # before the work
     model = load_model_noted(args.model)
     offsets_mm = np.array(args.target_offset_mm or [DEMO_TARGET_OFFSET_MM], dtype=float)
     frame = args.frame or ("tracker" if args.tracker_mm else "base")
@@ -87,8 +86,7 @@ def run(args: argparse.Namespace) -> int:
                        target_offsets=offsets_mm * 1e-3, frame=frame,
                        progress=_percent(steps, args.n_poses, not args.quiet))  # fmt: skip
     plan = outcome.plan
-    steps(f"writing {output}")
-    make_output_dir(output.parent)
+    steps(f"writing {shown(args.output)}")
     spheres = "; ".join("(" + ", ".join(f"{v:g}" for v in row) + ")" for row in offsets_mm)
     where = "no tracker check" if tracker is None else f"tracker at ({', '.join(f'{v:g}' for v in args.tracker_mm)}) mm"
     comments = [
@@ -97,12 +95,14 @@ def run(args: argparse.Namespace) -> int:
         f"planned for sphere(s) at {spheres} mm in the flange frame",
         f"D = {plan.log_det:.6g}, O1 = {plan.o1:.6g}, condition number {plan.condition_number:.6g}",
     ]
-    write_targets(output, model.table, plan.q, outcome.pose_ids, comments)
-    print(f"wrote {output}: {args.n_poses} poses chosen from {outcome.pool_size} candidates "
-          f"(criterion {args.criterion}, seed {args.seed}, {frame} frame)")  # fmt: skip
+    output = write_output(args.output, targets_csv(model.table, plan.q, outcome.pose_ids, comments), **rules)
+    info = sys.stderr if output is None else sys.stdout  # with '-o -' stdout holds the CSV alone
+    print(f"wrote {'the CSV to standard output' if output is None else output}: {args.n_poses} poses chosen from "
+          f"{outcome.pool_size} candidates (criterion {args.criterion}, seed {args.seed}, {frame} frame)",
+          file=info)  # fmt: skip
     held = f"; not separable by the pool, left out: {', '.join(plan.held)}" if plan.held else ""
-    print(f"scored {len(plan.parameters)} identifiable parameters{held}")
-    _print_scores(plan, outcome.random_scores)
+    print(f"scored {len(plan.parameters)} identifiable parameters{held}", file=info)
+    _print_scores(plan, outcome.random_scores, info)
     return 0
 
 
@@ -114,12 +114,8 @@ def _acceptance(text: str) -> float:
     return value
 
 
-def _guard(output: Path, force: bool) -> None:
-    if output.exists() and not force:
-        with output.open(encoding="utf-8", errors="replace") as stream:
-            if PLANNED_MARK not in stream.readline():
-                raise MdhcalError(f"{output}: exists and was not planned by mdhcal; refusing to overwrite it "
-                                  "(choose another file, or --force)")  # fmt: skip
+def _is_planned(path: Path) -> bool:
+    return PLANNED_MARK in first_line(path)
 
 
 def _percent(steps: Progress, n_poses: int, enabled: bool):
@@ -135,12 +131,12 @@ def _percent(steps: Progress, n_poses: int, enabled: bool):
     return report
 
 
-def _print_scores(plan, random_scores: dict[str, float]) -> None:
+def _print_scores(plan, random_scores: dict[str, float], out) -> None:
     rows = [
         ("D index, log det(J^T J)", f"{plan.log_det:.2f}", f"{random_scores['log_det']:.2f}"),
         ("O1 index", f"{plan.o1:.4f}", f"{random_scores['o1']:.4f}"),
         ("condition number", f"{plan.condition_number:.2f}", f"{random_scores['condition_number']:.2f}"),
     ]
-    print(f"{'':<26}{'planned':>10}  {'random (same pool and size)':>28}")
+    print(f"{'':<26}{'planned':>10}  {'random (same pool and size)':>28}", file=out)
     for label, planned, random in rows:
-        print(f"{label:<26}{planned:>10}  {random:>28}")
+        print(f"{label:<26}{planned:>10}  {random:>28}", file=out)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from ..model.compliance import SIMULATOR_COMPLIANCE
@@ -56,7 +57,8 @@ _EPILOG = (
     "  rad/(N m) (stiffness 20 and 10 MN m/rad; about 2 mm at the flange at full reach with 210 kg);\n"
     "  identify them with 'mdhcal identify --compliance 2,3'.\n"
     "The file starts with '# simulated by mdhcal' and '# target_offset_mm: X, Y, Z', which\n"
-    "'mdhcal identify' reads. An existing file is only replaced if mdhcal simulated it (or with --force).\n\n"
+    "'mdhcal identify' reads. An existing file is only replaced if mdhcal simulated it (or with --force);\n"
+    "a symbolic link never is. -o -: the CSV goes to standard output, the other lines to stderr.\n\n"
     "examples:\n  mdhcal simulate --poses 50 --split -o data.csv\n"
     "  mdhcal simulate --poses 40 --split --frame tracker --spheres 3 --missing 0.1 --outliers 3 -o cell.csv"
 )
@@ -101,7 +103,7 @@ def add(sub, common) -> None:
     p.add_argument("--compliance", action="store_true", help=f"joint deflection: {_COMPLIANCE_TEXT} rad/(N m)")
     p.add_argument("--payload-com-mm", metavar="X,Y,Z", type=mm_triple, help="payload centre of mass in the flange "
                    "frame [mm] (default 0,0,0; give the same to 'identify')")  # fmt: skip
-    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write")
+    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
     p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not simulate it")
     add_model(p)
     p.set_defaults(handler=run)
@@ -160,18 +162,22 @@ def run(args: argparse.Namespace) -> int:
     description += "".join(f", {e}" for e in effects)
     path = write_simulated(
         simulation.data,
-        Path(args.output),
+        args.output,
         offsets,
         description,
         comments=simulation.comments,
         table=model.table,
         force=args.force,
     )
-    print(f"wrote {path}: {len(simulation.data)} rows ({rows}), errors {source}, noise {args.noise_mm:g} mm")
+    info = sys.stderr if path is None else sys.stdout  # with '-o -' stdout holds the CSV alone
+    where = "the CSV to standard output" if path is None else path
+    print(
+        f"wrote {where}: {len(simulation.data)} rows ({rows}), errors {source}, noise {args.noise_mm:g} mm", file=info
+    )
     if effects:
-        print(f"  {'; '.join(effects)}")
+        print(f"  {'; '.join(effects)}", file=info)
     if simulation.outliers:
-        print(f"  outlier poses (see the '# outliers' comment): {', '.join(simulation.outliers)}")
+        print(f"  outlier poses (see the '# outliers' comment): {', '.join(simulation.outliers)}", file=info)
     return 0
 
 

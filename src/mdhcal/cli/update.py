@@ -7,9 +7,9 @@ import dataclasses
 import json
 import sys
 
-from ..calibration.files import load_calibration
-from ..measurements import load_measurements
-from ._common import LOSSES, METHODS, Progress, add_json, add_limit_margin, reading_table, subparser
+from ..calibration.files import check_calibration_set, load_calibration
+from ._common import LOSSES, METHODS, Progress, add_json, add_limit_margin, note, reading_table, subparser
+from ._outputs import load_data, shown
 from ._print import outlier_line, print_identifiability
 from ._updating import Comparison, largest, run_update
 
@@ -32,7 +32,7 @@ def add(sub, common) -> None:
         "example: mdhcal update --calibration calib/calibration.yaml --data week12.csv --out calib-week12",
     )
     p.add_argument("--calibration", metavar="FILE", required=True, help="the previous calibration.yaml")
-    p.add_argument("--data", metavar="FILE", required=True, help="measurement CSV of the new poses")
+    p.add_argument("--data", metavar="FILE", required=True, help="measurement CSV of the new poses ('-': stdin)")
     p.add_argument("--out", metavar="DIR", required=True, help="output folder (not the previous one's)")
     p.add_argument("--method", choices=METHODS, default="damped", help="solver (default damped)")
     p.add_argument("--loss", choices=LOSSES, default="linear", help="linear (default) or a robust loss")
@@ -44,14 +44,18 @@ def add(sub, common) -> None:
 
 def run(args: argparse.Namespace) -> int:
     text = sys.stderr if args.json else sys.stdout
+    check_calibration_set(args.calibration)
     previous = load_calibration(args.calibration)
-    data = load_measurements(args.data, reading_table(previous.nominal_table, args))
+    data, data_text = load_data(args.data, reading_table(previous.nominal_table, args))
     steps = 2 + any(s == "validation" for s in data.sets) + (not args.no_report)
     outcome = run_update(previous, args.calibration, data, args.out, method=args.method, loss=args.loss,
-                         report=not args.no_report, progress=Progress(steps, not args.quiet))  # fmt: skip
+                         report=not args.no_report, progress=Progress(steps, not args.quiet),
+                         data_text=data_text)  # fmt: skip
+    for line in outcome.notes:
+        note(line)
     units = {p.name: p.display_unit for p in outcome.calibration.parameters}
     print(f"update of {args.calibration} (created {previous.provenance.created or 'unknown'}) with "
-          f"{outcome.n_poses} new poses of {args.data} ({data.frame} frame)", file=text)  # fmt: skip
+          f"{outcome.n_poses} new poses of {shown(args.data)} ({data.frame} frame)", file=text)  # fmt: skip
     print_identifiability(outcome.result, text)
     drift = ", ".join(f"{n} {v:.4g} {units[n]}" for n, v in largest(outcome.drift, 10))
     print(f"drift learnt since the previous calibration (one sigma): {drift or 'none, nothing moved'}", file=text)

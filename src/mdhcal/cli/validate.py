@@ -8,10 +8,10 @@ import sys
 from pathlib import Path
 
 from ..calibration.evaluation import evaluate
-from ..calibration.files import load_calibration
-from ..measurements import load_measurements
+from ..calibration.files import check_calibration_set, load_calibration
 from ._common import add_limit_margin, note, reading_table, subparser
 from ._files import select_rows
+from ._outputs import load_data, shown
 from ._print import print_metric_tables
 
 
@@ -31,7 +31,7 @@ def add(sub, common) -> None:
         "example: mdhcal validate --calibration calib/calibration.yaml --data data.csv",
     )
     p.add_argument("--calibration", metavar="FILE", required=True, help="calibration.yaml from 'mdhcal identify'")
-    p.add_argument("--data", metavar="FILE", required=True, help="measurement CSV")
+    p.add_argument("--data", metavar="FILE", required=True, help="measurement CSV ('-': standard input)")
     p.add_argument(
         "--rows",
         choices=("auto", "all", "validation", "identification"),
@@ -44,15 +44,16 @@ def add(sub, common) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_calibration_set(args.calibration)
     calibration = load_calibration(args.calibration)
-    data = load_measurements(args.data, reading_table(calibration.nominal_table, args))
+    data, _ = load_data(args.data, reading_table(calibration.nominal_table, args))
     rows, which = select_rows(data, args.rows)
     evaluation = evaluate(rows, calibration)
-    where = f"the {len(rows)} {'' if which == 'all' else which + ' '}poses of {Path(args.data).name}"
+    where = f"the {len(rows)} {'' if which == 'all' else which + ' '}poses of {Path(shown(args.data)).name}"
     if args.json:
         payload = {
             "calibration": str(args.calibration),
-            "data": str(args.data),
+            "data": shown(args.data),
             "rows": which,
             "n_poses": len(rows),
             **evaluation.to_dict(),

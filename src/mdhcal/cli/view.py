@@ -9,12 +9,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .._runs import new_run_id, read_run_id
 from ..calibration.evaluation import evaluate, nominal_calibration, representative_row
 from ..calibration.files import load_calibration
 from ..measurements import MeasurementSet, load_measurements
 from ._common import add_limit_margin, add_model, add_offset, load_model_noted, reading_table, subparser
-from ._files import guard_outputs, make_output_dir, resolve_target_offsets
+from ._files import resolve_target_offsets
 from ._model import OptionError
+from ._outputs import staged_output
 from ._scene import scene_points, scene_robots, write_scene
 
 
@@ -35,6 +37,7 @@ def add(sub, common) -> None:
     p.add_argument("--data", metavar="FILE", help="measurement CSV whose points to show")
     p.add_argument("--pose", metavar="K", help="pose to draw the arms at")
     p.add_argument("--html", metavar="FILE", help="write a self-contained HTML file instead of serving")
+    p.add_argument("--force", action="store_true", help="with --html: replace FILE even if mdhcal did not write it")
     p.add_argument("--open", action="store_true", help="also open the viewer in the web browser")
     add_offset(p, "without --calibration only (default: as for identify)")
     add_model(p)
@@ -64,11 +67,10 @@ def run(args: argparse.Namespace) -> int:
     if data is not None:
         q = data.q[_pose_row(args.pose, data) if args.pose is not None else representative_row(evaluation)]
     if args.html:
-        html = Path(args.html)
-        guard_outputs([html], [Path(p) for p in (args.calibration, args.data) if p])
-        make_output_dir(html.parent)
-        path = write_scene(html, calibration, q, evaluation)
-        print(f"wrote {path}")
+        rules = {"mine": lambda p: read_run_id(p) is not None, "what": "written by mdhcal", "force": args.force}
+        with staged_output(args.html, inputs=[args.calibration, args.data], **rules) as tmp:
+            write_scene(tmp, calibration, q, evaluation, run_id=new_run_id())
+        print(f"wrote {Path(args.html)}")
         return 0
     return _serve(calibration, q, evaluation, args.open)
 

@@ -48,12 +48,14 @@ class _Layout:
     sphere_sigmas: tuple[int, ...] = ()  # columns sigma1_mm..sigmaS_mm, if given
 
 
-def load_measurements(path: str | Path, table: MdhTable) -> MeasurementSet:
+def load_measurements(path: str | Path, table: MdhTable, *, text: str | None = None) -> MeasurementSet:
     """Read a measurement CSV for the model ``table``.
 
     Args:
-        path: The CSV file (format in the module docstring).
+        path: The CSV file (format in the module docstring); with ``text``, only its name
+            (errors and :attr:`MeasurementSet.source` name it), e.g. ``<stdin>``.
         table: The nominal model: its joint count and limits are checked.
+        text: The file's text, already read (standard input); default: read ``path``.
 
     Returns:
         The set, rows in file order, SI units.
@@ -63,7 +65,7 @@ def load_measurements(path: str | Path, table: MdhTable) -> MeasurementSet:
             first problem.
     """
     path = Path(path)
-    text = read_text(path, encoding="utf-8-sig")
+    text = read_text(path, encoding="utf-8-sig") if text is None else text.removeprefix("\ufeff")
     header_line, header, rows, frame = _scan(text, path)
     layout = _parse_header(header, header_line, table, path)
     if not rows:

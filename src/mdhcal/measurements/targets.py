@@ -28,6 +28,7 @@ several spheres) and the file is a measurement CSV for ``mdhcal identify``.
 from __future__ import annotations
 
 import csv
+import io
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -75,23 +76,26 @@ class Targets:
     joint_indices: tuple[int, ...] = ()
 
 
-def load_targets(path: str | Path, table: MdhTable, *, check_limits: bool = True) -> Targets:
+def load_targets(path: str | Path, table: MdhTable, *, check_limits: bool = True, text: str | None = None) -> Targets:
     """Read nominal joint targets: ``q1_deg``..``qn_deg``, optional ``pose`` and ``payload_kg``.
 
     Args:
-        path: The CSV file.
+        path: The CSV file; with ``text``, only its name (errors name it), e.g. ``<stdin>``.
         table: The model (joint names and types, controller map, limits).
         check_limits: Refuse the file when a target lies outside the joint limits;
             False leaves that to the caller (per row).
+        text: The file's text, already read (standard input); default: read ``path``.
 
     Raises:
         InputError: naming the file, line and column of the first problem.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as err:
-        raise InputError(f"cannot read file: {err.strerror}", path=path) from err
+    if text is None:
+        try:
+            text = path.read_text(encoding="utf-8-sig")
+        except OSError as err:
+            raise InputError(f"cannot read file: {err.strerror}", path=path) from err
+    text = text.removeprefix("\ufeff")
     lines = [
         (k, line)
         for k, line in enumerate(text.splitlines(), start=1)
@@ -197,17 +201,23 @@ def write_targets(
         pose_ids: One per row.
         comments: Lines written first, each prefixed with ``# ``.
     """
+    path = Path(path)
+    path.write_text(targets_csv(table, q, pose_ids, comments), encoding="utf-8", newline="")
+    return path
+
+
+def targets_csv(table: MdhTable, q: npt.ArrayLike, pose_ids: Sequence[str], comments: Sequence[str] = ()) -> str:
+    """The text :func:`write_targets` writes."""
     q = np.atleast_2d(np.asarray(q, dtype=float))
     units = file_units(table)
-    path = Path(path)
-    with path.open("w", encoding="utf-8", newline="") as stream:
-        for line in comments:
-            stream.write(f"# {line}\n")
-        writer = csv.writer(stream, lineterminator="\n")
-        writer.writerow(["pose"] + [f"q{j + 1}_{u}" for j, u in enumerate(units)])
-        for pose, row in zip(pose_ids, q, strict=True):
-            writer.writerow([pose] + controller_cells(table, row, units))
-    return path
+    stream = io.StringIO(newline="")
+    for line in comments:
+        stream.write(f"# {line}\n")
+    writer = csv.writer(stream, lineterminator="\n")
+    writer.writerow(["pose"] + [f"q{j + 1}_{u}" for j, u in enumerate(units)])
+    for pose, row in zip(pose_ids, q, strict=True):
+        writer.writerow([pose] + controller_cells(table, row, units))
+    return stream.getvalue()
 
 
 def controller_cells(table: MdhTable, q_model: Array, units: list[str]) -> list[str]:
@@ -215,4 +225,12 @@ def controller_cells(table: MdhTable, q_model: Array, units: list[str]) -> list[
     return [repr(float(v / _UNITS[u])) for v, u in zip(q_file, units, strict=True)]
 
 
-__all__ = ["CARTESIAN_COLUMNS", "Targets", "controller_cells", "file_units", "load_targets", "write_targets"]
+__all__ = [
+    "CARTESIAN_COLUMNS",
+    "Targets",
+    "controller_cells",
+    "file_units",
+    "load_targets",
+    "targets_csv",
+    "write_targets",
+]

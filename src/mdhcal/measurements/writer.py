@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +32,12 @@ def save_measurements(
             must have that many columns (a guard against the wrong model).
         table: The model, when known: prismatic joints are then written in mm.
     """
+    text = measurements_csv(ms, joint_names_count, table)
+    Path(path).write_text(text, encoding="utf-8", newline="")
+
+
+def measurements_csv(ms: MeasurementSet, joint_names_count: int | None = None, table: MdhTable | None = None) -> str:
+    """The text :func:`save_measurements` writes (arguments as there)."""
     n = ms.n_joints
     if joint_names_count is not None and joint_names_count != n:
         raise ValueError(f"the set has {n} joint values per row, the model {joint_names_count}")
@@ -38,26 +45,26 @@ def save_measurements(
     with_payload = bool(np.any(ms.payload_kg != 0.0))
     per_sphere = ms.sigma is not None and np.ndim(ms.sigma) == 2
     header = _header(ms, joint_units, with_payload, per_sphere)
-    path = Path(path)
-    with path.open("w", encoding="utf-8", newline="") as stream:
-        if ms.frame == "tracker":
-            stream.write("# frame: tracker\n")
-        writer = csv.writer(stream, lineterminator="\n")
-        writer.writerow(header)
-        for i in range(len(ms)):
-            row = [ms.pose_ids[i]] + ([ms.sets[i]] if "set" in header else [])
-            q_file = ms.q[i] if table is None else table.to_controller_joints(ms.q[i])
-            row += [repr(float(v / _UNITS[u])) for v, u in zip(q_file, joint_units)]
-            for point in ms.points[i]:
-                row += ["", "", ""] if np.isnan(point[0]) else [repr(float(v / _MM)) for v in point]
-            row += [repr(float(ms.payload_kg[i]))] * with_payload
-            if ms.temperature_c is not None:
-                row.append(repr(float(ms.temperature_c[i])))
-            if per_sphere:
-                row += ["" if not np.isfinite(v) else repr(float(v / _MM)) for v in ms.sigma[i]]
-            elif ms.sigma is not None:
-                row.append(repr(float(ms.sigma[i] / _MM)))
-            writer.writerow(row)
+    stream = io.StringIO(newline="")
+    if ms.frame == "tracker":
+        stream.write("# frame: tracker\n")
+    writer = csv.writer(stream, lineterminator="\n")
+    writer.writerow(header)
+    for i in range(len(ms)):
+        row = [ms.pose_ids[i]] + ([ms.sets[i]] if "set" in header else [])
+        q_file = ms.q[i] if table is None else table.to_controller_joints(ms.q[i])
+        row += [repr(float(v / _UNITS[u])) for v, u in zip(q_file, joint_units)]
+        for point in ms.points[i]:
+            row += ["", "", ""] if np.isnan(point[0]) else [repr(float(v / _MM)) for v in point]
+        row += [repr(float(ms.payload_kg[i]))] * with_payload
+        if ms.temperature_c is not None:
+            row.append(repr(float(ms.temperature_c[i])))
+        if per_sphere:
+            row += ["" if not np.isfinite(v) else repr(float(v / _MM)) for v in ms.sigma[i]]
+        elif ms.sigma is not None:
+            row.append(repr(float(ms.sigma[i] / _MM)))
+        writer.writerow(row)
+    return stream.getvalue()
 
 
 def _joint_units(table: MdhTable | None, n: int) -> list[str]:

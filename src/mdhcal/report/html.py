@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .._runs import mark_markup
 from ..identification.identifiability import RANK_RTOL
 from ..identification.metrics import Metrics, compute_metrics, format_table6, format_table7, improvement_percent
 from ..identification.result import IdentificationResult, pose_errors
@@ -68,6 +69,7 @@ def write_report(
     sensitivity_table: str | None = None,
     title: str = "mdhcal calibration report",
     extra_sections: Sequence[tuple[str, str]] | None = None,
+    run_id: str | None = None,
 ) -> Path:
     """Write the calibration report as one self-contained HTML file.
 
@@ -83,6 +85,7 @@ def write_report(
         sensitivity_table: Pre-formatted text, or HTML (inserted as given).
         title: Page title.
         extra_sections: (heading, body) pairs appended at the end; body is text or HTML.
+        run_id: The run of the set the report belongs to, written as ``<!-- mdhcal run: ID -->``.
 
     Returns:
         ``path`` as a :class:`~pathlib.Path`.
@@ -102,7 +105,7 @@ def write_report(
     parts += [_tables_section(result, view), *(_section(key, head, _user_content(body)) for key, head, body in user)]
     page = (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>'
             f"<style>{_CSS}</style></head><body><main>\n" + "\n".join(parts) + "\n</main></body></html>\n")  # fmt: skip
-    Path(path).write_text(page, encoding="utf-8")
+    Path(path).write_text(page if run_id is None else mark_markup(page, run_id), encoding="utf-8")
     return Path(path)
 
 
