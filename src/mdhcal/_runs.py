@@ -23,7 +23,7 @@ from pathlib import Path
 RUN_ID = r"[0-9]{8}T[0-9]{6}Z-[0-9a-f]{6}"
 MARK_LINES = 10
 _MARK = re.compile(rf"(?:#\s*mdhcal run:\s*(?P<hash>{RUN_ID})|<!--\s*mdhcal run:\s*(?P<markup>{RUN_ID})\s*-->)")
-_DECLARATION = re.compile(r"\s*<(?:\?xml\b|!doctype\b)", re.IGNORECASE)
+_DECLARATION = re.compile(r"\s*<(?:\?xml\b|!doctype\b)[^>]*>[ \t]*(?:\r?\n)?", re.IGNORECASE)
 
 
 def new_run_id() -> str:
@@ -41,13 +41,12 @@ def run_comment(run_id: str, *, markup: bool = False) -> str:
 def mark_markup(text: str, run_id: str) -> str:
     """HTML or XML ``text`` with the run comment after its ``<?xml ?>`` or ``<!DOCTYPE>`` line (else first)."""
     comment = run_comment(run_id, markup=True) + "\n"
-    if _DECLARATION.match(text):
-        end = text.find("\n") + 1
-        if end == 0:  # one line: the declaration ends with its '>'
-            end = text.find(">") + 1
-            return text[:end] + "\n" + comment + text[end:]
-        return text[:end] + comment + text[end:]
-    return comment + text
+    declaration = _DECLARATION.match(text)
+    if declaration is None:
+        return comment + text
+    end = declaration.end()
+    newline = "" if text[:end].endswith("\n") else "\n"
+    return text[:end] + newline + comment + text[end:]
 
 
 def run_id_of_text(text: str) -> str | None:

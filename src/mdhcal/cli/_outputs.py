@@ -42,6 +42,11 @@ from ..model.mdh import MdhTable
 
 STDIO = "-"
 STDIN = Path("<stdin>")
+SET_RULE = (
+    "One run writes one set: the files are written beside DIR, each with the run's id ('mdhcal run:'),\n"
+    "and replace DIR as a whole when complete; an earlier mdhcal result in DIR is replaced (a note says\n"
+    "so), and anything else in DIR (a file mdhcal did not write, a link) makes the run refuse."
+)
 Writer = Callable[[Path, str], dict[str, Path]]
 
 

@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from ._common import Progress, add_model, load_model_noted, note, seed, subparser
+from ._outputs import SET_RULE
 from ._print import explain_held, outlier_line, print_identifiability, print_metric_tables
 from ._simulation import DEMO_TARGET_OFFSET_MM, run_demo
 
@@ -34,7 +35,7 @@ def add(sub, common) -> None:
         "validate on the held-out poses, export, and write the report (with Table 8, the sensitivity) and the 3-D "
         "scene. Prints Tables 6 and 7.",
         "writes into DIR: data.csv (simulated data, 'set' column), true_errors.yaml, calibration.yaml,\n"
-        "corrected.mdh.yaml, corrected.urdf, report.html, scene.html",
+        "corrected.mdh.yaml, corrected.urdf, report.html, scene.html\n" + SET_RULE,
     )
     p.add_argument("--out", metavar="DIR", default=DEFAULT_DIR, help=f"output folder (default ./{DEFAULT_DIR})")
     p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of poses and noise (default 0)")

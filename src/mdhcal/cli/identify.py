@@ -24,7 +24,7 @@ from ._common import (
 )
 from ._files import read_outliers_comment
 from ._identification import run_identification
-from ._outputs import load_data, shown
+from ._outputs import SET_RULE, load_data, shown
 from ._print import (
     outlier_line,
     print_identifiability,
@@ -41,7 +41,8 @@ _DESCRIPTION = (
 
 _EPILOG = (
     "writes into DIR: calibration.yaml, corrected.mdh.yaml, corrected.urdf, report.html (with the\n"
-    "flagged outlier poses and Table 8, the sensitivity over the identification poses)\n\n"
+    "flagged outlier poses and Table 8, the sensitivity over the identification poses)\n"
+    f"{SET_RULE}\n\n"
     "--params: comma-separated names (dd3, dalpha2, dbeta2, target1_x, base_rz, c2, ...) and groups:\n"
     "  kinematic  the MD-H errors of Eq. (4)      base    tracker-to-base transform (tracker-frame data)\n"
     "  target     sphere offsets in the flange    compliance  joint compliance c2, c3 (needs payload_kg)\n"

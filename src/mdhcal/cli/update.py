@@ -9,7 +9,7 @@ import sys
 
 from ..calibration.files import check_calibration_set, load_calibration
 from ._common import LOSSES, METHODS, Progress, add_json, add_limit_margin, note, reading_table, subparser
-from ._outputs import load_data, shown
+from ._outputs import SET_RULE, load_data, shown
 from ._print import outlier_line, print_identifiability
 from ._updating import Comparison, largest, run_update
 
@@ -26,6 +26,7 @@ def add(sub, common) -> None:
         "registered afresh (the tracker has usually moved).",
         "writes into DIR: calibration.yaml (its 'parent' records the previous file's sha256 and date,\n"
         "'update' the learnt drift), corrected.mdh.yaml, corrected.urdf, report.html.\n"
+        f"{SET_RULE}\n"
         "Rows whose set is 'validation' are held out and compared; all others update.\n"
         "Prints the learnt drift (one sigma per parameter since the previous calibration), the changes,\n"
         "and the previous against the updated calibration on the new poses.\n\n"
