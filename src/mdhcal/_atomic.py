@@ -79,14 +79,13 @@ def check_target(target: str | Path, inputs: Sequence[str | Path | None] = ()) -
             the files of one earlier mdhcal run.
     """
     target = Path(os.path.abspath(target))
-    cwd = Path.cwd()
-    if target == target.parent or target == cwd or target in cwd.parents:
+    cwd, real = Path.cwd().resolve(), Path(os.path.realpath(target))
+    if target == target.parent or real == cwd or real in cwd.parents:
         raise OutputError("is the current folder, or holds it; a set replaces its folder as a whole, so it needs "
                           "a folder of its own", path=target)  # fmt: skip
     ancestor = next(p for p in target.parents if os.path.lexists(p))
     if not ancestor.is_dir():
         raise OutputError(f"cannot create the output folder: {ancestor} is not a folder", path=target)
-    real = Path(os.path.realpath(target))
     for source in inputs:
         if source is None:
             continue

@@ -249,6 +249,18 @@ def test_a_run_killed_at_any_moment_leaves_the_earlier_or_the_new_set(
     assert leftovers(earlier) == []
 
 
+def test_the_run_comment_of_html_and_xml_follows_the_declaration() -> None:
+    """meshcat's page starts with a newline and indented <!DOCTYPE html>: the comment goes after it."""
+    from mdhcal._runs import mark_markup, new_run_id, run_id_of_text
+
+    run_id = new_run_id()
+    for text in ("<!DOCTYPE html>\n<html>", "\n    <!DOCTYPE html>\n    <html>", "<?xml version='1.0'?><robot/>"):
+        marked = mark_markup(text, run_id)
+        assert marked.replace(f"<!-- mdhcal run: {run_id} -->\n", "").replace("?>\n<robot", "?><robot") == text
+        assert marked.index("<!--") > marked.index("<!DOCTYPE" if "DOCTYPE" in text else "?>")
+        assert run_id_of_text(marked) == run_id and _RUN.search(marked).group(2) == run_id
+
+
 # --- 2. the files of a set carry one run id -------------------------------------------------------------------
 
 
@@ -324,7 +336,14 @@ def test_a_file_mdhcal_did_not_write_is_never_replaced(
     assert snapshot(earlier) == before and leftovers(earlier) == []
 
 
-def test_an_earlier_result_is_replaced_as_a_whole_and_the_command_line_says_so(earlier: Path, data: Path) -> None:
+@pytest.mark.parametrize("swap", ["exchange", "two renames"])
+def test_an_earlier_result_is_replaced_as_a_whole_and_the_command_line_says_so(
+    swap: str, earlier: Path, data: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import mdhcal._atomic
+
+    if swap == "two renames":  # a system without renameat2(RENAME_EXCHANGE)
+        monkeypatch.setattr(mdhcal._atomic, "_exchange", lambda a, b: False)
     fake_report(earlier, assert_complete_set(earlier))
     old_id = assert_complete_set(earlier, SET)
     code, _, err = run("identify", "--data", data, "--out", earlier, "-q", "--no-report")
@@ -332,6 +351,7 @@ def test_an_earlier_result_is_replaced_as_a_whole_and_the_command_line_says_so(e
     notes = [line for line in err.splitlines() if "replaced the earlier mdhcal result" in line]
     assert len(notes) == 1 and str(earlier) in notes[0] and old_id in notes[0]
     assert assert_complete_set(earlier) != old_id  # the old report went with its set
+    assert leftovers(earlier) == []
 
 
 def test_an_input_inside_the_output_folder_is_refused(earlier: Path, tmp_path: Path) -> None:

@@ -8,7 +8,6 @@ data file (``mdhcal simulate`` writes one; several spheres are separated by
 
 from __future__ import annotations
 
-import contextlib
 import re
 from collections.abc import Sequence
 from pathlib import Path
@@ -33,11 +32,12 @@ _OUTLIERS_RE = re.compile(r"#\s*outliers\s*:(.*)$", re.IGNORECASE)
 
 def _comment(path: Path, pattern: re.Pattern[str], text: str | None = None) -> tuple[int, str] | None:
     """Line number and value of the first comment that matches ``pattern`` (in ``text`` when given)."""
-    with Path(path).open(encoding="utf-8-sig") if text is None else contextlib.nullcontext(text.splitlines()) as lines:
-        for number, line in enumerate(lines, start=1):
-            match = pattern.match(line.strip())
-            if match:
-                return number, match.group(1)
+    if text is None:
+        text = Path(path).read_text(encoding="utf-8-sig")
+    for number, line in enumerate(text.split("\n"), start=1):  # numbered as the reader numbers them
+        match = pattern.match(line.strip())
+        if match:
+            return number, match.group(1)
     return None
 
 

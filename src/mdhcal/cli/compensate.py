@@ -85,17 +85,16 @@ def run(args: argparse.Namespace) -> int:
     )
     result = done.result
     written = write_output(args.output, compensation_csv(calibration.nominal_table, targets, result), **rules)
-    output = shown(args.output) if written is None else written
-    info = sys.stderr if written is None else sys.stdout  # stdout holds the CSV alone
+    info = sys.stderr if written is None else sys.stdout  # with '-o -' stdout holds the CSV alone
     n, n_ok = len(result.status), result.n_ok
-    print(f"wrote {'the CSV to standard output' if written is None else output}: {n} rows, {n_ok} ok", file=info)
+    print(f"wrote {'the CSV to standard output' if written is None else written}: {n} rows, {n_ok} ok", file=info)
     if done.payloads_kg:
         values = ", ".join(f"c{j} = {c:.4g}" for j, c in sorted(calibration.compliance.items()))
         payloads = ", ".join(f"{v:g}" for v in done.payloads_kg)
         without = "" if targets.payload_kg is not None else " (no payload_kg column: 0 kg)"
         print(f"  joint deflection compensated ({values} rad/(N m)) at payloads {payloads} kg{without}", file=info)
     if n_ok == 0:
-        where = "the CSV" if written is None else output
+        where = "the CSV" if written is None else written
         raise MdhcalError(f"{shown(args.targets)}: no target could be corrected (see the status column of {where})")
     if n_ok < n:
         bad = [pid for pid, ok in zip(targets.pose_ids, result.ok, strict=True) if not ok]

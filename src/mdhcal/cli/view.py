@@ -12,11 +12,11 @@ import numpy as np
 from .._runs import new_run_id, read_run_id
 from ..calibration.evaluation import evaluate, nominal_calibration, representative_row
 from ..calibration.files import load_calibration
-from ..measurements import MeasurementSet, load_measurements
+from ..measurements import MeasurementSet
 from ._common import add_limit_margin, add_model, add_offset, load_model_noted, reading_table, subparser
 from ._files import resolve_target_offsets
 from ._model import OptionError
-from ._outputs import staged_output
+from ._outputs import load_data, staged_output
 from ._scene import scene_points, scene_robots, write_scene
 
 
@@ -34,7 +34,7 @@ def add(sub, common) -> None:
         "example: mdhcal view --calibration calib/calibration.yaml --data data.csv --html scene.html",
     )
     p.add_argument("--calibration", metavar="FILE", help="calibration.yaml (default: the nominal model only)")
-    p.add_argument("--data", metavar="FILE", help="measurement CSV whose points to show")
+    p.add_argument("--data", metavar="FILE", help="measurement CSV whose points to show ('-': standard input)")
     p.add_argument("--pose", metavar="K", help="pose to draw the arms at")
     p.add_argument("--html", metavar="FILE", help="write a self-contained HTML file instead of serving")
     p.add_argument("--force", action="store_true", help="with --html: replace FILE even if mdhcal did not write it")
@@ -54,9 +54,9 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("--pose", "needs --data")
     calibration = load_calibration(args.calibration) if args.calibration else None
     table = calibration.nominal_table if calibration else load_model_noted(args.model).table
-    data = load_measurements(args.data, reading_table(table, args)) if args.data else None
+    data, data_text = load_data(args.data, reading_table(table, args)) if args.data else (None, None)
     if calibration is None:
-        offsets = resolve_target_offsets(args.target_offset_mm, data)[0] if data else None
+        offsets = resolve_target_offsets(args.target_offset_mm, data, data_text)[0] if data else None
         if data is None and args.target_offset_mm:
             offsets = np.array(args.target_offset_mm) * 1e-3
         if offsets is None:
