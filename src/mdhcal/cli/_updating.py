@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import html
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..calibration.calibration import Calibration
@@ -19,8 +19,8 @@ from ..identification.result import IdentificationResult, pose_errors
 from ..identification.trust import Finding
 from ..measurements import MeasurementSet
 from ..units import MM_PER_M
-from ._files import guard_outputs, make_output_dir
-from ._identification import OUTPUT_NAMES, corrected_urdf_text, write_identification_report
+from ._identification import corrected_urdf_text, write_identification_report
+from ._outputs import prepare_set, text_sha256, write_set
 from ._trust import refuse_impossible_points, refuse_untrusted
 
 Progress = Callable[[str], None]
@@ -45,7 +45,7 @@ class UpdateOutcome:
         n_poses: Number of update poses.
         files: Kind -> written path.
         beyond_prior: Parameters that moved far beyond their prior (written with ``accept_untrusted``).
-        notes: Remarks for the user.
+        notes: Remarks for the user (leftovers of an interrupted run, an earlier set replaced).
     """
 
     result: IdentificationResult
@@ -72,12 +72,15 @@ def run_update(
     report: bool = True,
     accept_untrusted: bool = False,
     progress: Progress = _silent,
+    data_text: str | None = None,
 ) -> UpdateOutcome:
     """Update ``previous`` with the identification rows of ``data``; write the new calibration.
 
     Rows whose ``set`` is ``validation`` are held out and compared. Writes
     ``calibration.yaml`` (its ``parent`` records the previous file's hash and
-    date), ``corrected.mdh.yaml``, ``corrected.urdf`` and ``report.html``.
+    date), ``corrected.mdh.yaml``, ``corrected.urdf`` and ``report.html``: one
+    set that replaces ``out_dir`` when complete (:mod:`._outputs`).
+    ``data_text``: the data's text when it came from standard input (its hash).
 
     For tracker-frame data the tracker is registered afresh; the previous
     calibration is then judged through the new registration, so that the
@@ -92,7 +95,7 @@ def run_update(
         MdhcalError: when the data do not fit the calibration or the update cannot be done or is refused.
     """
     out, previous_path = Path(out_dir), Path(previous_path)
-    guard_outputs([out / n for n in OUTPUT_NAMES], [data.source, previous_path])
+    notes = prepare_set(out, [data.source, previous_path])
     _check_fit(previous, previous_path, data)
     ident, validation = data.split()
     if len(ident) == 0:
@@ -100,10 +103,11 @@ def run_update(
     progress(f"updating {previous_path.name} with {len(ident)} new poses ({method}, {loss} loss)")
     result, raw = _update(previous, previous_path, ident, method, loss)
     beyond = changes_beyond_prior(previous, raw)
-    notes: list[str] = []
+    notes = list(notes)
     refuse_untrusted(result.problems() + beyond, ident, accept_untrusted, notes)
     records = {
         "data_path": data.source,
+        "data_sha256": text_sha256(data_text),
         "payload_com": raw.payload_com,
         "parent": raw.provenance.parent,
         "update": raw.provenance.update,
@@ -120,17 +124,21 @@ def run_update(
         calibration = Calibration.from_result(result, **records, validation=record)
     drift, changes = _drift(calibration), _changes(previous, calibration)
     progress(f"exporting the updated calibration to {out}")
-    make_output_dir(out)
-    files = export_calibration(calibration, out, urdf_text=corrected_urdf_text(None, calibration))
-    outcome = UpdateOutcome(result, calibration, drift, changes, on_new, on_validation, evaluation, len(ident), files,
-                            beyond, tuple(notes))  # fmt: skip
-    if report:
-        progress("writing report.html")
-        section = ("Update of the previous calibration", update_report_html(outcome, previous_path))
-        files["report"] = write_identification_report(out / "report.html", result, previous.nominal_robot(),
-                                                      ident.q, evaluation, [section],
-                                                      title="mdhcal calibration update report")  # fmt: skip
-    return outcome
+    outcome = UpdateOutcome(result, calibration, drift, changes, on_new, on_validation, evaluation, len(ident), {},
+                            beyond)  # fmt: skip
+
+    def write(folder: Path, run_id: str) -> dict[str, Path]:
+        files = export_calibration(calibration, folder, urdf_text=corrected_urdf_text(None, calibration), run_id=run_id)
+        if report:
+            progress("writing report.html")
+            section = ("Update of the previous calibration", update_report_html(outcome, previous_path))
+            files["report"] = write_identification_report(folder / "report.html", result, previous.nominal_robot(),
+                                                          ident.q, evaluation, [section], run_id=run_id,
+                                                          title="mdhcal calibration update report")  # fmt: skip
+        return files
+
+    files, written = write_set(out, write)
+    return replace(outcome, files=files, notes=(*notes, *written))
 
 
 def _update(previous: Calibration, previous_path: Path, ident: MeasurementSet, method: str, loss: str):
