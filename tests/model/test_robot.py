@@ -9,7 +9,7 @@ import pytest
 from mdhcal import MdhRobot, MdhTable, ModelError, Robot
 from mdhcal.model.urdf import table_to_urdf, write_urdf
 
-from .helpers import ROOT, example_robot_urdf, perturbed_table, random_configurations
+from ..helpers import ROOT, example_robot_urdf, perturbed_table, random_configurations
 
 
 def _numpy_fk(table: MdhTable, q: np.ndarray) -> np.ndarray:

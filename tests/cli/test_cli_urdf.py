@@ -18,7 +18,7 @@ import pytest
 from mdhcal.calibration.files import load_calibration
 from mdhcal.cli import main
 
-from . import tiago as tiago_data
+from .. import tiago as tiago_data
 
 FRAMES = ["--base-frame", tiago_data.BASE_FRAME, "--tip-frame", tiago_data.TIP_FRAME]
 

@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 from mdhcal import InputError, MdhTable, load_mdh_yaml, save_mdh_yaml
 from mdhcal.model.mdh import MdhLink, link_transform
 
-from .helpers import ROOT, assert_tables_close, perturbed_table
+from ..helpers import ROOT, assert_tables_close, perturbed_table
 
 
 def _elementary_product(theta: float, d: float, a: float, alpha: float, beta: float) -> np.ndarray:

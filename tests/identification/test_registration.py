@@ -22,7 +22,7 @@ from mdhcal.simulation import (
     true_table,
 )
 
-from .helpers import assert_same_to_the_bit
+from ..helpers import assert_same_to_the_bit
 
 OFFSET = np.array([[0.06, 0.04, 0.1]])
 SPHERES = np.array([[0.1, 0.0, 0.05], [-0.05, 0.09, 0.06], [-0.05, -0.09, 0.04]])

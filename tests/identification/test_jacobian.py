@@ -9,7 +9,7 @@ from mdhcal import MdhRobot, MdhTable
 from mdhcal.identification.jacobian import identification_jacobian, predict_points
 from mdhcal.identification.parameters import Parameter, ParameterSet, apply_errors
 
-from .helpers import perturbed_table, random_configurations
+from ..helpers import perturbed_table, random_configurations
 
 
 def _target_parameters(n_targets: int) -> ParameterSet:

@@ -21,7 +21,7 @@ from mdhcal.model.rotations import matrix_to_rpy, rpy_to_matrix
 from mdhcal.model.urdf import load_urdf, table_to_urdf, urdf_to_string
 from mdhcal.model.urdf_correction import corrected_urdf_from_extraction, corrected_urdf_xml
 
-from .helpers import ROOT, assert_tables_close, example_robot_urdf, perturbed_table
+from ..helpers import ROOT, assert_tables_close, example_robot_urdf, perturbed_table
 
 TIAGO = Path("/work/shared/data/tiago/tiago_48_schunk.urdf")
 KR210 = ROOT / "urdf" / "kr210_r2700.urdf"

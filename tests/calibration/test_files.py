@@ -21,7 +21,7 @@ from mdhcal.model.urdf import table_to_urdf, urdf_to_string
 from mdhcal.simulation import simulate_experiment
 from mdhcal.units import DEG, MM
 
-from .helpers import ROOT, assert_same_to_the_bit, assert_tables_close, random_configurations
+from ..helpers import ROOT, assert_same_to_the_bit, assert_tables_close, random_configurations
 
 OFFSET = np.array([0.06, 0.04, 0.1])
 

@@ -15,7 +15,7 @@ from mdhcal.model.rotations import rpy_to_matrix, transform_from_xyz_rpy
 from mdhcal.model.urdf import apply_table, load_urdf, set_target_offset, table_to_urdf, urdf_to_string, write_urdf
 from mdhcal.model.urdf_layout import table_urdf_text
 
-from .helpers import ROOT, perturbed_table, random_configurations
+from ..helpers import ROOT, perturbed_table, random_configurations
 
 
 def test_committed_urdf_is_regenerated_from_the_table(table: MdhTable) -> None:

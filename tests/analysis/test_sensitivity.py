@@ -20,7 +20,7 @@ from mdhcal.analysis.table8 import CLAIM_HIGH, CLAIM_WRIST, PAPER_TABLE8, compac
 from mdhcal.identification.parameters import ParameterSet, apply_errors
 from mdhcal.simulation import sample_poses
 
-from .helpers import perturbed_table
+from ..helpers import perturbed_table
 
 UNIT_RAD = np.deg2rad(0.01)
 UNIT_M = 1e-4

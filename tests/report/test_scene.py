@@ -19,7 +19,7 @@ from mdhcal import MdhRobot, load_default_table
 from mdhcal.model.urdf import table_to_urdf
 from mdhcal.report import scene as viz
 
-from .helpers import perturbed_table
+from ..helpers import perturbed_table
 
 Q = np.radians([20.0, -20.0, 20.0, 0.0, 30.0, 0.0])
 ARM_ORANGE = np.array([255, 102, 0])

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from . import tiago as tiago_data
+from .. import tiago as tiago_data
 
 pytestmark = pytest.mark.skipif(not tiago_data.available(), reason=f"TIAGo data not found in {tiago_data.DATA}")
 

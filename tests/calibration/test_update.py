@@ -16,7 +16,7 @@ from mdhcal.identification.problem import build_identification_problem
 from mdhcal.identification.result import identify
 from mdhcal.simulation import sample_poses, simulate_measurements, true_table
 
-from .helpers import assert_same_to_the_bit
+from ..helpers import assert_same_to_the_bit
 
 OFFSET = np.array([[0.06, 0.04, 0.1]])
 
