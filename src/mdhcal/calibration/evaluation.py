@@ -1,4 +1,4 @@
-"""Measured points against the nominal and a calibrated model; the 3-D scene of that comparison.
+"""Measured points against the nominal and a calibrated model, each with its own best registration.
 
 "Before" is the nominal model at its best, as in :attr:`IdentificationResult.before`:
 nominal kinematics with its own tracker-to-base registration (tracker-frame

@@ -1,4 +1,4 @@
-"""``mdhcal compensate`` as a function: corrected joint commands, with the calibration's joint compliance."""
+"""Corrected joint commands of a target file, one IK run per payload, with the calibration's joint compliance."""
 
 from __future__ import annotations
 

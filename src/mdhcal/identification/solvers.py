@@ -1,4 +1,4 @@
-"""Build the identification problem, then solve it (Eqs. 6-9, Table 3).
+"""Solving the identification problem: damped and direct least squares, gradient descent (Eqs. 6-9, Table 3).
 
 ``build_identification_problem`` gathers the model, the data and the parameter
 columns; ``identify`` solves the nonlinear least-squares problem by
