@@ -202,7 +202,6 @@ NOT_UNITS = {
 # Being edited in parallel; the lead removes the exemption after merging.
 UNIT_EXEMPT = {
     "mdhcal.calibration.update",
-    "mdhcal.report.html",
 }
 
 
