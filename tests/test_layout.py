@@ -198,11 +198,10 @@ NOT_UNITS = {
     "initial_damping",  # identification/solvers.py: the first Levenberg-Marquardt lambda
     "DEFAULT_EFFORT",  # model/mdh.py: 1000 N m (N)
     "_UNIT_COEFFICIENT_RTOL",  # identification/identifiability.py: how close to 1 a coefficient is written as 1
+    "_ARD_TOLERANCE",  # calibration/update.py: relative change at which the ARD fixed point has settled
 }
 # Being edited in parallel; the lead removes the exemption after merging.
-UNIT_EXEMPT = {
-    "mdhcal.calibration.update",
-}
+UNIT_EXEMPT: set[str] = set()
 
 
 def unit_conversions(source: str) -> list[str]:

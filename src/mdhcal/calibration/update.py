@@ -40,12 +40,14 @@ from ..identification.problem import IdentificationProblem, build_identification
 from ..identification.result import IdentificationResult, _package
 from ..identification.solvers import refine_start, solve
 from ..identification.trust import Finding
+from ..units import DEG, MM
 from .calibration import Calibration
 from .records import ParentRecord, UpdateRecord
 
 Array = npt.NDArray[np.float64]
 
-DEFAULT_DRIFT = {"m": 0.05e-3, "rad": np.radians(0.01), "rad/(N m)": 5e-9}  # one sigma per update
+_ARD_TOLERANCE = 1e-3  # relative change of the ARD variances at which the fixed point has settled
+DEFAULT_DRIFT = {"m": 0.05 * MM, "rad": 0.01 * DEG, "rad/(N m)": 5e-9}  # one sigma per update
 DRIFT_LIMIT = 10.0  # a change beyond this many prior sigmas (previous std and drift) is not a drift
 DRIFT_BEYOND_PRIOR = "drift_beyond_prior"
 
@@ -233,7 +235,7 @@ def _learn_drift(problem, calibration: Calibration, growth: Array, rounds: int =
         sigma_diag = q2 - np.einsum("ik,ki->i", gain, np.linalg.solve(s, gain.T))
         gamma = np.clip(1.0 - sigma_diag / q2, 1e-12, 1.0)
         updated = np.clip(mu**2 / gamma, 1e-30, growth[index] * 100.0)
-        if np.max(np.abs(np.log(updated) - np.log(q2))) < 1e-3:
+        if np.max(np.abs(np.log(updated) - np.log(q2))) < _ARD_TOLERANCE:
             q2 = updated
             break
         q2 = updated
