@@ -74,13 +74,13 @@ class MeasurementSet:
     lines: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
-        q = np.array(self.q, dtype=float)
+        q = np.array(self.q, dtype=float)  # q and points are copies of their own: frozen, not copied again
         if q.ndim != 2:
             raise ValueError(f"q: expected shape (M, N), got {q.shape}")
         m = len(q)
         points = np.array(self.points, dtype=float)
         if points.ndim == 2:
-            points = points[:, None, :]
+            points = points[:, None, :].copy()
         if points.ndim != 3 or points.shape[0] != m or points.shape[1] < 1 or points.shape[2] != 3:
             raise ValueError(f"points: expected shape ({m}, S, 3), got {np.shape(self.points)}")
         if not np.all(np.isfinite(q)):
@@ -88,8 +88,10 @@ class MeasurementSet:
         seen = np.isfinite(points)
         if np.any(seen.any(axis=2) != seen.all(axis=2)) or np.any(np.isinf(points)):
             raise ValueError("points: each sphere's x, y, z must be all finite or all NaN")
-        self._set("q", _read_only(q, q.shape, "q"))
-        self._set("points", _read_only(points, points.shape, "points"))
+        q.setflags(write=False)
+        points.setflags(write=False)
+        self._set("q", q)
+        self._set("points", points)
         self._check_ids(m)
         payload = np.zeros(m) if np.size(self.payload_kg) == 0 and m > 0 else self.payload_kg
         payload = _read_only(payload, (m,), "payload_kg")
@@ -171,7 +173,8 @@ class MeasurementSet:
     def subset(self, indices_or_mask: npt.ArrayLike) -> MeasurementSet:
         """The rows selected by a boolean mask (M,) or by integer indices.
 
-        Rows keep this set's order whatever the order of the indices.
+        Rows keep this set's order whatever the order of the indices; selecting
+        every row gives the set itself.
 
         Raises:
             ValueError: on a mask of the wrong length or repeated indices.
@@ -193,6 +196,8 @@ class MeasurementSet:
             if len(np.unique(index)) != len(index):
                 raise ValueError("repeated row indices")
             rows = np.sort(index)
+        if len(rows) == m:  # every row, in order: the set itself (it cannot change)
+            return self
         return MeasurementSet(
             q=self.q[rows],
             points=self.points[rows],

@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import csv
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 import numpy.typing as npt
 
-from .._text import read_text
+from .._text import decode_text
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
+from ._fast_rows import Doubt, find_body, read_rows
+from ._layout import _Layout
 from ._units import (
     _ANGULAR,
     _AXES,
@@ -34,22 +36,8 @@ from .dataset import MeasurementSet, pose_id_problem
 Array = npt.NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class _Layout:
-    """Which column holds what."""
-
-    names: tuple[str, ...]
-    joints: tuple[int, ...]  # column of q1..qN
-    spheres: tuple[tuple[int, int, int], ...]  # columns of x, y, z of each sphere
-    joint_units: tuple[str, ...]  # unit of each joint column
-    point_unit: str  # unit of the sphere columns
-    numbered: bool
-    optional: dict[str, int]
-    sphere_sigmas: tuple[int, ...] = ()  # columns sigma1_mm..sigmaS_mm, if given
-
-
 def load_measurements(path: str | Path, table: MdhTable) -> MeasurementSet:
-    """Read a measurement CSV for the model ``table``.
+    """Read a measurement CSV for the model ``table``: :func:`read_measurements` of the open file.
 
     Args:
         path: The CSV file (format in the module docstring).
@@ -63,7 +51,56 @@ def load_measurements(path: str | Path, table: MdhTable) -> MeasurementSet:
             first problem.
     """
     path = Path(path)
-    text = read_text(path, encoding="utf-8-sig")
+    try:
+        stream = path.open("rb")
+    except OSError as err:
+        raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
+    with stream:
+        return read_measurements(stream, table, source=path)
+
+
+def read_measurements(
+    stream: BinaryIO, table: MdhTable, *, source: str | Path | None = None, fast: bool = True
+) -> MeasurementSet:
+    """Read a measurement CSV from a binary stream (an open file, ``sys.stdin.buffer``) for the model ``table``.
+
+    A regular file (ASCII rows, no quotes, no comments after the header: :mod:`._fast_rows`) is read a
+    column at a time with numpy; any other file, and any rows the fast path doubts, row by row. Both give
+    the same set, and the row-by-row parser words every error.
+
+    Args:
+        stream: Read to its end; UTF-8, with or without a byte-order mark.
+        table: The nominal model: its joint count and limits are checked.
+        source: The file named in errors and kept as the set's ``source``; None for none.
+        fast: False reads row by row only (the reference the fast path is tested against).
+
+    Raises:
+        InputError: naming the source, the 1-based line and the column of the first problem.
+    """
+    path = None if source is None else Path(source)
+    try:
+        content = stream.read()
+    except OSError as err:
+        raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
+    content = content.encode("utf-8") if isinstance(content, str) else content
+    body = find_body(content) if fast else None
+    if body is None:
+        return _careful(content, table, path)
+    # Nothing in the regular rows can fail before the header does, so these raise what the careful parser would.
+    header_line, header, _, frame = _scan(content[body.text_start : body.header_end].decode("utf-8"), path)
+    layout = _parse_header(header, header_line, table, path)
+    try:
+        rows = read_rows(content, body, layout, table)
+    except Doubt as doubt:
+        _careful(content[: doubt.end], table, path)  # raises the first problem if it lies in the doubted rows
+        return _careful(content, table, path)
+    del content  # the file's bytes go before the ids become strings and the set copies the arrays
+    return MeasurementSet(**rows.fields(header_line), frame=frame, source=path)
+
+
+def _careful(content: bytes, table: MdhTable, path: Path | None) -> MeasurementSet:
+    """The row-by-row parser: every cell a Python object, every error worded."""
+    text = decode_text(content, path, encoding="utf-8-sig")
     header_line, header, rows, frame = _scan(text, path)
     layout = _parse_header(header, header_line, table, path)
     if not rows:
