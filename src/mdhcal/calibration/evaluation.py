@@ -157,6 +157,7 @@ def evaluate(data: MeasurementSet, calibration: Calibration) -> Evaluation:
     after = calibration_residuals(calibration, data, calibrated=True)
     before = nominal_residuals(calibration, data)
     seen = data.visible & np.all(np.isfinite(after), axis=2) & np.all(np.isfinite(before), axis=2)
+    after, before = after[seen], before[seen]  # (K, 3): a million poses' (M, S, 3) copies go
     transform = np.eye(4) if data.frame == "base" else calibration.transform_tracker_to_base
     measured = (data.points @ transform[:3, :3].T + transform[:3, 3])[seen]
     pose_ids = np.repeat(np.asarray(data.pose_ids, dtype=object)[:, None], data.n_targets, axis=1)
@@ -168,10 +169,10 @@ def evaluate(data: MeasurementSet, calibration: Calibration) -> Evaluation:
         labels=tuple(labels),
         rows=np.nonzero(seen)[0],
         measured=measured,
-        predicted_before=measured - before[seen],
-        predicted_after=measured - after[seen],
-        before=compute_metrics(before[seen]),
-        after=compute_metrics(after[seen]),
+        predicted_before=measured - before,
+        predicted_after=measured - after,
+        before=compute_metrics(before),
+        after=compute_metrics(after),
     )
 
 

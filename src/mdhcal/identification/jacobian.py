@@ -31,6 +31,8 @@ from .parameters import KINEMATIC, TARGET, ParameterSet
 
 Array = npt.NDArray[np.float64]
 
+_BLOCK_ROWS = 1 << 13  # poses whose placements are computed at once (bounds the scratch arrays)
+
 
 def predict_points(robot: MdhRobot, q: npt.ArrayLike, target_offsets: npt.ArrayLike) -> Array:
     """Base-frame positions of the target spheres.
@@ -43,9 +45,13 @@ def predict_points(robot: MdhRobot, q: npt.ArrayLike, target_offsets: npt.ArrayL
     Returns:
         Positions [m], shape (M, S, 3).
     """
-    flange = robot.flange_poses(q)
+    q = np.atleast_2d(np.asarray(q, dtype=float))
     offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
-    return flange[:, None, :3, 3] + np.einsum("mij,sj->msi", flange[:, :3, :3], offsets)
+    out = np.empty((len(q), len(offsets), 3))
+    for start in range(0, len(q), _BLOCK_ROWS):  # a block at a time: the (M, 4, 4) placements stay small
+        flange = robot.flange_poses(q[start : start + _BLOCK_ROWS])
+        out[start : start + _BLOCK_ROWS] = flange[:, None, :3, 3] + np.einsum("mij,sj->msi", flange[:, :3, :3], offsets)
+    return out
 
 
 def identification_jacobian(
@@ -63,8 +69,18 @@ def identification_jacobian(
         ``(points, jacobian)``: predicted positions [m], shape (M, S, 3), and
         dp/dx, shape (M, S, 3, P), in m per SI unit of each parameter.
     """
-    table = robot.table
+    q = np.atleast_2d(np.asarray(q, dtype=float))
     offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
+    points, jac = np.empty((len(q), len(offsets), 3)), np.empty((len(q), len(offsets), 3, len(parameters)))
+    for start in range(0, len(q), _BLOCK_ROWS):  # a block at a time: the per-link arrays stay small
+        block = slice(start, start + _BLOCK_ROWS)
+        points[block], jac[block] = _jacobian_block(robot, q[block], parameters, offsets)
+    return points, jac
+
+
+def _jacobian_block(robot: MdhRobot, q: Array, parameters: ParameterSet, offsets: Array) -> tuple[Array, Array]:
+    """:func:`identification_jacobian` of a block of poses, offsets of shape (S, 3)."""
+    table = robot.table
     joints = robot.joint_placements(q)  # (M, n, 4, 4): placement of link_i
     flange = joints[:, -1] @ table.transform_flange_to_link_n()
     points = flange[:, None, :3, 3] + np.einsum("mij,sj->msi", flange[:, :3, :3], offsets)

@@ -192,6 +192,8 @@ class IdentificationProblem:
         )  # fmt: skip
         columns = geometric.names + [p.name for p in joint_columns if p.name not in geometric.names]
         measured = self.measured_in_base(x)
+        if columns == self.parameters.names:  # geometric parameters only, in order: no copy
+            return measured - points, jac_all
         jac = np.zeros(points.shape + (len(self.parameters),))
         for k, p in enumerate(self.parameters):
             if p.group in (KINEMATIC, TARGET):
@@ -228,9 +230,11 @@ class IdentificationProblem:
         weight = 1.0 / self.sigma
         if weights is not None:
             weight = weight * np.sqrt(weights)
-        weight = weight[..., None] * np.ones(3)
         rows = self.visible
-        return (residual * weight)[rows].reshape(-1), (jac * weight[..., None])[rows].reshape(-1, len(self.parameters))
+        weight = weight[rows][:, None]  # (K, 1): the seen rows are picked first, one copy of the Jacobian
+        stacked_jac = jac[rows]
+        stacked_jac *= weight[..., None]
+        return (residual[rows] * weight).reshape(-1), stacked_jac.reshape(-1, len(self.parameters))
 
 
 def build_identification_problem(

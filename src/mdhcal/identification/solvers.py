@@ -250,7 +250,8 @@ def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
     cost = _cost(r, x, prior, free, mean)
     history = [Iteration(0, _rms(problem, r), damping, 0.0, True)]
     for k in range(1, cap + 1):
-        js = jac[:, free] / scale
+        js = jac[:, free]  # a copy, scaled in place
+        js /= scale
         normal = js.T @ js + prior / np.outer(scale, scale)
         gradient = js.T @ r - (prior @ (x[free] - mean[free])) / scale
         step = scipy.linalg.solve(normal + damping * np.eye(len(free)), gradient, assume_a="pos")
@@ -289,7 +290,8 @@ def _least_squares(problem, free, scale, cap, tolerance, _damping, weights, x0):
     cost = float(r @ r)
     history = [Iteration(0, _rms(problem, r), 0.0, 0.0, True)]
     for k in range(1, cap + 1):
-        js = jac[:, free] / scale
+        js = jac[:, free]  # a copy, scaled in place
+        js /= scale
         try:
             step = scipy.linalg.solve(js.T @ js, js.T @ r, assume_a="pos")
         except (np.linalg.LinAlgError, scipy.linalg.LinAlgError) as err:
