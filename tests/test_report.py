@@ -14,6 +14,7 @@ from mdhcal import MdhRobot, MdhTable
 from mdhcal.identification.metrics import compute_metrics
 from mdhcal.identification.result import identify
 from mdhcal.identification.solvers import build_identification_problem
+from mdhcal.report._charts import MAX_BARS, _Evaluation, plot_poses, pose_bins
 from mdhcal.report.html import write_report
 from mdhcal.simulation import simulate_experiment
 
@@ -164,3 +165,44 @@ def test_bad_input_is_rejected(run, tmp_path) -> None:
     with pytest.raises(ValueError, match="external resource"):
         write_report(tmp_path / "r.html", result, extra_sections=[("x", '<p><img src="https://e.com/a.png"></p>')])
     assert not (tmp_path / "r.html").exists()
+
+
+def _view(before: np.ndarray, after: np.ndarray) -> _Evaluation:
+    labels = tuple(f"V{i:04d}" for i in range(len(before)))
+    return _Evaluation(
+        "validation", compute_metrics(before), compute_metrics(after), "validation", labels, before, after
+    )
+
+
+def test_many_pose_rows_are_binned_not_one_bar_each(run, tmp_path) -> None:
+    from matplotlib.figure import Figure
+
+    rng = np.random.default_rng(3)
+    before, after = rng.normal(0.0, 1e-3, size=(1000, 3)), rng.normal(0.0, 1e-5, size=(1000, 3))
+    path = write_report(
+        tmp_path / "big.html", run[0], validation_residuals_before=before, validation_residuals_after=after
+    )
+    page = path.read_text(encoding="utf-8")
+    poses = _element(page, "poses")
+    assert "at the 1000 validation pose rows" in poses and "<b>binned</b>" in poses and f"more than {MAX_BARS}" in poses
+    assert len(re.findall(r"data:image/png;base64,", page)) == 4
+    for rows, bars in ((1000, 0), (MAX_BARS + 1, 0), (MAX_BARS, 2 * MAX_BARS), (50, 100)):
+        fig = Figure()
+        plot_poses(fig, _view(before[:rows], after[:rows]), 1e-5, {"V0010"})
+        ax = fig.axes[0]
+        assert len(ax.patches) == bars  # two bars per row, or none
+        assert len(ax.collections) == (2 if bars == 0 else 0)  # the 5-95 % bands of before and after
+    assert "binned" not in _element(write_report(tmp_path / "few.html", run[0]).read_text(encoding="utf-8"), "poses")
+
+
+def test_pose_bins_hold_consecutive_rows_and_their_statistics() -> None:
+    values = np.random.default_rng(5).exponential(size=1234)
+    bins = pose_bins(values)
+    sizes = np.diff(bins.edges)
+    assert bins.edges[0] == 0 and bins.edges[-1] == 1234 and len(sizes) == 1234 // 20
+    assert sizes.min() >= 20 and sizes.max() - sizes.min() <= 1
+    for (a, b), row in zip(zip(bins.edges[:-1], bins.edges[1:]), bins.stats, strict=True):
+        chunk = np.sort(values[a:b])
+        expected = [np.quantile(chunk, 0.05), np.median(chunk), np.quantile(chunk, 0.95), chunk[-1]]
+        np.testing.assert_allclose(row, expected, rtol=1e-12)
+    assert len(pose_bins(values[:7]).stats) == 1 and len(pose_bins(np.ones(10**5)).stats) == 100

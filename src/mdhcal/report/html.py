@@ -1,30 +1,26 @@
 """HTML calibration report: one self-contained file, inline CSS and embedded PNG figures.
 
 The first screen says what a newcomer needs: the comprehensive RMSE before and after, a verdict (noise floor,
-convergence, rank) and the flagged outliers. matplotlib is imported only here and draws on its own Agg canvas
-(:class:`matplotlib.figure.Figure`), so the caller's pyplot backend and global state are left alone.
+convergence, rank) and the flagged outliers. The figures are drawn by :mod:`._charts` (matplotlib on its own Agg
+canvas, so the caller's pyplot backend and global state are left alone).
 """
 
 from __future__ import annotations
 
-import base64
 import html
-import io
 import re
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 
-from ..identification.identifiability import RANK_RTOL
 from ..identification.metrics import Metrics, compute_metrics, format_table6, format_table7, improvement_percent
 from ..identification.result import IdentificationResult, pose_errors
+from ._charts import MAX_BARS, PERCENTILES, _Evaluation, _mm, figures
 
 Array = npt.NDArray[np.float64]
 
-_BEFORE, _AFTER, _FLAG = "#c0504d", "#2e75b6", "#d62728"
 _CSS = """
 body{font:15px/1.45 system-ui,sans-serif;color:#222;margin:0;background:#f4f5f7}h3{font-size:16px}
 main{max-width:1120px;margin:0 auto;padding:18px 28px 40px;background:#fff}h1{font-size:22px;margin:0}
@@ -40,19 +36,6 @@ figure{margin:8px 0 18px}figure img{max-width:100%}
 code,pre{font:13px ui-monospace,Menlo,monospace}pre{background:#f6f8fa;padding:8px;overflow-x:auto;max-width:100%}
 """
 _EXTERNAL = re.compile(r"""(src|href|url)\s*[=(]\s*["']?\s*(https?:)?//|<script[^>]*\bsrc""", re.I)
-
-
-@dataclass(frozen=True)
-class _Evaluation:
-    """The headline poses (``where``) with their metrics, and the rows [m], shape (K, 3), of the figures."""
-
-    where: str
-    before: Metrics
-    after: Metrics
-    rows_where: str
-    labels: tuple[str, ...]
-    rows_before: Array
-    rows_after: Array
 
 
 def write_report(
@@ -95,7 +78,7 @@ def write_report(
     user = [("sensitivity", "Sensitivity", sensitivity_table)] if sensitivity_table is not None else []
     user += [(f"extra{k}", head, body) for k, (head, body) in enumerate(extra_sections or (), start=1)]
     sigma = _noise_sigma(result)
-    images = _figures(result, view, sigma, {str(pid) for pid, _ in outliers or ()})
+    images = figures(result, view, sigma, {str(pid) for pid, _ in outliers or ()})
     parts = [_header(title, result, view, sigma), _outlier_box(outliers), _summary_table(view)]
     parts += [_figure_sections(result, view, images)]
     parts += [_parameters_section(result), _identifiability_section(result, images["singular"])]
@@ -140,12 +123,6 @@ def _noise_sigma(result: IdentificationResult) -> float | None:
     if dof <= 0 or not result.variance_factor > 0.0:
         return None
     return float(np.sqrt(np.sum(rows**2) / (dof * result.variance_factor)))
-
-
-def _mm(value_m: float) -> str:
-    """A length in mm with the paper's 3 decimals (scientific when that would read 0.000)."""
-    value = value_m * 1e3
-    return f"{value:.3f}" if value == 0.0 or abs(value) >= 5e-4 else f"{value:.2e}"
 
 
 def _header(title: str, result: IdentificationResult, view: _Evaluation, sigma: float | None) -> str:
@@ -217,6 +194,13 @@ def _figure_sections(result: IdentificationResult, view: _Evaluation, images: di
     note = "" if view.rows_where == view.where else " (no validation residuals were given)"
     poses = (f"Comprehensive error e of Eq. (10) at each {view.rows_where} pose{note}, before and after calibration; "
              "the dashed line is the noise floor &radic;3&sigma; of the tracker.")  # fmt: skip
+    if view.binned:
+        low, middle, high = (f"{p:g}" for p in PERCENTILES)
+        poses = (f"Comprehensive error e of Eq. (10) at the {len(view.labels)} {view.rows_where} pose rows{note}, "
+                 f"before and after calibration, <b>binned</b>: more than {MAX_BARS} rows are too many for one bar "
+                 "each, so the rows are taken in file order in bins of consecutive rows; the line is each bin's "
+                 f"median (percentile {middle}), the band its percentiles {low} to {high}, the ticks its maximum. "
+                 "The dashed line is the noise floor &radic;3&sigma; of the tracker.")  # fmt: skip
     axes = f"Signed error measured - model per axis at the {view.rows_where} poses. Top: before, bottom: after."
     steps = {"damped": "the damping &lambda; of Eq. (9)", "gd": "the step size of gradient descent"}
     conv = (f"Residual RMS per coordinate (identification poses) at each iteration of the {result.method} solver, "
@@ -309,93 +293,3 @@ def _user_content(content: str) -> str:
     if _EXTERNAL.search(content):
         raise ValueError("section HTML references an external resource; the report must be self-contained")
     return content
-
-
-def _figures(result: IdentificationResult, view: _Evaluation, sigma: float | None, flagged: set[str]) -> dict:
-    """The four figures as base64 PNG: per-pose bars, per-axis histograms, convergence, singular values."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    def png(plot, width: float, height: float, *args) -> str:
-        fig = Figure(figsize=(width, height), dpi=100, layout="constrained")
-        FigureCanvasAgg(fig)
-        plot(fig, *args)
-        fig.savefig(buffer := io.BytesIO(), format="png", metadata={"Software": None})
-        return base64.b64encode(buffer.getvalue()).decode("ascii")
-
-    return {"poses": png(_plot_poses, 11.0, 4.4, view, sigma, flagged), "axes": png(_plot_axes, 11.0, 5.2, view),
-            "convergence": png(_plot_convergence, 9.0, 3.8, result, sigma),
-            "singular": png(_plot_singular, 9.0, 3.4, result)}  # fmt: skip
-
-
-def _plot_poses(fig, view: _Evaluation, sigma: float | None, flagged: set[str]) -> None:
-    ax = fig.add_subplot()
-    before, after = (np.linalg.norm(r, axis=1) * 1e3 for r in (view.rows_before, view.rows_after))
-    x = np.arange(len(before))
-    ax.bar(x - 0.2, before, 0.4, color=_BEFORE, label=f"before calibration (RMSE {_mm(view.before.total.rmse)} mm)")
-    ax.bar(x + 0.2, after, 0.4, color=_AFTER, label=f"after calibration (RMSE {_mm(view.after.total.rmse)} mm)")
-    if sigma is not None:
-        ax.axhline(np.sqrt(3.0) * sigma * 1e3, ls="--", lw=1.2, color="0.25", label="noise floor √3σ")
-    marked = np.array([label.split("/")[0] in flagged for label in view.labels], dtype=bool)
-    if marked.any():
-        ax.plot(x[marked], np.maximum(before, after)[marked] * 1.3, "v", color=_FLAG, ms=8, label="flagged outlier")
-    positive, log = after[after > 0], ""
-    if positive.size and before.max() > 30.0 * np.median(positive):
-        ax.set(yscale="log", ylim=(0.5 * positive.min(), 2.0 * max(before.max(), after.max())))
-        log = ", log scale"
-    step = max(1, int(np.ceil(len(x) / 60)))
-    ax.set_xticks(x[::step], view.labels[::step], rotation=90, fontsize=7)
-    for tick, hit in zip(ax.get_xticklabels(), marked[::step], strict=True):
-        tick.set_color(_FLAG if hit else "black")
-    ax.set(xlim=(-0.7, len(x) - 0.3), ylabel=f"comprehensive error e [mm{log}]", xlabel=f"{view.rows_where} pose id")
-    ax.grid(axis="y", alpha=0.3)
-    fig.legend(handles=[*ax.containers, *ax.lines], loc="outside upper center", ncols=4, frameon=False)  # bars first
-
-
-def _plot_axes(fig, view: _Evaluation) -> None:
-    axes = fig.subplots(2, 3)
-    stages = ((view.rows_before, "before", _BEFORE), (view.rows_after, "after", _AFTER))
-    for row, (rows, stage, color) in enumerate(stages):
-        bins = int(np.clip(1.5 * np.sqrt(len(rows)), 8, 40))
-        for k, axis in enumerate("xyz"):
-            values = rows[:, k] * 1e3
-            axes[row, k].hist(values, bins=bins, color=color, edgecolor="white")
-            mean = round(float(values.mean()), 3) + 0.0  # no "-0.000"
-            axes[row, k].set_title(f"{axis} {stage}: mean {mean:+.3f}, std {values.std():.3f} mm", fontsize=10)
-            axes[row, k].set_xlabel(f"$e_{axis}$ [mm]")
-            axes[row, k].locator_params(axis="x", nbins=5)
-            axes[row, k].locator_params(axis="y", integer=True)
-        axes[row, 0].set_ylabel("number of points")
-
-
-def _plot_convergence(fig, result: IdentificationResult, sigma: float | None) -> None:
-    ax = fig.add_subplot()
-    steps = np.array([h.iteration for h in result.history])
-    rms = np.array([h.residual_rms for h in result.history]) * 1e3
-    rejected = np.array([not h.accepted for h in result.history], dtype=bool)
-    ax.semilogy(steps, rms, "o-", color=_AFTER, label="residual RMS")
-    label = "rejected step" if rejected.any() else None
-    ax.plot(steps[rejected], rms[rejected], "x", color=_FLAG, ms=10, mew=2, label=label)
-    if sigma is not None:
-        ax.axhline(sigma * 1e3, ls="--", lw=1.2, color="0.25", label="tracker σ per axis")
-    ax.set(xlabel="iteration", ylabel="residual RMS per coordinate [mm]")
-    ax.xaxis.get_major_locator().set_params(integer=True)
-    ax.grid(alpha=0.3)
-    damping = np.array([h.damping for h in result.history])
-    if np.all(damping > 0):
-        word = "step size" if result.method == "gd" else "damping λ"
-        ax.twinx().semilogy(steps, damping, "s--", color="0.5", ms=4, label=word)[0].axes.set_ylabel(word)
-    fig.legend(loc="outside upper center", ncols=4, fontsize=9, frameon=False)
-
-
-def _plot_singular(fig, result: IdentificationResult) -> None:
-    ax = fig.add_subplot()
-    s = np.asarray(result.singular_values)
-    relative = np.maximum(s / s[0] if s[0] > 0 else s, 1e-17)
-    index = np.arange(1, len(s) + 1)
-    ax.bar(index, relative, color=[_AFTER if k < result.rank else _FLAG for k in range(len(s))])
-    ax.axhline(RANK_RTOL, ls="--", lw=1.2, color="0.25")
-    ax.set_yscale("log")
-    ax.set(ylim=(0.3 * relative.min(), 3.0), xlabel="singular value index", ylabel="$s_i / s_{max}$", xticks=index)
-    ax.set_title(f"rank {result.rank} of {len(s)}, condition number {result.condition_number:.3g}", fontsize=11)
-    ax.text(len(s) + 0.4, 2.0 * RANK_RTOL, f"rank threshold {RANK_RTOL:g}", ha="right", va="bottom", fontsize=9)
