@@ -67,3 +67,23 @@ def test_prediction_follows_the_table(table: MdhTable, rng) -> None:
     q = random_configurations(table, rng, 5)
     offsets = np.array([[0.0, 0.0, 0.0]])
     np.testing.assert_allclose(predict_points(robot, q, offsets), _numpy_points(perturbed, q, offsets), atol=1e-12)
+
+
+def test_poses_in_blocks_give_the_same_points_and_jacobian_to_the_bit(
+    robot: MdhRobot, table: MdhTable, rng: np.random.Generator, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from mdhcal.identification import jacobian
+
+    from .helpers import assert_same_to_the_bit
+
+    q = random_configurations(table, rng, 40)
+    params = ParameterSet.kinematic(table) + _target_parameters(2)
+    offsets = rng.normal(0.0, 0.1, size=(2, 3))
+
+    def both() -> tuple:
+        return identification_jacobian(robot, q, params, offsets), predict_points(robot, q, offsets)
+
+    whole = both()
+    monkeypatch.setattr(jacobian, "_BLOCK_ROWS", 7)  # 40 poses: five blocks of 7 and one of 5
+    assert_same_to_the_bit(both(), whole)
+    assert whole[0][1].shape == (40, 2, 3, len(params))

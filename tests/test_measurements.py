@@ -355,6 +355,7 @@ def test_subset_and_split_keep_file_order(tmp_path: Path, table: MdhTable) -> No
         ms.subset([3])
     with pytest.raises(ValueError, match=r"mask: expected shape \(3,\)"):
         ms.subset([True, False])
+    assert ms.subset(np.ones(3, dtype=bool)) is ms and ms.subset([2, 1, 0]) is ms  # every row: no copy
 
 
 def test_arrays_are_read_only(tmp_path: Path, table: MdhTable) -> None:
@@ -362,6 +363,10 @@ def test_arrays_are_read_only(tmp_path: Path, table: MdhTable) -> None:
     for array in (ms.q, ms.points, ms.payload_kg):
         with pytest.raises(ValueError, match="read-only"):
             array[0] = 1.0
+    q, points = np.zeros((2, 6)), np.ones((2, 3))
+    given = MeasurementSet(q=q, points=points)
+    q[0, 0], points[0, 0] = 1.0, 5.0  # the set holds copies of its own
+    assert given.q[0, 0] == 0.0 and given.points[0, 0, 0] == 1.0 and q.flags.writeable
 
 
 @pytest.mark.parametrize(

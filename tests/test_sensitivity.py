@@ -175,3 +175,20 @@ def test_compact_names() -> None:
         "dtheta4-6, dd5, dd6, da4-6"
     )
     assert compact_names(["dd2", "dd3", "da3", "dd4", "target1_x"]) == "dd2, dd3, da3, dd4, target1_x"
+
+
+def test_poses_in_blocks_give_the_same_sensitivity_to_the_bit(
+    table: MdhTable, rng: np.random.Generator, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import mdhcal.analysis.sampling as sampling
+    import mdhcal.analysis.sensitivity as sensitivity
+
+    from .helpers import assert_same_to_the_bit
+
+    robot = MdhRobot.from_table(table, (0.06, 0.04, 0.1))
+    q = sample_poses(table, 30, np.random.default_rng(4))
+    whole = compute_sensitivity(robot, q)
+    monkeypatch.setattr(sensitivity, "_BLOCK_ROWS", 4)
+    monkeypatch.setattr(sampling, "_BLOCK_ROWS", 4)  # the sampler's constraint checks, too
+    assert_same_to_the_bit(compute_sensitivity(robot, q), whole)
+    assert_same_to_the_bit(sample_poses(table, 30, np.random.default_rng(4)), q)

@@ -20,6 +20,8 @@ if TYPE_CHECKING:
 
 Array = npt.NDArray[np.float64]
 
+_BLOCK_ROWS = 1 << 13  # candidates whose placements are computed at once
+
 
 def _latin_hypercube(dimension: int, rng: np.random.Generator) -> qmc.LatinHypercube:
     from scipy.stats import qmc  # scipy.stats takes ~0.5 s to import: only when poses are drawn
@@ -148,15 +150,21 @@ def sample_poses(
 def _satisfies_constraints(
     robot: MdhRobot, q: Array, min_q5_deg: float, min_flange_height_m: float, min_wrist_radius_m: float
 ) -> npt.NDArray[np.bool_]:
-    """True where a pose satisfies every constraint of :func:`pose_constraints`, shape (M,)."""
-    checks = pose_constraints(
-        robot,
-        q,
-        min_q5_deg=min_q5_deg,
-        min_flange_height_m=min_flange_height_m,
-        min_wrist_radius_m=min_wrist_radius_m,
-    )
-    return np.logical_and.reduce(list(checks.values()))
+    """True where a pose satisfies every constraint of :func:`pose_constraints`, shape (M,).
+
+    Checked a block of poses at a time: the (M, N, 4, 4) placements of a million candidates would take 800 MB.
+    """
+    ok = np.zeros(len(q), dtype=bool)
+    for start in range(0, len(q), _BLOCK_ROWS):
+        checks = pose_constraints(
+            robot,
+            q[start : start + _BLOCK_ROWS],
+            min_q5_deg=min_q5_deg,
+            min_flange_height_m=min_flange_height_m,
+            min_wrist_radius_m=min_wrist_radius_m,
+        )
+        ok[start : start + _BLOCK_ROWS] = np.logical_and.reduce(list(checks.values()))
+    return ok
 
 
 __all__ = ["pose_constraints", "sample_poses"]

@@ -56,6 +56,7 @@ _UNITS = {"rad": (ANGLE_UNIT, np.deg2rad(ANGLE_UNIT_DEG)), "m": (LENGTH_UNIT, LE
 TIE_RTOL = 1e-9  # relative difference below which two rms values tie
 ZERO_MM = 1e-9  # [mm per unit] displacements below this count as zero
 _TO_MM = 1e3
+_BLOCK_ROWS = 1 << 13  # poses whose Jacobian is computed at once
 
 
 @dataclass(frozen=True)
@@ -167,8 +168,10 @@ def compute_sensitivity(
     if grouping == "auto":
         grouping = "paper" if robot.table.n_joints == 6 else "kind"
     labels, unit_si = _units(params)
-    _, jac = identification_jacobian(robot, q, params, offsets)
-    per_point = np.linalg.norm(jac, axis=2) * unit_si * _TO_MM  # (M, S, P)
+    per_point = np.empty((len(q), len(offsets), len(params)))  # (M, S, P)
+    for start in range(0, len(q), _BLOCK_ROWS):  # the (M, S, 3, P) Jacobian a block at a time
+        _, jac = identification_jacobian(robot, q[start : start + _BLOCK_ROWS], params, offsets)
+        per_point[start : start + _BLOCK_ROWS] = np.linalg.norm(jac, axis=2) * unit_si * _TO_MM
     rms = np.sqrt(np.mean(per_point**2, axis=(0, 1)))
     ranking, ranks = rank_by_rms(params.names, rms)
     return Sensitivity(

@@ -165,14 +165,15 @@ def evaluate(data: MeasurementSet, calibration: Calibration) -> Evaluation:
     labels = [
         pid if data.n_targets == 1 else f"{pid}/{k}" for pid, k in zip(pose_ids[seen], spheres[seen], strict=True)
     ]
+    metrics_before, metrics_after = compute_metrics(before), compute_metrics(after)
     return Evaluation(
         labels=tuple(labels),
         rows=np.nonzero(seen)[0],
         measured=measured,
-        predicted_before=measured - before,
-        predicted_after=measured - after,
-        before=compute_metrics(before),
-        after=compute_metrics(after),
+        predicted_before=np.subtract(measured, before, out=before),  # the residuals' own copies become the predictions
+        predicted_after=np.subtract(measured, after, out=after),
+        before=metrics_before,
+        after=metrics_after,
     )
 
 

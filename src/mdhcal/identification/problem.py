@@ -181,6 +181,10 @@ class IdentificationProblem:
         self._cache[:] = [(key, value)] + self._cache[:1]
         return value
 
+    def forget_evaluations(self) -> None:
+        """Drop the remembered evaluations: two Jacobians of shape (M, S, 3, P), 1.4 GB at a million poses."""
+        self._cache.clear()
+
     def _evaluate(self, x: Array, consistent: bool) -> tuple[Array, Array]:
         robot, offsets = self.model(x, copy=False)
         geometric = ParameterSet(tuple(p for p in self.parameters if p.group in (KINEMATIC, TARGET)))

@@ -272,9 +272,12 @@ def identify(
     Raises:
         IdentificationError: when the identification cannot be done.
     """
-    problem = refine_start(problem)
-    solution = solve(problem, method=method, loss=loss, **options)
-    return _package(problem, solution, method, loss)
+    refined = refine_start(problem)
+    solution = solve(refined, method=method, loss=loss, **options)
+    result = _package(refined, solution, method, loss)
+    for solved in (refined, problem):  # the result holds what it needs
+        solved.forget_evaluations()
+    return result
 
 
 def _package(problem: IdentificationProblem, solution: Solution, method: str, loss: str) -> IdentificationResult:

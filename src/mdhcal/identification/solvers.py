@@ -153,13 +153,13 @@ def solve(
     safe_scale = np.where(usable, scale, 1.0)
     to_display = problem.parameters.display_factors() / safe_scale
     has_base = len(problem.parameters.group_indices(BASE)) > 0
-    structural = problem.stacked(x, consistent=True)[1] if has_base else jac
+    structural = (problem.stacked(x, consistent=True)[1] if has_base else jac) / safe_scale
+    del jac  # the stacked Jacobians go before the rank analysis copies its own (700 MB at a million poses)
     # Registration first: where a kinematic error and the tracker transform or a
     # sphere offset have the same effect, the kinematic one is held at nominal.
     priority = tuple(int(i) for g in (BASE, TARGET) for i in problem.parameters.group_indices(g))
-    analysis = analyse(
-        structural / safe_scale, problem.parameters.names, to_display=to_display, priority=priority, scale=safe_scale
-    )
+    analysis = analyse(structural, problem.parameters.names, to_display=to_display, priority=priority, scale=safe_scale)
+    del structural
     free = np.array(analysis.base, dtype=int)
     if len(free) == 0:
         raise IdentificationError("no parameter moves the measured points", parameters=len(x))

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from ._units import FRAMES, OPTIONAL_COLUMNS, SET_NAMES
 from .dataset import MeasurementSet, pose_id_problem
-from .reader import load_measurements
+from .reader import load_measurements, read_measurements
 from .writer import save_measurements
 
 __all__ = [
@@ -32,5 +32,6 @@ __all__ = [
     "MeasurementSet",
     "load_measurements",
     "pose_id_problem",
+    "read_measurements",
     "save_measurements",
 ]

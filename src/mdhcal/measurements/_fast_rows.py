@@ -21,8 +21,9 @@ import numpy as np
 import numpy.typing as npt
 
 from ..model.mdh import MdhTable
+from ..units import MM, SI_FACTORS
 from ._layout import _Layout
-from ._units import _LIMIT_TOL, _MM, _UNITS, SET_NAMES
+from ._units import _LIMIT_TOL, SET_NAMES
 
 Array = npt.NDArray[np.float64]
 Index = npt.NDArray[np.intp]
@@ -231,7 +232,7 @@ class Rows:
         for j, (k, unit) in enumerate(zip(self.layout.joints, self.layout.joint_units, strict=True)):
             values, empty = cells.numbers(k)
             _require(not empty.any())
-            raw[:, j] = values * _UNITS[unit]
+            raw[:, j] = values * SI_FACTORS[unit]
         if table.controller_map is None:
             model = raw
         else:  # one row at a time, as the careful parser maps them: the same rounding
@@ -243,7 +244,7 @@ class Rows:
 
     def _spheres(self, rows: slice, cells: _Cells) -> None:
         layout = self.layout
-        factor = _UNITS[layout.point_unit]
+        factor = SI_FACTORS[layout.point_unit]
         for s, columns in enumerate(layout.spheres):
             read = [cells.numbers(k) for k in columns]
             empty = read[0][1]
@@ -254,7 +255,7 @@ class Rows:
             if self.sphere_sigma is not None:
                 sigma, no_sigma = cells.numbers(layout.sphere_sigmas[s])
                 _require(np.array_equal(no_sigma, empty) and np.all(sigma[~empty] > 0.0))
-                self.sphere_sigma[rows, s] = sigma * _MM
+                self.sphere_sigma[rows, s] = sigma * MM
         _require(not np.any(np.all(np.isnan(self.points[rows, :, 0]), axis=1)))  # some sphere seen at each pose
 
     def fields(self, header_line: int) -> dict:
@@ -262,7 +263,7 @@ class Rows:
         m = len(self.q)
         sigma = self.sphere_sigma
         if sigma is None and "sigma_mm" in self.numbers:
-            sigma = self.numbers["sigma_mm"] * _MM
+            sigma = self.numbers["sigma_mm"] * MM
         ids = tuple(np.concatenate(self.ids).astype(str).tolist()) if self.ids else tuple(str(i + 1) for i in range(m))
         sets = ("",) * m
         if self.sets:  # one string object per set name, as many references as rows

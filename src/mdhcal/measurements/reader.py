@@ -1,4 +1,9 @@
-"""Reading a measurement CSV, with one error naming the file, line and column."""
+"""Reading a measurement CSV, with one error naming the file, line and column.
+
+Regular files are read a column at a time (:mod:`._fast_rows`); the row-by-row
+parser here reads the others, reads whatever the fast path doubts, and words
+every error, so both paths give the same set and the same first error.
+"""
 
 from __future__ import annotations
 
