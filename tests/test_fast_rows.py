@@ -56,11 +56,12 @@ def _takes_the_fast_path(content: bytes, table: MdhTable) -> bool:
     body = fast_rows.find_body(content)
     if body is None:
         return False
-    from mdhcal.measurements.reader import _parse_header, _scan
+    from mdhcal.measurements._layout import parse_header
+    from mdhcal.measurements.reader import _scan
 
     header_line, header, _, _ = _scan(content[body.text_start : body.header_end].decode(), SOURCE)
     try:
-        fast_rows.read_rows(content, body, _parse_header(header, header_line, table, SOURCE), table)
+        fast_rows.read_rows(content, body, parse_header(header, header_line, table, SOURCE), table)
     except fast_rows.Doubt:
         return False
     return True

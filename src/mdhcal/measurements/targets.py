@@ -39,8 +39,8 @@ import numpy.typing as npt
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
 from . import pose_id_problem
+from ._layout import joint_column
 from ._units import _UNITS
-from .reader import joint_column
 
 Array = npt.NDArray[np.float64]
 
