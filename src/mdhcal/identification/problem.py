@@ -181,6 +181,10 @@ class IdentificationProblem:
         self._cache[:] = [(key, value)] + self._cache[:1]
         return value
 
+    def forget_evaluations(self) -> None:
+        """Drop the remembered evaluations: two Jacobians of shape (M, S, 3, P), 1.4 GB at a million poses."""
+        self._cache.clear()
+
     def _evaluate(self, x: Array, consistent: bool) -> tuple[Array, Array]:
         robot, offsets = self.model(x, copy=False)
         geometric = ParameterSet(tuple(p for p in self.parameters if p.group in (KINEMATIC, TARGET)))
@@ -192,6 +196,8 @@ class IdentificationProblem:
         )  # fmt: skip
         columns = geometric.names + [p.name for p in joint_columns if p.name not in geometric.names]
         measured = self.measured_in_base(x)
+        if columns == self.parameters.names:  # geometric parameters only, in order: no copy
+            return measured - points, jac_all
         jac = np.zeros(points.shape + (len(self.parameters),))
         for k, p in enumerate(self.parameters):
             if p.group in (KINEMATIC, TARGET):
@@ -228,9 +234,11 @@ class IdentificationProblem:
         weight = 1.0 / self.sigma
         if weights is not None:
             weight = weight * np.sqrt(weights)
-        weight = weight[..., None] * np.ones(3)
         rows = self.visible
-        return (residual * weight)[rows].reshape(-1), (jac * weight[..., None])[rows].reshape(-1, len(self.parameters))
+        weight = weight[rows][:, None]  # (K, 1): the seen rows are picked first, one copy of the Jacobian
+        stacked_jac = jac[rows]
+        stacked_jac *= weight[..., None]
+        return (residual[rows] * weight).reshape(-1), stacked_jac.reshape(-1, len(self.parameters))
 
 
 def build_identification_problem(

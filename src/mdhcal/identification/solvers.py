@@ -186,13 +186,12 @@ def _identifiability(problem: IdentificationProblem, x: Array) -> tuple[Identifi
     safe_scale = np.where(usable, scale, 1.0)
     to_display = problem.parameters.display_factors() / safe_scale
     has_base = len(problem.parameters.group_indices(BASE)) > 0
-    structural = problem.stacked(x, consistent=True)[1] if has_base else jac
+    structural = (problem.stacked(x, consistent=True)[1] if has_base else jac) / safe_scale
+    del jac  # the stacked Jacobians go before the rank analysis copies its own (700 MB at a million poses)
     # Registration first: where a kinematic error and the tracker transform or a
     # sphere offset have the same effect, the kinematic one is held at nominal.
     priority = tuple(int(i) for g in (BASE, TARGET) for i in problem.parameters.group_indices(g))
-    analysis = analyse(
-        structural / safe_scale, problem.parameters.names, to_display=to_display, priority=priority, scale=safe_scale
-    )
+    analysis = analyse(structural, problem.parameters.names, to_display=to_display, priority=priority, scale=safe_scale)
     return analysis, scale
 
 
@@ -274,7 +273,8 @@ def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
     cost = _cost(r, x, prior, free, mean)
     history = [Iteration(0, _rms(problem, r), damping, 0.0, True)]
     for k in range(1, cap + 1):
-        js = jac[:, free] / scale
+        js = jac[:, free]  # a copy, scaled in place
+        js /= scale
         normal = js.T @ js + prior / np.outer(scale, scale)
         gradient = js.T @ r - (prior @ (x[free] - mean[free])) / scale
         step = scipy.linalg.solve(normal + damping * np.eye(len(free)), gradient, assume_a="pos")
@@ -313,7 +313,8 @@ def _least_squares(problem, free, scale, cap, tolerance, _damping, weights, x0):
     cost = float(r @ r)
     history = [Iteration(0, _rms(problem, r), 0.0, 0.0, True)]
     for k in range(1, cap + 1):
-        js = jac[:, free] / scale
+        js = jac[:, free]  # a copy, scaled in place
+        js /= scale
         try:
             step = scipy.linalg.solve(js.T @ js, js.T @ r, assume_a="pos")
         except (np.linalg.LinAlgError, scipy.linalg.LinAlgError) as err:

@@ -1,34 +1,35 @@
-"""Reading a measurement CSV, with one error naming the file, line and column."""
+"""Reading a measurement CSV, with one error naming the file, line and column.
+
+Regular files are read a column at a time (:mod:`._fast_rows`); the row-by-row
+parser here reads the others, reads whatever the fast path doubts, and words
+every error, so both paths give the same set and the same first error.
+"""
 
 from __future__ import annotations
 
 import csv
-from collections.abc import Callable
-from dataclasses import dataclass
+import io
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 import numpy.typing as npt
 
-from .._text import read_text
+from .._text import decode_text
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
 from ..units import MM
+from ._fast_rows import Doubt, find_body, read_rows
+from ._layout import _Layout, parse_header
 from ._units import (
-    _ANGULAR,
-    _AXES,
     _FRAME_RE,
-    _JOINT_RE,
     _LIMIT_TOL,
     _MAX_DISTANCE,
     _MIN_SIGMA,
     _NONFINITE_RE,
     _NUMBER_RE,
-    _POINT_RE,
-    _SIGMA_RE,
     _UNITS,
     FRAMES,
-    OPTIONAL_COLUMNS,
     SET_NAMES,
 )
 from .dataset import MeasurementSet, pose_id_problem
@@ -36,22 +37,8 @@ from .dataset import MeasurementSet, pose_id_problem
 Array = npt.NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class _Layout:
-    """Which column holds what."""
-
-    names: tuple[str, ...]
-    joints: tuple[int, ...]  # column of q1..qN
-    spheres: tuple[tuple[int, int, int], ...]  # columns of x, y, z of each sphere
-    joint_units: tuple[str, ...]  # unit of each joint column
-    point_unit: str  # unit of the sphere columns
-    numbered: bool
-    optional: dict[str, int]
-    sphere_sigmas: tuple[int, ...] = ()  # columns sigma1_mm..sigmaS_mm, if given
-
-
 def load_measurements(path: str | Path, table: MdhTable, *, text: str | None = None) -> MeasurementSet:
-    """Read a measurement CSV for the model ``table``.
+    """Read a measurement CSV for the model ``table``: :func:`read_measurements` of the open file.
 
     Args:
         path: The CSV file (format in the module docstring); with ``text``, only its name
@@ -67,9 +54,71 @@ def load_measurements(path: str | Path, table: MdhTable, *, text: str | None = N
             first problem.
     """
     path = Path(path)
-    text = read_text(path, encoding="utf-8-sig") if text is None else text.removeprefix("\ufeff")
+    if text is not None:
+        return read_measurements(io.BytesIO(text.encode("utf-8")), table, source=path)
+    try:
+        stream = path.open("rb")
+    except OSError as err:
+        raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
+    with stream:
+        return read_measurements(stream, table, source=path)
+
+
+def read_measurements(
+    stream: BinaryIO, table: MdhTable, *, source: str | Path | None = None, fast: bool = True
+) -> MeasurementSet:
+    """Read a measurement CSV from a binary stream (an open file, ``sys.stdin.buffer``) for the model ``table``.
+
+    A regular file (ASCII rows, no quotes, no comments after the header: :mod:`._fast_rows`) is read a
+    column at a time with numpy; any other file, and any rows the fast path doubts, row by row. Both give
+    the same set, and the row-by-row parser words every error.
+
+    Args:
+        stream: Read to its end; UTF-8, with or without a byte-order mark.
+        table: The nominal model: its joint count and limits are checked.
+        source: The file named in errors and kept as the set's ``source``; None for none.
+        fast: False reads row by row only (the reference the fast path is tested against).
+
+    Raises:
+        InputError: naming the source, the 1-based line and the column of the first problem.
+    """
+    path = None if source is None else Path(source)
+    try:
+        content = stream.read()
+    except OSError as err:
+        raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
+    content = content.encode("utf-8") if isinstance(content, str) else content
+    body = find_body(content) if fast else None
+    if body is None:
+        return _careful(content, table, path)
+    # Nothing in the regular rows can fail before the header does, so these raise what the careful parser would.
+    header_line, header, _, frame = _scan(content[body.text_start : body.header_end].decode("utf-8"), path)
+    layout = parse_header(header, header_line, table, path)
+    try:
+        rows = read_rows(content, body, layout, table)
+    except Doubt as doubt:
+        _careful(content[: doubt.end], table, path)  # raises the first problem if it lies in the doubted rows
+        return _careful(content, table, path)
+    fields = rows.fields(header_line)
+    if _implausible(fields):  # a reading beyond the tracker's range or a sigma too small: the careful parser words it
+        return _careful(content, table, path)
+    del content  # the file's bytes go before the ids become strings and the set copies the arrays
+    return MeasurementSet(**fields, frame=frame, source=path)
+
+
+def _implausible(fields: dict) -> bool:
+    """Whether the fast path read a coordinate beyond :data:`_MAX_DISTANCE` or a sigma below :data:`_MIN_SIGMA`."""
+    if bool(np.any(np.abs(np.asarray(fields["points"], dtype=float)) > _MAX_DISTANCE)):  # NaN (not seen) is False
+        return True
+    sigma = fields.get("sigma")
+    return sigma is not None and bool(np.any(np.asarray(sigma, dtype=float) < _MIN_SIGMA))
+
+
+def _careful(content: bytes, table: MdhTable, path: Path | None) -> MeasurementSet:
+    """The row-by-row parser: every cell a Python object, every error worded."""
+    text = decode_text(content, path, encoding="utf-8-sig")
     header_line, header, rows, frame = _scan(text, path)
-    layout = _parse_header(header, header_line, table, path)
+    layout = parse_header(header, header_line, table, path)
     if not rows:
         raise InputError("no data rows after the header", path=path, line=header_line)
     parser = _RowParser(layout, table, path)
@@ -111,123 +160,6 @@ def _scan(text: str, path: Path) -> tuple[int, list[str], list[tuple[int, list[s
     if header is None:
         raise InputError("no header row", path=path)
     return header_line, header, rows, frame
-
-
-def joint_column(name: str, table: MdhTable) -> tuple[int, str] | None:
-    """(1-based joint, unit) of a joint column: ``q3_deg``, ``q1_m`` or ``<joint name>_rad``."""
-    match = _JOINT_RE.fullmatch(name)
-    if match:
-        return int(match.group(1)), match.group(2)
-    for j, joint in enumerate(table.joint_names, start=1):
-        for unit in _UNITS:
-            if name == f"{joint}_{unit}":
-                return j, unit
-    return None
-
-
-def _parse_header(names: list[str], line: int, table: MdhTable, path: Path) -> _Layout:
-    def fail(reason: str, column: str | None) -> InputError:
-        return InputError(reason, path=path, line=line, field=column)
-
-    n_joints = table.n_joints
-    position: dict[str, int] = {}
-    joints: dict[int, tuple[int, str]] = {}
-    plain: dict[str, int] = {}
-    numbered: dict[tuple[str, int], int] = {}
-    point_units: set[str] = set()
-    sigmas: dict[int, int] = {}
-    for k, name in enumerate(names):
-        if not name:
-            raise fail(f"empty column name (column {k + 1})", None)
-        if name in position:
-            raise fail(f"duplicate column (columns {position[name] + 1} and {k + 1})", name)
-        position[name] = k
-        joint, point = joint_column(name, table), _POINT_RE.fullmatch(name)
-        if joint:
-            if joint[0] in joints:
-                raise fail(f"joint {joint[0]} has two columns: {names[joints[joint[0]][0]]} and {name}", name)
-            joints[joint[0]] = (k, joint[1])
-            _check_joint_unit(table, joint, fail, name)
-        elif point:
-            point_units.add(point.group(3))
-            if point.group(2) is None:
-                plain[point.group(1)] = k
-            else:
-                numbered[(point.group(1), int(point.group(2)))] = k
-        elif _SIGMA_RE.fullmatch(name):
-            sigmas[int(_SIGMA_RE.fullmatch(name).group(1))] = k
-        elif name not in OPTIONAL_COLUMNS:
-            known = (
-                f"{', '.join(OPTIONAL_COLUMNS)}, q1_deg..q{n_joints}_deg (or _rad, or named after the joints: "
-                f"{table.joint_names[0]}_deg, ...), x_mm, y_mm, z_mm (or _m) or x1_mm, y1_mm, ..."
-            )
-            raise fail(f"unknown column (known: {known})", name)
-    if len(point_units) > 1:
-        raise fail("sphere columns mix units: use _mm or _m for all of them", None)
-    extra = sorted(i for i in joints if i > n_joints)
-    if extra:
-        listed = ", ".join(names[joints[i][0]] for i in extra)
-        raise fail(f"more joint columns than the model's {n_joints} joints: {listed}", names[joints[extra[0]][0]])
-    missing = [i for i in range(1, n_joints + 1) if i not in joints]
-    if missing:
-        listed = ", ".join(f"q{i}_deg" for i in missing)
-        reason = f"missing joint columns {listed}: the model has {n_joints} joints, the file {len(joints)}"
-        raise fail(reason, f"q{missing[0]}_deg")
-    spheres = _sphere_columns(plain, numbered, fail, point_units.pop() if point_units else "mm")
-    optional = {name: position[name] for name in OPTIONAL_COLUMNS if name in position}
-    sphere_sigmas = _sigma_columns(sigmas, len(spheres), "sigma_mm" in optional, fail)
-    joint_columns = tuple(joints[i][0] for i in range(1, n_joints + 1))
-    units = tuple(joints[i][1] for i in range(1, n_joints + 1))
-    point_unit = _POINT_RE.fullmatch(names[spheres[0][0]]).group(3)
-    return _Layout(tuple(names), joint_columns, spheres, units, point_unit, bool(numbered), optional, sphere_sigmas)
-
-
-def _sigma_columns(sigmas: dict[int, int], n_spheres: int, per_row: bool, fail) -> tuple[int, ...]:
-    """Columns sigma1_mm..sigmaS_mm: all spheres or none, and not beside sigma_mm."""
-    if not sigmas:
-        return ()
-    if per_row:
-        raise fail("give sigma_mm (one per row) or sigma1_mm, sigma2_mm, ... (one per sphere), not both", "sigma_mm")
-    wanted = set(range(1, n_spheres + 1))
-    if set(sigmas) != wanted:
-        odd = sorted(set(sigmas) ^ wanted)[0]
-        reason = f"per-sphere sigma columns must be sigma1_mm..sigma{n_spheres}_mm, one per sphere"
-        raise fail(reason, f"sigma{odd}_mm")
-    return tuple(sigmas[s] for s in range(1, n_spheres + 1))
-
-
-def _check_joint_unit(table: MdhTable, joint: tuple[int, str], fail, name: str) -> None:
-    index, unit = joint
-    if index > table.n_joints:
-        return
-    prismatic = getattr(table.links[index - 1], "joint_type", "revolute") == "prismatic"
-    if prismatic == (unit in _ANGULAR):
-        kind = "prismatic (use _m or _mm)" if prismatic else "revolute (use _deg or _rad)"
-        raise fail(f"joint {index} ({table.joint_names[index - 1]}) is {kind}", name)
-
-
-def _sphere_columns(
-    plain: dict[str, int],
-    numbered: dict[tuple[str, int], int],
-    fail: Callable[[str, str | None], InputError],
-    unit: str = "mm",
-) -> tuple[tuple[int, int, int], ...]:
-    """Columns of x, y, z of each sphere, checked complete."""
-    if plain and numbered:
-        index, axis = min((index, axis) for axis, index in numbered)
-        raise fail("x_mm, y_mm, z_mm and numbered sphere columns cannot be mixed", f"{axis}{index}_mm")
-    if not numbered:
-        for axis in _AXES:
-            if axis not in plain:
-                raise fail("missing required column", f"{axis}_{unit}")
-        return ((plain["x"], plain["y"], plain["z"]),)
-    n_spheres = max(index for _, index in numbered)
-    for index in range(1, n_spheres + 1):
-        for axis in _AXES:
-            if (axis, index) not in numbered:
-                reason = f"missing required column (sphere columns run x1_{unit}..z{n_spheres}_{unit})"
-                raise fail(reason, f"{axis}{index}_{unit}")
-    return tuple(tuple(numbered[(axis, s)] for axis in _AXES) for s in range(1, n_spheres + 1))
 
 
 def _number(cell: str, path: Path, line: int, column: str) -> float:
