@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import re
 from dataclasses import replace
 from pathlib import Path
 
@@ -16,6 +17,8 @@ from mdhcal.measurements.reader import read_measurements
 from mdhcal.model.joints import JointMap
 
 from ..helpers import assert_same_to_the_bit
+from .test_measurements import BASE
+from .test_measurements import FAILURES as TEST_MEASUREMENTS_FAILURES
 
 SOURCE = Path("poses.csv")
 HEADER = "pose,set,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,x_mm,y_mm,z_mm,sigma_mm"
@@ -206,3 +209,13 @@ def test_a_text_stream_and_an_empty_body_are_read_as_carefully(table: MdhTable) 
     only_header = ("# frame: base\n" + HEADER + "\n\n").encode()
     fast_error, careful_error = _errors(only_header, table)
     assert str(fast_error) == str(careful_error) and "no data rows" in str(fast_error)
+
+
+@pytest.mark.parametrize(("edit", "line", "field", "pattern"), TEST_MEASUREMENTS_FAILURES)
+def test_every_failure_of_the_reader_tests_is_found_by_both_paths(edit, line, field, pattern, table: MdhTable) -> None:
+    """test_measurements.FAILURES without its comment between rows (which keeps the fast path out): any new check
+    of the row-by-row parser shows here until the fast path doubts what it refuses."""
+    content = edit(BASE).replace("# a comment between rows\n", "").encode("utf-8")
+    fast, careful = _errors(content, table)
+    assert (str(fast), fast.line, fast.field) == (str(careful), careful.line, careful.field)
+    assert careful.field == field and re.search(pattern, str(careful))
