@@ -24,22 +24,6 @@ KR210_URDF = ROOT / "urdf" / "kr210_r2700.urdf"
 URDF_CHAIN = ("--base-frame", "base_link", "--tip-frame", "flange")
 
 
-@pytest.fixture(scope="module")
-def data(tmp_path_factory) -> Path:
-    path = tmp_path_factory.mktemp("sim") / "data.csv"
-    code, _, err = run("simulate", "--poses", 12, "--split", "--seed", 3, "-o", path, "-q")
-    assert code == 0, err
-    return path
-
-
-@pytest.fixture(scope="module")
-def calibrated(data: Path, tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("calib") / "calib"
-    code, _, err = run("identify", "--data", data, "--out", out, "--no-report", "-q")
-    assert code == 0, err
-    return out
-
-
 def _short(line: str) -> str:
     assert len(line) <= 300, f"{len(line)} characters: {line[:120]}..."
     return line

@@ -61,14 +61,6 @@ def run_with_stdin(monkeypatch: pytest.MonkeyPatch, text: str, *argv: object) ->
 
 
 @pytest.fixture(scope="module")
-def data(tmp_path_factory) -> Path:
-    path = tmp_path_factory.mktemp("sim") / "data.csv"
-    code, _, err = run("simulate", "--poses", 12, "--split", "--seed", 3, "-o", path, "-q")
-    assert code == 0, err
-    return path
-
-
-@pytest.fixture(scope="module")
 def other_data(tmp_path_factory) -> Path:
     """Other poses: what a run writes from them differs from the earlier set in every file."""
     path = tmp_path_factory.mktemp("sim") / "other.csv"
