@@ -137,6 +137,18 @@ def add_model(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_package_dir(p: argparse.ArgumentParser) -> None:
+    """``--package-dir DIR`` (repeatable): where the scene finds the meshes of ``package://`` URIs."""
+    p.add_argument(
+        "--package-dir",
+        metavar="DIR",
+        action="append",
+        default=[],
+        help="folder holding ROS packages, for the scene's package:// meshes; repeatable; searched before "
+        "ROS_PACKAGE_PATH and the robots of example-robot-data",
+    )
+
+
 def add_offset(p: argparse.ArgumentParser, default: str) -> None:
     p.add_argument(
         "--target-offset-mm",

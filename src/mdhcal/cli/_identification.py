@@ -27,6 +27,7 @@ from ._analysis import sensitivity_report_html, workspace_sensitivity
 from ._files import resolve_target_offsets
 from ._model import Model, OptionError, select_parameters
 from ._outputs import prepare_set, text_sha256, write_set
+from ._scene import write_run_scene
 from ._trust import refuse_impossible_points, refuse_untrusted
 
 Array = npt.NDArray[np.float64]
@@ -98,18 +99,20 @@ def run_identification(
     progress: Progress = _silent,
     data_text: str | None = None,
     staged: StagedSet | None = None,
+    package_dirs: Sequence[str] = (),
 ) -> IdentifyOutcome:
     """Identify on the identification rows, validate on the validation rows, write the files.
 
     Rows whose ``set`` is ``validation`` are held out; all others identify.
     Writes ``calibration.yaml``, ``corrected.mdh.yaml``, ``corrected.urdf`` and
-    (with ``report``) ``report.html``, one set that replaces ``out_dir`` when
+    (with ``report``) ``report.html`` and ``scene.html``, one set that replaces ``out_dir`` when
     complete (:mod:`._outputs`).
 
     Args:
         data_text: The data file's text when it is not on disk at ``data.source``
             (standard input, the demo's data not yet in place): its comments and hash.
         staged: Write into this set (which holds more files) instead; its owner commits it.
+        package_dirs: Where the scene finds ``package://`` meshes (``--package-dir``).
         identify_targets: Identify the sphere offsets (starting from the given ones); default
             when they are not given and the data have several spheres or the tracker frame.
         frame: ``base`` or ``tracker``; default the data's (its ``# frame:`` comment).
@@ -150,9 +153,11 @@ def run_identification(
         urdf_text = corrected_urdf_text(model, calibration)
         files = export_calibration(calibration, folder, nominal_urdf=model.urdf, urdf_text=urdf_text, run_id=run_id)
         if report:
-            progress("writing report.html")
+            progress("writing report.html and scene.html")
             files["report"] = write_identification_report(folder / "report.html", result, nominal, ident.q,
                                                           evaluation, run_id=run_id)  # fmt: skip
+            held_out = None if evaluation is None else (validation, evaluation)
+            files["scene"] = write_run_scene(folder, model, calibration, ident, held_out, run_id, package_dirs)
         return files
 
     files, written = write_set(out, write, staged)

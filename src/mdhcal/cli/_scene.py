@@ -1,7 +1,18 @@
-"""The meshcat scene of a calibration and its evaluation, for ``view`` and the report link."""
+"""The meshcat scene of a calibration, for ``view``, ``identify`` and ``demo``: the URDF files, pose by pose.
+
+The scene draws two URDF files with their own visuals: the nominal one (the
+user's URDF, or the URDF mdhcal generates from the MD-H table, written to a
+temporary file) and the exported ``corrected.urdf``. Their visuals are placed
+at every evaluated pose by :mod:`mdhcal.model.visuals`; ``package://`` URIs are
+resolved by :func:`mdhcal.model.packages.find_package_dirs`.
+"""
 
 from __future__ import annotations
 
+import os
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -10,38 +21,176 @@ import numpy.typing as npt
 from .._runs import mark_markup
 from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation
-from ..model.robot import MdhRobot
+from ..measurements import MeasurementSet
+from ..model.urdf_layout import BASE_LINK, table_urdf_text
 
 Array = npt.NDArray[np.float64]
 
 
-def scene_robots(calibration: Calibration) -> tuple[MdhRobot, MdhRobot]:
-    """The nominal and the calibrated robot of a calibration, measured point at the first sphere."""
-    return MdhRobot.from_table(calibration.nominal_table, calibration.target_offsets[0]), calibration.corrected_robot()
+@dataclass(frozen=True)
+class SceneSource:
+    """The URDF files a scene draws.
 
+    Attributes:
+        nominal_urdf: The nominal URDF file, or None to generate it from the calibration's nominal table.
+        corrected_urdf: The exported corrected URDF, or None to generate it from the corrected table.
+        base_frame: The URDF link the MD-H base is expressed in (``base_link`` for a generated URDF).
+        package_dirs: Extra folders that hold ROS packages (``--package-dir``), searched first.
+    """
 
-def scene_points(evaluation: Evaluation | None) -> dict[str, Array]:
-    """The keyword arguments of :func:`mdhcal.report.scene.build_scene` for the points of ``evaluation``."""
-    if evaluation is None:
-        return {}
-    return {
-        "measured": evaluation.measured,
-        "predicted_before": evaluation.predicted_before,
-        "predicted_after": evaluation.predicted_after,
-    }
+    nominal_urdf: Path | None = None
+    corrected_urdf: Path | None = None
+    base_frame: str = BASE_LINK
+    package_dirs: tuple[Path, ...] = ()
 
 
 def write_scene(
-    path: Path, calibration: Calibration, q: Array, evaluation: Evaluation | None, run_id: str | None = None
+    path: Path,
+    calibration: Calibration,
+    source: SceneSource,
+    data: MeasurementSet | None,
+    evaluation: Evaluation | None,
+    *,
+    start_row: int | None = None,
+    magnify: float | None = None,
+    run_id: str | None = None,
 ) -> Path:
-    """The meshcat scene at ``q`` [rad], shape (n,), with the points of ``evaluation``, as one HTML file.
+    """The scene of every evaluated pose of ``data`` as one self-contained HTML file.
 
-    ``run_id``: the run the file belongs to, written as ``<!-- mdhcal run: ID -->``.
+    Args:
+        path: The file to write.
+        calibration: The calibration drawn.
+        source: The URDF files.
+        data: The poses (the rows ``evaluation`` refers to), or None for the home pose alone.
+        evaluation: The points and errors of ``data``, or None.
+        start_row: The data row shown first; default the one with the median error before.
+        magnify: Draw the corrected arm's difference from the nominal this many times larger; default
+            the error arrows' magnification (so the corrected arm reaches the tip of the error arrow
+            before calibration), 1 without errors.
+        run_id: The run the file belongs to, written as ``<!-- mdhcal run: ID -->``.
     """
     from ..report.scene import write_static_html
 
-    nominal, calibrated = scene_robots(calibration)
-    path = write_static_html(path, nominal, calibrated, q, **scene_points(evaluation))
+    with tempfile.TemporaryDirectory(prefix="mdhcal-scene-") as tmp:
+        scene = make_scene(calibration, source, data, evaluation, Path(tmp), start_row=start_row, magnify=magnify)
+        path = write_static_html(path, scene)
     if run_id is not None:
         path.write_text(mark_markup(path.read_text(encoding="utf-8"), run_id), encoding="utf-8")
+    return path
+
+
+def make_scene(
+    calibration: Calibration,
+    source: SceneSource,
+    data: MeasurementSet | None,
+    evaluation: Evaluation | None,
+    work: Path,
+    *,
+    start_row: int | None = None,
+    magnify: float | None = None,
+):
+    """The :class:`mdhcal.report.scene.Scene` of :func:`write_scene`; generated URDFs go into ``work``."""
+    from ..calibration.evaluation import representative_row
+    from ..model.packages import find_package_dirs
+    from ..model.visuals import load_visuals, magnified_placements
+    from ..report.scene import Scene, SceneArm, error_scale
+
+    table = calibration.nominal_table
+    rows, qs, ids = _poses(calibration, data, evaluation)
+    if start_row is None:
+        start_row = representative_row(evaluation) if evaluation is not None else int(rows[0])
+    start = int(np.flatnonzero(rows == start_row)[0]) if start_row in rows else 0
+    offset = calibration.target_offsets[0]
+    nominal_file = source.nominal_urdf or _generated(work / "nominal.urdf", table_urdf_text(table, offset))
+    corrected_file = source.corrected_urdf or _generated(
+        work / "corrected.urdf", table_urdf_text(calibration.corrected_table, offset, nominal=table)
+    )
+    packages = find_package_dirs(list(source.package_dirs), os.environ)
+    arms, notes = [], []
+    for file in (nominal_file, corrected_file):
+        visuals = load_visuals(file, table.joint_names, source.base_frame, packages)
+        arms.append((visuals.visuals, np.array([visuals.placements(q) for q in qs])))
+        notes += [n for n in visuals.notes if n not in notes]
+    placements = arms[1][1]
+    if magnify is None:
+        magnify = error_scale(evaluation.residuals_before) if evaluation is not None else 1.0
+    if magnify != 1.0:
+        placements = np.array([magnified_placements(n, c, magnify) for n, c in zip(arms[0][1], arms[1][1], strict=True)])
+    points = {}
+    if evaluation is not None:
+        points = {"measured": evaluation.measured, "predicted_before": evaluation.predicted_before,
+                  "predicted_after": evaluation.predicted_after}  # fmt: skip
+    point_pose = np.searchsorted(rows, evaluation.rows) if evaluation is not None else np.zeros(0, dtype=np.int64)
+    return Scene(
+        title=table.name,
+        nominal=SceneArm(tuple(arms[0][0]), arms[0][1]),
+        corrected=SceneArm(tuple(arms[1][0]), placements),
+        pose_ids=ids,
+        point_pose=point_pose,
+        start=start,
+        magnify=magnify,
+        notes=tuple(notes),
+        **points,
+    )
+
+
+def scene_source(
+    nominal_urdf: str | Path | None,
+    corrected_urdf: str | Path | None,
+    base_frame: str | None,
+    package_dirs: Sequence[str | Path] | None,
+) -> SceneSource:
+    """A :class:`SceneSource` from what a command knows (None: generated / ``base_link`` / none)."""
+    return SceneSource(
+        nominal_urdf=None if nominal_urdf is None else Path(nominal_urdf),
+        corrected_urdf=None if corrected_urdf is None else Path(corrected_urdf),
+        base_frame=base_frame or BASE_LINK,
+        package_dirs=tuple(Path(p) for p in package_dirs or ()),
+    )
+
+
+def run_scene_source(model, folder: Path, package_dirs: Sequence[str | Path] = ()) -> SceneSource:
+    """The files of the scene of an identify run: the model's URDF (or generated) and ``folder/corrected.urdf``.
+
+    Args:
+        model: The run's :class:`._model.Model`.
+        folder: The run's output folder, which holds ``corrected.urdf``.
+        package_dirs: ``--package-dir``.
+    """
+    own = model.extraction is not None or model.urdf is not None
+    base = model.extraction.base_frame if model.extraction is not None else None
+    return scene_source(model.source if own else None, folder / "corrected.urdf", base, package_dirs)
+
+
+def write_run_scene(
+    folder: Path,
+    model,
+    calibration: Calibration,
+    fit: MeasurementSet,
+    held_out: tuple[MeasurementSet, Evaluation] | None,
+    run_id: str,
+    package_dirs: Sequence[str | Path] = (),
+) -> Path:
+    """``folder/scene.html`` of an identify run: the held-out (data, evaluation) when given, else the fit poses."""
+    from ..calibration.evaluation import evaluate
+
+    data, evaluation = held_out if held_out is not None else (fit, evaluate(fit, calibration))
+    source = run_scene_source(model, folder, package_dirs)
+    return write_scene(folder / "scene.html", calibration, source, data, evaluation, run_id=run_id)
+
+
+def _poses(
+    calibration: Calibration, data: MeasurementSet | None, evaluation: Evaluation | None
+) -> tuple[npt.NDArray[np.int64], Array, tuple[str, ...]]:
+    """The rows drawn (sorted), their joint values (P, n) [rad or m] and pose ids; the home pose without data."""
+    table = calibration.nominal_table
+    if data is None:
+        home = np.clip(np.zeros(table.n_joints), table.lower_limits, table.upper_limits)
+        return np.zeros(1, dtype=np.int64), home[None], ("home",)
+    rows = np.unique(evaluation.rows) if evaluation is not None else np.arange(len(data))
+    return rows, data.q[rows], tuple(data.pose_ids[r] for r in rows)
+
+
+def _generated(path: Path, text: str) -> Path:
+    path.write_text(text, encoding="utf-8")
     return path

@@ -20,7 +20,6 @@ import numpy.typing as npt
 
 from .._atomic import StagedSet
 from .._runs import run_comment
-from ..calibration.evaluation import representative_row
 from ..exceptions import InputError, MdhcalError
 from ..identification.parameters import ParameterSet
 from ..measurements import MeasurementSet, load_measurements
@@ -33,7 +32,6 @@ from ._files import concatenate, simulated_csv
 from ._identification import IdentifyOutcome, run_identification
 from ._model import Model, OptionError, load_model
 from ._outputs import prepare_set, replaced_notes
-from ._scene import write_scene
 
 Array = npt.NDArray[np.float64]
 Progress = Callable[[str], None]
@@ -228,13 +226,18 @@ class DemoOutcome:
 
 
 def run_demo(
-    out_dir: str | Path, *, seed: int = 0, model: Model | None = None, progress: Progress = _silent
+    out_dir: str | Path,
+    *,
+    seed: int = 0,
+    model: Model | None = None,
+    progress: Progress = _silent,
+    package_dirs: Sequence[str] = (),
 ) -> DemoOutcome:
     """The paper's experiment on the shipped arm: simulate, identify, validate, export, report, scene.
 
     Table 5 errors, 50 identification and 50 validation poses, tracker sigma
     0.01 mm, the sphere at :data:`DEMO_TARGET_OFFSET_MM` on the flange. All
-    files (data.csv, true_errors.yaml, the identification's, scene.html) are
+    files (data.csv, true_errors.yaml, the identification's with its scene.html) are
     one set that replaces ``out_dir`` when complete (:mod:`._outputs`).
     """
     model = load_model(None) if model is None else model
@@ -254,13 +257,9 @@ def run_demo(
         write_true_errors(folder / "true_errors.yaml", simulation, staged.run_id)
         # the data as they will be in place: errors and the calibration's record name out/data.csv
         loaded = load_measurements(out / "data.csv", model.table, text=text)
-        outcome = run_identification(model, loaded, out, progress=progress, data_text=text, staged=staged)
-        progress("writing the meshcat scene scene.html")
-        validation = outcome.validation
-        q = loaded.split()[1].q[representative_row(validation)]
-        write_scene(folder / "scene.html", outcome.calibration, q, validation, run_id=staged.run_id)
+        outcome = run_identification(model, loaded, out, progress=progress, data_text=text, staged=staged,
+                                     package_dirs=package_dirs)  # fmt: skip
         replaced = staged.commit()
-    files = {"data": out / "data.csv", "true_errors": out / "true_errors.yaml", **outcome.files,
-             "scene": out / "scene.html"}  # fmt: skip
+    files = {"data": out / "data.csv", "true_errors": out / "true_errors.yaml", **outcome.files}
     notes += [*outcome.notes, *replaced_notes(out, replaced), *staged.notes]
     return DemoOutcome(simulation, outcome, files, tuple(notes))

@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from ._common import Progress, add_model, load_model_noted, note, seed, subparser
+from ._common import Progress, add_model, add_package_dir, load_model_noted, note, seed, subparser
 from ._outputs import SET_RULE
 from ._print import explain_held, outlier_line, print_identifiability, print_metric_tables
 from ._simulation import DEMO_TARGET_OFFSET_MM, run_demo
@@ -40,13 +40,16 @@ def add(sub, common) -> None:
     p.add_argument("--out", metavar="DIR", default=DEFAULT_DIR, help=f"output folder (default ./{DEFAULT_DIR})")
     p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of poses and noise (default 0)")
     add_model(p)
+    add_package_dir(p)
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     model = load_model_noted(args.model)
     started = time.perf_counter()
-    outcome = run_demo(args.out, seed=args.seed, model=model, progress=Progress(6, not args.quiet))
+    outcome = run_demo(
+        args.out, seed=args.seed, model=model, progress=Progress(5, not args.quiet), package_dirs=args.package_dir
+    )
     for line in outcome.notes:
         note(line)
     ident = outcome.identification

@@ -16,6 +16,7 @@ from ._common import (
     add_limit_margin,
     add_model,
     add_offset,
+    add_package_dir,
     joint_list,
     load_model_noted,
     mm_triple,
@@ -43,7 +44,8 @@ _DESCRIPTION = (
 
 _EPILOG = (
     "writes into DIR: calibration.yaml, corrected.mdh.yaml, corrected.urdf, report.html (with the\n"
-    "flagged outlier poses and Table 8, the sensitivity over the identification poses)\n"
+    "flagged outlier poses and Table 8, the sensitivity over the identification poses), scene.html (the\n"
+    "nominal and corrected URDF at the validation poses, else the identification poses; --package-dir)\n"
     f"{SET_RULE}\n\n"
     "--params: comma-separated names (dd3, dalpha2, dbeta2, target1_x, base_rz, c2, ...) and groups:\n"
     "  kinematic  the MD-H errors of Eq. (4)      base    tracker-to-base transform (tracker-frame data)\n"
@@ -135,7 +137,8 @@ def add(sub, common) -> None:
     )
     add_accept_untrusted(p, "rank far below the model's, not converged, residuals far above sigma")
     add_json(p, "the result")
-    p.add_argument("--no-report", action="store_true", help="do not write report.html")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html and scene.html")
+    add_package_dir(p)
     add_model(p)
     p.add_argument("--urdf", metavar="FILE", help="calibrate any serial robot: its URDF (instead of --model)")
     p.add_argument("--base-frame", metavar="B", help="with --urdf: the frame the chain starts at (e.g. base_link)")
@@ -166,6 +169,7 @@ def run(args: argparse.Namespace) -> int:
         accept_untrusted=args.accept_untrusted,
         progress=Progress(steps, not args.quiet),
         data_text=data_text,
+        package_dirs=args.package_dir,
     )
     for line in outcome.notes:
         note(line)

@@ -7,6 +7,7 @@ import contextlib
 import ipaddress
 import signal
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Iterator
@@ -15,15 +16,24 @@ from pathlib import Path
 import numpy as np
 
 from .._runs import new_run_id, read_run_id
-from ..calibration.evaluation import evaluate, nominal_calibration, representative_row
+from ..calibration.evaluation import evaluate, nominal_calibration
 from ..calibration.files import load_calibration
 from ..measurements import MeasurementSet
 from ..units import MM
-from ._common import add_limit_margin, add_model, add_offset, load_model_noted, reading_table, subparser
+from ._common import (
+    add_limit_margin,
+    add_model,
+    add_offset,
+    add_package_dir,
+    load_model_noted,
+    positive,
+    reading_table,
+    subparser,
+)
 from ._files import resolve_target_offsets
 from ._model import OptionError
 from ._outputs import load_data, staged_output
-from ._scene import scene_points, scene_robots, write_scene
+from ._scene import make_scene, scene_source, write_scene
 
 
 def add(sub, common) -> None:
@@ -32,17 +42,32 @@ def add(sub, common) -> None:
         common,
         "view",
         "3-D scene of a calibration (meshcat)",
-        "Show the nominal arm (ghost) and the calibrated arm, with measured points coloured by their residual "
-        "and the errors before and after as magnified arrows. Opens a meshcat server on this machine only "
+        "Draw the nominal URDF (ghost) and the exported corrected URDF (corrected.urdf beside the calibration, "
+        "else exported from it) with their own meshes, at every pose of --data (a slider steps through them: "
+        "the pose's measured points, coloured by their residual, its errors before and after as magnified "
+        "arrows, its id and errors in mm). Opens a meshcat server on this machine only "
         "(127.0.0.1; --host to widen) and prints its URL (Ctrl-C or SIGTERM stops it), or writes the scene as one "
         "self-contained HTML file with --html (no server).",
         "--pose: a pose id of the data, or a 1-based row number; default: the pose with the median error\n"
-        "before calibration (the home pose without --data).\n\n"
+        "before calibration (the home pose without --data).\n"
+        "--urdf/--base-frame: the robot's own URDF as the nominal model drawn (default: the URDF mdhcal\n"
+        "generates from the MD-H table); meshes of package:// URIs are looked up in --package-dir,\n"
+        "ROS_PACKAGE_PATH and example-robot-data; a primitive (noted in the legend) stands in for a missing one.\n\n"
         "example: mdhcal view --calibration calib/calibration.yaml --data data.csv --html scene.html",
     )
     p.add_argument("--calibration", metavar="FILE", help="calibration.yaml (default: the nominal model only)")
     p.add_argument("--data", metavar="FILE", help="measurement CSV whose points to show ('-': standard input)")
-    p.add_argument("--pose", metavar="K", help="pose to draw the arms at")
+    p.add_argument("--pose", metavar="K", help="pose shown first")
+    p.add_argument(
+        "--magnify",
+        metavar="K",
+        type=positive,
+        help="draw the corrected arm's difference from the nominal K times larger (default: as the error arrows, "
+        "so that it reaches the tip of the error arrow before calibration; 1: true to scale)",
+    )
+    p.add_argument("--urdf", metavar="FILE", help="the robot's URDF, drawn as the nominal model")
+    p.add_argument("--base-frame", metavar="LINK", help="with --urdf: the link the MD-H base is expressed in")
+    add_package_dir(p)
     p.add_argument("--html", metavar="FILE", help="write a self-contained HTML file instead of serving")
     p.add_argument("--force", action="store_true", help="with --html: replace FILE even if mdhcal did not write it")
     p.add_argument("--open", action="store_true", help="also open the viewer in the web browser")
@@ -66,8 +91,11 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("--pose", "needs --data")
     if args.host is not None and args.html:
         raise OptionError("--host", "is for the live viewer; --html starts no server")
+    if args.urdf and not (args.base_frame and args.calibration):
+        raise OptionError("--urdf", "needs --base-frame and --calibration (which holds the robot's MD-H table)")
     calibration = load_calibration(args.calibration) if args.calibration else None
-    table = calibration.nominal_table if calibration else load_model_noted(args.model).table
+    model = None if calibration else load_model_noted(args.model)
+    table = calibration.nominal_table if calibration else model.table
     data, data_text = load_data(args.data, reading_table(table, args)) if args.data else (None, None)
     if calibration is None:
         offsets = resolve_target_offsets(args.target_offset_mm, data, data_text)[0] if data else None
@@ -77,19 +105,35 @@ def run(args: argparse.Namespace) -> int:
             offsets = np.zeros((data.n_targets if data else 1, 3))
         calibration = nominal_calibration(table, offsets)
     evaluation = evaluate(data, calibration) if data is not None else None
-    q = np.clip(np.zeros(table.n_joints), table.lower_limits, table.upper_limits)
-    if data is not None:
-        q = data.q[_pose_row(args.pose, data) if args.pose is not None else representative_row(evaluation)]
+    row = _pose_row(args.pose, data) if args.pose is not None else None
+    source = _source(args, model)
+    scene = {"start_row": row, "magnify": args.magnify}
     if args.html:
         rules = {"mine": lambda p: read_run_id(p) is not None, "what": "written by mdhcal", "force": args.force}
         with staged_output(args.html, inputs=[args.calibration, args.data], **rules) as tmp:
-            write_scene(tmp, calibration, q, evaluation, run_id=new_run_id())
+            write_scene(tmp, calibration, source, data, evaluation, run_id=new_run_id(), **scene)
         print(f"wrote {Path(args.html)}")
         return 0
-    return _serve(calibration, q, evaluation, args.open, args.host)
+    with tempfile.TemporaryDirectory(prefix="mdhcal-view-") as work:
+        drawn = make_scene(calibration, source, data, evaluation, Path(work), **scene)
+    return _serve(drawn, args.open, args.host)
 
 
-def _serve(calibration, q, evaluation, open_browser: bool, host: str | None) -> int:
+def _source(args: argparse.Namespace, model):
+    """The URDF files drawn: --urdf (or a URDF --model) and corrected.urdf beside --calibration."""
+    nominal = args.urdf
+    if nominal is None and model is not None and model.source.suffix.lower() == ".urdf" and model.urdf is not None:
+        nominal = model.source
+    corrected = nominal if not args.calibration else None  # no calibration: the nominal model, twice
+    if args.calibration:
+        beside = Path(args.calibration).with_name("corrected.urdf")
+        corrected = beside if beside.is_file() else None
+        if corrected is None and nominal is not None:
+            raise OptionError("--urdf", f"needs the corrected URDF of the calibration, {beside}, which does not exist")
+    return scene_source(nominal, corrected, args.base_frame, args.package_dir)
+
+
+def _serve(scene, open_browser: bool, host: str | None) -> int:
     """The live meshcat viewer until Ctrl-C or SIGTERM; either stops its server."""
     from ..report.scene import VIEWER_HOST, close_viewer, open_viewer
 
@@ -101,9 +145,8 @@ def _serve(calibration, q, evaluation, open_browser: bool, host: str | None) -> 
             file=sys.stderr,
             flush=True,
         )
-    nominal, calibrated = scene_robots(calibration)
     with _sigterm_stops():
-        vis = open_viewer(nominal, calibrated, q, host=host, open_browser=open_browser, **scene_points(evaluation))
+        vis = open_viewer(scene, host=host, open_browser=open_browser)
         print("press Ctrl-C to stop the viewer", file=sys.stderr, flush=True)
         try:
             while True:

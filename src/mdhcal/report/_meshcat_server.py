@@ -3,7 +3,9 @@
 meshcat 0.3.2's own server (``meshcat-server``, ``meshcat.servers.zmqserver``)
 serves the viewer on every interface (0.0.0.0 and [::]); this one serves it
 on ``--host`` (127.0.0.1 unless told otherwise) and keeps meshcat's command
-socket (ZeroMQ) on 127.0.0.1. It stops when it is killed or when the process
+socket (ZeroMQ) on 127.0.0.1. With ``--overlay FILE`` its page (``/static/``,
+``/static/index.html``) is meshcat's with FILE's HTML (read at each request)
+before ``</body>``: the scene's legend and pose control. It stops when it is killed or when the process
 that started it (``--parent``) is gone.
 
 :func:`start_server` runs it as ``python -m mdhcal.report._meshcat_server
@@ -29,14 +31,18 @@ from pathlib import Path
 
 COMMAND_HOST = "127.0.0.1"  # meshcat's ZeroMQ command socket: never wider
 PARENT_POLL_MS = 500
+_PAGE = r"/static/(?:index\.html)?$"  # the viewer's page, which carries the overlay
 STARTUP_TIMEOUT = 30.0  # [s]
 
 
-def start_server(host: str, timeout: float = STARTUP_TIMEOUT) -> tuple[subprocess.Popen, str, str]:
+def start_server(
+    host: str, timeout: float = STARTUP_TIMEOUT, overlay: Path | None = None
+) -> tuple[subprocess.Popen, str, str]:
     """Start the server in its own session; it is killed at exit if :func:`stop_server` was not called.
 
     Args:
         host: The address (or host name) the viewer listens on.
+        overlay: A file whose HTML the page carries (read at each request), or None.
         timeout: How long to wait for the server to listen [s].
 
     Returns:
@@ -48,6 +54,7 @@ def start_server(host: str, timeout: float = STARTUP_TIMEOUT) -> tuple[subproces
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(__file__).resolve().parents[2]), env.get("PYTHONPATH")]))
     command = [sys.executable, "-u", "-m", __name__, "--host", host, "--parent", str(os.getpid())]
+    command += [] if overlay is None else ["--overlay", str(overlay)]
     proc = subprocess.Popen(
         command, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env,
         start_new_session=True,  # Ctrl-C reaches mdhcal, which stops the server
@@ -107,11 +114,22 @@ def display_url(host: str, port: int) -> str:
     return f"http://{host}:{port}/static/"
 
 
-def serve(host: str, parent: int | None) -> None:
+def serve(host: str, parent: int | None, overlay: Path | None = None) -> None:
     """Start the bridge on ``host``, print its URLs and run until stopped or orphaned."""
     import tornado.ioloop
     import tornado.netutil
-    from meshcat.servers.zmqserver import ZMQWebSocketBridge
+    import tornado.routing
+    import tornado.web
+    from meshcat.servers.zmqserver import VIEWER_HTML, VIEWER_ROOT, ZMQWebSocketBridge
+
+    class _Page(tornado.web.RequestHandler):
+        def get(self) -> None:
+            page = (Path(VIEWER_ROOT) / VIEWER_HTML).read_text(encoding="utf-8")
+            extra = overlay.read_text(encoding="utf-8") if overlay is not None else ""
+            at = page.rfind("</body>")
+            self.set_header("Cache-Control", "no-store, no-cache, must-revalidate, max-age=0")
+            self.set_header("Content-Type", "text/html; charset=utf-8")
+            self.write(page[:at] + extra + page[at:])
 
     for probe in tornado.netutil.bind_sockets(0, address=host):  # a clear error for an address not ours
         probe.close()
@@ -119,6 +137,8 @@ def serve(host: str, parent: int | None) -> None:
     class _Bridge(ZMQWebSocketBridge):
         def make_app(self):  # meshcat calls app.listen(port) with no address: every interface
             app = super().make_app()
+            router = app.wildcard_router  # our page first, before meshcat's static files
+            router.rules.insert(0, router.process_rule(tornado.routing.Rule(tornado.routing.PathMatches(_PAGE), _Page)))
             listen = app.listen
             app.listen = lambda port, **kwargs: listen(port, address=host, **kwargs)
             return app
@@ -142,9 +162,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--host", default="127.0.0.1", help="address the viewer listens on")
     parser.add_argument("--parent", type=int, help="stop when this process is no longer our parent")
+    parser.add_argument("--overlay", type=Path, help="HTML file to put into the viewer's page")
     args = parser.parse_args(argv)
     try:
-        serve(args.host, args.parent)
+        serve(args.host, args.parent, args.overlay)
     except KeyboardInterrupt:
         pass
     except Exception as err:  # report why we could not start, on the line the parent reads

@@ -1,55 +1,63 @@
-"""Meshcat scenes of a calibration: the nominal ghost, the calibrated arm, the errors.
+"""Meshcat scenes of a calibration: the nominal and the corrected URDF, pose by pose, with the errors.
 
-:func:`build_scene` draws into a meshcat ``Visualizer``; under ``calibration``
-its scene tree holds
+:func:`build_scene` draws a :class:`Scene` into a meshcat ``Visualizer``; under
+``calibration`` its scene tree holds
 
-- ``nominal (ghost)``: the nominal arm at q, translucent grey-blue;
-- ``calibrated``: the calibrated arm at q, in its URDF colours;
-- ``measured points``: a sphere per pose, coloured by its residual after
-  calibration (green small, red large);
-- ``errors before (xS)``, ``errors after (xS)``: measured - predicted, drawn as
-  arrows from the predicted point, magnified S times;
-- a legend fixed to the camera: the colours, S, and the residual colour bar.
+- ``nominal``: the nominal URDF's visuals, a translucent blue ghost;
+- ``corrected``: the corrected URDF's visuals, orange;
+- ``measured points``: every pose's points, small and grey;
+- ``poses/<k>``: pose k's points, coloured by their residual after calibration
+  (green small, red large), and its ``errors before`` / ``errors after``:
+  measured - predicted as arrows from the predicted point, magnified S times;
+  shown at pose k only.
 
-The arms are drawn from the URDF visuals of :func:`mdhcal.model.urdf.table_to_urdf`
-(cylinders and boxes) at the link frames of Pinocchio's FK, in the base frame,
-in metres. meshcat 0.3.2 always orbits the world origin, so the scene under
-``/meshcat`` (and the grid and axes with it) is shifted to put the middle of
-the arm and the points there. meshcat is imported only where it is needed.
+The arms are the URDF files' own visuals (meshes embedded, or the primitive that
+stood in for a missing mesh), placed by :mod:`mdhcal.model.visuals` at every
+pose, in the chain's base frame [m]. An HTML overlay (:mod:`._scene_overlay`)
+carries the legend, the pose control (a slider, buttons, the arrow keys; the
+pose id and its errors in mm) and the camera fit for the window's aspect.
+meshcat 0.3.2 always orbits the world origin, so the scene under ``/meshcat``
+(and the axes with it) is shifted to put the middle of the arms and the points
+there; the grid lies at the height of the lowest fixed geometry.
 
-This module builds the scene, serves it (:func:`open_viewer`, on 127.0.0.1
-unless told otherwise; the server is :mod:`._meshcat_server`) and exports it
-(:func:`write_static_html`, offline: no server, no socket); the drawing
-itself is :mod:`._drawing`, its plain-numpy geometry :mod:`._meshes`.
+This module serves the scene (:func:`open_viewer`, on 127.0.0.1 unless told
+otherwise; the server, :mod:`._meshcat_server`, serves the page with the
+overlay) and exports it (:func:`write_static_html`, offline: no server, no
+socket, no network fetch in the page). meshcat is imported only where needed.
 """
 
 from __future__ import annotations
 
 import contextlib
 import io
+import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
 
-from ..model.robot import MdhRobot
+from ..units import MM_PER_M
 from ._drawing import (
+    ARM_RGB,
     BEFORE_RGB,
-    GHOST_INFLATE,
+    CLOUD_RGB,
     GHOST_OPACITY,
     GHOST_RGB,
-    LEGEND_PATH,
     POINTS_PATH,
-    draw_legend,
+    POSES_PATH,
+    draw_arm,
     draw_points,
-    draw_robot,
-    error_paths,
     meshcat_geometry,
+    node_name,
     style_view,
 )
 from ._meshcat_server import start_server, stop_server
-from ._meshes import box_corners, hex_color, residual_colors
+from ._meshes import RESIDUAL_STOPS, residual_colors
+from ._scene_arms import column_major, local_bounds, world_corners
+from ._scene_overlay import insert_overlay, legend_html, overlay_html
+from ._scene_window import OfflineWindow
 
 if TYPE_CHECKING:
     import meshcat
@@ -57,11 +65,53 @@ if TYPE_CHECKING:
 Array = npt.NDArray[np.float64]
 
 SCENE_PATH = "calibration"  # everything build_scene draws, under the visualizer's root
-NOMINAL_PATH = "nominal (ghost)"
-CALIBRATED_PATH = "calibrated"
+NOMINAL_PATH = "nominal"
+CORRECTED_PATH = "corrected"
 
 VIEWER_HOST = "127.0.0.1"  # the live viewer listens on this machine only, unless told otherwise
 DEFAULT_ERROR_LENGTH = 0.3  # [m] drawn length of the largest error before calibration
+
+
+@dataclass(frozen=True, eq=False)
+class SceneArm:
+    """One arm of the scene.
+
+    Attributes:
+        visuals: Its visual records (:class:`mdhcal.model.visuals.Visual`), (V,).
+        placements: Their placements at every pose, base frame [m], shape (P, V, 4, 4).
+    """
+
+    visuals: tuple[Any, ...]
+    placements: Array
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """What :func:`build_scene` draws.
+
+    Attributes:
+        title: The legend's heading (the robot).
+        nominal, corrected: The two arms, at the same P poses.
+        pose_ids: Pose ids, (P,).
+        point_pose: The pose (0-based) of each point, shape (K,).
+        measured: Measured points, base frame [m], shape (K, 3), or None.
+        predicted_before, predicted_after: The same points by the nominal and the corrected model [m], or None.
+        start: The pose shown first (0-based).
+        magnify: The factor the corrected arm's difference from the nominal is drawn with (1: true).
+        notes: Remarks shown in the legend (a primitive drawn for a missing mesh).
+    """
+
+    title: str
+    nominal: SceneArm
+    corrected: SceneArm
+    pose_ids: tuple[str, ...]
+    point_pose: npt.NDArray[np.int64]
+    measured: Array | None = None
+    predicted_before: Array | None = None
+    predicted_after: Array | None = None
+    start: int = 0
+    magnify: float = 1.0
+    notes: tuple[str, ...] = ()
 
 
 def error_scale(errors: npt.ArrayLike, length: float = DEFAULT_ERROR_LENGTH) -> float:
@@ -82,74 +132,55 @@ def error_scale(errors: npt.ArrayLike, length: float = DEFAULT_ERROR_LENGTH) -> 
     return float(max(m for m in (1.0, 2.0, 3.0, 5.0, 10.0) if m * decade <= raw * (1.0 + 1e-9)) * decade)
 
 
-def build_scene(
-    vis: meshcat.Visualizer,
-    nominal: MdhRobot,
-    calibrated: MdhRobot,
-    q: npt.ArrayLike,
-    *,
-    measured: npt.ArrayLike | None = None,
-    predicted_before: npt.ArrayLike | None = None,
-    predicted_after: npt.ArrayLike | None = None,
-    scale: float | None = None,
-) -> float:
-    """Draw a calibration into a meshcat visualizer, replacing an earlier one.
+def build_scene(vis: meshcat.Visualizer, scene: Scene, *, scale: float | None = None) -> tuple[float, str]:
+    """Draw a scene into a meshcat visualizer, replacing an earlier one.
 
     Args:
         vis: The visualizer, at its root path.
-        nominal: The nominal robot, drawn as a ghost.
-        calibrated: The calibrated robot, drawn in its URDF colours.
-        q: Joint values of both arms [rad], shape (n,).
-        measured: Measured points in the base frame [m], shape (M, 3).
-        predicted_before: The same points by the nominal model [m], shape (M, 3).
-        predicted_after: The same points by the calibrated model [m], shape (M, 3).
+        scene: What to draw.
         scale: Magnification of the error arrows; by default :func:`error_scale`
             of the errors before calibration (after, if there are none before).
 
     Returns:
-        The scale used.
-    """
-    g = meshcat_geometry()
+        The scale used, and the HTML overlay to put into the page (legend, pose control, script).
 
-    q = np.asarray(q, dtype=float)
-    if q.shape != (nominal.nq,) or calibrated.nq != nominal.nq:
-        raise ValueError(f"expected q of shape ({nominal.nq},) for both robots, got {q.shape}")
-    points, before, after = _check_points(measured, predicted_before, predicted_after)
+    Raises:
+        ValueError: on inconsistent shapes.
+    """
+    meshcat_geometry()
+    points, before, after = _check(scene)
     if scale is None:
         errors = [points - p for p in (before, after) if p is not None]
         scale = error_scale(errors[0]) if errors else 1.0
     if not scale > 0.0:
         raise ValueError(f"scale must be positive, got {scale}")
     vis[SCENE_PATH].delete()
-    vis[LEGEND_PATH].delete()
-    scene = vis[SCENE_PATH]
-    ghost = g.MeshPhongMaterial(color=hex_color(GHOST_RGB), opacity=GHOST_OPACITY, depthWrite=False)
-    boxes = [
-        draw_robot(scene[NOMINAL_PATH], nominal, q, material=ghost, inflate=GHOST_INFLATE),
-        draw_robot(scene[CALIBRATED_PATH], calibrated, q, over_translucent=True),
-    ]
-    content = box_corners(*boxes) if points is None else np.concatenate([box_corners(*boxes), points])  # (K, 3) [m]
+    root = vis[SCENE_PATH]
+    arms = []
+    for path, arm, ghost in ((NOMINAL_PATH, scene.nominal, True), (CORRECTED_PATH, scene.corrected, False)):
+        matrices = draw_arm(root[path], arm.visuals, arm.placements, scene.start, ghost)
+        arms.append(_moving(f"/meshcat/{SCENE_PATH}/{path}", arm.visuals, matrices))
+    content, floor = _content(scene, points)
     size = float(np.linalg.norm(content.max(axis=0) - content.min(axis=0)))  # [m], sets the marker sizes
-    vmax = 0.0
+    vmax, paths = 0.0, []
     if points is not None:
-        vmax = draw_points(scene, points, before, after, scale, size)
-    style_view(vis, content)
-    draw_legend(vis, scale, vmax, points is not None, before is not None, after is not None)
-    return float(scale)
+        vmax, paths = draw_points(root, scene.point_pose, len(scene.pose_ids), points, before, after, scale, size,
+                                  scene.start)  # fmt: skip
+    data = {
+        "poses": _pose_rows(scene, points, before, after),
+        "start": scene.start,
+        "arms": arms,
+        "point_paths": [f"/meshcat/{SCENE_PATH}/{p}" for p in paths],
+        "camera": style_view(vis, content, floor),
+    }
+    return float(scale), overlay_html(data, _legend(scene, scale, vmax, before is not None, after is not None))
 
 
-def write_static_html(
-    path: str | Path, nominal: MdhRobot, calibrated: MdhRobot, q: npt.ArrayLike, **scene: Any
-) -> Path:
-    """Write the scene of :func:`build_scene` as one self-contained HTML file (no network needed).
+def write_static_html(path: str | Path, scene: Scene, *, scale: float | None = None) -> Path:
+    """Write the scene as one self-contained HTML file (no network needed).
 
     The scene is built offline, by meshcat's own scene tree and HTML writer:
     no server is started and no socket is opened.
-
-    Args:
-        path: The HTML file to write.
-        nominal, calibrated, q: As in :func:`build_scene`.
-        **scene: ``measured``, ``predicted_before``, ``predicted_after``, ``scale`` of :func:`build_scene`.
 
     Returns:
         The path written.
@@ -158,41 +189,46 @@ def write_static_html(
     import meshcat
 
     path = Path(path)
-    vis = meshcat.Visualizer(window=_OfflineWindow())
-    build_scene(vis, nominal, calibrated, q, **scene)
-    path.write_text(vis.static_html(), encoding="utf-8")
+    vis = meshcat.Visualizer(window=OfflineWindow())
+    _, overlay = build_scene(vis, scene, scale=scale)
+    path.write_text(insert_overlay(vis.static_html(), overlay), encoding="utf-8")
     return path
 
 
 def open_viewer(
-    nominal: MdhRobot,
-    calibrated: MdhRobot,
-    q: npt.ArrayLike,
-    *,
-    host: str = VIEWER_HOST,
-    open_browser: bool = False,
-    **scene: Any,
+    scene: Scene, *, host: str = VIEWER_HOST, open_browser: bool = False, scale: float | None = None
 ) -> meshcat.Visualizer:
     """Start a meshcat server, draw the scene and print the viewer's URL.
 
     The server listens on ``host`` only (meshcat's own server would listen on
-    every interface); it runs until :func:`close_viewer`, the end of this
-    process, or this process being killed (it watches its parent).
+    every interface) and serves the page with the scene's overlay; it runs
+    until :func:`close_viewer`, the end of this process, or this process being
+    killed (it watches its parent).
 
     Args:
-        nominal, calibrated, q, **scene: As in :func:`build_scene`.
+        scene, scale: As in :func:`build_scene`.
         host: The address the viewer listens on; the default is this machine only.
         open_browser: Also open the URL in the default web browser.
 
     Returns:
-        The visualizer, to redraw with :func:`build_scene` or to close.
+        The visualizer, to close with :func:`close_viewer`.
 
     Raises:
         OSError: when the server cannot listen on ``host``.
     """
-    vis = _start_visualizer(host)
+    handle, name = tempfile.mkstemp(prefix="mdhcal-scene-", suffix=".html")
+    overlay_file = Path(name)
+    with open(handle, "w", encoding="utf-8"):
+        pass  # the server serves meshcat's page alone until the overlay is written
     try:
-        build_scene(vis, nominal, calibrated, q, **scene)
+        vis = _start_visualizer(host, overlay_file)
+    except BaseException:
+        overlay_file.unlink(missing_ok=True)
+        raise
+    vis.window.overlay_file = overlay_file
+    try:
+        _, overlay = build_scene(vis, scene, scale=scale)
+        overlay_file.write_text(overlay, encoding="utf-8")
     except BaseException:
         close_viewer(vis)
         raise
@@ -203,23 +239,26 @@ def open_viewer(
 
 
 def close_viewer(vis: meshcat.Visualizer) -> None:
-    """Close the visualizer's socket and stop the meshcat server it started."""
+    """Close the visualizer's socket, stop the meshcat server it started, remove its overlay file."""
     socket = getattr(vis.window, "zmq_socket", None)
     if socket is not None:
         socket.close(linger=0)
     proc = getattr(vis.window, "server_proc", None)
     if proc is not None:
         stop_server(proc)
+    overlay_file = getattr(vis.window, "overlay_file", None)
+    if overlay_file is not None:
+        overlay_file.unlink(missing_ok=True)
 
 
 # --- private helpers ------------------------------------------------------
 
 
-def _start_visualizer(host: str) -> meshcat.Visualizer:
+def _start_visualizer(host: str, overlay_file: Path) -> meshcat.Visualizer:
     meshcat_geometry()
     import meshcat
 
-    proc, zmq_url, _ = start_server(host)
+    proc, zmq_url, _ = start_server(host, overlay=overlay_file)
     try:
         with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; open_viewer prints ours
             vis = meshcat.Visualizer(zmq_url=zmq_url)
@@ -230,88 +269,110 @@ def _start_visualizer(host: str) -> meshcat.Visualizer:
     return vis
 
 
-class _OfflineWindow:
-    """A meshcat window without a server: meshcat's bridge code keeps the scene tree and writes the HTML.
+def _moving(prefix: str, visuals: tuple[Any, ...], matrices: Array) -> dict[str, list]:
+    """The overlay's data of one arm: the visuals that move between poses, and their matrices (P, V', 16)."""
+    moving = [k for k in range(len(visuals)) if np.ptp(matrices[:, k], axis=0).max(initial=0.0) > 1e-12]
+    return {
+        "paths": [f"{prefix}/{node_name(k, visuals[k])}" for k in moving],
+        "matrices": column_major(matrices[:, moving]),
+    }
 
-    ``send`` frames each command as meshcat's ``ViewerWindow.send`` does and
-    hands it to ``ZMQWebSocketBridge.handle_zmq`` (:class:`_Bridge`), which
-    answers into a reply box instead of a socket.
+
+def _content(scene: Scene, points: Array | None) -> tuple[Array, float]:
+    """Corners of every visual at every pose and the points (K, 3) [m]; the grid's height [m].
+
+    The grid lies at the bottom of the visuals that do not move (the base), or at 0 if all move.
     """
-
-    server_proc = None
-    web_url = None
-
-    def __init__(self) -> None:
-        self._bridge = _Bridge()
-
-    def send(self, command: Any) -> None:
-        import umsgpack
-
-        data = command.lower()
-        reply = self._bridge.handle([data["type"].encode("utf-8"), data["path"].encode("utf-8"), umsgpack.packb(data)])
-        if reply != b"ok":
-            raise RuntimeError(f"meshcat refused a {data['type']} command: {reply!r}")
-
-    def get_scene(self) -> str:
-        return self._bridge.handle([b"get_scene"]).decode("utf-8")
-
-
-class _Bridge:
-    """The state ``ZMQWebSocketBridge.handle_zmq`` uses (tree, websocket_pool, zmq_socket), with no sockets."""
-
-    def __init__(self) -> None:
-        from meshcat.servers.tree import SceneTree
-
-        self.tree = SceneTree()
-        self.websocket_pool: set[object] = set()  # no viewer is connected
-        self.zmq_socket = self
-        self._reply = b""
-
-    def handle(self, frames: list[bytes]) -> bytes:
-        from meshcat.servers.zmqserver import ZMQWebSocketBridge
-
-        self._reply = b""
-        ZMQWebSocketBridge.handle_zmq(self, frames)
-        return self._reply
-
-    def send(self, reply: bytes) -> None:  # as zmq_socket
-        self._reply = reply
-
-    def forward_to_websockets(self, frames: list[bytes]) -> None:
-        """Nothing to forward to."""
+    parts, floor = [], None
+    for arm in (scene.nominal, scene.corrected):
+        if not arm.visuals:
+            continue
+        bounds = np.array([local_bounds(v) for v in arm.visuals])  # (V, 2, 3)
+        corners = world_corners(bounds, arm.placements)  # (P, V, 8, 3)
+        parts.append(corners.reshape(-1, 3))
+        fixed = np.ptp(arm.placements, axis=0).reshape(len(arm.visuals), -1).max(axis=1) <= 1e-12
+        if fixed.any():
+            low = float(corners[0, fixed, :, 2].min())
+            floor = low if floor is None else min(floor, low)
+    if points is not None:
+        parts.append(points)
+    if not parts:
+        raise ValueError("nothing to draw: no visuals and no points")
+    return np.concatenate(parts), 0.0 if floor is None else floor
 
 
-def _check_points(*arrays: npt.ArrayLike | None) -> tuple[Array | None, ...]:
-    """measured, predicted_before, predicted_after as shape (M, 3); predictions need the measured points."""
+def _pose_rows(scene: Scene, points: Array | None, before: Array | None, after: Array | None) -> list[dict]:
+    """Per pose: its id and the norms of its errors before and after [mm], one per point."""
+    rows = []
+    for k, pose_id in enumerate(scene.pose_ids):
+        mine = scene.point_pose == k
+        row: dict[str, Any] = {"id": pose_id, "before_mm": [], "after_mm": []}
+        for key, predicted in (("before_mm", before), ("after_mm", after)):
+            if points is not None and predicted is not None:
+                norms = np.linalg.norm(points[mine] - predicted[mine], axis=1) * MM_PER_M
+                row[key] = np.round(norms, 3).tolist()
+        rows.append(row)
+    return rows
+
+
+def _legend(scene: Scene, scale: float, vmax: float, before: bool, after: bool) -> str:
+    def css(rgb: Any, alpha: float = 1.0) -> str:
+        r, g, b = (int(round(255 * c)) for c in rgb[:3])
+        return f"rgba({r},{g},{b},{alpha:g})"
+
+    difference = "" if scene.magnify == 1.0 else f", its difference from the nominal \u00d7{scene.magnify:g}"
+    rows = [(css(GHOST_RGB, GHOST_OPACITY + 0.2), "nominal URDF (ghost)"), (css(ARM_RGB), f"corrected URDF{difference}")]
+    if before:
+        rows.append((css(BEFORE_RGB), f"error before calibration \u00d7{scale:g}"))
+    if after:
+        gradient = ",".join(css(c) for c in RESIDUAL_STOPS)
+        label = f"point, error after \u00d7{scale:g}: residual 0\u2013{vmax * MM_PER_M:.2f} mm"
+        rows.append((f"linear-gradient(90deg,{gradient})", label))
+    if scene.measured is not None:
+        rows.append((css(CLOUD_RGB), "measured points of every pose"))
+    lines = [f"geometry difference \u00d7{scene.magnify:g}" if scene.magnify != 1.0 else "geometry true to scale"]
+    return legend_html(scene.title, rows, lines, list(scene.notes))
+
+
+def _check(scene: Scene) -> tuple[Array | None, Array | None, Array | None]:
+    """measured, predicted_before, predicted_after as shape (K, 3); the arms' and points' poses agree."""
+    n_poses = len(scene.pose_ids)
+    for name, arm in (("nominal", scene.nominal), ("corrected", scene.corrected)):
+        if arm.placements.shape != (n_poses, len(arm.visuals), 4, 4):
+            raise ValueError(f"{name} placements have shape {arm.placements.shape}, expected ({n_poses}, V, 4, 4)")
+    if not 0 <= scene.start < max(n_poses, 1):
+        raise ValueError(f"start pose {scene.start} is not one of the {n_poses} poses")
     names = ("measured", "predicted_before", "predicted_after")
-    out = tuple(None if a is None else np.asarray(a, dtype=float) for a in arrays)
+    out = tuple(None if a is None else np.asarray(a, dtype=float) for a in (scene.measured, scene.predicted_before,
+                                                                          scene.predicted_after))  # fmt: skip
     for name, array in zip(names, out, strict=True):
         if array is not None and (array.ndim != 2 or array.shape[1] != 3):
-            raise ValueError(f"{name} must have shape (M, 3), got {array.shape}")
+            raise ValueError(f"{name} must have shape (K, 3), got {array.shape}")
         if array is not None and name != "measured":
             if out[0] is None:
                 raise ValueError(f"{name} needs the measured points")
             if array.shape != out[0].shape:
                 raise ValueError(f"{name} has shape {array.shape}, measured has {out[0].shape}")
+    if out[0] is not None and scene.point_pose.shape != (len(out[0]),):
+        raise ValueError(f"point_pose has shape {scene.point_pose.shape}, measured has {out[0].shape}")
     return out
 
 
 __all__ = [
     "BEFORE_RGB",
-    "CALIBRATED_PATH",
+    "CORRECTED_PATH",
     "DEFAULT_ERROR_LENGTH",
-    "GHOST_INFLATE",
     "GHOST_OPACITY",
     "GHOST_RGB",
-    "LEGEND_PATH",
     "NOMINAL_PATH",
     "POINTS_PATH",
+    "POSES_PATH",
     "SCENE_PATH",
     "VIEWER_HOST",
+    "Scene",
+    "SceneArm",
     "build_scene",
     "close_viewer",
-    "draw_robot",
-    "error_paths",
     "error_scale",
     "open_viewer",
     "residual_colors",

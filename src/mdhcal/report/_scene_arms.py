@@ -1,0 +1,110 @@
+"""The arms of the meshcat scene: meshcat objects from URDF visuals, their node matrices at every pose, bounds.
+
+A visual is a record of :mod:`mdhcal.model.visuals` (``kind`` mesh, box,
+cylinder or sphere; ``mesh_path``, ``mesh_scale``, ``size``, ``rgba``). Meshes
+are embedded as their bytes (meshcat's ``*MeshGeometry.from_file``), so the
+static page needs no file. meshcat is imported only inside the functions.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+Array = npt.NDArray[np.float64]
+
+# three.js cylinders run along their y axis, URDF cylinders along z: Rx(+90 deg) turns y into z.
+_CYLINDER_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
+_MESH_LOADERS = {".stl": "StlMeshGeometry", ".obj": "ObjMeshGeometry", ".dae": "DaeMeshGeometry"}
+
+
+def meshcat_object(visual: Any, material: Any) -> Any:
+    """The meshcat mesh of one visual, with ``material``.
+
+    Raises:
+        ValueError: on a kind or mesh format meshcat cannot draw.
+    """
+    import meshcat.geometry as g
+
+    kind = visual.kind
+    if kind == "mesh":
+        loader = _MESH_LOADERS.get(Path(visual.mesh_path).suffix.lower())
+        if loader is None:
+            raise ValueError(f"meshcat cannot draw the mesh {visual.mesh_path} (only .stl, .obj, .dae)")
+        geometry = getattr(g, loader).from_file(str(visual.mesh_path))
+    elif kind == "box":
+        geometry = g.Box([float(s) for s in visual.size])
+    elif kind == "cylinder":
+        radius, length = _cylinder(visual)
+        geometry = g.Cylinder(length, radius)
+    elif kind == "sphere":
+        geometry = g.Sphere(float(np.ravel(visual.size)[0]))
+    else:
+        raise ValueError(f"unknown visual kind {kind!r}")
+    return g.Mesh(geometry, material)
+
+
+def intrinsic(visual: Any) -> Array:
+    """What turns meshcat's object into the URDF visual's own frame: mesh scale, cylinder axis (4, 4)."""
+    if visual.kind == "cylinder":
+        return _CYLINDER_TO_Z.copy()
+    if visual.kind == "mesh" and visual.mesh_scale is not None:
+        return np.diag([*np.broadcast_to(np.asarray(visual.mesh_scale, dtype=float), (3,)), 1.0])
+    return np.eye(4)
+
+
+def local_bounds(visual: Any) -> Array:
+    """Lower and upper corner of the visual in its own frame [m], shape (2, 3).
+
+    A mesh that trimesh cannot read counts as a point at its origin (only the
+    camera framing uses these bounds).
+    """
+    if visual.kind == "box":
+        half = 0.5 * np.asarray(visual.size, dtype=float)
+    elif visual.kind == "cylinder":
+        radius, length = _cylinder(visual)
+        half = np.array([radius, radius, 0.5 * length])
+    elif visual.kind == "sphere":
+        half = np.full(3, float(np.ravel(visual.size)[0]))
+    else:
+        bounds = _mesh_bounds(str(visual.mesh_path))
+        scale = np.broadcast_to(np.asarray(visual.mesh_scale if visual.mesh_scale is not None else 1.0, float), (3,))
+        corners = np.sort(bounds * scale, axis=0)
+        return corners
+    return np.array([-half, half])
+
+
+def world_corners(bounds: Array, placements: Array) -> Array:
+    """Corners of local boxes (V, 2, 3) placed by (..., V, 4, 4), shape (..., V, 8, 3) [m]."""
+    pick = np.array(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij")).reshape(3, -1).T  # (8, 3)
+    local = bounds[:, pick, [0, 1, 2]]  # (V, 8, 3)
+    return np.einsum("...vij,vkj->...vki", placements[..., :3, :3], local) + placements[..., None, :3, 3]
+
+
+def column_major(matrices: Array, decimals: int = 6) -> list:
+    """Transforms (..., 4, 4) as nested lists of 16 numbers in meshcat's (column-major) order."""
+    flat = np.swapaxes(matrices, -1, -2).reshape(*matrices.shape[:-2], 16)
+    return np.round(flat, decimals).tolist()
+
+
+def _cylinder(visual: Any) -> tuple[float, float]:
+    """(radius, length) [m] of a cylinder visual."""
+    radius, length = (float(v) for v in np.ravel(visual.size)[:2])
+    return radius, length
+
+
+@lru_cache(maxsize=256)
+def _mesh_bounds(path: str) -> Array:
+    import trimesh  # a dependency of yourdfpy
+
+    try:
+        loaded = trimesh.load(path, force="mesh")
+    except (ValueError, OSError, KeyError, IndexError) as err:  # an unreadable mesh: framed by its origin
+        del err
+        return np.zeros((2, 3))
+    bounds = getattr(loaded, "bounds", None)
+    return np.zeros((2, 3)) if bounds is None else np.asarray(bounds, dtype=float)

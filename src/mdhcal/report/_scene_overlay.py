@@ -1,0 +1,159 @@
+"""The HTML overlay of the meshcat scene: the legend, the pose control, and the script that steps the poses.
+
+The overlay is plain HTML, CSS and JavaScript appended to meshcat's page (the
+static file, or the live page our server serves). It is sized in CSS with
+``position: fixed``, so it fits any window; its script
+
+- moves every visual of both arms to the chosen pose (``viewer.handle_command``
+  with the placements of every pose, embedded as JSON),
+- shows only that pose's measured points and error arrows,
+- writes the pose id and its errors (mm) into the pose control,
+- fits the camera to the scene for the window's aspect, at load and on resize.
+
+Nothing here imports meshcat. The colours are distinctive, so that pixel tests can find them.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+from typing import Any
+
+LEGEND_BORDER = "#b0179c"  # magenta: the legend box
+POSE_BORDER = "#0a8f8f"  # teal: the pose control
+OVERLAY_MARK = "<!-- mdhcal scene overlay -->"
+
+_STYLE = f"""
+<style>
+#mdhcal-legend, #mdhcal-pose {{ position: fixed; box-sizing: border-box; z-index: 10; background: rgba(255,255,255,0.94);
+  font: 13px/1.35 system-ui, -apple-system, "Segoe UI", sans-serif; color: #1a1a1a; border-radius: 6px; }}
+#mdhcal-legend {{ top: 10px; left: 10px; width: min(300px, calc(100vw - 20px)); max-height: calc(100vh - 120px);
+  overflow: auto; padding: 8px 10px; border: 3px solid {LEGEND_BORDER}; }}
+#mdhcal-legend h1 {{ font-size: 14px; margin: 0 0 4px 0; }}
+#mdhcal-legend .row {{ display: flex; align-items: center; gap: 8px; margin: 2px 0; }}
+#mdhcal-legend .swatch {{ flex: none; width: 26px; height: 12px; border-radius: 2px; }}
+#mdhcal-legend .note {{ font-size: 11px; color: #555; margin-top: 4px; }}
+#mdhcal-pose {{ bottom: 10px; left: 50%; transform: translateX(-50%); width: min(560px, calc(100vw - 20px));
+  padding: 6px 10px; border: 3px solid {POSE_BORDER}; }}
+#mdhcal-pose .controls {{ display: flex; align-items: center; gap: 6px; }}
+#mdhcal-pose input[type=range] {{ flex: 1; min-width: 0; accent-color: {POSE_BORDER}; }}
+#mdhcal-pose button {{ flex: none; background: {POSE_BORDER}; color: #fff; border: 0; border-radius: 4px;
+  padding: 3px 10px; font-size: 13px; cursor: pointer; }}
+#mdhcal-pose-text {{ margin-top: 3px; white-space: nowrap; overflow: hidden; text-overflow: ellipsis; }}
+</style>
+"""
+
+_SCRIPT = """
+<script>
+(function () {
+  var data = JSON.parse(document.getElementById("mdhcal-scene-data").textContent);
+  var slider = document.getElementById("mdhcal-pose-slider");
+  var text = document.getElementById("mdhcal-pose-text");
+  function fmt(values) { return values.map(function (v) { return v.toFixed(2); }).join(", ") + " mm"; }
+  function show(k) {
+    k = Math.max(0, Math.min(data.poses.length - 1, k));
+    slider.value = k;
+    data.arms.forEach(function (arm) {
+      arm.paths.forEach(function (path, v) {
+        viewer.handle_command({type: "set_transform", path: path, matrix: new Float32Array(arm.matrices[k][v])});
+      });
+    });
+    data.point_paths.forEach(function (path, j) {
+      viewer.handle_command({type: "set_property", path: path, property: "visible", value: j === k});
+    });
+    var pose = data.poses[k], line = "pose " + (k + 1) + " / " + data.poses.length + ": " + pose.id;
+    if (pose.before_mm.length) { line += " \\u00b7 error before " + fmt(pose.before_mm); }
+    if (pose.after_mm.length) { line += " \\u00b7 after " + fmt(pose.after_mm); }
+    text.textContent = line;
+    text.title = line;
+  }
+  function fit() {
+    var c = data.camera, aspect = Math.max(window.innerWidth, 1) / Math.max(window.innerHeight, 1);
+    var tanV = Math.tan(c.fov * Math.PI / 360), tanH = tanV * aspect, need = 0;
+    c.corners.forEach(function (p) {
+      var dot = function (a) { return p[0] * a[0] + p[1] * a[1] + p[2] * a[2]; };
+      need = Math.max(need, dot(c.back) + Math.max(Math.abs(dot(c.right)) / tanH, Math.abs(dot(c.up)) / tanV));
+    });
+    var e = c.back.map(function (x) { return c.margin * need * x; });
+    // meshcat's "rotated" camera frame is the world turned by Rx(90 deg): (x, y, z) is (x, z, -y) there
+    viewer.handle_command({type: "set_property", path: "/Cameras/default/rotated/<object>", property: "position",
+                           value: [e[0], e[2], -e[1]]});
+    viewer.handle_command({type: "set_property", path: "/Cameras/default/rotated/<object>", property: "fov",
+                           value: c.fov});
+  }
+  slider.addEventListener("input", function () { show(parseInt(slider.value, 10)); });
+  document.getElementById("mdhcal-prev").addEventListener("click", function () { show(+slider.value - 1); });
+  document.getElementById("mdhcal-next").addEventListener("click", function () { show(+slider.value + 1); });
+  document.addEventListener("keydown", function (e) {
+    if (e.key === "ArrowLeft" || e.key === "PageUp") { show(+slider.value - 1); }
+    if (e.key === "ArrowRight" || e.key === "PageDown") { show(+slider.value + 1); }
+  });
+  window.addEventListener("resize", fit);
+  fit();
+  show(data.start);
+  // the live viewer receives the scene over its websocket after this script ran: apply the pose again
+  window.setTimeout(function () { show(+slider.value); }, 1500);
+})();
+</script>
+"""
+
+
+def overlay_html(data: dict[str, Any], legend: str) -> str:
+    """The overlay to append to meshcat's page.
+
+    Args:
+        data: What the script needs (JSON): ``poses`` (per pose ``id``, ``before_mm``,
+            ``after_mm``), ``start`` (0-based), ``arms`` (per arm ``paths`` of its moving
+            visuals and ``matrices``, shape (P, V, 16), column-major), ``point_paths``
+            (one node per pose), ``camera`` (``corners`` (K, 3) [m] around the orbit
+            centre, ``back``, ``right``, ``up`` unit vectors, ``fov`` [deg], ``margin``).
+        legend: The legend's inner HTML (see :func:`legend_html`).
+
+    Returns:
+        The HTML, marked with :data:`OVERLAY_MARK`.
+    """
+    count = len(data["poses"])
+    payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+    control = (
+        '<div id="mdhcal-pose"><div class="controls">'
+        '<button id="mdhcal-prev" title="previous pose (left arrow)">&#9664;</button>'
+        f'<input id="mdhcal-pose-slider" type="range" min="0" max="{count - 1}" step="1" value="{data["start"]}"'
+        ' aria-label="pose">'
+        '<button id="mdhcal-next" title="next pose (right arrow)">&#9654;</button></div>'
+        '<div id="mdhcal-pose-text"></div></div>'
+    )
+    return (
+        f"{OVERLAY_MARK}\n{_STYLE}<div id=\"mdhcal-legend\">{legend}</div>\n{control}\n"
+        f'<script type="application/json" id="mdhcal-scene-data">{payload}</script>\n{_SCRIPT}'
+    )
+
+
+def legend_html(title: str, rows: list[tuple[str, str]], lines: list[str], notes: list[str]) -> str:
+    """The legend's inner HTML.
+
+    Args:
+        title: Its heading (the robot's name).
+        rows: (CSS background of the swatch, label) per row.
+        lines: Plain lines under the rows (the magnifications).
+        notes: Remarks in small type (a primitive drawn for a missing mesh); up to 6 shown, then a count.
+    """
+    parts = [f"<h1>{html.escape(title)}</h1>"]
+    for background, label in rows:
+        parts.append(
+            f'<div class="row"><span class="swatch" style="background:{background}"></span>'
+            f"<span>{html.escape(label)}</span></div>"
+        )
+    parts += [f"<div>{html.escape(line)}</div>" for line in lines]
+    shown = [html.escape(n) for n in notes[:6]]
+    if len(notes) > 6:
+        shown.append(f"and {len(notes) - 6} more")
+    parts += [f'<div class="note">{n}</div>' for n in shown]
+    return "".join(parts)
+
+
+def insert_overlay(page: str, overlay: str) -> str:
+    """meshcat's page with the overlay just before its ``</body>``."""
+    at = page.rfind("</body>")
+    if at < 0:
+        raise ValueError("the meshcat page has no </body>")
+    return page[:at] + overlay + page[at:]
