@@ -13,6 +13,7 @@ from .mdh_yaml import load_mdh_yaml, save_mdh_yaml
 from .robot import MdhRobot, Robot
 from .urdf import load_urdf, table_to_urdf, write_urdf
 from .urdf_correction import corrected_urdf_xml
+from .visuals import RobotVisuals, Visual, load_visuals, magnified_placements
 
 __all__ = [
     "JointMap",
@@ -22,6 +23,8 @@ __all__ = [
     "MdhRobot",
     "MdhTable",
     "Robot",
+    "RobotVisuals",
+    "Visual",
     "corrected_urdf_xml",
     "deflection",
     "deflection_function",
@@ -30,6 +33,8 @@ __all__ = [
     "link_transform",
     "load_mdh_yaml",
     "load_urdf",
+    "load_visuals",
+    "magnified_placements",
     "save_mdh_yaml",
     "table_to_urdf",
     "write_urdf",
