@@ -19,7 +19,7 @@ from mdhcal.model.packages import find_package_dirs, installed_robot_dirs
 from mdhcal.model.visuals import load_visuals, magnified_placements
 
 from .. import tiago as tiago_data
-from ..helpers import ROOT, example_robot_urdf, random_configurations
+from ..helpers import ROOT, example_robot_urdf, perturbed_table, random_configurations
 
 KR210 = ROOT / "urdf" / "kr210_r2700.urdf"
 
@@ -150,6 +150,32 @@ def test_tiago_from_its_base_frame(rng) -> None:
     np.testing.assert_allclose(visuals.placements(qs)[:, k], expected, atol=1e-9)
 
 
+@pytest.mark.skipif(not tiago_data.available(), reason="TIAGo data not found")
+def test_tiago_corrected_urdf_follows_the_corrected_table(tmp_path: Path, rng) -> None:
+    """The user's URDF with a corrected chain (written elsewhere): its visuals follow MdhRobot of that table."""
+    from mdhcal.model.urdf_correction import corrected_urdf_xml
+
+    source = tiago_data.DATA / tiago_data.URDF
+    extraction = extract_mdh(source, tiago_data.BASE_FRAME, tiago_data.TIP_FRAME)
+    corrected = perturbed_table(extraction.table, rng)
+    path = tmp_path / "out" / "corrected.urdf"
+    path.parent.mkdir()
+    path.write_text(corrected_urdf_xml(source, extraction, corrected))
+    dirs = find_package_dirs((), {})
+    nominal = load_visuals(source, corrected.joint_names, tiago_data.BASE_FRAME, dirs)
+    visuals = load_visuals(path, corrected.joint_names, tiago_data.BASE_FRAME, dirs, mesh_dir=source.parent)
+    assert [(v.name, v.mesh_path) for v in visuals.visuals] == [(v.name, v.mesh_path) for v in nominal.visuals]
+    urdf = yourdfpy.URDF.load(str(path), build_scene_graph=True, load_meshes=False)
+    tool_in_tip = urdf.get_transform(frame_to="arm_tool_link", frame_from=tiago_data.TIP_FRAME)
+    origin = urdf.link_map["arm_tool_link"].visuals[0].origin
+    k = next(k for k, v in enumerate(visuals.visuals) if v.link == "arm_tool_link")
+    qs = random_configurations(corrected, rng, 3)
+    expected = MdhRobot.from_table(corrected).flange_poses(qs) @ tool_in_tip @ origin
+    np.testing.assert_allclose(visuals.placements(qs)[:, k], expected, atol=1e-9)
+    moved = np.linalg.norm(expected[:, :3, 3] - nominal.placements(qs)[:, k, :3, 3], axis=1)
+    assert np.all(moved > 1e-3)
+
+
 @pytest.mark.parametrize(
     ("relative", "base", "tip"),
     [
@@ -239,6 +265,19 @@ def test_missing_meshes_get_primitives_and_notes(tmp_path: Path) -> None:
     # b's box spans from its origin to its child joint's, (0.2, 0, 0.4): centred half way
     np.testing.assert_allclose(placements[1, :3, 3], [0, 0, 1] + rz @ ry @ [0.1, 0, 0.2], atol=1e-12)
     np.testing.assert_allclose(placements[2, :3, 3], [0, 0, 1] + rz @ ry @ [0.2, 0.3, 0.4], atol=1e-12)
+
+
+def test_mesh_dir_and_continuous_joints(tmp_path: Path, rng) -> None:
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "present.obj").write_text("")
+    (tmp_path / "elsewhere").mkdir()
+    path = tmp_path / "elsewhere" / "r.urdf"
+    path.write_text(_STAND_INS.replace('"j2" type="revolute"', '"j2" type="continuous"'))
+    assert load_visuals(path, ["j1", "j2"]).visuals[2].kind == "box"  # not beside this copy
+    visuals = load_visuals(path, ["j1", "j2"], mesh_dir=tmp_path)
+    assert visuals.visuals[2].mesh_path == tmp_path / "meshes" / "present.obj"
+    for q in rng.uniform(-3.0, 3.0, size=(3, 2)):  # j2 is continuous: Pinocchio's (cos, sin)
+        _assert_placements_match_yourdfpy(visuals, q)
 
 
 def test_bad_input_is_a_clear_error(tmp_path: Path) -> None:

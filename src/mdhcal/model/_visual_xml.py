@@ -64,18 +64,21 @@ class _Context:
     package_dirs: tuple[Path, ...]
 
 
-def read_visuals(root: etree._Element, source: Path, package_dirs: Sequence[Path]) -> list[VisualRecord]:
+def read_visuals(
+    root: etree._Element, source: Path, package_dirs: Sequence[Path], mesh_dir: Path | None = None
+) -> list[VisualRecord]:
     """Read every ``<visual>`` and replace its geometry in ``root`` by a placeholder sphere.
 
     Args:
         root: The ``<robot>`` element (checked by :func:`mdhcal.model._urdf_tree.read_urdf_xml`); changed in place.
         source: The URDF file (relative mesh paths start beside it).
         package_dirs: Where ``package://`` is looked up (:func:`mdhcal.model.packages.find_package_dirs`).
+        mesh_dir: Where relative mesh paths start; None for the URDF's folder.
 
     Raises:
         InputError: for a visual without geometry, or a size, scale or colour that is not finite numbers.
     """
-    context = _Context(source, source.parent, tuple(package_dirs))
+    context = _Context(source, source.parent if mesh_dir is None else Path(mesh_dir), tuple(package_dirs))
     colours = _named_colours(root, source)
     records = []
     for link in root.findall("link"):

@@ -157,6 +157,8 @@ def load_visuals(
     joint_names: Sequence[str],
     base_frame: str | None = None,
     package_dirs: Sequence[Path] = (),
+    *,
+    mesh_dir: Path | None = None,
 ) -> RobotVisuals:
     """The visuals of a URDF file, ready to be placed at the chain's joint values.
 
@@ -169,6 +171,9 @@ def load_visuals(
             extracted chain); None for the URDF's root link.
         package_dirs: Where ``package://`` is looked up, in order, as given
             (usually :func:`mdhcal.model.packages.find_package_dirs`).
+        mesh_dir: Where relative mesh paths (``meshes/a.stl``, ``file://meshes/a.stl``)
+            start; None for the URDF's own folder. A corrected URDF written into an
+            output folder passes the original URDF's folder here.
 
     Raises:
         InputError: for a missing file, XML that is not a URDF tree, or a visual's bad size or colour.
@@ -187,7 +192,7 @@ def load_visuals(
     base = base_frame if base_frame is not None else next(name for name in links if name not in children)
     if base not in links:
         raise ModelError(f"URDF '{root.get('name')}' has no link '{base}' (links: {', '.join(links)})")
-    records = read_visuals(root, path, package_dirs)
+    records = read_visuals(root, path, package_dirs, mesh_dir)
     from lxml import etree
 
     names = [f"{record.link}_{record.index}" for record in records]
