@@ -67,9 +67,8 @@ def main() -> None:
         seconds, visuals = _best(lambda: load_visuals(path, joints, base, dirs), args.repeat)  # noqa: B023
         qs = np.zeros((100, len(joints)))
         placing, _ = _best(lambda: visuals.placements(qs), max(1, args.repeat // 4))  # noqa: B023
-        print(
-            f"{label:20s} {seconds * 1e3:10.1f} {len(visuals.visuals):8d} {len(visuals.notes):10d} {placing * 1e3:20.1f}"
-        )
+        counts = f"{len(visuals.visuals):8d} {len(visuals.notes):10d}"
+        print(f"{label:20s} {seconds * 1e3:10.1f} {counts} {placing * 1e3:20.1f}")
         if label.startswith("KR210") and seconds > KR210_TARGET_S:
             print(f"  above the {KR210_TARGET_S} s target")
 
