@@ -87,6 +87,18 @@ def test_uri_forms(tmp_path: Path) -> None:
     assert resolve_mesh("package://pkg/../secret.stl", tmp_path, dirs) is None
 
 
+def test_a_urdf_inside_its_package_or_workspace_finds_its_meshes(tmp_path: Path) -> None:
+    mesh = _package(tmp_path / "ws" / "src")
+    inside = tmp_path / "ws" / "src" / "pkg" / "urdf"
+    beside = tmp_path / "ws" / "src" / "other" / "urdf"
+    for urdf_dir in (inside, beside):
+        assert resolve_mesh("package://pkg/meshes/part.stl", urdf_dir, ()) == mesh
+    # a package folder given comes first
+    first = _package(tmp_path / "given")
+    assert resolve_mesh("package://pkg/meshes/part.stl", inside, (tmp_path / "given",)) == first
+    assert resolve_mesh("package://pkg/meshes/part.stl", tmp_path / "elsewhere", ()) is None
+
+
 def test_the_same_file_as_pinocchio(tmp_path: Path) -> None:
     """Pinocchio's own resolution of package:// and of a relative path, with the same folders."""
     _package(tmp_path / "a")

@@ -244,7 +244,7 @@ def test_missing_meshes_get_primitives_and_notes(tmp_path: Path) -> None:
     visuals = load_visuals(path, ["j1", "j2"])
     a, b, c = visuals.visuals
     assert (a.kind, a.size, a.rgba) == ("box", (0.1, 0.2, 0.3), (1.0, 0.0, 0.0, 1.0))
-    assert a.note.startswith("link a: mesh package://nowhere/a.stl not found (no package folder given)")
+    assert a.note.startswith("link a: mesh package://nowhere/a.stl not found (searched the URDF's folder and those")
     assert a.note.endswith("drawn as its collision box")
     assert (b.kind, b.size) == ("box", (0.2, 0.04, 0.4)) and "spanning its child joints" in b.note
     assert str(tmp_path) in b.note and "meshes/missing.stl not found (searched" in b.note

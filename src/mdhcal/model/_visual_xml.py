@@ -127,19 +127,22 @@ def _shape(element: etree._Element, context: _Context) -> tuple[Shape | None, st
 
 
 def _not_found(uri: str, context: _Context) -> str:
-    scheme = uri.partition("://")[0] if "://" in uri else ""
-    if scheme not in ("", "file", "package", "model"):
-        return f"not read (scheme '{scheme}')"
-    searched = list(context.package_dirs)
-    if scheme in ("", "file") and not Path(uri.partition("://")[2] or uri).is_absolute():
-        searched.insert(0, context.urdf_dir)
+    """Where a mesh that cannot be resolved was looked for (:func:`mdhcal.model.packages.resolve_mesh`)."""
+    scheme, sep, rest = uri.partition("://")
+    if not sep:
+        scheme, rest = "", uri
+    if scheme in ("package", "model"):
+        folders, tail = list(context.package_dirs), ["the URDF's folder and those above it"]
+    elif scheme in ("", "file") and not Path(rest).is_absolute():
+        folders, tail = [context.urdf_dir, *context.package_dirs], []
     elif scheme in ("", "file"):
         return "not found"
-    if not searched:
-        return "not found (no package folder given)"
-    names = ", ".join(str(p) for p in searched[:_DIRS_QUOTED])
-    more = f" and {len(searched) - _DIRS_QUOTED} more" if len(searched) > _DIRS_QUOTED else ""
-    return f"not found (searched {names}{more})"
+    else:
+        return f"not read (scheme '{scheme}')"
+    names = [str(p) for p in folders[:_DIRS_QUOTED]]
+    if len(folders) > _DIRS_QUOTED:
+        names.append(f"{len(folders) - _DIRS_QUOTED} more")
+    return f"not found (searched {', '.join(names + tail)})"
 
 
 def _stand_in(

@@ -5,6 +5,8 @@ folder that *contains* the package, so ``package://NAME/meshes/a.stl`` is
 ``DIR/NAME/meshes/a.stl`` for the first ``DIR`` that has it. ROS users often
 point at the package itself, so ``DIR/meshes/a.stl`` is also accepted when
 ``DIR`` is named ``NAME`` (after ``DIR/NAME/...``, in the same folder's turn).
+When no package folder has the file, the URDF's folder and those above it are
+tried the same way (a URDF inside its package: ``NAME/urdf/robot.urdf``).
 
 :func:`find_package_dirs` orders the folders: the explicit ones first, then
 ``ROS_PACKAGE_PATH`` and ``AMENT_PREFIX_PATH`` (each entry + ``/share``, as
@@ -78,7 +80,9 @@ def resolve_mesh(uri: str, urdf_dir: Path, package_dirs: Sequence[Path]) -> Path
 
     * ``package://NAME/rest`` (or Pinocchio's ``model://``): ``DIR/NAME/rest`` for the
       first ``DIR`` of ``package_dirs`` that has it (or ``DIR/rest`` when ``DIR`` is
-      named ``NAME``). A ``rest`` that climbs out of the package (``..``) is not followed.
+      named ``NAME``); then the same with ``urdf_dir`` and the folders above it as
+      ``DIR``, so that a URDF inside its own package, or beside it in a workspace,
+      finds its meshes. A ``rest`` that climbs out of the package (``..``) is not followed.
     * ``file:///abs/path`` and absolute paths: that file.
     * ``file://rel/path`` and relative paths: beside the URDF (``urdf_dir``), then in
       ``package_dirs`` (Pinocchio searches only the latter).
@@ -100,7 +104,7 @@ def resolve_mesh(uri: str, urdf_dir: Path, package_dirs: Sequence[Path]) -> Path
         if not name or not inner:
             return None
         candidates = []
-        for folder in package_dirs:
+        for folder in (*package_dirs, *_ancestors(urdf_dir)):
             candidates.append((folder / name, folder / name / inner))
             if folder.name == name:
                 candidates.append((folder, folder / inner))
@@ -111,6 +115,12 @@ def resolve_mesh(uri: str, urdf_dir: Path, package_dirs: Sequence[Path]) -> Path
     if path.is_absolute():
         return _first_file([path])
     return _first_file([urdf_dir / path, *(folder / path for folder in package_dirs)])
+
+
+def _ancestors(folder: Path) -> list[Path]:
+    """``folder`` and the folders above it, nearest first."""
+    start = Path(os.path.abspath(folder))
+    return [start, *start.parents]
 
 
 def _existing(paths: Iterable[str | Path]) -> list[Path]:

@@ -24,6 +24,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -32,6 +33,9 @@ import pinocchio as pin
 from ..exceptions import InputError, ModelError
 from ._urdf_tree import read_urdf_xml
 from ._visual_xml import read_visuals
+
+if TYPE_CHECKING:
+    from lxml import etree
 
 Array = npt.NDArray[np.float64]
 
@@ -180,18 +184,8 @@ def load_visuals(
         ModelError: for an unknown base link or chain joint, or a model Pinocchio cannot build.
     """
     path = Path(urdf)
-    if not path.is_file():
-        raise InputError("URDF file not found", path=path)
-    try:
-        data = path.read_bytes()
-    except OSError as err:
-        raise InputError(f"cannot read URDF: {err.strerror or err}", path=path) from err
-    root = read_urdf_xml(data, path).getroot()
-    links = [link.get("name") for link in root.findall("link")]
-    children = {joint.find("child").get("link") for joint in root.findall("joint")}
-    base = base_frame if base_frame is not None else next(name for name in links if name not in children)
-    if base not in links:
-        raise ModelError(f"URDF '{root.get('name')}' has no link '{base}' (links: {', '.join(links)})")
+    root = _read_robot(path)
+    base = _base_link(root, base_frame)
     records = read_visuals(root, path, package_dirs, mesh_dir)
     from lxml import etree
 
@@ -201,20 +195,34 @@ def load_visuals(
     except (RuntimeError, ValueError) as err:
         raise ModelError(f"{path}: Pinocchio cannot build the model: {err}") from err
     visuals = tuple(
-        Visual(
-            name=name,
-            link=record.link,
-            kind=record.shape.kind,
-            mesh_path=record.shape.mesh_path,
-            mesh_scale=record.shape.mesh_scale,
-            size=record.shape.size,
-            rgba=record.rgba,
-            note=record.note,
-        )
+        Visual(name, record.link, record.shape.kind, record.shape.mesh_path, record.shape.mesh_scale,
+               record.shape.size, record.rgba, record.note)
         for name, record in zip(_safe_names(names), records)
-    )
+    )  # fmt: skip
     notes = tuple(visual.note for visual in visuals if visual.note is not None)
     return RobotVisuals(root.get("name") or "robot", path, visuals, notes, tuple(joint_names), base, placer)
+
+
+def _read_robot(path: Path) -> etree._Element:
+    """The ``<robot>`` element of a URDF file, read strictly and checked to be a tree."""
+    if not path.is_file():
+        raise InputError("URDF file not found", path=path)
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise InputError(f"cannot read URDF: {err.strerror or err}", path=path) from err
+    return read_urdf_xml(data, path).getroot()
+
+
+def _base_link(root: etree._Element, base_frame: str | None) -> str:
+    """``base_frame``, checked to be a link, or the root link (the one that is no joint's child)."""
+    links = [link.get("name") for link in root.findall("link")]
+    if base_frame is None:
+        children = {joint.find("child").get("link") for joint in root.findall("joint")}
+        return next(name for name in links if name not in children)
+    if base_frame not in links:
+        raise ModelError(f"URDF '{root.get('name')}' has no link '{base_frame}' (links: {', '.join(links)})")
+    return base_frame
 
 
 def _safe_names(names: Sequence[str]) -> list[str]:
