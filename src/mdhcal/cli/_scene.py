@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 import tempfile
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +26,8 @@ from ..model.urdf_layout import BASE_LINK, table_urdf_text
 
 Array = npt.NDArray[np.float64]
 
+MAGNIFIED_SHIFT = 0.1  # [m] the largest displacement of a visual between the two arms, drawn by default
+
 
 @dataclass(frozen=True)
 class SceneSource:
@@ -36,12 +38,15 @@ class SceneSource:
         corrected_urdf: The exported corrected URDF, or None to generate it from the corrected table.
         base_frame: The URDF link the MD-H base is expressed in (``base_link`` for a generated URDF).
         package_dirs: Extra folders that hold ROS packages (``--package-dir``), searched first.
+        mesh_dir: Where the corrected URDF's relative mesh paths start (the nominal URDF's
+            folder, when the corrected one was written elsewhere); None: its own folder.
     """
 
     nominal_urdf: Path | None = None
     corrected_urdf: Path | None = None
     base_frame: str = BASE_LINK
     package_dirs: tuple[Path, ...] = ()
+    mesh_dir: Path | None = None
 
 
 def write_scene(
@@ -65,8 +70,8 @@ def write_scene(
         evaluation: The points and errors of ``data``, or None.
         start_row: The data row shown first; default the one with the median error before.
         magnify: Draw the corrected arm's difference from the nominal this many times larger; default
-            the error arrows' magnification (so the corrected arm reaches the tip of the error arrow
-            before calibration), 1 without errors.
+            a round factor that draws the largest displacement of a visual at most
+            :data:`MAGNIFIED_SHIFT` long (1 if it is longer already).
         run_id: The run the file belongs to, written as ``<!-- mdhcal run: ID -->``.
     """
     from ..report.scene import write_static_html
@@ -93,6 +98,7 @@ def make_scene(
     from ..calibration.evaluation import representative_row
     from ..model.packages import find_package_dirs
     from ..model.visuals import load_visuals, magnified_placements
+    from ..report._scene_arms import drawable
     from ..report.scene import Scene, SceneArm, error_scale
 
     table = calibration.nominal_table
@@ -107,15 +113,17 @@ def make_scene(
     )
     packages = find_package_dirs(list(source.package_dirs), os.environ)
     arms, notes = [], []
-    for file in (nominal_file, corrected_file):
-        visuals = load_visuals(file, table.joint_names, source.base_frame, packages)
-        arms.append((visuals.visuals, np.array([visuals.placements(q) for q in qs])))
-        notes += [n for n in visuals.notes if n not in notes]
+    for file, mesh_dir in ((nominal_file, None), (corrected_file, source.mesh_dir)):
+        visuals = load_visuals(file, table.joint_names, source.base_frame, packages, mesh_dir=mesh_dir)
+        drawn, remarks = drawable(visuals.visuals)
+        arms.append((drawn, visuals.placements(qs).reshape(len(qs), len(drawn), 4, 4)))
+        notes += [n for n in (*visuals.notes, *remarks) if n not in notes]
     placements = arms[1][1]
-    if magnify is None:
-        magnify = error_scale(evaluation.residuals_before) if evaluation is not None else 1.0
+    if magnify is None:  # a round factor that draws the largest displacement of a visual about 10 cm
+        shift = (placements - arms[0][1])[..., :3, 3].reshape(-1, 3) if placements.shape == arms[0][1].shape else []
+        magnify = max(error_scale(shift, MAGNIFIED_SHIFT), 1.0) if len(shift) else 1.0
     if magnify != 1.0:
-        placements = np.array([magnified_placements(n, c, magnify) for n, c in zip(arms[0][1], arms[1][1], strict=True)])
+        placements = magnified_placements(arms[0][1], arms[1][1], magnify)
     points = {}
     if evaluation is not None:
         points = {"measured": evaluation.measured, "predicted_before": evaluation.predicted_before,
@@ -159,7 +167,8 @@ def run_scene_source(model, folder: Path, package_dirs: Sequence[str | Path] = (
     """
     own = model.extraction is not None or model.urdf is not None
     base = model.extraction.base_frame if model.extraction is not None else None
-    return scene_source(model.source if own else None, folder / "corrected.urdf", base, package_dirs)
+    source = scene_source(model.source if own else None, folder / "corrected.urdf", base, package_dirs)
+    return replace(source, mesh_dir=Path(model.source).parent if own else None)
 
 
 def write_run_scene(

@@ -19,10 +19,11 @@ if TYPE_CHECKING:
 Array = npt.NDArray[np.float64]
 
 POINTS_PATH = "measured points"  # every pose's points, small and grey
+FLOOR_PATH = "floor"  # the grid under the robot
 POSES_PATH = "poses"  # one node per pose: its points and error arrows, shown at that pose only
 GHOST_RGB = (0.2, 0.45, 1.0)
 GHOST_OPACITY = 0.45
-GHOST_INFLATE = 1.04  # 4 % fatter than the URDF: a rim around the corrected arm even where the two coincide
+GHOST_SHRINK = 0.98  # 2 % thinner than the URDF: hidden inside the corrected arm where the two coincide
 ARM_RGB = (1.0, 0.4, 0.0)  # the corrected arm: orange
 BEFORE_RGB = (0.1, 0.25, 0.9)
 CLOUD_RGB = (0.35, 0.35, 0.35)
@@ -39,7 +40,9 @@ def meshcat_geometry() -> Any:
     return meshcat.geometry
 
 
-def draw_arm(vis: meshcat.Visualizer, visuals: Any, placements: Array, start: int, ghost: bool) -> Array:
+def draw_arm(
+    vis: meshcat.Visualizer, visuals: Any, placements: Array, start: int, ghost: bool, drawn: Any = None
+) -> Array:
     """Draw an arm's visuals at pose ``start``, one node per visual (``<index> <link>``).
 
     Args:
@@ -47,8 +50,9 @@ def draw_arm(vis: meshcat.Visualizer, visuals: Any, placements: Array, start: in
         visuals: The visual records, (V,).
         placements: Their placements at every pose (P, V, 4, 4) [m].
         start: The pose drawn first (0-based).
-        ghost: Draw the translucent, slightly inflated ghost; else the opaque orange arm,
-            after translucent objects that write no depth, so that they show around it only.
+        ghost: Draw the translucent ghost, slightly shrunk, so that the opaque orange arm
+            hides it where the two coincide; else the opaque orange arm.
+        drawn: Which visuals to draw, shape (V,) of bool; default all.
 
     Returns:
         The node matrices (placement @ intrinsic) at every pose, shape (P, V, 4, 4).
@@ -59,16 +63,15 @@ def draw_arm(vis: meshcat.Visualizer, visuals: Any, placements: Array, start: in
         material = g.MeshPhongMaterial(
             color=hex_color(GHOST_RGB), opacity=GHOST_OPACITY, transparent=True, depthWrite=False
         )
-    else:  # 'transparent' so three.js sorts it with the ghost by renderOrder
-        material = g.MeshPhongMaterial(color=hex_color(ARM_RGB), opacity=1.0, transparent=True)
-    inner = np.array([_inflated(v, GHOST_INFLATE) if ghost else intrinsic(v) for v in visuals]).reshape(-1, 4, 4)
+    else:
+        material = g.MeshPhongMaterial(color=hex_color(ARM_RGB))
+    inner = np.array([_scaled(v, GHOST_SHRINK) if ghost else intrinsic(v) for v in visuals]).reshape(-1, 4, 4)
     matrices = placements @ inner[None]
     for k, visual in enumerate(visuals):
-        node = vis[node_name(k, visual)]
-        node.set_object(meshcat_object(visual, material))
-        node.set_transform(matrices[start, k])
-        if not ghost:  # three.js draws transparent meshes by renderOrder, then by depth
-            node["<object>"].set_property("renderOrder", 1)
+        if drawn is None or drawn[k]:
+            node = vis[node_name(k, visual)]
+            node.set_object(meshcat_object(visual, material))
+            node.set_transform(matrices[start, k])
     return matrices
 
 
@@ -116,13 +119,34 @@ def draw_points(
     return vmax, paths
 
 
-def style_view(vis: meshcat.Visualizer, content: Array, floor: float) -> dict[str, Any]:
-    """Light background, the content's middle on the orbit centre, the grid at height ``floor``.
+def draw_floor(vis: meshcat.Visualizer, content: Array, floor: float) -> None:
+    """A grid at height ``floor`` [m] under the content (K, 3) [m], a quarter wider on each side; round cells.
+
+    Drawn instead of meshcat's 20 m grid, whose lines run behind a near camera (and vanish in software
+    rendering).
+    """
+    g = meshcat_geometry()
+
+    low, high = content[:, :2].min(axis=0), content[:, :2].max(axis=0)
+    width = float(max(high - low)) * 1.5 + 1e-3
+    step = next((s for s in (0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 5.0) if width / s <= 24), 10.0)
+    low = np.floor((low - 0.25 * (high - low).max()) / step) * step
+    high = np.ceil((high + 0.25 * (high - low).max()) / step) * step
+    xs, ys = np.arange(low[0], high[0] + step / 2, step), np.arange(low[1], high[1] + step / 2, step)
+    starts = [[x, ys[0], floor] for x in xs] + [[xs[0], y, floor] for y in ys]
+    ends = [[x, ys[-1], floor] for x in xs] + [[xs[-1], y, floor] for y in ys]
+    segments = np.stack([starts, ends], axis=1).reshape(-1, 3)  # (2 L, 3): start, end, start, end, ...
+    vis[FLOOR_PATH].set_object(
+        g.LineSegments(g.PointsGeometry(segments.T.astype(np.float32)), g.LineBasicMaterial(color=0x8A8F99))
+    )
+
+
+def style_view(vis: meshcat.Visualizer, content: Array) -> dict[str, Any]:
+    """Light background, the content's middle on the orbit centre, meshcat's own grid hidden.
 
     Args:
         vis: The visualizer, at its root.
         content: Points to frame [m], shape (K, 3), base frame.
-        floor: Height of the grid in the base frame [m].
 
     Returns:
         The camera data of the overlay's script: the content's outermost points around the
@@ -135,7 +159,7 @@ def style_view(vis: meshcat.Visualizer, content: Array, floor: float) -> dict[st
     center = 0.5 * (low + high)
     for path in ("/meshcat", "/Axes"):
         vis[path].set_transform(translation(-center))
-    vis["/Grid"].set_transform(translation(-center + [0.0, 0.0, floor]))
+    vis["/Grid"].set_property("visible", False)  # draw_floor draws the grid
     vis["/Cameras/default"].set_transform(np.eye(4))
     back = VIEW_DIRECTION / np.linalg.norm(VIEW_DIRECTION)  # camera z; it looks along -back
     up = np.array([0.0, 0.0, 1.0]) - back[2] * back
@@ -160,7 +184,7 @@ def _outermost(points: Array, n: int = 96) -> Array:
     return points[np.unique(np.argmax(points @ directions.T, axis=0))]
 
 
-def _inflated(visual: Any, factor: float) -> Array:
+def _scaled(visual: Any, factor: float) -> Array:
     """The visual's intrinsic transform, scaled by ``factor`` about the middle of its bounds (4, 4)."""
     bounds = local_bounds(visual)
     middle = 0.5 * (bounds[0] + bounds[1])

@@ -108,3 +108,23 @@ def _mesh_bounds(path: str) -> Array:
         return np.zeros((2, 3))
     bounds = getattr(loaded, "bounds", None)
     return np.zeros((2, 3)) if bounds is None else np.asarray(bounds, dtype=float)
+
+
+def drawable(visuals: tuple[Any, ...]) -> tuple[tuple[Any, ...], list[str]]:
+    """The visuals with a box in place of each mesh meshcat cannot draw (not .stl/.obj/.dae), and a note for each.
+
+    The box is the mesh's bounds when trimesh reads it, else 5 cm.
+    """
+    from dataclasses import replace
+
+    out, notes = [], []
+    for visual in visuals:
+        if visual.kind == "mesh" and Path(visual.mesh_path).suffix.lower() not in _MESH_LOADERS:
+            bounds = local_bounds(visual)
+            size = tuple(float(s) for s in np.maximum(bounds[1] - bounds[0], 0.05))
+            notes.append(
+                f"{visual.link}: a box stands in for {Path(visual.mesh_path).name} (meshcat draws .stl, .obj, .dae)"
+            )
+            visual = replace(visual, kind="box", mesh_path=None, size=size)
+        out.append(visual)
+    return tuple(out), notes

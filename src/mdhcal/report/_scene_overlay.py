@@ -27,19 +27,20 @@ _STYLE = f"""
 <style>
 #mdhcal-legend, #mdhcal-pose {{ position: fixed; box-sizing: border-box; z-index: 10; background: rgba(255,255,255,0.94);
   font: 13px/1.35 system-ui, -apple-system, "Segoe UI", sans-serif; color: #1a1a1a; border-radius: 6px; }}
-#mdhcal-legend {{ top: 10px; left: 10px; width: min(300px, calc(100vw - 20px)); max-height: calc(100vh - 120px);
+#mdhcal-legend {{ top: 10px; left: 10px; width: min(280px, calc(100vw - 20px)); max-height: calc(100vh - 120px);
   overflow: auto; padding: 8px 10px; border: 3px solid {LEGEND_BORDER}; }}
 #mdhcal-legend h1 {{ font-size: 14px; margin: 0 0 4px 0; }}
 #mdhcal-legend .row {{ display: flex; align-items: center; gap: 8px; margin: 2px 0; }}
 #mdhcal-legend .swatch {{ flex: none; width: 26px; height: 12px; border-radius: 2px; }}
 #mdhcal-legend .note {{ font-size: 11px; color: #555; margin-top: 4px; }}
+#mdhcal-legend .note ul {{ margin: 2px 0 0 0; padding-left: 16px; overflow-wrap: anywhere; }}
 #mdhcal-pose {{ bottom: 10px; left: 50%; transform: translateX(-50%); width: min(560px, calc(100vw - 20px));
   padding: 6px 10px; border: 3px solid {POSE_BORDER}; }}
 #mdhcal-pose .controls {{ display: flex; align-items: center; gap: 6px; }}
 #mdhcal-pose input[type=range] {{ flex: 1; min-width: 0; accent-color: {POSE_BORDER}; }}
 #mdhcal-pose button {{ flex: none; background: {POSE_BORDER}; color: #fff; border: 0; border-radius: 4px;
   padding: 3px 10px; font-size: 13px; cursor: pointer; }}
-#mdhcal-pose-text {{ margin-top: 3px; white-space: nowrap; overflow: hidden; text-overflow: ellipsis; }}
+#mdhcal-pose-text {{ margin-top: 3px; }}
 </style>
 """
 
@@ -123,7 +124,7 @@ def overlay_html(data: dict[str, Any], legend: str) -> str:
         '<div id="mdhcal-pose-text"></div></div>'
     )
     return (
-        f"{OVERLAY_MARK}\n{_STYLE}<div id=\"mdhcal-legend\">{legend}</div>\n{control}\n"
+        f'{OVERLAY_MARK}\n{_STYLE}<div id="mdhcal-legend">{legend}</div>\n{control}\n'
         f'<script type="application/json" id="mdhcal-scene-data">{payload}</script>\n{_SCRIPT}'
     )
 
@@ -135,7 +136,7 @@ def legend_html(title: str, rows: list[tuple[str, str]], lines: list[str], notes
         title: Its heading (the robot's name).
         rows: (CSS background of the swatch, label) per row.
         lines: Plain lines under the rows (the magnifications).
-        notes: Remarks in small type (a primitive drawn for a missing mesh); up to 6 shown, then a count.
+        notes: Remarks (a primitive drawn for a missing mesh): a count, unfolded on a click.
     """
     parts = [f"<h1>{html.escape(title)}</h1>"]
     for background, label in rows:
@@ -144,10 +145,12 @@ def legend_html(title: str, rows: list[tuple[str, str]], lines: list[str], notes
             f"<span>{html.escape(label)}</span></div>"
         )
     parts += [f"<div>{html.escape(line)}</div>" for line in lines]
-    shown = [html.escape(n) for n in notes[:6]]
-    if len(notes) > 6:
-        shown.append(f"and {len(notes) - 6} more")
-    parts += [f'<div class="note">{n}</div>' for n in shown]
+    if notes:
+        items = "".join(f"<li>{html.escape(n)}</li>" for n in notes)
+        count = f"{len(notes)} visual{'s' if len(notes) > 1 else ''}"
+        parts.append(
+            f'<details class="note"><summary>{count} drawn as a stand-in (details)</summary><ul>{items}</ul></details>'
+        )
     return "".join(parts)
 
 

@@ -48,6 +48,7 @@ from ._drawing import (
     POINTS_PATH,
     POSES_PATH,
     draw_arm,
+    draw_floor,
     draw_points,
     meshcat_geometry,
     node_name,
@@ -156,11 +157,13 @@ def build_scene(vis: meshcat.Visualizer, scene: Scene, *, scale: float | None = 
         raise ValueError(f"scale must be positive, got {scale}")
     vis[SCENE_PATH].delete()
     root = vis[SCENE_PATH]
-    arms = []
+    arms, apart = [], _apart(scene)
     for path, arm, ghost in ((NOMINAL_PATH, scene.nominal, True), (CORRECTED_PATH, scene.corrected, False)):
-        matrices = draw_arm(root[path], arm.visuals, arm.placements, scene.start, ghost)
-        arms.append(_moving(f"/meshcat/{SCENE_PATH}/{path}", arm.visuals, matrices))
+        drawn = apart if ghost else None  # no ghost where it would lie inside the arm at every pose
+        matrices = draw_arm(root[path], arm.visuals, arm.placements, scene.start, ghost, drawn)
+        arms.append(_moving(f"/meshcat/{SCENE_PATH}/{path}", arm.visuals, matrices, drawn))
     content, floor = _content(scene, points)
+    draw_floor(root, content, floor)
     size = float(np.linalg.norm(content.max(axis=0) - content.min(axis=0)))  # [m], sets the marker sizes
     vmax, paths = 0.0, []
     if points is not None:
@@ -171,7 +174,7 @@ def build_scene(vis: meshcat.Visualizer, scene: Scene, *, scale: float | None = 
         "start": scene.start,
         "arms": arms,
         "point_paths": [f"/meshcat/{SCENE_PATH}/{p}" for p in paths],
-        "camera": style_view(vis, content, floor),
+        "camera": style_view(vis, content),
     }
     return float(scale), overlay_html(data, _legend(scene, scale, vmax, before is not None, after is not None))
 
@@ -269,9 +272,21 @@ def _start_visualizer(host: str, overlay_file: Path) -> meshcat.Visualizer:
     return vis
 
 
-def _moving(prefix: str, visuals: tuple[Any, ...], matrices: Array) -> dict[str, list]:
-    """The overlay's data of one arm: the visuals that move between poses, and their matrices (P, V', 16)."""
-    moving = [k for k in range(len(visuals)) if np.ptp(matrices[:, k], axis=0).max(initial=0.0) > 1e-12]
+def _apart(scene: Scene) -> npt.NDArray[np.bool_] | None:
+    """Per visual, whether the nominal one differs from the corrected one at some pose; None if they differ in number."""
+    nominal, corrected = scene.nominal.placements, scene.corrected.placements
+    if nominal.shape != corrected.shape:
+        return None
+    return np.abs(nominal - corrected).reshape(*nominal.shape[:2], 16).max(axis=(0, 2), initial=0.0) > 1e-9
+
+
+def _moving(prefix: str, visuals: tuple[Any, ...], matrices: Array, drawn: Any) -> dict[str, list]:
+    """The overlay's data of one arm: the drawn visuals that move between poses, their matrices (P, V', 16)."""
+    moving = [
+        k
+        for k in range(len(visuals))
+        if (drawn is None or drawn[k]) and np.ptp(matrices[:, k], axis=0).max(initial=0.0) > 1e-12
+    ]
     return {
         "paths": [f"{prefix}/{node_name(k, visuals[k])}" for k in moving],
         "matrices": column_major(matrices[:, moving]),
@@ -320,8 +335,13 @@ def _legend(scene: Scene, scale: float, vmax: float, before: bool, after: bool) 
         r, g, b = (int(round(255 * c)) for c in rgb[:3])
         return f"rgba({r},{g},{b},{alpha:g})"
 
-    difference = "" if scene.magnify == 1.0 else f", its difference from the nominal \u00d7{scene.magnify:g}"
-    rows = [(css(GHOST_RGB, GHOST_OPACITY + 0.2), "nominal URDF (ghost)"), (css(ARM_RGB), f"corrected URDF{difference}")]
+    difference = (
+        " (true to scale)" if scene.magnify == 1.0 else f", its difference from the nominal \u00d7{scene.magnify:g}"
+    )
+    rows = [
+        (css(GHOST_RGB, GHOST_OPACITY + 0.2), "nominal URDF (ghost)"),
+        (css(ARM_RGB), f"corrected URDF{difference}"),
+    ]
     if before:
         rows.append((css(BEFORE_RGB), f"error before calibration \u00d7{scale:g}"))
     if after:
@@ -330,8 +350,7 @@ def _legend(scene: Scene, scale: float, vmax: float, before: bool, after: bool) 
         rows.append((f"linear-gradient(90deg,{gradient})", label))
     if scene.measured is not None:
         rows.append((css(CLOUD_RGB), "measured points of every pose"))
-    lines = [f"geometry difference \u00d7{scene.magnify:g}" if scene.magnify != 1.0 else "geometry true to scale"]
-    return legend_html(scene.title, rows, lines, list(scene.notes))
+    return legend_html(scene.title, rows, [], list(scene.notes))
 
 
 def _check(scene: Scene) -> tuple[Array | None, Array | None, Array | None]:
