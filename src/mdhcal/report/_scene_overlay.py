@@ -25,8 +25,9 @@ OVERLAY_MARK = "<!-- mdhcal scene overlay -->"
 
 _STYLE = f"""
 <style>
-#mdhcal-legend, #mdhcal-pose {{ position: fixed; box-sizing: border-box; z-index: 10; background: rgba(255,255,255,0.94);
-  font: 13px/1.35 system-ui, -apple-system, "Segoe UI", sans-serif; color: #1a1a1a; border-radius: 6px; }}
+#mdhcal-legend, #mdhcal-pose {{ position: fixed; box-sizing: border-box; z-index: 10;
+  background: rgba(255,255,255,0.94); font: 13px/1.35 system-ui, -apple-system, "Segoe UI", sans-serif;
+  color: #1a1a1a; border-radius: 6px; }}
 #mdhcal-legend {{ top: 10px; left: 10px; width: min(280px, calc(100vw - 20px)); max-height: calc(100vh - 120px);
   overflow: auto; padding: 8px 10px; border: 3px solid {LEGEND_BORDER}; }}
 #mdhcal-legend h1 {{ font-size: 14px; margin: 0 0 4px 0; }}

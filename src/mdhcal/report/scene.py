@@ -273,7 +273,7 @@ def _start_visualizer(host: str, overlay_file: Path) -> meshcat.Visualizer:
 
 
 def _apart(scene: Scene) -> npt.NDArray[np.bool_] | None:
-    """Per visual, whether the nominal one differs from the corrected one at some pose; None if they differ in number."""
+    """Per visual, whether the nominal and the corrected one differ at some pose; None if their numbers differ."""
     nominal, corrected = scene.nominal.placements, scene.corrected.placements
     if nominal.shape != corrected.shape:
         return None
