@@ -1,0 +1,95 @@
+"""The static scene in headless Chromium, judged from its pixels: robot in frame, legend and pose control inside.
+
+The shipped arm and TIAGo (its own meshes) at 800x600 and at 600x900. The
+colours are the scene's own and distinctive: the orange corrected arm, the
+magenta legend border, the teal pose-control border.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mdhcal.report import scene as viz
+from mdhcal.report._scene_overlay import LEGEND_BORDER, POSE_BORDER
+
+from ..chromium import screenshot
+from .scene_data import kr210_scene, tiago_scene
+
+SIZES = ((800, 600), (600, 900))
+
+
+def _rgb(css: str) -> np.ndarray:
+    return np.array([int(css[k : k + 2], 16) for k in (1, 3, 5)])
+
+
+def _near(rgb: np.ndarray, color: np.ndarray, tolerance: int) -> np.ndarray:
+    return np.abs(rgb - color).max(axis=-1) <= tolerance
+
+
+def _closed_box(mask: np.ndarray) -> tuple[int, int, int, int]:
+    """The bounding box (top, bottom, left, right) of mask's pixels, asserted to be a closed rectangle border."""
+    rows = np.flatnonzero(mask.sum(axis=1) >= 40)  # the long horizontal runs: the top and bottom sides
+    cols = np.flatnonzero(mask.sum(axis=0) >= 20)  # the long vertical runs: the left and right sides
+    assert rows.size and cols.size, "no box of that colour"
+    top, bottom, left, right = rows.min(), rows.max(), cols.min(), cols.max()
+    # every side of the box is (almost) all border colour: a closed box, not a stray pixel or a clipped edge
+    for side in (mask[top, left : right + 1], mask[bottom, left : right + 1], mask[top : bottom + 1, left],
+                 mask[top : bottom + 1, right]):  # fmt: skip
+        assert side.mean() > 0.8, side.mean()
+    return int(top), int(bottom), int(left), int(right)
+
+
+def _check(rgb: np.ndarray, min_arm_fraction: float) -> dict:
+    height, width = rgb.shape[:2]
+    legend = _closed_box(_near(rgb, _rgb(LEGEND_BORDER), 40))
+    pose = _closed_box(_near(rgb, _rgb(POSE_BORDER), 40))
+    for top, bottom, left, right in (legend, pose):  # wholly inside, not touching an edge
+        assert top >= 3 and left >= 3 and bottom <= height - 4 and right <= width - 4, (top, bottom, left, right)
+    assert legend[1] < pose[0], "the legend overlaps the pose control"
+    # the pose control holds its slider and buttons, in the teal
+    inside = _near(rgb[pose[0] + 4 : pose[1] - 3, pose[2] + 4 : pose[3] - 3], _rgb(POSE_BORDER), 40)
+    assert inside.mean() > 0.03, inside.mean()
+    # the corrected arm: orange pixels, away from the overlay, inside the central region, of a real size
+    orange = _near(rgb, np.round(np.array(viz.ARM_RGB) * 255), 90) & (rgb[..., 0] > 150) & (rgb[..., 2] < 90)
+    for top, bottom, left, right in (legend, pose):
+        orange[top : bottom + 1, left : right + 1] = False
+    assert orange.mean() > min_arm_fraction, orange.mean()
+    rows, cols = np.nonzero(orange)
+    assert rows.min() > 0.03 * height and rows.max() < 0.97 * height, (rows.min(), rows.max())
+    assert cols.min() > 0.03 * width and cols.max() < 0.97 * width, (cols.min(), cols.max())
+    middle = np.array([np.median(rows) / height, np.median(cols) / width])
+    assert np.all((middle > 0.2) & (middle < 0.8)), middle
+    return {"legend": legend, "pose": pose, "orange": orange}
+
+
+@pytest.fixture(scope="module")
+def pages(tmp_path_factory) -> dict[str, Path]:
+    work = tmp_path_factory.mktemp("scene-pixels")
+    kr210, _ = kr210_scene(work, magnify=1.0)
+    tiago, _ = tiago_scene(tmp_path_factory.mktemp("tiago"))
+    return {
+        "kr210": viz.write_static_html(work / "kr210.html", kr210),
+        "tiago": viz.write_static_html(work / "tiago.html", tiago),
+    }
+
+
+@pytest.mark.parametrize("size", SIZES, ids=lambda s: f"{s[0]}x{s[1]}")
+def test_kr210_scene_fits_the_window(pages: dict[str, Path], size: tuple[int, int], tmp_path: Path) -> None:
+    rgb = screenshot(pages["kr210"], *size, tmp_path)
+    found = _check(rgb, min_arm_fraction=0.004)
+    # the nominal ghost, translucent blue, shows where the two arms differ (5 mm, 1 deg errors)
+    blue = (rgb[..., 2] > 200) & (rgb[..., 2] - rgb[..., 0] > 70) & (rgb[..., 1] > 120)
+    for top, bottom, left, right in (found["legend"], found["pose"]):
+        blue[top : bottom + 1, left : right + 1] = False
+    assert blue.sum() > 150, blue.sum()
+
+
+@pytest.mark.parametrize("size", SIZES, ids=lambda s: f"{s[0]}x{s[1]}")
+def test_tiago_scene_fits_the_window(pages: dict[str, Path], size: tuple[int, int], tmp_path: Path) -> None:
+    rgb = screenshot(pages["tiago"], *size, tmp_path, budget_ms=8000)
+    found = _check(rgb, min_arm_fraction=0.03)  # TIAGo's meshes: base, torso, head, arm
+    rows, cols = np.nonzero(found["orange"])
+    assert rows.max() - rows.min() > 0.3 * size[1]  # a robot as tall as a third of the window at least
