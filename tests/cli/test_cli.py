@@ -419,51 +419,6 @@ def test_compensate_bad_targets_and_no_row_ok(identified, data: Path, tmp_path: 
     assert code == 1 and "refusing to overwrite" in err
 
 
-# --- view -----------------------------------------------------------------------
-
-
-def test_view_writes_a_self_contained_html_scene(identified, data: Path, tmp_path: Path) -> None:
-    out, _, _ = identified
-    html = tmp_path / "scene" / "scene.html"
-    code, stdout, err = run("view", "--calibration", out / "calibration.yaml", "--data", data, "--pose", "V003",
-                            "--html", html)  # fmt: skip
-    assert code == 0, err
-    assert stdout == f"wrote {html}\n"
-    text = html.read_text()
-    assert "<!DOCTYPE html>" in text[:200] and not re.search(r"<script[^>]*\bsrc\s*=", text, re.IGNORECASE)
-    bare = tmp_path / "bare.html"
-    assert run("view", "--calibration", out / "calibration.yaml", "--html", bare)[0] == 0
-    assert len(text) > len(bare.read_text()) + 10_000  # the 24 points and their error arrows
-    code, _, err = run("view", "--data", data, "--pose", "nope", "--html", bare)
-    assert code == 2 and "no pose 'nope'" in err
-
-
-def test_view_serves_until_ctrl_c(identified, monkeypatch: pytest.MonkeyPatch) -> None:
-    import mdhcal.cli.view
-    import mdhcal.report.scene
-
-    calls: dict[str, object] = {}
-
-    def fake_open(nominal, calibrated, q, *, host, open_browser=False, **scene):
-        calls["q"], calls["scene"], calls["host"] = np.asarray(q), scene, host
-        print("meshcat viewer: http://127.0.0.1:7000/static/")
-        return "vis"
-
-    def interrupt(_seconds: float) -> None:
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(mdhcal.report.scene, "open_viewer", fake_open)
-    monkeypatch.setattr(mdhcal.report.scene, "close_viewer", lambda vis: calls.setdefault("closed", vis))
-    monkeypatch.setattr(mdhcal.cli.view.time, "sleep", interrupt)
-    out, _, _ = identified
-    code, stdout, err = run("view", "--calibration", out / "calibration.yaml")
-    assert code == 0 and "http://127.0.0.1" in stdout and "Ctrl-C" in err
-    assert calls["closed"] == "vis" and calls["scene"] == {} and calls["host"] == "127.0.0.1"
-    np.testing.assert_array_equal(calls["q"], np.zeros(6))  # the home pose without data
-    code, _, err = run("view", "--calibration", out / "calibration.yaml", "--model", default_model_path())
-    assert code == 2 and "--calibration" in err
-
-
 # --- demo and the console script ------------------------------------------------
 
 

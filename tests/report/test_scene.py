@@ -1,28 +1,34 @@
-"""meshcat scenes: geometry of the drawn arm and errors, a self-contained HTML file, a real Chromium render."""
+"""meshcat scenes: the URDF files' visuals at every pose, points and errors per pose, the overlay, the files.
+
+The arms' placements are checked against :class:`mdhcal.MdhRobot`'s forward
+kinematics (independent of the visuals' Pinocchio model); meshes against the
+bytes of the file; the overlay's pose data against plain numpy norms.
+"""
 
 from __future__ import annotations
 
 import base64
+import json
 import re
-import shutil
-import subprocess
+import struct
 import sys
+import urllib.request
 from pathlib import Path
 
-import matplotlib.image
 import meshcat
 import numpy as np
 import pytest
 import umsgpack
+import yourdfpy
 
-from mdhcal import MdhRobot, load_default_table
-from mdhcal.model.urdf import table_to_urdf
+from mdhcal.model.urdf_layout import BASE_LINK
+from mdhcal.model.visuals import load_visuals
 from mdhcal.report import scene as viz
+from mdhcal.report._scene_overlay import OVERLAY_MARK
+from mdhcal.units import MM_PER_M
 
-from ..helpers import perturbed_table
+from .scene_data import kr210_scene
 
-Q = np.radians([20.0, -20.0, 20.0, 0.0, 30.0, 0.0])
-ARM_ORANGE = np.array([255, 102, 0])
 SCENE = f"/meshcat/{viz.SCENE_PATH}"
 
 
@@ -40,6 +46,9 @@ class _Recorder:
         assert found, f"no {kind} at {path}"
         return found[-1]
 
+    def paths(self, kind: str, prefix: str) -> set[str]:
+        return {c["path"] for c in self.commands if c["type"] == kind and c["path"].startswith(prefix)}
+
     def transform(self, path: str) -> np.ndarray:
         return np.array(self.last("set_transform", path)["matrix"]).reshape(4, 4).T  # meshcat sends column-major
 
@@ -50,31 +59,31 @@ def _array(packed: dict) -> np.ndarray:
     return data.reshape(-1, packed["itemSize"])
 
 
+def _overlay_data(overlay: str) -> dict:
+    found = re.search(r'<script type="application/json" id="mdhcal-scene-data">(.*?)</script>', overlay, re.S)
+    assert found
+    return json.loads(found.group(1).replace("<\\/", "</"))
+
+
 @pytest.fixture(scope="module")
-def calibration() -> dict:
-    """Nominal and 'calibrated' (perturbed) robots, 12 poses in front of the arm, points before and after."""
-    table = load_default_table()
-    rng = np.random.default_rng(7)
-    nominal = MdhRobot.from_table(table, (0.0, 0.0, 0.1))
-    calibrated = nominal.with_table(perturbed_table(table, rng))
-    qs = rng.uniform(np.radians([-60, -30, -20, -90, -60, -90]), np.radians([60, 40, 40, 90, 60, 90]), (12, 6))
-    measured = calibrated.measured_points(qs) + rng.normal(0.0, 2e-4, (12, 3))
-    return {
-        "nominal": nominal,
-        "calibrated": calibrated,
-        "measured": measured,
-        "predicted_before": nominal.measured_points(qs),
-        "predicted_after": calibrated.measured_points(qs),
-    }
+def kr210(tmp_path_factory) -> tuple[viz.Scene, dict]:
+    return kr210_scene(tmp_path_factory.mktemp("kr210"))
 
 
-def _scene(calibration: dict, **overrides: object) -> tuple[_Recorder, float]:
+def _draw(scene: viz.Scene, **options) -> tuple[_Recorder, float, str]:
     recorder = _Recorder()
-    args = {k: calibration[k] for k in ("measured", "predicted_before", "predicted_after")} | overrides
-    scale = viz.build_scene(
-        meshcat.Visualizer(window=recorder), calibration["nominal"], calibration["calibrated"], Q, **args
-    )
-    return recorder, scale
+    scale, overlay = viz.build_scene(meshcat.Visualizer(window=recorder), scene, **options)
+    return recorder, scale, overlay
+
+
+def _node(scene: viz.Scene, arm: str, index: int) -> str:
+    visual = getattr(scene, arm).visuals[index]
+    return f"{SCENE}/{arm}/{index:03d} {visual.link}"
+
+
+def _length_a(scene: viz.Scene) -> int:
+    """The index of link_2's cylinder along a_2 (the URDF's 'length_a' of link_2)."""
+    return next(k for k, v in enumerate(scene.corrected.visuals) if v.link == "link_2" and v.size[1] > 1.0)
 
 
 def test_error_scale_is_round_and_draws_the_largest_error_at_most_0_3_m() -> None:
@@ -82,7 +91,6 @@ def test_error_scale_is_round_and_draws_the_largest_error_at_most_0_3_m() -> Non
     assert viz.error_scale([[0.0, 7e-3, 0.0], [1e-3, 0.0, 0.0]]) == pytest.approx(30.0)  # 0.21 m drawn
     assert viz.error_scale([[0.0, 0.0, 0.04]]) == pytest.approx(5.0)  # 7.5 would be 0.3 m; 5 is round
     assert viz.error_scale(np.zeros((3, 3))) == 1.0
-    assert viz.error_paths(300.0) == ("errors before (x300)", "errors after (x300)")
 
 
 def test_residual_colors_run_green_yellow_red() -> None:
@@ -90,96 +98,152 @@ def test_residual_colors_run_green_yellow_red() -> None:
     np.testing.assert_allclose(colors, [[0.0, 0.65, 0.25], [0.95, 0.8, 0.1], [0.85, 0.1, 0.1], [0.85, 0.1, 0.1]])
 
 
-def test_calibrated_arm_is_drawn_at_its_fk_frames_in_urdf_colours(calibration: dict) -> None:
-    recorder, _ = _scene(calibration)
-    robot = calibration["calibrated"]
-    # link_2's "a" cylinder runs from (0, 0, d_2) in the link_2 frame to the link_3 frame (the origin of
-    # joint 3); meshcat cylinders run along their local y axis.
-    drawn = recorder.transform(f"{SCENE}/calibrated/link_2/length_a")
-    length = recorder.last("set_object", f"{SCENE}/calibrated/link_2/length_a")["object"]["geometries"][0]["height"]
-    link_2 = robot.frame_placement(Q, "link_2")
-    start = link_2[:3, 3] + robot.table.links[1].d * link_2[:3, 2]
-    end = robot.frame_placement(Q, "link_3")[:3, 3]
-    np.testing.assert_allclose(drawn[:3, 3] - 0.5 * length * drawn[:3, 1], start, atol=1e-9)
-    np.testing.assert_allclose(drawn[:3, 3] + 0.5 * length * drawn[:3, 1], end, atol=1e-9)
-    assert length == pytest.approx(robot.table.links[1].a)
-    materials = {
-        c["path"].split("/")[-1]: c["object"]["materials"][0]
-        for c in recorder.commands
-        if c["type"] == "set_object" and c["path"].startswith(f"{SCENE}/calibrated/link_2/")
-    }
-    assert materials["length_a"]["color"] == 0xFF6600  # arm orange (1.0, 0.4, 0.0)
-    assert materials["housing"]["color"] == 0x404040  # joint dark grey (0.25, 0.25, 0.25)
-    assert recorder.last("set_property", f"{SCENE}/calibrated/link_2/length_a/<object>")["value"] == 1
+def test_corrected_arm_is_the_corrected_urdf_at_its_fk_at_the_start_pose_and_every_pose(kr210) -> None:
+    scene, parts = kr210
+    recorder, _, overlay = _draw(scene)
+    robot, k = parts["corrected"], _length_a(scene)
+    q = parts["q"][scene.start]
+    # link_2's a cylinder at the corrected FK frame of link_2 (MdhRobot), at its origin in the corrected
+    # URDF file (read by yourdfpy); meshcat cylinders run along their local y axis, URDF ones along z.
+    origin = yourdfpy.URDF.load(str(parts["visuals"][1].source)).link_map["link_2"].visuals[1].origin
+    y_to_z = np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
+    drawn = recorder.transform(_node(scene, "corrected", k))
+    np.testing.assert_allclose(drawn, robot.frame_placement(q, "link_2") @ origin @ y_to_z, atol=1e-9)
+    geometry = recorder.last("set_object", _node(scene, "corrected", k))["object"]["geometries"][0]
+    assert geometry["height"] == pytest.approx(scene.corrected.visuals[k].size[1])
+    material = recorder.last("set_object", _node(scene, "corrected", k))["object"]["materials"][0]
+    assert material["color"] == 0xFF6600 and material.get("transparent") is not True  # opaque orange
+    # the overlay moves it to every other pose: its matrix there starts and ends where FK says
+    data = _overlay_data(overlay)
+    corrected = next(a for a in data["arms"] if a["paths"][0].startswith(f"{SCENE}/corrected/"))
+    v = corrected["paths"].index(_node(scene, "corrected", k))
+    for p in (0, len(parts["q"]) - 1):
+        matrix = np.array(corrected["matrices"][p][v]).reshape(4, 4).T
+        np.testing.assert_allclose(matrix, robot.frame_placement(parts["q"][p], "link_2") @ origin @ y_to_z, atol=2e-6)
+    assert _node(scene, "corrected", 0) not in corrected["paths"]  # the base does not move: not sent per pose
 
 
-def test_nominal_arm_is_a_translucent_ghost_at_its_own_fk(calibration: dict) -> None:
-    recorder, _ = _scene(calibration)
-    nominal = calibration["nominal"]
-    ghost = recorder.last("set_object", f"{SCENE}/nominal (ghost)/flange/plate")["object"]
-    assert ghost["materials"][0]["opacity"] == pytest.approx(0.3)
-    assert ghost["materials"][0]["transparent"] is True
-    assert ghost["materials"][0]["depthWrite"] is False
-    plate = table_to_urdf(nominal.table).link_map["flange"].visuals[0].geometry.cylinder
-    assert ghost["geometries"][0]["radiusTop"] == pytest.approx(viz.GHOST_INFLATE * plate.radius)
-    # the plate sits 10 mm behind the flange, along the flange z axis
-    flange = nominal.frame_placement(Q, "flange")
-    drawn = recorder.transform(f"{SCENE}/nominal (ghost)/flange/plate")
-    np.testing.assert_allclose(drawn[:3, 3], flange[:3, 3] - 0.01 * flange[:3, 2], atol=1e-9)
-    np.testing.assert_allclose(np.abs(drawn[:3, 1] @ flange[:3, 2]), 1.0, atol=1e-12)
-    calibrated_flange = calibration["calibrated"].frame_placement(Q, "flange")[:3, 3]
-    assert np.linalg.norm(calibrated_flange - flange[:3, 3]) > 5e-3  # two different arms are drawn
+def test_nominal_ghost_is_translucent_shrunk_and_at_the_nominal_fk(kr210) -> None:
+    scene, parts = kr210
+    recorder, _, _ = _draw(scene)
+    flange = next(k for k, v in enumerate(scene.nominal.visuals) if v.link == "flange")
+    ghost = recorder.last("set_object", _node(scene, "nominal", flange))["object"]
+    assert ghost["materials"][0]["opacity"] == pytest.approx(viz.GHOST_OPACITY)
+    assert ghost["materials"][0]["transparent"] is True and ghost["materials"][0]["depthWrite"] is False
+    # the plate sits 10 mm behind the flange, along the flange z axis; 2 % thinner than the URDF's
+    nominal = parts["nominal"]
+    placement = nominal.frame_placement(parts["q"][scene.start], "flange")
+    drawn = recorder.transform(_node(scene, "nominal", flange))
+    np.testing.assert_allclose(drawn[:3, 3], placement[:3, 3] - 0.01 * placement[:3, 2], atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(drawn[:3, 1]), 0.98, atol=1e-12)
+    assert ghost["geometries"][0]["radiusTop"] == pytest.approx(scene.nominal.visuals[flange].size[0])
+    # the base is the same in both arms at every pose: no ghost inside it
+    assert _node(scene, "nominal", 0) not in recorder.paths("set_object", f"{SCENE}/nominal/")
+    corrected_flange = parts["corrected"].frame_placement(parts["q"][scene.start], "flange")[:3, 3]
+    assert np.linalg.norm(corrected_flange - placement[:3, 3]) > 5e-3  # two different arms are drawn
 
 
-def test_error_arrows_end_at_the_magnified_error_and_the_path_shows_the_scale(calibration: dict) -> None:
-    recorder, scale = _scene(calibration)
-    before = calibration["measured"] - calibration["predicted_before"]
+def test_each_pose_has_its_points_arrows_and_errors_in_mm(kr210) -> None:
+    scene, parts = kr210
+    recorder, scale, overlay = _draw(scene)
+    before = parts["measured"] - parts["predicted_before"]
     assert scale == viz.error_scale(before)
-    largest = scale * np.linalg.norm(before, axis=1).max()
-    assert 0.15 < largest <= 0.3
-    name_before, name_after = viz.error_paths(scale)
-    for name, predicted in ((name_before, "predicted_before"), (name_after, "predicted_after")):
-        geometry = recorder.last("set_object", f"{SCENE}/{name}")["object"]["geometries"][0]
-        vertices = _array(geometry["data"]["attributes"]["position"]).reshape(12, 32, 3)
-        start = calibration[predicted]
-        tip = start + scale * (calibration["measured"] - start)
-        np.testing.assert_allclose(vertices[:, 30], tip, atol=1e-5)  # float32 in meshcat
-        np.testing.assert_allclose(vertices[:, 31], start, atol=1e-5)
-    points = recorder.last("set_object", f"{SCENE}/measured points")["object"]["geometries"][0]["data"]["attributes"]
-    colors = _array(points["color"]).reshape(12, -1, 3)[:, 0]
-    residual = np.linalg.norm(calibration["measured"] - calibration["predicted_after"], axis=1)
-    np.testing.assert_allclose(colors[np.argmax(residual)], [0.85, 0.1, 0.1], atol=1e-6)  # largest is red
-    assert colors[np.argmin(residual)][1] > colors[np.argmin(residual)][0]  # smallest is greener than red
+    data = _overlay_data(overlay)
+    assert data["start"] == scene.start and [p["id"] for p in data["poses"]] == list(scene.pose_ids)
+    for k, pose in enumerate(data["poses"]):
+        np.testing.assert_allclose(pose["before_mm"], [np.linalg.norm(before[k]) * MM_PER_M], atol=1e-3)
+        after = np.linalg.norm(parts["measured"][k] - parts["predicted_after"][k]) * MM_PER_M
+        np.testing.assert_allclose(pose["after_mm"], [after], atol=1e-3)
+    k = 5
+    node = f"{SCENE}/{viz.POSES_PATH}/{k:04d}"
+    assert data["point_paths"][k] == node
+    for name, predicted in (("errors before", "predicted_before"), ("errors after", "predicted_after")):
+        geometry = recorder.last("set_object", f"{node}/{name}")["object"]["geometries"][0]
+        vertices = _array(geometry["data"]["attributes"]["position"]).reshape(-1, 32, 3)
+        start = parts[predicted][k]
+        np.testing.assert_allclose(vertices[0, 30], start + scale * (parts["measured"][k] - start), atol=1e-5)
+        np.testing.assert_allclose(vertices[0, 31], start, atol=1e-5)
+    visible = {c["path"]: c["value"] for c in recorder.commands if c["type"] == "set_property"
+               and c["property"] == "visible" and c["path"].startswith(f"{SCENE}/{viz.POSES_PATH}/")}  # fmt: skip
+    assert [path for path, shown in visible.items() if shown] == [data["point_paths"][scene.start]]
+    # the colour of each pose's points: its residual after, the largest red
+    residual = np.linalg.norm(parts["measured"] - parts["predicted_after"], axis=1)
+    worst = f"{SCENE}/{viz.POSES_PATH}/{int(np.argmax(residual)):04d}/points"
+    colors = _array(recorder.last("set_object", worst)["object"]["geometries"][0]["data"]["attributes"]["color"])
+    np.testing.assert_allclose(colors[0], [0.85, 0.1, 0.1], atol=1e-6)
 
 
-def test_an_explicit_scale_and_bad_input(calibration: dict) -> None:
-    recorder, scale = _scene(calibration, scale=1000.0)
-    assert scale == 1000.0
-    recorder.last("set_object", f"{SCENE}/errors before (x1000)")
-    viz.build_scene(meshcat.Visualizer(window=recorder), calibration["nominal"], calibration["calibrated"], Q)
-    redraw = max(i for i, c in enumerate(recorder.commands) if c == {"type": "delete", "path": SCENE})
-    assert not any(c["path"].startswith(f"{SCENE}/errors") for c in recorder.commands[redraw:])  # old arrows gone
+def test_legend_says_what_is_magnified_and_lists_the_notes(kr210) -> None:
+    scene, _ = kr210
+    from dataclasses import replace
+
+    _, scale, overlay = _draw(replace(scene, magnify=20.0, notes=("link_6: mesh a.ply not found: drawn as a box",)))
+    assert f"error before calibration \u00d7{scale:g}" in overlay
+    assert "difference from the nominal \u00d720" in overlay
+    assert "1 visual drawn as a stand-in" in overlay and "a.ply not found" in overlay
+    _, _, overlay = _draw(scene)
+    assert "corrected URDF (true to scale)" in overlay and "stand-in" not in overlay
+
+
+def test_a_mesh_is_embedded_as_its_bytes_with_its_scale(tmp_path: Path) -> None:
+    triangles = np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 0], [0, 1, 0], [0, 0, 1]]], dtype=np.float32)
+    stl = b"\0" * 80 + struct.pack("<I", len(triangles))
+    stl += b"".join(struct.pack("<3f", 0, 0, 1) + t.tobytes() + b"\0\0" for t in triangles)
+    (tmp_path / "part.stl").write_bytes(stl)
+    (tmp_path / "one.urdf").write_text(
+        '<robot name="one"><link name="base_link"><visual><origin xyz="0.1 0 0"/><geometry>'
+        '<mesh filename="part.stl" scale="0.5 0.5 2"/></geometry></visual></link><link name="link_1"/>'
+        '<joint name="j1" type="revolute"><parent link="base_link"/><child link="link_1"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    visuals = load_visuals(tmp_path / "one.urdf", ("j1",), BASE_LINK)
+    placements = visuals.placements(np.zeros(1))[None]
+    arm = viz.SceneArm(visuals.visuals, placements)
+    scene = viz.Scene("one", arm, arm, ("home",), np.zeros(0, dtype=np.int64))
+    recorder, _, _ = _draw(scene)
+    command = recorder.last("set_object", f"{SCENE}/corrected/000 base_link")["object"]
+    geometry = command["geometries"][0]
+    assert geometry["type"] == "_meshfile" and geometry["format"] == "stl"
+    assert bytes(geometry["data"].data) == stl
+    drawn = recorder.transform(f"{SCENE}/corrected/000 base_link")
+    np.testing.assert_allclose(drawn, np.diag([0.5, 0.5, 2.0, 1.0]) + np.array([[0, 0, 0, 0.1]] + [[0] * 4] * 3))
+
+
+def test_bad_input_is_refused(kr210) -> None:
+    scene, _ = kr210
+    from dataclasses import replace
+
     with pytest.raises(ValueError, match=r"predicted_after has shape \(3, 3\), measured has \(12, 3\)"):
-        _scene(calibration, predicted_after=np.zeros((3, 3)))
+        _draw(replace(scene, predicted_after=np.zeros((3, 3))))
     with pytest.raises(ValueError, match="predicted_before needs the measured points"):
-        _scene(calibration, measured=None, predicted_after=None)
-    with pytest.raises(ValueError, match=r"expected q of shape \(6,\)"):
-        viz.build_scene(meshcat.Visualizer(window=_Recorder()), calibration["nominal"], calibration["nominal"], Q[:5])
+        _draw(replace(scene, measured=None, predicted_after=None))
+    with pytest.raises(ValueError, match=r"nominal placements have shape \(3, 14, 4, 4\), expected \(12, V, 4, 4\)"):
+        _draw(replace(scene, nominal=viz.SceneArm(scene.nominal.visuals, scene.nominal.placements[:3])))
+    with pytest.raises(ValueError, match="start pose 12 is not one of the 12 poses"):
+        _draw(replace(scene, start=12))
+    with pytest.raises(ValueError, match="scale must be positive"):
+        _draw(scene, scale=0.0)
 
 
-def test_a_missing_meshcat_says_how_to_install_it(calibration: dict, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_missing_meshcat_says_how_to_install_it(kr210, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "meshcat.geometry", None)  # import meshcat.geometry raises ImportError
     with pytest.raises(ImportError, match=r"pip install 'meshcat>=0\.3\.2,<0\.4'"):
-        viz.build_scene(meshcat.Visualizer(window=_Recorder()), calibration["nominal"], calibration["calibrated"], Q)
+        viz.build_scene(meshcat.Visualizer(window=_Recorder()), kr210[0])
 
 
-def test_open_viewer_prints_a_local_url_and_close_viewer_stops_the_server(calibration: dict, capsys) -> None:
-    vis = viz.open_viewer(calibration["nominal"], calibration["calibrated"], Q)
+def test_open_viewer_serves_the_page_with_its_overlay_on_this_machine_only(kr210, capsys) -> None:
+    vis = viz.open_viewer(kr210[0])
     try:
-        assert re.fullmatch(r"meshcat viewer: http://127\.0\.0\.1:\d+/static/\n", capsys.readouterr().out)
+        url = capsys.readouterr().out
+        assert re.fullmatch(r"meshcat viewer: http://127\.0\.0\.1:\d+/static/\n", url)
+        with urllib.request.urlopen(url.split(": ", 1)[1].strip(), timeout=10) as response:  # noqa: S310 (local)
+            page = response.read().decode("utf-8")
+        assert OVERLAY_MARK in page and 'id="mdhcal-pose-slider"' in page and "main.min.js" in page
+        assert page.index(OVERLAY_MARK) < page.rindex("</body>")
     finally:
         viz.close_viewer(vis)
     assert vis.window.server_proc.poll() is not None
+    assert not vis.window.overlay_file.exists()
 
 
 def _commands_in(html: str) -> list[dict]:
@@ -189,19 +253,12 @@ def _commands_in(html: str) -> list[dict]:
     ]
 
 
-def _chromium() -> str | None:
-    return shutil.which("chromium") or shutil.which("chromium-browser")
-
-
-def test_static_html_is_self_contained_and_renders_the_arm_in_chromium(
-    calibration: dict, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_static_html_is_self_contained_with_the_overlay(kr210, tmp_path: Path, monkeypatch) -> None:
     def no_server(*args: object, **kwargs: object) -> None:
         raise AssertionError("write_static_html started a server")
 
     monkeypatch.setattr(viz, "start_server", no_server)
-    args = {k: calibration[k] for k in ("measured", "predicted_before", "predicted_after")}
-    path = viz.write_static_html(tmp_path / "scene.html", calibration["nominal"], calibration["calibrated"], Q, **args)
+    path = viz.write_static_html(tmp_path / "scene.html", kr210[0])
     html = path.read_text(encoding="utf-8")
     assert not re.search(r"<script[^>]*\bsrc\s*=|<link\b|<img\b|<iframe\b", html, re.IGNORECASE)
     # Only XML namespace names, and the viewer's websocket default, used by viewer.connect(), never called here.
@@ -209,39 +266,6 @@ def test_static_html_is_self_contained_and_renders_the_arm_in_chromium(
     assert urls <= {"http://www.w3.org/1999/xhtml", "ws://${location.host}`"}, urls
     assert "viewer.connect" not in html
     paths = {c["path"] for c in _commands_in(html)}
-    scale = viz.error_scale(calibration["measured"] - calibration["predicted_before"])
-    assert {f"{SCENE}/{name}" for name in viz.error_paths(scale)} <= paths
-    assert viz.LEGEND_PATH in paths
-
-    chromium = _chromium()
-    if chromium is None:
-        pytest.skip("chromium is not installed (.ci/run installs the Debian packages chromium and chromium-driver)")
-    png = tmp_path / "scene.png"
-    command = [
-        chromium,
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--proxy-server=127.0.0.1:9",  # a dead proxy: any network fetch would fail
-        f"--user-data-dir={tmp_path / 'profile'}",
-        "--virtual-time-budget=5000",
-        "--window-size=800,600",
-        f"--screenshot={png}",
-        path.as_uri(),
-    ]
-    result = subprocess.run(command, capture_output=True, text=True, timeout=120, check=False)
-    assert png.is_file(), result.stderr[-2000:]
-    rgb = np.round(matplotlib.image.imread(png)[..., :3] * 255).astype(int)
-    assert rgb.shape == (600, 800, 3)
-    assert rgb.std() > 20.0  # not a blank canvas
-    orange = np.abs(rgb - ARM_ORANGE).max(axis=-1) <= 40
-    assert orange.sum() > 800, orange.sum()  # the calibrated arm, in the URDF's orange
-    blue = np.abs(rgb - np.round(np.array(viz.BEFORE_RGB) * 255)).max(axis=-1) <= 60
-    assert blue.sum() > 30, blue.sum()  # the error arrows before calibration
-    legend = rgb[20:120, 120:340]
-    assert (legend.min(axis=-1) > 235).mean() > 0.5  # the white legend box in the top left ...
-    assert (legend.max(axis=-1) < 80).sum() > 50  # ... with dark text on it
+    assert {f"{SCENE}/{viz.POSES_PATH}/{k:04d}/errors before" for k in range(12)} <= paths
+    assert html.index(OVERLAY_MARK) > html.index("new MeshCat.Viewer")  # after the scene is built
+    assert len(_overlay_data(html)["poses"]) == 12

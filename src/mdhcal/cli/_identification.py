@@ -153,9 +153,10 @@ def run_identification(
         urdf_text = corrected_urdf_text(model, calibration)
         files = export_calibration(calibration, folder, nominal_urdf=model.urdf, urdf_text=urdf_text, run_id=run_id)
         if report:
-            progress("writing report.html and scene.html")
+            progress("writing report.html")
             files["report"] = write_identification_report(folder / "report.html", result, nominal, ident.q,
                                                           evaluation, run_id=run_id)  # fmt: skip
+            progress("writing the meshcat scene scene.html")
             held_out = None if evaluation is None else (validation, evaluation)
             files["scene"] = write_run_scene(folder, model, calibration, ident, held_out, run_id, package_dirs)
         return files

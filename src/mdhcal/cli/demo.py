@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     model = load_model_noted(args.model)
     started = time.perf_counter()
     outcome = run_demo(
-        args.out, seed=args.seed, model=model, progress=Progress(5, not args.quiet), package_dirs=args.package_dir
+        args.out, seed=args.seed, model=model, progress=Progress(6, not args.quiet), package_dirs=args.package_dir
     )
     for line in outcome.notes:
         note(line)

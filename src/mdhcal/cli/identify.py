@@ -152,7 +152,7 @@ def run(args: argparse.Namespace) -> int:
     model = load_chain_model(args) if args.urdf else load_model_noted(args.model)
     data, data_text = load_data(args.data, reading_table(model.table, args))
     n_validation = sum(s == "validation" for s in data.sets)
-    steps = 2 + (n_validation > 0) + (not args.no_report)
+    steps = 2 + (n_validation > 0) + 2 * (not args.no_report)
     outcome = run_identification(
         model,
         data,
