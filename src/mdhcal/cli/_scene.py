@@ -26,7 +26,7 @@ from ..model.urdf_layout import BASE_LINK, table_urdf_text
 
 Array = npt.NDArray[np.float64]
 
-MAGNIFIED_SHIFT = 0.1  # [m] the largest displacement of a visual between the two arms, drawn by default
+MAGNIFIED_SHIFT = 0.15  # [m] the largest displacement of a visual between the two arms, drawn by default
 
 
 @dataclass(frozen=True)

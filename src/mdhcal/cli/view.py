@@ -63,7 +63,7 @@ def add(sub, common) -> None:
         metavar="K",
         type=positive,
         help="draw the corrected arm's difference from the nominal K times larger (default: a round K that "
-        "draws the largest displacement of a link about 10 cm; 1: true to scale)",
+        "draws the largest displacement of a link about 15 cm; 1: true to scale)",
     )
     p.add_argument("--urdf", metavar="FILE", help="the robot's URDF, drawn as the nominal model")
     p.add_argument("--base-frame", metavar="LINK", help="with --urdf: the link the MD-H base is expressed in")
