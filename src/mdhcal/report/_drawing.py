@@ -128,7 +128,7 @@ def draw_floor(vis: meshcat.Visualizer, content: Array, floor: float) -> None:
     g = meshcat_geometry()
 
     low, high = content[:, :2].min(axis=0), content[:, :2].max(axis=0)
-    width = float(max(high - low)) * 1.5 + 1e-3
+    width = max(float(max(high - low)) * 1.5, 0.5)  # [m]
     step = next((s for s in (0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 5.0) if width / s <= 24), 10.0)
     low = np.floor((low - 0.25 * (high - low).max()) / step) * step
     high = np.ceil((high + 0.25 * (high - low).max()) / step) * step

@@ -1,4 +1,4 @@
-"""Plain-numpy geometry of the meshcat scene: sphere and arrow meshes, boxes around URDF visuals, colours.
+"""Plain-numpy geometry of the meshcat scene: sphere and arrow meshes, transforms, colours.
 
 Nothing here imports meshcat: the meshes are vertex, face and colour arrays
 that :mod:`mdhcal.report._drawing` hands to it.
@@ -75,31 +75,6 @@ def _tile(vertices: Array, template: Faces, colors: Array) -> tuple[Array, Faces
     m, v = vertices.shape[:2]
     faces = (template[None] + v * np.arange(m)[:, None, None]).reshape(-1, 3)
     return vertices.reshape(-1, 3), faces, np.repeat(colors, v, axis=0)
-
-
-def box_corners(*boxes: Array) -> Array:
-    """Every corner of boxes given by their lower and upper corners (K, 2, 3), shape (8 K, 3) [m]."""
-    pick = np.array(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij")).reshape(3, -1).T  # (8, 3) of 0 / 1
-    return np.concatenate([b[:, pick, [0, 1, 2]].reshape(-1, 3) for b in boxes])
-
-
-def box_around(geometry: Any, placement: Array, inflate: float) -> Array:
-    """Lower and upper corner of the axis-aligned box around a URDF cylinder, box or sphere [m], shape (2, 3).
-
-    Args:
-        geometry: The URDF geometry.
-        placement: Its placement in the base (4, 4); URDF cylinders run along its z axis.
-        inflate: Factor on radii and box sizes.
-    """
-    rotation = placement[:3, :3]
-    if geometry.cylinder is not None:
-        axis, radius = rotation[:, 2], inflate * geometry.cylinder.radius
-        half = np.abs(axis) * geometry.cylinder.length / 2.0 + radius * np.sqrt(np.clip(1.0 - axis**2, 0.0, 1.0))
-    elif geometry.box is not None:
-        half = np.abs(rotation) @ (inflate * np.asarray(geometry.box.size, dtype=float) / 2.0)
-    else:
-        half = np.full(3, inflate * geometry.sphere.radius)
-    return np.array([placement[:3, 3] - half, placement[:3, 3] + half])
 
 
 def translation(offset: Any) -> Array:

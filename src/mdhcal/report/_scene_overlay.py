@@ -10,14 +10,22 @@ static file, or the live page our server serves). It is sized in CSS with
 - writes the pose id and its errors (mm) into the pose control,
 - fits the camera to the scene for the window's aspect, at load and on resize.
 
-Nothing here imports meshcat. The colours are distinctive, so that pixel tests can find them.
+Nothing here imports meshcat (the drawing module imports it lazily). The colours
+are distinctive, so that pixel tests can find them.
 """
 
 from __future__ import annotations
 
 import html
 import json
+from collections.abc import Sequence
 from typing import Any
+
+import numpy as np
+
+from ..units import MM_PER_M
+from ._drawing import ARM_RGB, BEFORE_RGB, CLOUD_RGB, GHOST_OPACITY, GHOST_RGB
+from ._meshes import RESIDUAL_STOPS
 
 LEGEND_BORDER = "#b0179c"  # magenta: the legend box
 POSE_BORDER = "#0a8f8f"  # teal: the pose control
@@ -161,3 +169,59 @@ def insert_overlay(page: str, overlay: str) -> str:
     if at < 0:
         raise ValueError("the meshcat page has no </body>")
     return page[:at] + overlay + page[at:]
+
+
+def pose_rows(pose_ids: Sequence[str], point_pose: Any, points: Any, before: Any, after: Any) -> list[dict[str, Any]]:
+    """Per pose: its id and the norms of its errors before and after [mm], one per point of that pose.
+
+    Args:
+        pose_ids: (P,) ids.
+        point_pose: The pose (0-based) of each point, shape (K,).
+        points: Measured points [m], shape (K, 3), or None.
+        before, after: Predicted points [m], shape (K, 3), or None.
+    """
+    rows = []
+    for k, pose_id in enumerate(pose_ids):
+        mine = np.asarray(point_pose) == k
+        row: dict[str, Any] = {"id": pose_id, "before_mm": [], "after_mm": []}
+        for key, predicted in (("before_mm", before), ("after_mm", after)):
+            if points is not None and predicted is not None:
+                norms = np.linalg.norm(points[mine] - predicted[mine], axis=1) * MM_PER_M
+                row[key] = np.round(norms, 3).tolist()
+        rows.append(row)
+    return rows
+
+
+def scene_legend(
+    title: str, magnify: float, scale: float, vmax: float, shown: tuple[bool, bool, bool], notes: Sequence[str]
+) -> str:
+    """The legend of the scene: what each colour is, the magnifications, the residual range [mm], the notes.
+
+    Args:
+        title: Its heading.
+        magnify: The factor on the corrected arm's difference from the nominal.
+        scale: The factor on the error arrows.
+        vmax: The residual drawn red [m].
+        shown: Whether errors before, errors after and measured points are drawn.
+        notes: Remarks (stand-ins for missing meshes).
+    """
+
+    def css(rgb: Any, alpha: float = 1.0) -> str:
+        r, g, b = (int(round(255 * c)) for c in rgb[:3])
+        return f"rgba({r},{g},{b},{alpha:g})"
+
+    difference = " (true to scale)" if magnify == 1.0 else f", its difference from the nominal \u00d7{magnify:g}"
+    rows = [
+        (css(GHOST_RGB, GHOST_OPACITY + 0.2), "nominal URDF (ghost)"),
+        (css(ARM_RGB), f"corrected URDF{difference}"),
+    ]
+    before, after, points = shown
+    if before:
+        rows.append((css(BEFORE_RGB), f"error before calibration \u00d7{scale:g}"))
+    if after:
+        gradient = ",".join(css(c) for c in RESIDUAL_STOPS)
+        label = f"point, error after \u00d7{scale:g}: residual 0\u2013{vmax * MM_PER_M:.2f} mm"
+        rows.append((f"linear-gradient(90deg,{gradient})", label))
+    if points:
+        rows.append((css(CLOUD_RGB), "measured points of every pose"))
+    return legend_html(title, rows, [], list(notes))

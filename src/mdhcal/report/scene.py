@@ -38,11 +38,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from ..units import MM_PER_M
 from ._drawing import (
-    ARM_RGB,
     BEFORE_RGB,
-    CLOUD_RGB,
     GHOST_OPACITY,
     GHOST_RGB,
     POINTS_PATH,
@@ -55,9 +52,9 @@ from ._drawing import (
     style_view,
 )
 from ._meshcat_server import start_server, stop_server
-from ._meshes import RESIDUAL_STOPS, residual_colors
+from ._meshes import residual_colors
 from ._scene_arms import column_major, local_bounds, world_corners
-from ._scene_overlay import insert_overlay, legend_html, overlay_html
+from ._scene_overlay import insert_overlay, overlay_html, pose_rows, scene_legend
 from ._scene_window import OfflineWindow
 
 if TYPE_CHECKING:
@@ -170,13 +167,15 @@ def build_scene(vis: meshcat.Visualizer, scene: Scene, *, scale: float | None = 
         vmax, paths = draw_points(root, scene.point_pose, len(scene.pose_ids), points, before, after, scale, size,
                                   scene.start)  # fmt: skip
     data = {
-        "poses": _pose_rows(scene, points, before, after),
+        "poses": pose_rows(scene.pose_ids, scene.point_pose, points, before, after),
         "start": scene.start,
         "arms": arms,
         "point_paths": [f"/meshcat/{SCENE_PATH}/{p}" for p in paths],
         "camera": style_view(vis, content),
     }
-    return float(scale), overlay_html(data, _legend(scene, scale, vmax, before is not None, after is not None))
+    legend = scene_legend(scene.title, scene.magnify, scale, vmax, (before is not None, after is not None,
+                          points is not None), scene.notes)  # fmt: skip
+    return float(scale), overlay_html(data, legend)
 
 
 def write_static_html(path: str | Path, scene: Scene, *, scale: float | None = None) -> Path:
@@ -314,43 +313,6 @@ def _content(scene: Scene, points: Array | None) -> tuple[Array, float]:
     if not parts:
         raise ValueError("nothing to draw: no visuals and no points")
     return np.concatenate(parts), 0.0 if floor is None else floor
-
-
-def _pose_rows(scene: Scene, points: Array | None, before: Array | None, after: Array | None) -> list[dict]:
-    """Per pose: its id and the norms of its errors before and after [mm], one per point."""
-    rows = []
-    for k, pose_id in enumerate(scene.pose_ids):
-        mine = scene.point_pose == k
-        row: dict[str, Any] = {"id": pose_id, "before_mm": [], "after_mm": []}
-        for key, predicted in (("before_mm", before), ("after_mm", after)):
-            if points is not None and predicted is not None:
-                norms = np.linalg.norm(points[mine] - predicted[mine], axis=1) * MM_PER_M
-                row[key] = np.round(norms, 3).tolist()
-        rows.append(row)
-    return rows
-
-
-def _legend(scene: Scene, scale: float, vmax: float, before: bool, after: bool) -> str:
-    def css(rgb: Any, alpha: float = 1.0) -> str:
-        r, g, b = (int(round(255 * c)) for c in rgb[:3])
-        return f"rgba({r},{g},{b},{alpha:g})"
-
-    difference = (
-        " (true to scale)" if scene.magnify == 1.0 else f", its difference from the nominal \u00d7{scene.magnify:g}"
-    )
-    rows = [
-        (css(GHOST_RGB, GHOST_OPACITY + 0.2), "nominal URDF (ghost)"),
-        (css(ARM_RGB), f"corrected URDF{difference}"),
-    ]
-    if before:
-        rows.append((css(BEFORE_RGB), f"error before calibration \u00d7{scale:g}"))
-    if after:
-        gradient = ",".join(css(c) for c in RESIDUAL_STOPS)
-        label = f"point, error after \u00d7{scale:g}: residual 0\u2013{vmax * MM_PER_M:.2f} mm"
-        rows.append((f"linear-gradient(90deg,{gradient})", label))
-    if scene.measured is not None:
-        rows.append((css(CLOUD_RGB), "measured points of every pose"))
-    return legend_html(scene.title, rows, [], list(scene.notes))
 
 
 def _check(scene: Scene) -> tuple[Array | None, Array | None, Array | None]:
