@@ -280,6 +280,17 @@ def test_mesh_dir_and_continuous_joints(tmp_path: Path, rng) -> None:
         _assert_placements_match_yourdfpy(visuals, q)
 
 
+def test_a_geometry_pinocchio_does_not_know_gets_a_stand_in(tmp_path: Path) -> None:
+    path = tmp_path / "r.urdf"
+    path.write_text(_STAND_INS.replace('<mesh filename="meshes/present.obj" scale="-1 1 1"/>', '<capsule radius="1"/>'))
+    c = load_visuals(path, ["j1", "j2"]).visuals[2]
+    assert (c.kind, c.size, c.note) == (
+        "box",
+        (0.04,) * 3,
+        "link c: geometry <capsule> is not drawn: drawn as a 4 cm box",
+    )
+
+
 def test_bad_input_is_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="URDF file not found"):
         load_visuals(tmp_path / "none.urdf", [])
