@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from mdhcal.report import scene as viz
+from mdhcal.report._drawing import ARM_RGB
 from mdhcal.report._scene_overlay import LEGEND_BORDER, POSE_BORDER
 
 from ..chromium import screenshot
@@ -53,7 +54,7 @@ def _check(rgb: np.ndarray, min_arm_fraction: float) -> dict:
     inside = _near(rgb[pose[0] + 4 : pose[1] - 3, pose[2] + 4 : pose[3] - 3], _rgb(POSE_BORDER), 40)
     assert inside.mean() > 0.03, inside.mean()
     # the corrected arm: orange pixels, away from the overlay, inside the central region, of a real size
-    orange = _near(rgb, np.round(np.array(viz.ARM_RGB) * 255), 90) & (rgb[..., 0] > 150) & (rgb[..., 2] < 90)
+    orange = _near(rgb, np.round(np.array(ARM_RGB) * 255), 90) & (rgb[..., 0] > 150) & (rgb[..., 2] < 90)
     for top, bottom, left, right in (legend, pose):
         orange[top : bottom + 1, left : right + 1] = False
     assert orange.mean() > min_arm_fraction, orange.mean()
