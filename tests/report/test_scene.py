@@ -157,18 +157,22 @@ def test_each_pose_has_its_points_arrows_and_errors_in_mm(kr210) -> None:
     k = 5
     node = f"{SCENE}/{viz.POSES_PATH}/{k:04d}"
     assert data["point_paths"][k] == node
-    for name, predicted in (("errors before", "predicted_before"), ("errors after", "predicted_after")):
-        geometry = recorder.last("set_object", f"{node}/{name}")["object"]["geometries"][0]
-        vertices = _array(geometry["data"]["attributes"]["position"]).reshape(-1, 32, 3)
+    # one mesh per pose: its sphere (117 vertices), its arrow before, its arrow after (32 vertices each)
+    attributes = recorder.last("set_object", node)["object"]["geometries"][0]["data"]["attributes"]
+    vertices = _array(attributes["position"])
+    assert vertices.shape == (117 + 2 * 32, 3)
+    middle = 0.5 * (vertices[:117].min(axis=0) + vertices[:117].max(axis=0))
+    np.testing.assert_allclose(middle, parts["measured"][k], atol=1e-5)  # a sphere around the point
+    for at, predicted in ((117, "predicted_before"), (117 + 32, "predicted_after")):
         start = parts[predicted][k]
-        np.testing.assert_allclose(vertices[0, 30], start + scale * (parts["measured"][k] - start), atol=1e-5)
-        np.testing.assert_allclose(vertices[0, 31], start, atol=1e-5)
+        np.testing.assert_allclose(vertices[at + 30], start + scale * (parts["measured"][k] - start), atol=1e-5)
+        np.testing.assert_allclose(vertices[at + 31], start, atol=1e-5)
     visible = {c["path"]: c["value"] for c in recorder.commands if c["type"] == "set_property"
                and c["property"] == "visible" and c["path"].startswith(f"{SCENE}/{viz.POSES_PATH}/")}  # fmt: skip
     assert [path for path, shown in visible.items() if shown] == [data["point_paths"][scene.start]]
     # the colour of each pose's points: its residual after, the largest red
     residual = np.linalg.norm(parts["measured"] - parts["predicted_after"], axis=1)
-    worst = f"{SCENE}/{viz.POSES_PATH}/{int(np.argmax(residual)):04d}/points"
+    worst = f"{SCENE}/{viz.POSES_PATH}/{int(np.argmax(residual)):04d}"
     colors = _array(recorder.last("set_object", worst)["object"]["geometries"][0]["data"]["attributes"]["color"])
     np.testing.assert_allclose(colors[0], [0.85, 0.1, 0.1], atol=1e-6)
 
@@ -266,6 +270,6 @@ def test_static_html_is_self_contained_with_the_overlay(kr210, tmp_path: Path, m
     assert urls <= {"http://www.w3.org/1999/xhtml", "ws://${location.host}`"}, urls
     assert "viewer.connect" not in html
     paths = {c["path"] for c in _commands_in(html)}
-    assert {f"{SCENE}/{viz.POSES_PATH}/{k:04d}/errors before" for k in range(12)} <= paths
+    assert {f"{SCENE}/{viz.POSES_PATH}/{k:04d}" for k in range(12)} <= paths
     assert html.index(OVERLAY_MARK) > html.index("new MeshCat.Viewer")  # after the scene is built
     assert len(_overlay_data(html)["poses"]) == 12

@@ -111,7 +111,9 @@ def make_scene(
     corrected_file = source.corrected_urdf or _generated(
         work / "corrected.urdf", table_urdf_text(calibration.corrected_table, offset, nominal=table)
     )
-    packages = find_package_dirs(list(source.package_dirs), os.environ)
+    named = any("package://" in f.read_text(encoding="utf-8") for f in (nominal_file, corrected_file))
+    wanted = named or source.package_dirs  # the search (and the check of --package-dir) only where it matters
+    packages = find_package_dirs(list(source.package_dirs), os.environ) if wanted else ()
     arms, notes = [], []
     for file, mesh_dir in ((nominal_file, None), (corrected_file, source.mesh_dir)):
         visuals = load_visuals(file, table.joint_names, source.base_frame, packages, mesh_dir=mesh_dir)

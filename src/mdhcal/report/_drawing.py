@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from ._meshes import arrow_mesh, hex_color, residual_colors, sphere_mesh, translation
+from ._meshes import arrow_mesh, hex_color, merge_meshes, residual_colors, select_copies, sphere_mesh, translation
 from ._scene_arms import intrinsic, local_bounds, meshcat_object
 
 if TYPE_CHECKING:
@@ -93,6 +93,9 @@ def draw_points(
 ) -> tuple[float, list[str]]:
     """Every measured point small and grey, and per pose its points and error arrows (shown at that pose only).
 
+    Each pose is one mesh (one meshcat object, which keeps the file small and quick to write): its
+    spheres (117 vertices each), then its arrows before (32 vertices each), then its arrows after.
+
     Returns:
         The residual drawn red [m] (0 if none) and the node of each pose, under ``vis``.
     """
@@ -102,19 +105,17 @@ def draw_points(
         vmax = float(norms.max(initial=0.0)) or 1e-6
         colors = residual_colors(norms, vmax)
     vis[POINTS_PATH].set_object(_mesh(*sphere_mesh(points, 0.003 * size, np.tile(CLOUD_RGB, (len(points), 1)))))
+    meshes = [sphere_mesh(points, 0.008 * size, colors)]  # every point's, then picked per pose
+    for predicted, tint in zip((before, after), (np.tile(BEFORE_RGB, (len(points), 1)), colors), strict=True):
+        if predicted is not None:
+            meshes.append(arrow_mesh(predicted, predicted + scale * (points - predicted), 0.0025 * size, tint))
     paths = []
     for k in range(n_poses):
         node, mine = vis[POSES_PATH][f"{k:04d}"], point_pose == k
         paths.append(f"{POSES_PATH}/{k:04d}")
         if not mine.any():
             continue
-        node["points"].set_object(_mesh(*sphere_mesh(points[mine], 0.008 * size, colors[mine])))
-        tints = (np.tile(BEFORE_RGB, (int(mine.sum()), 1)), colors[mine])
-        for name, predicted, tint in zip(("errors before", "errors after"), (before, after), tints, strict=True):
-            if predicted is not None:
-                start_points = predicted[mine]
-                tips = start_points + scale * (points[mine] - start_points)
-                node[name].set_object(_mesh(*arrow_mesh(start_points, tips, 0.0025 * size, tint)))
+        node.set_object(_mesh(*merge_meshes([select_copies(m, len(points), mine) for m in meshes])))
         node.set_property("visible", k == start)
     return vmax, paths
 
@@ -175,7 +176,7 @@ def style_view(vis: meshcat.Visualizer, content: Array) -> dict[str, Any]:
     }
 
 
-def _outermost(points: Array, n: int = 96) -> Array:
+def _outermost(points: Array, n: int = 64) -> Array:
     """The points farthest along n directions spread over the sphere (at most n of them), shape (<= n, 3)."""
     k = np.arange(n) + 0.5
     z = 1.0 - 2.0 * k / n

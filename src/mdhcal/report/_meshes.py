@@ -77,6 +77,23 @@ def _tile(vertices: Array, template: Faces, colors: Array) -> tuple[Array, Faces
     return vertices.reshape(-1, 3), faces, np.repeat(colors, v, axis=0)
 
 
+def select_copies(mesh: tuple[Array, Faces, Array], count: int, mask: npt.ArrayLike) -> tuple[Array, Faces, Array]:
+    """The copies ``mask`` (shape (count,) of bool) of a mesh of ``count`` equal copies (as :func:`_tile` makes)."""
+    vertices, faces, colors = mesh
+    per = len(vertices) // count
+    template = faces[: len(faces) // count]
+    picked = np.asarray(mask)
+    return _tile(vertices.reshape(count, per, 3)[picked], template, colors.reshape(count, per, 3)[picked, 0])
+
+
+def merge_meshes(parts: list[tuple[Array, Faces, Array]]) -> tuple[Array, Faces, Array]:
+    """One mesh of several (vertices (V, 3), faces (F, 3), colours (V, 3)), in their order."""
+    offsets = np.cumsum([0] + [len(v) for v, _, _ in parts[:-1]])
+    vertices = np.concatenate([v for v, _, _ in parts])
+    faces = np.concatenate([f + o for (_, f, _), o in zip(parts, offsets, strict=True)])
+    return vertices, faces, np.concatenate([c for _, _, c in parts])
+
+
 def translation(offset: Any) -> Array:
     """The transform (4, 4) that moves by ``offset`` [m], shape (3,)."""
     transform = np.eye(4)
