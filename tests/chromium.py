@@ -107,3 +107,26 @@ def page_metrics(page: Path, width: int, height: int, work: Path) -> dict:
     found = re.search(r"MDHCAL-PROBE(.*?)MDHCAL-PROBE", result.stdout, re.DOTALL)
     assert found, (result.stdout[-1000:], result.stderr[-2000:])
     return json.loads(html.unescape(found.group(1)))
+
+
+def page_value(page: Path, width: int, height: int, work: Path, body: str) -> object:
+    """The JSON value a script returns inside ``page`` at a ``width`` x ``height`` window, after load.
+
+    ``body`` is the body of a JavaScript function run 100 ms after load; what it returns
+    (JSON-able) is returned here. The page is copied with the script appended.
+    """
+    script = (
+        '<script>window.addEventListener("load", function () { setTimeout(function () {'
+        f" var value = (function () {{ {body} }})();"
+        ' var pre = document.createElement("pre"); var mark = "MDHCAL-" + "VALUE";'
+        " pre.textContent = mark + JSON.stringify(value) + mark; document.body.appendChild(pre);"
+        " }, 100); });</script>"
+    )
+    probed = work / f"valued-{page.name}"
+    probed.write_text(page.read_text(encoding="utf-8") + script, encoding="utf-8")
+    result = _run(
+        ["--virtual-time-budget=5000", f"--window-size={width},{height}", "--dump-dom", probed.as_uri()], work
+    )
+    found = re.search(r"MDHCAL-VALUE(.*?)MDHCAL-VALUE", result.stdout, re.DOTALL)
+    assert found, (result.stdout[-1000:], result.stderr[-2000:])
+    return json.loads(html.unescape(found.group(1)))

@@ -1,4 +1,5 @@
-"""The static scene in headless Chromium, judged from its pixels: robot in frame, legend and pose control inside.
+"""The static scene in headless Chromium: from its pixels, robot in frame, legend and pose control inside;
+from its script, the pose control moves the arms.
 
 The shipped arm and TIAGo (its own meshes) at 800x600 and at 600x900. The
 colours are the scene's own and distinctive: the orange corrected arm, the
@@ -7,6 +8,7 @@ magenta legend border, the teal pose-control border.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -15,8 +17,9 @@ import pytest
 from mdhcal.report import scene as viz
 from mdhcal.report._drawing import ARM_RGB
 from mdhcal.report._scene_overlay import LEGEND_BORDER, POSE_BORDER
+from mdhcal.units import MM_PER_M
 
-from ..chromium import screenshot
+from ..chromium import page_value, screenshot
 from .scene_data import kr210_scene, tiago_scene
 
 SIZES = ((800, 600), (600, 900))
@@ -94,3 +97,30 @@ def test_tiago_scene_fits_the_window(pages: dict[str, Path], size: tuple[int, in
     found = _check(rgb, min_arm_fraction=0.03)  # TIAGo's meshes: base, torso, head, arm
     rows, cols = np.nonzero(found["orange"])
     assert rows.max() - rows.min() > 0.3 * size[1]  # a robot as tall as a third of the window at least
+
+
+def test_the_pose_control_moves_the_arms_and_shows_the_pose(tmp_path: Path) -> None:
+    scene, parts = kr210_scene(tmp_path)
+    page = viz.write_static_html(tmp_path / "kr210.html", scene)
+    k = next(i for i, v in enumerate(scene.corrected.visuals) if v.link == "link_4")
+    path = f"/meshcat/{viz.SCENE_PATH}/corrected/{k:03d} link_4"
+    body = (
+        'document.getElementById("mdhcal-next").click(); document.getElementById("mdhcal-next").click();'
+        f" var node = viewer.scene_tree.find({json.dumps(path.split('/')[1:])}).object; node.updateMatrix();"
+        " var shown = [];"
+        f' viewer.scene_tree.find(["meshcat", "{viz.SCENE_PATH}", "{viz.POSES_PATH}"]).object.children'
+        ".forEach(function (c) { if (c.visible) { shown.push(c.name); } });"
+        ' return {slider: document.getElementById("mdhcal-pose-slider").value, matrix: Array.from(node.matrix.elements),'
+        ' text: document.getElementById("mdhcal-pose-text").textContent, shown: shown.length};'
+    )
+    value = page_value(page, 800, 600, tmp_path, body)
+    now = scene.start + 2
+    assert value["slider"] == str(now)
+    assert value["text"].startswith(f"pose {now + 1} / 12: {scene.pose_ids[now]}")
+    before = np.linalg.norm(parts["measured"][now] - parts["predicted_before"][now]) * MM_PER_M
+    assert f"error before {before:.2f} mm" in value["text"]
+    # link_4's cylinder where the corrected URDF puts it at that pose (its cylinder turned from y to z)
+    y_to_z = np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
+    expected = scene.corrected.placements[now, k] @ y_to_z
+    np.testing.assert_allclose(np.array(value["matrix"]).reshape(4, 4).T, expected, atol=1e-5)
+    assert value["shown"] == 1  # that pose's points and arrows only
