@@ -110,7 +110,8 @@ def test_the_pose_control_moves_the_arms_and_shows_the_pose(tmp_path: Path) -> N
         " var shown = [];"
         f' viewer.scene_tree.find(["meshcat", "{viz.SCENE_PATH}", "{viz.POSES_PATH}"]).object.children'
         ".forEach(function (c) { if (c.visible) { shown.push(c.name); } });"
-        ' return {slider: document.getElementById("mdhcal-pose-slider").value, matrix: Array.from(node.matrix.elements),'
+        ' return {slider: document.getElementById("mdhcal-pose-slider").value,'
+        " matrix: Array.from(node.matrix.elements),"
         ' text: document.getElementById("mdhcal-pose-text").textContent, shown: shown.length};'
     )
     value = page_value(page, 800, 600, tmp_path, body)
