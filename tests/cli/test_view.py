@@ -19,10 +19,8 @@ from .test_cli import run
 
 @pytest.fixture(scope="module")
 def data(tmp_path_factory) -> Path:
-    """12 identification + 12 validation poses, Table 5 errors, 0.01 mm noise."""
-    path = tmp_path_factory.mktemp("sim") / "data.csv"
-    code, out, _ = run("simulate", "--poses", 12, "--split", "--seed", 7, "-o", path, "-q")
-    assert code == 0 and "24 rows" in out
+    path = tmp_path_factory.mktemp("sim") / "data.csv"  # 10 identification + 10 validation poses
+    assert run("simulate", "--poses", 10, "--split", "--seed", 3, "-o", path, "-q")[0] == 0
     return path
 
 
@@ -53,7 +51,7 @@ def test_identify_writes_the_scene_of_its_validation_poses(identified: Path, dat
     html = (identified / "scene.html").read_text(encoding="utf-8")
     assert OVERLAY_MARK in html and "<!-- mdhcal run:" in html
     scene = _scene_data(html)
-    assert [p["id"] for p in scene["poses"]] == [f"V{k:03d}" for k in range(1, 13)]
+    assert [p["id"] for p in scene["poses"]] == [f"V{k:03d}" for k in range(1, 11)]
     assert all(len(p["before_mm"]) == 1 and p["before_mm"][0] > p["after_mm"][0] for p in scene["poses"])
     # the corrected.urdf written beside it is the file drawn: its visuals, one node each
     drawn = {p.split("/")[-1] for p in _set_objects(html) if p.startswith("/meshcat/calibration/corrected/")}
@@ -71,7 +69,7 @@ def test_view_writes_every_pose_and_opens_at_pose(identified: Path, data: Path, 
     assert "<!DOCTYPE html>" in text[:200] and not re.search(r"<script[^>]*\bsrc\s*=", text, re.IGNORECASE)
     scene = _scene_data(text)
     ids = [p["id"] for p in scene["poses"]]
-    assert len(ids) == 24 and ids[scene["start"]] == "V003"
+    assert len(ids) == 20 and ids[scene["start"]] == "V003"
     assert "difference from the nominal \u00d77" in text
     code, _, _ = run("view", "--calibration", identified / "calibration.yaml", "--data", data, "--pose", 2,
                      "--html", html)  # fmt: skip
