@@ -14,6 +14,7 @@ import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -23,6 +24,10 @@ from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation
 from ..measurements import MeasurementSet
 from ..model.urdf_layout import BASE_LINK, table_urdf_text
+
+if TYPE_CHECKING:
+    from ..report.scene import Scene
+    from ._model import Model
 
 Array = npt.NDArray[np.float64]
 
@@ -93,20 +98,44 @@ def make_scene(
     *,
     start_row: int | None = None,
     magnify: float | None = None,
-):
+) -> Scene:
     """The :class:`mdhcal.report.scene.Scene` of :func:`write_scene`; generated URDFs go into ``work``."""
     from ..calibration.evaluation import representative_row
-    from ..model.packages import find_package_dirs
-    from ..model.visuals import load_visuals, magnified_placements
-    from ..report._scene_arms import drawable
-    from ..report.scene import Scene, SceneArm, error_scale
+    from ..report.scene import Scene, SceneArm
 
-    table = calibration.nominal_table
     rows, qs, ids = _poses(calibration, data, evaluation)
     if start_row is None:
         start_row = representative_row(evaluation) if evaluation is not None else int(rows[0])
     start = int(np.flatnonzero(rows == start_row)[0]) if start_row in rows else 0
-    offset = calibration.target_offsets[0]
+    (nominal, nominal_at), (corrected, corrected_at), notes = _arms(calibration, source, qs, work)
+    magnify, corrected_at = _magnified(nominal_at, corrected_at, magnify)
+    points = {}
+    if evaluation is not None:
+        points = {"measured": evaluation.measured, "predicted_before": evaluation.predicted_before,
+                  "predicted_after": evaluation.predicted_after}  # fmt: skip
+    point_pose = np.searchsorted(rows, evaluation.rows) if evaluation is not None else np.zeros(0, dtype=np.int64)
+    return Scene(
+        title=calibration.nominal_table.name,
+        nominal=SceneArm(nominal, nominal_at),
+        corrected=SceneArm(corrected, corrected_at),
+        pose_ids=ids,
+        point_pose=point_pose,
+        start=start,
+        magnify=magnify,
+        notes=notes,
+        **points,
+    )
+
+
+def _arms(
+    calibration: Calibration, source: SceneSource, qs: Array, work: Path
+) -> tuple[tuple[tuple, Array], tuple[tuple, Array], tuple[str, ...]]:
+    """(visuals, placements (P, V, 4, 4)) of the nominal and the corrected URDF at ``qs``, and the notes."""
+    from ..model.packages import find_package_dirs
+    from ..model.visuals import load_visuals
+    from ..report._scene_arms import drawable
+
+    table, offset = calibration.nominal_table, calibration.target_offsets[0]
     nominal_file = source.nominal_urdf or _generated(work / "nominal.urdf", table_urdf_text(table, offset))
     corrected_file = source.corrected_urdf or _generated(
         work / "corrected.urdf", table_urdf_text(calibration.corrected_table, offset, nominal=table)
@@ -120,28 +149,23 @@ def make_scene(
         drawn, remarks = drawable(visuals.visuals)
         arms.append((drawn, visuals.placements(qs).reshape(len(qs), len(drawn), 4, 4)))
         notes += [n for n in (*visuals.notes, *remarks) if n not in notes]
-    placements = arms[1][1]
-    if magnify is None:  # a round factor that draws the largest displacement of a visual about 10 cm
-        shift = (placements - arms[0][1])[..., :3, 3].reshape(-1, 3) if placements.shape == arms[0][1].shape else []
-        magnify = max(error_scale(shift, MAGNIFIED_SHIFT), 1.0) if len(shift) else 1.0
-    if magnify != 1.0:
-        placements = magnified_placements(arms[0][1], arms[1][1], magnify)
-    points = {}
-    if evaluation is not None:
-        points = {"measured": evaluation.measured, "predicted_before": evaluation.predicted_before,
-                  "predicted_after": evaluation.predicted_after}  # fmt: skip
-    point_pose = np.searchsorted(rows, evaluation.rows) if evaluation is not None else np.zeros(0, dtype=np.int64)
-    return Scene(
-        title=table.name,
-        nominal=SceneArm(tuple(arms[0][0]), arms[0][1]),
-        corrected=SceneArm(tuple(arms[1][0]), placements),
-        pose_ids=ids,
-        point_pose=point_pose,
-        start=start,
-        magnify=magnify,
-        notes=tuple(notes),
-        **points,
-    )
+    return arms[0], arms[1], tuple(notes)
+
+
+def _magnified(nominal: Array, corrected: Array, magnify: float | None) -> tuple[float, Array]:
+    """The factor (default: a round one that draws the largest displacement about :data:`MAGNIFIED_SHIFT`)
+    and the corrected placements (P, V, 4, 4) with their difference from the nominal ones magnified by it.
+
+    Two URDFs with different visuals are drawn as they are (factor 1).
+    """
+    from ..model.visuals import magnified_placements
+    from ..report.scene import error_scale
+
+    if nominal.shape != corrected.shape:
+        return 1.0, corrected
+    if magnify is None:
+        magnify = max(error_scale((corrected - nominal)[..., :3, 3].reshape(-1, 3), MAGNIFIED_SHIFT), 1.0)
+    return magnify, corrected if magnify == 1.0 else magnified_placements(nominal, corrected, magnify)
 
 
 def scene_source(
@@ -159,7 +183,7 @@ def scene_source(
     )
 
 
-def run_scene_source(model, folder: Path, package_dirs: Sequence[str | Path] = ()) -> SceneSource:
+def run_scene_source(model: Model, folder: Path, package_dirs: Sequence[str | Path] = ()) -> SceneSource:
     """The files of the scene of an identify run: the model's URDF (or generated) and ``folder/corrected.urdf``.
 
     Args:
@@ -175,7 +199,7 @@ def run_scene_source(model, folder: Path, package_dirs: Sequence[str | Path] = (
 
 def write_run_scene(
     folder: Path,
-    model,
+    model: Model,
     calibration: Calibration,
     fit: MeasurementSet,
     held_out: tuple[MeasurementSet, Evaluation] | None,

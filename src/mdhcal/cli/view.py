@@ -12,6 +12,7 @@ import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -31,9 +32,12 @@ from ._common import (
     subparser,
 )
 from ._files import resolve_target_offsets
-from ._model import OptionError
+from ._model import Model, OptionError
 from ._outputs import load_data, staged_output
-from ._scene import make_scene, scene_source, write_scene
+from ._scene import SceneSource, make_scene, scene_source, write_scene
+
+if TYPE_CHECKING:
+    from ..report.scene import Scene
 
 
 def add(sub, common) -> None:
@@ -119,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
     return _serve(drawn, args.open, args.host)
 
 
-def _source(args: argparse.Namespace, model):
+def _source(args: argparse.Namespace, model: Model | None) -> SceneSource:
     """The URDF files drawn: --urdf (or a URDF --model) and corrected.urdf beside --calibration."""
     nominal = args.urdf
     if nominal is None and model is not None and model.source.suffix.lower() == ".urdf" and model.urdf is not None:
@@ -133,7 +137,7 @@ def _source(args: argparse.Namespace, model):
     return scene_source(nominal, corrected, args.base_frame, args.package_dir)
 
 
-def _serve(scene, open_browser: bool, host: str | None) -> int:
+def _serve(scene: Scene, open_browser: bool, host: str | None) -> int:
     """The live meshcat viewer until Ctrl-C or SIGTERM; either stops its server."""
     from ..report.scene import VIEWER_HOST, close_viewer, open_viewer
 
