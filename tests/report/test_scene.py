@@ -184,9 +184,9 @@ def test_legend_says_what_is_magnified_and_lists_the_notes(kr210) -> None:
     _, scale, overlay = _draw(replace(scene, magnify=20.0, notes=("link_6: mesh a.ply not found: drawn as a box",)))
     assert f"error before calibration \u00d7{scale:g}" in overlay
     assert "difference from the nominal \u00d720" in overlay
-    assert "1 visual drawn as a stand-in" in overlay and "a.ply not found" in overlay
+    assert "<summary>1 note (details)</summary>" in overlay and "a.ply not found" in overlay
     _, _, overlay = _draw(scene)
-    assert "corrected URDF (true to scale)" in overlay and "stand-in" not in overlay
+    assert "corrected URDF (true to scale)" in overlay and "<details" not in overlay
 
 
 def test_a_mesh_is_embedded_as_its_bytes_with_its_scale(tmp_path: Path) -> None:

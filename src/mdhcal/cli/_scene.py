@@ -23,7 +23,7 @@ from .._runs import mark_markup
 from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation
 from ..measurements import MeasurementSet
-from ..model.urdf_layout import BASE_LINK, table_urdf_text
+from ..model.urdf_layout import table_urdf_text
 
 if TYPE_CHECKING:
     from ..report.scene import Scene
@@ -41,7 +41,8 @@ class SceneSource:
     Attributes:
         nominal_urdf: The nominal URDF file, or None to generate it from the calibration's nominal table.
         corrected_urdf: The exported corrected URDF, or None to generate it from the corrected table.
-        base_frame: The URDF link the MD-H base is expressed in (``base_link`` for a generated URDF).
+        base_frame: The URDF link the MD-H base is expressed in; None: each file's root link
+            (``base_link`` for a URDF mdhcal generates).
         package_dirs: Extra folders that hold ROS packages (``--package-dir``), searched first.
         mesh_dir: Where the corrected URDF's relative mesh paths start (the nominal URDF's
             folder, when the corrected one was written elsewhere); None: its own folder.
@@ -49,7 +50,7 @@ class SceneSource:
 
     nominal_urdf: Path | None = None
     corrected_urdf: Path | None = None
-    base_frame: str = BASE_LINK
+    base_frame: str | None = None
     package_dirs: tuple[Path, ...] = ()
     mesh_dir: Path | None = None
 
@@ -109,6 +110,9 @@ def make_scene(
     start = int(np.flatnonzero(rows == start_row)[0]) if start_row in rows else 0
     (nominal, nominal_at), (corrected, corrected_at), notes = _arms(calibration, source, qs, work)
     magnify, corrected_at = _magnified(nominal_at, corrected_at, magnify)
+    if len(nominal) != len(corrected):
+        notes += (f"the nominal and the corrected URDF have different visuals ({len(nominal)} and {len(corrected)}): "
+                  "both drawn true to scale; mdhcal view --urdf names the robot's own nominal URDF",)  # fmt: skip
     points = {}
     if evaluation is not None:
         points = {"measured": evaluation.measured, "predicted_before": evaluation.predicted_before,
@@ -174,11 +178,11 @@ def scene_source(
     base_frame: str | None,
     package_dirs: Sequence[str | Path] | None,
 ) -> SceneSource:
-    """A :class:`SceneSource` from what a command knows (None: generated / ``base_link`` / none)."""
+    """A :class:`SceneSource` from what a command knows (None: generated / the root link / none)."""
     return SceneSource(
         nominal_urdf=None if nominal_urdf is None else Path(nominal_urdf),
         corrected_urdf=None if corrected_urdf is None else Path(corrected_urdf),
-        base_frame=base_frame or BASE_LINK,
+        base_frame=base_frame,
         package_dirs=tuple(Path(p) for p in package_dirs or ()),
     )
 

@@ -156,10 +156,8 @@ def legend_html(title: str, rows: list[tuple[str, str]], lines: list[str], notes
     parts += [f"<div>{html.escape(line)}</div>" for line in lines]
     if notes:
         items = "".join(f"<li>{html.escape(n)}</li>" for n in notes)
-        count = f"{len(notes)} visual{'s' if len(notes) > 1 else ''}"
-        parts.append(
-            f'<details class="note"><summary>{count} drawn as a stand-in (details)</summary><ul>{items}</ul></details>'
-        )
+        count = f"{len(notes)} note{'s' if len(notes) > 1 else ''}"
+        parts.append(f'<details class="note"><summary>{count} (details)</summary><ul>{items}</ul></details>')
     return "".join(parts)
 
 
