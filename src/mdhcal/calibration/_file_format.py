@@ -32,7 +32,10 @@ from ..exceptions import InputError
 from ..identification.parameters import (
     BASE,
     COMPLIANCE,
+    DEFLECTION_GROUPS,
+    GRAVITY,
     KINEMATIC,
+    SCALE,
     TARGET,
     Parameter,
     ParameterSet,
@@ -65,8 +68,15 @@ CALIBRATION_FORMAT = "mdhcal-calibration/1"
 # Physical ranges [SI]: a parameter's |value| and std beyond them are refused. An MD-H error over 1 m or
 # 180 deg is another arm; a tracker within 100 m; a sphere within 10 m of the flange; a compliance of
 # 0.01 rad/(N m) would let 100 N m turn a joint by a radian.
+_MOST_COMPLIANT, _HEAVIEST_KG = 1e-2, 1e5  # [rad/(N m)], [kg]
 _PARAMETER_RANGE = {(KINEMATIC, "m"): 1.0, (KINEMATIC, "rad"): np.pi, (BASE, "m"): 100.0, (BASE, "rad"): 2 * np.pi,
-                    (TARGET, "m"): 10.0, (COMPLIANCE, "rad/(N m)"): 1e-2}  # fmt: skip
+                    (TARGET, "m"): 10.0, (COMPLIANCE, "rad/(N m)"): _MOST_COMPLIANT,
+                    (GRAVITY, "rad/(N m)"): _MOST_COMPLIANT, (GRAVITY, "rad/N"): 10.0 * _MOST_COMPLIANT,
+                    (GRAVITY, "rad kg/(N m)"): _MOST_COMPLIANT * _HEAVIEST_KG,
+                    (GRAVITY, "rad kg/N"): _MOST_COMPLIANT * _HEAVIEST_KG,
+                    (SCALE, "1"): 0.1}  # fmt: skip
+# Gravity coefficients: a compliance within 0.01 rad/(N m) times a mass within 100 t (its moment within 1 m), a
+# payload centre of mass within 10 m; a transmission off by 10 % is another gear.
 _OFFSET_RANGE_MM = 1e4  # sphere offsets, their std and the payload centre of mass: within 10 m of the flange
 _TRACKER_RANGE_MM, _TRACKER_RANGE_DEG = 1e5, 360.0  # the tracker placement: within 100 m, angles within a turn
 
@@ -115,7 +125,7 @@ def to_file_dict(fields: Mapping[str, Any]) -> dict:
             out["warnings"] = list(identification.warnings)
     out.update(provenance_tail(provenance))
     com = np.asarray(fields["payload_com"], dtype=float)
-    if len(parameters.group_indices(COMPLIANCE)) or np.any(com != 0.0):
+    if any(p.group in DEFLECTION_GROUPS and p.group != SCALE for p in parameters) or np.any(com != 0.0):
         out["payload_com_mm"] = [float(v * MM_PER_M) for v in com]
     if fields["validation"] is not None:
         out["validation"] = validation_dict(fields["validation"])

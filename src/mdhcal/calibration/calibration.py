@@ -19,7 +19,8 @@ import numpy.typing as npt
 
 from .._arrays import read_only
 from .._version import __version__
-from ..identification.parameters import COMPLIANCE, ParameterSet, apply_errors
+from ..identification.deflection import joint_deflection
+from ..identification.parameters import COMPLIANCE, DEFLECTION_GROUPS, ParameterSet, apply_errors
 from ..identification.result import IdentificationResult, residuals_in_base
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
@@ -121,6 +122,21 @@ class Calibration:
         """Identified joint compliances: 1-based joint -> c [rad/(N m)] (empty when none)."""
         return {p.index: float(v) for p, v in zip(self.parameters, self.values) if p.group == COMPLIANCE}
 
+    @property
+    def joint_parameters(self) -> tuple[ParameterSet, Array]:
+        """The compliance, gravity and scale parameters and their values [SI]: what moves the joints."""
+        keep = [k for k, p in enumerate(self.parameters) if p.group in DEFLECTION_GROUPS]
+        return ParameterSet(tuple(self.parameters.parameters[k] for k in keep)), np.asarray(self.values)[keep]
+
+    @property
+    def moves_joints(self) -> bool:
+        """Whether the calibration holds a joint deflection (compliance, gravity or scale)."""
+        return any(p.group in DEFLECTION_GROUPS for p in self.parameters)
+
+    def joint_deflection(self, q: npt.ArrayLike, payload_kg: npt.ArrayLike = 0.0) -> Array:
+        """``dq`` [rad, m] of the calibrated arm at commands ``q`` (M, n) and payloads [kg], shape (M, n)."""
+        return joint_deflection(self.corrected_robot(), *self.joint_parameters, q, payload_kg, self.payload_com)
+
     def residuals(self, measurements, *, calibrated: bool = True) -> Array:
         """measured - predicted in the base frame [m], shape (M, S, 3), for the calibrated or nominal model.
 
@@ -128,10 +144,9 @@ class Calibration:
         (for the nominal model too: registration is not part of the robot).
         """
         robot = self.corrected_robot() if calibrated else self.nominal_robot()
-        compliance = self.compliance if calibrated else None
-        return residuals_in_base(
-            robot, measurements, self.target_offsets, self.transform_tracker_to_base, compliance, self.payload_com
-        )
+        joints = self.joint_parameters if calibrated else None
+        return residuals_in_base(robot, measurements, self.target_offsets, self.transform_tracker_to_base, None,
+                                 self.payload_com, joint_parameters=joints)  # fmt: skip
 
     @classmethod
     def from_result(

@@ -42,15 +42,16 @@ def calibration_residuals(
 ) -> Array:
     """measured - predicted in the base frame [m], shape (M, S, 3), as :meth:`Calibration.residuals`.
 
-    The calibrated model includes the calibration's joint compliances with its
-    payload centre of mass. ``transform_tracker_to_base`` (shape (4, 4))
+    The calibrated model includes the calibration's joint deflection (compliance,
+    gravity, scale) with its payload centre of mass. ``transform_tracker_to_base`` (shape (4, 4))
     replaces the calibration's own (an update re-registers the tracker).
     """
     robot = calibration.corrected_robot() if calibrated else calibration.nominal_robot()
     own = calibration.transform_tracker_to_base
     transform = own if transform_tracker_to_base is None else transform_tracker_to_base
-    compliance = calibration.compliance if calibrated else None
-    return residuals_in_base(robot, data, calibration.target_offsets, transform, compliance, payload_com(calibration))
+    joints = calibration.joint_parameters if calibrated else None
+    return residuals_in_base(robot, data, calibration.target_offsets, transform, None, payload_com(calibration),
+                             joint_parameters=joints)  # fmt: skip
 
 
 def nominal_residuals(calibration: Calibration, data: MeasurementSet) -> Array:

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..identification.deflection import deflection_function
 from ..measurements.targets import CARTESIAN_COLUMNS, Targets, controller_cells, file_units
-from ..model.compliance import deflection_function
 from ..model.mdh import MdhTable
 from .calibration import Calibration
 from .compensation import (
@@ -48,10 +48,10 @@ def compensate(
 ) -> Compensation:
     """Joint commands that make the calibrated arm reach the nominal program's flange poses.
 
-    When the calibration holds joint compliances, the arm is taken to sit at
-    ``q_cmd - c tau(q_cmd, payload)`` (:mod:`mdhcal.model.compliance`); rows are grouped by their ``payload_kg``
+    When the calibration moves the joints (compliance, gravity, scale), the arm is taken to sit at
+    ``q_cmd + dq(q_cmd, payload)`` (:mod:`mdhcal.identification.deflection`); rows are grouped by their ``payload_kg``
     (0 kg without that column) and each group is solved with its deflection
-    (:func:`mdhcal.model.compliance.deflection_function` on the calibrated model).
+    (:func:`mdhcal.identification.deflection.deflection_function` on the calibrated model).
 
     Args:
         calibration: The calibration.
@@ -60,16 +60,15 @@ def compensate(
         max_prismatic_correction: Largest allowed change of a prismatic joint [m].
     """
     nominal, calibrated = calibration.nominal_robot(), calibration.corrected_robot()
-    compliance = calibration.compliance
     bounds = {"max_correction": max_correction, "max_prismatic_correction": max_prismatic_correction}
-    if not compliance:
+    if not calibration.moves_joints:
         return Compensation(corrected_joint_commands(nominal, calibrated, targets.q, **bounds))
     payload = np.zeros(len(targets.q)) if targets.payload_kg is None else np.asarray(targets.payload_kg, dtype=float)
     com = payload_com(calibration)
     parts = []
     for value in np.unique(payload):
         rows = np.nonzero(payload == value)[0]
-        bend = deflection_function(calibrated, compliance, payload_kg=float(value), payload_com=com)
+        bend = deflection_function(calibrated, *calibration.joint_parameters, payload_kg=float(value), payload_com=com)
         part = corrected_joint_commands(nominal, calibrated, targets.q[rows], deflection=bend, **bounds)
         parts.append((rows, part))
     return Compensation(_merge(parts, len(payload)), tuple(float(v) for v in np.unique(payload)))

@@ -15,7 +15,7 @@ from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.files import export_calibration
 from ..calibration.records import ValidationRecord
 from ..exceptions import IdentificationError, InputError
-from ..identification.parameters import COMPLIANCE, KINEMATIC, ParameterSet
+from ..identification.parameters import COMPLIANCE, GRAVITY, KINEMATIC, ParameterSet
 from ..identification.problem import build_identification_problem
 from ..identification.result import IdentificationResult, identify, predicted_rmse
 from ..measurements import MeasurementSet
@@ -93,6 +93,7 @@ def run_identification(
     frame: str | None = None,
     compliance: Sequence[int] = (),
     payload_com_mm: Sequence[float] | None = None,
+    gravity: Sequence[int] = (),
     report: bool = True,
     accept_untrusted: bool = False,
     progress: Progress = _silent,
@@ -114,7 +115,9 @@ def run_identification(
             when they are not given and the data have several spheres or the tracker frame.
         frame: ``base`` or ``tracker``; default the data's (its ``# frame:`` comment).
         compliance: 1-based joints whose compliance to identify (uses ``payload_kg``).
-        payload_com_mm: Payload centre of mass in the flange frame [mm]; default 0, 0, 0.
+        payload_com_mm: Payload centre of mass in the flange frame [mm]; default 0, 0, 0 (and, with
+            ``gravity`` and varying payloads, identified).
+        gravity: 1-based joints whose gravity deflection to identify without masses (``g<j>_*``).
         accept_untrusted: Write a result that is not trustworthy (its problems then go into every output).
 
     Raises:
@@ -125,6 +128,7 @@ def run_identification(
     out = Path(out_dir)
     notes = [] if staged is not None else prepare_set(out, [data.source, model.source])
     compliance = check_joints(compliance, model.table.n_joints, "--compliance")
+    gravity = check_joints(gravity, model.table.n_joints, "--gravity")
     if frame is not None and frame != data.frame:
         notes.append(f"--frame {frame}: the points are taken as {frame}-frame (the data file says {data.frame})")
         data = replace(data, frame=frame)
@@ -135,7 +139,8 @@ def run_identification(
     nominal = MdhRobot.from_table(model.table, (0.0, 0.0, 0.0) if offsets is None else offsets[0])
     com = np.zeros(3) if payload_com_mm is None else np.asarray(payload_com_mm, dtype=float) * MM
     options = {"target_offsets": offsets, "identify_targets": identify_targets, "frame": ident.frame,
-               "compliance": compliance, "payload_com": com}  # fmt: skip
+               "compliance": compliance, "payload_com": com, "gravity": gravity,
+               "identify_payload_com": payload_com_mm is None}  # fmt: skip
     problem = _problem(nominal, ident, model, params, options)
     _check_payload_com(problem, ident, payload_com_mm, notes)
     refuse_impossible_points(problem, ident)
@@ -201,10 +206,10 @@ def _solve(problem, ident: MeasurementSet, method: str, loss: str, progress: Pro
 
 
 def _check_payload_com(problem, ident: MeasurementSet, payload_com_mm, notes: list[str]) -> None:
-    """``--payload-com-mm`` only with compliances; a note when no row carries a payload."""
-    if not len(problem.parameters.group_indices(COMPLIANCE)):
+    """``--payload-com-mm`` only with compliances or gravity; a note when no row carries a payload."""
+    if not any(p.group in (COMPLIANCE, GRAVITY) for p in problem.parameters):
         if payload_com_mm is not None:
-            raise OptionError("--payload-com-mm", "needs --compliance (or compliance parameters in --params)")
+            raise OptionError("--payload-com-mm", "needs --compliance or --gravity (or their parameters in --params)")
         return
     if not np.any(ident.payload_kg > 0):
         notes.append("every identification row has payload_kg 0: the compliances are seen through the arm's own weight")
@@ -224,17 +229,17 @@ def _calibrate(
         return calibration, None, None
     progress(f"validating on {len(validation)} held-out poses")
     evaluation = evaluate(validation, calibration)
-    predicted = _predicted_rmse(result, nominal, validation, notes)
+    predicted = _predicted_rmse(result, nominal, validation, notes, records)
     record = ValidationRecord.of(len(validation), len(evaluation.labels), evaluation.before, evaluation.after,
                                  predicted_rmse=predicted)  # fmt: skip
     return Calibration.from_result(result, **records, validation=record), evaluation, predicted
 
 
 def _predicted_rmse(
-    result: IdentificationResult, nominal: MdhRobot, validation: MeasurementSet, notes: list[str]
+    result: IdentificationResult, nominal: MdhRobot, validation: MeasurementSet, notes: list[str], records: dict
 ) -> float | None:
     try:
-        return predicted_rmse(result, nominal, validation)
+        return predicted_rmse(result, nominal, validation, payload_com=records["payload_com"])
     except IdentificationError as err:
         notes.append(f"no predicted validation RMSE: {err}")
         return None

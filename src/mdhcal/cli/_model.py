@@ -171,7 +171,7 @@ def load_model(path: str | Path | None) -> Model:
 def parameter_groups(table: MdhTable, n_targets: int = 1) -> dict[str, list[str]]:
     """Group name -> parameter names: the package's groups, the MD-H kinds, ``link<k>``."""
     groups = {}
-    for group in ("kinematic", "base", "target", "compliance"):
+    for group in ("kinematic", "base", "target", "compliance", "scale"):
         try:
             groups[group] = group_parameters(group, table, n_targets).names
         except InputError:  # a group this version of the package does not have

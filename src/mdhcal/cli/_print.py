@@ -77,8 +77,9 @@ def _with_std(values, stds, digits: int) -> str:
     return ", ".join(f"{v:.{digits}f} ± {s:.{digits}f}" for v, s in zip(values, stds, strict=True))
 
 
-def print_measurement_model(result: IdentificationResult, offsets_source: str, out: TextIO) -> None:
-    """Tracker transform, sphere offsets and joint compliances, each with its one-sigma."""
+def print_measurement_model(result: IdentificationResult, offsets_source: str, out: TextIO, payload_com=None) -> None:
+    """Tracker transform, sphere offsets, joint compliances and an identified payload centre of mass [m]
+    (relative to ``payload_com``, shape (3,)), each with its one-sigma."""
     transform = result.transform_tracker_to_base_summary()
     if transform:
         print(
@@ -102,7 +103,21 @@ def print_measurement_model(result: IdentificationResult, offsets_source: str, o
             c, sigma = result.values[k], result.std[k]
             stiffness = f"; stiffness {1e-6 / c:.3g} MN m/rad" if c > 0 else ""
             print(f"joint compliance {p.name} = {c:.4g} ± {sigma:.2g} rad/(N m){stiffness}", file=out)
+    _print_payload_com(result, payload_com, out)
     print("", file=out)
+
+
+def _print_payload_com(result: IdentificationResult, payload_com, out: TextIO) -> None:
+    """The payload centre of mass the gravity joints imply, and their compliance, each with its one-sigma."""
+    from ..identification.deflection import payload_com_estimates
+
+    estimates = payload_com_estimates(result.parameters, result.values, result.identified, result.covariance,
+                                      np.zeros(3) if payload_com is None else payload_com)  # fmt: skip
+    for joint, (com, std) in estimates.items():
+        k = result.parameters.index(f"g{joint}_pm")
+        print(f"payload centre of mass from joint {joint}: ({_with_std(com * MM_PER_M, std * MM_PER_M, 2)}) mm "
+              f"in the flange frame; compliance c{joint} = {result.values[k]:.4g} ± {result.std[k]:.2g} rad/(N m)",
+              file=out)  # fmt: skip
 
 
 def outlier_line(result: IdentificationResult) -> str:

@@ -48,6 +48,7 @@ _EPILOG = (
     "--params: comma-separated names (dd3, dalpha2, dbeta2, target1_x, base_rz, c2, ...) and groups:\n"
     "  kinematic  the MD-H errors of Eq. (4)      base    tracker-to-base transform (tracker-frame data)\n"
     "  target     sphere offsets in the flange    compliance  joint compliance c2, c3 (needs payload_kg)\n"
+    "  scale      joint transmission errors s1..s6, dq_j = s_j q_j (ppm)\n"
     "  theta, d, a, alpha, beta (one MD-H kind)   link1..link6 (one link's errors)\n"
     "  '-name' drops a name or group: --params=-link6 (from the default) or --params=kinematic,-dbeta2;\n"
     "  a list that starts with '-' needs the '=' form.\n"
@@ -61,6 +62,10 @@ _EPILOG = (
     "the data file, else base.\n"
     "--compliance 2,3: also identify the compliance c_i [rad/(N m)] of these joints, dq_i = -c_i tau_i,\n"
     "with tau the gravity torque of the arm and of the payload_kg column's payload at --payload-com-mm.\n"
+    "--gravity 2,3: the same deflection without link masses (any URDF or MD-H file, with or without\n"
+    "inertias): dq_j = -c_j tau_j = -sum g_j_<col> Y_j,<col>(q), with Y the static torque regressor and\n"
+    "g<j>_<col> its identifiable combinations of c_j times masses and moments; with payloads that vary,\n"
+    "also g<j>_pm = c_j and the payload's centre of mass (printed), unless --payload-com-mm gives it.\n"
     "--loss huber|cauchy: down-weights poses with gross errors; flagged poses are listed either way.\n\n"
     "target offset: --target-offset-mm, else the '# target_offset_mm:' comment of the data file\n"
     "(mdhcal simulate writes one), else unknown: identified (several spheres or tracker frame) or 0,0,0.\n"
@@ -125,6 +130,12 @@ def add(sub, common) -> None:
     p.add_argument("--frame", choices=FRAMES, help="frame of the measured points (default: the file's '# frame:')")
     p.add_argument("--compliance", metavar="JOINTS", type=joint_list, help="identify these joints' compliance: 2,3")
     p.add_argument(
+        "--gravity",
+        metavar="JOINTS",
+        type=joint_list,
+        help="identify these joints' gravity deflection without link masses: 2,3",
+    )
+    p.add_argument(
         "--payload-com-mm", metavar="X,Y,Z", type=mm_triple, help="payload centre of mass in the flange frame [mm]"
     )
     add_offset(p, "see below")
@@ -162,6 +173,7 @@ def run(args: argparse.Namespace) -> int:
         frame=args.frame,
         compliance=args.compliance or (),
         payload_com_mm=args.payload_com_mm,
+        gravity=args.gravity or (),
         report=not args.no_report,
         accept_untrusted=args.accept_untrusted,
         progress=Progress(steps, not args.quiet),
@@ -177,7 +189,7 @@ def run(args: argparse.Namespace) -> int:
     )
     print_identifiability(result, text)
     print_parameters(result, text)
-    print_measurement_model(result, outcome.offsets_source, text)
+    print_measurement_model(result, outcome.offsets_source, text, outcome.calibration.payload_com)
     if outcome.validation is not None:
         validation = outcome.validation
         print_metric_tables(validation.before, validation.after, f"the {n_validation} validation poses", text)

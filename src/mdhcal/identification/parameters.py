@@ -6,8 +6,22 @@ The kinematic group is Eq. (4) in its order::
 
 Later blocks join as named groups with their own names: the tracker-to-base
 transform (``base``), target-sphere offsets (``target``), joint compliances
-(``compliance``). A :class:`ParameterSet` is an ordered list of
+(``compliance``), gravity without masses (``gravity``) and joint transmission
+errors (``scale``). A :class:`ParameterSet` is an ordered list of
 :class:`Parameter`; values are plain arrays in SI units (m, rad, rad/(N m)).
+
+The last three groups bend the joints: the arm sits at ``q + dq`` with
+``dq_j = sum_k x_k w_k(q)`` (:mod:`mdhcal.identification.deflection`):
+
+- ``c<j>``: ``dq_j = -c_j tau_j(q)``, torques from the model's masses (:mod:`mdhcal.model.compliance`);
+- ``g<j>_<label>``: ``dq_j = -sum_b g_jb W_jb(q)``, with ``W`` a column of the static torque
+  regressor (:mod:`mdhcal.model.gravity`): ``g<j>_m<k>`` stands for ``c_j m_k`` [rad kg/(N m)],
+  ``g<j>_mx<k>`` (``my``, ``mz``) for ``c_j m_k c_kx`` [rad kg/N], each plus the dependent
+  combinations the QR folded into it; ``g<j>_pm`` is ``c_j`` itself, seen through the payload
+  (its mass known per row, at the calibration's ``payload_com``), and ``g<j>_pmx`` (``pmy``,
+  ``pmz``) is ``c_j`` times the payload's centre-of-mass shift along the flange x (y, z) axis
+  [rad/N]. The sign is the compliance's: positive values for a real arm sagging under gravity;
+- ``s<j>``: ``dq_j = s_j q_j`` [1]: a gear ratio or encoder scale off by ``s_j``.
 """
 
 from __future__ import annotations
@@ -28,12 +42,19 @@ KINEMATIC = "kinematic"
 BASE = "base"
 TARGET = "target"
 COMPLIANCE = "compliance"
+GRAVITY = "gravity"
+SCALE = "scale"
+DEFLECTION_GROUPS = (COMPLIANCE, GRAVITY, SCALE)  # the groups that move the joints
 
 _KINDS = ("theta", "d", "a", "alpha", "beta")
 _ANGULAR = {"theta", "alpha", "beta", "rx", "ry", "rz"}
 
 # Unit of each SI unit at the file / CLI boundary, and the factor SI -> display.
-_DISPLAY = {"rad": ("deg", DEG_PER_RAD), "m": ("mm", MM_PER_M), "rad/(N m)": ("urad/(kN m)", 1e9)}
+_URAD_PER_KNM = 1e9  # rad/(N m) -> urad/(kN m)
+_DISPLAY = {"rad": ("deg", DEG_PER_RAD), "m": ("mm", MM_PER_M), "rad/(N m)": ("urad/(kN m)", _URAD_PER_KNM),
+            "rad kg/(N m)": ("urad kg/(kN m)", _URAD_PER_KNM),
+            "rad kg/N": ("urad kg mm/(kN m)", _URAD_PER_KNM * MM_PER_M),
+            "rad/N": ("urad mm/(kN m)", _URAD_PER_KNM * MM_PER_M), "1": ("ppm", 1e6)}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -42,11 +63,12 @@ class Parameter:
 
     Attributes:
         name: e.g. ``dtheta2``, ``dd1``, ``dbeta2``, ``base_tx``, ``target1_x``, ``c2``.
-        group: ``kinematic``, ``base``, ``target`` or ``compliance``.
+        group: ``kinematic``, ``base``, ``target``, ``compliance``, ``gravity`` or ``scale``.
         kind: ``theta``, ``d``, ``a``, ``alpha``, ``beta`` for kinematic ones;
-            ``tx``..``rz`` for base; ``x``, ``y``, ``z`` for targets; ``c`` for compliance.
+            ``tx``..``rz`` for base; ``x``, ``y``, ``z`` for targets; ``c`` for compliance;
+            the regressor column (``m4``, ``mx3``, ``pm``, ``pmz``) for gravity; ``s`` for scale.
         index: 1-based link, sphere or joint number; 0 for base parameters.
-        unit: SI unit: ``m``, ``rad`` or ``rad/(N m)``.
+        unit: SI unit: ``m``, ``rad``, ``rad/(N m)``, ``rad kg/(N m)``, ``rad kg/N``, ``rad/N`` or ``1``.
     """
 
     name: str
@@ -251,6 +273,12 @@ def parameter_from_name(name: str) -> Parameter:
     match = re.fullmatch(r"c([1-9]\d*)", name)
     if match:
         return Parameter(name, COMPLIANCE, "c", int(match.group(1)), "rad/(N m)")
+    match = re.fullmatch(r"g([1-9]\d*)_((?:m|mx|my|mz)[1-9]\d*|pm|pmx|pmy|pmz)", name)
+    if match:
+        return Parameter(name, GRAVITY, match.group(2), int(match.group(1)), _gravity_unit(match.group(2)))
+    match = re.fullmatch(r"s([1-9]\d*)", name)
+    if match:
+        return Parameter(name, SCALE, "s", int(match.group(1)), "1")
     match = re.fullmatch(r"base_(tx|ty|tz|rx|ry|rz)", name)
     if match:
         kind = match.group(1)
@@ -264,8 +292,11 @@ def parameter_misfit(parameter: Parameter, n_joints: int, n_targets: int | None 
     Joints, links and spheres count from 1; the words name the parameter and the count, e.g.
     ``dd9 is for joint 9, but the robot has 6 joints``.
     """
-    if parameter.group in (KINEMATIC, COMPLIANCE) and not 1 <= parameter.index <= n_joints:
+    if parameter.group in (KINEMATIC, *DEFLECTION_GROUPS) and not 1 <= parameter.index <= n_joints:
         return f"{parameter.name} is for joint {parameter.index}, but the robot has {n_joints} joints"
+    body = parameter.kind.lstrip("mxyz") if parameter.group == GRAVITY and parameter.kind[0] == "m" else ""
+    if body and not 1 <= int(body) <= n_joints:
+        return f"{parameter.name} is for body {body}, but the robot has {n_joints} moving bodies"
     if parameter.group == TARGET and n_targets is not None and not 1 <= parameter.index <= n_targets:
         spheres = "is 1 target sphere" if n_targets == 1 else f"are {n_targets} target spheres"
         return f"{parameter.name} is for target sphere {parameter.index}, but there {spheres}"
@@ -290,8 +321,48 @@ def compliance_parameters(joints: Iterable[int] = (2, 3)) -> ParameterSet:
     return ParameterSet(tuple(parameter_from_name(f"c{i}") for i in joints))
 
 
+def _gravity_unit(label: str) -> str:
+    """SI unit of a gravity coefficient on regressor column ``label`` (see the module docstring)."""
+    if label == "pm":
+        return "rad/(N m)"
+    if label.startswith("p"):
+        return "rad/N"
+    return "rad kg/(N m)" if label[1].isdigit() else "rad kg/N"
+
+
+def gravity_parameters(robot, joints: Iterable[int] = (2, 3), *, payload: str = "none", seed: int = 0) -> ParameterSet:
+    """The identifiable gravity coefficients ``g<j>_<label>`` of ``joints`` (1-based), from ``robot``'s kinematics.
+
+    The base of each joint's regressor row (:func:`mdhcal.model.gravity.gravity_base`); no mass is needed.
+
+    Args:
+        robot: The nominal :class:`~mdhcal.model.robot.Robot`.
+        joints: The joints whose gravity deflection to model.
+        payload: ``none`` (no payload columns: no row carries a payload, or they all carry the same),
+            ``known`` (``g<j>_pm`` only: the centre of mass is given) or ``identified``
+            (``g<j>_pm`` and ``g<j>_pmx``..``pmz``: the centre of mass is identified too).
+        seed: Seed of the configurations the base is found on.
+    """
+    from ..model.gravity import gravity_base
+
+    if payload not in ("none", "known", "identified"):
+        raise ValueError(f"payload must be 'none', 'known' or 'identified', got {payload!r}")
+    names = []
+    for joint in joints:
+        for column in gravity_base(robot, joint, payload=payload != "none", seed=seed):
+            if payload == "known" and column.label in ("pmx", "pmy", "pmz"):
+                continue
+            names.append(f"g{joint}_{column.label}")
+    return ParameterSet(tuple(parameter_from_name(n) for n in names))
+
+
+def scale_parameters(joints: Iterable[int]) -> ParameterSet:
+    """Joint transmission errors s<j> [1]: dq_j = s_j q_j."""
+    return ParameterSet(tuple(parameter_from_name(f"s{j}") for j in joints))
+
+
 def group_parameters(group: str, table: MdhTable, n_targets: int = 1) -> ParameterSet:
-    """All parameters of a named group (``kinematic``, ``base``, ``target``)."""
+    """All parameters of a named group (``kinematic``, ``base``, ``target``, ``compliance``, ``scale``)."""
     if group == KINEMATIC:
         return ParameterSet.kinematic(table)
     if group == BASE:
@@ -300,4 +371,7 @@ def group_parameters(group: str, table: MdhTable, n_targets: int = 1) -> Paramet
         return target_parameters(n_targets)
     if group == COMPLIANCE:
         return compliance_parameters()
-    raise InputError(f"unknown parameter group {group!r} (known: kinematic, base, target, compliance)", field="params")
+    if group == SCALE:
+        return scale_parameters(range(1, table.n_joints + 1))
+    raise InputError(f"unknown parameter group {group!r} (known: kinematic, base, target, compliance, scale)",
+                     field="params")  # fmt: skip

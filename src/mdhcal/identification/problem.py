@@ -9,6 +9,9 @@ frame it is identified jointly: ``T = Exp(delta) . T0`` with ``T0`` from a
 closed-form rigid fit (Kabsch) of the nominal points onto the measured ones
 and ``delta`` = (base_tx, base_ty, base_tz, base_rx, base_ry, base_rz), a left
 perturbation in base axes.
+
+The compliance, gravity and scale groups move the joints: the model point is
+``p_model(q + dq)`` with ``dq`` linear in them (:mod:`.deflection`).
 """
 
 from __future__ import annotations
@@ -23,17 +26,21 @@ from ..exceptions import IdentificationError
 from ..model.compliance import DEFAULT_PAYLOAD_COM, gravity_torques
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
+from .deflection import deflection_columns, has_deflection, spread_to_joints
 from .jacobian import identification_jacobian, predict_points
 from .parameters import (
     BASE,
     COMPLIANCE,
+    DEFLECTION_GROUPS,
     KINEMATIC,
     TARGET,
     ParameterSet,
     apply_errors,
     base_parameters,
     compliance_parameters,
+    gravity_parameters,
     kinematic_parameter,
+    scale_parameters,
     target_parameters,
 )
 
@@ -105,12 +112,26 @@ class IdentificationProblem:
     transform_tracker_to_base_start: Array = field(default_factory=lambda: np.eye(4))
     torques: Array | None = None
     informative_prior: bool = False
+    payload_kg: Array | None = None
+    payload_com: Array = field(default_factory=lambda: np.array(DEFAULT_PAYLOAD_COM))
     _work: MdhRobot = field(init=False, repr=False, compare=False)
     _cache: list = field(init=False, repr=False, compare=False)
+    _joint_terms: Array | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_work", self.nominal.with_table(self.nominal.table))
         object.__setattr__(self, "_cache", [])  # the last evaluations: solvers ask twice for the same x
+        terms = None
+        if has_deflection(self.parameters):  # w_k(q) of :mod:`.deflection`, fixed: taken at the commanded q
+            payload = 0.0 if self.payload_kg is None else self.payload_kg
+            terms = deflection_columns(self.nominal, self.parameters, self.q, payload, self.payload_com, self.torques)
+            terms.setflags(write=False)
+        object.__setattr__(self, "_joint_terms", terms)
+
+    @property
+    def joint_terms(self) -> Array | None:
+        """``w_k(q)`` per pose and parameter [rad per SI unit], shape (M, P); None without deflection groups."""
+        return self._joint_terms
 
     @property
     def n_equations(self) -> int:
@@ -151,12 +172,11 @@ class IdentificationProblem:
         return robot, offsets
 
     def deflection(self, x: Array) -> Array:
-        """Joint deflection -c_i tau_i at ``x`` [rad] (:mod:`mdhcal.model.compliance`), shape (M, n)."""
-        dq = np.zeros_like(self.q)
-        for k in self.parameters.group_indices(COMPLIANCE):
-            joint = self.parameters.parameters[k].index
-            dq[:, joint - 1] -= x[k] * self.torques[:, joint - 1]
-        return dq
+        """Joint deflection of the compliance, gravity and scale groups at ``x`` [rad, m] (:mod:`.deflection`),
+        shape (M, n)."""
+        if self._joint_terms is None:
+            return np.zeros_like(self.q)
+        return spread_to_joints(self.parameters, self._joint_terms * np.asarray(x, dtype=float), self.q.shape[1])
 
     def measured_in_base(self, x: Array) -> Array:
         """Measured points mapped to the base frame [m], shape (M, S, 3)."""
@@ -188,8 +208,8 @@ class IdentificationProblem:
     def _evaluate(self, x: Array, consistent: bool) -> tuple[Array, Array]:
         robot, offsets = self.model(x, copy=False)
         geometric = ParameterSet(tuple(p for p in self.parameters if p.group in (KINEMATIC, TARGET)))
-        compliance = [p for p in self.parameters if p.group == COMPLIANCE]
-        joint_columns = ParameterSet(tuple(kinematic_parameter("theta", p.index) for p in compliance))
+        joints = sorted({p.index for p in self.parameters if p.group in DEFLECTION_GROUPS})
+        joint_columns = ParameterSet(tuple(kinematic_parameter(self._joint_kind(j), j) for j in joints))
         points, jac_all = identification_jacobian(
             robot, self.q + self.deflection(x), geometric + ParameterSet(tuple(
                 p for p in joint_columns if p.name not in geometric.names)), offsets
@@ -202,9 +222,9 @@ class IdentificationProblem:
         for k, p in enumerate(self.parameters):
             if p.group in (KINEMATIC, TARGET):
                 jac[..., k] = jac_all[..., columns.index(p.name)]
-            elif p.group == COMPLIANCE:  # exact: -J_i(q + dq) tau_i
-                theta = jac_all[..., columns.index(f"dtheta{p.index}")]
-                jac[..., k] = -theta * self.torques[:, None, None, p.index - 1]
+            elif p.group in DEFLECTION_GROUPS:  # exact: J_j(q + dq) w_k(q)
+                own = jac_all[..., columns.index(f"d{self._joint_kind(p.index)}{p.index}")]
+                jac[..., k] = own * self._joint_terms[:, None, None, k]
         base = self.parameters.group_indices(BASE)
         if len(base):
             # T p = Exp(w) (T0 p) + t, so d(T p)/dt = I and d(T p)/dw_k = (Jl(w) e_k) x (T p - t), with
@@ -221,6 +241,10 @@ class IdentificationProblem:
                 else:
                     jac[..., k] = -np.cross(left_jacobian[:, "xyz".index(kind[1])], lever)
         return measured - points, jac
+
+    def _joint_kind(self, joint: int) -> str:
+        """The MD-H kind whose column is joint ``joint``'s own: ``d`` for a prismatic joint, else ``theta``."""
+        return "d" if self.nominal.table.links[joint - 1].is_prismatic else "theta"
 
     def stacked(self, x: Array, weights: Array | None = None, consistent: bool = False) -> tuple[Array, Array]:
         """Whitened residual (K,) and Jacobian (K, P) over the visible spheres.
@@ -254,6 +278,9 @@ def build_identification_problem(
     compliance: tuple[int, ...] = (),
     payload_com: npt.ArrayLike = DEFAULT_PAYLOAD_COM,
     torques: npt.ArrayLike | None = None,
+    gravity: tuple[int, ...] = (),
+    identify_payload_com: bool = True,
+    scale: tuple[int, ...] = (),
 ) -> IdentificationProblem:
     """Gather everything an identification needs.
 
@@ -271,16 +298,30 @@ def build_identification_problem(
         default_sigma: Measurement std [m] where the data give none.
         compliance: 1-based joints whose compliance joins the default columns
             (e.g. (2, 3)); needs ``payload_kg`` in the data for loaded poses.
-        payload_com: Payload centre of mass in the flange frame [m], shape (3,).
+        payload_com: Payload centre of mass in the flange frame [m], shape (3,): known (for
+            the compliances, and for gravity unless ``identify_payload_com``) or the start.
         torques: Gravity torques per pose [N m], shape (M, n), when they come from
             elsewhere (e.g. the inertias of an original URDF the table was extracted
             from); default: from the nominal model's inertias and ``payload_kg``.
+        gravity: 1-based joints whose gravity deflection joins the default columns, without
+            masses: the identifiable ``g<j>_*`` of :func:`~.parameters.gravity_parameters`
+            (payload columns when the rows' ``payload_kg`` differ).
+        identify_payload_com: With ``gravity`` and varying payloads: identify the payload's
+            centre of mass (``g<j>_pmx``..``pmz``) rather than take ``payload_com`` as known.
+        scale: 1-based joints whose transmission error ``s<j>`` joins the default columns.
     """
     measured, frame = _measured_in_frame(measurements, frame)  # (M, S, 3) [m]
     n_targets = measured.shape[1]
     offsets, identify_targets = _sphere_offsets(nominal, target_offsets, identify_targets, n_targets, frame)
+    payload = _payload(measurements, len(measured))
     if parameters is None:
         parameters = _default_parameters(nominal.table, frame, identify_targets, n_targets, compliance)
+        if gravity:
+            varies = len(np.unique(payload)) > 1
+            kind = ("identified" if identify_payload_com else "known") if varies else "none"
+            parameters = parameters + gravity_parameters(nominal, gravity, payload=kind)
+        if scale:
+            parameters = parameters + scale_parameters(scale)
     q = np.asarray(measurements.q, dtype=float)
     visible = np.all(np.isfinite(measured), axis=2)
     return IdentificationProblem(
@@ -296,6 +337,8 @@ def build_identification_problem(
         prior_precision=_prior_precision(parameters, DEFAULT_PRIOR if prior is None else prior),
         frame=frame,
         torques=_pose_torques(nominal, measurements, q, len(measured), parameters, torques, payload_com),
+        payload_kg=payload,
+        payload_com=np.asarray(payload_com, dtype=float).reshape(3),
         transform_tracker_to_base_start=(
             _registration_start(nominal, q, measured, visible, offsets) if frame == "tracker" else np.eye(4)
         ),
@@ -345,6 +388,14 @@ def _default_parameters(
     if compliance:
         parameters = parameters + compliance_parameters(compliance)
     return parameters
+
+
+def _payload(measurements, n_poses: int) -> Array:
+    """Payload per pose [kg], shape (M,): the data's ``payload_kg``, zeros without."""
+    payload = getattr(measurements, "payload_kg", None)
+    if payload is None or np.size(payload) == 0:
+        return np.zeros(n_poses)
+    return np.broadcast_to(np.asarray(payload, dtype=float), (n_poses,)).copy()
 
 
 def _point_sigma(sigma: npt.ArrayLike | None, n_poses: int, n_targets: int, default_sigma: float) -> Array:

@@ -21,6 +21,7 @@ from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
 from ..units import DEG_PER_RAD, MM_PER_M
+from .deflection import has_deflection, joint_deflection
 from .identifiability import UnidentifiableDirection
 from .jacobian import predict_points
 from .metrics import Metrics, compute_metrics
@@ -344,6 +345,8 @@ def residuals_in_base(
     transform_tracker_to_base: Array | None = None,
     compliance: dict[int, float] | None = None,
     payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
+    *,
+    joint_parameters: tuple[ParameterSet, Array] | None = None,
 ) -> Array:
     """measured - predicted in the base frame for a measurement set [m], shape (M, S, 3).
 
@@ -354,6 +357,8 @@ def residuals_in_base(
         transform_tracker_to_base: ``p_base = T p_tracker`` for tracker-frame data, shape (4, 4).
         compliance: Joint -> c [rad/(N m)]; the arm is predicted at q + c tau(q, payload_kg).
         payload_com: Payload centre of mass in the flange frame [m].
+        joint_parameters: Parameters and values [SI] of the compliance, gravity and scale groups
+            (:mod:`mdhcal.identification.deflection`); the arm is predicted at q + dq.
     """
     measured = np.asarray(measurements.points, dtype=float)
     if measured.ndim == 2:
@@ -372,10 +377,19 @@ def residuals_in_base(
 
         payload = getattr(measurements, "payload_kg", None)
         q = q + deflection(robot, q, compliance, 0.0 if payload is None else payload, payload_com)
+    if joint_parameters is not None and has_deflection(joint_parameters[0]):
+        payload = getattr(measurements, "payload_kg", None)
+        q = q + joint_deflection(robot, *joint_parameters, q, 0.0 if payload is None else payload, payload_com)
     return measured - predict_points(robot, q, offsets)
 
 
-def predicted_rmse(result: IdentificationResult, nominal: MdhRobot, measurements, sigma: float | None = None) -> float:
+def predicted_rmse(
+    result: IdentificationResult,
+    nominal: MdhRobot,
+    measurements,
+    sigma: float | None = None,
+    payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
+) -> float:
     """Comprehensive RMSE the parameter covariance predicts for ``measurements`` [m].
 
     E|r|^2 = trace(J_f C J_f^T) + 3 sigma^2 per observation, with J_f the columns
@@ -387,6 +401,7 @@ def predicted_rmse(result: IdentificationResult, nominal: MdhRobot, measurements
         result.parameters,
         target_offsets=result.target_offsets,
         frame=getattr(measurements, "frame", "base"),
+        payload_com=payload_com,
     )
     if result.transform_tracker_to_base is not None:
         object.__setattr__(problem, "transform_tracker_to_base_start", np.asarray(result.transform_tracker_to_base))

@@ -120,14 +120,11 @@ def generic_rank(problem: IdentificationProblem, seed: int = 0) -> int:
     points = predict_points(problem.nominal, q, problem.target_offsets)
     start = problem.transform_tracker_to_base_start  # points in the instrument frame: T0^-1 p
     measured = (points - start[:3, 3]) @ start[:3, :3]
-    torques = None
-    if problem.torques is not None:
-        from ..model.compliance import gravity_torques
-
-        torques = gravity_torques(problem.nominal, q)
+    heaviest = 0.0 if problem.payload_kg is None or not len(problem.payload_kg) else float(np.max(problem.payload_kg))
+    payload = np.where(np.arange(n) % 2, heaviest, 0.0)  # the payload columns need a varying payload
     spread = replace(problem, q=q, measured=measured, visible=np.ones(measured.shape[:2], dtype=bool),
                      sigma=np.ones(measured.shape[:2]), pose_ids=tuple(str(k) for k in range(n)),
-                     torques=torques)  # fmt: skip
+                     torques=None, payload_kg=payload)  # fmt: skip
     _, jac = spread.stacked(np.zeros(len(problem.parameters)), consistent=True)
     scale = np.linalg.norm(jac, axis=0)
     return analyse(jac / np.where(scale > 0, scale, 1.0), problem.parameters.names).rank
