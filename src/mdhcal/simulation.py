@@ -91,6 +91,7 @@ def simulate_measurements(
     payload_kg: float | npt.ArrayLike | None = None,
     compliance: Mapping[int, float] | None = None,
     payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
+    scale: Mapping[int, float] | None = None,
 ) -> MeasurementSet:
     """What the laser tracker measures on the true robot, in the base frame.
 
@@ -110,6 +111,9 @@ def simulate_measurements(
         compliance: 1-based joint -> compliance [rad/(N m)]; the arm then sits at
             q + c tau(q, payload) (see :mod:`mdhcal.model.compliance`). None: rigid.
         payload_com: Payload centre of mass in the flange frame [m].
+        scale: 1-based joint -> transmission error s [1]: the arm turns by (1 + s) q. None: exact.
+            The compliance torques are those of ``true_robot``'s inertias (see
+            :func:`mdhcal.model.gravity.with_mass_factors` for masses other than the model's).
 
     Returns:
         The set; ``sigma`` is ``noise_mm`` for every row (None when it is 0).
@@ -124,7 +128,7 @@ def simulate_measurements(
     if offsets.ndim != 2 or offsets.shape[1] != 3 or len(offsets) == 0:
         raise ValueError(f"expected target_offsets of shape (S, 3), got {offsets.shape}")
     payload = np.zeros(m) if payload_kg is None else np.broadcast_to(np.asarray(payload_kg, dtype=float), (m,))
-    points = _true_points(true_robot, q, offsets, payload, compliance, payload_com)
+    points = _true_points(true_robot, q, offsets, payload, compliance, payload_com, scale)
     points = points + rng.normal(0.0, noise_mm * MM, size=points.shape)
     width = max(3, len(str(m)))
     set_names = ("",) * m if sets is None else (sets,) * m if isinstance(sets, str) else tuple(sets)
@@ -146,6 +150,7 @@ def _true_points(
     payload: Array,
     compliance: Mapping[int, float] | None,
     payload_com: npt.ArrayLike,
+    scale: Mapping[int, float] | None = None,
 ) -> Array:
     """Sphere centres [m], shape (M, S, 3), of ``robot`` at ``q`` (M, N), deflected by its compliance if any.
 
@@ -154,7 +159,7 @@ def _true_points(
         q: Joint values the controller reports [rad], shape (M, N).
         offsets: Sphere centres in the flange frame [m], shape (S, 3).
         payload: Payload per pose [kg], shape (M,).
-        compliance, payload_com: As in :func:`simulate_measurements`.
+        compliance, payload_com, scale: As in :func:`simulate_measurements`.
     """
     m = len(q)
     q_arm = q
@@ -162,6 +167,10 @@ def _true_points(
         from .model.compliance import deflection
 
         q_arm = q + deflection(robot, q, compliance, payload, payload_com)
+    if scale and m:
+        q_arm = q_arm.copy()
+        for joint, s in scale.items():
+            q_arm[:, joint - 1] += s * q[:, joint - 1]
     flange = robot.flange_poses(q_arm) if m else np.zeros((0, 4, 4))
     return np.einsum("mij,sj->msi", flange[:, :3, :3], offsets) + flange[:, None, :3, 3]
 

@@ -24,6 +24,7 @@ from ..calibration.evaluation import representative_row
 from ..exceptions import InputError, MdhcalError
 from ..identification.parameters import ParameterSet
 from ..measurements import MeasurementSet, load_measurements
+from ..model.gravity import with_mass_factors
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
 from ..simulation import corrupt, hide_cells, in_tracker_frame, sample_poses, simulate_measurements, true_table
@@ -117,6 +118,8 @@ def simulate_data(
     payloads_kg: Sequence[float] = (),
     compliance: Mapping[int, float] | None = None,
     payload_com_mm: Sequence[float] = (0.0, 0.0, 0.0),
+    mass_factors: float | Sequence[float] | None = None,
+    scale: Mapping[int, float] | None = None,
 ) -> Simulation:
     """Simulated tracker data: ``n_poses`` rows, or ``n_poses`` identification + ``n_poses`` validation rows.
 
@@ -132,6 +135,9 @@ def simulate_data(
         payloads_kg: Payloads the poses are spread over, in turn (``payload_kg`` column).
         compliance: Joint -> c [rad/(N m)]: the arm bends under gravity and payload.
         payload_com_mm: Payload centre of mass in the flange frame [mm].
+        mass_factors: The true link masses are the model's times these (one, or one per link):
+            the compliance torques then differ from what the model file's masses give.
+        scale: Joint -> transmission error s [1]: the arm turns by (1 + s) q.
 
     Raises:
         OptionError: on effects that do not fit (outliers, missing cells).
@@ -154,8 +160,11 @@ def simulate_data(
         raise MdhcalError(f"{model.source}: the errors do not fit the model: {err}") from err
     except ValueError as err:  # the pose sampler cannot meet its constraints
         raise MdhcalError(f"{model.source}: cannot simulate: {err}") from err
-    truth = _Truth(nominal.with_table(true), offsets, tuple(payloads_kg), compliance or None,
-                   np.asarray(payload_com_mm, dtype=float) * MM)  # fmt: skip
+    true_robot = nominal.with_table(true)
+    if mass_factors is not None:
+        true_robot = MdhRobot.from_table(with_mass_factors(true, mass_factors), offsets[0])
+    truth = _Truth(true_robot, offsets, tuple(payloads_kg), compliance or None,
+                   np.asarray(payload_com_mm, dtype=float) * MM, dict(scale or {}))  # fmt: skip
     sets = _measure(truth, q_sets, rng_noise, noise_mm, split)
     if missing > 0.0:
         sets = [hide_cells(s, missing, rng_missing) for s in sets]
@@ -166,6 +175,7 @@ def simulate_data(
     data = sets[0] if len(sets) == 1 else concatenate(*sets)
     outliers = tuple(sets[0].pose_ids[i] for i in corrupted)
     comments = _comments(outliers, transform_tracker_to_base, compliance, payloads_kg, payload_com_mm)
+    comments += _joint_comments(mass_factors if compliance else None, scale)
     return Simulation(data, parameters, values, offsets, outliers, transform_tracker_to_base, dict(compliance or {}),
                       comments)  # fmt: skip
 
@@ -177,6 +187,7 @@ class _Truth:
     payloads_kg: tuple[float, ...]
     compliance: Mapping[int, float] | None
     payload_com: Array
+    scale: Mapping[int, float] = field(default_factory=dict)
 
 
 def _measure(truth: _Truth, q_sets: list[Array], rng: np.random.Generator, noise_mm: float,
@@ -190,7 +201,8 @@ def _measure(truth: _Truth, q_sets: list[Array], rng: np.random.Generator, noise
             payload = np.asarray(truth.payloads_kg, dtype=float)[np.arange(len(q)) % len(truth.payloads_kg)]
         out.append(simulate_measurements(truth.robot, q, rng, noise_mm=noise_mm, target_offsets=truth.offsets,
                                          pose_prefix=prefix, sets=name, payload_kg=payload,
-                                         compliance=truth.compliance, payload_com=truth.payload_com))  # fmt: skip
+                                         compliance=truth.compliance, payload_com=truth.payload_com,
+                                         scale=truth.scale or None))  # fmt: skip
     return out
 
 
@@ -204,6 +216,18 @@ def _comments(outliers, transform_tracker_to_base, compliance, payloads_kg, payl
         values = ", ".join(f"c{j} = {c:g}" for j, c in sorted(compliance.items()))
         com = ", ".join(f"{v:g}" for v in payload_com_mm)
         lines.append(f"true compliance: {values} rad/(N m); payload centre of mass {com} mm in the flange frame")
+    return tuple(lines)
+
+
+def _joint_comments(mass_factors, scale) -> tuple[str, ...]:
+    """The truth behind the joint effects a file's model cannot know: its masses' factors, the scale errors."""
+    lines = []
+    if mass_factors is not None:
+        factors = ", ".join(f"{v:g}" for v in np.atleast_1d(np.asarray(mass_factors, dtype=float)))
+        lines.append(f"true link masses: the model's times {factors}")
+    if scale:
+        values = ", ".join(f"s{j} = {s * 1e6:g}" for j, s in sorted(scale.items()))
+        lines.append(f"true joint scale errors: {values} ppm")
     return tuple(lines)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -57,7 +58,11 @@ _EPILOG = (
     "--payloads 0,105,210: the poses take these payloads in turn (payload_kg column).\n"
     f"--compliance: the joints sag under gravity and payload, dq = -c tau, with {_COMPLIANCE_TEXT}\n"
     "  rad/(N m) (stiffness 20 and 10 MN m/rad; about 2 mm at the flange at full reach with 210 kg);\n"
-    "  identify them with 'mdhcal identify --compliance 2,3'.\n"
+    "  identify them with 'mdhcal identify --compliance 2,3' (or, without the masses, --gravity 2,3).\n"
+    "--mass-factor 1.3,0.7,...: with --compliance, the true link masses are the model file's times these\n"
+    "  (one factor for all links, or one per link): a model whose masses are wrong.\n"
+    "--scale-ppm 200,200,200: joint transmission errors s1, s2, ... [ppm], the arm turns by (1 + s) q;\n"
+    "  identify them with 'mdhcal identify --params kinematic,scale'.\n"
     "The file starts with '# simulated by mdhcal' and '# target_offset_mm: X, Y, Z', which\n"
     "'mdhcal identify' reads. An existing file is only replaced if mdhcal simulated it (or with --force);\n"
     "a symbolic link never is. -o -: the CSV goes to standard output, the other lines to stderr.\n\n"
@@ -105,10 +110,54 @@ def add(sub, common) -> None:
     p.add_argument("--compliance", action="store_true", help=f"joint deflection: {_COMPLIANCE_TEXT} rad/(N m)")
     p.add_argument("--payload-com-mm", metavar="X,Y,Z", type=mm_triple, help="payload centre of mass in the flange "
                    "frame [mm] (default 0,0,0; give the same to 'identify')")  # fmt: skip
+    p.add_argument("--mass-factor", metavar="F,..", type=_factors, help="true link masses = the model's times F "
+                   "(one, or one per link; needs --compliance)")  # fmt: skip
+    p.add_argument("--scale-ppm", metavar="S1,..", type=_ppm_list, help="joint transmission errors [ppm] of joints "
+                   "1, 2, ...")  # fmt: skip
     p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
     p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not simulate it")
     add_model(p)
     p.set_defaults(handler=run)
+
+
+def _factors(text: str) -> tuple[float, ...]:
+    """``1.3,0.7``: mass factors, each finite and > 0."""
+    values = _float_list(text)
+    if not values or min(values) <= 0.0:
+        raise argparse.ArgumentTypeError(f"expected mass factors > 0 such as 1.3,0.7, got {text!r}")
+    return values
+
+
+def _ppm_list(text: str) -> tuple[float, ...]:
+    """``200,-150,200``: one transmission error per joint from joint 1 [ppm], each within 10^5."""
+    values = _float_list(text)
+    if not values or max(abs(v) for v in values) > 1e5:
+        raise argparse.ArgumentTypeError(f"expected scale errors in ppm such as 200,-150,200, got {text!r}")
+    return values
+
+
+def _float_list(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.replace(" ", "").split(","))
+    except ValueError:
+        return ()
+    return values if all(math.isfinite(v) for v in values) else ()
+
+
+def _joint_effects(args: argparse.Namespace, n_joints: int) -> dict:
+    """simulate_data's ``mass_factors`` and ``scale`` from --mass-factor and --scale-ppm."""
+    out: dict = {"mass_factors": None, "scale": None}
+    if args.mass_factor is not None:
+        if not args.compliance:
+            raise OptionError("--mass-factor", "needs --compliance (the masses only matter for the deflection)")
+        if len(args.mass_factor) not in (1, n_joints):
+            raise OptionError("--mass-factor", f"give one factor or {n_joints} (one per link)")
+        out["mass_factors"] = args.mass_factor[0] if len(args.mass_factor) == 1 else args.mass_factor
+    if args.scale_ppm is not None:
+        if len(args.scale_ppm) > n_joints:
+            raise OptionError("--scale-ppm", f"{len(args.scale_ppm)} values but the model has {n_joints} joints")
+        out["scale"] = {j + 1: v * 1e-6 for j, v in enumerate(args.scale_ppm) if v != 0.0}
+    return out
 
 
 def _offsets(args: argparse.Namespace) -> list[tuple[float, float, float]]:
@@ -156,6 +205,7 @@ def run(args: argparse.Namespace) -> int:
         payloads_kg=args.payloads or (),
         compliance=SIMULATOR_COMPLIANCE if args.compliance else None,
         payload_com_mm=args.payload_com_mm or (0.0, 0.0, 0.0),
+        **_joint_effects(args, model.table.n_joints),
     )
     source = args.errors if args.errors in ("table5", "random") else Path(args.errors).name
     rows = f"{args.poses} identification + {args.poses} validation poses" if args.split else f"{args.poses} poses"
@@ -197,4 +247,8 @@ def _effects(args: argparse.Namespace, n_spheres: int) -> list[str]:
         effects.append(f"payloads {', '.join(f'{v:g}' for v in args.payloads)} kg")
     if args.compliance:
         effects.append(f"joint compliance {_COMPLIANCE_TEXT} rad/(N m)")
+    if args.mass_factor:
+        effects.append(f"true masses x {', '.join(f'{v:g}' for v in args.mass_factor)}")
+    if args.scale_ppm:
+        effects.append(f"joint scale errors {', '.join(f'{v:g}' for v in args.scale_ppm)} ppm")
     return effects

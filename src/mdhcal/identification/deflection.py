@@ -146,3 +146,15 @@ def payload_com_estimates(
         std = np.sqrt(np.maximum(np.einsum("ai,ij,aj->a", gradient, sub, gradient), 0.0))
         out[joint] = (np.asarray(payload_com, dtype=float).reshape(3) + com, std)
     return out
+
+
+def combined_payload_com(estimates: dict[int, tuple[Array, Array]]) -> tuple[Array, Array]:
+    """One centre of mass [m] and its one-sigma [m], shapes (3,), from :func:`payload_com_estimates`' joints.
+
+    Inverse-variance weighted per axis (the joints' estimates taken as independent).
+    """
+    if not estimates:
+        raise ValueError("no payload centre of mass was identified")
+    com = np.array([c for c, _ in estimates.values()])
+    weight = 1.0 / np.maximum(np.array([s for _, s in estimates.values()]), 1e-300) ** 2
+    return (weight * com).sum(axis=0) / weight.sum(axis=0), 1.0 / np.sqrt(weight.sum(axis=0))

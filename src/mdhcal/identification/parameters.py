@@ -52,9 +52,8 @@ _ANGULAR = {"theta", "alpha", "beta", "rx", "ry", "rz"}
 # Unit of each SI unit at the file / CLI boundary, and the factor SI -> display.
 _URAD_PER_KNM = 1e9  # rad/(N m) -> urad/(kN m)
 _DISPLAY = {"rad": ("deg", DEG_PER_RAD), "m": ("mm", MM_PER_M), "rad/(N m)": ("urad/(kN m)", _URAD_PER_KNM),
-            "rad kg/(N m)": ("urad kg/(kN m)", _URAD_PER_KNM),
-            "rad kg/N": ("urad kg mm/(kN m)", _URAD_PER_KNM * MM_PER_M),
-            "rad/N": ("urad mm/(kN m)", _URAD_PER_KNM * MM_PER_M), "1": ("ppm", 1e6)}  # fmt: skip
+            "rad kg/(N m)": ("urad kg/(kN m)", _URAD_PER_KNM), "rad kg/N": ("urad kg m/(kN m)", _URAD_PER_KNM),
+            "rad/N": ("urad m/(kN m)", _URAD_PER_KNM), "1": ("ppm", 1e6)}  # fmt: skip
 
 
 @dataclass(frozen=True)
