@@ -41,6 +41,7 @@ Array = npt.NDArray[np.float64]
 BODY_COMPONENTS = ("m", "mx", "my", "mz")  # the static part of Pinocchio's 10 dynamic parameters, in its order
 PAYLOAD_LABELS = ("pm", "pmx", "pmy", "pmz")
 BASE_RTOL = 1e-8  # a pivot below this fraction of the largest (unit-norm columns) is dependent
+_ZERO_TORQUE = 1e-9  # [N m per kg, N m per kg m] rms: a column this small loads the joint with nothing
 _SAMPLES = 400  # configurations of the structural sample
 _SHOWN_RTOL = 1e-6  # coefficients smaller than this (relative) are left out of the descriptions
 
@@ -134,7 +135,7 @@ def gravity_base(
         columns = np.hstack([columns, mass[:, None] * payload_regressor(robot, q)[:, joint - 1, :]])
         labels = labels + PAYLOAD_LABELS
     norms = np.linalg.norm(columns, axis=0)
-    live = np.flatnonzero(norms > BASE_RTOL * max(norms.max(), 1e-300))
+    live = np.flatnonzero(norms / np.sqrt(n_samples) > _ZERO_TORQUE)
     scaled = columns[:, live] / norms[live]
     _, r, pivots = scipy.linalg.qr(scaled, mode="economic", pivoting=True)
     diagonal = np.abs(np.diag(r))
