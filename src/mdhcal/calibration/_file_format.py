@@ -29,6 +29,7 @@ import numpy.typing as npt
 from .._text import brief
 from .._yaml import dump_yaml, is_finite_number, line_of, parse_yaml
 from ..exceptions import InputError
+from ..identification.deflection import gravity_descriptions
 from ..identification.parameters import (
     BASE,
     COMPLIANCE,
@@ -44,6 +45,7 @@ from ..identification.parameters import (
 )
 from ..identification.result import TRACKER_TO_BASE
 from ..model.mdh_yaml import mdh_from_dict, mdh_to_dict
+from ..model.robot import MdhRobot
 from ..units import DEG, DEG_PER_RAD, MM_PER_M
 from ._file_records import (
     FileError,
@@ -84,7 +86,7 @@ _IDENTIFICATION_KEYS = ("method", "rank", "n_parameters", "condition_number", "i
                         "unidentifiable", "metrics", "loss", "outliers")  # fmt: skip
 _KNOWN_KEYS = ("format", "created", "mdhcal_version", "parameters", "target_offsets_mm", "data", "frame",
                "base_transform", "target_offsets_std_mm", "covariance", "target_offsets_source", "parent",
-               "update", "payload_com_mm", "validation", "nominal_table", "warnings",
+               "update", "payload_com_mm", "gravity_columns", "validation", "nominal_table", "warnings",
                *_IDENTIFICATION_KEYS)  # fmt: skip
 
 
@@ -127,6 +129,9 @@ def to_file_dict(fields: Mapping[str, Any]) -> dict:
     com = np.asarray(fields["payload_com"], dtype=float)
     if any(p.group in DEFLECTION_GROUPS and p.group != SCALE for p in parameters) or np.any(com != 0.0):
         out["payload_com_mm"] = [float(v * MM_PER_M) for v in com]
+    if len(parameters.group_indices(GRAVITY)):  # what each g<j>_<col> stands for (derived, not read back)
+        robot = MdhRobot.from_table(fields["nominal_table"])
+        out["gravity_columns"] = gravity_descriptions(robot, parameters)
     if fields["validation"] is not None:
         out["validation"] = validation_dict(fields["validation"])
     out["nominal_table"] = mdh_to_dict(fields["nominal_table"])
@@ -191,6 +196,7 @@ def _read(data: object, path: Path | None) -> Fields:
     if data.get("payload_com_mm") is not None:
         com = _within(number_rows(data, "payload_com_mm", one=True), _OFFSET_RANGE_MM, data, "payload_com_mm")
         fields["payload_com"] = com / MM_PER_M
+    _check_gravity_columns(data, fields["parameters"])
     fields["target_offsets_std"] = None
     if data.get("target_offsets_std_mm") is not None:
         std = _within(number_rows(data, "target_offsets_std_mm"), _OFFSET_RANGE_MM, data, "target_offsets_std_mm",
@@ -203,6 +209,21 @@ def _read(data: object, path: Path | None) -> Fields:
     fields["identification"] = _read_identification(data)
     fields["validation"] = None if data.get("validation") is None else read_validation(data)
     return fields
+
+
+def _check_gravity_columns(data: dict, parameters: ParameterSet) -> None:
+    """``gravity_columns``, when present, maps gravity parameter names to text (it is derived, so not kept)."""
+    record = data.get("gravity_columns")
+    if record is None:
+        return
+    if not isinstance(record, dict):
+        raise FileError("expected a mapping of gravity parameter names to text", line_of(data, "gravity_columns"),
+                        "gravity_columns")  # fmt: skip
+    for name, text in record.items():
+        if name not in parameters.names or parameters.parameters[parameters.index(name)].group != GRAVITY:
+            raise FileError("not a gravity parameter of 'parameters'", line_of(record, str(name)), str(name))
+        if not isinstance(text, str):
+            raise FileError(f"expected text, got {brief(text)}", line_of(record, str(name)), str(name))
 
 
 def _within(values: Array, bound: float, data: dict, key: str, where: str = "", low: float | None = None) -> Array:

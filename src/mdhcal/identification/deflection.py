@@ -158,3 +158,22 @@ def combined_payload_com(estimates: dict[int, tuple[Array, Array]]) -> tuple[Arr
     com = np.array([c for c, _ in estimates.values()])
     weight = 1.0 / np.maximum(np.array([s for _, s in estimates.values()]), 1e-300) ** 2
     return (weight * com).sum(axis=0) / weight.sum(axis=0), 1.0 / np.sqrt(weight.sum(axis=0))
+
+
+def gravity_descriptions(robot: Robot, parameters: ParameterSet) -> dict[str, str]:
+    """What each gravity coefficient stands for: name -> ``c2 * (my2 - 1.15 m3 - ...)`` (see :mod:`..model.gravity`).
+
+    The base is found again on ``robot`` (the nominal model), seeded as in
+    :func:`~.parameters.gravity_parameters`, so the text is reproducible from the calibration file.
+    """
+    from ..model.gravity import gravity_base
+
+    payload = any(p.group == GRAVITY and p.kind.startswith("p") for p in parameters)
+    out = {}
+    for joint in sorted({p.index for p in parameters if p.group == GRAVITY}):
+        base = {column.label: column for column in gravity_base(robot, joint, payload=payload)}
+        for p in parameters:
+            if p.group == GRAVITY and p.index == joint:
+                column = base.get(p.kind)
+                out[p.name] = column.description() if column else f"c{joint} * {p.kind} (not a base column)"
+    return out
