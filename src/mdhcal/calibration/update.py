@@ -35,7 +35,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import InputError
-from ..identification.parameters import BASE, COMPLIANCE, KINEMATIC, Parameter, ParameterSet, base_parameters
+from ..identification.parameters import BASE, DEFLECTION_GROUPS, KINEMATIC, Parameter, ParameterSet, base_parameters
 from ..identification.problem import IdentificationProblem, build_identification_problem
 from ..identification.result import IdentificationResult, _package
 from ..identification.solvers import refine_start, solve
@@ -47,7 +47,10 @@ from .records import ParentRecord, UpdateRecord
 Array = npt.NDArray[np.float64]
 
 _ARD_TOLERANCE = 1e-3  # relative change of the ARD variances at which the fixed point has settled
-DEFAULT_DRIFT = {"m": 0.05 * MM, "rad": 0.01 * DEG, "rad/(N m)": 5e-9}  # one sigma per update
+# One sigma per update. The gravity coefficients drift as a compliance of 5e-9 rad/(N m) on a 100 kg link
+# 0.1 m off the axis would (the payload's as that compliance with a centre of mass 0.1 m off); scale 10 ppm.
+DEFAULT_DRIFT = {"m": 0.05 * MM, "rad": 0.01 * DEG, "rad/(N m)": 5e-9, "rad kg/(N m)": 5e-7, "rad kg/N": 5e-8,
+                 "rad/N": 5e-10, "1": 1e-5}  # fmt: skip
 DRIFT_LIMIT = 10.0  # a change beyond this many prior sigmas (previous std and drift) is not a drift
 DRIFT_BEYOND_PRIOR = "drift_beyond_prior"
 
@@ -164,7 +167,7 @@ def changes_beyond_prior(
     drift = updated.provenance.update.drift_learnt if updated.provenance.update is not None else {}
     out = []
     for p, value in zip(updated.parameters, updated.values):
-        if p.group in (KINEMATIC, COMPLIANCE) and p.name in before:
+        if p.group in (KINEMATIC, *DEFLECTION_GROUPS) and p.name in before:
             change, sigma = value - before[p.name], max(float(np.hypot(std[p.name], drift.get(p.name, 0.0))), 1e-15)
             if abs(change) > limit * sigma:
                 out.append(_drift_finding(p, change, sigma))
@@ -190,7 +193,7 @@ def _learnt(parameters: ParameterSet, growth: Array) -> dict[str, float]:
 
 def _prior_mean(calibration: Calibration) -> Array:
     """Previous values [SI] of the robot's own parameters, 0 for registration ones, shape (P,)."""
-    own = [q.group in (KINEMATIC, COMPLIANCE) for q in calibration.parameters]
+    own = [q.group in (KINEMATIC, *DEFLECTION_GROUPS) for q in calibration.parameters]
     return np.where(own, calibration.values, 0.0)
 
 
@@ -234,7 +237,7 @@ def _learn_drift(problem, calibration: Calibration, growth: Array, rounds: int =
         mu = gain @ solve_r
         sigma_diag = q2 - np.einsum("ik,ki->i", gain, np.linalg.solve(s, gain.T))
         gamma = np.clip(1.0 - sigma_diag / q2, 1e-12, 1.0)
-        updated = np.clip(mu**2 / gamma, 1e-30, growth[index] * 100.0)
+        updated = np.clip(mu**2 / gamma, 1e-30, np.maximum(growth[index] * 100.0, 1e-30))  # no drift: stays 1e-30
         if np.max(np.abs(np.log(updated) - np.log(q2))) < _ARD_TOLERANCE:
             q2 = updated
             break

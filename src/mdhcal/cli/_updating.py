@@ -14,7 +14,7 @@ from ..calibration.records import Comparison, ParentRecord, ValidationRecord
 from ..calibration.update import changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
 from ..exceptions import IdentificationError, InputError
 from ..identification.metrics import compute_metrics
-from ..identification.parameters import COMPLIANCE, KINEMATIC
+from ..identification.parameters import DEFLECTION_GROUPS, KINEMATIC
 from ..identification.result import IdentificationResult, pose_errors
 from ..identification.trust import Finding
 from ..measurements import MeasurementSet
@@ -172,7 +172,7 @@ def _changes(previous: Calibration, updated: Calibration) -> dict[str, float]:
     """Updated minus previous value of the robot's own parameters that moved [mm, deg, ...]."""
     before = dict(zip(previous.parameters.names, previous.values, strict=True))
     change = {p.name: float((v - before[p.name]) * p.to_display) for p, v in zip(updated.parameters, updated.values)
-              if p.group in (KINEMATIC, COMPLIANCE) and p.name in before}  # fmt: skip
+              if p.group in (KINEMATIC, *DEFLECTION_GROUPS) and p.name in before}  # fmt: skip
     return {name: c for name, c in change.items() if abs(c) > 1e-9}
 
 

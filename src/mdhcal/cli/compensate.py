@@ -10,6 +10,7 @@ from ..calibration.compensation import DEFAULT_MAX_PRISMATIC_CORRECTION
 from ..calibration.files import check_calibration_set, load_calibration
 from ..calibration.payloads import COMPENSATION_COLUMNS, compensate, compensation_csv
 from ..exceptions import MdhcalError
+from ..identification.parameters import GRAVITY, SCALE
 from ..measurements.targets import load_targets
 from ..units import DEG, MM
 from ._common import positive, subparser
@@ -24,10 +25,11 @@ def add(sub, common) -> None:
         "corrected joint commands for nominal joint targets",
         "For each nominal joint target, compute the joint command that makes the calibrated arm reach the flange "
         "pose the nominal model promises (position and orientation), and the Cartesian flange target to send to "
-        "a controller that takes poses. When the calibration holds joint compliances (identify --compliance), "
+        "a controller that takes poses. When the calibration holds joint compliances, gravity or scale errors "
+        "(identify --compliance, --gravity, --params ...,scale), "
         "the command also makes up for the joints' deflection under gravity and each row's payload.",
         "targets CSV: comment lines '#', a header, one row per pose: q1_deg..q6_deg (required; or _rad, _mm,\n"
-        "_m, or the joint's name: torso_lift_joint_m), pose and payload_kg (optional; with joint compliances\n"
+        "_m, or the joint's name: torso_lift_joint_m), pose and payload_kg (optional; with a joint deflection\n"
         "in the calibration, rows are solved per payload, 0 kg without the column). A measurement CSV and a\n"
         "'mdhcal plan-poses' file work too.\n"
         "output CSV: pose, [payload_kg], the targets' joint columns (same names, order and units; corrected\n"
@@ -89,10 +91,10 @@ def run(args: argparse.Namespace) -> int:
     n, n_ok = len(result.status), result.n_ok
     print(f"wrote {'the CSV to standard output' if written is None else written}: {n} rows, {n_ok} ok", file=info)
     if done.payloads_kg:
-        values = ", ".join(f"c{j} = {c:.4g}" for j, c in sorted(calibration.compliance.items()))
         payloads = ", ".join(f"{v:g}" for v in done.payloads_kg)
         without = "" if targets.payload_kg is not None else " (no payload_kg column: 0 kg)"
-        print(f"  joint deflection compensated ({values} rad/(N m)) at payloads {payloads} kg{without}", file=info)
+        print(f"  joint deflection compensated ({_deflection_text(calibration)}) at payloads {payloads} kg{without}",
+              file=info)  # fmt: skip
     if n_ok == 0:
         where = "the CSV" if written is None else written
         raise MdhcalError(f"{shown(args.targets)}: no target could be corrected (see the status column of {where})")
@@ -105,3 +107,18 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     return 0
+
+
+def _deflection_text(calibration) -> str:
+    """``c2 = 5e-08, c3 = 1e-07 rad/(N m); gravity of joints 2, 3; scale s1, s2`` for what moves the joints."""
+    parts = []
+    if calibration.compliance:
+        parts.append(", ".join(f"c{j} = {c:.4g}" for j, c in sorted(calibration.compliance.items())) + " rad/(N m)")
+    parameters = calibration.joint_parameters[0]
+    gravity = sorted({p.index for p in parameters if p.group == GRAVITY})
+    if gravity:
+        parts.append(f"gravity of joint{'s' * (len(gravity) > 1)} {', '.join(str(j) for j in gravity)}")
+    scale = [p.name for p in parameters if p.group == SCALE]
+    if scale:
+        parts.append(f"scale {', '.join(scale)}")
+    return "; ".join(parts)
