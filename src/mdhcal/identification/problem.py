@@ -23,25 +23,29 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ..exceptions import IdentificationError
-from ..model.compliance import DEFAULT_PAYLOAD_COM, gravity_torques
-from ..model.mdh import MdhTable
+from ..model.compliance import DEFAULT_PAYLOAD_COM
 from ..model.robot import MdhRobot
+from ._problem_inputs import (
+    default_parameters,
+    measured_in_frame,
+    payload_per_pose,
+    point_sigma,
+    pose_torques,
+    prior_precision,
+    sphere_offsets,
+)
 from .deflection import deflection_columns, has_deflection, spread_to_joints
 from .jacobian import identification_jacobian, predict_points
 from .parameters import (
     BASE,
-    COMPLIANCE,
     DEFLECTION_GROUPS,
     KINEMATIC,
     TARGET,
     ParameterSet,
     apply_errors,
-    base_parameters,
-    compliance_parameters,
     gravity_parameters,
     kinematic_parameter,
     scale_parameters,
-    target_parameters,
 )
 
 Array = npt.NDArray[np.float64]
@@ -310,12 +314,12 @@ def build_identification_problem(
             centre of mass (``g<j>_pmx``..``pmz``) rather than take ``payload_com`` as known.
         scale: 1-based joints whose transmission error ``s<j>`` joins the default columns.
     """
-    measured, frame = _measured_in_frame(measurements, frame)  # (M, S, 3) [m]
+    measured, frame = measured_in_frame(measurements, frame)  # (M, S, 3) [m]
     n_targets = measured.shape[1]
-    offsets, identify_targets = _sphere_offsets(nominal, target_offsets, identify_targets, n_targets, frame)
-    payload = _payload(measurements, len(measured))
+    offsets, identify_targets = sphere_offsets(nominal, target_offsets, identify_targets, n_targets, frame)
+    payload = payload_per_pose(measurements, len(measured))
     if parameters is None:
-        parameters = _default_parameters(nominal.table, frame, identify_targets, n_targets, compliance)
+        parameters = default_parameters(nominal.table, frame, identify_targets, n_targets, compliance)
         if gravity:
             varies = len(np.unique(payload)) > 1
             kind = ("identified" if identify_payload_com else "known") if varies else "none"
@@ -330,106 +334,19 @@ def build_identification_problem(
         q=q,
         measured=measured,
         visible=visible,
-        sigma=_point_sigma(getattr(measurements, "sigma", None), len(measured), n_targets, default_sigma),
+        sigma=point_sigma(getattr(measurements, "sigma", None), len(measured), n_targets, default_sigma),
         target_offsets=offsets,
         pose_ids=tuple(measurements.pose_ids),
         prior_mean=np.zeros(len(parameters)),
-        prior_precision=_prior_precision(parameters, DEFAULT_PRIOR if prior is None else prior),
+        prior_precision=prior_precision(parameters, DEFAULT_PRIOR if prior is None else prior),
         frame=frame,
-        torques=_pose_torques(nominal, measurements, q, len(measured), parameters, torques, payload_com),
+        torques=pose_torques(nominal, measurements, q, len(measured), parameters, torques, payload_com),
         payload_kg=payload,
         payload_com=np.asarray(payload_com, dtype=float).reshape(3),
         transform_tracker_to_base_start=(
             _registration_start(nominal, q, measured, visible, offsets) if frame == "tracker" else np.eye(4)
         ),
     )
-
-
-def _measured_in_frame(measurements, frame: str | None) -> tuple[Array, str]:
-    """The measured points [m], shape (M, S, 3), and their frame (``base`` or ``tracker``)."""
-    measured = np.asarray(measurements.points, dtype=float)
-    if measured.ndim == 2:
-        measured = measured[:, None, :]
-    frame = frame or getattr(measurements, "frame", "base") or "base"
-    if frame not in ("base", "tracker"):
-        raise IdentificationError(f"unknown frame {frame!r}; use 'base' or 'tracker'")
-    return measured, frame
-
-
-def _sphere_offsets(
-    nominal: MdhRobot,
-    target_offsets: npt.ArrayLike | None,
-    identify_targets: bool | None,
-    n_targets: int,
-    frame: str,
-) -> tuple[Array, bool]:
-    """The start sphere offsets [m], shape (S, 3), and whether to identify them.
-
-    Without offsets, every sphere starts at ``nominal.target_offset``; the
-    offsets are identified by default when none are given and there are
-    several spheres or the data are in the tracker frame.
-    """
-    if identify_targets is None:
-        identify_targets = target_offsets is None and (n_targets > 1 or frame == "tracker")
-    if target_offsets is None:
-        target_offsets = np.tile(nominal.target_offset, (n_targets, 1))
-    return np.asarray(target_offsets, dtype=float).reshape(n_targets, 3), identify_targets
-
-
-def _default_parameters(
-    table: MdhTable, frame: str, identify_targets: bool, n_targets: int, compliance: tuple[int, ...]
-) -> ParameterSet:
-    """Eq. (4)'s vector, plus the base group in the tracker frame, the targets and the compliances asked for."""
-    parameters = ParameterSet.kinematic(table)
-    if frame == "tracker":
-        parameters = parameters + base_parameters()
-    if identify_targets:
-        parameters = parameters + target_parameters(n_targets)
-    if compliance:
-        parameters = parameters + compliance_parameters(compliance)
-    return parameters
-
-
-def _payload(measurements, n_poses: int) -> Array:
-    """Payload per pose [kg], shape (M,): the data's ``payload_kg``, zeros without."""
-    payload = getattr(measurements, "payload_kg", None)
-    if payload is None or np.size(payload) == 0:
-        return np.zeros(n_poses)
-    return np.broadcast_to(np.asarray(payload, dtype=float), (n_poses,)).copy()
-
-
-def _point_sigma(sigma: npt.ArrayLike | None, n_poses: int, n_targets: int, default_sigma: float) -> Array:
-    """Measurement std per pose and sphere [m], shape (M, S), from one per row, one per row and sphere, or none."""
-    sigma = np.full(n_poses, default_sigma) if sigma is None else np.asarray(sigma, dtype=float)
-    if sigma.ndim == 1:  # one sigma per row, or one per row and sphere
-        sigma = sigma[:, None]
-    return np.array(np.broadcast_to(sigma, (n_poses, n_targets)))
-
-
-def _prior_precision(parameters: ParameterSet, prior: dict[str, float]) -> Array:
-    """Diagonal prior information [1/SI^2], shape (P, P): kinematic parameters by unit, zero for the others."""
-    prior_sigma = np.array([prior.get(p.unit, np.inf) if p.group == KINEMATIC else np.inf for p in parameters])
-    return np.diag(1.0 / prior_sigma**2)
-
-
-def _pose_torques(
-    nominal: MdhRobot,
-    measurements,
-    q: Array,
-    n_poses: int,
-    parameters: ParameterSet,
-    torques: npt.ArrayLike | None,
-    payload_com: npt.ArrayLike,
-) -> Array | None:
-    """Gravity torques per pose [N m], shape (M, n): given, from the model when compliance is identified, or None."""
-    if torques is not None:
-        return np.asarray(torques, dtype=float).reshape(n_poses, nominal.nq)
-    if len(parameters.group_indices(COMPLIANCE)):
-        payload = np.asarray(
-            getattr(measurements, "payload_kg", None) if getattr(measurements, "payload_kg", None) is not None else 0.0
-        )
-        return gravity_torques(nominal, q, payload, payload_com)
-    return None
 
 
 def _registration_start(nominal: MdhRobot, q: Array, measured: Array, visible: Array, offsets: Array) -> Array:

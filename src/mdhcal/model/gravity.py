@@ -143,6 +143,7 @@ def gravity_base(
     # scaled[:, dependent] = scaled[:, independent] @ B, so beta_b = kappa_b + sum_d B_bd kappa_d (unscaled)
     dependent_of = scipy.linalg.solve_triangular(r[:rank, :rank], r[:rank, rank:])
     independent, dependent = live[pivots[:rank]], live[pivots[rank:]]
+    order = {label: k for k, label in enumerate(labels)}
     out = []
     for b, column in enumerate(independent):
         terms = [(labels[column], 1.0)]
@@ -150,8 +151,7 @@ def gravity_base(
             coefficient = dependent_of[b, d] * norms[other] / norms[column]
             if abs(dependent_of[b, d]) > _SHOWN_RTOL:
                 terms.append((labels[other], float(coefficient)))
-        out.append(BaseColumn(joint, labels[column], tuple(terms)))
-    order = {label: k for k, label in enumerate(labels)}
+        out.append(BaseColumn(joint, labels[column], (terms[0], *sorted(terms[1:], key=lambda t: order[t[0]]))))
     return tuple(sorted(out, key=lambda c: order[c.label]))
 
 
