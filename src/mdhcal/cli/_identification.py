@@ -129,6 +129,9 @@ def run_identification(
     notes = [] if staged is not None else prepare_set(out, [data.source, model.source])
     compliance = check_joints(compliance, model.table.n_joints, "--compliance")
     gravity = check_joints(gravity, model.table.n_joints, "--gravity")
+    both = sorted(set(gravity) & set(compliance))
+    if both:
+        raise OptionError("--gravity", f"joint {both[0]} is also in --compliance: give each joint's deflection once")
     if frame is not None and frame != data.frame:
         notes.append(f"--frame {frame}: the points are taken as {frame}-frame (the data file says {data.frame})")
         data = replace(data, frame=frame)
@@ -211,8 +214,12 @@ def _check_payload_com(problem, ident: MeasurementSet, payload_com_mm, notes: li
         if payload_com_mm is not None:
             raise OptionError("--payload-com-mm", "needs --compliance or --gravity (or their parameters in --params)")
         return
-    if not np.any(ident.payload_kg > 0):
+    if any(p.group == COMPLIANCE for p in problem.parameters) and not np.any(ident.payload_kg > 0):
         notes.append("every identification row has payload_kg 0: the compliances are seen through the arm's own weight")
+    if any(p.group == GRAVITY for p in problem.parameters) and len(np.unique(ident.payload_kg)) == 1:
+        notes.append(f"every identification row has payload_kg {ident.payload_kg[0]:g}: the gravity model holds at "
+                     "that payload only (rows with other payloads identify the compliance and the payload's centre "
+                     "of mass)")  # fmt: skip
 
 
 def _calibrate(

@@ -90,6 +90,7 @@ class Simulation:
         outliers: Ids of the corrupted poses.
         transform_tracker_to_base: The true tracker transform, or None for base-frame data.
         compliance: The true joint compliances, joint -> c [rad/(N m)].
+        scale: The true joint transmission errors, joint -> s [1].
         comments: Lines for the data file (truth a user can check the identification against).
     """
 
@@ -101,6 +102,7 @@ class Simulation:
     transform_tracker_to_base: Array | None = None
     compliance: Mapping[int, float] = field(default_factory=dict)
     comments: tuple[str, ...] = ()
+    scale: Mapping[int, float] = field(default_factory=dict)
 
 
 def simulate_data(
@@ -177,7 +179,7 @@ def simulate_data(
     comments = _comments(outliers, transform_tracker_to_base, compliance, payloads_kg, payload_com_mm)
     comments += _joint_comments(mass_factors if compliance else None, scale)
     return Simulation(data, parameters, values, offsets, outliers, transform_tracker_to_base, dict(compliance or {}),
-                      comments)  # fmt: skip
+                      comments, dict(scale or {}))  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)
