@@ -30,7 +30,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
-import scipy.linalg
 
 from .mdh import LinkInertia, MdhTable
 from .robot import MdhRobot, Robot
@@ -125,6 +124,8 @@ def gravity_base(
             random payload of 0 or 1 kg.
         seed: Seed of the sample (the base is reproducible).
     """
+    import scipy.linalg  # deferred: the package imports without scipy's linear algebra (tests/test_startup.py)
+
     n = robot.nq
     rng = np.random.default_rng(seed)
     q = rng.uniform(-np.pi, np.pi, size=(n_samples, n))
