@@ -13,10 +13,12 @@ from mdhcal.identification.parameters import GRAVITY, SCALE, ParameterSet, gravi
 from mdhcal.identification.problem import build_identification_problem
 from mdhcal.identification.result import identify
 from mdhcal.model.compliance import deflection
+from mdhcal.model.extract import extract_mdh
 from mdhcal.model.gravity import gravity_base, with_mass_factors
 from mdhcal.model.robot import MdhRobot
 from mdhcal.resources import load_default_table
 from mdhcal.simulation import sample_poses, simulate_measurements, true_table
+from tests import tiago
 
 FACTORS = (1.3, 0.7, 1.3, 0.7, 1.3, 0.7)  # the true masses, 30 % off the model file's
 COMPLIANCE = {2: 5e-8, 3: 1e-7}  # [rad/(N m)]
@@ -142,3 +144,34 @@ def test_acceptance_scale_errors_recovered_within_5_percent(cell) -> None:
         assert result.value(f"s{j}") == pytest.approx(2e-4, rel=0.05)
     for j in (4, 5, 6):
         assert abs(result.value(f"s{j}")) < 0.1 * 2e-4
+
+
+@pytest.mark.skipif(not tiago.available(), reason="the TIAGo data set is not in tests/data/tiago")
+def test_columns_on_a_robot_with_a_prismatic_joint_match_central_differences() -> None:
+    """TIAGo's torso slides: its own column is dd1. Every gravity and scale column against central differences."""
+    table = extract_mdh(tiago.DATA / tiago.URDF, tiago.BASE_FRAME, tiago.TIP_FRAME).table
+    robot = MdhRobot.from_table(table, (0.05, 0.0, 0.1))
+    rng = np.random.default_rng(3)
+    q = sample_poses(table, 8, rng, robot=robot)
+    data = simulate_measurements(robot, q, rng, noise_mm=0.0, payload_kg=np.array([0.0, 3.0] * 4),
+                                 scale={1: 1e-3, 4: 2e-4})  # fmt: skip
+    joints = range(1, table.n_joints + 1)
+    parameters = gravity_parameters(robot, joints, payload="identified") + scale_parameters(joints)
+    problem = build_identification_problem(robot, data, parameters, target_offsets=np.array([[0.05, 0.0, 0.1]]))
+    x = np.where([p.group == SCALE for p in parameters], 1e-4, 0.0)
+    x[[p.group == GRAVITY for p in parameters]] = 1e-6
+    _, jac = problem.evaluate(x)
+    scale = np.abs(problem.joint_terms).max(axis=0)
+    for k, p in enumerate(parameters):
+        step = 1e-7 / scale[k]
+        plus, minus = x.copy(), x.copy()
+        plus[k] += step
+        minus[k] -= step
+        numeric = -(problem.evaluate(plus)[0] - problem.evaluate(minus)[0]) / (2 * step)  # residual = measured - model
+        assert np.abs(numeric).max() > 0.0, p.name
+        np.testing.assert_allclose(jac[..., k], numeric, atol=1e-6 * np.abs(numeric).max(), err_msg=p.name)
+    torso = simulate_measurements(robot, q, np.random.default_rng(0), noise_mm=0.0, scale={1: 1e-3 + 1e-6, 4: 2e-4})
+    numeric = (torso.points - data.points) / 1e-6
+    _, jac = problem.evaluate(np.where([p.name == "s1" for p in parameters], 1e-3, 0.0)
+                              + np.where([p.name == "s4" for p in parameters], 2e-4, 0.0))  # fmt: skip
+    np.testing.assert_allclose(jac[:, 0, :, parameters.index("s1")], numeric[:, 0], atol=1e-4 * np.abs(numeric).max())
