@@ -93,8 +93,10 @@ _KNOWN_KEYS = ("format", "created", "mdhcal_version", "parameters", "target_offs
 def to_file_dict(fields: Mapping[str, Any]) -> dict:
     """The YAML mapping of a calibration's fields (mm, deg), keys in the file's order.
 
-    ``payload_com_mm`` is written when the calibration has compliance
-    parameters (or a payload centre of mass other than 0).
+    ``payload_com_mm`` is written when the calibration has compliance or gravity
+    parameters (or a payload centre of mass other than 0); ``gravity_columns``
+    (what each ``g<j>_<column>`` stands for, found again from the nominal
+    table) when it has gravity parameters. It is derived: read, checked, not kept.
     """
     parameters: ParameterSet = fields["parameters"]
     provenance, identification = fields["provenance"], fields["identification"]

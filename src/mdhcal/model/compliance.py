@@ -17,6 +17,12 @@ c2 = 5e-8 and c3 = 1e-7 rad/(N m) (stiffness 20 and 10 MN m/rad). At full
 reach with 210 kg this bends the flange down by about 2 mm; at 0 kg by about
 0.7 mm; near the upper-arm-vertical pose by a few tenths of a mm.
 
+The torques need the link masses of the model file. Without them, the same
+deflection is identified through the static torque regressor instead
+(:mod:`mdhcal.model.gravity`, the ``gravity`` parameter group): the torque is
+linear in the masses and first moments, so ``c_i tau_i`` is linear in their
+products with ``c_i``.
+
 Thermal drift is out of scope; it would join as another parameter group with
 its own deflection term (a function of ``temperature_c``) next to this one.
 """
