@@ -87,3 +87,9 @@ def test_bad_joint_effects_are_one_line_errors(tmp_path, argv, fragments, monkey
 def test_gravity_and_compliance_on_one_joint_is_refused(heavy, tmp_path) -> None:
     code, _, err = run("identify", "--data", heavy, "--out", tmp_path / "x", "--gravity", "2,3", "--compliance", "3")
     assert code == 2 and "joint 3 is also in --compliance" in err
+
+
+def test_gravity_on_a_vertical_axis_is_refused(heavy, tmp_path) -> None:
+    code, _, err = run("identify", "--data", heavy, "--out", tmp_path / "x", "--gravity", "1,2")
+    assert code == 2 and "joint 1 carries no gravity torque" in err
+    assert not (tmp_path / "x").exists()

@@ -145,6 +145,7 @@ def run_identification(
                "compliance": compliance, "payload_com": com, "gravity": gravity,
                "identify_payload_com": payload_com_mm is None}  # fmt: skip
     problem = _problem(nominal, ident, model, params, options)
+    _check_gravity_joints(problem, gravity)
     _check_payload_com(problem, ident, payload_com_mm, notes)
     refuse_impossible_points(problem, ident)
     records = {"data_path": data.source, "data_sha256": text_sha256(data_text), "payload_com": com,
@@ -206,6 +207,15 @@ def _solve(problem, ident: MeasurementSet, method: str, loss: str, progress: Pro
         return identify(problem, method=method, loss=loss)
     except IdentificationError as err:
         raise IdentificationError(f"{_where(ident)}cannot identify from {n} poses: {err}") from err
+
+
+def _check_gravity_joints(problem, gravity: tuple[int, ...]) -> None:
+    """Every ``--gravity`` joint has a gravity column: one along gravity (a vertical first axis) carries no torque."""
+    modelled = {p.index for p in problem.parameters if p.group == GRAVITY}
+    idle = [j for j in gravity if j not in modelled]
+    if idle:
+        raise OptionError("--gravity", f"joint {idle[0]} carries no gravity torque in any pose (its axis is along "
+                                       "gravity): leave it out")  # fmt: skip
 
 
 def _check_payload_com(problem, ident: MeasurementSet, payload_com_mm, notes: list[str]) -> None:
