@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..analysis.sensitivity import Sensitivity, check_paper_claim, compute_sensitivity, format_table8
+from ..analysis.sensitivity import Sensitivity, check_paper_claim, compute_sensitivity
 from ..exceptions import InputError, MdhcalError, PoolTooSmall
 from ..identification.parameters import ParameterSet, base_parameters
 from ..model.mdh import MdhTable
@@ -70,10 +70,9 @@ def sensitivity_report_html(sensitivity: Sensitivity | None) -> str | None:
         return None
     holds, sentence = paper_claim_sentence(sensitivity)
     verdict = {True: "The paper's claim holds.", False: "The paper's claim does not hold.", None: ""}[holds]
-    return (
-        f"<pre>{html.escape(format_table8(sensitivity))}</pre>\n"
-        f"<p><strong>{html.escape(verdict)}</strong> {html.escape(sentence)}</p>"
-    )
+    from ..report.html import table8_html
+
+    return f"{table8_html(sensitivity)}\n<p><strong>{html.escape(verdict)}</strong> {html.escape(sentence)}</p>"
 
 
 # --- pose planning ------------------------------------------------------------

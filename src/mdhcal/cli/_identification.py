@@ -98,6 +98,7 @@ def run_identification(
     progress: Progress = _silent,
     data_text: str | None = None,
     staged: StagedSet | None = None,
+    scene: str | None = None,
 ) -> IdentifyOutcome:
     """Identify on the identification rows, validate on the validation rows, write the files.
 
@@ -110,6 +111,7 @@ def run_identification(
         data_text: The data file's text when it is not on disk at ``data.source``
             (standard input, the demo's data not yet in place): its comments and hash.
         staged: Write into this set (which holds more files) instead; its owner commits it.
+        scene: File name of the 3-D scene the set holds beside the report (the report links it), or None.
         identify_targets: Identify the sphere offsets (starting from the given ones); default
             when they are not given and the data have several spheres or the tracker frame.
         frame: ``base`` or ``tracker``; default the data's (its ``# frame:`` comment).
@@ -150,9 +152,15 @@ def run_identification(
         urdf_text = corrected_urdf_text(model, calibration)
         files = export_calibration(calibration, folder, nominal_urdf=model.urdf, urdf_text=urdf_text, run_id=run_id)
         if report:
+            from ..report.html import ReportSource
+
             progress("writing report.html")
+            record = calibration.provenance.data
+            source = ReportSource(model.table.name, str(model.source), str(data.source or "-"),
+                                  None if record is None else record.sha256)  # fmt: skip
             files["report"] = write_identification_report(folder / "report.html", result, nominal, ident.q,
-                                                          evaluation, run_id=run_id)  # fmt: skip
+                                                          evaluation, run_id=run_id, source=source,
+                                                          scene=scene)  # fmt: skip
         return files
 
     files, written = write_set(out, write, staged)
@@ -249,8 +257,13 @@ def write_identification_report(
     extra_sections: Sequence[tuple[str, str]] = (),
     title: str = "mdhcal calibration report",
     run_id: str | None = None,
+    source=None,
+    scene: str | None = None,
 ) -> Path:
-    """report.html: headline, flagged poses, figures, parameters, Tables 6-8.
+    """report.html: header, headline, flagged poses, Tables 6 and 7, figures, parameters, Table 8.
+
+    ``source`` (a :class:`mdhcal.report.html.ReportSource`) fills the header; ``scene``
+    names the 3-D scene beside the report, which it links.
 
     Table 8 (sensitivity) is computed over the identification poses ``q`` [rad],
     shape (M, n), at the nominal model with the result's sphere offsets.
@@ -265,6 +278,8 @@ def write_identification_report(
         "extra_sections": list(extra_sections) or None,
         "title": title,
         "run_id": run_id,
+        "source": source,
+        "scene": scene,
     }
     if evaluation is None:
         return write_report(path, result, **common)

@@ -254,7 +254,8 @@ def run_demo(
         write_true_errors(folder / "true_errors.yaml", simulation, staged.run_id)
         # the data as they will be in place: errors and the calibration's record name out/data.csv
         loaded = load_measurements(out / "data.csv", model.table, text=text)
-        outcome = run_identification(model, loaded, out, progress=progress, data_text=text, staged=staged)
+        outcome = run_identification(model, loaded, out, progress=progress, data_text=text, staged=staged,
+                                     scene="scene.html")  # fmt: skip
         progress("writing the meshcat scene scene.html")
         validation = outcome.validation
         q = loaded.split()[1].q[representative_row(validation)]

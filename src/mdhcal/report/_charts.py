@@ -1,19 +1,19 @@
-"""The report's figures: matplotlib on its own Agg canvas, returned as base64 PNG.
+"""The report's figures, as inline SVG drawn from the numbers (:mod:`._svg`).
 
-matplotlib is imported only inside :func:`figures`, and the figures are drawn on
-:class:`matplotlib.figure.Figure` objects, so the caller's pyplot backend and
-global state are left alone.
+No matplotlib: its import alone took about 0.7 s of the 1.7 s the report used
+to add to ``mdhcal identify``, and rendering four PNG figures most of the rest
+(``scripts/bench_report.py`` measures the report's cost now). Each bar and point
+carries its numbers as a tooltip.
 
-The per-pose figure draws one bar per pose (and sphere) up to :data:`MAX_BARS`
-rows; beyond that bars are unreadable and slow to draw (a million poses took
-minutes), so it draws the rows in file order in bins of consecutive rows
-(:func:`pose_bins`): each bin's median, 5-95 % band and maximum.
+The per-pose figure draws one pair of bars (before, after) per row, a row being
+a pose, or a pose and sphere when there are several spheres, up to
+:data:`MAX_BARS` rows; beyond that bars are unreadable and the page heavy, so it
+draws the rows in file order in bins of consecutive rows (:func:`pose_bins`):
+each bin's median, 5-95 % band and maximum.
 """
 
 from __future__ import annotations
 
-import base64
-import io
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,11 +22,12 @@ import numpy.typing as npt
 from ..identification.identifiability import RANK_RTOL
 from ..identification.metrics import Metrics
 from ..identification.result import IdentificationResult
-from ..units import MM, MM_PER_M
+from ..units import MM_PER_M
+from ._svg import Panel, legend, log_ticks, nice_ticks, svg, text_width
 
 Array = npt.NDArray[np.float64]
 
-MAX_BARS = 300  # rows of the per-pose figure drawn as bars; more are binned
+MAX_BARS = 300  # rows (pose x sphere) of the per-pose figure drawn as bar pairs; more are binned
 N_BINS = 100  # bins of the binned per-pose figure, at most
 MIN_BIN_ROWS = 20  # rows per bin, at least
 PERCENTILES = (5.0, 50.0, 95.0)  # the band and the line of each bin
@@ -87,124 +88,172 @@ def _mm(value_m: float) -> str:
     return f"{value:.3f}" if value == 0.0 or abs(value) >= 5e-4 else f"{value:.2e}"
 
 
+WIDTH = 1060.0  # px of every chart's viewBox (the report's text column)
+_SQRT3 = float(np.sqrt(3.0))
+
+
 def figures(result: IdentificationResult, view: _Evaluation, sigma: float | None, flagged: set[str]) -> dict[str, str]:
-    """The four figures as base64 PNG: per-pose errors, per-axis histograms, convergence, singular values."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    """The four figures as inline SVG: per-pose errors, per-axis histograms, convergence, singular values.
 
-    def png(plot, width: float, height: float, *args) -> str:
-        fig = Figure(figsize=(width, height), dpi=100, layout="constrained")
-        FigureCanvasAgg(fig)
-        plot(fig, *args)
-        fig.savefig(buffer := io.BytesIO(), format="png", metadata={"Software": None})
-        return base64.b64encode(buffer.getvalue()).decode("ascii")
-
-    return {"poses": png(plot_poses, 11.0, 4.4, view, sigma, flagged), "axes": png(_plot_axes, 11.0, 5.2, view),
-            "convergence": png(_plot_convergence, 9.0, 3.8, result, sigma),
-            "singular": png(_plot_singular, 9.0, 3.4, result)}  # fmt: skip
+    Args:
+        sigma: The tracker's sigma per axis [m], or None when unknown.
+        flagged: Pose ids flagged as outliers (marked red).
+    """
+    return {"poses": pose_chart(view, sigma, flagged), "axes": _axes_chart(view),
+            "convergence": _convergence_chart(result, sigma), "singular": _singular_chart(result)}  # fmt: skip
 
 
-def plot_poses(fig, view: _Evaluation, sigma: float | None, flagged: set[str]) -> None:
-    """The per-pose figure: bars up to :data:`MAX_BARS` rows, else bins (:func:`pose_bins`)."""
-    (_plot_bins if view.binned else _plot_bars)(fig, view, sigma, flagged)
-
-
-def _plot_bars(fig, view: _Evaluation, sigma: float | None, flagged: set[str]) -> None:
-    ax = fig.add_subplot()
+def pose_chart(view: _Evaluation, sigma: float | None, flagged: set[str]) -> str:
+    """The per-pose figure: a bar pair per row up to :data:`MAX_BARS` rows, else bins (:func:`pose_bins`)."""
     before, after = (np.linalg.norm(r, axis=1) * MM_PER_M for r in (view.rows_before, view.rows_after))
-    x = np.arange(len(before))
-    ax.bar(x - 0.2, before, 0.4, color=_BEFORE, label=f"before calibration (RMSE {_mm(view.before.total.rmse)} mm)")
-    ax.bar(x + 0.2, after, 0.4, color=_AFTER, label=f"after calibration (RMSE {_mm(view.after.total.rmse)} mm)")
-    if sigma is not None:
-        ax.axhline(np.sqrt(3.0) * sigma * MM_PER_M, ls="--", lw=1.2, color="0.25", label="noise floor √3σ")
     marked = np.array([label.split("/")[0] in flagged for label in view.labels], dtype=bool)
-    if marked.any():
-        ax.plot(x[marked], np.maximum(before, after)[marked] * 1.3, "v", color=_FLAG, ms=8, label="flagged outlier")
-    positive, log = after[after > 0], ""
+    floor = None if sigma is None else _SQRT3 * sigma * MM_PER_M
+    y_range, log = _error_range(before, after, floor)
+    entries = [("bar" if not view.binned else "band", color, f"{stage} calibration (RMSE {_mm(m.total.rmse)} mm)"
+                + (": median, 5-95 %, max" if view.binned else "")) for stage, color, m in
+               (("before", _BEFORE, view.before), ("after", _AFTER, view.after))]  # fmt: skip
+    entries += [("dash", "#444", "noise floor √3σ")] if floor is not None else []
+    entries += [("v", _FLAG, "flagged outlier")] if marked.any() else []
+    draw = _binned if view.binned else _bars
+    body, height = draw(view, before, after, marked, y_range, log, floor)
+    label = f"Comprehensive error at {len(before)} {view.rows_where} pose rows, before and after calibration"
+    return svg(WIDTH, height, legend(entries, WIDTH) + body, label, "poses")
+
+
+def _error_range(before: Array, after: Array, floor: float | None) -> tuple[tuple[float, float], str]:
+    """The y range [mm] and ``", log scale"`` when the after errors would vanish on a linear axis."""
+    top = max(float(before.max()), float(after.max()), floor or 0.0)
+    positive = after[after > 0]
     if positive.size and before.max() > 30.0 * np.median(positive):
-        ax.set(yscale="log", ylim=(0.5 * positive.min(), 2.0 * max(before.max(), after.max())))
-        log = ", log scale"
-    step = max(1, int(np.ceil(len(x) / 60)))
-    ax.set_xticks(x[::step], view.labels[::step], rotation=90, fontsize=7)
-    for tick, hit in zip(ax.get_xticklabels(), marked[::step], strict=True):
-        tick.set_color(_FLAG if hit else "black")
-    ax.set(xlim=(-0.7, len(x) - 0.3), ylabel=f"comprehensive error e [mm{log}]", xlabel=f"{view.rows_where} pose id")
-    ax.grid(axis="y", alpha=0.3)
-    fig.legend(handles=[*ax.containers, *ax.lines], loc="outside upper center", ncols=4, frameon=False)  # bars first
+        return (0.5 * float(positive.min()), 2.0 * top), ", log scale"
+    return (0.0, 1.08 * top if top > 0 else 1.0), ""
 
 
-def _plot_bins(fig, view: _Evaluation, sigma: float | None, flagged: set[str]) -> None:
-    ax = fig.add_subplot()
-    before, after = (np.linalg.norm(r, axis=1) / MM for r in (view.rows_before, view.rows_after))
-    stages = ((before, view.before, "before", _BEFORE), (after, view.after, "after", _AFTER))
-    for values, metrics, stage, color in stages:
+def _bars(view, before, after, marked, y_range, log, floor) -> tuple[str, float]:
+    n, labels = len(before), view.labels
+    label_px = min(max(text_width(s, 8.5) for s in labels), 110.0) + 12.0
+    panel = Panel((70.0, 58.0, WIDTH - 90.0, 300.0), (-0.7, n - 0.3), y_range, log_y=bool(log))
+    x = np.arange(n)
+    for values, stage, color in ((before, "before", _BEFORE), (after, "after", _AFTER)):
+        tips = [f"{pid}: {stage} {v:.4f} mm" for pid, v in zip(labels, values, strict=True)]
+        panel.bars(x + (-0.2 if stage == "before" else 0.2), 0.4, values, color, tips, cls=f"bar {stage}")
+    if floor is not None:
+        panel.hline(floor)
+    if marked.any():
+        tips = [f"{labels[k]}: flagged outlier" for k in np.flatnonzero(marked)]
+        panel.points(x[marked], np.maximum(before, after)[marked] * 1.3, _FLAG, "v", tips, cls="flag")
+    step = max(1, int(np.ceil(n / 60)))
+    ticks = [(k, "|" + labels[k], _FLAG if marked[k] else "#222") for k in range(0, n, step)]
+    body = panel.frame(ticks, _y_ticks(y_range, log), x_label=f"{view.rows_where} pose id",
+                       y_label=f"comprehensive error e [mm{log}]", gap=label_px + 14.0)  # fmt: skip
+    return body, 58.0 + 300.0 + label_px + 24.0
+
+
+def _binned(view, before, after, marked, y_range, log, floor) -> tuple[str, float]:
+    n = len(before)
+    panel = Panel((70.0, 58.0, WIDTH - 90.0, 300.0), (-0.5, n - 0.5), y_range, log_y=bool(log))
+    for values, stage, color in ((before, "before", _BEFORE), (after, "after", _AFTER)):
         bins = pose_bins(values)
         low, middle, high, top = bins.stats.T
-        ax.fill_between(bins.centres, low, high, step="mid", color=color, alpha=0.25, lw=0)
-        label = f"{stage} calibration (RMSE {_mm(metrics.total.rmse)} mm): median, 5-95 %, max"
-        ax.step(bins.centres, middle, where="mid", color=color, lw=1.6, label=label)
-        ax.plot(bins.centres, top, "_", color=color, ms=5)
-    if sigma is not None:
-        ax.axhline(np.sqrt(3.0) * sigma / MM, ls="--", lw=1.2, color="0.25", label="noise floor √3σ")
-    if flagged:
-        marked = np.flatnonzero([label.split("/")[0] in flagged for label in view.labels])
-        top = np.maximum(before, after)[marked] * 1.3
-        ax.plot(marked, top, "v", color=_FLAG, ms=6, label="flagged outlier" if len(marked) else None)
-    positive, log = after[after > 0], ""
-    if positive.size and before.max() > 30.0 * np.median(positive):
-        ax.set(yscale="log", ylim=(0.5 * positive.min(), 2.0 * max(before.max(), after.max())))
-        log = ", log scale"
+        panel.band(bins.centres, low, high, color)
+        panel.line(bins.centres, middle, color, step=True)
+        tips = [f"rows {a + 1}-{b} ({view.labels[a]} to {view.labels[b - 1]}), {stage}: median {m:.4f} mm, "
+                f"5-95 % {lo:.4f}-{hi:.4f} mm, max {t:.4f} mm" for a, b, lo, m, hi, t in
+                zip(bins.edges[:-1], bins.edges[1:], low, middle, high, top, strict=True)]  # fmt: skip
+        panel.points(bins.centres, top, color, "-", tips, cls=f"bin {stage}")
+    if floor is not None:
+        panel.hline(floor)
+    if marked.any():
+        tips = [f"{view.labels[k]}: flagged outlier" for k in np.flatnonzero(marked)]
+        panel.points(np.flatnonzero(marked), np.maximum(before, after)[marked] * 1.3, _FLAG, "v", tips, cls="flag")
     n_bins = len(bins.centres)
-    xlabel = f"{view.rows_where} pose, file order ({len(before)} in {n_bins} bins of about {len(before) // n_bins})"
-    ax.set(xlim=(-0.5, len(before) - 0.5), ylabel=f"comprehensive error e [mm{log}]", xlabel=xlabel)
-    ax.grid(axis="y", alpha=0.3)
-    fig.legend(loc="outside upper center", ncols=2, fontsize=9, frameon=False)
+    ticks = [(v, f"{int(v) + 1}", "#222") for v in nice_ticks(0, n - 1, 8) if v == int(v)]
+    xlabel = f"{view.rows_where} pose row, file order ({n} in {n_bins} bins of about {n // n_bins})"
+    body = panel.frame(ticks, _y_ticks(y_range, log), x_label=xlabel, y_label=f"comprehensive error e [mm{log}]")
+    return body, 58.0 + 300.0 + 46.0
 
 
-def _plot_axes(fig, view: _Evaluation) -> None:
-    axes = fig.subplots(2, 3)
+def _y_ticks(y_range: tuple[float, float], log: str | bool) -> list[float]:
+    return log_ticks(*y_range) if log else nice_ticks(*y_range)
+
+
+def _axes_chart(view: _Evaluation) -> str:
+    """Histograms of the signed error per axis [mm]: before on top, after below."""
+    cell, parts = WIDTH / 3.0, []
     stages = ((view.rows_before, "before", _BEFORE), (view.rows_after, "after", _AFTER))
     for row, (rows, stage, color) in enumerate(stages):
-        bins = int(np.clip(1.5 * np.sqrt(len(rows)), 8, 40))
+        n_bins = int(np.clip(1.5 * np.sqrt(len(rows)), 8, 40))
         for k, axis in enumerate("xyz"):
             values = rows[:, k] * MM_PER_M
-            axes[row, k].hist(values, bins=bins, color=color, edgecolor="white")
+            counts, edges = np.histogram(values, bins=n_bins)
+            centres, width = (edges[:-1] + edges[1:]) / 2.0, float(edges[1] - edges[0])
+            panel = Panel((cell * k + 62.0, 30.0 + 240.0 * row, cell - 82.0, 160.0), (edges[0], edges[-1]),
+                          (0.0, max(1.0, 1.08 * counts.max())))  # fmt: skip
+            tips = [f"e_{axis} {stage} in [{a:.4f}, {b:.4f}] mm: {c} point{'' if c == 1 else 's'}"
+                    for a, b, c in zip(edges[:-1], edges[1:], counts, strict=True)]  # fmt: skip
+            panel.bars(centres, 0.92 * width, counts.astype(float), color, tips, cls=f"hist {stage}")
             mean = round(float(values.mean()), 3) + 0.0  # no "-0.000"
-            axes[row, k].set_title(f"{axis} {stage}: mean {mean:+.3f}, std {values.std():.3f} mm", fontsize=10)
-            axes[row, k].set_xlabel(f"$e_{axis}$ [mm]")
-            axes[row, k].locator_params(axis="x", nbins=5)
-            axes[row, k].locator_params(axis="y", integer=True)
-        axes[row, 0].set_ylabel("number of points")
+            x_ticks = [(v, f"{v:g}", "#222") for v in nice_ticks(edges[0], edges[-1], 5)]
+            y_ticks = [v for v in nice_ticks(0.0, max(1.0, 1.08 * counts.max()), 5) if v == int(v)]
+            parts.append(panel.frame(x_ticks, y_ticks, x_label=f"e_{axis} [mm]",
+                                     y_label="number of points" if k == 0 else "",
+                                     title=f"{axis} {stage}: mean {mean:+.3f}, std {values.std():.3f} mm"))  # fmt: skip
+    return svg(WIDTH, 510.0, "".join(parts), f"Histograms of the per-axis error at the {view.rows_where} poses", "axes")
 
 
-def _plot_convergence(fig, result: IdentificationResult, sigma: float | None) -> None:
-    ax = fig.add_subplot()
-    steps = np.array([h.iteration for h in result.history])
+def _convergence_chart(result: IdentificationResult, sigma: float | None) -> str:
+    """Residual RMS per coordinate at each iteration (log), and below it the damping or step size."""
+    steps = np.array([h.iteration for h in result.history], dtype=float)
     rms = np.array([h.residual_rms for h in result.history]) * MM_PER_M
     rejected = np.array([not h.accepted for h in result.history], dtype=bool)
-    ax.semilogy(steps, rms, "o-", color=_AFTER, label="residual RMS")
-    label = "rejected step" if rejected.any() else None
-    ax.plot(steps[rejected], rms[rejected], "x", color=_FLAG, ms=10, mew=2, label=label)
-    if sigma is not None:
-        ax.axhline(sigma * MM_PER_M, ls="--", lw=1.2, color="0.25", label="tracker σ per axis")
-    ax.set(xlabel="iteration", ylabel="residual RMS per coordinate [mm]")
-    ax.xaxis.get_major_locator().set_params(integer=True)
-    ax.grid(alpha=0.3)
     damping = np.array([h.damping for h in result.history])
+    x_range = (steps.min() - 0.5, steps.max() + 0.5)
+    x_ticks = [(v, f"{int(v)}", "#222") for v in nice_ticks(steps.min(), steps.max(), 10) if v == int(v)]
+    known = [v for v in (*rms, None if sigma is None else sigma * MM_PER_M) if v is not None and v > 0]
+    y_range = (0.6 * min(known), 1.6 * max(known)) if known else (0.01, 1.0)
+    top = Panel((80.0, 46.0, WIDTH - 110.0, 200.0), x_range, y_range, log_y=True)
+    top.line(steps, rms, _AFTER)
+    top.points(steps, rms, _AFTER, "o", [f"iteration {int(s)}: {v:.4g} mm" for s, v in zip(steps, rms, strict=True)])
+    entries = [("line", _AFTER, "residual RMS")]
+    if rejected.any():
+        top.points(steps[rejected], rms[rejected], _FLAG, "x", ["rejected step"] * int(rejected.sum()), cls="rejected")
+        entries.append(("x", _FLAG, "rejected step"))
+    if sigma is not None:
+        top.hline(sigma * MM_PER_M)
+        entries.append(("dash", "#444", "tracker σ per axis"))
+    body = top.frame(x_ticks, log_ticks(*y_range), y_label="residual RMS per coordinate [mm]",
+                     x_label="" if np.all(damping > 0) else "iteration")  # fmt: skip
+    height = 46.0 + 200.0 + 46.0
     if np.all(damping > 0):
         word = "step size" if result.method == "gd" else "damping λ"
-        ax.twinx().semilogy(steps, damping, "s--", color="0.5", ms=4, label=word)[0].axes.set_ylabel(word)
-    fig.legend(loc="outside upper center", ncols=4, fontsize=9, frameon=False)
+        low = Panel((80.0, 290.0, WIDTH - 110.0, 90.0), x_range, (0.5 * damping.min(), 2.0 * damping.max()), log_y=True)
+        low.line(steps, damping, "#777", dash="5 3")
+        low.points(
+            steps,
+            damping,
+            "#777",
+            "o",
+            [f"iteration {int(s)}: {word} {d:.3g}" for s, d in zip(steps, damping, strict=True)],
+        )
+        body += low.frame(x_ticks, log_ticks(low.y0, low.y1), x_label="iteration", y_label=word)
+        entries.append(("dash", "#777", word))
+        height = 290.0 + 90.0 + 46.0
+    return svg(WIDTH, height, legend(entries, WIDTH) + body, "Convergence of the solver", "convergence")
 
 
-def _plot_singular(fig, result: IdentificationResult) -> None:
-    ax = fig.add_subplot()
-    s = np.asarray(result.singular_values)
+def _singular_chart(result: IdentificationResult) -> str:
+    """Singular values of the column-scaled Jacobian relative to the largest (log), red below the rank."""
+    s = np.asarray(result.singular_values, dtype=float)
     relative = np.maximum(s / s[0] if s[0] > 0 else s, 1e-17)
-    index = np.arange(1, len(s) + 1)
-    ax.bar(index, relative, color=[_AFTER if k < result.rank else _FLAG for k in range(len(s))])
-    ax.axhline(RANK_RTOL, ls="--", lw=1.2, color="0.25")
-    ax.set_yscale("log")
-    ax.set(ylim=(0.3 * relative.min(), 3.0), xlabel="singular value index", ylabel="$s_i / s_{max}$", xticks=index)
-    ax.set_title(f"rank {result.rank} of {len(s)}, condition number {result.condition_number:.3g}", fontsize=11)
-    ax.text(len(s) + 0.4, 2.0 * RANK_RTOL, f"rank threshold {RANK_RTOL:g}", ha="right", va="bottom", fontsize=9)
+    index = np.arange(1, len(s) + 1, dtype=float)
+    y_range = (0.3 * min(relative.min(), RANK_RTOL), 3.0)
+    panel = Panel((80.0, 34.0, WIDTH - 110.0, 230.0), (0.4, len(s) + 0.6), y_range, log_y=True)
+    kept = np.arange(len(s)) < result.rank
+    for mask, color, cls in ((kept, _AFTER, "bar kept"), (~kept, _FLAG, "bar lost")):
+        tips = [f"s{int(i)} / s_max = {v:.3g}" for i, v in zip(index[mask], relative[mask], strict=True)]
+        panel.bars(index[mask], 0.7, relative[mask], color, tips, cls=cls)
+    panel.hline(RANK_RTOL, f"rank threshold {RANK_RTOL:g}")
+    title = f"rank {result.rank} of {len(s)}, condition number {result.condition_number:.3g}"
+    ticks = [(i, f"{int(i)}", "#222") for i in index]
+    body = panel.frame(ticks, log_ticks(*y_range), x_label="singular value index", y_label="s_i / s_max", title=title)
+    return svg(WIDTH, 34.0 + 230.0 + 44.0, body, "Singular values of the identification Jacobian", "singular")

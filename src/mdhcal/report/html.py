@@ -1,8 +1,10 @@
-"""HTML calibration report: one self-contained file, inline CSS and embedded PNG figures.
+"""HTML calibration report: one self-contained file, inline CSS and inline SVG charts.
 
-The first screen says what a newcomer needs: the comprehensive RMSE before and after, a verdict (noise floor,
-convergence, rank) and the flagged outliers. The figures are drawn by :mod:`._charts` (matplotlib on its own Agg
-canvas, so the caller's pyplot backend and global state are left alone).
+The first screen says what a newcomer needs: where the numbers come from (robot, model and data files with the
+data's SHA-256, date, mdhcal version), the comprehensive RMSE before and after in a colour that is green only for
+a gain measured on validation poses, a verdict (noise floor, convergence, rank), the flagged outliers and the
+paper's Tables 6 and 7, once: on the validation poses when there are any, otherwise on the fit. The charts are
+drawn by :mod:`._charts` as SVG from the numbers (no matplotlib: see ``scripts/bench_report.py``).
 """
 
 from __future__ import annotations
@@ -10,33 +12,64 @@ from __future__ import annotations
 import html
 import re
 from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 
 from .._runs import mark_markup
-from ..identification.metrics import Metrics, compute_metrics, format_table6, format_table7, improvement_percent
+from .._version import __version__
+from ..identification.metrics import Metrics, compute_metrics, format_table6, format_table7
 from ..identification.result import IdentificationResult, pose_errors
 from ._charts import MAX_BARS, PERCENTILES, _Evaluation, _mm, figures
+from ._tables import table, table8_html, text_table
 
 Array = npt.NDArray[np.float64]
 
 _CSS = """
-body{font:15px/1.45 system-ui,sans-serif;color:#222;margin:0;background:#f4f5f7}h3{font-size:16px}
-main{max-width:1120px;margin:0 auto;padding:18px 28px 40px;background:#fff}h1{font-size:22px;margin:0}
-h2{font-size:19px;margin:30px 0 8px;border-bottom:1px solid #ddd}.meta{color:#666;font-size:13px;margin:0 0 10px}
-.headline{font-size:23px;font-weight:650;margin:8px 0 6px}.eta{color:#2a7d2a}.worse{color:#b00}.nw{white-space:nowrap}
-.verdict{padding:8px 12px;margin:6px 0 12px}.ok{background:#e8f5e9;border-left:5px solid #43a047}
-.warn{background:#fff6e0;border-left:5px solid #f0a000}.note,figcaption{font-size:13px;color:#555}
+body{font:15px/1.45 system-ui,sans-serif;color:#222;margin:0;background:#f4f5f7}h3{font-size:16px;margin:16px 0 4px}
+main{max-width:1120px;margin:0 auto;padding:18px 28px 40px;background:#fff;box-sizing:border-box}
+h1{font-size:22px;margin:0 0 6px}h2{font-size:19px;margin:30px 0 8px;border-bottom:1px solid #ddd}
+.source{font-size:13px;color:#444;margin:0 0 10px}.source td,.source th{padding:1px 10px 1px 0;border:0;background:none}
+.source th{font-weight:600;color:#555}.source code{word-break:break-all}.nw{white-space:nowrap}
+.headline{font-size:23px;font-weight:650;margin:8px 0 6px;padding:8px 12px;border-left:6px solid}
+.headline .why{display:block;font-size:14px;font-weight:500}
+.good{background:#e8f5e9;border-color:#2e7d32}.fit{background:#eceff1;border-color:#78909c}
+.worse{background:#fff3e0;border-color:#e65100}.untrusted{background:#fdecea;border-color:#c62828}
+.verdict{padding:8px 12px;margin:6px 0 12px;border-left:5px solid}.ok{background:#f1f8f1;border-color:#7cb342}
+.warn{background:#fff6e0;border-color:#f0a000}.note,figcaption{font-size:13px;color:#555}
+#untrusted{background:#fdecea;border:2px solid #c62828;border-left-width:8px;font-size:16px}
 .outliers{background:#fdecea;border:2px solid #d62728;padding:4px 14px;margin:10px 0}
 .outliers h2{border:0;margin:4px 0;font-size:17px;color:#a01010}tr.held td{color:#888;font-style:italic}
-table{border-collapse:collapse;margin:6px 0 12px;font-size:14px}th,td{padding:3px 10px;border-bottom:1px solid #e3e3e3}
-th{background:#f0f2f5;text-align:left}td.num{text-align:right;font-variant-numeric:tabular-nums}
-figure{margin:8px 0 18px}figure img{max-width:100%}
-code,pre{font:13px ui-monospace,Menlo,monospace}pre{background:#f6f8fa;padding:8px;overflow-x:auto;max-width:100%}
+table{border-collapse:collapse;margin:6px 0 12px;font-size:14px;max-width:100%}
+th,td{padding:3px 10px;border-bottom:1px solid #e3e3e3;vertical-align:top}
+th{background:#f0f2f5;text-align:left}td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
+tr.total td{font-weight:600}.table8 td{font-size:13px}
+figure{margin:8px 0 18px}svg.chart{display:block;width:100%;height:auto}
+code,pre{font:13px ui-monospace,Menlo,monospace}
+pre{background:#f6f8fa;padding:8px;white-space:pre-wrap;overflow-wrap:anywhere}
 """
 _EXTERNAL = re.compile(r"""(src|href|url)\s*[=(]\s*["']?\s*(https?:)?//|<script[^>]*\bsrc""", re.I)
+_SAFE_LINK = re.compile(r"[A-Za-z0-9_.-]+\.html")
+
+
+@dataclass(frozen=True)
+class ReportSource:
+    """Where the report's numbers come from, for its header.
+
+    Attributes:
+        robot: The robot's name (the MD-H table's).
+        model_file: The model file (MD-H YAML or URDF), or a phrase such as ``shipped default``.
+        data_file: The measurement file; ``-`` for standard input.
+        data_sha256: SHA-256 (hex) of the data's bytes, or None when unknown.
+    """
+
+    robot: str
+    model_file: str
+    data_file: str
+    data_sha256: str | None = None
 
 
 def write_report(
@@ -53,40 +86,48 @@ def write_report(
     title: str = "mdhcal calibration report",
     extra_sections: Sequence[tuple[str, str]] | None = None,
     run_id: str | None = None,
+    source: ReportSource | None = None,
+    scene: str | None = None,
 ) -> Path:
     """Write the calibration report as one self-contained HTML file.
 
     Args:
         path: The HTML file to write (its folder must exist).
         result: From :func:`mdhcal.identification.result.identify`.
-        validation_before, validation_after: Accuracy on validation poses (the headline then speaks of
-            them); computed from the residuals when only those are given.
+        validation_before, validation_after: Accuracy on validation poses (the headline and Tables 6
+            and 7 then speak of them); computed from the residuals when only those are given.
         validation_residuals_before, validation_residuals_after: measured - model at the validation
             poses [m], shape (V, 3); the per-pose figures show them instead of the identification poses.
         validation_pose_ids: One id per validation pose (default V001, V002, ...).
         outliers: Flagged poses as (pose id, residual [mm]), shown in a box near the top.
-        sensitivity_table: Pre-formatted text, or HTML (inserted as given).
+        sensitivity_table: Table 8 as HTML (inserted as given), or plain text.
         title: Page title.
         extra_sections: (heading, body) pairs appended at the end; body is text or HTML.
         run_id: The run of the set the report belongs to, written as ``<!-- mdhcal run: ID -->``.
+        source: Robot, model and data files for the header (the date and mdhcal version are added).
+        scene: File name of the 3-D scene written beside the report (linked relatively), or None.
 
     Returns:
         ``path`` as a :class:`~pathlib.Path`.
 
     Raises:
-        ValueError: on inconsistent validation input, or caller HTML that loads an external resource.
+        ValueError: on inconsistent validation input, a scene that is not a plain ``.html`` file name,
+            or caller HTML that loads an external resource.
     """
     view = _evaluation(result, validation_before, validation_after, validation_residuals_before,
                        validation_residuals_after, validation_pose_ids)  # fmt: skip
-    user = [("sensitivity", "Sensitivity", sensitivity_table)] if sensitivity_table is not None else []
+    if scene is not None and not _SAFE_LINK.fullmatch(scene):
+        raise ValueError(f"scene must be a file name beside the report, like scene.html, got {scene!r}")
+    user = [("sensitivity", "Sensitivity (Table 8)", sensitivity_table)] if sensitivity_table is not None else []
     user += [(f"extra{k}", head, body) for k, (head, body) in enumerate(extra_sections or (), start=1)]
     sigma = _noise_sigma(result)
-    images = figures(result, view, sigma, {str(pid) for pid, _ in outliers or ()})
-    parts = [_header(title, result, view, sigma), _outlier_box(outliers), _summary_table(view)]
-    parts += [_figure_sections(result, view, images)]
-    parts += [_parameters_section(result), _identifiability_section(result, images["singular"])]
-    parts += [_tables_section(result, view), *(_section(key, head, _user_content(body)) for key, head, body in user)]
+    charts = figures(result, view, sigma, {str(pid) for pid, _ in outliers or ()})
+    parts = [_header(title, result, view, sigma, source, scene), _outlier_box(outliers), _tables_section(view)]
+    parts += [_figure_sections(result, view, charts)]
+    parts += [_parameters_section(result), _identifiability_section(result, charts["singular"])]
+    parts += [_section(key, head, _user_content(body)) for key, head, body in user]
     page = (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>'
+            '<meta name="viewport" content="width=device-width, initial-scale=1">'
             f"<style>{_CSS}</style></head><body><main>\n" + "\n".join(parts) + "\n</main></body></html>\n")  # fmt: skip
     Path(path).write_text(page if run_id is None else mark_markup(page, run_id), encoding="utf-8")
     return Path(path)
@@ -128,25 +169,55 @@ def _noise_sigma(result: IdentificationResult) -> float | None:
     return float(np.sqrt(np.sum(rows**2) / (dof * result.variance_factor)))
 
 
-def _header(title: str, result: IdentificationResult, view: _Evaluation, sigma: float | None) -> str:
+def _header(title: str, result: IdentificationResult, view: _Evaluation, sigma: float | None,
+            source: ReportSource | None, scene: str | None) -> str:  # fmt: skip
     before, after = view.before.total.rmse, view.after.total.rmse
     eta = (before - after) / before * 100.0 if before > 0 else float("nan")
-    word, cls = ("better", "eta") if eta >= 0 else ("worse", "worse")
-    gain = f' <span class="{cls} nw">({abs(eta):.1f}&nbsp;% {word})</span>' if np.isfinite(eta) else ""
-    note = "" if view.where == "validation" else (
-        '<p class="note">No validation poses were given: these are the poses the parameters were fitted to, '
-        "so this is the fit, not an independent check of the accuracy.</p>")  # fmt: skip
-    n_val = f", {len(view.labels)} validation" if view.rows_where == "validation" else ""
-    meta = f"{len(result.pose_ids)} identification poses{n_val} &middot; method {html.escape(result.method)}"
-    headline = (f"Comprehensive RMSE on {view.where} poses: <span class=\"nw\">{_mm(before)} mm &rarr; "
-                f"{_mm(after)} mm</span>{gain}")  # fmt: skip
-    verdict, good = _verdict(result, after, sigma)
+    word = "better" if eta >= 0 else "worse"
+    gain = f' <span class="nw">({abs(eta):.1f}&nbsp;% {word})</span>' if np.isfinite(eta) else ""
     problems = getattr(result, "problems", lambda: ())()
-    untrusted = (f'<p class="verdict warn" id="untrusted"><b>Not trustworthy</b> (written on request): '
+    state, why = _standing(view, eta, bool(problems))
+    headline = (f"Comprehensive RMSE on {view.where} poses: <span class=\"nw\">{_mm(before)} mm &rarr; "
+                f"{_mm(after)} mm</span>{gain}<span class=\"why\">{why}</span>")  # fmt: skip
+    verdict, good = _verdict(result, after, sigma)
+    untrusted = (f'<p class="verdict" id="untrusted"><b>Not trustworthy</b> (written on request): '
                  f"{'<br>'.join(html.escape(p.message) for p in problems)}</p>" if problems else "")  # fmt: skip
-    return (f'<h1>{html.escape(title)}</h1><p class="meta">{meta}</p>{untrusted}'
-            f'<p class="headline" id="headline">{headline}</p>{note}'
+    return (f"<h1>{html.escape(title)}</h1>{_source_block(result, view, source, scene)}{untrusted}"
+            f'<p class="headline {state}" id="headline" data-state="{state}">{headline}</p>'
             f'<p class="verdict {"ok" if good else "warn"}" id="verdict">{verdict}</p>')  # fmt: skip
+
+
+def _standing(view: _Evaluation, eta: float, untrusted: bool) -> tuple[str, str]:
+    """The headline's colour class and the words that say why: green (``good``) only for a validated gain."""
+    if untrusted:
+        return "untrusted", "Not trustworthy: see the warning above before using this calibration."
+    if not eta > 0.0:
+        return "worse", ("No gain: the calibrated model is not more accurate than the nominal one on these poses.")
+    if view.where != "validation":
+        return "fit", (
+            "Fit only, not validated: no validation poses were given, so this is how well the "
+            "parameters fit the poses they were fitted to, not an independent check of the accuracy."
+        )
+    return "good", "Validated: measured on poses the identification did not use."
+
+
+def _source_block(result: IdentificationResult, view: _Evaluation, source: ReportSource | None,
+                  scene: str | None) -> str:  # fmt: skip
+    """The header table: robot, files, data hash, date, version, pose counts, and the scene link."""
+    rows: list[tuple[str, str]] = []
+    if source is not None:
+        data = "standard input (-)" if source.data_file in ("-", "<stdin>") else source.data_file
+        digest = f'<code id="sha256">{html.escape(source.data_sha256 or "unknown")}</code>'
+        rows += [("Robot", html.escape(source.robot)), ("Model file", html.escape(source.model_file)),
+                 ("Data file", html.escape(data)), ("Data SHA-256", digest)]  # fmt: skip
+    n_val = f", {len(view.labels)} validation" if view.rows_where == "validation" else ", no validation"
+    rows += [("Poses", f"{len(result.pose_ids)} identification{n_val}; method {html.escape(result.method)}"),
+             ("Date", datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")), ("mdhcal", __version__)]  # fmt: skip
+    if scene is not None:
+        rows.append(("3-D scene", f'<a id="scene-link" href="{scene}">{scene}</a> (the poses, nominal and '
+                                  "corrected arm, with their errors, in a browser)"))  # fmt: skip
+    body = "".join(f"<tr><th>{k}</th><td>{v}</td></tr>" for k, v in rows)
+    return f'<table class="source" id="source">{body}</table>'
 
 
 def _verdict(result: IdentificationResult, rmse_after: float, sigma: float | None) -> tuple[str, bool]:
@@ -176,44 +247,50 @@ def _outlier_box(outliers: Sequence[tuple[str, float]] | None) -> str:
     rows = [[str(pid), f"{float(mm):.3f}"] for pid, mm in outliers]
     text = ("Check these measurements (tracker line of sight, target seated, pose id mix-up) before trusting the "
             "calibration. They are marked red in the per-pose figure.")  # fmt: skip
-    table = _table(["Pose id", "Residual (mm)"], rows, numeric=(1,))
+    listed = table(["Pose id", "Residual (mm)"], rows, numeric=(1,))
     return (f'<div class="outliers" id="outliers"><h2>Flagged outlier poses ({len(rows)})</h2>'
-            f"<p>{html.escape(text)}</p>{table}</div>")  # fmt: skip
+            f"<p>{html.escape(text)}</p>{listed}</div>")  # fmt: skip
 
 
-def _summary_table(view: _Evaluation) -> str:
-    try:
-        eta = improvement_percent(view.before, view.after)
-    except ValueError:  # a statistic is 0 before calibration: Eq. (14) is undefined
-        eta = None
-    rows = []
-    for name, word in (("mean", "Mean"), ("max", "Maximum"), ("rmse", "RMSE")):
-        b, a = getattr(view.before.total, name), getattr(view.after.total, name)
-        gain = "n/a" if eta is None else f"{eta[f'{name}_mm']:.2f}"
-        rows.append([f"{word} comprehensive error", _mm(b), _mm(a), gain])
-    header = [f"{view.where.capitalize()} poses", "Before (mm)", "After (mm)", "Improvement (%)"]
-    note = "Comprehensive error: the distance between the measured and the modelled target point, Eq. (10)."
-    return _table(header, rows, numeric=(1, 2, 3)) + f'<p class="note">{note}</p>'
+def _tables_section(view: _Evaluation) -> str:
+    """Tables 6 and 7, once: on the validation poses when there are any, else on the fit, saying which."""
+    count = f"{len(view.labels)} " if view.rows_where == view.where else ""
+    if view.where == "validation":
+        label = (f"On the {count}<b>validation poses</b>, held out from the identification: an independent "
+                 "check of the accuracy.")  # fmt: skip
+    else:
+        label = (f"On the {count}<b>identification poses</b> (the fit): no validation poses were given, so these "
+                 "are the poses the parameters were fitted to.")  # fmt: skip
+    before = ("“Before” is the nominal model at its best on these poses (its own registration and sphere "
+              "offsets fitted to them), “after” the calibration as identified.")  # fmt: skip
+    body = (f'<p id="tables-label" data-poses="{view.where}">{label} {before}</p>'
+            "<h3>Table 6: positioning error before and after calibration</h3>"
+            f"{text_table(format_table6, view.before, view.after, (2, 3, 4, 5), 'table6')}"
+            "<h3>Table 7: relative improvement, Eq. (14)</h3>"
+            f"{text_table(format_table7, view.before, view.after, (1, 2, 3), 'table7')}")  # fmt: skip
+    return _section("tables", f"Tables 6 and 7 ({view.where} poses)", body)
 
 
-def _figure_sections(result: IdentificationResult, view: _Evaluation, images: dict[str, str]) -> str:
+def _figure_sections(result: IdentificationResult, view: _Evaluation, charts: dict[str, str]) -> str:
     note = "" if view.rows_where == view.where else " (no validation residuals were given)"
-    poses = (f"Comprehensive error e of Eq. (10) at each {view.rows_where} pose{note}, before and after calibration; "
-             "the dashed line is the noise floor &radic;3&sigma; of the tracker.")  # fmt: skip
+    poses = (f"Comprehensive error e of Eq. (10) at each {view.rows_where} pose row{note}, before and after "
+             "calibration (one row per pose and sphere); the dashed line is the noise floor &radic;3&sigma; of the "
+             "tracker. Point at a bar for its value.")  # fmt: skip
     if view.binned:
         low, middle, high = (f"{p:g}" for p in PERCENTILES)
-        poses = (f"Comprehensive error e of Eq. (10) at the {len(view.labels)} {view.rows_where} pose rows{note}, "
-                 f"before and after calibration, <b>binned</b>: more than {MAX_BARS} rows are too many for one bar "
-                 "each, so the rows are taken in file order in bins of consecutive rows; the line is each bin's "
-                 f"median (percentile {middle}), the band its percentiles {low} to {high}, the ticks its maximum. "
-                 "The dashed line is the noise floor &radic;3&sigma; of the tracker.")  # fmt: skip
+        poses = (f"Comprehensive error e of Eq. (10) at the {len(view.labels)} {view.rows_where} pose rows{note} "
+                 f"(one row per pose and sphere), before and after calibration, <b>binned</b>: more than {MAX_BARS} "
+                 "rows are too many for one bar each, so the rows are taken in file order in bins of consecutive "
+                 f"rows; the line is each bin's median (percentile {middle}), the band its percentiles {low} to "
+                 f"{high}, the ticks its maximum (point at one for the bin's numbers). The dashed line is the noise "
+                 "floor &radic;3&sigma; of the tracker.")  # fmt: skip
     axes = f"Signed error measured - model per axis at the {view.rows_where} poses. Top: before, bottom: after."
     steps = {"damped": "the damping &lambda; of Eq. (9)", "gd": "the step size of gradient descent"}
     conv = (f"Residual RMS per coordinate (identification poses) at each iteration of the {result.method} solver, "
             f"and {steps.get(result.method, 'no damping (direct least squares, Eq. 7)')}.")  # fmt: skip
-    return (_section("poses", "Per-pose error", _figure(images["poses"], poses))
-            + _section("axes", "Per-axis error histograms", _figure(images["axes"], axes))
-            + _section("convergence", "Convergence", _figure(images["convergence"], conv)))  # fmt: skip
+    return (_section("poses", "Per-pose error", _figure(charts["poses"], poses))
+            + _section("axes", "Per-axis error histograms", _figure(charts["axes"], axes))
+            + _section("convergence", "Convergence", _figure(charts["convergence"], conv)))  # fmt: skip
 
 
 def _parameters_section(result: IdentificationResult) -> str:
@@ -232,11 +309,11 @@ def _parameters_section(result: IdentificationResult) -> str:
     note = ("Identified errors (calibrated = nominal + value) with one-sigma standard deviations. "
             "“Combination”: the value also carries the held parameters it cannot be told apart from "
             "(see Identifiability). Held parameters stay at their nominal value.")  # fmt: skip
-    table = _table(["Parameter", "Value", "± std", "Unit", "Status"], rows, numeric=(1, 2), classes=classes)
-    return _section("parameters", "Identified parameters", f'<p class="note">{html.escape(note)}</p>{table}')
+    listed = table(["Parameter", "Value", "± std", "Unit", "Status"], rows, numeric=(1, 2), classes=classes)
+    return _section("parameters", "Identified parameters", f'<p class="note">{html.escape(note)}</p>{listed}')
 
 
-def _identifiability_section(result: IdentificationResult, singular_png: str) -> str:
+def _identifiability_section(result: IdentificationResult, singular_svg: str) -> str:
     text = (f"<p>Rank {result.rank} of {len(result.parameters)} parameters; condition number "
             f"{result.condition_number:.3g} of the column-scaled identification Jacobian.</p>")  # fmt: skip
     items = "".join(f"<li><code>{html.escape(str(c))}</code></li>" for c in result.unidentifiable)
@@ -245,51 +322,15 @@ def _identifiability_section(result: IdentificationResult, singular_png: str) ->
              f"absorb it.</p><ul>{items}</ul>") if items else "<p>Every parameter is identifiable.</p>"  # fmt: skip
     caption = ("Singular values of the column-scaled Jacobian relative to the largest; those below the rank "
                "threshold (red) are the unidentifiable directions.")  # fmt: skip
-    return _section("identifiability", "Identifiability", text + _figure(singular_png, caption))
-
-
-def _tables_section(result: IdentificationResult, view: _Evaluation) -> str:
-    sets = [(view.where, view.before, view.after)]
-    sets += [("identification", result.before, result.after)] if view.where == "validation" else []
-    body = ""
-    for where, before, after in sets:
-        body += (f"<h3>Table 6 ({where} poses): positioning error before and after calibration</h3>"
-                 f"{_text_table(format_table6, before, after, (2, 3, 4, 5))}<h3>Table 7 ({where} poses): relative "
-                 f"improvement, Eq. (14)</h3>{_text_table(format_table7, before, after, (1, 2, 3))}")  # fmt: skip
-    return _section("tables", "Tables 6 and 7 (paper layout)", body)
-
-
-def _text_table(formatter, before: Metrics, after: Metrics, numeric: tuple[int, ...]) -> str:
-    """A table of :mod:`mdhcal.identification.metrics` (columns two spaces apart) as HTML."""
-    try:
-        text = formatter(before, after)
-    except ValueError as err:  # Eq. (14) undefined
-        return f'<p class="note">{html.escape(str(err))}</p>'
-    lines = [re.split(r"\s{2,}", line.strip()) for line in text.strip().splitlines()]
-    if len({len(cells) for cells in lines}) != 1:
-        return f"<pre>{html.escape(text)}</pre>"
-    return _table(lines[0], lines[1:], numeric=numeric)
-
-
-def _table(header: list[str], rows: list[list[str]], numeric: tuple[int, ...], classes: list[str] | None = None) -> str:
-    """Escaped table; the ``numeric`` columns are right-aligned."""
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
-    body = ""
-    for r, row in enumerate(rows):
-        cls = f' class="{classes[r]}"' if classes and classes[r] else ""
-        cells = "".join(f"<td{' class=num' if k in numeric else ''}>{html.escape(c)}</td>" for k, c in enumerate(row))
-        body += f"<tr{cls}>{cells}</tr>"
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+    return _section("identifiability", "Identifiability", text + _figure(singular_svg, caption))
 
 
 def _section(key: str, heading: str, body: str) -> str:
     return f'<section id="{key}"><h2>{html.escape(heading)}</h2>{body}</section>'
 
 
-def _figure(png_base64: str, caption: str) -> str:
-    alt = html.escape(html.unescape(re.sub(r"<[^>]+>", "", caption)))
-    return (f'<figure><img alt="{alt}" src="data:image/png;base64,{png_base64}">'
-            f"<figcaption>{caption}</figcaption></figure>")  # fmt: skip
+def _figure(chart_svg: str, caption: str) -> str:
+    return f"<figure>{chart_svg}<figcaption>{caption}</figcaption></figure>"
 
 
 def _user_content(content: str) -> str:
@@ -299,3 +340,6 @@ def _user_content(content: str) -> str:
     if _EXTERNAL.search(content):
         raise ValueError("section HTML references an external resource; the report must be self-contained")
     return content
+
+
+__all__ = ["ReportSource", "table8_html", "write_report"]
