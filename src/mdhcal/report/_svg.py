@@ -55,10 +55,10 @@ def log_ticks(low: float, high: float) -> list[float]:
 
 
 def tick_label(value: float) -> str:
-    """A tick value, short: ``0.05``, ``1e-06``, ``200``."""
+    """A tick value, short: ``0.05``, ``1e-5``, ``200``."""
     if value == 0:
         return "0"
-    if abs(value) < 1e-3 or abs(value) >= 1e5:
+    if not 1e-4 < abs(value) < 1e5:
         return f"{value:.0e}".replace("e-0", "e-").replace("e+0", "e")
     return f"{value:.6g}"
 
