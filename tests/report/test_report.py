@@ -1,24 +1,21 @@
-"""HTML report: self-contained, states the numbers, real embedded figures, outliers, escaping, bad input."""
+"""HTML report: self-contained, states the numbers, real inline SVG charts, outliers, escaping, bad input."""
 
 from __future__ import annotations
 
-import base64
-import io
 import re
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
-from matplotlib.image import imread
 
 from mdhcal import MdhRobot, MdhTable
 from mdhcal.identification.metrics import compute_metrics
 from mdhcal.identification.result import identify
 from mdhcal.identification.solvers import build_identification_problem
-from mdhcal.report._charts import MAX_BARS, _Evaluation, plot_poses, pose_bins
+from mdhcal.report._charts import MAX_BARS, _Evaluation, pose_bins, pose_chart
 from mdhcal.report.html import write_report
 from mdhcal.simulation import simulate_experiment
 
-PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 OUTLIERS = [("V007", 0.052), ("V031", 0.047)]
 
 
@@ -102,20 +99,34 @@ def test_parameters_identifiability_and_tables_appear(run, report: str) -> None:
         assert f"<code>{combination}</code>" in identifiability
     assert "changes no measured point" in identifiability
     tables = _element(report, "tables")
-    assert tables.count("<h3>Table 6") == 2 and tables.count("<h3>Table 7") == 2  # validation and identification
+    assert tables.count("<h3>Table 6") == 1 and tables.count("<h3>Table 7") == 1  # once: on the validation poses
     assert "<th>Comprehensive error (mm)</th>" in tables and "<td>Comprehensive RMSE</td>" in tables
-    assert f"<td class=num>{result.after.total.rmse * 1e3:.3f}</td>" in tables
+    rmse_after = np.sqrt(np.mean(np.sum(run[3] ** 2, axis=1)))
+    assert f"<td class=num>{rmse_after * 1e3:.3f}</td>" in tables
 
 
-def test_embedded_figures_are_real_pngs(report: str) -> None:
-    images = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', report)
-    assert len(images) >= 4
-    for encoded in images:
-        data = base64.b64decode(encoded, validate=True)
-        assert data.startswith(PNG_SIGNATURE)
-        pixels = imread(io.BytesIO(data), format="png")
-        assert pixels.shape[0] > 200 and pixels.shape[1] > 500
-        assert pixels[..., :3].std() > 0.05  # drawn, not one colour
+def charts(page: str) -> list[ET.Element]:
+    """The page's inline SVG charts, parsed (each must be well-formed XML)."""
+    return [ET.fromstring(text) for text in re.findall(r'<svg class="chart.*?</svg>', page, re.S)]
+
+
+def test_charts_are_inline_svg_with_their_marks(run, report: str) -> None:
+    found = {chart.get("class").split()[1]: chart for chart in charts(report)}
+    assert set(found) == {"poses", "axes", "convergence", "singular"}
+    assert "data:image" not in report
+    for chart in found.values():
+        assert chart.get("viewBox", "").startswith("0 0 ") and chart.get("aria-label")
+    bars = [r for r in found["poses"].iter("rect") if (r.get("class") or "").startswith("bar")]
+    assert len(bars) == 2 * len(run[2])  # before and after at each validation pose
+    heights = {r.get("class"): float(r.get("height")) for r in bars}
+    assert heights["bar before"] > heights["bar after"] > 0  # drawn to scale, not empty
+    hist = [r for r in found["axes"].iter("rect") if (r.get("class") or "").startswith("hist")]
+    counts = [int(r.find("title").text.split(": ")[1].split()[0]) for r in hist]
+    assert sum(counts) == 6 * len(run[2])  # every point in each of the 6 histograms
+    result = run[0]
+    singular = [r for r in found["singular"].iter("rect") if (r.get("class") or "").startswith("bar")]
+    assert len(singular) == len(result.singular_values)
+    assert sum(r.get("class") == "bar lost" for r in singular) == len(result.singular_values) - result.rank
 
 
 def test_outliers_box_near_the_top_only_when_given(run, report: str, tmp_path) -> None:
@@ -175,8 +186,6 @@ def _view(before: np.ndarray, after: np.ndarray) -> _Evaluation:
 
 
 def test_many_pose_rows_are_binned_not_one_bar_each(run, tmp_path) -> None:
-    from matplotlib.figure import Figure
-
     rng = np.random.default_rng(3)
     before, after = rng.normal(0.0, 1e-3, size=(1000, 3)), rng.normal(0.0, 1e-5, size=(1000, 3))
     path = write_report(
@@ -185,13 +194,13 @@ def test_many_pose_rows_are_binned_not_one_bar_each(run, tmp_path) -> None:
     page = path.read_text(encoding="utf-8")
     poses = _element(page, "poses")
     assert "at the 1000 validation pose rows" in poses and "<b>binned</b>" in poses and f"more than {MAX_BARS}" in poses
-    assert len(re.findall(r"data:image/png;base64,", page)) == 4
+    assert len(charts(page)) == 4
     for rows, bars in ((1000, 0), (MAX_BARS + 1, 0), (MAX_BARS, 2 * MAX_BARS), (50, 100)):
-        fig = Figure()
-        plot_poses(fig, _view(before[:rows], after[:rows]), 1e-5, {"V0010"})
-        ax = fig.axes[0]
-        assert len(ax.patches) == bars  # two bars per row, or none
-        assert len(ax.collections) == (2 if bars == 0 else 0)  # the 5-95 % bands of before and after
+        chart = ET.fromstring(pose_chart(_view(before[:rows], after[:rows]), 1e-5, {"V0010"}))
+        rects = [r for r in chart.iter("rect") if (r.get("class") or "").startswith("bar")]
+        assert len(rects) == bars  # two bars per row, or none
+        bands = [p for p in chart.iter("polygon") if p.get("class") == "band"]
+        assert len(bands) == (2 if bars == 0 else 0)  # the 5-95 % bands of before and after
     assert "binned" not in _element(write_report(tmp_path / "few.html", run[0]).read_text(encoding="utf-8"), "poses")
 
 

@@ -40,7 +40,7 @@ def nice_ticks(low: float, high: float, count: int = 6) -> list[float]:
         return [low]
     raw = (high - low) / max(count - 1, 1)
     power = 10.0 ** math.floor(math.log10(raw))
-    step = next(m * power for m in (1.0, 2.0, 5.0, 10.0) if m * power >= raw * 0.999)
+    step = next(m * power for m in (1.0, 2.0, 5.0, 10.0) if m * power >= raw / 1.5)
     first = math.ceil(low / step - 1e-9) * step
     return [round(first + k * step, 12) for k in range(int((high - first) / step + 1e-9) + 1)]
 
