@@ -45,10 +45,11 @@ def table8_html(sensitivity: Sensitivity) -> str:
         span = f' rowspan="{len(row.effect)}"' if len(row.effect) > 1 else ""
         mark = "" if row.in_paper else " *"
         for k, part in enumerate(row.effect):
-            effect = (f"<td class=num>{part.rms_low_mm:.3f}" + (f"-{part.rms_high_mm:.3f}" if
-                      f"{part.rms_low_mm:.3f}" != f"{part.rms_high_mm:.3f}" else "") +
-                      f"</td><td class=num>{part.max_mm:.3f}</td><td>{html.escape(part.unit)}</td>"
-                      f"<td>{html.escape(compact_names(part.names))}</td>")  # fmt: skip
+            low, high = f"{part.rms_low_mm:.3f}", f"{part.rms_high_mm:.3f}"
+            rms = high if low == high else f"{low}-{high}"
+            names = html.escape(compact_names(part.names))
+            effect = (f'<td class="num">{rms}</td><td class="num">{part.max_mm:.3f}</td>'
+                      f"<td>{html.escape(part.unit)}</td><td>{names}</td>")  # fmt: skip
             head = f"<td{span}>{html.escape(row.source + mark)}</td>" if k == 0 else ""
             tail = f"<td{span}>{html.escape(row.reason)}</td>" if k == 0 else ""
             body += f"<tr>{head}{effect}{tail}</tr>"

@@ -210,7 +210,7 @@ def _source_block(result: IdentificationResult, view: _Evaluation, source: Repor
         digest = f'<code id="sha256">{html.escape(source.data_sha256 or "unknown")}</code>'
         rows += [("Robot", html.escape(source.robot)), ("Model file", html.escape(source.model_file)),
                  ("Data file", html.escape(data)), ("Data SHA-256", digest)]  # fmt: skip
-    n_val = f", {len(view.labels)} validation" if view.rows_where == "validation" else ", no validation"
+    n_val = f", {_n_poses(view)} validation" if view.rows_where == "validation" else ", no validation"
     rows += [("Poses", f"{len(result.pose_ids)} identification{n_val}; method {html.escape(result.method)}"),
              ("Date", datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")), ("mdhcal", __version__)]  # fmt: skip
     if scene is not None:
@@ -252,9 +252,16 @@ def _outlier_box(outliers: Sequence[tuple[str, float]] | None) -> str:
             f"<p>{html.escape(text)}</p>{listed}</div>")  # fmt: skip
 
 
+def _n_poses(view: _Evaluation) -> int:
+    """Poses behind the figure rows: their labels are ``id/sphere`` when there are several spheres."""
+    labels = view.labels
+    several = len(labels) > 0 and all("/" in label for label in labels)
+    return len(dict.fromkeys(label.rsplit("/", 1)[0] for label in labels)) if several else len(labels)
+
+
 def _tables_section(view: _Evaluation) -> str:
     """Tables 6 and 7, once: on the validation poses when there are any, else on the fit, saying which."""
-    count = f"{len(view.labels)} " if view.rows_where == view.where else ""
+    count = f"{_n_poses(view)} " if view.rows_where == view.where else ""
     if view.where == "validation":
         label = (f"On the {count}<b>validation poses</b>, held out from the identification: an independent "
                  "check of the accuracy.")  # fmt: skip
