@@ -190,3 +190,28 @@ def test_sensitivity_is_a_table_not_preformatted_text(demo: Path) -> None:
     first = [td.text for td in table.find("tbody").find("tr")]
     assert first[0] == "Base joint angle error" and first[4] == "dtheta1" and first[3] == "0.01 deg"
     assert 0.0 < float(first[1]) <= float(first[2])  # RMS at most the maximum
+
+
+def test_untrusted_warning_comes_first_and_the_headline_says_so(tmp_path: Path) -> None:
+    from types import SimpleNamespace
+
+    from mdhcal.identification.result import identify
+    from mdhcal.identification.solvers import build_identification_problem
+    from mdhcal.simulation import simulate_experiment
+
+    table = load_default_table()
+    experiment = simulate_experiment(table, target_offset=np.array([0.06, 0.04, 0.1]), seed=3)
+    nominal = MdhRobot.from_table(table).with_target_offset(np.array([0.06, 0.04, 0.1]))
+    result = identify(build_identification_problem(nominal, experiment.identification))
+
+    class Untrusted:  # the result, with a problem (as --accept-untrusted writes it)
+        def __getattr__(self, name: str):
+            return getattr(result, name)
+
+        def problems(self):
+            return (SimpleNamespace(message="rank 3 of 25 parameters, far below 23"),)
+
+    page = write_report(tmp_path / "u.html", Untrusted()).read_text(encoding="utf-8")
+    assert "rank 3 of 25 parameters, far below 23" in _element(page, "untrusted")
+    assert page.index('id="untrusted"') < page.index('id="headline"') < page.index('id="tables"')
+    assert re.search(r'<p class="headline untrusted" id="headline"', page) and "Not trustworthy" in page
