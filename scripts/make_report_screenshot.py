@@ -10,6 +10,8 @@ harness of the pixel tests.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import os
 import sys
 import tempfile
@@ -36,7 +38,9 @@ def run() -> int:
         work, here = Path(tmp), Path.cwd()
         os.chdir(work)  # the header then names the data as the README's session does: mdhcal-demo/data.csv
         try:
-            if main(["-q", "demo"]) != 0:
+            with contextlib.redirect_stdout(io.StringIO()):
+                code = main(["-q", "demo"])
+            if code != 0:
                 return 1
         finally:
             os.chdir(here)
