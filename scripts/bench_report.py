@@ -31,6 +31,14 @@ TARGET = 1.3
 SOURCE = Path(__file__).resolve().parents[1] / "src"  # time this checkout's mdhcal, whatever is installed
 
 
+def child_env(work: Path) -> dict[str, str]:
+    """The children's environment: bytecode written to ``work``, this checkout's ``src`` first on the path."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = str(work / "pycache")
+    env["PYTHONPATH"] = os.pathsep.join([str(SOURCE), *filter(None, [os.environ.get("PYTHONPATH")])])
+    return env
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--runs", type=int, default=7, help="timed runs per command (default 7)")
@@ -40,9 +48,7 @@ def main() -> int:
     mdhcal = mdhcal_command()
     with tempfile.TemporaryDirectory(prefix="mdhcal-bench-") as tmp:
         work = Path(tmp)
-        env = dict(os.environ, PYTHONPYCACHEPREFIX=str(work / "pycache"))
-        env["PYTHONPATH"] = os.pathsep.join([str(SOURCE), *filter(None, [os.environ.get("PYTHONPATH")])])
-        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env = child_env(work)
         data = work / "poses.csv"
         simulate = [*mdhcal, "-q", "simulate", "--poses", str(args.poses), "--spheres", str(args.spheres), "-o",
                     str(data)]  # fmt: skip
