@@ -152,12 +152,8 @@ def run_identification(
         urdf_text = corrected_urdf_text(model, calibration)
         files = export_calibration(calibration, folder, nominal_urdf=model.urdf, urdf_text=urdf_text, run_id=run_id)
         if report:
-            from ..report.html import ReportSource
-
             progress("writing report.html")
-            record = calibration.provenance.data
-            source = ReportSource(model.table.name, str(model.source), str(data.source or "-"),
-                                  None if record is None else record.sha256)  # fmt: skip
+            source = report_source(model.table.name, model.source, data, calibration)
             files["report"] = write_identification_report(folder / "report.html", result, nominal, ident.q,
                                                           evaluation, run_id=run_id, source=source,
                                                           scene=scene)  # fmt: skip
@@ -246,6 +242,17 @@ def _predicted_rmse(
     except IdentificationError as err:
         notes.append(f"no predicted validation RMSE: {err}")
         return None
+
+
+def report_source(
+    robot: str, model_file: str | Path, data: MeasurementSet, calibration: Calibration, kind: str = "Model file"
+):
+    """The report header's :class:`mdhcal.report.html.ReportSource`: the data's hash is the calibration's record."""
+    from ..report.html import ReportSource
+
+    record = calibration.provenance.data
+    sha256 = None if record is None else record.sha256
+    return ReportSource(robot, str(model_file), str(data.source or "-"), sha256, kind)
 
 
 def write_identification_report(

@@ -19,7 +19,7 @@ from ..identification.result import IdentificationResult, pose_errors
 from ..identification.trust import Finding
 from ..measurements import MeasurementSet
 from ..units import MM_PER_M
-from ._identification import corrected_urdf_text, write_identification_report
+from ._identification import corrected_urdf_text, report_source, write_identification_report
 from ._outputs import prepare_set, text_sha256, write_set
 from ._trust import refuse_impossible_points, refuse_untrusted
 
@@ -132,9 +132,12 @@ def run_update(
         if report:
             progress("writing report.html")
             section = ("Update of the previous calibration", update_report_html(outcome, previous_path))
+            source = report_source(calibration.nominal_table.name, previous_path, data, calibration,
+                                   "Previous calibration")  # fmt: skip
             files["report"] = write_identification_report(folder / "report.html", result, previous.nominal_robot(),
                                                           ident.q, evaluation, [section], run_id=run_id,
-                                                          title="mdhcal calibration update report")  # fmt: skip
+                                                          title="mdhcal calibration update report",
+                                                          source=source)  # fmt: skip
         return files
 
     files, written = write_set(out, write)

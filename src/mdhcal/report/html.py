@@ -64,12 +64,14 @@ class ReportSource:
         model_file: The model file (MD-H YAML or URDF), or a phrase such as ``shipped default``.
         data_file: The measurement file; ``-`` for standard input.
         data_sha256: SHA-256 (hex) of the data's bytes, or None when unknown.
+        model_kind: How the header names ``model_file`` (an update's is the previous calibration).
     """
 
     robot: str
     model_file: str
     data_file: str
     data_sha256: str | None = None
+    model_kind: str = "Model file"
 
 
 def write_report(
@@ -208,7 +210,7 @@ def _source_block(result: IdentificationResult, view: _Evaluation, source: Repor
     if source is not None:
         data = "standard input (-)" if source.data_file in ("-", "<stdin>") else source.data_file
         digest = f'<code id="sha256">{html.escape(source.data_sha256 or "unknown")}</code>'
-        rows += [("Robot", html.escape(source.robot)), ("Model file", html.escape(source.model_file)),
+        rows += [("Robot", html.escape(source.robot)), (html.escape(source.model_kind), html.escape(source.model_file)),
                  ("Data file", html.escape(data)), ("Data SHA-256", digest)]  # fmt: skip
     n_val = f", {_n_poses(view)} validation" if view.rows_where == "validation" else ", no validation"
     rows += [("Poses", f"{len(result.pose_ids)} identification{n_val}; method {html.escape(result.method)}"),
