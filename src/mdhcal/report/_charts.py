@@ -129,7 +129,9 @@ def _error_range(before: Array, after: Array, floor: float | None) -> tuple[tupl
     return (0.0, 1.08 * top if top > 0 else 1.0), ""
 
 
-def _bars(view, before, after, marked, y_range, log, floor) -> tuple[str, float]:
+def _bars(view: _Evaluation, before: Array, after: Array, marked: npt.NDArray[np.bool_], y_range: tuple[float, float],
+          log: str, floor: float | None) -> tuple[str, float]:  # fmt: skip
+    """A bar pair per row (errors [mm], shape (K,)); the SVG body and its height [px]."""
     n, labels = len(before), view.labels
     label_px = min(max(text_width(s, 8.5) for s in labels), 110.0) + 12.0
     panel = Panel((70.0, 58.0, WIDTH - 90.0, 300.0), (-0.7, n - 0.3), y_range, log_y=bool(log))
@@ -149,7 +151,9 @@ def _bars(view, before, after, marked, y_range, log, floor) -> tuple[str, float]
     return body, 58.0 + 300.0 + label_px + 24.0
 
 
-def _binned(view, before, after, marked, y_range, log, floor) -> tuple[str, float]:
+def _binned(view: _Evaluation, before: Array, after: Array, marked: npt.NDArray[np.bool_],
+            y_range: tuple[float, float], log: str, floor: float | None) -> tuple[str, float]:  # fmt: skip
+    """Bins of consecutive rows: median line, 5-95 % band, maximum ticks; the SVG body and its height [px]."""
     n = len(before)
     panel = Panel((70.0, 58.0, WIDTH - 90.0, 300.0), (-0.5, n - 0.5), y_range, log_y=bool(log))
     for values, stage, color in ((before, "before", _BEFORE), (after, "after", _AFTER)):
@@ -173,7 +177,7 @@ def _binned(view, before, after, marked, y_range, log, floor) -> tuple[str, floa
     return body, 58.0 + 300.0 + 46.0
 
 
-def _y_ticks(y_range: tuple[float, float], log: str | bool) -> list[float]:
+def _y_ticks(y_range: tuple[float, float], log: str) -> list[float]:
     return log_ticks(*y_range) if log else nice_ticks(*y_range)
 
 

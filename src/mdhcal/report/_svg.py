@@ -71,7 +71,14 @@ class Panel:
         x_range, y_range: Data ranges shown; ``log_y`` makes y logarithmic (its range must be positive).
     """
 
-    def __init__(self, box: tuple[float, float, float, float], x_range, y_range, *, log_y: bool = False) -> None:
+    def __init__(
+        self,
+        box: tuple[float, float, float, float],
+        x_range: tuple[float, float],
+        y_range: tuple[float, float],
+        *,
+        log_y: bool = False,
+    ) -> None:
         self.left, self.top, self.width, self.height = box
         self.x0, self.x1 = (float(v) for v in x_range)
         self.y0, self.y1 = (float(v) for v in y_range)
@@ -142,7 +149,14 @@ class Panel:
             self.marks.append(_text(a + self.width - 4, b - 4, label, anchor="end", size=FONT - 1, color=color))
 
     def frame(
-        self, x_ticks, y_ticks, *, x_label: str = "", y_label: str = "", title: str = "", gap: float = 32.0
+        self,
+        x_ticks: Sequence[tuple[float, str, str]],
+        y_ticks: Sequence[float],
+        *,
+        x_label: str = "",
+        y_label: str = "",
+        title: str = "",
+        gap: float = 32.0,
     ) -> str:
         """The panel as SVG: grid, marks, ticks ((value, label, colour) on x, values on y), labels.
 
