@@ -24,6 +24,7 @@ def test_nice_ticks_are_round_evenly_spaced_and_inside(low: float, high: float) 
 def test_log_ticks_are_decades_or_1_2_5_in_a_short_range() -> None:
     assert log_ticks(1e-3, 20.0) == pytest.approx([1e-3, 1e-2, 1e-1, 1.0, 10.0])
     assert log_ticks(0.3, 4.0) == pytest.approx([0.5, 1.0, 2.0])
+    assert log_ticks(1e-17, 3.0) == pytest.approx([1e-15, 1e-12, 1e-9, 1e-6, 1e-3, 1.0])  # every third decade
     assert [tick_label(v) for v in (0.0, 1e-5, 0.05, 200.0, 1e6)] == ["0", "1e-5", "0.05", "200", "1e6"]
 
 

@@ -46,9 +46,11 @@ def nice_ticks(low: float, high: float, count: int = 6) -> list[float]:
 
 
 def log_ticks(low: float, high: float) -> list[float]:
-    """Decades within [low, high]; with 1-2-5 steps when fewer than three decades fit."""
+    """Decades within [low, high] (at most 8: every k-th over a wide range); 1-2-5 steps when fewer than 3 fit."""
     decades = range(math.floor(math.log10(low)), math.ceil(math.log10(high)) + 1)
     ticks = [10.0**k for k in decades if low * 0.999 <= 10.0**k <= high * 1.001]
+    if len(ticks) > 8:  # every second, third, ... decade, counted from the top one
+        ticks = ticks[::-1][:: math.ceil(len(ticks) / 8)][::-1]
     if len(ticks) < 3:
         ticks = sorted(m * 10.0**k for k in decades for m in (1, 2, 5) if low * 0.999 <= m * 10.0**k <= high * 1.001)
     return ticks

@@ -49,7 +49,7 @@ def table8_html(sensitivity: Sensitivity) -> str:
             rms = high if low == high else f"{low}-{high}"
             names = html.escape(compact_names(part.names))
             effect = (f'<td class="num">{rms}</td><td class="num">{part.max_mm:.3f}</td>'
-                      f"<td>{html.escape(part.unit)}</td><td>{names}</td>")  # fmt: skip
+                      f'<td class="nw">{html.escape(part.unit)}</td><td class="nw">{names}</td>')  # fmt: skip
             head = f"<td{span}>{html.escape(row.source + mark)}</td>" if k == 0 else ""
             tail = f"<td{span}>{html.escape(row.reason)}</td>" if k == 0 else ""
             body += f"<tr>{head}{effect}{tail}</tr>"
