@@ -215,3 +215,16 @@ def test_untrusted_warning_comes_first_and_the_headline_says_so(tmp_path: Path) 
     assert "rank 3 of 25 parameters, far below 23" in _element(page, "untrusted")
     assert page.index('id="untrusted"') < page.index('id="headline"') < page.index('id="tables"')
     assert re.search(r'<p class="headline untrusted" id="headline"', page) and "Not trustworthy" in page
+
+
+def test_identify_with_its_report_loads_no_matplotlib(tmp_path: Path) -> None:
+    """The report's cost is bounded by what it imports (scripts/bench_report.py times it): no plotting library."""
+    from ..test_startup import HEAVY, _loaded
+
+    _cli("simulate", "--poses", 15, "--seed", 2, "-o", tmp_path / "data.csv")
+    code = (
+        "import contextlib, io\nfrom mdhcal.cli import main\nwith contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert main(['-q', 'identify', '--data', 'data.csv', '--out', 'out']) == 0"
+    )
+    assert _loaded(code, *HEAVY, cwd=tmp_path) == []
+    assert 'id="headline"' in _page(tmp_path / "out")
