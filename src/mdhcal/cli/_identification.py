@@ -99,6 +99,7 @@ def run_identification(
     progress: Progress = _silent,
     data_text: str | None = None,
     staged: StagedSet | None = None,
+    scene: str | None = None,
 ) -> IdentifyOutcome:
     """Identify on the identification rows, validate on the validation rows, write the files.
 
@@ -111,6 +112,7 @@ def run_identification(
         data_text: The data file's text when it is not on disk at ``data.source``
             (standard input, the demo's data not yet in place): its comments and hash.
         staged: Write into this set (which holds more files) instead; its owner commits it.
+        scene: File name of the 3-D scene the set holds beside the report (the report links it), or None.
         identify_targets: Identify the sphere offsets (starting from the given ones); default
             when they are not given and the data have several spheres or the tracker frame.
         frame: ``base`` or ``tracker``; default the data's (its ``# frame:`` comment).
@@ -160,8 +162,10 @@ def run_identification(
         files = export_calibration(calibration, folder, nominal_urdf=model.urdf, urdf_text=urdf_text, run_id=run_id)
         if report:
             progress("writing report.html")
+            source = report_source(model.table.name, model.source, data, calibration)
             files["report"] = write_identification_report(folder / "report.html", result, nominal, ident.q,
-                                                          evaluation, run_id=run_id)  # fmt: skip
+                                                          evaluation, run_id=run_id, source=source,
+                                                          scene=scene)  # fmt: skip
         return files
 
     files, written = write_set(out, write, staged)
@@ -262,6 +266,17 @@ def _predicted_rmse(
         return None
 
 
+def report_source(
+    robot: str, model_file: str | Path, data: MeasurementSet, calibration: Calibration, kind: str = "Model file"
+):
+    """The report header's :class:`mdhcal.report.html.ReportSource`: the data's hash is the calibration's record."""
+    from ..report.html import ReportSource
+
+    record = calibration.provenance.data
+    sha256 = None if record is None else record.sha256
+    return ReportSource(robot, str(model_file), str(data.source or "-"), sha256, kind)
+
+
 def write_identification_report(
     path: Path,
     result: IdentificationResult,
@@ -271,8 +286,13 @@ def write_identification_report(
     extra_sections: Sequence[tuple[str, str]] = (),
     title: str = "mdhcal calibration report",
     run_id: str | None = None,
+    source=None,
+    scene: str | None = None,
 ) -> Path:
-    """report.html: headline, flagged poses, figures, parameters, Tables 6-8.
+    """report.html: header, headline, flagged poses, Tables 6 and 7, figures, parameters, Table 8.
+
+    ``source`` (a :class:`mdhcal.report.html.ReportSource`) fills the header; ``scene``
+    names the 3-D scene beside the report, which it links.
 
     Table 8 (sensitivity) is computed over the identification poses ``q`` [rad],
     shape (M, n), at the nominal model with the result's sphere offsets.
@@ -287,6 +307,8 @@ def write_identification_report(
         "extra_sections": list(extra_sections) or None,
         "title": title,
         "run_id": run_id,
+        "source": source,
+        "scene": scene,
     }
     if evaluation is None:
         return write_report(path, result, **common)
