@@ -6,6 +6,10 @@ one at a time, the candidate parameter that lowers the K-fold cross-validated
 RMSE most (folds are whole poses), and stops when no candidate lowers it by
 more than ``min_gain``. Only the identification data are used; a held-out
 validation set stays untouched.
+
+:func:`fold_errors` refits the model on each training part (the real solver)
+and predicts the held-out poses; the model choice of ``identify --select cv``
+(:mod:`mdhcal.identification.cross_validation`) builds on it.
 """
 
 from __future__ import annotations
@@ -49,6 +53,49 @@ def _subset(measurements, index: Array):
     return type(measurements)(**fields)
 
 
+def shuffled_folds(n_poses: int, n_folds: int, seed: int) -> tuple[Array, ...]:
+    """``n_folds`` folds of whole poses from a seeded permutation (pose indices, each fold sorted)."""
+    rng = np.random.default_rng(seed)
+    return tuple(np.sort(fold) for fold in np.array_split(rng.permutation(n_poses), n_folds))
+
+
+def fold_errors(
+    nominal: MdhRobot,
+    measurements,
+    parameters: ParameterSet,
+    folds: Sequence[Array],
+    *,
+    build: Callable[..., object] = build_identification_problem,
+    **options,
+) -> tuple[Array, ...]:
+    """Per fold: the held-out sphere errors (measured - predicted) [m], shape (K_f, 3), of a fit on the other folds.
+
+    Each fit is the real identification (:func:`identify`) of ``parameters`` on
+    the training poses; the prediction uses its kinematics, sphere offsets,
+    tracker registration and joint compliances. Spheres not seen are left out.
+
+    Raises:
+        IdentificationError: when a training part cannot be identified.
+    """
+    out = []
+    everything = np.arange(len(measurements.q))
+    payload_com = options.get("payload_com", (0.0, 0.0, 0.0))
+    for fold in folds:
+        train = np.setdiff1d(everything, fold)
+        result = identify(build(nominal, _subset(measurements, train), parameters, **options))
+        check = _subset(measurements, np.sort(fold))
+        residual = residuals_in_base(
+            result.corrected_robot(nominal),
+            check,
+            result.target_offsets,
+            result.transform_tracker_to_base,
+            compliance=result.compliance,
+            payload_com=payload_com,
+        ).reshape(-1, 3)
+        out.append(residual[np.all(np.isfinite(residual), axis=1)])
+    return tuple(out)
+
+
 def cross_validated_rmse(
     nominal: MdhRobot,
     measurements,
@@ -59,19 +106,7 @@ def cross_validated_rmse(
     **options,
 ) -> float:
     """Comprehensive RMSE [m] of each fold predicted by a fit on the other folds."""
-    errors = []
-    everything = np.arange(len(measurements.q))
-    for fold in folds:
-        train = np.setdiff1d(everything, fold)
-        result = identify(build(nominal, _subset(measurements, train), parameters, **options))
-        check = _subset(measurements, np.sort(fold))
-        errors.append(
-            residuals_in_base(
-                result.corrected_robot(nominal), check, result.target_offsets, result.transform_tracker_to_base
-            ).reshape(-1, 3)
-        )
-    stacked = np.vstack(errors)
-    stacked = stacked[np.all(np.isfinite(stacked), axis=1)]
+    stacked = np.vstack(fold_errors(nominal, measurements, parameters, folds, build=build, **options))
     return float(np.sqrt(np.mean(np.sum(stacked**2, axis=1))))
 
 
@@ -85,6 +120,8 @@ def forward_selection(
     min_gain: float = 0.01,
     seed: int = 0,
     progress: Callable[[str, float], None] | None = None,
+    folds: Sequence[Array] | None = None,
+    score: Callable[[ParameterSet], float] | None = None,
     **options,
 ) -> Selection:
     """Greedy forward selection of ``candidates`` on top of ``always``, by K-fold CV.
@@ -98,19 +135,24 @@ def forward_selection(
         min_gain: Stop when the best candidate lowers the CV RMSE by less than this fraction.
         seed: Seed of the fold split.
         progress: Called with (name added, CV RMSE [m]) after each step.
+        folds: The folds (pose indices); default :func:`shuffled_folds` of ``n_folds`` and ``seed``.
+        score: The CV RMSE [m] of a parameter set; default :func:`cross_validated_rmse` on the
+            folds (a refit per fold and set). :mod:`.cross_validation` passes a linearised one.
         **options: Passed to :func:`build_identification_problem` (e.g. ``frame``).
     """
-    rng = np.random.default_rng(seed)
-    folds = np.array_split(rng.permutation(len(measurements.q)), n_folds)
+    if folds is None:
+        folds = shuffled_folds(len(measurements.q), n_folds, seed)
+    if score is None:
+
+        def score(parameters: ParameterSet) -> float:
+            return cross_validated_rmse(nominal, measurements, parameters, folds, **options)
+
     chosen = always
-    best = cross_validated_rmse(nominal, measurements, chosen, folds, **options)
+    best = score(chosen)
     steps = [("(start)", best)]
     remaining = list(candidates)
     while remaining:
-        scores = [
-            cross_validated_rmse(nominal, measurements, chosen + ParameterSet((p,)), folds, **options)
-            for p in remaining
-        ]
+        scores = [score(chosen + ParameterSet((p,))) for p in remaining]
         k = int(np.argmin(scores))
         if scores[k] > best * (1.0 - min_gain):
             break
@@ -121,4 +163,4 @@ def forward_selection(
     return Selection(parameters=chosen, steps=tuple(steps))
 
 
-__all__ = ["Selection", "cross_validated_rmse", "forward_selection"]
+__all__ = ["Selection", "cross_validated_rmse", "fold_errors", "forward_selection", "shuffled_folds"]
