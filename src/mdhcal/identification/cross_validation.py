@@ -6,9 +6,9 @@ geometric + gravity; geometric + scale; geometric + both) and, in each family,
 the subset that forward selection keeps (:func:`.selection.forward_selection`:
 joint offsets, registration and the family's own group always, other MD-H
 errors one at a time). Every candidate's CV RMSE comes from real refits
-(:func:`.selection.fold_errors`) on the identification poses only; the forward
-selection screens its many subsets with the same folds, linearised at the
-family's fit on all poses (one small least-squares problem per fold and subset).
+(:func:`.selection.fold_errors`) on the identification poses only; each forward
+step ranks its many subsets with the same folds, linearised at the step's
+model (one small least-squares problem per fold and subset), and refits the best.
 
 The folds are whole poses, seeded (:func:`make_folds`). Cells often measure in
 single-joint sweeps (:func:`find_sweeps`); a sweep left wholly out of a fit
@@ -21,7 +21,7 @@ then rests on extrapolation, and the result says so.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -29,7 +29,7 @@ import numpy.typing as npt
 from ..exceptions import IdentificationError
 from ..model.robot import MdhRobot
 from .identifiability import analyse
-from .parameters import BASE, KINEMATIC, TARGET, ParameterSet, kinematic_parameter
+from .parameters import BASE, KINEMATIC, TARGET, Parameter, ParameterSet, kinematic_parameter
 from .problem import build_identification_problem
 from .selection import fold_errors, forward_selection, shuffled_folds
 from .solvers import refine_start, solve
@@ -327,45 +327,65 @@ def joint_offsets(nominal: MdhRobot) -> ParameterSet:
 
 
 def _forward_subset(nominal, measurements, geometric, family, full, folds, options) -> ParameterSet | None:
-    """Forward selection in ``family``: offsets, registration and the family's group always; other MD-H errors."""
+    """Forward selection in ``family``: offsets, registration and the family's group always; other MD-H errors.
+
+    Each step ranks the remaining errors linearised (:class:`LinearisedFolds`) and
+    cross-validates the best one with real refits; it stops at a gain below 1 %.
+    """
     kinematic = geometric.group(KINEMATIC)
     offsets = [n for n in joint_offsets(nominal).names if n in kinematic.names]
     registration = ParameterSet(tuple(p for p in geometric if p.group in (BASE, TARGET)))
     always = kinematic.select(offsets) + registration + family.extra
     try:
-        score = LinearisedFolds(build_identification_problem(nominal, measurements, full, **options), folds)
+        screen = LinearisedFolds(build_identification_problem(nominal, measurements, full, **options), folds)
+        selection = forward_selection(
+            nominal, measurements, always, kinematic.without(offsets), folds=folds, screen=screen.screen, **options
+        )
     except IdentificationError:
         return None
-    return forward_selection(
-        nominal, measurements, always, kinematic.without(offsets), folds=folds, score=score.rmse
-    ).parameters
+    return selection.parameters
 
 
 class LinearisedFolds:
-    """Fold fits linearised at the fit on all poses: J dx = r per training part, for any subset of columns.
+    """Fold fits linearised at a fit on all poses: one least-squares problem per fold, for any subset of columns.
 
-    With ``x`` the fit of all columns on all poses, ``J`` the Jacobian there and
-    ``b = r(x) + J x``, a subset's fit on a training part is the least-squares
-    solution of ``J_T[:, S] y = b_T`` (the columns the part cannot separate held
-    at nominal, as :func:`.solvers.solve` does), and its held-out errors are
-    ``b_H - J_H[:, S] y``. Exact when the model is linear in its parameters;
-    used to screen the many subsets of a forward selection.
+    With ``x`` the fit of some columns on all poses (:meth:`linearise`), ``J`` the
+    Jacobian of all columns there and ``b = r(x) + J x``, a subset's fit on a
+    training part is the least-squares solution of ``J_T[:, S] y = b_T`` (the
+    columns the part cannot separate held at nominal, as :func:`.solvers.solve`
+    does), and its held-out errors are ``b_H - J_H[:, S] y``. Exact when the
+    model is linear in its parameters; used to rank the candidates of a forward
+    selection step, linearised at the step's current model.
     """
 
     def __init__(self, problem, folds: Sequence[Array]) -> None:
-        refined = refine_start(problem)
-        x = solve(refined).values
-        residual, jac = refined.stacked(x)  # whitened by 1 / sigma
-        self._sigma = refined.row_sigma
-        self._jac = np.asarray(jac)
-        self._b = residual + self._jac @ x
-        self._names = refined.parameters.names
-        self._registration = {p.name for p in refined.parameters if p.group in (BASE, TARGET)}
-        pose_of_row = np.repeat(np.nonzero(refined.visible)[0], 3)
+        self._problem = refine_start(problem)
+        self._names = self._problem.parameters.names
+        self._registration = {p.name for p in self._problem.parameters if p.group in (BASE, TARGET)}
+        pose_of_row = np.repeat(np.nonzero(self._problem.visible)[0], 3)
         self._held_out = [np.isin(pose_of_row, fold) for fold in folds]
+        self._sigma = self._problem.row_sigma
+        self._at: list[str] | None = None
+
+    def linearise(self, at: ParameterSet) -> None:
+        """Linearise at the fit of the columns ``at`` on all poses (the other columns at nominal)."""
+        if self._at == at.names:
+            return
+        index = [self._names.index(name) for name in at.names]
+        reduced = replace(self._problem, parameters=at, prior_mean=self._problem.prior_mean[index],
+                          prior_precision=self._problem.prior_precision[np.ix_(index, index)])  # fmt: skip
+        x = np.zeros(len(self._names))
+        x[index] = solve(reduced).values
+        residual, jac = self._problem.stacked(x)  # whitened by 1 / sigma
+        self._problem.forget_evaluations()
+        self._jac = np.array(jac)
+        self._b = residual + self._jac @ x
+        self._at = at.names
 
     def errors(self, parameters: ParameterSet) -> Array:
         """Held-out sphere errors over all folds [m], shape (K, 3)."""
+        if self._at is None:
+            self.linearise(parameters)
         columns = [self._names.index(name) for name in parameters.names]
         priority = tuple(k for k, name in enumerate(parameters.names) if name in self._registration)
         out = []
@@ -381,6 +401,11 @@ class LinearisedFolds:
     def rmse(self, parameters: ParameterSet) -> float:
         """Comprehensive held-out RMSE [m] of ``parameters``."""
         return float(np.sqrt(np.mean(np.sum(self.errors(parameters) ** 2, axis=1))))
+
+    def screen(self, chosen: ParameterSet, remaining: Sequence[Parameter]) -> list[float]:
+        """Linearised CV RMSE [m] of ``chosen`` plus each of ``remaining``, linearised at ``chosen``'s fit."""
+        self.linearise(chosen)
+        return [self.rmse(chosen + ParameterSet((p,))) for p in remaining]
 
 
 __all__ = [

@@ -15,15 +15,15 @@ and predicts the held-out poses; the model choice of ``identify --select cv``
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
 
 from ..model.robot import MdhRobot
-from .parameters import ParameterSet
+from .parameters import Parameter, ParameterSet
 from .problem import build_identification_problem
-from .result import identify, residuals_in_base
+from .solvers import refine_start, solve
 
 Array = npt.NDArray[np.float64]
 
@@ -70,29 +70,28 @@ def fold_errors(
 ) -> tuple[Array, ...]:
     """Per fold: the held-out sphere errors (measured - predicted) [m], shape (K_f, 3), of a fit on the other folds.
 
-    Each fit is the real identification (:func:`identify`) of ``parameters`` on
-    the training poses; the prediction uses its kinematics, sphere offsets,
-    tracker registration and joint compliances. Spheres not seen are left out.
+    Each fit is the real solver (:func:`.solvers.solve`, from the start
+    :func:`.result.identify` uses) of ``parameters`` on the training poses. The
+    held-out poses are predicted by the same measurement model at the fitted
+    values: kinematics, sphere offsets, tracker registration and every
+    non-geometric group (compliance, ...). Spheres not seen are left out.
 
     Raises:
         IdentificationError: when a training part cannot be identified.
     """
     out = []
     everything = np.arange(len(measurements.q))
-    payload_com = options.get("payload_com", (0.0, 0.0, 0.0))
     for fold in folds:
-        train = np.setdiff1d(everything, fold)
-        result = identify(build(nominal, _subset(measurements, train), parameters, **options))
-        check = _subset(measurements, np.sort(fold))
-        residual = residuals_in_base(
-            result.corrected_robot(nominal),
-            check,
-            result.target_offsets,
-            result.transform_tracker_to_base,
-            compliance=result.compliance,
-            payload_com=payload_com,
-        ).reshape(-1, 3)
-        out.append(residual[np.all(np.isfinite(residual), axis=1)])
+        train = refine_start(build(nominal, _subset(measurements, np.setdiff1d(everything, fold)), parameters,
+                                   **options))  # fmt: skip
+        x = solve(train).values
+        check = replace(
+            build(nominal, _subset(measurements, np.sort(fold)), parameters, **options),
+            target_offsets=train.target_offsets,
+            transform_tracker_to_base_start=train.transform_tracker_to_base_start,
+        )
+        residual = check.evaluate(x)[0]
+        out.append(residual[check.visible])
     return tuple(out)
 
 
@@ -122,6 +121,7 @@ def forward_selection(
     progress: Callable[[str, float], None] | None = None,
     folds: Sequence[Array] | None = None,
     score: Callable[[ParameterSet], float] | None = None,
+    screen: Callable[[ParameterSet, Sequence[Parameter]], Sequence[float]] | None = None,
     **options,
 ) -> Selection:
     """Greedy forward selection of ``candidates`` on top of ``always``, by K-fold CV.
@@ -137,7 +137,9 @@ def forward_selection(
         progress: Called with (name added, CV RMSE [m]) after each step.
         folds: The folds (pose indices); default :func:`shuffled_folds` of ``n_folds`` and ``seed``.
         score: The CV RMSE [m] of a parameter set; default :func:`cross_validated_rmse` on the
-            folds (a refit per fold and set). :mod:`.cross_validation` passes a linearised one.
+            folds (a refit per fold and set).
+        screen: (chosen, remaining) -> an estimate of the CV RMSE of chosen + each remaining one,
+            to rank them cheaply; the best one is then scored with ``score``. Default: ``score`` each.
         **options: Passed to :func:`build_identification_problem` (e.g. ``frame``).
     """
     if folds is None:
@@ -152,11 +154,16 @@ def forward_selection(
     steps = [("(start)", best)]
     remaining = list(candidates)
     while remaining:
-        scores = [score(chosen + ParameterSet((p,))) for p in remaining]
-        k = int(np.argmin(scores))
-        if scores[k] > best * (1.0 - min_gain):
+        if screen is None:
+            scores = [score(chosen + ParameterSet((p,))) for p in remaining]
+            k = int(np.argmin(scores))
+            value = scores[k]
+        else:
+            k = int(np.argmin(screen(chosen, remaining)))
+            value = score(chosen + ParameterSet((remaining[k],)))
+        if value > best * (1.0 - min_gain):
             break
-        chosen, best = chosen + ParameterSet((remaining[k],)), scores[k]
+        chosen, best = chosen + ParameterSet((remaining[k],)), value
         steps.append((remaining.pop(k).name, best))
         if progress is not None:
             progress(*steps[-1])
