@@ -47,6 +47,7 @@ from ..model.mdh_yaml import mdh_from_dict, mdh_to_dict
 from ..units import DEG, DEG_PER_RAD, MM_PER_M
 from ._file_records import (
     FileError,
+    cross_validation_dict,
     data_dict,
     identification_head,
     number_rows,
@@ -84,7 +85,7 @@ _IDENTIFICATION_KEYS = ("method", "rank", "n_parameters", "condition_number", "i
                         "unidentifiable", "metrics", "loss", "outliers")  # fmt: skip
 _KNOWN_KEYS = ("format", "created", "mdhcal_version", "parameters", "target_offsets_mm", "data", "frame",
                "base_transform", "target_offsets_std_mm", "covariance", "target_offsets_source", "parent",
-               "update", "payload_com_mm", "validation", "nominal_table", "warnings",
+               "update", "payload_com_mm", "validation", "nominal_table", "warnings", "model_selection",
                *_IDENTIFICATION_KEYS)  # fmt: skip
 
 
@@ -123,6 +124,8 @@ def to_file_dict(fields: Mapping[str, Any]) -> dict:
         out["outliers"] = outliers_list(identification)
         if identification.warnings:
             out["warnings"] = list(identification.warnings)
+        if identification.cross_validation is not None:
+            out["model_selection"] = cross_validation_dict(identification.cross_validation)
     out.update(provenance_tail(provenance))
     com = np.asarray(fields["payload_com"], dtype=float)
     if any(p.group in DEFLECTION_GROUPS and p.group != SCALE for p in parameters) or np.any(com != 0.0):

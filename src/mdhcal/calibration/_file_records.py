@@ -20,6 +20,7 @@ from ..identification.parameters import parameter_from_name
 from ..units import MM_PER_M
 from .records import (
     Comparison,
+    CrossValidationRecord,
     DataRecord,
     IdentificationRecord,
     ParentRecord,
@@ -233,6 +234,7 @@ def read_identification(data: dict) -> IdentificationRecord:
         after=_metrics(metrics, "after", "metrics."),
         outliers=outliers,
         warnings=tuple(warnings),
+        cross_validation=None if data.get("model_selection") is None else read_cross_validation(data),
     )
 
 
@@ -252,6 +254,44 @@ def identification_head(record: IdentificationRecord) -> dict:
 
 def outliers_list(record: IdentificationRecord) -> list[dict]:
     return [{"pose": pose, "residual_mm": float(r * MM_PER_M)} for pose, r in record.outliers]
+
+
+# --- model_selection: how identify --select cv chose the parameters ---------------------------------
+
+
+def cross_validation_dict(record: CrossValidationRecord) -> dict:
+    """The ``model_selection`` entry (mm)."""
+    return {
+        "method": "cross-validation",
+        "n_folds": record.n_folds,
+        "seed": record.seed,
+        "chosen": record.chosen,
+        "predicted_rmse_mm": float(record.predicted_rmse * MM_PER_M),
+        "candidates": [
+            {"name": name, "n_parameters": n, "cv_rmse_mm": float(rmse * MM_PER_M)}
+            for name, n, rmse in record.candidates
+        ],
+        "extrapolation": record.extrapolation,
+    }
+
+
+def read_cross_validation(data: dict) -> CrossValidationRecord:
+    entry, where = _mapping(data, "model_selection"), "model_selection."
+    entries = _get(entry, "candidates", where, "a list of {name, n_parameters, cv_rmse_mm}",
+                   lambda v: isinstance(v, list) and all(isinstance(e, dict) for e in v))  # fmt: skip
+    inner = where + "candidates."
+    candidates = tuple(
+        (_text(e, "name", inner), _integer(e, "n_parameters", inner), _number(e, "cv_rmse_mm", inner, False) / MM_PER_M)
+        for e in entries
+    )
+    return CrossValidationRecord(
+        n_folds=_integer(entry, "n_folds", where),
+        seed=_integer(entry, "seed", where),
+        chosen=_text(entry, "chosen", where),
+        predicted_rmse=_number(entry, "predicted_rmse_mm", where) / MM_PER_M,
+        candidates=candidates,
+        extrapolation=_text(entry, "extrapolation", where, optional=True) or "",
+    )
 
 
 # --- validation ----------------------------------------------------------------------------------------

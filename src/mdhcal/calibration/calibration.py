@@ -26,6 +26,7 @@ from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from . import _file_format
 from .records import (
+    CrossValidationRecord,
     DataRecord,
     IdentificationRecord,
     ParameterCovariance,
@@ -161,6 +162,7 @@ class Calibration:
         update: UpdateRecord | None = None,
         validation: ValidationRecord | None = None,
         warnings: tuple[str, ...] = (),
+        cross_validation: CrossValidationRecord | None = None,
     ) -> Calibration:
         """The calibration of an identification result, holding exactly the numbers its file will hold.
 
@@ -174,6 +176,7 @@ class Calibration:
             parent, update: For an online update: the previous calibration and the drift.
             validation: Accuracy on held-out poses.
             warnings: Why it is not trustworthy besides the result's own problems (e.g. an update's drift).
+            cross_validation: How cross-validation chose the parameters (``identify --select cv``).
         """
         transform = result.transform_tracker_to_base
         registration = (
@@ -200,7 +203,7 @@ class Calibration:
             payload_com=payload_com,
             target_offsets_std=result.target_offsets_std(),
             provenance=provenance,
-            identification=IdentificationRecord.of(result, tuple(warnings)),
+            identification=IdentificationRecord.of(result, tuple(warnings), cross_validation),
             validation=validation,
         )
         # Hold exactly the numbers the file will hold, so that the model made

@@ -154,6 +154,27 @@ class Provenance:
 
 
 @dataclass(frozen=True)
+class CrossValidationRecord:
+    """How cross-validation chose the model (``identify --select cv``).
+
+    Attributes:
+        n_folds: Folds of whole identification poses.
+        seed: Seed of the folds.
+        chosen: Name of the chosen candidate.
+        predicted_rmse: Its CV RMSE: the predicted comprehensive RMSE on poses like these [m].
+        candidates: (name, number of parameters, CV RMSE [m]) of every candidate, in the order tried.
+        extrapolation: The warning when the CV estimate rests on extrapolation, else ''.
+    """
+
+    n_folds: int
+    seed: int
+    chosen: str
+    predicted_rmse: float
+    candidates: tuple[tuple[str, int, float], ...]
+    extrapolation: str = ""
+
+
+@dataclass(frozen=True)
 class IdentificationRecord:
     """How the identification behind a calibration went.
 
@@ -169,6 +190,7 @@ class IdentificationRecord:
         before, after: Accuracy on the identification poses [m].
         outliers: Flagged poses as (pose id, largest sphere residual [m]).
         warnings: Why the calibration is not trustworthy, when it was written anyway (empty when it is).
+        cross_validation: How cross-validation chose the parameters, or None when they were given.
     """
 
     method: str
@@ -183,9 +205,15 @@ class IdentificationRecord:
     after: Metrics
     outliers: tuple[tuple[str, float], ...] = ()
     warnings: tuple[str, ...] = ()
+    cross_validation: CrossValidationRecord | None = None
 
     @classmethod
-    def of(cls, result: IdentificationResult, warnings: tuple[str, ...] = ()) -> IdentificationRecord:
+    def of(
+        cls,
+        result: IdentificationResult,
+        warnings: tuple[str, ...] = (),
+        cross_validation: CrossValidationRecord | None = None,
+    ) -> IdentificationRecord:
         """The record of ``result``; its problems and ``warnings`` (e.g. an update's) are the warnings."""
         return cls(
             method=result.method,
@@ -200,6 +228,7 @@ class IdentificationRecord:
             after=result.after,
             outliers=tuple((str(pose), float(residual)) for pose, residual in result.outliers),
             warnings=tuple(f"not trustworthy: {p.message}" for p in result.problems()) + tuple(warnings),
+            cross_validation=cross_validation,
         )
 
 
@@ -264,6 +293,7 @@ class ValidationRecord:
 
 __all__ = [
     "Comparison",
+    "CrossValidationRecord",
     "DataRecord",
     "IdentificationRecord",
     "ParameterCovariance",

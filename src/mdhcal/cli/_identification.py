@@ -15,6 +15,7 @@ from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.files import export_calibration
 from ..calibration.records import ValidationRecord
 from ..exceptions import IdentificationError, InputError
+from ..identification.cross_validation import ModelChoice
 from ..identification.parameters import COMPLIANCE, GRAVITY, KINEMATIC, ParameterSet
 from ..identification.problem import build_identification_problem
 from ..identification.result import IdentificationResult, identify, predicted_rmse
@@ -27,6 +28,7 @@ from ._analysis import sensitivity_report_html, workspace_sensitivity
 from ._files import resolve_target_offsets
 from ._model import Model, OptionError, select_parameters
 from ._outputs import prepare_set, text_sha256, write_set
+from ._selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
 from ._trust import refuse_impossible_points, refuse_untrusted
 
 Array = npt.NDArray[np.float64]
@@ -53,6 +55,8 @@ class IdentifyOutcome:
         offsets_source: Where the target offsets came from.
         files: Kind -> written path.
         notes: Remarks for the user.
+        choice: How ``--select cv`` chose the model, or None when the parameters were given.
+        choice_warning: The choice's extrapolation warning, or ''.
     """
 
     result: IdentificationResult
@@ -63,6 +67,8 @@ class IdentifyOutcome:
     offsets_source: str
     files: dict[str, Path]
     notes: tuple[str, ...] = ()
+    choice: ModelChoice | None = None
+    choice_warning: str = ""
 
 
 def check_joints(joints: Sequence[int], n_joints: int, option: str) -> tuple[int, ...]:
@@ -94,6 +100,9 @@ def run_identification(
     compliance: Sequence[int] = (),
     payload_com_mm: Sequence[float] | None = None,
     gravity: Sequence[int] = (),
+    select: str | None = None,
+    seed: int = DEFAULT_SEED,
+    n_folds: int = DEFAULT_FOLDS,
     report: bool = True,
     accept_untrusted: bool = False,
     progress: Progress = _silent,
@@ -118,6 +127,9 @@ def run_identification(
         payload_com_mm: Payload centre of mass in the flange frame [mm]; default 0, 0, 0 (and, with
             ``gravity`` and varying payloads, identified).
         gravity: 1-based joints whose gravity deflection to identify without masses (``g<j>_*``).
+        select: ``cv``: choose the parameters by ``n_folds``-fold cross-validation on the
+            identification rows, folds seeded by ``seed`` (:mod:`._selection`); ``params`` and
+            ``compliance`` must then be empty, ``gravity`` names the gravity family's joints.
         accept_untrusted: Write a result that is not trustworthy (its problems then go into every output).
 
     Raises:
@@ -141,11 +153,17 @@ def run_identification(
     options = {"target_offsets": offsets, "identify_targets": identify_targets, "frame": ident.frame,
                "compliance": compliance, "payload_com": com, "gravity": gravity,
                "identify_payload_com": payload_com_mm is None}  # fmt: skip
-    problem = _problem(nominal, ident, model, params, options)
+    choice, warning = None, ""
+    if select is None:
+        problem = _problem(nominal, ident, model, params, options)
+    else:
+        choice, warning, problem = _chosen_problem(nominal, ident, model, options, (params, compliance),
+                                                   (gravity, n_folds, seed), progress)  # fmt: skip
     _check_payload_com(problem, ident, payload_com_mm, notes)
     refuse_impossible_points(problem, ident)
     records = {"data_path": data.source, "data_sha256": text_sha256(data_text), "payload_com": com,
-               "target_offsets_source": source}  # fmt: skip
+               "target_offsets_source": source,
+               "cross_validation": None if choice is None else choice_record(choice, warning)}  # fmt: skip
     result = _solve(problem, ident, method, loss, progress)
     refuse_untrusted(result.problems(), ident, accept_untrusted, notes)
     calibration, evaluation, predicted = _calibrate(result, nominal, validation, records, notes, progress)
@@ -161,7 +179,8 @@ def run_identification(
         return files
 
     files, written = write_set(out, write, staged)
-    return IdentifyOutcome(result, calibration, evaluation, predicted, len(ident), source, files, (*notes, *written))
+    return IdentifyOutcome(result, calibration, evaluation, predicted, len(ident), source, files, (*notes, *written),
+                           choice, warning)  # fmt: skip
 
 
 def corrected_urdf_text(model: Model | None, calibration: Calibration) -> Callable[[MdhTable], str] | None:
@@ -190,6 +209,29 @@ def _problem(nominal: MdhRobot, ident: MeasurementSet, model: Model, params: str
     except IdentificationError as err:
         raise IdentificationError(f"{_where(ident)}cannot identify from {len(ident)} poses: {err}") from err
     return problem
+
+
+def _chosen_problem(nominal: MdhRobot, ident: MeasurementSet, model: Model, options: dict, given: tuple,
+                    how: tuple, progress: Progress) -> tuple[ModelChoice, str, object]:  # fmt: skip
+    """``--select cv``: the model cross-validation chooses, its warning, and its problem on all identification rows.
+
+    Args:
+        given: (``--params``, ``--compliance``), which the choice replaces: both must be empty.
+        how: (gravity joints, number of folds, seed).
+    """
+    params, compliance = given
+    if params is not None:
+        raise OptionError("--params", "--select cv chooses the parameters itself; give one or the other")
+    if compliance:
+        raise OptionError("--compliance", "--select cv compares gravity without masses (--gravity), not compliances")
+    gravity, n_folds, seed = how
+    progress(f"choosing the model by {n_folds}-fold cross-validation on {len(ident)} poses (seed {seed})")
+    try:
+        choice = choose_parameters(nominal, ident, options, gravity=tuple(gravity), n_folds=n_folds, seed=seed)
+        problem = build_identification_problem(nominal, ident, choice.best.parameters, **options)
+    except IdentificationError as err:
+        raise IdentificationError(f"{_where(ident)}cannot choose a model from {len(ident)} poses: {err}") from err
+    return choice, extrapolation_text(choice, model.table, tuple(ident.pose_ids)), problem
 
 
 def _where(data: MeasurementSet) -> str:

@@ -20,6 +20,7 @@ from ._common import (
     load_model_noted,
     mm_triple,
     note,
+    positive_int,
     reading_table,
     subparser,
 )
@@ -33,6 +34,14 @@ from ._print import (
     print_metric_tables,
     print_parameters,
     validation_rmse_line,
+)
+from ._selection import (
+    DEFAULT_FOLDS,
+    DEFAULT_SEED,
+    SELECT_CHOICES,
+    choice_dict,
+    cross_validation_line,
+    print_model_choice,
 )
 from ._trust import add_accept_untrusted
 
@@ -67,6 +76,13 @@ _EPILOG = (
     "g<j>_<col> its identifiable combinations of c_j times masses and moments; with payloads that vary,\n"
     "also g<j>_pm = c_j and the payload's centre of mass (printed), unless --payload-com-mm gives it.\n"
     "--loss huber|cauchy: down-weights poses with gross errors; flagged poses are listed either way.\n\n"
+    "--select cv: compares, by --folds-fold cross-validation over whole identification poses (folds seeded\n"
+    "by --seed), the families geometric, + gravity (on the --gravity joints, default 2,3), + scale (every\n"
+    "joint), + both, each in full and as its forward-selected subset (joint offsets, registration and the\n"
+    "family's group always, other MD-H errors while they lower the CV RMSE by 1 %); prints each one's CV\n"
+    "RMSE, identifies the best (a larger model must beat a smaller one by 1 %) and reports its CV RMSE as\n"
+    "the predicted hold-out accuracy; single-joint sweeps are dealt over all folds, and held-out poses\n"
+    "outside the joint ranges of their fit are named (the estimate then rests on extrapolation).\n\n"
     "target offset: --target-offset-mm, else the '# target_offset_mm:' comment of the data file\n"
     "(mdhcal simulate writes one), else unknown: identified (several spheres or tracker frame) or 0,0,0.\n"
     "--identify-targets identifies them also when given (the given values are the start).\n\n"
@@ -95,6 +111,19 @@ def load_chain_model(args: argparse.Namespace):
     for text in model.notes:
         note(text)
     return model
+
+
+def add_selection(p: argparse.ArgumentParser) -> None:
+    """--select cv, --folds, --seed."""
+    p.add_argument(
+        "--select",
+        choices=SELECT_CHOICES,
+        help="cv: choose the model by K-fold cross-validation on the identification rows (see below)",
+    )
+    p.add_argument("--folds", metavar="K", type=positive_int, default=DEFAULT_FOLDS,
+                   help=f"with --select cv: folds of whole poses (default {DEFAULT_FOLDS})")  # fmt: skip
+    p.add_argument("--seed", metavar="N", type=int, default=DEFAULT_SEED,
+                   help=f"with --select cv: seed of the folds (default {DEFAULT_SEED})")  # fmt: skip
 
 
 def add(sub, common) -> None:
@@ -138,6 +167,7 @@ def add(sub, common) -> None:
     p.add_argument(
         "--payload-com-mm", metavar="X,Y,Z", type=mm_triple, help="payload centre of mass in the flange frame [mm]"
     )
+    add_selection(p)
     add_offset(p, "see below")
     p.add_argument(
         "--identify-targets",
@@ -160,7 +190,7 @@ def run(args: argparse.Namespace) -> int:
     model = load_chain_model(args) if args.urdf else load_model_noted(args.model)
     data, data_text = load_data(args.data, reading_table(model.table, args))
     n_validation = sum(s == "validation" for s in data.sets)
-    steps = 2 + (n_validation > 0) + (not args.no_report)
+    steps = 2 + (n_validation > 0) + (not args.no_report) + (args.select is not None)
     outcome = run_identification(
         model,
         data,
@@ -174,6 +204,9 @@ def run(args: argparse.Namespace) -> int:
         compliance=args.compliance or (),
         payload_com_mm=args.payload_com_mm,
         gravity=args.gravity or (),
+        select=args.select,
+        seed=args.seed,
+        n_folds=args.folds,
         report=not args.no_report,
         accept_untrusted=args.accept_untrusted,
         progress=Progress(steps, not args.quiet),
@@ -187,13 +220,18 @@ def run(args: argparse.Namespace) -> int:
         f"{data.n_targets} sphere(s), {result.frame} frame",
         file=text,
     )
+    if outcome.choice is not None:
+        print_model_choice(outcome.choice, outcome.choice_warning, outcome.n_identification, text)
     print_identifiability(result, text)
     print_parameters(result, text)
     print_measurement_model(result, outcome.offsets_source, text, outcome.calibration.payload_com)
     if outcome.validation is not None:
         validation = outcome.validation
         print_metric_tables(validation.before, validation.after, f"the {n_validation} validation poses", text)
-        print(validation_rmse_line(validation.after.total.rmse, outcome.predicted_rmse) + "\n", file=text)
+        print(validation_rmse_line(validation.after.total.rmse, outcome.predicted_rmse), file=text)
+        if outcome.choice is not None:
+            print(cross_validation_line(validation.after.total.rmse, outcome.choice), file=text)
+        print("", file=text)
     else:
         print("no validation rows: Tables 6 and 7 below are the fit on the identification poses\n", file=text)
         print_metric_tables(result.before, result.after, f"the {len(result.pose_ids)} identification poses", text)
@@ -235,4 +273,6 @@ def _payload(args: argparse.Namespace, outcome, n_validation: int) -> dict:
         "target_offsets_source": outcome.offsets_source,
     }
     payload["outputs"] = {kind: str(path) for kind, path in outcome.files.items()}
+    if outcome.choice is not None:
+        payload["model_selection"] = choice_dict(outcome.choice, outcome.choice_warning)
     return payload

@@ -6,9 +6,9 @@ geometric + gravity; geometric + scale; geometric + both) and, in each family,
 the subset that forward selection keeps (:func:`.selection.forward_selection`:
 joint offsets, registration and the family's own group always, other MD-H
 errors one at a time). Every candidate's CV RMSE comes from real refits
-(:func:`.selection.fold_errors`) on the identification poses only; each forward
-step ranks its many subsets with the same folds, linearised at the step's
-model (one small least-squares problem per fold and subset), and refits the best.
+(:func:`.selection.fold_errors`) on the identification poses only; the forward
+steps rank their many subsets on the same folds linearised at each step's
+model (one small least-squares problem per fold and subset).
 
 The folds are whole poses, seeded (:func:`make_folds`). Cells often measure in
 single-joint sweeps (:func:`find_sweeps`); a sweep left wholly out of a fit
@@ -28,7 +28,7 @@ import numpy.typing as npt
 
 from ..exceptions import IdentificationError
 from ..model.robot import MdhRobot
-from .identifiability import analyse
+from .identifiability import RANK_RTOL
 from .parameters import BASE, KINEMATIC, TARGET, Parameter, ParameterSet, kinematic_parameter
 from .problem import build_identification_problem
 from .selection import fold_errors, forward_selection, shuffled_folds
@@ -329,8 +329,9 @@ def joint_offsets(nominal: MdhRobot) -> ParameterSet:
 def _forward_subset(nominal, measurements, geometric, family, full, folds, options) -> ParameterSet | None:
     """Forward selection in ``family``: offsets, registration and the family's group always; other MD-H errors.
 
-    Each step ranks the remaining errors linearised (:class:`LinearisedFolds`) and
-    cross-validates the best one with real refits; it stops at a gain below 1 %.
+    Each step ranks the remaining errors by their CV RMSE linearised at the step's
+    model (:class:`LinearisedFolds`) and stops at a gain below 1 %; the subset is
+    in ``full``'s order.
     """
     kinematic = geometric.group(KINEMATIC)
     offsets = [n for n in joint_offsets(nominal).names if n in kinematic.names]
@@ -338,12 +339,12 @@ def _forward_subset(nominal, measurements, geometric, family, full, folds, optio
     always = kinematic.select(offsets) + registration + family.extra
     try:
         screen = LinearisedFolds(build_identification_problem(nominal, measurements, full, **options), folds)
-        selection = forward_selection(
-            nominal, measurements, always, kinematic.without(offsets), folds=folds, screen=screen.screen, **options
-        )
+        selection = forward_selection(nominal, measurements, always, kinematic.without(offsets), folds=folds,
+                                      screen=screen.screen, score=screen.rmse)  # fmt: skip
     except IdentificationError:
         return None
-    return selection.parameters
+    chosen = set(selection.parameters.names)
+    return ParameterSet(tuple(p for p in full if p.name in chosen))
 
 
 class LinearisedFolds:
@@ -351,9 +352,10 @@ class LinearisedFolds:
 
     With ``x`` the fit of some columns on all poses (:meth:`linearise`), ``J`` the
     Jacobian of all columns there and ``b = r(x) + J x``, a subset's fit on a
-    training part is the least-squares solution of ``J_T[:, S] y = b_T`` (the
-    columns the part cannot separate held at nominal, as :func:`.solvers.solve`
-    does), and its held-out errors are ``b_H - J_H[:, S] y``. Exact when the
+    training part is the least-squares solution of ``J_T[:, S] y = b_T`` (of
+    least norm in column-scaled units: what the part cannot see stays at
+    nominal, as in :func:`.solvers.solve`), and its held-out errors are
+    ``b_H - J_H[:, S] y``. Exact when the
     model is linear in its parameters; used to rank the candidates of a forward
     selection step, linearised at the step's current model.
     """
@@ -361,7 +363,6 @@ class LinearisedFolds:
     def __init__(self, problem, folds: Sequence[Array]) -> None:
         self._problem = refine_start(problem)
         self._names = self._problem.parameters.names
-        self._registration = {p.name for p in self._problem.parameters if p.group in (BASE, TARGET)}
         pose_of_row = np.repeat(np.nonzero(self._problem.visible)[0], 3)
         self._held_out = [np.isin(pose_of_row, fold) for fold in folds]
         self._sigma = self._problem.row_sigma
@@ -387,15 +388,13 @@ class LinearisedFolds:
         if self._at is None:
             self.linearise(parameters)
         columns = [self._names.index(name) for name in parameters.names]
-        priority = tuple(k for k, name in enumerate(parameters.names) if name in self._registration)
         out = []
         for held in self._held_out:
             jac = self._jac[~held][:, columns]
             scale = np.linalg.norm(jac, axis=0)
             scale = np.where(scale > 0.0, scale, 1.0)
-            base = list(analyse(jac / scale, parameters.names, priority=priority).base)
-            y = np.linalg.lstsq(jac[:, base], self._b[~held], rcond=None)[0]
-            out.append(((self._b[held] - self._jac[held][:, columns][:, base] @ y) * self._sigma[held]).reshape(-1, 3))
+            y = np.linalg.lstsq(jac / scale, self._b[~held], rcond=RANK_RTOL)[0] / scale
+            out.append(((self._b[held] - self._jac[held][:, columns] @ y) * self._sigma[held]).reshape(-1, 3))
         return np.vstack(out)
 
     def rmse(self, parameters: ParameterSet) -> float:
