@@ -138,7 +138,10 @@ def _mm(value: float) -> float | None:
 
 def candidate_line(candidate: Candidate) -> str:
     """One row of the candidates' table."""
-    rmse = f"{candidate.cv_rmse * MM_PER_M:12.4f}" if np.isfinite(candidate.cv_rmse) else f"{'failed':>12s}"
+    finite = np.isfinite(candidate.cv_rmse)
+    rmse = f"{'failed':>21s}"
+    if finite:
+        rmse = f"{candidate.cv_rmse * MM_PER_M:12.4f} ± {candidate.cv_rmse_se * MM_PER_M:.4f}"
     tail = f"  ({candidate.failure})" if candidate.failure else ""
     return f"  {candidate.name:44s} {len(candidate.parameters):10d} {rmse}{tail}"
 
@@ -151,10 +154,11 @@ def print_model_choice(choice: ModelChoice, warning: str, n_poses: int, out: Tex
         joints = ", ".join(str(j) for j in sorted({s.joint for s in choice.sweeps}))
         how = "each dealt over all folds" if choice.stratified else "not stratified"
         print(f"  {len(choice.sweeps)} single-joint sweeps found (joints {joints}), {how}", file=out)
-    print(f"  {'candidate':44s} {'parameters':>10s} {'CV RMSE (mm)':>12s}", file=out)
+    print(f"  {'candidate':44s} {'parameters':>10s} {'CV RMSE ± se (mm)':>21s}", file=out)
     for k, candidate in enumerate(choice.candidates):
         print(candidate_line(candidate) + ("  <- chosen" if k == choice.chosen else ""), file=out)
-    print(f"  chosen: {choice.best.name} ({len(choice.best.parameters)} parameters); predicted hold-out RMSE "
+    print(f"  chosen: {choice.best.name} ({len(choice.best.parameters)} parameters, the fewest within one standard "
+          f"error of the lowest CV RMSE); predicted hold-out RMSE "
           f"{choice.predicted_rmse * MM_PER_M:.4f} mm (its CV RMSE)", file=out)  # fmt: skip
     if warning:
         print(f"  warning: {warning}", file=out)

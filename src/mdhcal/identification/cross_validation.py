@@ -39,7 +39,6 @@ Array = npt.NDArray[np.float64]
 SWEEP_TOLERANCE = 1e-4  # [rad or m] a joint that moves less than this between two poses stands still
 SWEEP_MIN_POSES = 3  # poses in a row, one joint moving: a sweep
 EXTRAPOLATION_FRACTION = 0.1  # a held-out pose beyond the training range by this share of the joint's range
-PARSIMONY = 0.01  # a larger candidate must lower the CV RMSE by more than this fraction
 
 
 @dataclass(frozen=True)
@@ -191,6 +190,8 @@ class Candidate:
         parameters: Its columns.
         cv_rmse: Comprehensive RMSE of the held-out poses over all folds [m]; inf when a fold failed.
         fold_rmse: The same per fold [m], shape (K,).
+        cv_rmse_se: Standard error of ``cv_rmse`` [m], from the spread of the held-out squared errors
+            (delta method: se(MSE) / (2 RMSE)).
         failure: Why a fold could not be fitted, else ''.
     """
 
@@ -199,6 +200,7 @@ class Candidate:
     parameters: ParameterSet
     cv_rmse: float
     fold_rmse: tuple[float, ...]
+    cv_rmse_se: float = float("inf")
     failure: str = ""
 
 
@@ -208,8 +210,8 @@ class ModelChoice:
 
     Attributes:
         candidates: Every model compared, in the order tried.
-        chosen: Index of the chosen one: the lowest CV RMSE, except that a candidate with
-            more parameters must beat a smaller one by more than :data:`PARSIMONY`.
+        chosen: Index of the chosen one: the one with the fewest parameters whose CV RMSE is within
+            one standard error of the lowest (the "one standard error" rule of Breiman et al.).
         folds: Pose indices per fold.
         seed: Seed of the folds.
         sweeps: Single-joint sweeps found in the identification poses.
@@ -304,9 +306,13 @@ def choose_model(
 
 
 def _choose(candidates: Sequence[Candidate]) -> int:
-    """The lowest CV RMSE, unless a candidate with fewer parameters is within :data:`PARSIMONY` of it."""
-    best = min(c.cv_rmse for c in candidates)
-    close = [k for k, c in enumerate(candidates) if c.cv_rmse <= best * (1.0 + PARSIMONY)]
+    """The fewest parameters within one standard error of the lowest CV RMSE (ties: the lower CV RMSE).
+
+    Models that predict equally well within the CV estimate's own noise are
+    told apart by their size: the extra columns of the larger one fit noise.
+    """
+    lowest = min(candidates, key=lambda c: c.cv_rmse)
+    close = [k for k, c in enumerate(candidates) if c.cv_rmse <= lowest.cv_rmse + lowest.cv_rmse_se]
     return min(close, key=lambda k: (len(candidates[k].parameters), candidates[k].cv_rmse))
 
 
@@ -314,10 +320,12 @@ def _cross_validate(name, family, nominal, measurements, parameters, folds, opti
     try:
         errors = fold_errors(nominal, measurements, parameters, folds, **options)
     except IdentificationError as err:
-        return Candidate(name, family, parameters, float("inf"), (), str(err))
-    stacked = np.vstack(errors)
+        return Candidate(name, family, parameters, float("inf"), (), failure=str(err))
+    squared = np.sum(np.vstack(errors) ** 2, axis=1)
+    rmse = float(np.sqrt(np.mean(squared)))
+    se = float(np.std(squared, ddof=1) / np.sqrt(len(squared)) / (2.0 * rmse)) if len(squared) > 1 and rmse > 0 else 0.0
     per_fold = tuple(float(np.sqrt(np.mean(np.sum(e**2, axis=1)))) if len(e) else float("nan") for e in errors)
-    return Candidate(name, family, parameters, float(np.sqrt(np.mean(np.sum(stacked**2, axis=1)))), per_fold)
+    return Candidate(name, family, parameters, rmse, per_fold, se)
 
 
 def joint_offsets(nominal: MdhRobot) -> ParameterSet:
