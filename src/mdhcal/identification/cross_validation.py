@@ -38,7 +38,7 @@ Array = npt.NDArray[np.float64]
 
 SWEEP_TOLERANCE = 1e-4  # [rad or m] a joint that moves less than this between two poses stands still
 SWEEP_MIN_POSES = 3  # poses in a row, one joint moving: a sweep
-EXTRAPOLATION_FRACTION = 0.1  # a held-out pose beyond the training range by this share of the joint's range
+EXTRAPOLATION_FRACTION = 0.2  # a held-out pose beyond the training range by this share of the joint's range
 
 
 @dataclass(frozen=True)
@@ -78,7 +78,7 @@ class Sweep:
 
     Attributes:
         joint: 1-based joint that moves.
-        poses: Pose indices, ascending, at least :data:`SWEEP_MIN_POSES`.
+        poses: Pose indices in the order of that joint's value, at least :data:`SWEEP_MIN_POSES`.
     """
 
     joint: int
@@ -101,7 +101,9 @@ def find_sweeps(q: npt.ArrayLike, tolerance: float = SWEEP_TOLERANCE) -> tuple[S
         while single[start] >= 0 and end + 1 < len(single) and single[end + 1] == single[start]:
             end += 1
         if single[start] >= 0 and end - start + 2 >= SWEEP_MIN_POSES:
-            sweeps.append(Sweep(int(single[start]) + 1, tuple(range(start, end + 2))))
+            joint = int(single[start])
+            poses = sorted(range(start, end + 2), key=lambda i: q[i, joint])
+            sweeps.append(Sweep(joint + 1, tuple(poses)))
             start = end + 2  # the last pose of a sweep does not start the next
         else:
             start += 1
@@ -113,10 +115,12 @@ def make_folds(
 ) -> tuple[Array, ...]:
     """Seeded folds of whole poses; with ``stratify``, each sweep's poses are dealt over all folds.
 
-    Without sweeps this is :func:`.selection.shuffled_folds`. With them, each
-    sweep (then the other poses) is shuffled and dealt in turn, so that every
-    sweep of at least ``n_folds`` poses has poses in every fold and every fit
-    sees every sweep.
+    Without sweeps this is :func:`.selection.shuffled_folds`. With them, the
+    poses of each sweep, in the order of the moving joint, are dealt to the
+    folds in turn (from a seeded fold), then the other poses, shuffled: a sweep
+    of at least ``n_folds`` poses has poses in every fold, no two neighbours of
+    a sweep share a fold, and a held-out end of a sweep lies one step beyond
+    the poses its fit saw.
 
     Raises:
         IdentificationError: for fewer than 2 folds or more folds than poses.
@@ -126,10 +130,11 @@ def make_folds(
     if not (stratify and sweeps):
         return shuffled_folds(n_poses, n_folds, seed)
     rng = np.random.default_rng(seed)
-    in_sweep = {i for sweep in sweeps for i in sweep.poses}
-    groups = [np.array(s.poses) for s in sweeps] + [np.array([i for i in range(n_poses) if i not in in_sweep])]
-    order = np.concatenate([rng.permutation(g) for g in groups if len(g)])
-    return tuple(np.sort(order[k::n_folds]) for k in range(n_folds))
+    in_sweep = [i for sweep in sweeps for i in sweep.poses]
+    rest = rng.permutation(np.setdiff1d(np.arange(n_poses), in_sweep))
+    order = np.concatenate([np.array(in_sweep, dtype=int), rest]).astype(int)
+    fold_of = (np.arange(n_poses) + int(rng.integers(n_folds))) % n_folds
+    return tuple(np.sort(order[fold_of == k]) for k in range(n_folds))
 
 
 @dataclass(frozen=True)
