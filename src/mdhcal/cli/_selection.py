@@ -121,6 +121,7 @@ def choice_dict(choice: ModelChoice, warning: str) -> dict:
                 "name": c.name,
                 "n_parameters": len(c.parameters),
                 "cv_rmse_mm": _mm(c.cv_rmse),
+                "cv_rmse_se_mm": _mm(c.cv_rmse_se),
                 "fold_rmse_mm": [_mm(v) for v in c.fold_rmse],
                 **({"failure": c.failure} if c.failure else {}),
             }
