@@ -1,7 +1,7 @@
 """Real data: TIAGo motion capture, FIGAROH's public benchmark, side by side.
 
-    python scripts/benchmark_tiago.py            # the fixed models (about 10 s)
-    python scripts/benchmark_tiago.py --select   # also re-run the cross-validated selection (minutes)
+    python scripts/benchmark_tiago.py            # the fixed models and `identify --select cv` (about 30 s)
+    python scripts/benchmark_tiago.py --select   # also print the cross-validated choice of the library
     python scripts/benchmark_tiago.py --write-csv tiago  # the CLI's inputs (see the README session), then exit
 
 Protocol (FIGAROH's): identify on the 2021-11-30 set (37 poses), validate on
@@ -14,7 +14,10 @@ comparison and all markers beside it.
 
 The "cross-validated" model's parameters were chosen by forward selection with
 5-fold cross-validation on the 11-30 set only (``--select`` re-runs it); the
-11-26 validation set played no part in choosing them.
+11-26 validation set played no part in choosing them. The last row runs the
+command line, ``mdhcal identify --select cv`` on the 11-30 CSV (the model
+chosen by cross-validation among the families and their forward subsets), and
+scores its calibration.yaml on marker BL of 11-26 the same way.
 """
 
 from __future__ import annotations
@@ -146,20 +149,52 @@ def evaluate(robot, train, check, parameters) -> dict[str, float]:
 
 
 def select(robot, train) -> tuple[str, ...]:
-    """Re-run the forward selection on the identification set."""
-    from mdhcal.identification.parameters import ParameterSet, base_parameters, target_parameters
-    from mdhcal.identification.selection import forward_selection
+    """Re-run the cross-validated choice on the identification set (the library call of ``--select cv``)."""
+    from mdhcal.identification.cross_validation import choose_model, joint_offsets
 
-    table = robot.table
-    base = models(table)["mdhcal: joint offsets"]
-    offsets = [p.name for p in base if p.group == "kinematic"]
-    candidates = ParameterSet.kinematic(table).without(offsets)
-    selection = forward_selection(
-        robot, train, base, candidates, frame="tracker",
-        progress=lambda name, value: print(f"  + {name:10s} CV RMSE {value * 1e3:.3f} mm", flush=True),
+    geometric = models(robot.table)["mdhcal: full MD-H (rank-reduced)"]
+    choice = choose_model(
+        robot, train, geometric, frame="tracker",
+        progress=lambda c: print(f"  {c.name:32s} {len(c.parameters):3d} parameters, CV RMSE {c.cv_rmse * 1e3:.3f} mm",
+                                 flush=True),
     )  # fmt: skip
-    del base_parameters, target_parameters
-    return tuple(p.name for p in selection.parameters if p.group == "kinematic" and p.name not in offsets)
+    offsets = joint_offsets(robot).names
+    return tuple(p.name for p in choice.best.parameters if p.group == "kinematic" and p.name not in offsets)
+
+
+def through_the_cli(directory: Path | None, train, check) -> dict[str, float]:
+    """``mdhcal identify --select cv`` on the 11-30 CSV; its calibration.yaml scored as :func:`evaluate` does."""
+    import contextlib
+    import io
+    import json
+
+    from mdhcal.calibration.files import load_calibration
+    from mdhcal.cli import main as mdhcal_main
+
+    work = Path(tempfile.mkdtemp(prefix="mdhcal-tiago-cli-"))
+    train_csv, _, urdf = write_csv(work, directory)
+    argv = ["identify", "--urdf", str(urdf), "--base-frame", BASE_FRAME, "--tip-frame", TIP_FRAME, "--data",
+            str(train_csv), "--out", str(work / "calib"), "--limit-margin-mm", "1", "--select", "cv", "--no-report",
+            "--json", "-q"]  # fmt: skip
+    stdout = io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(io.StringIO()):
+        if mdhcal_main(argv) != 0:
+            raise SystemExit("mdhcal identify --select cv failed: " + " ".join(argv))
+    payload = json.loads(stdout.getvalue())
+    calibration = load_calibration(work / "calib" / "calibration.yaml")
+    marker_bl = np.linalg.norm(calibration.residuals(check)[:, 0], axis=1) * 1e3
+    every = np.linalg.norm(calibration.residuals(check).reshape(-1, 3), axis=1) * 1e3
+    fit = np.linalg.norm(calibration.residuals(train)[:, 0], axis=1) * 1e3
+    return {
+        "parameters": len(payload["identified"]),
+        "fit_rmse": float(np.sqrt(np.mean(fit**2))),
+        "rmse": float(np.sqrt(np.mean(marker_bl**2))),
+        "mean": float(marker_bl.mean()),
+        "max": float(marker_bl.max()),
+        "rmse_all_markers": float(np.sqrt(np.mean(every**2))),
+        "chosen": payload["model_selection"]["chosen"],
+        "predicted": payload["model_selection"]["predicted_rmse_mm"],
+    }
 
 
 def main() -> None:
@@ -196,6 +231,10 @@ def main() -> None:
         last = row
         print(f"{name:48s} {row['parameters']:6d} {row['fit_rmse']:9.2f} {row['rmse']:9.2f} {row['mean']:9.2f}"
               f" {row['max']:8.2f} {row['rmse_all_markers']:20.2f}")  # fmt: skip
+    cli = through_the_cli(args.data, train, check)
+    print(f"{'mdhcal identify --select cv (CLI)':48s} {cli['parameters']:6d} {cli['fit_rmse']:9.2f} {cli['rmse']:9.2f} "
+          f"{cli['mean']:9.2f} {cli['max']:8.2f} {cli['rmse_all_markers']:20.2f}")  # fmt: skip
+    print(f"  chosen by 5-fold CV on 11-30: {cli['chosen']}; its CV RMSE (all markers) {cli['predicted']:.2f} mm")
     print("\nmm; validation = marker BL on the 62 poses of 11-26 with the 11-30 registration; "
           "params = parameters estimated (after the rank analysis)")  # fmt: skip
     if args.out:
