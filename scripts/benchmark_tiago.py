@@ -49,21 +49,27 @@ def data_dir(path: str | Path | None = None) -> Path:
     return Path(path) if path is not None else DATA
 
 
-def convert(source: Path, target: Path, joint_names: tuple[str, ...]) -> Path:
-    """The published CSV (m, rad, no units in the names) as an mdhcal measurement CSV."""
+def convert(source: Path, target: Path, joint_names: tuple[str, ...], markers: int = 4) -> Path:
+    """The published CSV (m, rad, no units in the names) as an mdhcal measurement CSV.
+
+    With ``markers=1`` the cells of BR, TR and TL are left empty (not seen): the
+    file then scores marker BL alone, as the benchmark does, through ``mdhcal validate``.
+    """
     with source.open(newline="") as stream:
         rows = list(csv.DictReader(stream))
     units = {name: "m" if name == "torso_lift_joint" else "rad" for name in joint_names}
     header = ["pose", *(f"{n}_{units[n]}" for n in joint_names)]
     header += [f"{a}{s}_m" for s in range(1, 5) for a in "xyz"] + ["sigma_mm"]
     with target.open("w", newline="") as stream:
-        stream.write(f"# converted from {source.name}: markers BL, BR, TR, TL of one Qualisys body\n")
+        seen = "markers BL, BR, TR, TL" if markers == 4 else "marker BL (BR, TR, TL left empty)"
+        stream.write(f"# converted from {source.name}: {seen} of one Qualisys body\n")
         stream.write("# frame: tracker\n")
         writer = csv.writer(stream, lineterminator="\n")
         writer.writerow(header)
         for i, row in enumerate(rows):
             cells = [f"{source.stem[9:19]}-{i:02d}", *(row[n] for n in joint_names)]
-            cells += [row[f"{a}{s}"] for s in range(1, 5) for a in "xyz"] + [row["marker_std_mm"]]
+            cells += [row[f"{a}{s}"] if s <= markers else "" for s in range(1, 5) for a in "xyz"]
+            cells.append(row["marker_std_mm"])
             writer.writerow(cells)
     return target
 
@@ -82,6 +88,8 @@ def write_csv(target: Path, directory: Path | None = None) -> list[Path]:
     target.mkdir(parents=True, exist_ok=True)
     written = [convert(directory / name, target / converted_name(name), joint_names) for name in (TRAIN, VALIDATION)]
     written.append(Path(shutil.copyfile(directory / URDF, target / URDF)))
+    marker_bl = target / converted_name(VALIDATION).replace(".csv", "_BL.csv")
+    written.append(convert(directory / VALIDATION, marker_bl, joint_names, markers=1))
     return written
 
 
@@ -172,7 +180,7 @@ def through_the_cli(directory: Path | None, train, check) -> dict[str, float]:
     from mdhcal.cli import main as mdhcal_main
 
     work = Path(tempfile.mkdtemp(prefix="mdhcal-tiago-cli-"))
-    train_csv, _, urdf = write_csv(work, directory)
+    train_csv, _, urdf, _ = write_csv(work, directory)
     argv = ["identify", "--urdf", str(urdf), "--base-frame", BASE_FRAME, "--tip-frame", TIP_FRAME, "--data",
             str(train_csv), "--out", str(work / "calib"), "--limit-margin-mm", "1", "--select", "cv", "--no-report",
             "--json", "-q"]  # fmt: skip
@@ -203,8 +211,9 @@ def main() -> None:
     parser.add_argument("--data", help="folder with the TIAGo files (default tests/data/tiago)")
     parser.add_argument("--out", help="write the corrected TIAGo URDF of the selected model here")
     parser.add_argument("--write-csv", metavar="DIR",
-                        help=f"write {converted_name(TRAIN)}, {converted_name(VALIDATION)} (mdhcal measurement CSVs) "
-                             f"and a copy of {URDF} into DIR, then exit")  # fmt: skip
+                        help=f"write {converted_name(TRAIN)}, {converted_name(VALIDATION)} (mdhcal measurement CSVs), "
+                             f"a copy of {URDF} and the validation set with marker BL alone into DIR, "
+                             "then exit")  # fmt: skip
     args = parser.parse_args()
     if args.write_csv:
         for path in write_csv(Path(args.write_csv), args.data):
