@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from mdhcal.identification._linearised_folds import LinearisedFolds
 from mdhcal.identification.cross_validation import (
     Candidate,
     Family,
-    LinearisedFolds,
     _choose,
     choose_model,
     find_extrapolations,

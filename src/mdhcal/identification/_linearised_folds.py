@@ -1,0 +1,75 @@
+"""The forward selection's screen: fold fits linearised at one fit on all poses, for any subset of columns."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+import numpy.typing as npt
+
+from .identifiability import RANK_RTOL
+from .parameters import Parameter, ParameterSet
+from .solvers import refine_start, solve
+
+Array = npt.NDArray[np.float64]
+
+
+class LinearisedFolds:
+    """Fold fits linearised at a fit on all poses: one least-squares problem per fold, for any subset of columns.
+
+    With ``x`` the fit of some columns on all poses (:meth:`linearise`), ``J`` the
+    Jacobian of all columns there and ``b = r(x) + J x``, a subset's fit on a
+    training part is the least-squares solution of ``J_T[:, S] y = b_T`` (of
+    least norm in column-scaled units: what the part cannot see stays at
+    nominal, as in :func:`.solvers.solve`), and its held-out errors are
+    ``b_H - J_H[:, S] y``. Exact when the
+    model is linear in its parameters; used to rank the candidates of a forward
+    selection step, linearised at the step's current model.
+    """
+
+    def __init__(self, problem, folds: Sequence[Array]) -> None:
+        self._problem = refine_start(problem)
+        self._names = self._problem.parameters.names
+        pose_of_row = np.repeat(np.nonzero(self._problem.visible)[0], 3)
+        self._held_out = [np.isin(pose_of_row, fold) for fold in folds]
+        self._sigma = self._problem.row_sigma
+        self._at: list[str] | None = None
+
+    def linearise(self, at: ParameterSet) -> None:
+        """Linearise at the fit of the columns ``at`` on all poses (the other columns at nominal)."""
+        if self._at == at.names:
+            return
+        index = [self._names.index(name) for name in at.names]
+        reduced = replace(self._problem, parameters=at, prior_mean=self._problem.prior_mean[index],
+                          prior_precision=self._problem.prior_precision[np.ix_(index, index)])  # fmt: skip
+        x = np.zeros(len(self._names))
+        x[index] = solve(reduced).values
+        residual, jac = self._problem.stacked(x)  # whitened by 1 / sigma
+        self._problem.forget_evaluations()
+        self._jac = np.array(jac)
+        self._b = residual + self._jac @ x
+        self._at = at.names
+
+    def errors(self, parameters: ParameterSet) -> Array:
+        """Held-out sphere errors over all folds [m], shape (K, 3)."""
+        if self._at is None:
+            self.linearise(parameters)
+        columns = [self._names.index(name) for name in parameters.names]
+        out = []
+        for held in self._held_out:
+            jac = self._jac[~held][:, columns]
+            scale = np.linalg.norm(jac, axis=0)
+            scale = np.where(scale > 0.0, scale, 1.0)
+            y = np.linalg.lstsq(jac / scale, self._b[~held], rcond=RANK_RTOL)[0] / scale
+            out.append(((self._b[held] - self._jac[held][:, columns] @ y) * self._sigma[held]).reshape(-1, 3))
+        return np.vstack(out)
+
+    def rmse(self, parameters: ParameterSet) -> float:
+        """Comprehensive held-out RMSE [m] of ``parameters``."""
+        return float(np.sqrt(np.mean(np.sum(self.errors(parameters) ** 2, axis=1))))
+
+    def screen(self, chosen: ParameterSet, remaining: Sequence[Parameter]) -> list[float]:
+        """Linearised CV RMSE [m] of ``chosen`` plus each of ``remaining``, linearised at ``chosen``'s fit."""
+        self.linearise(chosen)
+        return [self.rmse(chosen + ParameterSet((p,))) for p in remaining]
