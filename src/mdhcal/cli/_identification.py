@@ -159,6 +159,7 @@ def run_identification(
     choice, warning = None, ""
     if select is None:
         problem = _problem(nominal, ident, model, params, options)
+        _check_gravity_joints(problem, gravity)
     else:
         choice, warning, problem = _chosen_problem(nominal, ident, model, options, (params, compliance),
                                                    (gravity, n_folds, seed), progress)  # fmt: skip
@@ -248,6 +249,15 @@ def _solve(problem, ident: MeasurementSet, method: str, loss: str, progress: Pro
         return identify(problem, method=method, loss=loss)
     except IdentificationError as err:
         raise IdentificationError(f"{_where(ident)}cannot identify from {n} poses: {err}") from err
+
+
+def _check_gravity_joints(problem, gravity: tuple[int, ...]) -> None:
+    """Every ``--gravity`` joint has a gravity column: one along gravity (a vertical first axis) carries no torque."""
+    modelled = {p.index for p in problem.parameters if p.group == GRAVITY}
+    idle = [j for j in gravity if j not in modelled]
+    if idle:
+        raise OptionError("--gravity", f"joint {idle[0]} carries no gravity torque in any pose (its axis is along "
+                                       "gravity): leave it out")  # fmt: skip
 
 
 def _check_payload_com(problem, ident: MeasurementSet, payload_com_mm, notes: list[str]) -> None:
