@@ -1,7 +1,7 @@
 """Real data: TIAGo motion capture, FIGAROH's public benchmark, side by side.
 
-    python scripts/benchmark_tiago.py            # the fixed models (about 10 s)
-    python scripts/benchmark_tiago.py --select   # also re-run the cross-validated selection (minutes)
+    python scripts/benchmark_tiago.py            # the fixed models and `identify --select cv` (about 30 s)
+    python scripts/benchmark_tiago.py --select   # also print the cross-validated choice of the library
     python scripts/benchmark_tiago.py --write-csv tiago  # the CLI's inputs (see the README session), then exit
 
 Protocol (FIGAROH's): identify on the 2021-11-30 set (37 poses), validate on
@@ -14,7 +14,10 @@ comparison and all markers beside it.
 
 The "cross-validated" model's parameters were chosen by forward selection with
 5-fold cross-validation on the 11-30 set only (``--select`` re-runs it); the
-11-26 validation set played no part in choosing them.
+11-26 validation set played no part in choosing them. The last row runs the
+command line, ``mdhcal identify --select cv`` on the 11-30 CSV (the model
+chosen by cross-validation among the families and their forward subsets), and
+scores its calibration.yaml on marker BL of 11-26 the same way.
 """
 
 from __future__ import annotations
@@ -46,21 +49,27 @@ def data_dir(path: str | Path | None = None) -> Path:
     return Path(path) if path is not None else DATA
 
 
-def convert(source: Path, target: Path, joint_names: tuple[str, ...]) -> Path:
-    """The published CSV (m, rad, no units in the names) as an mdhcal measurement CSV."""
+def convert(source: Path, target: Path, joint_names: tuple[str, ...], markers: int = 4) -> Path:
+    """The published CSV (m, rad, no units in the names) as an mdhcal measurement CSV.
+
+    With ``markers=1`` the cells of BR, TR and TL are left empty (not seen): the
+    file then scores marker BL alone, as the benchmark does, through ``mdhcal validate``.
+    """
     with source.open(newline="") as stream:
         rows = list(csv.DictReader(stream))
     units = {name: "m" if name == "torso_lift_joint" else "rad" for name in joint_names}
     header = ["pose", *(f"{n}_{units[n]}" for n in joint_names)]
     header += [f"{a}{s}_m" for s in range(1, 5) for a in "xyz"] + ["sigma_mm"]
     with target.open("w", newline="") as stream:
-        stream.write(f"# converted from {source.name}: markers BL, BR, TR, TL of one Qualisys body\n")
+        seen = "markers BL, BR, TR, TL" if markers == 4 else "marker BL (BR, TR, TL left empty)"
+        stream.write(f"# converted from {source.name}: {seen} of one Qualisys body\n")
         stream.write("# frame: tracker\n")
         writer = csv.writer(stream, lineterminator="\n")
         writer.writerow(header)
         for i, row in enumerate(rows):
             cells = [f"{source.stem[9:19]}-{i:02d}", *(row[n] for n in joint_names)]
-            cells += [row[f"{a}{s}"] for s in range(1, 5) for a in "xyz"] + [row["marker_std_mm"]]
+            cells += [row[f"{a}{s}"] if s <= markers else "" for s in range(1, 5) for a in "xyz"]
+            cells.append(row["marker_std_mm"])
             writer.writerow(cells)
     return target
 
@@ -79,6 +88,8 @@ def write_csv(target: Path, directory: Path | None = None) -> list[Path]:
     target.mkdir(parents=True, exist_ok=True)
     written = [convert(directory / name, target / converted_name(name), joint_names) for name in (TRAIN, VALIDATION)]
     written.append(Path(shutil.copyfile(directory / URDF, target / URDF)))
+    marker_bl = target / converted_name(VALIDATION).replace(".csv", "_BL.csv")
+    written.append(convert(directory / VALIDATION, marker_bl, joint_names, markers=1))
     return written
 
 
@@ -146,20 +157,52 @@ def evaluate(robot, train, check, parameters) -> dict[str, float]:
 
 
 def select(robot, train) -> tuple[str, ...]:
-    """Re-run the forward selection on the identification set."""
-    from mdhcal.identification.parameters import ParameterSet, base_parameters, target_parameters
-    from mdhcal.identification.selection import forward_selection
+    """Re-run the cross-validated choice on the identification set (the library call of ``--select cv``)."""
+    from mdhcal.identification.cross_validation import choose_model, joint_offsets
 
-    table = robot.table
-    base = models(table)["mdhcal: joint offsets"]
-    offsets = [p.name for p in base if p.group == "kinematic"]
-    candidates = ParameterSet.kinematic(table).without(offsets)
-    selection = forward_selection(
-        robot, train, base, candidates, frame="tracker",
-        progress=lambda name, value: print(f"  + {name:10s} CV RMSE {value * 1e3:.3f} mm", flush=True),
+    geometric = models(robot.table)["mdhcal: full MD-H (rank-reduced)"]
+    choice = choose_model(
+        robot, train, geometric, frame="tracker",
+        progress=lambda c: print(f"  {c.name:32s} {len(c.parameters):3d} parameters, CV RMSE {c.cv_rmse * 1e3:.3f} mm",
+                                 flush=True),
     )  # fmt: skip
-    del base_parameters, target_parameters
-    return tuple(p.name for p in selection.parameters if p.group == "kinematic" and p.name not in offsets)
+    offsets = joint_offsets(robot).names
+    return tuple(p.name for p in choice.best.parameters if p.group == "kinematic" and p.name not in offsets)
+
+
+def through_the_cli(directory: Path | None, train, check) -> dict[str, float]:
+    """``mdhcal identify --select cv`` on the 11-30 CSV; its calibration.yaml scored as :func:`evaluate` does."""
+    import contextlib
+    import io
+    import json
+
+    from mdhcal.calibration.files import load_calibration
+    from mdhcal.cli import main as mdhcal_main
+
+    work = Path(tempfile.mkdtemp(prefix="mdhcal-tiago-cli-"))
+    train_csv, _, urdf, _ = write_csv(work, directory)
+    argv = ["identify", "--urdf", str(urdf), "--base-frame", BASE_FRAME, "--tip-frame", TIP_FRAME, "--data",
+            str(train_csv), "--out", str(work / "calib"), "--limit-margin-mm", "1", "--select", "cv", "--no-report",
+            "--json", "-q"]  # fmt: skip
+    stdout = io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(io.StringIO()):
+        if mdhcal_main(argv) != 0:
+            raise SystemExit("mdhcal identify --select cv failed: " + " ".join(argv))
+    payload = json.loads(stdout.getvalue())
+    calibration = load_calibration(work / "calib" / "calibration.yaml")
+    marker_bl = np.linalg.norm(calibration.residuals(check)[:, 0], axis=1) * 1e3
+    every = np.linalg.norm(calibration.residuals(check).reshape(-1, 3), axis=1) * 1e3
+    fit = np.linalg.norm(calibration.residuals(train)[:, 0], axis=1) * 1e3
+    return {
+        "parameters": len(payload["identified"]),
+        "fit_rmse": float(np.sqrt(np.mean(fit**2))),
+        "rmse": float(np.sqrt(np.mean(marker_bl**2))),
+        "mean": float(marker_bl.mean()),
+        "max": float(marker_bl.max()),
+        "rmse_all_markers": float(np.sqrt(np.mean(every**2))),
+        "chosen": payload["model_selection"]["chosen"],
+        "predicted": payload["model_selection"]["predicted_rmse_mm"],
+    }
 
 
 def main() -> None:
@@ -168,8 +211,9 @@ def main() -> None:
     parser.add_argument("--data", help="folder with the TIAGo files (default tests/data/tiago)")
     parser.add_argument("--out", help="write the corrected TIAGo URDF of the selected model here")
     parser.add_argument("--write-csv", metavar="DIR",
-                        help=f"write {converted_name(TRAIN)}, {converted_name(VALIDATION)} (mdhcal measurement CSVs) "
-                             f"and a copy of {URDF} into DIR, then exit")  # fmt: skip
+                        help=f"write {converted_name(TRAIN)}, {converted_name(VALIDATION)} (mdhcal measurement CSVs), "
+                             f"a copy of {URDF} and the validation set with marker BL alone into DIR, "
+                             "then exit")  # fmt: skip
     args = parser.parse_args()
     if args.write_csv:
         for path in write_csv(Path(args.write_csv), args.data):
@@ -196,6 +240,10 @@ def main() -> None:
         last = row
         print(f"{name:48s} {row['parameters']:6d} {row['fit_rmse']:9.2f} {row['rmse']:9.2f} {row['mean']:9.2f}"
               f" {row['max']:8.2f} {row['rmse_all_markers']:20.2f}")  # fmt: skip
+    cli = through_the_cli(args.data, train, check)
+    print(f"{'mdhcal identify --select cv (CLI)':48s} {cli['parameters']:6d} {cli['fit_rmse']:9.2f} {cli['rmse']:9.2f} "
+          f"{cli['mean']:9.2f} {cli['max']:8.2f} {cli['rmse_all_markers']:20.2f}")  # fmt: skip
+    print(f"  chosen by 5-fold CV on 11-30: {cli['chosen']}; its CV RMSE (all markers) {cli['predicted']:.2f} mm")
     print("\nmm; validation = marker BL on the 62 poses of 11-26 with the 11-30 registration; "
           "params = parameters estimated (after the rank analysis)")  # fmt: skip
     if args.out:
