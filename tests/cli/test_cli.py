@@ -476,7 +476,7 @@ def test_demo_runs_the_papers_experiment_end_to_end(tmp_path: Path) -> None:
     assert "Table 6. Errors on the 50 validation poses" in stdout and "Table 7." in stdout
     assert "rank r = 23 of P = 25 parameters" in stdout and "condition number" in stdout
     outliers = [line for line in stdout.splitlines() if line.startswith("outliers:")]
-    assert outliers == ["outliers: none flagged (linear loss)"]
+    assert outliers == ["outliers: none flagged (linear loss; false-alarm rate 1 % over all 50 poses)"]
     report = (out / "report.html").read_text()
     assert "Base joint angle error" in report and "The paper&#x27;s claim does not hold." in report
     for name in ("data.csv", "true_errors.yaml", "calibration.yaml", "corrected.mdh.yaml", "corrected.urdf",

@@ -106,14 +106,20 @@ def print_measurement_model(result: IdentificationResult, offsets_source: str, o
 
 
 def outlier_line(result: IdentificationResult) -> str:
-    """One line: none flagged, or the flagged poses with their residual."""
+    """One line: none flagged, or the flagged poses with their residual; and the test's false-alarm rate."""
+    level = outlier_level_text(result.outlier_level, len(result.pose_ids))
     if not result.outliers:
-        return f"outliers: none flagged ({result.loss} loss)"
+        return f"outliers: none flagged ({result.loss} loss; {level})"
     flagged = ", ".join(f"{pid} ({residual / MM:.3f} mm)" for pid, residual in result.outliers)
     return (
         f"outliers: {len(result.outliers)} flagged (improbably large residual for the noise of the others, "
-        f"{result.loss} loss): {flagged}"
+        f"{result.loss} loss; {level}): {flagged}"
     )
+
+
+def outlier_level_text(level: float, n_poses: int) -> str:
+    """``false-alarm rate 1 % over all 64 poses``: the chance that a set without outliers shows a flag."""
+    return f"false-alarm rate {100 * level:g} % over all {n_poses} poses"
 
 
 def print_metric_tables(before: Metrics, after: Metrics, where: str, out: TextIO) -> None:

@@ -26,7 +26,7 @@ from .jacobian import predict_points
 from .metrics import Metrics, compute_metrics
 from .parameters import BASE, COMPLIANCE, TARGET, ParameterSet
 from .problem import build_identification_problem
-from .robust import flag_outliers, robust_scale
+from .robust import FLAG_ALPHA, flag_outliers, robust_scale
 from .solvers import IdentificationProblem, Iteration, Solution, StopReason, observation_norms, refine_start, solve
 from .trust import Finding, generic_rank, joint_spread, result_problems, result_warnings
 
@@ -65,7 +65,9 @@ class IdentificationResult:
         transform_tracker_to_base: The identified placement of the tracker in the base
             (``p_base = T p_tracker``), shape (4, 4); None for base-frame data.
         weights: Robust weight per pose and sphere.
-        outliers: Flagged poses as (pose id, largest sphere residual [m]).
+        outliers: Flagged poses as (pose id, largest sphere residual [m]), at the family-wise
+            false-alarm rate ``outlier_level`` over all poses.
+        outlier_level: P(any pose flagged) when no pose is an outlier (:data:`mdhcal.identification.robust.FLAG_ALPHA`).
         free: Indices of the identified parameters.
         generic_rank: The rank the same parameters reach on as many well-spread poses, or None.
         joint_spread: Range of each joint's values in the data [rad or m], shape (n,), or None.
@@ -103,6 +105,7 @@ class IdentificationResult:
     transform_tracker_to_base: Array | None = None
     weights: Array | None = None
     outliers: tuple[tuple[str, float], ...] = ()
+    outlier_level: float = FLAG_ALPHA
     free: tuple[int, ...] = ()
     generic_rank: int | None = None
     joint_spread: Array | None = None
@@ -223,6 +226,7 @@ class IdentificationResult:
             "base_transform": self.transform_tracker_to_base_summary(),
             "loss": self.loss,
             "outliers": [{"pose": pose, "residual_mm": float(residual * MM_PER_M)} for pose, residual in self.outliers],
+            "outlier_level": self.outlier_level,
             "warnings": list(self.warnings),
             "problems": [finding.to_dict() for finding in self.problems()],
             "n_poses": len(self.pose_ids),
@@ -313,7 +317,7 @@ def _package(problem: IdentificationProblem, solution: Solution, method: str, lo
             read_only(problem.transform_tracker_to_base(solution.values)) if problem.frame == "tracker" else None
         ),
         weights=read_only(solution.weights),
-        outliers=_outliers(problem, solution.values, residual_after),
+        outliers=_outliers(problem, solution.values, free, residual_after),
         free=tuple(int(i) for i in free),
         generic_rank=generic_rank(problem),
         joint_spread=read_only(joint_spread(problem.q)),
@@ -329,12 +333,18 @@ def _sigma_ratio(problem: IdentificationProblem, solution: Solution, loss: str) 
     return float(np.sqrt(np.mean(r**2))) if len(r) else float("nan")
 
 
-def _outliers(problem: IdentificationProblem, x: Array, residuals: Array) -> tuple[tuple[str, float], ...]:
-    """Flagged poses with their largest sphere residual [m]."""
-    norms = observation_norms(problem, x)
-    flagged = flag_outliers(norms, problem.visible)
+def _outliers(problem: IdentificationProblem, x: Array, free: Array, residuals: Array) -> tuple[tuple[str, float], ...]:
+    """Flagged poses (:func:`mdhcal.identification.robust.flag_outliers`) with their largest sphere residual [m]."""
+    residual, jac = problem.evaluate(x)
+    sigma = problem.sigma[..., None]
+    test = flag_outliers(
+        residual / sigma,
+        jac[..., free] / sigma[..., None],
+        problem.visible,
+        problem.prior_precision[np.ix_(free, free)],
+    )
     miss = np.nanmax(np.linalg.norm(residuals, axis=2), axis=1)
-    return tuple((problem.pose_ids[i], float(miss[i])) for i in flagged)
+    return tuple((problem.pose_ids[i], float(miss[i])) for i in test.flagged)
 
 
 def residuals_in_base(

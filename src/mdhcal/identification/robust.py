@@ -8,9 +8,12 @@ median norm over the chi distribution's median, so u ~ chi(3) for clean data).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+
+from .._arrays import read_only
 
 Array = npt.NDArray[np.float64]
 
@@ -19,7 +22,29 @@ LOSSES = ("linear", "huber", "cauchy")
 # identification takes (tests/test_robust.py checks them against it).
 THRESHOLD = 2.7954834829151074  # sqrt(chi2.ppf(0.95, 3)): 95 % of clean 3-D residuals lie below
 _CHI3_MEDIAN = 1.5381722544550522  # sqrt(chi2.ppf(0.5, 3))
-FLAG_ALPHA = 0.01  # family-wise false-alarm rate of the outlier flags
+FLAG_ALPHA = 0.01  # family-wise false-alarm rate of the outlier flags: P(any clean pose flagged)
+_FLAG_ROUNDS = 10  # refits without the flagged poses, at most
+
+
+@dataclass(frozen=True, eq=False)
+class OutlierTest:
+    """What :func:`flag_outliers` found.
+
+    Attributes:
+        flagged: Indices of the flagged poses, read-only, shape (K,).
+        statistic: T_i per pose (F-distributed for a clean pose), NaN where nothing was seen, shape (M,).
+        level: Family-wise false-alarm rate over all poses.
+        per_pose_level: The level of each pose's test, 1 - (1 - level)^(1/m).
+        rounds: Refits without the flagged poses.
+        noise: Per-axis residual noise of the clean poses, in stated sigmas (1 when the sigmas are right).
+    """
+
+    flagged: npt.NDArray[np.int_]
+    statistic: Array
+    level: float
+    per_pose_level: float
+    rounds: int
+    noise: float
 
 
 def robust_scale(norms: Array) -> float:
@@ -44,25 +69,109 @@ def observation_weights(loss: str, norms: Array) -> Array:
     raise ValueError(f"unknown loss {loss!r}; choose one of {', '.join(LOSSES)}")
 
 
-def flag_outliers(norms: Array, visible: Array, alpha: float = FLAG_ALPHA) -> Array:
-    """Poses whose residual is improbably large for the noise of the others.
+def flag_outliers(
+    residuals: Array,
+    jacobian: Array,
+    visible: Array,
+    prior: Array | None = None,
+    alpha: float = FLAG_ALPHA,
+) -> OutlierTest:
+    """Poses whose residual is improbably large, at a family-wise false-alarm rate ``alpha`` over all poses.
 
-    Each pose's sum of squared scaled residuals is tested against chi-square
-    with 3 x (spheres seen) degrees of freedom, at a Bonferroni level
-    ``alpha / poses``.
+    The test is that of a linear model around the solution (r(x + dx) = r - J dx), run on its own, whatever
+    the loss of the fit, so that the flags mean the same after a least-squares and a robust fit:
+
+    1. A clean set: at the start the poses that pass the test below with a median-based scale.
+    2. Refit the clean poses (one Gauss-Newton step in the linearisation, prior included as in the fit) and
+       take every pose's residual e_i (3 k_i rows, k_i the spheres seen) from that refit.
+    3. Deletion statistics: for a clean pose q_i = e_i^T (I - H_ii)^-1 e_i, H_ii = J_i M^-1 J_i^T its
+       leverage block (the residual the others predict, so a fitted pose is not favoured by its own
+       weight); for a pose outside the clean set q_i = e_i^T (I + J_i M^-1 J_i^T)^-1 e_i.
+    4. The noise from the clean poses: s^2 = RSS / (n - F), n their equations; for a clean pose without
+       itself, (RSS - q_i) / (n - F - 3 k_i). Then T_i = q_i / (3 k_i s^2) ~ F(3 k_i, dof) for a clean
+       pose of a linear model with Gaussian noise (externally studentised residuals).
+    5. Flag where P(F > T_i) < 1 - (1 - alpha)^(1/m) (Sidak over the m poses with a sphere seen):
+       with no outlier in the data, the chance that any pose is flagged is ``alpha``.
+    6. The flagged poses leave the clean set; repeat from 2 until the set no longer changes.
+
+    The stated sigmas set only the relative weights of the rows: the noise level is estimated.
 
     Args:
-        norms: Whitened residual norms, shape (M, S) (NaN or any value where not visible).
+        residuals: Whitened residuals (measured - model) / sigma, shape (M, S, 3); any value where not seen.
+        jacobian: Whitened d(model)/dx over the F free parameters, shape (M, S, 3, F).
         visible: shape (M, S).
+        prior: Prior information of the free parameters in whitened units, shape (F, F); None for none.
+        alpha: Family-wise false-alarm rate.
 
     Returns:
-        Indices of the flagged poses.
+        The flagged poses, the statistics and the levels.
     """
-    scale = robust_scale(norms[visible])
-    squared = np.where(visible, (np.nan_to_num(norms) / scale) ** 2, 0.0).sum(axis=1)
-    dof = 3 * visible.sum(axis=1)
-    p_values = np.array([chi2_sf(float(s), int(k)) for s, k in zip(squared, np.maximum(dof, 1))])
-    return np.flatnonzero((dof > 0) & (p_values < alpha / max(len(norms), 1)))
+    residuals, jacobian, visible = _masked(residuals, jacobian, visible)
+    rows = 3 * visible.sum(axis=1)
+    tested = rows > 0
+    per_pose = 1.0 - (1.0 - alpha) ** (1.0 / max(int(tested.sum()), 1))
+    f = jacobian.shape[-1]
+    prior = np.zeros((f, f)) if prior is None else np.asarray(prior, dtype=float)
+    norms = np.linalg.norm(residuals, axis=2)
+    scale = robust_scale(norms[visible]) if visible.any() else 1.0
+    squared = (residuals**2).sum(axis=(1, 2)) / scale**2
+    p_values = np.array([chi2_sf(float(s), int(k)) for s, k in zip(squared, np.maximum(rows, 1))])
+    clean = tested & (p_values >= per_pose)
+    statistic, rounds, noise = np.full(len(rows), np.nan), 0, scale**2
+    enough = f + int(rows.max(initial=3))  # clean equations needed to judge the others
+    while rounds < _FLAG_ROUNDS and rows[clean].sum() > enough:
+        rounds += 1
+        statistic, p_values, noise = _deletion_test(residuals, jacobian, rows, clean, prior)
+        settled = tested & (p_values >= per_pose)
+        if np.array_equal(settled, clean):
+            break
+        clean = settled
+    flagged = np.flatnonzero(tested & ~clean)
+    return OutlierTest(read_only(flagged, dtype=int), read_only(statistic), alpha, per_pose, rounds, math.sqrt(noise))
+
+
+def _masked(residuals: Array, jacobian: Array, visible: Array) -> tuple[Array, Array, Array]:
+    """Residuals and Jacobian with the rows of unseen spheres set to 0, shapes (M, S, 3) and (M, S, 3, F)."""
+    visible = np.asarray(visible, dtype=bool)
+    residuals = np.where(visible[..., None], np.nan_to_num(np.asarray(residuals, dtype=float)), 0.0)
+    jacobian = np.where(visible[..., None, None], np.nan_to_num(np.asarray(jacobian, dtype=float)), 0.0)
+    return residuals, jacobian, visible
+
+
+def _deletion_test(
+    residuals: Array, jacobian: Array, rows: Array, clean: Array, prior: Array
+) -> tuple[Array, Array, float]:
+    """Step 2-4 of :func:`flag_outliers`: T_i, P(F > T_i) per pose, shape (M,) each, and s^2."""
+    from scipy.special import fdtrc  # the F distribution's tail; scipy.special imports in ~0.1 s
+
+    m, s, _, f = jacobian.shape
+    e = residuals.reshape(m, 3 * s)
+    jac = jacobian.reshape(m, 3 * s, f)
+    normal = np.einsum("mrf,mrg->fg", jac[clean], jac[clean]) + prior
+    inverse = _inverse(normal)
+    step = inverse @ np.einsum("mrf,mr->f", jac[clean], e[clean])
+    e = e - jac @ step
+    leverage = jac @ inverse @ jac.transpose(0, 2, 1)  # (M, 3S, 3S)
+    sign = np.where(clean, -1.0, 1.0)[:, None, None]  # I - H for a fitted pose, I + H for a predicted one
+    covariance = np.eye(3 * s) + sign * leverage
+    quadratic = np.einsum("mr,mr->m", e, np.linalg.solve(covariance, e[..., None])[..., 0])
+    rss = float(np.sum(e[clean] ** 2))
+    dof = float(rows[clean].sum() - f)
+    own_dof = np.where(clean, dof - rows, dof)
+    noise = np.where(clean, rss - quadratic, rss) / np.maximum(own_dof, 1.0)
+    statistic = np.where(rows > 0, quadratic / np.maximum(rows * noise, 1e-300), np.nan)
+    p_values = np.where(rows > 0, fdtrc(np.maximum(rows, 1), np.maximum(own_dof, 1.0), np.nan_to_num(statistic)), 1.0)
+    return statistic, p_values, rss / max(dof, 1.0)
+
+
+def _inverse(normal: Array) -> Array:
+    """Inverse of the (F, F) normal matrix by Cholesky; the pseudo-inverse if it is not positive definite."""
+    import scipy.linalg
+
+    try:
+        return scipy.linalg.cho_solve(scipy.linalg.cho_factor(normal), np.eye(len(normal)))
+    except scipy.linalg.LinAlgError:
+        return np.linalg.pinv(normal)
 
 
 def chi2_sf(x: float, dof: int) -> float:
