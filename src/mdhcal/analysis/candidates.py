@@ -1,7 +1,7 @@
 """Candidate poses the cell can measure: link capsules, collision and tracker checks, and the pool.
 
 :func:`candidate_pool` draws poses inside the joint limits, away from
-singularities and with the flange above the floor
+singularities (a bound on the flange Jacobian's smallest singular value) and with the flange above the floor
 (:func:`mdhcal.analysis.sampling.sample_poses`), and keeps those free of gross
 self-collision and floor contact (:func:`collision_constraints`, links as
 capsules) and, with a tracker position, with the target sphere facing the
@@ -19,7 +19,7 @@ from ..exceptions import PoolTooSmall
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..units import DEG
-from .sampling import sample_poses
+from .sampling import MIN_DEXTERITY, flange_dexterity, sample_poses
 
 Array = npt.NDArray[np.float64]
 
@@ -183,14 +183,17 @@ def candidate_pool(
     floor_z_m: float = 0.0,
     robot: MdhRobot | None = None,
     max_candidates: int | None = None,
+    min_dexterity: float | None = MIN_DEXTERITY,
     **sampling: float | None,
 ) -> Array:
     """Measurable candidate poses for :func:`mdhcal.analysis.planning.plan_poses`.
 
     Poses come from :func:`mdhcal.analysis.sampling.sample_poses` (Latin hypercube
     inside the joint limits, wrist and shoulder singularities and flange height
-    checked); those that fail :func:`collision_constraints` or, with a tracker,
-    :func:`tracker_constraints` are rejected and more are drawn.
+    checked); those that fail :func:`collision_constraints`, come nearer a
+    singularity than ``min_dexterity`` (:func:`mdhcal.analysis.sampling.flange_dexterity`, which
+    also sees the stretched elbow) or, with a tracker, fail :func:`tracker_constraints` are rejected
+    and more are drawn.
 
     Args:
         table: The nominal table (limits and geometry).
@@ -204,6 +207,7 @@ def candidate_pool(
         robot: ``MdhRobot.from_table(table, target_offset)``, if already built.
         max_candidates: Give up after this many poses from ``sample_poses``
             (default 200 n + 10000).
+        min_dexterity: Least smallest singular value of the dimensionless flange Jacobian; None for no bound.
         **sampling: ``min_q5_deg``, ``min_flange_height_m``, ``min_wrist_radius_m``,
             ``wrist_range_deg`` of :func:`mdhcal.analysis.sampling.sample_poses`.
 
@@ -222,6 +226,8 @@ def candidate_pool(
         size = _batch_size(n - len(accepted), drawn, passed, limit - drawn)
         q = sample_poses(table, size, rng, robot=robot, **sampling)
         ok = _measurable(robot, q, floor_z_m, tracker_position, acceptance_deg, target_offset)
+        if min_dexterity is not None and ok.any():
+            ok[ok] = flange_dexterity(robot, q[ok]) >= min_dexterity
         drawn, passed = drawn + size, passed + int(ok.sum())
         accepted = np.concatenate([accepted, q[ok][: n - len(accepted)]], axis=0)
     if len(accepted) < n:

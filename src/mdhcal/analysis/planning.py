@@ -1,17 +1,21 @@
-"""Measurement-pose planning: the ``n`` most informative poses of a candidate pool.
+"""Measurement-pose planning: the ``n`` poses of a candidate pool that calibrate best.
 
 :func:`plan_poses` picks ``n`` poses of a pool (e.g.
 :func:`mdhcal.analysis.candidates.candidate_pool`) to maximise an
-observability index of the identifiable parameters: a greedy start, then an
-exchange over the pool. Candidates are scored with the matrix determinant
-lemma on the Jacobian blocks of :func:`mdhcal.analysis.information.pool_information`,
-computed once, so the pool is never re-linearised.
+observability index of the identifiable parameters (``d``, ``o1``), or to
+minimise the predicted validation RMSE at the working poses (``rmse``,
+:mod:`mdhcal.analysis.working`): a greedy start, then an exchange over the
+pool. Candidates are scored by rank-3S updates (determinant lemma, Woodbury)
+on the Jacobian blocks of :func:`mdhcal.analysis.information.pool_information`,
+computed once, so the pool is never re-linearised. Whatever the criterion,
+poses nearer a singularity than ``min_dexterity``
+(:func:`mdhcal.analysis.sampling.flange_dexterity`) are never chosen.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -19,13 +23,16 @@ import numpy.typing as npt
 from .._arrays import read_only
 from ..exceptions import IdentificationError
 from ..identification.parameters import ParameterSet
+from ..identification.problem import DEFAULT_PRIOR, DEFAULT_SIGMA
 from ..model.robot import MdhRobot
+from . import working as _working
 from .information import PoolInformation, o1_index, pool_information
+from .sampling import MIN_DEXTERITY, flange_dexterity
 
 Array = npt.NDArray[np.float64]
 Progress = Callable[[int, int], None]
 
-CRITERIA = ("d", "o1")
+CRITERIA = ("d", "o1", "rmse")
 _GREEDY_RIDGE = 1e-6  # added to the scaled information matrix while it is still rank deficient
 _EXCHANGE_TOL = 1e-9  # least log-det gain of an accepted exchange
 
@@ -37,16 +44,19 @@ class PosePlan:
     Attributes:
         q: Joint values [rad], read-only, shape (n, N).
         indices: Rows of the pool, read-only, shape (n,).
-        criterion: ``d`` or ``o1``.
-        value: The criterion at ``q`` (``log_det`` or ``o1``).
+        criterion: ``d``, ``o1`` or ``rmse``.
+        value: The criterion at ``q`` (``log_det``, ``o1`` or ``predicted_rmse``).
         log_det: D index, log det of the scaled information matrix.
         o1: O1 index (Borm & Menq).
         condition_number: s_max / s_min of the scaled Jacobian of ``q``.
         history: The criterion after the greedy start, then after every
-            accepted exchange (non-decreasing).
+            accepted exchange (non-decreasing; non-increasing for ``rmse``).
         parameters: The identifiable parameters scored (columns), F of them.
         held: Parameters the pool cannot separate, left out of the criterion.
         scale: The pool's fixed column scale [m per SI unit], shape (F,).
+        predicted_rmse: Expected validation RMSE at the working poses [m]
+            (:mod:`mdhcal.analysis.working`); NaN without working poses.
+        dexterity: The least :func:`mdhcal.analysis.sampling.flange_dexterity` of the planned poses.
     """
 
     q: Array
@@ -60,6 +70,8 @@ class PosePlan:
     parameters: ParameterSet
     held: tuple[str, ...]
     scale: Array
+    predicted_rmse: float = float("nan")
+    dexterity: float = float("nan")
 
 
 def plan_poses(
@@ -73,8 +85,12 @@ def plan_poses(
     progress: Progress | None = None,
     rng: np.random.Generator | None = None,
     max_passes: int = 20,
+    working: npt.ArrayLike | None = None,
+    sigma: float = DEFAULT_SIGMA,
+    prior: dict[str, float] | None = None,
+    min_dexterity: float | None = MIN_DEXTERITY,
 ) -> PosePlan:
-    """Choose ``n`` poses of ``pool`` that maximise an observability index.
+    """Choose ``n`` poses of ``pool`` that maximise an observability index or minimise the predicted error.
 
     With J the (3 S n, F) Jacobian of the chosen poses over the F identifiable
     parameters, columns divided by the pool's fixed scale
@@ -84,7 +100,11 @@ def plan_poses(
     - ``o1`` (Borm & Menq 1991): O1 = (s_1 s_2 ... s_F)^(1/F) / sqrt(n)
       = exp(log det(J^T J) / (2 F)) / sqrt(n), n the number of poses.
 
-    For a fixed n, O1 is an increasing function of log det, so both criteria
+    - ``rmse`` (the test-pose criterion of Klimchik et al.): the expected
+      validation RMSE at the ``working`` poses, sqrt(trace(J_W Sigma J_W^T) / (3 M_W)),
+      minimised (:mod:`mdhcal.analysis.working`, which says which columns count).
+
+    For a fixed n, O1 is an increasing function of log det, so ``d`` and ``o1``
     pick the same poses; they differ in the value reported.
 
     The search: a greedy start adds, one pose at a time, the candidate with the
@@ -101,27 +121,49 @@ def plan_poses(
         robot: The nominal robot (with the sphere offset, unless given).
         pool: Candidate joint values [rad], shape (K, N), e.g. :func:`mdhcal.analysis.candidates.candidate_pool`.
         n: Number of poses to plan.
-        criterion: ``d`` or ``o1``.
+        criterion: ``d``, ``o1`` or ``rmse``.
         parameters, target_offsets: See :func:`mdhcal.analysis.information.pool_information`.
         progress: Called as ``progress(done, total)``; greedy steps and exchange
             visits count one each, ``total = n (1 + max_passes)``; the last call
             is ``(total, total)`` even when the exchange stops early.
         rng: Shuffles the order of the exchange visits; None for pool order.
         max_passes: Most exchange passes over the chosen poses.
+        working: Working joint values [rad], shape (M_W, N): needed for ``rmse``; with the other
+            criteria they only give ``predicted_rmse``.
+        sigma: Tracker noise per axis [m] of the prediction.
+        prior: Prior std of the kinematic errors, as identification uses it (default
+            :data:`mdhcal.identification.problem.DEFAULT_PRIOR`; ``{}`` for none).
+        min_dexterity: Candidates with a smaller :func:`mdhcal.analysis.sampling.flange_dexterity`
+            are never chosen; None for no bound.
 
     Raises:
-        ValueError: bad ``criterion``, or ``n`` larger than the pool or too small
-            for the identifiable parameters.
+        ValueError: bad ``criterion``, ``rmse`` without working poses, or ``n`` larger than
+            the pool (its poses away from singularities) or too small for the identifiable parameters.
         IdentificationError: when the best ``n`` poses still leave the
             information matrix singular.
     """
     if criterion not in CRITERIA:
         raise ValueError(f"unknown criterion {criterion!r}; choose one of {', '.join(CRITERIA)}")
+    if criterion == "rmse" and working is None:
+        raise ValueError("the rmse criterion needs working poses")
     pool = np.asarray(pool, dtype=float)
     info = pool_information(robot, pool, parameters=parameters, target_offsets=target_offsets)
     _check_plan_size(n, info.blocks.shape)
-    chosen, history = _search(info.blocks, n, max_passes, rng, progress)
-    return _pose_plan(info, pool, chosen, history, criterion)
+    dexterity = flange_dexterity(robot, pool)
+    allowed = np.ones(len(pool), bool) if min_dexterity is None else dexterity >= min_dexterity
+    if allowed.sum() < n:
+        raise ValueError(f"only {int(allowed.sum())} of {len(pool)} candidates keep away from singularities "
+                         f"(flange dexterity >= {min_dexterity:g}); {n} poses wanted")  # fmt: skip
+    judge = None
+    if working is not None:
+        judge = _working.working_criterion(robot, info, working, sigma=sigma, target_offsets=target_offsets,
+                                           prior=DEFAULT_PRIOR if prior is None else prior)  # fmt: skip
+    search_judge = judge if criterion == "rmse" else None
+    chosen, history = _search(info.blocks, n, max_passes, rng, progress, allowed, search_judge)
+    plan = _pose_plan(info, pool, chosen, history, criterion)
+    rmse = float("nan") if judge is None else judge.rmse(np.einsum("nrf,nrg->fg", *(info.blocks[chosen],) * 2))
+    return replace(plan, predicted_rmse=rmse, value=rmse if criterion == "rmse" else plan.value,
+                   dexterity=float(dexterity[chosen].min()))  # fmt: skip
 
 
 def _check_plan_size(n: int, shape: tuple[int, int, int]) -> None:
@@ -134,13 +176,28 @@ def _check_plan_size(n: int, shape: tuple[int, int, int]) -> None:
 
 
 def _search(
-    blocks: Array, n: int, max_passes: int, rng: np.random.Generator | None, progress: Progress | None
+    blocks: Array,
+    n: int,
+    max_passes: int,
+    rng: np.random.Generator | None,
+    progress: Progress | None,
+    allowed: npt.NDArray[np.bool_],
+    judge: _working.WorkingCriterion | None,
 ) -> tuple[Array, list[float]]:
-    """Greedy start, then exchange: the chosen rows of ``blocks`` (K, 3S, F), shape (n,), and the log-det history."""
+    """Greedy start, then exchange, over the ``allowed`` rows of ``blocks`` (K, 3S, F).
+
+    Returns the chosen rows, shape (n,), and the history: log det, or the predicted RMSE with ``judge``.
+    """
     total = n * (1 + max_passes)
     report = progress if progress is not None else (lambda done, total: None)
-    chosen = _greedy(blocks, n, lambda done: report(done, total))
-    chosen, history = _exchange(blocks, chosen, max_passes, rng, lambda done: report(n + done, total))
+    if judge is None:
+        chosen = _greedy(blocks, n, allowed, lambda done: report(done, total))
+        chosen, history = _exchange(blocks, chosen, allowed, max_passes, rng, lambda done: report(n + done, total))
+    else:
+        chosen = _working.greedy(blocks, judge, n, allowed, lambda done: report(done, total))
+        chosen, history = _working.exchange(
+            blocks, judge, chosen, allowed, max_passes, rng, lambda done: report(n + done, total)
+        )
     report(total, total)
     return chosen, history
 
@@ -149,7 +206,7 @@ def _pose_plan(info: PoolInformation, pool: Array, chosen: Array, history: list[
     """The plan of the poses ``chosen`` of ``pool`` (K, N), scored by ``info``, ``history`` in the criterion."""
     n, f = len(chosen), info.blocks.shape[2]
     scores = info.scores(chosen)
-    to_criterion = (lambda v: v) if criterion == "d" else (lambda v: o1_index(v, f, n))
+    to_criterion = (lambda v: v) if criterion in ("d", "rmse") else (lambda v: o1_index(v, f, n))
     return PosePlan(
         q=read_only(pool[chosen]),
         indices=read_only(chosen, dtype=int),
@@ -195,11 +252,11 @@ def _log_det(matrices: Array) -> Array:
         return np.log(np.maximum(det, 0.0))
 
 
-def _greedy(blocks: Array, n: int, report: Callable[[int], None]) -> Array:
-    """Add the best candidate n times (determinant lemma on a ridge-regularised M)."""
+def _greedy(blocks: Array, n: int, allowed: npt.NDArray[np.bool_], report: Callable[[int], None]) -> Array:
+    """Add the best ``allowed`` candidate n times (determinant lemma on a ridge-regularised M)."""
     k, rows, f = blocks.shape
     information = _GREEDY_RIDGE * np.eye(f)
-    free = np.ones(k, dtype=bool)
+    free = allowed.copy()
     chosen = []
     for step in range(n):
         gain = _log_det(np.eye(rows) + _quadratic(blocks, _inverse(information)))
@@ -212,7 +269,12 @@ def _greedy(blocks: Array, n: int, report: Callable[[int], None]) -> Array:
 
 
 def _exchange(
-    blocks: Array, chosen: Array, max_passes: int, rng: np.random.Generator | None, report: Callable[[int], None]
+    blocks: Array,
+    chosen: Array,
+    allowed: npt.NDArray[np.bool_],
+    max_passes: int,
+    rng: np.random.Generator | None,
+    report: Callable[[int], None],
 ) -> tuple[Array, list[float]]:
     """Swap chosen poses for pool candidates while det M rises; returns the poses and the log-det history.
 
@@ -243,7 +305,7 @@ def _exchange(
             i = chosen[slot]
             cross = (flat @ (inverse @ blocks[i].T)).reshape(k, rows, rows)  # X_j
             removal = identity - quadratic[i] + cross.transpose(0, 2, 1) @ (added_inverse @ cross)
-            gain = np.where(in_design, -np.inf, log_added + _log_det(removal))
+            gain = np.where(in_design | ~allowed, -np.inf, log_added + _log_det(removal))
             j = int(np.argmax(gain))
             stale = bool(gain[j] > _EXCHANGE_TOL)
             if stale:

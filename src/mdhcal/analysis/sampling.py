@@ -21,6 +21,10 @@ if TYPE_CHECKING:
 Array = npt.NDArray[np.float64]
 
 _BLOCK_ROWS = 1 << 13  # candidates whose placements are computed at once
+# Least flange dexterity of a planned pose (:func:`flange_dexterity`). On the shipped arm with the paper's
+# Table 5 errors, every pose of 10 000 candidates that compensation could not solve (no convergence, or a
+# correction beyond 5 deg) had a dexterity below 0.02; 0.03 rejects 11 % of the candidates.
+MIN_DEXTERITY = 0.03
 
 
 def _latin_hypercube(dimension: int, rng: np.random.Generator) -> qmc.LatinHypercube:
@@ -87,6 +91,41 @@ def pose_constraints(
         "wrist": np.arccos(cos_wrist) >= min_q5_deg * DEG,
         "shoulder": np.linalg.norm(radial, axis=1) >= min_wrist_radius_m,
     }
+
+
+def characteristic_length(table: MdhTable) -> float:
+    """The arm's reach [m]: sum over the links of sqrt(a^2 + d^2), without the base column d_1, plus the tool.
+
+    2.96 m for the shipped arm. It is the length that makes a flange Jacobian dimensionless in
+    :func:`flange_dexterity`.
+    """
+    links = table.links
+    lengths = [abs(links[0].a)] + [float(np.hypot(link.a, link.d)) for link in links[1:]]
+    return max(float(sum(lengths) + np.linalg.norm(table.transform_flange_to_frame_n[:3, 3])), 1e-3)
+
+
+def flange_dexterity(robot: MdhRobot, q: npt.ArrayLike, length_m: float | None = None) -> Array:
+    """Smallest singular value of the dimensionless flange Jacobian at each pose, shape (M,).
+
+    The 6 x n Jacobian of the flange (linear velocity over angular velocity, base axes) has its
+    linear rows divided by the reach L (:func:`characteristic_length`) and its prismatic columns
+    multiplied by L: a joint turning by 1 rad (or sliding by L) that moves the flange by L or turns it
+    by 1 rad counts 1. Near 0 at a singularity (stretched elbow, aligned wrist axes, wrist centre on
+    the axis of joint 1); about 0.12 in the middle of the shipped arm's workspace.
+
+    Args:
+        robot: The robot.
+        q: Joint values [rad, m], shape (M, N).
+        length_m: L [m]; default :func:`characteristic_length`.
+    """
+    from ..model.urdf import FLANGE_FRAME
+
+    length = characteristic_length(robot.table) if length_m is None else length_m
+    prismatic = np.array([link.is_prismatic for link in robot.table.links])
+    jac = robot.frame_jacobians(np.atleast_2d(np.asarray(q, dtype=float)), FLANGE_FRAME)
+    jac[:, :3] /= length
+    jac[:, :, prismatic] *= length
+    return np.linalg.svd(jac, compute_uv=False)[:, -1]
 
 
 def sample_poses(
@@ -170,4 +209,4 @@ def _satisfies_constraints(
     return ok
 
 
-__all__ = ["pose_constraints", "sample_poses"]
+__all__ = ["MIN_DEXTERITY", "characteristic_length", "flange_dexterity", "pose_constraints", "sample_poses"]
