@@ -1,40 +1,62 @@
-"""Do planned poses calibrate better than random ones? A paired comparison over many seeds.
+"""Do planned poses calibrate better at the working poses than random ones? A paired comparison over seeds.
 
-    python scripts/bench_planning.py [--seeds 20] [--pool 400] [--poses 25] [--repeats 5] [--validation 50]
+    python scripts/bench_planning.py [--seeds 6] [--pool 1000] [--poses 25] [--repeats 5]
+                                     [--working workspace|region] [--validation 100] [--timing]
 
-Per seed: a candidate pool (:func:`mdhcal.analysis.planning.candidate_pool`) on the shipped arm
-with the sphere at (60, 40, 100) mm in the flange; ``--poses`` planned poses
-(:func:`mdhcal.analysis.planning.plan_poses`, D-optimal) against as many random ones from the same
-pool. Both sets are measured on the "true" robot (the paper's Table 5 errors) with 0.01 mm tracker
-noise and identified; the RMSE of the calibrated model on ``--validation`` other random poses
-measured exactly (noise 0) is the model's error rather than the tracker's noise floor. The
-identification noise is averaged over ``--repeats`` draws per set so that the paired comparison
-judges the poses, not one noise sample.
+Per seed: a candidate pool (:func:`mdhcal.analysis.candidates.candidate_pool`) on the shipped arm with
+the sphere at (60, 40, 100) mm in the flange, and working poses: ``workspace`` draws them from the
+whole workspace (the sampler of ``mdhcal simulate``), ``region`` from a work cell in front of the arm
+(flange within x 1.2-2.2 m, |y| < 0.6 m, z 0.3-1.5 m). ``--poses`` poses planned by the ``rmse``
+criterion for 200 working poses (:mod:`mdhcal.analysis.working`), by ``d`` (D-optimal), and as many
+random ones from the same pool are each measured on the "true" robot (the paper's Table 5 errors) with
+0.01 mm tracker noise and identified: simulate -> identify -> validate, the full pipeline. The RMSE of
+the calibrated model is taken at ``--validation`` held-out working poses (other draws of the same
+kind) measured exactly, so that it is the model's error and not the tracker's noise floor; it is
+averaged over ``--repeats`` noise draws per set, so that the paired comparison judges the poses.
 
-Printed: per seed the two RMSEs and condition numbers, then the means, the relative improvement and
-the wins out of the seeds. Reference (20 seeds, defaults): planned 0.0093 mm, random 0.0114 mm
-(18 % lower), planned better in 19/20, condition number 16 against 23. Run time: about 20 s on one core.
+Printed: per seed the measured and predicted RMSEs of the three sets (comprehensive: the RMS of the
+3-D error, sqrt(3) times the per-axis RMSE that the criterion states); then the mean ratio
+rmse-planned / random, the seeds where the rmse plan wins, and with ``--timing`` the time of planning
+50 poses out of 2000 by each criterion.
 """
 
 from __future__ import annotations
 
 import argparse
+import time
 
 import numpy as np
 
 from mdhcal import MdhRobot, load_default_table
-from mdhcal.analysis.planning import candidate_pool, plan_poses, pool_information
-from mdhcal.identification.problem import build_identification_problem
+from mdhcal.analysis.candidates import candidate_pool
+from mdhcal.analysis.information import pool_information
+from mdhcal.analysis.planning import plan_poses
+from mdhcal.analysis.working import working_criterion
+from mdhcal.identification.problem import DEFAULT_PRIOR, build_identification_problem
 from mdhcal.identification.result import identify, residuals_in_base
 from mdhcal.simulation import sample_poses, simulate_measurements, true_table
 from mdhcal.units import MM
 
 TARGET_OFFSET = np.array([0.060, 0.040, 0.100])  # [m] target sphere in the flange frame
 NOISE_MM = 0.01  # tracker noise std per axis [mm]
+REGION = ((1.2, 2.2), (-0.6, 0.6), (0.3, 1.5))  # [m] the work cell of --working region, flange origin
+
+
+def working_poses(table, robot: MdhRobot, n: int, rng: np.random.Generator, kind: str) -> np.ndarray:
+    """``n`` working joint values [rad], shape (n, 6): from the whole workspace or from the work cell."""
+    if kind == "workspace":
+        return sample_poses(table, n, rng, robot=robot)
+    found = np.zeros((0, table.n_joints))
+    while len(found) < n:
+        q = sample_poses(table, 20 * n, rng, robot=robot)
+        flange = robot.flange_poses(q)[:, :3, 3]
+        inside = np.all([(flange[:, k] >= lo) & (flange[:, k] <= hi) for k, (lo, hi) in enumerate(REGION)], axis=0)
+        found = np.concatenate([found, q[inside]])
+    return found[:n]
 
 
 def validation_rmse(nominal, true_robot, q, validation, rng: np.random.Generator, repeats: int) -> float:
-    """Mean over noise draws of the RMSE [m] of the model calibrated on poses ``q`` on exact ``validation`` points."""
+    """Mean over noise draws of the RMSE [m] of the model calibrated on poses ``q`` at the exact ``validation``."""
     out = []
     for _ in range(repeats):
         data = simulate_measurements(true_robot, q, rng, noise_mm=NOISE_MM, target_offsets=[TARGET_OFFSET])
@@ -44,48 +66,76 @@ def validation_rmse(nominal, true_robot, q, validation, rng: np.random.Generator
     return float(np.mean(out))
 
 
-def compare(seed: int, pool_size: int, poses: int, repeats: int, n_validation: int) -> tuple[float, ...]:
-    """One seed: (RMSE planned [m], RMSE random [m], condition number planned, condition number random)."""
+def compare(seed: int, args: argparse.Namespace) -> dict[str, tuple[float, float]]:
+    """One seed: set name -> (measured, predicted) comprehensive validation RMSE [m] for rmse, d and random."""
     table = load_default_table()
     nominal = MdhRobot.from_table(table, TARGET_OFFSET)
     true_robot = nominal.with_table(true_table(table, "table5")[0])
     rng = np.random.default_rng(seed)
-    pool = candidate_pool(table, pool_size, rng, target_offset=TARGET_OFFSET, robot=nominal)
-    plan = plan_poses(nominal, pool, poses)
-    random_idx = rng.choice(len(pool), poses, replace=False)
-    validation_q = sample_poses(table, n_validation, rng, robot=nominal)
-    validation = simulate_measurements(true_robot, validation_q, rng, noise_mm=0.0, target_offsets=[TARGET_OFFSET])
-    planned = validation_rmse(nominal, true_robot, plan.q, validation, rng, repeats)
-    random = validation_rmse(nominal, true_robot, pool[random_idx], validation, rng, repeats)
-    cond_random = pool_information(nominal, pool).scores(random_idx)["condition_number"]
-    return planned, random, plan.condition_number, cond_random
+    pool = candidate_pool(table, args.pool, rng, target_offset=TARGET_OFFSET, robot=nominal)
+    planning = working_poses(table, nominal, 200, rng, args.working)
+    held_out = working_poses(table, nominal, args.validation, rng, args.working)
+    validation = simulate_measurements(true_robot, held_out, rng, noise_mm=0.0, target_offsets=[TARGET_OFFSET])
+    sets = {
+        "rmse": plan_poses(nominal, pool, args.poses, criterion="rmse", working=planning).indices,
+        "d": plan_poses(nominal, pool, args.poses).indices,
+        "random": rng.choice(len(pool), args.poses, replace=False),
+    }
+    info = pool_information(nominal, pool)
+    judge = working_criterion(nominal, info, held_out, sigma=NOISE_MM * MM, prior=DEFAULT_PRIOR)
+    out = {}
+    for name, rows in sets.items():
+        measured = validation_rmse(nominal, true_robot, pool[rows], validation, rng, args.repeats)
+        predicted = judge.rmse(np.einsum("nrf,nrg->fg", info.blocks[rows], info.blocks[rows]))
+        out[name] = (measured, np.sqrt(3.0) * predicted)  # per axis -> comprehensive, as measured
+    return out
+
+
+def timing() -> None:
+    """Time of planning 50 of 2000 poses by each criterion, on one pool."""
+    table = load_default_table()
+    nominal = MdhRobot.from_table(table, TARGET_OFFSET)
+    rng = np.random.default_rng(1)
+    pool = candidate_pool(table, 2000, rng, target_offset=TARGET_OFFSET, robot=nominal)
+    working = sample_poses(table, 200, rng, robot=nominal)
+    for criterion in ("d", "rmse"):
+        start = time.perf_counter()
+        plan = plan_poses(nominal, pool, 50, criterion=criterion, working=working, rng=np.random.default_rng(0))
+        print(f"planning 50 of 2000 poses, criterion {criterion}: {time.perf_counter() - start:.2f} s "
+              f"(predicted RMSE {plan.predicted_rmse / MM:.5f} mm, least dexterity {plan.dexterity:.3f})")  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=20, help="number of seeds (0, 1, ...)")
-    parser.add_argument("--pool", type=int, default=400, help="candidate pool size")
+    parser.add_argument("--seeds", type=int, default=6, help="number of seeds (0, 1, ...)")
+    parser.add_argument("--pool", type=int, default=1000, help="candidate pool size")
     parser.add_argument("--poses", type=int, default=25, help="poses planned, and drawn at random")
     parser.add_argument("--repeats", type=int, default=5, help="noise draws per pose set")
-    parser.add_argument("--validation", type=int, default=50, help="exact validation poses")
+    parser.add_argument("--working", choices=("workspace", "region"), default="workspace", help="working poses")
+    parser.add_argument("--validation", type=int, default=100, help="held-out working poses, measured exactly")
+    parser.add_argument("--timing", action="store_true", help="also time 50 of 2000 poses")
     args = parser.parse_args(argv)
 
-    print(f"{'seed':>4} {'RMSE planned [mm]':>18} {'RMSE random [mm]':>17} {'cond planned':>13} {'cond random':>12}")
+    names = ("rmse", "d", "random")
+    print(f"working poses: {args.working}; {args.poses} poses of {args.pool}; comprehensive validation RMSE [mm] "
+          "measured (predicted)")  # fmt: skip
+    print(f"{'seed':>4}" + "".join(f"{name + ' plan' if name != 'random' else name:>22}" for name in names))
     rows = []
     for seed in range(args.seeds):
-        row = compare(seed, args.pool, args.poses, args.repeats, args.validation)
-        rows.append(row)
-        print(f"{seed:>4} {row[0] / MM:>18.4f} {row[1] / MM:>17.4f} {row[2]:>13.1f} {row[3]:>12.1f}", flush=True)
+        row = compare(seed, args)
+        rows.append([row[name][0] for name in names])
+        cells = "".join(f"{row[n][0] / MM:>12.5f} ({row[n][1] / MM:.5f})" for n in names)
+        print(f"{seed:>4}{cells}", flush=True)
     table = np.array(rows)
-    wins = int(np.sum(table[:, 0] < table[:, 1]))
-    improvement = 1.0 - table[:, 0].mean() / table[:, 1].mean()
+    ratio = table[:, 0].mean() / table[:, 2].mean()
     print(
-        f"mean validation RMSE: planned {table[:, 0].mean() / MM:.4f} mm, random {table[:, 1].mean() / MM:.4f} mm "
-        f"({100 * improvement:.1f} % lower)\n"
-        f"mean condition number: planned {table[:, 2].mean():.1f}, random {table[:, 3].mean():.1f} "
-        f"(planned lower in {int(np.sum(table[:, 2] < table[:, 3]))}/{args.seeds})\n"
-        f"planned poses calibrate better in {wins}/{args.seeds} seeds"
+        f"mean validation RMSE: rmse plan {table[:, 0].mean() / MM:.5f} mm, d plan {table[:, 1].mean() / MM:.5f} mm, "
+        f"random {table[:, 2].mean() / MM:.5f} mm\n"
+        f"rmse plan / random: {ratio:.3f} on average; rmse plan better in {int(np.sum(table[:, 0] < table[:, 2]))}"
+        f"/{args.seeds} seeds (than the d plan in {int(np.sum(table[:, 0] < table[:, 1]))}/{args.seeds})"
     )
+    if args.timing:
+        timing()
     return 0
 
 

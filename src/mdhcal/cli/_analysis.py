@@ -17,7 +17,8 @@ import numpy.typing as npt
 
 from ..analysis.sensitivity import Sensitivity, check_paper_claim, compute_sensitivity, format_table8
 from ..exceptions import InputError, MdhcalError, PoolTooSmall
-from ..identification.parameters import ParameterSet, base_parameters
+from ..identification.parameters import ParameterSet, base_parameters, target_parameters
+from ..identification.problem import DEFAULT_PRIOR, DEFAULT_SIGMA
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..simulation import sample_poses
@@ -28,7 +29,7 @@ Array = npt.NDArray[np.float64]
 # --- sensitivity (Table 8) ----------------------------------------------------
 
 
-def sample_workspace(table: MdhTable, n_poses: int, seed: int) -> Array:
+def sample_workspace(table: MdhTable, n_poses: int, seed: int | np.random.Generator) -> Array:
     """``n_poses`` well-spread joint configurations [rad], shape (n, N), as the simulator samples them.
 
     Raises:
@@ -86,15 +87,17 @@ class PlanOutcome:
     Attributes:
         plan: The chosen poses and their indices (:class:`mdhcal.analysis.planning.PosePlan`).
         pool_size: Number of candidate poses.
-        random_scores: ``log_det``, ``o1``, ``condition_number`` of a random
-            subset of the same size from the same pool.
+        random_scores: ``log_det``, ``o1``, ``condition_number``, ``predicted_rmse`` [m] and
+            ``dexterity`` of a random subset of the same size from the same pool.
         pose_ids: One per planned pose (``M001``...).
+        n_working: Number of working poses the predicted RMSE is taken at.
     """
 
     plan: object
     pool_size: int
     random_scores: dict[str, float]
     pose_ids: tuple[str, ...]
+    n_working: int = 0
 
 
 def run_plan(
@@ -109,15 +112,22 @@ def run_plan(
     target_offsets: npt.ArrayLike = ((0.0, 0.0, 0.0),),
     frame: str = "base",
     progress: Callable[[float], None] | None = None,
+    working: npt.ArrayLike | None = None,
+    n_working: int = 200,
+    sigma: float = DEFAULT_SIGMA,
 ) -> PlanOutcome:
     """Draw a pool of measurable poses and choose ``n_poses`` of them (:mod:`mdhcal.analysis.planning`).
+
+    The planned columns are those identification will estimate from the measured file: the
+    kinematic errors, in the tracker frame the tracker-to-base transform, and the sphere offsets
+    when they are identified (tracker frame or several spheres).
 
     Args:
         table: The nominal table.
         n_poses: Number of poses to plan.
         pool_size: Number of candidates drawn.
-        criterion: ``d`` or ``o1``.
-        seed: Seed of the pool, the exchange order and the random comparison set.
+        criterion: ``d``, ``o1`` or ``rmse``.
+        seed: Seed of the pool, the exchange order, the random comparison set and the working sample.
         tracker_position: Tracker head in the base frame [m], shape (3,); None
             for no facing / line-of-sight check.
         acceptance_deg: Half-angle of the sphere's acceptance cone [deg].
@@ -125,6 +135,10 @@ def run_plan(
             the facing check uses the first.
         frame: ``tracker`` adds the tracker-to-base transform to the planned columns.
         progress: Called with the fraction done of the planning, 0..1.
+        working: The working joint values [rad], shape (M_W, N); None for ``n_working`` poses
+            drawn from the workspace (as ``mdhcal simulate`` draws them).
+        n_working: Size of that workspace sample.
+        sigma: Tracker noise per axis [m] of the predicted RMSE.
 
     Raises:
         MdhcalError: when the pool cannot be drawn or the poses cannot be planned.
@@ -132,17 +146,22 @@ def run_plan(
     from ..analysis.candidates import candidate_pool
     from ..analysis.information import pool_information
     from ..analysis.planning import plan_poses
+    from ..analysis.sampling import flange_dexterity
+    from ..analysis.working import working_criterion
 
     offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
-    rng_pool, rng_plan, rng_random = np.random.default_rng(seed).spawn(3)
+    rng_pool, rng_plan, rng_random, rng_working = np.random.default_rng(seed).spawn(4)
     robot = MdhRobot.from_table(table, offsets[0])
     parameters = ParameterSet.kinematic(table) + (base_parameters() if frame == "tracker" else ParameterSet(()))
+    if frame == "tracker" or len(offsets) > 1:
+        parameters = parameters + target_parameters(len(offsets))
     try:
         pool = candidate_pool(table, pool_size, rng_pool, tracker_position=tracker_position,
                               acceptance_deg=acceptance_deg, target_offset=tuple(offsets[0]), robot=robot)  # fmt: skip
+        working = sample_workspace(table, n_working, rng_working) if working is None else np.asarray(working, float)
         report = None if progress is None else (lambda done, total: progress(done / total))
         plan = plan_poses(robot, pool, n_poses, criterion=criterion, parameters=parameters, target_offsets=offsets,
-                          progress=report, rng=rng_plan)  # fmt: skip
+                          progress=report, rng=rng_plan, working=working, sigma=sigma)  # fmt: skip
     except PoolTooSmall as err:
         raise MdhcalError(
             f"cannot plan {n_poses} poses: {err} (--tracker-mm, --acceptance-deg, or a smaller --pool)"
@@ -150,7 +169,12 @@ def run_plan(
     except ValueError as err:
         raise MdhcalError(f"cannot plan {n_poses} poses: {err}") from err
     info = pool_information(robot, pool, parameters=parameters, target_offsets=offsets)
-    random_scores = info.scores(np.sort(rng_random.choice(len(pool), n_poses, replace=False)))
+    rows = np.sort(rng_random.choice(len(pool), n_poses, replace=False))
+    judge = working_criterion(robot, info, working, sigma=sigma, prior=DEFAULT_PRIOR, target_offsets=offsets)
+    random_scores = info.scores(rows) | {
+        "predicted_rmse": judge.rmse(np.einsum("nrf,nrg->fg", info.blocks[rows], info.blocks[rows])),
+        "dexterity": float(flange_dexterity(robot, pool[rows]).min()),
+    }
     width = max(3, len(str(n_poses)))
     ids = tuple(f"M{k + 1:0{width}d}" for k in range(n_poses))
-    return PlanOutcome(plan, len(pool), random_scores, ids)
+    return PlanOutcome(plan, len(pool), random_scores, ids, len(working))

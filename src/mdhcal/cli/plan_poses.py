@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..measurements.targets import targets_csv
+from ..measurements.targets import load_targets, targets_csv
 from ..units import MM
 from ._analysis import run_plan
 from ._common import (
@@ -28,7 +28,7 @@ from ._outputs import check_output, first_line, shown, write_output
 from ._simulation import DEMO_TARGET_OFFSET_MM
 
 PLANNED_MARK = "planned by mdhcal"
-CRITERIA = ("d", "o1")
+CRITERIA = ("d", "o1", "rmse")
 
 
 def add(sub, common) -> None:
@@ -37,12 +37,14 @@ def add(sub, common) -> None:
         sub,
         common,
         "plan-poses",
-        "plan the measurement poses (D- or O1-optimal)",
+        "plan the measurement poses (D-optimal, or for the least error at the working poses)",
         "Draw a pool of measurable candidate poses (inside the joint limits, away from singularities, no "
         "self-collision or floor contact, and with --tracker-mm the sphere facing the tracker, within "
-        "--acceptance-deg, in its line of sight), then choose the N that maximise an observability index of the "
-        "identifiable parameters (greedy start, then exchanges). Prints the D and O1 indices and the condition "
-        "number of the chosen set against a random set of the same size from the same pool.",
+        "--acceptance-deg, in its line of sight, and away from singularities), then choose the N that maximise an "
+        "observability index of the identifiable parameters, or (--criterion rmse) that minimise the predicted "
+        "validation RMSE at the working poses (greedy start, then exchanges). Prints the D and O1 indices, the "
+        "condition number, the predicted validation RMSE and the least flange dexterity of the chosen set against "
+        "a random set of the same size from the same pool.",
         "output CSV (a joint-target file): '#' comment lines, then the header pose,q1_deg,...,q6_deg and\n"
         "one row per pose (ids M001, M002, ...). 'mdhcal compensate --targets' reads it as it is; after\n"
         "measuring, add the columns x_mm, y_mm, z_mm (x1_mm, y1_mm, z1_mm, x2_mm, ... for several spheres)\n"
@@ -50,7 +52,15 @@ def add(sub, common) -> None:
         "'mdhcal identify'. The comment lines record the plan; they do not set the sphere offset.\n\n"
         "criteria: d = log det(J^T J) (D-optimal), o1 = det(J^T J)^(1/2F) / sqrt(N) (Borm & Menq); for a\n"
         "fixed N they choose the same poses. J is the identification Jacobian with columns scaled by the\n"
-        "pool's RMS, over the F parameters the pool can separate.\n"
+        "pool's RMS, over the F parameters the pool can separate (kinematic errors, and the tracker\n"
+        "transform and sphere offsets where identify will estimate them).\n"
+        "rmse (the test-pose criterion of Klimchik et al.): the expected validation RMSE per axis at the\n"
+        "working poses, sqrt(trace(J_W C J_W^T) / (3 M_W)), C = sigma^2 (J^T J + prior)^-1 the parameter\n"
+        "covariance identify will report; the tracker transform is a nuisance (J_W has no column for it).\n"
+        "--working FILE: the poses that matter (a joint-target CSV: q1_deg..q6_deg, like --targets of\n"
+        "compensate; it implies --criterion rmse); without it, --working-poses poses drawn from the\n"
+        "workspace. Every criterion keeps away from singularities: the smallest singular value of the\n"
+        "flange Jacobian (linear rows divided by the reach, 2.96 m for the shipped arm) is at least 0.03.\n"
         f"--target-offset-mm: the sphere(s) of the plan (default {offset}); the facing check uses the first.\n"
         "--frame tracker (default with --tracker-mm): the tracker-to-base transform is identified with\n"
         "the errors, so its six columns are planned for too.\n\n"
@@ -61,7 +71,12 @@ def add(sub, common) -> None:
     p.add_argument("--acceptance-deg", metavar="A", type=_acceptance, default=30.0,
                    help="half-angle of the sphere's acceptance cone, with --tracker-mm (default 30)")  # fmt: skip
     p.add_argument("--pool", metavar="K", type=positive_int, default=5000, help="candidate poses (default 5000)")
-    p.add_argument("--criterion", choices=CRITERIA, default="d", help="d (default) or o1")
+    p.add_argument("--criterion", choices=CRITERIA, help="d (default), o1, or rmse (default with --working)")
+    p.add_argument("--working", metavar="FILE", help="working poses (joint-target CSV) for the predicted RMSE")
+    p.add_argument("--working-poses", metavar="N", type=positive_int, default=200,
+                   help="without --working: workspace poses the RMSE is predicted at (default 200)")  # fmt: skip
+    p.add_argument("--sigma-mm", metavar="S", type=positive, default=0.01,
+                   help="tracker noise per axis of the predicted RMSE (default 0.01)")  # fmt: skip
     p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of the pool and the search (default 0)")
     p.add_argument("--frame", choices=FRAMES, help="frame the points will be measured in (see below)")
     add_offset(p, f"default {offset}")
@@ -77,34 +92,48 @@ def run(args: argparse.Namespace) -> int:
     rules = {"mine": _is_planned, "what": "planned by mdhcal", "force": args.force}
     check_output(args.output, **rules)  # before the work
     model = load_model_noted(args.model)
+    criterion = args.criterion or ("rmse" if args.working else "d")
+    working = None if args.working is None else load_targets(args.working, model.table).q
     offsets_mm = np.array(args.target_offset_mm or [DEMO_TARGET_OFFSET_MM], dtype=float)
     frame = args.frame or ("tracker" if args.tracker_mm else "base")
     tracker = None if args.tracker_mm is None else np.array(args.tracker_mm) * MM
     steps = Progress(3, not args.quiet)
     steps(f"drawing {args.pool} candidate poses{' the tracker can see' if tracker is not None else ''}")
-    outcome = run_plan(model.table, args.n_poses, pool_size=args.pool, criterion=args.criterion, seed=args.seed,
+    outcome = run_plan(model.table, args.n_poses, pool_size=args.pool, criterion=criterion, seed=args.seed,
                        tracker_position=tracker, acceptance_deg=args.acceptance_deg,
                        target_offsets=offsets_mm * MM, frame=frame,
-                       progress=_percent(steps, args.n_poses, not args.quiet))  # fmt: skip
+                       progress=_percent(steps, args.n_poses, not args.quiet), working=working,
+                       n_working=args.working_poses, sigma=args.sigma_mm * MM)  # fmt: skip
     plan = outcome.plan
     steps(f"writing {shown(args.output)}")
     spheres = "; ".join("(" + ", ".join(f"{v:g}" for v in row) + ")" for row in offsets_mm)
     where = "no tracker check" if tracker is None else f"tracker at ({', '.join(f'{v:g}' for v in args.tracker_mm)}) mm"
     comments = [
-        f"{PLANNED_MARK}: {args.n_poses} of {outcome.pool_size} candidate poses, criterion {args.criterion}, "
+        f"{PLANNED_MARK}: {args.n_poses} of {outcome.pool_size} candidate poses, criterion {criterion}, "
         f"seed {args.seed}, model {model.table.name}, {frame} frame, {where}",
         f"planned for sphere(s) at {spheres} mm in the flange frame",
-        f"D = {plan.log_det:.6g}, O1 = {plan.o1:.6g}, condition number {plan.condition_number:.6g}",
+        f"D = {plan.log_det:.6g}, O1 = {plan.o1:.6g}, condition number {plan.condition_number:.6g}; predicted "
+        f"validation RMSE {plan.predicted_rmse / MM:.6g} mm per axis at {_working_text(args, outcome)} "
+        f"(sigma {args.sigma_mm:g} mm); least flange dexterity {plan.dexterity:.3g}",
     ]
     output = write_output(args.output, targets_csv(model.table, plan.q, outcome.pose_ids, comments), **rules)
     info = sys.stderr if output is None else sys.stdout  # with '-o -' stdout holds the CSV alone
     print(f"wrote {'the CSV to standard output' if output is None else output}: {args.n_poses} poses chosen from "
-          f"{outcome.pool_size} candidates (criterion {args.criterion}, seed {args.seed}, {frame} frame)",
+          f"{outcome.pool_size} candidates (criterion {criterion}, seed {args.seed}, {frame} frame)",
           file=info)  # fmt: skip
     held = f"; not separable by the pool, left out: {', '.join(plan.held)}" if plan.held else ""
     print(f"scored {len(plan.parameters)} identifiable parameters{held}", file=info)
     _print_scores(plan, outcome.random_scores, info)
+    print(f"predicted at {_working_text(args, outcome)}, tracker sigma {args.sigma_mm:g} mm; the comprehensive "
+          f"RMSE (identify's validation RMSE) is sqrt(3) times the per-axis one", file=info)  # fmt: skip
     return 0
+
+
+def _working_text(args: argparse.Namespace, outcome) -> str:
+    """``the 40 working poses of cell.csv`` or ``200 workspace poses (seed 0)``."""
+    if args.working is not None:
+        return f"the {outcome.n_working} working poses of {args.working}"
+    return f"{outcome.n_working} workspace poses (seed {args.seed})"
 
 
 def _acceptance(text: str) -> float:
@@ -137,6 +166,8 @@ def _print_scores(plan, random_scores: dict[str, float], out) -> None:
         ("D index, log det(J^T J)", f"{plan.log_det:.2f}", f"{random_scores['log_det']:.2f}"),
         ("O1 index", f"{plan.o1:.4f}", f"{random_scores['o1']:.4f}"),
         ("condition number", f"{plan.condition_number:.2f}", f"{random_scores['condition_number']:.2f}"),
+        ("predicted RMSE/axis [mm]", f"{plan.predicted_rmse / MM:.5f}", f"{random_scores['predicted_rmse'] / MM:.5f}"),
+        ("least flange dexterity", f"{plan.dexterity:.3f}", f"{random_scores['dexterity']:.3f}"),
     ]
     print(f"{'':<26}{'planned':>10}  {'random (same pool and size)':>28}", file=out)
     for label, planned, random in rows:
