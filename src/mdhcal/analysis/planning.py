@@ -127,7 +127,8 @@ def plan_poses(
             visits count one each, ``total = n (1 + max_passes)``; the last call
             is ``(total, total)`` even when the exchange stops early.
         rng: Shuffles the order of the exchange visits; None for pool order.
-        max_passes: Most exchange passes over the chosen poses.
+        max_passes: Most exchange passes over the chosen poses (``rmse``: at most
+            :data:`mdhcal.analysis.working.EXCHANGE_PASSES`, its greedy start is already within 1 %).
         working: Working joint values [rad], shape (M_W, N): needed for ``rmse``; with the other
             criteria they only give ``predicted_rmse``.
         sigma: Tracker noise per axis [m] of the prediction.
@@ -195,8 +196,9 @@ def _search(
         chosen, history = _exchange(blocks, chosen, allowed, max_passes, rng, lambda done: report(n + done, total))
     else:
         chosen = _working.greedy(blocks, judge, n, allowed, lambda done: report(done, total))
+        passes = min(max_passes, _working.EXCHANGE_PASSES)
         chosen, history = _working.exchange(
-            blocks, judge, chosen, allowed, max_passes, rng, lambda done: report(n + done, total)
+            blocks, judge, chosen, allowed, passes, rng, lambda done: report(n + done, total)
         )
     report(total, total)
     return chosen, history

@@ -36,7 +36,10 @@ from .information import PoolInformation
 Array = npt.NDArray[np.float64]
 
 GREEDY_RIDGE = 1e-6  # added to M (scaled units) of columns without a prior while it is rank deficient
-_EXCHANGE_TOL = 1e-9  # least relative fall of trace(G M^-1) of an accepted exchange
+_EXCHANGE_TOL = 1e-4  # least relative fall of trace(G M^-1) (the squared RMSE) of an accepted exchange
+# Exchange passes of plan_poses: on 50 of 2000 poses the greedy start predicted 0.5 % more than 20 passes,
+# 1 pass 0.2 %, 3 passes 0.05 %; each pass scores the pool once per planned pose.
+EXCHANGE_PASSES = 3
 _REFRESH = 25  # Woodbury updates between two fresh Cholesky inverses
 
 
@@ -113,12 +116,10 @@ def woodbury_remove(inverse: Array, block: Array) -> Array:
 def gains(blocks: Array, inverse: Array, gram: Array) -> Array:
     """trace(G M^-1) - trace(G (M + A_k^T A_k)^-1) for every candidate, shape (K,), blocks (K, R, F)."""
     k, rows, f = blocks.shape
-    flat = blocks.reshape(-1, f)
-    left = (flat @ inverse).reshape(k, rows, f)  # A M^-1
-    weighted = (flat @ (inverse @ gram @ inverse)).reshape(k, rows, f)  # A M^-1 G M^-1
-    c = np.eye(rows) + left @ blocks.transpose(0, 2, 1)
-    d = weighted @ blocks.transpose(0, 2, 1)
-    return np.trace(np.linalg.solve(c, d), axis1=1, axis2=2)
+    both = (blocks.reshape(-1, f) @ np.hstack([inverse, inverse @ gram @ inverse])).reshape(k, rows, 2 * f)
+    c = np.eye(rows) + both[..., :f] @ blocks.transpose(0, 2, 1)  # I + A M^-1 A^T
+    d = both[..., f:] @ blocks.transpose(0, 2, 1)  # A M^-1 G M^-1 A^T
+    return np.einsum("krs,ksr->k", np.linalg.inv(c), d)
 
 
 def greedy(blocks: Array, criterion: WorkingCriterion, n: int, allowed: Array, report: Callable[[int], None]) -> Array:
@@ -170,7 +171,8 @@ def exchange(
             gain = np.where(allowed & ~in_design, gains(blocks, without, criterion.gram), -np.inf)
             j = int(np.argmax(gain))
             own = float(gains(blocks[i : i + 1], without, criterion.gram)[0])
-            if gain[j] > own + _EXCHANGE_TOL * max(own, 1e-300):
+            current = float(np.trace(criterion.gram @ without)) - own  # trace(G M^-1) with pose i
+            if gain[j] - own > _EXCHANGE_TOL * current:
                 information += blocks[j].T @ blocks[j] - blocks[i].T @ blocks[i]
                 chosen[slot], in_design[i], in_design[j] = j, False, True
                 history.append(criterion.rmse(information))
