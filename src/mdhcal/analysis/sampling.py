@@ -101,7 +101,10 @@ def characteristic_length(table: MdhTable) -> float:
     """
     links = table.links
     lengths = [abs(links[0].a)] + [float(np.hypot(link.a, link.d)) for link in links[1:]]
-    return max(float(sum(lengths) + np.linalg.norm(table.transform_flange_to_frame_n[:3, 3])), 1e-3)
+    reach = float(sum(lengths) + np.linalg.norm(table.transform_flange_to_frame_n[:3, 3]))
+    if not reach > 0.0:
+        raise ValueError(f"the arm {table.name!r} has no length to scale its flange Jacobian by")
+    return reach
 
 
 def flange_dexterity(robot: MdhRobot, q: npt.ArrayLike, length_m: float | None = None) -> Array:
