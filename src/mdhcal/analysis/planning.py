@@ -189,6 +189,8 @@ def _search(
 
     Returns the chosen rows, shape (n,), and the history: log det, or the predicted RMSE with ``judge``.
     """
+    if judge is not None:
+        max_passes = min(max_passes, _working.EXCHANGE_PASSES)
     total = n * (1 + max_passes)
     report = progress if progress is not None else (lambda done, total: None)
     if judge is None:
@@ -196,9 +198,8 @@ def _search(
         chosen, history = _exchange(blocks, chosen, allowed, max_passes, rng, lambda done: report(n + done, total))
     else:
         chosen = _working.greedy(blocks, judge, n, allowed, lambda done: report(done, total))
-        passes = min(max_passes, _working.EXCHANGE_PASSES)
         chosen, history = _working.exchange(
-            blocks, judge, chosen, allowed, passes, rng, lambda done: report(n + done, total)
+            blocks, judge, chosen, allowed, max_passes, rng, lambda done: report(n + done, total)
         )
     report(total, total)
     return chosen, history
