@@ -28,6 +28,7 @@ from ..model.robot import MdhRobot
 from . import working as _working
 from .information import PoolInformation, o1_index, pool_information
 from .sampling import MIN_DEXTERITY, flange_dexterity
+from .working import exchange_passes, inverse_spd, swap
 
 Array = npt.NDArray[np.float64]
 Progress = Callable[[int, int], None]
@@ -225,14 +226,6 @@ def _pose_plan(info: PoolInformation, pool: Array, chosen: Array, history: list[
     )
 
 
-def _inverse(matrix: Array) -> Array:
-    """Inverse of a symmetric positive-definite matrix by Cholesky."""
-    import scipy.linalg
-
-    factor = scipy.linalg.cho_factor(matrix)
-    return scipy.linalg.cho_solve(factor, np.eye(len(matrix)))
-
-
 def _quadratic(blocks: Array, inverse: Array) -> Array:
     """A_k M^-1 A_k^T for every candidate, shape (K, R, R)."""
     k, rows, f = blocks.shape
@@ -262,7 +255,7 @@ def _greedy(blocks: Array, n: int, allowed: npt.NDArray[np.bool_], report: Calla
     free = allowed.copy()
     chosen = []
     for step in range(n):
-        gain = _log_det(np.eye(rows) + _quadratic(blocks, _inverse(information)))
+        gain = _log_det(np.eye(rows) + _quadratic(blocks, inverse_spd(information)))
         j = int(np.argmax(np.where(free, gain, -np.inf)))
         chosen.append(j)
         free[j] = False
@@ -296,28 +289,25 @@ def _exchange(
     in_design = np.zeros(k, dtype=bool)
     in_design[chosen] = True
     flat, identity = blocks.reshape(-1, f), np.eye(rows)
-    visits, stale = 0, True
-    for _ in range(max_passes):
-        swapped = False
-        for slot in np.arange(len(chosen)) if rng is None else rng.permutation(len(chosen)):
-            if stale:  # M changed: refresh M^-1 and every candidate's C_jj
-                inverse = _inverse(information)
-                quadratic = _quadratic(blocks, inverse)
-                added = identity + quadratic
-                added_inverse, log_added = np.linalg.inv(added), _log_det(added)
-            i = chosen[slot]
-            cross = (flat @ (inverse @ blocks[i].T)).reshape(k, rows, rows)  # X_j
-            removal = identity - quadratic[i] + cross.transpose(0, 2, 1) @ (added_inverse @ cross)
-            gain = np.where(in_design | ~allowed, -np.inf, log_added + _log_det(removal))
-            j = int(np.argmax(gain))
-            stale = bool(gain[j] > _EXCHANGE_TOL)
-            if stale:
-                information += blocks[j].T @ blocks[j] - blocks[i].T @ blocks[i]
-                chosen[slot], in_design[i], in_design[j] = j, False, True
-                history.append(float(np.linalg.slogdet(information)[1]))
-                swapped = True
-            visits += 1
-            report(visits)
-        if not swapped:
-            break
+    cache: dict[str, Array] = {}
+
+    def visit(slot: int) -> bool:
+        if not cache:  # M changed: refresh M^-1 and every candidate's C_jj
+            cache["inverse"] = inverse_spd(information)
+            cache["quadratic"] = _quadratic(blocks, cache["inverse"])
+            added = identity + cache["quadratic"]
+            cache["added_inverse"], cache["log_added"] = np.linalg.inv(added), _log_det(added)
+        i = chosen[slot]
+        cross = (flat @ (cache["inverse"] @ blocks[i].T)).reshape(k, rows, rows)  # X_j
+        removal = identity - cache["quadratic"][i] + cross.transpose(0, 2, 1) @ (cache["added_inverse"] @ cross)
+        gain = np.where(in_design | ~allowed, -np.inf, cache["log_added"] + _log_det(removal))
+        j = int(np.argmax(gain))
+        if gain[j] <= _EXCHANGE_TOL:
+            return False
+        swap(blocks, information, chosen, in_design, slot, j)
+        history.append(float(np.linalg.slogdet(information)[1]))
+        cache.clear()
+        return True
+
+    exchange_passes(len(chosen), max_passes, rng, report, visit)
     return chosen, history

@@ -63,7 +63,7 @@ class WorkingCriterion:
         Raises:
             IdentificationError: when M is singular (the poses cannot separate the parameters).
         """
-        return self.sigma * float(np.sqrt(max(np.trace(self.gram @ _inverse(information + np.diag(self.ridge))), 0)))
+        return self.sigma * float(np.sqrt(max(np.trace(self.gram @ inverse_spd(information + np.diag(self.ridge))), 0)))
 
 
 def working_criterion(
@@ -130,14 +130,14 @@ def greedy(blocks: Array, criterion: WorkingCriterion, n: int, allowed: Array, r
     """
     f = blocks.shape[2]
     start = np.diag(criterion.ridge + np.where(criterion.ridge > 0, 0.0, GREEDY_RIDGE))
-    inverse, information = _inverse(start), np.zeros((f, f))
+    inverse, information = inverse_spd(start), np.zeros((f, f))
     free, chosen = allowed.copy(), []
     for step in range(n):
         j = int(np.argmax(np.where(free, gains(blocks, inverse, criterion.gram), -np.inf)))
         chosen.append(j)
         free[j] = False
         information += blocks[j].T @ blocks[j]
-        inverse = _inverse(start + information) if (step + 1) % _REFRESH == 0 else woodbury_add(inverse, blocks[j])
+        inverse = inverse_spd(start + information) if (step + 1) % _REFRESH == 0 else woodbury_add(inverse, blocks[j])
         report(step + 1)
     return np.array(chosen, dtype=int)
 
@@ -162,29 +162,53 @@ def exchange(
     history = [criterion.rmse(information)]
     in_design = np.zeros(len(blocks), dtype=bool)
     in_design[chosen] = True
-    visits = 0
-    for _ in range(max_passes):
-        swapped = False
-        for slot in np.arange(len(chosen)) if rng is None else rng.permutation(len(chosen)):
-            i = chosen[slot]
-            without = woodbury_remove(_inverse(information + ridge), blocks[i])
-            gain = np.where(allowed & ~in_design, gains(blocks, without, criterion.gram), -np.inf)
-            j = int(np.argmax(gain))
-            own = float(gains(blocks[i : i + 1], without, criterion.gram)[0])
-            current = float(np.trace(criterion.gram @ without)) - own  # trace(G M^-1) with pose i
-            if gain[j] - own > _EXCHANGE_TOL * current:
-                information += blocks[j].T @ blocks[j] - blocks[i].T @ blocks[i]
-                chosen[slot], in_design[i], in_design[j] = j, False, True
-                history.append(criterion.rmse(information))
-                swapped = True
-            visits += 1
-            report(visits)
-        if not swapped:
-            break
+
+    def visit(slot: int) -> bool:
+        i = chosen[slot]
+        without = woodbury_remove(inverse_spd(information + ridge), blocks[i])
+        gain = np.where(allowed & ~in_design, gains(blocks, without, criterion.gram), -np.inf)
+        j = int(np.argmax(gain))
+        own = float(gains(blocks[i : i + 1], without, criterion.gram)[0])
+        current = float(np.trace(criterion.gram @ without)) - own  # trace(G M^-1) with pose i
+        if gain[j] - own <= _EXCHANGE_TOL * current:
+            return False
+        swap(blocks, information, chosen, in_design, slot, j)
+        history.append(criterion.rmse(information))
+        return True
+
+    exchange_passes(len(chosen), max_passes, rng, report, visit)
     return chosen, history
 
 
-def _inverse(matrix: Array) -> Array:
+def exchange_passes(
+    n: int,
+    max_passes: int,
+    rng: np.random.Generator | None,
+    report: Callable[[int], None],
+    visit: Callable[[int], bool],
+) -> None:
+    """Visit the ``n`` slots of a design in passes (in an order shuffled by ``rng``, or in order) until one
+    makes no swap or ``max_passes`` are done; ``visit(slot)`` tries a swap and says whether it made one,
+    ``report(visits)`` counts the visits."""
+    visits = 0
+    for _ in range(max_passes):
+        swapped = False
+        for slot in np.arange(n) if rng is None else rng.permutation(n):
+            swapped |= visit(int(slot))
+            visits += 1
+            report(visits)
+        if not swapped:
+            return
+
+
+def swap(blocks: Array, information: Array, chosen: Array, in_design: Array, slot: int, j: int) -> None:
+    """Put candidate ``j`` in ``slot`` of ``chosen`` in place: M (F, F), the design mask (K,) follow."""
+    i = chosen[slot]
+    information += blocks[j].T @ blocks[j] - blocks[i].T @ blocks[i]
+    chosen[slot], in_design[i], in_design[j] = j, False, True
+
+
+def inverse_spd(matrix: Array) -> Array:
     """Inverse of a symmetric positive-definite matrix by Cholesky.
 
     Raises:
