@@ -1,6 +1,6 @@
 """Do planned poses calibrate better at the working poses than random ones? A paired comparison over seeds.
 
-    python scripts/bench_planning.py [--seeds 6] [--pool 1000] [--poses 25] [--repeats 5]
+    python scripts/bench_planning.py [--seeds 6] [--pool 2000] [--poses 25] [--repeats 10]
                                      [--working workspace|region] [--validation 100] [--timing]
 
 Per seed: a candidate pool (:func:`mdhcal.analysis.candidates.candidate_pool`) on the shipped arm with
@@ -18,6 +18,15 @@ Printed: per seed the measured and predicted RMSEs of the three sets (comprehens
 3-D error, sqrt(3) times the per-axis RMSE that the criterion states); then the mean ratio
 rmse-planned / random, the seeds where the rmse plan wins, and with ``--timing`` the time of planning
 50 poses out of 2000 by each criterion.
+
+Reference (defaults, 6 seeds; issue 15 asks for at most 0.85 and better in 5 of 6):
+- ``--working workspace``: rmse plan 0.0094 mm, d plan 0.0093 mm, random 0.0118 mm: 0.80x random,
+  better in 6/6; the rmse and d plans are equal within the noise (predicted 0.0094 mm both).
+- ``--working region``: rmse plan 0.0087 mm, d plan 0.0093 mm, random 0.0116 mm: 0.75x random, better
+  in 6/6, and better than the d plan in 5/6.
+- The predicted RMSEs agree with the measured ones to about 10 %.
+Run time: about 3 minutes on one core (most of it the 180 identifications). ``--timing`` (unloaded):
+d 1.8 s, rmse 3.3 s for 50 of 2000 poses.
 """
 
 from __future__ import annotations
@@ -108,9 +117,9 @@ def timing() -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=6, help="number of seeds (0, 1, ...)")
-    parser.add_argument("--pool", type=int, default=1000, help="candidate pool size")
+    parser.add_argument("--pool", type=int, default=2000, help="candidate pool size")
     parser.add_argument("--poses", type=int, default=25, help="poses planned, and drawn at random")
-    parser.add_argument("--repeats", type=int, default=5, help="noise draws per pose set")
+    parser.add_argument("--repeats", type=int, default=10, help="noise draws per pose set")
     parser.add_argument("--working", choices=("workspace", "region"), default="workspace", help="working poses")
     parser.add_argument("--validation", type=int, default=100, help="held-out working poses, measured exactly")
     parser.add_argument("--timing", action="store_true", help="also time 50 of 2000 poses")
