@@ -25,7 +25,7 @@ Reference (defaults, 6 seeds; issue 15 asks for at most 0.85 and better in 5 of 
 - ``--working region``: rmse plan 0.0087 mm, d plan 0.0093 mm, random 0.0116 mm: 0.75x random, better
   in 6/6, and better than the d plan in 5/6.
 - The predicted RMSEs agree with the measured ones to about 10 %.
-Run time: about 3 minutes on one core (most of it the 180 identifications). ``--timing`` (unloaded):
+Run time: about 3 minutes on one core (most of it the 180 identifications). ``--timing`` on the 2 shared cores:
 d 1.8 s, rmse 3.3 s for 50 of 2000 poses.
 """
 

@@ -26,10 +26,11 @@ def _linear_draw(rng: np.random.Generator, poses: int = 60, parameters: int = 20
 
 def test_clean_data_show_a_flag_at_the_stated_rate(rng) -> None:
     visible = np.ones((60, 1), dtype=bool)
-    draws = 2000
-    alarms = sum(len(flag_outliers(*_linear_draw(rng), visible).flagged) > 0 for _ in range(draws))
-    # binomial(2000, 0.01): mean 20, sd 4.4 (the old median-scale chi-square test alarmed in about 1.7 % of draws)
-    assert 6 <= alarms <= 36, alarms
+    draws = 1000
+    # 40 parameters on 180 rows: leverage 0.22 on average, uneven; the residuals are smaller than the noise
+    alarms = sum(len(flag_outliers(*_linear_draw(rng, parameters=40), visible).flagged) > 0 for _ in range(draws))
+    # binomial(1000, 0.01): mean 10, sd 3.1 (the old median-scale chi-square test alarmed in about 3 % of draws)
+    assert 2 <= alarms <= 20, alarms
 
 
 def test_statistic_is_the_leave_one_out_prediction_error(rng) -> None:

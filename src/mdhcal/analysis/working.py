@@ -209,16 +209,18 @@ def swap(blocks: Array, information: Array, chosen: Array, in_design: Array, slo
 
 
 def inverse_spd(matrix: Array) -> Array:
-    """Inverse of a symmetric positive-definite matrix by Cholesky.
+    """Inverse of a symmetric positive-definite matrix, shape (F, F), by its Cholesky factor L: L^-T L^-1.
+
+    numpy's own LAPACK: for these small matrices SciPy's ``cho_solve`` took 20 ms instead of 0.1 ms on a
+    loaded machine (OpenBLAS threads).
 
     Raises:
         IdentificationError: when the matrix is not positive definite (a singular design).
     """
-    import scipy.linalg
-
     try:
-        factor = scipy.linalg.cho_factor(matrix)
-    except scipy.linalg.LinAlgError as err:
+        lower = np.linalg.cholesky(matrix)
+    except np.linalg.LinAlgError as err:
         rank = int(np.linalg.matrix_rank(matrix))
         raise IdentificationError("the planned poses leave the information matrix singular", rank=rank) from err
-    return scipy.linalg.cho_solve(factor, np.eye(len(matrix)))
+    inverse_lower = np.linalg.inv(lower)
+    return inverse_lower.T @ inverse_lower

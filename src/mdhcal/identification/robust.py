@@ -106,6 +106,8 @@ def flag_outliers(
     Returns:
         The flagged poses, the statistics and the levels.
     """
+    from scipy.special import gammaincc  # scipy.special imports in ~0.1 s, scipy.stats in ~0.5 s
+
     residuals, jacobian, visible = _masked(residuals, jacobian, visible)
     rows = 3 * visible.sum(axis=1)
     tested = rows > 0
@@ -115,7 +117,7 @@ def flag_outliers(
     norms = np.linalg.norm(residuals, axis=2)
     scale = robust_scale(norms[visible]) if visible.any() else 1.0
     squared = (residuals**2).sum(axis=(1, 2)) / scale**2
-    p_values = np.array([chi2_sf(float(s), int(k)) for s, k in zip(squared, np.maximum(rows, 1))])
+    p_values = gammaincc(np.maximum(rows, 1) / 2.0, squared / 2.0)  # chi-square tail, rows dof
     clean = tested & (p_values >= per_pose)
     statistic, rounds, noise = np.full(len(rows), np.nan), 0, scale**2
     enough = f + int(rows.max(initial=3))  # clean equations needed to judge the others
@@ -142,7 +144,7 @@ def _deletion_test(
     residuals: Array, jacobian: Array, rows: Array, clean: Array, prior: Array
 ) -> tuple[Array, Array, float]:
     """Step 2-4 of :func:`flag_outliers`: T_i, P(F > T_i) per pose, shape (M,) each, and s^2."""
-    from scipy.special import fdtrc  # the F distribution's tail; scipy.special imports in ~0.1 s
+    from scipy.special import fdtrc  # the F distribution's tail
 
     m, s, _, f = jacobian.shape
     e = residuals.reshape(m, 3 * s)
@@ -165,28 +167,10 @@ def _deletion_test(
 
 
 def _inverse(normal: Array) -> Array:
-    """Inverse of the (F, F) normal matrix by Cholesky; the pseudo-inverse if it is not positive definite."""
-    import scipy.linalg
-
+    """Inverse of the (F, F) normal matrix by its Cholesky factor (numpy's LAPACK, fast for small matrices
+    also on a loaded machine); the pseudo-inverse if it is not positive definite."""
     try:
-        return scipy.linalg.cho_solve(scipy.linalg.cho_factor(normal), np.eye(len(normal)))
-    except scipy.linalg.LinAlgError:
+        inverse_lower = np.linalg.inv(np.linalg.cholesky(normal))
+    except np.linalg.LinAlgError:
         return np.linalg.pinv(normal)
-
-
-def chi2_sf(x: float, dof: int) -> float:
-    """P(X > x) for X chi-square with an integer ``dof`` >= 1 (``scipy.stats.chi2.sf``).
-
-    The regularized upper incomplete gamma function Q(dof/2, x/2) in closed
-    form, with y = x/2: ``sum_{i<m} exp(-y) y^i / i!`` for dof = 2m, and
-    ``erfc(sqrt(y)) + sum_{i<m} exp(-y) y^(i+1/2) / Gamma(i+3/2)`` for
-    dof = 2m + 1; each term through its logarithm, so that no power overflows.
-    """
-    if dof < 1:
-        raise ValueError(f"dof must be >= 1, got {dof}")
-    y = max(x, 0.0) / 2.0
-    if y == 0.0:
-        return 1.0
-    half = 0.0 if dof % 2 == 0 else 0.5
-    terms = sum(math.exp((i + half) * math.log(y) - y - math.lgamma(i + half + 1.0)) for i in range(dof // 2))
-    return terms + (math.erfc(math.sqrt(y)) if half else 0.0)
+    return inverse_lower.T @ inverse_lower
