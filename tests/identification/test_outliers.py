@@ -95,3 +95,16 @@ def test_the_level_is_printed_and_in_the_json() -> None:
     assert result.to_dict()["outlier_level"] == FLAG_ALPHA
     line = outlier_line(result)
     assert line.startswith("outliers: 4 flagged") and "false-alarm rate 1 % over all 64 poses" in line
+
+
+def test_blocks_of_poses_give_the_same_test(rng, monkeypatch) -> None:
+    from mdhcal.identification import robust
+
+    residual, jac = _linear_draw(rng, poses=30, parameters=6)
+    residual[4] += 30.0
+    visible = np.ones((30, 1), dtype=bool)
+    whole = flag_outliers(residual, jac, visible)
+    monkeypatch.setattr(robust, "_BLOCK_POSES", 7)  # 5 blocks, the last one short
+    blocked = flag_outliers(residual, jac, visible)
+    np.testing.assert_allclose(blocked.statistic, whole.statistic, rtol=1e-10)
+    assert blocked.flagged.tolist() == whole.flagged.tolist() == [4]

@@ -24,6 +24,7 @@ THRESHOLD = 2.7954834829151074  # sqrt(chi2.ppf(0.95, 3)): 95 % of clean 3-D res
 _CHI3_MEDIAN = 1.5381722544550522  # sqrt(chi2.ppf(0.5, 3))
 FLAG_ALPHA = 0.01  # family-wise false-alarm rate of the outlier flags: P(any clean pose flagged)
 _FLAG_ROUNDS = 10  # refits without the flagged poses, at most
+_BLOCK_POSES = 1 << 15  # poses whose leverage blocks are computed at once
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,7 +137,9 @@ def _masked(residuals: Array, jacobian: Array, visible: Array) -> tuple[Array, A
     """Residuals and Jacobian with the rows of unseen spheres set to 0, shapes (M, S, 3) and (M, S, 3, F)."""
     visible = np.asarray(visible, dtype=bool)
     residuals = np.where(visible[..., None], np.nan_to_num(np.asarray(residuals, dtype=float)), 0.0)
-    jacobian = np.where(visible[..., None, None], np.nan_to_num(np.asarray(jacobian, dtype=float)), 0.0)
+    jacobian = np.asarray(jacobian, dtype=float)
+    if not visible.all():  # no copy of the (large) Jacobian when every sphere was seen
+        jacobian = np.where(visible[..., None, None], np.nan_to_num(jacobian), 0.0)
     return residuals, jacobian, visible
 
 
@@ -147,16 +150,22 @@ def _deletion_test(
     from scipy.special import fdtrc  # the F distribution's tail
 
     m, s, _, f = jacobian.shape
-    e = residuals.reshape(m, 3 * s)
-    jac = jacobian.reshape(m, 3 * s, f)
-    normal = np.einsum("mrf,mrg->fg", jac[clean], jac[clean]) + prior
+    e, jac = residuals.reshape(m, 3 * s), jacobian.reshape(m, 3 * s, f)
+    blocks = [slice(k, k + _BLOCK_POSES) for k in range(0, m, _BLOCK_POSES)]  # bounded scratch arrays
+    normal, rhs = prior.copy(), np.zeros(f)
+    for block in blocks:
+        weighted = (jac[block] * clean[block, None, None]).reshape(-1, f)
+        normal += weighted.T @ jac[block].reshape(-1, f)
+        rhs += weighted.T @ e[block].reshape(-1)
     inverse = _inverse(normal)
-    step = inverse @ np.einsum("mrf,mr->f", jac[clean], e[clean])
+    step = inverse @ rhs
     e = e - jac @ step
-    leverage = jac @ inverse @ jac.transpose(0, 2, 1)  # (M, 3S, 3S)
-    sign = np.where(clean, -1.0, 1.0)[:, None, None]  # I - H for a fitted pose, I + H for a predicted one
-    covariance = np.eye(3 * s) + sign * leverage
-    quadratic = np.einsum("mr,mr->m", e, np.linalg.solve(covariance, e[..., None])[..., 0])
+    quadratic = np.empty(m)
+    for block in blocks:
+        leverage = (jac[block] @ inverse) @ jac[block].transpose(0, 2, 1)  # (B, 3S, 3S)
+        sign = np.where(clean[block], -1.0, 1.0)[:, None, None]  # I - H for a fitted pose, I + H for a predicted
+        covariance = np.eye(3 * s) + sign * leverage
+        quadratic[block] = np.einsum("mr,mr->m", e[block], np.linalg.solve(covariance, e[block][..., None])[..., 0])
     rss = float(np.sum(e[clean] ** 2))
     dof = float(rows[clean].sum() - f)
     own_dof = np.where(clean, dof - rows, dof)
