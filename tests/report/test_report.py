@@ -135,10 +135,12 @@ def test_outliers_box_near_the_top_only_when_given(run, report: str, tmp_path) -
     assert "<td>V007</td><td class=num>0.052</td>" in box and "<td>V031</td>" in box
     assert report.index('id="outliers"') < report.index('id="poses"')
     result = run[0]
+    assert f"false-alarm rate {100 * result.outlier_level:g} % over all {len(result.pose_ids)} poses" in box
     plain = write_report(tmp_path / "plain.html", result).read_text(encoding="utf-8")
     assert 'id="outliers"' not in plain
     empty = write_report(tmp_path / "empty.html", result, outliers=[]).read_text(encoding="utf-8")
     assert "no pose was flagged." in _element(empty, "outliers") and 'class="outliers"' not in empty  # no alarm
+    assert f"over all {len(result.pose_ids)} poses" in _element(empty, "outliers")
 
 
 def test_without_validation_the_headline_says_identification_poses(run, tmp_path) -> None:

@@ -9,6 +9,7 @@ import numpy as np
 from ..identification.metrics import Metrics, format_table6, format_table7
 from ..identification.parameters import COMPLIANCE
 from ..identification.result import IdentificationResult
+from ..identification.robust import outlier_level_text
 from ..units import MM, MM_PER_M
 
 
@@ -133,11 +134,6 @@ def outlier_line(result: IdentificationResult) -> str:
         f"outliers: {len(result.outliers)} flagged (improbably large residual for the noise of the others, "
         f"{result.loss} loss; {level}): {flagged}"
     )
-
-
-def outlier_level_text(level: float, n_poses: int) -> str:
-    """``false-alarm rate 1 % over all 64 poses``: the chance that a set without outliers shows a flag."""
-    return f"false-alarm rate {100 * level:g} % over all {n_poses} poses"
 
 
 def print_metric_tables(before: Metrics, after: Metrics, where: str, out: TextIO) -> None:

@@ -183,3 +183,8 @@ def _inverse(normal: Array) -> Array:
     except np.linalg.LinAlgError:
         return np.linalg.pinv(normal)
     return inverse_lower.T @ inverse_lower
+
+
+def outlier_level_text(level: float, n_poses: int) -> str:
+    """``false-alarm rate 1 % over all 64 poses``: the chance that a set without outliers shows a flag."""
+    return f"false-alarm rate {100 * level:g} % over all {n_poses} poses"

@@ -23,6 +23,7 @@ from .._runs import mark_markup
 from .._version import __version__
 from ..identification.metrics import Metrics, compute_metrics, format_table6, format_table7
 from ..identification.result import IdentificationResult, pose_errors
+from ..identification.robust import outlier_level_text
 from ._charts import MAX_BARS, PERCENTILES, _Evaluation, _mm, figures
 from ._tables import table, table8_html, text_table
 
@@ -124,7 +125,7 @@ def write_report(
     user += [(f"extra{k}", head, body) for k, (head, body) in enumerate(extra_sections or (), start=1)]
     sigma = _noise_sigma(result)
     charts = figures(result, view, sigma, {str(pid) for pid, _ in outliers or ()})
-    parts = [_header(title, result, view, sigma, source, scene), _outlier_box(outliers), _tables_section(view)]
+    parts = [_header(title, result, view, sigma, source, scene), _outlier_box(outliers, result), _tables_section(view)]
     parts += [_figure_sections(result, view, charts)]
     parts += [_parameters_section(result), _identifiability_section(result, charts["singular"])]
     parts += [_section(key, head, _user_content(body)) for key, head, body in user]
@@ -241,17 +242,18 @@ def _verdict(result: IdentificationResult, rmse_after: float, sigma: float | Non
     return text, at_floor and result.converged and not warnings
 
 
-def _outlier_box(outliers: Sequence[tuple[str, float]] | None) -> str:
+def _outlier_box(outliers: Sequence[tuple[str, float]] | None, result: IdentificationResult) -> str:
     if outliers is None:
         return ""
+    level = html.escape(outlier_level_text(result.outlier_level, len(result.pose_ids)))
     if not outliers:
-        return '<p class="note" id="outliers">Outlier check: no pose was flagged.</p>'
+        return f'<p class="note" id="outliers">Outlier check ({level}): no pose was flagged.</p>'
     rows = [[str(pid), f"{float(mm):.3f}"] for pid, mm in outliers]
     text = ("Check these measurements (tracker line of sight, target seated, pose id mix-up) before trusting the "
             "calibration. They are marked red in the per-pose figure.")  # fmt: skip
     listed = table(["Pose id", "Residual (mm)"], rows, numeric=(1,))
     return (f'<div class="outliers" id="outliers"><h2>Flagged outlier poses ({len(rows)})</h2>'
-            f"<p>{html.escape(text)}</p>{listed}</div>")  # fmt: skip
+            f"<p>{html.escape(text)} The test: {level}.</p>{listed}</div>")  # fmt: skip
 
 
 def _n_poses(view: _Evaluation) -> int:
