@@ -47,16 +47,21 @@ def _set_objects(html: str) -> set[str]:
     return {c["path"] for c in commands if c["type"] == "set_object"}
 
 
-def test_identify_writes_the_scene_of_its_validation_poses(identified: Path, data: Path) -> None:
-    html = (identified / "scene.html").read_text(encoding="utf-8")
-    assert OVERLAY_MARK in html and "<!-- mdhcal run:" in html
-    scene = _scene_data(html)
-    assert [p["id"] for p in scene["poses"]] == [f"V{k:03d}" for k in range(1, 11)]
-    assert all(len(p["before_mm"]) == 1 and p["before_mm"][0] > p["after_mm"][0] for p in scene["poses"])
-    # the corrected.urdf written beside it is the file drawn: its visuals, one node each
-    drawn = {p.split("/")[-1] for p in _set_objects(html) if p.startswith("/meshcat/calibration/corrected/")}
-    visuals = (identified / "corrected.urdf").read_text().count("<visual")
-    assert len(drawn) == visuals
+def test_view_draws_the_corrected_urdf_file_beside_the_calibration(identified: Path, tmp_path: Path) -> None:
+    # a copy of the run whose corrected.urdf has one more visual (a box on the flange) than mdhcal writes
+    run_copy = tmp_path / "run"
+    run_copy.mkdir()
+    (run_copy / "calibration.yaml").write_bytes((identified / "calibration.yaml").read_bytes())
+    text = (identified / "corrected.urdf").read_text(encoding="utf-8")
+    flange = text.index('<link name="flange">') + len('<link name="flange">')
+    extra = '<visual><geometry><box size="0.3 0.3 0.3"/></geometry></visual>'
+    (run_copy / "corrected.urdf").write_text(text[:flange] + extra + text[flange:], encoding="utf-8")
+    html = tmp_path / "scene.html"
+    assert run("view", "--calibration", run_copy / "calibration.yaml", "--html", html)[0] == 0
+    page = html.read_text(encoding="utf-8")
+    drawn = {p for p in _set_objects(page) if p.startswith("/meshcat/calibration/corrected/")}
+    assert len(drawn) == text.count("<visual") + 1  # every visual of the file, the extra box too
+    assert OVERLAY_MARK in page and "different visuals" in page  # the generated nominal URDF has one fewer
 
 
 def test_view_writes_every_pose_and_opens_at_pose(identified: Path, data: Path, tmp_path: Path) -> None:

@@ -29,10 +29,14 @@ import numpy.typing as npt
 from .._text import brief
 from .._yaml import dump_yaml, is_finite_number, line_of, parse_yaml
 from ..exceptions import InputError
+from ..identification.deflection import gravity_descriptions
 from ..identification.parameters import (
     BASE,
     COMPLIANCE,
+    DEFLECTION_GROUPS,
+    GRAVITY,
     KINEMATIC,
+    SCALE,
     TARGET,
     Parameter,
     ParameterSet,
@@ -41,9 +45,11 @@ from ..identification.parameters import (
 )
 from ..identification.result import TRACKER_TO_BASE
 from ..model.mdh_yaml import mdh_from_dict, mdh_to_dict
+from ..model.robot import MdhRobot
 from ..units import DEG, DEG_PER_RAD, MM_PER_M
 from ._file_records import (
     FileError,
+    cross_validation_dict,
     data_dict,
     identification_head,
     number_rows,
@@ -65,8 +71,15 @@ CALIBRATION_FORMAT = "mdhcal-calibration/1"
 # Physical ranges [SI]: a parameter's |value| and std beyond them are refused. An MD-H error over 1 m or
 # 180 deg is another arm; a tracker within 100 m; a sphere within 10 m of the flange; a compliance of
 # 0.01 rad/(N m) would let 100 N m turn a joint by a radian.
+_MOST_COMPLIANT, _HEAVIEST_KG = 1e-2, 1e5  # [rad/(N m)], [kg]
 _PARAMETER_RANGE = {(KINEMATIC, "m"): 1.0, (KINEMATIC, "rad"): np.pi, (BASE, "m"): 100.0, (BASE, "rad"): 2 * np.pi,
-                    (TARGET, "m"): 10.0, (COMPLIANCE, "rad/(N m)"): 1e-2}  # fmt: skip
+                    (TARGET, "m"): 10.0, (COMPLIANCE, "rad/(N m)"): _MOST_COMPLIANT,
+                    (GRAVITY, "rad/(N m)"): _MOST_COMPLIANT, (GRAVITY, "rad/N"): 10.0 * _MOST_COMPLIANT,
+                    (GRAVITY, "rad kg/(N m)"): _MOST_COMPLIANT * _HEAVIEST_KG,
+                    (GRAVITY, "rad kg/N"): _MOST_COMPLIANT * _HEAVIEST_KG,
+                    (SCALE, "1"): 0.1}  # fmt: skip
+# Gravity coefficients: a compliance within 0.01 rad/(N m) times a mass within 100 t (its moment within 1 m), a
+# payload centre of mass within 10 m; a transmission off by 10 % is another gear.
 _OFFSET_RANGE_MM = 1e4  # sphere offsets, their std and the payload centre of mass: within 10 m of the flange
 _TRACKER_RANGE_MM, _TRACKER_RANGE_DEG = 1e5, 360.0  # the tracker placement: within 100 m, angles within a turn
 
@@ -74,15 +87,18 @@ _IDENTIFICATION_KEYS = ("method", "rank", "n_parameters", "condition_number", "i
                         "unidentifiable", "metrics", "loss", "outliers")  # fmt: skip
 _KNOWN_KEYS = ("format", "created", "mdhcal_version", "parameters", "target_offsets_mm", "data", "frame",
                "base_transform", "target_offsets_std_mm", "covariance", "target_offsets_source", "parent",
-               "update", "payload_com_mm", "validation", "nominal_table", "warnings",
+               "update", "payload_com_mm", "gravity_columns", "validation", "nominal_table", "warnings",
+               "model_selection",
                *_IDENTIFICATION_KEYS)  # fmt: skip
 
 
 def to_file_dict(fields: Mapping[str, Any]) -> dict:
     """The YAML mapping of a calibration's fields (mm, deg), keys in the file's order.
 
-    ``payload_com_mm`` is written when the calibration has compliance
-    parameters (or a payload centre of mass other than 0).
+    ``payload_com_mm`` is written when the calibration has compliance or gravity
+    parameters (or a payload centre of mass other than 0); ``gravity_columns``
+    (what each ``g<j>_<column>`` stands for, found again from the nominal
+    table) when it has gravity parameters. It is derived: read, checked, not kept.
     """
     parameters: ParameterSet = fields["parameters"]
     provenance, identification = fields["provenance"], fields["identification"]
@@ -113,10 +129,15 @@ def to_file_dict(fields: Mapping[str, Any]) -> dict:
         out["outliers"] = outliers_list(identification)
         if identification.warnings:
             out["warnings"] = list(identification.warnings)
+        if identification.cross_validation is not None:
+            out["model_selection"] = cross_validation_dict(identification.cross_validation)
     out.update(provenance_tail(provenance))
     com = np.asarray(fields["payload_com"], dtype=float)
-    if len(parameters.group_indices(COMPLIANCE)) or np.any(com != 0.0):
+    if any(p.group in DEFLECTION_GROUPS and p.group != SCALE for p in parameters) or np.any(com != 0.0):
         out["payload_com_mm"] = [float(v * MM_PER_M) for v in com]
+    if len(parameters.group_indices(GRAVITY)):  # what each g<j>_<col> stands for (derived, not read back)
+        robot = MdhRobot.from_table(fields["nominal_table"])
+        out["gravity_columns"] = gravity_descriptions(robot, parameters)
     if fields["validation"] is not None:
         out["validation"] = validation_dict(fields["validation"])
     out["nominal_table"] = mdh_to_dict(fields["nominal_table"])
@@ -181,6 +202,7 @@ def _read(data: object, path: Path | None) -> Fields:
     if data.get("payload_com_mm") is not None:
         com = _within(number_rows(data, "payload_com_mm", one=True), _OFFSET_RANGE_MM, data, "payload_com_mm")
         fields["payload_com"] = com / MM_PER_M
+    _check_gravity_columns(data, fields["parameters"])
     fields["target_offsets_std"] = None
     if data.get("target_offsets_std_mm") is not None:
         std = _within(number_rows(data, "target_offsets_std_mm"), _OFFSET_RANGE_MM, data, "target_offsets_std_mm",
@@ -193,6 +215,21 @@ def _read(data: object, path: Path | None) -> Fields:
     fields["identification"] = _read_identification(data)
     fields["validation"] = None if data.get("validation") is None else read_validation(data)
     return fields
+
+
+def _check_gravity_columns(data: dict, parameters: ParameterSet) -> None:
+    """``gravity_columns``, when present, maps gravity parameter names to text (it is derived, so not kept)."""
+    record = data.get("gravity_columns")
+    if record is None:
+        return
+    if not isinstance(record, dict):
+        raise FileError("expected a mapping of gravity parameter names to text", line_of(data, "gravity_columns"),
+                        "gravity_columns")  # fmt: skip
+    for name, text in record.items():
+        if name not in parameters.names or parameters.parameters[parameters.index(name)].group != GRAVITY:
+            raise FileError("not a gravity parameter of 'parameters'", line_of(record, str(name)), str(name))
+        if not isinstance(text, str):
+            raise FileError(f"expected text, got {brief(text)}", line_of(record, str(name)), str(name))
 
 
 def _within(values: Array, bound: float, data: dict, key: str, where: str = "", low: float | None = None) -> Array:

@@ -14,12 +14,12 @@ from ..calibration.records import Comparison, ParentRecord, ValidationRecord
 from ..calibration.update import changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
 from ..exceptions import IdentificationError, InputError
 from ..identification.metrics import compute_metrics
-from ..identification.parameters import COMPLIANCE, KINEMATIC
+from ..identification.parameters import DEFLECTION_GROUPS, KINEMATIC
 from ..identification.result import IdentificationResult, pose_errors
 from ..identification.trust import Finding
 from ..measurements import MeasurementSet
 from ..units import MM_PER_M
-from ._identification import corrected_urdf_text, write_identification_report
+from ._identification import corrected_urdf_text, report_source, write_identification_report
 from ._outputs import prepare_set, text_sha256, write_set
 from ._trust import refuse_impossible_points, refuse_untrusted
 
@@ -132,9 +132,12 @@ def run_update(
         if report:
             progress("writing report.html")
             section = ("Update of the previous calibration", update_report_html(outcome, previous_path))
+            source = report_source(calibration.nominal_table.name, previous_path, data, calibration,
+                                   "Previous calibration")  # fmt: skip
             files["report"] = write_identification_report(folder / "report.html", result, previous.nominal_robot(),
                                                           ident.q, evaluation, [section], run_id=run_id,
-                                                          title="mdhcal calibration update report")  # fmt: skip
+                                                          title="mdhcal calibration update report",
+                                                          source=source)  # fmt: skip
         return files
 
     files, written = write_set(out, write)
@@ -172,7 +175,7 @@ def _changes(previous: Calibration, updated: Calibration) -> dict[str, float]:
     """Updated minus previous value of the robot's own parameters that moved [mm, deg, ...]."""
     before = dict(zip(previous.parameters.names, previous.values, strict=True))
     change = {p.name: float((v - before[p.name]) * p.to_display) for p, v in zip(updated.parameters, updated.values)
-              if p.group in (KINEMATIC, COMPLIANCE) and p.name in before}  # fmt: skip
+              if p.group in (KINEMATIC, *DEFLECTION_GROUPS) and p.name in before}  # fmt: skip
     return {name: c for name, c in change.items() if abs(c) > 1e-9}
 
 
