@@ -3,8 +3,8 @@
     python scripts/make_screenshots.py [--out docs/img]
 
 KR210: the scene.html of ``mdhcal demo`` (the paper's experiment, simulated).
-TIAGo: the scene.html of the README's TIAGo session (``mdhcal identify --urdf``
-on the 2021-11-30 motion-capture set), its meshes from example-robot-data;
+TIAGo: the README's TIAGo session (``mdhcal identify --urdf`` on the 2021-11-30
+motion-capture set), then ``mdhcal view --html`` of it, its meshes from example-robot-data;
 TIAGo's base meshes sit there under ``tiago_description/meshes/pmb2``, so a
 package folder with ``pmb2_description/meshes`` pointing at them is passed as
 ``--package-dir``. Both are rendered by headless Chromium (tests/chromium.py).
@@ -62,7 +62,7 @@ def main_(argv: list[str] | None = None) -> int:
         _mdhcal("demo", "--out", work / "demo", "-q")
         _save(work / "demo" / "scene.html", args.out / "scene-kr210.png", work)
         _mdhcal_tiago(work)
-        _save(work / "tiago" / "calib" / "scene.html", args.out / "scene-tiago.png", work)
+        _save(work / "tiago" / "scene.html", args.out / "scene-tiago.png", work)
     return 0
 
 
@@ -74,9 +74,13 @@ def _mdhcal_tiago(work: Path) -> None:
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
     subprocess.run([sys.executable, str(ROOT / "scripts" / "benchmark_tiago.py"), "--write-csv", str(tiago)],
                    check=True, capture_output=True, env=env)  # fmt: skip
-    _mdhcal("identify", "--urdf", tiago / "tiago_48_schunk.urdf", "--base-frame", "base_footprint",
-            "--tip-frame", "wrist_ft_tool_link", "--data", tiago / "tiago_2021-11-30.csv", "--out", tiago / "calib",
-            "--limit-margin-mm", 1, "--params", TIAGO_PARAMS, "--package-dir", _pmb2_packages(work), "-q")  # fmt: skip
+    urdf, data = tiago / "tiago_48_schunk.urdf", tiago / "tiago_2021-11-30.csv"
+    _mdhcal("identify", "--urdf", urdf, "--base-frame", "base_footprint", "--tip-frame", "wrist_ft_tool_link",
+            "--data", data, "--out", tiago / "calib", "--limit-margin-mm", 1, "--params", TIAGO_PARAMS,
+            "-q")  # fmt: skip
+    _mdhcal("view", "--calibration", tiago / "calib" / "calibration.yaml", "--urdf", urdf, "--base-frame",
+            "base_footprint", "--data", data, "--limit-margin-mm", 1, "--package-dir", _pmb2_packages(work),
+            "--pose", "2021-11-30-06", "--html", tiago / "scene.html", "-q")  # fmt: skip
 
 
 if __name__ == "__main__":
