@@ -1,4 +1,4 @@
-"""The meshcat scene of a calibration, for ``view``, ``identify`` and ``demo``: the URDF files, pose by pose.
+"""The meshcat scene of a calibration, for ``view`` and ``demo``: the URDF files, pose by pose.
 
 The scene draws two URDF files with their own visuals: the nominal one (the
 user's URDF, or the URDF mdhcal generates from the MD-H table, written to a
@@ -188,7 +188,7 @@ def scene_source(
 
 
 def run_scene_source(model: Model, folder: Path, package_dirs: Sequence[str | Path] = ()) -> SceneSource:
-    """The files of the scene of an identify run: the model's URDF (or generated) and ``folder/corrected.urdf``.
+    """The files of an identification run's scene: the model's URDF (or generated), ``folder/corrected.urdf``.
 
     Args:
         model: The run's :class:`._model.Model`.
@@ -210,7 +210,7 @@ def write_run_scene(
     run_id: str,
     package_dirs: Sequence[str | Path] = (),
 ) -> Path:
-    """``folder/scene.html`` of an identify run: the held-out (data, evaluation) when given, else the fit poses."""
+    """``folder/scene.html`` of an identification run: the held-out (data, evaluation) if given, else the fit."""
     from ..calibration.evaluation import evaluate
 
     data, evaluation = held_out if held_out is not None else (fit, evaluate(fit, calibration))
