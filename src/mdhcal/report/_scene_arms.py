@@ -99,7 +99,7 @@ def _cylinder(visual: Any) -> tuple[float, float]:
 
 @lru_cache(maxsize=256)
 def _mesh_bounds(path: str) -> Array:
-    import trimesh  # a dependency of yourdfpy
+    import trimesh  # declared in pyproject.toml (yourdfpy needs it too)
 
     try:
         loaded = trimesh.load(path, force="mesh")
