@@ -3,8 +3,11 @@
 The families come from :func:`mdhcal.identification.cross_validation.model_families`;
 this module only decides their columns for the run's robot and data: the
 geometric columns of the default problem (MD-H errors, registration, sphere
-offsets), gravity on the ``--gravity`` joints (default 2 and 3, the joints that
-carry the arm), and the scale of every joint.
+offsets), gravity on the ``--gravity`` joints (default: every joint whose axis
+is more than 1 deg from gravity in most identification poses,
+:func:`~mdhcal.identification.cross_validation.gravity_joints`), and the scale
+of every joint. Forward selection then keeps only the gravity and scale
+columns that lower the CV RMSE.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import numpy as np
 
 from ..calibration.records import CrossValidationRecord
 from ..exceptions import IdentificationError
-from ..identification.cross_validation import Candidate, ModelChoice, choose_model, model_families
+from ..identification.cross_validation import Candidate, ModelChoice, choose_model, gravity_joints, model_families
 from ..identification.parameters import DEFLECTION_GROUPS, GRAVITY, SCALE, ParameterSet
 from ..identification.problem import build_identification_problem
 from ..measurements import MeasurementSet
@@ -27,7 +30,6 @@ from ..units import DEG_PER_RAD, MM_PER_M
 SELECT_CHOICES = ("cv",)
 DEFAULT_FOLDS = 5
 DEFAULT_SEED = 0
-DEFAULT_GRAVITY_JOINTS = (2, 3)
 _SHOWN_EXTRAPOLATIONS = 3
 
 
@@ -43,13 +45,16 @@ def choose_parameters(
 ) -> ModelChoice:
     """Cross-validate the families of this robot and data on the identification rows (``options``: the problem's).
 
+    Args:
+        gravity: The gravity family's joints (``--gravity``); default :func:`gravity_joints` of the poses.
+
     Raises:
         IdentificationError: when no candidate can be cross-validated.
     """
     plain = {**options, "compliance": (), "gravity": (), "scale": ()}
     geometric = ParameterSet(tuple(p for p in build_identification_problem(nominal, ident, None, **plain).parameters
                                    if p.group not in DEFLECTION_GROUPS))  # fmt: skip
-    joints = tuple(j for j in (gravity or DEFAULT_GRAVITY_JOINTS) if j <= nominal.nq)
+    joints = tuple(j for j in (gravity or gravity_joints(nominal, ident.q)) if j <= nominal.nq)
     families = model_families(
         gravity=_group(nominal, ident, {**plain, "gravity": joints}, GRAVITY) if joints else None,
         scale=_group(nominal, ident, {**plain, "scale": tuple(range(1, nominal.nq + 1))}, SCALE),

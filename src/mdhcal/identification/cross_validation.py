@@ -2,13 +2,17 @@
 
 ``identify --select cv`` asks which model predicts poses it was not fitted to.
 The candidates are the model *families* (:func:`model_families`: geometric;
-geometric + gravity; geometric + scale; geometric + both) and, in each family,
-the subset that forward selection keeps (:func:`.selection.forward_selection`:
-joint offsets, registration and the family's own group always, other MD-H
-errors one at a time). Every candidate's CV RMSE comes from real refits
-(:func:`.selection.fold_errors`) on the identification poses only; the forward
-steps rank their many subsets on the same folds linearised at each step's
-model (one small least-squares problem per fold and subset).
+geometric + gravity; geometric + scale; geometric + both) in full and, in each
+family, the subset that forward selection keeps (:func:`.selection.forward_selection`:
+joint offsets and registration always; the other MD-H errors and the family's
+own columns - each gravity base column, each joint scale - one at a time, so a
+family's subset holds only the non-geometric columns that lower the CV RMSE;
+:func:`family_of` names the family it then belongs to). Every candidate's CV
+RMSE comes from real refits (:func:`.selection.fold_errors`) on the
+identification poses only; the forward steps rank their many subsets on the
+same folds linearised at each step's model (one small least-squares problem
+per fold and subset). :func:`gravity_joints` gives the joints a gravity family
+models by default: those whose axis is not along gravity in most poses.
 
 The folds are whole poses, seeded (:func:`make_folds`). Cells often measure in
 single-joint sweeps (:func:`find_sweeps`); a sweep left wholly out of a fit
@@ -28,6 +32,7 @@ import numpy.typing as npt
 
 from ..exceptions import IdentificationError
 from ..model.robot import MdhRobot
+from ._gravity_joints import gravity_joints
 from ._linearised_folds import LinearisedFolds
 from .parameters import BASE, KINEMATIC, TARGET, ParameterSet, kinematic_parameter
 from .problem import build_identification_problem
@@ -292,9 +297,9 @@ def choose_model(
         add(_cross_validate(family.name, family.name, nominal, measurements, full, folds, options))
         if subsets:
             subset = _forward_subset(nominal, measurements, geometric, family, full, folds, options)
-            if subset is not None and subset.names != full.names:
-                add(_cross_validate(f"{family.name}, forward subset", family.name, nominal, measurements, subset,
-                                    folds, options))  # fmt: skip
+            if subset is not None and all(set(subset.names) != set(c.parameters.names) for c in candidates):
+                add(_cross_validate(f"{family.name}, forward subset", family_of(subset, families), nominal,
+                                    measurements, subset, folds, options))  # fmt: skip
     if all(not np.isfinite(c.cv_rmse) for c in candidates):
         raise IdentificationError(f"no model could be cross-validated: {candidates[0].failure}", folds=n_folds)
     return ModelChoice(
@@ -339,24 +344,35 @@ def joint_offsets(nominal: MdhRobot) -> ParameterSet:
 
 
 def _forward_subset(nominal, measurements, geometric, family, full, folds, options) -> ParameterSet | None:
-    """Forward selection in ``family``: offsets, registration and the family's group always; other MD-H errors.
+    """Forward selection in ``family``: offsets and registration always; MD-H errors and the family's columns.
 
-    Each step ranks the remaining errors by their CV RMSE linearised at the step's
-    model (:class:`LinearisedFolds`) and stops at a gain below 1 %; the subset is
-    in ``full``'s order.
+    The candidates are the union of the other MD-H errors and the family's own
+    columns, one at a time (each gravity base column, each joint scale): the
+    subset keeps only what lowers the CV RMSE. Each step ranks the remaining
+    columns by their CV RMSE linearised at the step's model (:class:`LinearisedFolds`)
+    and stops at a gain below 1 %; the subset is in ``full``'s order.
     """
     kinematic = geometric.group(KINEMATIC)
     offsets = [n for n in joint_offsets(nominal).names if n in kinematic.names]
     registration = ParameterSet(tuple(p for p in geometric if p.group in (BASE, TARGET)))
-    always = kinematic.select(offsets) + registration + family.extra
+    always = kinematic.select(offsets) + registration
     try:
         screen = LinearisedFolds(build_identification_problem(nominal, measurements, full, **options), folds)
-        selection = forward_selection(nominal, measurements, always, kinematic.without(offsets), folds=folds,
-                                      screen=screen.screen, score=screen.rmse)  # fmt: skip
+        selection = forward_selection(nominal, measurements, always, kinematic.without(offsets) + family.extra,
+                                      folds=folds, screen=screen.screen, score=screen.rmse)  # fmt: skip
     except IdentificationError:
         return None
     chosen = set(selection.parameters.names)
     return ParameterSet(tuple(p for p in full if p.name in chosen))
+
+
+def family_of(parameters: ParameterSet, families: Sequence[Family]) -> str:
+    """The name of the family whose non-geometric groups are those ``parameters`` hold (a subset may drop some)."""
+    held = {p.group for p in parameters if p.group not in (KINEMATIC, BASE, TARGET)}
+    for family in families:
+        if {p.group for p in family.extra} == held:
+            return family.name
+    return families[-1].name if families else "geometric"
 
 
 __all__ = [
@@ -367,7 +383,9 @@ __all__ = [
     "Sweep",
     "choose_model",
     "find_extrapolations",
+    "family_of",
     "find_sweeps",
+    "gravity_joints",
     "joint_offsets",
     "make_folds",
     "model_families",
