@@ -11,8 +11,10 @@ from mdhcal.identification.cross_validation import (
     Family,
     _choose,
     choose_model,
+    family_of,
     find_extrapolations,
     find_sweeps,
+    gravity_joints,
     make_folds,
     model_families,
     sweeps_in_one_fold,
@@ -213,3 +215,54 @@ def test_gravity_data_choose_the_gravity_family(cell) -> None:
     rmse = {c.name: c.cv_rmse for c in choice.candidates}
     assert choice.best.name == "geometric + gravity"
     assert rmse["geometric"] > 10 * rmse["geometric + gravity"]
+
+
+def test_default_gravity_joints_are_those_off_the_vertical(cell) -> None:
+    """Joint 1 of the default robot turns about the base's vertical z: no gravity torque; 2 to 6 are off it."""
+    table, nominal, _ = cell
+    q = sample_poses(table, 20, np.random.default_rng(1), robot=nominal)
+    z_axes = nominal.joint_placements(q)[:, :, :3, 2]  # MD-H: each joint turns about its frame's z
+    tilt = np.degrees(np.arccos(np.clip(np.abs(z_axes[..., 2]), 0.0, 1.0)))  # (M, n) from the vertical
+    expected = tuple(int(j) + 1 for j in np.flatnonzero(np.mean(tilt > 1.0, axis=0) > 0.5))
+    assert expected == (2, 3, 4, 5, 6)
+    assert gravity_joints(nominal, q) == expected
+    # with joints 2, 3 and 5 at poses that hold the wrist axis (joint 4) vertical in 12 of 20 poses, it drops out
+    upright = q.copy()
+    upright[:12, 1], upright[:12, 2] = 0.0, 0.0
+    wrist = nominal.joint_placements(upright)[:, 3, :3, 2]
+    vertical = np.degrees(np.arccos(np.clip(np.abs(wrist[:, 2]), 0.0, 1.0))) < 1.0
+    assert (vertical.sum() > 10) == (4 not in gravity_joints(nominal, upright))
+
+
+def test_family_of_names_the_groups_a_subset_holds() -> None:
+    from mdhcal.identification.parameters import parameter_from_name
+
+    def columns(*names: str) -> ParameterSet:
+        return ParameterSet(tuple(parameter_from_name(n) for n in names))
+
+    families = model_families(columns("g2_m3", "g3_m3"), columns("s1", "s2"))
+    assert family_of(columns("dtheta1", "base_tx"), families) == "geometric"
+    assert family_of(columns("dtheta1", "g3_m3"), families) == "geometric + gravity"
+    assert family_of(columns("dtheta1", "s2"), families) == "geometric + scale"
+    assert family_of(columns("g2_m3", "s1"), families) == "geometric + gravity + scale"
+
+
+def test_a_gravity_subset_takes_only_the_columns_that_predict(cell) -> None:
+    """Deflection on joints 2 and 3 only, gravity offered on 2 to 6: the subset keeps a few columns, mostly of 2, 3."""
+    from mdhcal.identification.parameters import GRAVITY
+
+    table, nominal, true = cell
+    rng = np.random.default_rng(12)
+    q = sample_poses(table, 40, rng, robot=nominal)
+    data = simulate_measurements(true, q, rng, compliance={2: 5e-8, 3: 1e-7})
+    gravity = build_identification_problem(nominal, data, None, gravity=(2, 3, 4, 5, 6)).parameters.group(GRAVITY)
+    assert {p.index for p in gravity} == {2, 3, 4, 5, 6}
+    choice = choose_model(nominal, data, ParameterSet.kinematic(table), model_families(gravity))
+    by_name = {c.name: c for c in choice.candidates}
+    subset = by_name["geometric + gravity, forward subset"]
+    kept = subset.parameters.group(GRAVITY)
+    assert 0 < len(kept) < len(gravity) / 3
+    assert sum(p.index <= 3 for p in kept) > 2 * sum(p.index > 3 for p in kept)  # mostly the deflecting joints'
+    assert subset.family == "geometric + gravity"
+    assert subset.cv_rmse < by_name["geometric + gravity"].cv_rmse  # the extra joints' columns only fit noise
+    assert subset.cv_rmse < 0.2 * by_name["geometric"].cv_rmse

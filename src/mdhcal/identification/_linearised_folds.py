@@ -14,6 +14,8 @@ from .solvers import refine_start, solve
 
 Array = npt.NDArray[np.float64]
 
+SIGNIFICANT_GAIN = 2.0  # a forward step's gain in held-out squared error must exceed this many standard errors
+
 
 class LinearisedFolds:
     """Fold fits linearised at a fit on all poses: one least-squares problem per fold, for any subset of columns.
@@ -73,3 +75,17 @@ class LinearisedFolds:
         """Linearised CV RMSE [m] of ``chosen`` plus each of ``remaining``, linearised at ``chosen``'s fit."""
         self.linearise(chosen)
         return [self.rmse(chosen + ParameterSet((p,))) for p in remaining]
+
+    def significant(self, chosen: ParameterSet, larger: ParameterSet, z: float = SIGNIFICANT_GAIN) -> bool:
+        """Whether ``larger`` lowers the held-out squared errors more than ``z`` standard errors of the gain.
+
+        A paired comparison, point by point: ``d_i = |e_i(chosen)|^2 - |e_i(larger)|^2``
+        must have a mean above ``z`` times its standard error. A column that only fits
+        noise lowers some held-out errors and raises others; picked as the best of many,
+        its mean gain is rarely ``z = 2`` standard errors.
+        """
+        self.linearise(chosen)
+        gain = np.sum(self.errors(chosen) ** 2, axis=1) - np.sum(self.errors(larger) ** 2, axis=1)
+        if len(gain) < 2:
+            return bool(np.mean(gain) > 0.0)
+        return bool(np.mean(gain) > z * np.std(gain, ddof=1) / np.sqrt(len(gain)))

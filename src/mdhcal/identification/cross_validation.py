@@ -350,7 +350,8 @@ def _forward_subset(nominal, measurements, geometric, family, full, folds, optio
     columns, one at a time (each gravity base column, each joint scale): the
     subset keeps only what lowers the CV RMSE. Each step ranks the remaining
     columns by their CV RMSE linearised at the step's model (:class:`LinearisedFolds`)
-    and stops at a gain below 1 %; the subset is in ``full``'s order.
+    and stops at a gain below 1 % or below two standard errors of the paired gain
+    (:meth:`LinearisedFolds.significant`: the CV's own noise); the subset is in ``full``'s order.
     """
     kinematic = geometric.group(KINEMATIC)
     offsets = [n for n in joint_offsets(nominal).names if n in kinematic.names]
@@ -358,12 +359,23 @@ def _forward_subset(nominal, measurements, geometric, family, full, folds, optio
     always = kinematic.select(offsets) + registration
     try:
         screen = LinearisedFolds(build_identification_problem(nominal, measurements, full, **options), folds)
+
+        def significant(chosen: ParameterSet, larger: ParameterSet) -> bool:
+            return _beyond_noise(screen, chosen, larger)
+
         selection = forward_selection(nominal, measurements, always, kinematic.without(offsets) + family.extra,
-                                      folds=folds, screen=screen.screen, score=screen.rmse)  # fmt: skip
+                                      folds=folds, screen=screen.screen, score=screen.rmse,
+                                      significant=significant)  # fmt: skip
     except IdentificationError:
         return None
     chosen = set(selection.parameters.names)
     return ParameterSet(tuple(p for p in full if p.name in chosen))
+
+
+def _beyond_noise(screen: LinearisedFolds, chosen: ParameterSet, larger: ParameterSet) -> bool:
+    """An MD-H error joins at a 1 % gain; a gravity or scale column also needs a gain beyond the CV's noise."""
+    added = next(p for p in larger if p.name not in set(chosen.names))
+    return added.group in (KINEMATIC, BASE, TARGET) or screen.significant(chosen, larger)
 
 
 def family_of(parameters: ParameterSet, families: Sequence[Family]) -> str:

@@ -122,6 +122,7 @@ def forward_selection(
     folds: Sequence[Array] | None = None,
     score: Callable[[ParameterSet], float] | None = None,
     screen: Callable[[ParameterSet, Sequence[Parameter]], Sequence[float]] | None = None,
+    significant: Callable[[ParameterSet, ParameterSet], bool] | None = None,
     **options,
 ) -> Selection:
     """Greedy forward selection of ``candidates`` on top of ``always``, by K-fold CV.
@@ -140,6 +141,8 @@ def forward_selection(
             folds (a refit per fold and set).
         screen: (chosen, remaining) -> an estimate of the CV RMSE of chosen + each remaining one,
             to rank them cheaply; the best one is then scored with ``score``. Default: ``score`` each.
+        significant: (chosen, chosen + best) -> whether the gain is more than the CV's noise; a step
+            must pass it too (e.g. :meth:`.LinearisedFolds.significant`). Default: ``min_gain`` alone.
         **options: Passed to :func:`build_identification_problem` (e.g. ``frame``).
     """
     if folds is None:
@@ -162,6 +165,8 @@ def forward_selection(
             k = int(np.argmin(screen(chosen, remaining)))
             value = score(chosen + ParameterSet((remaining[k],)))
         if value > best * (1.0 - min_gain):
+            break
+        if significant is not None and not significant(chosen, chosen + ParameterSet((remaining[k],))):
             break
         chosen, best = chosen + ParameterSet((remaining[k],)), value
         steps.append((remaining.pop(k).name, best))
