@@ -49,7 +49,8 @@ def test_every_candidate_is_printed_with_its_cv_rmse(selected) -> None:
         assert f"{candidate['cv_rmse_mm']:.4f}" in row and f" {candidate['n_parameters']} " in row
     chosen = next(line for line in text.splitlines() if "<- chosen" in line)
     assert chosen.strip().startswith(choice["chosen"] + " ")
-    assert choice["chosen"] in ("geometric", "geometric, forward subset")  # the data are geometric
+    chosen_family = next(c["family"] for c in choice["candidates"] if c["name"] == choice["chosen"])
+    assert chosen_family == "geometric"  # the data are geometric
     lowest = min(c["cv_rmse_mm"] for c in choice["candidates"])
     assert choice["predicted_rmse_mm"] <= lowest + next(
         c["cv_rmse_se_mm"] for c in choice["candidates"] if c["cv_rmse_mm"] == lowest
@@ -84,7 +85,10 @@ def test_a_seed_gives_the_same_choice_again(data, selected, tmp_path: Path) -> N
     assert code == 0
     other = json.loads(stdout)["model_selection"]
     assert other["seed"] == 5 and other["n_folds"] == 3
-    assert [len(c["fold_rmse_mm"]) for c in other["candidates"]] == [3] * len(other["candidates"])
+    fitted = [c for c in other["candidates"] if "failure" not in c]
+    assert len(fitted) >= len(other["candidates"]) - 1 and [len(c["fold_rmse_mm"]) for c in fitted] == [3] * len(fitted)
+    for failed in (c for c in other["candidates"] if "failure" in c):  # 61 columns on 20 training poses
+        assert failed["cv_rmse_mm"] is None and "fewer equations than parameters" in failed["failure"]
 
 
 def test_select_refuses_given_parameters(data, tmp_path: Path) -> None:
@@ -118,3 +122,21 @@ def test_sweep_data_say_the_estimate_rests_on_extrapolation(tmp_path: Path) -> N
     assert "2 of 43 held-out poses" in warning and "joint_6" in warning and "40.0 deg beyond" in warning
     record = read_yaml(tmp_path / "calib" / "calibration.yaml")["model_selection"]
     assert record["extrapolation"].startswith("the CV estimate rests on extrapolation: 2 of 43")
+
+
+def test_gravity_joints_default_to_the_axes_off_gravity_and_gravity_fixes_them(data, selected, tmp_path: Path) -> None:
+    """Default: joints 2 to 6 (joint 1 turns about the vertical); ``--gravity 2,3`` keeps those two alone."""
+    from mdhcal.identification.parameters import gravity_parameters
+
+    nominal = MdhRobot.from_table(load_default_table())
+    _, payload, _ = selected
+    sizes = {c["name"]: c["n_parameters"] for c in payload["model_selection"]["candidates"]}
+    offered = sizes["geometric + gravity"] - sizes["geometric"]
+    assert offered == len(gravity_parameters(nominal, (2, 3, 4, 5, 6)))  # one payload: no payload columns
+    code, stdout, err = run("identify", "--data", data, "--out", tmp_path / "calib", "--select", "cv", "--gravity",
+                            "2,3", "--json", "--no-report", "-q")  # fmt: skip
+    assert code == 0, err
+    fixed = {c["name"]: c["n_parameters"] for c in json.loads(stdout)["model_selection"]["candidates"]}
+    assert fixed["geometric + gravity"] - fixed["geometric"] == len(gravity_parameters(nominal, (2, 3)))
+    for candidate in json.loads(stdout)["model_selection"]["candidates"]:  # a subset's family: the groups it holds
+        assert candidate["family"] in FAMILIES and candidate["name"].startswith(candidate["name"].split(",")[0])

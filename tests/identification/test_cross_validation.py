@@ -266,3 +266,48 @@ def test_a_gravity_subset_takes_only_the_columns_that_predict(cell) -> None:
     assert subset.family == "geometric + gravity"
     assert subset.cv_rmse < by_name["geometric + gravity"].cv_rmse  # the extra joints' columns only fit noise
     assert subset.cv_rmse < 0.2 * by_name["geometric"].cv_rmse
+
+
+def test_a_step_beyond_the_noise_is_a_paired_gain_of_two_standard_errors(cell) -> None:
+    """LinearisedFolds.significant against the paired statistic computed here with numpy."""
+    table, nominal, _ = cell
+    data = _random(cell, 30, seed=8)
+    kinematic = ParameterSet.kinematic(table)
+    folds = make_folds(len(data), 5, seed=0)
+    screen = LinearisedFolds(build_identification_problem(nominal, data, kinematic + _scales()), folds)
+    chosen = kinematic.select(["dtheta1", "dtheta2", "dtheta3", "dtheta4", "dtheta5", "dtheta6"])
+    remaining = list(kinematic.without(chosen.names))
+    best = remaining[int(np.argmin(screen.screen(chosen, remaining)))]  # the MD-H error forward selection adds first
+    for added in (ParameterSet((best,)), _scales().select(["s6"])):  # s6: a scale error the data do not hold
+        larger = chosen + added
+        screen.linearise(chosen)
+        gain = np.sum(screen.errors(chosen) ** 2, axis=1) - np.sum(screen.errors(larger) ** 2, axis=1)
+        statistic = np.mean(gain) / (np.std(gain, ddof=1) / np.sqrt(len(gain)))
+        assert screen.significant(chosen, larger) == (statistic > 2.0)
+        assert (statistic > 2.0) == (list(added.names) != ["s6"])
+
+
+def _scales() -> ParameterSet:
+    from mdhcal.identification.parameters import scale_parameters
+
+    return scale_parameters(range(1, 7))
+
+
+def test_forward_selection_stops_at_a_step_that_is_not_significant(cell) -> None:
+    from mdhcal.identification.selection import forward_selection
+
+    table, nominal, _ = cell
+    data = _random(cell, 20, seed=9)
+    kinematic = ParameterSet.kinematic(table)
+    always = kinematic.select(["dtheta2", "dtheta3"])
+    asked = []
+
+    def never(chosen: ParameterSet, larger: ParameterSet) -> bool:
+        asked.append(larger.names)
+        return False
+
+    folds = make_folds(len(data), 4, seed=0)
+    screen = LinearisedFolds(build_identification_problem(nominal, data, kinematic), folds)
+    selection = forward_selection(nominal, data, always, kinematic.without(always.names), folds=folds,
+                                  screen=screen.screen, score=screen.rmse, significant=never)  # fmt: skip
+    assert selection.parameters.names == always.names and len(asked) == 1

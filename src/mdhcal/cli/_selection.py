@@ -124,6 +124,7 @@ def choice_dict(choice: ModelChoice, warning: str) -> dict:
         "candidates": [
             {
                 "name": c.name,
+                "family": c.family,
                 "n_parameters": len(c.parameters),
                 "cv_rmse_mm": _mm(c.cv_rmse),
                 "cv_rmse_se_mm": _mm(c.cv_rmse_se),

@@ -141,8 +141,9 @@ def forward_selection(
             folds (a refit per fold and set).
         screen: (chosen, remaining) -> an estimate of the CV RMSE of chosen + each remaining one,
             to rank them cheaply; the best one is then scored with ``score``. Default: ``score`` each.
-        significant: (chosen, chosen + best) -> whether the gain is more than the CV's noise; a step
-            must pass it too (e.g. :meth:`.LinearisedFolds.significant`). Default: ``min_gain`` alone.
+        significant: (chosen, chosen + best) -> whether the gain is more than the CV's noise (e.g.
+            :meth:`.LinearisedFolds.significant`); a refused column sets its group aside for the step,
+            and the best of the other groups is tried. Default: ``min_gain`` alone.
         **options: Passed to :func:`build_identification_problem` (e.g. ``frame``).
     """
     if folds is None:
@@ -157,22 +158,40 @@ def forward_selection(
     steps = [("(start)", best)]
     remaining = list(candidates)
     while remaining:
-        if screen is None:
-            scores = [score(chosen + ParameterSet((p,))) for p in remaining]
-            k = int(np.argmin(scores))
-            value = scores[k]
-        else:
-            k = int(np.argmin(screen(chosen, remaining)))
-            value = score(chosen + ParameterSet((remaining[k],)))
-        if value > best * (1.0 - min_gain):
+        step = _step(chosen, remaining, score, screen, significant)
+        if step is None:
             break
-        if significant is not None and not significant(chosen, chosen + ParameterSet((remaining[k],))):
+        k, value = step
+        if value > best * (1.0 - min_gain):
             break
         chosen, best = chosen + ParameterSet((remaining[k],)), value
         steps.append((remaining.pop(k).name, best))
         if progress is not None:
             progress(*steps[-1])
     return Selection(parameters=chosen, steps=tuple(steps))
+
+
+def _step(chosen, remaining, score, screen, significant) -> tuple[int, float] | None:
+    """The column a forward step adds (index in ``remaining``) and its score, or None.
+
+    The best by ``screen`` (else by ``score``); when ``significant`` refuses it, its
+    group (e.g. gravity) is set aside for this step - one test per group and step,
+    so a group of many noise columns does not get many tries - and the best of
+    the other groups is tried.
+    """
+    if screen is None:
+        values = [score(chosen + ParameterSet((p,))) for p in remaining]
+    else:
+        values = list(screen(chosen, remaining))
+    aside: set[str] = set()
+    for k in (int(i) for i in np.argsort(values, kind="stable")):
+        if remaining[k].group in aside:
+            continue
+        if significant is not None and not significant(chosen, chosen + ParameterSet((remaining[k],))):
+            aside.add(remaining[k].group)
+            continue
+        return k, (values[k] if screen is None else score(chosen + ParameterSet((remaining[k],))))
+    return None
 
 
 __all__ = ["Selection", "cross_validated_rmse", "fold_errors", "forward_selection", "shuffled_folds"]
