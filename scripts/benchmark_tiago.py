@@ -16,8 +16,10 @@ The "cross-validated" model's parameters were chosen by forward selection with
 5-fold cross-validation on the 11-30 set only (``--select`` re-runs it); the
 11-26 validation set played no part in choosing them. The last row runs the
 command line, ``mdhcal identify --select cv`` on the 11-30 CSV (the model
-chosen by cross-validation among the families and their forward subsets), and
-scores its calibration.yaml on marker BL of 11-26 the same way.
+chosen by cross-validation among the families and their forward subsets: on
+TIAGo, MD-H errors plus a few of the gravity columns of arm_2 to arm_7, the
+joints whose axis is off gravity), and scores its calibration.yaml on marker
+BL of 11-26 the same way.
 """
 
 from __future__ import annotations
@@ -157,7 +159,7 @@ def evaluate(robot, train, check, parameters) -> dict[str, float]:
 
 
 def select(robot, train) -> tuple[str, ...]:
-    """Re-run the cross-validated choice on the identification set (the library call of ``--select cv``)."""
+    """Re-run the cross-validated choice of MD-H errors on the identification set (geometric family only)."""
     from mdhcal.identification.cross_validation import choose_model, joint_offsets
 
     geometric = models(robot.table)["mdhcal: full MD-H (rank-reduced)"]

@@ -63,15 +63,18 @@ def test_registration_only_and_offsets_are_worse(tiago) -> None:
 
 
 def test_identify_select_cv_through_the_cli(tiago, tmp_path: Path) -> None:
-    """``mdhcal identify --select cv`` on the 11-30 CSV chooses the benchmark's subset; scored on marker BL of 11-26."""
+    """``mdhcal identify --select cv`` on the 11-30 CSV keeps a few gravity columns; scored on marker BL of 11-26."""
     import json
 
     from mdhcal.calibration.files import load_calibration
+    from mdhcal.identification.cross_validation import gravity_joints
     from mdhcal.units import MM
 
     from .test_cli import run
 
     extraction, robot, train, check = tiago
+    # the torso lifts along gravity and arm_1 turns about it: the gravity candidates are arm_2 to arm_7
+    assert gravity_joints(robot, train.q) == (3, 4, 5, 6, 7, 8)
     csv_path = tiago_data.convert(tiago_data.DATA / tiago_data.TRAIN, tmp_path / "tiago.csv", robot.table.joint_names)
     code, stdout, err = run("identify", "--urdf", tiago_data.DATA / tiago_data.URDF, "--base-frame",
                             tiago_data.BASE_FRAME, "--tip-frame", tiago_data.TIP_FRAME, "--data", csv_path,
@@ -79,10 +82,15 @@ def test_identify_select_cv_through_the_cli(tiago, tmp_path: Path) -> None:
                             "--json")  # fmt: skip
     assert code == 0, err
     choice = json.loads(stdout)["model_selection"]
-    assert choice["chosen"] == "geometric, forward subset"
-    expected = tiago_data.models(robot.table)["cross-validated MD-H subset"].names
-    assert sorted(choice["parameters"]) == sorted(expected)  # what forward selection chose by refits, before
+    cv = {c["name"]: c for c in choice["candidates"]}
+    assert choice["chosen"] == "geometric + gravity, forward subset"
+    kept = [n for n in choice["parameters"] if n.startswith("g")]
+    offered = cv["geometric + gravity"]["n_parameters"] - cv["geometric"]["n_parameters"]
+    assert 0 < len(kept) <= 5 < offered  # a few of the 42 gravity columns of arm_2 to arm_7
+    # what the choice saw (11-30 only): below the MD-H subset's CV RMSE by more than one standard error
+    md_h = cv["geometric, forward subset"]
+    assert choice["predicted_rmse_mm"] < md_h["cv_rmse_mm"] - md_h["cv_rmse_se_mm"]
     assert "the CV estimate rests on extrapolation" in err and "arm_3_joint" in err
     calibration = load_calibration(tmp_path / "calib" / "calibration.yaml")
     marker_bl = np.linalg.norm(calibration.residuals(check)[:, 0], axis=1) / MM
-    assert np.sqrt(np.mean(marker_bl**2)) < 3.05  # reached: 3.02 mm (issue 15 asks for 3.0)
+    assert np.sqrt(np.mean(marker_bl**2)) < 2.8  # reached: 2.75 mm (issue 15 asks for 3.0; the MD-H subset: 3.02)
