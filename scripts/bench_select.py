@@ -8,9 +8,11 @@ For each truth - geometric only (Table 5), + gravity deflection (compliances
 file's, payload 0 or 210 kg at a centre of mass identify is not told), +
 scale errors (2e-4 on joints 1 to 3) - and each seed: 50 identification and
 50 validation poses, sigma 0.01 mm. The choice runs the command line's code
-(:func:`mdhcal.cli._selection.choose_parameters`) on the identification poses
-only, then the chosen model is identified on them and validated on the 50
-others. Printed: the family chosen, the CV estimate against the measured
+(:func:`mdhcal.cli._selection.choose_parameters`: gravity offered on every
+joint whose axis is off gravity, 2 to 6 here; forward subsets over the MD-H
+errors and each gravity and scale column) on the identification poses only,
+then the chosen model is identified on them and validated on the 50 others.
+The family counted is the one whose columns the chosen model holds. Printed: the family chosen, the CV estimate against the measured
 hold-out RMSE, and the time of the choice. Issue 15 asks: the generating
 family in at least 9 of 10 seeds, the estimate within 30 % of the hold-out
 RMSE, at most 20 s for 50 poses on one core.

@@ -47,6 +47,10 @@ def test_every_candidate_is_printed_with_its_cv_rmse(selected) -> None:
     for candidate in choice["candidates"]:
         row = next(line for line in text.splitlines() if line.strip().startswith(candidate["name"] + " "))
         assert f"{candidate['cv_rmse_mm']:.4f}" in row and f" {candidate['n_parameters']} " in row
+    subsets = {n.split(",")[0] for n in names if n.endswith(", forward subset")}
+    if subsets != set(FAMILIES):  # a forward subset that repeats a model is named, not listed again
+        left_out = ", ".join(f for f in FAMILIES if f not in subsets)
+        assert f"(not listed: the forward subset of {left_out}: the columns of a model above, or no fit)" in text
     chosen = next(line for line in text.splitlines() if "<- chosen" in line)
     assert chosen.strip().startswith(choice["chosen"] + " ")
     chosen_family = next(c["family"] for c in choice["candidates"] if c["name"] == choice["chosen"])

@@ -164,6 +164,11 @@ def print_model_choice(choice: ModelChoice, warning: str, n_poses: int, out: Tex
     print(f"  {'candidate':44s} {'parameters':>10s} {'CV RMSE ± se (mm)':>21s}", file=out)
     for k, candidate in enumerate(choice.candidates):
         print(candidate_line(candidate) + ("  <- chosen" if k == choice.chosen else ""), file=out)
+    families = [c.name for c in choice.candidates if ", forward subset" not in c.name]
+    missing = [f for f in families if f"{f}, forward subset" not in {c.name for c in choice.candidates}]
+    if missing:
+        print(f"  (not listed: the forward subset of {', '.join(missing)}: the columns of a model above, or no "
+              "fit)", file=out)  # fmt: skip
     print(f"  chosen: {choice.best.name} ({len(choice.best.parameters)} parameters, the fewest within one standard "
           f"error of the lowest CV RMSE); predicted hold-out RMSE "
           f"{choice.predicted_rmse * MM_PER_M:.4f} mm (its CV RMSE)", file=out)  # fmt: skip
