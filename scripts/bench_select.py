@@ -12,8 +12,9 @@ scale errors (2e-4 on joints 1 to 3) - and each seed: 50 identification and
 joint whose axis is off gravity, 2 to 6 here; forward subsets over the MD-H
 errors and each gravity and scale column) on the identification poses only,
 then the chosen model is identified on them and validated on the 50 others.
-The family counted is the one whose columns the chosen model holds. Printed: the family chosen, the CV estimate against the measured
-hold-out RMSE, and the time of the choice. Issue 15 asks: the generating
+The family counted is the one whose columns the chosen model holds.
+Printed: the family chosen, the CV estimate against the measured hold-out
+RMSE, and the time of the choice. Issue 15 asks: the generating
 family in at least 9 of 10 seeds, the estimate within 30 % of the hold-out
 RMSE, at most 20 s for 50 poses on one core.
 """
