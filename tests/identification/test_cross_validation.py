@@ -11,8 +11,10 @@ from mdhcal.identification.cross_validation import (
     Family,
     _choose,
     choose_model,
+    family_of,
     find_extrapolations,
     find_sweeps,
+    gravity_joints,
     make_folds,
     model_families,
     sweeps_in_one_fold,
@@ -213,3 +215,99 @@ def test_gravity_data_choose_the_gravity_family(cell) -> None:
     rmse = {c.name: c.cv_rmse for c in choice.candidates}
     assert choice.best.name == "geometric + gravity"
     assert rmse["geometric"] > 10 * rmse["geometric + gravity"]
+
+
+def test_default_gravity_joints_are_those_off_the_vertical(cell) -> None:
+    """Joint 1 of the default robot turns about the base's vertical z: no gravity torque; 2 to 6 are off it."""
+    table, nominal, _ = cell
+    q = sample_poses(table, 20, np.random.default_rng(1), robot=nominal)
+    z_axes = nominal.joint_placements(q)[:, :, :3, 2]  # MD-H: each joint turns about its frame's z
+    tilt = np.degrees(np.arccos(np.clip(np.abs(z_axes[..., 2]), 0.0, 1.0)))  # (M, n) from the vertical
+    expected = tuple(int(j) + 1 for j in np.flatnonzero(np.mean(tilt > 1.0, axis=0) > 0.5))
+    assert expected == (2, 3, 4, 5, 6)
+    assert gravity_joints(nominal, q) == expected
+    # with joints 2, 3 and 5 at poses that hold the wrist axis (joint 4) vertical in 12 of 20 poses, it drops out
+    upright = q.copy()
+    upright[:12, 1], upright[:12, 2] = 0.0, 0.0
+    wrist = nominal.joint_placements(upright)[:, 3, :3, 2]
+    vertical = np.degrees(np.arccos(np.clip(np.abs(wrist[:, 2]), 0.0, 1.0))) < 1.0
+    assert (vertical.sum() > 10) == (4 not in gravity_joints(nominal, upright))
+
+
+def test_family_of_names_the_groups_a_subset_holds() -> None:
+    from mdhcal.identification.parameters import parameter_from_name
+
+    def columns(*names: str) -> ParameterSet:
+        return ParameterSet(tuple(parameter_from_name(n) for n in names))
+
+    families = model_families(columns("g2_m3", "g3_m3"), columns("s1", "s2"))
+    assert family_of(columns("dtheta1", "base_tx"), families) == "geometric"
+    assert family_of(columns("dtheta1", "g3_m3"), families) == "geometric + gravity"
+    assert family_of(columns("dtheta1", "s2"), families) == "geometric + scale"
+    assert family_of(columns("g2_m3", "s1"), families) == "geometric + gravity + scale"
+
+
+def test_a_gravity_subset_takes_only_the_columns_that_predict(cell) -> None:
+    """Deflection on joints 2 and 3 only, gravity offered on 2 to 6: the subset keeps a few columns, mostly of 2, 3."""
+    from mdhcal.identification.parameters import GRAVITY
+
+    table, nominal, true = cell
+    rng = np.random.default_rng(12)
+    q = sample_poses(table, 40, rng, robot=nominal)
+    data = simulate_measurements(true, q, rng, compliance={2: 5e-8, 3: 1e-7})
+    gravity = build_identification_problem(nominal, data, None, gravity=(2, 3, 4, 5, 6)).parameters.group(GRAVITY)
+    assert {p.index for p in gravity} == {2, 3, 4, 5, 6}
+    choice = choose_model(nominal, data, ParameterSet.kinematic(table), model_families(gravity))
+    by_name = {c.name: c for c in choice.candidates}
+    subset = by_name["geometric + gravity, forward subset"]
+    kept = subset.parameters.group(GRAVITY)
+    assert 0 < len(kept) < len(gravity) / 3
+    assert sum(p.index <= 3 for p in kept) > 2 * sum(p.index > 3 for p in kept)  # mostly the deflecting joints'
+    assert subset.family == "geometric + gravity"
+    assert subset.cv_rmse < by_name["geometric + gravity"].cv_rmse  # the extra joints' columns only fit noise
+    assert subset.cv_rmse < 0.2 * by_name["geometric"].cv_rmse
+
+
+def test_a_step_beyond_the_noise_is_a_paired_gain_of_two_standard_errors(cell) -> None:
+    """LinearisedFolds.significant against the paired statistic computed here with numpy."""
+    table, nominal, _ = cell
+    data = _random(cell, 30, seed=8)
+    kinematic = ParameterSet.kinematic(table)
+    folds = make_folds(len(data), 5, seed=0)
+    screen = LinearisedFolds(build_identification_problem(nominal, data, kinematic + _scales()), folds)
+    chosen = kinematic.select(["dtheta1", "dtheta2", "dtheta3", "dtheta4", "dtheta5", "dtheta6"])
+    remaining = list(kinematic.without(chosen.names))
+    best = remaining[int(np.argmin(screen.screen(chosen, remaining)))]  # the MD-H error forward selection adds first
+    for added in (ParameterSet((best,)), _scales().select(["s6"])):  # s6: a scale error the data do not hold
+        larger = chosen + added
+        screen.linearise(chosen)
+        gain = np.sum(screen.errors(chosen) ** 2, axis=1) - np.sum(screen.errors(larger) ** 2, axis=1)
+        statistic = np.mean(gain) / (np.std(gain, ddof=1) / np.sqrt(len(gain)))
+        assert screen.significant(chosen, larger) == (statistic > 2.0)
+        assert (statistic > 2.0) == (list(added.names) != ["s6"])
+
+
+def _scales() -> ParameterSet:
+    from mdhcal.identification.parameters import scale_parameters
+
+    return scale_parameters(range(1, 7))
+
+
+def test_forward_selection_stops_at_a_step_that_is_not_significant(cell) -> None:
+    from mdhcal.identification.selection import forward_selection
+
+    table, nominal, _ = cell
+    data = _random(cell, 20, seed=9)
+    kinematic = ParameterSet.kinematic(table)
+    always = kinematic.select(["dtheta2", "dtheta3"])
+    asked = []
+
+    def never(chosen: ParameterSet, larger: ParameterSet) -> bool:
+        asked.append(larger.names)
+        return False
+
+    folds = make_folds(len(data), 4, seed=0)
+    screen = LinearisedFolds(build_identification_problem(nominal, data, kinematic), folds)
+    selection = forward_selection(nominal, data, always, kinematic.without(always.names), folds=folds,
+                                  screen=screen.screen, score=screen.rmse, significant=never)  # fmt: skip
+    assert selection.parameters.names == always.names and len(asked) == 1
