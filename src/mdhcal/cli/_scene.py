@@ -24,6 +24,7 @@ from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation
 from ..measurements import MeasurementSet
 from ..model.urdf_layout import table_urdf_text
+from ._model import OptionError
 
 if TYPE_CHECKING:
     from ..report.scene import Scene
@@ -32,6 +33,7 @@ if TYPE_CHECKING:
 Array = npt.NDArray[np.float64]
 
 MAGNIFIED_SHIFT = 0.15  # [m] the largest displacement of a visual between the two arms, drawn by default
+MAGNIFIED_LIMIT = 100.0  # [m] the largest displacement --magnify may draw (beyond, the scene is meaningless)
 
 
 @dataclass(frozen=True)
@@ -167,8 +169,14 @@ def _magnified(nominal: Array, corrected: Array, magnify: float | None) -> tuple
 
     if nominal.shape != corrected.shape:
         return 1.0, corrected
+    shifts = (corrected - nominal)[..., :3, 3].reshape(-1, 3)
     if magnify is None:
-        magnify = max(error_scale((corrected - nominal)[..., :3, 3].reshape(-1, 3), MAGNIFIED_SHIFT), 1.0)
+        magnify = max(error_scale(shifts, MAGNIFIED_SHIFT), 1.0)
+    largest = magnify * float(np.max(np.linalg.norm(shifts, axis=1), initial=0.0))  # [m] drawn
+    if not largest <= MAGNIFIED_LIMIT:
+        bound = magnify * MAGNIFIED_LIMIT / largest
+        raise OptionError("--magnify", f"{magnify:g} draws the largest displacement of a link {largest:.3g} m "
+                          f"long; at most {MAGNIFIED_LIMIT:g} m (K <= {bound:.3g})")  # fmt: skip
     return magnify, corrected if magnify == 1.0 else magnified_placements(nominal, corrected, magnify)
 
 
