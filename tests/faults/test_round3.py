@@ -22,3 +22,13 @@ def test_view_refuses_a_magnification_that_draws_the_arm_kilometres_away(data: P
         assert code == 2, err
         assert "at most 100 m" in _usage_line(err, "view", "--magnify")
         assert not html.exists()
+
+
+def test_a_count_far_beyond_the_memory_is_one_error_line_not_an_internal_error(tmp_path):
+    out = tmp_path / "poses.csv"
+    code, _, err = run("plan-poses", "--n", 10, "--pool", 300, "--criterion", "rmse", "--working-poses", 10**12,
+                       "-o", out, "-q")  # fmt: skip
+    assert code == 1, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("mdhcal: error: not enough memory"), err
+    assert not out.exists()

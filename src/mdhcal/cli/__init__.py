@@ -74,6 +74,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as err:
         where = f"{err.filename}: " if err.filename else ""
         return _fail(args, f"mdhcal: error: {where}", 1, str(err.strerror or err))
+    except MemoryError as err:  # a count far beyond the machine (--poses, --pool, --working-poses ...)
+        detail = one_line("", str(err), MESSAGE_LIMIT - 80)
+        return _fail(args, "mdhcal: error: ", 1, f"not enough memory for this run ({detail}); ask for fewer poses")
     except KeyboardInterrupt:
         return _fail(args, "mdhcal: interrupted", 130)
     except Exception as err:  # a bug: say so, keep the traceback for --debug
