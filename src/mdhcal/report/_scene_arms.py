@@ -8,6 +8,7 @@ static page needs no file. meshcat is imported only inside the functions.
 
 from __future__ import annotations
 
+import os
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -19,6 +20,7 @@ Array = npt.NDArray[np.float64]
 
 # three.js cylinders run along their y axis, URDF cylinders along z: Rx(+90 deg) turns y into z.
 _CYLINDER_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
+MESH_BYTES_LIMIT = 64_000_000  # [bytes] the largest mesh file embedded in a scene (a robot part is far smaller)
 _MESH_LOADERS = {".stl": "StlMeshGeometry", ".obj": "ObjMeshGeometry", ".dae": "DaeMeshGeometry"}
 
 
@@ -97,23 +99,46 @@ def _cylinder(visual: Any) -> tuple[float, float]:
     return radius, length
 
 
-@lru_cache(maxsize=256)
 def _mesh_bounds(path: str) -> Array:
+    bounds = _read_bounds(path)
+    return np.zeros((2, 3)) if bounds is None else bounds
+
+
+@lru_cache(maxsize=256)
+def _read_bounds(path: str) -> Array | None:
+    """The mesh's bounds (2, 3) as trimesh reads them; None for a file too large, unreadable or without faces."""
     import trimesh  # declared in pyproject.toml (yourdfpy needs it too)
 
     try:
+        if os.path.getsize(path) > MESH_BYTES_LIMIT:
+            return None
         loaded = trimesh.load(path, force="mesh")
-    except (ValueError, OSError, KeyError, IndexError) as err:  # an unreadable mesh: framed by its origin
+    except (ValueError, OSError, KeyError, IndexError, NotImplementedError) as err:  # an unreadable mesh
         del err
-        return np.zeros((2, 3))
+        return None
     bounds = getattr(loaded, "bounds", None)
-    return np.zeros((2, 3)) if bounds is None else np.asarray(bounds, dtype=float)
+    return None if bounds is None else np.asarray(bounds, dtype=float)
+
+
+def _unreadable(path: str) -> str | None:
+    """Why meshcat should not embed this mesh file (too large, not a mesh of its format), or None."""
+    if _read_bounds(path) is not None:
+        return None
+    try:
+        size = os.path.getsize(path)
+    except OSError as err:
+        return f"cannot be read ({err.strerror})"
+    if size > MESH_BYTES_LIMIT:
+        return f"is {size / 1e6:.0f} MB (at most {MESH_BYTES_LIMIT / 1e6:.0f} MB are embedded)"
+    return f"is not a {Path(path).suffix.lower().lstrip('.').upper()} mesh trimesh can read"
 
 
 def drawable(visuals: tuple[Any, ...]) -> tuple[tuple[Any, ...], list[str]]:
     """The visuals with a box in place of each mesh meshcat cannot draw (not .stl/.obj/.dae), and a note for each.
 
-    The box is the mesh's bounds when trimesh reads it, else 5 cm.
+    The box is the mesh's bounds when trimesh reads it, else 5 cm. A .stl/.obj/.dae file is embedded only
+    when trimesh reads it as a mesh with faces and it is at most :data:`MESH_BYTES_LIMIT` bytes (a URDF
+    naming ``/etc/passwd`` as ``part.stl``, or a 3 GB file, gets a 5 cm box and a note).
     """
     from dataclasses import replace
 
@@ -126,5 +151,8 @@ def drawable(visuals: tuple[Any, ...]) -> tuple[tuple[Any, ...], list[str]]:
                 f"{visual.link}: a box stands in for {Path(visual.mesh_path).name} (meshcat draws .stl, .obj, .dae)"
             )
             visual = replace(visual, kind="box", mesh_path=None, size=size)
+        elif visual.kind == "mesh" and (why := _unreadable(str(visual.mesh_path))) is not None:
+            notes.append(f"{visual.link}: a 5 cm box stands in for {Path(visual.mesh_path).name}, which {why}")
+            visual = replace(visual, kind="box", mesh_path=None, size=(0.05, 0.05, 0.05))
         out.append(visual)
     return tuple(out), notes
