@@ -68,3 +68,18 @@ def test_a_mesh_that_is_no_mesh_or_huge_is_not_embedded_in_the_scene(tmp_path):
         (link_1,) = [v for v in drawn if v.name == "link_1_0"]
         assert link_1.kind == kind, (name, link_1)
         assert (kind == "mesh") == (not any(name in n for n in notes)), (name, notes)
+
+
+def test_view_urdf_draws_the_corrected_arm_with_the_urdfs_relative_meshes(data: Path, tmp_path):
+    robot = tmp_path / "robot"
+    robot.mkdir()
+    (robot / "good.stl").write_text(_STL, encoding="utf-8")
+    urdf = _urdf_with_mesh(robot, "good.stl")
+    out, html = tmp_path / "calib", tmp_path / "scene.html"
+    chain = ("--urdf", urdf, "--base-frame", "base_link")
+    code, _, err = run("identify", *chain, "--tip-frame", "flange", "--data", data, "--out", out, "--no-report", "-q")
+    assert code == 0, err
+    code, _, err = run("view", "--calibration", out / "calibration.yaml", "--data", data, *chain, "--html", html)
+    assert code == 0, err
+    page = html.read_text(encoding="utf-8")
+    assert "good.stl not found" not in page and "note (details)" not in page

@@ -11,6 +11,7 @@ import tempfile
 import threading
 import time
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -134,7 +135,10 @@ def _source(args: argparse.Namespace, model: Model | None) -> SceneSource:
         corrected = beside if beside.is_file() else None
         if corrected is None and nominal is not None:
             raise OptionError("--urdf", f"needs the corrected URDF of the calibration, {beside}, which does not exist")
-    return scene_source(nominal, corrected, args.base_frame, args.package_dir)
+    source = scene_source(nominal, corrected, args.base_frame, args.package_dir)
+    if nominal is not None and corrected is not None and corrected != nominal:  # corrected.urdf keeps its mesh URIs
+        source = replace(source, mesh_dir=Path(nominal).parent)
+    return source
 
 
 def _serve(scene: Scene, open_browser: bool, host: str | None) -> int:
