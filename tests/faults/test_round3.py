@@ -83,3 +83,10 @@ def test_view_urdf_draws_the_corrected_arm_with_the_urdfs_relative_meshes(data: 
     assert code == 0, err
     page = html.read_text(encoding="utf-8")
     assert "good.stl not found" not in page and "note (details)" not in page
+
+
+def test_a_positive_option_says_positive_for_every_bad_value(data: Path, tmp_path):
+    for bad in ("0", "-1", "nan", "inf", "abc"):
+        code, _, err = run("view", "--data", data, "--magnify", bad, "--html", tmp_path / "s.html")
+        assert code == 2, err
+        assert f"expected a number > 0, got '{bad}'" in err.strip().splitlines()[-1], err

@@ -92,7 +92,10 @@ def non_negative(text: str) -> float:
 
 
 def positive(text: str) -> float:
-    value = non_negative(text)
+    try:
+        value = non_negative(text)
+    except argparse.ArgumentTypeError:
+        value = 0.0  # '-1', 'nan', 'inf': the same message as '0'
     if value == 0.0:
         raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
     return value
