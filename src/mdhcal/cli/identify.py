@@ -76,7 +76,7 @@ _EPILOG = (
     "g<j>_<col> its identifiable combinations of c_j times masses and moments; with payloads that vary,\n"
     "also g<j>_pm = c_j and the payload's centre of mass (printed), unless --payload-com-mm gives it.\n"
     "--loss huber|cauchy: down-weights poses with gross errors; flagged poses are listed either way.\n\n"
-    "--select cv: compares, by --folds-fold cross-validation over whole identification poses (folds seeded\n"
+    "--select cv: compares, by K-fold cross-validation (--folds K) over whole identification poses (folds seeded\n"
     "by --seed), the families geometric, + gravity (on the --gravity joints, default 2,3), + scale (every\n"
     "joint), + both, each in full and as its forward-selected subset (joint offsets, registration and the\n"
     "family's group always, other MD-H errors while they lower the CV RMSE by 1 %); prints each one's CV\n"
