@@ -8,10 +8,12 @@ from ._cli import run
 
 
 def _usage_line(err: str, command: str, option: str) -> str:
+    """The error line of a usage error (argparse prints its usage lines above it)."""
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in err and "internal error" not in err, err
-    assert lines[0].startswith(f"mdhcal {command}: error: argument {option}"), err
-    return lines[0]
+    assert "Traceback" not in err and "internal error" not in err, err
+    assert lines[-1].startswith(f"mdhcal {command}: error: argument {option}"), err
+    assert all(line.startswith(("usage:", " ")) for line in lines[:-1]), err
+    return lines[-1]
 
 
 def test_view_refuses_a_magnification_that_draws_the_arm_kilometres_away(data: Path, calibrated: Path, tmp_path):
@@ -90,3 +92,11 @@ def test_a_positive_option_says_positive_for_every_bad_value(data: Path, tmp_pat
         code, _, err = run("view", "--data", data, "--magnify", bad, "--html", tmp_path / "s.html")
         assert code == 2, err
         assert f"expected a number > 0, got '{bad}'" in err.strip().splitlines()[-1], err
+
+
+def test_identify_select_cv_refuses_a_negative_seed_as_usage(data: Path, tmp_path):
+    out = tmp_path / "calib"
+    code, _, err = run("identify", "--data", data, "--out", out, "--select", "cv", "--seed", -1, "--no-report")
+    assert code == 2, err
+    assert "expected an integer >= 0, got '-1'" in _usage_line(err, "identify", "--seed")
+    assert not out.exists()

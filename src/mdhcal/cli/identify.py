@@ -22,6 +22,7 @@ from ._common import (
     note,
     positive_int,
     reading_table,
+    seed,
     subparser,
 )
 from ._files import read_outliers_comment
@@ -124,7 +125,7 @@ def add_selection(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--folds", metavar="K", type=positive_int, default=DEFAULT_FOLDS,
                    help=f"with --select cv: folds of whole poses (default {DEFAULT_FOLDS})")  # fmt: skip
-    p.add_argument("--seed", metavar="N", type=int, default=DEFAULT_SEED,
+    p.add_argument("--seed", metavar="N", type=seed, default=DEFAULT_SEED,
                    help=f"with --select cv: seed of the folds (default {DEFAULT_SEED})")  # fmt: skip
 
 
