@@ -100,3 +100,12 @@ def test_identify_select_cv_refuses_a_negative_seed_as_usage(data: Path, tmp_pat
     assert code == 2, err
     assert "expected an integer >= 0, got '-1'" in _usage_line(err, "identify", "--seed")
     assert not out.exists()
+
+
+def test_identify_folds_or_seed_without_select_cv_is_a_usage_error_not_ignored(data: Path, tmp_path):
+    out = tmp_path / "calib"
+    for option in ("--folds", "--seed"):
+        code, _, err = run("identify", "--data", data, "--out", out, option, 3, "--no-report")
+        assert code == 2, err
+        assert "only with --select cv" in _usage_line(err, "identify", option)
+        assert not out.exists()

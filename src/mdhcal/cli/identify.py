@@ -123,9 +123,9 @@ def add_selection(p: argparse.ArgumentParser) -> None:
         choices=SELECT_CHOICES,
         help="cv: choose the model by K-fold cross-validation on the identification rows (see below)",
     )
-    p.add_argument("--folds", metavar="K", type=positive_int, default=DEFAULT_FOLDS,
+    p.add_argument("--folds", metavar="K", type=positive_int,
                    help=f"with --select cv: folds of whole poses (default {DEFAULT_FOLDS})")  # fmt: skip
-    p.add_argument("--seed", metavar="N", type=seed, default=DEFAULT_SEED,
+    p.add_argument("--seed", metavar="N", type=seed,
                    help=f"with --select cv: seed of the folds (default {DEFAULT_SEED})")  # fmt: skip
 
 
@@ -190,6 +190,11 @@ def add(sub, common) -> None:
 
 def run(args: argparse.Namespace) -> int:
     text = sys.stderr if args.json else sys.stdout
+    from ._model import OptionError
+
+    for option, value in (("--folds", args.folds), ("--seed", args.seed)):
+        if value is not None and args.select is None:
+            raise OptionError(option, "only with --select cv (it is the cross-validation's)")
     model = load_chain_model(args) if args.urdf else load_model_noted(args.model)
     data, data_text = load_data(args.data, reading_table(model.table, args))
     n_validation = sum(s == "validation" for s in data.sets)
@@ -208,8 +213,8 @@ def run(args: argparse.Namespace) -> int:
         payload_com_mm=args.payload_com_mm,
         gravity=args.gravity or (),
         select=args.select,
-        seed=args.seed,
-        n_folds=args.folds,
+        seed=DEFAULT_SEED if args.seed is None else args.seed,
+        n_folds=DEFAULT_FOLDS if args.folds is None else args.folds,
         report=not args.no_report,
         accept_untrusted=args.accept_untrusted,
         progress=Progress(steps, not args.quiet),
