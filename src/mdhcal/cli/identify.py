@@ -22,6 +22,7 @@ from ._common import (
     note,
     positive_int,
     reading_table,
+    seed,
     subparser,
 )
 from ._files import read_outliers_comment
@@ -76,9 +77,10 @@ _EPILOG = (
     "g<j>_<col> its identifiable combinations of c_j times masses and moments; with payloads that vary,\n"
     "also g<j>_pm = c_j and the payload's centre of mass (printed), unless --payload-com-mm gives it.\n"
     "--loss huber|cauchy: down-weights poses with gross errors; flagged poses are listed either way.\n\n"
-    "--select cv: compares, by --folds-fold cross-validation over whole identification poses (folds seeded\n"
-    "by --seed), the families geometric, + gravity (on the --gravity joints; default: every joint whose axis\n"
-    "is more than 1 deg from gravity in most poses), + scale (every joint), + both, each in full and as its\n"
+    "--select cv: compares, by K-fold cross-validation (--folds K) over whole identification poses\n"
+    "(folds seeded by --seed), the families geometric, + gravity (on the --gravity joints; default: every\n"
+    "joint whose axis is more than 1 deg from gravity in most poses), + scale (every joint), + both, each\n"
+    "in full and as its\n"
     "forward-selected subset (joint offsets and registration always; other MD-H errors and the family's\n"
     "gravity and scale columns one at a time while they lower the CV RMSE by 1 %); prints each one's CV\n"
     "RMSE, identifies the best (the fewest parameters within one standard error of the lowest CV RMSE)\n"
@@ -123,9 +125,9 @@ def add_selection(p: argparse.ArgumentParser) -> None:
         choices=SELECT_CHOICES,
         help="cv: choose the model by K-fold cross-validation on the identification rows (see below)",
     )
-    p.add_argument("--folds", metavar="K", type=positive_int, default=DEFAULT_FOLDS,
+    p.add_argument("--folds", metavar="K", type=positive_int,
                    help=f"with --select cv: folds of whole poses (default {DEFAULT_FOLDS})")  # fmt: skip
-    p.add_argument("--seed", metavar="N", type=int, default=DEFAULT_SEED,
+    p.add_argument("--seed", metavar="N", type=seed,
                    help=f"with --select cv: seed of the folds (default {DEFAULT_SEED})")  # fmt: skip
 
 
@@ -190,6 +192,11 @@ def add(sub, common) -> None:
 
 def run(args: argparse.Namespace) -> int:
     text = sys.stderr if args.json else sys.stdout
+    from ._model import OptionError
+
+    for option, value in (("--folds", args.folds), ("--seed", args.seed)):
+        if value is not None and args.select is None:
+            raise OptionError(option, "only with --select cv (it is the cross-validation's)")
     model = load_chain_model(args) if args.urdf else load_model_noted(args.model)
     data, data_text = load_data(args.data, reading_table(model.table, args))
     n_validation = sum(s == "validation" for s in data.sets)
@@ -208,8 +215,8 @@ def run(args: argparse.Namespace) -> int:
         payload_com_mm=args.payload_com_mm,
         gravity=args.gravity or (),
         select=args.select,
-        seed=args.seed,
-        n_folds=args.folds,
+        seed=DEFAULT_SEED if args.seed is None else args.seed,
+        n_folds=DEFAULT_FOLDS if args.folds is None else args.folds,
         report=not args.no_report,
         accept_untrusted=args.accept_untrusted,
         progress=Progress(steps, not args.quiet),

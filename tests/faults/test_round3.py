@@ -1,0 +1,111 @@
+"""Round 3's new features used with bad values: one stderr line, the right exit code, no output written."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ._cli import run
+
+
+def _usage_line(err: str, command: str, option: str) -> str:
+    """The error line of a usage error (argparse prints its usage lines above it)."""
+    lines = err.strip().splitlines()
+    assert "Traceback" not in err and "internal error" not in err, err
+    assert lines[-1].startswith(f"mdhcal {command}: error: argument {option}"), err
+    assert all(line.startswith(("usage:", " ")) for line in lines[:-1]), err
+    return lines[-1]
+
+
+def test_view_refuses_a_magnification_that_draws_the_arm_kilometres_away(data: Path, calibrated: Path, tmp_path):
+    html = tmp_path / "scene.html"
+    for factor in ("1e300", "1e9"):
+        code, _, err = run("view", "--calibration", calibrated / "calibration.yaml", "--data", data,
+                           "--magnify", factor, "--html", html)  # fmt: skip
+        assert code == 2, err
+        assert "at most 100 m" in _usage_line(err, "view", "--magnify")
+        assert not html.exists()
+
+
+def test_a_count_far_beyond_the_memory_is_one_error_line_not_an_internal_error(tmp_path):
+    out = tmp_path / "poses.csv"
+    code, _, err = run("plan-poses", "--n", 10, "--pool", 300, "--criterion", "rmse", "--working-poses", 10**12,
+                       "-o", out, "-q")  # fmt: skip
+    assert code == 1, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("mdhcal: error: not enough memory"), err
+    assert not out.exists()
+
+
+_STL = (
+    "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\nvertex 0 0.1 0\n"
+    "endloop\nendfacet\nendsolid t\n"
+)
+
+
+def _urdf_with_mesh(folder: Path, filename: str) -> Path:
+    """The shipped KR210 URDF with link_1's first visual a mesh ``filename``."""
+    text = (Path(__file__).parents[2] / "urdf" / "kr210_r2700.urdf").read_text(encoding="utf-8")
+    cylinder = '<cylinder radius="0.20800000000000002" length="0.312"/>'
+    assert cylinder in text
+    path = folder / f"{filename.replace('/', '_')}.urdf"
+    path.write_text(text.replace(cylinder, f'<mesh filename="{filename}"/>', 1), encoding="utf-8")
+    return path
+
+
+def test_a_mesh_that_is_no_mesh_or_huge_is_not_embedded_in_the_scene(tmp_path):
+    from mdhcal.model import load_visuals
+    from mdhcal.report import _scene_arms
+    from mdhcal.report._scene_arms import drawable
+
+    (tmp_path / "secret.txt").write_text("root:x:0:0:root:/root:/bin/bash\n", encoding="utf-8")
+    (tmp_path / "part.stl").symlink_to(tmp_path / "secret.txt")
+    with open(tmp_path / "huge.stl", "wb") as f:
+        f.truncate(getattr(_scene_arms, "MESH_BYTES_LIMIT", 64_000_000) + 1)  # sparse: no disk used
+    (tmp_path / "good.stl").write_text(_STL, encoding="utf-8")
+    (tmp_path / "passwd").write_text("root:x:0:0\n", encoding="utf-8")
+    joints = [f"joint_{k}" for k in range(1, 7)]
+    for name, kind in (("part.stl", "box"), ("huge.stl", "box"), ("passwd", "box"), ("good.stl", "mesh")):
+        visuals = load_visuals(_urdf_with_mesh(tmp_path, name), joints)
+        drawn, notes = drawable(visuals.visuals)
+        (link_1,) = [v for v in drawn if v.name == "link_1_0"]
+        assert link_1.kind == kind, (name, link_1)
+        assert (kind == "mesh") == (not any(name in n for n in notes)), (name, notes)
+
+
+def test_view_urdf_draws_the_corrected_arm_with_the_urdfs_relative_meshes(data: Path, tmp_path):
+    robot = tmp_path / "robot"
+    robot.mkdir()
+    (robot / "good.stl").write_text(_STL, encoding="utf-8")
+    urdf = _urdf_with_mesh(robot, "good.stl")
+    out, html = tmp_path / "calib", tmp_path / "scene.html"
+    chain = ("--urdf", urdf, "--base-frame", "base_link")
+    code, _, err = run("identify", *chain, "--tip-frame", "flange", "--data", data, "--out", out, "--no-report", "-q")
+    assert code == 0, err
+    code, _, err = run("view", "--calibration", out / "calibration.yaml", "--data", data, *chain, "--html", html)
+    assert code == 0, err
+    page = html.read_text(encoding="utf-8")
+    assert "good.stl not found" not in page and "note (details)" not in page
+
+
+def test_a_positive_option_says_positive_for_every_bad_value(data: Path, tmp_path):
+    for bad in ("0", "-1", "nan", "inf", "abc"):
+        code, _, err = run("view", "--data", data, "--magnify", bad, "--html", tmp_path / "s.html")
+        assert code == 2, err
+        assert f"expected a number > 0, got '{bad}'" in err.strip().splitlines()[-1], err
+
+
+def test_identify_select_cv_refuses_a_negative_seed_as_usage(data: Path, tmp_path):
+    out = tmp_path / "calib"
+    code, _, err = run("identify", "--data", data, "--out", out, "--select", "cv", "--seed", -1, "--no-report")
+    assert code == 2, err
+    assert "expected an integer >= 0, got '-1'" in _usage_line(err, "identify", "--seed")
+    assert not out.exists()
+
+
+def test_identify_folds_or_seed_without_select_cv_is_a_usage_error_not_ignored(data: Path, tmp_path):
+    out = tmp_path / "calib"
+    for option in ("--folds", "--seed"):
+        code, _, err = run("identify", "--data", data, "--out", out, option, 3, "--no-report")
+        assert code == 2, err
+        assert "only with --select cv" in _usage_line(err, "identify", option)
+        assert not out.exists()
