@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from ._cli import run
 
 
@@ -109,3 +111,20 @@ def test_identify_folds_or_seed_without_select_cv_is_a_usage_error_not_ignored(d
         assert code == 2, err
         assert "only with --select cv" in _usage_line(err, "identify", option)
         assert not out.exists()
+
+
+def test_gravity_on_a_prismatic_joint_is_refused_with_one_line(tmp_path: Path) -> None:
+    """TIAGo's torso lift is prismatic: its deflection would be a length per force, not the group's angle per torque."""
+    from .. import tiago as tiago_data
+
+    if not tiago_data.available():
+        pytest.skip(f"TIAGo data not found in {tiago_data.DATA}")
+    names = ("torso_lift_joint", *(f"arm_{k}_joint" for k in range(1, 8)))
+    data = tiago_data.convert(tiago_data.DATA / tiago_data.TRAIN, tmp_path / "tiago.csv", names)
+    out = tmp_path / "calib"
+    code, _, err = run("identify", "--urdf", tiago_data.DATA / tiago_data.URDF, "--base-frame", tiago_data.BASE_FRAME,
+                       "--tip-frame", tiago_data.TIP_FRAME, "--data", data, "--out", out, "--limit-margin-mm", 1,
+                       "--gravity", "1,3", "--no-report")  # fmt: skip
+    assert code == 2, err
+    assert "--gravity" in err and "joint 1 (torso_lift_joint) is prismatic" in err, err
+    assert "Traceback" not in err and not out.exists()

@@ -256,7 +256,13 @@ def _solve(problem, ident: MeasurementSet, method: str, loss: str, progress: Pro
 
 
 def _check_gravity_joints(problem, gravity: tuple[int, ...]) -> None:
-    """Every ``--gravity`` joint has a gravity column: one along gravity (a vertical first axis) carries no torque."""
+    """Every ``--gravity`` joint is revolute and has a gravity column (a vertical axis carries no torque)."""
+    table = problem.nominal.table
+    prismatic = [j for j in gravity if table.links[j - 1].is_prismatic]
+    if prismatic:
+        j = prismatic[0]
+        raise OptionError("--gravity", f"joint {j} ({table.joint_names[j - 1]}) is prismatic: the gravity model is "
+                                       "for revolute joints (an angle per torque): leave it out")  # fmt: skip
     modelled = {p.index for p in problem.parameters if p.group == GRAVITY}
     idle = [j for j in gravity if j not in modelled]
     if idle:
