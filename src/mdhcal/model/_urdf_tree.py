@@ -79,6 +79,17 @@ def read_urdf_xml(data: bytes, source: str | Path) -> etree._ElementTree:
     return tree
 
 
+def read_urdf_file(path: Path) -> etree._Element:
+    """The ``<robot>`` element of a URDF file, read strictly (:func:`read_urdf_xml`) and checked to be a tree."""
+    if not path.is_file():
+        raise InputError("URDF file not found", path=path)
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise InputError(f"cannot read URDF: {err.strerror or err}", path=path) from err
+    return read_urdf_xml(data, path).getroot()
+
+
 def _check_no_dtd_content(docinfo: etree.DocInfo, data: bytes, source: str | Path) -> None:
     """Refuse a DOCTYPE that names an external DTD or declares entities (neither is read)."""
     line = data[: data.find(b"<!DOCTYPE")].count(b"\n") + 1 if b"<!DOCTYPE" in data else None

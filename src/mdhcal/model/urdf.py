@@ -25,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import InputError, ModelError
-from ._urdf_tree import read_urdf_xml
+from ._urdf_tree import read_urdf_file
 from .mdh import MdhTable
 from .urdf_layout import (
     BASE_LINK,
@@ -190,13 +190,7 @@ def load_urdf(path: str | Path) -> yourdfpy.URDF:
     from lxml import etree
 
     path = Path(path)
-    if not path.is_file():
-        raise InputError("URDF file not found", path=path)
-    try:
-        data = path.read_bytes()
-    except OSError as err:
-        raise InputError(f"cannot read URDF: {err.strerror or err}", path=path) from err
-    root = read_urdf_xml(data, path).getroot()
+    root = read_urdf_file(path)
     with _held_log_records("yourdfpy") as records:
         try:
             urdf = yourdfpy.URDF.load(

@@ -30,8 +30,8 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ..exceptions import InputError, ModelError
-from ._urdf_tree import read_urdf_xml
+from ..exceptions import ModelError
+from ._urdf_tree import read_urdf_file
 from ._visual_xml import read_visuals
 
 if TYPE_CHECKING:
@@ -184,7 +184,7 @@ def load_visuals(
         ModelError: for an unknown base link or chain joint, or a model Pinocchio cannot build.
     """
     path = Path(urdf)
-    root = _read_robot(path)
+    root = read_urdf_file(path)
     base = _base_link(root, base_frame)
     records = read_visuals(root, path, package_dirs, mesh_dir)
     from lxml import etree
@@ -201,17 +201,6 @@ def load_visuals(
     )  # fmt: skip
     notes = tuple(visual.note for visual in visuals if visual.note is not None)
     return RobotVisuals(root.get("name") or "robot", path, visuals, notes, tuple(joint_names), base, placer)
-
-
-def _read_robot(path: Path) -> etree._Element:
-    """The ``<robot>`` element of a URDF file, read strictly and checked to be a tree."""
-    if not path.is_file():
-        raise InputError("URDF file not found", path=path)
-    try:
-        data = path.read_bytes()
-    except OSError as err:
-        raise InputError(f"cannot read URDF: {err.strerror or err}", path=path) from err
-    return read_urdf_xml(data, path).getroot()
 
 
 def _base_link(root: etree._Element, base_frame: str | None) -> str:
