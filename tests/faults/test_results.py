@@ -109,6 +109,16 @@ def test_an_expert_writes_a_degenerate_calibration_marked_in_every_output(genera
     fit = payload["after"]["rmse_mm"] / payload["before"]["rmse_mm"]
     before, after = _rmse_mm(out / "calibration.yaml", general)
     assert fit < 0.01 and after > 1.1 * before
+    # validate and compensate, reading it, repeat the warning on stderr (and still do their work)
+    code, _, err = run("validate", "--calibration", out / "calibration.yaml", "--data", general)
+    assert code == 0, err
+    line = f"mdhcal: warning: {out / 'calibration.yaml'}: this calibration was written with --accept-untrusted: "
+    assert line + "not trustworthy: " in err, err
+    targets = tmp_path / "targets.csv"
+    targets.write_text("pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\nT1,10,20,-30,40,50,60\n", encoding="utf-8")
+    code, _, err = run("compensate", "--calibration", out / "calibration.yaml", "--targets", targets,
+                       "-o", tmp_path / "commands.csv")  # fmt: skip
+    assert line in err, err
 
 
 def test_one_joint_held_still_is_refused_two_values_of_joint_6_are_a_warning(tmp_path: Path) -> None:

@@ -5,18 +5,23 @@ always refused. A result that is not trustworthy (rank far below the model's,
 no convergence, residuals far above sigma, or an update that moved a parameter
 far beyond its prior) is refused unless ``--accept-untrusted`` is given: then
 it is written with its problems in every output (calibration.yaml's
-``warnings``, the report's verdict, the WARNING lines and the JSON).
+``warnings``, the report's verdict, the WARNING lines and the JSON), and
+``validate`` and ``compensate`` repeat them as a warning line when they read it.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Sequence
+from pathlib import Path
 
+from ..calibration.calibration import Calibration
 from ..exceptions import InputError
 from ..identification.problem import IdentificationProblem
 from ..identification.trust import BAD_ROW, FRAME, Finding, check_points
 from ..measurements import MeasurementSet
+from ._stderr import one_line
 
 ACCEPT_UNTRUSTED = "--accept-untrusted"
 
@@ -76,3 +81,12 @@ def located(finding: Finding, data: MeasurementSet, frame_option: bool = True) -
 
 def _where(data: MeasurementSet) -> str:
     return f"{data.source}: " if data.source else ""
+
+
+def warn_untrusted_calibration(calibration: Calibration, path: str | Path) -> None:
+    """One warning line on stderr when ``calibration`` was written although not trustworthy (its ``warnings``)."""
+    record = calibration.identification
+    if record is None or not record.warnings:
+        return
+    body = f"this calibration was written with {ACCEPT_UNTRUSTED}: " + "; ".join(record.warnings)
+    print(one_line(f"mdhcal: warning: {path}: ", body), file=sys.stderr)

@@ -15,6 +15,7 @@ from ..measurements.targets import load_targets
 from ..units import DEG, MM
 from ._common import positive, subparser
 from ._outputs import check_output, csv_input, first_line, shown, write_output
+from ._trust import warn_untrusted_calibration
 
 
 def add(sub, common) -> None:
@@ -77,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
     check_output(args.output, **rules)  # before the work
     check_calibration_set(args.calibration)
     calibration = load_calibration(args.calibration)
+    warn_untrusted_calibration(calibration, args.calibration)
     path, text = csv_input(args.targets)
     targets = load_targets(path, calibration.nominal_table, check_limits=False, text=text)  # judged per row
     done = compensate(

@@ -13,6 +13,7 @@ from ._common import add_limit_margin, note, reading_table, subparser
 from ._files import select_rows
 from ._outputs import load_data, shown
 from ._print import print_metric_tables
+from ._trust import warn_untrusted_calibration
 
 
 def add(sub, common) -> None:
@@ -46,6 +47,7 @@ def add(sub, common) -> None:
 def run(args: argparse.Namespace) -> int:
     check_calibration_set(args.calibration)
     calibration = load_calibration(args.calibration)
+    warn_untrusted_calibration(calibration, args.calibration)
     data, _ = load_data(args.data, reading_table(calibration.nominal_table, args))
     rows, which = select_rows(data, args.rows)
     evaluation = evaluate(rows, calibration)
