@@ -43,8 +43,16 @@ def _per_payload_rmse_mm(outcome, validation) -> list[float]:
 
 
 def gravity_rows(model, seed: int, poses: int, folder: Path) -> dict[str, list[float]]:
-    simulation = simulate_data(model, poses, seed=seed, split=True, payloads_kg=PAYLOADS, mass_factors=FACTORS,
-                               compliance=SIMULATOR_COMPLIANCE, payload_com_mm=COM_MM)  # fmt: skip
+    simulation = simulate_data(
+        model,
+        poses,
+        seed=seed,
+        split=True,
+        payloads_kg=PAYLOADS,
+        mass_factors=FACTORS,
+        compliance=SIMULATOR_COMPLIANCE,
+        payload_com_mm=COM_MM,
+    )
     validation = simulation.data.split()[1]
     runs = {
         "--gravity 2,3 (com identified)": {"gravity": (2, 3)},
@@ -71,8 +79,14 @@ def gravity_rows(model, seed: int, poses: int, folder: Path) -> dict[str, list[f
 def scale_errors(model, seed: int, poses: int, folder: Path) -> list[float]:
     truth = {j: SCALE_PPM * 1e-6 for j in (1, 2, 3)}
     simulation = simulate_data(model, poses, seed=seed, split=True, scale=truth)
-    outcome = run_identification(model, simulation.data, folder / f"scale{seed}", params="kinematic,scale",
-                                 target_offsets_mm=[DEMO_TARGET_OFFSET_MM], report=False)  # fmt: skip
+    outcome = run_identification(
+        model,
+        simulation.data,
+        folder / f"scale{seed}",
+        params="kinematic,scale",
+        target_offsets_mm=[DEMO_TARGET_OFFSET_MM],
+        report=False,
+    )
     result = outcome.result
     return [result.value(f"s{j}") * 1e6 for j in range(1, 7)]
 

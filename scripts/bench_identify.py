@@ -46,8 +46,10 @@ def bench_identify() -> None:
         problem = build_identification_problem(nominal, data)
         solution = solve(problem)
         seconds = _best_of(lambda p=problem: solve(p), 5 if n <= 500 else 1)
-        print(f"{n:6d}   {seconds * 1e3:12.1f}   {seconds / n * 1e6:13.1f}   {len(solution.history) - 1:10d}"
-              f"   {solution.history[-1].residual_rms * 1e3 * np.sqrt(3):.4f}")  # fmt: skip
+        print(
+            f"{n:6d}   {seconds * 1e3:12.1f}   {seconds / n * 1e6:13.1f}   {len(solution.history) - 1:10d}"
+            f"   {solution.history[-1].residual_rms * 1e3 * np.sqrt(3):.4f}"
+        )
 
 
 def bench_jacobian() -> None:
@@ -67,8 +69,10 @@ def bench_jacobian() -> None:
             _ = (plus - minus) / (2 * h)
 
     numeric = _best_of(finite_differences, 2)
-    print(f"\nJacobian, {len(params)} parameters: analytic {analytic / len(q) * 1e6:.1f} us/pose, "
-          f"finite differences {numeric / len(q) * 1e6:.1f} us/pose, speed-up {numeric / analytic:.1f}x")  # fmt: skip
+    print(
+        f"\nJacobian, {len(params)} parameters: analytic {analytic / len(q) * 1e6:.1f} us/pose, "
+        f"finite differences {numeric / len(q) * 1e6:.1f} us/pose, speed-up {numeric / analytic:.1f}x"
+    )
 
 
 if __name__ == "__main__":

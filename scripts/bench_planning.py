@@ -110,8 +110,10 @@ def timing() -> None:
     for criterion in ("d", "rmse"):
         start = time.perf_counter()
         plan = plan_poses(nominal, pool, 50, criterion=criterion, working=working, rng=np.random.default_rng(0))
-        print(f"planning 50 of 2000 poses, criterion {criterion}: {time.perf_counter() - start:.2f} s "
-              f"(predicted RMSE {plan.predicted_rmse / MM:.5f} mm, least dexterity {plan.dexterity:.3f})")  # fmt: skip
+        print(
+            f"planning 50 of 2000 poses, criterion {criterion}: {time.perf_counter() - start:.2f} s "
+            f"(predicted RMSE {plan.predicted_rmse / MM:.5f} mm, least dexterity {plan.dexterity:.3f})"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -126,8 +128,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     names = ("rmse", "d", "random")
-    print(f"working poses: {args.working}; {args.poses} poses of {args.pool}; comprehensive validation RMSE [mm] "
-          "measured (predicted)")  # fmt: skip
+    print(
+        f"working poses: {args.working}; {args.poses} poses of {args.pool}; comprehensive validation RMSE [mm] "
+        "measured (predicted)"
+    )
     print(f"{'seed':>4}" + "".join(f"{name + ' plan' if name != 'random' else name:>22}" for name in names))
     rows = []
     for seed in range(args.seeds):

@@ -50,12 +50,23 @@ def main() -> int:
         work = Path(tmp)
         env = child_env(work)
         data = work / "poses.csv"
-        simulate = [*mdhcal, "-q", "simulate", "--poses", str(args.poses), "--spheres", str(args.spheres), "-o",
-                    str(data)]  # fmt: skip
+        simulate = [
+            *mdhcal,
+            "-q",
+            "simulate",
+            "--poses",
+            str(args.poses),
+            "--spheres",
+            str(args.spheres),
+            "-o",
+            str(data),
+        ]
         subprocess.run(simulate, env=env, check=True, stdout=subprocess.DEVNULL)
         identify = [*mdhcal, "-q", "identify", "--data", str(data)]
-        commands = {"report": [*identify, "--out", str(work / "with")],
-                    "no-report": [*identify, "--out", str(work / "without"), "--no-report"]}  # fmt: skip
+        commands = {
+            "report": [*identify, "--out", str(work / "with")],
+            "no-report": [*identify, "--out", str(work / "without"), "--no-report"],
+        }
         samples: dict[str, list[tuple[float, float]]] = {key: [] for key in commands}
         for run in range(args.runs + 1):  # the first pair warms up
             for key, command in commands.items():

@@ -50,8 +50,11 @@ def cell(truth: str, seed: int, n: int = 50):
     true, _, _ = true_table(table, "table5")
     nominal = MdhRobot.from_table(table, OFFSET)
     robot = MdhRobot.from_table(with_mass_factors(true, MASS_FACTORS), OFFSET)
-    effects = {"geometric": {}, "gravity": {"compliance": COMPLIANCE, "payload_com": PAYLOAD_COM},
-               "scale": {"scale": SCALE}}[truth]  # fmt: skip
+    effects = {
+        "geometric": {},
+        "gravity": {"compliance": COMPLIANCE, "payload_com": PAYLOAD_COM},
+        "scale": {"scale": SCALE},
+    }[truth]
     rng = np.random.default_rng(seed)
     q = sample_poses(table, 2 * n, rng, robot=nominal)
     payload = np.array([0.0, 210.0])[np.arange(2 * n) % 2]
@@ -71,8 +74,9 @@ def run(truth: str, seed: int) -> dict:
     seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
     result = identify(build_identification_problem(nominal, ident, choice.best.parameters))
     joints = (result.parameters, result.values)
-    residual = residuals_in_base(result.corrected_robot(nominal), validation, result.target_offsets, None,
-                                 joint_parameters=joints).reshape(-1, 3)  # fmt: skip
+    residual = residuals_in_base(
+        result.corrected_robot(nominal), validation, result.target_offsets, None, joint_parameters=joints
+    ).reshape(-1, 3)
     hold_out = float(np.sqrt(np.mean(np.sum(residual**2, axis=1))))
     return {"choice": choice, "hold_out": hold_out, "seconds": seconds, "cpu": cpu}
 
@@ -81,8 +85,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10)
     args = parser.parse_args()
-    print(f"{'truth':10s} {'seed':>4s}  {'chosen':44s} {'params':>6s} {'CV (mm)':>8s} {'hold-out':>8s} "
-          f"{'CV/hold':>7s} {'wall (s)':>8s} {'CPU (s)':>7s}")  # fmt: skip
+    print(
+        f"{'truth':10s} {'seed':>4s}  {'chosen':44s} {'params':>6s} {'CV (mm)':>8s} {'hold-out':>8s} "
+        f"{'CV/hold':>7s} {'wall (s)':>8s} {'CPU (s)':>7s}"
+    )
     for truth in FAMILY:
         right, close, times, cpus = 0, 0, [], []
         for seed in range(args.seeds):
@@ -93,12 +99,16 @@ def main() -> None:
             close += abs(ratio - 1.0) <= 0.3
             times.append(row["seconds"])
             cpus.append(row["cpu"])
-            print(f"{truth:10s} {seed:4d}  {best.name:44s} {len(best.parameters):6d} {best.cv_rmse * 1e3:8.4f} "
-                  f"{row['hold_out'] * 1e3:8.4f} {ratio:7.2f} {row['seconds']:8.1f} {row['cpu']:7.1f}",
-                  flush=True)  # fmt: skip
-        print(f"{truth}: the generating family ({FAMILY[truth]}) chosen in {right} of {args.seeds} seeds; "
-              f"CV estimate within 30 % of the hold-out RMSE in {close} of {args.seeds}; the choice took "
-              f"{max(times):.1f} s wall, {max(cpus):.1f} s CPU at most (50 poses, one BLAS thread)\n")  # fmt: skip
+            print(
+                f"{truth:10s} {seed:4d}  {best.name:44s} {len(best.parameters):6d} {best.cv_rmse * 1e3:8.4f} "
+                f"{row['hold_out'] * 1e3:8.4f} {ratio:7.2f} {row['seconds']:8.1f} {row['cpu']:7.1f}",
+                flush=True,
+            )
+        print(
+            f"{truth}: the generating family ({FAMILY[truth]}) chosen in {right} of {args.seeds} seeds; "
+            f"CV estimate within 30 % of the hold-out RMSE in {close} of {args.seeds}; the choice took "
+            f"{max(times):.1f} s wall, {max(cpus):.1f} s CPU at most (50 poses, one BLAS thread)\n"
+        )
 
 
 if __name__ == "__main__":

@@ -164,10 +164,14 @@ def select(robot, train) -> tuple[str, ...]:
 
     geometric = models(robot.table)["mdhcal: full MD-H (rank-reduced)"]
     choice = choose_model(
-        robot, train, geometric, frame="tracker",
-        progress=lambda c: print(f"  {c.name:32s} {len(c.parameters):3d} parameters, CV RMSE {c.cv_rmse * 1e3:.3f} mm",
-                                 flush=True),
-    )  # fmt: skip
+        robot,
+        train,
+        geometric,
+        frame="tracker",
+        progress=lambda c: print(
+            f"  {c.name:32s} {len(c.parameters):3d} parameters, CV RMSE {c.cv_rmse * 1e3:.3f} mm", flush=True
+        ),
+    )
     offsets = joint_offsets(robot).names
     return tuple(p.name for p in choice.best.parameters if p.group == "kinematic" and p.name not in offsets)
 
@@ -183,9 +187,26 @@ def through_the_cli(directory: Path | None, train, check) -> dict[str, float]:
 
     work = Path(tempfile.mkdtemp(prefix="mdhcal-tiago-cli-"))
     train_csv, _, urdf, _ = write_csv(work, directory)
-    argv = ["identify", "--urdf", str(urdf), "--base-frame", BASE_FRAME, "--tip-frame", TIP_FRAME, "--data",
-            str(train_csv), "--out", str(work / "calib"), "--limit-margin-mm", "1", "--select", "cv", "--no-report",
-            "--json", "-q"]  # fmt: skip
+    argv = [
+        "identify",
+        "--urdf",
+        str(urdf),
+        "--base-frame",
+        BASE_FRAME,
+        "--tip-frame",
+        TIP_FRAME,
+        "--data",
+        str(train_csv),
+        "--out",
+        str(work / "calib"),
+        "--limit-margin-mm",
+        "1",
+        "--select",
+        "cv",
+        "--no-report",
+        "--json",
+        "-q",
+    ]
     stdout = io.StringIO()
     with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(io.StringIO()):
         if mdhcal_main(argv) != 0:
@@ -212,10 +233,13 @@ def main() -> None:
     parser.add_argument("--select", action="store_true", help="re-run the cross-validated parameter selection")
     parser.add_argument("--data", help="folder with the TIAGo files (default tests/data/tiago)")
     parser.add_argument("--out", help="write the corrected TIAGo URDF of the selected model here")
-    parser.add_argument("--write-csv", metavar="DIR",
-                        help=f"write {converted_name(TRAIN)}, {converted_name(VALIDATION)} (mdhcal measurement CSVs), "
-                             f"a copy of {URDF} and the validation set with marker BL alone into DIR, "
-                             "then exit")  # fmt: skip
+    parser.add_argument(
+        "--write-csv",
+        metavar="DIR",
+        help=f"write {converted_name(TRAIN)}, {converted_name(VALIDATION)} (mdhcal measurement CSVs), "
+        f"a copy of {URDF} and the validation set with marker BL alone into DIR, "
+        "then exit",
+    )
     args = parser.parse_args()
     if args.write_csv:
         for path in write_csv(Path(args.write_csv), args.data):
@@ -240,14 +264,20 @@ def main() -> None:
     for name, parameters in models(robot.table).items():
         row = evaluate(robot, train, check, parameters)
         last = row
-        print(f"{name:48s} {row['parameters']:6d} {row['fit_rmse']:9.2f} {row['rmse']:9.2f} {row['mean']:9.2f}"
-              f" {row['max']:8.2f} {row['rmse_all_markers']:20.2f}")  # fmt: skip
+        print(
+            f"{name:48s} {row['parameters']:6d} {row['fit_rmse']:9.2f} {row['rmse']:9.2f} {row['mean']:9.2f}"
+            f" {row['max']:8.2f} {row['rmse_all_markers']:20.2f}"
+        )
     cli = through_the_cli(args.data, train, check)
-    print(f"{'mdhcal identify --select cv (CLI)':48s} {cli['parameters']:6d} {cli['fit_rmse']:9.2f} {cli['rmse']:9.2f} "
-          f"{cli['mean']:9.2f} {cli['max']:8.2f} {cli['rmse_all_markers']:20.2f}")  # fmt: skip
+    print(
+        f"{'mdhcal identify --select cv (CLI)':48s} {cli['parameters']:6d} {cli['fit_rmse']:9.2f} {cli['rmse']:9.2f} "
+        f"{cli['mean']:9.2f} {cli['max']:8.2f} {cli['rmse_all_markers']:20.2f}"
+    )
     print(f"  chosen by 5-fold CV on 11-30: {cli['chosen']}; its CV RMSE (all markers) {cli['predicted']:.2f} mm")
-    print("\nmm; validation = marker BL on the 62 poses of 11-26 with the 11-30 registration; "
-          "params = parameters estimated (after the rank analysis)")  # fmt: skip
+    print(
+        "\nmm; validation = marker BL on the 62 poses of 11-26 with the 11-30 registration; "
+        "params = parameters estimated (after the rank analysis)"
+    )
     if args.out:
         from mdhcal.model.urdf_correction import corrected_urdf_xml
 

@@ -22,8 +22,10 @@ OFFSET = np.array([[0.06, 0.04, 0.1]])
 
 
 def _history(result, limit: int = 12) -> str:
-    rows = [f"    {h.iteration:4d}  {h.residual_rms * 1e3:10.5f} mm  {h.damping:9.2e}  {h.step_norm:9.3g}"
-            for h in result.history]  # fmt: skip
+    rows = [
+        f"    {h.iteration:4d}  {h.residual_rms * 1e3:10.5f} mm  {h.damping:9.2e}  {h.step_norm:9.3g}"
+        for h in result.history
+    ]
     if len(rows) > limit:
         rows = rows[: limit // 2] + [f"    ... {len(rows) - limit} more ..."] + rows[-limit // 2 :]
     return "\n".join(rows)
@@ -47,8 +49,10 @@ def main() -> None:
             result = identify(problem, method=method, **options)
             residual = residuals_in_base(result.corrected_robot(nominal), validation, result.target_offsets)
             rmse = np.sqrt(np.mean(np.sum(residual.reshape(-1, 3) ** 2, axis=1))) * 1e3
-            print(f"\n  {method}: validation RMSE {rmse:.4f} mm, {result.iterations} iterations, "
-                  f"converged {result.converged}, condition number {result.condition_number:.3g}")  # fmt: skip
+            print(
+                f"\n  {method}: validation RMSE {rmse:.4f} mm, {result.iterations} iterations, "
+                f"converged {result.converged}, condition number {result.condition_number:.3g}"
+            )
             print("    iter  residual RMS      lambda/step  step norm")
             print(_history(result))
             for warning in result.warnings:

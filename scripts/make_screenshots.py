@@ -72,15 +72,51 @@ def _mdhcal_tiago(work: Path) -> None:
 
     tiago = work / "tiago"
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
-    subprocess.run([sys.executable, str(ROOT / "scripts" / "benchmark_tiago.py"), "--write-csv", str(tiago)],
-                   check=True, capture_output=True, env=env)  # fmt: skip
+    subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "benchmark_tiago.py"), "--write-csv", str(tiago)],
+        check=True,
+        capture_output=True,
+        env=env,
+    )
     urdf, data = tiago / "tiago_48_schunk.urdf", tiago / "tiago_2021-11-30.csv"
-    _mdhcal("identify", "--urdf", urdf, "--base-frame", "base_footprint", "--tip-frame", "wrist_ft_tool_link",
-            "--data", data, "--out", tiago / "calib", "--limit-margin-mm", 1, "--params", TIAGO_PARAMS,
-            "-q")  # fmt: skip
-    _mdhcal("view", "--calibration", tiago / "calib" / "calibration.yaml", "--urdf", urdf, "--base-frame",
-            "base_footprint", "--data", data, "--limit-margin-mm", 1, "--package-dir", _pmb2_packages(work),
-            "--pose", "2021-11-30-06", "--html", tiago / "scene.html", "-q")  # fmt: skip
+    _mdhcal(
+        "identify",
+        "--urdf",
+        urdf,
+        "--base-frame",
+        "base_footprint",
+        "--tip-frame",
+        "wrist_ft_tool_link",
+        "--data",
+        data,
+        "--out",
+        tiago / "calib",
+        "--limit-margin-mm",
+        1,
+        "--params",
+        TIAGO_PARAMS,
+        "-q",
+    )
+    _mdhcal(
+        "view",
+        "--calibration",
+        tiago / "calib" / "calibration.yaml",
+        "--urdf",
+        urdf,
+        "--base-frame",
+        "base_footprint",
+        "--data",
+        data,
+        "--limit-margin-mm",
+        1,
+        "--package-dir",
+        _pmb2_packages(work),
+        "--pose",
+        "2021-11-30-06",
+        "--html",
+        tiago / "scene.html",
+        "-q",
+    )
 
 
 if __name__ == "__main__":

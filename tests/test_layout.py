@@ -259,8 +259,10 @@ def _number(node: ast.AST) -> float | None:
 
 
 def _mentions_pi(node: ast.AST) -> bool:
-    return any(isinstance(n, ast.Attribute) and n.attr == "pi" or isinstance(n, ast.Name) and n.id == "pi"
-               for n in ast.walk(node))  # fmt: skip
+    return any(
+        isinstance(n, ast.Attribute) and n.attr == "pi" or isinstance(n, ast.Name) and n.id == "pi"
+        for n in ast.walk(node)
+    )
 
 
 def _is_unit_copy(value: ast.AST | None) -> bool:

@@ -81,8 +81,10 @@ def check_target(target: str | Path, inputs: Sequence[str | Path | None] = ()) -
     target = Path(os.path.abspath(target))
     cwd, real = Path.cwd().resolve(), Path(os.path.realpath(target))
     if target == target.parent or real == cwd or real in cwd.parents:
-        raise OutputError("is the current folder, or holds it; a set replaces its folder as a whole, so it needs "
-                          "a folder of its own", path=target)  # fmt: skip
+        raise OutputError(
+            "is the current folder, or holds it; a set replaces its folder as a whole, so it needs a folder of its own",
+            path=target,
+        )
     ancestor = next(p for p in target.parents if os.path.lexists(p))
     if not ancestor.is_dir():
         raise OutputError(f"cannot create the output folder: {ancestor} is not a folder", path=target)
@@ -91,8 +93,11 @@ def check_target(target: str | Path, inputs: Sequence[str | Path | None] = ()) -
             continue
         plain, resolved = Path(os.path.abspath(source)), Path(os.path.realpath(source))
         if target in plain.parents or real in resolved.parents:
-            raise OutputError(f"is an input of this run and lies in {target}, which the set replaces as a whole; "
-                              "refusing to overwrite it (write the set elsewhere)", path=source)  # fmt: skip
+            raise OutputError(
+                f"is an input of this run and lies in {target}, which the set replaces as a whole; "
+                "refusing to overwrite it (write the set elsewhere)",
+                path=source,
+            )
     return inspect_set(target)
 
 
@@ -131,8 +136,10 @@ def inspect_set(target: str | Path) -> ExistingSet | None:
     distinct = sorted(set(runs.values()))
     if len(distinct) > 1:
         a, b = (next(name for name, run in runs.items() if run == r) for r in distinct[:2])
-        raise OutputError(f"holds files of different mdhcal runs ({a}: run {runs[a]}, {b}: run {runs[b]}); "
-                          "refusing to replace it", path=target)  # fmt: skip
+        raise OutputError(
+            f"holds files of different mdhcal runs ({a}: run {runs[a]}, {b}: run {runs[b]}); refusing to replace it",
+            path=target,
+        )
     return ExistingSet(distinct[0] if distinct else None, tuple(runs))
 
 
@@ -154,8 +161,9 @@ def clean_leftovers(target: str | Path) -> list[str]:
     for name in found:
         path = target.parent / name
         if not stat.S_ISDIR(os.lstat(path).st_mode):
-            raise OutputError(f"is in the way of the set {target} and is not a folder mdhcal left; remove it",
-                              path=path)  # fmt: skip
+            raise OutputError(
+                f"is in the way of the set {target} and is not a folder mdhcal left; remove it", path=path
+            )
         lock = _lock(path, target)
         try:
             if _LEFTOVER.fullmatch(name)["kind"] == "old" and not os.path.lexists(target):
@@ -356,8 +364,9 @@ def _lock(path: Path, target: Path, *, directory: bool = True) -> int | None:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
         os.close(fd)
-        raise OutputError(f"another mdhcal run is writing {target}; wait for it to finish, or write elsewhere",
-                          path=path) from None  # fmt: skip
+        raise OutputError(
+            f"another mdhcal run is writing {target}; wait for it to finish, or write elsewhere", path=path
+        ) from None
     return fd
 
 

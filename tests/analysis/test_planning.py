@@ -122,8 +122,9 @@ def test_pool_with_tracker_faces_it_and_sees_it(table: MdhTable, nominal: MdhRob
     assert angles.max() <= 30.0 + 1e-9
     assert angles.min() < 20.0  # the cone is used, not only its rim
     assert _beam_clearance(nominal, q, TRACKER).min() > 0.0
-    tighter = candidate_pool(table, 40, np.random.default_rng(11), tracker_position=TRACKER, acceptance_deg=10.0,
-                             target_offset=OFFSET)  # fmt: skip
+    tighter = candidate_pool(
+        table, 40, np.random.default_rng(11), tracker_position=TRACKER, acceptance_deg=10.0, target_offset=OFFSET
+    )
     assert tracker_constraints(nominal, tighter, TRACKER, acceptance_deg=10.0)["facing"].all()
 
 
@@ -142,8 +143,9 @@ def test_line_of_sight_is_blocked_by_the_upper_arm(nominal: MdhRobot, pool: np.n
 
 def test_pool_reports_an_unreachable_tracker(table: MdhTable) -> None:
     with pytest.raises(ValueError, match=r"only 0 of 10 poses pass"):
-        candidate_pool(table, 10, np.random.default_rng(0), tracker_position=TRACKER, acceptance_deg=0.0,
-                       max_candidates=300)  # fmt: skip
+        candidate_pool(
+            table, 10, np.random.default_rng(0), tracker_position=TRACKER, acceptance_deg=0.0, max_candidates=300
+        )
 
 
 # --- criteria and search -----------------------------------------------------

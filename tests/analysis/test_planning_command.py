@@ -37,20 +37,48 @@ def test_working_file_plans_for_its_poses(tmp_path: Path) -> None:
     planned, random = scores["predicted RMSE/axis [mm]"]
     assert planned < random
     assert scores["least flange dexterity"][0] >= MIN_DEXTERITY
-    plan = run_plan(table, 12, pool_size=150, criterion="rmse", seed=2, target_offsets=[OFFSET],
-                    working=load_targets(working, table).q).plan  # fmt: skip
+    plan = run_plan(
+        table,
+        12,
+        pool_size=150,
+        criterion="rmse",
+        seed=2,
+        target_offsets=[OFFSET],
+        working=load_targets(working, table).q,
+    ).plan
     assert planned == pytest.approx(plan.predicted_rmse / MM, abs=1e-5)
     np.testing.assert_allclose(load_targets(out_file, table).q, plan.q, atol=1e-12)
     assert "predicted validation RMSE" in out_file.read_text().splitlines()[2]
 
 
 def test_without_a_working_file_the_workspace_sample_is_used(tmp_path: Path) -> None:
-    code, out, err = run("plan-poses", "--n", 12, "--pool", 150, "--criterion", "rmse", "--working-poses", 40,
-                         "--sigma-mm", 0.02, "-o", tmp_path / "p.csv", "-q")  # fmt: skip
+    code, out, err = run(
+        "plan-poses",
+        "--n",
+        12,
+        "--pool",
+        150,
+        "--criterion",
+        "rmse",
+        "--working-poses",
+        40,
+        "--sigma-mm",
+        0.02,
+        "-o",
+        tmp_path / "p.csv",
+        "-q",
+    )
     assert code == 0, err
     assert "40 workspace poses (seed 0), tracker sigma 0.02 mm" in out
-    plan = run_plan(load_default_table(), 12, pool_size=150, criterion="rmse", target_offsets=[OFFSET],
-                    n_working=40, sigma=0.02 * MM).plan  # fmt: skip
+    plan = run_plan(
+        load_default_table(),
+        12,
+        pool_size=150,
+        criterion="rmse",
+        target_offsets=[OFFSET],
+        n_working=40,
+        sigma=0.02 * MM,
+    ).plan
     assert _scores(out)["predicted RMSE/axis [mm]"][0] == pytest.approx(plan.predicted_rmse / MM, abs=1e-5)
 
 

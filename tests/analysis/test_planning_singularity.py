@@ -16,8 +16,16 @@ from mdhcal.simulation import sample_poses, true_table
 OFFSET = np.array([0.060, 0.040, 0.100])  # [m] target sphere in the flange frame
 # The pose `plan-poses --n 50 --pool 2000 --seed 1` chose before the bound (M016): the elbow is
 # stretched, and compensate found no command for it.
-STRETCHED = np.radians([-165.9576574660582, -40.68928092344328, -88.49152163409902, -78.30955752135678,
-                        -117.49360370217886, -165.49846673396888])  # fmt: skip
+STRETCHED = np.radians(
+    [
+        -165.9576574660582,
+        -40.68928092344328,
+        -88.49152163409902,
+        -78.30955752135678,
+        -117.49360370217886,
+        -165.49846673396888,
+    ]
+)
 
 
 def _finite_difference_dexterity(robot: MdhRobot, q: np.ndarray, length: float) -> float:

@@ -157,8 +157,12 @@ def test_generic_robot_groups_by_kind(table: MdhTable) -> None:
     sens = compute_sensitivity(MdhRobot.from_table(five), sample_poses(five, 40, np.random.default_rng(2)))
     assert sens.grouping == "kind"
     assert [g.source for g in sens.groups] == [
-        "Joint angle errors", "Joint offset errors", "Link length errors", "Twist errors", "Beta correction",
-    ]  # fmt: skip
+        "Joint angle errors",
+        "Joint offset errors",
+        "Link length errors",
+        "Twist errors",
+        "Beta correction",
+    ]
     assert sens.groups[0].names == tuple(f"dtheta{i}" for i in range(1, 6))
     assert "Joint angle errors *" in format_table8(sens)
 

@@ -44,8 +44,9 @@ def test_before_with_known_offsets_is_the_rigid_fit_of_the_nominal_model(table: 
     true, _, _ = true_table(table, "table5")
     q = sample_poses(table, 30, rng)
     base_from_tracker = tracker_transform(distance_m=4.0, yaw_deg=130.0, tilt_deg=2.0)
-    data = in_tracker_frame(simulate_measurements(MdhRobot.from_table(true), q, rng, target_offsets=OFFSET),
-                            base_from_tracker)  # fmt: skip
+    data = in_tracker_frame(
+        simulate_measurements(MdhRobot.from_table(true), q, rng, target_offsets=OFFSET), base_from_tracker
+    )
     nominal = MdhRobot.from_table(table, OFFSET[0])
     result = identify(build_identification_problem(nominal, data, target_offsets=OFFSET))
     evaluation = evaluate(data, Calibration.from_result(result))
@@ -61,8 +62,9 @@ def test_before_with_known_offsets_is_the_rigid_fit_of_the_nominal_model(table: 
 def test_validate_on_the_identification_poses_gives_identify_before(tmp_path: Path) -> None:
     data, out = tmp_path / "tracker.csv", tmp_path / "calib"
     assert _run("simulate", "--poses", 25, "--frame", "tracker", "--spheres", 2, "--seed", 3, "-o", data, "-q")[0] == 0
-    code, stdout, err = _run("identify", "--data", data, "--out", out, "--identify-targets", "--json", "-q",
-                             "--no-report")  # fmt: skip
+    code, stdout, err = _run(
+        "identify", "--data", data, "--out", out, "--identify-targets", "--json", "-q", "--no-report"
+    )
     assert code == 0, err
     identified = json.loads(stdout)
     assert {"base_tx", "target1_x", "target2_z"} <= set(identified["parameters"])  # registration and offsets fitted

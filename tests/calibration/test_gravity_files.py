@@ -32,10 +32,12 @@ def cell():
     rng = np.random.default_rng(31)
     q = sample_poses(table, 60, rng, robot=nominal)
     payload = np.array([0.0, 210.0])[np.arange(60) % 2]
-    data = simulate_measurements(heavy, q, rng, payload_kg=payload, compliance=COMPLIANCE, payload_com=COM,
-                                 scale=SCALE)  # fmt: skip
-    parameters = (ParameterSet.kinematic(table) + gravity_parameters(nominal, (2, 3), payload="identified")
-                  + scale_parameters(range(1, 7)))  # fmt: skip
+    data = simulate_measurements(heavy, q, rng, payload_kg=payload, compliance=COMPLIANCE, payload_com=COM, scale=SCALE)
+    parameters = (
+        ParameterSet.kinematic(table)
+        + gravity_parameters(nominal, (2, 3), payload="identified")
+        + scale_parameters(range(1, 7))
+    )
     result = identify(build_identification_problem(nominal, data, parameters, target_offsets=OFFSET[None, :]))
     return table, nominal, heavy, data, Calibration.from_result(result)
 
@@ -47,8 +49,9 @@ def test_file_round_trip_keeps_the_new_groups(cell, tmp_path) -> None:
     raw = parse_yaml(text)["parameters"]
     assert raw["g2_pm"]["unit"] == "urad/(kN m)" and raw["g3_pmz"]["unit"] == "urad m/(kN m)"
     assert raw["g3_m6"]["unit"] == "urad kg/(kN m)" and raw["g2_mz4"]["unit"] == "urad kg m/(kN m)"
-    assert raw["s1"]["unit"] == "ppm" and raw["s1"]["value"] == pytest.approx(calibration.values[
-        calibration.parameters.index("s1")] * 1e6, rel=1e-14)  # fmt: skip
+    assert raw["s1"]["unit"] == "ppm" and raw["s1"]["value"] == pytest.approx(
+        calibration.values[calibration.parameters.index("s1")] * 1e6, rel=1e-14
+    )
     assert "gravity_columns" in parse_yaml(text) and "c3 * (m6" in parse_yaml(text)["gravity_columns"]["g3_m6"]
     loaded = load_calibration(path)
     assert loaded.parameters.names == calibration.parameters.names
@@ -74,8 +77,9 @@ def test_validation_of_the_identified_model_is_at_the_noise(cell) -> None:
     rng = np.random.default_rng(32)
     q = sample_poses(table, 40, rng, robot=nominal)
     payload = np.array([0.0, 210.0])[np.arange(40) % 2]
-    held_out = simulate_measurements(heavy, q, rng, payload_kg=payload, compliance=COMPLIANCE, payload_com=COM,
-                                     scale=SCALE)  # fmt: skip
+    held_out = simulate_measurements(
+        heavy, q, rng, payload_kg=payload, compliance=COMPLIANCE, payload_com=COM, scale=SCALE
+    )
     norms = np.linalg.norm(calibration.residuals(held_out), axis=2)
     assert np.sqrt(np.mean(norms**2)) < 0.03e-3
     for j, s in SCALE.items():
@@ -87,8 +91,9 @@ def test_compensation_makes_the_true_arm_reach_the_targets_at_each_payload(cell)
     rng = np.random.default_rng(33)
     q_targets = sample_poses(table, 20, rng, robot=nominal)
     payload = np.array([0.0, 210.0])[np.arange(20) % 2]
-    targets = Targets(q=q_targets, pose_ids=tuple(str(k) for k in range(20)), payload_kg=payload,
-                      lines=tuple(range(2, 22)))  # fmt: skip
+    targets = Targets(
+        q=q_targets, pose_ids=tuple(str(k) for k in range(20)), payload_kg=payload, lines=tuple(range(2, 22))
+    )
     out = compensate(calibration, targets)
     assert out.payloads_kg == (0.0, 210.0) and out.result.ok.all()
     commands = out.result.q_commands
@@ -99,7 +104,8 @@ def test_compensation_makes_the_true_arm_reach_the_targets_at_each_payload(cell)
     reached, promised = heavy.measured_points(q_arm), nominal.measured_points(q_targets)
     assert np.linalg.norm(reached - promised, axis=1).max() < 0.05e-3
     # commands made for 0 kg everywhere: the loaded rows then miss by far more
-    light = compensate(calibration, Targets(q=q_targets, pose_ids=targets.pose_ids, payload_kg=np.zeros(20),
-                                            lines=targets.lines)).result.q_commands  # fmt: skip
+    light = compensate(
+        calibration, Targets(q=q_targets, pose_ids=targets.pose_ids, payload_kg=np.zeros(20), lines=targets.lines)
+    ).result.q_commands
     q_light = light + deflection(heavy, light, COMPLIANCE, payload, COM) + scale * light
     assert np.linalg.norm(heavy.measured_points(q_light) - promised, axis=1)[payload > 0].mean() > 0.2e-3

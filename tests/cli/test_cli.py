@@ -194,8 +194,12 @@ def test_identify_json_is_the_only_stdout_and_holds_the_contract(identified) -> 
     assert payload["validation"]["improvement_percent"]["rmse_mm"] > 95.0
     assert 0.5 < payload["validation"]["predicted_rmse_mm"] / payload["validation"]["after"]["rmse_mm"] < 2.0
     assert payload["frame"] == "base" and payload["base_transform"] is None and payload["outliers"] == []
-    assert payload["data"] == {"file": str(payload["data"]["file"]), "n_identification": 12, "n_validation": 12,
-                               "target_offsets_source": payload["data"]["target_offsets_source"]}  # fmt: skip
+    assert payload["data"] == {
+        "file": str(payload["data"]["file"]),
+        "n_identification": 12,
+        "n_validation": 12,
+        "target_offsets_source": payload["data"]["target_offsets_source"],
+    }
     assert "Table 6" in stderr and "Identifiability: rank r =" in stderr  # human text went to stderr
     for name in ("calibration.yaml", "corrected.mdh.yaml", "corrected.urdf", "report.html"):
         assert (out / name).is_file()
@@ -324,17 +328,20 @@ def test_identify_without_validation_rows_reports_the_fit(tmp_path: Path) -> Non
 
 
 def test_tracker_frame_data_identify_the_registration_and_validate_through_it(identified, tmp_path: Path) -> None:
-    experiment = simulate_experiment(load_default_table(), n_identification=30, n_validation=10,
-                                     target_offset=OFFSET_M, seed=1)  # fmt: skip
+    experiment = simulate_experiment(
+        load_default_table(), n_identification=30, n_validation=10, target_offset=OFFSET_M, seed=1
+    )
     transform = tracker_transform()
-    data = concatenate(in_tracker_frame(experiment.identification, transform),
-                       in_tracker_frame(experiment.validation, transform))  # fmt: skip
+    data = concatenate(
+        in_tracker_frame(experiment.identification, transform), in_tracker_frame(experiment.validation, transform)
+    )
     path = tmp_path / "tracker.csv"
     save_measurements(replace(data, frame="tracker"), path)
     assert path.read_text().startswith("# frame: tracker")
     out = tmp_path / "o"
-    code, stdout, err = run("identify", "--data", path, "--out", out, "--target-offset-mm", "60,40,100", "--json",
-                            "--no-report", "-q")  # fmt: skip
+    code, stdout, err = run(
+        "identify", "--data", path, "--out", out, "--target-offset-mm", "60,40,100", "--json", "--no-report", "-q"
+    )
     assert code == 0, err
     payload = json.loads(stdout)
     assert payload["frame"] == "tracker" and "base_rz" in payload["identified"] + payload["held"]
@@ -356,8 +363,9 @@ def test_model_urdf_needs_its_mdh_table_beside_it(tmp_path: Path) -> None:
     shutil.copy(default_model_path(), tmp_path / "robot.mdh.yaml")
     code, _, err = run("simulate", "--poses", 10, "--model", urdf, "-o", tmp_path / "d.csv", "-q")
     assert code == 0, err
-    code, _, err = run("identify", "--model", urdf, "--data", tmp_path / "d.csv", "--out", tmp_path / "o",
-                       "--no-report", "-q")  # fmt: skip
+    code, _, err = run(
+        "identify", "--model", urdf, "--data", tmp_path / "d.csv", "--out", tmp_path / "o", "--no-report", "-q"
+    )
     assert code == 0, err
     assert "smr_joint" in (tmp_path / "o" / "corrected.urdf").read_text()
 
@@ -411,8 +419,17 @@ def test_compensate_bad_targets_and_no_row_ok(identified, data: Path, tmp_path: 
     assert code == 1
     assert_one_line_error(err, "bad.csv", "line 7", "field 'q2_deg'", "not a number")
     good = _targets(data, tmp_path / "good.csv", [])
-    code, _, err = run("compensate", "--calibration", calibration, "--targets", good, "-o", tmp_path / "c.csv",
-                       "--max-correction-deg", "1e-9")  # fmt: skip
+    code, _, err = run(
+        "compensate",
+        "--calibration",
+        calibration,
+        "--targets",
+        good,
+        "-o",
+        tmp_path / "c.csv",
+        "--max-correction-deg",
+        "1e-9",
+    )
     assert code == 1 and "no target could be corrected" in err
     assert all(r["status"].startswith("correction too large") for r in csv.DictReader((tmp_path / "c.csv").open()))
     code, _, err = run("compensate", "--calibration", calibration, "--targets", good, "-o", good)
@@ -434,8 +451,15 @@ def test_demo_runs_the_papers_experiment_end_to_end(tmp_path: Path) -> None:
     assert outliers == ["outliers: none flagged (linear loss; false-alarm rate 1 % over all 50 poses)"]
     report = (out / "report.html").read_text()
     assert "Base joint angle error" in report and "The paper&#x27;s claim does not hold." in report
-    for name in ("data.csv", "true_errors.yaml", "calibration.yaml", "corrected.mdh.yaml", "corrected.urdf",
-                 "report.html", "scene.html"):  # fmt: skip
+    for name in (
+        "data.csv",
+        "true_errors.yaml",
+        "calibration.yaml",
+        "corrected.mdh.yaml",
+        "corrected.urdf",
+        "report.html",
+        "scene.html",
+    ):
         assert (out / name).is_file(), name
         assert name in stdout
     calibration = load_calibration(out / "calibration.yaml")
@@ -461,8 +485,12 @@ def test_console_script_and_python_m(data: Path, tmp_path: Path) -> None:
     assert done.returncode == 0 and done.stdout.startswith("usage: mdhcal identify")
     bad = tmp_path / "bad.csv"
     bad.write_text("pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,x_mm,y_mm,z_mm\nP1,0,0,0,0,30,0,1,2,three\n")
-    done = subprocess.run([sys.executable, "-m", "mdhcal", "validate", "--calibration", "c.yaml", "--data", bad],
-                          capture_output=True, text=True, cwd=tmp_path)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "mdhcal", "validate", "--calibration", "c.yaml", "--data", bad],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     assert done.returncode == 1 and done.stdout == ""
     assert_one_line_error(done.stderr, "c.yaml")
     script = shutil.which("mdhcal") or shutil.which("mdhcal", path=str(Path(sys.executable).parent))
@@ -490,8 +518,24 @@ def _comment(path: Path, key: str) -> str:
 def cell(tmp_path_factory) -> Path:
     """Tracker frame, 3 spheres, 10 % empty cells, 3 outlier poses: 30 + 30 poses."""
     path = tmp_path_factory.mktemp("cell") / "cell.csv"
-    code, out, err = run("simulate", "--poses", 30, "--split", "--frame", "tracker", "--spheres", 3, "--missing", 0.1,
-                         "--outliers", 3, "--seed", 3, "-o", path)  # fmt: skip
+    code, out, err = run(
+        "simulate",
+        "--poses",
+        30,
+        "--split",
+        "--frame",
+        "tracker",
+        "--spheres",
+        3,
+        "--missing",
+        0.1,
+        "--outliers",
+        3,
+        "--seed",
+        3,
+        "-o",
+        path,
+    )
     assert code == 0, err
     assert "3 spheres" in out and "tracker frame" in out and "3 outlier poses" in out
     return path
@@ -500,8 +544,9 @@ def cell(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def cell_identified(cell: Path, tmp_path_factory) -> tuple[Path, dict, str]:
     out = tmp_path_factory.mktemp("cellcal") / "calib"
-    code, stdout, stderr = run("identify", "--data", cell, "--out", out, "--loss", "huber", "--identify-targets",
-                               "--json", "-q")  # fmt: skip
+    code, stdout, stderr = run(
+        "identify", "--data", cell, "--out", out, "--loss", "huber", "--identify-targets", "--json", "-q"
+    )
     assert code == 0, stderr
     return out, json.loads(stdout), stderr
 
@@ -561,8 +606,20 @@ def test_identify_frame_option_overrides_the_file(cell: Path, tmp_path: Path) ->
     bare = tmp_path / "bare.csv"
     bare.write_text("".join(line + "\n" for line in cell.read_text().splitlines() if line != "# frame: tracker"))
     assert load_measurements(bare, load_default_table()).frame == "base"
-    code, stdout, err = run("identify", "--data", bare, "--out", tmp_path / "o", "--frame", "tracker", "--loss",
-                            "huber", "--json", "--no-report", "-q")  # fmt: skip
+    code, stdout, err = run(
+        "identify",
+        "--data",
+        bare,
+        "--out",
+        tmp_path / "o",
+        "--frame",
+        "tracker",
+        "--loss",
+        "huber",
+        "--json",
+        "--no-report",
+        "-q",
+    )
     assert code == 0, err
     payload = json.loads(stdout)
     assert payload["frame"] == "tracker" and payload["validation"]["after"]["rmse_mm"] < 0.05
@@ -572,8 +629,23 @@ def test_identify_frame_option_overrides_the_file(cell: Path, tmp_path: Path) ->
 def test_simulate_tracker_options_and_their_checks(tmp_path: Path) -> None:
     base, moved = tmp_path / "base.csv", tmp_path / "moved.csv"
     assert run("simulate", "--poses", 4, "--noise-mm", 0, "-o", base, "-q")[0] == 0
-    code, _, err = run("simulate", "--poses", 4, "--noise-mm", 0, "--frame", "tracker", "--tracker-mm",
-                       "-1000,2500,300", "--tracker-yaw-deg", 45, "--tracker-tilt-deg", 0, "-o", moved)  # fmt: skip
+    code, _, err = run(
+        "simulate",
+        "--poses",
+        4,
+        "--noise-mm",
+        0,
+        "--frame",
+        "tracker",
+        "--tracker-mm",
+        "-1000,2500,300",
+        "--tracker-yaw-deg",
+        45,
+        "--tracker-tilt-deg",
+        0,
+        "-o",
+        moved,
+    )
     assert code == 0, err
     table = load_default_table()
     in_base, in_tracker = load_measurements(base, table), load_measurements(moved, table)
@@ -601,8 +673,9 @@ def test_simulate_tracker_options_and_their_checks(tmp_path: Path) -> None:
 def loaded(tmp_path_factory) -> Path:
     """Poses spread over 0, 105, 210 kg, joints 2 and 3 bending with the simulator's compliance."""
     path = tmp_path_factory.mktemp("load") / "load.csv"
-    code, out, err = run("simulate", "--poses", 30, "--split", "--payloads", "0,105,210", "--compliance",
-                         "--seed", 4, "-o", path)  # fmt: skip
+    code, out, err = run(
+        "simulate", "--poses", 30, "--split", "--payloads", "0,105,210", "--compliance", "--seed", 4, "-o", path
+    )
     assert code == 0, err
     return path
 
@@ -610,8 +683,9 @@ def loaded(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def compliant(loaded: Path, tmp_path_factory) -> tuple[Path, dict, str]:
     out = tmp_path_factory.mktemp("compliant") / "calib"
-    code, stdout, stderr = run("identify", "--data", loaded, "--out", out, "--compliance", "2,3", "--json",
-                               "--no-report", "-q")  # fmt: skip
+    code, stdout, stderr = run(
+        "identify", "--data", loaded, "--out", out, "--compliance", "2,3", "--json", "--no-report", "-q"
+    )
     assert code == 0, stderr
     return out, json.loads(stdout), stderr
 
@@ -626,8 +700,20 @@ def test_simulate_payloads_and_compliance(loaded: Path, tmp_path: Path) -> None:
     ms = load_measurements(loaded, table)
     np.testing.assert_array_equal(ms.payload_kg[:6], [0, 105, 210, 0, 105, 210])
     exact = tmp_path / "exact.csv"
-    code, _, err = run("simulate", "--poses", 6, "--payloads", "50,200", "--compliance", "--payload-com-mm",
-                       "0,0,150", "--noise-mm", 0, "-o", exact)  # fmt: skip
+    code, _, err = run(
+        "simulate",
+        "--poses",
+        6,
+        "--payloads",
+        "50,200",
+        "--compliance",
+        "--payload-com-mm",
+        "0,0,150",
+        "--noise-mm",
+        0,
+        "-o",
+        exact,
+    )
     assert code == 0, err
     assert "true compliance: c2 = 5e-08, c3 = 1e-07" in exact.read_text()
     ms = load_measurements(exact, table)
@@ -658,12 +744,39 @@ def test_identify_compliance_from_payload_column(compliant, loaded: Path, tmp_pa
 
 def test_identify_payload_com_is_used_and_recorded(tmp_path: Path) -> None:
     path = tmp_path / "com.csv"
-    assert run("simulate", "--poses", 25, "--split", "--payloads", "210", "--compliance", "--payload-com-mm",
-               "0,0,400", "-o", path, "-q")[0] == 0  # fmt: skip
+    assert (
+        run(
+            "simulate",
+            "--poses",
+            25,
+            "--split",
+            "--payloads",
+            "210",
+            "--compliance",
+            "--payload-com-mm",
+            "0,0,400",
+            "-o",
+            path,
+            "-q",
+        )[0]
+        == 0
+    )
     results = {}
     for com in ("0,0,400", "0,0,0"):
-        code, stdout, err = run("identify", "--data", path, "--out", tmp_path / com, "--compliance", "2,3",
-                                "--payload-com-mm", com, "--json", "--no-report", "-q")  # fmt: skip
+        code, stdout, err = run(
+            "identify",
+            "--data",
+            path,
+            "--out",
+            tmp_path / com,
+            "--compliance",
+            "2,3",
+            "--payload-com-mm",
+            com,
+            "--json",
+            "--no-report",
+            "-q",
+        )
         assert code == 0, err
         results[com] = json.loads(stdout)
     assert results["0,0,400"]["parameters"]["c3"]["value"] == pytest.approx(100.0, rel=0.05)
@@ -693,8 +806,10 @@ def test_compensate_makes_up_for_the_deflection_per_payload(compliant, loaded: P
     calibration = load_calibration(out / "calibration.yaml")
     rows = [r for r in csv.DictReader(line for line in loaded.read_text().splitlines() if not line.startswith("#"))]
     lines = ["pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,payload_kg"]
-    lines += [",".join([r["pose"], *(r[f"q{j}_deg"] for j in range(1, 7)), kg]) for r, kg in
-              zip(rows[:7], ["0", "105", "210", "105", "0", "0", "210"], strict=True)]  # fmt: skip
+    lines += [
+        ",".join([r["pose"], *(r[f"q{j}_deg"] for j in range(1, 7)), kg])
+        for r, kg in zip(rows[:7], ["0", "105", "210", "105", "0", "0", "210"], strict=True)
+    ]
     targets = tmp_path / "targets.csv"
     targets.write_text("\n".join(lines) + "\n")
     result = tmp_path / "corrected.csv"
@@ -712,8 +827,9 @@ def test_compensate_makes_up_for_the_deflection_per_payload(compliant, loaded: P
     assert np.max(np.abs(robot.flange_poses(q_cmd)[:, :3, 3] - promised[:, :3, 3])) > 0.2e-3  # deflection matters
     bare = tmp_path / "bare.csv"
     bare.write_text("q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\n10,-20,30,40,50,60\n")
-    code, stdout, _ = run("compensate", "--calibration", out / "calibration.yaml", "--targets", bare, "-o",
-                          tmp_path / "c.csv")  # fmt: skip
+    code, stdout, _ = run(
+        "compensate", "--calibration", out / "calibration.yaml", "--targets", bare, "-o", tmp_path / "c.csv"
+    )
     assert code == 0 and "no payload_kg column: 0 kg" in stdout
 
 
@@ -737,8 +853,11 @@ def test_sensitivity_json_is_the_sensitivity_of_those_poses(identified, data: Pa
     code, out, _ = run("sensitivity", "--poses", 15, "--seed", 4, "--target-offset-mm", "10,-20,150", "--json")
     assert code == 0
     payload = json.loads(out)
-    expected = compute_sensitivity(MdhRobot.from_table(table), sample_poses(table, 15, np.random.default_rng(4)),
-                                   target_offsets=[[0.01, -0.02, 0.15]])  # fmt: skip
+    expected = compute_sensitivity(
+        MdhRobot.from_table(table),
+        sample_poses(table, 15, np.random.default_rng(4)),
+        target_offsets=[[0.01, -0.02, 0.15]],
+    )
     assert payload == json.loads(json.dumps(expected.to_dict()))
     assert payload["paper_claim"]["holds"] is False
     code, out, _ = run("sensitivity", "--data", data, "--calibration", identified[0] / "calibration.yaml", "--json")
@@ -750,8 +869,9 @@ def test_sensitivity_json_is_the_sensitivity_of_those_poses(identified, data: Pa
 
 
 def test_sensitivity_usage_and_bad_input(identified, data: Path, tmp_path: Path) -> None:
-    code, _, err = run("sensitivity", "--calibration", identified[0] / "calibration.yaml", "--model",
-                       default_model_path())  # fmt: skip
+    code, _, err = run(
+        "sensitivity", "--calibration", identified[0] / "calibration.yaml", "--model", default_model_path()
+    )
     assert code == 2 and "--calibration" in err
     code, _, err = run("sensitivity", "--data", data, "--seed", 3)
     assert code == 2 and "--seed" in err
@@ -782,8 +902,9 @@ def _drifted(path: Path, poses: int, seed: int) -> Path:
     errors["da2"] = errors.get("da2", 0.0) + 0.05
     errors_file = path.with_suffix(".errors.yaml")
     errors_file.write_text("".join(f"{k}: {v!r}\n" for k, v in errors.items()))
-    code, _, err = run("simulate", "--poses", poses, "--split", "--errors", errors_file, "--seed", seed, "-o", path,
-                       "-q")  # fmt: skip
+    code, _, err = run(
+        "simulate", "--poses", poses, "--split", "--errors", errors_file, "--seed", seed, "-o", path, "-q"
+    )
     assert code == 0, err
     return path
 
@@ -846,30 +967,49 @@ def test_plan_poses_writes_targets_and_beats_a_random_set(identified, tmp_path: 
     from mdhcal.measurements.targets import load_targets
 
     path = tmp_path / "plan" / "poses.csv"
-    code, out, err = run("plan-poses", "--n", 15, "--pool", 300, "--seed", 5, "--tracker-mm", "-3759,1368,500",
-                         "-o", path)  # fmt: skip
+    code, out, err = run(
+        "plan-poses", "--n", 15, "--pool", 300, "--seed", 5, "--tracker-mm", "-3759,1368,500", "-o", path
+    )
     assert code == 0, err
     assert "[1/3] drawing 300 candidate poses" in err and "[2/3] choosing 15 poses" in err and "100 %" in err
     assert "tracker frame" in out
-    scores = {m.group(1): (float(m.group(2)), float(m.group(3))) for m in
-              re.finditer(r"^(D index|O1 index|condition number)\D*\s+([\d.]+)\s+([\d.]+)$", out, re.M)}  # fmt: skip
+    scores = {
+        m.group(1): (float(m.group(2)), float(m.group(3)))
+        for m in re.finditer(r"^(D index|O1 index|condition number)\D*\s+([\d.]+)\s+([\d.]+)$", out, re.M)
+    }
     assert scores["D index"][0] > scores["D index"][1] and scores["O1 index"][0] > scores["O1 index"][1]
     table = load_default_table()
     targets = load_targets(path, table)
     assert targets.pose_ids[0] == "M001" and len(targets.pose_ids) == 15 and targets.payload_kg is None
-    plan = run_plan(table, 15, pool_size=300, seed=5, tracker_position=(-3.759, 1.368, 0.5),
-                    target_offsets=[OFFSET_M], frame="tracker").plan  # fmt: skip
+    plan = run_plan(
+        table,
+        15,
+        pool_size=300,
+        seed=5,
+        tracker_position=(-3.759, 1.368, 0.5),
+        target_offsets=[OFFSET_M],
+        frame="tracker",
+    ).plan
     np.testing.assert_allclose(targets.q, plan.q, atol=1e-12)
     assert scores["D index"][0] == pytest.approx(plan.log_det, abs=0.01)
     # the documented round trip: add the measured columns and it is a measurement CSV
     lines = path.read_text().splitlines()
     measured = tmp_path / "measured.csv"
-    body = [line if line.startswith("#") else line + (",x_mm,y_mm,z_mm" if line.startswith("pose") else ",1,2,3")
-            for line in lines]  # fmt: skip
+    body = [
+        line if line.startswith("#") else line + (",x_mm,y_mm,z_mm" if line.startswith("pose") else ",1,2,3")
+        for line in lines
+    ]
     measured.write_text("\n".join(body) + "\n")
     assert len(load_measurements(measured, table)) == 15
-    code, out, _ = run("compensate", "--calibration", identified[0] / "calibration.yaml", "--targets", path, "-o",
-                       tmp_path / "commands.csv")  # fmt: skip
+    code, out, _ = run(
+        "compensate",
+        "--calibration",
+        identified[0] / "calibration.yaml",
+        "--targets",
+        path,
+        "-o",
+        tmp_path / "commands.csv",
+    )
     assert code == 0 and "15 rows" in out
 
 
@@ -909,8 +1049,9 @@ def test_controller_joint_map_goes_through_simulate_plan_and_compensate(tmp_path
     np.testing.assert_allclose(mapped.controller_map.to_model(raw), planned.q, atol=1e-12)
     assert np.abs(raw[:, 2] - planned.q[:, 2]).max() > 0.1  # the file holds controller values
     commands = tmp_path / "commands.csv"
-    code, out, err = run("compensate", "--calibration", tmp_path / "c" / "calibration.yaml", "--targets", poses,
-                         "-o", commands)  # fmt: skip
+    code, out, err = run(
+        "compensate", "--calibration", tmp_path / "c" / "calibration.yaml", "--targets", poses, "-o", commands
+    )
     assert code == 0, err
     rows = [r for r in csv.DictReader(commands.open()) if r["status"] == "ok"]
     assert rows
@@ -930,8 +1071,20 @@ def test_plan_poses_acceptance_angle(tmp_path: Path) -> None:
     assert code == 1
     assert_one_line_error(err, "cannot plan 50 poses: only ", "of 500 poses pass", "--acceptance-deg", "--pool")
     assert not (tmp_path / "p.csv").exists()
-    code, _, err = run("plan-poses", "--n", 10, "--tracker-mm", "0,0,1000", "--pool", 100, "--acceptance-deg", 90,
-                       "-o", tmp_path / "p.csv", "-q")  # fmt: skip
+    code, _, err = run(
+        "plan-poses",
+        "--n",
+        10,
+        "--tracker-mm",
+        "0,0,1000",
+        "--pool",
+        100,
+        "--acceptance-deg",
+        90,
+        "-o",
+        tmp_path / "p.csv",
+        "-q",
+    )
     assert code == 0, err
     assert len(load_targets(tmp_path / "p.csv", load_default_table()).pose_ids) == 10
     for bad in ("0", "181", "wide"):

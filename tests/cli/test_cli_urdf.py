@@ -47,8 +47,22 @@ def tiago_identified(tmp_path_factory) -> tuple[Path, Path, Path, dict]:
     tmp_path = tmp_path_factory.mktemp("tiago")
     urdf, data = _prepare(tmp_path)
     out = tmp_path / "calib"
-    result = _json_of(["identify", "--urdf", str(urdf), *FRAMES, "--data", str(data), "--out", str(out), "-q",
-                       "--limit-margin-mm", "1", "--no-report"])  # fmt: skip
+    result = _json_of(
+        [
+            "identify",
+            "--urdf",
+            str(urdf),
+            *FRAMES,
+            "--data",
+            str(data),
+            "--out",
+            str(out),
+            "-q",
+            "--limit-margin-mm",
+            "1",
+            "--no-report",
+        ]
+    )
     return urdf, data, out, result
 
 
@@ -83,8 +97,22 @@ def test_urdf_data_past_a_limit_and_usage_errors(tmp_path, capsys) -> None:
     assert code == 1 and "line 6, field 'torso_lift_joint_m'" in err and "Traceback" not in err
     assert main(["identify", "--urdf", str(urdf), "--data", str(data), "--out", out]) == 2
     assert "needs --base-frame and --tip-frame" in capsys.readouterr().err
-    code = main(["identify", "--urdf", str(urdf), "--base-frame", "nowhere", "--tip-frame", tiago_data.TIP_FRAME,
-                 "--data", str(data), "--out", out, "-q"])  # fmt: skip
+    code = main(
+        [
+            "identify",
+            "--urdf",
+            str(urdf),
+            "--base-frame",
+            "nowhere",
+            "--tip-frame",
+            tiago_data.TIP_FRAME,
+            "--data",
+            str(data),
+            "--out",
+            out,
+            "-q",
+        ]
+    )
     assert code == 1 and "nowhere" in capsys.readouterr().err
 
 
@@ -103,8 +131,10 @@ def test_the_limit_margin_is_not_written_into_the_calibration(tiago_calibration)
     urdf, data, out = tiago_calibration
     assert data.read_text().count("0.35018063257809234") == 1  # the data do sit 0.18 mm past the limit
     assert _urdf_limits(urdf, "torso_lift_joint") == (0.0, 0.35)
-    tables = {"calibration.yaml": load_calibration(out / "calibration.yaml").nominal_table,
-              "corrected.mdh.yaml": load_mdh_yaml(out / "corrected.mdh.yaml")}  # fmt: skip
+    tables = {
+        "calibration.yaml": load_calibration(out / "calibration.yaml").nominal_table,
+        "corrected.mdh.yaml": load_mdh_yaml(out / "corrected.mdh.yaml"),
+    }
     for name, table in tables.items():
         for link in table.links:
             assert (link.q_min, link.q_max) == pytest.approx(_urdf_limits(urdf, link.joint_name), abs=1e-12), name
@@ -140,8 +170,20 @@ def tiago_compensated(tiago_calibration, tmp_path_factory) -> tuple[Path, Path, 
     _, data, out = tiago_calibration
     tmp_path = tmp_path_factory.mktemp("tiago-compensate")
     targets, corrected = _tiago_targets(data, tmp_path / "targets.csv"), tmp_path / "corrected.csv"
-    assert main(["compensate", "--calibration", str(out / "calibration.yaml"), "--targets", str(targets),
-                 "-o", str(corrected)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "compensate",
+                "--calibration",
+                str(out / "calibration.yaml"),
+                "--targets",
+                str(targets),
+                "-o",
+                str(corrected),
+            ]
+        )
+        == 0
+    )
     return out / "calibration.yaml", targets, corrected
 
 
@@ -185,13 +227,40 @@ def test_compensate_bounds_a_prismatic_correction_in_mm(tiago_compensated, tmp_p
     assert move_mm > 1.0 and arm_moves_deg.max() > 0.1
     tight = tmp_path / "tight.csv"
     # every torso here moves more than 1 mm: no row is ok
-    assert main(["compensate", "--calibration", str(calibration), "--targets", str(targets), "-o", str(tight),
-                 "--max-correction-mm", "1", "--max-correction-deg", "90"]) == 1  # fmt: skip
+    assert (
+        main(
+            [
+                "compensate",
+                "--calibration",
+                str(calibration),
+                "--targets",
+                str(targets),
+                "-o",
+                str(tight),
+                "--max-correction-mm",
+                "1",
+                "--max-correction-deg",
+                "90",
+            ]
+        )
+        == 1
+    )
     first = next(csv.DictReader(tight.open()))
     assert first["status"] == f"correction too large (max 1.000 mm): torso_lift_joint moves {move_mm:.3f} mm"
     # the angle bound is for the revolute joints only: the torso's metres are not compared with radians
-    assert main(["compensate", "--calibration", str(calibration), "--targets", str(targets), "-o", str(tight),
-                 "--max-correction-deg", "0.1"]) in (0, 1)  # fmt: skip
+    assert main(
+        [
+            "compensate",
+            "--calibration",
+            str(calibration),
+            "--targets",
+            str(targets),
+            "-o",
+            str(tight),
+            "--max-correction-deg",
+            "0.1",
+        ]
+    ) in (0, 1)
     first = next(csv.DictReader(tight.open()))
     moved = [f"arm_{j + 1}_joint moves {m:.3f} deg" for j, m in enumerate(arm_moves_deg) if m > 0.1]
     assert first["status"] == "correction too large (max 0.100 deg): " + ", ".join(moved)

@@ -18,8 +18,24 @@ MASSES = "1.3,0.7,1.3,0.7,1.3,0.7"
 @pytest.fixture(scope="module")
 def heavy(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("gravity") / "heavy.csv"
-    code, out, _ = run("simulate", "--poses", 40, "--split", "--payloads", "0,210", "--compliance", "--mass-factor",
-                       MASSES, "--payload-com-mm", "50,-30,150", "--seed", 5, "-o", path, "-q")  # fmt: skip
+    code, out, _ = run(
+        "simulate",
+        "--poses",
+        40,
+        "--split",
+        "--payloads",
+        "0,210",
+        "--compliance",
+        "--mass-factor",
+        MASSES,
+        "--payload-com-mm",
+        "50,-30,150",
+        "--seed",
+        5,
+        "-o",
+        path,
+        "-q",
+    )
     assert code == 0 and "true masses x 1.3, 0.7" in out
     assert "# true link masses: the model's times 1.3, 0.7, 1.3, 0.7, 1.3, 0.7" in path.read_text(encoding="utf-8")
     return path
@@ -31,8 +47,11 @@ def test_identify_gravity_validates_at_the_noise_and_prints_the_payload_com(heav
     assert re.search(r"^g3_pm +\d", out, re.M) and re.search(r"^g2_pmz ", out, re.M)
     measured = float(re.search(r"validation RMSE: measured ([\d.]+) mm", out).group(1))
     assert measured < 0.03
-    com = re.search(r"payload centre of mass, joints combined: \(([-\d.]+) ± ([\d.]+), ([-\d.]+) ± ([\d.]+), "
-                    r"([-\d.]+) ± ([\d.]+)\) mm", out)  # fmt: skip
+    com = re.search(
+        r"payload centre of mass, joints combined: \(([-\d.]+) ± ([\d.]+), ([-\d.]+) ± ([\d.]+), "
+        r"([-\d.]+) ± ([\d.]+)\) mm",
+        out,
+    )
     values, stds = np.array(com.groups()[::2], dtype=float), np.array(com.groups()[1::2], dtype=float)
     assert np.all(np.abs(values - (50.0, -30.0, 150.0)) < 4 * stds)
     calibration = load_calibration(tmp_path / "calib" / "calibration.yaml")
@@ -42,17 +61,33 @@ def test_identify_gravity_validates_at_the_noise_and_prints_the_payload_com(heav
 def test_compensate_and_update_take_a_gravity_calibration(heavy, tmp_path) -> None:
     assert run("identify", "--data", heavy, "--out", tmp_path / "calib", "--gravity", "2,3", "--no-report")[0] == 0
     targets = tmp_path / "targets.csv"
-    rows = [r for r in csv.reader(line for line in heavy.read_text(encoding="utf-8").splitlines()
-                                  if not line.startswith("#"))]  # fmt: skip
+    rows = [
+        r
+        for r in csv.reader(line for line in heavy.read_text(encoding="utf-8").splitlines() if not line.startswith("#"))
+    ]
     header = rows[0]
     keep = [header.index(c) for c in ("pose", "q1_deg", "q2_deg", "q3_deg", "q4_deg", "q5_deg", "q6_deg", "payload_kg")]
     targets.write_text("\n".join(",".join(r[k] for k in keep) for r in rows[:9]) + "\n", encoding="utf-8")
-    code, out, err = run("compensate", "--calibration", tmp_path / "calib" / "calibration.yaml", "--targets", targets,
-                         "-o", tmp_path / "commands.csv")  # fmt: skip
+    code, out, err = run(
+        "compensate",
+        "--calibration",
+        tmp_path / "calib" / "calibration.yaml",
+        "--targets",
+        targets,
+        "-o",
+        tmp_path / "commands.csv",
+    )
     assert code == 0, err
     assert "joint deflection compensated (gravity of joints 2, 3) at payloads 0, 210 kg" in out
-    code, out, err = run("update", "--calibration", tmp_path / "calib" / "calibration.yaml", "--data", heavy,
-                         "--out", tmp_path / "updated")  # fmt: skip
+    code, out, err = run(
+        "update",
+        "--calibration",
+        tmp_path / "calib" / "calibration.yaml",
+        "--data",
+        heavy,
+        "--out",
+        tmp_path / "updated",
+    )
     assert code == 0, err
 
 
@@ -60,8 +95,9 @@ def test_scale_group_in_params(tmp_path) -> None:
     data = tmp_path / "scale.csv"
     code, out, _ = run("simulate", "--poses", 40, "--split", "--scale-ppm", "200,200,200", "-o", data, "-q")
     assert code == 0 and "joint scale errors 200, 200, 200 ppm" in out
-    code, out, err = run("identify", "--data", data, "--out", tmp_path / "calib", "--params", "kinematic,scale",
-                         "--no-report")  # fmt: skip
+    code, out, err = run(
+        "identify", "--data", data, "--out", tmp_path / "calib", "--params", "kinematic,scale", "--no-report"
+    )
     assert code == 0, err
     for j in (1, 2, 3):
         value = float(re.search(rf"^s{j} +([-\d.]+) +[\d.]+ +ppm", out, re.M).group(1))

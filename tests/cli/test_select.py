@@ -80,12 +80,38 @@ def test_the_chosen_model_is_identified_and_its_cv_estimate_recorded(selected) -
 
 def test_a_seed_gives_the_same_choice_again(data, selected, tmp_path: Path) -> None:
     _, payload, _ = selected
-    code, stdout, _ = run("identify", "--data", data, "--out", tmp_path / "again", "--select", "cv", "--seed", 0,
-                          "--json", "--no-report", "-q")  # fmt: skip
+    code, stdout, _ = run(
+        "identify",
+        "--data",
+        data,
+        "--out",
+        tmp_path / "again",
+        "--select",
+        "cv",
+        "--seed",
+        0,
+        "--json",
+        "--no-report",
+        "-q",
+    )
     assert code == 0
     assert json.loads(stdout)["model_selection"] == payload["model_selection"]
-    code, stdout, _ = run("identify", "--data", data, "--out", tmp_path / "other", "--select", "cv", "--seed", 5,
-                          "--folds", 3, "--json", "--no-report", "-q")  # fmt: skip
+    code, stdout, _ = run(
+        "identify",
+        "--data",
+        data,
+        "--out",
+        tmp_path / "other",
+        "--select",
+        "cv",
+        "--seed",
+        5,
+        "--folds",
+        3,
+        "--json",
+        "--no-report",
+        "-q",
+    )
     assert code == 0
     other = json.loads(stdout)["model_selection"]
     assert other["seed"] == 5 and other["n_folds"] == 3
@@ -118,8 +144,18 @@ def test_sweep_data_say_the_estimate_rests_on_extrapolation(tmp_path: Path) -> N
             rows.append(q)
     data = simulate_measurements(nominal.with_table(true), np.array(rows), rng, pose_prefix="S")
     save_measurements(data, tmp_path / "sweeps.csv")
-    code, stdout, err = run("identify", "--data", tmp_path / "sweeps.csv", "--out", tmp_path / "calib", "--select",
-                            "cv", "--target-offset-mm", "60,40,100", "--no-report")  # fmt: skip
+    code, stdout, err = run(
+        "identify",
+        "--data",
+        tmp_path / "sweeps.csv",
+        "--out",
+        tmp_path / "calib",
+        "--select",
+        "cv",
+        "--target-offset-mm",
+        "60,40,100",
+        "--no-report",
+    )
     assert code == 0, err
     assert "6 single-joint sweeps found (joints 1, 2, 3, 4, 5, 6), each dealt over all folds" in stdout
     warning = next(line for line in stdout.splitlines() if "warning: the CV estimate rests on extrapolation" in line)
@@ -137,8 +173,20 @@ def test_gravity_joints_default_to_the_axes_off_gravity_and_gravity_fixes_them(d
     sizes = {c["name"]: c["n_parameters"] for c in payload["model_selection"]["candidates"]}
     offered = sizes["geometric + gravity"] - sizes["geometric"]
     assert offered == len(gravity_parameters(nominal, (2, 3, 4, 5, 6)))  # one payload: no payload columns
-    code, stdout, err = run("identify", "--data", data, "--out", tmp_path / "calib", "--select", "cv", "--gravity",
-                            "2,3", "--json", "--no-report", "-q")  # fmt: skip
+    code, stdout, err = run(
+        "identify",
+        "--data",
+        data,
+        "--out",
+        tmp_path / "calib",
+        "--select",
+        "cv",
+        "--gravity",
+        "2,3",
+        "--json",
+        "--no-report",
+        "-q",
+    )
     assert code == 0, err
     fixed = {c["name"]: c["n_parameters"] for c in json.loads(stdout)["model_selection"]["candidates"]}
     assert fixed["geometric + gravity"] - fixed["geometric"] == len(gravity_parameters(nominal, (2, 3)))

@@ -76,10 +76,25 @@ def test_identify_select_cv_through_the_cli(tiago, tmp_path: Path) -> None:
     # the torso lifts along gravity and arm_1 turns about it: the gravity candidates are arm_2 to arm_7
     assert gravity_joints(robot, train.q) == (3, 4, 5, 6, 7, 8)
     csv_path = tiago_data.convert(tiago_data.DATA / tiago_data.TRAIN, tmp_path / "tiago.csv", robot.table.joint_names)
-    code, stdout, err = run("identify", "--urdf", tiago_data.DATA / tiago_data.URDF, "--base-frame",
-                            tiago_data.BASE_FRAME, "--tip-frame", tiago_data.TIP_FRAME, "--data", csv_path,
-                            "--out", tmp_path / "calib", "--limit-margin-mm", 1, "--select", "cv", "--no-report",
-                            "--json")  # fmt: skip
+    code, stdout, err = run(
+        "identify",
+        "--urdf",
+        tiago_data.DATA / tiago_data.URDF,
+        "--base-frame",
+        tiago_data.BASE_FRAME,
+        "--tip-frame",
+        tiago_data.TIP_FRAME,
+        "--data",
+        csv_path,
+        "--out",
+        tmp_path / "calib",
+        "--limit-margin-mm",
+        1,
+        "--select",
+        "cv",
+        "--no-report",
+        "--json",
+    )
     assert code == 0, err
     choice = json.loads(stdout)["model_selection"]
     cv = {c["name"]: c for c in choice["candidates"]}

@@ -66,8 +66,19 @@ def test_view_draws_the_corrected_urdf_file_beside_the_calibration(identified: P
 
 def test_view_writes_every_pose_and_opens_at_pose(identified: Path, data: Path, tmp_path: Path) -> None:
     html = tmp_path / "scene" / "scene.html"
-    code, stdout, err = run("view", "--calibration", identified / "calibration.yaml", "--data", data,
-                            "--pose", "V003", "--magnify", 7, "--html", html)  # fmt: skip
+    code, stdout, err = run(
+        "view",
+        "--calibration",
+        identified / "calibration.yaml",
+        "--data",
+        data,
+        "--pose",
+        "V003",
+        "--magnify",
+        7,
+        "--html",
+        html,
+    )
     assert code == 0, err
     assert stdout == f"wrote {html}\n"
     text = html.read_text()
@@ -76,8 +87,9 @@ def test_view_writes_every_pose_and_opens_at_pose(identified: Path, data: Path, 
     ids = [p["id"] for p in scene["poses"]]
     assert len(ids) == 20 and ids[scene["start"]] == "V003"
     assert "difference from the nominal \u00d77" in text
-    code, _, _ = run("view", "--calibration", identified / "calibration.yaml", "--data", data, "--pose", 2,
-                     "--html", html)  # fmt: skip
+    code, _, _ = run(
+        "view", "--calibration", identified / "calibration.yaml", "--data", data, "--pose", 2, "--html", html
+    )
     assert code == 0 and _scene_data(html.read_text())["start"] == 1  # a 1-based row
     bare = tmp_path / "bare.html"
     assert run("view", "--calibration", identified / "calibration.yaml", "--html", bare)[0] == 0
@@ -90,8 +102,9 @@ def test_view_options_are_checked(identified: Path, tmp_path: Path) -> None:
     calibration = identified / "calibration.yaml"
     code, _, err = run("view", "--calibration", calibration, "--urdf", "robot.urdf", "--html", tmp_path / "a.html")
     assert code == 2 and "--urdf" in err and "--base-frame" in err
-    code, _, err = run("view", "--calibration", calibration, "--package-dir", tmp_path / "none",
-                       "--html", tmp_path / "a.html")  # fmt: skip
+    code, _, err = run(
+        "view", "--calibration", calibration, "--package-dir", tmp_path / "none", "--html", tmp_path / "a.html"
+    )
     assert code == 1 and "package folder does not exist" in err and "none" in err
     code, _, err = run("view", "--calibration", calibration, "--magnify", 0, "--html", tmp_path / "a.html")
     assert code == 2 and "--magnify" in err

@@ -107,8 +107,9 @@ def test_params_naming_a_joint_past_the_robot_say_its_joint_count(name: str, dat
     code, _, err = run("identify", "--data", data, "--out", out, "--params", f"kinematic,{name}", "-q")
     assert code == 2  # a bad option value is a usage error
     lines = err.strip().splitlines()
-    assert lines == [f"mdhcal identify: error: argument --params: {name} is for joint {name[-1]}, "
-                     "but the robot has 6 joints"]  # fmt: skip
+    assert lines == [
+        f"mdhcal identify: error: argument --params: {name} is for joint {name[-1]}, but the robot has 6 joints"
+    ]
     assert snapshot(out) == {}
 
 
@@ -333,8 +334,9 @@ def test_library_log_records_and_warnings_print_as_one_line_warnings(capsys) -> 
         "mdhcal: warning: yourdfpy.urdf: Unable to resolve filename: x.stl",
         "mdhcal: warning: RuntimeWarning: overflow encountered",
     ]
-    assert not any(getattr(h, "emit", None) and type(h).__name__ == "_WarningLines" for h in logging.getLogger(
-        "yourdfpy").handlers)  # fmt: skip
+    assert not any(
+        getattr(h, "emit", None) and type(h).__name__ == "_WarningLines" for h in logging.getLogger("yourdfpy").handlers
+    )
 
 
 # --- 3. continuous joints have no limit -----------------------------------------------------------------------
@@ -375,8 +377,9 @@ def test_a_urdf_continuous_joint_reads_past_180_deg_and_stays_continuous(data: P
     code, stdout, err = run("identify", "--urdf", urdf, *URDF_CHAIN, "--data", turned, "--out", out, "--json", "-q")
     assert code == 0, err
     result = json.loads(stdout)
-    code, stdout, err = run("identify", "--urdf", KR210_URDF, *URDF_CHAIN, "--data", data, "--out",
-                            tmp_path / "plain", "--json", "-q")  # fmt: skip
+    code, stdout, err = run(
+        "identify", "--urdf", KR210_URDF, *URDF_CHAIN, "--data", data, "--out", tmp_path / "plain", "--json", "-q"
+    )
     assert code == 0, err
     plain = json.loads(stdout)
     for name, value in plain["parameters"].items():  # one turn of joint 6 changes nothing
@@ -409,8 +412,10 @@ def test_an_mdh_continuous_joint_identifies_compensates_and_is_written_continuou
     assert 'type="continuous"' in joint and "lower=" not in joint
 
     targets = tmp_path / "targets.csv"
-    targets.write_text("pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\nA,182.6,-20,50,10,60,10\n"
-                       "B,-270,-20,50,10,60,10\n", encoding="utf-8")  # fmt: skip
+    targets.write_text(
+        "pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\nA,182.6,-20,50,10,60,10\nB,-270,-20,50,10,60,10\n",
+        encoding="utf-8",
+    )
     commands = tmp_path / "commands.csv"
     code, _, err = run("compensate", "--calibration", out / "calibration.yaml", "--targets", targets, "-o", commands)
     assert code == 0, err

@@ -389,8 +389,11 @@ def test_compensate_and_view_replace_only_what_mdhcal_wrote_or_with_force(
     written = target.read_bytes()
     assert written != b"pose,q1_deg\nmine,1\n"
     if command == "compensate":
-        assert next(csv.reader(io.StringIO(written.decode())))[-3:] == ["position_error_mm", "orientation_error_deg",
-                                                                        "status"]  # fmt: skip
+        assert next(csv.reader(io.StringIO(written.decode())))[-3:] == [
+            "position_error_mm",
+            "orientation_error_deg",
+            "status",
+        ]
     else:
         assert _RUN.search(written.decode()) is not None
     code, _, err = run(*argv)  # its own file: replaced without --force
@@ -474,8 +477,9 @@ def test_dash_is_standard_output_for_csv_outputs(
     code, planned, err = run("plan-poses", "--n", 8, "--pool", 60, "-o", "-", "-q")
     assert code == 0, err
     assert planned.startswith("# planned by mdhcal") and "D index" in err and "D index" not in planned
-    code, corrected, err = run_with_stdin(monkeypatch, planned, "compensate", "--calibration",
-                                          earlier / "calibration.yaml", "--targets", "-", "-o", "-")  # fmt: skip
+    code, corrected, err = run_with_stdin(
+        monkeypatch, planned, "compensate", "--calibration", earlier / "calibration.yaml", "--targets", "-", "-o", "-"
+    )
     assert code == 0, err
     rows = list(csv.DictReader(io.StringIO(corrected)))
     assert [r["pose"] for r in rows] == [f"M00{k}" for k in range(1, 9)] and all(r["status"] == "ok" for r in rows)
@@ -496,8 +500,9 @@ def test_dash_is_standard_input_for_data(earlier: Path, data: Path, tmp_path: Pa
     assert "'# target_offset_mm' comment of <stdin>" in calibration.provenance.target_offsets_source
     by_file = load_calibration(earlier / "calibration.yaml")
     assert calibration.values.tolist() == by_file.values.tolist()  # the same data, the same calibration
-    code, stdout, err = run_with_stdin(monkeypatch, text, "validate", "--calibration", out / "calibration.yaml",
-                                       "--data", "-", "--json")  # fmt: skip
+    code, stdout, err = run_with_stdin(
+        monkeypatch, text, "validate", "--calibration", out / "calibration.yaml", "--data", "-", "--json"
+    )
     assert code == 0, err
     assert '"data": "<stdin>"' in stdout
 
@@ -515,7 +520,16 @@ def test_bad_data_on_standard_input_names_stdin_and_the_line(
     assert code == 1 and stdout == ""
     one_error_line(err, "<stdin>, line 6, field 'y_mm'", "not a number")
     assert snapshot(out) == {}
-    code, _, err = run_with_stdin(monkeypatch, "pose,q1_deg\n", "compensate", "--calibration",
-                                  earlier / "calibration.yaml", "--targets", "-", "-o", "-")  # fmt: skip
+    code, _, err = run_with_stdin(
+        monkeypatch,
+        "pose,q1_deg\n",
+        "compensate",
+        "--calibration",
+        earlier / "calibration.yaml",
+        "--targets",
+        "-",
+        "-o",
+        "-",
+    )
     assert code == 1
     one_error_line(err, "<stdin>", "line 1", "q2_deg")

@@ -85,9 +85,16 @@ def test_degenerate_poses_are_not_written(case: str, tmp_path: Path) -> None:
     out = tmp_path / "out"
     code, _, err = run("identify", "--data", data, "--out", out, "-q")
     assert code == 1
-    one_error_line(err, str(data), "calibration not written, not trustworthy", "rank 3 of 25",
-                   "well-spread poses reach 23", "the data cannot see 22 parameters",
-                   f"the poses must move joints {', '.join(map(str, still))} ", "--accept-untrusted")  # fmt: skip
+    one_error_line(
+        err,
+        str(data),
+        "calibration not written, not trustworthy",
+        "rank 3 of 25",
+        "well-spread poses reach 23",
+        "the data cannot see 22 parameters",
+        f"the poses must move joints {', '.join(map(str, still))} ",
+        "--accept-untrusted",
+    )
     assert snapshot(out) == {}
 
 
@@ -99,7 +106,11 @@ def test_an_expert_writes_a_degenerate_calibration_marked_in_every_output(genera
     payload = json.loads(stdout)
     (problem,) = payload["problems"]
     assert (problem["code"], problem["rank"], problem["generic_rank"], problem["n_parameters"]) == (
-        "rank_deficient", 3, 23, 25)  # fmt: skip
+        "rank_deficient",
+        3,
+        23,
+        25,
+    )
     assert payload["warnings"][0] == f"not trustworthy: {problem['message']}"
     assert f"WARNING: not trustworthy: {problem['message']}" in err and "--accept-untrusted: writing" in err
     calibration = load_calibration(out / "calibration.yaml")
@@ -116,8 +127,9 @@ def test_an_expert_writes_a_degenerate_calibration_marked_in_every_output(genera
     assert line + "not trustworthy: " in err, err
     targets = tmp_path / "targets.csv"
     targets.write_text("pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\nT1,10,20,-30,40,50,60\n", encoding="utf-8")
-    code, _, err = run("compensate", "--calibration", out / "calibration.yaml", "--targets", targets,
-                       "-o", tmp_path / "commands.csv")  # fmt: skip
+    code, _, err = run(
+        "compensate", "--calibration", out / "calibration.yaml", "--targets", targets, "-o", tmp_path / "commands.csv"
+    )
     assert line in err, err
 
 
@@ -179,8 +191,14 @@ def test_positions_in_mm_labelled_metres_are_refused_as_units(base: Path, tmp_pa
     out = tmp_path / "out"
     code, _, err = run("identify", "--data", data, "--out", out, "-q")
     assert code == 1
-    one_error_line(err, str(data), "nothing written", "spread 1000 times as far as the model's",
-                   "likely in mm, read as metres", "x, y, z columns")  # fmt: skip
+    one_error_line(
+        err,
+        str(data),
+        "nothing written",
+        "spread 1000 times as far as the model's",
+        "likely in mm, read as metres",
+        "x, y, z columns",
+    )
     assert snapshot(out) == {}
 
 
@@ -199,8 +217,14 @@ def test_a_bad_row_within_reach_is_named_after_the_fit(base: Path, tmp_path: Pat
     out = tmp_path / "out"
     code, _, err = run("identify", "--data", data, "--out", out, "-q")
     assert code == 1
-    one_error_line(err, str(data), "calibration not written", f"after the fit, pose '{pose}' misses by",
-                   "a bad row", f"(line {line})")  # fmt: skip
+    one_error_line(
+        err,
+        str(data),
+        "calibration not written",
+        f"after the fit, pose '{pose}' misses by",
+        "a bad row",
+        f"(line {line})",
+    )
     assert snapshot(out) == {}
     # a robust loss down-weights it: the same data then calibrate
     code, _, err = run("identify", "--data", data, "--out", out, "--loss", "huber", "--no-report", "-q")
@@ -277,8 +301,14 @@ def test_a_calibration_value_outside_its_physical_range_is_refused(
     calibration.write_text("\n".join(lines) + "\n", encoding="utf-8")
     code, _, err = run("validate", "--calibration", calibration, "--data", base)
     assert code == 1
-    one_error_line(err, str(calibration), f"line {at + 1}", f"field '{name}'", f"'{key}' {float(value):g}",
-                   "outside the physical range")  # fmt: skip
+    one_error_line(
+        err,
+        str(calibration),
+        f"line {at + 1}",
+        f"field '{name}'",
+        f"'{key}' {float(value):g}",
+        "outside the physical range",
+    )
 
 
 def test_target_offsets_beyond_10_m_are_refused(previous: Path, base: Path, tmp_path: Path) -> None:
@@ -302,13 +332,15 @@ def test_an_update_from_another_arm_is_refused(previous: Path, tmp_path: Path) -
     out = tmp_path / "out"
     code, _, err = run("update", "--calibration", previous, "--data", data, "--out", out, "-q")
     assert code == 1
-    text = one_error_line(err, str(data), "calibration not written", "times its prior sigma", "not a drift",
-                          "--accept-untrusted")  # fmt: skip
+    text = one_error_line(
+        err, str(data), "calibration not written", "times its prior sigma", "not a drift", "--accept-untrusted"
+    )
     change = float(re.search(r"da2 changed by \+([\d.]+) mm", text).group(1))
     assert change == pytest.approx(950.0 - PAPER_TABLE5_MM_DEG.get("da2", 0.0), abs=5.0)
     assert snapshot(out) == {}
-    code, stdout, err = run("update", "--calibration", previous, "--data", data, "--out", out, "--accept-untrusted",
-                            "--json")  # fmt: skip
+    code, stdout, err = run(
+        "update", "--calibration", previous, "--data", data, "--out", out, "--accept-untrusted", "--json"
+    )
     assert code == 0, err
     (warning,) = load_calibration(out / "calibration.yaml").identification.warnings
     assert warning.startswith("not trustworthy: da2 changed by +9") and "WARNING: " + warning in err

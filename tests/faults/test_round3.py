@@ -21,8 +21,17 @@ def _usage_line(err: str, command: str, option: str) -> str:
 def test_view_refuses_a_magnification_that_draws_the_arm_kilometres_away(data: Path, calibrated: Path, tmp_path):
     html = tmp_path / "scene.html"
     for factor in ("1e300", "1e9"):
-        code, _, err = run("view", "--calibration", calibrated / "calibration.yaml", "--data", data,
-                           "--magnify", factor, "--html", html)  # fmt: skip
+        code, _, err = run(
+            "view",
+            "--calibration",
+            calibrated / "calibration.yaml",
+            "--data",
+            data,
+            "--magnify",
+            factor,
+            "--html",
+            html,
+        )
         assert code == 2, err
         assert "at most 100 m" in _usage_line(err, "view", "--magnify")
         assert not html.exists()
@@ -30,8 +39,9 @@ def test_view_refuses_a_magnification_that_draws_the_arm_kilometres_away(data: P
 
 def test_a_count_far_beyond_the_memory_is_one_error_line_not_an_internal_error(tmp_path):
     out = tmp_path / "poses.csv"
-    code, _, err = run("plan-poses", "--n", 10, "--pool", 300, "--criterion", "rmse", "--working-poses", 10**12,
-                       "-o", out, "-q")  # fmt: skip
+    code, _, err = run(
+        "plan-poses", "--n", 10, "--pool", 300, "--criterion", "rmse", "--working-poses", 10**12, "-o", out, "-q"
+    )
     assert code == 1, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("mdhcal: error: not enough memory"), err
@@ -122,9 +132,24 @@ def test_gravity_on_a_prismatic_joint_is_refused_with_one_line(tmp_path: Path) -
     names = ("torso_lift_joint", *(f"arm_{k}_joint" for k in range(1, 8)))
     data = tiago_data.convert(tiago_data.DATA / tiago_data.TRAIN, tmp_path / "tiago.csv", names)
     out = tmp_path / "calib"
-    code, _, err = run("identify", "--urdf", tiago_data.DATA / tiago_data.URDF, "--base-frame", tiago_data.BASE_FRAME,
-                       "--tip-frame", tiago_data.TIP_FRAME, "--data", data, "--out", out, "--limit-margin-mm", 1,
-                       "--gravity", "1,3", "--no-report")  # fmt: skip
+    code, _, err = run(
+        "identify",
+        "--urdf",
+        tiago_data.DATA / tiago_data.URDF,
+        "--base-frame",
+        tiago_data.BASE_FRAME,
+        "--tip-frame",
+        tiago_data.TIP_FRAME,
+        "--data",
+        data,
+        "--out",
+        out,
+        "--limit-margin-mm",
+        1,
+        "--gravity",
+        "1,3",
+        "--no-report",
+    )
     assert code == 2, err
     assert "--gravity" in err and "joint 1 (torso_lift_joint) is prismatic" in err, err
     assert "Traceback" not in err and not out.exists()

@@ -287,7 +287,7 @@ TIAGO_CASES = {
         _at_end(
             '<link name="extra_link"/><joint name="arm_4_joint" type="fixed"><parent link="arm_7_link"/>'
             '<child link="extra_link"/></joint>'
-        ),  # fmt: skip
+        ),
         '<link name="extra_link"/>',
         ("joint 'arm_4_joint' is defined twice", "first on line "),
     ),
@@ -470,8 +470,9 @@ def test_a_robot_built_in_memory_is_checked_too(tmp_path: Path) -> None:
         return yourdfpy.Joint(name=name, type="revolute", parent=parent, child=child, axis=np.array([0.0, 0.0, 1.0]))
 
     links = [yourdfpy.Link(name=n) for n in ("a", "b", "c")]
-    loop = yourdfpy.Robot(name="loop", links=links, joints=[joint("j1", "a", "b"), joint("j2", "b", "c"),
-                                                            joint("j3", "c", "a")])  # fmt: skip
+    loop = yourdfpy.Robot(
+        name="loop", links=links, joints=[joint("j1", "a", "b"), joint("j2", "b", "c"), joint("j3", "c", "a")]
+    )
     with _deadline(5.0), pytest.raises(ModelError, match=r"URDF 'loop': joint 'j3' \(c -> a\) closes a loop"):
         extract_mdh(yourdfpy.URDF(robot=loop, build_scene_graph=False, load_meshes=False), "a", "c")
 

@@ -308,6 +308,14 @@ def test_forward_selection_stops_at_a_step_that_is_not_significant(cell) -> None
 
     folds = make_folds(len(data), 4, seed=0)
     screen = LinearisedFolds(build_identification_problem(nominal, data, kinematic), folds)
-    selection = forward_selection(nominal, data, always, kinematic.without(always.names), folds=folds,
-                                  screen=screen.screen, score=screen.rmse, significant=never)  # fmt: skip
+    selection = forward_selection(
+        nominal,
+        data,
+        always,
+        kinematic.without(always.names),
+        folds=folds,
+        screen=screen.screen,
+        score=screen.rmse,
+        significant=never,
+    )
     assert selection.parameters.names == always.names and len(asked) == 1

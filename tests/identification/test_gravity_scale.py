@@ -86,8 +86,17 @@ def test_gravity_columns_are_the_simulators_derivative_in_the_compliance(cell) -
         points = []
         for sign in (1, -1):
             bent = {**COMPLIANCE, joint: COMPLIANCE[joint] + sign * step}
-            points.append(simulate_measurements(heavy, data.q, np.random.default_rng(0), noise_mm=0.0,
-                          payload_kg=data.payload_kg, compliance=bent, payload_com=COM).points)  # fmt: skip
+            points.append(
+                simulate_measurements(
+                    heavy,
+                    data.q,
+                    np.random.default_rng(0),
+                    noise_mm=0.0,
+                    payload_kg=data.payload_kg,
+                    compliance=bent,
+                    payload_com=COM,
+                ).points
+            )
         numeric = ((points[0] - points[1]) / (2 * step))[:, 0]
         ours = [k for k, p in enumerate(parameters) if p.index == joint]
         analytic = np.einsum("msik,k->mi", jac[..., ours], values[ours] / COMPLIANCE[joint])
@@ -105,9 +114,16 @@ def test_scale_columns_are_the_simulators_derivative(cell) -> None:
     assert np.abs(residual).max() < 1e-12  # the model is the simulator's at the true values
     for j in range(1, 7):
         step = 1e-6
-        points = [simulate_measurements(heavy, data.q, np.random.default_rng(0), noise_mm=0.0,
-                                        scale={**scale, j: scale.get(j, 0.0) + sign * step}).points
-                  for sign in (1, -1)]  # fmt: skip
+        points = [
+            simulate_measurements(
+                heavy,
+                data.q,
+                np.random.default_rng(0),
+                noise_mm=0.0,
+                scale={**scale, j: scale.get(j, 0.0) + sign * step},
+            ).points
+            for sign in (1, -1)
+        ]
         numeric = ((points[0] - points[1]) / (2 * step))[:, 0]
         np.testing.assert_allclose(jac[:, 0, :, j - 1], numeric, atol=1e-6 * np.abs(numeric).max())
 
@@ -128,8 +144,9 @@ def test_acceptance_gravity_without_masses(cell) -> None:
     calibration = Calibration.from_result(result)
     for payload in (0.0, 210.0):
         assert _hold_out_rmse(calibration, validation, payload) < 0.03e-3
-    com, std = combined_payload_com(payload_com_estimates(result.parameters, result.values, result.identified,
-                                                          result.covariance))  # fmt: skip
+    com, std = combined_payload_com(
+        payload_com_estimates(result.parameters, result.values, result.identified, result.covariance)
+    )
     assert np.all(np.abs(com - COM) < 4 * std) and np.all(std < 0.1)
 
 
@@ -153,8 +170,9 @@ def test_columns_on_a_robot_with_a_prismatic_joint_match_central_differences() -
     robot = MdhRobot.from_table(table, (0.05, 0.0, 0.1))
     rng = np.random.default_rng(3)
     q = sample_poses(table, 8, rng, robot=robot)
-    data = simulate_measurements(robot, q, rng, noise_mm=0.0, payload_kg=np.array([0.0, 3.0] * 4),
-                                 scale={1: 1e-3, 4: 2e-4})  # fmt: skip
+    data = simulate_measurements(
+        robot, q, rng, noise_mm=0.0, payload_kg=np.array([0.0, 3.0] * 4), scale={1: 1e-3, 4: 2e-4}
+    )
     joints = range(1, table.n_joints + 1)
     parameters = gravity_parameters(robot, joints, payload="identified") + scale_parameters(joints)
     problem = build_identification_problem(robot, data, parameters, target_offsets=np.array([[0.05, 0.0, 0.1]]))
@@ -172,6 +190,8 @@ def test_columns_on_a_robot_with_a_prismatic_joint_match_central_differences() -
         np.testing.assert_allclose(jac[..., k], numeric, atol=1e-6 * np.abs(numeric).max(), err_msg=p.name)
     torso = simulate_measurements(robot, q, np.random.default_rng(0), noise_mm=0.0, scale={1: 1e-3 + 1e-6, 4: 2e-4})
     numeric = (torso.points - data.points) / 1e-6
-    _, jac = problem.evaluate(np.where([p.name == "s1" for p in parameters], 1e-3, 0.0)
-                              + np.where([p.name == "s4" for p in parameters], 2e-4, 0.0))  # fmt: skip
+    _, jac = problem.evaluate(
+        np.where([p.name == "s1" for p in parameters], 1e-3, 0.0)
+        + np.where([p.name == "s4" for p in parameters], 2e-4, 0.0)
+    )
     np.testing.assert_allclose(jac[:, 0, :, parameters.index("s1")], numeric[:, 0], atol=1e-4 * np.abs(numeric).max())

@@ -21,17 +21,21 @@ SMALL_MM = np.array([[3.0, 4.0, 0.0], [-1.0, 2.0, -2.0], [0.0, -6.0, 8.0]])
 
 # The paper's Table 6 [mm].
 PAPER_BEFORE = {
-    "max_mm": 19.257, "mean_mm": 5.778, "rmse_mm": 6.949,
+    "max_mm": 19.257,
+    "mean_mm": 5.778,
+    "rmse_mm": 6.949,
     "x": {"max_mm": 15.105, "mean_mm": 3.011, "rmse_mm": 4.293},
     "y": {"max_mm": 11.907, "mean_mm": 2.934, "rmse_mm": 3.969},
     "z": {"max_mm": 9.611, "mean_mm": 2.782, "rmse_mm": 3.757},
-}  # fmt: skip
+}
 PAPER_AFTER = {
-    "max_mm": 1.278, "mean_mm": 0.408, "rmse_mm": 0.481,
+    "max_mm": 1.278,
+    "mean_mm": 0.408,
+    "rmse_mm": 0.481,
     "x": {"max_mm": 0.613, "mean_mm": 0.199, "rmse_mm": 0.246},
     "y": {"max_mm": 0.769, "mean_mm": 0.174, "rmse_mm": 0.236},
     "z": {"max_mm": 1.276, "mean_mm": 0.226, "rmse_mm": 0.340},
-}  # fmt: skip
+}
 
 # The paper's tables as printed (one space between cells).
 PAPER_TABLE6 = """\
@@ -67,11 +71,13 @@ def _single_spaced(text: str) -> list[str]:
 def test_small_array_against_hand_computation() -> None:
     metrics = compute_metrics(SMALL_MM * 1e-3)
     expected = {
-        "mean_mm": 6.0, "max_mm": 10.0, "rmse_mm": math.sqrt(134 / 3),
+        "mean_mm": 6.0,
+        "max_mm": 10.0,
+        "rmse_mm": math.sqrt(134 / 3),
         "x": {"mean_mm": 4 / 3, "max_mm": 3.0, "rmse_mm": math.sqrt(10 / 3)},
         "y": {"mean_mm": 4.0, "max_mm": 6.0, "rmse_mm": math.sqrt(56 / 3)},
         "z": {"mean_mm": 10 / 3, "max_mm": 8.0, "rmse_mm": math.sqrt(68 / 3)},
-    }  # fmt: skip
+    }
     as_dict = metrics.to_dict()
     assert list(as_dict) == ["mean_mm", "max_mm", "rmse_mm", "x", "y", "z"]
     for key, value in expected.items():

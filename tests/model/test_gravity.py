@@ -37,8 +37,9 @@ def q():
 
 def _barycentric(table) -> np.ndarray:
     """(m, m c_x, m c_y, m c_z) per link from the table's own inertias (not Pinocchio's), shape (4 n,)."""
-    return np.concatenate([[link.inertia.mass, *(link.inertia.mass * np.asarray(link.inertia.com))]
-                           for link in table.links])  # fmt: skip
+    return np.concatenate(
+        [[link.inertia.mass, *(link.inertia.mass * np.asarray(link.inertia.com))] for link in table.links]
+    )
 
 
 def test_regressor_times_inertias_is_pinocchio_gravity(robot, table, q) -> None:
@@ -49,8 +50,12 @@ def test_regressor_times_inertias_is_pinocchio_gravity(robot, table, q) -> None:
 
 def test_regressor_needs_no_masses(q) -> None:
     massless = load_default_table()
-    massless = type(massless)(**{**massless.__dict__, "links": tuple(
-        type(link)(**{**link.__dict__, "inertia": None}) for link in massless.links)})  # fmt: skip
+    massless = type(massless)(
+        **{
+            **massless.__dict__,
+            "links": tuple(type(link)(**{**link.__dict__, "inertia": None}) for link in massless.links),
+        }
+    )
     bare = MdhRobot.from_table(massless)
     heavy = MdhRobot.from_table(load_default_table())
     np.testing.assert_allclose(gravity_regressor(bare, q), gravity_regressor(heavy, q), atol=1e-9)

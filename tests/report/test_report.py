@@ -170,11 +170,20 @@ def test_bad_input_is_rejected(run, tmp_path) -> None:
     with pytest.raises(ValueError, match="both before and after"):
         write_report(tmp_path / "r.html", result, validation_before=result.before)
     with pytest.raises(ValueError, match="shape"):
-        write_report(tmp_path / "r.html", result, validation_residuals_before=before[:, :2],
-                     validation_residuals_after=after[:, :2])  # fmt: skip
+        write_report(
+            tmp_path / "r.html",
+            result,
+            validation_residuals_before=before[:, :2],
+            validation_residuals_after=after[:, :2],
+        )
     with pytest.raises(ValueError, match="3 pose ids, 50 and 50"):
-        write_report(tmp_path / "r.html", result, validation_residuals_before=before,
-                     validation_residuals_after=after, validation_pose_ids=["a", "b", "c"])  # fmt: skip
+        write_report(
+            tmp_path / "r.html",
+            result,
+            validation_residuals_before=before,
+            validation_residuals_after=after,
+            validation_pose_ids=["a", "b", "c"],
+        )
     with pytest.raises(ValueError, match="external resource"):
         write_report(tmp_path / "r.html", result, extra_sections=[("x", '<p><img src="https://e.com/a.png"></p>')])
     assert not (tmp_path / "r.html").exists()

@@ -153,8 +153,9 @@ def test_headline_colour_is_green_only_for_a_validated_gain(demo: Path, fit: Pat
     nominal = MdhRobot.from_table(table).with_target_offset(np.array([0.06, 0.04, 0.1]))
     result = identify(build_identification_problem(nominal, experiment.identification))
     small = np.random.default_rng(0).normal(0.0, 1e-5, size=(40, 3))
-    page = write_report(tmp_path / "r.html", result, validation_residuals_before=small,
-                        validation_residuals_after=3.0 * small).read_text(encoding="utf-8")  # fmt: skip
+    page = write_report(
+        tmp_path / "r.html", result, validation_residuals_before=small, validation_residuals_after=3.0 * small
+    ).read_text(encoding="utf-8")
     assert state(page) == "worse" and "No gain" in _element(page, "headline")
     assert compute_metrics(3.0 * small).total.rmse > compute_metrics(small).total.rmse
     assert "good" not in re.findall(r'class="headline (\w+)"', page)

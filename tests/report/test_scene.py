@@ -167,8 +167,13 @@ def test_each_pose_has_its_points_arrows_and_errors_in_mm(kr210) -> None:
         start = parts[predicted][k]
         np.testing.assert_allclose(vertices[at + 30], start + scale * (parts["measured"][k] - start), atol=1e-5)
         np.testing.assert_allclose(vertices[at + 31], start, atol=1e-5)
-    visible = {c["path"]: c["value"] for c in recorder.commands if c["type"] == "set_property"
-               and c["property"] == "visible" and c["path"].startswith(f"{SCENE}/{viz.POSES_PATH}/")}  # fmt: skip
+    visible = {
+        c["path"]: c["value"]
+        for c in recorder.commands
+        if c["type"] == "set_property"
+        and c["property"] == "visible"
+        and c["path"].startswith(f"{SCENE}/{viz.POSES_PATH}/")
+    }
     assert [path for path, shown in visible.items() if shown] == [data["point_paths"][scene.start]]
     # the colour of each pose's points: its residual after, the largest red
     residual = np.linalg.norm(parts["measured"] - parts["predicted_after"], axis=1)

@@ -40,8 +40,12 @@ def _closed_box(mask: np.ndarray) -> tuple[int, int, int, int]:
     assert rows.size and cols.size, "no box of that colour"
     top, bottom, left, right = rows.min(), rows.max(), cols.min(), cols.max()
     # every side of the box is (almost) all border colour: a closed box, not a stray pixel or a clipped edge
-    for side in (mask[top, left : right + 1], mask[bottom, left : right + 1], mask[top : bottom + 1, left],
-                 mask[top : bottom + 1, right]):  # fmt: skip
+    for side in (
+        mask[top, left : right + 1],
+        mask[bottom, left : right + 1],
+        mask[top : bottom + 1, left],
+        mask[top : bottom + 1, right],
+    ):
         assert side.mean() > 0.8, side.mean()
     return int(top), int(bottom), int(left), int(right)
 

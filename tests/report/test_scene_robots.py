@@ -27,8 +27,9 @@ def test_robot_is_drawn_with_its_own_meshes_and_the_floor_under_its_base(name: s
         pytest.skip("example-robot-data is not installed")
     path, base, tip = robots[0] / ROBOTS[name][0], *ROBOTS[name][1:]
     table = extract_mdh(path, base, tip).table
-    qs = np.random.default_rng(0).uniform(np.maximum(table.lower_limits, -2), np.minimum(table.upper_limits, 2),
-                                          (5, table.n_joints))  # fmt: skip
+    qs = np.random.default_rng(0).uniform(
+        np.maximum(table.lower_limits, -2), np.minimum(table.upper_limits, 2), (5, table.n_joints)
+    )
     visuals = load_visuals(path, table.joint_names, base, find_package_dirs([], {}))
     assert visuals.notes == () and {v.kind for v in visuals.visuals} == {"mesh"}
     arm = viz.SceneArm(visuals.visuals, visuals.placements(qs))

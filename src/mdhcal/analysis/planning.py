@@ -154,18 +154,30 @@ def plan_poses(
     dexterity = flange_dexterity(robot, pool)
     allowed = np.ones(len(pool), bool) if min_dexterity is None else dexterity >= min_dexterity
     if allowed.sum() < n:
-        raise ValueError(f"only {int(allowed.sum())} of {len(pool)} candidates keep away from singularities "
-                         f"(flange dexterity >= {min_dexterity:g}); {n} poses wanted")  # fmt: skip
+        raise ValueError(
+            f"only {int(allowed.sum())} of {len(pool)} candidates keep away from singularities "
+            f"(flange dexterity >= {min_dexterity:g}); {n} poses wanted"
+        )
     judge = None
     if working is not None:
-        judge = _working.working_criterion(robot, info, working, sigma=sigma, target_offsets=target_offsets,
-                                           prior=DEFAULT_PRIOR if prior is None else prior)  # fmt: skip
+        judge = _working.working_criterion(
+            robot,
+            info,
+            working,
+            sigma=sigma,
+            target_offsets=target_offsets,
+            prior=DEFAULT_PRIOR if prior is None else prior,
+        )
     search_judge = judge if criterion == "rmse" else None
     chosen, history = _search(info.blocks, n, max_passes, rng, progress, allowed, search_judge)
     plan = _pose_plan(info, pool, chosen, history, criterion)
     rmse = float("nan") if judge is None else judge.rmse(np.einsum("nrf,nrg->fg", *(info.blocks[chosen],) * 2))
-    return replace(plan, predicted_rmse=rmse, value=rmse if criterion == "rmse" else plan.value,
-                   dexterity=float(dexterity[chosen].min()))  # fmt: skip
+    return replace(
+        plan,
+        predicted_rmse=rmse,
+        value=rmse if criterion == "rmse" else plan.value,
+        dexterity=float(dexterity[chosen].min()),
+    )
 
 
 def _check_plan_size(n: int, shape: tuple[int, int, int]) -> None:

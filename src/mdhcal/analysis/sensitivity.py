@@ -269,8 +269,16 @@ def format_ranking(sensitivity: Sensitivity) -> str:
     rows = []
     for name in sensitivity.ranking:
         k = sensitivity.index(name)
-        rows.append([str(sensitivity.ranks[k]), name, f"{sensitivity.rms_mm[k]:.4f}", f"{sensitivity.max_mm[k]:.4f}",
-                     sensitivity.units[k], sensitivity.group_of(name)])  # fmt: skip
+        rows.append(
+            [
+                str(sensitivity.ranks[k]),
+                name,
+                f"{sensitivity.rms_mm[k]:.4f}",
+                f"{sensitivity.max_mm[k]:.4f}",
+                sensitivity.units[k],
+                sensitivity.group_of(name),
+            ]
+        )
     return text_table(header, rows)
 
 

@@ -31,15 +31,21 @@ PAPER_TABLE8: tuple[tuple[str, tuple[str, ...], str], ...] = (
     ("Elbow joint angle error", ("dtheta3",), "Changes the main arm plane and reach"),
     ("First link length error", ("dd1", "da1"), "Shifts the whole kinematic chain"),
     ("Second link length error", ("da2",), "Directly changes the radial reach"),
-    ("Wrist joint errors", ("dtheta4", "dtheta5", "dtheta6", "dd5", "dd6", "da4", "da5", "da6"),
-     "Mostly affect orientation and short offsets"),
+    (
+        "Wrist joint errors",
+        ("dtheta4", "dtheta5", "dtheta6", "dd5", "dd6", "da4", "da5", "da6"),
+        "Mostly affect orientation and short offsets",
+    ),
     ("Twist errors", tuple(f"dalpha{i}" for i in range(1, 7)), "Coupled with link lengths and joint angles"),
     ("Beta correction", tuple(f"dbeta{i}" for i in range(1, 7)), "Important when adjacent axes are parallel"),
-)  # fmt: skip
+)
 _PAPER_EXTRA = (
-    ("Other main-arm lengths", ("dd2", "dd3", "da3", "dd4"),
-     "Not rated in the paper: joint 2 and 3 offsets, elbow offset a3, forearm length d4"),
-)  # fmt: skip
+    (
+        "Other main-arm lengths",
+        ("dd2", "dd3", "da3", "dd4"),
+        "Not rated in the paper: joint 2 and 3 offsets, elbow offset a3, forearm length d4",
+    ),
+)
 _KIND_GROUPS = {
     "theta": ("Joint angle errors", "Rotate everything beyond the joint; grow with the lever arm", False),
     "d": ("Joint offset errors", "Translate everything beyond the link along its z axis", False),

@@ -72,24 +72,58 @@ CALIBRATION_FORMAT = "mdhcal-calibration/1"
 # 180 deg is another arm; a tracker within 100 m; a sphere within 10 m of the flange; a compliance of
 # 0.01 rad/(N m) would let 100 N m turn a joint by a radian.
 _MOST_COMPLIANT, _HEAVIEST_KG = 1e-2, 1e5  # [rad/(N m)], [kg]
-_PARAMETER_RANGE = {(KINEMATIC, "m"): 1.0, (KINEMATIC, "rad"): np.pi, (BASE, "m"): 100.0, (BASE, "rad"): 2 * np.pi,
-                    (TARGET, "m"): 10.0, (COMPLIANCE, "rad/(N m)"): _MOST_COMPLIANT,
-                    (GRAVITY, "rad/(N m)"): _MOST_COMPLIANT, (GRAVITY, "rad/N"): 10.0 * _MOST_COMPLIANT,
-                    (GRAVITY, "rad kg/(N m)"): _MOST_COMPLIANT * _HEAVIEST_KG,
-                    (GRAVITY, "rad kg/N"): _MOST_COMPLIANT * _HEAVIEST_KG,
-                    (SCALE, "1"): 0.1}  # fmt: skip
+_PARAMETER_RANGE = {
+    (KINEMATIC, "m"): 1.0,
+    (KINEMATIC, "rad"): np.pi,
+    (BASE, "m"): 100.0,
+    (BASE, "rad"): 2 * np.pi,
+    (TARGET, "m"): 10.0,
+    (COMPLIANCE, "rad/(N m)"): _MOST_COMPLIANT,
+    (GRAVITY, "rad/(N m)"): _MOST_COMPLIANT,
+    (GRAVITY, "rad/N"): 10.0 * _MOST_COMPLIANT,
+    (GRAVITY, "rad kg/(N m)"): _MOST_COMPLIANT * _HEAVIEST_KG,
+    (GRAVITY, "rad kg/N"): _MOST_COMPLIANT * _HEAVIEST_KG,
+    (SCALE, "1"): 0.1,
+}
 # Gravity coefficients: a compliance within 0.01 rad/(N m) times a mass within 100 t (its moment within 1 m), a
 # payload centre of mass within 10 m; a transmission off by 10 % is another gear.
 _OFFSET_RANGE_MM = 1e4  # sphere offsets, their std and the payload centre of mass: within 10 m of the flange
 _TRACKER_RANGE_MM, _TRACKER_RANGE_DEG = 1e5, 360.0  # the tracker placement: within 100 m, angles within a turn
 
-_IDENTIFICATION_KEYS = ("method", "rank", "n_parameters", "condition_number", "iterations", "converged",
-                        "unidentifiable", "metrics", "loss", "outliers")  # fmt: skip
-_KNOWN_KEYS = ("format", "created", "mdhcal_version", "parameters", "target_offsets_mm", "data", "frame",
-               "base_transform", "target_offsets_std_mm", "covariance", "target_offsets_source", "parent",
-               "update", "payload_com_mm", "gravity_columns", "validation", "nominal_table", "warnings",
-               "model_selection",
-               *_IDENTIFICATION_KEYS)  # fmt: skip
+_IDENTIFICATION_KEYS = (
+    "method",
+    "rank",
+    "n_parameters",
+    "condition_number",
+    "iterations",
+    "converged",
+    "unidentifiable",
+    "metrics",
+    "loss",
+    "outliers",
+)
+_KNOWN_KEYS = (
+    "format",
+    "created",
+    "mdhcal_version",
+    "parameters",
+    "target_offsets_mm",
+    "data",
+    "frame",
+    "base_transform",
+    "target_offsets_std_mm",
+    "covariance",
+    "target_offsets_source",
+    "parent",
+    "update",
+    "payload_com_mm",
+    "gravity_columns",
+    "validation",
+    "nominal_table",
+    "warnings",
+    "model_selection",
+    *_IDENTIFICATION_KEYS,
+)
 
 
 def to_file_dict(fields: Mapping[str, Any]) -> dict:
@@ -108,10 +142,14 @@ def to_file_dict(fields: Mapping[str, Any]) -> dict:
     if provenance.mdhcal_version is not None:
         out["mdhcal_version"] = provenance.mdhcal_version
     out["parameters"] = {
-        p.name: {"value": float(v * p.to_display), "std": float(s * p.to_display), "unit": p.display_unit,
-                 "status": status}
+        p.name: {
+            "value": float(v * p.to_display),
+            "std": float(s * p.to_display),
+            "unit": p.display_unit,
+            "status": status,
+        }
         for p, v, s, status in zip(parameters, fields["values"], fields["std"], fields["status"], strict=True)
-    }  # fmt: skip
+    }
     out["target_offsets_mm"] = to_rows(fields["target_offsets"], MM_PER_M)
     if provenance.data is not None:
         out["data"] = data_dict(provenance.data)
@@ -191,8 +229,15 @@ def _read(data: object, path: Path | None) -> Fields:
     if unknown:
         raise FileError(f"unknown key (known: {', '.join(_KNOWN_KEYS)})", line_of(data, unknown[0]), unknown[0])
     fields: Fields = {"nominal_table": mdh_from_dict(_mapping(data, "nominal_table"), path)}
-    offsets = _within(number_rows(data, "target_offsets_mm", default=[[0.0, 0.0, 0.0]]), _OFFSET_RANGE_MM, data,
-                      "target_offsets_mm") / MM_PER_M  # fmt: skip
+    offsets = (
+        _within(
+            number_rows(data, "target_offsets_mm", default=[[0.0, 0.0, 0.0]]),
+            _OFFSET_RANGE_MM,
+            data,
+            "target_offsets_mm",
+        )
+        / MM_PER_M
+    )
     fields.update(_read_parameters(_mapping(data, "parameters"), fields["nominal_table"].n_joints, len(offsets)))
     fields["target_offsets"] = offsets
     fields["frame"] = _read_frame(data)
@@ -205,11 +250,15 @@ def _read(data: object, path: Path | None) -> Fields:
     _check_gravity_columns(data, fields["parameters"])
     fields["target_offsets_std"] = None
     if data.get("target_offsets_std_mm") is not None:
-        std = _within(number_rows(data, "target_offsets_std_mm"), _OFFSET_RANGE_MM, data, "target_offsets_std_mm",
-                      low=0.0)  # fmt: skip
+        std = _within(
+            number_rows(data, "target_offsets_std_mm"), _OFFSET_RANGE_MM, data, "target_offsets_std_mm", low=0.0
+        )
         if std.shape != offsets.shape:
-            raise FileError(f"expected {len(offsets)} rows of 3 numbers, one per target offset",
-                            line_of(data, "target_offsets_std_mm"), "target_offsets_std_mm")  # fmt: skip
+            raise FileError(
+                f"expected {len(offsets)} rows of 3 numbers, one per target offset",
+                line_of(data, "target_offsets_std_mm"),
+                "target_offsets_std_mm",
+            )
         fields["target_offsets_std"] = std / MM_PER_M
     fields["provenance"] = read_provenance(data)
     fields["identification"] = _read_identification(data)
@@ -223,8 +272,9 @@ def _check_gravity_columns(data: dict, parameters: ParameterSet) -> None:
     if record is None:
         return
     if not isinstance(record, dict):
-        raise FileError("expected a mapping of gravity parameter names to text", line_of(data, "gravity_columns"),
-                        "gravity_columns")  # fmt: skip
+        raise FileError(
+            "expected a mapping of gravity parameter names to text", line_of(data, "gravity_columns"), "gravity_columns"
+        )
     for name, text in record.items():
         if name not in parameters.names or parameters.parameters[parameters.index(name)].group != GRAVITY:
             raise FileError("not a gravity parameter of 'parameters'", line_of(record, str(name)), str(name))
@@ -237,8 +287,9 @@ def _within(values: Array, bound: float, data: dict, key: str, where: str = "", 
     low = -bound if low is None else low
     bad = values[(values < low) | (values > bound)]
     if bad.size:
-        raise FileError(f"{bad[0]:g} is outside the physical range {low:g} to {bound:g}", line_of(data, key),
-                        where + key)  # fmt: skip
+        raise FileError(
+            f"{bad[0]:g} is outside the physical range {low:g} to {bound:g}", line_of(data, key), where + key
+        )
     return values
 
 
@@ -280,8 +331,12 @@ def _read_parameters(entries: dict, n_joints: int, n_targets: int) -> Fields:
         status.append(entry["status"])
     parameters = ParameterSet(tuple(parameters))
     factors = parameters.display_factors()
-    return {"parameters": parameters, "values": np.array(values) / factors, "std": np.array(stds) / factors,
-            "status": tuple(status)}  # fmt: skip
+    return {
+        "parameters": parameters,
+        "values": np.array(values) / factors,
+        "std": np.array(stds) / factors,
+        "status": tuple(status),
+    }
 
 
 def _check_parameter_range(parameter: Parameter, entry: dict, line: int | None, name: str) -> None:
@@ -293,8 +348,9 @@ def _check_parameter_range(parameter: Parameter, entry: dict, line: int | None, 
     for key in ("value", "std"):
         if abs(entry[key]) > limit:
             unit = parameter.display_unit
-            raise FileError(f"'{key}' {entry[key]:g} {unit} is outside the physical range +-{limit:g} {unit}", line,
-                            name)  # fmt: skip
+            raise FileError(
+                f"'{key}' {entry[key]:g} {unit} is outside the physical range +-{limit:g} {unit}", line, name
+            )
 
 
 def _read_frame(data: dict) -> str:
@@ -308,19 +364,30 @@ def _read_registration(data: dict, frame: str) -> TrackerRegistration | None:
     record = data.get("base_transform")
     if record is None:
         if frame == "tracker":
-            raise FileError("a tracker-frame calibration needs its base_transform", line_of(data, "frame"),
-                            "base_transform")  # fmt: skip
+            raise FileError(
+                "a tracker-frame calibration needs its base_transform", line_of(data, "frame"), "base_transform"
+            )
         return None
     if not isinstance(record, dict):
         raise FileError("expected xyz_mm and rpy_deg", line_of(data, "base_transform"), "base_transform")
     where = "base_transform."
-    ranges = {"xyz_mm": _TRACKER_RANGE_MM, "rpy_deg": _TRACKER_RANGE_DEG, "xyz_std_mm": _TRACKER_RANGE_MM,
-              "rpy_std_deg": _TRACKER_RANGE_DEG}  # fmt: skip
+    ranges = {
+        "xyz_mm": _TRACKER_RANGE_MM,
+        "rpy_deg": _TRACKER_RANGE_DEG,
+        "xyz_std_mm": _TRACKER_RANGE_MM,
+        "rpy_std_deg": _TRACKER_RANGE_DEG,
+    }
     xyz, rpy, xyz_std, rpy_std = (
-        _within(number_rows(record, key, default=None if "std" not in key else [0.0] * 3, where=where, one=True),
-                bound, record, key, where, low=0.0 if "std" in key else None)
+        _within(
+            number_rows(record, key, default=None if "std" not in key else [0.0] * 3, where=where, one=True),
+            bound,
+            record,
+            key,
+            where,
+            low=0.0 if "std" in key else None,
+        )
         for key, bound in ranges.items()
-    )  # fmt: skip
+    )
     return TrackerRegistration(xyz / MM_PER_M, rpy * DEG, xyz_std / MM_PER_M, rpy_std * DEG)
 
 
@@ -335,8 +402,9 @@ def _read_covariance(data: dict, parameters: ParameterSet, status: tuple[str, ..
         raise FileError("expected {parameters: [...], matrix: [[...]]}", line, "covariance")
     unknown = set(names) - set(parameters.names)
     if unknown:
-        raise FileError(f"covariance names parameters that are not in 'parameters': {sorted(unknown)}", line,
-                        "covariance")  # fmt: skip
+        raise FileError(
+            f"covariance names parameters that are not in 'parameters': {sorted(unknown)}", line, "covariance"
+        )
     twice = next((n for k, n in enumerate(names) if n in names[:k]), None)
     if twice is not None:
         raise FileError(f"covariance names {twice!r} twice", line, "covariance")
@@ -345,8 +413,9 @@ def _read_covariance(data: dict, parameters: ParameterSet, status: tuple[str, ..
         raise FileError(f"covariance names {held!r}, which is held (not identified)", line, "covariance")
     matrix = number_rows(record, "matrix", size=len(names), where="covariance.") if names else np.zeros((0, 0))
     if matrix.shape != (len(names), len(names)):
-        raise FileError(f"matrix must be a symmetric {len(names)}x{len(names)} matrix, got {len(matrix)} rows", line,
-                        "covariance")  # fmt: skip
+        raise FileError(
+            f"matrix must be a symmetric {len(names)}x{len(names)} matrix, got {len(matrix)} rows", line, "covariance"
+        )
     problem = _covariance_problem(matrix, names)
     if problem:
         raise FileError(problem, line_of(record, "matrix"), "covariance")
@@ -378,6 +447,9 @@ def _read_identification(data: dict):
         return None
     missing = [key for key in _IDENTIFICATION_KEYS if key not in data]
     if missing:
-        raise FileError(f"the identification record ({', '.join(present)}) lacks {', '.join(missing)}",
-                        line_of(data, present[0]), missing[0])  # fmt: skip
+        raise FileError(
+            f"the identification record ({', '.join(present)}) lacks {', '.join(missing)}",
+            line_of(data, present[0]),
+            missing[0],
+        )
     return read_identification(data)

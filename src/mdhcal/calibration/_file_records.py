@@ -104,8 +104,11 @@ def _text(data: dict, key: str, where: str = "", optional: bool = False) -> str 
 
 
 def _integer(data: dict, key: str, where: str = "") -> int:
-    return int(_get(data, key, where, "a whole number >= 0", lambda v: isinstance(v, int) and not isinstance(v, bool)
-                    and v >= 0))  # fmt: skip
+    return int(
+        _get(
+            data, key, where, "a whole number >= 0", lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 0
+        )
+    )
 
 
 def _number(data: dict, key: str, where: str = "", finite: bool = True) -> float:
@@ -136,13 +139,19 @@ def read_provenance(data: dict) -> Provenance:
     if data.get("data") is not None:
         entry = _mapping(data, "data")
         where = "data."
-        record = DataRecord(_integer(entry, "n_poses", where), _text(entry, "file", where, optional=True),
-                            _text(entry, "sha256", where, optional=True))  # fmt: skip
+        record = DataRecord(
+            _integer(entry, "n_poses", where),
+            _text(entry, "file", where, optional=True),
+            _text(entry, "sha256", where, optional=True),
+        )
     parent = None
     if data.get("parent") is not None:
         entry, where = _mapping(data, "parent"), "parent."
-        parent = ParentRecord(_text(entry, "created", where, optional=True), _text(entry, "file", where, optional=True),
-                              _text(entry, "sha256", where, optional=True))  # fmt: skip
+        parent = ParentRecord(
+            _text(entry, "created", where, optional=True),
+            _text(entry, "file", where, optional=True),
+            _text(entry, "sha256", where, optional=True),
+        )
     return Provenance(
         created=_text(data, "created", optional=True),
         mdhcal_version=_text(data, "mdhcal_version", optional=True),
@@ -160,13 +169,19 @@ def _read_update(entry: dict) -> UpdateRecord:
     for key, mapping in (("drift_start", start), ("drift_learnt", learnt)):
         for name in mapping:
             if _number(mapping, name, f"{where}{key}.") < 0.0:
-                raise FileError(f"a one-sigma drift must be >= 0, got {mapping[name]!r}", line_of(mapping, name),
-                                f"{where}{key}.{name}")  # fmt: skip
+                raise FileError(
+                    f"a one-sigma drift must be >= 0, got {mapping[name]!r}",
+                    line_of(mapping, name),
+                    f"{where}{key}.{name}",
+                )
     drift_learnt = {}
     for name, value in learnt.items():
         if not isinstance(name, str):
-            raise FileError(f"a parameter name is text, got {brief(name)}", line_of(learnt, str(name)),
-                            f"{where}drift_learnt.{name}")  # fmt: skip
+            raise FileError(
+                f"a parameter name is text, got {brief(name)}",
+                line_of(learnt, str(name)),
+                f"{where}drift_learnt.{name}",
+            )
         try:
             drift_learnt[name] = float(value / parameter_from_name(name).to_display)
         except InputError as err:
@@ -211,10 +226,20 @@ def _present(**values: object) -> dict:
 
 def read_identification(data: dict) -> IdentificationRecord:
     metrics = _mapping(data, "metrics")
-    names = _get(data, "unidentifiable", "", "a list of text", lambda v: isinstance(v, list)
-                 and all(isinstance(n, str) for n in v))  # fmt: skip
-    entries = _get(data, "outliers", "", "a list of {pose, residual_mm}", lambda v: isinstance(v, list)
-                   and all(isinstance(e, dict) for e in v))  # fmt: skip
+    names = _get(
+        data,
+        "unidentifiable",
+        "",
+        "a list of text",
+        lambda v: isinstance(v, list) and all(isinstance(n, str) for n in v),
+    )
+    entries = _get(
+        data,
+        "outliers",
+        "",
+        "a list of {pose, residual_mm}",
+        lambda v: isinstance(v, list) and all(isinstance(e, dict) for e in v),
+    )
     outliers = tuple(
         (_text(e, "pose", "outliers."), _number(e, "residual_mm", "outliers.") / MM_PER_M) for e in entries
     )
@@ -277,8 +302,13 @@ def cross_validation_dict(record: CrossValidationRecord) -> dict:
 
 def read_cross_validation(data: dict) -> CrossValidationRecord:
     entry, where = _mapping(data, "model_selection"), "model_selection."
-    entries = _get(entry, "candidates", where, "a list of {name, n_parameters, cv_rmse_mm}",
-                   lambda v: isinstance(v, list) and all(isinstance(e, dict) for e in v))  # fmt: skip
+    entries = _get(
+        entry,
+        "candidates",
+        where,
+        "a list of {name, n_parameters, cv_rmse_mm}",
+        lambda v: isinstance(v, list) and all(isinstance(e, dict) for e in v),
+    )
     inner = where + "candidates."
     candidates = tuple(
         (_text(e, "name", inner), _integer(e, "n_parameters", inner), _number(e, "cv_rmse_mm", inner, False) / MM_PER_M)
@@ -301,13 +331,15 @@ def read_validation(data: dict) -> ValidationRecord:
     entry, where = _mapping(data, "validation"), "validation."
     eta = entry.get("improvement_percent")
     if eta is not None and not _is_percent_mapping(eta):
-        raise FileError("expected a mapping of percentages", line_of(entry, "improvement_percent"),
-                        where + "improvement_percent")  # fmt: skip
+        raise FileError(
+            "expected a mapping of percentages", line_of(entry, "improvement_percent"), where + "improvement_percent"
+        )
     previous = None
     if entry.get("previous") is not None:
         record, inner = _mapping(entry, "previous", where), where + "previous."
-        previous = Comparison(_integer(record, "n_points", inner), _metrics(record, "previous", inner),
-                              _metrics(record, "updated", inner))  # fmt: skip
+        previous = Comparison(
+            _integer(record, "n_points", inner), _metrics(record, "previous", inner), _metrics(record, "updated", inner)
+        )
     predicted = None
     if entry.get("predicted_rmse_mm") is not None:
         predicted = _number(entry, "predicted_rmse_mm", where) / MM_PER_M

@@ -146,8 +146,15 @@ class Calibration:
         """
         robot = self.corrected_robot() if calibrated else self.nominal_robot()
         joints = self.joint_parameters if calibrated else None
-        return residuals_in_base(robot, measurements, self.target_offsets, self.transform_tracker_to_base, None,
-                                 self.payload_com, joint_parameters=joints)  # fmt: skip
+        return residuals_in_base(
+            robot,
+            measurements,
+            self.target_offsets,
+            self.transform_tracker_to_base,
+            None,
+            self.payload_com,
+            joint_parameters=joints,
+        )
 
     @classmethod
     def from_result(

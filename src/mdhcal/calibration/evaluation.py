@@ -50,8 +50,9 @@ def calibration_residuals(
     own = calibration.transform_tracker_to_base
     transform = own if transform_tracker_to_base is None else transform_tracker_to_base
     joints = calibration.joint_parameters if calibrated else None
-    return residuals_in_base(robot, data, calibration.target_offsets, transform, None, payload_com(calibration),
-                             joint_parameters=joints)  # fmt: skip
+    return residuals_in_base(
+        robot, data, calibration.target_offsets, transform, None, payload_com(calibration), joint_parameters=joints
+    )
 
 
 def nominal_residuals(calibration: Calibration, data: MeasurementSet) -> Array:
@@ -73,9 +74,14 @@ def nominal_residuals(calibration: Calibration, data: MeasurementSet) -> Array:
     if not len(parameters):
         return calibration_residuals(calibration, data, calibrated=False)
     try:
-        problem = build_identification_problem(calibration.nominal_robot(), data, parameters,
-                                               target_offsets=calibration.target_offsets, frame=data.frame,
-                                               prior={})  # fmt: skip
+        problem = build_identification_problem(
+            calibration.nominal_robot(),
+            data,
+            parameters,
+            target_offsets=calibration.target_offsets,
+            frame=data.frame,
+            prior={},
+        )
         residuals, _ = refine_start(problem).evaluate(np.zeros(len(parameters)))
     except IdentificationError as err:
         where = f"{data.source}: " if data.source else ""

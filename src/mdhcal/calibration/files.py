@@ -150,8 +150,11 @@ def check_calibration_set(path: str | Path) -> str | None:
             continue
         mine = f"run {own}" if own else "no run id (mdhcal 0.1.0)"
         theirs = f"run {other}" if other else "no run id"
-        raise InputError(f"is not of the same run as {sibling} beside it ({mine}, {name}: {theirs}); "
-                         "use the files of one run together", path=path)  # fmt: skip
+        raise InputError(
+            f"is not of the same run as {sibling} beside it ({mine}, {name}: {theirs}); "
+            "use the files of one run together",
+            path=path,
+        )
     return own
 
 

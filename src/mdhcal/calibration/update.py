@@ -49,8 +49,15 @@ Array = npt.NDArray[np.float64]
 _ARD_TOLERANCE = 1e-3  # relative change of the ARD variances at which the fixed point has settled
 # One sigma per update. The gravity coefficients drift as a compliance of 5e-9 rad/(N m) on a 100 kg link
 # 0.1 m off the axis would (the payload's as that compliance with a centre of mass 0.1 m off); scale 10 ppm.
-DEFAULT_DRIFT = {"m": 0.05 * MM, "rad": 0.01 * DEG, "rad/(N m)": 5e-9, "rad kg/(N m)": 5e-7, "rad kg/N": 5e-8,
-                 "rad/N": 5e-10, "1": 1e-5}  # fmt: skip
+DEFAULT_DRIFT = {
+    "m": 0.05 * MM,
+    "rad": 0.01 * DEG,
+    "rad/(N m)": 5e-9,
+    "rad kg/(N m)": 5e-7,
+    "rad kg/N": 5e-8,
+    "rad/N": 5e-10,
+    "1": 1e-5,
+}
 DRIFT_LIMIT = 10.0  # a change beyond this many prior sigmas (previous std and drift) is not a drift
 DRIFT_BEYOND_PRIOR = "drift_beyond_prior"
 
@@ -93,10 +100,16 @@ def update_calibration(
     problem = replace(problem, prior_precision=_prior_precision(calibration, growth, len(parameters)))
     solution = solve(problem, method=method, loss=loss, start=problem.prior_mean, known_sigma=True)
     result = _package(problem, solution, method, loss)
-    record = UpdateRecord({unit: float(v) for unit, v in drift.items()}, learn_drift, _learnt(parameters, growth),
-                          len(result.pose_ids))  # fmt: skip
-    new = Calibration.from_result(result, data_path=data_path, payload_com=calibration.payload_com,
-                                  parent=_parent_record(calibration, parent_path), update=record)  # fmt: skip
+    record = UpdateRecord(
+        {unit: float(v) for unit, v in drift.items()}, learn_drift, _learnt(parameters, growth), len(result.pose_ids)
+    )
+    new = Calibration.from_result(
+        result,
+        data_path=data_path,
+        payload_com=calibration.payload_com,
+        parent=_parent_record(calibration, parent_path),
+        update=record,
+    )
     return result, new
 
 
@@ -123,8 +136,10 @@ def check_prior_covariance(calibration: Calibration, path: str | Path | None = N
         np.linalg.cholesky(matrix / np.sqrt(np.outer(variance, variance)))
     except np.linalg.LinAlgError:
         where = f" (the variance of {bad[0]} is {variance[names.index(bad[0])]:.3g})" if bad else ""
-        reason = (f"the covariance matrix is not positive definite{where}: it cannot be the prior of an update "
-                  "(a Cholesky factorisation fails)")  # fmt: skip
+        reason = (
+            f"the covariance matrix is not positive definite{where}: it cannot be the prior of an update "
+            "(a Cholesky factorisation fails)"
+        )
         raise InputError(reason, path=path, field="covariance.matrix") from None
 
 
@@ -177,18 +192,28 @@ def changes_beyond_prior(
 def _drift_finding(p: Parameter, change: float, sigma: float) -> Finding:
     """``p`` moved by ``change`` [SI], beyond its prior sigma [SI]."""
     f, unit, ratio = p.to_display, p.display_unit, abs(change) / sigma
-    message = (f"{p.name} changed by {change * f:+.4g} {unit}, {ratio:.3g} times its prior sigma ({sigma * f:.3g} "
-               f"{unit}: previous std and the drift allowed): not a drift; another arm, or a change that needs a new "
-               "calibration")  # fmt: skip
-    details = {"parameter": p.name, "change": float(change * f), "unit": unit, "prior_sigma": float(sigma * f),
-               "sigmas": float(ratio)}  # fmt: skip
+    message = (
+        f"{p.name} changed by {change * f:+.4g} {unit}, {ratio:.3g} times its prior sigma ({sigma * f:.3g} "
+        f"{unit}: previous std and the drift allowed): not a drift; another arm, or a change that needs a new "
+        "calibration"
+    )
+    details = {
+        "parameter": p.name,
+        "change": float(change * f),
+        "unit": unit,
+        "prior_sigma": float(sigma * f),
+        "sigmas": float(ratio),
+    }
     return Finding(DRIFT_BEYOND_PRIOR, message, details)
 
 
 def _learnt(parameters: ParameterSet, growth: Array) -> dict[str, float]:
     """One-sigma drift per parameter [SI], those above 1e-6 mm, deg, ..."""
-    return {n: float(np.sqrt(g)) for n, g, q in zip(parameters.names, growth, parameters)
-            if g > 0 and np.sqrt(g) * q.to_display > 1e-6}  # fmt: skip
+    return {
+        n: float(np.sqrt(g))
+        for n, g, q in zip(parameters.names, growth, parameters)
+        if g > 0 and np.sqrt(g) * q.to_display > 1e-6
+    }
 
 
 def _prior_mean(calibration: Calibration) -> Array:

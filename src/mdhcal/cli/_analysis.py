@@ -155,12 +155,29 @@ def run_plan(
     if frame == "tracker" or len(offsets) > 1:
         parameters = parameters + target_parameters(len(offsets))
     try:
-        pool = candidate_pool(table, pool_size, rng_pool, tracker_position=tracker_position,
-                              acceptance_deg=acceptance_deg, target_offset=tuple(offsets[0]), robot=robot)  # fmt: skip
+        pool = candidate_pool(
+            table,
+            pool_size,
+            rng_pool,
+            tracker_position=tracker_position,
+            acceptance_deg=acceptance_deg,
+            target_offset=tuple(offsets[0]),
+            robot=robot,
+        )
         working = sample_workspace(table, n_working, rng_working) if working is None else np.asarray(working, float)
         report = None if progress is None else (lambda done, total: progress(done / total))
-        plan = plan_poses(robot, pool, n_poses, criterion=criterion, parameters=parameters, target_offsets=offsets,
-                          progress=report, rng=rng_plan, working=working, sigma=sigma)  # fmt: skip
+        plan = plan_poses(
+            robot,
+            pool,
+            n_poses,
+            criterion=criterion,
+            parameters=parameters,
+            target_offsets=offsets,
+            progress=report,
+            rng=rng_plan,
+            working=working,
+            sigma=sigma,
+        )
     except PoolTooSmall as err:
         raise MdhcalError(
             f"cannot plan {n_poses} poses: {err} (--tracker-mm, --acceptance-deg, or a smaller --pool)"

@@ -155,21 +155,32 @@ def run_identification(
         raise InputError("no identification rows (every row is in the validation set)", path=data.source, field="set")
     nominal = MdhRobot.from_table(model.table, (0.0, 0.0, 0.0) if offsets is None else offsets[0])
     com = np.zeros(3) if payload_com_mm is None else np.asarray(payload_com_mm, dtype=float) * MM
-    options = {"target_offsets": offsets, "identify_targets": identify_targets, "frame": ident.frame,
-               "compliance": compliance, "payload_com": com, "gravity": gravity,
-               "identify_payload_com": payload_com_mm is None}  # fmt: skip
+    options = {
+        "target_offsets": offsets,
+        "identify_targets": identify_targets,
+        "frame": ident.frame,
+        "compliance": compliance,
+        "payload_com": com,
+        "gravity": gravity,
+        "identify_payload_com": payload_com_mm is None,
+    }
     choice, warning = None, ""
     if select is None:
         problem = _problem(nominal, ident, model, params, options)
         _check_gravity_joints(problem, gravity)
     else:
-        choice, warning, problem = _chosen_problem(nominal, ident, model, options, (params, compliance),
-                                                   (gravity, n_folds, seed), progress)  # fmt: skip
+        choice, warning, problem = _chosen_problem(
+            nominal, ident, model, options, (params, compliance), (gravity, n_folds, seed), progress
+        )
     _check_payload_com(problem, ident, payload_com_mm, notes)
     refuse_impossible_points(problem, ident)
-    records = {"data_path": data.source, "data_sha256": text_sha256(data_text), "payload_com": com,
-               "target_offsets_source": source,
-               "cross_validation": None if choice is None else choice_record(choice, warning)}  # fmt: skip
+    records = {
+        "data_path": data.source,
+        "data_sha256": text_sha256(data_text),
+        "payload_com": com,
+        "target_offsets_source": source,
+        "cross_validation": None if choice is None else choice_record(choice, warning),
+    }
     result = _solve(problem, ident, method, loss, progress)
     refuse_untrusted(result.problems(), ident, accept_untrusted, notes)
     calibration, evaluation, predicted = _calibrate(result, nominal, validation, records, notes, progress)
@@ -181,14 +192,15 @@ def run_identification(
         if report:
             progress("writing report.html")
             source = report_source(model.table.name, model.source, data, calibration)
-            files["report"] = write_identification_report(folder / "report.html", result, nominal, ident.q,
-                                                          evaluation, run_id=run_id, source=source,
-                                                          scene=scene)  # fmt: skip
+            files["report"] = write_identification_report(
+                folder / "report.html", result, nominal, ident.q, evaluation, run_id=run_id, source=source, scene=scene
+            )
         return files
 
     files, written = write_set(out, write, staged)
-    return IdentifyOutcome(result, calibration, evaluation, predicted, len(ident), source, files, (*notes, *written),
-                           choice, warning)  # fmt: skip
+    return IdentifyOutcome(
+        result, calibration, evaluation, predicted, len(ident), source, files, (*notes, *written), choice, warning
+    )
 
 
 def corrected_urdf_text(model: Model | None, calibration: Calibration) -> Callable[[MdhTable], str] | None:
@@ -219,8 +231,9 @@ def _problem(nominal: MdhRobot, ident: MeasurementSet, model: Model, params: str
     return problem
 
 
-def _chosen_problem(nominal: MdhRobot, ident: MeasurementSet, model: Model, options: dict, given: tuple,
-                    how: tuple, progress: Progress) -> tuple[ModelChoice, str, object]:  # fmt: skip
+def _chosen_problem(
+    nominal: MdhRobot, ident: MeasurementSet, model: Model, options: dict, given: tuple, how: tuple, progress: Progress
+) -> tuple[ModelChoice, str, object]:
     """``--select cv``: the model cross-validation chooses, its warning, and its problem on all identification rows.
 
     Args:
@@ -261,13 +274,18 @@ def _check_gravity_joints(problem, gravity: tuple[int, ...]) -> None:
     prismatic = [j for j in gravity if table.links[j - 1].is_prismatic]
     if prismatic:
         j = prismatic[0]
-        raise OptionError("--gravity", f"joint {j} ({table.joint_names[j - 1]}) is prismatic: the gravity model is "
-                                       "for revolute joints (an angle per torque): leave it out")  # fmt: skip
+        raise OptionError(
+            "--gravity",
+            f"joint {j} ({table.joint_names[j - 1]}) is prismatic: the gravity model is "
+            "for revolute joints (an angle per torque): leave it out",
+        )
     modelled = {p.index for p in problem.parameters if p.group == GRAVITY}
     idle = [j for j in gravity if j not in modelled]
     if idle:
-        raise OptionError("--gravity", f"joint {idle[0]} carries no gravity torque in any pose (its axis is along "
-                                       "gravity): leave it out")  # fmt: skip
+        raise OptionError(
+            "--gravity",
+            f"joint {idle[0]} carries no gravity torque in any pose (its axis is along gravity): leave it out",
+        )
 
 
 def _check_payload_com(problem, ident: MeasurementSet, payload_com_mm, notes: list[str]) -> None:
@@ -279,9 +297,11 @@ def _check_payload_com(problem, ident: MeasurementSet, payload_com_mm, notes: li
     if any(p.group == COMPLIANCE for p in problem.parameters) and not np.any(ident.payload_kg > 0):
         notes.append("every identification row has payload_kg 0: the compliances are seen through the arm's own weight")
     if any(p.group == GRAVITY for p in problem.parameters) and len(np.unique(ident.payload_kg)) == 1:
-        notes.append(f"every identification row has payload_kg {ident.payload_kg[0]:g}: the gravity model holds at "
-                     "that payload only (rows with other payloads identify the compliance and the payload's centre "
-                     "of mass)")  # fmt: skip
+        notes.append(
+            f"every identification row has payload_kg {ident.payload_kg[0]:g}: the gravity model holds at "
+            "that payload only (rows with other payloads identify the compliance and the payload's centre "
+            "of mass)"
+        )
 
 
 def _calibrate(
@@ -299,8 +319,9 @@ def _calibrate(
     progress(f"validating on {len(validation)} held-out poses")
     evaluation = evaluate(validation, calibration)
     predicted = _predicted_rmse(result, nominal, validation, notes, records)
-    record = ValidationRecord.of(len(validation), len(evaluation.labels), evaluation.before, evaluation.after,
-                                 predicted_rmse=predicted)  # fmt: skip
+    record = ValidationRecord.of(
+        len(validation), len(evaluation.labels), evaluation.before, evaluation.after, predicted_rmse=predicted
+    )
     return Calibration.from_result(result, **records, validation=record), evaluation, predicted
 
 

@@ -112,13 +112,20 @@ def _print_payload_com(result: IdentificationResult, payload_com, out: TextIO) -
     """The payload centre of mass the gravity joints imply, and their compliance, each with its one-sigma."""
     from ..identification.deflection import combined_payload_com, payload_com_estimates
 
-    estimates = payload_com_estimates(result.parameters, result.values, result.identified, result.covariance,
-                                      np.zeros(3) if payload_com is None else payload_com)  # fmt: skip
+    estimates = payload_com_estimates(
+        result.parameters,
+        result.values,
+        result.identified,
+        result.covariance,
+        np.zeros(3) if payload_com is None else payload_com,
+    )
     for joint, (com, std) in estimates.items():
         k = result.parameters.index(f"g{joint}_pm")
-        print(f"payload centre of mass from joint {joint}: ({_with_std(com * MM_PER_M, std * MM_PER_M, 2)}) mm "
-              f"in the flange frame; compliance c{joint} = {result.values[k]:.4g} ± {result.std[k]:.2g} rad/(N m)",
-              file=out)  # fmt: skip
+        print(
+            f"payload centre of mass from joint {joint}: ({_with_std(com * MM_PER_M, std * MM_PER_M, 2)}) mm "
+            f"in the flange frame; compliance c{joint} = {result.values[k]:.4g} ± {result.std[k]:.2g} rad/(N m)",
+            file=out,
+        )
     if len(estimates) > 1:
         com, std = combined_payload_com(estimates)
         print(f"payload centre of mass, joints combined: ({_with_std(com * MM_PER_M, std * MM_PER_M, 2)}) mm", file=out)

@@ -113,12 +113,17 @@ def make_scene(
     (nominal, nominal_at), (corrected, corrected_at), notes = _arms(calibration, source, qs, work)
     magnify, corrected_at = _magnified(nominal_at, corrected_at, magnify)
     if len(nominal) != len(corrected):
-        notes += (f"the nominal and the corrected URDF have different visuals ({len(nominal)} and {len(corrected)}): "
-                  "both drawn true to scale; mdhcal view --urdf names the robot's own nominal URDF",)  # fmt: skip
+        notes += (
+            f"the nominal and the corrected URDF have different visuals ({len(nominal)} and {len(corrected)}): "
+            "both drawn true to scale; mdhcal view --urdf names the robot's own nominal URDF",
+        )
     points = {}
     if evaluation is not None:
-        points = {"measured": evaluation.measured, "predicted_before": evaluation.predicted_before,
-                  "predicted_after": evaluation.predicted_after}  # fmt: skip
+        points = {
+            "measured": evaluation.measured,
+            "predicted_before": evaluation.predicted_before,
+            "predicted_after": evaluation.predicted_after,
+        }
     point_pose = np.searchsorted(rows, evaluation.rows) if evaluation is not None else np.zeros(0, dtype=np.int64)
     return Scene(
         title=calibration.nominal_table.name,
@@ -175,8 +180,11 @@ def _magnified(nominal: Array, corrected: Array, magnify: float | None) -> tuple
     largest = magnify * float(np.max(np.linalg.norm(shifts, axis=1), initial=0.0))  # [m] drawn
     if not largest <= MAGNIFIED_LIMIT:
         bound = magnify * MAGNIFIED_LIMIT / largest
-        raise OptionError("--magnify", f"{magnify:g} draws the largest displacement of a link {largest:.3g} m "
-                          f"long; at most {MAGNIFIED_LIMIT:g} m (K <= {bound:.3g})")  # fmt: skip
+        raise OptionError(
+            "--magnify",
+            f"{magnify:g} draws the largest displacement of a link {largest:.3g} m "
+            f"long; at most {MAGNIFIED_LIMIT:g} m (K <= {bound:.3g})",
+        )
     return magnify, corrected if magnify == 1.0 else magnified_placements(nominal, corrected, magnify)
 
 

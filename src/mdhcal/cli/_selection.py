@@ -52,15 +52,19 @@ def choose_parameters(
         IdentificationError: when no candidate can be cross-validated.
     """
     plain = {**options, "compliance": (), "gravity": (), "scale": ()}
-    geometric = ParameterSet(tuple(p for p in build_identification_problem(nominal, ident, None, **plain).parameters
-                                   if p.group not in DEFLECTION_GROUPS))  # fmt: skip
+    geometric = ParameterSet(
+        tuple(
+            p
+            for p in build_identification_problem(nominal, ident, None, **plain).parameters
+            if p.group not in DEFLECTION_GROUPS
+        )
+    )
     joints = tuple(j for j in (gravity or gravity_joints(nominal, ident.q)) if j <= nominal.nq)
     families = model_families(
         gravity=_group(nominal, ident, {**plain, "gravity": joints}, GRAVITY) if joints else None,
         scale=_group(nominal, ident, {**plain, "scale": tuple(range(1, nominal.nq + 1))}, SCALE),
     )
-    return choose_model(nominal, ident, geometric, families, n_folds=n_folds, seed=seed, progress=progress,
-                        **plain)  # fmt: skip
+    return choose_model(nominal, ident, geometric, families, n_folds=n_folds, seed=seed, progress=progress, **plain)
 
 
 def _group(nominal: MdhRobot, ident: MeasurementSet, options: dict, group: str) -> ParameterSet:
@@ -89,11 +93,15 @@ def extrapolation_text(choice: ModelChoice, table: MdhTable, pose_ids: tuple[str
             f"range of {names[e.joint - 1]} ({100 * e.fraction:.0f} % of its range)"
             for e in choice.extrapolations[:_SHOWN_EXTRAPOLATIONS]
         ]
-        parts.append(f"{len(poses)} of {len(pose_ids)} held-out poses lie outside the joint ranges of the poses "
-                     f"their fit saw; worst: {'; '.join(worst)}")  # fmt: skip
+        parts.append(
+            f"{len(poses)} of {len(pose_ids)} held-out poses lie outside the joint ranges of the poses "
+            f"their fit saw; worst: {'; '.join(worst)}"
+        )
     for sweep in choice.lonely_sweeps:
-        parts.append(f"the sweep of {names[sweep.joint - 1]} (poses {pose_ids[sweep.poses[0]]} to "
-                     f"{pose_ids[sweep.poses[-1]]}) lies wholly in one fold")  # fmt: skip
+        parts.append(
+            f"the sweep of {names[sweep.joint - 1]} (poses {pose_ids[sweep.poses[0]]} to "
+            f"{pose_ids[sweep.poses[-1]]}) lies wholly in one fold"
+        )
     return (
         "the CV estimate rests on extrapolation: " + "; ".join(parts) + ". Poses beyond the identification poses' "
         "joint ranges may be predicted worse than the estimate says."
@@ -132,7 +140,7 @@ def choice_dict(choice: ModelChoice, warning: str) -> dict:
                 **({"failure": c.failure} if c.failure else {}),
             }
             for c in choice.candidates
-        ],  # fmt: skip
+        ],
         "sweeps": [{"joint": s.joint, "n_poses": len(s.poses)} for s in choice.sweeps],
         "stratified": choice.stratified,
         "extrapolation": warning or None,
@@ -155,8 +163,11 @@ def candidate_line(candidate: Candidate) -> str:
 
 def print_model_choice(choice: ModelChoice, warning: str, n_poses: int, out: TextIO) -> None:
     """The candidates with their CV RMSE, the chosen one, the predicted accuracy and any extrapolation warning."""
-    print(f"Model choice: {len(choice.folds)}-fold cross-validation on the {n_poses} identification poses "
-          f"(whole poses, seed {choice.seed})", file=out)  # fmt: skip
+    print(
+        f"Model choice: {len(choice.folds)}-fold cross-validation on the {n_poses} identification poses "
+        f"(whole poses, seed {choice.seed})",
+        file=out,
+    )
     if choice.sweeps:
         joints = ", ".join(str(j) for j in sorted({s.joint for s in choice.sweeps}))
         how = "each dealt over all folds" if choice.stratified else "not stratified"
@@ -167,11 +178,16 @@ def print_model_choice(choice: ModelChoice, warning: str, n_poses: int, out: Tex
     families = [c.name for c in choice.candidates if ", forward subset" not in c.name]
     missing = [f for f in families if f"{f}, forward subset" not in {c.name for c in choice.candidates}]
     if missing:
-        print(f"  (not listed: the forward subset of {', '.join(missing)}: the columns of a model above, or no "
-              "fit)", file=out)  # fmt: skip
-    print(f"  chosen: {choice.best.name} ({len(choice.best.parameters)} parameters, the fewest within one standard "
-          f"error of the lowest CV RMSE); predicted hold-out RMSE "
-          f"{choice.predicted_rmse * MM_PER_M:.4f} mm (its CV RMSE)", file=out)  # fmt: skip
+        print(
+            f"  (not listed: the forward subset of {', '.join(missing)}: the columns of a model above, or no fit)",
+            file=out,
+        )
+    print(
+        f"  chosen: {choice.best.name} ({len(choice.best.parameters)} parameters, the fewest within one standard "
+        f"error of the lowest CV RMSE); predicted hold-out RMSE "
+        f"{choice.predicted_rmse * MM_PER_M:.4f} mm (its CV RMSE)",
+        file=out,
+    )
     if warning:
         print(f"  warning: {warning}", file=out)
     print("", file=out)

@@ -57,8 +57,9 @@ def _silent(_: str) -> None:
     pass
 
 
-def tracker_pose(position_mm: Sequence[float] | None = None, yaw_deg: float = TRACKER_YAW_DEG,
-                 tilt_deg: float = TRACKER_TILT_DEG) -> Array:  # fmt: skip
+def tracker_pose(
+    position_mm: Sequence[float] | None = None, yaw_deg: float = TRACKER_YAW_DEG, tilt_deg: float = TRACKER_TILT_DEG
+) -> Array:
     """The simulated tracker-to-base transform (p_base = T p_tracker), shape (4, 4).
 
     The rotation is :func:`mdhcal.simulation.tracker_transform`'s (yaw about the
@@ -164,8 +165,14 @@ def simulate_data(
     true_robot = nominal.with_table(true)
     if mass_factors is not None:
         true_robot = MdhRobot.from_table(with_mass_factors(true, mass_factors), offsets[0])
-    truth = _Truth(true_robot, offsets, tuple(payloads_kg), compliance or None,
-                   np.asarray(payload_com_mm, dtype=float) * MM, dict(scale or {}))  # fmt: skip
+    truth = _Truth(
+        true_robot,
+        offsets,
+        tuple(payloads_kg),
+        compliance or None,
+        np.asarray(payload_com_mm, dtype=float) * MM,
+        dict(scale or {}),
+    )
     sets = _measure(truth, q_sets, rng_noise, noise_mm, split)
     if missing > 0.0:
         sets = [hide_cells(s, missing, rng_missing) for s in sets]
@@ -177,8 +184,17 @@ def simulate_data(
     outliers = tuple(sets[0].pose_ids[i] for i in corrupted)
     comments = _comments(outliers, transform_tracker_to_base, compliance, payloads_kg, payload_com_mm)
     comments += _joint_comments(mass_factors if compliance else None, scale)
-    return Simulation(data, parameters, values, offsets, outliers, transform_tracker_to_base, dict(compliance or {}),
-                      comments, dict(scale or {}))  # fmt: skip
+    return Simulation(
+        data,
+        parameters,
+        values,
+        offsets,
+        outliers,
+        transform_tracker_to_base,
+        dict(compliance or {}),
+        comments,
+        dict(scale or {}),
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,8 +207,9 @@ class _Truth:
     scale: Mapping[int, float] = field(default_factory=dict)
 
 
-def _measure(truth: _Truth, q_sets: list[Array], rng: np.random.Generator, noise_mm: float,
-             split: bool) -> list[MeasurementSet]:  # fmt: skip
+def _measure(
+    truth: _Truth, q_sets: list[Array], rng: np.random.Generator, noise_mm: float, split: bool
+) -> list[MeasurementSet]:
     """Tracker data of the true robot at each pose set: ids I/V with ``split``, else P."""
     labels = [("I", "identification"), ("V", "validation")] if split else [("P", None)]
     out = []
@@ -200,10 +217,21 @@ def _measure(truth: _Truth, q_sets: list[Array], rng: np.random.Generator, noise
         payload = None
         if truth.payloads_kg:
             payload = np.asarray(truth.payloads_kg, dtype=float)[np.arange(len(q)) % len(truth.payloads_kg)]
-        out.append(simulate_measurements(truth.robot, q, rng, noise_mm=noise_mm, target_offsets=truth.offsets,
-                                         pose_prefix=prefix, sets=name, payload_kg=payload,
-                                         compliance=truth.compliance, payload_com=truth.payload_com,
-                                         scale=truth.scale or None))  # fmt: skip
+        out.append(
+            simulate_measurements(
+                truth.robot,
+                q,
+                rng,
+                noise_mm=noise_mm,
+                target_offsets=truth.offsets,
+                pose_prefix=prefix,
+                sets=name,
+                payload_kg=payload,
+                compliance=truth.compliance,
+                payload_com=truth.payload_com,
+                scale=truth.scale or None,
+            )
+        )
     return out
 
 
@@ -278,20 +306,27 @@ def run_demo(
     )
     with StagedSet(out) as staged:
         folder = staged.folder
-        text = simulated_csv(simulation.data, [DEMO_TARGET_OFFSET_MM], description, table=model.table,
-                             run_id=staged.run_id)  # fmt: skip
+        text = simulated_csv(
+            simulation.data, [DEMO_TARGET_OFFSET_MM], description, table=model.table, run_id=staged.run_id
+        )
         (folder / "data.csv").write_text(text, encoding="utf-8", newline="")
         write_true_errors(folder / "true_errors.yaml", simulation, staged.run_id)
         # the data as they will be in place: errors and the calibration's record name out/data.csv
         loaded = load_measurements(out / "data.csv", model.table, text=text)
-        outcome = run_identification(model, loaded, out, progress=progress, data_text=text, staged=staged,
-                                     scene="scene.html")  # fmt: skip
+        outcome = run_identification(
+            model, loaded, out, progress=progress, data_text=text, staged=staged, scene="scene.html"
+        )
         progress("writing the meshcat scene scene.html")
         fit, held_out = loaded.split()
-        write_run_scene(folder, model, outcome.calibration, fit, (held_out, outcome.validation), staged.run_id,
-                        package_dirs)  # fmt: skip
+        write_run_scene(
+            folder, model, outcome.calibration, fit, (held_out, outcome.validation), staged.run_id, package_dirs
+        )
         replaced = staged.commit()
-    files = {"data": out / "data.csv", "true_errors": out / "true_errors.yaml", **outcome.files,
-             "scene": out / "scene.html"}  # fmt: skip
+    files = {
+        "data": out / "data.csv",
+        "true_errors": out / "true_errors.yaml",
+        **outcome.files,
+        "scene": out / "scene.html",
+    }
     notes += [*outcome.notes, *replaced_notes(out, replaced), *staged.notes]
     return DemoOutcome(simulation, outcome, files, tuple(notes))

@@ -58,8 +58,10 @@ def refuse_untrusted(problems: Sequence[Finding], data: MeasurementSet, accept: 
     if not problems:
         return
     if accept:
-        notes.append(f"{ACCEPT_UNTRUSTED}: writing a calibration that is not trustworthy "
-                     f"({', '.join(p.code for p in problems)}); every output says so")  # fmt: skip
+        notes.append(
+            f"{ACCEPT_UNTRUSTED}: writing a calibration that is not trustworthy "
+            f"({', '.join(p.code for p in problems)}); every output says so"
+        )
         return
     others = f"; also {', '.join(p.code for p in problems[1:])}" if len(problems) > 1 else ""
     raise InputError(  # an InputError naming the data file: the line cap applies to the reason, not the path

@@ -119,25 +119,35 @@ def run_update(
     if len(validation):
         progress(f"comparing on {len(validation)} held-out poses")
         on_validation, evaluation = compare(previous, calibration, validation), evaluate(validation, calibration)
-        record = ValidationRecord.of(len(validation), len(evaluation.labels), evaluation.before, evaluation.after,
-                                     previous=on_validation)  # fmt: skip
+        record = ValidationRecord.of(
+            len(validation), len(evaluation.labels), evaluation.before, evaluation.after, previous=on_validation
+        )
         calibration = Calibration.from_result(result, **records, validation=record)
     drift, changes = _drift(calibration), _changes(previous, calibration)
     progress(f"exporting the updated calibration to {out}")
-    outcome = UpdateOutcome(result, calibration, drift, changes, on_new, on_validation, evaluation, len(ident), {},
-                            beyond)  # fmt: skip
+    outcome = UpdateOutcome(
+        result, calibration, drift, changes, on_new, on_validation, evaluation, len(ident), {}, beyond
+    )
 
     def write(folder: Path, run_id: str) -> dict[str, Path]:
         files = export_calibration(calibration, folder, urdf_text=corrected_urdf_text(None, calibration), run_id=run_id)
         if report:
             progress("writing report.html")
             section = ("Update of the previous calibration", update_report_html(outcome, previous_path))
-            source = report_source(calibration.nominal_table.name, previous_path, data, calibration,
-                                   "Previous calibration")  # fmt: skip
-            files["report"] = write_identification_report(folder / "report.html", result, previous.nominal_robot(),
-                                                          ident.q, evaluation, [section], run_id=run_id,
-                                                          title="mdhcal calibration update report",
-                                                          source=source)  # fmt: skip
+            source = report_source(
+                calibration.nominal_table.name, previous_path, data, calibration, "Previous calibration"
+            )
+            files["report"] = write_identification_report(
+                folder / "report.html",
+                result,
+                previous.nominal_robot(),
+                ident.q,
+                evaluation,
+                [section],
+                run_id=run_id,
+                title="mdhcal calibration update report",
+                source=source,
+            )
         return files
 
     files, written = write_set(out, write)
@@ -166,16 +176,21 @@ def _check_fit(previous: Calibration, previous_path: Path, data: MeasurementSet)
     registers the new tracker placement with the robot's parameters.
     """
     if data.n_joints != previous.nominal_table.n_joints or data.n_targets != len(previous.target_offsets):
-        reason = (f"the data have {data.n_joints} joints and {data.n_targets} spheres, {previous_path.name} "
-                  f"{previous.nominal_table.n_joints} and {len(previous.target_offsets)}")  # fmt: skip
+        reason = (
+            f"the data have {data.n_joints} joints and {data.n_targets} spheres, {previous_path.name} "
+            f"{previous.nominal_table.n_joints} and {len(previous.target_offsets)}"
+        )
         raise InputError(reason, path=data.source)
 
 
 def _changes(previous: Calibration, updated: Calibration) -> dict[str, float]:
     """Updated minus previous value of the robot's own parameters that moved [mm, deg, ...]."""
     before = dict(zip(previous.parameters.names, previous.values, strict=True))
-    change = {p.name: float((v - before[p.name]) * p.to_display) for p, v in zip(updated.parameters, updated.values)
-              if p.group in (KINEMATIC, *DEFLECTION_GROUPS) and p.name in before}  # fmt: skip
+    change = {
+        p.name: float((v - before[p.name]) * p.to_display)
+        for p, v in zip(updated.parameters, updated.values)
+        if p.group in (KINEMATIC, *DEFLECTION_GROUPS) and p.name in before
+    }
     return {name: c for name, c in change.items() if abs(c) > 1e-9}
 
 
@@ -198,8 +213,11 @@ def update_report_html(outcome: UpdateOutcome, previous_path: Path) -> str:
     """The report's update section: parent, learnt drift, changes, previous against updated."""
     parent = outcome.calibration.provenance.parent or ParentRecord(None)
     units = {p.name: p.display_unit for p in outcome.calibration.parameters}
-    rows = [f"<tr><td>{html.escape(n)}</td><td>{outcome.drift.get(n, 0.0):.4g}</td><td>{c:+.4g}</td>"
-            f"<td>{html.escape(units[n])}</td></tr>" for n, c in outcome.changes.items()]  # fmt: skip
+    rows = [
+        f"<tr><td>{html.escape(n)}</td><td>{outcome.drift.get(n, 0.0):.4g}</td><td>{c:+.4g}</td>"
+        f"<td>{html.escape(units[n])}</td></tr>"
+        for n, c in outcome.changes.items()
+    ]
     lines = [
         f"<p>Previous calibration: {html.escape(str(previous_path))} (created {html.escape(str(parent.created))}"
         f", sha256 {html.escape(str(parent.sha256 or ''))[:12]}...), updated with {outcome.n_poses} new poses. "
@@ -216,8 +234,11 @@ def update_report_html(outcome: UpdateOutcome, previous_path: Path) -> str:
                 f"<p>Comprehensive RMSE on {label}: previous {comparison.previous.total.rmse * MM_PER_M:.4f} mm, "
                 f"updated {comparison.updated.total.rmse * MM_PER_M:.4f} mm ({comparison.n_points} points).</p>"
             )
-    lines.append("<table><tr><th>parameter</th><th>drift learnt (1 sigma)</th><th>change</th><th>unit</th></tr>"
-                 + "".join(rows) + "</table>")  # fmt: skip
+    lines.append(
+        "<table><tr><th>parameter</th><th>drift learnt (1 sigma)</th><th>change</th><th>unit</th></tr>"
+        + "".join(rows)
+        + "</table>"
+    )
     return "<div>" + "\n".join(lines) + "</div>"
 
 

@@ -73,8 +73,12 @@ def is_compensation(path: Path) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
-    rules = {"mine": is_compensation, "what": "written by mdhcal compensate", "force": args.force,
-             "inputs": [args.targets, args.calibration]}  # fmt: skip
+    rules = {
+        "mine": is_compensation,
+        "what": "written by mdhcal compensate",
+        "force": args.force,
+        "inputs": [args.targets, args.calibration],
+    }
     check_output(args.output, **rules)  # before the work
     check_calibration_set(args.calibration)
     calibration = load_calibration(args.calibration)
@@ -95,8 +99,10 @@ def run(args: argparse.Namespace) -> int:
     if done.payloads_kg:
         payloads = ", ".join(f"{v:g}" for v in done.payloads_kg)
         without = "" if targets.payload_kg is not None else " (no payload_kg column: 0 kg)"
-        print(f"  joint deflection compensated ({_deflection_text(calibration)}) at payloads {payloads} kg{without}",
-              file=info)  # fmt: skip
+        print(
+            f"  joint deflection compensated ({_deflection_text(calibration)}) at payloads {payloads} kg{without}",
+            file=info,
+        )
     if n_ok == 0:
         where = "the CSV" if written is None else written
         raise MdhcalError(f"{shown(args.targets)}: no target could be corrected (see the status column of {where})")

@@ -68,15 +68,30 @@ def add(sub, common) -> None:
     )
     p.add_argument("--n", dest="n_poses", metavar="N", type=positive_int, required=True, help="number of poses")
     p.add_argument("--tracker-mm", metavar="X,Y,Z", type=mm_triple, help="tracker head in the base frame [mm]")
-    p.add_argument("--acceptance-deg", metavar="A", type=_acceptance, default=30.0,
-                   help="half-angle of the sphere's acceptance cone, with --tracker-mm (default 30)")  # fmt: skip
+    p.add_argument(
+        "--acceptance-deg",
+        metavar="A",
+        type=_acceptance,
+        default=30.0,
+        help="half-angle of the sphere's acceptance cone, with --tracker-mm (default 30)",
+    )
     p.add_argument("--pool", metavar="K", type=positive_int, default=5000, help="candidate poses (default 5000)")
     p.add_argument("--criterion", choices=CRITERIA, help="d (default), o1, or rmse (default with --working)")
     p.add_argument("--working", metavar="FILE", help="working poses (joint-target CSV) for the predicted RMSE")
-    p.add_argument("--working-poses", metavar="N", type=positive_int, default=200,
-                   help="without --working: workspace poses the RMSE is predicted at (default 200)")  # fmt: skip
-    p.add_argument("--sigma-mm", metavar="S", type=positive, default=0.01,
-                   help="tracker noise per axis of the predicted RMSE (default 0.01)")  # fmt: skip
+    p.add_argument(
+        "--working-poses",
+        metavar="N",
+        type=positive_int,
+        default=200,
+        help="without --working: workspace poses the RMSE is predicted at (default 200)",
+    )
+    p.add_argument(
+        "--sigma-mm",
+        metavar="S",
+        type=positive,
+        default=0.01,
+        help="tracker noise per axis of the predicted RMSE (default 0.01)",
+    )
     p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of the pool and the search (default 0)")
     p.add_argument("--frame", choices=FRAMES, help="frame the points will be measured in (see below)")
     add_offset(p, f"default {offset}")
@@ -99,11 +114,21 @@ def run(args: argparse.Namespace) -> int:
     tracker = None if args.tracker_mm is None else np.array(args.tracker_mm) * MM
     steps = Progress(3, not args.quiet)
     steps(f"drawing {args.pool} candidate poses{' the tracker can see' if tracker is not None else ''}")
-    outcome = run_plan(model.table, args.n_poses, pool_size=args.pool, criterion=criterion, seed=args.seed,
-                       tracker_position=tracker, acceptance_deg=args.acceptance_deg,
-                       target_offsets=offsets_mm * MM, frame=frame,
-                       progress=_percent(steps, args.n_poses, not args.quiet), working=working,
-                       n_working=args.working_poses, sigma=args.sigma_mm * MM)  # fmt: skip
+    outcome = run_plan(
+        model.table,
+        args.n_poses,
+        pool_size=args.pool,
+        criterion=criterion,
+        seed=args.seed,
+        tracker_position=tracker,
+        acceptance_deg=args.acceptance_deg,
+        target_offsets=offsets_mm * MM,
+        frame=frame,
+        progress=_percent(steps, args.n_poses, not args.quiet),
+        working=working,
+        n_working=args.working_poses,
+        sigma=args.sigma_mm * MM,
+    )
     plan = outcome.plan
     steps(f"writing {shown(args.output)}")
     spheres = "; ".join("(" + ", ".join(f"{v:g}" for v in row) + ")" for row in offsets_mm)
@@ -118,14 +143,19 @@ def run(args: argparse.Namespace) -> int:
     ]
     output = write_output(args.output, targets_csv(model.table, plan.q, outcome.pose_ids, comments), **rules)
     info = sys.stderr if output is None else sys.stdout  # with '-o -' stdout holds the CSV alone
-    print(f"wrote {'the CSV to standard output' if output is None else output}: {args.n_poses} poses chosen from "
-          f"{outcome.pool_size} candidates (criterion {criterion}, seed {args.seed}, {frame} frame)",
-          file=info)  # fmt: skip
+    print(
+        f"wrote {'the CSV to standard output' if output is None else output}: {args.n_poses} poses chosen from "
+        f"{outcome.pool_size} candidates (criterion {criterion}, seed {args.seed}, {frame} frame)",
+        file=info,
+    )
     held = f"; not separable by the pool, left out: {', '.join(plan.held)}" if plan.held else ""
     print(f"scored {len(plan.parameters)} identifiable parameters{held}", file=info)
     _print_scores(plan, outcome.random_scores, info)
-    print(f"predicted at {_working_text(args, outcome)}, tracker sigma {args.sigma_mm:g} mm; the comprehensive "
-          f"RMSE (identify's validation RMSE) is sqrt(3) times the per-axis one", file=info)  # fmt: skip
+    print(
+        f"predicted at {_working_text(args, outcome)}, tracker sigma {args.sigma_mm:g} mm; the comprehensive "
+        f"RMSE (identify's validation RMSE) is sqrt(3) times the per-axis one",
+        file=info,
+    )
     return 0
 
 

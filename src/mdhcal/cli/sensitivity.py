@@ -81,8 +81,10 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write("\n")
         return 0
     spheres = "; ".join("(" + ", ".join(f"{v * MM_PER_M:g}" for v in row) + ")" for row in offsets)
-    print(f"Sensitivity of the measured point: {model_text}, {poses_text.format(n=len(q))}, "
-          f"sphere(s) at {spheres} mm ({offsets_text})\n")  # fmt: skip
+    print(
+        f"Sensitivity of the measured point: {model_text}, {poses_text.format(n=len(q))}, "
+        f"sphere(s) at {spheres} mm ({offsets_text})\n"
+    )
     print("Table 8. Error sources and their effect on position")
     print(format_table8(sensitivity))
     print("Ranking by RMS displacement per unit error")

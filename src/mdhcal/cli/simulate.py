@@ -108,12 +108,21 @@ def add(sub, common) -> None:
     p.add_argument("--outliers", metavar="K", type=count, default=0, help="identification poses corrupted by 1-3 mm")
     p.add_argument("--payloads", metavar="KG,..", type=payload_list, help="payloads [kg] the poses are spread over")
     p.add_argument("--compliance", action="store_true", help=f"joint deflection: {_COMPLIANCE_TEXT} rad/(N m)")
-    p.add_argument("--payload-com-mm", metavar="X,Y,Z", type=mm_triple, help="payload centre of mass in the flange "
-                   "frame [mm] (default 0,0,0; give the same to 'identify')")  # fmt: skip
-    p.add_argument("--mass-factor", metavar="F,..", type=_factors, help="true link masses = the model's times F "
-                   "(one, or one per link; needs --compliance)")  # fmt: skip
-    p.add_argument("--scale-ppm", metavar="S1,..", type=_ppm_list, help="joint transmission errors [ppm] of joints "
-                   "1, 2, ...")  # fmt: skip
+    p.add_argument(
+        "--payload-com-mm",
+        metavar="X,Y,Z",
+        type=mm_triple,
+        help="payload centre of mass in the flange frame [mm] (default 0,0,0; give the same to 'identify')",
+    )
+    p.add_argument(
+        "--mass-factor",
+        metavar="F,..",
+        type=_factors,
+        help="true link masses = the model's times F (one, or one per link; needs --compliance)",
+    )
+    p.add_argument(
+        "--scale-ppm", metavar="S1,..", type=_ppm_list, help="joint transmission errors [ppm] of joints 1, 2, ..."
+    )
     p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
     p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not simulate it")
     add_model(p)

@@ -44,8 +44,9 @@ def add(sub, common) -> None:
     p.add_argument("--out", metavar="DIR", required=True, help="output folder (not the previous one's)")
     p.add_argument("--method", choices=METHODS, default="damped", help="solver (default damped)")
     p.add_argument("--loss", choices=LOSSES, default="linear", help="linear (default) or a robust loss")
-    add_accept_untrusted(p, "rank far below the model's, not converged, residuals far above sigma, a change "
-                         "far beyond its prior")  # fmt: skip
+    add_accept_untrusted(
+        p, "rank far below the model's, not converged, residuals far above sigma, a change far beyond its prior"
+    )
     add_json(p, "the result")
     p.add_argument("--no-report", action="store_true", help="do not write report.html")
     add_limit_margin(p)
@@ -58,14 +59,26 @@ def run(args: argparse.Namespace) -> int:
     previous = load_calibration(args.calibration)
     data, data_text = load_data(args.data, reading_table(previous.nominal_table, args))
     steps = 2 + any(s == "validation" for s in data.sets) + (not args.no_report)
-    outcome = run_update(previous, args.calibration, data, args.out, method=args.method, loss=args.loss,
-                         report=not args.no_report, accept_untrusted=args.accept_untrusted,
-                         progress=Progress(steps, not args.quiet), data_text=data_text)  # fmt: skip
+    outcome = run_update(
+        previous,
+        args.calibration,
+        data,
+        args.out,
+        method=args.method,
+        loss=args.loss,
+        report=not args.no_report,
+        accept_untrusted=args.accept_untrusted,
+        progress=Progress(steps, not args.quiet),
+        data_text=data_text,
+    )
     for line in outcome.notes:
         note(line)
     units = {p.name: p.display_unit for p in outcome.calibration.parameters}
-    print(f"update of {args.calibration} (created {previous.provenance.created or 'unknown'}) with "
-          f"{outcome.n_poses} new poses of {shown(args.data)} ({data.frame} frame)", file=text)  # fmt: skip
+    print(
+        f"update of {args.calibration} (created {previous.provenance.created or 'unknown'}) with "
+        f"{outcome.n_poses} new poses of {shown(args.data)} ({data.frame} frame)",
+        file=text,
+    )
     print_identifiability(outcome.result, text)
     for finding in outcome.beyond_prior:
         print(f"WARNING: not trustworthy: {finding.message}", file=text)

@@ -43,8 +43,12 @@ class LinearisedFolds:
         if self._at == at.names:
             return
         index = [self._names.index(name) for name in at.names]
-        reduced = replace(self._problem, parameters=at, prior_mean=self._problem.prior_mean[index],
-                          prior_precision=self._problem.prior_precision[np.ix_(index, index)])  # fmt: skip
+        reduced = replace(
+            self._problem,
+            parameters=at,
+            prior_mean=self._problem.prior_mean[index],
+            prior_precision=self._problem.prior_precision[np.ix_(index, index)],
+        )
         x = np.zeros(len(self._names))
         x[index] = solve(reduced).values
         residual, jac = self._problem.stacked(x)  # whitened by 1 / sigma

@@ -298,8 +298,17 @@ def choose_model(
         if subsets:
             subset = _forward_subset(nominal, measurements, geometric, family, full, folds, options)
             if subset is not None and all(set(subset.names) != set(c.parameters.names) for c in candidates):
-                add(_cross_validate(f"{family.name}, forward subset", family_of(subset, families), nominal,
-                                    measurements, subset, folds, options))  # fmt: skip
+                add(
+                    _cross_validate(
+                        f"{family.name}, forward subset",
+                        family_of(subset, families),
+                        nominal,
+                        measurements,
+                        subset,
+                        folds,
+                        options,
+                    )
+                )
     if all(not np.isfinite(c.cv_rmse) for c in candidates):
         raise IdentificationError(f"no model could be cross-validated: {candidates[0].failure}", folds=n_folds)
     return ModelChoice(
@@ -363,9 +372,16 @@ def _forward_subset(nominal, measurements, geometric, family, full, folds, optio
         def significant(chosen: ParameterSet, larger: ParameterSet) -> bool:
             return _beyond_noise(screen, chosen, larger)
 
-        selection = forward_selection(nominal, measurements, always, kinematic.without(offsets) + family.extra,
-                                      folds=folds, screen=screen.screen, score=screen.rmse,
-                                      significant=significant)  # fmt: skip
+        selection = forward_selection(
+            nominal,
+            measurements,
+            always,
+            kinematic.without(offsets) + family.extra,
+            folds=folds,
+            screen=screen.screen,
+            score=screen.rmse,
+            significant=significant,
+        )
     except IdentificationError:
         return None
     chosen = set(selection.parameters.names)

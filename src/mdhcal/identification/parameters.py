@@ -51,9 +51,15 @@ _ANGULAR = {"theta", "alpha", "beta", "rx", "ry", "rz"}
 
 # Unit of each SI unit at the file / CLI boundary, and the factor SI -> display.
 _URAD_PER_KNM = 1e9  # rad/(N m) -> urad/(kN m)
-_DISPLAY = {"rad": ("deg", DEG_PER_RAD), "m": ("mm", MM_PER_M), "rad/(N m)": ("urad/(kN m)", _URAD_PER_KNM),
-            "rad kg/(N m)": ("urad kg/(kN m)", _URAD_PER_KNM), "rad kg/N": ("urad kg m/(kN m)", _URAD_PER_KNM),
-            "rad/N": ("urad m/(kN m)", _URAD_PER_KNM), "1": ("ppm", 1e6)}  # fmt: skip
+_DISPLAY = {
+    "rad": ("deg", DEG_PER_RAD),
+    "m": ("mm", MM_PER_M),
+    "rad/(N m)": ("urad/(kN m)", _URAD_PER_KNM),
+    "rad kg/(N m)": ("urad kg/(kN m)", _URAD_PER_KNM),
+    "rad kg/N": ("urad kg m/(kN m)", _URAD_PER_KNM),
+    "rad/N": ("urad m/(kN m)", _URAD_PER_KNM),
+    "1": ("ppm", 1e6),
+}
 
 
 @dataclass(frozen=True)
@@ -247,12 +253,32 @@ def table_difference(corrected: MdhTable, nominal: MdhTable, parameters: Paramet
 
 # The paper's Table 5 (mm and deg), the default true error of the simulator.
 PAPER_TABLE5_MM_DEG: dict[str, float] = {
-    "dtheta1": 0.000, "dtheta2": 0.000, "dtheta3": -0.102, "dtheta4": -0.021, "dtheta5": -0.018, "dtheta6": 0.023,
-    "dd1": 0.626, "dd2": 0.208, "dd3": 0.162, "dd4": 0.246, "dd5": 0.028, "dd6": 0.203,
-    "da1": 2.235, "da2": -1.838, "da3": -1.396, "da4": 0.208, "da5": 0.032, "da6": -0.027,
-    "dalpha1": 0.000, "dalpha2": 0.012, "dalpha3": 0.021, "dalpha4": -0.086, "dalpha5": -0.075, "dalpha6": 0.032,
+    "dtheta1": 0.000,
+    "dtheta2": 0.000,
+    "dtheta3": -0.102,
+    "dtheta4": -0.021,
+    "dtheta5": -0.018,
+    "dtheta6": 0.023,
+    "dd1": 0.626,
+    "dd2": 0.208,
+    "dd3": 0.162,
+    "dd4": 0.246,
+    "dd5": 0.028,
+    "dd6": 0.203,
+    "da1": 2.235,
+    "da2": -1.838,
+    "da3": -1.396,
+    "da4": 0.208,
+    "da5": 0.032,
+    "da6": -0.027,
+    "dalpha1": 0.000,
+    "dalpha2": 0.012,
+    "dalpha3": 0.021,
+    "dalpha4": -0.086,
+    "dalpha5": -0.075,
+    "dalpha6": 0.032,
     "dbeta2": 0.000,
-}  # fmt: skip
+}
 
 
 def parameter_from_name(name: str) -> Parameter:
@@ -372,5 +398,6 @@ def group_parameters(group: str, table: MdhTable, n_targets: int = 1) -> Paramet
         return compliance_parameters()
     if group == SCALE:
         return scale_parameters(range(1, table.n_joints + 1))
-    raise InputError(f"unknown parameter group {group!r} (known: kinematic, base, target, compliance, scale)",
-                     field="params")  # fmt: skip
+    raise InputError(
+        f"unknown parameter group {group!r} (known: kinematic, base, target, compliance, scale)", field="params"
+    )

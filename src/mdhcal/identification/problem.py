@@ -215,9 +215,11 @@ class IdentificationProblem:
         joints = sorted({p.index for p in self.parameters if p.group in DEFLECTION_GROUPS})
         joint_columns = ParameterSet(tuple(kinematic_parameter(self._joint_kind(j), j) for j in joints))
         points, jac_all = identification_jacobian(
-            robot, self.q + self.deflection(x), geometric + ParameterSet(tuple(
-                p for p in joint_columns if p.name not in geometric.names)), offsets
-        )  # fmt: skip
+            robot,
+            self.q + self.deflection(x),
+            geometric + ParameterSet(tuple(p for p in joint_columns if p.name not in geometric.names)),
+            offsets,
+        )
         columns = geometric.names + [p.name for p in joint_columns if p.name not in geometric.names]
         measured = self.measured_in_base(x)
         if columns == self.parameters.names:  # geometric parameters only, in order: no copy

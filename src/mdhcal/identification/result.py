@@ -214,7 +214,7 @@ class IdentificationResult:
                     "accepted": h.accepted,
                 }
                 for h in self.history
-            ],  # fmt: skip
+            ],
             "target_offsets_mm": [
                 {
                     "sphere": s + 1,

@@ -82,8 +82,9 @@ def fold_errors(
     out = []
     everything = np.arange(len(measurements.q))
     for fold in folds:
-        train = refine_start(build(nominal, _subset(measurements, np.setdiff1d(everything, fold)), parameters,
-                                   **options))  # fmt: skip
+        train = refine_start(
+            build(nominal, _subset(measurements, np.setdiff1d(everything, fold)), parameters, **options)
+        )
         x = solve(train).values
         check = replace(
             build(nominal, _subset(measurements, np.sort(fold)), parameters, **options),

@@ -122,9 +122,16 @@ def generic_rank(problem: IdentificationProblem, seed: int = 0) -> int:
     measured = (points - start[:3, 3]) @ start[:3, :3]
     heaviest = 0.0 if problem.payload_kg is None or not len(problem.payload_kg) else float(np.max(problem.payload_kg))
     payload = np.where(np.arange(n) % 2, heaviest, 0.0)  # the payload columns need a varying payload
-    spread = replace(problem, q=q, measured=measured, visible=np.ones(measured.shape[:2], dtype=bool),
-                     sigma=np.ones(measured.shape[:2]), pose_ids=tuple(str(k) for k in range(n)),
-                     torques=None, payload_kg=payload)  # fmt: skip
+    spread = replace(
+        problem,
+        q=q,
+        measured=measured,
+        visible=np.ones(measured.shape[:2], dtype=bool),
+        sigma=np.ones(measured.shape[:2]),
+        pose_ids=tuple(str(k) for k in range(n)),
+        torques=None,
+        payload_kg=payload,
+    )
     _, jac = spread.stacked(np.zeros(len(problem.parameters)), consistent=True)
     scale = np.linalg.norm(jac, axis=0)
     return analyse(jac / np.where(scale > 0, scale, 1.0), problem.parameters.names).rank
@@ -178,11 +185,23 @@ def check_points(problem: IdentificationProblem) -> tuple[Finding, ...]:
     if np.any(far):
         worst = int(np.argmax(off))
         index = int(rows[worst])
-        message = (f"pose {problem.pose_ids[index]!r} is {off[worst]:.4g} m off where the arm puts it, beyond its "
-                   f"reach of {size:.3g} m, while the other points fit: a bad row (a typo, or another unit in that "
-                   "row)")  # fmt: skip
-        return (Finding(BAD_ROW, message, {"pose": problem.pose_ids[index], "index": index, "off_m": float(off[worst]),
-                                           "rows": int(np.count_nonzero(far))}),)  # fmt: skip
+        message = (
+            f"pose {problem.pose_ids[index]!r} is {off[worst]:.4g} m off where the arm puts it, beyond its "
+            f"reach of {size:.3g} m, while the other points fit: a bad row (a typo, or another unit in that "
+            "row)"
+        )
+        return (
+            Finding(
+                BAD_ROW,
+                message,
+                {
+                    "pose": problem.pose_ids[index],
+                    "index": index,
+                    "off_m": float(off[worst]),
+                    "rows": int(np.count_nonzero(far)),
+                },
+            ),
+        )
     if problem.frame == "base":
         return _frame_findings(measured, predicted, size)
     return ()
@@ -199,8 +218,13 @@ def _unit_finding(measured: Array, predicted: Array, size: float, frame: str) ->
         return None
     if 1.0 / UNIT_RATIO <= ratio <= UNIT_RATIO:
         return None
-    likely = ("likely in mm, read as metres" if 300 < ratio < 3000 else
-              "likely in metres, read as mm" if 1 / 3000 < ratio < 1 / 300 else "likely in another unit")  # fmt: skip
+    likely = (
+        "likely in mm, read as metres"
+        if 300 < ratio < 3000
+        else "likely in metres, read as mm"
+        if 1 / 3000 < ratio < 1 / 300
+        else "likely in another unit"
+    )
     where = "spread" if what == "spread" else "lie from the base"
     message = (
         f"the measured points {where} {ratio:.4g} times as far as the model's at the same joint values (the "
@@ -219,9 +243,11 @@ def _frame_findings(measured: Array, predicted: Array, size: float) -> tuple[Fin
         fitted = np.linalg.norm(measured @ transform[:3, :3].T + transform[:3, 3] - predicted, axis=1)
         rms = float(np.sqrt(np.mean(fitted**2)))
         if rms < 0.1 * FAR_FRACTION * size:
-            message = (f"the measured points lie {np.median(off):.3g} m (median) from where the model puts them in "
-                       f"the base frame, but a rigid transform maps them within {rms / MM:.3g} mm: they are "
-                       "likely in the tracker's frame, not the base frame")  # fmt: skip
+            message = (
+                f"the measured points lie {np.median(off):.3g} m (median) from where the model puts them in "
+                f"the base frame, but a rigid transform maps them within {rms / MM:.3g} mm: they are "
+                "likely in the tracker's frame, not the base frame"
+            )
             return (Finding(FRAME, message, {"median_off_m": float(np.median(off)), "rigid_rms_m": rms}),)
     return (_mismatch(int(np.count_nonzero(off > FAR_FRACTION * size)), len(off), size),)
 
@@ -253,8 +279,13 @@ def result_problems(result: Judged) -> tuple[Finding, ...]:
     if result.generic_rank is not None and result.rank < RANK_FRACTION * result.generic_rank:
         out.append(_rank_finding(result))
     if not result.converged:
-        out.append(Finding(NOT_CONVERGED, f"not converged ({result.stop_reason.value}): "
-                           f"{result.stop_reason.explanation}", {"stop_reason": result.stop_reason.value}))  # fmt: skip
+        out.append(
+            Finding(
+                NOT_CONVERGED,
+                f"not converged ({result.stop_reason.value}): {result.stop_reason.explanation}",
+                {"stop_reason": result.stop_reason.value},
+            )
+        )
     if np.isfinite(result.sigma_ratio) and result.sigma_ratio > SIGMA_RATIO_LIMIT:
         out.append(_residual_finding(result))
     return tuple(out)
@@ -264,11 +295,20 @@ def _rank_finding(result: Judged) -> Finding:
     held = list(result.held)
     names = ", ".join(held[:_LISTED]) + (f", +{len(held) - _LISTED} more" if len(held) > _LISTED else "")
     joints = still_joints(result.nominal_table, result.joint_spread) if result.joint_spread is not None else ()
-    move = (f"the poses must move joint{'s' if len(joints) > 1 else ''} {', '.join(map(str, joints))} (barely "
-            f"varied in the data)" if joints else "spread the poses over the workspace")  # fmt: skip
+    move = (
+        f"the poses must move joint{'s' if len(joints) > 1 else ''} {', '.join(map(str, joints))} (barely "
+        f"varied in the data)"
+        if joints
+        else "spread the poses over the workspace"
+    )
     message = f"{_rank_text(result)}: the data cannot see {len(held)} parameters ({names}); {move}"
-    details = {"rank": result.rank, "generic_rank": result.generic_rank, "n_parameters": len(result.parameters),
-               "unseen": held, "still_joints": list(joints)}  # fmt: skip
+    details = {
+        "rank": result.rank,
+        "generic_rank": result.generic_rank,
+        "n_parameters": len(result.parameters),
+        "unseen": held,
+        "still_joints": list(joints),
+    }
     return Finding(RANK_DEFICIENT, message, details)
 
 
@@ -285,11 +325,16 @@ def _residual_finding(result: Judged) -> Finding:
         worst, rest, second = int(order[0]), float(np.nanmedian(miss[order[1:]])), float(miss[order[1]])
         if miss[worst] > max(BAD_ROW_FACTOR * rest, BAD_ROW_GAP * second):
             pose = result.pose_ids[worst]
-            message = (f"after the fit, pose {pose!r} misses by {miss[worst] / MM:.4g} mm, {miss[worst] / rest:.3g} "
-                       f"times the median of the other poses (residuals {ratio} times sigma): a bad row (a robust "
-                       "loss would down-weight it)")  # fmt: skip
-            return Finding(BAD_ROW, message, {"pose": pose, "index": worst, "miss_m": float(miss[worst]),
-                                              "sigma_ratio": float(result.sigma_ratio)})  # fmt: skip
+            message = (
+                f"after the fit, pose {pose!r} misses by {miss[worst] / MM:.4g} mm, {miss[worst] / rest:.3g} "
+                f"times the median of the other poses (residuals {ratio} times sigma): a bad row (a robust "
+                "loss would down-weight it)"
+            )
+            return Finding(
+                BAD_ROW,
+                message,
+                {"pose": pose, "index": worst, "miss_m": float(miss[worst]), "sigma_ratio": float(result.sigma_ratio)},
+            )
     message = (
         f"the residuals after the fit are {ratio} times the measurement sigma (above {SIGMA_RATIO_LIMIT:g}): "
         "the model does not fit these data (units, frame, target offset, another arm, or the sigma is wrong)"
@@ -302,8 +347,9 @@ def result_warnings(result: Judged, problems: tuple[Finding, ...]) -> tuple[str,
     out = [f"not trustworthy: {p.message}" for p in problems]
     codes = {p.code for p in problems}
     if RANK_DEFICIENT not in codes and result.generic_rank is not None and result.rank < result.generic_rank:
-        out.append(f"{_rank_text(result)}: predictions away from the measured poses can be worse than the nominal "
-                   "model")  # fmt: skip
+        out.append(
+            f"{_rank_text(result)}: predictions away from the measured poses can be worse than the nominal model"
+        )
     if result.condition_number > ILL_CONDITIONED:
         out.append(
             f"ill-conditioned (condition number {result.condition_number:.3g} > {ILL_CONDITIONED:g}): the poses do "
@@ -319,8 +365,10 @@ def result_warnings(result: Judged, problems: tuple[Finding, ...]) -> tuple[str,
         if parameter.group == KINEMATIC and not significant:
             weak.append(name)
     if len(weak) > len(result.identified) // 4:
-        out.append(f"{len(weak)} parameters are not significant (std above their value and above 0.01 mm/deg): "
-                   f"{', '.join(weak)}")  # fmt: skip
+        out.append(
+            f"{len(weak)} parameters are not significant (std above their value and above 0.01 mm/deg): "
+            f"{', '.join(weak)}"
+        )
     if result.variance_factor > 25.0 and result.loss == "linear" and not codes & {RESIDUALS_ABOVE_SIGMA, BAD_ROW}:
         out.append(
             f"the residuals are {np.sqrt(result.variance_factor):.1f} times the stated measurement sigma: the model "

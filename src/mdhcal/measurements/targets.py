@@ -168,8 +168,10 @@ def _joint_values(
         if check_limits and not link.q_min - _LIMIT_TOL <= value <= link.q_max + _LIMIT_TOL:
             factor = _UNITS[unit]
             where = name if table.controller_map is None else f"{name} (model value after the controller map)"
-            reason = (f"{value / factor:g} {unit} is outside the limits [{link.q_min / factor:g}, "
-                      f"{link.q_max / factor:g}] {unit} of {link.joint_name}")  # fmt: skip
+            reason = (
+                f"{value / factor:g} {unit} is outside the limits [{link.q_min / factor:g}, "
+                f"{link.q_max / factor:g}] {unit} of {link.joint_name}"
+            )
             raise InputError(reason, path=path, line=line, field=where)
     return [float(v) for v in model]
 

@@ -103,8 +103,9 @@ class BaseColumn:
 
     def description(self) -> str:
         """e.g. ``c2 * (mx4 + 0.3 m5)`` (coefficients in m where they mix masses and moments)."""
-        terms = [self.combination[0][0]] + [f"{'-' if c < 0 else '+'} {abs(c):.6g} {lab}" for lab, c in
-                                            self.combination[1:]]  # fmt: skip
+        terms = [self.combination[0][0]] + [
+            f"{'-' if c < 0 else '+'} {abs(c):.6g} {lab}" for lab, c in self.combination[1:]
+        ]
         return f"c{self.joint} * ({' '.join(terms)})"
 
 

@@ -264,8 +264,12 @@ class MdhRobot(Robot):
         here every joint has one, so a continuous joint is built as a revolute
         one (Pinocchio's own limits are not used).
         """
-        one_angle = replace(table, links=tuple(replace(link, q_min=-np.pi, q_max=np.pi) if link.is_continuous
-                                               else link for link in table.links))  # fmt: skip
+        one_angle = replace(
+            table,
+            links=tuple(
+                replace(link, q_min=-np.pi, q_max=np.pi) if link.is_continuous else link for link in table.links
+            ),
+        )
         xml = table_urdf_text(one_angle, target_offset)
         model = pin.buildModelFromXML(xml)
         return cls(model, table, target_offset)

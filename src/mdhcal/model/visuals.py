@@ -195,10 +195,18 @@ def load_visuals(
     except (RuntimeError, ValueError) as err:
         raise ModelError(f"{path}: Pinocchio cannot build the model: {err}") from err
     visuals = tuple(
-        Visual(name, record.link, record.shape.kind, record.shape.mesh_path, record.shape.mesh_scale,
-               record.shape.size, record.rgba, record.note)
+        Visual(
+            name,
+            record.link,
+            record.shape.kind,
+            record.shape.mesh_path,
+            record.shape.mesh_scale,
+            record.shape.size,
+            record.rgba,
+            record.note,
+        )
         for name, record in zip(_safe_names(names), records)
-    )  # fmt: skip
+    )
     notes = tuple(visual.note for visual in visuals if visual.note is not None)
     return RobotVisuals(root.get("name") or "robot", path, visuals, notes, tuple(joint_names), base, placer)
 

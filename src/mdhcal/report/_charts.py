@@ -99,8 +99,12 @@ def figures(result: IdentificationResult, view: _Evaluation, sigma: float | None
         sigma: The tracker's sigma per axis [m], or None when unknown.
         flagged: Pose ids flagged as outliers (marked red).
     """
-    return {"poses": pose_chart(view, sigma, flagged), "axes": _axes_chart(view),
-            "convergence": _convergence_chart(result, sigma), "singular": _singular_chart(result)}  # fmt: skip
+    return {
+        "poses": pose_chart(view, sigma, flagged),
+        "axes": _axes_chart(view),
+        "convergence": _convergence_chart(result, sigma),
+        "singular": _singular_chart(result),
+    }
 
 
 def pose_chart(view: _Evaluation, sigma: float | None, flagged: set[str]) -> str:
@@ -109,9 +113,14 @@ def pose_chart(view: _Evaluation, sigma: float | None, flagged: set[str]) -> str
     marked = np.array([label.split("/")[0] in flagged for label in view.labels], dtype=bool)
     floor = None if sigma is None else _SQRT3 * sigma * MM_PER_M
     y_range, log = _error_range(before, after, floor)
-    entries = [("bar" if not view.binned else "band", color, f"{stage} calibration (RMSE {_mm(m.total.rmse)} mm)"
-                + (": median, 5-95 %, max" if view.binned else "")) for stage, color, m in
-               (("before", _BEFORE, view.before), ("after", _AFTER, view.after))]  # fmt: skip
+    entries = [
+        (
+            "bar" if not view.binned else "band",
+            color,
+            f"{stage} calibration (RMSE {_mm(m.total.rmse)} mm)" + (": median, 5-95 %, max" if view.binned else ""),
+        )
+        for stage, color, m in (("before", _BEFORE, view.before), ("after", _AFTER, view.after))
+    ]
     entries += [("dash", "#444", "noise floor √3σ")] if floor is not None else []
     entries += [("v", _FLAG, "flagged outlier")] if marked.any() else []
     draw = _binned if view.binned else _bars
@@ -129,8 +138,15 @@ def _error_range(before: Array, after: Array, floor: float | None) -> tuple[tupl
     return (0.0, 1.08 * top if top > 0 else 1.0), ""
 
 
-def _bars(view: _Evaluation, before: Array, after: Array, marked: npt.NDArray[np.bool_], y_range: tuple[float, float],
-          log: str, floor: float | None) -> tuple[str, float]:  # fmt: skip
+def _bars(
+    view: _Evaluation,
+    before: Array,
+    after: Array,
+    marked: npt.NDArray[np.bool_],
+    y_range: tuple[float, float],
+    log: str,
+    floor: float | None,
+) -> tuple[str, float]:
     """A bar pair per row (errors [mm], shape (K,)); the SVG body and its height [px]."""
     n, labels = len(before), view.labels
     label_px = min(max(text_width(s, 8.5) for s in labels), 110.0) + 12.0
@@ -146,13 +162,25 @@ def _bars(view: _Evaluation, before: Array, after: Array, marked: npt.NDArray[np
         panel.points(x[marked], np.maximum(before, after)[marked] * 1.3, _FLAG, "v", tips, cls="flag")
     step = max(1, int(np.ceil(n / 60)))
     ticks = [(k, "|" + labels[k], _FLAG if marked[k] else "#222") for k in range(0, n, step)]
-    body = panel.frame(ticks, _y_ticks(y_range, log), x_label=f"{view.rows_where} pose id",
-                       y_label=f"comprehensive error e [mm{log}]", gap=label_px + 14.0)  # fmt: skip
+    body = panel.frame(
+        ticks,
+        _y_ticks(y_range, log),
+        x_label=f"{view.rows_where} pose id",
+        y_label=f"comprehensive error e [mm{log}]",
+        gap=label_px + 14.0,
+    )
     return body, 58.0 + 300.0 + label_px + 24.0
 
 
-def _binned(view: _Evaluation, before: Array, after: Array, marked: npt.NDArray[np.bool_],
-            y_range: tuple[float, float], log: str, floor: float | None) -> tuple[str, float]:  # fmt: skip
+def _binned(
+    view: _Evaluation,
+    before: Array,
+    after: Array,
+    marked: npt.NDArray[np.bool_],
+    y_range: tuple[float, float],
+    log: str,
+    floor: float | None,
+) -> tuple[str, float]:
     """Bins of consecutive rows: median line, 5-95 % band, maximum ticks; the SVG body and its height [px]."""
     n = len(before)
     panel = Panel((70.0, 58.0, WIDTH - 90.0, 300.0), (-0.5, n - 0.5), y_range, log_y=bool(log))
@@ -161,9 +189,11 @@ def _binned(view: _Evaluation, before: Array, after: Array, marked: npt.NDArray[
         low, middle, high, top = bins.stats.T
         panel.band(bins.centres, low, high, color)
         panel.line(bins.centres, middle, color, step=True)
-        tips = [f"rows {a + 1}-{b} ({view.labels[a]} to {view.labels[b - 1]}), {stage}: median {m:.4f} mm, "
-                f"5-95 % {lo:.4f}-{hi:.4f} mm, max {t:.4f} mm" for a, b, lo, m, hi, t in
-                zip(bins.edges[:-1], bins.edges[1:], low, middle, high, top, strict=True)]  # fmt: skip
+        tips = [
+            f"rows {a + 1}-{b} ({view.labels[a]} to {view.labels[b - 1]}), {stage}: median {m:.4f} mm, "
+            f"5-95 % {lo:.4f}-{hi:.4f} mm, max {t:.4f} mm"
+            for a, b, lo, m, hi, t in zip(bins.edges[:-1], bins.edges[1:], low, middle, high, top, strict=True)
+        ]
         panel.points(bins.centres, top, color, "-", tips, cls=f"bin {stage}")
     if floor is not None:
         panel.hline(floor)
@@ -191,17 +221,28 @@ def _axes_chart(view: _Evaluation) -> str:
             values = rows[:, k] * MM_PER_M
             counts, edges = np.histogram(values, bins=n_bins)
             centres, width = (edges[:-1] + edges[1:]) / 2.0, float(edges[1] - edges[0])
-            panel = Panel((cell * k + 62.0, 30.0 + 240.0 * row, cell - 82.0, 160.0), (edges[0], edges[-1]),
-                          (0.0, max(1.0, 1.08 * counts.max())))  # fmt: skip
-            tips = [f"e_{axis} {stage} in [{a:.4f}, {b:.4f}] mm: {c} point{'' if c == 1 else 's'}"
-                    for a, b, c in zip(edges[:-1], edges[1:], counts, strict=True)]  # fmt: skip
+            panel = Panel(
+                (cell * k + 62.0, 30.0 + 240.0 * row, cell - 82.0, 160.0),
+                (edges[0], edges[-1]),
+                (0.0, max(1.0, 1.08 * counts.max())),
+            )
+            tips = [
+                f"e_{axis} {stage} in [{a:.4f}, {b:.4f}] mm: {c} point{'' if c == 1 else 's'}"
+                for a, b, c in zip(edges[:-1], edges[1:], counts, strict=True)
+            ]
             panel.bars(centres, 0.92 * width, counts.astype(float), color, tips, cls=f"hist {stage}")
             mean = round(float(values.mean()), 3) + 0.0  # no "-0.000"
             x_ticks = [(v, f"{v:g}", "#222") for v in nice_ticks(edges[0], edges[-1], 5)]
             y_ticks = [v for v in nice_ticks(0.0, max(1.0, 1.08 * counts.max()), 5) if v == int(v)]
-            parts.append(panel.frame(x_ticks, y_ticks, x_label=f"e_{axis} [mm]",
-                                     y_label="number of points" if k == 0 else "",
-                                     title=f"{axis} {stage}: mean {mean:+.3f}, std {values.std():.3f} mm"))  # fmt: skip
+            parts.append(
+                panel.frame(
+                    x_ticks,
+                    y_ticks,
+                    x_label=f"e_{axis} [mm]",
+                    y_label="number of points" if k == 0 else "",
+                    title=f"{axis} {stage}: mean {mean:+.3f}, std {values.std():.3f} mm",
+                )
+            )
     return svg(WIDTH, 510.0, "".join(parts), f"Histograms of the per-axis error at the {view.rows_where} poses", "axes")
 
 
@@ -225,8 +266,12 @@ def _convergence_chart(result: IdentificationResult, sigma: float | None) -> str
     if sigma is not None:
         top.hline(sigma * MM_PER_M)
         entries.append(("dash", "#444", "tracker σ per axis"))
-    body = top.frame(x_ticks, log_ticks(*y_range), y_label="residual RMS per coordinate [mm]",
-                     x_label="" if np.all(damping > 0) else "iteration")  # fmt: skip
+    body = top.frame(
+        x_ticks,
+        log_ticks(*y_range),
+        y_label="residual RMS per coordinate [mm]",
+        x_label="" if np.all(damping > 0) else "iteration",
+    )
     height = 46.0 + 200.0 + 46.0
     if np.all(damping > 0):
         word = "step size" if result.method == "gd" else "damping λ"

@@ -56,9 +56,13 @@ def start_server(
     command = [sys.executable, "-u", "-m", __name__, "--host", host, "--parent", str(os.getpid())]
     command += [] if overlay is None else ["--overlay", str(overlay)]
     proc = subprocess.Popen(
-        command, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env,
+        command,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        env=env,
         start_new_session=True,  # Ctrl-C reaches mdhcal, which stops the server
-    )  # fmt: skip
+    )
     try:
         values = _startup_lines(proc, timeout)
     except BaseException:

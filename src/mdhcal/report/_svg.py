@@ -109,8 +109,10 @@ class Panel:
         w = _f(max(width / (self.x1 - self.x0) * self.width, 0.3))
         for left, top, tip in zip(lefts, tops, tips, strict=True):
             y_px, h = min(top, base), abs(base - top)
-            self.marks.append(f'<rect class="{cls}" x="{_f(left)}" y="{_f(y_px)}" width="{w}" height="{_f(h)}" '
-                              f'fill="{color}"><title>{_esc(tip)}</title></rect>')  # fmt: skip
+            self.marks.append(
+                f'<rect class="{cls}" x="{_f(left)}" y="{_f(y_px)}" width="{w}" height="{_f(h)}" '
+                f'fill="{color}"><title>{_esc(tip)}</title></rect>'
+            )
 
     def line(self, x: Array, y: Array, color: str, *, width: float = 1.6, dash: str = "", step: bool = False) -> None:
         """A polyline (``step``: horizontal steps centred on the points)."""
@@ -137,16 +139,22 @@ class Panel:
         """Markers: ``o`` circle, ``x`` cross, ``v`` down triangle, ``-`` short dash."""
         paths = {"x": "M-4,-4L4,4M-4,4L4,-4", "v": "M-5,-4L5,-4L0,4Z", "-": "M-4,0L4,0"}
         for a, b, tip in zip(self.px(x), self.py(y), tips, strict=True):
-            shape_svg = (f'<circle r="3.2" fill="{color}"/>' if shape == "o" else
-                         f'<path d="{paths[shape]}" stroke="{color}" stroke-width="2" fill="{color}"/>')  # fmt: skip
-            self.marks.append(f'<g class="{cls}" transform="translate({_f(a)},{_f(b)})">{shape_svg}'
-                              f"<title>{_esc(tip)}</title></g>")  # fmt: skip
+            shape_svg = (
+                f'<circle r="3.2" fill="{color}"/>'
+                if shape == "o"
+                else f'<path d="{paths[shape]}" stroke="{color}" stroke-width="2" fill="{color}"/>'
+            )
+            self.marks.append(
+                f'<g class="{cls}" transform="translate({_f(a)},{_f(b)})">{shape_svg}<title>{_esc(tip)}</title></g>'
+            )
 
     def hline(self, y: float, label: str = "", color: str = "#444") -> None:
         """A dashed horizontal line, labelled at its right end."""
         a, b = self.left, float(self.py(y))
-        self.marks.append(f'<line x1="{_f(a)}" x2="{_f(a + self.width)}" y1="{_f(b)}" y2="{_f(b)}" stroke="{color}" '
-                          f'stroke-width="1.2" stroke-dasharray="6 4"/>')  # fmt: skip
+        self.marks.append(
+            f'<line x1="{_f(a)}" x2="{_f(a + self.width)}" y1="{_f(b)}" y2="{_f(b)}" stroke="{color}" '
+            f'stroke-width="1.2" stroke-dasharray="6 4"/>'
+        )
         if label:
             self.marks.append(_text(a + self.width - 4, b - 4, label, anchor="end", size=FONT - 1, color=color))
 
@@ -165,8 +173,10 @@ class Panel:
         ``gap``: px from the area's bottom to the x label's baseline (more under rotated tick labels).
         """
         right, bottom = self.left + self.width, self.top + self.height
-        out = [f'<rect x="{_f(self.left)}" y="{_f(self.top)}" width="{_f(self.width)}" height="{_f(self.height)}" '
-               'fill="#fff" stroke="#999"/>']  # fmt: skip
+        out = [
+            f'<rect x="{_f(self.left)}" y="{_f(self.top)}" width="{_f(self.width)}" height="{_f(self.height)}" '
+            'fill="#fff" stroke="#999"/>'
+        ]
         for value in y_ticks:
             b = float(self.py(value))
             out.append(f'<line x1="{_f(self.left)}" x2="{_f(right)}" y1="{_f(b)}" y2="{_f(b)}" stroke="#e4e4e4"/>')
@@ -180,8 +190,10 @@ class Panel:
             out.append(_text(self.left + self.width / 2, bottom + gap, x_label, anchor="middle"))
         if y_label:
             at = f"{_f(self.left - 46)},{_f(self.top + self.height / 2)}"
-            out.append(f'<text transform="translate({at}) rotate(-90)" text-anchor="middle" font-size="{FONT}">'
-                       f"{_esc(y_label)}</text>")  # fmt: skip
+            out.append(
+                f'<text transform="translate({at}) rotate(-90)" text-anchor="middle" font-size="{FONT}">'
+                f"{_esc(y_label)}</text>"
+            )
         if title:
             out.append(_text(self.left + self.width / 2, self.top - 6, title, anchor="middle", size=FONT))
         return "".join(out)
@@ -190,14 +202,18 @@ class Panel:
 def label_svg(x: float, y: float, label: str, color: str = "#222") -> str:
     """A tick label: horizontal below the tick, or rotated when it starts with ``|`` (the mark is dropped)."""
     if label.startswith("|"):
-        return (f'<text transform="translate({_f(x + 3)},{_f(y)}) rotate(-90)" text-anchor="end" font-size="8.5" '
-                f'fill="{color}">{_esc(label[1:])}</text>')  # fmt: skip
+        return (
+            f'<text transform="translate({_f(x + 3)},{_f(y)}) rotate(-90)" text-anchor="end" font-size="8.5" '
+            f'fill="{color}">{_esc(label[1:])}</text>'
+        )
     return _text(x, y + 10, label, anchor="middle", size=FONT - 1, color=color)
 
 
 def _text(x: float, y: float, text: str, *, anchor: str = "start", size: float = FONT, color: str = "#222") -> str:
-    return (f'<text x="{_f(x)}" y="{_f(y)}" text-anchor="{anchor}" font-size="{_f(size)}" fill="{color}">'
-            f"{_esc(text)}</text>")  # fmt: skip
+    return (
+        f'<text x="{_f(x)}" y="{_f(y)}" text-anchor="{anchor}" font-size="{_f(size)}" fill="{color}">'
+        f"{_esc(text)}</text>"
+    )
 
 
 def legend(entries: Sequence[tuple[str, str, str]], width: float, y: float = 16.0) -> str:
@@ -239,5 +255,7 @@ def _swatch(kind: str, color: str, x: float, y: float) -> str:
 
 def svg(width: float, height: float, body: str, label: str, cls: str) -> str:
     """An inline ``<svg>`` scaled to its container's width (never wider), with an accessible label."""
-    return (f'<svg class="chart {cls}" viewBox="0 0 {_f(width)} {_f(height)}" role="img" aria-label="{_esc(label)}" '
-            f'font-family="system-ui,sans-serif">{body}</svg>')  # fmt: skip
+    return (
+        f'<svg class="chart {cls}" viewBox="0 0 {_f(width)} {_f(height)}" role="img" aria-label="{_esc(label)}" '
+        f'font-family="system-ui,sans-serif">{body}</svg>'
+    )

@@ -11,8 +11,9 @@ from ..analysis.table8 import ANGLE_UNIT, LENGTH_UNIT, compact_names
 from ..identification.metrics import Metrics
 
 
-def table(header: list[str], rows: list[list[str]], numeric: tuple[int, ...], classes: list[str] | None = None,
-          cls: str = "") -> str:  # fmt: skip
+def table(
+    header: list[str], rows: list[list[str]], numeric: tuple[int, ...], classes: list[str] | None = None, cls: str = ""
+) -> str:
     """Escaped table; the ``numeric`` columns are right-aligned; ``classes``: one per row ('' for none)."""
     head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
     body = ""
@@ -24,8 +25,9 @@ def table(header: list[str], rows: list[list[str]], numeric: tuple[int, ...], cl
     return f"<table{table_cls}><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
-def text_table(formatter: Callable[[Metrics, Metrics], str], before: Metrics, after: Metrics,
-               numeric: tuple[int, ...], cls: str) -> str:  # fmt: skip
+def text_table(
+    formatter: Callable[[Metrics, Metrics], str], before: Metrics, after: Metrics, numeric: tuple[int, ...], cls: str
+) -> str:
     """A table of :mod:`mdhcal.identification.metrics` (``format_table6``/``7``, columns two spaces apart) as HTML."""
     try:
         text = formatter(before, after)
@@ -48,15 +50,22 @@ def table8_html(sensitivity: Sensitivity) -> str:
             low, high = f"{part.rms_low_mm:.3f}", f"{part.rms_high_mm:.3f}"
             rms = high if low == high else f"{low}-{high}"
             names = html.escape(compact_names(part.names))
-            effect = (f'<td class="num">{rms}</td><td class="num">{part.max_mm:.3f}</td>'
-                      f'<td class="nw">{html.escape(part.unit)}</td><td class="nw">{names}</td>')  # fmt: skip
+            effect = (
+                f'<td class="num">{rms}</td><td class="num">{part.max_mm:.3f}</td>'
+                f'<td class="nw">{html.escape(part.unit)}</td><td class="nw">{names}</td>'
+            )
             head = f"<td{span}>{html.escape(row.source + mark)}</td>" if k == 0 else ""
             tail = f"<td{span}>{html.escape(row.reason)}</td>" if k == 0 else ""
             body += f"<tr>{head}{effect}{tail}</tr>"
-    header = "".join(f"<th>{h}</th>" for h in ("Error source", "RMS (mm)", "Max (mm)", "Per unit error",
-                                                "Parameters", "Reason"))  # fmt: skip
-    note = (f"Effect on the measured point of a unit error: RMS and maximum over {sensitivity.n_poses} poses x "
-            f"{sensitivity.n_targets} sphere(s), per {ANGLE_UNIT} (angles) or {LENGTH_UNIT} (lengths); a range "
-            "spans the row's parameters. Reasons are the paper's; * not rated in the paper.")  # fmt: skip
-    return (f'<table class="table8" id="table8"><thead><tr>{header}</tr></thead><tbody>{body}</tbody></table>'
-            f'<p class="note">{html.escape(note)}</p>')  # fmt: skip
+    header = "".join(
+        f"<th>{h}</th>" for h in ("Error source", "RMS (mm)", "Max (mm)", "Per unit error", "Parameters", "Reason")
+    )
+    note = (
+        f"Effect on the measured point of a unit error: RMS and maximum over {sensitivity.n_poses} poses x "
+        f"{sensitivity.n_targets} sphere(s), per {ANGLE_UNIT} (angles) or {LENGTH_UNIT} (lengths); a range "
+        "spans the row's parameters. Reasons are the paper's; * not rated in the paper."
+    )
+    return (
+        f'<table class="table8" id="table8"><thead><tr>{header}</tr></thead><tbody>{body}</tbody></table>'
+        f'<p class="note">{html.escape(note)}</p>'
+    )

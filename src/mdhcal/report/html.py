@@ -117,8 +117,14 @@ def write_report(
         ValueError: on inconsistent validation input, a scene that is not a plain ``.html`` file name,
             or caller HTML that loads an external resource.
     """
-    view = _evaluation(result, validation_before, validation_after, validation_residuals_before,
-                       validation_residuals_after, validation_pose_ids)  # fmt: skip
+    view = _evaluation(
+        result,
+        validation_before,
+        validation_after,
+        validation_residuals_before,
+        validation_residuals_after,
+        validation_pose_ids,
+    )
     if scene is not None and not _SAFE_LINK.fullmatch(scene):
         raise ValueError(f"scene must be a file name beside the report, like scene.html, got {scene!r}")
     user = [("sensitivity", "Sensitivity (Table 8)", sensitivity_table)] if sensitivity_table is not None else []
@@ -129,9 +135,11 @@ def write_report(
     parts += [_figure_sections(result, view, charts)]
     parts += [_parameters_section(result), _identifiability_section(result, charts["singular"])]
     parts += [_section(key, head, _user_content(body)) for key, head, body in user]
-    page = (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>'
-            '<meta name="viewport" content="width=device-width, initial-scale=1">'
-            f"<style>{_CSS}</style></head><body><main>\n" + "\n".join(parts) + "\n</main></body></html>\n")  # fmt: skip
+    page = (
+        f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">'
+        f"<style>{_CSS}</style></head><body><main>\n" + "\n".join(parts) + "\n</main></body></html>\n"
+    )
     Path(path).write_text(page if run_id is None else mark_markup(page, run_id), encoding="utf-8")
     return Path(path)
 
@@ -172,22 +180,36 @@ def _noise_sigma(result: IdentificationResult) -> float | None:
     return float(np.sqrt(np.sum(rows**2) / (dof * result.variance_factor)))
 
 
-def _header(title: str, result: IdentificationResult, view: _Evaluation, sigma: float | None,
-            source: ReportSource | None, scene: str | None) -> str:  # fmt: skip
+def _header(
+    title: str,
+    result: IdentificationResult,
+    view: _Evaluation,
+    sigma: float | None,
+    source: ReportSource | None,
+    scene: str | None,
+) -> str:
     before, after = view.before.total.rmse, view.after.total.rmse
     eta = (before - after) / before * 100.0 if before > 0 else float("nan")
     word = "better" if eta >= 0 else "worse"
     gain = f' <span class="nw">({abs(eta):.1f}&nbsp;% {word})</span>' if np.isfinite(eta) else ""
     problems = getattr(result, "problems", lambda: ())()
     state, why = _standing(view, eta, bool(problems))
-    headline = (f"Comprehensive RMSE on {view.where} poses: <span class=\"nw\">{_mm(before)} mm &rarr; "
-                f"{_mm(after)} mm</span>{gain}<span class=\"why\">{why}</span>")  # fmt: skip
+    headline = (
+        f'Comprehensive RMSE on {view.where} poses: <span class="nw">{_mm(before)} mm &rarr; '
+        f'{_mm(after)} mm</span>{gain}<span class="why">{why}</span>'
+    )
     verdict, good = _verdict(result, after, sigma)
-    untrusted = (f'<p class="verdict" id="untrusted"><b>Not trustworthy</b> (written on request): '
-                 f"{'<br>'.join(html.escape(p.message) for p in problems)}</p>" if problems else "")  # fmt: skip
-    return (f"<h1>{html.escape(title)}</h1>{_source_block(result, view, source, scene)}{untrusted}"
-            f'<p class="headline {state}" id="headline" data-state="{state}">{headline}</p>'
-            f'<p class="verdict {"ok" if good else "warn"}" id="verdict">{verdict}</p>')  # fmt: skip
+    untrusted = (
+        f'<p class="verdict" id="untrusted"><b>Not trustworthy</b> (written on request): '
+        f"{'<br>'.join(html.escape(p.message) for p in problems)}</p>"
+        if problems
+        else ""
+    )
+    return (
+        f"<h1>{html.escape(title)}</h1>{_source_block(result, view, source, scene)}{untrusted}"
+        f'<p class="headline {state}" id="headline" data-state="{state}">{headline}</p>'
+        f'<p class="verdict {"ok" if good else "warn"}" id="verdict">{verdict}</p>'
+    )
 
 
 def _standing(view: _Evaluation, eta: float, untrusted: bool) -> tuple[str, str]:
@@ -204,21 +226,34 @@ def _standing(view: _Evaluation, eta: float, untrusted: bool) -> tuple[str, str]
     return "good", "Validated: measured on poses the identification did not use."
 
 
-def _source_block(result: IdentificationResult, view: _Evaluation, source: ReportSource | None,
-                  scene: str | None) -> str:  # fmt: skip
+def _source_block(
+    result: IdentificationResult, view: _Evaluation, source: ReportSource | None, scene: str | None
+) -> str:
     """The header table: robot, files, data hash, date, version, pose counts, and the scene link."""
     rows: list[tuple[str, str]] = []
     if source is not None:
         data = "standard input (-)" if source.data_file in ("-", "<stdin>") else source.data_file
         digest = f'<code id="sha256">{html.escape(source.data_sha256 or "unknown")}</code>'
-        rows += [("Robot", html.escape(source.robot)), (html.escape(source.model_kind), html.escape(source.model_file)),
-                 ("Data file", html.escape(data)), ("Data SHA-256", digest)]  # fmt: skip
+        rows += [
+            ("Robot", html.escape(source.robot)),
+            (html.escape(source.model_kind), html.escape(source.model_file)),
+            ("Data file", html.escape(data)),
+            ("Data SHA-256", digest),
+        ]
     n_val = f", {_n_poses(view)} validation" if view.rows_where == "validation" else ", no validation"
-    rows += [("Poses", f"{len(result.pose_ids)} identification{n_val}; method {html.escape(result.method)}"),
-             ("Date", datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")), ("mdhcal", __version__)]  # fmt: skip
+    rows += [
+        ("Poses", f"{len(result.pose_ids)} identification{n_val}; method {html.escape(result.method)}"),
+        ("Date", datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")),
+        ("mdhcal", __version__),
+    ]
     if scene is not None:
-        rows.append(("3-D scene", f'<a id="scene-link" href="{scene}">{scene}</a> (the poses, nominal and '
-                                  "corrected arm, with their errors, in a browser)"))  # fmt: skip
+        rows.append(
+            (
+                "3-D scene",
+                f'<a id="scene-link" href="{scene}">{scene}</a> (the poses, nominal and '
+                "corrected arm, with their errors, in a browser)",
+            )
+        )
     body = "".join(f"<tr><th>{k}</th><td>{v}</td></tr>" for k, v in rows)
     return f'<table class="source" id="source">{body}</table>'
 
@@ -230,8 +265,10 @@ def _verdict(result: IdentificationResult, rmse_after: float, sigma: float | Non
         floor_m = np.sqrt(3.0) * sigma  # RMSE of Eq. (10) for pure tracker noise
         at_floor = rmse_after / floor_m < 1.5
         state = "at the measurement-noise floor" if at_floor else f"{rmse_after / floor_m:.1f} &times; the noise floor"
-        floor = (f"After RMSE {_mm(rmse_after)} mm is <b>{state}</b> ({_mm(floor_m)} mm = &radic;3 &times; "
-                 f"tracker &sigma; {_mm(sigma)} mm per axis)")  # fmt: skip
+        floor = (
+            f"After RMSE {_mm(rmse_after)} mm is <b>{state}</b> ({_mm(floor_m)} mm = &radic;3 &times; "
+            f"tracker &sigma; {_mm(sigma)} mm per axis)"
+        )
         floor += "" if at_floor or not result.converged else ": errors the geometric model does not capture remain"
     conv = "converged" if result.converged else "<b>not converged</b>"
     held = f" ({html.escape(', '.join(result.held))})" if result.held else ""
@@ -249,11 +286,15 @@ def _outlier_box(outliers: Sequence[tuple[str, float]] | None, result: Identific
     if not outliers:
         return f'<p class="note" id="outliers">Outlier check ({level}): no pose was flagged.</p>'
     rows = [[str(pid), f"{float(mm):.3f}"] for pid, mm in outliers]
-    text = ("Check these measurements (tracker line of sight, target seated, pose id mix-up) before trusting the "
-            "calibration. They are marked red in the per-pose figure.")  # fmt: skip
+    text = (
+        "Check these measurements (tracker line of sight, target seated, pose id mix-up) before trusting the "
+        "calibration. They are marked red in the per-pose figure."
+    )
     listed = table(["Pose id", "Residual (mm)"], rows, numeric=(1,))
-    return (f'<div class="outliers" id="outliers"><h2>Flagged outlier poses ({len(rows)})</h2>'
-            f"<p>{html.escape(text)} The test: {level}.</p>{listed}</div>")  # fmt: skip
+    return (
+        f'<div class="outliers" id="outliers"><h2>Flagged outlier poses ({len(rows)})</h2>'
+        f"<p>{html.escape(text)} The test: {level}.</p>{listed}</div>"
+    )
 
 
 def _n_poses(view: _Evaluation) -> int:
@@ -267,41 +308,57 @@ def _tables_section(view: _Evaluation) -> str:
     """Tables 6 and 7, once: on the validation poses when there are any, else on the fit, saying which."""
     count = f"{_n_poses(view)} " if view.rows_where == view.where else ""
     if view.where == "validation":
-        label = (f"On the {count}<b>validation poses</b>, held out from the identification: an independent "
-                 "check of the accuracy.")  # fmt: skip
+        label = (
+            f"On the {count}<b>validation poses</b>, held out from the identification: an independent "
+            "check of the accuracy."
+        )
     else:
-        label = (f"On the {count}<b>identification poses</b> (the fit): no validation poses were given, so these "
-                 "are the poses the parameters were fitted to.")  # fmt: skip
-    before = ("“Before” is the nominal model at its best on these poses (its own registration and sphere "
-              "offsets fitted to them), “after” the calibration as identified.")  # fmt: skip
-    body = (f'<p id="tables-label" data-poses="{view.where}">{label} {before}</p>'
-            "<h3>Table 6: positioning error before and after calibration</h3>"
-            f"{text_table(format_table6, view.before, view.after, (2, 3, 4, 5), 'table6')}"
-            "<h3>Table 7: relative improvement, Eq. (14)</h3>"
-            f"{text_table(format_table7, view.before, view.after, (1, 2, 3), 'table7')}")  # fmt: skip
+        label = (
+            f"On the {count}<b>identification poses</b> (the fit): no validation poses were given, so these "
+            "are the poses the parameters were fitted to."
+        )
+    before = (
+        "“Before” is the nominal model at its best on these poses (its own registration and sphere "
+        "offsets fitted to them), “after” the calibration as identified."
+    )
+    body = (
+        f'<p id="tables-label" data-poses="{view.where}">{label} {before}</p>'
+        "<h3>Table 6: positioning error before and after calibration</h3>"
+        f"{text_table(format_table6, view.before, view.after, (2, 3, 4, 5), 'table6')}"
+        "<h3>Table 7: relative improvement, Eq. (14)</h3>"
+        f"{text_table(format_table7, view.before, view.after, (1, 2, 3), 'table7')}"
+    )
     return _section("tables", f"Tables 6 and 7 ({view.where} poses)", body)
 
 
 def _figure_sections(result: IdentificationResult, view: _Evaluation, charts: dict[str, str]) -> str:
     note = "" if view.rows_where == view.where else " (no validation residuals were given)"
-    poses = (f"Comprehensive error e of Eq. (10) at each {view.rows_where} pose row{note}, before and after "
-             "calibration (one row per pose and sphere); the dashed line is the noise floor &radic;3&sigma; of the "
-             "tracker. Point at a bar for its value.")  # fmt: skip
+    poses = (
+        f"Comprehensive error e of Eq. (10) at each {view.rows_where} pose row{note}, before and after "
+        "calibration (one row per pose and sphere); the dashed line is the noise floor &radic;3&sigma; of the "
+        "tracker. Point at a bar for its value."
+    )
     if view.binned:
         low, middle, high = (f"{p:g}" for p in PERCENTILES)
-        poses = (f"Comprehensive error e of Eq. (10) at the {len(view.labels)} {view.rows_where} pose rows{note} "
-                 f"(one row per pose and sphere), before and after calibration, <b>binned</b>: more than {MAX_BARS} "
-                 "rows are too many for one bar each, so the rows are taken in file order in bins of consecutive "
-                 f"rows; the line is each bin's median (percentile {middle}), the band its percentiles {low} to "
-                 f"{high}, the ticks its maximum (point at one for the bin's numbers). The dashed line is the noise "
-                 "floor &radic;3&sigma; of the tracker.")  # fmt: skip
+        poses = (
+            f"Comprehensive error e of Eq. (10) at the {len(view.labels)} {view.rows_where} pose rows{note} "
+            f"(one row per pose and sphere), before and after calibration, <b>binned</b>: more than {MAX_BARS} "
+            "rows are too many for one bar each, so the rows are taken in file order in bins of consecutive "
+            f"rows; the line is each bin's median (percentile {middle}), the band its percentiles {low} to "
+            f"{high}, the ticks its maximum (point at one for the bin's numbers). The dashed line is the noise "
+            "floor &radic;3&sigma; of the tracker."
+        )
     axes = f"Signed error measured - model per axis at the {view.rows_where} poses. Top: before, bottom: after."
     steps = {"damped": "the damping &lambda; of Eq. (9)", "gd": "the step size of gradient descent"}
-    conv = (f"Residual RMS per coordinate (identification poses) at each iteration of the {result.method} solver, "
-            f"and {steps.get(result.method, 'no damping (direct least squares, Eq. 7)')}.")  # fmt: skip
-    return (_section("poses", "Per-pose error", _figure(charts["poses"], poses))
-            + _section("axes", "Per-axis error histograms", _figure(charts["axes"], axes))
-            + _section("convergence", "Convergence", _figure(charts["convergence"], conv)))  # fmt: skip
+    conv = (
+        f"Residual RMS per coordinate (identification poses) at each iteration of the {result.method} solver, "
+        f"and {steps.get(result.method, 'no damping (direct least squares, Eq. 7)')}."
+    )
+    return (
+        _section("poses", "Per-pose error", _figure(charts["poses"], poses))
+        + _section("axes", "Per-axis error histograms", _figure(charts["axes"], axes))
+        + _section("convergence", "Convergence", _figure(charts["convergence"], conv))
+    )
 
 
 def _parameters_section(result: IdentificationResult) -> str:
@@ -317,22 +374,34 @@ def _parameters_section(result: IdentificationResult) -> str:
         value = result.values[i] * p.to_display
         rows.append([p.name, f"{value:+.{places}f}", f"±{std:.{places}f}", p.display_unit, status])
         classes.append("")
-    note = ("Identified errors (calibrated = nominal + value) with one-sigma standard deviations. "
-            "“Combination”: the value also carries the held parameters it cannot be told apart from "
-            "(see Identifiability). Held parameters stay at their nominal value.")  # fmt: skip
+    note = (
+        "Identified errors (calibrated = nominal + value) with one-sigma standard deviations. "
+        "“Combination”: the value also carries the held parameters it cannot be told apart from "
+        "(see Identifiability). Held parameters stay at their nominal value."
+    )
     listed = table(["Parameter", "Value", "± std", "Unit", "Status"], rows, numeric=(1, 2), classes=classes)
     return _section("parameters", "Identified parameters", f'<p class="note">{html.escape(note)}</p>{listed}')
 
 
 def _identifiability_section(result: IdentificationResult, singular_svg: str) -> str:
-    text = (f"<p>Rank {result.rank} of {len(result.parameters)} parameters; condition number "
-            f"{result.condition_number:.3g} of the column-scaled identification Jacobian.</p>")  # fmt: skip
+    text = (
+        f"<p>Rank {result.rank} of {len(result.parameters)} parameters; condition number "
+        f"{result.condition_number:.3g} of the column-scaled identification Jacobian.</p>"
+    )
     items = "".join(f"<li><code>{html.escape(str(c))}</code></li>" for c in result.unidentifiable)
-    text += ("<p>The data cannot see these combinations (coefficients in mm and deg): moving the parameters "
-             "along them changes no measured point, so one parameter of each was held at nominal and the others "
-             f"absorb it.</p><ul>{items}</ul>") if items else "<p>Every parameter is identifiable.</p>"  # fmt: skip
-    caption = ("Singular values of the column-scaled Jacobian relative to the largest; those below the rank "
-               "threshold (red) are the unidentifiable directions.")  # fmt: skip
+    text += (
+        (
+            "<p>The data cannot see these combinations (coefficients in mm and deg): moving the parameters "
+            "along them changes no measured point, so one parameter of each was held at nominal and the others "
+            f"absorb it.</p><ul>{items}</ul>"
+        )
+        if items
+        else "<p>Every parameter is identifiable.</p>"
+    )
+    caption = (
+        "Singular values of the column-scaled Jacobian relative to the largest; those below the rank "
+        "threshold (red) are the unidentifiable directions."
+    )
     return _section("identifiability", "Identifiability", text + _figure(singular_svg, caption))
 
 

@@ -164,8 +164,9 @@ def build_scene(vis: meshcat.Visualizer, scene: Scene, *, scale: float | None = 
     size = float(np.linalg.norm(content.max(axis=0) - content.min(axis=0)))  # [m], sets the marker sizes
     vmax, paths = 0.0, []
     if points is not None:
-        vmax, paths = draw_points(root, scene.point_pose, len(scene.pose_ids), points, before, after, scale, size,
-                                  scene.start)  # fmt: skip
+        vmax, paths = draw_points(
+            root, scene.point_pose, len(scene.pose_ids), points, before, after, scale, size, scene.start
+        )
     data = {
         "poses": pose_rows(scene.pose_ids, scene.point_pose, points, before, after),
         "start": scene.start,
@@ -173,8 +174,14 @@ def build_scene(vis: meshcat.Visualizer, scene: Scene, *, scale: float | None = 
         "point_paths": [f"/meshcat/{SCENE_PATH}/{p}" for p in paths],
         "camera": style_view(vis, content),
     }
-    legend = scene_legend(scene.title, scene.magnify, scale, vmax, (before is not None, after is not None,
-                          points is not None), scene.notes)  # fmt: skip
+    legend = scene_legend(
+        scene.title,
+        scene.magnify,
+        scale,
+        vmax,
+        (before is not None, after is not None, points is not None),
+        scene.notes,
+    )
     return float(scale), overlay_html(data, legend)
 
 
@@ -324,8 +331,10 @@ def _check(scene: Scene) -> tuple[Array | None, Array | None, Array | None]:
     if not 0 <= scene.start < max(n_poses, 1):
         raise ValueError(f"start pose {scene.start} is not one of the {n_poses} poses")
     names = ("measured", "predicted_before", "predicted_after")
-    out = tuple(None if a is None else np.asarray(a, dtype=float) for a in (scene.measured, scene.predicted_before,
-                                                                          scene.predicted_after))  # fmt: skip
+    out = tuple(
+        None if a is None else np.asarray(a, dtype=float)
+        for a in (scene.measured, scene.predicted_before, scene.predicted_after)
+    )
     for name, array in zip(names, out, strict=True):
         if array is not None and (array.ndim != 2 or array.shape[1] != 3):
             raise ValueError(f"{name} must have shape (K, 3), got {array.shape}")
