@@ -26,9 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from mdhcal.cli._identification import run_identification
-from mdhcal.cli._model import load_model
 from mdhcal.cli._simulation import DEMO_TARGET_OFFSET_MM, simulate_data
 from mdhcal.model.compliance import SIMULATOR_COMPLIANCE
+from mdhcal.model.loading import load_model
 from mdhcal.units import MM_PER_M
 
 FACTORS = (1.3, 0.7, 1.3, 0.7, 1.3, 0.7)

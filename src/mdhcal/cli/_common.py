@@ -6,8 +6,9 @@ import argparse
 import math
 import sys
 
+from ..model.loading import load_model, widen_limits
 from ..model.mdh import MdhTable
-from ._model import Model, load_model, widen_limits
+from ._model import Model
 
 METHODS = ("damped", "ls", "gd")
 LOSSES = ("linear", "huber", "cauchy")

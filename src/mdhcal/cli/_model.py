@@ -7,16 +7,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
-
-import numpy as np
 
 from .._text import brief
 from .._yaml import is_finite_number, line_of, read_yaml
 from ..calibration.files import CALIBRATION_FORMAT
-from ..exceptions import InputError, MdhcalError, ModelError
+from ..exceptions import InputError, MdhcalError
 from ..identification.parameters import (
     KINEMATIC,
     Parameter,
@@ -25,14 +22,11 @@ from ..identification.parameters import (
     parameter_from_name,
     parameter_misfit,
 )
+from ..model.loading import RobotModel, load_urdf_chain
 from ..model.mdh import MdhTable
-from ..model.mdh_yaml import load_mdh_yaml
-from ..model.urdf import POINT_JOINT, apply_table, joint_origins, load_urdf
-from ..resources import default_model_path
-from ..units import DEG, MM
 
 if TYPE_CHECKING:
-    import yourdfpy
+    pass
 
 _KINDS = ("theta", "d", "a", "alpha", "beta")
 
@@ -51,118 +45,18 @@ class OptionError(MdhcalError):
 
 # --- model --------------------------------------------------------------------
 
-
-@dataclass(frozen=True)
-class Model:
-    """The nominal model of a run.
-
-    Attributes:
-        table: The nominal MD-H table.
-        source: The file it came from (the MD-H YAML, or the URDF).
-        urdf: The user's URDF, the base of the corrected URDF; None to
-            generate the URDF from the table.
-        notes: Remarks for the user (printed on stderr).
-    """
-
-    table: MdhTable
-    source: Path
-    urdf: yourdfpy.URDF | None = None
-    notes: tuple[str, ...] = ()
-    extraction: object = None  # mdhcal.model.extract.MdhExtraction when the table came from any URDF
-
-    def corrected_urdf_text(self, corrected: MdhTable) -> str | None:
-        """The user's own URDF with the corrected chain, every other element kept (or None)."""
-        if self.extraction is None:
-            return None
-        from ..model.urdf_correction import corrected_urdf_xml
-
-        return corrected_urdf_xml(self.source, self.extraction, corrected)
-
-
-def widen_limits(table: MdhTable, margin_deg: float = 0.0, margin_mm: float = 0.0) -> MdhTable:
-    """The table with joint limits widened by a margin, to read data that sit just past a limit.
-
-    A reading tolerance only: identify, validate and write with the real table.
-
-    Args:
-        table: The model's table.
-        margin_deg: Added to both limits of each revolute joint [deg].
-        margin_mm: Added to both limits of each prismatic joint [mm].
-    """
-    if margin_deg == 0.0 and margin_mm == 0.0:
-        return table
-    from dataclasses import replace
-
-    links = tuple(
-        replace(link, q_min=link.q_min - m, q_max=link.q_max + m)
-        for link in table.links
-        for m in [margin_mm * MM if link.joint_type == "prismatic" else margin_deg * DEG]
-    )
-    return replace(table, links=links)
+# The model loader is the library's (mdhcal.load_robot); these names remain for the command line's modules.
+Model = RobotModel
 
 
 def load_urdf_model(path: str | Path, base_frame: str, tip_frame: str) -> Model:
-    """The MD-H model of the chain ``base_frame`` -> ``tip_frame`` of any URDF.
-
-    Raises:
-        InputError: on a missing or unreadable URDF or unknown frames.
-    """
-    from ..model.extract import extract_mdh
-
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("URDF file not found", path=path)
+    """The chain ``base_frame -> tip_frame`` of any URDF (see :func:`mdhcal.model.loading.load_urdf_chain`)."""
     try:
-        extraction = extract_mdh(path, base_frame, tip_frame)
-    except ModelError as err:
-        raise InputError(str(err), path=path, field="--base-frame/--tip-frame") from err
-    note = (
-        f"{path.name}: chain {base_frame} -> {tip_frame}, joints {', '.join(extraction.table.joint_names)}; "
-        "other joints stay at 0"
-    )
-    return Model(extraction.table, path, None, (note,), extraction)
-
-
-def load_model(path: str | Path | None) -> Model:
-    """The nominal model from an MD-H YAML, or a URDF with ``<name>.mdh.yaml`` beside it.
-
-    Args:
-        path: ``robot.mdh.yaml`` (any ``.yaml``/``.yml``), ``robot.urdf``
-            (its table is ``robot.mdh.yaml`` in the same folder), or None for
-            the arm shipped with mdhcal.
-
-    Raises:
-        InputError: on a missing or bad file, or a URDF without its table or
-            without the table's joints.
-    """
-    if path is None:
-        return Model(load_mdh_yaml(default_model_path()), default_model_path())
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("model file not found", path=path)
-    suffix = path.suffix.lower()
-    if suffix in (".yaml", ".yml"):
-        return Model(load_mdh_yaml(path), path)
-    if suffix != ".urdf":
-        raise InputError("unknown model file type: give an MD-H table (.mdh.yaml) or a URDF (.urdf)", path=path)
-    yaml_path = path.with_name(path.name[: -len(".urdf")] + ".mdh.yaml")
-    if not yaml_path.is_file():
-        reason = f"a URDF model needs its MD-H table beside it, but {yaml_path} does not exist"
-        raise InputError(reason, path=path)
-    table = load_mdh_yaml(yaml_path)
-    urdf = load_urdf(path)
-    try:
-        apply_table(urdf, table)
-    except ModelError as err:
-        raise InputError(f"does not match {yaml_path.name}: {err}", path=path) from err
-    notes = []
-    origins = {joint.name: joint.origin for joint in urdf.robot.joints}
-    if any(not np.allclose(origins[n], o, atol=1e-9) for n, o in joint_origins(table).items()):
-        notes.append(f"{path.name}: joint origins differ from {yaml_path.name}; the MD-H table is the nominal model")
-    if POINT_JOINT not in origins:
-        notes.append(f"{path.name} has no '{POINT_JOINT}': corrected.urdf is generated from the MD-H table")
-        urdf = None
-    return Model(table, path, urdf, tuple(notes))
+        return load_urdf_chain(path, base_frame, tip_frame)
+    except InputError as err:
+        if err.field != "base_frame/tip_frame":
+            raise
+        raise InputError(err.reason, path=err.path, field="--base-frame/--tip-frame") from err
 
 
 # --- parameters ---------------------------------------------------------------

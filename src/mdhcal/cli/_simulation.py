@@ -24,6 +24,7 @@ from ..exceptions import InputError, MdhcalError
 from ..identification.parameters import ParameterSet
 from ..measurements import MeasurementSet, load_measurements
 from ..model.gravity import with_mass_factors
+from ..model.loading import load_model
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
 from ..simulation import corrupt, hide_cells, in_tracker_frame, sample_poses, simulate_measurements, true_table
@@ -31,7 +32,7 @@ from ..simulation import tracker_transform as _tracker_transform
 from ..units import DEG_PER_RAD, MM, MM_PER_M
 from ._files import concatenate, simulated_csv
 from ._identification import IdentifyOutcome, run_identification
-from ._model import Model, OptionError, load_model
+from ._model import Model, OptionError
 from ._outputs import prepare_set, replaced_notes
 from ._scene import write_run_scene
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 from .compliance import deflection, deflection_function, gravity_torques
 from .extract import MdhExtraction, extract_mdh
 from .joints import JointMap
+from .loading import RobotModel, load_robot, widen_limits
 from .mdh import LinkInertia, MdhLink, MdhTable, link_transform
 from .mdh_yaml import load_mdh_yaml, save_mdh_yaml
 from .robot import MdhRobot, Robot
@@ -23,6 +24,7 @@ __all__ = [
     "MdhRobot",
     "MdhTable",
     "Robot",
+    "RobotModel",
     "RobotVisuals",
     "Visual",
     "corrected_urdf_xml",
@@ -32,10 +34,12 @@ __all__ = [
     "gravity_torques",
     "link_transform",
     "load_mdh_yaml",
+    "load_robot",
     "load_urdf",
     "load_visuals",
     "magnified_placements",
     "save_mdh_yaml",
     "table_to_urdf",
+    "widen_limits",
     "write_urdf",
 ]
