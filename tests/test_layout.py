@@ -25,6 +25,7 @@ STAGES = (
     ("analysis",),
     ("simulation",),
     ("report",),
+    ("workflow",),
     ("cli", "__main__"),
 )
 RANK = {name: rank for rank, names in enumerate(STAGES) for name in names}

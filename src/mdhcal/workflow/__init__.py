@@ -1,0 +1,12 @@
+"""The jobs a user runs, end to end, each one function with one frozen options type.
+
+The last stage before the command line: it composes the stages before it
+(model, measurements, identification, calibration, analysis, simulation,
+report) into the jobs ``mdhcal`` runs, so that a script does with
+``import mdhcal`` whatever a command does. Values are SI; errors are
+:class:`mdhcal.MdhcalError` subclasses that name data, never flags.
+"""
+
+from __future__ import annotations
+
+__all__: list[str] = []
