@@ -12,16 +12,12 @@ from mdhcal.identification.cross_validation import (
     _choose,
     choose_model,
     family_of,
-    find_extrapolations,
-    find_sweeps,
     gravity_joints,
-    make_folds,
     model_families,
-    sweeps_in_one_fold,
 )
+from mdhcal.identification.folds import find_extrapolations, find_sweeps, fold_errors, make_folds, sweeps_in_one_fold
 from mdhcal.identification.parameters import ParameterSet, apply_errors, kinematic_parameter
 from mdhcal.identification.problem import build_identification_problem
-from mdhcal.identification.selection import fold_errors, shuffled_folds
 from mdhcal.measurements import MeasurementSet
 from mdhcal.model.robot import MdhRobot
 from mdhcal.resources import load_default_table
@@ -75,7 +71,6 @@ def test_folds_are_seeded_and_partition_whole_poses() -> None:
     # without sweeps: the split forward_selection has always used (seeded permutation, array_split)
     expected = np.array_split(np.random.default_rng(3).permutation(53), 5)
     assert all(np.array_equal(f, np.sort(e)) for f, e in zip(folds, expected))
-    assert all(np.array_equal(f, g) for f, g in zip(folds, shuffled_folds(53, 5, 3)))
 
 
 def test_fold_errors_hold_out_every_sphere_of_a_pose(cell) -> None:

@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 import numpy.typing as npt
 
+from .folds import pooled_rmse
 from .identifiability import RANK_RTOL
 from .parameters import Parameter, ParameterSet
 from .solvers import refine_start, solve
@@ -72,8 +73,8 @@ class LinearisedFolds:
         return np.vstack(out)
 
     def rmse(self, parameters: ParameterSet) -> float:
-        """Comprehensive held-out RMSE [m] of ``parameters``."""
-        return float(np.sqrt(np.mean(np.sum(self.errors(parameters) ** 2, axis=1))))
+        """Comprehensive held-out RMSE [m] of ``parameters`` (:func:`.folds.pooled_rmse`, as the refits' CV RMSE)."""
+        return pooled_rmse(self.errors(parameters))
 
     def screen(self, chosen: ParameterSet, remaining: Sequence[Parameter]) -> list[float]:
         """Linearised CV RMSE [m] of ``chosen`` plus each of ``remaining``, linearised at ``chosen``'s fit."""

@@ -8,18 +8,17 @@ joint offsets and registration always; the other MD-H errors and the family's
 own columns - each gravity base column, each joint scale - one at a time, so a
 family's subset holds only the non-geometric columns that lower the CV RMSE;
 :func:`family_of` names the family it then belongs to). Every candidate's CV
-RMSE comes from real refits (:func:`.selection.fold_errors`) on the
-identification poses only; the forward steps rank their many subsets on the
+RMSE comes from real refits (:func:`.folds.fold_errors`, scored by
+:class:`.folds.CvScore`) on the identification poses only; the forward steps rank their many subsets on the
 same folds linearised at each step's model (one small least-squares problem
 per fold and subset). :func:`gravity_joints` gives the joints a gravity family
 models by default: those whose axis is not along gravity in most poses.
 
-The folds are whole poses, seeded (:func:`make_folds`). Cells often measure in
-single-joint sweeps (:func:`find_sweeps`); a sweep left wholly out of a fit
-makes that fit extrapolate along its joint, so the poses of each sweep are
-dealt over all folds, and :func:`find_extrapolations` names every held-out
-pose that still lies outside the training poses' joint ranges: the CV estimate
-then rests on extrapolation, and the result says so.
+The folds are whole poses, seeded, each single-joint sweep dealt over all
+folds (:func:`.folds.pose_folds`, the same split the forward selection uses);
+a held-out pose that still lies outside its training poses' joint ranges
+(:func:`.folds.find_extrapolations`) means the CV estimate rests on
+extrapolation, and the result says so.
 """
 
 from __future__ import annotations
@@ -34,15 +33,21 @@ from ..exceptions import IdentificationError
 from ..model.robot import MdhRobot
 from ._gravity_joints import gravity_joints
 from ._linearised_folds import LinearisedFolds
+from .folds import (
+    CvScore,
+    Extrapolation,
+    Sweep,
+    find_extrapolations,
+    find_sweeps,
+    fold_errors,
+    pose_folds,
+    sweeps_in_one_fold,
+)
 from .parameters import BASE, KINEMATIC, TARGET, ParameterSet, kinematic_parameter
 from .problem import build_identification_problem
-from .selection import fold_errors, forward_selection, shuffled_folds
+from .selection import forward_selection
 
 Array = npt.NDArray[np.float64]
-
-SWEEP_TOLERANCE = 1e-4  # [rad or m] a joint that moves less than this between two poses stands still
-SWEEP_MIN_POSES = 3  # poses in a row, one joint moving: a sweep
-EXTRAPOLATION_FRACTION = 0.2  # a held-out pose beyond the training range by this share of the joint's range
 
 
 @dataclass(frozen=True)
@@ -74,119 +79,6 @@ def model_families(gravity: ParameterSet | None = None, scale: ParameterSet | No
     if gravity is not None and len(gravity) and scale is not None and len(scale):
         families.append(Family("geometric + gravity + scale", gravity + scale))
     return tuple(families)
-
-
-@dataclass(frozen=True)
-class Sweep:
-    """Consecutive poses (file order) in which one joint alone moves.
-
-    Attributes:
-        joint: 1-based joint that moves.
-        poses: Pose indices in the order of that joint's value, at least :data:`SWEEP_MIN_POSES`.
-    """
-
-    joint: int
-    poses: tuple[int, ...]
-
-
-def find_sweeps(q: npt.ArrayLike, tolerance: float = SWEEP_TOLERANCE) -> tuple[Sweep, ...]:
-    """The single-joint sweeps of a pose list.
-
-    Args:
-        q: Joint values in measurement order [rad or m], shape (M, n).
-        tolerance: A joint that changes by less than this between two poses stands still.
-    """
-    q = np.asarray(q, dtype=float)
-    moved = np.abs(np.diff(q, axis=0)) > tolerance  # (M - 1, n)
-    single = np.where(moved.sum(axis=1) == 1, np.argmax(moved, axis=1), -1)
-    sweeps, start = [], 0
-    while start < len(single):
-        end = start
-        while single[start] >= 0 and end + 1 < len(single) and single[end + 1] == single[start]:
-            end += 1
-        if single[start] >= 0 and end - start + 2 >= SWEEP_MIN_POSES:
-            joint = int(single[start])
-            poses = sorted(range(start, end + 2), key=lambda i: q[i, joint])
-            sweeps.append(Sweep(joint + 1, tuple(poses)))
-            start = end + 2  # the last pose of a sweep does not start the next
-        else:
-            start += 1
-    return tuple(sweeps)
-
-
-def make_folds(
-    n_poses: int, n_folds: int, seed: int, sweeps: Sequence[Sweep] = (), stratify: bool = True
-) -> tuple[Array, ...]:
-    """Seeded folds of whole poses; with ``stratify``, each sweep's poses are dealt over all folds.
-
-    Without sweeps this is :func:`.selection.shuffled_folds`. With them, the
-    poses of each sweep, in the order of the moving joint, are dealt to the
-    folds in turn (from a seeded fold), then the other poses, shuffled: a sweep
-    of at least ``n_folds`` poses has poses in every fold, no two neighbours of
-    a sweep share a fold, and a held-out end of a sweep lies one step beyond
-    the poses its fit saw.
-
-    Raises:
-        IdentificationError: for fewer than 2 folds or more folds than poses.
-    """
-    if not 2 <= n_folds <= n_poses:
-        raise IdentificationError(f"cross-validation needs 2 to {n_poses} folds, got {n_folds}", poses=n_poses)
-    if not (stratify and sweeps):
-        return shuffled_folds(n_poses, n_folds, seed)
-    rng = np.random.default_rng(seed)
-    in_sweep = [i for sweep in sweeps for i in sweep.poses]
-    rest = rng.permutation(np.setdiff1d(np.arange(n_poses), in_sweep))
-    order = np.concatenate([np.array(in_sweep, dtype=int), rest]).astype(int)
-    fold_of = (np.arange(n_poses) + int(rng.integers(n_folds))) % n_folds
-    return tuple(np.sort(order[fold_of == k]) for k in range(n_folds))
-
-
-@dataclass(frozen=True)
-class Extrapolation:
-    """A held-out pose outside its training poses' range of one joint.
-
-    Attributes:
-        pose: Pose index.
-        fold: 0-based fold that held it out.
-        joint: 1-based joint.
-        beyond: How far outside the training range [rad or m].
-        fraction: ``beyond`` over the joint's range in all identification poses.
-    """
-
-    pose: int
-    fold: int
-    joint: int
-    beyond: float
-    fraction: float
-
-
-def find_extrapolations(
-    q: npt.ArrayLike, folds: Sequence[Array], fraction: float = EXTRAPOLATION_FRACTION
-) -> tuple[Extrapolation, ...]:
-    """Held-out poses beyond their fit's joint ranges by more than ``fraction`` of each joint's range, worst first.
-
-    Args:
-        q: Joint values [rad or m], shape (M, n).
-        folds: Pose indices per fold.
-        fraction: Share of a joint's range over all poses that counts as extrapolation.
-    """
-    q = np.asarray(q, dtype=float)
-    spread = np.ptp(q, axis=0) if len(q) else np.zeros(q.shape[1])
-    found = []
-    for k, fold in enumerate(folds):
-        train = np.setdiff1d(np.arange(len(q)), fold)
-        low, high = q[train].min(axis=0), q[train].max(axis=0)
-        for i in fold:
-            beyond = np.maximum(np.maximum(low - q[i], q[i] - high), 0.0)
-            for j in np.flatnonzero((spread > SWEEP_TOLERANCE) & (beyond > fraction * np.maximum(spread, 1e-300))):
-                found.append(Extrapolation(int(i), k, int(j) + 1, float(beyond[j]), float(beyond[j] / spread[j])))
-    return tuple(sorted(found, key=lambda e: -e.fraction))
-
-
-def sweeps_in_one_fold(sweeps: Sequence[Sweep], folds: Sequence[Array]) -> tuple[Sweep, ...]:
-    """The sweeps whose poses all lie in one fold (no fit of that fold sees them)."""
-    fold_of = {int(i): k for k, fold in enumerate(folds) for i in fold}
-    return tuple(s for s in sweeps if len({fold_of[i] for i in s.poses}) == 1)
 
 
 @dataclass(frozen=True)
@@ -284,7 +176,33 @@ def choose_model(
     """
     q = np.asarray(measurements.q, dtype=float)
     sweeps = find_sweeps(q)
-    folds = make_folds(len(q), n_folds, seed, sweeps, stratify)
+    folds = pose_folds(q, n_folds, seed, stratify)
+    candidates = _candidates(nominal, measurements, geometric, families, folds, subsets, progress, options)
+    if all(not np.isfinite(c.cv_rmse) for c in candidates):
+        raise IdentificationError(f"no model could be cross-validated: {candidates[0].failure}", folds=n_folds)
+    return ModelChoice(
+        candidates=candidates,
+        chosen=_choose(candidates),
+        folds=folds,
+        seed=seed,
+        sweeps=sweeps,
+        stratified=bool(stratify and sweeps),
+        extrapolations=find_extrapolations(q, folds),
+        lonely_sweeps=sweeps_in_one_fold(sweeps, folds),
+    )
+
+
+def _candidates(
+    nominal: MdhRobot,
+    measurements,
+    geometric: ParameterSet,
+    families: Sequence[Family],
+    folds: Sequence[Array],
+    subsets: bool,
+    progress: Callable[[Candidate], None] | None,
+    options: dict,
+) -> tuple[Candidate, ...]:
+    """Every family in full and, with ``subsets``, its forward subset (when new), cross-validated in that order."""
     candidates: list[Candidate] = []
 
     def add(candidate: Candidate) -> None:
@@ -295,32 +213,13 @@ def choose_model(
     for family in families:
         full = geometric + family.extra
         add(_cross_validate(family.name, family.name, nominal, measurements, full, folds, options))
-        if subsets:
-            subset = _forward_subset(nominal, measurements, geometric, family, full, folds, options)
-            if subset is not None and all(set(subset.names) != set(c.parameters.names) for c in candidates):
-                add(
-                    _cross_validate(
-                        f"{family.name}, forward subset",
-                        family_of(subset, families),
-                        nominal,
-                        measurements,
-                        subset,
-                        folds,
-                        options,
-                    )
-                )
-    if all(not np.isfinite(c.cv_rmse) for c in candidates):
-        raise IdentificationError(f"no model could be cross-validated: {candidates[0].failure}", folds=n_folds)
-    return ModelChoice(
-        candidates=tuple(candidates),
-        chosen=_choose(candidates),
-        folds=folds,
-        seed=seed,
-        sweeps=sweeps,
-        stratified=bool(stratify and sweeps),
-        extrapolations=find_extrapolations(q, folds),
-        lonely_sweeps=sweeps_in_one_fold(sweeps, folds),
-    )
+        if not subsets:
+            continue
+        subset = _forward_subset(nominal, measurements, geometric, family, full, folds, options)
+        if subset is not None and all(set(subset.names) != set(c.parameters.names) for c in candidates):
+            name = f"{family.name}, forward subset"
+            add(_cross_validate(name, family_of(subset, families), nominal, measurements, subset, folds, options))
+    return tuple(candidates)
 
 
 def _choose(candidates: Sequence[Candidate]) -> int:
@@ -339,11 +238,8 @@ def _cross_validate(name, family, nominal, measurements, parameters, folds, opti
         errors = fold_errors(nominal, measurements, parameters, folds, **options)
     except IdentificationError as err:
         return Candidate(name, family, parameters, float("inf"), (), failure=str(err))
-    squared = np.sum(np.vstack(errors) ** 2, axis=1)
-    rmse = float(np.sqrt(np.mean(squared)))
-    se = float(np.std(squared, ddof=1) / np.sqrt(len(squared)) / (2.0 * rmse)) if len(squared) > 1 and rmse > 0 else 0.0
-    per_fold = tuple(float(np.sqrt(np.mean(np.sum(e**2, axis=1)))) if len(e) else float("nan") for e in errors)
-    return Candidate(name, family, parameters, rmse, per_fold, se)
+    score = CvScore.of(errors)
+    return Candidate(name, family, parameters, score.rmse, score.fold_rmse, score.se)
 
 
 def joint_offsets(nominal: MdhRobot) -> ParameterSet:
@@ -405,17 +301,11 @@ def family_of(parameters: ParameterSet, families: Sequence[Family]) -> str:
 
 __all__ = [
     "Candidate",
-    "Extrapolation",
     "Family",
     "ModelChoice",
-    "Sweep",
     "choose_model",
-    "find_extrapolations",
     "family_of",
-    "find_sweeps",
     "gravity_joints",
     "joint_offsets",
-    "make_folds",
     "model_families",
-    "sweeps_in_one_fold",
 ]

@@ -7,23 +7,22 @@ RMSE most (folds are whole poses), and stops when no candidate lowers it by
 more than ``min_gain``. Only the identification data are used; a held-out
 validation set stays untouched.
 
-:func:`fold_errors` refits the model on each training part (the real solver)
-and predicts the held-out poses; the model choice of ``identify --select cv``
-(:mod:`mdhcal.identification.cross_validation`) builds on it.
+The folds and the CV RMSE are those of :mod:`.folds` (:func:`.folds.pose_folds`,
+:func:`.folds.cross_validated_rmse`): the same partition, for the same seed, as
+the model choice of ``identify --select cv`` (:mod:`.cross_validation`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from ..model.robot import MdhRobot
+from .folds import cross_validated_rmse, pose_folds
 from .parameters import Parameter, ParameterSet
-from .problem import build_identification_problem
-from .solvers import refine_start, solve
 
 Array = npt.NDArray[np.float64]
 
@@ -35,79 +34,12 @@ class Selection:
     Attributes:
         parameters: The chosen columns (always-on first, then in the order added).
         steps: (name added, cross-validated RMSE [m]) per step; the first is the start.
+        folds: The folds (pose indices) of the cross-validation.
     """
 
     parameters: ParameterSet
     steps: tuple[tuple[str, float], ...]
-
-
-def _subset(measurements, index: Array):
-    """Rows ``index`` of a measurement set (MeasurementSet or a simple namespace)."""
-    if hasattr(measurements, "subset"):
-        return measurements.subset(index)
-    fields = {k: v for k, v in vars(measurements).items()}
-    for key in ("q", "points", "sigma", "payload_kg"):
-        if fields.get(key) is not None:
-            fields[key] = np.asarray(fields[key])[index]
-    fields["pose_ids"] = [measurements.pose_ids[i] for i in index]
-    return type(measurements)(**fields)
-
-
-def shuffled_folds(n_poses: int, n_folds: int, seed: int) -> tuple[Array, ...]:
-    """``n_folds`` folds of whole poses from a seeded permutation (pose indices, each fold sorted)."""
-    rng = np.random.default_rng(seed)
-    return tuple(np.sort(fold) for fold in np.array_split(rng.permutation(n_poses), n_folds))
-
-
-def fold_errors(
-    nominal: MdhRobot,
-    measurements,
-    parameters: ParameterSet,
-    folds: Sequence[Array],
-    *,
-    build: Callable[..., object] = build_identification_problem,
-    **options,
-) -> tuple[Array, ...]:
-    """Per fold: the held-out sphere errors (measured - predicted) [m], shape (K_f, 3), of a fit on the other folds.
-
-    Each fit is the real solver (:func:`.solvers.solve`, from the start
-    :func:`.result.identify` uses) of ``parameters`` on the training poses. The
-    held-out poses are predicted by the same measurement model at the fitted
-    values: kinematics, sphere offsets, tracker registration and every
-    non-geometric group (compliance, ...). Spheres not seen are left out.
-
-    Raises:
-        IdentificationError: when a training part cannot be identified.
-    """
-    out = []
-    everything = np.arange(len(measurements.q))
-    for fold in folds:
-        train = refine_start(
-            build(nominal, _subset(measurements, np.setdiff1d(everything, fold)), parameters, **options)
-        )
-        x = solve(train).values
-        check = replace(
-            build(nominal, _subset(measurements, np.sort(fold)), parameters, **options),
-            target_offsets=train.target_offsets,
-            transform_tracker_to_base_start=train.transform_tracker_to_base_start,
-        )
-        residual = check.evaluate(x)[0]
-        out.append(residual[check.visible])
-    return tuple(out)
-
-
-def cross_validated_rmse(
-    nominal: MdhRobot,
-    measurements,
-    parameters: ParameterSet,
-    folds: Sequence[Array],
-    *,
-    build: Callable[..., object] = build_identification_problem,
-    **options,
-) -> float:
-    """Comprehensive RMSE [m] of each fold predicted by a fit on the other folds."""
-    stacked = np.vstack(fold_errors(nominal, measurements, parameters, folds, build=build, **options))
-    return float(np.sqrt(np.mean(np.sum(stacked**2, axis=1))))
+    folds: tuple[Array, ...] = ()
 
 
 def forward_selection(
@@ -137,7 +69,8 @@ def forward_selection(
         min_gain: Stop when the best candidate lowers the CV RMSE by less than this fraction.
         seed: Seed of the fold split.
         progress: Called with (name added, CV RMSE [m]) after each step.
-        folds: The folds (pose indices); default :func:`shuffled_folds` of ``n_folds`` and ``seed``.
+        folds: The folds (pose indices); default :func:`.folds.pose_folds` of ``n_folds`` and ``seed``
+            (the folds :func:`.cross_validation.choose_model` uses for the same seed).
         score: The CV RMSE [m] of a parameter set; default :func:`cross_validated_rmse` on the
             folds (a refit per fold and set).
         screen: (chosen, remaining) -> an estimate of the CV RMSE of chosen + each remaining one,
@@ -147,8 +80,7 @@ def forward_selection(
             and the best of the other groups is tried. Default: ``min_gain`` alone.
         **options: Passed to :func:`build_identification_problem` (e.g. ``frame``).
     """
-    if folds is None:
-        folds = shuffled_folds(len(measurements.q), n_folds, seed)
+    folds = pose_folds(measurements.q, n_folds, seed) if folds is None else tuple(folds)
     if score is None:
 
         def score(parameters: ParameterSet) -> float:
@@ -169,7 +101,7 @@ def forward_selection(
         steps.append((remaining.pop(k).name, best))
         if progress is not None:
             progress(*steps[-1])
-    return Selection(parameters=chosen, steps=tuple(steps))
+    return Selection(parameters=chosen, steps=tuple(steps), folds=folds)
 
 
 def _step(chosen, remaining, score, screen, significant) -> tuple[int, float] | None:
@@ -195,4 +127,4 @@ def _step(chosen, remaining, score, screen, significant) -> tuple[int, float] | 
     return None
 
 
-__all__ = ["Selection", "cross_validated_rmse", "fold_errors", "forward_selection", "shuffled_folds"]
+__all__ = ["Selection", "forward_selection"]
