@@ -138,22 +138,27 @@ class Calibration:
         """``dq`` [rad, m] of the calibrated arm at commands ``q`` (M, n) and payloads [kg], shape (M, n)."""
         return joint_deflection(self.corrected_robot(), *self.joint_parameters, q, payload_kg, self.payload_com)
 
-    def residuals(self, measurements, *, calibrated: bool = True) -> Array:
+    def residuals(
+        self, measurements, *, calibrated: bool = True, transform_tracker_to_base: Array | None = None
+    ) -> Array:
         """measured - predicted in the base frame [m], shape (M, S, 3), for the calibrated or nominal model.
 
-        Tracker-frame data go through the identified tracker-to-base transform
-        (for the nominal model too: registration is not part of the robot).
+        The one place a calibration's residuals are computed. The calibrated model
+        includes the joint deflection (compliance, gravity, scale) at
+        :attr:`payload_com`. Tracker-frame data go through the identified
+        tracker-to-base transform (for the nominal model too: registration is not
+        part of the robot), or through ``transform_tracker_to_base`` (shape (4, 4))
+        when given (an update re-registers the tracker).
         """
         robot = self.corrected_robot() if calibrated else self.nominal_robot()
-        joints = self.joint_parameters if calibrated else None
+        own = self.transform_tracker_to_base
         return residuals_in_base(
             robot,
             measurements,
             self.target_offsets,
-            self.transform_tracker_to_base,
-            None,
-            self.payload_com,
-            joint_parameters=joints,
+            own if transform_tracker_to_base is None else transform_tracker_to_base,
+            payload_com=self.payload_com,
+            joint_parameters=self.joint_parameters if calibrated else None,
         )
 
     @classmethod

@@ -19,7 +19,6 @@ from ..exceptions import IdentificationError, InputError
 from ..identification.metrics import Metrics, compute_metrics
 from ..identification.parameters import TARGET, ParameterSet, base_parameters
 from ..identification.problem import build_identification_problem
-from ..identification.result import residuals_in_base
 from ..identification.solvers import refine_start
 from ..measurements import MeasurementSet
 from ..model.mdh import MdhTable
@@ -40,19 +39,12 @@ def calibration_residuals(
     calibrated: bool = True,
     transform_tracker_to_base: Array | None = None,
 ) -> Array:
-    """measured - predicted in the base frame [m], shape (M, S, 3), as :meth:`Calibration.residuals`.
+    """measured - predicted in the base frame [m], shape (M, S, 3): :meth:`Calibration.residuals`, their one home.
 
-    The calibrated model includes the calibration's joint deflection (compliance,
-    gravity, scale) with its payload centre of mass. ``transform_tracker_to_base`` (shape (4, 4))
-    replaces the calibration's own (an update re-registers the tracker).
+    ``transform_tracker_to_base`` (shape (4, 4)) replaces the calibration's own
+    (an update re-registers the tracker).
     """
-    robot = calibration.corrected_robot() if calibrated else calibration.nominal_robot()
-    own = calibration.transform_tracker_to_base
-    transform = own if transform_tracker_to_base is None else transform_tracker_to_base
-    joints = calibration.joint_parameters if calibrated else None
-    return residuals_in_base(
-        robot, data, calibration.target_offsets, transform, None, payload_com(calibration), joint_parameters=joints
-    )
+    return calibration.residuals(data, calibrated=calibrated, transform_tracker_to_base=transform_tracker_to_base)
 
 
 def nominal_residuals(calibration: Calibration, data: MeasurementSet) -> Array:
@@ -72,7 +64,7 @@ def nominal_residuals(calibration: Calibration, data: MeasurementSet) -> Array:
     if data.frame == "tracker":
         parameters = base_parameters() + parameters
     if not len(parameters):
-        return calibration_residuals(calibration, data, calibrated=False)
+        return calibration.residuals(data, calibrated=False)
     try:
         problem = build_identification_problem(
             calibration.nominal_robot(),
@@ -161,7 +153,7 @@ def evaluate(data: MeasurementSet, calibration: Calibration) -> Evaluation:
             path=data.source,
             field="frame",
         )
-    after = calibration_residuals(calibration, data, calibrated=True)
+    after = calibration.residuals(data, calibrated=True)
     before = nominal_residuals(calibration, data)
     seen = data.visible & np.all(np.isfinite(after), axis=2) & np.all(np.isfinite(before), axis=2)
     after, before = after[seen], before[seen]  # (K, 3): a million poses' (M, S, 3) copies go
