@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 from types import SimpleNamespace
 
@@ -94,8 +93,7 @@ def test_sphere_on_the_flange_axis_names_the_blind_directions(table: MdhTable) -
     assert blind.names == ("dtheta6",) and str(blind) == "dtheta6 (no effect on the measured points)"
     assert "dtheta6" in result.held and "da6" in result.identified  # the tool-point error stays in
     assert _validation_rmse(result, nominal, experiment.validation) < 0.022e-3
-    summary = result.to_dict()
-    assert summary["unidentifiable"] and summary["rank"] == result.rank
+    assert result.unidentifiable
 
 
 def _null_space_residual(problem, direction) -> float:
@@ -148,26 +146,6 @@ def test_direction_text_keeps_the_terms_above_the_threshold() -> None:
     )
     with pytest.raises(ValueError, match="one coefficient and one display factor per name"):
         UnidentifiableDirection(names=("da5",), coefficients=[1.0, 2.0], to_display=[1.0])
-
-
-def test_json_contract(paper_run) -> None:
-    _, _, result = paper_run
-    data = json.loads(json.dumps(result.to_dict(), allow_nan=False))
-    for key in ("parameters", "identified", "unidentifiable", "rank", "condition_number", "iterations", "method"):
-        assert key in data
-    assert set(data["parameters"]) == set(data["identified"])
-    assert data["parameters"]["da1"]["unit"] == "mm" and data["parameters"]["dtheta3"]["unit"] == "deg"
-    assert data["parameters"]["da1"]["value"] == pytest.approx(2.235, abs=0.05)
-    for stage in ("before", "after"):
-        assert set(data[stage]) == {"mean_mm", "max_mm", "rmse_mm", "x", "y", "z"}
-        assert set(data[stage]["x"]) == {"mean_mm", "max_mm", "rmse_mm"}
-    assert data["after"]["rmse_mm"] == pytest.approx(result.after.total.rmse * 1e3)
-    assert len(data["history"]) == data["iterations"] + 1
-    assert data["warnings"] == []  # a well-spread experiment at the noise floor
-    assert data["unidentifiable"] == [str(d) for d in result.unidentifiable]
-    (d2_d3,) = [d for d in data["unidentifiable_directions"] if set(d["names"]) == {"dd2", "dd3"}]
-    assert d2_d3["held"] == d2_d3["names"][0] and d2_d3["coefficients"] == pytest.approx([1.0, -1.0])
-    assert f"{d2_d3['names'][0]} - {d2_d3['names'][1]}" in data["unidentifiable"]
 
 
 def test_every_method_runs_and_records_its_history(paper_run) -> None:

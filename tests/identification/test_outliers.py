@@ -92,7 +92,7 @@ def test_exactly_the_corrupted_poses_are_flagged(loss: str) -> None:
 def test_the_level_is_printed_and_in_the_json() -> None:
     nominal, data, truth = _corrupted_cell(0)
     result = identify(build_identification_problem(nominal, data))
-    assert result.to_dict()["outlier_level"] == FLAG_ALPHA
+    assert result.outlier_level == FLAG_ALPHA
     line = outlier_line(result)
     assert line.startswith("outliers: 4 flagged") and "false-alarm rate 1 % over all 64 poses" in line
 

@@ -9,8 +9,9 @@ import pytest
 from mdhcal import MdhRobot, MdhTable
 from mdhcal.calibration.calibration import Calibration
 from mdhcal.calibration.files import load_calibration, save_calibration
+from mdhcal.calibration.prediction import predicted_rmse
 from mdhcal.identification.problem import build_identification_problem, rigid_fit
-from mdhcal.identification.result import identify, predicted_rmse, residuals_in_base
+from mdhcal.identification.result import identify, residuals_in_base
 from mdhcal.model.mdh import link_transform
 from mdhcal.simulation import (
     corrupt,
@@ -85,10 +86,10 @@ def test_tracker_frame_four_metres_away(cell, tmp_path) -> None:
         result.transform_tracker_to_base_std(),
         rtol=1e-12,
     )
-    summary = result.to_dict()["base_transform"]
-    np.testing.assert_allclose(summary["rpy_deg"], np.degrees(pin.rpy.matrixToRpy(gauge_truth[:3, :3])), atol=1e-3)
-    np.testing.assert_allclose(summary["xyz_mm"], gauge_truth[:3, 3] * 1e3, atol=0.05)
-    assert all(0 < s < 0.05 for s in summary["xyz_std_mm"])
+    np.testing.assert_allclose(
+        calibration.registration.rpy, pin.rpy.matrixToRpy(gauge_truth[:3, :3]), atol=np.radians(1e-3)
+    )
+    assert all(0 < s < 0.05e-3 for s in result.transform_tracker_to_base_std()[:3])  # [m]
 
 
 def test_three_spheres_with_unknown_offsets_and_empty_cells(cell, table: MdhTable) -> None:
@@ -131,7 +132,7 @@ def test_outliers_are_flagged_and_the_robust_loss_ignores_them(cell) -> None:
     expected = {clean.pose_ids[i] for i in bad_rows}
     assert {pose for pose, _ in robust.outliers} == expected
     assert all(1.0e-3 < residual < 3.5e-3 for _, residual in robust.outliers)  # [m]
-    assert robust.to_dict()["outliers"][0]["residual_mm"] > 1.0
+    assert robust.outliers[0][1] > 1.0e-3  # [m]
     assert identify(build_identification_problem(robot, dirty), loss="cauchy").outliers
     assert identify(build_identification_problem(robot, clean)).outliers == ()
 

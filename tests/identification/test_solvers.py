@@ -102,7 +102,7 @@ def test_robust_weights_that_do_not_settle_are_not_convergence(table: MdhTable, 
 def test_the_result_and_the_cli_line_carry_the_reason(problem) -> None:
     result = identify(problem, max_iterations=1)
     assert not result.converged and result.stop_reason is StopReason.MAX_ITERATIONS
-    assert result.to_dict()["stop_reason"] == "max_iterations" and result.to_dict()["converged"] is False
+    assert result.stop_reason.value == "max_iterations"
     # no convergence makes the result untrustworthy: a problem, and the first warning
     assert [p.code for p in result.problems()] == ["not_converged"]
     assert (
@@ -117,7 +117,7 @@ def test_the_result_and_the_cli_line_carry_the_reason(problem) -> None:
     assert uphill.stop_reason is StopReason.DAMPING_LIMIT
     assert any("no step lowered the cost" in w for w in uphill.warnings)
     good = identify(problem)
-    assert good.converged and good.stop_reason is StopReason.CONVERGED and good.to_dict()["stop_reason"] == "converged"
+    assert good.converged and good.stop_reason is StopReason.CONVERGED and good.stop_reason.value == "converged"
     out = io.StringIO()
     print_identifiability(good, out)
     assert f"converged in {good.iterations} iterations;" in out.getvalue() and "NOT" not in out.getvalue()

@@ -47,7 +47,7 @@ def test_the_shipped_arm_reaches_rank_23_of_25_on_spread_poses(table: MdhTable, 
     problem = _problem(table, measured)
     result = identify(problem)
     assert generic_rank(problem) == result.rank == result.generic_rank == 23 and len(problem.parameters) == 25
-    assert result.problems() == () and result.to_dict()["problems"] == []
+    assert result.problems() == ()
     # a single pose, repeated, shows one point: three numbers
     copies = replace(measured, q=np.repeat(measured.q[:1], 30, axis=0), points=np.repeat(measured.points[:1], 30, 0))
     assert generic_rank(_problem(table, copies)) == 23  # the reference does not depend on the poses given

@@ -67,7 +67,7 @@ def test_geometry_alone_cannot_explain_the_deflection_but_compliance_does(loaded
         assert bent < 0.03e-3
     for joint, truth in SIMULATOR_COMPLIANCE.items():
         assert elastic.compliance[joint] == pytest.approx(truth, rel=0.05)
-    assert elastic.to_dict()["parameters"]["c2"]["unit"] == "urad/(kN m)"
+    assert elastic.parameters.parameters[elastic.parameters.index("c2")].display_unit == "urad/(kN m)"
 
 
 def test_compensation_with_compliance_reaches_a_210_kg_target(loaded_cell, table: MdhTable, tmp_path) -> None:

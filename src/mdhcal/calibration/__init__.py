@@ -7,6 +7,7 @@ from .compensation import CompensationResult, corrected_joint_commands
 from .evaluation import Evaluation, evaluate
 from .files import export_calibration, load_calibration, save_calibration
 from .payloads import Compensation, compensate
+from .prediction import predicted_rmse
 from .records import IdentificationRecord, ParameterCovariance, Provenance, TrackerRegistration, ValidationRecord
 from .status import RowStatus, StatusCode
 from .update import update_calibration
@@ -28,6 +29,7 @@ __all__ = [
     "evaluate",
     "export_calibration",
     "load_calibration",
+    "predicted_rmse",
     "save_calibration",
     "update_calibration",
 ]

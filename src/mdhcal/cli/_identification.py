@@ -13,12 +13,13 @@ from .._atomic import StagedSet
 from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.files import export_calibration
+from ..calibration.prediction import predicted_rmse
 from ..calibration.records import ValidationRecord
 from ..exceptions import IdentificationError, InputError
 from ..identification.cross_validation import ModelChoice
 from ..identification.parameters import COMPLIANCE, GRAVITY, KINEMATIC, ParameterSet
 from ..identification.problem import build_identification_problem
-from ..identification.result import IdentificationResult, identify, predicted_rmse
+from ..identification.result import IdentificationResult, identify
 from ..measurements import MeasurementSet
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot

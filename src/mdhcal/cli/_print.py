@@ -11,6 +11,7 @@ from ..identification.parameters import COMPLIANCE
 from ..identification.result import IdentificationResult
 from ..identification.robust import outlier_level_text
 from ..units import MM, MM_PER_M
+from ._json import tracker_to_base_json
 
 
 def print_identifiability(result: IdentificationResult, out: TextIO) -> None:
@@ -81,7 +82,7 @@ def _with_std(values, stds, digits: int) -> str:
 def print_measurement_model(result: IdentificationResult, offsets_source: str, out: TextIO, payload_com=None) -> None:
     """Tracker transform, sphere offsets, joint compliances and an identified payload centre of mass [m]
     (relative to ``payload_com``, shape (3,)), each with its one-sigma."""
-    transform = result.transform_tracker_to_base_summary()
+    transform = tracker_to_base_json(result)
     if transform:
         print(
             "tracker-to-base transform (identified; p_base = R p_tracker + t):\n"

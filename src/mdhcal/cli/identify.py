@@ -27,6 +27,7 @@ from ._common import (
 )
 from ._files import read_outliers_comment
 from ._identification import run_identification
+from ._json import result_json
 from ._outputs import SET_RULE, load_data, shown
 from ._print import (
     outlier_line,
@@ -275,7 +276,7 @@ def _compare_with_simulated_outliers(result, source, data_text, out) -> None:
 
 
 def _payload(args: argparse.Namespace, outcome, n_validation: int) -> dict:
-    payload = outcome.result.to_dict()
+    payload = result_json(outcome.result)
     validation = None
     if outcome.validation is not None:
         predicted = None if outcome.predicted_rmse is None else outcome.predicted_rmse * MM_PER_M

@@ -10,6 +10,7 @@ import sys
 from ..calibration.files import check_calibration_set, load_calibration
 from ..units import MM_PER_M
 from ._common import LOSSES, METHODS, Progress, add_json, add_limit_margin, note, reading_table, subparser
+from ._json import result_json
 from ._outputs import SET_RULE, load_data, shown
 from ._print import outlier_line, print_identifiability
 from ._trust import add_accept_untrusted
@@ -92,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     print(outlier_line(outcome.result), file=text)
     print("wrote: " + ", ".join(str(p) for p in outcome.files.values()), file=text)
     if args.json:
-        payload = outcome.result.to_dict()
+        payload = result_json(outcome.result)
         payload["warnings"] += [f"not trustworthy: {f.message}" for f in outcome.beyond_prior]
         payload["problems"] += [f.to_dict() for f in outcome.beyond_prior]
         payload["update"] = {

@@ -1,12 +1,9 @@
-"""The identification result: values, uncertainty, identifiability, metrics, JSON.
+"""The identification result: values, uncertainty, identifiability, metrics, in SI.
 
-:func:`identify` is the one call the command line makes: solve the problem,
-then package the numbers as an :class:`IdentificationResult` whose
-:meth:`~IdentificationResult.to_dict` is the JSON contract::
-
-    parameters (name -> {value, std, unit}), identified, held, unidentifiable
-    (text), unidentifiable_directions ({held, names, coefficients} in mm and deg),
-    rank, condition_number, iterations, method, converged, stop_reason, before, after, ...
+:func:`identify` solves the problem, then packages the numbers as an
+:class:`IdentificationResult`. Its mm/deg JSON form belongs to the command
+line (``mdhcal.cli._json``); the accuracy it predicts on other poses to the
+calibration stage (:func:`mdhcal.calibration.prediction.predicted_rmse`).
 """
 
 from __future__ import annotations
@@ -20,13 +17,11 @@ from .._arrays import read_only
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
-from ..units import DEG_PER_RAD, MM_PER_M
 from .deflection import has_deflection, joint_deflection
 from .identifiability import UnidentifiableDirection
 from .jacobian import predict_points
 from .metrics import Metrics, compute_metrics
 from .parameters import BASE, COMPLIANCE, TARGET, ParameterSet
-from .problem import build_identification_problem
 from .robust import FLAG_ALPHA, flag_outliers, robust_scale
 from .solvers import IdentificationProblem, Iteration, Solution, StopReason, observation_norms, refine_start, solve
 from .trust import Finding, generic_rank, joint_spread, result_problems, result_warnings
@@ -161,79 +156,6 @@ class IdentificationResult:
         gradient = _pose_gradient(self.transform_tracker_to_base)
         cov = gradient @ cov_delta @ gradient.T
         return np.sqrt(np.clip(np.diag(cov), 0.0, None))
-
-    def transform_tracker_to_base_summary(self) -> dict | None:
-        """The identified tracker-to-base transform for JSON: xyz_mm, rpy_deg (URDF) and their std."""
-        std = self.transform_tracker_to_base_std()
-        if std is None:
-            return None
-        transform = self.transform_tracker_to_base
-        return {
-            "xyz_mm": [float(v * MM_PER_M) for v in transform[:3, 3]],
-            "rpy_deg": [float(v * DEG_PER_RAD) for v in matrix_to_rpy(transform[:3, :3])],
-            "xyz_std_mm": [float(v * MM_PER_M) for v in std[:3]],
-            "rpy_std_deg": [float(v * DEG_PER_RAD) for v in std[3:]],
-            "maps": TRACKER_TO_BASE,
-        }
-
-    def to_dict(self) -> dict:
-        """The JSON contract: a writer's form of the result, in mm and deg (factors from :mod:`mdhcal.units`)."""
-        params = {}
-        for i, p in enumerate(self.parameters):
-            if p.name in self.identified:
-                f = p.to_display
-                params[p.name] = {
-                    "value": float(self.values[i] * f),
-                    "std": float(self.std[i] * f),
-                    "unit": p.display_unit,
-                }
-        return {
-            "method": self.method,
-            "parameters": params,
-            "identified": list(self.identified),
-            "held": list(self.held),
-            "unidentifiable": [str(d) for d in self.unidentifiable],
-            "unidentifiable_directions": [
-                {"held": d.held, "names": list(d.names), "coefficients": [float(c) for c in d.display_coefficients()]}
-                for d in self.unidentifiable
-            ],
-            "individually_identifiable": list(self.individually_identifiable),
-            "rank": self.rank,
-            "n_parameters": len(self.parameters),
-            "condition_number": float(self.condition_number),
-            "iterations": self.iterations,
-            "converged": self.converged,
-            "stop_reason": self.stop_reason.value,
-            "variance_factor": self.variance_factor,
-            "history": [
-                {
-                    "iteration": h.iteration,
-                    "residual_rms_mm": h.residual_rms * MM_PER_M,
-                    "lambda": h.damping,
-                    "step_norm": h.step_norm,
-                    "accepted": h.accepted,
-                }
-                for h in self.history
-            ],
-            "target_offsets_mm": [
-                {
-                    "sphere": s + 1,
-                    "xyz_mm": [float(v * MM_PER_M) for v in row],
-                    "std_mm": [float(v * MM_PER_M) for v in std],
-                }
-                for s, (row, std) in enumerate(zip(self.target_offsets, self.target_offsets_std()))
-            ],
-            "frame": self.frame,
-            "base_transform": self.transform_tracker_to_base_summary(),
-            "loss": self.loss,
-            "outliers": [{"pose": pose, "residual_mm": float(residual * MM_PER_M)} for pose, residual in self.outliers],
-            "outlier_level": self.outlier_level,
-            "warnings": list(self.warnings),
-            "problems": [finding.to_dict() for finding in self.problems()],
-            "n_poses": len(self.pose_ids),
-            "before": self.before.to_dict(),
-            "after": self.after.to_dict(),
-        }
 
 
 def pose_errors(residuals: Array) -> Array:
@@ -391,33 +313,3 @@ def residuals_in_base(
         payload = getattr(measurements, "payload_kg", None)
         q = q + joint_deflection(robot, *joint_parameters, q, 0.0 if payload is None else payload, payload_com)
     return measured - predict_points(robot, q, offsets)
-
-
-def predicted_rmse(
-    result: IdentificationResult,
-    nominal: MdhRobot,
-    measurements,
-    sigma: float | None = None,
-    payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
-) -> float:
-    """Comprehensive RMSE the parameter covariance predicts for ``measurements`` [m].
-
-    E|r|^2 = trace(J_f C J_f^T) + 3 sigma^2 per observation, with J_f the columns
-    of the identified parameters at the calibrated model.
-    """
-    problem = build_identification_problem(
-        result.corrected_robot(nominal),
-        measurements,
-        result.parameters,
-        target_offsets=result.target_offsets,
-        frame=getattr(measurements, "frame", "base"),
-        payload_com=payload_com,
-    )
-    if result.transform_tracker_to_base is not None:
-        object.__setattr__(problem, "transform_tracker_to_base_start", np.asarray(result.transform_tracker_to_base))
-    _, jac = problem.evaluate(np.zeros(len(result.parameters)))
-    jf = jac[..., list(result.free)][problem.visible]  # (K, 3, F)
-    model_var = np.einsum("kif,fg,kig->k", jf, result.covariance, jf)
-    noise = problem.sigma if sigma is None else np.full(problem.sigma.shape, sigma)
-    noise_var = 3 * noise[problem.visible] ** 2
-    return float(np.sqrt(np.mean(model_var + noise_var)))

@@ -1,0 +1,58 @@
+"""The accuracy an identification result predicts on other poses, from its parameter covariance.
+
+Beside :mod:`.evaluation` (the accuracy measured on held-out poses): a
+validation records both, and a measured RMSE far above the predicted one says
+the model misses something the data hold.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from ..identification.problem import build_identification_problem
+from ..identification.result import IdentificationResult
+from ..model.robot import MdhRobot
+
+
+def predicted_rmse(
+    result: IdentificationResult,
+    nominal: MdhRobot,
+    measurements,
+    sigma: float | None = None,
+    payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
+) -> float:
+    """Comprehensive RMSE the parameter covariance predicts for ``measurements`` [m].
+
+    E|r|^2 = trace(J_f C J_f^T) + 3 sigma^2 per observation, with J_f the columns
+    of the identified parameters at the calibrated model.
+
+    Args:
+        result: The identification result (its covariance, free columns and model).
+        nominal: The nominal model the result's errors apply to.
+        measurements: The poses to predict (a MeasurementSet; its frame and sigma are used).
+        sigma: Measurement std per axis [m] instead of the data's.
+        payload_com: Payload centre of mass in the flange frame [m], shape (3,).
+
+    Raises:
+        IdentificationError: when the problem of ``measurements`` cannot be built.
+    """
+    problem = build_identification_problem(
+        result.corrected_robot(nominal),
+        measurements,
+        result.parameters,
+        target_offsets=result.target_offsets,
+        frame=getattr(measurements, "frame", "base"),
+        payload_com=payload_com,
+    )
+    if result.transform_tracker_to_base is not None:
+        object.__setattr__(problem, "transform_tracker_to_base_start", np.asarray(result.transform_tracker_to_base))
+    _, jac = problem.evaluate(np.zeros(len(result.parameters)))
+    jf = jac[..., list(result.free)][problem.visible]  # (K, 3, F)
+    model_var = np.einsum("kif,fg,kig->k", jf, result.covariance, jf)
+    noise = problem.sigma if sigma is None else np.full(problem.sigma.shape, sigma)
+    noise_var = 3 * noise[problem.visible] ** 2
+    return float(np.sqrt(np.mean(model_var + noise_var)))
+
+
+__all__ = ["predicted_rmse"]
