@@ -225,9 +225,7 @@ def candidate_pool(
     while len(accepted) < n and drawn < limit:
         size = _batch_size(n - len(accepted), drawn, passed, limit - drawn)
         q = sample_poses(table, size, rng, robot=robot, **sampling)
-        ok = _measurable(robot, q, floor_z_m, tracker_position, acceptance_deg, target_offset)
-        if min_dexterity is not None and ok.any():
-            ok[ok] = flange_dexterity(robot, q[ok]) >= min_dexterity
+        ok = _measurable(robot, q, floor_z_m, tracker_position, acceptance_deg, target_offset, min_dexterity)
         drawn, passed = drawn + size, passed + int(ok.sum())
         accepted = np.concatenate([accepted, q[ok][: n - len(accepted)]], axis=0)
     if len(accepted) < n:
@@ -259,10 +257,15 @@ def _measurable(
     tracker_position: npt.ArrayLike | None,
     acceptance_deg: float,
     target_offset: Sequence[float],
+    min_dexterity: float | None = None,
 ) -> npt.NDArray[np.bool_]:
-    """True where a pose passes the collision checks and, with a tracker, the tracker checks; shape (M,)."""
+    """True where a pose passes the collision checks, with a tracker the tracker checks, and keeps
+    ``min_dexterity`` (None: no bound) away from a singularity; shape (M,)."""
     segments = link_segments(robot, q)  # one FK pass for both checks
     checks = _collision_checks(robot, segments, floor_z_m)
     if tracker_position is not None:
         checks |= _tracker_checks(robot, segments, tracker_position, acceptance_deg, target_offset)
-    return np.logical_and.reduce(list(checks.values()))
+    ok = np.logical_and.reduce(list(checks.values()))
+    if min_dexterity is not None and ok.any():
+        ok[ok] = flange_dexterity(robot, q[ok]) >= min_dexterity
+    return ok

@@ -10,6 +10,33 @@ on the Jacobian blocks of :func:`mdhcal.analysis.information.pool_information`,
 computed once, so the pool is never re-linearised. Whatever the criterion,
 poses nearer a singularity than ``min_dexterity``
 (:func:`mdhcal.analysis.sampling.flange_dexterity`) are never chosen.
+
+The criteria. With J the (3 S n, F) Jacobian of the chosen poses over the F
+identifiable parameters, columns divided by the pool's fixed scale
+(:class:`mdhcal.analysis.information.PoolInformation`), and s_1 >= ... >= s_F
+its singular values:
+
+- ``d`` (D-optimality): log det(J^T J) = 2 sum log s_i.
+- ``o1`` (Borm & Menq 1991): O1 = (s_1 s_2 ... s_F)^(1/F) / sqrt(n)
+  = exp(log det(J^T J) / (2 F)) / sqrt(n), n the number of poses.
+- ``rmse`` (the test-pose criterion of Klimchik et al.): the expected
+  validation RMSE at the ``working`` poses, sqrt(trace(J_W Sigma J_W^T) / (3 M_W)),
+  minimised (:mod:`mdhcal.analysis.working`, which says which columns count).
+
+For a fixed n, O1 is an increasing function of log det, so ``d`` and ``o1``
+pick the same poses; they differ in the value reported.
+
+The search. A greedy start adds, one pose at a time, the candidate with the
+largest log det(I + A_k M^-1 A_k^T) (matrix determinant lemma; A_k the
+candidate's 3S x F block, M the information so far plus a 1e-6 ridge that
+keeps it invertible before it has full rank). Then a Fedorov/DETMAX-style
+exchange visits each chosen pose in turn and swaps it for the pool
+candidate that raises det M the most (the rank-3S addition and removal
+scored together by two 3S x 3S determinants, see :func:`_exchange`),
+until a pass makes no swap or ``max_passes`` is reached (``rmse``: its greedy
+start is already within 1 %, so fewer passes). Each candidate's block is
+computed once; no pose is re-linearised. Greedy steps and exchange visits
+count one each in the progress.
 """
 
 from __future__ import annotations
@@ -93,30 +120,7 @@ def plan_poses(
 ) -> PosePlan:
     """Choose ``n`` poses of ``pool`` that maximise an observability index or minimise the predicted error.
 
-    With J the (3 S n, F) Jacobian of the chosen poses over the F identifiable
-    parameters, columns divided by the pool's fixed scale
-    (:class:`mdhcal.analysis.information.PoolInformation`), and s_1 >= ... >= s_F its singular values:
-
-    - ``d`` (D-optimality): log det(J^T J) = 2 sum log s_i.
-    - ``o1`` (Borm & Menq 1991): O1 = (s_1 s_2 ... s_F)^(1/F) / sqrt(n)
-      = exp(log det(J^T J) / (2 F)) / sqrt(n), n the number of poses.
-
-    - ``rmse`` (the test-pose criterion of Klimchik et al.): the expected
-      validation RMSE at the ``working`` poses, sqrt(trace(J_W Sigma J_W^T) / (3 M_W)),
-      minimised (:mod:`mdhcal.analysis.working`, which says which columns count).
-
-    For a fixed n, O1 is an increasing function of log det, so ``d`` and ``o1``
-    pick the same poses; they differ in the value reported.
-
-    The search: a greedy start adds, one pose at a time, the candidate with the
-    largest log det(I + A_k M^-1 A_k^T) (matrix determinant lemma; A_k the
-    candidate's 3S x F block, M the information so far plus a 1e-6 ridge that
-    keeps it invertible before it has full rank). Then a Fedorov/DETMAX-style
-    exchange visits each chosen pose in turn and swaps it for the pool
-    candidate that raises det M the most (the rank-3S addition and removal
-    scored together by two 3S x 3S determinants, see :func:`_exchange`),
-    until a pass makes no swap or ``max_passes`` is reached. Each candidate's
-    block is computed once; no pose is re-linearised.
+    The criteria and the search are those of the module docstring.
 
     Args:
         robot: The nominal robot (with the sphere offset, unless given).
@@ -124,12 +128,10 @@ def plan_poses(
         n: Number of poses to plan.
         criterion: ``d``, ``o1`` or ``rmse``.
         parameters, target_offsets: See :func:`mdhcal.analysis.information.pool_information`.
-        progress: Called as ``progress(done, total)``; greedy steps and exchange
-            visits count one each, ``total = n (1 + max_passes)``; the last call
-            is ``(total, total)`` even when the exchange stops early.
+        progress: Called as ``progress(done, total)``, ``total = n (1 + max_passes)``; the last
+            call is ``(total, total)`` even when the exchange stops early.
         rng: Shuffles the order of the exchange visits; None for pool order.
-        max_passes: Most exchange passes over the chosen poses (``rmse``: at most
-            :data:`mdhcal.analysis.working.EXCHANGE_PASSES`, its greedy start is already within 1 %).
+        max_passes: Most exchange passes (``rmse``: at most :data:`mdhcal.analysis.working.EXCHANGE_PASSES`).
         working: Working joint values [rad], shape (M_W, N): needed for ``rmse``; with the other
             criteria they only give ``predicted_rmse``.
         sigma: Tracker noise per axis [m] of the prediction.
@@ -141,43 +143,57 @@ def plan_poses(
     Raises:
         ValueError: bad ``criterion``, ``rmse`` without working poses, or ``n`` larger than
             the pool (its poses away from singularities) or too small for the identifiable parameters.
-        IdentificationError: when the best ``n`` poses still leave the
-            information matrix singular.
+        IdentificationError: when the best ``n`` poses still leave the information matrix singular.
     """
-    if criterion not in CRITERIA:
-        raise ValueError(f"unknown criterion {criterion!r}; choose one of {', '.join(CRITERIA)}")
-    if criterion == "rmse" and working is None:
-        raise ValueError("the rmse criterion needs working poses")
+    _check_criterion(criterion, working)
     pool = np.asarray(pool, dtype=float)
     info = pool_information(robot, pool, parameters=parameters, target_offsets=target_offsets)
     _check_plan_size(n, info.blocks.shape)
     dexterity = flange_dexterity(robot, pool)
-    allowed = np.ones(len(pool), bool) if min_dexterity is None else dexterity >= min_dexterity
+    allowed = _away_from_singularities(dexterity, min_dexterity, n)
+    judge = _working_judge(robot, info, working, sigma, target_offsets, prior)
+    chosen, history = _search(
+        info.blocks, n, max_passes, rng, progress, allowed, judge if criterion == "rmse" else None
+    )
+    plan = _pose_plan(info, pool, chosen, history, criterion, float(dexterity[chosen].min()))
+    if judge is None:
+        return plan
+    rmse = judge.rmse(np.einsum("nrf,nrg->fg", info.blocks[chosen], info.blocks[chosen]))
+    return replace(plan, predicted_rmse=rmse, value=rmse if criterion == "rmse" else plan.value)
+
+
+def _working_judge(
+    robot: MdhRobot,
+    info: PoolInformation,
+    working: npt.ArrayLike | None,
+    sigma: float,
+    target_offsets: npt.ArrayLike | None,
+    prior: dict[str, float] | None,
+) -> _working.WorkingCriterion | None:
+    """The predicted validation RMSE at the ``working`` poses (:mod:`.working`), or None without them."""
+    if working is None:
+        return None
+    prior = DEFAULT_PRIOR if prior is None else prior
+    return _working.working_criterion(robot, info, working, sigma=sigma, target_offsets=target_offsets, prior=prior)
+
+
+def _check_criterion(criterion: str, working: npt.ArrayLike | None) -> None:
+    """``criterion`` must be one of :data:`CRITERIA`; ``rmse`` needs the working poses."""
+    if criterion not in CRITERIA:
+        raise ValueError(f"unknown criterion {criterion!r}; choose one of {', '.join(CRITERIA)}")
+    if criterion == "rmse" and working is None:
+        raise ValueError("the rmse criterion needs working poses")
+
+
+def _away_from_singularities(dexterity: Array, min_dexterity: float | None, n: int) -> npt.NDArray[np.bool_]:
+    """The candidates whose flange dexterity (K,) is at least ``min_dexterity``; at least ``n`` of them."""
+    allowed = np.ones(len(dexterity), bool) if min_dexterity is None else dexterity >= min_dexterity
     if allowed.sum() < n:
         raise ValueError(
-            f"only {int(allowed.sum())} of {len(pool)} candidates keep away from singularities "
+            f"only {int(allowed.sum())} of {len(dexterity)} candidates keep away from singularities "
             f"(flange dexterity >= {min_dexterity:g}); {n} poses wanted"
         )
-    judge = None
-    if working is not None:
-        judge = _working.working_criterion(
-            robot,
-            info,
-            working,
-            sigma=sigma,
-            target_offsets=target_offsets,
-            prior=DEFAULT_PRIOR if prior is None else prior,
-        )
-    search_judge = judge if criterion == "rmse" else None
-    chosen, history = _search(info.blocks, n, max_passes, rng, progress, allowed, search_judge)
-    plan = _pose_plan(info, pool, chosen, history, criterion)
-    rmse = float("nan") if judge is None else judge.rmse(np.einsum("nrf,nrg->fg", *(info.blocks[chosen],) * 2))
-    return replace(
-        plan,
-        predicted_rmse=rmse,
-        value=rmse if criterion == "rmse" else plan.value,
-        dexterity=float(dexterity[chosen].min()),
-    )
+    return allowed
 
 
 def _check_plan_size(n: int, shape: tuple[int, int, int]) -> None:
@@ -218,8 +234,13 @@ def _search(
     return chosen, history
 
 
-def _pose_plan(info: PoolInformation, pool: Array, chosen: Array, history: list[float], criterion: str) -> PosePlan:
-    """The plan of the poses ``chosen`` of ``pool`` (K, N), scored by ``info``, ``history`` in the criterion."""
+def _pose_plan(
+    info: PoolInformation, pool: Array, chosen: Array, history: list[float], criterion: str, dexterity: float
+) -> PosePlan:
+    """The plan of the poses ``chosen`` of ``pool`` (K, N), scored by ``info``, ``history`` in the criterion.
+
+    ``dexterity`` is the least flange dexterity of the chosen poses; the predicted RMSE is left NaN.
+    """
     n, f = len(chosen), info.blocks.shape[2]
     scores = info.scores(chosen)
     to_criterion = (lambda v: v) if criterion in ("d", "rmse") else (lambda v: o1_index(v, f, n))
@@ -235,6 +256,7 @@ def _pose_plan(info: PoolInformation, pool: Array, chosen: Array, history: list[
         parameters=info.parameters,
         held=info.held,
         scale=info.scale,
+        dexterity=dexterity,
     )
 
 
