@@ -18,6 +18,8 @@ from .parameters import (
     ParameterSet,
     base_parameters,
     compliance_parameters,
+    gravity_parameters,
+    scale_parameters,
     target_parameters,
 )
 
@@ -66,6 +68,36 @@ def default_parameters(
         parameters = parameters + target_parameters(n_targets)
     if compliance:
         parameters = parameters + compliance_parameters(compliance)
+    return parameters
+
+
+def default_columns(
+    nominal: MdhRobot,
+    frame: str,
+    identify_targets: bool,
+    n_targets: int,
+    payload: Array,
+    compliance: tuple[int, ...],
+    gravity: tuple[int, ...],
+    identify_payload_com: bool,
+    scale: tuple[int, ...],
+) -> ParameterSet:
+    """The columns when none are given: :func:`default_parameters`, then the gravity and scale columns asked for.
+
+    Args:
+        nominal: The nominal model (its masses give the gravity base).
+        frame, identify_targets, n_targets: As :func:`default_parameters`.
+        payload: Payload per pose [kg], shape (M,): payload columns when it varies.
+        compliance, gravity, identify_payload_com, scale: As
+            :func:`mdhcal.identification.problem.build_identification_problem`.
+    """
+    parameters = default_parameters(nominal.table, frame, identify_targets, n_targets, compliance)
+    if gravity:
+        varies = len(np.unique(payload)) > 1
+        kind = ("identified" if identify_payload_com else "known") if varies else "none"
+        parameters = parameters + gravity_parameters(nominal, gravity, payload=kind)
+    if scale:
+        parameters = parameters + scale_parameters(scale)
     return parameters
 
 

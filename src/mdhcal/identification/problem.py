@@ -26,7 +26,7 @@ from ..exceptions import IdentificationError
 from ..model.compliance import DEFAULT_PAYLOAD_COM
 from ..model.robot import MdhRobot
 from ._problem_inputs import (
-    default_parameters,
+    default_columns,
     measured_in_frame,
     payload_per_pose,
     point_sigma,
@@ -43,9 +43,7 @@ from .parameters import (
     TARGET,
     ParameterSet,
     apply_errors,
-    gravity_parameters,
     kinematic_parameter,
-    scale_parameters,
 )
 
 Array = npt.NDArray[np.float64]
@@ -321,13 +319,9 @@ def build_identification_problem(
     offsets, identify_targets = sphere_offsets(nominal, target_offsets, identify_targets, n_targets, frame)
     payload = payload_per_pose(measurements, len(measured))
     if parameters is None:
-        parameters = default_parameters(nominal.table, frame, identify_targets, n_targets, compliance)
-        if gravity:
-            varies = len(np.unique(payload)) > 1
-            kind = ("identified" if identify_payload_com else "known") if varies else "none"
-            parameters = parameters + gravity_parameters(nominal, gravity, payload=kind)
-        if scale:
-            parameters = parameters + scale_parameters(scale)
+        parameters = default_columns(
+            nominal, frame, identify_targets, n_targets, payload, compliance, gravity, identify_payload_com, scale
+        )
     q = np.asarray(measurements.q, dtype=float)
     visible = np.all(np.isfinite(measured), axis=2)
     return IdentificationProblem(
@@ -345,14 +339,17 @@ def build_identification_problem(
         torques=pose_torques(nominal, measurements, q, len(measured), parameters, torques, payload_com),
         payload_kg=payload,
         payload_com=np.asarray(payload_com, dtype=float).reshape(3),
-        transform_tracker_to_base_start=(
-            _registration_start(nominal, q, measured, visible, offsets) if frame == "tracker" else np.eye(4)
-        ),
+        transform_tracker_to_base_start=_registration_start(nominal, q, measured, visible, offsets, frame),
     )
 
 
-def _registration_start(nominal: MdhRobot, q: Array, measured: Array, visible: Array, offsets: Array) -> Array:
-    """Kabsch fit of the measured (tracker) points onto the nominal (base) ones."""
+def _registration_start(
+    nominal: MdhRobot, q: Array, measured: Array, visible: Array, offsets: Array, frame: str
+) -> Array:
+    """The start of the tracker-to-base transform, shape (4, 4): the identity for base-frame points, else
+    the Kabsch fit of the measured (tracker) points onto the nominal (base) ones."""
+    if frame != "tracker":
+        return np.eye(4)
     predicted = predict_points(nominal, q, offsets)
     if visible.sum() < 3:
         raise IdentificationError("the tracker frame needs at least 3 measured points", points=int(visible.sum()))

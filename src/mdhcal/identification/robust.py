@@ -107,19 +107,13 @@ def flag_outliers(
     Returns:
         The flagged poses, the statistics and the levels.
     """
-    from scipy.special import gammaincc  # scipy.special imports in ~0.1 s, scipy.stats in ~0.5 s
-
     residuals, jacobian, visible = _masked(residuals, jacobian, visible)
     rows = 3 * visible.sum(axis=1)
     tested = rows > 0
     per_pose = 1.0 - (1.0 - alpha) ** (1.0 / max(int(tested.sum()), 1))
     f = jacobian.shape[-1]
     prior = np.zeros((f, f)) if prior is None else np.asarray(prior, dtype=float)
-    norms = np.linalg.norm(residuals, axis=2)
-    scale = robust_scale(norms[visible]) if visible.any() else 1.0
-    squared = (residuals**2).sum(axis=(1, 2)) / scale**2
-    p_values = gammaincc(np.maximum(rows, 1) / 2.0, squared / 2.0)  # chi-square tail, rows dof
-    clean = tested & (p_values >= per_pose)
+    clean, scale = _median_screen(residuals, visible, rows, per_pose)
     statistic, rounds, noise = np.full(len(rows), np.nan), 0, scale**2
     enough = f + int(rows.max(initial=3))  # clean equations needed to judge the others
     while rounds < _FLAG_ROUNDS and rows[clean].sum() > enough:
@@ -131,6 +125,21 @@ def flag_outliers(
         clean = settled
     flagged = np.flatnonzero(tested & ~clean)
     return OutlierTest(read_only(flagged, dtype=int), read_only(statistic), alpha, per_pose, rounds, math.sqrt(noise))
+
+
+def _median_screen(residuals: Array, visible: Array, rows: Array, per_pose: float) -> tuple[Array, float]:
+    """Step 1 of :func:`flag_outliers`: the clean start, shape (M,) bool, and its median-based scale.
+
+    A pose is clean when its squared residual, in that scale, passes the chi-square test of
+    its ``rows`` (3 k_i) degrees of freedom at the level ``per_pose``; poses with no sphere seen are not.
+    """
+    from scipy.special import gammaincc  # scipy.special imports in ~0.1 s, scipy.stats in ~0.5 s
+
+    norms = np.linalg.norm(residuals, axis=2)
+    scale = robust_scale(norms[visible]) if visible.any() else 1.0
+    squared = (residuals**2).sum(axis=(1, 2)) / scale**2
+    p_values = gammaincc(np.maximum(rows, 1) / 2.0, squared / 2.0)  # chi-square tail, rows dof
+    return (rows > 0) & (p_values >= per_pose), scale
 
 
 def _masked(residuals: Array, jacobian: Array, visible: Array) -> tuple[Array, Array, Array]:
