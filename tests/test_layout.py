@@ -17,7 +17,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "mdhcal"
 
 # The stages in data-flow order; a module may import from its own stage and the ones before it.
 STAGES = (
-    ("_version", "exceptions", "units", "_arrays", "_text", "_yaml", "_runs", "_atomic"),
+    ("_version", "exceptions", "units", "_arrays", "_text", "_yaml", "_runs", "_fs", "_atomic"),
     ("model", "resources"),
     ("measurements",),
     ("identification",),

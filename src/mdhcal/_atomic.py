@@ -40,16 +40,21 @@ Single files (:func:`staged_file`) are written beside their target as
 from __future__ import annotations
 
 import contextlib
-import errno
 import os
 import re
-import shutil
 import stat
-import sys
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+# The system calls are module names here: the fault tests replace _exchange and _remove_tree.
+from ._fs import exchange as _exchange
+from ._fs import lock as _lock
+from ._fs import remove_tree as _remove_tree
+from ._fs import sync_dir as _sync_dir
+from ._fs import sync_file as _sync_file
+from ._fs import sync_folder as _sync_folder
+from ._fs import unlock as _unlock
 from ._runs import RUN_ID, new_run_id, read_run_id
 from .exceptions import OutputError
 
@@ -323,90 +328,6 @@ def staged_file(path: str | Path) -> Iterator[Path]:
         raise
     finally:
         _unlock(lock)
-
-
-# --- system calls ---------------------------------------------------------------------------------------------
-
-
-def _exchange(a: Path, b: Path) -> bool:
-    """Swap two directory entries in one step (Linux ``renameat2(RENAME_EXCHANGE)``); False where impossible."""
-    if not sys.platform.startswith("linux"):
-        return False
-    import ctypes
-
-    try:
-        renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
-    except (AttributeError, OSError):
-        return False
-    renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
-    at_cwd, exchange = -100, 2  # AT_FDCWD, RENAME_EXCHANGE
-    if renameat2(at_cwd, os.fsencode(a), at_cwd, os.fsencode(b), exchange) == 0:
-        return True
-    code = ctypes.get_errno()
-    if code in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP, errno.EOPNOTSUPP):
-        return False  # the kernel or the file system cannot exchange
-    raise OSError(code, os.strerror(code), str(b))
-
-
-def _lock(path: Path, target: Path, *, directory: bool = True) -> int | None:
-    """An exclusive ``flock`` on ``path`` (not following a link), or None where there is no flock.
-
-    Raises:
-        OutputError: when another process holds it (a run into ``target`` that is still going).
-    """
-    try:
-        import fcntl
-    except ImportError:
-        return None
-    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | (getattr(os, "O_DIRECTORY", 0) if directory else 0)
-    fd = os.open(path, flags)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        os.close(fd)
-        raise OutputError(
-            f"another mdhcal run is writing {target}; wait for it to finish, or write elsewhere", path=path
-        ) from None
-    return fd
-
-
-def _unlock(fd: int | None) -> None:
-    if fd is not None:
-        os.close(fd)
-
-
-def _remove_tree(path: Path) -> None:
-    """Remove a folder and what it holds; never a link, never through one."""
-    if not stat.S_ISDIR(os.lstat(path).st_mode):
-        raise OutputError("is not a folder; not removed", path=path)
-    shutil.rmtree(path)
-
-
-def _sync_file(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def _sync_folder(folder: Path) -> None:
-    """Every regular file of ``folder``, then the folder itself, to disk."""
-    with os.scandir(folder) as scan:
-        for entry in scan:
-            if entry.is_file(follow_symlinks=False):
-                _sync_file(folder / entry.name)
-    _sync_dir(folder)
-
-
-def _sync_dir(path: Path) -> None:
-    """A folder's entries to disk, where the system can (not every one opens or syncs a folder)."""
-    with contextlib.suppress(OSError):
-        fd = os.open(path, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
 
 
 __all__ = [

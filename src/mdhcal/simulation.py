@@ -118,15 +118,8 @@ def simulate_measurements(
     Returns:
         The set; ``sigma`` is ``noise_mm`` for every row (None when it is 0).
     """
-    if noise_mm < 0.0:
-        raise ValueError(f"noise_mm must be >= 0, got {noise_mm}")
-    q = np.array(q, dtype=float)
-    if q.ndim != 2 or q.shape[1] != true_robot.nq:
-        raise ValueError(f"expected q of shape (M, {true_robot.nq}), got {q.shape}")
+    q, offsets = _checked_inputs(true_robot, q, noise_mm, target_offsets)
     m = len(q)
-    offsets = true_robot.target_offset[None, :] if target_offsets is None else np.asarray(target_offsets, float)
-    if offsets.ndim != 2 or offsets.shape[1] != 3 or len(offsets) == 0:
-        raise ValueError(f"expected target_offsets of shape (S, 3), got {offsets.shape}")
     payload = np.zeros(m) if payload_kg is None else np.broadcast_to(np.asarray(payload_kg, dtype=float), (m,))
     points = _true_points(true_robot, q, offsets, payload, compliance, payload_com, scale)
     points = points + rng.normal(0.0, noise_mm * MM, size=points.shape)
@@ -141,6 +134,25 @@ def simulate_measurements(
         sigma=np.full(m, noise_mm * MM) if noise_mm > 0.0 else None,
         frame="base",
     )
+
+
+def _checked_inputs(
+    true_robot: MdhRobot, q: npt.ArrayLike, noise_mm: float, target_offsets: npt.ArrayLike | None
+) -> tuple[Array, Array]:
+    """The joint values (M, N) [rad] and sphere offsets (S, 3) [m] of :func:`simulate_measurements`, checked.
+
+    Raises:
+        ValueError: for a negative noise or a wrong shape.
+    """
+    if noise_mm < 0.0:
+        raise ValueError(f"noise_mm must be >= 0, got {noise_mm}")
+    q = np.array(q, dtype=float)
+    if q.ndim != 2 or q.shape[1] != true_robot.nq:
+        raise ValueError(f"expected q of shape (M, {true_robot.nq}), got {q.shape}")
+    offsets = true_robot.target_offset[None, :] if target_offsets is None else np.asarray(target_offsets, float)
+    if offsets.ndim != 2 or offsets.shape[1] != 3 or len(offsets) == 0:
+        raise ValueError(f"expected target_offsets of shape (S, 3), got {offsets.shape}")
+    return q, offsets
 
 
 def _true_points(
