@@ -23,7 +23,7 @@ from mdhcal.calibration.compensation import (
     CompensationResult,
     Deflection,
     cartesian_target_columns,
-    corrected_joint_commands,
+    solve_joint_commands,
 )
 from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
 
@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"max {uncorrected.max() * 1e3:.3f} mm")
 
     start = time.perf_counter()
-    result = corrected_joint_commands(nominal, calibrated, q_nominal)
+    result = solve_joint_commands(nominal, calibrated, q_nominal)
     seconds = time.perf_counter() - start
     _report("rigid", result, seconds, nominal, calibrated)
 
@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         return COMPLIANCE * calibrated.gravity_torques(q)
 
     start = time.perf_counter()
-    flexible = corrected_joint_commands(nominal, calibrated, q_nominal, deflection=deflection)
+    flexible = solve_joint_commands(nominal, calibrated, q_nominal, deflection=deflection)
     seconds = time.perf_counter() - start
     _report("with gravity deflection hook", flexible, seconds, nominal, calibrated, deflection)
     return 0

@@ -96,3 +96,20 @@ class PoolTooSmall(MdhcalError, ValueError):
     def __init__(self, reason: str, *, found: int, wanted: int) -> None:
         self.found, self.wanted = found, wanted
         super().__init__(reason)
+
+
+class PayloadRequiredError(InputError):
+    """A prediction of a calibration whose joint deflection depends on the payload, asked without one.
+
+    Attributes:
+        parameters: The parameters whose deflection needs the payload (``c2``, ``g3_pm``, ...).
+    """
+
+    def __init__(self, parameters: tuple[str, ...], *, path: str | Path | None = None) -> None:
+        self.parameters = tuple(parameters)
+        super().__init__(
+            f"the calibration's joint deflection depends on the payload ({', '.join(self.parameters)}), "
+            "but no payload_kg was given (give the payload in kg, 0 for none)",
+            path=path,
+            field="payload_kg",
+        )

@@ -9,7 +9,7 @@ from mdhcal import MdhRobot, MdhTable
 from mdhcal.analysis.candidates import candidate_pool
 from mdhcal.analysis.planning import plan_poses
 from mdhcal.analysis.sampling import MIN_DEXTERITY, characteristic_length, flange_dexterity
-from mdhcal.calibration.compensation import corrected_joint_commands
+from mdhcal.calibration.compensation import solve_joint_commands
 from mdhcal.cli._analysis import run_plan
 from mdhcal.simulation import sample_poses, true_table
 
@@ -61,7 +61,7 @@ def test_planned_poses_pass_compensates_singularity_checks(table: MdhTable, crit
     plan = run_plan(table, 50, pool_size=2000, criterion=criterion, seed=1, target_offsets=[OFFSET]).plan
     assert plan.dexterity >= MIN_DEXTERITY
     assert flange_dexterity(nominal, plan.q).min() == pytest.approx(plan.dexterity)
-    result = corrected_joint_commands(nominal, calibrated, plan.q)
+    result = solve_joint_commands(nominal, calibrated, plan.q)
     assert result.n_ok == 50, [s for s in result.status_text if s != "ok"]
 
 
@@ -72,6 +72,6 @@ def test_without_the_bound_the_plan_takes_a_pose_compensate_refuses(table: MdhTa
     pool = candidate_pool(table, 2000, rng_pool, target_offset=OFFSET, robot=nominal, min_dexterity=None)
     plan = plan_poses(nominal, pool, 50, rng=rng_plan, min_dexterity=None)
     assert plan.dexterity < MIN_DEXTERITY
-    assert corrected_joint_commands(nominal, calibrated, plan.q).n_ok < 50
+    assert solve_joint_commands(nominal, calibrated, plan.q).n_ok < 50
     with pytest.raises(ValueError, match="keep away from singularities"):
         plan_poses(nominal, pool[flange_dexterity(nominal, pool) < MIN_DEXTERITY][:60], 50)

@@ -15,7 +15,7 @@ from mdhcal.calibration.compensation import (
     DEFAULT_POSITION_TOLERANCE,
     CompensationResult,
     cartesian_target_columns,
-    corrected_joint_commands,
+    solve_joint_commands,
 )
 from mdhcal.calibration.status import RowStatus, StatusCode
 from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
@@ -64,7 +64,7 @@ def _angle(first: np.ndarray, second: np.ndarray) -> np.ndarray:
 
 def test_true_robot_at_corrected_commands_reaches_nominal_promise(nominal, true_robot, table) -> None:
     q_nom = _well_posed_poses(table, 100)
-    result = corrected_joint_commands(nominal, true_robot, q_nom)
+    result = solve_joint_commands(nominal, true_robot, q_nom)
     assert result.status_text == ("ok",) * 100 and result.ok.all()
     assert all(s.ok and s.code is StatusCode.OK and s.reasons == () for s in result.status)
     promise = _fk(table, q_nom)
@@ -87,7 +87,7 @@ def test_true_robot_at_corrected_commands_reaches_nominal_promise(nominal, true_
 
 def test_cartesian_targets_are_nominal_fk_of_commands(nominal, true_robot, table) -> None:
     q_nom = _well_posed_poses(table, 30, seed=11)
-    result = corrected_joint_commands(nominal, true_robot, q_nom)
+    result = solve_joint_commands(nominal, true_robot, q_nom)
     np.testing.assert_allclose(result.cartesian_targets, _fk(table, result.q_commands), atol=1e-12)
     shift = np.linalg.norm(result.cartesian_targets[:, :3, 3] - _fk(table, q_nom)[:, :3, 3], axis=1)
     assert shift.mean() > 1e-3  # the corrected targets really differ from the program's
@@ -95,7 +95,7 @@ def test_cartesian_targets_are_nominal_fk_of_commands(nominal, true_robot, table
 
 def test_identical_models_need_no_correction(nominal, table) -> None:
     q_nom = _well_posed_poses(table, 20, seed=3)
-    result = corrected_joint_commands(nominal, nominal, q_nom)
+    result = solve_joint_commands(nominal, nominal, q_nom)
     np.testing.assert_array_equal(result.q_commands, q_nom)
     assert result.ok.all() and not result.iterations.any()
     assert result.position_error.max() < 1e-12
@@ -111,7 +111,7 @@ def test_joint_offsets_are_undone_exactly_and_limits_reported(nominal, table) ->
             [10.0, 20.0, -60.0, 30.0, 40.0, 5.0],
         ]
     )
-    result = corrected_joint_commands(nominal, calibrated, q_nom)
+    result = solve_joint_commands(nominal, calibrated, q_nom)
     np.testing.assert_allclose(result.q_commands, q_nom + np.deg2rad([0.0, -0.1, 0.0, 0.0, 0.1, 0.0]), atol=1e-9)
     assert result.status_text == (
         "outside joint limits: joint_5 = 122.550 deg > 122.500 deg",
@@ -130,7 +130,7 @@ def test_joint_offsets_are_undone_exactly_and_limits_reported(nominal, table) ->
 def test_a_target_outside_the_joint_limits_is_not_ok(nominal, true_robot, table) -> None:
     q_nom = np.deg2rad([[10.0, 20.0, -60.0, 30.0, 40.0, 5.0], [10.0, 95.0, -60.0, 30.0, 40.0, 5.0]])
     assert q_nom[1, 1] > table.upper_limits[1]  # 95 deg, past joint 2's upper limit of 85 deg
-    result = corrected_joint_commands(nominal, true_robot, q_nom)
+    result = solve_joint_commands(nominal, true_robot, q_nom)
     assert result.ok.tolist() == [True, False] and result.position_error[1] < DEFAULT_POSITION_TOLERANCE  # computed
     target = result.status[1].reasons[0]
     assert target.code is StatusCode.TARGET_OUTSIDE_LIMITS and (target.joint, target.name) == (1, "joint_2")
@@ -142,7 +142,7 @@ def test_a_target_outside_the_joint_limits_is_not_ok(nominal, true_robot, table)
     at_limit[0, 1] = table.upper_limits[1] + 1e-10  # written at the limit: inside
     assert not any(
         r.code is StatusCode.TARGET_OUTSIDE_LIMITS
-        for r in corrected_joint_commands(nominal, true_robot, at_limit).status[0].reasons
+        for r in solve_joint_commands(nominal, true_robot, at_limit).status[0].reasons
     )
 
 
@@ -157,7 +157,7 @@ def test_unreachable_target_at_stretched_elbow_is_not_ok(nominal, true_robot, ta
     true_max = max(reach(true_robot.table, q3) for q3 in STRETCHED_ELBOW + np.linspace(-0.01, 0.01, 201))
     assert reach(table, STRETCHED_ELBOW) > true_max + 1e-3
     q_nom = np.array([[0.3, 0.2, STRETCHED_ELBOW, 0.5, 0.7, 0.1]])
-    result = corrected_joint_commands(nominal, true_robot, q_nom)
+    result = solve_joint_commands(nominal, true_robot, q_nom)
     assert not result.ok[0]
     text = result.status_text[0]
     assert text.startswith("no convergence: ") and text.endswith(" after 20 iterations")
@@ -171,7 +171,7 @@ def test_unreachable_target_at_stretched_elbow_is_not_ok(nominal, true_robot, ta
 
 def test_iteration_limit_reports_the_remaining_error(nominal, true_robot, table) -> None:
     q_nom = _well_posed_poses(table, 10, seed=5)
-    untouched = corrected_joint_commands(nominal, true_robot, q_nom, max_iterations=0)
+    untouched = solve_joint_commands(nominal, true_robot, q_nom, max_iterations=0)
     np.testing.assert_array_equal(untouched.q_commands, q_nom)
     miss = np.linalg.norm(_fk(true_robot.table, q_nom)[:, :3, 3] - _fk(table, q_nom)[:, :3, 3], axis=1)
     np.testing.assert_allclose(untouched.position_error, miss, atol=1e-12)
@@ -180,7 +180,7 @@ def test_iteration_limit_reports_the_remaining_error(nominal, true_robot, table)
         s == f"no convergence: {m * 1e3:.3g} mm / {np.rad2deg(a):.3g} deg after 0 iterations"
         for s, m, a in zip(untouched.status_text, miss, untouched.orientation_error, strict=True)
     )
-    one_step = corrected_joint_commands(nominal, true_robot, q_nom, max_iterations=1)
+    one_step = solve_joint_commands(nominal, true_robot, q_nom, max_iterations=1)
     assert not one_step.ok.any() and (one_step.position_error < 0.01 * miss).all()
 
 
@@ -191,7 +191,7 @@ def test_a_stalled_row_stops_with_a_status_and_finite_values(nominal, true_robot
     stuck = np.deg2rad([50.7, -36.97, -90.12, 131.86, -60.24, 6.19])
     well_posed = _well_posed_poses(table, 2, seed=3)
     q_nom = np.vstack([well_posed[0], stuck, well_posed[1]])
-    result = corrected_joint_commands(nominal, true_robot, q_nom, max_iterations=max_iterations)
+    result = solve_joint_commands(nominal, true_robot, q_nom, max_iterations=max_iterations)
     for name in ("q_commands", "cartesian_targets", "position_error", "orientation_error"):
         assert np.all(np.isfinite(getattr(result, name))), name
     assert result.ok.tolist() == [True, False, True]
@@ -204,14 +204,14 @@ def test_a_stalled_row_stops_with_a_status_and_finite_values(nominal, true_robot
     reached, promise = _fk(true_robot.table, result.q_commands[1:2]), _fk(table, q_nom[1:2])
     miss = np.linalg.norm(reached[0, :3, 3] - promise[0, :3, 3])
     assert 1e-3 < miss < 3e-3 and result.position_error[1] == pytest.approx(miss, abs=1e-12)  # the last iterate
-    alone = corrected_joint_commands(nominal, true_robot, well_posed, max_iterations=max_iterations)
+    alone = solve_joint_commands(nominal, true_robot, well_posed, max_iterations=max_iterations)
     np.testing.assert_array_equal(result.q_commands[[0, 2]], alone.q_commands)
     np.testing.assert_array_equal(result.iterations[[0, 2]], alone.iterations)
 
 
 def test_near_wrist_singularity_a_large_correction_is_flagged(nominal, true_robot) -> None:
     q_nom = np.array([[0.3, 0.2, -0.5, 0.5, 0.5 * DEG, 0.1]])
-    result = corrected_joint_commands(nominal, true_robot, q_nom)
+    result = solve_joint_commands(nominal, true_robot, q_nom)
     assert result.position_error[0] < DEFAULT_POSITION_TOLERANCE  # solved, but joints 4 and 6 swing
     moves = np.rad2deg(np.abs(result.q_commands[0] - q_nom[0]))
     assert moves[3] > 5.0 and moves[5] > 5.0
@@ -223,7 +223,7 @@ def test_near_wrist_singularity_a_large_correction_is_flagged(nominal, true_robo
     assert result.status_text[0] == "correction too large (max 5.000 deg): " + ", ".join(
         f"joint_{j + 1} moves {moves[j]:.3f} deg" for j in np.flatnonzero(moves > 5.0)
     )
-    assert corrected_joint_commands(nominal, true_robot, q_nom, max_correction=np.inf).ok.all()
+    assert solve_joint_commands(nominal, true_robot, q_nom, max_correction=np.inf).ok.all()
 
 
 def test_a_prismatic_joint_is_reported_in_mm(table: MdhTable) -> None:
@@ -233,14 +233,14 @@ def test_a_prismatic_joint_is_reported_in_mm(table: MdhTable) -> None:
     calibrated_table = replace(nominal_table, links=(replace(slide, d=slide.d + 0.002), *table.links[1:]))
     nominal, calibrated = MdhRobot.from_table(nominal_table), MdhRobot.from_table(calibrated_table)
     q_nom = np.array([[0.0, 0.3, -0.5, 0.5, 0.7, 0.1], [0.1, 0.3, -0.5, 0.5, 0.7, 0.1]])
-    result = corrected_joint_commands(nominal, calibrated, q_nom)
+    result = solve_joint_commands(nominal, calibrated, q_nom)
     assert result.joint_types == ("prismatic",) + ("revolute",) * 5
     assert result.position_error.max() < DEFAULT_POSITION_TOLERANCE and result.ok.tolist() == [False, True]
     (below,) = result.status[0].reasons
     assert below.value == result.q_commands[0, 0] < 0.0 and below.limit == 0.0  # SI: metres
     assert result.status_text[0] == f"outside joint limits: joint_1 = {result.q_commands[0, 0] * 1e3:.3f} mm < 0.000 mm"
     # 0.3 mm on the slide, 0.3 mrad on the revolute joints: each bound in its own unit
-    tight = corrected_joint_commands(nominal, calibrated, q_nom[1:], max_correction=3e-4, max_prismatic_correction=3e-4)
+    tight = solve_joint_commands(nominal, calibrated, q_nom[1:], max_correction=3e-4, max_prismatic_correction=3e-4)
     change = np.abs(tight.q_commands[0] - q_nom[1])
     units = [("mm", 1e3)] + [("deg", 180.0 / np.pi)] * 5
     far = np.flatnonzero(change > 3e-4)
@@ -264,7 +264,7 @@ def test_deflection_hook(nominal, true_robot, table) -> None:
         shapes.append(q.shape)
         return _deflection(q)
 
-    result = corrected_joint_commands(nominal, true_robot, q_nom, deflection=recorded)
+    result = solve_joint_commands(nominal, true_robot, q_nom, deflection=recorded)
     assert result.ok.all() and shapes[0] == (40, 6) and all(s[1] == 6 for s in shapes)
     q_arm = result.q_commands + _deflection(result.q_commands)
     reached, promise = _fk(true_robot.table, q_arm), _fk(table, q_nom)
@@ -272,13 +272,13 @@ def test_deflection_hook(nominal, true_robot, table) -> None:
     assert _angle(reached[:, :3, :3], promise[:, :3, :3]).max() <= DEFAULT_ORIENTATION_TOLERANCE
     # solved tightly, the deflected arm sits where the rigid solution puts it (same IK in q + dq)
     tight = {"position_tolerance": 1e-11, "orientation_tolerance": 1e-11}
-    rigid = corrected_joint_commands(nominal, true_robot, q_nom, **tight)
-    flexible = corrected_joint_commands(nominal, true_robot, q_nom, deflection=_deflection, **tight)
+    rigid = solve_joint_commands(nominal, true_robot, q_nom, **tight)
+    flexible = solve_joint_commands(nominal, true_robot, q_nom, deflection=_deflection, **tight)
     assert rigid.ok.all() and flexible.ok.all()
     np.testing.assert_allclose(flexible.q_commands + _deflection(flexible.q_commands), rigid.q_commands, atol=1e-8)
     assert np.abs(flexible.q_commands - rigid.q_commands).max() > 1e-3
     with pytest.raises(CompensationError, match="deflection returned shape"):
-        corrected_joint_commands(nominal, true_robot, q_nom, deflection=lambda q: q[:, :3])
+        solve_joint_commands(nominal, true_robot, q_nom, deflection=lambda q: q[:, :3])
 
 
 def test_error_jacobian_matches_finite_differences(true_robot, table, rng) -> None:
@@ -315,7 +315,7 @@ def test_rpy_columns_match_scipy_extrinsic_xyz(rng) -> None:
 
 def test_rows_and_read_only_result(nominal, true_robot, table) -> None:
     q_nom = np.deg2rad([[10.0, 20.0, -60.0, 30.0, 40.0, 5.0], [10.0, 20.0, -60.0, 30.0, 122.49, 5.0]])
-    result = corrected_joint_commands(nominal, true_robot, q_nom)
+    result = solve_joint_commands(nominal, true_robot, q_nom)
     rows = result.to_rows()
     assert len(rows) == 2 and list(rows[0])[:6] == [f"q{j}_deg" for j in range(1, 7)]
     assert list(rows[0])[6:] == [
@@ -356,13 +356,13 @@ def test_rows_and_read_only_result(nominal, true_robot, table) -> None:
 def test_bad_input_is_refused(nominal, table) -> None:
     q = np.zeros((2, 6))
     with pytest.raises(CompensationError, match=r"shape \(N, 6\), got \(2, 5\)"):
-        corrected_joint_commands(nominal, nominal, q[:, :5])
+        solve_joint_commands(nominal, nominal, q[:, :5])
     with pytest.raises(CompensationError, match="not finite in row 1"):
-        corrected_joint_commands(nominal, nominal, np.array([[0.0] * 6, [np.nan] + [0.0] * 5]))
+        solve_joint_commands(nominal, nominal, np.array([[0.0] * 6, [np.nan] + [0.0] * 5]))
     with pytest.raises(CompensationError, match="tolerances must be positive"):
-        corrected_joint_commands(nominal, nominal, q, position_tolerance=0.0)
+        solve_joint_commands(nominal, nominal, q, position_tolerance=0.0)
     renamed = replace(table, links=tuple(replace(link, joint_name=f"axis_{i}") for i, link in enumerate(table.links)))
     with pytest.raises(CompensationError, match="differ from calibrated"):
-        corrected_joint_commands(nominal, MdhRobot.from_table(renamed), q)
-    empty = corrected_joint_commands(nominal, nominal, np.empty((0, 6)))
+        solve_joint_commands(nominal, MdhRobot.from_table(renamed), q)
+    empty = solve_joint_commands(nominal, nominal, np.empty((0, 6)))
     assert empty.q_commands.shape == (0, 6) and empty.status == () and empty.to_rows() == []

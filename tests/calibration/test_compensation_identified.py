@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from mdhcal import MdhRobot, MdhTable
-from mdhcal.calibration.compensation import corrected_joint_commands
+from mdhcal.calibration.compensation import solve_joint_commands
 from mdhcal.identification.problem import build_identification_problem
 from mdhcal.identification.result import identify
 from mdhcal.simulation import sample_poses, simulate_measurements, true_table
@@ -24,7 +24,7 @@ def test_identified_model_compensates_the_true_robot(table: MdhTable) -> None:
     result = identify(build_identification_problem(nominal, data, target_offsets=OFFSETS))
     calibrated = result.corrected_robot(nominal)
     q_targets = sample_poses(table, 100, rng, wrist_range_deg=150.0)
-    commands = corrected_joint_commands(nominal, calibrated, q_targets)
+    commands = solve_joint_commands(nominal, calibrated, q_targets)
     ok = commands.ok
     assert ok.sum() >= 95, commands.status
     promise = nominal.flange_poses(q_targets[ok])
@@ -48,7 +48,7 @@ def test_one_sphere_cannot_see_the_flange_roll(table: MdhTable) -> None:
     result = identify(build_identification_problem(nominal, data, target_offsets=OFFSETS[:1]))
     assert "dtheta6" in result.held
     q_targets = sample_poses(table, 50, rng, wrist_range_deg=150.0)
-    commands = corrected_joint_commands(nominal, result.corrected_robot(nominal), q_targets)
+    commands = solve_joint_commands(nominal, result.corrected_robot(nominal), q_targets)
     ok = commands.ok
     point = np.linalg.norm(
         true.measured_points(commands.q_commands[ok]) - nominal.measured_points(q_targets[ok]), axis=1

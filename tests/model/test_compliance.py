@@ -7,7 +7,7 @@ import pytest
 
 from mdhcal import MdhRobot, MdhTable
 from mdhcal.calibration.calibration import Calibration
-from mdhcal.calibration.compensation import corrected_joint_commands
+from mdhcal.calibration.compensation import solve_joint_commands
 from mdhcal.calibration.files import load_calibration, save_calibration
 from mdhcal.identification.problem import build_identification_problem
 from mdhcal.identification.result import identify, residuals_in_base
@@ -78,7 +78,7 @@ def test_compensation_with_compliance_reaches_a_210_kg_target(loaded_cell, table
     calibrated = calibration.corrected_robot()
     q_targets = sample_poses(table, 30, np.random.default_rng(8))
     hook = deflection_function(calibrated, calibration.compliance, payload_kg=210.0)
-    commands = corrected_joint_commands(nominal, calibrated, q_targets, deflection=hook)
+    commands = solve_joint_commands(nominal, calibrated, q_targets, deflection=hook)
     ok = commands.ok
     assert ok.sum() >= 25
     promise = nominal.measured_points(q_targets[ok])
@@ -86,7 +86,7 @@ def test_compensation_with_compliance_reaches_a_210_kg_target(loaded_cell, table
     reached = true.measured_points(q_true + deflection(true, q_true, SIMULATOR_COMPLIANCE, 210.0))
     assert np.linalg.norm(reached - promise, axis=1).max() < 0.05e-3
     # without compliance in the compensation, the 210 kg target misses by about a millimetre
-    rigid = corrected_joint_commands(nominal, calibrated, q_targets[ok])
+    rigid = solve_joint_commands(nominal, calibrated, q_targets[ok])
     q_rigid = rigid.q_commands
     missed = true.measured_points(q_rigid + deflection(true, q_rigid, SIMULATOR_COMPLIANCE, 210.0))
     assert np.linalg.norm(missed - promise, axis=1).mean() > 0.3e-3

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from .calibration import Calibration
-from .compensation import CompensationResult, corrected_joint_commands
+from .compensation import CompensationResult, solve_joint_commands
 from .evaluation import Evaluation, evaluate
 from .files import export_calibration, load_calibration, save_calibration
-from .payloads import Compensation, compensate
+from .payloads import Compensation, compensate, corrected_joint_commands
 from .records import IdentificationRecord, ParameterCovariance, Provenance, TrackerRegistration, ValidationRecord
 from .status import RowStatus, StatusCode
 from .update import update_calibration
@@ -29,5 +29,6 @@ __all__ = [
     "export_calibration",
     "load_calibration",
     "save_calibration",
+    "solve_joint_commands",
     "update_calibration",
 ]

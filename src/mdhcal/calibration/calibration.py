@@ -19,9 +19,11 @@ import numpy.typing as npt
 
 from .._arrays import read_only
 from .._version import __version__
+from ..exceptions import InputError, PayloadRequiredError
 from ..identification.deflection import joint_deflection
-from ..identification.parameters import COMPLIANCE, DEFLECTION_GROUPS, ParameterSet, apply_errors
+from ..identification.parameters import COMPLIANCE, DEFLECTION_GROUPS, GRAVITY, ParameterSet, apply_errors
 from ..identification.result import IdentificationResult, residuals_in_base
+from ..model.gravity import PAYLOAD_LABELS
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from . import _file_format
@@ -134,9 +136,97 @@ class Calibration:
         """Whether the calibration holds a joint deflection (compliance, gravity or scale)."""
         return any(p.group in DEFLECTION_GROUPS for p in self.parameters)
 
-    def joint_deflection(self, q: npt.ArrayLike, payload_kg: npt.ArrayLike = 0.0) -> Array:
-        """``dq`` [rad, m] of the calibrated arm at commands ``q`` (M, n) and payloads [kg], shape (M, n)."""
-        return joint_deflection(self.corrected_robot(), *self.joint_parameters, q, payload_kg, self.payload_com)
+    @property
+    def payload_parameters(self) -> tuple[str, ...]:
+        """The non-zero parameters whose joint deflection depends on the payload: ``c<j>``, ``g<j>_pm*``."""
+        return tuple(
+            p.name
+            for p, v in zip(self.parameters, self.values)
+            if v != 0.0 and (p.group == COMPLIANCE or (p.group == GRAVITY and p.kind in PAYLOAD_LABELS))
+        )
+
+    def joint_deflection(self, q: npt.ArrayLike, payload_kg: npt.ArrayLike | None = None) -> Array:
+        """The joint deflection of the full model: the arm sits at ``q + dq`` when commanded ``q``.
+
+        ``dq`` sums the identified compliance (``c<j>`` times the gravity torque), gravity
+        (``g<j>_*`` times its regressor column) and scale (``s<j> q_j``) terms
+        (:mod:`mdhcal.identification.deflection`), with the payload's centre of mass
+        :attr:`payload_com`. Pinocchio users place the corrected model (the URDF of
+        :attr:`corrected_table`, the physical geometry) at ``q + dq``.
+
+        Args:
+            q: Commanded joint values [rad or m], shape (n,) or (M, n).
+            payload_kg: Payload [kg], scalar or shape (M,); may be omitted only when the
+                deflection does not depend on it (no :attr:`payload_parameters`).
+
+        Returns:
+            ``dq`` [rad or m per joint], the shape of ``q``; zeros for a geometric calibration.
+
+        Raises:
+            PayloadRequiredError: when the deflection depends on the payload and none is given.
+            InputError: on joint values or payloads of the wrong shape, not finite, or negative.
+        """
+        joints, payload = self.prediction_inputs(q, payload_kg)
+        dq = joint_deflection(self.corrected_robot(), *self.joint_parameters, joints, payload, self.payload_com)
+        return dq if np.ndim(q) == 2 else dq[0]
+
+    def flange_pose(self, q: npt.ArrayLike, payload_kg: npt.ArrayLike | None = None) -> Array:
+        """The full model's flange pose: the corrected chain at the deflected joints ``q + dq(q, payload)``.
+
+        Args:
+            q: Commanded joint values [rad or m], shape (n,) or (M, n).
+            payload_kg: As in :meth:`joint_deflection`.
+
+        Returns:
+            ``transform_flange_to_base`` [m], shape (4, 4), or (M, 4, 4) for a batch.
+
+        Raises:
+            PayloadRequiredError, InputError: as :meth:`joint_deflection`.
+        """
+        joints, payload = self.prediction_inputs(q, payload_kg)
+        robot = self.corrected_robot()
+        deflected = joints + joint_deflection(robot, *self.joint_parameters, joints, payload, self.payload_com)
+        poses = robot.flange_poses(deflected)
+        return poses if np.ndim(q) == 2 else poses[0]
+
+    def target_points(self, q: npt.ArrayLike, payload_kg: npt.ArrayLike | None = None) -> Array:
+        """The full model's measured points: each target offset carried by :meth:`flange_pose`.
+
+        Returns:
+            Base-frame positions [m], shape (S, 3), or (M, S, 3) for a batch.
+        """
+        poses = np.asarray(self.flange_pose(np.atleast_2d(np.asarray(q, dtype=float)), payload_kg))
+        points = poses[:, None, :3, 3] + np.einsum("mij,sj->msi", poses[:, :3, :3], self.target_offsets)
+        return points if np.ndim(q) == 2 else points[0]
+
+    def prediction_inputs(self, q: npt.ArrayLike, payload_kg: npt.ArrayLike | None) -> tuple[Array, Array]:
+        """Joint values (M, n) [rad or m] and payloads (M,) [kg] of a prediction, checked.
+
+        Raises:
+            PayloadRequiredError: without ``payload_kg`` when :attr:`payload_parameters` need it
+                (otherwise the payload does not count: 0 kg).
+            InputError: on values of the wrong shape, not finite, or a negative payload.
+        """
+        n = self.nominal_table.n_joints
+        joints = np.asarray(q, dtype=float)
+        if joints.ndim not in (1, 2) or joints.shape[-1] != n or not np.all(np.isfinite(joints)):
+            raise InputError(f"expected finite joint values of shape ({n},) or (M, {n}), got {joints.shape}", field="q")
+        joints = np.atleast_2d(joints)
+        if payload_kg is None:
+            if self.payload_parameters:
+                raise PayloadRequiredError(self.payload_parameters)
+            return joints, np.zeros(len(joints))
+        payload = np.asarray(payload_kg, dtype=float)
+        if (
+            payload.ndim > 1
+            or payload.size not in (1, len(joints))
+            or not np.all(np.isfinite(payload) & (payload >= 0))
+        ):
+            raise InputError(
+                f"expected a payload >= 0 kg, one or one per pose ({len(joints)}), got {payload_kg!r}",
+                field="payload_kg",
+            )
+        return joints, np.broadcast_to(payload.reshape(-1), (len(joints),)).copy()
 
     def residuals(self, measurements, *, calibrated: bool = True) -> Array:
         """measured - predicted in the base frame [m], shape (M, S, 3), for the calibrated or nominal model.

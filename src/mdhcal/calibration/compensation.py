@@ -7,8 +7,10 @@ promises, each nominal joint target ``q_nom`` is replaced by the command
 
     T_cal(q_cmd + dq(q_cmd)) = T_nom(q_nom)
 
-where ``dq`` is an optional joint deflection (joint compliance under load, say;
-zero when not given). The solver (:mod:`mdhcal.calibration._inverse_kinematics`)
+where ``dq`` is the joint deflection. :func:`solve_joint_commands` takes the two
+robots and a deflection function as given (none: a rigid arm); for a calibration,
+:func:`mdhcal.calibration.payloads.corrected_joint_commands` passes its full model
+(compliance, gravity and scale at the payload). The solver (:mod:`mdhcal.calibration._inverse_kinematics`)
 is Levenberg-Marquardt on the calibrated model, seeded with ``q_nom`` and
 batched over targets; its error is ``[p - p_d, log(R R_d^T)]`` in base axes
 [m, rad].
@@ -143,7 +145,7 @@ class CompensationResult:
         return rows
 
 
-def corrected_joint_commands(
+def solve_joint_commands(
     nominal: MdhRobot,
     calibrated: MdhRobot,
     q_nominal: npt.ArrayLike,
@@ -155,7 +157,12 @@ def corrected_joint_commands(
     max_correction: float = DEFAULT_MAX_CORRECTION,
     max_prismatic_correction: float = DEFAULT_MAX_PRISMATIC_CORRECTION,
 ) -> CompensationResult:
-    """Joint commands that make the calibrated arm reach the nominal program's poses.
+    """Joint commands that make a given arm model reach the nominal program's poses.
+
+    The solver under :func:`mdhcal.calibration.payloads.corrected_joint_commands`, which is
+    the call for a :class:`~mdhcal.calibration.Calibration` (it applies the calibration's
+    identified deflection): here the arm is ``calibrated`` (rigid) plus ``deflection``, as
+    given, nothing more.
 
     Solves ``T_cal(q_cmd + deflection(q_cmd)) = T_nom(q_nom)`` for the flange,
     position and orientation, by damped Gauss-Newton seeded with ``q_nom``.

@@ -8,6 +8,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 
 from ..identification.deflection import deflection_function
 from ..measurements.targets import CARTESIAN_COLUMNS, Targets, controller_cells, file_units
@@ -17,7 +18,7 @@ from .compensation import (
     DEFAULT_MAX_CORRECTION,
     DEFAULT_MAX_PRISMATIC_CORRECTION,
     CompensationResult,
-    corrected_joint_commands,
+    solve_joint_commands,
 )
 from .evaluation import payload_com
 
@@ -39,6 +40,56 @@ class Compensation:
     payloads_kg: tuple[float, ...] = ()
 
 
+def corrected_joint_commands(
+    calibration: Calibration,
+    q_nominal: npt.ArrayLike,
+    *,
+    payload_kg: npt.ArrayLike | None = None,
+    max_correction: float = DEFAULT_MAX_CORRECTION,
+    max_prismatic_correction: float = DEFAULT_MAX_PRISMATIC_CORRECTION,
+    **settings: float,
+) -> CompensationResult:
+    """Joint commands that make the calibrated arm, its full model, reach the nominal program's flange poses.
+
+    Solves ``T_cal(q_cmd + dq(q_cmd, payload)) = T_nom(q_nom)``: the corrected chain at the
+    joints the calibration's identified deflection (compliance, gravity, scale;
+    :meth:`Calibration.joint_deflection`) puts the arm at, one solve per distinct payload.
+
+    Args:
+        calibration: The calibration; its nominal table is the controller's model.
+        q_nominal: Nominal joint targets [rad or m], shape (N, n) or (n,).
+        payload_kg: Payload [kg], scalar or shape (N,); may be omitted only when the
+            deflection does not depend on it (no :attr:`Calibration.payload_parameters`).
+        max_correction: Largest allowed change of a revolute joint [rad].
+        max_prismatic_correction: Largest allowed change of a prismatic joint [m].
+        **settings: ``position_tolerance`` [m], ``orientation_tolerance`` [rad],
+            ``max_iterations`` of :func:`~mdhcal.calibration.compensation.solve_joint_commands`.
+
+    Returns:
+        One row per target, in the given order.
+
+    Raises:
+        PayloadRequiredError: when the deflection depends on the payload and none is given.
+        CompensationError: on bad targets or settings.
+    """
+    nominal, calibrated = calibration.nominal_robot(), calibration.corrected_robot()
+    bounds = {"max_correction": max_correction, "max_prismatic_correction": max_prismatic_correction, **settings}
+    if not calibration.moves_joints:
+        return solve_joint_commands(nominal, calibrated, q_nominal, **bounds)
+    q = np.atleast_2d(np.asarray(q_nominal, dtype=float))
+    if q.ndim != 2 or q.shape[1] != calibration.nominal_table.n_joints or not len(q):
+        return solve_joint_commands(nominal, calibrated, q_nominal, **bounds)  # it says what is wrong
+    q, payload = calibration.prediction_inputs(q, payload_kg)
+    parts = []
+    for value in np.unique(payload):
+        rows = np.nonzero(payload == value)[0]
+        bend = deflection_function(
+            calibrated, *calibration.joint_parameters, payload_kg=float(value), payload_com=payload_com(calibration)
+        )
+        parts.append((rows, solve_joint_commands(nominal, calibrated, q[rows], deflection=bend, **bounds)))
+    return _merge(parts, len(payload))
+
+
 def compensate(
     calibration: Calibration,
     targets: Targets,
@@ -48,10 +99,8 @@ def compensate(
 ) -> Compensation:
     """Joint commands that make the calibrated arm reach the nominal program's flange poses.
 
-    When the calibration moves the joints (compliance, gravity, scale), the arm is taken to sit at
-    ``q_cmd + dq(q_cmd, payload)`` (:mod:`mdhcal.identification.deflection`); rows are grouped by their ``payload_kg``
-    (0 kg without that column) and each group is solved with its deflection
-    (:func:`mdhcal.identification.deflection.deflection_function` on the calibrated model).
+    :func:`corrected_joint_commands` at each row's ``payload_kg``; a target file without
+    that column holds no payload (0 kg), as the identification data do.
 
     Args:
         calibration: The calibration.
@@ -59,19 +108,12 @@ def compensate(
         max_correction: Largest allowed change of a revolute joint [rad].
         max_prismatic_correction: Largest allowed change of a prismatic joint [m].
     """
-    nominal, calibrated = calibration.nominal_robot(), calibration.corrected_robot()
     bounds = {"max_correction": max_correction, "max_prismatic_correction": max_prismatic_correction}
     if not calibration.moves_joints:
-        return Compensation(corrected_joint_commands(nominal, calibrated, targets.q, **bounds))
+        return Compensation(corrected_joint_commands(calibration, targets.q, **bounds))
     payload = np.zeros(len(targets.q)) if targets.payload_kg is None else np.asarray(targets.payload_kg, dtype=float)
-    com = payload_com(calibration)
-    parts = []
-    for value in np.unique(payload):
-        rows = np.nonzero(payload == value)[0]
-        bend = deflection_function(calibrated, *calibration.joint_parameters, payload_kg=float(value), payload_com=com)
-        part = corrected_joint_commands(nominal, calibrated, targets.q[rows], deflection=bend, **bounds)
-        parts.append((rows, part))
-    return Compensation(_merge(parts, len(payload)), tuple(float(v) for v in np.unique(payload)))
+    result = corrected_joint_commands(calibration, targets.q, payload_kg=payload, **bounds)
+    return Compensation(result, tuple(float(v) for v in np.unique(payload)))
 
 
 def _merge(parts: list[tuple[np.ndarray, CompensationResult]], n_rows: int) -> CompensationResult:

@@ -1,6 +1,6 @@
 """Why a corrected joint command may or may not be sent: a code per reason, the numbers in SI.
 
-:func:`mdhcal.calibration.compensation.corrected_joint_commands` gives every
+:func:`mdhcal.calibration.compensation.solve_joint_commands` gives every
 target a :class:`RowStatus`: no reasons (``ok``, the row may be sent) or the
 reasons it must not be, each with its :class:`StatusCode` and its numbers in
 SI. :meth:`RowStatus.format` writes the text of the CSV ``status`` column,

@@ -103,7 +103,7 @@ def deflection_function(
     payload_kg: float = 0.0,
     payload_com: npt.ArrayLike = DEFAULT_PAYLOAD_COM,
 ) -> Callable[[Array], Array]:
-    """``q -> dq`` at one payload, for :func:`mdhcal.calibration.compensation.corrected_joint_commands`."""
+    """``q -> dq`` at one payload, for :func:`mdhcal.calibration.compensation.solve_joint_commands`."""
 
     def function(q: Array) -> Array:
         return joint_deflection(robot, parameters, values, q, payload_kg, payload_com)

@@ -83,7 +83,7 @@ def deflection_function(
     payload_kg: float = 0.0,
     payload_com: Sequence[float] = DEFAULT_PAYLOAD_COM,
 ):
-    """``q -> dq`` for :func:`mdhcal.calibration.compensation.corrected_joint_commands` (one payload)."""
+    """``q -> dq`` for :func:`mdhcal.calibration.compensation.solve_joint_commands` (one payload)."""
 
     def function(q: Array) -> Array:
         return deflection(robot, q, compliance, payload_kg, payload_com)
