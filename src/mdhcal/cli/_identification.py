@@ -193,7 +193,15 @@ def run_identification(
             progress("writing report.html")
             source = report_source(model.table.name, model.source, data, calibration)
             files["report"] = write_identification_report(
-                folder / "report.html", result, nominal, ident.q, evaluation, run_id=run_id, source=source, scene=scene
+                folder / "report.html",
+                result,
+                nominal,
+                ident.q,
+                evaluation,
+                run_id=run_id,
+                source=source,
+                scene=scene,
+                model_choice=None if choice is None else (choice, warning),
             )
         return files
 
@@ -357,6 +365,7 @@ def write_identification_report(
     run_id: str | None = None,
     source=None,
     scene: str | None = None,
+    model_choice: tuple[ModelChoice, str] | None = None,
 ) -> Path:
     """report.html: header, headline, flagged poses, Tables 6 and 7, figures, parameters, Table 8.
 
@@ -378,6 +387,7 @@ def write_identification_report(
         "run_id": run_id,
         "source": source,
         "scene": scene,
+        "model_choice": model_choice,
     }
     if evaluation is None:
         return write_report(path, result, **common)

@@ -21,10 +21,12 @@ import numpy.typing as npt
 
 from .._runs import mark_markup
 from .._version import __version__
+from ..identification.cross_validation import ModelChoice
 from ..identification.metrics import Metrics, compute_metrics, format_table6, format_table7
 from ..identification.result import IdentificationResult, pose_errors
 from ..identification.robust import outlier_level_text
 from ._charts import MAX_BARS, PERCENTILES, _Evaluation, _mm, figures
+from ._model_choice import model_choice_section
 from ._tables import table, table8_html, text_table
 
 Array = npt.NDArray[np.float64]
@@ -91,6 +93,7 @@ def write_report(
     run_id: str | None = None,
     source: ReportSource | None = None,
     scene: str | None = None,
+    model_choice: tuple[ModelChoice, str] | None = None,
 ) -> Path:
     """Write the calibration report as one self-contained HTML file.
 
@@ -109,6 +112,8 @@ def write_report(
         run_id: The run of the set the report belongs to, written as ``<!-- mdhcal run: ID -->``.
         source: Robot, model and data files for the header (the date and mdhcal version are added).
         scene: File name of the 3-D scene written beside the report (linked relatively), or None.
+        model_choice: How ``--select cv`` chose the parameters and its extrapolation warning ('' for
+            none), shown in a section of its own (:mod:`._model_choice`); None when they were given.
 
     Returns:
         ``path`` as a :class:`~pathlib.Path`.
@@ -133,6 +138,7 @@ def write_report(
     charts = figures(result, view, sigma, {str(pid) for pid, _ in outliers or ()})
     parts = [_header(title, result, view, sigma, source, scene), _outlier_box(outliers, result), _tables_section(view)]
     parts += [_figure_sections(result, view, charts)]
+    parts += [model_choice_section(*model_choice)] if model_choice is not None else []
     parts += [_parameters_section(result), _identifiability_section(result, charts["singular"])]
     parts += [_section(key, head, _user_content(body)) for key, head, body in user]
     page = (
