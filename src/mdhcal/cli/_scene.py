@@ -104,14 +104,21 @@ def make_scene(
 ) -> Scene:
     """The :class:`mdhcal.report.scene.Scene` of :func:`write_scene`; generated URDFs go into ``work``."""
     from ..calibration.evaluation import representative_row
+    from ..report._scene_arms import full_model_placements, magnified_layer
     from ..report.scene import Scene, SceneArm
 
     rows, qs, ids = _poses(calibration, data, evaluation)
     if start_row is None:
         start_row = representative_row(evaluation) if evaluation is not None else int(rows[0])
     start = int(np.flatnonzero(rows == start_row)[0]) if start_row in rows else 0
-    (nominal, nominal_at), (corrected, corrected_at), notes = _arms(calibration, source, qs, work)
+    (nominal, nominal_at), (corrected, corrected_at), notes, bodies = _arms(calibration, source, qs, work)
+    rigid = None
+    if calibration.moves_joints:  # the corrected arm is the full model; corrected.urdf becomes a layer
+        payload = np.zeros(len(qs)) if data is None else data.payload_kg[rows]
+        rigid, corrected = (corrected, corrected_at), nominal
+        corrected_at = full_model_placements(calibration, bodies, nominal_at, qs, payload)
     magnify, corrected_at = _magnified(nominal_at, corrected_at, magnify)
+    rigid = None if rigid is None else SceneArm(rigid[0], magnified_layer(nominal_at, rigid[1], magnify))
     if len(nominal) != len(corrected):
         notes += (
             f"the nominal and the corrected URDF have different visuals ({len(nominal)} and {len(corrected)}): "
@@ -134,14 +141,16 @@ def make_scene(
         start=start,
         magnify=magnify,
         notes=notes,
+        rigid=rigid,
         **points,
     )
 
 
 def _arms(
     calibration: Calibration, source: SceneSource, qs: Array, work: Path
-) -> tuple[tuple[tuple, Array], tuple[tuple, Array], tuple[str, ...]]:
-    """(visuals, placements (P, V, 4, 4)) of the nominal and the corrected URDF at ``qs``, and the notes."""
+) -> tuple[tuple[tuple, Array], tuple[tuple, Array], tuple[str, ...], tuple[int, ...]]:
+    """(visuals, placements (P, V, 4, 4)) of the nominal and the corrected URDF at ``qs``, the notes, and
+    the chain body (0: base) of each nominal visual."""
     from ..model.packages import find_package_dirs
     from ..model.visuals import load_visuals
     from ..report._scene_arms import drawable
@@ -154,13 +163,14 @@ def _arms(
     named = any("package://" in f.read_text(encoding="utf-8") for f in (nominal_file, corrected_file))
     wanted = named or source.package_dirs  # the search (and the check of --package-dir) only where it matters
     packages = find_package_dirs(list(source.package_dirs), os.environ) if wanted else ()
-    arms, notes = [], []
+    arms, notes, bodies = [], [], ()
     for file, mesh_dir in ((nominal_file, None), (corrected_file, source.mesh_dir)):
         visuals = load_visuals(file, table.joint_names, source.base_frame, packages, mesh_dir=mesh_dir)
+        bodies = bodies if arms else visuals.chain_bodies()
         drawn, remarks = drawable(visuals.visuals)
         arms.append((drawn, visuals.placements(qs).reshape(len(qs), len(drawn), 4, 4)))
         notes += [n for n in (*visuals.notes, *remarks) if n not in notes]
-    return arms[0], arms[1], tuple(notes)
+    return arms[0], arms[1], tuple(notes), bodies
 
 
 def _magnified(nominal: Array, corrected: Array, magnify: float | None) -> tuple[float, Array]:

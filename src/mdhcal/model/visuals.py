@@ -79,6 +79,25 @@ class _Placer:
             raise ModelError("Pinocchio's visual geometry does not match the URDF's visuals")
         self.q_indices, self.continuous = self._chain_layout(joint_names)
         self.q_rest = self._rest_configuration()
+        self.chain_joints = {int(self.model.getJointId(name)): k + 1 for k, name in enumerate(joint_names)}
+
+    def chain_bodies(self, tip: str) -> tuple[int, ...]:
+        """Per visual, the chain joint (1-based) nearest above it in the tree, 0 when none moves it,
+        n + 1 when the link ``tip`` lies between them (the visual rides on the flange)."""
+        out, names = [], {self.model.names[j] for j in self.chain_joints}
+        for gid in self.geometry_ids:
+            joint = int(self.geometry.geometryObjects[gid].parentJoint)
+            frame, beyond = int(self.geometry.geometryObjects[gid].parentFrame), False
+            while frame > 0 and not beyond:
+                here = self.model.frames[frame]
+                if here.type == pin.FrameType.JOINT and here.name in names:
+                    break
+                beyond, frame = here.name == tip, int(here.parentFrame)
+            while joint > 0 and joint not in self.chain_joints:
+                joint = int(self.model.parents[joint])
+            body = self.chain_joints.get(joint, 0)
+            out.append(len(self.chain_joints) + 1 if beyond and body == len(self.chain_joints) else body)
+        return tuple(out)
 
     def _chain_layout(self, joint_names: Sequence[str]) -> tuple[list[int], list[bool]]:
         model, indices, continuous = self.model, [], []
@@ -154,6 +173,17 @@ class RobotVisuals:
         if self._placer is None:
             raise ModelError("these visuals were not made by load_visuals: no kinematics to place them")
         return self._placer.placements(q)
+
+    def chain_bodies(self, tip: str = "flange") -> tuple[int, ...]:
+        """Per visual, the chain body that carries it: 0 the base, j the body of chain joint j
+        (1-based, in ``joint_names``), n + 1 the flange (the visual's link is ``tip`` or below it).
+
+        A visual moves rigidly with the frame ``link_j`` of its joint (or the flange): the chain's
+        motion, and only it, places the visual (the URDF's other joints sit at rest).
+        """
+        if self._placer is None:
+            raise ModelError("these visuals were not made by load_visuals: no kinematics to place them")
+        return self._placer.chain_bodies(tip)
 
 
 def load_visuals(

@@ -25,6 +25,7 @@ GHOST_RGB = (0.2, 0.45, 1.0)
 GHOST_OPACITY = 0.45
 GHOST_SHRINK = 0.98  # 2 % thinner than the URDF: hidden inside the corrected arm where the two coincide
 ARM_RGB = (1.0, 0.4, 0.0)  # the corrected arm: orange
+RIGID_RGB = (0.6, 0.1, 0.8)  # the rigid URDF beside the full model: a translucent purple shell
 BEFORE_RGB = (0.1, 0.25, 0.9)
 CLOUD_RGB = (0.35, 0.35, 0.35)
 CAMERA_FOV_DEG = 50.0
@@ -41,7 +42,13 @@ def meshcat_geometry() -> Any:
 
 
 def draw_arm(
-    vis: meshcat.Visualizer, visuals: Any, placements: Array, start: int, ghost: bool, drawn: Any = None
+    vis: meshcat.Visualizer,
+    visuals: Any,
+    placements: Array,
+    start: int,
+    ghost: bool,
+    drawn: Any = None,
+    rgb: tuple[float, float, float] = GHOST_RGB,
 ) -> Array:
     """Draw an arm's visuals at pose ``start``, one node per visual (``<index> <link>``).
 
@@ -50,9 +57,10 @@ def draw_arm(
         visuals: The visual records, (V,).
         placements: Their placements at every pose (P, V, 4, 4) [m].
         start: The pose drawn first (0-based).
-        ghost: Draw the translucent ghost, slightly shrunk, so that the opaque orange arm
+        ghost: Draw a translucent ghost, slightly shrunk, so that the opaque orange arm
             hides it where the two coincide; else the opaque orange arm.
         drawn: Which visuals to draw, shape (V,) of bool; default all.
+        rgb: The ghost's colour (the nominal arm's blue; :data:`RIGID_RGB` for the rigid URDF).
 
     Returns:
         The node matrices (placement @ intrinsic) at every pose, shape (P, V, 4, 4).
@@ -60,9 +68,7 @@ def draw_arm(
     g = meshcat_geometry()
 
     if ghost:
-        material = g.MeshPhongMaterial(
-            color=hex_color(GHOST_RGB), opacity=GHOST_OPACITY, transparent=True, depthWrite=False
-        )
+        material = g.MeshPhongMaterial(color=hex_color(rgb), opacity=GHOST_OPACITY, transparent=True, depthWrite=False)
     else:
         material = g.MeshPhongMaterial(color=hex_color(ARM_RGB))
     inner = np.array([_scaled(v, GHOST_SHRINK) if ghost else intrinsic(v) for v in visuals]).reshape(-1, 4, 4)

@@ -9,12 +9,16 @@ static page needs no file. meshcat is imported only inside the functions.
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
+
+if TYPE_CHECKING:
+    from ..calibration.calibration import Calibration
 
 Array = npt.NDArray[np.float64]
 
@@ -78,6 +82,54 @@ def local_bounds(visual: Any) -> Array:
         corners = np.sort(bounds * scale, axis=0)
         return corners
     return np.array([-half, half])
+
+
+def full_model_placements(
+    calibration: Calibration,
+    bodies: Sequence[int],
+    nominal_placements: Array,
+    q: Array,
+    payload_kg: npt.ArrayLike,
+) -> Array:
+    """The nominal URDF's visuals carried by the calibration's full model: what the numbers describe.
+
+    A visual on the body of chain joint k sits at ``B_k(q) X`` on the nominal chain
+    (``B_k`` the frame ``link_k`` in the base, or the flange for k = n + 1, ``X`` fixed); on the full model it sits at
+    ``B'_k(q + dq) X``, with ``B'`` the corrected chain and ``dq`` the joint deflection
+    at the pose's payload (:meth:`~mdhcal.calibration.Calibration.joint_deflection`).
+    So each placement is moved by ``B'_k(q + dq) B_k(q)^-1``; visuals on the base stay.
+
+    Args:
+        calibration: The calibration.
+        bodies: Per visual, its chain joint (1-based), 0 for the base, n + 1 for the flange, (V,)
+            (:meth:`mdhcal.model.visuals.RobotVisuals.chain_bodies`).
+        nominal_placements: The visuals on the nominal chain at ``q``, base frame [m], shape (P, V, 4, 4).
+        q: Commanded joints [rad or m], shape (P, n).
+        payload_kg: Each pose's payload [kg], shape (P,).
+
+    Returns:
+        Placements [m], shape (P, V, 4, 4).
+    """
+    q = np.asarray(q, dtype=float)
+    deflected = q + calibration.joint_deflection(q, payload_kg=payload_kg)
+    nominal = calibration.nominal_robot().joint_placements(q)[:, : q.shape[1]]
+    corrected = calibration.corrected_robot().joint_placements(deflected)[:, : q.shape[1]]
+    flange = calibration.corrected_robot().flange_poses(deflected) @ np.linalg.inv(
+        calibration.nominal_robot().flange_poses(q)
+    )
+    base = np.broadcast_to(np.eye(4), (len(q), 1, 4, 4))
+    moves = np.concatenate([base, corrected @ np.linalg.inv(nominal), flange[:, None]], axis=1)  # (P, n + 2, 4, 4)
+    return moves[:, list(bodies)] @ nominal_placements
+
+
+def magnified_layer(nominal: Array, layer: Array, factor: float) -> Array:
+    """A layer's placements (P, V, 4, 4) with their difference from the nominal ones magnified as the
+    corrected arm's; as they are when the factor is 1 or the two URDFs have different visuals."""
+    if factor == 1.0 or nominal.shape != layer.shape:
+        return layer
+    from ..model.visuals import magnified_placements
+
+    return magnified_placements(nominal, layer, factor)
 
 
 def world_corners(bounds: Array, placements: Array) -> Array:

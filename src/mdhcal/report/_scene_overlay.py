@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..units import MM_PER_M
-from ._drawing import ARM_RGB, BEFORE_RGB, CLOUD_RGB, GHOST_OPACITY, GHOST_RGB
+from ._drawing import ARM_RGB, BEFORE_RGB, CLOUD_RGB, GHOST_OPACITY, GHOST_RGB, RIGID_RGB
 from ._meshes import RESIDUAL_STOPS
 
 LEGEND_BORDER = "#b0179c"  # magenta: the legend box
@@ -191,7 +191,13 @@ def pose_rows(pose_ids: Sequence[str], point_pose: Any, points: Any, before: Any
 
 
 def scene_legend(
-    title: str, magnify: float, scale: float, vmax: float, shown: tuple[bool, bool, bool], notes: Sequence[str]
+    title: str,
+    magnify: float,
+    scale: float,
+    vmax: float,
+    shown: tuple[bool, bool, bool],
+    notes: Sequence[str],
+    rigid: bool = False,
 ) -> str:
     """The legend of the scene: what each colour is, the magnifications, the residual range [mm], the notes.
 
@@ -202,6 +208,8 @@ def scene_legend(
         vmax: The residual drawn red [m].
         shown: Whether errors before, errors after and measured points are drawn.
         notes: Remarks (stand-ins for missing meshes).
+        rigid: Whether the corrected arm is the full model (deflection included), with the rigid
+            ``corrected.urdf`` as a layer of its own.
     """
 
     def css(rgb: Any, alpha: float = 1.0) -> str:
@@ -213,6 +221,9 @@ def scene_legend(
         (css(GHOST_RGB, GHOST_OPACITY + 0.2), "nominal URDF (ghost)"),
         (css(ARM_RGB), f"corrected URDF{difference}"),
     ]
+    if rigid:
+        rows[1] = (css(ARM_RGB), f"corrected: full model at each pose's payload, deflection included{difference}")
+        rows.append((css(RIGID_RGB, GHOST_OPACITY + 0.2), "rigid URDF (corrected.urdf), what a URDF-only tool draws"))
     before, after, points = shown
     if before:
         rows.append((css(BEFORE_RGB), f"error before calibration \u00d7{scale:g}"))

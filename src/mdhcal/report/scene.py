@@ -4,7 +4,11 @@
 ``calibration`` its scene tree holds
 
 - ``nominal``: the nominal URDF's visuals, a translucent blue ghost;
-- ``corrected``: the corrected URDF's visuals, orange;
+- ``corrected``: the corrected arm, orange: the corrected URDF's visuals, or, for a calibration
+  whose joints deflect (compliance, gravity, scale), the full model at each pose's payload (the
+  corrected chain at the deflected joints, :func:`._scene_arms.full_model_placements`);
+- ``rigid URDF``: for such a calibration, ``corrected.urdf`` at the commanded joints, a translucent
+  purple shell (what a tool that reads only the URDF draws), a layer of its own in the legend;
 - ``measured points``: every pose's points, small and grey;
 - ``poses/<k>``: pose k's points, coloured by their residual after calibration
   (green small, red large), and its ``errors before`` / ``errors after``:
@@ -39,11 +43,13 @@ import numpy as np
 import numpy.typing as npt
 
 from ._drawing import (
+    ARM_RGB,
     BEFORE_RGB,
     GHOST_OPACITY,
     GHOST_RGB,
     POINTS_PATH,
     POSES_PATH,
+    RIGID_RGB,
     draw_arm,
     draw_floor,
     draw_points,
@@ -65,6 +71,7 @@ Array = npt.NDArray[np.float64]
 SCENE_PATH = "calibration"  # everything build_scene draws, under the visualizer's root
 NOMINAL_PATH = "nominal"
 CORRECTED_PATH = "corrected"
+RIGID_PATH = "rigid URDF"
 
 VIEWER_HOST = "127.0.0.1"  # the live viewer listens on this machine only, unless told otherwise
 DEFAULT_ERROR_LENGTH = 0.3  # [m] drawn length of the largest error before calibration
@@ -90,6 +97,7 @@ class Scene:
     Attributes:
         title: The legend's heading (the robot).
         nominal, corrected: The two arms, at the same P poses.
+        rigid: The rigid URDF drawn beside a corrected arm that is the full model, or None.
         pose_ids: Pose ids, (P,).
         point_pose: The pose (0-based) of each point, shape (K,).
         measured: Measured points, base frame [m], shape (K, 3), or None.
@@ -110,6 +118,7 @@ class Scene:
     start: int = 0
     magnify: float = 1.0
     notes: tuple[str, ...] = ()
+    rigid: SceneArm | None = None
 
 
 def error_scale(errors: npt.ArrayLike, length: float = DEFAULT_ERROR_LENGTH) -> float:
@@ -155,9 +164,13 @@ def build_scene(vis: meshcat.Visualizer, scene: Scene, *, scale: float | None = 
     vis[SCENE_PATH].delete()
     root = vis[SCENE_PATH]
     arms, apart = [], _apart(scene)
-    for path, arm, ghost in ((NOMINAL_PATH, scene.nominal, True), (CORRECTED_PATH, scene.corrected, False)):
-        drawn = apart if ghost else None  # no ghost where it would lie inside the arm at every pose
-        matrices = draw_arm(root[path], arm.visuals, arm.placements, scene.start, ghost, drawn)
+    layers = [(NOMINAL_PATH, scene.nominal, apart, GHOST_RGB), (CORRECTED_PATH, scene.corrected, None, None)]
+    if scene.rigid is not None:
+        layers.append((RIGID_PATH, scene.rigid, _apart(scene, scene.rigid), RIGID_RGB))
+    for path, arm, drawn, ghost in layers:  # no ghost where it would lie inside the arm at every pose
+        matrices = draw_arm(
+            root[path], arm.visuals, arm.placements, scene.start, ghost is not None, drawn, ghost or ARM_RGB
+        )
         arms.append(_moving(f"/meshcat/{SCENE_PATH}/{path}", arm.visuals, matrices, drawn))
     content, floor = _content(scene, points)
     draw_floor(root, content, floor)
@@ -181,6 +194,7 @@ def build_scene(vis: meshcat.Visualizer, scene: Scene, *, scale: float | None = 
         vmax,
         (before is not None, after is not None, points is not None),
         scene.notes,
+        rigid=scene.rigid is not None,
     )
     return float(scale), overlay_html(data, legend)
 
@@ -278,9 +292,12 @@ def _start_visualizer(host: str, overlay_file: Path) -> meshcat.Visualizer:
     return vis
 
 
-def _apart(scene: Scene) -> npt.NDArray[np.bool_] | None:
-    """Per visual, whether the nominal and the corrected one differ at some pose; None if their numbers differ."""
-    nominal, corrected = scene.nominal.placements, scene.corrected.placements
+def _apart(scene: Scene, other: SceneArm | None = None) -> npt.NDArray[np.bool_] | None:
+    """Per visual, whether ``other`` (default the nominal arm) and the corrected one differ at some pose.
+
+    None if their numbers of visuals differ.
+    """
+    nominal, corrected = (other or scene.nominal).placements, scene.corrected.placements
     if nominal.shape != corrected.shape:
         return None
     return np.abs(nominal - corrected).reshape(*nominal.shape[:2], 16).max(axis=(0, 2), initial=0.0) > 1e-9
@@ -305,7 +322,7 @@ def _content(scene: Scene, points: Array | None) -> tuple[Array, float]:
     The grid lies at the bottom of the visuals that do not move (the base), or at 0 if all move.
     """
     parts, floor = [], None
-    for arm in (scene.nominal, scene.corrected):
+    for arm in (scene.nominal, scene.corrected, *((scene.rigid,) if scene.rigid is not None else ())):
         if not arm.visuals:
             continue
         bounds = np.array([local_bounds(v) for v in arm.visuals])  # (V, 2, 3)
@@ -325,7 +342,8 @@ def _content(scene: Scene, points: Array | None) -> tuple[Array, float]:
 def _check(scene: Scene) -> tuple[Array | None, Array | None, Array | None]:
     """measured, predicted_before, predicted_after as shape (K, 3); the arms' and points' poses agree."""
     n_poses = len(scene.pose_ids)
-    for name, arm in (("nominal", scene.nominal), ("corrected", scene.corrected)):
+    arms = [("nominal", scene.nominal), ("corrected", scene.corrected), ("rigid", scene.rigid)]
+    for name, arm in (a for a in arms if a[1] is not None):
         if arm.placements.shape != (n_poses, len(arm.visuals), 4, 4):
             raise ValueError(f"{name} placements have shape {arm.placements.shape}, expected ({n_poses}, V, 4, 4)")
     if not 0 <= scene.start < max(n_poses, 1):
@@ -357,6 +375,7 @@ __all__ = [
     "NOMINAL_PATH",
     "POINTS_PATH",
     "POSES_PATH",
+    "RIGID_PATH",
     "SCENE_PATH",
     "VIEWER_HOST",
     "Scene",
