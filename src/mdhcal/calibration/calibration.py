@@ -113,7 +113,13 @@ class Calibration:
         return apply_errors(self.nominal_table, self.parameters, self.values)
 
     def corrected_robot(self) -> MdhRobot:
-        """The calibrated model, measured point at the first target offset."""
+        """The corrected chain, rigid (the physical geometry), measured point at the first target offset.
+
+        For a calibration whose joints deflect (:attr:`moves_joints`) this is only part of the
+        full model: the arm sits at ``q + dq`` (:meth:`joint_deflection`); :meth:`flange_pose`,
+        :meth:`target_points`, :meth:`residuals` and
+        :func:`~mdhcal.calibration.payloads.corrected_joint_commands` apply both.
+        """
         return MdhRobot.from_table(self.corrected_table, self.target_offsets[0])
 
     def nominal_robot(self) -> MdhRobot:
@@ -232,7 +238,9 @@ class Calibration:
         """measured - predicted in the base frame [m], shape (M, S, 3), for the calibrated or nominal model.
 
         Tracker-frame data go through the identified tracker-to-base transform
-        (for the nominal model too: registration is not part of the robot).
+        (for the nominal model too: registration is not part of the robot). The calibrated
+        model is the full one, at each row's ``payload_kg`` (0 kg for data without that
+        column, as for the identification).
         """
         robot = self.corrected_robot() if calibrated else self.nominal_robot()
         joints = self.joint_parameters if calibrated else None
