@@ -117,6 +117,11 @@ def make_scene(
         payload = np.zeros(len(qs)) if data is None else data.payload_kg[rows]
         rigid, corrected = (corrected, corrected_at), nominal
         corrected_at = full_model_placements(calibration, bodies, nominal_at, qs, payload)
+        notes += (
+            ("no poses given: the full model is drawn at 0 kg",)
+            if data is None and calibration.payload_parameters
+            else ()
+        )
     magnify, corrected_at = _magnified(nominal_at, corrected_at, magnify)
     rigid = None if rigid is None else SceneArm(rigid[0], magnified_layer(nominal_at, rigid[1], magnify))
     if len(nominal) != len(corrected):
