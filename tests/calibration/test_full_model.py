@@ -12,7 +12,7 @@ import pytest
 
 import mdhcal
 from mdhcal.calibration.calibration import Calibration
-from mdhcal.exceptions import InputError, PayloadRequiredError
+from mdhcal.exceptions import CompensationError, InputError, PayloadRequiredError
 from mdhcal.identification.parameters import ParameterSet, parameter_from_name
 from mdhcal.model.urdf import FLANGE_FRAME
 from mdhcal.model.urdf_layout import table_urdf_text
@@ -166,6 +166,10 @@ def test_a_prediction_that_needs_the_payload_says_so(calibration, poses) -> None
             call(poses)
     with pytest.raises(PayloadRequiredError, match="payload_kg"):
         mdhcal.corrected_joint_commands(calibration, poses)
+    bad = poses.copy()
+    bad[2, 1] = np.nan
+    with pytest.raises(CompensationError, match="not finite in row 2"):
+        mdhcal.corrected_joint_commands(calibration, bad, payload_kg=0.0)
     with pytest.raises(InputError, match="payload >= 0 kg"):
         calibration.flange_pose(poses, payload_kg=-1.0)
     with pytest.raises(InputError, match="one per pose"):

@@ -47,7 +47,7 @@ def corrected_joint_commands(
     payload_kg: npt.ArrayLike | None = None,
     max_correction: float = DEFAULT_MAX_CORRECTION,
     max_prismatic_correction: float = DEFAULT_MAX_PRISMATIC_CORRECTION,
-    **settings: float,
+    **settings: float | int,
 ) -> CompensationResult:
     """Joint commands that make the calibrated arm, its full model, reach the nominal program's flange poses.
 
@@ -77,7 +77,7 @@ def corrected_joint_commands(
     if not calibration.moves_joints:
         return solve_joint_commands(nominal, calibrated, q_nominal, **bounds)
     q = np.atleast_2d(np.asarray(q_nominal, dtype=float))
-    if q.ndim != 2 or q.shape[1] != calibration.nominal_table.n_joints or not len(q):
+    if q.ndim != 2 or q.shape[1] != calibration.nominal_table.n_joints or not len(q) or not np.isfinite(q).all():
         return solve_joint_commands(nominal, calibrated, q_nominal, **bounds)  # it says what is wrong
     q, payload = calibration.prediction_inputs(q, payload_kg)
     parts = []
