@@ -61,6 +61,7 @@ from ._file_records import (
     to_rows,
     validation_dict,
 )
+from . import _rigid_file
 from .records import ParameterCovariance, TrackerRegistration
 
 Array = npt.NDArray[np.float64]
@@ -122,6 +123,7 @@ _KNOWN_KEYS = (
     "nominal_table",
     "warnings",
     "model_selection",
+    "urdf_only",
     *_IDENTIFICATION_KEYS,
 )
 
@@ -178,6 +180,8 @@ def to_file_dict(fields: Mapping[str, Any]) -> dict:
         out["gravity_columns"] = gravity_descriptions(robot, parameters)
     if fields["validation"] is not None:
         out["validation"] = validation_dict(fields["validation"])
+    if fields.get("urdf_model") is not None:  # what corrected.urdf carries (non-geometric calibrations)
+        out[_rigid_file.KEY] = _rigid_file.urdf_only_dict(fields["urdf_model"], fields["nominal_table"])
     out["nominal_table"] = mdh_to_dict(fields["nominal_table"])
     return out
 
@@ -263,6 +267,8 @@ def _read(data: object, path: Path | None) -> Fields:
     fields["provenance"] = read_provenance(data)
     fields["identification"] = _read_identification(data)
     fields["validation"] = None if data.get("validation") is None else read_validation(data)
+    if data.get(_rigid_file.KEY) is not None:
+        fields["urdf_model"] = _rigid_file.read_urdf_only(data, fields["nominal_table"])
     return fields
 
 

@@ -25,6 +25,7 @@ from ..identification.result import IdentificationResult, residuals_in_base
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from . import _file_format
+from .rigid_record import RigidEquivalent
 from .records import (
     CrossValidationRecord,
     DataRecord,
@@ -63,6 +64,8 @@ class Calibration:
         provenance: Date, version, data file, parent calibration.
         identification: Rank, conditioning, convergence and metrics of the identification, or None.
         validation: Accuracy on held-out poses, or None.
+        urdf_model: For a calibration whose model moves the joints: the rigid geometry its URDF
+            carries (:mod:`mdhcal.calibration.rigid_equivalent`), or None (the URDF is the model).
     """
 
     nominal_table: MdhTable
@@ -79,6 +82,7 @@ class Calibration:
     provenance: Provenance = field(default_factory=Provenance)
     identification: IdentificationRecord | None = None
     validation: ValidationRecord | None = None
+    urdf_model: RigidEquivalent | None = None
 
     def __post_init__(self) -> None:
         n = len(self.parameters)
@@ -109,6 +113,11 @@ class Calibration:
     def corrected_table(self) -> MdhTable:
         """The nominal table plus the errors."""
         return apply_errors(self.nominal_table, self.parameters, self.values)
+
+    @property
+    def urdf_table(self) -> MdhTable:
+        """The table a URDF carries: the rigid one of ``urdf_model``, else the corrected table."""
+        return self.corrected_table if self.urdf_model is None else self.urdf_model.table(self.nominal_table)
 
     def corrected_robot(self) -> MdhRobot:
         """The calibrated model, measured point at the first target offset."""

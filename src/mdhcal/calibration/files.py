@@ -27,6 +27,7 @@ from ..model.mdh_yaml import save_mdh_yaml
 from ..model.urdf import apply_table, set_target_offset, table_to_urdf, urdf_to_string
 from ._file_format import CALIBRATION_FORMAT, from_file_dict, to_file_dict
 from .calibration import Calibration, field_values
+from .rigid_record import rigid_description, rigid_urdf_comment
 
 if TYPE_CHECKING:
     import yourdfpy
@@ -75,9 +76,9 @@ def load_calibration(path: str | Path) -> Calibration:
 
 
 def corrected_urdf(calibration: Calibration, nominal_urdf: yourdfpy.URDF | None = None) -> yourdfpy.URDF:
-    """The corrected URDF: the nominal one with corrected joint origins and target offset."""
+    """The corrected URDF: the nominal one with corrected joint origins (the rigid equivalent's, if any) and target offset."""
     nominal_urdf = nominal_urdf or table_to_urdf(calibration.nominal_table)
-    return set_target_offset(apply_table(nominal_urdf, calibration.corrected_table), calibration.target_offsets[0])
+    return set_target_offset(apply_table(nominal_urdf, calibration.urdf_table), calibration.target_offsets[0])
 
 
 def export_calibration(
@@ -115,15 +116,17 @@ def export_calibration(
     save_calibration(calibration, paths["calibration"], run_id=run_id)
     header = (
         f"Corrected MD-H table of {calibration.nominal_table.name}: nominal + identified errors.\n"
-        f"Written by mdhcal {__version__} from {paths['calibration'].name}."
-    )
+        if calibration.urdf_model is None
+        else f"MD-H table of {calibration.nominal_table.name} for URDF-only tools: {rigid_description(calibration.urdf_model)}\n"
+    ) + f"Written by mdhcal {__version__} from {paths['calibration'].name}."
     if run_id is not None:
         header += "\n" + run_comment(run_id)[2:]  # save_mdh_yaml puts the '# '
-    save_mdh_yaml(calibration.corrected_table, paths["table"], header=header)
+    save_mdh_yaml(calibration.urdf_table, paths["table"], header=header)
     if urdf_text is not None:
-        text = urdf_text(calibration.corrected_table)
+        text = urdf_text(calibration.urdf_table)
     else:
         text = urdf_to_string(corrected_urdf(calibration, nominal_urdf))
+    text = rigid_urdf_comment(text, calibration.urdf_model)
     paths["urdf"].write_text(text if run_id is None else mark_markup(text, run_id), encoding="utf-8")
     return paths
 

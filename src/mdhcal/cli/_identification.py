@@ -14,6 +14,7 @@ from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.files import export_calibration
 from ..calibration.records import ValidationRecord
+from ..calibration.urdf_choice import choose_urdf_model, with_urdf_model
 from ..exceptions import IdentificationError, InputError
 from ..identification.cross_validation import ModelChoice
 from ..identification.parameters import COMPLIANCE, GRAVITY, KINEMATIC, ParameterSet
@@ -184,6 +185,7 @@ def run_identification(
     result = _solve(problem, ident, method, loss, progress)
     refuse_untrusted(result.problems(), ident, accept_untrusted, notes)
     calibration, evaluation, predicted = _calibrate(result, nominal, validation, records, notes, progress)
+    calibration = with_urdf_model(calibration, choose_urdf_model(calibration, ident, validation, options))
     progress(f"exporting the calibration to {out}")
 
     def write(folder: Path, run_id: str) -> dict[str, Path]:

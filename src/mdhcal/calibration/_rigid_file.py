@@ -1,0 +1,117 @@
+"""The ``urdf_only`` block of calibration.yaml: what corrected.urdf carries for a non-geometric calibration.
+
+Written only when the calibration's model moves the joints (a purely
+geometric calibration's file has no such block: its URDF is its model). The
+rigid table's errors are kept in the parameters' display units (mm, deg) with
+the file's arithmetic (``x * to_display`` out, ``x / to_display`` in), so
+that exporting a loaded calibration writes the same corrected.urdf.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._yaml import is_finite_number, line_of
+from ..exceptions import InputError
+from ..identification.parameters import KINEMATIC, ParameterSet, parameter_from_name
+from ..model.mdh import MdhTable
+from ..units import MM_PER_M
+from ._file_records import FileError
+from .rigid_record import SAG_NOTE, URDF_MODELS, JointRegion, RigidEquivalent
+
+KEY = "urdf_only"
+
+
+def _joint_factors(table: MdhTable) -> np.ndarray:
+    """SI -> file factor of each joint value: deg for revolute joints, mm for prismatic ones."""
+    return np.array([MM_PER_M if link.is_prismatic else 180.0 / np.pi for link in table.links])
+
+
+def urdf_only_dict(record: RigidEquivalent, table: MdhTable) -> dict:
+    """The ``urdf_only`` mapping (mm, deg, kg)."""
+    factors = _joint_factors(table)
+    return {
+        "model": record.model,
+        "reason": record.reason,
+        "payload_kg": float(record.payload_kg),
+        "region": {
+            "source": record.region.source,
+            "joint_min": [float(v) for v in record.region.q_min * factors],
+            "joint_max": [float(v) for v in record.region.q_max * factors],
+            "joint_units": ["mm" if link.is_prismatic else "deg" for link in table.links],
+            "sample": int(record.n_sample),
+        },
+        "rmse_mm": float(record.rmse * MM_PER_M),
+        "validation_rmse_mm": None if record.validation_rmse is None else float(record.validation_rmse * MM_PER_M),
+        "note": SAG_NOTE + " (rmse_mm: the URDF against mdhcal's full model over the region's sample)",
+        "errors": {p.name: float(v * p.to_display) for p, v in zip(record.parameters, record.values, strict=True)},
+    }
+
+
+def read_urdf_only(data: dict, table: MdhTable) -> RigidEquivalent:
+    """The record of a calibration file's ``urdf_only`` mapping.
+
+    Raises:
+        FileError: naming the line and key of the first bad entry.
+    """
+    block = data[KEY]
+    where = line_of(data, KEY)
+    if not isinstance(block, dict):
+        raise FileError("expected a mapping", where, KEY)
+    model = block.get("model")
+    if model not in URDF_MODELS:
+        raise FileError(
+            f"model must be one of {', '.join(URDF_MODELS)}", line_of(block, "model") or where, f"{KEY}.model"
+        )
+    region = _region(block, table, where)
+    errors = block.get("errors")
+    if not isinstance(errors, dict) or not errors:
+        raise FileError("expected a mapping of MD-H error names to values", where, f"{KEY}.errors")
+    parameters, values = [], []
+    for name, value in errors.items():
+        try:
+            parameter = parameter_from_name(str(name))
+        except InputError as err:
+            raise FileError(err.reason, line_of(errors, name) or where, f"{KEY}.errors.{name}") from None
+        if parameter.group != KINEMATIC or parameter.index > table.n_joints or not is_finite_number(value):
+            raise FileError("expected a finite MD-H error", line_of(errors, name) or where, f"{KEY}.errors.{name}")
+        parameters.append(parameter)
+        values.append(float(value) / parameter.to_display)
+    return RigidEquivalent(
+        ParameterSet(tuple(parameters)),
+        np.array(values),
+        _number(block, "payload_kg", where),
+        region,
+        _number(block, "rmse_mm", where) / MM_PER_M,
+        None if block.get("validation_rmse_mm") is None else _number(block, "validation_rmse_mm", where) / MM_PER_M,
+        model,
+        str(block.get("reason") or ""),
+        int(_number(block["region"], "sample", where)),
+    )
+
+
+def _region(block: dict, table: MdhTable, where: int | None) -> JointRegion:
+    region = block.get("region")
+    if not isinstance(region, dict):
+        raise FileError("expected a mapping (source, joint_min, joint_max)", where, f"{KEY}.region")
+    factors = _joint_factors(table)
+    bounds = []
+    for key in ("joint_min", "joint_max"):
+        row = region.get(key)
+        if not isinstance(row, list) or len(row) != table.n_joints or not all(is_finite_number(v) for v in row):
+            raise FileError(
+                f"expected {table.n_joints} numbers, one per joint",
+                line_of(region, key) or where,
+                f"{KEY}.region.{key}",
+            )
+        bounds.append(np.array(row, dtype=float) / factors)
+    if np.any(bounds[1] < bounds[0]):
+        raise FileError("joint_max is below joint_min", line_of(region, "joint_max") or where, f"{KEY}.region")
+    return JointRegion(bounds[0], bounds[1], str(region.get("source") or ""))
+
+
+def _number(block: dict, key: str, where: int | None) -> float:
+    value = block.get(key)
+    if not is_finite_number(value) or value < 0:
+        raise FileError("expected a finite number >= 0", line_of(block, key) or where, f"{KEY}.{key}")
+    return float(value)
