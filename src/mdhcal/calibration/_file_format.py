@@ -47,6 +47,7 @@ from ..identification.result import TRACKER_TO_BASE
 from ..model.mdh_yaml import mdh_from_dict, mdh_to_dict
 from ..model.robot import MdhRobot
 from ..units import DEG, DEG_PER_RAD, MM_PER_M
+from . import _rigid_file
 from ._file_records import (
     FileError,
     cross_validation_dict,
@@ -61,7 +62,6 @@ from ._file_records import (
     to_rows,
     validation_dict,
 )
-from . import _rigid_file
 from .records import ParameterCovariance, TrackerRegistration
 
 Array = npt.NDArray[np.float64]

@@ -25,7 +25,6 @@ from ..identification.result import IdentificationResult, residuals_in_base
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from . import _file_format
-from .rigid_record import RigidEquivalent
 from .records import (
     CrossValidationRecord,
     DataRecord,
@@ -37,6 +36,7 @@ from .records import (
     UpdateRecord,
     ValidationRecord,
 )
+from .rigid_record import RigidEquivalent
 
 Array = npt.NDArray[np.float64]
 

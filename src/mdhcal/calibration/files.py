@@ -76,7 +76,7 @@ def load_calibration(path: str | Path) -> Calibration:
 
 
 def corrected_urdf(calibration: Calibration, nominal_urdf: yourdfpy.URDF | None = None) -> yourdfpy.URDF:
-    """The corrected URDF: the nominal one with corrected joint origins (the rigid equivalent's, if any) and target offset."""
+    """The corrected URDF: the nominal one with the URDF table's joint origins and the target offset."""
     nominal_urdf = nominal_urdf or table_to_urdf(calibration.nominal_table)
     return set_target_offset(apply_table(nominal_urdf, calibration.urdf_table), calibration.target_offsets[0])
 
@@ -117,7 +117,8 @@ def export_calibration(
     header = (
         f"Corrected MD-H table of {calibration.nominal_table.name}: nominal + identified errors.\n"
         if calibration.urdf_model is None
-        else f"MD-H table of {calibration.nominal_table.name} for URDF-only tools: {rigid_description(calibration.urdf_model)}\n"
+        else f"MD-H table of {calibration.nominal_table.name} for URDF-only tools: "
+        f"{rigid_description(calibration.urdf_model)}\n"
     ) + f"Written by mdhcal {__version__} from {paths['calibration'].name}."
     if run_id is not None:
         header += "\n" + run_comment(run_id)[2:]  # save_mdh_yaml puts the '# '

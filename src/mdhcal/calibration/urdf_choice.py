@@ -88,7 +88,8 @@ def choose_urdf_model(
         return replace(rigid, reason=f"no cross-validation: {err}")
     reason = (
         f"{folds}-fold cross-validation on the identification poses at {payload:g} kg, as a URDF-only tool "
-        f"predicts: rigid equivalent {scores[0] * MM_PER_M:.3f} mm, geometric-only fit {scores[1] * MM_PER_M:.3f} mm RMSE"
+        f"predicts: rigid equivalent {scores[0] * MM_PER_M:.3f} mm, "
+        f"geometric-only fit {scores[1] * MM_PER_M:.3f} mm RMSE"
     )
     if scores[0] <= scores[1]:
         return replace(rigid, reason=reason)
