@@ -15,7 +15,7 @@ the comparison is fair, though not blind to the held-out poses' registration.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -43,6 +43,53 @@ Array = npt.NDArray[np.float64]
 DEFAULT_URDF_FOLDS = 5
 DEFAULT_URDF_SEED = 0
 _FOLD_SAMPLE = 500  # configurations of each fold's rigid equivalent
+
+
+@dataclass(frozen=True)
+class UrdfOnlyAccuracy:
+    """What a URDF-only tool gets from a calibration's URDF, beside what mdhcal's full model gets.
+
+    Attributes:
+        record: What the URDF carries.
+        urdf_rmse: The URDF-only figure [m]: measured on the validation rows at its payload, else
+            against the full model over the region's sample.
+        urdf_on: What ``urdf_rmse`` is measured on, in words.
+        full_rmse: mdhcal's full model [m]: on the validation rows, else the fit on the identification poses.
+        full_on: What ``full_rmse`` is measured on, in words.
+    """
+
+    record: RigidEquivalent
+    urdf_rmse: float
+    urdf_on: str
+    full_rmse: float
+    full_on: str
+
+    @property
+    def warning(self) -> str:
+        """One line when the URDF-only figure is more than twice the full model's, else ''."""
+        if self.urdf_rmse <= 2.0 * self.full_rmse:
+            return ""
+        return (
+            f"corrected.urdf holds {self.urdf_rmse * MM_PER_M:.3f} mm for a URDF-only tool, more than twice "
+            f"mdhcal's full model ({self.full_rmse * MM_PER_M:.3f} mm): for the full accuracy use "
+            "'mdhcal compensate' (corrected joint commands) or the Python API (mdhcal.load_calibration)"
+        )
+
+
+def urdf_only_accuracy(calibration: Calibration) -> UrdfOnlyAccuracy | None:
+    """The URDF-only and full-model figures of a calibration with a ``urdf_model``; None without one."""
+    record = calibration.urdf_model
+    if record is None:
+        return None
+    if record.validation_rmse is not None:
+        urdf = (record.validation_rmse, f"the validation rows at {record.payload_kg:g} kg")
+    else:
+        urdf = (record.rmse, "the full model over the region's sample")
+    if calibration.validation is not None:
+        full = (calibration.validation.after.total.rmse, "the validation rows")
+    else:
+        full = (calibration.identification.after.total.rmse, "the identification poses (the fit)")
+    return UrdfOnlyAccuracy(record, *urdf, *full)
 
 
 def with_urdf_model(calibration: Calibration, record: RigidEquivalent | None) -> Calibration:
@@ -172,4 +219,4 @@ def _cross_validate(calibration: Calibration, rows, payload: float, options: dic
     return np.sqrt(squares / count)
 
 
-__all__ = ["DEFAULT_URDF_FOLDS", "choose_urdf_model", "with_urdf_model"]
+__all__ = ["DEFAULT_URDF_FOLDS", "UrdfOnlyAccuracy", "choose_urdf_model", "urdf_only_accuracy", "with_urdf_model"]

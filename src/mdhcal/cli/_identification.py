@@ -31,6 +31,7 @@ from ._model import Model, OptionError, select_parameters
 from ._outputs import prepare_set, text_sha256, write_set
 from ._selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
 from ._trust import refuse_impossible_points, refuse_untrusted
+from ._urdf_only import urdf_only_section
 
 Array = npt.NDArray[np.float64]
 Progress = Callable[[str], None]
@@ -195,7 +196,15 @@ def run_identification(
             progress("writing report.html")
             source = report_source(model.table.name, model.source, data, calibration)
             files["report"] = write_identification_report(
-                folder / "report.html", result, nominal, ident.q, evaluation, run_id=run_id, source=source, scene=scene
+                folder / "report.html",
+                result,
+                nominal,
+                ident.q,
+                evaluation,
+                [section for section in (urdf_only_section(calibration),) if section],
+                run_id=run_id,
+                source=source,
+                scene=scene,
             )
         return files
 

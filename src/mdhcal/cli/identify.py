@@ -45,6 +45,7 @@ from ._selection import (
     print_model_choice,
 )
 from ._trust import add_accept_untrusted
+from ._urdf_only import print_urdf_only, urdf_only_json
 
 _DESCRIPTION = (
     "Identify the MD-H errors from laser-tracker data and write the calibration. If the CSV has a 'set' "
@@ -251,6 +252,7 @@ def run(args: argparse.Namespace) -> int:
         print("no validation rows: Tables 6 and 7 below are the fit on the identification poses\n", file=text)
         print_metric_tables(result.before, result.after, f"the {len(result.pose_ids)} identification poses", text)
     print(outlier_line(result), file=text)
+    print_urdf_only(outcome.calibration, text)
     _compare_with_simulated_outliers(result, data.source, data_text, text)
     print("wrote: " + ", ".join(str(p) for p in outcome.files.values()), file=text)
     if args.json:
@@ -288,6 +290,8 @@ def _payload(args: argparse.Namespace, outcome, n_validation: int) -> dict:
         "target_offsets_source": outcome.offsets_source,
     }
     payload["outputs"] = {kind: str(path) for kind, path in outcome.files.items()}
+    if outcome.calibration.urdf_model is not None:
+        payload["urdf_only"] = urdf_only_json(outcome.calibration)
     if outcome.choice is not None:
         payload["model_selection"] = choice_dict(outcome.choice, outcome.choice_warning)
     return payload
