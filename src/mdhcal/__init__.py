@@ -19,7 +19,7 @@ from .resources import default_model_path, load_default_table
 from .measurements import MeasurementSet, load_measurements, save_measurements
 from .identification import IdentificationResult, ParameterSet, build_identification_problem, compute_metrics, identify
 from .calibration import Calibration, corrected_joint_commands, evaluate, export_calibration, load_calibration
-from .calibration import update_calibration
+from .calibration import export_urdf, update_calibration
 
 __all__ = [
     "Calibration",
@@ -42,6 +42,7 @@ __all__ = [
     "default_model_path",
     "evaluate",
     "export_calibration",
+    "export_urdf",
     "extract_mdh",
     "identify",
     "load_calibration",

@@ -8,14 +8,20 @@ from .evaluation import Evaluation, evaluate
 from .files import export_calibration, load_calibration, save_calibration
 from .payloads import Compensation, compensate
 from .records import IdentificationRecord, ParameterCovariance, Provenance, TrackerRegistration, ValidationRecord
+from .rigid_equivalent import fit_rigid_equivalent
+from .rigid_record import JointRegion, RigidEquivalent
 from .status import RowStatus, StatusCode
 from .update import update_calibration
+from .urdf_choice import choose_urdf_model
+from .urdf_export import export_urdf
 
 __all__ = [
     "Calibration",
     "Compensation",
     "CompensationResult",
     "Evaluation",
+    "JointRegion",
+    "RigidEquivalent",
     "IdentificationRecord",
     "ParameterCovariance",
     "Provenance",
@@ -23,10 +29,13 @@ __all__ = [
     "ValidationRecord",
     "RowStatus",
     "StatusCode",
+    "choose_urdf_model",
     "compensate",
     "corrected_joint_commands",
     "evaluate",
     "export_calibration",
+    "export_urdf",
+    "fit_rigid_equivalent",
     "load_calibration",
     "save_calibration",
     "update_calibration",

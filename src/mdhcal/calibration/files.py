@@ -81,6 +81,25 @@ def corrected_urdf(calibration: Calibration, nominal_urdf: yourdfpy.URDF | None 
     return set_target_offset(apply_table(nominal_urdf, calibration.urdf_table), calibration.target_offsets[0])
 
 
+def corrected_urdf_text(
+    calibration: Calibration,
+    nominal_urdf: yourdfpy.URDF | None = None,
+    urdf_text=None,
+    run_id: str | None = None,
+) -> str:
+    """The text of corrected.urdf: the URDF table (the rigid equivalent's, with its comment, if any).
+
+    Args:
+        nominal_urdf, urdf_text, run_id: As :func:`export_calibration`'s.
+    """
+    if urdf_text is not None:
+        text = urdf_text(calibration.urdf_table)
+    else:
+        text = urdf_to_string(corrected_urdf(calibration, nominal_urdf))
+    text = rigid_urdf_comment(text, calibration.urdf_model)
+    return text if run_id is None else mark_markup(text, run_id)
+
+
 def export_calibration(
     calibration: Calibration,
     out_dir: str | Path,
@@ -123,12 +142,7 @@ def export_calibration(
     if run_id is not None:
         header += "\n" + run_comment(run_id)[2:]  # save_mdh_yaml puts the '# '
     save_mdh_yaml(calibration.urdf_table, paths["table"], header=header)
-    if urdf_text is not None:
-        text = urdf_text(calibration.urdf_table)
-    else:
-        text = urdf_to_string(corrected_urdf(calibration, nominal_urdf))
-    text = rigid_urdf_comment(text, calibration.urdf_model)
-    paths["urdf"].write_text(text if run_id is None else mark_markup(text, run_id), encoding="utf-8")
+    paths["urdf"].write_text(corrected_urdf_text(calibration, nominal_urdf, urdf_text, run_id), encoding="utf-8")
     return paths
 
 
@@ -168,6 +182,7 @@ __all__ = [
     "calibration_to_dict",
     "check_calibration_set",
     "corrected_urdf",
+    "corrected_urdf_text",
     "export_calibration",
     "load_calibration",
     "save_calibration",

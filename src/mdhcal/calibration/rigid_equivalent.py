@@ -71,7 +71,7 @@ def full_model_poses(calibration: Calibration, q: npt.ArrayLike, payload_kg: flo
     return calibration.corrected_robot().flange_poses(q + dq)
 
 
-def rigid_equivalent(
+def fit_rigid_equivalent(
     calibration: Calibration,
     payload_kg: float,
     region: JointRegion,
@@ -228,7 +228,7 @@ __all__ = [
     "measured_rmse",
     "most_common_payload",
     "pose_residual",
-    "rigid_equivalent",
+    "fit_rigid_equivalent",
     "rigid_rmse",
     "rigid_robot",
 ]

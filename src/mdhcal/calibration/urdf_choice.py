@@ -30,10 +30,10 @@ from ._file_format import round_trip
 from .calibration import Calibration, field_values
 from .rigid_equivalent import (
     PAYLOAD_TOLERANCE_KG,
+    fit_rigid_equivalent,
     kinematic_parameters,
     measured_rmse,
     most_common_payload,
-    rigid_equivalent,
     rigid_rmse,
 )
 from .rigid_record import GEOMETRIC_FIT, JointRegion, RigidEquivalent
@@ -123,7 +123,7 @@ def choose_urdf_model(
         return None
     payload = most_common_payload(identification.payload_kg)
     region = JointRegion.of(identification.q)
-    rigid = rigid_equivalent(calibration, payload, region, validation=validation)
+    rigid = fit_rigid_equivalent(calibration, payload, region, validation=validation)
     base_rows = _in_base(calibration, identification)
     at = np.abs(base_rows.payload_kg - payload) <= PAYLOAD_TOLERANCE_KG
     folds = min(n_folds, int(at.sum()))
@@ -209,7 +209,7 @@ def _cross_validate(calibration: Calibration, rows, payload: float, options: dic
         model = _fit(calibration, train, full, options)
         region = JointRegion.of(train.q)
         candidates = (
-            rigid_equivalent(model, payload, region, n_sample=_FOLD_SAMPLE),
+            fit_rigid_equivalent(model, payload, region, n_sample=_FOLD_SAMPLE),
             RigidEquivalent(*kinematic_parameters(_fit(calibration, train, geometric, options)), payload, region, 0.0),
         )
         n = int(np.isfinite(np.asarray(held.points)[..., 0]).sum())

@@ -1,0 +1,109 @@
+"""A URDF of a calibration for another payload or region: what ``mdhcal export-urdf`` writes.
+
+For a calibration whose model moves the joints, the URDF is the rigid
+equivalent (:mod:`.rigid_equivalent`) at the payload asked for, over the
+identification joint ranges the calibration file records, or over a working
+set of joint configurations. At the recorded payload and region it is the
+recorded geometry (the one ``corrected.urdf`` carries, the cross-validation's
+choice included), so the file is ``corrected.urdf`` again. A purely geometric
+calibration's URDF is its corrected table, whatever the payload: its
+``corrected.urdf``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+from .._atomic import staged_file
+from ..exceptions import InputError
+from .calibration import Calibration
+from .files import corrected_urdf_text
+from .rigid_equivalent import fit_rigid_equivalent
+from .rigid_record import JointRegion, RigidEquivalent
+
+if TYPE_CHECKING:
+    import yourdfpy
+
+
+def urdf_model_for(
+    calibration: Calibration,
+    payload_kg: float | None = None,
+    working: npt.ArrayLike | None = None,
+    working_source: str = "working set",
+) -> RigidEquivalent | None:
+    """What the URDF carries at ``payload_kg`` (default: the recorded one) over ``working`` (default: the record's).
+
+    Args:
+        calibration: The calibration.
+        payload_kg: The payload [kg]; None: the recorded payload.
+        working: Joint configurations [rad, m], shape (M, n): the region instead of the recorded one.
+        working_source: How the record names that region (the file).
+
+    Returns:
+        The geometry, or None for a purely geometric calibration (its corrected table).
+
+    Raises:
+        InputError: for a calibration with deflection or scale whose file records no region
+            (written before the record existed) and no ``working``; for a negative payload.
+    """
+    if not calibration.moves_joints:
+        return None
+    if payload_kg is not None and not (np.isfinite(payload_kg) and payload_kg >= 0.0):
+        raise InputError(f"a payload must be a finite number >= 0 kg, got {payload_kg}", field="payload_kg")
+    record = calibration.urdf_model
+    if working is not None:
+        q = np.atleast_2d(np.asarray(working, dtype=float))
+        payload = record.payload_kg if payload_kg is None and record is not None else (payload_kg or 0.0)
+        return fit_rigid_equivalent(calibration, payload, JointRegion.of(q, working_source), working=q)
+    if record is None:
+        raise InputError(
+            "the calibration records no identification joint ranges for its rigid equivalent (no urdf_only: "
+            "written before mdhcal recorded them): give a working set of joint configurations",
+            field="urdf_only",
+        )
+    if payload_kg is None or abs(payload_kg - record.payload_kg) <= 1e-9:
+        return record
+    return fit_rigid_equivalent(calibration, payload_kg, record.region, n_sample=record.n_sample or 2000)
+
+
+def export_urdf(
+    calibration: Calibration,
+    path: str | Path,
+    *,
+    payload_kg: float | None = None,
+    working: npt.ArrayLike | None = None,
+    working_source: str = "working set",
+    nominal_urdf: yourdfpy.URDF | None = None,
+    urdf_text=None,
+    run_id: str | None = None,
+) -> RigidEquivalent | None:
+    """Write the URDF of ``calibration`` for ``payload_kg`` and ``working`` (:func:`urdf_model_for`) to ``path``.
+
+    The file is written beside ``path`` and renamed over it. With the
+    calibration's ``nominal_urdf`` / ``urdf_text`` and ``run_id`` (those of its
+    set), at the recorded payload and region, the text is its ``corrected.urdf``.
+
+    Returns:
+        What the URDF carries (None: a purely geometric calibration's corrected table).
+    """
+    record = urdf_model_for(calibration, payload_kg, working, working_source)
+    text = corrected_urdf_text(replace_urdf_model(calibration, record), nominal_urdf, urdf_text, run_id)
+    path = Path(path)
+    with staged_file(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return record
+
+
+def replace_urdf_model(calibration: Calibration, record: RigidEquivalent | None) -> Calibration:
+    """The calibration with ``record`` as its URDF's geometry (no file rounding: for writing a URDF)."""
+    if record is calibration.urdf_model:
+        return calibration
+    return replace(calibration, urdf_model=record)
+
+
+__all__ = ["export_urdf", "urdf_model_for"]
