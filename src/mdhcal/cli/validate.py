@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..calibration.evaluation import evaluate
 from ..calibration.files import check_calibration_set, load_calibration
+from ..exceptions import InputError
 from ._common import add_limit_margin, note, reading_table, subparser
 from ._files import select_rows
 from ._outputs import load_data, shown
@@ -40,6 +41,15 @@ def add(sub, common) -> None:
         help="which rows to evaluate (default auto)",
     )
     p.add_argument("--json", action="store_true", help="print the metrics as JSON on stdout")
+    p.add_argument(
+        "--urdf-only",
+        nargs="?",
+        const="corrected.urdf",
+        metavar="URDF",
+        help="after: the URDF alone in Pinocchio, as a URDF-only tool sees it, with the calibration's "
+        "registration and sphere offsets (default: corrected.urdf beside the calibration)",
+    )
+    p.add_argument("--flange-frame", metavar="F", default="flange", help="with --urdf-only: the spheres' frame")
     add_limit_margin(p)
     p.set_defaults(handler=run)
 
@@ -50,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     warn_untrusted_calibration(calibration, args.calibration)
     data, _ = load_data(args.data, reading_table(calibration.nominal_table, args))
     rows, which = select_rows(data, args.rows)
-    evaluation = evaluate(rows, calibration)
+    evaluation = _urdf_only(args, rows, calibration) if args.urdf_only else evaluate(rows, calibration)
     where = f"the {len(rows)} {'' if which == 'all' else which + ' '}poses of {Path(shown(args.data)).name}"
     if args.json:
         payload = {
@@ -58,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
             "data": shown(args.data),
             "rows": which,
             "n_poses": len(rows),
+            **({"urdf_only": str(_urdf_path(args))} if args.urdf_only else {}),
             **evaluation.to_dict(),
         }
         json.dump(payload, sys.stdout, indent=2)
@@ -65,5 +76,22 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if which == "all" and any(s == "identification" for s in data.sets):
         note("these rows include identification poses: that part is the fit, not an independent check")
+    if args.urdf_only:
+        where += f"; after: {_urdf_path(args)} alone (a URDF-only tool: no deflection, no scale)"
     print_metric_tables(evaluation.before, evaluation.after, where, sys.stdout)
     return 0
+
+
+def _urdf_path(args: argparse.Namespace) -> Path:
+    """--urdf-only's file: a bare name is beside the calibration."""
+    given = Path(args.urdf_only)
+    return Path(args.calibration).parent / given if given.parent == Path(".") and not given.exists() else given
+
+
+def _urdf_only(args: argparse.Namespace, rows, calibration):
+    from ..calibration.urdf_only import evaluate_urdf_only
+
+    path = _urdf_path(args)
+    if not path.is_file():
+        raise InputError("URDF file not found", path=path)
+    return evaluate_urdf_only(rows, calibration, path.read_text(encoding="utf-8"), args.flange_frame, str(path))
