@@ -15,7 +15,7 @@ from .._yaml import is_finite_number, line_of
 from ..exceptions import InputError
 from ..identification.parameters import KINEMATIC, ParameterSet, parameter_from_name
 from ..model.mdh import MdhTable
-from ..units import MM_PER_M
+from ..units import DEG_PER_RAD, MM_PER_M
 from ._file_records import FileError
 from .rigid_record import SAG_NOTE, URDF_MODELS, JointRegion, RigidEquivalent
 
@@ -24,7 +24,7 @@ KEY = "urdf_only"
 
 def _joint_factors(table: MdhTable) -> np.ndarray:
     """SI -> file factor of each joint value: deg for revolute joints, mm for prismatic ones."""
-    return np.array([MM_PER_M if link.is_prismatic else 180.0 / np.pi for link in table.links])
+    return np.array([MM_PER_M if link.is_prismatic else DEG_PER_RAD for link in table.links])
 
 
 def urdf_only_dict(record: RigidEquivalent, table: MdhTable) -> dict:
