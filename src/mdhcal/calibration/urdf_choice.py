@@ -150,6 +150,25 @@ def choose_urdf_model(
     )
 
 
+def updated_urdf_model(
+    calibration: Calibration, previous: Calibration, rows, validation=None
+) -> RigidEquivalent | None:
+    """What an updated calibration's URDF carries: its rigid equivalent at the previous record's payload and region.
+
+    Without a previous record, at the update rows' most common payload over their joint ranges. No
+    cross-validation on an update's few poses: the rigid equivalent of the updated full model.
+    """
+    if not calibration.moves_joints:
+        return None
+    before = previous.urdf_model
+    if before is None:
+        payload, region = most_common_payload(rows.payload_kg), JointRegion.of(rows.q)
+    else:
+        payload, region = before.payload_kg, before.region
+    record = fit_rigid_equivalent(calibration, payload, region, validation=validation)
+    return replace(record, reason="an update: the rigid equivalent of the updated model (no cross-validation)")
+
+
 def _in_base(calibration: Calibration, rows):
     """``rows`` with their points in the base frame through the calibration's registration."""
     if rows.frame != "tracker":
@@ -219,4 +238,11 @@ def _cross_validate(calibration: Calibration, rows, payload: float, options: dic
     return np.sqrt(squares / count)
 
 
-__all__ = ["DEFAULT_URDF_FOLDS", "UrdfOnlyAccuracy", "choose_urdf_model", "urdf_only_accuracy", "with_urdf_model"]
+__all__ = [
+    "DEFAULT_URDF_FOLDS",
+    "UrdfOnlyAccuracy",
+    "choose_urdf_model",
+    "updated_urdf_model",
+    "urdf_only_accuracy",
+    "with_urdf_model",
+]

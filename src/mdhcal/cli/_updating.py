@@ -12,6 +12,7 @@ from ..calibration.evaluation import Evaluation, calibration_residuals, evaluate
 from ..calibration.files import export_calibration
 from ..calibration.records import Comparison, ParentRecord, ValidationRecord
 from ..calibration.update import changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
+from ..calibration.urdf_choice import updated_urdf_model, with_urdf_model
 from ..exceptions import IdentificationError, InputError
 from ..identification.metrics import compute_metrics
 from ..identification.parameters import DEFLECTION_GROUPS, KINEMATIC
@@ -123,6 +124,7 @@ def run_update(
             len(validation), len(evaluation.labels), evaluation.before, evaluation.after, previous=on_validation
         )
         calibration = Calibration.from_result(result, **records, validation=record)
+    calibration = with_urdf_model(calibration, updated_urdf_model(calibration, previous, ident, validation))
     drift, changes = _drift(calibration), _changes(previous, calibration)
     progress(f"exporting the updated calibration to {out}")
     outcome = UpdateOutcome(
