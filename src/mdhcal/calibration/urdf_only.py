@@ -14,6 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 import numpy.typing as npt
+import pinocchio as pin
 
 from ..exceptions import InputError
 from ..identification.metrics import compute_metrics
@@ -42,11 +43,9 @@ def urdf_only_residuals(
         InputError: for a URDF whose joints are not the data's, or without ``frame``.
     """
     robot = Robot.from_urdf_string(urdf_xml, source=source)
-    if robot.nq != data.n_joints:
-        raise InputError(f"has {robot.nq} joint coordinates, the data {data.n_joints}", path=source)
     if frame not in {f.name for f in robot.model.frames}:
         raise InputError(f"has no frame '{frame}'", path=source, field="frame")
-    flange = robot.frame_placements(data.q, frame)
+    flange = robot.frame_placements(_urdf_joints(robot, calibration.nominal_table.joint_names, data.q, source), frame)
     offsets = calibration.target_offsets
     predicted = flange[:, None, :3, 3] + np.einsum("mij,sj->msi", flange[:, :3, :3], offsets)
     measured = np.asarray(data.points, dtype=float)
@@ -54,6 +53,19 @@ def urdf_only_residuals(
         transform = calibration.transform_tracker_to_base
         measured = measured @ transform[:3, :3].T + transform[:3, 3]
     return measured - predicted
+
+
+def _urdf_joints(robot: Robot, names: tuple[str, ...], q: Array, source: str) -> Array:
+    """The data's joints [rad, m] (M, n) as the URDF's coordinates (M, nq): the chain's by name, the others neutral."""
+    if robot.nq == len(names) and robot.joint_names[: len(names)] == tuple(names):
+        return np.asarray(q, dtype=float)
+    missing = [name for name in names if name not in robot.joint_names]
+    if missing:
+        raise InputError(f"has no joint '{missing[0]}' of the calibration's chain", path=source)
+    out = np.tile(pin.neutral(robot.model), (len(q), 1))
+    for k, name in enumerate(names):
+        out[:, robot.model.joints[robot.joint_id(name)].idx_q] = q[:, k]
+    return out
 
 
 def evaluate_urdf_only(
