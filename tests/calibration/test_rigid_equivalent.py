@@ -164,3 +164,22 @@ def test_export_urdf_of_a_geometric_calibration_is_its_corrected_urdf(tmp_path, 
     assert alone["after"]["rmse_mm"] == pytest.approx(json.loads(plain)["after"]["rmse_mm"], rel=1e-9)
     model = pin.buildModelFromXML(out.read_text())
     assert model.nq == 6
+
+
+def test_the_geometric_fit_is_the_urdf_when_cross_validation_prefers_it(tmp_path, monkeypatch) -> None:
+    """The chosen geometric-only fit is the kinematic part of a plain geometric calibration of the same data."""
+    from mdhcal.calibration import urdf_choice
+    from mdhcal.calibration.rigid_equivalent import kinematic_parameters
+
+    monkeypatch.setattr(urdf_choice, "_cross_validate", lambda *args: np.array([2e-3, 1e-3]))
+    data = tmp_path / "d.csv"
+    simulate = ["-q", "simulate", "--poses", "40", "--payloads", "0,210", "--compliance", "--seed", "4"]
+    assert main([*simulate, "-o", str(data)]) == 0
+    assert main(["-q", "identify", "--data", str(data), "--out", str(tmp_path / "g"), "--gravity", "2,3"]) == 0
+    assert main(["-q", "identify", "--data", str(data), "--out", str(tmp_path / "k"), "--no-report"]) == 0
+    record = load_calibration(tmp_path / "g" / "calibration.yaml").urdf_model
+    assert record.model == "geometric fit" and "geometric-only fit 1.000 mm" in record.reason
+    geometric = kinematic_parameters(load_calibration(tmp_path / "k" / "calibration.yaml"))
+    assert record.parameters.names == geometric[0].names
+    np.testing.assert_allclose(record.values, geometric[1], rtol=1e-6, atol=1e-9)
+    assert "What corrected.urdf carries" in (tmp_path / "g" / "report.html").read_text()
