@@ -23,6 +23,8 @@ table, exactly.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
@@ -30,8 +32,9 @@ from scipy.spatial.transform import Rotation
 
 from ..identification.jacobian import identification_jacobian
 from ..identification.metrics import ErrorStats
-from ..identification.parameters import KINEMATIC, ParameterSet
+from ..identification.parameters import KINEMATIC, ParameterSet, apply_errors
 from ..identification.result import residuals_in_base
+from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from .calibration import Calibration
 from .rigid_record import ORIENTATION_LENGTH, RIGID_EQUIVALENT, JointRegion, RigidEquivalent
@@ -97,22 +100,14 @@ def fit_rigid_equivalent(
     q = region.sample(n_sample, SAMPLE_SEED) if working is None else np.atleast_2d(np.asarray(working, dtype=float))
     parameters, values = kinematic_parameters(calibration)
     if calibration.moves_joints:
-        target = full_model_poses(calibration, q, payload_kg)
-        values = _fit(calibration, parameters, values, q, target)
-    equivalent = RigidEquivalent(
-        parameters, values, float(payload_kg), region, 0.0, n_sample=0 if working is not None else n_sample
+        values = _fit(calibration, parameters, values, q, full_model_poses(calibration, q, payload_kg))
+    fitted = RigidEquivalent(
+        parameters, values, float(payload_kg), region, 0.0, model=RIGID_EQUIVALENT, n_sample=len(q)
     )
-    rmse = rigid_rmse(calibration, equivalent, q)
-    measured = None if validation is None else measured_rmse(calibration, equivalent, validation)
-    return RigidEquivalent(
-        parameters,
-        values,
-        float(payload_kg),
-        region,
-        rmse,
-        measured,
-        RIGID_EQUIVALENT,
-        n_sample=equivalent.n_sample,
+    return replace(
+        fitted,
+        rmse=rigid_rmse(calibration, fitted, q),
+        validation_rmse=None if validation is None else measured_rmse(calibration, fitted, validation),
     )
 
 
@@ -168,10 +163,8 @@ def _fit(calibration: Calibration, parameters: ParameterSet, start: Array, q: Ar
     return values
 
 
-def calibration_table(calibration: Calibration, parameters: ParameterSet, values: Array):
-    """``calibration``'s nominal table plus kinematic errors ``values`` on ``parameters``."""
-    from ..identification.parameters import apply_errors
-
+def calibration_table(calibration: Calibration, parameters: ParameterSet, values: Array) -> MdhTable:
+    """``calibration``'s nominal table plus kinematic errors ``values`` [m, rad] on ``parameters``."""
     return apply_errors(calibration.nominal_table, parameters, values)
 
 

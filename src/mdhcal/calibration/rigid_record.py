@@ -28,6 +28,7 @@ Array = npt.NDArray[np.float64]
 RIGID_EQUIVALENT = "rigid equivalent"
 GEOMETRIC_FIT = "geometric fit"
 URDF_MODELS = (RIGID_EQUIVALENT, GEOMETRIC_FIT)
+IDENTIFICATION_POSES = "identification poses"
 SAG_NOTE = "a rigid model cannot follow a configuration-dependent sag"
 ORIENTATION_LENGTH = 0.1
 """[m]: an orientation error of 1 mrad counts as 0.1 mm, the error it makes 100 mm from the flange."""
@@ -45,7 +46,7 @@ class JointRegion:
 
     q_min: Array
     q_max: Array
-    source: str = "identification poses"
+    source: str = IDENTIFICATION_POSES
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "q_min", read_only(self.q_min).reshape(-1))
@@ -54,7 +55,7 @@ class JointRegion:
             raise ValueError("a joint region needs q_min <= q_max, one of each per joint")
 
     @classmethod
-    def of(cls, q: npt.ArrayLike, source: str = "identification poses") -> JointRegion:
+    def of(cls, q: npt.ArrayLike, source: str = IDENTIFICATION_POSES) -> JointRegion:
         """The joint ranges of configurations ``q`` [rad, m], shape (M, n)."""
         q = np.atleast_2d(np.asarray(q, dtype=float))
         return cls(q.min(axis=0), q.max(axis=0), source)
@@ -78,7 +79,7 @@ class RigidEquivalent:
         validation_rmse: Measured on the validation rows at this payload [m], or None.
         model: ``rigid equivalent`` or ``geometric fit`` (the geometric-only fit of the same data).
         reason: Why this model is the URDF (the cross-validation's figures), or ''.
-        n_sample: Configurations in the sample (0: the working set's own configurations).
+        n_sample: Configurations fitted on: the region's sample, or the working set's own.
     """
 
     parameters: ParameterSet
@@ -111,7 +112,11 @@ def rigid_description(record: RigidEquivalent) -> str:
         if record.model == RIGID_EQUIVALENT
         else "the geometric-only fit of the same data (cross-validation chose it)"
     )
-    sample = f"{record.n_sample} configurations in the joint ranges of the {record.region.source}"
+    sample = (
+        f"{record.n_sample} configurations in the joint ranges of the {record.region.source}"
+        if record.region.source == IDENTIFICATION_POSES
+        else f"the {record.n_sample} {record.region.source}"
+    )
     measured = (
         "" if record.validation_rmse is None else f", {record.validation_rmse * MM_PER_M:.3f} mm on the validation rows"
     )

@@ -34,7 +34,7 @@ def urdf_model_for(
     calibration: Calibration,
     payload_kg: float | None = None,
     working: npt.ArrayLike | None = None,
-    working_source: str = "working set",
+    working_source: str = "working configurations",
 ) -> RigidEquivalent | None:
     """What the URDF carries at ``payload_kg`` (default: the recorded one) over ``working`` (default: the record's).
 
@@ -77,7 +77,7 @@ def export_urdf(
     *,
     payload_kg: float | None = None,
     working: npt.ArrayLike | None = None,
-    working_source: str = "working set",
+    working_source: str = "working configurations",
     nominal_urdf: yourdfpy.URDF | None = None,
     urdf_text=None,
     run_id: str | None = None,

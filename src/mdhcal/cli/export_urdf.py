@@ -8,9 +8,9 @@ from pathlib import Path
 
 from .._runs import read_run_id
 from ..calibration.files import check_calibration_set, load_calibration
+from ..calibration.rigid_record import rigid_description
 from ..calibration.urdf_export import export_urdf
 from ..measurements.targets import load_targets
-from ..units import MM_PER_M
 from ._common import add_model, load_model_noted, non_negative, subparser
 from ._model import OptionError
 from ._outputs import check_output, csv_input
@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         path,
         payload_kg=args.payload_kg,
         working=working,
-        working_source=f"configurations of {Path(args.working).name}" if args.working else "working set",
+        working_source=f"configurations of {Path(args.working).name}" if args.working else "working configurations",
         nominal_urdf=model.urdf,
         urdf_text=corrected_urdf_text(model, calibration),
         run_id=run_id,
@@ -87,14 +87,7 @@ def run(args: argparse.Namespace) -> int:
     if record is None:
         print(f"wrote {path}: the corrected geometry (a purely geometric calibration: the URDF is its model)")
         return 0
-    measured = "" if record.validation_rmse is None else f", {record.validation_rmse * MM_PER_M:.3f} mm measured"
-    print(
-        f"wrote {path}: the {record.model} at {record.payload_kg:g} kg over the joint ranges of the "
-        f"{record.region.source}: "
-        f"{record.rmse * MM_PER_M:.3f} mm RMSE against the full model{measured} (a rigid model cannot follow a "
-        "configuration-dependent sag; the full accuracy: 'mdhcal compensate', the Python API)",
-        file=sys.stdout,
-    )
+    print(f"wrote {path}: {rigid_description(record)}", file=sys.stdout)
     return 0
 
 
