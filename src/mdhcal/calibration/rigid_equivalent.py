@@ -27,8 +27,6 @@ from dataclasses import replace
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
-from scipy.spatial.transform import Rotation
 
 from ..identification.jacobian import identification_jacobian
 from ..identification.metrics import ErrorStats
@@ -184,6 +182,8 @@ def pose_residual(
         ``(r, J)``: residual [m], shape (M (3 S + 3),), and its derivative per SI unit, shape (M (3 S + 3), P).
         Position rows are divided by sqrt(S), orientation rows multiplied by ``ORIENTATION_LENGTH``.
     """
+    from scipy.spatial.transform import Rotation  # scipy loads only when a rigid equivalent is fitted
+
     centre = offsets.mean(axis=0)
     probes = np.vstack([offsets, centre, centre + np.eye(3)])  # spheres, then a point and one metre along each axis
     points, jac = identification_jacobian(robot, q, parameters, probes)
@@ -208,6 +208,8 @@ def pose_residual(
 
 def _identifiable(scaled: Array) -> Array:
     """Indices of the columns a pivoted QR of the column-scaled Jacobian keeps (the rest stay)."""
+    import scipy.linalg
+
     _, r, pivots = scipy.linalg.qr(scaled, mode="economic", pivoting=True)
     diagonal = np.abs(np.diag(r))
     rank = int(np.sum(diagonal > _RANK_TOLERANCE * diagonal[0]))
