@@ -183,3 +183,19 @@ def test_the_geometric_fit_is_the_urdf_when_cross_validation_prefers_it(tmp_path
     assert record.parameters.names == geometric[0].names
     np.testing.assert_allclose(record.values, geometric[1], rtol=1e-6, atol=1e-9)
     assert "What corrected.urdf carries" in (tmp_path / "g" / "report.html").read_text()
+
+
+def test_a_bad_urdf_only_block_is_refused_naming_its_line(tmp_path) -> None:
+    from mdhcal.exceptions import InputError
+
+    calibration = _calibration({"s2": 2e-4})
+    record = fit_rigid_equivalent(calibration, 0.0, _region(calibration.nominal_table), n_sample=100)
+    path = save_calibration(with_urdf_model(calibration, record), tmp_path / "calibration.yaml")
+    text = path.read_text()
+    line = 1 + text.splitlines().index("  model: rigid equivalent")
+    path.write_text(text.replace("  model: rigid equivalent", "  model: elastic"))
+    with pytest.raises(InputError, match=rf"line {line}.*urdf_only\.model"):
+        load_calibration(path)
+    path.write_text(text.replace("errors: {dtheta1:", "errors: {dgamma1:"))
+    with pytest.raises(InputError, match=r"urdf_only\.errors\.dgamma1"):
+        load_calibration(path)
