@@ -15,6 +15,7 @@ from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.files import export_calibration
 from ..calibration.prediction import predicted_rmse
 from ..calibration.records import ValidationRecord
+from ..calibration.urdf_choice import choose_urdf_model, with_urdf_model
 from ..exceptions import IdentificationError, InputError
 from ..identification.cross_validation import ModelChoice
 from ..identification.parameters import COMPLIANCE, GRAVITY, KINEMATIC, ParameterSet
@@ -31,6 +32,7 @@ from ._model import Model, OptionError, select_parameters
 from ._outputs import prepare_set, text_sha256, write_set
 from ._selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
 from ._trust import refuse_impossible_points, refuse_untrusted
+from ._urdf_only import urdf_only_section
 
 Array = npt.NDArray[np.float64]
 Progress = Callable[[str], None]
@@ -185,6 +187,7 @@ def run_identification(
     result = _solve(problem, ident, method, loss, progress)
     refuse_untrusted(result.problems(), ident, accept_untrusted, notes)
     calibration, evaluation, predicted = _calibrate(result, nominal, validation, records, notes, progress)
+    calibration = with_urdf_model(calibration, choose_urdf_model(calibration, ident, validation, options))
     progress(f"exporting the calibration to {out}")
 
     def write(folder: Path, run_id: str) -> dict[str, Path]:
@@ -199,6 +202,7 @@ def run_identification(
                 nominal,
                 ident.q,
                 evaluation,
+                [section for section in (urdf_only_section(calibration),) if section],
                 run_id=run_id,
                 source=source,
                 scene=scene,

@@ -46,6 +46,7 @@ from ._selection import (
     print_model_choice,
 )
 from ._trust import add_accept_untrusted
+from ._urdf_only import print_urdf_only, urdf_only_json
 
 _DESCRIPTION = (
     "Identify the MD-H errors from laser-tracker data and write the calibration. If the CSV has a 'set' "
@@ -77,7 +78,12 @@ _EPILOG = (
     "inertias): dq_j = -c_j tau_j = -sum g_j_<col> Y_j,<col>(q), with Y the static torque regressor and\n"
     "g<j>_<col> its identifiable combinations of c_j times masses and moments; with payloads that vary,\n"
     "also g<j>_pm = c_j and the payload's centre of mass (printed), unless --payload-com-mm gives it.\n"
-    "--loss huber|cauchy: down-weights poses with gross errors; flagged poses are listed either way.\n\n"
+    "--loss huber|cauchy: down-weights poses with gross errors; flagged poses are listed either way.\n"
+    "corrected.urdf with compliance, gravity or scale (a URDF cannot hold them): the rigid equivalent of\n"
+    "the full model at the identification rows' most common payload over their joint ranges, or the\n"
+    "geometric-only fit where 5-fold cross-validation says a URDF-only tool predicts better with it;\n"
+    "printed with its accuracy, in calibration.yaml's urdf_only, the report and the JSON; 'mdhcal\n"
+    "export-urdf' writes it for another payload or region.\n\n"
     "--select cv: compares, by K-fold cross-validation (--folds K) over whole identification poses\n"
     "(folds seeded by --seed), the families geometric, + gravity (on the --gravity joints; default: every\n"
     "joint whose axis is more than 1 deg from gravity in most poses), + scale (every joint), + both, each\n"
@@ -93,7 +99,8 @@ _EPILOG = (
     "--identify-targets identifies them also when given (the given values are the start).\n\n"
     "--json: the keys of the identification result (parameters, identified, held, rank, base_transform,\n"
     "target_offsets_mm, outliers, ...) plus validation {n_points, before, after, improvement_percent,\n"
-    "predicted_rmse_mm}, data and outputs, and with --select cv model_selection {candidates, chosen,\n"
+    "predicted_rmse_mm}, data and outputs, urdf_only {model, reason, payload_kg, region, rmse_mm, ...}\n"
+    "(with compliance, gravity or scale), and with --select cv model_selection {candidates, chosen,\n"
     "parameters, predicted_rmse_mm, sweeps, extrapolation}.\n\n"
     "--urdf robot.urdf --base-frame B --tip-frame T: any serial robot. The MD-H table of the chain\n"
     "B -> T is extracted from the URDF (beta for parallel axes, prismatic joints, base and tool\n"
@@ -252,6 +259,7 @@ def run(args: argparse.Namespace) -> int:
         print("no validation rows: Tables 6 and 7 below are the fit on the identification poses\n", file=text)
         print_metric_tables(result.before, result.after, f"the {len(result.pose_ids)} identification poses", text)
     print(outlier_line(result), file=text)
+    print_urdf_only(outcome.calibration, text)
     _compare_with_simulated_outliers(result, data.source, data_text, text)
     print("wrote: " + ", ".join(str(p) for p in outcome.files.values()), file=text)
     if args.json:
@@ -289,6 +297,8 @@ def _payload(args: argparse.Namespace, outcome, n_validation: int) -> dict:
         "target_offsets_source": outcome.offsets_source,
     }
     payload["outputs"] = {kind: str(path) for kind, path in outcome.files.items()}
+    if outcome.calibration.urdf_model is not None:
+        payload["urdf_only"] = urdf_only_json(outcome.calibration)
     if outcome.choice is not None:
         payload["model_selection"] = choice_dict(outcome.choice, outcome.choice_warning)
     return payload
