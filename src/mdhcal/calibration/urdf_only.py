@@ -14,7 +14,6 @@ from dataclasses import replace
 
 import numpy as np
 import numpy.typing as npt
-import pinocchio as pin
 
 from ..exceptions import InputError
 from ..identification.metrics import compute_metrics
@@ -62,10 +61,7 @@ def _urdf_joints(robot: Robot, names: tuple[str, ...], q: Array, source: str) ->
     missing = [name for name in names if name not in robot.joint_names]
     if missing:
         raise InputError(f"has no joint '{missing[0]}' of the calibration's chain", path=source)
-    out = np.tile(pin.neutral(robot.model), (len(q), 1))
-    for k, name in enumerate(names):
-        out[:, robot.model.joints[robot.joint_id(name)].idx_q] = q[:, k]
-    return out
+    return robot.configurations(q, names)
 
 
 def evaluate_urdf_only(

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-import pinocchio as pin
 
 from ..model.robot import Robot
 from ..units import DEG
@@ -20,16 +19,8 @@ GRAVITY_AXIS_SHARE = 0.5  # a joint is a gravity joint when its axis is off grav
 
 
 def joint_axes(robot: Robot, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    """Unit axis of every joint in the base frame, shape (M, n, 3), from Pinocchio's joint Jacobians."""
-    qs = np.atleast_2d(np.asarray(q, dtype=float))
-    model, data = robot.model, robot.model.createData()
-    out = np.empty((len(qs), model.nv, 3))
-    for k, qk in enumerate(qs):
-        jac = pin.computeJointJacobians(model, data, qk)  # (6, nv), world frame: linear, then angular
-        angular = np.linalg.norm(jac[3:], axis=0) > 0.5
-        axis = np.where(angular, jac[3:], jac[:3])
-        out[k] = (axis / np.linalg.norm(axis, axis=0)).T
-    return out
+    """Unit axis of every joint in the base frame, shape (M, n, 3) (:meth:`mdhcal.model.Robot.joint_axes`)."""
+    return robot.joint_axes(q)
 
 
 def gravity_joints(robot: Robot, q: npt.ArrayLike, tolerance: float = GRAVITY_AXIS_TOLERANCE) -> tuple[int, ...]:

@@ -112,6 +112,30 @@ class Robot:
             raise ModelError(f"model has no joint '{joint}' (joints: {', '.join(self.joint_names)})")
         return int(self.model.getJointId(joint))
 
+    def configurations(self, joints: npt.ArrayLike, names: Sequence[str]) -> Array:
+        """Full configurations (M, nq): the named joints set to ``joints`` (M, len(names)) [rad, m], the others neutral.
+
+        Raises:
+            ModelError: for a name that is not one of the model's joints.
+        """
+        joints = np.atleast_2d(np.asarray(joints, dtype=float))
+        out = np.tile(pin.neutral(self.model), (len(joints), 1))
+        for k, name in enumerate(names):
+            out[:, self.model.joints[self.joint_id(name)].idx_q] = joints[:, k]
+        return out
+
+    def joint_axes(self, q: npt.ArrayLike) -> Array:
+        """Unit axis of every joint in the base frame, shape (M, nv, 3), from Pinocchio's joint Jacobians."""
+        qs = _batch(q, self.nq)
+        data = self.model.createData()
+        out = np.empty((len(qs), self.model.nv, 3))
+        for k, qk in enumerate(qs):
+            jac = pin.computeJointJacobians(self.model, data, qk)  # (6, nv), world frame: linear, then angular
+            angular = np.linalg.norm(jac[3:], axis=0) > 0.5
+            axis = np.where(angular, jac[3:], jac[:3])
+            out[k] = (axis / np.linalg.norm(axis, axis=0)).T
+        return out
+
     # --- forward kinematics -----------------------------------------------
 
     def frame_placements(self, q: npt.ArrayLike, frame: str) -> Array:
