@@ -60,7 +60,10 @@ def test_geometry_alone_cannot_explain_the_deflection_but_compliance_does(loaded
         stiff = _rmse(residuals_in_base(rigid.corrected_robot(nominal), part, rigid.target_offsets))
         bent = _rmse(
             residuals_in_base(
-                elastic.corrected_robot(nominal), part, elastic.target_offsets, compliance=elastic.compliance
+                elastic.corrected_robot(nominal),
+                part,
+                elastic.target_offsets,
+                joint_parameters=(elastic.parameters, elastic.values),
             )
         )
         assert stiff > 5 * noise_floor  # several times the noise floor (about 0.3 and 0.56 mm measured)

@@ -151,8 +151,7 @@ class Calibration:
             measurements,
             self.target_offsets,
             self.transform_tracker_to_base,
-            None,
-            self.payload_com,
+            payload_com=self.payload_com,
             joint_parameters=joints,
         )
 

@@ -51,7 +51,12 @@ def calibration_residuals(
     transform = own if transform_tracker_to_base is None else transform_tracker_to_base
     joints = calibration.joint_parameters if calibrated else None
     return residuals_in_base(
-        robot, data, calibration.target_offsets, transform, None, payload_com(calibration), joint_parameters=joints
+        robot,
+        data,
+        calibration.target_offsets,
+        transform,
+        payload_com=payload_com(calibration),
+        joint_parameters=joints,
     )
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import csv
 import io
 from dataclasses import dataclass, fields
-from pathlib import Path
 
 import numpy as np
 
@@ -96,23 +95,15 @@ def _merge(parts: list[tuple[np.ndarray, CompensationResult]], n_rows: int) -> C
     return CompensationResult(**values)
 
 
-def write_compensation(path: Path, table: MdhTable, targets: Targets, result: CompensationResult) -> Path:
-    """One row per target: pose, [payload_kg], corrected joint commands, Cartesian flange target, errors, status.
-
-    The commands are controller values (through the model's controller map) in
-    the joint columns of the targets file, same names, order and units
-    (``torso_lift_joint_m, arm_1_joint_rad, ...`` or ``q1_deg..``); mdhcal's
-    own ``q<j>_deg`` / ``q<j>_mm`` when ``targets`` does not name them. Rows
-    whose status is not ``ok`` get empty command and target cells, so that they
-    cannot be sent by mistake; the status says why.
-    """
-    path = Path(path)
-    path.write_text(compensation_csv(table, targets, result), encoding="utf-8", newline="")
-    return path
-
-
 def compensation_csv(table: MdhTable, targets: Targets, result: CompensationResult) -> str:
-    """The text :func:`write_compensation` writes; its header ends with :data:`COMPENSATION_COLUMNS`."""
+    """The corrected-commands CSV; its header ends with :data:`COMPENSATION_COLUMNS`.
+
+    One row per target: pose, [payload_kg], corrected joint commands, Cartesian flange target, errors, status.
+    The commands are controller values (through the model's controller map) in the joint columns of the
+    targets file, same names, order and units (``torso_lift_joint_m, arm_1_joint_rad, ...`` or ``q1_deg..``);
+    mdhcal's own ``q<j>_deg`` / ``q<j>_mm`` when ``targets`` does not name them. Rows whose status is not
+    ``ok`` get empty command and target cells, so that they cannot be sent by mistake; the status says why.
+    """
     rows = result.to_rows()
     columns, units, order = _joint_columns(table, targets)
     header = ["pose"] + ["payload_kg"] * (targets.payload_kg is not None) + columns + list(CARTESIAN_COLUMNS)

@@ -81,10 +81,6 @@ def located(finding: Finding, data: MeasurementSet, frame_option: bool = True) -
     return finding.message
 
 
-def _where(data: MeasurementSet) -> str:
-    return f"{data.source}: " if data.source else ""
-
-
 def warn_untrusted_calibration(calibration: Calibration, path: str | Path) -> None:
     """One warning line on stderr when ``calibration`` was written although not trustworthy (its ``warnings``)."""
     record = calibration.identification

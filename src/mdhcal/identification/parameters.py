@@ -239,18 +239,6 @@ def apply_errors(table: MdhTable, parameters: ParameterSet, values: npt.ArrayLik
     return replace(table, links=tuple(links))
 
 
-def table_difference(corrected: MdhTable, nominal: MdhTable, parameters: ParameterSet) -> Array:
-    """The kinematic error vector that takes ``nominal`` to ``corrected`` (SI), shape (n,)."""
-    out = np.zeros(len(parameters))
-    for i, p in enumerate(parameters):
-        if p.group != KINEMATIC:
-            continue
-        one, two = corrected.links[p.index - 1], nominal.links[p.index - 1]
-        attr = "theta_offset" if p.kind == "theta" else p.kind
-        out[i] = (getattr(one, attr) or 0.0) - (getattr(two, attr) or 0.0)
-    return out
-
-
 # The paper's Table 5 (mm and deg), the default true error of the simulator.
 PAPER_TABLE5_MM_DEG: dict[str, float] = {
     "dtheta1": 0.000,

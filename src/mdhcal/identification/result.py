@@ -353,9 +353,8 @@ def residuals_in_base(
     measurements,
     target_offsets: Array,
     transform_tracker_to_base: Array | None = None,
-    compliance: dict[int, float] | None = None,
-    payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
     *,
+    payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
     joint_parameters: tuple[ParameterSet, Array] | None = None,
 ) -> Array:
     """measured - predicted in the base frame for a measurement set [m], shape (M, S, 3).
@@ -365,7 +364,6 @@ def residuals_in_base(
         measurements: A MeasurementSet (points in the base or the tracker frame).
         target_offsets: Sphere offsets in the flange [m], shape (S, 3).
         transform_tracker_to_base: ``p_base = T p_tracker`` for tracker-frame data, shape (4, 4).
-        compliance: Joint -> c [rad/(N m)]; the arm is predicted at q + c tau(q, payload_kg).
         payload_com: Payload centre of mass in the flange frame [m].
         joint_parameters: Parameters and values [SI] of the compliance, gravity and scale groups
             (:mod:`mdhcal.identification.deflection`); the arm is predicted at q + dq.
@@ -382,11 +380,6 @@ def residuals_in_base(
     if offsets.shape[0] != measured.shape[1]:
         raise ValueError(f"{measured.shape[1]} spheres in the data, {offsets.shape[0]} target offsets")
     q = np.asarray(measurements.q, dtype=float)
-    if compliance:
-        from ..model.compliance import deflection
-
-        payload = getattr(measurements, "payload_kg", None)
-        q = q + deflection(robot, q, compliance, 0.0 if payload is None else payload, payload_com)
     if joint_parameters is not None and has_deflection(joint_parameters[0]):
         payload = getattr(measurements, "payload_kg", None)
         q = q + joint_deflection(robot, *joint_parameters, q, 0.0 if payload is None else payload, payload_com)

@@ -189,25 +189,8 @@ def _cell_number(cell: str, path: Path, line: int, column: str, minimum: float |
     return value
 
 
-def write_targets(
-    path: str | Path, table: MdhTable, q: npt.ArrayLike, pose_ids: Sequence[str], comments: Sequence[str] = ()
-) -> Path:
-    """Write joint targets ``pose,q1_deg..qn_deg`` (controller values) that :func:`load_targets` reads back.
-
-    Args:
-        path: The CSV file.
-        table: The model (joint types, controller map).
-        q: Model joint targets [rad or m], shape (N, n).
-        pose_ids: One per row.
-        comments: Lines written first, each prefixed with ``# ``.
-    """
-    path = Path(path)
-    path.write_text(targets_csv(table, q, pose_ids, comments), encoding="utf-8", newline="")
-    return path
-
-
 def targets_csv(table: MdhTable, q: npt.ArrayLike, pose_ids: Sequence[str], comments: Sequence[str] = ()) -> str:
-    """The text :func:`write_targets` writes."""
+    """A joint-target CSV ``pose,q1_deg..qn_deg`` (controller values) that :func:`load_targets` reads back."""
     q = np.atleast_2d(np.asarray(q, dtype=float))
     units = file_units(table)
     stream = io.StringIO(newline="")
@@ -232,5 +215,4 @@ __all__ = [
     "file_units",
     "load_targets",
     "targets_csv",
-    "write_targets",
 ]

@@ -32,7 +32,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from .mdh import LinkInertia, MdhTable
-from .robot import MdhRobot, Robot
+from .robot import Robot
 from .urdf import FLANGE_FRAME
 
 Array = npt.NDArray[np.float64]
@@ -202,10 +202,3 @@ def with_mass_factors(table: MdhTable, factors: float | Sequence[float], com_shi
             inertia = LinkInertia(float(inertia.mass * f), com, tensor)
         links.append(replace(link, inertia=inertia))
     return replace(table, links=tuple(links))
-
-
-def regressor_torques(robot: MdhRobot, q: npt.ArrayLike) -> Array:
-    """``Y(q) pi`` with the robot's own inertias [N m], shape (M, n): the check of the regressor."""
-    model = robot.model
-    pi = np.concatenate([model.inertias[i].toDynamicParameters()[:4] for i in range(1, model.njoints)])
-    return gravity_regressor(robot, q) @ pi
