@@ -28,4 +28,14 @@ DEG_PER_RAD = 180.0 / math.pi
 # The file and CLI suffix of each unit, and its factor to SI.
 SI_FACTORS = {"mm": MM, "m": 1.0, "deg": DEG, "rad": 1.0}
 
-__all__ = ["DEG", "DEG_PER_RAD", "MM", "MM_PER_M", "SI_FACTORS"]
+# The factor from SI to each unit: ``x_si * PER_SI[unit]`` is the number written in that unit.
+PER_SI = {"mm": MM_PER_M, "m": 1.0, "deg": DEG_PER_RAD, "rad": 1.0}
+
+JOINT_UNITS = {"revolute": ("deg", "rad"), "prismatic": ("mm", "m")}
+"""The units a joint variable takes, by joint type: the first is the one files and printed text use.
+
+The only place that says a revolute joint is in degrees and a prismatic one in millimetres; read it through
+:attr:`mdhcal.model.mdh.MdhLink.unit` (and :attr:`~mdhcal.model.mdh.MdhTable.joint_units`).
+"""
+
+__all__ = ["DEG", "DEG_PER_RAD", "JOINT_UNITS", "MM", "MM_PER_M", "PER_SI", "SI_FACTORS"]

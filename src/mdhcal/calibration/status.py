@@ -20,8 +20,7 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import ClassVar
 
-from ..model.mdh import PRISMATIC
-from ..units import DEG, MM
+from ..units import DEG, JOINT_UNITS, MM, SI_FACTORS
 
 __all__ = [
     "JointLimitExceeded",
@@ -203,5 +202,9 @@ class RowStatus:
 
 
 def joint_unit(joint_type: str) -> tuple[float, str]:
-    """SI per display unit and its name for a joint variable: ``(MM, "mm")`` if prismatic, else ``(DEG, "deg")``."""
-    return (MM, "mm") if joint_type == PRISMATIC else (DEG, "deg")
+    """SI per display unit and its name for a joint variable: ``(MM, "mm")`` if prismatic, else ``(DEG, "deg")``.
+
+    The unit is :data:`mdhcal.units.JOINT_UNITS`' (what :attr:`mdhcal.model.mdh.MdhLink.unit` says).
+    """
+    unit = JOINT_UNITS[joint_type][0]
+    return SI_FACTORS[unit], unit

@@ -25,7 +25,7 @@ from ..identification.problem import build_identification_problem
 from ..measurements import MeasurementSet
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
-from ..units import DEG_PER_RAD, MM_PER_M
+from ..units import MM_PER_M, PER_SI
 
 SELECT_CHOICES = ("cv",)
 DEFAULT_FOLDS = 5
@@ -76,8 +76,8 @@ def _group(nominal: MdhRobot, ident: MeasurementSet, options: dict, group: str) 
 
 
 def _joint_amount(table: MdhTable, joint: int, value: float) -> str:
-    link = table.links[joint - 1]
-    return f"{value * MM_PER_M:.1f} mm" if link.is_prismatic else f"{value * DEG_PER_RAD:.1f} deg"
+    unit = table.links[joint - 1].unit
+    return f"{value * PER_SI[unit]:.1f} {unit}"
 
 
 def extrapolation_text(choice: ModelChoice, table: MdhTable, pose_ids: tuple[str, ...]) -> str:

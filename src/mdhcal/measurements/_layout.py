@@ -8,7 +8,8 @@ from pathlib import Path
 
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
-from ._units import _ANGULAR, _AXES, _JOINT_RE, _POINT_RE, _SIGMA_RE, _UNITS, OPTIONAL_COLUMNS
+from ..units import JOINT_UNITS
+from ._units import _AXES, _JOINT_RE, _POINT_RE, _SIGMA_RE, _UNITS, OPTIONAL_COLUMNS
 
 
 @dataclass(frozen=True)
@@ -61,7 +62,7 @@ def parse_header(names: list[str], line: int, table: MdhTable, path: Path | None
             if joint[0] in joints:
                 raise fail(f"joint {joint[0]} has two columns: {names[joints[joint[0]][0]]} and {name}", name)
             joints[joint[0]] = (k, joint[1])
-            _check_joint_unit(table, joint, fail, name)
+            check_joint_unit(table, joint, fail, name)
         elif point:
             point_units.add(point.group(3))
             if point.group(2) is None:
@@ -84,9 +85,9 @@ def parse_header(names: list[str], line: int, table: MdhTable, path: Path | None
         raise fail(f"more joint columns than the model's {n_joints} joints: {listed}", names[joints[extra[0]][0]])
     missing = [i for i in range(1, n_joints + 1) if i not in joints]
     if missing:
-        listed = ", ".join(f"q{i}_deg" for i in missing)
+        listed = ", ".join(f"q{i}_{table.links[i - 1].unit}" for i in missing)
         reason = f"missing joint columns {listed}: the model has {n_joints} joints, the file {len(joints)}"
-        raise fail(reason, f"q{missing[0]}_deg")
+        raise fail(reason, f"q{missing[0]}_{table.links[missing[0] - 1].unit}")
     spheres = _sphere_columns(plain, numbered, fail, point_units.pop() if point_units else "mm")
     optional = {name: position[name] for name in OPTIONAL_COLUMNS if name in position}
     sphere_sigmas = _sigma_columns(sigmas, len(spheres), "sigma_mm" in optional, fail)
@@ -110,14 +111,14 @@ def _sigma_columns(sigmas: dict[int, int], n_spheres: int, per_row: bool, fail) 
     return tuple(sigmas[s] for s in range(1, n_spheres + 1))
 
 
-def _check_joint_unit(table: MdhTable, joint: tuple[int, str], fail, name: str) -> None:
+def check_joint_unit(table: MdhTable, joint: tuple[int, str], fail, name: str) -> None:
     index, unit = joint
     if index > table.n_joints:
         return
-    prismatic = getattr(table.links[index - 1], "joint_type", "revolute") == "prismatic"
-    if prismatic == (unit in _ANGULAR):
-        kind = "prismatic (use _m or _mm)" if prismatic else "revolute (use _deg or _rad)"
-        raise fail(f"joint {index} ({table.joint_names[index - 1]}) is {kind}", name)
+    link = table.links[index - 1]
+    if not link.takes_unit(unit):
+        units = " or ".join(f"_{u}" for u in JOINT_UNITS[link.joint_type])
+        raise fail(f"joint {index} ({link.joint_name}) is {link.joint_type} (use {units})", name)
 
 
 def _sphere_columns(

@@ -18,7 +18,6 @@ _AXES = ("x", "y", "z")
 _JOINT_RE = re.compile(r"q([1-9][0-9]*)_(deg|rad|mm|m)")
 _POINT_RE = re.compile(r"([xyz])([1-9][0-9]*)?_(mm|m)")
 _UNITS = SI_FACTORS  # unit -> SI factor
-_ANGULAR = ("deg", "rad")
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _NONFINITE_RE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
 _SIGMA_RE = re.compile(r"sigma([1-9][0-9]*)_mm")

@@ -41,7 +41,7 @@ from .._text import read_text
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
 from . import pose_id_problem
-from ._layout import joint_column
+from ._layout import check_joint_unit, joint_column
 from ._units import _UNITS
 
 Array = npt.NDArray[np.float64]
@@ -141,6 +141,9 @@ def _check_header(header: list[str], table: MdhTable, path: Path, line: int) -> 
             raise InputError("duplicate column", path=path, line=line, field=name)
         joint = joint_column(name, table)
         if joint is not None and 1 <= joint[0] <= table.n_joints:
+            check_joint_unit(
+                table, joint, lambda reason, field: InputError(reason, path=path, line=line, field=field), name
+            )
             if joint[0] in found:
                 raise InputError(f"joint {joint[0]} has two columns", path=path, line=line, field=name)
             found[joint[0]] = (name, joint[1])
@@ -154,8 +157,8 @@ def _check_header(header: list[str], table: MdhTable, path: Path, line: int) -> 
 
 
 def file_units(table: MdhTable) -> list[str]:
-    """The unit mdhcal writes each joint in: deg (revolute) or mm (prismatic)."""
-    return ["mm" if link.joint_type == "prismatic" else "deg" for link in table.links]
+    """The unit mdhcal writes each joint in: deg (revolute) or mm (prismatic), :attr:`MdhTable.joint_units`."""
+    return list(table.joint_units)
 
 
 def _joint_values(

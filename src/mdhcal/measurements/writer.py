@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.mdh import MdhTable
-from ..units import MM
+from ..model.mdh import REVOLUTE, MdhTable
+from ..units import JOINT_UNITS, MM
 from ._units import _AXES, _UNITS
 from .dataset import MeasurementSet
 
@@ -69,12 +69,8 @@ def measurements_csv(ms: MeasurementSet, joint_names_count: int | None = None, t
 
 
 def _joint_units(table: MdhTable | None, n: int) -> list[str]:
-    """The file unit of each of the ``n`` joints: ``mm`` for the table's prismatic joints, else ``deg``."""
-    prismatic = [
-        table is not None and getattr(link, "joint_type", "revolute") == "prismatic"
-        for link in (table.links if table is not None else [None] * n)
-    ]
-    return ["mm" if p else "deg" for p in prismatic]
+    """The file unit of each of the ``n`` joints (:attr:`MdhTable.joint_units`); ``deg`` for all without a table."""
+    return list(table.joint_units) if table is not None else [JOINT_UNITS[REVOLUTE][0]] * n
 
 
 def _header(ms: MeasurementSet, joint_units: list[str], with_payload: bool, per_sphere: bool) -> list[str]:

@@ -17,7 +17,7 @@ from ..exceptions import InputError, ModelError
 from ..resources import default_model_path
 from ..units import DEG, MM
 from .extract import MdhExtraction, extract_mdh
-from .mdh import MdhTable
+from .mdh import PRISMATIC, REVOLUTE, MdhTable
 from .mdh_yaml import load_mdh_yaml
 from .urdf import POINT_JOINT, apply_table, joint_origins, load_urdf
 
@@ -91,10 +91,10 @@ def widen_limits(table: MdhTable, margin_deg: float = 0.0, margin_mm: float = 0.
     """
     if margin_deg == 0.0 and margin_mm == 0.0:
         return table
+    margins = {REVOLUTE: margin_deg * DEG, PRISMATIC: margin_mm * MM}
     links = tuple(
-        replace(link, q_min=link.q_min - m, q_max=link.q_max + m)
+        replace(link, q_min=link.q_min - margins[link.joint_type], q_max=link.q_max + margins[link.joint_type])
         for link in table.links
-        for m in [margin_mm * MM if link.joint_type == "prismatic" else margin_deg * DEG]
     )
     return replace(table, links=links)
 

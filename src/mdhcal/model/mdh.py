@@ -28,7 +28,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import numpy.typing as npt
 
-from ..units import DEG_PER_RAD, MM_PER_M
+from ..units import JOINT_UNITS, PER_SI
 from .rotations import rot_x, rot_y, rot_z
 
 Array = npt.NDArray[np.float64]
@@ -118,6 +118,15 @@ class MdhLink:
         """True when q_i is a length added to d."""
         return self.joint_type == PRISMATIC
 
+    @property
+    def unit(self) -> str:
+        """The unit of q_i in files and printed text: ``deg`` (revolute) or ``mm`` (prismatic)."""
+        return JOINT_UNITS[self.joint_type][0]
+
+    def takes_unit(self, unit: str) -> bool:
+        """Whether a value of q_i may be given in ``unit``: deg or rad (revolute), mm or m (prismatic)."""
+        return unit in JOINT_UNITS[self.joint_type]
+
     def transform(self, q: float = 0.0) -> Array:
         """Placement of frame i in frame i-1 at joint value ``q`` [rad or m], shape (4, 4)."""
         if self.is_prismatic:
@@ -172,9 +181,14 @@ class MdhTable:
         return tuple(link.joint_name for link in self.links)
 
     @property
+    def joint_units(self) -> tuple[str, ...]:
+        """The file unit of each joint variable (:attr:`MdhLink.unit`): deg for revolute, mm for prismatic."""
+        return tuple(link.unit for link in self.links)
+
+    @property
     def display_factors(self) -> Array:
-        """SI -> file unit of each joint variable: deg for revolute, mm for prismatic, shape (n,)."""
-        return np.array([MM_PER_M if link.joint_type == "prismatic" else DEG_PER_RAD for link in self.links])
+        """SI -> file unit of each joint variable (:attr:`joint_units`), shape (n,)."""
+        return np.array([PER_SI[unit] for unit in self.joint_units])
 
     def to_model_joints(self, q_controller: npt.ArrayLike) -> Array:
         """Model joint variables from controller values [SI], through ``controller_map``."""
