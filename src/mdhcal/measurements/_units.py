@@ -10,7 +10,6 @@ FRAMES = ("base", "tracker")
 SET_NAMES = ("identification", "validation")
 OPTIONAL_COLUMNS = ("pose", "set", "payload_kg", "temperature_c", "sigma_mm")
 
-_LIMIT_TOL = 1e-9  # [rad] slack on joint limits, for values written at the limit
 _MAX_DISTANCE = 1e4  # [m] farthest a measured coordinate may be (a tracker reads within about 100 m); a file
 # in mm read as metres stays below it, so that the identification can say "units" rather than name one row
 _MIN_SIGMA = 1e-9  # [m] least sigma, 1e-6 mm: smaller weights overflow the least squares
@@ -18,7 +17,5 @@ _AXES = ("x", "y", "z")
 _JOINT_RE = re.compile(r"q([1-9][0-9]*)_(deg|rad|mm|m)")
 _POINT_RE = re.compile(r"([xyz])([1-9][0-9]*)?_(mm|m)")
 _UNITS = SI_FACTORS  # unit -> SI factor
-_NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
-_NONFINITE_RE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
 _SIGMA_RE = re.compile(r"sigma([1-9][0-9]*)_mm")
 _FRAME_RE = re.compile(r"#\s*frame\s*:(.*)$", re.IGNORECASE)

@@ -37,19 +37,18 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from .._text import read_text
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
-from . import pose_id_problem
+from ._cells import Problems, read_csv
+from ._joints import read_joints
 from ._layout import check_joint_unit, joint_column
 from ._units import _UNITS
+from .reader import check_payload, pose_id_column
 
 Array = npt.NDArray[np.float64]
 
 CARTESIAN_COLUMNS = ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")
 _IGNORED_COLUMNS = re.compile(r"[xyz][0-9]*_(mm|m)|set|sigma_mm|temperature_c")
-
-_LIMIT_TOL = 1e-9  # [rad or m]
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,40 +91,37 @@ def load_targets(path: str | Path, table: MdhTable, *, check_limits: bool = True
     """
     path = Path(path)
     if text is None:
-        text = read_text(path, encoding="utf-8-sig")
-    text = text.removeprefix("\ufeff")
-    lines = [
-        (k, line)
-        for k, line in enumerate(text.splitlines(), start=1)
-        if line.strip() and not line.lstrip().startswith("#")
-    ]
-    if not lines:
-        raise InputError("no header row", path=path)
-    header_line, header = lines[0][0], [c.strip() for c in next(csv.reader([lines[0][1]]))]
-    joints = _check_header(header, table, path, header_line)
-    if len(lines) == 1:
-        raise InputError("no data rows after the header", path=path, line=header_line)
-    q, ids, payload, numbers = [], [], [], []
-    for number, line in lines[1:]:
-        cells = [c.strip() for c in next(csv.reader([line]))]
-        if len(cells) != len(header):
-            raise InputError(f"expected {len(header)} cells as in the header, got {len(cells)}", path=path, line=number)
-        row = dict(zip(header, cells, strict=True))
-        q.append(_joint_values(row, joints, table, path, number, check_limits))
-        pose = row.get("pose", str(len(ids) + 1))
-        problem = pose_id_problem(pose) or (f"duplicate pose id {pose!r}" if pose in ids else None)
-        if problem:
-            raise InputError(problem, path=path, line=number, field="pose")
-        ids.append(pose)
-        if "payload_kg" in row:
-            payload.append(_cell_number(row["payload_kg"], path, number, "payload_kg", minimum=0.0))
-        numbers.append(number)
-    order = sorted(range(len(joints)), key=lambda j: header.index(joints[j][0]))
+        try:
+            content = path.read_bytes()
+        except OSError as err:
+            raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
+    else:
+        content = text.encode("utf-8")
+    cells = read_csv(content, path)
+    del content
+    joints = _check_header(list(cells.header), table, path, cells.header_line)
+    if not len(cells):
+        raise InputError("no data rows after the header", path=path, line=cells.header_line)
+    header = cells.header
+    problems = Problems(cells)
+    cells.check_counts(problems)
+    columns = [header.index(name) for name, _ in joints]
+    q = read_joints(cells, problems, columns, [unit for _, unit in joints], table, check_limits=check_limits)
+    if "pose" in header:
+        ids = pose_id_column(cells, problems, header.index("pose"))
+    else:
+        ids = tuple(str(i + 1) for i in range(len(cells)))
+    payload = None
+    if "payload_kg" in header:
+        payload = cells.numbers(header.index("payload_kg"), problems)[0]
+        check_payload(payload, header.index("payload_kg"), problems)
+    problems.raise_first()
+    order = sorted(range(len(joints)), key=lambda j: columns[j])
     return Targets(
-        np.array(q),
-        tuple(ids),
-        np.array(payload) if "payload_kg" in header else None,
-        tuple(numbers),
+        q,
+        ids,
+        payload,
+        tuple(cells.lines.tolist()),
         joint_columns=tuple(joints[j][0] for j in order),
         joint_units=tuple(joints[j][1] for j in order),
         joint_indices=tuple(order),
@@ -159,37 +155,6 @@ def _check_header(header: list[str], table: MdhTable, path: Path, line: int) -> 
 def file_units(table: MdhTable) -> list[str]:
     """The unit mdhcal writes each joint in: deg (revolute) or mm (prismatic), :attr:`MdhTable.joint_units`."""
     return list(table.joint_units)
-
-
-def _joint_values(
-    row: dict[str, str], joints: list[tuple[str, str]], table: MdhTable, path: Path, line: int, check_limits: bool
-) -> list:
-    """Model joint values [rad or m] of one row: units, controller map, then (optionally) the model's limits."""
-    raw = np.array([_cell_number(row[name], path, line, name) * _UNITS[unit] for name, unit in joints])
-    model = np.asarray(table.to_model_joints(raw), dtype=float)
-    for (name, unit), value, link in zip(joints, model, table.links, strict=True):
-        if check_limits and not link.q_min - _LIMIT_TOL <= value <= link.q_max + _LIMIT_TOL:
-            factor = _UNITS[unit]
-            where = name if table.controller_map is None else f"{name} (model value after the controller map)"
-            reason = (
-                f"{value / factor:g} {unit} is outside the limits [{link.q_min / factor:g}, "
-                f"{link.q_max / factor:g}] {unit} of {link.joint_name}"
-            )
-            raise InputError(reason, path=path, line=line, field=where)
-    return [float(v) for v in model]
-
-
-def _cell_number(cell: str, path: Path, line: int, column: str, minimum: float | None = None) -> float:
-    try:
-        value = float(cell) if cell else float("nan")
-    except ValueError:
-        raise InputError(f"not a number: {cell!r}", path=path, line=line, field=column) from None
-    if not np.isfinite(value):
-        reason = "empty cell" if not cell else f"value is not finite: {cell!r}"
-        raise InputError(reason, path=path, line=line, field=column)
-    if minimum is not None and value < minimum:
-        raise InputError(f"must be >= {minimum:g}, got {value:g}", path=path, line=line, field=column)
-    return value
 
 
 def targets_csv(table: MdhTable, q: npt.ArrayLike, pose_ids: Sequence[str], comments: Sequence[str] = ()) -> str:
