@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import numpy.typing as npt
 import yaml
 
 from ._text import brief, read_text
@@ -138,29 +141,140 @@ def is_finite_number(value: object) -> bool:
         return False
 
 
+def get_entry(
+    mapping: dict, key: str, kind: str, check: Callable[[object], bool], where: str = "", *, path: Path | None = None
+) -> object:
+    """``mapping[key]`` when ``check`` accepts it, else an :class:`InputError` naming file, line and ``where + key``.
+
+    The one shape of every typed getter here: "missing value" (at the mapping's line) when the key is absent,
+    "expected <kind>, got <value>" (at the key's line) when ``check`` refuses the value. ``path`` None leaves
+    the file to the caller (:func:`with_path`).
+    """
+    if key not in mapping:
+        raise InputError("missing value", path=path, line=line_of(mapping), field=where + key)
+    value = mapping[key]
+    if not check(value):
+        raise InputError(
+            f"expected {kind}, got {brief(value)}", path=path, line=line_of(mapping, key), field=where + key
+        )
+    return value
+
+
+def with_path(error: InputError, path: Path | None) -> InputError:
+    """``error`` naming ``path`` when it names no file (a getter called without one)."""
+    if error.path is not None or path is None:
+        return error
+    return InputError(error.reason, path=path, line=error.line, field=error.field)
+
+
+def get_text(
+    mapping: dict, key: str, where: str = "", *, path: Path | None = None, optional: bool = False
+) -> str | None:
+    """A string; with ``optional``, None when absent or null."""
+    if optional and mapping.get(key) is None:
+        return None
+    return str(get_entry(mapping, key, "text", lambda v: isinstance(v, str), where, path=path))
+
+
+def get_count(mapping: dict, key: str, where: str = "", *, path: Path | None = None) -> int:
+    """A whole number >= 0 (not a bool)."""
+    kind = "a whole number >= 0"
+    return int(
+        get_entry(
+            mapping, key, kind, lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 0, where, path=path
+        )
+    )
+
+
+def get_flag(mapping: dict, key: str, where: str = "", *, path: Path | None = None) -> bool:
+    """``true`` or ``false``."""
+    return bool(get_entry(mapping, key, "true or false", lambda v: isinstance(v, bool), where, path=path))
+
+
+def get_mapping(mapping: dict, key: str, where: str = "", *, path: Path | None = None) -> dict:
+    """A mapping."""
+    return get_entry(mapping, key, "a mapping", lambda v: isinstance(v, dict), where, path=path)  # type: ignore[return-value]
+
+
 def get_number(
     mapping: dict,
     key: str,
+    where: str = "",
     *,
-    path: Path | None,
+    path: Path | None = None,
     default: float | None = None,
     required: bool = True,
     bounds: tuple[float, float] | None = None,
+    finite: bool = True,
 ) -> float | None:
-    """A finite number from ``mapping[key]`` (within ``bounds``, a physical range), or an error naming file,
-    line and key."""
+    """A number from ``mapping[key]`` (within ``bounds``, a physical range), or an error naming file, line and key.
+
+    Args:
+        mapping, key: Where the number is.
+        where: Prefix of the key in errors (``identification.``).
+        path: The file named in errors; None leaves it to the caller.
+        default: Returned when the key is absent or null.
+        required: False returns ``default`` (None) for an absent key instead of an error.
+        bounds: (low, high) the value must lie in, in the key's unit.
+        finite: False also takes ``.nan`` and ``.inf`` (a condition number may be infinite).
+    """
     if key not in mapping or mapping[key] is None:
         if required and default is None:
-            raise InputError("missing value", path=path, line=line_of(mapping), field=key)
+            raise InputError("missing value", path=path, line=line_of(mapping), field=where + key)
         return default
     value = mapping[key]
     if not is_number(value):
-        raise InputError(f"expected a number, got {brief(value)}", path=path, line=line_of(mapping, key), field=key)
-    if not is_finite_number(value):
-        raise InputError("value is not finite", path=path, line=line_of(mapping, key), field=key)
+        reason = f"expected a number, got {brief(value)}"
+        raise InputError(reason, path=path, line=line_of(mapping, key), field=where + key)
+    if finite and not is_finite_number(value):
+        raise InputError("value is not finite", path=path, line=line_of(mapping, key), field=where + key)
     value = float(value)
     check_bounds([value], bounds, mapping, key, path)
     return value
+
+
+def get_rows(
+    mapping: dict,
+    key: str,
+    where: str = "",
+    *,
+    path: Path | None = None,
+    default: list | None = None,
+    size: int = 3,
+    one: bool = False,
+) -> npt.NDArray[np.float64]:
+    """A list of rows of ``size`` finite numbers (or one row), as an array (N, size).
+
+    With ``one``, exactly one flat row, returned with shape (size,). The error
+    names the first bad entry (``... but matrix[3][4] is nan``), not the whole value.
+    """
+    value = mapping.get(key, default)
+    problem = _rows_problem(value, size, one, key)
+    if problem:
+        raise InputError(problem, path=path, line=line_of(mapping, key), field=where + key)
+    array = np.array(value, dtype=float)
+    return array.reshape(size) if one else array.reshape(-1, size)
+
+
+def _rows_problem(value: object, size: int, one: bool, name: str) -> str | None:
+    """What is wrong with ``value`` as rows of ``size`` finite numbers, or None."""
+    flat = isinstance(value, list) and not any(isinstance(row, list) for row in value)
+    wanted = f"a list of {size} finite numbers" if one or flat else f"rows of {size} finite numbers"
+    if not isinstance(value, list) or not value:
+        return f"expected {wanted}, got {brief(value)}"
+    if one and not flat:
+        return f"expected one row of {size} finite numbers, got {len(value)} rows"
+    rows = [value] if flat else value
+    for i, row in enumerate(rows):
+        at = name if flat else f"{name}[{i}]"
+        if not isinstance(row, list):
+            return f"expected {wanted}, but {at} is {brief(row)}"
+        if len(row) != size:
+            return f"expected {wanted}, but {at} has {len(row)}"
+        for j, entry in enumerate(row):
+            if not is_finite_number(entry):
+                return f"expected {wanted}, but {at}[{j}] is {brief(entry)}"
+    return None
 
 
 def check_bounds(
@@ -216,6 +330,22 @@ def _float_representer(dumper: yaml.SafeDumper, value: float) -> yaml.ScalarNode
 
 
 _Dumper.add_representer(float, _float_representer)
+
+
+def as_written(data: Any) -> Any:
+    """``data`` as :func:`dump_yaml` then :func:`parse_yaml` give it back, in memory: floats to 15 digits.
+
+    Mappings become plain dicts (no lines: an error in them names no file line), tuples lists.
+    """
+    if isinstance(data, dict):
+        return {key: as_written(value) for key, value in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [as_written(value) for value in data]
+    if isinstance(data, float) and math.isfinite(data):
+        return float(f"{float(data):.15g}")  # the text _float_representer writes, read back
+    if isinstance(data, float):
+        return float(data)
+    return data
 
 
 def dump_yaml(data: Any, header: str = "") -> str:

@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._text import brief
-from .._yaml import dump_yaml, is_finite_number, line_of, parse_yaml
+from .._yaml import as_written, get_rows, is_finite_number, line_of, with_path
 from ..exceptions import InputError
 from ..identification.deflection import gravity_descriptions
 from ..identification.parameters import (
@@ -48,11 +48,9 @@ from ..model.mdh_yaml import mdh_from_dict, mdh_to_dict
 from ..model.robot import MdhRobot
 from ..units import DEG, DEG_PER_RAD, MM_PER_M
 from ._file_records import (
-    FileError,
     cross_validation_dict,
     data_dict,
     identification_head,
-    number_rows,
     outliers_list,
     provenance_tail,
     read_identification,
@@ -190,13 +188,16 @@ def from_file_dict(data: object, path: Path | None) -> Fields:
     """
     try:
         return _read(data, path)
-    except FileError as err:
-        raise InputError(err.reason, path=path, line=err.line, field=err.field) from None
+    except InputError as err:
+        raise with_path(err, path) from None
 
 
 def round_trip(fields: Mapping[str, Any]) -> Fields:
-    """The fields as their calibration file gives them back (its mm and deg, to 15 digits)."""
-    return from_file_dict(parse_yaml(dump_yaml(to_file_dict(fields))), None)
+    """The fields as their calibration file gives them back (its mm and deg, to 15 digits), in memory.
+
+    No YAML text is made: an error names the field, never a line of a file that does not exist.
+    """
+    return from_file_dict(as_written(to_file_dict(fields)), None)
 
 
 def _registration_dict(registration: TrackerRegistration | None) -> dict | None:
@@ -224,14 +225,18 @@ def _display_factors(parameters: ParameterSet, names: tuple[str, ...]) -> Array:
 
 def _read(data: object, path: Path | None) -> Fields:
     if not isinstance(data, dict) or data.get("format") != CALIBRATION_FORMAT:
-        raise FileError(f"not an mdhcal calibration file (expected format: {CALIBRATION_FORMAT})", 1, "format")
+        raise InputError(
+            f"not an mdhcal calibration file (expected format: {CALIBRATION_FORMAT})", line=1, field="format"
+        )
     unknown = [key for key in data if key not in _KNOWN_KEYS]
     if unknown:
-        raise FileError(f"unknown key (known: {', '.join(_KNOWN_KEYS)})", line_of(data, unknown[0]), unknown[0])
+        raise InputError(
+            f"unknown key (known: {', '.join(_KNOWN_KEYS)})", line=line_of(data, unknown[0]), field=unknown[0]
+        )
     fields: Fields = {"nominal_table": mdh_from_dict(_mapping(data, "nominal_table"), path)}
     offsets = (
         _within(
-            number_rows(data, "target_offsets_mm", default=[[0.0, 0.0, 0.0]]),
+            get_rows(data, "target_offsets_mm", default=[[0.0, 0.0, 0.0]]),
             _OFFSET_RANGE_MM,
             data,
             "target_offsets_mm",
@@ -245,19 +250,17 @@ def _read(data: object, path: Path | None) -> Fields:
     fields["covariance"] = _read_covariance(data, fields["parameters"], fields["status"])
     fields["payload_com"] = np.zeros(3)
     if data.get("payload_com_mm") is not None:
-        com = _within(number_rows(data, "payload_com_mm", one=True), _OFFSET_RANGE_MM, data, "payload_com_mm")
+        com = _within(get_rows(data, "payload_com_mm", one=True), _OFFSET_RANGE_MM, data, "payload_com_mm")
         fields["payload_com"] = com / MM_PER_M
     _check_gravity_columns(data, fields["parameters"])
     fields["target_offsets_std"] = None
     if data.get("target_offsets_std_mm") is not None:
-        std = _within(
-            number_rows(data, "target_offsets_std_mm"), _OFFSET_RANGE_MM, data, "target_offsets_std_mm", low=0.0
-        )
+        std = _within(get_rows(data, "target_offsets_std_mm"), _OFFSET_RANGE_MM, data, "target_offsets_std_mm", low=0.0)
         if std.shape != offsets.shape:
-            raise FileError(
+            raise InputError(
                 f"expected {len(offsets)} rows of 3 numbers, one per target offset",
-                line_of(data, "target_offsets_std_mm"),
-                "target_offsets_std_mm",
+                line=line_of(data, "target_offsets_std_mm"),
+                field="target_offsets_std_mm",
             )
         fields["target_offsets_std"] = std / MM_PER_M
     fields["provenance"] = read_provenance(data)
@@ -272,23 +275,27 @@ def _check_gravity_columns(data: dict, parameters: ParameterSet) -> None:
     if record is None:
         return
     if not isinstance(record, dict):
-        raise FileError(
-            "expected a mapping of gravity parameter names to text", line_of(data, "gravity_columns"), "gravity_columns"
+        raise InputError(
+            "expected a mapping of gravity parameter names to text",
+            line=line_of(data, "gravity_columns"),
+            field="gravity_columns",
         )
     for name, text in record.items():
         if name not in parameters.names or parameters.parameters[parameters.index(name)].group != GRAVITY:
-            raise FileError("not a gravity parameter of 'parameters'", line_of(record, str(name)), str(name))
+            raise InputError(
+                "not a gravity parameter of 'parameters'", line=line_of(record, str(name)), field=str(name)
+            )
         if not isinstance(text, str):
-            raise FileError(f"expected text, got {brief(text)}", line_of(record, str(name)), str(name))
+            raise InputError(f"expected text, got {brief(text)}", line=line_of(record, str(name)), field=str(name))
 
 
 def _within(values: Array, bound: float, data: dict, key: str, where: str = "", low: float | None = None) -> Array:
-    """``values`` when each lies within [``low`` (default -bound), ``bound``], else a FileError naming the key."""
+    """``values`` when each lies within [``low`` (default -bound), ``bound``], else an InputError naming the key."""
     low = -bound if low is None else low
     bad = values[(values < low) | (values > bound)]
     if bad.size:
-        raise FileError(
-            f"{bad[0]:g} is outside the physical range {low:g} to {bound:g}", line_of(data, key), where + key
+        raise InputError(
+            f"{bad[0]:g} is outside the physical range {low:g} to {bound:g}", line=line_of(data, key), field=where + key
         )
     return values
 
@@ -296,7 +303,7 @@ def _within(values: Array, bound: float, data: dict, key: str, where: str = "", 
 def _mapping(data: dict, key: str) -> dict:
     value = data.get(key)
     if not isinstance(value, dict) or not value:
-        raise FileError("expected a non-empty mapping", line_of(data, key), key)
+        raise InputError("expected a non-empty mapping", line=line_of(data, key), field=key)
     return value
 
 
@@ -306,24 +313,26 @@ def _read_parameters(entries: dict, n_joints: int, n_targets: int) -> Fields:
     for name, entry in entries.items():
         line = line_of(entries, str(name))
         if not isinstance(name, str):
-            raise FileError(f"a parameter name is text, got {brief(name)}", line, str(name))
+            raise InputError(f"a parameter name is text, got {brief(name)}", line=line, field=str(name))
         try:
             parameter = parameter_from_name(name)
         except InputError as err:
-            raise FileError(err.reason, line, name) from None
+            raise InputError(err.reason, line=line, field=name) from None
         misfit = parameter_misfit(parameter, n_joints, n_targets)
         if misfit:
-            raise FileError(misfit, line, name)
+            raise InputError(misfit, line=line, field=name)
         if not isinstance(entry, dict) or entry.get("status") not in ("identified", "held"):
-            raise FileError("expected {value, std, unit, status: identified|held}", line, name)
+            raise InputError("expected {value, std, unit, status: identified|held}", line=line, field=name)
         if entry.get("unit") != parameter.display_unit:
-            raise FileError(f"unit must be {parameter.display_unit!r}, got {entry.get('unit')!r}", line, name)
+            raise InputError(
+                f"unit must be {parameter.display_unit!r}, got {entry.get('unit')!r}", line=line, field=name
+            )
         for key in ("value", "std"):
             value = entry.get(key)
             if not is_finite_number(value):
-                raise FileError(f"'{key}' must be a finite number, got {brief(value)}", line, name)
+                raise InputError(f"'{key}' must be a finite number, got {brief(value)}", line=line, field=name)
         if entry["std"] < 0:
-            raise FileError("'std' must be >= 0", line, name)
+            raise InputError("'std' must be >= 0", line=line, field=name)
         _check_parameter_range(parameter, entry, line, name)
         parameters.append(parameter)
         values.append(float(entry["value"]))
@@ -340,7 +349,7 @@ def _read_parameters(entries: dict, n_joints: int, n_targets: int) -> Fields:
 
 
 def _check_parameter_range(parameter: Parameter, entry: dict, line: int | None, name: str) -> None:
-    """A value or std beyond the parameter's physical range (``_PARAMETER_RANGE``) is a FileError."""
+    """A value or std beyond the parameter's physical range (``_PARAMETER_RANGE``) is an InputError."""
     bound = _PARAMETER_RANGE.get((parameter.group, parameter.unit))
     if bound is None:
         return
@@ -348,15 +357,17 @@ def _check_parameter_range(parameter: Parameter, entry: dict, line: int | None, 
     for key in ("value", "std"):
         if abs(entry[key]) > limit:
             unit = parameter.display_unit
-            raise FileError(
-                f"'{key}' {entry[key]:g} {unit} is outside the physical range +-{limit:g} {unit}", line, name
+            raise InputError(
+                f"'{key}' {entry[key]:g} {unit} is outside the physical range +-{limit:g} {unit}", line=line, field=name
             )
 
 
 def _read_frame(data: dict) -> str:
     frame = data.get("frame", "base")
     if frame not in ("base", "tracker"):
-        raise FileError(f"frame must be 'base' or 'tracker', got {brief(frame)}", line_of(data, "frame"), "frame")
+        raise InputError(
+            f"frame must be 'base' or 'tracker', got {brief(frame)}", line=line_of(data, "frame"), field="frame"
+        )
     return frame
 
 
@@ -364,12 +375,14 @@ def _read_registration(data: dict, frame: str) -> TrackerRegistration | None:
     record = data.get("base_transform")
     if record is None:
         if frame == "tracker":
-            raise FileError(
-                "a tracker-frame calibration needs its base_transform", line_of(data, "frame"), "base_transform"
+            raise InputError(
+                "a tracker-frame calibration needs its base_transform",
+                line=line_of(data, "frame"),
+                field="base_transform",
             )
         return None
     if not isinstance(record, dict):
-        raise FileError("expected xyz_mm and rpy_deg", line_of(data, "base_transform"), "base_transform")
+        raise InputError("expected xyz_mm and rpy_deg", line=line_of(data, "base_transform"), field="base_transform")
     where = "base_transform."
     ranges = {
         "xyz_mm": _TRACKER_RANGE_MM,
@@ -379,7 +392,7 @@ def _read_registration(data: dict, frame: str) -> TrackerRegistration | None:
     }
     xyz, rpy, xyz_std, rpy_std = (
         _within(
-            number_rows(record, key, default=None if "std" not in key else [0.0] * 3, where=where, one=True),
+            get_rows(record, key, default=None if "std" not in key else [0.0] * 3, where=where, one=True),
             bound,
             record,
             key,
@@ -399,26 +412,30 @@ def _read_covariance(data: dict, parameters: ParameterSet, status: tuple[str, ..
     line = line_of(data, "covariance")
     names = record.get("parameters") if isinstance(record, dict) else None
     if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
-        raise FileError("expected {parameters: [...], matrix: [[...]]}", line, "covariance")
+        raise InputError("expected {parameters: [...], matrix: [[...]]}", line=line, field="covariance")
     unknown = set(names) - set(parameters.names)
     if unknown:
-        raise FileError(
-            f"covariance names parameters that are not in 'parameters': {sorted(unknown)}", line, "covariance"
+        raise InputError(
+            f"covariance names parameters that are not in 'parameters': {sorted(unknown)}",
+            line=line,
+            field="covariance",
         )
     twice = next((n for k, n in enumerate(names) if n in names[:k]), None)
     if twice is not None:
-        raise FileError(f"covariance names {twice!r} twice", line, "covariance")
+        raise InputError(f"covariance names {twice!r} twice", line=line, field="covariance")
     held = next((n for n in names if status[parameters.index(n)] == "held"), None)
     if held is not None:
-        raise FileError(f"covariance names {held!r}, which is held (not identified)", line, "covariance")
-    matrix = number_rows(record, "matrix", size=len(names), where="covariance.") if names else np.zeros((0, 0))
+        raise InputError(f"covariance names {held!r}, which is held (not identified)", line=line, field="covariance")
+    matrix = get_rows(record, "matrix", size=len(names), where="covariance.") if names else np.zeros((0, 0))
     if matrix.shape != (len(names), len(names)):
-        raise FileError(
-            f"matrix must be a symmetric {len(names)}x{len(names)} matrix, got {len(matrix)} rows", line, "covariance"
+        raise InputError(
+            f"matrix must be a symmetric {len(names)}x{len(names)} matrix, got {len(matrix)} rows",
+            line=line,
+            field="covariance",
         )
     problem = _covariance_problem(matrix, names)
     if problem:
-        raise FileError(problem, line_of(record, "matrix"), "covariance")
+        raise InputError(problem, line=line_of(record, "matrix"), field="covariance")
     factors = _display_factors(parameters, tuple(names))
     return ParameterCovariance(tuple(names), matrix / np.outer(factors, factors) if names else matrix)
 
@@ -447,9 +464,9 @@ def _read_identification(data: dict):
         return None
     missing = [key for key in _IDENTIFICATION_KEYS if key not in data]
     if missing:
-        raise FileError(
+        raise InputError(
             f"the identification record ({', '.join(present)}) lacks {', '.join(missing)}",
-            line_of(data, present[0]),
-            missing[0],
+            line=line_of(data, present[0]),
+            field=missing[0],
         )
     return read_identification(data)

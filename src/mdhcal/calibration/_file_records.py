@@ -7,13 +7,12 @@ the records; out ``x * 1000``, in ``x / 1000`` (see there).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from .._text import brief
-from .._yaml import is_finite_number, line_of
+from .._yaml import get_count, get_entry, get_flag, get_mapping, get_number, get_text, is_finite_number, line_of
 from ..exceptions import InputError
 from ..identification.metrics import Metrics
 from ..identification.parameters import parameter_from_name
@@ -32,103 +31,17 @@ from .records import (
 Array = npt.NDArray[np.float64]
 
 
-@dataclass
-class FileError(Exception):
-    """A bad entry: why, its line and its key (the reader adds the file)."""
-
-    reason: str
-    line: int | None
-    field: str
-
-
-def number_rows(
-    data: dict, key: str, *, default: list | None = None, size: int = 3, where: str = "", one: bool = False
-) -> Array:
-    """A list of rows of ``size`` finite numbers (or one row), as an array (N, size).
-
-    With ``one``, exactly one flat row, returned with shape (size,). The error
-    names the first bad entry (``... but matrix[3][4] is nan``), not the whole value.
-    """
-    value = data.get(key, default)
-    problem = _rows_problem(value, size, one, key)
-    if problem:
-        raise FileError(problem, line_of(data, key), where + key)
-    array = np.array(value, dtype=float)
-    return array.reshape(size) if one else array.reshape(-1, size)
-
-
-def _rows_problem(value: object, size: int, one: bool, name: str) -> str | None:
-    """What is wrong with ``value`` as rows of ``size`` finite numbers, or None."""
-    flat = isinstance(value, list) and not any(isinstance(row, list) for row in value)
-    wanted = f"a list of {size} finite numbers" if one or flat else f"rows of {size} finite numbers"
-    if not isinstance(value, list) or not value:
-        return f"expected {wanted}, got {brief(value)}"
-    if one and not flat:
-        return f"expected one row of {size} finite numbers, got {len(value)} rows"
-    rows = [value] if flat else value
-    for i, row in enumerate(rows):
-        at = name if flat else f"{name}[{i}]"
-        if not isinstance(row, list):
-            return f"expected {wanted}, but {at} is {brief(row)}"
-        if len(row) != size:
-            return f"expected {wanted}, but {at} has {len(row)}"
-        for j, entry in enumerate(row):
-            if not is_finite_number(entry):
-                return f"expected {wanted}, but {at}[{j}] is {brief(entry)}"
-    return None
-
-
 def to_rows(array: npt.ArrayLike, factor: float) -> list[list[float]]:
     """Rows of ``array * factor`` as lists of floats."""
     return [[float(v * factor) for v in row] for row in np.asarray(array, dtype=float).reshape(-1, 3)]
 
 
-def _is_float(value: object) -> bool:
-    """A float, finite or not (nan, inf)."""
-    return isinstance(value, float)
-
-
-def _get(data: dict, key: str, where: str, kind: str, check) -> object:
-    if key not in data:
-        raise FileError("missing key", line_of(data), where + key)
-    value = data[key]
-    if not check(value):
-        raise FileError(f"expected {kind}, got {brief(value)}", line_of(data, key), where + key)
-    return value
-
-
-def _text(data: dict, key: str, where: str = "", optional: bool = False) -> str | None:
-    if optional and data.get(key) is None:
-        return None
-    return str(_get(data, key, where, "text", lambda v: isinstance(v, str)))
-
-
-def _integer(data: dict, key: str, where: str = "") -> int:
-    return int(
-        _get(
-            data, key, where, "a whole number >= 0", lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 0
-        )
-    )
-
-
-def _number(data: dict, key: str, where: str = "", finite: bool = True) -> float:
-    return float(_get(data, key, where, "a number", lambda v: is_finite_number(v) or (not finite and _is_float(v))))
-
-
-def _flag(data: dict, key: str, where: str = "") -> bool:
-    return bool(_get(data, key, where, "true or false", lambda v: isinstance(v, bool)))
-
-
-def _mapping(data: dict, key: str, where: str = "") -> dict:
-    return _get(data, key, where, "a mapping", lambda v: isinstance(v, dict))  # type: ignore[return-value]
-
-
 def _metrics(data: dict, key: str, where: str) -> Metrics:
-    record = _mapping(data, key, where)
+    record = get_mapping(data, key, where)
     try:
         return Metrics.from_dict(record)
     except ValueError as err:
-        raise FileError(str(err), line_of(data, key), where + key) from None
+        raise InputError(str(err), line=line_of(data, key), field=where + key) from None
 
 
 # --- provenance: created, mdhcal_version, data, target_offsets_source, parent, update ---------------
@@ -137,60 +50,60 @@ def _metrics(data: dict, key: str, where: str) -> Metrics:
 def read_provenance(data: dict) -> Provenance:
     record = None
     if data.get("data") is not None:
-        entry = _mapping(data, "data")
+        entry = get_mapping(data, "data")
         where = "data."
         record = DataRecord(
-            _integer(entry, "n_poses", where),
-            _text(entry, "file", where, optional=True),
-            _text(entry, "sha256", where, optional=True),
+            get_count(entry, "n_poses", where),
+            get_text(entry, "file", where, optional=True),
+            get_text(entry, "sha256", where, optional=True),
         )
     parent = None
     if data.get("parent") is not None:
-        entry, where = _mapping(data, "parent"), "parent."
+        entry, where = get_mapping(data, "parent"), "parent."
         parent = ParentRecord(
-            _text(entry, "created", where, optional=True),
-            _text(entry, "file", where, optional=True),
-            _text(entry, "sha256", where, optional=True),
+            get_text(entry, "created", where, optional=True),
+            get_text(entry, "file", where, optional=True),
+            get_text(entry, "sha256", where, optional=True),
         )
     return Provenance(
-        created=_text(data, "created", optional=True),
-        mdhcal_version=_text(data, "mdhcal_version", optional=True),
+        created=get_text(data, "created", optional=True),
+        mdhcal_version=get_text(data, "mdhcal_version", optional=True),
         data=record,
-        target_offsets_source=_text(data, "target_offsets_source", optional=True),
+        target_offsets_source=get_text(data, "target_offsets_source", optional=True),
         parent=parent,
-        update=None if data.get("update") is None else _read_update(_mapping(data, "update")),
+        update=None if data.get("update") is None else _read_update(get_mapping(data, "update")),
     )
 
 
 def _read_update(entry: dict) -> UpdateRecord:
     where = "update."
-    start = _mapping(entry, "drift_start", where)
-    learnt = _mapping(entry, "drift_learnt", where)
+    start = get_mapping(entry, "drift_start", where)
+    learnt = get_mapping(entry, "drift_learnt", where)
     for key, mapping in (("drift_start", start), ("drift_learnt", learnt)):
         for name in mapping:
-            if _number(mapping, name, f"{where}{key}.") < 0.0:
-                raise FileError(
+            if get_number(mapping, name, f"{where}{key}.") < 0.0:
+                raise InputError(
                     f"a one-sigma drift must be >= 0, got {mapping[name]!r}",
-                    line_of(mapping, name),
-                    f"{where}{key}.{name}",
+                    line=line_of(mapping, name),
+                    field=f"{where}{key}.{name}",
                 )
     drift_learnt = {}
     for name, value in learnt.items():
         if not isinstance(name, str):
-            raise FileError(
+            raise InputError(
                 f"a parameter name is text, got {brief(name)}",
-                line_of(learnt, str(name)),
-                f"{where}drift_learnt.{name}",
+                line=line_of(learnt, str(name)),
+                field=f"{where}drift_learnt.{name}",
             )
         try:
             drift_learnt[name] = float(value / parameter_from_name(name).to_display)
         except InputError as err:
-            raise FileError(err.reason, line_of(learnt, name), f"{where}drift_learnt.{name}") from None
+            raise InputError(err.reason, line=line_of(learnt, name), field=f"{where}drift_learnt.{name}") from None
     return UpdateRecord(
         drift_start={str(unit): float(v) for unit, v in start.items()},
-        learn_drift=_flag(entry, "learn_drift", where),
+        learn_drift=get_flag(entry, "learn_drift", where),
         drift_learnt=drift_learnt,
-        poses=_integer(entry, "poses", where),
+        poses=get_count(entry, "poses", where),
     )
 
 
@@ -225,35 +138,33 @@ def _present(**values: object) -> dict:
 
 
 def read_identification(data: dict) -> IdentificationRecord:
-    metrics = _mapping(data, "metrics")
-    names = _get(
+    metrics = get_mapping(data, "metrics")
+    names = get_entry(
         data,
         "unidentifiable",
-        "",
         "a list of text",
         lambda v: isinstance(v, list) and all(isinstance(n, str) for n in v),
     )
-    entries = _get(
+    entries = get_entry(
         data,
         "outliers",
-        "",
         "a list of {pose, residual_mm}",
         lambda v: isinstance(v, list) and all(isinstance(e, dict) for e in v),
     )
     outliers = tuple(
-        (_text(e, "pose", "outliers."), _number(e, "residual_mm", "outliers.") / MM_PER_M) for e in entries
+        (get_text(e, "pose", "outliers."), get_number(e, "residual_mm", "outliers.") / MM_PER_M) for e in entries
     )
     warnings = data.get("warnings") or []
     if not isinstance(warnings, list) or not all(isinstance(w, str) for w in warnings):
-        raise FileError(f"expected a list of text, got {warnings!r}", line_of(data, "warnings"), "warnings")
+        raise InputError(f"expected a list of text, got {warnings!r}", line=line_of(data, "warnings"), field="warnings")
     return IdentificationRecord(
-        method=_text(data, "method"),
-        loss=_text(data, "loss"),
-        rank=_integer(data, "rank"),
-        n_parameters=_integer(data, "n_parameters"),
-        condition_number=_number(data, "condition_number", finite=False),
-        iterations=_integer(data, "iterations"),
-        converged=_flag(data, "converged"),
+        method=get_text(data, "method"),
+        loss=get_text(data, "loss"),
+        rank=get_count(data, "rank"),
+        n_parameters=get_count(data, "n_parameters"),
+        condition_number=get_number(data, "condition_number", finite=False),
+        iterations=get_count(data, "iterations"),
+        converged=get_flag(data, "converged"),
         unidentifiable=tuple(names),
         before=_metrics(metrics, "before", "metrics."),
         after=_metrics(metrics, "after", "metrics."),
@@ -301,26 +212,30 @@ def cross_validation_dict(record: CrossValidationRecord) -> dict:
 
 
 def read_cross_validation(data: dict) -> CrossValidationRecord:
-    entry, where = _mapping(data, "model_selection"), "model_selection."
-    entries = _get(
+    entry, where = get_mapping(data, "model_selection"), "model_selection."
+    entries = get_entry(
         entry,
         "candidates",
-        where,
         "a list of {name, n_parameters, cv_rmse_mm}",
         lambda v: isinstance(v, list) and all(isinstance(e, dict) for e in v),
+        where,
     )
     inner = where + "candidates."
     candidates = tuple(
-        (_text(e, "name", inner), _integer(e, "n_parameters", inner), _number(e, "cv_rmse_mm", inner, False) / MM_PER_M)
+        (
+            get_text(e, "name", inner),
+            get_count(e, "n_parameters", inner),
+            get_number(e, "cv_rmse_mm", inner, finite=False) / MM_PER_M,
+        )
         for e in entries
     )
     return CrossValidationRecord(
-        n_folds=_integer(entry, "n_folds", where),
-        seed=_integer(entry, "seed", where),
-        chosen=_text(entry, "chosen", where),
-        predicted_rmse=_number(entry, "predicted_rmse_mm", where) / MM_PER_M,
+        n_folds=get_count(entry, "n_folds", where),
+        seed=get_count(entry, "seed", where),
+        chosen=get_text(entry, "chosen", where),
+        predicted_rmse=get_number(entry, "predicted_rmse_mm", where) / MM_PER_M,
         candidates=candidates,
-        extrapolation=_text(entry, "extrapolation", where, optional=True) or "",
+        extrapolation=get_text(entry, "extrapolation", where, optional=True) or "",
     )
 
 
@@ -328,24 +243,28 @@ def read_cross_validation(data: dict) -> CrossValidationRecord:
 
 
 def read_validation(data: dict) -> ValidationRecord:
-    entry, where = _mapping(data, "validation"), "validation."
+    entry, where = get_mapping(data, "validation"), "validation."
     eta = entry.get("improvement_percent")
     if eta is not None and not _is_percent_mapping(eta):
-        raise FileError(
-            "expected a mapping of percentages", line_of(entry, "improvement_percent"), where + "improvement_percent"
+        raise InputError(
+            "expected a mapping of percentages",
+            line=line_of(entry, "improvement_percent"),
+            field=where + "improvement_percent",
         )
     previous = None
     if entry.get("previous") is not None:
-        record, inner = _mapping(entry, "previous", where), where + "previous."
+        record, inner = get_mapping(entry, "previous", where), where + "previous."
         previous = Comparison(
-            _integer(record, "n_points", inner), _metrics(record, "previous", inner), _metrics(record, "updated", inner)
+            get_count(record, "n_points", inner),
+            _metrics(record, "previous", inner),
+            _metrics(record, "updated", inner),
         )
     predicted = None
     if entry.get("predicted_rmse_mm") is not None:
-        predicted = _number(entry, "predicted_rmse_mm", where) / MM_PER_M
+        predicted = get_number(entry, "predicted_rmse_mm", where) / MM_PER_M
     return ValidationRecord(
-        n_poses=_integer(entry, "n_poses", where),
-        n_points=_integer(entry, "n_points", where),
+        n_poses=get_count(entry, "n_poses", where),
+        n_points=get_count(entry, "n_points", where),
         before=_metrics(entry, "before", where),
         after=_metrics(entry, "after", where),
         improvement_percent=None if eta is None else _plain(eta),
@@ -356,7 +275,8 @@ def read_validation(data: dict) -> ValidationRecord:
 
 def _is_percent_mapping(value: object) -> bool:
     return isinstance(value, dict) and all(
-        is_finite_number(v) or (isinstance(v, dict) and all(is_finite_number(w) or _is_float(w) for w in v.values()))
+        is_finite_number(v)
+        or (isinstance(v, dict) and all(is_finite_number(w) or isinstance(w, float) for w in v.values()))
         for v in value.values()
     )
 
