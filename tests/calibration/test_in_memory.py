@@ -9,8 +9,9 @@ import pytest
 
 from mdhcal import InputError, MdhRobot, MdhTable
 from mdhcal._yaml import as_written, dump_yaml, get_count, get_number, get_rows, get_text, parse_yaml
-from mdhcal.calibration import _file_format, files
+from mdhcal.calibration import files
 from mdhcal.calibration.calibration import Calibration, field_values
+from mdhcal.calibration.file_format import document, round_trip
 from mdhcal.identification.result import identify
 from mdhcal.identification.solvers import build_identification_problem
 from mdhcal.simulation import simulate_experiment
@@ -47,7 +48,7 @@ def test_from_result_makes_no_yaml_text(result, monkeypatch: pytest.MonkeyPatch)
 
     monkeypatch.setattr("mdhcal._yaml.dump_yaml", refuse)
     monkeypatch.setattr("mdhcal._yaml.parse_yaml", refuse)
-    for module in (_file_format, files):
+    for module in (document, files):
         for name in ("dump_yaml", "parse_yaml"):
             if hasattr(module, name):
                 monkeypatch.setattr(module, name, refuse)
@@ -61,7 +62,7 @@ def test_an_error_in_memory_names_the_field_and_no_file_line(result) -> None:
     calibration = Calibration.from_result(result)
     raw = replace(calibration, values=values)
     with pytest.raises(InputError, match="physical range") as info:
-        _file_format.round_trip(field_values(raw))
+        round_trip(field_values(raw))
     assert (info.value.path, info.value.line, info.value.field) == (None, None, "dd2")
     assert "line" not in str(info.value)
 

@@ -24,7 +24,7 @@ from ..identification.parameters import COMPLIANCE, DEFLECTION_GROUPS, Parameter
 from ..identification.result import IdentificationResult, residuals_in_base
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
-from . import _file_format
+from .file_format import round_trip
 from .records import (
     CrossValidationRecord,
     DataRecord,
@@ -214,7 +214,7 @@ class Calibration:
         )
         # Hold exactly the numbers the file will hold, so that the model made
         # now and the one read back from the file are the same to the bit.
-        return cls(**_file_format.round_trip(field_values(raw)))
+        return cls(**round_trip(field_values(raw)))
 
 
 def field_values(calibration: Calibration) -> dict[str, object]:

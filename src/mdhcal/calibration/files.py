@@ -5,7 +5,7 @@ nominal table it applies to, every parameter with value, std, unit and status
 (identified or held at nominal), the target offsets, the metrics, the data
 file's SHA-256, the date and the mdhcal version. :func:`load_calibration`
 reads it into a :class:`~mdhcal.calibration.calibration.Calibration` (SI
-units; the conversion is :mod:`mdhcal.calibration._file_format`'s), and
+units; the conversion is :mod:`mdhcal.calibration.file_format`'s), and
 exporting a loaded calibration writes the same files again (a fixed point).
 
 Written with a run id (:mod:`mdhcal._runs`), each file carries it as a comment:
@@ -25,18 +25,12 @@ from .._yaml import dump_yaml, read_yaml
 from ..exceptions import InputError
 from ..model.mdh_yaml import save_mdh_yaml
 from ..model.urdf import apply_table, set_target_offset, table_to_urdf, urdf_to_string
-from ._file_format import CALIBRATION_FORMAT, from_file_dict, to_file_dict
 from .calibration import Calibration, field_values
+from .file_format import CALIBRATION_FORMAT, HEADER, from_file_dict, to_file_dict
 
 if TYPE_CHECKING:
     import yourdfpy
 
-HEADER = (
-    "# mdhcal calibration file. Values are errors added to the nominal MD-H table\n"
-    "# below (mm and deg). 'held' parameters were not estimated because the data\n"
-    "# cannot separate them (see 'unidentifiable'): they stay at nominal, or, after\n"
-    "# an update, at the previous calibration's value.\n"
-)
 # The files written beside calibration.yaml: those of every set, then those of some.
 SET_FILES = ("corrected.mdh.yaml", "corrected.urdf")
 OTHER_SET_FILES = ("report.html", "scene.html", "data.csv", "true_errors.yaml")

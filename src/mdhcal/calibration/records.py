@@ -5,7 +5,7 @@ from (:class:`Provenance`), how its identification went
 (:class:`IdentificationRecord`) and how it did on held-out poses
 (:class:`ValidationRecord`). Lengths are in metres and angles in radians; the
 calibration file's mm and deg are made by its reader and writer alone
-(:mod:`mdhcal.calibration._file_format`).
+(:mod:`mdhcal.calibration.file_format`).
 """
 
 from __future__ import annotations

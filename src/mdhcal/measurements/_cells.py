@@ -186,7 +186,7 @@ def read_csv(content: bytes, path: Path | None) -> CsvFile:
     head, rows = int(content_lines[0]), content_lines[1:]
     header = tuple(_split_special(bytes(view[starts[head] : ends[head]]), path, head + 1))
     del text
-    buffer, first, end, counts = _cells(view, starts[rows], ends[rows], rows + 1, len(header), path)
+    buffer, first, end, counts = _cut_rows(view, starts[rows], ends[rows], rows + 1, len(header), path)
     return CsvFile(path, head + 1, header, comments, rows + 1, counts, buffer, first, end)
 
 
@@ -222,7 +222,7 @@ def _split_special(line: bytes, path: Path | None, number: int) -> list[str]:
         raise InputError(f"invalid CSV: {err}", path=path, line=number) from err
 
 
-def _cells(
+def _cut_rows(
     view: npt.NDArray[np.uint8], starts: Index, ends: Index, lines: Index, n_columns: int, path: Path | None
 ) -> tuple[npt.NDArray[np.uint8], Index, Index, Index]:
     """The data cells: buffer, first and end offsets (M, C), and the cell count of each row (M,).

@@ -1,6 +1,6 @@
 """The calibration file's form of the records (provenance, identification, validation), and its checks.
 
-Private to :mod:`mdhcal.calibration._file_format`: mm in the file, metres in
+Part of :mod:`mdhcal.calibration.file_format`: mm in the file, metres in
 the records; out ``x * 1000``, in ``x / 1000`` (see there).
 """
 
@@ -11,13 +11,13 @@ from collections.abc import Mapping
 import numpy as np
 import numpy.typing as npt
 
-from .._text import brief
-from .._yaml import get_count, get_entry, get_flag, get_mapping, get_number, get_text, is_finite_number, line_of
-from ..exceptions import InputError
-from ..identification.metrics import Metrics
-from ..identification.parameters import parameter_from_name
-from ..units import MM_PER_M
-from .records import (
+from ..._text import brief
+from ..._yaml import get_count, get_entry, get_flag, get_mapping, get_number, get_text, is_finite_number, line_of
+from ...exceptions import InputError
+from ...identification.metrics import Metrics
+from ...identification.parameters import parameter_from_name
+from ...units import MM_PER_M
+from ..records import (
     Comparison,
     CrossValidationRecord,
     DataRecord,
