@@ -101,7 +101,12 @@ def test_the_first_bad_cell_in_file_order_is_the_error(table: MdhTable) -> None:
 
 
 def test_every_csv_reads_the_same_cells_as_the_same_numbers(table: MdhTable) -> None:
-    odd = ("A, +0.0 ,0,0,0,1E1,0", 'B,"10",2e1,-30.,.4e2,50,60', "C,-10,5,-20,30,-40,100.000000000000000000000001")
+    long_zero = "0." + "0" * 5000  # wider than numpy converts at once
+    odd = (
+        f"A, +0.0 ,{long_zero},0,0,1E1,0",
+        'B,"10",2e1,-30.,.4e2,50,60',
+        "C,-10,5,-20,30,-40,100.000000000000000000000001",
+    )
     files = _files(odd)
     crlf = {kind: "\ufeff" + text.replace("\n", "\r\n") for kind, text in files.items()}
     expected = np.radians([[0, 0, 0, 0, 10, 0], [10, 20, -30, 40, 50, 60], [-10, 5, -20, 30, -40, 100]])
@@ -129,3 +134,12 @@ def test_a_bad_pose_id_is_the_same_error_in_every_csv(table: MdhTable) -> None:
         assert len(set(found.values())) == 1, found
         text, line, field = found["measurements"]
         assert (line, field) == (6, "pose") and message in text
+
+
+def test_a_bad_cell_deep_in_a_long_file_names_its_line(table: MdhTable) -> None:
+    rows = [f"P{i},0,0,0,0,{10 + i % 7},0" for i in range(3000)]
+    rows[2500] = rows[2500].replace(",0,0,0,0,", ",0,0,\u0663,0,", 1)  # an Arabic-Indic 3 in q3
+    text = "# plan\npose," + JOINTS + "\n" + "\n".join(rows[:1000]) + "\n# half way\n\n" + "\n".join(rows[1000:]) + "\n"
+    with pytest.raises(InputError, match="not a number") as info:
+        load_targets("long.csv", table, text=text)
+    assert (info.value.line, info.value.field) == (2 + 2500 + 1 + 2, "q3_deg")

@@ -39,7 +39,7 @@ _NUMERIC = np.zeros(256, dtype=bool)
 _NUMERIC[[0, *b"0123456789.+-eE"]] = True  # the alphabet of the number rule, and the padding NUL
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _NONFINITE_RE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
-_MAX_NUMBER = 64  # longest number cell converted at once (a longer one is refused by the rule, in Python)
+_MAX_NUMBER = 64  # widest number column converted at once; a wider one is read one cell at a time
 
 
 class Problems:
@@ -139,8 +139,10 @@ class CsvFile:
             problems.add(empty, column, lambda row: "empty cell")
         strings = self.strings(column)
         values = np.full(len(strings), np.nan)
-        if strings.dtype == object or strings.itemsize > _MAX_NUMBER:
-            ok = np.zeros(len(strings), dtype=bool)
+        if strings.dtype == object or strings.itemsize > _MAX_NUMBER:  # a long cell: the rule one cell at a time
+            texts = [cell.decode("utf-8", "replace") for cell in strings.tolist()]
+            ok = np.array([_NUMBER_RE.fullmatch(text) is not None for text in texts], dtype=bool) & ~empty
+            values[ok] = [float(text) for text, good in zip(texts, ok, strict=True) if good]
         else:
             chars = strings.view(np.uint8).reshape(len(strings), -1)
             ok = np.all(_NUMERIC[chars], axis=1) & ~empty
