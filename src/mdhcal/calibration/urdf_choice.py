@@ -26,8 +26,8 @@ from ..identification.parameters import BASE, KINEMATIC, TARGET, ParameterSet
 from ..identification.problem import build_identification_problem
 from ..identification.result import identify
 from ..units import MM_PER_M
-from ._file_format import round_trip
 from .calibration import Calibration, field_values
+from .file_format.document import round_trip
 from .rigid_equivalent import (
     PAYLOAD_TOLERANCE_KG,
     fit_rigid_equivalent,

@@ -6,7 +6,7 @@ import html
 import sys
 from typing import TextIO
 
-from ..calibration._rigid_file import urdf_only_dict
+from ..calibration.file_format.rigid import urdf_only_dict
 from ..calibration.calibration import Calibration
 from ..calibration.rigid_record import SAG_NOTE
 from ..calibration.urdf_choice import urdf_only_accuracy

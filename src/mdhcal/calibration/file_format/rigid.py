@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._yaml import is_finite_number, line_of
-from ..exceptions import InputError
-from ..identification.parameters import KINEMATIC, ParameterSet, parameter_from_name
-from ..model.mdh import MdhTable
-from ..units import DEG_PER_RAD, MM_PER_M
-from ._file_records import FileError
-from .rigid_record import SAG_NOTE, URDF_MODELS, JointRegion, RigidEquivalent
+from ..._yaml import is_finite_number, line_of
+from ...exceptions import InputError
+from ...identification.parameters import KINEMATIC, ParameterSet, parameter_from_name
+from ...model.mdh import MdhTable
+from ...units import DEG_PER_RAD, MM_PER_M
+from ..rigid_record import SAG_NOTE, URDF_MODELS, JointRegion, RigidEquivalent
 
 KEY = "urdf_only"
 
@@ -52,29 +51,29 @@ def read_urdf_only(data: dict, table: MdhTable) -> RigidEquivalent:
     """The record of a calibration file's ``urdf_only`` mapping.
 
     Raises:
-        FileError: naming the line and key of the first bad entry.
+        InputError: naming the line and key of the first bad entry.
     """
     block = data[KEY]
     where = line_of(data, KEY)
     if not isinstance(block, dict):
-        raise FileError("expected a mapping", where, KEY)
+        raise _entry_error("expected a mapping", where, KEY)
     model = block.get("model")
     if model not in URDF_MODELS:
-        raise FileError(
+        raise _entry_error(
             f"model must be one of {', '.join(URDF_MODELS)}", line_of(block, "model") or where, f"{KEY}.model"
         )
     region = _region(block, table, where)
     errors = block.get("errors")
     if not isinstance(errors, dict) or not errors:
-        raise FileError("expected a mapping of MD-H error names to values", where, f"{KEY}.errors")
+        raise _entry_error("expected a mapping of MD-H error names to values", where, f"{KEY}.errors")
     parameters, values = [], []
     for name, value in errors.items():
         try:
             parameter = parameter_from_name(str(name))
         except InputError as err:
-            raise FileError(err.reason, line_of(errors, name) or where, f"{KEY}.errors.{name}") from None
+            raise _entry_error(err.reason, line_of(errors, name) or where, f"{KEY}.errors.{name}") from None
         if parameter.group != KINEMATIC or parameter.index > table.n_joints or not is_finite_number(value):
-            raise FileError("expected a finite MD-H error", line_of(errors, name) or where, f"{KEY}.errors.{name}")
+            raise _entry_error("expected a finite MD-H error", line_of(errors, name) or where, f"{KEY}.errors.{name}")
         parameters.append(parameter)
         values.append(float(value) / parameter.to_display)
     return RigidEquivalent(
@@ -93,25 +92,30 @@ def read_urdf_only(data: dict, table: MdhTable) -> RigidEquivalent:
 def _region(block: dict, table: MdhTable, where: int | None) -> JointRegion:
     region = block.get("region")
     if not isinstance(region, dict):
-        raise FileError("expected a mapping (source, joint_min, joint_max)", where, f"{KEY}.region")
+        raise _entry_error("expected a mapping (source, joint_min, joint_max)", where, f"{KEY}.region")
     factors = _joint_factors(table)
     bounds = []
     for key in ("joint_min", "joint_max"):
         row = region.get(key)
         if not isinstance(row, list) or len(row) != table.n_joints or not all(is_finite_number(v) for v in row):
-            raise FileError(
+            raise _entry_error(
                 f"expected {table.n_joints} numbers, one per joint",
                 line_of(region, key) or where,
                 f"{KEY}.region.{key}",
             )
         bounds.append(np.array(row, dtype=float) / factors)
     if np.any(bounds[1] < bounds[0]):
-        raise FileError("joint_max is below joint_min", line_of(region, "joint_max") or where, f"{KEY}.region")
+        raise _entry_error("joint_max is below joint_min", line_of(region, "joint_max") or where, f"{KEY}.region")
     return JointRegion(bounds[0], bounds[1], str(region.get("source") or ""))
 
 
 def _number(block: dict, key: str, where: int | None) -> float:
     value = block.get(key)
     if not is_finite_number(value) or value < 0:
-        raise FileError("expected a finite number >= 0", line_of(block, key) or where, f"{KEY}.{key}")
+        raise _entry_error("expected a finite number >= 0", line_of(block, key) or where, f"{KEY}.{key}")
     return float(value)
+
+
+def _entry_error(reason: str, line: int | None, field: str) -> InputError:
+    """A bad entry of the block: why, its line and its key (the reader adds the file)."""
+    return InputError(reason, line=line, field=field)
