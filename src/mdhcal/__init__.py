@@ -4,7 +4,7 @@ The data flow is the folder layout, one stage per subpackage; each stage
 imports only from the stages before it::
 
     model -> measurements -> identification -> calibration -> analysis
-          -> simulation -> report -> cli
+          -> simulation -> report -> workflow -> cli
 
 This module re-exports the names a script needs; everything else lives in its
 stage (``mdhcal.model``, ``mdhcal.identification``, ...).
@@ -13,19 +13,25 @@ stage (``mdhcal.model``, ``mdhcal.identification``, ...).
 from __future__ import annotations
 
 from ._version import __version__
-from .exceptions import CompensationError, IdentificationError, InputError, MdhcalError, ModelError
+from .exceptions import CompensationError, IdentificationError, ImpossibleData, InputError, MdhcalError, ModelError
+from .exceptions import OptionsError, UntrustedResult
 from .model import MdhLink, MdhRobot, MdhTable, Robot, extract_mdh, load_mdh_yaml, save_mdh_yaml, table_to_urdf
+from .model.loading import RobotModel, load_robot
 from .resources import default_model_path, load_default_table
 from .measurements import MeasurementSet, load_measurements, save_measurements
 from .identification import IdentificationResult, ParameterSet, build_identification_problem, compute_metrics, identify
 from .calibration import Calibration, corrected_joint_commands, evaluate, export_calibration, load_calibration
 from .calibration import update_calibration
+from .workflow import CalibrationOptions, CalibrationRun, Validation, calibrate, validate
 
 __all__ = [
     "Calibration",
+    "CalibrationOptions",
+    "CalibrationRun",
     "CompensationError",
     "IdentificationError",
     "IdentificationResult",
+    "ImpossibleData",
     "InputError",
     "MdhLink",
     "MdhRobot",
@@ -33,10 +39,14 @@ __all__ = [
     "MdhcalError",
     "MeasurementSet",
     "ModelError",
+    "OptionsError",
     "ParameterSet",
     "Robot",
-    "__version__",
+    "RobotModel",
+    "UntrustedResult",
+    "Validation",
     "build_identification_problem",
+    "calibrate",
     "compute_metrics",
     "corrected_joint_commands",
     "default_model_path",
@@ -46,10 +56,13 @@ __all__ = [
     "identify",
     "load_calibration",
     "load_default_table",
-    "load_measurements",
     "load_mdh_yaml",
-    "save_measurements",
+    "load_measurements",
+    "load_robot",
     "save_mdh_yaml",
+    "save_measurements",
     "table_to_urdf",
     "update_calibration",
+    "validate",
+    "__version__",
 ]

@@ -7,6 +7,8 @@ that points at the problem.
 
 from __future__ import annotations
 
+import re
+from collections.abc import Callable
 from pathlib import Path
 
 
@@ -95,4 +97,56 @@ class PoolTooSmall(MdhcalError, ValueError):
 
     def __init__(self, reason: str, *, found: int, wanted: int) -> None:
         self.found, self.wanted = found, wanted
+        super().__init__(reason)
+
+
+class OptionsError(MdhcalError, ValueError):
+    """An option of a job that is wrong for this robot or these data (a joint that does not exist,
+    a gravity joint that is prismatic, a parameter name the model does not have).
+
+    Attributes:
+        option: The option's name in the job's options type, e.g. ``gravity``.
+        template: What is wrong, in words; other options it names are written ``{name}``.
+    """
+
+    def __init__(self, option: str, template: str) -> None:
+        self.option, self.template = option, template
+        super().__init__(f"option {option!r}: {self.worded()}")
+
+    @property
+    def reason(self) -> str:
+        """What is wrong, the options named as the library names them."""
+        return self.worded()
+
+    def worded(self, name: Callable[[str], str] = str) -> str:
+        """The reason, with each option it names written ``name(option)`` (the command line: its flag)."""
+        return re.sub(r"\{(\w+)\}", lambda match: name(match.group(1)), self.template)
+
+
+class ImpossibleData(InputError):
+    """Measured points that cannot be this arm's (another unit, another frame, a bad row): no override.
+
+    Attributes:
+        findings: The :class:`mdhcal.identification.trust.Finding` objects, worst first.
+    """
+
+    def __init__(self, reason: str, *, findings: tuple, path: str | Path | None = None) -> None:
+        self.findings = tuple(findings)
+        super().__init__(reason, path=path)
+
+
+class UntrustedResult(IdentificationError):
+    """An identification that is not trustworthy (rank far below the model's, no convergence,
+    residuals far above sigma); ``accept_untrusted=True`` accepts it, marked in every output.
+
+    Attributes:
+        findings: The :class:`mdhcal.identification.trust.Finding` objects, worst first.
+        result: The :class:`mdhcal.identification.IdentificationResult` that was refused.
+        path: The data file, or None.
+    """
+
+    def __init__(self, reason: str, *, findings: tuple, result: object = None, path: str | Path | None = None) -> None:
+        self.findings, self.result = tuple(findings), result
+        self.path = None if path is None else Path(path)
+        self.reason = reason
         super().__init__(reason)

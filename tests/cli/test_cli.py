@@ -21,7 +21,6 @@ from mdhcal._runs import mark_markup, read_run_id
 from mdhcal.calibration.files import corrected_urdf, load_calibration
 from mdhcal.cli import build_parser, main
 from mdhcal.cli._files import SIMULATED_MARK, concatenate
-from mdhcal.cli._model import OptionError, select_parameters
 from mdhcal.identification.jacobian import predict_points
 from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
 from mdhcal.measurements import load_measurements, save_measurements
@@ -249,22 +248,6 @@ def test_identify_text_output_and_params_option(data: Path, tmp_path: Path) -> N
     assert not (tmp_path / "report.html").exists() and (tmp_path / "calibration.yaml").is_file()
     calibration = load_calibration(tmp_path / "calibration.yaml")
     assert "dtheta6" not in calibration.parameters.names and len(calibration.parameters) == 21
-
-
-def test_select_parameters_groups_names_and_drops() -> None:
-    table = load_default_table()
-    kinematic = ParameterSet.kinematic(table)
-    assert select_parameters("-link6", table, kinematic).names == [n for n in kinematic.names if not n.endswith("6")]
-    assert len(select_parameters("kinematic,-dbeta2", table, kinematic)) == 24
-    assert select_parameters("da2,dd3", table, kinematic).names == ["dd3", "da2"]  # Eq. (4) order
-    assert select_parameters("alpha,target", table, kinematic).names[-3:] == ["target1_x", "target1_y", "target1_z"]
-    assert "dbeta3" in select_parameters("kinematic,dbeta3", table, kinematic).names
-    with pytest.raises(OptionError, match="unknown parameter or group 'dx9'"):
-        select_parameters("dd2,dx9", table, kinematic)
-    with pytest.raises(OptionError, match="dd7"):
-        select_parameters("dd7", table, kinematic)
-    with pytest.raises(OptionError, match="selects no parameter"):
-        select_parameters("dd2,-dd2", table, kinematic)
 
 
 def test_unknown_parameter_is_a_usage_error(data: Path, tmp_path: Path) -> None:

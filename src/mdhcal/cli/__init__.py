@@ -16,10 +16,10 @@ import traceback
 from collections.abc import Sequence
 
 from .._version import __version__
-from ..exceptions import InputError, MdhcalError
+from ..exceptions import InputError, MdhcalError, OptionsError
 from . import compensate, demo, identify, plan_poses, sensitivity, simulate, update, validate, view
 from ._common import EXIT_CODES
-from ._model import OptionError
+from ._model import OptionError, option_error
 from ._stderr import MESSAGE_LIMIT, library_warnings, one_line
 
 COMMANDS = (demo, simulate, identify, validate, update, compensate, sensitivity, plan_poses, view)
@@ -65,6 +65,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return args.handler(args)
     except OptionError as err:
         return _fail(args, f"mdhcal {args.command}: error: ", 2, str(err))
+    except OptionsError as err:  # a library option: named by its flag
+        return _fail(args, f"mdhcal {args.command}: error: ", 2, str(option_error(err)))
     except MdhcalError as err:
         where, what = _error_parts(err)
         return _fail(args, f"mdhcal: error: {where}", 1, what)

@@ -8,20 +8,21 @@ the identification best conditioned.
 
 from __future__ import annotations
 
-import html
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
-from ..analysis.sensitivity import Sensitivity, check_paper_claim, compute_sensitivity
-from ..exceptions import InputError, MdhcalError, PoolTooSmall
+from ..exceptions import MdhcalError, PoolTooSmall
 from ..identification.parameters import ParameterSet, base_parameters, target_parameters
 from ..identification.problem import DEFAULT_PRIOR, DEFAULT_SIGMA
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..simulation import sample_poses
+from ..workflow.reports import paper_claim_sentence as paper_claim_sentence  # the library's
+from ..workflow.reports import sensitivity_report_html as sensitivity_report_html
+from ..workflow.reports import workspace_sensitivity as workspace_sensitivity
 
 Array = npt.NDArray[np.float64]
 
@@ -39,41 +40,6 @@ def sample_workspace(table: MdhTable, n_poses: int, seed: int | np.random.Genera
         return sample_poses(table, n_poses, np.random.default_rng(seed))
     except ValueError as err:
         raise MdhcalError(f"cannot sample {n_poses} poses: {err}") from err
-
-
-def workspace_sensitivity(
-    robot: MdhRobot, q: npt.ArrayLike, parameters: ParameterSet, target_offsets: npt.ArrayLike
-) -> Sensitivity | None:
-    """Table 8's numbers over the poses ``q`` [rad], shape (M, n); None without kinematic parameters.
-
-    Args:
-        robot: The model to evaluate at (nominal or calibrated).
-        parameters: Kinematic parameters (angles and lengths).
-        target_offsets: Sphere centres in the flange frame [m], shape (S, 3).
-    """
-    if len(parameters) == 0:
-        return None
-    return compute_sensitivity(robot, q, parameters, np.asarray(target_offsets, dtype=float).reshape(-1, 3))
-
-
-def paper_claim_sentence(sensitivity: Sensitivity) -> tuple[bool | None, str]:
-    """The verdict on the paper's ranking claim and why; ``None`` when it cannot be checked."""
-    try:
-        holds, text = check_paper_claim(sensitivity)
-    except InputError as err:
-        return None, f"The paper's ranking claim cannot be checked here: {err.reason}."
-    return holds, text
-
-
-def sensitivity_report_html(sensitivity: Sensitivity | None) -> str | None:
-    """The report's Table 8 section: the table with numbers, then the verdict sentence."""
-    if sensitivity is None:
-        return None
-    holds, sentence = paper_claim_sentence(sensitivity)
-    verdict = {True: "The paper's claim holds.", False: "The paper's claim does not hold.", None: ""}[holds]
-    from ..report.html import table8_html
-
-    return f"{table8_html(sensitivity)}\n<p><strong>{html.escape(verdict)}</strong> {html.escape(sentence)}</p>"
 
 
 # --- pose planning ------------------------------------------------------------

@@ -13,14 +13,9 @@ from typing import TYPE_CHECKING
 from .._text import brief
 from .._yaml import is_finite_number, line_of, read_yaml
 from ..calibration.files import CALIBRATION_FORMAT
-from ..exceptions import InputError, MdhcalError
+from ..exceptions import InputError, MdhcalError, OptionsError
 from ..identification.parameters import (
-    KINEMATIC,
-    Parameter,
     ParameterSet,
-    group_parameters,
-    parameter_from_name,
-    parameter_misfit,
 )
 from ..model.loading import RobotModel, load_urdf_chain
 from ..model.mdh import MdhTable
@@ -43,6 +38,20 @@ class OptionError(MdhcalError):
         super().__init__(f"argument {option}: {reason}")
 
 
+# The flag of each library option (an option without one here is ``--`` its name with dashes).
+FLAGS = {"payload_com": "--payload-com-mm", "target_offsets": "--target-offset-mm", "folds": "--folds"}
+
+
+def flag(option: str) -> str:
+    """The command-line flag of a library option: ``payload_com`` -> ``--payload-com-mm``."""
+    return FLAGS.get(option, "--" + option.replace("_", "-"))
+
+
+def option_error(err: OptionsError) -> OptionError:
+    """A library :class:`~mdhcal.exceptions.OptionsError` in command-line words (its options as flags)."""
+    return OptionError(flag(err.option), err.worded(flag))
+
+
 # --- model --------------------------------------------------------------------
 
 # The model loader is the library's (mdhcal.load_robot); these names remain for the command line's modules.
@@ -57,71 +66,6 @@ def load_urdf_model(path: str | Path, base_frame: str, tip_frame: str) -> Model:
         if err.field != "base_frame/tip_frame":
             raise
         raise InputError(err.reason, path=err.path, field="--base-frame/--tip-frame") from err
-
-
-# --- parameters ---------------------------------------------------------------
-
-
-def parameter_groups(table: MdhTable, n_targets: int = 1) -> dict[str, list[str]]:
-    """Group name -> parameter names: the package's groups, the MD-H kinds, ``link<k>``."""
-    groups = {}
-    for group in ("kinematic", "base", "target", "compliance", "scale"):
-        try:
-            groups[group] = group_parameters(group, table, n_targets).names
-        except InputError:  # a group this version of the package does not have
-            continue
-    kinematic = ParameterSet.kinematic(table)
-    for kind in _KINDS:
-        groups[kind] = [p.name for p in kinematic if p.kind == kind]
-    for k in range(1, table.n_joints + 1):
-        groups[f"link{k}"] = [p.name for p in kinematic if p.index == k]
-    return groups
-
-
-def select_parameters(spec: str, table: MdhTable, default: ParameterSet, n_targets: int = 1) -> ParameterSet:
-    """The parameters named by a comma-separated list of names and groups.
-
-    ``-name`` drops a name or a group; a list of drops only starts from
-    ``default``. Kinematic parameters keep the order of Eq. (4), the others
-    follow in the order given. ``dbeta<k>`` gives link k a beta error even when
-    the nominal table has none.
-
-    Raises:
-        OptionError: on an unknown name or an empty selection.
-    """
-    groups = parameter_groups(table, n_targets)
-    tokens = [t.strip() for t in spec.split(",") if t.strip()]
-    only_drops = all(t.startswith("-") for t in tokens)
-    chosen: dict[str, Parameter] = {p.name: p for p in default} if only_drops else {}
-    for token in tokens:
-        name = token.lstrip("-")
-        names = groups.get(name, [name])
-        for parameter in (parameter_from_option(n, table, n_targets) for n in names):
-            if token.startswith("-"):
-                chosen.pop(parameter.name, None)
-            else:
-                chosen.setdefault(parameter.name, parameter)
-    if not chosen:
-        raise OptionError("--params", f"{spec!r} selects no parameter")
-    beta_links = [p.index for p in chosen.values() if p.group == KINEMATIC and p.kind == "beta"]
-    order = ParameterSet.kinematic(table, beta_links).names
-    kinematic = [chosen[n] for n in order if n in chosen]
-    return ParameterSet(tuple(kinematic + [p for p in chosen.values() if p.group != KINEMATIC]))
-
-
-def parameter_from_option(name: str, table: MdhTable, n_targets: int) -> Parameter:
-    """The parameter ``name`` stands for, checked against the model and the data."""
-    try:
-        parameter = parameter_from_name(name)
-    except InputError:
-        parameter = None
-    if parameter is not None:
-        misfit = parameter_misfit(parameter, table.n_joints, n_targets)
-        if misfit:
-            raise OptionError("--params", misfit)
-        return parameter
-    groups = ", ".join(parameter_groups(table, n_targets))
-    raise OptionError("--params", f"unknown parameter or group {name!r} (groups: {groups}; names like dd3)")
 
 
 def load_errors(path: str | Path, table: MdhTable) -> dict[str, float]:

@@ -26,19 +26,14 @@ import sys
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
-from .._atomic import (
-    ExistingSet,
-    StagedSet,
-    check_target,
-    clean_file_leftovers,
-    clean_leftovers,
-    inspect_set,
-    staged_file,
-)
+from .._atomic import clean_file_leftovers, staged_file
 from .._text import decode_text
 from ..exceptions import MdhcalError, OutputError
 from ..measurements import MeasurementSet, load_measurements
 from ..model.mdh import MdhTable
+from ..workflow.sets import prepare_set as prepare_set  # the set rules are the library's
+from ..workflow.sets import replaced_notes as replaced_notes
+from ..workflow.sets import write_set as write_set
 
 STDIO = "-"
 STDIN = Path("<stdin>")
@@ -47,7 +42,6 @@ SET_RULE = (
     "and replace DIR as a whole when complete; an earlier mdhcal result in DIR is replaced (a note says\n"
     "so), and anything else in DIR (a file mdhcal did not write, a link) makes the run refuse."
 )
-Writer = Callable[[Path, str], dict[str, Path]]
 
 
 def is_stdio(arg: object) -> bool:
@@ -80,53 +74,7 @@ def shown(arg: str | Path) -> str:
     return str(STDIN) if is_stdio(arg) else str(arg)
 
 
-# --- sets ---------------------------------------------------------------------------------------------------
-
-
-def prepare_set(out: str | Path, inputs: Sequence[str | Path | None]) -> list[str]:
-    """Before a run: deal with what an interrupted run left beside ``out``, and refuse an ``out`` it cannot replace.
-
-    Returns:
-        Notes on the leftovers dealt with.
-
-    Raises:
-        OutputError: see :func:`mdhcal._atomic.check_target` and :func:`mdhcal._atomic.clean_leftovers`.
-    """
-    check_target(out, [p for p in inputs if p is not None and not is_stdio(p) and Path(p) != STDIN])
-    notes = clean_leftovers(out)
-    inspect_set(out)  # again: what a leftover gave back
-    return notes
-
-
-def write_set(out: str | Path, write: Writer, staged: StagedSet | None = None) -> tuple[dict[str, Path], list[str]]:
-    """Write a set with ``write(folder, run_id) -> {kind: path}`` and put it in place of ``out``.
-
-    With ``staged`` (a set that holds more, the demo's), the files go into its
-    folder and the caller commits.
-
-    Returns:
-        Kind -> path in ``out`` (where the file is once the set is in place), and notes.
-    """
-    out = Path(out)
-    if staged is not None:
-        return _final(out, write(staged.folder, staged.run_id)), []
-    with StagedSet(out) as own:
-        files = write(own.folder, own.run_id)
-        replaced = own.commit()
-    return _final(out, files), replaced_notes(out, replaced) + own.notes
-
-
-def replaced_notes(out: Path, replaced: ExistingSet | None) -> list[str]:
-    """The note that an earlier set was replaced, when one was."""
-    if replaced is None or not replaced.names:
-        return []
-    return [
-        f"replaced the earlier mdhcal result in {out} as a whole (run {replaced.run_id}: {', '.join(replaced.names)})"
-    ]
-
-
-def _final(out: Path, files: dict[str, Path]) -> dict[str, Path]:
-    return {kind: out / path.name for kind, path in files.items()}
+# --- sets: the library's (mdhcal.workflow.sets) ---------------------------------------------------------
 
 
 # --- single files -------------------------------------------------------------------------------------------

@@ -1,26 +1,27 @@
-"""Refusing what cannot be trusted (mdhcal.identification.trust): one error line, before any file is written.
+"""The trust refusals in command-line words (the rules are :mod:`mdhcal.workflow.trust`'s).
 
-Data that cannot be the arm's (another unit, another frame, a bad row) are
-always refused. A result that is not trustworthy (rank far below the model's,
-no convergence, residuals far above sigma, or an update that moved a parameter
-far beyond its prior) is refused unless ``--accept-untrusted`` is given: then
-it is written with its problems in every output (calibration.yaml's
-``warnings``, the report's verdict, the WARNING lines and the JSON), and
-``validate`` and ``compensate`` repeat them as a warning line when they read it.
+Data that cannot be the arm's are always refused; a result that is not
+trustworthy is refused unless ``--accept-untrusted`` is given: then it is
+written with its problems in every output, and ``validate`` and
+``compensate`` repeat them as a warning line when they read it.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from ..calibration.calibration import Calibration
-from ..exceptions import InputError
+from ..exceptions import ImpossibleData, InputError, UntrustedResult
+from ..identification import Finding
 from ..identification.problem import IdentificationProblem
-from ..identification.trust import BAD_ROW, FRAME, Finding, check_points
 from ..measurements import MeasurementSet
+from ..workflow import located, needs_tracker_frame
+from ..workflow import refuse_impossible_points as _refuse_points
+from ..workflow import refuse_untrusted as _refuse_result
 from ._stderr import one_line
 
 ACCEPT_UNTRUSTED = "--accept-untrusted"
@@ -36,53 +37,54 @@ def add_accept_untrusted(p: argparse.ArgumentParser, what: str) -> None:
     )
 
 
-def refuse_impossible_points(problem: IdentificationProblem, data: MeasurementSet, frame_option: bool = True) -> None:
-    """Raise when the measured points cannot be this arm's (units, frame, a bad row).
+@contextlib.contextmanager
+def refusals(data: MeasurementSet, frame_option: bool = True) -> Iterator[None]:
+    """Turn the library's trust refusals into the command line's one-line errors.
 
     ``frame_option``: the command has ``--frame`` (else the data file's ``# frame:`` comment is the way).
-
-    Raises:
-        IdentificationError: one line naming the data file and what is likely wrong.
     """
-    findings = check_points(problem)
-    if findings:
-        raise InputError(f"nothing written: {located(findings[0], data, frame_option)}", path=data.source)
+    try:
+        yield
+    except ImpossibleData as err:
+        raise InputError(f"nothing written: {_worded(err.findings[0], data, frame_option)}", path=data.source) from err
+    except UntrustedResult as err:
+        problems = err.findings
+        others = f"; also {', '.join(p.code for p in problems[1:])}" if len(problems) > 1 else ""
+        raise InputError(  # an InputError naming the data file: the line cap applies to the reason, not the path
+            f"calibration not written, not trustworthy: {_worded(problems[0], data)}{others} "
+            f"({ACCEPT_UNTRUSTED} writes it anyway, marked)",
+            path=data.source,
+        ) from err
 
 
-def refuse_untrusted(problems: Sequence[Finding], data: MeasurementSet, accept: bool, notes: list[str]) -> None:
-    """Raise for a result with ``problems`` unless ``accept``; then add a note.
-
-    Raises:
-        IdentificationError: one line with the first problem (and the codes of the others).
-    """
-    if not problems:
-        return
-    if accept:
-        notes.append(
-            f"{ACCEPT_UNTRUSTED}: writing a calibration that is not trustworthy "
-            f"({', '.join(p.code for p in problems)}); every output says so"
-        )
-        return
-    others = f"; also {', '.join(p.code for p in problems[1:])}" if len(problems) > 1 else ""
-    raise InputError(  # an InputError naming the data file: the line cap applies to the reason, not the path
-        f"calibration not written, not trustworthy: {located(problems[0], data)}{others} "
-        f"({ACCEPT_UNTRUSTED} writes it anyway, marked)",
-        path=data.source,
+def accepted_note(problems: Sequence[Finding]) -> str:
+    """The note of a result written although not trustworthy."""
+    return (
+        f"{ACCEPT_UNTRUSTED}: writing a calibration that is not trustworthy "
+        f"({', '.join(p.code for p in problems)}); every output says so"
     )
 
 
-def located(finding: Finding, data: MeasurementSet, frame_option: bool = True) -> str:
-    """The finding's message; for a bad row with the file line of its pose, for a frame with the way to say so."""
-    index = finding.details.get("index")
-    if finding.code == BAD_ROW and index is not None and data.lines:
-        return f"{finding.message} (line {data.lines[index]})"
-    if finding.code == FRAME and data.frame == "base":
+def refuse_impossible_points(problem: IdentificationProblem, data: MeasurementSet, frame_option: bool = True) -> None:
+    """:func:`mdhcal.workflow.refuse_impossible_points` in command-line words."""
+    with refusals(data, frame_option):
+        _refuse_points(problem, data)
+
+
+def refuse_untrusted(problems: Sequence[Finding], data: MeasurementSet, accept: bool, notes: list[str]) -> None:
+    """Raise for a result with ``problems`` unless ``accept``; then add a note."""
+    if problems and accept:
+        notes.append(accepted_note(problems))
+        return
+    with refusals(data):
+        _refuse_result(problems, data)
+
+
+def _worded(finding: Finding, data: MeasurementSet, frame_option: bool = True) -> str:
+    """The finding's message; for a frame with the way to say so."""
+    if needs_tracker_frame(finding, data):
         return f"{finding.message} ({'--frame tracker' if frame_option else 'a # frame: tracker line in the data'})"
-    return finding.message
-
-
-def _where(data: MeasurementSet) -> str:
-    return f"{data.source}: " if data.source else ""
+    return located(finding, data)
 
 
 def warn_untrusted_calibration(calibration: Calibration, path: str | Path) -> None:

@@ -25,7 +25,6 @@ from ._common import (
     seed,
     subparser,
 )
-from ._files import read_outliers_comment
 from ._identification import run_identification
 from ._outputs import SET_RULE, load_data, shown
 from ._print import (
@@ -203,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
         if value is not None and args.select is None:
             raise OptionError(option, "only with --select cv (it is the cross-validation's)")
     model = load_chain_model(args) if args.urdf else load_model_noted(args.model)
-    data, data_text = load_data(args.data, reading_table(model.table, args))
+    data, _ = load_data(args.data, reading_table(model.table, args))
     n_validation = sum(s == "validation" for s in data.sets)
     steps = 2 + (n_validation > 0) + (not args.no_report) + (args.select is not None)
     outcome = run_identification(
@@ -225,7 +224,6 @@ def run(args: argparse.Namespace) -> int:
         report=not args.no_report,
         accept_untrusted=args.accept_untrusted,
         progress=Progress(steps, not args.quiet),
-        data_text=data_text,
     )
     for line in outcome.notes:
         note(line)
@@ -251,7 +249,7 @@ def run(args: argparse.Namespace) -> int:
         print("no validation rows: Tables 6 and 7 below are the fit on the identification poses\n", file=text)
         print_metric_tables(result.before, result.after, f"the {len(result.pose_ids)} identification poses", text)
     print(outlier_line(result), file=text)
-    _compare_with_simulated_outliers(result, data.source, data_text, text)
+    _compare_with_simulated_outliers(result, data.outliers, text)
     print("wrote: " + ", ".join(str(p) for p in outcome.files.values()), file=text)
     if args.json:
         json.dump(_payload(args, outcome, n_validation), sys.stdout, indent=2)
@@ -259,9 +257,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _compare_with_simulated_outliers(result, source, data_text, out) -> None:
+def _compare_with_simulated_outliers(result, outliers: tuple[str, ...], out) -> None:
     """For simulated data: the flags against the '# outliers' comment."""
-    truth = set(read_outliers_comment(source, data_text)) if source is not None else set()
+    truth = set(outliers)
     if not truth:
         return
     flagged = {pid for pid, _ in result.outliers}

@@ -9,6 +9,8 @@ from __future__ import annotations
 from .identifiability import Identifiability, UnidentifiableDirection, analyse
 from .jacobian import identification_jacobian, predict_points
 from .metrics import ErrorStats, Metrics, compute_metrics, improvement_percent
+from .options import IdentificationOptions
+from .parameter_spec import parameter_groups, select_parameters
 from .parameters import Parameter, ParameterSet, apply_errors
 from .problem import IdentificationProblem, build_identification_problem
 from .result import IdentificationResult, identify, residuals_in_base
@@ -19,6 +21,7 @@ from .trust import Finding, check_points
 __all__ = [
     "ErrorStats",
     "Finding",
+    "IdentificationOptions",
     "IdentificationProblem",
     "IdentificationResult",
     "Identifiability",
@@ -38,5 +41,7 @@ __all__ = [
     "identify",
     "improvement_percent",
     "predict_points",
+    "parameter_groups",
     "residuals_in_base",
+    "select_parameters",
 ]

@@ -22,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ..exceptions import IdentificationError
+from ..exceptions import IdentificationError, OptionsError
 from ..model.compliance import DEFAULT_PAYLOAD_COM
 from ..model.robot import MdhRobot
 from ._problem_inputs import (
@@ -36,6 +36,8 @@ from ._problem_inputs import (
 )
 from .deflection import deflection_columns, has_deflection, spread_to_joints
 from .jacobian import identification_jacobian, predict_points
+from .options import DEFAULT_SIGMA as DEFAULT_SIGMA  # the default sigma is the options'
+from .options import IdentificationOptions, as_options, check_joint_options
 from .parameters import (
     BASE,
     DEFLECTION_GROUPS,
@@ -50,7 +52,6 @@ from .parameters import (
 
 Array = npt.NDArray[np.float64]
 
-DEFAULT_SIGMA = 1e-5  # [m] laser tracker, +-0.01 mm
 DEFAULT_PRIOR = {"m": 5e-3, "rad": 5e-3}  # [m], [rad] one-sigma size of MD-H errors
 
 
@@ -275,18 +276,8 @@ def build_identification_problem(
     nominal: MdhRobot,
     measurements,
     parameters: ParameterSet | None = None,
-    *,
-    target_offsets: npt.ArrayLike | None = None,
-    identify_targets: bool | None = None,
-    frame: str | None = None,
-    prior: dict[str, float] | None = None,
-    default_sigma: float = DEFAULT_SIGMA,
-    compliance: tuple[int, ...] = (),
-    payload_com: npt.ArrayLike = DEFAULT_PAYLOAD_COM,
-    torques: npt.ArrayLike | None = None,
-    gravity: tuple[int, ...] = (),
-    identify_payload_com: bool = True,
-    scale: tuple[int, ...] = (),
+    options: IdentificationOptions | None = None,
+    **keywords: object,
 ) -> IdentificationProblem:
     """Gather everything an identification needs.
 
@@ -294,61 +285,80 @@ def build_identification_problem(
         nominal: Nominal model; ``nominal.target_offset`` is the default sphere offset.
         measurements: A :class:`mdhcal.measurements.MeasurementSet`.
         parameters: Columns; default: Eq. (4)'s vector, plus the base group in the
-            tracker frame, plus the target group when the offsets are identified.
-        target_offsets: Known (or starting) sphere offsets [m], shape (S, 3).
-        identify_targets: Identify the sphere offsets; default: when none are given
-            and the data have several spheres or are in the tracker frame.
-        frame: ``base`` or ``tracker``; default: the measurement set's frame.
-        prior: Prior std of kinematic errors per SI unit (``{"m": .., "rad": ..}``);
-            ``{}`` switches the prior off.
-        default_sigma: Measurement std [m] where the data give none.
-        compliance: 1-based joints whose compliance joins the default columns
-            (e.g. (2, 3)); needs ``payload_kg`` in the data for loaded poses.
-        payload_com: Payload centre of mass in the flange frame [m], shape (3,): known (for
-            the compliances, and for gravity unless ``identify_payload_com``) or the start.
-        torques: Gravity torques per pose [N m], shape (M, n), when they come from
-            elsewhere (e.g. the inertias of an original URDF the table was extracted
-            from); default: from the nominal model's inertias and ``payload_kg``.
-        gravity: 1-based joints whose gravity deflection joins the default columns, without
-            masses: the identifiable ``g<j>_*`` of :func:`~.parameters.gravity_parameters`
-            (payload columns when the rows' ``payload_kg`` differ).
-        identify_payload_com: With ``gravity`` and varying payloads: identify the payload's
-            centre of mass (``g<j>_pmx``..``pmz``) rather than take ``payload_com`` as known.
-        scale: 1-based joints whose transmission error ``s<j>`` joins the default columns.
+            tracker frame, plus the target group when the offsets are identified, plus
+            the compliance, gravity and scale columns the options name.
+        options: How to build it (:class:`~.options.IdentificationOptions`); default the defaults.
+        **keywords: Fields of :class:`~.options.IdentificationOptions` that override ``options``
+            (``target_offsets=..., gravity=(2, 3)``).
+
+    Raises:
+        OptionsError: on joint options that do not fit the model (a joint that does not exist,
+            gravity on a prismatic joint, or with default columns a ``gravity`` joint whose axis
+            stays along gravity, so that it has no gravity column).
+        IdentificationError: on data that cannot make a problem.
     """
-    measured, frame = measured_in_frame(measurements, frame)  # (M, S, 3) [m]
+    options = as_options(options, keywords)
+    check_joint_options(options, nominal.table)
+    measured, frame = measured_in_frame(measurements, options.frame)  # (M, S, 3) [m]
     n_targets = measured.shape[1]
-    offsets, identify_targets = sphere_offsets(nominal, target_offsets, identify_targets, n_targets, frame)
+    offsets, identify_targets = sphere_offsets(
+        nominal, options.target_offsets, options.identify_targets, n_targets, frame
+    )
     payload = payload_per_pose(measurements, len(measured))
     if parameters is None:
-        parameters = default_parameters(nominal.table, frame, identify_targets, n_targets, compliance)
-        if gravity:
-            varies = len(np.unique(payload)) > 1
-            kind = ("identified" if identify_payload_com else "known") if varies else "none"
-            parameters = parameters + gravity_parameters(nominal, gravity, payload=kind)
-        if scale:
-            parameters = parameters + scale_parameters(scale)
+        parameters = _default_columns(nominal, frame, identify_targets, n_targets, payload, options)
     q = np.asarray(measurements.q, dtype=float)
     visible = np.all(np.isfinite(measured), axis=2)
+    prior = DEFAULT_PRIOR if options.prior is None else options.prior
     return IdentificationProblem(
         nominal=nominal,
         parameters=parameters,
         q=q,
         measured=measured,
         visible=visible,
-        sigma=point_sigma(getattr(measurements, "sigma", None), len(measured), n_targets, default_sigma),
+        sigma=point_sigma(getattr(measurements, "sigma", None), len(measured), n_targets, options.default_sigma),
         target_offsets=offsets,
         pose_ids=tuple(measurements.pose_ids),
         prior_mean=np.zeros(len(parameters)),
-        prior_precision=prior_precision(parameters, DEFAULT_PRIOR if prior is None else prior),
+        prior_precision=prior_precision(parameters, prior),
         frame=frame,
-        torques=pose_torques(nominal, measurements, q, len(measured), parameters, torques, payload_com),
+        torques=pose_torques(nominal, measurements, q, len(measured), parameters, options.torques, options.payload_com),
         payload_kg=payload,
-        payload_com=np.asarray(payload_com, dtype=float).reshape(3),
+        payload_com=np.asarray(options.payload_com, dtype=float).reshape(3),
         transform_tracker_to_base_start=(
             _registration_start(nominal, q, measured, visible, offsets) if frame == "tracker" else np.eye(4)
         ),
     )
+
+
+def _default_columns(
+    nominal: MdhRobot,
+    frame: str,
+    identify_targets: bool,
+    n_targets: int,
+    payload: Array,
+    options: IdentificationOptions,
+) -> ParameterSet:
+    """The default columns: Eq. (4), registration, spheres, and the deflection groups of ``options``.
+
+    Raises:
+        OptionsError: when a ``gravity`` joint has no gravity column (its axis stays along gravity).
+    """
+    parameters = default_parameters(nominal.table, frame, identify_targets, n_targets, options.compliance)
+    if options.gravity:
+        varies = len(np.unique(payload)) > 1
+        kind = ("identified" if options.identify_payload_com else "known") if varies else "none"
+        gravity = gravity_parameters(nominal, options.gravity, payload=kind)
+        idle = [j for j in options.gravity if j not in {p.index for p in gravity}]
+        if idle:
+            raise OptionsError(
+                "gravity",
+                f"joint {idle[0]} carries no gravity torque in any pose (its axis is along gravity): leave it out",
+            )
+        parameters = parameters + gravity
+    if options.scale:
+        parameters = parameters + scale_parameters(options.scale)
+    return parameters
 
 
 def _registration_start(nominal: MdhRobot, q: Array, measured: Array, visible: Array, offsets: Array) -> Array:

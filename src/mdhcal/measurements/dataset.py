@@ -60,6 +60,11 @@ class MeasurementSet:
         frame: ``base`` or ``tracker``: the frame the points are given in.
         source: The file the set was read from, or None.
         lines: 1-based file line of each row; () when not read from a file.
+        target_offsets: The sphere offsets in the flange frame the file gives (its
+            ``# target_offset_mm:`` comment) [m], shape (S, 3), or None.
+        outliers: The poses the file names as gross (its ``# outliers:`` comment); ().
+        text_sha256: SHA-256 of the file's text when it was read from a text, not from
+            ``source`` on disk (standard input); None else.
     """
 
     q: Array
@@ -72,6 +77,9 @@ class MeasurementSet:
     frame: str = "base"
     source: Path | None = None
     lines: tuple[int, ...] = ()
+    target_offsets: Array | None = None
+    outliers: tuple[str, ...] = ()
+    text_sha256: str | None = None
 
     def __post_init__(self) -> None:
         q = np.array(self.q, dtype=float)  # q and points are copies of their own: frozen, not copied again
@@ -116,6 +124,10 @@ class MeasurementSet:
         self._set("lines", tuple(int(n) for n in self.lines))
         if self.lines and len(self.lines) != m:
             raise ValueError(f"lines: expected {m} line numbers or none, got {len(self.lines)}")
+        if self.target_offsets is not None:
+            n = self.points.shape[1]
+            self._set("target_offsets", _read_only(self.target_offsets, (n, 3), "target_offsets"))
+        self._set("outliers", tuple(str(p) for p in self.outliers))
 
     def _set(self, name: str, value: object) -> None:
         object.__setattr__(self, name, value)
@@ -209,6 +221,9 @@ class MeasurementSet:
             frame=self.frame,
             source=self.source,
             lines=tuple(self.lines[i] for i in rows) if self.lines else (),
+            target_offsets=self.target_offsets,
+            outliers=self.outliers,
+            text_sha256=self.text_sha256,
         )
 
     def split(self) -> tuple[MeasurementSet, MeasurementSet]:

@@ -8,7 +8,9 @@ every error, so both paths give the same set and the same first error.
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
+from dataclasses import replace
 from pathlib import Path
 from typing import BinaryIO
 
@@ -17,6 +19,7 @@ import numpy.typing as npt
 
 from .._text import decode_text
 from ..exceptions import InputError
+from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
 from ..units import MM
 from ._fast_rows import Doubt, find_body, read_rows
@@ -32,36 +35,56 @@ from ._units import (
     FRAMES,
     SET_NAMES,
 )
+from .comments import read_outliers_comment, read_target_offsets_comment
 from .dataset import MeasurementSet, pose_id_problem
 
 Array = npt.NDArray[np.float64]
 
 
-def load_measurements(path: str | Path, table: MdhTable, *, text: str | None = None) -> MeasurementSet:
-    """Read a measurement CSV for the model ``table``: :func:`read_measurements` of the open file.
+def load_measurements(path: str | Path, robot: RobotModel | MdhTable, *, text: str | None = None) -> MeasurementSet:
+    """Read a measurement CSV for a model: :func:`read_measurements` of the open file, and its data comments.
 
     Args:
         path: The CSV file (format in the module docstring); with ``text``, only its name
             (errors and :attr:`MeasurementSet.source` name it), e.g. ``<stdin>``.
-        table: The nominal model: its joint count and limits are checked.
+        robot: The nominal model (a :class:`~mdhcal.model.loading.RobotModel` or its
+            :class:`~mdhcal.model.mdh.MdhTable`): its joint count and limits are checked.
         text: The file's text, already read (standard input); default: read ``path``.
 
     Returns:
-        The set, rows in file order, SI units.
+        The set, rows in file order, SI units, with the sphere offsets of its
+        ``# target_offset_mm:`` comment and the poses of its ``# outliers:`` comment.
 
     Raises:
         InputError: naming the file, the 1-based line and the column of the
-            first problem.
+            first problem (a target-offset comment whose spheres are not the data's too).
     """
     path = Path(path)
+    table = robot if isinstance(robot, MdhTable) else robot.table
     if text is not None:
-        return read_measurements(io.BytesIO(text.encode("utf-8")), table, source=path)
-    try:
-        stream = path.open("rb")
-    except OSError as err:
-        raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
-    with stream:
-        return read_measurements(stream, table, source=path)
+        data = read_measurements(io.BytesIO(text.encode("utf-8")), table, source=path)
+        sha256 = hashlib.sha256(text.encode("utf-8")).hexdigest()
+    else:
+        try:
+            stream = path.open("rb")
+        except OSError as err:
+            raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
+        with stream:
+            data, sha256 = read_measurements(stream, table, source=path), None
+    return _with_comments(data, path, text, sha256)
+
+
+def _with_comments(data: MeasurementSet, path: Path, text: str | None, sha256: str | None) -> MeasurementSet:
+    """The set with the data its comments carry (:mod:`.comments`) and the text's hash."""
+    found = read_target_offsets_comment(path, text)
+    offsets = None
+    if found is not None:
+        offsets, line = found
+        if len(offsets) != data.n_targets:
+            reason = f"the data have {data.n_targets} spheres but the comment gives {len(offsets)} offsets"
+            raise InputError(reason, path=path, line=line, field="target_offset_mm")
+    outliers = read_outliers_comment(path, text)
+    return replace(data, target_offsets=offsets, outliers=outliers, text_sha256=sha256)
 
 
 def read_measurements(

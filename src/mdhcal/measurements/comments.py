@@ -1,0 +1,69 @@
+"""The ``#`` comments of a measurement file that carry data: sphere offsets and simulated outliers.
+
+``# target_offset_mm: X, Y, Z`` (several spheres separated by ``;``) gives the
+sphere centres in the flange frame (``mdhcal simulate`` writes it);
+``# outliers: I004, I011`` names the poses a simulation made gross
+(``mdhcal simulate --outliers``). The ``# frame:`` comment is the reader's.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from ..exceptions import InputError
+from ..units import MM
+
+Array = npt.NDArray[np.float64]
+
+_OFFSET_RE = re.compile(r"#\s*target_offsets?_mm\s*:(.*)$", re.IGNORECASE)
+_OUTLIERS_RE = re.compile(r"#\s*outliers\s*:(.*)$", re.IGNORECASE)
+
+
+def _comment(path: Path, pattern: re.Pattern[str], text: str | None = None) -> tuple[int, str] | None:
+    """Line number and value of the first comment that matches ``pattern`` (in ``text`` when given)."""
+    if text is None:
+        text = Path(path).read_text(encoding="utf-8-sig")
+    for number, line in enumerate(text.split("\n"), start=1):  # numbered as the reader numbers them
+        match = pattern.match(line.strip())
+        if match:
+            return number, match.group(1)
+    return None
+
+
+def read_target_offsets_comment(path: str | Path, text: str | None = None) -> tuple[Array, int] | None:
+    """The ``# target_offset_mm: X, Y, Z[; X, Y, Z]`` comment of a data file: offsets [m], shape (S, 3), and its line.
+
+    Args:
+        path: The file (named in errors).
+        text: The file's text, when it is not to be read from ``path`` (standard input).
+
+    Returns:
+        (offsets, line), or None without the comment.
+
+    Raises:
+        InputError: naming the file, line and field of a bad comment.
+    """
+    found = _comment(Path(path), _OFFSET_RE, text)
+    if found is None:
+        return None
+    number, value = found
+    try:
+        offsets = np.array([[float(v) for v in part.split(",")] for part in value.split(";")], dtype=float)
+    except ValueError:
+        offsets = np.zeros((0, 0))
+    if offsets.ndim != 2 or offsets.shape[1:] != (3,) or not np.all(np.isfinite(offsets)):
+        reason = "expected X, Y, Z in mm (';' between spheres)"
+        raise InputError(reason, path=path, line=number, field="target_offset_mm")
+    return offsets * MM, number
+
+
+def read_outliers_comment(path: str | Path, text: str | None = None) -> tuple[str, ...]:
+    """The pose ids of a ``# outliers: I004, I011`` comment; () when none."""
+    found = _comment(Path(path), _OUTLIERS_RE, text)
+    if found is None or found[1].strip() in ("", "none"):
+        return ()
+    return tuple(pid.strip() for pid in found[1].split(",") if pid.strip())

@@ -1,0 +1,67 @@
+"""One run writes one set: the files go into a folder beside the target that replaces it when complete.
+
+An earlier mdhcal set there is replaced as a whole (a note says so); anything
+else in the folder (a file mdhcal did not write, a link) and an input of the
+run inside it make the run refuse before it starts
+(:class:`mdhcal._atomic.StagedSet`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from .._atomic import ExistingSet, StagedSet, check_target, clean_leftovers, inspect_set
+
+Writer = Callable[[Path, str], dict[str, Path]]
+STDIN_NAMES = ("-", "<stdin>")
+
+
+def prepare_set(out: str | Path, inputs: Sequence[str | Path | None]) -> list[str]:
+    """Before a run: deal with what an interrupted run left beside ``out``, and refuse an ``out`` it cannot replace.
+
+    Args:
+        out: The set's folder.
+        inputs: The run's input files (None, ``-`` and ``<stdin>`` are skipped).
+
+    Returns:
+        Notes on the leftovers dealt with.
+
+    Raises:
+        OutputError: see :func:`mdhcal._atomic.check_target` and :func:`mdhcal._atomic.clean_leftovers`.
+    """
+    check_target(out, [p for p in inputs if p is not None and str(p) not in STDIN_NAMES])
+    notes = clean_leftovers(out)
+    inspect_set(out)  # again: what a leftover gave back
+    return notes
+
+
+def write_set(out: str | Path, write: Writer, staged: StagedSet | None = None) -> tuple[dict[str, Path], list[str]]:
+    """Write a set with ``write(folder, run_id) -> {kind: path}`` and put it in place of ``out``.
+
+    With ``staged`` (a set that holds more, the demo's), the files go into its
+    folder and the caller commits.
+
+    Returns:
+        Kind -> path in ``out`` (where the file is once the set is in place), and notes.
+    """
+    out = Path(out)
+    if staged is not None:
+        return _final(out, write(staged.folder, staged.run_id)), []
+    with StagedSet(out) as own:
+        files = write(own.folder, own.run_id)
+        replaced = own.commit()
+    return _final(out, files), replaced_notes(out, replaced) + own.notes
+
+
+def replaced_notes(out: Path, replaced: ExistingSet | None) -> list[str]:
+    """The note that an earlier set was replaced, when one was."""
+    if replaced is None or not replaced.names:
+        return []
+    return [
+        f"replaced the earlier mdhcal result in {out} as a whole (run {replaced.run_id}: {', '.join(replaced.names)})"
+    ]
+
+
+def _final(out: Path, files: dict[str, Path]) -> dict[str, Path]:
+    return {kind: out / path.name for kind, path in files.items()}

@@ -1,0 +1,96 @@
+"""The validation job: accuracy before and after a calibration on measured poses (Tables 6 and 7).
+
+"Before" is the nominal model at its best on these poses (its own registration
+and sphere offsets fitted to them), "after" the calibration as identified
+(:func:`mdhcal.calibration.evaluation.evaluate`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..calibration.evaluation import Evaluation, evaluate
+from ..exceptions import InputError, OptionsError
+from ..identification.metrics import Metrics
+from ..measurements import MeasurementSet
+from ._inputs import as_calibration
+
+ROWS = ("auto", "all", "validation", "identification")
+
+
+@dataclass(frozen=True, eq=False)
+class Validation:
+    """A calibration checked on measured poses.
+
+    Attributes:
+        evaluation: Per-point predictions and the metrics.
+        rows: Which rows were evaluated: ``all``, ``validation`` or ``identification``.
+        n_poses: Number of poses evaluated.
+        includes_identification: Whether the rows include identification poses (the fit, not a check).
+        warnings: Why the calibration is not trustworthy, when it was written anyway; ().
+    """
+
+    evaluation: Evaluation
+    rows: str
+    n_poses: int
+    includes_identification: bool
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def before(self) -> Metrics:
+        """The nominal model's accuracy (SI)."""
+        return self.evaluation.before
+
+    @property
+    def after(self) -> Metrics:
+        """The calibration's accuracy (SI)."""
+        return self.evaluation.after
+
+    def to_dict(self) -> dict:
+        """``{before, after, improvement_percent, ...}`` in mm (the ``validate --json`` keys)."""
+        return self.evaluation.to_dict()
+
+
+def select_rows(data: MeasurementSet, which: str = "auto") -> tuple[MeasurementSet, str]:
+    """Rows to evaluate: ``auto`` (validation rows if any, else all), ``all``, ``validation``, ``identification``.
+
+    Raises:
+        InputError: when the selection is empty.
+        OptionsError: on another ``which``.
+    """
+    if which not in ROWS:
+        raise OptionsError("rows", f"{which!r} is none of {', '.join(ROWS)}")
+    validation = np.array([s == "validation" for s in data.sets], dtype=bool)
+    if which == "auto":
+        which = "validation" if validation.any() else "all"
+    mask = {"all": np.ones(len(data), bool), "validation": validation, "identification": ~validation}[which]
+    if not mask.any():
+        raise InputError(f"no {which} rows (see the 'set' column)", path=data.source, field="set")
+    return data.subset(mask), which
+
+
+def validate(calibration: object, data: MeasurementSet, *, rows: str = "auto") -> Validation:
+    """The accuracy of a calibration on measured poses, before and after.
+
+    Args:
+        calibration: A :class:`~mdhcal.calibration.Calibration` or the run :func:`mdhcal.calibrate` returned.
+        data: The measurements (:func:`mdhcal.load_measurements`).
+        rows: ``auto`` (the validation rows if there are any, else all), ``all``,
+            ``validation`` or ``identification``.
+
+    Raises:
+        InputError: when no row is selected, or the data do not fit the calibration.
+    """
+    calibration = as_calibration(calibration)
+    selected, which = select_rows(data, rows)
+    evaluation = evaluate(selected, calibration)
+    record = calibration.identification
+    return Validation(
+        evaluation=evaluation,
+        rows=which,
+        n_poses=len(selected),
+        includes_identification=which == "all" and any(s == "identification" for s in data.sets),
+        warnings=() if record is None else tuple(record.warnings),
+    )
