@@ -154,7 +154,7 @@ def _ordered_imports(path: Path) -> list[str]:
 def test_curated_public_names() -> None:
     import mdhcal
 
-    assert 20 <= len(mdhcal.__all__) <= 32
+    assert 20 <= len(mdhcal.__all__) <= 45  # issue 19: the jobs (load_robot, calibrate, validate, ...) join
     missing = [name for name in mdhcal.__all__ if not hasattr(mdhcal, name)]
     assert not missing
     # no module shares its name with a function it exports (``import mdhcal.identify`` once gave a function)

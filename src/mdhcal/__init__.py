@@ -13,25 +13,23 @@ stage (``mdhcal.model``, ``mdhcal.identification``, ...).
 from __future__ import annotations
 
 from ._version import __version__
-from .exceptions import CompensationError, IdentificationError, ImpossibleData, InputError, MdhcalError, ModelError
-from .exceptions import OptionsError, UntrustedResult
+from .exceptions import CompensationError, IdentificationError, InputError, MdhcalError, ModelError
+from .exceptions import UntrustedResult
 from .model import MdhLink, MdhRobot, MdhTable, Robot, extract_mdh, load_mdh_yaml, save_mdh_yaml, table_to_urdf
-from .model.loading import RobotModel, load_robot
+from .model.loading import load_robot
 from .resources import default_model_path, load_default_table
 from .measurements import MeasurementSet, load_measurements, save_measurements
 from .identification import IdentificationResult, ParameterSet, build_identification_problem, compute_metrics, identify
 from .calibration import Calibration, corrected_joint_commands, evaluate, export_calibration, load_calibration
 from .calibration import update_calibration
-from .workflow import CalibrationOptions, CalibrationRun, Validation, calibrate, validate
+from .workflow import CalibrationOptions, calibrate, validate
 
 __all__ = [
     "Calibration",
     "CalibrationOptions",
-    "CalibrationRun",
     "CompensationError",
     "IdentificationError",
     "IdentificationResult",
-    "ImpossibleData",
     "InputError",
     "MdhLink",
     "MdhRobot",
@@ -39,12 +37,9 @@ __all__ = [
     "MdhcalError",
     "MeasurementSet",
     "ModelError",
-    "OptionsError",
     "ParameterSet",
     "Robot",
-    "RobotModel",
     "UntrustedResult",
-    "Validation",
     "build_identification_problem",
     "calibrate",
     "compute_metrics",

@@ -103,8 +103,8 @@ def earlier(two_sets: tuple[Path, Path], tmp_path: Path) -> Path:
 def test_a_writer_that_fails_mid_set_leaves_the_earlier_set_byte_identical(
     writer: str, earlier: Path, other_data: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import mdhcal.cli._identification as identification
     import mdhcal.report.html
+    import mdhcal.workflow.run as identification
 
     def full_disk(*args, **kwargs):
         raise OSError(28, "No space left on device", "corrected.urdf" if writer == "urdf" else "report.html")
@@ -152,7 +152,7 @@ _PAUSING_RUN = r"""
 import os, sys, time
 stage, argv = sys.argv[1], sys.argv[2:]
 import mdhcal.calibration.files as files
-import mdhcal.cli._identification as identification
+import mdhcal.workflow.calibrating as identification
 import mdhcal.report.html as html
 try:
     import mdhcal._atomic as atomic

@@ -153,7 +153,7 @@ def test_one_joint_held_still_is_refused_two_values_of_joint_6_are_a_warning(tmp
 
 
 def test_no_convergence_is_refused(monkeypatch, tmp_path: Path) -> None:
-    from mdhcal.cli import _identification
+    import mdhcal.workflow.calibrating as _identification
     from mdhcal.identification.result import identify
 
     monkeypatch.setattr(_identification, "identify", functools.partial(identify, max_iterations=1))

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from mdhcal import OptionsError, load_default_table
+from mdhcal import load_default_table
+from mdhcal.exceptions import OptionsError
 from mdhcal.identification import ParameterSet, select_parameters
 
 

@@ -1,6 +1,6 @@
 """``mdhcal identify`` as one library call: flags -> :class:`mdhcal.CalibrationOptions` -> :func:`mdhcal.calibrate`.
 
-The job is :mod:`mdhcal.workflow.calibrate`'s; this module only words the
+The job is :mod:`mdhcal.workflow.calibrating`'s; this module only words the
 options and the refusals the way the command line does, and writes the set.
 """
 

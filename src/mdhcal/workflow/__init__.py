@@ -14,7 +14,7 @@ report) into the jobs ``mdhcal`` runs, so that a script does with
 from __future__ import annotations
 
 from ._inputs import as_calibration
-from .calibrate import LOSSES, METHODS, SELECTIONS, CalibrationOptions, calibrate
+from .calibrating import LOSSES, METHODS, SELECTIONS, CalibrationOptions, calibrate
 from .reports import (
     paper_claim_sentence,
     report_source,
@@ -26,7 +26,7 @@ from .run import OUTPUT_NAMES, CalibrationRun, corrected_urdf_text
 from .selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
 from .sets import prepare_set, replaced_notes, write_set
 from .trust import located, needs_tracker_frame, refuse_impossible_points, refuse_untrusted
-from .validate import ROWS, Validation, select_rows, validate
+from .validating import ROWS, Validation, select_rows, validate
 
 __all__ = [
     "DEFAULT_FOLDS",
