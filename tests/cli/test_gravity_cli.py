@@ -129,3 +129,22 @@ def test_gravity_on_a_vertical_axis_is_refused(heavy, tmp_path) -> None:
     code, _, err = run("identify", "--data", heavy, "--out", tmp_path / "x", "--gravity", "1,2")
     assert code == 2 and "joint 1 carries no gravity torque" in err
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("params", ["kinematic", "kinematic,scale"])
+def test_gravity_with_params_keeps_the_gravity_columns(heavy, tmp_path, params) -> None:
+    """Issue 20 item 6: --params names the other columns; the --gravity joints' columns join them."""
+    code, out, err = run(
+        "identify", "--data", heavy, "--out", tmp_path / "g", "--gravity", "2,3", "--params", params, "--no-report"
+    )
+    assert code == 0, err
+    assert "carries no gravity torque" not in err
+    measured = float(re.search(r"validation RMSE: measured ([\d.]+) mm", out).group(1))
+    assert measured < 0.03  # the deflection is modelled: 0.01 mm noise, not the sag of 210 kg
+    chosen = load_calibration(tmp_path / "g" / "calibration.yaml").parameters
+    code, _, err = run("identify", "--data", heavy, "--out", tmp_path / "d", "--gravity", "2,3", "--no-report", "-q")
+    assert code == 0, err
+    default = load_calibration(tmp_path / "d" / "calibration.yaml").parameters
+    gravity = [p.name for p in default if p.group == "gravity"]
+    assert gravity and [p.name for p in chosen if p.group == "gravity"] == gravity
+    assert {p.group for p in chosen} == ({"kinematic", "gravity"} | ({"scale"} if "scale" in params else set()))

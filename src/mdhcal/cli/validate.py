@@ -7,10 +7,9 @@ import json
 import sys
 from pathlib import Path
 
-from ..calibration.evaluation import evaluate
 from ..calibration.files import check_calibration_set, load_calibration
+from ..workflow import validate
 from ._common import add_limit_margin, note, reading_table, subparser
-from ._files import select_rows
 from ._outputs import load_data, shown
 from ._print import print_metric_tables
 from ._trust import warn_untrusted_calibration
@@ -49,21 +48,21 @@ def run(args: argparse.Namespace) -> int:
     calibration = load_calibration(args.calibration)
     warn_untrusted_calibration(calibration, args.calibration)
     data, _ = load_data(args.data, reading_table(calibration.nominal_table, args))
-    rows, which = select_rows(data, args.rows)
-    evaluation = evaluate(rows, calibration)
-    where = f"the {len(rows)} {'' if which == 'all' else which + ' '}poses of {Path(shown(args.data)).name}"
+    check = validate(calibration, data, rows=args.rows)
+    which = check.rows
+    where = f"the {check.n_poses} {'' if which == 'all' else which + ' '}poses of {Path(shown(args.data)).name}"
     if args.json:
         payload = {
             "calibration": str(args.calibration),
             "data": shown(args.data),
             "rows": which,
-            "n_poses": len(rows),
-            **evaluation.to_dict(),
+            "n_poses": check.n_poses,
+            **check.to_dict(),
         }
         json.dump(payload, sys.stdout, indent=2)
         sys.stdout.write("\n")
         return 0
-    if which == "all" and any(s == "identification" for s in data.sets):
+    if check.includes_identification:
         note("these rows include identification poses: that part is the fit, not an independent check")
-    print_metric_tables(evaluation.before, evaluation.after, where, sys.stdout)
+    print_metric_tables(check.before, check.after, where, sys.stdout)
     return 0
