@@ -10,7 +10,7 @@ process of this interpreter, and prints wall time, CPU time and peak memory
     report       the report of mdhcal identify alone           target: < 10 s at 100k poses
 
 "report" runs ``mdhcal identify`` with the report in a child that times
-:func:`mdhcal.cli._identification.write_identification_report` alone; its
+:func:`mdhcal.workflow.write_identification_report` alone; its
 peak is the process's high-water mark from the start of the report (reset
 through ``/proc/self/clear_refs``; where that is refused, the whole run's).
 The calibration validate uses is the one identify wrote. 1M rows take minutes
@@ -37,7 +37,7 @@ LARGE_MB = 100.0  # files from which the memory target is judged (below, the ~10
 # Run in the child of the "report" step: identify with the report, the report timed alone.
 _REPORT_CHILD = r"""
 import json, sys, time
-import mdhcal.cli._identification as identification
+import mdhcal.workflow.run as identification  # the set writer looks the report writer up here
 
 def _high_water_kb():
     with open("/proc/self/status") as status:

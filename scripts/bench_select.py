@@ -8,7 +8,7 @@ For each truth - geometric only (Table 5), + gravity deflection (compliances
 file's, payload 0 or 210 kg at a centre of mass identify is not told), +
 scale errors (2e-4 on joints 1 to 3) - and each seed: 50 identification and
 50 validation poses, sigma 0.01 mm. The choice runs the command line's code
-(:func:`mdhcal.cli._selection.choose_parameters`: gravity offered on every
+(:func:`mdhcal.workflow.choose_parameters`: gravity offered on every
 joint whose axis is off gravity, 2 to 6 here; forward subsets over the MD-H
 errors and each gravity and scale column) on the identification poses only,
 then the chosen model is identified on them and validated on the 50 others.
@@ -64,13 +64,14 @@ def cell(truth: str, seed: int, n: int = 50):
 
 def run(truth: str, seed: int) -> dict:
     """Choose on the identification poses, identify the choice, validate it."""
-    from mdhcal.cli._selection import choose_parameters
+    from mdhcal.identification import IdentificationOptions
     from mdhcal.identification.problem import build_identification_problem
     from mdhcal.identification.result import identify, residuals_in_base
+    from mdhcal.workflow import choose_parameters
 
     nominal, ident, validation = cell(truth, seed)
     start, cpu = time.perf_counter(), time.process_time()
-    choice = choose_parameters(nominal, ident, {})
+    choice = choose_parameters(nominal, ident, IdentificationOptions())
     seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
     result = identify(build_identification_problem(nominal, ident, choice.best.parameters))
     joints = (result.parameters, result.values)

@@ -7,10 +7,9 @@ import pytest
 from scipy import stats
 
 from mdhcal import MdhRobot, load_default_table
-from mdhcal.cli._print import outlier_line
 from mdhcal.identification.problem import build_identification_problem
 from mdhcal.identification.result import identify
-from mdhcal.identification.robust import FLAG_ALPHA, flag_outliers
+from mdhcal.identification.robust import FLAG_ALPHA, flag_outliers, outlier_level_text
 from mdhcal.simulation import corrupt, sample_poses, simulate_measurements, true_table
 
 OFFSET = np.array([0.060, 0.040, 0.100])  # [m] sphere in the flange
@@ -93,8 +92,8 @@ def test_the_level_is_printed_and_in_the_json() -> None:
     nominal, data, truth = _corrupted_cell(0)
     result = identify(build_identification_problem(nominal, data))
     assert result.to_dict()["outlier_level"] == FLAG_ALPHA
-    line = outlier_line(result)
-    assert line.startswith("outliers: 4 flagged") and "false-alarm rate 1 % over all 64 poses" in line
+    assert len(result.outliers) == 4
+    assert "false-alarm rate 1 % over all 64 poses" in outlier_level_text(result.outlier_level, len(result.pose_ids))
 
 
 def test_blocks_of_poses_give_the_same_test(rng, monkeypatch) -> None:

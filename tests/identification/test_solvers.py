@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import io
 from dataclasses import fields
 
 import numpy as np
 import pytest
 
 from mdhcal import MdhRobot, MdhTable
-from mdhcal.cli._print import print_identifiability
 from mdhcal.exceptions import IdentificationError
 from mdhcal.identification import solvers
 from mdhcal.identification._uncertainty import normal_inverse
@@ -99,7 +97,7 @@ def test_robust_weights_that_do_not_settle_are_not_convergence(table: MdhTable, 
     assert "after 1 reweightings" in once.stop_reason.explanation
 
 
-def test_the_result_and_the_cli_line_carry_the_reason(problem) -> None:
+def test_the_result_carries_the_reason(problem) -> None:
     result = identify(problem, max_iterations=1)
     assert not result.converged and result.stop_reason is StopReason.MAX_ITERATIONS
     assert result.to_dict()["stop_reason"] == "max_iterations" and result.to_dict()["converged"] is False
@@ -109,18 +107,13 @@ def test_the_result_and_the_cli_line_carry_the_reason(problem) -> None:
         result.warnings[0]
         == "not trustworthy: not converged (max_iterations): the solver did not converge within its iteration cap"
     )
-    out = io.StringIO()
-    print_identifiability(result, out)
-    assert "Identification (damped, linear loss): NOT converged after 1 iterations (max_iterations);" in out.getvalue()
-    assert "WARNING: not trustworthy: not converged (max_iterations): the solver did not converge" in out.getvalue()
+    assert result.iterations == 1 and result.to_dict()["iterations"] == 1
     uphill = identify(_uphill(problem))
     assert uphill.stop_reason is StopReason.DAMPING_LIMIT
     assert any("no step lowered the cost" in w for w in uphill.warnings)
     good = identify(problem)
     assert good.converged and good.stop_reason is StopReason.CONVERGED and good.to_dict()["stop_reason"] == "converged"
-    out = io.StringIO()
-    print_identifiability(good, out)
-    assert f"converged in {good.iterations} iterations;" in out.getvalue() and "NOT" not in out.getvalue()
+    assert good.problems() == () and not any(w.startswith("not trustworthy") for w in good.warnings)
 
 
 def test_the_covariance_is_the_inverse_normal_matrix_by_cholesky_or_lu(problem, rng) -> None:
