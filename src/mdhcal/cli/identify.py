@@ -206,27 +206,38 @@ def run(args: argparse.Namespace) -> int:
     n_validation = sum(s == "validation" for s in data.sets)
     steps = 2 + (n_validation > 0) + (not args.no_report) + (args.select is not None)
     outcome = run_identification(
-        model,
-        data,
-        args.out,
-        method=args.method,
-        loss=args.loss,
-        params=args.params,
-        target_offsets_mm=args.target_offset_mm,
-        identify_targets=True if args.identify_targets else None,
-        frame=args.frame,
-        compliance=args.compliance or (),
-        payload_com_mm=args.payload_com_mm,
-        gravity=args.gravity or (),
-        select=args.select,
-        seed=DEFAULT_SEED if args.seed is None else args.seed,
-        n_folds=DEFAULT_FOLDS if args.folds is None else args.folds,
-        report=not args.no_report,
-        accept_untrusted=args.accept_untrusted,
-        progress=Progress(steps, not args.quiet),
+        model, data, args.out, report=not args.no_report, progress=Progress(steps, not args.quiet), **_flags(args)
     )
     for line in outcome.notes:
         note(line)
+    _print_outcome(args, outcome, data, n_validation, text)
+    if args.json:
+        json.dump(_payload(args, outcome, n_validation), sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    return 0
+
+
+def _flags(args: argparse.Namespace) -> dict[str, object]:
+    """The keywords of :func:`~._identification.identify_options` the flags give."""
+    return {
+        "method": args.method,
+        "loss": args.loss,
+        "params": args.params,
+        "target_offsets_mm": args.target_offset_mm,
+        "identify_targets": True if args.identify_targets else None,
+        "frame": args.frame,
+        "compliance": args.compliance or (),
+        "payload_com_mm": args.payload_com_mm,
+        "gravity": args.gravity or (),
+        "select": args.select,
+        "seed": DEFAULT_SEED if args.seed is None else args.seed,
+        "n_folds": DEFAULT_FOLDS if args.folds is None else args.folds,
+        "accept_untrusted": args.accept_untrusted,
+    }
+
+
+def _print_outcome(args: argparse.Namespace, outcome, data, n_validation: int, text) -> None:
+    """The data line, the model choice, the identification, Tables 6 and 7, the outliers and the files."""
     result = outcome.result
     print(
         f"data: {shown(args.data)}: {outcome.n_identification} identification rows, {n_validation} validation rows, "
@@ -251,10 +262,6 @@ def run(args: argparse.Namespace) -> int:
     print(outlier_line(result), file=text)
     _compare_with_simulated_outliers(result, data.outliers, text)
     print("wrote: " + ", ".join(str(p) for p in outcome.files.values()), file=text)
-    if args.json:
-        json.dump(_payload(args, outcome, n_validation), sys.stdout, indent=2)
-        sys.stdout.write("\n")
-    return 0
 
 
 def _compare_with_simulated_outliers(result, outliers: tuple[str, ...], out) -> None:
