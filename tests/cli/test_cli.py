@@ -20,10 +20,9 @@ from mdhcal import MdhRobot, default_model_path, load_default_table
 from mdhcal._runs import mark_markup, read_run_id
 from mdhcal.calibration.files import corrected_urdf, load_calibration
 from mdhcal.cli import build_parser, main
-from mdhcal.cli._files import SIMULATED_MARK, concatenate
 from mdhcal.identification.jacobian import predict_points
 from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
-from mdhcal.measurements import load_measurements, save_measurements
+from mdhcal.measurements import concatenate, load_measurements, save_measurements
 from mdhcal.model.urdf import urdf_to_string
 from mdhcal.simulation import in_tracker_frame, simulate_experiment, tracker_transform
 from mdhcal.units import MM
@@ -131,7 +130,7 @@ def test_build_parser_accepts_global_flags_before_and_after_the_command() -> Non
 
 def test_simulate_writes_tracker_data_of_the_table5_robot(data: Path) -> None:
     lines = data.read_text().splitlines()
-    assert lines[0].startswith(SIMULATED_MARK) and lines[1] == "# target_offset_mm: 60, 40, 100"
+    assert lines[0].startswith("# simulated by mdhcal") and lines[1] == "# target_offset_mm: 60, 40, 100"
     table = load_default_table()
     ms = load_measurements(data, table)
     assert len(ms) == 24 and ms.sets.count("identification") == 12 and ms.sets.count("validation") == 12

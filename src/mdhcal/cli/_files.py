@@ -15,6 +15,7 @@ import numpy.typing as npt
 
 from .._runs import run_comment
 from ..measurements import MeasurementSet
+from ..measurements import concatenate as concatenate  # the library's
 from ..measurements.comments import read_outliers_comment as read_outliers_comment
 from ..measurements.comments import read_target_offsets_comment as _offsets_comment
 from ..measurements.writer import measurements_csv
@@ -55,26 +56,6 @@ def resolve_target_offsets(
     if len(offsets) != n:
         raise OptionError("--target-offset-mm", f"the data have {n} spheres but {len(offsets)} offsets were given")
     return offsets, source
-
-
-def concatenate(first: MeasurementSet, second: MeasurementSet) -> MeasurementSet:
-    """The rows of both sets, in order (same joints, spheres and frame)."""
-    if first.frame != second.frame:
-        raise ValueError(f"cannot join {first.frame}-frame and {second.frame}-frame rows")
-
-    def joined(a: Array | None, b: Array | None) -> Array | None:
-        return None if a is None or b is None else np.concatenate([a, b])
-
-    return MeasurementSet(
-        q=np.vstack([first.q, second.q]),
-        points=np.concatenate([first.points, second.points]),
-        pose_ids=first.pose_ids + second.pose_ids,
-        sets=first.sets + second.sets,
-        payload_kg=np.concatenate([first.payload_kg, second.payload_kg]),
-        temperature_c=joined(first.temperature_c, second.temperature_c),
-        sigma=joined(first.sigma, second.sigma),
-        frame=first.frame,
-    )
 
 
 def format_offsets_mm(offsets_mm: npt.ArrayLike) -> str:

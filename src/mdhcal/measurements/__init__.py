@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from ._units import FRAMES, OPTIONAL_COLUMNS, SET_NAMES
 from .dataset import MeasurementSet, pose_id_problem
+from .joining import concatenate
 from .reader import load_measurements, read_measurements
 from .writer import save_measurements
 
@@ -30,6 +31,7 @@ __all__ = [
     "OPTIONAL_COLUMNS",
     "SET_NAMES",
     "MeasurementSet",
+    "concatenate",
     "load_measurements",
     "pose_id_problem",
     "read_measurements",

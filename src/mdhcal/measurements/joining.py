@@ -1,0 +1,34 @@
+"""Joining measurement sets: the rows of one after the other."""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from .dataset import MeasurementSet
+
+Array = npt.NDArray[np.float64]
+
+
+def concatenate(first: MeasurementSet, second: MeasurementSet) -> MeasurementSet:
+    """The rows of both sets, in order (same joints, spheres and frame).
+
+    Raises:
+        ValueError: when the frames differ.
+    """
+    if first.frame != second.frame:
+        raise ValueError(f"cannot join {first.frame}-frame and {second.frame}-frame rows")
+
+    def joined(a: Array | None, b: Array | None) -> Array | None:
+        return None if a is None or b is None else np.concatenate([a, b])
+
+    return MeasurementSet(
+        q=np.vstack([first.q, second.q]),
+        points=np.concatenate([first.points, second.points]),
+        pose_ids=first.pose_ids + second.pose_ids,
+        sets=first.sets + second.sets,
+        payload_kg=np.concatenate([first.payload_kg, second.payload_kg]),
+        temperature_c=joined(first.temperature_c, second.temperature_c),
+        sigma=joined(first.sigma, second.sigma),
+        frame=first.frame,
+    )
