@@ -203,7 +203,8 @@ def _target_offsets(options: CalibrationOptions, data: MeasurementSet) -> tuple[
     if options.target_offsets is None or np.size(options.target_offsets) == 0:
         if data.target_offsets is None:
             return None, "not given, start at zero"
-        return np.array(data.target_offsets), f"from the '# target_offset_mm' comment of {data.source.name}"
+        name = data.source.name if data.source is not None else "the data"
+        return np.array(data.target_offsets), f"from the '# target_offset_mm' comment of {name}"
     offsets = np.array(options.target_offsets, dtype=float).reshape(-1, 3)
     if len(offsets) != data.n_targets:
         reason = f"the data have {data.n_targets} spheres but {len(offsets)} offsets were given"
