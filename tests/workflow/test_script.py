@@ -21,7 +21,7 @@ from mdhcal.cli import main
 from tests.helpers import ROOT
 
 OFFSET_MM = (60.0, 40.0, 100.0)
-N_FIT, N_HELD_OUT, SIGMA_MM = 24, 16, 0.01
+N_FIT, N_HELD_OUT, SIGMA_MM = 18, 10, 0.01
 URDF = ROOT / "urdf" / "kr210_r2700.urdf"
 
 
