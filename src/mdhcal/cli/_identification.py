@@ -36,9 +36,17 @@ from ._trust import accepted_note, refusals
 
 Progress = Callable[[str], None]
 
-# still importable here: the demo and update write sets with them
-__all__ = ["OUTPUT_NAMES", "IdentifyOutcome", "corrected_urdf_text", "report_source", "run_identification"]
-__all__ += ["write_identification_report"]
+# OUTPUT_NAMES, corrected_urdf_text, report_source and write_identification_report stay importable here:
+# the demo and update (cli/_simulation, cli/_updating) write their sets with them
+__all__ = [
+    "OUTPUT_NAMES",
+    "IdentifyOutcome",
+    "corrected_urdf_text",
+    "identify_options",
+    "report_source",
+    "run_identification",
+    "write_identification_report",
+]
 
 
 def _silent(_: str) -> None:
