@@ -25,7 +25,6 @@ from ._common import (
     seed,
     subparser,
 )
-from ._files import read_outliers_comment
 from ._identification import run_identification
 from ._json import result_json
 from ._outputs import SET_RULE, load_data, shown
@@ -211,32 +210,42 @@ def run(args: argparse.Namespace) -> int:
         if value is not None and args.select is None:
             raise OptionError(option, "only with --select cv (it is the cross-validation's)")
     model = load_chain_model(args) if args.urdf else load_model_noted(args.model)
-    data, data_text = load_data(args.data, reading_table(model.table, args))
+    data, _ = load_data(args.data, reading_table(model.table, args))
     n_validation = sum(s == "validation" for s in data.sets)
     steps = 2 + (n_validation > 0) + (not args.no_report) + (args.select is not None)
     outcome = run_identification(
-        model,
-        data,
-        args.out,
-        method=args.method,
-        loss=args.loss,
-        params=args.params,
-        target_offsets_mm=args.target_offset_mm,
-        identify_targets=True if args.identify_targets else None,
-        frame=args.frame,
-        compliance=args.compliance or (),
-        payload_com_mm=args.payload_com_mm,
-        gravity=args.gravity or (),
-        select=args.select,
-        seed=DEFAULT_SEED if args.seed is None else args.seed,
-        n_folds=DEFAULT_FOLDS if args.folds is None else args.folds,
-        report=not args.no_report,
-        accept_untrusted=args.accept_untrusted,
-        progress=Progress(steps, not args.quiet),
-        data_text=data_text,
+        model, data, args.out, report=not args.no_report, progress=Progress(steps, not args.quiet), **_flags(args)
     )
     for line in outcome.notes:
         note(line)
+    _print_outcome(args, outcome, data, n_validation, text)
+    if args.json:
+        json.dump(_payload(args, outcome, n_validation), sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    return 0
+
+
+def _flags(args: argparse.Namespace) -> dict[str, object]:
+    """The keywords of :func:`~._identification.identify_options` the flags give."""
+    return {
+        "method": args.method,
+        "loss": args.loss,
+        "params": args.params,
+        "target_offsets_mm": args.target_offset_mm,
+        "identify_targets": True if args.identify_targets else None,
+        "frame": args.frame,
+        "compliance": args.compliance or (),
+        "payload_com_mm": args.payload_com_mm,
+        "gravity": args.gravity or (),
+        "select": args.select,
+        "seed": DEFAULT_SEED if args.seed is None else args.seed,
+        "n_folds": DEFAULT_FOLDS if args.folds is None else args.folds,
+        "accept_untrusted": args.accept_untrusted,
+    }
+
+
+def _print_outcome(args: argparse.Namespace, outcome, data, n_validation: int, text) -> None:
+    """The data line, the model choice, the identification, Tables 6 and 7, the outliers and the files."""
     result = outcome.result
     print(
         f"data: {shown(args.data)}: {outcome.n_identification} identification rows, {n_validation} validation rows, "
@@ -260,17 +269,13 @@ def run(args: argparse.Namespace) -> int:
         print_metric_tables(result.before, result.after, f"the {len(result.pose_ids)} identification poses", text)
     print(outlier_line(result), file=text)
     print_urdf_only(outcome.calibration, text)
-    _compare_with_simulated_outliers(result, data.source, data_text, text)
+    _compare_with_simulated_outliers(result, data.outliers, text)
     print("wrote: " + ", ".join(str(p) for p in outcome.files.values()), file=text)
-    if args.json:
-        json.dump(_payload(args, outcome, n_validation), sys.stdout, indent=2)
-        sys.stdout.write("\n")
-    return 0
 
 
-def _compare_with_simulated_outliers(result, source, data_text, out) -> None:
+def _compare_with_simulated_outliers(result, outliers: tuple[str, ...], out) -> None:
     """For simulated data: the flags against the '# outliers' comment."""
-    truth = set(read_outliers_comment(source, data_text)) if source is not None else set()
+    truth = set(outliers)
     if not truth:
         return
     flagged = {pid for pid, _ in result.outliers}

@@ -7,11 +7,9 @@ import json
 import sys
 from pathlib import Path
 
-from ..calibration.evaluation import evaluate
 from ..calibration.files import check_calibration_set, load_calibration
-from ..exceptions import InputError
+from ..workflow import validate
 from ._common import add_limit_margin, note, reading_table, subparser
-from ._files import select_rows
 from ._outputs import load_data, shown
 from ._print import print_metric_tables
 from ._trust import warn_untrusted_calibration
@@ -59,26 +57,27 @@ def run(args: argparse.Namespace) -> int:
     calibration = load_calibration(args.calibration)
     warn_untrusted_calibration(calibration, args.calibration)
     data, _ = load_data(args.data, reading_table(calibration.nominal_table, args))
-    rows, which = select_rows(data, args.rows)
-    evaluation = _urdf_only(args, rows, calibration) if args.urdf_only else evaluate(rows, calibration)
-    where = f"the {len(rows)} {'' if which == 'all' else which + ' '}poses of {Path(shown(args.data)).name}"
+    urdf = _urdf_path(args) if args.urdf_only else None
+    check = validate(calibration, data, rows=args.rows, urdf=urdf, flange_frame=args.flange_frame)
+    which = check.rows
+    where = f"the {check.n_poses} {'' if which == 'all' else which + ' '}poses of {Path(shown(args.data)).name}"
     if args.json:
         payload = {
             "calibration": str(args.calibration),
             "data": shown(args.data),
             "rows": which,
-            "n_poses": len(rows),
-            **({"urdf_only": str(_urdf_path(args))} if args.urdf_only else {}),
-            **evaluation.to_dict(),
+            "n_poses": check.n_poses,
+            **({"urdf_only": str(urdf)} if urdf is not None else {}),
+            **check.to_dict(),
         }
         json.dump(payload, sys.stdout, indent=2)
         sys.stdout.write("\n")
         return 0
-    if which == "all" and any(s == "identification" for s in data.sets):
+    if check.includes_identification:
         note("these rows include identification poses: that part is the fit, not an independent check")
-    if args.urdf_only:
-        where += f"; after: {_urdf_path(args)} alone (a URDF-only tool: no deflection, no scale)"
-    print_metric_tables(evaluation.before, evaluation.after, where, sys.stdout)
+    if urdf is not None:
+        where += f"; after: {urdf} alone (a URDF-only tool: no deflection, no scale)"
+    print_metric_tables(check.before, check.after, where, sys.stdout)
     return 0
 
 
@@ -86,12 +85,3 @@ def _urdf_path(args: argparse.Namespace) -> Path:
     """--urdf-only's file: a bare name is beside the calibration."""
     given = Path(args.urdf_only)
     return Path(args.calibration).parent / given if given.parent == Path(".") and not given.exists() else given
-
-
-def _urdf_only(args: argparse.Namespace, rows, calibration):
-    from ..calibration.urdf_only import evaluate_urdf_only
-
-    path = _urdf_path(args)
-    if not path.is_file():
-        raise InputError("URDF file not found", path=path)
-    return evaluate_urdf_only(rows, calibration, path.read_text(encoding="utf-8"), args.flange_frame, str(path))

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import IdentificationError
+from ..exceptions import IdentificationError, OptionsError
 from ..model.compliance import gravity_torques
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
@@ -89,13 +89,23 @@ def default_columns(
         frame, identify_targets, n_targets: As :func:`default_parameters`.
         payload: Payload per pose [kg], shape (M,): payload columns when it varies.
         compliance, gravity, identify_payload_com, scale: As
-            :func:`mdhcal.identification.problem.build_identification_problem`.
+            :class:`mdhcal.identification.options.IdentificationOptions`.
+
+    Raises:
+        OptionsError: when a ``gravity`` joint has no gravity column (its axis stays along gravity).
     """
     parameters = default_parameters(nominal.table, frame, identify_targets, n_targets, compliance)
     if gravity:
         varies = len(np.unique(payload)) > 1
         kind = ("identified" if identify_payload_com else "known") if varies else "none"
-        parameters = parameters + gravity_parameters(nominal, gravity, payload=kind)
+        columns = gravity_parameters(nominal, gravity, payload=kind)
+        idle = [j for j in gravity if j not in {p.index for p in columns}]
+        if idle:
+            raise OptionsError(
+                "gravity",
+                f"joint {idle[0]} carries no gravity torque in any pose (its axis is along gravity): leave it out",
+            )
+        parameters = parameters + columns
     if scale:
         parameters = parameters + scale_parameters(scale)
     return parameters
