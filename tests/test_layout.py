@@ -17,7 +17,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "mdhcal"
 
 # The stages in data-flow order; a module may import from its own stage and the ones before it.
 STAGES = (
-    ("_version", "exceptions", "units", "_arrays", "_text", "_yaml", "_runs", "_atomic"),
+    ("_version", "exceptions", "units", "_arrays", "_text", "_yaml", "_runs", "_atomic", "_output_file"),
     ("model", "resources"),
     ("measurements",),
     ("identification",),
@@ -154,7 +154,7 @@ def _ordered_imports(path: Path) -> list[str]:
 def test_curated_public_names() -> None:
     import mdhcal
 
-    assert 20 <= len(mdhcal.__all__) <= 32
+    assert 20 <= len(mdhcal.__all__) <= 40  # issue 19: the jobs join the stages
     missing = [name for name in mdhcal.__all__ if not hasattr(mdhcal, name)]
     assert not missing
     # no module shares its name with a function it exports (``import mdhcal.identify`` once gave a function)

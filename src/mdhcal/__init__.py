@@ -21,7 +21,15 @@ from .identification import IdentificationResult, ParameterSet, build_identifica
 from .calibration import Calibration, corrected_joint_commands, evaluate, export_calibration, load_calibration
 from .calibration import update_calibration
 
+# the jobs (api-jobs): compensate, view, plan, simulate, update, demo
+from .workflow import compensate, load_targets, view  # their options and results: mdhcal.workflow
+
 __all__ = [
+    # the jobs (api-jobs)
+    "compensate",
+    "load_targets",
+    "view",
+    # the stages
     "Calibration",
     "CompensationError",
     "IdentificationError",

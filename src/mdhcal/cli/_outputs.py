@@ -20,23 +20,17 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import os
-import stat
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
-from .._atomic import (
-    ExistingSet,
-    StagedSet,
-    check_target,
-    clean_file_leftovers,
-    clean_leftovers,
-    inspect_set,
-    staged_file,
-)
+from .._atomic import ExistingSet, StagedSet, check_target, clean_leftovers, inspect_set
+from .._output_file import ForeignFile, check_output_file, staged_output_file
+from .._output_file import first_line as first_line  # re-exported for the commands
+from .._output_file import guard_outputs as guard_outputs
+from .._output_file import make_output_dir as make_output_dir
 from .._text import decode_text
-from ..exceptions import MdhcalError, OutputError
+from ..exceptions import MdhcalError
 from ..measurements import MeasurementSet, load_measurements
 from ..model.mdh import MdhTable
 
@@ -132,41 +126,23 @@ def _final(out: Path, files: dict[str, Path]) -> dict[str, Path]:
 # --- single files -------------------------------------------------------------------------------------------
 
 
-def first_line(path: Path) -> str:
-    """The first line of a text file (undecodable bytes replaced)."""
-    with path.open(encoding="utf-8-sig", errors="replace") as stream:
-        return stream.readline()
-
-
 def check_output(
     arg: str | Path, *, mine: Callable[[Path], bool], what: str, force: bool = False, inputs: Sequence = ()
 ) -> Path | None:
-    """The file to write (None for ``-``), after the checks: not an input, not a link, mdhcal's or ``force``.
-
-    Args:
-        mine: Whether an existing file was written by this command.
-        what: How the refusal names such a file: ``simulated by mdhcal``.
+    """The file to write (None for ``-``), after :func:`mdhcal._output_file.check_output_file`.
 
     Raises:
         MdhcalError: when the file may not be replaced.
     """
     if is_stdio(arg):
         return None
-    path = Path(arg)
-    guard_outputs([path], [Path(p) for p in inputs if p is not None and not is_stdio(p)])
+    sources = [p for p in inputs if p is not None and not is_stdio(p)]
     try:
-        mode = os.lstat(path).st_mode
-    except FileNotFoundError:
-        return path
-    if stat.S_ISLNK(mode):
-        raise OutputError("is a symbolic link; refusing to write through it (give the file itself)", path=path)
-    if not stat.S_ISREG(mode):
-        raise OutputError("exists and is not a regular file; refusing to replace it", path=path)
-    if not force and not mine(path):
+        return check_output_file(arg, mine=mine, what=what, force=force, inputs=sources)
+    except ForeignFile as err:
         raise MdhcalError(
-            f"{path}: exists and was not {what}; refusing to overwrite it (choose another file, or --force)"
-        )
-    return path
+            f"{err.path}: exists and was not {what}; refusing to overwrite it (choose another file, or --force)"
+        ) from err
 
 
 def write_output(arg: str | Path, text: str, **rules) -> Path | None:
@@ -187,25 +163,5 @@ def staged_output(arg: str | Path, *, checked: bool = False, **rules) -> Iterato
     path = Path(arg) if checked else check_output(arg, **rules)
     if path is None:
         raise MdhcalError("this output cannot go to standard output ('-'): give a file")
-    make_output_dir(path.parent)
-    clean_file_leftovers(path)
-    with staged_file(path) as tmp:
+    with staged_output_file(path) as tmp:
         yield tmp
-
-
-def make_output_dir(path: str | Path) -> Path:
-    """Create an output folder (and its parents); a clear error when that is impossible."""
-    path = Path(path)
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise MdhcalError(f"{path}: cannot create the output folder: {err.strerror or err}") from err
-    return path
-
-
-def guard_outputs(outputs: Sequence[Path], inputs: Sequence[Path | None]) -> None:
-    """Refuse to write over an input file of the same run."""
-    for out in outputs:
-        for source in inputs:
-            if source is not None and out.exists() and source.exists() and out.samefile(source):
-                raise MdhcalError(f"{out}: is an input of this run; refusing to overwrite it (choose another output)")

@@ -27,6 +27,7 @@ from ..model.gravity import with_mass_factors
 from ..model.loading import load_model
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
+from ..report.calibration_scene import write_run_scene
 from ..simulation import corrupt, hide_cells, in_tracker_frame, sample_poses, simulate_measurements, true_table
 from ..simulation import tracker_transform as _tracker_transform
 from ..units import DEG_PER_RAD, MM, MM_PER_M
@@ -34,7 +35,6 @@ from ._files import concatenate, simulated_csv
 from ._identification import IdentifyOutcome, run_identification
 from ._model import Model, OptionError
 from ._outputs import prepare_set, replaced_notes
-from ._scene import write_run_scene
 
 Array = npt.NDArray[np.float64]
 Progress = Callable[[str], None]

@@ -4,18 +4,17 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from ..calibration.compensation import DEFAULT_MAX_PRISMATIC_CORRECTION
 from ..calibration.files import check_calibration_set, load_calibration
-from ..calibration.payloads import COMPENSATION_COLUMNS, compensate, compensation_csv
 from ..exceptions import MdhcalError
 from ..identification.parameters import GRAVITY, SCALE
-from ..measurements.targets import load_targets
 from ..units import DEG, MM
+from ..workflow.commands import WRITER, CompensateOptions, compensate, is_commands_file, load_targets
 from ._common import positive, subparser
-from ._outputs import check_output, csv_input, first_line, shown, write_output
+from ._outputs import check_output, csv_input, shown, write_output
 from ._trust import warn_untrusted_calibration
+
+_PRISMATIC_MM = CompensateOptions.max_prismatic_correction / MM
 
 
 def add(sub, common) -> None:
@@ -60,44 +59,29 @@ def add(sub, common) -> None:
         "--max-correction-mm",
         metavar="MM",
         type=positive,
-        default=DEFAULT_MAX_PRISMATIC_CORRECTION / MM,
-        help=f"largest allowed change of a prismatic joint (default {DEFAULT_MAX_PRISMATIC_CORRECTION / MM:g} mm)",
+        default=_PRISMATIC_MM,
+        help=f"largest allowed change of a prismatic joint (default {_PRISMATIC_MM:g} mm)",
     )
     p.set_defaults(handler=run)
 
 
-def is_compensation(path: Path) -> bool:
-    """Whether a file's header is that of corrected commands (``pose,...,position_error_mm,...,status``)."""
-    header = first_line(path).strip().split(",")
-    return header[:1] == ["pose"] and tuple(header[-len(COMPENSATION_COLUMNS) :]) == COMPENSATION_COLUMNS
-
-
 def run(args: argparse.Namespace) -> int:
-    rules = {
-        "mine": is_compensation,
-        "what": "written by mdhcal compensate",
-        "force": args.force,
-        "inputs": [args.targets, args.calibration],
-    }
+    rules = {"mine": is_commands_file, "what": WRITER, "force": args.force, "inputs": [args.targets, args.calibration]}
     check_output(args.output, **rules)  # before the work
     check_calibration_set(args.calibration)
     calibration = load_calibration(args.calibration)
     warn_untrusted_calibration(calibration, args.calibration)
     path, text = csv_input(args.targets)
-    targets = load_targets(path, calibration.nominal_table, check_limits=False, text=text)  # judged per row
-    done = compensate(
-        calibration,
-        targets,
-        max_correction=args.max_correction_deg * DEG,
-        max_prismatic_correction=args.max_correction_mm * MM,
-    )
-    result = done.result
-    written = write_output(args.output, compensation_csv(calibration.nominal_table, targets, result), **rules)
+    targets = load_targets(path, calibration.nominal_table, text=text)  # limits judged per row
+    options = CompensateOptions(args.max_correction_deg * DEG, args.max_correction_mm * MM)
+    commands = compensate(calibration, targets, options=options)
+    result = commands.result
+    written = write_output(args.output, commands.csv_text(), **rules)
     info = sys.stderr if written is None else sys.stdout  # with '-o -' stdout holds the CSV alone
     n, n_ok = len(result.status), result.n_ok
     print(f"wrote {'the CSV to standard output' if written is None else written}: {n} rows, {n_ok} ok", file=info)
-    if done.payloads_kg:
-        payloads = ", ".join(f"{v:g}" for v in done.payloads_kg)
+    if commands.payloads_kg:
+        payloads = ", ".join(f"{v:g}" for v in commands.payloads_kg)
         without = "" if targets.payload_kg is not None else " (no payload_kg column: 0 kg)"
         print(
             f"  joint deflection compensated ({_deflection_text(calibration)}) at payloads {payloads} kg{without}",

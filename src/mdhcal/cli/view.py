@@ -7,7 +7,6 @@ import contextlib
 import ipaddress
 import signal
 import sys
-import tempfile
 import threading
 import time
 from collections.abc import Iterator
@@ -17,11 +16,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .._runs import new_run_id, read_run_id
-from ..calibration.evaluation import evaluate, nominal_calibration
+from .._runs import read_run_id
+from ..calibration.evaluation import nominal_calibration
 from ..calibration.files import load_calibration
-from ..measurements import MeasurementSet
+from ..exceptions import InputError, MdhcalError
 from ..units import MM
+from ..workflow.viewing import WRITER, ViewOptions, view
 from ._common import (
     add_limit_margin,
     add_model,
@@ -34,8 +34,7 @@ from ._common import (
 )
 from ._files import resolve_target_offsets
 from ._model import Model, OptionError
-from ._outputs import load_data, staged_output
-from ._scene import SceneSource, make_scene, scene_source, write_scene
+from ._outputs import check_output, load_data
 
 if TYPE_CHECKING:
     from ..report.scene import Scene
@@ -101,6 +100,10 @@ def run(args: argparse.Namespace) -> int:
     calibration = load_calibration(args.calibration) if args.calibration else None
     model = None if calibration else load_model_noted(args.model)
     table = calibration.nominal_table if calibration else model.table
+    if args.html:
+        rules = {"mine": lambda p: read_run_id(p) is not None, "what": WRITER, "force": args.force}
+        if check_output(args.html, inputs=[args.calibration, args.data], **rules) is None:
+            raise MdhcalError("this output cannot go to standard output ('-'): give a file")
     data, data_text = load_data(args.data, reading_table(table, args)) if args.data else (None, None)
     if calibration is None:
         offsets = resolve_target_offsets(args.target_offset_mm, data, data_text)[0] if data else None
@@ -109,22 +112,21 @@ def run(args: argparse.Namespace) -> int:
         if offsets is None:
             offsets = np.zeros((data.n_targets if data else 1, 3))
         calibration = nominal_calibration(table, offsets)
-    evaluation = evaluate(data, calibration) if data is not None else None
-    row = _pose_row(args.pose, data) if args.pose is not None else None
-    source = _source(args, model)
-    scene = {"start_row": row, "magnify": args.magnify}
+    nominal, corrected = _urdfs(args, model)
+    options = ViewOptions(args.pose, args.magnify, nominal, corrected, args.base_frame, tuple(args.package_dir))
+    try:
+        scene = view(calibration, data, html=args.html, options=replace(options, force=args.force))
+    except InputError as err:
+        if err.field in ("pose", "magnify") and err.path is None:
+            raise OptionError(f"--{err.field}", err.reason) from err
+        raise
     if args.html:
-        rules = {"mine": lambda p: read_run_id(p) is not None, "what": "written by mdhcal", "force": args.force}
-        with staged_output(args.html, inputs=[args.calibration, args.data], **rules) as tmp:
-            write_scene(tmp, calibration, source, data, evaluation, run_id=new_run_id(), **scene)
         print(f"wrote {Path(args.html)}")
         return 0
-    with tempfile.TemporaryDirectory(prefix="mdhcal-view-") as work:
-        drawn = make_scene(calibration, source, data, evaluation, Path(work), **scene)
-    return _serve(drawn, args.open, args.host)
+    return _serve(scene, args.open, args.host)
 
 
-def _source(args: argparse.Namespace, model: Model | None) -> SceneSource:
+def _urdfs(args: argparse.Namespace, model: Model | None) -> tuple[Path | None, Path | None]:
     """The URDF files drawn: --urdf (or a URDF --model) and corrected.urdf beside --calibration."""
     nominal = args.urdf
     if nominal is None and model is not None and model.source.suffix.lower() == ".urdf" and model.urdf is not None:
@@ -135,10 +137,7 @@ def _source(args: argparse.Namespace, model: Model | None) -> SceneSource:
         corrected = beside if beside.is_file() else None
         if corrected is None and nominal is not None:
             raise OptionError("--urdf", f"needs the corrected URDF of the calibration, {beside}, which does not exist")
-    source = scene_source(nominal, corrected, args.base_frame, args.package_dir)
-    if nominal is not None and corrected is not None and corrected != nominal:  # corrected.urdf keeps its mesh URIs
-        source = replace(source, mesh_dir=Path(nominal).parent)
-    return source
+    return nominal, corrected
 
 
 def _serve(scene: Scene, open_browser: bool, host: str | None) -> int:
@@ -195,13 +194,3 @@ def _is_loopback(host: str) -> bool:
         return ipaddress.ip_address(host).is_loopback
     except ValueError:
         return False
-
-
-def _pose_row(pose: str, data: MeasurementSet) -> int:
-    if pose in data.pose_ids:
-        return data.pose_ids.index(pose)
-    if pose.isdigit() and 1 <= int(pose) <= len(data):
-        return int(pose) - 1
-    raise OptionError(
-        "--pose", f"no pose {pose!r} in {data.source} (ids such as {data.pose_ids[0]!r}, or 1..{len(data)})"
-    )

@@ -9,4 +9,7 @@ report) into the jobs ``mdhcal`` runs, so that a script does with
 
 from __future__ import annotations
 
-__all__: list[str] = []
+from .commands import Commands, CompensateOptions, compensate, load_targets
+from .viewing import ViewOptions, view
+
+__all__ = ["Commands", "CompensateOptions", "ViewOptions", "compensate", "load_targets", "view"]

@@ -1,4 +1,4 @@
-"""The meshcat scene of a calibration, for ``view`` and ``demo``: the URDF files, pose by pose.
+"""The meshcat scene of a calibration, for ``view``, ``identify`` and ``demo``: the URDF files, pose by pose.
 
 The scene draws two URDF files with their own visuals: the nominal one (the
 user's URDF, or the URDF mdhcal generates from the MD-H table, written to a
@@ -22,13 +22,13 @@ import numpy.typing as npt
 from .._runs import mark_markup
 from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation
+from ..exceptions import InputError
 from ..measurements import MeasurementSet
+from ..model.loading import RobotModel
 from ..model.urdf_layout import table_urdf_text
-from ._model import OptionError
 
 if TYPE_CHECKING:
-    from ..report.scene import Scene
-    from ._model import Model
+    from .scene import Scene
 
 Array = npt.NDArray[np.float64]
 
@@ -82,11 +82,16 @@ def write_scene(
             :data:`MAGNIFIED_SHIFT` long (1 if it is longer already).
         run_id: The run the file belongs to, written as ``<!-- mdhcal run: ID -->``.
     """
-    from ..report.scene import write_static_html
-
     with tempfile.TemporaryDirectory(prefix="mdhcal-scene-") as tmp:
         scene = make_scene(calibration, source, data, evaluation, Path(tmp), start_row=start_row, magnify=magnify)
-        path = write_static_html(path, scene)
+        return write_scene_html(path, scene, run_id)
+
+
+def write_scene_html(path: str | Path, scene: Scene, run_id: str | None = None) -> Path:
+    """A scene as one self-contained HTML file, marked ``<!-- mdhcal run: ID -->`` with ``run_id``; the path."""
+    from .scene import write_static_html
+
+    path = write_static_html(path, scene)
     if run_id is not None:
         path.write_text(mark_markup(path.read_text(encoding="utf-8"), run_id), encoding="utf-8")
     return path
@@ -104,7 +109,7 @@ def make_scene(
 ) -> Scene:
     """The :class:`mdhcal.report.scene.Scene` of :func:`write_scene`; generated URDFs go into ``work``."""
     from ..calibration.evaluation import representative_row
-    from ..report.scene import Scene, SceneArm
+    from .scene import Scene, SceneArm
 
     rows, qs, ids = _poses(calibration, data, evaluation)
     if start_row is None:
@@ -144,7 +149,7 @@ def _arms(
     """(visuals, placements (P, V, 4, 4)) of the nominal and the corrected URDF at ``qs``, and the notes."""
     from ..model.packages import find_package_dirs
     from ..model.visuals import load_visuals
-    from ..report._scene_arms import drawable
+    from ._scene_arms import drawable
 
     table, offset = calibration.nominal_table, calibration.target_offsets[0]
     nominal_file = source.nominal_urdf or _generated(work / "nominal.urdf", table_urdf_text(table, offset))
@@ -170,7 +175,7 @@ def _magnified(nominal: Array, corrected: Array, magnify: float | None) -> tuple
     Two URDFs with different visuals are drawn as they are (factor 1).
     """
     from ..model.visuals import magnified_placements
-    from ..report.scene import error_scale
+    from .scene import error_scale
 
     if nominal.shape != corrected.shape:
         return 1.0, corrected
@@ -180,10 +185,10 @@ def _magnified(nominal: Array, corrected: Array, magnify: float | None) -> tuple
     largest = magnify * float(np.max(np.linalg.norm(shifts, axis=1), initial=0.0))  # [m] drawn
     if not largest <= MAGNIFIED_LIMIT:
         bound = magnify * MAGNIFIED_LIMIT / largest
-        raise OptionError(
-            "--magnify",
+        raise InputError(
             f"{magnify:g} draws the largest displacement of a link {largest:.3g} m "
             f"long; at most {MAGNIFIED_LIMIT:g} m (K <= {bound:.3g})",
+            field="magnify",
         )
     return magnify, corrected if magnify == 1.0 else magnified_placements(nominal, corrected, magnify)
 
@@ -203,11 +208,11 @@ def scene_source(
     )
 
 
-def run_scene_source(model: Model, folder: Path, package_dirs: Sequence[str | Path] = ()) -> SceneSource:
+def run_scene_source(model: RobotModel, folder: Path, package_dirs: Sequence[str | Path] = ()) -> SceneSource:
     """The files of an identification run's scene: the model's URDF (or generated), ``folder/corrected.urdf``.
 
     Args:
-        model: The run's :class:`._model.Model`.
+        model: The run's nominal model.
         folder: The run's output folder, which holds ``corrected.urdf``.
         package_dirs: ``--package-dir``.
     """
@@ -219,7 +224,7 @@ def run_scene_source(model: Model, folder: Path, package_dirs: Sequence[str | Pa
 
 def write_run_scene(
     folder: Path,
-    model: Model,
+    model: RobotModel,
     calibration: Calibration,
     fit: MeasurementSet,
     held_out: tuple[MeasurementSet, Evaluation] | None,

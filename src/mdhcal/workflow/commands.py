@@ -1,0 +1,130 @@
+"""Corrected joint commands for a nominal program: the job of ``mdhcal compensate``.
+
+::
+
+    robot = mdhcal.load_robot()
+    commands = mdhcal.compensate(calibration, mdhcal.load_targets("program.csv", robot))
+    commands.save("commands.csv")
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from .._output_file import first_line, write_output_file
+from ..calibration import Calibration
+from ..calibration.compensation import (
+    DEFAULT_MAX_CORRECTION,
+    DEFAULT_MAX_PRISMATIC_CORRECTION,
+    CompensationResult,
+)
+from ..calibration.payloads import COMPENSATION_COLUMNS, compensation_csv
+from ..calibration.payloads import compensate as _compensate
+from ..measurements.targets import Targets
+from ..measurements.targets import load_targets as _load_targets
+from ._inputs import as_calibration, as_table, with_overrides
+
+WRITER = "written by mdhcal compensate"
+
+
+@dataclass(frozen=True)
+class CompensateOptions:
+    """How :func:`compensate` bounds a correction.
+
+    Attributes:
+        max_correction: Largest allowed change of a revolute joint [rad]; a larger one means a near-singular pose.
+        max_prismatic_correction: Largest allowed change of a prismatic joint [m].
+    """
+
+    max_correction: float = DEFAULT_MAX_CORRECTION
+    max_prismatic_correction: float = DEFAULT_MAX_PRISMATIC_CORRECTION
+
+
+@dataclass(frozen=True, eq=False)
+class Commands:
+    """Corrected joint commands of a target file, one row per target, in the file's order.
+
+    Attributes:
+        calibration: The calibration the commands are for.
+        targets: The nominal joint targets.
+        result: Commands, Cartesian flange targets, residual errors and status per row.
+        payloads_kg: The payloads the joint deflection was compensated for (one solve each) [kg];
+            () when the calibration does not move the joints.
+    """
+
+    calibration: Calibration
+    targets: Targets
+    result: CompensationResult
+    payloads_kg: tuple[float, ...] = ()
+
+    @property
+    def n_ok(self) -> int:
+        """How many rows may be sent (status ``ok``)."""
+        return self.result.n_ok
+
+    def csv_text(self) -> str:
+        """The CSV :meth:`save` writes: pose, [payload_kg], joint commands, flange target, errors, status."""
+        return compensation_csv(self.calibration.nominal_table, self.targets, self.result)
+
+    def save(self, path: str | Path, *, force: bool = False, inputs: tuple[str | Path, ...] = ()) -> Path:
+        """Write :meth:`csv_text` to ``path``, atomically; the path.
+
+        An existing file is replaced only when mdhcal compensate wrote it, or
+        with ``force``; a symbolic link or one of ``inputs`` never is.
+
+        Raises:
+            OutputError: when the file may not be replaced.
+        """
+        return write_output_file(path, self.csv_text(), mine=is_commands_file, what=WRITER, force=force, inputs=inputs)
+
+
+def is_commands_file(path: Path) -> bool:
+    """Whether a file's header is that of corrected commands (``pose,...,position_error_mm,...,status``)."""
+    header = first_line(path).strip().split(",")
+    return header[:1] == ["pose"] and tuple(header[-len(COMPENSATION_COLUMNS) :]) == COMPENSATION_COLUMNS
+
+
+def load_targets(path: str | Path, robot: object, *, check_limits: bool = False, text: str | None = None) -> Targets:
+    """Nominal joint targets from a CSV file (``q1_deg``..., or the joints' names; ``pose``, ``payload_kg``).
+
+    Args:
+        path: The CSV file; with ``text``, only its name (errors name it), e.g. ``<stdin>``.
+        robot: The nominal model: a :class:`~mdhcal.model.loading.RobotModel` (:func:`mdhcal.load_robot`)
+            or an :class:`~mdhcal.model.mdh.MdhTable`.
+        check_limits: Refuse the file when a target lies outside the joint limits; by default
+            :func:`compensate` judges each row instead.
+        text: The file's text, already read (standard input); default: read ``path``.
+
+    Raises:
+        InputError: naming the file, line and column of the first problem.
+    """
+    return _load_targets(path, as_table(robot), check_limits=check_limits, text=text)
+
+
+def compensate(
+    calibration: object, targets: Targets, *, options: CompensateOptions | None = None, **overrides: float
+) -> Commands:
+    """Joint commands that make the calibrated arm reach the flange poses the nominal program promises.
+
+    When the calibration moves the joints (compliance, gravity, scale), each
+    row's deflection at its ``payload_kg`` (0 kg without the column) is made up
+    for too. A row that cannot be corrected (outside the joint limits, no
+    convergence, a correction beyond the options' bounds) has no command and a
+    status that says why; it is not an error.
+
+    Args:
+        calibration: A :class:`~mdhcal.calibration.Calibration` or the run :func:`mdhcal.calibrate` returns.
+        targets: The nominal joint targets (:func:`load_targets`).
+        options: The bounds; default :class:`CompensateOptions`.
+        **overrides: Fields of :class:`CompensateOptions` to replace.
+    """
+    calibration = as_calibration(calibration)
+    options = with_overrides(CompensateOptions, options, overrides)
+    done = _compensate(
+        calibration,
+        targets,
+        max_correction=options.max_correction,
+        max_prismatic_correction=options.max_prismatic_correction,
+    )
+    return Commands(calibration, targets, done.result, done.payloads_kg)

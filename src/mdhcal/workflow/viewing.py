@@ -1,0 +1,132 @@
+"""The 3-D scene of a calibration: the job of ``mdhcal view`` (the live server stays with the command line).
+
+::
+
+    scene = mdhcal.view(calibration, held_out, html="calib/scene.html")
+
+draws the nominal arm (ghost) and the corrected one with their own meshes at
+every pose of the data, the measured points coloured by their residual, and
+writes the scene as one self-contained HTML file.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from .._output_file import check_output_file, staged_output_file
+from .._runs import new_run_id, read_run_id
+from ..calibration.evaluation import evaluate
+from ..exceptions import InputError
+from ..measurements import MeasurementSet
+from ..report.calibration_scene import SceneSource, make_scene, scene_source, write_scene_html
+from ._inputs import as_calibration, with_overrides
+
+if TYPE_CHECKING:
+    from ..report.scene import Scene
+
+WRITER = "written by mdhcal"
+
+
+@dataclass(frozen=True)
+class ViewOptions:
+    """What :func:`view` draws and how.
+
+    Attributes:
+        pose: The pose shown first: a pose id of the data, or a 1-based row number as text;
+            None: the pose with the median error before calibration (the home pose without data).
+        magnify: Draw the corrected arm's difference from the nominal this many times larger;
+            None: a round factor that draws the largest displacement of a link about 15 cm.
+        nominal_urdf: The robot's own URDF, drawn as the nominal model; None: generated from the MD-H table.
+        corrected_urdf: The corrected URDF (``corrected.urdf`` of the calibration's set); None:
+            generated from the corrected table.
+        base_frame: The URDF link the MD-H base is expressed in; None: each file's root link.
+        package_dirs: Folders holding ROS packages, searched first for ``package://`` meshes.
+        force: With ``html``: replace a file mdhcal did not write.
+    """
+
+    pose: str | None = None
+    magnify: float | None = None
+    nominal_urdf: str | Path | None = None
+    corrected_urdf: str | Path | None = None
+    base_frame: str | None = None
+    package_dirs: tuple[str | Path, ...] = ()
+    force: bool = False
+
+
+def view(
+    calibration: object,
+    data: MeasurementSet | None = None,
+    *,
+    html: str | Path | None = None,
+    options: ViewOptions | None = None,
+    **overrides: object,
+) -> Scene:
+    """The scene of a calibration at the poses of ``data``; with ``html``, also written as one HTML file.
+
+    Args:
+        calibration: A :class:`~mdhcal.calibration.Calibration` or the run :func:`mdhcal.calibrate` returns
+            (:func:`mdhcal.calibration.evaluation.nominal_calibration` for the nominal model alone).
+        data: The poses drawn, with their measured points; None: the home pose alone.
+        html: The self-contained HTML file to write (atomically; an existing file only when mdhcal
+            wrote it, or with ``force``; never a link or an input).
+        options: What to draw; default :class:`ViewOptions`.
+        **overrides: Fields of :class:`ViewOptions` to replace.
+
+    Returns:
+        The scene (:class:`mdhcal.report.scene.Scene`), to serve with :func:`mdhcal.report.scene.open_viewer`.
+
+    Raises:
+        InputError: a pose not in the data (field ``pose``), a magnification that draws a link
+            beyond 100 m (field ``magnify``).
+        OutputError: when ``html`` may not be replaced.
+    """
+    calibration = as_calibration(calibration)
+    options = with_overrides(ViewOptions, options, overrides)
+    inputs = () if data is None or not Path(data.source).is_file() else (data.source,)
+    path = None
+    if html is not None:
+        rules = {"mine": _is_mdhcal_file, "what": WRITER, "force": options.force, "inputs": inputs}
+        path = check_output_file(html, **rules)  # before the work
+    evaluation = evaluate(data, calibration) if data is not None else None
+    row = None if options.pose is None or data is None else pose_row(options.pose, data)
+    with tempfile.TemporaryDirectory(prefix="mdhcal-view-") as work:
+        scene = make_scene(
+            calibration, _source(options), data, evaluation, Path(work), start_row=row, magnify=options.magnify
+        )
+    if path is not None:
+        with staged_output_file(path) as tmp:
+            write_scene_html(tmp, scene, run_id=new_run_id())
+    return scene
+
+
+def _source(options: ViewOptions) -> SceneSource:
+    """The URDF files drawn; a corrected URDF beside a nominal one keeps its mesh URIs relative to the nominal."""
+    nominal, corrected = options.nominal_urdf, options.corrected_urdf
+    source = scene_source(nominal, corrected, options.base_frame, options.package_dirs)
+    if nominal is not None and corrected is not None and Path(corrected) != Path(nominal):
+        return SceneSource(
+            source.nominal_urdf, source.corrected_urdf, source.base_frame, source.package_dirs, Path(nominal).parent
+        )
+    return source
+
+
+def pose_row(pose: str, data: MeasurementSet) -> int:
+    """The 0-based row of a pose id of ``data``, or of a 1-based row number.
+
+    Raises:
+        InputError: when ``data`` has no such pose (field ``pose``).
+    """
+    if pose in data.pose_ids:
+        return data.pose_ids.index(pose)
+    if pose.isdigit() and 1 <= int(pose) <= len(data):
+        return int(pose) - 1
+    raise InputError(
+        f"no pose {pose!r} in {data.source} (ids such as {data.pose_ids[0]!r}, or 1..{len(data)})", field="pose"
+    )
+
+
+def _is_mdhcal_file(path: Path) -> bool:
+    return read_run_id(path) is not None
