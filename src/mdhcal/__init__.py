@@ -22,12 +22,14 @@ from .calibration import Calibration, corrected_joint_commands, evaluate, export
 from .calibration import update_calibration
 
 # the jobs (api-jobs): compensate, view, plan, simulate, update, demo
-from .workflow import compensate, load_targets, view  # their options and results: mdhcal.workflow
+from .workflow import compensate, load_targets, plan_poses, sensitivity, view  # options, results: mdhcal.workflow
 
 __all__ = [
     # the jobs (api-jobs)
     "compensate",
     "load_targets",
+    "plan_poses",
+    "sensitivity",
     "view",
     # the stages
     "Calibration",

@@ -10,10 +10,10 @@ import pytest
 
 from mdhcal import MdhRobot, load_default_table
 from mdhcal.analysis.sampling import MIN_DEXTERITY
-from mdhcal.cli._analysis import run_plan
 from mdhcal.measurements.targets import load_targets, targets_csv
 from mdhcal.simulation import sample_poses
 from mdhcal.units import MM
+from mdhcal.workflow import plan_poses
 from tests.faults._cli import one_error_line, run
 
 OFFSET = np.array([0.060, 0.040, 0.100])  # [m] the default sphere of plan-poses
@@ -37,7 +37,7 @@ def test_working_file_plans_for_its_poses(tmp_path: Path) -> None:
     planned, random = scores["predicted RMSE/axis [mm]"]
     assert planned < random
     assert scores["least flange dexterity"][0] >= MIN_DEXTERITY
-    plan = run_plan(
+    plan = plan_poses(
         table,
         12,
         pool_size=150,
@@ -70,7 +70,7 @@ def test_without_a_working_file_the_workspace_sample_is_used(tmp_path: Path) -> 
     )
     assert code == 0, err
     assert "40 workspace poses (seed 0), tracker sigma 0.02 mm" in out
-    plan = run_plan(
+    plan = plan_poses(
         load_default_table(),
         12,
         pool_size=150,

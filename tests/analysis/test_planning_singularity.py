@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import mdhcal
 from mdhcal import MdhRobot, MdhTable
 from mdhcal.analysis.candidates import candidate_pool
 from mdhcal.analysis.planning import plan_poses
 from mdhcal.analysis.sampling import MIN_DEXTERITY, characteristic_length, flange_dexterity
 from mdhcal.calibration.compensation import corrected_joint_commands
-from mdhcal.cli._analysis import run_plan
 from mdhcal.simulation import sample_poses, true_table
 
 OFFSET = np.array([0.060, 0.040, 0.100])  # [m] target sphere in the flange frame
@@ -58,7 +58,7 @@ def test_planned_poses_pass_compensates_singularity_checks(table: MdhTable, crit
     """`plan-poses --n 50 --pool 2000 --seed 1`: compensate (Table 5 errors as the calibration) takes every pose."""
     nominal = MdhRobot.from_table(table, OFFSET)
     calibrated = nominal.with_table(true_table(table, "table5")[0])
-    plan = run_plan(table, 50, pool_size=2000, criterion=criterion, seed=1, target_offsets=[OFFSET]).plan
+    plan = mdhcal.plan_poses(table, 50, pool_size=2000, criterion=criterion, seed=1, target_offsets=[OFFSET]).plan
     assert plan.dexterity >= MIN_DEXTERITY
     assert flange_dexterity(nominal, plan.q).min() == pytest.approx(plan.dexterity)
     result = corrected_joint_commands(nominal, calibrated, plan.q)
@@ -68,7 +68,7 @@ def test_planned_poses_pass_compensates_singularity_checks(table: MdhTable, crit
 def test_without_the_bound_the_plan_takes_a_pose_compensate_refuses(table: MdhTable) -> None:
     nominal = MdhRobot.from_table(table, OFFSET)
     calibrated = nominal.with_table(true_table(table, "table5")[0])
-    rng_pool, rng_plan = np.random.default_rng(1).spawn(2)  # run_plan's streams for seed 1
+    rng_pool, rng_plan = np.random.default_rng(1).spawn(2)  # mdhcal.plan_poses's streams for seed 1
     pool = candidate_pool(table, 2000, rng_pool, target_offset=OFFSET, robot=nominal, min_dexterity=None)
     plan = plan_poses(nominal, pool, 50, rng=rng_plan, min_dexterity=None)
     assert plan.dexterity < MIN_DEXTERITY

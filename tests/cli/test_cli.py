@@ -963,8 +963,8 @@ def test_update_refuses_bad_combinations(previous: Path, cell: Path, data: Path,
 
 
 def test_plan_poses_writes_targets_and_beats_a_random_set(identified, tmp_path: Path) -> None:
-    from mdhcal.cli._analysis import run_plan
     from mdhcal.measurements.targets import load_targets
+    from mdhcal.workflow import plan_poses
 
     path = tmp_path / "plan" / "poses.csv"
     code, out, err = run(
@@ -981,7 +981,7 @@ def test_plan_poses_writes_targets_and_beats_a_random_set(identified, tmp_path: 
     table = load_default_table()
     targets = load_targets(path, table)
     assert targets.pose_ids[0] == "M001" and len(targets.pose_ids) == 15 and targets.payload_kg is None
-    plan = run_plan(
+    plan = plan_poses(
         table,
         15,
         pool_size=300,

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
+from dataclasses import replace
 
 import numpy as np
 
-from ..measurements.targets import load_targets, targets_csv
-from ..units import MM
-from ._analysis import run_plan
+from ..exceptions import MdhcalError, PoolTooSmall
+from ..units import DEG, MM
+from ..workflow.commands import load_targets
+from ..workflow.error_sensitivity import DEMO_TARGET_OFFSET_MM
+from ..workflow.planning import CRITERIA, PLANNED_MARK, PlanOptions, is_plan_file, plan_poses
 from ._common import (
     FRAMES,
     Progress,
@@ -24,11 +26,7 @@ from ._common import (
     subparser,
 )
 from ._model import OptionError
-from ._outputs import check_output, first_line, shown, write_output
-from ._simulation import DEMO_TARGET_OFFSET_MM
-
-PLANNED_MARK = "planned by mdhcal"
-CRITERIA = ("d", "o1", "rmse")
+from ._outputs import check_output, shown, write_output
 
 
 def add(sub, common) -> None:
@@ -104,66 +102,44 @@ def add(sub, common) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.n_poses > args.pool:
         raise OptionError("--n", f"cannot choose {args.n_poses} poses from a pool of {args.pool}")
-    rules = {"mine": _is_planned, "what": "planned by mdhcal", "force": args.force}
+    rules = {"mine": is_plan_file, "what": PLANNED_MARK, "force": args.force}
     check_output(args.output, **rules)  # before the work
     model = load_model_noted(args.model)
-    criterion = args.criterion or ("rmse" if args.working else "d")
-    working = None if args.working is None else load_targets(args.working, model.table).q
+    working = None if args.working is None else load_targets(args.working, model.table, check_limits=True).q
     offsets_mm = np.array(args.target_offset_mm or [DEMO_TARGET_OFFSET_MM], dtype=float)
-    frame = args.frame or ("tracker" if args.tracker_mm else "base")
     tracker = None if args.tracker_mm is None else np.array(args.tracker_mm) * MM
+    options = PlanOptions(
+        args.pool, args.criterion, args.seed, tracker, args.acceptance_deg * DEG, offsets_mm * MM, args.frame
+    )
+    options = replace(options, working=working, working_source=args.working, n_working=args.working_poses)
     steps = Progress(3, not args.quiet)
     steps(f"drawing {args.pool} candidate poses{' the tracker can see' if tracker is not None else ''}")
-    outcome = run_plan(
-        model.table,
-        args.n_poses,
-        pool_size=args.pool,
-        criterion=criterion,
-        seed=args.seed,
-        tracker_position=tracker,
-        acceptance_deg=args.acceptance_deg,
-        target_offsets=offsets_mm * MM,
-        frame=frame,
-        progress=_percent(steps, args.n_poses, not args.quiet),
-        working=working,
-        n_working=args.working_poses,
-        sigma=args.sigma_mm * MM,
-    )
-    plan = outcome.plan
+    try:
+        planned = plan_poses(
+            model, args.n_poses, options=replace(options, sigma=args.sigma_mm * MM), progress=_percent(steps, args)
+        )
+    except PoolTooSmall as err:
+        raise MdhcalError(
+            f"cannot plan {args.n_poses} poses: {err} (--tracker-mm, --acceptance-deg, or a smaller --pool)"
+        ) from err
+    plan, options = planned.plan, planned.options
     steps(f"writing {shown(args.output)}")
-    spheres = "; ".join("(" + ", ".join(f"{v:g}" for v in row) + ")" for row in offsets_mm)
-    where = "no tracker check" if tracker is None else f"tracker at ({', '.join(f'{v:g}' for v in args.tracker_mm)}) mm"
-    comments = [
-        f"{PLANNED_MARK}: {args.n_poses} of {outcome.pool_size} candidate poses, criterion {criterion}, "
-        f"seed {args.seed}, model {model.table.name}, {frame} frame, {where}",
-        f"planned for sphere(s) at {spheres} mm in the flange frame",
-        f"D = {plan.log_det:.6g}, O1 = {plan.o1:.6g}, condition number {plan.condition_number:.6g}; predicted "
-        f"validation RMSE {plan.predicted_rmse / MM:.6g} mm per axis at {_working_text(args, outcome)} "
-        f"(sigma {args.sigma_mm:g} mm); least flange dexterity {plan.dexterity:.3g}",
-    ]
-    output = write_output(args.output, targets_csv(model.table, plan.q, outcome.pose_ids, comments), **rules)
+    output = write_output(args.output, planned.csv_text(), **rules)
     info = sys.stderr if output is None else sys.stdout  # with '-o -' stdout holds the CSV alone
     print(
         f"wrote {'the CSV to standard output' if output is None else output}: {args.n_poses} poses chosen from "
-        f"{outcome.pool_size} candidates (criterion {criterion}, seed {args.seed}, {frame} frame)",
+        f"{planned.pool_size} candidates (criterion {options.criterion}, seed {args.seed}, {options.frame} frame)",
         file=info,
     )
     held = f"; not separable by the pool, left out: {', '.join(plan.held)}" if plan.held else ""
     print(f"scored {len(plan.parameters)} identifiable parameters{held}", file=info)
-    _print_scores(plan, outcome.random_scores, info)
+    _print_scores(plan, planned.random_scores, info)
     print(
-        f"predicted at {_working_text(args, outcome)}, tracker sigma {args.sigma_mm:g} mm; the comprehensive "
+        f"predicted at {planned.working_text()}, tracker sigma {args.sigma_mm:g} mm; the comprehensive "
         f"RMSE (identify's validation RMSE) is sqrt(3) times the per-axis one",
         file=info,
     )
     return 0
-
-
-def _working_text(args: argparse.Namespace, outcome) -> str:
-    """``the 40 working poses of cell.csv`` or ``200 workspace poses (seed 0)``."""
-    if args.working is not None:
-        return f"the {outcome.n_working} working poses of {args.working}"
-    return f"{outcome.n_working} workspace poses (seed {args.seed})"
 
 
 def _acceptance(text: str) -> float:
@@ -174,12 +150,9 @@ def _acceptance(text: str) -> float:
     return value
 
 
-def _is_planned(path: Path) -> bool:
-    return PLANNED_MARK in first_line(path)
-
-
-def _percent(steps: Progress, n_poses: int, enabled: bool):
-    steps(f"choosing {n_poses} poses (greedy start, then exchanges)")
+def _percent(steps: Progress, args: argparse.Namespace):
+    steps(f"choosing {args.n_poses} poses (greedy start, then exchanges)")
+    enabled = not args.quiet
     shown = [0]
 
     def report(fraction: float) -> None:

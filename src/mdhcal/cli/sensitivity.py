@@ -11,17 +11,13 @@ import numpy as np
 from ..analysis.sensitivity import format_ranking, format_table8
 from ..analysis.table8 import ANGLE_UNIT, LENGTH_UNIT
 from ..calibration.files import load_calibration
-from ..identification.parameters import KINEMATIC, ParameterSet
-from ..measurements.targets import load_targets
-from ..model.robot import MdhRobot
 from ..units import MM, MM_PER_M
-from ._analysis import paper_claim_sentence, sample_workspace, workspace_sensitivity
+from ..workflow.commands import load_targets
+from ..workflow.error_sensitivity import DEFAULT_POSES, DEMO_TARGET_OFFSET_MM, SensitivityOptions, paper_claim_sentence
+from ..workflow.error_sensitivity import sensitivity as table8
 from ._common import add_model, add_offset, load_model_noted, positive_int, seed, subparser
 from ._files import read_target_offsets_comment
 from ._model import OptionError
-from ._simulation import DEMO_TARGET_OFFSET_MM
-
-DEFAULT_POSES = 50
 
 
 def add(sub, common) -> None:
@@ -62,27 +58,26 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("--seed", "seeds the sampled poses: drop it with --data")
     calibration = load_calibration(args.calibration) if args.calibration else None
     if calibration is not None:
-        table, robot = calibration.nominal_table, calibration.corrected_robot()
-        parameters = ParameterSet(tuple(p for p in calibration.parameters if p.group == KINEMATIC))
+        table = calibration.nominal_table
         model_text = f"the calibrated {table.name} of {args.calibration}"
     else:
         table = load_model_noted(args.model).table
-        robot, parameters = MdhRobot.from_table(table), ParameterSet.kinematic(table)
         model_text = f"nominal {table.name}"
     if args.data:
-        q, poses_text = load_targets(args.data, table).q, f"the {{n}} poses of {args.data}"
+        q, poses_text = load_targets(args.data, table, check_limits=True).q, f"the {{n}} poses of {args.data}"
     else:
-        n, k = args.poses or DEFAULT_POSES, args.seed or 0
-        q, poses_text = sample_workspace(table, n, k), f"{{n}} sampled poses (seed {k})"
+        q, poses_text = None, f"{{n}} sampled poses (seed {args.seed or 0})"
     offsets, offsets_text = _offsets(args, calibration)
-    sensitivity = workspace_sensitivity(robot, q, parameters, offsets)
+    options = SensitivityOptions(args.poses or DEFAULT_POSES, args.seed or 0, offsets)
+    sensitivity = table8(calibration or table, q, options=options)
+    n = options.n_poses if q is None else len(q)
     if args.json:
         json.dump(sensitivity.to_dict(), sys.stdout, indent=2)
         sys.stdout.write("\n")
         return 0
     spheres = "; ".join("(" + ", ".join(f"{v * MM_PER_M:g}" for v in row) + ")" for row in offsets)
     print(
-        f"Sensitivity of the measured point: {model_text}, {poses_text.format(n=len(q))}, "
+        f"Sensitivity of the measured point: {model_text}, {poses_text.format(n=n)}, "
         f"sphere(s) at {spheres} mm ({offsets_text})\n"
     )
     print("Table 8. Error sources and their effect on position")

@@ -10,6 +10,20 @@ report) into the jobs ``mdhcal`` runs, so that a script does with
 from __future__ import annotations
 
 from .commands import Commands, CompensateOptions, compensate, load_targets
+from .error_sensitivity import SensitivityOptions, sensitivity
+from .planning import PlannedPoses, PlanOptions, plan_poses
 from .viewing import ViewOptions, view
 
-__all__ = ["Commands", "CompensateOptions", "ViewOptions", "compensate", "load_targets", "view"]
+__all__ = [
+    "Commands",
+    "CompensateOptions",
+    "PlanOptions",
+    "PlannedPoses",
+    "SensitivityOptions",
+    "ViewOptions",
+    "compensate",
+    "load_targets",
+    "plan_poses",
+    "sensitivity",
+    "view",
+]
