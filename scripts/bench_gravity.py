@@ -25,11 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
+from mdhcal import simulate
 from mdhcal.cli._identification import run_identification
-from mdhcal.cli._simulation import DEMO_TARGET_OFFSET_MM, simulate_data
 from mdhcal.model.compliance import SIMULATOR_COMPLIANCE
 from mdhcal.model.loading import load_model
 from mdhcal.units import MM_PER_M
+from mdhcal.workflow.simulating import DEMO_TARGET_OFFSET_MM
 
 FACTORS = (1.3, 0.7, 1.3, 0.7, 1.3, 0.7)
 COM_MM = (50.0, -30.0, 150.0)
@@ -43,7 +44,7 @@ def _per_payload_rmse_mm(outcome, validation) -> list[float]:
 
 
 def gravity_rows(model, seed: int, poses: int, folder: Path) -> dict[str, list[float]]:
-    simulation = simulate_data(
+    simulation = simulate(
         model,
         poses,
         seed=seed,
@@ -51,7 +52,7 @@ def gravity_rows(model, seed: int, poses: int, folder: Path) -> dict[str, list[f
         payloads_kg=PAYLOADS,
         mass_factors=FACTORS,
         compliance=SIMULATOR_COMPLIANCE,
-        payload_com_mm=COM_MM,
+        payload_com=np.array(COM_MM) / MM_PER_M,
     )
     validation = simulation.data.split()[1]
     runs = {
@@ -78,7 +79,7 @@ def gravity_rows(model, seed: int, poses: int, folder: Path) -> dict[str, list[f
 
 def scale_errors(model, seed: int, poses: int, folder: Path) -> list[float]:
     truth = {j: SCALE_PPM * 1e-6 for j in (1, 2, 3)}
-    simulation = simulate_data(model, poses, seed=seed, split=True, scale=truth)
+    simulation = simulate(model, poses, seed=seed, split=True, scale=truth)
     outcome = run_identification(
         model,
         simulation.data,

@@ -22,7 +22,7 @@ from .calibration import Calibration, corrected_joint_commands, evaluate, export
 from .calibration import update_calibration
 
 # the jobs (api-jobs): compensate, view, plan, simulate, update, demo
-from .workflow import compensate, load_targets, plan_poses, sensitivity, view  # options, results: mdhcal.workflow
+from .workflow import compensate, load_targets, plan_poses, sensitivity, simulate, view  # options: mdhcal.workflow
 
 __all__ = [
     # the jobs (api-jobs)
@@ -30,6 +30,7 @@ __all__ = [
     "load_targets",
     "plan_poses",
     "sensitivity",
+    "simulate",
     "view",
     # the stages
     "Calibration",

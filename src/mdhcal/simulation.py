@@ -14,11 +14,16 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 
+from ._text import brief
+from ._yaml import is_finite_number, line_of, read_yaml
 from .analysis.sampling import pose_constraints, sample_poses
+from .calibration.files import CALIBRATION_FORMAT
+from .exceptions import InputError
 from .identification.parameters import KINEMATIC, PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
 from .measurements import MeasurementSet
 from .model.mdh import MdhTable
@@ -335,3 +340,36 @@ def corrupt(
         direction = rng.normal(size=3)
         points[i] += direction / np.linalg.norm(direction) * rng.uniform(low_mm, high_mm) * MM
     return replace(measurements, points=points)
+
+
+def load_errors(path: str | Path, table: MdhTable) -> dict[str, float]:
+    """True kinematic errors for the simulator: name -> value in mm / deg.
+
+    The file is YAML or JSON: a mapping ``name: value`` (``dd2: 0.208``), or an
+    mdhcal calibration file (its parameter values; target offsets are ignored).
+
+    Raises:
+        InputError: naming the file, line and key of a bad entry.
+    """
+    path = Path(path)
+    data = read_yaml(path)
+    if isinstance(data, dict) and data.get("format") == CALIBRATION_FORMAT:
+        entries = data.get("parameters") or {}
+        data = {
+            k: v.get("value") if isinstance(v, dict) else v for k, v in entries.items() if not k.startswith("target")
+        }
+        lines = entries
+    else:
+        lines = data
+    if not isinstance(data, dict) or not data:
+        raise InputError("expected a mapping of MD-H error names to values in mm / deg", path=path, line=1)
+    known = set(ParameterSet.kinematic(table).names)
+    out = {}
+    for name, value in data.items():
+        where = {"path": path, "line": line_of(lines, str(name)), "field": str(name)}
+        if name not in known:
+            raise InputError(f"unknown MD-H error (known: {', '.join(sorted(known))})", **where)
+        if not is_finite_number(value):
+            raise InputError(f"expected a finite number (mm or deg), got {brief(value)}", **where)
+        out[str(name)] = float(value)
+    return out

@@ -20,7 +20,6 @@ from mdhcal import MdhRobot, default_model_path, load_default_table
 from mdhcal._runs import mark_markup, read_run_id
 from mdhcal.calibration.files import corrected_urdf, load_calibration
 from mdhcal.cli import build_parser, main
-from mdhcal.cli._files import SIMULATED_MARK, concatenate
 from mdhcal.cli._model import OptionError, select_parameters
 from mdhcal.identification.jacobian import predict_points
 from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
@@ -28,6 +27,7 @@ from mdhcal.measurements import load_measurements, save_measurements
 from mdhcal.model.urdf import urdf_to_string
 from mdhcal.simulation import in_tracker_frame, simulate_experiment, tracker_transform
 from mdhcal.units import MM
+from mdhcal.workflow.simulating import SIMULATED_MARK, concatenate
 
 COMMANDS = ("demo", "simulate", "identify", "validate", "update", "compensate", "sensitivity", "plan-poses", "view")
 OFFSET_M = np.array([0.06, 0.04, 0.1])  # the simulator's default sphere offset

@@ -122,7 +122,7 @@ def test_a_writer_that_fails_mid_set_leaves_the_earlier_set_byte_identical(
 
 
 def test_a_failed_demo_leaves_its_earlier_set_byte_identical(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import mdhcal.cli._simulation as simulation
+    import mdhcal.report.calibration_scene
     import mdhcal.report.scene
 
     out = tmp_path / "demo"
@@ -139,7 +139,7 @@ def test_a_failed_demo_leaves_its_earlier_set_byte_identical(tmp_path: Path, mon
     def broken_scene(*args, **kwargs):
         raise OSError(5, "Input/output error", "scene.html")
 
-    monkeypatch.setattr(simulation, "write_run_scene", broken_scene)  # the last file of the set
+    monkeypatch.setattr(mdhcal.report.calibration_scene, "write_scene_html", broken_scene)  # the set's last file
     code, _, err = run("demo", "--out", out, "-q")
     assert code == 1
     one_error_line(err, "scene.html", "Input/output error")

@@ -15,18 +15,14 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from .._runs import run_comment
 from ..exceptions import InputError
 from ..measurements import MeasurementSet
-from ..measurements.writer import measurements_csv
-from ..model.mdh import MdhTable
 from ..units import MM
 from ._model import OptionError
 from ._outputs import first_line, guard_outputs, make_output_dir, write_output  # noqa: F401  (moved to ._outputs; still importable here)
 
 Array = npt.NDArray[np.float64]
 
-SIMULATED_MARK = "# simulated by mdhcal"
 _OFFSET_RE = re.compile(r"#\s*target_offsets?_mm\s*:(.*)$", re.IGNORECASE)
 _OUTLIERS_RE = re.compile(r"#\s*outliers\s*:(.*)$", re.IGNORECASE)
 
@@ -102,74 +98,3 @@ def select_rows(data: MeasurementSet, which: str = "auto") -> tuple[MeasurementS
     if not mask.any():
         raise InputError(f"no {which} rows (see the 'set' column)", path=data.source, field="set")
     return data.subset(mask), which
-
-
-def concatenate(first: MeasurementSet, second: MeasurementSet) -> MeasurementSet:
-    """The rows of both sets, in order (same joints, spheres and frame)."""
-    if first.frame != second.frame:
-        raise ValueError(f"cannot join {first.frame}-frame and {second.frame}-frame rows")
-
-    def joined(a: Array | None, b: Array | None) -> Array | None:
-        return None if a is None or b is None else np.concatenate([a, b])
-
-    return MeasurementSet(
-        q=np.vstack([first.q, second.q]),
-        points=np.concatenate([first.points, second.points]),
-        pose_ids=first.pose_ids + second.pose_ids,
-        sets=first.sets + second.sets,
-        payload_kg=np.concatenate([first.payload_kg, second.payload_kg]),
-        temperature_c=joined(first.temperature_c, second.temperature_c),
-        sigma=joined(first.sigma, second.sigma),
-        frame=first.frame,
-    )
-
-
-def format_offsets_mm(offsets_mm: npt.ArrayLike) -> str:
-    """``X, Y, Z; X, Y, Z`` as the target-offset comment writes them."""
-    return "; ".join(", ".join(f"{v:.10g}" for v in row) for row in np.atleast_2d(offsets_mm))
-
-
-def simulated_csv(
-    data: MeasurementSet,
-    offsets_mm: npt.ArrayLike,
-    description: str,
-    *,
-    comments: Sequence[str] = (),
-    table: MdhTable | None = None,
-    run_id: str | None = None,
-) -> str:
-    """The text of a simulated data file.
-
-    It starts with a ``# simulated by mdhcal`` comment, the target-offset
-    comment that :func:`resolve_target_offsets` reads back, the run comment
-    (with ``run_id``, for a file of a set), and ``comments`` (each written
-    as ``# text``); a tracker-frame set then has its ``# frame: tracker``
-    comment. With ``table`` the joint columns are the controller's values (its
-    controller map) in deg or mm (prismatic joints).
-    """
-    head = [f"{SIMULATED_MARK}: {description}", f"# target_offset_mm: {format_offsets_mm(offsets_mm)}"]
-    head += ([run_comment(run_id)] if run_id is not None else []) + [f"# {line}" for line in comments]
-    return "\n".join(head) + "\n" + measurements_csv(data, table=table)
-
-
-def is_simulated(path: Path) -> bool:
-    """Whether a file starts with the ``# simulated by mdhcal`` comment."""
-    return first_line(path).startswith(SIMULATED_MARK)
-
-
-def write_simulated(
-    data: MeasurementSet,
-    path: str | Path,
-    offsets_mm: npt.ArrayLike,
-    description: str,
-    *,
-    comments: Sequence[str] = (),
-    table: MdhTable | None = None,
-    force: bool = False,
-) -> Path | None:
-    """Write simulated data (:func:`simulated_csv`; ``-``: standard output); the path, or None for ``-``.
-
-    Never over a file that mdhcal did not simulate (unless ``force``), never through a symbolic link.
-    """
-    text = simulated_csv(data, offsets_mm, description, comments=comments, table=table)
-    return write_output(path, text, mine=is_simulated, what="simulated by mdhcal", force=force)

@@ -1,8 +1,8 @@
 """The nominal model of a run and the parameters the command line names.
 
 :func:`load_model` reads an MD-H table, or a URDF with its table beside it;
-:func:`select_parameters` turns ``--params`` into a parameter set;
-:func:`load_errors` reads the true errors the simulator applies.
+:func:`select_parameters` turns ``--params`` into a parameter set.
+(:func:`mdhcal.simulation.load_errors` reads the true errors the simulator applies.)
 """
 
 from __future__ import annotations
@@ -10,9 +10,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from .._text import brief
-from .._yaml import is_finite_number, line_of, read_yaml
-from ..calibration.files import CALIBRATION_FORMAT
 from ..exceptions import InputError, MdhcalError
 from ..identification.parameters import (
     KINEMATIC,
@@ -122,36 +119,3 @@ def parameter_from_option(name: str, table: MdhTable, n_targets: int) -> Paramet
         return parameter
     groups = ", ".join(parameter_groups(table, n_targets))
     raise OptionError("--params", f"unknown parameter or group {name!r} (groups: {groups}; names like dd3)")
-
-
-def load_errors(path: str | Path, table: MdhTable) -> dict[str, float]:
-    """True kinematic errors for the simulator: name -> value in mm / deg.
-
-    The file is YAML or JSON: a mapping ``name: value`` (``dd2: 0.208``), or an
-    mdhcal calibration file (its parameter values; target offsets are ignored).
-
-    Raises:
-        InputError: naming the file, line and key of a bad entry.
-    """
-    path = Path(path)
-    data = read_yaml(path)
-    if isinstance(data, dict) and data.get("format") == CALIBRATION_FORMAT:
-        entries = data.get("parameters") or {}
-        data = {
-            k: v.get("value") if isinstance(v, dict) else v for k, v in entries.items() if not k.startswith("target")
-        }
-        lines = entries
-    else:
-        lines = data
-    if not isinstance(data, dict) or not data:
-        raise InputError("expected a mapping of MD-H error names to values in mm / deg", path=path, line=1)
-    known = set(ParameterSet.kinematic(table).names)
-    out = {}
-    for name, value in data.items():
-        where = {"path": path, "line": line_of(lines, str(name)), "field": str(name)}
-        if name not in known:
-            raise InputError(f"unknown MD-H error (known: {', '.join(sorted(known))})", **where)
-        if not is_finite_number(value):
-            raise InputError(f"expected a finite number (mm or deg), got {brief(value)}", **where)
-        out[str(name)] = float(value)
-    return out

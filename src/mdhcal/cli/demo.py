@@ -7,10 +7,11 @@ import sys
 import time
 from pathlib import Path
 
+from ..workflow.simulating import DEMO_TARGET_OFFSET_MM
 from ._common import Progress, add_model, add_package_dir, load_model_noted, note, seed, subparser
 from ._outputs import SET_RULE
 from ._print import explain_held, outlier_line, print_identifiability, print_metric_tables
-from ._simulation import DEMO_TARGET_OFFSET_MM, run_demo
+from ._simulation import run_demo
 
 DEFAULT_DIR = "mdhcal-demo"
 _CAPTIONS = {

@@ -7,9 +7,21 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
+
+from ..exceptions import InputError
 from ..model.compliance import SIMULATOR_COMPLIANCE
-from ..simulation import tracker_position
-from ..units import MM_PER_M
+from ..simulation import load_errors, tracker_position
+from ..units import MM, MM_PER_M
+from ..workflow.simulating import (
+    DEFAULT_SPHERE_OFFSETS_MM,
+    TRACKER_TILT_DEG,
+    TRACKER_YAW_DEG,
+    SimulateOptions,
+    is_simulated,
+    simulate,
+    tracker_pose,
+)
 from ._common import (
     FRAMES,
     add_model,
@@ -25,12 +37,13 @@ from ._common import (
     seed,
     subparser,
 )
-from ._files import write_simulated
-from ._model import OptionError, load_errors
-from ._simulation import DEFAULT_SPHERE_OFFSETS_MM, TRACKER_TILT_DEG, TRACKER_YAW_DEG, simulate_data, tracker_pose
+from ._model import OptionError
+from ._outputs import check_output, is_stdio
 
 _COMPLIANCE_TEXT = ", ".join(f"c{j} = {c:g}" for j, c in sorted(SIMULATOR_COMPLIANCE.items()))
 _TRACKER_OPTIONS = ("tracker_mm", "tracker_yaw_deg", "tracker_tilt_deg")
+_EFFECT_OPTIONS = {"missing": "--missing", "n_outliers": "--outliers"}
+_EFFECT_REASONS = {"missing": "needs --spheres 2 or more (every pose keeps at least one sphere)"}
 # tracker_pose()'s
 _DEFAULT_TRACKER_MM = ", ".join(f"{v * MM_PER_M:.0f}" for v in tracker_position(yaw_deg=TRACKER_YAW_DEG))
 
@@ -200,36 +213,39 @@ def run(args: argparse.Namespace) -> int:
     if args.payload_com_mm is not None and not args.compliance:
         raise OptionError("--payload-com-mm", "needs --compliance (the payload only matters for the deflection)")
     errors = args.errors if args.errors in ("table5", "random") else load_errors(args.errors, model.table)
-    simulation = simulate_data(
-        model,
-        args.poses,
-        errors=errors,
-        noise_mm=args.noise_mm,
-        seed=args.seed,
-        target_offsets_mm=offsets,
-        split=args.split,
-        transform_tracker_to_base=transform,
-        missing=args.missing,
-        n_outliers=args.outliers,
-        payloads_kg=args.payloads or (),
-        compliance=SIMULATOR_COMPLIANCE if args.compliance else None,
-        payload_com_mm=args.payload_com_mm or (0.0, 0.0, 0.0),
+    options = SimulateOptions(
+        errors,
+        args.noise_mm * MM,
+        args.seed,
+        np.array(offsets, dtype=float) * MM,
+        args.split,
+        transform,
+        args.missing,
+        args.outliers,
+        tuple(args.payloads or ()),
+        SIMULATOR_COMPLIANCE if args.compliance else None,
+        np.array(args.payload_com_mm or (0.0, 0.0, 0.0)) * MM,
         **_joint_effects(args, model.table.n_joints),
     )
+    try:
+        simulation = simulate(model, args.poses, options=options)
+    except InputError as err:
+        if err.path is None and err.field in _EFFECT_OPTIONS:
+            raise OptionError(_EFFECT_OPTIONS[err.field], _EFFECT_REASONS.get(err.field, err.reason)) from err
+        raise
     source = args.errors if args.errors in ("table5", "random") else Path(args.errors).name
     rows = f"{args.poses} identification + {args.poses} validation poses" if args.split else f"{args.poses} poses"
     effects = _effects(args, len(offsets))
     description = f"errors {source}, {rows}, noise {args.noise_mm:g} mm, seed {args.seed}, model {model.table.name}"
     description += "".join(f", {e}" for e in effects)
-    path = write_simulated(
-        simulation.data,
-        args.output,
-        offsets,
-        description,
-        comments=simulation.comments,
-        table=model.table,
-        force=args.force,
-    )
+    if is_stdio(args.output):
+        sys.stdout.write(simulation.csv_text(description))
+        sys.stdout.flush()
+        path = None
+    else:
+        rules = {"mine": is_simulated, "what": "simulated by mdhcal", "force": args.force}
+        path = check_output(args.output, **rules)
+        path = simulation.save(path, description=description, force=True)  # checked: the refusal names --force
     info = sys.stderr if path is None else sys.stdout  # with '-o -' stdout holds the CSV alone
     where = "the CSV to standard output" if path is None else path
     print(

@@ -12,6 +12,7 @@ from __future__ import annotations
 from .commands import Commands, CompensateOptions, compensate, load_targets
 from .error_sensitivity import SensitivityOptions, sensitivity
 from .planning import PlannedPoses, PlanOptions, plan_poses
+from .simulating import SimulateOptions, Simulation, simulate
 from .viewing import ViewOptions, view
 
 __all__ = [
@@ -20,10 +21,13 @@ __all__ = [
     "PlanOptions",
     "PlannedPoses",
     "SensitivityOptions",
+    "SimulateOptions",
+    "Simulation",
     "ViewOptions",
     "compensate",
     "load_targets",
     "plan_poses",
     "sensitivity",
+    "simulate",
     "view",
 ]
