@@ -9,11 +9,12 @@ import sys
 
 from ..calibration.files import check_calibration_set, load_calibration
 from ..units import MM_PER_M
+from ..workflow.updating import Comparison, largest
 from ._common import LOSSES, METHODS, Progress, add_json, add_limit_margin, note, reading_table, subparser
 from ._outputs import SET_RULE, load_data, shown
 from ._print import outlier_line, print_identifiability
 from ._trust import add_accept_untrusted
-from ._updating import Comparison, largest, run_update
+from ._updating import run_update
 
 
 def add(sub, common) -> None:

@@ -184,22 +184,11 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     table = as_table(robot)
     source = robot.source if isinstance(robot, RobotModel) else table.name
     offsets = np.asarray(o.target_offsets, dtype=float).reshape(-1, 3)
-    if o.missing > 0.0 and len(offsets) < 2:
-        raise InputError("needs 2 spheres or more (every pose keeps at least one sphere)", field="missing")
-    if o.n_outliers > n_poses:
-        raise InputError(f"{o.n_outliers} outlier poses but only {n_poses} identification poses", field="n_outliers")
+    _check_effects(o, n_poses, len(offsets))
     rng_errors, rng_poses, rng_noise, rng_effects = np.random.default_rng(o.seed).spawn(4)
     rng_missing, rng_outliers = rng_effects.spawn(2)
     nominal = MdhRobot.from_table(table, offsets[0])
-    try:
-        true, parameters, values = true_table(table, o.errors, rng=rng_errors)
-        q_sets = [sample_poses(table, n_poses, rng_poses, robot=nominal)]
-        if o.split:
-            q_sets.append(sample_poses(table, n_poses, rng_poses, robot=nominal))
-    except InputError as err:
-        raise MdhcalError(f"{source}: the errors do not fit the model: {err}") from err
-    except ValueError as err:  # the pose sampler cannot meet its constraints
-        raise MdhcalError(f"{source}: cannot simulate: {err}") from err
+    true, parameters, values, q_sets = _truth_and_poses(table, nominal, n_poses, o, (rng_errors, rng_poses), source)
     true_robot = nominal.with_table(true)
     if o.mass_factors is not None:
         true_robot = MdhRobot.from_table(with_mass_factors(true, o.mass_factors), offsets[0])
@@ -232,6 +221,29 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
         table,
         description,
     )
+
+
+def _check_effects(o: SimulateOptions, n_poses: int, n_spheres: int) -> None:
+    """Refuse cell effects that do not fit the cell (fields ``missing``, ``n_outliers``)."""
+    if o.missing > 0.0 and n_spheres < 2:
+        raise InputError("needs 2 spheres or more (every pose keeps at least one sphere)", field="missing")
+    if o.n_outliers > n_poses:
+        raise InputError(f"{o.n_outliers} outlier poses but only {n_poses} identification poses", field="n_outliers")
+
+
+def _truth_and_poses(table: MdhTable, nominal: MdhRobot, n_poses: int, o: SimulateOptions, rngs, source) -> tuple:
+    """(true table, its parameters, their values, the pose sets), from the errors and pose streams."""
+    rng_errors, rng_poses = rngs
+    try:
+        true, parameters, values = true_table(table, o.errors, rng=rng_errors)
+        q_sets = [sample_poses(table, n_poses, rng_poses, robot=nominal)]
+        if o.split:
+            q_sets.append(sample_poses(table, n_poses, rng_poses, robot=nominal))
+    except InputError as err:
+        raise MdhcalError(f"{source}: the errors do not fit the model: {err}") from err
+    except ValueError as err:  # the pose sampler cannot meet its constraints
+        raise MdhcalError(f"{source}: cannot simulate: {err}") from err
+    return true, parameters, values, q_sets
 
 
 def concatenate(first: MeasurementSet, second: MeasurementSet) -> MeasurementSet:
