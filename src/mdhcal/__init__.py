@@ -4,7 +4,7 @@ The data flow is the folder layout, one stage per subpackage; each stage
 imports only from the stages before it::
 
     model -> measurements -> identification -> calibration -> analysis
-          -> simulation -> report -> cli
+          -> simulation -> report -> workflow -> cli
 
 This module re-exports the names a script needs; everything else lives in its
 stage (``mdhcal.model``, ``mdhcal.identification``, ...).

@@ -18,9 +18,11 @@ from typing import TYPE_CHECKING
 
 from .._output_file import check_output_file, staged_output_file
 from .._runs import new_run_id, read_run_id
+from ..calibration import Calibration
 from ..calibration.evaluation import evaluate
 from ..exceptions import InputError
 from ..measurements import MeasurementSet
+from ..model.loading import RobotModel
 from ..report.calibration_scene import SceneSource, make_scene, scene_source, write_scene_html
 from ._inputs import as_calibration, with_overrides
 
@@ -69,6 +71,8 @@ def view(
     Args:
         calibration: A :class:`~mdhcal.calibration.Calibration` or the run :func:`mdhcal.calibrate` returns
             (:func:`mdhcal.calibration.evaluation.nominal_calibration` for the nominal model alone).
+            A run whose table came from the user's URDF draws that URDF and that URDF corrected,
+            as ``mdhcal identify`` does (unless ``nominal_urdf`` is given).
         data: The poses drawn, with their measured points; None: the home pose alone.
         html: The self-contained HTML file to write (atomically; an existing file only when mdhcal
             wrote it, or with ``force``; never a link or an input).
@@ -83,6 +87,7 @@ def view(
             beyond 100 m (field ``magnify``).
         OutputError: when ``html`` may not be replaced.
     """
+    model = _own_urdf_model(calibration)
     calibration = as_calibration(calibration)
     options = with_overrides(ViewOptions, options, overrides)
     inputs = () if data is None or not Path(data.source).is_file() else (data.source,)
@@ -93,9 +98,8 @@ def view(
     evaluation = evaluate(data, calibration) if data is not None else None
     row = None if options.pose is None or data is None else pose_row(options.pose, data)
     with tempfile.TemporaryDirectory(prefix="mdhcal-view-") as work:
-        scene = make_scene(
-            calibration, _source(options), data, evaluation, Path(work), start_row=row, magnify=options.magnify
-        )
+        source = _source(options) if model is None else _run_source(model, calibration, options, Path(work))
+        scene = make_scene(calibration, source, data, evaluation, Path(work), start_row=row, magnify=options.magnify)
     if path is not None:
         with staged_output_file(path) as tmp:
             write_scene_html(tmp, scene, run_id=new_run_id())
@@ -111,6 +115,28 @@ def _source(options: ViewOptions) -> SceneSource:
             source.nominal_urdf, source.corrected_urdf, source.base_frame, source.package_dirs, Path(nominal).parent
         )
     return source
+
+
+def _own_urdf_model(run: object) -> RobotModel | None:
+    """The model of a calibration run (its ``robot`` or ``model``) when its table came from the user's URDF."""
+    for name in ("robot", "model"):
+        model = getattr(run, name, None)
+        if isinstance(model, RobotModel) and model.extraction is not None:
+            return model
+    return None
+
+
+def _run_source(model: RobotModel, calibration: Calibration, options: ViewOptions, work: Path) -> SceneSource:
+    """The user's URDF and that URDF corrected (written into ``work``), as ``mdhcal identify`` draws them."""
+    if options.nominal_urdf is not None:
+        return _source(options)
+    corrected = options.corrected_urdf
+    if corrected is None:
+        corrected = work / "corrected.urdf"
+        corrected.write_text(model.corrected_urdf_text(calibration.corrected_table) or "", encoding="utf-8")
+    base = model.extraction.base_frame if model.extraction is not None else None
+    dirs = tuple(Path(p) for p in options.package_dirs)
+    return SceneSource(Path(model.source), Path(corrected), base, dirs, Path(model.source).parent)
 
 
 def pose_row(pose: str, data: MeasurementSet) -> int:
