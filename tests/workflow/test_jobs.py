@@ -128,3 +128,22 @@ def test_save_refuses_a_file_mdhcal_did_not_write(cell: Path, tmp_path: Path) ->
     assert mine.read_text(encoding="utf-8") == commands.csv_text()
     with pytest.raises(mdhcal.MdhcalError, match="no option max_correction_deg"):
         mdhcal.compensate(calibration, commands.targets, max_correction_deg=5.0)
+
+
+def test_a_run_from_the_users_urdf_draws_that_urdf_and_its_correction() -> None:
+    """A run (anything with ``calibration`` and ``robot``) whose table came from a URDF draws the user's robot."""
+    from types import SimpleNamespace
+
+    from mdhcal.calibration.evaluation import nominal_calibration
+
+    urdf = ROOT / "tests" / "data" / "tiago" / "tiago_48_schunk.urdf"
+    if not urdf.is_file():
+        pytest.skip("the TIAGo URDF is not in tests/data")
+    robot = mdhcal.model.load_robot(urdf, base_frame="base_footprint", tip_frame="wrist_ft_tool_link")
+    calibration = nominal_calibration(robot.table, np.zeros((1, 3)))
+    own = mdhcal.view(SimpleNamespace(calibration=calibration, robot=robot))
+    generated = mdhcal.view(calibration)
+    # the user's URDF has every link of the robot, the generated one the chain's alone
+    assert len(own.nominal.visuals) == len(own.corrected.visuals) > len(generated.nominal.visuals)
+    # a calibration that changes nothing: the corrected URDF places every visual where the nominal one does
+    np.testing.assert_allclose(own.corrected.placements, own.nominal.placements, atol=1e-9)
