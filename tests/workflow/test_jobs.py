@@ -147,3 +147,19 @@ def test_a_run_from_the_users_urdf_draws_that_urdf_and_its_correction() -> None:
     assert len(own.nominal.visuals) == len(own.corrected.visuals) > len(generated.nominal.visuals)
     # a calibration that changes nothing: the corrected URDF places every visual where the nominal one does
     np.testing.assert_allclose(own.corrected.placements, own.nominal.placements, atol=1e-9)
+
+
+def test_simulate_and_plan_poses_save_what_the_command_line_writes(tmp_path: Path) -> None:
+    robot = mdhcal.model.load_robot()
+    mdhcal.simulate(robot, 6, split=True, seed=5).save(tmp_path / "data.csv")
+    _cli("simulate", "--poses", 6, "--split", "--seed", 5, "-o", tmp_path / "cli-data.csv")
+    assert (tmp_path / "data.csv").read_bytes() == (tmp_path / "cli-data.csv").read_bytes()
+    plan = mdhcal.plan_poses(robot, 30, pool_size=300, seed=3, tracker_position=(-3.759, 1.368, 0.5))
+    assert plan.options.frame == "tracker" and plan.options.criterion == "d"
+    plan.save(tmp_path / "plan.csv")
+    tracker = ["--tracker-mm=-3759,1368,500"]
+    _cli("plan-poses", "--n", 30, "--pool", 300, "--seed", 3, *tracker, "-o", tmp_path / "cli-plan.csv")
+    assert (tmp_path / "plan.csv").read_bytes() == (tmp_path / "cli-plan.csv").read_bytes()
+    # the plan is a joint-target file: it reads back to the planned joint values
+    targets = mdhcal.load_targets(tmp_path / "plan.csv", robot)
+    np.testing.assert_allclose(targets.q, plan.plan.q, atol=1e-12)
