@@ -24,9 +24,10 @@ import time
 import numpy as np
 
 import mdhcal
-from mdhcal.cli._simulation import DEMO_TARGET_OFFSET_MM, simulate_data
+from mdhcal import simulate
 from mdhcal.model.compliance import SIMULATOR_COMPLIANCE
 from mdhcal.units import MM, MM_PER_M
+from mdhcal.workflow.simulating import DEMO_TARGET_OFFSET_MM
 
 FACTORS = (1.3, 0.7, 1.3, 0.7, 1.3, 0.7)
 COM_MM = (50.0, -30.0, 150.0)
@@ -41,7 +42,7 @@ def _per_payload_rmse_mm(outcome, validation) -> list[float]:
 
 
 def gravity_rows(model, seed: int, poses: int) -> dict[str, list[float]]:
-    simulation = simulate_data(
+    simulation = simulate(
         model,
         poses,
         seed=seed,
@@ -49,7 +50,7 @@ def gravity_rows(model, seed: int, poses: int) -> dict[str, list[float]]:
         payloads_kg=PAYLOADS,
         mass_factors=FACTORS,
         compliance=SIMULATOR_COMPLIANCE,
-        payload_com_mm=COM_MM,
+        payload_com=np.array(COM_MM) / MM_PER_M,
     )
     validation = simulation.data.split()[1]
     runs = {
@@ -68,7 +69,7 @@ def gravity_rows(model, seed: int, poses: int) -> dict[str, list[float]]:
 
 def scale_errors(model, seed: int, poses: int) -> list[float]:
     truth = {j: SCALE_PPM * 1e-6 for j in (1, 2, 3)}
-    simulation = simulate_data(model, poses, seed=seed, split=True, scale=truth)
+    simulation = simulate(model, poses, seed=seed, split=True, scale=truth)
     outcome = mdhcal.calibrate(model, simulation.data, params="kinematic,scale", target_offsets=OFFSETS)
     result = outcome.result
     return [result.value(f"s{j}") * 1e6 for j in range(1, 7)]

@@ -24,7 +24,18 @@ from .calibration import Calibration, corrected_joint_commands, evaluate, export
 from .calibration import export_urdf, update_calibration
 from .workflow import CalibrationOptions, calibrate, validate
 
+# the jobs (api-jobs): compensate, view, plan, simulate, update, demo
+from .workflow import compensate, load_targets, plan_poses, sensitivity, simulate, view  # options: mdhcal.workflow
+
 __all__ = [
+    # the jobs (api-jobs)
+    "compensate",
+    "load_targets",
+    "plan_poses",
+    "sensitivity",
+    "simulate",
+    "view",
+    # the stages
     "Calibration",
     "CalibrationOptions",
     "CompensationError",

@@ -7,7 +7,7 @@ import meshcat
 import numpy as np
 import pytest
 
-from mdhcal.cli._scene import SceneSource, make_scene
+from mdhcal.report.calibration_scene import SceneSource, make_scene
 from mdhcal.measurements import MeasurementSet
 from mdhcal.model.urdf_layout import table_urdf_text
 from mdhcal.model.visuals import load_visuals

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
+from dataclasses import replace
 
 import numpy as np
 
-from ..measurements.targets import load_targets, targets_csv
-from ..units import MM
-from ._analysis import run_plan
+from ..exceptions import MdhcalError, PoolTooSmall
+from ..units import DEG, MM
+from ..workflow.commands import load_targets
+from ..workflow.error_sensitivity import DEMO_TARGET_OFFSET_MM
+from ..workflow.planning import CRITERIA, PLANNED_MARK, PlanOptions, is_plan_file, plan_poses
 from ._common import (
     FRAMES,
     Progress,
@@ -24,47 +26,50 @@ from ._common import (
     subparser,
 )
 from ._model import OptionError
-from ._outputs import check_output, first_line, shown, write_output
-from ._simulation import DEMO_TARGET_OFFSET_MM
+from ._outputs import check_output, shown, write_output
 
-PLANNED_MARK = "planned by mdhcal"
-CRITERIA = ("d", "o1", "rmse")
+_OFFSET = ", ".join(f"{v:g}" for v in DEMO_TARGET_OFFSET_MM)
+_DESCRIPTION = (
+    "Draw a pool of measurable candidate poses (inside the joint limits, away from singularities, no "
+    "self-collision or floor contact, and with --tracker-mm the sphere facing the tracker, within "
+    "--acceptance-deg, in its line of sight, and away from singularities), then choose the N that maximise an "
+    "observability index of the identifiable parameters, or (--criterion rmse) that minimise the predicted "
+    "validation RMSE at the working poses (greedy start, then exchanges). Prints the D and O1 indices, the "
+    "condition number, the predicted validation RMSE and the least flange dexterity of the chosen set against "
+    "a random set of the same size from the same pool."
+)
+_EPILOG = (
+    "output CSV (a joint-target file): '#' comment lines, then the header pose,q1_deg,...,q6_deg and\n"
+    "one row per pose (ids M001, M002, ...). 'mdhcal compensate --targets' reads it as it is; after\n"
+    "measuring, add the columns x_mm, y_mm, z_mm (x1_mm, y1_mm, z1_mm, x2_mm, ... for several spheres)\n"
+    "and, for tracker-frame points, a '# frame: tracker' line: it is then a measurement CSV for\n"
+    "'mdhcal identify'. The comment lines record the plan; they do not set the sphere offset.\n\n"
+    "criteria: d = log det(J^T J) (D-optimal), o1 = det(J^T J)^(1/2F) / sqrt(N) (Borm & Menq); for a\n"
+    "fixed N they choose the same poses. J is the identification Jacobian with columns scaled by the\n"
+    "pool's RMS, over the F parameters the pool can separate (kinematic errors, and the tracker\n"
+    "transform and sphere offsets where identify will estimate them).\n"
+    "rmse (the test-pose criterion of Klimchik et al.): the expected validation RMSE per axis at the\n"
+    "working poses, sqrt(trace(J_W C J_W^T) / (3 M_W)), C = sigma^2 (J^T J + prior)^-1 the parameter\n"
+    "covariance identify will report; the tracker transform is a nuisance (J_W has no column for it).\n"
+    "--working FILE: the poses that matter (a joint-target CSV: q1_deg..q6_deg, like --targets of\n"
+    "compensate; it implies --criterion rmse); without it, --working-poses poses drawn from the\n"
+    "workspace. Every criterion keeps away from singularities: the smallest singular value of the\n"
+    "flange Jacobian (linear rows divided by the reach, 2.96 m for the shipped arm) is at least 0.03.\n"
+    f"--target-offset-mm: the sphere(s) of the plan (default {_OFFSET}); the facing check uses the first.\n"
+    "--frame tracker (default with --tracker-mm): the tracker-to-base transform is identified with\n"
+    "the errors, so its six columns are planned for too.\n\n"
+    "example: mdhcal plan-poses --n 50 --tracker-mm -3759,1368,500 -o poses.csv"
+)
 
 
 def add(sub, common) -> None:
-    offset = ", ".join(f"{v:g}" for v in DEMO_TARGET_OFFSET_MM)
     p = subparser(
         sub,
         common,
         "plan-poses",
         "plan the measurement poses (D-optimal, or for the least error at the working poses)",
-        "Draw a pool of measurable candidate poses (inside the joint limits, away from singularities, no "
-        "self-collision or floor contact, and with --tracker-mm the sphere facing the tracker, within "
-        "--acceptance-deg, in its line of sight, and away from singularities), then choose the N that maximise an "
-        "observability index of the identifiable parameters, or (--criterion rmse) that minimise the predicted "
-        "validation RMSE at the working poses (greedy start, then exchanges). Prints the D and O1 indices, the "
-        "condition number, the predicted validation RMSE and the least flange dexterity of the chosen set against "
-        "a random set of the same size from the same pool.",
-        "output CSV (a joint-target file): '#' comment lines, then the header pose,q1_deg,...,q6_deg and\n"
-        "one row per pose (ids M001, M002, ...). 'mdhcal compensate --targets' reads it as it is; after\n"
-        "measuring, add the columns x_mm, y_mm, z_mm (x1_mm, y1_mm, z1_mm, x2_mm, ... for several spheres)\n"
-        "and, for tracker-frame points, a '# frame: tracker' line: it is then a measurement CSV for\n"
-        "'mdhcal identify'. The comment lines record the plan; they do not set the sphere offset.\n\n"
-        "criteria: d = log det(J^T J) (D-optimal), o1 = det(J^T J)^(1/2F) / sqrt(N) (Borm & Menq); for a\n"
-        "fixed N they choose the same poses. J is the identification Jacobian with columns scaled by the\n"
-        "pool's RMS, over the F parameters the pool can separate (kinematic errors, and the tracker\n"
-        "transform and sphere offsets where identify will estimate them).\n"
-        "rmse (the test-pose criterion of Klimchik et al.): the expected validation RMSE per axis at the\n"
-        "working poses, sqrt(trace(J_W C J_W^T) / (3 M_W)), C = sigma^2 (J^T J + prior)^-1 the parameter\n"
-        "covariance identify will report; the tracker transform is a nuisance (J_W has no column for it).\n"
-        "--working FILE: the poses that matter (a joint-target CSV: q1_deg..q6_deg, like --targets of\n"
-        "compensate; it implies --criterion rmse); without it, --working-poses poses drawn from the\n"
-        "workspace. Every criterion keeps away from singularities: the smallest singular value of the\n"
-        "flange Jacobian (linear rows divided by the reach, 2.96 m for the shipped arm) is at least 0.03.\n"
-        f"--target-offset-mm: the sphere(s) of the plan (default {offset}); the facing check uses the first.\n"
-        "--frame tracker (default with --tracker-mm): the tracker-to-base transform is identified with\n"
-        "the errors, so its six columns are planned for too.\n\n"
-        "example: mdhcal plan-poses --n 50 --tracker-mm -3759,1368,500 -o poses.csv",
+        _DESCRIPTION,
+        _EPILOG,
     )
     p.add_argument("--n", dest="n_poses", metavar="N", type=positive_int, required=True, help="number of poses")
     p.add_argument("--tracker-mm", metavar="X,Y,Z", type=mm_triple, help="tracker head in the base frame [mm]")
@@ -94,7 +99,7 @@ def add(sub, common) -> None:
     )
     p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of the pool and the search (default 0)")
     p.add_argument("--frame", choices=FRAMES, help="frame the points will be measured in (see below)")
-    add_offset(p, f"default {offset}")
+    add_offset(p, f"default {_OFFSET}")
     p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
     p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not plan it")
     add_model(p)
@@ -104,66 +109,44 @@ def add(sub, common) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.n_poses > args.pool:
         raise OptionError("--n", f"cannot choose {args.n_poses} poses from a pool of {args.pool}")
-    rules = {"mine": _is_planned, "what": "planned by mdhcal", "force": args.force}
+    rules = {"mine": is_plan_file, "what": PLANNED_MARK, "force": args.force}
     check_output(args.output, **rules)  # before the work
     model = load_model_noted(args.model)
-    criterion = args.criterion or ("rmse" if args.working else "d")
-    working = None if args.working is None else load_targets(args.working, model.table).q
+    working = None if args.working is None else load_targets(args.working, model.table, check_limits=True).q
     offsets_mm = np.array(args.target_offset_mm or [DEMO_TARGET_OFFSET_MM], dtype=float)
-    frame = args.frame or ("tracker" if args.tracker_mm else "base")
     tracker = None if args.tracker_mm is None else np.array(args.tracker_mm) * MM
+    options = PlanOptions(
+        args.pool, args.criterion, args.seed, tracker, args.acceptance_deg * DEG, offsets_mm * MM, args.frame
+    )
+    options = replace(options, working=working, working_source=args.working, n_working=args.working_poses)
     steps = Progress(3, not args.quiet)
     steps(f"drawing {args.pool} candidate poses{' the tracker can see' if tracker is not None else ''}")
-    outcome = run_plan(
-        model.table,
-        args.n_poses,
-        pool_size=args.pool,
-        criterion=criterion,
-        seed=args.seed,
-        tracker_position=tracker,
-        acceptance_deg=args.acceptance_deg,
-        target_offsets=offsets_mm * MM,
-        frame=frame,
-        progress=_percent(steps, args.n_poses, not args.quiet),
-        working=working,
-        n_working=args.working_poses,
-        sigma=args.sigma_mm * MM,
-    )
-    plan = outcome.plan
+    try:
+        planned = plan_poses(
+            model, args.n_poses, options=replace(options, sigma=args.sigma_mm * MM), progress=_percent(steps, args)
+        )
+    except PoolTooSmall as err:
+        raise MdhcalError(
+            f"cannot plan {args.n_poses} poses: {err} (--tracker-mm, --acceptance-deg, or a smaller --pool)"
+        ) from err
+    plan, options = planned.plan, planned.options
     steps(f"writing {shown(args.output)}")
-    spheres = "; ".join("(" + ", ".join(f"{v:g}" for v in row) + ")" for row in offsets_mm)
-    where = "no tracker check" if tracker is None else f"tracker at ({', '.join(f'{v:g}' for v in args.tracker_mm)}) mm"
-    comments = [
-        f"{PLANNED_MARK}: {args.n_poses} of {outcome.pool_size} candidate poses, criterion {criterion}, "
-        f"seed {args.seed}, model {model.table.name}, {frame} frame, {where}",
-        f"planned for sphere(s) at {spheres} mm in the flange frame",
-        f"D = {plan.log_det:.6g}, O1 = {plan.o1:.6g}, condition number {plan.condition_number:.6g}; predicted "
-        f"validation RMSE {plan.predicted_rmse / MM:.6g} mm per axis at {_working_text(args, outcome)} "
-        f"(sigma {args.sigma_mm:g} mm); least flange dexterity {plan.dexterity:.3g}",
-    ]
-    output = write_output(args.output, targets_csv(model.table, plan.q, outcome.pose_ids, comments), **rules)
+    output = write_output(args.output, planned.csv_text(), **rules)
     info = sys.stderr if output is None else sys.stdout  # with '-o -' stdout holds the CSV alone
     print(
         f"wrote {'the CSV to standard output' if output is None else output}: {args.n_poses} poses chosen from "
-        f"{outcome.pool_size} candidates (criterion {criterion}, seed {args.seed}, {frame} frame)",
+        f"{planned.pool_size} candidates (criterion {options.criterion}, seed {args.seed}, {options.frame} frame)",
         file=info,
     )
     held = f"; not separable by the pool, left out: {', '.join(plan.held)}" if plan.held else ""
     print(f"scored {len(plan.parameters)} identifiable parameters{held}", file=info)
-    _print_scores(plan, outcome.random_scores, info)
+    _print_scores(plan, planned.random_scores, info)
     print(
-        f"predicted at {_working_text(args, outcome)}, tracker sigma {args.sigma_mm:g} mm; the comprehensive "
+        f"predicted at {planned.working_text()}, tracker sigma {args.sigma_mm:g} mm; the comprehensive "
         f"RMSE (identify's validation RMSE) is sqrt(3) times the per-axis one",
         file=info,
     )
     return 0
-
-
-def _working_text(args: argparse.Namespace, outcome) -> str:
-    """``the 40 working poses of cell.csv`` or ``200 workspace poses (seed 0)``."""
-    if args.working is not None:
-        return f"the {outcome.n_working} working poses of {args.working}"
-    return f"{outcome.n_working} workspace poses (seed {args.seed})"
 
 
 def _acceptance(text: str) -> float:
@@ -174,12 +157,9 @@ def _acceptance(text: str) -> float:
     return value
 
 
-def _is_planned(path: Path) -> bool:
-    return PLANNED_MARK in first_line(path)
-
-
-def _percent(steps: Progress, n_poses: int, enabled: bool):
-    steps(f"choosing {n_poses} poses (greedy start, then exchanges)")
+def _percent(steps: Progress, args: argparse.Namespace):
+    steps(f"choosing {args.n_poses} poses (greedy start, then exchanges)")
+    enabled = not args.quiet
     shown = [0]
 
     def report(fraction: float) -> None:

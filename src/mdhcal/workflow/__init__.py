@@ -15,18 +15,23 @@ from __future__ import annotations
 
 from ._inputs import as_calibration
 from .calibrating import LOSSES, METHODS, SELECTIONS, CalibrationOptions, calibrate
-from .reports import (
+from .commands import Commands, CompensateOptions, compensate, load_targets
+from .error_sensitivity import (
+    SensitivityOptions,
     paper_claim_sentence,
-    report_source,
+    sensitivity,
     sensitivity_report_html,
     workspace_sensitivity,
-    write_identification_report,
 )
+from .planning import PlannedPoses, PlanOptions, plan_poses
+from .reports import report_source, write_identification_report
 from .run import OUTPUT_NAMES, CalibrationRun, corrected_urdf_text
 from .selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
 from .sets import prepare_set, replaced_notes, write_set
+from .simulating import SimulateOptions, Simulation, simulate
 from .trust import located, needs_tracker_frame, refuse_impossible_points, refuse_untrusted
 from .validating import ROWS, Validation, select_rows, validate
+from .viewing import ViewOptions, view
 
 __all__ = [
     "DEFAULT_FOLDS",
@@ -38,24 +43,38 @@ __all__ = [
     "SELECTIONS",
     "CalibrationOptions",
     "CalibrationRun",
+    "Commands",
+    "CompensateOptions",
+    "PlanOptions",
+    "PlannedPoses",
+    "SensitivityOptions",
+    "SimulateOptions",
+    "Simulation",
     "Validation",
+    "ViewOptions",
     "as_calibration",
     "calibrate",
     "choice_record",
     "choose_parameters",
+    "compensate",
     "corrected_urdf_text",
     "extrapolation_text",
+    "load_targets",
     "located",
     "needs_tracker_frame",
     "paper_claim_sentence",
+    "plan_poses",
     "prepare_set",
     "refuse_impossible_points",
     "refuse_untrusted",
     "replaced_notes",
     "report_source",
     "select_rows",
+    "sensitivity",
     "sensitivity_report_html",
+    "simulate",
     "validate",
+    "view",
     "workspace_sensitivity",
     "write_identification_report",
     "write_set",
