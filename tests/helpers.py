@@ -1,4 +1,4 @@
-"""Shared test helpers: repository paths, example-robot-data URDFs, random tables and joint values.
+"""Shared test helpers: repository paths, the command line in a test, example-robot-data URDFs, random tables.
 
 Fixtures live in ``conftest.py`` (which may call these); tests import helpers
 from here, never from ``conftest``.
@@ -6,6 +6,12 @@ from here, never from ``conftest``.
 
 from __future__ import annotations
 
+import contextlib
+import io
+import re
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
 from dataclasses import fields, is_dataclass, replace
 from importlib.metadata import distribution
 from pathlib import Path
@@ -14,8 +20,57 @@ import numpy as np
 import pytest
 
 from mdhcal import MdhTable
+from mdhcal.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
+# Heavy to import, and needed only by some commands: imported inside the functions that use them.
+HEAVY = ("yourdfpy", "trimesh", "matplotlib", "meshcat", "scipy.stats")
+
+
+# --- the command line in a test: exit code, one error line, the state of an output folder -------------------------
+
+
+def run(*argv: object) -> tuple[int, str, str]:
+    """main(argv) with stdout and stderr captured: (exit code, stdout, stderr)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(a) for a in argv])
+    return code, out.getvalue(), err.getvalue()
+
+
+def one_error_line(err: str, *fragments: str) -> str:
+    """The one ``mdhcal: error:`` line of ``err``, short, no internal error, holding every fragment."""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    line = lines[0]
+    assert line.startswith("mdhcal: error: ") and "internal error" not in line and "Traceback" not in err, err
+    assert len(line) < 400, f"{len(line)} characters"
+    for fragment in fragments:
+        assert fragment in line, (fragment, line)
+    return line
+
+
+def snapshot(folder: Path) -> dict[str, bytes]:
+    """Every file under ``folder`` with its bytes ({} when there is no folder)."""
+    if not folder.exists():
+        return {}
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def modules_loaded(code: str, *names: str, cwd: Path | None = None) -> list[str]:
+    """The ``names`` that are in ``sys.modules`` after running ``code`` in a fresh interpreter."""
+    probe = f"{code}\nimport sys\nprint(' '.join(m for m in {names!r} if m in sys.modules))"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=cwd, timeout=120)
+    assert done.returncode == 0, done.stderr
+    return done.stdout.split()
+
+
+def svg_charts(page: str) -> list[ET.Element]:
+    """The HTML page's inline SVG charts, parsed (each must be well-formed XML)."""
+    return [ET.fromstring(text) for text in re.findall(r'<svg class="chart.*?</svg>', page, re.S)]
+
+
+# --- robots, tables and joint values ---------------------------------------------------------------------------------
 
 
 def example_robot_urdf(relative: str) -> Path:

@@ -14,7 +14,8 @@ from mdhcal.cli._analysis import run_plan
 from mdhcal.measurements.targets import load_targets, targets_csv
 from mdhcal.simulation import sample_poses
 from mdhcal.units import MM
-from tests.faults._cli import one_error_line, run
+
+from ..helpers import one_error_line, run
 
 OFFSET = np.array([0.060, 0.040, 0.100])  # [m] the default sphere of plan-poses
 

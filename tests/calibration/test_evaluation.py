@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 from pathlib import Path
 
@@ -12,20 +10,14 @@ import numpy as np
 from mdhcal import MdhRobot, MdhTable
 from mdhcal.calibration.evaluation import evaluate
 from mdhcal.calibration.files import Calibration
-from mdhcal.cli import main
 from mdhcal.identification.jacobian import predict_points
 from mdhcal.identification.problem import build_identification_problem, rigid_fit
 from mdhcal.identification.result import identify
 from mdhcal.simulation import in_tracker_frame, sample_poses, simulate_measurements, tracker_transform, true_table
 
+from ..helpers import run
+
 OFFSET = np.array([[0.06, 0.04, 0.1]])
-
-
-def _run(*argv: object) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main([str(a) for a in argv])
-    return code, out.getvalue(), err.getvalue()
 
 
 def _flat(metrics: dict, prefix: str = "") -> dict[str, float]:
@@ -61,14 +53,14 @@ def test_before_with_known_offsets_is_the_rigid_fit_of_the_nominal_model(table: 
 
 def test_validate_on_the_identification_poses_gives_identify_before(tmp_path: Path) -> None:
     data, out = tmp_path / "tracker.csv", tmp_path / "calib"
-    assert _run("simulate", "--poses", 25, "--frame", "tracker", "--spheres", 2, "--seed", 3, "-o", data, "-q")[0] == 0
-    code, stdout, err = _run(
+    assert run("simulate", "--poses", 25, "--frame", "tracker", "--spheres", 2, "--seed", 3, "-o", data, "-q")[0] == 0
+    code, stdout, err = run(
         "identify", "--data", data, "--out", out, "--identify-targets", "--json", "-q", "--no-report"
     )
     assert code == 0, err
     identified = json.loads(stdout)
     assert {"base_tx", "target1_x", "target2_z"} <= set(identified["parameters"])  # registration and offsets fitted
-    code, stdout, err = _run("validate", "--calibration", out / "calibration.yaml", "--data", data, "--json")
+    code, stdout, err = run("validate", "--calibration", out / "calibration.yaml", "--data", data, "--json")
     assert code == 0, err
     validated = json.loads(stdout)
     before, expected = _flat(validated["before"]), _flat(identified["before"])

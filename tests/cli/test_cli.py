@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import contextlib
 import csv
-import io
 import json
 import re
 import shutil
@@ -19,7 +17,7 @@ import pytest
 from mdhcal import MdhRobot, default_model_path, load_default_table
 from mdhcal._runs import mark_markup, read_run_id
 from mdhcal.calibration.files import corrected_urdf, load_calibration
-from mdhcal.cli import build_parser, main
+from mdhcal.cli import build_parser
 from mdhcal.cli._files import SIMULATED_MARK, concatenate
 from mdhcal.cli._model import OptionError, select_parameters
 from mdhcal.identification.jacobian import predict_points
@@ -29,16 +27,10 @@ from mdhcal.model.urdf import urdf_to_string
 from mdhcal.simulation import in_tracker_frame, simulate_experiment, tracker_transform
 from mdhcal.units import MM
 
+from ..helpers import run
+
 COMMANDS = ("demo", "simulate", "identify", "validate", "update", "compensate", "sensitivity", "plan-poses", "view")
 OFFSET_M = np.array([0.06, 0.04, 0.1])  # the simulator's default sphere offset
-
-
-def run(*argv: str) -> tuple[int, str, str]:
-    """main(argv) with stdout and stderr captured: (exit code, stdout, stderr)."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main([str(a) for a in argv])
-    return code, out.getvalue(), err.getvalue()
 
 
 def assert_one_line_error(err: str, *fragments: str) -> None:

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import contextlib
 import csv
-import io
 import json
 import re
 import shutil
@@ -19,6 +17,7 @@ from mdhcal.calibration.files import load_calibration
 from mdhcal.cli import main
 
 from .. import tiago as tiago_data
+from ..helpers import run
 
 FRAMES = ["--base-frame", tiago_data.BASE_FRAME, "--tip-frame", tiago_data.TIP_FRAME]
 
@@ -35,10 +34,9 @@ def _prepare(tmp_path):
 
 def _json_of(argv: list[str]) -> dict:
     """main(argv) with --json: its stdout, parsed."""
-    stdout = io.StringIO()
-    with contextlib.redirect_stdout(stdout):
-        assert main([*argv, "--json"]) == 0
-    return json.loads(stdout.getvalue())
+    code, out, err = run(*argv, "--json")
+    assert code == 0, err
+    return json.loads(out)
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from mdhcal.calibration.files import load_calibration
-from tests.cli.test_cli import run
+
+from ..helpers import run
 
 MASSES = "1.3,0.7,1.3,0.7,1.3,0.7"
 

@@ -16,7 +16,7 @@ from mdhcal.resources import load_default_table
 from mdhcal.simulation import simulate_measurements, true_table
 from mdhcal.units import DEG, MM_PER_M
 
-from .test_cli import run
+from ..helpers import run
 
 FAMILIES = ("geometric", "geometric + gravity", "geometric + scale", "geometric + gravity + scale")
 
@@ -78,6 +78,7 @@ def test_the_chosen_model_is_identified_and_its_cv_estimate_recorded(selected) -
     assert calibration.identification.cross_validation.predicted_rmse * MM_PER_M == pytest.approx(predicted)
 
 
+@pytest.mark.slow  # over 10 s: run by .ci/run after the README's command
 def test_a_seed_gives_the_same_choice_again(data, selected, tmp_path: Path) -> None:
     _, payload, _ = selected
     code, stdout, _ = run(

@@ -62,6 +62,7 @@ def test_registration_only_and_offsets_are_worse(tiago) -> None:
     assert rmse["registration only"] > rmse["joint offsets"] > rmse["cross-validated MD-H subset"]
 
 
+@pytest.mark.slow  # over 10 s: run by .ci/run after the README's command
 def test_identify_select_cv_through_the_cli(tiago, tmp_path: Path) -> None:
     """``mdhcal identify --select cv`` on the 11-30 CSV keeps a few gravity columns; scored on marker BL of 11-26."""
     import json
@@ -70,7 +71,7 @@ def test_identify_select_cv_through_the_cli(tiago, tmp_path: Path) -> None:
     from mdhcal.identification.cross_validation import gravity_joints
     from mdhcal.units import MM
 
-    from .test_cli import run
+    from ..helpers import run
 
     extraction, robot, train, check = tiago
     # the torso lifts along gravity and arm_1 turns about it: the gravity candidates are arm_2 to arm_7

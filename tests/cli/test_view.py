@@ -14,7 +14,7 @@ import umsgpack
 from mdhcal import default_model_path
 from mdhcal.report._scene_overlay import OVERLAY_MARK
 
-from .test_cli import run
+from ..helpers import run
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from ._cli import run
+from ..helpers import run
 
 
 @pytest.fixture(scope="module")

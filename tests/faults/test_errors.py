@@ -17,8 +17,7 @@ import pytest
 from mdhcal import default_model_path
 from mdhcal._yaml import dump_yaml, parse_yaml
 
-from ..helpers import ROOT
-from ._cli import one_error_line, run, snapshot
+from ..helpers import ROOT, one_error_line, run, snapshot
 
 KR210_URDF = ROOT / "urdf" / "kr210_r2700.urdf"
 URDF_CHAIN = ("--base-frame", "base_link", "--tip-frame", "flange")

@@ -14,7 +14,7 @@ import pytest
 
 from mdhcal import default_model_path
 
-from ._cli import one_error_line, run, snapshot
+from ..helpers import one_error_line, run, snapshot
 
 # --- encodings ---------------------------------------------------------------------------------------------------
 

@@ -25,7 +25,7 @@ import pytest
 import mdhcal
 from mdhcal.calibration.files import load_calibration
 
-from ._cli import one_error_line, run, snapshot
+from ..helpers import one_error_line, run, snapshot
 
 SET = ("calibration.yaml", "corrected.mdh.yaml", "corrected.urdf", "report.html")
 DEMO_SET = (*SET, "data.csv", "scene.html", "true_errors.yaml")

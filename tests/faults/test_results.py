@@ -24,7 +24,7 @@ from mdhcal.model.mdh_yaml import load_mdh_yaml
 from mdhcal.model.robot import MdhRobot
 from mdhcal.simulation import sample_poses, simulate_measurements, true_table
 
-from ._cli import one_error_line, run, snapshot
+from ..helpers import one_error_line, run, snapshot
 
 OFFSET_M = (0.06, 0.04, 0.1)  # the sphere simulate puts on the flange by default
 TABLE = load_mdh_yaml(default_model_path())

@@ -29,7 +29,7 @@ from mdhcal.exceptions import InputError, ModelError
 from mdhcal.resources import DATA_DIR
 
 from .. import tiago as tiago_data
-from ._cli import one_error_line, run, snapshot
+from ..helpers import one_error_line, run, snapshot
 
 SRC = Path(mdhcal.__file__).resolve().parents[1]
 FRAMES = ("--base-frame", tiago_data.BASE_FRAME, "--tip-frame", tiago_data.TIP_FRAME)

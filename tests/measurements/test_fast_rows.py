@@ -17,8 +17,8 @@ from mdhcal.measurements.reader import read_measurements
 from mdhcal.model.joints import JointMap
 
 from ..helpers import assert_same_to_the_bit
-from .test_measurements import BASE
-from .test_measurements import FAILURES as TEST_MEASUREMENTS_FAILURES
+from .csv_cases import BASE
+from .csv_cases import FAILURES as TEST_MEASUREMENTS_FAILURES
 
 SOURCE = Path("poses.csv")
 HEADER = "pose,set,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,x_mm,y_mm,z_mm,sigma_mm"

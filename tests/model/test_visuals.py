@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +17,7 @@ from mdhcal.model.packages import find_package_dirs, installed_robot_dirs
 from mdhcal.model.visuals import load_visuals, magnified_placements
 
 from .. import tiago as tiago_data
-from ..helpers import ROOT, example_robot_urdf, perturbed_table, random_configurations
+from ..helpers import ROOT, example_robot_urdf, perturbed_table, random_configurations, run
 
 KR210 = ROOT / "urdf" / "kr210_r2700.urdf"
 
@@ -93,12 +91,9 @@ def test_kr210_placements_are_pinocchios_geometry_placements(table: MdhTable, rn
 @pytest.fixture(scope="module")
 def calibration(tmp_path_factory) -> Path:
     """The output folder of ``mdhcal identify`` on a small simulated set."""
-    from mdhcal.cli import main
-
     work = tmp_path_factory.mktemp("identify")
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-        assert main(["simulate", "--poses", "12", "--seed", "3", "-o", str(work / "data.csv"), "-q"]) == 0
-        assert main(["identify", "--data", str(work / "data.csv"), "--out", str(work / "calib"), "--no-report"]) == 0
+    assert run("simulate", "--poses", "12", "--seed", "3", "-o", work / "data.csv", "-q")[0] == 0
+    assert run("identify", "--data", work / "data.csv", "--out", work / "calib", "--no-report")[0] == 0
     return work / "calib"
 
 

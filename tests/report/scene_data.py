@@ -1,4 +1,4 @@
-"""Test helper: meshcat scenes of the shipped arm (generated URDFs) and of TIAGo (its own URDF and meshes).
+"""Test harness: meshcat scenes of the shipped arm (generated URDFs) and of TIAGo (its own URDF and meshes).
 
 Both draw a nominal URDF file and a corrected one (random MD-H errors of
 ``tests.helpers.perturbed_table``) through :func:`mdhcal.model.visuals.load_visuals`,
@@ -8,6 +8,8 @@ independent of the scene): measured = corrected + noise.
 
 from __future__ import annotations
 
+import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -121,3 +123,31 @@ def tiago_scene(work: Path, n: int = 12) -> tuple[Scene, dict]:
         notes=arms[1].notes,
     )
     return scene, {"visuals": arms, "q": qs}
+
+
+class Recorder:
+    """A meshcat window that keeps the lowered commands instead of sending them."""
+
+    def __init__(self) -> None:
+        self.commands: list[dict] = []
+
+    def send(self, command: object) -> None:
+        self.commands.append(command.lower())
+
+    def last(self, kind: str, path: str) -> dict:
+        found = [c for c in self.commands if c["type"] == kind and c["path"] == path]
+        assert found, f"no {kind} at {path}"
+        return found[-1]
+
+    def paths(self, kind: str, prefix: str) -> set[str]:
+        return {c["path"] for c in self.commands if c["type"] == kind and c["path"].startswith(prefix)}
+
+    def transform(self, path: str) -> np.ndarray:
+        return np.array(self.last("set_transform", path)["matrix"]).reshape(4, 4).T  # meshcat sends column-major
+
+
+def overlay_data(overlay: str) -> dict:
+    """The scene data (poses, errors, camera) that the overlay page carries as JSON."""
+    found = re.search(r'<script type="application/json" id="mdhcal-scene-data">(.*?)</script>', overlay, re.S)
+    assert found
+    return json.loads(found.group(1).replace("<\\/", "</"))

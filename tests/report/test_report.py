@@ -16,6 +16,8 @@ from mdhcal.report._charts import MAX_BARS, _Evaluation, pose_bins, pose_chart
 from mdhcal.report.html import write_report
 from mdhcal.simulation import simulate_experiment
 
+from ..helpers import svg_charts
+
 OUTLIERS = [("V007", 0.052), ("V031", 0.047)]
 
 
@@ -105,13 +107,8 @@ def test_parameters_identifiability_and_tables_appear(run, report: str) -> None:
     assert f"<td class=num>{rmse_after * 1e3:.3f}</td>" in tables
 
 
-def charts(page: str) -> list[ET.Element]:
-    """The page's inline SVG charts, parsed (each must be well-formed XML)."""
-    return [ET.fromstring(text) for text in re.findall(r'<svg class="chart.*?</svg>', page, re.S)]
-
-
 def test_charts_are_inline_svg_with_their_marks(run, report: str) -> None:
-    found = {chart.get("class").split()[1]: chart for chart in charts(report)}
+    found = {chart.get("class").split()[1]: chart for chart in svg_charts(report)}
     assert set(found) == {"poses", "axes", "convergence", "singular"}
     assert "data:image" not in report
     for chart in found.values():
@@ -205,7 +202,7 @@ def test_many_pose_rows_are_binned_not_one_bar_each(run, tmp_path) -> None:
     page = path.read_text(encoding="utf-8")
     poses = _element(page, "poses")
     assert "at the 1000 validation pose rows" in poses and "<b>binned</b>" in poses and f"more than {MAX_BARS}" in poses
-    assert len(charts(page)) == 4
+    assert len(svg_charts(page)) == 4
     for rows, bars in ((1000, 0), (MAX_BARS + 1, 0), (MAX_BARS, 2 * MAX_BARS), (50, 100)):
         chart = ET.fromstring(pose_chart(_view(before[:rows], after[:rows]), 1e-5, {"V0010"}))
         rects = [r for r in chart.iter("rect") if (r.get("class") or "").startswith("bar")]

@@ -5,7 +5,6 @@ recomputed here with numpy from the files."""
 
 from __future__ import annotations
 
-import contextlib
 import datetime as dt
 import hashlib
 import io
@@ -20,7 +19,6 @@ import pytest
 from mdhcal import MdhRobot, default_model_path, load_default_table
 from mdhcal._version import __version__
 from mdhcal.calibration.files import load_calibration
-from mdhcal.cli import main
 from mdhcal.identification.jacobian import predict_points
 from mdhcal.identification.metrics import compute_metrics
 from mdhcal.measurements import load_measurements
@@ -29,17 +27,15 @@ from mdhcal.report.html import write_report
 from mdhcal.units import MM
 
 from ..chromium import page_metrics
-from .test_report import charts
+from ..helpers import HEAVY, modules_loaded, run, svg_charts
 
 FIT_POSES, FIT_SPHERES = 110, 3  # 330 rows: more than MAX_BARS only because of the spheres
 
 
 def _cli(*argv: object) -> str:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(["-q", *map(str, argv)])
-    assert code == 0, err.getvalue()
-    return out.getvalue()
+    code, out, err = run("-q", *argv)
+    assert code == 0, err
+    return out
 
 
 @pytest.fixture(scope="module")
@@ -131,7 +127,7 @@ def test_numbers_match_numpy_on_the_files(demo: Path) -> None:
     per_axis = [float(v) for v in re.findall(r"[0-9.]+(?=</td>)", row.group(1))]
     expected = [*np.sqrt(np.mean(after**2, axis=0)) / MM, rmse[1]]
     np.testing.assert_allclose(per_axis, expected, atol=0.0005 + 1e-9)
-    poses = next(c for c in charts(page) if "poses" in c.get("class"))
+    poses = next(c for c in svg_charts(page) if "poses" in c.get("class"))
     tips = [r.find("title").text for r in poses.iter("rect") if r.get("class") == "bar after"]
     shown = [float(t.split()[-2]) for t in tips]
     np.testing.assert_allclose(shown, np.linalg.norm(after, axis=1) / MM, atol=0.00005 + 1e-9)
@@ -164,14 +160,14 @@ def test_headline_colour_is_green_only_for_a_validated_gain(demo: Path, fit: Pat
 def test_per_pose_chart_is_binned_with_several_spheres(demo: Path, fit: Path) -> None:
     rows = FIT_POSES * FIT_SPHERES
     assert FIT_POSES < MAX_BARS < rows
-    poses = next(c for c in charts(_page(fit)) if "poses" in c.get("class"))
+    poses = next(c for c in svg_charts(_page(fit)) if "poses" in c.get("class"))
     assert not [r for r in poses.iter("rect") if (r.get("class") or "").startswith("bar")]
     bins = [g for g in poses.iter("g") if g.get("class") == "bin after"]
     assert 10 <= len(bins) <= 100
     covered = [re.match(r"rows (\d+)-(\d+)", g.find("title").text).groups() for g in bins]
     assert covered[0][0] == "1" and covered[-1][1] == str(rows)  # every pose x sphere row, in bins
     assert f"at the {rows} identification pose rows" in _element(_page(fit), "poses")
-    demo_poses = next(c for c in charts(_page(demo)) if "poses" in c.get("class"))
+    demo_poses = next(c for c in svg_charts(_page(demo)) if "poses" in c.get("class"))
     assert len([r for r in demo_poses.iter("rect") if r.get("class") == "bar after"]) == 50
 
 
@@ -220,12 +216,10 @@ def test_untrusted_warning_comes_first_and_the_headline_says_so(tmp_path: Path) 
 
 def test_identify_with_its_report_loads_no_matplotlib(tmp_path: Path) -> None:
     """The report's cost is bounded by what it imports (scripts/bench_report.py times it): no plotting library."""
-    from ..test_startup import HEAVY, _loaded
-
     _cli("simulate", "--poses", 15, "--seed", 2, "-o", tmp_path / "data.csv")
     code = (
         "import contextlib, io\nfrom mdhcal.cli import main\nwith contextlib.redirect_stdout(io.StringIO()):\n"
         "    assert main(['-q', 'identify', '--data', 'data.csv', '--out', 'out']) == 0"
     )
-    assert _loaded(code, *HEAVY, cwd=tmp_path) == []
+    assert modules_loaded(code, *HEAVY, cwd=tmp_path) == []
     assert 'id="headline"' in _page(tmp_path / "out")

@@ -8,7 +8,6 @@ bytes of the file; the overlay's pose data against plain numpy norms.
 from __future__ import annotations
 
 import base64
-import json
 import re
 import struct
 import sys
@@ -27,30 +26,9 @@ from mdhcal.report import scene as viz
 from mdhcal.report._scene_overlay import OVERLAY_MARK
 from mdhcal.units import MM_PER_M
 
-from .scene_data import kr210_scene
+from .scene_data import Recorder, kr210_scene, overlay_data
 
 SCENE = f"/meshcat/{viz.SCENE_PATH}"
-
-
-class _Recorder:
-    """A meshcat window that keeps the lowered commands instead of sending them."""
-
-    def __init__(self) -> None:
-        self.commands: list[dict] = []
-
-    def send(self, command: object) -> None:
-        self.commands.append(command.lower())
-
-    def last(self, kind: str, path: str) -> dict:
-        found = [c for c in self.commands if c["type"] == kind and c["path"] == path]
-        assert found, f"no {kind} at {path}"
-        return found[-1]
-
-    def paths(self, kind: str, prefix: str) -> set[str]:
-        return {c["path"] for c in self.commands if c["type"] == kind and c["path"].startswith(prefix)}
-
-    def transform(self, path: str) -> np.ndarray:
-        return np.array(self.last("set_transform", path)["matrix"]).reshape(4, 4).T  # meshcat sends column-major
 
 
 def _array(packed: dict) -> np.ndarray:
@@ -59,19 +37,13 @@ def _array(packed: dict) -> np.ndarray:
     return data.reshape(-1, packed["itemSize"])
 
 
-def _overlay_data(overlay: str) -> dict:
-    found = re.search(r'<script type="application/json" id="mdhcal-scene-data">(.*?)</script>', overlay, re.S)
-    assert found
-    return json.loads(found.group(1).replace("<\\/", "</"))
-
-
 @pytest.fixture(scope="module")
 def kr210(tmp_path_factory) -> tuple[viz.Scene, dict]:
     return kr210_scene(tmp_path_factory.mktemp("kr210"))
 
 
-def _draw(scene: viz.Scene, **options) -> tuple[_Recorder, float, str]:
-    recorder = _Recorder()
+def _draw(scene: viz.Scene, **options) -> tuple[Recorder, float, str]:
+    recorder = Recorder()
     scale, overlay = viz.build_scene(meshcat.Visualizer(window=recorder), scene, **options)
     return recorder, scale, overlay
 
@@ -114,7 +86,7 @@ def test_corrected_arm_is_the_corrected_urdf_at_its_fk_at_the_start_pose_and_eve
     material = recorder.last("set_object", _node(scene, "corrected", k))["object"]["materials"][0]
     assert material["color"] == 0xFF6600 and material.get("transparent") is not True  # opaque orange
     # the overlay moves it to every other pose: its matrix there starts and ends where FK says
-    data = _overlay_data(overlay)
+    data = overlay_data(overlay)
     corrected = next(a for a in data["arms"] if a["paths"][0].startswith(f"{SCENE}/corrected/"))
     v = corrected["paths"].index(_node(scene, "corrected", k))
     for p in (0, len(parts["q"]) - 1):
@@ -148,7 +120,7 @@ def test_each_pose_has_its_points_arrows_and_errors_in_mm(kr210) -> None:
     recorder, scale, overlay = _draw(scene)
     before = parts["measured"] - parts["predicted_before"]
     assert scale == viz.error_scale(before)
-    data = _overlay_data(overlay)
+    data = overlay_data(overlay)
     assert data["start"] == scene.start and [p["id"] for p in data["poses"]] == list(scene.pose_ids)
     for k, pose in enumerate(data["poses"]):
         np.testing.assert_allclose(pose["before_mm"], [np.linalg.norm(before[k]) * MM_PER_M], atol=1e-3)
@@ -237,7 +209,7 @@ def test_bad_input_is_refused(kr210) -> None:
 def test_a_missing_meshcat_says_how_to_install_it(kr210, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "meshcat.geometry", None)  # import meshcat.geometry raises ImportError
     with pytest.raises(ImportError, match=r"pip install 'meshcat>=0\.3\.2,<0\.4'"):
-        viz.build_scene(meshcat.Visualizer(window=_Recorder()), kr210[0])
+        viz.build_scene(meshcat.Visualizer(window=Recorder()), kr210[0])
 
 
 def test_open_viewer_serves_the_page_with_its_overlay_on_this_machine_only(kr210, capsys) -> None:
@@ -277,4 +249,4 @@ def test_static_html_is_self_contained_with_the_overlay(kr210, tmp_path: Path, m
     paths = {c["path"] for c in _commands_in(html)}
     assert {f"{SCENE}/{viz.POSES_PATH}/{k:04d}" for k in range(12)} <= paths
     assert html.index(OVERLAY_MARK) > html.index("new MeshCat.Viewer")  # after the scene is built
-    assert len(_overlay_data(html)["poses"]) == 12
+    assert len(overlay_data(html)["poses"]) == 12

@@ -12,7 +12,7 @@ from mdhcal.model.packages import find_package_dirs, installed_robot_dirs
 from mdhcal.model.visuals import load_visuals
 from mdhcal.report import scene as viz
 
-from .test_scene import _overlay_data, _Recorder
+from .scene_data import Recorder, overlay_data
 
 ROBOTS = {
     "ur10": ("ur_description/urdf/ur10_robot.urdf", "base_link", "tool0"),
@@ -35,7 +35,7 @@ def test_robot_is_drawn_with_its_own_meshes_and_the_floor_under_its_base(name: s
     arm = viz.SceneArm(visuals.visuals, visuals.placements(qs))
     points = MdhRobot.from_table(table).measured_points(qs)
     scene = viz.Scene(name, arm, arm, tuple(f"P{k}" for k in range(5)), np.arange(5), points, points + 1e-3)
-    recorder = _Recorder()
+    recorder = Recorder()
     _, overlay = viz.build_scene(meshcat.Visualizer(window=recorder), scene)
     for k, visual in enumerate(visuals.visuals):
         command = recorder.last("set_object", f"/meshcat/{viz.SCENE_PATH}/corrected/{k:03d} {visual.link}")
@@ -46,6 +46,6 @@ def test_robot_is_drawn_with_its_own_meshes_and_the_floor_under_its_base(name: s
     heights = np.frombuffer(floor["data"]["attributes"]["position"]["array"].data, np.float32).reshape(-1, 3)[:, 2]
     assert np.ptp(heights) == 0.0 and -0.05 < heights[0] <= 0.01
     # the camera frames the arm at every pose and the points
-    corners = np.array(_overlay_data(overlay)["camera"]["corners"])
+    corners = np.array(overlay_data(overlay)["camera"]["corners"])
     span = corners.max(axis=0) - corners.min(axis=0)
     assert np.all(span >= np.ptp(points, axis=0) - 1e-9)
