@@ -1,7 +1,11 @@
 """The package layout is its data flow: every import points to an earlier stage, and no two modules import each other.
 
-The imports are read from the source with :mod:`ast` (top-level and
-function-level ones alike), so a lazy import cannot hide a backward arrow.
+The imports are read from the source with :mod:`ast` (``tests/source_tree.py``:
+top-level and function-level ones alike), so a lazy import cannot hide a
+backward arrow. Library errors name no CLI flag, and unit factors come from
+mdhcal.units. The boundaries between stages (cli/ on top, private modules,
+curated exports, Pinocchio) are in ``test_layout_boundaries.py``, the tests'
+own layout in ``test_layout_tests.py``.
 """
 
 from __future__ import annotations
@@ -9,11 +13,12 @@ from __future__ import annotations
 import ast
 import itertools
 import math
+import re
 from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parents[1] / "src" / "mdhcal"
+from .source_tree import PACKAGE, internal_imports, module_name, parsed, stage_key
 
 # The stages in data-flow order; a module may import from its own stage and the ones before it.
 STAGES = (
@@ -29,46 +34,6 @@ STAGES = (
     ("cli", "__main__"),
 )
 RANK = {name: rank for rank, names in enumerate(STAGES) for name in names}
-
-
-def module_name(path: Path) -> str:
-    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
-    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
-
-
-def package_of(path: Path) -> str:
-    name = module_name(path)
-    return name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
-
-
-def internal_imports(path: Path) -> set[str]:
-    """The mdhcal modules (or packages) that ``path`` imports, as absolute dotted names."""
-    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-    found: set[str] = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package_of(path).split(".")
-                base = base[: len(base) - (node.level - 1)]
-                target = ".".join(base + ([node.module] if node.module else []))
-            else:
-                target = node.module or ""
-            if target == "mdhcal" or target.startswith("mdhcal."):
-                # `from . import x` may name a submodule: count it as one when it is a file or a folder
-                for alias in node.names:
-                    candidate = f"{target}.{alias.name}"
-                    if _exists(candidate):
-                        found.add(candidate)
-                found.add(target)
-        elif isinstance(node, ast.Import):
-            found |= {a.name for a in node.names if a.name == "mdhcal" or a.name.startswith("mdhcal.")}
-    found.discard(module_name(path))
-    return found
-
-
-def _exists(dotted: str) -> bool:
-    relative = Path(*dotted.split(".")[1:])
-    return (PACKAGE / relative).with_suffix(".py").is_file() or (PACKAGE / relative / "__init__.py").is_file()
 
 
 def stage_of(dotted: str) -> int | None:
@@ -106,7 +71,8 @@ def test_no_two_modules_import_each_other() -> None:
 
 
 def test_no_import_cycles() -> None:
-    graph = {module_name(p): {t for t in internal_imports(p) if t in _names()} for p in MODULES}
+    names = _names()
+    graph = {module_name(p): {t for t in internal_imports(p) if t in names} for p in MODULES}
     # packages import their own modules; a module importing its own package is allowed as long as
     # that package's __init__ does not import it back (checked by the mutual-import test)
     state: dict[str, int] = {}
@@ -143,7 +109,7 @@ def test_package_init_imports_in_stage_order_without_noqa() -> None:
 
 
 def _ordered_imports(path: Path) -> list[str]:
-    tree = ast.parse(path.read_text(encoding="utf-8"))
+    tree = parsed(path)
     out = []
     for node in tree.body:
         if isinstance(node, ast.ImportFrom) and node.level == 1 and node.module:
@@ -160,30 +126,114 @@ def test_curated_public_names() -> None:
     # no module shares its name with a function it exports (``import mdhcal.identify`` once gave a function)
     for path in MODULES:
         stem = path.stem
-        tree = ast.parse(path.read_text(encoding="utf-8"))
+        tree = parsed(path)
         functions = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
         assert stem not in functions, f"{module_name(path)} defines a function of its own name"
 
 
+# --- error messages: only cli/ names flags and commands --------------------------------------------------------
+
+_FLAG = re.compile(r"""["'][^"']*(?<![\w-])--[a-z][a-z-]+[^"']*["']""")
+_COMMAND = re.compile(
+    r"""["'][^"']*\bmdhcal (demo|simulate|identify|validate|update|compensate|sensitivity|plan-poses|view)\b"""
+)
+_SCOPES = (ast.Module, ast.FunctionDef, ast.AsyncFunctionDef)
+
+
+def _scope_nodes(scope: ast.AST) -> list[ast.AST]:
+    """The nodes of a module or function, without those of the functions and classes inside it."""
+    found, stack = [], list(ast.iter_child_nodes(scope))
+    while stack:
+        node = stack.pop()
+        found.append(node)
+        if not isinstance(node, (*_SCOPES, ast.ClassDef, ast.Lambda)):
+            stack.extend(ast.iter_child_nodes(node))
+    return found
+
+
+def _values_by_name(nodes: list[ast.AST]) -> dict[str, list[ast.AST]]:
+    """What each local name is given: assignments, ``+=``, walrus, and ``name.append(x)`` / ``name.extend(x)``."""
+    values: dict[str, list[ast.AST]] = {}
+    for node in nodes:
+        if isinstance(node, ast.Assign):
+            pairs = [(t, node.value) for t in node.targets]
+        elif isinstance(node, (ast.AnnAssign, ast.AugAssign, ast.NamedExpr)) and node.value is not None:
+            pairs = [(node.target, node.value)]
+        elif (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Attribute)
+            and node.func.attr in {"append", "extend", "insert"}
+        ):
+            pairs = [(node.func.value, arg) for arg in node.args]
+        else:
+            continue
+        for target, value in pairs:
+            for name in ast.walk(target):
+                if isinstance(name, ast.Name):
+                    values.setdefault(name.id, []).append(value)
+    return values
+
+
+def raised_texts(source: str) -> list[tuple[int, str]]:
+    """The source of every raised expression, with what its local names were given before.
+
+    ``raise InputError(f"... --frame ...")`` and ``msg = f"... --frame ..."; raise InputError(msg)``
+    read alike: the text of the ``raise`` line is followed by the values of the names it uses.
+    """
+    tree = ast.parse(source)
+    found = []
+    for scope in (n for n in ast.walk(tree) if isinstance(n, _SCOPES)):
+        nodes = _scope_nodes(scope)
+        values = _values_by_name(nodes)
+        for node in nodes:
+            if isinstance(node, ast.Raise) and node.exc is not None:
+                used = [v for n in ast.walk(node.exc) if isinstance(n, ast.Name) for v in values.get(n.id, [])]
+                text = "\n".join(ast.get_source_segment(source, part) or "" for part in (node.exc, *used))
+                found.append((node.lineno, text))
+    return sorted(found)
+
+
+def cli_words_in_errors(source: str) -> list[int]:
+    """The lines of the raises whose message names a CLI flag ('--frame') or command ('mdhcal identify')."""
+    return [line for line, text in raised_texts(source) if _FLAG.search(text) or _COMMAND.search(text)]
+
+
 def test_library_errors_do_not_name_cli_flags_or_commands() -> None:
     """Only cli/ knows flags ('--frame') and commands ('mdhcal identify'); the library names data."""
-    import re
-
-    flag = re.compile(r"""["'][^"']*(?<![\w-])--[a-z][a-z-]+[^"']*["']""")
-    command = re.compile(
-        r"""["'][^"']*\bmdhcal (demo|simulate|identify|validate|update|compensate|sensitivity|plan-poses|view)\b"""
-    )
-    offenders = []
-    for path in MODULES:
-        if module_name(path).startswith("mdhcal.cli") or module_name(path) == "mdhcal.__main__":
-            continue
-        tree = ast.parse(path.read_text(encoding="utf-8"))
-        for node in ast.walk(tree):
-            if isinstance(node, ast.Raise) and node.exc is not None:
-                text = ast.get_source_segment(path.read_text(encoding="utf-8"), node.exc) or ""
-                if flag.search(text) or command.search(text):
-                    offenders.append(f"{module_name(path)}:{node.lineno}")
+    offenders = [
+        f"{module_name(path)}:{line}"
+        for path in MODULES
+        if stage_key(module_name(path)) != "cli"
+        for line in cli_words_in_errors(path.read_text(encoding="utf-8"))
+    ]
     assert not offenders, f"library errors that name CLI flags or commands: {offenders}"
+
+
+@pytest.mark.parametrize(
+    "source",
+    [
+        "raise InputError('give --frame tracker')",
+        "def f():\n    raise InputError(f'{path}: run mdhcal identify first')",
+        "def f():\n    msg = f'{path}: give --frame'\n    raise InputError(msg)",
+        "def f():\n    msg = 'bad'\n    msg += ' (use --force)'\n    raise InputError(msg)",
+        "def f():\n    parts = []\n    parts.append('--select cv')\n    raise InputError('; '.join(parts))",
+        "def f():\n    if (msg := 'see mdhcal validate'):\n        raise InputError(msg)",
+    ],
+)
+def test_cli_words_check_flags(source: str) -> None:
+    assert cli_words_in_errors(source), source
+
+
+@pytest.mark.parametrize(
+    "source",
+    [
+        "def f():\n    msg = f'{path}:{line}: field x_mm is not a number'\n    raise InputError(msg)",
+        "def f():\n    msg = 'bad'\n    raise InputError(msg)\ndef g():\n    msg = '--frame'\n    print(msg)",
+        "x = 2 - -1\nraise ValueError(f'{x}')",
+    ],
+)
+def test_cli_words_check_passes(source: str) -> None:
+    assert not cli_words_in_errors(source), source
 
 
 # --- unit factors: mdhcal.units holds the only ones ----------------------------------------------------------------
