@@ -92,14 +92,14 @@ def public_names(init: Path) -> set[str]:
     names: set[str] = set()
     for node in ast.parse(init.read_text(encoding="utf-8")).body:
         if isinstance(node, (ast.Assign, ast.AnnAssign, ast.AugAssign)) and node.value is not None:
-            targets_ = node.targets if isinstance(node, ast.Assign) else [node.target]
-            if any(isinstance(t, ast.Name) and t.id == "__all__" for t in targets_):
+            assigned = node.targets if isinstance(node, ast.Assign) else [node.target]
+            if any(isinstance(t, ast.Name) and t.id == "__all__" for t in assigned):
                 names |= set(ast.literal_eval(node.value))
     return names
 
 
 def _cross_stage_imports(package: Path) -> list[tuple[str, str, Import]]:
-    """(where, stage, import) for every import of another stage's names (the package's own __init__ excepted)."""
+    """(where, stage, import) for every import from another stage (``from mdhcal import`` is test_layout's)."""
     found = []
     for path in modules_under(package):
         here = module_name(path, package)
@@ -174,7 +174,8 @@ def test_nothing_outside_cli_imports_cli() -> None:
 @UNTIL_THE_MOVE
 def test_tests_and_scripts_do_not_import_private_cli_modules() -> None:
     """Tests and scripts reach the command line through mdhcal.cli.main and the console script only."""
-    found = private_cli_imports(sorted((ROOT / "tests").rglob("*.py")) + sorted((ROOT / "scripts").rglob("*.py")))
+    files = sorted((ROOT / "tests").rglob("*.py")) + sorted((ROOT / "scripts").rglob("*.py"))
+    found = private_cli_imports([f for f in files if f != Path(__file__)])  # this file's cases are strings
     assert not found, f"tests and scripts that import mdhcal.cli._*:{listed(found)}"
 
 

@@ -1,4 +1,4 @@
-"""Test helper: the TIAGo motion-capture data set (FIGAROH's public benchmark) in ``tests/data/tiago``.
+"""Test harness: the TIAGo motion-capture data set (FIGAROH's public benchmark) in ``tests/data/tiago``.
 
 The tests' own copy of the protocol that ``scripts/benchmark_tiago.py`` prints
 (tests never import scripts): identify on the 2021-11-30 set (37 poses, 4
