@@ -22,7 +22,7 @@ def _run(*args: object, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run([_script(), *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=120)
 
 
-@pytest.mark.slow  # over 10 s: run by .ci/run after the README's command
+@pytest.mark.slow  # over 10 s (13 s CPU: every subcommand in a process): .ci/run runs it after the README's command
 def test_every_subcommand_through_the_console_script(tmp_path: Path) -> None:
     steps = [
         ("simulate", "--poses", 20, "--split", "--seed", 3, "-o", "data.csv"),

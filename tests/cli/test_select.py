@@ -78,7 +78,6 @@ def test_the_chosen_model_is_identified_and_its_cv_estimate_recorded(selected) -
     assert calibration.identification.cross_validation.predicted_rmse * MM_PER_M == pytest.approx(predicted)
 
 
-@pytest.mark.slow  # over 10 s: run by .ci/run after the README's command
 def test_a_seed_gives_the_same_choice_again(data, selected, tmp_path: Path) -> None:
     _, payload, _ = selected
     code, stdout, _ = run(

@@ -62,7 +62,6 @@ def test_registration_only_and_offsets_are_worse(tiago) -> None:
     assert rmse["registration only"] > rmse["joint offsets"] > rmse["cross-validated MD-H subset"]
 
 
-@pytest.mark.slow  # over 10 s: run by .ci/run after the README's command
 def test_identify_select_cv_through_the_cli(tiago, tmp_path: Path) -> None:
     """``mdhcal identify --select cv`` on the 11-30 CSV keeps a few gravity columns; scored on marker BL of 11-26."""
     import json

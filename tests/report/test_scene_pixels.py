@@ -95,7 +95,7 @@ def test_kr210_scene_fits_the_window(pages: dict[str, Path], size: tuple[int, in
     assert blue.sum() > 150, blue.sum()
 
 
-@pytest.mark.slow  # over 10 s: run by .ci/run after the README's command
+@pytest.mark.slow  # over 10 s (chromium on TIAGo's meshes): .ci/run runs it after the README's command
 @pytest.mark.parametrize("size", SIZES, ids=lambda s: f"{s[0]}x{s[1]}")
 def test_tiago_scene_fits_the_window(pages: dict[str, Path], size: tuple[int, int], tmp_path: Path) -> None:
     rgb = screenshot(pages["tiago"], *size, tmp_path, budget_ms=8000)
@@ -104,7 +104,6 @@ def test_tiago_scene_fits_the_window(pages: dict[str, Path], size: tuple[int, in
     assert rows.max() - rows.min() > 0.3 * size[1]  # a robot as tall as a third of the window at least
 
 
-@pytest.mark.slow  # over 10 s: run by .ci/run after the README's command
 def test_the_pose_control_moves_the_arms_and_shows_the_pose(tmp_path: Path) -> None:
     scene, parts = kr210_scene(tmp_path)
     page = viz.write_static_html(tmp_path / "kr210.html", scene)
