@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 from pathlib import Path
 
@@ -11,7 +9,8 @@ import numpy as np
 import pytest
 
 from mdhcal.calibration.files import load_calibration
-from mdhcal.cli import main
+
+from ..helpers import run
 
 KEYS = (
     "method parameters identified held unidentifiable unidentifiable_directions individually_identifiable rank "
@@ -20,23 +19,16 @@ KEYS = (
 ).split()
 
 
-def _run(*argv: object) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main([str(a) for a in argv])
-    return code, out.getvalue(), err.getvalue()
-
-
 @pytest.fixture(scope="module")
 def tracker_run(tmp_path_factory) -> tuple[dict, Path]:
     """identify --json on 20 + 20 tracker-frame poses with 2 spheres: (the JSON, the calibration file)."""
     folder = tmp_path_factory.mktemp("json")
     data = folder / "cell.csv"
-    code, _, err = _run(
+    code, _, err = run(
         "simulate", "--poses", 20, "--split", "--frame", "tracker", "--spheres", 2, "--seed", 5, "-o", data
     )
     assert code == 0, err
-    code, out, err = _run("identify", "--data", data, "--out", folder / "calib", "--json", "--no-report", "-q")
+    code, out, err = run("identify", "--data", data, "--out", folder / "calib", "--json", "--no-report", "-q")
     assert code == 0, err
     return json.loads(out), folder / "calib" / "calibration.yaml"
 

@@ -16,7 +16,7 @@ from mdhcal.resources import load_default_table
 from mdhcal.simulation import simulate_measurements, true_table
 from mdhcal.units import DEG, MM_PER_M
 
-from .test_cli import run
+from ..helpers import run
 
 FAMILIES = ("geometric", "geometric + gravity", "geometric + scale", "geometric + gravity + scale")
 

@@ -70,7 +70,7 @@ def test_identify_select_cv_through_the_cli(tiago, tmp_path: Path) -> None:
     from mdhcal.identification.cross_validation import gravity_joints
     from mdhcal.units import MM
 
-    from .test_cli import run
+    from ..helpers import run
 
     extraction, robot, train, check = tiago
     # the torso lifts along gravity and arm_1 turns about it: the gravity candidates are arm_2 to arm_7

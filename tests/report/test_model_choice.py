@@ -13,7 +13,7 @@ from mdhcal.identification.cross_validation import Candidate, ModelChoice
 from mdhcal.identification.parameters import ParameterSet, parameter_from_name
 from mdhcal.report._model_choice import model_choice_section
 
-from ..cli.test_cli import run
+from ..helpers import run
 
 
 def _section(page: str) -> str:

@@ -7,19 +7,19 @@ import meshcat
 import numpy as np
 import pytest
 
-from mdhcal.report.calibration_scene import SceneSource, make_scene
 from mdhcal.measurements import MeasurementSet
 from mdhcal.model.urdf_layout import table_urdf_text
 from mdhcal.model.visuals import load_visuals
 from mdhcal.report import scene as viz
+from mdhcal.report.calibration_scene import SceneSource, make_scene
 
-from ..calibration.test_full_model import OFFSET, _calibration, _expected_dq
-from .test_scene import _overlay_data, _Recorder
+from ..calibration.full_model_data import OFFSET, expected_dq, full_model_calibration
+from .scene_data import Recorder, overlay_data
 
 
 @pytest.fixture(scope="module")
 def drawn(tmp_path_factory):
-    calibration = _calibration()
+    calibration = full_model_calibration()
     table = calibration.nominal_table
     rng = np.random.default_rng(3)
     low, high = np.maximum(table.lower_limits, -2.0), np.minimum(table.upper_limits, 2.0)
@@ -38,7 +38,7 @@ def test_the_corrected_arm_is_the_corrected_urdf_at_the_deflected_joints(drawn) 
         table_urdf_text(calibration.corrected_table, OFFSET, nominal=calibration.nominal_table), encoding="utf-8"
     )
     visuals = load_visuals(physical, calibration.nominal_table.joint_names)
-    deflected = np.array([qk + _expected_dq(calibration, qk, m) for qk, m in zip(q, payload, strict=True)])
+    deflected = np.array([qk + expected_dq(calibration, qk, m) for qk, m in zip(q, payload, strict=True)])
     expected = visuals.placements(deflected)
     assert scene.corrected.placements.shape == expected.shape
     np.testing.assert_allclose(scene.corrected.placements, expected, atol=1e-9)
@@ -50,18 +50,18 @@ def test_the_corrected_arm_is_the_corrected_urdf_at_the_deflected_joints(drawn) 
 
 def test_the_rigid_urdf_is_a_layer_of_its_own_in_the_legend(drawn) -> None:
     *_, scene, _ = drawn
-    recorder = _Recorder()
+    recorder = Recorder()
     _, overlay = viz.build_scene(meshcat.Visualizer(window=recorder), scene)
     rigid = recorder.paths("set_object", f"/meshcat/{viz.SCENE_PATH}/{viz.RIGID_PATH}/")
     assert rigid  # drawn where it differs from the full model
     assert "rigid URDF (corrected.urdf), what a URDF-only tool draws" in overlay
     assert "corrected: full model at each pose&#x27;s payload, deflection included" in overlay
-    paths = [path for arm in _overlay_data(overlay)["arms"] for path in arm["paths"]]
+    paths = [path for arm in overlay_data(overlay)["arms"] for path in arm["paths"]]
     assert any(p.startswith(f"/meshcat/{viz.SCENE_PATH}/{viz.RIGID_PATH}/") for p in paths)  # it follows the pose
 
 
 def test_a_geometric_calibration_draws_corrected_urdf_alone(tmp_path) -> None:
-    calibration = _calibration(deflection=False)
+    calibration = full_model_calibration(deflection=False)
     q = np.zeros((1, calibration.nominal_table.n_joints))
     scene = make_scene(calibration, SceneSource(), MeasurementSet(q, np.zeros((1, 3))), None, tmp_path, magnify=1.0)
     assert scene.rigid is None

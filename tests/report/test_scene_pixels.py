@@ -95,6 +95,7 @@ def test_kr210_scene_fits_the_window(pages: dict[str, Path], size: tuple[int, in
     assert blue.sum() > 150, blue.sum()
 
 
+@pytest.mark.slow  # over 10 s (chromium on TIAGo's meshes): .ci/run runs it after the README's command
 @pytest.mark.parametrize("size", SIZES, ids=lambda s: f"{s[0]}x{s[1]}")
 def test_tiago_scene_fits_the_window(pages: dict[str, Path], size: tuple[int, int], tmp_path: Path) -> None:
     rgb = screenshot(pages["tiago"], *size, tmp_path, budget_ms=8000)

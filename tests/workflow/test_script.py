@@ -8,8 +8,6 @@ a plain numpy MD-H product.
 
 from __future__ import annotations
 
-import contextlib
-import io
 import re
 from pathlib import Path
 
@@ -17,7 +15,6 @@ import numpy as np
 import pytest
 
 import mdhcal
-from mdhcal.cli import main
 from tests.helpers import ROOT
 
 OFFSET_MM = (60.0, 40.0, 100.0)
@@ -109,11 +106,9 @@ def test_save_writes_the_files_of_the_command_line(tracker_csv, tmp_path: Path) 
     library = run.save(tmp_path / "library")
     argv = ["identify", "--data", path, "--out", tmp_path / "cli", "--select", "cv", "--gravity", "2,3"]
     argv += ["--urdf", URDF, "--base-frame", "base_link", "--tip-frame", "flange", "-q"]
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main([str(a) for a in argv])
-    assert code == 0, err.getvalue()
-    chosen = re.search(r"chosen: (.+?) \(", out.getvalue()).group(1)
+    code, stdout, stderr = run(*argv)
+    assert code == 0, stderr
+    chosen = re.search(r"chosen: (.+?) \(", stdout).group(1)
     assert chosen == run.choice.best.name
     for kind, written in library.items():
         assert _without_run_id(written) == _without_run_id(tmp_path / "cli" / written.name), kind
