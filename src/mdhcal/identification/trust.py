@@ -13,7 +13,10 @@ A result is not trustworthy (an error, not a warning under a green headline) whe
 - the residuals are far above the measurement sigma: their RMS per axis after the fit
   (a median-based scale for a robust loss) above ``SIGMA_RATIO_LIMIT`` sigmas. Real arms
   calibrated with a geometric model leave a few sigmas of a 0.01 mm tracker; units,
-  frame or rows gone wrong leave thousands.
+  frame or rows gone wrong leave thousands;
+- an identified MD-H error is far beyond what manufacturing or assembly can give
+  (:mod:`mdhcal.identification._gross_errors`): a gross model error (a sphere offset, a
+  joint zero, a sign) that the fit absorbed, however small the residuals.
 
 Before any identification, :func:`check_points` finds measured points that cannot be
 this arm's: another unit (the cloud of points ``UNIT_RATIO`` times wider or narrower
@@ -32,6 +35,7 @@ import numpy.typing as npt
 
 from ..model.mdh import MdhTable
 from ..units import MM
+from ._gross_errors import error_limits, gross_errors
 from .identifiability import analyse
 from .jacobian import predict_points
 from .parameters import KINEMATIC, ParameterSet
@@ -62,6 +66,7 @@ BAD_ROW = "bad_row"
 UNITS = "units"
 FRAME = "frame"
 NOT_THIS_ARM = "not_this_arm"
+GROSS_MODEL_ERROR = "gross_model_error"
 
 
 @dataclass(frozen=True)
@@ -70,7 +75,7 @@ class Finding:
 
     Attributes:
         code: ``rank_deficient``, ``not_converged``, ``residuals_above_sigma``, ``bad_row``,
-            ``units``, ``frame`` or ``not_this_arm``.
+            ``units``, ``frame``, ``not_this_arm`` or ``gross_model_error``.
         message: What is wrong and what to do, in words (no file names).
         details: The numbers behind it (JSON-ready): ranks, names, joints, pose index, ratios.
     """
@@ -104,6 +109,7 @@ class Judged(Protocol):
     joint_spread: npt.NDArray[np.float64] | None
     residuals_after: npt.NDArray[np.float64]
     pose_ids: tuple[str, ...]
+    target_offsets: npt.NDArray[np.float64]
 
 
 def generic_rank(problem: IdentificationProblem, seed: int = 0) -> int:
@@ -274,7 +280,8 @@ def _sampling_box(table: MdhTable) -> tuple[Array, Array]:
 
 
 def result_problems(result: Judged) -> tuple[Finding, ...]:
-    """Why ``result`` is not trustworthy: rank far below the model's, no convergence, residuals far above sigma."""
+    """Why ``result`` is not trustworthy: rank far below the model's, no convergence, residuals far above sigma,
+    an identified error no manufacturing allows."""
     out = []
     if result.generic_rank is not None and result.rank < RANK_FRACTION * result.generic_rank:
         out.append(_rank_finding(result))
@@ -288,7 +295,39 @@ def result_problems(result: Judged) -> tuple[Finding, ...]:
         )
     if np.isfinite(result.sigma_ratio) and result.sigma_ratio > SIGMA_RATIO_LIMIT:
         out.append(_residual_finding(result))
+    gross = gross_model_error(result)
+    if gross is not None:
+        out.append(gross)
     return tuple(out)
+
+
+def gross_model_error(result: Judged) -> Finding | None:
+    """The identified MD-H errors far beyond what manufacturing can give, or None (see :mod:`._gross_errors`)."""
+    table = result.nominal_table
+    limits = error_limits(table, reach(table, result.target_offsets))
+    found = gross_errors(table, result.parameters.parameters, result.values, result.std, result.target_offsets, limits)
+    if not found:
+        return None
+    worst = found[0]
+    others = f"; also {', '.join(g.text for g in found[1:_LISTED])}" if len(found) > 1 else ""
+    more = f" and {len(found) - _LISTED} more" if len(found) > _LISTED else ""
+    message = (
+        f"{worst.text} is no manufacturing error but a gross model error the fit absorbed; likely "
+        f"{worst.causes}{others}{more}"
+    )
+    details = {
+        "errors": [
+            {
+                "parameter": g.parameter.name,
+                "value": g.value * g.parameter.to_display,
+                "limit": g.limit * g.parameter.to_display,
+                "unit": g.parameter.display_unit,
+                "causes": g.causes,
+            }
+            for g in found
+        ]
+    }
+    return Finding(GROSS_MODEL_ERROR, message, details)
 
 
 def _rank_finding(result: Judged) -> Finding:

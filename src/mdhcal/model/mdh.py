@@ -58,6 +58,25 @@ class LinkInertia:
 
 
 @dataclass(frozen=True)
+class ErrorLimits:
+    """The largest MD-H errors that manufacturing and assembly can give this arm (the model file's ``error_limits``).
+
+    An identified error beyond its limit is a gross model error (a sphere offset, a joint
+    zero or a sign), not a calibration (:mod:`mdhcal.identification.trust`). None: the
+    default, scaled by the arm's reach.
+
+    Attributes:
+        length: Limit of the d and a errors (and of a prismatic joint's zero) [m].
+        angle: Limit of the alpha and beta errors [rad].
+        joint_zero: Limit of a revolute joint's zero error (dtheta) [rad].
+    """
+
+    length: float | None = None
+    angle: float | None = None
+    joint_zero: float | None = None
+
+
+@dataclass(frozen=True)
 class MdhLink:
     """One MD-H link: joint i and the fixed geometry that follows it.
 
@@ -140,6 +159,8 @@ class MdhTable:
             ``base``. Default identity.
         controller_map: How the controller's joint values map to the model's
             (:class:`mdhcal.model.joints.JointMap`), or None when they are the same.
+        error_limits: The largest errors manufacturing can give (:class:`ErrorLimits`), or None
+            for the defaults.
     """
 
     links: tuple[MdhLink, ...]
@@ -148,6 +169,7 @@ class MdhTable:
     base: Transform = IDENTITY
     tool: Transform = IDENTITY
     controller_map: object = field(default=None, compare=False)
+    error_limits: ErrorLimits | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "links", tuple(self.links))

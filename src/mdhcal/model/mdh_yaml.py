@@ -24,6 +24,7 @@ from .mdh import (
     PRISMATIC,
     REVOLUTE,
     Array,
+    ErrorLimits,
     LinkInertia,
     MdhLink,
     MdhTable,
@@ -66,7 +67,8 @@ LENGTH_RANGE_MM = (-1e5, 1e5)  # 100 m: lengths, offsets, prismatic limits, cent
 ANGLE_RANGE_DEG = (-360.0, 360.0)  # offsets, twists, beta, roll-pitch-yaw
 LIMIT_RANGE_DEG = (-3600.0, 3600.0)  # revolute joint limits: ten turns
 POSITIVE = (0.0, float("inf"))  # effort, velocity, radius
-_TABLE_KEYS = ("name", "base", "tool", "controller_map", "links")
+_TABLE_KEYS = ("name", "base", "tool", "controller_map", "error_limits", "links")
+_LIMIT_KEYS = {"length_mm": MM, "angle_deg": DEG, "joint_zero_deg": DEG}  # error_limits: key -> SI factor
 
 
 def load_mdh_yaml(path: str | Path) -> MdhTable:
@@ -112,7 +114,30 @@ def mdh_from_dict(data: object, path: Path | None = None, default_name: str = "r
 
         mapping = joint_map_from_yaml(data["controller_map"], table.display_factors, path, data)
         table = replace(table, controller_map=mapping)
+    if data.get("error_limits") is not None:
+        table = replace(table, error_limits=_error_limits(data, path))
     return table
+
+
+def _error_limits(data: dict, path: Path | None) -> ErrorLimits:
+    """``error_limits: {length_mm, angle_deg, joint_zero_deg}``: each positive, any may be left out."""
+    entry = data["error_limits"]
+    if not isinstance(entry, dict):
+        reason = f"expected a mapping with {', '.join(_LIMIT_KEYS)}"
+        raise InputError(reason, path=path, line=line_of(data, "error_limits"), field="error_limits")
+    unknown = sorted(str(key) for key in entry if key not in _LIMIT_KEYS)
+    if unknown:
+        reason = f"unknown key in error_limits (known: {', '.join(_LIMIT_KEYS)})"
+        raise InputError(reason, path=path, line=line_of(entry, unknown[0]), field=unknown[0])
+    values = {}
+    for key, factor in _LIMIT_KEYS.items():
+        if entry.get(key) is None:
+            continue
+        value = get_number(entry, key, path=path, bounds=POSITIVE)
+        if not 0 < value < np.inf:
+            raise InputError("must be positive and finite", path=path, line=line_of(entry, key), field=key)
+        values[key.rsplit("_", 1)[0]] = value * factor
+    return ErrorLimits(**values)
 
 
 def _check_joint_names(links: tuple[MdhLink, ...], entries: list, path: Path | None) -> None:
@@ -312,6 +337,12 @@ def mdh_to_dict(table: MdhTable) -> dict:
         from .joints import joint_map_to_yaml
 
         out["controller_map"] = joint_map_to_yaml(table.controller_map, table.display_factors)
+    if table.error_limits is not None:
+        limits = {"length_mm": table.error_limits.length, "angle_deg": table.error_limits.angle}
+        limits["joint_zero_deg"] = table.error_limits.joint_zero
+        out["error_limits"] = {
+            key: float(value / _LIMIT_KEYS[key]) for key, value in limits.items() if value is not None
+        }
     out["links"] = links
     return out
 
