@@ -104,7 +104,7 @@ def run_update(
     result, raw = _update(previous, previous_path, ident, method, loss)
     beyond = changes_beyond_prior(previous, raw)
     notes = list(notes)
-    refuse_untrusted(result.problems() + beyond, ident, accept_untrusted, notes)
+    refuse_untrusted(beyond + result.problems(), ident, accept_untrusted, notes)  # a drift beyond the prior first
     records = {
         "data_path": data.source,
         "data_sha256": text_sha256(data_text),

@@ -8,10 +8,12 @@ compared with the largest error manufacturing and assembly can give the arm.
 The limits are the model file's ``error_limits`` (:class:`mdhcal.model.mdh.ErrorLimits`),
 else three times a heavy arm's assembly tolerance (3 mm for d and a, 0.3 deg for alpha and
 beta, 1 deg for a joint zero, which mastering sets more coarsely than machining), scaled by
-the reach ``R`` against ``REFERENCE_REACH``: lengths by ``min(1, R / R0)`` (a small arm's
-parts are smaller), angles by ``max(1, R0 / R)`` (the same machining error across a
-smaller face tilts it more). A value is judged beyond its limit only when it is so by
-three standard deviations: a weakly determined error is noise, not a finding.
+the reach ``R`` against ``REFERENCE_REACH`` as ISO 286 scales its tolerances with size (the
+tolerance unit grows as the cube root of the size): lengths by ``min(1, (R / R0)^(1/3))``,
+angles by ``max(1, (R0 / R)^(2/3))`` (that tolerance across a smaller face tilts it more).
+Above ``R0`` the heavy arm's limits hold (a larger arm states its own). A value is judged
+beyond its limit only when it is so by three standard deviations: a weakly determined
+error is noise, not a finding.
 """
 
 from __future__ import annotations
@@ -58,7 +60,8 @@ class Gross:
 def error_limits(table: MdhTable, reach: float) -> ErrorLimits:
     """The model file's limits, each missing one the default scaled by ``reach`` [m]."""
     stated = table.error_limits or ErrorLimits()
-    smaller, tilted = min(1.0, reach / REFERENCE_REACH), max(1.0, REFERENCE_REACH / max(reach, 1e-9))
+    size = max(reach, 1e-9) / REFERENCE_REACH
+    smaller, tilted = min(1.0, size ** (1 / 3)), max(1.0, size ** (-2 / 3))
     return ErrorLimits(
         length=stated.length if stated.length is not None else DEFAULT_LENGTH * smaller,
         angle=stated.angle if stated.angle is not None else DEFAULT_ANGLE * tilted,

@@ -21,6 +21,7 @@ from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
 from ..units import DEG_PER_RAD, MM_PER_M
+from ._noise import with_estimated_noise
 from .deflection import has_deflection, joint_deflection
 from .identifiability import UnidentifiableDirection
 from .jacobian import predict_points
@@ -72,8 +73,10 @@ class IdentificationResult:
         free: Indices of the identified parameters.
         generic_rank: The rank the same parameters reach on as many well-spread poses, or None.
         joint_spread: Range of each joint's values in the data [rad or m], shape (n,), or None.
-        sigma_ratio: Residual RMS per axis after the fit in measurement sigmas (a median-based
-            scale for a robust loss); NaN when not computed.
+        sigma_ratio: Residual RMS per axis after the fit in stated measurement sigmas,
+            ``sqrt(|r_w|^2 / (K - F))`` (a median-based scale for a robust loss); NaN when not computed.
+        noise_scale: The sigma the fit used over the stated one: 1, or the residuals' estimate
+            when the stated sigma was far too large (:mod:`mdhcal.identification._noise`).
     """
 
     method: str
@@ -111,6 +114,7 @@ class IdentificationResult:
     generic_rank: int | None = None
     joint_spread: Array | None = None
     sigma_ratio: float = float("nan")
+    noise_scale: float = 1.0
 
     @property
     def iterations(self) -> int:
@@ -205,6 +209,8 @@ class IdentificationResult:
             "converged": self.converged,
             "stop_reason": self.stop_reason.value,
             "variance_factor": self.variance_factor,
+            "sigma_ratio": self.sigma_ratio,
+            "noise_scale": self.noise_scale,
             "history": [
                 {
                     "iteration": h.iteration,
@@ -268,14 +274,23 @@ def identify(
         IdentificationError: when the identification cannot be done.
     """
     refined = refine_start(problem)
-    solution = solve(refined, method=method, loss=loss, **options)
-    result = _package(refined, solution, method, loss)
-    for solved in (refined, problem):  # the result holds what it needs
+
+    def fit(candidate: IdentificationProblem) -> Solution:
+        return solve(candidate, method=method, loss=loss, **options)
+
+    def ratio(candidate: IdentificationProblem, solution: Solution) -> tuple[float, int]:
+        return _sigma_ratio(candidate, solution, loss), int(candidate.visible.sum()) * 3 - len(solution.free)
+
+    fitted, solution, noise_scale = with_estimated_noise(refined, fit, ratio)
+    result = _package(fitted, solution, method, loss, noise_scale)
+    for solved in (fitted, refined, problem):  # the result holds what it needs
         solved.forget_evaluations()
     return result
 
 
-def _package(problem: IdentificationProblem, solution: Solution, method: str, loss: str) -> IdentificationResult:
+def _package(
+    problem: IdentificationProblem, solution: Solution, method: str, loss: str, noise_scale: float = 1.0
+) -> IdentificationResult:
     names = problem.parameters.names
     free = solution.free
     std = np.zeros(len(names))
@@ -322,16 +337,18 @@ def _package(problem: IdentificationProblem, solution: Solution, method: str, lo
         free=tuple(int(i) for i in free),
         generic_rank=generic_rank(problem),
         joint_spread=read_only(joint_spread(problem.q)),
-        sigma_ratio=_sigma_ratio(problem, solution, loss),
+        sigma_ratio=_sigma_ratio(problem, solution, loss) * noise_scale,
+        noise_scale=noise_scale,
     )
 
 
 def _sigma_ratio(problem: IdentificationProblem, solution: Solution, loss: str) -> float:
-    """Residual RMS per axis in sigmas (linear loss), or the median-based scale of a robust loss."""
+    """Residual RMS per axis in sigmas, ``sqrt(|r_w|^2 / (K - F))`` (linear loss), or the median-based scale of a
+    robust loss: the one figure the refusal, the warning and the JSON use."""
     if loss != "linear":
         return robust_scale(observation_norms(problem, solution.values)[problem.visible])
     r, _ = problem.stacked(solution.values)
-    return float(np.sqrt(np.mean(r**2))) if len(r) else float("nan")
+    return float(np.sqrt(r @ r / max(len(r) - len(solution.free), 1))) if len(r) else float("nan")
 
 
 def _outliers(problem: IdentificationProblem, x: Array, free: Array, residuals: Array) -> tuple[tuple[str, float], ...]:
@@ -418,6 +435,6 @@ def predicted_rmse(
     _, jac = problem.evaluate(np.zeros(len(result.parameters)))
     jf = jac[..., list(result.free)][problem.visible]  # (K, 3, F)
     model_var = np.einsum("kif,fg,kig->k", jf, result.covariance, jf)
-    noise = problem.sigma if sigma is None else np.full(problem.sigma.shape, sigma)
+    noise = problem.sigma * result.noise_scale if sigma is None else np.full(problem.sigma.shape, sigma)
     noise_var = 3 * noise[problem.visible] ** 2
     return float(np.sqrt(np.mean(model_var + noise_var)))

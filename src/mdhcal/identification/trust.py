@@ -36,6 +36,7 @@ import numpy.typing as npt
 from ..model.mdh import MdhTable
 from ..units import MM
 from ._gross_errors import error_limits, gross_errors
+from ._noise import CHI2_ALPHA
 from .identifiability import analyse
 from .jacobian import predict_points
 from .parameters import KINEMATIC, ParameterSet
@@ -110,6 +111,7 @@ class Judged(Protocol):
     residuals_after: npt.NDArray[np.float64]
     pose_ids: tuple[str, ...]
     target_offsets: npt.NDArray[np.float64]
+    noise_scale: float
 
 
 def generic_rank(problem: IdentificationProblem, seed: int = 0) -> int:
@@ -309,8 +311,8 @@ def gross_model_error(result: Judged) -> Finding | None:
     if not found:
         return None
     worst = found[0]
-    others = f"; also {', '.join(g.text for g in found[1:_LISTED])}" if len(found) > 1 else ""
-    more = f" and {len(found) - _LISTED} more" if len(found) > _LISTED else ""
+    others = f"; also {found[1].text}" if len(found) > 1 else ""  # one more at most: the line stays whole
+    more = f" and {len(found) - 2} more" if len(found) > 2 else ""
     message = (
         f"{worst.text} is no manufacturing error but a gross model error the fit absorbed; likely "
         f"{worst.causes}{others}{more}"
@@ -408,9 +410,15 @@ def result_warnings(result: Judged, problems: tuple[Finding, ...]) -> tuple[str,
             f"{len(weak)} parameters are not significant (std above their value and above 0.01 mm/deg): "
             f"{', '.join(weak)}"
         )
-    if result.variance_factor > 25.0 and result.loss == "linear" and not codes & {RESIDUALS_ABOVE_SIGMA, BAD_ROW}:
+    if result.sigma_ratio > 5.0 and result.loss == "linear" and not codes & {RESIDUALS_ABOVE_SIGMA, BAD_ROW}:
         out.append(
-            f"the residuals are {np.sqrt(result.variance_factor):.1f} times the stated measurement sigma: the model "
+            f"the residuals are {result.sigma_ratio:.1f} times the stated measurement sigma: the model "
             "misses an effect (compliance, thermal, a wrong target offset) or the sigma is too small"
+        )
+    if result.noise_scale < 1.0:
+        out.append(
+            f"the residuals are {result.sigma_ratio:.3g} times the stated measurement sigma (chi-square, P < "
+            f"{CHI2_ALPHA:g}): the sigma is too large, so the fit used the noise the residuals show (the stated "
+            f"sigma times {result.noise_scale:.3g}) to keep the prior from biasing it; state the tracker's sigma"
         )
     return tuple(out)

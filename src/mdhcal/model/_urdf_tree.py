@@ -6,9 +6,9 @@ silence), entities are never expanded nor read (a DOCTYPE that declares one,
 or names an external DTD, is refused), and no network is used. :func:`check_urdf_element` then checks the
 ``<robot>`` element: link and joint names unique, every joint's parent and
 child links defined, each link the child of at most one joint, no loop,
-exactly one root link, and joint origins (xyz, rpy) and axes of three finite
-numbers. :func:`check_robot_tree` checks the same structure on yourdfpy
-objects built in memory.
+exactly one root link, and every numeric value (origins, axes, limits, masses,
+inertias, geometry: :mod:`mdhcal.model._urdf_numbers`). :func:`check_robot_tree`
+checks the same structure, origins, axes and limits on yourdfpy objects built in memory.
 
 lxml is imported by the functions that need it.
 """
@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..exceptions import InputError, ModelError
+from ._urdf_numbers import check_urdf_numbers
 
 if TYPE_CHECKING:
     import yourdfpy
@@ -121,7 +122,7 @@ def check_urdf_element(root: etree._Element, source: str | Path) -> None:
     edges = []
     for element in root.findall("joint"):
         edges.append(_joint_edge(element, source))
-        _check_joint_numbers(element, edges[-1].name, source)
+    check_urdf_numbers(root, source)
     try:
         _check_tree(links, edges)
     except _NotATree as err:
@@ -144,6 +145,10 @@ def check_robot_tree(robot: yourdfpy.Robot) -> None:
         for field, values in (("origin", joint.origin), ("axis", joint.axis)):
             if values is not None and not np.all(np.isfinite(np.asarray(values, dtype=float))):
                 raise ModelError(f"{name}: joint '{joint.name}' has a {field} that is not finite")
+        limit = joint.limit
+        bounds = () if limit is None else [v for v in (limit.lower, limit.upper) if v is not None]
+        if not all(math.isfinite(float(v)) for v in bounds) or (len(bounds) == 2 and bounds[0] > bounds[1]):
+            raise ModelError(f"{name}: joint '{joint.name}' has limits {bounds} that are not finite and in order")
 
 
 # --- private helpers ------------------------------------------------------
@@ -161,22 +166,6 @@ def _joint_edge(element: etree._Element, source: str | Path) -> _Edge:
             raise InputError(f"joint '{name}' has no <{role} link=...>", path=source, line=element.sourceline)
         links.append(link)
     return _Edge(name, links[0], links[1], element.sourceline)
-
-
-def _check_joint_numbers(element: etree._Element, joint: str, source: str | Path) -> None:
-    """Origin xyz, rpy and axis xyz: three finite numbers each, when given."""
-    for tag, attribute in (("origin", "xyz"), ("origin", "rpy"), ("axis", "xyz")):
-        child = element.find(tag)
-        text = None if child is None else child.get(attribute)
-        if text is None:
-            continue
-        try:
-            values = [float(v) for v in text.split()]
-        except ValueError:
-            values = []
-        if len(values) != 3 or not all(math.isfinite(v) for v in values):
-            reason = f"joint '{joint}': {tag} {attribute}=\"{text[:40]}\" is not three finite numbers"
-            raise InputError(reason, path=source, line=child.sourceline, field=f"{tag} {attribute}")
 
 
 def _check_tree(links: Sequence[tuple[str, int | None]], edges: Sequence[_Edge]) -> None:

@@ -239,7 +239,10 @@ def _mdh_link(joint: yourdfpy.Joint, theta: float, d: float, a: float, alpha: fl
     extras = {}
     if joint.type == "continuous":
         extras.update(q_min=-np.inf, q_max=np.inf)
-    elif bounded and limit.lower < limit.upper:
+    elif bounded:
+        if not float(limit.lower) < float(limit.upper):  # the file check refuses NaN and lower > upper
+            reason = f"joint '{joint.name}': limit lower={limit.lower:g} is not below upper={limit.upper:g}"
+            raise ModelError(f"{reason}: a joint of the chain must move to be calibrated")
         extras.update(q_min=float(limit.lower), q_max=float(limit.upper))
     if limit is not None and limit.effort is not None:
         extras["effort"] = float(limit.effort)
