@@ -342,11 +342,14 @@ def test_an_update_from_another_arm_is_refused(previous: Path, tmp_path: Path) -
         "update", "--calibration", previous, "--data", data, "--out", out, "--accept-untrusted", "--json"
     )
     assert code == 0, err
-    (warning,) = load_calibration(out / "calibration.yaml").identification.warnings
+    warnings = load_calibration(out / "calibration.yaml").identification.warnings
+    (warning,) = [w for w in warnings if "changed by" in w]
+    assert all("gross model error" in w for w in warnings if w != warning), warnings  # +950 mm: no manufacturing error
     assert warning.startswith("not trustworthy: da2 changed by +9") and "WARNING: " + warning in err
     payload = json.loads(stdout)
-    assert [(p["code"], p["parameter"]) for p in payload["problems"]] == [("drift_beyond_prior", "da2")]
-    assert warning in payload["warnings"] and payload["problems"][0]["sigmas"] > 10
+    drifts = [p for p in payload["problems"] if p["code"] != "gross_model_error"]
+    assert [(p["code"], p["parameter"]) for p in drifts] == [("drift_beyond_prior", "da2")]
+    assert warning in payload["warnings"] and drifts[0]["sigmas"] > 10
     assert "da2 changed by +9" in (out / "report.html").read_text(encoding="utf-8")
 
 

@@ -6,8 +6,9 @@ residuals look perfect. The values give it away: each identified kinematic error
 compared with the largest error manufacturing and assembly can give the arm.
 
 The limits are the model file's ``error_limits`` (:class:`mdhcal.model.mdh.ErrorLimits`),
-else three times a heavy arm's assembly tolerance (3 mm for d and a, 0.3 deg for alpha and
-beta, 1 deg for a joint zero, which mastering sets more coarsely than machining), scaled by
+else three times a heavy arm's assembly tolerance for the geometry (9 mm for d and a, 0.9 deg
+for alpha and beta) and 5 deg for a joint zero (mastering, or a service robot's encoder
+offsets, sets it far more coarsely than machining; half a turn stays far beyond), scaled by
 the reach ``R`` against ``REFERENCE_REACH`` as ISO 286 scales its tolerances with size (the
 tolerance unit grows as the cube root of the size): lengths by ``min(1, (R / R0)^(1/3))``,
 angles by ``max(1, (R0 / R)^(2/3))`` (that tolerance across a smaller face tilts it more).
@@ -30,7 +31,7 @@ from .parameters import KINEMATIC, Parameter
 Array = npt.NDArray[np.float64]
 
 REFERENCE_REACH = 3.0  # [m] a heavy arm (the shipped 210 kg arm bounds its reach at about 3.9 m)
-DEFAULT_LENGTH, DEFAULT_ANGLE, DEFAULT_JOINT_ZERO = 9.0 * MM, 0.9 * DEG, 3.0 * DEG  # limits of a heavy arm
+DEFAULT_LENGTH, DEFAULT_ANGLE, DEFAULT_JOINT_ZERO = 9.0 * MM, 0.9 * DEG, 5.0 * DEG  # limits of a heavy arm
 SIGNIFICANCE = 3.0  # standard deviations by which a value must exceed its limit
 
 

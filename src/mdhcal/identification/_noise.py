@@ -24,6 +24,7 @@ from .problem import IdentificationProblem
 CHI2_ALPHA = 1e-3  # a tail probability below this rejects the stated sigma
 LOW_RATIO = 0.5  # and the residuals below this many sigmas: the sigma is too large by more than twice
 _ROUNDS = 6  # re-fits at most, each with the sigma the last one's residuals show
+NOISE_FLOOR = 1e-7  # [m] the smallest noise estimated (0.1 um, below any tracker): exact data stay as they are
 
 
 def chi_square_tails(chi2: float, dof: int) -> tuple[float, float]:
@@ -57,8 +58,11 @@ def with_estimated_noise(problem: IdentificationProblem, fit, ratio_of) -> tuple
     for _ in range(_ROUNDS):
         if not sigma_too_large(ratio, dof) and not (scale < 1.0 and abs(ratio - 1.0) > 0.05):
             break
-        scale *= ratio
-        problem = replace(problem, sigma=problem.sigma * ratio)
+        step = max(ratio, NOISE_FLOOR / float(np.median(problem.sigma)))
+        if step > 0.99:  # at the floor: the residuals are the data's rounding, nothing to estimate
+            break
+        scale *= step
+        problem = replace(problem, sigma=problem.sigma * step)
         solution = fit(problem)
         ratio, dof = ratio_of(problem, solution)
     return problem, solution, scale

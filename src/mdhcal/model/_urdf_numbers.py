@@ -47,7 +47,8 @@ def check_urdf_numbers(root: etree._Element, source: str | Path) -> None:
         where = f"joint '{joint.get('name')}'"
         for tag, attribute in (*_TRIPLES, ("axis", "xyz")):
             values = _numbers(joint.find(tag), attribute, 3, where, source)
-            if tag == "axis" and values is not None and not any(values):
+            moving = joint.get("type") in ("revolute", "continuous", "prismatic")
+            if tag == "axis" and moving and values is not None and not any(values):
                 _refuse(joint.find(tag), where, f"{tag} {attribute}", "is zero: a joint needs a direction", source)
         for tag, attributes in _JOINT_SCALARS.items():
             element = joint.find(tag)

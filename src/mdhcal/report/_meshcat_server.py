@@ -8,6 +8,11 @@ socket (ZeroMQ) on 127.0.0.1. With ``--overlay FILE`` its page (``/static/``,
 before ``</body>``: the scene's legend and pose control. It stops when it is killed or when the process
 that started it (``--parent``) is gone.
 
+It answers only requests whose ``Host`` is its own address and port (:func:`host_allowed`), and
+its page carries a Content-Security-Policy that keeps it from fetching anything but its own
+files: a page from another site whose name was rebound to 127.0.0.1 (DNS rebinding) gets a 403,
+page and websocket alike (tornado then checks the websocket's ``Origin`` against that ``Host``).
+
 :func:`start_server` runs it as ``python -m mdhcal.report._meshcat_server
 --host H --parent PID`` and reads the ``zmq_url=...`` and ``web_url=...`` (or
 ``error=...``) lines it prints on stdout, as meshcat's server does;
@@ -33,6 +38,11 @@ COMMAND_HOST = "127.0.0.1"  # meshcat's ZeroMQ command socket: never wider
 PARENT_POLL_MS = 500
 _PAGE = r"/static/(?:index\.html)?$"  # the viewer's page, which carries the overlay
 STARTUP_TIMEOUT = 30.0  # [s]
+# The live page loads meshcat's script from the server and talks to it over its websocket; nothing else.
+LIVE_POLICY = (
+    "default-src 'self'; script-src 'self' 'unsafe-inline' 'unsafe-eval'; style-src 'self' 'unsafe-inline'; "
+    "img-src 'self' data: blob:; connect-src 'self' ws://{host} data: blob:; worker-src 'self' blob:"
+)
 
 
 def start_server(
@@ -118,6 +128,19 @@ def display_url(host: str, port: int) -> str:
     return f"http://{host}:{port}/static/"
 
 
+def host_allowed(header: str, host: str, port: int) -> bool:
+    """Whether a request's ``Host`` header names this server: its address (or, for a wildcard, this
+    machine's name), ``localhost`` for a loopback address, and its port."""
+    names = {host.lower(), display_url(host, port).split("//", 1)[1].rsplit(":", 1)[0].strip("[]").lower()}
+    try:
+        if ipaddress.ip_address(host).is_loopback:
+            names.add("localhost")
+    except ValueError:
+        pass  # a host name
+    name, _, given = header.strip().lower().rpartition(":")
+    return given == str(port) and name.strip("[]") in names
+
+
 def serve(host: str, parent: int | None, overlay: Path | None = None) -> None:
     """Start the bridge on ``host``, print its URLs and run until stopped or orphaned."""
     import tornado.ioloop
@@ -133,7 +156,19 @@ def serve(host: str, parent: int | None, overlay: Path | None = None) -> None:
             at = page.rfind("</body>")
             self.set_header("Cache-Control", "no-store, no-cache, must-revalidate, max-age=0")
             self.set_header("Content-Type", "text/html; charset=utf-8")
+            self.set_header("Content-Security-Policy", LIVE_POLICY.format(host=self.request.host))
             self.write(page[:at] + extra + page[at:])
+
+    port = {}  # the web port, known once meshcat listens
+
+    class _ForeignHost(tornado.routing.Matcher):
+        def match(self, request):  # a rule for the requests to refuse
+            return None if "web" in port and host_allowed(request.host or "", host, port["web"]) else {}
+
+    class _Refused(tornado.web.RequestHandler):
+        def prepare(self) -> None:
+            self.set_status(403)
+            self.finish("this viewer answers only requests addressed to it")
 
     for probe in tornado.netutil.bind_sockets(0, address=host):  # a clear error for an address not ours
         probe.close()
@@ -143,12 +178,15 @@ def serve(host: str, parent: int | None, overlay: Path | None = None) -> None:
             app = super().make_app()
             router = app.wildcard_router  # our page first, before meshcat's static files
             router.rules.insert(0, router.process_rule(tornado.routing.Rule(tornado.routing.PathMatches(_PAGE), _Page)))
+            first = app.default_router  # every request, page or websocket, passes the Host check first
+            first.rules.insert(0, first.process_rule(tornado.routing.Rule(_ForeignHost(), _Refused)))
             listen = app.listen
             app.listen = lambda port, **kwargs: listen(port, address=host, **kwargs)
             return app
 
     bridge = _Bridge(host=COMMAND_HOST)
     bridge.web_url = display_url(host, bridge.fileserver_port)  # what `url` returns to the visualizer
+    port["web"] = bridge.fileserver_port
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
     sys.stdout = open(os.devnull, "w")  # nobody reads our stdout any more
