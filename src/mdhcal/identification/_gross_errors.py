@@ -135,3 +135,25 @@ def _flipped_component(value: float, target_offsets: Array) -> str:
             if abs(component) > 0 and abs(value + 2 * component) < 0.1 * abs(2 * component):
                 return f"{axis} ({component * MM_PER_M:.4g} mm stated)"
     return ""
+
+
+def gross_message(found: tuple[Gross, ...]) -> tuple[str, dict]:
+    """The finding's message (the worst error, its causes, one more at most: the line stays whole) and details."""
+    worst = found[0]
+    others = f"; also {found[1].text}" if len(found) > 1 else ""
+    more = f" and {len(found) - 2} more" if len(found) > 2 else ""
+    message = (
+        f"{worst.text} is no manufacturing error but a gross model error the fit absorbed; likely "
+        f"{worst.causes}{others}{more}"
+    )
+    errors = [
+        {
+            "parameter": g.parameter.name,
+            "value": g.value * g.parameter.to_display,
+            "limit": g.limit * g.parameter.to_display,
+            "unit": g.parameter.display_unit,
+            "causes": g.causes,
+        }
+        for g in found
+    ]
+    return message, {"errors": errors}

@@ -19,7 +19,9 @@ from dataclasses import replace
 
 import numpy as np
 
+from ._uncertainty import observation_norms
 from .problem import IdentificationProblem
+from .robust import robust_scale
 
 CHI2_ALPHA = 1e-3  # a tail probability below this rejects the stated sigma
 LOW_RATIO = 0.5  # and the residuals below this many sigmas: the sigma is too large by more than twice
@@ -66,3 +68,21 @@ def with_estimated_noise(problem: IdentificationProblem, fit, ratio_of) -> tuple
         solution = fit(problem)
         ratio, dof = ratio_of(problem, solution)
     return problem, solution, scale
+
+
+def noise_warning(ratio: float, scale: float) -> str:
+    """The warning of a fit that used the residuals' noise instead of a far too large stated sigma."""
+    return (
+        f"the residuals are {ratio:.3g} times the stated measurement sigma (chi-square, P < {CHI2_ALPHA:g}): the "
+        f"sigma is too large, so the fit used the noise the residuals show (the stated sigma times {scale:.3g}) to "
+        "keep the prior from biasing it; state the tracker's sigma"
+    )
+
+
+def sigma_ratio(problem: IdentificationProblem, solution, loss: str) -> float:
+    """Residual RMS per axis in sigmas, ``sqrt(|r_w|^2 / (K - F))`` (linear loss), or the median-based scale of a
+    robust loss: the one figure the refusal, the warning and the JSON use."""
+    if loss != "linear":
+        return robust_scale(observation_norms(problem, solution.values)[problem.visible])
+    r, _ = problem.stacked(solution.values)
+    return float(np.sqrt(r @ r / max(len(r) - len(solution.free), 1))) if len(r) else float("nan")

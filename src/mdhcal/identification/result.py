@@ -21,15 +21,15 @@ from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
 from ..units import DEG_PER_RAD, MM_PER_M
-from ._noise import with_estimated_noise
+from ._noise import sigma_ratio, with_estimated_noise
 from .deflection import has_deflection, joint_deflection
 from .identifiability import UnidentifiableDirection
 from .jacobian import predict_points
 from .metrics import Metrics, compute_metrics
 from .parameters import BASE, COMPLIANCE, TARGET, ParameterSet
 from .problem import build_identification_problem
-from .robust import FLAG_ALPHA, flag_outliers, robust_scale
-from .solvers import IdentificationProblem, Iteration, Solution, StopReason, observation_norms, refine_start, solve
+from .robust import FLAG_ALPHA, flag_outliers
+from .solvers import IdentificationProblem, Iteration, Solution, StopReason, refine_start, solve
 from .trust import Finding, generic_rank, joint_spread, result_problems, result_warnings
 
 Array = npt.NDArray[np.float64]
@@ -279,7 +279,7 @@ def identify(
         return solve(candidate, method=method, loss=loss, **options)
 
     def ratio(candidate: IdentificationProblem, solution: Solution) -> tuple[float, int]:
-        return _sigma_ratio(candidate, solution, loss), int(candidate.visible.sum()) * 3 - len(solution.free)
+        return sigma_ratio(candidate, solution, loss), int(candidate.visible.sum()) * 3 - len(solution.free)
 
     fitted, solution, noise_scale = with_estimated_noise(refined, fit, ratio)
     result = _package(fitted, solution, method, loss, noise_scale)
@@ -337,18 +337,9 @@ def _package(
         free=tuple(int(i) for i in free),
         generic_rank=generic_rank(problem),
         joint_spread=read_only(joint_spread(problem.q)),
-        sigma_ratio=_sigma_ratio(problem, solution, loss) * noise_scale,
+        sigma_ratio=sigma_ratio(problem, solution, loss) * noise_scale,
         noise_scale=noise_scale,
     )
-
-
-def _sigma_ratio(problem: IdentificationProblem, solution: Solution, loss: str) -> float:
-    """Residual RMS per axis in sigmas, ``sqrt(|r_w|^2 / (K - F))`` (linear loss), or the median-based scale of a
-    robust loss: the one figure the refusal, the warning and the JSON use."""
-    if loss != "linear":
-        return robust_scale(observation_norms(problem, solution.values)[problem.visible])
-    r, _ = problem.stacked(solution.values)
-    return float(np.sqrt(r @ r / max(len(r) - len(solution.free), 1))) if len(r) else float("nan")
 
 
 def _outliers(problem: IdentificationProblem, x: Array, free: Array, residuals: Array) -> tuple[tuple[str, float], ...]:

@@ -35,8 +35,8 @@ import numpy.typing as npt
 
 from ..model.mdh import MdhTable
 from ..units import MM
-from ._gross_errors import error_limits, gross_errors
-from ._noise import CHI2_ALPHA
+from ._gross_errors import error_limits, gross_errors, gross_message
+from ._noise import noise_warning
 from .identifiability import analyse
 from .jacobian import predict_points
 from .parameters import KINEMATIC, ParameterSet
@@ -298,9 +298,7 @@ def result_problems(result: Judged) -> tuple[Finding, ...]:
     if np.isfinite(result.sigma_ratio) and result.sigma_ratio > SIGMA_RATIO_LIMIT:
         out.append(_residual_finding(result))
     gross = gross_model_error(result)
-    if gross is not None:
-        out.append(gross)
-    return tuple(out)
+    return (*out, gross) if gross is not None else tuple(out)
 
 
 def gross_model_error(result: Judged) -> Finding | None:
@@ -308,28 +306,7 @@ def gross_model_error(result: Judged) -> Finding | None:
     table = result.nominal_table
     limits = error_limits(table, reach(table, result.target_offsets))
     found = gross_errors(table, result.parameters.parameters, result.values, result.std, result.target_offsets, limits)
-    if not found:
-        return None
-    worst = found[0]
-    others = f"; also {found[1].text}" if len(found) > 1 else ""  # one more at most: the line stays whole
-    more = f" and {len(found) - 2} more" if len(found) > 2 else ""
-    message = (
-        f"{worst.text} is no manufacturing error but a gross model error the fit absorbed; likely "
-        f"{worst.causes}{others}{more}"
-    )
-    details = {
-        "errors": [
-            {
-                "parameter": g.parameter.name,
-                "value": g.value * g.parameter.to_display,
-                "limit": g.limit * g.parameter.to_display,
-                "unit": g.parameter.display_unit,
-                "causes": g.causes,
-            }
-            for g in found
-        ]
-    }
-    return Finding(GROSS_MODEL_ERROR, message, details)
+    return Finding(GROSS_MODEL_ERROR, *gross_message(found)) if found else None
 
 
 def _rank_finding(result: Judged) -> Finding:
@@ -416,9 +393,5 @@ def result_warnings(result: Judged, problems: tuple[Finding, ...]) -> tuple[str,
             "misses an effect (compliance, thermal, a wrong target offset) or the sigma is too small"
         )
     if result.noise_scale < 1.0:
-        out.append(
-            f"the residuals are {result.sigma_ratio:.3g} times the stated measurement sigma (chi-square, P < "
-            f"{CHI2_ALPHA:g}): the sigma is too large, so the fit used the noise the residuals show (the stated "
-            f"sigma times {result.noise_scale:.3g}) to keep the prior from biasing it; state the tracker's sigma"
-        )
+        out.append(noise_warning(result.sigma_ratio, result.noise_scale))
     return tuple(out)

@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from ._dae import UnsafeDae, clean_dae
+
 Array = npt.NDArray[np.float64]
 
 # three.js cylinders run along their y axis, URDF cylinders along z: Rx(+90 deg) turns y into z.
@@ -37,7 +39,10 @@ def meshcat_object(visual: Any, material: Any) -> Any:
         loader = _MESH_LOADERS.get(Path(visual.mesh_path).suffix.lower())
         if loader is None:
             raise ValueError(f"meshcat cannot draw the mesh {visual.mesh_path} (only .stl, .obj, .dae)")
-        geometry = getattr(g, loader).from_file(str(visual.mesh_path))
+        if loader == "DaeMeshGeometry":  # its XML read strictly, without a URL left to fetch
+            geometry = g.MeshGeometry(clean_dae(visual.mesh_path)[0], "dae")
+        else:
+            geometry = getattr(g, loader).from_file(str(visual.mesh_path))
     elif kind == "box":
         geometry = g.Box([float(s) for s in visual.size])
     elif kind == "cylinder":
@@ -112,8 +117,16 @@ def _read_bounds(path: str) -> Array | None:
     try:
         if os.path.getsize(path) > MESH_BYTES_LIMIT:
             return None
+        if path.lower().endswith(".dae"):
+            clean_dae(path)  # strict XML first: trimesh's reader would expand entities
         loaded = trimesh.load(path, force="mesh")
-    except (ValueError, OSError, KeyError, IndexError, NotImplementedError) as err:  # an unreadable mesh
+    except (
+        ValueError,
+        OSError,
+        KeyError,
+        IndexError,
+        NotImplementedError,
+    ) as err:  # an unreadable mesh (UnsafeDae too)
         del err
         return None
     bounds = getattr(loaded, "bounds", None)
@@ -122,6 +135,11 @@ def _read_bounds(path: str) -> Array | None:
 
 def _unreadable(path: str) -> str | None:
     """Why meshcat should not embed this mesh file (too large, not a mesh of its format), or None."""
+    if path.lower().endswith(".dae"):
+        try:
+            clean_dae(path)
+        except UnsafeDae as err:
+            return str(err)
     if _read_bounds(path) is not None:
         return None
     try:

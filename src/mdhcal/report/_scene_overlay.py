@@ -49,7 +49,8 @@ _STYLE = f"""
 #mdhcal-pose input[type=range] {{ flex: 1; min-width: 0; accent-color: {POSE_BORDER}; }}
 #mdhcal-pose button {{ flex: none; background: {POSE_BORDER}; color: #fff; border: 0; border-radius: 4px;
   padding: 3px 10px; font-size: 13px; cursor: pointer; }}
-#mdhcal-pose-text {{ margin-top: 3px; }}
+#mdhcal-pose-text {{ margin-top: 3px; overflow-wrap: anywhere; }}
+#mdhcal-legend h1, #mdhcal-legend span, #mdhcal-legend div {{ overflow-wrap: anywhere; }}
 </style>
 """
 
@@ -71,11 +72,12 @@ _SCRIPT = """
     data.point_paths.forEach(function (path, j) {
       viewer.handle_command({type: "set_property", path: path, property: "visible", value: j === k});
     });
-    var pose = data.poses[k], line = "pose " + (k + 1) + " / " + data.poses.length + ": " + pose.id;
-    if (pose.before_mm.length) { line += " \\u00b7 error before " + fmt(pose.before_mm); }
-    if (pose.after_mm.length) { line += " \\u00b7 after " + fmt(pose.after_mm); }
-    text.textContent = line;
-    text.title = line;
+    var pose = data.poses[k], id = pose.id.length > 80 ? pose.id.slice(0, 79) + "\\u2026" : pose.id;
+    var head = "pose " + (k + 1) + " / " + data.poses.length + ": ", tail = "";
+    if (pose.before_mm.length) { tail += " \\u00b7 error before " + fmt(pose.before_mm); }
+    if (pose.after_mm.length) { tail += " \\u00b7 after " + fmt(pose.after_mm); }
+    text.textContent = head + id + tail;  // a long id cut, whole in the tooltip
+    text.title = head + pose.id + tail;
   }
   function fit() {
     var c = data.camera, aspect = Math.max(window.innerWidth, 1) / Math.max(window.innerHeight, 1);
@@ -123,7 +125,7 @@ def overlay_html(data: dict[str, Any], legend: str) -> str:
         The HTML, marked with :data:`OVERLAY_MARK`.
     """
     count = len(data["poses"])
-    payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+    payload = script_json(data)
     control = (
         '<div id="mdhcal-pose"><div class="controls">'
         '<button id="mdhcal-prev" title="previous pose (left arrow)">&#9664;</button>'
@@ -136,6 +138,21 @@ def overlay_html(data: dict[str, Any], legend: str) -> str:
         f'{OVERLAY_MARK}\n{_STYLE}<div id="mdhcal-legend">{legend}</div>\n{control}\n'
         f'<script type="application/json" id="mdhcal-scene-data">{payload}</script>\n{_SCRIPT}'
     )
+
+
+def script_json(data: Any) -> str:
+    """``data`` as JSON safe inside ``<script>``: no ``<``, ``>`` or ``&`` (so no ``</script>``, ``<!--`` or
+    ``<script>`` can end or change the script's parsing state), nor the line separators U+2028, U+2029."""
+    text = json.dumps(data, separators=(",", ":"))
+    for char, escaped in (
+        ("<", "\\u003c"),
+        (">", "\\u003e"),
+        ("&", "\\u0026"),
+        ("\u2028", "\\u2028"),
+        ("\u2029", "\\u2029"),
+    ):
+        text = text.replace(char, escaped)
+    return text
 
 
 def legend_html(title: str, rows: list[tuple[str, str]], lines: list[str], notes: list[str]) -> str:
@@ -161,12 +178,26 @@ def legend_html(title: str, rows: list[tuple[str, str]], lines: list[str], notes
     return "".join(parts)
 
 
+# The static page is one file: its scripts and styles are inline, its meshes and textures data: or blob: URIs.
+# Nothing else may load, so no URL a mesh or a name carries is ever fetched.
+STATIC_POLICY = (
+    "default-src 'none'; script-src 'unsafe-inline' 'unsafe-eval'; style-src 'unsafe-inline'; "
+    "img-src data: blob:; media-src data: blob:; font-src data:; connect-src data: blob:; worker-src blob:; "
+    "form-action 'none'; base-uri 'none'"
+)
+
+
 def insert_overlay(page: str, overlay: str) -> str:
-    """meshcat's page with the overlay just before its ``</body>``."""
+    """meshcat's page with the overlay just before its ``</body>`` and :data:`STATIC_POLICY` first in its head."""
     at = page.rfind("</body>")
     if at < 0:
         raise ValueError("the meshcat page has no </body>")
-    return page[:at] + overlay + page[at:]
+    page = page[:at] + overlay + page[at:]
+    head = page.find("<head>")
+    if head < 0:
+        raise ValueError("the meshcat page has no <head>")
+    policy = f'<meta http-equiv="Content-Security-Policy" content="{STATIC_POLICY}">'
+    return page[: head + 6] + policy + page[head + 6 :]
 
 
 def pose_rows(pose_ids: Sequence[str], point_pose: Any, points: Any, before: Any, after: Any) -> list[dict[str, Any]]:

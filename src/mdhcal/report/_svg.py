@@ -199,13 +199,24 @@ class Panel:
         return "".join(out)
 
 
+LABEL_CHARS = 24  # characters of a tick label (a pose id) drawn; the rest in its tooltip
+
+
 def label_svg(x: float, y: float, label: str, color: str = "#222") -> str:
-    """A tick label: horizontal below the tick, or rotated when it starts with ``|`` (the mark is dropped)."""
+    """A tick label: horizontal below the tick, or rotated when it starts with ``|`` (the mark is dropped).
+
+    A label longer than ``LABEL_CHARS`` is cut, whole in its ``<title>`` (the tooltip).
+    """
     if label.startswith("|"):
+        whole = label[1:]
+        shown = whole if len(whole) <= LABEL_CHARS else whole[: LABEL_CHARS - 1] + "\u2026"
+        title = "" if shown == whole else f"<title>{_esc(whole)}</title>"
         return (
             f'<text transform="translate({_f(x + 3)},{_f(y)}) rotate(-90)" text-anchor="end" font-size="8.5" '
-            f'fill="{color}">{_esc(label[1:])}</text>'
+            f'fill="{color}">{title}{_esc(shown)}</text>'
         )
+    if len(label) > LABEL_CHARS:
+        return f"<g><title>{_esc(label)}</title>{label_svg(x, y, label[: LABEL_CHARS - 1] + chr(0x2026), color)}</g>"
     return _text(x, y + 10, label, anchor="middle", size=FONT - 1, color=color)
 
 

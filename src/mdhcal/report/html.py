@@ -45,7 +45,8 @@ h1{font-size:22px;margin:0 0 6px}h2{font-size:19px;margin:30px 0 8px;border-bott
 .outliers{background:#fdecea;border:2px solid #d62728;padding:4px 14px;margin:10px 0}
 .outliers h2{border:0;margin:4px 0;font-size:17px;color:#a01010}tr.held td{color:#888;font-style:italic}
 table{border-collapse:collapse;margin:6px 0 12px;font-size:14px;max-width:100%}
-th,td{padding:3px 10px;border-bottom:1px solid #e3e3e3;vertical-align:top}
+th,td{padding:3px 10px;border-bottom:1px solid #e3e3e3;vertical-align:top;overflow-wrap:anywhere}
+p,li,h1,h2,h3,figcaption{overflow-wrap:anywhere}
 th{background:#f0f2f5;text-align:left}td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
 tr.total td{font-weight:600}.table8 td{font-size:13px}
 figure{margin:8px 0 18px}svg.chart{display:block;width:100%;height:auto}
