@@ -120,13 +120,8 @@ def _read_bounds(path: str) -> Array | None:
         if path.lower().endswith(".dae"):
             clean_dae(path)  # strict XML first: trimesh's reader would expand entities
         loaded = trimesh.load(path, force="mesh")
-    except (
-        ValueError,
-        OSError,
-        KeyError,
-        IndexError,
-        NotImplementedError,
-    ) as err:  # an unreadable mesh (UnsafeDae too)
+    except Exception as err:  # noqa: BLE001 trimesh's readers raise any type (pycollada: a DAE missing nodes)
+        # an unreadable mesh (UnsafeDae too): the caller draws a 5 cm box and a note saying so
         del err
         return None
     bounds = getattr(loaded, "bounds", None)
