@@ -45,7 +45,11 @@ CASES = [
     ('ixx="19.7"', 'ixx="-19.7"', "link 'link_2' inertial: inertia ixx=\"-19.7\" is negative"),
     ('iyy="1.9"', 'iyy="1e400"', 'inertia iyy="1e400" is not a finite number'),
     ('<origin xyz="0.0 -0.5750000000000001 0.0"', '<origin xyz="0.0 nan 0.0"', "link 'link_2' inertial: origin xyz"),
-    ('radius="0.12" length="0.18"', 'radius="0.12" length="inf"', 'cylinder length="inf" is not a finite number'),
+    (
+        'radius="0.12" length="0.18"',
+        'radius="0.12" length="inf"',
+        'cylinder length="inf" is not a number, finite and not negative',
+    ),
     ('<axis xyz="0.0 0.0 1.0"/>', '<axis xyz="0 0 0"/>', 'axis xyz="0 0 0" is zero'),
 ]
 

@@ -98,9 +98,11 @@ def _check_shape(element: etree._Element, where: str, source: str | Path) -> Non
         return
     for shape in geometry:
         for attribute, count in _GEOMETRY.get(str(shape.tag), ()):
-            values = _numbers(shape, attribute, count, where, source)
-            if values is not None and min(values) < 0:
-                _refuse(shape, where, f"{shape.tag} {attribute}", "is negative", source)
+            text = shape.get(attribute)
+            values = None if text is None else _floats(text)
+            if text is not None and (len(values) != count or not all(0 <= v < math.inf for v in values)):
+                what = "a number" if count == 1 else f"{count} numbers"
+                _refuse(shape, where, f"{shape.tag} {attribute}", f"is not {what}, finite and not negative", source)
         if shape.tag == "mesh" and shape.get("scale") is not None:
             count = len(shape.get("scale").split())
             _numbers(shape, "scale", 1 if count == 1 else 3, where, source)
@@ -113,14 +115,19 @@ def _numbers(
     text = None if element is None else element.get(attribute)
     if text is None:
         return None
-    try:
-        values = [float(v) for v in text.split()]
-    except ValueError:
-        values = []
+    values = _floats(text)
     if len(values) != count or not all(math.isfinite(v) for v in values):
         what = "a finite number" if count == 1 else "three finite numbers"
         _refuse(element, where, f"{element.tag} {attribute}", f"is not {what}", source)
     return values
+
+
+def _floats(text: str) -> list[float]:
+    """The numbers of an attribute (NaN and inf included), [] when one is not a number."""
+    try:
+        return [float(v) for v in text.split()]
+    except ValueError:
+        return []
 
 
 def _refuse(element: etree._Element, where: str, field: str, reason: str, source: str | Path) -> None:
