@@ -4,7 +4,8 @@ Errors name the file, the line and the key of the first bad entry. Values outsid
 physical ranges are refused: lengths (d, a, centres of mass, base and tool
 offsets, prismatic limits) beyond 100 m, offsets, twists, beta and roll-pitch-yaw
 beyond 360 deg, revolute limits beyond ten turns, negative effort, velocity or
-radius, a non-positive mass, and limits whose minimum is not below the maximum.
+radius, a non-positive mass or one above 100 t, inertia moments that are negative or break the
+triangle inequality, and limits whose minimum is not below the maximum.
 """
 
 from __future__ import annotations
@@ -67,6 +68,8 @@ LENGTH_RANGE_MM = (-1e5, 1e5)  # 100 m: lengths, offsets, prismatic limits, cent
 ANGLE_RANGE_DEG = (-360.0, 360.0)  # offsets, twists, beta, roll-pitch-yaw
 LIMIT_RANGE_DEG = (-3600.0, 3600.0)  # revolute joint limits: ten turns
 POSITIVE = (0.0, float("inf"))  # effort, velocity, radius
+MASS_LIMIT_KG = 1e5  # [kg] 100 t: far above any link of a robot arm
+INERTIA_RANGE = (-1e6, 1e6)  # [kg m^2] finite, far above a 100 t link's
 _TABLE_KEYS = ("name", "base", "tool", "controller_map", "error_limits", "links")
 _LIMIT_KEYS = {"length_mm": MM, "angle_deg": DEG, "joint_zero_deg": DEG}  # error_limits: key -> SI factor
 
@@ -279,10 +282,15 @@ def _link_inertia(entry: dict, path: Path | None) -> LinkInertia | None:
     if entry.get("mass_kg") is None:
         return None
     mass = get_number(entry, "mass_kg", path=path)
-    if mass <= 0:
-        raise InputError("mass must be positive", path=path, line=line_of(entry, "mass_kg"), field="mass_kg")
+    if not 0 < mass <= MASS_LIMIT_KG:
+        reason = f"mass must be positive and at most {MASS_LIMIT_KG:g} kg (a link of the heaviest arm)"
+        raise InputError(reason, path=path, line=line_of(entry, "mass_kg"), field="mass_kg")
     com = get_vector(entry, "com_mm", 3, path=path, default=[0.0, 0.0, 0.0], bounds=LENGTH_RANGE_MM)
-    tensor = get_vector(entry, "inertia_kg_m2", 6, path=path, default=[0.0] * 6)
+    tensor = get_vector(entry, "inertia_kg_m2", 6, path=path, default=[0.0] * 6, bounds=INERTIA_RANGE)
+    moments = sorted(tensor[:3])
+    if moments[0] < 0 or moments[2] > moments[0] + moments[1] * (1 + 1e-9):
+        reason = "the moments ixx, iyy, izz must not be negative and each at most the sum of the other two"
+        raise InputError(reason, path=path, line=line_of(entry, "inertia_kg_m2"), field="inertia_kg_m2")
     return LinkInertia(mass=mass, com=tuple(c * MM for c in com), inertia=tuple(tensor))
 
 
