@@ -23,7 +23,7 @@ from ._uncertainty import observation_norms
 from .problem import IdentificationProblem
 from .robust import robust_scale
 
-CHI2_ALPHA = 1e-3  # a tail probability below this rejects the stated sigma
+CHI2_ALPHA = 1e-4  # a tail probability below this rejects the stated sigma
 LOW_RATIO = 0.5  # and the residuals below this many sigmas: the sigma is too large by more than twice
 _ROUNDS = 6  # re-fits at most, each with the sigma the last one's residuals show
 NOISE_FLOOR = 1e-7  # [m] the smallest noise estimated (0.1 um, below any tracker): exact data stay as they are
