@@ -50,7 +50,7 @@ def predicted_rmse(
     _, jac = problem.evaluate(np.zeros(len(result.parameters)))
     jf = jac[..., list(result.free)][problem.visible]  # (K, 3, F)
     model_var = np.einsum("kif,fg,kig->k", jf, result.covariance, jf)
-    noise = problem.sigma if sigma is None else np.full(problem.sigma.shape, sigma)
+    noise = problem.sigma * result.noise_scale if sigma is None else np.full(problem.sigma.shape, sigma)
     noise_var = 3 * noise[problem.visible] ** 2
     return float(np.sqrt(np.mean(model_var + noise_var)))
 

@@ -92,6 +92,8 @@ def result_json(result: IdentificationResult) -> dict:
         "converged": result.converged,
         "stop_reason": result.stop_reason.value,
         "variance_factor": result.variance_factor,
+        "sigma_ratio": result.sigma_ratio,
+        "noise_scale": result.noise_scale,
         "history": _history_json(result),
         "target_offsets_mm": _target_offsets_json(result),
         "frame": result.frame,

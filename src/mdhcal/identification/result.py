@@ -17,13 +17,14 @@ from .._arrays import read_only
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
+from ._noise import sigma_ratio, with_estimated_noise
 from .deflection import has_deflection, joint_deflection
 from .identifiability import UnidentifiableDirection
 from .jacobian import predict_points
 from .metrics import Metrics, compute_metrics
 from .parameters import BASE, COMPLIANCE, TARGET, ParameterSet
-from .robust import FLAG_ALPHA, flag_outliers, robust_scale
-from .solvers import IdentificationProblem, Iteration, Solution, StopReason, observation_norms, refine_start, solve
+from .robust import FLAG_ALPHA, flag_outliers
+from .solvers import IdentificationProblem, Iteration, Solution, StopReason, refine_start, solve
 from .trust import Finding, generic_rank, joint_spread, result_problems, result_warnings
 
 Array = npt.NDArray[np.float64]
@@ -67,8 +68,10 @@ class IdentificationResult:
         free: Indices of the identified parameters.
         generic_rank: The rank the same parameters reach on as many well-spread poses, or None.
         joint_spread: Range of each joint's values in the data [rad or m], shape (n,), or None.
-        sigma_ratio: Residual RMS per axis after the fit in measurement sigmas (a median-based
-            scale for a robust loss); NaN when not computed.
+        sigma_ratio: Residual RMS per axis after the fit in stated measurement sigmas,
+            ``sqrt(|r_w|^2 / (K - F))`` (a median-based scale for a robust loss); NaN when not computed.
+        noise_scale: The sigma the fit used over the stated one: 1, or the residuals' estimate
+            when the stated sigma was far too large (:mod:`mdhcal.identification._noise`).
     """
 
     method: str
@@ -106,6 +109,7 @@ class IdentificationResult:
     generic_rank: int | None = None
     joint_spread: Array | None = None
     sigma_ratio: float = float("nan")
+    noise_scale: float = 1.0
 
     @property
     def iterations(self) -> int:
@@ -190,14 +194,23 @@ def identify(
         IdentificationError: when the identification cannot be done.
     """
     refined = refine_start(problem)
-    solution = solve(refined, method=method, loss=loss, **options)
-    result = _package(refined, solution, method, loss)
-    for solved in (refined, problem):  # the result holds what it needs
+
+    def fit(candidate: IdentificationProblem) -> Solution:
+        return solve(candidate, method=method, loss=loss, **options)
+
+    def ratio(candidate: IdentificationProblem, solution: Solution) -> tuple[float, int]:
+        return sigma_ratio(candidate, solution, loss), int(candidate.visible.sum()) * 3 - len(solution.free)
+
+    fitted, solution, noise_scale = with_estimated_noise(refined, fit, ratio)
+    result = _package(fitted, solution, method, loss, noise_scale)
+    for solved in (fitted, refined, problem):  # the result holds what it needs
         solved.forget_evaluations()
     return result
 
 
-def _package(problem: IdentificationProblem, solution: Solution, method: str, loss: str) -> IdentificationResult:
+def _package(
+    problem: IdentificationProblem, solution: Solution, method: str, loss: str, noise_scale: float = 1.0
+) -> IdentificationResult:
     names = problem.parameters.names
     free = solution.free
     std = np.zeros(len(names))
@@ -244,16 +257,9 @@ def _package(problem: IdentificationProblem, solution: Solution, method: str, lo
         free=tuple(int(i) for i in free),
         generic_rank=generic_rank(problem),
         joint_spread=read_only(joint_spread(problem.q)),
-        sigma_ratio=_sigma_ratio(problem, solution, loss),
+        sigma_ratio=sigma_ratio(problem, solution, loss) * noise_scale,
+        noise_scale=noise_scale,
     )
-
-
-def _sigma_ratio(problem: IdentificationProblem, solution: Solution, loss: str) -> float:
-    """Residual RMS per axis in sigmas (linear loss), or the median-based scale of a robust loss."""
-    if loss != "linear":
-        return robust_scale(observation_norms(problem, solution.values)[problem.visible])
-    r, _ = problem.stacked(solution.values)
-    return float(np.sqrt(np.mean(r**2))) if len(r) else float("nan")
 
 
 def _outliers(problem: IdentificationProblem, x: Array, free: Array, residuals: Array) -> tuple[tuple[str, float], ...]:
