@@ -43,6 +43,10 @@ class StatusCode(str, Enum):
     NOT_CONVERGED = "not_converged"
     JOINT_LIMIT = "joint_limit"
     CORRECTION_TOO_LARGE = "correction_too_large"
+    UNREACHABLE = "unreachable"  # Cartesian targets: the nominal model's IK finds no solution
+    BRANCH_CHANGE = "branch_change"  # Cartesian targets: the wrist flips
+    CORRECTION_JUMP = "correction_jump"  # paths: the correction jumps against its neighbours
+    WRIST_SINGULARITY = "wrist_singularity"  # paths and Cartesian targets: too near a wrist singularity
 
     def __str__(self) -> str:
         return self.value
@@ -199,6 +203,8 @@ class RowStatus:
         if moves := of_kind(LargeCorrection):
             bounds = ", ".join(dict.fromkeys(r.limit_text(joint_types) for r in moves))  # each distinct bound once
             parts.append(f"correction too large (max {bounds}): " + ", ".join(r.format(joint_types) for r in moves))
+        known = (TargetOutsideLimits, NotConverged, JointLimitExceeded, LargeCorrection)
+        parts += [reason.format(joint_types) for reason in self.reasons if type(reason) not in known]  # Cartesian
         return "; ".join(parts)
 
 
