@@ -32,7 +32,7 @@ import numpy.typing as npt
 
 from .._arrays import read_only
 from ..exceptions import CompensationError
-from ..identification.deflection import deflection_function
+from ..identification.deflection import joint_deflection
 from ..model.robot import MdhRobot
 from ..units import DEG
 from ._inverse_kinematics import PoseSolution, solve
@@ -53,6 +53,10 @@ from .status import RowStatus
 
 Array = npt.NDArray[np.float64]
 
+DEFLECTION_ROUNDS = 8  # fixed-point steps of q* = u - dq(q*) at most (2-3 needed)
+# [rad, m]: last fixed-point step. The error it leaves in q* is |d(dq)/dq| times it, about 3e-4 x 1e-6 =
+# 3e-10 rad on the shipped arm at 210 kg (1 nm at 2.7 m reach); then two deflection evaluations suffice.
+DEFLECTION_TOLERANCE = 1e-6
 NOMINAL_MAX_ITERATIONS = 60  # from a guess some degrees away: LM needs 5-10 steps, from home up to ~40
 DEFAULT_WRIST_BOUND = 1.0 * DEG  # [rad]: nearer, a wrist correction of e grows as e / sin q5 (57 e at 1 deg)
 HOME_WRIST = 30.0 * DEG  # [rad]: the home's wrist is bent, so that its branch is defined
@@ -103,6 +107,38 @@ class CartesianResult:
         return tuple(s.format(self.joint_types) for s in self.status)
 
 
+@dataclass(frozen=True, eq=False)
+class CalibratedArm:
+    """A calibration's models, built once for many calls (building them takes tens of ms).
+
+    Attributes:
+        nominal: The nominal model (what the controller runs).
+        calibrated: The calibrated rigid model.
+        calibration: The calibration (its joint deflection).
+    """
+
+    nominal: MdhRobot
+    calibrated: MdhRobot
+    calibration: Calibration
+
+    @classmethod
+    def of(cls, calibration: Calibration) -> CalibratedArm:
+        return cls(calibration.nominal_robot(), calibration.corrected_robot(), calibration)
+
+    @property
+    def moves_joints(self) -> bool:
+        return self.calibration.moves_joints
+
+    def deflection(self, q: Array, payload_kg: Array) -> Array:
+        """``dq`` [rad, m] at commands q (M, n) and payloads (M,) [kg], shape (M, n).
+
+        The adapter for ``Calibration.joint_deflection`` (same numbers), on the models built once.
+        """
+        calibration = self.calibration
+        parameters, values = calibration.joint_parameters
+        return joint_deflection(self.calibrated, parameters, values, q, payload_kg, calibration.payload_com)
+
+
 @dataclass(frozen=True)
 class CartesianOptions:
     """How to solve Cartesian targets (SI).
@@ -132,7 +168,7 @@ class CartesianOptions:
 
 
 def compensate_poses(
-    calibration: Calibration,
+    calibration: Calibration | CalibratedArm,
     poses: npt.ArrayLike,
     *,
     payload_kg: npt.ArrayLike | None = None,
@@ -142,7 +178,8 @@ def compensate_poses(
     """Poses to send to a nominal controller so that the calibrated arm reaches programmed TCP poses.
 
     Args:
-        calibration: The calibration (its deflection and scale included, at ``payload_com``).
+        calibration: The calibration (its deflection and scale included, at ``payload_com``), or its
+            :class:`CalibratedArm` (built once for many calls).
         poses: Programmed TCP poses in the work frame [m], shape (N, 4, 4).
         payload_kg: Per row [kg], shape (N,); default 0.
         q_guess: Joint guesses that select the branch [rad, m], shape (N, n), NaN rows for none;
@@ -152,7 +189,8 @@ def compensate_poses(
     Raises:
         CompensationError: on bad shapes, frames or non-finite values.
     """
-    nominal, calibrated = calibration.nominal_robot(), calibration.corrected_robot()
+    arm = calibration if isinstance(calibration, CalibratedArm) else CalibratedArm.of(calibration)
+    nominal, calibrated = arm.nominal, arm.calibrated
     n = nominal.table.n_joints
     poses, payload, guess = _checked(poses, payload_kg, q_guess, n)
     work, tool = _frame(options.transform_base_to_work, "work"), _frame(options.transform_flange_to_tool, "tool")
@@ -165,21 +203,9 @@ def compensate_poses(
         branch = np.broadcast_to(first.q[0] if first.converged[0] else start, (len(poses), n))
     else:
         first, branch = _nominal_rows(nominal, targets, guess, home, tolerances)
-    found, reached = _calibrated(calibration, calibrated, targets, first.q, payload, tolerances)
+    found, reached = _calibrated(arm, targets, first.q, payload, tolerances)
     tcp = np.linalg.inv(work) @ reached @ tool
     return _result(nominal, calibrated, (work, tool, poses, tcp), first, found, branch, options)
-
-
-def calibrated_flange_poses(calibration: Calibration, q: npt.ArrayLike, payload_kg: float = 0.0) -> Array:
-    """The calibrated arm's flange at commands ``q`` and one payload, deflection included [m], shape (M, 4, 4).
-
-    A small adapter for ``Calibration.flange_pose(q, payload_kg)`` (being added elsewhere).
-    """
-    q = np.atleast_2d(np.asarray(q, dtype=float))
-    robot = calibration.corrected_robot()
-    if calibration.moves_joints:
-        q = q + calibration.joint_deflection(q, payload_kg)
-    return robot.flange_poses(q)
 
 
 def _checked(poses: npt.ArrayLike, payload_kg, q_guess, n: int) -> tuple[Array, Array, Array]:
@@ -254,30 +280,38 @@ def _nominal_rows(
 _SOLUTION_FIELDS = ("position_error", "orientation_error", "converged", "iterations", "stalled")
 
 
-def _calibrated(calibration: Calibration, robot: MdhRobot, targets, q_nom, payload, tolerances):
-    """The calibrated solve, seeded with the nominal solution, one batch per payload.
+def _calibrated(arm: CalibratedArm, targets: Array, q_nom: Array, payload: Array, tolerances) -> tuple:
+    """The calibrated solve seeded with the nominal solution; the deflection as a fixed point.
+
+    The arm's joints ``u = q* + dq(q*)`` solve the rigid calibrated model,
+    ``T_cal(u) = F`` (one batched IK); then ``q* = u - dq(q*)`` is iterated from
+    ``q_nom``, with ``dq`` evaluated first at ``q_nom`` (the seed of ``u``).
+    ``|d(dq)/dq|`` is about 3e-4, so two deflection evaluations (every row's
+    payload in each) bring the step below ``DEFLECTION_TOLERANCE``; a row still
+    moving after ``DEFLECTION_ROUNDS`` is not converged.
 
     Returns:
-        The solution and the calibrated arm's flange at it, deflection included [m], shape (N, 4, 4).
+        The solution (``q*``) and the calibrated arm's flange at it, deflection included [m], shape (N, 4, 4).
     """
-    if not calibration.moves_joints:
+    robot = arm.calibrated
+    if not arm.moves_joints:
         found = solve(robot, targets, q_nom, None, *tolerances, DEFAULT_MAX_ITERATIONS)
         return found, robot.flange_poses(found.q)
-    parts, reached = [], np.zeros((len(targets), 4, 4))
-    for value in np.unique(payload):
-        rows = np.flatnonzero(payload == value)
-        bend = deflection_function(robot, *calibration.joint_parameters, float(value), calibration.payload_com)
-        part = solve(robot, targets[rows], q_nom[rows], bend, *tolerances, DEFAULT_MAX_ITERATIONS)
-        reached[rows] = robot.flange_poses(part.q + bend(part.q))
-        parts.append((rows, part))
-    merged = {}
-    for name in ("q", *_SOLUTION_FIELDS):
-        template = getattr(parts[0][1], name)
-        out = np.zeros((len(targets), *template.shape[1:]), dtype=template.dtype)
-        for rows, part in parts:
-            out[rows] = getattr(part, name)
-        merged[name] = out
-    return PoseSolution(**merged), reached
+    bend = arm.deflection(q_nom, payload)
+    found = solve(robot, targets, q_nom + bend, None, *tolerances, DEFAULT_MAX_ITERATIONS)  # u
+    q, step = found.q - bend, np.full(len(q_nom), np.inf)
+    for _ in range(DEFLECTION_ROUNDS):
+        bend = arm.deflection(q, payload)
+        q_next = found.q - bend
+        step = np.max(np.abs(q_next - q), axis=1)
+        q = q_next
+        if np.all(step < DEFLECTION_TOLERANCE):
+            break
+    converged = found.converged & (step < DEFLECTION_TOLERANCE)
+    solution = PoseSolution(
+        q, found.position_error, found.orientation_error, converged, found.iterations, found.stalled
+    )
+    return solution, robot.flange_poses(q + bend)
 
 
 def _result(nominal: MdhRobot, calibrated: MdhRobot, frames, first: PoseSolution, found: PoseSolution, branch, options):
