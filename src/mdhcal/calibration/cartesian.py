@@ -173,7 +173,7 @@ def compensate_poses(
     *,
     payload_kg: npt.ArrayLike | None = None,
     q_guess: npt.ArrayLike | None = None,
-    options: CartesianOptions = CartesianOptions(),
+    options: CartesianOptions | None = None,
 ) -> CartesianResult:
     """Poses to send to a nominal controller so that the calibrated arm reaches programmed TCP poses.
 
@@ -184,11 +184,12 @@ def compensate_poses(
         payload_kg: Per row [kg], shape (N,); default 0.
         q_guess: Joint guesses that select the branch [rad, m], shape (N, n), NaN rows for none;
             with ``path`` only the first row's is used.
-        options: Frames, path mode, bounds and tolerances.
+        options: Frames, path mode, bounds and tolerances; default :class:`CartesianOptions`.
 
     Raises:
         CompensationError: on bad shapes, frames or non-finite values.
     """
+    options = CartesianOptions() if options is None else options
     arm = calibration if isinstance(calibration, CalibratedArm) else CalibratedArm.of(calibration)
     nominal, calibrated = arm.nominal, arm.calibrated
     n = nominal.table.n_joints

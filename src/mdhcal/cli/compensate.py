@@ -13,7 +13,9 @@ from ..exceptions import MdhcalError
 from ..identification.parameters import GRAVITY, SCALE
 from ..measurements.targets import load_targets
 from ..units import DEG, MM
+from ._cartesian import add_cartesian, run_poses
 from ._common import positive, subparser
+from ._model import OptionError
 from ._outputs import check_output, csv_input, first_line, shown, write_output
 from ._trust import warn_untrusted_calibration
 
@@ -46,7 +48,7 @@ def add(sub, common) -> None:
         "example: mdhcal compensate --calibration calib/calibration.yaml --targets program.csv -o corrected.csv",
     )
     p.add_argument("--calibration", metavar="FILE", required=True, help="calibration.yaml")
-    p.add_argument("--targets", metavar="FILE", required=True, help="nominal joint targets CSV ('-': stdin)")
+    p.add_argument("--targets", metavar="FILE", help="nominal joint targets CSV ('-': stdin)")
     p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
     p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not write it")
     p.add_argument(
@@ -63,6 +65,7 @@ def add(sub, common) -> None:
         default=DEFAULT_MAX_PRISMATIC_CORRECTION / MM,
         help=f"largest allowed change of a prismatic joint (default {DEFAULT_MAX_PRISMATIC_CORRECTION / MM:g} mm)",
     )
+    add_cartesian(p)  # --poses, --work, --tool, --path (issue 22)
     p.set_defaults(handler=run)
 
 
@@ -73,6 +76,10 @@ def is_compensation(path: Path) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
+    if (args.poses is None) == (args.targets is None):  # Cartesian targets (issue 22): cli/_cartesian.py
+        raise OptionError("--targets", "give --targets (joint targets) or --poses (TCP poses), one of them")
+    if args.poses is not None:
+        return run_poses(args, is_compensation)
     rules = {
         "mine": is_compensation,
         "what": "written by mdhcal compensate",

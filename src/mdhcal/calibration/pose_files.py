@@ -1,0 +1,97 @@
+"""The CSV of compensated Cartesian targets: the poses to send, their joints, predicted residuals and status.
+
+One row per programmed pose, in the file's order::
+
+    pose,[payload_kg],x_mm,y_mm,z_mm,<roll_deg,pitch_deg,yaw_deg | qw,qx,qy,qz>,q1_deg..qN_deg,
+    position_error_mm,orientation_error_deg,status
+
+The pose columns are those of the programmed file (same names and orientation
+convention; a quaternion keeps the sign of the programmed one) and hold the
+pose to send, TCP in the work frame; the joints are controller values (the
+model's controller map) in deg (mm for a prismatic joint). Rows whose status
+is not ``ok`` have empty pose and joint cells, so that they cannot be sent by
+mistake; the status says why.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+
+import numpy as np
+
+from ..measurements.poses import ORIENTATIONS, POSITION_COLUMNS, TcpPoses, load_poses, matrix_to_quaternion
+from ..measurements.targets import controller_cells, file_units
+from ..model.mdh import MdhTable
+from ..model.rotations import matrices_to_rpy
+from ..units import DEG_PER_RAD, MM_PER_M
+from .calibration import Calibration
+from .cartesian import CartesianOptions, CartesianResult, compensate_poses
+from .payloads import COMPENSATION_COLUMNS
+
+
+def pose_values(result: CartesianResult, poses: TcpPoses) -> np.ndarray:
+    """The poses to send as the file's columns (mm, deg or quaternion), shape (N, 6 or 7)."""
+    sent = result.poses_to_send
+    position = sent[:, :3, 3] * MM_PER_M
+    if poses.orientation == "rpy":
+        return np.column_stack([position, matrices_to_rpy(sent[:, :3, :3]) * DEG_PER_RAD])
+    return np.column_stack([position, matrix_to_quaternion(sent[:, :3, :3], like=poses.quaternions)])
+
+
+def cartesian_csv(table: MdhTable, poses: TcpPoses, result: CartesianResult) -> str:
+    """The text of the compensated-poses file; its header ends with the compensation columns.
+
+    Args:
+        table: The nominal model (joint types, controller map).
+        poses: The programmed poses as read (ids, payloads, orientation convention).
+        result: Their compensation, one row per pose.
+    """
+    units = file_units(table)
+    header = ["pose"] + ["payload_kg"] * (poses.payload_kg is not None) + list(POSITION_COLUMNS)
+    header += list(ORIENTATIONS[poses.orientation]) + [f"q{j + 1}_{u}" for j, u in enumerate(units)]
+    header += list(COMPENSATION_COLUMNS)
+    values = pose_values(result, poses)
+    stream = io.StringIO(newline="")
+    writer = csv.writer(stream, lineterminator="\n")
+    writer.writerow(header)
+    for k, (ok, status) in enumerate(zip(result.ok, result.status_text, strict=True)):
+        cells = [poses.pose_ids[k]]
+        cells += [repr(float(poses.payload_kg[k]))] if poses.payload_kg is not None else []
+        cells += [repr(float(v)) if ok else "" for v in values[k]]
+        cells += controller_cells(table, result.q[k], units) if ok else [""] * len(units)
+        position, angle = result.position_error[k] * MM_PER_M, result.orientation_error[k] * DEG_PER_RAD
+        cells += [f"{position:.6g}", f"{angle:.6g}", status]
+        writer.writerow(cells)
+    return stream.getvalue()
+
+
+def compensate_pose_file(
+    calibration: Calibration,
+    path: str | Path,
+    *,
+    text: str | None = None,
+    options: CartesianOptions | None = None,
+) -> tuple[TcpPoses, CartesianResult, str]:
+    """Read a TCP pose file, compensate it and give the CSV text to write (one call for the command line).
+
+    Args:
+        calibration: The calibration.
+        path: The pose CSV (:mod:`mdhcal.measurements.poses`); with ``text``, only its name.
+        text: The file's text, already read (standard input).
+        options: Work and tool frames, path mode, bounds (SI); default :class:`CartesianOptions`.
+
+    Raises:
+        InputError: naming the file, line and column of a bad cell.
+        CompensationError: on a frame that is not rigid.
+    """
+    table, options = calibration.nominal_table, CartesianOptions() if options is None else options
+    poses = load_poses(path, table, text=text)
+    result = compensate_poses(
+        calibration, poses.poses, payload_kg=poses.payload_kg, q_guess=poses.q_guess, options=options
+    )
+    return poses, result, cartesian_csv(table, poses, result)
+
+
+__all__ = ["cartesian_csv", "compensate_pose_file", "pose_values"]

@@ -1,0 +1,81 @@
+"""``mdhcal compensate --poses``: Cartesian targets and paths (the flags and the run; the work is the library's)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..calibration.cartesian import CartesianOptions
+from ..calibration.files import check_calibration_set, load_calibration
+from ..calibration.pose_files import compensate_pose_file
+from ..exceptions import MdhcalError
+from ..model.rotations import transform_from_xyz_rpy
+from ..units import DEG, MM
+from ._common import _numbers
+from ._outputs import check_output, csv_input, shown, write_output
+from ._trust import warn_untrusted_calibration
+
+POSES_HELP = (
+    "TCP poses CSV ('-': stdin), instead of --targets: x_mm,y_mm,z_mm and roll_deg,pitch_deg,yaw_deg (URDF rpy) "
+    "or qw,qx,qy,qz, in the --work frame for the --tool; optional pose, payload_kg and a joint guess "
+    "q1_deg..qN_deg (the branch; else the previous row's solution). Output: the pose to send (same columns and "
+    "convention), q1_deg.., position_error_mm, orientation_error_deg, status"
+)
+
+
+def frame(text: str) -> tuple[float, ...]:
+    """``X,Y,Z,R,P,Y``: a frame in mm and deg (URDF roll, pitch, yaw)."""
+    values = _numbers(text)
+    if len(values) != 6:
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z,ROLL,PITCH,YAW in mm and deg, got {text!r}")
+    return tuple(values)
+
+
+def add_cartesian(p: argparse.ArgumentParser) -> None:
+    """The flags of Cartesian targets."""
+    p.add_argument("--poses", metavar="FILE", help=POSES_HELP)
+    p.add_argument("--work", metavar="X,Y,Z,R,P,Y", type=frame, help="work-object frame in the base (default the base)")
+    p.add_argument("--tool", metavar="X,Y,Z,R,P,Y", type=frame, help="TCP in the flange frame (default the flange)")
+    p.add_argument("--path", action="store_true", help="the poses are one path: solved continuously, jumps flagged")
+
+
+def _transform(values: tuple[float, ...] | None):
+    return (
+        None if values is None else transform_from_xyz_rpy([v * MM for v in values[:3]], [v * DEG for v in values[3:]])
+    )
+
+
+def run_poses(args: argparse.Namespace, mine) -> int:
+    """Compensate a TCP pose file; ``mine`` tells a file this command wrote."""
+    rules = {"mine": mine, "what": "written by mdhcal compensate", "force": args.force}
+    rules["inputs"] = [args.poses, args.calibration]
+    check_output(args.output, **rules)
+    check_calibration_set(args.calibration)
+    calibration = load_calibration(args.calibration)
+    warn_untrusted_calibration(calibration, args.calibration)
+    options = CartesianOptions(
+        transform_base_to_work=_transform(args.work),
+        transform_flange_to_tool=_transform(args.tool),
+        path=args.path,
+        max_correction=args.max_correction_deg * DEG,
+        max_prismatic_correction=args.max_correction_mm * MM,
+    )
+    path, text = csv_input(args.poses)
+    poses, result, csv_text = compensate_pose_file(calibration, path, text=text, options=options)
+    written = write_output(args.output, csv_text, **rules)
+    info = sys.stderr if written is None else sys.stdout
+    n, n_ok = len(result.status), int(result.ok.sum())
+    print(f"wrote {'the CSV to standard output' if written is None else written}: {n} poses, {n_ok} ok", file=info)
+    ids = poses.pose_ids
+    if result.singular_rows:
+        rows = result.singular_rows
+        print(f"  near a wrist singularity: {len(rows)} poses, {ids[rows[0]]} .. {ids[rows[-1]]}", file=info)
+    if result.jump_rows:
+        print(f"  correction jumps at: {', '.join(ids[k] for k in result.jump_rows[:10])}", file=info)
+    if n_ok == 0:
+        raise MdhcalError(f"{shown(args.poses)}: no pose could be compensated (see the status column)")
+    if n_ok < n:
+        bad = [pid for pid, ok in zip(ids, result.ok, strict=True) if not ok]
+        listed = ", ".join(bad[:5]) + (", ..." if len(bad) > 5 else "")
+        print(f"mdhcal: warning: {n - n_ok} of {n} poses are not ok ({listed}); see the status column", file=sys.stderr)
+    return 0
