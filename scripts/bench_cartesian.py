@@ -161,7 +161,8 @@ def paths(nominal, true, calibration) -> None:
         )
         wrist = np.degrees(np.abs(done.q[:, 4]))
         print(
-            f"  {kind:<6} {len(program)} points: ok {ok.sum()}, jumps {len(done.jump_rows)}, singular {len(done.singular_rows)},"
+            f"  {kind:<6} {len(program)} points: ok {ok.sum()}, jumps {len(done.jump_rows)},"
+            f" singular {len(done.singular_rows)},"
             f" |q5| {wrist.min():.1f}-{wrist.max():.1f} deg, max {position.max():.4f} mm / {angle.max():.5f} deg"
             f" ({elapsed:.2f} s) {'ok' if ok.all() and position.max() < TARGET_MM else 'MISSED'}"
         )

@@ -29,9 +29,9 @@ OFFSETS = np.array([[0.06, 0.04, 0.1], [-0.08, 0.07, 0.05], [0.02, -0.09, 0.12]]
 COM = np.array([0.05, -0.03, 0.15])
 
 
-def transform(xyz, rotation=np.eye(3)) -> np.ndarray:
+def transform(xyz, rotation=None) -> np.ndarray:
     out = np.eye(4)
-    out[:3, :3], out[:3, 3] = rotation, xyz
+    out[:3, :3], out[:3, 3] = np.eye(3) if rotation is None else rotation, xyz
     return out
 
 
