@@ -344,7 +344,10 @@ def _result(nominal: MdhRobot, calibrated: MdhRobot, frames, first: PoseSolution
         jumps = tuple(int(k) for k in np.flatnonzero((departure > bound) & (departure >= left) & (departure >= right)))
         for k in jumps:
             extra[k].append(CorrectionJump(float(departure[k]), bound))
-    status = tuple(RowStatus((*s.reasons, *more)) for s, more in zip(base, extra, strict=True))
+    status = tuple(
+        RowStatus((*s.reasons, *more) if reached else more[:1])  # unreachable: the other reasons mean nothing
+        for s, more, reached in zip(base, extra, first.converged, strict=True)
+    )
     position = np.linalg.norm(tcp[:, :3, 3] - poses[:, :3, 3], axis=1)
     angle = rotation_angles(tcp[:, :3, :3], poses[:, :3, :3])
     return CartesianResult(

@@ -9,7 +9,7 @@ pose. Columns, in any order:
 - the orientation (required), one of two conventions, named by the columns:
   ``roll_deg``, ``pitch_deg``, ``yaw_deg`` (URDF fixed-axis rpy,
   ``R = Rz(yaw) Ry(pitch) Rx(roll)``), or ``qw``, ``qx``, ``qy``, ``qz`` (a unit
-  quaternion, normalised when within 1e-3 of unit length);
+  quaternion, normalised when within 5e-4 of unit length);
 - ``pose`` (id, default "1", "2", ...) and ``payload_kg`` (>= 0): optional;
 - ``q1_deg`` .. ``qN_deg`` (optional, all joints or none; ``_rad``, ``_mm``,
   ``_m`` or the joint's name as in a measurement file): a joint guess that
@@ -46,7 +46,7 @@ POSITION_COLUMNS = ("x_mm", "y_mm", "z_mm")
 RPY_COLUMNS = ("roll_deg", "pitch_deg", "yaw_deg")
 QUATERNION_COLUMNS = ("qw", "qx", "qy", "qz")
 ORIENTATIONS = {"rpy": RPY_COLUMNS, "quaternion": QUATERNION_COLUMNS}
-QUATERNION_NORM_TOLERANCE = 1e-3  # a quaternion written with 4 decimals is within it
+QUATERNION_NORM_TOLERANCE = 5e-4  # a quaternion written with 4 decimals is within 1e-4
 
 
 @dataclass(frozen=True, eq=False)
