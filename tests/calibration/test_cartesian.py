@@ -218,3 +218,20 @@ def test_a_correction_jump_is_flagged_and_a_smooth_one_not() -> None:
 
 def test_the_shipped_arm_has_a_spherical_wrist(table: MdhTable) -> None:
     assert wrist_joint(table) == 4
+
+
+def test_rows_without_a_guess_follow_the_previous_solution(cell) -> None:
+    nominal, true, true_tab, arm = cell
+    program, guess = cell_program(nominal, 6, 8)
+    options = CartesianOptions(transform_base_to_work=WORK, transform_flange_to_tool=TOOL)
+    partial = guess.copy()
+    partial[1:] = np.nan  # the first row from its guess, the others each from the row before
+    done = compensate_poses(arm, program, q_guess=partial, options=options)
+    assert done.ok.all(), done.status_text
+    assert np.all(np.sin(done.q[:, 4]) > 0.0)  # the first row's wrist branch throughout
+    position, angle = errors(
+        true_tcp(true, true_tab, controller(nominal, done.poses_to_send, done.q), np.zeros(6)), program
+    )
+    assert position.max() < 0.02 and angle.max() < 0.002
+    home = compensate_poses(arm, program[:1], options=options)  # no guess at all: from the home (wrist at +30 deg)
+    assert home.ok[0] and np.sin(home.q[0, 4]) > 0.0

@@ -1,8 +1,10 @@
-"""Using an identification result: the SI Calibration and its records, its files, evaluation, update, compensation."""
+"""Using an identification result: the SI Calibration and its records, its files, evaluation, update,
+compensation of joint targets and of Cartesian targets and paths."""
 
 from __future__ import annotations
 
 from .calibration import Calibration
+from .cartesian import CartesianOptions, CartesianResult, compensate_poses
 from .compensation import CompensationResult, corrected_joint_commands
 from .evaluation import Evaluation, evaluate
 from .files import export_calibration, load_calibration, save_calibration
@@ -14,6 +16,8 @@ from .update import update_calibration
 
 __all__ = [
     "Calibration",
+    "CartesianOptions",
+    "CartesianResult",
     "Compensation",
     "CompensationResult",
     "Evaluation",
@@ -25,6 +29,7 @@ __all__ = [
     "RowStatus",
     "StatusCode",
     "compensate",
+    "compensate_poses",
     "corrected_joint_commands",
     "evaluate",
     "export_calibration",

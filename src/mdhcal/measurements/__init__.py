@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from ._units import FRAMES, OPTIONAL_COLUMNS, SET_NAMES
 from .dataset import MeasurementSet, pose_id_problem
+from .poses import TcpPoses, load_poses
 from .reader import load_measurements, read_measurements
 from .writer import save_measurements
 
@@ -30,7 +31,9 @@ __all__ = [
     "OPTIONAL_COLUMNS",
     "SET_NAMES",
     "MeasurementSet",
+    "TcpPoses",
     "load_measurements",
+    "load_poses",
     "pose_id_problem",
     "read_measurements",
     "save_measurements",
