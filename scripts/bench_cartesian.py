@@ -27,7 +27,8 @@ import numpy as np
 import mdhcal
 from mdhcal.calibration import Calibration
 from mdhcal.calibration._inverse_kinematics import solve
-from mdhcal.calibration.cartesian import CalibratedArm, CartesianOptions, compensate_poses, rotation_angles
+from mdhcal.calibration.arm import CalibratedArm
+from mdhcal.calibration.cartesian import CartesianOptions, compensate_poses, rotation_angles
 from mdhcal.identification.problem import build_identification_problem
 from mdhcal.identification.result import identify
 from mdhcal.model.compliance import SIMULATOR_COMPLIANCE, deflection

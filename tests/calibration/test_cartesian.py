@@ -15,7 +15,8 @@ import pytest
 from mdhcal import MdhRobot, MdhTable
 from mdhcal.calibration import Calibration
 from mdhcal.calibration._inverse_kinematics import solve
-from mdhcal.calibration.cartesian import CalibratedArm, CartesianOptions, compensate_poses
+from mdhcal.calibration.arm import CalibratedArm
+from mdhcal.calibration.cartesian import CartesianOptions, compensate_poses
 from mdhcal.calibration.paths import correction_jumps, wrist_joint
 from mdhcal.calibration.status import StatusCode
 from mdhcal.exceptions import CompensationError

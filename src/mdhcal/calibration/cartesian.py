@@ -32,10 +32,10 @@ import numpy.typing as npt
 
 from .._arrays import read_only
 from ..exceptions import CompensationError
-from ..identification.deflection import joint_deflection
 from ..model.robot import MdhRobot
 from ..units import DEG
 from ._inverse_kinematics import PoseSolution, solve
+from .arm import CalibratedArm
 from .calibration import Calibration
 from .cartesian_status import CorrectionJump, Unreachable, WristFlip, WristSingularity
 from .compensation import (
@@ -105,38 +105,6 @@ class CartesianResult:
     def status_text(self) -> tuple[str, ...]:
         """The CSV ``status`` text of each row."""
         return tuple(s.format(self.joint_types) for s in self.status)
-
-
-@dataclass(frozen=True, eq=False)
-class CalibratedArm:
-    """A calibration's models, built once for many calls (building them takes tens of ms).
-
-    Attributes:
-        nominal: The nominal model (what the controller runs).
-        calibrated: The calibrated rigid model.
-        calibration: The calibration (its joint deflection).
-    """
-
-    nominal: MdhRobot
-    calibrated: MdhRobot
-    calibration: Calibration
-
-    @classmethod
-    def of(cls, calibration: Calibration) -> CalibratedArm:
-        return cls(calibration.nominal_robot(), calibration.corrected_robot(), calibration)
-
-    @property
-    def moves_joints(self) -> bool:
-        return self.calibration.moves_joints
-
-    def deflection(self, q: Array, payload_kg: Array) -> Array:
-        """``dq`` [rad, m] at commands q (M, n) and payloads (M,) [kg], shape (M, n).
-
-        The adapter for ``Calibration.joint_deflection`` (same numbers), on the models built once.
-        """
-        calibration = self.calibration
-        parameters, values = calibration.joint_parameters
-        return joint_deflection(self.calibrated, parameters, values, q, payload_kg, calibration.payload_com)
 
 
 @dataclass(frozen=True)
@@ -209,7 +177,9 @@ def compensate_poses(
     return _result(nominal, calibrated, (work, tool, poses, tcp), first, found, branch, options)
 
 
-def _checked(poses: npt.ArrayLike, payload_kg, q_guess, n: int) -> tuple[Array, Array, Array]:
+def _checked(
+    poses: npt.ArrayLike, payload_kg: npt.ArrayLike | None, q_guess: npt.ArrayLike | None, n: int
+) -> tuple[Array, Array, Array]:
     """Poses (N, 4, 4), payloads (N,) and guesses (N, n) (NaN rows for none), checked."""
     poses = np.array(poses, dtype=float)
     if poses.ndim == 2:
@@ -281,7 +251,9 @@ def _nominal_rows(
 _SOLUTION_FIELDS = ("position_error", "orientation_error", "converged", "iterations", "stalled")
 
 
-def _calibrated(arm: CalibratedArm, targets: Array, q_nom: Array, payload: Array, tolerances) -> tuple:
+def _calibrated(
+    arm: CalibratedArm, targets: Array, q_nom: Array, payload: Array, tolerances: tuple[float, float]
+) -> tuple[PoseSolution, Array]:
     """The calibrated solve seeded with the nominal solution; the deflection as a fixed point.
 
     The arm's joints ``u = q* + dq(q*)`` solve the rigid calibrated model,
@@ -315,8 +287,28 @@ def _calibrated(arm: CalibratedArm, targets: Array, q_nom: Array, payload: Array
     return solution, robot.flange_poses(q + bend)
 
 
-def _result(nominal: MdhRobot, calibrated: MdhRobot, frames, first: PoseSolution, found: PoseSolution, branch, options):
-    """The poses to send, the predicted TCP residuals and every row's status."""
+Frames = tuple[Array, Array, Array, Array]
+"""(base -> work, flange -> TCP, programmed TCP poses (N, 4, 4), reached TCP poses (N, 4, 4)) [m]."""
+
+
+def _result(
+    nominal: MdhRobot,
+    calibrated: MdhRobot,
+    frames: Frames,
+    first: PoseSolution,
+    found: PoseSolution,
+    branch: Array,
+    options: CartesianOptions,
+) -> CartesianResult:
+    """The poses to send, the predicted TCP residuals and every row's status.
+
+    Args:
+        nominal, calibrated: The models.
+        frames: The work and tool frames, the programmed and the reached TCP poses (:data:`Frames`).
+        first, found: The nominal and the calibrated solutions.
+        branch: The joints whose wrist branch each row must keep [rad], shape (N, n).
+        options: The bounds.
+    """
     work, tool, poses, tcp = frames
     sent = np.linalg.inv(work) @ nominal.flange_poses(found.q) @ tool
     bounds = np.where(_is_prismatic(nominal), options.max_prismatic_correction, options.max_correction)
@@ -324,35 +316,49 @@ def _result(nominal: MdhRobot, calibrated: MdhRobot, frames, first: PoseSolution
     base = _statuses(first.q, found, _joint_limits(nominal, calibrated), bounds, names)
     extra: list[list] = [[] for _ in base]
     for k in np.flatnonzero(~first.converged):
-        extra[k].append(
-            Unreachable(float(first.position_error[k]), float(first.orientation_error[k]), int(first.iterations[k]))
-        )
-    wrist, singular, jumps = wrist_joint(nominal.table), (), ()
-    if wrist is not None:
-        side = np.sign(np.sin(branch[:, wrist]))
-        for q_rows in (first.q, found.q):
-            for k in np.flatnonzero(np.sign(np.sin(q_rows[:, wrist])) * side < 0.0):
-                if not any(isinstance(r, WristFlip) for r in extra[k]):
-                    extra[k].append(WristFlip(wrist, names[wrist], float(q_rows[k, wrist]), float(branch[k, wrist])))
-        distance = wrist_distance(found.q, wrist)
-        singular = tuple(int(k) for k in np.flatnonzero(distance < options.wrist_bound))
-        for k in singular:
-            extra[k].append(WristSingularity(wrist, names[wrist], float(distance[k]), options.wrist_bound))
-    if options.path:
-        departure, bound = correction_jumps(found.q - first.q, options.jump_floor)
-        left, right = np.r_[0.0, departure[:-1]], np.r_[departure[1:], 0.0]
-        jumps = tuple(int(k) for k in np.flatnonzero((departure > bound) & (departure >= left) & (departure >= right)))
-        for k in jumps:
-            extra[k].append(CorrectionJump(float(departure[k]), bound))
+        position, angle, steps = first.position_error[k], first.orientation_error[k], first.iterations[k]
+        extra[k].append(Unreachable(float(position), float(angle), int(steps)))
+    wrist = wrist_joint(nominal.table)
+    singular = () if wrist is None else _wrist_reasons(extra, (first.q, found.q), branch, wrist, names, options)
+    jumps = _jump_reasons(extra, found.q - first.q, options.jump_floor) if options.path else ()
     status = tuple(
         RowStatus((*s.reasons, *more) if reached else more[:1])  # unreachable: the other reasons mean nothing
         for s, more, reached in zip(base, extra, first.converged, strict=True)
     )
     position = np.linalg.norm(tcp[:, :3, 3] - poses[:, :3, 3], axis=1)
     angle = rotation_angles(tcp[:, :3, :3], poses[:, :3, :3])
-    return CartesianResult(
-        sent, found.q, first.q, position, angle, status, names, nominal.table.joint_types, singular, jumps, wrist
-    )
+    types = nominal.table.joint_types
+    return CartesianResult(sent, found.q, first.q, position, angle, status, names, types, singular, jumps, wrist)
+
+
+def _wrist_reasons(
+    extra: list[list], solutions: tuple[Array, Array], branch: Array, wrist: int, names, options: CartesianOptions
+) -> tuple[int, ...]:
+    """Add the wrist flips (nominal or calibrated solution against the branch) and the near-singular rows.
+
+    Returns:
+        The 0-based rows nearer the wrist singularity than ``options.wrist_bound``.
+    """
+    side = np.sign(np.sin(branch[:, wrist]))
+    for q in solutions:
+        for k in np.flatnonzero(np.sign(np.sin(q[:, wrist])) * side < 0.0):
+            if not any(isinstance(r, WristFlip) for r in extra[k]):
+                extra[k].append(WristFlip(wrist, names[wrist], float(q[k, wrist]), float(branch[k, wrist])))
+    distance = wrist_distance(solutions[1], wrist)
+    singular = tuple(int(k) for k in np.flatnonzero(distance < options.wrist_bound))
+    for k in singular:
+        extra[k].append(WristSingularity(wrist, names[wrist], float(distance[k]), options.wrist_bound))
+    return singular
+
+
+def _jump_reasons(extra: list[list], corrections: Array, floor: float) -> tuple[int, ...]:
+    """Add a jump reason to the path steps whose correction departs most from its neighbours'; their rows."""
+    departure, bound = correction_jumps(corrections, floor)
+    left, right = np.r_[0.0, departure[:-1]], np.r_[departure[1:], 0.0]
+    jumps = tuple(int(k) for k in np.flatnonzero((departure > bound) & (departure >= left) & (departure >= right)))
+    for k in jumps:
+        extra[k].append(CorrectionJump(float(departure[k]), bound))
+    return jumps
 
 
 def rotation_angles(rotations: Array, references: Array) -> Array:
