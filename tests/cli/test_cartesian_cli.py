@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from mdhcal.calibration.files import load_calibration
 from mdhcal.cli import main
@@ -47,8 +48,6 @@ def test_compensate_poses_writes_the_poses_to_send(calibration_file: Path, tmp_p
     h = np.sqrt(0.5)
     lines = ["pose,x_mm,y_mm,z_mm,qw,qx,qy,qz,payload_kg,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg"]
     for k, pose in enumerate(program):
-        from scipy.spatial.transform import Rotation
-
         x, y, z, w = Rotation.from_matrix(pose[:3, :3]).as_quat()
         cells = [f"P{k}", *(pose[:3, 3] * 1e3), w, x, y, z, 0.0, *(q_deg[k] + 1.0)]
         lines.append(",".join(str(c) for c in cells))
@@ -75,6 +74,12 @@ def test_compensate_poses_writes_the_poses_to_send(calibration_file: Path, tmp_p
     reached = np.linalg.inv(WORK) @ calibration.corrected_robot().flange_poses(q) @ TOOL  # geometric calibration
     np.testing.assert_allclose(reached[:, :3, 3], program[:, :3, 3], atol=1e-6)
     assert np.abs(sent[:, :3, 3] - program[:, :3, 3]).max() > 1e-4  # the sent poses differ from the program
+    programmed_q = np.array([[float(c) for c in line.split(",")[4:8]] for line in lines[1:3]])
+    sent_q = np.array([[float(r[c]) for c in ("qw", "qx", "qy", "qz")] for r in rows[:2]])
+    assert np.all(np.sum(sent_q * programmed_q, axis=1) > 0.9999)  # within 1.6 deg of the program, with its sign
+    w, x, y, z = sent_q.T  # the sent quaternion is the rotation of the sent pose
+    rotation = Rotation.from_quat(np.column_stack([x, y, z, w])).as_matrix()
+    np.testing.assert_allclose(rotation, sent[:, :3, :3], atol=1e-12)
     code, _, err = run(*argv, "-o", out, "--path")  # as a path, the same file is written again (it is mdhcal's)
     assert code == 0
 
