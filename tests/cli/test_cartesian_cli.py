@@ -84,6 +84,27 @@ def test_compensate_poses_writes_the_poses_to_send(calibration_file: Path, tmp_p
     assert code == 0
 
 
+def test_compensate_a_path_in_rpy(calibration_file: Path, tmp_path: Path) -> None:
+    q_deg = np.array([0.0, 20.0, -10.0, 5.0, 60.0, 10.0])
+    program = np.repeat(programmed(calibration_file, q_deg[None]), 20, axis=0)
+    program[:, 1, 3] += np.arange(20) * 1e-3  # 20 points 1 mm apart along the work y axis
+    rpy = np.degrees([Rotation.from_matrix(p[:3, :3]).as_euler("xyz") for p in program])  # URDF rpy: extrinsic xyz
+    lines = ["x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg"]
+    lines += [",".join(str(c) for c in [*(p[:3, 3] * 1e3), *r, *q_deg]) for p, r in zip(program, rpy, strict=True)]
+    poses = tmp_path / "path.csv"
+    poses.write_text("\n".join(lines) + "\n")
+    argv = ["compensate", "--calibration", calibration_file, "--poses", poses, "--work", WORK_ARG, "--tool", TOOL_ARG]
+    code, stdout, _ = run(*argv, "--path", "-o", tmp_path / "sent.csv")
+    assert code == 0 and "20 poses, 20 ok" in stdout
+    rows = list(csv.DictReader((tmp_path / "sent.csv").open()))
+    assert list(rows[0])[:7] == ["pose", "x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"]
+    q = np.radians([[float(r[f"q{j}_deg"]) for j in range(1, 7)] for r in rows])
+    sent = np.linalg.inv(WORK) @ load_calibration(calibration_file).nominal_robot().flange_poses(q) @ TOOL
+    written = np.radians([[float(r[c]) for c in ("roll_deg", "pitch_deg", "yaw_deg")] for r in rows])
+    np.testing.assert_allclose(Rotation.from_euler("xyz", written).as_matrix(), sent[:, :3, :3], atol=1e-12)
+    assert np.abs(np.diff(q, axis=0)).max() < np.radians(0.2)  # continuous along the path
+
+
 def test_compensate_needs_targets_or_poses(calibration_file: Path, tmp_path: Path) -> None:
     code, _, err = run("compensate", "--calibration", calibration_file, "-o", tmp_path / "x.csv")
     assert code == 2 and "--targets" in err and "--poses" in err
