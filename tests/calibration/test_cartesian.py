@@ -236,3 +236,14 @@ def test_rows_without_a_guess_follow_the_previous_solution(cell) -> None:
     assert position.max() < 0.02 and angle.max() < 0.002
     home = compensate_poses(arm, program[:1], options=options)  # no guess at all: from the home (wrist at +30 deg)
     assert home.ok[0] and np.sin(home.q[0, 4]) > 0.0
+
+
+def test_an_unreachable_path_point_does_not_flag_its_neighbours(cell) -> None:
+    nominal, _, _, arm = cell
+    program = line(nominal, NEAR_WRIST, [0.0, 1.0, 0.0], 21)
+    program[0, 0, 3] += 5.0  # 5 m away
+    options = CartesianOptions(transform_base_to_work=WORK, transform_flange_to_tool=TOOL, path=True)
+    done = compensate_poses(arm, program, q_guess=np.tile(NEAR_WRIST, (21, 1)), options=options)
+    assert done.status[0].codes == (StatusCode.UNREACHABLE,)
+    assert done.ok[1:].all(), done.status_text
+    assert done.jump_rows == ()

@@ -320,7 +320,8 @@ def _result(
         extra[k].append(Unreachable(float(position), float(angle), int(steps)))
     wrist = wrist_joint(nominal.table)
     singular = () if wrist is None else _wrist_reasons(extra, (first.q, found.q), branch, wrist, names, options)
-    jumps = _jump_reasons(extra, found.q - first.q, options.jump_floor) if options.path else ()
+    solved = first.converged & found.converged
+    jumps = _jump_reasons(extra, found.q - first.q, solved, options.jump_floor) if options.path else ()
     status = tuple(
         RowStatus((*s.reasons, *more) if reached else more[:1])  # unreachable: the other reasons mean nothing
         for s, more, reached in zip(base, extra, first.converged, strict=True)
@@ -351,13 +352,21 @@ def _wrist_reasons(
     return singular
 
 
-def _jump_reasons(extra: list[list], corrections: Array, floor: float) -> tuple[int, ...]:
-    """Add a jump reason to the path steps whose correction departs most from its neighbours'; their rows."""
-    departure, bound = correction_jumps(corrections, floor)
+def _jump_reasons(
+    extra: list[list], corrections: Array, solved: npt.NDArray[np.bool_], floor: float
+) -> tuple[int, ...]:
+    """Add a jump reason to the path steps whose correction departs most from its neighbours'; their rows.
+
+    Only the rows that both solves reached take part (an unsolved row's correction means nothing): a
+    step is between consecutive solved rows.
+    """
+    rows = np.flatnonzero(solved)
+    departure, bound = correction_jumps(corrections[rows], floor)
     left, right = np.r_[0.0, departure[:-1]], np.r_[departure[1:], 0.0]
-    jumps = tuple(int(k) for k in np.flatnonzero((departure > bound) & (departure >= left) & (departure >= right)))
-    for k in jumps:
-        extra[k].append(CorrectionJump(float(departure[k]), bound))
+    peaks = np.flatnonzero((departure > bound) & (departure >= left) & (departure >= right))
+    jumps = tuple(int(rows[k]) for k in peaks)
+    for row, k in zip(jumps, peaks, strict=True):
+        extra[row].append(CorrectionJump(float(departure[k]), bound))
     return jumps
 
 
