@@ -1,8 +1,10 @@
-"""Using an identification result: the SI Calibration and its records, its files, evaluation, update, compensation."""
+"""Using an identification result: the SI Calibration and its records, its files, evaluation, update,
+compensation of joint targets and of Cartesian targets and paths."""
 
 from __future__ import annotations
 
 from .calibration import Calibration
+from .cartesian import CartesianOptions, CartesianResult, compensate_poses
 from .compensation import CompensationResult, solve_joint_commands
 from .evaluation import Evaluation, evaluate
 from .files import export_calibration, load_calibration, save_calibration
@@ -18,6 +20,8 @@ from .urdf_export import export_urdf
 
 __all__ = [
     "Calibration",
+    "CartesianOptions",
+    "CartesianResult",
     "Compensation",
     "CompensationResult",
     "Evaluation",
@@ -32,6 +36,7 @@ __all__ = [
     "StatusCode",
     "choose_urdf_model",
     "compensate",
+    "compensate_poses",
     "corrected_joint_commands",
     "evaluate",
     "export_calibration",

@@ -10,7 +10,9 @@ from ..exceptions import MdhcalError
 from ..identification.parameters import GRAVITY, SCALE
 from ..units import DEG, MM
 from ..workflow.commands import WRITER, CompensateOptions, compensate, is_commands_file, load_targets
+from ._cartesian import add_cartesian, run_poses
 from ._common import positive, subparser
+from ._model import OptionError
 from ._outputs import check_output, csv_input, shown, write_output
 from ._trust import warn_untrusted_calibration
 
@@ -45,7 +47,7 @@ def add(sub, common) -> None:
         "example: mdhcal compensate --calibration calib/calibration.yaml --targets program.csv -o corrected.csv",
     )
     p.add_argument("--calibration", metavar="FILE", required=True, help="calibration.yaml")
-    p.add_argument("--targets", metavar="FILE", required=True, help="nominal joint targets CSV ('-': stdin)")
+    p.add_argument("--targets", metavar="FILE", help="nominal joint targets CSV ('-': stdin)")
     p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
     p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not write it")
     p.add_argument(
@@ -62,10 +64,15 @@ def add(sub, common) -> None:
         default=_PRISMATIC_MM,
         help=f"largest allowed change of a prismatic joint (default {_PRISMATIC_MM:g} mm)",
     )
+    add_cartesian(p)  # --poses, --work, --tool, --path
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if (args.poses is None) == (args.targets is None):  # Cartesian targets: cli/_cartesian.py
+        raise OptionError("--targets", "give --targets (joint targets) or --poses (TCP poses), one of them")
+    if args.poses is not None:
+        return run_poses(args, is_commands_file)
     rules = {"mine": is_commands_file, "what": WRITER, "force": args.force, "inputs": [args.targets, args.calibration]}
     check_output(args.output, **rules)  # before the work
     check_calibration_set(args.calibration)
