@@ -18,6 +18,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ..exceptions import InputError, ModelError
+from . import _batch_kinematics as batch_kinematics
 from ._urdf_tree import read_urdf_xml
 from .mdh import MdhTable
 from .urdf_layout import FLANGE_FRAME, FLANGE_JOINT, POINT_FRAME, POINT_JOINT, joint_origins, table_urdf_text
@@ -126,6 +127,9 @@ class Robot:
         """
         fid = self.frame_id(frame)
         qs = _batch(q, self.nq)
+        batched = batch_kinematics.frame_placements(self.model, qs, fid)  # all at once: one-axis joints
+        if batched is not None:
+            return batched
         out = np.empty((len(qs), 4, 4))
         for k, qk in enumerate(qs):
             pin.forwardKinematics(self.model, self.data, qk)
@@ -153,6 +157,9 @@ class Robot:
     def joint_placements(self, q: npt.ArrayLike) -> Array:
         """Placement of every moving joint's frame (after its motion), shape (N, njoints, 4, 4)."""
         qs = _batch(q, self.nq)
+        batched = batch_kinematics.joint_placements(self.model, qs)  # all at once: one-axis joints
+        if batched is not None:
+            return batched
         n = self.model.njoints - 1
         out = np.empty((len(qs), n, 4, 4))
         for k, qk in enumerate(qs):
