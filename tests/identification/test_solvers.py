@@ -36,8 +36,8 @@ def problem(table: MdhTable, experiment) -> IdentificationProblem:
 class _UphillJacobian(IdentificationProblem):
     """The problem with the sign of its Jacobian flipped: every step the model proposes raises the cost."""
 
-    def stacked(self, x, weights=None, consistent=False):
-        residual, jac = super().stacked(x, weights, consistent)
+    def stacked(self, x, weights=None, consistent=False, poses=None):
+        residual, jac = super().stacked(x, weights, consistent, poses)
         return residual, -jac
 
 

@@ -11,6 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import IdentificationError
+from ._blocked import normal_equations
 from .problem import IdentificationProblem
 from .robust import robust_scale
 
@@ -44,8 +45,7 @@ def posterior_covariance(
 
 def observation_norms(problem: IdentificationProblem, x: Array) -> Array:
     """Whitened residual norm per pose and sphere, shape (M, S); NaN where not seen."""
-    residual, _ = problem.evaluate(x)
-    return np.linalg.norm(residual, axis=2) / problem.sigma
+    return np.linalg.norm(problem.residuals(x), axis=2) / problem.sigma
 
 
 def normal_inverse(normal: Array) -> Array:
@@ -78,9 +78,8 @@ def _covariance(problem: IdentificationProblem, x: Array, free: Array, weights: 
     ``|r_w|^2 / (K - F)``, so that a noise larger than the stated sigma widens
     the standard deviations instead of hiding.
     """
-    r, jac = problem.stacked(x, weights)
-    jf = jac[:, free]
-    normal = jf.T @ jf + problem.prior_precision[np.ix_(free, free)]
-    dof = max(len(r) - len(free), 1)
-    factor = float(r @ r) / dof
+    equations = normal_equations(problem, x, weights)
+    normal = equations.normal[np.ix_(free, free)] + problem.prior_precision[np.ix_(free, free)]
+    dof = max(equations.rows - len(free), 1)
+    factor = equations.cost / dof
     return normal_inverse(normal) * factor, factor

@@ -1,7 +1,9 @@
 """What the data can determine: rank, condition number, null space, base set.
 
 Everything here is found numerically from the column-scaled identification
-Jacobian (SVD and QR with column pivoting), never from a list: which MD-H
+Jacobian, or the R of its QR factorisation, which has the same singular
+values, right singular vectors and column inner products at P x P (SVD and
+QR with column pivoting), never from a list: which MD-H
 errors a position-only data set cannot separate depends on the geometry and
 on where the target sphere sits on the flange (see the paper notes, item 4).
 """
@@ -24,7 +26,12 @@ _ZERO_COLUMN = 1e-12  # [m per unit] a column that moves no point at all
 # the points by less than this, relatively).
 _INVOLVED_RTOL = 1e-9
 DISPLAY_THRESHOLD = 0.05  # [mm or deg per mm or deg] smaller coefficients are left out of the text
-_UNIT_COEFFICIENT_RTOL = 1e-3  # a coefficient this close to 1 is written without it ("+ dd2", not "+ 1 dd2")
+_UNIT_COEFFICIENT_RTOL = 1e-3
+# Column norms this close count as equal in the pivoting of the base set. A LAPACK pivoted QR decides such
+# ties by round-off, which differs between J and its R; here they are decided by the parameter order: at the
+# first step (every scaled column has unit norm) the first parameter is taken, at later steps the last of
+# equal columns (dd2 and dd3 of parallel axes: dd3 joins the base, dd2 is held).
+_TIE_RTOL = 1e-10  # a coefficient this close to 1 is written without it ("+ dd2", not "+ 1 dd2")
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,9 +207,10 @@ def analyse(
 
 
 def _base_columns(jac: Array, rank: int, tol: float, priority: tuple[int, ...]) -> list[int]:
-    """A maximal independent column set: ``priority`` columns first, then QR pivots."""
-    import scipy.linalg
+    """A maximal independent column set: ``priority`` columns first, then QR pivots (:func:`_pivots`).
 
+    ``jac`` is the scaled Jacobian or its R factor: the same inner products, so the same columns.
+    """
     chosen: list[int] = []
     basis = np.zeros((jac.shape[0], 0))
     for i in priority:  # Gram-Schmidt over the preferred columns
@@ -213,9 +221,25 @@ def _base_columns(jac: Array, rank: int, tol: float, priority: tuple[int, ...]) 
             basis = np.column_stack([basis, residual / norm])
     rest = [i for i in range(jac.shape[1]) if i not in chosen]
     projected = jac[:, rest] - basis @ (basis.T @ jac[:, rest])
-    _, _, pivots = scipy.linalg.qr(projected, mode="economic", pivoting=True)
-    chosen += [rest[int(k)] for k in pivots[: rank - len(chosen)]]
+    chosen += [rest[int(k)] for k in _pivots(projected, rank - len(chosen))]
     return chosen
+
+
+def _pivots(matrix: Array, count: int) -> list[int]:
+    """The first ``count`` column pivots of a QR of ``matrix``: the largest residual norm first, ties
+    (norms equal to ``_TIE_RTOL``) by the parameter order (see ``_TIE_RTOL``), so that the choice is the
+    same whichever factorisation (J or its R) the matrix comes from."""
+    residual = np.array(matrix, dtype=float)
+    out: list[int] = []
+    for _ in range(max(count, 0)):
+        norms = np.linalg.norm(residual, axis=0)
+        norms[out] = -1.0
+        best = int(np.flatnonzero(norms >= norms.max() * (1.0 - _TIE_RTOL))[0 if not out else -1])
+        out.append(best)
+        axis = residual[:, best] / norms[best]
+        residual -= np.outer(axis, axis @ residual)
+        residual -= np.outer(axis, axis @ residual)  # twice is enough (Gram-Schmidt re-orthogonalised)
+    return out
 
 
 def _echelon(null_space: Array, held: tuple[int, ...]) -> Array:

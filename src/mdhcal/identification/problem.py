@@ -50,6 +50,7 @@ Array = npt.NDArray[np.float64]
 
 DEFAULT_SIGMA = 1e-5  # [m] laser tracker, +-0.01 mm
 DEFAULT_PRIOR = {"m": 5e-3, "rad": 5e-3}  # [m], [rad] one-sigma size of MD-H errors
+_ALL = slice(None)  # every pose
 
 
 def rigid_fit(source: Array, target: Array) -> Array:
@@ -173,17 +174,23 @@ class IdentificationProblem:
             offsets[p.index - 1, "xyz".index(p.kind)] += x[k]
         return robot, offsets
 
-    def deflection(self, x: Array) -> Array:
+    def deflection(self, x: Array, poses: slice = _ALL) -> Array:
         """Joint deflection of the compliance, gravity and scale groups at ``x`` [rad, m] (:mod:`.deflection`),
-        shape (M, n)."""
+        shape (M, n) (the rows of ``poses`` only)."""
         if self._joint_terms is None:
-            return np.zeros_like(self.q)
-        return spread_to_joints(self.parameters, self._joint_terms * np.asarray(x, dtype=float), self.q.shape[1])
+            return np.zeros_like(self.q[poses])
+        terms = self._joint_terms[poses] * np.asarray(x, dtype=float)
+        return spread_to_joints(self.parameters, terms, self.q.shape[1])
 
-    def measured_in_base(self, x: Array) -> Array:
-        """Measured points mapped to the base frame [m], shape (M, S, 3)."""
+    def measured_in_base(self, x: Array, poses: slice = _ALL) -> Array:
+        """Measured points mapped to the base frame [m], shape (M, S, 3) (the rows of ``poses`` only)."""
         transform = self.transform_tracker_to_base(x)
-        return self.measured @ transform[:3, :3].T + transform[:3, 3]
+        return self.measured[poses] @ transform[:3, :3].T + transform[:3, 3]
+
+    def residuals(self, x: Array) -> Array:
+        """Residuals (measured - model, base frame) [m], shape (M, S, 3), without the Jacobian."""
+        robot, offsets = self.model(x, copy=False)
+        return self.measured_in_base(x) - predict_points(robot, self.q + self.deflection(x), offsets)
 
     def evaluate(self, x: Array, consistent: bool = False) -> tuple[Array, Array]:
         """Residuals (measured - model, base frame) [m], shape (M, S, 3), and d(model)/dx, shape (M, S, 3, P).
@@ -203,23 +210,27 @@ class IdentificationProblem:
         self._cache[:] = [(key, value)] + self._cache[:1]
         return value
 
+    def evaluate_poses(self, x: Array, poses: slice, consistent: bool = False) -> tuple[Array, Array]:
+        """:meth:`evaluate` for a block of poses (evaluated afresh, not remembered), shapes (B, S, 3), (B, S, 3, P)."""
+        return self._evaluate(x, consistent, poses)
+
     def forget_evaluations(self) -> None:
         """Drop the remembered evaluations: two Jacobians of shape (M, S, 3, P), 1.4 GB at a million poses."""
         self._cache.clear()
 
-    def _evaluate(self, x: Array, consistent: bool) -> tuple[Array, Array]:
+    def _evaluate(self, x: Array, consistent: bool, poses: slice = _ALL) -> tuple[Array, Array]:
         robot, offsets = self.model(x, copy=False)
         geometric = ParameterSet(tuple(p for p in self.parameters if p.group in (KINEMATIC, TARGET)))
         joints = sorted({p.index for p in self.parameters if p.group in DEFLECTION_GROUPS})
         joint_columns = ParameterSet(tuple(kinematic_parameter(self._joint_kind(j), j) for j in joints))
         points, jac_all = identification_jacobian(
             robot,
-            self.q + self.deflection(x),
+            self.q[poses] + self.deflection(x, poses),
             geometric + ParameterSet(tuple(p for p in joint_columns if p.name not in geometric.names)),
             offsets,
         )
         columns = geometric.names + [p.name for p in joint_columns if p.name not in geometric.names]
-        measured = self.measured_in_base(x)
+        measured = self.measured_in_base(x, poses)
         if columns == self.parameters.names:  # geometric parameters only, in order: no copy
             return measured - points, jac_all
         jac = np.zeros(points.shape + (len(self.parameters),))
@@ -228,7 +239,7 @@ class IdentificationProblem:
                 jac[..., k] = jac_all[..., columns.index(p.name)]
             elif p.group in DEFLECTION_GROUPS:  # exact: J_j(q + dq) w_k(q)
                 own = jac_all[..., columns.index(f"d{self._joint_kind(p.index)}{p.index}")]
-                jac[..., k] = own * self._joint_terms[:, None, None, k]
+                jac[..., k] = own * self._joint_terms[poses, None, None, k]
         base = self.parameters.group_indices(BASE)
         if len(base):
             # T p = Exp(w) (T0 p) + t, so d(T p)/dt = I and d(T p)/dw_k = (Jl(w) e_k) x (T p - t), with
@@ -250,19 +261,26 @@ class IdentificationProblem:
         """The MD-H kind whose column is joint ``joint``'s own: ``d`` for a prismatic joint, else ``theta``."""
         return "d" if self.nominal.table.links[joint - 1].is_prismatic else "theta"
 
-    def stacked(self, x: Array, weights: Array | None = None, consistent: bool = False) -> tuple[Array, Array]:
+    def stacked(
+        self, x: Array, weights: Array | None = None, consistent: bool = False, poses: slice | None = None
+    ) -> tuple[Array, Array]:
         """Whitened residual (K,) and Jacobian (K, P) over the visible spheres.
 
         Args:
             x: Parameter values [SI], shape (P,).
             weights: Extra per-observation weights (robust loss), shape (M, S).
             consistent: See :meth:`evaluate`.
+            poses: Only these poses (a block, evaluated afresh and not remembered); default all.
         """
-        residual, jac = self.evaluate(x, consistent)
-        weight = 1.0 / self.sigma
+        if poses is None:
+            poses = _ALL
+            residual, jac = self.evaluate(x, consistent)
+        else:
+            residual, jac = self.evaluate_poses(x, poses, consistent)
+        weight = 1.0 / self.sigma[poses]
         if weights is not None:
-            weight = weight * np.sqrt(weights)
-        rows = self.visible
+            weight = weight * np.sqrt(weights[poses])
+        rows = self.visible[poses]
         weight = weight[rows][:, None]  # (K, 1): the seen rows are picked first, one copy of the Jacobian
         stacked_jac = jac[rows]
         stacked_jac *= weight[..., None]

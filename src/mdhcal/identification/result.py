@@ -17,6 +17,7 @@ from .._arrays import read_only
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
+from ._blocked import normal_equations
 from .deflection import has_deflection, joint_deflection
 from .identifiability import UnidentifiableDirection
 from .jacobian import predict_points
@@ -205,8 +206,8 @@ def _package(problem: IdentificationProblem, solution: Solution, method: str, lo
     outer = np.outer(std[free], std[free])
     correlation = solution.covariance / np.where(outer > 0, outer, 1.0)
     robot, offsets = problem.model(solution.values)
-    residual_before, _ = problem.evaluate(np.zeros(len(names)))
-    residual_after, _ = problem.evaluate(solution.values)
+    residual_before = problem.residuals(np.zeros(len(names)))
+    residual_after = problem.residuals(solution.values)
     analysis = solution.identifiability
     return IdentificationResult(
         method=method,
@@ -252,17 +253,20 @@ def _sigma_ratio(problem: IdentificationProblem, solution: Solution, loss: str) 
     """Residual RMS per axis in sigmas (linear loss), or the median-based scale of a robust loss."""
     if loss != "linear":
         return robust_scale(observation_norms(problem, solution.values)[problem.visible])
-    r, _ = problem.stacked(solution.values)
-    return float(np.sqrt(np.mean(r**2))) if len(r) else float("nan")
+    equations = normal_equations(problem, solution.values)
+    return float(np.sqrt(equations.cost / equations.rows)) if equations.rows else float("nan")
 
 
 def _outliers(problem: IdentificationProblem, x: Array, free: Array, residuals: Array) -> tuple[tuple[str, float], ...]:
     """Flagged poses (:func:`mdhcal.identification.robust.flag_outliers`) with their largest sphere residual [m]."""
-    residual, jac = problem.evaluate(x)
     sigma = problem.sigma[..., None]
+
+    def jacobian(poses: slice) -> Array:  # a block at a time: the whole is (M, S, 3, F), 550 MB at 1M poses
+        return problem.evaluate_poses(x, poses)[1][..., free] / sigma[poses, ..., None]
+
     test = flag_outliers(
-        residual / sigma,
-        jac[..., free] / sigma[..., None],
+        residuals / sigma,
+        jacobian,
         problem.visible,
         problem.prior_precision[np.ix_(free, free)],
     )

@@ -8,6 +8,7 @@ median norm over the chi distribution's median, so u ~ chi(3) for clean data).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -99,7 +100,8 @@ def flag_outliers(
 
     Args:
         residuals: Whitened residuals (measured - model) / sigma, shape (M, S, 3); any value where not seen.
-        jacobian: Whitened d(model)/dx over the F free parameters, shape (M, S, 3, F).
+        jacobian: Whitened d(model)/dx over the F free parameters, shape (M, S, 3, F), or a function of a
+            slice of poses that returns those rows (B, S, 3, F), so that the whole need not be held.
         visible: shape (M, S).
         prior: Prior information of the free parameters in whitened units, shape (F, F); None for none.
         alpha: Family-wise false-alarm rate.
@@ -107,11 +109,13 @@ def flag_outliers(
     Returns:
         The flagged poses, the statistics and the levels.
     """
-    residuals, jacobian, visible = _masked(residuals, jacobian, visible)
+    visible = np.asarray(visible, dtype=bool)
+    residuals = np.where(visible[..., None], np.nan_to_num(np.asarray(residuals, dtype=float)), 0.0)
+    jacobian = _masked_blocks(jacobian, visible)
     rows = 3 * visible.sum(axis=1)
     tested = rows > 0
     per_pose = 1.0 - (1.0 - alpha) ** (1.0 / max(int(tested.sum()), 1))
-    f = jacobian.shape[-1]
+    f = jacobian(slice(0, 1)).shape[-1]
     prior = np.zeros((f, f)) if prior is None else np.asarray(prior, dtype=float)
     clean, scale = _median_screen(residuals, visible, rows, per_pose)
     statistic, rounds, noise = np.full(len(rows), np.nan), 0, scale**2
@@ -142,36 +146,46 @@ def _median_screen(residuals: Array, visible: Array, rows: Array, per_pose: floa
     return (rows > 0) & (p_values >= per_pose), scale
 
 
-def _masked(residuals: Array, jacobian: Array, visible: Array) -> tuple[Array, Array, Array]:
-    """Residuals and Jacobian with the rows of unseen spheres set to 0, shapes (M, S, 3) and (M, S, 3, F)."""
-    visible = np.asarray(visible, dtype=bool)
-    residuals = np.where(visible[..., None], np.nan_to_num(np.asarray(residuals, dtype=float)), 0.0)
-    jacobian = np.asarray(jacobian, dtype=float)
-    if not visible.all():  # no copy of the (large) Jacobian when every sphere was seen
-        jacobian = np.where(visible[..., None, None], np.nan_to_num(jacobian), 0.0)
-    return residuals, jacobian, visible
+def _masked_blocks(jacobian: Array | Callable[[slice], Array], visible: Array) -> Callable[[slice], Array]:
+    """The Jacobian of a block of poses, shape (B, S, 3, F), with the rows of unseen spheres set to 0."""
+    whole = None if callable(jacobian) else np.asarray(jacobian, dtype=float)
+
+    def block(poses: slice) -> Array:
+        jac = whole[poses] if whole is not None else np.asarray(jacobian(poses), dtype=float)
+        seen = visible[poses]
+        if seen.all():  # no copy of the Jacobian when every sphere was seen
+            return jac
+        return np.where(seen[..., None, None], np.nan_to_num(jac), 0.0)
+
+    return block
 
 
 def _deletion_test(
-    residuals: Array, jacobian: Array, rows: Array, clean: Array, prior: Array
+    residuals: Array, jacobian: Callable[[slice], Array], rows: Array, clean: Array, prior: Array
 ) -> tuple[Array, Array, float]:
-    """Step 2-4 of :func:`flag_outliers`: T_i, P(F > T_i) per pose, shape (M,) each, and s^2."""
+    """Step 2-4 of :func:`flag_outliers`: T_i, P(F > T_i) per pose, shape (M,) each, and s^2.
+
+    The Jacobian comes a block of poses at a time (``jacobian(poses)``, shape (B, S, 3, F)), twice.
+    """
     from scipy.special import fdtrc  # the F distribution's tail
 
-    m, s, _, f = jacobian.shape
-    e, jac = residuals.reshape(m, 3 * s), jacobian.reshape(m, 3 * s, f)
+    m, s, _ = residuals.shape
+    f = len(prior)
+    e = residuals.reshape(m, 3 * s).copy()  # refitted below, a block at a time
     blocks = [slice(k, k + _BLOCK_POSES) for k in range(0, m, _BLOCK_POSES)]  # bounded scratch arrays
     normal, rhs = prior.copy(), np.zeros(f)
     for block in blocks:
-        weighted = (jac[block] * clean[block, None, None]).reshape(-1, f)
-        normal += weighted.T @ jac[block].reshape(-1, f)
+        jac = jacobian(block).reshape(-1, 3 * s, f)
+        weighted = (jac * clean[block, None, None]).reshape(-1, f)
+        normal += weighted.T @ jac.reshape(-1, f)
         rhs += weighted.T @ e[block].reshape(-1)
     inverse = _inverse(normal)
     step = inverse @ rhs
-    e = e - jac @ step
     quadratic = np.empty(m)
     for block in blocks:
-        leverage = (jac[block] @ inverse) @ jac[block].transpose(0, 2, 1)  # (B, 3S, 3S)
+        jac = jacobian(block).reshape(-1, 3 * s, f)
+        e[block] = e[block] - jac @ step
+        leverage = (jac @ inverse) @ jac.transpose(0, 2, 1)  # (B, 3S, 3S)
         sign = np.where(clean[block], -1.0, 1.0)[:, None, None]  # I - H for a fitted pose, I + H for a predicted
         covariance = np.eye(3 * s) + sign * leverage
         quadratic[block] = np.einsum("mr,mr->m", e[block], np.linalg.solve(covariance, e[block][..., None])[..., 0])

@@ -27,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import IdentificationError
+from ._blocked import NormalEquations, normal_equations, triangular_factor
 from ._uncertainty import observation_norms, posterior_covariance
 from .identifiability import Identifiability, analyse
 from .parameters import BASE, TARGET
@@ -180,14 +181,13 @@ def _identifiability(problem: IdentificationProblem, x: Array) -> tuple[Identifi
     consistent Jacobian (:meth:`IdentificationProblem.evaluate`), so that the
     residual does not blur the exact dependencies between base and kinematic columns.
     """
-    _, jac = problem.stacked(x)
-    scale = np.linalg.norm(jac, axis=0)
+    factor = triangular_factor(problem, x)  # J = Q R: R has J's column norms and singular values
+    scale = np.linalg.norm(factor, axis=0)
     usable = scale > 1e-12 * max(scale.max(), 1e-300)
     safe_scale = np.where(usable, scale, 1.0)
     to_display = problem.parameters.display_factors() / safe_scale
     has_base = len(problem.parameters.group_indices(BASE)) > 0
-    structural = (problem.stacked(x, consistent=True)[1] if has_base else jac) / safe_scale
-    del jac  # the stacked Jacobians go before the rank analysis copies its own (700 MB at a million poses)
+    structural = (triangular_factor(problem, x, consistent=True) if has_base else factor) / safe_scale
     # Registration first: where a kinematic error and the tracker transform or a
     # sphere offset have the same effect, the kinematic one is held at nominal.
     priority = tuple(int(i) for g in (BASE, TARGET) for i in problem.parameters.group_indices(g))
@@ -252,14 +252,15 @@ def _prior_weights(problem: IdentificationProblem, free: Array) -> Array:
     return problem.prior_precision[np.ix_(free, free)]
 
 
-def _cost(r: Array, x: Array, prior: Array, free: Array, mean: Array) -> float:
+def _cost(equations: NormalEquations, x: Array, prior: Array, free: Array, mean: Array) -> float:
     offset = x[free] - mean[free]
-    return float(r @ r + offset @ prior @ offset)
+    return float(equations.cost + offset @ prior @ offset)
 
 
-def _rms(problem: IdentificationProblem, r: Array) -> float:
-    """Residual RMS per coordinate in metres (whitening undone row by row)."""
-    return float(np.sqrt(np.mean((r * problem.row_sigma) ** 2)))
+def _scaled(equations: NormalEquations, free: Array, scale: Array) -> tuple[Array, Array]:
+    """``J^T J`` (F, F) and ``J^T r`` (F,) of the free columns, in column-scaled units."""
+    normal = equations.normal[np.ix_(free, free)] / np.outer(scale, scale)
+    return normal, equations.gradient[free] / scale
 
 
 def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
@@ -268,27 +269,25 @@ def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
 
     x = x0.copy()
     prior = _prior_weights(problem, free)
-    r, jac = problem.stacked(x, weights)
+    equations = normal_equations(problem, x, weights)
     mean = problem.prior_mean
-    cost = _cost(r, x, prior, free, mean)
-    history = [Iteration(0, _rms(problem, r), damping, 0.0, True)]
+    cost = _cost(equations, x, prior, free, mean)
+    history = [Iteration(0, equations.rms, damping, 0.0, True)]
     for k in range(1, cap + 1):
-        js = jac[:, free]  # a copy, scaled in place
-        js /= scale
-        normal = js.T @ js + prior / np.outer(scale, scale)
-        gradient = js.T @ r - (prior @ (x[free] - mean[free])) / scale
+        normal, gradient = _scaled(equations, free, scale)
+        normal = normal + prior / np.outer(scale, scale)
+        gradient = gradient - (prior @ (x[free] - mean[free])) / scale
         step = scipy.linalg.solve(normal + damping * np.eye(len(free)), gradient, assume_a="pos")
         trial = x.copy()
         trial[free] += step / scale
-        r_new, jac_new = problem.stacked(trial, weights)
-        cost_new = _cost(r_new, trial, prior, free, mean)
+        trial_equations = normal_equations(problem, trial, weights)
+        cost_new = _cost(trial_equations, trial, prior, free, mean)
         accepted = bool(np.isfinite(cost_new) and cost_new < cost)
-        history.append(
-            Iteration(k, _rms(problem, r_new if accepted else r), damping, float(np.linalg.norm(step)), accepted)
-        )
+        rms = (trial_equations if accepted else equations).rms
+        history.append(Iteration(k, rms, damping, float(np.linalg.norm(step)), accepted))
         if accepted:
             decrease = (cost - cost_new) / max(cost, 1e-300)
-            x, r, jac, cost = trial, r_new, jac_new, cost_new
+            x, equations, cost = trial, trial_equations, cost_new
             damping = max(damping / 10.0, MIN_DAMPING)
             if decrease < tolerance or np.linalg.norm(step) < STEP_TOLERANCE:
                 return x, history, StopReason.CONVERGED
@@ -309,16 +308,15 @@ def _least_squares(problem, free, scale, cap, tolerance, _damping, weights, x0):
     import scipy.linalg
 
     x = x0.copy()
-    r, jac = problem.stacked(x, weights)
-    cost = float(r @ r)
-    history = [Iteration(0, _rms(problem, r), 0.0, 0.0, True)]
+    equations = normal_equations(problem, x, weights)
+    cost = equations.cost
+    history = [Iteration(0, equations.rms, 0.0, 0.0, True)]
     for k in range(1, cap + 1):
-        js = jac[:, free]  # a copy, scaled in place
-        js /= scale
+        normal, gradient = _scaled(equations, free, scale)
         try:
-            step = scipy.linalg.solve(js.T @ js, js.T @ r, assume_a="pos")
+            step = scipy.linalg.solve(normal, gradient, assume_a="pos")
         except (np.linalg.LinAlgError, scipy.linalg.LinAlgError) as err:
-            s = np.linalg.svd(js, compute_uv=False)
+            s = np.sqrt(np.clip(np.linalg.eigvalsh(normal)[::-1], 0.0, None))  # the singular values of J
             raise IdentificationError(
                 "direct least squares: the normal matrix J^T J is singular",
                 rank=int(np.sum(s > 1e-12 * s[0])),
@@ -326,11 +324,11 @@ def _least_squares(problem, free, scale, cap, tolerance, _damping, weights, x0):
             ) from err
         x = x.copy()
         x[free] += step / scale
-        r, jac = problem.stacked(x, weights)
-        cost_new = float(r @ r)
+        equations = normal_equations(problem, x, weights)
+        cost_new = equations.cost
         if not np.isfinite(cost_new):
             raise IdentificationError("direct least squares diverged", iteration=k)
-        history.append(Iteration(k, _rms(problem, r), 0.0, float(np.linalg.norm(step)), True))
+        history.append(Iteration(k, equations.rms, 0.0, float(np.linalg.norm(step)), True))
         if abs(cost - cost_new) <= tolerance * max(cost, 1e-300) or np.linalg.norm(step) < STEP_TOLERANCE:
             return x, history, StopReason.CONVERGED
         cost = cost_new
@@ -340,31 +338,31 @@ def _least_squares(problem, free, scale, cap, tolerance, _damping, weights, x0):
 def _gradient_descent(problem, free, scale, cap, tolerance, _damping, weights, x0):
     """Steepest descent in scaled coordinates with an Armijo backtracking line search."""
     x = x0.copy()
-    r, jac = problem.stacked(x, weights)
-    cost = float(r @ r)
+    equations = normal_equations(problem, x, weights)
+    cost = equations.cost
     step_size = 1.0
-    history = [Iteration(0, _rms(problem, r), step_size, 0.0, True)]
+    history = [Iteration(0, equations.rms, step_size, 0.0, True)]
     for k in range(1, cap + 1):
-        js = jac[:, free] / scale
-        gradient = js.T @ r
+        normal, gradient = _scaled(equations, free, scale)
         slope = float(gradient @ gradient)
         while True:
             trial = x.copy()
             trial[free] += step_size * gradient / scale
-            r_new, jac_new = problem.stacked(trial, weights)
-            cost_new = float(r_new @ r_new)
+            trial_equations = normal_equations(problem, trial, weights)
+            cost_new = trial_equations.cost
             if cost_new < cost - 1e-4 * step_size * slope:  # Armijo
                 break
             step_size /= 2.0
             if 1e-4 * step_size * slope <= ROUND_OFF * cost:  # no step lowers the cost: keep the last point
-                history.append(Iteration(k, _rms(problem, r), step_size, 0.0, False))
+                history.append(Iteration(k, equations.rms, step_size, 0.0, False))
                 # At the minimum itself the best decrease along the gradient, |g|^4 / |J g|^2, is negligible.
-                promised = slope**2 / max(float(np.sum((js @ gradient) ** 2)), 1e-300)
+                promised = slope**2 / max(float(gradient @ normal @ gradient), 1e-300)
                 at_minimum = promised <= tolerance * cost
                 return x, history, StopReason.CONVERGED if at_minimum else StopReason.LINE_SEARCH_FAILED
-        history.append(Iteration(k, _rms(problem, r_new), step_size, float(step_size * np.linalg.norm(gradient)), True))
+        step_norm = float(step_size * np.linalg.norm(gradient))
+        history.append(Iteration(k, trial_equations.rms, step_size, step_norm, True))
         decrease = (cost - cost_new) / max(cost, 1e-300)
-        x, r, jac, cost = trial, r_new, jac_new, cost_new
+        x, equations, cost = trial, trial_equations, cost_new
         step_size *= 2.0
         if decrease < tolerance:
             return x, history, StopReason.CONVERGED

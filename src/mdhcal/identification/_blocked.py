@@ -1,0 +1,85 @@
+"""Passes over the poses a block at a time: the normal equations and the R factor of the whitened Jacobian.
+
+The stacked Jacobian of N poses has 3 N S rows (S spheres) and P columns: 700 MB
+at a million poses. The solvers and the rank analysis need only P x P
+summaries of it, which are accumulated here over blocks of ``BLOCK_POSES``
+poses, so that time is O(N P^2) and memory O(P^2) beyond the data:
+
+- :func:`normal_equations`: ``J^T J``, ``J^T r``, ``r^T r`` (the solvers'
+  steps and the covariance; the condition number of ``J^T J`` is the square of
+  that of ``J``, which is fine for solving a well-posed, prior-damped system);
+- :func:`triangular_factor`: the R of ``J = Q R`` by a blocked (TSQR-like)
+  QR, the R of each block stacked under the R so far. ``R`` has the singular
+  values, right singular vectors and column norms of ``J``, and a pivoted QR
+  of ``R`` picks the same columns as one of ``J``: the rank decisions take it,
+  not ``J^T J``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+Array = npt.NDArray[np.float64]
+
+BLOCK_POSES = 1 << 13  # poses per block: some MB of Jacobian
+
+
+@dataclass(frozen=True)
+class NormalEquations:
+    """Whitened summaries of the residual and Jacobian at one point.
+
+    Attributes:
+        normal: ``J^T J`` [1/SI^2], shape (P, P).
+        gradient: ``J^T r`` [1/SI], shape (P,).
+        cost: ``r^T r`` (whitened, weighted) [-].
+        squared_m: Sum of the squared weighted residuals with the whitening undone [m^2].
+        rows: Number of residual rows K.
+    """
+
+    normal: Array
+    gradient: Array
+    cost: float
+    squared_m: float
+    rows: int
+
+    @property
+    def rms(self) -> float:
+        """Residual RMS per coordinate [m] (weights kept, whitening undone)."""
+        return float(np.sqrt(self.squared_m / self.rows)) if self.rows else float("nan")
+
+
+def pose_blocks(n_poses: int, block: int = BLOCK_POSES):
+    """Slices of consecutive poses, ``block`` at a time."""
+    return (slice(start, start + block) for start in range(0, n_poses, block))
+
+
+def normal_equations(problem, x: Array, weights: Array | None = None) -> NormalEquations:
+    """``J^T J``, ``J^T r`` and ``r^T r`` of ``problem.stacked(x, weights)``, accumulated over blocks of poses."""
+    p = len(problem.parameters)
+    normal, gradient, cost, squared, rows = np.zeros((p, p)), np.zeros(p), 0.0, 0.0, 0
+    for poses in pose_blocks(len(problem.q)):
+        r, jac = problem.stacked(x, weights, poses=poses)
+        normal += jac.T @ jac
+        gradient += jac.T @ r
+        cost += float(r @ r)
+        squared += float(np.sum((r * np.repeat(problem.sigma[poses][problem.visible[poses]], 3)) ** 2))
+        rows += len(r)
+    return NormalEquations(normal, gradient, cost, squared, rows)
+
+
+def triangular_factor(problem, x: Array, consistent: bool = False) -> Array:
+    """The upper-triangular R (P, P) of the whitened Jacobian at ``x`` (``J = Q R``), by a blocked QR."""
+    import scipy.linalg
+
+    p = len(problem.parameters)
+    factor = np.zeros((0, p))
+    for poses in pose_blocks(len(problem.q)):
+        _, jac = problem.stacked(x, consistent=consistent, poses=poses)
+        stacked = np.vstack([factor, jac])
+        factor = scipy.linalg.qr(stacked, mode="r", overwrite_a=True, check_finite=False)[0][: min(p, len(stacked))]
+    if len(factor) < p:  # fewer rows than columns: pad to square, the missing singular values are zero
+        factor = np.vstack([factor, np.zeros((p - len(factor), p))])
+    return factor
