@@ -113,17 +113,31 @@ def _kinematic_columns(joints: Array, table, points: Array) -> dict[str, Array]:
     x_local = np.stack([c, s, zeros], axis=1)
     y_local = np.stack([-s * np.cos(alpha), c * np.cos(alpha), np.sin(alpha)], axis=1)
     z = rotation[..., 2]
-    x_prime = np.einsum("mnij,nj->mni", rotation, x_local)
-    y_frame = np.einsum("mnij,nj->mni", rotation, y_local)
+    x_prime = _turn(rotation, x_local)
+    y_frame = _turn(rotation, y_local)
     frame_origin = origin + d[None, :, None] * z + a[None, :, None] * x_prime
     lever_joint = points[:, None, :, :] - origin[:, :, None, :]  # (M, n, S, 3)
     lever_frame = points[:, None, :, :] - frame_origin[:, :, None, :]
     shape = lever_joint.shape
     columns = {
-        "theta": np.cross(z[:, :, None, :], lever_joint),
+        "theta": _cross(z[:, :, None, :], lever_joint),
         "d": np.broadcast_to(z[:, :, None, :], shape),
         "a": np.broadcast_to(x_prime[:, :, None, :], shape),
-        "alpha": np.cross(x_prime[:, :, None, :], lever_frame),
-        "beta": np.cross(y_frame[:, :, None, :], lever_frame),
+        "alpha": _cross(x_prime[:, :, None, :], lever_frame),
+        "beta": _cross(y_frame[:, :, None, :], lever_frame),
     }
     return {kind: np.moveaxis(value, 1, 0) for kind, value in columns.items()}
+
+
+def _turn(rotation: Array, local: Array) -> Array:
+    """R_i v_i per pose and link: rotations (M, n, 3, 3), local vectors (n, 3) -> (M, n, 3) (faster than einsum)."""
+    return sum(rotation[..., j] * local[:, j, None] for j in range(3))
+
+
+def _cross(u: Array, v: Array) -> Array:
+    """u x v over the last axis (of size 3), broadcast; written out, it is several times faster than np.cross."""
+    out = np.empty(np.broadcast_shapes(u.shape, v.shape))
+    out[..., 0] = u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1]
+    out[..., 1] = u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2]
+    out[..., 2] = u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+    return out

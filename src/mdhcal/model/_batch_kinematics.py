@@ -36,26 +36,32 @@ def _joint_axes(model: pin.Model) -> list[tuple[bool, int]] | None:
     return out
 
 
-def _motions(q: Array, prismatic: bool, axis: int) -> Array:
-    """The joint's own motion for each value [rad or m], shape (N, 4, 4)."""
-    motion = np.zeros((len(q), 4, 4))
-    motion[:, 3, 3] = 1.0
+def _local(placement: Array, q: Array, prismatic: bool, axis: int) -> tuple[list[list], list]:
+    """jointPlacement . motion(q) as rotation entries [i][k] and translation entries [i], each a scalar or (N,)."""
+    rotation = [[placement[i, k] for k in range(3)] for i in range(3)]
+    translation = [placement[i, 3] for i in range(3)]
     if prismatic:
-        motion[:, [0, 1, 2], [0, 1, 2]] = 1.0
-        motion[:, axis, 3] = q
-        return motion
-    i, k = (axis + 1) % 3, (axis + 2) % 3  # rotation about e_axis turns e_i towards e_k
+        return rotation, [translation[i] + rotation[i][axis] * q for i in range(3)]
+    a, b = (axis + 1) % 3, (axis + 2) % 3  # rotation about e_axis turns e_a towards e_b
     c, s = np.cos(q), np.sin(q)
-    motion[:, axis, axis] = 1.0
-    motion[:, i, i] = c
-    motion[:, k, k] = c
-    motion[:, i, k] = -s
-    motion[:, k, i] = s
-    return motion
+    for row in rotation:
+        row[a], row[b] = c * row[a] + s * row[b], c * row[b] - s * row[a]
+    return rotation, translation
+
+
+def _compose(parent: tuple[list[list], list], local: tuple[list[list], list]) -> tuple[list[list], list]:
+    """parent . local, entry by entry over all configurations at once."""
+    (pr, pt), (lr, lt) = parent, local
+    rotation = [[pr[i][0] * lr[0][k] + pr[i][1] * lr[1][k] + pr[i][2] * lr[2][k] for k in range(3)] for i in range(3)]
+    translation = [pr[i][0] * lt[0] + pr[i][1] * lt[1] + pr[i][2] * lt[2] + pt[i] for i in range(3)]
+    return rotation, translation
 
 
 def joint_placements(model: pin.Model, q: Array) -> Array | None:
     """Placement of every moving joint's frame in the base for each configuration.
+
+    The products are taken entry by entry over all configurations (vectors of length N), which numpy
+    does some ten times faster than a stack of N small matrix products.
 
     Args:
         model: A Pinocchio model of one-axis joints.
@@ -67,12 +73,19 @@ def joint_placements(model: pin.Model, q: Array) -> Array | None:
     axes = _joint_axes(model)
     if axes is None:
         return None
-    n = model.njoints - 1
-    out = np.empty((len(q), n, 4, 4))
+    out = np.zeros((len(q), model.njoints - 1, 4, 4))
+    out[..., 3, 3] = 1.0
+    placements: dict[int, tuple[list[list], list]] = {}
     for j, (prismatic, axis) in enumerate(axes, start=1):
-        local = model.jointPlacements[j].homogeneous @ _motions(q[:, model.joints[j].idx_q], prismatic, axis)
+        local = _local(model.jointPlacements[j].homogeneous, q[:, model.joints[j].idx_q], prismatic, axis)
         parent = model.parents[j]
-        out[:, j - 1] = local if parent == 0 else out[:, parent - 1] @ local
+        placement = local if parent == 0 else _compose(placements[parent], local)
+        placements[j] = placement
+        rotation, translation = placement
+        for i in range(3):
+            out[:, j - 1, i, 3] = translation[i]
+            for k in range(3):
+                out[:, j - 1, i, k] = rotation[i][k]
     return out
 
 
