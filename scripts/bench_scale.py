@@ -1,4 +1,4 @@
-"""Time and peak memory of mdhcal on large measurement files (issue 13, "Scale").
+"""Time and peak memory of mdhcal on large measurement files (issue 13, "Scale"; issue 24, "Linear cost").
 
 For each size N (default 10k, 100k and 1M rows) it runs, each in a child
 process of this interpreter, and prints wall time, CPU time and peak memory
@@ -6,15 +6,20 @@ process of this interpreter, and prints wall time, CPU time and peak memory
 
     simulate     mdhcal simulate --poses N -o poses_N.csv     (writes the data; no target)
     validate     mdhcal validate --calibration ... --data ...  target: peak < 3x the file's size
-    identify     mdhcal identify --data ... --no-report        (the reading part: as validate)
-    report       the report of mdhcal identify alone           target: < 10 s at 100k poses
+    identify     mdhcal identify --data ... --no-report        target at 1M rows: <= 15 s, peak <= 2.5x the file
+    report       the report of mdhcal identify alone           target: <= 10 s (issue 24: also at 1M rows)
+
+and, at the end, the targets of issue 24 at the largest size, each "ok" or
+"over". The machine may be shared: the figures are wall times of that moment,
+so they come with the machine's core count and load average.
 
 "report" runs ``mdhcal identify`` with the report in a child that times
 :func:`mdhcal.cli._identification.write_identification_report` alone; its
 peak is the process's high-water mark from the start of the report (reset
 through ``/proc/self/clear_refs``; where that is refused, the whole run's).
-The calibration validate uses is the one identify wrote. 1M rows take minutes
-and several GB for identify; choose the sizes with ``--sizes``.
+The calibration validate uses is the one identify wrote. Identification is
+linear in the rows (blocked normal equations and a stacked-R QR, no N x P
+factorisation); choose the sizes with ``--sizes``.
 
     python scripts/bench_scale.py [--sizes 10000,100000,1000000] [--dir DIR] [--keep]
 """
@@ -31,7 +36,9 @@ import time
 from pathlib import Path
 
 TARGET_MEMORY_RATIO = 3.0  # peak memory / file size, reading and validating
-TARGET_REPORT_S = 10.0  # at 100k poses
+TARGET_REPORT_S = 10.0  # the report alone, and validate (issue 24: at 1M rows)
+TARGET_IDENTIFY_S = 15.0  # identify --no-report at 1M rows (issue 24)
+TARGET_IDENTIFY_RATIO = 2.5  # its peak memory / file size (issue 24)
 LARGE_MB = 100.0  # files from which the memory target is judged (below, the ~100 MB of imports dominate)
 
 # Run in the child of the "report" step: identify with the report, the report timed alone.
@@ -104,7 +111,7 @@ def bench_size(n: int, folder: Path, mdhcal: list[str]) -> list[tuple[str, float
     rows.append(("simulate", wall, cpu, peak, f"file {size_mb:.1f} MB"))
     identify = [*mdhcal, "identify", "--data", str(data), "--out", str(out), "--no-report", "-q"]
     wall, cpu, peak, _ = measured_child(identify)
-    rows.append(("identify --no-report", wall, cpu, peak, f"{peak / size_mb:.1f}x the file"))
+    rows.append(("identify --no-report", wall, cpu, peak, f"{peak / size_mb:.2f}x the file"))
     calibration = out / "calibration.yaml"
     wall, cpu, peak, _ = measured_child([*mdhcal, "validate", "--calibration", str(calibration), "--data", str(data)])
     ratio = peak / size_mb
@@ -117,10 +124,29 @@ def bench_size(n: int, folder: Path, mdhcal: list[str]) -> list[tuple[str, float
     _, _, whole_peak, stderr = measured_child(command)
     report = json.loads(stderr.strip().splitlines()[-1])
     note = "" if report["reset"] else f"peak of the whole run ({whole_peak:.0f} MB): no clear_refs"
-    if n == 100_000:
-        note = (note + "; " if note else "") + ("ok" if report["wall"] < TARGET_REPORT_S else "over the 10 s target")
     rows.append(("report alone", report["wall"], report["cpu"], report["peak_kb"] * 1024 / 1e6, note))
     return rows
+
+
+def verdicts(rows: list[tuple[str, float, float, float, str]], size_mb: float) -> list[str]:
+    """The targets of issue 24 judged on one size's rows (meant for 1M rows)."""
+    figures = {step: (wall, peak) for step, wall, _, peak, _ in rows}
+    checks = [
+        ("identify --no-report", figures["identify --no-report"][0], TARGET_IDENTIFY_S, "s"),
+        ("identify peak / file", figures["identify --no-report"][1] / size_mb, TARGET_IDENTIFY_RATIO, "x"),
+        ("validate", figures["validate"][0], TARGET_REPORT_S, "s"),
+        ("report alone", figures["report alone"][0], TARGET_REPORT_S, "s"),
+    ]
+    return [
+        f"{name:<22}{value:>8.2f} {unit}  target <= {target:g} {unit}: {'ok' if value <= target else 'over'}"
+        for name, value, target, unit in checks
+    ]
+
+
+def machine() -> str:
+    """Cores and load average, for the caveat that goes with the figures."""
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    return f"{os.cpu_count()} cores, load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} (1, 5, 15 min)"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -133,11 +159,17 @@ def main(argv: list[str] | None = None) -> int:
     folder = args.dir or Path(tempfile.mkdtemp(prefix="mdhcal-scale-"))
     folder.mkdir(parents=True, exist_ok=True)
     mdhcal = mdhcal_command()
+    print(f"machine: {machine()}", flush=True)
     print(f"{'rows':>9}  {'step':<22}{'wall [s]':>10}{'CPU [s]':>10}{'peak [MB]':>11}  note", flush=True)
     try:
         for n in sizes:
-            for step, wall, cpu, peak, note in bench_size(n, folder, mdhcal):
+            rows = bench_size(n, folder, mdhcal)
+            for step, wall, cpu, peak, note in rows:
                 print(f"{n:>9}  {step:<22}{wall:>10.1f}{cpu:>10.1f}{peak:>11.0f}  {note}", flush=True)
+        size_mb = (folder / f"poses_{sizes[-1]}.csv").stat().st_size / 1e6
+        print(f"issue 24 targets at {sizes[-1]} rows ({size_mb:.0f} MB file; machine: {machine()}):")
+        for line in verdicts(rows, size_mb):
+            print(f"  {line}")
     finally:
         if args.dir is None and not args.keep:
             shutil.rmtree(folder, ignore_errors=True)

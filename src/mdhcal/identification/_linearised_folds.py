@@ -18,6 +18,22 @@ Array = npt.NDArray[np.float64]
 SIGNIFICANT_GAIN = 2.0  # a forward step's gain in held-out squared error must exceed this many standard errors
 
 
+def _least_norm_solution(gram: Array, rhs: Array) -> Array:
+    """The least-norm least-squares solution (column-scaled units) from ``J^T J`` (F, F) and ``J^T b`` (F,).
+
+    As ``numpy.linalg.lstsq(J / scale, b, rcond=RANK_RTOL)``: the singular values of the scaled ``J``
+    are the square roots of the eigenvalues of its Gram matrix; those below ``RANK_RTOL`` times the
+    largest are dropped (the round-off of the Gram matrix puts a null direction near 1e-8 of it).
+    """
+    diagonal = np.diag(gram)
+    scale = np.sqrt(np.where(diagonal > 0.0, diagonal, 1.0))
+    eigenvalues, vectors = np.linalg.eigh(gram / np.outer(scale, scale))
+    singular = np.sqrt(np.clip(eigenvalues, 0.0, None))
+    kept = singular > RANK_RTOL * singular.max(initial=0.0)
+    projected = vectors[:, kept].T @ (rhs / scale)
+    return (vectors[:, kept] @ (projected / eigenvalues[kept])) / scale
+
+
 class LinearisedFolds:
     """Fold fits linearised at a fit on all poses: one least-squares problem per fold, for any subset of columns.
 
@@ -57,6 +73,12 @@ class LinearisedFolds:
         self._jac = np.array(jac)
         self._b = residual + self._jac @ x
         self._at = at.names
+        # Per fold, the training part's Gram matrix and right-hand side over all columns: a subset's fit is
+        # then a small eigenproblem, not a least-squares solve of the training rows.
+        self._normal = []
+        for held in self._held_out:
+            train = self._jac[~held]
+            self._normal.append((train.T @ train, train.T @ self._b[~held], self._jac[held], self._b[held]))
 
     def errors(self, parameters: ParameterSet) -> Array:
         """Held-out sphere errors over all folds [m], shape (K, 3)."""
@@ -64,12 +86,9 @@ class LinearisedFolds:
             self.linearise(parameters)
         columns = [self._names.index(name) for name in parameters.names]
         out = []
-        for held in self._held_out:
-            jac = self._jac[~held][:, columns]
-            scale = np.linalg.norm(jac, axis=0)
-            scale = np.where(scale > 0.0, scale, 1.0)
-            y = np.linalg.lstsq(jac / scale, self._b[~held], rcond=RANK_RTOL)[0] / scale
-            out.append(((self._b[held] - self._jac[held][:, columns] @ y) * self._sigma[held]).reshape(-1, 3))
+        for held, (gram, rhs, jac_held, b_held) in zip(self._held_out, self._normal):
+            y = _least_norm_solution(gram[np.ix_(columns, columns)], rhs[columns])
+            out.append(((b_held - jac_held[:, columns] @ y) * self._sigma[held]).reshape(-1, 3))
         return np.vstack(out)
 
     def rmse(self, parameters: ParameterSet) -> float:
