@@ -17,6 +17,7 @@ poses, so that time is O(N P^2) and memory O(P^2) beyond the data:
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +26,7 @@ import numpy.typing as npt
 Array = npt.NDArray[np.float64]
 
 BLOCK_POSES = 1 << 13  # poses per block: some MB of Jacobian
+_LAST: list = [(lambda: None, None, None)]  # (weak reference to the problem, key, NormalEquations)
 
 
 @dataclass(frozen=True)
@@ -57,7 +59,23 @@ def pose_blocks(n_poses: int, block: int = BLOCK_POSES):
 
 
 def normal_equations(problem, x: Array, weights: Array | None = None) -> NormalEquations:
-    """``J^T J``, ``J^T r`` and ``r^T r`` of ``problem.stacked(x, weights)``, accumulated over blocks of poses."""
+    """``J^T J``, ``J^T r`` and ``r^T r`` of ``problem.stacked(x, weights)``, accumulated over blocks of poses.
+
+    The last result is remembered (the solver's last point is where the covariance and the residual
+    ratio are taken: one pass over a million poses saved each). Weights of 1 count as no weights.
+    """
+    unit = weights is None or bool(np.all(weights == 1.0))
+    key = (np.asarray(x, dtype=float).tobytes(), b"" if unit else np.asarray(weights, dtype=float).tobytes())
+    problem_ref, last_key, last = _LAST[0]
+    if problem_ref() is problem and last_key == key:
+        return last
+    equations = _accumulate(problem, x, None if unit else weights)
+    _LAST[0] = (weakref.ref(problem), key, equations)
+    return equations
+
+
+def _accumulate(problem, x: Array, weights: Array | None) -> NormalEquations:
+    """:func:`normal_equations` computed afresh."""
     p = len(problem.parameters)
     normal, gradient, cost, squared, rows = np.zeros((p, p)), np.zeros(p), 0.0, 0.0, 0
     for poses in pose_blocks(len(problem.q)):
