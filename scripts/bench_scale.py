@@ -21,7 +21,7 @@ The calibration validate uses is the one identify wrote. Identification is
 linear in the rows (blocked normal equations and a stacked-R QR, no N x P
 factorisation); choose the sizes with ``--sizes``.
 
-    python scripts/bench_scale.py [--sizes 10000,100000,1000000] [--dir DIR] [--keep]
+    python scripts/bench_scale.py [--sizes 10000,100000,1000000] [--dir DIR] [--keep] [--one-thread]
 """
 
 from __future__ import annotations
@@ -146,7 +146,11 @@ def verdicts(rows: list[tuple[str, float, float, float, str]], size_mb: float) -
 def machine() -> str:
     """Cores and load average, for the caveat that goes with the figures."""
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    return f"{os.cpu_count()} cores, load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} (1, 5, 15 min)"
+    threads = os.environ.get("OPENBLAS_NUM_THREADS") or os.environ.get("OMP_NUM_THREADS") or "default"
+    return (
+        f"{os.cpu_count()} cores, load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} (1, 5, 15 min), "
+        f"BLAS threads {threads}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -154,7 +158,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sizes", default="10000,100000,1000000", help="comma-separated row counts")
     parser.add_argument("--dir", type=Path, help="work folder (default: a temporary one, removed after)")
     parser.add_argument("--keep", action="store_true", help="keep the work folder")
+    parser.add_argument(
+        "--one-thread",
+        action="store_true",
+        help="run the children with one BLAS thread (OpenBLAS threads spin on a loaded machine: 2x the CPU)",
+    )
     args = parser.parse_args(argv)
+    if args.one_thread:
+        os.environ.update(OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
     sizes = [int(text) for text in args.sizes.split(",")]
     folder = args.dir or Path(tempfile.mkdtemp(prefix="mdhcal-scale-"))
     folder.mkdir(parents=True, exist_ok=True)
