@@ -26,7 +26,7 @@ def test_blocked_normal_equations_and_r_factor_match_the_whole_jacobian(table, m
     problem = _problem(table, monkeypatch, block=7)  # 50 poses in 8 blocks, the last one short
     x = np.full(len(problem.parameters), 1e-4)
     residual, jac = problem.stacked(x)  # the whole (K, P) at once
-    equations = _blocked._accumulate(problem, x, None)
+    equations, _ = _blocked._accumulate(problem, x, None)
     np.testing.assert_allclose(equations.normal, jac.T @ jac, rtol=1e-10, atol=1e-10 * np.abs(jac.T @ jac).max())
     np.testing.assert_allclose(
         equations.gradient, jac.T @ residual, rtol=1e-9, atol=1e-9 * np.abs(jac.T @ residual).max()

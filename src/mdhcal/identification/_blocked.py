@@ -65,39 +65,50 @@ def normal_equations(problem, x: Array, weights: Array | None = None) -> NormalE
     ratio are taken: one pass over a million poses saved each). Weights of 1 count as no weights.
     """
     unit = weights is None or bool(np.all(weights == 1.0))
-    key = (np.asarray(x, dtype=float).tobytes(), b"" if unit else np.asarray(weights, dtype=float).tobytes())
+    key = _key(x, None if unit else weights)
     problem_ref, last_key, last = _LAST[0]
     if problem_ref() is problem and last_key == key:
         return last
-    equations = _accumulate(problem, x, None if unit else weights)
+    equations, _ = _accumulate(problem, x, None if unit else weights)
     _LAST[0] = (weakref.ref(problem), key, equations)
     return equations
 
 
-def _accumulate(problem, x: Array, weights: Array | None) -> NormalEquations:
-    """:func:`normal_equations` computed afresh."""
+def triangular_factor(problem, x: Array, consistent: bool = False) -> Array:
+    """The upper-triangular R (P, P) of the whitened Jacobian at ``x`` (``J = Q R``), by a blocked QR.
+
+    The same pass gives the normal equations at ``x`` (remembered for :func:`normal_equations`, whose
+    first call the solver makes there).
+    """
+    equations, factor = _accumulate(problem, x, None, consistent, with_factor=True)
+    if not consistent:
+        _LAST[0] = (weakref.ref(problem), _key(x, None), equations)
+    return factor
+
+
+def _key(x: Array, weights: Array | None) -> tuple[bytes, bytes]:
+    return np.asarray(x, dtype=float).tobytes(), b"" if weights is None else np.asarray(weights, dtype=float).tobytes()
+
+
+def _accumulate(
+    problem, x: Array, weights: Array | None, consistent: bool = False, with_factor: bool = False
+) -> tuple[NormalEquations, Array | None]:
+    """The normal equations computed afresh, and the R factor (P, P) when asked for (else None)."""
+    import scipy.linalg
+
     p = len(problem.parameters)
     normal, gradient, cost, squared, rows = np.zeros((p, p)), np.zeros(p), 0.0, 0.0, 0
+    factor = np.zeros((0, p))
     for poses in pose_blocks(len(problem.q)):
-        r, jac = problem.stacked(x, weights, poses=poses)
+        r, jac = problem.stacked(x, weights, consistent, poses=poses)
         normal += jac.T @ jac
         gradient += jac.T @ r
         cost += float(r @ r)
         squared += float(np.sum((r * np.repeat(problem.sigma[poses][problem.visible[poses]], 3)) ** 2))
         rows += len(r)
-    return NormalEquations(normal, gradient, cost, squared, rows)
-
-
-def triangular_factor(problem, x: Array, consistent: bool = False) -> Array:
-    """The upper-triangular R (P, P) of the whitened Jacobian at ``x`` (``J = Q R``), by a blocked QR."""
-    import scipy.linalg
-
-    p = len(problem.parameters)
-    factor = np.zeros((0, p))
-    for poses in pose_blocks(len(problem.q)):
-        _, jac = problem.stacked(x, consistent=consistent, poses=poses)
-        stacked = np.vstack([factor, jac])
-        factor = scipy.linalg.qr(stacked, mode="r", overwrite_a=True, check_finite=False)[0][: min(p, len(stacked))]
-    if len(factor) < p:  # fewer rows than columns: pad to square, the missing singular values are zero
+        if with_factor:  # the R of each block stacked under the R so far
+            stacked = np.vstack([factor, jac])
+            factor = scipy.linalg.qr(stacked, mode="r", overwrite_a=True, check_finite=False)[0][: min(p, len(stacked))]
+    if with_factor and len(factor) < p:  # fewer rows than columns: pad to square, the missing singular values are 0
         factor = np.vstack([factor, np.zeros((p - len(factor), p))])
-    return factor
+    return NormalEquations(normal, gradient, cost, squared, rows), factor if with_factor else None
