@@ -69,7 +69,7 @@ def _twice(cov: dict) -> None:
 
 
 def _held(cov: dict) -> None:
-    cov["parameters"][2] = "dd3"  # held at nominal: it has no variance
+    cov["parameters"][2] = "dd2"  # held at nominal (of dd2 and dd3, the same column): it has no variance
 
 
 COVARIANCES = {
@@ -78,7 +78,7 @@ COVARIANCES = {
     "asymmetric": (_asymmetric, r"^  matrix:", "matrix[1][5] is"),
     "indefinite": (_indefinite, r"^  matrix:", "not positive semi-definite"),
     "a name twice": (_twice, r"^covariance:", "names 'dtheta1' twice"),
-    "a held parameter": (_held, r"^covariance:", "names 'dd3', which is held"),
+    "a held parameter": (_held, r"^covariance:", "names 'dd2', which is held"),
 }
 
 
