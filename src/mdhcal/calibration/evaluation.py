@@ -74,7 +74,7 @@ def nominal_residuals(calibration: Calibration, data: MeasurementSet) -> Array:
             frame=data.frame,
             prior={},
         )
-        residuals, _ = refine_start(problem).evaluate(np.zeros(len(parameters)))
+        residuals = refine_start(problem).residuals(np.zeros(len(parameters)))  # no Jacobian: O(N) memory
     except IdentificationError as err:
         where = f"{data.source}: " if data.source else ""
         reason = f"{where}cannot fit the nominal model's registration to {len(data)} poses: {err}"

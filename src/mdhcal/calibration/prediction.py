@@ -14,6 +14,8 @@ from ..identification.problem import build_identification_problem
 from ..identification.result import IdentificationResult
 from ..model.robot import MdhRobot
 
+_BLOCK_POSES = 1 << 13  # poses whose Jacobian is evaluated at once
+
 
 def predicted_rmse(
     result: IdentificationResult,
@@ -47,9 +49,13 @@ def predicted_rmse(
     )
     if result.transform_tracker_to_base is not None:
         object.__setattr__(problem, "transform_tracker_to_base_start", np.asarray(result.transform_tracker_to_base))
-    _, jac = problem.evaluate(np.zeros(len(result.parameters)))
-    jf = jac[..., list(result.free)][problem.visible]  # (K, 3, F)
-    model_var = np.einsum("kif,fg,kig->k", jf, result.covariance, jf)
+    free, x = list(result.free), np.zeros(len(result.parameters))
+    model_var = []
+    for start in range(0, len(problem.q), _BLOCK_POSES):  # a block at a time: the whole Jacobian is O(N P)
+        poses = slice(start, start + _BLOCK_POSES)
+        jf = problem.evaluate_poses(x, poses)[1][..., free][problem.visible[poses]]  # (K_block, 3, F)
+        model_var.append(np.einsum("kif,fg,kig->k", jf, result.covariance, jf))
+    model_var = np.concatenate(model_var) if model_var else np.zeros(0)
     noise = problem.sigma if sigma is None else np.full(problem.sigma.shape, sigma)
     noise_var = 3 * noise[problem.visible] ** 2
     return float(np.sqrt(np.mean(model_var + noise_var)))
