@@ -465,7 +465,7 @@ def test_demo_runs_the_papers_experiment_end_to_end(tmp_path: Path) -> None:
     calibration = load_calibration(out / "calibration.yaml")
     # the directions the data cannot see: printed, explained, and written to the file as the same text
     blind = [line.split(": ", 1)[1] for line in stdout.splitlines() if line.startswith("  not separable (mm, deg): ")]
-    assert blind == list(calibration.identification.unidentifiable) and "dd2 - dd3" in blind
+    assert blind == list(calibration.identification.unidentifiable) and "dd3 - dd2" in blind  # dd2 comes first
     assert "d2/d3: joint axes 2 and 3 are parallel" in stdout and "link 6: one sphere gives 3 coordinates" in stdout
     validation = calibration.validation
     assert validation.n_poses == 50

@@ -69,7 +69,7 @@ def _twice(cov: dict) -> None:
 
 
 def _held(cov: dict) -> None:
-    cov["parameters"][2] = "dd2"  # held at nominal (of dd2 and dd3, the same column): it has no variance
+    cov["parameters"][2] = "dd3"  # held at nominal: it has no variance
 
 
 COVARIANCES = {
@@ -78,7 +78,7 @@ COVARIANCES = {
     "asymmetric": (_asymmetric, r"^  matrix:", "matrix[1][5] is"),
     "indefinite": (_indefinite, r"^  matrix:", "not positive semi-definite"),
     "a name twice": (_twice, r"^covariance:", "names 'dtheta1' twice"),
-    "a held parameter": (_held, r"^covariance:", "names 'dd2', which is held"),
+    "a held parameter": (_held, r"^covariance:", "names 'dd3', which is held"),
 }
 
 
@@ -382,8 +382,9 @@ def test_a_urdf_continuous_joint_reads_past_180_deg_and_stays_continuous(data: P
     )
     assert code == 0, err
     plain = json.loads(stdout)
-    for name, value in plain["parameters"].items():  # one turn of joint 6 changes nothing
-        assert result["parameters"][name] == pytest.approx(value, abs=1e-9), name
+    for name, value in plain["parameters"].items():  # one turn of joint 6 changes nothing (to the solver's
+        # stopping tolerance, 1e-4 sigma = 1e-6 mm: the round-off of sin and cos moves the fit by ~1e-8 mm)
+        assert result["parameters"][name] == pytest.approx(value, abs=1e-7), name
     joint = _joint_element((out / "corrected.urdf").read_text(encoding="utf-8"), "joint_6")
     assert 'type="continuous"' in joint and "lower=" not in joint and "upper=" not in joint
 

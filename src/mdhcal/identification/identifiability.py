@@ -26,12 +26,12 @@ _ZERO_COLUMN = 1e-12  # [m per unit] a column that moves no point at all
 # the points by less than this, relatively).
 _INVOLVED_RTOL = 1e-9
 DISPLAY_THRESHOLD = 0.05  # [mm or deg per mm or deg] smaller coefficients are left out of the text
-_UNIT_COEFFICIENT_RTOL = 1e-3
-# Column norms this close count as equal in the pivoting of the base set. A LAPACK pivoted QR decides such
-# ties by round-off, which differs between J and its R; here they are decided by the parameter order: at the
-# first step (every scaled column has unit norm) the first parameter is taken, at later steps the last of
-# equal columns (dd2 and dd3 of parallel axes: dd3 joins the base, dd2 is held).
-_TIE_RTOL = 1e-10  # a coefficient this close to 1 is written without it ("+ dd2", not "+ 1 dd2")
+_UNIT_COEFFICIENT_RTOL = 1e-3  # a coefficient this close to 1 is written without it ("+ dd2", not "+ 1 dd2")
+# Column norms this close count as equal in the pivoting of the base set, and the tie goes to the first in
+# the parameter order: at the first step (every scaled column has unit norm), and between equal columns
+# (dd2 and dd3 of parallel axes: dd2 joins the base, dd3 is held). A LAPACK pivoted QR decided such ties
+# by round-off, which differs between J and its R.
+_TIE_RTOL = 1e-10
 
 
 @dataclass(frozen=True, eq=False)
@@ -234,7 +234,7 @@ def _pivots(matrix: Array, count: int) -> list[int]:
     for _ in range(max(count, 0)):
         norms = np.linalg.norm(residual, axis=0)
         norms[out] = -1.0
-        best = int(np.flatnonzero(norms >= norms.max() * (1.0 - _TIE_RTOL))[0 if not out else -1])
+        best = int(np.flatnonzero(norms >= norms.max() * (1.0 - _TIE_RTOL))[0])
         out.append(best)
         axis = residual[:, best] / norms[best]
         residual -= np.outer(axis, axis @ residual)
