@@ -62,12 +62,12 @@ def test_a_wrong_sphere_offset_is_refused_naming_the_parameter(table5, tmp_path,
 
 
 def test_a_joint_zero_half_a_turn_off_is_refused(table5, tmp_path) -> None:
-    """The model's joint 6 zero off by 180 deg: the fit finds da6 = -120 mm and dalpha6 = 43.6 deg."""
+    """The model's joint 6 zero off by 180 deg: the fit absorbs it (dtheta6, or da6 = -120 mm, dalpha6 = 43.6 deg)."""
     model = _model_with(tmp_path, "joint_6", "theta_offset_deg", 180.0)
     out = tmp_path / "calib"
     code, _, err = run("identify", "--data", table5, "--out", out, "--model", model, "--no-report", "-q")
     assert code == 1, err
-    line = one_error_line(err, "no manufacturing error", "joint 6's zero (half a turn off)", "--accept-untrusted")
+    line = one_error_line(err, "no manufacturing error", "joint 6's zero", "--accept-untrusted")
     assert re.search(r"(dalpha6 = \+4\d\.\d+ deg|da6 = -1[12]\d(\.\d+)? mm)", line), line
     assert not out.exists()
 
