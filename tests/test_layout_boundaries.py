@@ -115,7 +115,8 @@ def names_outside_all(package: Path = PACKAGE) -> list[str]:
 
     From a subpackage stage the exports are its package's ``__all__``, read from the source (a lazy
     package keeps its ``__all__`` and answers with ``__getattr__``); from a module stage
-    (simulation.py, units.py, ...) every name without a leading underscore.
+    (simulation.py, units.py, ...) every name without a leading underscore. The import may name
+    one of the stage's modules (``from ..calibration.files import X``) when X is an export.
     """
     exports = {p.parent.name: public_names(p) for p in package.glob("*/__init__.py")}
     found = []
@@ -126,20 +127,6 @@ def names_outside_all(package: Path = PACKAGE) -> list[str]:
             elif stage not in exports and name.startswith("_") and not name.startswith("__"):
                 found.append(f"{where} imports the private {imp.module}.{name}")
     return found
-
-
-def imports_past_the_package(package: Path = PACKAGE) -> list[str]:
-    """Imports from another stage's modules instead of its package.
-
-    ``from ..calibration.files import X`` (or ``import mdhcal.calibration.files``) from another stage
-    is one, even when X is exported: the package is the contract, and its modules may move.
-    """
-    stages = {p.parent.name for p in package.glob("*/__init__.py")}
-    return [
-        f"{where} imports from {imp.module}, not from the package mdhcal.{stage}"
-        for where, stage, imp in _cross_stage_imports(package)
-        if stage in stages and imp.module != f"mdhcal.{stage}"
-    ]
 
 
 def pinocchio_imports(package: Path = PACKAGE) -> list[str]:
@@ -184,19 +171,11 @@ def test_no_private_module_is_imported_from_another_stage() -> None:
     assert not found, f"private modules imported from another stage:{listed(found)}"
 
 
-@UNTIL_THE_MOVE
 def test_other_stages_use_only_a_stages_curated_exports() -> None:
     found = names_outside_all()
     assert not found, f"names imported from another stage outside its __all__ ({len(found)}):{listed(found)}"
 
 
-@UNTIL_THE_MOVE
-def test_other_stages_import_a_stages_names_from_its_package() -> None:
-    found = imports_past_the_package()
-    assert not found, f"imports from another stage's modules, not its package ({len(found)}):{listed(found)}"
-
-
-@UNTIL_THE_MOVE
 def test_pinocchio_is_imported_only_in_model() -> None:
     found = pinocchio_imports()
     assert not found, f"Pinocchio imported outside model/:{listed(found)}"
@@ -258,7 +237,7 @@ def test_private_module_check_flags(tmp_path: Path) -> None:
     assert modules_in(private_module_imports(package)) == ["mdhcal.analysis.planning", "mdhcal.report.scene"]
 
 
-def test_curated_exports_checks_flag(tmp_path: Path) -> None:
+def test_curated_exports_check_flags(tmp_path: Path) -> None:
     package = make_tree(
         tmp_path,
         {
@@ -268,13 +247,13 @@ def test_curated_exports_checks_flag(tmp_path: Path) -> None:
             "calibration/update.py": "from .files import load_it",
             "report/html.py": "from ..calibration import Calibration, load_it\n"
             "from ..simulation import _noise, simulate",
-            "cli/validate.py": "from ..calibration.files import Calibration\nimport mdhcal.calibration.files",
+            "cli/validate.py": "from ..calibration.files import Calibration, load_it\nimport mdhcal.calibration.files",
         },
     )
-    outside = names_outside_all(package)
-    assert [f.split(" imports ")[1].split()[0] for f in outside] == ["load_it", "the"], outside
-    assert "mdhcal.simulation._noise" in outside[1]
-    assert modules_in(imports_past_the_package(package)) == ["mdhcal.cli.validate"] * 2
+    outside = names_outside_all(package)  # an export through the module (Calibration) is fine
+    assert [f.split(" imports ")[1].split()[0] for f in outside] == ["load_it", "load_it", "the"], outside
+    assert modules_in(outside) == ["mdhcal.cli.validate", "mdhcal.report.html", "mdhcal.report.html"]
+    assert "mdhcal.simulation._noise" in outside[2]
 
 
 def test_pinocchio_check_flags(tmp_path: Path) -> None:

@@ -3,18 +3,34 @@
 from __future__ import annotations
 
 from .calibration import Calibration
-from .compensation import CompensationResult, solve_joint_commands
-from .evaluation import Evaluation, evaluate
-from .files import export_calibration, load_calibration, save_calibration
-from .payloads import Compensation, compensate, corrected_joint_commands
+from .compensation import (
+    DEFAULT_MAX_CORRECTION,
+    DEFAULT_MAX_PRISMATIC_CORRECTION,
+    CompensationResult,
+    solve_joint_commands,
+)
+from .evaluation import Evaluation, calibration_residuals, evaluate, nominal_calibration, representative_row
+from .file_format.rigid import urdf_only_dict
+from .files import CALIBRATION_FORMAT, check_calibration_set, export_calibration, load_calibration, save_calibration
+from .payloads import COMPENSATION_COLUMNS, Compensation, compensate, compensation_csv, corrected_joint_commands
 from .prediction import predicted_rmse
-from .records import IdentificationRecord, ParameterCovariance, Provenance, TrackerRegistration, ValidationRecord
+from .records import (
+    Comparison,
+    CrossValidationRecord,
+    IdentificationRecord,
+    ParameterCovariance,
+    ParentRecord,
+    Provenance,
+    TrackerRegistration,
+    ValidationRecord,
+)
 from .rigid_equivalent import fit_rigid_equivalent
-from .rigid_record import JointRegion, RigidEquivalent
+from .rigid_record import SAG_NOTE, JointRegion, RigidEquivalent, rigid_description
 from .status import RowStatus, StatusCode
-from .update import update_calibration
-from .urdf_choice import choose_urdf_model
+from .update import changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
+from .urdf_choice import choose_urdf_model, updated_urdf_model, urdf_only_accuracy, with_urdf_model
 from .urdf_export import export_urdf
+from .urdf_only import evaluate_urdf_only
 
 __all__ = [
     "Calibration",
@@ -42,4 +58,27 @@ __all__ = [
     "save_calibration",
     "solve_joint_commands",
     "update_calibration",
+    # used by the later stages
+    "CALIBRATION_FORMAT",
+    "COMPENSATION_COLUMNS",
+    "Comparison",
+    "CrossValidationRecord",
+    "DEFAULT_MAX_CORRECTION",
+    "DEFAULT_MAX_PRISMATIC_CORRECTION",
+    "ParentRecord",
+    "SAG_NOTE",
+    "calibration_residuals",
+    "changes_beyond_prior",
+    "check_calibration_set",
+    "check_prior_covariance",
+    "compensation_csv",
+    "evaluate_urdf_only",
+    "nominal_calibration",
+    "representative_row",
+    "rigid_description",
+    "update_problem",
+    "updated_urdf_model",
+    "urdf_only_accuracy",
+    "urdf_only_dict",
+    "with_urdf_model",
 ]

@@ -37,7 +37,7 @@ import numpy.typing as npt
 from ..exceptions import InputError
 from ..identification.parameters import BASE, DEFLECTION_GROUPS, KINEMATIC, Parameter, ParameterSet, base_parameters
 from ..identification.problem import IdentificationProblem, build_identification_problem
-from ..identification.result import IdentificationResult, _package
+from ..identification.result import IdentificationResult, result_from_solution
 from ..identification.solvers import refine_start, solve
 from ..identification.trust import Finding
 from ..units import DEG, MM
@@ -99,7 +99,7 @@ def update_calibration(
         growth = _learn_drift(problem, calibration, growth)
     problem = replace(problem, prior_precision=_prior_precision(calibration, growth, len(parameters)))
     solution = solve(problem, method=method, loss=loss, start=problem.prior_mean, known_sigma=True)
-    result = _package(problem, solution, method, loss)
+    result = result_from_solution(problem, solution, method, loss)
     record = UpdateRecord(
         {unit: float(v) for unit, v in drift.items()}, learn_drift, _learnt(parameters, growth), len(result.pose_ids)
     )

@@ -9,7 +9,8 @@ from ..calibration.files import check_calibration_set, load_calibration
 from ..exceptions import MdhcalError
 from ..identification.parameters import GRAVITY, SCALE
 from ..units import DEG, MM
-from ..workflow.commands import WRITER, CompensateOptions, compensate, is_commands_file, load_targets
+from ..workflow import COMMANDS_WRITER as WRITER
+from ..workflow.commands import CompensateOptions, compensate, is_commands_file, load_targets
 from ._common import positive, subparser
 from ._outputs import check_output, csv_input, shown, write_output
 from ._trust import warn_untrusted_calibration

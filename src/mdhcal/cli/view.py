@@ -21,7 +21,8 @@ from ..calibration.evaluation import nominal_calibration
 from ..calibration.files import load_calibration
 from ..exceptions import InputError, MdhcalError
 from ..units import MM
-from ..workflow.viewing import WRITER, ViewOptions, view
+from ..workflow import SCENE_WRITER as WRITER
+from ..workflow.viewing import ViewOptions, view
 from ._common import (
     add_limit_margin,
     add_model,

@@ -6,17 +6,50 @@ Build, then solve: :func:`build_identification_problem` returns the problem
 
 from __future__ import annotations
 
-from .identifiability import Identifiability, UnidentifiableDirection, analyse
+from .cross_validation import Candidate, ModelChoice, choose_model, gravity_joints, model_families
+from .deflection import (
+    combined_payload_com,
+    deflection_function,
+    gravity_descriptions,
+    joint_deflection,
+    payload_com_estimates,
+)
+from .folds import make_folds
+from .identifiability import RANK_RTOL, Identifiability, UnidentifiableDirection, analyse
 from .jacobian import identification_jacobian, predict_points
-from .metrics import ErrorStats, Metrics, compute_metrics, improvement_percent
+from .metrics import ErrorStats, Metrics, compute_metrics, format_table6, format_table7, improvement_percent
 from .options import IdentificationOptions
 from .parameter_spec import parameter_groups, select_parameters
-from .parameters import Parameter, ParameterSet, apply_errors
-from .problem import IdentificationProblem, build_identification_problem
-from .result import IdentificationResult, identify, residuals_in_base
+from .parameters import (
+    BASE,
+    COMPLIANCE,
+    DEFLECTION_GROUPS,
+    GRAVITY,
+    KINEMATIC,
+    PAPER_TABLE5_MM_DEG,
+    SCALE,
+    TARGET,
+    Parameter,
+    ParameterSet,
+    apply_errors,
+    base_parameters,
+    parameter_from_name,
+    parameter_misfit,
+    target_parameters,
+)
+from .problem import DEFAULT_PRIOR, DEFAULT_SIGMA, IdentificationProblem, build_identification_problem
+from .result import (
+    TRACKER_TO_BASE,
+    IdentificationResult,
+    identify,
+    pose_errors,
+    residuals_in_base,
+    result_from_solution,
+)
+from .robust import outlier_level_text
 from .selection import Selection, forward_selection
-from .solvers import StopReason
-from .trust import Finding, check_points
+from .solvers import StopReason, refine_start, solve
+from .trust import BAD_ROW, FRAME, Finding, check_points
 
 __all__ = [
     "ErrorStats",
@@ -44,4 +77,41 @@ __all__ = [
     "parameter_groups",
     "residuals_in_base",
     "select_parameters",
+    # used by the later stages
+    "result_from_solution",
+    "BAD_ROW",
+    "BASE",
+    "COMPLIANCE",
+    "Candidate",
+    "DEFAULT_PRIOR",
+    "DEFAULT_SIGMA",
+    "DEFLECTION_GROUPS",
+    "FRAME",
+    "GRAVITY",
+    "KINEMATIC",
+    "ModelChoice",
+    "PAPER_TABLE5_MM_DEG",
+    "RANK_RTOL",
+    "SCALE",
+    "TARGET",
+    "TRACKER_TO_BASE",
+    "base_parameters",
+    "choose_model",
+    "combined_payload_com",
+    "deflection_function",
+    "format_table6",
+    "format_table7",
+    "gravity_descriptions",
+    "gravity_joints",
+    "joint_deflection",
+    "make_folds",
+    "model_families",
+    "outlier_level_text",
+    "parameter_from_name",
+    "parameter_misfit",
+    "payload_com_estimates",
+    "pose_errors",
+    "refine_start",
+    "solve",
+    "target_parameters",
 ]

@@ -20,11 +20,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
-import pinocchio as pin
 
 from ..exceptions import IdentificationError
 from ..model.compliance import DEFAULT_PAYLOAD_COM
 from ..model.robot import MdhRobot
+from ..model.rotations import exp_so3, right_jacobian_so3
 from ._problem_inputs import (
     default_columns,
     measured_in_frame,
@@ -75,7 +75,7 @@ def rigid_fit(source: Array, target: Array) -> Array:
 def base_perturbation(delta: Array) -> Array:
     """Exp of the 6-vector (translation [m], rotation vector [rad]) as a 4x4 transform."""
     transform = np.eye(4)
-    transform[:3, :3] = pin.exp3(np.asarray(delta[3:], dtype=float))
+    transform[:3, :3] = exp_so3(delta[3:])
     transform[:3, 3] = delta[:3]
     return transform
 
@@ -233,11 +233,11 @@ class IdentificationProblem:
         base = self.parameters.group_indices(BASE)
         if len(base):
             # T p = Exp(w) (T0 p) + t, so d(T p)/dt = I and d(T p)/dw_k = (Jl(w) e_k) x (T p - t), with
-            # Jl the left Jacobian of SO(3) (Pinocchio's Jexp3 is the right one, Jl = Jexp3^T). The residual
+            # Jl the left Jacobian of SO(3) (right_jacobian_so3 is the right one, Jl = Jr^T). The residual
             # is T p - model, so the "model" column is the negative.
             columns = {"tx": 0, "ty": 1, "tz": 2}
             delta = self.base_delta(x)
-            left_jacobian = pin.Jexp3(delta[3:]).T
+            left_jacobian = right_jacobian_so3(delta[3:]).T
             lever = (points if consistent else np.nan_to_num(measured)) - delta[:3]
             for k in base:
                 kind = self.parameters.parameters[k].kind

@@ -191,13 +191,23 @@ def identify(
     """
     refined = refine_start(problem)
     solution = solve(refined, method=method, loss=loss, **options)
-    result = _package(refined, solution, method, loss)
+    result = result_from_solution(refined, solution, method, loss)
     for solved in (refined, problem):  # the result holds what it needs
         solved.forget_evaluations()
     return result
 
 
-def _package(problem: IdentificationProblem, solution: Solution, method: str, loss: str) -> IdentificationResult:
+def result_from_solution(
+    problem: IdentificationProblem, solution: Solution, method: str, loss: str
+) -> IdentificationResult:
+    """The :class:`IdentificationResult` of a solved problem: values, std, correlation, residuals, metrics.
+
+    Args:
+        problem: The problem that was solved (its parameters, model and residuals).
+        solution: The solver's answer for ``problem`` (SI values, covariance, free columns).
+        method: The solver's name, recorded in the result.
+        loss: The loss's name, recorded in the result.
+    """
     names = problem.parameters.names
     free = solution.free
     std = np.zeros(len(names))

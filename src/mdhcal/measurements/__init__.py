@@ -21,10 +21,12 @@ points are given (default base). Inside the package everything is SI (m, rad).
 from __future__ import annotations
 
 from ._units import FRAMES, OPTIONAL_COLUMNS, SET_NAMES
+from .comments import read_outliers_comment, read_target_offsets_comment
 from .dataset import MeasurementSet, pose_id_problem
 from .joining import concatenate
 from .reader import load_measurements, read_measurements
-from .writer import save_measurements
+from .targets import CARTESIAN_COLUMNS, Targets, controller_cells, file_units, load_targets, targets_csv
+from .writer import measurements_csv, save_measurements
 
 __all__ = [
     "FRAMES",
@@ -36,4 +38,14 @@ __all__ = [
     "pose_id_problem",
     "read_measurements",
     "save_measurements",
+    # used by the later stages
+    "CARTESIAN_COLUMNS",
+    "Targets",
+    "controller_cells",
+    "file_units",
+    "load_targets",
+    "measurements_csv",
+    "read_outliers_comment",
+    "read_target_offsets_comment",
+    "targets_csv",
 ]

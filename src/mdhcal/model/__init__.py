@@ -5,15 +5,26 @@ The first stage: nothing here knows measurements or parameters.
 
 from __future__ import annotations
 
-from .compliance import deflection, deflection_function, gravity_torques
+from .compliance import DEFAULT_PAYLOAD_COM, SIMULATOR_COMPLIANCE, deflection, deflection_function, gravity_torques
 from .extract import MdhExtraction, extract_mdh
+from .gravity import PAYLOAD_LABELS, gravity_base, regressor_columns, with_mass_factors
 from .joints import JointMap
-from .loading import RobotModel, load_robot, widen_limits
-from .mdh import LinkInertia, MdhLink, MdhTable, link_transform
-from .mdh_yaml import load_mdh_yaml, save_mdh_yaml
+from .loading import RobotModel, load_model, load_robot, load_urdf_chain, widen_limits
+from .mdh import PRISMATIC, REVOLUTE, LinkInertia, MdhLink, MdhTable, link_transform
+from .mdh_yaml import load_mdh_yaml, mdh_from_dict, mdh_to_dict, save_mdh_yaml
+from .packages import find_package_dirs
 from .robot import MdhRobot, Robot
-from .urdf import load_urdf, table_to_urdf, write_urdf
+from .rotations import (
+    exp_so3,
+    matrices_to_rpy,
+    matrix_to_rpy,
+    right_jacobian_so3,
+    transform_from_xyz_rpy,
+    xyz_rpy_from_transform,
+)
+from .urdf import apply_table, load_urdf, set_target_offset, table_to_urdf, urdf_to_string, write_urdf
 from .urdf_correction import corrected_urdf_xml
+from .urdf_layout import FLANGE_FRAME, table_urdf_text
 from .visuals import RobotVisuals, Visual, load_visuals, magnified_placements
 
 __all__ = [
@@ -42,4 +53,29 @@ __all__ = [
     "table_to_urdf",
     "widen_limits",
     "write_urdf",
+    # used by the later stages
+    "DEFAULT_PAYLOAD_COM",
+    "FLANGE_FRAME",
+    "PAYLOAD_LABELS",
+    "PRISMATIC",
+    "REVOLUTE",
+    "SIMULATOR_COMPLIANCE",
+    "apply_table",
+    "exp_so3",
+    "find_package_dirs",
+    "gravity_base",
+    "load_model",
+    "load_urdf_chain",
+    "matrices_to_rpy",
+    "matrix_to_rpy",
+    "mdh_from_dict",
+    "mdh_to_dict",
+    "regressor_columns",
+    "right_jacobian_so3",
+    "set_target_offset",
+    "table_urdf_text",
+    "transform_from_xyz_rpy",
+    "urdf_to_string",
+    "with_mass_factors",
+    "xyz_rpy_from_transform",
 ]

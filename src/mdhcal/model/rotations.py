@@ -71,9 +71,32 @@ def xyz_rpy_from_transform(transform: npt.ArrayLike) -> tuple[Array, Array]:
     return matrix[:3, 3].copy(), matrix_to_rpy(matrix[:3, :3])
 
 
+def exp_so3(rotation_vector: npt.ArrayLike) -> Array:
+    """The rotation matrix, shape (3, 3), of a rotation vector [rad], shape (3,): the SO(3) exponential.
+
+    Rodrigues' formula: a rotation by ``|w|`` about ``w / |w|`` (Pinocchio's ``exp3``).
+    """
+    import pinocchio as pin
+
+    return np.asarray(pin.exp3(np.asarray(rotation_vector, dtype=float).reshape(3)), dtype=float)
+
+
+def right_jacobian_so3(rotation_vector: npt.ArrayLike) -> Array:
+    """The right Jacobian of the SO(3) exponential at a rotation vector [rad], shape (3,); returns shape (3, 3).
+
+    ``Exp(w + dw) = Exp(w) Exp(Jr(w) dw)`` to first order (Pinocchio's ``Jexp3``); the left
+    Jacobian is its transpose, ``Jl(w) = Jr(w)^T``.
+    """
+    import pinocchio as pin
+
+    return np.asarray(pin.Jexp3(np.asarray(rotation_vector, dtype=float).reshape(3)), dtype=float)
+
+
 __all__ = [
+    "exp_so3",
     "matrices_to_rpy",
     "matrix_to_rpy",
+    "right_jacobian_so3",
     "rot_x",
     "rot_y",
     "rot_z",

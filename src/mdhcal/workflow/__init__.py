@@ -15,22 +15,39 @@ from __future__ import annotations
 
 from ._inputs import as_calibration
 from .calibrating import LOSSES, METHODS, SELECTIONS, CalibrationOptions, calibrate
-from .commands import Commands, CompensateOptions, compensate, load_targets
+from .commands import WRITER as COMMANDS_WRITER
+from .commands import Commands, CompensateOptions, compensate, is_commands_file, load_targets
 from .error_sensitivity import (
+    DEFAULT_POSES,
+    DEMO_TARGET_OFFSET_MM,
     SensitivityOptions,
     paper_claim_sentence,
     sensitivity,
     sensitivity_report_html,
     workspace_sensitivity,
 )
-from .planning import PlannedPoses, PlanOptions, plan_poses
+from .planning import CRITERIA, PLANNED_MARK, PlannedPoses, PlanOptions, is_plan_file, plan_poses
 from .reports import report_source, write_identification_report
 from .run import OUTPUT_NAMES, CalibrationRun, corrected_urdf_text
 from .selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
 from .sets import prepare_set, replaced_notes, write_set
-from .simulating import SimulateOptions, Simulation, simulate
+from .simulating import (
+    DEFAULT_SPHERE_OFFSETS_MM,
+    DEMO_NOISE_MM,
+    DEMO_POSES,
+    TRACKER_TILT_DEG,
+    TRACKER_YAW_DEG,
+    SimulateOptions,
+    Simulation,
+    is_simulated,
+    simulate,
+    tracker_pose,
+    write_true_errors,
+)
 from .trust import located, needs_tracker_frame, refuse_impossible_points, refuse_untrusted
+from .updating import UpdateOutcome, changes, check_fit, compare, drift, largest, update_report_html
 from .validating import ROWS, Validation, select_rows, validate
+from .viewing import WRITER as SCENE_WRITER
 from .viewing import ViewOptions, view
 
 __all__ = [
@@ -78,4 +95,28 @@ __all__ = [
     "workspace_sensitivity",
     "write_identification_report",
     "write_set",
+    # used by the later stages
+    "COMMANDS_WRITER",
+    "SCENE_WRITER",
+    "CRITERIA",
+    "DEFAULT_POSES",
+    "DEFAULT_SPHERE_OFFSETS_MM",
+    "DEMO_NOISE_MM",
+    "DEMO_POSES",
+    "DEMO_TARGET_OFFSET_MM",
+    "PLANNED_MARK",
+    "TRACKER_TILT_DEG",
+    "TRACKER_YAW_DEG",
+    "UpdateOutcome",
+    "changes",
+    "check_fit",
+    "compare",
+    "drift",
+    "is_commands_file",
+    "is_plan_file",
+    "is_simulated",
+    "largest",
+    "tracker_pose",
+    "update_report_html",
+    "write_true_errors",
 ]
