@@ -191,23 +191,13 @@ def identify(
     """
     refined = refine_start(problem)
     solution = solve(refined, method=method, loss=loss, **options)
-    result = result_from_solution(refined, solution, method, loss)
+    result = _package(refined, solution, method, loss)
     for solved in (refined, problem):  # the result holds what it needs
         solved.forget_evaluations()
     return result
 
 
-def result_from_solution(
-    problem: IdentificationProblem, solution: Solution, method: str, loss: str
-) -> IdentificationResult:
-    """The :class:`IdentificationResult` of a solved problem: values, std, correlation, residuals, metrics.
-
-    Args:
-        problem: The problem that was solved (its parameters, model and residuals).
-        solution: The solver's answer for ``problem`` (SI values, covariance, free columns).
-        method: The solver's name, recorded in the result.
-        loss: The loss's name, recorded in the result.
-    """
+def _package(problem: IdentificationProblem, solution: Solution, method: str, loss: str) -> IdentificationResult:
     names = problem.parameters.names
     free = solution.free
     std = np.zeros(len(names))
@@ -316,3 +306,20 @@ def residuals_in_base(
         payload = getattr(measurements, "payload_kg", None)
         q = q + joint_deflection(robot, *joint_parameters, q, 0.0 if payload is None else payload, payload_com)
     return measured - predict_points(robot, q, offsets)
+
+
+def result_from_solution(
+    problem: IdentificationProblem, solution: Solution, method: str, loss: str
+) -> IdentificationResult:
+    """The :class:`IdentificationResult` of a solved problem: values, std, correlation, residuals, metrics.
+
+    What :func:`identify` returns after its solve; a later stage that runs its own solve
+    (:func:`mdhcal.calibration.update_calibration`) packages it here.
+
+    Args:
+        problem: The problem that was solved (its parameters, model and residuals).
+        solution: The solver's answer for ``problem`` (SI values, covariance, free columns).
+        method: The solver's name, recorded in the result.
+        loss: The loss's name, recorded in the result.
+    """
+    return _package(problem, solution, method, loss)
