@@ -10,6 +10,7 @@ its violations, and a synthetic tree shows that it catches them.
 from __future__ import annotations
 
 import ast
+import importlib
 import re
 from pathlib import Path
 
@@ -174,6 +175,14 @@ def test_no_private_module_is_imported_from_another_stage() -> None:
 def test_other_stages_use_only_a_stages_curated_exports() -> None:
     found = names_outside_all()
     assert not found, f"names imported from another stage outside its __all__ ({len(found)}):{listed(found)}"
+
+
+@pytest.mark.parametrize("init", sorted(PACKAGE.glob("*/__init__.py")), ids=lambda p: p.parent.name)
+def test_every_name_of_a_stages_all_is_there(init: Path) -> None:
+    """A stage's ``__all__`` (read from its source) names only what its package gives (lazily for report)."""
+    package = importlib.import_module(module_name(init))
+    missing = sorted(name for name in public_names(init) if not hasattr(package, name))
+    assert not missing, f"{package.__name__}.__all__ names that the package does not give: {missing}"
 
 
 def test_pinocchio_is_imported_only_in_model() -> None:

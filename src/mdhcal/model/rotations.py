@@ -1,4 +1,4 @@
-"""Rotations and rigid transforms: the one home of roll-pitch-yaw in mdhcal.
+"""Rotations and rigid transforms: the one home of roll-pitch-yaw and of the SO(3) exponential in mdhcal.
 
 URDF's convention throughout: roll-pitch-yaw about fixed axes,
 ``R = Rz(yaw) Ry(pitch) Rx(roll)``, angles in rad.
