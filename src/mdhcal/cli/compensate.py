@@ -9,7 +9,8 @@ from ..calibration.files import check_calibration_set, load_calibration
 from ..exceptions import MdhcalError
 from ..identification.parameters import GRAVITY, SCALE
 from ..units import DEG, MM
-from ..workflow.commands import WRITER, CompensateOptions, compensate, is_commands_file, load_targets
+from ..workflow import COMMANDS_WRITER as WRITER
+from ..workflow.commands import CompensateOptions, compensate, is_commands_file, load_targets
 from ._cartesian import add_cartesian, run_poses
 from ._common import positive, subparser
 from ._model import OptionError

@@ -315,3 +315,20 @@ def residuals_in_base(
         payload = getattr(measurements, "payload_kg", None)
         q = q + joint_deflection(robot, *joint_parameters, q, 0.0 if payload is None else payload, payload_com)
     return measured - predict_points(robot, q, offsets)
+
+
+def result_from_solution(
+    problem: IdentificationProblem, solution: Solution, method: str, loss: str
+) -> IdentificationResult:
+    """The :class:`IdentificationResult` of a solved problem: values, std, correlation, residuals, metrics.
+
+    What :func:`identify` returns after its solve; a later stage that runs its own solve
+    (:func:`mdhcal.calibration.update_calibration`) packages it here.
+
+    Args:
+        problem: The problem that was solved (its parameters, model and residuals).
+        solution: The solver's answer for ``problem`` (SI values, covariance, free columns).
+        method: The solver's name, recorded in the result.
+        loss: The loss's name, recorded in the result.
+    """
+    return _package(problem, solution, method, loss)
