@@ -12,6 +12,7 @@ from ..exceptions import IdentificationError, OptionsError
 from ..model.compliance import gravity_torques
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
+from .options import IdentificationOptions
 from .parameters import (
     COMPLIANCE,
     KINEMATIC,
@@ -77,10 +78,7 @@ def default_columns(
     identify_targets: bool,
     n_targets: int,
     payload: Array,
-    compliance: tuple[int, ...],
-    gravity: tuple[int, ...],
-    identify_payload_com: bool,
-    scale: tuple[int, ...],
+    options: IdentificationOptions,
 ) -> ParameterSet:
     """The columns when none are given: :func:`default_parameters`, then the gravity and scale columns asked for.
 
@@ -88,16 +86,17 @@ def default_columns(
         nominal: The nominal model (its masses give the gravity base).
         frame, identify_targets, n_targets: As :func:`default_parameters`.
         payload: Payload per pose [kg], shape (M,): payload columns when it varies.
-        compliance, gravity, identify_payload_com, scale: As
-            :class:`mdhcal.identification.options.IdentificationOptions`.
+        options: Its ``compliance``, ``gravity``, ``identify_payload_com`` and ``scale``
+            (:class:`mdhcal.identification.options.IdentificationOptions`).
 
     Raises:
         OptionsError: when a ``gravity`` joint has no gravity column (its axis stays along gravity).
     """
-    parameters = default_parameters(nominal.table, frame, identify_targets, n_targets, compliance)
+    parameters = default_parameters(nominal.table, frame, identify_targets, n_targets, options.compliance)
+    gravity = options.gravity
     if gravity:
         varies = len(np.unique(payload)) > 1
-        kind = ("identified" if identify_payload_com else "known") if varies else "none"
+        kind = ("identified" if options.identify_payload_com else "known") if varies else "none"
         columns = gravity_parameters(nominal, gravity, payload=kind)
         idle = [j for j in gravity if j not in {p.index for p in columns}]
         if idle:
@@ -106,8 +105,8 @@ def default_columns(
                 f"joint {idle[0]} carries no gravity torque in any pose (its axis is along gravity): leave it out",
             )
         parameters = parameters + columns
-    if scale:
-        parameters = parameters + scale_parameters(scale)
+    if options.scale:
+        parameters = parameters + scale_parameters(options.scale)
     return parameters
 
 

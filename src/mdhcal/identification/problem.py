@@ -322,17 +322,7 @@ def build_identification_problem(
     )
     payload = payload_per_pose(measurements, len(measured))
     if parameters is None:
-        parameters = default_columns(
-            nominal,
-            frame,
-            identify_targets,
-            n_targets,
-            payload,
-            options.compliance,
-            options.gravity,
-            options.identify_payload_com,
-            options.scale,
-        )
+        parameters = default_columns(nominal, frame, identify_targets, n_targets, payload, options)
     q = np.asarray(measurements.q, dtype=float)
     visible = np.all(np.isfinite(measured), axis=2)
     prior = DEFAULT_PRIOR if options.prior is None else options.prior

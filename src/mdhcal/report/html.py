@@ -112,15 +112,19 @@ def write_report(
     )
     _check_scene(scene)
     user = _caller_sections(sensitivity_table, extra_sections)
+    page = _page(title, _sections(result, view, title, outliers, source, scene, model_choice) + user)
+    Path(path).write_text(page if run_id is None else mark_markup(page, run_id), encoding="utf-8")
+    return Path(path)
+
+
+def _sections(result, view, title: str, outliers, source, scene: str | None, model_choice) -> list[str]:
+    """The report's own sections, top to bottom: header, outliers, tables, figures, model choice, parameters."""
     sigma = _noise_sigma(result)
     charts = figures(result, view, sigma, {str(pid) for pid, _ in outliers or ()})
     parts = [_header(title, result, view, sigma, source, scene), _outlier_box(outliers, result), _tables_section(view)]
     parts += [_figure_sections(result, view, charts)]
     parts += [model_choice_section(*model_choice)] if model_choice is not None else []
-    parts += [_parameters_section(result), _identifiability_section(result, charts["singular"])]
-    page = _page(title, parts + user)
-    Path(path).write_text(page if run_id is None else mark_markup(page, run_id), encoding="utf-8")
-    return Path(path)
+    return parts + [_parameters_section(result), _identifiability_section(result, charts["singular"])]
 
 
 def _check_scene(scene: str | None) -> None:

@@ -143,9 +143,7 @@ def calibrate(
     refuse_impossible_points(problem, ident)
     records = _records(data, source, problem_options, choice, warning)
     result = _solve(problem, ident, options.method, options.loss, progress)
-    untrusted = tuple(result.problems())
-    if not options.accept_untrusted:
-        refuse_untrusted(untrusted, ident, result)
+    untrusted = _trusted(result, ident, options.accept_untrusted)
     calibration, evaluation, predicted = _validated(result, nominal, validation, records, notes, progress)
     urdf_model = choose_urdf_model(calibration, ident, validation, problem_options.as_keywords())
     calibration = with_urdf_model(calibration, urdf_model)
@@ -165,6 +163,14 @@ def calibrate(
         nominal=nominal,
         identification=ident,
     )
+
+
+def _trusted(result: IdentificationResult, ident: MeasurementSet, accept: bool) -> tuple:
+    """The result's trust findings; raises :class:`~mdhcal.exceptions.UntrustedResult` on any unless ``accept``."""
+    untrusted = tuple(result.problems())
+    if not accept:
+        refuse_untrusted(untrusted, ident, result)
+    return untrusted
 
 
 def _split(data: MeasurementSet) -> tuple[MeasurementSet, MeasurementSet]:
