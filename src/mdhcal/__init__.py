@@ -25,15 +25,17 @@ from .calibration import export_urdf, update_calibration
 from .workflow import CalibrationOptions, calibrate, validate
 
 # the jobs (api-jobs): compensate, view, plan, simulate, update, demo
-from .workflow import compensate, load_targets, plan_poses, sensitivity, simulate, view  # options: mdhcal.workflow
+from .workflow import compensate, demo, load_targets, plan_poses, sensitivity, simulate, update, view  # options: mdhcal.workflow
 
 __all__ = [
     # the jobs (api-jobs)
     "compensate",
+    "demo",
     "load_targets",
     "plan_poses",
     "sensitivity",
     "simulate",
+    "update",
     "view",
     # the stages
     "Calibration",

@@ -7,11 +7,11 @@ import sys
 import time
 from pathlib import Path
 
+from ..workflow import demo as run_demo
 from ..workflow.simulating import DEMO_TARGET_OFFSET_MM
 from ._common import Progress, add_model, add_package_dir, load_model_noted, note, seed, subparser
 from ._outputs import SET_RULE
 from ._print import explain_held, outlier_line, print_identifiability, print_metric_tables
-from ._simulation import run_demo
 
 DEFAULT_DIR = "mdhcal-demo"
 _CAPTIONS = {
@@ -49,11 +49,11 @@ def run(args: argparse.Namespace) -> int:
     model = load_model_noted(args.model)
     started = time.perf_counter()
     outcome = run_demo(
-        args.out, seed=args.seed, model=model, progress=Progress(6, not args.quiet), package_dirs=args.package_dir
+        args.out, seed=args.seed, robot=model, progress=Progress(6, not args.quiet), package_dirs=args.package_dir
     )
     for line in outcome.notes:
         note(line)
-    ident = outcome.identification
+    ident = outcome.calibration_run
     result, validation = ident.result, ident.validation
     offset = ", ".join(f"{v:g}" for v in DEMO_TARGET_OFFSET_MM)
     out = sys.stdout
@@ -71,7 +71,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"Wrote to {Path(args.out)}{'/' if not str(args.out).endswith('/') else ''}:", file=out)
     for kind, path in outcome.files.items():
         print(f"  {path.name:<20} {_CAPTIONS.get(kind, '')}", file=out)
-    print(f"Next: mdhcal validate --calibration {ident.files['calibration']} --data {outcome.files['data']}", file=out)
+    print(
+        f"Next: mdhcal validate --calibration {outcome.files['calibration']} --data {outcome.files['data']}", file=out
+    )
     if not args.quiet:
         print(f"done in {time.perf_counter() - started:.1f} s", file=sys.stderr)
     return 0

@@ -9,13 +9,13 @@ import sys
 
 from ..calibration.files import check_calibration_set, load_calibration
 from ..units import MM_PER_M
+from ..workflow import prepare_set, update
 from ..workflow.updating import Comparison, largest
 from ._common import LOSSES, METHODS, Progress, add_json, add_limit_margin, note, reading_table, subparser
 from ._json import result_json
 from ._outputs import SET_RULE, load_data, shown
 from ._print import outlier_line, print_identifiability
-from ._trust import add_accept_untrusted
-from ._updating import run_update
+from ._trust import accepted_note, add_accept_untrusted, refusals
 
 
 def add(sub, common) -> None:
@@ -59,21 +59,24 @@ def run(args: argparse.Namespace) -> int:
     text = sys.stderr if args.json else sys.stdout
     check_calibration_set(args.calibration)
     previous = load_calibration(args.calibration)
-    data, data_text = load_data(args.data, reading_table(previous.nominal_table, args))
+    data, _ = load_data(args.data, reading_table(previous.nominal_table, args))
+    notes = prepare_set(args.out, [data.source, args.calibration])  # refuse before the work
     steps = 2 + any(s == "validation" for s in data.sets) + (not args.no_report)
-    outcome = run_update(
-        previous,
-        args.calibration,
-        data,
-        args.out,
-        method=args.method,
-        loss=args.loss,
-        report=not args.no_report,
-        accept_untrusted=args.accept_untrusted,
-        progress=Progress(steps, not args.quiet),
-        data_text=data_text,
-    )
-    for line in outcome.notes:
+    progress = Progress(steps, not args.quiet)
+    with refusals(data.split()[0], frame_option=False):
+        outcome = update(
+            previous,
+            data,
+            path=args.calibration,
+            method=args.method,
+            loss=args.loss,
+            accept_untrusted=args.accept_untrusted,
+            progress=progress,
+        )
+    if outcome.untrusted:
+        notes.append(accepted_note(outcome.untrusted))
+    files, written = outcome.write(args.out, report=not args.no_report, progress=progress)
+    for line in (*notes, *written):
         note(line)
     units = {p.name: p.display_unit for p in outcome.calibration.parameters}
     print(
@@ -92,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
     if outcome.on_validation is not None:
         print(_comparison_line("the validation poses", outcome.on_validation), file=text)
     print(outlier_line(outcome.result), file=text)
-    print("wrote: " + ", ".join(str(p) for p in outcome.files.values()), file=text)
+    print("wrote: " + ", ".join(str(p) for p in files.values()), file=text)
     if args.json:
         payload = result_json(outcome.result)
         payload["warnings"] += [f"not trustworthy: {f.message}" for f in outcome.beyond_prior]
@@ -104,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
             "new_poses": outcome.on_new.to_dict(),
             "validation": None if outcome.on_validation is None else outcome.on_validation.to_dict(),
         }
-        payload["outputs"] = {kind: str(path) for kind, path in outcome.files.items()}
+        payload["outputs"] = {kind: str(path) for kind, path in files.items()}
         json.dump(payload, sys.stdout, indent=2)
         sys.stdout.write("\n")
     return 0

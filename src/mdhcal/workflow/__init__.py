@@ -8,7 +8,10 @@ report) into the jobs ``mdhcal`` runs, so that a script does with
 
 - :func:`calibrate` (``mdhcal identify``) returns a :class:`CalibrationRun`, whose
   :meth:`~CalibrationRun.save` writes the set of files;
-- :func:`validate` (``mdhcal validate``) returns a :class:`Validation`.
+- :func:`validate` (``mdhcal validate``) returns a :class:`Validation`;
+- :func:`update` (``mdhcal update``) returns an :class:`UpdateRun`, whose
+  :meth:`~UpdateRun.save` writes the set;
+- :func:`demo` (``mdhcal demo``) writes the paper's experiment, simulated, as one set.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from __future__ import annotations
 from ._inputs import as_calibration
 from .calibrating import LOSSES, METHODS, SELECTIONS, CalibrationOptions, calibrate
 from .commands import Commands, CompensateOptions, compensate, load_targets
+from .demonstration import DemoRun, demo
 from .error_sensitivity import (
     SensitivityOptions,
     paper_claim_sentence,
@@ -30,6 +34,7 @@ from .selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parame
 from .sets import prepare_set, replaced_notes, write_set
 from .simulating import SimulateOptions, Simulation, simulate
 from .trust import located, needs_tracker_frame, refuse_impossible_points, refuse_untrusted
+from .update_run import UpdateOptions, UpdateRun, update
 from .validating import ROWS, Validation, select_rows, validate
 from .viewing import ViewOptions, view
 
@@ -45,11 +50,14 @@ __all__ = [
     "CalibrationRun",
     "Commands",
     "CompensateOptions",
+    "DemoRun",
     "PlanOptions",
     "PlannedPoses",
     "SensitivityOptions",
     "SimulateOptions",
     "Simulation",
+    "UpdateOptions",
+    "UpdateRun",
     "Validation",
     "ViewOptions",
     "as_calibration",
@@ -58,6 +66,7 @@ __all__ = [
     "choose_parameters",
     "compensate",
     "corrected_urdf_text",
+    "demo",
     "extrapolation_text",
     "load_targets",
     "located",
@@ -73,6 +82,7 @@ __all__ = [
     "sensitivity",
     "sensitivity_report_html",
     "simulate",
+    "update",
     "validate",
     "view",
     "workspace_sensitivity",

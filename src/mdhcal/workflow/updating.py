@@ -1,6 +1,7 @@
 """What an update of a calibration changed: drift, changes, previous against updated (``mdhcal update``).
 
-The update itself is :func:`mdhcal.calibration.update.update_calibration`; this
+The update itself is :func:`mdhcal.calibration.update.update_calibration`, the
+job :func:`mdhcal.workflow.update_run.update`; this
 module judges it: the parameters that moved, the drift learnt since the
 previous calibration, both calibrations on the new poses and on the held-out
 ones, and the report's section that says so.
@@ -9,55 +10,26 @@ ones, and the report's section that says so.
 from __future__ import annotations
 
 import html
-from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..calibration import Calibration
-from ..calibration.evaluation import Evaluation, calibration_residuals
+from ..calibration.evaluation import calibration_residuals
 from ..calibration.records import Comparison, ParentRecord
 from ..exceptions import InputError
 from ..identification.metrics import compute_metrics
 from ..identification.parameters import DEFLECTION_GROUPS, KINEMATIC
-from ..identification.result import IdentificationResult, pose_errors
-from ..identification.trust import Finding
+from ..identification.result import pose_errors
 from ..measurements import MeasurementSet
 from ..units import MM_PER_M
 
-__all__ = ["Comparison", "UpdateOutcome", "changes", "check_fit", "compare", "drift", "largest", "update_report_html"]
+if TYPE_CHECKING:
+    from .update_run import UpdateRun
+
+__all__ = ["Comparison", "changes", "check_fit", "compare", "drift", "largest", "update_report_html"]
 
 
-@dataclass(frozen=True, eq=False)
-class UpdateOutcome:
-    """What an update did (``mdhcal update``).
-
-    Attributes:
-        result: The identification of the update.
-        calibration: The new calibration, as written (its ``parent`` is the previous file).
-        drift: Learnt one-sigma drift per parameter since the previous calibration [mm, deg, ...].
-        changes: New minus previous value of each parameter that moved [mm, deg, ...].
-        on_new: Previous against updated calibration on the update poses (the fit).
-        on_validation: The same on the validation rows, or None.
-        validation: Nominal against updated model on the validation rows, or None.
-        n_poses: Number of update poses.
-        files: Kind -> written path.
-        beyond_prior: Parameters that moved far beyond their prior (written with ``accept_untrusted``).
-        notes: Remarks for the user (leftovers of an interrupted run, an earlier set replaced).
-    """
-
-    result: IdentificationResult
-    calibration: Calibration
-    drift: dict[str, float]
-    changes: dict[str, float]
-    on_new: Comparison
-    on_validation: Comparison | None
-    validation: Evaluation | None
-    n_poses: int
-    files: dict[str, Path]
-    beyond_prior: tuple[Finding, ...] = ()
-    notes: tuple[str, ...] = ()
-
-
-def check_fit(previous: Calibration, previous_path: Path, data: MeasurementSet) -> None:
+def check_fit(previous: Calibration, previous_path: Path | None, data: MeasurementSet) -> None:
     """Raise when the new data cannot update ``previous`` (joints, spheres).
 
     Tracker-frame data are fine even for a base-frame calibration: the update
@@ -65,7 +37,8 @@ def check_fit(previous: Calibration, previous_path: Path, data: MeasurementSet) 
     """
     if data.n_joints != previous.nominal_table.n_joints or data.n_targets != len(previous.target_offsets):
         reason = (
-            f"the data have {data.n_joints} joints and {data.n_targets} spheres, {previous_path.name} "
+            f"the data have {data.n_joints} joints and {data.n_targets} spheres, "
+            f"{previous_path.name if previous_path is not None else 'the calibration'} "
             f"{previous.nominal_table.n_joints} and {len(previous.target_offsets)}"
         )
         raise InputError(reason, path=data.source)
@@ -97,7 +70,7 @@ def compare(previous: Calibration, updated: Calibration, data: MeasurementSet) -
     return Comparison(len(after), compute_metrics(before), compute_metrics(after))
 
 
-def update_report_html(outcome: UpdateOutcome, previous_path: Path) -> str:
+def update_report_html(outcome: UpdateRun, previous_path: Path | None) -> str:
     """The report's update section: parent, learnt drift, changes, previous against updated."""
     parent = outcome.calibration.provenance.parent or ParentRecord(None)
     units = {p.name: p.display_unit for p in outcome.calibration.parameters}

@@ -1,0 +1,97 @@
+"""The demo job: the paper's experiment, simulated, end to end (``mdhcal demo``).
+
+:func:`demo` is :func:`mdhcal.simulate` with a split (Table 5 errors, 50
+identification and 50 validation poses) followed by :func:`mdhcal.calibrate`,
+the set :meth:`~mdhcal.CalibrationRun.save` writes, and the 3-D scene; the
+whole is one set.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from .._atomic import StagedSet
+from ..measurements import load_measurements
+from ..model.loading import RobotModel, load_model
+from ..report.calibration_scene import write_run_scene
+from .calibrating import calibrate
+from .run import CalibrationRun
+from .sets import prepare_set, replaced_notes
+from .simulating import DEMO_NOISE_MM, DEMO_POSES, Simulation, simulate, write_true_errors
+
+Progress = Callable[[str], None]
+
+
+def _silent(_: str) -> None:
+    pass
+
+
+@dataclass(frozen=True, eq=False)
+class DemoRun:
+    """What :func:`demo` did.
+
+    Attributes:
+        simulation: The simulated experiment (truth, poses, measurements).
+        calibration_run: The calibration from its identification rows, validated on the others.
+        files: Kind (``data``, ``true_errors``, ``calibration``, ``mdh``, ``urdf``, ``report``, ``scene``) -> path.
+        notes: Remarks for the user (leftovers of an interrupted run, an earlier set replaced).
+    """
+
+    simulation: Simulation
+    calibration_run: CalibrationRun
+    files: dict[str, Path]
+    notes: tuple[str, ...] = ()
+
+
+def demo(
+    out: str | Path,
+    *,
+    seed: int = 0,
+    robot: RobotModel | None = None,
+    progress: Progress = _silent,
+    package_dirs: Sequence[str | Path] = (),
+) -> DemoRun:
+    """The paper's experiment: simulate, identify, validate, export, report and scene, as one set in ``out``.
+
+    Table 5 errors, 50 identification and 50 validation poses, tracker sigma
+    0.01 mm, the sphere at :data:`mdhcal.workflow.simulating.DEMO_TARGET_OFFSET_MM`
+    on the flange. ``data.csv``, ``true_errors.yaml``, the calibration's set
+    and ``scene.html`` replace ``out`` when complete.
+
+    Args:
+        out: The set's folder.
+        seed: Seed of the poses and the noise.
+        robot: The nominal model (:func:`mdhcal.load_robot`); None: the shipped arm.
+        progress: Called with a line before each step.
+        package_dirs: Folders where the scene looks for ``package://`` meshes.
+
+    Raises:
+        OutputError: when ``out`` holds a file mdhcal did not write (nothing is written).
+    """
+    model = load_model(None) if robot is None else robot
+    out = Path(out)
+    notes = prepare_set(out, [model.source])
+    progress(f"simulating {DEMO_POSES} + {DEMO_POSES} poses on {model.table.name} with Table 5 errors")
+    simulation = simulate(model, DEMO_POSES, seed=seed, split=True)
+    description = (
+        f"Table 5 errors, {DEMO_POSES} identification + {DEMO_POSES} validation poses, "
+        f"noise {DEMO_NOISE_MM} mm, seed {seed}"
+    )
+    with StagedSet(out) as staged:
+        folder = staged.folder
+        text = simulation.csv_text(description, run_id=staged.run_id)
+        (folder / "data.csv").write_text(text, encoding="utf-8", newline="")
+        write_true_errors(folder / "true_errors.yaml", simulation, staged.run_id)
+        # the data as they will be in place: errors and the calibration's record name out/data.csv
+        loaded = load_measurements(out / "data.csv", model.table, text=text)
+        run = calibrate(model, loaded, progress=progress)
+        files, _ = run.write(out, staged=staged, scene="scene.html", progress=progress)
+        progress("writing the meshcat scene scene.html")
+        fit, held_out = loaded.split()
+        write_run_scene(folder, model, run.calibration, fit, (held_out, run.validation), staged.run_id, package_dirs)
+        replaced = staged.commit()
+    files = {"data": out / "data.csv", "true_errors": out / "true_errors.yaml", **files, "scene": out / "scene.html"}
+    notes += [*run.notes, *replaced_notes(out, replaced), *staged.notes]
+    return DemoRun(simulation, run, files, tuple(notes))

@@ -1,0 +1,252 @@
+"""The update job: a few new poses refresh an old calibration (``mdhcal update``).
+
+:func:`update` does what ``mdhcal update`` does before it writes: it checks that
+the data fit the previous calibration and that its covariance can be a prior,
+refuses points that cannot be the arm's, updates
+(:func:`mdhcal.calibration.update.update_calibration`), refuses an update that
+is not trustworthy (unless accepted), compares the previous and the updated
+calibration on the new and the held-out poses, and chooses what the updated
+URDF carries (the rigid equivalent). :meth:`UpdateRun.save` writes the set.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..calibration import Calibration
+from ..calibration.evaluation import Evaluation, evaluate
+from ..calibration.files import check_calibration_set, export_calibration, load_calibration
+from ..calibration.records import Comparison, ValidationRecord
+from ..calibration.update import changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
+from ..calibration.urdf_choice import updated_urdf_model, with_urdf_model
+from ..exceptions import IdentificationError, InputError, OptionsError
+from ..identification.result import IdentificationResult
+from ..identification.trust import Finding
+from ..measurements import MeasurementSet
+from ._inputs import with_overrides
+from .calibrating import LOSSES, METHODS
+from .reports import report_source, write_identification_report
+from .run import corrected_urdf_text
+from .sets import prepare_set, write_set
+from .trust import refuse_impossible_points, refuse_untrusted
+from .updating import changes, check_fit, compare, drift, update_report_html
+
+Progress = Callable[[str], None]
+
+
+def _silent(_: str) -> None:
+    pass
+
+
+@dataclass(frozen=True)
+class UpdateOptions:
+    """How to update a calibration.
+
+    Attributes:
+        method: ``damped`` least squares, ``ls`` or ``gd`` (gradient descent).
+        loss: ``linear``, or a robust ``huber`` or ``cauchy`` loss.
+        accept_untrusted: Keep an update that is not trustworthy (its problems go into every output).
+    """
+
+    method: str = "damped"
+    loss: str = "linear"
+    accept_untrusted: bool = False
+
+    def __post_init__(self) -> None:
+        for name, allowed in (("method", METHODS), ("loss", LOSSES)):
+            if getattr(self, name) not in allowed:
+                raise OptionsError(name, f"{getattr(self, name)!r} is none of {', '.join(allowed)}")
+
+
+@dataclass(frozen=True, eq=False)
+class UpdateRun:
+    """What :func:`update` returns: the updated calibration and how it compares with the previous one.
+
+    Attributes:
+        previous: The previous calibration.
+        previous_path: Its file (the updated one's ``parent``), or None.
+        data: The measurement set given (update and validation rows).
+        result: The identification of the update.
+        calibration: The new calibration, as ``calibration.yaml`` holds it.
+        drift: Learnt one-sigma drift per parameter since the previous calibration [mm, deg, ...].
+        changes: New minus previous value of each parameter that moved [mm, deg, ...].
+        on_new: Previous against updated calibration on the update poses (the fit).
+        on_validation: The same on the validation rows, or None.
+        validation: Nominal against updated model on the validation rows, or None.
+        n_poses: Number of update poses.
+        beyond_prior: Parameters that moved far beyond their prior (kept with ``accept_untrusted``).
+        untrusted: The reasons not to trust the update, when it was accepted anyway; ().
+        identification: The update rows.
+    """
+
+    previous: Calibration
+    previous_path: Path | None
+    data: MeasurementSet
+    result: IdentificationResult
+    calibration: Calibration
+    drift: dict[str, float]
+    changes: dict[str, float]
+    on_new: Comparison
+    on_validation: Comparison | None
+    validation: Evaluation | None
+    n_poses: int
+    beyond_prior: tuple[Finding, ...]
+    untrusted: tuple[Finding, ...]
+    identification: MeasurementSet
+
+    def save(self, folder: str | Path, *, report: bool = True) -> dict[str, Path]:
+        """Write the set ``mdhcal update`` writes into ``folder``, as a whole.
+
+        ``calibration.yaml`` (its ``parent`` records the previous file's hash and
+        date), ``corrected.mdh.yaml``, ``corrected.urdf`` and ``report.html``.
+
+        Returns:
+            Kind (``calibration``, ``mdh``, ``urdf``, ``report``) -> path.
+
+        Raises:
+            OutputError: when ``folder`` holds a file mdhcal did not write, is a symbolic
+                link, or holds an input of the run; nothing is written then.
+        """
+        return self.write(folder, report=report)[0]
+
+    def write(
+        self, folder: str | Path, *, report: bool = True, progress: Progress = _silent
+    ) -> tuple[dict[str, Path], list[str]]:
+        """:meth:`save`, with the notes on what was dealt with and replaced; ``progress`` before each step."""
+        out = Path(folder)
+        notes = prepare_set(out, [self.data.source, self.previous_path])
+        progress(f"exporting the updated calibration to {out}")
+
+        def write(target: Path, run_id: str) -> dict[str, Path]:
+            text = corrected_urdf_text(None, self.calibration)
+            files = export_calibration(self.calibration, target, urdf_text=text, run_id=run_id)
+            if report:
+                progress("writing report.html")
+                files["report"] = self._report(target / "report.html", run_id)
+            return files
+
+        files, written = write_set(out, write)
+        return files, notes + written
+
+    def _report(self, path: Path, run_id: str) -> Path:
+        section = ("Update of the previous calibration", update_report_html(self, self.previous_path))
+        name = self.calibration.nominal_table.name
+        source = report_source(name, self.previous_path, self.data, self.calibration, "Previous calibration")
+        return write_identification_report(
+            path,
+            self.result,
+            self.previous.nominal_robot(),
+            self.identification.q,
+            self.validation,
+            [section],
+            run_id=run_id,
+            title="mdhcal calibration update report",
+            source=source,
+        )
+
+
+def update(
+    calibration: Calibration | str | Path,
+    data: MeasurementSet,
+    *,
+    options: UpdateOptions | None = None,
+    path: str | Path | None = None,
+    progress: Progress = _silent,
+    **overrides: object,
+) -> UpdateRun:
+    """Update ``calibration`` with the update rows of ``data``; compare on the rows whose ``set`` is ``validation``.
+
+    The previous values and covariance are the prior, widened by a drift learnt
+    from the new poses. Tracker-frame data are registered afresh; the previous
+    calibration is then judged through the new registration, so that the
+    comparison shows the change of the robot, not of the tracker.
+
+    Args:
+        calibration: The previous calibration, or its ``calibration.yaml``.
+        data: The new poses (:func:`mdhcal.load_measurements` with the calibration's table).
+        options: How (:class:`UpdateOptions`); default the defaults.
+        path: The previous calibration's file when ``calibration`` is loaded (recorded as the parent).
+        progress: Called with a line before each step.
+        **overrides: Fields of :class:`UpdateOptions` (``loss="huber"``).
+
+    Raises:
+        InputError: data that do not fit the calibration, no update rows, a prior that is not one.
+        ImpossibleData: measured points that cannot be this arm's.
+        UntrustedResult: an update that is not trustworthy (also: a parameter moved far beyond
+            its prior, another arm), unless ``accept_untrusted``.
+        MdhcalError: an update that cannot be done.
+    """
+    options = with_overrides(UpdateOptions, options, overrides)
+    previous, previous_path = _previous(calibration, path)
+    check_fit(previous, previous_path, data)
+    ident, held_out = data.split()
+    if len(ident) == 0:
+        raise InputError("no update rows (every row is in the validation set)", path=data.source, field="set")
+    name = previous_path.name if previous_path is not None else "the calibration"
+    progress(f"updating {name} with {len(ident)} new poses ({options.method}, {options.loss} loss)")
+    result, raw = _update(previous, previous_path, ident, options)
+    beyond = tuple(changes_beyond_prior(previous, raw))
+    untrusted = (*result.problems(), *beyond)
+    if not options.accept_untrusted:
+        refuse_untrusted(untrusted, ident, result)
+    records = {
+        "data_path": data.source,
+        "data_sha256": data.text_sha256,
+        "payload_com": raw.payload_com,
+        "parent": raw.provenance.parent,
+        "update": raw.provenance.update,
+        "warnings": tuple(f"not trustworthy: {f.message}" for f in beyond),
+    }
+    updated = Calibration.from_result(result, **records)
+    on_new, on_validation, evaluation = compare(previous, updated, ident), None, None
+    if len(held_out):
+        progress(f"comparing on {len(held_out)} held-out poses")
+        on_validation, evaluation = compare(previous, updated, held_out), evaluate(held_out, updated)
+        record = ValidationRecord.of(
+            len(held_out), len(evaluation.labels), evaluation.before, evaluation.after, previous=on_validation
+        )
+        updated = Calibration.from_result(result, **records, validation=record)
+    updated = with_urdf_model(updated, updated_urdf_model(updated, previous, ident, held_out))
+    return UpdateRun(
+        previous=previous,
+        previous_path=previous_path,
+        data=data,
+        result=result,
+        calibration=updated,
+        drift=drift(updated),
+        changes=changes(previous, updated),
+        on_new=on_new,
+        on_validation=on_validation,
+        validation=evaluation,
+        n_poses=len(ident),
+        beyond_prior=beyond,
+        untrusted=untrusted if options.accept_untrusted else (),
+        identification=ident,
+    )
+
+
+def _previous(calibration: Calibration | str | Path, path: str | Path | None) -> tuple[Calibration, Path | None]:
+    """The previous calibration and its file (read, with its set checked, when a path is given)."""
+    if isinstance(calibration, Calibration):
+        return calibration, None if path is None else Path(path)
+    check_calibration_set(calibration)
+    return load_calibration(calibration), Path(calibration)
+
+
+def _update(
+    previous: Calibration, previous_path: Path | None, ident: MeasurementSet, options: UpdateOptions
+) -> tuple[IdentificationResult, Calibration]:
+    """``update_calibration``, once the prior and the points are known to be usable."""
+    check_prior_covariance(previous, previous_path)
+    failed = f"{ident.source}: cannot update from {len(ident)} poses"
+    try:
+        problem = update_problem(previous, ident)
+    except IdentificationError as err:
+        raise IdentificationError(f"{failed}: {err}") from err
+    refuse_impossible_points(problem, ident)
+    try:
+        return update_calibration(previous, ident, method=options.method, loss=options.loss, parent_path=previous_path)
+    except IdentificationError as err:
+        raise IdentificationError(f"{failed}: {err}") from err
