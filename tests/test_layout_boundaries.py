@@ -171,7 +171,6 @@ def test_nothing_outside_cli_imports_cli() -> None:
     assert not found, f"modules outside cli/ that import mdhcal.cli:{listed(found)}"
 
 
-@UNTIL_THE_MOVE
 def test_tests_and_scripts_do_not_import_private_cli_modules() -> None:
     """Tests and scripts reach the command line through mdhcal.cli.main and the console script only."""
     files = sorted((ROOT / "tests").rglob("*.py")) + sorted((ROOT / "scripts").rglob("*.py"))

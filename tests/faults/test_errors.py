@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mdhcal import default_model_path
+from mdhcal import MdhcalError, default_model_path
 from mdhcal._yaml import dump_yaml, parse_yaml
 
 from ..helpers import ROOT, one_error_line, run, snapshot
@@ -291,16 +291,45 @@ def test_a_long_value_is_cut_and_the_prefix_kept(calibrated: Path, data: Path, t
     assert line.endswith("...")
 
 
-def test_one_line_collapses_whitespace_and_cuts_long_text_keeping_the_head() -> None:
-    from mdhcal.cli._stderr import one_line
+def _demo_that(monkeypatch, job) -> None:
+    """``mdhcal demo`` runs ``job`` instead of the library's demo (the command's error and warning lines)."""
+    import mdhcal.cli.demo
 
-    assert one_line("mdhcal: error: a.yaml, line 3: ", "two\nlines\tand  spaces") == (
-        "mdhcal: error: a.yaml, line 3: two lines and spaces"
-    )
-    head = "mdhcal: error: " + "/very/long/path/" * 20 + "a.yaml, line 3, field 'x': "
-    line = one_line(head, "word " * 400)
+    def fake(*args, **kwargs):
+        job()
+        raise AssertionError("the job raises")
+
+    monkeypatch.setattr(mdhcal.cli.demo, "run_demo", fake)
+
+
+def test_an_error_line_collapses_whitespace_and_cuts_long_text_keeping_the_head(monkeypatch, tmp_path: Path) -> None:
+    from mdhcal.exceptions import InputError
+
+    def two_lines() -> None:
+        raise InputError("two\nlines\tand  spaces", path="a.yaml", line=3)
+
+    _demo_that(monkeypatch, two_lines)
+    code, _, err = run("demo", "--out", tmp_path / "out", "-q")
+    assert (code, err) == (1, "mdhcal: error: a.yaml, line 3: two lines and spaces\n")
+
+    long_path = "/very/long/path" * 20 + "/a.yaml"
+    head = f"mdhcal: error: {long_path}, line 3, field 'x': "
+
+    def long_reason() -> None:
+        raise InputError("word " * 400, path=long_path, line=3, field="x")
+
+    _demo_that(monkeypatch, long_reason)
+    code, _, err = run("demo", "--out", tmp_path / "out", "-q")
+    line = err.rstrip("\n")
+    assert code == 1 and err.count("\n") == 1
     assert line.startswith(head) and line.endswith(" ...") and len(head) + 200 < len(line) <= len(head) + 300
-    assert len(one_line("mdhcal: error: ", "word " * 400)) <= len("mdhcal: error: ") + 300
+
+    def long_message() -> None:
+        raise MdhcalError("word " * 400)
+
+    _demo_that(monkeypatch, long_message)
+    _, _, err = run("demo", "--out", tmp_path / "out", "-q")
+    assert len(err.rstrip("\n")) <= len("mdhcal: error: ") + 300
 
 
 def test_a_broken_urdf_is_one_error_line_without_yourdfpy_log(data: Path, tmp_path: Path, monkeypatch) -> None:
@@ -318,20 +347,25 @@ def test_a_broken_urdf_is_one_error_line_without_yourdfpy_log(data: Path, tmp_pa
     assert snapshot(out) == {}
 
 
-def test_library_log_records_and_warnings_print_as_one_line_warnings(capsys) -> None:
+def test_library_log_records_and_warnings_print_as_one_line_warnings(monkeypatch, tmp_path: Path) -> None:
     import logging
     import warnings
 
-    from mdhcal.cli._stderr import library_warnings
-
     logger = logging.getLogger("yourdfpy.urdf")
-    with library_warnings():
+
+    def warn_then_fail() -> None:
         logger.warning("Unable to resolve\nfilename: %s", "x.stl")
         logger.debug("not shown")
         warnings.warn("overflow\nencountered", RuntimeWarning, stacklevel=1)
-    assert capsys.readouterr().err.splitlines() == [
+        raise MdhcalError("stopped")
+
+    _demo_that(monkeypatch, warn_then_fail)
+    code, _, err = run("demo", "--out", tmp_path / "out", "-q")
+    assert code == 1
+    assert err.splitlines() == [
         "mdhcal: warning: yourdfpy.urdf: Unable to resolve filename: x.stl",
         "mdhcal: warning: RuntimeWarning: overflow encountered",
+        "mdhcal: error: stopped",
     ]
     assert not any(
         getattr(h, "emit", None) and type(h).__name__ == "_WarningLines" for h in logging.getLogger("yourdfpy").handlers

@@ -1,40 +1,24 @@
-"""The output rules of the command line, and ``-`` for standard input and output.
+"""The command line's side of the output rules: ``-`` for standard input and output, and their wording.
 
-Sets (``identify``, ``update``, ``demo``): one run writes one set. The files
-go into a folder beside ``--out`` that replaces it when complete
-(:class:`mdhcal._atomic.StagedSet`); an earlier mdhcal set there is replaced as
-a whole (a note says so), anything else in the folder makes the run refuse
-before it starts, and so does an input of the run inside it.
-
-Single files (``simulate -o``, ``plan-poses -o``, ``compensate -o``,
-``view --html``): an existing file is replaced only when mdhcal wrote it (each
-command knows its mark) or with ``--force``; a symbolic link is refused even
-then; the file is written beside its target and renamed over it.
-
-``-``: a CSV input read from standard input (errors name ``<stdin>``), a CSV
-output written to standard output (the command's other text then goes to
-standard error).
+The rules are the library's: one set per run (:mod:`mdhcal.workflow.sets`),
+one file never over an input, a link or a file mdhcal did not write
+(:mod:`mdhcal._output_file`). Here: ``-`` as a CSV input read from standard
+input (errors name ``<stdin>``) and as a CSV output written to standard
+output (the command's other text then goes to standard error), the refusal
+worded with ``--force``, and the help text of the set rule.
 """
 
 from __future__ import annotations
 
-import contextlib
-import hashlib
 import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from .._output_file import ForeignFile, check_output_file, staged_output_file
-from .._output_file import first_line as first_line  # re-exported for the commands
-from .._output_file import guard_outputs as guard_outputs
-from .._output_file import make_output_dir as make_output_dir
 from .._text import decode_text
 from ..exceptions import MdhcalError
 from ..measurements import MeasurementSet, load_measurements
 from ..model.mdh import MdhTable
-from ..workflow.sets import prepare_set as prepare_set  # the set rules are the library's
-from ..workflow.sets import replaced_notes as replaced_notes
-from ..workflow.sets import write_set as write_set
 
 STDIO = "-"
 STDIN = Path("<stdin>")
@@ -65,20 +49,9 @@ def load_data(arg: str | Path, table: MdhTable) -> tuple[MeasurementSet, str | N
     return load_measurements(path, table, text=text), text
 
 
-def text_sha256(text: str | None) -> str | None:
-    """The SHA-256 (hex) of a text as UTF-8, or None."""
-    return None if text is None else hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
 def shown(arg: str | Path) -> str:
     """A file argument as messages name it: ``<stdin>`` for ``-``."""
     return str(STDIN) if is_stdio(arg) else str(arg)
-
-
-# --- sets: the library's (mdhcal.workflow.sets) ---------------------------------------------------------
-
-
-# --- single files -------------------------------------------------------------------------------------------
 
 
 def check_output(
@@ -107,16 +80,6 @@ def write_output(arg: str | Path, text: str, **rules) -> Path | None:
         sys.stdout.write(text)
         sys.stdout.flush()
         return None
-    with staged_output(path, checked=True) as tmp:
+    with staged_output_file(path) as tmp:
         tmp.write_text(text, encoding="utf-8", newline="")
     return path
-
-
-@contextlib.contextmanager
-def staged_output(arg: str | Path, *, checked: bool = False, **rules) -> Iterator[Path]:
-    """A temporary file to write, renamed over the output when the block ends (checks of :func:`check_output`)."""
-    path = Path(arg) if checked else check_output(arg, **rules)
-    if path is None:
-        raise MdhcalError("this output cannot go to standard output ('-'): give a file")
-    with staged_output_file(path) as tmp:
-        yield tmp

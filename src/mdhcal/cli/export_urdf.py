@@ -57,7 +57,7 @@ def add(sub, common) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ._identification import corrected_urdf_text
+    from ..workflow import corrected_urdf_text
     from .identify import load_chain_model
 
     inputs = [args.calibration, args.working, args.urdf, args.model]

@@ -213,14 +213,14 @@ def run(args: argparse.Namespace) -> int:
     data, _ = load_data(args.data, reading_table(model.table, args))
     n_validation = sum(s == "validation" for s in data.sets)
     steps = 2 + (n_validation > 0) + (not args.no_report) + (args.select is not None)
-    outcome = run_identification(
+    outcome, files, notes = run_identification(
         model, data, args.out, report=not args.no_report, progress=Progress(steps, not args.quiet), **_flags(args)
     )
-    for line in outcome.notes:
+    for line in notes:
         note(line)
-    _print_outcome(args, outcome, data, n_validation, text)
+    _print_outcome(args, outcome, data, n_validation, text, files)
     if args.json:
-        json.dump(_payload(args, outcome, n_validation), sys.stdout, indent=2)
+        json.dump(_payload(args, outcome, n_validation, files), sys.stdout, indent=2)
         sys.stdout.write("\n")
     return 0
 
@@ -244,7 +244,7 @@ def _flags(args: argparse.Namespace) -> dict[str, object]:
     }
 
 
-def _print_outcome(args: argparse.Namespace, outcome, data, n_validation: int, text) -> None:
+def _print_outcome(args: argparse.Namespace, outcome, data, n_validation: int, text, files: dict) -> None:
     """The data line, the model choice, the identification, Tables 6 and 7, the outliers and the files."""
     result = outcome.result
     print(
@@ -270,7 +270,7 @@ def _print_outcome(args: argparse.Namespace, outcome, data, n_validation: int, t
     print(outlier_line(result), file=text)
     print_urdf_only(outcome.calibration, text)
     _compare_with_simulated_outliers(result, data.outliers, text)
-    print("wrote: " + ", ".join(str(p) for p in outcome.files.values()), file=text)
+    print("wrote: " + ", ".join(str(p) for p in files.values()), file=text)
 
 
 def _compare_with_simulated_outliers(result, outliers: tuple[str, ...], out) -> None:
@@ -288,7 +288,7 @@ def _compare_with_simulated_outliers(result, outliers: tuple[str, ...], out) -> 
     )
 
 
-def _payload(args: argparse.Namespace, outcome, n_validation: int) -> dict:
+def _payload(args: argparse.Namespace, outcome, n_validation: int, files: dict) -> dict:
     payload = result_json(outcome.result)
     validation = None
     if outcome.validation is not None:
@@ -301,7 +301,7 @@ def _payload(args: argparse.Namespace, outcome, n_validation: int) -> dict:
         "n_validation": n_validation,
         "target_offsets_source": outcome.offsets_source,
     }
-    payload["outputs"] = {kind: str(path) for kind, path in outcome.files.items()}
+    payload["outputs"] = {kind: str(path) for kind, path in files.items()}
     if outcome.calibration.urdf_model is not None:
         payload["urdf_only"] = urdf_only_json(outcome.calibration)
     if outcome.choice is not None:

@@ -11,12 +11,12 @@ import numpy as np
 from ..analysis.sensitivity import format_ranking, format_table8
 from ..analysis.table8 import ANGLE_UNIT, LENGTH_UNIT
 from ..calibration.files import load_calibration
+from ..measurements.comments import read_target_offsets_comment
 from ..units import MM, MM_PER_M
 from ..workflow.commands import load_targets
 from ..workflow.error_sensitivity import DEFAULT_POSES, DEMO_TARGET_OFFSET_MM, SensitivityOptions, paper_claim_sentence
 from ..workflow.error_sensitivity import sensitivity as table8
 from ._common import add_model, add_offset, load_model_noted, positive_int, seed, subparser
-from ._files import read_target_offsets_comment
 from ._model import OptionError
 
 
@@ -96,7 +96,7 @@ def _offsets(args: argparse.Namespace, calibration) -> tuple[np.ndarray, str]:
     if args.data:
         comment = read_target_offsets_comment(args.data)
         if comment is not None:
-            return comment, f"from the '# target_offset_mm' comment of {args.data}"
+            return comment[0], f"from the '# target_offset_mm' comment of {args.data}"
     if calibration is not None:
         return np.asarray(calibration.target_offsets), "from the calibration"
     return np.array([DEMO_TARGET_OFFSET_MM]) * MM, "the default; --target-offset-mm to change"

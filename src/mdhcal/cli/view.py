@@ -20,6 +20,7 @@ from .._runs import read_run_id
 from ..calibration.evaluation import nominal_calibration
 from ..calibration.files import load_calibration
 from ..exceptions import InputError, MdhcalError
+from ..measurements import MeasurementSet
 from ..units import MM
 from ..workflow.viewing import WRITER, ViewOptions, view
 from ._common import (
@@ -32,7 +33,6 @@ from ._common import (
     reading_table,
     subparser,
 )
-from ._files import resolve_target_offsets
 from ._model import Model, OptionError
 from ._outputs import check_output, load_data
 
@@ -104,14 +104,9 @@ def run(args: argparse.Namespace) -> int:
         rules = {"mine": lambda p: read_run_id(p) is not None, "what": WRITER, "force": args.force}
         if check_output(args.html, inputs=[args.calibration, args.data], **rules) is None:
             raise MdhcalError("this output cannot go to standard output ('-'): give a file")
-    data, data_text = load_data(args.data, reading_table(table, args)) if args.data else (None, None)
+    data = load_data(args.data, reading_table(table, args))[0] if args.data else None
     if calibration is None:
-        offsets = resolve_target_offsets(args.target_offset_mm, data, data_text)[0] if data else None
-        if data is None and args.target_offset_mm:
-            offsets = np.array(args.target_offset_mm) * MM
-        if offsets is None:
-            offsets = np.zeros((data.n_targets if data else 1, 3))
-        calibration = nominal_calibration(table, offsets)
+        calibration = nominal_calibration(table, _offsets(args.target_offset_mm, data))
     nominal, corrected = _urdfs(args, model)
     options = ViewOptions(args.pose, args.magnify, nominal, corrected, args.base_frame, tuple(args.package_dir))
     try:
@@ -124,6 +119,18 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {Path(args.html)}")
         return 0
     return _serve(scene, args.open, args.host)
+
+
+def _offsets(option_mm: list | None, data: MeasurementSet | None) -> np.ndarray:
+    """The sphere offsets drawn without a calibration [m], shape (S, 3): --target-offset-mm, the data's, or zero."""
+    if option_mm:
+        if data is not None and len(option_mm) != data.n_targets:
+            reason = f"the data have {data.n_targets} spheres but {len(option_mm)} offsets were given"
+            raise OptionError("--target-offset-mm", reason)
+        return np.array(option_mm, dtype=float) * MM
+    if data is not None and data.target_offsets is not None:
+        return np.asarray(data.target_offsets)
+    return np.zeros((data.n_targets if data else 1, 3))
 
 
 def _urdfs(args: argparse.Namespace, model: Model | None) -> tuple[Path | None, Path | None]:

@@ -11,6 +11,7 @@ URDF carries (the rigid equivalent). :meth:`UpdateRun.save` writes the set.
 
 from __future__ import annotations
 
+import html
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,20 +19,21 @@ from pathlib import Path
 from ..calibration import Calibration
 from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.files import check_calibration_set, export_calibration, load_calibration
-from ..calibration.records import Comparison, ValidationRecord
+from ..calibration.records import Comparison, ParentRecord, ValidationRecord
 from ..calibration.update import changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
 from ..calibration.urdf_choice import updated_urdf_model, with_urdf_model
 from ..exceptions import IdentificationError, InputError, OptionsError
 from ..identification.result import IdentificationResult
 from ..identification.trust import Finding
 from ..measurements import MeasurementSet
+from ..units import MM_PER_M
 from ._inputs import with_overrides
 from .calibrating import LOSSES, METHODS
 from .reports import report_source, write_identification_report
 from .run import corrected_urdf_text
 from .sets import prepare_set, write_set
 from .trust import refuse_impossible_points, refuse_untrusted
-from .updating import changes, check_fit, compare, drift, update_report_html
+from .updating import changes, check_fit, compare, drift
 
 Progress = Callable[[str], None]
 
@@ -181,9 +183,7 @@ def update(
     options = with_overrides(UpdateOptions, options, overrides)
     previous, previous_path = _previous(calibration, path)
     check_fit(previous, previous_path, data)
-    ident, held_out = data.split()
-    if len(ident) == 0:
-        raise InputError("no update rows (every row is in the validation set)", path=data.source, field="set")
+    ident, held_out = _split(data)
     name = previous_path.name if previous_path is not None else "the calibration"
     progress(f"updating {name} with {len(ident)} new poses ({options.method}, {options.loss} loss)")
     result, raw = _update(previous, previous_path, ident, options)
@@ -191,24 +191,8 @@ def update(
     untrusted = (*result.problems(), *beyond)
     if not options.accept_untrusted:
         refuse_untrusted(untrusted, ident, result)
-    records = {
-        "data_path": data.source,
-        "data_sha256": data.text_sha256,
-        "payload_com": raw.payload_com,
-        "parent": raw.provenance.parent,
-        "update": raw.provenance.update,
-        "warnings": tuple(f"not trustworthy: {f.message}" for f in beyond),
-    }
-    updated = Calibration.from_result(result, **records)
-    on_new, on_validation, evaluation = compare(previous, updated, ident), None, None
-    if len(held_out):
-        progress(f"comparing on {len(held_out)} held-out poses")
-        on_validation, evaluation = compare(previous, updated, held_out), evaluate(held_out, updated)
-        record = ValidationRecord.of(
-            len(held_out), len(evaluation.labels), evaluation.before, evaluation.after, previous=on_validation
-        )
-        updated = Calibration.from_result(result, **records, validation=record)
-    updated = with_urdf_model(updated, updated_urdf_model(updated, previous, ident, held_out))
+    records = _records(data, raw, beyond)
+    updated, on_new, on_validation, evaluation = _compared(previous, result, records, ident, held_out, progress)
     return UpdateRun(
         previous=previous,
         previous_path=previous_path,
@@ -225,6 +209,49 @@ def update(
         untrusted=untrusted if options.accept_untrusted else (),
         identification=ident,
     )
+
+
+def _split(data: MeasurementSet) -> tuple[MeasurementSet, MeasurementSet]:
+    """(update, validation) rows; at least one update row."""
+    ident, held_out = data.split()
+    if len(ident) == 0:
+        raise InputError("no update rows (every row is in the validation set)", path=data.source, field="set")
+    return ident, held_out
+
+
+def _records(data: MeasurementSet, raw: Calibration, beyond: tuple[Finding, ...]) -> dict[str, object]:
+    """The keywords of :meth:`Calibration.from_result` that record how the update was made."""
+    return {
+        "data_path": data.source,
+        "data_sha256": data.text_sha256,
+        "payload_com": raw.payload_com,
+        "parent": raw.provenance.parent,
+        "update": raw.provenance.update,
+        "warnings": tuple(f"not trustworthy: {f.message}" for f in beyond),
+    }
+
+
+def _compared(
+    previous: Calibration,
+    result: IdentificationResult,
+    records: dict[str, object],
+    ident: MeasurementSet,
+    held_out: MeasurementSet,
+    progress: Progress,
+) -> tuple[Calibration, Comparison, Comparison | None, Evaluation | None]:
+    """The updated calibration (``records``: keywords of :meth:`Calibration.from_result`) with its
+    rigid equivalent, compared with the previous one on the update rows and on the held-out rows."""
+    updated = Calibration.from_result(result, **records)
+    on_new, on_validation, evaluation = compare(previous, updated, ident), None, None
+    if len(held_out):
+        progress(f"comparing on {len(held_out)} held-out poses")
+        on_validation, evaluation = compare(previous, updated, held_out), evaluate(held_out, updated)
+        record = ValidationRecord.of(
+            len(held_out), len(evaluation.labels), evaluation.before, evaluation.after, previous=on_validation
+        )
+        updated = Calibration.from_result(result, **records, validation=record)
+    updated = with_urdf_model(updated, updated_urdf_model(updated, previous, ident, held_out))
+    return updated, on_new, on_validation, evaluation
 
 
 def _previous(calibration: Calibration | str | Path, path: str | Path | None) -> tuple[Calibration, Path | None]:
@@ -250,3 +277,36 @@ def _update(
         return update_calibration(previous, ident, method=options.method, loss=options.loss, parent_path=previous_path)
     except IdentificationError as err:
         raise IdentificationError(f"{failed}: {err}") from err
+
+
+def update_report_html(outcome: UpdateRun, previous_path: Path | None) -> str:
+    """The report's update section: parent, learnt drift, changes, previous against updated."""
+    parent = outcome.calibration.provenance.parent or ParentRecord(None)
+    units = {p.name: p.display_unit for p in outcome.calibration.parameters}
+    rows = [
+        f"<tr><td>{html.escape(n)}</td><td>{outcome.drift.get(n, 0.0):.4g}</td><td>{c:+.4g}</td>"
+        f"<td>{html.escape(units[n])}</td></tr>"
+        for n, c in outcome.changes.items()
+    ]
+    lines = [
+        f"<p>Previous calibration: {html.escape(str(previous_path))} (created {html.escape(str(parent.created))}"
+        f", sha256 {html.escape(str(parent.sha256 or ''))[:12]}...), updated with {outcome.n_poses} new poses. "
+        "The previous values and covariance are the prior; the drift since is learnt from the new poses.</p>",
+        *(
+            f'<p class="verdict warn"><b>Not trustworthy</b> (written on request): {html.escape(f.message)}</p>'
+            for f in outcome.beyond_prior
+        ),
+    ]
+    compared = (("the update poses (fit)", outcome.on_new), ("the validation poses", outcome.on_validation))
+    for label, comparison in compared:
+        if comparison is not None:
+            lines.append(
+                f"<p>Comprehensive RMSE on {label}: previous {comparison.previous.total.rmse * MM_PER_M:.4f} mm, "
+                f"updated {comparison.updated.total.rmse * MM_PER_M:.4f} mm ({comparison.n_points} points).</p>"
+            )
+    lines.append(
+        "<table><tr><th>parameter</th><th>drift learnt (1 sigma)</th><th>change</th><th>unit</th></tr>"
+        + "".join(rows)
+        + "</table>"
+    )
+    return "<div>" + "\n".join(lines) + "</div>"
