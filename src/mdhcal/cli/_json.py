@@ -12,24 +12,12 @@ the result itself stays in SI.
 
 from __future__ import annotations
 
-from ..identification.result import TRACKER_TO_BASE, IdentificationResult
-from ..model.rotations import matrix_to_rpy
-from ..units import DEG_PER_RAD, MM_PER_M
+import numpy as np
 
-
-def tracker_to_base_json(result: IdentificationResult) -> dict | None:
-    """The identified tracker-to-base transform: xyz_mm, rpy_deg (URDF) and their std; None for base-frame data."""
-    std = result.transform_tracker_to_base_std()
-    if std is None:
-        return None
-    transform = result.transform_tracker_to_base
-    return {
-        "xyz_mm": [float(v * MM_PER_M) for v in transform[:3, 3]],
-        "rpy_deg": [float(v * DEG_PER_RAD) for v in matrix_to_rpy(transform[:3, :3])],
-        "xyz_std_mm": [float(v * MM_PER_M) for v in std[:3]],
-        "rpy_std_deg": [float(v * DEG_PER_RAD) for v in std[3:]],
-        "maps": TRACKER_TO_BASE,
-    }
+from ..identification.cross_validation import ModelChoice
+from ..identification.result import IdentificationResult
+from ..report.summary import tracker_to_base_mm_deg
+from ..units import MM_PER_M
 
 
 def _parameters_json(result: IdentificationResult) -> dict:
@@ -95,7 +83,7 @@ def result_json(result: IdentificationResult) -> dict:
         "history": _history_json(result),
         "target_offsets_mm": _target_offsets_json(result),
         "frame": result.frame,
-        "base_transform": tracker_to_base_json(result),
+        "base_transform": tracker_to_base_mm_deg(result),
         "loss": result.loss,
         "outliers": [{"pose": pose, "residual_mm": float(residual * MM_PER_M)} for pose, residual in result.outliers],
         "outlier_level": result.outlier_level,
@@ -105,3 +93,34 @@ def result_json(result: IdentificationResult) -> dict:
         "before": result.before.to_dict(),
         "after": result.after.to_dict(),
     }
+
+
+def choice_dict(choice: ModelChoice, warning: str) -> dict:
+    """The ``model_selection`` entry of ``identify --select cv --json`` (mm)."""
+    return {
+        "method": "cross-validation",
+        "n_folds": len(choice.folds),
+        "seed": choice.seed,
+        "chosen": choice.best.name,
+        "parameters": choice.best.parameters.names,
+        "predicted_rmse_mm": _mm(choice.predicted_rmse),
+        "candidates": [
+            {
+                "name": c.name,
+                "family": c.family,
+                "n_parameters": len(c.parameters),
+                "cv_rmse_mm": _mm(c.cv_rmse),
+                "cv_rmse_se_mm": _mm(c.cv_rmse_se),
+                "fold_rmse_mm": [_mm(v) for v in c.fold_rmse],
+                **({"failure": c.failure} if c.failure else {}),
+            }
+            for c in choice.candidates
+        ],
+        "sweeps": [{"joint": s.joint, "n_poses": len(s.poses)} for s in choice.sweeps],
+        "stratified": choice.stratified,
+        "extrapolation": warning or None,
+    }
+
+
+def _mm(value: float) -> float | None:
+    return float(value * MM_PER_M) if np.isfinite(value) else None

@@ -7,11 +7,11 @@ import sys
 import time
 from pathlib import Path
 
+from ..report.summary import held_explanation, identifiability_text, metric_tables_text, outlier_line
 from ..workflow import demo as run_demo
 from ..workflow.simulating import DEMO_TARGET_OFFSET_MM
 from ._common import Progress, add_model, add_package_dir, load_model_noted, note, seed, subparser
 from ._outputs import SET_RULE
-from ._print import explain_held, outlier_line, print_identifiability, print_metric_tables
 
 DEFAULT_DIR = "mdhcal-demo"
 _CAPTIONS = {
@@ -63,11 +63,14 @@ def run(args: argparse.Namespace) -> int:
         f"validation poses; tracker sigma 0.01 mm; target sphere at ({offset}) mm on the flange\n",
         file=out,
     )
-    print_identifiability(result, out)
-    for line in explain_held(result, model.table.n_joints):
+    print(identifiability_text(result), file=out)
+    for line in held_explanation(result, model.table.n_joints):
         print(f"  {line}", file=out)
     print(f"{outlier_line(result)}\n", file=out)
-    print_metric_tables(validation.before, validation.after, f"the {len(validation.labels)} validation poses", out)
+    print(
+        metric_tables_text(validation.before, validation.after, f"the {len(validation.labels)} validation poses"),
+        file=out,
+    )
     print(f"Wrote to {Path(args.out)}{'/' if not str(args.out).endswith('/') else ''}:", file=out)
     for kind, path in outcome.files.items():
         print(f"  {path.name:<20} {_CAPTIONS.get(kind, '')}", file=out)

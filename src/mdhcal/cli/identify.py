@@ -6,7 +6,18 @@ import argparse
 import json
 import sys
 
+from ..report.summary import (
+    cross_validation_line,
+    identifiability_text,
+    measurement_model_text,
+    metric_tables_text,
+    model_choice_text,
+    outlier_line,
+    parameters_text,
+    validation_rmse_line,
+)
 from ..units import MM_PER_M
+from ..workflow import DEFAULT_FOLDS, DEFAULT_SEED, SELECTIONS
 from ._common import (
     FRAMES,
     LOSSES,
@@ -26,24 +37,8 @@ from ._common import (
     subparser,
 )
 from ._identification import run_identification
-from ._json import result_json
+from ._json import choice_dict, result_json
 from ._outputs import SET_RULE, load_data, shown
-from ._print import (
-    outlier_line,
-    print_identifiability,
-    print_measurement_model,
-    print_metric_tables,
-    print_parameters,
-    validation_rmse_line,
-)
-from ._selection import (
-    DEFAULT_FOLDS,
-    DEFAULT_SEED,
-    SELECT_CHOICES,
-    choice_dict,
-    cross_validation_line,
-    print_model_choice,
-)
 from ._trust import add_accept_untrusted
 from ._urdf_only import print_urdf_only, urdf_only_json
 
@@ -129,7 +124,7 @@ def add_selection(p: argparse.ArgumentParser) -> None:
     """--select cv, --folds, --seed."""
     p.add_argument(
         "--select",
-        choices=SELECT_CHOICES,
+        choices=SELECTIONS,
         help="cv: choose the model by K-fold cross-validation on the identification rows (see below)",
     )
     p.add_argument(
@@ -253,20 +248,22 @@ def _print_outcome(args: argparse.Namespace, outcome, data, n_validation: int, t
         file=text,
     )
     if outcome.choice is not None:
-        print_model_choice(outcome.choice, outcome.choice_warning, outcome.n_identification, text)
-    print_identifiability(result, text)
-    print_parameters(result, text)
-    print_measurement_model(result, outcome.offsets_source, text, outcome.calibration.payload_com)
+        print(model_choice_text(outcome.choice, outcome.choice_warning, outcome.n_identification), file=text)
+    print(identifiability_text(result), file=text)
+    print(parameters_text(result), file=text)
+    print(measurement_model_text(result, outcome.offsets_source, outcome.calibration.payload_com), file=text)
     if outcome.validation is not None:
         validation = outcome.validation
-        print_metric_tables(validation.before, validation.after, f"the {n_validation} validation poses", text)
+        where = f"the {n_validation} validation poses"
+        print(metric_tables_text(validation.before, validation.after, where), file=text)
         print(validation_rmse_line(validation.after.total.rmse, outcome.predicted_rmse), file=text)
         if outcome.choice is not None:
             print(cross_validation_line(validation.after.total.rmse, outcome.choice), file=text)
         print("", file=text)
     else:
         print("no validation rows: Tables 6 and 7 below are the fit on the identification poses\n", file=text)
-        print_metric_tables(result.before, result.after, f"the {len(result.pose_ids)} identification poses", text)
+        where = f"the {len(result.pose_ids)} identification poses"
+        print(metric_tables_text(result.before, result.after, where), file=text)
     print(outlier_line(result), file=text)
     print_urdf_only(outcome.calibration, text)
     _compare_with_simulated_outliers(result, data.outliers, text)

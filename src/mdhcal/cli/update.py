@@ -8,13 +8,13 @@ import json
 import sys
 
 from ..calibration.files import check_calibration_set, load_calibration
+from ..report.summary import identifiability_text, outlier_line
 from ..units import MM_PER_M
 from ..workflow import prepare_set, update
 from ..workflow.updating import Comparison, largest
 from ._common import LOSSES, METHODS, Progress, add_json, add_limit_margin, note, reading_table, subparser
 from ._json import result_json
 from ._outputs import SET_RULE, load_data, shown
-from ._print import outlier_line, print_identifiability
 from ._trust import accepted_note, add_accept_untrusted, refusals
 
 
@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
         f"{outcome.n_poses} new poses of {shown(args.data)} ({data.frame} frame)",
         file=text,
     )
-    print_identifiability(outcome.result, text)
+    print(identifiability_text(outcome.result), file=text)
     for finding in outcome.beyond_prior:
         print(f"WARNING: not trustworthy: {finding.message}", file=text)
     drift = ", ".join(f"{n} {v:.4g} {units[n]}" for n, v in largest(outcome.drift, 10))

@@ -8,10 +8,10 @@ import sys
 from pathlib import Path
 
 from ..calibration.files import check_calibration_set, load_calibration
+from ..report.summary import metric_tables_text
 from ..workflow import validate
 from ._common import add_limit_margin, note, reading_table, subparser
 from ._outputs import load_data, shown
-from ._print import print_metric_tables
 from ._trust import warn_untrusted_calibration
 
 
@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
         note("these rows include identification poses: that part is the fit, not an independent check")
     if urdf is not None:
         where += f"; after: {urdf} alone (a URDF-only tool: no deflection, no scale)"
-    print_metric_tables(check.before, check.after, where, sys.stdout)
+    print(metric_tables_text(check.before, check.after, where), file=sys.stdout)
     return 0
 
 
