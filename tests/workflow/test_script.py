@@ -16,6 +16,7 @@ import pytest
 
 import mdhcal
 from tests.helpers import ROOT
+from tests.helpers import run as run_cli
 
 OFFSET_MM = (60.0, 40.0, 100.0)
 N_FIT, N_HELD_OUT, SIGMA_MM = 18, 10, 0.01
@@ -106,7 +107,7 @@ def test_save_writes_the_files_of_the_command_line(tracker_csv, tmp_path: Path) 
     library = run.save(tmp_path / "library")
     argv = ["identify", "--data", path, "--out", tmp_path / "cli", "--select", "cv", "--gravity", "2,3"]
     argv += ["--urdf", URDF, "--base-frame", "base_link", "--tip-frame", "flange", "-q"]
-    code, stdout, stderr = run(*argv)
+    code, stdout, stderr = run_cli(*argv)
     assert code == 0, stderr
     chosen = re.search(r"chosen: (.+?) \(", stdout).group(1)
     assert chosen == run.choice.best.name
