@@ -2,9 +2,10 @@
 
 Exit codes: 0 success; 1 bad data, or a calibration that cannot be done (one
 line ``mdhcal: error: ...`` on stderr naming file, line and field; the
-traceback only with ``--debug``); 2 usage errors. The jobs themselves live in
-private helpers (``_model``, ``_files``, ``_identification``, ...); the modules
-here, one per subcommand, parse arguments and print.
+traceback only with ``--debug``); 2 usage errors. The jobs live in the library
+(:mod:`mdhcal.workflow`); the modules here, one per subcommand, turn flags into
+options, call the job, and print (the private helpers hold argument types,
+wording, ``-`` for standard input and output, and the JSON contract).
 """
 
 from __future__ import annotations

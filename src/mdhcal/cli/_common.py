@@ -6,9 +6,8 @@ import argparse
 import math
 import sys
 
-from ..model.loading import load_model, widen_limits
+from ..model.loading import RobotModel, load_model, widen_limits
 from ..model.mdh import MdhTable
-from ._model import Model
 
 METHODS = ("damped", "ls", "gd")
 LOSSES = ("linear", "huber", "cauchy")
@@ -215,7 +214,7 @@ def note(text: str) -> None:
     print(f"mdhcal: note: {text}", file=sys.stderr)
 
 
-def load_model_noted(path: str | None) -> Model:
+def load_model_noted(path: str | None) -> RobotModel:
     """:func:`._model.load_model`, its remarks printed as notes."""
     model = load_model(path)
     for text in model.notes:

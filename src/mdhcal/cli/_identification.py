@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 
 from ..measurements import MeasurementSet
+from ..model.loading import RobotModel
 from ..units import MM
 from ..workflow import DEFAULT_FOLDS, DEFAULT_SEED, CalibrationOptions, CalibrationRun, calibrate, prepare_set
-from ._model import Model
 from ._trust import accepted_note, refusals
 
 Progress = Callable[[str], None]
@@ -61,7 +61,7 @@ def identify_options(
 
 
 def run_identification(
-    model: Model,
+    model: RobotModel,
     data: MeasurementSet,
     out_dir: str | Path,
     *,

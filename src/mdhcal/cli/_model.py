@@ -1,22 +1,16 @@
 """The nominal model of a run and the parameters the command line names.
 
-:func:`load_model` reads an MD-H table, or a URDF with its table beside it;
-:func:`select_parameters` turns ``--params`` into a parameter set.
-(:func:`mdhcal.simulation.load_errors` reads the true errors the simulator applies.)
+The model loaders are the library's (:func:`mdhcal.load_robot`); here the
+command line's errors: :class:`OptionError`, a library option named by its
+flag, and the URDF chain's frames named by theirs.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from ..exceptions import InputError, MdhcalError, OptionsError
 from ..model.loading import RobotModel, load_urdf_chain
-
-if TYPE_CHECKING:
-    pass
-
-_KINDS = ("theta", "d", "a", "alpha", "beta")
 
 
 class OptionError(MdhcalError):
@@ -47,11 +41,8 @@ def option_error(err: OptionsError) -> OptionError:
 
 # --- model --------------------------------------------------------------------
 
-# The model loader is the library's (mdhcal.load_robot); these names remain for the command line's modules.
-Model = RobotModel
 
-
-def load_urdf_model(path: str | Path, base_frame: str, tip_frame: str) -> Model:
+def load_urdf_model(path: str | Path, base_frame: str, tip_frame: str) -> RobotModel:
     """The chain ``base_frame -> tip_frame`` of any URDF (see :func:`mdhcal.model.loading.load_urdf_chain`)."""
     try:
         return load_urdf_chain(path, base_frame, tip_frame)

@@ -21,6 +21,7 @@ from ..calibration.evaluation import nominal_calibration
 from ..calibration.files import load_calibration
 from ..exceptions import InputError, MdhcalError
 from ..measurements import MeasurementSet
+from ..model.loading import RobotModel
 from ..units import MM
 from ..workflow.viewing import WRITER, ViewOptions, view
 from ._common import (
@@ -33,7 +34,7 @@ from ._common import (
     reading_table,
     subparser,
 )
-from ._model import Model, OptionError
+from ._model import OptionError
 from ._outputs import check_output, load_data
 
 if TYPE_CHECKING:
@@ -133,7 +134,7 @@ def _offsets(option_mm: list | None, data: MeasurementSet | None) -> np.ndarray:
     return np.zeros((data.n_targets if data else 1, 3))
 
 
-def _urdfs(args: argparse.Namespace, model: Model | None) -> tuple[Path | None, Path | None]:
+def _urdfs(args: argparse.Namespace, model: RobotModel | None) -> tuple[Path | None, Path | None]:
     """The URDF files drawn: --urdf (or a URDF --model) and corrected.urdf beside --calibration."""
     nominal = args.urdf
     if nominal is None and model is not None and model.source.suffix.lower() == ".urdf" and model.urdf is not None:
