@@ -24,8 +24,17 @@ from .calibration import Calibration, corrected_joint_commands, evaluate, export
 from .calibration import export_urdf, update_calibration
 from .workflow import CalibrationOptions, calibrate, validate
 
-# the jobs (api-jobs): compensate, view, plan, simulate, update, demo
-from .workflow import compensate, demo, load_targets, plan_poses, sensitivity, simulate, update, view  # options: mdhcal.workflow
+# the jobs: compensate, view, plan, simulate, update, demo (their options: mdhcal.workflow)
+from .workflow import (
+    compensate,
+    demo,
+    load_targets,
+    plan_poses,
+    sensitivity,
+    simulate,
+    update,
+    view,
+)
 
 __all__ = [
     # the jobs (api-jobs)

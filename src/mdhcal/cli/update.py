@@ -8,10 +8,11 @@ import json
 import sys
 
 from ..calibration.files import check_calibration_set, load_calibration
+from ..calibration.records import Comparison
 from ..report.summary import identifiability_text, outlier_line
 from ..units import MM_PER_M
 from ..workflow import prepare_set, update
-from ..workflow.updating import Comparison, largest
+from ..workflow.updating import largest
 from ._common import LOSSES, METHODS, Progress, add_json, add_limit_margin, note, reading_table, subparser
 from ._json import result_json
 from ._outputs import SET_RULE, load_data, shown

@@ -188,7 +188,7 @@ def update(
     progress(f"updating {name} with {len(ident)} new poses ({options.method}, {options.loss} loss)")
     result, raw = _update(previous, previous_path, ident, options)
     beyond = tuple(changes_beyond_prior(previous, raw))
-    untrusted = (*result.problems(), *beyond)
+    untrusted = (*beyond, *result.problems())  # a drift beyond the prior first
     if not options.accept_untrusted:
         refuse_untrusted(untrusted, ident, result)
     records = _records(data, raw, beyond)
