@@ -111,8 +111,8 @@ def test_view_options_are_checked(identified: Path, tmp_path: Path) -> None:
 
 
 def test_view_serves_until_ctrl_c(identified: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import mdhcal.cli.view
     import mdhcal.report.scene
+    import mdhcal.report.serving
 
     calls: dict[str, object] = {}
 
@@ -126,7 +126,7 @@ def test_view_serves_until_ctrl_c(identified: Path, monkeypatch: pytest.MonkeyPa
 
     monkeypatch.setattr(mdhcal.report.scene, "open_viewer", fake_open)
     monkeypatch.setattr(mdhcal.report.scene, "close_viewer", lambda vis: calls.setdefault("closed", vis))
-    monkeypatch.setattr(mdhcal.cli.view.time, "sleep", interrupt)
+    monkeypatch.setattr(mdhcal.report.serving.time, "sleep", interrupt)
     code, stdout, err = run("view", "--calibration", identified / "calibration.yaml")
     assert code == 0 and "http://127.0.0.1" in stdout and "Ctrl-C" in err
     assert calls["closed"] == "vis" and calls["host"] == "127.0.0.1"

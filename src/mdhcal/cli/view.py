@@ -3,13 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
-import ipaddress
-import signal
 import sys
-import threading
-import time
-from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -149,56 +143,21 @@ def _urdfs(args: argparse.Namespace, model: RobotModel | None) -> tuple[Path | N
 
 
 def _serve(scene: Scene, open_browser: bool, host: str | None) -> int:
-    """The live meshcat viewer until Ctrl-C or SIGTERM; either stops its server."""
-    from ..report.scene import VIEWER_HOST, close_viewer, open_viewer
+    """The live meshcat viewer until Ctrl-C or SIGTERM (:func:`mdhcal.report.serving.serve`)."""
+    from ..report.scene import VIEWER_HOST
+    from ..report.serving import is_loopback, serve
 
     host = VIEWER_HOST if host is None else host
-    if not _is_loopback(host):
+    if not is_loopback(host):
         print(
             f"mdhcal: warning: the viewer listens on {host}, not on this machine only: anyone who can reach it "
             "can open the viewer",
             file=sys.stderr,
             flush=True,
         )
-    with _sigterm_stops():
-        vis = open_viewer(scene, host=host, open_browser=open_browser)
+
+    def ready() -> None:
         print("press Ctrl-C to stop the viewer", file=sys.stderr, flush=True)
-        try:
-            while True:
-                time.sleep(3600)
-        except KeyboardInterrupt:  # Ctrl-C or SIGTERM
-            pass
-        finally:
-            close_viewer(vis)
+
+    serve(scene, host=host, open_browser=open_browser, ready=ready)
     return 0
-
-
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM arrived: handled as Ctrl-C."""
-
-
-@contextlib.contextmanager
-def _sigterm_stops() -> Iterator[None]:
-    """SIGTERM raises :class:`_Terminated` (so ``finally`` blocks run) while inside; the old handler after."""
-    if threading.current_thread() is not threading.main_thread():  # signal handlers live in the main thread
-        yield
-        return
-
-    def terminate(signum: int, frame: object) -> None:
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one would cut the cleanup short
-        raise _Terminated
-
-    previous = signal.signal(signal.SIGTERM, terminate)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
-def _is_loopback(host: str) -> bool:
-    if host == "localhost":
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return False
