@@ -13,6 +13,7 @@ from ..report.summary import (
     metric_tables_text,
     model_choice_text,
     outlier_line,
+    outliers_comment_line,
     parameters_text,
     validation_rmse_line,
 )
@@ -266,23 +267,9 @@ def _print_outcome(args: argparse.Namespace, outcome, data, n_validation: int, t
         print(metric_tables_text(result.before, result.after, where), file=text)
     print(outlier_line(result), file=text)
     print_urdf_only(outcome.calibration, text)
-    _compare_with_simulated_outliers(result, data.outliers, text)
+    if data.outliers:
+        print(outliers_comment_line(result, data.outliers), file=text)
     print("wrote: " + ", ".join(str(p) for p in files.values()), file=text)
-
-
-def _compare_with_simulated_outliers(result, outliers: tuple[str, ...], out) -> None:
-    """For simulated data: the flags against the '# outliers' comment."""
-    truth = set(outliers)
-    if not truth:
-        return
-    flagged = {pid for pid, _ in result.outliers}
-    found, missed, extra = truth & flagged, sorted(truth - flagged), sorted(flagged - truth)
-    print(
-        f"  the data's '# outliers' comment names {len(truth)}: {len(found)} flagged"
-        + (f", missed {', '.join(missed)}" if missed else "")
-        + (f"; flagged but not in the comment: {', '.join(extra)}" if extra else ""),
-        file=out,
-    )
 
 
 def _payload(args: argparse.Namespace, outcome, n_validation: int, files: dict) -> dict:

@@ -9,6 +9,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..exceptions import MdhcalError, PoolTooSmall
+from ..report.summary import plan_scores_text
 from ..units import DEG, MM
 from ..workflow.commands import load_targets
 from ..workflow.error_sensitivity import DEMO_TARGET_OFFSET_MM
@@ -140,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
     )
     held = f"; not separable by the pool, left out: {', '.join(plan.held)}" if plan.held else ""
     print(f"scored {len(plan.parameters)} identifiable parameters{held}", file=info)
-    _print_scores(plan, planned.random_scores, info)
+    print(plan_scores_text(plan, planned.random_scores), file=info)
     print(
         f"predicted at {planned.working_text()}, tracker sigma {args.sigma_mm:g} mm; the comprehensive "
         f"RMSE (identify's validation RMSE) is sqrt(3) times the per-axis one",
@@ -169,16 +170,3 @@ def _percent(steps: Progress, args: argparse.Namespace):
             print(f"      {tenth:3d} %", file=sys.stderr, flush=True)
 
     return report
-
-
-def _print_scores(plan, random_scores: dict[str, float], out) -> None:
-    rows = [
-        ("D index, log det(J^T J)", f"{plan.log_det:.2f}", f"{random_scores['log_det']:.2f}"),
-        ("O1 index", f"{plan.o1:.4f}", f"{random_scores['o1']:.4f}"),
-        ("condition number", f"{plan.condition_number:.2f}", f"{random_scores['condition_number']:.2f}"),
-        ("predicted RMSE/axis [mm]", f"{plan.predicted_rmse / MM:.5f}", f"{random_scores['predicted_rmse'] / MM:.5f}"),
-        ("least flange dexterity", f"{plan.dexterity:.3f}", f"{random_scores['dexterity']:.3f}"),
-    ]
-    print(f"{'':<26}{'planned':>10}  {'random (same pool and size)':>28}", file=out)
-    for label, planned, random in rows:
-        print(f"{label:<26}{planned:>10}  {random:>28}", file=out)

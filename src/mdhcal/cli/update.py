@@ -8,9 +8,7 @@ import json
 import sys
 
 from ..calibration.files import check_calibration_set, load_calibration
-from ..calibration.records import Comparison
-from ..report.summary import identifiability_text, outlier_line
-from ..units import MM_PER_M
+from ..report.summary import comparison_line, identifiability_text, outlier_line
 from ..workflow import prepare_set, update
 from ..workflow.updating import largest
 from ._common import LOSSES, METHODS, Progress, add_json, add_limit_margin, note, reading_table, subparser
@@ -92,9 +90,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"drift learnt since the previous calibration (one sigma): {drift or 'none, nothing moved'}", file=text)
     changes = ", ".join(f"{n} {v:+.4g} {units[n]}" for n, v in largest(outcome.changes))
     print(f"largest changes (updated - previous): {changes or 'none'}", file=text)
-    print(_comparison_line(f"the {outcome.n_poses} new poses (the fit)", outcome.on_new), file=text)
+    print(comparison_line(f"the {outcome.n_poses} new poses (the fit)", outcome.on_new), file=text)
     if outcome.on_validation is not None:
-        print(_comparison_line("the validation poses", outcome.on_validation), file=text)
+        print(comparison_line("the validation poses", outcome.on_validation), file=text)
     print(outlier_line(outcome.result), file=text)
     print("wrote: " + ", ".join(str(p) for p in files.values()), file=text)
     if args.json:
@@ -112,11 +110,3 @@ def run(args: argparse.Namespace) -> int:
         json.dump(payload, sys.stdout, indent=2)
         sys.stdout.write("\n")
     return 0
-
-
-def _comparison_line(where: str, comparison: Comparison) -> str:
-    before, after = comparison.previous.total, comparison.updated.total
-    return (
-        f"on {where}: comprehensive RMSE previous {before.rmse * MM_PER_M:.4f} -> "
-        f"updated {after.rmse * MM_PER_M:.4f} mm, max {before.max * MM_PER_M:.4f} -> {after.max * MM_PER_M:.4f} mm"
-    )

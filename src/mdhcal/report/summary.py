@@ -1,5 +1,5 @@
-"""The summary of a calibration in words (mm and deg): what ``mdhcal identify``, ``update``, ``validate`` and
-``demo`` print, so that a script prints the same.
+"""The summary of a calibration in words (mm and deg): what ``mdhcal identify``, ``update``, ``validate``,
+``demo`` and ``plan-poses`` print, so that a script prints the same.
 
 Each function returns text (lines joined with newlines, no final newline) or
 lines; the figures are the result's, converted with :mod:`mdhcal.units` and
@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..analysis.planning import PosePlan
+from ..calibration.records import Comparison
 from ..identification.cross_validation import Candidate, ModelChoice
 from ..identification.metrics import Metrics, format_table6, format_table7
 from ..identification.parameters import COMPLIANCE
@@ -161,6 +163,41 @@ def outlier_line(result: IdentificationResult) -> str:
     )
 
 
+def outliers_comment_line(result: IdentificationResult, outliers: tuple[str, ...]) -> str:
+    """For simulated data: the flagged poses against the ``# outliers`` comment's."""
+    truth = set(outliers)
+    flagged = {pid for pid, _ in result.outliers}
+    found, missed, extra = truth & flagged, sorted(truth - flagged), sorted(flagged - truth)
+    return (
+        f"  the data's '# outliers' comment names {len(truth)}: {len(found)} flagged"
+        + (f", missed {', '.join(missed)}" if missed else "")
+        + (f"; flagged but not in the comment: {', '.join(extra)}" if extra else "")
+    )
+
+
+def comparison_line(where: str, comparison: Comparison) -> str:
+    """The previous against the updated calibration on ``where`` (an update's)."""
+    before, after = comparison.previous.total, comparison.updated.total
+    return (
+        f"on {where}: comprehensive RMSE previous {before.rmse * MM_PER_M:.4f} -> "
+        f"updated {after.rmse * MM_PER_M:.4f} mm, max {before.max * MM_PER_M:.4f} -> {after.max * MM_PER_M:.4f} mm"
+    )
+
+
+def plan_scores_text(plan: PosePlan, random_scores: dict[str, float]) -> str:
+    """The planned poses' scores against a random draw of the same size from the same pool."""
+    rows = [
+        ("D index, log det(J^T J)", f"{plan.log_det:.2f}", f"{random_scores['log_det']:.2f}"),
+        ("O1 index", f"{plan.o1:.4f}", f"{random_scores['o1']:.4f}"),
+        ("condition number", f"{plan.condition_number:.2f}", f"{random_scores['condition_number']:.2f}"),
+        ("predicted RMSE/axis [mm]", f"{plan.predicted_rmse / MM:.5f}", f"{random_scores['predicted_rmse'] / MM:.5f}"),
+        ("least flange dexterity", f"{plan.dexterity:.3f}", f"{random_scores['dexterity']:.3f}"),
+    ]
+    lines = [f"{'':<26}{'planned':>10}  {'random (same pool and size)':>28}"]
+    lines += [f"{label:<26}{planned:>10}  {random:>28}" for label, planned, random in rows]
+    return "\n".join(lines)
+
+
 def metric_tables_text(before: Metrics, after: Metrics, where: str) -> str:
     """The paper's Tables 6 and 7 on ``where`` (Eq. (14)'s improvement)."""
     lines = [f"Table 6. Errors on {where}, before and after calibration", format_table6(before, after)]
@@ -230,6 +267,7 @@ def cross_validation_line(measured_m: float, choice: ModelChoice) -> str:
 
 
 __all__ = [
+    "comparison_line",
     "cross_validation_line",
     "held_explanation",
     "identifiability_text",
@@ -237,7 +275,9 @@ __all__ = [
     "metric_tables_text",
     "model_choice_text",
     "outlier_line",
+    "outliers_comment_line",
     "parameters_text",
+    "plan_scores_text",
     "tracker_to_base_mm_deg",
     "validation_rmse_line",
 ]
