@@ -3,13 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
-import ipaddress
-import signal
 import sys
-import threading
-import time
-from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -20,6 +14,8 @@ from .._runs import read_run_id
 from ..calibration.evaluation import nominal_calibration
 from ..calibration.files import load_calibration
 from ..exceptions import InputError, MdhcalError
+from ..measurements import MeasurementSet
+from ..model.loading import RobotModel
 from ..units import MM
 from ..workflow import SCENE_WRITER as WRITER
 from ..workflow.viewing import ViewOptions, view
@@ -33,8 +29,7 @@ from ._common import (
     reading_table,
     subparser,
 )
-from ._files import resolve_target_offsets
-from ._model import Model, OptionError
+from ._model import OptionError
 from ._outputs import check_output, load_data
 
 if TYPE_CHECKING:
@@ -105,14 +100,9 @@ def run(args: argparse.Namespace) -> int:
         rules = {"mine": lambda p: read_run_id(p) is not None, "what": WRITER, "force": args.force}
         if check_output(args.html, inputs=[args.calibration, args.data], **rules) is None:
             raise MdhcalError("this output cannot go to standard output ('-'): give a file")
-    data, data_text = load_data(args.data, reading_table(table, args)) if args.data else (None, None)
+    data = load_data(args.data, reading_table(table, args))[0] if args.data else None
     if calibration is None:
-        offsets = resolve_target_offsets(args.target_offset_mm, data, data_text)[0] if data else None
-        if data is None and args.target_offset_mm:
-            offsets = np.array(args.target_offset_mm) * MM
-        if offsets is None:
-            offsets = np.zeros((data.n_targets if data else 1, 3))
-        calibration = nominal_calibration(table, offsets)
+        calibration = nominal_calibration(table, _offsets(args.target_offset_mm, data))
     nominal, corrected = _urdfs(args, model)
     options = ViewOptions(args.pose, args.magnify, nominal, corrected, args.base_frame, tuple(args.package_dir))
     try:
@@ -127,7 +117,19 @@ def run(args: argparse.Namespace) -> int:
     return _serve(scene, args.open, args.host)
 
 
-def _urdfs(args: argparse.Namespace, model: Model | None) -> tuple[Path | None, Path | None]:
+def _offsets(option_mm: list | None, data: MeasurementSet | None) -> np.ndarray:
+    """The sphere offsets drawn without a calibration [m], shape (S, 3): --target-offset-mm, the data's, or zero."""
+    if option_mm:
+        if data is not None and len(option_mm) != data.n_targets:
+            reason = f"the data have {data.n_targets} spheres but {len(option_mm)} offsets were given"
+            raise OptionError("--target-offset-mm", reason)
+        return np.array(option_mm, dtype=float) * MM
+    if data is not None and data.target_offsets is not None:
+        return np.asarray(data.target_offsets)
+    return np.zeros((data.n_targets if data else 1, 3))
+
+
+def _urdfs(args: argparse.Namespace, model: RobotModel | None) -> tuple[Path | None, Path | None]:
     """The URDF files drawn: --urdf (or a URDF --model) and corrected.urdf beside --calibration."""
     nominal = args.urdf
     if nominal is None and model is not None and model.source.suffix.lower() == ".urdf" and model.urdf is not None:
@@ -142,56 +144,21 @@ def _urdfs(args: argparse.Namespace, model: Model | None) -> tuple[Path | None, 
 
 
 def _serve(scene: Scene, open_browser: bool, host: str | None) -> int:
-    """The live meshcat viewer until Ctrl-C or SIGTERM; either stops its server."""
-    from ..report.scene import VIEWER_HOST, close_viewer, open_viewer
+    """The live meshcat viewer until Ctrl-C or SIGTERM (:func:`mdhcal.report.serving.serve`)."""
+    from ..report.scene import VIEWER_HOST
+    from ..report.serving import is_loopback, serve
 
     host = VIEWER_HOST if host is None else host
-    if not _is_loopback(host):
+    if not is_loopback(host):
         print(
             f"mdhcal: warning: the viewer listens on {host}, not on this machine only: anyone who can reach it "
             "can open the viewer",
             file=sys.stderr,
             flush=True,
         )
-    with _sigterm_stops():
-        vis = open_viewer(scene, host=host, open_browser=open_browser)
+
+    def ready() -> None:
         print("press Ctrl-C to stop the viewer", file=sys.stderr, flush=True)
-        try:
-            while True:
-                time.sleep(3600)
-        except KeyboardInterrupt:  # Ctrl-C or SIGTERM
-            pass
-        finally:
-            close_viewer(vis)
+
+    serve(scene, host=host, open_browser=open_browser, ready=ready)
     return 0
-
-
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM arrived: handled as Ctrl-C."""
-
-
-@contextlib.contextmanager
-def _sigterm_stops() -> Iterator[None]:
-    """SIGTERM raises :class:`_Terminated` (so ``finally`` blocks run) while inside; the old handler after."""
-    if threading.current_thread() is not threading.main_thread():  # signal handlers live in the main thread
-        yield
-        return
-
-    def terminate(signum: int, frame: object) -> None:
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one would cut the cleanup short
-        raise _Terminated
-
-    previous = signal.signal(signal.SIGTERM, terminate)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
-def _is_loopback(host: str) -> bool:
-    if host == "localhost":
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return False

@@ -8,7 +8,10 @@ report) into the jobs ``mdhcal`` runs, so that a script does with
 
 - :func:`calibrate` (``mdhcal identify``) returns a :class:`CalibrationRun`, whose
   :meth:`~CalibrationRun.save` writes the set of files;
-- :func:`validate` (``mdhcal validate``) returns a :class:`Validation`.
+- :func:`validate` (``mdhcal validate``) returns a :class:`Validation`;
+- :func:`update` (``mdhcal update``) returns an :class:`UpdateRun`, whose
+  :meth:`~UpdateRun.save` writes the set;
+- :func:`demo` (``mdhcal demo``) writes the paper's experiment, simulated, as one set.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from ._inputs import as_calibration
 from .calibrating import LOSSES, METHODS, SELECTIONS, CalibrationOptions, calibrate
 from .commands import WRITER as COMMANDS_WRITER
 from .commands import Commands, CompensateOptions, compensate, is_commands_file, load_targets
+from .demonstration import DemoRun, demo
 from .error_sensitivity import (
     DEFAULT_POSES,
     DEMO_TARGET_OFFSET_MM,
@@ -45,7 +49,8 @@ from .simulating import (
     write_true_errors,
 )
 from .trust import located, needs_tracker_frame, refuse_impossible_points, refuse_untrusted
-from .updating import UpdateOutcome, changes, check_fit, compare, drift, largest, update_report_html
+from .update_run import UpdateOptions, UpdateRun, update, update_report_html
+from .updating import changes, check_fit, compare, drift, largest
 from .validating import ROWS, Validation, select_rows, validate
 from .viewing import WRITER as SCENE_WRITER
 from .viewing import ViewOptions, view
@@ -62,11 +67,14 @@ __all__ = [
     "CalibrationRun",
     "Commands",
     "CompensateOptions",
+    "DemoRun",
     "PlanOptions",
     "PlannedPoses",
     "SensitivityOptions",
     "SimulateOptions",
     "Simulation",
+    "UpdateOptions",
+    "UpdateRun",
     "Validation",
     "ViewOptions",
     "as_calibration",
@@ -75,6 +83,7 @@ __all__ = [
     "choose_parameters",
     "compensate",
     "corrected_urdf_text",
+    "demo",
     "extrapolation_text",
     "load_targets",
     "located",
@@ -90,6 +99,7 @@ __all__ = [
     "sensitivity",
     "sensitivity_report_html",
     "simulate",
+    "update",
     "validate",
     "view",
     "workspace_sensitivity",
@@ -107,7 +117,6 @@ __all__ = [
     "PLANNED_MARK",
     "TRACKER_TILT_DEG",
     "TRACKER_YAW_DEG",
-    "UpdateOutcome",
     "changes",
     "check_fit",
     "compare",
