@@ -19,6 +19,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from ._blocked import normal_equations
 from ._uncertainty import observation_norms
 from .problem import IdentificationProblem
 from .robust import robust_scale
@@ -84,5 +85,6 @@ def sigma_ratio(problem: IdentificationProblem, solution, loss: str) -> float:
     robust loss: the one figure the refusal, the warning and the JSON use."""
     if loss != "linear":
         return robust_scale(observation_norms(problem, solution.values)[problem.visible])
-    r, _ = problem.stacked(solution.values)
-    return float(np.sqrt(r @ r / max(len(r) - len(solution.free), 1))) if len(r) else float("nan")
+    equations = normal_equations(problem, solution.values)  # block by block: O(P^2) memory beyond the data
+    rows = equations.rows
+    return float(np.sqrt(equations.cost / max(rows - len(solution.free), 1))) if rows else float("nan")

@@ -218,8 +218,8 @@ def _package(
     outer = np.outer(std[free], std[free])
     correlation = solution.covariance / np.where(outer > 0, outer, 1.0)
     robot, offsets = problem.model(solution.values)
-    residual_before, _ = problem.evaluate(np.zeros(len(names)))
-    residual_after, _ = problem.evaluate(solution.values)
+    residual_before = problem.residuals(np.zeros(len(names)))
+    residual_after = problem.residuals(solution.values)
     analysis = solution.identifiability
     return IdentificationResult(
         method=method,
@@ -264,11 +264,14 @@ def _package(
 
 def _outliers(problem: IdentificationProblem, x: Array, free: Array, residuals: Array) -> tuple[tuple[str, float], ...]:
     """Flagged poses (:func:`mdhcal.identification.robust.flag_outliers`) with their largest sphere residual [m]."""
-    residual, jac = problem.evaluate(x)
     sigma = problem.sigma[..., None]
+
+    def jacobian(poses: slice) -> Array:  # a block at a time: the whole is (M, S, 3, F), 550 MB at 1M poses
+        return problem.evaluate_poses(x, poses)[1][..., free] / sigma[poses, ..., None]
+
     test = flag_outliers(
-        residual / sigma,
-        jac[..., free] / sigma[..., None],
+        residuals / sigma,
+        jacobian,
         problem.visible,
         problem.prior_precision[np.ix_(free, free)],
     )
@@ -312,3 +315,20 @@ def residuals_in_base(
         payload = getattr(measurements, "payload_kg", None)
         q = q + joint_deflection(robot, *joint_parameters, q, 0.0 if payload is None else payload, payload_com)
     return measured - predict_points(robot, q, offsets)
+
+
+def result_from_solution(
+    problem: IdentificationProblem, solution: Solution, method: str, loss: str
+) -> IdentificationResult:
+    """The :class:`IdentificationResult` of a solved problem: values, std, correlation, residuals, metrics.
+
+    What :func:`identify` returns after its solve; a later stage that runs its own solve
+    (:func:`mdhcal.calibration.update_calibration`) packages it here.
+
+    Args:
+        problem: The problem that was solved (its parameters, model and residuals).
+        solution: The solver's answer for ``problem`` (SI values, covariance, free columns).
+        method: The solver's name, recorded in the result.
+        loss: The loss's name, recorded in the result.
+    """
+    return _package(problem, solution, method, loss)
