@@ -62,6 +62,7 @@ def test_registration_only_and_offsets_are_worse(tiago) -> None:
     assert rmse["registration only"] > rmse["joint offsets"] > rmse["cross-validated MD-H subset"]
 
 
+@pytest.mark.slow  # end to end on real data (TIAGo, --select cv, about 8 s): .ci/run runs it after the README's command
 def test_identify_select_cv_through_the_cli(tiago, tmp_path: Path) -> None:
     """``mdhcal identify --select cv`` on the 11-30 CSV keeps a few gravity columns; scored on marker BL of 11-26."""
     import json

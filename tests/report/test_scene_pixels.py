@@ -104,6 +104,7 @@ def test_tiago_scene_fits_the_window(pages: dict[str, Path], size: tuple[int, in
     assert rows.max() - rows.min() > 0.3 * size[1]  # a robot as tall as a third of the window at least
 
 
+@pytest.mark.slow  # chromium, several screenshots (about 7 s): .ci/run runs it after the README's command
 def test_the_pose_control_moves_the_arms_and_shows_the_pose(tmp_path: Path) -> None:
     scene, parts = kr210_scene(tmp_path)
     page = viz.write_static_html(tmp_path / "kr210.html", scene)

@@ -80,6 +80,7 @@ def cell(tmp_path_factory) -> Path:
     return folder
 
 
+@pytest.mark.slow  # two calibrations, two scenes (about 12 s): .ci/run runs it after the README's command
 def test_compensate_and_view_write_what_the_command_line_writes(cell: Path, tmp_path: Path, monkeypatch) -> None:
     calibration = mdhcal.load_calibration(cell / "calib" / "calibration.yaml")
     robot = mdhcal.model.load_robot()

@@ -99,6 +99,7 @@ def test_the_issue_script_runs_with_import_mdhcal_alone(tracker_csv, tmp_path: P
     assert '<link name="smr"' in (tmp_path / "calib" / "corrected.urdf").read_text(encoding="utf-8")
 
 
+@pytest.mark.slow  # the library's set against the CLI's (--select cv twice, about 7 s): .ci/run runs it
 def test_save_writes_the_files_of_the_command_line(tracker_csv, tmp_path: Path) -> None:
     path, _ = tracker_csv
     robot = mdhcal.load_robot(URDF, base_frame="base_link", tip_frame="flange")
