@@ -166,6 +166,21 @@ def _number_problem(cell: bytes) -> str:
     return f"not a number: {text!r}"
 
 
+def read_csv_file(path: Path, text: str | None = None) -> CsvFile:
+    """:func:`read_csv` of the file ``path``, or of ``text`` (standard input) with ``path`` only naming it.
+
+    Raises:
+        InputError: when the file cannot be read, or as :func:`read_csv`.
+    """
+    if text is not None:
+        return read_csv(text.encode("utf-8"), path)
+    try:
+        content = path.read_bytes()
+    except OSError as err:
+        raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
+    return read_csv(content, path)
+
+
 def read_csv(content: bytes, path: Path | None) -> CsvFile:
     """Cut a CSV file's bytes into its header, comments and data cells (rules in the module docstring).
 

@@ -34,7 +34,7 @@ from ..exceptions import InputError
 from ..model.mdh import MdhTable
 from ..model.rotations import rpy_to_matrix
 from ..units import DEG, MM
-from ._cells import CsvFile, Problems, read_csv
+from ._cells import CsvFile, Problems, read_csv_file
 from ._layout import joint_column
 from ._units import _UNITS
 from .reader import check_payload, pose_id_column
@@ -86,14 +86,7 @@ def load_poses(path: str | Path, table: MdhTable, *, text: str | None = None) ->
         InputError: naming the file, line and column of the first problem.
     """
     path = Path(path)
-    if text is None:
-        try:
-            content = path.read_bytes()
-        except OSError as err:
-            raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
-    else:
-        content = text.encode("utf-8")
-    cells = read_csv(content, path)
+    cells = read_csv_file(path, text)
     header = list(cells.header)
     orientation, joints = _check_header(header, table, path, cells.header_line)
     if not len(cells):

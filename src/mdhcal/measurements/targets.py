@@ -39,7 +39,7 @@ import numpy.typing as npt
 
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
-from ._cells import Problems, read_csv
+from ._cells import Problems, read_csv_file
 from ._joints import read_joints
 from ._layout import check_joint_unit, joint_column
 from ._units import _UNITS
@@ -90,15 +90,7 @@ def load_targets(path: str | Path, table: MdhTable, *, check_limits: bool = True
         InputError: naming the file, line and column of the first problem.
     """
     path = Path(path)
-    if text is None:
-        try:
-            content = path.read_bytes()
-        except OSError as err:
-            raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
-    else:
-        content = text.encode("utf-8")
-    cells = read_csv(content, path)
-    del content
+    cells = read_csv_file(path, text)
     joints = _check_header(list(cells.header), table, path, cells.header_line)
     if not len(cells):
         raise InputError("no data rows after the header", path=path, line=cells.header_line)
