@@ -12,6 +12,7 @@ calibration's URDF is its corrected table, whatever the payload: its
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -19,7 +20,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from .._atomic import staged_file
+from .._output_file import write_output_file
+from .._runs import read_run_id
 from ..exceptions import InputError
 from .calibration import Calibration
 from .files import corrected_urdf_text
@@ -79,8 +81,10 @@ def export_urdf(
     working: npt.ArrayLike | None = None,
     working_source: str = "working configurations",
     nominal_urdf: yourdfpy.URDF | None = None,
-    urdf_text=None,
+    urdf_text: str | None = None,
     run_id: str | None = None,
+    force: bool = False,
+    inputs: Sequence[str | Path | None] = (),
 ) -> RigidEquivalent | None:
     """Write the URDF of ``calibration`` for ``payload_kg`` and ``working`` (:func:`urdf_model_for`) to ``path``.
 
@@ -88,15 +92,35 @@ def export_urdf(
     calibration's ``nominal_urdf`` / ``urdf_text`` and ``run_id`` (those of its
     set), at the recorded payload and region, the text is its ``corrected.urdf``.
 
+    Args:
+        calibration: The calibration.
+        path: The URDF file to write (its folder is created). An existing file is replaced
+            only when mdhcal wrote it (its run comment) or with ``force``; never a link or an input.
+        payload_kg: The payload [kg]; None: the recorded one.
+        working: Joint configurations [rad, m], shape (M, n): the region instead of the recorded one.
+        working_source: How the record names that region (the file).
+        nominal_urdf: The user's URDF the calibration was identified with; None: the generated one.
+        urdf_text: Its text, written corrected instead of a generated URDF.
+        run_id: The run comment of the file (the set's).
+        force: Replace an existing regular file whoever wrote it.
+        inputs: The run's input files, never overwritten.
+
     Returns:
         What the URDF carries (None: a purely geometric calibration's corrected table).
+
+    Raises:
+        InputError: as :func:`urdf_model_for`.
+        OutputError: when ``path`` may not be written or replaced.
     """
     record = urdf_model_for(calibration, payload_kg, working, working_source)
     text = corrected_urdf_text(replace_urdf_model(calibration, record), nominal_urdf, urdf_text, run_id)
-    path = Path(path)
-    with staged_file(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+    write_output_file(path, text, mine=_is_mdhcal_urdf, what="written by mdhcal", force=force, inputs=inputs)
     return record
+
+
+def _is_mdhcal_urdf(path: Path) -> bool:
+    """Whether a URDF carries mdhcal's run comment (a corrected.urdf, an earlier export)."""
+    return read_run_id(path) is not None
 
 
 def replace_urdf_model(calibration: Calibration, record: RigidEquivalent | None) -> Calibration:

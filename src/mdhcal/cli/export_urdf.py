@@ -83,6 +83,8 @@ def run(args: argparse.Namespace) -> int:
         nominal_urdf=model.urdf,
         urdf_text=corrected_urdf_text(model, calibration),
         run_id=run_id,
+        force=args.force,
+        inputs=inputs,
     )
     if record is None:
         print(f"wrote {path}: the corrected geometry (a purely geometric calibration: the URDF is its model)")

@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from .._text import read_text
 from ..exceptions import InputError, ModelError
 from . import _batch_kinematics as batch_kinematics
 from ._urdf_tree import read_urdf_xml
@@ -61,7 +62,7 @@ class Robot:
         path = Path(path)
         if not path.is_file():
             raise InputError("URDF file not found", path=path)
-        return cls.from_urdf_string(path.read_text(encoding="utf-8"), source=str(path))
+        return cls.from_urdf_string(read_text(path), source=str(path))
 
     @classmethod
     def from_urdf_string(cls, xml: str, source: str = "<string>") -> Robot:

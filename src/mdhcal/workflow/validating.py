@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._text import read_text
 from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.urdf_only import evaluate_urdf_only
 from ..exceptions import InputError, OptionsError
@@ -117,4 +118,4 @@ def _urdf_only(data: MeasurementSet, calibration, urdf: str | Path, flange_frame
     path = Path(urdf)
     if not path.is_file():
         raise InputError("URDF file not found", path=path)
-    return evaluate_urdf_only(data, calibration, path.read_text(encoding="utf-8"), flange_frame, str(path))
+    return evaluate_urdf_only(data, calibration, read_text(path), flange_frame, str(path))
