@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +75,8 @@ def test_quaternions_round_trip_with_their_sign() -> None:
         (("x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,qw,qx,qy,qz",), 1, None, "both rpy and quaternion"),
         (("x_mm,y_mm,z_mm", "1,2,3"), 1, None, "no orientation"),
         (("x_mm,y_mm,z_mm,qw,qx,qy,qz", "1,2,3,0.5,0,0,0"), 2, "qw", "has norm 0.5"),
+        (("x_mm,y_mm,z_mm,qw,qx,qy,qz", "1,2,3,0,0,0,0"), 2, "qw", "has norm 0,"),
+        (("x_mm,y_mm,z_mm,qw,qx,qy,qz", "1,2,3,1,0,0,0", "1,2,3,0,1e308,1e308,0"), 3, "qw", "has norm inf"),
         (("x_mm,y_mm,z_mm,qw,qx,qy,qz,speed", "1,2,3,1,0,0,0,9"), 1, "speed", "unknown column"),
         (("x_mm,y_mm,z_mm,qw,qx,qy,qz,q1_deg", "1,2,3,1,0,0,0,9"), 1, "q2_deg", "needs every joint"),
         (
@@ -86,7 +89,8 @@ def test_quaternions_round_trip_with_their_sign() -> None:
 )
 def test_one_error_per_bad_cell(tmp_path: Path, table: MdhTable, lines, line, field, reason) -> None:
     path = write(tmp_path, *lines)
-    with pytest.raises(InputError, match=reason) as caught:
+    with pytest.raises(InputError, match=reason) as caught, warnings.catch_warnings():
+        warnings.simplefilter("error")  # an overflow is no warning line before the error
         load_poses(path, table)
     assert caught.value.path == path and caught.value.line == line and caught.value.field == field
 

@@ -46,6 +46,7 @@ RPY_COLUMNS = ("roll_deg", "pitch_deg", "yaw_deg")
 QUATERNION_COLUMNS = ("qw", "qx", "qy", "qz")
 ORIENTATIONS = {"rpy": RPY_COLUMNS, "quaternion": QUATERNION_COLUMNS}
 QUATERNION_NORM_TOLERANCE = 5e-4  # a quaternion written with 4 decimals is within 1e-4
+IDENTITY_QUATERNION = np.array([1.0, 0.0, 0.0, 0.0])  # (qw, qx, qy, qz)
 
 
 @dataclass(frozen=True, eq=False)
@@ -170,14 +171,18 @@ def _numbers(cells: CsvFile, problems: Problems, names: Sequence[str]) -> Array:
 def _quaternions(cells: CsvFile, problems: Problems) -> Array:
     """Unit quaternions (qw, qx, qy, qz) per row, shape (M, 4); a norm far from 1 is a problem of its row."""
     quaternion = _numbers(cells, problems, QUATERNION_COLUMNS)
-    norm = np.linalg.norm(quaternion, axis=1)
-    bad = np.isfinite(norm) & (np.abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE)
+    with np.errstate(over="ignore"):  # finite cells whose norm overflows: a norm of inf, far from 1
+        norm = np.linalg.norm(quaternion, axis=1)
+    read = np.isfinite(quaternion).all(axis=1)  # a bad cell is its own problem already
+    bad = read & ~(np.abs(norm - 1.0) <= QUATERNION_NORM_TOLERANCE)
     problems.add(
         bad,
         list(cells.header).index("qw"),
         lambda row: f"the quaternion (qw, qx, qy, qz) has norm {norm[row]:.6g}, not 1",
     )
-    return quaternion / np.where(np.isfinite(norm) & (norm > 0), norm, 1.0)[:, None]
+    usable = read & ~bad
+    unit = quaternion / np.where(usable, norm, 1.0)[:, None]
+    return np.where(usable[:, None], unit, IDENTITY_QUATERNION)  # a refused row's stand-in
 
 
 def _guesses(cells: CsvFile, problems: Problems, table: MdhTable, joints: list[tuple[str, str]]) -> Array:
