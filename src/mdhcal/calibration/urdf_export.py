@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import replace
+from numbers import Real
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -53,6 +54,10 @@ def urdf_model_for(
         InputError: for a calibration with deflection or scale whose file records no region
             (written before the record existed) and no ``working``; for a negative payload.
     """
+    if not isinstance(calibration, Calibration):
+        raise InputError(f"expected a Calibration (mdhcal.load_calibration), got {type(calibration).__name__}")
+    if payload_kg is not None and (isinstance(payload_kg, bool) or not isinstance(payload_kg, Real)):
+        raise InputError(f"a payload must be a number of kg, got {payload_kg!r}", field="payload_kg")
     if not calibration.moves_joints:
         return None
     if payload_kg is not None and not (np.isfinite(payload_kg) and payload_kg >= 0.0):

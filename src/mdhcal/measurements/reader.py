@@ -55,6 +55,8 @@ def load_measurements(path: str | Path, robot: RobotModel | MdhTable, *, text: s
             first problem (a target-offset comment whose spheres are not the data's too).
     """
     path = Path(path)
+    if not isinstance(robot, (RobotModel, MdhTable)):
+        raise InputError(f"expected a RobotModel (mdhcal.load_robot) or an MdhTable, got {type(robot).__name__}")
     table = robot if isinstance(robot, MdhTable) else robot.table
     if text is not None:
         data = read_measurements(io.BytesIO(text.encode("utf-8")), table, source=path)

@@ -1,12 +1,17 @@
-"""What the jobs accept: a calibration loaded from its file or the run that just made it; a robot or its table."""
+"""What the jobs accept: a calibration loaded from its file or the run that just made it; a robot or its table;
+measurements and targets already loaded (a path is refused with the loader to call); joint numbers."""
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import fields, replace
+from numbers import Integral
+from pathlib import Path
 from typing import Any, TypeVar
 
 from ..calibration import Calibration
-from ..exceptions import InputError
+from ..exceptions import InputError, OptionsError
+from ..measurements import MeasurementSet, Targets
 from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
 
@@ -42,6 +47,61 @@ def as_table(robot: object) -> MdhTable:
     if isinstance(robot, RobotModel):
         return robot.table
     raise InputError(f"expected a RobotModel (mdhcal.load_robot) or an MdhTable, got {type(robot).__name__}")
+
+
+def as_robot(robot: object) -> RobotModel:
+    """``robot`` when it is a :class:`~mdhcal.model.loading.RobotModel`.
+
+    Raises:
+        InputError: for anything else (a table, a path: load it with :func:`mdhcal.load_robot`).
+    """
+    if isinstance(robot, RobotModel):
+        return robot
+    raise InputError(f"expected a RobotModel (mdhcal.load_robot), got {_kind(robot)}")
+
+
+def as_measurements(data: object) -> MeasurementSet:
+    """``data`` when it is a :class:`~mdhcal.measurements.MeasurementSet`.
+
+    Raises:
+        InputError: for anything else (a path: load it with :func:`mdhcal.load_measurements`).
+    """
+    if isinstance(data, MeasurementSet):
+        return data
+    raise InputError(f"expected a MeasurementSet (mdhcal.load_measurements), got {_kind(data)}")
+
+
+def as_targets(targets: object) -> Targets | MeasurementSet:
+    """``targets`` when it is :class:`~mdhcal.measurements.targets.Targets` (or measurements: their joints).
+
+    Raises:
+        InputError: for anything else (a path: load it with :func:`mdhcal.load_targets`).
+    """
+    if isinstance(targets, (Targets, MeasurementSet)):
+        return targets
+    raise InputError(f"expected Targets (mdhcal.load_targets), got {_kind(targets)}")
+
+
+def joint_numbers(name: str, joints: object) -> tuple[int, ...]:
+    """1-based joint numbers of option ``name``: one integer or a sequence of them, e.g. ``(2, 3)``.
+
+    Raises:
+        OptionsError: on a string (``"2,3"``), a float, a bool or anything not a sequence of integers.
+    """
+    items = (joints,) if isinstance(joints, Integral) and not isinstance(joints, bool) else joints
+    if isinstance(items, (str, bytes)) or not isinstance(items, Iterable):
+        raise OptionsError(name, f"expected 1-based joint numbers such as (2, 3), got {joints!r}")
+    out = tuple(items)
+    if not all(isinstance(j, Integral) and not isinstance(j, bool) for j in out):
+        raise OptionsError(name, f"expected 1-based joint numbers such as (2, 3), got {joints!r}")
+    return tuple(int(j) for j in out)
+
+
+def _kind(value: object) -> str:
+    """How an error names a value of the wrong type: a path by its text, else its type."""
+    if isinstance(value, (str, Path)):
+        return f"the path {str(value)!r} (load the file first)"
+    return type(value).__name__
 
 
 def with_overrides(kind: type[Options], options: Options | None, overrides: dict[str, object]) -> Options:

@@ -31,6 +31,7 @@ from ..identification.result import IdentificationResult, identify
 from ..measurements import MeasurementSet
 from ..model.loading import RobotModel
 from ..model.robot import MdhRobot
+from ._inputs import as_measurements, as_robot, joint_numbers, with_overrides
 from .run import CalibrationRun
 from .selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
 from .trust import refuse_impossible_points, refuse_untrusted
@@ -93,8 +94,8 @@ class CalibrationOptions:
         for name, allowed in (("method", METHODS), ("loss", LOSSES), ("select", (None, *SELECTIONS))):
             if getattr(self, name) not in allowed:
                 raise OptionsError(name, f"{getattr(self, name)!r} is none of {', '.join(map(str, allowed))}")
-        object.__setattr__(self, "compliance", tuple(int(j) for j in self.compliance))
-        object.__setattr__(self, "gravity", tuple(int(j) for j in self.gravity))
+        object.__setattr__(self, "compliance", joint_numbers("compliance", self.compliance))
+        object.__setattr__(self, "gravity", joint_numbers("gravity", self.gravity))
         if self.select is None:
             return
         if self.params is not None:
@@ -130,8 +131,8 @@ def calibrate(
         UntrustedResult: a result that is not trustworthy, unless ``accept_untrusted``.
         MdhcalError: data that cannot be used, an identification that cannot be done.
     """
-    options = options or CalibrationOptions()
-    options = replace(options, **overrides) if overrides else options
+    robot, data = as_robot(robot), as_measurements(data)
+    options = with_overrides(CalibrationOptions, options, overrides)
     if options.frame is not None and options.frame != data.frame:
         data = replace(data, frame=options.frame)
     offsets, source = _target_offsets(options, data)

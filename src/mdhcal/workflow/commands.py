@@ -23,7 +23,7 @@ from ..calibration.payloads import COMPENSATION_COLUMNS, compensation_csv
 from ..calibration.payloads import compensate as _compensate
 from ..measurements.targets import Targets
 from ..measurements.targets import load_targets as _load_targets
-from ._inputs import as_calibration, as_table, with_overrides
+from ._inputs import as_calibration, as_table, as_targets, with_overrides
 
 WRITER = "written by mdhcal compensate"
 
@@ -119,7 +119,7 @@ def compensate(
         options: The bounds; default :class:`CompensateOptions`.
         **overrides: Fields of :class:`CompensateOptions` to replace.
     """
-    calibration = as_calibration(calibration)
+    calibration, targets = as_calibration(calibration), as_targets(targets)
     options = with_overrides(CompensateOptions, options, overrides)
     done = _compensate(
         calibration,

@@ -19,7 +19,7 @@ from ..exceptions import InputError, OptionsError
 from ..identification.metrics import Metrics
 from ..measurements import MeasurementSet
 from ..model.urdf_layout import FLANGE_FRAME
-from ._inputs import as_calibration
+from ._inputs import as_calibration, as_measurements
 
 ROWS = ("auto", "all", "validation", "identification")
 
@@ -98,7 +98,7 @@ def validate(
     Raises:
         InputError: when no row is selected, or the data do not fit the calibration.
     """
-    calibration = as_calibration(calibration)
+    calibration, data = as_calibration(calibration), as_measurements(data)
     selected, which = select_rows(data, rows)
     evaluation = (
         evaluate(selected, calibration) if urdf is None else _urdf_only(selected, calibration, urdf, flange_frame)
@@ -115,6 +115,8 @@ def validate(
 
 def _urdf_only(data: MeasurementSet, calibration, urdf: str | Path, flange_frame: str) -> Evaluation:
     """The evaluation with "after" the URDF file alone (:func:`mdhcal.calibration.urdf_only.evaluate_urdf_only`)."""
+    if not isinstance(urdf, (str, Path)):
+        raise InputError(f"expected the URDF file's path, got {type(urdf).__name__}", field="urdf")
     path = Path(urdf)
     if not path.is_file():
         raise InputError("URDF file not found", path=path)

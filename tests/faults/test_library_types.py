@@ -1,0 +1,63 @@
+"""Class E: the library's jobs given the wrong kind of object (a path where loaded data belong, a table
+where a RobotModel belongs, ``gravity="2,3"``): an MdhcalError that names what was expected, never an
+AttributeError or TypeError from deep inside."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import mdhcal
+from mdhcal.exceptions import InputError, OptionsError
+from mdhcal.workflow.calibrating import CalibrationOptions
+
+
+@pytest.fixture(scope="module")
+def loaded(data: Path, calibrated: Path):
+    robot = mdhcal.load_robot()
+    return robot, mdhcal.load_measurements(data, robot), mdhcal.load_calibration(calibrated / "calibration.yaml")
+
+
+def test_calibrate_refuses_a_table_and_a_path(loaded, data: Path) -> None:
+    robot, measurements, _ = loaded
+    with pytest.raises(InputError, match=r"expected a RobotModel \(mdhcal.load_robot\), got MdhTable"):
+        mdhcal.calibrate(robot.table, measurements)
+    with pytest.raises(InputError, match=r"expected a MeasurementSet \(mdhcal.load_measurements\), got the path"):
+        mdhcal.calibrate(robot, str(data))
+
+
+def test_calibrate_names_an_unknown_option(loaded) -> None:
+    robot, measurements, _ = loaded
+    with pytest.raises(InputError, match="CalibrationOptions has no option gravty"):
+        mdhcal.calibrate(robot, measurements, gravty=(2, 3))
+
+
+@pytest.mark.parametrize("joints", ["2,3", 2.0, [2, "3"], True, None])
+def test_joint_numbers_that_are_not_integers_are_an_options_error(joints) -> None:
+    with pytest.raises(OptionsError, match="option 'gravity': expected 1-based joint numbers"):
+        CalibrationOptions(gravity=joints)
+
+
+def test_joint_numbers_take_one_integer_or_numpy_integers() -> None:
+    assert CalibrationOptions(gravity=2).gravity == (2,)
+    assert CalibrationOptions(compliance=np.array([2, 3])).compliance == (2, 3)
+
+
+def test_loaders_and_jobs_refuse_a_path_for_loaded_data(loaded, data: Path, calibrated: Path) -> None:
+    robot, measurements, calibration = loaded
+    with pytest.raises(InputError, match="expected a RobotModel .* or an MdhTable, got str"):
+        mdhcal.load_measurements(data, "robot.urdf")
+    with pytest.raises(InputError, match="expected a MeasurementSet .*got the path"):
+        mdhcal.validate(calibration, str(data))
+    with pytest.raises(InputError, match="field 'urdf': expected the URDF file's path, got int"):
+        mdhcal.validate(calibration, measurements, urdf=5)
+    with pytest.raises(InputError, match=r"expected Targets \(mdhcal.load_targets\), got the path"):
+        mdhcal.compensate(calibration, str(data))
+    target = calibrated.parent / "never.urdf"
+    with pytest.raises(InputError, match=r"expected a Calibration \(mdhcal.load_calibration\), got str"):
+        mdhcal.export_urdf(str(calibrated / "calibration.yaml"), target)
+    with pytest.raises(InputError, match="field 'payload_kg': a payload must be a number of kg, got '5'"):
+        mdhcal.export_urdf(calibration, target, payload_kg="5")
+    assert not target.exists()
