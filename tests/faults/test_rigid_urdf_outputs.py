@@ -3,6 +3,7 @@ export_urdf): a UTF-16 URDF, a foreign or missing target, each one clear error l
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -75,3 +76,34 @@ def test_export_urdf_force_still_replaces_a_foreign_file(loaded: Path) -> None:
     code, _, err = run("export-urdf", "--calibration", calibration, "-o", target, "--force")
     assert code == 0, err
     assert target.read_bytes() == (loaded / "calib" / "corrected.urdf").read_bytes()
+
+
+EDITS = [
+    (r"  payload_kg: [0-9.]+\n", "  payload_kg: -3\n", "urdf_only.payload_kg", "finite number >= 0"),
+    (r"  rmse_mm: [0-9.e-]+\n", "  rmse_mm: .nan\n", "urdf_only.rmse_mm", "finite number >= 0"),
+    (r"  model: rigid equivalent\n", "  model: magic\n", "urdf_only.model", "model must be one of"),
+    (r"    sample: \d+\n", "    sample: 0\n", "urdf_only.region.sample", "from 1 to 100000, got 0"),
+    (r"    sample: \d+\n", "    sample: 100000000000\n", "urdf_only.region.sample", "from 1 to 100000"),
+    (r"    sample: \d+\n", "    sample: 2000.5\n", "urdf_only.region.sample", "whole number"),
+    (r"    joint_units: \[deg, ", "    joint_units: [mm, ", "urdf_only.region.joint_units", "mm for a prismatic"),
+    (r"    joint_max: \[[-0-9.e]+, ", "    joint_max: [-500, ", "urdf_only.region", "joint_max is below joint_min"),
+    (r"    joint_min: \[[-0-9.e]+, ", "    joint_min: [", "urdf_only.region.joint_min", "expected 6 numbers"),
+]
+
+
+@pytest.mark.parametrize(("pattern", "new", "field", "reason"), EDITS)
+def test_a_hand_edited_urdf_only_block_is_one_error_line(
+    tmp_path: Path, loaded: Path, pattern, new, field, reason
+) -> None:
+    folder = tmp_path
+    text = (loaded / "calib" / "calibration.yaml").read_text(encoding="utf-8")
+    block = text.index("\nurdf_only:\n")
+    match = re.compile(pattern).search(text, block)
+    assert match is not None, pattern
+    edited = folder / "calibration.yaml"
+    edited.write_text(text[: match.start()] + new + text[match.end() :], encoding="utf-8")
+    line = text.count("\n", 0, match.start()) + 1
+    target = folder / "robot_210kg.urdf"
+    code, out, err = run("export-urdf", "--calibration", edited, "--payload-kg", 210, "-o", target)
+    assert code == 1 and out == "" and not target.exists()
+    one_error_line(err, f"{edited}, line {line}, field '{field}'", reason)

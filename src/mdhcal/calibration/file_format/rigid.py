@@ -19,6 +19,7 @@ from ...units import DEG_PER_RAD, MM_PER_M
 from ..rigid_record import SAG_NOTE, URDF_MODELS, JointRegion, RigidEquivalent
 
 KEY = "urdf_only"
+MAX_SAMPLE = 100_000  # configurations of a region's sample a file may ask for (the default is 2000)
 
 
 def _joint_factors(table: MdhTable) -> np.ndarray:
@@ -85,7 +86,7 @@ def read_urdf_only(data: dict, table: MdhTable) -> RigidEquivalent:
         None if block.get("validation_rmse_mm") is None else _number(block, "validation_rmse_mm", where) / MM_PER_M,
         model,
         str(block.get("reason") or ""),
-        int(_number(block["region"], "sample", where)),
+        _sample(block["region"], where),
     )
 
 
@@ -104,9 +105,29 @@ def _region(block: dict, table: MdhTable, where: int | None) -> JointRegion:
                 f"{KEY}.region.{key}",
             )
         bounds.append(np.array(row, dtype=float) / factors)
+    units = region.get("joint_units")
+    expected = ["mm" if link.is_prismatic else "deg" for link in table.links]
+    if units is not None and units != expected:
+        raise _entry_error(
+            f"expected {expected} (mm for a prismatic joint, deg for a revolute one), got {units!r}",
+            line_of(region, "joint_units") or where,
+            f"{KEY}.region.joint_units",
+        )
     if np.any(bounds[1] < bounds[0]):
         raise _entry_error("joint_max is below joint_min", line_of(region, "joint_max") or where, f"{KEY}.region")
     return JointRegion(bounds[0], bounds[1], str(region.get("source") or ""))
+
+
+def _sample(region: dict, where: int | None) -> int:
+    """The region's sample size: an integer from 1 to :data:`MAX_SAMPLE`."""
+    value = region.get("sample")
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_SAMPLE:
+        raise _entry_error(
+            f"expected a whole number of configurations from 1 to {MAX_SAMPLE}, got {value!r}",
+            line_of(region, "sample") or where,
+            f"{KEY}.region.sample",
+        )
+    return value
 
 
 def _number(block: dict, key: str, where: int | None) -> float:
