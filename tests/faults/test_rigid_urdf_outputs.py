@@ -107,3 +107,15 @@ def test_a_hand_edited_urdf_only_block_is_one_error_line(
     code, out, err = run("export-urdf", "--calibration", edited, "--payload-kg", 210, "-o", target)
     assert code == 1 and out == "" and not target.exists()
     one_error_line(err, f"{edited}, line {line}, field '{field}'", reason)
+
+
+def test_urdf_only_with_another_urdf_says_so(loaded: Path) -> None:
+    calibration = loaded / "calib" / "calibration.yaml"
+    data = loaded / "data.csv"
+    shipped = Path(mdhcal.__file__).parent / "data" / "kr210_r2700.urdf"
+    code, out, err = run("validate", "--calibration", calibration, "--data", data, "--urdf-only", shipped)
+    assert code == 0 and "Comprehensive RMSE" in out
+    note = f"mdhcal: note: {shipped} is not this calibration's URDF (another run's, or not mdhcal's): scored as given"
+    assert err.strip() == note
+    code, _, err = run("validate", "--calibration", calibration, "--data", data, "--urdf-only")
+    assert code == 0 and err == ""

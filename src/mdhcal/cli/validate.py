@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from .._runs import read_run_id
 from ..calibration.files import check_calibration_set, load_calibration
 from ..workflow import validate
 from ._common import add_limit_margin, note, reading_table, subparser
@@ -53,12 +54,14 @@ def add(sub, common) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    check_calibration_set(args.calibration)
+    run_id = check_calibration_set(args.calibration)
     calibration = load_calibration(args.calibration)
     warn_untrusted_calibration(calibration, args.calibration)
     data, _ = load_data(args.data, reading_table(calibration.nominal_table, args))
     urdf = _urdf_path(args) if args.urdf_only else None
     check = validate(calibration, data, rows=args.rows, urdf=urdf, flange_frame=args.flange_frame)
+    if urdf is not None and read_run_id(urdf) != run_id:
+        note(f"{urdf} is not this calibration's URDF (another run's, or not mdhcal's): scored as given")
     which = check.rows
     where = f"the {check.n_poses} {'' if which == 'all' else which + ' '}poses of {Path(shown(args.data)).name}"
     if args.json:
