@@ -74,6 +74,9 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("--targets", "give --targets (joint targets) or --poses (TCP poses), one of them")
     if args.poses is not None:
         return run_poses(args, is_commands_file)
+    for flag, given in (("--work", args.work is not None), ("--tool", args.tool is not None), ("--path", args.path)):
+        if given:  # joint targets have no work frame, TCP or path: the option would be ignored unsaid
+            raise OptionError(flag, "goes with --poses (TCP poses), not with --targets (joint targets)")
     rules = {"mine": is_commands_file, "what": WRITER, "force": args.force, "inputs": [args.targets, args.calibration]}
     check_output(args.output, **rules)  # before the work
     check_calibration_set(args.calibration)
