@@ -61,3 +61,17 @@ def test_loaders_and_jobs_refuse_a_path_for_loaded_data(loaded, data: Path, cali
     with pytest.raises(InputError, match="field 'payload_kg': a payload must be a number of kg, got '5'"):
         mdhcal.export_urdf(calibration, target, payload_kg="5")
     assert not target.exists()
+
+
+def test_view_refuses_a_path_for_its_data(loaded, data: Path) -> None:
+    _, _, calibration = loaded
+    with pytest.raises(InputError, match="expected a MeasurementSet .*got the path"):
+        mdhcal.view(calibration, str(data))
+
+
+@pytest.mark.parametrize("n_poses", ["x", -3, 0, 2.5, True])
+def test_simulate_and_plan_need_a_whole_number_of_poses(loaded, n_poses) -> None:
+    robot = loaded[0]
+    for job in (mdhcal.simulate, mdhcal.plan_poses):
+        with pytest.raises(OptionsError, match=r"option 'n_poses': expected a whole number of poses >= 1"):
+            job(robot, n_poses)

@@ -97,6 +97,17 @@ def joint_numbers(name: str, joints: object) -> tuple[int, ...]:
     return tuple(int(j) for j in out)
 
 
+def pose_count(n_poses: object) -> int:
+    """``n_poses`` when it is a whole number >= 1.
+
+    Raises:
+        OptionsError: on anything else (field ``n_poses``).
+    """
+    if isinstance(n_poses, bool) or not isinstance(n_poses, Integral) or n_poses < 1:
+        raise OptionsError("n_poses", f"expected a whole number of poses >= 1, got {n_poses!r}")
+    return int(n_poses)
+
+
 def _kind(value: object) -> str:
     """How an error names a value of the wrong type: a path by its text, else its type."""
     if isinstance(value, (str, Path)):

@@ -28,7 +28,7 @@ from ..measurements.targets import targets_csv
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..units import DEG_PER_RAD, MM_PER_M
-from ._inputs import as_table, with_overrides
+from ._inputs import as_table, pose_count, with_overrides
 from .error_sensitivity import DEFAULT_TARGET_OFFSET, sample_workspace
 
 Array = npt.NDArray[np.float64]
@@ -159,7 +159,7 @@ def plan_poses(
         PoolTooSmall: when fewer candidates than ``n_poses`` pass the constraints.
         MdhcalError: when the poses cannot be planned.
     """
-    table = as_table(robot)
+    table, n_poses = as_table(robot), pose_count(n_poses)
     options = _resolved(with_overrides(PlanOptions, options, overrides), n_poses)
     offsets = np.asarray(options.target_offsets, dtype=float).reshape(-1, 3)
     rng_pool, rng_plan, rng_random, rng_working = np.random.default_rng(options.seed).spawn(4)

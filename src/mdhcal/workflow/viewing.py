@@ -24,7 +24,7 @@ from ..exceptions import InputError
 from ..measurements import MeasurementSet
 from ..model.loading import RobotModel
 from ..report.calibration_scene import SceneSource, make_scene, scene_source, write_scene_html
-from ._inputs import as_calibration, with_overrides
+from ._inputs import as_calibration, as_measurements, with_overrides
 
 if TYPE_CHECKING:
     from ..report.scene import Scene
@@ -89,6 +89,7 @@ def view(
     """
     model = _own_urdf_model(calibration)
     calibration = as_calibration(calibration)
+    data = None if data is None else as_measurements(data)
     options = with_overrides(ViewOptions, options, overrides)
     inputs = () if data is None or not Path(data.source).is_file() else (data.source,)
     path = None
