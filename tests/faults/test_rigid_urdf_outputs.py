@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 import pytest
+import yaml
 
 import mdhcal
 from mdhcal.exceptions import InputError, OutputError
@@ -119,3 +120,11 @@ def test_urdf_only_with_another_urdf_says_so(loaded: Path) -> None:
     assert err.strip() == note
     code, _, err = run("validate", "--calibration", calibration, "--data", data, "--urdf-only")
     assert code == 0 and err == ""
+
+
+def test_the_urdf_comment_names_the_payload_of_its_validation_figure(loaded: Path) -> None:
+    record = yaml.safe_load((loaded / "calib" / "calibration.yaml").read_text(encoding="utf-8"))["urdf_only"]
+    assert record["validation_rmse_mm"] is not None
+    comment = (loaded / "calib" / "corrected.urdf").read_text(encoding="utf-8").splitlines()[2]
+    figure = f"{record['validation_rmse_mm']:.3f} mm on the validation rows at {record['payload_kg']:g} kg"
+    assert figure in comment, comment

@@ -118,7 +118,9 @@ def rigid_description(record: RigidEquivalent) -> str:
         else f"the {record.n_sample} {record.region.source}"
     )
     measured = (
-        "" if record.validation_rmse is None else f", {record.validation_rmse * MM_PER_M:.3f} mm on the validation rows"
+        ""
+        if record.validation_rmse is None
+        else f", {record.validation_rmse * MM_PER_M:.3f} mm on the validation rows at {record.payload_kg:g} kg"
     )
     return (
         f"{what}, at payload {record.payload_kg:g} kg over {sample}: {record.rmse * MM_PER_M:.3f} mm RMSE against the "
