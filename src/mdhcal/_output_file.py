@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 from ._atomic import clean_file_leftovers, staged_file
-from .exceptions import OutputError
+from .exceptions import MdhcalError, OutputError
 
 
 class ForeignFile(OutputError):
@@ -56,8 +56,11 @@ def check_output_file(
         inputs: The run's input files (never overwritten).
 
     Raises:
+        MdhcalError: an empty name.
         OutputError: when the file may not be replaced (:class:`ForeignFile` when only ``force`` would do).
     """
+    if not str(path).strip():  # Path("") is the current folder: refused below as "." with no word of why
+        raise MdhcalError("the output file name is empty (give a file)")
     path = Path(path)
     guard_outputs([path], [Path(p) for p in inputs if p is not None])
     try:

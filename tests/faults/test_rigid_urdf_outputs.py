@@ -128,3 +128,11 @@ def test_the_urdf_comment_names_the_payload_of_its_validation_figure(loaded: Pat
     comment = (loaded / "calib" / "corrected.urdf").read_text(encoding="utf-8").splitlines()[2]
     figure = f"{record['validation_rmse_mm']:.3f} mm on the validation rows at {record['payload_kg']:g} kg"
     assert figure in comment, comment
+
+
+@pytest.mark.parametrize("command", [("export-urdf", "--calibration", "CAL"), ("simulate", "--poses", "3")])
+def test_an_empty_output_name_is_one_error_line(loaded: Path, command) -> None:
+    argv = [str(loaded / "calib" / "calibration.yaml") if a == "CAL" else a for a in command]
+    code, out, err = run(*argv, "-o", "")
+    assert code == 1 and out == ""
+    one_error_line(err, "the output file name is empty (give a file)")
