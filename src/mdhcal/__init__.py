@@ -22,7 +22,7 @@ from .measurements import MeasurementSet, load_measurements, save_measurements
 from .identification import IdentificationResult, ParameterSet, build_identification_problem, compute_metrics, identify
 from .calibration import Calibration, corrected_joint_commands, evaluate, export_calibration, load_calibration
 from .calibration import export_urdf, update_calibration
-from .workflow import CalibrationOptions, calibrate, validate
+from .workflow import CalibrationOptions, CalibrationRun, calibrate, validate
 
 # the jobs: compensate, view, plan, simulate, update, demo (their options: mdhcal.workflow)
 from .workflow import (
@@ -49,6 +49,7 @@ __all__ = [
     # the stages
     "Calibration",
     "CalibrationOptions",
+    "CalibrationRun",
     "CompensationError",
     "IdentificationError",
     "IdentificationResult",
