@@ -32,7 +32,7 @@ def _line(path: Path, fragment: str) -> int:
         ("mass_kg: 320.0", "mass_kg: -3", "mass_kg", "must be positive"),
         ("[20.3, 20.3, 14.4,", "[-20.3, 20.3, 14.4,", "inertia_kg_m2", "must not be negative"),
         ("[20.3, 20.3, 14.4,", "[1.0, 1.0, 14.4,", "inertia_kg_m2", "at most the sum of the other two"),
-        ("[20.3, 20.3, 14.4,", "[.nan, 20.3, 14.4,", "inertia_kg_m2", ""),
+        ("[20.3, 20.3, 14.4,", "[.nan, 20.3, 14.4,", "inertia_kg_m2", "expected a list of 6 finite numbers"),
     ],
 )
 def test_an_impossible_mass_or_inertia_is_refused_with_its_line(tmp_path, old, new, field, reason) -> None:
