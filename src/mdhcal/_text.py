@@ -17,12 +17,22 @@ def read_text(path: str | Path, *, encoding: str = "utf-8") -> str:
     Raises:
         InputError: when the file cannot be read or is not UTF-8 text (binary, UTF-16, Latin-1, ...).
     """
+    return decode_text(read_bytes(path), path, encoding=encoding)
+
+
+def read_bytes(path: str | Path) -> bytes:
+    """The bytes of the file ``path``.
+
+    Raises:
+        InputError: when it cannot be read; a folder is named as one (the file inside it is meant).
+    """
     path = Path(path)
+    if path.is_dir():
+        raise InputError("is a folder, not a file: give the file inside it", path=path)
     try:
-        data = path.read_bytes()
+        return path.read_bytes()
     except OSError as err:
         raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
-    return decode_text(data, path, encoding=encoding)
 
 
 def decode_text(data: bytes, path: str | Path | None, *, encoding: str = "utf-8") -> str:

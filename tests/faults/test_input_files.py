@@ -90,3 +90,27 @@ def test_a_good_calibration_still_validates(calibrated: Path, data: Path) -> Non
     code, out, err = run("validate", "--calibration", calibrated / "calibration.yaml", "--data", data, "--json")
     assert code == 0, err
     assert json.loads(out)["after"]["rmse_mm"] < 0.05
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("export-urdf", "--calibration", "{folder}", "-o", "{tmp}/x.urdf"),
+        ("validate", "--calibration", "{folder}", "--data", "{folder}"),
+        ("identify", "--data", "{folder}", "--out", "{tmp}/out"),
+        ("compensate", "--calibration", "{folder}", "--targets", "{folder}", "-o", "{tmp}/c.csv"),
+        ("identify", "--model", "{folder}/x.mdh.yaml", "--data", "{folder}", "--out", "{tmp}/out"),
+    ],
+    ids=["export-urdf", "validate", "identify", "compensate", "model"],
+)
+def test_a_folder_given_for_a_file_is_named_as_a_folder(tmp_path, argv) -> None:
+    """`--calibration calib` (the folder identify writes) says it is a folder, not 'Is a directory'."""
+    folder = tmp_path / "calib"
+    folder.mkdir()
+    (folder / "x.mdh.yaml").mkdir()  # a folder with a model file's name
+    before = snapshot(tmp_path)
+    code, _, err = run(*(a.format(folder=folder, tmp=tmp_path) for a in argv))
+    assert code == 1, err
+    line = one_error_line(err, "is a folder, not a file")
+    assert "Is a directory" not in line
+    assert snapshot(tmp_path) == before

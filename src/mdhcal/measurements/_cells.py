@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from .._text import decode_text
+from .._text import decode_text, read_bytes
 from ..exceptions import InputError
 
 Array = npt.NDArray[np.float64]
@@ -174,11 +174,7 @@ def read_csv_file(path: Path, text: str | None = None) -> CsvFile:
     """
     if text is not None:
         return read_csv(text.encode("utf-8"), path)
-    try:
-        content = path.read_bytes()
-    except OSError as err:
-        raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
-    return read_csv(content, path)
+    return read_csv(read_bytes(path), path)
 
 
 def read_csv(content: bytes, path: Path | None) -> CsvFile:

@@ -15,6 +15,7 @@ from typing import BinaryIO
 import numpy as np
 import numpy.typing as npt
 
+from .._text import read_bytes
 from ..exceptions import InputError
 from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
@@ -62,12 +63,7 @@ def load_measurements(path: str | Path, robot: RobotModel | MdhTable, *, text: s
         data = read_measurements(io.BytesIO(text.encode("utf-8")), table, source=path)
         sha256 = hashlib.sha256(text.encode("utf-8")).hexdigest()
     else:
-        try:
-            stream = path.open("rb")
-        except OSError as err:
-            raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
-        with stream:
-            data, sha256 = read_measurements(stream, table, source=path), None
+        data, sha256 = read_measurements(io.BytesIO(read_bytes(path)), table, source=path), None
     return _with_comments(data, path, text, sha256)
 
 

@@ -106,6 +106,8 @@ def load_urdf_chain(path: str | Path, base_frame: str, tip_frame: str) -> RobotM
         InputError: on a missing or unreadable URDF or unknown frames.
     """
     path = Path(path)
+    if path.is_dir():
+        raise InputError("is a folder, not a file: give the URDF file inside it", path=path)
     if not path.is_file():
         raise InputError("URDF file not found", path=path)
     try:
@@ -134,6 +136,8 @@ def load_model(path: str | Path | None) -> RobotModel:
     if path is None:
         return RobotModel(load_mdh_yaml(default_model_path()), default_model_path())
     path = Path(path)
+    if path.is_dir():
+        raise InputError("is a folder, not a file: give the model file inside it", path=path)
     if not path.is_file():
         raise InputError("model file not found", path=path)
     suffix = path.suffix.lower()
