@@ -2,7 +2,7 @@
 
 :func:`identify` solves the problem, then packages the numbers as an
 :class:`IdentificationResult`. Its mm/deg JSON form belongs to the command
-line (``mdhcal.cli._json``); the accuracy it predicts on other poses to the
+line (``identify --json``); the accuracy it predicts on other poses to the
 calibration stage (:func:`mdhcal.calibration.prediction.predicted_rmse`).
 """
 
