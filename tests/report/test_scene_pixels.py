@@ -74,19 +74,26 @@ def _check(rgb: np.ndarray, min_arm_fraction: float) -> dict:
 
 
 @pytest.fixture(scope="module")
-def pages(tmp_path_factory) -> dict[str, Path]:
+def kr210_page(tmp_path_factory) -> Path:
     work = tmp_path_factory.mktemp("scene-pixels")
     kr210, _ = kr210_scene(work, magnify=1.0)
-    tiago, _ = tiago_scene(tmp_path_factory.mktemp("tiago"))
-    return {
-        "kr210": viz.write_static_html(work / "kr210.html", kr210),
-        "tiago": viz.write_static_html(work / "tiago.html", tiago),
-    }
+    return viz.write_static_html(work / "kr210.html", kr210)
 
 
-@pytest.mark.parametrize("size", SIZES, ids=lambda s: f"{s[0]}x{s[1]}")
-def test_kr210_scene_fits_the_window(pages: dict[str, Path], size: tuple[int, int], tmp_path: Path) -> None:
-    rgb = screenshot(pages["kr210"], *size, tmp_path)
+@pytest.fixture(scope="module")
+def tiago_page(tmp_path_factory) -> Path:
+    work = tmp_path_factory.mktemp("tiago")
+    tiago, _ = tiago_scene(work)
+    return viz.write_static_html(work / "tiago.html", tiago)
+
+
+# 800x600 in the README's command; 600x900 (the same page, narrow) is slow: .ci/run runs it after
+KR210_SIZES = (SIZES[0], pytest.param(SIZES[1], marks=pytest.mark.slow))
+
+
+@pytest.mark.parametrize("size", KR210_SIZES, ids=lambda s: f"{s[0]}x{s[1]}")
+def test_kr210_scene_fits_the_window(kr210_page: Path, size: tuple[int, int], tmp_path: Path) -> None:
+    rgb = screenshot(kr210_page, *size, tmp_path)
     found = _check(rgb, min_arm_fraction=0.004)
     # the nominal ghost, translucent blue, shows where the two arms differ (5 mm, 1 deg errors)
     blue = (rgb[..., 2] > 200) & (rgb[..., 2] - rgb[..., 0] > 70) & (rgb[..., 1] > 120)
@@ -97,8 +104,8 @@ def test_kr210_scene_fits_the_window(pages: dict[str, Path], size: tuple[int, in
 
 @pytest.mark.slow  # over 10 s (chromium on TIAGo's meshes): .ci/run runs it after the README's command
 @pytest.mark.parametrize("size", SIZES, ids=lambda s: f"{s[0]}x{s[1]}")
-def test_tiago_scene_fits_the_window(pages: dict[str, Path], size: tuple[int, int], tmp_path: Path) -> None:
-    rgb = screenshot(pages["tiago"], *size, tmp_path, budget_ms=8000)
+def test_tiago_scene_fits_the_window(tiago_page: Path, size: tuple[int, int], tmp_path: Path) -> None:
+    rgb = screenshot(tiago_page, *size, tmp_path, budget_ms=8000)
     found = _check(rgb, min_arm_fraction=0.03)  # TIAGo's meshes: base, torso, head, arm
     rows, cols = np.nonzero(found["orange"])
     assert rows.max() - rows.min() > 0.3 * size[1]  # a robot as tall as a third of the window at least
