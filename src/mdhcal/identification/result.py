@@ -51,7 +51,7 @@ class IdentificationResult:
         history: One record per iteration.
         converged: Whether the solver met its tolerance.
         stop_reason: Why the solver stopped (``StopReason.CONVERGED`` exactly when ``converged``).
-        variance_factor: |r_w|^2 / (K - F); near 1 when sigma is right.
+        variance_factor: ``|r_w|^2 / (K - F)``; near 1 when sigma is right.
         nominal_table, corrected_table: Before and after.
         target_offsets: Sphere positions in the flange [m], shape (S, 3).
         residuals_before, residuals_after: measured - model [m], shape (M, S, 3).
