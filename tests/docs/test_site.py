@@ -42,7 +42,8 @@ function shown(selector) {
   var e = document.querySelector(selector);
   if (!e) { return 0; }
   var r = e.getBoundingClientRect(), s = getComputedStyle(e);
-  return (s.display !== "none" && s.visibility !== "hidden" && r.width > 0 && r.height > 0 && r.right > 0) ? r.width : 0;
+  var visible = s.display !== "none" && s.visibility !== "hidden" && r.height > 0 && r.right > 0;
+  return visible ? r.width : 0;
 }
 var links = Array.from(document.querySelectorAll(".sidebar-tree a")).map(function (a) { return a.textContent.trim(); });
 return {scrollWidth: d.scrollWidth, clientWidth: d.clientWidth, widest: widest, widestName: name,
