@@ -30,6 +30,7 @@ from .error_sensitivity import (
     sensitivity_report_html,
     workspace_sensitivity,
 )
+from .example import EXAMPLE_FILES, ExampleFile, write_example
 from .planning import CRITERIA, PLANNED_MARK, PlannedPoses, PlanOptions, is_plan_file, plan_poses
 from .reports import report_source, write_identification_report
 from .run import OUTPUT_NAMES, CalibrationRun, corrected_urdf_text
@@ -68,6 +69,8 @@ __all__ = [
     "Commands",
     "CompensateOptions",
     "DemoRun",
+    "EXAMPLE_FILES",
+    "ExampleFile",
     "PlanOptions",
     "PlannedPoses",
     "SensitivityOptions",
@@ -128,4 +131,5 @@ __all__ = [
     "tracker_pose",
     "update_report_html",
     "write_true_errors",
+    "write_example",
 ]

@@ -1,0 +1,87 @@
+"""``mdhcal example``: the files the documentation's sessions use, written into a folder.
+
+After ``pip install mdhcal`` there is no checkout, so the shipped arm, a model file
+with a controller map and a real measurement set (the TIAGo arm's public
+motion-capture data) come from the package itself. A file that exists already is
+left alone when it holds the same bytes, and refused otherwise: the example never
+replaces a file.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from .._output_file import make_output_dir, staged_output_file
+from ..exceptions import OutputError
+from ..resources import DATA_DIR
+
+EXAMPLES_DIR = DATA_DIR / "examples"
+
+# (file name, where it comes from in the package, what it is)
+EXAMPLE_FILES: tuple[tuple[str, Path, str], ...] = (
+    ("kr210_r2700.urdf", DATA_DIR / "kr210_r2700.urdf", "the shipped heavy-load arm's URDF"),
+    ("kr210_r2700.mdh.yaml", DATA_DIR / "kr210_r2700.mdh.yaml", "its MD-H table (mm, deg)"),
+    (
+        "kr210_r2700_controller.mdh.yaml",
+        EXAMPLES_DIR / "kr210_r2700_controller.mdh.yaml",
+        "the same arm with a controller map (joint 3 counted from joint 2)",
+    ),
+    ("tiago_48_schunk.urdf", EXAMPLES_DIR / "tiago_48_schunk.urdf", "the TIAGo robot's URDF"),
+    (
+        "tiago_2021-11-30.csv",
+        EXAMPLES_DIR / "tiago_2021-11-30.csv",
+        "real motion-capture data of the TIAGo arm, 37 poses, 4 markers",
+    ),
+    ("tiago_2021-11-26.csv", EXAMPLES_DIR / "tiago_2021-11-26.csv", "the same arm on another day, 62 poses"),
+    ("tiago_2021-11-26_BL.csv", EXAMPLES_DIR / "tiago_2021-11-26_BL.csv", "that day's marker BL alone"),
+)
+
+
+@dataclass(frozen=True)
+class ExampleFile:
+    """One example file: where it is, what it is, and whether this call wrote it (else it was there)."""
+
+    path: Path
+    what: str
+    written: bool
+
+
+def write_example(folder: str | Path) -> list[ExampleFile]:
+    """Write the example files into ``folder`` (created if needed).
+
+    Args:
+        folder: The folder to write into.
+
+    Returns:
+        The files, in the order of :data:`EXAMPLE_FILES`.
+
+    Raises:
+        OutputError: a file of the same name with other content (nothing is written
+            then), a link, or a folder that cannot be created.
+    """
+    folder = Path(folder)
+    if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
+        raise OutputError("is not a folder (the example writes its files into a folder)", path=folder)
+    planned = []
+    for name, source, what in EXAMPLE_FILES:
+        target, content = folder / name, source.read_bytes()
+        if target.is_symlink() or (target.exists() and not target.is_file()):
+            raise OutputError("exists and is not a regular file; the example never replaces it", path=target)
+        same = target.is_file() and target.read_bytes() == content
+        if target.exists() and not same:
+            raise OutputError(
+                f"exists with other content than mdhcal's {name}; the example never replaces a file "
+                "(choose an empty folder)",
+                path=target,
+            )
+        planned.append((target, content, what, not same))
+    make_output_dir(folder)
+    for target, content, _, write in planned:
+        if write:
+            with staged_output_file(target) as tmp:
+                tmp.write_bytes(content)
+    return [ExampleFile(target, what, write) for target, _, what, write in planned]
+
+
+__all__ = ["EXAMPLE_FILES", "ExampleFile", "write_example"]
