@@ -35,6 +35,16 @@ EXAMPLE_FILES: tuple[tuple[str, Path, str], ...] = (
     ),
     ("tiago_2021-11-26.csv", EXAMPLES_DIR / "tiago_2021-11-26.csv", "the same arm on another day, 62 poses"),
     ("tiago_2021-11-26_BL.csv", EXAMPLES_DIR / "tiago_2021-11-26_BL.csv", "that day's marker BL alone"),
+    (
+        "targets_payload.csv",
+        EXAMPLES_DIR / "targets_payload.csv",
+        "joint targets of the shipped arm at 0 and 210 kg (mdhcal compensate --targets)",
+    ),
+    (
+        "program_tcp.csv",
+        EXAMPLES_DIR / "program_tcp.csv",
+        "TCP poses of the shipped arm, one out of reach (mdhcal compensate --poses)",
+    ),
 )
 
 
