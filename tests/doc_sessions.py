@@ -10,7 +10,8 @@ session, that block is what the snippet prints. ```` ```bash ```` blocks are ins
 In the printed lines:
 - a line ``...`` stands for any number of lines (none included);
 - a line ending in `` ...`` matches any line that starts with the text before it;
-- a number written ``~13.1`` depends on the machine (a time, a rate): any number matches.
+- a number written ``~13.1`` depends on the machine (a time, a rate, a round-off residual such as
+  ``~5.0e-09``): any number matches.
 Every page runs in one empty folder, its blocks in order, so a later block uses the files
 an earlier one wrote.
 """
@@ -28,7 +29,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = (ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")))
 _FENCE = re.compile(r"^```(\w*)\s*$")
-_MACHINE_NUMBER = re.compile(r"~[-+]?\d+(?:\.\d+)?")
+_MACHINE_NUMBER = re.compile(r"~[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 
 
 @dataclass(frozen=True)
@@ -121,7 +122,7 @@ def run(step: Step, folder: Path, timeout: float = 600.0) -> str:
 def _pattern(expected: str) -> re.Pattern[str]:
     text = expected[:-4] if expected.endswith(" ...") else expected
     parts = _MACHINE_NUMBER.split(text)
-    body = r"[-+]?\d+(?:\.\d+)?".join(re.escape(p) for p in parts)
+    body = r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?".join(re.escape(p) for p in parts)
     return re.compile(body + (".*" if expected.endswith(" ...") else "") + r"\s*")
 
 

@@ -18,12 +18,24 @@ from collections.abc import Sequence
 
 from .._version import __version__
 from ..exceptions import InputError, MdhcalError, OptionsError
-from . import compensate, demo, export_urdf, identify, plan_poses, sensitivity, simulate, update, validate, view
+from . import (
+    compensate,
+    demo,
+    example,
+    export_urdf,
+    identify,
+    plan_poses,
+    sensitivity,
+    simulate,
+    update,
+    validate,
+    view,
+)
 from ._common import EXIT_CODES
 from ._model import OptionError, option_error
 from ._stderr import MESSAGE_LIMIT, library_warnings, one_line
 
-COMMANDS = (demo, simulate, identify, validate, update, compensate, export_urdf, sensitivity, plan_poses, view)
+COMMANDS = (demo, simulate, identify, validate, update, compensate, export_urdf, sensitivity, plan_poses, view, example)
 # Options whose value may start with '-' (a negative coordinate or angle).
 _SIGNED_OPTIONS = ("--target-offset-mm", "--tracker-mm", "--payload-com-mm", "--tracker-yaw-deg", "--tracker-tilt-deg")
 _SIGNED_VALUE = re.compile(r"-\.?[0-9][0-9eE.,+\- ]*")

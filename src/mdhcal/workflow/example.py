@@ -35,6 +35,7 @@ EXAMPLE_FILES: tuple[tuple[str, Path, str], ...] = (
     ),
     ("tiago_2021-11-26.csv", EXAMPLES_DIR / "tiago_2021-11-26.csv", "the same arm on another day, 62 poses"),
     ("tiago_2021-11-26_BL.csv", EXAMPLES_DIR / "tiago_2021-11-26_BL.csv", "that day's marker BL alone"),
+    ("targets.csv", EXAMPLES_DIR / "targets.csv", "two joint targets of the shipped arm, one at the wrist singularity"),
     (
         "targets_payload.csv",
         EXAMPLES_DIR / "targets_payload.csv",
