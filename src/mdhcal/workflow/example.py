@@ -42,6 +42,11 @@ EXAMPLE_FILES: tuple[tuple[str, Path, str], ...] = (
         "joint targets of the shipped arm at 0 and 210 kg (mdhcal compensate --targets)",
     ),
     (
+        "drifted.yaml",
+        EXAMPLES_DIR / "drifted.yaml",
+        "an errors file: the paper's Table 5 with dtheta2 and da2 drifted (mdhcal simulate --errors)",
+    ),
+    (
         "program_tcp.csv",
         EXAMPLES_DIR / "program_tcp.csv",
         "TCP poses of the shipped arm, one out of reach (mdhcal compensate --poses)",
