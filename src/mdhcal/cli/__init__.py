@@ -24,6 +24,7 @@ from . import (
     example,
     export_urdf,
     identify,
+    import_tracker,
     plan_poses,
     sensitivity,
     simulate,
@@ -35,7 +36,20 @@ from ._common import EXIT_CODES
 from ._model import OptionError, option_error
 from ._stderr import MESSAGE_LIMIT, library_warnings, one_line
 
-COMMANDS = (demo, simulate, identify, validate, update, compensate, export_urdf, sensitivity, plan_poses, view, example)
+COMMANDS = (
+    demo,
+    simulate,
+    identify,
+    validate,
+    update,
+    compensate,
+    export_urdf,
+    sensitivity,
+    plan_poses,
+    view,
+    example,
+    import_tracker,
+)
 # Options whose value may start with '-' (a negative coordinate or angle).
 _SIGNED_OPTIONS = ("--target-offset-mm", "--tracker-mm", "--payload-com-mm", "--tracker-yaw-deg", "--tracker-tilt-deg")
 _SIGNED_VALUE = re.compile(r"-\.?[0-9][0-9eE.,+\- ]*")

@@ -27,9 +27,20 @@ from .joining import concatenate
 from .poses import ORIENTATIONS, POSITION_COLUMNS, TcpPoses, load_poses, matrix_to_quaternion
 from .reader import load_measurements, read_measurements
 from .targets import CARTESIAN_COLUMNS, Targets, controller_cells, file_units, load_targets, targets_csv
+from .tracker_exports import PRESETS, ExportTable, parse_column_map, read_export
+from .tracker_import import JOINS, JointTable, TrackerImport, import_tracker, read_joint_file
 from .writer import measurements_csv, save_measurements
 
 __all__ = [
+    "JOINS",
+    "PRESETS",
+    "ExportTable",
+    "JointTable",
+    "TrackerImport",
+    "import_tracker",
+    "parse_column_map",
+    "read_export",
+    "read_joint_file",
     "FRAMES",
     "OPTIONAL_COLUMNS",
     "SET_NAMES",
