@@ -27,6 +27,7 @@ from .records import (
     TrackerRegistration,
     ValidationRecord,
 )
+from .registration import Registration, register, spread_poses
 from .rigid_equivalent import fit_rigid_equivalent
 from .rigid_record import SAG_NOTE, JointRegion, RigidEquivalent, rigid_description
 from .status import RowStatus, StatusCode
@@ -43,6 +44,7 @@ __all__ = [
     "CompensationResult",
     "Evaluation",
     "JointRegion",
+    "Registration",
     "RigidEquivalent",
     "IdentificationRecord",
     "ParameterCovariance",
@@ -56,6 +58,8 @@ __all__ = [
     "compensate_poses",
     "corrected_joint_commands",
     "evaluate",
+    "register",
+    "spread_poses",
     "export_calibration",
     "export_urdf",
     "fit_rigid_equivalent",

@@ -51,7 +51,7 @@ from .simulating import (
 from .trust import located, needs_tracker_frame, refuse_impossible_points, refuse_untrusted
 from .update_run import UpdateOptions, UpdateRun, update, update_report_html
 from .updating import changes, check_fit, compare, drift, largest
-from .validating import ROWS, Validation, select_rows, validate
+from .validating import ROWS, Registration, Validation, register, select_rows, validate
 from .viewing import WRITER as SCENE_WRITER
 from .viewing import ViewOptions, view
 
@@ -75,6 +75,7 @@ __all__ = [
     "Simulation",
     "UpdateOptions",
     "UpdateRun",
+    "Registration",
     "Validation",
     "ViewOptions",
     "as_calibration",
@@ -93,6 +94,7 @@ __all__ = [
     "prepare_set",
     "refuse_impossible_points",
     "refuse_untrusted",
+    "register",
     "replaced_notes",
     "report_source",
     "select_rows",

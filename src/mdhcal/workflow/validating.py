@@ -3,10 +3,16 @@
 "Before" is the nominal model at its best on these poses (its own registration
 and sphere offsets fitted to them), "after" the calibration as identified
 (:func:`mdhcal.calibration.evaluation.evaluate`).
+
+A new set-up (the tracker or the probe moved since the calibration session):
+``register=K`` registers the session on K spread poses, or on the given pose
+ids, with the calibration frozen (:func:`mdhcal.calibration.registration.register`),
+and scores the other poses through that registration.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -14,6 +20,8 @@ import numpy as np
 
 from .._text import read_text
 from ..calibration.evaluation import Evaluation, evaluate
+from ..calibration.registration import Registration
+from ..calibration.registration import register as register_session
 from ..calibration.urdf_only import evaluate_urdf_only
 from ..exceptions import InputError, OptionsError
 from ..identification.metrics import Metrics
@@ -34,6 +42,8 @@ class Validation:
         n_poses: Number of poses evaluated.
         includes_identification: Whether the rows include identification poses (the fit, not a check).
         warnings: Why the calibration is not trustworthy, when it was written anyway; ().
+        registration: The session's own registration the poses were scored through, or None
+            (the calibration session's).
     """
 
     evaluation: Evaluation
@@ -41,6 +51,7 @@ class Validation:
     n_poses: int
     includes_identification: bool
     warnings: tuple[str, ...] = ()
+    registration: Registration | None = None
 
     @property
     def before(self) -> Metrics:
@@ -53,8 +64,12 @@ class Validation:
         return self.evaluation.after
 
     def to_dict(self) -> dict:
-        """``{before, after, improvement_percent, ...}`` in mm (the ``validate --json`` keys)."""
-        return self.evaluation.to_dict()
+        """``{before, after, improvement_percent, ...}`` in mm (the ``validate --json`` keys);
+        ``registration`` (:meth:`Registration.to_dict`) when the session was registered."""
+        out = self.evaluation.to_dict()
+        if self.registration is not None:
+            out["registration"] = self.registration.to_dict()
+        return out
 
 
 def select_rows(data: MeasurementSet, which: str = "auto") -> tuple[MeasurementSet, str]:
@@ -82,6 +97,7 @@ def validate(
     rows: str = "auto",
     urdf: str | Path | None = None,
     flange_frame: str = FLANGE_FRAME,
+    register: int | Sequence[str] | Registration | None = None,
 ) -> Validation:
     """The accuracy of a calibration on measured poses, before and after.
 
@@ -94,11 +110,23 @@ def validate(
             (Pinocchio, with the calibration's registration and sphere offsets): e.g. the
             set's ``corrected.urdf``. None: the calibration's full model.
         flange_frame: With ``urdf``: the URDF frame that carries the spheres.
+        register: A new set-up: ``K`` registers the session's tracker and sphere offsets on K
+            spread poses of ``data``, pose ids on those poses, a :class:`Registration` is used as
+            it is; the registering poses are then left out of the scored rows. None: the
+            calibration's own registration.
 
     Raises:
         InputError: when no row is selected, or the data do not fit the calibration.
+        ImpossibleData: when the registration finds points that cannot be the arm's.
     """
     calibration, data = as_calibration(calibration), as_measurements(data)
+    registration = None
+    if register is not None:
+        given = isinstance(register, Registration)
+        registration = register if given else register_session(calibration, data, register)
+        calibration = registration.apply(calibration)
+        used = np.isin(np.asarray(data.pose_ids, dtype=object), registration.pose_ids)  # a given one: by id
+        data = data.subset(~used if given else ~np.isin(np.arange(len(data)), registration.rows))
     selected, which = select_rows(data, rows)
     evaluation = (
         evaluate(selected, calibration) if urdf is None else _urdf_only(selected, calibration, urdf, flange_frame)
@@ -110,6 +138,7 @@ def validate(
         n_poses=len(selected),
         includes_identification=which == "all" and any(s == "identification" for s in data.sets),
         warnings=() if record is None else tuple(record.warnings),
+        registration=registration,
     )
 
 
@@ -121,3 +150,12 @@ def _urdf_only(data: MeasurementSet, calibration, urdf: str | Path, flange_frame
     if not path.is_file():
         raise InputError("URDF file not found", path=path)
     return evaluate_urdf_only(data, calibration, read_text(path), flange_frame, str(path))
+
+
+def register(calibration: object, data: MeasurementSet, poses: int | Sequence[str] | None = None) -> Registration:
+    """Register a session on ``poses`` (K spread ones, the given ids, or all) with the calibration frozen.
+
+    :func:`mdhcal.calibration.registration.register` for a calibration or a calibration run;
+    pass the result on as ``validate(..., register=registration)`` or ``registration.apply(calibration)``.
+    """
+    return register_session(as_calibration(calibration), as_measurements(data), poses)

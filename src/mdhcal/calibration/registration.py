@@ -1,0 +1,340 @@
+"""A new set-up: register the tracker and the probe on a few poses, with the calibration frozen.
+
+The tracker and the probe's mount move between sessions; the arm does not.
+:func:`register` fits, on the poses it is given (or on ``K`` spread poses it
+chooses, :func:`spread_poses`), the tracker-to-base transform (6 DoF,
+tracker-frame data) and the sphere offsets in the flange frame, with the
+calibration's kinematics and full model (compliance, gravity, scale: every
+group) frozen. What the poses cannot see is kept at its previous value with a
+one-line note (:mod:`._registration_fit`): the offset of a probe held at one
+orientation merges with the base translation, the turn about a straight line
+of points moves none of them. Holding them moves no measured point of the
+session. What cannot be the arm's (residuals far above the stated sigma and
+the calibration's own fit, a gross pose) is refused.
+
+The :class:`Registration` passes on: :meth:`Registration.apply` gives the
+calibration with the session's tracker and offsets.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+import numpy.typing as npt
+
+from ..exceptions import ImpossibleData, InputError
+from ..identification import DEFAULT_SIGMA, Finding, Metrics, compute_metrics
+from ..measurements import MeasurementSet
+from ..model.rotations import xyz_rpy_from_transform
+from ..units import DEG_PER_RAD, MM_PER_M
+from ._registration_fit import HELD_MOVE, Fit, fit_registration, move
+from ._registration_notes import held_notes
+from .calibration import Calibration
+from .records import TrackerRegistration
+
+Array = npt.NDArray[np.float64]
+
+REGISTER_LIMIT = 10.0  # residual RMS per axis beyond this many expected (sigma and the calibration's fit): refused
+OUTLIER_LIMIT = 10.0  # a registering pose this many expected 3-D errors off, and 5 medians: a gross error
+_LINE_RATIO = 1e-4  # points whose second spread is below this fraction of the first lie on a line
+_FEATURE_ARM = 0.3  # [m] the spread of poses counts the flange axes at this lever as well as its origin
+BASE_NAMES = ("base_tx", "base_ty", "base_tz", "base_rx", "base_ry", "base_rz")
+
+
+@dataclass(frozen=True, eq=False)
+class Registration:
+    """Where a session's tracker and probe were, registered with the calibration frozen.
+
+    Attributes:
+        pose_ids: The registering poses.
+        rows: Their rows in the data, shape (K,).
+        frame: The data's frame; ``base``: the transform is the identity, only offsets registered.
+        transform_tracker_to_base: ``p_base = T p_tracker``, shape (4, 4).
+        xyz_std, rpy_std: One-sigma of the transform's xyz [m] and URDF rpy [rad], shape (3,) each.
+        target_offsets: Sphere offsets in the flange frame [m], shape (S, 3).
+        target_offsets_std: Their one-sigma [m], shape (S, 3).
+        covariance: Of (xyz, rpy, offsets row by row) [SI^2], shape (6 + 3S, 6 + 3S); zero along held directions.
+        registered: The parameters fitted (``base_tx``.., ``target1_x``..).
+        held: The parameters of the directions the poses cannot see, kept at their previous value.
+        notes: One line per held group: what, why, which value it keeps.
+        frozen: The calibration's groups held, ``group: count``.
+        fit: Residuals of the registering poses (what the registration left).
+        variance_factor: chi2 / dof of the fit (the stated uncertainty is widened by it when above 1).
+    """
+
+    pose_ids: tuple[str, ...]
+    rows: npt.NDArray[np.int64]
+    frame: str
+    transform_tracker_to_base: Array
+    xyz_std: Array
+    rpy_std: Array
+    target_offsets: Array
+    target_offsets_std: Array
+    covariance: Array
+    registered: tuple[str, ...]
+    held: tuple[str, ...]
+    notes: tuple[str, ...]
+    frozen: tuple[str, ...]
+    fit: Metrics
+    variance_factor: float
+
+    def apply(self, calibration: Calibration) -> Calibration:
+        """``calibration`` with this session's tracker transform and sphere offsets (its model unchanged)."""
+        registration = calibration.registration
+        if self.frame == "tracker":
+            xyz, rpy = xyz_rpy_from_transform(self.transform_tracker_to_base)
+            registration = TrackerRegistration(xyz, rpy, self.xyz_std, self.rpy_std)
+        return replace(
+            calibration,
+            registration=registration,
+            target_offsets=self.target_offsets,
+            target_offsets_std=self.target_offsets_std,
+        )
+
+    def to_dict(self) -> dict:
+        """The JSON form, in mm and deg: poses, transform, offsets, what was registered, held and frozen."""
+        xyz, rpy = xyz_rpy_from_transform(self.transform_tracker_to_base)
+        return {
+            "n_poses": len(self.pose_ids),
+            "poses": list(self.pose_ids),
+            "frame": self.frame,
+            "tracker_to_base": {
+                "xyz_mm": _listed(xyz * MM_PER_M),
+                "rpy_deg": _listed(rpy * DEG_PER_RAD),
+                "xyz_std_mm": _listed(self.xyz_std * MM_PER_M),
+                "rpy_std_deg": _listed(self.rpy_std * DEG_PER_RAD),
+            },
+            "target_offsets_mm": [_listed(o * MM_PER_M) for o in self.target_offsets],
+            "target_offsets_std_mm": [_listed(o * MM_PER_M) for o in self.target_offsets_std],
+            "registered": list(self.registered),
+            "held": list(self.held),
+            "notes": list(self.notes),
+            "frozen": list(self.frozen),
+            "fit": self.fit.to_dict(),
+            "variance_factor": self.variance_factor,
+        }
+
+    def lines(self) -> list[str]:
+        """What was registered, its uncertainty, what was held and why, in mm and deg (printed text)."""
+        xyz, rpy = xyz_rpy_from_transform(self.transform_tracker_to_base)
+        out = [f"registered on {len(self.pose_ids)} poses ({_ids(self.pose_ids)}), calibration frozen:"]
+        if self.frame == "tracker":
+            out.append(
+                f"  tracker-to-base xyz_mm {_pm(xyz * MM_PER_M, self.xyz_std * MM_PER_M, 3)}; "
+                f"rpy_deg {_pm(rpy * DEG_PER_RAD, self.rpy_std * DEG_PER_RAD, 4)}"
+            )
+        for s, (offset, std) in enumerate(zip(self.target_offsets, self.target_offsets_std, strict=True), 1):
+            out.append(f"  target{s} offset_mm {_pm(offset * MM_PER_M, std * MM_PER_M, 3)}")
+        out.append(f"  fit: rmse {self.fit.total.rmse * MM_PER_M:.4f} mm on the registering poses")
+        out.append(f"  held (the calibration): {', '.join(self.frozen)}")
+        out += [f"  held: {note}" for note in self.notes]
+        return out
+
+
+def register(
+    calibration: Calibration,
+    data: MeasurementSet,
+    poses: int | Sequence[str] | None = None,
+) -> Registration:
+    """Register a session (tracker transform, sphere offsets) with the calibration frozen.
+
+    Args:
+        calibration: The calibration; nothing of its model moves.
+        data: The session's measurements.
+        poses: ``K``: the K spread poses of :func:`spread_poses`; pose ids: those; None: every pose.
+
+    Raises:
+        InputError: data that do not fit the calibration (joints, spheres), unknown pose ids,
+            too few poses (3 for tracker-frame data, 1 for base-frame data).
+        ImpossibleData: residuals far above what the calibration and the stated sigma allow,
+            or a gross registering pose: the points cannot be this arm's.
+        IdentificationError: when the fit does not settle.
+    """
+    _check_fit(calibration, data)
+    rows = _rows(calibration, data, poses)
+    session = data.subset(np.isin(np.arange(len(data)), rows))
+    flange = np.asarray(calibration.flange_pose(session.q, session.payload_kg))
+    measured = np.asarray(session.points, dtype=float).reshape(len(session), -1, 3)
+    visible = session.visible
+    sigma = _point_sigma(session, measured.shape[1])
+    start = _start(calibration, measured, visible, flange) if data.frame == "tracker" else np.eye(4)
+    fit = fit_registration(
+        measured, visible, sigma, flange, start, calibration.target_offsets, register_transform=data.frame == "tracker"
+    )
+    _refuse_impossible(calibration, session, fit, sigma)
+    return _registration(calibration, session, rows, fit, flange)
+
+
+def spread_poses(calibration: Calibration, data: MeasurementSet, k: int) -> npt.NDArray[np.int64]:
+    """``k`` rows of ``data`` spread over the workspace and the orientations: farthest-point sampling.
+
+    Each pose is the frozen model's flange origin and the ends of its axes at 0.3 m (a 12-vector
+    [m]); the first row is the farthest from the mean, each next one the farthest from those chosen
+    (the lowest row on a tie). Deterministic: the same data give the same rows.
+
+    Returns:
+        The rows, sorted, shape (min(k, M),).
+    """
+    flange = np.asarray(calibration.flange_pose(data.q, data.payload_kg))
+    ends = np.concatenate([np.zeros((1, 3)), _FEATURE_ARM * np.eye(3)])
+    features = (flange[:, None, :3, 3] + np.einsum("mij,aj->mai", flange[:, :3, :3], ends)).reshape(len(data), -1)
+    usable = np.flatnonzero(data.visible.any(axis=1))
+    features = features[usable]
+    chosen = [int(np.argmax(np.linalg.norm(features - features.mean(axis=0), axis=1)))]
+    nearest = np.linalg.norm(features - features[chosen[0]], axis=1)
+    while len(chosen) < min(k, len(usable)):
+        chosen.append(int(np.argmax(nearest)))
+        nearest = np.minimum(nearest, np.linalg.norm(features - features[chosen[-1]], axis=1))
+    return np.sort(usable[chosen])
+
+
+def _check_fit(calibration: Calibration, data: MeasurementSet) -> None:
+    n_joints, n_spheres = calibration.nominal_table.n_joints, len(calibration.target_offsets)
+    if data.n_joints != n_joints or data.n_targets != n_spheres:
+        raise InputError(
+            f"the data have {data.n_joints} joints and {data.n_targets} spheres, the calibration "
+            f"{n_joints} and {n_spheres}",
+            path=data.source,
+        )
+
+
+def _rows(calibration: Calibration, data: MeasurementSet, poses: int | Sequence[str] | None) -> npt.NDArray[np.int64]:
+    """The registering rows, sorted; refused when too few for the frame."""
+    if poses is None:
+        rows = np.arange(len(data))
+    elif isinstance(poses, (int, np.integer)) and not isinstance(poses, bool):
+        if poses < 1:
+            raise InputError(f"expected a number of poses >= 1, got {poses}", field="register")
+        rows = spread_poses(calibration, data, int(poses))
+    else:
+        index = {pid: k for k, pid in enumerate(data.pose_ids)}
+        unknown = [p for p in poses if p not in index]
+        if unknown:
+            raise InputError(f"no pose {unknown[0]!r} in the data", path=data.source, field="pose_id")
+        rows = np.array(sorted({index[p] for p in poses}), dtype=np.int64)
+    needed = 3 if data.frame == "tracker" else 1
+    if len(rows) < needed:
+        reason = f"{len(rows)} registering poses; the {data.frame} frame needs at least {needed}"
+        raise InputError(reason, path=data.source, field="register")
+    return rows
+
+
+def _point_sigma(data: MeasurementSet, n_spheres: int) -> Array:
+    """Stated std per pose and sphere [m], shape (M, S); the default where none is stated or not seen."""
+    if data.sigma is None:
+        return np.full((len(data), n_spheres), DEFAULT_SIGMA)
+    sigma = np.asarray(data.sigma, dtype=float)
+    sigma = np.broadcast_to(sigma[:, None] if sigma.ndim == 1 else sigma, (len(data), n_spheres))
+    return np.where(np.isfinite(sigma) & (sigma > 0), sigma, DEFAULT_SIGMA)
+
+
+def _start(calibration: Calibration, measured: Array, visible: Array, flange: Array) -> Array:
+    """The start of ``T``: the rigid fit of the points onto the model's (the calibration's own transform
+    when the points lie on a line, which a rigid fit cannot turn about); the identity in the base frame."""
+    from scipy.spatial.transform import Rotation
+
+    model = flange[:, None, :3, 3] + np.einsum("mij,sj->msi", flange[:, :3, :3], calibration.target_offsets)
+    source, target = measured[visible], model[visible]
+    own = calibration.transform_tracker_to_base
+    spread = np.linalg.svd(source - source.mean(axis=0), compute_uv=False) if len(source) >= 3 else np.zeros(2)
+    if spread[1] <= _LINE_RATIO * max(spread[0], 1e-12):  # on a line (or a point)
+        start = np.eye(4) if own is None else np.array(own)
+        start[:3, 3] += target.mean(axis=0) - (source @ start[:3, :3].T + start[:3, 3]).mean(axis=0)
+        return start
+    rotation, _ = Rotation.align_vectors(target - target.mean(axis=0), source - source.mean(axis=0))
+    start = np.eye(4)
+    start[:3, :3] = rotation.as_matrix()
+    start[:3, 3] = target.mean(axis=0) - start[:3, :3] @ source.mean(axis=0)
+    return start
+
+
+def _expected_error(calibration: Calibration, sigma: Array) -> float:
+    """Residual per axis [m] a right registration leaves: the stated sigma and the calibration's own fit."""
+    own = 0.0 if calibration.identification is None else calibration.identification.after.total.rmse / np.sqrt(3)
+    return float(np.hypot(np.median(sigma), own))
+
+
+def _refuse_impossible(calibration: Calibration, data: MeasurementSet, fit: Fit, sigma: Array) -> None:
+    """Raise when the registered points cannot be this arm's: a gross pose, or residuals far above expected."""
+    expected = _expected_error(calibration, sigma[data.visible])
+    norms = np.where(data.visible, np.linalg.norm(np.nan_to_num(fit.residuals), axis=2), 0.0).max(axis=1)
+    worst = int(np.argmax(norms))
+    where = f"{data.source}: " if data.source else ""
+    if norms[worst] > OUTLIER_LIMIT * np.sqrt(3) * expected and norms[worst] > 5.0 * np.median(norms):
+        line = f" (line {data.lines[worst]})" if data.lines else ""
+        message = (
+            f"registering pose {data.pose_ids[worst]}{line} is {norms[worst] * MM_PER_M:.3f} mm off the "
+            f"registered model, {norms[worst] / expected / np.sqrt(3):.0f} times the expected error: a gross "
+            "error; leave it out of the registering poses"
+        )
+        finding = Finding("gross_registering_pose", message, {"pose": data.pose_ids[worst], "index": worst})
+        raise ImpossibleData(where + message, findings=(finding,), path=data.source)
+    rms = float(np.sqrt(np.mean(fit.residuals[data.visible] ** 2)))
+    if rms > REGISTER_LIMIT * expected:
+        message = (
+            f"after registration the residuals are {rms * MM_PER_M:.3f} mm RMS per axis, {rms / expected:.0f} "
+            f"times the expected {expected * MM_PER_M:.4f} mm (the stated sigma and the calibration's own fit): "
+            "these points cannot be this arm's with this calibration (another arm, unit or joint order?)"
+        )
+        finding = Finding("registration_residuals", message, {"ratio": rms / expected})
+        raise ImpossibleData(where + message, findings=(finding,), path=data.source)
+
+
+def _registration(
+    calibration: Calibration, session: MeasurementSet, rows: Array, fit: Fit, flange: Array
+) -> Registration:
+    n_spheres = len(calibration.target_offsets)
+    covariance = _output_covariance(fit)
+    std = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
+    names = BASE_NAMES + tuple(f"target{s}_{a}" for s in range(1, n_spheres + 1) for a in "xyz")
+    notes, held = held_notes(fit, names, flange, session.visible, HELD_MOVE)
+    registered = tuple(n for n, used in zip(names, fit.columns, strict=True) if used)
+    groups: dict[str, int] = {}
+    for p in calibration.parameters:
+        if p.group not in ("base", "target"):  # the calibration session's own set-up: replaced, not held
+            groups[p.group] = groups.get(p.group, 0) + 1
+    return Registration(
+        pose_ids=tuple(session.pose_ids),
+        rows=np.asarray(rows, dtype=np.int64),
+        frame=session.frame,
+        transform_tracker_to_base=fit.transform_tracker_to_base,
+        xyz_std=std[:3],
+        rpy_std=std[3:6],
+        target_offsets=fit.target_offsets,
+        target_offsets_std=std[6:].reshape(n_spheres, 3),
+        covariance=covariance,
+        registered=registered,
+        held=held,
+        notes=notes,
+        frozen=tuple(f"{g}: {n}" for g, n in groups.items()),
+        fit=compute_metrics(fit.residuals[session.visible]),
+        variance_factor=fit.variance_factor,
+    )
+
+
+def _output_covariance(fit: Fit) -> Array:
+    """Covariance of (xyz [m], rpy [rad], offsets [m]) from that of ``delta``: central differences of xyz, rpy."""
+    size = len(fit.columns)
+    gradient = np.eye(size)
+    base = fit.transform_tracker_to_base
+    for k in range(6):
+        step = np.zeros(6)
+        step[k] = 1e-7
+        plus = np.concatenate(xyz_rpy_from_transform(move(base, step, fit.centroid)))
+        minus = np.concatenate(xyz_rpy_from_transform(move(base, -step, fit.centroid)))
+        gradient[:6, k] = (plus - minus) / 2e-7
+    return gradient @ fit.covariance @ gradient.T
+
+
+def _listed(values: Array) -> list[float]:
+    return [float(v) for v in values]
+
+
+def _pm(values: Array, std: Array, digits: int) -> str:
+    return ", ".join(f"{v:.{digits}f} +- {s:.{digits}f}" for v, s in zip(values, std, strict=True))
+
+
+def _ids(ids: Sequence[str], shown: int = 6) -> str:
+    return ", ".join(ids) if len(ids) <= shown else f"{', '.join(ids[:shown])}, ... {len(ids) - shown} more"
