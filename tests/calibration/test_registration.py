@@ -137,3 +137,20 @@ def test_too_few_or_unknown_poses_are_refused(calibration, spread):
         register(calibration, spread, list(spread.pose_ids[:2]))
     with pytest.raises(InputError, match="no pose 'nope'"):
         register(calibration, spread, ["nope"])
+
+
+@pytest.mark.slow
+def test_acceptance_ten_seeds_of_a_moved_tracker():
+    """Issue 23: K = 10 re-registration reproduces the full session's within 3 of its own sigmas.
+
+    The scored RMSE's ratio to the true registration's cannot be within 5 % at K = 10: the
+    registration's own uncertainty (9 numbers from 30 coordinates; the translation alone adds
+    sigma^2 / 10 per axis, 4.9 %) reaches every scored point. The Cramer-Rao prediction of the ratio
+    (about 1.14) is what an efficient registration attains; the measured mean is within 5 % of it.
+    scripts/registration_acceptance.py prints the figures (and those of K = 20, 30).
+    """
+    figures = [sessions.acceptance_figures(seed) for seed in range(10)]
+    assert max(f["z_max"] for f in figures) <= 3.0
+    ratio = np.mean([f["ratio"] for f in figures])
+    predicted = np.mean([f["predicted_ratio"] for f in figures])
+    assert abs(ratio / predicted - 1.0) < 0.05 and ratio < 1.2
