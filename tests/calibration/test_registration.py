@@ -154,3 +154,18 @@ def test_acceptance_ten_seeds_of_a_moved_tracker():
     ratio = np.mean([f["ratio"] for f in figures])
     predicted = np.mean([f["predicted_ratio"] for f in figures])
     assert abs(ratio / predicted - 1.0) < 0.05 and ratio < 1.2
+
+
+def test_an_update_from_one_orientation_keeps_what_it_cannot_see(calibration):
+    from mdhcal.workflow import update
+
+    data = sessions.session(sessions.one_orientation_q(12, 3), 5)
+    outcome = update(calibration, data)  # was refused: rank below 0.9 of the model's
+    result = outcome.result
+    assert result.held and not result.problems()
+    note = [w for w in result.warnings if "the new poses cannot see" in w]
+    assert len(note) == 1 and result.held[0] in note[0] and "keep their previous value" in note[0]
+    previous = dict(zip(calibration.parameters.names, calibration.values, strict=True))
+    updated = dict(zip(outcome.calibration.parameters.names, outcome.calibration.values, strict=True))
+    assert all(updated[n] == previous[n] for n in result.held if n in previous and not n.startswith(("base", "target")))
+    assert outcome.calibration.identification.warnings == ()  # nothing untrusted recorded

@@ -18,6 +18,7 @@ from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
 from ._noise import sigma_ratio, with_estimated_noise
+from ._warnings import result_warnings
 from .deflection import has_deflection, joint_deflection
 from .identifiability import UnidentifiableDirection
 from .jacobian import predict_points
@@ -25,7 +26,7 @@ from .metrics import Metrics, compute_metrics
 from .parameters import BASE, COMPLIANCE, TARGET, ParameterSet
 from .robust import FLAG_ALPHA, flag_outliers
 from .solvers import IdentificationProblem, Iteration, Solution, StopReason, refine_start, solve
-from .trust import Finding, generic_rank, joint_spread, result_problems, result_warnings
+from .trust import Finding, generic_rank, joint_spread, result_problems
 
 Array = npt.NDArray[np.float64]
 
@@ -72,6 +73,8 @@ class IdentificationResult:
             ``sqrt(|r_w|^2 / (K - F))`` (a median-based scale for a robust loss); NaN when not computed.
         noise_scale: The sigma the fit used over the stated one: 1, or the residuals' estimate
             when the stated sigma was far too large (:mod:`mdhcal.identification._noise`).
+        prior_holds_unseen: An update (an informative prior): what the poses cannot see keeps its
+            previous value, so a rank below the model's is a note, not a problem.
     """
 
     method: str
@@ -110,6 +113,7 @@ class IdentificationResult:
     joint_spread: Array | None = None
     sigma_ratio: float = float("nan")
     noise_scale: float = 1.0
+    prior_holds_unseen: bool = False
 
     @property
     def iterations(self) -> int:
@@ -259,6 +263,7 @@ def _package(
         joint_spread=read_only(joint_spread(problem.q)),
         sigma_ratio=sigma_ratio(problem, solution, loss) * noise_scale,
         noise_scale=noise_scale,
+        prior_holds_unseen=problem.informative_prior,
     )
 
 

@@ -1,8 +1,10 @@
-"""Whether an identification can be trusted: findings that make a result an error, and softer warnings.
+"""Whether an identification can be trusted: findings that make a result an error, and softer warnings
+(:mod:`._warnings`).
 
 A result is not trustworthy (an error, not a warning under a green headline) when
 
-- the rank is far below the model's: ``rank < RANK_FRACTION * generic rank``, where the
+- the rank is far below the model's: ``rank < RANK_FRACTION * generic rank`` (an update:
+  ``UPDATE_RANK_FRACTION``, since it keeps what its poses cannot see), where the
   generic rank is the rank the same parameters reach on as many well-spread poses
   (random joint values within the limits; 23 of 25 for the shipped arm with one sphere).
   On the shipped arm one joint held still costs 4 of the 23 (rank 19, 0.83 of it) and,
@@ -36,10 +38,9 @@ import numpy.typing as npt
 from ..model.mdh import MdhTable
 from ..units import MM
 from ._gross_errors import error_limits, gross_errors, gross_message
-from ._noise import noise_warning
 from .identifiability import analyse
 from .jacobian import predict_points
-from .parameters import KINEMATIC, ParameterSet
+from .parameters import ParameterSet
 from .problem import rigid_fit
 from .solvers import StopReason
 
@@ -49,6 +50,9 @@ if TYPE_CHECKING:
 Array = npt.NDArray[np.float64]
 
 RANK_FRACTION = 0.9  # a rank below this fraction of the generic rank is refused
+# An update keeps what its poses cannot see at the previous value (a note), unless they see less than half
+# of what well-spread poses see: then the poses are not a session (one pose repeated, the wrong file).
+UPDATE_RANK_FRACTION = 0.5
 SIGMA_RATIO_LIMIT = 100.0  # residual RMS per axis after the fit, in measurement sigmas, beyond which it is refused
 # Residuals far above sigma come from one bad row when its pose misses by this many times the median of
 # the others and this many times the next worst (a linear fit spreads a bad row over the others).
@@ -285,7 +289,7 @@ def result_problems(result: Judged) -> tuple[Finding, ...]:
     """Why ``result`` is not trustworthy: rank far below the model's, no convergence, residuals far above sigma,
     an identified error no manufacturing allows."""
     out = []
-    if result.generic_rank is not None and result.rank < RANK_FRACTION * result.generic_rank:
+    if result.generic_rank is not None and result.rank < _rank_limit(result) * result.generic_rank:
         out.append(_rank_finding(result))
     if not result.converged:
         out.append(
@@ -319,7 +323,7 @@ def _rank_finding(result: Judged) -> Finding:
         if joints
         else "spread the poses over the workspace"
     )
-    message = f"{_rank_text(result)}: the data cannot see {len(held)} parameters ({names}); {move}"
+    message = f"{rank_text(result)}: the data cannot see {len(held)} parameters ({names}); {move}"
     details = {
         "rank": result.rank,
         "generic_rank": result.generic_rank,
@@ -330,7 +334,12 @@ def _rank_finding(result: Judged) -> Finding:
     return Finding(RANK_DEFICIENT, message, details)
 
 
-def _rank_text(result: Judged) -> str:
+def _rank_limit(result: Judged) -> float:
+    """The fraction of the generic rank below which ``result`` is refused (an update's is lower)."""
+    return UPDATE_RANK_FRACTION if getattr(result, "prior_holds_unseen", False) else RANK_FRACTION
+
+
+def rank_text(result: Judged) -> str:
     return f"rank {result.rank} of {len(result.parameters)} (well-spread poses reach {result.generic_rank})"
 
 
@@ -358,40 +367,3 @@ def _residual_finding(result: Judged) -> Finding:
         "the model does not fit these data (units, frame, target offset, another arm, or the sigma is wrong)"
     )
     return Finding(RESIDUALS_ABOVE_SIGMA, message, {"sigma_ratio": float(result.sigma_ratio)})
-
-
-def result_warnings(result: Judged, problems: tuple[Finding, ...]) -> tuple[str, ...]:
-    """What a user must know before trusting ``result``: its ``problems`` first, then softer remarks."""
-    out = [f"not trustworthy: {p.message}" for p in problems]
-    codes = {p.code for p in problems}
-    if RANK_DEFICIENT not in codes and result.generic_rank is not None and result.rank < result.generic_rank:
-        out.append(
-            f"{_rank_text(result)}: predictions away from the measured poses can be worse than the nominal model"
-        )
-    if result.condition_number > ILL_CONDITIONED:
-        out.append(
-            f"ill-conditioned (condition number {result.condition_number:.3g} > {ILL_CONDITIONED:g}): the poses do "
-            "not spread over the workspace, so predictions away from them can be worse than the nominal model; "
-            "measure more, better spread poses (pose planning chooses them)"
-        )
-    weak = []
-    for name in result.identified:
-        k = result.parameters.index(name)
-        parameter = result.parameters.parameters[k]
-        std = result.std[k]
-        significant = std <= abs(result.values[k]) or std * parameter.to_display <= WEAK_STD_DISPLAY
-        if parameter.group == KINEMATIC and not significant:
-            weak.append(name)
-    if len(weak) > len(result.identified) // 4:
-        out.append(
-            f"{len(weak)} parameters are not significant (std above their value and above 0.01 mm/deg): "
-            f"{', '.join(weak)}"
-        )
-    if result.sigma_ratio > 5.0 and result.loss == "linear" and not codes & {RESIDUALS_ABOVE_SIGMA, BAD_ROW}:
-        out.append(
-            f"the residuals are {result.sigma_ratio:.1f} times the stated measurement sigma: the model "
-            "misses an effect (compliance, thermal, a wrong target offset) or the sigma is too small"
-        )
-    if result.noise_scale < 1.0:
-        out.append(noise_warning(result.sigma_ratio, result.noise_scale))
-    return tuple(out)
