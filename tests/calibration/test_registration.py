@@ -169,3 +169,13 @@ def test_an_update_from_one_orientation_keeps_what_it_cannot_see(calibration):
     updated = dict(zip(outcome.calibration.parameters.names, outcome.calibration.values, strict=True))
     assert all(updated[n] == previous[n] for n in result.held if n in previous and not n.startswith(("base", "target")))
     assert outcome.calibration.identification.warnings == ()  # nothing untrusted recorded
+
+
+def test_view_draws_the_points_through_the_sessions_registration(calibration, spread):
+    from mdhcal.workflow import view
+
+    scene = view(calibration, spread, register=10)
+    miss = np.linalg.norm(scene.measured - scene.predicted_after, axis=1)
+    assert np.sqrt(np.mean(miss**2)) < 3e-5  # through the calibration session's tracker: metres off
+    unregistered = view(calibration, spread)
+    assert np.min(np.linalg.norm(unregistered.measured - unregistered.predicted_after, axis=1)) > 0.1

@@ -24,7 +24,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import ImpossibleData, InputError
+from ..exceptions import ImpossibleData, InputError, OptionsError
 from ..identification import DEFAULT_SIGMA, Finding, Metrics, compute_metrics
 from ..measurements import MeasurementSet
 from ..model.rotations import xyz_rpy_from_transform
@@ -39,6 +39,7 @@ Array = npt.NDArray[np.float64]
 REGISTER_LIMIT = 10.0  # residual RMS per axis beyond this many expected (sigma and the calibration's fit): refused
 OUTLIER_LIMIT = 10.0  # a registering pose this many expected 3-D errors off, and 5 medians: a gross error
 _LINE_RATIO = 1e-4  # points whose second spread is below this fraction of the first lie on a line
+_HELD_STD = 1e-9  # [m] an offset whose stated sigma is below this was held (it moves 1e-6 as readily)
 _FEATURE_ARM = 0.3  # [m] the spread of poses counts the flange axes at this lever as well as its origin
 BASE_NAMES = ("base_tx", "base_ty", "base_tz", "base_rx", "base_ry", "base_rz")
 
@@ -126,7 +127,11 @@ class Registration:
                 f"rpy_deg {_pm(rpy * DEG_PER_RAD, self.rpy_std * DEG_PER_RAD, 4)}"
             )
         for s, (offset, std) in enumerate(zip(self.target_offsets, self.target_offsets_std, strict=True), 1):
-            out.append(f"  target{s} offset_mm {_pm(offset * MM_PER_M, std * MM_PER_M, 3)}")
+            if np.all(std < _HELD_STD):
+                shown = ", ".join(f"{v:.3f}" for v in offset * MM_PER_M) + " (held: see below)"
+            else:
+                shown = _pm(offset * MM_PER_M, std * MM_PER_M, 3)
+            out.append(f"  target{s} offset_mm {shown}")
         out.append(f"  fit: rmse {self.fit.total.rmse * MM_PER_M:.4f} mm on the registering poses")
         out.append(f"  held (the calibration): {', '.join(self.frozen)}")
         out += [f"  held: {note}" for note in self.notes]
@@ -206,7 +211,7 @@ def _rows(calibration: Calibration, data: MeasurementSet, poses: int | Sequence[
         rows = np.arange(len(data))
     elif isinstance(poses, (int, np.integer)) and not isinstance(poses, bool):
         if poses < 1:
-            raise InputError(f"expected a number of poses >= 1, got {poses}", field="register")
+            raise OptionsError("register", f"expected a number of poses >= 1, got {poses}")
         rows = spread_poses(calibration, data, int(poses))
     else:
         index = {pid: k for k, pid in enumerate(data.pose_ids)}
@@ -217,7 +222,7 @@ def _rows(calibration: Calibration, data: MeasurementSet, poses: int | Sequence[
     needed = 3 if data.frame == "tracker" else 1
     if len(rows) < needed:
         reason = f"{len(rows)} registering poses; the {data.frame} frame needs at least {needed}"
-        raise InputError(reason, path=data.source, field="register")
+        raise InputError(reason, path=data.source)
     return rows
 
 

@@ -26,6 +26,7 @@ from ._common import (
     add_package_dir,
     load_model_noted,
     positive,
+    positive_int,
     reading_table,
     subparser,
 )
@@ -76,6 +77,12 @@ def add(sub, common) -> None:
         metavar="ADDR",
         help="address the live viewer listens on (default 127.0.0.1: this machine only; 0.0.0.0: every interface)",
     )
+    p.add_argument(
+        "--register-poses",
+        metavar="K",
+        type=positive_int,
+        help="a new set-up: draw --data through its own registration on K spread poses (calibration frozen)",
+    )
     add_offset(p, "without --calibration only (default: as for identify)")
     add_model(p)
     add_limit_margin(p)
@@ -105,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
         calibration = nominal_calibration(table, _offsets(args.target_offset_mm, data))
     nominal, corrected = _urdfs(args, model)
     options = ViewOptions(args.pose, args.magnify, nominal, corrected, args.base_frame, tuple(args.package_dir))
+    options = replace(options, register=args.register_poses)
     try:
         scene = view(calibration, data, html=args.html, options=replace(options, force=args.force))
     except InputError as err:

@@ -18,7 +18,8 @@ from typing import TYPE_CHECKING
 
 from .._output_file import check_output_file, staged_output_file
 from .._runs import new_run_id, read_run_id
-from ..calibration import Calibration
+from ..calibration import Calibration, Registration
+from ..calibration import register as register_session
 from ..calibration.evaluation import evaluate
 from ..exceptions import InputError
 from ..measurements import MeasurementSet
@@ -47,6 +48,9 @@ class ViewOptions:
         base_frame: The URDF link the MD-H base is expressed in; None: each file's root link.
         package_dirs: Folders holding ROS packages, searched first for ``package://`` meshes.
         force: With ``html``: replace a file mdhcal did not write.
+        register: A new set-up: register the data's tracker and sphere offsets on K spread poses
+            (an int), on these pose ids, or as a given :class:`~mdhcal.calibration.Registration`,
+            with the calibration frozen, and draw the points through it; None: the calibration's own.
     """
 
     pose: str | None = None
@@ -56,6 +60,7 @@ class ViewOptions:
     base_frame: str | None = None
     package_dirs: tuple[str | Path, ...] = ()
     force: bool = False
+    register: int | tuple[str, ...] | Registration | None = None
 
 
 def view(
@@ -91,11 +96,16 @@ def view(
     calibration = as_calibration(calibration)
     data = None if data is None else as_measurements(data)
     options = with_overrides(ViewOptions, options, overrides)
-    inputs = () if data is None or not Path(data.source).is_file() else (data.source,)
+    inputs = () if data is None or data.source is None or not Path(data.source).is_file() else (data.source,)
     path = None
     if html is not None:
         rules = {"mine": _is_mdhcal_file, "what": WRITER, "force": options.force, "inputs": inputs}
         path = check_output_file(html, **rules)  # before the work
+    if options.register is not None and data is not None:
+        registration = options.register
+        if not isinstance(registration, Registration):
+            registration = register_session(calibration, data, registration)
+        calibration = registration.apply(calibration)
     evaluation = evaluate(data, calibration) if data is not None else None
     row = None if options.pose is None or data is None else pose_row(options.pose, data)
     with tempfile.TemporaryDirectory(prefix="mdhcal-view-") as work:
