@@ -90,6 +90,15 @@ def test_register_ids_and_register_file_give_the_same_registration(setup, tmp_pa
     assert outputs[0]["after"]["rmse_mm"] == pytest.approx(outputs[1]["after"]["rmse_mm"], rel=1e-9)
 
 
+def test_validate_without_registration_says_the_way_out(setup) -> None:
+    calibration, later = setup
+    code, stdout, err = run("validate", "--calibration", calibration, "--data", later)
+    assert code == 0 and "registered on" not in stdout
+    assert "if the tracker or the probe moved since the calibration session, --register-poses K" in err
+    code, _, err = run("validate", "--calibration", calibration, "--data", later, "--register-poses", 10)
+    assert code == 0 and "--register-poses" not in err
+
+
 def test_register_refusals_are_one_line(setup) -> None:
     calibration, later = setup
     code, _, err = run("validate", "--calibration", calibration, "--data", later, "--register-ids", "P001,nope")

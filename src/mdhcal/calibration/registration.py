@@ -121,7 +121,9 @@ class Registration:
         """What was registered, its uncertainty, what was held and why, in mm and deg (printed text)."""
         xyz, rpy = xyz_rpy_from_transform(self.transform_tracker_to_base)
         out = [f"registered on {len(self.pose_ids)} poses ({_ids(self.pose_ids)}), calibration frozen:"]
-        if self.frame == "tracker":
+        if self.frame != "tracker":
+            out.append("  base-frame points: no tracker transform to register")
+        else:
             out.append(
                 f"  tracker-to-base xyz_mm {_pm(xyz * MM_PER_M, self.xyz_std * MM_PER_M, 3)}; "
                 f"rpy_deg {_pm(rpy * DEG_PER_RAD, self.rpy_std * DEG_PER_RAD, 4)}"

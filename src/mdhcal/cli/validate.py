@@ -90,6 +90,11 @@ def run(args: argparse.Namespace) -> int:
         json.dump(payload, sys.stdout, indent=2)
         sys.stdout.write("\n")
         return 0
+    if check.set_up_moved:
+        note(
+            "the calibration is far worse than the nominal model on these points: if the tracker or the probe "
+            "moved since the calibration session, --register-poses K registers this session (calibration frozen)"
+        )
     if check.includes_identification:
         note("these rows include identification poses: that part is the fit, not an independent check")
     if urdf is not None:

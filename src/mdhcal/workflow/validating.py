@@ -30,6 +30,7 @@ from ..model.urdf_layout import FLANGE_FRAME
 from ._inputs import as_calibration, as_measurements
 
 ROWS = ("auto", "all", "validation", "identification")
+MOVED_RATIO = 10.0  # after this many times worse than before through the session's tracker: another set-up
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,6 +45,7 @@ class Validation:
         warnings: Why the calibration is not trustworthy, when it was written anyway; ().
         registration: The session's own registration the poses were scored through, or None
             (the calibration session's).
+        tracker_frame: Whether the points are in the tracker frame.
     """
 
     evaluation: Evaluation
@@ -52,6 +54,15 @@ class Validation:
     includes_identification: bool
     warnings: tuple[str, ...] = ()
     registration: Registration | None = None
+    tracker_frame: bool = False
+
+    @property
+    def set_up_moved(self) -> bool:
+        """Whether the points look measured on another set-up: tracker-frame points scored through the
+        calibration session's registration, with the calibration more than ``MOVED_RATIO`` times worse
+        than the nominal model at its best (which registers itself). ``register`` is the way out."""
+        own = self.registration is None and self.tracker_frame
+        return bool(own and self.after.total.rmse > MOVED_RATIO * self.before.total.rmse)
 
     @property
     def before(self) -> Metrics:
@@ -139,6 +150,7 @@ def validate(
         includes_identification=which == "all" and any(s == "identification" for s in data.sets),
         warnings=() if record is None else tuple(record.warnings),
         registration=registration,
+        tracker_frame=data.frame == "tracker",
     )
 
 
