@@ -99,6 +99,9 @@ def update_calibration(
         growth = _learn_drift(problem, calibration, growth)
     problem = replace(problem, prior_precision=_prior_precision(calibration, growth, len(parameters)))
     solution = solve(problem, method=method, loss=loss, start=problem.prior_mean, known_sigma=True)
+    # An update may be rank deficient (what its poses cannot see keeps its previous value): the covariance of
+    # an ill-conditioned solve is symmetric only to rounding, the file wants it symmetric to 1e-9.
+    solution = replace(solution, covariance=(solution.covariance + solution.covariance.T) / 2.0)
     result = result_from_solution(problem, solution, method, loss)
     record = UpdateRecord(
         {unit: float(v) for unit, v in drift.items()}, learn_drift, _learnt(parameters, growth), len(result.pose_ids)
