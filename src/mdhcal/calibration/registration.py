@@ -127,6 +127,7 @@ class Registration:
             out.append(
                 f"  tracker-to-base xyz_mm {_pm(xyz * MM_PER_M, self.xyz_std * MM_PER_M, 3)}; "
                 f"rpy_deg {_pm(rpy * DEG_PER_RAD, self.rpy_std * DEG_PER_RAD, 4)}"
+                + ("; given the held directions below" if any(n.startswith("base") for n in self.held) else "")
             )
         for s, (offset, std) in enumerate(zip(self.target_offsets, self.target_offsets_std, strict=True), 1):
             if np.all(std < _HELD_STD):
