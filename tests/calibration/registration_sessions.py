@@ -69,17 +69,14 @@ def reach(robot: MdhRobot, q_start: np.ndarray, targets: np.ndarray) -> np.ndarr
     """Joint values putting the flange at ``targets`` (M, 4, 4) from ``q_start``: Newton, numerical Jacobian."""
     out = []
     q = np.array(q_start, dtype=float)
+    steps = np.vstack([np.zeros(len(q)), 1e-7 * np.eye(len(q))])
     for target in targets:
-        for _ in range(30):
-            error = _pose_error(robot.flange_poses(q[None])[0], target)
-            if np.linalg.norm(error) < 1e-13:
+        for _ in range(20):
+            poses = robot.flange_poses(q + steps)  # q and its 6 nudged copies in one call
+            error = _pose_error(poses[0], target)
+            if np.linalg.norm(error) < 1e-12:
                 break
-            jac = np.empty((6, len(q)))
-            for k in range(len(q)):
-                step = np.zeros(len(q))
-                step[k] = 1e-7
-                plus = _pose_error(robot.flange_poses((q + step)[None])[0], target)
-                jac[:, k] = (plus - error) / 1e-7
+            jac = np.stack([(_pose_error(p, target) - error) / 1e-7 for p in poses[1:]], axis=1)
             q = q - np.linalg.lstsq(jac, error, rcond=None)[0]
         out.append(q.copy())
     return np.array(out)

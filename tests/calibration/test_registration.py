@@ -179,3 +179,10 @@ def test_view_draws_the_points_through_the_sessions_registration(calibration, sp
     assert np.sqrt(np.mean(miss**2)) < 3e-5  # through the calibration session's tracker: metres off
     unregistered = view(calibration, spread)
     assert np.min(np.linalg.norm(unregistered.measured - unregistered.predicted_after, axis=1)) > 0.1
+
+
+def test_registering_every_pose_leaves_none_to_score(calibration, spread):
+    with pytest.raises(InputError, match="all 30 poses register the session: none is left to score"):
+        validate(calibration, spread, register=99)
+    with pytest.raises(InputError, match="1 registering poses; the tracker frame needs at least 3"):
+        register(calibration, spread, spread.pose_ids[0])  # one id, not its characters

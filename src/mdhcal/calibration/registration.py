@@ -217,6 +217,7 @@ def _rows(calibration: Calibration, data: MeasurementSet, poses: int | Sequence[
             raise OptionsError("register", f"expected a number of poses >= 1, got {poses}")
         rows = spread_poses(calibration, data, int(poses))
     else:
+        poses = [poses] if isinstance(poses, str) else list(poses)
         index = {pid: k for k, pid in enumerate(data.pose_ids)}
         unknown = [p for p in poses if p not in index]
         if unknown:

@@ -137,7 +137,10 @@ def validate(
         registration = register if given else register_session(calibration, data, register)
         calibration = registration.apply(calibration)
         used = np.isin(np.asarray(data.pose_ids, dtype=object), registration.pose_ids)  # a given one: by id
-        data = data.subset(~used if given else ~np.isin(np.arange(len(data)), registration.rows))
+        left = ~used if given else ~np.isin(np.arange(len(data)), registration.rows)
+        if not left.any():
+            raise InputError(f"all {len(data)} poses register the session: none is left to score", path=data.source)
+        data = data.subset(left)
     selected, which = select_rows(data, rows)
     evaluation = (
         evaluate(selected, calibration) if urdf is None else _urdf_only(selected, calibration, urdf, flange_frame)
