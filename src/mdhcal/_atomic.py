@@ -201,6 +201,7 @@ class StagedSet:
 
     def __init__(self, target: str | Path) -> None:
         self.target = Path(os.path.abspath(target))
+        self._given = Path(target)  # as the user named it, for errors
         self.run_id = new_run_id()
         self.folder = self._folder()
         self.notes: list[str] = []
@@ -222,6 +223,8 @@ class StagedSet:
             except FileExistsError:
                 self.run_id = new_run_id()
                 self.folder = self._folder()
+            except OSError as err:  # the folder the user gave, not the hidden one beside the target
+                raise _unwritable(self._given.parent, err, self._given) from err
         self._lock = _lock(self.folder, self.target)
         return self
 
@@ -314,7 +317,10 @@ def staged_file(path: str | Path) -> Iterator[Path]:
     """
     path = Path(path)
     tmp = path.parent / f".{path.name}.tmp-{new_run_id()}"
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    except OSError as err:  # the folder the user gave, not the hidden file beside the target
+        raise _unwritable(path.parent, err, path) from err
     os.close(fd)
     lock = _lock(tmp, path, directory=False)
     try:
@@ -328,6 +334,11 @@ def staged_file(path: str | Path) -> Iterator[Path]:
         raise
     finally:
         _unlock(lock)
+
+
+def _unwritable(folder: Path, err: OSError, target: Path) -> OutputError:
+    """The error of a ``folder`` a file cannot be created in, named as the user gave it (not the temporary name)."""
+    return OutputError(f"cannot write in the folder {folder}: {err.strerror or err}", path=target)
 
 
 __all__ = [

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .exceptions import InputError
+from .exceptions import ECHO_LIMIT, InputError, clipped
 
 
 def read_text(path: str | Path, *, encoding: str = "utf-8") -> str:
@@ -36,9 +36,13 @@ def read_bytes(path: str | Path) -> bytes:
 
 
 def decode_text(data: bytes, path: str | Path | None, *, encoding: str = "utf-8") -> str:
-    """``data`` decoded as UTF-8, or an :class:`InputError` naming the line and byte of the first bad byte."""
+    """``data`` decoded as UTF-8, or an :class:`InputError` naming the line and byte of the first bad byte.
+
+    ASCII text in UTF-16 without a byte-order mark is valid UTF-8 with a NUL byte beside each character:
+    NUL bytes are refused, with the encoding their pattern shows.
+    """
     try:
-        return data.decode(encoding)
+        text = data.decode(encoding)
     except UnicodeDecodeError as err:
         line = data.count(b"\n", 0, err.start) + 1
         column = err.start - (data.rfind(b"\n", 0, err.start) + 1) + 1
@@ -48,12 +52,27 @@ def decode_text(data: bytes, path: str | Path | None, *, encoding: str = "utf-8"
             path=path,
             line=line,
         ) from None
+    nul = data.find(b"\0")
+    if nul >= 0:
+        line = data.count(b"\n", 0, nul) + 1
+        raise InputError(f"not UTF-8 text: {_nul_text(data)} (save the file as UTF-8)", path=path, line=line)
+    return text
 
 
-def brief(value: object, limit: int = 60) -> str:
+def _nul_text(data: bytes) -> str:
+    """What NUL bytes in a text file say about its encoding: UTF-16BE or LE without a byte-order mark, or binary."""
+    head = data[:4096]
+    even, odd = head[0::2], head[1::2]
+    if even.count(0) > 0.9 * len(even) and odd.count(0) < 0.1 * len(odd):
+        return "NUL bytes before each character: the file looks like UTF-16BE text without a byte-order mark"
+    if odd.count(0) > 0.9 * len(odd) and even.count(0) < 0.1 * len(even):
+        return "NUL bytes after each character: the file looks like UTF-16LE text without a byte-order mark"
+    return "NUL bytes: the file is binary, or text in another encoding (UTF-16, UTF-32)"
+
+
+def brief(value: object, limit: int = ECHO_LIMIT) -> str:
     """``repr(value)``, cut to about ``limit`` characters with `` ...`` (a whole array does not belong in an error)."""
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 4].rstrip() + " ..."
+    return clipped(repr(value), limit)
 
 
-__all__ = ["brief", "decode_text", "read_text"]
+__all__ = ["ECHO_LIMIT", "brief", "clipped", "decode_text", "read_text"]

@@ -11,6 +11,15 @@ import re
 from collections.abc import Callable
 from pathlib import Path
 
+ECHO_LIMIT = 60  # characters of a user's value (a name, a cell, an id) echoed in a message
+
+
+def clipped(text: str, limit: int = ECHO_LIMIT) -> str:
+    """``text`` when at most ``limit`` characters, else its start cut to ``limit`` with `` ...``: a value the
+    user gave (a 60 KB column name, a pose id) echoed in a message keeps the message short
+    (:func:`mdhcal._text.brief` for a value's repr)."""
+    return text if len(text) <= limit else text[: limit - 4].rstrip() + " ..."
+
 
 class MdhcalError(Exception):
     """Base class of every mdhcal error."""
@@ -21,7 +30,8 @@ class InputError(MdhcalError):
 
     Attributes:
         path: The file that holds the bad input, or None for in-memory data.
-        line: 1-based line number in that file, or None.
+        line: 1-based line number in that file, or None; named in the message only with the file
+            (a reader raises it without one, and its caller adds the file).
         field: Column or key name, or None.
         reason: What is wrong, in words.
     """
@@ -44,10 +54,10 @@ class InputError(MdhcalError):
         where = []
         if self.path is not None:
             where.append(str(self.path))
-        if self.line is not None:
-            where.append(f"line {self.line}")
+            if self.line is not None:  # a line of no file (an option, an in-memory value) points nowhere
+                where.append(f"line {self.line}")
         if self.field is not None:
-            where.append(f"field '{self.field}'")
+            where.append(f"field '{clipped(self.field)}'")
         prefix = ", ".join(where)
         return f"{prefix}: {self.reason}" if prefix else self.reason
 

@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._arrays import read_only
+from .._text import brief
 from .._version import __version__
 from ..exceptions import InputError, PayloadRequiredError
 from ..identification.deflection import joint_deflection
@@ -238,7 +239,7 @@ class Calibration:
             or not np.all(np.isfinite(payload) & (payload >= 0))
         ):
             raise InputError(
-                f"expected a payload >= 0 kg, one or one per pose ({len(joints)}), got {payload_kg!r}",
+                f"expected a payload >= 0 kg, one or one per pose ({len(joints)}), got {brief(payload_kg)}",
                 field="payload_kg",
             )
         return joints, np.broadcast_to(payload.reshape(-1), (len(joints),)).copy()

@@ -23,6 +23,7 @@ import numpy.typing as npt
 
 from .._output_file import write_output_file
 from .._runs import read_run_id
+from .._text import brief
 from ..exceptions import InputError
 from .calibration import Calibration
 from .files import corrected_urdf_text
@@ -57,7 +58,7 @@ def urdf_model_for(
     if not isinstance(calibration, Calibration):
         raise InputError(f"expected a Calibration (mdhcal.load_calibration), got {type(calibration).__name__}")
     if payload_kg is not None and (isinstance(payload_kg, bool) or not isinstance(payload_kg, Real)):
-        raise InputError(f"a payload must be a number of kg, got {payload_kg!r}", field="payload_kg")
+        raise InputError(f"a payload must be a number of kg, got {brief(payload_kg)}", field="payload_kg")
     if not calibration.moves_joints:
         return None
     if payload_kg is not None and not (np.isfinite(payload_kg) and payload_kg >= 0.0):

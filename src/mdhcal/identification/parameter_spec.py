@@ -7,6 +7,7 @@ Groups are the package's (``kinematic``, ``base``, ``target``, ``compliance``,
 
 from __future__ import annotations
 
+from .._text import brief
 from ..exceptions import InputError, OptionsError
 from ..model.mdh import MdhTable
 from .parameters import (
@@ -61,7 +62,7 @@ def select_parameters(spec: str, table: MdhTable, default: ParameterSet, n_targe
             else:
                 chosen.setdefault(parameter.name, parameter)
     if not chosen:
-        raise OptionsError("params", f"{spec!r} selects no parameter")
+        raise OptionsError("params", f"{brief(spec)} selects no parameter")
     beta_links = [p.index for p in chosen.values() if p.group == KINEMATIC and p.kind == "beta"]
     order = ParameterSet.kinematic(table, beta_links).names
     kinematic = [chosen[n] for n in order if n in chosen]
@@ -80,4 +81,4 @@ def parameter_from_option(name: str, table: MdhTable, n_targets: int) -> Paramet
             raise OptionsError("params", misfit)
         return parameter
     groups = ", ".join(parameter_groups(table, n_targets))
-    raise OptionsError("params", f"unknown parameter or group {name!r} (groups: {groups}; names like dd3)")
+    raise OptionsError("params", f"unknown parameter or group {brief(name)} (groups: {groups}; names like dd3)")

@@ -32,6 +32,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import numpy.typing as npt
 
+from .._text import brief
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
 from ..units import DEG_PER_RAD, MM_PER_M
@@ -159,7 +160,7 @@ class ParameterSet:
         """
         unknown = [n for n in names if n not in self.names]
         if unknown:
-            raise InputError(f"unknown parameter {unknown[0]!r} (known: {', '.join(self.names)})", field="params")
+            raise InputError(f"unknown parameter {brief(unknown[0])} (known: {', '.join(self.names)})", field="params")
         wanted = set(names)
         return ParameterSet(tuple(p for p in self.parameters if p.name in wanted))
 
@@ -193,7 +194,9 @@ class ParameterSet:
         """
         unknown = sorted(set(values) - set(self.names))
         if unknown:
-            raise InputError(f"unknown parameter {unknown[0]!r} (known: {', '.join(self.names)})", field=unknown[0])
+            raise InputError(
+                f"unknown parameter {brief(unknown[0])} (known: {', '.join(self.names)})", field=unknown[0]
+            )
         out = np.zeros(len(self))
         for i, p in enumerate(self.parameters):
             if p.name in values:
@@ -296,7 +299,7 @@ def parameter_from_name(name: str) -> Parameter:
     if match:
         kind = match.group(1)
         return Parameter(name, BASE, kind, 0, "m" if kind[0] == "t" else "rad")
-    raise InputError(f"unknown parameter name {name!r}", field=name)
+    raise InputError(f"unknown parameter name {brief(name)}", field=name)
 
 
 def parameter_misfit(parameter: Parameter, n_joints: int, n_targets: int | None = None) -> str | None:

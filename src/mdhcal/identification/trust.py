@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 import numpy.typing as npt
 
+from .._text import brief
 from ..model.mdh import MdhTable
 from ..units import MM
 from ._gross_errors import error_limits, gross_errors, gross_message
@@ -194,7 +195,7 @@ def check_points(problem: IdentificationProblem) -> tuple[Finding, ...]:
         worst = int(np.argmax(off))
         index = int(rows[worst])
         message = (
-            f"pose {problem.pose_ids[index]!r} is {off[worst]:.4g} m off where the arm puts it, beyond its "
+            f"pose {brief(problem.pose_ids[index])} is {off[worst]:.4g} m off where the arm puts it, beyond its "
             f"reach of {size:.3g} m, while the other points fit: a bad row (a typo, or another unit in that "
             "row)"
         )
@@ -344,7 +345,7 @@ def _residual_finding(result: Judged) -> Finding:
         if miss[worst] > max(BAD_ROW_FACTOR * rest, BAD_ROW_GAP * second):
             pose = result.pose_ids[worst]
             message = (
-                f"after the fit, pose {pose!r} misses by {miss[worst] / MM:.4g} mm, {miss[worst] / rest:.3g} "
+                f"after the fit, pose {brief(pose)} misses by {miss[worst] / MM:.4g} mm, {miss[worst] / rest:.3g} "
                 f"times the median of the other poses (residuals {ratio} times sigma): a bad row (a robust "
                 "loss would down-weight it)"
             )

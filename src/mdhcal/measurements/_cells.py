@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from .._text import decode_text, read_bytes
+from .._text import brief, decode_text, read_bytes
 from ..exceptions import InputError
 
 Array = npt.NDArray[np.float64]
@@ -162,8 +162,8 @@ def _number_problem(cell: bytes) -> str:
     """Why ``cell`` (not empty) breaks the number rule."""
     text = cell.decode("utf-8", "replace")
     if _NONFINITE_RE.fullmatch(text) or _NUMBER_RE.fullmatch(text):  # 1e999 is a number, but not a finite one
-        return f"value is not finite: {text!r}"
-    return f"not a number: {text!r}"
+        return f"value is not finite: {brief(text)}"
+    return f"not a number: {brief(text)}"
 
 
 def read_csv_file(path: Path, text: str | None = None) -> CsvFile:
@@ -185,6 +185,12 @@ def read_csv(content: bytes, path: Path | None) -> CsvFile:
     """
     text = decode_text(content, path, encoding="utf-8-sig")  # the check that it is UTF-8
     data = content[len(codecs.BOM_UTF8) :] if content.startswith(codecs.BOM_UTF8) else content
+    if b"\r" in data.rstrip(b"\r") and b"\n" not in data:
+        raise InputError(
+            "the lines end in a carriage return alone (old Mac line ends): mdhcal reads lines that end in LF "
+            "or CR LF (save the file with those)",
+            path=path,
+        )
     view = np.frombuffer(data, dtype=np.uint8)
     starts, ends = _line_bounds(view)
     lead = _first_non_blank(view, starts, ends)
@@ -198,9 +204,27 @@ def read_csv(content: bytes, path: Path | None) -> CsvFile:
         raise InputError("no header row", path=path)
     head, rows = int(content_lines[0]), content_lines[1:]
     header = tuple(_split_special(bytes(view[starts[head] : ends[head]]), path, head + 1))
+    _check_separator(header, path, head + 1)
     del text
     buffer, first, end, counts = _cut_rows(view, starts[rows], ends[rows], rows + 1, len(header), path)
     return CsvFile(path, head + 1, header, comments, rows + 1, counts, buffer, first, end)
+
+
+def _check_separator(header: tuple[str, ...], path: Path | None, line: int) -> None:
+    """Refuse a header of one cell that another separator (';', a tab, '|') cuts into several: not one column.
+
+    Raises:
+        InputError: naming the separator the file seems to use.
+    """
+    if len(header) != 1:
+        return
+    for separator, name in ((";", "';'"), ("\t", "tabs"), ("|", "'|'")):
+        if len([cell for cell in header[0].split(separator) if cell.strip()]) > 1:
+            raise InputError(
+                f"the file seems separated by {name}: mdhcal reads commas (save it as comma-separated values)",
+                path=path,
+                line=line,
+            )
 
 
 def _line_bounds(view: npt.NDArray[np.uint8]) -> tuple[Index, Index]:

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .._text import brief
 from ._units import FRAMES, SET_NAMES
 
 Array = npt.NDArray[np.float64]
@@ -34,9 +35,9 @@ def pose_id_problem(pose_id: str) -> str | None:
     if not pose_id:
         return "empty pose id"
     if pose_id != pose_id.strip() or "\n" in pose_id or "\r" in pose_id:
-        return f"pose id {pose_id!r} has surrounding blanks or a line break"
+        return f"pose id {brief(pose_id)} has surrounding blanks or a line break"
     if pose_id.startswith("#"):
-        return f"pose id {pose_id!r} starts with '#'"
+        return f"pose id {brief(pose_id)} starts with '#'"
     return None
 
 
@@ -176,10 +177,9 @@ class MeasurementSet:
 
     def row_label(self, index: int) -> str:
         """``pose 'P001' (file.csv line 5)``: where row ``index`` comes from, for messages."""
-        label = f"pose {self.pose_ids[index]!r}"
-        if self.lines:
-            where = f"{self.source} line {self.lines[index]}" if self.source else f"line {self.lines[index]}"
-            label += f" ({where})"
+        label = f"pose {brief(self.pose_ids[index])}"
+        if self.lines and self.source:  # a line of no file (a set made in memory) points nowhere
+            label += f" ({self.source} line {self.lines[index]})"
         return label
 
     def subset(self, indices_or_mask: npt.ArrayLike) -> MeasurementSet:

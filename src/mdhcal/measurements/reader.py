@@ -15,7 +15,7 @@ from typing import BinaryIO
 import numpy as np
 import numpy.typing as npt
 
-from .._text import read_bytes
+from .._text import brief, read_bytes
 from ..exceptions import InputError
 from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
@@ -136,7 +136,7 @@ def _frame(cells: CsvFile) -> str:
             continue
         value = match.group(1).strip().lower()
         if value not in FRAMES:
-            reason = f"frame must be 'base' or 'tracker', got {value!r}"
+            reason = f"frame must be 'base' or 'tracker', got {brief(value)}"
             raise InputError(reason, path=cells.path, line=number, field="frame")
         if frame_line is not None and value != frame:
             reason = f"frame '{value}' contradicts frame '{frame}' of line {frame_line}"
@@ -229,7 +229,7 @@ def pose_id_column(cells: CsvFile, problems: Problems, k: int) -> tuple[str, ...
     first_row = first[inverse.reshape(-1)]
 
     def reason(row: int) -> str:
-        return f"duplicate pose id {ids[row]!r} (first on line {cells.lines[first_row[row]]})"
+        return f"duplicate pose id {brief(ids[row])} (first on line {cells.lines[first_row[row]]})"
 
     problems.add(first_row != np.arange(len(ids)), k, reason, "pose")
     return tuple(ids)
@@ -247,7 +247,7 @@ def _sets(cells: CsvFile, problems: Problems, layout: _Layout) -> tuple[str, ...
     problems.add(
         ~good[which],
         k,
-        lambda row: f"set must be 'identification', 'validation' or empty, got {texts[which[row]]!r}",
+        lambda row: f"set must be 'identification', 'validation' or empty, got {brief(texts[which[row]])}",
         "set",
     )
     return tuple(np.array(texts, dtype=object)[which].tolist())  # one string object per set name

@@ -149,11 +149,11 @@ def _check_joint_names(links: tuple[MdhLink, ...], entries: list, path: Path | N
     for link, entry in zip(links, entries, strict=True):
         line = line_of(entry, "joint")
         if link.joint_name in (FLANGE_JOINT, POINT_JOINT):
-            reason = f"joint name {link.joint_name!r} is reserved for a frame the URDF adds"
+            reason = f"joint name {brief(link.joint_name)} is reserved for a frame the URDF adds"
             raise InputError(reason, path=path, line=line, field="joint")
         if link.joint_name in first:
             where = "" if first[link.joint_name] is None else f" (first on line {first[link.joint_name]})"
-            reason = f"joint name {link.joint_name!r} is used twice{where}: each joint needs its own name"
+            reason = f"joint name {brief(link.joint_name)} is used twice{where}: each joint needs its own name"
             raise InputError(reason, path=path, line=line, field="joint")
         first[link.joint_name] = line
 

@@ -127,12 +127,12 @@ def make_scene(
             if data is None and calibration.payload_parameters
             else ()
         )
-    magnify, corrected_at = _magnified(nominal_at, corrected_at, magnify)
+    magnify, corrected_at = _magnified(nominal_at, corrected_at, magnify, source)
     rigid = None if rigid is None else SceneArm(rigid[0], magnified_layer(nominal_at, rigid[1], magnify))
     if len(nominal) != len(corrected):
         notes += (
             f"the nominal and the corrected URDF have different visuals ({len(nominal)} and {len(corrected)}): "
-            "both drawn true to scale; mdhcal view --urdf names the robot's own nominal URDF",
+            "both drawn true to scale; give the robot's own nominal URDF, the one the corrected URDF was made from",
         )
     points = {}
     if evaluation is not None:
@@ -183,11 +183,17 @@ def _arms(
     return arms[0], arms[1], tuple(notes), bodies
 
 
-def _magnified(nominal: Array, corrected: Array, magnify: float | None) -> tuple[float, Array]:
+def _magnified(
+    nominal: Array, corrected: Array, magnify: float | None, source: SceneSource | None = None
+) -> tuple[float, Array]:
     """The factor (default: a round one that draws the largest displacement about :data:`MAGNIFIED_SHIFT`)
     and the corrected placements (P, V, 4, 4) with their difference from the nominal ones magnified by it.
 
     Two URDFs with different visuals are drawn as they are (factor 1).
+
+    Raises:
+        InputError: a ``magnify`` that draws a link beyond :data:`MAGNIFIED_LIMIT` (field ``magnify``); without
+            ``magnify``, arms that lie that far apart true to scale (two URDFs of different arms or units).
     """
     from ..model.visuals import magnified_placements
     from .scene import error_scale
@@ -195,9 +201,12 @@ def _magnified(nominal: Array, corrected: Array, magnify: float | None) -> tuple
     if nominal.shape != corrected.shape:
         return 1.0, corrected
     shifts = (corrected - nominal)[..., :3, 3].reshape(-1, 3)
+    apart = float(np.max(np.linalg.norm(shifts, axis=1), initial=0.0))  # [m] true to scale
+    if magnify is None and not apart <= MAGNIFIED_LIMIT:  # no factor was asked for: the arms themselves differ
+        raise InputError(_apart_text(apart, source))
     if magnify is None:
         magnify = max(error_scale(shifts, MAGNIFIED_SHIFT), 1.0)
-    largest = magnify * float(np.max(np.linalg.norm(shifts, axis=1), initial=0.0))  # [m] drawn
+    largest = magnify * apart  # [m] drawn
     if not largest <= MAGNIFIED_LIMIT:
         bound = magnify * MAGNIFIED_LIMIT / largest
         raise InputError(
@@ -206,6 +215,17 @@ def _magnified(nominal: Array, corrected: Array, magnify: float | None) -> tuple
             field="magnify",
         )
     return magnify, corrected if magnify == 1.0 else magnified_placements(nominal, corrected, magnify)
+
+
+def _apart_text(apart: float, source: SceneSource | None) -> str:
+    """Why a scene cannot draw a corrected arm ``apart`` metres from the nominal one, true to scale."""
+    files = [str(p) for p in (source.nominal_urdf, source.corrected_urdf) if p is not None] if source else []
+    which = f" ({' and '.join(files)})" if files else ""
+    return (
+        f"the corrected arm lies {apart:.3g} m from the nominal one true to scale, beyond the "
+        f"{MAGNIFIED_LIMIT:g} m a scene can draw: the nominal and the corrected URDF{which} are not of one arm, "
+        "or one is in another unit (mm read as m)"
+    )
 
 
 def scene_source(

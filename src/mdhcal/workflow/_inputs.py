@@ -9,6 +9,7 @@ from numbers import Integral
 from pathlib import Path
 from typing import Any, TypeVar
 
+from .._text import brief
 from ..calibration import Calibration
 from ..exceptions import InputError, OptionsError
 from ..measurements import MeasurementSet, Targets
@@ -90,10 +91,10 @@ def joint_numbers(name: str, joints: object) -> tuple[int, ...]:
     """
     items = (joints,) if isinstance(joints, Integral) and not isinstance(joints, bool) else joints
     if isinstance(items, (str, bytes)) or not isinstance(items, Iterable):
-        raise OptionsError(name, f"expected 1-based joint numbers such as (2, 3), got {joints!r}")
+        raise OptionsError(name, f"expected 1-based joint numbers such as (2, 3), got {brief(joints)}")
     out = tuple(items)
     if not all(isinstance(j, Integral) and not isinstance(j, bool) for j in out):
-        raise OptionsError(name, f"expected 1-based joint numbers such as (2, 3), got {joints!r}")
+        raise OptionsError(name, f"expected 1-based joint numbers such as (2, 3), got {brief(joints)}")
     return tuple(int(j) for j in out)
 
 
@@ -104,7 +105,7 @@ def pose_count(n_poses: object) -> int:
         OptionsError: on anything else (field ``n_poses``).
     """
     if isinstance(n_poses, bool) or not isinstance(n_poses, Integral) or n_poses < 1:
-        raise OptionsError("n_poses", f"expected a whole number of poses >= 1, got {n_poses!r}")
+        raise OptionsError("n_poses", f"expected a whole number of poses >= 1, got {brief(n_poses)}")
     return int(n_poses)
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import numpy.typing as npt
 
+from .._text import brief
 from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.prediction import predicted_rmse
@@ -93,7 +94,7 @@ class CalibrationOptions:
     def __post_init__(self) -> None:
         for name, allowed in (("method", METHODS), ("loss", LOSSES), ("select", (None, *SELECTIONS))):
             if getattr(self, name) not in allowed:
-                raise OptionsError(name, f"{getattr(self, name)!r} is none of {', '.join(map(str, allowed))}")
+                raise OptionsError(name, f"{brief(getattr(self, name))} is none of {', '.join(map(str, allowed))}")
         object.__setattr__(self, "compliance", joint_numbers("compliance", self.compliance))
         object.__setattr__(self, "gravity", joint_numbers("gravity", self.gravity))
         if self.select is None:

@@ -20,6 +20,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._output_file import first_line, write_output_file
+from .._text import brief
 from ..analysis.planning import PosePlan
 from ..exceptions import InputError, MdhcalError, PoolTooSmall
 from ..identification.parameters import ParameterSet, base_parameters, target_parameters
@@ -182,7 +183,7 @@ def _resolved(options: PlanOptions, n_poses: int) -> PlanOptions:
         raise InputError(f"cannot choose {n_poses} poses from a pool of {options.pool_size}", field="n_poses")
     criterion = options.criterion or ("rmse" if options.working is not None else "d")
     if criterion not in CRITERIA:
-        raise InputError(f"unknown criterion {criterion!r} (one of {', '.join(CRITERIA)})", field="criterion")
+        raise InputError(f"unknown criterion {brief(criterion)} (one of {', '.join(CRITERIA)})", field="criterion")
     frame = options.frame or ("tracker" if options.tracker_position is not None else "base")
     return replace(options, criterion=criterion, frame=frame)
 

@@ -12,6 +12,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from .._atomic import ExistingSet, StagedSet, check_target, clean_leftovers, inspect_set
+from ..exceptions import OptionsError
 
 Writer = Callable[[Path, str], dict[str, Path]]
 STDIN_NAMES = ("-", "<stdin>")
@@ -28,8 +29,15 @@ def prepare_set(out: str | Path, inputs: Sequence[str | Path | None]) -> list[st
         Notes on the leftovers dealt with.
 
     Raises:
+        OptionsError: when ``out`` is ``-`` (standard output): a set is a folder of several files (option ``out``).
         OutputError: see :func:`mdhcal._atomic.check_target` and :func:`mdhcal._atomic.clean_leftovers`.
     """
+    if str(out) == "-":  # not a folder named '-': the name stands for standard output, which holds one file
+        raise OptionsError(
+            "out",
+            "'-' stands for standard output, but a set is a folder of several files (calibration.yaml, "
+            "corrected.urdf, ...): give a folder (./- for a folder of that name)",
+        )
     check_target(out, [p for p in inputs if p is not None and str(p) not in STDIN_NAMES])
     notes = clean_leftovers(out)
     inspect_set(out)  # again: what a leftover gave back

@@ -43,9 +43,9 @@ def refuse_untrusted(problems: Sequence[Finding], data: MeasurementSet, result: 
 
 
 def located(finding: Finding, data: MeasurementSet) -> str:
-    """The finding's message; for a bad row with the file line of its pose."""
+    """The finding's message; for a bad row of a file with the file line of its pose."""
     index = finding.details.get("index")
-    if finding.code == BAD_ROW and index is not None and data.lines:
+    if finding.code == BAD_ROW and index is not None and data.lines and data.source:
         return f"{finding.message} (line {data.lines[index]})"
     return finding.message
 

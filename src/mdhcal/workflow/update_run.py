@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from .._text import brief
 from ..calibration import Calibration
 from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.files import check_calibration_set, export_calibration, load_calibration
@@ -59,7 +60,7 @@ class UpdateOptions:
     def __post_init__(self) -> None:
         for name, allowed in (("method", METHODS), ("loss", LOSSES)):
             if getattr(self, name) not in allowed:
-                raise OptionsError(name, f"{getattr(self, name)!r} is none of {', '.join(allowed)}")
+                raise OptionsError(name, f"{brief(getattr(self, name))} is none of {', '.join(allowed)}")
 
 
 @dataclass(frozen=True, eq=False)

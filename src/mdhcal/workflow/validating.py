@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._text import read_text
+from .._text import brief, read_text
 from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.urdf_only import evaluate_urdf_only
 from ..exceptions import InputError, OptionsError
@@ -65,7 +65,7 @@ def select_rows(data: MeasurementSet, which: str = "auto") -> tuple[MeasurementS
         OptionsError: on another ``which``.
     """
     if which not in ROWS:
-        raise OptionsError("rows", f"{which!r} is none of {', '.join(ROWS)}")
+        raise OptionsError("rows", f"{brief(which)} is none of {', '.join(ROWS)}")
     validation = np.array([s == "validation" for s in data.sets], dtype=bool)
     if which == "auto":
         which = "validation" if validation.any() else "all"

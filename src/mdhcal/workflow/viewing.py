@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 from .._output_file import check_output_file, staged_output_file
 from .._runs import new_run_id, read_run_id
+from .._text import brief
 from ..calibration import Calibration
 from ..calibration.evaluation import evaluate
 from ..exceptions import InputError
@@ -151,7 +152,8 @@ def pose_row(pose: str, data: MeasurementSet) -> int:
     if pose.isdigit() and 1 <= int(pose) <= len(data):
         return int(pose) - 1
     raise InputError(
-        f"no pose {pose!r} in {data.source} (ids such as {data.pose_ids[0]!r}, or 1..{len(data)})", field="pose"
+        f"no pose {brief(pose)} in {data.source} (ids such as {brief(data.pose_ids[0])}, or 1..{len(data)})",
+        field="pose",
     )
 
 

@@ -89,7 +89,7 @@ def read_parameters(entries: dict, n_joints: int, n_targets: int) -> Fields:
             raise InputError("expected {value, std, unit, status: identified|held}", line=line, field=name)
         if entry.get("unit") != parameter.display_unit:
             raise InputError(
-                f"unit must be {parameter.display_unit!r}, got {entry.get('unit')!r}", line=line, field=name
+                f"unit must be {brief(parameter.display_unit)}, got {brief(entry.get('unit'))}", line=line, field=name
             )
         for key in ("value", "std"):
             value = entry.get(key)
@@ -209,10 +209,12 @@ def read_covariance(data: dict, parameters: ParameterSet, status: tuple[str, ...
         )
     twice = next((n for k, n in enumerate(names) if n in names[:k]), None)
     if twice is not None:
-        raise InputError(f"covariance names {twice!r} twice", line=line, field="covariance")
+        raise InputError(f"covariance names {brief(twice)} twice", line=line, field="covariance")
     held = next((n for n in names if status[parameters.index(n)] == "held"), None)
     if held is not None:
-        raise InputError(f"covariance names {held!r}, which is held (not identified)", line=line, field="covariance")
+        raise InputError(
+            f"covariance names {brief(held)}, which is held (not identified)", line=line, field="covariance"
+        )
     matrix = get_rows(record, "matrix", size=len(names), where="covariance.") if names else np.zeros((0, 0))
     if matrix.shape != (len(names), len(names)):
         raise InputError(

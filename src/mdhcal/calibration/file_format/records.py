@@ -83,7 +83,7 @@ def _read_update(entry: dict) -> UpdateRecord:
         for name in mapping:
             if get_number(mapping, name, f"{where}{key}.") < 0.0:
                 raise InputError(
-                    f"a one-sigma drift must be >= 0, got {mapping[name]!r}",
+                    f"a one-sigma drift must be >= 0, got {brief(mapping[name])}",
                     line=line_of(mapping, name),
                     field=f"{where}{key}.{name}",
                 )
@@ -156,7 +156,9 @@ def read_identification(data: dict) -> IdentificationRecord:
     )
     warnings = data.get("warnings") or []
     if not isinstance(warnings, list) or not all(isinstance(w, str) for w in warnings):
-        raise InputError(f"expected a list of text, got {warnings!r}", line=line_of(data, "warnings"), field="warnings")
+        raise InputError(
+            f"expected a list of text, got {brief(warnings)}", line=line_of(data, "warnings"), field="warnings"
+        )
     return IdentificationRecord(
         method=get_text(data, "method"),
         loss=get_text(data, "loss"),

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..._text import brief
 from ..._yaml import is_finite_number, line_of
 from ...exceptions import InputError
 from ...identification.parameters import KINEMATIC, ParameterSet, parameter_from_name
@@ -109,7 +110,7 @@ def _region(block: dict, table: MdhTable, where: int | None) -> JointRegion:
     expected = ["mm" if link.is_prismatic else "deg" for link in table.links]
     if units is not None and units != expected:
         raise _entry_error(
-            f"expected {expected} (mm for a prismatic joint, deg for a revolute one), got {units!r}",
+            f"expected {expected} (mm for a prismatic joint, deg for a revolute one), got {brief(units)}",
             line_of(region, "joint_units") or where,
             f"{KEY}.region.joint_units",
         )
@@ -123,7 +124,7 @@ def _sample(region: dict, where: int | None) -> int:
     value = region.get("sample")
     if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_SAMPLE:
         raise _entry_error(
-            f"expected a whole number of configurations from 1 to {MAX_SAMPLE}, got {value!r}",
+            f"expected a whole number of configurations from 1 to {MAX_SAMPLE}, got {brief(value)}",
             line_of(region, "sample") or where,
             f"{KEY}.region.sample",
         )
