@@ -84,6 +84,8 @@ def _worded(finding: Finding, data: MeasurementSet, frame_option: bool = True) -
     """The finding's message; for a frame with the way to say so."""
     if needs_tracker_frame(finding, data):
         return f"{finding.message} ({'--frame tracker' if frame_option else 'a # frame: tracker line in the data'})"
+    if finding.details.get("drop") and frame_option:  # identify: its --select cv and --params can do it
+        return f"{finding.message} (--select cv, --params=-NAME)"
     return located(finding, data)
 
 

@@ -22,7 +22,8 @@ Before any identification, :func:`check_points` finds measured points that canno
 this arm's: another unit (the cloud of points ``UNIT_RATIO`` times wider or narrower
 than the model puts it), another frame (base-frame points far from the arm that a rigid
 transform maps onto it), or a bad row (a point farther than ``FAR_FRACTION`` of the
-arm's reach from where it should be while the others fit).
+arm's reach from where it should be while the others fit); when the points fail so and the joint
+values look like radians read as degrees, the joints are named (:mod:`._point_units`).
 """
 
 from __future__ import annotations
@@ -38,6 +39,11 @@ from ..model.mdh import MdhTable
 from ..units import MM
 from ._gross_errors import error_limits, gross_errors, gross_message
 from ._noise import noise_warning
+from ._point_units import JOINT_UNITS as JOINT_UNITS
+from ._point_units import UNIT_RATIO as UNIT_RATIO
+from ._point_units import UNITS as UNITS
+from ._point_units import from_median, radian_finding, unit_finding
+from ._rank_advice import drop_text, parameters_to_drop
 from .identifiability import analyse
 from .jacobian import predict_points
 from .parameters import KINEMATIC, ParameterSet
@@ -55,7 +61,6 @@ SIGMA_RATIO_LIMIT = 100.0  # residual RMS per axis after the fit, in measurement
 # the others and this many times the next worst (a linear fit spreads a bad row over the others).
 BAD_ROW_FACTOR, BAD_ROW_GAP = 5.0, 3.0
 SPREAD_FRACTION = 0.05  # a joint whose values span less than this fraction of its range barely moves
-UNIT_RATIO = 10.0  # measured points this many times wider (or narrower) than the model's: another unit
 FAR_FRACTION = 0.5  # a point farther than this fraction of the reach from where it should be is not of this arm
 ILL_CONDITIONED = 1e3  # condition number of the scaled Jacobian beyond which the result is flagged
 WEAK_STD_DISPLAY = 0.01  # [mm or deg] std below which a parameter is precise enough, significant or not
@@ -65,7 +70,6 @@ RANK_DEFICIENT = "rank_deficient"
 NOT_CONVERGED = "not_converged"
 RESIDUALS_ABOVE_SIGMA = "residuals_above_sigma"
 BAD_ROW = "bad_row"
-UNITS = "units"
 FRAME = "frame"
 NOT_THIS_ARM = "not_this_arm"
 GROSS_MODEL_ERROR = "gross_model_error"
@@ -77,7 +81,7 @@ class Finding:
 
     Attributes:
         code: ``rank_deficient``, ``not_converged``, ``residuals_above_sigma``, ``bad_row``,
-            ``units``, ``frame``, ``not_this_arm`` or ``gross_model_error``.
+            ``units``, ``joint_units``, ``frame``, ``not_this_arm`` or ``gross_model_error``.
         message: What is wrong and what to do, in words (no file names).
         details: The numbers behind it (JSON-ready): ranks, names, joints, pose index, ratios.
     """
@@ -109,6 +113,7 @@ class Judged(Protocol):
     loss: str
     nominal_table: MdhTable
     joint_spread: npt.NDArray[np.float64] | None
+    unidentifiable: tuple
     residuals_after: npt.NDArray[np.float64]
     pose_ids: tuple[str, ...]
     target_offsets: npt.NDArray[np.float64]
@@ -184,10 +189,19 @@ def check_points(problem: IdentificationProblem) -> tuple[Finding, ...]:
     measured = problem.measured[rows, spheres]
     predicted = predict_points(problem.nominal, problem.q, problem.target_offsets)[rows, spheres]
     size = reach(problem.nominal.table, problem.target_offsets)
-    units = _unit_finding(measured, predicted, size, problem.frame)
+    findings = _point_findings(problem, measured, predicted, size, rows)
+    radians = radian_finding(problem, rows, spheres, size) if findings else None  # the joints, not the points
+    return (Finding(*radians),) if radians is not None else findings
+
+
+def _point_findings(
+    problem: IdentificationProblem, measured: Array, predicted: Array, size: float, rows: npt.NDArray[np.intp]
+) -> tuple[Finding, ...]:
+    """The findings of :func:`check_points` on the measured points and the model's at the joint values read."""
+    units = unit_finding(measured, predicted, size, problem.frame)
     if units is not None:
-        return (units,)
-    off = np.abs(_from_median(measured) - _from_median(predicted))
+        return (Finding(*units),)
+    off = np.abs(from_median(measured) - from_median(predicted))
     far = off > FAR_FRACTION * size
     if np.count_nonzero(far) > max(1, len(off) // 10):
         return (_mismatch(np.count_nonzero(far), len(off), size),)
@@ -216,32 +230,6 @@ def check_points(problem: IdentificationProblem) -> tuple[Finding, ...]:
     return ()
 
 
-def _unit_finding(measured: Array, predicted: Array, size: float, frame: str) -> Finding | None:
-    """Points in another unit: the measured cloud ``UNIT_RATIO`` times wider or narrower than the model's."""
-    spread_measured, spread_predicted = np.median(_from_median(measured)), np.median(_from_median(predicted))
-    if spread_predicted > 0.01 * size:
-        ratio, what = spread_measured / spread_predicted, "spread"
-    elif frame == "base":  # the poses hardly differ: compare the distances from the base instead
-        ratio, what = np.median(np.linalg.norm(measured, axis=1)) / np.median(np.linalg.norm(predicted, axis=1)), "lie"
-    else:
-        return None
-    if 1.0 / UNIT_RATIO <= ratio <= UNIT_RATIO:
-        return None
-    likely = (
-        "likely in mm, read as metres"
-        if 300 < ratio < 3000
-        else "likely in metres, read as mm"
-        if 1 / 3000 < ratio < 1 / 300
-        else "likely in another unit"
-    )
-    where = "spread" if what == "spread" else "lie from the base"
-    message = (
-        f"the measured points {where} {ratio:.4g} times as far as the model's at the same joint values (the "
-        f"arm reaches {size:.3g} m): the positions are {likely}; check the unit of the x, y, z columns"
-    )
-    return Finding(UNITS, message, {"ratio": float(ratio), "reach_m": size})
-
-
 def _frame_findings(measured: Array, predicted: Array, size: float) -> tuple[Finding, ...]:
     """Base-frame points far from the arm: another frame when a rigid transform fits them, else another arm."""
     off = np.linalg.norm(measured - predicted, axis=1)
@@ -267,11 +255,6 @@ def _mismatch(n_far: int, n: int, size: float) -> Finding:
         "the nominal model puts them: the data are not of this arm or model (or the joint columns are wrong)"
     )
     return Finding(NOT_THIS_ARM, message, {"far": n_far, "points": n, "reach_m": size})
-
-
-def _from_median(points: Array) -> Array:
-    """Distance of each point from the coordinate-wise median of the cloud [m], shape (K,)."""
-    return np.linalg.norm(points - np.median(points, axis=0), axis=1)
 
 
 def _sampling_box(table: MdhTable) -> tuple[Array, Array]:
@@ -311,21 +294,27 @@ def gross_model_error(result: Judged) -> Finding | None:
 
 
 def _rank_finding(result: Judged) -> Finding:
-    held = list(result.held)
-    names = ", ".join(held[:_LISTED]) + (f", +{len(held) - _LISTED} more" if len(held) > _LISTED else "")
+    """Rank far below the model's: what the poses must do for this model, and what these data support."""
+    drop = parameters_to_drop(result)
     joints = still_joints(result.nominal_table, result.joint_spread) if result.joint_spread is not None else ()
     move = (
         f"the poses must move joint{'s' if len(joints) > 1 else ''} {', '.join(map(str, joints))} (barely "
-        f"varied in the data)"
+        "varied in the data)"
         if joints
-        else "spread the poses over the workspace"
+        else "spread the poses"
     )
-    message = f"{_rank_text(result)}: the data cannot see {len(held)} parameters ({names}); {move}"
+    unseen = drop_text(result, drop or result.held)
+    # with joints that barely move, moving them is the way (dropping what they hide leaves little of the model)
+    supported = ", or fit without them or a cross-validated subset" if drop and not joints else ""
+    move += "" if supported or joints else " over the workspace"
+    message = f"{_rank_text(result)}: the data cannot see {len(drop or result.held)} parameters ({unseen}); {move}"
+    message += supported
     details = {
         "rank": result.rank,
         "generic_rank": result.generic_rank,
         "n_parameters": len(result.parameters),
-        "unseen": held,
+        "unseen": list(result.held),
+        "drop": list(drop) if supported else [],
         "still_joints": list(joints),
     }
     return Finding(RANK_DEFICIENT, message, details)

@@ -237,10 +237,20 @@ def _problem(
         if params is None:
             return problem
         parameters = _parameters(params, nominal, problem.parameters, ident.n_targets)
-        kept = ParameterSet(tuple(p for p in problem.parameters.group(GRAVITY) if p.name not in parameters.names))
+        dropped = _dropped(params)  # a gravity column the list drops stays out (the refusals advise it)
+        gravity = problem.parameters.group(GRAVITY)
+        kept = ParameterSet(tuple(p for p in gravity if p.name not in parameters.names and p.name not in dropped))
         return build_identification_problem(nominal, ident, parameters + kept, options)
     except IdentificationError as err:
         raise IdentificationError(f"{_where(ident)}cannot identify from {len(ident)} poses: {err}") from err
+
+
+def _dropped(params: Params) -> set[str]:
+    """The names a list of names and groups drops (``-name``)."""
+    if isinstance(params, ParameterSet):
+        return set()
+    tokens = params.split(",") if isinstance(params, str) else list(params)
+    return {t.strip()[1:] for t in tokens if t.strip().startswith("-")}
 
 
 def _parameters(params: Params, nominal: MdhRobot, default: ParameterSet, n_targets: int) -> ParameterSet:
