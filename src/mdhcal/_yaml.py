@@ -18,7 +18,7 @@ import numpy.typing as npt
 import yaml
 
 from ._text import brief, read_text
-from .exceptions import InputError
+from .exceptions import InputError, clipped
 
 
 class LineDict(dict):
@@ -44,7 +44,7 @@ class _LineMappings:
             key = str(key_node.value)
             if key in lines:  # PyYAML would keep the last one in silence
                 raise yaml.constructor.ConstructorError(
-                    None, None, f"duplicate key '{key}' (first on line {lines[key]})", key_node.start_mark
+                    None, None, f"duplicate key '{clipped(key)}' (first on line {lines[key]})", key_node.start_mark
                 )
             lines[key] = key_node.start_mark.line + 1
         mapping = LineDict(super().construct_mapping(node, deep=True))

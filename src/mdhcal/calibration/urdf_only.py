@@ -15,7 +15,7 @@ from dataclasses import replace
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InputError
+from ..exceptions import InputError, clipped
 from ..identification.metrics import compute_metrics
 from ..measurements import MeasurementSet
 from ..model.robot import Robot
@@ -43,7 +43,7 @@ def urdf_only_residuals(
     """
     robot = Robot.from_urdf_string(urdf_xml, source=source)
     if frame not in {f.name for f in robot.model.frames}:
-        raise InputError(f"has no frame '{frame}'", path=source, field="frame")
+        raise InputError(f"has no frame '{clipped(frame)}'", path=source, field="frame")
     flange = robot.frame_placements(_urdf_joints(robot, calibration.nominal_table.joint_names, data.q, source), frame)
     offsets = calibration.target_offsets
     predicted = flange[:, None, :3, 3] + np.einsum("mij,sj->msi", flange[:, :3, :3], offsets)
@@ -60,7 +60,7 @@ def _urdf_joints(robot: Robot, names: tuple[str, ...], q: Array, source: str) ->
         return np.asarray(q, dtype=float)
     missing = [name for name in names if name not in robot.joint_names]
     if missing:
-        raise InputError(f"has no joint '{missing[0]}' of the calibration's chain", path=source)
+        raise InputError(f"has no joint '{clipped(missing[0])}' of the calibration's chain", path=source)
     return robot.configurations(q, names)
 
 

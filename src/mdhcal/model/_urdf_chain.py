@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import ModelError
+from ..exceptions import ModelError, clipped
 from ._urdf_tree import check_robot_tree
 from .mdh import PRISMATIC, REVOLUTE
 from .urdf import load_urdf
@@ -35,19 +35,21 @@ def chain_joints(robot: yourdfpy.Robot, base_frame: str, tip_frame: str) -> list
     names = [link.name for link in robot.links]
     for frame in (base_frame, tip_frame):
         if frame not in names:
-            raise ModelError(f"URDF '{robot.name}' has no link '{frame}' (links: {', '.join(names)})")
+            raise ModelError(f"URDF '{clipped(robot.name)}' has no link '{clipped(frame)}' (links: {', '.join(names)})")
     by_child = {joint.child: joint for joint in robot.joints}
     chain, frame = [], tip_frame
     while frame != base_frame:
         if frame not in by_child:
-            raise ModelError(f"link '{tip_frame}' is not below '{base_frame}' in URDF '{robot.name}'")
+            raise ModelError(
+                f"link '{clipped(tip_frame)}' is not below '{clipped(base_frame)}' in URDF '{clipped(robot.name)}'"
+            )
         joint = by_child[frame]
         chain.append(joint)
         frame = joint.parent
     for joint in chain:
         if joint.type not in (*MOVING, "fixed"):
             raise ModelError(
-                f"joint '{joint.name}' on the chain is {joint.type}; only serial 1-DOF chains are supported"
+                f"joint '{clipped(joint.name)}' on the chain is {joint.type}; only serial 1-DOF chains are supported"
             )
     return chain[::-1]
 
@@ -83,7 +85,7 @@ def axis_line(placement: Array, joint: yourdfpy.Joint) -> tuple[Array, Array]:
     axis = np.array([1.0, 0.0, 0.0]) if joint.axis is None else np.asarray(joint.axis, dtype=float)
     norm = np.linalg.norm(axis)
     if norm == 0.0:
-        raise ModelError(f"joint '{joint.name}' has a zero axis")
+        raise ModelError(f"joint '{clipped(joint.name)}' has a zero axis")
     return placement[:3, 3].copy(), placement[:3, :3] @ (axis / norm)
 
 

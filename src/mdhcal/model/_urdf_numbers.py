@@ -19,7 +19,7 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..exceptions import InputError
+from ..exceptions import InputError, clipped
 
 if TYPE_CHECKING:
     from lxml import etree
@@ -44,7 +44,7 @@ def check_urdf_numbers(root: etree._Element, source: str | Path) -> None:
         InputError: naming the file, the line, the element (``joint 'j1' limit lower``) and the value.
     """
     for joint in root.findall("joint"):
-        where = f"joint '{joint.get('name')}'"
+        where = f"joint '{clipped(joint.get('name'))}'"
         for tag, attribute in (*_TRIPLES, ("axis", "xyz")):
             values = _numbers(joint.find(tag), attribute, 3, where, source)
             moving = joint.get("type") in ("revolute", "continuous", "prismatic")
@@ -58,7 +58,7 @@ def check_urdf_numbers(root: etree._Element, source: str | Path) -> None:
                     _refuse(element, where, f"{tag} {attribute}", "is negative", source)
         _check_limit_order(joint.find("limit"), where, source)
     for link in root.findall("link"):
-        where = f"link '{link.get('name')}'"
+        where = f"link '{clipped(link.get('name'))}'"
         _check_inertial(link.find("inertial"), where, source)
         for kind in ("visual", "collision"):
             for element in link.findall(kind):

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..exceptions import InputError, ModelError
+from ..exceptions import InputError, ModelError, clipped
 from ._urdf_numbers import check_urdf_numbers
 
 if TYPE_CHECKING:
@@ -101,7 +101,9 @@ def _check_no_dtd_content(docinfo: etree.DocInfo, data: bytes, source: str | Pat
     dtd = docinfo.internalDTD
     entities = [] if dtd is None else [entity.name for entity in dtd.iterentities()]
     if entities:
-        reason = f"the DOCTYPE declares entity '{entities[0]}', and entities are not read: expand it in the file"
+        reason = (
+            f"the DOCTYPE declares entity '{clipped(entities[0])}', and entities are not read: expand it in the file"
+        )
         raise InputError(reason, path=source, line=line)
 
 
@@ -135,7 +137,7 @@ def check_robot_tree(robot: yourdfpy.Robot) -> None:
     Raises:
         ModelError: naming the joint or link.
     """
-    name = f"URDF '{robot.name}'"
+    name = f"URDF '{clipped(robot.name)}'"
     edges = [_Edge(joint.name, joint.parent, joint.child) for joint in robot.joints]
     try:
         _check_tree([(link.name, None) for link in robot.links], edges)
@@ -144,11 +146,13 @@ def check_robot_tree(robot: yourdfpy.Robot) -> None:
     for joint in robot.joints:
         for field, values in (("origin", joint.origin), ("axis", joint.axis)):
             if values is not None and not np.all(np.isfinite(np.asarray(values, dtype=float))):
-                raise ModelError(f"{name}: joint '{joint.name}' has a {field} that is not finite")
+                raise ModelError(f"{name}: joint '{clipped(joint.name)}' has a {field} that is not finite")
         limit = joint.limit
         bounds = () if limit is None else [v for v in (limit.lower, limit.upper) if v is not None]
         if not all(math.isfinite(float(v)) for v in bounds) or (len(bounds) == 2 and bounds[0] > bounds[1]):
-            raise ModelError(f"{name}: joint '{joint.name}' has limits {bounds} that are not finite and in order")
+            raise ModelError(
+                f"{name}: joint '{clipped(joint.name)}' has limits {bounds} that are not finite and in order"
+            )
 
 
 # --- private helpers ------------------------------------------------------
@@ -163,7 +167,7 @@ def _joint_edge(element: etree._Element, source: str | Path) -> _Edge:
         tag = element.find(role)
         link = None if tag is None else tag.get("link")
         if not link:
-            raise InputError(f"joint '{name}' has no <{role} link=...>", path=source, line=element.sourceline)
+            raise InputError(f"joint '{clipped(name)}' has no <{role} link=...>", path=source, line=element.sourceline)
         links.append(link)
     return _Edge(name, links[0], links[1], element.sourceline)
 
@@ -175,28 +179,36 @@ def _check_tree(links: Sequence[tuple[str, int | None]], edges: Sequence[_Edge])
     lines: dict[str, int | None] = {}
     for name, line in links:
         if name in lines:
-            raise _NotATree(f"link '{name}' is defined twice{_first(lines[name])}: {_TREE}", line)
+            raise _NotATree(f"link '{clipped(name)}' is defined twice{_first(lines[name])}: {_TREE}", line)
         lines[name] = line
     parent_joint: dict[str, _Edge] = {}
     joint_lines: dict[str, int | None] = {}
     for edge in edges:
         if edge.name in joint_lines:
-            raise _NotATree(f"joint '{edge.name}' is defined twice{_first(joint_lines[edge.name])}", edge.line)
+            raise _NotATree(f"joint '{clipped(edge.name)}' is defined twice{_first(joint_lines[edge.name])}", edge.line)
         joint_lines[edge.name] = edge.line
         for role, link in (("parent", edge.parent), ("child", edge.child)):
             if link not in lines:
-                raise _NotATree(f"joint '{edge.name}': {role} link '{link}' is not a link of the URDF", edge.line)
+                raise _NotATree(
+                    f"joint '{clipped(edge.name)}': {role} link '{clipped(link)}' is not a link of the URDF", edge.line
+                )
         if edge.parent == edge.child:
-            raise _NotATree(f"joint '{edge.name}' joins link '{edge.child}' to itself: {_TREE}", edge.line)
+            raise _NotATree(
+                f"joint '{clipped(edge.name)}' joins link '{clipped(edge.child)}' to itself: {_TREE}", edge.line
+            )
         if edge.child in parent_joint:
             first = parent_joint[edge.child].name
-            reason = f"joint '{edge.name}' makes link '{edge.child}' the child of a second joint ('{first}'): {_TREE}"
+            reason = (
+                f"joint '{clipped(edge.name)}' makes link '{clipped(edge.child)}' the child "
+                f"of a second joint ('{clipped(first)}'): {_TREE}"
+            )
             raise _NotATree(reason, edge.line)
         parent_joint[edge.child] = edge
     _check_no_loop(list(lines), parent_joint, edges)
     roots = [name for name in lines if name not in parent_joint]
     if len(roots) > 1:
-        reason = f"links '{roots[0]}' and '{roots[1]}' are both roots (no joint has them as child): {_TREE}"
+        both = f"links '{clipped(roots[0])}' and '{clipped(roots[1])}'"
+        reason = f"{both} are both roots (no joint has them as child): {_TREE}"
         raise _NotATree(reason, lines[roots[1]])
 
 
@@ -224,7 +236,7 @@ def _raise_loop(link: str, parent_joint: dict[str, _Edge], edges: Sequence[_Edge
     path = " -> ".join(edge.parent for edge in reversed(loop)) + f" -> {link}"
     if len(path) > _LOOP_PATH_CHARS:
         path = f"{len(loop)} joints"
-    reason = f"joint '{closing.name}' ({closing.parent} -> {closing.child}) closes a loop ({path}): {_TREE}"
+    reason = f"joint '{clipped(closing.name)}' ({closing.parent} -> {closing.child}) closes a loop ({path}): {_TREE}"
     raise _NotATree(reason, closing.line)
 
 

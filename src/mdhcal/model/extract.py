@@ -51,7 +51,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import ModelError
+from ..exceptions import ModelError, clipped
 from ..units import DEG
 from ._urdf_chain import MOVING, as_urdf, axis_line, chain_joints, inverse_transform, is_moving, zero_placements
 from .mdh import MdhLink, MdhTable
@@ -122,7 +122,7 @@ def extract_mdh(
     chain = chain_joints(robot, base_frame, tip_frame)
     moving = [joint for joint in chain if is_moving(joint)]
     if not moving:
-        raise ModelError(f"no moving joint between '{base_frame}' and '{tip_frame}'")
+        raise ModelError(f"no moving joint between '{clipped(base_frame)}' and '{clipped(tip_frame)}'")
     placements, tip = zero_placements(chain)
     axes = [axis_line(placements[joint.name], joint) for joint in moving]
     tolerance = max(parallel_tolerance_deg * DEG, _ANGLE_FLOOR)
@@ -241,7 +241,7 @@ def _mdh_link(joint: yourdfpy.Joint, theta: float, d: float, a: float, alpha: fl
         extras.update(q_min=-np.inf, q_max=np.inf)
     elif bounded:
         if not float(limit.lower) < float(limit.upper):  # the file check refuses NaN and lower > upper
-            reason = f"joint '{joint.name}': limit lower={limit.lower:g} is not below upper={limit.upper:g}"
+            reason = f"joint '{clipped(joint.name)}': limit lower={limit.lower:g} is not below upper={limit.upper:g}"
             raise ModelError(f"{reason}: a joint of the chain must move to be calibrated")
         extras.update(q_min=float(limit.lower), q_max=float(limit.upper))
     if limit is not None and limit.effort is not None:

@@ -18,7 +18,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from .._text import read_text
-from ..exceptions import InputError, ModelError
+from ..exceptions import InputError, ModelError, clipped
 from . import _batch_kinematics as batch_kinematics
 from ._urdf_tree import read_urdf_xml
 from .mdh import MdhTable
@@ -106,12 +106,12 @@ class Robot:
         """Pinocchio id of a frame, or a ModelError listing the known frames."""
         if not self.model.existFrame(frame):
             names = ", ".join(f.name for f in self.model.frames)
-            raise ModelError(f"model has no frame '{frame}' (frames: {names})")
+            raise ModelError(f"model has no frame '{clipped(frame)}' (frames: {names})")
         return int(self.model.getFrameId(frame))
 
     def joint_id(self, joint: str) -> int:
         if not self.model.existJointName(joint):
-            raise ModelError(f"model has no joint '{joint}' (joints: {', '.join(self.joint_names)})")
+            raise ModelError(f"model has no joint '{clipped(joint)}' (joints: {', '.join(self.joint_names)})")
         return int(self.model.getJointId(joint))
 
     def configurations(self, joints: npt.ArrayLike, names: Sequence[str]) -> Array:
@@ -285,7 +285,9 @@ class MdhRobot(Robot):
         for jid, link in zip(self._joint_ids, table.links, strict=True):
             kind = self.model.joints[jid].shortname()  # JointModelRZ, JointModelPZ, ...
             if kind.startswith("JointModelP") != link.is_prismatic:
-                raise ModelError(f"joint '{link.joint_name}' is {kind} in the model but {link.joint_type} in the table")
+                raise ModelError(
+                    f"joint '{clipped(link.joint_name)}' is {kind} in the model but {link.joint_type} in the table"
+                )
         self._tool_frames = self._frames_after_flange()
 
     @classmethod

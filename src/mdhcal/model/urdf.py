@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InputError, ModelError
+from ..exceptions import InputError, ModelError, clipped
 from ._urdf_tree import read_urdf_file
 from .mdh import MdhTable
 from .urdf_layout import (
@@ -109,12 +109,14 @@ def apply_table(urdf: yourdfpy.URDF, table: MdhTable) -> yourdfpy.URDF:
     by_name = {joint.name: joint for joint in robot.joints}
     for name, origin in joint_origins(table).items():
         if name not in by_name:
-            raise ModelError(f"URDF '{robot.name}' has no joint '{name}' to take the MD-H origin")
+            raise ModelError(f"URDF '{clipped(robot.name)}' has no joint '{clipped(name)}' to take the MD-H origin")
         by_name[name].origin = origin
     for link in table.links:
         urdf_type = by_name[link.joint_name].type
         if (urdf_type == "prismatic") != link.is_prismatic:
-            raise ModelError(f"joint '{link.joint_name}' is {urdf_type} in the URDF but {link.joint_type} in the table")
+            raise ModelError(
+                f"joint '{clipped(link.joint_name)}' is {urdf_type} in the URDF but {link.joint_type} in the table"
+            )
     return yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False)
 
 

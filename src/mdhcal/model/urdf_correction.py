@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import ModelError
+from ..exceptions import ModelError, clipped
 from ._urdf_chain import as_urdf, axis_line, chain_joints, inverse_transform, joint_origin, zero_placements
 from ._urdf_tree import read_urdf_xml
 from .extract import MdhExtraction
@@ -75,7 +75,7 @@ def corrected_urdf_from_extraction(
     placements, _ = zero_placements(chain)
     for name, expected in _joint_frames(extraction, table).items():
         if np.abs(placements[name] - expected).max() > 1e-9:
-            raise ModelError(f"joint '{name}' of the URDF is not where the extraction found it")
+            raise ModelError(f"joint '{clipped(name)}' of the URDF is not where the extraction found it")
     link_frames = _link_frames(corrected_table)
     tip = link_frames[-1] @ corrected_table.transform_flange_to_link_n()
     targets = _joint_frames(extraction, corrected_table)
@@ -159,7 +159,8 @@ def _tip_on_last_axis(joint: yourdfpy.Joint, link_frame: Array, tip: Array, tip_
     ):
         return tip
     raise ModelError(
-        f"tip '{tip_frame}' is the child link of joint '{joint.name}': a corrected a, alpha, beta of the last "
+        f"tip '{clipped(tip_frame)}' is the child link of joint '{clipped(joint.name)}': a "
+        "corrected a, alpha, beta of the last "
         "link or a corrected tool cannot be written into its origin; extract to a fixed frame after it"
     )
 

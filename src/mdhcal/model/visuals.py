@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ..exceptions import ModelError
+from ..exceptions import ModelError, clipped
 from ._urdf_tree import read_urdf_file
 from ._visual_xml import read_visuals
 
@@ -104,7 +104,7 @@ class _Placer:
         moving = [name for jid, name in enumerate(model.names) if jid > 0 and model.nvs[jid] == 1]
         for name in joint_names:
             if name not in moving:
-                raise ModelError(f"URDF has no moving joint '{name}' (moving joints: {', '.join(moving)})")
+                raise ModelError(f"URDF has no moving joint '{clipped(name)}' (moving joints: {', '.join(moving)})")
             jid = model.getJointId(name)
             indices.append(int(model.idx_qs[jid]))
             continuous.append(int(model.nqs[jid]) == 2)
@@ -248,7 +248,9 @@ def _base_link(root: etree._Element, base_frame: str | None) -> str:
         children = {joint.find("child").get("link") for joint in root.findall("joint")}
         return next(name for name in links if name not in children)
     if base_frame not in links:
-        raise ModelError(f"URDF '{root.get('name')}' has no link '{base_frame}' (links: {', '.join(links)})")
+        raise ModelError(
+            f"URDF '{clipped(root.get('name'))}' has no link '{clipped(base_frame)}' (links: {', '.join(links)})"
+        )
     return base_frame
 
 

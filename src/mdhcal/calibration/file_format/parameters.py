@@ -229,12 +229,18 @@ def read_covariance(data: dict, parameters: ParameterSet, status: tuple[str, ...
     return ParameterCovariance(tuple(names), matrix / np.outer(factors, factors) if names else matrix)
 
 
+_SYMMETRY_RTOL = 1e-6  # |C_ij - C_ji| beyond this times sqrt(C_ii C_jj): not a symmetric matrix
+
+
 def _covariance_problem(matrix: Array, names: list[str]) -> str | None:
     """Why ``matrix`` (F, F) is no covariance (asymmetric, a negative variance, not positive semi-definite), or None."""
-    asymmetric = ~np.isclose(matrix, matrix.T, rtol=1e-9, atol=1e-30)
+    # asymmetry on the scale of the entry's variances (an inverse of an ill-conditioned normal matrix is
+    # symmetric to round-off of that scale, not of each small covariance): a correlation off by 1e-6
+    diagonal = np.sqrt(np.abs(np.diag(matrix)))
+    asymmetric = np.abs(matrix - matrix.T) > _SYMMETRY_RTOL * np.outer(diagonal, diagonal) + 1e-300
     if asymmetric.any():
         i, j = np.argwhere(asymmetric)[0]
-        return f"matrix[{i}][{j}] is {matrix[i, j]:.6g} but matrix[{j}][{i}] is {matrix[j, i]:.6g}: not symmetric"
+        return f"matrix[{i}][{j}] is {matrix[i, j]:.10g} but matrix[{j}][{i}] is {matrix[j, i]:.10g}: not symmetric"
     variances = np.diag(matrix)
     if np.any(variances < 0.0):
         k = int(np.argmax(variances < 0.0))
