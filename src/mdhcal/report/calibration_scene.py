@@ -192,8 +192,8 @@ def _magnified(
     Two URDFs with different visuals are drawn as they are (factor 1).
 
     Raises:
-        InputError: a ``magnify`` that draws a link beyond :data:`MAGNIFIED_LIMIT` (field ``magnify``); without
-            ``magnify``, arms that lie that far apart true to scale (two URDFs of different arms or units).
+        InputError: arms that lie beyond :data:`MAGNIFIED_LIMIT` apart true to scale (two URDFs of different
+            arms or units), else a ``magnify`` that draws a link beyond it (field ``magnify``).
     """
     from ..model.visuals import magnified_placements
     from .scene import error_scale
@@ -202,7 +202,7 @@ def _magnified(
         return 1.0, corrected
     shifts = (corrected - nominal)[..., :3, 3].reshape(-1, 3)
     apart = float(np.max(np.linalg.norm(shifts, axis=1), initial=0.0))  # [m] true to scale
-    if magnify is None and not apart <= MAGNIFIED_LIMIT:  # no factor was asked for: the arms themselves differ
+    if not apart <= MAGNIFIED_LIMIT:  # true to scale already: the arms differ, whatever the factor
         raise InputError(_apart_text(apart, source))
     if magnify is None:
         magnify = max(error_scale(shifts, MAGNIFIED_SHIFT), 1.0)
@@ -219,12 +219,11 @@ def _magnified(
 
 def _apart_text(apart: float, source: SceneSource | None) -> str:
     """Why a scene cannot draw a corrected arm ``apart`` metres from the nominal one, true to scale."""
-    files = [str(p) for p in (source.nominal_urdf, source.corrected_urdf) if p is not None] if source else []
-    which = f" ({' and '.join(files)})" if files else ""
+    files = [p.name for p in (source.nominal_urdf, source.corrected_urdf) if p is not None] if source else []
+    which = f" ({', '.join(files)})" if files else ""
     return (
-        f"the corrected arm lies {apart:.3g} m from the nominal one true to scale, beyond the "
-        f"{MAGNIFIED_LIMIT:g} m a scene can draw: the nominal and the corrected URDF{which} are not of one arm, "
-        "or one is in another unit (mm read as m)"
+        f"the corrected arm lies {apart:.3g} m from the nominal one true to scale: the nominal and the corrected "
+        f"URDF are not of one arm, or one is in another unit (mm read as m){which}"
     )
 
 
