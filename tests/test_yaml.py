@@ -62,8 +62,9 @@ def test_libyaml_writes_the_text_of_the_python_emitter() -> None:
 
 
 def test_a_syntax_error_is_worded_by_the_python_parser() -> None:
-    with pytest.raises(InputError, match="line 2.*invalid YAML: mapping values are not allowed here"):
+    with pytest.raises(InputError, match="^invalid YAML: mapping values are not allowed here") as caught:
         parse_yaml("a: 1\nb: c: d\n")
+    assert caught.value.line == 2  # kept for the caller that names the file; a line of no file is not printed
 
 
 class _PythonDumper(yaml.SafeDumper):
