@@ -2,6 +2,7 @@
 
     python scripts/bench_planning.py [--seeds 6] [--pool 2000] [--poses 25] [--repeats 10]
                                      [--working workspace|region] [--validation 100] [--timing]
+                                     [--errors table5|random]
 
 Per seed: a candidate pool (:func:`mdhcal.analysis.candidates.candidate_pool`) on the shipped arm with
 the sphere at (60, 40, 100) mm in the flange, and working poses: ``workspace`` draws them from the
@@ -79,8 +80,9 @@ def compare(seed: int, args: argparse.Namespace) -> dict[str, tuple[float, float
     """One seed: set name -> (measured, predicted) comprehensive validation RMSE [m] for rmse, d and random."""
     table = load_default_table()
     nominal = MdhRobot.from_table(table, TARGET_OFFSET)
-    true_robot = nominal.with_table(true_table(table, "table5")[0])
     rng = np.random.default_rng(seed)
+    truth = "table5" if args.errors == "table5" else "random"
+    true_robot = nominal.with_table(true_table(table, truth, rng=np.random.default_rng(1000 + seed))[0])
     pool = candidate_pool(table, args.pool, rng, target_offset=TARGET_OFFSET, robot=nominal)
     planning = working_poses(table, nominal, 200, rng, args.working)
     held_out = working_poses(table, nominal, args.validation, rng, args.working)
@@ -125,6 +127,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--working", choices=("workspace", "region"), default="workspace", help="working poses")
     parser.add_argument("--validation", type=int, default=100, help="held-out working poses, measured exactly")
     parser.add_argument("--timing", action="store_true", help="also time 50 of 2000 poses")
+    parser.add_argument(
+        "--errors", choices=("table5", "random"), default="table5", help="the true errors: Table 5, or random per seed"
+    )
     args = parser.parse_args(argv)
 
     names = ("rmse", "d", "random")

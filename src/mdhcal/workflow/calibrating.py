@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import numpy.typing as npt
 
+from .._text import brief
 from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.prediction import predicted_rmse
@@ -93,7 +94,7 @@ class CalibrationOptions:
     def __post_init__(self) -> None:
         for name, allowed in (("method", METHODS), ("loss", LOSSES), ("select", (None, *SELECTIONS))):
             if getattr(self, name) not in allowed:
-                raise OptionsError(name, f"{getattr(self, name)!r} is none of {', '.join(map(str, allowed))}")
+                raise OptionsError(name, f"{brief(getattr(self, name))} is none of {', '.join(map(str, allowed))}")
         object.__setattr__(self, "compliance", joint_numbers("compliance", self.compliance))
         object.__setattr__(self, "gravity", joint_numbers("gravity", self.gravity))
         if self.select is None:
@@ -236,10 +237,20 @@ def _problem(
         if params is None:
             return problem
         parameters = _parameters(params, nominal, problem.parameters, ident.n_targets)
-        kept = ParameterSet(tuple(p for p in problem.parameters.group(GRAVITY) if p.name not in parameters.names))
+        dropped = _dropped(params)  # a gravity column the list drops stays out (the refusals advise it)
+        gravity = problem.parameters.group(GRAVITY)
+        kept = ParameterSet(tuple(p for p in gravity if p.name not in parameters.names and p.name not in dropped))
         return build_identification_problem(nominal, ident, parameters + kept, options)
     except IdentificationError as err:
         raise IdentificationError(f"{_where(ident)}cannot identify from {len(ident)} poses: {err}") from err
+
+
+def _dropped(params: Params) -> set[str]:
+    """The names a list of names and groups drops (``-name``)."""
+    if isinstance(params, ParameterSet):
+        return set()
+    tokens = params.split(",") if isinstance(params, str) else list(params)
+    return {t.strip()[1:] for t in tokens if t.strip().startswith("-")}
 
 
 def _parameters(params: Params, nominal: MdhRobot, default: ParameterSet, n_targets: int) -> ParameterSet:

@@ -89,7 +89,7 @@ def read_parameters(entries: dict, n_joints: int, n_targets: int) -> Fields:
             raise InputError("expected {value, std, unit, status: identified|held}", line=line, field=name)
         if entry.get("unit") != parameter.display_unit:
             raise InputError(
-                f"unit must be {parameter.display_unit!r}, got {entry.get('unit')!r}", line=line, field=name
+                f"unit must be {brief(parameter.display_unit)}, got {brief(entry.get('unit'))}", line=line, field=name
             )
         for key in ("value", "std"):
             value = entry.get(key)
@@ -209,10 +209,12 @@ def read_covariance(data: dict, parameters: ParameterSet, status: tuple[str, ...
         )
     twice = next((n for k, n in enumerate(names) if n in names[:k]), None)
     if twice is not None:
-        raise InputError(f"covariance names {twice!r} twice", line=line, field="covariance")
+        raise InputError(f"covariance names {brief(twice)} twice", line=line, field="covariance")
     held = next((n for n in names if status[parameters.index(n)] == "held"), None)
     if held is not None:
-        raise InputError(f"covariance names {held!r}, which is held (not identified)", line=line, field="covariance")
+        raise InputError(
+            f"covariance names {brief(held)}, which is held (not identified)", line=line, field="covariance"
+        )
     matrix = get_rows(record, "matrix", size=len(names), where="covariance.") if names else np.zeros((0, 0))
     if matrix.shape != (len(names), len(names)):
         raise InputError(
@@ -227,12 +229,18 @@ def read_covariance(data: dict, parameters: ParameterSet, status: tuple[str, ...
     return ParameterCovariance(tuple(names), matrix / np.outer(factors, factors) if names else matrix)
 
 
+_SYMMETRY_RTOL = 1e-6  # |C_ij - C_ji| beyond this times sqrt(C_ii C_jj): not a symmetric matrix
+
+
 def _covariance_problem(matrix: Array, names: list[str]) -> str | None:
     """Why ``matrix`` (F, F) is no covariance (asymmetric, a negative variance, not positive semi-definite), or None."""
-    asymmetric = ~np.isclose(matrix, matrix.T, rtol=1e-9, atol=1e-30)
+    # asymmetry on the scale of the entry's variances (an inverse of an ill-conditioned normal matrix is
+    # symmetric to round-off of that scale, not of each small covariance): a correlation off by 1e-6
+    diagonal = np.sqrt(np.abs(np.diag(matrix)))
+    asymmetric = np.abs(matrix - matrix.T) > _SYMMETRY_RTOL * np.outer(diagonal, diagonal) + 1e-300
     if asymmetric.any():
         i, j = np.argwhere(asymmetric)[0]
-        return f"matrix[{i}][{j}] is {matrix[i, j]:.6g} but matrix[{j}][{i}] is {matrix[j, i]:.6g}: not symmetric"
+        return f"matrix[{i}][{j}] is {matrix[i, j]:.10g} but matrix[{j}][{i}] is {matrix[j, i]:.10g}: not symmetric"
     variances = np.diag(matrix)
     if np.any(variances < 0.0):
         k = int(np.argmax(variances < 0.0))
