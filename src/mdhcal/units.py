@@ -12,6 +12,9 @@ byte; readers and printing may use either.
 from __future__ import annotations
 
 import math
+from pathlib import Path
+
+from .exceptions import InputError
 
 MM = 1e-3
 """Metres per millimetre."""
@@ -38,4 +41,55 @@ The only place that says a revolute joint is in degrees and a prismatic one in m
 :attr:`mdhcal.model.mdh.MdhLink.unit` (and :attr:`~mdhcal.model.mdh.MdhTable.joint_units`).
 """
 
-__all__ = ["DEG", "DEG_PER_RAD", "JOINT_UNITS", "MM", "MM_PER_M", "PER_SI", "SI_FACTORS"]
+MIN_TEMPERATURE_C = -50.0
+"""Coldest temperature a file may give [deg C]: below it a robot does not run (or the unit is not deg C)."""
+
+MAX_TEMPERATURE_C = 100.0
+"""Warmest temperature a file may give [deg C]: above it a robot's structure does not run (or the unit is K or F)."""
+
+
+def temperature_problem(value_c: float) -> str | None:
+    """Why ``value_c`` [deg C] cannot be a robot's ambient or structure temperature, or None when it can.
+
+    The one bound of every temperature mdhcal reads (files, options): finite, within
+    :data:`MIN_TEMPERATURE_C`..:data:`MAX_TEMPERATURE_C`.
+    """
+    if not math.isfinite(value_c):
+        return f"temperature must be a finite number of deg C, got {value_c!r}"
+    if value_c < MIN_TEMPERATURE_C or value_c > MAX_TEMPERATURE_C:
+        hint = " (kelvin or Fahrenheit?)" if value_c > MAX_TEMPERATURE_C else ""
+        return (
+            f"{value_c:g} deg C is outside {MIN_TEMPERATURE_C:g}..{MAX_TEMPERATURE_C:g} deg C: "
+            f"not a working robot's temperature{hint}"
+        )
+    return None
+
+
+def check_temperature_c(
+    value_c: float, *, field: str = "temp_c", path: str | Path | None = None, line: int | None = None
+) -> float:
+    """``value_c`` [deg C] as a float, or an :class:`~mdhcal.exceptions.InputError` naming path, line, field.
+
+    The check of :func:`temperature_problem`; a CSV column is checked a column at a time by
+    :func:`mdhcal.measurements.temperature.read_temperatures` with the same words.
+    """
+    value = float(value_c)
+    problem = temperature_problem(value)
+    if problem:
+        raise InputError(problem, path=path, line=line, field=field)
+    return value
+
+
+__all__ = [
+    "DEG",
+    "DEG_PER_RAD",
+    "JOINT_UNITS",
+    "MAX_TEMPERATURE_C",
+    "MIN_TEMPERATURE_C",
+    "MM",
+    "MM_PER_M",
+    "PER_SI",
+    "SI_FACTORS",
+    "check_temperature_c",
+    "temperature_problem",
+]

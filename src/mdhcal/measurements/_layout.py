@@ -10,6 +10,7 @@ from ..exceptions import InputError
 from ..model.mdh import MdhTable
 from ..units import JOINT_UNITS
 from ._units import _AXES, _JOINT_RE, _POINT_RE, _SIGMA_RE, _UNITS, OPTIONAL_COLUMNS
+from .temperature import is_temperature_column
 
 
 @dataclass(frozen=True)
@@ -71,9 +72,10 @@ def parse_header(names: list[str], line: int, table: MdhTable, path: Path | None
                 numbered[(point.group(1), int(point.group(2)))] = k
         elif _SIGMA_RE.fullmatch(name):
             sigmas[int(_SIGMA_RE.fullmatch(name).group(1))] = k
-        elif name not in OPTIONAL_COLUMNS:
+        elif name not in OPTIONAL_COLUMNS and not is_temperature_column(name):
             known = (
-                f"{', '.join(OPTIONAL_COLUMNS)}, q1_deg..q{n_joints}_deg (or _rad, or named after the joints: "
+                f"{', '.join(OPTIONAL_COLUMNS)} (or temp1_c..temp{n_joints}_c), q1_deg..q{n_joints}_deg "
+                "(or _rad, or named after the joints: "
                 f"{table.joint_names[0]}_deg, ...), x_mm, y_mm, z_mm (or _m) or x1_mm, y1_mm, ..."
             )
             raise fail(f"unknown column (known: {known})", name)

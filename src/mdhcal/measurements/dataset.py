@@ -54,7 +54,8 @@ class MeasurementSet:
         pose_ids: Pose id of each row; default "1", "2", ...
         sets: ``identification``, ``validation`` or '' for each row; default ''.
         payload_kg: Payload of each row [kg], shape (M,); default zeros.
-        temperature_c: Temperature of each row [deg C], shape (M,), or None.
+        temperature_c: Temperature of each row [deg C], shape (M,) (``temp_c``), or of each row and
+            joint, shape (M, N) (``temp1_c``..``tempN_c``), or None.
         sigma: Measurement std [m] of each row, shape (M,), or of each row and
             sphere, shape (M, S) (NaN where the sphere was not seen), or None.
         frame: ``base`` or ``tracker``: the frame the points are given in.
@@ -107,7 +108,8 @@ class MeasurementSet:
             raise ValueError("payload_kg must be finite and >= 0")
         self._set("payload_kg", payload)
         if self.temperature_c is not None:
-            temperature = _read_only(self.temperature_c, (m,), "temperature_c")
+            per_joint = np.ndim(self.temperature_c) == 2
+            temperature = _read_only(self.temperature_c, (m, q.shape[1]) if per_joint else (m,), "temperature_c")
             if not np.all(np.isfinite(temperature)):
                 raise ValueError("temperature_c must be finite")
             self._set("temperature_c", temperature)

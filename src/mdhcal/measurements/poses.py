@@ -38,6 +38,7 @@ from ._cells import CsvFile, Problems, read_csv_file
 from ._layout import joint_column
 from ._units import _UNITS
 from .reader import check_payload, pose_id_column
+from .temperature import is_temperature_column, read_temperatures
 
 Array = npt.NDArray[np.float64]
 
@@ -62,6 +63,8 @@ class TcpPoses:
         lines: 1-based file line of each row.
         quaternions: The file's quaternions (w, x, y, z), shape (N, 4), or None (rpy files): the output
             keeps each row's sign.
+        temperature_c: Per row [deg C], shape (N,) (``temp_c``) or (N, n) (``temp<j>_c``), or None
+            (:mod:`.temperature`).
     """
 
     poses: Array
@@ -71,6 +74,7 @@ class TcpPoses:
     q_guess: Array | None
     lines: tuple[int, ...]
     quaternions: Array | None = None
+    temperature_c: Array | None = None
 
 
 def load_poses(path: str | Path, table: MdhTable, *, text: str | None = None) -> TcpPoses:
@@ -112,6 +116,7 @@ def load_poses(path: str | Path, table: MdhTable, *, text: str | None = None) ->
         payload = cells.numbers(header.index("payload_kg"), problems)[0]
         check_payload(payload, header.index("payload_kg"), problems)
     guess = _guesses(cells, problems, table, joints) if joints else None
+    temperature = read_temperatures(cells, problems, table.n_joints)
     problems.raise_first()
     return TcpPoses(
         poses=poses,
@@ -121,6 +126,7 @@ def load_poses(path: str | Path, table: MdhTable, *, text: str | None = None) ->
         q_guess=guess,
         lines=tuple(cells.lines.tolist()),
         quaternions=quaternions,
+        temperature_c=temperature,
     )
 
 
@@ -136,8 +142,8 @@ def _check_header(header: list[str], table: MdhTable, path: Path, line: int) -> 
             if joint[0] in found:
                 raise InputError(f"joint {joint[0]} has two columns", path=path, line=line, field=name)
             found[joint[0]] = (name, joint[1])
-        elif name not in known:
-            listed = "pose, x_mm, y_mm, z_mm, roll_deg..yaw_deg or qw..qz, payload_kg, q1_deg.."
+        elif name not in known and not is_temperature_column(name):
+            listed = "pose, x_mm, y_mm, z_mm, roll_deg..yaw_deg or qw..qz, payload_kg, temp_c, q1_deg.."
             raise InputError(f"unknown column (known: {listed})", path=path, line=line, field=name)
     for name in POSITION_COLUMNS:
         if name not in header:

@@ -32,6 +32,7 @@ from ._units import (
 )
 from .comments import read_outliers_comment, read_target_offsets_comment
 from .dataset import MeasurementSet, pose_id_problem
+from .temperature import read_temperatures
 
 Array = npt.NDArray[np.float64]
 Mask = npt.NDArray[np.bool_]
@@ -110,7 +111,8 @@ def read_measurements(stream: BinaryIO, table: MdhTable, *, source: str | Path |
     sigma = _sigma(cells, problems, layout, points)
     pose_ids = _pose_ids(cells, problems, layout)
     sets = _sets(cells, problems, layout)
-    numbers = {name: _optional(cells, problems, layout, name) for name in ("payload_kg", "temperature_c")}
+    payload = _optional(cells, problems, layout, "payload_kg")
+    temperature = read_temperatures(cells, problems, table.n_joints)
     problems.raise_first()
     m = len(cells)
     return MeasurementSet(
@@ -118,8 +120,8 @@ def read_measurements(stream: BinaryIO, table: MdhTable, *, source: str | Path |
         points=points,
         pose_ids=pose_ids,
         sets=sets,
-        payload_kg=numbers["payload_kg"] if numbers["payload_kg"] is not None else np.zeros(m),
-        temperature_c=numbers["temperature_c"],
+        payload_kg=payload if payload is not None else np.zeros(m),
+        temperature_c=temperature,
         sigma=sigma,
         frame=frame,
         source=path,

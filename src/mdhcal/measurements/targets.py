@@ -13,9 +13,10 @@ one row per pose. Columns:
   the caller judges each row itself: ``mdhcal compensate`` refuses a row past
   a limit in its status, not the whole file);
 - ``pose`` (id, default "1", "2", ...) and ``payload_kg`` (>= 0): optional;
+- ``temp_c`` or ``temp1_c``..``tempN_c`` (deg C, :mod:`.temperature`): optional, for a
+  calibration with the thermal group;
 - the measured-point columns of a measurement file (``x_mm``, ``x1_mm``, ...,
-  ``set``, ``sigma_mm``, ``temperature_c``) are ignored, so a data file can
-  serve as targets.
+  ``set``, ``sigma_mm``) are ignored, so a data file can serve as targets.
 
 Written files hold controller values: planned poses ``q<j>_deg`` for revolute
 and ``q<j>_mm`` for prismatic joints; corrected commands the joint columns of
@@ -44,11 +45,12 @@ from ._joints import read_joints
 from ._layout import check_joint_unit, joint_column
 from ._units import _UNITS
 from .reader import check_payload, pose_id_column
+from .temperature import is_temperature_column, read_temperatures
 
 Array = npt.NDArray[np.float64]
 
 CARTESIAN_COLUMNS = ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")
-_IGNORED_COLUMNS = re.compile(r"[xyz][0-9]*_(mm|m)|set|sigma_mm|temperature_c")
+_IGNORED_COLUMNS = re.compile(r"[xyz][0-9]*_(mm|m)|set|sigma_mm")
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,6 +67,7 @@ class Targets:
             ``q<j>_deg`` / ``q<j>_mm`` are written).
         joint_units: Their units (``deg``, ``rad``, ``mm``, ``m``), same order.
         joint_indices: The 0-based model joint of each of them, same order.
+        temperature_c: Per row [deg C], shape (N,) (``temp_c``) or (N, n) (``temp<j>_c``), or None.
     """
 
     q: Array
@@ -74,6 +77,7 @@ class Targets:
     joint_columns: tuple[str, ...] = ()
     joint_units: tuple[str, ...] = ()
     joint_indices: tuple[int, ...] = ()
+    temperature_c: Array | None = None
 
 
 def load_targets(path: str | Path, table: MdhTable, *, check_limits: bool = True, text: str | None = None) -> Targets:
@@ -107,6 +111,7 @@ def load_targets(path: str | Path, table: MdhTable, *, check_limits: bool = True
     if "payload_kg" in header:
         payload = cells.numbers(header.index("payload_kg"), problems)[0]
         check_payload(payload, header.index("payload_kg"), problems)
+    temperature = read_temperatures(cells, problems, table.n_joints)
     problems.raise_first()
     order = sorted(range(len(joints)), key=lambda j: columns[j])
     return Targets(
@@ -117,6 +122,7 @@ def load_targets(path: str | Path, table: MdhTable, *, check_limits: bool = True
         joint_columns=tuple(joints[j][0] for j in order),
         joint_units=tuple(joints[j][1] for j in order),
         joint_indices=tuple(order),
+        temperature_c=temperature,
     )
 
 
@@ -135,8 +141,12 @@ def _check_header(header: list[str], table: MdhTable, path: Path, line: int) -> 
             if joint[0] in found:
                 raise InputError(f"joint {joint[0]} has two columns", path=path, line=line, field=name)
             found[joint[0]] = (name, joint[1])
-        elif name not in ("pose", "payload_kg") and not _IGNORED_COLUMNS.fullmatch(name):
-            known = f"pose, q1_{units[0]}..q{table.n_joints}_{units[-1]}, payload_kg"
+        elif (
+            name not in ("pose", "payload_kg")
+            and not _IGNORED_COLUMNS.fullmatch(name)
+            and not is_temperature_column(name)
+        ):
+            known = f"pose, q1_{units[0]}..q{table.n_joints}_{units[-1]}, payload_kg, temp_c"
             raise InputError(f"unknown column (known: {known})", path=path, line=line, field=name)
     for j in range(1, table.n_joints + 1):
         if j not in found:

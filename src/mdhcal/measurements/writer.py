@@ -23,7 +23,7 @@ def save_measurements(
     about 1e-15 relative (deg -> rad and mm -> m conversions). Columns: pose,
     set (if any row has one), q1_deg..qN_deg, x_mm, y_mm, z_mm (one sphere seen
     at every pose) or x1_mm, y1_mm, z1_mm, ... (otherwise), payload_kg (if any
-    is non-zero), temperature_c and sigma_mm (if present). A tracker-frame set
+    is non-zero), temp_c (or temp1_c..tempN_c per joint) and sigma_mm (if present). A tracker-frame set
     gets a ``# frame: tracker`` comment on the first line.
 
     Args:
@@ -59,7 +59,7 @@ def measurements_csv(ms: MeasurementSet, joint_names_count: int | None = None, t
             row += ["", "", ""] if np.isnan(point[0]) else [repr(float(v / MM)) for v in point]
         row += [repr(float(ms.payload_kg[i]))] * with_payload
         if ms.temperature_c is not None:
-            row.append(repr(float(ms.temperature_c[i])))
+            row += [repr(float(v)) for v in np.atleast_1d(ms.temperature_c[i])]
         if per_sphere:
             row += ["" if not np.isfinite(v) else repr(float(v / MM)) for v in ms.sigma[i]]
         elif ms.sigma is not None:
@@ -82,7 +82,9 @@ def _header(ms: MeasurementSet, joint_units: list[str], with_payload: bool, per_
     else:
         header += [f"{axis}_mm" for axis in _AXES]
     header += ["payload_kg"] * with_payload
-    header += ["temperature_c"] * (ms.temperature_c is not None)
+    if ms.temperature_c is not None:
+        per_joint = np.ndim(ms.temperature_c) == 2
+        header += [f"temp{j + 1}_c" for j in range(ms.n_joints)] if per_joint else ["temp_c"]
     if per_sphere:
         header += [f"sigma{s + 1}_mm" for s in range(ms.n_targets)]
     elif ms.sigma is not None:
