@@ -23,6 +23,7 @@ from ..exceptions import InputError, PayloadRequiredError
 from ..identification.deflection import joint_deflection
 from ..identification.parameters import COMPLIANCE, DEFLECTION_GROUPS, GRAVITY, ParameterSet, apply_errors
 from ..identification.result import IdentificationResult, residuals_in_base
+from ..identification.thermal import ThermalModel, has_thermal, thermal_model
 from ..model.gravity import PAYLOAD_LABELS
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
@@ -68,6 +69,8 @@ class Calibration:
         validation: Accuracy on held-out poses, or None.
         urdf_model: For a calibration whose model moves the joints: the rigid geometry its URDF
             carries (:mod:`mdhcal.calibration.rigid_equivalent`), or None (the URDF is the model).
+        reference_temperature_c: With thermal parameters: the temperature [deg C] the other errors
+            hold at (:mod:`mdhcal.identification.thermal`); None without.
     """
 
     nominal_table: MdhTable
@@ -85,6 +88,7 @@ class Calibration:
     identification: IdentificationRecord | None = None
     validation: ValidationRecord | None = None
     urdf_model: RigidEquivalent | None = None
+    reference_temperature_c: float | None = None
 
     def __post_init__(self) -> None:
         n = len(self.parameters)
@@ -105,6 +109,8 @@ class Calibration:
             raise ValueError(f"frame must be one of {FRAMES}, got {self.frame!r}")
         if self.frame == "tracker" and self.registration is None:
             raise ValueError("a tracker-frame calibration needs its tracker registration")
+        if has_thermal(self.parameters) and self.reference_temperature_c is None:
+            raise ValueError("a calibration with thermal parameters needs its reference temperature")
 
     @property
     def transform_tracker_to_base(self) -> Array | None:
@@ -147,6 +153,11 @@ class Calibration:
         return ParameterSet(tuple(self.parameters.parameters[k] for k in keep)), np.asarray(self.values)[keep]
 
     @property
+    def thermal(self) -> ThermalModel | None:
+        """The thermal drift about :attr:`reference_temperature_c`, or None without thermal parameters."""
+        return thermal_model(self.parameters, self.values, self.reference_temperature_c, self.nominal_table)
+
+    @property
     def moves_joints(self) -> bool:
         """Whether the calibration holds a joint deflection (compliance, gravity or scale)."""
         return any(p.group in DEFLECTION_GROUPS for p in self.parameters)
@@ -185,12 +196,18 @@ class Calibration:
         dq = joint_deflection(self.corrected_robot(), *self.joint_parameters, joints, payload, self.payload_com)
         return dq if np.ndim(q) == 2 else dq[0]
 
-    def flange_pose(self, q: npt.ArrayLike, payload_kg: npt.ArrayLike | None = None) -> Array:
+    def flange_pose(
+        self, q: npt.ArrayLike, payload_kg: npt.ArrayLike | None = None, temperature_c: npt.ArrayLike | None = None
+    ) -> Array:
         """The full model's flange pose: the corrected chain at the deflected joints ``q + dq(q, payload)``.
+
+        With thermal parameters the joints drift and the lengths grow with ``temperature_c``
+        (:mod:`mdhcal.identification.thermal`); without temperatures the model is at its reference.
 
         Args:
             q: Commanded joint values [rad or m], shape (n,) or (M, n).
             payload_kg: As in :meth:`joint_deflection`.
+            temperature_c: [deg C]: one, one per pose (M,), or one per pose and joint (M, n); None: the reference.
 
         Returns:
             ``transform_flange_to_base`` [m], shape (4, 4), or (M, 4, 4) for a batch.
@@ -201,16 +218,22 @@ class Calibration:
         joints, payload = self.prediction_inputs(q, payload_kg)
         robot = self.corrected_robot()
         deflected = joints + joint_deflection(robot, *self.joint_parameters, joints, payload, self.payload_com)
-        poses = robot.flange_poses(deflected)
+        drift = self.thermal
+        if drift is None:
+            poses = robot.flange_poses(deflected)
+            return poses if np.ndim(q) == 2 else poses[0]
+        poses = drift.flange_poses(robot, deflected, None if temperature_c is None else np.atleast_1d(temperature_c))
         return poses if np.ndim(q) == 2 else poses[0]
 
-    def target_points(self, q: npt.ArrayLike, payload_kg: npt.ArrayLike | None = None) -> Array:
+    def target_points(
+        self, q: npt.ArrayLike, payload_kg: npt.ArrayLike | None = None, temperature_c: npt.ArrayLike | None = None
+    ) -> Array:
         """The full model's measured points: each target offset carried by :meth:`flange_pose`.
 
         Returns:
             Base-frame positions [m], shape (S, 3), or (M, S, 3) for a batch.
         """
-        poses = np.asarray(self.flange_pose(np.atleast_2d(np.asarray(q, dtype=float)), payload_kg))
+        poses = np.asarray(self.flange_pose(np.atleast_2d(np.asarray(q, dtype=float)), payload_kg, temperature_c))
         points = poses[:, None, :3, 3] + np.einsum("mij,sj->msi", poses[:, :3, :3], self.target_offsets)
         return points if np.ndim(q) == 2 else points[0]
 
@@ -263,6 +286,7 @@ class Calibration:
             own if transform_tracker_to_base is None else transform_tracker_to_base,
             payload_com=self.payload_com,
             joint_parameters=self.joint_parameters if calibrated else None,
+            thermal=self.thermal if calibrated else None,
         )
 
     @classmethod
@@ -321,6 +345,7 @@ class Calibration:
             provenance=provenance,
             identification=IdentificationRecord.of(result, tuple(warnings), cross_validation),
             validation=validation,
+            reference_temperature_c=result.reference_temperature_c if has_thermal(result.parameters) else None,
         )
         # Hold exactly the numbers the file will hold, so that the model made
         # now and the one read back from the file are the same to the bit.

@@ -29,6 +29,7 @@ from .parameters import (
     PAPER_TABLE5_MM_DEG,
     SCALE,
     TARGET,
+    THERMAL,
     Parameter,
     ParameterSet,
     apply_errors,
@@ -49,6 +50,7 @@ from .result import (
 from .robust import outlier_level_text
 from .selection import Selection, forward_selection
 from .solvers import StopReason, refine_start, solve
+from .thermal import ThermalModel, has_thermal, reference_of, temperature_per_joint, thermal_model, thermal_parameters
 from .trust import BAD_ROW, FRAME, Finding, check_points
 
 __all__ = [
@@ -114,4 +116,12 @@ __all__ = [
     "refine_start",
     "solve",
     "target_parameters",
+    # the thermal group (:mod:`.thermal`)
+    "THERMAL",
+    "ThermalModel",
+    "has_thermal",
+    "reference_of",
+    "temperature_per_joint",
+    "thermal_model",
+    "thermal_parameters",
 ]

@@ -23,7 +23,7 @@ import numpy.typing as npt
 from ..model.compliance import DEFAULT_PAYLOAD_COM, gravity_torques
 from ..model.gravity import regressor_columns
 from ..model.robot import Robot
-from .parameters import COMPLIANCE, DEFLECTION_GROUPS, GRAVITY, SCALE, ParameterSet
+from .parameters import COMPLIANCE, DEFLECTION_GROUPS, GRAVITY, SCALE, THERMAL, ParameterSet
 
 Array = npt.NDArray[np.float64]
 
@@ -87,11 +87,16 @@ def joint_deflection(
     return spread_to_joints(parameters, columns * np.asarray(values, dtype=float)[None, :], q.shape[1])
 
 
+def moves_joint(parameter) -> bool:
+    """Whether ``parameter`` acts as a joint deflection: the deflection groups and the thermal joint-offset drifts."""
+    return parameter.group in DEFLECTION_GROUPS or (parameter.group == THERMAL and parameter.kind == "theta")
+
+
 def spread_to_joints(parameters: ParameterSet, terms: Array, n_joints: int) -> Array:
     """Sum per-parameter joint terms (M, P) into their joints, shape (M, n)."""
     out = np.zeros((len(terms), n_joints))
     for k, p in enumerate(parameters):
-        if p.group in DEFLECTION_GROUPS:
+        if moves_joint(p):
             out[:, p.index - 1] += terms[:, k]
     return out
 

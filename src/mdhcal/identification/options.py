@@ -41,6 +41,8 @@ class IdentificationOptions:
         gravity: 1-based joints whose gravity deflection (without masses) joins the default columns.
         identify_payload_com: With ``gravity`` and varying payloads: identify the payload's centre of mass.
         scale: 1-based joints whose transmission error joins the default columns.
+        reference_temperature_c: The thermal group's reference temperature [deg C]; None: the mean
+            of the data's temperatures (:mod:`.thermal`).
     """
 
     target_offsets: npt.ArrayLike | None = None
@@ -54,6 +56,7 @@ class IdentificationOptions:
     gravity: tuple[int, ...] = ()
     identify_payload_com: bool = True
     scale: tuple[int, ...] = ()
+    reference_temperature_c: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("compliance", "gravity", "scale"):

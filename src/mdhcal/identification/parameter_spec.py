@@ -1,7 +1,7 @@
 """The parameters a list of names and groups selects: ``kinematic,-dbeta2``, ``link3``, ``dd3,c2``.
 
 Groups are the package's (``kinematic``, ``base``, ``target``, ``compliance``,
-``scale``), the MD-H kinds (``theta``, ``d``, ``a``, ``alpha``, ``beta``) and
+``scale``, ``thermal``), the MD-H kinds (``theta``, ``d``, ``a``, ``alpha``, ``beta``) and
 ``link<k>``; ``-name`` drops a name or a group.
 """
 
@@ -11,12 +11,14 @@ from ..exceptions import InputError, OptionsError
 from ..model.mdh import MdhTable
 from .parameters import (
     KINEMATIC,
+    THERMAL,
     Parameter,
     ParameterSet,
     group_parameters,
     parameter_from_name,
     parameter_misfit,
 )
+from .thermal import thermal_parameters
 
 _KINDS = ("theta", "d", "a", "alpha", "beta")
 
@@ -29,6 +31,7 @@ def parameter_groups(table: MdhTable, n_targets: int = 1) -> dict[str, list[str]
             groups[group] = group_parameters(group, table, n_targets).names
         except InputError:  # a group this version of the package does not have
             continue
+    groups[THERMAL] = thermal_parameters(table).names
     kinematic = ParameterSet.kinematic(table)
     for kind in _KINDS:
         groups[kind] = [p.name for p in kinematic if p.kind == kind]

@@ -44,6 +44,7 @@ TARGET = "target"
 COMPLIANCE = "compliance"
 GRAVITY = "gravity"
 SCALE = "scale"
+THERMAL = "thermal"  # lengths and joint offsets against the temperature (:mod:`.thermal`)
 DEFLECTION_GROUPS = (COMPLIANCE, GRAVITY, SCALE)  # the groups that move the joints
 
 _KINDS = ("theta", "d", "a", "alpha", "beta")
@@ -59,6 +60,8 @@ _DISPLAY = {
     "rad kg/N": ("urad kg m/(kN m)", _URAD_PER_KNM),
     "rad/N": ("urad m/(kN m)", _URAD_PER_KNM),
     "1": ("ppm", 1e6),
+    "1/K": ("ppm/K", 1e6),
+    "rad/K": ("urad/K", 1e6),
 }
 
 
@@ -292,6 +295,10 @@ def parameter_from_name(name: str) -> Parameter:
     match = re.fullmatch(r"s([1-9]\d*)", name)
     if match:
         return Parameter(name, SCALE, "s", int(match.group(1)), "1")
+    match = re.fullmatch(r"thermal_(theta|d|a)([1-9]\d*)", name)
+    if match:  # a joint offset's rate [rad/K], a length's relative rate [1/K]
+        unit = "rad/K" if match.group(1) == "theta" else "1/K"
+        return Parameter(name, THERMAL, match.group(1), int(match.group(2)), unit)
     match = re.fullmatch(r"base_(tx|ty|tz|rx|ry|rz)", name)
     if match:
         kind = match.group(1)
@@ -305,7 +312,7 @@ def parameter_misfit(parameter: Parameter, n_joints: int, n_targets: int | None 
     Joints, links and spheres count from 1; the words name the parameter and the count, e.g.
     ``dd9 is for joint 9, but the robot has 6 joints``.
     """
-    if parameter.group in (KINEMATIC, *DEFLECTION_GROUPS) and not 1 <= parameter.index <= n_joints:
+    if parameter.group in (KINEMATIC, THERMAL, *DEFLECTION_GROUPS) and not 1 <= parameter.index <= n_joints:
         return f"{parameter.name} is for joint {parameter.index}, but the robot has {n_joints} joints"
     body = parameter.kind.lstrip("mxyz") if parameter.group == GRAVITY and parameter.kind[0] == "m" else ""
     if body and not 1 <= int(body) <= n_joints:

@@ -11,7 +11,9 @@ and ``delta`` = (base_tx, base_ty, base_tz, base_rx, base_ry, base_rz), a left
 perturbation in base axes.
 
 The compliance, gravity and scale groups move the joints: the model point is
-``p_model(q + dq)`` with ``dq`` linear in them (:mod:`.deflection`).
+``p_model(q + dq)`` with ``dq`` linear in them (:mod:`.deflection`). The thermal group
+(:mod:`.thermal`) moves the joints by its joint-offset drifts and shifts the point by its
+length changes, both linear in it, from each row's temperature.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from ..exceptions import IdentificationError
 from ..model.compliance import DEFAULT_PAYLOAD_COM
 from ..model.robot import MdhRobot
 from ..model.rotations import exp_so3, right_jacobian_so3
+from . import thermal
 from ._problem_inputs import (
     default_columns,
     measured_in_frame,
@@ -34,15 +37,15 @@ from ._problem_inputs import (
     prior_precision,
     sphere_offsets,
 )
-from .deflection import deflection_columns, has_deflection, spread_to_joints
+from .deflection import deflection_columns, has_deflection, moves_joint, spread_to_joints
 from .jacobian import identification_jacobian, predict_points
 from .options import DEFAULT_SIGMA as DEFAULT_SIGMA  # the default sigma is the options'
 from .options import IdentificationOptions, as_options, check_joint_options
 from .parameters import (
     BASE,
-    DEFLECTION_GROUPS,
     KINEMATIC,
     TARGET,
+    THERMAL,
     ParameterSet,
     apply_errors,
     kinematic_parameter,
@@ -118,19 +121,29 @@ class IdentificationProblem:
     informative_prior: bool = False
     payload_kg: Array | None = None
     payload_com: Array = field(default_factory=lambda: np.array(DEFAULT_PAYLOAD_COM))
+    temperature_delta: Array | None = None
+    reference_temperature_c: float | None = None
     _work: MdhRobot = field(init=False, repr=False, compare=False)
     _cache: list = field(init=False, repr=False, compare=False)
     _joint_terms: Array | None = field(init=False, repr=False, compare=False)
+    _length_scales: Array | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_work", self.nominal.with_table(self.nominal.table))
         object.__setattr__(self, "_cache", [])  # the last evaluations: solvers ask twice for the same x
-        terms = None
+        terms, scales = None, None
         if has_deflection(self.parameters):  # w_k(q) of :mod:`.deflection`, fixed: taken at the commanded q
             payload = 0.0 if self.payload_kg is None else self.payload_kg
             terms = deflection_columns(self.nominal, self.parameters, self.q, payload, self.payload_com, self.torques)
+        if self.temperature_delta is not None and thermal.has_thermal(self.parameters):
+            drift = thermal.joint_terms(self.parameters, self.temperature_delta)
+            terms = drift if terms is None else terms + drift
+            scales = thermal.length_scales(self.parameters, self.nominal.table, self.temperature_delta)
+            scales.setflags(write=False)
+        if terms is not None:
             terms.setflags(write=False)
         object.__setattr__(self, "_joint_terms", terms)
+        object.__setattr__(self, "_length_scales", scales)
 
     @property
     def joint_terms(self) -> Array | None:
@@ -190,6 +203,8 @@ class IdentificationProblem:
 
     def residuals(self, x: Array) -> Array:
         """Residuals (measured - model, base frame) [m], shape (M, S, 3), without the Jacobian."""
+        if self._length_scales is not None:  # the length changes need their axes: the Jacobian's columns
+            return self._evaluate(x, False)[0]
         robot, offsets = self.model(x, copy=False)
         return self.measured_in_base(x) - predict_points(robot, self.q + self.deflection(x), offsets)
 
@@ -220,17 +235,17 @@ class IdentificationProblem:
         self._cache.clear()
 
     def _evaluate(self, x: Array, consistent: bool, poses: slice = _ALL) -> tuple[Array, Array]:
+        x = np.asarray(x, dtype=float)
         robot, offsets = self.model(x, copy=False)
         geometric = ParameterSet(tuple(p for p in self.parameters if p.group in (KINEMATIC, TARGET)))
-        joints = sorted({p.index for p in self.parameters if p.group in DEFLECTION_GROUPS})
+        joints = sorted({p.index for p in self.parameters if moves_joint(p)})
         joint_columns = ParameterSet(tuple(kinematic_parameter(self._joint_kind(j), j) for j in joints))
+        extra = [p for p in (*joint_columns, *thermal.length_axes(self.parameters)) if p.name not in geometric.names]
+        extra = ParameterSet(tuple({p.name: p for p in extra}.values()))
         points, jac_all = identification_jacobian(
-            robot,
-            self.q[poses] + self.deflection(x, poses),
-            geometric + ParameterSet(tuple(p for p in joint_columns if p.name not in geometric.names)),
-            offsets,
+            robot, self.q[poses] + self.deflection(x, poses), geometric + extra, offsets
         )
-        columns = geometric.names + [p.name for p in joint_columns if p.name not in geometric.names]
+        columns = geometric.names + extra.names
         measured = self.measured_in_base(x, poses)
         if columns == self.parameters.names:  # geometric parameters only, in order: no copy
             return measured - points, jac_all
@@ -238,9 +253,13 @@ class IdentificationProblem:
         for k, p in enumerate(self.parameters):
             if p.group in (KINEMATIC, TARGET):
                 jac[..., k] = jac_all[..., columns.index(p.name)]
-            elif p.group in DEFLECTION_GROUPS:  # exact: J_j(q + dq) w_k(q)
+            elif moves_joint(p):  # exact: J_j(q + dq) w_k(q)
                 own = jac_all[..., columns.index(f"d{self._joint_kind(p.index)}{p.index}")]
                 jac[..., k] = own * self._joint_terms[poses, None, None, k]
+            elif p.group == THERMAL:  # exact: the length's axis u_k(q + dq) times L_k dT_k
+                axis = jac_all[..., columns.index(f"d{p.kind}{p.index}")]
+                jac[..., k] = axis * self._length_scales[poses, None, None, k]
+                points = points + jac[..., k] * x[k]
         base = self.parameters.group_indices(BASE)
         if len(base):
             # T p = Exp(w) (T0 p) + t, so d(T p)/dt = I and d(T p)/dw_k = (Jl(w) e_k) x (T p - t), with
@@ -326,6 +345,7 @@ def build_identification_problem(
     q = np.asarray(measurements.q, dtype=float)
     visible = np.all(np.isfinite(measured), axis=2)
     prior = DEFAULT_PRIOR if options.prior is None else options.prior
+    delta, reference = _temperatures(parameters, measurements, nominal.nq, options.reference_temperature_c)
     return IdentificationProblem(
         nominal=nominal,
         parameters=parameters,
@@ -342,7 +362,19 @@ def build_identification_problem(
         payload_kg=payload,
         payload_com=np.asarray(options.payload_com, dtype=float).reshape(3),
         transform_tracker_to_base_start=_registration_start(nominal, q, measured, visible, offsets, frame),
+        temperature_delta=delta,
+        reference_temperature_c=reference,
     )
+
+
+def _temperatures(
+    parameters: ParameterSet, measurements, n_joints: int, reference_c: float | None
+) -> tuple[Array | None, float | None]:
+    """The rows' ``T - T_ref`` [K], shape (M, n), and ``T_ref`` [deg C] of the thermal group (:mod:`.thermal`)."""
+    source = getattr(measurements, "source", None)
+    where = f"{source}: " if source else ""
+    temperature = getattr(measurements, "temperature_c", None)
+    return thermal.problem_temperatures(parameters, temperature, n_joints, reference_c, where)
 
 
 def _registration_start(

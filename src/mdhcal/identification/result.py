@@ -25,6 +25,7 @@ from .metrics import Metrics, compute_metrics
 from .parameters import BASE, COMPLIANCE, TARGET, ParameterSet
 from .robust import FLAG_ALPHA, flag_outliers
 from .solvers import IdentificationProblem, Iteration, Solution, StopReason, refine_start, solve
+from .thermal import ThermalModel
 from .trust import Finding, generic_rank, joint_spread, result_problems, result_warnings
 
 Array = npt.NDArray[np.float64]
@@ -72,6 +73,7 @@ class IdentificationResult:
             ``sqrt(|r_w|^2 / (K - F))`` (a median-based scale for a robust loss); NaN when not computed.
         noise_scale: The sigma the fit used over the stated one: 1, or the residuals' estimate
             when the stated sigma was far too large (:mod:`mdhcal.identification._noise`).
+        reference_temperature_c: The thermal group's reference temperature [deg C] (:mod:`.thermal`), or None.
     """
 
     method: str
@@ -110,6 +112,7 @@ class IdentificationResult:
     joint_spread: Array | None = None
     sigma_ratio: float = float("nan")
     noise_scale: float = 1.0
+    reference_temperature_c: float | None = None
 
     @property
     def iterations(self) -> int:
@@ -259,6 +262,7 @@ def _package(
         joint_spread=read_only(joint_spread(problem.q)),
         sigma_ratio=sigma_ratio(problem, solution, loss) * noise_scale,
         noise_scale=noise_scale,
+        reference_temperature_c=problem.reference_temperature_c,
     )
 
 
@@ -287,6 +291,7 @@ def residuals_in_base(
     *,
     payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
     joint_parameters: tuple[ParameterSet, Array] | None = None,
+    thermal: ThermalModel | None = None,
 ) -> Array:
     """measured - predicted in the base frame for a measurement set [m], shape (M, S, 3).
 
@@ -298,6 +303,8 @@ def residuals_in_base(
         payload_com: Payload centre of mass in the flange frame [m].
         joint_parameters: Parameters and values [SI] of the compliance, gravity and scale groups
             (:mod:`mdhcal.identification.deflection`); the arm is predicted at q + dq.
+        thermal: The thermal drift (:mod:`.thermal`), at each row's ``temperature_c`` (the reference
+            temperature for data without one).
     """
     measured = np.asarray(measurements.points, dtype=float)
     if measured.ndim == 2:
@@ -314,7 +321,11 @@ def residuals_in_base(
     if joint_parameters is not None and has_deflection(joint_parameters[0]):
         payload = getattr(measurements, "payload_kg", None)
         q = q + joint_deflection(robot, *joint_parameters, q, 0.0 if payload is None else payload, payload_com)
-    return measured - predict_points(robot, q, offsets)
+    if thermal is None:
+        return measured - predict_points(robot, q, offsets)
+    delta = thermal.delta_k(getattr(measurements, "temperature_c", None), len(q))
+    q = q + thermal.joint_drift(delta)
+    return measured - predict_points(robot, q, offsets) - thermal.flange_shift(robot, q, delta)[:, None, :]
 
 
 def result_from_solution(

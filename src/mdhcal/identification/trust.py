@@ -42,6 +42,7 @@ from .jacobian import predict_points
 from .parameters import KINEMATIC, ParameterSet
 from .problem import rigid_fit
 from .solvers import StopReason
+from .thermal import spread_deltas
 
 if TYPE_CHECKING:
     from .problem import IdentificationProblem
@@ -139,6 +140,7 @@ def generic_rank(problem: IdentificationProblem, seed: int = 0) -> int:
         pose_ids=tuple(str(k) for k in range(n)),
         torques=None,
         payload_kg=payload,
+        temperature_delta=spread_deltas(problem.temperature_delta, n, seed),
     )
     _, jac = spread.stacked(np.zeros(len(problem.parameters)), consistent=True)
     scale = np.linalg.norm(jac, axis=0)

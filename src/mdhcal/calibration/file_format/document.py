@@ -51,6 +51,7 @@ from .records import (
     to_rows,
     validation_dict,
 )
+from .thermal import read_thermal, thermal_dict
 
 Array = npt.NDArray[np.float64]
 Fields = dict[str, Any]
@@ -106,6 +107,7 @@ _KNOWN_KEYS = (
     "warnings",
     "model_selection",
     "urdf_only",
+    "thermal",
     *_IDENTIFICATION_KEYS,
 )
 
@@ -152,6 +154,8 @@ def to_file_dict(fields: Mapping[str, Any]) -> dict:
     if len(parameters.group_indices(GRAVITY)):  # what each g<j>_<col> stands for (derived, not read back)
         robot = MdhRobot.from_table(fields["nominal_table"])
         out["gravity_columns"] = gravity_descriptions(robot, parameters)
+    if fields.get("reference_temperature_c") is not None:  # the thermal group's (:mod:`.thermal`)
+        out["thermal"] = thermal_dict(fields["reference_temperature_c"], parameters)
     if fields["validation"] is not None:
         out["validation"] = validation_dict(fields["validation"])
     if fields.get("urdf_model") is not None:  # what corrected.urdf carries (non-geometric calibrations)
@@ -225,6 +229,7 @@ def _read(data: object, path: Path | None) -> Fields:
     fields["validation"] = None if data.get("validation") is None else read_validation(data)
     if data.get(rigid.KEY) is not None:
         fields["urdf_model"] = rigid.read_urdf_only(data, fields["nominal_table"])
+    fields["reference_temperature_c"] = read_thermal(data, fields["parameters"])
     return fields
 
 
