@@ -46,6 +46,7 @@ def predicted_rmse(
         target_offsets=result.target_offsets,
         frame=getattr(measurements, "frame", "base"),
         payload_com=payload_com,
+        reference_temperature_c=result.reference_temperature_c,
     )
     if result.transform_tracker_to_base is not None:
         object.__setattr__(problem, "transform_tracker_to_base_start", np.asarray(result.transform_tracker_to_base))

@@ -39,6 +39,8 @@ from ._common import (
 )
 from ._model import OptionError
 from ._outputs import check_output, is_stdio
+from ._thermal_flags import EPILOG as THERMAL_EPILOG
+from ._thermal_flags import add_thermal_flags, thermal_effects, thermal_option_error, thermal_options
 
 _COMPLIANCE_TEXT = ", ".join(f"c{j} = {c:g}" for j, c in sorted(SIMULATOR_COMPLIANCE.items()))
 _TRACKER_OPTIONS = ("tracker_mm", "tracker_yaw_deg", "tracker_tilt_deg")
@@ -76,6 +78,7 @@ _EPILOG = (
     "  (one factor for all links, or one per link): a model whose masses are wrong.\n"
     "--scale-ppm 200,200,200: joint transmission errors s1, s2, ... [ppm], the arm turns by (1 + s) q;\n"
     "  identify them with 'mdhcal identify --params kinematic,scale'.\n"
+    f"{THERMAL_EPILOG}"
     "The file starts with '# simulated by mdhcal' and '# target_offset_mm: X, Y, Z', which\n"
     "'mdhcal identify' reads. An existing file is only replaced if mdhcal simulated it (or with --force);\n"
     "a symbolic link never is. -o -: the CSV goes to standard output, the other lines to stderr.\n\n"
@@ -136,6 +139,7 @@ def add(sub, common) -> None:
     p.add_argument(
         "--scale-ppm", metavar="S1,..", type=_ppm_list, help="joint transmission errors [ppm] of joints 1, 2, ..."
     )
+    add_thermal_flags(p)
     p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
     p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not simulate it")
     add_model(p)
@@ -212,6 +216,8 @@ def run(args: argparse.Namespace) -> int:
     transform = _tracker(args)
     if args.payload_com_mm is not None and not args.compliance:
         raise OptionError("--payload-com-mm", "needs --compliance (the payload only matters for the deflection)")
+    if thermal_option_error(args):
+        raise OptionError(*thermal_option_error(args))
     errors = args.errors if args.errors in ("table5", "random") else load_errors(args.errors, model.table)
     options = SimulateOptions(
         errors,
@@ -226,6 +232,7 @@ def run(args: argparse.Namespace) -> int:
         SIMULATOR_COMPLIANCE if args.compliance else None,
         np.array(args.payload_com_mm or (0.0, 0.0, 0.0)) * MM,
         **_joint_effects(args, model.table.n_joints),
+        **thermal_options(args),
     )
     try:
         simulation = simulate(model, args.poses, options=options)
@@ -276,4 +283,4 @@ def _effects(args: argparse.Namespace, n_spheres: int) -> list[str]:
         effects.append(f"true masses x {', '.join(f'{v:g}' for v in args.mass_factor)}")
     if args.scale_ppm:
         effects.append(f"joint scale errors {', '.join(f'{v:g}' for v in args.scale_ppm)} ppm")
-    return effects
+    return effects + thermal_effects(args)

@@ -78,6 +78,8 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if check.includes_identification:
         note("these rows include identification poses: that part is the fit, not an independent check")
+    for text in check.notes:
+        note(text)
     if urdf is not None:
         where += f"; after: {urdf} alone (a URDF-only tool: no deflection, no scale)"
     print(metric_tables_text(check.before, check.after, where), file=sys.stdout)

@@ -50,7 +50,15 @@ from .result import (
 from .robust import outlier_level_text
 from .selection import Selection, forward_selection
 from .solvers import StopReason, refine_start, solve
-from .thermal import ThermalModel, has_thermal, reference_of, temperature_per_joint, thermal_model, thermal_parameters
+from .thermal import (
+    ThermalModel,
+    has_thermal,
+    reference_of,
+    temperature_note,
+    temperature_per_joint,
+    thermal_model,
+    thermal_parameters,
+)
 from .trust import BAD_ROW, FRAME, Finding, check_points
 
 __all__ = [
@@ -121,6 +129,7 @@ __all__ = [
     "ThermalModel",
     "has_thermal",
     "reference_of",
+    "temperature_note",
     "temperature_per_joint",
     "thermal_model",
     "thermal_parameters",

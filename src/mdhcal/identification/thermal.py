@@ -33,11 +33,11 @@ Array = npt.NDArray[np.float64]
 
 LENGTH_KINDS = ("a", "d")
 JOINT_KIND = "theta"
-_SMALLEST_LENGTH = 1e-6  # [m] a length below it has no thermal column (its expansion is below 1e-10 m)
+_SMALLEST_LENGTH = 0.05  # [m] a shorter length has no thermal column: at 20 ppm/K it grows < 0.01 mm in 10 K
 
 
 def thermal_parameters(table: MdhTable) -> ParameterSet:
-    """The thermal group of ``table``: ``thermal_a<k>``/``thermal_d<k>`` of its non-zero lengths,
+    """The thermal group of ``table``: ``thermal_a<k>``/``thermal_d<k>`` of its lengths of 50 mm or more,
     ``thermal_theta<j>`` of its revolute joints (order: theta, d, a, as Eq. (4))."""
     names = [f"thermal_theta{j}" for j, link in enumerate(table.links, 1) if not link.is_prismatic]
     for kind in ("d", "a"):
@@ -205,6 +205,16 @@ class ThermalModel:
         return replace(table, links=tuple(links))
 
 
+def temperature_note(model: ThermalModel | None, temperature_c: npt.ArrayLike | None, rows: str = "the rows") -> str:
+    """The status note of rows a thermal calibration predicts without their temperature ('' when none is due)."""
+    if model is None or temperature_c is not None:
+        return ""
+    return (
+        f"{rows} carry no temperature (temp_c or temp1_c..tempN_c): the thermal drift is taken at the "
+        f"calibration's reference temperature, {model.reference_c:.2f} deg C"
+    )
+
+
 def thermal_model(
     parameters: ParameterSet, values: npt.ArrayLike, reference_c: float | None, nominal_table: MdhTable
 ) -> ThermalModel | None:
@@ -227,6 +237,7 @@ __all__ = [
     "problem_temperatures",
     "reference_of",
     "spread_deltas",
+    "temperature_note",
     "temperature_per_joint",
     "thermal_model",
     "thermal_parameters",

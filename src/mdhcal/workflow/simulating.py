@@ -14,7 +14,7 @@ seed, and switching an effect on keeps the poses and the noise.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +23,7 @@ import numpy.typing as npt
 from .._output_file import write_output_file
 from .._runs import run_comment
 from ..exceptions import InputError, MdhcalError
+from ..identification import ThermalModel
 from ..identification.parameters import ParameterSet
 from ..measurements import MeasurementSet, concatenate
 from ..model.gravity import with_mass_factors
@@ -37,6 +38,7 @@ from ._inputs import as_table, pose_count, with_overrides
 from ._simulated_file import SIMULATED_MARK as SIMULATED_MARK  # re-exported: the file's mark
 from ._simulated_file import format_offsets_mm as format_offsets_mm
 from ._simulated_file import is_simulated, simulated_csv
+from ._thermal_truth import check_thermal_options, row_temperatures, thermal_comment, thermal_truth
 from .error_sensitivity import DEMO_TARGET_OFFSET_MM
 
 Array = npt.NDArray[np.float64]
@@ -146,6 +148,10 @@ class SimulateOptions:
         payload_com: Payload centre of mass in the flange frame [m], shape (3,).
         mass_factors: The true link masses are the model's times these (one, or one per link).
         scale: Joint -> transmission error s [1]: the arm turns by (1 + s) q.
+        temperature_range_c: Rows at temperatures uniform in (low, high) [deg C] (``temp_c`` column); None: none.
+        validation_temperature_c: With ``split``: the validation rows all at this temperature [deg C].
+        thermal_lengths: True thermal coefficients of the link lengths, each uniform in (low, high) [1/K].
+        thermal_joints: True joint-offset drift rates, each uniform in +-this [rad/K].
     """
 
     errors: str | Mapping[str, float] = "table5"
@@ -161,6 +167,10 @@ class SimulateOptions:
     payload_com: Sequence[float] = (0.0, 0.0, 0.0)
     mass_factors: float | Sequence[float] | None = None
     scale: Mapping[int, float] | None = None
+    temperature_range_c: tuple[float, float] | None = None
+    validation_temperature_c: float | None = None
+    thermal_lengths: tuple[float, float] | None = None
+    thermal_joints: float = 0.0
 
 
 def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = None, **overrides: object) -> Simulation:
@@ -194,6 +204,7 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
         true_robot = MdhRobot.from_table(with_mass_factors(true, o.mass_factors), offsets[0])
     com = np.asarray(o.payload_com, dtype=float)
     truth = _Truth(true_robot, offsets, tuple(o.payloads_kg), o.compliance or None, com, dict(o.scale or {}))
+    truth, thermal_lines = _with_thermal(truth, table, o, [len(q) for q in q_sets])
     sets = _measure(truth, q_sets, rng_noise, o.noise / MM, o.split)
     if o.missing > 0.0:
         sets = [hide_cells(s, o.missing, rng_missing) for s in sets]
@@ -204,7 +215,7 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     data = sets[0] if len(sets) == 1 else concatenate(*sets)
     outliers = tuple(sets[0].pose_ids[i] for i in corrupted)
     comments = _comments(outliers, o.transform_tracker_to_base, o.compliance, o.payloads_kg, com * MM_PER_M)
-    comments += _joint_comments(o.mass_factors if o.compliance else None, o.scale)
+    comments += _joint_comments(o.mass_factors if o.compliance else None, o.scale) + thermal_lines
     rows = f"{n_poses} identification + {n_poses} validation poses" if o.split else f"{n_poses} poses"
     errors = o.errors if isinstance(o.errors, str) else "given"
     description = f"errors {errors}, {rows}, noise {o.noise / MM:g} mm, seed {o.seed}, model {table.name}"
@@ -229,6 +240,17 @@ def _check_effects(o: SimulateOptions, n_poses: int, n_spheres: int) -> None:
         raise InputError("needs 2 spheres or more (every pose keeps at least one sphere)", field="missing")
     if o.n_outliers > n_poses:
         raise InputError(f"{o.n_outliers} outlier poses but only {n_poses} identification poses", field="n_outliers")
+    check_thermal_options(o.temperature_range_c, o.validation_temperature_c, o.thermal_lengths, o.thermal_joints)
+
+
+def _with_thermal(truth: _Truth, table: MdhTable, o: SimulateOptions, counts: list[int]) -> tuple[_Truth, tuple]:
+    """The truth with the rows' temperatures and the thermal drift (:mod:`._thermal_truth`), and its comment."""
+    if o.temperature_range_c is None:
+        return truth, ()
+    reference = float(np.mean(o.temperature_range_c))
+    model = thermal_truth(table, o.seed, o.thermal_lengths, o.thermal_joints, reference)
+    temperatures = row_temperatures(o.seed, counts, o.temperature_range_c, o.validation_temperature_c)
+    return replace(truth, thermal=model, temperatures=tuple(temperatures)), thermal_comment(model)
 
 
 def _truth_and_poses(table: MdhTable, nominal: MdhRobot, n_poses: int, o: SimulateOptions, rngs, source) -> tuple:
@@ -254,6 +276,8 @@ class _Truth:
     compliance: Mapping[int, float] | None
     payload_com: Array
     scale: Mapping[int, float] = field(default_factory=dict)
+    thermal: ThermalModel | None = None
+    temperatures: tuple[Array | None, ...] = (None, None)
 
 
 def _measure(
@@ -262,7 +286,7 @@ def _measure(
     """Tracker data of the true robot at each pose set: ids I/V with ``split``, else P."""
     labels = [("I", "identification"), ("V", "validation")] if split else [("P", None)]
     out = []
-    for q, (prefix, name) in zip(q_sets, labels, strict=False):
+    for q, (prefix, name), temperature in zip(q_sets, labels, truth.temperatures, strict=False):
         payload = None
         if truth.payloads_kg:
             payload = np.asarray(truth.payloads_kg, dtype=float)[np.arange(len(q)) % len(truth.payloads_kg)]
@@ -279,6 +303,8 @@ def _measure(
                 compliance=truth.compliance,
                 payload_com=truth.payload_com,
                 scale=truth.scale or None,
+                thermal=truth.thermal,
+                temperature_c=temperature,
             )
         )
     return out

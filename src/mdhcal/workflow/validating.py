@@ -16,6 +16,7 @@ from .._text import read_text
 from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.urdf_only import evaluate_urdf_only
 from ..exceptions import InputError, OptionsError
+from ..identification import temperature_note
 from ..identification.metrics import Metrics
 from ..measurements import MeasurementSet
 from ..model.urdf_layout import FLANGE_FRAME
@@ -34,6 +35,8 @@ class Validation:
         n_poses: Number of poses evaluated.
         includes_identification: Whether the rows include identification poses (the fit, not a check).
         warnings: Why the calibration is not trustworthy, when it was written anyway; ().
+        notes: What the user should know about how the rows were predicted (a thermal calibration's
+            rows without temperature); ().
     """
 
     evaluation: Evaluation
@@ -41,6 +44,7 @@ class Validation:
     n_poses: int
     includes_identification: bool
     warnings: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
 
     @property
     def before(self) -> Metrics:
@@ -110,6 +114,7 @@ def validate(
         n_poses=len(selected),
         includes_identification=which == "all" and any(s == "identification" for s in data.sets),
         warnings=() if record is None else tuple(record.warnings),
+        notes=tuple(n for n in [temperature_note(calibration.thermal, selected.temperature_c)] if n),
     )
 
 

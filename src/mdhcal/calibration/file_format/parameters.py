@@ -22,6 +22,7 @@ from ...identification.parameters import (
     KINEMATIC,
     SCALE,
     TARGET,
+    THERMAL,
     Parameter,
     ParameterSet,
     parameter_from_name,
@@ -52,6 +53,8 @@ _PARAMETER_RANGE = {
     (GRAVITY, "rad kg/(N m)"): _MOST_COMPLIANT * _HEAVIEST_KG,
     (GRAVITY, "rad kg/N"): _MOST_COMPLIANT * _HEAVIEST_KG,
     (SCALE, "1"): 0.1,
+    (THERMAL, "1/K"): 1e-3,  # 1000 ppm/K: 40 times aluminium's expansion
+    (THERMAL, "rad/K"): 1e-3,
 }
 
 
