@@ -56,8 +56,10 @@ from .thermal import (
     reference_of,
     temperature_note,
     temperature_per_joint,
+    thermal_family,
     thermal_model,
     thermal_parameters,
+    thermal_reference,
 )
 from .trust import BAD_ROW, FRAME, Finding, check_points
 
@@ -131,6 +133,8 @@ __all__ = [
     "reference_of",
     "temperature_note",
     "temperature_per_joint",
+    "thermal_family",
     "thermal_model",
     "thermal_parameters",
+    "thermal_reference",
 ]

@@ -63,12 +63,16 @@ class Family:
     extra: ParameterSet
 
 
-def model_families(gravity: ParameterSet | None = None, scale: ParameterSet | None = None) -> tuple[Family, ...]:
+def model_families(
+    gravity: ParameterSet | None = None, scale: ParameterSet | None = None, thermal: ParameterSet | None = None
+) -> tuple[Family, ...]:
     """The families ``--select cv`` compares, simplest first: the one place they are defined.
 
     Args:
         gravity: The gravity-deflection columns, or None when not available for this robot and data.
         scale: The joint-scale columns, or None.
+        thermal: The thermal columns (:mod:`.thermal`), or None (data without varying temperatures):
+            ``geometric + thermal``, and the largest other family with them.
     """
     none = ParameterSet(())
     families = [Family("geometric", none)]
@@ -78,6 +82,11 @@ def model_families(gravity: ParameterSet | None = None, scale: ParameterSet | No
         families.append(Family("geometric + scale", scale))
     if gravity is not None and len(gravity) and scale is not None and len(scale):
         families.append(Family("geometric + gravity + scale", gravity + scale))
+    if thermal is not None and len(thermal):
+        largest = families[-1]
+        families.append(Family("geometric + thermal", thermal))
+        if len(largest.extra):
+            families.append(Family(f"{largest.name} + thermal", largest.extra + thermal))
     return tuple(families)
 
 

@@ -205,6 +205,26 @@ class ThermalModel:
         return replace(table, links=tuple(links))
 
 
+MIN_TEMPERATURE_SPREAD_K = 1.0  # [K] rows whose temperatures span less cannot show a thermal drift
+
+
+def thermal_reference(measurements, reference_c: float | None = None) -> float | None:
+    """``reference_c``, else the mean temperature of ``measurements`` [deg C]; None for rows without temperatures."""
+    temperature = getattr(measurements, "temperature_c", None)
+    if reference_c is not None or temperature is None:
+        return reference_c
+    return reference_of(temperature)
+
+
+def thermal_family(table: MdhTable, measurements) -> ParameterSet | None:
+    """The thermal columns ``--select cv`` offers: the group, for rows whose temperatures span
+    :data:`MIN_TEMPERATURE_SPREAD_K` or more; None else."""
+    temperature = getattr(measurements, "temperature_c", None)
+    if temperature is None or np.ptp(np.asarray(temperature, dtype=float)) < MIN_TEMPERATURE_SPREAD_K:
+        return None
+    return thermal_parameters(table)
+
+
 def temperature_note(model: ThermalModel | None, temperature_c: npt.ArrayLike | None, rows: str = "the rows") -> str:
     """The status note of rows a thermal calibration predicts without their temperature ('' when none is due)."""
     if model is None or temperature_c is not None:
@@ -239,6 +259,8 @@ __all__ = [
     "spread_deltas",
     "temperature_note",
     "temperature_per_joint",
+    "thermal_family",
+    "thermal_reference",
     "thermal_model",
     "thermal_parameters",
 ]

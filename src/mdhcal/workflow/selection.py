@@ -20,6 +20,7 @@ from ..identification.cross_validation import Candidate, ModelChoice, choose_mod
 from ..identification.options import IdentificationOptions
 from ..identification.parameters import DEFLECTION_GROUPS, GRAVITY, SCALE, ParameterSet
 from ..identification.problem import build_identification_problem
+from ..identification.thermal import thermal_family, thermal_reference
 from ..measurements import MeasurementSet
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
@@ -54,7 +55,7 @@ def choose_parameters(
     Raises:
         IdentificationError: when no candidate can be cross-validated.
     """
-    plain = options.rigid()
+    plain = options.rigid().but(reference_temperature_c=thermal_reference(ident, options.reference_temperature_c))
     geometric = ParameterSet(
         tuple(
             p
@@ -66,6 +67,7 @@ def choose_parameters(
     families = model_families(
         gravity=_group(nominal, ident, plain.but(gravity=joints), GRAVITY) if joints else None,
         scale=_group(nominal, ident, plain.but(scale=tuple(range(1, nominal.nq + 1))), SCALE),
+        thermal=thermal_family(nominal.table, ident),
     )
     return choose_model(
         nominal, ident, geometric, families, n_folds=n_folds, seed=seed, progress=progress, **plain.as_keywords()
