@@ -142,6 +142,7 @@ def compensate_poses(
     payload_kg: npt.ArrayLike | None = None,
     q_guess: npt.ArrayLike | None = None,
     options: CartesianOptions | None = None,
+    temperature_c: npt.ArrayLike | None = None,
 ) -> CartesianResult:
     """Poses to send to a nominal controller so that the calibrated arm reaches programmed TCP poses.
 
@@ -153,12 +154,14 @@ def compensate_poses(
         q_guess: Joint guesses that select the branch [rad, m], shape (N, n), NaN rows for none;
             with ``path`` only the first row's is used.
         options: Frames, path mode, bounds and tolerances; default :class:`CartesianOptions`.
+        temperature_c: With thermal parameters: [deg C], one, (N,) or (N, n); None: the reference.
 
     Raises:
         CompensationError: on bad shapes, frames or non-finite values.
     """
     options = CartesianOptions() if options is None else options
     arm = calibration if isinstance(calibration, CalibratedArm) else CalibratedArm.of(calibration)
+    arm = arm.with_temperatures(temperature_c) if temperature_c is not None else arm
     nominal, calibrated = arm.nominal, arm.calibrated
     n = nominal.table.n_joints
     poses, payload, guess = _checked(poses, payload_kg, q_guess, n)
@@ -271,7 +274,10 @@ def _calibrated(
         found = solve(robot, targets, q_nom, None, *tolerances, DEFAULT_MAX_ITERATIONS)
         return found, robot.flange_poses(found.q)
     bend = arm.deflection(q_nom, payload)
-    found = solve(robot, targets, q_nom + bend, None, *tolerances, DEFAULT_MAX_ITERATIONS)  # u
+    shift = arm.flange_shift(q_nom + bend)  # the thermal length changes: the rigid chain aims short of F by it
+    aimed = targets.copy()
+    aimed[:, :3, 3] -= shift
+    found = solve(robot, aimed, q_nom + bend, None, *tolerances, DEFAULT_MAX_ITERATIONS)  # u
     q, step = found.q - bend, np.full(len(q_nom), np.inf)
     for _ in range(DEFLECTION_ROUNDS):
         bend = arm.deflection(q, payload)
@@ -284,7 +290,9 @@ def _calibrated(
     solution = PoseSolution(
         q, found.position_error, found.orientation_error, converged, found.iterations, found.stalled
     )
-    return solution, robot.flange_poses(q + bend)
+    reached = robot.flange_poses(q + bend)
+    reached[:, :3, 3] += shift
+    return solution, reached
 
 
 Frames = tuple[Array, Array, Array, Array]

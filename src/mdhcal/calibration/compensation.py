@@ -27,7 +27,7 @@ prismatic joints.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -156,6 +156,7 @@ def solve_joint_commands(
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
     max_correction: float = DEFAULT_MAX_CORRECTION,
     max_prismatic_correction: float = DEFAULT_MAX_PRISMATIC_CORRECTION,
+    thermal_rows: tuple[Array, Array] | None = None,
 ) -> CompensationResult:
     """Joint commands that make a given arm model reach the nominal program's poses.
 
@@ -164,9 +165,8 @@ def solve_joint_commands(
     identified deflection): here the arm is ``calibrated`` (rigid) plus ``deflection``, as
     given, nothing more.
 
-    Solves ``T_cal(q_cmd + deflection(q_cmd)) = T_nom(q_nom)`` for the flange,
-    position and orientation, by damped Gauss-Newton seeded with ``q_nom``.
-    Since the flange pose matches, so does every point fixed in the flange.
+    Solves ``T_cal(q_cmd + deflection(q_cmd)) = T_nom(q_nom)`` for the flange, position and orientation, by
+    damped Gauss-Newton seeded with ``q_nom``. Since the flange pose matches, so does every point fixed in the flange.
 
     Args:
         nominal: The model the controller runs (same joints as ``calibrated``).
@@ -183,6 +183,7 @@ def solve_joint_commands(
             (its damping passed a bound: a local minimum or an unreachable pose).
         max_correction: Largest allowed ``|q_cmd - q_nom|`` of a revolute joint [rad].
         max_prismatic_correction: Largest allowed ``|q_cmd - q_nom|`` of a prismatic joint [m].
+        thermal_rows: The rows' thermal drift (joint offsets [rad], (N, n); flange shift [m], (N, 3)), or None.
 
     Returns:
         The commands, their Cartesian targets, errors and per-row status. The
@@ -198,11 +199,33 @@ def solve_joint_commands(
     q_nom = _check_inputs(nominal, calibrated, q_nominal, position_tolerance, orientation_tolerance, max_iterations)
     if len(q_nom) == 0:
         return _no_targets(nominal, q_nom)
-    targets = nominal.flange_poses(q_nom)
-    found = solve(calibrated, targets, q_nom, deflection, position_tolerance, orientation_tolerance, max_iterations)
+    tolerances = (position_tolerance, orientation_tolerance, max_iterations)
+    found = _solve_drifted(calibrated, nominal.flange_poses(q_nom), q_nom, deflection, thermal_rows, tolerances)
     bounds = np.where(_is_prismatic(nominal), max_prismatic_correction, max_correction)
     status = _statuses(q_nom, found, _joint_limits(nominal, calibrated), bounds, nominal.table.joint_names)
     return _result(nominal, q_nom, found, status)
+
+
+def _solve_drifted(
+    calibrated: MdhRobot,
+    targets: Array,
+    q_nom: Array,
+    deflection: Deflection | None,
+    thermal_rows: tuple[Array, Array] | None,
+    tolerances: tuple[float, float, int],
+) -> PoseSolution:
+    """:func:`solve` for arms that also drift with the temperature (:mod:`mdhcal.identification.thermal`).
+
+    The arm sits at ``q_cmd + drift (+ dq)`` and its flange is shifted by the length changes: the solve
+    is for ``q_cmd + drift`` reaching the targets less the shift; ``q_cmd`` is that less the drift.
+    """
+    if thermal_rows is None:
+        return solve(calibrated, targets, q_nom, deflection, *tolerances)
+    drift, shift = (np.asarray(a, dtype=float) for a in thermal_rows)
+    shifted = targets.copy()
+    shifted[:, :3, 3] -= shift
+    found = solve(calibrated, shifted, q_nom + drift, deflection, *tolerances)
+    return replace(found, q=found.q - drift)
 
 
 def cartesian_target_columns(poses: npt.ArrayLike) -> dict[str, Array]:

@@ -46,6 +46,7 @@ def corrected_joint_commands(
     payload_kg: npt.ArrayLike | None = None,
     max_correction: float = DEFAULT_MAX_CORRECTION,
     max_prismatic_correction: float = DEFAULT_MAX_PRISMATIC_CORRECTION,
+    temperature_c: npt.ArrayLike | None = None,
     **settings: float | int,
 ) -> CompensationResult:
     """Joint commands that make the calibrated arm, its full model, reach the nominal program's flange poses.
@@ -61,6 +62,8 @@ def corrected_joint_commands(
             deflection does not depend on it (no :attr:`Calibration.payload_parameters`).
         max_correction: Largest allowed change of a revolute joint [rad].
         max_prismatic_correction: Largest allowed change of a prismatic joint [m].
+        temperature_c: With thermal parameters: the temperature [deg C], one, one per target (N,) or
+            one per target and joint (N, n); None: the calibration's reference temperature.
         **settings: ``position_tolerance`` [m], ``orientation_tolerance`` [rad],
             ``max_iterations`` of :func:`~mdhcal.calibration.compensation.solve_joint_commands`.
 
@@ -73,20 +76,39 @@ def corrected_joint_commands(
     """
     nominal, calibrated = calibration.nominal_robot(), calibration.corrected_robot()
     bounds = {"max_correction": max_correction, "max_prismatic_correction": max_prismatic_correction, **settings}
-    if not calibration.moves_joints:
+    if not calibration.moves_joints and calibration.thermal is None:
         return solve_joint_commands(nominal, calibrated, q_nominal, **bounds)
     q = np.atleast_2d(np.asarray(q_nominal, dtype=float))
     if q.ndim != 2 or q.shape[1] != calibration.nominal_table.n_joints or not len(q) or not np.isfinite(q).all():
         return solve_joint_commands(nominal, calibrated, q_nominal, **bounds)  # it says what is wrong
-    q, payload = calibration.prediction_inputs(q, payload_kg)
+    q, payload = calibration.prediction_inputs(q, payload_kg if calibration.moves_joints else None)
+    drift, shift = _thermal_rows(calibration, q, temperature_c)
     parts = []
     for value in np.unique(payload):
         rows = np.nonzero(payload == value)[0]
-        bend = deflection_function(
-            calibrated, *calibration.joint_parameters, payload_kg=float(value), payload_com=payload_com(calibration)
+        bend = None
+        if calibration.moves_joints:
+            com = payload_com(calibration)
+            bend = deflection_function(
+                calibrated, *calibration.joint_parameters, payload_kg=float(value), payload_com=com
+            )
+        thermal = None if drift is None else (drift[rows], shift[rows])
+        parts.append(
+            (rows, solve_joint_commands(nominal, calibrated, q[rows], deflection=bend, thermal_rows=thermal, **bounds))
         )
-        parts.append((rows, solve_joint_commands(nominal, calibrated, q[rows], deflection=bend, **bounds)))
     return _merge(parts, len(payload))
+
+
+def _thermal_rows(
+    calibration: Calibration, q: np.ndarray, temperature_c: npt.ArrayLike | None
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Each row's thermal joint drift [rad], shape (N, n), and flange shift [m], shape (N, 3), near ``q``; Nones."""
+    drift_model = calibration.thermal
+    if drift_model is None:
+        return None, None
+    delta = drift_model.delta_k(temperature_c, len(q))
+    drift = drift_model.joint_drift(delta)
+    return drift, drift_model.flange_shift(calibration.corrected_robot(), q + drift, delta)
 
 
 def compensate(
@@ -108,6 +130,8 @@ def compensate(
         max_prismatic_correction: Largest allowed change of a prismatic joint [m].
     """
     bounds = {"max_correction": max_correction, "max_prismatic_correction": max_prismatic_correction}
+    if calibration.thermal is not None:
+        bounds["temperature_c"] = targets.temperature_c
     if not calibration.moves_joints:
         return Compensation(corrected_joint_commands(calibration, targets.q, **bounds))
     payload = np.zeros(len(targets.q)) if targets.payload_kg is None else np.asarray(targets.payload_kg, dtype=float)

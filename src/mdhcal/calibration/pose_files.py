@@ -89,7 +89,12 @@ def compensate_pose_file(
     table, options = calibration.nominal_table, CartesianOptions() if options is None else options
     poses = load_poses(path, table, text=text)
     result = compensate_poses(
-        calibration, poses.poses, payload_kg=poses.payload_kg, q_guess=poses.q_guess, options=options
+        calibration,
+        poses.poses,
+        payload_kg=poses.payload_kg,
+        q_guess=poses.q_guess,
+        options=options,
+        temperature_c=poses.temperature_c,
     )
     return poses, result, cartesian_csv(table, poses, result)
 

@@ -9,9 +9,10 @@ from ..calibration.cartesian import CartesianOptions
 from ..calibration.files import check_calibration_set, load_calibration
 from ..calibration.pose_files import compensate_pose_file
 from ..exceptions import MdhcalError
+from ..identification import temperature_note
 from ..model.rotations import transform_from_xyz_rpy
 from ..units import DEG, MM
-from ._common import _numbers
+from ._common import _numbers, note
 from ._outputs import check_output, csv_input, shown, write_output
 from ._trust import warn_untrusted_calibration
 
@@ -66,6 +67,9 @@ def run_poses(args: argparse.Namespace, mine) -> int:
     info = sys.stderr if written is None else sys.stdout
     n, n_ok = len(result.status), int(result.ok.sum())
     print(f"wrote {'the CSV to standard output' if written is None else written}: {n} poses, {n_ok} ok", file=info)
+    thermal_note = temperature_note(calibration.thermal, poses.temperature_c, "the poses")
+    if thermal_note:
+        note(thermal_note)
     ids = poses.pose_ids
     if result.singular_rows:
         rows = result.singular_rows

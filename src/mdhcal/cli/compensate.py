@@ -12,7 +12,7 @@ from ..units import DEG, MM
 from ..workflow import COMMANDS_WRITER as WRITER
 from ..workflow.commands import CompensateOptions, compensate, is_commands_file, load_targets
 from ._cartesian import add_cartesian, run_poses
-from ._common import positive, subparser
+from ._common import note, positive, subparser
 from ._model import OptionError
 from ._outputs import check_output, csv_input, shown, write_output
 from ._trust import warn_untrusted_calibration
@@ -91,6 +91,8 @@ def run(args: argparse.Namespace) -> int:
     info = sys.stderr if written is None else sys.stdout  # with '-o -' stdout holds the CSV alone
     n, n_ok = len(result.status), result.n_ok
     print(f"wrote {'the CSV to standard output' if written is None else written}: {n} rows, {n_ok} ok", file=info)
+    for text in commands.notes:
+        note(text)
     if commands.payloads_kg:
         payloads = ", ".join(f"{v:g}" for v in commands.payloads_kg)
         without = "" if targets.payload_kg is not None else " (no payload_kg column: 0 kg)"

@@ -21,6 +21,7 @@ from ..calibration.compensation import (
 )
 from ..calibration.payloads import COMPENSATION_COLUMNS, compensation_csv
 from ..calibration.payloads import compensate as _compensate
+from ..identification import temperature_note
 from ..measurements.targets import Targets
 from ..measurements.targets import load_targets as _load_targets
 from ._inputs import as_calibration, as_table, as_targets, with_overrides
@@ -51,12 +52,14 @@ class Commands:
         result: Commands, Cartesian flange targets, residual errors and status per row.
         payloads_kg: The payloads the joint deflection was compensated for (one solve each) [kg];
             () when the calibration does not move the joints.
+        notes: What the user should know about the rows (a thermal calibration's rows without temperature).
     """
 
     calibration: Calibration
     targets: Targets
     result: CompensationResult
     payloads_kg: tuple[float, ...] = ()
+    notes: tuple[str, ...] = ()
 
     @property
     def n_ok(self) -> int:
@@ -127,4 +130,5 @@ def compensate(
         max_correction=options.max_correction,
         max_prismatic_correction=options.max_prismatic_correction,
     )
-    return Commands(calibration, targets, done.result, done.payloads_kg)
+    note = temperature_note(calibration.thermal, targets.temperature_c, "the targets")
+    return Commands(calibration, targets, done.result, done.payloads_kg, tuple(n for n in [note] if n))
