@@ -28,6 +28,7 @@ from .calibration import Calibration
 from .files import corrected_urdf_text
 from .rigid_equivalent import fit_rigid_equivalent
 from .rigid_record import JointRegion, RigidEquivalent
+from .temperature import at_temperature
 
 if TYPE_CHECKING:
     import yourdfpy
@@ -90,6 +91,7 @@ def export_urdf(
     run_id: str | None = None,
     force: bool = False,
     inputs: Sequence[str | Path | None] = (),
+    temperature_c: float | None = None,
 ) -> RigidEquivalent | None:
     """Write the URDF of ``calibration`` for ``payload_kg`` and ``working`` (:func:`urdf_model_for`) to ``path``.
 
@@ -109,6 +111,8 @@ def export_urdf(
         run_id: The run comment of the file (the set's).
         force: Replace an existing regular file whoever wrote it.
         inputs: The run's input files, never overwritten.
+        temperature_c: With thermal parameters: the URDF is the chain at this temperature [deg C]
+            (:func:`~.temperature.at_temperature`); None: at the calibration's reference temperature.
 
     Returns:
         What the URDF carries (None: a purely geometric calibration's corrected table).
@@ -117,6 +121,8 @@ def export_urdf(
         InputError: as :func:`urdf_model_for`.
         OutputError: when ``path`` may not be written or replaced.
     """
+    if temperature_c is not None:
+        calibration = at_temperature(calibration, temperature_c)
     record = urdf_model_for(calibration, payload_kg, working, working_source)
     text = corrected_urdf_text(replace_urdf_model(calibration, record), nominal_urdf, urdf_text, run_id)
     write_output_file(path, text, mine=_is_mdhcal_urdf, what="written by mdhcal", force=force, inputs=inputs)

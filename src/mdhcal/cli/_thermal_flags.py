@@ -16,7 +16,7 @@ EPILOG = (
 )
 
 
-def _temperature(text: str) -> float:
+def temperature_flag(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
@@ -63,7 +63,7 @@ def add_thermal_flags(p: argparse.ArgumentParser) -> None:
         help="rows carry a temperature uniform in LOW..HIGH [deg C] (temp_c column)",
     )
     p.add_argument(
-        "--validation-temp-c", metavar="T", type=_temperature, help="with --split: the validation rows at T [deg C]"
+        "--validation-temp-c", metavar="T", type=temperature_flag, help="with --split: the validation rows at T [deg C]"
     )
     p.add_argument(
         "--thermal-ppm-k",
@@ -115,3 +115,26 @@ def thermal_effects(args: argparse.Namespace) -> list[str]:
     if args.thermal_urad_k:
         out.append(f"joint offsets +-{args.thermal_urad_k:g} urad/K")
     return out
+
+
+def check_temperature_flag(calibration, temperature_c: float | None) -> None:
+    """``--temp-c`` only for a calibration with thermal parameters.
+
+    Raises:
+        OptionError: naming ``--temp-c``.
+    """
+    from ._model import OptionError
+
+    if temperature_c is not None and calibration.thermal is None:
+        raise OptionError("--temp-c", "the calibration has no thermal parameters: its URDF holds at any temperature")
+
+
+def temperature_text(calibration, temperature_c: float | None) -> str:
+    """The printed line of a thermal calibration's URDF: at which temperature ('' without thermal parameters)."""
+    drift = calibration.thermal
+    if drift is None:
+        return ""
+    if temperature_c is None:
+        return f"  at the calibration's reference temperature {drift.reference_c:.2f} deg C (--temp-c for another)"
+    reference = f"{drift.reference_c:.2f} deg C"
+    return f"  at {temperature_c:g} deg C: the thermal drift folded into the geometry (reference {reference})"

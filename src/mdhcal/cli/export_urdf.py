@@ -14,6 +14,7 @@ from ..measurements.targets import load_targets
 from ._common import add_model, load_model_noted, non_negative, subparser
 from ._model import OptionError
 from ._outputs import check_output, csv_input
+from ._thermal_flags import check_temperature_flag, temperature_flag, temperature_text
 
 _EPILOG = (
     "A URDF has no place for joint deflection (compliance, --gravity) or joint scale errors. For such a\n"
@@ -46,6 +47,12 @@ def add(sub, common) -> None:
     p.add_argument(
         "--payload-kg", metavar="KG", type=non_negative, help="payload [kg] (default: the one calibration.yaml records)"
     )
+    p.add_argument(
+        "--temp-c",
+        metavar="T",
+        type=temperature_flag,
+        help="with a thermal calibration: the URDF at T [deg C] (default: its reference temperature)",
+    )
     p.add_argument("--working", metavar="FILE", help="joint-target CSV: the region to fit over (default: recorded)")
     p.add_argument("-o", "--output", metavar="FILE", required=True, help="the URDF file to write")
     p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not write it")
@@ -70,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
     model = load_chain_model(args) if args.urdf else load_model_noted(args.model)
     if model.table.joint_names != calibration.nominal_table.joint_names:
         raise OptionError("--model", f"its joints {model.table.joint_names} are not the calibration's")
+    check_temperature_flag(calibration, args.temp_c)
     working = None
     if args.working is not None:
         source, text = csv_input(args.working)
@@ -85,11 +93,16 @@ def run(args: argparse.Namespace) -> int:
         run_id=run_id,
         force=args.force,
         inputs=inputs,
+        temperature_c=args.temp_c,
     )
-    if record is None:
+    if record is None and calibration.thermal is not None:
+        print(f"wrote {path}: the corrected geometry, rigid at one temperature (a URDF holds no thermal drift)")
+    elif record is None:
         print(f"wrote {path}: the corrected geometry (a purely geometric calibration: the URDF is its model)")
-        return 0
-    print(f"wrote {path}: {rigid_description(record)}", file=sys.stdout)
+    else:
+        print(f"wrote {path}: {rigid_description(record)}", file=sys.stdout)
+    if temperature_text(calibration, args.temp_c):
+        print(temperature_text(calibration, args.temp_c))
     return 0
 
 
