@@ -35,7 +35,15 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import InputError
-from ..identification.parameters import BASE, DEFLECTION_GROUPS, KINEMATIC, Parameter, ParameterSet, base_parameters
+from ..identification.parameters import (
+    BASE,
+    DEFLECTION_GROUPS,
+    KINEMATIC,
+    THERMAL,
+    Parameter,
+    ParameterSet,
+    base_parameters,
+)
 from ..identification.problem import IdentificationProblem, build_identification_problem
 from ..identification.result import IdentificationResult, result_from_solution
 from ..identification.solvers import refine_start, solve
@@ -158,6 +166,7 @@ def update_problem(calibration: Calibration, measurements) -> IdentificationProb
         frame=frame,
         prior={},
         payload_com=calibration.payload_com,
+        reference_temperature_c=calibration.reference_temperature_c,  # the thermal drift keeps its reference
     )
     mean = np.zeros(len(parameters))  # parameters added after the old ones (a new tracker) start at 0
     mean[: len(calibration.parameters)] = _prior_mean(calibration)
@@ -182,7 +191,7 @@ def changes_beyond_prior(
     drift = updated.provenance.update.drift_learnt if updated.provenance.update is not None else {}
     out = []
     for p, value in zip(updated.parameters, updated.values):
-        if p.group in (KINEMATIC, *DEFLECTION_GROUPS) and p.name in before:
+        if p.group in (KINEMATIC, THERMAL, *DEFLECTION_GROUPS) and p.name in before:
             change, sigma = value - before[p.name], max(float(np.hypot(std[p.name], drift.get(p.name, 0.0))), 1e-15)
             if abs(change) > limit * sigma:
                 out.append(_drift_finding(p, change, sigma))
@@ -218,7 +227,7 @@ def _learnt(parameters: ParameterSet, growth: Array) -> dict[str, float]:
 
 def _prior_mean(calibration: Calibration) -> Array:
     """Previous values [SI] of the robot's own parameters, 0 for registration ones, shape (P,)."""
-    own = [q.group in (KINEMATIC, *DEFLECTION_GROUPS) for q in calibration.parameters]
+    own = [q.group in (KINEMATIC, THERMAL, *DEFLECTION_GROUPS) for q in calibration.parameters]
     return np.where(own, calibration.values, 0.0)
 
 

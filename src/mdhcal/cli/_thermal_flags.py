@@ -11,8 +11,8 @@ EPILOG = (
     "--temp-range-c 18,24: the rows carry a temperature (temp_c column) uniform in 18..24 deg C;\n"
     "  --validation-temp-c 32 puts the --split validation rows at 32 deg C. With a thermal truth the\n"
     "  link lengths grow by --thermal-ppm-k 8,15 (each length's coefficient uniform in 8..15 ppm/K)\n"
-    "  and the joint offsets drift by --thermal-urad-k R (each uniform in +-R urad/K), about the\n"
-    "  middle of the range; identify them with 'mdhcal identify --params kinematic,thermal'.\n"
+    "  and the joint offsets drift by --thermal-urad-k R (each uniform in +-R urad/K), about 20 deg C\n"
+    "  (the true MD-H errors hold there); identify them with 'mdhcal identify --params kinematic,thermal'.\n"
 )
 
 

@@ -18,6 +18,7 @@ from ..units import temperature_problem
 Array = npt.NDArray[np.float64]
 
 _STREAM = 0x7E4A  # the thermal stream's key beside the seed
+TRUTH_REFERENCE_C = 20.0  # [deg C] the true errors hold at 20 deg C (ISO 1), whatever the rows' temperatures
 
 
 def check_thermal_options(temperature_range_c, validation_temperature_c, thermal_lengths, thermal_joints) -> None:

@@ -38,7 +38,7 @@ from ._inputs import as_table, pose_count, with_overrides
 from ._simulated_file import SIMULATED_MARK as SIMULATED_MARK  # re-exported: the file's mark
 from ._simulated_file import format_offsets_mm as format_offsets_mm
 from ._simulated_file import is_simulated, simulated_csv
-from ._thermal_truth import check_thermal_options, row_temperatures, thermal_comment, thermal_truth
+from ._thermal_truth import TRUTH_REFERENCE_C, check_thermal_options, row_temperatures, thermal_comment, thermal_truth
 from .error_sensitivity import DEMO_TARGET_OFFSET_MM
 
 Array = npt.NDArray[np.float64]
@@ -247,8 +247,7 @@ def _with_thermal(truth: _Truth, table: MdhTable, o: SimulateOptions, counts: li
     """The truth with the rows' temperatures and the thermal drift (:mod:`._thermal_truth`), and its comment."""
     if o.temperature_range_c is None:
         return truth, ()
-    reference = float(np.mean(o.temperature_range_c))
-    model = thermal_truth(table, o.seed, o.thermal_lengths, o.thermal_joints, reference)
+    model = thermal_truth(table, o.seed, o.thermal_lengths, o.thermal_joints, TRUTH_REFERENCE_C)
     temperatures = row_temperatures(o.seed, counts, o.temperature_range_c, o.validation_temperature_c)
     return replace(truth, thermal=model, temperatures=tuple(temperatures)), thermal_comment(model)
 
