@@ -256,7 +256,8 @@ class IdentificationProblem:
             elif moves_joint(p):  # exact: J_j(q + dq) w_k(q)
                 own = jac_all[..., columns.index(f"d{self._joint_kind(p.index)}{p.index}")]
                 jac[..., k] = own * self._joint_terms[poses, None, None, k]
-            elif p.group == THERMAL:  # exact: the length's axis u_k(q + dq) times L_k dT_k
+            elif p.group == THERMAL:  # exact: the length's axis u_k(q + dq) times L_k dT_k (a joint offset's drift
+                # column above neglects the lever of the length changes: a relative 1e-4, the residual is exact)
                 axis = jac_all[..., columns.index(f"d{p.kind}{p.index}")]
                 jac[..., k] = axis * self._length_scales[poses, None, None, k]
                 points = points + jac[..., k] * x[k]
