@@ -6,7 +6,7 @@ unchanged::
 
     thermal:
       reference_temperature_c: 21.0
-      model: lengths and joint offsets linear in (T - reference); temp<j>_c drives link j, temp_c all
+      model: 'linear in T - reference: temp<j>_c drives link j, temp_c all'
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from ...identification.parameters import ParameterSet
 from ...units import temperature_problem
 
 KEY = "thermal"
-_MODEL = "lengths and joint offsets linear in (T - reference); temp<j>_c drives link j, temp_c all"
+_MODEL = "linear in T - reference: temp<j>_c drives link j, temp_c all"
 
 
 def thermal_dict(reference_c: float, parameters: ParameterSet) -> dict:
