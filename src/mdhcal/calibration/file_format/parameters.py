@@ -39,6 +39,7 @@ Fields = dict[str, Any]
 # 180 deg is another arm; a tracker within 100 m; a sphere within 10 m of the flange; a compliance of
 # 0.01 rad/(N m) would let 100 N m turn a joint by a radian.
 _MOST_COMPLIANT, _HEAVIEST_KG = 1e-2, 1e5  # [rad/(N m)], [kg]
+_MOST_EXPANDING = 1000.0 / 1e6  # [1/K, rad/K]: 1000 ppm/K (urad/K), 40 times the expansion of aluminium
 
 
 _PARAMETER_RANGE = {
@@ -53,8 +54,8 @@ _PARAMETER_RANGE = {
     (GRAVITY, "rad kg/(N m)"): _MOST_COMPLIANT * _HEAVIEST_KG,
     (GRAVITY, "rad kg/N"): _MOST_COMPLIANT * _HEAVIEST_KG,
     (SCALE, "1"): 0.1,
-    (THERMAL, "1/K"): 1e-3,  # 1000 ppm/K: 40 times aluminium's expansion
-    (THERMAL, "rad/K"): 1e-3,
+    (THERMAL, "1/K"): _MOST_EXPANDING,
+    (THERMAL, "rad/K"): _MOST_EXPANDING,
 }
 
 
