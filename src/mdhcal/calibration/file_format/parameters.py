@@ -39,7 +39,8 @@ Fields = dict[str, Any]
 # 180 deg is another arm; a tracker within 100 m; a sphere within 10 m of the flange; a compliance of
 # 0.01 rad/(N m) would let 100 N m turn a joint by a radian.
 _MOST_COMPLIANT, _HEAVIEST_KG = 1e-2, 1e5  # [rad/(N m)], [kg]
-_MOST_EXPANDING = 1000.0 / 1e6  # [1/K, rad/K]: 1000 ppm/K (urad/K), 40 times the expansion of aluminium
+_ALUMINIUM_PER_K = 23e-6  # [1/K] the linear expansion of aluminium, the most of a robot's structural metals
+_MOST_EXPANDING = 40 * _ALUMINIUM_PER_K  # [1/K, rad/K] 920 ppm/K (urad/K): a thermal coefficient beyond is a misfit
 
 
 _PARAMETER_RANGE = {
