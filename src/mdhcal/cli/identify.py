@@ -56,6 +56,8 @@ _EPILOG = (
     "  kinematic  the MD-H errors of Eq. (4)      base    tracker-to-base transform (tracker-frame data)\n"
     "  target     sphere offsets in the flange    compliance  joint compliance c2, c3 (needs payload_kg)\n"
     "  scale      joint transmission errors s1..s6, dq_j = s_j q_j (ppm)\n"
+    "  thermal    lengths (ppm/K) and joint offsets (urad/K) against each row's temp_c (or temp1_c..),\n"
+    "             about the mean temperature of the identification rows\n"
     "  theta, d, a, alpha, beta (one MD-H kind)   link1..link6 (one link's errors)\n"
     "  '-name' drops a name or group: --params=-link6 (from the default) or --params=kinematic,-dbeta2;\n"
     "  a list that starts with '-' needs the '=' form.\n"

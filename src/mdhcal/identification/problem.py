@@ -372,10 +372,8 @@ def _temperatures(
     parameters: ParameterSet, measurements, n_joints: int, reference_c: float | None
 ) -> tuple[Array | None, float | None]:
     """The rows' ``T - T_ref`` [K], shape (M, n), and ``T_ref`` [deg C] of the thermal group (:mod:`.thermal`)."""
-    source = getattr(measurements, "source", None)
-    where = f"{source}: " if source else ""
     temperature = getattr(measurements, "temperature_c", None)
-    return thermal.problem_temperatures(parameters, temperature, n_joints, reference_c, where)
+    return thermal.problem_temperatures(parameters, temperature, n_joints, reference_c)
 
 
 def _registration_start(

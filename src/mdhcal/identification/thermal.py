@@ -68,7 +68,7 @@ def reference_of(temperature_c: npt.ArrayLike) -> float:
 
 
 def problem_temperatures(
-    parameters: ParameterSet, temperature_c: npt.ArrayLike | None, n_joints: int, reference_c: float | None, where: str
+    parameters: ParameterSet, temperature_c: npt.ArrayLike | None, n_joints: int, reference_c: float | None
 ) -> tuple[Array | None, float | None]:
     """The rows' temperature differences to the reference [K], shape (M, n), and the reference [deg C].
 
@@ -81,8 +81,7 @@ def problem_temperatures(
         return None, reference_c
     if temperature_c is None:
         raise IdentificationError(
-            f"{where}the thermal parameters need a temperature per row: a temp_c column "
-            "(or temp1_c..tempN_c, one per joint)"
+            "the thermal parameters need a temperature per row: a temp_c column (or temp1_c..tempN_c, one per joint)"
         )
     per_joint = temperature_per_joint(temperature_c, n_joints)
     reference = reference_of(per_joint) if reference_c is None else float(reference_c)
