@@ -4,8 +4,13 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from ..units import temperature_problem
+
+if TYPE_CHECKING:  # the calibration stage is heavy to import: flags parse before it is needed
+    from ..calibration import Calibration
 
 EPILOG = (
     "--temp-range-c 18,24: the rows carry a temperature (temp_c column) uniform in 18..24 deg C;\n"
@@ -27,7 +32,11 @@ def temperature_flag(text: str) -> float:
     return value
 
 
-def _pair(kind: str, example: str, check=None):
+def _pair(
+    kind: str, example: str, check: Callable[[float], str | None] | None = None
+) -> Callable[[str], tuple[float, float]]:
+    """The argparse type of ``LOW,HIGH``: two finite numbers, low <= high, each passing ``check``."""
+
     def parse(text: str) -> tuple[float, float]:
         try:
             low, high = (float(v) for v in text.replace(" ", "").split(","))
@@ -117,7 +126,7 @@ def thermal_effects(args: argparse.Namespace) -> list[str]:
     return out
 
 
-def check_temperature_flag(calibration, temperature_c: float | None) -> None:
+def check_temperature_flag(calibration: Calibration, temperature_c: float | None) -> None:
     """``--temp-c`` only for a calibration with thermal parameters.
 
     Raises:
@@ -129,7 +138,7 @@ def check_temperature_flag(calibration, temperature_c: float | None) -> None:
         raise OptionError("--temp-c", "the calibration has no thermal parameters: its URDF holds at any temperature")
 
 
-def temperature_text(calibration, temperature_c: float | None) -> str:
+def temperature_text(calibration: Calibration, temperature_c: float | None) -> str:
     """The printed line of a thermal calibration's URDF: at which temperature ('' without thermal parameters)."""
     drift = calibration.thermal
     if drift is None:

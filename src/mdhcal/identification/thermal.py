@@ -27,6 +27,7 @@ import numpy.typing as npt
 
 from ..exceptions import IdentificationError
 from ..model.mdh import MdhTable
+from ..model.robot import MdhRobot
 from .parameters import THERMAL, ParameterSet, kinematic_parameter, parameter_from_name
 
 Array = npt.NDArray[np.float64]
@@ -162,7 +163,7 @@ class ThermalModel:
                 out[:, p.index - 1] += v * delta_k[:, p.index - 1]
         return out
 
-    def flange_shift(self, robot, q_arm: Array, delta_k: Array) -> Array:
+    def flange_shift(self, robot: MdhRobot, q_arm: Array, delta_k: Array) -> Array:
         """The flange's translation [m] by the length changes, shape (M, 3), with the arm at ``q_arm``.
 
         Args:
@@ -181,7 +182,7 @@ class ThermalModel:
         amounts = scales[:, lengths] * np.asarray(self.values)[lengths]  # (M, L) [m]
         return np.einsum("mil,ml->mi", jac[:, 0], amounts)
 
-    def flange_poses(self, robot, q_arm: Array, temperature_c: npt.ArrayLike | None) -> Array:
+    def flange_poses(self, robot: MdhRobot, q_arm: Array, temperature_c: npt.ArrayLike | None) -> Array:
         """``transform_flange_to_base`` [m], shape (M, 4, 4), of ``robot`` (the corrected chain) at ``q_arm``
         (every other deflection included) [rad], shape (M, n), drifted to ``temperature_c`` (:meth:`delta_k`)."""
         delta = self.delta_k(temperature_c, len(q_arm))
@@ -207,7 +208,7 @@ class ThermalModel:
 MIN_TEMPERATURE_SPREAD_K = 1.0  # [K] rows whose temperatures span less cannot show a thermal drift
 
 
-def thermal_reference(measurements, reference_c: float | None = None) -> float | None:
+def thermal_reference(measurements: object, reference_c: float | None = None) -> float | None:
     """``reference_c``, else the mean temperature of ``measurements`` [deg C]; None for rows without temperatures."""
     temperature = getattr(measurements, "temperature_c", None)
     if reference_c is not None or temperature is None:
@@ -215,7 +216,7 @@ def thermal_reference(measurements, reference_c: float | None = None) -> float |
     return reference_of(temperature)
 
 
-def thermal_family(table: MdhTable, measurements) -> ParameterSet | None:
+def thermal_family(table: MdhTable, measurements: object) -> ParameterSet | None:
     """The thermal columns ``--select cv`` offers: the group, for rows whose temperatures span
     :data:`MIN_TEMPERATURE_SPREAD_K` or more; None else."""
     temperature = getattr(measurements, "temperature_c", None)

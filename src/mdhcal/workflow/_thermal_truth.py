@@ -21,7 +21,12 @@ _STREAM = 0x7E4A  # the thermal stream's key beside the seed
 TRUTH_REFERENCE_C = 20.0  # [deg C] the true errors hold at 20 deg C (ISO 1), whatever the rows' temperatures
 
 
-def check_thermal_options(temperature_range_c, validation_temperature_c, thermal_lengths, thermal_joints) -> None:
+def check_thermal_options(
+    temperature_range_c: tuple[float, float] | None,
+    validation_temperature_c: float | None,
+    thermal_lengths: tuple[float, float] | None,
+    thermal_joints: float,
+) -> None:
     """Temperatures a robot works at, a range low..high, and a truth only with temperatures.
 
     Raises:
