@@ -15,9 +15,9 @@ but nothing drifts. For each seed:
 
     OMP_NUM_THREADS=1 python scripts/bench_thermal.py [--seeds 10] [--poses 150] [--fit-poses 300] [--no-cv]
 
-Measured (2026-12-22, 2 loaded cores, 15 min): 32 deg C with thermal 0.0185..0.0245 mm over 10 seeds at
-300 poses (0.0215..0.0312 at 150), without 0.37..0.77 mm; --select cv at 150 poses picks thermal in
-10 of 10 seeds with the truth, 0 of 10 without.
+Measured (2026-12-22, 2 loaded cores, 14 min): at 32 deg C with thermal 0.0189..0.0244 mm over 10 seeds at
+300 poses (0.0215..0.0312 at 150), without it 0.38..0.76 mm; --select cv at 150 poses picks thermal in
+10 of 10 seeds with the truth, 0 of 10 without it.
 """
 
 from __future__ import annotations
