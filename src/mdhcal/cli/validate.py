@@ -97,6 +97,8 @@ def run(args: argparse.Namespace) -> int:
         )
     if check.includes_identification:
         note("these rows include identification poses: that part is the fit, not an independent check")
+    for text in check.notes:
+        note(text)
     if urdf is not None:
         where += f"; after: {urdf} alone (a URDF-only tool: no deflection, no scale)"
     if check.registration is not None:

@@ -26,6 +26,7 @@ from .metrics import Metrics, compute_metrics
 from .parameters import BASE, COMPLIANCE, TARGET, ParameterSet
 from .robust import FLAG_ALPHA, flag_outliers
 from .solvers import IdentificationProblem, Iteration, Solution, StopReason, refine_start, solve
+from .thermal import ThermalModel
 from .trust import Finding, generic_rank, joint_spread, result_problems
 
 Array = npt.NDArray[np.float64]
@@ -75,6 +76,7 @@ class IdentificationResult:
             when the stated sigma was far too large (:mod:`mdhcal.identification._noise`).
         prior_holds_unseen: An update (an informative prior): what the poses cannot see keeps its
             previous value, so a rank below the model's is a note, not a problem.
+        reference_temperature_c: The thermal group's reference temperature [deg C] (:mod:`.thermal`), or None.
     """
 
     method: str
@@ -114,6 +116,7 @@ class IdentificationResult:
     sigma_ratio: float = float("nan")
     noise_scale: float = 1.0
     prior_holds_unseen: bool = False
+    reference_temperature_c: float | None = None
 
     @property
     def iterations(self) -> int:
@@ -264,6 +267,7 @@ def _package(
         sigma_ratio=sigma_ratio(problem, solution, loss) * noise_scale,
         noise_scale=noise_scale,
         prior_holds_unseen=problem.informative_prior,
+        reference_temperature_c=problem.reference_temperature_c,
     )
 
 
@@ -292,6 +296,7 @@ def residuals_in_base(
     *,
     payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
     joint_parameters: tuple[ParameterSet, Array] | None = None,
+    thermal: ThermalModel | None = None,
 ) -> Array:
     """measured - predicted in the base frame for a measurement set [m], shape (M, S, 3).
 
@@ -303,6 +308,8 @@ def residuals_in_base(
         payload_com: Payload centre of mass in the flange frame [m].
         joint_parameters: Parameters and values [SI] of the compliance, gravity and scale groups
             (:mod:`mdhcal.identification.deflection`); the arm is predicted at q + dq.
+        thermal: The thermal drift (:mod:`.thermal`), at each row's ``temperature_c`` (the reference
+            temperature for data without one).
     """
     measured = np.asarray(measurements.points, dtype=float)
     if measured.ndim == 2:
@@ -319,7 +326,11 @@ def residuals_in_base(
     if joint_parameters is not None and has_deflection(joint_parameters[0]):
         payload = getattr(measurements, "payload_kg", None)
         q = q + joint_deflection(robot, *joint_parameters, q, 0.0 if payload is None else payload, payload_com)
-    return measured - predict_points(robot, q, offsets)
+    if thermal is None:
+        return measured - predict_points(robot, q, offsets)
+    delta = thermal.delta_k(getattr(measurements, "temperature_c", None), len(q))
+    q = q + thermal.joint_drift(delta)
+    return measured - predict_points(robot, q, offsets) - thermal.flange_shift(robot, q, delta)[:, None, :]
 
 
 def result_from_solution(

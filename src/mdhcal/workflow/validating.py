@@ -24,6 +24,7 @@ from ..calibration.registration import Registration
 from ..calibration.registration import register as register_session
 from ..calibration.urdf_only import evaluate_urdf_only
 from ..exceptions import InputError, OptionsError
+from ..identification import temperature_note
 from ..identification.metrics import Metrics
 from ..measurements import MeasurementSet
 from ..model.urdf_layout import FLANGE_FRAME
@@ -46,6 +47,8 @@ class Validation:
         registration: The session's own registration the poses were scored through, or None
             (the calibration session's).
         tracker_frame: Whether the points are in the tracker frame.
+        notes: What the user should know about how the rows were predicted (a thermal calibration's
+            rows without temperature); ().
     """
 
     evaluation: Evaluation
@@ -63,6 +66,7 @@ class Validation:
         than the nominal model at its best (which registers itself). ``register`` is the way out."""
         own = self.registration is None and self.tracker_frame
         return bool(own and self.after.total.rmse > MOVED_RATIO * self.before.total.rmse)
+    notes: tuple[str, ...] = ()
 
     @property
     def before(self) -> Metrics:
@@ -154,6 +158,7 @@ def validate(
         warnings=() if record is None else tuple(record.warnings),
         registration=registration,
         tracker_frame=data.frame == "tracker",
+        notes=tuple(n for n in [temperature_note(calibration.thermal, selected.temperature_c)] if n),
     )
 
 
