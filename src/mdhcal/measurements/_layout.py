@@ -10,6 +10,7 @@ from ..exceptions import InputError
 from ..model.mdh import MdhTable
 from ..units import JOINT_UNITS
 from ._units import _AXES, _JOINT_RE, _POINT_RE, _SIGMA_RE, _UNITS, OPTIONAL_COLUMNS
+from .orientation import ORIENTATION_COLUMNS, orientation_layout
 
 
 @dataclass(frozen=True)
@@ -24,6 +25,7 @@ class _Layout:
     numbered: bool
     optional: dict[str, int]
     sphere_sigmas: tuple[int, ...] = ()  # columns sigma1_mm..sigmaS_mm, if given
+    orientation: tuple[str, tuple[int, ...], int | None] | None = None  # (kind, columns, sigma_deg column)
 
 
 def joint_column(name: str, table: MdhTable) -> tuple[int, str] | None:
@@ -71,10 +73,11 @@ def parse_header(names: list[str], line: int, table: MdhTable, path: Path | None
                 numbered[(point.group(1), int(point.group(2)))] = k
         elif _SIGMA_RE.fullmatch(name):
             sigmas[int(_SIGMA_RE.fullmatch(name).group(1))] = k
-        elif name not in OPTIONAL_COLUMNS:
+        elif name not in OPTIONAL_COLUMNS and name not in ORIENTATION_COLUMNS:
             known = (
                 f"{', '.join(OPTIONAL_COLUMNS)}, q1_deg..q{n_joints}_deg (or _rad, or named after the joints: "
-                f"{table.joint_names[0]}_deg, ...), x_mm, y_mm, z_mm (or _m) or x1_mm, y1_mm, ..."
+                f"{table.joint_names[0]}_deg, ...), x_mm, y_mm, z_mm (or _m) or x1_mm, y1_mm, ...; "
+                "a 6-DoF probe's orientation: qw, qx, qy, qz or roll_deg, pitch_deg, yaw_deg, and sigma_deg"
             )
             raise fail(f"unknown column (known: {known})", name)
     if len(point_units) > 1:
@@ -94,7 +97,10 @@ def parse_header(names: list[str], line: int, table: MdhTable, path: Path | None
     joint_columns = tuple(joints[i][0] for i in range(1, n_joints + 1))
     units = tuple(joints[i][1] for i in range(1, n_joints + 1))
     point_unit = _POINT_RE.fullmatch(names[spheres[0][0]]).group(3)
-    return _Layout(tuple(names), joint_columns, spheres, units, point_unit, bool(numbered), optional, sphere_sigmas)
+    orientation = orientation_layout(position, bool(numbered), fail)
+    return _Layout(
+        tuple(names), joint_columns, spheres, units, point_unit, bool(numbered), optional, sphere_sigmas, orientation
+    )
 
 
 def _sigma_columns(sigmas: dict[int, int], n_spheres: int, per_row: bool, fail) -> tuple[int, ...]:

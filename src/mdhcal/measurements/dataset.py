@@ -65,6 +65,10 @@ class MeasurementSet:
         outliers: The poses the file names as gross (its ``# outliers:`` comment); ().
         text_sha256: SHA-256 of the file's text when it was read from a text, not from
             ``source`` on disk (standard input); None else.
+        orientations: The 6-DoF probe's measured rotation in the points' frame (:mod:`.orientation`),
+            shape (M, 3, 3), NaN rows where a pose is position-only; None without orientation data.
+        orientation_sigma: Std of each rotation-vector component [rad], shape (M,), NaN where
+            position-only; None without orientation data.
     """
 
     q: Array
@@ -80,6 +84,8 @@ class MeasurementSet:
     target_offsets: Array | None = None
     outliers: tuple[str, ...] = ()
     text_sha256: str | None = None
+    orientations: Array | None = None
+    orientation_sigma: Array | None = None
 
     def __post_init__(self) -> None:
         q = np.array(self.q, dtype=float)  # q and points are copies of their own: frozen, not copied again
@@ -128,6 +134,27 @@ class MeasurementSet:
             n = self.points.shape[1]
             self._set("target_offsets", _read_only(self.target_offsets, (n, 3), "target_offsets"))
         self._set("outliers", tuple(str(p) for p in self.outliers))
+        self._check_orientations(m)
+
+    def _check_orientations(self, m: int) -> None:
+        """Rotations (M, 3, 3), all finite or all NaN per row, with a sigma > 0 where given (both or neither)."""
+        if (self.orientations is None) != (self.orientation_sigma is None):
+            raise ValueError("orientations and orientation_sigma go together")
+        if self.orientations is None:
+            return
+        rotations = _read_only(self.orientations, (m, 3, 3), "orientations")
+        sigma = _read_only(self.orientation_sigma, (m,), "orientation_sigma")
+        seen = np.isfinite(rotations).reshape(m, 9)
+        if np.any(seen.any(axis=1) != seen.all(axis=1)):
+            raise ValueError("orientations: each row must be a whole rotation or all NaN")
+        given = seen.all(axis=1)
+        if np.any(given != np.isfinite(sigma)) or np.any(sigma[given] <= 0.0):
+            raise ValueError("orientation_sigma must be > 0 where a rotation is given and NaN elsewhere")
+        orthogonal = np.einsum("mji,mjk->mik", rotations[given], rotations[given]) - np.eye(3)
+        if orthogonal.size and np.abs(orthogonal).max() > 1e-6:
+            raise ValueError("orientations must be rotation matrices")
+        self._set("orientations", rotations)
+        self._set("orientation_sigma", sigma)
 
     def _set(self, name: str, value: object) -> None:
         object.__setattr__(self, name, value)
@@ -162,6 +189,13 @@ class MeasurementSet:
     def n_targets(self) -> int:
         """Number of target spheres S."""
         return int(self.points.shape[1])
+
+    @property
+    def oriented(self) -> npt.NDArray[np.bool_]:
+        """True where a pose has a measured orientation, shape (M,); all False without orientation data."""
+        if self.orientations is None:
+            return np.zeros(len(self), dtype=bool)
+        return np.isfinite(self.orientations[:, 0, 0])
 
     @property
     def visible(self) -> npt.NDArray[np.bool_]:
@@ -224,6 +258,8 @@ class MeasurementSet:
             target_offsets=self.target_offsets,
             outliers=self.outliers,
             text_sha256=self.text_sha256,
+            orientations=None if self.orientations is None else self.orientations[rows],
+            orientation_sigma=None if self.orientation_sigma is None else self.orientation_sigma[rows],
         )
 
     def split(self) -> tuple[MeasurementSet, MeasurementSet]:

@@ -31,4 +31,19 @@ def concatenate(first: MeasurementSet, second: MeasurementSet) -> MeasurementSet
         temperature_c=joined(first.temperature_c, second.temperature_c),
         sigma=joined(first.sigma, second.sigma),
         frame=first.frame,
+        **_joined_orientations(first, second),
     )
+
+
+def _joined_orientations(first: MeasurementSet, second: MeasurementSet) -> dict[str, Array | None]:
+    """The orientation fields of the joined set: a set without them adds position-only rows."""
+    if first.orientations is None and second.orientations is None:
+        return {}
+
+    def rows(ms: MeasurementSet) -> tuple[Array, Array]:
+        if ms.orientations is None:
+            return np.full((len(ms), 3, 3), np.nan), np.full(len(ms), np.nan)
+        return ms.orientations, ms.orientation_sigma
+
+    (r1, s1), (r2, s2) = rows(first), rows(second)
+    return {"orientations": np.concatenate([r1, r2]), "orientation_sigma": np.concatenate([s1, s2])}

@@ -37,15 +37,19 @@ from ..units import DEG, MM
 from ._cells import CsvFile, Problems, read_csv_file
 from ._layout import joint_column
 from ._units import _UNITS
+from .orientation import (
+    QUATERNION_COLUMNS,
+    QUATERNION_NORM_TOLERANCE,
+    RPY_COLUMNS,
+    matrix_to_quaternion,
+    quaternion_to_matrix,
+)
 from .reader import check_payload, pose_id_column
 
 Array = npt.NDArray[np.float64]
 
 POSITION_COLUMNS = ("x_mm", "y_mm", "z_mm")
-RPY_COLUMNS = ("roll_deg", "pitch_deg", "yaw_deg")
-QUATERNION_COLUMNS = ("qw", "qx", "qy", "qz")
 ORIENTATIONS = {"rpy": RPY_COLUMNS, "quaternion": QUATERNION_COLUMNS}
-QUATERNION_NORM_TOLERANCE = 5e-4  # a quaternion written with 4 decimals is within 1e-4
 IDENTITY_QUATERNION = np.array([1.0, 0.0, 0.0, 0.0])  # (qw, qx, qy, qz)
 
 
@@ -193,36 +197,6 @@ def _guesses(cells: CsvFile, problems: Problems, table: MdhTable, joints: list[t
     if every.any():
         out[every] = np.asarray(table.to_model_joints(raw[every]), dtype=float)
     return out
-
-
-def quaternion_to_matrix(quaternion: npt.ArrayLike) -> Array:
-    """Rotation of unit quaternions (w, x, y, z), shape (..., 4) -> (..., 3, 3)."""
-    w, x, y, z = np.moveaxis(np.asarray(quaternion, dtype=float), -1, 0)
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
-            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
-            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
-        ],
-        axis=-2,
-    )
-
-
-def matrix_to_quaternion(rotation: npt.ArrayLike, like: npt.ArrayLike | None = None) -> Array:
-    """Unit quaternions (w, x, y, z) of rotations (..., 3, 3), shape (..., 4).
-
-    Args:
-        rotation: Rotation matrices, shape (..., 3, 3).
-        like: Quaternions whose sign to keep, shape (..., 4) (a quaternion and its negative are one
-            rotation); default: ``w >= 0``.
-    """
-    from scipy.spatial.transform import Rotation
-
-    matrices = np.asarray(rotation, dtype=float)
-    xyzw = Rotation.from_matrix(matrices.reshape(-1, 3, 3)).as_quat()
-    wxyz = np.column_stack([xyzw[:, 3], xyzw[:, :3]]).reshape(*matrices.shape[:-2], 4)
-    reference = np.broadcast_to([1.0, 0.0, 0.0, 0.0], wxyz.shape) if like is None else np.asarray(like, dtype=float)
-    return np.where(np.sum(wxyz * reference, axis=-1, keepdims=True) < 0.0, -wxyz, wxyz)
 
 
 __all__ = [

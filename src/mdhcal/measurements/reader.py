@@ -32,6 +32,7 @@ from ._units import (
 )
 from .comments import read_outliers_comment, read_target_offsets_comment
 from .dataset import MeasurementSet, pose_id_problem
+from .orientation import read_orientations
 
 Array = npt.NDArray[np.float64]
 Mask = npt.NDArray[np.bool_]
@@ -111,6 +112,7 @@ def read_measurements(stream: BinaryIO, table: MdhTable, *, source: str | Path |
     pose_ids = _pose_ids(cells, problems, layout)
     sets = _sets(cells, problems, layout)
     numbers = {name: _optional(cells, problems, layout, name) for name in ("payload_kg", "temperature_c")}
+    orientation = read_orientations(cells, problems, *layout.orientation) if layout.orientation else (None, None)
     problems.raise_first()
     m = len(cells)
     return MeasurementSet(
@@ -124,6 +126,8 @@ def read_measurements(stream: BinaryIO, table: MdhTable, *, source: str | Path |
         frame=frame,
         source=path,
         lines=tuple(cells.lines.tolist()),
+        orientations=orientation[0],
+        orientation_sigma=orientation[1],
     )
 
 

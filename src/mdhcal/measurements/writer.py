@@ -9,9 +9,10 @@ from pathlib import Path
 import numpy as np
 
 from ..model.mdh import REVOLUTE, MdhTable
-from ..units import JOINT_UNITS, MM
+from ..units import DEG_PER_RAD, JOINT_UNITS, MM
 from ._units import _AXES, _UNITS
 from .dataset import MeasurementSet
+from .orientation import QUATERNION_COLUMNS, matrix_to_quaternion
 
 
 def save_measurements(
@@ -23,7 +24,9 @@ def save_measurements(
     about 1e-15 relative (deg -> rad and mm -> m conversions). Columns: pose,
     set (if any row has one), q1_deg..qN_deg, x_mm, y_mm, z_mm (one sphere seen
     at every pose) or x1_mm, y1_mm, z1_mm, ... (otherwise), payload_kg (if any
-    is non-zero), temperature_c and sigma_mm (if present). A tracker-frame set
+    is non-zero), temperature_c and sigma_mm (if present), and a 6-DoF probe's
+    qw, qx, qy, qz and sigma_deg (if the set has orientations; empty cells on
+    position-only rows). A tracker-frame set
     gets a ``# frame: tracker`` comment on the first line.
 
     Args:
@@ -51,6 +54,7 @@ def measurements_csv(ms: MeasurementSet, joint_names_count: int | None = None, t
         stream.write("# frame: tracker\n")
     writer = csv.writer(stream, lineterminator="\n")
     writer.writerow(header)
+    orientation = _orientation_cells(ms)
     for i in range(len(ms)):
         row = [ms.pose_ids[i]] + ([ms.sets[i]] if "set" in header else [])
         q_file = ms.q[i] if table is None else table.to_controller_joints(ms.q[i])
@@ -64,8 +68,21 @@ def measurements_csv(ms: MeasurementSet, joint_names_count: int | None = None, t
             row += ["" if not np.isfinite(v) else repr(float(v / MM)) for v in ms.sigma[i]]
         elif ms.sigma is not None:
             row.append(repr(float(ms.sigma[i] / MM)))
-        writer.writerow(row)
+        writer.writerow(row + orientation[i])
     return stream.getvalue()
+
+
+def _orientation_cells(ms: MeasurementSet) -> list[list[str]]:
+    """The cells qw, qx, qy, qz, sigma_deg of each row (empty where position-only); [] per row without them."""
+    if ms.orientations is None:
+        return [[] for _ in range(len(ms))]
+    out = []
+    for rotation, sigma in zip(ms.orientations, ms.orientation_sigma, strict=True):
+        if not np.isfinite(sigma):
+            out.append([""] * (len(QUATERNION_COLUMNS) + 1))
+            continue
+        out.append([repr(float(v)) for v in matrix_to_quaternion(rotation)] + [repr(float(sigma * DEG_PER_RAD))])
+    return out
 
 
 def _joint_units(table: MdhTable | None, n: int) -> list[str]:
@@ -87,4 +104,6 @@ def _header(ms: MeasurementSet, joint_units: list[str], with_payload: bool, per_
         header += [f"sigma{s + 1}_mm" for s in range(ms.n_targets)]
     elif ms.sigma is not None:
         header.append("sigma_mm")
+    if ms.orientations is not None:
+        header += [*QUATERNION_COLUMNS, "sigma_deg"]
     return header
