@@ -291,6 +291,7 @@ __all__ = [
     "tracker_position",
     "tracker_transform",
     "true_table",
+    "with_orientations",
 ]
 
 
@@ -326,7 +327,25 @@ def in_tracker_frame(measurements: MeasurementSet, transform_tracker_to_base: np
     transform = np.asarray(transform_tracker_to_base, dtype=float)
     inverse = np.linalg.inv(transform)
     points = measurements.points @ inverse[:3, :3].T + inverse[:3, 3]
-    return replace(measurements, points=points, frame="tracker")
+    if measurements.orientations is None:
+        return replace(measurements, points=points, frame="tracker")
+    turned = inverse[:3, :3] @ measurements.orientations  # a 6-DoF probe's rotations turn with the points
+    return replace(measurements, points=points, frame="tracker", orientations=turned)
+
+
+def with_orientations(
+    measurements: MeasurementSet, true_robot: MdhRobot, probe_rotation: npt.ArrayLike, sigma_deg: float, rng
+) -> MeasurementSet:
+    """A base-frame set with a 6-DoF probe's rotations: ``R_flange(q) R_probe Exp(n)``, n ~ N(0, sigma^2) per axis.
+
+    The flange is the true robot's at the set's joint values (a rigid arm). ``sigma_deg`` > 0 [deg] is recorded.
+    """
+    from .model.rotations import exp_so3
+
+    rotations = true_robot.flange_poses(measurements.q)[:, :3, :3] @ np.asarray(probe_rotation, dtype=float)
+    noise = rng.normal(0.0, sigma_deg * DEG, size=(len(measurements), 3))
+    rotations = np.array([r @ exp_so3(n) for r, n in zip(rotations, noise)]).reshape(-1, 3, 3)
+    return replace(measurements, orientations=rotations, orientation_sigma=np.full(len(measurements), sigma_deg * DEG))
 
 
 def hide_cells(measurements: MeasurementSet, fraction: float, rng: np.random.Generator) -> MeasurementSet:

@@ -37,8 +37,9 @@ class NormalEquations:
         normal: ``J^T J`` [1/SI^2], shape (P, P).
         gradient: ``J^T r`` [1/SI], shape (P,).
         cost: ``r^T r`` (whitened, weighted) [-].
-        squared_m: Sum of the squared weighted residuals with the whitening undone [m^2].
-        rows: Number of residual rows K.
+        squared_m: Sum of the squared weighted point residuals with the whitening undone [m^2].
+        rows: Number of residual rows K (points and a 6-DoF probe's rotations).
+        point_rows: Number of point rows among them.
     """
 
     normal: Array
@@ -46,11 +47,12 @@ class NormalEquations:
     cost: float
     squared_m: float
     rows: int
+    point_rows: int
 
     @property
     def rms(self) -> float:
-        """Residual RMS per coordinate [m] (weights kept, whitening undone)."""
-        return float(np.sqrt(self.squared_m / self.rows)) if self.rows else float("nan")
+        """Residual RMS per point coordinate [m] (weights kept, whitening undone)."""
+        return float(np.sqrt(self.squared_m / self.point_rows)) if self.point_rows else float("nan")
 
 
 def pose_blocks(n_poses: int, block: int = BLOCK_POSES):
@@ -97,18 +99,20 @@ def _accumulate(
     import scipy.linalg
 
     p = len(problem.parameters)
-    normal, gradient, cost, squared, rows = np.zeros((p, p)), np.zeros(p), 0.0, 0.0, 0
+    normal, gradient, cost, squared, rows, point_rows = np.zeros((p, p)), np.zeros(p), 0.0, 0.0, 0, 0
     factor = np.zeros((0, p))
     for poses in pose_blocks(len(problem.q)):
         r, jac = problem.stacked(x, weights, consistent, poses=poses)
         normal += jac.T @ jac
         gradient += jac.T @ r
         cost += float(r @ r)
-        squared += float(np.sum((r * np.repeat(problem.sigma[poses][problem.visible[poses]], 3)) ** 2))
+        point_sigma = np.repeat(problem.sigma[poses][problem.visible[poses]], 3)
+        squared += float(np.sum((r[: len(point_sigma)] * point_sigma) ** 2))  # the point rows: [m^2]
+        point_rows += len(point_sigma)
         rows += len(r)
         if with_factor:  # the R of each block stacked under the R so far
             stacked = np.vstack([factor, jac])
             factor = scipy.linalg.qr(stacked, mode="r", overwrite_a=True, check_finite=False)[0][: min(p, len(stacked))]
     if with_factor and len(factor) < p:  # fewer rows than columns: pad to square, the missing singular values are 0
         factor = np.vstack([factor, np.zeros((p - len(factor), p))])
-    return NormalEquations(normal, gradient, cost, squared, rows), factor if with_factor else None
+    return NormalEquations(normal, gradient, cost, squared, rows, point_rows), factor if with_factor else None

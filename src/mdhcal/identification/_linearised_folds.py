@@ -50,8 +50,9 @@ class LinearisedFolds:
     def __init__(self, problem, folds: Sequence[Array]) -> None:
         self._problem = refine_start(problem)
         self._names = self._problem.parameters.names
-        pose_of_row = np.repeat(np.nonzero(self._problem.visible)[0], 3)
+        pose_of_row, point_row = self._problem.row_poses  # a 6-DoF probe's rotation rows train, only points score
         self._held_out = [np.isin(pose_of_row, fold) for fold in folds]
+        self._scored = [held & point_row for held in self._held_out]
         self._sigma = self._problem.row_sigma
         self._at: list[str] | None = None
 
@@ -76,9 +77,9 @@ class LinearisedFolds:
         # Per fold, the training part's Gram matrix and right-hand side over all columns: a subset's fit is
         # then a small eigenproblem, not a least-squares solve of the training rows.
         self._normal = []
-        for held in self._held_out:
+        for held, scored in zip(self._held_out, self._scored, strict=True):
             train = self._jac[~held]
-            self._normal.append((train.T @ train, train.T @ self._b[~held], self._jac[held], self._b[held]))
+            self._normal.append((train.T @ train, train.T @ self._b[~held], self._jac[scored], self._b[scored]))
 
     def errors(self, parameters: ParameterSet) -> Array:
         """Held-out sphere errors over all folds [m], shape (K, 3)."""
@@ -86,9 +87,9 @@ class LinearisedFolds:
             self.linearise(parameters)
         columns = [self._names.index(name) for name in parameters.names]
         out = []
-        for held, (gram, rhs, jac_held, b_held) in zip(self._held_out, self._normal):
+        for scored, (gram, rhs, jac_held, b_held) in zip(self._scored, self._normal, strict=True):
             y = _least_norm_solution(gram[np.ix_(columns, columns)], rhs[columns])
-            out.append(((b_held - jac_held[:, columns] @ y) * self._sigma[held]).reshape(-1, 3))
+            out.append(((b_held - jac_held[:, columns] @ y) * self._sigma[scored]).reshape(-1, 3))
         return np.vstack(out)
 
     def rmse(self, parameters: ParameterSet) -> float:

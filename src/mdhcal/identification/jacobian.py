@@ -31,6 +31,7 @@ from .parameters import KINEMATIC, TARGET, ParameterSet
 
 Array = npt.NDArray[np.float64]
 
+_POSITION_KINDS = ("x", "y", "z")
 _BLOCK_ROWS = 1 << 13  # poses whose placements are computed at once (bounds the scratch arrays)
 
 
@@ -92,8 +93,8 @@ def _jacobian_block(robot: MdhRobot, q: Array, parameters: ParameterSet, offsets
         if p.group == KINEMATIC:
             jac[..., k] = columns[p.kind][p.index - 1]
         elif p.group == TARGET:
-            axis = "xyz".index(p.kind)
-            jac[:, p.index - 1, :, k] = flange[:, :3, axis]
+            if p.kind in _POSITION_KINDS:  # the probe's rotation (probe_rx, ...) moves no sphere centre
+                jac[:, p.index - 1, :, k] = flange[:, :3, _POSITION_KINDS.index(p.kind)]
         else:
             raise ValueError(f"parameter group {p.group!r} has no Jacobian here ({p.name})")
     return points, jac

@@ -283,6 +283,9 @@ def parameter_from_name(name: str) -> Parameter:
     match = re.fullmatch(r"target([1-9]\d*)_([xyz])", name)
     if match:
         return Parameter(name, TARGET, match.group(2), int(match.group(1)), "m")
+    match = re.fullmatch(r"probe_(rx|ry|rz)", name)
+    if match:  # the 6-DoF probe's rotation in the flange (:mod:`.orientation`), beside sphere 1's offset
+        return Parameter(name, TARGET, match.group(1), 1, "rad")
     match = re.fullmatch(r"c([1-9]\d*)", name)
     if match:
         return Parameter(name, COMPLIANCE, "c", int(match.group(1)), "rad/(N m)")
@@ -319,6 +322,11 @@ def parameter_misfit(parameter: Parameter, n_joints: int, n_targets: int | None 
 def target_parameters(n_targets: int) -> ParameterSet:
     """Offsets of ``n_targets`` spheres in the flange frame: target<s>_x, _y, _z."""
     return ParameterSet(tuple(parameter_from_name(f"target{s}_{a}") for s in range(1, n_targets + 1) for a in "xyz"))
+
+
+def probe_parameters() -> ParameterSet:
+    """The 6-DoF probe's rotation in the flange frame: probe_rx, probe_ry, probe_rz [rad] (right perturbation)."""
+    return ParameterSet(tuple(parameter_from_name(f"probe_{k}") for k in ("rx", "ry", "rz")))
 
 
 _BASE_KINDS = ("tx", "ty", "tz", "rx", "ry", "rz")

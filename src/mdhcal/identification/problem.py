@@ -16,7 +16,7 @@ The compliance, gravity and scale groups move the joints: the model point is
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -25,6 +25,7 @@ from ..exceptions import IdentificationError
 from ..model.compliance import DEFAULT_PAYLOAD_COM
 from ..model.robot import MdhRobot
 from ..model.rotations import exp_so3, right_jacobian_so3
+from . import orientation as _orientation
 from ._problem_inputs import (
     default_columns,
     measured_in_frame,
@@ -46,12 +47,14 @@ from .parameters import (
     ParameterSet,
     apply_errors,
     kinematic_parameter,
+    probe_parameters,
 )
 
 Array = npt.NDArray[np.float64]
 
 DEFAULT_PRIOR = {"m": 5e-3, "rad": 5e-3}  # [m], [rad] one-sigma size of MD-H errors
 _ALL = slice(None)  # every pose
+_POSITION_KINDS = ("x", "y", "z")
 
 
 def rigid_fit(source: Array, target: Array) -> Array:
@@ -100,6 +103,8 @@ class IdentificationProblem:
         frame: ``base`` or ``tracker``.
         transform_tracker_to_base_start: T0, the start of the tracker-to-base transform
             (``p_base = T0 p_tracker``), shape (4, 4).
+        orientation: A 6-DoF probe's measured rotations (:mod:`.orientation`), or None (points only):
+            their rows follow the point rows in :meth:`stacked`.
     """
 
     nominal: MdhRobot
@@ -118,6 +123,7 @@ class IdentificationProblem:
     informative_prior: bool = False
     payload_kg: Array | None = None
     payload_com: Array = field(default_factory=lambda: np.array(DEFAULT_PAYLOAD_COM))
+    orientation: _orientation.OrientationObservations | None = None
     _work: MdhRobot = field(init=False, repr=False, compare=False)
     _cache: list = field(init=False, repr=False, compare=False)
     _joint_terms: Array | None = field(init=False, repr=False, compare=False)
@@ -139,12 +145,36 @@ class IdentificationProblem:
 
     @property
     def n_equations(self) -> int:
-        return 3 * int(self.visible.sum())
+        rows = 3 * int(self.visible.sum())
+        return rows if self.orientation is None else rows + self.orientation.n_rows
 
     @property
     def row_sigma(self) -> Array:
-        """Measurement std of each stacked residual row [m], shape (K,)."""
-        return np.repeat(self.sigma[self.visible], 3)
+        """Measurement std of each stacked residual row [m; rad for orientation rows], shape (K,)."""
+        sigma = np.repeat(self.sigma[self.visible], 3)
+        if self.orientation is None:
+            return sigma
+        return np.concatenate([sigma, np.repeat(self.orientation.sigma[self.orientation.seen], 3)])
+
+    @property
+    def row_poses(self) -> tuple[Array, Array]:
+        """The pose of each stacked row of :meth:`stacked` (all poses), shape (K,), and where a row is a point's."""
+        poses = np.repeat(np.nonzero(self.visible)[0], 3)
+        if self.orientation is None:
+            return poses, np.ones(len(poses), dtype=bool)
+        turned = np.repeat(np.nonzero(self.orientation.seen)[0], 3)
+        return np.concatenate([poses, turned]), np.arange(len(poses) + len(turned)) < len(poses)
+
+    def orientation_residuals(self, x: Array) -> Array | None:
+        """The probe's rotation residuals [rad], shape (M, 3), NaN where not measured; None without them."""
+        return None if self.orientation is None else _orientation.residuals_at(self, x)
+
+    def restarted(self, x: Array) -> IdentificationProblem:
+        """The problem restarted at the registration of ``x``: sphere offsets, tracker transform, probe rotation."""
+        _, offsets = self.model(x)
+        orientation = None if self.orientation is None else self.orientation.restarted(self.parameters, x)
+        start = self.transform_tracker_to_base(x)
+        return replace(self, target_offsets=offsets, transform_tracker_to_base_start=start, orientation=orientation)
 
     def transform_tracker_to_base(self, x: Array) -> Array:
         """Tracker-to-base transform at ``x`` (``p_base = T p_tracker``), shape (4, 4); identity in the base frame."""
@@ -172,7 +202,8 @@ class IdentificationProblem:
         offsets = self.target_offsets.copy()
         for k in self.parameters.group_indices(TARGET):
             p = self.parameters.parameters[k]
-            offsets[p.index - 1, "xyz".index(p.kind)] += x[k]
+            if p.kind in _POSITION_KINDS:  # not the probe's rotation (:mod:`.orientation`)
+                offsets[p.index - 1, _POSITION_KINDS.index(p.kind)] += x[k]
         return robot, offsets
 
     def deflection(self, x: Array, poses: slice = _ALL) -> Array:
@@ -265,7 +296,10 @@ class IdentificationProblem:
     def stacked(
         self, x: Array, weights: Array | None = None, consistent: bool = False, poses: slice | None = None
     ) -> tuple[Array, Array]:
-        """Whitened residual (K,) and Jacobian (K, P) over the visible spheres.
+        """Whitened residual (K,) and Jacobian (K, P) over the visible spheres, then the measured rotations.
+
+        The rows of a 6-DoF probe's rotations (3 per measured pose, :mod:`.orientation`) follow the point rows
+        of the same poses.
 
         Args:
             x: Parameter values [SI], shape (P,).
@@ -285,7 +319,12 @@ class IdentificationProblem:
         weight = weight[rows][:, None]  # (K, 1): the seen rows are picked first, one copy of the Jacobian
         stacked_jac = jac[rows]
         stacked_jac *= weight[..., None]
-        return (residual[rows] * weight).reshape(-1), stacked_jac.reshape(-1, len(self.parameters))
+        stacked_residual = (residual[rows] * weight).reshape(-1)
+        stacked_jac = stacked_jac.reshape(-1, len(self.parameters))
+        if self.orientation is None:
+            return stacked_residual, stacked_jac
+        turned_residual, turned_jac = _orientation.stacked_rows(self, x, poses, consistent)
+        return np.concatenate([stacked_residual, turned_residual]), np.vstack([stacked_jac, turned_jac])
 
 
 def build_identification_problem(
@@ -321,10 +360,14 @@ def build_identification_problem(
         nominal, options.target_offsets, options.identify_targets, n_targets, frame
     )
     payload = payload_per_pose(measurements, len(measured))
-    if parameters is None:
-        parameters = default_columns(nominal, frame, identify_targets, n_targets, payload, options)
     q = np.asarray(measurements.q, dtype=float)
     visible = np.all(np.isfinite(measured), axis=2)
+    start = _registration_start(nominal, q, measured, visible, offsets, frame)
+    orientation = _orientation.orientation_observations(measurements, nominal, start)
+    if parameters is None:
+        parameters = default_columns(nominal, frame, identify_targets, n_targets, payload, options)
+        if orientation is not None:
+            parameters = parameters + probe_parameters()
     prior = DEFAULT_PRIOR if options.prior is None else options.prior
     return IdentificationProblem(
         nominal=nominal,
@@ -341,7 +384,8 @@ def build_identification_problem(
         torques=pose_torques(nominal, measurements, q, len(measured), parameters, options.torques, options.payload_com),
         payload_kg=payload,
         payload_com=np.asarray(options.payload_com, dtype=float).reshape(3),
-        transform_tracker_to_base_start=_registration_start(nominal, q, measured, visible, offsets, frame),
+        transform_tracker_to_base_start=start,
+        orientation=orientation,
     )
 
 

@@ -142,7 +142,8 @@ class IdentificationResult:
         out = np.zeros_like(np.asarray(self.target_offsets))
         for k in self.parameters.group_indices(TARGET):
             p = self.parameters.parameters[k]
-            out[p.index - 1, "xyz".index(p.kind)] = self.std[k]
+            if p.kind in ("x", "y", "z"):  # not the probe's rotation
+                out[p.index - 1, "xyz".index(p.kind)] = self.std[k]
         return out
 
     def transform_tracker_to_base_std(self) -> Array | None:
@@ -199,7 +200,7 @@ def identify(
         return solve(candidate, method=method, loss=loss, **options)
 
     def ratio(candidate: IdentificationProblem, solution: Solution) -> tuple[float, int]:
-        return sigma_ratio(candidate, solution, loss), int(candidate.visible.sum()) * 3 - len(solution.free)
+        return sigma_ratio(candidate, solution, loss), candidate.n_equations - len(solution.free)
 
     fitted, solution, noise_scale = with_estimated_noise(refined, fit, ratio)
     result = _package(fitted, solution, method, loss, noise_scale)

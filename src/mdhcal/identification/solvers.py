@@ -389,6 +389,10 @@ def refine_start(problem: IdentificationProblem) -> IdentificationProblem:
         prior_precision=np.zeros((len(groups), len(groups))),
     )
     solution = solve(reduced, method="damped")
-    _, offsets = reduced.model(solution.values)
-    start = reduced.transform_tracker_to_base(solution.values)
-    return replace(problem, target_offsets=offsets, transform_tracker_to_base_start=start)
+    restarted = reduced.restarted(solution.values)
+    return replace(
+        problem,
+        target_offsets=restarted.target_offsets,
+        transform_tracker_to_base_start=restarted.transform_tracker_to_base_start,
+        orientation=restarted.orientation,
+    )

@@ -16,6 +16,8 @@ from .packages import find_package_dirs
 from .robot import MdhRobot, Robot
 from .rotations import (
     exp_so3,
+    log_so3,
+    log_so3_jacobian,
     matrices_to_rpy,
     matrix_to_rpy,
     right_jacobian_so3,
@@ -63,6 +65,8 @@ __all__ = [
     "SIMULATOR_COMPLIANCE",
     "apply_table",
     "exp_so3",
+    "log_so3",
+    "log_so3_jacobian",
     "find_package_dirs",
     "gravity_base",
     "load_model",

@@ -92,8 +92,27 @@ def right_jacobian_so3(rotation_vector: npt.ArrayLike) -> Array:
     return np.asarray(pin.Jexp3(np.asarray(rotation_vector, dtype=float).reshape(3)), dtype=float)
 
 
+def log_so3(rotation: npt.ArrayLike) -> Array:
+    """The rotation vector [rad], shape (3,), of a rotation matrix, shape (3, 3): the SO(3) logarithm (``log3``)."""
+    import pinocchio as pin
+
+    return np.asarray(pin.log3(np.asarray(rotation, dtype=float).reshape(3, 3)), dtype=float)
+
+
+def log_so3_jacobian(rotation: npt.ArrayLike) -> Array:
+    """The Jacobian of the SO(3) logarithm at a rotation, shape (3, 3) -> (3, 3) (Pinocchio's ``Jlog3``).
+
+    ``Log(R Exp(v)) = Log(R) + Jlog(R) v`` to first order: the inverse of the right Jacobian at ``Log(R)``.
+    """
+    import pinocchio as pin
+
+    return np.asarray(pin.Jlog3(np.asarray(rotation, dtype=float).reshape(3, 3)), dtype=float)
+
+
 __all__ = [
     "exp_so3",
+    "log_so3",
+    "log_so3_jacobian",
     "matrices_to_rpy",
     "matrix_to_rpy",
     "right_jacobian_so3",

@@ -46,6 +46,7 @@ _PARAMETER_RANGE = {
     (BASE, "m"): 100.0,
     (BASE, "rad"): 2 * np.pi,
     (TARGET, "m"): 10.0,
+    (TARGET, "rad"): 2 * np.pi,  # the 6-DoF probe's rotation
     (COMPLIANCE, "rad/(N m)"): _MOST_COMPLIANT,
     (GRAVITY, "rad/(N m)"): _MOST_COMPLIANT,
     (GRAVITY, "rad/N"): 10.0 * _MOST_COMPLIANT,
