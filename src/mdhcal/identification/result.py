@@ -72,6 +72,11 @@ class IdentificationResult:
             ``sqrt(|r_w|^2 / (K - F))`` (a median-based scale for a robust loss); NaN when not computed.
         noise_scale: The sigma the fit used over the stated one: 1, or the residuals' estimate
             when the stated sigma was far too large (:mod:`mdhcal.identification._noise`).
+        probe_rotation: A 6-DoF probe's identified rotation in the flange frame, shape (3, 3) (its
+            position is ``target_offsets[0]``); None without orientation data.
+        orientation_residuals_before, orientation_residuals_after: The probe's rotation residuals
+            ``Log(R_model^T R_measured)`` at nominal and after [rad], shape (M, 3), NaN where a pose is
+            position-only; None without orientation data.
     """
 
     method: str
@@ -110,6 +115,9 @@ class IdentificationResult:
     joint_spread: Array | None = None
     sigma_ratio: float = float("nan")
     noise_scale: float = 1.0
+    probe_rotation: Array | None = None
+    orientation_residuals_before: Array | None = None
+    orientation_residuals_after: Array | None = None
 
     @property
     def iterations(self) -> int:
@@ -260,7 +268,19 @@ def _package(
         joint_spread=read_only(joint_spread(problem.q)),
         sigma_ratio=sigma_ratio(problem, solution, loss) * noise_scale,
         noise_scale=noise_scale,
+        **_orientation_fields(problem, solution.values),
     )
+
+
+def _orientation_fields(problem: IdentificationProblem, x: Array) -> dict[str, Array]:
+    """The probe's rotation and its residuals before and after (:mod:`.orientation`); {} without them."""
+    if problem.orientation is None:
+        return {}
+    return {
+        "probe_rotation": read_only(problem.orientation.probe_rotation(problem.parameters, x)),
+        "orientation_residuals_before": read_only(problem.orientation_residuals(np.zeros(len(x)))),
+        "orientation_residuals_after": read_only(problem.orientation_residuals(x)),
+    }
 
 
 def _outliers(problem: IdentificationProblem, x: Array, free: Array, residuals: Array) -> tuple[tuple[str, float], ...]:
