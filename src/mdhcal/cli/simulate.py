@@ -12,7 +12,7 @@ import numpy as np
 from ..exceptions import InputError
 from ..model.compliance import SIMULATOR_COMPLIANCE
 from ..simulation import load_errors, tracker_position
-from ..units import MM, MM_PER_M
+from ..units import DEG, MM, MM_PER_M
 from ..workflow.simulating import (
     DEFAULT_SPHERE_OFFSETS_MM,
     TRACKER_TILT_DEG,
@@ -42,7 +42,7 @@ from ._outputs import check_output, is_stdio
 
 _COMPLIANCE_TEXT = ", ".join(f"c{j} = {c:g}" for j, c in sorted(SIMULATOR_COMPLIANCE.items()))
 _TRACKER_OPTIONS = ("tracker_mm", "tracker_yaw_deg", "tracker_tilt_deg")
-_EFFECT_OPTIONS = {"missing": "--missing", "n_outliers": "--outliers"}
+_EFFECT_OPTIONS = {"missing": "--missing", "n_outliers": "--outliers", "orientation_sigma": "--sigma-deg"}
 _EFFECT_REASONS = {"missing": "needs --spheres 2 or more (every pose keeps at least one sphere)"}
 # tracker_pose()'s
 _DEFAULT_TRACKER_MM = ", ".join(f"{v * MM_PER_M:.0f}" for v in tracker_position(yaw_deg=TRACKER_YAW_DEG))
@@ -104,6 +104,12 @@ def add(sub, common) -> None:
     )
     p.add_argument(
         "--noise-mm", metavar="S", type=non_negative, default=0.01, help="tracker noise std per axis [mm] (0.01)"
+    )
+    p.add_argument(
+        "--sigma-deg",
+        metavar="S",
+        type=finite,
+        help="a 6-DoF probe: also write each pose's orientation (qw..qz, sigma_deg) with this noise per axis [deg]",
     )
     p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of errors, poses and noise (default 0)")
     add_offset(p, f"default {', '.join(f'{v:g}' for v in DEFAULT_SPHERE_OFFSETS_MM[0])} (more spheres: see below)")
@@ -226,6 +232,7 @@ def run(args: argparse.Namespace) -> int:
         SIMULATOR_COMPLIANCE if args.compliance else None,
         np.array(args.payload_com_mm or (0.0, 0.0, 0.0)) * MM,
         **_joint_effects(args, model.table.n_joints),
+        orientation_sigma=None if args.sigma_deg is None else args.sigma_deg * DEG,
     )
     try:
         simulation = simulate(model, args.poses, options=options)
@@ -266,6 +273,8 @@ def _effects(args: argparse.Namespace, n_spheres: int) -> list[str]:
         effects.append(f"{args.missing:.0%} of the sphere cells empty")
     if args.frame == "tracker":
         effects.append("tracker frame")
+    if args.sigma_deg is not None:
+        effects.append(f"6-DoF probe orientation, noise {args.sigma_deg:g} deg")
     if args.outliers:
         effects.append(f"{args.outliers} outlier poses (1-3 mm)")
     if args.payloads:

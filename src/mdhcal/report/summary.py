@@ -54,8 +54,26 @@ def identifiability_text(result: IdentificationResult) -> str:
         f"{len(result.pose_ids)} identification poses {result.before.total.rmse * MM_PER_M:.3f} -> "
         f"{result.after.total.rmse * MM_PER_M:.3f} mm"
     )
+    lines += orientation_lines(result)
     lines += [f"WARNING: {warning}" for warning in result.warnings]
     return "\n".join(lines)
+
+
+def orientation_lines(result: IdentificationResult) -> list[str]:
+    """A 6-DoF probe's rotation RMSE before -> after [deg] and its rotation in the flange; [] without them."""
+    if result.orientation_residuals_after is None:
+        return []
+    before, after = result.orientation_residuals_before, result.orientation_residuals_after
+    seen = np.all(np.isfinite(after), axis=1)
+
+    def rmse_deg(residuals: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(np.sum(residuals[seen] ** 2, axis=1))) * DEG_PER_RAD)
+
+    rpy = ", ".join(f"{v * DEG_PER_RAD:.4f}" for v in matrix_to_rpy(result.probe_rotation))
+    return [
+        f"6-DoF probe: orientation RMSE on the {int(seen.sum())} oriented poses {rmse_deg(before):.4f} -> "
+        f"{rmse_deg(after):.4f} deg; probe rotation in the flange rpy ({rpy}) deg"
+    ]
 
 
 def held_explanation(result: IdentificationResult, n_joints: int) -> list[str]:

@@ -32,6 +32,7 @@ from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
 from ..simulation import corrupt, hide_cells, in_tracker_frame, sample_poses, simulate_measurements, true_table
 from ..simulation import tracker_transform as _tracker_transform
+from ..simulation import with_orientations as _with_orientations
 from ..units import DEG_PER_RAD, MM, MM_PER_M
 from ._inputs import as_table, pose_count, with_overrides
 from ._simulated_file import SIMULATED_MARK as SIMULATED_MARK  # re-exported: the file's mark
@@ -146,6 +147,9 @@ class SimulateOptions:
         payload_com: Payload centre of mass in the flange frame [m], shape (3,).
         mass_factors: The true link masses are the model's times these (one, or one per link).
         scale: Joint -> transmission error s [1]: the arm turns by (1 + s) q.
+        orientation_sigma: A 6-DoF probe: write each pose's rotation with this noise per axis [rad]
+            (columns qw..qz, sigma_deg; a rigid arm only); None: points only.
+        probe_rotation: The probe's rotation in the flange frame, shape (3, 3) (default the identity).
     """
 
     errors: str | Mapping[str, float] = "table5"
@@ -161,6 +165,8 @@ class SimulateOptions:
     payload_com: Sequence[float] = (0.0, 0.0, 0.0)
     mass_factors: float | Sequence[float] | None = None
     scale: Mapping[int, float] | None = None
+    orientation_sigma: float | None = None
+    probe_rotation: npt.ArrayLike = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
 
 def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = None, **overrides: object) -> Simulation:
@@ -195,6 +201,10 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     com = np.asarray(o.payload_com, dtype=float)
     truth = _Truth(true_robot, offsets, tuple(o.payloads_kg), o.compliance or None, com, dict(o.scale or {}))
     sets = _measure(truth, q_sets, rng_noise, o.noise / MM, o.split)
+    if o.orientation_sigma is not None:  # its own stream: the other draws stay those of a points-only run
+        rng_turn = np.random.default_rng([o.seed, 6])
+        sigma_deg = o.orientation_sigma * DEG_PER_RAD
+        sets = [_with_orientations(s, true_robot, o.probe_rotation, sigma_deg, rng_turn) for s in sets]
     if o.missing > 0.0:
         sets = [hide_cells(s, o.missing, rng_missing) for s in sets]
     corrupted = np.sort(rng_outliers.choice(n_poses, o.n_outliers, replace=False)) if o.n_outliers else np.zeros(0, int)
@@ -227,6 +237,9 @@ def _check_effects(o: SimulateOptions, n_poses: int, n_spheres: int) -> None:
     """Refuse cell effects that do not fit the cell (fields ``missing``, ``n_outliers``)."""
     if o.missing > 0.0 and n_spheres < 2:
         raise InputError("needs 2 spheres or more (every pose keeps at least one sphere)", field="missing")
+    if o.orientation_sigma is not None and (o.compliance or o.scale or not o.orientation_sigma > 0.0):
+        reason = "must be > 0, and the 6-DoF rotations are simulated for a rigid arm (no compliance, no scale)"
+        raise InputError(reason, field="orientation_sigma")
     if o.n_outliers > n_poses:
         raise InputError(f"{o.n_outliers} outlier poses but only {n_poses} identification poses", field="n_outliers")
 
