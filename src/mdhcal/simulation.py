@@ -28,6 +28,7 @@ from .identification.parameters import KINEMATIC, PAPER_TABLE5_MM_DEG, Parameter
 from .measurements import MeasurementSet
 from .model.mdh import MdhTable
 from .model.robot import MdhRobot
+from .model.rotations import exp_so3
 from .units import DEG, MM
 
 Array = npt.NDArray[np.float64]
@@ -327,10 +328,8 @@ def in_tracker_frame(measurements: MeasurementSet, transform_tracker_to_base: np
     transform = np.asarray(transform_tracker_to_base, dtype=float)
     inverse = np.linalg.inv(transform)
     points = measurements.points @ inverse[:3, :3].T + inverse[:3, 3]
-    if measurements.orientations is None:
-        return replace(measurements, points=points, frame="tracker")
-    turned = inverse[:3, :3] @ measurements.orientations  # a 6-DoF probe's rotations turn with the points
-    return replace(measurements, points=points, frame="tracker", orientations=turned)
+    turned = None if measurements.orientations is None else inverse[:3, :3] @ measurements.orientations
+    return replace(measurements, points=points, frame="tracker", orientations=turned)  # rotations turn too
 
 
 def with_orientations(
@@ -340,8 +339,6 @@ def with_orientations(
 
     The flange is the true robot's at the set's joint values (a rigid arm). ``sigma_deg`` > 0 [deg] is recorded.
     """
-    from .model.rotations import exp_so3
-
     rotations = true_robot.flange_poses(measurements.q)[:, :3, :3] @ np.asarray(probe_rotation, dtype=float)
     noise = rng.normal(0.0, sigma_deg * DEG, size=(len(measurements), 3))
     rotations = np.array([r @ exp_so3(n) for r, n in zip(rotations, noise)]).reshape(-1, 3, 3)

@@ -68,6 +68,8 @@ class Calibration:
         validation: Accuracy on held-out poses, or None.
         urdf_model: For a calibration whose model moves the joints: the rigid geometry its URDF
             carries (:mod:`mdhcal.calibration.rigid_equivalent`), or None (the URDF is the model).
+        probe_rotation: A 6-DoF probe's rotation in the flange frame, shape (3, 3) (its position is
+            ``target_offsets[0]``; :mod:`mdhcal.calibration.orientation`), or None (points only).
     """
 
     nominal_table: MdhTable
@@ -85,6 +87,7 @@ class Calibration:
     identification: IdentificationRecord | None = None
     validation: ValidationRecord | None = None
     urdf_model: RigidEquivalent | None = None
+    probe_rotation: Array | None = None
 
     def __post_init__(self) -> None:
         n = len(self.parameters)
@@ -101,6 +104,11 @@ class Calibration:
         object.__setattr__(self, "payload_com", read_only(self.payload_com).reshape(3))
         if self.target_offsets_std is not None:
             object.__setattr__(self, "target_offsets_std", read_only(self.target_offsets_std).reshape(offsets.shape))
+        if self.probe_rotation is not None:
+            rotation = read_only(self.probe_rotation).reshape(3, 3)
+            if np.abs(rotation.T @ rotation - np.eye(3)).max() > 1e-9:
+                raise ValueError("probe_rotation must be a rotation matrix")
+            object.__setattr__(self, "probe_rotation", rotation)
         if self.frame not in FRAMES:
             raise ValueError(f"frame must be one of {FRAMES}, got {self.frame!r}")
         if self.frame == "tracker" and self.registration is None:
@@ -243,6 +251,17 @@ class Calibration:
             )
         return joints, np.broadcast_to(payload.reshape(-1), (len(joints),)).copy()
 
+    def orientation_residuals(
+        self, measurements, *, calibrated: bool = True, transform_tracker_to_base: Array | None = None
+    ) -> Array | None:
+        """A 6-DoF probe's rotation residuals [rad], shape (M, 3), NaN where position-only; None without
+        rotations or :attr:`probe_rotation` (:mod:`mdhcal.calibration.orientation`)."""
+        from .orientation import calibration_orientation_residuals
+
+        return calibration_orientation_residuals(
+            self, measurements, calibrated=calibrated, transform_tracker_to_base=transform_tracker_to_base
+        )
+
     def residuals(
         self, measurements, *, calibrated: bool = True, transform_tracker_to_base: Array | None = None
     ) -> Array:
@@ -321,6 +340,7 @@ class Calibration:
             provenance=provenance,
             identification=IdentificationRecord.of(result, tuple(warnings), cross_validation),
             validation=validation,
+            probe_rotation=result.probe_rotation,
         )
         # Hold exactly the numbers the file will hold, so that the model made
         # now and the one read back from the file are the same to the bit.

@@ -43,6 +43,7 @@ from ._outputs import check_output, is_stdio
 _COMPLIANCE_TEXT = ", ".join(f"c{j} = {c:g}" for j, c in sorted(SIMULATOR_COMPLIANCE.items()))
 _TRACKER_OPTIONS = ("tracker_mm", "tracker_yaw_deg", "tracker_tilt_deg")
 _EFFECT_OPTIONS = {"missing": "--missing", "n_outliers": "--outliers", "orientation_sigma": "--sigma-deg"}
+_SIGMA_DEG_HELP = "a 6-DoF probe: also write each pose's orientation (qw..qz, sigma_deg), noise per axis [deg]"
 _EFFECT_REASONS = {"missing": "needs --spheres 2 or more (every pose keeps at least one sphere)"}
 # tracker_pose()'s
 _DEFAULT_TRACKER_MM = ", ".join(f"{v * MM_PER_M:.0f}" for v in tracker_position(yaw_deg=TRACKER_YAW_DEG))
@@ -105,12 +106,7 @@ def add(sub, common) -> None:
     p.add_argument(
         "--noise-mm", metavar="S", type=non_negative, default=0.01, help="tracker noise std per axis [mm] (0.01)"
     )
-    p.add_argument(
-        "--sigma-deg",
-        metavar="S",
-        type=finite,
-        help="a 6-DoF probe: also write each pose's orientation (qw..qz, sigma_deg) with this noise per axis [deg]",
-    )
+    p.add_argument("--sigma-deg", metavar="S", type=finite, help=_SIGMA_DEG_HELP)
     p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of errors, poses and noise (default 0)")
     add_offset(p, f"default {', '.join(f'{v:g}' for v in DEFAULT_SPHERE_OFFSETS_MM[0])} (more spheres: see below)")
     p.add_argument("--spheres", metavar="N", type=positive_int, help="number of target spheres (default 1)")

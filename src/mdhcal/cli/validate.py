@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .._runs import read_run_id
 from ..calibration.files import check_calibration_set, load_calibration
-from ..report.summary import metric_tables_text
+from ..report.summary import metric_tables_text, orientation_score_text
 from ..workflow import validate
 from ._common import add_limit_margin, note, reading_table, subparser
 from ._outputs import load_data, shown
@@ -81,6 +81,8 @@ def run(args: argparse.Namespace) -> int:
     if urdf is not None:
         where += f"; after: {urdf} alone (a URDF-only tool: no deflection, no scale)"
     print(metric_tables_text(check.before, check.after, where), file=sys.stdout)
+    if check.orientation is not None:
+        print(orientation_score_text(check.orientation), file=sys.stdout)
     return 0
 
 

@@ -69,6 +69,22 @@ class OrientationObservations:
         return replace(self, probe_rotation_start=self.probe_rotation(parameters, x))
 
 
+def stacked_row_poses(visible: Array, orientation: OrientationObservations | None) -> tuple[Array, Array]:
+    """The pose of each row of the stacked problem, shape (K,), and where a row is a point's (not a rotation's)."""
+    poses = np.repeat(np.nonzero(visible)[0], 3)
+    if orientation is None:
+        return poses, np.ones(len(poses), dtype=bool)
+    turned = np.repeat(np.nonzero(orientation.seen)[0], 3)
+    return np.concatenate([poses, turned]), np.arange(len(poses) + len(turned)) < len(poses)
+
+
+def spread_observations(orientation: OrientationObservations | None, n: int) -> OrientationObservations | None:
+    """Rotations measured at ``n`` other poses, for a consistent Jacobian (which needs no measured value)."""
+    if orientation is None:
+        return None
+    return replace(orientation, measured=np.tile(np.eye(3), (n, 1, 1)), seen=np.ones(n, bool), sigma=np.ones(n))
+
+
 def probe_delta(parameters: ParameterSet, x: Array) -> Array:
     """``phi`` = (probe_rx, probe_ry, probe_rz) of ``x`` [rad], shape (3,); zeros for the absent ones."""
     phi = np.zeros(3)

@@ -159,11 +159,7 @@ class IdentificationProblem:
     @property
     def row_poses(self) -> tuple[Array, Array]:
         """The pose of each stacked row of :meth:`stacked` (all poses), shape (K,), and where a row is a point's."""
-        poses = np.repeat(np.nonzero(self.visible)[0], 3)
-        if self.orientation is None:
-            return poses, np.ones(len(poses), dtype=bool)
-        turned = np.repeat(np.nonzero(self.orientation.seen)[0], 3)
-        return np.concatenate([poses, turned]), np.arange(len(poses) + len(turned)) < len(poses)
+        return _orientation.stacked_row_poses(self.visible, self.orientation)
 
     def orientation_residuals(self, x: Array) -> Array | None:
         """The probe's rotation residuals [rad], shape (M, 3), NaN where not measured; None without them."""

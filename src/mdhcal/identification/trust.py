@@ -39,6 +39,7 @@ from ._gross_errors import error_limits, gross_errors, gross_message
 from ._noise import noise_warning
 from .identifiability import analyse
 from .jacobian import predict_points
+from .orientation import spread_observations
 from .parameters import KINEMATIC, ParameterSet
 from .problem import rigid_fit
 from .solvers import StopReason
@@ -139,18 +140,11 @@ def generic_rank(problem: IdentificationProblem, seed: int = 0) -> int:
         pose_ids=tuple(str(k) for k in range(n)),
         torques=None,
         payload_kg=payload,
-        orientation=_spread_orientation(problem, n),
+        orientation=spread_observations(problem.orientation, n),
     )
     _, jac = spread.stacked(np.zeros(len(problem.parameters)), consistent=True)
     scale = np.linalg.norm(jac, axis=0)
     return analyse(jac / np.where(scale > 0, scale, 1.0), problem.parameters.names).rank
-
-
-def _spread_orientation(problem: IdentificationProblem, n: int):
-    """A 6-DoF probe's rotations measured at all ``n`` spread poses (their Jacobian, consistent, needs no value)."""
-    if problem.orientation is None:
-        return None
-    return replace(problem.orientation, measured=np.tile(np.eye(3), (n, 1, 1)), seen=np.ones(n, bool), sigma=np.ones(n))
 
 
 def joint_spread(q: npt.ArrayLike) -> Array:

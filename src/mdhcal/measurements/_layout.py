@@ -74,11 +74,7 @@ def parse_header(names: list[str], line: int, table: MdhTable, path: Path | None
         elif _SIGMA_RE.fullmatch(name):
             sigmas[int(_SIGMA_RE.fullmatch(name).group(1))] = k
         elif name not in OPTIONAL_COLUMNS and name not in ORIENTATION_COLUMNS:
-            known = (
-                f"{', '.join(OPTIONAL_COLUMNS)}, q1_deg..q{n_joints}_deg (or _rad, or named after the joints: "
-                f"{table.joint_names[0]}_deg, ...), x_mm, y_mm, z_mm (or _m) or x1_mm, y1_mm, ...; "
-                "a 6-DoF probe's orientation: qw, qx, qy, qz or roll_deg, pitch_deg, yaw_deg, and sigma_deg"
-            )
+            known = _known_columns(table)
             raise fail(f"unknown column (known: {known})", name)
     if len(point_units) > 1:
         raise fail("sphere columns mix units: use _mm or _m for all of them", None)
@@ -97,9 +93,19 @@ def parse_header(names: list[str], line: int, table: MdhTable, path: Path | None
     joint_columns = tuple(joints[i][0] for i in range(1, n_joints + 1))
     units = tuple(joints[i][1] for i in range(1, n_joints + 1))
     point_unit = _POINT_RE.fullmatch(names[spheres[0][0]]).group(3)
-    orientation = orientation_layout(position, bool(numbered), fail)
+    turned = orientation_layout(position, bool(numbered), fail)
     return _Layout(
-        tuple(names), joint_columns, spheres, units, point_unit, bool(numbered), optional, sphere_sigmas, orientation
+        tuple(names), joint_columns, spheres, units, point_unit, bool(numbered), optional, sphere_sigmas, turned
+    )
+
+
+def _known_columns(table: MdhTable) -> str:
+    """The columns a measurement file may have, for the unknown-column error."""
+    n_joints = table.n_joints
+    return (
+        f"{', '.join(OPTIONAL_COLUMNS)}, q1_deg..q{n_joints}_deg (or _rad, or named after the joints: "
+        f"{table.joint_names[0]}_deg, ...), x_mm, y_mm, z_mm (or _m) or x1_mm, y1_mm, ...; "
+        "a 6-DoF probe's orientation: qw, qx, qy, qz or roll_deg, pitch_deg, yaw_deg, and sigma_deg"
     )
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis.planning import PosePlan
+from ..calibration.orientation import OrientationScore
 from ..calibration.records import Comparison
 from ..identification.cross_validation import Candidate, ModelChoice
 from ..identification.metrics import Metrics, format_table6, format_table7
@@ -74,6 +75,15 @@ def orientation_lines(result: IdentificationResult) -> list[str]:
         f"6-DoF probe: orientation RMSE on the {int(seen.sum())} oriented poses {rmse_deg(before):.4f} -> "
         f"{rmse_deg(after):.4f} deg; probe rotation in the flange rpy ({rpy}) deg"
     ]
+
+
+def orientation_score_text(score: OrientationScore) -> str:
+    """A 6-DoF probe's rotation RMSE on the oriented poses, before -> after [deg] (what ``validate`` prints)."""
+    return (
+        f"6-DoF probe: orientation RMSE on the {score.n_poses} oriented poses {score.rmse_before * DEG_PER_RAD:.4f} "
+        f"-> {score.rmse_after * DEG_PER_RAD:.4f} deg (before: the nominal chain with the calibration's probe "
+        "rotation and registration)"
+    )
 
 
 def held_explanation(result: IdentificationResult, n_joints: int) -> list[str]:

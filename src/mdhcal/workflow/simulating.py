@@ -201,10 +201,7 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     com = np.asarray(o.payload_com, dtype=float)
     truth = _Truth(true_robot, offsets, tuple(o.payloads_kg), o.compliance or None, com, dict(o.scale or {}))
     sets = _measure(truth, q_sets, rng_noise, o.noise / MM, o.split)
-    if o.orientation_sigma is not None:  # its own stream: the other draws stay those of a points-only run
-        rng_turn = np.random.default_rng([o.seed, 6])
-        sigma_deg = o.orientation_sigma * DEG_PER_RAD
-        sets = [_with_orientations(s, true_robot, o.probe_rotation, sigma_deg, rng_turn) for s in sets]
+    sets = _oriented(sets, o, true_robot)
     if o.missing > 0.0:
         sets = [hide_cells(s, o.missing, rng_missing) for s in sets]
     corrupted = np.sort(rng_outliers.choice(n_poses, o.n_outliers, replace=False)) if o.n_outliers else np.zeros(0, int)
@@ -231,6 +228,16 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
         table,
         description,
     )
+
+
+def _oriented(sets: list[MeasurementSet], o: SimulateOptions, true_robot: MdhRobot) -> list[MeasurementSet]:
+    """The sets with a 6-DoF probe's rotations when ``o`` asks for them; their own random stream, so that the
+    other draws stay those of a points-only run."""
+    if o.orientation_sigma is None:
+        return sets
+    rng = np.random.default_rng([o.seed, 6])
+    sigma_deg = o.orientation_sigma * DEG_PER_RAD
+    return [_with_orientations(s, true_robot, o.probe_rotation, sigma_deg, rng) for s in sets]
 
 
 def _check_effects(o: SimulateOptions, n_poses: int, n_spheres: int) -> None:

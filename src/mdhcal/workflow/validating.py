@@ -14,6 +14,7 @@ import numpy as np
 
 from .._text import read_text
 from ..calibration.evaluation import Evaluation, evaluate
+from ..calibration.orientation import OrientationScore, orientation_score
 from ..calibration.urdf_only import evaluate_urdf_only
 from ..exceptions import InputError, OptionsError
 from ..identification.metrics import Metrics
@@ -34,6 +35,8 @@ class Validation:
         n_poses: Number of poses evaluated.
         includes_identification: Whether the rows include identification poses (the fit, not a check).
         warnings: Why the calibration is not trustworthy, when it was written anyway; ().
+        orientation: A 6-DoF probe's rotation RMSE before and after on the oriented poses
+            (:mod:`mdhcal.calibration.orientation`), or None (no rotations, or a URDF scored alone).
     """
 
     evaluation: Evaluation
@@ -41,6 +44,7 @@ class Validation:
     n_poses: int
     includes_identification: bool
     warnings: tuple[str, ...] = ()
+    orientation: OrientationScore | None = None
 
     @property
     def before(self) -> Metrics:
@@ -53,8 +57,12 @@ class Validation:
         return self.evaluation.after
 
     def to_dict(self) -> dict:
-        """``{before, after, improvement_percent, ...}`` in mm (the ``validate --json`` keys)."""
-        return self.evaluation.to_dict()
+        """``{before, after, improvement_percent, ...}`` in mm (the ``validate --json`` keys), and
+        ``orientation`` in deg with a 6-DoF probe's rotations."""
+        out = self.evaluation.to_dict()
+        if self.orientation is not None:
+            out["orientation"] = self.orientation.to_dict()
+        return out
 
 
 def select_rows(data: MeasurementSet, which: str = "auto") -> tuple[MeasurementSet, str]:
@@ -110,6 +118,7 @@ def validate(
         n_poses=len(selected),
         includes_identification=which == "all" and any(s == "identification" for s in data.sets),
         warnings=() if record is None else tuple(record.warnings),
+        orientation=orientation_score(calibration, selected) if urdf is None else None,
     )
 
 

@@ -27,7 +27,8 @@ from ...identification.parameters import (
 )
 from ...model.mdh_yaml import mdh_from_dict, mdh_to_dict
 from ...model.robot import MdhRobot
-from ...units import MM_PER_M
+from ...model.rotations import matrix_to_rpy, rpy_to_matrix
+from ...units import DEG, DEG_PER_RAD, MM_PER_M
 from . import rigid
 from .parameters import (
     covariance_dict,
@@ -106,6 +107,7 @@ _KNOWN_KEYS = (
     "warnings",
     "model_selection",
     "urdf_only",
+    "probe_rpy_deg",
     *_IDENTIFICATION_KEYS,
 )
 
@@ -137,6 +139,8 @@ def to_file_dict(fields: Mapping[str, Any]) -> dict:
     out["base_transform"] = registration_dict(fields["registration"])
     if fields["target_offsets_std"] is not None:
         out["target_offsets_std_mm"] = to_rows(fields["target_offsets_std"], MM_PER_M)
+    if fields.get("probe_rotation") is not None:  # a 6-DoF probe's rotation in the flange, URDF rpy
+        out["probe_rpy_deg"] = [float(v * DEG_PER_RAD) for v in matrix_to_rpy(fields["probe_rotation"])]
     if fields["covariance"] is not None:
         out["covariance"] = covariance_dict(fields["covariance"], parameters)
     if identification is not None:
@@ -220,6 +224,10 @@ def _read(data: object, path: Path | None) -> Fields:
                 field="target_offsets_std_mm",
             )
         fields["target_offsets_std"] = std / MM_PER_M
+    fields["probe_rotation"] = None
+    if data.get("probe_rpy_deg") is not None:
+        rpy = within(get_rows(data, "probe_rpy_deg", one=True), 360.0, data, "probe_rpy_deg")
+        fields["probe_rotation"] = rpy_to_matrix(rpy * DEG)
     fields["provenance"] = read_provenance(data)
     fields["identification"] = _read_identification(data)
     fields["validation"] = None if data.get("validation") is None else read_validation(data)
