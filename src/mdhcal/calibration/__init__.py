@@ -14,6 +14,7 @@ from .compensation import (
 from .evaluation import Evaluation, calibration_residuals, evaluate, nominal_calibration, representative_row
 from .file_format.rigid import urdf_only_dict
 from .files import CALIBRATION_FORMAT, check_calibration_set, export_calibration, load_calibration, save_calibration
+from .orientation import OrientationScore, calibration_orientation_residuals, orientation_score
 from .payloads import COMPENSATION_COLUMNS, Compensation, compensate, compensation_csv, corrected_joint_commands
 from .pose_files import compensate_pose_file
 from .prediction import predicted_rmse
@@ -37,6 +38,9 @@ from .urdf_only import evaluate_urdf_only
 
 __all__ = [
     "Calibration",
+    "OrientationScore",
+    "calibration_orientation_residuals",
+    "orientation_score",
     "CartesianOptions",
     "CartesianResult",
     "Compensation",

@@ -14,6 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..identification.orientation import orientation_residuals
+from ..units import DEG_PER_RAD
 
 Array = npt.NDArray[np.float64]
 
@@ -35,8 +36,8 @@ class OrientationScore:
         """The ``orientation`` keys of ``validate --json`` [deg]."""
         return {
             "n_poses": self.n_poses,
-            "rmse_before_deg": float(np.degrees(self.rmse_before)),
-            "rmse_after_deg": float(np.degrees(self.rmse_after)),
+            "rmse_before_deg": float(self.rmse_before * DEG_PER_RAD),
+            "rmse_after_deg": float(self.rmse_after * DEG_PER_RAD),
         }
 
 

@@ -19,6 +19,7 @@ from .identifiability import RANK_RTOL, Identifiability, UnidentifiableDirection
 from .jacobian import identification_jacobian, predict_points
 from .metrics import ErrorStats, Metrics, compute_metrics, format_table6, format_table7, improvement_percent
 from .options import IdentificationOptions
+from .orientation import OrientationObservations, orientation_residuals
 from .parameter_spec import parameter_groups, select_parameters
 from .parameters import (
     BASE,
@@ -52,6 +53,8 @@ from .solvers import StopReason, refine_start, solve
 from .trust import BAD_ROW, FRAME, Finding, check_points
 
 __all__ = [
+    "OrientationObservations",
+    "orientation_residuals",
     "ErrorStats",
     "Finding",
     "IdentificationOptions",
