@@ -335,10 +335,7 @@ def in_tracker_frame(measurements: MeasurementSet, transform_tracker_to_base: np
 def with_orientations(
     measurements: MeasurementSet, true_robot: MdhRobot, probe_rotation: npt.ArrayLike, sigma_deg: float, rng
 ) -> MeasurementSet:
-    """A base-frame set with a 6-DoF probe's rotations: ``R_flange(q) R_probe Exp(n)``, n ~ N(0, sigma^2) per axis.
-
-    The flange is the true robot's at the set's joint values (a rigid arm). ``sigma_deg`` > 0 [deg] is recorded.
-    """
+    """A base-frame set with a rigid arm's 6-DoF probe rotations ``R_flange(q) R_probe Exp(n)``, n ~ N(0, sigma^2)."""
     rotations = true_robot.flange_poses(measurements.q)[:, :3, :3] @ np.asarray(probe_rotation, dtype=float)
     noise = rng.normal(0.0, sigma_deg * DEG, size=(len(measurements), 3))
     rotations = np.array([r @ exp_so3(n) for r, n in zip(rotations, noise)]).reshape(-1, 3, 3)

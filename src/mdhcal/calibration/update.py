@@ -161,6 +161,9 @@ def update_problem(calibration: Calibration, measurements) -> IdentificationProb
     )
     mean = np.zeros(len(parameters))  # parameters added after the old ones (a new tracker) start at 0
     mean[: len(calibration.parameters)] = _prior_mean(calibration)
+    if problem.orientation is not None and calibration.probe_rotation is not None:  # as the offsets: from the
+        start = replace(problem.orientation, probe_rotation_start=calibration.probe_rotation)  # previous value
+        problem = replace(problem, orientation=start)
     return refine_start(replace(problem, prior_mean=mean, informative_prior=True))
 
 
