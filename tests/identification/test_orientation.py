@@ -100,3 +100,13 @@ def test_six_dof_lowers_the_validation_error_of_the_same_poses(experiment, six_d
         error = model @ back[:3, :3].T + back[:3, 3] - truth
         scores.append(np.sqrt(np.mean(np.sum(error.reshape(-1, 3) ** 2, axis=1))))
     assert scores[1] < 0.85 * scores[0], scores
+
+
+def test_rotations_that_do_not_follow_the_flange_are_refused(experiment, six_dof) -> None:
+    from mdhcal.exceptions import IdentificationError
+    from mdhcal.measurements.orientation import matrix_to_quaternion, quaternion_to_matrix
+
+    scalar_last = matrix_to_quaternion(six_dof.orientations)[:, [1, 2, 3, 0]]  # (x, y, z, w) read as (w, x, y, z)
+    wrong = replace(six_dof, orientations=quaternion_to_matrix(scalar_last))
+    with pytest.raises(IdentificationError, match=r"do not follow the flange: .* turn by \d+ deg RMS"):
+        build_identification_problem(experiment.nominal_robot(), wrong)

@@ -32,11 +32,14 @@ import numpy.typing as npt
 from ..exceptions import IdentificationError
 from ..model.robot import MdhRobot
 from ..model.rotations import exp_so3, log_so3, log_so3_jacobian, right_jacobian_so3
+from ..units import DEG, DEG_PER_RAD
 from .parameters import BASE, DEFLECTION_GROUPS, KINEMATIC, TARGET, ParameterSet
 
 Array = npt.NDArray[np.float64]
 
 PROBE_KINDS = ("rx", "ry", "rz")
+SCATTER_LIMIT = 2.0 * DEG  # [rad] RMS turn of R_flange^T R_measured about its mean that a probe fixed in the
+# flange can show at the nominal model (MD-H errors turn the flange by tenths of a degree)
 
 
 @dataclass(frozen=True)
@@ -118,7 +121,9 @@ def orientation_observations(
     if probe_rotation is None:
         in_base = transform_tracker_to_base_start[:3, :3] @ measured[seen]
         flange = nominal.flange_poses(np.asarray(measurements.q, dtype=float)[seen])[:, :3, :3]
-        probe_rotation = chordal_mean(np.einsum("mji,mjk->mik", flange, in_base))
+        in_flange = np.einsum("mji,mjk->mik", flange, in_base)
+        probe_rotation = chordal_mean(in_flange)
+        check_scatter(in_flange, probe_rotation)
     for array in (measured, seen, sigma):
         array.setflags(write=False)
     return OrientationObservations(measured, seen, sigma, np.asarray(probe_rotation, dtype=float))
@@ -134,6 +139,27 @@ def chordal_mean(rotations: Array) -> Array:
     if singular[-1] < 1e-6:
         raise IdentificationError("the measured orientations scatter too much to fit the probe's rotation")
     return u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
+
+
+def check_scatter(in_flange: Array, mean: Array) -> None:
+    """Refuse rotations that do not follow the flange: their turn from ``mean`` beyond :data:`SCATTER_LIMIT` RMS.
+
+    Args:
+        in_flange: ``R_flange^T R_measured`` of each pose at the nominal model, shape (K, 3, 3).
+        mean: Their mean rotation, shape (3, 3).
+
+    Raises:
+        IdentificationError: naming the scatter [deg] and the likely causes.
+    """
+    turns = orientation_residuals(np.tile(mean, (len(in_flange), 1, 1)), in_flange)
+    scatter = float(np.sqrt(np.mean(np.sum(turns**2, axis=1))))
+    if scatter > SCATTER_LIMIT:
+        raise IdentificationError(
+            "the measured orientations do not follow the flange: seen from it they turn by "
+            f"{scatter * DEG_PER_RAD:.3g} deg RMS between poses (a fixed probe: below "
+            f"{SCATTER_LIMIT * DEG_PER_RAD:g} deg); check the quaternion order (qw first), the rpy convention "
+            "(URDF) and their frame (the points')"
+        )
 
 
 def orientation_residuals(model_rotations: Array, measured_in_base: Array) -> Array:
