@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -97,3 +98,14 @@ def test_orientation_does_not_go_with_numbered_spheres(tmp_path, robot) -> None:
     path = _write(tmp_path, f"{header},qw,qx,qy,qz\nP1,{JOINTS},1,0,0,0\n")
     with pytest.raises(InputError, match="not numbered spheres"):
         load_measurements(path, robot)
+
+
+def test_joining_a_points_only_set_adds_position_only_rows(tmp_path, robot) -> None:
+    from mdhcal.measurements import concatenate
+
+    oriented = load_measurements(_write(tmp_path, f"{HEADER},qw,qx,qy,qz\nP1,{JOINTS},1,0,0,0\n"), robot)
+    plain = load_measurements(_write(tmp_path, f"{HEADER}\nP2,{JOINTS}\n"), robot)
+    joined = concatenate(plain, oriented)
+    assert joined.oriented.tolist() == [False, True]
+    np.testing.assert_allclose(joined.orientations[1], np.eye(3))
+    assert plain.orientations is None and concatenate(plain, replace(plain, pose_ids=("P3",))).orientations is None
