@@ -13,6 +13,10 @@ blank lines are skipped. Columns, in any order:
   ``validation`` or empty), ``payload_kg``, ``temperature_c``, ``sigma_mm``
   (measurement std of the row, > 0): optional. When one of the numeric
   optional columns is present, every row must fill it.
+- ``qw, qx, qy, qz`` (scalar first) or ``roll_deg, pitch_deg, yaw_deg`` (URDF), and
+  ``sigma_deg`` (optional): a 6-DoF probe's orientation (:mod:`.orientation`); a row
+  may leave them empty (position-only); a ``# sigma_deg: S`` comment gives the sigma
+  of every row.
 
 A comment ``# frame: tracker`` or ``# frame: base`` says in which frame the
 points are given (default base). Inside the package everything is SI (m, rad).
