@@ -187,11 +187,13 @@ def residuals_at(problem, x: Array) -> Array:
     return out
 
 
-def stacked_rows(problem, x: Array, poses: slice, consistent: bool = False) -> tuple[Array, Array]:
+def stacked_rows(
+    problem, x: Array, poses: slice, consistent: bool = False, weights: Array | None = None
+) -> tuple[Array, Array]:
     """Whitened orientation residual (K_o,) and model Jacobian (K_o, P) of the measured rotations in ``poses``.
 
-    The rows are those of the poses in order, 3 each; whitened by 1 / sigma [rad] (robust weights do not
-    apply to them).
+    The rows are those of the poses in order, 3 each; whitened by 1 / sigma [rad], and weighted by the robust
+    weight of the pose's point (``weights``, shape (M, S), sphere 1's), which the points alone set.
     """
     orientation = problem.orientation
     seen = orientation.seen[poses]
@@ -213,6 +215,8 @@ def stacked_rows(problem, x: Array, poses: slice, consistent: bool = False) -> t
                 own = np.einsum("mij,mj->mi", to_probe, axes[:, parameter.index - 1])
                 jac[:, :, k] = own * terms[poses][seen, None, k]
     weight = 1.0 / orientation.sigma[poses][seen]
+    if weights is not None:
+        weight = weight * np.sqrt(weights[poses][seen, 0])
     return (residual * weight[:, None]).reshape(-1), (jac * weight[:, None, None]).reshape(-1, p)
 
 

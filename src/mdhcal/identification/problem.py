@@ -11,7 +11,8 @@ and ``delta`` = (base_tx, base_ty, base_tz, base_rx, base_ry, base_rz), a left
 perturbation in base axes.
 
 The compliance, gravity and scale groups move the joints: the model point is
-``p_model(q + dq)`` with ``dq`` linear in them (:mod:`.deflection`).
+``p_model(q + dq)`` with ``dq`` linear in them (:mod:`.deflection`). A 6-DoF
+probe's rotations add rows of their own, turned by the same ``T`` (:mod:`.orientation`).
 """
 
 from __future__ import annotations
@@ -319,7 +320,7 @@ class IdentificationProblem:
         stacked_jac = stacked_jac.reshape(-1, len(self.parameters))
         if self.orientation is None:
             return stacked_residual, stacked_jac
-        turned_residual, turned_jac = _orientation.stacked_rows(self, x, poses, consistent)
+        turned_residual, turned_jac = _orientation.stacked_rows(self, x, poses, consistent, weights)
         return np.concatenate([stacked_residual, turned_residual]), np.vstack([stacked_jac, turned_jac])
 
 
