@@ -8,7 +8,12 @@ true (noise-free) tracker-frame points. Beside each figure: the Cramér-Rao pred
 ``sqrt(trace(J_v C J_v^T) / N)``, with ``C = (J^T W J + P)^-1`` of the fit's free parameters at the nominal
 model and ``J_v`` the validation poses' Jacobian.
 
-Run: ``PYTHONPATH=src python scripts/bench_sixdof.py [--seeds 10]``.
+Run: ``PYTHONPATH=src python scripts/bench_sixdof.py [--seeds 10] [--sigma-deg S]``.
+
+Measured (10 seeds, 2026-12-22): positions alone 0.0131 mm (CRB 0.0124), 6-DoF 0.0114 mm (CRB 0.0107):
+0.870x (CRB 0.865x). The fit reaches the bound; the bound itself stays near 0.86x even at 0.0005 deg
+(0.880x measured, CRB 0.863x, 2 seeds): the rotations see the angular MD-H errors, not the translational
+ones (a, d) nor the probe offset that dominate the rest of the validation error.
 """
 
 from __future__ import annotations
@@ -47,7 +52,9 @@ def tracker_transform() -> np.ndarray:
     return transform
 
 
-def run_seed(seed: int, n_poses: int = N_POSES, n_validation: int = N_VALIDATION) -> tuple[Scores, Scores]:
+def run_seed(
+    seed: int, n_poses: int = N_POSES, n_validation: int = N_VALIDATION, sigma_deg: float = SIGMA_DEG
+) -> tuple[Scores, Scores]:
     """(positions alone, 6-DoF) scores of one seed."""
     table = mdhcal.load_robot().table
     experiment = simulate_experiment(
@@ -105,12 +112,16 @@ def _cramer_rao(problem, experiment, data, free: np.ndarray) -> float:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--sigma-deg", type=float, default=SIGMA_DEG, help="the probe's orientation noise [deg]")
     args = parser.parse_args(argv)
     rows = []
-    print(f"{N_POSES} poses, sigma {SIGMA_MM:g} mm and {SIGMA_DEG:g} deg; validation RMSE on {N_VALIDATION} poses [mm]")
+    print(
+        f"{N_POSES} poses, sigma {SIGMA_MM:g} mm and {args.sigma_deg:g} deg; "
+        f"validation RMSE on {N_VALIDATION} poses [mm]"
+    )
     print("seed  positions (CRB)      6-DoF (CRB)          ratio (CRB)")
     for seed in range(args.seeds):
-        alone, six = run_seed(seed)
+        alone, six = run_seed(seed, sigma_deg=args.sigma_deg)
         rows.append((alone.rmse, six.rmse, alone.predicted, six.predicted))
         print(
             f"{seed:4d}  {alone.rmse * 1e3:.4f} ({alone.predicted * 1e3:.4f})   {six.rmse * 1e3:.4f} "
