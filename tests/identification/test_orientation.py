@@ -110,3 +110,10 @@ def test_rotations_that_do_not_follow_the_flange_are_refused(experiment, six_dof
     wrong = replace(six_dof, orientations=quaternion_to_matrix(scalar_last))
     with pytest.raises(IdentificationError, match=r"do not follow the flange: .* turn by \d+ deg RMS"):
         build_identification_problem(experiment.nominal_robot(), wrong)
+
+
+def test_a_too_small_sigma_deg_is_named_in_the_warning(experiment, six_dof) -> None:
+    tight = replace(six_dof, orientation_sigma=six_dof.orientation_sigma / 10.0)  # 0.0002 deg for 0.002 deg noise
+    result = identify(build_identification_problem(experiment.nominal_robot(), tight))
+    assert 7.0 < result.rotation_sigma_ratio < 13.0  # about 10: the noise over the stated sigma
+    assert any(f"(the rotations alone: {result.rotation_sigma_ratio:.1f} times" in w for w in result.warnings)

@@ -88,6 +88,12 @@ def spread_observations(orientation: OrientationObservations | None, n: int) -> 
     return replace(orientation, measured=np.tile(np.eye(3), (n, 1, 1)), seen=np.ones(n, bool), sigma=np.ones(n))
 
 
+def rotation_note(result) -> str:
+    """`` (the rotations alone: R times their sigma_deg)`` for a result with a 6-DoF probe's rotations, else ''."""
+    ratio = getattr(result, "rotation_sigma_ratio", None)
+    return "" if ratio is None else f" (the rotations alone: {ratio:.1f} times their sigma_deg)"
+
+
 def probe_delta(parameters: ParameterSet, x: Array) -> Array:
     """``phi`` = (probe_rx, probe_ry, probe_rz) of ``x`` [rad], shape (3,); zeros for the absent ones."""
     phi = np.zeros(3)

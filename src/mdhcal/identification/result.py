@@ -77,6 +77,8 @@ class IdentificationResult:
         orientation_residuals_before, orientation_residuals_after: The probe's rotation residuals
             ``Log(R_model^T R_measured)`` at nominal and after [rad], shape (M, 3), NaN where a pose is
             position-only; None without orientation data.
+        rotation_sigma_ratio: The rotation rows' RMS per axis after the fit in their stated sigmas; None
+            without orientation data.
     """
 
     method: str
@@ -118,6 +120,7 @@ class IdentificationResult:
     probe_rotation: Array | None = None
     orientation_residuals_before: Array | None = None
     orientation_residuals_after: Array | None = None
+    rotation_sigma_ratio: float | None = None
 
     @property
     def iterations(self) -> int:
@@ -276,10 +279,14 @@ def _orientation_fields(problem: IdentificationProblem, x: Array) -> dict[str, A
     """The probe's rotation and its residuals before and after (:mod:`.orientation`); {} without them."""
     if problem.orientation is None:
         return {}
+    after = problem.orientation_residuals(x)
+    seen = problem.orientation.seen
+    ratio = float(np.sqrt(np.mean((after[seen] / problem.orientation.sigma[seen, None]) ** 2)))
     return {
+        "rotation_sigma_ratio": ratio,
         "probe_rotation": read_only(problem.orientation.probe_rotation(problem.parameters, x)),
         "orientation_residuals_before": read_only(problem.orientation_residuals(np.zeros(len(x)))),
-        "orientation_residuals_after": read_only(problem.orientation_residuals(x)),
+        "orientation_residuals_after": read_only(after),
     }
 
 

@@ -39,7 +39,7 @@ from ._gross_errors import error_limits, gross_errors, gross_message
 from ._noise import noise_warning
 from .identifiability import analyse
 from .jacobian import predict_points
-from .orientation import spread_observations
+from .orientation import rotation_note, spread_observations
 from .parameters import KINEMATIC, ParameterSet
 from .problem import rigid_fit
 from .solvers import StopReason
@@ -358,7 +358,7 @@ def _residual_finding(result: Judged) -> Finding:
     message = (
         f"the residuals after the fit are {ratio} times the measurement sigma (above {SIGMA_RATIO_LIMIT:g}): "
         "the model does not fit these data (units, frame, target offset, another arm, or the sigma is wrong)"
-    )
+    ) + rotation_note(result)
     return Finding(RESIDUALS_ABOVE_SIGMA, message, {"sigma_ratio": float(result.sigma_ratio)})
 
 
@@ -393,6 +393,7 @@ def result_warnings(result: Judged, problems: tuple[Finding, ...]) -> tuple[str,
         out.append(
             f"the residuals are {result.sigma_ratio:.1f} times the stated measurement sigma: the model "
             "misses an effect (compliance, thermal, a wrong target offset) or the sigma is too small"
+            + rotation_note(result)
         )
     if result.noise_scale < 1.0:
         out.append(noise_warning(result.sigma_ratio, result.noise_scale))
