@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .._runs import read_run_id
 from ..calibration.files import check_calibration_set, load_calibration
-from ..report.summary import metric_tables_text
+from ..report.summary import metric_tables_text, orientation_score_text
 from ..workflow import register, validate
 from ._common import add_limit_margin, note, positive_int, reading_table, subparser
 from ._outputs import load_data, shown
@@ -105,6 +105,8 @@ def run(args: argparse.Namespace) -> int:
         print("\n".join(check.registration.lines()), file=sys.stdout)
         where += f", through the session's own registration on {len(check.registration.pose_ids)} others"
     print(metric_tables_text(check.before, check.after, where), file=sys.stdout)
+    if check.orientation is not None:
+        print(orientation_score_text(check.orientation), file=sys.stdout)
     return 0
 
 

@@ -4,6 +4,7 @@ findings that make a result an error)."""
 from __future__ import annotations
 
 from ._noise import noise_warning
+from .orientation import rotation_note
 from .parameters import KINEMATIC
 from .trust import (
     _LISTED,
@@ -49,6 +50,7 @@ def result_warnings(result: Judged, problems: tuple[Finding, ...]) -> tuple[str,
         out.append(
             f"the residuals are {result.sigma_ratio:.1f} times the stated measurement sigma: the model "
             "misses an effect (compliance, thermal, a wrong target offset) or the sigma is too small"
+            + rotation_note(result)
         )
     if result.noise_scale < 1.0:
         out.append(noise_warning(result.sigma_ratio, result.noise_scale))

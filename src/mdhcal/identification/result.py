@@ -77,6 +77,13 @@ class IdentificationResult:
         prior_holds_unseen: An update (an informative prior): what the poses cannot see keeps its
             previous value, so a rank below the model's is a note, not a problem.
         reference_temperature_c: The thermal group's reference temperature [deg C] (:mod:`.thermal`), or None.
+        probe_rotation: A 6-DoF probe's identified rotation in the flange frame, shape (3, 3) (its
+            position is ``target_offsets[0]``); None without orientation data.
+        orientation_residuals_before, orientation_residuals_after: The probe's rotation residuals
+            ``Log(R_model^T R_measured)`` at nominal and after [rad], shape (M, 3), NaN where a pose is
+            position-only; None without orientation data.
+        rotation_sigma_ratio: The rotation rows' RMS per axis after the fit in their stated sigmas; None
+            without orientation data.
     """
 
     method: str
@@ -117,6 +124,10 @@ class IdentificationResult:
     noise_scale: float = 1.0
     prior_holds_unseen: bool = False
     reference_temperature_c: float | None = None
+    probe_rotation: Array | None = None
+    orientation_residuals_before: Array | None = None
+    orientation_residuals_after: Array | None = None
+    rotation_sigma_ratio: float | None = None
 
     @property
     def iterations(self) -> int:
@@ -149,7 +160,8 @@ class IdentificationResult:
         out = np.zeros_like(np.asarray(self.target_offsets))
         for k in self.parameters.group_indices(TARGET):
             p = self.parameters.parameters[k]
-            out[p.index - 1, "xyz".index(p.kind)] = self.std[k]
+            if p.kind in ("x", "y", "z"):  # not the probe's rotation
+                out[p.index - 1, "xyz".index(p.kind)] = self.std[k]
         return out
 
     def transform_tracker_to_base_std(self) -> Array | None:
@@ -206,7 +218,7 @@ def identify(
         return solve(candidate, method=method, loss=loss, **options)
 
     def ratio(candidate: IdentificationProblem, solution: Solution) -> tuple[float, int]:
-        return sigma_ratio(candidate, solution, loss), int(candidate.visible.sum()) * 3 - len(solution.free)
+        return sigma_ratio(candidate, solution, loss), candidate.n_equations - len(solution.free)
 
     fitted, solution, noise_scale = with_estimated_noise(refined, fit, ratio)
     result = _package(fitted, solution, method, loss, noise_scale)
@@ -268,7 +280,23 @@ def _package(
         noise_scale=noise_scale,
         prior_holds_unseen=problem.informative_prior,
         reference_temperature_c=problem.reference_temperature_c,
+        **_orientation_fields(problem, solution.values),
     )
+
+
+def _orientation_fields(problem: IdentificationProblem, x: Array) -> dict[str, Array]:
+    """The probe's rotation and its residuals before and after (:mod:`.orientation`); {} without them."""
+    if problem.orientation is None:
+        return {}
+    after = problem.orientation_residuals(x)
+    seen = problem.orientation.seen
+    ratio = float(np.sqrt(np.mean((after[seen] / problem.orientation.sigma[seen, None]) ** 2)))
+    return {
+        "rotation_sigma_ratio": ratio,
+        "probe_rotation": read_only(problem.orientation.probe_rotation(problem.parameters, x)),
+        "orientation_residuals_before": read_only(problem.orientation_residuals(np.zeros(len(x)))),
+        "orientation_residuals_after": read_only(after),
+    }
 
 
 def _outliers(problem: IdentificationProblem, x: Array, free: Array, residuals: Array) -> tuple[tuple[str, float], ...]:

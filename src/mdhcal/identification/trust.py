@@ -47,6 +47,7 @@ from ._point_units import from_median, radian_finding, unit_finding
 from ._rank_advice import drop_text, parameters_to_drop
 from .identifiability import analyse
 from .jacobian import predict_points
+from .orientation import rotation_note, spread_observations
 from .parameters import ParameterSet
 from .problem import rigid_fit
 from .solvers import StopReason
@@ -151,6 +152,7 @@ def generic_rank(problem: IdentificationProblem, seed: int = 0) -> int:
         torques=None,
         payload_kg=payload,
         temperature_delta=spread_deltas(problem.temperature_delta, n, seed),
+        orientation=spread_observations(problem.orientation, n),
     )
     _, jac = spread.stacked(np.zeros(len(problem.parameters)), consistent=True)
     scale = np.linalg.norm(jac, axis=0)
@@ -357,5 +359,5 @@ def _residual_finding(result: Judged) -> Finding:
     message = (
         f"the residuals after the fit are {ratio} times the measurement sigma (above {SIGMA_RATIO_LIMIT:g}): "
         "the model does not fit these data (units, frame, target offset, another arm, or the sigma is wrong)"
-    )
+    ) + rotation_note(result)
     return Finding(RESIDUALS_ABOVE_SIGMA, message, {"sigma_ratio": float(result.sigma_ratio)})

@@ -32,6 +32,7 @@ from ._units import (
 )
 from .comments import read_outliers_comment, read_target_offsets_comment
 from .dataset import MeasurementSet, pose_id_problem
+from .orientation import read_orientations
 from .temperature import read_temperatures
 
 Array = npt.NDArray[np.float64]
@@ -113,6 +114,7 @@ def read_measurements(stream: BinaryIO, table: MdhTable, *, source: str | Path |
     sets = _sets(cells, problems, layout)
     payload = _optional(cells, problems, layout, "payload_kg")
     temperature = read_temperatures(cells, problems, table.n_joints)
+    orientation = read_orientations(cells, problems, *layout.orientation) if layout.orientation else (None, None)
     problems.raise_first()
     m = len(cells)
     return MeasurementSet(
@@ -126,6 +128,8 @@ def read_measurements(stream: BinaryIO, table: MdhTable, *, source: str | Path |
         frame=frame,
         source=path,
         lines=tuple(cells.lines.tolist()),
+        orientations=orientation[0],
+        orientation_sigma=orientation[1],
     )
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis.planning import PosePlan
+from ..calibration.orientation import OrientationScore
 from ..calibration.records import Comparison
 from ..identification.cross_validation import Candidate, ModelChoice
 from ..identification.metrics import Metrics, format_table6, format_table7
@@ -54,8 +55,35 @@ def identifiability_text(result: IdentificationResult) -> str:
         f"{len(result.pose_ids)} identification poses {result.before.total.rmse * MM_PER_M:.3f} -> "
         f"{result.after.total.rmse * MM_PER_M:.3f} mm"
     )
+    lines += orientation_lines(result)
     lines += [f"WARNING: {warning}" for warning in result.warnings]
     return "\n".join(lines)
+
+
+def orientation_lines(result: IdentificationResult) -> list[str]:
+    """A 6-DoF probe's rotation RMSE before -> after [deg] and its rotation in the flange; [] without them."""
+    if result.orientation_residuals_after is None:
+        return []
+    before, after = result.orientation_residuals_before, result.orientation_residuals_after
+    seen = np.all(np.isfinite(after), axis=1)
+
+    def rmse_deg(residuals: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(np.sum(residuals[seen] ** 2, axis=1))) * DEG_PER_RAD)
+
+    rpy = ", ".join(f"{v * DEG_PER_RAD:.4f}" for v in matrix_to_rpy(result.probe_rotation))
+    return [
+        f"6-DoF probe: orientation RMSE on the {int(seen.sum())} oriented poses {rmse_deg(before):.4f} -> "
+        f"{rmse_deg(after):.4f} deg; probe rotation in the flange rpy ({rpy}) deg"
+    ]
+
+
+def orientation_score_text(score: OrientationScore) -> str:
+    """A 6-DoF probe's rotation RMSE on the oriented poses, before -> after [deg] (what ``validate`` prints)."""
+    return (
+        f"6-DoF probe: orientation RMSE on the {score.n_poses} oriented poses {score.rmse_before * DEG_PER_RAD:.4f} "
+        f"-> {score.rmse_after * DEG_PER_RAD:.4f} deg (before: the nominal chain with the calibration's probe "
+        "rotation and registration)"
+    )
 
 
 def held_explanation(result: IdentificationResult, n_joints: int) -> list[str]:

@@ -33,6 +33,7 @@ from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
 from ..simulation import corrupt, hide_cells, in_tracker_frame, sample_poses, simulate_measurements, true_table
 from ..simulation import tracker_transform as _tracker_transform
+from ..simulation import with_orientations as _with_orientations
 from ..units import DEG_PER_RAD, MM, MM_PER_M
 from ._inputs import as_table, pose_count, with_overrides
 from ._simulated_file import SIMULATED_MARK as SIMULATED_MARK  # re-exported: the file's mark
@@ -152,6 +153,9 @@ class SimulateOptions:
         validation_temperature_c: With ``split``: the validation rows all at this temperature [deg C].
         thermal_lengths: True thermal coefficients of the link lengths, each uniform in (low, high) [1/K].
         thermal_joints: True joint-offset drift rates, each uniform in +-this [rad/K].
+        orientation_sigma: A 6-DoF probe: write each pose's rotation with this noise per axis [rad]
+            (columns qw..qz, sigma_deg; a rigid arm only); None: points only.
+        probe_rotation: The probe's rotation in the flange frame, shape (3, 3) (default the identity).
     """
 
     errors: str | Mapping[str, float] = "table5"
@@ -171,6 +175,8 @@ class SimulateOptions:
     validation_temperature_c: float | None = None
     thermal_lengths: tuple[float, float] | None = None
     thermal_joints: float = 0.0
+    orientation_sigma: float | None = None
+    probe_rotation: npt.ArrayLike = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
 
 def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = None, **overrides: object) -> Simulation:
@@ -206,6 +212,7 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     truth = _Truth(true_robot, offsets, tuple(o.payloads_kg), o.compliance or None, com, dict(o.scale or {}))
     truth, thermal_lines = _with_thermal(truth, table, o, [len(q) for q in q_sets])
     sets = _measure(truth, q_sets, rng_noise, o.noise / MM, o.split)
+    sets = _oriented(sets, o, true_robot)
     if o.missing > 0.0:
         sets = [hide_cells(s, o.missing, rng_missing) for s in sets]
     corrupted = np.sort(rng_outliers.choice(n_poses, o.n_outliers, replace=False)) if o.n_outliers else np.zeros(0, int)
@@ -234,10 +241,23 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     )
 
 
+def _oriented(sets: list[MeasurementSet], o: SimulateOptions, true_robot: MdhRobot) -> list[MeasurementSet]:
+    """The sets with a 6-DoF probe's rotations when ``o`` asks for them; their own random stream, so that the
+    other draws stay those of a points-only run."""
+    if o.orientation_sigma is None:
+        return sets
+    rng = np.random.default_rng([o.seed, 6])
+    sigma_deg = o.orientation_sigma * DEG_PER_RAD
+    return [_with_orientations(s, true_robot, o.probe_rotation, sigma_deg, rng) for s in sets]
+
+
 def _check_effects(o: SimulateOptions, n_poses: int, n_spheres: int) -> None:
     """Refuse cell effects that do not fit the cell (fields ``missing``, ``n_outliers``)."""
     if o.missing > 0.0 and n_spheres < 2:
         raise InputError("needs 2 spheres or more (every pose keeps at least one sphere)", field="missing")
+    if o.orientation_sigma is not None and (o.compliance or o.scale or not o.orientation_sigma > 0.0):
+        reason = "must be > 0, and the 6-DoF rotations are simulated for a rigid arm (no compliance, no scale)"
+        raise InputError(reason, field="orientation_sigma")
     if o.n_outliers > n_poses:
         raise InputError(f"{o.n_outliers} outlier poses but only {n_poses} identification poses", field="n_outliers")
     check_thermal_options(o.temperature_range_c, o.validation_temperature_c, o.thermal_lengths, o.thermal_joints)

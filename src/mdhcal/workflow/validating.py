@@ -20,6 +20,7 @@ import numpy as np
 
 from .._text import brief, read_text
 from ..calibration.evaluation import Evaluation, evaluate
+from ..calibration.orientation import OrientationScore, orientation_score
 from ..calibration.registration import Registration
 from ..calibration.registration import register as register_session
 from ..calibration.urdf_only import evaluate_urdf_only
@@ -49,6 +50,8 @@ class Validation:
         tracker_frame: Whether the points are in the tracker frame.
         notes: What the user should know about how the rows were predicted (a thermal calibration's
             rows without temperature); ().
+        orientation: A 6-DoF probe's rotation RMSE before and after on the oriented poses
+            (:mod:`mdhcal.calibration.orientation`), or None (no rotations, or a URDF scored alone).
     """
 
     evaluation: Evaluation
@@ -58,6 +61,8 @@ class Validation:
     warnings: tuple[str, ...] = ()
     registration: Registration | None = None
     tracker_frame: bool = False
+    notes: tuple[str, ...] = ()
+    orientation: OrientationScore | None = None
 
     @property
     def set_up_moved(self) -> bool:
@@ -66,7 +71,6 @@ class Validation:
         than the nominal model at its best (which registers itself). ``register`` is the way out."""
         own = self.registration is None and self.tracker_frame
         return bool(own and self.after.total.rmse > MOVED_RATIO * self.before.total.rmse)
-    notes: tuple[str, ...] = ()
 
     @property
     def before(self) -> Metrics:
@@ -80,10 +84,13 @@ class Validation:
 
     def to_dict(self) -> dict:
         """``{before, after, improvement_percent, ...}`` in mm (the ``validate --json`` keys);
-        ``registration`` (:meth:`Registration.to_dict`) when the session was registered."""
+        ``registration`` (:meth:`Registration.to_dict`) when the session was registered, and
+        ``orientation`` in deg with a 6-DoF probe's rotations."""
         out = self.evaluation.to_dict()
         if self.registration is not None:
             out["registration"] = self.registration.to_dict()
+        if self.orientation is not None:
+            out["orientation"] = self.orientation.to_dict()
         return out
 
 
@@ -159,6 +166,7 @@ def validate(
         registration=registration,
         tracker_frame=data.frame == "tracker",
         notes=tuple(n for n in [temperature_note(calibration.thermal, selected.temperature_c)] if n),
+        orientation=orientation_score(calibration, selected) if urdf is None else None,
     )
 
 
