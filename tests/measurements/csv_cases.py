@@ -45,7 +45,7 @@ def only_header(text: str) -> str:
 FAILURES = [
     pytest.param(replaced(("x_mm,y_mm,z_mm", "x_mm,y_mm")), 2, "z_mm", "missing required column", id="missing column"),
     pytest.param(
-        replaced(("z_mm\n", "z_mm,speed\n")), 2, "speed", r"unknown column \(known: pose, set", id="unknown column"
+        replaced(("z_mm\n", "z_mm,speed\n")), 2, "speed", r"unknown column \(known: q1_deg..q6_deg", id="unknown column"
     ),
     pytest.param(
         replaced(("q3_deg,q4_deg", "q3_deg,q2_deg")),

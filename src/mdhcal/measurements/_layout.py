@@ -102,12 +102,10 @@ def parse_header(names: list[str], line: int, table: MdhTable, path: Path | None
 
 def _known_columns(table: MdhTable) -> str:
     """The columns a measurement file may have, for the unknown-column error."""
-    n_joints = table.n_joints
+    n = table.n_joints
     return (
-        f"{', '.join(OPTIONAL_COLUMNS)} (or temp1_c..temp{n_joints}_c), q1_deg..q{n_joints}_deg (or _rad, "
-        "or named after the joints: "
-        f"{table.joint_names[0]}_deg, ...), x_mm, y_mm, z_mm (or _m) or x1_mm, y1_mm, ...; "
-        "a 6-DoF probe's orientation: qw, qx, qy, qz or roll_deg, pitch_deg, yaw_deg, and sigma_deg"
+        f"q1_deg..q{n}_deg (or _rad, or {table.joint_names[0]}_deg, ...), x_mm, y_mm, z_mm (or _m, or x1_mm, ...), "
+        f"{', '.join(OPTIONAL_COLUMNS)} (or temp1_c..temp{n}_c), qw..qz or roll_deg..yaw_deg, sigma_deg"
     )
 
 
