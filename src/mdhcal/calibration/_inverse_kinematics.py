@@ -2,8 +2,8 @@
 
 :func:`solve` finds, for every target pose ``T_d``, the joint values ``q``
 with ``T(q + dq(q)) = T_d`` (``dq`` an optional joint deflection) by
-Levenberg-Marquardt: Pinocchio gives each target's flange pose and
-LOCAL_WORLD_ALIGNED frame Jacobian, numpy solves the n x n damped normal
+Levenberg-Marquardt: the robot gives every target's flange pose and
+LOCAL_WORLD_ALIGNED frame Jacobian (batched), numpy solves the n x n damped normal
 equations of all targets at once.
 
 The error is written in base axes, ``e = [p - p_d, log(R R_d^T)]``: its first
@@ -22,6 +22,7 @@ import numpy.typing as npt
 
 from ..exceptions import CompensationError
 from ..model.robot import MdhRobot
+from ..model.rotations import rotation_vectors
 from ..model.urdf import FLANGE_FRAME
 
 Array = npt.NDArray[np.float64]
@@ -146,8 +147,7 @@ def error_and_jacobian(robot: MdhRobot, q: Array, targets: Array, deflection: De
         with the deflection's own Jacobian neglected.
     """
     q_arm = q if deflection is None else q + _deflections(deflection, q)
-    poses = robot.flange_poses(q_arm)
-    jac = robot.frame_jacobians(q_arm, FLANGE_FRAME)
+    poses, jac = robot.frame_placements_and_jacobians(q_arm, FLANGE_FRAME)
     error = pose_error(poses, targets)
     jac[:, 3:, :] = inverse_left_jacobian_so3(error[:, 3:]) @ jac[:, 3:, :]
     return error, jac
@@ -155,10 +155,7 @@ def error_and_jacobian(robot: MdhRobot, q: Array, targets: Array, deflection: De
 
 def pose_error(poses: Array, targets: Array) -> Array:
     """``[p - p_d, log(R R_d^T)]`` in base axes [m, rad], shape (M, 6), from (M, 4, 4) each."""
-    from scipy.spatial.transform import Rotation
-
-    relative = poses[:, :3, :3] @ targets[:, :3, :3].transpose(0, 2, 1)
-    rotation = Rotation.from_matrix(relative).as_rotvec()
+    rotation = rotation_vectors(poses[:, :3, :3] @ targets[:, :3, :3].transpose(0, 2, 1))
     return np.column_stack([poses[:, :3, 3] - targets[:, :3, 3], rotation])
 
 

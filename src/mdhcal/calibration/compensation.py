@@ -27,6 +27,7 @@ prismatic joints.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -123,12 +124,10 @@ class CompensationResult:
     def n_ok(self) -> int:
         return int(np.count_nonzero(self.ok))
 
-    def to_rows(self) -> list[dict[str, float | int | str]]:
-        """One dict per target, with the units in the keys (for CSV export).
+    def to_columns(self) -> dict[str, list[float | int | str]]:
+        """The :meth:`to_rows` values column by column (Python floats, ints and str), each of length N.
 
-        Keys: ``q1_deg``..``qn_deg`` (corrected commands), ``x_mm``..``yaw_deg``
-        (:func:`cartesian_target_columns` of the Cartesian targets),
-        ``position_error_mm``, ``orientation_error_deg``, ``iterations``, ``status``.
+        All rows at once: linear in N (no per-row objects but the status texts).
         """
         columns: dict[str, npt.NDArray] = {
             f"q{j + 1}_deg": self.q_commands[:, j] * DEG_PER_RAD for j in range(self.q_commands.shape[1])
@@ -137,12 +136,20 @@ class CompensationResult:
         columns["position_error_mm"] = self.position_error * MM_PER_M
         columns["orientation_error_deg"] = self.orientation_error * DEG_PER_RAD
         columns["iterations"] = self.iterations
-        rows: list[dict[str, float | int | str]] = [
-            {key: value[k].item() for key, value in columns.items()} for k in range(len(self.status))
-        ]
-        for row, status in zip(rows, self.status_text, strict=True):
-            row["status"] = status
-        return rows
+        out: dict[str, list[float | int | str]] = {key: value.tolist() for key, value in columns.items()}
+        out["status"] = list(self.status_text)
+        return out
+
+    def to_rows(self) -> list[dict[str, float | int | str]]:
+        """One dict per target, with the units in the keys (for CSV export).
+
+        Keys: ``q1_deg``..``qn_deg`` (corrected commands), ``x_mm``..``yaw_deg``
+        (:func:`cartesian_target_columns` of the Cartesian targets),
+        ``position_error_mm``, ``orientation_error_deg``, ``iterations``, ``status``.
+        """
+        columns = self.to_columns()
+        keys = tuple(columns)
+        return [dict(zip(keys, values, strict=True)) for values in zip(*columns.values(), strict=True)]
 
 
 def solve_joint_commands(
@@ -315,25 +322,26 @@ def _statuses(
     change = np.abs(q_cmd - q_nom)
     allowed = np.broadcast_to(np.asarray(max_correction, dtype=float), q_cmd.shape[1:])  # per joint
     too_far = change > allowed
-    bad = ~converged | np.any(target_below | target_above | below | above | too_far, axis=1)
+    reasons: dict[int, list[Reason]] = {}  # per row that is not ok, in the order of the status text
+
+    def add(mask: npt.NDArray[np.bool_], reason: Callable[[int, int], Reason]) -> None:
+        for k, j in zip(*np.nonzero(mask), strict=True):  # row-major: by row, then by joint
+            reasons.setdefault(int(k), []).append(reason(int(k), int(j)))
+
+    add(target_below, lambda k, j: TargetOutsideLimits(j, joint_names[j], float(q_nom[k, j]), float(lower[j])))
+    add(target_above, lambda k, j: TargetOutsideLimits(j, joint_names[j], float(q_nom[k, j]), float(upper[j])))
+    for k in np.flatnonzero(~converged).tolist():
+        reasons.setdefault(k, []).append(_not_converged(found, k))
+    add(below, lambda k, j: JointLimitExceeded(j, joint_names[j], float(q_cmd[k, j]), float(lower[j])))
+    add(above, lambda k, j: JointLimitExceeded(j, joint_names[j], float(q_cmd[k, j]), float(upper[j])))
+    add(too_far, lambda k, j: LargeCorrection(j, joint_names[j], float(change[k, j]), float(allowed[j])))
     status = [RowStatus()] * len(q_cmd)
-    for k in np.flatnonzero(bad):
-        reasons: list[Reason] = [
-            TargetOutsideLimits(int(j), joint_names[j], float(q_nom[k, j]), float(limit[j]))
-            for outside, limit in ((target_below, lower), (target_above, upper))
-            for j in np.flatnonzero(outside[k])
-        ]
-        if not converged[k]:
-            errors = float(found.position_error[k]), float(found.orientation_error[k])
-            reasons.append(NotConverged(*errors, int(found.iterations[k]), bool(found.stalled[k])))
-        reasons += [
-            JointLimitExceeded(int(j), joint_names[j], float(q_cmd[k, j]), float(limit[j]))
-            for outside, limit in ((below, lower), (above, upper))
-            for j in np.flatnonzero(outside[k])
-        ]
-        reasons += [
-            LargeCorrection(int(j), joint_names[j], float(change[k, j]), float(allowed[j]))
-            for j in np.flatnonzero(too_far[k])
-        ]
-        status[k] = RowStatus(tuple(reasons))
+    for k, row in reasons.items():
+        status[k] = RowStatus(tuple(row))
     return tuple(status)
+
+
+def _not_converged(found: PoseSolution, k: int) -> NotConverged:
+    """The reason of a row that did not reach the tolerances."""
+    errors = float(found.position_error[k]), float(found.orientation_error[k])
+    return NotConverged(*errors, int(found.iterations[k]), bool(found.stalled[k]))

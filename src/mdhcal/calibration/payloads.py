@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import csv
-import io
 from dataclasses import dataclass, fields
 
 import numpy as np
 import numpy.typing as npt
 
 from ..identification.deflection import deflection_function
-from ..measurements.targets import CARTESIAN_COLUMNS, Targets, controller_cells, file_units
+from ..measurements.csv_columns import csv_text
+from ..measurements.targets import CARTESIAN_COLUMNS, Targets, controller_columns, file_units
 from ..model.mdh import MdhTable
 from .calibration import Calibration
 from .compensation import (
@@ -145,26 +144,26 @@ def compensation_csv(table: MdhTable, targets: Targets, result: CompensationResu
     targets file, same names, order and units (``torso_lift_joint_m, arm_1_joint_rad, ...`` or ``q1_deg..``);
     mdhcal's own ``q<j>_deg`` / ``q<j>_mm`` when ``targets`` does not name them. Rows whose status is not
     ``ok`` get empty command and target cells, so that they cannot be sent by mistake; the status says why.
+    Built column by column (linear in the rows).
     """
-    rows = result.to_rows()
+    values = result.to_columns()
     columns, units, order = _joint_columns(table, targets)
     header = ["pose"] + ["payload_kg"] * (targets.payload_kg is not None) + columns + list(CARTESIAN_COLUMNS)
     header += list(COMPENSATION_COLUMNS)
     model_units = [""] * len(order)
     for unit, j in zip(units, order, strict=True):
         model_units[j] = unit
-    stream = io.StringIO(newline="")
-    writer = csv.writer(stream, lineterminator="\n")
-    writer.writerow(header)
-    for k, (row, ok) in enumerate(zip(rows, result.ok, strict=True)):
-        cells = [targets.pose_ids[k]]
-        cells += [repr(float(targets.payload_kg[k]))] if targets.payload_kg is not None else []
-        commands = controller_cells(table, result.q_commands[k], model_units)
-        cells += [commands[j] for j in order] if ok else [""] * len(columns)
-        cells += [repr(float(row[name])) if ok else "" for name in CARTESIAN_COLUMNS]
-        cells += [f"{row['position_error_mm']:.6g}", f"{row['orientation_error_deg']:.6g}", row["status"]]
-        writer.writerow(cells)
-    return stream.getvalue()
+    commands = controller_columns(table, result.q_commands, model_units)
+    sent = [commands[j] for j in order] + [list(map(repr, values[name])) for name in CARTESIAN_COLUMNS]
+    for k in np.flatnonzero(~result.ok).tolist():  # nothing to send on a row that is not ok
+        for column in sent:
+            column[k] = ""
+    cells = [list(targets.pose_ids)]
+    cells += [list(map(repr, targets.payload_kg.tolist()))] if targets.payload_kg is not None else []
+    cells += sent
+    cells += [[f"{v:.6g}" for v in values[name]] for name in ("position_error_mm", "orientation_error_deg")]
+    cells.append(values["status"])
+    return csv_text(header, cells)
 
 
 def _joint_columns(table: MdhTable, targets: Targets) -> tuple[list[str], list[str], list[int]]:

@@ -15,14 +15,13 @@ mistake; the status says why.
 
 from __future__ import annotations
 
-import csv
-import io
 from pathlib import Path
 
 import numpy as np
 
+from ..measurements.csv_columns import csv_text
 from ..measurements.poses import ORIENTATIONS, POSITION_COLUMNS, TcpPoses, load_poses, matrix_to_quaternion
-from ..measurements.targets import controller_cells, file_units
+from ..measurements.targets import controller_columns, file_units
 from ..model.mdh import MdhTable
 from ..model.rotations import matrices_to_rpy
 from ..units import DEG_PER_RAD, MM_PER_M
@@ -53,18 +52,22 @@ def cartesian_csv(table: MdhTable, poses: TcpPoses, result: CartesianResult) -> 
     header += list(ORIENTATIONS[poses.orientation]) + [f"q{j + 1}_{u}" for j, u in enumerate(units)]
     header += list(COMPENSATION_COLUMNS)
     values = pose_values(result, poses)
-    stream = io.StringIO(newline="")
-    writer = csv.writer(stream, lineterminator="\n")
-    writer.writerow(header)
-    for k, (ok, status) in enumerate(zip(result.ok, result.status_text, strict=True)):
-        cells = [poses.pose_ids[k]]
-        cells += [repr(float(poses.payload_kg[k]))] if poses.payload_kg is not None else []
-        cells += [repr(float(v)) if ok else "" for v in values[k]]
-        cells += controller_cells(table, result.q[k], units) if ok else [""] * len(units)
-        position, angle = result.position_error[k] * MM_PER_M, result.orientation_error[k] * DEG_PER_RAD
-        cells += [f"{position:.6g}", f"{angle:.6g}", status]
-        writer.writerow(cells)
-    return stream.getvalue()
+    sent = [list(map(repr, values[:, i].tolist())) for i in range(values.shape[1])]
+    sent += controller_columns(table, result.q, units)
+    for k in np.flatnonzero(~result.ok).tolist():  # nothing to send on a row that is not ok
+        for column in sent:
+            column[k] = ""
+    cells = [list(poses.pose_ids)]
+    cells += [list(map(repr, poses.payload_kg.tolist()))] if poses.payload_kg is not None else []
+    cells += sent
+    cells += [[f"{v:.6g}" for v in (error * factor).tolist()] for error, factor in _errors(result)]
+    cells.append(list(result.status_text))
+    return csv_text(header, cells)
+
+
+def _errors(result: CartesianResult) -> tuple[tuple[np.ndarray, float], ...]:
+    """The predicted residuals and their file factors: position [m] to mm, orientation [rad] to deg."""
+    return ((result.position_error, MM_PER_M), (result.orientation_error, DEG_PER_RAD))
 
 
 def compensate_pose_file(

@@ -22,11 +22,20 @@ from __future__ import annotations
 
 from ._units import FRAMES, OPTIONAL_COLUMNS, SET_NAMES
 from .comments import read_outliers_comment, read_target_offsets_comment
+from .csv_columns import csv_text
 from .dataset import MeasurementSet, pose_id_problem
 from .joining import concatenate
 from .poses import ORIENTATIONS, POSITION_COLUMNS, TcpPoses, load_poses, matrix_to_quaternion
 from .reader import load_measurements, read_measurements
-from .targets import CARTESIAN_COLUMNS, Targets, controller_cells, file_units, load_targets, targets_csv
+from .targets import (
+    CARTESIAN_COLUMNS,
+    Targets,
+    controller_cells,
+    controller_columns,
+    file_units,
+    load_targets,
+    targets_csv,
+)
 from .writer import measurements_csv, save_measurements
 
 __all__ = [
@@ -45,6 +54,8 @@ __all__ = [
     "CARTESIAN_COLUMNS",
     "Targets",
     "controller_cells",
+    "controller_columns",
+    "csv_text",
     "file_units",
     "load_targets",
     "measurements_csv",

@@ -27,8 +27,6 @@ several spheres) and the file is a measurement CSV for ``mdhcal identify``.
 
 from __future__ import annotations
 
-import csv
-import io
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -43,6 +41,7 @@ from ._cells import Problems, read_csv_file
 from ._joints import read_joints
 from ._layout import check_joint_unit, joint_column
 from ._units import _UNITS
+from .csv_columns import csv_text
 from .reader import check_payload, pose_id_column
 
 Array = npt.NDArray[np.float64]
@@ -153,25 +152,30 @@ def targets_csv(table: MdhTable, q: npt.ArrayLike, pose_ids: Sequence[str], comm
     """A joint-target CSV ``pose,q1_deg..qn_deg`` (controller values) that :func:`load_targets` reads back."""
     q = np.atleast_2d(np.asarray(q, dtype=float))
     units = file_units(table)
-    stream = io.StringIO(newline="")
-    for line in comments:
-        stream.write(f"# {line}\n")
-    writer = csv.writer(stream, lineterminator="\n")
-    writer.writerow(["pose"] + [f"q{j + 1}_{u}" for j, u in enumerate(units)])
-    for pose, row in zip(pose_ids, q, strict=True):
-        writer.writerow([pose] + controller_cells(table, row, units))
-    return stream.getvalue()
+    header = ["pose"] + [f"q{j + 1}_{u}" for j, u in enumerate(units)]
+    columns = controller_columns(table, q.reshape(-1, table.n_joints), units) if len(pose_ids) else [[]] * len(units)
+    return "".join(f"# {line}\n" for line in comments) + csv_text(header, [list(pose_ids), *columns])
 
 
 def controller_cells(table: MdhTable, q_model: Array, units: list[str]) -> list[str]:
-    q_file = np.asarray(table.to_controller_joints(q_model), dtype=float)
-    return [repr(float(v / _UNITS[u])) for v, u in zip(q_file, units, strict=True)]
+    """One row's controller values as CSV cells in ``units``, from model joints [rad or m], shape (n,)."""
+    return [column[0] for column in controller_columns(table, np.reshape(q_model, (1, -1)), units)]
+
+
+def controller_columns(table: MdhTable, q_model: npt.ArrayLike, units: Sequence[str]) -> list[list[str]]:
+    """Controller values as CSV cells, one list per joint, from model joints [rad or m], shape (N, n).
+
+    All rows at once (one controller map, one division per column): linear in N.
+    """
+    q_file = np.asarray(table.to_controller_joints(np.asarray(q_model, dtype=float).reshape(-1, table.n_joints)))
+    return [list(map(repr, (q_file[:, j] / _UNITS[u]).tolist())) for j, u in enumerate(units)]
 
 
 __all__ = [
     "CARTESIAN_COLUMNS",
     "Targets",
     "controller_cells",
+    "controller_columns",
     "file_units",
     "load_targets",
     "targets_csv",

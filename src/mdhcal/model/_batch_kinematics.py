@@ -57,6 +57,29 @@ def _compose(parent: tuple[list[list], list], local: tuple[list[list], list]) ->
     return rotation, translation
 
 
+Entries = tuple[list[list], list]
+"""A placement for all configurations: rotation entries [i][k] and translation entries [i], each a scalar or (N,)."""
+
+
+def _chain(model: pin.Model, q: Array, axes: list[tuple[bool, int]]) -> dict[int, Entries]:
+    """The base placement of every moving joint's frame (after its motion), entry by entry."""
+    placements: dict[int, Entries] = {}
+    for j, (prismatic, axis) in enumerate(axes, start=1):
+        local = _local(model.jointPlacements[j].homogeneous, q[:, model.joints[j].idx_q], prismatic, axis)
+        parent = model.parents[j]
+        placements[j] = local if parent == 0 else _compose(placements[parent], local)
+    return placements
+
+
+def _fill(out: Array, placement: Entries) -> None:
+    """Write a placement's entries into homogeneous transforms ``out``, shape (N, 4, 4) (last row preset)."""
+    rotation, translation = placement
+    for i in range(3):
+        out[:, i, 3] = translation[i]
+        for k in range(3):
+            out[:, i, k] = rotation[i][k]
+
+
 def joint_placements(model: pin.Model, q: Array) -> Array | None:
     """Placement of every moving joint's frame in the base for each configuration.
 
@@ -75,17 +98,8 @@ def joint_placements(model: pin.Model, q: Array) -> Array | None:
         return None
     out = np.zeros((len(q), model.njoints - 1, 4, 4))
     out[..., 3, 3] = 1.0
-    placements: dict[int, tuple[list[list], list]] = {}
-    for j, (prismatic, axis) in enumerate(axes, start=1):
-        local = _local(model.jointPlacements[j].homogeneous, q[:, model.joints[j].idx_q], prismatic, axis)
-        parent = model.parents[j]
-        placement = local if parent == 0 else _compose(placements[parent], local)
-        placements[j] = placement
-        rotation, translation = placement
-        for i in range(3):
-            out[:, j - 1, i, 3] = translation[i]
-            for k in range(3):
-                out[:, j - 1, i, k] = rotation[i][k]
+    for j, placement in _chain(model, q, axes).items():
+        _fill(out[:, j - 1], placement)
     return out
 
 
@@ -99,3 +113,60 @@ def frame_placements(model: pin.Model, q: Array, frame_id: int) -> Array | None:
     if joints is None:
         return None
     return joints[:, joint - 1] @ frame.placement.homogeneous
+
+
+def _frame_entries(model: pin.Model, q: Array, frame_id: int) -> tuple[Entries, dict[int, Entries]] | None:
+    """The frame's placement and the joints' (:func:`_chain`), entry by entry; None as :func:`joint_placements`."""
+    axes = _joint_axes(model)
+    if axes is None:
+        return None
+    frame = model.frames[frame_id]
+    fixed = frame.placement.homogeneous
+    local = ([[fixed[i, k] for k in range(3)] for i in range(3)], [fixed[i, 3] for i in range(3)])
+    if frame.parentJoint == 0:
+        return ([[np.full(len(q), v) for v in row] for row in local[0]], [np.full(len(q), v) for v in local[1]]), {}
+    chain = _chain(model, q, axes)
+    return _compose(chain[frame.parentJoint], local), chain
+
+
+def frame_placements_and_jacobians(model: pin.Model, q: Array, frame_id: int) -> tuple[Array, Array] | None:
+    """Placement of one frame and its Jacobian for each configuration, from one pass down the chain.
+
+    The Jacobian is Pinocchio's LOCAL_WORLD_ALIGNED frame Jacobian: column ``v`` of a joint that
+    supports the frame is ``[z x (p - o); z]`` for a revolute and ``[z; 0]`` for a prismatic joint
+    (``z`` its axis, ``o`` its origin, ``p`` the frame's origin, all in the base); 0 for the others.
+
+    Args:
+        model: A Pinocchio model of one-axis joints.
+        q: Joint values [rad or m], shape (N, nq).
+        frame_id: The frame.
+
+    Returns:
+        Placements [m], shape (N, 4, 4), and Jacobians (linear rows first) [m/rad, 1], shape (N, 6, nv);
+        None for other joint types.
+    """
+    placed = _frame_entries(model, q, frame_id)
+    if placed is None:
+        return None
+    tip, chain = placed
+    placements = np.zeros((len(q), 4, 4))
+    placements[:, 3, 3] = 1.0
+    _fill(placements, tip)
+    jacobians = np.zeros((len(q), 6, model.nv))
+    axes = _joint_axes(model)
+    assert axes is not None  # one-axis joints: _frame_entries checked
+    joint = model.frames[frame_id].parentJoint
+    for j in list(model.supports[joint])[1:] if joint else ():  # the universe (0) first, then down to `joint`
+        prismatic, axis = axes[j - 1]
+        rotation, origin = chain[j]
+        column, z = model.joints[j].idx_v, [rotation[i][axis] for i in range(3)]
+        if prismatic:
+            for i in range(3):
+                jacobians[:, i, column] = z[i]
+            continue
+        lever = [tip[1][i] - origin[i] for i in range(3)]
+        for i in range(3):
+            a, b = (i + 1) % 3, (i + 2) % 3
+            jacobians[:, i, column] = z[a] * lever[b] - z[b] * lever[a]
+            jacobians[:, 3 + i, column] = z[i]
+    return placements, jacobians

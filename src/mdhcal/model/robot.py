@@ -208,6 +208,16 @@ class Robot:
             out[k] = pin.computeFrameJacobian(self.model, self.data, qk, fid, _WORLD_ALIGNED)
         return out
 
+    def frame_placements_and_jacobians(self, q: npt.ArrayLike, frame: str) -> tuple[Array, Array]:
+        """:meth:`frame_placements` and :meth:`frame_jacobians` together, shapes (N, 4, 4) and (N, 6, nv).
+
+        All configurations at once for one-axis joints (one forward pass serves both), else Pinocchio's.
+        """
+        fid = self.frame_id(frame)
+        qs = _batch(q, self.nq)
+        batched = batch_kinematics.frame_placements_and_jacobians(self.model, qs, fid)
+        return batched if batched is not None else (self.frame_placements(qs, frame), self.frame_jacobians(qs, frame))
+
     def frame_jacobian(self, q: npt.ArrayLike, frame: str) -> Array:
         """Frame Jacobian at one configuration, shape (6, nv)."""
         return self.frame_jacobians(q, frame)[0]

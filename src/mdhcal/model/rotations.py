@@ -52,9 +52,49 @@ def matrix_to_rpy(rotation: npt.ArrayLike) -> Array:
 
 
 def matrices_to_rpy(rotations: npt.ArrayLike) -> Array:
-    """:func:`matrix_to_rpy` of each rotation, shape (M, 3, 3) -> (M, 3) [rad]."""
-    stack = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
-    return np.array([matrix_to_rpy(r) for r in stack]).reshape(len(stack), 3)
+    """:func:`matrix_to_rpy` of each rotation, all at once, shape (M, 3, 3) -> (M, 3) [rad].
+
+    The same operations as :func:`matrix_to_rpy` on stacks (the same bits), linear in M.
+    """
+    r = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+    yaw = np.arctan2(r[:, 1, 0], r[:, 0, 0])
+    pitch = np.arctan2(-r[:, 2, 0], np.hypot(r[:, 0, 0], r[:, 1, 0]))
+    cz, sz, cy, sy = np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch)
+    zero, one = np.zeros(len(r)), np.ones(len(r))
+    about_z = np.stack([cz, -sz, zero, sz, cz, zero, zero, zero, one], axis=1).reshape(-1, 3, 3)
+    about_y = np.stack([cy, zero, sy, zero, one, zero, -sy, zero, cy], axis=1).reshape(-1, 3, 3)
+    rest = (about_z @ about_y).transpose(0, 2, 1) @ r  # = Rx(roll)
+    return np.column_stack([np.arctan2(rest[:, 2, 1], rest[:, 1, 1]), pitch, yaw])
+
+
+def rotation_vectors(rotations: npt.ArrayLike) -> Array:
+    """The SO(3) logarithm of each rotation, all at once: ``w`` with ``exp([w]x) = R``, ``|w|`` in [0, pi].
+
+    ``|w| = atan2(|v|, (tr R - 1) / 2)`` with ``v = vee(R - R^T) / 2 = sin|w| u`` (accurate at small
+    angles); within ``cos|w| < -0.99`` of a half turn, where ``v`` vanishes, the axis comes from the
+    symmetric part, ``(R + R^T) / 2 - cos|w| I = (1 - cos|w|) u u^T``, signed along ``v``.
+
+    Args:
+        rotations: Rotation matrices, shape (M, 3, 3).
+
+    Returns:
+        Rotation vectors [rad], shape (M, 3).
+    """
+    r = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+    v = 0.5 * np.stack([r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1]], axis=1)
+    sine, cosine = np.linalg.norm(v, axis=1), 0.5 * (np.trace(r, axis1=1, axis2=2) - 1.0)
+    angle = np.arctan2(sine, cosine)
+    out = np.where(sine > 0.0, angle / np.where(sine > 0.0, sine, 1.0), 1.0)[:, None] * v
+    half_turn = np.flatnonzero(cosine < -0.99)
+    if half_turn.size:
+        c = cosine[half_turn]
+        symmetric = 0.5 * (r[half_turn] + r[half_turn].transpose(0, 2, 1)) - c[:, None, None] * np.eye(3)
+        k = np.argmax(np.diagonal(symmetric, axis1=1, axis2=2), axis=1)
+        column = symmetric[np.arange(half_turn.size), :, k]
+        axis = column / np.sqrt(symmetric[np.arange(half_turn.size), k, k] * (1.0 - c))[:, None]
+        sign = np.where(np.einsum("ki,ki->k", axis, v[half_turn]) < 0.0, -1.0, 1.0)
+        out[half_turn] = (sign * angle[half_turn])[:, None] * axis
+    return out
 
 
 def transform_from_xyz_rpy(xyz: npt.ArrayLike, rpy: npt.ArrayLike) -> Array:
@@ -97,6 +137,7 @@ __all__ = [
     "matrices_to_rpy",
     "matrix_to_rpy",
     "right_jacobian_so3",
+    "rotation_vectors",
     "rot_x",
     "rot_y",
     "rot_z",

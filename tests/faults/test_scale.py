@@ -1,0 +1,144 @@
+"""Class K, scale: compensate linear and fast, its batched pieces equal to their one-row forms.
+
+``compensate`` took 109 s for 100,000 targets (per-row dicts and per-row rotations on the way out, a
+Pinocchio call per row and target for the Jacobians); it is now linear, at more than 20,000 targets/s
+(``scripts/bench_compensate.py``). The batched pieces are checked here against independent one-row
+computations (Pinocchio, scipy, the csv module), and the whole path against a throughput bound (slow).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import time
+from dataclasses import replace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.spatial.transform import Rotation
+
+from mdhcal import MdhRobot, MdhTable
+from mdhcal.calibration import Calibration
+from mdhcal.calibration.payloads import compensation_csv
+from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet
+from mdhcal.measurements.csv_columns import csv_text
+from mdhcal.measurements.targets import Targets, load_targets, targets_csv
+from mdhcal.model.rotations import matrices_to_rpy, matrix_to_rpy, rotation_vectors
+from mdhcal.units import DEG
+from mdhcal.workflow.commands import compensate
+
+
+def _calibration(table: MdhTable) -> Calibration:
+    params = ParameterSet.kinematic(table)
+    errors = params.from_dict(PAPER_TABLE5_MM_DEG, display_units=True)
+    n = len(params)
+    return Calibration(table, params, errors, np.zeros(n), ("identified",) * n, [(0.06, 0.04, 0.1)])
+
+
+def test_rotation_vectors_match_scipy_near_zero_and_near_a_half_turn(rng) -> None:
+    axes = rng.normal(size=(3000, 3))
+    axes /= np.linalg.norm(axes, axis=1)[:, None]
+    angles = np.concatenate(
+        [rng.uniform(0, np.pi, 1000), 10 ** rng.uniform(-12, -1, 1000), np.pi - 10 ** rng.uniform(-12, 0, 1000)]
+    )
+    rotations = Rotation.from_rotvec(axes * angles[:, None]).as_matrix()
+    got = rotation_vectors(rotations)
+    np.testing.assert_allclose(Rotation.from_rotvec(got).as_matrix(), rotations, atol=2e-15)
+    np.testing.assert_allclose(np.linalg.norm(got, axis=1), angles, atol=2e-15)
+    not_half = angles < np.pi - 1e-6  # at a half turn w and -w are the same rotation
+    np.testing.assert_allclose(got[not_half], Rotation.from_matrix(rotations[not_half]).as_rotvec(), atol=1e-14)
+    assert np.array_equal(rotation_vectors(np.eye(3)[None]), np.zeros((1, 3)))
+
+
+def test_matrices_to_rpy_is_matrix_to_rpy_of_each_to_the_bit(rng) -> None:
+    rotations = Rotation.random(2000, random_state=7).as_matrix()
+    near_gimbal = Rotation.from_euler(
+        "ZYX", np.c_[rng.uniform(-3, 3, 200), np.full(200, np.pi / 2 - 1e-9), rng.uniform(-3, 3, 200)]
+    )
+    stack = np.concatenate([rotations, near_gimbal.as_matrix()])
+    assert np.array_equal(matrices_to_rpy(stack), np.array([matrix_to_rpy(r) for r in stack]))
+    assert matrices_to_rpy(np.zeros((0, 3, 3))).shape == (0, 3)
+
+
+@pytest.mark.parametrize("prismatic", [False, True])
+def test_batched_frame_jacobians_are_pinocchios(table: MdhTable, rng, prismatic: bool) -> None:
+    if prismatic:  # joint 1 a slide, as a gantry axis
+        table = replace(
+            table, links=(replace(table.links[0], joint_type="prismatic", q_min=0.0, q_max=0.35), *table.links[1:])
+        )
+    robot = MdhRobot.from_table(table).with_target_offset((0.06, 0.04, 0.1))
+    q = rng.uniform(table.lower_limits, table.upper_limits, size=(50, table.n_joints))
+    for frame in ("flange", "smr", "base_link"):
+        placements, jacobians = robot.frame_placements_and_jacobians(q, frame)
+        fid = robot.model.getFrameId(frame)
+        for k, qk in enumerate(q):
+            pin.forwardKinematics(robot.model, robot.data, qk)
+            expected = pin.updateFramePlacement(robot.model, robot.data, fid).homogeneous
+            np.testing.assert_allclose(placements[k], expected, atol=1e-14)
+            jac = pin.computeFrameJacobian(robot.model, robot.data, qk, fid, pin.LOCAL_WORLD_ALIGNED)
+            np.testing.assert_allclose(jacobians[k], jac, atol=1e-14)
+
+
+def test_csv_columns_write_what_the_csv_module_writes() -> None:
+    header = ["pose", "x_mm", "status"]
+    columns = [
+        ["a", 'say "hi"', "c,d", "e\nf", "g\rh", ""],
+        ["1.5", "", "-0.0", "1e-05", "nan", "2"],
+        ["ok", "outside joint limits: joint_1 = 1.000 deg > 0.000 deg, joint_2 = 3.000 deg", "ok", "", "ok", "ok"],
+    ]
+    stream = io.StringIO(newline="")
+    writer = csv.writer(stream, lineterminator="\n")
+    writer.writerow(header)
+    writer.writerows(zip(*columns))
+    assert csv_text(header, columns) == stream.getvalue()
+    assert csv_text(["pose"], [["", "a"]]) == 'pose\n""\na\n'  # one column: a row of one empty cell is quoted
+    assert csv_text(header, [[], [], []]) == "pose,x_mm,status\n"
+    with pytest.raises(ValueError, match="3 columns of one length"):
+        csv_text(header, [["a"], [], ["ok"]])
+
+
+def test_commands_csv_is_the_row_by_row_file(table: MdhTable, rng, tmp_path) -> None:
+    # independent: the file written one row at a time with the csv module, from to_rows()
+    calibration = _calibration(table)
+    q = rng.uniform(table.lower_limits, table.upper_limits, size=(300, table.n_joints))
+    ids = [f"p{k}" for k in range(len(q))]
+    ids[3] = "a,b"  # a pose id the csv module quotes
+    (tmp_path / "t.csv").write_text(targets_csv(table, q, ids), encoding="utf-8")
+    read = load_targets(tmp_path / "t.csv", table, check_limits=False)
+    targets = Targets(read.q, read.pose_ids, rng.uniform(0, 200, len(q)), read.lines)
+    result = compensate(calibration, targets).result
+    assert 0 < result.n_ok < len(q)  # some rows refused: their cells are empty, their status quoted
+    stream = io.StringIO(newline="")
+    writer = csv.writer(stream, lineterminator="\n")
+    rows = result.to_rows()
+    joint_columns = [f"q{j + 1}_deg" for j in range(table.n_joints)]
+    pose_columns = ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"]
+    writer.writerow(
+        ["pose", "payload_kg", *joint_columns, *pose_columns, "position_error_mm", "orientation_error_deg", "status"]
+    )
+    for k, row in enumerate(rows):
+        joints = [repr(float(v / DEG)) for v in result.q_commands[k]]  # controller values: no map on this arm
+        sent = joints + [repr(float(row[name])) for name in pose_columns] if result.ok[k] else [""] * 12
+        errors = [f"{row['position_error_mm']:.6g}", f"{row['orientation_error_deg']:.6g}"]
+        writer.writerow([ids[k], repr(float(targets.payload_kg[k])), *sent, *errors, row["status"]])
+    assert compensation_csv(table, targets, result) == stream.getvalue()
+    assert '"a,b"' in stream.getvalue()
+
+
+@pytest.mark.slow
+def test_compensate_is_linear_at_20000_targets_per_second(table: MdhTable, rng, tmp_path) -> None:
+    # the library path of `mdhcal compensate --targets`: read, solve, judge, format (CPU of this process)
+    calibration = _calibration(table)
+    seconds = {}
+    for n in (10_000, 100_000):
+        q = rng.uniform(table.lower_limits, table.upper_limits, size=(n, table.n_joints))
+        path = tmp_path / f"t{n}.csv"
+        path.write_text(targets_csv(table, q, [f"p{k}" for k in range(n)]), encoding="utf-8")
+        start = time.process_time()
+        commands = compensate(calibration, load_targets(path, table, check_limits=False))
+        text = commands.csv_text()
+        seconds[n] = time.process_time() - start
+        assert text.count("\n") == n + 1 and commands.n_ok > 0.9 * n
+    assert 100_000 / seconds[100_000] >= 20_000, seconds
+    assert seconds[100_000] < 15 * seconds[10_000], seconds  # linear: 10x the rows, not 100x the time
