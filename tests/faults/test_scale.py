@@ -20,13 +20,20 @@ from scipy.spatial.transform import Rotation
 
 from mdhcal import MdhRobot, MdhTable
 from mdhcal.calibration import Calibration
+from mdhcal.calibration.evaluation import evaluate, nominal_calibration
 from mdhcal.calibration.payloads import compensation_csv
 from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet
+from mdhcal.measurements import load_measurements
 from mdhcal.measurements.csv_columns import csv_text
 from mdhcal.measurements.targets import Targets, load_targets, targets_csv
 from mdhcal.model.rotations import matrices_to_rpy, matrix_to_rpy, rotation_vectors
+from mdhcal.report import _scene_sample as scene_sample
+from mdhcal.report._scene_sample import scene_pose_cap, spread_sample
+from mdhcal.report.calibration_scene import SceneSource, make_scene
 from mdhcal.units import DEG
 from mdhcal.workflow.commands import compensate
+
+from ..helpers import run
 
 
 def _calibration(table: MdhTable) -> Calibration:
@@ -142,3 +149,33 @@ def test_compensate_is_linear_at_20000_targets_per_second(table: MdhTable, rng, 
         assert text.count("\n") == n + 1 and commands.n_ok > 0.9 * n
     assert 100_000 / seconds[100_000] >= 20_000, seconds
     assert seconds[100_000] < 15 * seconds[10_000], seconds  # linear: 10x the rows, not 100x the time
+
+
+def test_spread_sample_is_even_deterministic_and_keeps_the_first_pose() -> None:
+    assert spread_sample(10, 20).tolist() == list(range(10))
+    assert spread_sample(1001, 11).tolist() == list(range(0, 1001, 100))  # even, first and last included
+    keep = np.zeros(1001, dtype=bool)
+    keep[537] = True
+    with_start = spread_sample(1001, 11, keep)
+    assert with_start.tolist() == sorted([*range(0, 1001, 100), 537])
+    assert np.array_equal(spread_sample(1001, 11, keep), with_start)  # deterministic
+    assert scene_pose_cap(28) == 20_000 // 28 and scene_pose_cap(10**6) >= 20
+
+
+def test_a_scene_of_many_poses_draws_a_spread_with_a_note(table: MdhTable, monkeypatch, tmp_path) -> None:
+    path = tmp_path / "data.csv"
+    code, _, err = run("simulate", "--poses", 120, "--seed", 5, "-o", path, "-q")
+    assert code == 0, err
+    data = load_measurements(path, table)
+    calibration = nominal_calibration(table, np.array([[0.06, 0.04, 0.1]]))
+    evaluation = evaluate(data, calibration)
+    monkeypatch.setattr(scene_sample, "PLACEMENT_BUDGET", 28 * 30)  # 30 poses of the two 14-visual arms
+    scene = make_scene(calibration, SceneSource(), data, evaluation, tmp_path)
+    n = len(scene.pose_ids)
+    assert n in (30, 31) and scene.pose_ids[0] == data.pose_ids[0] and scene.pose_ids[-1] == data.pose_ids[-1]
+    assert f"{n} of 120 poses drawn" in " ".join(scene.notes)
+    assert scene.nominal.placements.shape[0] == n and len(scene.measured) == n  # one sphere: one point a pose
+    assert set(scene.point_pose.tolist()) == set(range(n))
+    # the points drawn are those of the poses drawn (an independent lookup by pose id)
+    rows = [data.pose_ids.index(pid) for pid in scene.pose_ids]
+    np.testing.assert_allclose(scene.measured, data.points[rows, 0])

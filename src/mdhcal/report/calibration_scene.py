@@ -26,6 +26,7 @@ from ..exceptions import InputError
 from ..measurements import MeasurementSet
 from ..model.loading import RobotModel
 from ..model.urdf_layout import table_urdf_text
+from ._scene_sample import sampled_note, scene_pose_cap, spread_sample
 
 if TYPE_CHECKING:
     from .scene import Scene
@@ -115,8 +116,15 @@ def make_scene(
     rows, qs, ids = _poses(calibration, data, evaluation)
     if start_row is None:
         start_row = representative_row(evaluation) if evaluation is not None else int(rows[0])
+    loaded, notes, bodies = _arms(calibration, source, work)
+    drawn = spread_sample(len(rows), scene_pose_cap(sum(len(visuals) for _, visuals in loaded)), rows == start_row)
+    if len(drawn) < len(rows):
+        notes += (sampled_note(len(drawn), len(rows)),)
+        rows, qs, ids = rows[drawn], qs[drawn], tuple(ids[k] for k in drawn)
     start = int(np.flatnonzero(rows == start_row)[0]) if start_row in rows else 0
-    (nominal, nominal_at), (corrected, corrected_at), notes, bodies = _arms(calibration, source, qs, work)
+    (nominal, nominal_at), (corrected, corrected_at) = (
+        (visuals, model.placements(qs).reshape(len(qs), len(visuals), 4, 4)) for model, visuals in loaded
+    )
     rigid = None
     if calibration.moves_joints:  # the corrected arm is the full model; corrected.urdf becomes a layer
         payload = np.zeros(len(qs)) if data is None else data.payload_kg[rows]
@@ -134,14 +142,15 @@ def make_scene(
             f"the nominal and the corrected URDF have different visuals ({len(nominal)} and {len(corrected)}): "
             "both drawn true to scale; mdhcal view --urdf names the robot's own nominal URDF",
         )
-    points = {}
+    points, point_pose = {}, np.zeros(0, dtype=np.int64)
     if evaluation is not None:
+        kept = np.isin(evaluation.rows, rows)  # the points of the poses drawn
         points = {
-            "measured": evaluation.measured,
-            "predicted_before": evaluation.predicted_before,
-            "predicted_after": evaluation.predicted_after,
+            "measured": evaluation.measured[kept],
+            "predicted_before": evaluation.predicted_before[kept],
+            "predicted_after": evaluation.predicted_after[kept],
         }
-    point_pose = np.searchsorted(rows, evaluation.rows) if evaluation is not None else np.zeros(0, dtype=np.int64)
+        point_pose = np.searchsorted(rows, evaluation.rows[kept])
     return Scene(
         title=calibration.nominal_table.name,
         nominal=SceneArm(nominal, nominal_at),
@@ -157,10 +166,10 @@ def make_scene(
 
 
 def _arms(
-    calibration: Calibration, source: SceneSource, qs: Array, work: Path
-) -> tuple[tuple[tuple, Array], tuple[tuple, Array], tuple[str, ...], tuple[int, ...]]:
-    """(visuals, placements (P, V, 4, 4)) of the nominal and the corrected URDF at ``qs``, the notes, and
-    the chain body (0: base) of each nominal visual."""
+    calibration: Calibration, source: SceneSource, work: Path
+) -> tuple[list[tuple[object, tuple]], tuple[str, ...], tuple[int, ...]]:
+    """The nominal and the corrected URDF's (visuals model, drawn visuals), the notes, and the chain
+    body (0: base) of each nominal visual; placed at the poses by the caller."""
     from ..model.packages import find_package_dirs
     from ..model.visuals import load_visuals
     from ._scene_arms import drawable
@@ -173,14 +182,16 @@ def _arms(
     named = any("package://" in f.read_text(encoding="utf-8") for f in (nominal_file, corrected_file))
     wanted = named or source.package_dirs  # the search (and the check of --package-dir) only where it matters
     packages = find_package_dirs(list(source.package_dirs), os.environ) if wanted else ()
-    arms, notes, bodies = [], [], ()
+    arms: list[tuple[object, tuple]] = []
+    notes: list[str] = []
+    bodies: tuple[int, ...] = ()
     for file, mesh_dir in ((nominal_file, None), (corrected_file, source.mesh_dir)):
         visuals = load_visuals(file, table.joint_names, source.base_frame, packages, mesh_dir=mesh_dir)
         bodies = bodies if arms else visuals.chain_bodies()
         drawn, remarks = drawable(visuals.visuals)
-        arms.append((drawn, visuals.placements(qs).reshape(len(qs), len(drawn), 4, 4)))
+        arms.append((visuals, drawn))
         notes += [n for n in (*visuals.notes, *remarks) if n not in notes]
-    return arms[0], arms[1], tuple(notes), bodies
+    return arms, tuple(notes), bodies
 
 
 def _magnified(nominal: Array, corrected: Array, magnify: float | None) -> tuple[float, Array]:
