@@ -47,9 +47,10 @@ def test_a_count_far_beyond_the_memory_is_one_error_line_not_an_internal_error(t
     code, _, err = run(
         "plan-poses", "--n", 10, "--pool", 300, "--criterion", "rmse", "--working-poses", 10**12, "-o", out, "-q"
     )
-    assert code == 1, err
+    assert code == 2, err  # refused before it allocates, naming the option and the limit (tests/faults/test_scale.py)
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("mdhcal: error: not enough memory"), err
+    assert len(lines) == 1 and lines[0].startswith("mdhcal plan-poses: error: argument --working-poses: "), err
+    assert "is more than this machine's memory allows" in lines[0]
     assert not out.exists()
 
 

@@ -22,6 +22,7 @@ from mdhcal import MdhRobot, MdhTable
 from mdhcal.calibration import Calibration
 from mdhcal.calibration.evaluation import evaluate, nominal_calibration
 from mdhcal.calibration.payloads import compensation_csv
+from mdhcal.exceptions import OptionsError
 from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet
 from mdhcal.measurements import load_measurements
 from mdhcal.measurements.csv_columns import csv_text
@@ -31,9 +32,10 @@ from mdhcal.report import _scene_sample as scene_sample
 from mdhcal.report._scene_sample import scene_pose_cap, spread_sample
 from mdhcal.report.calibration_scene import SceneSource, make_scene
 from mdhcal.units import DEG
+from mdhcal.workflow._counts import BYTES_PER_CANDIDATE, BYTES_PER_POSE, check_count, count_limit, physical_memory
 from mdhcal.workflow.commands import compensate
 
-from ..helpers import run
+from ..helpers import one_error_line, run
 
 
 def _calibration(table: MdhTable) -> Calibration:
@@ -179,3 +181,36 @@ def test_a_scene_of_many_poses_draws_a_spread_with_a_note(table: MdhTable, monke
     # the points drawn are those of the poses drawn (an independent lookup by pose id)
     rows = [data.pose_ids.index(pid) for pid in scene.pose_ids]
     np.testing.assert_allclose(scene.measured, data.points[rows, 0])
+
+
+@pytest.mark.parametrize(
+    ("argv", "flag", "what"),
+    [
+        (("plan-poses", "--n", 30, "--pool", 10**12, "-o", "{out}"), "--pool", "candidate poses"),
+        (("plan-poses", "--n", 30, "--working-poses", 10**12, "-o", "{out}"), "--working-poses", "workspace poses"),
+        (("simulate", "--poses", 10**11, "-o", "{out}"), "--poses", "poses"),
+        (("simulate", "--poses", count_limit(BYTES_PER_POSE) // 2 + 1, "--split", "-o", "{out}"), "--poses", "poses"),
+        (("sensitivity", "--poses", 10**11), "--poses", "poses"),
+    ],
+)
+def test_a_count_beyond_memory_is_refused_at_once(argv, flag: str, what: str, tmp_path) -> None:
+    out = tmp_path / "out.csv"
+    start = time.process_time()
+    code, _, err = run(*(str(a).format(out=out) for a in argv), "-q")
+    assert time.process_time() - start < 5.0  # refused before anything is allocated (it ran for minutes)
+    line = one_error_line(err.replace(f"mdhcal {argv[0]}: error: ", "mdhcal: error: "), f"argument {flag}: ", what)
+    assert code == 2 and "more than this machine's memory allows" in line and not out.exists()
+    assert f"{count_limit(BYTES_PER_POSE if argv[0] == 'simulate' else BYTES_PER_CANDIDATE):,} at most" in line
+
+
+def test_the_library_bounds_the_counts_too(table: MdhTable) -> None:
+    from mdhcal import plan_poses, simulate
+
+    limit = count_limit(BYTES_PER_CANDIDATE)
+    assert limit == int(physical_memory() * 0.5) // BYTES_PER_CANDIDATE
+    with pytest.raises(OptionsError, match=rf"option 'pool_size': {limit + 1:,} candidate poses .*{limit:,} at most"):
+        plan_poses(table, 30, pool_size=limit + 1)
+    with pytest.raises(OptionsError, match="option 'n_poses': 100,000,000,000 poses is more than"):
+        simulate(table, 10**11)
+    with pytest.raises(OptionsError, match=r"option 'n_poses': expected a whole number of poses >= 1, got 2\.5"):
+        check_count("n_poses", 2.5, BYTES_PER_POSE, "poses")

@@ -27,6 +27,7 @@ class OptionError(MdhcalError):
 
 # The flag of each library option (an option without one here is ``--`` its name with dashes).
 FLAGS = {"payload_com": "--payload-com-mm", "target_offsets": "--target-offset-mm", "folds": "--folds"}
+FLAGS |= {"n_poses": "--poses", "pool_size": "--pool", "n_working": "--working-poses"}  # the counts
 
 
 def flag(option: str) -> str:

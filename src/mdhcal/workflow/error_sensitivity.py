@@ -22,6 +22,7 @@ from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..simulation import sample_poses
 from ..units import MM
+from ._counts import BYTES_PER_CANDIDATE, check_count
 from ._inputs import as_calibration, as_table, with_overrides
 
 Array = npt.NDArray[np.float64]
@@ -71,6 +72,8 @@ def sensitivity(
         MdhcalError: when the poses cannot be sampled.
     """
     options = with_overrides(SensitivityOptions, options, overrides)
+    if q is None:
+        check_count("n_poses", options.n_poses, BYTES_PER_CANDIDATE, "poses")
     calibration = _calibration_or_none(model)
     if calibration is not None:
         table, robot = calibration.nominal_table, calibration.corrected_robot()

@@ -28,6 +28,7 @@ from ..measurements.targets import targets_csv
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..units import DEG_PER_RAD, MM_PER_M
+from ._counts import BYTES_PER_CANDIDATE, check_count
 from ._inputs import as_table, pose_count, with_overrides
 from .error_sensitivity import DEFAULT_TARGET_OFFSET, sample_workspace
 
@@ -178,6 +179,9 @@ def _resolved(options: PlanOptions, n_poses: int) -> PlanOptions:
     """The options with ``criterion`` and ``frame`` chosen, checked."""
     from dataclasses import replace
 
+    check_count("pool_size", options.pool_size, BYTES_PER_CANDIDATE, "candidate poses")
+    if options.working is None:
+        check_count("n_working", options.n_working, BYTES_PER_CANDIDATE, "workspace poses")
     if n_poses > options.pool_size:
         raise InputError(f"cannot choose {n_poses} poses from a pool of {options.pool_size}", field="n_poses")
     criterion = options.criterion or ("rmse" if options.working is not None else "d")
