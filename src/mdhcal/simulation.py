@@ -24,6 +24,7 @@ from ._yaml import is_finite_number, line_of, read_yaml
 from .analysis.sampling import pose_constraints, sample_poses
 from .calibration.files import CALIBRATION_FORMAT
 from .exceptions import InputError
+from .identification import reach
 from .identification.parameters import KINEMATIC, PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
 from .measurements import MeasurementSet
 from .model.mdh import MdhTable
@@ -375,13 +376,21 @@ def load_errors(path: str | Path, table: MdhTable) -> dict[str, float]:
         lines = data
     if not isinstance(data, dict) or not data:
         raise InputError("expected a mapping of MD-H error names to values in mm / deg", path=path, line=1)
-    known = set(ParameterSet.kinematic(table).names)
+    parameters = {p.name: p for p in ParameterSet.kinematic(table)}
+    size_mm = reach(table, np.zeros((1, 3))) / MM
     out = {}
     for name, value in data.items():
         where = {"path": path, "line": line_of(lines, str(name)), "field": str(name)}
-        if name not in known:
-            raise InputError(f"unknown MD-H error (known: {', '.join(sorted(known))})", **where)
+        if name not in parameters:
+            raise InputError(f"unknown MD-H error (known: {', '.join(sorted(parameters))})", **where)
         if not is_finite_number(value):
             raise InputError(f"expected a finite number (mm or deg), got {brief(value)}", **where)
+        angle = parameters[str(name)].unit == "rad"
+        bound, unit = (180.0, "deg") if angle else (size_mm, "mm")
+        if abs(float(value)) > bound:  # an error larger than the arm (or a turn) is another robot, not an error
+            what = "half a turn" if angle else "the arm's reach"
+            raise InputError(
+                f"{float(value):g} {unit} is not a plausible error: within +-{bound:.4g} {unit} ({what})", **where
+            )
         out[str(name)] = float(value)
     return out

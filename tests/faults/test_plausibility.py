@@ -1,16 +1,21 @@
 """Class M: values no arm can have are refused where they are read: a model file's mass of 1e30 kg or a negative
-inertia (a NaN mass in a URDF: tests/faults/test_urdf_values.py)."""
+inertia (a NaN mass in a URDF: tests/faults/test_urdf_values.py), an errors file's dd2 of 1e9 mm, -300 deg C,
+two target_offset_mm comments that contradict each other, a continuous joint at 3.6e14 deg, a payload outside
+the identified range, a payload centre of mass far outside the arm."""
 
 from __future__ import annotations
 
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from mdhcal.exceptions import InputError
 from mdhcal.model.mdh_yaml import load_mdh_yaml
 from mdhcal.resources import default_model_path
+
+from ..helpers import one_error_line, run
 
 
 def _edited(tmp_path: Path, old: str, new: str) -> Path:
@@ -45,3 +50,70 @@ def test_an_impossible_mass_or_inertia_is_refused_with_its_line(tmp_path, old, n
 def test_the_shipped_model_passes() -> None:
     table = load_mdh_yaml(default_model_path())
     assert all(link.inertia is not None and 0 < link.inertia.mass < 1e3 for link in table.links)
+
+
+# --- values that are legal numbers but no cell can have: the errors file, temperatures, offset comments ---
+
+
+def test_an_errors_file_error_larger_than_the_arm_is_refused(tmp_path) -> None:
+    from mdhcal import load_default_table
+    from mdhcal.simulation import load_errors
+
+    table = load_default_table()
+    path = tmp_path / "errors.yaml"
+    path.write_text("dd1: 0.5\ndd2: 1.0e9\n", encoding="utf-8")
+    reach_mm = sum(abs(link.a) + abs(link.d) for link in table.links) * 1e3  # independent: no base, tool or stroke
+    reach_mm += (np.linalg.norm(np.array(table.base)[:3, 3]) + np.linalg.norm(np.array(table.tool)[:3, 3])) * 1e3
+    with pytest.raises(InputError, match=rf"1e\+09 mm is not a plausible error: within \+-{reach_mm:.4g} mm") as caught:
+        load_errors(path, table)
+    assert (caught.value.path, caught.value.line, caught.value.field) == (path, 2, "dd2")
+    path.write_text("dtheta6: -180.5\n", encoding="utf-8")
+    with pytest.raises(InputError, match=r"-180.5 deg is not a plausible error: within \+-180 deg \(half a turn\)"):
+        load_errors(path, table)
+    path.write_text(
+        "dtheta6: 180\ndd6: 10\n", encoding="utf-8"
+    )  # a joint zero off by half a turn: a gross error to simulate
+    assert load_errors(path, table) == {"dtheta6": 180.0, "dd6": 10.0}
+
+
+@pytest.mark.parametrize(
+    ("value", "ok"), [(-300.0, False), (-273.16, False), (293.15, False), (-60.0, True), (150.0, True), (22.5, True)]
+)
+def test_a_temperature_outside_the_cell_band_is_refused_with_its_line(
+    data: Path, tmp_path, value: float, ok: bool
+) -> None:
+    from mdhcal import load_default_table, load_measurements
+
+    lines = data.read_text(encoding="utf-8").splitlines()
+    header = next(i for i, line in enumerate(lines) if line.startswith("pose,"))
+    lines[header] += ",temperature_c"
+    for i in range(header + 1, len(lines)):
+        lines[i] += f",{value if i == header + 3 else 20.0}"
+    path = tmp_path / "warm.csv"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    if ok:
+        assert load_measurements(path, load_default_table()).temperature_c[2] == value
+        return
+    with pytest.raises(
+        InputError, match=rf"{value:g} deg C is not a plausible cell temperature \(within -60 to 150 deg C\)"
+    ) as caught:
+        load_measurements(path, load_default_table())
+    assert (caught.value.line, caught.value.field) == (header + 4, "temperature_c")
+
+
+def test_two_contradicting_target_offset_comments_are_refused_as_two_frames_are(data: Path, tmp_path) -> None:
+    from mdhcal.measurements import read_target_offsets_comment
+
+    text = data.read_text(encoding="utf-8")
+    first = next(line for line in text.splitlines() if line.startswith("# target_offset_mm:"))
+    same, other = tmp_path / "same.csv", tmp_path / "other.csv"
+    same.write_text(first + "\n" + text, encoding="utf-8")
+    offsets, line = read_target_offsets_comment(same)
+    assert line == 1 and offsets.shape == (1, 3)  # the same offsets twice: no contradiction
+    other.write_text("# target_offset_mm: 60, 40, 110\n" + text, encoding="utf-8")
+    second = 1 + next(i for i, line in enumerate(text.splitlines(), 1) if line.startswith("# target_offset_mm:"))
+    code, _, err = run("identify", "--data", other, "--out", tmp_path / "cal", "--no-report", "-q")
+    assert code == 1
+    one_error_line(
+        err, f"other.csv, line {second}, field 'target_offset_mm'", "contradicts the target_offset_mm of line 1"
+    )

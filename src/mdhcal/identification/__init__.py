@@ -49,7 +49,7 @@ from .result import (
 from .robust import outlier_level_text
 from .selection import Selection, forward_selection
 from .solvers import StopReason, refine_start, solve
-from .trust import BAD_ROW, FRAME, Finding, check_points
+from .trust import BAD_ROW, FRAME, Finding, check_points, reach
 
 __all__ = [
     "ErrorStats",
@@ -68,6 +68,7 @@ __all__ = [
     "apply_errors",
     "build_identification_problem",
     "check_points",
+    "reach",
     "compute_metrics",
     "forward_selection",
     "identification_jacobian",

@@ -9,6 +9,9 @@ from ..units import SI_FACTORS
 FRAMES = ("base", "tracker")
 SET_NAMES = ("identification", "validation")
 OPTIONAL_COLUMNS = ("pose", "set", "payload_kg", "temperature_c", "sigma_mm")
+# [deg C] the temperatures a robot cell can have: below -273.15 is impossible, and a reading outside
+# -60..150 (arctic store to foundry; controllers run at 0..55) is a unit (kelvin, deg F) or a bad sensor
+TEMPERATURE_BAND_C = (-60.0, 150.0)
 
 _MAX_DISTANCE = 1e4  # [m] farthest a measured coordinate may be (a tracker reads within about 100 m); a file
 # in mm read as metres stays below it, so that the identification can say "units" rather than name one row

@@ -23,34 +23,53 @@ _OFFSET_RE = re.compile(r"#\s*target_offsets?_mm\s*:(.*)$", re.IGNORECASE)
 _OUTLIERS_RE = re.compile(r"#\s*outliers\s*:(.*)$", re.IGNORECASE)
 
 
-def _comment(path: Path, pattern: re.Pattern[str], text: str | None = None) -> tuple[int, str] | None:
-    """Line number and value of the first comment that matches ``pattern`` (in ``text`` when given)."""
+def _comments(path: Path, pattern: re.Pattern[str], text: str | None = None) -> list[tuple[int, str]]:
+    """Line number and value of every comment that matches ``pattern`` (in ``text`` when given)."""
     if text is None:
         text = Path(path).read_text(encoding="utf-8-sig")
+    found = []
     for number, line in enumerate(text.split("\n"), start=1):  # numbered as the reader numbers them
         match = pattern.match(line.strip())
         if match:
-            return number, match.group(1)
-    return None
+            found.append((number, match.group(1)))
+    return found
+
+
+def _comment(path: Path, pattern: re.Pattern[str], text: str | None = None) -> tuple[int, str] | None:
+    """Line number and value of the first comment that matches ``pattern`` (in ``text`` when given)."""
+    found = _comments(path, pattern, text)
+    return found[0] if found else None
 
 
 def read_target_offsets_comment(path: str | Path, text: str | None = None) -> tuple[Array, int] | None:
     """The ``# target_offset_mm: X, Y, Z[; X, Y, Z]`` comment of a data file: offsets [m], shape (S, 3), and its line.
+
+    The comment may be repeated with the same offsets; two that differ contradict each other (as
+    two ``# frame:`` comments do) and are refused.
 
     Args:
         path: The file (named in errors).
         text: The file's text, when it is not to be read from ``path`` (standard input).
 
     Returns:
-        (offsets, line), or None without the comment.
+        (offsets, line of the first), or None without the comment.
 
     Raises:
-        InputError: naming the file, line and field of a bad comment.
+        InputError: naming the file, line and field of a bad or contradicting comment.
     """
-    found = _comment(Path(path), _OFFSET_RE, text)
-    if found is None:
-        return None
-    number, value = found
+    first = None
+    for number, value in _comments(Path(path), _OFFSET_RE, text):
+        offsets = _offsets(path, number, value)
+        if first is None:
+            first = offsets, number
+        elif not np.array_equal(offsets, first[0]):
+            reason = f"{value.strip()!r} mm contradicts the target_offset_mm of line {first[1]}"
+            raise InputError(reason, path=path, line=number, field="target_offset_mm")
+    return None if first is None else (first[0] * MM, first[1])
+
+
+def _offsets(path: str | Path, number: int, value: str) -> Array:
+    """The offsets of one comment [mm], shape (S, 3)."""
     try:
         offsets = np.array([[float(v) for v in part.split(",")] for part in value.split(";")], dtype=float)
     except ValueError:
@@ -58,7 +77,7 @@ def read_target_offsets_comment(path: str | Path, text: str | None = None) -> tu
     if offsets.ndim != 2 or offsets.shape[1:] != (3,) or not np.all(np.isfinite(offsets)):
         reason = "expected X, Y, Z in mm (';' between spheres)"
         raise InputError(reason, path=path, line=number, field="target_offset_mm")
-    return offsets * MM, number
+    return offsets
 
 
 def read_outliers_comment(path: str | Path, text: str | None = None) -> tuple[str, ...]:

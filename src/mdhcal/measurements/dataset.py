@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from ._units import FRAMES, SET_NAMES
+from ._units import FRAMES, SET_NAMES, TEMPERATURE_BAND_C
 
 Array = npt.NDArray[np.float64]
 
@@ -108,8 +108,9 @@ class MeasurementSet:
         self._set("payload_kg", payload)
         if self.temperature_c is not None:
             temperature = _read_only(self.temperature_c, (m,), "temperature_c")
-            if not np.all(np.isfinite(temperature)):
-                raise ValueError("temperature_c must be finite")
+            low, high = TEMPERATURE_BAND_C
+            if not np.all((temperature >= low) & (temperature <= high)):  # NaN fails too
+                raise ValueError(f"temperature_c must be finite and within {low:g} to {high:g} deg C")
             self._set("temperature_c", temperature)
         if self.sigma is not None:
             per_sphere = np.ndim(self.sigma) == 2

@@ -29,6 +29,7 @@ from ._units import (
     _MIN_SIGMA,
     FRAMES,
     SET_NAMES,
+    TEMPERATURE_BAND_C,
 )
 from .comments import read_outliers_comment, read_target_offsets_comment
 from .dataset import MeasurementSet, pose_id_problem
@@ -261,7 +262,20 @@ def _optional(cells: CsvFile, problems: Problems, layout: _Layout, name: str) ->
     values, _ = cells.numbers(k, problems)
     if name == "payload_kg":
         check_payload(values, k, problems)
+    if name == "temperature_c":
+        check_temperature(values, k, problems)
     return values
+
+
+def check_temperature(values: Array, column: int, problems: Problems) -> None:
+    """A temperature outside :data:`TEMPERATURE_BAND_C` (below absolute zero, kelvin, deg F)."""
+    low, high = TEMPERATURE_BAND_C
+    problems.add(
+        (values < low) | (values > high),
+        column,
+        lambda row: f"{values[row]:g} deg C is not a plausible cell temperature (within {low:g} to {high:g} deg C)",
+        "temperature_c",
+    )
 
 
 def check_payload(values: Array, column: int, problems: Problems) -> None:
