@@ -117,3 +117,35 @@ def test_two_contradicting_target_offset_comments_are_refused_as_two_frames_are(
     one_error_line(
         err, f"other.csv, line {second}, field 'target_offset_mm'", "contradicts the target_offset_mm of line 1"
     )
+
+
+def test_a_continuous_joint_beyond_any_turn_count_is_refused(data: Path, tmp_path) -> None:
+    from mdhcal.measurements import load_measurements, load_poses, load_targets
+
+    table = load_mdh_yaml(_edited(tmp_path, "  q_min_deg: -185.0\n  q_max_deg: 185.0\n", "  continuous: true\n"))
+    assert table.links[0].q_max == np.inf  # joint_1 without limits
+    targets = tmp_path / "targets.csv"
+    targets.write_text("pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\nA,720,0,0,0,30,0\nB,3.6e14,0,0,0,30,0\n")
+    with pytest.raises(
+        InputError, match=r"3\.6e\+14 deg is beyond any turn count of joint_1 \(within \+-360000 deg"
+    ) as caught:
+        load_targets(targets, table, check_limits=False)  # as compensate reads them: limits judged per row
+    assert (caught.value.line, caught.value.field) == (3, "q1_deg")
+    targets.write_text(targets.read_text().replace("3.6e14", "-359999"))
+    assert load_targets(targets, table, check_limits=False).q[1, 0] == pytest.approx(np.deg2rad(-359999))
+    poses = tmp_path / "poses.csv"
+    poses.write_text(
+        "pose,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,q1_rad,q2_rad,q3_rad,q4_rad,q5_rad,q6_rad\nA,2000,0,1500,0,90,0,1e13,0,0,0,0.5,0\n"
+    )
+    with pytest.raises(InputError, match=r"1e\+13 rad is beyond any turn count of joint_1") as caught:
+        load_poses(poses, table)
+    lines = data.read_text(encoding="utf-8").splitlines()
+    header = next(i for i, line in enumerate(lines) if line.startswith("pose,"))
+    cells = lines[header + 1].split(",")
+    cells[lines[header].split(",").index("q1_deg")] = "-3.6e14"
+    lines[header + 1] = ",".join(cells)
+    measured = tmp_path / "measured.csv"
+    measured.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    with pytest.raises(InputError, match="-3.6e\\+14 deg is beyond any turn count") as caught:
+        load_measurements(measured, table)
+    assert caught.value.line == header + 2

@@ -14,6 +14,9 @@ from ._cells import CsvFile, Problems
 Array = npt.NDArray[np.float64]
 
 LIMIT_TOL = 1e-9  # [rad or m] slack on joint limits, for values written at the limit
+# Turns a revolute joint (continuous ones included) may be at, either way: beyond any cable or
+# multi-turn counter; a double still resolves 1e-12 rad there (at 3.6e14 deg, 0.06 rad).
+MAX_TURNS = 1000
 
 
 def read_joints(
@@ -39,6 +42,7 @@ def read_joints(
     for j, (k, unit) in enumerate(zip(columns, units, strict=True)):
         raw[:, j] = cells.numbers(k, problems)[0] * SI_FACTORS[unit]
     model = np.asarray(table.to_model_joints(raw), dtype=float).reshape(raw.shape)  # the model file's controller map
+    check_turns(model, table, problems, columns, units)
     if check_limits:
         check_joint_limits(model, table, problems, columns, [cells.header[k] for k in columns], units)
     return model
@@ -65,3 +69,19 @@ def _limit_reason(values: Array, side: str, limit: float, unit: str, joint: str)
     """The message for row ``row`` of ``values`` [SI] past ``limit`` [SI], in ``unit``."""
     factor = SI_FACTORS[unit]
     return lambda row: f"{values[row] / factor:g} {unit} is {side} limit {limit / factor:g} {unit} of {joint}"
+
+
+def check_turns(q: Array, table: MdhTable, problems: Problems, columns: Sequence[int], units: Sequence[str]) -> None:
+    """Add each revolute joint value [rad] of ``q`` (M, n) beyond :data:`MAX_TURNS` turns (a limit or not)."""
+    for j, (link, k, unit) in enumerate(zip(table.links, columns, units, strict=True)):
+        if not link.is_prismatic:  # NaN is the cell reader's problem, not this one
+            problems.add(np.abs(q[:, j]) > MAX_TURNS * 2.0 * np.pi, k, _turns_reason(q[:, j], unit, link.joint_name))
+
+
+def _turns_reason(values: Array, unit: str, joint: str) -> Callable[[int], str]:
+    """The message for row ``row`` of ``values`` [rad] beyond the turns, in ``unit``."""
+    factor, bound = SI_FACTORS[unit], MAX_TURNS * 2.0 * np.pi
+    return lambda row: (
+        f"{values[row] / factor:g} {unit} is beyond any turn count of {joint} "
+        f"(within +-{bound / factor:g} {unit}, {MAX_TURNS} turns)"
+    )

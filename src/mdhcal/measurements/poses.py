@@ -35,6 +35,7 @@ from ..model.mdh import MdhTable
 from ..model.rotations import rpy_to_matrix
 from ..units import DEG, MM
 from ._cells import CsvFile, Problems, read_csv_file
+from ._joints import check_turns
 from ._layout import joint_column
 from ._units import _UNITS
 from .reader import check_payload, pose_id_column
@@ -192,6 +193,7 @@ def _guesses(cells: CsvFile, problems: Problems, table: MdhTable, joints: list[t
     out = np.full(raw.shape, np.nan)
     if every.any():
         out[every] = np.asarray(table.to_model_joints(raw[every]), dtype=float)
+    check_turns(np.where(np.isnan(out), 0.0, out), table, problems, columns, [u for _, u in joints])
     return out
 
 
