@@ -149,3 +149,37 @@ def test_a_continuous_joint_beyond_any_turn_count_is_refused(data: Path, tmp_pat
     with pytest.raises(InputError, match="-3.6e\\+14 deg is beyond any turn count") as caught:
         load_measurements(measured, table)
     assert caught.value.line == header + 2
+
+
+def test_a_payload_centre_of_mass_far_outside_the_arm_is_refused(data: Path, tmp_path) -> None:
+    from mdhcal import load_default_table, simulate
+    from mdhcal.exceptions import OptionsError
+
+    table = load_default_table()
+    reach_mm = 1e3 * (
+        sum(abs(link.a) + abs(link.d) for link in table.links)
+        + np.linalg.norm(np.array(table.base)[:3, 3])
+        + np.linalg.norm(np.array(table.tool)[:3, 3])
+    )
+    code, _, err = run(
+        "identify",
+        "--data",
+        data,
+        "--out",
+        tmp_path / "c",
+        "--no-report",
+        "-q",
+        "--compliance",
+        "2,3",
+        "--payload-com-mm",
+        "0,0,250000",
+    )
+    assert code == 2 and not (tmp_path / "c").exists()
+    line = err.strip()
+    assert line == (
+        "mdhcal identify: error: argument --payload-com-mm: (0, 0, 250000) mm is not a plausible payload centre "
+        f"of mass: within {reach_mm:.0f} mm of the flange (the arm's reach)"
+    )
+    with pytest.raises(OptionsError, match=r"option 'payload_com': \(9000, 0, 0\) mm is not a plausible"):
+        simulate(table, 5, compliance={2: 1e-7}, payload_com=(9.0, 0.0, 0.0))
+    assert len(simulate(table, 5, compliance={2: 1e-7}, payload_com=(0.0, 0.0, 0.25)).data) == 5

@@ -9,11 +9,15 @@ from numbers import Integral
 from pathlib import Path
 from typing import Any, TypeVar
 
+import numpy as np
+
 from ..calibration import Calibration
 from ..exceptions import InputError, OptionsError
+from ..identification import reach
 from ..measurements import MeasurementSet, Targets
 from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
+from ..units import MM_PER_M
 
 Options = TypeVar("Options", bound=Any)
 
@@ -106,6 +110,28 @@ def pose_count(n_poses: object) -> int:
     if isinstance(n_poses, bool) or not isinstance(n_poses, Integral) or n_poses < 1:
         raise OptionsError("n_poses", f"expected a whole number of poses >= 1, got {n_poses!r}")
     return int(n_poses)
+
+
+def check_payload_com(payload_com: object, table: MdhTable) -> None:
+    """Refuse a payload centre of mass [m] (flange frame) farther from the flange than the arm's reach.
+
+    A payload hangs on the flange: its centre of mass a few metres away means mm read as m, or a typo.
+
+    Raises:
+        OptionsError: naming ``payload_com``, the value and the bound (in mm).
+    """
+    if payload_com is None:
+        return
+    com = np.asarray(payload_com, dtype=float).reshape(-1)
+    size = reach(table, np.zeros((1, 3)))
+    distance = float(np.linalg.norm(com)) if com.shape == (3,) and np.all(np.isfinite(com)) else np.inf
+    if not distance <= size:
+        given = ", ".join(f"{v * MM_PER_M:g}" for v in com)
+        raise OptionsError(
+            "payload_com",
+            f"({given}) mm is not a plausible payload centre of mass: within {size * MM_PER_M:.0f} mm of the "
+            "flange (the arm's reach)",
+        )
 
 
 def _kind(value: object) -> str:

@@ -31,7 +31,7 @@ from ..identification.result import IdentificationResult, identify
 from ..measurements import MeasurementSet
 from ..model.loading import RobotModel
 from ..model.robot import MdhRobot
-from ._inputs import as_measurements, as_robot, joint_numbers, with_overrides
+from ._inputs import as_measurements, as_robot, check_payload_com, joint_numbers, with_overrides
 from .run import CalibrationRun
 from .selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
 from .trust import refuse_impossible_points, refuse_untrusted
@@ -133,6 +133,7 @@ def calibrate(
     """
     robot, data = as_robot(robot), as_measurements(data)
     options = with_overrides(CalibrationOptions, options, overrides)
+    check_payload_com(options.payload_com, robot.table)
     if options.frame is not None and options.frame != data.frame:
         data = replace(data, frame=options.frame)
     offsets, source = _target_offsets(options, data)

@@ -34,7 +34,7 @@ from ..simulation import corrupt, hide_cells, in_tracker_frame, sample_poses, si
 from ..simulation import tracker_transform as _tracker_transform
 from ..units import DEG_PER_RAD, MM, MM_PER_M
 from ._counts import BYTES_PER_POSE, check_count
-from ._inputs import as_table, pose_count, with_overrides
+from ._inputs import as_table, check_payload_com, pose_count, with_overrides
 from ._simulated_file import SIMULATED_MARK as SIMULATED_MARK  # re-exported: the file's mark
 from ._simulated_file import format_offsets_mm as format_offsets_mm
 from ._simulated_file import is_simulated, simulated_csv
@@ -184,6 +184,7 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     o = with_overrides(SimulateOptions, options, overrides)
     table, n_poses = as_table(robot), pose_count(n_poses)
     check_count("n_poses", n_poses * (1 + o.split), BYTES_PER_POSE, "poses")
+    check_payload_com(o.payload_com, table)
     source = robot.source if isinstance(robot, RobotModel) else table.name
     offsets = np.asarray(o.target_offsets, dtype=float).reshape(-1, 3)
     _check_effects(o, n_poses, len(offsets))
