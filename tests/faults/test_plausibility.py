@@ -183,3 +183,31 @@ def test_a_payload_centre_of_mass_far_outside_the_arm_is_refused(data: Path, tmp
     with pytest.raises(OptionsError, match=r"option 'payload_com': \(9000, 0, 0\) mm is not a plausible"):
         simulate(table, 5, compliance={2: 1e-7}, payload_com=(9.0, 0.0, 0.0))
     assert len(simulate(table, 5, compliance={2: 1e-7}, payload_com=(0.0, 0.0, 0.25)).data) == 5
+
+
+def test_compensate_marks_a_payload_beyond_the_identified_range(tmp_path) -> None:
+    from mdhcal.calibration.files import load_calibration
+
+    data, out = tmp_path / "loaded.csv", tmp_path / "cal"
+    code, _, err = run(
+        "simulate", "--poses", 40, "--seed", 2, "--payloads", "0,105,210", "--compliance", "-o", data, "-q"
+    )
+    assert code == 0, err
+    code, _, err = run("identify", "--data", data, "--out", out, "--compliance", "2,3", "--no-report", "-q")
+    assert code == 0, err
+    assert "payload_range_kg:" in (out / "calibration.yaml").read_text(encoding="utf-8")
+    assert load_calibration(out / "calibration.yaml").payload_range == (0.0, 210.0)
+    targets = tmp_path / "program.csv"
+    targets.write_text(
+        "pose,payload_kg,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\n"
+        "light,0,10,-30,40,5,40,0\nfull,210,10,-30,40,5,40,0\nnear,230,10,-30,40,5,40,0\nheavy,2000,10,-30,40,5,40,0\n",
+        encoding="utf-8",
+    )
+    commands = tmp_path / "commands.csv"
+    code, _, err = run("compensate", "--calibration", out / "calibration.yaml", "--targets", targets, "-o", commands)
+    assert code == 0, err
+    assert "1 of 4 rows are not ok (heavy)" in err
+    rows = {line.split(",")[0]: line for line in commands.read_text(encoding="utf-8").splitlines()[1:]}
+    assert rows["near"].endswith(",ok") and rows["full"].endswith(",ok")  # within 10 % of the largest: trusted
+    assert rows["heavy"].endswith(",payload 2000 kg outside the identified 0 to 210 kg")
+    assert rows["heavy"].split(",")[2] == ""  # no command to send

@@ -68,6 +68,8 @@ class Calibration:
         validation: Accuracy on held-out poses, or None.
         urdf_model: For a calibration whose model moves the joints: the rigid geometry its URDF
             carries (:mod:`mdhcal.calibration.rigid_equivalent`), or None (the URDF is the model).
+        payload_range: The least and largest payload of the identification rows [kg], recorded when
+            the model moves the joints (compliance, gravity); None when not recorded.
     """
 
     nominal_table: MdhTable
@@ -85,6 +87,7 @@ class Calibration:
     identification: IdentificationRecord | None = None
     validation: ValidationRecord | None = None
     urdf_model: RigidEquivalent | None = None
+    payload_range: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         n = len(self.parameters)
@@ -273,6 +276,7 @@ class Calibration:
         data_path: str | Path | None = None,
         data_sha256: str | None = None,
         payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
+        payload_range_kg: tuple[float, float] | None = None,
         target_offsets_source: str | None = None,
         parent: ParentRecord | None = None,
         update: UpdateRecord | None = None,
@@ -288,6 +292,8 @@ class Calibration:
             data_sha256: That SHA-256 (hex) when the file cannot be read at ``data_path``
                 (data from standard input, a file not yet in its place); default: read it.
             payload_com: Payload centre of mass in the flange frame the compliances assume [m], shape (3,).
+            payload_range_kg: Least and largest payload of the identification rows [kg] (kept when the
+                model moves the joints).
             target_offsets_source: Where the start target offsets came from.
             parent, update: For an online update: the previous calibration and the drift.
             validation: Accuracy on held-out poses.
@@ -321,6 +327,7 @@ class Calibration:
             provenance=provenance,
             identification=IdentificationRecord.of(result, tuple(warnings), cross_validation),
             validation=validation,
+            payload_range=payload_range_kg,
         )
         # Hold exactly the numbers the file will hold, so that the model made
         # now and the one read back from the file are the same to the bit.

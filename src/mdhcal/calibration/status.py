@@ -26,6 +26,7 @@ __all__ = [
     "JointLimitExceeded",
     "LargeCorrection",
     "NotConverged",
+    "PayloadOutsideRange",
     "Reason",
     "RowStatus",
     "StatusCode",
@@ -46,9 +47,29 @@ class StatusCode(str, Enum):
     BRANCH_CHANGE = "branch_change"  # Cartesian targets: the wrist flips
     CORRECTION_JUMP = "correction_jump"  # paths: the correction jumps against its neighbours
     WRIST_SINGULARITY = "wrist_singularity"  # paths and Cartesian targets: too near a wrist singularity
+    PAYLOAD_OUTSIDE_RANGE = "payload_outside_range"  # a payload beyond those the deflection was identified at
 
     def __str__(self) -> str:
         return self.value
+
+
+@dataclass(frozen=True)
+class PayloadOutsideRange:
+    """A row's payload beyond the payloads the calibration's joint deflection was identified at.
+
+    Attributes:
+        payload_kg: The row's payload [kg].
+        low_kg, high_kg: The identified range [kg].
+    """
+
+    code: ClassVar[StatusCode] = StatusCode.PAYLOAD_OUTSIDE_RANGE
+    payload_kg: float
+    low_kg: float
+    high_kg: float
+
+    def format(self, joint_types: Sequence[str] = ()) -> str:
+        """``payload 2000 kg outside the identified 0 to 210 kg``."""
+        return f"payload {self.payload_kg:g} kg outside the identified {self.low_kg:g} to {self.high_kg:g} kg"
 
 
 @dataclass(frozen=True)
@@ -144,7 +165,7 @@ class LargeCorrection:
         return f"{self.limit / factor:.3f} {unit}"
 
 
-Reason = TargetOutsideLimits | NotConverged | JointLimitExceeded | LargeCorrection
+Reason = TargetOutsideLimits | NotConverged | JointLimitExceeded | LargeCorrection | PayloadOutsideRange
 """One reason a row must not be sent."""
 
 

@@ -107,6 +107,7 @@ def update_calibration(
         result,
         data_path=data_path,
         payload_com=calibration.payload_com,
+        payload_range_kg=calibration.payload_range,
         parent=_parent_record(calibration, parent_path),
         update=record,
     )

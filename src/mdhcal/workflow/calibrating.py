@@ -191,9 +191,17 @@ def _records(
         "data_path": data.source,
         "data_sha256": data.text_sha256,
         "payload_com": options.payload_com,
+        "payload_range_kg": _payload_range(data),
         "target_offsets_source": source,
         "cross_validation": None if choice is None else choice_record(choice, warning),
     }
+
+
+def _payload_range(data: MeasurementSet) -> tuple[float, float]:
+    """The least and largest payload of the identification rows [kg] (all rows when none is marked)."""
+    ident = np.asarray(data.sets) != "validation"
+    payload = np.asarray(data.payload_kg, dtype=float)[ident if ident.any() else slice(None)]
+    return float(payload.min()), float(payload.max())
 
 
 def _problem_options(options: CalibrationOptions, offsets: Array | None, frame: str) -> IdentificationOptions:

@@ -16,6 +16,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from ..calibration import Calibration
 from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.files import check_calibration_set, export_calibration, load_calibration
@@ -225,10 +227,19 @@ def _records(data: MeasurementSet, raw: Calibration, beyond: tuple[Finding, ...]
         "data_path": data.source,
         "data_sha256": data.text_sha256,
         "payload_com": raw.payload_com,
+        "payload_range_kg": _widened(raw.payload_range, data),
         "parent": raw.provenance.parent,
         "update": raw.provenance.update,
         "warnings": tuple(f"not trustworthy: {f.message}" for f in beyond),
     }
+
+
+def _widened(identified: tuple[float, float] | None, data: MeasurementSet) -> tuple[float, float] | None:
+    """The parent's identified payload range [kg] widened to the update rows' payloads (None: not recorded)."""
+    if identified is None:
+        return None
+    payload = np.asarray(data.payload_kg, dtype=float)[np.asarray(data.sets) != "validation"]
+    return min(identified[0], float(payload.min(initial=np.inf))), max(identified[1], float(payload.max(initial=0.0)))
 
 
 def _compared(

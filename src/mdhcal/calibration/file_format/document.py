@@ -100,6 +100,7 @@ _KNOWN_KEYS = (
     "parent",
     "update",
     "payload_com_mm",
+    "payload_range_kg",
     "gravity_columns",
     "validation",
     "nominal_table",
@@ -147,8 +148,11 @@ def to_file_dict(fields: Mapping[str, Any]) -> dict:
             out["model_selection"] = cross_validation_dict(identification.cross_validation)
     out.update(provenance_tail(provenance))
     com = np.asarray(fields["payload_com"], dtype=float)
-    if any(p.group in DEFLECTION_GROUPS and p.group != SCALE for p in parameters) or np.any(com != 0.0):
+    loaded = any(p.group in DEFLECTION_GROUPS and p.group != SCALE for p in parameters)
+    if loaded or np.any(com != 0.0):
         out["payload_com_mm"] = [float(v * MM_PER_M) for v in com]
+    if loaded and fields.get("payload_range") is not None:  # what compensate may extrapolate to
+        out["payload_range_kg"] = [float(v) for v in fields["payload_range"]]
     if len(parameters.group_indices(GRAVITY)):  # what each g<j>_<col> stands for (derived, not read back)
         robot = MdhRobot.from_table(fields["nominal_table"])
         out["gravity_columns"] = gravity_descriptions(robot, parameters)
@@ -209,6 +213,7 @@ def _read(data: object, path: Path | None) -> Fields:
     if data.get("payload_com_mm") is not None:
         com = within(get_rows(data, "payload_com_mm", one=True), _OFFSET_RANGE_MM, data, "payload_com_mm")
         fields["payload_com"] = com / MM_PER_M
+    fields["payload_range"] = _payload_range(data)
     _check_gravity_columns(data, fields["parameters"])
     fields["target_offsets_std"] = None
     if data.get("target_offsets_std_mm") is not None:
@@ -226,6 +231,20 @@ def _read(data: object, path: Path | None) -> Fields:
     if data.get(rigid.KEY) is not None:
         fields["urdf_model"] = rigid.read_urdf_only(data, fields["nominal_table"])
     return fields
+
+
+def _payload_range(data: dict) -> tuple[float, float] | None:
+    """The identified payloads' range [kg]: two numbers, 0 <= least <= largest <= 100 t; None without the key."""
+    if data.get("payload_range_kg") is None:
+        return None
+    low, high = within(get_rows(data, "payload_range_kg", one=True, size=2), 1e5, data, "payload_range_kg", low=0.0)
+    if low > high:
+        raise InputError(
+            f"least payload {low:g} kg above the largest {high:g} kg",
+            line=line_of(data, "payload_range_kg"),
+            field="payload_range_kg",
+        )
+    return float(low), float(high)
 
 
 def _check_gravity_columns(data: dict, parameters: ParameterSet) -> None:
