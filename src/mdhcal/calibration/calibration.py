@@ -304,14 +304,8 @@ class Calibration:
         registration = (
             None if transform is None else TrackerRegistration.of(transform, result.transform_tracker_to_base_std())
         )
-        provenance = Provenance(
-            created=_dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),
-            mdhcal_version=__version__,
-            data=_data_record(data_path, len(result.pose_ids), data_sha256),
-            target_offsets_source=target_offsets_source,
-            parent=parent,
-            update=update,
-        )
+        data = _data_record(data_path, len(result.pose_ids), data_sha256)
+        provenance = _provenance(data, target_offsets_source, parent, update)
         raw = cls(
             nominal_table=result.nominal_table,
             parameters=result.parameters,
@@ -337,6 +331,14 @@ class Calibration:
 def field_values(calibration: Calibration) -> dict[str, object]:
     """The calibration's fields by name (not copied)."""
     return {f.name: getattr(calibration, f.name) for f in fields(calibration)}
+
+
+def _provenance(
+    data: DataRecord, target_offsets_source: str | None, parent: ParentRecord | None, update: UpdateRecord | None
+) -> Provenance:
+    """A calibration's provenance, made now by this mdhcal."""
+    created = _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
+    return Provenance(created, __version__, data, target_offsets_source, parent, update)
 
 
 def _data_record(data_path: str | Path | None, n_poses: int, sha256: str | None = None) -> DataRecord:

@@ -117,10 +117,8 @@ def make_scene(
     if start_row is None:
         start_row = representative_row(evaluation) if evaluation is not None else int(rows[0])
     loaded, notes, bodies = _arms(calibration, source, work)
-    drawn = spread_sample(len(rows), scene_pose_cap(sum(len(visuals) for _, visuals in loaded)), rows == start_row)
-    if len(drawn) < len(rows):
-        notes += (sampled_note(len(drawn), len(rows)),)
-        rows, qs, ids = rows[drawn], qs[drawn], tuple(ids[k] for k in drawn)
+    rows, qs, ids, sampled = _drawn(rows, qs, ids, sum(len(visuals) for _, visuals in loaded), start_row)
+    notes += sampled
     start = int(np.flatnonzero(rows == start_row)[0]) if start_row in rows else 0
     (nominal, nominal_at), (corrected, corrected_at) = (
         (visuals, model.placements(qs).reshape(len(qs), len(visuals), 4, 4)) for model, visuals in loaded
@@ -142,15 +140,7 @@ def make_scene(
             f"the nominal and the corrected URDF have different visuals ({len(nominal)} and {len(corrected)}): "
             "both drawn true to scale; mdhcal view --urdf names the robot's own nominal URDF",
         )
-    points, point_pose = {}, np.zeros(0, dtype=np.int64)
-    if evaluation is not None:
-        kept = np.isin(evaluation.rows, rows)  # the points of the poses drawn
-        points = {
-            "measured": evaluation.measured[kept],
-            "predicted_before": evaluation.predicted_before[kept],
-            "predicted_after": evaluation.predicted_after[kept],
-        }
-        point_pose = np.searchsorted(rows, evaluation.rows[kept])
+    points, point_pose = _points(evaluation, rows)
     return Scene(
         title=calibration.nominal_table.name,
         nominal=SceneArm(nominal, nominal_at),
@@ -163,6 +153,29 @@ def make_scene(
         rigid=rigid,
         **points,
     )
+
+
+def _points(evaluation: Evaluation | None, rows: npt.NDArray[np.int64]) -> tuple[dict[str, Array], np.ndarray]:
+    """The points of the poses drawn (measured, predicted before and after, (K, 3) each) and their pose."""
+    if evaluation is None:
+        return {}, np.zeros(0, dtype=np.int64)
+    kept = np.isin(evaluation.rows, rows)
+    points = {
+        "measured": evaluation.measured[kept],
+        "predicted_before": evaluation.predicted_before[kept],
+        "predicted_after": evaluation.predicted_after[kept],
+    }
+    return points, np.searchsorted(rows, evaluation.rows[kept])
+
+
+def _drawn(
+    rows: npt.NDArray[np.int64], qs: Array, ids: tuple[str, ...], n_visuals: int, start_row: int
+) -> tuple[npt.NDArray[np.int64], Array, tuple[str, ...], tuple[str, ...]]:
+    """The rows, joints and ids of the poses drawn (a spread above the cap, the start row kept) and the note."""
+    drawn = spread_sample(len(rows), scene_pose_cap(n_visuals), rows == start_row)
+    if len(drawn) == len(rows):
+        return rows, qs, ids, ()
+    return rows[drawn], qs[drawn], tuple(ids[k] for k in drawn), (sampled_note(len(drawn), len(rows)),)
 
 
 def _arms(

@@ -30,6 +30,7 @@ from ..identification.problem import IdentificationProblem, build_identification
 from ..identification.result import IdentificationResult, identify
 from ..measurements import MeasurementSet
 from ..model.loading import RobotModel
+from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ._inputs import as_measurements, as_robot, check_payload_com, joint_numbers, with_overrides
 from .run import CalibrationRun
@@ -133,13 +134,12 @@ def calibrate(
     """
     robot, data = as_robot(robot), as_measurements(data)
     options = with_overrides(CalibrationOptions, options, overrides)
-    check_payload_com(options.payload_com, robot.table)
     if options.frame is not None and options.frame != data.frame:
         data = replace(data, frame=options.frame)
     offsets, source = _target_offsets(options, data)
     ident, validation = _split(data)
     nominal = MdhRobot.from_table(robot.table, (0.0, 0.0, 0.0) if offsets is None else offsets[0])
-    problem_options = _problem_options(options, offsets, ident.frame)
+    problem_options = _problem_options(options, offsets, ident.frame, robot.table)
     choice, warning, problem = _columns(nominal, ident, robot, problem_options, options, progress)
     notes = _payload_notes(problem, ident, options.payload_com is not None)
     refuse_impossible_points(problem, ident)
@@ -204,8 +204,11 @@ def _payload_range(data: MeasurementSet) -> tuple[float, float]:
     return float(payload.min()), float(payload.max())
 
 
-def _problem_options(options: CalibrationOptions, offsets: Array | None, frame: str) -> IdentificationOptions:
-    """The identification problem's options of a calibration's."""
+def _problem_options(
+    options: CalibrationOptions, offsets: Array | None, frame: str, table: MdhTable
+) -> IdentificationOptions:
+    """The identification problem's options of a calibration's (a payload centre of mass within the arm)."""
+    check_payload_com(options.payload_com, table)
     com = np.zeros(3) if options.payload_com is None else np.asarray(options.payload_com, dtype=float).reshape(3)
     return IdentificationOptions(
         target_offsets=offsets,
