@@ -211,3 +211,15 @@ def test_compensate_marks_a_payload_beyond_the_identified_range(tmp_path) -> Non
     assert rows["near"].endswith(",ok") and rows["full"].endswith(",ok")  # within 10 % of the largest: trusted
     assert rows["heavy"].endswith(",payload 2000 kg outside the identified 0 to 210 kg")
     assert rows["heavy"].split(",")[2] == ""  # no command to send
+
+
+def test_a_urdf_mass_of_1e30_is_refused_as_the_model_files_is(tmp_path) -> None:
+    from mdhcal.model.robot import Robot
+
+    text = (default_model_path().parent / "kr210_r2700.urdf").read_text(encoding="utf-8")
+    assert '<mass value="170.0"/>' in text
+    path = tmp_path / "heavy.urdf"
+    path.write_text(text.replace('<mass value="170.0"/>', '<mass value="1e30"/>', 1), encoding="utf-8")
+    with pytest.raises(InputError, match=r'mass value="1e30" is above 100000 kg') as caught:
+        Robot.from_urdf(path)
+    assert caught.value.line == _line(path, '<mass value="1e30"/>') and caught.value.field == "mass value"

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..exceptions import InputError
+from .mdh_yaml import MASS_LIMIT_KG
 
 if TYPE_CHECKING:
     from lxml import etree
@@ -83,6 +84,8 @@ def _check_inertial(inertial: etree._Element | None, where: str, source: str | P
     value = _numbers(mass, "value", 1, where, source)
     if value is not None and value[0] < 0:
         _refuse(mass, where, "mass value", "is negative", source)
+    if value is not None and value[0] > MASS_LIMIT_KG:
+        _refuse(mass, where, "mass value", f"is above {MASS_LIMIT_KG:g} kg (a link of the heaviest arm)", source)
     inertia = inertial.find("inertia")
     for k, attribute in enumerate(_INERTIA):
         moment = _numbers(inertia, attribute, 1, where, source)
