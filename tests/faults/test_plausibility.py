@@ -211,6 +211,19 @@ def test_compensate_marks_a_payload_beyond_the_identified_range(tmp_path) -> Non
     assert rows["near"].endswith(",ok") and rows["full"].endswith(",ok")  # within 10 % of the largest: trusted
     assert rows["heavy"].endswith(",payload 2000 kg outside the identified 0 to 210 kg")
     assert rows["heavy"].split(",")[2] == ""  # no command to send
+    # the Cartesian path marks it the same way (the flange pose of the light row, sent at both payloads)
+    pose = rows["light"].split(",")[8:14]
+    poses = tmp_path / "poses.csv"
+    poses.write_text(
+        "pose,payload_kg,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\n"
+        + "".join(f"{name},{kg},{','.join(pose)},10,-30,40,5,40,0\n" for name, kg in (("light", 0), ("heavy", 2000))),
+        encoding="utf-8",
+    )
+    sent = tmp_path / "sent.csv"
+    code, _, err = run("compensate", "--calibration", out / "calibration.yaml", "--poses", poses, "-o", sent)
+    assert code == 0, err
+    lines = sent.read_text(encoding="utf-8").splitlines()
+    assert lines[1].endswith(",ok") and lines[2].endswith(",payload 2000 kg outside the identified 0 to 210 kg")
 
 
 def test_a_urdf_mass_of_1e30_is_refused_as_the_model_files_is(tmp_path) -> None:

@@ -25,7 +25,7 @@ against its neighbours is refused too.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -49,7 +49,7 @@ from .compensation import (
     _statuses,
 )
 from .paths import DEFAULT_JUMP_FLOOR, correction_jumps, follow_path, wrist_distance, wrist_joint
-from .status import RowStatus
+from .status import RowStatus, with_payload_reasons
 
 Array = npt.NDArray[np.float64]
 
@@ -174,7 +174,9 @@ def compensate_poses(
         first, branch = _nominal_rows(nominal, targets, guess, home, tolerances)
     found, reached = _calibrated(arm, targets, first.q, payload, tolerances)
     tcp = np.linalg.inv(work) @ reached @ tool
-    return _result(nominal, calibrated, (work, tool, poses, tcp), first, found, branch, options)
+    result = _result(nominal, calibrated, (work, tool, poses, tcp), first, found, branch, options)
+    identified = arm.calibration.payload_range if arm.moves_joints else None
+    return replace(result, status=with_payload_reasons(result.status, payload, identified))
 
 
 def _checked(

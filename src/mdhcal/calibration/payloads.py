@@ -19,11 +19,10 @@ from .compensation import (
     solve_joint_commands,
 )
 from .evaluation import payload_com
-from .status import PayloadOutsideRange, RowStatus
+from .status import with_payload_reasons
 
 # The last columns of a corrected-commands file (what tells one from any other CSV).
 COMPENSATION_COLUMNS = ("position_error_mm", "orientation_error_deg", "status")
-PAYLOAD_MARGIN = 0.1  # beyond the largest identified payload, by this fraction of it, a row is not ok
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,7 +79,8 @@ def corrected_joint_commands(
     if q.ndim != 2 or q.shape[1] != calibration.nominal_table.n_joints or not len(q) or not np.isfinite(q).all():
         return solve_joint_commands(nominal, calibrated, q_nominal, **bounds)  # it says what is wrong
     q, payload = calibration.prediction_inputs(q, payload_kg)
-    return _outside_payloads(_solved_per_payload(calibration, q, payload, bounds), payload, calibration.payload_range)
+    result = _solved_per_payload(calibration, q, payload, bounds)
+    return replace(result, status=with_payload_reasons(result.status, payload, calibration.payload_range))
 
 
 def _solved_per_payload(
@@ -96,28 +96,6 @@ def _solved_per_payload(
         )
         parts.append((rows, solve_joint_commands(nominal, calibrated, q[rows], deflection=bend, **bounds)))
     return _merge(parts, len(payload))
-
-
-def _outside_payloads(
-    result: CompensationResult, payload: np.ndarray, identified: tuple[float, float] | None
-) -> CompensationResult:
-    """The result with a :class:`PayloadOutsideRange` reason on each row beyond the identified payloads.
-
-    The deflection model is linear in the payload and was fitted on ``identified``; a row within
-    :data:`PAYLOAD_MARGIN` of its largest payload beyond it is still trusted, one farther out is
-    an extrapolation of unknown error: its command is computed, but it is not ok.
-    """
-    if identified is None:  # not recorded (an earlier version's file)
-        return result
-    low, high = identified
-    margin = PAYLOAD_MARGIN * high
-    outside = np.flatnonzero((payload < low - margin) | (payload > high + margin)).tolist()
-    if not outside:
-        return result
-    status = list(result.status)
-    for k in outside:
-        status[k] = RowStatus((*status[k].reasons, PayloadOutsideRange(float(payload[k]), low, high)))
-    return replace(result, status=tuple(status))
 
 
 def compensate(

@@ -32,6 +32,7 @@ __all__ = [
     "StatusCode",
     "TargetOutsideLimits",
     "joint_unit",
+    "with_payload_reasons",
 ]
 
 
@@ -235,3 +236,28 @@ def joint_unit(joint_type: str) -> tuple[float, str]:
     """
     unit = JOINT_UNITS[joint_type][0]
     return SI_FACTORS[unit], unit
+
+
+PAYLOAD_MARGIN = 0.1  # beyond the largest identified payload, by this fraction of it, a row is not ok
+
+
+def with_payload_reasons(
+    status: Sequence[RowStatus], payload_kg: Sequence[float], identified: tuple[float, float] | None
+) -> tuple[RowStatus, ...]:
+    """The statuses with a :class:`PayloadOutsideRange` reason on each row beyond the identified payloads.
+
+    The joint deflection is linear in the payload and was fitted on ``identified`` [kg]; a row within
+    :data:`PAYLOAD_MARGIN` of its largest payload beyond it is still trusted, one farther out is an
+    extrapolation of unknown error: its command is computed, but it is not ok. ``identified`` None
+    (not recorded: a geometric calibration, an earlier version's file) changes nothing.
+    """
+    status = list(status)
+    if identified is None:
+        return tuple(status)
+    low, high = identified
+    payload = [float(v) for v in payload_kg]
+    margin = PAYLOAD_MARGIN * high
+    for k, value in enumerate(payload):
+        if value < low - margin or value > high + margin:
+            status[k] = RowStatus((*status[k].reasons, PayloadOutsideRange(value, low, high)))
+    return tuple(status)
