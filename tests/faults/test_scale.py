@@ -27,7 +27,7 @@ from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet
 from mdhcal.measurements import load_measurements
 from mdhcal.measurements.csv_columns import csv_text
 from mdhcal.measurements.targets import Targets, load_targets, targets_csv
-from mdhcal.model.rotations import matrices_to_rpy, matrix_to_rpy, rotation_vectors
+from mdhcal.model.rotations import matrices_to_rpy, matrix_to_rpy, rotation_vectors, rpy_to_matrices, rpy_to_matrix
 from mdhcal.report import _scene_sample as scene_sample
 from mdhcal.report._scene_sample import scene_pose_cap, spread_sample
 from mdhcal.report.calibration_scene import SceneSource, make_scene
@@ -214,3 +214,9 @@ def test_the_library_bounds_the_counts_too(table: MdhTable) -> None:
         simulate(table, 10**11)
     with pytest.raises(OptionsError, match=r"option 'n_poses': expected a whole number of poses >= 1, got 2\.5"):
         check_count("n_poses", 2.5, BYTES_PER_POSE, "poses")
+
+
+def test_rpy_to_matrices_is_rpy_to_matrix_of_each_to_the_bit(rng) -> None:
+    rpy = rng.uniform(-4.0, 4.0, size=(3000, 3))
+    assert np.array_equal(rpy_to_matrices(rpy), np.array([rpy_to_matrix(row) for row in rpy]))
+    assert rpy_to_matrices(np.zeros((0, 3))).shape == (0, 3, 3)

@@ -32,7 +32,7 @@ import numpy.typing as npt
 
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
-from ..model.rotations import rpy_to_matrix
+from ..model.rotations import rpy_to_matrices
 from ..units import DEG, MM
 from ._cells import CsvFile, Problems, read_csv_file
 from ._joints import check_turns
@@ -100,10 +100,11 @@ def load_poses(path: str | Path, table: MdhTable, *, text: str | None = None) ->
     quaternions = None
     if orientation == "rpy":
         rpy = _numbers(cells, problems, RPY_COLUMNS) * DEG
-        poses[:, :3, :3] = [rpy_to_matrix(row) if np.all(np.isfinite(row)) else np.eye(3) for row in rpy]
+        poses[:, :3, :3] = rpy_to_matrices(np.where(np.isfinite(rpy).all(axis=1)[:, None], rpy, 0.0))  # bad: a problem
     else:
         quaternions = _quaternions(cells, problems)
-        poses[:, :3, :3] = [quaternion_to_matrix(q) if np.all(np.isfinite(q)) else np.eye(3) for q in quaternions]
+        finite = np.isfinite(quaternions).all(axis=1)[:, None]
+        poses[:, :3, :3] = quaternion_to_matrix(np.where(finite, quaternions, [1.0, 0.0, 0.0, 0.0]))
     if "pose" in header:
         ids = pose_id_column(cells, problems, header.index("pose"))
     else:

@@ -20,6 +20,7 @@ from .rotations import (
     matrix_to_rpy,
     right_jacobian_so3,
     rotation_vectors,
+    rpy_to_matrices,
     rpy_to_matrix,
     transform_from_xyz_rpy,
     xyz_rpy_from_transform,
@@ -82,5 +83,6 @@ __all__ = [
     "with_mass_factors",
     "xyz_rpy_from_transform",
     "ErrorLimits",
+    "rpy_to_matrices",
     "rpy_to_matrix",
 ]

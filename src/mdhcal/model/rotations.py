@@ -36,6 +36,21 @@ def rpy_to_matrix(rpy: npt.ArrayLike) -> Array:
     return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
 
 
+def rpy_to_matrices(rpy: npt.ArrayLike) -> Array:
+    """:func:`rpy_to_matrix` of each row, all at once (the same operations, the same bits), (M, 3) -> (M, 3, 3)."""
+    roll, pitch, yaw = np.asarray(rpy, dtype=float).reshape(-1, 3).T
+    zero, one = np.zeros(len(roll)), np.ones(len(roll))
+
+    def stack(*entries: Array) -> Array:
+        return np.stack(entries, axis=1).reshape(-1, 3, 3)
+
+    cx, sx, cy, sy, cz, sz = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
+    about_x = stack(one, zero, zero, zero, cx, -sx, zero, sx, cx)
+    about_y = stack(cy, zero, sy, zero, one, zero, -sy, zero, cy)
+    about_z = stack(cz, -sz, zero, sz, cz, zero, zero, zero, one)
+    return about_z @ about_y @ about_x
+
+
 def matrix_to_rpy(rotation: npt.ArrayLike) -> Array:
     """Rotation, shape (3, 3) -> URDF (roll, pitch, yaw) [rad], shape (3,).
 
@@ -141,6 +156,7 @@ __all__ = [
     "rot_x",
     "rot_y",
     "rot_z",
+    "rpy_to_matrices",
     "rpy_to_matrix",
     "transform_from_xyz_rpy",
     "xyz_rpy_from_transform",
