@@ -74,6 +74,8 @@ class Calibration:
             hold at (:mod:`mdhcal.identification.thermal`); None without.
         probe_rotation: A 6-DoF probe's rotation in the flange frame, shape (3, 3) (its position is
             ``target_offsets[0]``; :mod:`mdhcal.calibration.orientation`), or None (points only).
+        payload_range: The least and largest payload of the identification rows [kg], recorded when
+            the model moves the joints (compliance, gravity); None when not recorded.
     """
 
     nominal_table: MdhTable
@@ -93,6 +95,7 @@ class Calibration:
     urdf_model: RigidEquivalent | None = None
     reference_temperature_c: float | None = None
     probe_rotation: Array | None = None
+    payload_range: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         n = len(self.parameters)
@@ -317,6 +320,7 @@ class Calibration:
         data_path: str | Path | None = None,
         data_sha256: str | None = None,
         payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
+        payload_range_kg: tuple[float, float] | None = None,
         target_offsets_source: str | None = None,
         parent: ParentRecord | None = None,
         update: UpdateRecord | None = None,
@@ -332,6 +336,8 @@ class Calibration:
             data_sha256: That SHA-256 (hex) when the file cannot be read at ``data_path``
                 (data from standard input, a file not yet in its place); default: read it.
             payload_com: Payload centre of mass in the flange frame the compliances assume [m], shape (3,).
+            payload_range_kg: Least and largest payload of the identification rows [kg] (kept when the
+                model moves the joints).
             target_offsets_source: Where the start target offsets came from.
             parent, update: For an online update: the previous calibration and the drift.
             validation: Accuracy on held-out poses.
@@ -342,14 +348,8 @@ class Calibration:
         registration = (
             None if transform is None else TrackerRegistration.of(transform, result.transform_tracker_to_base_std())
         )
-        provenance = Provenance(
-            created=_dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),
-            mdhcal_version=__version__,
-            data=_data_record(data_path, len(result.pose_ids), data_sha256),
-            target_offsets_source=target_offsets_source,
-            parent=parent,
-            update=update,
-        )
+        data = _data_record(data_path, len(result.pose_ids), data_sha256)
+        provenance = _provenance(data, target_offsets_source, parent, update)
         raw = cls(
             nominal_table=result.nominal_table,
             parameters=result.parameters,
@@ -367,6 +367,7 @@ class Calibration:
             validation=validation,
             reference_temperature_c=result.reference_temperature_c if has_thermal(result.parameters) else None,
             probe_rotation=result.probe_rotation,
+            payload_range=payload_range_kg,
         )
         # Hold exactly the numbers the file will hold, so that the model made
         # now and the one read back from the file are the same to the bit.
@@ -376,6 +377,14 @@ class Calibration:
 def field_values(calibration: Calibration) -> dict[str, object]:
     """The calibration's fields by name (not copied)."""
     return {f.name: getattr(calibration, f.name) for f in fields(calibration)}
+
+
+def _provenance(
+    data: DataRecord, target_offsets_source: str | None, parent: ParentRecord | None, update: UpdateRecord | None
+) -> Provenance:
+    """A calibration's provenance, made now by this mdhcal."""
+    created = _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
+    return Provenance(created, __version__, data, target_offsets_source, parent, update)
 
 
 def _data_record(data_path: str | Path | None, n_poses: int, sha256: str | None = None) -> DataRecord:

@@ -26,11 +26,13 @@ __all__ = [
     "JointLimitExceeded",
     "LargeCorrection",
     "NotConverged",
+    "PayloadOutsideRange",
     "Reason",
     "RowStatus",
     "StatusCode",
     "TargetOutsideLimits",
     "joint_unit",
+    "with_payload_reasons",
 ]
 
 
@@ -46,9 +48,29 @@ class StatusCode(str, Enum):
     BRANCH_CHANGE = "branch_change"  # Cartesian targets: the wrist flips
     CORRECTION_JUMP = "correction_jump"  # paths: the correction jumps against its neighbours
     WRIST_SINGULARITY = "wrist_singularity"  # paths and Cartesian targets: too near a wrist singularity
+    PAYLOAD_OUTSIDE_RANGE = "payload_outside_range"  # a payload beyond those the deflection was identified at
 
     def __str__(self) -> str:
         return self.value
+
+
+@dataclass(frozen=True)
+class PayloadOutsideRange:
+    """A row's payload beyond the payloads the calibration's joint deflection was identified at.
+
+    Attributes:
+        payload_kg: The row's payload [kg].
+        low_kg, high_kg: The identified range [kg].
+    """
+
+    code: ClassVar[StatusCode] = StatusCode.PAYLOAD_OUTSIDE_RANGE
+    payload_kg: float
+    low_kg: float
+    high_kg: float
+
+    def format(self, joint_types: Sequence[str] = ()) -> str:
+        """``payload 2000 kg outside the identified 0 to 210 kg``."""
+        return f"payload {self.payload_kg:g} kg outside the identified {self.low_kg:g} to {self.high_kg:g} kg"
 
 
 @dataclass(frozen=True)
@@ -144,7 +166,7 @@ class LargeCorrection:
         return f"{self.limit / factor:.3f} {unit}"
 
 
-Reason = TargetOutsideLimits | NotConverged | JointLimitExceeded | LargeCorrection
+Reason = TargetOutsideLimits | NotConverged | JointLimitExceeded | LargeCorrection | PayloadOutsideRange
 """One reason a row must not be sent."""
 
 
@@ -214,3 +236,28 @@ def joint_unit(joint_type: str) -> tuple[float, str]:
     """
     unit = JOINT_UNITS[joint_type][0]
     return SI_FACTORS[unit], unit
+
+
+PAYLOAD_MARGIN = 0.1  # beyond the largest identified payload, by this fraction of it, a row is not ok
+
+
+def with_payload_reasons(
+    status: Sequence[RowStatus], payload_kg: Sequence[float], identified: tuple[float, float] | None
+) -> tuple[RowStatus, ...]:
+    """The statuses with a :class:`PayloadOutsideRange` reason on each row beyond the identified payloads.
+
+    The joint deflection is linear in the payload and was fitted on ``identified`` [kg]; a row within
+    :data:`PAYLOAD_MARGIN` of its largest payload beyond it is still trusted, one farther out is an
+    extrapolation of unknown error: its command is computed, but it is not ok. ``identified`` None
+    (not recorded: a geometric calibration, an earlier version's file) changes nothing.
+    """
+    status = list(status)
+    if identified is None:
+        return tuple(status)
+    low, high = identified
+    payload = [float(v) for v in payload_kg]
+    margin = PAYLOAD_MARGIN * high
+    for k, value in enumerate(payload):
+        if value < low - margin or value > high + margin:
+            status[k] = RowStatus((*status[k].reasons, PayloadOutsideRange(value, low, high)))
+    return tuple(status)

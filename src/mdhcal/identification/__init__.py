@@ -62,7 +62,7 @@ from .thermal import (
     thermal_parameters,
     thermal_reference,
 )
-from .trust import BAD_ROW, FRAME, Finding, check_points
+from .trust import BAD_ROW, FRAME, Finding, check_points, reach
 
 __all__ = [
     "OrientationObservations",
@@ -83,6 +83,7 @@ __all__ = [
     "apply_errors",
     "build_identification_problem",
     "check_points",
+    "reach",
     "compute_metrics",
     "forward_selection",
     "identification_jacobian",

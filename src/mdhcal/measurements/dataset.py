@@ -9,6 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._text import brief
+from ..units import MAX_TEMPERATURE_C, MIN_TEMPERATURE_C
 from ._units import FRAMES, SET_NAMES
 
 Array = npt.NDArray[np.float64]
@@ -117,8 +118,9 @@ class MeasurementSet:
         if self.temperature_c is not None:
             per_joint = np.ndim(self.temperature_c) == 2
             temperature = _read_only(self.temperature_c, (m, q.shape[1]) if per_joint else (m,), "temperature_c")
-            if not np.all(np.isfinite(temperature)):
-                raise ValueError("temperature_c must be finite")
+            low, high = MIN_TEMPERATURE_C, MAX_TEMPERATURE_C
+            if not np.all((temperature >= low) & (temperature <= high)):  # NaN fails too
+                raise ValueError(f"temperature_c must be finite and within {low:g} to {high:g} deg C")
             self._set("temperature_c", temperature)
         if self.sigma is not None:
             per_sphere = np.ndim(self.sigma) == 2

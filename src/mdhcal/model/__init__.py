@@ -21,6 +21,8 @@ from .rotations import (
     matrices_to_rpy,
     matrix_to_rpy,
     right_jacobian_so3,
+    rotation_vectors,
+    rpy_to_matrices,
     rpy_to_matrix,
     transform_from_xyz_rpy,
     xyz_rpy_from_transform,
@@ -77,6 +79,7 @@ __all__ = [
     "mdh_to_dict",
     "regressor_columns",
     "right_jacobian_so3",
+    "rotation_vectors",
     "set_target_offset",
     "table_urdf_text",
     "transform_from_xyz_rpy",
@@ -84,5 +87,6 @@ __all__ = [
     "with_mass_factors",
     "xyz_rpy_from_transform",
     "ErrorLimits",
+    "rpy_to_matrices",
     "rpy_to_matrix",
 ]

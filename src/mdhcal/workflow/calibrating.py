@@ -31,8 +31,9 @@ from ..identification.problem import IdentificationProblem, build_identification
 from ..identification.result import IdentificationResult, identify
 from ..measurements import MeasurementSet
 from ..model.loading import RobotModel
+from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
-from ._inputs import as_measurements, as_robot, joint_numbers, with_overrides
+from ._inputs import as_measurements, as_robot, check_payload_com, joint_numbers, with_overrides
 from .run import CalibrationRun
 from .selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
 from .trust import refuse_impossible_points, refuse_untrusted
@@ -139,7 +140,7 @@ def calibrate(
     offsets, source = _target_offsets(options, data)
     ident, validation = _split(data)
     nominal = MdhRobot.from_table(robot.table, (0.0, 0.0, 0.0) if offsets is None else offsets[0])
-    problem_options = _problem_options(options, offsets, ident.frame)
+    problem_options = _problem_options(options, offsets, ident.frame, robot.table)
     choice, warning, problem = _columns(nominal, ident, robot, problem_options, options, progress)
     notes = _payload_notes(problem, ident, options.payload_com is not None)
     refuse_impossible_points(problem, ident)
@@ -191,13 +192,24 @@ def _records(
         "data_path": data.source,
         "data_sha256": data.text_sha256,
         "payload_com": options.payload_com,
+        "payload_range_kg": _payload_range(data),
         "target_offsets_source": source,
         "cross_validation": None if choice is None else choice_record(choice, warning),
     }
 
 
-def _problem_options(options: CalibrationOptions, offsets: Array | None, frame: str) -> IdentificationOptions:
-    """The identification problem's options of a calibration's."""
+def _payload_range(data: MeasurementSet) -> tuple[float, float]:
+    """The least and largest payload of the identification rows [kg] (all rows when none is marked)."""
+    ident = np.asarray(data.sets) != "validation"
+    payload = np.asarray(data.payload_kg, dtype=float)[ident if ident.any() else slice(None)]
+    return float(payload.min()), float(payload.max())
+
+
+def _problem_options(
+    options: CalibrationOptions, offsets: Array | None, frame: str, table: MdhTable
+) -> IdentificationOptions:
+    """The identification problem's options of a calibration's (a payload centre of mass within the arm)."""
+    check_payload_com(options.payload_com, table)
     com = np.zeros(3) if options.payload_com is None else np.asarray(options.payload_com, dtype=float).reshape(3)
     return IdentificationOptions(
         target_offsets=offsets,
