@@ -77,7 +77,7 @@ def test_an_errors_file_error_larger_than_the_arm_is_refused(tmp_path) -> None:
 
 
 @pytest.mark.parametrize(
-    ("value", "ok"), [(-300.0, False), (-273.16, False), (293.15, False), (-60.0, True), (150.0, True), (22.5, True)]
+    ("value", "ok"), [(-300.0, False), (-273.16, False), (293.15, False), (-50.0, True), (100.0, True), (22.5, True)]
 )
 def test_a_temperature_outside_the_cell_band_is_refused_with_its_line(
     data: Path, tmp_path, value: float, ok: bool
@@ -95,7 +95,7 @@ def test_a_temperature_outside_the_cell_band_is_refused_with_its_line(
         assert load_measurements(path, load_default_table()).temperature_c[2] == value
         return
     with pytest.raises(
-        InputError, match=rf"{value:g} deg C is not a plausible cell temperature \(within -60 to 150 deg C\)"
+        InputError, match=rf"{value:g} deg C is outside -50..100 deg C: not a working robot's temperature"
     ) as caught:
         load_measurements(path, load_default_table())
     assert (caught.value.line, caught.value.field) == (header + 4, "temperature_c")
