@@ -22,7 +22,20 @@ from .source_tree import PACKAGE, internal_imports, module_name, parsed, stage_k
 
 # The stages in data-flow order; a module may import from its own stage and the ones before it.
 STAGES = (
-    ("_version", "exceptions", "units", "_arrays", "_text", "_yaml", "_runs", "_fs", "_atomic", "_output_file"),
+    (
+        "_version",
+        "exceptions",
+        "units",
+        "_arrays",
+        "_text",
+        "_yaml",
+        "_runs",
+        "_file_kinds",
+        "_fs",
+        "_set_manifest",
+        "_atomic",
+        "_output_file",
+    ),
     ("model", "resources"),
     ("measurements",),
     ("identification",),

@@ -33,6 +33,9 @@ A file that is not mdhcal's is never removed: an earlier set is checked
 before the swap and once more after it, and kept (renamed ``OUT.kept-ID``)
 if a file appeared in it meanwhile.
 
+Each set holds its manifest (:mod:`mdhcal._set_manifest`), written last:
+the SHA-256 of each of its files.
+
 Single files (:func:`staged_file`) are written beside their target as
 ``.NAME.tmp-ID`` and renamed over it.
 """
@@ -56,6 +59,7 @@ from ._fs import sync_file as _sync_file
 from ._fs import sync_folder as _sync_folder
 from ._fs import unlock as _unlock
 from ._runs import RUN_ID, new_run_id, read_run_id
+from ._set_manifest import write_manifest
 from .exceptions import OutputError
 
 _LEFTOVER = re.compile(rf"(?P<name>.+)\.(?P<kind>tmp|old)-(?P<run>{RUN_ID})")
@@ -234,11 +238,15 @@ class StagedSet:
             self._lock = None
 
     def commit(self) -> ExistingSet | None:
-        """Sync the files, check the target again, and put the set in its place; the earlier set replaced, or None.
+        """Write the manifest, sync the files, check the target again, and put the set in its place.
+
+        Returns:
+            The earlier set replaced, or None.
 
         Raises:
             OutputError: when the target can no longer be replaced (see :func:`inspect_set`).
         """
+        write_manifest(self.folder, self.run_id)
         _sync_folder(self.folder)
         existing = inspect_set(self.target)
         if existing is None:

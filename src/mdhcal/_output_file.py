@@ -1,9 +1,14 @@
-"""The rules for one output file: never over an input, a link, or a file mdhcal did not write.
+"""The rules for one output file: only over a file of its own kind; never over an input, a link, a set or data.
 
-An existing file is replaced only when mdhcal wrote it (each writer knows its
-mark: a header, a run id) or with ``force``; a symbolic link is refused even
-then; the file is written beside its target and renamed over it
-(:func:`mdhcal._atomic.staged_file`), so a failed write leaves the old file.
+Each single-file output has its kind (:mod:`mdhcal._file_kinds`): an existing
+file is replaced only when it is of that kind, read from its own first lines.
+A file of another kind of mdhcal's (a calibration, a report, a URDF under a
+scene's name), measured data, and any file in the folder of a set
+(:func:`mdhcal._set_manifest.set_folder_of`: only that set's own swap replaces
+its files) are never replaced, and a file mdhcal did not write only with
+``force``; a symbolic link is refused even then. The file is written beside
+its target and renamed over it (:func:`mdhcal._atomic.staged_file`), so a
+failed write leaves the old file.
 """
 
 from __future__ import annotations
@@ -11,10 +16,12 @@ from __future__ import annotations
 import contextlib
 import os
 import stat
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from ._atomic import clean_file_leftovers, staged_file
+from ._file_kinds import MEASURED, FileKind, kind_of
+from ._set_manifest import set_folder_of
 from .exceptions import MdhcalError, OutputError
 
 
@@ -41,18 +48,17 @@ def first_line(path: Path) -> str:
 def check_output_file(
     path: str | Path,
     *,
-    mine: Callable[[Path], bool],
-    what: str,
+    kind: FileKind,
     force: bool = False,
     inputs: Sequence[str | Path | None] = (),
 ) -> Path:
-    """The file to write, after the checks: not an input, not a link, a regular file mdhcal wrote or ``force``.
+    """The file to write, after the checks: not an input, a link, in a set's folder; a file of ``kind`` or ``force``.
 
     Args:
         path: The file to write.
-        mine: Whether an existing file was written by this writer.
-        what: How the refusal names such a file: ``written by mdhcal compensate``.
-        force: Replace an existing regular file whoever wrote it.
+        kind: The output's kind: an existing file is replaced when it is of this kind.
+        force: Replace an existing regular file that mdhcal did not write (never one of
+            mdhcal's of another kind, measured data, or a file of a set).
         inputs: The run's input files (never overwritten).
 
     Raises:
@@ -66,14 +72,50 @@ def check_output_file(
     try:
         mode = os.lstat(path).st_mode
     except FileNotFoundError:
-        return path
-    if stat.S_ISLNK(mode):
+        mode = None
+    if mode is not None and stat.S_ISLNK(mode):
         raise OutputError("is a symbolic link; refusing to write through it (give the file itself)", path=path)
-    if not stat.S_ISREG(mode):
+    if mode is not None and not stat.S_ISREG(mode):
         raise OutputError("exists and is not a regular file; refusing to replace it", path=path)
-    if not force and not mine(path):
-        raise ForeignFile(path, what)
+    _refuse_set_folder(path, kind, exists=mode is not None)
+    if mode is None:
+        return path
+    found = kind_of(path)
+    if found is kind:
+        return path
+    if found is MEASURED:
+        raise OutputError(
+            f"is {MEASURED.description}; mdhcal never replaces measured data (choose another file for the {kind.name})",
+            path=path,
+        )
+    if found is not None:
+        raise OutputError(
+            f"is {found.description}, not {kind.description}; refusing to replace it (choose another file)", path=path
+        )
+    if not force:
+        raise ForeignFile(path, kind.writer)
     return path
+
+
+def _refuse_set_folder(path: Path, kind: FileKind, *, exists: bool) -> None:
+    """Refuse a file in the folder of a set: a member is replaced only by its set's swap, and nothing joins one."""
+    found = set_folder_of(path)
+    if found is None:
+        return
+    folder, members = found
+    if exists and path.name in members:
+        what = kind_of(path)
+        raise OutputError(
+            f"is {'a file' if what is None else what.description} of the mdhcal set {folder.name}/, which only "
+            f"the command that wrote it replaces, as a whole; not writing the {kind.name} "
+            "(choose a file outside the set)",
+            path=path,
+        )
+    raise OutputError(
+        f"lies in the folder of the mdhcal set {folder.name}/, which holds the set's own files only; not writing "
+        f"the {kind.name} (choose a file outside the set)",
+        path=path,
+    )
 
 
 @contextlib.contextmanager

@@ -38,9 +38,12 @@ def run_comment(run_id: str, *, markup: bool = False) -> str:
     return f"<!-- mdhcal run: {run_id} -->" if markup else f"# mdhcal run: {run_id}"
 
 
-def mark_markup(text: str, run_id: str) -> str:
-    """HTML or XML ``text`` with the run comment after its ``<?xml ?>`` or ``<!DOCTYPE>`` line (else first)."""
-    comment = run_comment(run_id, markup=True) + "\n"
+def mark_markup(text: str, run_id: str, also: str | None = None) -> str:
+    """HTML or XML ``text`` with the run comment after its ``<?xml ?>`` or ``<!DOCTYPE>`` line (else first).
+
+    ``also``: a line written after it (a kind's mark, :data:`mdhcal._file_kinds.SCENE_MARK`).
+    """
+    comment = run_comment(run_id, markup=True) + "\n" + ("" if also is None else also + "\n")
     declaration = _DECLARATION.match(text)
     if declaration is None:
         return comment + text

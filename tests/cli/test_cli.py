@@ -450,7 +450,9 @@ def test_demo_runs_the_papers_experiment_end_to_end(tmp_path: Path) -> None:
     predicted = predict_points(calibration.corrected_robot(), held_out.q, calibration.target_offsets)
     residual = held_out.points - predicted
     assert np.sqrt(np.mean(np.sum(residual**2, axis=2))) == pytest.approx(validation.after.total.rmse)
-    code, stdout, _ = run("simulate", "--poses", 3, "--errors", out / "true_errors.yaml", "-o", out / "again.csv")
+    code, stdout, _ = run(
+        "simulate", "--poses", 3, "--errors", out / "true_errors.yaml", "-o", out.parent / "again.csv"
+    )  # beside the set: nothing joins one
     assert code == 0
 
 

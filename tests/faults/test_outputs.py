@@ -43,9 +43,9 @@ def run_ids(folder: Path) -> dict[str, str | None]:
 
 
 def assert_complete_set(folder: Path, names=SET[:3]) -> str:
-    """``folder`` holds exactly ``names``, all of one run; that run's id."""
+    """``folder`` holds exactly ``names`` and the set's manifest, all of one run; that run's id."""
     ids = run_ids(folder)
-    assert sorted(ids) == sorted(names), sorted(ids)
+    assert sorted(ids) == sorted((*names, "manifest.yaml")), sorted(ids)
     assert len(set(ids.values())) == 1 and None not in ids.values(), ids
     load_calibration(folder / "calibration.yaml")  # and it reads
     return ids["calibration.yaml"]

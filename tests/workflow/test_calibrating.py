@@ -65,7 +65,7 @@ def test_the_run_saves_atomically_and_refuses_a_foreign_folder(robot, tmp_path: 
     data = _data(sample_poses(robot.table, 30, np.random.default_rng(5)))
     run = mdhcal.calibrate(robot, data, target_offsets=OFFSET)
     files = run.save(tmp_path / "calib", report=False)
-    assert sorted(files) == ["calibration", "table", "urdf"]
+    assert sorted(files) == ["calibration", "manifest", "table", "urdf"]
     reloaded = mdhcal.load_calibration(files["calibration"])
     np.testing.assert_allclose(reloaded.values, run.calibration.values, rtol=1e-9, atol=1e-12)
     foreign = tmp_path / "foreign"

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .._runs import mark_markup, read_run_id, run_comment
+from .._set_manifest import MANIFEST_NAME, check_manifest
 from .._version import __version__
 from .._yaml import dump_yaml, read_yaml
 from ..exceptions import InputError
@@ -34,7 +35,7 @@ if TYPE_CHECKING:
 
 # The files written beside calibration.yaml: those of every set, then those of some.
 SET_FILES = ("corrected.mdh.yaml", "corrected.urdf")
-OTHER_SET_FILES = ("report.html", "scene.html", "data.csv", "true_errors.yaml")
+OTHER_SET_FILES = ("report.html", "scene.html", "data.csv", "true_errors.yaml", MANIFEST_NAME)
 
 
 def calibration_to_dict(calibration: Calibration) -> dict:
@@ -141,15 +142,19 @@ def export_calibration(
 
 
 def check_calibration_set(path: str | Path) -> str | None:
-    """Refuse a calibration file whose sibling files come from another run; its run id, or None.
+    """Refuse a calibration file whose sibling files come from another run, or changed; its run id, or None.
 
     A calibration file alone, or written without a run id (mdhcal 0.1.0) beside
     files without one, is fine. Otherwise ``corrected.mdh.yaml`` and
     ``corrected.urdf`` beside it must carry its run id, and the other files
-    of a set (report, scene, the demo's data) must not carry another one.
+    of a set (report, scene, the demo's data, the manifest) must not carry
+    another one. A set with a manifest must hold each file as written: one
+    edited by hand since (its SHA-256 changed) is refused
+    (:func:`mdhcal._set_manifest.check_manifest`).
 
     Raises:
-        InputError: naming the calibration file and the sibling of another run.
+        InputError: naming the calibration file and the sibling of another run,
+            or the file of the set that changed.
     """
     path = Path(path)
     own = read_run_id(path)
@@ -167,6 +172,8 @@ def check_calibration_set(path: str | Path) -> str | None:
             "use the files of one run together",
             path=path,
         )
+    if own is not None and read_run_id(path.parent / MANIFEST_NAME) == own:
+        check_manifest(path.parent)
     return own
 
 

@@ -21,8 +21,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
+from .._file_kinds import URDF
 from .._output_file import write_output_file
-from .._runs import read_run_id
 from ..exceptions import InputError
 from .calibration import Calibration
 from .files import corrected_urdf_text
@@ -119,13 +119,8 @@ def export_urdf(
     """
     record = urdf_model_for(calibration, payload_kg, working, working_source)
     text = corrected_urdf_text(replace_urdf_model(calibration, record), nominal_urdf, urdf_text, run_id)
-    write_output_file(path, text, mine=_is_mdhcal_urdf, what="written by mdhcal", force=force, inputs=inputs)
+    write_output_file(path, text, kind=URDF, force=force, inputs=inputs)
     return record
-
-
-def _is_mdhcal_urdf(path: Path) -> bool:
-    """Whether a URDF carries mdhcal's run comment (a corrected.urdf, an earlier export)."""
-    return read_run_id(path) is not None
 
 
 def replace_urdf_model(calibration: Calibration, record: RigidEquivalent | None) -> Calibration:

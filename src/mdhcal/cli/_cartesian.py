@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .._file_kinds import COMMANDS
 from ..calibration.cartesian import CartesianOptions
 from ..calibration.files import check_calibration_set, load_calibration
 from ..calibration.pose_files import compensate_pose_file
@@ -45,9 +46,9 @@ def _transform(values: tuple[float, ...] | None):
     )
 
 
-def run_poses(args: argparse.Namespace, mine) -> int:
-    """Compensate a TCP pose file; ``mine`` tells a file this command wrote."""
-    rules = {"mine": mine, "what": "written by mdhcal compensate", "force": args.force}
+def run_poses(args: argparse.Namespace) -> int:
+    """Compensate a TCP pose file."""
+    rules = {"kind": COMMANDS, "force": args.force}
     rules["inputs"] = [args.poses, args.calibration]
     check_output(args.output, **rules)
     check_calibration_set(args.calibration)

@@ -11,9 +11,10 @@ worded with ``--force``, and the help text of the set rule.
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
+from .._file_kinds import FileKind
 from .._output_file import ForeignFile, check_output_file, staged_output_file
 from .._text import decode_text
 from ..exceptions import MdhcalError
@@ -54,9 +55,7 @@ def shown(arg: str | Path) -> str:
     return str(STDIN) if is_stdio(arg) else str(arg)
 
 
-def check_output(
-    arg: str | Path, *, mine: Callable[[Path], bool], what: str, force: bool = False, inputs: Sequence = ()
-) -> Path | None:
+def check_output(arg: str | Path, *, kind: FileKind, force: bool = False, inputs: Sequence = ()) -> Path | None:
     """The file to write (None for ``-``), after :func:`mdhcal._output_file.check_output_file`.
 
     Raises:
@@ -66,10 +65,10 @@ def check_output(
         return None
     sources = [p for p in inputs if p is not None and not is_stdio(p)]
     try:
-        return check_output_file(arg, mine=mine, what=what, force=force, inputs=sources)
+        return check_output_file(arg, kind=kind, force=force, inputs=sources)
     except ForeignFile as err:
         raise MdhcalError(
-            f"{err.path}: exists and was not {what}; refusing to overwrite it (choose another file, or --force)"
+            f"{err.path}: exists and was not {err.what}; refusing to overwrite it (choose another file, or --force)"
         ) from err
 
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .._file_kinds import COMMANDS
 from ..calibration.files import check_calibration_set, load_calibration
 from ..exceptions import MdhcalError
 from ..identification.parameters import GRAVITY, SCALE
 from ..units import DEG, MM
-from ..workflow import COMMANDS_WRITER as WRITER
-from ..workflow.commands import CompensateOptions, compensate, is_commands_file, load_targets
+from ..workflow.commands import CompensateOptions, compensate, load_targets
 from ._cartesian import add_cartesian, run_poses
 from ._common import positive, subparser
 from ._model import OptionError
@@ -73,11 +73,11 @@ def run(args: argparse.Namespace) -> int:
     if (args.poses is None) == (args.targets is None):  # Cartesian targets: cli/_cartesian.py
         raise OptionError("--targets", "give --targets (joint targets) or --poses (TCP poses), one of them")
     if args.poses is not None:
-        return run_poses(args, is_commands_file)
+        return run_poses(args)
     for flag, given in (("--work", args.work is not None), ("--tool", args.tool is not None), ("--path", args.path)):
         if given:  # joint targets have no work frame, TCP or path: the option would be ignored unsaid
             raise OptionError(flag, "goes with --poses (TCP poses), not with --targets (joint targets)")
-    rules = {"mine": is_commands_file, "what": WRITER, "force": args.force, "inputs": [args.targets, args.calibration]}
+    rules = {"kind": COMMANDS, "force": args.force, "inputs": [args.targets, args.calibration]}
     check_output(args.output, **rules)  # before the work
     check_calibration_set(args.calibration)
     calibration = load_calibration(args.calibration)

@@ -22,6 +22,7 @@ _CAPTIONS = {
     "urdf": "corrected URDF",
     "report": "HTML report (open in a browser)",
     "scene": "3-D scene (meshcat, open in a browser)",
+    "manifest": "SHA-256 of each file (a file edited by hand is refused)",
 }
 
 
@@ -36,7 +37,7 @@ def add(sub, common) -> None:
         "validate on the held-out poses, export, and write the report (with Table 8, the sensitivity) and the 3-D "
         "scene. Prints Tables 6 and 7.",
         "writes into DIR: data.csv (simulated data, 'set' column), true_errors.yaml, calibration.yaml,\n"
-        "corrected.mdh.yaml, corrected.urdf, report.html, scene.html\n" + SET_RULE,
+        "corrected.mdh.yaml, corrected.urdf, report.html, scene.html, manifest.yaml\n" + SET_RULE,
     )
     p.add_argument("--out", metavar="DIR", default=DEFAULT_DIR, help=f"output folder (default ./{DEFAULT_DIR})")
     p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of poses and noise (default 0)")

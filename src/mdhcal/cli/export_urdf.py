@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .._runs import read_run_id
+from .._file_kinds import URDF
 from ..calibration.files import check_calibration_set, load_calibration
 from ..calibration.rigid_record import rigid_description
 from ..calibration.urdf_export import export_urdf
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     from .identify import load_chain_model
 
     inputs = [args.calibration, args.working, args.urdf, args.model]
-    rules = {"mine": _is_mdhcal_urdf, "what": "written by mdhcal", "force": args.force, "inputs": inputs}
+    rules = {"kind": URDF, "force": args.force, "inputs": inputs}
     path = check_output(args.output, **rules)
     if path is None:
         raise OptionError("-o", "give a file (the URDF cannot go to standard output)")
@@ -91,8 +91,3 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(f"wrote {path}: {rigid_description(record)}", file=sys.stdout)
     return 0
-
-
-def _is_mdhcal_urdf(path: Path) -> bool:
-    """Whether a URDF carries mdhcal's run comment (corrected.urdf, an earlier export)."""
-    return read_run_id(path) is not None

@@ -8,12 +8,13 @@ from dataclasses import replace
 
 import numpy as np
 
+from .._file_kinds import PLAN
 from ..exceptions import MdhcalError, PoolTooSmall
 from ..report.summary import plan_scores_text
 from ..units import DEG, MM
 from ..workflow.commands import load_targets
 from ..workflow.error_sensitivity import DEMO_TARGET_OFFSET_MM
-from ..workflow.planning import CRITERIA, PLANNED_MARK, PlanOptions, is_plan_file, plan_poses
+from ..workflow.planning import CRITERIA, PlanOptions, plan_poses
 from ._common import (
     FRAMES,
     Progress,
@@ -110,7 +111,7 @@ def add(sub, common) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.n_poses > args.pool:
         raise OptionError("--n", f"cannot choose {args.n_poses} poses from a pool of {args.pool}")
-    rules = {"mine": is_plan_file, "what": PLANNED_MARK, "force": args.force}
+    rules = {"kind": PLAN, "force": args.force}
     check_output(args.output, **rules)  # before the work
     model = load_model_noted(args.model)
     working = None if args.working is None else load_targets(args.working, model.table, check_limits=True).q

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._file_kinds import SIMULATED
 from ..exceptions import InputError
 from ..model.compliance import SIMULATOR_COMPLIANCE
 from ..simulation import load_errors, tracker_position
@@ -18,7 +19,6 @@ from ..workflow.simulating import (
     TRACKER_TILT_DEG,
     TRACKER_YAW_DEG,
     SimulateOptions,
-    is_simulated,
     simulate,
     tracker_pose,
 )
@@ -243,7 +243,7 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.flush()
         path = None
     else:
-        rules = {"mine": is_simulated, "what": "simulated by mdhcal", "force": args.force}
+        rules = {"kind": SIMULATED, "force": args.force}
         path = check_output(args.output, **rules)
         path = simulation.save(path, description=description, force=True)  # checked: the refusal names --force
     info = sys.stderr if path is None else sys.stdout  # with '-o -' stdout holds the CSV alone

@@ -10,14 +10,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .._runs import read_run_id
+from .._file_kinds import SCENE
 from ..calibration.evaluation import nominal_calibration
-from ..calibration.files import load_calibration
+from ..calibration.files import check_calibration_set, load_calibration
 from ..exceptions import InputError, MdhcalError
 from ..measurements import MeasurementSet
 from ..model.loading import RobotModel
 from ..units import MM
-from ..workflow import SCENE_WRITER as WRITER
 from ..workflow.viewing import ViewOptions, view
 from ._common import (
     add_limit_margin,
@@ -93,11 +92,13 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("--host", "is for the live viewer; --html starts no server")
     if args.urdf and not (args.base_frame and args.calibration):
         raise OptionError("--urdf", "needs --base-frame and --calibration (which holds the robot's MD-H table)")
+    if args.calibration:
+        check_calibration_set(args.calibration)  # it is drawn with corrected.urdf beside it
     calibration = load_calibration(args.calibration) if args.calibration else None
     model = None if calibration else load_model_noted(args.model)
     table = calibration.nominal_table if calibration else model.table
     if args.html:
-        rules = {"mine": lambda p: read_run_id(p) is not None, "what": WRITER, "force": args.force}
+        rules = {"kind": SCENE, "force": args.force}
         if check_output(args.html, inputs=[args.calibration, args.data], **rules) is None:
             raise MdhcalError("this output cannot go to standard output ('-'): give a file")
     data = load_data(args.data, reading_table(table, args))[0] if args.data else None

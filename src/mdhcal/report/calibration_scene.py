@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
+from .._file_kinds import SCENE_MARK
 from .._runs import mark_markup
 from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation
@@ -88,12 +89,16 @@ def write_scene(
 
 
 def write_scene_html(path: str | Path, scene: Scene, run_id: str | None = None) -> Path:
-    """A scene as one self-contained HTML file, marked ``<!-- mdhcal run: ID -->`` with ``run_id``; the path."""
+    """A scene as one self-contained HTML file, marked ``<!-- mdhcal run: ID -->`` with ``run_id``; the path.
+
+    The run comment is followed by the scene's mark (:data:`mdhcal._file_kinds.SCENE_MARK`): ``mdhcal view
+    --html`` replaces a file that carries both, and no other.
+    """
     from .scene import write_static_html
 
     path = write_static_html(path, scene)
     if run_id is not None:
-        path.write_text(mark_markup(path.read_text(encoding="utf-8"), run_id), encoding="utf-8")
+        path.write_text(mark_markup(path.read_text(encoding="utf-8"), run_id, SCENE_MARK), encoding="utf-8")
     return path
 
 

@@ -8,13 +8,12 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from .._output_file import first_line
+from .._file_kinds import SIMULATED, read_head
+from .._file_kinds import SIMULATED_MARK as SIMULATED_MARK  # the file's mark
 from .._runs import run_comment
 from ..measurements import MeasurementSet
 from ..measurements.writer import measurements_csv
 from ..model.mdh import MdhTable
-
-SIMULATED_MARK = "# simulated by mdhcal"
 
 
 def format_offsets_mm(offsets_mm: npt.ArrayLike) -> str:
@@ -50,4 +49,5 @@ def simulated_csv(
 
 def is_simulated(path: Path) -> bool:
     """Whether a file starts with the ``# simulated by mdhcal`` comment."""
-    return first_line(path).startswith(SIMULATED_MARK)
+    head = read_head(path)
+    return head is not None and SIMULATED.recognise(head)

@@ -12,20 +12,21 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from .._output_file import first_line, write_output_file
+from .._file_kinds import COMMANDS, read_head
+from .._output_file import write_output_file
 from ..calibration import Calibration
 from ..calibration.compensation import (
     DEFAULT_MAX_CORRECTION,
     DEFAULT_MAX_PRISMATIC_CORRECTION,
     CompensationResult,
 )
-from ..calibration.payloads import COMPENSATION_COLUMNS, compensation_csv
 from ..calibration.payloads import compensate as _compensate
+from ..calibration.payloads import compensation_csv
 from ..measurements.targets import Targets
 from ..measurements.targets import load_targets as _load_targets
 from ._inputs import as_calibration, as_table, as_targets, with_overrides
 
-WRITER = "written by mdhcal compensate"
+WRITER = COMMANDS.writer
 
 
 @dataclass(frozen=True)
@@ -76,13 +77,13 @@ class Commands:
         Raises:
             OutputError: when the file may not be replaced.
         """
-        return write_output_file(path, self.csv_text(), mine=is_commands_file, what=WRITER, force=force, inputs=inputs)
+        return write_output_file(path, self.csv_text(), kind=COMMANDS, force=force, inputs=inputs)
 
 
 def is_commands_file(path: Path) -> bool:
     """Whether a file's header is that of corrected commands (``pose,...,position_error_mm,...,status``)."""
-    header = first_line(path).strip().split(",")
-    return header[:1] == ["pose"] and tuple(header[-len(COMPENSATION_COLUMNS) :]) == COMPENSATION_COLUMNS
+    head = read_head(path)
+    return head is not None and COMMANDS.recognise(head)
 
 
 def load_targets(path: str | Path, robot: object, *, check_limits: bool = False, text: str | None = None) -> Targets:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .._atomic import StagedSet
+from .._set_manifest import MANIFEST_NAME
 from ..measurements import load_measurements
 from ..model.loading import RobotModel, load_model
 from ..report.calibration_scene import write_run_scene
@@ -93,5 +94,6 @@ def demo(
         write_run_scene(folder, model, run.calibration, fit, (held_out, run.validation), staged.run_id, package_dirs)
         replaced = staged.commit()
     files = {"data": out / "data.csv", "true_errors": out / "true_errors.yaml", **files, "scene": out / "scene.html"}
+    files["manifest"] = out / MANIFEST_NAME
     notes += [*run.notes, *replaced_notes(out, replaced), *staged.notes]
     return DemoRun(simulation, run, files, tuple(notes))

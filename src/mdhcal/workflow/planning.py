@@ -19,7 +19,9 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from .._output_file import first_line, write_output_file
+from .._file_kinds import PLAN, read_head
+from .._file_kinds import PLANNED_MARK as PLANNED_MARK  # re-exported: the file's mark
+from .._output_file import write_output_file
 from ..analysis.planning import PosePlan
 from ..exceptions import InputError, MdhcalError, PoolTooSmall
 from ..identification.parameters import ParameterSet, base_parameters, target_parameters
@@ -32,7 +34,6 @@ from ._inputs import as_table, pose_count, with_overrides
 from .error_sensitivity import DEFAULT_TARGET_OFFSET, sample_workspace
 
 Array = npt.NDArray[np.float64]
-PLANNED_MARK = "planned by mdhcal"
 CRITERIA = ("d", "o1", "rmse")
 
 
@@ -129,12 +130,13 @@ class PlannedPoses:
         Raises:
             OutputError: when the file may not be replaced.
         """
-        return write_output_file(path, self.csv_text(), mine=is_plan_file, what=PLANNED_MARK, force=force)
+        return write_output_file(path, self.csv_text(), kind=PLAN, force=force)
 
 
 def is_plan_file(path: Path) -> bool:
     """Whether a file's first line is a plan's record."""
-    return PLANNED_MARK in first_line(path)
+    head = read_head(path)
+    return head is not None and PLAN.recognise(head)
 
 
 def plan_poses(

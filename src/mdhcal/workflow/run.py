@@ -34,7 +34,7 @@ from .sets import prepare_set, write_set
 Array = npt.NDArray[np.float64]
 Progress = Callable[[str], None]
 
-OUTPUT_NAMES = ("calibration.yaml", "corrected.mdh.yaml", "corrected.urdf", "report.html")
+OUTPUT_NAMES = ("calibration.yaml", "corrected.mdh.yaml", "corrected.urdf", "report.html", "manifest.yaml")
 
 
 def _silent(_: str) -> None:

@@ -12,6 +12,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from .._atomic import ExistingSet, StagedSet, check_target, clean_leftovers, inspect_set
+from .._set_manifest import MANIFEST_NAME
 
 Writer = Callable[[Path, str], dict[str, Path]]
 STDIN_NAMES = ("-", "<stdin>")
@@ -43,7 +44,8 @@ def write_set(out: str | Path, write: Writer, staged: StagedSet | None = None) -
     folder and the caller commits.
 
     Returns:
-        Kind -> path in ``out`` (where the file is once the set is in place), and notes.
+        Kind -> path in ``out`` (where the file is once the set is in place; with the
+        ``manifest`` the commit writes, unless ``staged``), and notes.
     """
     out = Path(out)
     if staged is not None:
@@ -51,7 +53,7 @@ def write_set(out: str | Path, write: Writer, staged: StagedSet | None = None) -
     with StagedSet(out) as own:
         files = write(own.folder, own.run_id)
         replaced = own.commit()
-    return _final(out, files), replaced_notes(out, replaced) + own.notes
+    return {**_final(out, files), "manifest": out / MANIFEST_NAME}, replaced_notes(out, replaced) + own.notes
 
 
 def replaced_notes(out: Path, replaced: ExistingSet | None) -> list[str]:

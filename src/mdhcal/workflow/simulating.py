@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .._file_kinds import SIMULATED
 from .._output_file import write_output_file
 from .._runs import run_comment
 from ..exceptions import InputError, MdhcalError
@@ -36,7 +37,8 @@ from ..units import DEG_PER_RAD, MM, MM_PER_M
 from ._inputs import as_table, pose_count, with_overrides
 from ._simulated_file import SIMULATED_MARK as SIMULATED_MARK  # re-exported: the file's mark
 from ._simulated_file import format_offsets_mm as format_offsets_mm
-from ._simulated_file import is_simulated, simulated_csv
+from ._simulated_file import is_simulated as is_simulated
+from ._simulated_file import simulated_csv
 from .error_sensitivity import DEMO_TARGET_OFFSET_MM
 
 Array = npt.NDArray[np.float64]
@@ -124,7 +126,7 @@ class Simulation:
             OutputError: when the file may not be replaced.
         """
         text = self.csv_text(description)
-        return write_output_file(path, text, mine=is_simulated, what="simulated by mdhcal", force=force)
+        return write_output_file(path, text, kind=SIMULATED, force=force)
 
 
 @dataclass(frozen=True)

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from .._file_kinds import SCENE
 from .._output_file import check_output_file, staged_output_file
-from .._runs import new_run_id, read_run_id
+from .._runs import new_run_id
 from ..calibration import Calibration
 from ..calibration.evaluation import evaluate
 from ..exceptions import InputError
@@ -29,7 +30,7 @@ from ._inputs import as_calibration, as_measurements, with_overrides
 if TYPE_CHECKING:
     from ..report.scene import Scene
 
-WRITER = "written by mdhcal"
+WRITER = SCENE.writer
 
 
 @dataclass(frozen=True)
@@ -46,7 +47,7 @@ class ViewOptions:
             generated from the corrected table.
         base_frame: The URDF link the MD-H base is expressed in; None: each file's root link.
         package_dirs: Folders holding ROS packages, searched first for ``package://`` meshes.
-        force: With ``html``: replace a file mdhcal did not write.
+        force: With ``html``: replace a file mdhcal did not write (never one of its own of another kind).
     """
 
     pose: str | None = None
@@ -74,8 +75,8 @@ def view(
             A run whose table came from the user's URDF draws that URDF and that URDF corrected,
             as ``mdhcal identify`` does (unless ``nominal_urdf`` is given).
         data: The poses drawn, with their measured points; None: the home pose alone.
-        html: The self-contained HTML file to write (atomically; an existing file only when mdhcal
-            wrote it, or with ``force``; never a link or an input).
+        html: The self-contained HTML file to write (atomically; an existing file only when it is a
+            scene, or one mdhcal did not write with ``force``; never a link, an input or a file of a set).
         options: What to draw; default :class:`ViewOptions`.
         **overrides: Fields of :class:`ViewOptions` to replace.
 
@@ -94,7 +95,7 @@ def view(
     inputs = () if data is None or not Path(data.source).is_file() else (data.source,)
     path = None
     if html is not None:
-        rules = {"mine": _is_mdhcal_file, "what": WRITER, "force": options.force, "inputs": inputs}
+        rules = {"kind": SCENE, "force": options.force, "inputs": inputs}
         path = check_output_file(html, **rules)  # before the work
     evaluation = evaluate(data, calibration) if data is not None else None
     row = None if options.pose is None or data is None else pose_row(options.pose, data)
@@ -153,7 +154,3 @@ def pose_row(pose: str, data: MeasurementSet) -> int:
     raise InputError(
         f"no pose {pose!r} in {data.source} (ids such as {data.pose_ids[0]!r}, or 1..{len(data)})", field="pose"
     )
-
-
-def _is_mdhcal_file(path: Path) -> bool:
-    return read_run_id(path) is not None
