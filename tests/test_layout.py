@@ -33,6 +33,7 @@ STAGES = (
         "_file_kinds",
         "_fs",
         "_set_manifest",
+        "_swap_checks",
         "_atomic",
         "_output_file",
     ),

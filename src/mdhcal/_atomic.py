@@ -26,6 +26,11 @@ none is ever taken as a result. A running writer holds a lock (``flock``) on
 its folders until it is done, so the folder of a run that is still going is
 not a leftover: it is an error ("another mdhcal run is writing").
 
+Before a run starts, :func:`mdhcal._swap_checks.check_swappable` makes sure the swap can
+complete (write permission on the parent and on the earlier set, one file
+system, a group the new set can keep); the new set's folder takes the
+earlier one's group, owner (as root) and mode, setgid included.
+
 Nothing is written through a symbolic link: a target that is one, or a set
 folder that holds one, is refused; renames replace directory entries and
 never follow them; removal never descends a link (:func:`shutil.rmtree`).
@@ -51,6 +56,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 # The system calls are module names here: the fault tests replace _exchange and _remove_tree.
+from ._fs import copy_folder_mode as _copy_folder_mode
+from ._fs import copy_folder_owner as _copy_folder_owner
 from ._fs import exchange as _exchange
 from ._fs import lock as _lock
 from ._fs import remove_tree as _remove_tree
@@ -60,6 +67,7 @@ from ._fs import sync_folder as _sync_folder
 from ._fs import unlock as _unlock
 from ._runs import RUN_ID, new_run_id, read_run_id
 from ._set_manifest import write_manifest
+from ._swap_checks import check_swappable
 from .exceptions import OutputError
 
 _LEFTOVER = re.compile(rf"(?P<name>.+)\.(?P<kind>tmp|old)-(?P<run>{RUN_ID})")
@@ -107,7 +115,9 @@ def check_target(target: str | Path, inputs: Sequence[str | Path | None] = ()) -
                 "refusing to overwrite it (write the set elsewhere)",
                 path=source,
             )
-    return inspect_set(target)
+    existing = inspect_set(target)
+    check_swappable(target, ancestor)
+    return existing
 
 
 def inspect_set(target: str | Path) -> ExistingSet | None:
@@ -227,6 +237,8 @@ class StagedSet:
                 self.run_id = new_run_id()
                 self.folder = self._folder()
         self._lock = _lock(self.folder, self.target)
+        if os.path.isdir(self.target) and not os.path.islink(self.target):
+            _copy_folder_owner(self.target, self.folder)  # before its files: they take a setgid folder's group
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -249,6 +261,8 @@ class StagedSet:
         write_manifest(self.folder, self.run_id)
         _sync_folder(self.folder)
         existing = inspect_set(self.target)
+        if existing is not None:
+            _copy_folder_mode(self.target, self.folder)  # the folder keeps its mode, setgid and group
         if existing is None:
             os.rename(self.folder, self.target)
             self._done = True

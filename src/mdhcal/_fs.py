@@ -72,6 +72,34 @@ def remove_tree(path: Path) -> None:
     shutil.rmtree(path)
 
 
+def writable(path: Path) -> bool:
+    """Whether this process may create and remove entries in the folder ``path`` (``os.access`` W and X)."""
+    return os.access(path, os.W_OK | os.X_OK)
+
+
+def in_group(gid: int) -> bool:
+    """Whether this process may give a file the group ``gid`` (its own groups; root any)."""
+    return os.geteuid() == 0 or gid == os.getegid() or gid in os.getgroups()
+
+
+def copy_folder_owner(source: Path, folder: Path) -> None:
+    """Give ``folder`` the group (and, as root, the owner) of ``source``, and its mode bits the owner can write with.
+
+    The files then written into ``folder`` take its group where ``source`` is setgid, as they would in ``source``.
+    """
+    st = os.stat(source)
+    uid = st.st_uid if os.geteuid() == 0 else -1
+    own = os.stat(folder)
+    if st.st_gid != own.st_gid or (uid != -1 and uid != own.st_uid):
+        os.chown(folder, uid, st.st_gid)
+    os.chmod(folder, stat.S_IMODE(st.st_mode) | stat.S_IRWXU)
+
+
+def copy_folder_mode(source: Path, folder: Path) -> None:
+    """Give ``folder`` the mode bits of ``source`` (permissions, setgid, sticky)."""
+    os.chmod(folder, stat.S_IMODE(os.stat(source).st_mode))
+
+
 def sync_file(path: Path) -> None:
     """A regular file's contents to disk."""
     fd = os.open(path, os.O_RDONLY)
@@ -100,4 +128,16 @@ def sync_dir(path: Path) -> None:
             os.close(fd)
 
 
-__all__ = ["exchange", "lock", "remove_tree", "sync_dir", "sync_file", "sync_folder", "unlock"]
+__all__ = [
+    "copy_folder_mode",
+    "copy_folder_owner",
+    "exchange",
+    "in_group",
+    "lock",
+    "remove_tree",
+    "sync_dir",
+    "sync_file",
+    "sync_folder",
+    "unlock",
+    "writable",
+]
