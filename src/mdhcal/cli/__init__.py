@@ -27,6 +27,7 @@ COMMANDS = (demo, simulate, identify, validate, update, compensate, export_urdf,
 # Options whose value may start with '-' (a negative coordinate or angle).
 _SIGNED_OPTIONS = ("--target-offset-mm", "--tracker-mm", "--payload-com-mm", "--tracker-yaw-deg", "--tracker-tilt-deg")
 _SIGNED_VALUE = re.compile(r"-\.?[0-9][0-9eE.,+\- ]*")
+_CLOSED_STDOUT = "standard output is closed; mdhcal prints its results there (redirect it to a file or /dev/null)"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -56,6 +57,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
+    if sys.stdout is None:  # started with standard output closed ('>&-'): every command prints its results there
+        print(f"mdhcal: error: {_CLOSED_STDOUT}", file=sys.stderr)
+        return 1
     parser = build_parser()
     try:
         args = parser.parse_args(_join_signed_values(sys.argv[1:] if argv is None else list(argv)))

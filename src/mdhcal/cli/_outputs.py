@@ -40,6 +40,8 @@ def csv_input(arg: str | Path) -> tuple[Path, str | None]:
     if not is_stdio(arg):
         return Path(arg), None
     stream = sys.stdin
+    if stream is None:  # started with standard input closed ('<&-')
+        raise MdhcalError(f"{STDIN}: standard input is closed; give the file, or pipe the data in")
     data = stream.buffer.read() if hasattr(stream, "buffer") else stream.read().encode("utf-8")
     return STDIN, decode_text(data, STDIN, encoding="utf-8-sig")
 
