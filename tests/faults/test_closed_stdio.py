@@ -3,8 +3,9 @@
 With standard output closed every command stops at once with one error line
 on stderr and exit 1 (its results would be lost), writing nothing. Standard
 input is read only when asked for (``-``): closed, it changes nothing for the
-other commands, and ``--data -`` gives one line naming ``<stdin>``. The
-commands run in a shell that closes the stream, as a user's would.
+other commands, and ``--data -`` gives one line naming ``<stdin>``. One case
+of each runs in a shell that closes the stream, as a user's would; the others
+call ``main`` as Python starts it then (``sys.stdout`` or ``sys.stdin`` None).
 """
 
 from __future__ import annotations

@@ -147,6 +147,15 @@ class Calibration:
         return ParameterSet(tuple(self.parameters.parameters[k] for k in keep)), np.asarray(self.values)[keep]
 
     @property
+    def untrusted(self) -> tuple[str, ...]:
+        """Why this calibration is not trustworthy, when it was written anyway (``accept_untrusted``); () when it is.
+
+        The mark is its file's ``identification.warnings``: every output built from the
+        calibration (a scene, a validation, an update) carries it on.
+        """
+        return () if self.identification is None else tuple(self.identification.warnings)
+
+    @property
     def moves_joints(self) -> bool:
         """Whether the calibration holds a joint deflection (compliance, gravity or scale)."""
         return any(p.group in DEFLECTION_GROUPS for p in self.parameters)

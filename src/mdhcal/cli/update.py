@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
         file=text,
     )
     print(identifiability_text(outcome.result), file=text)
-    for finding in outcome.beyond_prior:
+    for finding in outcome.update_findings:
         print(f"WARNING: not trustworthy: {finding.message}", file=text)
     drift = ", ".join(f"{n} {v:.4g} {units[n]}" for n, v in largest(outcome.drift, 10))
     print(f"drift learnt since the previous calibration (one sigma): {drift or 'none, nothing moved'}", file=text)
@@ -97,8 +97,8 @@ def run(args: argparse.Namespace) -> int:
     print("wrote: " + ", ".join(str(p) for p in files.values()), file=text)
     if args.json:
         payload = result_json(outcome.result)
-        payload["warnings"] += [f"not trustworthy: {f.message}" for f in outcome.beyond_prior]
-        payload["problems"] += [f.to_dict() for f in outcome.beyond_prior]
+        payload["warnings"] += [f"not trustworthy: {f.message}" for f in outcome.update_findings]
+        payload["problems"] += [f.to_dict() for f in outcome.update_findings]
         payload["update"] = {
             "parent": dataclasses.asdict(parent) if (parent := outcome.calibration.provenance.parent) else None,
             "drift_learnt": outcome.drift,

@@ -80,6 +80,8 @@ def run(args: argparse.Namespace) -> int:
         note("these rows include identification poses: that part is the fit, not an independent check")
     if urdf is not None:
         where += f"; after: {urdf} alone (a URDF-only tool: no deflection, no scale)"
+    for warning in check.warnings:  # the calibration's mark, before its figures
+        print(f"WARNING: {warning}", file=sys.stdout)
     print(metric_tables_text(check.before, check.after, where), file=sys.stdout)
     return 0
 

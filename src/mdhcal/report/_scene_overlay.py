@@ -42,6 +42,8 @@ _STYLE = f"""
 #mdhcal-legend .row {{ display: flex; align-items: center; gap: 8px; margin: 2px 0; }}
 #mdhcal-legend .swatch {{ flex: none; width: 26px; height: 12px; border-radius: 2px; }}
 #mdhcal-legend .note {{ font-size: 11px; color: #555; margin-top: 4px; }}
+#mdhcal-untrusted {{ margin: 2px 0 6px 0; padding: 4px 6px; background: #fdecea; border-left: 5px solid #c62828;
+  overflow-wrap: anywhere; }}
 #mdhcal-legend .note ul {{ margin: 2px 0 0 0; padding-left: 16px; overflow-wrap: anywhere; }}
 #mdhcal-pose {{ bottom: 10px; left: 50%; transform: translateX(-50%); width: min(560px, calc(100vw - 20px));
   padding: 6px 10px; border: 3px solid {POSE_BORDER}; }}
@@ -155,7 +157,9 @@ def script_json(data: Any) -> str:
     return text
 
 
-def legend_html(title: str, rows: list[tuple[str, str]], lines: list[str], notes: list[str]) -> str:
+def legend_html(
+    title: str, rows: list[tuple[str, str]], lines: list[str], notes: list[str], untrusted: Sequence[str] = ()
+) -> str:
     """The legend's inner HTML.
 
     Args:
@@ -163,8 +167,12 @@ def legend_html(title: str, rows: list[tuple[str, str]], lines: list[str], notes
         rows: (CSS background of the swatch, label) per row.
         lines: Plain lines under the rows (the magnifications).
         notes: Remarks (a primitive drawn for a missing mesh): a count, unfolded on a click.
+        untrusted: Why the calibration is not trustworthy (written anyway): a red box under the heading.
     """
     parts = [f"<h1>{html.escape(title)}</h1>"]
+    if untrusted:
+        reasons = "; ".join(html.escape(reason.removeprefix("not trustworthy: ")) for reason in untrusted)
+        parts.append(f'<div id="mdhcal-untrusted"><b>Not trustworthy</b> (written on request): {reasons}</div>')
     for background, label in rows:
         parts.append(
             f'<div class="row"><span class="swatch" style="background:{background}"></span>'
@@ -229,6 +237,7 @@ def scene_legend(
     shown: tuple[bool, bool, bool],
     notes: Sequence[str],
     rigid: bool = False,
+    untrusted: Sequence[str] = (),
 ) -> str:
     """The legend of the scene: what each colour is, the magnifications, the residual range [mm], the notes.
 
@@ -241,6 +250,7 @@ def scene_legend(
         notes: Remarks (stand-ins for missing meshes).
         rigid: Whether the corrected arm is the full model (deflection included), with the rigid
             ``corrected.urdf`` as a layer of its own.
+        untrusted: Why the calibration is not trustworthy (written anyway); ().
     """
 
     def css(rgb: Any, alpha: float = 1.0) -> str:
@@ -264,4 +274,4 @@ def scene_legend(
         rows.append((f"linear-gradient(90deg,{gradient})", label))
     if points:
         rows.append((css(CLOUD_RGB), "measured points of every pose"))
-    return legend_html(title, rows, [], list(notes))
+    return legend_html(title, rows, [], list(notes), untrusted)

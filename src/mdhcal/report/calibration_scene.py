@@ -157,6 +157,7 @@ def make_scene(
         magnify=magnify,
         notes=notes,
         rigid=rigid,
+        untrusted=calibration.untrusted,
         **points,
     )
 

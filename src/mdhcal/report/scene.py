@@ -105,6 +105,7 @@ class Scene:
         start: The pose shown first (0-based).
         magnify: The factor the corrected arm's difference from the nominal is drawn with (1: true).
         notes: Remarks shown in the legend (a primitive drawn for a missing mesh).
+        untrusted: Why the calibration drawn is not trustworthy (written anyway), shown at the legend's top; ().
     """
 
     title: str
@@ -119,6 +120,7 @@ class Scene:
     magnify: float = 1.0
     notes: tuple[str, ...] = ()
     rigid: SceneArm | None = None
+    untrusted: tuple[str, ...] = ()
 
 
 def error_scale(errors: npt.ArrayLike, length: float = DEFAULT_ERROR_LENGTH) -> float:
@@ -195,6 +197,7 @@ def build_scene(vis: meshcat.Visualizer, scene: Scene, *, scale: float | None = 
         (before is not None, after is not None, points is not None),
         scene.notes,
         rigid=scene.rigid is not None,
+        untrusted=scene.untrusted,
     )
     return float(scale), overlay_html(data, legend)
 

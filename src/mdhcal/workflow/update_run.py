@@ -35,6 +35,8 @@ from .sets import prepare_set, write_set
 from .trust import refuse_impossible_points, refuse_untrusted
 from .updating import changes, check_fit, compare, drift
 
+UNTRUSTED_PRIOR = "untrusted_prior"  # the code of the finding that the prior was not trustworthy
+
 Progress = Callable[[str], None]
 
 
@@ -81,6 +83,8 @@ class UpdateRun:
         beyond_prior: Parameters that moved far beyond their prior (kept with ``accept_untrusted``).
         untrusted: The reasons not to trust the update, when it was accepted anyway; ().
         identification: The update rows.
+        inherited: The previous calibration's own mark (written although not trustworthy): the
+            update built on it is not trustworthy either (kept with ``accept_untrusted``); ().
     """
 
     previous: Calibration
@@ -97,6 +101,12 @@ class UpdateRun:
     beyond_prior: tuple[Finding, ...]
     untrusted: tuple[Finding, ...]
     identification: MeasurementSet
+    inherited: tuple[Finding, ...] = ()
+
+    @property
+    def update_findings(self) -> tuple[Finding, ...]:
+        """Why the update is not trustworthy besides its fit's own problems: its prior's mark, then the drifts."""
+        return (*self.inherited, *self.beyond_prior)
 
     def save(self, folder: str | Path, *, report: bool = True) -> dict[str, Path]:
         """Write the set ``mdhcal update`` writes into ``folder``, as a whole.
@@ -177,7 +187,7 @@ def update(
         InputError: data that do not fit the calibration, no update rows, a prior that is not one.
         ImpossibleData: measured points that cannot be this arm's.
         UntrustedResult: an update that is not trustworthy (also: a parameter moved far beyond
-            its prior, another arm), unless ``accept_untrusted``.
+            its prior, another arm; a previous calibration itself not trustworthy), unless ``accept_untrusted``.
         MdhcalError: an update that cannot be done.
     """
     options = with_overrides(UpdateOptions, options, overrides)
@@ -187,11 +197,8 @@ def update(
     name = previous_path.name if previous_path is not None else "the calibration"
     progress(f"updating {name} with {len(ident)} new poses ({options.method}, {options.loss} loss)")
     result, raw = _update(previous, previous_path, ident, options)
-    beyond = tuple(changes_beyond_prior(previous, raw))
-    untrusted = (*beyond, *result.problems())  # a drift beyond the prior first
-    if not options.accept_untrusted:
-        refuse_untrusted(untrusted, ident, result)
-    records = _records(data, raw, beyond)
+    inherited, beyond, untrusted = _judged(previous, raw, result, ident, options.accept_untrusted)
+    records = _records(data, raw, (*inherited, *beyond))
     updated, on_new, on_validation, evaluation = _compared(previous, result, records, ident, held_out, progress)
     return UpdateRun(
         previous=previous,
@@ -208,7 +215,33 @@ def update(
         beyond_prior=beyond,
         untrusted=untrusted if options.accept_untrusted else (),
         identification=ident,
+        inherited=inherited,
     )
+
+
+def _judged(
+    previous: Calibration, raw: Calibration, result: IdentificationResult, ident: MeasurementSet, accept: bool
+) -> tuple[tuple[Finding, ...], tuple[Finding, ...], tuple[Finding, ...]]:
+    """The prior's mark, the drifts beyond the prior, and every reason not to trust the update (raised unless
+    ``accept``)."""
+    inherited, beyond = inherited_mark(previous), tuple(changes_beyond_prior(previous, raw))
+    untrusted = (*inherited, *beyond, *result.problems())  # the prior's mark, then a drift beyond it
+    if not accept:
+        refuse_untrusted(untrusted, ident, result)
+    return inherited, beyond, untrusted
+
+
+def inherited_mark(previous: Calibration) -> tuple[Finding, ...]:
+    """The finding that the previous calibration was written although not trustworthy, or ()."""
+    if not previous.untrusted:
+        return ()
+    first = previous.untrusted[0].removeprefix("not trustworthy: ")
+    first = first if len(first) <= 60 else first[:59] + "\u2026"  # the whole reasons are in the details
+    more = f"; {len(previous.untrusted) - 1} more" if len(previous.untrusted) > 1 else ""
+    message = (
+        f"the previous calibration, this update's prior, was itself written although not trustworthy ({first}{more})"
+    )
+    return (Finding(UNTRUSTED_PRIOR, message, {"reasons": list(previous.untrusted)}),)
 
 
 def _split(data: MeasurementSet) -> tuple[MeasurementSet, MeasurementSet]:
@@ -219,7 +252,7 @@ def _split(data: MeasurementSet) -> tuple[MeasurementSet, MeasurementSet]:
     return ident, held_out
 
 
-def _records(data: MeasurementSet, raw: Calibration, beyond: tuple[Finding, ...]) -> dict[str, object]:
+def _records(data: MeasurementSet, raw: Calibration, marks: tuple[Finding, ...]) -> dict[str, object]:
     """The keywords of :meth:`Calibration.from_result` that record how the update was made."""
     return {
         "data_path": data.source,
@@ -227,7 +260,7 @@ def _records(data: MeasurementSet, raw: Calibration, beyond: tuple[Finding, ...]
         "payload_com": raw.payload_com,
         "parent": raw.provenance.parent,
         "update": raw.provenance.update,
-        "warnings": tuple(f"not trustworthy: {f.message}" for f in beyond),
+        "warnings": tuple(f"not trustworthy: {f.message}" for f in marks),
     }
 
 
@@ -294,7 +327,7 @@ def update_report_html(outcome: UpdateRun, previous_path: Path | None) -> str:
         "The previous values and covariance are the prior; the drift since is learnt from the new poses.</p>",
         *(
             f'<p class="verdict warn"><b>Not trustworthy</b> (written on request): {html.escape(f.message)}</p>'
-            for f in outcome.beyond_prior
+            for f in outcome.update_findings
         ),
     ]
     compared = (("the update poses (fit)", outcome.on_new), ("the validation poses", outcome.on_validation))

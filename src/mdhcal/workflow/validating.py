@@ -52,9 +52,17 @@ class Validation:
         """The calibration's accuracy (SI)."""
         return self.evaluation.after
 
+    @property
+    def trusted(self) -> bool:
+        """Whether the calibration checked is trustworthy (not written with ``accept_untrusted``)."""
+        return not self.warnings
+
     def to_dict(self) -> dict:
-        """``{before, after, improvement_percent, ...}`` in mm (the ``validate --json`` keys)."""
-        return self.evaluation.to_dict()
+        """``{before, after, improvement_percent, ..., trusted, warnings}`` in mm (the ``validate --json`` keys).
+
+        ``trusted`` false and ``warnings`` non-empty: the calibration was written although not trustworthy.
+        """
+        return {**self.evaluation.to_dict(), "trusted": self.trusted, "warnings": list(self.warnings)}
 
 
 def select_rows(data: MeasurementSet, which: str = "auto") -> tuple[MeasurementSet, str]:
@@ -103,13 +111,12 @@ def validate(
     evaluation = (
         evaluate(selected, calibration) if urdf is None else _urdf_only(selected, calibration, urdf, flange_frame)
     )
-    record = calibration.identification
     return Validation(
         evaluation=evaluation,
         rows=which,
         n_poses=len(selected),
         includes_identification=which == "all" and any(s == "identification" for s in data.sets),
-        warnings=() if record is None else tuple(record.warnings),
+        warnings=calibration.untrusted,
     )
 
 
