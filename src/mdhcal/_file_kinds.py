@@ -30,6 +30,8 @@ PLANNED_MARK = "planned by mdhcal"
 TRUE_ERRORS_MARK = "# True MD-H errors"
 SCENE_MARK = "<!-- mdhcal scene: the 3-D scene of a calibration -->"
 _POINT = re.compile(r"(?P<axis>[xyz])[0-9]*_(?:mm|m)")
+_ORIENTATION = re.compile(r"(?:roll|pitch|yaw)_(?:deg|rad)|q[wxyz]")
+_JOINT = re.compile(r"q[0-9]+_(?:deg|rad|mm|m)")
 
 
 @dataclass(frozen=True)
@@ -76,9 +78,12 @@ def _is_commands(head: str) -> bool:
 
 
 def _is_measured(head: str) -> bool:
-    """A CSV header with x, y and z point columns, and no mdhcal mark (those are recognised first)."""
-    axes = {m["axis"] for cell in _header_row(head) if (m := _POINT.fullmatch(cell.lower()))}
-    return axes == {"x", "y", "z"}
+    """A CSV header with x, y and z point columns and joint columns or no orientation (a TCP pose file has one);
+    no mdhcal mark (those are recognised first)."""
+    cells = [cell.lower() for cell in _header_row(head)]
+    axes = {m["axis"] for cell in cells if (m := _POINT.fullmatch(cell))}
+    posed = any(_ORIENTATION.fullmatch(cell) for cell in cells)
+    return axes == {"x", "y", "z"} and (not posed or any(_JOINT.fullmatch(cell) for cell in cells))
 
 
 MANIFEST = FileKind(

@@ -157,3 +157,31 @@ def test_the_library_view_refuses_a_file_of_a_set(cal: Path) -> None:
     with pytest.raises(OutputError, match="corrected.urdf: is a URDF written by mdhcal of the mdhcal set cal/"):
         mdhcal.view(calibration, html=cal / "corrected.urdf", force=True)
     assert snapshot(cal) == before
+
+
+@pytest.mark.parametrize(
+    ("text", "measured"),
+    [
+        ("pose,q1_deg,q2_deg,x_mm,y_mm,z_mm\nP1,1,2,3,4,5\n", True),
+        ("# frame: tracker\npose,q1_deg,x1_mm,y1_mm,z1_mm,x2_mm,y2_mm,z2_mm\nP1,1,2,3,4,5,6,7\n", True),
+        ("q1_deg,q2_deg,x_m,y_m,z_m\n1,2,3,4,5\n", True),
+        ("pose,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\nT1,1,2,3,4,5,6\n", False),  # TCP targets to compensate
+        ("pose,q1_deg,q2_deg\nT1,1,2\n", False),  # joint targets
+        ("x_mm;y_mm;z_mm\n1;2;3\n", False),
+    ],
+)
+def test_measured_data_are_told_by_their_header(text: str, measured: bool, tmp_path: Path) -> None:
+    from mdhcal._file_kinds import MEASURED, kind_of
+
+    path = tmp_path / "file.csv"
+    path.write_text(text, encoding="utf-8")
+    assert (kind_of(path) is MEASURED) is measured
+
+
+def test_a_tcp_pose_file_is_replaced_with_force_only(cal: Path, data: Path, tmp_path: Path) -> None:
+    target = tmp_path / "program.csv"
+    target.write_text("pose,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\nT1,1000,0,1500,0,90,0\n", encoding="utf-8")
+    code, _, err = run(*writer("compensate", cal, data, target))
+    assert code == 1
+    one_error_line(err, str(target), "was not written by mdhcal compensate", "--force")
+    assert run(*writer("compensate", cal, data, target), "--force")[0] == 0

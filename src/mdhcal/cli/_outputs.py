@@ -26,7 +26,8 @@ STDIN = Path("<stdin>")
 SET_RULE = (
     "One run writes one set: the files are written beside DIR, each with the run's id ('mdhcal run:'),\n"
     "and replace DIR as a whole when complete; an earlier mdhcal result in DIR is replaced (a note says\n"
-    "so), and anything else in DIR (a file mdhcal did not write, a link) makes the run refuse."
+    "so), and anything else in DIR (a file mdhcal did not write, a link) makes the run refuse. DIR's\n"
+    "manifest.yaml holds the SHA-256 of each file: a reader refuses one edited by hand since."
 )
 
 
