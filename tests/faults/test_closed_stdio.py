@@ -10,8 +10,6 @@ call ``main`` as Python starts it then (``sys.stdout`` or ``sys.stdin`` None).
 
 from __future__ import annotations
 
-import contextlib
-import io
 import os
 import shlex
 import subprocess
@@ -48,13 +46,13 @@ def closed_stdout(argv: tuple[object, ...], cwd: Path) -> tuple[int, str]:
     return done.returncode, err.read_text(encoding="utf-8")
 
 
-def in_process(monkeypatch: pytest.MonkeyPatch, stream: str, *argv: object) -> tuple[int, str]:
+def in_process(monkeypatch: pytest.MonkeyPatch, capsys, stream: str, *argv: object) -> tuple[int, str]:
     """main(argv) as Python starts it with a closed stream (``sys.stdout`` or ``sys.stdin`` None); (code, stderr)."""
-    monkeypatch.setattr(sys, stream, None)
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err):
+    capsys.readouterr()
+    with monkeypatch.context() as patch:
+        patch.setattr(sys, stream, None)
         code = main([str(a) for a in argv])
-    return code, err.getvalue()
+    return code, capsys.readouterr().err
 
 
 def test_a_closed_stdout_is_one_error_line_and_exit_1(tmp_path: Path) -> None:
@@ -75,17 +73,17 @@ def test_a_closed_stdout_is_one_error_line_and_exit_1(tmp_path: Path) -> None:
     ],
 )
 def test_every_command_refuses_a_closed_stdout_before_its_work(
-    argv, calibrated: Path, data: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    argv, calibrated: Path, data: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys
 ) -> None:
     monkeypatch.chdir(tmp_path)
     names = {"CAL": calibrated / "calibration.yaml", "DATA": data}
-    code, err = in_process(monkeypatch, "stdout", *(names.get(str(a), a) for a in argv))
+    code, err = in_process(monkeypatch, capsys, "stdout", *(names.get(str(a), a) for a in argv))
     assert (code, err) == (1, "mdhcal: error: " + CLOSED + "\n")
     assert list(tmp_path.iterdir()) == []  # nothing written
 
 
 def test_a_closed_stdin_changes_nothing_for_commands_that_do_not_read_it(
-    calibrated: Path, data: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    calibrated: Path, data: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys
 ) -> None:
     calibration = calibrated / "calibration.yaml"
     for argv in [
@@ -94,7 +92,7 @@ def test_a_closed_stdin_changes_nothing_for_commands_that_do_not_read_it(
         ("validate", "--calibration", calibration, "--data", data),
         ("compensate", "--calibration", calibration, "--targets", data, "-o", tmp_path / "commands.csv"),
     ]:
-        code, err = in_process(monkeypatch, "stdin", *argv)
+        code, err = in_process(monkeypatch, capsys, "stdin", *argv)
         assert code == 0, (argv, err)
     assert (tmp_path / "cal" / "calibration.yaml").is_file() and (tmp_path / "commands.csv").is_file()
 
