@@ -57,6 +57,11 @@ def snapshot(folder: Path) -> dict[str, bytes]:
     return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
+def manifest_names(path: Path) -> list[str]:
+    """The file names a set's manifest.yaml lists (read with a regular expression of its own, not mdhcal's reader)."""
+    return re.findall(r"^  (\S+): [0-9a-f]{64}$", path.read_text(encoding="utf-8"), re.M)
+
+
 def modules_loaded(code: str, *names: str, cwd: Path | None = None) -> list[str]:
     """The ``names`` that are in ``sys.modules`` after running ``code`` in a fresh interpreter."""
     probe = f"{code}\nimport sys\nprint(' '.join(m for m in {names!r} if m in sys.modules))"

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import mdhcal
-from tests.helpers import ROOT
+from tests.helpers import ROOT, manifest_names
 from tests.helpers import run as run_cli
 
 OFFSET_MM = (60.0, 40.0, 100.0)
@@ -113,4 +113,8 @@ def test_save_writes_the_files_of_the_command_line(tracker_csv, tmp_path: Path) 
     chosen = re.search(r"chosen: (.+?) \(", stdout).group(1)
     assert chosen == run.choice.best.name
     for kind, written in library.items():
+        if kind == "manifest":  # the SHA-256 of files that differ in their run id: the same files listed
+            expected = sorted(p.name for p in library.values() if p.name != written.name)
+            assert manifest_names(written) == manifest_names(tmp_path / "cli" / written.name) == expected
+            continue
         assert _without_run_id(written) == _without_run_id(tmp_path / "cli" / written.name), kind

@@ -11,6 +11,7 @@ import pytest
 
 import mdhcal
 from mdhcal.exceptions import ImpossibleData, OptionsError
+from tests.helpers import manifest_names
 from tests.helpers import run as run_cli
 
 
@@ -45,11 +46,8 @@ def test_update_saves_the_files_of_the_command_line(previous_and_new, tmp_path: 
     assert sorted(p.name for p in files.values()) == sorted(mdhcal.workflow.OUTPUT_NAMES)
     for kind, written in files.items():
         if kind == "manifest":  # the SHA-256 of files that differ in their run id: the same files listed
-            names = (
-                re.findall(r"^  (\S+):", p.read_text(encoding="utf-8"), re.M)
-                for p in (written, tmp_path / "cli" / written.name)
-            )
-            assert next(names) == next(names) == sorted(p.name for p in files.values() if p.name != "manifest.yaml")
+            expected = sorted(p.name for p in files.values() if p.name != written.name)
+            assert manifest_names(written) == manifest_names(tmp_path / "cli" / written.name) == expected
             continue
         assert _without_run_id(written) == _without_run_id(tmp_path / "cli" / written.name), kind
 
