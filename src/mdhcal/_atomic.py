@@ -291,15 +291,24 @@ class StagedSet:
             _unlock(earlier)
 
     def _retire(self, old: Path) -> None:
-        """Remove the earlier set, unless something that is not mdhcal's came into it since the check."""
+        """Remove the earlier set, unless something that is not mdhcal's came into it since the check.
+
+        An earlier set that cannot be removed (its permissions changed during the run) is kept
+        as ``TARGET.kept-ID``, with a note: never left under a leftover's name that would stop
+        every later run.
+        """
+        kept = self.target.parent / f"{self.target.name}.kept-{self.run_id}"
         try:
             inspect_set(old)
         except OutputError as err:
-            kept = self.target.parent / f"{self.target.name}.kept-{self.run_id}"
             os.rename(old, kept)
             self.notes.append(f"kept the earlier set as {kept.name}: it changed while this run wrote ({err})")
             return
-        _remove_tree(old)
+        try:
+            _remove_tree(old)
+        except OSError as err:
+            os.rename(old, kept)
+            self.notes.append(f"could not remove the earlier set ({err.strerror or err}): kept as {kept.name}")
 
 
 def clean_file_leftovers(path: str | Path) -> list[str]:

@@ -132,3 +132,25 @@ def test_a_mount_point_is_refused(cal: Path, data: Path, monkeypatch: pytest.Mon
     code, _, err = identify(data, cal)
     assert code == 1
     one_error_line(err, str(cal), "is a mount point", "cannot cross file systems")
+
+
+def test_an_earlier_set_that_cannot_be_removed_is_kept_aside_and_the_next_run_works(
+    cal: Path, data: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Permissions changed during the run: the old set was left as cal.tmp-ID and every later run failed."""
+    import mdhcal._atomic
+
+    def refuse(path: Path) -> None:
+        raise PermissionError(13, "Permission denied", str(path))
+
+    earlier = (cal / "calibration.yaml").read_bytes()
+    monkeypatch.setattr(mdhcal._atomic, "_remove_tree", refuse)
+    code, _, err = identify(data, cal)
+    assert code == 0, err
+    (kept,) = [p for p in cal.parent.iterdir() if p.name != "cal"]
+    assert kept.name.startswith("cal.kept-") and (kept / "calibration.yaml").read_bytes() == earlier
+    assert f"could not remove the earlier set (Permission denied): kept as {kept.name}" in err
+    assert (cal / "calibration.yaml").read_bytes() != earlier  # the new set is in place
+    monkeypatch.undo()
+    code, _, err = identify(data, cal)
+    assert code == 0, err
