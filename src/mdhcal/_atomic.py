@@ -5,8 +5,9 @@ target folder ``OUT`` (same parent, hence same file system), every file is
 synced to disk, and then the folder takes OUT's place:
 
 1. OUT does not exist: rename ``OUT.tmp-ID`` to ``OUT``.
-2. OUT holds an earlier set (every entry a regular file with an mdhcal run id,
-   :mod:`mdhcal._runs`; an empty folder counts as one): on Linux
+2. OUT holds an earlier set (every entry a regular file with one mdhcal run id,
+   :mod:`mdhcal._runs`, and a manifest or a calibration.yaml among them: not
+   single-file outputs alone; an empty folder counts as one): on Linux
    ``renameat2(RENAME_EXCHANGE)`` swaps the two folders in one step and
    ``OUT.tmp-ID``, now the earlier set, is removed; where the system cannot
    swap, ``OUT`` is renamed to ``OUT.old-ID``, ``OUT.tmp-ID`` to ``OUT``, and
@@ -66,10 +67,12 @@ from ._fs import sync_file as _sync_file
 from ._fs import sync_folder as _sync_folder
 from ._fs import unlock as _unlock
 from ._runs import RUN_ID, new_run_id, read_run_id
-from ._set_manifest import write_manifest
+from ._set_manifest import read_manifest, write_manifest
 from ._swap_checks import check_swappable
 from .exceptions import OutputError
 
+# A folder without a manifest (mdhcal 0.4.0) holds a set when one of these files is among its own.
+SET_HEADS = ("calibration.yaml", "true_errors.yaml")
 _LEFTOVER = re.compile(rf"(?P<name>.+)\.(?P<kind>tmp|old)-(?P<run>{RUN_ID})")
 _FILE_LEFTOVER = re.compile(rf"\.(?P<name>.+)\.tmp-{RUN_ID}")
 
@@ -157,6 +160,12 @@ def inspect_set(target: str | Path) -> ExistingSet | None:
         a, b = (next(name for name, run in runs.items() if run == r) for r in distinct[:2])
         raise OutputError(
             f"holds files of different mdhcal runs ({a}: run {runs[a]}, {b}: run {runs[b]}); refusing to replace it",
+            path=target,
+        )
+    if runs and read_manifest(target) is None and not set(SET_HEADS) & set(runs):
+        raise OutputError(
+            f"holds files mdhcal wrote that are no set ({', '.join(runs)}): a single-file output (a scene, an "
+            "exported URDF) is replaced only by its own command; refusing to replace the folder",
             path=target,
         )
     return ExistingSet(distinct[0] if distinct else None, tuple(runs))

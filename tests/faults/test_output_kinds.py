@@ -185,3 +185,14 @@ def test_a_tcp_pose_file_is_replaced_with_force_only(cal: Path, data: Path, tmp_
     assert code == 1
     one_error_line(err, str(target), "was not written by mdhcal compensate", "--force")
     assert run(*writer("compensate", cal, data, target), "--force")[0] == 0
+
+
+def test_a_set_does_not_replace_a_folder_of_single_file_outputs(cal: Path, data: Path, tmp_path: Path) -> None:
+    """A folder that holds only a scene (view --html) is no earlier set: identify leaves it alone."""
+    folder = tmp_path / "scenes"
+    assert run(*writer("view", cal, data, folder / "scene.html"))[0] == 0
+    before = snapshot(folder)
+    code, _, err = run("identify", "--data", data, "--out", folder, "--no-report", "-q")
+    assert code == 1
+    one_error_line(err, str(folder), "files mdhcal wrote that are no set (scene.html)", "refusing to replace")
+    assert snapshot(folder) == before
