@@ -5,8 +5,9 @@ target folder ``OUT`` (same parent, hence same file system), every file is
 synced to disk, and then the folder takes OUT's place:
 
 1. OUT does not exist: rename ``OUT.tmp-ID`` to ``OUT``.
-2. OUT holds an earlier set (every entry a regular file with an mdhcal run id,
-   :mod:`mdhcal._runs`; an empty folder counts as one): on Linux
+2. OUT holds an earlier set (every entry a regular file with one mdhcal run id,
+   :mod:`mdhcal._runs`, and a manifest or a calibration.yaml among them: not
+   single-file outputs alone; an empty folder counts as one): on Linux
    ``renameat2(RENAME_EXCHANGE)`` swaps the two folders in one step and
    ``OUT.tmp-ID``, now the earlier set, is removed; where the system cannot
    swap, ``OUT`` is renamed to ``OUT.old-ID``, ``OUT.tmp-ID`` to ``OUT``, and
@@ -26,12 +27,20 @@ none is ever taken as a result. A running writer holds a lock (``flock``) on
 its folders until it is done, so the folder of a run that is still going is
 not a leftover: it is an error ("another mdhcal run is writing").
 
+Before a run starts, :func:`mdhcal._swap_checks.check_swappable` makes sure the swap can
+complete (write permission on the parent and on the earlier set, one file
+system, a group the new set can keep); the new set's folder takes the
+earlier one's group, owner (as root) and mode, setgid included.
+
 Nothing is written through a symbolic link: a target that is one, or a set
 folder that holds one, is refused; renames replace directory entries and
 never follow them; removal never descends a link (:func:`shutil.rmtree`).
 A file that is not mdhcal's is never removed: an earlier set is checked
 before the swap and once more after it, and kept (renamed ``OUT.kept-ID``)
 if a file appeared in it meanwhile.
+
+Each set holds its manifest (:mod:`mdhcal._set_manifest`), written last:
+the SHA-256 of each of its files.
 
 Single files (:func:`staged_file`) are written beside their target as
 ``.NAME.tmp-ID`` and renamed over it.
@@ -48,6 +57,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 # The system calls are module names here: the fault tests replace _exchange and _remove_tree.
+from ._fs import copy_folder_mode as _copy_folder_mode
+from ._fs import copy_folder_owner as _copy_folder_owner
 from ._fs import exchange as _exchange
 from ._fs import lock as _lock
 from ._fs import remove_tree as _remove_tree
@@ -56,8 +67,12 @@ from ._fs import sync_file as _sync_file
 from ._fs import sync_folder as _sync_folder
 from ._fs import unlock as _unlock
 from ._runs import RUN_ID, new_run_id, read_run_id
+from ._set_manifest import read_manifest, write_manifest
+from ._swap_checks import check_swappable
 from .exceptions import OutputError
 
+# A folder without a manifest (mdhcal 0.4.0) holds a set when one of these files is among its own.
+SET_HEADS = ("calibration.yaml", "true_errors.yaml")
 _LEFTOVER = re.compile(rf"(?P<name>.+)\.(?P<kind>tmp|old)-(?P<run>{RUN_ID})")
 _FILE_LEFTOVER = re.compile(rf"\.(?P<name>.+)\.tmp-{RUN_ID}")
 
@@ -103,7 +118,9 @@ def check_target(target: str | Path, inputs: Sequence[str | Path | None] = ()) -
                 "refusing to overwrite it (write the set elsewhere)",
                 path=source,
             )
-    return inspect_set(target)
+    existing = inspect_set(target)
+    check_swappable(target, ancestor)
+    return existing
 
 
 def inspect_set(target: str | Path) -> ExistingSet | None:
@@ -143,6 +160,12 @@ def inspect_set(target: str | Path) -> ExistingSet | None:
         a, b = (next(name for name, run in runs.items() if run == r) for r in distinct[:2])
         raise OutputError(
             f"holds files of different mdhcal runs ({a}: run {runs[a]}, {b}: run {runs[b]}); refusing to replace it",
+            path=target,
+        )
+    if runs and read_manifest(target) is None and not set(SET_HEADS) & set(runs):
+        raise OutputError(
+            f"holds files mdhcal wrote that are no set ({', '.join(runs)}): a single-file output (a scene, an "
+            "exported URDF) is replaced only by its own command; refusing to replace the folder",
             path=target,
         )
     return ExistingSet(distinct[0] if distinct else None, tuple(runs))
@@ -226,6 +249,8 @@ class StagedSet:
             except OSError as err:  # the folder the user gave, not the hidden one beside the target
                 raise _unwritable(self._given.parent, err, self._given) from err
         self._lock = _lock(self.folder, self.target)
+        if os.path.isdir(self.target) and not os.path.islink(self.target):
+            _copy_folder_owner(self.target, self.folder)  # before its files: they take a setgid folder's group
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -237,13 +262,19 @@ class StagedSet:
             self._lock = None
 
     def commit(self) -> ExistingSet | None:
-        """Sync the files, check the target again, and put the set in its place; the earlier set replaced, or None.
+        """Write the manifest, sync the files, check the target again, and put the set in its place.
+
+        Returns:
+            The earlier set replaced, or None.
 
         Raises:
             OutputError: when the target can no longer be replaced (see :func:`inspect_set`).
         """
+        write_manifest(self.folder, self.run_id)
         _sync_folder(self.folder)
         existing = inspect_set(self.target)
+        if existing is not None:
+            _copy_folder_mode(self.target, self.folder)  # the folder keeps its mode, setgid and group
         if existing is None:
             os.rename(self.folder, self.target)
             self._done = True
@@ -272,15 +303,24 @@ class StagedSet:
             _unlock(earlier)
 
     def _retire(self, old: Path) -> None:
-        """Remove the earlier set, unless something that is not mdhcal's came into it since the check."""
+        """Remove the earlier set, unless something that is not mdhcal's came into it since the check.
+
+        An earlier set that cannot be removed (its permissions changed during the run) is kept
+        as ``TARGET.kept-ID``, with a note: never left under a leftover's name that would stop
+        every later run.
+        """
+        kept = self.target.parent / f"{self.target.name}.kept-{self.run_id}"
         try:
             inspect_set(old)
         except OutputError as err:
-            kept = self.target.parent / f"{self.target.name}.kept-{self.run_id}"
             os.rename(old, kept)
             self.notes.append(f"kept the earlier set as {kept.name}: it changed while this run wrote ({err})")
             return
-        _remove_tree(old)
+        try:
+            _remove_tree(old)
+        except OSError as err:
+            os.rename(old, kept)
+            self.notes.append(f"could not remove the earlier set ({err.strerror or err}): kept as {kept.name}")
 
 
 def clean_file_leftovers(path: str | Path) -> list[str]:

@@ -104,6 +104,8 @@ def run(args: argparse.Namespace) -> int:
     if check.registration is not None:
         print("\n".join(check.registration.lines()), file=sys.stdout)
         where += f", through the session's own registration on {len(check.registration.pose_ids)} others"
+    for warning in check.warnings:  # the calibration's mark, before its figures
+        print(f"WARNING: {warning}", file=sys.stdout)
     print(metric_tables_text(check.before, check.after, where), file=sys.stdout)
     if check.orientation is not None:
         print(orientation_score_text(check.orientation), file=sys.stdout)

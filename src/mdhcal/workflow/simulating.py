@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .._file_kinds import SIMULATED
 from .._output_file import write_output_file
 from .._runs import run_comment
 from ..exceptions import InputError, MdhcalError
@@ -39,7 +40,8 @@ from ._counts import BYTES_PER_POSE, check_count
 from ._inputs import as_table, check_payload_com, pose_count, with_overrides
 from ._simulated_file import SIMULATED_MARK as SIMULATED_MARK  # re-exported: the file's mark
 from ._simulated_file import format_offsets_mm as format_offsets_mm
-from ._simulated_file import is_simulated, simulated_csv
+from ._simulated_file import is_simulated as is_simulated
+from ._simulated_file import simulated_csv
 from ._thermal_truth import TRUTH_REFERENCE_C, check_thermal_options, row_temperatures, thermal_comment, thermal_truth
 from .error_sensitivity import DEMO_TARGET_OFFSET_MM
 
@@ -128,7 +130,7 @@ class Simulation:
             OutputError: when the file may not be replaced.
         """
         text = self.csv_text(description)
-        return write_output_file(path, text, mine=is_simulated, what="simulated by mdhcal", force=force)
+        return write_output_file(path, text, kind=SIMULATED, force=force)
 
 
 @dataclass(frozen=True)

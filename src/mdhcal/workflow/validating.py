@@ -82,11 +82,19 @@ class Validation:
         """The calibration's accuracy (SI)."""
         return self.evaluation.after
 
+    @property
+    def trusted(self) -> bool:
+        """Whether the calibration checked is trustworthy (not written with ``accept_untrusted``)."""
+        return not self.warnings
+
     def to_dict(self) -> dict:
-        """``{before, after, improvement_percent, ...}`` in mm (the ``validate --json`` keys);
+        """``{before, after, improvement_percent, ..., trusted, warnings}`` in mm (the ``validate --json`` keys);
         ``registration`` (:meth:`Registration.to_dict`) when the session was registered, and
-        ``orientation`` in deg with a 6-DoF probe's rotations."""
-        out = self.evaluation.to_dict()
+        ``orientation`` in deg with a 6-DoF probe's rotations.
+
+        ``trusted`` false and ``warnings`` non-empty: the calibration was written although not trustworthy.
+        """
+        out = {**self.evaluation.to_dict(), "trusted": self.trusted, "warnings": list(self.warnings)}
         if self.registration is not None:
             out["registration"] = self.registration.to_dict()
         if self.orientation is not None:
@@ -156,13 +164,12 @@ def validate(
     evaluation = (
         evaluate(selected, calibration) if urdf is None else _urdf_only(selected, calibration, urdf, flange_frame)
     )
-    record = calibration.identification
     return Validation(
         evaluation=evaluation,
         rows=which,
         n_poses=len(selected),
         includes_identification=which == "all" and any(s == "identification" for s in data.sets),
-        warnings=() if record is None else tuple(record.warnings),
+        warnings=calibration.untrusted,
         registration=registration,
         tracker_frame=data.frame == "tracker",
         notes=tuple(n for n in [temperature_note(calibration.thermal, selected.temperature_c)] if n),

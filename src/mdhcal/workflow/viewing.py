@@ -16,8 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from .._file_kinds import SCENE
 from .._output_file import check_output_file, staged_output_file
-from .._runs import new_run_id, read_run_id
+from .._runs import new_run_id
 from .._text import brief
 from ..calibration import Calibration, Registration
 from ..calibration import register as register_session
@@ -31,7 +32,7 @@ from ._inputs import as_calibration, as_measurements, with_overrides
 if TYPE_CHECKING:
     from ..report.scene import Scene
 
-WRITER = "written by mdhcal"
+WRITER = SCENE.writer
 
 
 @dataclass(frozen=True)
@@ -48,7 +49,7 @@ class ViewOptions:
             generated from the corrected table.
         base_frame: The URDF link the MD-H base is expressed in; None: each file's root link.
         package_dirs: Folders holding ROS packages, searched first for ``package://`` meshes.
-        force: With ``html``: replace a file mdhcal did not write.
+        force: With ``html``: replace a file mdhcal did not write (never one of its own of another kind).
         register: A new set-up: register the data's tracker and sphere offsets on K spread poses
             (an int), on these pose ids, or as a given :class:`~mdhcal.calibration.Registration`,
             with the calibration frozen, and draw the points through it; None: the calibration's own.
@@ -80,8 +81,8 @@ def view(
             A run whose table came from the user's URDF draws that URDF and that URDF corrected,
             as ``mdhcal identify`` does (unless ``nominal_urdf`` is given).
         data: The poses drawn, with their measured points; None: the home pose alone.
-        html: The self-contained HTML file to write (atomically; an existing file only when mdhcal
-            wrote it, or with ``force``; never a link or an input).
+        html: The self-contained HTML file to write (atomically; an existing file only when it is a
+            scene, or one mdhcal did not write with ``force``; never a link, an input or a file of a set).
         options: What to draw; default :class:`ViewOptions`.
         **overrides: Fields of :class:`ViewOptions` to replace.
 
@@ -100,7 +101,7 @@ def view(
     inputs = () if data is None or data.source is None or not Path(data.source).is_file() else (data.source,)
     path = None
     if html is not None:
-        rules = {"mine": _is_mdhcal_file, "what": WRITER, "force": options.force, "inputs": inputs}
+        rules = {"kind": SCENE, "force": options.force, "inputs": inputs}
         path = check_output_file(html, **rules)  # before the work
     if options.register is not None and data is not None:
         registration = options.register
@@ -165,7 +166,3 @@ def pose_row(pose: str, data: MeasurementSet) -> int:
         f"no pose {brief(pose)} in {data.source} (ids such as {brief(data.pose_ids[0])}, or 1..{len(data)})",
         field="pose",
     )
-
-
-def _is_mdhcal_file(path: Path) -> bool:
-    return read_run_id(path) is not None
