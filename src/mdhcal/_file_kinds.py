@@ -28,6 +28,7 @@ COMMANDS_COLUMNS = ("position_error_mm", "orientation_error_deg", "status")
 SIMULATED_MARK = "# simulated by mdhcal"
 PLANNED_MARK = "planned by mdhcal"
 TRUE_ERRORS_MARK = "# True MD-H errors"
+IMPORTED_MARK = "# converted by mdhcal import-tracker"
 SCENE_MARK = "<!-- mdhcal scene: the 3-D scene of a calibration -->"
 _POINT = re.compile(r"(?P<axis>[xyz])[0-9]*_(?:mm|m)")
 _ORIENTATION = re.compile(r"(?:roll|pitch|yaw)_(?:deg|rad)|q[wxyz]")
@@ -110,6 +111,12 @@ MDH_TABLE = FileKind(
     "written by mdhcal",
     lambda head: _marked(head) and re.search(r"^links:", head, re.M) is not None,
 )
+IMPORTED = FileKind(
+    "imported data",
+    "tracker data converted by mdhcal import-tracker",
+    "written by mdhcal import-tracker",
+    lambda head: head.startswith(IMPORTED_MARK),
+)
 SIMULATED = FileKind("simulated data", "simulated data", "simulated by mdhcal", lambda h: h.startswith(SIMULATED_MARK))
 PLAN = FileKind("plan", "a pose plan", PLANNED_MARK, lambda h: PLANNED_MARK in _first_line(h))
 COMMANDS = FileKind("commands", "corrected commands", "written by mdhcal compensate", _is_commands)
@@ -127,7 +134,21 @@ OTHER = FileKind("mdhcal file", "a file written by mdhcal", "written by mdhcal",
 MEASURED = FileKind("measured data", "measured data (a CSV of tracker points)", "measured", _is_measured)
 
 # In the order they are tried: the first that recognises a file names it.
-KINDS = (MANIFEST, CALIBRATION, TRUE_ERRORS, MDH_TABLE, SIMULATED, PLAN, COMMANDS, SCENE, URDF, REPORT, OTHER, MEASURED)
+KINDS = (
+    MANIFEST,
+    CALIBRATION,
+    TRUE_ERRORS,
+    MDH_TABLE,
+    IMPORTED,
+    SIMULATED,
+    PLAN,
+    COMMANDS,
+    SCENE,
+    URDF,
+    REPORT,
+    OTHER,
+    MEASURED,
+)
 
 
 def read_head(path: str | Path) -> str | None:
@@ -152,6 +173,8 @@ __all__ = [
     "CALIBRATION",
     "COMMANDS",
     "COMMANDS_COLUMNS",
+    "IMPORTED",
+    "IMPORTED_MARK",
     "KINDS",
     "MANIFEST",
     "MDH_TABLE",

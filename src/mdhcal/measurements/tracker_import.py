@@ -14,7 +14,8 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from .._output_file import first_line, write_output_file
+from .._file_kinds import IMPORTED, IMPORTED_MARK
+from .._output_file import write_output_file
 from .._text import read_bytes
 from ..exceptions import InputError
 from ._cells import Problems, read_csv
@@ -35,7 +36,7 @@ class JointTable:
     lines: tuple[int, ...]
 
 
-MARK = "# converted by mdhcal import-tracker"
+MARK = IMPORTED_MARK
 
 
 @dataclass(frozen=True)
@@ -62,12 +63,7 @@ class TrackerImport:
         """Write :attr:`text` to ``path``, atomically; never over an input, a link, or a file
         mdhcal import-tracker did not write (unless ``force``)."""
         return write_output_file(
-            path,
-            self.text,
-            mine=lambda p: first_line(p).startswith(MARK),
-            what="written by mdhcal import-tracker",
-            force=force,
-            inputs=(self.export.path, self.joints.path),
+            path, self.text, kind=IMPORTED, force=force, inputs=(self.export.path, self.joints.path)
         )
 
 
