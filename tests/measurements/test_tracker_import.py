@@ -130,3 +130,13 @@ def test_the_output_never_replaces_an_input_or_a_foreign_file(files, tmp_path: P
     assert mine.read_text(encoding="utf-8") == "my notes\n"
     joined.save(tmp_path / "data.csv")
     joined.save(tmp_path / "data.csv")  # its own file is replaced
+
+
+def test_a_6dof_export_with_weather_reads_as_a_measurement_file(files, tmp_path: Path) -> None:
+    """The quaternion, temperature, pressure and humidity columns of the result are columns the reader knows."""
+    data = load_measurements(import_tracker(*files).save(tmp_path / "data.csv"), load_robot())
+    assert data.frame == "tracker"
+    assert data.temperature_c.tolist() == [21.5, 21.6]
+    np.testing.assert_allclose(data.orientations[0], np.eye(3), atol=1e-12)  # Q0..Q3 = 1, 0, 0, 0
+    quarter_turn_about_x = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]  # Q0 = Q1 = 1/sqrt(2)
+    np.testing.assert_allclose(data.orientations[1], quarter_turn_about_x, atol=1e-6)

@@ -9,7 +9,7 @@ from pathlib import Path
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
 from ..units import JOINT_UNITS
-from ._units import _AXES, _JOINT_RE, _POINT_RE, _SIGMA_RE, _UNITS, OPTIONAL_COLUMNS
+from ._units import _AXES, _JOINT_RE, _POINT_RE, _SIGMA_RE, _UNITS, ENVIRONMENT_COLUMNS, OPTIONAL_COLUMNS
 from .orientation import ORIENTATION_COLUMNS, orientation_layout
 from .temperature import is_temperature_column
 
@@ -74,6 +74,8 @@ def parse_header(names: list[str], line: int, table: MdhTable, path: Path | None
                 numbered[(point.group(1), int(point.group(2)))] = k
         elif _SIGMA_RE.fullmatch(name):
             sigmas[int(_SIGMA_RE.fullmatch(name).group(1))] = k
+        elif name in ENVIRONMENT_COLUMNS:
+            continue
         elif name not in OPTIONAL_COLUMNS and name not in ORIENTATION_COLUMNS and not is_temperature_column(name):
             known = _known_columns(table)
             raise fail(f"unknown column (known: {known})", name)
@@ -105,7 +107,8 @@ def _known_columns(table: MdhTable) -> str:
     n = table.n_joints
     return (
         f"q1_deg..q{n}_deg (or _rad, or {table.joint_names[0]}_deg, ...), x_mm, y_mm, z_mm (or _m, or x1_mm, ...), "
-        f"{', '.join(OPTIONAL_COLUMNS)} (or temp1_c..temp{n}_c), qw..qz or roll_deg..yaw_deg, sigma_deg"
+        f"{', '.join(OPTIONAL_COLUMNS)} (or temp1_c..temp{n}_c), qw..qz or roll_deg..yaw_deg, sigma_deg, "
+        f"{', '.join(ENVIRONMENT_COLUMNS)}"
     )
 
 

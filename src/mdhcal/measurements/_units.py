@@ -9,6 +9,8 @@ from ..units import SI_FACTORS
 FRAMES = ("base", "tracker")
 SET_NAMES = ("identification", "validation")
 OPTIONAL_COLUMNS = ("pose", "set", "payload_kg", "temp_c", "sigma_mm")  # temp<j>_c, temperature_c: .temperature
+# a tracker's weather station (mdhcal import-tracker writes them): kept in the file, not used by the model
+ENVIRONMENT_COLUMNS = ("pressure_hpa", "humidity_pct")
 
 _MAX_DISTANCE = 1e4  # [m] farthest a measured coordinate may be (a tracker reads within about 100 m); a file
 # in mm read as metres stays below it, so that the identification can say "units" rather than name one row
