@@ -106,9 +106,8 @@ def _known_columns(table: MdhTable) -> str:
     """The columns a measurement file may have, for the unknown-column error."""
     n = table.n_joints
     return (
-        f"q1_deg..q{n}_deg (or _rad, or {table.joint_names[0]}_deg, ...), x_mm, y_mm, z_mm (or _m, or x1_mm, ...), "
-        f"{', '.join(OPTIONAL_COLUMNS)} (or temp1_c..temp{n}_c), qw..qz or roll_deg..yaw_deg, sigma_deg, "
-        f"{', '.join(ENVIRONMENT_COLUMNS)}"
+        f"q1_deg..q{n}_deg (or _rad, {table.joint_names[0]}_deg), x_mm, y_mm, z_mm (or _m, x1_mm..), "
+        f"{', '.join(OPTIONAL_COLUMNS)}, temp1_c.., qw..qz, roll_deg..yaw_deg, sigma_deg, {', '.join(ENVIRONMENT_COLUMNS)}"
     )
 
 
