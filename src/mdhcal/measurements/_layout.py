@@ -107,7 +107,8 @@ def _known_columns(table: MdhTable) -> str:
     n = table.n_joints
     return (
         f"q1_deg..q{n}_deg (or _rad, {table.joint_names[0]}_deg), x_mm, y_mm, z_mm (or _m, x1_mm..), "
-        f"{', '.join(OPTIONAL_COLUMNS)}, temp1_c.., qw..qz, roll_deg..yaw_deg, sigma_deg, {', '.join(ENVIRONMENT_COLUMNS)}"
+        f"{', '.join(OPTIONAL_COLUMNS)}, temp1_c.., qw..qz, roll_deg..yaw_deg, sigma_deg, "
+        f"{', '.join(ENVIRONMENT_COLUMNS)}"
     )
 
 
