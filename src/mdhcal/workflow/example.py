@@ -47,6 +47,11 @@ EXAMPLE_FILES: tuple[tuple[str, Path, str], ...] = (
         "an errors file: the paper's Table 5 with dtheta2 and da2 drifted (mdhcal simulate --errors)",
     ),
     (
+        "line_tcp.csv",
+        EXAMPLES_DIR / "line_tcp.csv",
+        "a 200 mm straight line of TCP poses at 10 mm spacing, at 32 deg C (mdhcal compensate --poses --path)",
+    ),
+    (
         "program_tcp.csv",
         EXAMPLES_DIR / "program_tcp.csv",
         "TCP poses of the shipped arm, one out of reach (mdhcal compensate --poses)",
