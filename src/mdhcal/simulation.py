@@ -24,6 +24,7 @@ from ._yaml import is_finite_number, line_of, read_yaml
 from .analysis.sampling import pose_constraints, sample_poses
 from .calibration.files import CALIBRATION_FORMAT
 from .exceptions import InputError
+from .identification import harmonic_deflection
 from .identification.parameters import KINEMATIC, PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
 from .measurements import MeasurementSet
 from .model.mdh import MdhTable
@@ -97,6 +98,7 @@ def simulate_measurements(
     compliance: Mapping[int, float] | None = None,
     payload_com: npt.ArrayLike = (0.0, 0.0, 0.0),
     scale: Mapping[int, float] | None = None,
+    harmonic: Mapping[str, float] | None = None,
 ) -> MeasurementSet:
     """What the laser tracker measures on the true robot, in the base frame.
 
@@ -119,6 +121,8 @@ def simulate_measurements(
         scale: 1-based joint -> transmission error s [1]: the arm turns by (1 + s) q. None: exact.
             The compliance torques are those of ``true_robot``'s inertias (see
             :func:`mdhcal.model.gravity.with_mass_factors` for masses other than the model's).
+        harmonic: Harmonic joint errors, name (``h2_s2``) -> value [rad]: the arm turns by
+            ``q_j + h sin 2q_j`` (:mod:`mdhcal.identification.harmonic`). None: none.
 
     Returns:
         The set; ``sigma`` is ``noise_mm`` for every row (None when it is 0).
@@ -126,7 +130,7 @@ def simulate_measurements(
     q, offsets = _checked_inputs(true_robot, q, noise_mm, target_offsets)
     m = len(q)
     payload = np.zeros(m) if payload_kg is None else np.broadcast_to(np.asarray(payload_kg, dtype=float), (m,))
-    points = _true_points(true_robot, q, offsets, payload, compliance, payload_com, scale)
+    points = _true_points(true_robot, q, offsets, payload, compliance, payload_com, scale, harmonic)
     points = points + rng.normal(0.0, noise_mm * MM, size=points.shape)
     width = max(3, len(str(m)))
     set_names = ("",) * m if sets is None else (sets,) * m if isinstance(sets, str) else tuple(sets)
@@ -168,6 +172,7 @@ def _true_points(
     compliance: Mapping[int, float] | None,
     payload_com: npt.ArrayLike,
     scale: Mapping[int, float] | None = None,
+    harmonic: Mapping[str, float] | None = None,
 ) -> Array:
     """Sphere centres [m], shape (M, S, 3), of ``robot`` at ``q`` (M, N), deflected by its compliance if any.
 
@@ -176,7 +181,7 @@ def _true_points(
         q: Joint values the controller reports [rad], shape (M, N).
         offsets: Sphere centres in the flange frame [m], shape (S, 3).
         payload: Payload per pose [kg], shape (M,).
-        compliance, payload_com, scale: As in :func:`simulate_measurements`.
+        compliance, payload_com, scale, harmonic: As in :func:`simulate_measurements`.
     """
     m = len(q)
     q_arm = q
@@ -188,6 +193,8 @@ def _true_points(
         q_arm = q_arm.copy()
         for joint, s in scale.items():
             q_arm[:, joint - 1] += s * q[:, joint - 1]
+    if harmonic and m:
+        q_arm = q_arm + harmonic_deflection(harmonic, q)
     flange = robot.flange_poses(q_arm) if m else np.zeros((0, 4, 4))
     return np.einsum("mij,sj->msi", flange[:, :3, :3], offsets) + flange[:, None, :3, 3]
 

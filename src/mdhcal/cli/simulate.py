@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -76,6 +77,10 @@ _EPILOG = (
     "  (one factor for all links, or one per link): a model whose masses are wrong.\n"
     "--scale-ppm 200,200,200: joint transmission errors s1, s2, ... [ppm], the arm turns by (1 + s) q;\n"
     "  identify them with 'mdhcal identify --params kinematic,scale'.\n"
+    "--harmonic-urad h2_s2=40,h3_c1=-30: harmonic joint errors [urad], dq_j = h_s1 sin q_j + h_c1 cos q_j\n"
+    "  + h_s2 sin 2q_j + h_c2 cos 2q_j (reducer cyclic errors, a counterbalance); a joint angle, so urad,\n"
+    "  not um (the flange moves by the amplitude times the lever arm, which changes with the pose);\n"
+    "  identify them with 'mdhcal identify --params kinematic,harmonic' or '--select cv'.\n"
     "The file starts with '# simulated by mdhcal' and '# target_offset_mm: X, Y, Z', which\n"
     "'mdhcal identify' reads. An existing file is only replaced if mdhcal simulated it (or with --force);\n"
     "a symbolic link never is. -o -: the CSV goes to standard output, the other lines to stderr.\n\n"
@@ -136,6 +141,12 @@ def add(sub, common) -> None:
     p.add_argument(
         "--scale-ppm", metavar="S1,..", type=_ppm_list, help="joint transmission errors [ppm] of joints 1, 2, ..."
     )
+    p.add_argument(
+        "--harmonic-urad",
+        metavar="H=V,..",
+        type=_harmonic_list,
+        help="harmonic joint errors [urad], e.g. h2_s2=40,h3_c1=-30 (h<j>_s1, _c1, _s2, _c2)",
+    )
     p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
     p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not simulate it")
     add_model(p)
@@ -158,6 +169,20 @@ def _ppm_list(text: str) -> tuple[float, ...]:
     return values
 
 
+def _harmonic_list(text: str) -> dict[str, float]:
+    """``h2_s2=40,h3_c1=-30``: harmonic term -> amplitude [urad], each finite and within 10^4 urad."""
+    out = {}
+    for item in text.replace(" ", "").split(","):
+        name, _, value = item.partition("=")
+        amplitude = _float_list(value)
+        if not re.fullmatch(r"h[1-9]\d*_[sc][12]", name) or len(amplitude) != 1 or abs(amplitude[0]) > 1e4:
+            raise argparse.ArgumentTypeError(
+                f"expected harmonic errors in urad such as h2_s2=40,h3_c1=-30, got {text!r}"
+            )
+        out[name] = amplitude[0]
+    return out
+
+
 def _float_list(text: str) -> tuple[float, ...]:
     try:
         values = tuple(float(v) for v in text.replace(" ", "").split(","))
@@ -167,8 +192,8 @@ def _float_list(text: str) -> tuple[float, ...]:
 
 
 def _joint_effects(args: argparse.Namespace, n_joints: int) -> dict:
-    """simulate_data's ``mass_factors`` and ``scale`` from --mass-factor and --scale-ppm."""
-    out: dict = {"mass_factors": None, "scale": None}
+    """simulate_data's ``mass_factors``, ``scale`` and ``harmonic`` from --mass-factor, --scale-ppm, --harmonic-urad."""
+    out: dict = {"mass_factors": None, "scale": None, "harmonic": None}
     if args.mass_factor is not None:
         if not args.compliance:
             raise OptionError("--mass-factor", "needs --compliance (the masses only matter for the deflection)")
@@ -179,6 +204,11 @@ def _joint_effects(args: argparse.Namespace, n_joints: int) -> dict:
         if len(args.scale_ppm) > n_joints:
             raise OptionError("--scale-ppm", f"{len(args.scale_ppm)} values but the model has {n_joints} joints")
         out["scale"] = {j + 1: v * 1e-6 for j, v in enumerate(args.scale_ppm) if v != 0.0}
+    if args.harmonic_urad is not None:
+        beyond = [name for name in args.harmonic_urad if int(name[1:].split("_")[0]) > n_joints]
+        if beyond:
+            raise OptionError("--harmonic-urad", f"{beyond[0]} is for a joint the model ({n_joints} joints) lacks")
+        out["harmonic"] = {name: v * 1e-6 for name, v in args.harmonic_urad.items()}
     return out
 
 
@@ -276,4 +306,6 @@ def _effects(args: argparse.Namespace, n_spheres: int) -> list[str]:
         effects.append(f"true masses x {', '.join(f'{v:g}' for v in args.mass_factor)}")
     if args.scale_ppm:
         effects.append(f"joint scale errors {', '.join(f'{v:g}' for v in args.scale_ppm)} ppm")
+    if args.harmonic_urad:
+        effects.append(f"harmonic joint errors {', '.join(f'{k} {v:g}' for k, v in args.harmonic_urad.items())} urad")
     return effects

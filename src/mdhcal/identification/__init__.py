@@ -15,6 +15,7 @@ from .deflection import (
     payload_com_estimates,
 )
 from .folds import make_folds
+from .harmonic import HARMONIC_TERMS, harmonic_columns, harmonic_deflection, harmonic_terms, independent_harmonics
 from .identifiability import RANK_RTOL, Identifiability, UnidentifiableDirection, analyse
 from .jacobian import identification_jacobian, predict_points
 from .metrics import ErrorStats, Metrics, compute_metrics, format_table6, format_table7, improvement_percent
@@ -25,6 +26,7 @@ from .parameters import (
     COMPLIANCE,
     DEFLECTION_GROUPS,
     GRAVITY,
+    HARMONIC,
     KINEMATIC,
     PAPER_TABLE5_MM_DEG,
     SCALE,
@@ -88,6 +90,8 @@ __all__ = [
     "DEFLECTION_GROUPS",
     "FRAME",
     "GRAVITY",
+    "HARMONIC",
+    "HARMONIC_TERMS",
     "KINEMATIC",
     "ModelChoice",
     "PAPER_TABLE5_MM_DEG",
@@ -103,6 +107,10 @@ __all__ = [
     "format_table7",
     "gravity_descriptions",
     "gravity_joints",
+    "harmonic_columns",
+    "harmonic_deflection",
+    "harmonic_terms",
+    "independent_harmonics",
     "joint_deflection",
     "make_folds",
     "model_families",

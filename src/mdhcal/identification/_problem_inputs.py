@@ -12,9 +12,11 @@ from ..exceptions import IdentificationError, OptionsError
 from ..model.compliance import gravity_torques
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
+from .harmonic import harmonic_columns
 from .options import IdentificationOptions
 from .parameters import (
     COMPLIANCE,
+    GRAVITY,
     KINEMATIC,
     ParameterSet,
     base_parameters,
@@ -86,7 +88,7 @@ def default_columns(
         nominal: The nominal model (its masses give the gravity base).
         frame, identify_targets, n_targets: As :func:`default_parameters`.
         payload: Payload per pose [kg], shape (M,): payload columns when it varies.
-        options: Its ``compliance``, ``gravity``, ``identify_payload_com`` and ``scale``
+        options: Its ``compliance``, ``gravity``, ``identify_payload_com``, ``scale`` and ``harmonic``
             (:class:`mdhcal.identification.options.IdentificationOptions`).
 
     Raises:
@@ -107,6 +109,8 @@ def default_columns(
         parameters = parameters + columns
     if options.scale:
         parameters = parameters + scale_parameters(options.scale)
+    if options.harmonic:  # the terms the offsets and gravity columns do not hold (:mod:`.harmonic`)
+        parameters = parameters + harmonic_columns(nominal, options.harmonic, parameters.group(GRAVITY))
     return parameters
 
 

@@ -1,10 +1,11 @@
-"""Joint deflection of the compliance, gravity and scale groups: ``q_arm = q + dq``, linear in the parameters.
+"""Joint deflection of the compliance, gravity, scale and harmonic groups: ``q_arm = q + dq``, linear in the parameters.
 
 Every parameter of these groups acts on one joint (its ``index``)::
 
     dq_j = sum_k x_k w_k(q),    w_k = -tau_j(q)   (c<j>, torques from the model's masses)
                                 w_k = -W_jb(q)    (g<j>_<label>, a static regressor column)
                                 w_k = q_j         (s<j>)
+                                w_k = sin q_j, cos q_j, sin 2q_j, cos 2q_j  (h<j>_s1.., :mod:`.harmonic`)
 
 :func:`deflection_columns` gives the ``w_k`` [rad per SI unit]; the
 identification's column of ``x_k`` is then exactly ``J_j(q + dq) w_k``, with
@@ -23,7 +24,8 @@ import numpy.typing as npt
 from ..model.compliance import DEFAULT_PAYLOAD_COM, gravity_torques
 from ..model.gravity import regressor_columns
 from ..model.robot import Robot
-from .parameters import COMPLIANCE, DEFLECTION_GROUPS, GRAVITY, SCALE, ParameterSet
+from .harmonic import harmonic_terms
+from .parameters import COMPLIANCE, DEFLECTION_GROUPS, GRAVITY, HARMONIC, SCALE, ParameterSet
 
 Array = npt.NDArray[np.float64]
 
@@ -70,6 +72,8 @@ def deflection_columns(
     for k, p in enumerate(parameters):
         if p.group == SCALE:
             out[:, k] = q[:, p.index - 1]
+        elif p.group == HARMONIC:
+            out[:, k] = harmonic_terms(p.kind, q[:, p.index - 1])
     return out
 
 

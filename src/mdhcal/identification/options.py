@@ -41,6 +41,7 @@ class IdentificationOptions:
         gravity: 1-based joints whose gravity deflection (without masses) joins the default columns.
         identify_payload_com: With ``gravity`` and varying payloads: identify the payload's centre of mass.
         scale: 1-based joints whose transmission error joins the default columns.
+        harmonic: 1-based revolute joints whose harmonic errors (:mod:`.harmonic`) join the default columns.
     """
 
     target_offsets: npt.ArrayLike | None = None
@@ -54,9 +55,10 @@ class IdentificationOptions:
     gravity: tuple[int, ...] = ()
     identify_payload_com: bool = True
     scale: tuple[int, ...] = ()
+    harmonic: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
-        for name in ("compliance", "gravity", "scale"):
+        for name in ("compliance", "gravity", "scale", "harmonic"):
             object.__setattr__(self, name, tuple(int(j) for j in getattr(self, name)))
 
     def but(self, **changes: object) -> IdentificationOptions:
@@ -64,8 +66,8 @@ class IdentificationOptions:
         return replace(self, **changes)
 
     def rigid(self) -> IdentificationOptions:
-        """These options without deflection groups (no compliance, gravity or scale)."""
-        return replace(self, compliance=(), gravity=(), scale=())
+        """These options without deflection groups (no compliance, gravity, scale or harmonic errors)."""
+        return replace(self, compliance=(), gravity=(), scale=(), harmonic=())
 
     def as_keywords(self) -> dict[str, object]:
         """The options as keywords of :func:`~mdhcal.identification.problem.build_identification_problem`."""
@@ -107,6 +109,10 @@ def check_joint_options(options: IdentificationOptions, table: MdhTable) -> None
     compliance = check_joints(options.compliance, table, "compliance")
     gravity = check_joints(options.gravity, table, "gravity")
     check_joints(options.scale, table, "scale")
+    harmonic = check_joints(options.harmonic, table, "harmonic")
+    prismatic = [j for j in harmonic if table.links[j - 1].is_prismatic]
+    if prismatic:
+        raise OptionsError("harmonic", f"joint {prismatic[0]} is prismatic: harmonic errors are of an angle")
     both = sorted(set(gravity) & set(compliance))
     if both:
         raise OptionsError("gravity", f"joint {both[0]} is also in {{compliance}}: give each joint's deflection once")

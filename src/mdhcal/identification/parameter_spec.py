@@ -1,7 +1,7 @@
 """The parameters a list of names and groups selects: ``kinematic,-dbeta2``, ``link3``, ``dd3,c2``.
 
 Groups are the package's (``kinematic``, ``base``, ``target``, ``compliance``,
-``scale``), the MD-H kinds (``theta``, ``d``, ``a``, ``alpha``, ``beta``) and
+``scale``, ``harmonic``), the MD-H kinds (``theta``, ``d``, ``a``, ``alpha``, ``beta``) and
 ``link<k>``; ``-name`` drops a name or a group.
 """
 
@@ -24,7 +24,7 @@ _KINDS = ("theta", "d", "a", "alpha", "beta")
 def parameter_groups(table: MdhTable, n_targets: int = 1) -> dict[str, list[str]]:
     """Group name -> parameter names: the package's groups, the MD-H kinds, ``link<k>``."""
     groups = {}
-    for group in ("kinematic", "base", "target", "compliance", "scale"):
+    for group in ("kinematic", "base", "target", "compliance", "scale", "harmonic"):
         try:
             groups[group] = group_parameters(group, table, n_targets).names
         except InputError:  # a group this version of the package does not have

@@ -21,7 +21,9 @@ The last three groups bend the joints: the arm sits at ``q + dq`` with
   (its mass known per row, at the calibration's ``payload_com``), and ``g<j>_pmx`` (``pmy``,
   ``pmz``) is ``c_j`` times the payload's centre-of-mass shift along the flange x (y, z) axis
   [rad/N]. The sign is the compliance's: positive values for a real arm sagging under gravity;
-- ``s<j>``: ``dq_j = s_j q_j`` [1]: a gear ratio or encoder scale off by ``s_j``.
+- ``s<j>``: ``dq_j = s_j q_j`` [1]: a gear ratio or encoder scale off by ``s_j``;
+- ``h<j>_s1``, ``h<j>_c1``, ``h<j>_s2``, ``h<j>_c2``: ``dq_j = h_s1 sin q_j + h_c1 cos q_j + h_s2 sin 2q_j
+  + h_c2 cos 2q_j`` [rad, shown in urad]: reducer cyclic errors, a counterbalance (:mod:`.harmonic`).
 """
 
 from __future__ import annotations
@@ -44,7 +46,8 @@ TARGET = "target"
 COMPLIANCE = "compliance"
 GRAVITY = "gravity"
 SCALE = "scale"
-DEFLECTION_GROUPS = (COMPLIANCE, GRAVITY, SCALE)  # the groups that move the joints
+HARMONIC = "harmonic"
+DEFLECTION_GROUPS = (COMPLIANCE, GRAVITY, SCALE, HARMONIC)  # the groups that move the joints
 
 _KINDS = ("theta", "d", "a", "alpha", "beta")
 _ANGULAR = {"theta", "alpha", "beta", "rx", "ry", "rz"}
@@ -60,6 +63,7 @@ _DISPLAY = {
     "rad/N": ("urad m/(kN m)", _URAD_PER_KNM),
     "1": ("ppm", 1e6),
 }
+_GROUP_DISPLAY = {HARMONIC: ("urad", 1e6)}  # groups shown in another unit than their SI unit's
 
 
 @dataclass(frozen=True)
@@ -68,10 +72,11 @@ class Parameter:
 
     Attributes:
         name: e.g. ``dtheta2``, ``dd1``, ``dbeta2``, ``base_tx``, ``target1_x``, ``c2``.
-        group: ``kinematic``, ``base``, ``target``, ``compliance``, ``gravity`` or ``scale``.
+        group: ``kinematic``, ``base``, ``target``, ``compliance``, ``gravity``, ``scale`` or ``harmonic``.
         kind: ``theta``, ``d``, ``a``, ``alpha``, ``beta`` for kinematic ones;
             ``tx``..``rz`` for base; ``x``, ``y``, ``z`` for targets; ``c`` for compliance;
-            the regressor column (``m4``, ``mx3``, ``pm``, ``pmz``) for gravity; ``s`` for scale.
+            the regressor column (``m4``, ``mx3``, ``pm``, ``pmz``) for gravity; ``s`` for scale;
+            the term (``s1``, ``c1``, ``s2``, ``c2``) for harmonic.
         index: 1-based link, sphere or joint number; 0 for base parameters.
         unit: SI unit: ``m``, ``rad``, ``rad/(N m)``, ``rad kg/(N m)``, ``rad kg/N``, ``rad/N`` or ``1``.
     """
@@ -85,12 +90,12 @@ class Parameter:
     @property
     def display_unit(self) -> str:
         """Unit used in files and on the command line (mm, deg)."""
-        return _DISPLAY[self.unit][0]
+        return _GROUP_DISPLAY.get(self.group, _DISPLAY[self.unit])[0]
 
     @property
     def to_display(self) -> float:
         """Factor from SI to the display unit."""
-        return _DISPLAY[self.unit][1]
+        return _GROUP_DISPLAY.get(self.group, _DISPLAY[self.unit])[1]
 
 
 def kinematic_parameter(kind: str, link: int) -> Parameter:
@@ -292,6 +297,9 @@ def parameter_from_name(name: str) -> Parameter:
     match = re.fullmatch(r"s([1-9]\d*)", name)
     if match:
         return Parameter(name, SCALE, "s", int(match.group(1)), "1")
+    match = re.fullmatch(r"h([1-9]\d*)_([sc][12])", name)
+    if match:
+        return Parameter(name, HARMONIC, match.group(2), int(match.group(1)), "rad")
     match = re.fullmatch(r"base_(tx|ty|tz|rx|ry|rz)", name)
     if match:
         kind = match.group(1)
@@ -386,6 +394,11 @@ def group_parameters(group: str, table: MdhTable, n_targets: int = 1) -> Paramet
         return compliance_parameters()
     if group == SCALE:
         return scale_parameters(range(1, table.n_joints + 1))
+    if group == HARMONIC:
+        from .harmonic import harmonic_parameters
+
+        return harmonic_parameters([k for k, link in enumerate(table.links, 1) if not link.is_prismatic])
     raise InputError(
-        f"unknown parameter group {group!r} (known: kinematic, base, target, compliance, scale)", field="params"
+        f"unknown parameter group {group!r} (known: kinematic, base, target, compliance, scale, harmonic)",
+        field="params",
     )

@@ -146,6 +146,8 @@ class SimulateOptions:
         payload_com: Payload centre of mass in the flange frame [m], shape (3,).
         mass_factors: The true link masses are the model's times these (one, or one per link).
         scale: Joint -> transmission error s [1]: the arm turns by (1 + s) q.
+        harmonic: Harmonic joint errors, name (``h2_s2``) -> value [rad]
+            (:mod:`mdhcal.identification.harmonic`): the arm turns by ``q_j + h sin 2q_j``.
     """
 
     errors: str | Mapping[str, float] = "table5"
@@ -161,6 +163,7 @@ class SimulateOptions:
     payload_com: Sequence[float] = (0.0, 0.0, 0.0)
     mass_factors: float | Sequence[float] | None = None
     scale: Mapping[int, float] | None = None
+    harmonic: Mapping[str, float] | None = None
 
 
 def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = None, **overrides: object) -> Simulation:
@@ -193,7 +196,15 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     if o.mass_factors is not None:
         true_robot = MdhRobot.from_table(with_mass_factors(true, o.mass_factors), offsets[0])
     com = np.asarray(o.payload_com, dtype=float)
-    truth = _Truth(true_robot, offsets, tuple(o.payloads_kg), o.compliance or None, com, dict(o.scale or {}))
+    truth = _Truth(
+        true_robot,
+        offsets,
+        tuple(o.payloads_kg),
+        o.compliance or None,
+        com,
+        dict(o.scale or {}),
+        dict(o.harmonic or {}),
+    )
     sets = _measure(truth, q_sets, rng_noise, o.noise / MM, o.split)
     if o.missing > 0.0:
         sets = [hide_cells(s, o.missing, rng_missing) for s in sets]
@@ -204,7 +215,7 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     data = sets[0] if len(sets) == 1 else concatenate(*sets)
     outliers = tuple(sets[0].pose_ids[i] for i in corrupted)
     comments = _comments(outliers, o.transform_tracker_to_base, o.compliance, o.payloads_kg, com * MM_PER_M)
-    comments += _joint_comments(o.mass_factors if o.compliance else None, o.scale)
+    comments += _joint_comments(o.mass_factors if o.compliance else None, o.scale, o.harmonic)
     rows = f"{n_poses} identification + {n_poses} validation poses" if o.split else f"{n_poses} poses"
     errors = o.errors if isinstance(o.errors, str) else "given"
     description = f"errors {errors}, {rows}, noise {o.noise / MM:g} mm, seed {o.seed}, model {table.name}"
@@ -254,6 +265,7 @@ class _Truth:
     compliance: Mapping[int, float] | None
     payload_com: Array
     scale: Mapping[int, float] = field(default_factory=dict)
+    harmonic: Mapping[str, float] = field(default_factory=dict)
 
 
 def _measure(
@@ -279,6 +291,7 @@ def _measure(
                 compliance=truth.compliance,
                 payload_com=truth.payload_com,
                 scale=truth.scale or None,
+                harmonic=truth.harmonic or None,
             )
         )
     return out
@@ -297,8 +310,8 @@ def _comments(outliers, transform_tracker_to_base, compliance, payloads_kg, payl
     return tuple(lines)
 
 
-def _joint_comments(mass_factors, scale) -> tuple[str, ...]:
-    """The truth behind the joint effects a file's model cannot know: its masses' factors, the scale errors."""
+def _joint_comments(mass_factors, scale, harmonic=None) -> tuple[str, ...]:
+    """The truth behind the joint effects a file's model cannot know: masses' factors, scale and harmonic errors."""
     lines = []
     if mass_factors is not None:
         factors = ", ".join(f"{v:g}" for v in np.atleast_1d(np.asarray(mass_factors, dtype=float)))
@@ -306,6 +319,9 @@ def _joint_comments(mass_factors, scale) -> tuple[str, ...]:
     if scale:
         values = ", ".join(f"s{j} = {s * 1e6:g}" for j, s in sorted(scale.items()))
         lines.append(f"true joint scale errors: {values} ppm")
+    if harmonic:
+        values = ", ".join(f"{name} = {v * 1e6:g}" for name, v in sorted(harmonic.items()))
+        lines.append(f"true harmonic joint errors: {values} urad")
     return tuple(lines)
 
 

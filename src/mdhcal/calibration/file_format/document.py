@@ -21,6 +21,7 @@ from ...exceptions import InputError
 from ...identification.deflection import gravity_descriptions
 from ...identification.parameters import (
     DEFLECTION_GROUPS,
+    HARMONIC,
     GRAVITY,
     SCALE,
     ParameterSet,
@@ -147,7 +148,7 @@ def to_file_dict(fields: Mapping[str, Any]) -> dict:
             out["model_selection"] = cross_validation_dict(identification.cross_validation)
     out.update(provenance_tail(provenance))
     com = np.asarray(fields["payload_com"], dtype=float)
-    if any(p.group in DEFLECTION_GROUPS and p.group != SCALE for p in parameters) or np.any(com != 0.0):
+    if any(p.group in DEFLECTION_GROUPS and p.group not in (SCALE, HARMONIC) for p in parameters) or np.any(com != 0.0):
         out["payload_com_mm"] = [float(v * MM_PER_M) for v in com]
     if len(parameters.group_indices(GRAVITY)):  # what each g<j>_<col> stands for (derived, not read back)
         robot = MdhRobot.from_table(fields["nominal_table"])

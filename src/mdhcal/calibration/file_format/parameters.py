@@ -19,6 +19,7 @@ from ...identification.parameters import (
     BASE,
     COMPLIANCE,
     GRAVITY,
+    HARMONIC,
     KINEMATIC,
     SCALE,
     TARGET,
@@ -38,6 +39,7 @@ Fields = dict[str, Any]
 # 180 deg is another arm; a tracker within 100 m; a sphere within 10 m of the flange; a compliance of
 # 0.01 rad/(N m) would let 100 N m turn a joint by a radian.
 _MOST_COMPLIANT, _HEAVIEST_KG = 1e-2, 1e5  # [rad/(N m)], [kg]
+_LARGEST_HARMONIC = 1e-2  # [rad] a cyclic joint error of 10 mrad is a broken reducer, not a calibration
 
 
 _PARAMETER_RANGE = {
@@ -52,6 +54,7 @@ _PARAMETER_RANGE = {
     (GRAVITY, "rad kg/(N m)"): _MOST_COMPLIANT * _HEAVIEST_KG,
     (GRAVITY, "rad kg/N"): _MOST_COMPLIANT * _HEAVIEST_KG,
     (SCALE, "1"): 0.1,
+    (HARMONIC, "rad"): _LARGEST_HARMONIC,
 }
 
 
