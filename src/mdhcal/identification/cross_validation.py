@@ -63,12 +63,20 @@ class Family:
     extra: ParameterSet
 
 
-def model_families(gravity: ParameterSet | None = None, scale: ParameterSet | None = None) -> tuple[Family, ...]:
+def model_families(
+    gravity: ParameterSet | None = None,
+    scale: ParameterSet | None = None,
+    harmonic: ParameterSet | None = None,
+    gravity_harmonic: ParameterSet | None = None,
+) -> tuple[Family, ...]:
     """The families ``--select cv`` compares, simplest first: the one place they are defined.
 
     Args:
         gravity: The gravity-deflection columns, or None when not available for this robot and data.
         scale: The joint-scale columns, or None.
+        harmonic: The harmonic columns beside the joint offsets alone (:mod:`.harmonic`), or None.
+        gravity_harmonic: The harmonic columns beside the offsets and ``gravity`` (a counterbalance
+            on top of the links' gravity), or None.
     """
     none = ParameterSet(())
     families = [Family("geometric", none)]
@@ -78,6 +86,10 @@ def model_families(gravity: ParameterSet | None = None, scale: ParameterSet | No
         families.append(Family("geometric + scale", scale))
     if gravity is not None and len(gravity) and scale is not None and len(scale):
         families.append(Family("geometric + gravity + scale", gravity + scale))
+    if harmonic is not None and len(harmonic):
+        families.append(Family("geometric + harmonic", harmonic))
+    if gravity is not None and len(gravity) and gravity_harmonic is not None and len(gravity_harmonic):
+        families.append(Family("geometric + gravity + harmonic", gravity + gravity_harmonic))
     return tuple(families)
 
 

@@ -23,6 +23,7 @@ from ..calibration.records import ValidationRecord
 from ..calibration.urdf_choice import choose_urdf_model, with_urdf_model
 from ..exceptions import IdentificationError, InputError, OptionsError
 from ..identification.cross_validation import ModelChoice
+from ..identification.harmonic import independent_harmonics
 from ..identification.options import IdentificationOptions
 from ..identification.parameter_spec import select_parameters
 from ..identification.parameters import COMPLIANCE, GRAVITY, ParameterSet
@@ -230,14 +231,19 @@ def _where(data: MeasurementSet) -> str:
 def _problem(
     nominal: MdhRobot, ident: MeasurementSet, params: Params, options: IdentificationOptions
 ) -> IdentificationProblem:
-    """The problem with the columns ``params`` names (default: the package's), and the gravity columns kept."""
+    """The problem with the columns ``params`` names (default: the package's), and the gravity columns kept.
+
+    Harmonic terms that the joint offsets and gravity columns already hold are left out
+    (:func:`mdhcal.identification.independent_harmonics`).
+    """
     try:
         problem = build_identification_problem(nominal, ident, None, options)
         if params is None:
             return problem
         parameters = _parameters(params, nominal, problem.parameters, ident.n_targets)
         kept = ParameterSet(tuple(p for p in problem.parameters.group(GRAVITY) if p.name not in parameters.names))
-        return build_identification_problem(nominal, ident, parameters + kept, options)
+        columns = independent_harmonics(nominal, parameters + kept)  # no term the offsets or gravity hold
+        return build_identification_problem(nominal, ident, columns, options)
     except IdentificationError as err:
         raise IdentificationError(f"{_where(ident)}cannot identify from {len(ident)} poses: {err}") from err
 

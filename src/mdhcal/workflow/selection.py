@@ -5,9 +5,10 @@ this module only decides their columns for the run's robot and data: the
 geometric columns of the default problem (MD-H errors, registration, sphere
 offsets), gravity on the given gravity joints (default: every joint whose axis
 is more than 1 deg from gravity in most identification poses,
-:func:`~mdhcal.identification.cross_validation.gravity_joints`), and the scale
-of every joint. Forward selection then keeps only the gravity and scale
-columns that lower the CV RMSE.
+:func:`~mdhcal.identification.cross_validation.gravity_joints`), the scale
+of every joint, and the harmonic errors of every revolute joint (beside the
+offsets alone, and beside the offsets and gravity). Forward selection then keeps
+only the gravity, scale and harmonic columns that lower the CV RMSE.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from ..calibration.records import CrossValidationRecord
 from ..exceptions import IdentificationError
 from ..identification.cross_validation import Candidate, ModelChoice, choose_model, gravity_joints, model_families
 from ..identification.options import IdentificationOptions
-from ..identification.parameters import DEFLECTION_GROUPS, GRAVITY, SCALE, ParameterSet
+from ..identification.parameters import DEFLECTION_GROUPS, GRAVITY, HARMONIC, SCALE, ParameterSet
 from ..identification.problem import build_identification_problem
 from ..measurements import MeasurementSet
 from ..model.mdh import MdhTable
@@ -63,9 +64,16 @@ def choose_parameters(
         )
     )
     joints = tuple(j for j in (gravity or gravity_joints(nominal, ident.q)) if j <= nominal.nq)
+    revolute = tuple(j for j, link in enumerate(nominal.table.links, 1) if not link.is_prismatic)
     families = model_families(
         gravity=_group(nominal, ident, plain.but(gravity=joints), GRAVITY) if joints else None,
         scale=_group(nominal, ident, plain.but(scale=tuple(range(1, nominal.nq + 1))), SCALE),
+        harmonic=_group(nominal, ident, plain.but(harmonic=revolute), HARMONIC) if revolute else None,
+        gravity_harmonic=(
+            _group(nominal, ident, plain.but(gravity=joints, harmonic=revolute), HARMONIC)
+            if joints and revolute
+            else None
+        ),
     )
     return choose_model(
         nominal, ident, geometric, families, n_folds=n_folds, seed=seed, progress=progress, **plain.as_keywords()

@@ -21,8 +21,8 @@ from ...exceptions import InputError
 from ...identification.deflection import gravity_descriptions
 from ...identification.parameters import (
     DEFLECTION_GROUPS,
-    HARMONIC,
     GRAVITY,
+    HARMONIC,
     SCALE,
     ParameterSet,
 )
