@@ -34,6 +34,22 @@ def _least_norm_solution(gram: Array, rhs: Array) -> Array:
     return (vectors[:, kept] @ (projected / eigenvalues[kept])) / scale
 
 
+def _least_norm_solutions(gram: Array, rhs: Array) -> Array:
+    """:func:`_least_norm_solution` of a stack: Gram matrices (R, F, F) and right-hand sides (R, F) -> (R, F).
+
+    One batched eigendecomposition (the same LAPACK call per matrix as the single one), so a forward
+    step ranks all its candidates at once.
+    """
+    diagonal = np.diagonal(gram, axis1=1, axis2=2)
+    scale = np.sqrt(np.where(diagonal > 0.0, diagonal, 1.0))
+    eigenvalues, vectors = np.linalg.eigh(gram / (scale[:, :, None] * scale[:, None, :]))
+    singular = np.sqrt(np.clip(eigenvalues, 0.0, None))
+    kept = singular > RANK_RTOL * singular.max(axis=1, initial=0.0)[:, None]
+    projected = np.einsum("rki,rk->ri", vectors, rhs / scale)
+    coefficients = np.where(kept, projected / np.where(kept, eigenvalues, 1.0), 0.0)
+    return np.einsum("rki,ri->rk", vectors, coefficients) / scale
+
+
 class LinearisedFolds:
     """Fold fits linearised at a fit on all poses: one least-squares problem per fold, for any subset of columns.
 
@@ -51,23 +67,29 @@ class LinearisedFolds:
         self._problem = refine_start(problem)
         self._names = self._problem.parameters.names
         pose_of_row = np.repeat(np.nonzero(self._problem.visible)[0], 3)
+        self.folds = tuple(folds)
         self._held_out = [np.isin(pose_of_row, fold) for fold in folds]
         self._sigma = self._problem.row_sigma
         self._at: list[str] | None = None
+        self._x: Array | None = None  # the last linearisation's fit [SI], shape (P,): the next one's start
+        self._fits: dict[frozenset[str], Array] = {}  # the fit of each set of columns linearised at so far
 
     def linearise(self, at: ParameterSet) -> None:
-        """Linearise at the fit of the columns ``at`` on all poses (the other columns at nominal)."""
+        """Linearise at the fit of the columns ``at`` on all poses (the other columns at nominal).
+
+        The fit starts from the last linearisation's (a forward step adds one column to it), which
+        saves most of the solver's iterations; it converges to the same fit within the solver's tolerance.
+        The fit of a set of columns is kept: the forward selections of several families, sharing one
+        screen over all their columns, fit their common first steps once.
+        """
         if self._at == at.names:
             return
-        index = [self._names.index(name) for name in at.names]
-        reduced = replace(
-            self._problem,
-            parameters=at,
-            prior_mean=self._problem.prior_mean[index],
-            prior_precision=self._problem.prior_precision[np.ix_(index, index)],
-        )
-        x = np.zeros(len(self._names))
-        x[index] = solve(reduced).values
+        key = frozenset(at.names)
+        x = self._fits.get(key)
+        if x is None:
+            x = self._fit(at)
+            self._fits[key] = x
+        self._x = x
         residual, jac = self._problem.stacked(x)  # whitened by 1 / sigma
         self._problem.forget_evaluations()
         self._jac = np.array(jac)
@@ -79,6 +101,19 @@ class LinearisedFolds:
         for held in self._held_out:
             train = self._jac[~held]
             self._normal.append((train.T @ train, train.T @ self._b[~held], self._jac[held], self._b[held]))
+
+    def _fit(self, at: ParameterSet) -> Array:
+        """The fit [SI], shape (P,), of the columns ``at`` on all poses (the others at nominal)."""
+        index = [self._names.index(name) for name in at.names]
+        reduced = replace(
+            self._problem,
+            parameters=at,
+            prior_mean=self._problem.prior_mean[index],
+            prior_precision=self._problem.prior_precision[np.ix_(index, index)],
+        )
+        x = np.zeros(len(self._names))
+        x[index] = solve(reduced, start=None if self._x is None else self._x[index]).values
+        return x
 
     def errors(self, parameters: ParameterSet) -> Array:
         """Held-out sphere errors over all folds [m], shape (K, 3)."""
@@ -96,9 +131,23 @@ class LinearisedFolds:
         return pooled_rmse(self.errors(parameters))
 
     def screen(self, chosen: ParameterSet, remaining: Sequence[Parameter]) -> list[float]:
-        """Linearised CV RMSE [m] of ``chosen`` plus each of ``remaining``, linearised at ``chosen``'s fit."""
+        """Linearised CV RMSE [m] of ``chosen`` plus each of ``remaining``, linearised at ``chosen``'s fit.
+
+        All candidates at once: per fold, one batched least-norm solve of the stacked subsets
+        (:func:`_least_norm_solutions`), the same numbers as :meth:`rmse` of each.
+        """
         self.linearise(chosen)
-        return [self.rmse(chosen + ParameterSet((p,))) for p in remaining]
+        if not remaining:
+            return []
+        base = [self._names.index(name) for name in chosen.names]
+        sets = np.array([base + [self._names.index(p.name)] for p in remaining], dtype=int)  # (R, k)
+        squared, count = np.zeros(len(sets)), 0
+        for held, (gram, rhs, jac_held, b_held) in zip(self._held_out, self._normal):
+            y = _least_norm_solutions(gram[sets[:, :, None], sets[:, None, :]], rhs[sets])
+            errors = (b_held[None, :] - np.einsum("hrk,rk->rh", jac_held[:, sets], y)) * self._sigma[held]
+            squared += np.sum(errors**2, axis=1)
+            count += int(held.sum()) // 3
+        return [float(v) for v in np.sqrt(squared / max(count, 1))]
 
     def significant(self, chosen: ParameterSet, larger: ParameterSet, z: float = SIGNIFICANT_GAIN) -> bool:
         """Whether ``larger`` lowers the held-out squared errors more than ``z`` standard errors of the gain.

@@ -222,12 +222,13 @@ def _candidates(
         if progress is not None:
             progress(candidate)
 
+    screen = _shared_screen(nominal, measurements, geometric, families, folds, options) if subsets else None
     for family in families:
         full = geometric + family.extra
         add(_cross_validate(family.name, family.name, nominal, measurements, full, folds, options))
         if not subsets:
             continue
-        subset = _forward_subset(nominal, measurements, geometric, family, full, folds, options)
+        subset = _forward_subset(nominal, measurements, geometric, family, full, screen)
         if subset is not None and all(set(subset.names) != set(c.parameters.names) for c in candidates):
             name = f"{family.name}, forward subset"
             add(_cross_validate(name, family_of(subset, families), nominal, measurements, subset, folds, options))
@@ -260,7 +261,26 @@ def joint_offsets(nominal: MdhRobot) -> ParameterSet:
     return ParameterSet(tuple(kinematic_parameter(kind, i) for i, kind in enumerate(kinds, 1)))
 
 
-def _forward_subset(nominal, measurements, geometric, family, full, folds, options) -> ParameterSet | None:
+def _shared_screen(nominal, measurements, geometric, families, folds, options) -> LinearisedFolds | None:
+    """One linearised screen over the columns of every family, shared by their forward selections.
+
+    A subset's linearised CV RMSE uses its own columns only, so the screen of the union gives each
+    family the numbers of its own; the fits it linearises at (a set of columns on all poses) are
+    the same in every family, and their common first steps are fitted once. None when the union
+    cannot make a problem (each family's forward subset is then left out).
+    """
+    union = geometric
+    for family in families:
+        union = union + ParameterSet(tuple(p for p in family.extra if p.name not in set(union.names)))
+    try:
+        return LinearisedFolds(build_identification_problem(nominal, measurements, union, **options), folds)
+    except IdentificationError:
+        return None
+
+
+def _forward_subset(
+    nominal, measurements, geometric, family, full, screen: LinearisedFolds | None
+) -> ParameterSet | None:
     """Forward selection in ``family``: offsets and registration always; MD-H errors and the family's columns.
 
     The candidates are the union of the other MD-H errors and the family's own
@@ -274,8 +294,9 @@ def _forward_subset(nominal, measurements, geometric, family, full, folds, optio
     offsets = [n for n in joint_offsets(nominal).names if n in kinematic.names]
     registration = ParameterSet(tuple(p for p in geometric if p.group in (BASE, TARGET)))
     always = kinematic.select(offsets) + registration
+    if screen is None:
+        return None
     try:
-        screen = LinearisedFolds(build_identification_problem(nominal, measurements, full, **options), folds)
 
         def significant(chosen: ParameterSet, larger: ParameterSet) -> bool:
             return _beyond_noise(screen, chosen, larger)
@@ -285,7 +306,7 @@ def _forward_subset(nominal, measurements, geometric, family, full, folds, optio
             measurements,
             always,
             kinematic.without(offsets) + family.extra,
-            folds=folds,
+            folds=screen.folds,
             screen=screen.screen,
             score=screen.rmse,
             significant=significant,
