@@ -18,7 +18,14 @@ from mdhcal.units import DEG, MM_PER_M
 
 from ..helpers import run
 
-FAMILIES = ("geometric", "geometric + gravity", "geometric + scale", "geometric + gravity + scale")
+FAMILIES = (
+    "geometric",
+    "geometric + gravity",
+    "geometric + scale",
+    "geometric + gravity + scale",
+    "geometric + harmonic",
+    "geometric + gravity + harmonic",
+)
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +53,12 @@ def test_every_candidate_is_printed_with_its_cv_rmse(selected) -> None:
     assert "Model choice: 5-fold cross-validation on the 30 identification poses (whole poses, seed 0)" in text
     for candidate in choice["candidates"]:
         row = next(line for line in text.splitlines() if line.strip().startswith(candidate["name"] + " "))
-        assert f"{candidate['cv_rmse_mm']:.4f}" in row and f" {candidate['n_parameters']} " in row
+        assert f" {candidate['n_parameters']} " in row
+        if "failure" in candidate:  # more columns than a fold's 24 training poses give equations
+            assert candidate["cv_rmse_mm"] is None and candidate["n_parameters"] > 3 * 24
+            assert "fewer equations than parameters" in candidate["failure"]
+        else:
+            assert f"{candidate['cv_rmse_mm']:.4f}" in row
     subsets = {n.split(",")[0] for n in names if n.endswith(", forward subset")}
     if subsets != set(FAMILIES):  # a forward subset that repeats a model is named, not listed again
         left_out = ", ".join(f for f in FAMILIES if f not in subsets)
@@ -55,7 +67,7 @@ def test_every_candidate_is_printed_with_its_cv_rmse(selected) -> None:
     assert chosen.strip().startswith(choice["chosen"] + " ")
     chosen_family = next(c["family"] for c in choice["candidates"] if c["name"] == choice["chosen"])
     assert chosen_family == "geometric"  # the data are geometric
-    lowest = min(c["cv_rmse_mm"] for c in choice["candidates"])
+    lowest = min(c["cv_rmse_mm"] for c in choice["candidates"] if c["cv_rmse_mm"] is not None)
     assert choice["predicted_rmse_mm"] <= lowest + next(
         c["cv_rmse_se_mm"] for c in choice["candidates"] if c["cv_rmse_mm"] == lowest
     )
@@ -116,9 +128,10 @@ def test_a_seed_gives_the_same_choice_again(data, selected, tmp_path: Path) -> N
     other = json.loads(stdout)["model_selection"]
     assert other["seed"] == 5 and other["n_folds"] == 3
     fitted = [c for c in other["candidates"] if "failure" not in c]
-    assert len(fitted) >= len(other["candidates"]) - 1 and [len(c["fold_rmse_mm"]) for c in fitted] == [3] * len(fitted)
-    for failed in (c for c in other["candidates"] if "failure" in c):  # 61 columns on 20 training poses
+    assert len(fitted) >= len(other["candidates"]) - 3 and [len(c["fold_rmse_mm"]) for c in fitted] == [3] * len(fitted)
+    for failed in (c for c in other["candidates"] if "failure" in c):  # 61 or more columns on 20 training poses
         assert failed["cv_rmse_mm"] is None and "fewer equations than parameters" in failed["failure"]
+        assert failed["n_parameters"] > 3 * 20
 
 
 def test_select_refuses_given_parameters(data, tmp_path: Path) -> None:

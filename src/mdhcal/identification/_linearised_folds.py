@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 import numpy.typing as npt
 
+from ._bordered import bordered_solutions
 from .folds import pooled_rmse
 from .identifiability import RANK_RTOL
 from .parameters import Parameter, ParameterSet
@@ -133,19 +134,26 @@ class LinearisedFolds:
     def screen(self, chosen: ParameterSet, remaining: Sequence[Parameter]) -> list[float]:
         """Linearised CV RMSE [m] of ``chosen`` plus each of ``remaining``, linearised at ``chosen``'s fit.
 
-        All candidates at once: per fold, one batched least-norm solve of the stacked subsets
-        (:func:`_least_norm_solutions`), the same numbers as :meth:`rmse` of each.
+        All candidates at once, per fold: the chosen columns' factorisation bordered by each candidate
+        (:func:`._bordered.bordered_solutions`), and one batched least-norm solve
+        (:func:`_least_norm_solutions`) of the subsets the bordering cannot take exactly; the numbers
+        of :meth:`rmse` of each, to round-off.
         """
         self.linearise(chosen)
         if not remaining:
             return []
-        base = [self._names.index(name) for name in chosen.names]
-        sets = np.array([base + [self._names.index(p.name)] for p in remaining], dtype=int)  # (R, k)
-        squared, count = np.zeros(len(sets)), 0
+        base = np.array([self._names.index(name) for name in chosen.names], dtype=int)
+        columns = np.array([self._names.index(p.name) for p in remaining], dtype=int)
+        squared, count = np.zeros(len(columns)), 0
         for held, (gram, rhs, jac_held, b_held) in zip(self._held_out, self._normal):
-            y = _least_norm_solutions(gram[sets[:, :, None], sets[:, None, :]], rhs[sets])
-            errors = (b_held[None, :] - np.einsum("hrk,rk->rh", jac_held[:, sets], y)) * self._sigma[held]
-            squared += np.sum(errors**2, axis=1)
+            y_base, y_own, exact = bordered_solutions(gram, rhs, base, columns)
+            predicted = (jac_held[:, base] @ y_base).T + (jac_held[:, columns] * y_own).T  # (R, H)
+            rest = np.flatnonzero(~exact)
+            if len(rest):
+                sets = np.column_stack([np.tile(base, (len(rest), 1)), columns[rest]])  # (r, k + 1)
+                y = _least_norm_solutions(gram[sets[:, :, None], sets[:, None, :]], rhs[sets])
+                predicted[rest] = np.einsum("hrk,rk->rh", jac_held[:, sets], y)
+            squared += np.sum(((b_held[None, :] - predicted) * self._sigma[held]) ** 2, axis=1)
             count += int(held.sum()) // 3
         return [float(v) for v in np.sqrt(squared / max(count, 1))]
 

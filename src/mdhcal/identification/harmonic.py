@@ -26,13 +26,13 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import InputError
-from ..model.gravity import BASE_RTOL, PAYLOAD_LABELS, regressor_columns
+from ..model.gravity import PAYLOAD_LABELS, regressor_columns
 from ..model.robot import Robot
-from .parameters import GRAVITY, HARMONIC, ParameterSet, parameter_from_name
+from .parameters import GRAVITY, HARMONIC, HARMONIC_TERMS, ParameterSet, parameter_from_name
 
 Array = npt.NDArray[np.float64]
 
-HARMONIC_TERMS = ("s1", "c1", "s2", "c2")  # sin q, cos q, sin 2q, cos 2q
+_BASE_RTOL = 1e-8  # a pivot below this fraction of the largest (unit-norm columns) is dependent (the gravity base's)
 _SAMPLES = 400  # configurations of the structural sample (as the gravity base's)
 
 
@@ -86,8 +86,9 @@ def harmonic_base(
 
     QR of the joint's deflection functions over ``n_samples`` seeded configurations (uniform within
     +-pi), columns of unit norm: the constant (the joint offset) and the gravity columns are taken
-    first; the harmonic terms, projected off them, are pivoted; a term whose pivot is below
-    :data:`~mdhcal.model.gravity.BASE_RTOL` is dependent and left out.
+    first (pivots below ``_BASE_RTOL``, the gravity base's tolerance, of the largest are dropped);
+    the harmonic terms, projected off them, are pivoted; a term whose pivot (the share of its norm
+    the others do not hold) is below ``sqrt(_BASE_RTOL)`` is dependent and left out.
 
     Args:
         robot: The nominal robot (its kinematics give the gravity columns; no mass is needed).
@@ -110,10 +111,10 @@ def harmonic_base(
     harmonic = harmonic / np.linalg.norm(harmonic, axis=0)
     basis, r_fixed, _ = scipy.linalg.qr(fixed, mode="economic", pivoting=True)
     diagonal = np.abs(np.diag(r_fixed))
-    basis = basis[:, diagonal > BASE_RTOL * diagonal[0]]
+    basis = basis[:, diagonal > _BASE_RTOL * diagonal[0]]
     rest = harmonic - basis @ (basis.T @ harmonic)  # what the offset and the gravity columns do not hold
     _, r, pivots = scipy.linalg.qr(rest, mode="economic", pivoting=True)
-    kept = {int(k) for k, pivot in zip(pivots, np.abs(np.diag(r))) if pivot > np.sqrt(BASE_RTOL)}
+    kept = {int(k) for k, pivot in zip(pivots, np.abs(np.diag(r))) if pivot > np.sqrt(_BASE_RTOL)}
     return tuple(kind for k, kind in enumerate(HARMONIC_TERMS) if k in kept)
 
 
