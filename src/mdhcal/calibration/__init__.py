@@ -28,7 +28,7 @@ from .records import (
     ValidationRecord,
 )
 from .rigid_equivalent import fit_rigid_equivalent
-from .rigid_record import SAG_NOTE, JointRegion, RigidEquivalent, rigid_description
+from .rigid_record import SAG_NOTE, JointRegion, RigidEquivalent, rigid_description, sag_note
 from .status import RowStatus, StatusCode
 from .update import changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
 from .urdf_choice import choose_urdf_model, updated_urdf_model, urdf_only_accuracy, with_urdf_model
@@ -82,6 +82,7 @@ __all__ = [
     "nominal_calibration",
     "representative_row",
     "rigid_description",
+    "sag_note",
     "update_problem",
     "updated_urdf_model",
     "urdf_only_accuracy",

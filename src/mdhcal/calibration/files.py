@@ -90,7 +90,7 @@ def corrected_urdf_text(
         text = urdf_text(calibration.urdf_table)
     else:
         text = urdf_to_string(corrected_urdf(calibration, nominal_urdf))
-    text = rigid_urdf_comment(text, calibration.urdf_model)
+    text = rigid_urdf_comment(text, calibration.urdf_model, calibration.parameters)
     return text if run_id is None else mark_markup(text, run_id)
 
 
@@ -131,7 +131,7 @@ def export_calibration(
         f"Corrected MD-H table of {calibration.nominal_table.name}: nominal + identified errors.\n"
         if calibration.urdf_model is None
         else f"MD-H table of {calibration.nominal_table.name} for URDF-only tools: "
-        f"{rigid_description(calibration.urdf_model)}\n"
+        f"{rigid_description(calibration.urdf_model, calibration.parameters)}\n"
     ) + f"Written by mdhcal {__version__} from {paths['calibration'].name}."
     if run_id is not None:
         header += "\n" + run_comment(run_id)[2:]  # save_mdh_yaml puts the '# '

@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._arrays import read_only
-from ..identification.parameters import ParameterSet, apply_errors
+from ..identification.parameters import HARMONIC, ParameterSet, apply_errors
 from ..model.mdh import MdhTable
 from ..units import MM_PER_M
 
@@ -30,6 +30,7 @@ GEOMETRIC_FIT = "geometric fit"
 URDF_MODELS = (RIGID_EQUIVALENT, GEOMETRIC_FIT)
 IDENTIFICATION_POSES = "identification poses"
 SAG_NOTE = "a rigid model cannot follow a configuration-dependent sag"
+HARMONIC_NOTE = "or a harmonic joint error (h<j>_*: periodic in each joint's angle)"
 ORIENTATION_LENGTH = 0.1
 """[m]: an orientation error of 1 mrad counts as 0.1 mm, the error it makes 100 mm from the flange."""
 
@@ -105,8 +106,20 @@ class RigidEquivalent:
         return apply_errors(nominal, self.parameters, self.values)
 
 
-def rigid_description(record: RigidEquivalent) -> str:
-    """One sentence: which geometry, for what payload and region, with what accuracy, and the sag caveat."""
+def sag_note(parameters: ParameterSet | None = None) -> str:
+    """:data:`SAG_NOTE`, and :data:`HARMONIC_NOTE` after it when the full model's ``parameters`` hold harmonic terms."""
+    if parameters is not None and len(parameters.group(HARMONIC)):
+        return f"{SAG_NOTE} {HARMONIC_NOTE}"
+    return SAG_NOTE
+
+
+def rigid_description(record: RigidEquivalent, parameters: ParameterSet | None = None) -> str:
+    """One sentence: which geometry, for what payload and region, with what accuracy, and the sag caveat.
+
+    Args:
+        record: The URDF's geometry.
+        parameters: The full model's parameters (the caveat names harmonic joint errors when they are in).
+    """
     what = (
         "the rigid equivalent of mdhcal's full model"
         if record.model == RIGID_EQUIVALENT
@@ -124,16 +137,19 @@ def rigid_description(record: RigidEquivalent) -> str:
     )
     return (
         f"{what}, at payload {record.payload_kg:g} kg over {sample}: {record.rmse * MM_PER_M:.3f} mm RMSE against the "
-        f"full model{measured}; {SAG_NOTE} (the full model: calibration.yaml's parameters, mdhcal compensate, "
-        "the Python API)."
+        f"full model{measured}; {sag_note(parameters)} (the full model: calibration.yaml's parameters, "
+        "mdhcal compensate, the Python API)."
     )
 
 
-def rigid_urdf_comment(text: str, record: RigidEquivalent | None) -> str:
-    """URDF ``text`` with a leading comment saying what it carries (unchanged for ``record`` None)."""
+def rigid_urdf_comment(text: str, record: RigidEquivalent | None, parameters: ParameterSet | None = None) -> str:
+    """URDF ``text`` with a leading comment saying what it carries (unchanged for ``record`` None).
+
+    ``parameters``: the full model's, as :func:`rigid_description`'s.
+    """
     if record is None:
         return text
-    comment = "<!-- mdhcal: " + rigid_description(record).replace("--", "- -") + " -->\n"
+    comment = "<!-- mdhcal: " + rigid_description(record, parameters).replace("--", "- -") + " -->\n"
     if text.startswith("<?xml"):
         end = text.index("?>") + 2
         return text[:end] + "\n" + comment + text[end:].lstrip("\n")
@@ -144,8 +160,10 @@ __all__ = [
     "GEOMETRIC_FIT",
     "ORIENTATION_LENGTH",
     "RIGID_EQUIVALENT",
+    "HARMONIC_NOTE",
     "SAG_NOTE",
     "rigid_description",
+    "sag_note",
     "rigid_urdf_comment",
     "URDF_MODELS",
     "JointRegion",

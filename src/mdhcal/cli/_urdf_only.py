@@ -17,7 +17,7 @@ def urdf_only_json(calibration: Calibration) -> dict | None:
     accuracy = urdf_only_accuracy(calibration)
     if accuracy is None:
         return None
-    out = urdf_only_dict(accuracy.record, calibration.nominal_table)
+    out = urdf_only_dict(accuracy.record, calibration.nominal_table, calibration.parameters)
     del out["errors"]
     return {**out, "full_model_rmse_mm": accuracy.full_rmse * MM_PER_M, "full_model_on": accuracy.full_on}
 

@@ -89,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     if record is None:
         print(f"wrote {path}: the corrected geometry (a purely geometric calibration: the URDF is its model)")
         return 0
-    print(f"wrote {path}: {rigid_description(record)}", file=sys.stdout)
+    print(f"wrote {path}: {rigid_description(record, calibration.parameters)}", file=sys.stdout)
     return 0
 
 

@@ -141,12 +141,7 @@ def add(sub, common) -> None:
     p.add_argument(
         "--scale-ppm", metavar="S1,..", type=_ppm_list, help="joint transmission errors [ppm] of joints 1, 2, ..."
     )
-    p.add_argument(
-        "--harmonic-urad",
-        metavar="H=V,..",
-        type=_harmonic_list,
-        help="harmonic joint errors [urad], e.g. h2_s2=40,h3_c1=-30 (h<j>_s1, _c1, _s2, _c2)",
-    )
+    p.add_argument("--harmonic-urad", metavar="H=V,..", type=_harmonic_list, help="harmonic joint errors [urad]")
     p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
     p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not simulate it")
     add_model(p)

@@ -28,10 +28,11 @@ import numpy.typing as npt
 from ..exceptions import InputError
 from ..model.gravity import PAYLOAD_LABELS, regressor_columns
 from ..model.robot import Robot
-from .parameters import GRAVITY, HARMONIC, HARMONIC_TERMS, ParameterSet, parameter_from_name
+from .parameters import GRAVITY, HARMONIC, ParameterSet, parameter_from_name
 
 Array = npt.NDArray[np.float64]
 
+HARMONIC_TERMS = ("s1", "c1", "s2", "c2")  # sin q, cos q, sin 2q, cos 2q
 _BASE_RTOL = 1e-8  # a pivot below this fraction of the largest (unit-norm columns) is dependent (the gravity base's)
 _SAMPLES = 400  # configurations of the structural sample (as the gravity base's)
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from ..exceptions import InputError, OptionsError
 from ..model.mdh import MdhTable
+from .harmonic import harmonic_parameters
 from .parameters import (
     KINEMATIC,
     Parameter,
@@ -24,11 +25,13 @@ _KINDS = ("theta", "d", "a", "alpha", "beta")
 def parameter_groups(table: MdhTable, n_targets: int = 1) -> dict[str, list[str]]:
     """Group name -> parameter names: the package's groups, the MD-H kinds, ``link<k>``."""
     groups = {}
-    for group in ("kinematic", "base", "target", "compliance", "scale", "harmonic"):
+    for group in ("kinematic", "base", "target", "compliance", "scale"):
         try:
             groups[group] = group_parameters(group, table, n_targets).names
         except InputError:  # a group this version of the package does not have
             continue
+    revolute = [k for k, link in enumerate(table.links, 1) if not link.is_prismatic]
+    groups["harmonic"] = harmonic_parameters(revolute).names  # every term (the problem's rank analysis judges them)
     kinematic = ParameterSet.kinematic(table)
     for kind in _KINDS:
         groups[kind] = [p.name for p in kinematic if p.kind == kind]

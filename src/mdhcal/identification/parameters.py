@@ -63,13 +63,7 @@ _DISPLAY = {
     "rad/N": ("urad m/(kN m)", _URAD_PER_KNM),
     "1": ("ppm", 1e6),
 }
-_GROUP_DISPLAY = {HARMONIC: ("urad", 1e6)}
-HARMONIC_TERMS = (
-    "s1",
-    "c1",
-    "s2",
-    "c2",
-)  # the harmonic group's sin q, cos q, sin 2q, cos 2q  # groups shown in another unit than their SI unit's
+_GROUP_DISPLAY = {HARMONIC: ("urad", 1e6)}  # groups shown in another unit than their SI unit's
 
 
 @dataclass(frozen=True)
@@ -400,10 +394,6 @@ def group_parameters(group: str, table: MdhTable, n_targets: int = 1) -> Paramet
         return compliance_parameters()
     if group == SCALE:
         return scale_parameters(range(1, table.n_joints + 1))
-    if group == HARMONIC:  # every term of every revolute joint (:mod:`.harmonic` reduces them)
-        revolute = [k for k, link in enumerate(table.links, 1) if not link.is_prismatic]
-        return ParameterSet(tuple(parameter_from_name(f"h{j}_{t}") for j in revolute for t in HARMONIC_TERMS))
     raise InputError(
-        f"unknown parameter group {group!r} (known: kinematic, base, target, compliance, scale, harmonic)",
-        field="params",
+        f"unknown parameter group {group!r} (known: kinematic, base, target, compliance, scale)", field="params"
     )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import html
 
 from ..calibration.calibration import Calibration
-from ..calibration.rigid_record import SAG_NOTE
+from ..calibration.rigid_record import sag_note
 from ..calibration.urdf_choice import urdf_only_accuracy
 from ..units import MM_PER_M
 
@@ -19,7 +19,7 @@ def urdf_only_lines(calibration: Calibration) -> tuple[list[str], str]:
     measured = "" if record.validation_rmse is None else f", {record.validation_rmse * MM_PER_M:.3f} mm measured"
     return [
         f"corrected.urdf: the {record.model} at {record.payload_kg:g} kg over the joint ranges of the "
-        f"{record.region.source} ({SAG_NOTE})",
+        f"{record.region.source} ({sag_note(calibration.parameters)})",
         f"  URDF-only tools: {record.rmse * MM_PER_M:.3f} mm RMSE against the full model over "
         f"{record.n_sample} configurations{measured}"
         + ("" if record.validation_rmse is None else f" on the validation rows at {record.payload_kg:g} kg"),

@@ -196,15 +196,8 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     if o.mass_factors is not None:
         true_robot = MdhRobot.from_table(with_mass_factors(true, o.mass_factors), offsets[0])
     com = np.asarray(o.payload_com, dtype=float)
-    truth = _Truth(
-        true_robot,
-        offsets,
-        tuple(o.payloads_kg),
-        o.compliance or None,
-        com,
-        dict(o.scale or {}),
-        dict(o.harmonic or {}),
-    )
+    joint_errors = (dict(o.scale or {}), dict(o.harmonic or {}))
+    truth = _Truth(true_robot, offsets, tuple(o.payloads_kg), o.compliance or None, com, *joint_errors)
     sets = _measure(truth, q_sets, rng_noise, o.noise / MM, o.split)
     if o.missing > 0.0:
         sets = [hide_cells(s, o.missing, rng_missing) for s in sets]

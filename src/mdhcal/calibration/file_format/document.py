@@ -156,7 +156,7 @@ def to_file_dict(fields: Mapping[str, Any]) -> dict:
     if fields["validation"] is not None:
         out["validation"] = validation_dict(fields["validation"])
     if fields.get("urdf_model") is not None:  # what corrected.urdf carries (non-geometric calibrations)
-        out[rigid.KEY] = rigid.urdf_only_dict(fields["urdf_model"], fields["nominal_table"])
+        out[rigid.KEY] = rigid.urdf_only_dict(fields["urdf_model"], fields["nominal_table"], parameters)
     out["nominal_table"] = mdh_to_dict(fields["nominal_table"])
     return out
 

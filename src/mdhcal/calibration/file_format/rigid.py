@@ -16,7 +16,7 @@ from ...exceptions import InputError
 from ...identification.parameters import KINEMATIC, ParameterSet, parameter_from_name
 from ...model.mdh import MdhTable
 from ...units import DEG_PER_RAD, MM_PER_M
-from ..rigid_record import SAG_NOTE, URDF_MODELS, JointRegion, RigidEquivalent
+from ..rigid_record import URDF_MODELS, JointRegion, RigidEquivalent, sag_note
 
 KEY = "urdf_only"
 MAX_SAMPLE = 100_000  # configurations of a region's sample a file may ask for (the default is 2000)
@@ -27,8 +27,8 @@ def _joint_factors(table: MdhTable) -> np.ndarray:
     return np.array([MM_PER_M if link.is_prismatic else DEG_PER_RAD for link in table.links])
 
 
-def urdf_only_dict(record: RigidEquivalent, table: MdhTable) -> dict:
-    """The ``urdf_only`` mapping (mm, deg, kg)."""
+def urdf_only_dict(record: RigidEquivalent, table: MdhTable, parameters: ParameterSet | None = None) -> dict:
+    """The ``urdf_only`` mapping (mm, deg, kg); ``parameters``: the full model's (its note names harmonic errors)."""
     factors = _joint_factors(table)
     return {
         "model": record.model,
@@ -43,7 +43,7 @@ def urdf_only_dict(record: RigidEquivalent, table: MdhTable) -> dict:
         },
         "rmse_mm": float(record.rmse * MM_PER_M),
         "validation_rmse_mm": None if record.validation_rmse is None else float(record.validation_rmse * MM_PER_M),
-        "note": SAG_NOTE + " (rmse_mm: the URDF against mdhcal's full model over the region's sample)",
+        "note": sag_note(parameters) + " (rmse_mm: the URDF against mdhcal's full model over the region's sample)",
         "errors": {p.name: float(v * p.to_display) for p, v in zip(record.parameters, record.values, strict=True)},
     }
 
