@@ -30,7 +30,7 @@ GEOMETRIC_FIT = "geometric fit"
 URDF_MODELS = (RIGID_EQUIVALENT, GEOMETRIC_FIT)
 IDENTIFICATION_POSES = "identification poses"
 SAG_NOTE = "a rigid model cannot follow a configuration-dependent sag"
-HARMONIC_NOTE = "or a harmonic joint error (h<j>_*: periodic in each joint's angle)"
+HARMONIC_NOTE = "or a harmonic joint error, periodic in each joint's angle"
 ORIENTATION_LENGTH = 0.1
 """[m]: an orientation error of 1 mrad counts as 0.1 mm, the error it makes 100 mm from the flange."""
 

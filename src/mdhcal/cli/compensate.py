@@ -7,7 +7,7 @@ import sys
 
 from ..calibration.files import check_calibration_set, load_calibration
 from ..exceptions import MdhcalError
-from ..identification.parameters import GRAVITY, SCALE
+from ..identification.parameters import GRAVITY, HARMONIC, SCALE
 from ..units import DEG, MM
 from ..workflow import COMMANDS_WRITER as WRITER
 from ..workflow.commands import CompensateOptions, compensate, is_commands_file, load_targets
@@ -124,4 +124,7 @@ def _deflection_text(calibration) -> str:
     scale = [p.name for p in parameters if p.group == SCALE]
     if scale:
         parts.append(f"scale {', '.join(scale)}")
+    harmonic = [p.name for p in parameters if p.group == HARMONIC]
+    if harmonic:
+        parts.append(f"harmonic {', '.join(harmonic)}")
     return "; ".join(parts)
