@@ -23,7 +23,7 @@ import numpy.typing as npt
 from .._output_file import write_output_file
 from .._runs import run_comment
 from ..exceptions import InputError, MdhcalError
-from ..identification.parameters import ParameterSet
+from ..identification.parameters import HARMONIC, ParameterSet, parameter_from_name
 from ..measurements import MeasurementSet, concatenate
 from ..model.gravity import with_mass_factors
 from ..model.loading import RobotModel
@@ -187,7 +187,7 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     table, n_poses = as_table(robot), pose_count(n_poses)
     source = robot.source if isinstance(robot, RobotModel) else table.name
     offsets = np.asarray(o.target_offsets, dtype=float).reshape(-1, 3)
-    _check_effects(o, n_poses, len(offsets))
+    _check_effects(o, n_poses, len(offsets), table)
     rng_errors, rng_poses, rng_noise, rng_effects = np.random.default_rng(o.seed).spawn(4)
     rng_missing, rng_outliers = rng_effects.spawn(2)
     nominal = MdhRobot.from_table(table, offsets[0])
@@ -227,8 +227,14 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     )
 
 
-def _check_effects(o: SimulateOptions, n_poses: int, n_spheres: int) -> None:
-    """Refuse cell effects that do not fit the cell (fields ``missing``, ``n_outliers``)."""
+def _check_effects(o: SimulateOptions, n_poses: int, n_spheres: int, table: MdhTable) -> None:
+    """Refuse cell effects that do not fit the cell (fields ``missing``, ``n_outliers``, a harmonic term's name)."""
+    for name in o.harmonic or {}:
+        joint = parameter_from_name(name).index
+        if parameter_from_name(name).group != HARMONIC or not 1 <= joint <= table.n_joints:
+            raise InputError(f"{name} is no harmonic term of the model's joints 1..{table.n_joints}", field=name)
+        if table.links[joint - 1].is_prismatic:
+            raise InputError(f"joint {joint} is prismatic: harmonic errors are of an angle", field=name)
     if o.missing > 0.0 and n_spheres < 2:
         raise InputError("needs 2 spheres or more (every pose keeps at least one sphere)", field="missing")
     if o.n_outliers > n_poses:
