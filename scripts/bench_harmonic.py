@@ -80,8 +80,8 @@ def recovery(seed: int, n: int = 800) -> dict[str, tuple[float, float]]:
     return {name: (value, values[name]) for name, value in harmonic_truth(seed).items()}
 
 
-def chosen_harmonics(truth: str, seed: int) -> tuple[str, tuple[str, ...], float]:
-    """The chosen model's name, its harmonic columns, and the choice's CPU time [s]."""
+def chosen_harmonics(truth: str, seed: int) -> tuple[str, tuple[str, ...], int, float]:
+    """The chosen model's name, its harmonic columns, its number of gravity columns, the choice's CPU time [s]."""
     import sys
     from pathlib import Path
 
@@ -97,7 +97,8 @@ def chosen_harmonics(truth: str, seed: int) -> tuple[str, tuple[str, ...], float
     cpu = time.process_time()
     choice = choose_parameters(nominal, data, IdentificationOptions())
     cpu = time.process_time() - cpu
-    return choice.best.name, tuple(n for n in choice.best.parameters.names if n.startswith("h")), cpu
+    chosen = choice.best.parameters
+    return choice.best.name, tuple(chosen.group("harmonic").names), len(chosen.group("gravity")), cpu
 
 
 def main() -> None:
@@ -115,11 +116,13 @@ def main() -> None:
     for truth in ("harmonic", "geometric", "gravity", "scale"):
         right, cpus = 0, []
         for seed in range(args.seeds):
-            name, harmonics, cpu = chosen_harmonics(truth, seed)
+            name, harmonics, n_gravity, cpu = chosen_harmonics(truth, seed)
             right += bool(harmonics) == (truth == "harmonic")
             cpus.append(cpu)
             print(
-                f"{truth:9s} seed {seed}: {name:48s} {cpu:4.1f} s  harmonic: {', '.join(harmonics) or '-'}", flush=True
+                f"{truth:9s} seed {seed}: {name:48s} {cpu:4.1f} s  {n_gravity:2d} gravity columns, "
+                f"harmonic: {', '.join(harmonics) or '-'}",
+                flush=True,
             )
         verb = "holds harmonic columns" if truth == "harmonic" else "holds none"
         print(f"{truth}: the chosen model {verb} in {right} of {args.seeds} seeds (CPU {max(cpus):.1f} s at most)\n")
