@@ -30,7 +30,7 @@ from .records import (
 )
 from .registration import Registration, register, spread_poses
 from .rigid_equivalent import fit_rigid_equivalent
-from .rigid_record import SAG_NOTE, JointRegion, RigidEquivalent, rigid_description
+from .rigid_record import SAG_NOTE, JointRegion, RigidEquivalent, rigid_description, sag_note
 from .status import RowStatus, StatusCode
 from .update import changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
 from .urdf_choice import choose_urdf_model, updated_urdf_model, urdf_only_accuracy, with_urdf_model
@@ -90,6 +90,7 @@ __all__ = [
     "nominal_calibration",
     "representative_row",
     "rigid_description",
+    "sag_note",
     "update_problem",
     "updated_urdf_model",
     "urdf_only_accuracy",

@@ -8,7 +8,7 @@ import sys
 from .._file_kinds import COMMANDS
 from ..calibration.files import check_calibration_set, load_calibration
 from ..exceptions import MdhcalError
-from ..identification.parameters import GRAVITY, SCALE
+from ..identification.parameters import GRAVITY, HARMONIC, SCALE
 from ..units import DEG, MM
 from ..workflow.commands import CompensateOptions, compensate, load_targets
 from ._cartesian import add_cartesian, run_poses
@@ -126,4 +126,7 @@ def _deflection_text(calibration) -> str:
     scale = [p.name for p in parameters if p.group == SCALE]
     if scale:
         parts.append(f"scale {', '.join(scale)}")
+    harmonic = [p.name for p in parameters if p.group == HARMONIC]
+    if harmonic:
+        parts.append(f"harmonic {', '.join(harmonic)}")
     return "; ".join(parts)

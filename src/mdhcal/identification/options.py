@@ -43,6 +43,7 @@ class IdentificationOptions:
         scale: 1-based joints whose transmission error joins the default columns.
         reference_temperature_c: The thermal group's reference temperature [deg C]; None: the mean
             of the data's temperatures (:mod:`.thermal`).
+        harmonic: 1-based revolute joints whose harmonic errors (:mod:`.harmonic`) join the default columns.
     """
 
     target_offsets: npt.ArrayLike | None = None
@@ -57,9 +58,10 @@ class IdentificationOptions:
     identify_payload_com: bool = True
     scale: tuple[int, ...] = ()
     reference_temperature_c: float | None = None
+    harmonic: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
-        for name in ("compliance", "gravity", "scale"):
+        for name in ("compliance", "gravity", "scale", "harmonic"):
             object.__setattr__(self, name, tuple(int(j) for j in getattr(self, name)))
 
     def but(self, **changes: object) -> IdentificationOptions:
@@ -67,8 +69,8 @@ class IdentificationOptions:
         return replace(self, **changes)
 
     def rigid(self) -> IdentificationOptions:
-        """These options without deflection groups (no compliance, gravity or scale)."""
-        return replace(self, compliance=(), gravity=(), scale=())
+        """These options without deflection groups (no compliance, gravity, scale or harmonic errors)."""
+        return replace(self, compliance=(), gravity=(), scale=(), harmonic=())
 
     def as_keywords(self) -> dict[str, object]:
         """The options as keywords of :func:`~mdhcal.identification.problem.build_identification_problem`."""
@@ -110,6 +112,10 @@ def check_joint_options(options: IdentificationOptions, table: MdhTable) -> None
     compliance = check_joints(options.compliance, table, "compliance")
     gravity = check_joints(options.gravity, table, "gravity")
     check_joints(options.scale, table, "scale")
+    harmonic = check_joints(options.harmonic, table, "harmonic")
+    prismatic = [j for j in harmonic if table.links[j - 1].is_prismatic]
+    if prismatic:
+        raise OptionsError("harmonic", f"joint {prismatic[0]} is prismatic: harmonic errors are of an angle")
     both = sorted(set(gravity) & set(compliance))
     if both:
         raise OptionsError("gravity", f"joint {both[0]} is also in {{compliance}}: give each joint's deflection once")

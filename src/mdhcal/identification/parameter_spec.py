@@ -1,7 +1,7 @@
 """The parameters a list of names and groups selects: ``kinematic,-dbeta2``, ``link3``, ``dd3,c2``.
 
 Groups are the package's (``kinematic``, ``base``, ``target``, ``compliance``,
-``scale``, ``thermal``), the MD-H kinds (``theta``, ``d``, ``a``, ``alpha``, ``beta``) and
+``scale``, ``thermal``, ``harmonic``), the MD-H kinds (``theta``, ``d``, ``a``, ``alpha``, ``beta``) and
 ``link<k>``; ``-name`` drops a name or a group.
 """
 
@@ -10,6 +10,7 @@ from __future__ import annotations
 from .._text import brief
 from ..exceptions import InputError, OptionsError
 from ..model.mdh import MdhTable
+from .harmonic import harmonic_parameters
 from .parameters import (
     KINEMATIC,
     THERMAL,
@@ -33,6 +34,8 @@ def parameter_groups(table: MdhTable, n_targets: int = 1) -> dict[str, list[str]
         except InputError:  # a group this version of the package does not have
             continue
     groups[THERMAL] = thermal_parameters(table).names
+    revolute = [k for k, link in enumerate(table.links, 1) if not link.is_prismatic]
+    groups["harmonic"] = harmonic_parameters(revolute).names  # every term (the problem's rank analysis judges them)
     kinematic = ParameterSet.kinematic(table)
     for kind in _KINDS:
         groups[kind] = [p.name for p in kinematic if p.kind == kind]

@@ -21,7 +21,9 @@ The last three groups bend the joints: the arm sits at ``q + dq`` with
   (its mass known per row, at the calibration's ``payload_com``), and ``g<j>_pmx`` (``pmy``,
   ``pmz``) is ``c_j`` times the payload's centre-of-mass shift along the flange x (y, z) axis
   [rad/N]. The sign is the compliance's: positive values for a real arm sagging under gravity;
-- ``s<j>``: ``dq_j = s_j q_j`` [1]: a gear ratio or encoder scale off by ``s_j``.
+- ``s<j>``: ``dq_j = s_j q_j`` [1]: a gear ratio or encoder scale off by ``s_j``;
+- ``h<j>_s1``, ``h<j>_c1``, ``h<j>_s2``, ``h<j>_c2``: ``dq_j = h_s1 sin q_j + h_c1 cos q_j + h_s2 sin 2q_j
+  + h_c2 cos 2q_j`` [rad, shown in urad]: reducer cyclic errors, a counterbalance (:mod:`.harmonic`).
 """
 
 from __future__ import annotations
@@ -46,7 +48,8 @@ COMPLIANCE = "compliance"
 GRAVITY = "gravity"
 SCALE = "scale"
 THERMAL = "thermal"  # lengths and joint offsets against the temperature (:mod:`.thermal`)
-DEFLECTION_GROUPS = (COMPLIANCE, GRAVITY, SCALE)  # the groups that move the joints
+HARMONIC = "harmonic"  # cyclic joint errors, periodic in each joint's angle (:mod:`.harmonic`)
+DEFLECTION_GROUPS = (COMPLIANCE, GRAVITY, SCALE, HARMONIC)  # the groups that move the joints
 
 _KINDS = ("theta", "d", "a", "alpha", "beta")
 _ANGULAR = {"theta", "alpha", "beta", "rx", "ry", "rz"}
@@ -64,6 +67,7 @@ _DISPLAY = {
     "1/K": ("ppm/K", 1e6),
     "rad/K": ("urad/K", 1e6),
 }
+_GROUP_DISPLAY = {HARMONIC: ("urad", 1e6)}  # groups shown in another unit than their SI unit's
 
 
 @dataclass(frozen=True)
@@ -72,10 +76,11 @@ class Parameter:
 
     Attributes:
         name: e.g. ``dtheta2``, ``dd1``, ``dbeta2``, ``base_tx``, ``target1_x``, ``c2``.
-        group: ``kinematic``, ``base``, ``target``, ``compliance``, ``gravity`` or ``scale``.
+        group: ``kinematic``, ``base``, ``target``, ``compliance``, ``gravity``, ``scale`` or ``harmonic``.
         kind: ``theta``, ``d``, ``a``, ``alpha``, ``beta`` for kinematic ones;
             ``tx``..``rz`` for base; ``x``, ``y``, ``z`` for targets; ``c`` for compliance;
-            the regressor column (``m4``, ``mx3``, ``pm``, ``pmz``) for gravity; ``s`` for scale.
+            the regressor column (``m4``, ``mx3``, ``pm``, ``pmz``) for gravity; ``s`` for scale;
+            the term (``s1``, ``c1``, ``s2``, ``c2``) for harmonic.
         index: 1-based link, sphere or joint number; 0 for base parameters.
         unit: SI unit: ``m``, ``rad``, ``rad/(N m)``, ``rad kg/(N m)``, ``rad kg/N``, ``rad/N`` or ``1``.
     """
@@ -89,12 +94,12 @@ class Parameter:
     @property
     def display_unit(self) -> str:
         """Unit used in files and on the command line (mm, deg)."""
-        return _DISPLAY[self.unit][0]
+        return _GROUP_DISPLAY.get(self.group, _DISPLAY[self.unit])[0]
 
     @property
     def to_display(self) -> float:
         """Factor from SI to the display unit."""
-        return _DISPLAY[self.unit][1]
+        return _GROUP_DISPLAY.get(self.group, _DISPLAY[self.unit])[1]
 
 
 def kinematic_parameter(kind: str, link: int) -> Parameter:
@@ -305,6 +310,9 @@ def parameter_from_name(name: str) -> Parameter:
     if match:  # a joint offset's rate [rad/K], a length's relative rate [1/K]
         unit = "rad/K" if match.group(1) == "theta" else "1/K"
         return Parameter(name, THERMAL, match.group(1), int(match.group(2)), unit)
+    match = re.fullmatch(r"h([1-9]\d*)_([sc][12])", name)
+    if match:
+        return Parameter(name, HARMONIC, match.group(2), int(match.group(1)), "rad")
     match = re.fullmatch(r"base_(tx|ty|tz|rx|ry|rz)", name)
     if match:
         kind = match.group(1)

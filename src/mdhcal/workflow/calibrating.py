@@ -24,6 +24,7 @@ from ..calibration.records import ValidationRecord
 from ..calibration.urdf_choice import choose_urdf_model, with_urdf_model
 from ..exceptions import IdentificationError, InputError, OptionsError
 from ..identification.cross_validation import ModelChoice
+from ..identification.harmonic import independent_harmonics
 from ..identification.options import IdentificationOptions
 from ..identification.parameter_spec import select_parameters
 from ..identification.parameters import COMPLIANCE, GRAVITY, ParameterSet
@@ -243,7 +244,11 @@ def _where(data: MeasurementSet) -> str:
 def _problem(
     nominal: MdhRobot, ident: MeasurementSet, params: Params, options: IdentificationOptions
 ) -> IdentificationProblem:
-    """The problem with the columns ``params`` names (default: the package's), and the gravity columns kept."""
+    """The problem with the columns ``params`` names (default: the package's), and the gravity columns kept.
+
+    Harmonic terms that the joint offsets and gravity columns already hold are left out
+    (:func:`mdhcal.identification.independent_harmonics`).
+    """
     try:
         problem = build_identification_problem(nominal, ident, None, options)
         if params is None:
@@ -252,7 +257,8 @@ def _problem(
         dropped = _dropped(params)  # a gravity column the list drops stays out (the refusals advise it)
         gravity = problem.parameters.group(GRAVITY)
         kept = ParameterSet(tuple(p for p in gravity if p.name not in parameters.names and p.name not in dropped))
-        return build_identification_problem(nominal, ident, parameters + kept, options)
+        columns = independent_harmonics(nominal, parameters + kept)  # no term the offsets or gravity hold
+        return build_identification_problem(nominal, ident, columns, options)
     except IdentificationError as err:
         raise IdentificationError(f"{_where(ident)}cannot identify from {len(ident)} poses: {err}") from err
 

@@ -22,6 +22,7 @@ from ...identification.deflection import gravity_descriptions
 from ...identification.parameters import (
     DEFLECTION_GROUPS,
     GRAVITY,
+    HARMONIC,
     SCALE,
     ParameterSet,
 )
@@ -154,7 +155,7 @@ def to_file_dict(fields: Mapping[str, Any]) -> dict:
             out["model_selection"] = cross_validation_dict(identification.cross_validation)
     out.update(provenance_tail(provenance))
     com = np.asarray(fields["payload_com"], dtype=float)
-    loaded = any(p.group in DEFLECTION_GROUPS and p.group != SCALE for p in parameters)
+    loaded = any(p.group in DEFLECTION_GROUPS and p.group not in (SCALE, HARMONIC) for p in parameters)
     if loaded or np.any(com != 0.0):
         out["payload_com_mm"] = [float(v * MM_PER_M) for v in com]
     if loaded and fields.get("payload_range") is not None:  # what compensate may extrapolate to
@@ -167,7 +168,7 @@ def to_file_dict(fields: Mapping[str, Any]) -> dict:
     if fields["validation"] is not None:
         out["validation"] = validation_dict(fields["validation"])
     if fields.get("urdf_model") is not None:  # what corrected.urdf carries (non-geometric calibrations)
-        out[rigid.KEY] = rigid.urdf_only_dict(fields["urdf_model"], fields["nominal_table"])
+        out[rigid.KEY] = rigid.urdf_only_dict(fields["urdf_model"], fields["nominal_table"], parameters)
     out["nominal_table"] = mdh_to_dict(fields["nominal_table"])
     return out
 
