@@ -47,6 +47,12 @@ EXAMPLE_FILES: tuple[tuple[str, Path, str], ...] = (
         "an errors file: the paper's Table 5 with dtheta2 and da2 drifted (mdhcal simulate --errors)",
     ),
     (
+        "leica_export.csv",
+        EXAMPLES_DIR / "leica_export.csv",
+        "a Leica tracker export of a 6-DoF probe, 25 poses (Latin-1, semicolons, decimal commas)",
+    ),
+    ("robot_joints.csv", EXAMPLES_DIR / "robot_joints.csv", "the controller's joint values of those 25 poses"),
+    (
         "line_tcp.csv",
         EXAMPLES_DIR / "line_tcp.csv",
         "a 200 mm straight line of TCP poses at 10 mm spacing, at 32 deg C (mdhcal compensate --poses --path)",
