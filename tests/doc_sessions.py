@@ -11,7 +11,9 @@ In the printed lines:
 - a line ``...`` stands for any number of lines (none included);
 - a line ending in `` ...`` matches any line that starts with the text before it;
 - a number written ``~13.1`` depends on the machine (a time, a rate, a round-off residual such as
-  ``~5.0e-09``): any number matches.
+  ``~5.0e-09``): any number matches;
+- a number written ``9.97089703..`` is cut where round-off starts: any number that begins with those
+  digits matches.
 Every page runs in one empty folder, its blocks in order, so a later block uses the files
 an earlier one wrote.
 """
@@ -30,6 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PAGES = (ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")))
 _FENCE = re.compile(r"^```(\w*)\s*$")
 _MACHINE_NUMBER = re.compile(r"~[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+_CUT_NUMBER = re.compile(r"(?<![\w.])([-+]?\d+\.\d+)\.\.(?!\.)")
 
 
 @dataclass(frozen=True)
@@ -119,10 +122,16 @@ def run(step: Step, folder: Path, timeout: float = 600.0) -> str:
     return done.stdout
 
 
+def _literal(text: str) -> str:
+    """``text`` as a pattern, with its cut numbers (``9.97089703..``) matching any further digits."""
+    pieces = _CUT_NUMBER.split(text)  # literal, number, literal, number, ...
+    return "".join(re.escape(p) + r"\d*" if k % 2 else re.escape(p) for k, p in enumerate(pieces))
+
+
 def _pattern(expected: str) -> re.Pattern[str]:
     text = expected[:-4] if expected.endswith(" ...") else expected
     parts = _MACHINE_NUMBER.split(text)
-    body = r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?".join(re.escape(p) for p in parts)
+    body = r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?".join(_literal(p) for p in parts)
     return re.compile(body + (".*" if expected.endswith(" ...") else "") + r"\s*")
 
 

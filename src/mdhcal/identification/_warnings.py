@@ -23,9 +23,10 @@ def result_warnings(result: Judged, problems: tuple[Finding, ...]) -> tuple[str,
     """What a user must know before trusting ``result``: its ``problems`` first, then softer remarks."""
     out = [f"not trustworthy: {p.message}" for p in problems]
     codes = {p.code for p in problems}
-    if getattr(result, "prior_holds_unseen", False) and result.held and RANK_DEFICIENT not in codes:
+    below_generic = result.generic_rank is not None and result.rank < result.generic_rank  # more than structural
+    if getattr(result, "prior_holds_unseen", False) and below_generic and RANK_DEFICIENT not in codes:
         out.append(held_note(result))
-    elif RANK_DEFICIENT not in codes and result.generic_rank is not None and result.rank < result.generic_rank:
+    elif RANK_DEFICIENT not in codes and below_generic:
         out.append(f"{rank_text(result)}: predictions away from the measured poses can be worse than the nominal model")
     if result.condition_number > ILL_CONDITIONED:
         out.append(
