@@ -718,6 +718,7 @@ def test_identify_compliance_from_payload_column(compliant, loaded: Path, tmp_pa
     assert code == 2 and "--payload-com-mm" in err and "needs --compliance" in err
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 def test_identify_payload_com_is_used_and_recorded(tmp_path: Path) -> None:
     path = tmp_path / "com.csv"
     assert (

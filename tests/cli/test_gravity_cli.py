@@ -59,6 +59,7 @@ def test_identify_gravity_validates_at_the_noise_and_prints_the_payload_com(heav
     assert {p.group for p in calibration.parameters} >= {"kinematic", "gravity"}
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 def test_compensate_and_update_take_a_gravity_calibration(heavy, tmp_path) -> None:
     assert run("identify", "--data", heavy, "--out", tmp_path / "calib", "--gravity", "2,3", "--no-report")[0] == 0
     targets = tmp_path / "targets.csv"
@@ -92,6 +93,7 @@ def test_compensate_and_update_take_a_gravity_calibration(heavy, tmp_path) -> No
     assert code == 0, err
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 def test_scale_group_in_params(tmp_path) -> None:
     data = tmp_path / "scale.csv"
     code, out, _ = run("simulate", "--poses", 40, "--split", "--scale-ppm", "200,200,200", "-o", data, "-q")
@@ -132,6 +134,7 @@ def test_gravity_on_a_vertical_axis_is_refused(heavy, tmp_path) -> None:
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 @pytest.mark.parametrize("params", ["kinematic", "kinematic,scale"])
 def test_gravity_with_params_keeps_the_gravity_columns(heavy, tmp_path, params) -> None:
     """Issue 20 item 6: --params names the other columns; the --gravity joints' columns join them."""

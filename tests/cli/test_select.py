@@ -90,6 +90,7 @@ def test_the_chosen_model_is_identified_and_its_cv_estimate_recorded(selected) -
     assert calibration.identification.cross_validation.predicted_rmse * MM_PER_M == pytest.approx(predicted)
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 def test_a_seed_gives_the_same_choice_again(data, selected, tmp_path: Path) -> None:
     _, payload, _ = selected
     code, stdout, _ = run(
@@ -142,6 +143,7 @@ def test_select_refuses_given_parameters(data, tmp_path: Path) -> None:
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 def test_sweep_data_say_the_estimate_rests_on_extrapolation(tmp_path: Path) -> None:
     """Single-joint sweeps, joint 6's of 3 poses only: the warning names it, on stdout and in the file."""
     table = load_default_table()

@@ -73,6 +73,7 @@ def test_a_duplicate_yaml_key_is_refused_with_both_lines(data: Path, tmp_path: P
     assert snapshot(out) == {}
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 def test_yaml_nested_20000_deep_is_an_error_not_a_crash(data: Path, tmp_path: Path) -> None:
     deep = tmp_path / "deep.yaml"
     deep.write_text("[" * 20000 + "]" * 20000 + "\n", encoding="utf-8")

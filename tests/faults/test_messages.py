@@ -304,6 +304,7 @@ def two_wrist_postures(tmp_path_factory) -> Path:
     return path
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 def test_the_rank_refusal_names_what_these_data_support(two_wrist_postures: Path, tmp_path: Path) -> None:
     out = tmp_path / "calib"
     argv = ("identify", "--data", two_wrist_postures, "--gravity", "2,3", "--target-offset-mm", OFFSET)

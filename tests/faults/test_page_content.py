@@ -65,6 +65,7 @@ def hostile_run(tmp_path_factory) -> tuple[Path, Path]:
     return out / "report.html", scene
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 def test_the_scene_script_runs_with_a_hostile_pose_id(hostile_run, tmp_path) -> None:
     _, scene = hostile_run
     body = (

@@ -185,6 +185,7 @@ def test_a_payload_centre_of_mass_far_outside_the_arm_is_refused(data: Path, tmp
     assert len(simulate(table, 5, compliance={2: 1e-7}, payload_com=(0.0, 0.0, 0.25)).data) == 5
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 def test_compensate_marks_a_payload_beyond_the_identified_range(tmp_path) -> None:
     from mdhcal.calibration.files import load_calibration
 

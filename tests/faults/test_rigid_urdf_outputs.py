@@ -29,6 +29,7 @@ def loaded(tmp_path_factory) -> Path:
     return folder
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 def test_a_utf16_urdf_for_urdf_only_is_one_error_line(loaded: Path) -> None:
     text = (loaded / "calib" / "corrected.urdf").read_text(encoding="utf-8")
     utf16 = loaded / "utf16.urdf"

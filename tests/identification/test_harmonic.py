@@ -108,6 +108,7 @@ def harmonic_choice(cell):
     return choose_parameters(nominal, _data(cell, 50, 6), IdentificationOptions())
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 def test_select_cv_chooses_the_harmonic_group_when_the_truth_has_it(harmonic_choice) -> None:
     chosen = harmonic_choice.best.parameters
     assert {"geometric + harmonic", "geometric + gravity + harmonic"} <= {c.name for c in harmonic_choice.candidates}

@@ -150,6 +150,7 @@ def test_a_run_from_the_users_urdf_draws_that_urdf_and_its_correction() -> None:
     np.testing.assert_allclose(own.corrected.placements, own.nominal.placements, atol=1e-9)
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 def test_simulate_and_plan_poses_save_what_the_command_line_writes(tmp_path: Path) -> None:
     robot = mdhcal.model.load_robot()
     mdhcal.simulate(robot, 6, split=True, seed=5).save(tmp_path / "data.csv")
