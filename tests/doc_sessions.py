@@ -30,7 +30,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = (ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")))
-_FENCE = re.compile(r"^```(\w*)\s*$")
+_FENCE = re.compile(r"^(\s*)```(\{[\w-]+\}|\w*)\s*$")
 _MACHINE_NUMBER = re.compile(r"~[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 _CUT_NUMBER = re.compile(r"(?<![\w.])([-+]?\d+\.\d+)\.\.(?!\.)")
 
@@ -69,18 +69,18 @@ class Step:
 
 
 def blocks(page: Path) -> list[Block]:
-    """The fenced blocks of a Markdown page, in order."""
+    """The fenced blocks of a Markdown page, in order (a fence indented in a list item too, its lines dedented)."""
     found: list[Block] = []
-    language, start, body = None, 0, []
+    language, start, body, indent = None, 0, [], ""
     for number, text in enumerate(page.read_text(encoding="utf-8").splitlines(), start=1):
         fence = _FENCE.match(text)
         if language is None and fence:
-            language, start, body = fence.group(1), number + 1, []
+            indent, language, start, body = fence.group(1), fence.group(2), number + 1, []
         elif language is not None and text.strip() == "```":
             found.append(Block(language, start, tuple(body)))
             language = None
         elif language is not None:
-            body.append(text)
+            body.append(text[len(indent) :] if text.startswith(indent) else text)
     return found
 
 
