@@ -76,6 +76,7 @@ def test_predicted_rmse_is_trace_of_the_identified_covariance(nominal, pool, wor
     assert plan.predicted_rmse == pytest.approx(expected, rel=0.02)  # Jacobians at nominal vs calibrated
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 def test_predicted_rmse_matches_a_monte_carlo_of_identifications(nominal, pool, working) -> None:
     plan = plan_poses(nominal, pool, 12, criterion="rmse", working=working, prior={})
     true = nominal.with_table(true_table(nominal.table, "table5")[0])

@@ -122,6 +122,7 @@ def _bench():
     return module
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 @pytest.mark.parametrize("scenario", ["gravity"])
 def test_acceptance_one_seed(tmp_path, scenario) -> None:
     """Rigid URDF no worse than the geometric-only one at its payload (2 %), stated figure within 25 %."""

@@ -42,6 +42,7 @@ def heavy(tmp_path_factory) -> Path:
     return path
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 def test_identify_gravity_validates_at_the_noise_and_prints_the_payload_com(heavy, tmp_path) -> None:
     code, out, err = run("identify", "--data", heavy, "--out", tmp_path / "calib", "--gravity", "2,3", "--no-report")
     assert code == 0, err

@@ -11,6 +11,8 @@ from mdhcal.calibration.files import load_calibration
 
 from ..helpers import run
 
+pytestmark = pytest.mark.slow  # simulate and identify harmonic data on the command line: .ci/run's slow run
+
 TRUTH_URAD = {"h1_s1": 38.0, "h1_c2": -52.0, "h3_c1": 45.0}
 
 

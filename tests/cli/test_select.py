@@ -18,6 +18,8 @@ from mdhcal.units import DEG, MM_PER_M
 
 from ..helpers import run
 
+pytestmark = pytest.mark.slow  # mdhcal identify --select cv over six families, several runs: .ci/run's slow run
+
 FAMILIES = (
     "geometric",
     "geometric + gravity",

@@ -204,6 +204,7 @@ def _start_paused(stage: str, argv: list[object], cwd: Path) -> subprocess.Popen
     return proc
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 @pytest.mark.parametrize("stage", ["solve", "mid-set", "report", "swap", "removal", "between-renames"])
 def test_a_run_killed_at_any_moment_leaves_the_earlier_or_the_new_set(
     stage: str, earlier: Path, other_data: Path, tmp_path: Path

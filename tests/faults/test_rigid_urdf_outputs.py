@@ -14,6 +14,8 @@ from mdhcal.exceptions import InputError, OutputError
 
 from ..helpers import one_error_line, run
 
+pytestmark = pytest.mark.slow  # a gravity calibration per module and several CLI runs: .ci/run's slow run
+
 
 @pytest.fixture(scope="module")
 def loaded(tmp_path_factory) -> Path:

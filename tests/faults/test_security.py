@@ -154,6 +154,7 @@ def _stop(viewer: _Viewer) -> tuple[int, str]:
     return code, viewer.proc.stderr.read().decode()
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 @linux_only
 def test_the_live_viewer_listens_on_127_0_0_1_only_and_sigterm_stops_its_server(tmp_path: Path) -> None:
     with _viewer(tmp_path) as viewer:
@@ -170,6 +171,7 @@ def test_the_live_viewer_listens_on_127_0_0_1_only_and_sigterm_stops_its_server(
     assert snapshot(tmp_path) == {}
 
 
+@pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run
 @linux_only
 def test_host_widens_the_viewer_with_a_warning(tmp_path: Path) -> None:
     with _viewer(tmp_path, "--host", "0.0.0.0") as viewer:
