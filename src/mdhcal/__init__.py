@@ -12,29 +12,77 @@ stage (``mdhcal.model``, ``mdhcal.identification``, ...).
 
 from __future__ import annotations
 
-from ._version import __version__
-from .exceptions import CompensationError, IdentificationError, InputError, MdhcalError, ModelError
-from .exceptions import UntrustedResult
-from .model import MdhLink, MdhRobot, MdhTable, Robot, extract_mdh, load_mdh_yaml, save_mdh_yaml, table_to_urdf
-from .model.loading import load_robot
-from .resources import default_model_path, load_default_table
-from .measurements import MeasurementSet, load_measurements, save_measurements
-from .identification import IdentificationResult, ParameterSet, build_identification_problem, compute_metrics, identify
-from .calibration import Calibration, corrected_joint_commands, evaluate, export_calibration, load_calibration
-from .calibration import export_urdf, update_calibration
-from .workflow import CalibrationOptions, CalibrationRun, calibrate, validate
+import importlib
+from typing import Any
 
-# the jobs: compensate, view, plan, simulate, update, demo (their options: mdhcal.workflow)
-from .workflow import (
-    compensate,
-    demo,
-    load_targets,
-    plan_poses,
-    sensitivity,
-    simulate,
-    update,
-    view,
-)
+from ._version import __version__
+
+# Each public name and the module it comes from, imported on first use: ``import mdhcal`` (and so
+# ``mdhcal --help``) loads neither numpy nor Pinocchio; ``mdhcal.calibrate`` loads the stages it needs.
+_STAGES = ("model", "measurements", "identification", "calibration", "analysis", "simulation", "report", "workflow")
+_HOMES = {
+    "CompensationError": "exceptions",
+    "IdentificationError": "exceptions",
+    "InputError": "exceptions",
+    "MdhcalError": "exceptions",
+    "ModelError": "exceptions",
+    "UntrustedResult": "exceptions",
+    "MdhLink": "model",
+    "MdhRobot": "model",
+    "MdhTable": "model",
+    "Robot": "model",
+    "extract_mdh": "model",
+    "load_mdh_yaml": "model",
+    "save_mdh_yaml": "model",
+    "table_to_urdf": "model",
+    "load_robot": "model.loading",
+    "default_model_path": "resources",
+    "load_default_table": "resources",
+    "MeasurementSet": "measurements",
+    "load_measurements": "measurements",
+    "save_measurements": "measurements",
+    "IdentificationResult": "identification",
+    "ParameterSet": "identification",
+    "build_identification_problem": "identification",
+    "compute_metrics": "identification",
+    "identify": "identification",
+    "Calibration": "calibration",
+    "corrected_joint_commands": "calibration",
+    "evaluate": "calibration",
+    "export_calibration": "calibration",
+    "load_calibration": "calibration",
+    "export_urdf": "calibration",
+    "update_calibration": "calibration",
+    "CalibrationOptions": "workflow",
+    "CalibrationRun": "workflow",
+    "calibrate": "workflow",
+    "validate": "workflow",
+    "compensate": "workflow",
+    "demo": "workflow",
+    "load_targets": "workflow",
+    "plan_poses": "workflow",
+    "sensitivity": "workflow",
+    "simulate": "workflow",
+    "update": "workflow",
+    "view": "workflow",
+}
+
+
+def __getattr__(name: str) -> Any:
+    """A name of ``__all__``, imported from its module on first use."""
+    if name in _STAGES:  # ``mdhcal.model`` after a bare ``import mdhcal``, as before the names were lazy
+        return importlib.import_module(f"{__name__}.{name}")
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{home}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
+
 
 __all__ = [
     # the jobs (api-jobs)

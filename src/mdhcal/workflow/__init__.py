@@ -16,45 +16,105 @@ report) into the jobs ``mdhcal`` runs, so that a script does with
 
 from __future__ import annotations
 
-from ._inputs import as_calibration
-from .calibrating import LOSSES, METHODS, SELECTIONS, CalibrationOptions, calibrate
-from .commands import WRITER as COMMANDS_WRITER
-from .commands import Commands, CompensateOptions, compensate, is_commands_file, load_targets
-from .demonstration import DemoRun, demo
-from .error_sensitivity import (
-    DEFAULT_POSES,
-    DEMO_TARGET_OFFSET_MM,
-    SensitivityOptions,
-    paper_claim_sentence,
-    sensitivity,
-    sensitivity_report_html,
-    workspace_sensitivity,
-)
-from .example import EXAMPLE_FILES, ExampleFile, write_example
-from .planning import CRITERIA, PLANNED_MARK, PlannedPoses, PlanOptions, is_plan_file, plan_poses
-from .reports import report_source, write_identification_report
-from .run import OUTPUT_NAMES, CalibrationRun, corrected_urdf_text
-from .selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
-from .sets import prepare_set, replaced_notes, write_set
-from .simulating import (
-    DEFAULT_SPHERE_OFFSETS_MM,
-    DEMO_NOISE_MM,
-    DEMO_POSES,
-    TRACKER_TILT_DEG,
-    TRACKER_YAW_DEG,
-    SimulateOptions,
-    Simulation,
-    is_simulated,
-    simulate,
-    tracker_pose,
-    write_true_errors,
-)
-from .trust import located, needs_tracker_frame, refuse_impossible_points, refuse_untrusted
-from .update_run import UpdateOptions, UpdateRun, update, update_report_html
-from .updating import changes, check_fit, compare, drift, largest
-from .validating import ROWS, Registration, Validation, register, select_rows, validate
-from .viewing import WRITER as SCENE_WRITER
-from .viewing import ViewOptions, view
+import importlib
+from typing import Any
+
+# Each name of ``__all__`` and its module (``module:name`` where it is exported under another name),
+# imported on first use: a command loads its own job's modules, not every job's.
+_HOMES = {
+    "as_calibration": "_inputs",
+    "LOSSES": "calibrating",
+    "METHODS": "calibrating",
+    "SELECTIONS": "calibrating",
+    "CalibrationOptions": "calibrating",
+    "calibrate": "calibrating",
+    "COMMANDS_WRITER": "commands:WRITER",
+    "Commands": "commands",
+    "CompensateOptions": "commands",
+    "compensate": "commands",
+    "is_commands_file": "commands",
+    "load_targets": "commands",
+    "DemoRun": "demonstration",
+    "demo": "demonstration",
+    "DEFAULT_POSES": "error_sensitivity",
+    "DEMO_TARGET_OFFSET_MM": "error_sensitivity",
+    "SensitivityOptions": "error_sensitivity",
+    "paper_claim_sentence": "error_sensitivity",
+    "sensitivity": "error_sensitivity",
+    "sensitivity_report_html": "error_sensitivity",
+    "workspace_sensitivity": "error_sensitivity",
+    "EXAMPLE_FILES": "example",
+    "ExampleFile": "example",
+    "write_example": "example",
+    "CRITERIA": "planning",
+    "PLANNED_MARK": "planning",
+    "PlannedPoses": "planning",
+    "PlanOptions": "planning",
+    "is_plan_file": "planning",
+    "plan_poses": "planning",
+    "report_source": "reports",
+    "write_identification_report": "reports",
+    "OUTPUT_NAMES": "run",
+    "CalibrationRun": "run",
+    "corrected_urdf_text": "run",
+    "DEFAULT_FOLDS": "selection",
+    "DEFAULT_SEED": "selection",
+    "choice_record": "selection",
+    "choose_parameters": "selection",
+    "extrapolation_text": "selection",
+    "prepare_set": "sets",
+    "replaced_notes": "sets",
+    "write_set": "sets",
+    "DEFAULT_SPHERE_OFFSETS_MM": "simulating",
+    "DEMO_NOISE_MM": "simulating",
+    "DEMO_POSES": "simulating",
+    "TRACKER_TILT_DEG": "simulating",
+    "TRACKER_YAW_DEG": "simulating",
+    "SimulateOptions": "simulating",
+    "Simulation": "simulating",
+    "is_simulated": "simulating",
+    "simulate": "simulating",
+    "tracker_pose": "simulating",
+    "write_true_errors": "simulating",
+    "located": "trust",
+    "needs_tracker_frame": "trust",
+    "refuse_impossible_points": "trust",
+    "refuse_untrusted": "trust",
+    "UpdateOptions": "update_run",
+    "UpdateRun": "update_run",
+    "update": "update_run",
+    "update_report_html": "update_run",
+    "changes": "updating",
+    "check_fit": "updating",
+    "compare": "updating",
+    "drift": "updating",
+    "largest": "updating",
+    "ROWS": "validating",
+    "Registration": "validating",
+    "Validation": "validating",
+    "register": "validating",
+    "select_rows": "validating",
+    "validate": "validating",
+    "SCENE_WRITER": "viewing:WRITER",
+    "ViewOptions": "viewing",
+    "view": "viewing",
+}
+
+
+def __getattr__(name: str) -> Any:
+    """A name of ``__all__``, imported from its module on first use."""
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    module, _, attribute = home.partition(":")
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), attribute or name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
+
 
 __all__ = [
     "DEFAULT_FOLDS",
