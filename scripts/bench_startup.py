@@ -5,9 +5,11 @@ prints the median wall time, the median CPU time (user + system of the child,
 steadier on a busy machine) and their ratios to the baseline:
 
     python -c "import pinocchio"            baseline (mdhcal needs Pinocchio)
-    mdhcal --help                           target <= 2x
-    mdhcal --version                        target <= 2x
-    mdhcal identify --no-report, 50 poses   target <= 4x
+    mdhcal --help                           goal <= 1.0x (it imports neither numpy nor Pinocchio)
+    mdhcal --version                        goal <= 1.0x
+    mdhcal identify --no-report, 50 poses   goal <= 3x
+
+and last the two ratios issue 24 sets goals for, each as wall-time and CPU-time ratio.
 
 The data of the identify run are simulated first (``mdhcal simulate --poses
 50``, not timed) in a temporary folder. Every child writes its bytecode into
@@ -30,7 +32,7 @@ import tempfile
 import time
 from pathlib import Path
 
-TARGETS = {"--help": 2.0, "--version": 2.0, "identify": 4.0}
+TARGETS = {"--help": 1.0, "--version": 1.0, "identify": 3.0}
 
 
 def mdhcal_command() -> list[str]:
@@ -69,6 +71,10 @@ def main() -> int:
         work = Path(tmp)
         env = dict(os.environ, PYTHONPYCACHEPREFIX=str(work / "pycache"))
         env.pop("PYTHONDONTWRITEBYTECODE", None)
+        if env.get("PYTHONPATH"):  # the children run in the temporary folder: PYTHONPATH=src must stay this tree's
+            env["PYTHONPATH"] = os.pathsep.join(str(Path(p).resolve()) for p in env["PYTHONPATH"].split(os.pathsep))
+        where = [sys.executable, "-c", "import mdhcal; print(mdhcal.__file__)"]
+        package = subprocess.run(where, env=env, cwd=work, check=True, capture_output=True, text=True).stdout.strip()
         data = work / "poses.csv"
         simulate = [*mdhcal, "-q", "simulate", "--poses", str(args.poses), "-o", str(data)]
         subprocess.run(simulate, env=env, check=True, stdout=subprocess.DEVNULL)
@@ -88,13 +94,20 @@ def main() -> int:
         for key, command in commands.items():
             results[key] = median_times(command, env, work, args.runs)
     base_wall, base_cpu = results["baseline"]
-    print(f"{sys.executable}, median of {args.runs} runs\n")
+    print(f"{sys.executable}, {package}, median of {args.runs} runs\n")
     print(f"{'command':<42} {'wall [s]':>9} {'ratio':>6} {'cpu [s]':>8} {'ratio':>6}  target")
     for key, (wall, cpu) in results.items():
         target = f"<= {TARGETS[key]:g}x" if key in TARGETS else ""
         verdict = "" if key not in TARGETS else ("ok" if wall / base_wall <= TARGETS[key] else "MISSED")
         ratios = f"{wall:9.3f} {wall / base_wall:5.2f}x {cpu:8.3f} {cpu / base_cpu:5.2f}x"
         print(f"{labels[key]:<42} {ratios}  {target} {verdict}")
+    print()
+    for key in ("--help", "identify"):
+        wall, cpu = results[key]
+        print(
+            f"{labels[key]} / {labels['baseline']}: {wall / base_wall:.2f}x wall, {cpu / base_cpu:.2f}x cpu "
+            f"(goal <= {TARGETS[key]:g}x)"
+        )
     return 0
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import os
 import re
 import subprocess
 import sys
@@ -19,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import mdhcal
 from mdhcal import MdhTable
 from mdhcal.cli import main
 
@@ -62,10 +64,16 @@ def manifest_names(path: Path) -> list[str]:
     return re.findall(r"^  (\S+): [0-9a-f]{64}$", path.read_text(encoding="utf-8"), re.M)
 
 
+def child_env() -> dict[str, str]:
+    """The environment of a child interpreter that imports the mdhcal under test (whatever its working folder)."""
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(mdhcal.__file__).parents[1]), *sys.path])}
+
+
 def modules_loaded(code: str, *names: str, cwd: Path | None = None) -> list[str]:
     """The ``names`` that are in ``sys.modules`` after running ``code`` in a fresh interpreter."""
     probe = f"{code}\nimport sys\nprint(' '.join(m for m in {names!r} if m in sys.modules))"
-    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=cwd, timeout=120)
+    command = [sys.executable, "-c", probe]
+    done = subprocess.run(command, capture_output=True, text=True, cwd=cwd, timeout=120, env=child_env())
     assert done.returncode == 0, done.stderr
     return done.stdout.split()
 

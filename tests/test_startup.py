@@ -6,11 +6,13 @@ Facts about ``sys.modules`` in a fresh interpreter, not timings
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
-from .helpers import HEAVY, modules_loaded
+from .helpers import HEAVY, child_env, modules_loaded
 
 # Cheaper, and still not needed before a command runs.
 DEFERRED = ("scipy.linalg", "scipy.optimize", "scipy.spatial", "scipy.special", "importlib.metadata")
@@ -18,6 +20,31 @@ DEFERRED = ("scipy.linalg", "scipy.optimize", "scipy.spatial", "scipy.special", 
 
 def test_importing_the_package_and_its_command_line_loads_no_heavy_library() -> None:
     assert modules_loaded("import mdhcal, mdhcal.cli", *HEAVY, *DEFERRED) == []
+
+
+@pytest.mark.parametrize("flag", ["--help", "--version"])
+def test_python_m_mdhcal_help_and_version_import_neither_numpy_nor_pinocchio(flag: str) -> None:
+    """``python -m mdhcal --help`` as a user runs it; ``-X importtime`` lists every module it imports (issue 24)."""
+    command = [sys.executable, "-X", "importtime", "-m", "mdhcal", flag]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=60, env=child_env())
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("usage: mdhcal" if flag == "--help" else "mdhcal ")
+    imported = {line.rsplit("|", 1)[-1].strip() for line in done.stderr.splitlines() if line.startswith("import time:")}
+    assert {"mdhcal.cli", "argparse"} <= imported  # the probe sees the command line's own imports
+    assert sorted(m for m in imported if m.split(".")[0] in ("numpy", "pinocchio", "scipy", "yaml")) == []
+    stages = {m.split(".")[1] for m in imported if m.startswith("mdhcal.")}
+    assert stages == {"_version", "cli", "exceptions"}  # no stage of the library
+
+
+def test_a_command_imports_its_own_job_only(tmp_path: Path) -> None:
+    """``mdhcal simulate`` loads the simulation job, not identify's, update's, the report's or the planner's."""
+    code = (
+        "import contextlib, io\nfrom mdhcal.cli import main\nwith contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert main(['-q', 'simulate', '--poses', '3', '-o', 'data.csv']) == 0"
+    )
+    jobs = ("mdhcal.workflow.simulating", "mdhcal.workflow.calibrating", "mdhcal.workflow.update_run")
+    others = ("mdhcal.workflow.planning", "mdhcal.workflow.viewing", "mdhcal.report", "mdhcal.cli.identify")
+    assert modules_loaded(code, *jobs, *others, cwd=tmp_path) == ["mdhcal.workflow.simulating"]
 
 
 @pytest.mark.parametrize("argv", [["--help"], ["--version"], ["identify", "--help"]])

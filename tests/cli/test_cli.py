@@ -25,7 +25,7 @@ from mdhcal.model.urdf import urdf_to_string
 from mdhcal.simulation import in_tracker_frame, simulate_experiment, tracker_transform
 from mdhcal.units import MM
 
-from ..helpers import run
+from ..helpers import child_env, run
 
 COMMANDS = ("demo", "simulate", "identify", "validate", "update", "compensate", "sensitivity", "plan-poses", "view")
 OFFSET_M = np.array([0.06, 0.04, 0.1])  # the simulator's default sphere offset
@@ -457,7 +457,9 @@ def test_demo_runs_the_papers_experiment_end_to_end(tmp_path: Path) -> None:
 
 
 def test_console_script_and_python_m(data: Path, tmp_path: Path) -> None:
-    done = subprocess.run([sys.executable, "-m", "mdhcal", "identify", "--help"], capture_output=True, text=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "mdhcal", "identify", "--help"], capture_output=True, text=True, env=child_env()
+    )
     assert done.returncode == 0 and done.stdout.startswith("usage: mdhcal identify")
     bad = tmp_path / "bad.csv"
     bad.write_text("pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,x_mm,y_mm,z_mm\nP1,0,0,0,0,30,0,1,2,three\n")
@@ -466,16 +468,19 @@ def test_console_script_and_python_m(data: Path, tmp_path: Path) -> None:
         capture_output=True,
         text=True,
         cwd=tmp_path,
+        env=child_env(),
     )
     assert done.returncode == 1 and done.stdout == ""
     assert_one_line_error(done.stderr, "c.yaml")
     script = shutil.which("mdhcal") or shutil.which("mdhcal", path=str(Path(sys.executable).parent))
     if script is None:
         pytest.skip("no mdhcal console script on PATH or beside the interpreter")
-    done = subprocess.run([script, "identify", "--data", bad, "--out", tmp_path / "o"], capture_output=True, text=True)
+    done = subprocess.run(
+        [script, "identify", "--data", bad, "--out", tmp_path / "o"], capture_output=True, text=True, env=child_env()
+    )
     assert done.returncode == 1
     assert_one_line_error(done.stderr, "bad.csv", "line 2", "field 'z_mm'")
-    done = subprocess.run([script, "--version"], capture_output=True, text=True)
+    done = subprocess.run([script, "--version"], capture_output=True, text=True, env=child_env())
     assert done.returncode == 0 and done.stdout.startswith("mdhcal ")
 
 

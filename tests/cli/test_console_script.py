@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from ..helpers import child_env
+
 
 def _script() -> str:
     script = shutil.which("mdhcal", path=str(Path(sys.executable).parent)) or shutil.which("mdhcal")
@@ -19,7 +21,9 @@ def _script() -> str:
 
 
 def _run(*args: object, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([_script(), *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=120)
+    return subprocess.run(
+        [_script(), *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=120, env=child_env()
+    )
 
 
 @pytest.mark.slow  # over 10 s (13 s CPU: every subcommand in a process): .ci/run runs it after the README's command
@@ -63,7 +67,11 @@ def test_version_and_help_through_both_entry_points(how: str, tmp_path: Path) ->
     from mdhcal import __version__
 
     command = [_script()] if how == "console script" else [sys.executable, "-m", "mdhcal"]
-    done = subprocess.run([*command, "--version"], capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    done = subprocess.run(
+        [*command, "--version"], capture_output=True, text=True, cwd=tmp_path, timeout=60, env=child_env()
+    )
     assert done.returncode == 0 and done.stdout.strip() == f"mdhcal {__version__}", done.stderr
-    done = subprocess.run([*command, "--help"], capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    done = subprocess.run(
+        [*command, "--help"], capture_output=True, text=True, cwd=tmp_path, timeout=60, env=child_env()
+    )
     assert done.returncode == 0 and done.stdout.startswith("usage: mdhcal ") and "identify" in done.stdout

@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from mdhcal.cli import build_parser
+from mdhcal.cli import build_parser, flags
 
 from ..doc_sessions import PAGES, ROOT
 
@@ -19,6 +19,8 @@ _FLAG = re.compile(r"(?<![\w-])(--[a-z][a-z0-9-]*)")
 def _flags() -> dict[str, set[str]]:
     parser = build_parser()
     commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for name, sub in commands.choices.items():  # each command's flags, built as when it is chosen
+        flags.add(name, sub)
     return {name: set(sub._option_string_actions) for name, sub in commands.choices.items()}
 
 

@@ -3,14 +3,19 @@
 Exit codes: 0 success; 1 bad data, or a calibration that cannot be done (one
 line ``mdhcal: error: ...`` on stderr naming file, line and field; the
 traceback only with ``--debug``); 2 usage errors. The jobs live in the library
-(:mod:`mdhcal.workflow`); the modules here, one per subcommand, turn flags into
-options, call the job, and print (the private helpers hold argument types,
-wording, ``-`` for standard input and output, and the JSON contract).
+(:mod:`mdhcal.workflow`). What each command accepts is :mod:`mdhcal.cli.flags`
+(argparse and help text, built only for the command chosen); the modules here,
+one per command, each with ``run(args)``, turn flags into options, call the job,
+and print (the private helpers hold wording, ``-`` for standard input and
+output, and the JSON contract). A command's run module, and with it the
+library, is imported only when that command runs: ``mdhcal --help`` and
+``--version`` load neither numpy nor Pinocchio.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import re
 import sys
 import traceback
@@ -18,38 +23,11 @@ from collections.abc import Sequence
 
 from .._version import __version__
 from ..exceptions import InputError, MdhcalError, OptionsError
-from . import (
-    compensate,
-    demo,
-    example,
-    export_urdf,
-    identify,
-    import_tracker,
-    plan_poses,
-    sensitivity,
-    simulate,
-    update,
-    validate,
-    view,
-)
-from ._common import EXIT_CODES
+from . import flags
 from ._model import OptionError, option_error
 from ._stderr import MESSAGE_LIMIT, library_warnings, one_line
+from .flags._shared import EXIT_CODES
 
-COMMANDS = (
-    demo,
-    simulate,
-    identify,
-    validate,
-    update,
-    compensate,
-    export_urdf,
-    sensitivity,
-    plan_poses,
-    view,
-    example,
-    import_tracker,
-)
 # Options whose value may start with '-' (a negative coordinate or angle).
 _SIGNED_OPTIONS = ("--target-offset-mm", "--tracker-mm", "--payload-com-mm", "--tracker-yaw-deg", "--tracker-tilt-deg")
 _SIGNED_VALUE = re.compile(r"-\.?[0-9][0-9eE.,+\- ]*")
@@ -75,10 +53,37 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"mdhcal {__version__}")
     parser.add_argument("--debug", action="store_true", help="show the full traceback of an error")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for command in COMMANDS:
-        command.add(sub, common)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, action=_Commands)
+    for name, line in flags.COMMANDS.items():
+        sub.add_parser(name, parents=[common], help=line, formatter_class=argparse.RawDescriptionHelpFormatter)
     return parser
+
+
+class _Commands(argparse._SubParsersAction):
+    """The subcommands; the one chosen gets its flags and help when it is parsed (:func:`mdhcal.cli.flags.add`)."""
+
+    def __init__(self, *args: object, **kwargs: object) -> None:
+        super().__init__(*args, **kwargs)
+        self.built: set[str] = set()  # the commands whose flags are added
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Sequence[str],
+        option_string: str | None = None,
+    ) -> None:
+        name = values[0]
+        chosen = self._name_parser_map.get(name)
+        if chosen is not None and name not in self.built:
+            flags.add(name, chosen)
+            self.built.add(name)
+        super().__call__(parser, namespace, values, option_string)
+
+
+def _run(args: argparse.Namespace) -> int:
+    """The chosen command's ``run(args)``, its module (and so the library) imported now."""
+    return importlib.import_module(f"{__name__}.{flags.module_name(args.command)}").run(args)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -93,7 +98,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return stop.code if isinstance(stop.code, int) else 0 if stop.code is None else 2
     try:
         with library_warnings():
-            return args.handler(args)
+            return _run(args)
     except OptionError as err:
         return _fail(args, f"mdhcal {args.command}: error: ", 2, str(err))
     except OptionsError as err:  # a library option: named by its flag

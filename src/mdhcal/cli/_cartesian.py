@@ -1,4 +1,4 @@
-"""``mdhcal compensate --poses``: Cartesian targets and paths (the flags and the run; the work is the library's)."""
+"""``mdhcal compensate --poses``: Cartesian targets and paths (the flags: :mod:`mdhcal.cli.flags.compensate`)."""
 
 from __future__ import annotations
 
@@ -13,32 +13,9 @@ from ..exceptions import MdhcalError
 from ..identification import temperature_note
 from ..model.rotations import transform_from_xyz_rpy
 from ..units import DEG, MM
-from ._common import _numbers, note
+from ._common import note
 from ._outputs import check_output, csv_input, shown, write_output
 from ._trust import warn_untrusted_calibration
-
-POSES_HELP = (
-    "TCP poses CSV ('-': stdin), instead of --targets: x_mm,y_mm,z_mm and roll_deg,pitch_deg,yaw_deg (URDF rpy) "
-    "or qw,qx,qy,qz, in the --work frame for the --tool; optional pose, payload_kg and a joint guess "
-    "q1_deg..qN_deg (the branch; else the previous row's solution). Output: the pose to send (same columns and "
-    "convention), q1_deg.., position_error_mm, orientation_error_deg, status"
-)
-
-
-def frame(text: str) -> tuple[float, ...]:
-    """``X,Y,Z,R,P,Y``: a frame in mm and deg (URDF roll, pitch, yaw)."""
-    values = _numbers(text)
-    if len(values) != 6:
-        raise argparse.ArgumentTypeError(f"expected X,Y,Z,ROLL,PITCH,YAW in mm and deg, got {text!r}")
-    return tuple(values)
-
-
-def add_cartesian(p: argparse.ArgumentParser) -> None:
-    """The flags of Cartesian targets."""
-    p.add_argument("--poses", metavar="FILE", help=POSES_HELP)
-    p.add_argument("--work", metavar="X,Y,Z,R,P,Y", type=frame, help="work-object frame in the base (default the base)")
-    p.add_argument("--tool", metavar="X,Y,Z,R,P,Y", type=frame, help="TCP in the flange frame (default the flange)")
-    p.add_argument("--path", action="store_true", help="the poses are one path: solved continuously, jumps flagged")
 
 
 def _transform(values: tuple[float, ...] | None):

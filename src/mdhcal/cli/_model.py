@@ -1,16 +1,11 @@
-"""The nominal model of a run and the parameters the command line names.
+"""The command line's errors about its flags: :class:`OptionError`, and a library option named by its flag.
 
-The model loaders are the library's (:func:`mdhcal.load_robot`); here the
-command line's errors: :class:`OptionError`, a library option named by its
-flag, and the URDF chain's frames named by theirs.
+Light (it imports no library stage): ``main`` needs it before any command runs.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from ..exceptions import InputError, MdhcalError, OptionsError
-from ..model.loading import RobotModel, load_urdf_chain
+from ..exceptions import MdhcalError, OptionsError
 
 
 class OptionError(MdhcalError):
@@ -38,16 +33,3 @@ def flag(option: str) -> str:
 def option_error(err: OptionsError) -> OptionError:
     """A library :class:`~mdhcal.exceptions.OptionsError` in command-line words (its options as flags)."""
     return OptionError(flag(err.option), err.worded(flag))
-
-
-# --- model --------------------------------------------------------------------
-
-
-def load_urdf_model(path: str | Path, base_frame: str, tip_frame: str) -> RobotModel:
-    """The chain ``base_frame -> tip_frame`` of any URDF (see :func:`mdhcal.model.loading.load_urdf_chain`)."""
-    try:
-        return load_urdf_chain(path, base_frame, tip_frame)
-    except InputError as err:
-        if err.field != "base_frame/tip_frame":
-            raise
-        raise InputError(err.reason, path=err.path, field="--base-frame/--tip-frame") from err

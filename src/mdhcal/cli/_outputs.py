@@ -5,7 +5,7 @@ one file never over an input, a link or a file mdhcal did not write
 (:mod:`mdhcal._output_file`). Here: ``-`` as a CSV input read from standard
 input (errors name ``<stdin>``) and as a CSV output written to standard
 output (the command's other text then goes to standard error), the refusal
-worded with ``--force``, and the help text of the set rule.
+worded with ``--force``.
 """
 
 from __future__ import annotations
@@ -23,12 +23,6 @@ from ..model.mdh import MdhTable
 
 STDIO = "-"
 STDIN = Path("<stdin>")
-SET_RULE = (
-    "One run writes one set: the files are written beside DIR, each with the run's id ('mdhcal run:'),\n"
-    "and replace DIR as a whole when complete; an earlier mdhcal result in DIR is replaced (a note says\n"
-    "so), and anything else in DIR (a file mdhcal did not write, a link) makes the run refuse. DIR's\n"
-    "manifest.yaml holds the SHA-256 of each file: a reader refuses one edited by hand since."
-)
 
 
 def is_stdio(arg: object) -> bool:

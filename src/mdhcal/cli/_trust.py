@@ -8,7 +8,6 @@ written with its problems in every output, and ``validate`` and
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import sys
 from collections.abc import Iterator, Sequence
@@ -17,24 +16,10 @@ from pathlib import Path
 from ..calibration.calibration import Calibration
 from ..exceptions import ImpossibleData, InputError, UntrustedResult
 from ..identification import Finding
-from ..identification.problem import IdentificationProblem
 from ..measurements import MeasurementSet
 from ..workflow import located, needs_tracker_frame
-from ..workflow import refuse_impossible_points as _refuse_points
-from ..workflow import refuse_untrusted as _refuse_result
 from ._stderr import one_line
-
-ACCEPT_UNTRUSTED = "--accept-untrusted"
-
-
-def add_accept_untrusted(p: argparse.ArgumentParser, what: str) -> None:
-    """``--accept-untrusted``: write a result that is not trustworthy, marked as such."""
-    p.add_argument(
-        ACCEPT_UNTRUSTED,
-        action="store_true",
-        help=f"write the calibration even when it is not trustworthy ({what}); its problems are then "
-        "recorded in calibration.yaml, the report, the printed WARNING lines and the JSON",
-    )
+from .flags._shared import ACCEPT_UNTRUSTED
 
 
 @contextlib.contextmanager
@@ -63,21 +48,6 @@ def accepted_note(problems: Sequence[Finding]) -> str:
         f"{ACCEPT_UNTRUSTED}: writing a calibration that is not trustworthy "
         f"({', '.join(p.code for p in problems)}); every output says so"
     )
-
-
-def refuse_impossible_points(problem: IdentificationProblem, data: MeasurementSet, frame_option: bool = True) -> None:
-    """:func:`mdhcal.workflow.refuse_impossible_points` in command-line words."""
-    with refusals(data, frame_option):
-        _refuse_points(problem, data)
-
-
-def refuse_untrusted(problems: Sequence[Finding], data: MeasurementSet, accept: bool, notes: list[str]) -> None:
-    """Raise for a result with ``problems`` unless ``accept``; then add a note."""
-    if problems and accept:
-        notes.append(accepted_note(problems))
-        return
-    with refusals(data):
-        _refuse_result(problems, data)
 
 
 def _worded(finding: Finding, data: MeasurementSet, frame_option: bool = True) -> str:

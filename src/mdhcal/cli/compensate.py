@@ -11,62 +11,11 @@ from ..exceptions import MdhcalError
 from ..identification.parameters import GRAVITY, SCALE
 from ..units import DEG, MM
 from ..workflow.commands import CompensateOptions, compensate, load_targets
-from ._cartesian import add_cartesian, run_poses
-from ._common import note, positive, subparser
+from ._cartesian import run_poses
+from ._common import note
 from ._model import OptionError
 from ._outputs import check_output, csv_input, shown, write_output
 from ._trust import warn_untrusted_calibration
-
-_PRISMATIC_MM = CompensateOptions.max_prismatic_correction / MM
-
-
-def add(sub, common) -> None:
-    p = subparser(
-        sub,
-        common,
-        "compensate",
-        "corrected joint commands for nominal joint targets",
-        "For each nominal joint target, compute the joint command that makes the calibrated arm reach the flange "
-        "pose the nominal model promises (position and orientation), and the Cartesian flange target to send to "
-        "a controller that takes poses. When the calibration holds joint compliances, gravity or scale errors "
-        "(identify --compliance, --gravity, --params ...,scale), "
-        "the command also makes up for the joints' deflection under gravity and each row's payload.",
-        "targets CSV: comment lines '#', a header, one row per pose: q1_deg..q6_deg (required; or _rad, _mm,\n"
-        "_m, or the joint's name: torso_lift_joint_m), pose and payload_kg (optional; with a joint deflection\n"
-        "in the calibration, rows are solved per payload, 0 kg without the column). A measurement CSV and a\n"
-        "'mdhcal plan-poses' file work too.\n"
-        "output CSV: pose, [payload_kg], the targets' joint columns (same names, order and units; corrected\n"
-        "controller values), x_mm, y_mm, z_mm, roll_deg, pitch_deg, yaw_deg (URDF rpy of the flange),\n"
-        "position_error_mm, orientation_error_deg, status.\n"
-        "Only rows whose status is 'ok' may be sent; other rows have empty commands and say why: a target\n"
-        "outside the model's joint limits, a command outside them, no convergence, or a correction larger\n"
-        "than --max-correction-deg (revolute) / --max-correction-mm (prismatic).\n"
-        "Exit 0 when at least one row is ok (the others are counted on stderr), 1 when none is.\n"
-        "'-' reads the targets from standard input (--targets -) or writes the CSV to standard output\n"
-        "(-o -; the other lines then go to stderr). An existing FILE is only replaced if mdhcal wrote it\n"
-        "(or with --force); a symbolic link never is.\n\n"
-        "example: mdhcal compensate --calibration calib/calibration.yaml --targets program.csv -o corrected.csv",
-    )
-    p.add_argument("--calibration", metavar="FILE", required=True, help="calibration.yaml")
-    p.add_argument("--targets", metavar="FILE", help="nominal joint targets CSV ('-': stdin)")
-    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
-    p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not write it")
-    p.add_argument(
-        "--max-correction-deg",
-        metavar="DEG",
-        type=positive,
-        default=5.0,
-        help="largest allowed change of a revolute joint (default 5 deg; more means a near-singular pose)",
-    )
-    p.add_argument(
-        "--max-correction-mm",
-        metavar="MM",
-        type=positive,
-        default=_PRISMATIC_MM,
-        help=f"largest allowed change of a prismatic joint (default {_PRISMATIC_MM:g} mm)",
-    )
-    add_cartesian(p)  # --poses, --work, --tool, --path
-    p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:

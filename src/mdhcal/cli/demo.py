@@ -10,10 +10,8 @@ from pathlib import Path
 from ..report.summary import held_explanation, identifiability_text, metric_tables_text, outlier_line
 from ..workflow import demo as run_demo
 from ..workflow.simulating import DEMO_TARGET_OFFSET_MM
-from ._common import Progress, add_model, add_package_dir, load_model_noted, note, seed, subparser
-from ._outputs import SET_RULE
+from ._common import Progress, load_model_noted, note
 
-DEFAULT_DIR = "mdhcal-demo"
 _CAPTIONS = {
     "data": "simulated tracker data (identification + validation rows, 'set' column)",
     "true_errors": "the simulated robot's true MD-H errors",
@@ -24,26 +22,6 @@ _CAPTIONS = {
     "scene": "3-D scene (meshcat, open in a browser)",
     "manifest": "SHA-256 of each file (a file edited by hand is refused)",
 }
-
-
-def add(sub, common) -> None:
-    p = subparser(
-        sub,
-        common,
-        "demo",
-        "the paper's experiment, simulated, end to end",
-        "Simulate the paper's experiment on the heavy-load arm (Table 5 errors, 50 identification and 50 "
-        "validation poses, tracker sigma 0.01 mm, target sphere at (60, 40, 100) mm on the flange), then identify, "
-        "validate on the held-out poses, export, and write the report (with Table 8, the sensitivity) and the 3-D "
-        "scene. Prints Tables 6 and 7.",
-        "writes into DIR: data.csv (simulated data, 'set' column), true_errors.yaml, calibration.yaml,\n"
-        "corrected.mdh.yaml, corrected.urdf, report.html, scene.html, manifest.yaml\n" + SET_RULE,
-    )
-    p.add_argument("--out", metavar="DIR", default=DEFAULT_DIR, help=f"output folder (default ./{DEFAULT_DIR})")
-    p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of poses and noise (default 0)")
-    add_model(p)
-    add_package_dir(p)
-    p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -14,98 +14,13 @@ from ..report.summary import plan_scores_text
 from ..units import DEG, MM
 from ..workflow.commands import load_targets
 from ..workflow.error_sensitivity import DEMO_TARGET_OFFSET_MM
-from ..workflow.planning import CRITERIA, PlanOptions, plan_poses
+from ..workflow.planning import PlanOptions, plan_poses
 from ._common import (
-    FRAMES,
     Progress,
-    add_model,
-    add_offset,
     load_model_noted,
-    mm_triple,
-    positive,
-    positive_int,
-    seed,
-    subparser,
 )
 from ._model import OptionError
 from ._outputs import check_output, shown, write_output
-
-_OFFSET = ", ".join(f"{v:g}" for v in DEMO_TARGET_OFFSET_MM)
-_DESCRIPTION = (
-    "Draw a pool of measurable candidate poses (inside the joint limits, away from singularities, no "
-    "self-collision or floor contact, and with --tracker-mm the sphere facing the tracker, within "
-    "--acceptance-deg, in its line of sight, and away from singularities), then choose the N that maximise an "
-    "observability index of the identifiable parameters, or (--criterion rmse) that minimise the predicted "
-    "validation RMSE at the working poses (greedy start, then exchanges). Prints the D and O1 indices, the "
-    "condition number, the predicted validation RMSE and the least flange dexterity of the chosen set against "
-    "a random set of the same size from the same pool."
-)
-_EPILOG = (
-    "output CSV (a joint-target file): '#' comment lines, then the header pose,q1_deg,...,q6_deg and\n"
-    "one row per pose (ids M001, M002, ...). 'mdhcal compensate --targets' reads it as it is; after\n"
-    "measuring, add the columns x_mm, y_mm, z_mm (x1_mm, y1_mm, z1_mm, x2_mm, ... for several spheres)\n"
-    "and, for tracker-frame points, a '# frame: tracker' line: it is then a measurement CSV for\n"
-    "'mdhcal identify'. The comment lines record the plan; they do not set the sphere offset.\n\n"
-    "criteria: d = log det(J^T J) (D-optimal), o1 = det(J^T J)^(1/2F) / sqrt(N) (Borm & Menq); for a\n"
-    "fixed N they choose the same poses. J is the identification Jacobian with columns scaled by the\n"
-    "pool's RMS, over the F parameters the pool can separate (kinematic errors, and the tracker\n"
-    "transform and sphere offsets where identify will estimate them).\n"
-    "rmse (the test-pose criterion of Klimchik et al.): the expected validation RMSE per axis at the\n"
-    "working poses, sqrt(trace(J_W C J_W^T) / (3 M_W)), C = sigma^2 (J^T J + prior)^-1 the parameter\n"
-    "covariance identify will report; the tracker transform is a nuisance (J_W has no column for it).\n"
-    "--working FILE: the poses that matter (a joint-target CSV: q1_deg..q6_deg, like --targets of\n"
-    "compensate; it implies --criterion rmse); without it, --working-poses poses drawn from the\n"
-    "workspace. Every criterion keeps away from singularities: the smallest singular value of the\n"
-    "flange Jacobian (linear rows divided by the reach, 2.96 m for the shipped arm) is at least 0.03.\n"
-    f"--target-offset-mm: the sphere(s) of the plan (default {_OFFSET}); the facing check uses the first.\n"
-    "--frame tracker (default with --tracker-mm): the tracker-to-base transform is identified with\n"
-    "the errors, so its six columns are planned for too.\n\n"
-    "example: mdhcal plan-poses --n 50 --tracker-mm -3759,1368,500 -o poses.csv"
-)
-
-
-def add(sub, common) -> None:
-    p = subparser(
-        sub,
-        common,
-        "plan-poses",
-        "plan the measurement poses (D-optimal, or for the least error at the working poses)",
-        _DESCRIPTION,
-        _EPILOG,
-    )
-    p.add_argument("--n", dest="n_poses", metavar="N", type=positive_int, required=True, help="number of poses")
-    p.add_argument("--tracker-mm", metavar="X,Y,Z", type=mm_triple, help="tracker head in the base frame [mm]")
-    p.add_argument(
-        "--acceptance-deg",
-        metavar="A",
-        type=_acceptance,
-        default=30.0,
-        help="half-angle of the sphere's acceptance cone, with --tracker-mm (default 30)",
-    )
-    p.add_argument("--pool", metavar="K", type=positive_int, default=5000, help="candidate poses (default 5000)")
-    p.add_argument("--criterion", choices=CRITERIA, help="d (default), o1, or rmse (default with --working)")
-    p.add_argument("--working", metavar="FILE", help="working poses (joint-target CSV) for the predicted RMSE")
-    p.add_argument(
-        "--working-poses",
-        metavar="N",
-        type=positive_int,
-        default=200,
-        help="without --working: workspace poses the RMSE is predicted at (default 200)",
-    )
-    p.add_argument(
-        "--sigma-mm",
-        metavar="S",
-        type=positive,
-        default=0.01,
-        help="tracker noise per axis of the predicted RMSE (default 0.01)",
-    )
-    p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of the pool and the search (default 0)")
-    p.add_argument("--frame", choices=FRAMES, help="frame the points will be measured in (see below)")
-    add_offset(p, f"default {_OFFSET}")
-    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
-    p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not plan it")
-    add_model(p)
-    p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -149,14 +64,6 @@ def run(args: argparse.Namespace) -> int:
         file=info,
     )
     return 0
-
-
-def _acceptance(text: str) -> float:
-    """An acceptance half-angle in (0, 180] deg."""
-    value = positive(text)
-    if value > 180.0:
-        raise argparse.ArgumentTypeError(f"expected an angle in (0, 180] deg, got {text!r}")
-    return value
 
 
 def _percent(steps: Progress, args: argparse.Namespace):

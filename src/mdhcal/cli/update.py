@@ -11,47 +11,10 @@ from ..calibration.files import check_calibration_set, load_calibration
 from ..report.summary import comparison_line, identifiability_text, outlier_line
 from ..workflow import prepare_set, update
 from ..workflow.updating import largest
-from ._common import LOSSES, METHODS, Progress, add_json, add_limit_margin, note, reading_table, subparser
+from ._common import Progress, note, reading_table
 from ._json import result_json
-from ._outputs import SET_RULE, load_data, shown
-from ._trust import accepted_note, add_accept_untrusted, refusals
-
-
-def add(sub, common) -> None:
-    p = subparser(
-        sub,
-        common,
-        "update",
-        "refresh a calibration with a few new poses",
-        "Update an existing calibration with a few new measured poses (after wear, maintenance or a crash): the "
-        "previous values and their covariance are the prior, widened by a drift that is learnt from the new "
-        "poses, so only the parameters the new data show to have moved change. Tracker-frame data are "
-        "registered afresh (the tracker has usually moved).",
-        "writes into DIR: calibration.yaml (its 'parent' records the previous file's sha256 and date,\n"
-        "'update' the learnt drift), corrected.mdh.yaml, corrected.urdf, report.html.\n"
-        f"{SET_RULE}\n"
-        "Rows whose set is 'validation' are held out and compared; all others update.\n"
-        "Prints the learnt drift (one sigma per parameter since the previous calibration), the changes,\n"
-        "and the previous against the updated calibration on the new poses.\n\n"
-        "refused (exit 1, nothing written): a previous covariance that is not positive definite, measured\n"
-        "points that cannot be the arm's, and an update that is not trustworthy: a rank below 0.9 of what\n"
-        "as many well-spread poses give, no convergence, residuals above 100 sigma, or a parameter that\n"
-        "moved more than 10 prior sigmas (previous std and drift; another arm). --accept-untrusted writes\n"
-        "the latter anyway, marked in every output.\n\n"
-        "example: mdhcal update --calibration calib/calibration.yaml --data week12.csv --out calib-week12",
-    )
-    p.add_argument("--calibration", metavar="FILE", required=True, help="the previous calibration.yaml")
-    p.add_argument("--data", metavar="FILE", required=True, help="measurement CSV of the new poses ('-': stdin)")
-    p.add_argument("--out", metavar="DIR", required=True, help="output folder (not the previous one's)")
-    p.add_argument("--method", choices=METHODS, default="damped", help="solver (default damped)")
-    p.add_argument("--loss", choices=LOSSES, default="linear", help="linear (default) or a robust loss")
-    add_accept_untrusted(
-        p, "rank far below the model's, not converged, residuals far above sigma, a change far beyond its prior"
-    )
-    add_json(p, "the result")
-    p.add_argument("--no-report", action="store_true", help="do not write report.html")
-    add_limit_margin(p)
-    p.set_defaults(handler=run)
+from ._outputs import load_data, shown
+from ._trust import accepted_note, refusals
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,0 +1,50 @@
+"""The flags and help of ``mdhcal export-urdf`` (argparse only; the run: :mod:`mdhcal.cli.export_urdf`)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ._shared import add_model, describe, non_negative
+from ._thermal import temperature_flag
+
+_EPILOG = (
+    "A URDF has no place for joint deflection (compliance, --gravity) or joint scale errors. For such a\n"
+    "calibration the URDF is its rigid equivalent: the rigid MD-H geometry that best reproduces mdhcal's\n"
+    "full model (flange position and orientation, 1 mrad counted as 0.1 mm) at --payload-kg over a dense\n"
+    "sample of the identification poses' joint ranges (recorded in calibration.yaml), or over the\n"
+    "configurations of --working FILE (a joint-target CSV: q1_deg..q6_deg, as 'mdhcal compensate' reads).\n"
+    "At the recorded payload and region it is the geometry corrected.urdf carries (the identification's\n"
+    "cross-validated choice, the rigid equivalent or the geometric-only fit), so the file is corrected.urdf\n"
+    "again. A rigid model cannot follow a configuration-dependent sag: the command prints what the URDF\n"
+    "holds against the full model. For a purely geometric calibration the URDF is its corrected.urdf.\n\n"
+    "--model / --urdf (with --base-frame, --tip-frame): the model the calibration was identified with, so\n"
+    "that the URDF is that robot's own file corrected (default: the arm shipped with mdhcal).\n"
+    "An existing FILE is only replaced when mdhcal wrote it (or with --force); a symbolic link never is.\n\n"
+    "example: mdhcal export-urdf --calibration calib/calibration.yaml --payload-kg 210 -o robot_210kg.urdf"
+)
+
+
+def add(p: argparse.ArgumentParser) -> None:
+    describe(
+        p,
+        "Write the URDF of a calibration: for a calibration with joint deflection or scale errors, its rigid "
+        "equivalent at a payload, over the identification joint ranges or a working set.",
+        _EPILOG,
+    )
+    p.add_argument("--calibration", metavar="FILE", required=True, help="calibration.yaml from 'mdhcal identify'")
+    p.add_argument(
+        "--payload-kg", metavar="KG", type=non_negative, help="payload [kg] (default: the one calibration.yaml records)"
+    )
+    p.add_argument(
+        "--temp-c",
+        metavar="T",
+        type=temperature_flag,
+        help="with a thermal calibration: the URDF at T [deg C] (default: its reference temperature)",
+    )
+    p.add_argument("--working", metavar="FILE", help="joint-target CSV: the region to fit over (default: recorded)")
+    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the URDF file to write")
+    p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not write it")
+    add_model(p)
+    p.add_argument("--urdf", metavar="FILE", help="the robot's own URDF the calibration was identified with")
+    p.add_argument("--base-frame", metavar="B", help="with --urdf: the chain's first frame")
+    p.add_argument("--tip-frame", metavar="T", help="with --urdf: the chain's last frame")

@@ -1,0 +1,162 @@
+"""The flags and help of ``mdhcal identify`` (argparse only; the run: :mod:`mdhcal.cli.identify`)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ...workflow import DEFAULT_FOLDS, DEFAULT_SEED, SELECTIONS
+from ._shared import (
+    FRAMES,
+    LOSSES,
+    METHODS,
+    SET_RULE,
+    add_accept_untrusted,
+    add_json,
+    add_limit_margin,
+    add_model,
+    add_offset,
+    describe,
+    joint_list,
+    mm_triple,
+    positive_int,
+    seed,
+)
+
+_DESCRIPTION = (
+    "Identify the MD-H errors from laser-tracker data and write the calibration. If the CSV has a 'set' "
+    "column, rows marked 'validation' are held out and reported as validation; all other rows identify."
+)
+
+
+_EPILOG = (
+    "writes into DIR: calibration.yaml, corrected.mdh.yaml, corrected.urdf, report.html (with the\n"
+    "flagged outlier poses and Table 8, the sensitivity over the identification poses)\n"
+    f"{SET_RULE}\n\n"
+    "--params: comma-separated names (dd3, dalpha2, dbeta2, target1_x, base_rz, c2, ...) and groups:\n"
+    "  kinematic  the MD-H errors of Eq. (4)      base    tracker-to-base transform (tracker-frame data)\n"
+    "  target     sphere offsets in the flange    compliance  joint compliance c2, c3 (needs payload_kg)\n"
+    "  scale      joint transmission errors s1..s6, dq_j = s_j q_j (ppm)\n"
+    "  thermal    lengths (ppm/K) and joint offsets (urad/K) against each row's temp_c (or temp1_c..),\n"
+    "             about the mean temperature of the identification rows\n"
+    "  theta, d, a, alpha, beta (one MD-H kind)   link1..link6 (one link's errors)\n"
+    "  '-name' drops a name or group: --params=-link6 (from the default) or --params=kinematic,-dbeta2;\n"
+    "  a list that starts with '-' needs the '=' form.\n"
+    "Parameters the data cannot separate are found by rank analysis and held at nominal.\n\n"
+    "refused (exit 1, nothing written): measured points that cannot be the arm's (another unit, the\n"
+    "tracker's frame, a bad row), and a result that is not trustworthy: a rank below 0.9 of the rank\n"
+    "the same parameters reach on well-spread poses, no convergence, residuals above 100 sigma.\n"
+    "--accept-untrusted writes such a result anyway, marked in every output.\n\n"
+    "--frame: base (points in the robot base frame) or tracker (points in the tracker's own frame;\n"
+    "the tracker-to-base transform is identified with the errors). Default: the '# frame:' comment of\n"
+    "the data file, else base.\n"
+    "--compliance 2,3: also identify the compliance c_i [rad/(N m)] of these joints, dq_i = -c_i tau_i,\n"
+    "with tau the gravity torque of the arm and of the payload_kg column's payload at --payload-com-mm.\n"
+    "--gravity 2,3: the same deflection without link masses (any URDF or MD-H file, with or without\n"
+    "inertias): dq_j = -c_j tau_j = -sum g_j_<col> Y_j,<col>(q), with Y the static torque regressor and\n"
+    "g<j>_<col> its identifiable combinations of c_j times masses and moments; with payloads that vary,\n"
+    "also g<j>_pm = c_j and the payload's centre of mass (printed), unless --payload-com-mm gives it.\n"
+    "--loss huber|cauchy: down-weights poses with gross errors; flagged poses are listed either way.\n"
+    "corrected.urdf with compliance, gravity or scale (a URDF cannot hold them): the rigid equivalent of\n"
+    "the full model at the identification rows' most common payload over their joint ranges, or the\n"
+    "geometric-only fit where 5-fold cross-validation says a URDF-only tool predicts better with it;\n"
+    "printed with its accuracy, in calibration.yaml's urdf_only, the report and the JSON; 'mdhcal\n"
+    "export-urdf' writes it for another payload or region.\n\n"
+    "--select cv: compares, by K-fold cross-validation (--folds K) over whole identification poses\n"
+    "(folds seeded by --seed), the families geometric, + gravity (on the --gravity joints; default: every\n"
+    "joint whose axis is more than 1 deg from gravity in most poses), + scale (every joint), + both, and\n"
+    "with temperatures spanning 1 K or more + thermal and + both + thermal, each in full and as its\n"
+    "forward-selected subset (joint offsets and registration always; other MD-H errors and the family's\n"
+    "gravity and scale columns one at a time while they lower the CV RMSE by 1 %); prints each one's CV\n"
+    "RMSE, identifies the best (the fewest parameters within one standard error of the lowest CV RMSE)\n"
+    "and reports its CV RMSE as the predicted hold-out accuracy; single-joint sweeps are dealt over all\n"
+    "folds, and held-out poses outside the joint ranges of their fit are named (the estimate then rests\n"
+    "on extrapolation).\n\n"
+    "target offset: --target-offset-mm, else the '# target_offset_mm:' comment of the data file\n"
+    "(mdhcal simulate writes one), else unknown: identified (several spheres or tracker frame) or 0,0,0.\n"
+    "--identify-targets identifies them also when given (the given values are the start).\n\n"
+    "--json: the keys of the identification result (parameters, identified, held, rank, base_transform,\n"
+    "target_offsets_mm, outliers, ...) plus validation {n_points, before, after, improvement_percent,\n"
+    "predicted_rmse_mm}, data and outputs, urdf_only {model, reason, payload_kg, region, rmse_mm, ...}\n"
+    "(with compliance, gravity or scale), and with --select cv model_selection {candidates, chosen,\n"
+    "parameters, predicted_rmse_mm, sweeps, extrapolation}.\n\n"
+    "--urdf robot.urdf --base-frame B --tip-frame T: any serial robot. The MD-H table of the chain\n"
+    "B -> T is extracted from the URDF (beta for parallel axes, prismatic joints, base and tool\n"
+    "transforms; other joints stay at 0); joint columns may be named after the URDF joints\n"
+    "(arm_1_joint_rad, torso_lift_joint_m, ...); corrected.urdf is that URDF with the chain's joint\n"
+    "origins corrected and everything else kept.\n\n"
+    "examples:\n  mdhcal identify --data data.csv --out calib\n"
+    "  mdhcal identify --data cell.csv --out calib --loss huber --compliance 2,3"
+)
+
+
+def add_selection(p: argparse.ArgumentParser) -> None:
+    """--select cv, --folds, --seed."""
+    p.add_argument(
+        "--select",
+        choices=SELECTIONS,
+        help="cv: choose the model by K-fold cross-validation on the identification rows (see below)",
+    )
+    p.add_argument(
+        "--folds",
+        metavar="K",
+        type=positive_int,
+        help=f"with --select cv: folds of whole poses (default {DEFAULT_FOLDS})",
+    )
+    p.add_argument(
+        "--seed", metavar="N", type=seed, help=f"with --select cv: seed of the folds (default {DEFAULT_SEED})"
+    )
+
+
+def add(p: argparse.ArgumentParser) -> None:
+    describe(
+        p,
+        _DESCRIPTION,
+        _EPILOG,
+    )
+    p.add_argument("--data", metavar="FILE", required=True, help="measurement CSV ('-': standard input)")
+    p.add_argument("--out", metavar="DIR", required=True, help="output folder (created if needed)")
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        default="damped",
+        help="damped least squares (default), direct least squares (ls), gradient descent (gd)",
+    )
+    p.add_argument(
+        "--loss",
+        choices=LOSSES,
+        default="linear",
+        help="linear least squares (default), or a robust loss that down-weights outlier poses",
+    )
+    p.add_argument(
+        "--params",
+        metavar="LIST",
+        help="parameters to identify (default: kinematic, plus base for tracker-frame data, plus target "
+        "when the sphere offsets are not given and there are several spheres or the tracker frame, plus "
+        "the --compliance joints)",
+    )
+    p.add_argument("--frame", choices=FRAMES, help="frame of the measured points (default: the file's '# frame:')")
+    p.add_argument("--compliance", metavar="JOINTS", type=joint_list, help="identify these joints' compliance: 2,3")
+    p.add_argument(
+        "--gravity",
+        metavar="JOINTS",
+        type=joint_list,
+        help="identify these joints' gravity deflection without link masses: 2,3",
+    )
+    p.add_argument(
+        "--payload-com-mm", metavar="X,Y,Z", type=mm_triple, help="payload centre of mass in the flange frame [mm]"
+    )
+    add_selection(p)
+    add_offset(p, "see below")
+    p.add_argument(
+        "--identify-targets",
+        action="store_true",
+        help="identify the sphere offsets even when they are given (the given ones are the start)",
+    )
+    add_accept_untrusted(p, "rank far below the model's, not converged, residuals far above sigma")
+    add_json(p, "the result")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html")
+    add_model(p)
+    p.add_argument("--urdf", metavar="FILE", help="calibrate any serial robot: its URDF (instead of --model)")
+    p.add_argument("--base-frame", metavar="B", help="with --urdf: the frame the chain starts at (e.g. base_link)")
+    p.add_argument("--tip-frame", metavar="T", help="with --urdf: the frame that carries the targets (e.g. tool0)")
+    add_limit_margin(p)

@@ -1,0 +1,148 @@
+"""The flags and help of ``mdhcal simulate`` (argparse only; the run: :mod:`mdhcal.cli.simulate`)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ...model.compliance import SIMULATOR_COMPLIANCE
+from ...simulation import tracker_position
+from ...units import MM_PER_M
+from ...workflow.simulating import (
+    DEFAULT_SPHERE_OFFSETS_MM,
+    TRACKER_TILT_DEG,
+    TRACKER_YAW_DEG,
+)
+from ._shared import (
+    FRAMES,
+    add_model,
+    add_offset,
+    count,
+    describe,
+    finite,
+    fraction,
+    mm_triple,
+    non_negative,
+    numbers,
+    payload_list,
+    positive_int,
+    seed,
+)
+from ._thermal import EPILOG as THERMAL_EPILOG
+from ._thermal import add_thermal_flags
+
+_SIGMA_DEG_HELP = "a 6-DoF probe: also write each pose's orientation (qw..qz, sigma_deg), noise per axis [deg]"
+COMPLIANCE_TEXT = ", ".join(f"c{j} = {c:g}" for j, c in sorted(SIMULATOR_COMPLIANCE.items()))
+
+
+# tracker_pose()'s
+_DEFAULT_TRACKER_MM = ", ".join(f"{v * MM_PER_M:.0f}" for v in tracker_position(yaw_deg=TRACKER_YAW_DEG))
+
+
+_DESCRIPTION = (
+    "Simulate a robot with known MD-H errors measured by a laser tracker, and write the data in the "
+    "measurement CSV format (q1_deg..q6_deg, x_mm, y_mm, z_mm or x1_mm.. per sphere, sigma_mm, pose, [set], "
+    "[payload_kg]). Real-cell effects on request: tracker frame, several spheres, empty cells, outlier poses, "
+    "payloads and joint deflection."
+)
+
+
+_EPILOG = (
+    "--errors FILE: YAML or JSON mapping MD-H error names to values in mm / deg, e.g.\n"
+    "  dd2: 0.208\n  dtheta3: -0.102\n"
+    "(names not given are 0), or a calibration.yaml (its identified values).\n"
+    "--split: N identification rows then N validation rows (2N in all, 'set' column).\n"
+    "--frame tracker: the points are written in the tracker frame ('# frame: tracker'), the tracker head\n"
+    f"  at --tracker-mm in the base frame (default {_DEFAULT_TRACKER_MM} mm: 4 m from the base axis at azimuth\n"
+    "  yaw + 30 deg, 0.5 m high), turned by --tracker-yaw-deg about the base z axis and tilted by\n"
+    "  --tracker-tilt-deg; the true transform is written as a comment.\n"
+    "--spheres N: N target spheres (default offsets, or one --target-offset-mm per sphere);\n"
+    "  --missing F leaves a fraction F of the sphere cells empty (every pose keeps one sphere).\n"
+    "--outliers K: K identification poses get a gross error of 1-3 mm; their ids are written in a\n"
+    "  '# outliers: ...' comment, to check against the flags of 'mdhcal identify --loss huber'.\n"
+    "--payloads 0,105,210: the poses take these payloads in turn (payload_kg column).\n"
+    f"--compliance: the joints sag under gravity and payload, dq = -c tau, with {COMPLIANCE_TEXT}\n"
+    "  rad/(N m) (stiffness 20 and 10 MN m/rad; about 2 mm at the flange at full reach with 210 kg);\n"
+    "  identify them with 'mdhcal identify --compliance 2,3' (or, without the masses, --gravity 2,3).\n"
+    "--mass-factor 1.3,0.7,...: with --compliance, the true link masses are the model file's times these\n"
+    "  (one factor for all links, or one per link): a model whose masses are wrong.\n"
+    "--scale-ppm 200,200,200: joint transmission errors s1, s2, ... [ppm], the arm turns by (1 + s) q;\n"
+    "  identify them with 'mdhcal identify --params kinematic,scale'.\n"
+    f"{THERMAL_EPILOG}"
+    "The file starts with '# simulated by mdhcal' and '# target_offset_mm: X, Y, Z', which\n"
+    "'mdhcal identify' reads. An existing file is only replaced if mdhcal simulated it (or with --force);\n"
+    "a symbolic link never is. -o -: the CSV goes to standard output, the other lines to stderr.\n\n"
+    "examples:\n  mdhcal simulate --poses 50 --split -o data.csv\n"
+    "  mdhcal simulate --poses 40 --split --frame tracker --spheres 3 --missing 0.1 --outliers 3 -o cell.csv"
+)
+
+
+def add(p: argparse.ArgumentParser) -> None:
+    describe(
+        p,
+        _DESCRIPTION,
+        _EPILOG,
+    )
+    p.add_argument(
+        "--poses", metavar="N", type=positive_int, required=True, help="number of poses (per set with --split)"
+    )
+    p.add_argument(
+        "--errors",
+        metavar="table5|random|FILE",
+        default="table5",
+        help="true MD-H errors: the paper's Table 5 (default), random (0.5 mm / 0.05 deg std), or a file",
+    )
+    p.add_argument(
+        "--noise-mm", metavar="S", type=non_negative, default=0.01, help="tracker noise std per axis [mm] (0.01)"
+    )
+    p.add_argument("--sigma-deg", metavar="S", type=finite, help=_SIGMA_DEG_HELP)
+    p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of errors, poses and noise (default 0)")
+    add_offset(p, f"default {', '.join(f'{v:g}' for v in DEFAULT_SPHERE_OFFSETS_MM[0])} (more spheres: see below)")
+    p.add_argument("--spheres", metavar="N", type=positive_int, help="number of target spheres (default 1)")
+    p.add_argument("--split", action="store_true", help="write N identification and N validation rows")
+    p.add_argument("--frame", choices=FRAMES, default="base", help="frame of the written points (default base)")
+    p.add_argument("--tracker-mm", metavar="X,Y,Z", type=mm_triple, help="tracker head in the base frame [mm]")
+    p.add_argument(
+        "--tracker-yaw-deg", metavar="A", type=finite, help=f"tracker yaw [deg] (default {TRACKER_YAW_DEG:g})"
+    )
+    p.add_argument(
+        "--tracker-tilt-deg", metavar="B", type=finite, help=f"tracker tilt [deg] (default {TRACKER_TILT_DEG:g})"
+    )
+    p.add_argument("--missing", metavar="F", type=fraction, default=0.0, help="fraction of sphere cells left empty")
+    p.add_argument("--outliers", metavar="K", type=count, default=0, help="identification poses corrupted by 1-3 mm")
+    p.add_argument("--payloads", metavar="KG,..", type=payload_list, help="payloads [kg] the poses are spread over")
+    p.add_argument("--compliance", action="store_true", help=f"joint deflection: {COMPLIANCE_TEXT} rad/(N m)")
+    p.add_argument(
+        "--payload-com-mm",
+        metavar="X,Y,Z",
+        type=mm_triple,
+        help="payload centre of mass in the flange frame [mm] (default 0,0,0; give the same to 'identify')",
+    )
+    p.add_argument(
+        "--mass-factor",
+        metavar="F,..",
+        type=_factors,
+        help="true link masses = the model's times F (one, or one per link; needs --compliance)",
+    )
+    p.add_argument(
+        "--scale-ppm", metavar="S1,..", type=_ppm_list, help="joint transmission errors [ppm] of joints 1, 2, ..."
+    )
+    add_thermal_flags(p)
+    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
+    p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not simulate it")
+    add_model(p)
+
+
+def _factors(text: str) -> tuple[float, ...]:
+    """``1.3,0.7``: mass factors, each finite and > 0."""
+    values = tuple(numbers(text))
+    if not values or min(values) <= 0.0:
+        raise argparse.ArgumentTypeError(f"expected mass factors > 0 such as 1.3,0.7, got {text!r}")
+    return values
+
+
+def _ppm_list(text: str) -> tuple[float, ...]:
+    """``200,-150,200``: one transmission error per joint from joint 1 [ppm], each within 10^5."""
+    values = tuple(numbers(text))
+    if not values or max(abs(v) for v in values) > 1e5:
+        raise argparse.ArgumentTypeError(f"expected scale errors in ppm such as 200,-150,200, got {text!r}")
+    return values
