@@ -8,7 +8,7 @@ import sys
 from .._file_kinds import COMMANDS
 from ..calibration.files import check_calibration_set, load_calibration
 from ..exceptions import MdhcalError
-from ..identification.parameters import GRAVITY, SCALE
+from ..report.summary import deflection_text
 from ..units import DEG, MM
 from ..workflow.commands import CompensateOptions, compensate, load_targets
 from ._cartesian import run_poses
@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
         payloads = ", ".join(f"{v:g}" for v in commands.payloads_kg)
         without = "" if targets.payload_kg is not None else " (no payload_kg column: 0 kg)"
         print(
-            f"  joint deflection compensated ({_deflection_text(calibration)}) at payloads {payloads} kg{without}",
+            f"  joint deflection compensated ({deflection_text(calibration)}) at payloads {payloads} kg{without}",
             file=info,
         )
     if n_ok == 0:
@@ -61,18 +61,3 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     return 0
-
-
-def _deflection_text(calibration) -> str:
-    """``c2 = 5e-08, c3 = 1e-07 rad/(N m); gravity of joints 2, 3; scale s1, s2`` for what moves the joints."""
-    parts = []
-    if calibration.compliance:
-        parts.append(", ".join(f"c{j} = {c:.4g}" for j, c in sorted(calibration.compliance.items())) + " rad/(N m)")
-    parameters = calibration.joint_parameters[0]
-    gravity = sorted({p.index for p in parameters if p.group == GRAVITY})
-    if gravity:
-        parts.append(f"gravity of joint{'s' * (len(gravity) > 1)} {', '.join(str(j) for j in gravity)}")
-    scale = [p.name for p in parameters if p.group == SCALE]
-    if scale:
-        parts.append(f"scale {', '.join(scale)}")
-    return "; ".join(parts)

@@ -10,7 +10,6 @@ import numpy as np
 
 from .._file_kinds import PLAN
 from ..exceptions import MdhcalError, PoolTooSmall
-from ..report.summary import plan_scores_text
 from ..units import DEG, MM
 from ..workflow.commands import load_targets
 from ..workflow.error_sensitivity import DEMO_TARGET_OFFSET_MM
@@ -46,23 +45,10 @@ def run(args: argparse.Namespace) -> int:
         raise MdhcalError(
             f"cannot plan {args.n_poses} poses: {err} (--tracker-mm, --acceptance-deg, or a smaller --pool)"
         ) from err
-    plan, options = planned.plan, planned.options
     steps(f"writing {shown(args.output)}")
     output = write_output(args.output, planned.csv_text(), **rules)
     info = sys.stderr if output is None else sys.stdout  # with '-o -' stdout holds the CSV alone
-    print(
-        f"wrote {'the CSV to standard output' if output is None else output}: {args.n_poses} poses chosen from "
-        f"{planned.pool_size} candidates (criterion {options.criterion}, seed {args.seed}, {options.frame} frame)",
-        file=info,
-    )
-    held = f"; not separable by the pool, left out: {', '.join(plan.held)}" if plan.held else ""
-    print(f"scored {len(plan.parameters)} identifiable parameters{held}", file=info)
-    print(plan_scores_text(plan, planned.random_scores), file=info)
-    print(
-        f"predicted at {planned.working_text()}, tracker sigma {args.sigma_mm:g} mm; the comprehensive "
-        f"RMSE (identify's validation RMSE) is sqrt(3) times the per-axis one",
-        file=info,
-    )
+    print(f"wrote {'the CSV to standard output' if output is None else output}: {planned.summary()}", file=info)
     return 0
 
 

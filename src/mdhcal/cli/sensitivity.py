@@ -8,12 +8,11 @@ import sys
 
 import numpy as np
 
-from ..analysis.sensitivity import format_ranking, format_table8
 from ..calibration.files import load_calibration
 from ..measurements.comments import read_target_offsets_comment
 from ..units import MM, MM_PER_M
 from ..workflow.commands import load_targets
-from ..workflow.error_sensitivity import DEFAULT_POSES, DEMO_TARGET_OFFSET_MM, SensitivityOptions, paper_claim_sentence
+from ..workflow.error_sensitivity import DEFAULT_POSES, DEMO_TARGET_OFFSET_MM, SensitivityOptions, sensitivity_text
 from ..workflow.error_sensitivity import sensitivity as table8
 from ._common import load_model_noted
 from ._model import OptionError
@@ -48,13 +47,7 @@ def run(args: argparse.Namespace) -> int:
         f"Sensitivity of the measured point: {model_text}, {poses_text.format(n=n)}, "
         f"sphere(s) at {spheres} mm ({offsets_text})\n"
     )
-    print("Table 8. Error sources and their effect on position")
-    print(format_table8(sensitivity))
-    print("Ranking by RMS displacement per unit error")
-    print(format_ranking(sensitivity))
-    holds, sentence = paper_claim_sentence(sensitivity)
-    verdict = {True: "holds", False: "does not hold", None: "cannot be checked"}[holds]
-    print(f"Verdict on the paper's claim: {verdict}. {sentence}")
+    print(sensitivity_text(sensitivity))
     return 0
 
 

@@ -8,9 +8,7 @@ import json
 import sys
 
 from ..calibration.files import check_calibration_set, load_calibration
-from ..report.summary import comparison_line, identifiability_text, outlier_line
 from ..workflow import prepare_set, update
-from ..workflow.updating import largest
 from ._common import Progress, note, reading_table
 from ._json import result_json
 from ._outputs import load_data, shown
@@ -40,23 +38,7 @@ def run(args: argparse.Namespace) -> int:
     files, written = outcome.write(args.out, report=not args.no_report, progress=progress)
     for line in (*notes, *written):
         note(line)
-    units = {p.name: p.display_unit for p in outcome.calibration.parameters}
-    print(
-        f"update of {args.calibration} (created {previous.provenance.created or 'unknown'}) with "
-        f"{outcome.n_poses} new poses of {shown(args.data)} ({data.frame} frame)",
-        file=text,
-    )
-    print(identifiability_text(outcome.result), file=text)
-    for finding in outcome.update_findings:
-        print(f"WARNING: not trustworthy: {finding.message}", file=text)
-    drift = ", ".join(f"{n} {v:.4g} {units[n]}" for n, v in largest(outcome.drift, 10))
-    print(f"drift learnt since the previous calibration (one sigma): {drift or 'none, nothing moved'}", file=text)
-    changes = ", ".join(f"{n} {v:+.4g} {units[n]}" for n, v in largest(outcome.changes))
-    print(f"largest changes (updated - previous): {changes or 'none'}", file=text)
-    print(comparison_line(f"the {outcome.n_poses} new poses (the fit)", outcome.on_new), file=text)
-    if outcome.on_validation is not None:
-        print(comparison_line("the validation poses", outcome.on_validation), file=text)
-    print(outlier_line(outcome.result), file=text)
+    print(outcome.summary(args.calibration, shown(args.data)), file=text)
     print("wrote: " + ", ".join(str(p) for p in files.values()), file=text)
     if args.json:
         payload = result_json(outcome.result)

@@ -11,13 +11,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._file_kinds import SCENE
-from ..calibration.evaluation import nominal_calibration
 from ..calibration.files import check_calibration_set, load_calibration
-from ..exceptions import InputError, MdhcalError
-from ..measurements import MeasurementSet
+from ..exceptions import MdhcalError
 from ..model.loading import RobotModel
 from ..units import MM
-from ..workflow.viewing import ViewOptions, view
+from ..workflow.viewing import ViewOptions, nominal_view, view
 from ._common import (
     load_model_noted,
     reading_table,
@@ -34,8 +32,6 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError(
             "--calibration", "the calibration holds its model and offsets: drop --model / --target-offset-mm"
         )
-    if args.pose is not None and not args.data:
-        raise OptionError("--pose", "needs --data")
     if args.host is not None and args.html:
         raise OptionError("--host", "is for the live viewer; --html starts no server")
     if args.urdf and not (args.base_frame and args.calibration):
@@ -51,32 +47,16 @@ def run(args: argparse.Namespace) -> int:
             raise MdhcalError("this output cannot go to standard output ('-'): give a file")
     data = load_data(args.data, reading_table(table, args))[0] if args.data else None
     if calibration is None:
-        calibration = nominal_calibration(table, _offsets(args.target_offset_mm, data))
+        offsets = None if not args.target_offset_mm else np.array(args.target_offset_mm, dtype=float) * MM
+        calibration = nominal_view(table, data, offsets)
     nominal, corrected = _urdfs(args, model)
     options = ViewOptions(args.pose, args.magnify, nominal, corrected, args.base_frame, tuple(args.package_dir))
     options = replace(options, register=args.register_poses)
-    try:
-        scene = view(calibration, data, html=args.html, options=replace(options, force=args.force))
-    except InputError as err:
-        if err.field in ("pose", "magnify") and err.path is None:
-            raise OptionError(f"--{err.field}", err.reason) from err
-        raise
+    scene = view(calibration, data, html=args.html, options=replace(options, force=args.force))
     if args.html:
         print(f"wrote {Path(args.html)}")
         return 0
     return _serve(scene, args.open, args.host)
-
-
-def _offsets(option_mm: list | None, data: MeasurementSet | None) -> np.ndarray:
-    """The sphere offsets drawn without a calibration [m], shape (S, 3): --target-offset-mm, the data's, or zero."""
-    if option_mm:
-        if data is not None and len(option_mm) != data.n_targets:
-            reason = f"the data have {data.n_targets} spheres but {len(option_mm)} offsets were given"
-            raise OptionError("--target-offset-mm", reason)
-        return np.array(option_mm, dtype=float) * MM
-    if data is not None and data.target_offsets is not None:
-        return np.asarray(data.target_offsets)
-    return np.zeros((data.n_targets if data else 1, 3))
 
 
 def _urdfs(args: argparse.Namespace, model: RobotModel | None) -> tuple[Path | None, Path | None]:

@@ -23,7 +23,7 @@ from .._file_kinds import SCENE_MARK
 from .._runs import mark_markup
 from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation
-from ..exceptions import InputError
+from ..exceptions import InputError, OptionsError
 from ..measurements import MeasurementSet
 from ..model.loading import RobotModel
 from ..model.urdf_layout import table_urdf_text
@@ -239,10 +239,10 @@ def _magnified(
     largest = magnify * apart  # [m] drawn
     if not largest <= MAGNIFIED_LIMIT:
         bound = magnify * MAGNIFIED_LIMIT / largest
-        raise InputError(
+        raise OptionsError(
+            "magnify",
             f"{magnify:g} draws the largest displacement of a link {largest:.3g} m "
             f"long; at most {MAGNIFIED_LIMIT:g} m (K <= {bound:.3g})",
-            field="magnify",
         )
     return magnify, corrected if magnify == 1.0 else magnified_placements(nominal, corrected, magnify)
 

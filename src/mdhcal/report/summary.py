@@ -11,11 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis.planning import PosePlan
+from ..calibration.calibration import Calibration
 from ..calibration.orientation import OrientationScore
 from ..calibration.records import Comparison
 from ..identification.cross_validation import Candidate, ModelChoice
 from ..identification.metrics import Metrics, format_table6, format_table7
-from ..identification.parameters import COMPLIANCE
+from ..identification.parameters import COMPLIANCE, GRAVITY, SCALE
 from ..identification.result import TRACKER_TO_BASE, IdentificationResult
 from ..identification.robust import outlier_level_text
 from ..model.rotations import matrix_to_rpy
@@ -297,6 +298,7 @@ def cross_validation_line(measured_m: float, choice: ModelChoice) -> str:
 __all__ = [
     "comparison_line",
     "cross_validation_line",
+    "deflection_text",
     "held_explanation",
     "identifiability_text",
     "measurement_model_text",
@@ -309,3 +311,18 @@ __all__ = [
     "tracker_to_base_mm_deg",
     "validation_rmse_line",
 ]
+
+
+def deflection_text(calibration: Calibration) -> str:
+    """``c2 = 5e-08, c3 = 1e-07 rad/(N m); gravity of joints 2, 3; scale s1, s2`` for what moves the joints."""
+    parts = []
+    if calibration.compliance:
+        parts.append(", ".join(f"c{j} = {c:.4g}" for j, c in sorted(calibration.compliance.items())) + " rad/(N m)")
+    parameters = calibration.joint_parameters[0]
+    gravity = sorted({p.index for p in parameters if p.group == GRAVITY})
+    if gravity:
+        parts.append(f"gravity of joint{'s' * (len(gravity) > 1)} {', '.join(str(j) for j in gravity)}")
+    scale = [p.name for p in parameters if p.group == SCALE]
+    if scale:
+        parts.append(f"scale {', '.join(scale)}")
+    return "; ".join(parts)

@@ -42,6 +42,7 @@ _HOMES = {
     "paper_claim_sentence": "error_sensitivity",
     "sensitivity": "error_sensitivity",
     "sensitivity_report_html": "error_sensitivity",
+    "sensitivity_text": "error_sensitivity",
     "workspace_sensitivity": "error_sensitivity",
     "EXAMPLE_FILES": "example",
     "ExampleFile": "example",
@@ -97,6 +98,7 @@ _HOMES = {
     "validate": "validating",
     "SCENE_WRITER": "viewing:WRITER",
     "ViewOptions": "viewing",
+    "nominal_view": "viewing",
     "view": "viewing",
 }
 
@@ -151,6 +153,7 @@ __all__ = [
     "extrapolation_text",
     "load_targets",
     "located",
+    "nominal_view",
     "needs_tracker_frame",
     "paper_claim_sentence",
     "plan_poses",
@@ -163,6 +166,7 @@ __all__ = [
     "select_rows",
     "sensitivity",
     "sensitivity_report_html",
+    "sensitivity_text",
     "simulate",
     "update",
     "validate",

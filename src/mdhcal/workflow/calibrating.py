@@ -72,8 +72,8 @@ class CalibrationOptions:
             their gravity columns join the selection.
         select: ``cv``: choose the columns by cross-validation on the identification rows (then
             ``params`` and ``compliance`` must be empty; ``gravity`` names the gravity family's joints).
-        folds: With ``select``: folds of whole poses.
-        seed: With ``select``: seed of the folds.
+        folds: With ``select``: folds of whole poses; None: :data:`DEFAULT_FOLDS`.
+        seed: With ``select``: seed of the folds; None: :data:`DEFAULT_SEED`.
         accept_untrusted: Keep a result that is not trustworthy (its problems go into every output).
     """
 
@@ -88,8 +88,8 @@ class CalibrationOptions:
     payload_com: npt.ArrayLike | None = None
     gravity: tuple[int, ...] = ()
     select: str | None = None
-    folds: int = DEFAULT_FOLDS
-    seed: int = DEFAULT_SEED
+    folds: int | None = None
+    seed: int | None = None
     accept_untrusted: bool = False
 
     def __post_init__(self) -> None:
@@ -99,6 +99,9 @@ class CalibrationOptions:
         object.__setattr__(self, "compliance", joint_numbers("compliance", self.compliance))
         object.__setattr__(self, "gravity", joint_numbers("gravity", self.gravity))
         if self.select is None:
+            for name in ("folds", "seed"):
+                if getattr(self, name) is not None:
+                    raise OptionsError(name, "only with {select} cv (it is the cross-validation's)")
             return
         if self.params is not None:
             raise OptionsError("params", "{select} cv chooses the parameters itself; give one or the other")
@@ -295,7 +298,8 @@ def _chosen_problem(
     progress: Progress,
 ) -> tuple[ModelChoice, str, IdentificationProblem]:
     """``select="cv"``: the model cross-validation chooses, its warning, and its problem on all identification rows."""
-    n_folds, seed = options.folds, options.seed
+    n_folds = DEFAULT_FOLDS if options.folds is None else options.folds
+    seed = DEFAULT_SEED if options.seed is None else options.seed
     progress(f"choosing the model by {n_folds}-fold cross-validation on {len(ident)} poses (seed {seed})")
     try:
         choice = choose_parameters(nominal, ident, problem_options, gravity=options.gravity, n_folds=n_folds, seed=seed)

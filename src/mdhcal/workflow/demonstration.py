@@ -17,10 +17,24 @@ from .._set_manifest import MANIFEST_NAME
 from ..measurements import load_measurements
 from ..model.loading import RobotModel, load_model
 from ..report.calibration_scene import write_run_scene
+from ..report.summary import held_explanation, identifiability_text, metric_tables_text, outlier_line
 from .calibrating import calibrate
+from .error_sensitivity import DEMO_TARGET_OFFSET_MM
 from .run import CalibrationRun
 from .sets import prepare_set, replaced_notes
 from .simulating import DEMO_NOISE_MM, DEMO_POSES, Simulation, simulate, write_true_errors
+
+# What each file of the set holds, as the summary lists them.
+_CAPTIONS = {
+    "data": "simulated tracker data (identification + validation rows, 'set' column)",
+    "true_errors": "the simulated robot's true MD-H errors",
+    "calibration": "identified errors, std, status, metrics",
+    "table": "corrected MD-H table",
+    "urdf": "corrected URDF",
+    "report": "HTML report (open in a browser)",
+    "scene": "3-D scene (meshcat, open in a browser)",
+    "manifest": "SHA-256 of each file (a file edited by hand is refused)",
+}
 
 Progress = Callable[[str], None]
 
@@ -38,12 +52,36 @@ class DemoRun:
         calibration_run: The calibration from its identification rows, validated on the others.
         files: Kind (``data``, ``true_errors``, ``calibration``, ``mdh``, ``urdf``, ``report``, ``scene``) -> path.
         notes: Remarks for the user (leftovers of an interrupted run, an earlier set replaced).
+        seed: The seed of the poses and the noise.
     """
 
     simulation: Simulation
     calibration_run: CalibrationRun
     files: dict[str, Path]
     notes: tuple[str, ...] = ()
+    seed: int = 0
+
+    def summary(self, out_name: str | Path) -> str:
+        """The text ``mdhcal demo`` prints: the experiment, the identifiability, Tables 6 and 7, the files.
+
+        Args:
+            out_name: The set's folder as the user named it.
+        """
+        run = self.calibration_run
+        result, validation, name = run.result, run.validation, run.model.table.name
+        offset = ", ".join(f"{v:g}" for v in DEMO_TARGET_OFFSET_MM)
+        lines = [
+            f"mdhcal demo: the paper's experiment, simulated on {name} (seed {self.seed})",
+            f"  true errors: the paper's Table 5; {run.n_identification} identification + {len(validation.labels)} "
+            f"validation poses; tracker sigma 0.01 mm; target sphere at ({offset}) mm on the flange\n",
+            identifiability_text(result),
+            *(f"  {line}" for line in held_explanation(result, run.model.table.n_joints)),
+            f"{outlier_line(result)}\n",
+            metric_tables_text(validation.before, validation.after, f"the {len(validation.labels)} validation poses"),
+            f"Wrote to {Path(out_name)}{'/' if not str(out_name).endswith('/') else ''}:",
+        ]
+        lines += [f"  {path.name:<20} {_CAPTIONS.get(kind, '')}" for kind, path in self.files.items()]
+        return "\n".join(lines)
 
 
 def demo(
@@ -96,4 +134,4 @@ def demo(
     files = {"data": out / "data.csv", "true_errors": out / "true_errors.yaml", **files, "scene": out / "scene.html"}
     files["manifest"] = out / MANIFEST_NAME
     notes += [*run.notes, *replaced_notes(out, replaced), *staged.notes]
-    return DemoRun(simulation, run, files, tuple(notes))
+    return DemoRun(simulation, run, files, tuple(notes), seed)

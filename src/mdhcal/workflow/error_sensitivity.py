@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..analysis.sensitivity import Sensitivity, check_paper_claim, compute_sensitivity
+from ..analysis.sensitivity import Sensitivity, check_paper_claim, compute_sensitivity, format_ranking, format_table8
 from ..calibration import Calibration
 from ..exceptions import InputError, MdhcalError
 from ..identification.parameters import KINEMATIC, ParameterSet
@@ -129,6 +129,21 @@ def paper_claim_sentence(sensitivity: Sensitivity) -> tuple[bool | None, str]:
     except InputError as err:
         return None, f"The paper's ranking claim cannot be checked here: {err.reason}."
     return holds, text
+
+
+def sensitivity_text(sensitivity: Sensitivity) -> str:
+    """What ``mdhcal sensitivity`` prints under its heading: Table 8, the ranking, the verdict on the paper's claim."""
+    holds, sentence = paper_claim_sentence(sensitivity)
+    verdict = {True: "holds", False: "does not hold", None: "cannot be checked"}[holds]
+    return "\n".join(
+        [
+            "Table 8. Error sources and their effect on position",
+            format_table8(sensitivity),
+            "Ranking by RMS displacement per unit error",
+            format_ranking(sensitivity),
+            f"Verdict on the paper's claim: {verdict}. {sentence}",
+        ]
+    )
 
 
 def sensitivity_report_html(sensitivity: Sensitivity | None) -> str | None:

@@ -30,6 +30,7 @@ from ..identification.problem import DEFAULT_PRIOR, DEFAULT_SIGMA
 from ..measurements.targets import targets_csv
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
+from ..report.summary import plan_scores_text
 from ..units import DEG_PER_RAD, MM_PER_M
 from ._counts import BYTES_PER_CANDIDATE, check_count
 from ._inputs import as_table, pose_count, with_overrides
@@ -121,6 +122,22 @@ class PlannedPoses:
             f"validation RMSE {plan.predicted_rmse * MM_PER_M:.6g} mm per axis at {self.working_text()} "
             f"(sigma {sigma_mm:g} mm); least flange dexterity {plan.dexterity:.3g}",
         ]
+
+    def summary(self) -> str:
+        """The text ``mdhcal plan-poses`` prints after the file's name: what was chosen from what, the
+        parameters scored, the plan's scores against a random set, where the RMSE is predicted."""
+        plan, options = self.plan, self.options
+        held = f"; not separable by the pool, left out: {', '.join(plan.held)}" if plan.held else ""
+        return "\n".join(
+            [
+                f"{len(self.pose_ids)} poses chosen from {self.pool_size} candidates (criterion {options.criterion}, "
+                f"seed {options.seed}, {options.frame} frame)",
+                f"scored {len(plan.parameters)} identifiable parameters{held}",
+                plan_scores_text(plan, self.random_scores),
+                f"predicted at {self.working_text()}, tracker sigma {options.sigma * MM_PER_M:g} mm; the "
+                "comprehensive RMSE (identify's validation RMSE) is sqrt(3) times the per-axis one",
+            ]
+        )
 
     def csv_text(self) -> str:
         """The joint-target file :meth:`save` writes: the comments, ``pose,q1_deg..``, one row per pose."""

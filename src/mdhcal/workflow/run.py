@@ -27,7 +27,18 @@ from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..model.urdf_layout import table_urdf_text
-from ..report.urdf_section import urdf_only_section
+from ..report.summary import (
+    cross_validation_line,
+    identifiability_text,
+    measurement_model_text,
+    metric_tables_text,
+    model_choice_text,
+    outlier_line,
+    outliers_comment_line,
+    parameters_text,
+    validation_rmse_line,
+)
+from ..report.urdf_section import urdf_only_lines, urdf_only_section
 from .reports import report_source, write_identification_report
 from .sets import prepare_set, write_set
 
@@ -82,6 +93,40 @@ class CalibrationRun:
     def n_validation(self) -> int:
         """Number of validation rows."""
         return len(self.data) - self.n_identification
+
+    def summary(self, data_name: str | None = None) -> str:
+        """The text ``mdhcal identify`` prints: the data, the model choice, the identification, Tables 6
+        and 7 (on the validation rows, else the fit), the outliers, and what ``corrected.urdf`` carries
+        (its warning is the second value of :func:`mdhcal.report.urdf_only_lines`).
+
+        Args:
+            data_name: The data file as the user named it; default the data's source.
+        """
+        result, choice, validation = self.result, self.choice, self.validation
+        lines = [
+            f"data: {self.data.source if data_name is None else data_name}: {self.n_identification} identification "
+            f"rows, {self.n_validation} validation rows, {self.data.n_targets} sphere(s), {result.frame} frame"
+        ]
+        if choice is not None:
+            lines.append(model_choice_text(choice, self.choice_warning, self.n_identification))
+        lines += [identifiability_text(result), parameters_text(result)]
+        lines.append(measurement_model_text(result, self.offsets_source, self.calibration.payload_com))
+        if validation is not None:
+            lines.append(
+                metric_tables_text(validation.before, validation.after, f"the {self.n_validation} validation poses")
+            )
+            lines.append(validation_rmse_line(validation.after.total.rmse, self.predicted_rmse))
+            if choice is not None:
+                lines.append(cross_validation_line(validation.after.total.rmse, choice))
+            lines.append("")
+        else:
+            lines.append("no validation rows: Tables 6 and 7 below are the fit on the identification poses\n")
+            where = f"the {len(result.pose_ids)} identification poses"
+            lines.append(metric_tables_text(result.before, result.after, where))
+        lines += [outlier_line(result), *urdf_only_lines(self.calibration)[0]]
+        if self.data.outliers:
+            lines.append(outliers_comment_line(result, self.data.outliers))
+        return "\n".join(lines)
 
     def save(self, folder: str | Path, *, report: bool = True) -> dict[str, Path]:
         """Write the set ``mdhcal identify`` writes into ``folder``, as a whole.

@@ -29,6 +29,7 @@ from ..exceptions import IdentificationError, InputError, OptionsError
 from ..identification.result import IdentificationResult
 from ..identification.trust import Finding
 from ..measurements import MeasurementSet
+from ..report.summary import comparison_line, identifiability_text, outlier_line
 from ..units import MM_PER_M
 from ._inputs import with_overrides
 from .calibrating import LOSSES, METHODS
@@ -36,7 +37,7 @@ from .reports import report_source, write_identification_report
 from .run import corrected_urdf_text
 from .sets import prepare_set, write_set
 from .trust import refuse_impossible_points, refuse_untrusted
-from .updating import changes, check_fit, compare, drift
+from .updating import changes, check_fit, compare, drift, largest
 
 UNTRUSTED_PRIOR = "untrusted_prior"  # the code of the finding that the prior was not trustworthy
 
@@ -110,6 +111,32 @@ class UpdateRun:
     def update_findings(self) -> tuple[Finding, ...]:
         """Why the update is not trustworthy besides its fit's own problems: its prior's mark, then the drifts."""
         return (*self.inherited, *self.beyond_prior)
+
+    def summary(self, previous_name: str | None = None, data_name: str | None = None) -> str:
+        """The text ``mdhcal update`` prints: what was updated with what, the identifiability, the changes
+        beyond their prior, the learnt drift, the largest changes, the comparisons and the outliers.
+
+        Args:
+            previous_name, data_name: The previous calibration and the data as the user named them;
+                default their paths.
+        """
+        previous = self.previous_path if previous_name is None else previous_name
+        units = {p.name: p.display_unit for p in self.calibration.parameters}
+        lines = [
+            f"update of {previous} (created {self.previous.provenance.created or 'unknown'}) with {self.n_poses} "
+            f"new poses of {self.data.source if data_name is None else data_name} ({self.data.frame} frame)",
+            identifiability_text(self.result),
+            *(f"WARNING: not trustworthy: {finding.message}" for finding in self.update_findings),
+        ]
+        drift = ", ".join(f"{n} {v:.4g} {units[n]}" for n, v in largest(self.drift, 10))
+        lines.append(f"drift learnt since the previous calibration (one sigma): {drift or 'none, nothing moved'}")
+        moved = ", ".join(f"{n} {v:+.4g} {units[n]}" for n, v in largest(self.changes))
+        lines.append(f"largest changes (updated - previous): {moved or 'none'}")
+        lines.append(comparison_line(f"the {self.n_poses} new poses (the fit)", self.on_new))
+        if self.on_validation is not None:
+            lines.append(comparison_line("the validation poses", self.on_validation))
+        lines.append(outlier_line(self.result))
+        return "\n".join(lines)
 
     def save(self, folder: str | Path, *, report: bool = True) -> dict[str, Path]:
         """Write the set ``mdhcal update`` writes into ``folder``, as a whole.

@@ -16,16 +16,20 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
+import numpy.typing as npt
+
 from .._file_kinds import SCENE
 from .._output_file import check_output_file, staged_output_file
 from .._runs import new_run_id
 from .._text import brief
 from ..calibration import Calibration, Registration
 from ..calibration import register as register_session
-from ..calibration.evaluation import evaluate
-from ..exceptions import InputError
+from ..calibration.evaluation import evaluate, nominal_calibration
+from ..exceptions import OptionsError
 from ..measurements import MeasurementSet
 from ..model.loading import RobotModel
+from ..model.mdh import MdhTable
 from ..report.calibration_scene import SceneSource, make_scene, scene_source, write_scene_html
 from ._inputs import as_calibration, as_measurements, with_overrides
 
@@ -90,14 +94,16 @@ def view(
         The scene (:class:`mdhcal.report.scene.Scene`), to serve with :func:`mdhcal.report.scene.open_viewer`.
 
     Raises:
-        InputError: a pose not in the data (field ``pose``), a magnification that draws a link
-            beyond 100 m (field ``magnify``).
+        OptionsError: a pose without data or not in them (option ``pose``), a magnification that
+            draws a link beyond 100 m (option ``magnify``).
         OutputError: when ``html`` may not be replaced.
     """
     model = _own_urdf_model(calibration)
     calibration = as_calibration(calibration)
     data = None if data is None else as_measurements(data)
     options = with_overrides(ViewOptions, options, overrides)
+    if options.pose is not None and data is None:
+        raise OptionsError("pose", "needs {data}")
     inputs = () if data is None or data.source is None or not Path(data.source).is_file() else (data.source,)
     path = None
     if html is not None:
@@ -152,17 +158,42 @@ def _run_source(model: RobotModel, calibration: Calibration, options: ViewOption
     return SceneSource(Path(model.source), Path(corrected), base, dirs, Path(model.source).parent)
 
 
+def nominal_view(
+    table: MdhTable, data: MeasurementSet | None, target_offsets: npt.ArrayLike | None = None
+) -> Calibration:
+    """The calibration :func:`view` draws for the nominal model alone: it changes nothing.
+
+    Args:
+        table: The nominal model.
+        data: The poses to draw, or None.
+        target_offsets: The sphere centres in the flange frame [m], shape (S, 3); None: the data's
+            (``# target_offset_mm:``), else zero.
+
+    Raises:
+        OptionsError: when ``target_offsets`` has another number of spheres than the data (option ``target_offsets``).
+    """
+    if target_offsets is not None:
+        offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
+        if data is not None and len(offsets) != data.n_targets:
+            reason = f"the data have {data.n_targets} spheres but {len(offsets)} offsets were given"
+            raise OptionsError("target_offsets", reason)
+    elif data is not None and data.target_offsets is not None:
+        offsets = np.asarray(data.target_offsets)
+    else:
+        offsets = np.zeros((data.n_targets if data else 1, 3))
+    return nominal_calibration(table, offsets)
+
+
 def pose_row(pose: str, data: MeasurementSet) -> int:
     """The 0-based row of a pose id of ``data``, or of a 1-based row number.
 
     Raises:
-        InputError: when ``data`` has no such pose (field ``pose``).
+        OptionsError: when ``data`` has no such pose (option ``pose``).
     """
     if pose in data.pose_ids:
         return data.pose_ids.index(pose)
     if pose.isdigit() and 1 <= int(pose) <= len(data):
         return int(pose) - 1
-    raise InputError(
-        f"no pose {brief(pose)} in {data.source} (ids such as {brief(data.pose_ids[0])}, or 1..{len(data)})",
-        field="pose",
+    raise OptionsError(
+        "pose", f"no pose {brief(pose)} in {data.source} (ids such as {brief(data.pose_ids[0])}, or 1..{len(data)})"
     )
