@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     elif record is None:
         print(f"wrote {path}: the corrected geometry (a purely geometric calibration: the URDF is its model)")
     else:
-        print(f"wrote {path}: {rigid_description(record)}", file=sys.stdout)
+        print(f"wrote {path}: {rigid_description(record, calibration.parameters)}", file=sys.stdout)
     if temperature_text(calibration, args.temp_c):
         print(temperature_text(calibration, args.temp_c))
     return 0

@@ -37,8 +37,8 @@ _EFFECT_REASONS = {"missing": "needs --spheres 2 or more (every pose keeps at le
 
 
 def _joint_effects(args: argparse.Namespace, n_joints: int) -> dict:
-    """simulate_data's ``mass_factors`` and ``scale`` from --mass-factor and --scale-ppm."""
-    out: dict = {"mass_factors": None, "scale": None}
+    """simulate_data's ``mass_factors``, ``scale`` and ``harmonic`` from --mass-factor, --scale-ppm, --harmonic-urad."""
+    out: dict = {"mass_factors": None, "scale": None, "harmonic": None}
     if args.mass_factor is not None:
         if not args.compliance:
             raise OptionError("--mass-factor", "needs --compliance (the masses only matter for the deflection)")
@@ -49,6 +49,11 @@ def _joint_effects(args: argparse.Namespace, n_joints: int) -> dict:
         if len(args.scale_ppm) > n_joints:
             raise OptionError("--scale-ppm", f"{len(args.scale_ppm)} values but the model has {n_joints} joints")
         out["scale"] = {j + 1: v * 1e-6 for j, v in enumerate(args.scale_ppm) if v != 0.0}
+    if args.harmonic_urad is not None:
+        beyond = [name for name in args.harmonic_urad if int(name[1:].split("_")[0]) > n_joints]
+        if beyond:
+            raise OptionError("--harmonic-urad", f"{beyond[0]} is for a joint the model ({n_joints} joints) lacks")
+        out["harmonic"] = {name: v * 1e-6 for name, v in args.harmonic_urad.items()}
     return out
 
 
@@ -152,4 +157,6 @@ def _effects(args: argparse.Namespace, n_spheres: int) -> list[str]:
         effects.append(f"true masses x {', '.join(f'{v:g}' for v in args.mass_factor)}")
     if args.scale_ppm:
         effects.append(f"joint scale errors {', '.join(f'{v:g}' for v in args.scale_ppm)} ppm")
+    if args.harmonic_urad:
+        effects.append(f"harmonic joint errors {', '.join(f'{k} {v:g}' for k, v in args.harmonic_urad.items())} urad")
     return effects + thermal_effects(args)

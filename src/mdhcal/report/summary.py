@@ -16,7 +16,7 @@ from ..calibration.orientation import OrientationScore
 from ..calibration.records import Comparison
 from ..identification.cross_validation import Candidate, ModelChoice
 from ..identification.metrics import Metrics, format_table6, format_table7
-from ..identification.parameters import COMPLIANCE, GRAVITY, SCALE
+from ..identification.parameters import COMPLIANCE, GRAVITY, HARMONIC, SCALE
 from ..identification.result import TRACKER_TO_BASE, IdentificationResult
 from ..identification.robust import outlier_level_text
 from ..model.rotations import matrix_to_rpy
@@ -325,4 +325,7 @@ def deflection_text(calibration: Calibration) -> str:
     scale = [p.name for p in parameters if p.group == SCALE]
     if scale:
         parts.append(f"scale {', '.join(scale)}")
+    harmonic = [p.name for p in parameters if p.group == HARMONIC]
+    if harmonic:
+        parts.append(f"harmonic {', '.join(harmonic)}")
     return "; ".join(parts)

@@ -25,7 +25,7 @@ from .._output_file import write_output_file
 from .._runs import run_comment
 from ..exceptions import InputError, MdhcalError
 from ..identification import ThermalModel
-from ..identification.parameters import ParameterSet
+from ..identification.parameters import HARMONIC, ParameterSet, parameter_from_name
 from ..measurements import MeasurementSet, concatenate
 from ..model.gravity import with_mass_factors
 from ..model.loading import RobotModel
@@ -159,6 +159,8 @@ class SimulateOptions:
         orientation_sigma: A 6-DoF probe: write each pose's rotation with this noise per axis [rad]
             (columns qw..qz, sigma_deg; a rigid arm only); None: points only.
         probe_rotation: The probe's rotation in the flange frame, shape (3, 3) (default the identity).
+        harmonic: Harmonic joint errors, name (``h2_s2``) -> value [rad]
+            (:mod:`mdhcal.identification.harmonic`): the arm turns by ``q_j + h sin 2q_j``.
     """
 
     errors: str | Mapping[str, float] = "table5"
@@ -180,6 +182,7 @@ class SimulateOptions:
     thermal_joints: float = 0.0
     orientation_sigma: float | None = None
     probe_rotation: npt.ArrayLike = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    harmonic: Mapping[str, float] | None = None
 
 
 def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = None, **overrides: object) -> Simulation:
@@ -205,7 +208,7 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     check_payload_com(o.payload_com, table)
     source = robot.source if isinstance(robot, RobotModel) else table.name
     offsets = np.asarray(o.target_offsets, dtype=float).reshape(-1, 3)
-    _check_effects(o, n_poses, len(offsets))
+    _check_effects(o, n_poses, len(offsets), table)
     rng_errors, rng_poses, rng_noise, rng_effects = np.random.default_rng(o.seed).spawn(4)
     rng_missing, rng_outliers = rng_effects.spawn(2)
     nominal = MdhRobot.from_table(table, offsets[0])
@@ -214,7 +217,8 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     if o.mass_factors is not None:
         true_robot = MdhRobot.from_table(with_mass_factors(true, o.mass_factors), offsets[0])
     com = np.asarray(o.payload_com, dtype=float)
-    truth = _Truth(true_robot, offsets, tuple(o.payloads_kg), o.compliance or None, com, dict(o.scale or {}))
+    joint_errors = (dict(o.scale or {}), dict(o.harmonic or {}))
+    truth = _Truth(true_robot, offsets, tuple(o.payloads_kg), o.compliance or None, com, *joint_errors)
     truth, thermal_lines = _with_thermal(truth, table, o, [len(q) for q in q_sets])
     sets = _measure(truth, q_sets, rng_noise, o.noise / MM, o.split)
     sets = _oriented(sets, o, true_robot)
@@ -227,7 +231,7 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     data = sets[0] if len(sets) == 1 else concatenate(*sets)
     outliers = tuple(sets[0].pose_ids[i] for i in corrupted)
     comments = _comments(outliers, o.transform_tracker_to_base, o.compliance, o.payloads_kg, com * MM_PER_M)
-    comments += _joint_comments(o.mass_factors if o.compliance else None, o.scale) + thermal_lines
+    comments += _joint_comments(o.mass_factors if o.compliance else None, o.scale, o.harmonic) + thermal_lines
     rows = f"{n_poses} identification + {n_poses} validation poses" if o.split else f"{n_poses} poses"
     errors = o.errors if isinstance(o.errors, str) else "given"
     description = f"errors {errors}, {rows}, noise {o.noise / MM:g} mm, seed {o.seed}, model {table.name}"
@@ -256,8 +260,14 @@ def _oriented(sets: list[MeasurementSet], o: SimulateOptions, true_robot: MdhRob
     return [_with_orientations(s, true_robot, o.probe_rotation, sigma_deg, rng) for s in sets]
 
 
-def _check_effects(o: SimulateOptions, n_poses: int, n_spheres: int) -> None:
-    """Refuse cell effects that do not fit the cell (fields ``missing``, ``n_outliers``)."""
+def _check_effects(o: SimulateOptions, n_poses: int, n_spheres: int, table: MdhTable) -> None:
+    """Refuse cell effects that do not fit the cell (fields ``missing``, ``n_outliers``, a harmonic term's name)."""
+    for name in o.harmonic or {}:
+        joint = parameter_from_name(name).index
+        if parameter_from_name(name).group != HARMONIC or not 1 <= joint <= table.n_joints:
+            raise InputError(f"{name} is no harmonic term of the model's joints 1..{table.n_joints}", field=name)
+        if table.links[joint - 1].is_prismatic:
+            raise InputError(f"joint {joint} is prismatic: harmonic errors are of an angle", field=name)
     if o.missing > 0.0 and n_spheres < 2:
         raise InputError("needs 2 spheres or more (every pose keeps at least one sphere)", field="missing")
     if o.orientation_sigma is not None and (o.compliance or o.scale or not o.orientation_sigma > 0.0):
@@ -300,6 +310,7 @@ class _Truth:
     compliance: Mapping[int, float] | None
     payload_com: Array
     scale: Mapping[int, float] = field(default_factory=dict)
+    harmonic: Mapping[str, float] = field(default_factory=dict)
     thermal: ThermalModel | None = None
     temperatures: tuple[Array | None, ...] = (None, None)
 
@@ -329,6 +340,7 @@ def _measure(
                 scale=truth.scale or None,
                 thermal=truth.thermal,
                 temperature_c=temperature,
+                harmonic=truth.harmonic or None,
             )
         )
     return out
@@ -347,8 +359,8 @@ def _comments(outliers, transform_tracker_to_base, compliance, payloads_kg, payl
     return tuple(lines)
 
 
-def _joint_comments(mass_factors, scale) -> tuple[str, ...]:
-    """The truth behind the joint effects a file's model cannot know: its masses' factors, the scale errors."""
+def _joint_comments(mass_factors, scale, harmonic=None) -> tuple[str, ...]:
+    """The truth behind the joint effects a file's model cannot know: masses' factors, scale and harmonic errors."""
     lines = []
     if mass_factors is not None:
         factors = ", ".join(f"{v:g}" for v in np.atleast_1d(np.asarray(mass_factors, dtype=float)))
@@ -356,6 +368,9 @@ def _joint_comments(mass_factors, scale) -> tuple[str, ...]:
     if scale:
         values = ", ".join(f"s{j} = {s * 1e6:g}" for j, s in sorted(scale.items()))
         lines.append(f"true joint scale errors: {values} ppm")
+    if harmonic:
+        values = ", ".join(f"{name} = {v * 1e6:g}" for name, v in sorted(harmonic.items()))
+        lines.append(f"true harmonic joint errors: {values} urad")
     return tuple(lines)
 
 

@@ -19,6 +19,7 @@ from ...identification.parameters import (
     BASE,
     COMPLIANCE,
     GRAVITY,
+    HARMONIC,
     KINEMATIC,
     SCALE,
     TARGET,
@@ -41,6 +42,7 @@ Fields = dict[str, Any]
 _MOST_COMPLIANT, _HEAVIEST_KG = 1e-2, 1e5  # [rad/(N m)], [kg]
 _ALUMINIUM_PER_K = 23e-6  # [1/K] the linear expansion of aluminium, the most of a robot's structural metals
 _MOST_EXPANDING = 40 * _ALUMINIUM_PER_K  # [1/K, rad/K] 920 ppm/K (urad/K): a thermal coefficient beyond is a misfit
+_LARGEST_HARMONIC = 1e-2  # [rad] a cyclic joint error of 10 mrad is a broken reducer, not a calibration
 
 
 _PARAMETER_RANGE = {
@@ -58,6 +60,7 @@ _PARAMETER_RANGE = {
     (SCALE, "1"): 0.1,
     (THERMAL, "1/K"): _MOST_EXPANDING,
     (THERMAL, "rad/K"): _MOST_EXPANDING,
+    (HARMONIC, "rad"): _LARGEST_HARMONIC,
 }
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 
 from ...model.compliance import SIMULATOR_COMPLIANCE
 from ...simulation import tracker_position
@@ -68,6 +69,10 @@ _EPILOG = (
     "--scale-ppm 200,200,200: joint transmission errors s1, s2, ... [ppm], the arm turns by (1 + s) q;\n"
     "  identify them with 'mdhcal identify --params kinematic,scale'.\n"
     f"{THERMAL_EPILOG}"
+    "--harmonic-urad h2_s2=40,h3_c1=-30: harmonic joint errors [urad], dq_j = h_s1 sin q_j + h_c1 cos q_j\n"
+    "  + h_s2 sin 2q_j + h_c2 cos 2q_j (reducer cyclic errors, a counterbalance); a joint angle, so urad,\n"
+    "  not um (the flange moves by the amplitude times the lever arm, which changes with the pose);\n"
+    "  identify them with 'mdhcal identify --params kinematic,harmonic' or '--select cv'.\n"
     "The file starts with '# simulated by mdhcal' and '# target_offset_mm: X, Y, Z', which\n"
     "'mdhcal identify' reads. An existing file is only replaced if mdhcal simulated it (or with --force);\n"
     "a symbolic link never is. -o -: the CSV goes to standard output, the other lines to stderr.\n\n"
@@ -127,6 +132,7 @@ def add(p: argparse.ArgumentParser) -> None:
         "--scale-ppm", metavar="S1,..", type=_ppm_list, help="joint transmission errors [ppm] of joints 1, 2, ..."
     )
     add_thermal_flags(p)
+    p.add_argument("--harmonic-urad", metavar="H=V,..", type=_harmonic_list, help="harmonic joint errors [urad]")
     p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
     p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not simulate it")
     add_model(p)
@@ -146,3 +152,17 @@ def _ppm_list(text: str) -> tuple[float, ...]:
     if not values or max(abs(v) for v in values) > 1e5:
         raise argparse.ArgumentTypeError(f"expected scale errors in ppm such as 200,-150,200, got {text!r}")
     return values
+
+
+def _harmonic_list(text: str) -> dict[str, float]:
+    """``h2_s2=40,h3_c1=-30``: harmonic term -> amplitude [urad], each finite and within 10^4 urad."""
+    out = {}
+    for item in text.replace(" ", "").split(","):
+        name, _, value = item.partition("=")
+        amplitude = numbers(value)
+        if not re.fullmatch(r"h[1-9]\d*_[sc][12]", name) or len(amplitude) != 1 or abs(amplitude[0]) > 1e4:
+            raise argparse.ArgumentTypeError(
+                f"expected harmonic errors in urad such as h2_s2=40,h3_c1=-30, got {text!r}"
+            )
+        out[name] = amplitude[0]
+    return out
