@@ -66,3 +66,17 @@ def test_identify_without_report_loads_no_heavy_library(tmp_path: Path) -> None:
     )
     assert modules_loaded(code, *HEAVY, cwd=tmp_path) == []
     assert (tmp_path / "out" / "corrected.urdf").is_file()
+
+
+def test_each_command_imports_first_in_a_fresh_interpreter() -> None:
+    """With the names lazy, nothing imports a stage before a command's run does: a module imported first
+    must not meet a cycle (mdhcal.resources <-> mdhcal.model did, for 'mdhcal example')."""
+    from mdhcal.cli.flags import COMMANDS, module_name
+
+    firsts = [f"mdhcal.cli.{module_name(c)}" for c in COMMANDS] + ["mdhcal.resources", "mdhcal.workflow.example"]
+    runs = [  # at once: each a fresh interpreter, their start-up times overlapped
+        (name, subprocess.Popen([sys.executable, "-c", f"import {name}"], stderr=subprocess.PIPE, env=child_env()))
+        for name in firsts
+    ]
+    failed = {name: run.communicate(timeout=120)[1].decode()[-300:] for name, run in runs}
+    assert {name: err for name, err in failed.items() if err or dict(runs)[name].returncode} == {}

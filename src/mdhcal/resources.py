@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from .model.mdh import MdhTable
-from .model.mdh_yaml import load_mdh_yaml
+if TYPE_CHECKING:  # the model stage imports this module (default_model_path): no import of it at load time
+    from .model.mdh import MdhTable
 
 DATA_DIR = Path(__file__).parent / "data"
 
@@ -17,6 +18,8 @@ def default_model_path() -> Path:
 
 def load_default_table() -> MdhTable:
     """The nominal MD-H table of the heavy-load arm."""
+    from .model.mdh_yaml import load_mdh_yaml
+
     return load_mdh_yaml(default_model_path())
 
 
