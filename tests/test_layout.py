@@ -24,6 +24,7 @@ from .source_tree import PACKAGE, internal_imports, module_name, parsed, stage_k
 STAGES = (
     (
         "_version",
+        "_lazy",
         "exceptions",
         "units",
         "_arrays",

@@ -33,7 +33,7 @@ def test_python_m_mdhcal_help_and_version_import_neither_numpy_nor_pinocchio(fla
     assert {"mdhcal.cli", "argparse"} <= imported  # the probe sees the command line's own imports
     assert sorted(m for m in imported if m.split(".")[0] in ("numpy", "pinocchio", "scipy", "yaml")) == []
     stages = {m.split(".")[1] for m in imported if m.startswith("mdhcal.")}
-    assert stages == {"_version", "cli", "exceptions"}  # no stage of the library
+    assert stages == {"_version", "_lazy", "cli", "exceptions"}  # no stage of the library (_lazy: the lazy names)
 
 
 def test_a_command_imports_its_own_job_only(tmp_path: Path) -> None:

@@ -12,8 +12,8 @@ stage (``mdhcal.model``, ``mdhcal.identification``, ...).
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from ._lazy import lazy_names
+
 
 from ._version import __version__
 
@@ -68,20 +68,7 @@ _HOMES = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    """A name of ``__all__``, imported from its module on first use."""
-    if name in _STAGES:  # ``mdhcal.model`` after a bare ``import mdhcal``, as before the names were lazy
-        return importlib.import_module(f"{__name__}.{name}")
-    home = _HOMES.get(name)
-    if home is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{home}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = lazy_names(__name__, _HOMES, globals(), _STAGES)
 
 
 __all__ = [
