@@ -45,7 +45,7 @@ from .orientation import (
     matrix_to_quaternion,
     quaternion_to_matrix,
 )
-from .reader import check_payload, pose_id_column
+from .reader import header_payload, header_pose_ids
 from .temperature import is_temperature_column, read_temperatures
 
 Array = npt.NDArray[np.float64]
@@ -113,14 +113,7 @@ def load_poses(path: str | Path, table: MdhTable, *, text: str | None = None) ->
         quaternions = _quaternions(cells, problems)
         finite = np.isfinite(quaternions).all(axis=1)[:, None]
         poses[:, :3, :3] = quaternion_to_matrix(np.where(finite, quaternions, [1.0, 0.0, 0.0, 0.0]))
-    if "pose" in header:
-        ids = pose_id_column(cells, problems, header.index("pose"))
-    else:
-        ids = tuple(str(i + 1) for i in range(len(cells)))
-    payload = None
-    if "payload_kg" in header:
-        payload = cells.numbers(header.index("payload_kg"), problems)[0]
-        check_payload(payload, header.index("payload_kg"), problems)
+    ids, payload = header_pose_ids(cells, problems), header_payload(cells, problems)
     guess = _guesses(cells, problems, table, joints) if joints else None
     temperature = read_temperatures(cells, problems, table.n_joints)
     problems.raise_first()

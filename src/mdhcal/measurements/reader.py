@@ -270,6 +270,23 @@ def _optional(cells: CsvFile, problems: Problems, layout: _Layout, name: str) ->
     return values
 
 
+def header_pose_ids(cells: CsvFile, problems: Problems) -> tuple[str, ...]:
+    """The ``pose`` column of a file read by header name (targets, TCP poses); default "1", "2", ..."""
+    if "pose" not in cells.header:
+        return tuple(str(i + 1) for i in range(len(cells)))
+    return pose_id_column(cells, problems, cells.header.index("pose"))
+
+
+def header_payload(cells: CsvFile, problems: Problems) -> Array | None:
+    """The ``payload_kg`` column of a file read by header name, every row filled and >= 0; None without it."""
+    if "payload_kg" not in cells.header:
+        return None
+    k = cells.header.index("payload_kg")
+    values = cells.numbers(k, problems)[0]
+    check_payload(values, k, problems)
+    return values
+
+
 def check_payload(values: Array, column: int, problems: Problems) -> None:
     """A payload below 0 kg."""
     problems.add(values < 0.0, column, lambda row: f"payload must be >= 0, got {values[row]:g}", "payload_kg")

@@ -43,7 +43,7 @@ from ._joints import read_joints
 from ._layout import check_joint_unit, joint_column
 from ._units import _UNITS
 from .csv_columns import csv_text
-from .reader import check_payload, pose_id_column
+from .reader import header_payload, header_pose_ids
 from .temperature import is_temperature_column, read_temperatures
 
 Array = npt.NDArray[np.float64]
@@ -102,14 +102,7 @@ def load_targets(path: str | Path, table: MdhTable, *, check_limits: bool = True
     cells.check_counts(problems)
     columns = [header.index(name) for name, _ in joints]
     q = read_joints(cells, problems, columns, [unit for _, unit in joints], table, check_limits=check_limits)
-    if "pose" in header:
-        ids = pose_id_column(cells, problems, header.index("pose"))
-    else:
-        ids = tuple(str(i + 1) for i in range(len(cells)))
-    payload = None
-    if "payload_kg" in header:
-        payload = cells.numbers(header.index("payload_kg"), problems)[0]
-        check_payload(payload, header.index("payload_kg"), problems)
+    ids, payload = header_pose_ids(cells, problems), header_payload(cells, problems)
     temperature = read_temperatures(cells, problems, table.n_joints)
     problems.raise_first()
     order = sorted(range(len(joints)), key=lambda j: columns[j])
