@@ -4,7 +4,8 @@ The calibration comes from 40 simulated tracker-frame poses (Table 5 errors). A 
 measured on the same true arm through another tracker transform (600 mm and 30 deg away) and another
 probe offset. Its poses are spread (the simulator's sampler), or made by a small Newton inverse
 kinematics on the true arm (numerical Jacobian, independent of the code under test): at one flange
-orientation spread in a box, or on one straight line at one orientation.
+orientation spread in a box, or on one straight line at one orientation. A 6-DoF session adds the
+probe's measured rotations (the probe remounted turned by 3 deg as well as moved).
 """
 
 from __future__ import annotations
@@ -19,15 +20,18 @@ from mdhcal.analysis.sampling import sample_poses
 from mdhcal.calibration import TrackerRegistration, evaluate
 from mdhcal.model.loading import load_robot
 from mdhcal.model.robot import MdhRobot
-from mdhcal.model.rotations import xyz_rpy_from_transform
+from mdhcal.model.rotations import rpy_to_matrix, xyz_rpy_from_transform
 from mdhcal.resources import load_default_table
-from mdhcal.simulation import in_tracker_frame, simulate_measurements, true_table
+from mdhcal.simulation import in_tracker_frame, simulate_measurements, true_table, with_orientations
 from mdhcal.workflow import calibrate, register, simulate, tracker_pose, validate
 
 SIGMA = 1e-5  # [m] 0.01 mm
 FIRST_TRACKER = tracker_pose()  # the calibration session's
 FIRST_OFFSET = np.array([0.06, 0.04, 0.1])
 MOVED_OFFSET = np.array([0.064, 0.036, 0.105])  # the probe remounted: 4, -4, 5 mm
+FIRST_PROBE = rpy_to_matrix(np.radians([1.0, -2.0, 30.0]))  # a 6-DoF probe's rotation in the true flange
+MOVED_PROBE = FIRST_PROBE @ rpy_to_matrix(np.radians([0.0, 0.0, 3.0]))  # remounted: turned 3 deg about its z
+SIGMA_DEG = 0.002
 
 
 def moved_tracker() -> np.ndarray:
@@ -46,6 +50,22 @@ def calibration():
 
 
 @lru_cache(maxsize=1)
+def six_dof_calibration():
+    """The first session's calibration with a 6-DoF probe (40 poses, seed 1, rotations at 0.002 deg)."""
+    robot = load_robot()
+    sim = simulate(
+        robot,
+        40,
+        seed=1,
+        transform_tracker_to_base=FIRST_TRACKER,
+        target_offsets=[FIRST_OFFSET],
+        orientation_sigma=np.radians(SIGMA_DEG),
+        probe_rotation=FIRST_PROBE,
+    )
+    return calibrate(robot, sim.data).calibration
+
+
+@lru_cache(maxsize=1)
 def true_robot() -> MdhRobot:
     """The arm the simulator measures (Table 5 errors on the default table)."""
     table = load_default_table()
@@ -57,6 +77,29 @@ def session(q: np.ndarray, seed: int, transform=None, offset=MOVED_OFFSET):
     transform = moved_tracker() if transform is None else transform
     data = simulate_measurements(true_robot(), q, np.random.default_rng(seed), target_offsets=[offset])
     return in_tracker_frame(data, transform)
+
+
+def six_dof_session(q: np.ndarray, seed: int, transform=None, probe=MOVED_PROBE, sigma_deg: float = SIGMA_DEG):
+    """:func:`session` with the 6-DoF probe's rotations ``R_flange(q) probe`` (noise ``sigma_deg`` per axis)."""
+    transform = moved_tracker() if transform is None else transform
+    rng = np.random.default_rng(seed)
+    data = simulate_measurements(true_robot(), q, rng, target_offsets=[MOVED_OFFSET])
+    return in_tracker_frame(with_orientations(data, true_robot(), probe, sigma_deg, rng), transform)
+
+
+def true_probe_rotation(calibration, probe=MOVED_PROBE) -> np.ndarray:
+    """The probe's true rotation seen from the calibration's flange, shape (3, 3).
+
+    In the calibration's base the true flange is ``C R_flange(q)`` (:func:`true_registration`); the
+    probe seen from the calibration's flange is ``R_cal(q)^T C R_flange(q) probe``, the same at every
+    pose to the calibration's accuracy: its chordal mean over 50 spread poses.
+    """
+    q = spread_q(50, 77)
+    frame = (calibration.transform_tracker_to_base @ np.linalg.inv(FIRST_TRACKER))[:3, :3]
+    seen = np.einsum(
+        "mji,jk,mkl->mil", calibration.flange_pose(q)[:, :3, :3], frame, true_robot().flange_poses(q)[:, :3, :3]
+    )
+    return Rotation.from_matrix(seen @ probe).mean().as_matrix()
 
 
 def spread_q(n: int, seed: int) -> np.ndarray:

@@ -11,7 +11,7 @@ from ._registration_fit import Fit
 Array = npt.NDArray[np.float64]
 
 _NAMED = 0.25  # a parameter is named in a held direction when its share is this fraction of the largest
-_OFFSET_SHARE = 0.1  # a held direction with this much of its length on the offsets is an offset's
+_OFFSET_SHARE = 0.1  # a held direction with this much of its length on the probe (offsets, rotation) is the probe's
 
 
 def held_notes(
@@ -21,7 +21,7 @@ def held_notes(
 
     Args:
         fit: The registration fit (its ``held`` directions in scaled columns).
-        names: The 6 + 3S column names.
+        names: The 6 + 3S (+ 3 for a 6-DoF probe's rotation) column names.
         flange: The model's flange poses, shape (M, 4, 4).
         visible: Seen spheres, shape (M, S).
         held_move: The move [m] that the held directions make the points move less than one sigma RMS.
@@ -40,12 +40,13 @@ def held_notes(
     notes, involved = [], []
     if n_offset:
         named = _named(offset_dirs, names)
-        offsets = [n for n in named if n.startswith("target")]
+        offsets = [n for n in named if n.startswith(("target", "probe"))]
         base = [n for n in named if n.startswith("base")]
         merged = f" merge with {', '.join(base)}" if base else " are not seen"
+        measured = "point or rotation" if any(n.startswith("probe") for n in named) else "point"
         notes.append(
             f"{', '.join(offsets)}{merged} ({_orientation_spread(flange)}; {why}): kept at the calibration's "
-            "value, which moves no measured point of these poses"
+            f"value, which moves no measured {measured} of these poses"
         )
         involved += named
     if turn_dirs.shape[1]:

@@ -3,14 +3,17 @@
 The tracker and the probe's mount move between sessions; the arm does not.
 :func:`register` fits, on the poses it is given (or on ``K`` spread poses it
 chooses, :func:`spread_poses`), the tracker-to-base transform (6 DoF,
-tracker-frame data) and the sphere offsets in the flange frame, with the
-calibration's kinematics and full model (compliance, gravity, scale: every
-group) frozen. What the poses cannot see is kept at its previous value with a
+tracker-frame data), the sphere offsets in the flange frame and, with a 6-DoF
+probe's rotations, the probe's rotation in the flange, with the calibration's
+kinematics and full model (compliance, gravity, scale: every group) frozen. The
+rotations are residual rows beside the points, each weighted by its
+``sigma_deg``. What the poses cannot see is kept at its previous value with a
 one-line note (:mod:`._registration_fit`): the offset of a probe held at one
 orientation merges with the base translation, the turn about a straight line
-of points moves none of them. Holding them moves no measured point of the
-session. What cannot be the arm's (residuals far above the stated sigma and
-the calibration's own fit, a gross pose) is refused.
+of points moves none of them (a 6-DoF probe's rotations see that turn, given
+the probe's rotation). Holding them moves no measured point of the session.
+What cannot be the arm's (residuals far above the stated sigma and the
+calibration's own fit, a gross pose) is refused.
 
 The :class:`Registration` passes on: :meth:`Registration.apply` gives the
 calibration with the session's tracker and offsets.
@@ -24,24 +27,23 @@ from dataclasses import dataclass, replace
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import ImpossibleData, InputError, OptionsError
-from ..identification import DEFAULT_SIGMA, Finding, Metrics, compute_metrics
+from ..exceptions import InputError, OptionsError
+from ..identification import DEFAULT_SIGMA, Metrics, compute_metrics
 from ..measurements import MeasurementSet
-from ..model.rotations import xyz_rpy_from_transform
+from ..model.rotations import exp_so3, matrix_to_rpy, xyz_rpy_from_transform
 from ..units import DEG_PER_RAD, MM_PER_M
-from ._registration_fit import HELD_MOVE, Fit, fit_registration, move
+from ._registration_checks import FEATURE_ARM, refuse_impossible, refuse_rotations
+from ._registration_fit import HELD_MOVE, Fit, Rotations, fit_registration, move
 from ._registration_notes import held_notes
 from .calibration import Calibration
 from .records import TrackerRegistration
 
 Array = npt.NDArray[np.float64]
 
-REGISTER_LIMIT = 10.0  # residual RMS per axis beyond this many expected (sigma and the calibration's fit): refused
-OUTLIER_LIMIT = 10.0  # a registering pose this many expected 3-D errors off, and 5 medians: a gross error
 _LINE_RATIO = 1e-4  # points whose second spread is below this fraction of the first lie on a line
 _HELD_STD = 1e-9  # [m] an offset whose stated sigma is below this was held (it moves 1e-6 as readily)
-_FEATURE_ARM = 0.3  # [m] the spread of poses counts the flange axes at this lever as well as its origin
 BASE_NAMES = ("base_tx", "base_ty", "base_tz", "base_rx", "base_ry", "base_rz")
+PROBE_NAMES = ("probe_rx", "probe_ry", "probe_rz")
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,13 +58,17 @@ class Registration:
         xyz_std, rpy_std: One-sigma of the transform's xyz [m] and URDF rpy [rad], shape (3,) each.
         target_offsets: Sphere offsets in the flange frame [m], shape (S, 3).
         target_offsets_std: Their one-sigma [m], shape (S, 3).
-        covariance: Of (xyz, rpy, offsets row by row) [SI^2], shape (6 + 3S, 6 + 3S); zero along held directions.
-        registered: The parameters fitted (``base_tx``.., ``target1_x``..).
+        covariance: Of (xyz, rpy, offsets row by row, and the probe's rpy with rotations) [SI^2],
+            shape (P, P), P = 6 + 3S (+ 3); zero along held directions.
+        registered: The parameters fitted (``base_tx``.., ``target1_x``.., ``probe_rx``..).
         held: The parameters of the directions the poses cannot see, kept at their previous value.
         notes: One line per held group: what, why, which value it keeps.
         frozen: The calibration's groups held, ``group: count``.
         fit: Residuals of the registering poses (what the registration left).
         variance_factor: chi2 / dof of the fit (the stated uncertainty is widened by it when above 1).
+        probe_rotation: A 6-DoF probe's rotation in the flange frame, shape (3, 3); None without rotations.
+        probe_rpy_std: Its one-sigma as URDF rpy [rad], shape (3,); None without rotations.
+        rotation_rmse: ``sqrt(mean |r|^2)`` of the registering poses' rotation residuals [rad]; None without.
     """
 
     pose_ids: tuple[str, ...]
@@ -80,9 +86,13 @@ class Registration:
     frozen: tuple[str, ...]
     fit: Metrics
     variance_factor: float
+    probe_rotation: Array | None = None
+    probe_rpy_std: Array | None = None
+    rotation_rmse: float | None = None
 
     def apply(self, calibration: Calibration) -> Calibration:
-        """``calibration`` with this session's tracker transform and sphere offsets (its model unchanged)."""
+        """``calibration`` with this session's tracker transform, sphere offsets and probe rotation (its model
+        unchanged)."""
         registration = calibration.registration
         if self.frame == "tracker":
             xyz, rpy = xyz_rpy_from_transform(self.transform_tracker_to_base)
@@ -92,12 +102,14 @@ class Registration:
             registration=registration,
             target_offsets=self.target_offsets,
             target_offsets_std=self.target_offsets_std,
+            probe_rotation=calibration.probe_rotation if self.probe_rotation is None else self.probe_rotation,
         )
 
     def to_dict(self) -> dict:
-        """The JSON form, in mm and deg: poses, transform, offsets, what was registered, held and frozen."""
+        """The JSON form, in mm and deg: poses, transform, offsets, the probe's rotation (6-DoF), what was
+        registered, held and frozen."""
         xyz, rpy = xyz_rpy_from_transform(self.transform_tracker_to_base)
-        return {
+        out = {
             "n_poses": len(self.pose_ids),
             "poses": list(self.pose_ids),
             "frame": self.frame,
@@ -116,6 +128,11 @@ class Registration:
             "fit": self.fit.to_dict(),
             "variance_factor": self.variance_factor,
         }
+        if self.probe_rotation is not None:
+            out["probe_rpy_deg"] = _listed(matrix_to_rpy(self.probe_rotation) * DEG_PER_RAD)
+            out["probe_rpy_std_deg"] = _listed(self.probe_rpy_std * DEG_PER_RAD)
+            out["fit"]["orientation_rmse_deg"] = float(self.rotation_rmse * DEG_PER_RAD)
+        return out
 
     def lines(self) -> list[str]:
         """What was registered, its uncertainty, what was held and why, in mm and deg (printed text)."""
@@ -135,7 +152,14 @@ class Registration:
             else:
                 shown = _pm(offset * MM_PER_M, std * MM_PER_M, 3)
             out.append(f"  target{s} offset_mm {shown}")
-        out.append(f"  fit: rmse {self.fit.total.rmse * MM_PER_M:.4f} mm on the registering poses")
+        fit = f"  fit: rmse {self.fit.total.rmse * MM_PER_M:.4f} mm on the registering poses"
+        if self.probe_rotation is not None:
+            rpy, std = matrix_to_rpy(self.probe_rotation) * DEG_PER_RAD, self.probe_rpy_std * DEG_PER_RAD
+            held = np.all(self.probe_rpy_std < _HELD_STD)
+            shown = ", ".join(f"{v:.4f}" for v in rpy) + " (held: see below)" if held else _pm(rpy, std, 4)
+            out.append(f"  probe rotation in the flange rpy_deg {shown}")
+            fit += f"; orientation rmse {self.rotation_rmse * DEG_PER_RAD:.4f} deg"
+        out.append(fit)
         out.append(f"  held (the calibration): {', '.join(self.frozen)}")
         out += [f"  held: {note}" for note in self.notes]
         return out
@@ -146,7 +170,11 @@ def register(
     data: MeasurementSet,
     poses: int | Sequence[str] | None = None,
 ) -> Registration:
-    """Register a session (tracker transform, sphere offsets) with the calibration frozen.
+    """Register a session (tracker transform, sphere offsets, a 6-DoF probe's rotation) with the calibration frozen.
+
+    The probe's rotation is registered when the data have rotations (``orientations``) at the registering
+    poses: their rows are weighted by ``orientation_sigma`` beside the points; it starts from the
+    calibration's (or, for a calibration without one, from the rotations' mean seen from the flange).
 
     Args:
         calibration: The calibration; nothing of its model moves.
@@ -168,10 +196,20 @@ def register(
     visible = session.visible
     sigma = _point_sigma(session, measured.shape[1])
     start = _start(calibration, measured, visible, flange) if data.frame == "tracker" else np.eye(4)
+    rotations = _rotations(calibration, session, flange, start)
     fit = fit_registration(
-        measured, visible, sigma, flange, start, calibration.target_offsets, register_transform=data.frame == "tracker"
+        measured,
+        visible,
+        sigma,
+        flange,
+        start,
+        calibration.target_offsets,
+        register_transform=data.frame == "tracker",
+        rotations=rotations,
     )
-    _refuse_impossible(calibration, session, fit, sigma)
+    if rotations is not None:  # first: rotations far off pull the points off too
+        refuse_rotations(calibration, session, fit, rotations)
+    refuse_impossible(calibration, session, fit, sigma)
     return _registration(calibration, session, rows, fit, flange)
 
 
@@ -186,7 +224,7 @@ def spread_poses(calibration: Calibration, data: MeasurementSet, k: int) -> npt.
         The rows, sorted, shape (min(k, M),).
     """
     flange = np.asarray(calibration.flange_pose(data.q, data.payload_kg))
-    ends = np.concatenate([np.zeros((1, 3)), _FEATURE_ARM * np.eye(3)])
+    ends = np.concatenate([np.zeros((1, 3)), FEATURE_ARM * np.eye(3)])
     features = (flange[:, None, :3, 3] + np.einsum("mij,aj->mai", flange[:, :3, :3], ends)).reshape(len(data), -1)
     usable = np.flatnonzero(data.visible.any(axis=1))
     features = features[usable]
@@ -259,36 +297,20 @@ def _start(calibration: Calibration, measured: Array, visible: Array, flange: Ar
     return start
 
 
-def _expected_error(calibration: Calibration, sigma: Array) -> float:
-    """Residual per axis [m] a right registration leaves: the stated sigma and the calibration's own fit."""
-    own = 0.0 if calibration.identification is None else calibration.identification.after.total.rmse / np.sqrt(3)
-    return float(np.hypot(np.median(sigma), own))
+def _rotations(calibration: Calibration, session: MeasurementSet, flange: Array, start: Array) -> Rotations | None:
+    """The session's probe rotations (sphere 1's), or None when no registering pose has one."""
+    if session.orientations is None or not session.oriented.any():
+        return None
+    from scipy.spatial.transform import Rotation
 
-
-def _refuse_impossible(calibration: Calibration, data: MeasurementSet, fit: Fit, sigma: Array) -> None:
-    """Raise when the registered points cannot be this arm's: a gross pose, or residuals far above expected."""
-    expected = _expected_error(calibration, sigma[data.visible])
-    norms = np.where(data.visible, np.linalg.norm(np.nan_to_num(fit.residuals), axis=2), 0.0).max(axis=1)
-    worst = int(np.argmax(norms))
-    where = f"{data.source}: " if data.source else ""
-    if norms[worst] > OUTLIER_LIMIT * np.sqrt(3) * expected and norms[worst] > 5.0 * np.median(norms):
-        line = f" (line {data.lines[worst]})" if data.lines else ""
-        message = (
-            f"registering pose {data.pose_ids[worst]}{line} is {norms[worst] * MM_PER_M:.3f} mm off the "
-            f"registered model, {norms[worst] / expected / np.sqrt(3):.0f} times the expected error: a gross "
-            "error; leave it out of the registering poses"
-        )
-        finding = Finding("gross_registering_pose", message, {"pose": data.pose_ids[worst], "index": worst})
-        raise ImpossibleData(where + message, findings=(finding,), path=data.source)
-    rms = float(np.sqrt(np.mean(fit.residuals[data.visible] ** 2)))
-    if rms > REGISTER_LIMIT * expected:
-        message = (
-            f"after registration the residuals are {rms * MM_PER_M:.3f} mm RMS per axis, {rms / expected:.0f} "
-            f"times the expected {expected * MM_PER_M:.4f} mm (the stated sigma and the calibration's own fit): "
-            "these points cannot be this arm's with this calibration (another arm, unit or joint order?)"
-        )
-        finding = Finding("registration_residuals", message, {"ratio": rms / expected})
-        raise ImpossibleData(where + message, findings=(finding,), path=data.source)
+    seen = session.oriented
+    measured = np.where(seen[:, None, None], np.nan_to_num(np.asarray(session.orientations)), np.eye(3))
+    sigma = np.where(seen, np.nan_to_num(np.asarray(session.orientation_sigma), nan=1.0), 1.0)
+    probe = calibration.probe_rotation
+    if probe is None:  # the chordal mean of R_flange^T R_T M over the poses
+        in_flange = np.einsum("mji,jk,mkl->mil", flange[seen, :3, :3], start[:3, :3], measured[seen])
+        probe = Rotation.from_matrix(in_flange).mean().as_matrix()
+    return Rotations(measured, seen, sigma, np.asarray(probe, dtype=float))
 
 
 def _registration(
@@ -298,6 +320,7 @@ def _registration(
     covariance = _output_covariance(fit)
     std = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
     names = BASE_NAMES + tuple(f"target{s}_{a}" for s in range(1, n_spheres + 1) for a in "xyz")
+    names += PROBE_NAMES if fit.probe_rotation is not None else ()
     notes, held = held_notes(fit, names, flange, session.visible, HELD_MOVE)
     registered = tuple(n for n, used in zip(names, fit.columns, strict=True) if used)
     groups: dict[str, int] = {}
@@ -312,7 +335,7 @@ def _registration(
         xyz_std=std[:3],
         rpy_std=std[3:6],
         target_offsets=fit.target_offsets,
-        target_offsets_std=std[6:].reshape(n_spheres, 3),
+        target_offsets_std=std[6 : 6 + 3 * n_spheres].reshape(n_spheres, 3),
         covariance=covariance,
         registered=registered,
         held=held,
@@ -320,11 +343,22 @@ def _registration(
         frozen=tuple(f"{g}: {n}" for g, n in groups.items()),
         fit=compute_metrics(fit.residuals[session.visible]),
         variance_factor=fit.variance_factor,
+        **_probe_fields(fit, std),
     )
 
 
+def _probe_fields(fit: Fit, std: Array) -> dict:
+    """The probe rotation's fields of a :class:`Registration`: {} without rotations."""
+    if fit.probe_rotation is None:
+        return {}
+    seen = np.isfinite(fit.rotation_residuals[:, 0])
+    rmse = float(np.sqrt(np.mean(np.sum(fit.rotation_residuals[seen] ** 2, axis=1))))
+    return {"probe_rotation": fit.probe_rotation, "probe_rpy_std": std[-3:], "rotation_rmse": rmse}
+
+
 def _output_covariance(fit: Fit) -> Array:
-    """Covariance of (xyz [m], rpy [rad], offsets [m]) from that of ``delta``: central differences of xyz, rpy."""
+    """Covariance of (xyz [m], rpy [rad], offsets [m], probe rpy [rad]) from that of ``delta``: central
+    differences of xyz, rpy (and of the probe's rpy)."""
     size = len(fit.columns)
     gradient = np.eye(size)
     base = fit.transform_tracker_to_base
@@ -334,6 +368,11 @@ def _output_covariance(fit: Fit) -> Array:
         plus = np.concatenate(xyz_rpy_from_transform(move(base, step, fit.centroid)))
         minus = np.concatenate(xyz_rpy_from_transform(move(base, -step, fit.centroid)))
         gradient[:6, k] = (plus - minus) / 2e-7
+    if fit.probe_rotation is not None:
+        for k in range(3):
+            step = 1e-7 * np.eye(3)[k]
+            plus, minus = (matrix_to_rpy(fit.probe_rotation @ exp_so3(v)) for v in (step, -step))
+            gradient[-3:, size - 3 + k] = (plus - minus) / 2e-7
     return gradient @ fit.covariance @ gradient.T
 
 
