@@ -171,3 +171,13 @@ def test_an_update_from_one_orientation_registers_the_probes_rotation(calibratio
     assert not result.problems()
     assert not {"probe_rx", "probe_ry", "probe_rz"} & set(result.held)
     assert _angle_deg(outcome.calibration.probe_rotation, sessions.true_probe_rotation(calibration)) < 0.02  # deg: merges with the wrist at one orientation, set by the prior
+
+
+def test_an_update_of_a_points_only_calibration_registers_the_probes_rotation():
+    """The calibration has no probe rotation: the update adds its columns, as it adds a new tracker's."""
+    previous = sessions.calibration()
+    assert previous.probe_rotation is None and "probe_rx" not in previous.parameters.names
+    data = sessions.six_dof_session(sessions.one_orientation_q(12, 3), 5)
+    outcome = update(previous, data)
+    assert {"probe_rx", "probe_ry", "probe_rz"} <= set(outcome.result.identified)
+    assert _angle_deg(outcome.calibration.probe_rotation, sessions.true_probe_rotation(previous)) < 0.02  # deg

@@ -14,7 +14,9 @@ for lengths, 0.01 deg for angles, one sigma). Parameters whose change the data
 do not support get q_j -> 0 and keep their old value; the few that moved get
 the room they need. ``learn_drift=False`` uses the fixed ``drift`` instead.
 The tracker-to-base transform gets no prior: the tracker has usually moved, so
-it is registered afresh. The measurement sigma is taken as stated (variance
+it is registered afresh. A 6-DoF probe's rotations are rows of their own, weighted
+by their sigma_deg; a calibration without the probe's rotation gets it as new
+columns (``probe_rx``.., no prior), as a new tracker does. The measurement sigma is taken as stated (variance
 factor 1), since a handful of poses cannot estimate it.
 
 The prior must be usable: :func:`check_prior_covariance` refuses a covariance
@@ -43,6 +45,7 @@ from ..identification.parameters import (
     Parameter,
     ParameterSet,
     base_parameters,
+    parameter_from_name,
 )
 from ..identification.problem import IdentificationProblem, build_identification_problem
 from ..identification.result import IdentificationResult, result_from_solution
@@ -162,6 +165,9 @@ def update_problem(calibration: Calibration, measurements) -> IdentificationProb
     frame = getattr(measurements, "frame", "base")
     if frame == "tracker" and not len(parameters.group_indices(BASE)):
         parameters = parameters + base_parameters()  # the new session's tracker placement
+    oriented = getattr(measurements, "oriented", None)
+    if oriented is not None and oriented.any() and "probe_rx" not in parameters.names:  # the probe's rotation
+        parameters = parameters + ParameterSet(tuple(parameter_from_name(f"probe_{k}") for k in ("rx", "ry", "rz")))
     problem = build_identification_problem(
         calibration.nominal_robot(),
         measurements,
