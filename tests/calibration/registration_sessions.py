@@ -72,10 +72,11 @@ def true_robot() -> MdhRobot:
     return MdhRobot.from_table(true_table(table, "table5")[0], FIRST_OFFSET)
 
 
-def session(q: np.ndarray, seed: int, transform=None, offset=MOVED_OFFSET):
+def session(q: np.ndarray, seed: int, transform=None, offset=MOVED_OFFSET, noise_mm: float = 0.01):
     """The true arm measured at ``q`` through ``transform`` (default :func:`moved_tracker`) with ``offset``."""
     transform = moved_tracker() if transform is None else transform
-    data = simulate_measurements(true_robot(), q, np.random.default_rng(seed), target_offsets=[offset])
+    rng = np.random.default_rng(seed)
+    data = simulate_measurements(true_robot(), q, rng, target_offsets=[offset], noise_mm=noise_mm)
     return in_tracker_frame(data, transform)
 
 
@@ -175,13 +176,21 @@ def true_offsets(calibration) -> np.ndarray:
 def acceptance_figures(seed: int, n_poses: int = 60, k: int = 10) -> dict[str, float]:
     """One seed of the acceptance: K-pose registration against the full session's, and the scores.
 
+    The rest of the session (the poses that did not register) is scored two ways, each through the
+    K-pose registration and through the true one:
+
+    - ``measured``: what ``validate`` scores, the model against the measured (noisy) points;
+    - ``clean``: the model against the noise-free points (the calibration's own error only).
+
     Returns:
         ``z_max``: the largest |K-pose - full-session| over xyz, rpy and offsets, in the K-pose
-        registration's own stated sigmas; ``rmse_registered_mm`` and ``rmse_true_mm``: the other
-        poses scored through the K-pose registration and through the true one; ``ratio``.
+        registration's own stated sigmas; per reading ``rmse_<reading>_mm`` (through the K-pose
+        registration), ``rmse_<reading>_true_mm``, ``ratio_<reading>`` and ``crb_<reading>``, the
+        Cramer-Rao prediction of that ratio (:func:`predicted_ratio`).
     """
     cal = calibration()
-    data = session(spread_q(n_poses, 100 + seed), seed)
+    q = spread_q(n_poses, 100 + seed)
+    data = session(q, seed)
     full = register(cal, data)
     check = validate(cal, data, register=k)
     few = check.registration
@@ -191,24 +200,24 @@ def acceptance_figures(seed: int, n_poses: int = 60, k: int = 10) -> dict[str, f
     sigma = np.concatenate([few.xyz_std, few.rpy_std, few.target_offsets_std.ravel()])
     truth = TrackerRegistration.of(true_registration(cal, moved_tracker()), np.zeros(6))
     true_cal = replace(cal, registration=truth, target_offsets=true_offsets(cal))
-    rest = data.subset(~np.isin(np.arange(len(data)), few.rows))
-    rmse_true = evaluate(rest, true_cal).after.total.rmse
-    rmse = check.after.total.rmse
-    predicted = predicted_ratio(few.apply(cal), few, rest, rmse_true)
-    return {
-        "predicted_ratio": predicted,
-        "z_max": float(np.max(np.abs(difference) / sigma)),
-        "rmse_registered_mm": rmse * 1e3,
-        "rmse_true_mm": rmse_true * 1e3,
-        "ratio": rmse / rmse_true,
-    }
+    left = ~np.isin(np.arange(len(data)), few.rows)
+    out = {"z_max": float(np.max(np.abs(difference) / sigma))}
+    for reading, rest in (("measured", data.subset(left)), ("clean", session(q, seed, noise_mm=0.0).subset(left))):
+        rmse, rmse_true = evaluate(rest, few.apply(cal)).after.total.rmse, evaluate(rest, true_cal).after.total.rmse
+        out[f"rmse_{reading}_mm"], out[f"rmse_{reading}_true_mm"] = rmse * 1e3, rmse_true * 1e3
+        out[f"ratio_{reading}"] = rmse / rmse_true
+        out[f"crb_{reading}"] = predicted_ratio(few.apply(cal), few, rest, rmse_true)
+    assert abs(out["rmse_measured_mm"] - check.after.total.rmse * 1e3) < 1e-12  # the measured reading: validate's
+    return out
 
 
 def predicted_ratio(calibration_registered, registration, rest, rmse_true: float) -> float:
     """The Cramer-Rao prediction of the scored RMSE's ratio to the true registration's.
 
-    The registration's stated covariance (xyz, rpy, offsets) carried to the scored points by a
+    The registration's covariance at the stated sigma (the stated one divided by its variance factor,
+    which the calibration's own error raises above 1) carried to the scored points by a
     central-difference Jacobian of their residuals: E[rmse^2] = rmse_true^2 + mean trace(J C J^T).
+    The registering and the scored poses are distinct, so their noises are independent.
     """
     xyz, rpy = xyz_rpy_from_transform(registration.transform_tracker_to_base)
     theta = np.concatenate([xyz, rpy, registration.target_offsets.ravel()])
@@ -227,5 +236,6 @@ def predicted_ratio(calibration_registered, registration, rest, rmse_true: float
         step[k] = 1e-6
         columns.append((residuals(theta + step) - residuals(theta - step)) / 2e-6)
     jac = np.stack(columns, axis=-1)  # (K, 3, P)
-    added = np.einsum("kip,pq,kiq->k", jac, registration.covariance, jac).mean()
+    covariance = registration.covariance[: len(theta), : len(theta)] / max(1.0, registration.variance_factor)
+    added = np.einsum("kip,pq,kiq->k", jac, covariance, jac).mean()
     return float(np.sqrt(1.0 + added / rmse_true**2))

@@ -143,17 +143,22 @@ def test_too_few_or_unknown_poses_are_refused(calibration, spread):
 def test_acceptance_ten_seeds_of_a_moved_tracker():
     """Issue 23: K = 10 re-registration reproduces the full session's within 3 of its own sigmas.
 
-    The scored RMSE's ratio to the true registration's cannot be within 5 % at K = 10: the
-    registration's own uncertainty (9 numbers from 30 coordinates; the translation alone adds
-    sigma^2 / 10 per axis, 4.9 %) reaches every scored point. The Cramer-Rao prediction of the ratio
-    (about 1.14) is what an efficient registration attains; the measured mean is within 5 % of it.
-    scripts/registration_acceptance.py prints the figures (and those of K = 20, 30).
+    "The scored RMSE on the rest" is validate's: the model against the measured points, as the user
+    runs it; "scoring with the true registration" is the same validate through the true tracker. The
+    noise is in both, so the registration's own uncertainty (9 numbers from 3K coordinates) adds about
+    3 / K of the scored variance: its Cramer-Rao bound is 1.12 at K = 10 (a translation alone: 1.049),
+    within 5 % only from about K = 30. The test asserts that the registration reaches the bound at
+    K = 10 (within 5 %), and the issue's 5 % at K = 30. scripts/registration_acceptance.py prints the
+    figures, and the noise-free reading beside them.
     """
     figures = [sessions.acceptance_figures(seed) for seed in range(10)]
     assert max(f["z_max"] for f in figures) <= 3.0
-    ratio = np.mean([f["ratio"] for f in figures])
-    predicted = np.mean([f["predicted_ratio"] for f in figures])
-    assert abs(ratio / predicted - 1.0) < 0.05 and ratio < 1.2
+    ratio = np.mean([f["ratio_measured"] for f in figures])
+    bound = np.mean([f["crb_measured"] for f in figures])
+    assert abs(ratio / bound - 1.0) < 0.05 and bound > 1.05  # efficient; and the 5 % lies below the bound
+    at_30 = [sessions.acceptance_figures(seed, k=30) for seed in range(10)]
+    assert np.mean([f["ratio_measured"] for f in at_30]) < 1.05
+    assert max(f["z_max"] for f in at_30) <= 3.0
 
 
 def test_an_update_from_one_orientation_keeps_what_it_cannot_see(calibration):

@@ -170,7 +170,9 @@ def test_an_update_from_one_orientation_registers_the_probes_rotation(calibratio
     result = outcome.result
     assert not result.problems()
     assert not {"probe_rx", "probe_ry", "probe_rz"} & set(result.held)
-    assert _angle_deg(outcome.calibration.probe_rotation, sessions.true_probe_rotation(calibration)) < 0.02  # deg: merges with the wrist at one orientation, set by the prior
+    assert (
+        _angle_deg(outcome.calibration.probe_rotation, sessions.true_probe_rotation(calibration)) < 0.02
+    )  # deg: merges with the wrist at one orientation, set by the prior
 
 
 def test_an_update_of_a_points_only_calibration_registers_the_probes_rotation():
