@@ -4,7 +4,8 @@
 
     parameters (name -> {value, std, unit}), identified, held, unidentifiable
     (text), unidentifiable_directions ({held, names, coefficients} in mm and deg),
-    rank, condition_number, iterations, method, converged, stop_reason, before, after, ...
+    rank, condition_number, iterations, method, converged, stop_reason, before, after, ...,
+    orientation (a 6-DoF fit's, deg) and thermal (reference_temperature_c), None without them
 
 The factors come from :mod:`mdhcal.units` and each parameter's display unit;
 the result itself stays in SI.
@@ -16,7 +17,7 @@ import numpy as np
 
 from ..identification.cross_validation import ModelChoice
 from ..identification.result import IdentificationResult
-from ..report.summary import tracker_to_base_mm_deg
+from ..report.summary import orientation_mm_deg, thermal_mm_deg, tracker_to_base_mm_deg
 from ..units import MM_PER_M
 
 
@@ -94,6 +95,8 @@ def result_json(result: IdentificationResult) -> dict:
         "n_poses": len(result.pose_ids),
         "before": result.before.to_dict(),
         "after": result.after.to_dict(),
+        "orientation": orientation_mm_deg(result),
+        "thermal": thermal_mm_deg(result),
     }
 
 

@@ -26,7 +26,7 @@ from ._charts import MAX_BARS, PERCENTILES, _Evaluation, figures
 from ._model_choice import model_choice_section
 from ._page_top import ReportSource, _header, _n_poses, _outlier_box
 from ._tables import table, table8_html, text_table
-from .summary import orientation_lines
+from .summary import orientation_lines, thermal_lines
 
 Array = npt.NDArray[np.float64]
 
@@ -281,6 +281,7 @@ def _identifiability_section(result: IdentificationResult, singular_svg: str) ->
         else "<p>Every parameter is identifiable.</p>"
     )
     text += "".join(f'<p id="orientation">{html.escape(line)}</p>' for line in orientation_lines(result))
+    text += "".join(f'<p id="thermal">{html.escape(line)}</p>' for line in thermal_lines(result))
     caption = (
         "Singular values of the column-scaled Jacobian relative to the largest; those below the rank "
         "threshold (red) are the unidentifiable directions."

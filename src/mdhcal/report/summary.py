@@ -56,26 +56,58 @@ def identifiability_text(result: IdentificationResult) -> str:
         f"{len(result.pose_ids)} identification poses {result.before.total.rmse * MM_PER_M:.3f} -> "
         f"{result.after.total.rmse * MM_PER_M:.3f} mm"
     )
-    lines += orientation_lines(result)
+    lines += orientation_lines(result) + thermal_lines(result)
     lines += [f"WARNING: {warning}" for warning in result.warnings]
     return "\n".join(lines)
 
 
 def orientation_lines(result: IdentificationResult) -> list[str]:
     """A 6-DoF probe's rotation RMSE before -> after [deg] and its rotation in the flange; [] without them."""
-    if result.orientation_residuals_after is None:
+    figures = orientation_mm_deg(result)
+    if figures is None:
         return []
+    rpy = ", ".join(f"{v:.4f}" for v in figures["probe_rpy_deg"])
+    return [
+        f"6-DoF probe: orientation RMSE on the {figures['n_poses']} oriented poses {figures['rmse_before_deg']:.4f} "
+        f"-> {figures['rmse_after_deg']:.4f} deg; probe rotation in the flange rpy ({rpy}) deg"
+    ]
+
+
+def orientation_mm_deg(result: IdentificationResult) -> dict | None:
+    """A 6-DoF fit's orientation figures [deg]: poses, RMSE before and after, the probe's rotation in the flange
+    (URDF rpy) and the rotations' RMS in their sigma_deg; None without rotations (``identify --json``)."""
+    if result.orientation_residuals_after is None:
+        return None
     before, after = result.orientation_residuals_before, result.orientation_residuals_after
     seen = np.all(np.isfinite(after), axis=1)
 
     def rmse_deg(residuals: np.ndarray) -> float:
         return float(np.sqrt(np.mean(np.sum(residuals[seen] ** 2, axis=1))) * DEG_PER_RAD)
 
-    rpy = ", ".join(f"{v * DEG_PER_RAD:.4f}" for v in matrix_to_rpy(result.probe_rotation))
+    return {
+        "n_poses": int(seen.sum()),
+        "rmse_before_deg": rmse_deg(before),
+        "rmse_after_deg": rmse_deg(after),
+        "probe_rpy_deg": [float(v * DEG_PER_RAD) for v in matrix_to_rpy(result.probe_rotation)],
+        "sigma_ratio": result.rotation_sigma_ratio,
+    }
+
+
+def thermal_lines(result: IdentificationResult) -> list[str]:
+    """The thermal group's reference temperature [deg C]; [] without thermal parameters."""
+    figures = thermal_mm_deg(result)
+    if figures is None:
+        return []
     return [
-        f"6-DoF probe: orientation RMSE on the {int(seen.sum())} oriented poses {rmse_deg(before):.4f} -> "
-        f"{rmse_deg(after):.4f} deg; probe rotation in the flange rpy ({rpy}) deg"
+        f"Thermal drift: the other errors hold at the reference temperature {figures['reference_temperature_c']:.2f} "
+        "deg C (thermal.reference_temperature_c in calibration.yaml)"
     ]
+
+
+def thermal_mm_deg(result: IdentificationResult) -> dict | None:
+    """``{"reference_temperature_c": T_ref}`` [deg C] of a fit with thermal parameters, else None."""
+    reference = result.reference_temperature_c
+    return None if reference is None else {"reference_temperature_c": float(reference)}
 
 
 def orientation_score_text(score: OrientationScore) -> str:
