@@ -11,6 +11,7 @@ bound, and the bound above 0.8 (the script's ``--sweep`` prints the set-ups whos
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +23,7 @@ SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "bench_sixdof.py"
 def _bench():
     spec = importlib.util.spec_from_file_location("bench_sixdof", SCRIPT)
     module = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault(spec.name, module)  # its dataclass looks its module up there
     spec.loader.exec_module(module)
     return module
 
