@@ -27,8 +27,14 @@ Measured (10 seeds, 2026-12-22; the largest z_max, the mean ratios and their bou
     10   2.46   1.117   (1.118)   1.411  (1.429)
     20   2.99   1.035   (1.057)   1.138  (1.211)
     30   1.75   1.014   (1.037)   1.082  (1.142)
+    10   2.42   1.117   (1.122)   1.499  (1.512)   --six-dof (the 6-DoF calibration is better: 0.0085 mm
+                                                   clean against 0.0095, so its ratios are relative to less)
 
-    python scripts/registration_acceptance.py [--k 10 30] [--seeds 10]
+``--six-dof``: the same with a 6-DoF probe (a 6-DoF calibration; the sessions' probe also turned
+by 3 deg, its rotations at 0.002 deg weighted beside the points). The rotations pin the tracker's
+turn, not its translation, so the bound stays above sqrt(1 + 1 / K).
+
+    python scripts/registration_acceptance.py [--k 10 30] [--seeds 10] [--six-dof]
 """
 
 from __future__ import annotations
@@ -45,14 +51,16 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--k", type=int, nargs="+", default=[10], help="registering poses (several: one table each)")
     parser.add_argument("--seeds", type=int, default=10, help="number of seeds (0, 1, ...)")
+    parser.add_argument("--six-dof", action="store_true", help="sessions with a 6-DoF probe's rotations")
     args = parser.parse_args()
     sys.path[:0] = [str(ROOT / "src"), str(ROOT)]
     from tests.calibration.registration_sessions import acceptance_figures
 
     for k in args.k:
-        print(f"K = {k} registering poses of 60, sigma 0.01 mm; RMSE of the other {60 - k} poses [mm]")
+        probe = ", 6-DoF probe at 0.002 deg" if args.six_dof else ""
+        print(f"K = {k} registering poses of 60, sigma 0.01 mm{probe}; RMSE of the other {60 - k} poses [mm]")
         print("seed  z_max   measured: K-pose   true  ratio (CRB)      clean: K-pose   true  ratio (CRB)")
-        rows = [acceptance_figures(seed, k=k) for seed in range(args.seeds)]
+        rows = [acceptance_figures(seed, k=k, six_dof=args.six_dof) for seed in range(args.seeds)]
         for seed, f in enumerate(rows):
             print(f"{seed:4d}  {f['z_max']:5.2f}" + "".join(_reading(f, r) for r in READINGS))
         mean = {key: sum(f[key] for f in rows) / len(rows) for key in rows[0]}

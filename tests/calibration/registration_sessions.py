@@ -173,8 +173,10 @@ def true_offsets(calibration) -> np.ndarray:
     return calibration.target_offsets + (MOVED_OFFSET - FIRST_OFFSET)
 
 
-def acceptance_figures(seed: int, n_poses: int = 60, k: int = 10) -> dict[str, float]:
+def acceptance_figures(seed: int, n_poses: int = 60, k: int = 10, six_dof: bool = False) -> dict[str, float]:
     """One seed of the acceptance: K-pose registration against the full session's, and the scores.
+
+    ``six_dof``: the 6-DoF calibration, and sessions with the probe's rotations (the same points).
 
     The rest of the session (the poses that did not register) is scored two ways, each through the
     K-pose registration and through the true one:
@@ -188,9 +190,9 @@ def acceptance_figures(seed: int, n_poses: int = 60, k: int = 10) -> dict[str, f
         registration), ``rmse_<reading>_true_mm``, ``ratio_<reading>`` and ``crb_<reading>``, the
         Cramer-Rao prediction of that ratio (:func:`predicted_ratio`).
     """
-    cal = calibration()
+    cal = six_dof_calibration() if six_dof else calibration()
     q = spread_q(n_poses, 100 + seed)
-    data = session(q, seed)
+    data = six_dof_session(q, seed) if six_dof else session(q, seed)
     full = register(cal, data)
     check = validate(cal, data, register=k)
     few = check.registration
