@@ -16,7 +16,7 @@ KEYS = (
     "method parameters identified held unidentifiable unidentifiable_directions individually_identifiable rank "
     "n_parameters condition_number iterations converged stop_reason variance_factor sigma_ratio noise_scale history "
     "target_offsets_mm "
-    "frame base_transform loss outliers outlier_level warnings problems n_poses before after"
+    "frame base_transform loss outliers outlier_level warnings problems n_poses before after orientation thermal"
 ).split()
 
 
@@ -38,6 +38,7 @@ def test_the_keys_come_in_the_contract_order(tracker_run) -> None:
     payload, _ = tracker_run
     assert list(payload)[: len(KEYS)] == KEYS
     assert list(payload)[len(KEYS) :] == ["validation", "data", "outputs"]  # added by the command
+    assert payload["orientation"] is None and payload["thermal"] is None  # points only, no thermal group
     assert set(payload["parameters"]) == set(payload["identified"])
     assert len(payload["history"]) == payload["iterations"] + 1
     for stage in ("before", "after"):

@@ -73,3 +73,15 @@ def test_simulate_refuses_orientations_of_a_bending_arm(tmp_path: Path) -> None:
         "mdhcal simulate: error: argument --sigma-deg: must be > 0, and the 6-DoF rotations are simulated for a "
         "rigid arm (no compliance, no scale)"
     ]
+
+
+def test_identify_json_carries_the_orientation_figures(six_dof: Path, tmp_path: Path) -> None:
+    code, printed, err = run("identify", "--data", six_dof, "--out", tmp_path / "c", "-q", "--no-report", "--json")
+    assert code == 0, err
+    orientation = json.loads(printed)["orientation"]
+    calibration = load_calibration(tmp_path / "c" / "calibration.yaml")
+    np.testing.assert_allclose(
+        rpy_to_matrix(np.radians(orientation["probe_rpy_deg"])), calibration.probe_rotation, atol=1e-12
+    )
+    assert orientation["n_poses"] == 25 and 0.5 < orientation["sigma_ratio"] < 2.0  # 0.002 deg noise, stated
+    assert orientation["rmse_after_deg"] < 2 * np.sqrt(3) * 0.002 < 0.05 < orientation["rmse_before_deg"]

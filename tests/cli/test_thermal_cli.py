@@ -7,6 +7,7 @@ The 10-seed ``--select cv`` count is scripts/bench_thermal.py (it takes minutes)
 
 from __future__ import annotations
 
+import json
 import re
 
 import pytest
@@ -27,8 +28,11 @@ def cell(tmp_path_factory):
     code, out, err = run("simulate", "--poses", 250, "--split", "--seed", 5, *SIMULATE, "-o", data)
     assert code == 0, err
     for name, params in (("thermal", "kinematic,thermal"), ("geometric", "kinematic")):
-        code, _, err = run("identify", "--data", data, "--params", params, "--out", folder / name, "-q", "--no-report")
+        code, printed, err = run(
+            "identify", "--data", data, "--params", params, "--out", folder / name, "-q", "--no-report", "--json"
+        )
         assert code == 0, err
+        (folder / f"{name}.json").write_text(printed)
     return folder, out
 
 
@@ -106,3 +110,14 @@ def test_export_urdf_at_a_stated_temperature(cell):
     assert code == 2 and "argument --thermal-ppm-k: needs --temp-range-c" in err
     code, _, err = run("simulate", "--poses", 5, "--temp-range-c", "18,400", "-o", folder / "x.csv")
     assert code == 2 and "400 deg C is outside -50..100 deg C" in err
+
+
+def test_identify_json_carries_the_reference_temperature(cell):
+    from mdhcal import load_calibration
+
+    folder, _ = cell
+    reference = load_calibration(folder / "thermal" / "calibration.yaml").reference_temperature_c
+    payload = json.loads((folder / "thermal.json").read_text())
+    assert payload["thermal"] == {"reference_temperature_c": pytest.approx(reference, abs=1e-12)}
+    assert 18.0 < reference < 24.0  # the mean of the identification rows' temperatures
+    assert json.loads((folder / "geometric.json").read_text())["thermal"] is None
