@@ -183,3 +183,13 @@ def test_an_update_of_a_points_only_calibration_registers_the_probes_rotation():
     outcome = update(previous, data)
     assert {"probe_rx", "probe_ry", "probe_rz"} <= set(outcome.result.identified)
     assert _angle_deg(outcome.calibration.probe_rotation, sessions.true_probe_rotation(previous)) < 0.02  # deg
+
+
+def test_without_the_calibrations_probe_rotation_the_rotations_mean_starts_it():
+    """A points-only calibration: the probe's rotation starts from the rotations' mean seen from the flange."""
+    previous = sessions.calibration()
+    spread = register(previous, sessions.six_dof_session(sessions.spread_q(30, 11), 11), 10)
+    assert _angle_deg(spread.probe_rotation, sessions.true_probe_rotation(previous)) < 0.005  # deg
+    line = register(previous, sessions.six_dof_session(sessions.line_q(24, 4), 6), 10)
+    note = next(n for n in line.notes if "probe_r" in n)
+    assert "kept at the start's value (the rotations' mean)" in note

@@ -15,7 +15,7 @@ _OFFSET_SHARE = 0.1  # a held direction with this much of its length on the prob
 
 
 def held_notes(
-    fit: Fit, names: tuple[str, ...], flange: Array, visible: Array, held_move: float
+    fit: Fit, names: tuple[str, ...], flange: Array, visible: Array, held_move: float, probe_known: bool = True
 ) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """One note per kind of held direction, and the parameters they involve.
 
@@ -25,6 +25,7 @@ def held_notes(
         flange: The model's flange poses, shape (M, 4, 4).
         visible: Seen spheres, shape (M, S).
         held_move: The move [m] that the held directions make the points move less than one sigma RMS.
+        probe_known: The calibration has the probe's rotation (else it started from the rotations' mean).
 
     Returns:
         (notes, names of the parameters held).
@@ -43,10 +44,12 @@ def held_notes(
         offsets = [n for n in named if n.startswith(("target", "probe"))]
         base = [n for n in named if n.startswith("base")]
         merged = f" merge with {', '.join(base)}" if base else " are not seen"
-        measured = "point or rotation" if any(n.startswith("probe") for n in named) else "point"
+        turned = any(n.startswith("probe") for n in named)
+        measured = "point or rotation" if turned else "point"
+        value = "the calibration's value" if probe_known or not turned else "the start's value (the rotations' mean)"
         notes.append(
-            f"{', '.join(offsets)}{merged} ({_orientation_spread(flange)}; {why}): kept at the calibration's "
-            f"value, which moves no measured {measured} of these poses"
+            f"{', '.join(offsets)}{merged} ({_orientation_spread(flange)}; {why}): kept at {value}, "
+            f"which moves no measured {measured} of these poses"
         )
         involved += named
     if turn_dirs.shape[1]:

@@ -321,7 +321,8 @@ def _registration(
     std = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
     names = BASE_NAMES + tuple(f"target{s}_{a}" for s in range(1, n_spheres + 1) for a in "xyz")
     names += PROBE_NAMES if fit.probe_rotation is not None else ()
-    notes, held = held_notes(fit, names, flange, session.visible, HELD_MOVE)
+    known = calibration.probe_rotation is not None
+    notes, held = held_notes(fit, names, flange, session.visible, HELD_MOVE, probe_known=known)
     registered = tuple(n for n, used in zip(names, fit.columns, strict=True) if used)
     groups: dict[str, int] = {}
     for p in calibration.parameters:
