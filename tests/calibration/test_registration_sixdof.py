@@ -193,3 +193,12 @@ def test_without_the_calibrations_probe_rotation_the_rotations_mean_starts_it():
     line = register(previous, sessions.six_dof_session(sessions.line_q(24, 4), 6), 10)
     note = next(n for n in line.notes if "probe_r" in n)
     assert "kept at the start's value (the rotations' mean)" in note
+
+
+def test_exact_base_frame_data_give_the_offset_and_the_probe_rotation(calibration):
+    data = replace(_exact(calibration, sessions.spread_q(8, 21), np.eye(4)), frame="base")
+    registration = register(calibration, data)
+    assert registration.registered == ("target1_x", "target1_y", "target1_z", "probe_rx", "probe_ry", "probe_rz")
+    np.testing.assert_allclose(registration.target_offsets, [NEW_OFFSET], atol=1e-9)
+    assert _angle_deg(registration.probe_rotation, NEW_PROBE) < 1e-7
+    np.testing.assert_array_equal(registration.transform_tracker_to_base, np.eye(4))
