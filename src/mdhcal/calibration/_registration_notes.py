@@ -11,20 +11,21 @@ from ._registration_fit import Fit
 Array = npt.NDArray[np.float64]
 
 _NAMED = 0.25  # a parameter is named in a held direction when its share is this fraction of the largest
-_OFFSET_SHARE = 0.1  # a held direction with this much of its length on the offsets is an offset's
+_OFFSET_SHARE = 0.1  # a held direction with this much of its length on the probe (offsets, rotation) is the probe's
 
 
 def held_notes(
-    fit: Fit, names: tuple[str, ...], flange: Array, visible: Array, held_move: float
+    fit: Fit, names: tuple[str, ...], flange: Array, visible: Array, held_move: float, probe_known: bool = True
 ) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """One note per kind of held direction, and the parameters they involve.
 
     Args:
         fit: The registration fit (its ``held`` directions in scaled columns).
-        names: The 6 + 3S column names.
+        names: The 6 + 3S (+ 3 for a 6-DoF probe's rotation) column names.
         flange: The model's flange poses, shape (M, 4, 4).
         visible: Seen spheres, shape (M, S).
         held_move: The move [m] that the held directions make the points move less than one sigma RMS.
+        probe_known: The calibration has the probe's rotation (else it started from the rotations' mean).
 
     Returns:
         (notes, names of the parameters held).
@@ -40,12 +41,15 @@ def held_notes(
     notes, involved = [], []
     if n_offset:
         named = _named(offset_dirs, names)
-        offsets = [n for n in named if n.startswith("target")]
+        offsets = [n for n in named if n.startswith(("target", "probe"))]
         base = [n for n in named if n.startswith("base")]
         merged = f" merge with {', '.join(base)}" if base else " are not seen"
+        turned = any(n.startswith("probe") for n in named)
+        measured = "point or rotation" if turned else "point"
+        value = "the calibration's value" if probe_known or not turned else "the start's value (the rotations' mean)"
         notes.append(
-            f"{', '.join(offsets)}{merged} ({_orientation_spread(flange)}; {why}): kept at the calibration's "
-            "value, which moves no measured point of these poses"
+            f"{', '.join(offsets)}{merged} ({_orientation_spread(flange)}; {why}): kept at {value}, "
+            f"which moves no measured {measured} of these poses"
         )
         involved += named
     if turn_dirs.shape[1]:
