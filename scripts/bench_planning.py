@@ -1,159 +1,268 @@
-"""Do planned poses calibrate better at the working poses than random ones? A paired comparison over seeds.
+"""Does ``mdhcal plan-poses`` pay? Planned poses against random ones from the planner's own pool, judged at exact poses.
 
-    python scripts/bench_planning.py [--seeds 6] [--pool 2000] [--poses 25] [--repeats 10]
-                                     [--working workspace|region] [--validation 100] [--timing]
-                                     [--errors table5|random]
+    python scripts/bench_planning.py [--truths 6] [--poses 25] [--pool 5000] [--repeats 10]
+                                     [--noise-mm 0.01,0.03] [--errors random|table5] [--tracker]
+                                     [--cases default,rmse,working] [--cell-poses 40] [--validation 300]
+                                     [--sizes 15,20,25,30,40,50] [--pools 2000,5000,20000]
 
-Per seed: a candidate pool (:func:`mdhcal.analysis.candidates.candidate_pool`) on the shipped arm with
-the sphere at (60, 40, 100) mm in the flange, and working poses: ``workspace`` draws them from the
-whole workspace (the sampler of ``mdhcal simulate``), ``region`` from a work cell in front of the arm
-(flange within x 1.2-2.2 m, |y| < 0.6 m, z 0.3-1.5 m). ``--poses`` poses planned by the ``rmse``
-criterion for 200 working poses (:mod:`mdhcal.analysis.working`), by ``d`` (D-optimal), and as many
-random ones from the same pool are each measured on the "true" robot (the paper's Table 5 errors) with
-0.01 mm tracker noise and identified: simulate -> identify -> validate, the full pipeline. The RMSE of
-the calibrated model is taken at ``--validation`` held-out working poses (other draws of the same
-kind) measured exactly, so that it is the model's error and not the tracker's noise floor; it is
-averaged over ``--repeats`` noise draws per set, so that the paired comparison judges the poses.
+What a user does, step by step, for each of ``--truths`` hidden truths (truth k: seed k):
+- ``plan-poses --n 25 --seed k`` plans: :func:`mdhcal.workflow.planning.plan_poses`, the command's own
+  library call with its defaults (pool of 5000 candidates, tracker noise 0.01 mm, no tracker check, base
+  frame; with ``--tracker`` the tracker of ``mdhcal simulate`` at (-3759, 1368, 500) mm, the sphere facing it
+  within 30 deg and in its line of sight, tracker-frame data, the registration and the sphere offset
+  identified). The random comparison set is the one ``plan-poses`` itself prints beside the plan: as many
+  poses drawn at random from the same pool (:attr:`PlannedPoses.random_q`).
+- The truth: a random MD-H error vector (0.5 mm on lengths, 0.05 deg on angles, the simulator's
+  ``--errors random``), not the paper's Table 5 (``--errors table5`` for that); the tracker noise per axis
+  is drawn uniformly in ``--noise-mm`` (0.01 to 0.03 mm).
+- Both sets are measured on the true robot ``--repeats`` times (fresh noise each time) and identified with
+  identify's defaults; the calibrated model is judged by its comprehensive error (RMS of the 3-D error) at
+  ``--validation`` exact poses: other draws of the whole workspace (the sampler of ``mdhcal simulate``), or
+  for the case ``working`` other poses of the work cell (flange within x 1.2-2.2 m, |y| < 0.6 m,
+  z 0.3-1.5 m) whose ``--cell-poses`` poses were given to ``plan-poses --working``.
 
-Printed: per seed the measured and predicted RMSEs of the three sets (comprehensive: the RMS of the
-3-D error, sqrt(3) times the per-axis RMSE that the criterion states); then the mean ratio
-rmse-planned / random, the seeds where the rmse plan wins, and with ``--timing`` the time of planning
-50 poses out of 2000 by each criterion.
+The cases: ``default`` is ``plan-poses`` without a criterion (``d``, D-optimal, when no --working file is
+given), ``rmse`` is ``--criterion rmse`` over a workspace sample, ``working`` is ``--working cell.csv``
+(criterion rmse). Printed per case: each truth's measured RMSE of the two sets (averaged over the noise
+draws) beside the Cramer-Rao prediction (sqrt(3) sigma sqrt(trace(G M^-1)) at the validation poses,
+:mod:`mdhcal.analysis.working`); the mean ratio planned / random and the truths where the plan is better,
+measured and predicted; the predicted ratio against the mean of 200 random sets of the pool (the expected
+ratio); and, by a Monte Carlo of the linear model (each identification's error is a Gaussian quadratic form),
+the chance that a reviewer who draws one noise sample per set (or ``--repeats``) sees at most 0.85x and
+better in at least 5 of 6. Then (``--sizes``, ``--pools``) the predicted expected ratio for other pose
+counts and pool sizes, case ``rmse``, truth 0: what size reaches the goal with margin.
 
-Reference (defaults, 6 seeds; issue 15 asks for at most 0.85 and better in 5 of 6):
-- ``--working workspace``: rmse plan 0.0094 mm, d plan 0.0093 mm, random 0.0118 mm: 0.80x random,
-  better in 6/6; the rmse and d plans are equal within the noise (predicted 0.0094 mm both).
-- ``--working region``: rmse plan 0.0087 mm, d plan 0.0093 mm, random 0.0116 mm: 0.75x random, better
-  in 6/6, and better than the d plan in 5/6.
-- The predicted RMSEs agree with the measured ones to about 10 %.
-Run time: about 3 minutes on one core (most of it the 180 identifications). ``--timing`` on the 2 shared cores:
-d 1.8 s, rmse 3.3 s for 50 of 2000 poses.
+Reference (0.6.0, 2 shared cores, defaults; issue 24 asks for at most 0.85x and better in 5 of 6): see
+docs/benchmarks.md, "Pose planning". Run time: about 2 minutes.
 """
 
 from __future__ import annotations
 
 import argparse
-import time
+from dataclasses import dataclass
 
 import numpy as np
 
 from mdhcal import MdhRobot, load_default_table
 from mdhcal.analysis.candidates import candidate_pool
 from mdhcal.analysis.information import pool_information
-from mdhcal.analysis.planning import plan_poses
-from mdhcal.analysis.working import working_criterion
+from mdhcal.analysis.working import inverse_spd, working_criterion
+from mdhcal.identification.parameters import ParameterSet, base_parameters, target_parameters
 from mdhcal.identification.problem import DEFAULT_PRIOR, build_identification_problem
 from mdhcal.identification.result import identify, residuals_in_base
-from mdhcal.simulation import sample_poses, simulate_measurements, true_table
+from mdhcal.simulation import in_tracker_frame, sample_poses, simulate_measurements, tracker_transform, true_table
 from mdhcal.units import MM
+from mdhcal.workflow.planning import plan_poses
 
-TARGET_OFFSET = np.array([0.060, 0.040, 0.100])  # [m] target sphere in the flange frame
-NOISE_MM = 0.01  # tracker noise std per axis [mm]
-REGION = ((1.2, 2.2), (-0.6, 0.6), (0.3, 1.5))  # [m] the work cell of --working region, flange origin
+OFFSET = np.array([0.060, 0.040, 0.100])  # [m] the sphere in the flange frame (plan-poses' default)
+CELL = ((1.2, 2.2), (-0.6, 0.6), (0.3, 1.5))  # [m] the work cell of case ``working``, flange origin
+GOAL_RATIO, GOAL_WINS = 0.85, 5  # issue 24: at most 0.85x random on average, better in 5 of 6
+TRACKER = tracker_transform()  # mdhcal simulate's tracker: head at (-3759, 1368, 500) mm
+RANDOM_SETS = 200  # random sets of the pool behind the expected ratio
+CASES = {"default": "plan-poses (criterion d)", "rmse": "--criterion rmse", "working": "--working cell.csv"}
 
 
-def working_poses(table, robot: MdhRobot, n: int, rng: np.random.Generator, kind: str) -> np.ndarray:
-    """``n`` working joint values [rad], shape (n, 6): from the whole workspace or from the work cell."""
-    if kind == "workspace":
-        return sample_poses(table, n, rng, robot=robot)
+@dataclass(frozen=True)
+class Truth:
+    """One hidden truth and the two pose sets ``plan-poses`` gave for it."""
+
+    robot: MdhRobot  # the true robot
+    noise_mm: float  # tracker noise per axis of its measurements
+    validation: np.ndarray  # exact validation poses [rad], shape (V, 6)
+    pool: np.ndarray  # the planner's pool [rad], shape (K, 6)
+    plan: np.ndarray  # rows of the pool plan-poses chose, shape (n,)
+    random: np.ndarray  # rows of its random comparison set, shape (n,)
+
+
+def cell_poses(table, robot: MdhRobot, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` workspace poses [rad] whose flange lies in :data:`CELL`, shape (n, 6)."""
     found = np.zeros((0, table.n_joints))
     while len(found) < n:
         q = sample_poses(table, 20 * n, rng, robot=robot)
         flange = robot.flange_poses(q)[:, :3, 3]
-        inside = np.all([(flange[:, k] >= lo) & (flange[:, k] <= hi) for k, (lo, hi) in enumerate(REGION)], axis=0)
+        inside = np.all([(flange[:, k] >= lo) & (flange[:, k] <= hi) for k, (lo, hi) in enumerate(CELL)], axis=0)
         found = np.concatenate([found, q[inside]])
     return found[:n]
 
 
-def validation_rmse(nominal, true_robot, q, validation, rng: np.random.Generator, repeats: int) -> float:
-    """Mean over noise draws of the RMSE [m] of the model calibrated on poses ``q`` at the exact ``validation``."""
+def hidden_truth(k: int, case: str, args: argparse.Namespace, poses: int | None = None) -> Truth:
+    """Truth ``k`` of ``case``: ``plan-poses --seed k``; the errors, noise and validation from seed 1000 + k."""
+    table = load_default_table()
+    nominal = MdhRobot.from_table(table, OFFSET)
+    rng = np.random.default_rng(1000 + k)
+    true = nominal.with_table(true_table(table, args.errors, rng=rng)[0])
+    noise_mm = float(rng.uniform(*args.noise_mm))
+    working = cell_poses(table, nominal, args.cell_poses, rng) if case == "working" else None
+    validation = (
+        cell_poses(table, nominal, args.validation, rng)
+        if case == "working"
+        else sample_poses(table, args.validation, rng, robot=nominal)
+    )
+    tracker = TRACKER[:3, 3] if args.tracker else None
+    planned = plan_poses(
+        table,
+        poses or args.poses,
+        pool_size=args.pool,
+        seed=k,
+        criterion="rmse" if case == "rmse" else None,
+        working=working,
+        tracker_position=tracker,
+    )
+    pool = candidate_pool(  # plan_poses' pool again, from its own stream (checked below)
+        table, args.pool, np.random.default_rng(k).spawn(4)[0], tracker_position=tracker, target_offset=tuple(OFFSET)
+    )
+    return Truth(true, noise_mm, validation, pool, rows_of(pool, planned.plan.q), rows_of(pool, planned.random_q))
+
+
+def rows_of(pool: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The rows of ``pool`` that are the poses ``q``, shape (n,)."""
+    where = {row.tobytes(): k for k, row in enumerate(pool)}
+    try:
+        return np.array([where[row.tobytes()] for row in np.asarray(q, dtype=float)])
+    except KeyError:
+        raise RuntimeError("the pool drawn again is not plan-poses' pool") from None
+
+
+def measured_rmse(truth: Truth, q: np.ndarray, args: argparse.Namespace, rng: np.random.Generator) -> float:
+    """Mean over noise draws of the comprehensive RMSE [m] of the model calibrated on ``q``, at exact poses."""
+    nominal = MdhRobot.from_table(load_default_table(), OFFSET)
+    exact = simulate_measurements(truth.robot, truth.validation, rng, noise_mm=0.0, target_offsets=[OFFSET])
     out = []
-    for _ in range(repeats):
-        data = simulate_measurements(true_robot, q, rng, noise_mm=NOISE_MM, target_offsets=[TARGET_OFFSET])
+    for _ in range(args.repeats):
+        data = simulate_measurements(truth.robot, q, rng, noise_mm=truth.noise_mm, target_offsets=[OFFSET])
+        if args.tracker:
+            data = in_tracker_frame(data, TRACKER)
         result = identify(build_identification_problem(nominal, data))
-        errors = residuals_in_base(result.corrected_robot(nominal), validation, result.target_offsets)
+        errors = residuals_in_base(result.corrected_robot(nominal), exact, result.target_offsets)
         out.append(np.sqrt(np.mean(np.sum(errors**2, axis=-1))))
     return float(np.mean(out))
 
 
-def compare(seed: int, args: argparse.Namespace) -> dict[str, tuple[float, float]]:
-    """One seed: set name -> (measured, predicted) comprehensive validation RMSE [m] for rmse, d and random."""
-    table = load_default_table()
-    nominal = MdhRobot.from_table(table, TARGET_OFFSET)
-    rng = np.random.default_rng(seed)
-    truth = "table5" if args.errors == "table5" else "random"
-    true_robot = nominal.with_table(true_table(table, truth, rng=np.random.default_rng(1000 + seed))[0])
-    pool = candidate_pool(table, args.pool, rng, target_offset=TARGET_OFFSET, robot=nominal)
-    planning = working_poses(table, nominal, 200, rng, args.working)
-    held_out = working_poses(table, nominal, args.validation, rng, args.working)
-    validation = simulate_measurements(true_robot, held_out, rng, noise_mm=0.0, target_offsets=[TARGET_OFFSET])
-    sets = {
-        "rmse": plan_poses(nominal, pool, args.poses, criterion="rmse", working=planning).indices,
-        "d": plan_poses(nominal, pool, args.poses).indices,
-        "random": rng.choice(len(pool), args.poses, replace=False),
-    }
-    info = pool_information(nominal, pool)
-    judge = working_criterion(nominal, info, held_out, sigma=NOISE_MM * MM, prior=DEFAULT_PRIOR)
-    out = {}
-    for name, rows in sets.items():
-        measured = validation_rmse(nominal, true_robot, pool[rows], validation, rng, args.repeats)
-        predicted = judge.rmse(np.einsum("nrf,nrg->fg", info.blocks[rows], info.blocks[rows]))
-        out[name] = (measured, np.sqrt(3.0) * predicted)  # per axis -> comprehensive, as measured
-    return out
+class Prediction:
+    """The Cramer-Rao prediction at a truth's validation poses, in the columns identify estimates."""
+
+    def __init__(self, truth: Truth, tracker: bool):
+        self.nominal = MdhRobot.from_table(load_default_table(), OFFSET)
+        parameters = ParameterSet.kinematic(self.nominal.table)
+        if tracker:
+            parameters = parameters + base_parameters() + target_parameters(1)
+        self.info = pool_information(self.nominal, truth.pool, parameters=parameters)
+        sigma = truth.noise_mm * MM
+        self.judge = working_criterion(self.nominal, self.info, truth.validation, sigma=sigma, prior=DEFAULT_PRIOR)
+
+    def information(self, rows: np.ndarray) -> np.ndarray:
+        """J^T J of the pool's ``rows`` in its scaled columns, shape (F, F)."""
+        return np.einsum("nrf,nrg->fg", self.info.blocks[rows], self.info.blocks[rows])
+
+    def rmse(self, rows: np.ndarray) -> float:
+        """Predicted comprehensive RMSE [m] of the model calibrated on the pool's ``rows``."""
+        return float(np.sqrt(3.0) * self.judge.rmse(self.information(rows)))
+
+    def eigenvalues(self, rows: np.ndarray) -> np.ndarray:
+        """Of 3 Sigma^1/2 G Sigma^1/2 [m^2]: one identification's mean squared error is sum lambda_i z_i^2."""
+        covariance = self.judge.sigma**2 * inverse_spd(self.information(rows) + np.diag(self.judge.ridge))
+        lower = np.linalg.cholesky(covariance)
+        return 3.0 * np.linalg.eigvalsh(lower.T @ self.judge.gram @ lower)
 
 
-def timing() -> None:
-    """Time of planning 50 of 2000 poses by each criterion, on one pool."""
-    table = load_default_table()
-    nominal = MdhRobot.from_table(table, TARGET_OFFSET)
-    rng = np.random.default_rng(1)
-    pool = candidate_pool(table, 2000, rng, target_offset=TARGET_OFFSET, robot=nominal)
-    working = sample_poses(table, 200, rng, robot=nominal)
-    for criterion in ("d", "rmse"):
-        start = time.perf_counter()
-        plan = plan_poses(nominal, pool, 50, criterion=criterion, working=working, rng=np.random.default_rng(0))
-        print(
-            f"planning 50 of 2000 poses, criterion {criterion}: {time.perf_counter() - start:.2f} s "
-            f"(predicted RMSE {plan.predicted_rmse / MM:.5f} mm, least dexterity {plan.dexterity:.3f})"
-        )
+def chance_of_goal(predictions: list[Prediction], truths: list[Truth], draws: int, rng: np.random.Generator) -> float:
+    """Monte Carlo of the linear model: the chance that ``draws`` noise draws per set over these truths give at
+    most :data:`GOAL_RATIO` and :data:`GOAL_WINS` wins, each truth's random set drawn afresh from its pool."""
+    n = len(truths[0].plan)
+    plans = [p.eigenvalues(t.plan) for p, t in zip(predictions, truths)]
+    randoms = [[p.eigenvalues(rng.choice(len(t.pool), n, replace=False)) for _ in range(40)] for p, t in zip(predictions, truths)]
+
+    def one(eigenvalues: np.ndarray) -> float:
+        return float(np.mean(np.sqrt((rng.normal(size=(draws, len(eigenvalues))) ** 2) @ eigenvalues)))
+
+    hits = 0
+    trials = 2000
+    for _ in range(trials):
+        planned = np.array([one(lam) for lam in plans])
+        random = np.array([one(sets[rng.integers(len(sets))]) for sets in randoms])
+        hits += planned.mean() / random.mean() <= GOAL_RATIO and np.sum(planned < random) >= GOAL_WINS * len(truths) / 6
+    return hits / trials
+
+
+def run_case(case: str, args: argparse.Namespace) -> None:
+    """Every truth of ``case``: measured and predicted, then the summary lines."""
+    print(f"\n{CASES[case]}: {args.poses} poses of {args.pool}; comprehensive RMSE at exact validation poses [mm],")
+    print("measured (mean of the noise draws) and (Cramer-Rao predicted)")
+    print(f"{'truth':>5} {'noise':>6} {'planned':>19} {'random':>19} {'ratio':>6} {'predicted':>9} {'expected':>8}")
+    rng = np.random.default_rng(7)
+    rows, truths, predictions = [], [], []
+    for k in range(args.truths):
+        truth = hidden_truth(k, case, args)
+        prediction = Prediction(truth, args.tracker)
+        measured = [measured_rmse(truth, truth.pool[r], args, rng) for r in (truth.plan, truth.random)]
+        predicted = [prediction.rmse(r) for r in (truth.plan, truth.random)]
+        sets = [rng.choice(len(truth.pool), args.poses, replace=False) for _ in range(RANDOM_SETS)]
+        expected = predicted[0] / np.mean([prediction.rmse(r) for r in sets])
+        rows.append(measured + predicted + [expected])
+        truths.append(truth)
+        predictions.append(prediction)
+        cells = "".join(f" {m / MM:>9.5f} ({p / MM:.5f})" for m, p in zip(measured, predicted))
+        ratios = f"{measured[0] / measured[1]:>6.3f} {predicted[0] / predicted[1]:>9.3f} {expected:>8.3f}"
+        print(f"{k:>5} {truth.noise_mm:>6.4f}{cells} {ratios}", flush=True)
+    table = np.array(rows)
+    ratio, predicted, expected = (
+        table[:, 0].mean() / table[:, 1].mean(),
+        table[:, 2].mean() / table[:, 3].mean(),
+        table[:, 4].mean(),
+    )
+    wins, predicted_wins = int(np.sum(table[:, 0] < table[:, 1])), int(np.sum(table[:, 2] < table[:, 3]))
+    verdict = "meets" if ratio <= GOAL_RATIO and wins >= GOAL_WINS * args.truths / 6 else "misses"
+    print(
+        f"planned / random: measured {ratio:.3f}, better in {wins}/{args.truths} ({verdict} the goal); predicted "
+        f"{predicted:.3f}, better in {predicted_wins}/{args.truths}; expected against {RANDOM_SETS} random sets "
+        f"{expected:.3f}"
+    )
+    single, several = (chance_of_goal(predictions, truths, d, rng) for d in (1, args.repeats))
+    print(
+        f"chance of at most {GOAL_RATIO}x and better in {GOAL_WINS} of 6 (linear model): {single:.2f} with one "
+        f"noise draw per set, {several:.2f} with {args.repeats}"
+    )
+
+
+def sizes(args: argparse.Namespace) -> None:
+    """The expected predicted ratio of case ``rmse``, truth 0, for other pose counts and pool sizes."""
+    print("\nexpected ratio (Cramer-Rao), --criterion rmse, truth 0, against "
+          f"{RANDOM_SETS} random sets of the pool:")
+    rng = np.random.default_rng(8)
+    for poses, pool in [(n, args.pool) for n in args.sizes] + [(args.poses, k) for k in args.pools if k != args.pool]:
+        truth = hidden_truth(0, "rmse", argparse.Namespace(**{**vars(args), "pool": pool}), poses)
+        prediction = Prediction(truth, args.tracker)
+        sets = [rng.choice(len(truth.pool), poses, replace=False) for _ in range(RANDOM_SETS)]
+        ratio = prediction.rmse(truth.plan) / np.mean([prediction.rmse(r) for r in sets])
+        print(f"  {poses:>3} poses of {pool:>5}: {ratio:.3f}", flush=True)
+
+
+def numbers(kind):
+    return lambda text: [kind(v) for v in text.split(",") if v]
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=6, help="number of seeds (0, 1, ...)")
-    parser.add_argument("--pool", type=int, default=2000, help="candidate pool size")
+    parser.add_argument("--truths", type=int, default=6, help="hidden truths (seeds 0, 1, ...)")
     parser.add_argument("--poses", type=int, default=25, help="poses planned, and drawn at random")
+    parser.add_argument("--pool", type=int, default=5000, help="candidate pool size (plan-poses' default)")
     parser.add_argument("--repeats", type=int, default=10, help="noise draws per pose set")
-    parser.add_argument("--working", choices=("workspace", "region"), default="workspace", help="working poses")
-    parser.add_argument("--validation", type=int, default=100, help="held-out working poses, measured exactly")
-    parser.add_argument("--timing", action="store_true", help="also time 50 of 2000 poses")
-    parser.add_argument(
-        "--errors", choices=("table5", "random"), default="table5", help="the true errors: Table 5, or random per seed"
-    )
+    parser.add_argument("--noise-mm", type=numbers(float), default=[0.01, 0.03], help="range of the tracker noise")
+    parser.add_argument("--errors", choices=("random", "table5"), default="random", help="the true errors")
+    parser.add_argument("--tracker", action="store_true", help="plan and measure with simulate's tracker")
+    parser.add_argument("--cases", type=numbers(str), default=list(CASES), help="of default, rmse, working")
+    parser.add_argument("--cell-poses", type=int, default=40, help="working poses given to --working")
+    parser.add_argument("--validation", type=int, default=300, help="exact validation poses")
+    parser.add_argument("--sizes", type=numbers(int), default=[15, 20, 25, 30, 40, 50], help="pose counts")
+    parser.add_argument("--pools", type=numbers(int), default=[2000, 5000, 20000], help="pool sizes")
     args = parser.parse_args(argv)
-
-    names = ("rmse", "d", "random")
-    print(
-        f"working poses: {args.working}; {args.poses} poses of {args.pool}; comprehensive validation RMSE [mm] "
-        "measured (predicted)"
-    )
-    print(f"{'seed':>4}" + "".join(f"{name + ' plan' if name != 'random' else name:>22}" for name in names))
-    rows = []
-    for seed in range(args.seeds):
-        row = compare(seed, args)
-        rows.append([row[name][0] for name in names])
-        cells = "".join(f"{row[n][0] / MM:>12.5f} ({row[n][1] / MM:.5f})" for n in names)
-        print(f"{seed:>4}{cells}", flush=True)
-    table = np.array(rows)
-    ratio = table[:, 0].mean() / table[:, 2].mean()
-    print(
-        f"mean validation RMSE: rmse plan {table[:, 0].mean() / MM:.5f} mm, d plan {table[:, 1].mean() / MM:.5f} mm, "
-        f"random {table[:, 2].mean() / MM:.5f} mm\n"
-        f"rmse plan / random: {ratio:.3f} on average; rmse plan better in {int(np.sum(table[:, 0] < table[:, 2]))}"
-        f"/{args.seeds} seeds (than the d plan in {int(np.sum(table[:, 0] < table[:, 1]))}/{args.seeds})"
-    )
-    if args.timing:
-        timing()
+    args.noise_mm = (min(args.noise_mm), max(args.noise_mm))
+    frame = "tracker frame, simulate's tracker" if args.tracker else "base frame, no tracker check"
+    print(f"{args.truths} truths ({args.errors} errors), noise {args.noise_mm[0]:g}-{args.noise_mm[1]:g} mm, {frame}")
+    for case in args.cases:
+        run_case(case, args)
+    if args.sizes or args.pools:
+        sizes(args)
     return 0
 
 

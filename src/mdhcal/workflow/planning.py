@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .._arrays import read_only
 from .._file_kinds import PLAN, read_head
 from .._file_kinds import PLANNED_MARK as PLANNED_MARK  # re-exported: the file's mark
 from .._output_file import write_output_file
@@ -88,6 +89,8 @@ class PlannedPoses:
             ``dexterity`` of a random subset of the same size from the same pool.
         pose_ids: One per planned pose (``M001``...).
         n_working: Number of working poses the predicted RMSE is taken at.
+        random_q: The random subset ``random_scores`` scores [rad or m], read-only, shape (n, N):
+            the set to measure against the plan to see what planning gains.
     """
 
     plan: PosePlan
@@ -97,6 +100,7 @@ class PlannedPoses:
     random_scores: dict[str, float]
     pose_ids: tuple[str, ...]
     n_working: int = 0
+    random_q: Array | None = None
 
     def working_text(self) -> str:
         """``the 40 working poses of cell.csv`` or ``200 workspace poses (seed 0)``."""
@@ -189,10 +193,11 @@ def plan_poses(
     pool, working, plan = _choose(
         table, nominal, n_poses, options, parameters, progress, (rng_pool, rng_plan, rng_working)
     )
-    random_scores = _random_scores(nominal, pool, working, parameters, offsets, n_poses, options.sigma, rng_random)
+    rows = np.sort(rng_random.choice(len(pool), n_poses, replace=False))
+    random_scores = _random_scores(nominal, pool, working, parameters, offsets, rows, options.sigma)
     width = max(3, len(str(n_poses)))
     ids = tuple(f"M{k + 1:0{width}d}" for k in range(n_poses))
-    return PlannedPoses(plan, table, options, len(pool), random_scores, ids, len(working))
+    return PlannedPoses(plan, table, options, len(pool), random_scores, ids, len(working), read_only(pool[rows]))
 
 
 def _resolved(options: PlanOptions, n_poses: int) -> PlanOptions:
@@ -260,14 +265,13 @@ def _choose(table, nominal, n_poses, options, parameters, progress, rngs) -> tup
     return pool, working, plan
 
 
-def _random_scores(nominal, pool, working, parameters, offsets, n_poses, sigma, rng) -> dict[str, float]:
-    """The scores of a random subset of the pool, the same size as the plan."""
+def _random_scores(nominal, pool, working, parameters, offsets, rows, sigma) -> dict[str, float]:
+    """The scores of the random subset ``rows`` of the pool, the same size as the plan."""
     from ..analysis.information import pool_information
     from ..analysis.sampling import flange_dexterity
     from ..analysis.working import working_criterion
 
     info = pool_information(nominal, pool, parameters=parameters, target_offsets=offsets)
-    rows = np.sort(rng.choice(len(pool), n_poses, replace=False))
     judge = working_criterion(nominal, info, working, sigma=sigma, prior=DEFAULT_PRIOR, target_offsets=offsets)
     return info.scores(rows) | {
         "predicted_rmse": judge.rmse(np.einsum("nrf,nrg->fg", info.blocks[rows], info.blocks[rows])),
