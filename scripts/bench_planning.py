@@ -3,7 +3,7 @@
     python scripts/bench_planning.py [--truths 6] [--poses 25] [--pool 5000] [--repeats 10]
                                      [--noise-mm 0.01,0.03] [--errors random|table5] [--tracker]
                                      [--cases default,rmse,working] [--cell-poses 40] [--validation 300]
-                                     [--sizes 15,20,25,30,40,50] [--pools 2000,5000,20000]
+                                     [--sizes 15,20,25,30,50] [--pools 2000,5000,20000]
 
 What a user does, step by step, for each of ``--truths`` hidden truths (truth k: seed k):
 - ``plan-poses --n 25 --seed k`` plans: :func:`mdhcal.workflow.planning.plan_poses`, the command's own
@@ -30,7 +30,8 @@ measured and predicted; the predicted ratio against the mean of 200 random sets 
 ratio); and, by a Monte Carlo of the linear model (each identification's error is a Gaussian quadratic form),
 the chance that a reviewer who draws one noise sample per set (or ``--repeats``) sees at most 0.85x and
 better in at least 5 of 6. Then (``--sizes``, ``--pools``) the predicted expected ratio for other pose
-counts and pool sizes, case ``rmse``, truth 0: what size reaches the goal with margin.
+counts and pool sizes (the default criterion, whole workspace, every truth; Cramer-Rao only): what size
+reaches the goal with margin.
 
 Reference (0.6.0, 2 shared cores, defaults; issue 24 asks for at most 0.85x and better in 5 of 6): see
 docs/benchmarks.md, "Pose planning". Run time: about 2 minutes.
@@ -39,7 +40,7 @@ docs/benchmarks.md, "Pose planning". Run time: about 2 minutes.
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -127,13 +128,13 @@ def measured_rmse(truth: Truth, q: np.ndarray, args: argparse.Namespace, rng: np
     """Mean over noise draws of the comprehensive RMSE [m] of the model calibrated on ``q``, at exact poses."""
     nominal = MdhRobot.from_table(load_default_table(), OFFSET)
     exact = simulate_measurements(truth.robot, truth.validation, rng, noise_mm=0.0, target_offsets=[OFFSET])
+    frame = (lambda data: in_tracker_frame(data, TRACKER)) if args.tracker else (lambda data: data)
     out = []
     for _ in range(args.repeats):
-        data = simulate_measurements(truth.robot, q, rng, noise_mm=truth.noise_mm, target_offsets=[OFFSET])
-        if args.tracker:
-            data = in_tracker_frame(data, TRACKER)
+        data = frame(simulate_measurements(truth.robot, q, rng, noise_mm=truth.noise_mm, target_offsets=[OFFSET]))
         result = identify(build_identification_problem(nominal, data))
-        errors = residuals_in_base(result.corrected_robot(nominal), exact, result.target_offsets)
+        robot, transform = result.corrected_robot(nominal), result.transform_tracker_to_base
+        errors = residuals_in_base(robot, frame(exact), result.target_offsets, transform)  # as validate scores
         out.append(np.sqrt(np.mean(np.sum(errors**2, axis=-1))))
     return float(np.mean(out))
 
@@ -149,6 +150,16 @@ class Prediction:
         self.info = pool_information(self.nominal, truth.pool, parameters=parameters)
         sigma = truth.noise_mm * MM
         self.judge = working_criterion(self.nominal, self.info, truth.validation, sigma=sigma, prior=DEFAULT_PRIOR)
+        if tracker:  # validate scores through the identified registration: its error counts too
+            self.judge = replace(self.judge, gram=self._gram_with_registration(truth.validation))
+
+    def _gram_with_registration(self, validation: np.ndarray) -> np.ndarray:
+        """G = J_W^T J_W / (3 M_W) with every column, the registration's too, in the pool's scale, (F, F)."""
+        at_validation = pool_information(self.nominal, validation, parameters=self.info.parameters)
+        if at_validation.parameters.names != self.info.parameters.names:
+            raise RuntimeError("the validation poses do not separate the pool's parameters")
+        rows = (at_validation.blocks * at_validation.scale / self.info.scale).reshape(-1, len(self.info.scale))
+        return rows.T @ rows / len(rows)
 
     def information(self, rows: np.ndarray) -> np.ndarray:
         """J^T J of the pool's ``rows`` in its scaled columns, shape (F, F)."""
@@ -170,7 +181,10 @@ def chance_of_goal(predictions: list[Prediction], truths: list[Truth], draws: in
     most :data:`GOAL_RATIO` and :data:`GOAL_WINS` wins, each truth's random set drawn afresh from its pool."""
     n = len(truths[0].plan)
     plans = [p.eigenvalues(t.plan) for p, t in zip(predictions, truths)]
-    randoms = [[p.eigenvalues(rng.choice(len(t.pool), n, replace=False)) for _ in range(40)] for p, t in zip(predictions, truths)]
+    randoms = [
+        [p.eigenvalues(rng.choice(len(t.pool), n, replace=False)) for _ in range(40)]
+        for p, t in zip(predictions, truths)
+    ]
 
     def one(eigenvalues: np.ndarray) -> float:
         return float(np.mean(np.sqrt((rng.normal(size=(draws, len(eigenvalues))) ** 2) @ eigenvalues)))
@@ -225,16 +239,27 @@ def run_case(case: str, args: argparse.Namespace) -> None:
 
 
 def sizes(args: argparse.Namespace) -> None:
-    """The expected predicted ratio of case ``rmse``, truth 0, for other pose counts and pool sizes."""
-    print("\nexpected ratio (Cramer-Rao), --criterion rmse, truth 0, against "
-          f"{RANDOM_SETS} random sets of the pool:")
+    """Cramer-Rao only, the default criterion over the whole workspace: for other pose counts and pool sizes,
+    the expected ratio (mean over the truths, against random sets of the pool) and the chance of the goal."""
+    print(
+        f"\nplan-poses (criterion d), whole workspace, Cramer-Rao only over {args.truths} truths: expected ratio "
+        f"against {RANDOM_SETS} random sets of the pool; chance of the goal with one noise draw per set, with "
+        f"{args.repeats}"
+    )
     rng = np.random.default_rng(8)
     for poses, pool in [(n, args.pool) for n in args.sizes] + [(args.poses, k) for k in args.pools if k != args.pool]:
-        truth = hidden_truth(0, "rmse", argparse.Namespace(**{**vars(args), "pool": pool}), poses)
-        prediction = Prediction(truth, args.tracker)
-        sets = [rng.choice(len(truth.pool), poses, replace=False) for _ in range(RANDOM_SETS)]
-        ratio = prediction.rmse(truth.plan) / np.mean([prediction.rmse(r) for r in sets])
-        print(f"  {poses:>3} poses of {pool:>5}: {ratio:.3f}", flush=True)
+        options = argparse.Namespace(**{**vars(args), "pool": pool})
+        truths = [hidden_truth(k, "default", options, poses) for k in range(args.truths)]
+        predictions = [Prediction(truth, args.tracker) for truth in truths]
+        ratios = []
+        for truth, prediction in zip(truths, predictions):
+            sets = [rng.choice(len(truth.pool), poses, replace=False) for _ in range(RANDOM_SETS)]
+            ratios.append(prediction.rmse(truth.plan) / np.mean([prediction.rmse(r) for r in sets]))
+        chances = [chance_of_goal(predictions, truths, draws, rng) for draws in (1, args.repeats)]
+        print(
+            f"  {poses:>3} poses of {pool:>5}: {np.mean(ratios):.3f}; chance {chances[0]:.2f}, {chances[1]:.2f}",
+            flush=True,
+        )
 
 
 def numbers(kind):
@@ -253,7 +278,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cases", type=numbers(str), default=list(CASES), help="of default, rmse, working")
     parser.add_argument("--cell-poses", type=int, default=40, help="working poses given to --working")
     parser.add_argument("--validation", type=int, default=300, help="exact validation poses")
-    parser.add_argument("--sizes", type=numbers(int), default=[15, 20, 25, 30, 40, 50], help="pose counts")
+    parser.add_argument("--sizes", type=numbers(int), default=[15, 20, 25, 30, 50], help="pose counts")
     parser.add_argument("--pools", type=numbers(int), default=[2000, 5000, 20000], help="pool sizes")
     args = parser.parse_args(argv)
     args.noise_mm = (min(args.noise_mm), max(args.noise_mm))
