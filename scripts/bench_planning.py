@@ -47,6 +47,7 @@ import numpy as np
 from mdhcal import MdhRobot, load_default_table
 from mdhcal.analysis.candidates import candidate_pool
 from mdhcal.analysis.information import pool_information
+from mdhcal.analysis.planning import plan_poses as choose
 from mdhcal.analysis.working import inverse_spd, working_criterion
 from mdhcal.identification.parameters import ParameterSet, base_parameters, target_parameters
 from mdhcal.identification.problem import DEFAULT_PRIOR, build_identification_problem
@@ -260,6 +261,14 @@ def sizes(args: argparse.Namespace) -> None:
             f"  {poses:>3} poses of {pool:>5}: {np.mean(ratios):.3f}; chance {chances[0]:.2f}, {chances[1]:.2f}",
             flush=True,
         )
+    truths = [hidden_truth(k, "default", args) for k in range(args.truths)]
+    ratios = []
+    for truth in truths:  # the bound of the pool: planned by rmse for the validation poses themselves
+        prediction = Prediction(truth, args.tracker)
+        oracle = choose(prediction.nominal, truth.pool, args.poses, criterion="rmse", working=truth.validation)
+        sets = [rng.choice(len(truth.pool), args.poses, replace=False) for _ in range(RANDOM_SETS)]
+        ratios.append(prediction.rmse(oracle.indices) / np.mean([prediction.rmse(r) for r in sets]))
+    print(f"  {args.poses} poses planned for the validation poses themselves (--criterion rmse): {np.mean(ratios):.3f}")
 
 
 def numbers(kind):

@@ -247,7 +247,7 @@ def _validation_rmse(nominal, true_robot, q, validation, rng, repeats: int) -> f
 
 
 def test_planned_poses_calibrate_better_than_random_ones(table: MdhTable, nominal: MdhRobot) -> None:
-    """One seed of ``scripts/bench_planning.py`` (20 seeds: planned better in 19, 18 % lower RMSE).
+    """One small seed of the comparison of ``scripts/bench_planning.py`` (there: 0.82x random expected, 6 of 6).
 
     Pool of 400, 25 planned vs 25 random pool poses, Table 5 errors, 0.01 mm
     noise averaged over 5 draws; validation on 50 other poses measured exactly.

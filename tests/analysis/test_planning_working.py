@@ -117,7 +117,8 @@ def test_rmse_needs_working_poses(nominal, pool) -> None:
 
 
 def test_rmse_plan_validates_better_than_random_at_the_working_poses(table, nominal) -> None:
-    """A smaller seed of ``scripts/bench_planning.py`` (6 seeds, pool 2000: 0.80x random on average, better in 6/6)."""
+    """A small case of ``scripts/bench_planning.py`` (case rmse over the workspace: 0.81x random expected by
+    Cramer-Rao, 6 truths); the acceptance itself is ``test_planning_gain.py``."""
     true = nominal.with_table(true_table(table, "table5")[0])
     rng = np.random.default_rng(2)
     pool = candidate_pool(table, 400, rng, target_offset=OFFSET, robot=nominal)
