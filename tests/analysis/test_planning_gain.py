@@ -3,8 +3,9 @@ Cramer-Rao error that identification itself reports at exact validation poses ov
 
 The expected error comes from the identification, not from the planner: the posterior covariance identify
 reports for the poses, pushed through the Jacobian at the validation poses. ``scripts/bench_planning.py``
-measures the same by simulated identifications (6 truths, 10 noise draws: 0.82x to 0.86x random measured,
-0.81x to 0.82x predicted over the whole workspace, 0.78x to 0.82x in a work cell).
+measures the same by simulated identifications (6 random truths, 10 noise draws per set: 0.842x random for the
+default criterion and 0.857x for rmse over the whole workspace, 0.824x in a work cell; expected by Cramer-Rao
+0.819x, 0.812x and 0.782x).
 """
 
 from __future__ import annotations
