@@ -16,9 +16,8 @@ in file order (line, then column), with the file, the line and the column.
 from __future__ import annotations
 
 import codecs
-import csv
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,19 +26,19 @@ import numpy.typing as npt
 
 from .._text import brief, decode_text, read_bytes
 from ..exceptions import InputError
+from ._decimal import parse_decimals
+from ._scan import cut_rows, first_non_blank, gather, line_bounds, split_special
 
 Array = npt.NDArray[np.float64]
 Index = npt.NDArray[np.intp]
 Mask = npt.NDArray[np.bool_]
 
-_NEWLINE, _COMMA, _CR, _HASH, _QUOTE = (ord(c) for c in '\n,\r#"')
-_BLANK = np.zeros(256, dtype=bool)
-_BLANK[[ord(c) for c in " \t\r\x0b\x0c"]] = True  # what strip() removes from an ASCII cell
-_NUMERIC = np.zeros(256, dtype=bool)
-_NUMERIC[[0, *b"0123456789.+-eE"]] = True  # the alphabet of the number rule, and the padding NUL
+_HASH = ord("#")
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _NONFINITE_RE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
 _MAX_NUMBER = 64  # widest number column converted at once; a wider one is read one cell at a time
+_ROWS = 1 << 14  # rows of a column converted at once (their bytes stay in the cache)
+_ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
 
 
 class Problems:
@@ -110,20 +109,54 @@ class CsvFile:
             field = self.header[count] if count < n else None
             problems.add(bad, -1, lambda row: f"expected {n} cells as in the header, got {self.counts[row]}", field)
 
+    def lengths(self, column: int) -> Index:
+        """The byte count of each cell of ``column``, shape (M,)."""
+        return (self.end[:, column] - self.first[:, column]).astype(np.intp)
+
+    def cell(self, row: int, column: int) -> bytes:
+        """The bytes of one cell."""
+        return self.buffer[self.first[row, column] : self.end[row, column]].tobytes()
+
+    def cell_text(self, row: int, column: int) -> str:
+        """The text of one cell."""
+        return self.cell(row, column).decode("utf-8")
+
+    def _chunks(self, column: int, width: int, *, right: bool) -> Iterator[tuple[slice, npt.NDArray[np.uint8], Index]]:
+        """(rows, their cells as a (rows, width) byte matrix, their lengths): left- or right-aligned, NUL-padded.
+
+        ``width`` is a multiple of 8: the padding is cleared a word of eight bytes at a time.
+        """
+        lengths, words = self.lengths(column), 8 * np.arange(width // 8)
+        for at in range(0, len(self), _ROWS):
+            rows = slice(at, at + _ROWS)
+            length = lengths[rows]
+            offsets = self.end[rows, column] - width if right else self.first[rows, column]
+            chars = gather(self.buffer, offsets, width)
+            if right:  # the bytes before the cell: the low ones of the first words
+                drop = np.clip(width - length[:, None] - words, 0, 8).astype(np.uint64)
+                keep = np.where(drop >= 8, np.uint64(0), _ALL << (np.uint64(8) * np.minimum(drop, np.uint64(7))))
+            else:  # the bytes after the cell: the high ones of the last words
+                count = np.clip(length[:, None] - words, 0, 8).astype(np.uint64)
+                keep = np.where(count >= 8, _ALL, (np.uint64(1) << (np.uint64(8) * np.minimum(count, 7))) - 1)
+            chars.view("<u8")[...] &= keep
+            yield rows, chars, length
+
     def strings(self, column: int) -> npt.NDArray[np.bytes_]:
         """The cells of ``column`` as a bytes array, shape (M,)."""
-        first, length = self.first[:, column], self.end[:, column] - self.first[:, column]
-        width = max(1, int(length.max(initial=0)))
+        width = -(-max(1, int(self.lengths(column).max(initial=0))) // 8) * 8
         if width > 4096:  # a long text cell: one Python object each, the array would be too wide
-            return np.array([bytes(self.buffer[a:b]) for a, b in zip(first, first + length, strict=True)], dtype=object)
-        offsets = np.arange(width)
-        inside = offsets < length[:, None]
-        chars = np.where(inside, self.buffer.take(first[:, None] + offsets, mode="clip"), 0).astype(np.uint8)
-        return chars.view(f"S{width}").ravel()
+            return np.array([self.cell(row, column) for row in range(len(self))], dtype=object)
+        strings = np.zeros(len(self), dtype=f"S{width}")
+        for rows, chars, _ in self._chunks(column, width, right=False):
+            strings[rows] = chars.view(f"S{width}").ravel()
+        return strings
 
     def texts(self, column: int) -> list[str]:
         """The cells of ``column`` as Python strings."""
-        return [value.decode("utf-8") for value in self.strings(column).tolist()]
+        strings = self.strings(column)
+        if strings.dtype != object and not (strings.view(np.uint8) >= 0x80).any():  # ASCII: one conversion
+            return strings.astype(f"U{strings.itemsize}").tolist()
+        return [value.decode("utf-8") for value in strings.tolist()]
 
     def empty(self, column: int) -> Mask:
         """Where the cells of ``column`` are empty, shape (M,)."""
@@ -137,24 +170,19 @@ class CsvFile:
         empty = self.empty(column)
         if required:
             problems.add(empty, column, lambda row: "empty cell")
-        strings = self.strings(column)
-        values = np.full(len(strings), np.nan)
-        if strings.dtype == object or strings.itemsize > _MAX_NUMBER:  # a long cell: the rule one cell at a time
-            texts = [cell.decode("utf-8", "replace") for cell in strings.tolist()]
+        width = -(-max(1, int(self.lengths(column).max(initial=0))) // 8) * 8
+        values, ok = np.full(len(self), np.nan), np.zeros(len(self), dtype=bool)
+        if width > _MAX_NUMBER:  # a long cell: the rule one cell at a time
+            texts = [cell.decode("utf-8", "replace") for cell in self.strings(column).tolist()]
             ok = np.array([_NUMBER_RE.fullmatch(text) is not None for text in texts], dtype=bool) & ~empty
             values[ok] = [float(text) for text, good in zip(texts, ok, strict=True) if good]
         else:
-            chars = strings.view(np.uint8).reshape(len(strings), -1)
-            ok = np.all(_NUMERIC[chars], axis=1) & ~empty
-            try:
-                values[ok] = strings[ok].astype(float)  # float()'s grammar on the rule's alphabet, float()'s rounding
-            except ValueError:  # a cell like '1.0.1' or '+-1': find them one by one
-                ok &= np.array([_NUMBER_RE.fullmatch(s.decode("ascii", "replace")) is not None for s in strings])
-                values[ok] = strings[ok].astype(float)
-        finite = np.isfinite(values)
+            for rows, chars, length in self._chunks(column, width, right=True):
+                values[rows], ok[rows] = parse_decimals(chars, length)
+        finite = ok & np.isfinite(values)
         bad = ~empty & ~finite
         if bad.any():
-            problems.add(bad, column, lambda row: _number_problem(strings[row]))
+            problems.add(bad, column, lambda row: _number_problem(self.cell(row, column)))
         return np.where(finite, values, np.nan), empty
 
 
@@ -183,17 +211,18 @@ def read_csv(content: bytes, path: Path | None) -> CsvFile:
     Raises:
         InputError: the file is not UTF-8, has no header row, or a quoted row breaks the csv module's rules.
     """
-    text = decode_text(content, path, encoding="utf-8-sig")  # the check that it is UTF-8
-    data = content[len(codecs.BOM_UTF8) :] if content.startswith(codecs.BOM_UTF8) else content
-    if b"\r" in data.rstrip(b"\r") and b"\n" not in data:
+    if not content.isascii() or b"\0" in content:  # ASCII without NUL is UTF-8 text: no decoded copy to check it
+        decode_text(content, path, encoding="utf-8-sig")
+    skip = len(codecs.BOM_UTF8) if content.startswith(codecs.BOM_UTF8) else 0
+    if b"\r" in content.rstrip(b"\r") and b"\n" not in content:
         raise InputError(
             "the lines end in a carriage return alone (old Mac line ends): mdhcal reads lines that end in LF "
             "or CR LF (save the file with those)",
             path=path,
         )
-    view = np.frombuffer(data, dtype=np.uint8)
-    starts, ends = _line_bounds(view)
-    lead = _first_non_blank(view, starts, ends)
+    view = np.frombuffer(content, dtype=np.uint8, offset=skip)
+    starts, ends = line_bounds(view)
+    lead = first_non_blank(view, starts, ends)
     blank = lead >= ends
     comment = ~blank & (view.take(np.minimum(lead, len(view) - 1), mode="clip") == _HASH)
     content_lines = np.flatnonzero(~blank & ~comment)
@@ -203,10 +232,9 @@ def read_csv(content: bytes, path: Path | None) -> CsvFile:
     if not len(content_lines):
         raise InputError("no header row", path=path)
     head, rows = int(content_lines[0]), content_lines[1:]
-    header = tuple(_split_special(bytes(view[starts[head] : ends[head]]), path, head + 1))
+    header = tuple(split_special(bytes(view[starts[head] : ends[head]]), path, head + 1))
     _check_separator(header, path, head + 1)
-    del text
-    buffer, first, end, counts = _cut_rows(view, starts[rows], ends[rows], rows + 1, len(header), path)
+    buffer, first, end, counts = cut_rows(view, starts[rows], ends[rows], rows + 1, len(header), path)
     return CsvFile(path, head + 1, header, comments, rows + 1, counts, buffer, first, end)
 
 
@@ -225,99 +253,6 @@ def _check_separator(header: tuple[str, ...], path: Path | None, line: int) -> N
                 path=path,
                 line=line,
             )
-
-
-def _line_bounds(view: npt.NDArray[np.uint8]) -> tuple[Index, Index]:
-    """First byte and end (line break and trailing carriage returns excluded) of each line, shape (L,) each."""
-    breaks = np.flatnonzero(view == _NEWLINE)
-    starts = np.concatenate(([0], breaks + 1))
-    ends = np.concatenate((breaks, [len(view)]))
-    if len(view) and view[-1] == _NEWLINE:  # no empty last line after the final break
-        starts, ends = starts[:-1], ends[:-1]
-    while True:
-        cr = (ends > starts) & (view.take(np.maximum(ends - 1, 0), mode="clip") == _CR)
-        if not cr.any():
-            return starts, ends
-        ends = ends - cr
-
-
-def _first_non_blank(view: npt.NDArray[np.uint8], starts: Index, ends: Index) -> Index:
-    """Offset of each line's first byte that is not a blank (``ends`` for a blank line)."""
-    lead = starts.copy()
-    todo = np.flatnonzero((lead < ends) & _BLANK[view.take(lead, mode="clip")])
-    while len(todo):
-        lead[todo] += 1
-        todo = todo[(lead[todo] < ends[todo]) & _BLANK[view.take(lead[todo], mode="clip")]]
-    return lead
-
-
-def _split_special(line: bytes, path: Path | None, number: int) -> list[str]:
-    """A line's cells by the csv module (quotes), blanks stripped."""
-    try:
-        return [cell.strip() for cell in next(csv.reader([line.decode("utf-8")], strict=True))]
-    except csv.Error as err:
-        raise InputError(f"invalid CSV: {err}", path=path, line=number) from err
-
-
-def _cut_rows(
-    view: npt.NDArray[np.uint8], starts: Index, ends: Index, lines: Index, n_columns: int, path: Path | None
-) -> tuple[npt.NDArray[np.uint8], Index, Index, Index]:
-    """The data cells: buffer, first and end offsets (M, C), and the cell count of each row (M,).
-
-    A row with a quote or a carriage return inside is cut by the csv module; its cells are appended to the
-    buffer. The others are cut at their commas. Cells lose their blanks.
-    """
-    m = len(starts)
-    commas = np.flatnonzero(view == _COMMA)
-    counts = np.searchsorted(commas, ends) - np.searchsorted(commas, starts) + 1
-    special_bytes = np.flatnonzero((view == _QUOTE) | (view == _CR))
-    row_of = np.searchsorted(starts, special_bytes, side="right") - 1
-    inside = (row_of >= 0) & (special_bytes < ends[np.maximum(row_of, 0)])
-    special = np.unique(row_of[inside])
-    extra: list[bytes] = []
-    extra_cells: dict[int, list[tuple[int, int]]] = {}
-    offset = len(view)
-    for r in special.tolist():
-        cells = _split_special(bytes(view[starts[r] : ends[r]]), path, int(lines[r]))
-        bounds = []
-        for cell in cells:
-            raw = cell.encode("utf-8")
-            bounds.append((offset, offset + len(raw)))
-            extra.append(raw)
-            offset += len(raw)
-        extra_cells[r] = bounds
-        counts[r] = len(cells)
-    buffer = np.concatenate((view, np.frombuffer(b"".join(extra), dtype=np.uint8))) if extra else view
-    first = np.zeros((m, n_columns), dtype=np.intp)
-    end = np.zeros((m, n_columns), dtype=np.intp)
-    plain = counts == n_columns
-    plain[special] = False
-    rows = np.flatnonzero(plain)
-    if len(rows) and n_columns > 1:
-        at = np.searchsorted(commas, starts[rows])
-        row_commas = commas[at[:, None] + np.arange(n_columns - 1)]
-        first[rows] = np.column_stack((starts[rows], row_commas + 1))
-        end[rows] = np.column_stack((row_commas, ends[rows]))
-    elif len(rows):
-        first[rows, 0], end[rows, 0] = starts[rows], ends[rows]
-    for r, bounds in extra_cells.items():
-        if len(bounds) == n_columns:
-            first[r], end[r] = np.array(bounds).T
-    _strip(buffer, first, end)
-    return buffer, first, end, counts
-
-
-def _strip(buffer: npt.NDArray[np.uint8], first: Index, end: Index) -> None:
-    """Move ``first`` and ``end`` past the blanks at either side of each cell, in place."""
-    flat_first, flat_end = first.reshape(-1), end.reshape(-1)
-    todo = np.flatnonzero((flat_first < flat_end) & _BLANK[buffer.take(flat_first, mode="clip")])
-    while len(todo):
-        flat_first[todo] += 1
-        todo = todo[(flat_first[todo] < flat_end[todo]) & _BLANK[buffer.take(flat_first[todo], mode="clip")]]
-    todo = np.flatnonzero((flat_first < flat_end) & _BLANK[buffer.take(flat_end - 1, mode="clip")])
-    while len(todo):
-        flat_end[todo] -= 1
-        todo = todo[(flat_first[todo] < flat_end[todo]) & _BLANK[buffer.take(flat_end[todo] - 1, mode="clip")]]
 
 
 __all__ = ["CsvFile", "Problems", "read_csv"]

@@ -9,6 +9,7 @@ sphere centres in the flange frame (``mdhcal simulate`` writes it);
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -23,22 +24,20 @@ _OFFSET_RE = re.compile(r"#\s*target_offsets?_mm\s*:(.*)$", re.IGNORECASE)
 _OUTLIERS_RE = re.compile(r"#\s*outliers\s*:(.*)$", re.IGNORECASE)
 
 
-def _comments(path: Path, pattern: re.Pattern[str], text: str | None = None) -> list[tuple[int, str]]:
-    """Line number and value of every comment that matches ``pattern`` (in ``text`` when given)."""
+Comments = Sequence[tuple[int, str]]  # (1-based line, text stripped) of each comment line, as the reader has them
+
+
+def _comment_lines(path: Path, text: str | None = None) -> Comments:
+    """(line, text stripped) of every line of the file (of ``text`` when given) that starts with ``#``."""
     if text is None:
         text = Path(path).read_text(encoding="utf-8-sig")
-    found = []
-    for number, line in enumerate(text.split("\n"), start=1):  # numbered as the reader numbers them
-        match = pattern.match(line.strip())
-        if match:
-            found.append((number, match.group(1)))
-    return found
+    lines = enumerate(text.split("\n"), start=1)  # numbered as the reader numbers them
+    return [(number, line.strip()) for number, line in lines if line.lstrip().startswith("#")]
 
 
-def _comment(path: Path, pattern: re.Pattern[str], text: str | None = None) -> tuple[int, str] | None:
-    """Line number and value of the first comment that matches ``pattern`` (in ``text`` when given)."""
-    found = _comments(path, pattern, text)
-    return found[0] if found else None
+def _matches(comments: Comments, pattern: re.Pattern[str]) -> list[tuple[int, str]]:
+    """Line number and value of every comment that matches ``pattern``."""
+    return [(number, match.group(1)) for number, line in comments if (match := pattern.match(line))]
 
 
 def read_target_offsets_comment(path: str | Path, text: str | None = None) -> tuple[Array, int] | None:
@@ -57,8 +56,13 @@ def read_target_offsets_comment(path: str | Path, text: str | None = None) -> tu
     Raises:
         InputError: naming the file, line and field of a bad or contradicting comment.
     """
+    return target_offsets_of(_comment_lines(Path(path), text), path)
+
+
+def target_offsets_of(comments: Comments, path: str | Path | None) -> tuple[Array, int] | None:
+    """:func:`read_target_offsets_comment` of a file's comment lines (``path`` is named in errors)."""
     first = None
-    for number, value in _comments(Path(path), _OFFSET_RE, text):
+    for number, value in _matches(comments, _OFFSET_RE):
         offsets = _offsets(path, number, value)
         if first is None:
             first = offsets, number
@@ -68,7 +72,7 @@ def read_target_offsets_comment(path: str | Path, text: str | None = None) -> tu
     return None if first is None else (first[0] * MM, first[1])
 
 
-def _offsets(path: str | Path, number: int, value: str) -> Array:
+def _offsets(path: str | Path | None, number: int, value: str) -> Array:
     """The offsets of one comment [mm], shape (S, 3)."""
     try:
         offsets = np.array([[float(v) for v in part.split(",")] for part in value.split(";")], dtype=float)
@@ -82,7 +86,12 @@ def _offsets(path: str | Path, number: int, value: str) -> Array:
 
 def read_outliers_comment(path: str | Path, text: str | None = None) -> tuple[str, ...]:
     """The pose ids of a ``# outliers: I004, I011`` comment; () when none."""
-    found = _comment(Path(path), _OUTLIERS_RE, text)
-    if found is None or found[1].strip() in ("", "none"):
+    return outliers_of(_comment_lines(Path(path), text))
+
+
+def outliers_of(comments: Comments) -> tuple[str, ...]:
+    """:func:`read_outliers_comment` of a file's comment lines."""
+    found = _matches(comments, _OUTLIERS_RE)
+    if not found or found[0][1].strip() in ("", "none"):
         return ()
-    return tuple(pid.strip() for pid in found[1].split(",") if pid.strip())
+    return tuple(pid.strip() for pid in found[0][1].split(",") if pid.strip())

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -140,6 +140,26 @@ class MeasurementSet:
             self._set("target_offsets", _read_only(self.target_offsets, (n, 3), "target_offsets"))
         self._set("outliers", tuple(str(p) for p in self.outliers))
         self._check_orientations(m)
+
+    @classmethod
+    def _checked(cls, **values: object) -> MeasurementSet:
+        """A set of fields in their final form that their reader has checked (:mod:`.reader`): no second check.
+
+        Each value must be what :meth:`__post_init__` would make of it (arrays of float, shapes, tuples of
+        str and int, a :class:`~pathlib.Path`); the arrays are made read-only, not copied.
+        """
+        data = object.__new__(cls)
+        for item in fields(cls):
+            if item.name in values:
+                value = values.pop(item.name)
+            else:
+                value = item.default_factory() if item.default_factory is not MISSING else item.default
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+            object.__setattr__(data, item.name, value)
+        if values:
+            raise TypeError(f"unknown fields: {sorted(values)}")
+        return data
 
     def _check_orientations(self, m: int) -> None:
         """Rotations (M, 3, 3), all finite or all NaN per row, with a sigma > 0 where given (both or neither)."""

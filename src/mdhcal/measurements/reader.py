@@ -7,8 +7,6 @@ rules every CSV of mdhcal follows; the first bad cell in file order is the error
 from __future__ import annotations
 
 import hashlib
-import io
-from dataclasses import replace
 from pathlib import Path
 from typing import BinaryIO
 
@@ -30,7 +28,7 @@ from ._units import (
     FRAMES,
     SET_NAMES,
 )
-from .comments import read_outliers_comment, read_target_offsets_comment
+from .comments import outliers_of, target_offsets_of
 from .dataset import MeasurementSet, pose_id_problem
 from .orientation import read_orientations
 from .temperature import read_temperatures
@@ -61,25 +59,10 @@ def load_measurements(path: str | Path, robot: RobotModel | MdhTable, *, text: s
     if not isinstance(robot, (RobotModel, MdhTable)):
         raise InputError(f"expected a RobotModel (mdhcal.load_robot) or an MdhTable, got {type(robot).__name__}")
     table = robot if isinstance(robot, MdhTable) else robot.table
-    if text is not None:
-        data = read_measurements(io.BytesIO(text.encode("utf-8")), table, source=path)
-        sha256 = hashlib.sha256(text.encode("utf-8")).hexdigest()
-    else:
-        data, sha256 = read_measurements(io.BytesIO(read_bytes(path)), table, source=path), None
-    return _with_comments(data, path, text, sha256)
-
-
-def _with_comments(data: MeasurementSet, path: Path, text: str | None, sha256: str | None) -> MeasurementSet:
-    """The set with the data its comments carry (:mod:`.comments`) and the text's hash."""
-    found = read_target_offsets_comment(path, text)
-    offsets = None
-    if found is not None:
-        offsets, line = found
-        if len(offsets) != data.n_targets:
-            reason = f"the data have {data.n_targets} spheres but the comment gives {len(offsets)} offsets"
-            raise InputError(reason, path=path, line=line, field="target_offset_mm")
-    outliers = read_outliers_comment(path, text)
-    return replace(data, target_offsets=offsets, outliers=outliers, text_sha256=sha256)
+    if text is None:
+        return _read([read_bytes(path)], table, path, comments=True)
+    holder = [text.encode("utf-8")]
+    return _read(holder, table, path, comments=True, sha256=hashlib.sha256(holder[0]).hexdigest())
 
 
 def read_measurements(stream: BinaryIO, table: MdhTable, *, source: str | Path | None = None) -> MeasurementSet:
@@ -90,6 +73,9 @@ def read_measurements(stream: BinaryIO, table: MdhTable, *, source: str | Path |
         table: The nominal model: its joint count and limits are checked.
         source: The file named in errors and kept as the set's ``source``; None for none.
 
+    Returns:
+        The set, as :func:`load_measurements` gives it but without the data of its comments.
+
     Raises:
         InputError: naming the source, the 1-based line and the column of the first problem.
     """
@@ -98,9 +84,18 @@ def read_measurements(stream: BinaryIO, table: MdhTable, *, source: str | Path |
         content = stream.read()
     except OSError as err:
         raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
-    content = content.encode("utf-8") if isinstance(content, str) else content
-    cells = read_csv(content, path)
-    del content
+    return _read([content.encode("utf-8") if isinstance(content, str) else content], table, path, comments=False)
+
+
+def _read(
+    holder: list[bytes], table: MdhTable, path: Path | None, *, comments: bool, sha256: str | None = None
+) -> MeasurementSet:
+    """The set of the file's bytes, the one item of ``holder`` (taken out, so that it is freed once cut).
+
+    Args:
+        comments: Take the sphere offsets and outliers of the file's comments (:mod:`.comments`).
+    """
+    cells = read_csv(holder.pop(), path)
     frame = _frame(cells)
     layout = parse_header(list(cells.header), cells.header_line, table, path)
     if not len(cells):
@@ -116,21 +111,38 @@ def read_measurements(stream: BinaryIO, table: MdhTable, *, source: str | Path |
     temperature = read_temperatures(cells, problems, table.n_joints)
     orientation = read_orientations(cells, problems, *layout.orientation) if layout.orientation else (None, None)
     problems.raise_first()
-    m = len(cells)
-    return MeasurementSet(
+    offsets = _offsets(cells, points.shape[1]) if comments else None
+    outliers, lines = outliers_of(cells.comments) if comments else (), cells.lines
+    del cells, problems  # the file's bytes and cell offsets: freed before the set's Python objects are made
+    return MeasurementSet._checked(  # every field checked above, once
         q=q,
         points=points,
         pose_ids=pose_ids,
         sets=sets,
-        payload_kg=payload if payload is not None else np.zeros(m),
+        payload_kg=payload if payload is not None else np.zeros(len(q)),
         temperature_c=temperature,
         sigma=sigma,
         frame=frame,
         source=path,
-        lines=tuple(cells.lines.tolist()),
+        lines=tuple(lines.tolist()),
+        target_offsets=offsets,
+        outliers=outliers,
+        text_sha256=sha256,
         orientations=orientation[0],
         orientation_sigma=orientation[1],
     )
+
+
+def _offsets(cells: CsvFile, n_spheres: int) -> Array | None:
+    """The sphere offsets of the ``# target_offset_mm:`` comment [m], shape (S, 3), one per sphere of the data."""
+    found = target_offsets_of(cells.comments, cells.path)
+    if found is None:
+        return None
+    offsets, line = found
+    if len(offsets) != n_spheres:
+        reason = f"the data have {n_spheres} spheres but the comment gives {len(offsets)} offsets"
+        raise InputError(reason, path=cells.path, line=line, field="target_offset_mm")
+    return offsets
 
 
 def _frame(cells: CsvFile) -> str:
@@ -230,14 +242,15 @@ def pose_id_column(cells: CsvFile, problems: Problems, k: int) -> tuple[str, ...
     bad = np.zeros(len(ids), dtype=bool)
     bad[[row for row, problem in odd.items() if problem]] = True
     problems.add(bad, k, lambda row: odd[row], "pose")
-    keys = np.array(ids, dtype=object) if strings.dtype == object else strings
-    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-    first_row = first[inverse.reshape(-1)]
+    if len(set(ids)) < len(ids):  # a duplicate: where each id is first, to name its line
+        keys = np.array(ids, dtype=object) if strings.dtype == object else strings
+        _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+        first_row = first[inverse.reshape(-1)]
 
-    def reason(row: int) -> str:
-        return f"duplicate pose id {brief(ids[row])} (first on line {cells.lines[first_row[row]]})"
+        def reason(row: int) -> str:
+            return f"duplicate pose id {brief(ids[row])} (first on line {cells.lines[first_row[row]]})"
 
-    problems.add(first_row != np.arange(len(ids)), k, reason, "pose")
+        problems.add(first_row != np.arange(len(ids)), k, reason, "pose")
     return tuple(ids)
 
 
@@ -246,17 +259,17 @@ def _sets(cells: CsvFile, problems: Problems, layout: _Layout) -> tuple[str, ...
         return ("",) * len(cells)
     k = layout.optional["set"]
     strings = cells.strings(k)
-    names, which = np.unique(strings, return_inverse=True)
-    which = which.reshape(-1)
-    texts = [name.decode("utf-8") if isinstance(name, bytes) else str(name) for name in names.tolist()]
-    good = np.array([text in ("", *SET_NAMES) for text in texts], dtype=bool)
+    names = ("", *SET_NAMES)
+    which = np.full(len(strings), -1)
+    for index, name in enumerate(names):
+        which[strings == name.encode("ascii")] = index
     problems.add(
-        ~good[which],
+        which < 0,
         k,
-        lambda row: f"set must be 'identification', 'validation' or empty, got {brief(texts[which[row]])}",
+        lambda row: f"set must be 'identification', 'validation' or empty, got {brief(cells.cell_text(row, k))}",
         "set",
     )
-    return tuple(np.array(texts, dtype=object)[which].tolist())  # one string object per set name
+    return tuple(np.array(names, dtype=object)[which].tolist())  # one string object per set name
 
 
 def _optional(cells: CsvFile, problems: Problems, layout: _Layout, name: str) -> Array | None:

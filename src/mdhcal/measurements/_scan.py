@@ -1,0 +1,155 @@
+"""A CSV file's bytes cut into lines and cells with numpy: offsets, no Python object per line or cell.
+
+The scans run over the bytes in slices of :data:`_SLICE`, so that no temporary is as large as the file;
+offsets are 32-bit in a file below 2 GiB (:func:`offset_type`).
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+from numpy.lib.stride_tricks import as_strided
+
+from ..exceptions import InputError
+
+Index = npt.NDArray[np.intp]
+Bytes = npt.NDArray[np.uint8]
+
+_NEWLINE, _COMMA, _CR, _QUOTE = (ord(c) for c in '\n,\r"')
+BLANK = np.zeros(256, dtype=bool)
+BLANK[[ord(c) for c in " \t\r\x0b\x0c"]] = True  # what strip() removes from an ASCII cell
+_SLICE = 1 << 22  # bytes scanned at once
+
+
+def offset_type(size: int) -> type[np.signedinteger]:
+    """The integer type of offsets into ``size`` bytes: 32 bits below 2 GiB."""
+    return np.int32 if size < 2**31 - 1 else np.int64
+
+
+def find(view: Bytes, values: bytes) -> Index:
+    """Offsets of the bytes of ``view`` that are one of ``values``, ascending."""
+    kind, parts = offset_type(len(view)), []
+    for at in range(0, len(view), _SLICE):
+        part = view[at : at + _SLICE]
+        hit = part == values[0]
+        for value in values[1:]:
+            hit |= part == value
+        parts.append(np.flatnonzero(hit).astype(kind) + kind(at))
+    return np.concatenate(parts) if parts else np.zeros(0, dtype=kind)
+
+
+def line_bounds(view: Bytes) -> tuple[Index, Index]:
+    """First byte and end (line break and trailing carriage returns excluded) of each line, shape (L,) each."""
+    breaks = find(view, b"\n")
+    kind = breaks.dtype.type
+    starts = np.concatenate(([kind(0)], breaks + kind(1)))
+    ends = np.concatenate((breaks, [kind(len(view))]))
+    if len(view) and view[-1] == _NEWLINE:  # no empty last line after the final break
+        starts, ends = starts[:-1], ends[:-1]
+    while True:
+        cr = (ends > starts) & (view.take(np.maximum(ends - 1, 0), mode="clip") == _CR)
+        if not cr.any():
+            return starts, ends
+        ends = ends - cr
+
+
+def first_non_blank(view: Bytes, starts: Index, ends: Index) -> Index:
+    """Offset of each line's first byte that is not a blank (``ends`` for a blank line)."""
+    lead = starts.copy()
+    todo = np.flatnonzero((lead < ends) & BLANK[view.take(lead, mode="clip")])
+    while len(todo):
+        lead[todo] += 1
+        todo = todo[(lead[todo] < ends[todo]) & BLANK[view.take(lead[todo], mode="clip")]]
+    return lead
+
+
+def split_special(line: bytes, path: Path | None, number: int) -> list[str]:
+    """A line's cells by the csv module (quotes), blanks stripped."""
+    try:
+        return [cell.strip() for cell in next(csv.reader([line.decode("utf-8")], strict=True))]
+    except csv.Error as err:
+        raise InputError(f"invalid CSV: {err}", path=path, line=number) from err
+
+
+def cut_rows(
+    view: Bytes, starts: Index, ends: Index, lines: Index, n_columns: int, path: Path | None
+) -> tuple[Bytes, Index, Index, Index]:
+    """The data cells: buffer, first and end offsets (M, C), and the cell count of each row (M,).
+
+    A row with a quote or a carriage return inside is cut by the csv module; its cells are appended to the
+    buffer. The others are cut at their commas. Cells lose their blanks.
+    """
+    m = len(starts)
+    commas = find(view, b",")
+    counts = np.searchsorted(commas, ends) - np.searchsorted(commas, starts) + 1
+    special_bytes = find(view, b'"\r')
+    row_of = np.searchsorted(starts, special_bytes, side="right") - 1
+    inside = (row_of >= 0) & (special_bytes < ends[np.maximum(row_of, 0)])
+    special = np.unique(row_of[inside])
+    extra: list[bytes] = []
+    extra_cells: dict[int, list[tuple[int, int]]] = {}
+    offset = len(view)
+    for r in special.tolist():
+        cells = split_special(bytes(view[starts[r] : ends[r]]), path, int(lines[r]))
+        bounds = []
+        for cell in cells:
+            raw = cell.encode("utf-8")
+            bounds.append((offset, offset + len(raw)))
+            extra.append(raw)
+            offset += len(raw)
+        extra_cells[r] = bounds
+        counts[r] = len(cells)
+    buffer = np.concatenate((view, np.frombuffer(b"".join(extra), dtype=np.uint8))) if extra else view
+    kind = offset_type(len(buffer))
+    first = np.zeros((m, n_columns), dtype=kind)
+    end = np.zeros((m, n_columns), dtype=kind)
+    plain = counts == n_columns
+    plain[special] = False
+    rows = np.flatnonzero(plain)
+    rows = slice(None) if len(rows) == m else rows  # every row plain: no index to follow
+    at = np.searchsorted(commas, starts[rows])
+    for k in range(n_columns - 1):  # column k ends at the row's k-th comma, column k + 1 starts after it
+        comma = commas[at + k]
+        end[rows, k] = comma
+        first[rows, k + 1] = comma + 1
+    first[rows, 0], end[rows, n_columns - 1] = starts[rows], ends[rows]
+    del commas
+    for r, bounds in extra_cells.items():
+        if len(bounds) == n_columns:
+            first[r], end[r] = np.array(bounds).T
+    for k in range(n_columns):
+        _strip(buffer, first[:, k], end[:, k])
+    return buffer, first, end, counts
+
+
+def _strip(buffer: Bytes, first: Index, end: Index) -> None:
+    """Move ``first`` and ``end`` (views of one column) past the blanks at either side of each cell, in place."""
+    todo = np.flatnonzero((first < end) & BLANK[buffer.take(first, mode="clip")])
+    while len(todo):
+        first[todo] += 1
+        todo = todo[(first[todo] < end[todo]) & BLANK[buffer.take(first[todo], mode="clip")]]
+    todo = np.flatnonzero((first < end) & BLANK[buffer.take(end - 1, mode="clip")])
+    while len(todo):
+        end[todo] -= 1
+        todo = todo[(first[todo] < end[todo]) & BLANK[buffer.take(end[todo] - 1, mode="clip")]]
+
+
+def gather(buffer: Bytes, offsets: Index, width: int) -> Bytes:
+    """The ``width`` bytes of ``buffer`` from each offset, shape (M, width); bytes outside the buffer are NUL."""
+    size = len(buffer)
+    if size < width:  # a tiny buffer: every row by the index
+        index = offsets[:, None].astype(np.intp) + np.arange(width)
+        return np.where((index >= 0) & (index < size), buffer.take(index, mode="clip"), 0).astype(np.uint8)
+    windows = as_strided(buffer, shape=(size - width + 1, width), strides=(1, 1), writeable=False)
+    chars = windows[np.clip(offsets, 0, size - width)]  # one copy of `width` bytes a row: the windows are a view
+    outside = np.flatnonzero((offsets < 0) | (offsets > size - width))  # a cell at either end of the buffer
+    if len(outside):
+        index = offsets[outside][:, None].astype(np.intp) + np.arange(width)
+        chars[outside] = np.where((index >= 0) & (index < size), buffer.take(index, mode="clip"), 0)
+    return chars
+
+
+__all__ = ["BLANK", "cut_rows", "find", "first_non_blank", "gather", "line_bounds", "offset_type", "split_special"]
