@@ -4,7 +4,7 @@ Every CSV mdhcal reads (measurements, joint targets, working poses, planned pose
 :func:`read_csv`: UTF-8 with or without a byte-order mark; lines that start with ``#`` are comments (they
 count for line numbers), blank lines are skipped; the first other line is the header, each later one a row.
 A row is cut at its commas (a row with a double quote by the csv module's quoting rules), and each cell
-loses its surrounding blanks. The cells stay bytes in one buffer, as (first, end) offsets, shape (M, C):
+loses its surrounding blanks. The cells stay bytes in one buffer, found a column at a time (first, end):
 no Python object per cell.
 
 A number cell (:meth:`CsvFile.numbers`) holds an ASCII decimal ``[+-]digits[.digits][(e|E)[+-]digits]``:
@@ -18,7 +18,7 @@ from __future__ import annotations
 import codecs
 import re
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -27,13 +27,13 @@ import numpy.typing as npt
 from .._text import brief, decode_text, read_bytes
 from ..exceptions import InputError
 from ._decimal import parse_decimals
-from ._scan import cut_rows, first_non_blank, gather, line_bounds, split_special
+from ._scan import Cuts, cut_rows, first_non_blank, gather, line_bounds, split_special
 
 Array = npt.NDArray[np.float64]
 Index = npt.NDArray[np.intp]
 Mask = npt.NDArray[np.bool_]
 
-_HASH = ord("#")
+_HASH, _NEWLINE = ord("#"), ord("\n")
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _NONFINITE_RE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
 _MAX_NUMBER = 64  # widest number column converted at once; a wider one is read one cell at a time
@@ -45,7 +45,7 @@ class Problems:
     """The first problem of a file in file order: checks add where they fail, :meth:`raise_first` raises it."""
 
     def __init__(self, table: CsvFile) -> None:
-        self.table = table
+        self.path, self.header, self.lines = table.path, table.header, table.lines  # not the file's bytes
         self._first: tuple[tuple[int, int], str, str | None] | None = None
 
     def add(self, bad: Mask, column: int, reason: Callable[[int], str], field: str | None = None) -> None:
@@ -62,14 +62,14 @@ class Problems:
             return
         key = (int(rows[0]), column)
         if self._first is None or key < self._first[0]:
-            name = field if field is not None else (self.table.header[column] if column >= 0 else None)
+            name = field if field is not None else (self.header[column] if column >= 0 else None)
             self._first = (key, reason(key[0]), name)
 
     def raise_first(self) -> None:
         """Raise the first problem added, naming the file, its line and its column; nothing when none was."""
         if self._first is not None:
             (row, _), reason, field = self._first
-            raise InputError(reason, path=self.table.path, line=int(self.table.lines[row]), field=field)
+            raise InputError(reason, path=self.path, line=int(self.lines[row]), field=field)
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,7 +84,7 @@ class CsvFile:
         lines: 1-based line of each data row, shape (M,).
         counts: The number of cells in each row, shape (M,).
         buffer: The cells' bytes.
-        first, end: Offsets of each cell in ``buffer``, shape (M, C); empty in a row with another count.
+        cuts: Where each cell is in ``buffer`` (:meth:`bounds` of a column).
     """
 
     path: Path | None
@@ -94,8 +94,8 @@ class CsvFile:
     lines: Index
     counts: Index
     buffer: npt.NDArray[np.uint8]
-    first: Index
-    end: Index
+    cuts: Cuts
+    _bounds: dict[int, tuple[Index, Index]] = field(default_factory=dict, repr=False)
 
     def __len__(self) -> int:
         return len(self.lines)
@@ -109,13 +109,24 @@ class CsvFile:
             field = self.header[count] if count < n else None
             problems.add(bad, -1, lambda row: f"expected {n} cells as in the header, got {self.counts[row]}", field)
 
+    def bounds(self, column: int) -> tuple[Index, Index]:
+        """First and end offsets in :attr:`buffer` of the cells of ``column``, shape (M,) each; empty in a row
+        with another cell count than the header's. The last two columns asked for are kept."""
+        if column not in self._bounds:
+            if len(self._bounds) >= 2:
+                del self._bounds[next(iter(self._bounds))]
+            self._bounds[column] = self.cuts.bounds(self.buffer, column)
+        return self._bounds[column]
+
     def lengths(self, column: int) -> Index:
         """The byte count of each cell of ``column``, shape (M,)."""
-        return (self.end[:, column] - self.first[:, column]).astype(np.intp)
+        first, end = self.bounds(column)
+        return (end - first).astype(np.intp)
 
     def cell(self, row: int, column: int) -> bytes:
         """The bytes of one cell."""
-        return self.buffer[self.first[row, column] : self.end[row, column]].tobytes()
+        first, end = self.bounds(column)
+        return self.buffer[first[row] : end[row]].tobytes()
 
     def cell_text(self, row: int, column: int) -> str:
         """The text of one cell."""
@@ -126,11 +137,12 @@ class CsvFile:
 
         ``width`` is a multiple of 8: the padding is cleared a word of eight bytes at a time.
         """
-        lengths, words = self.lengths(column), 8 * np.arange(width // 8)
+        (first, end), words = self.bounds(column), 8 * np.arange(width // 8)
+        lengths = (end - first).astype(np.intp)
         for at in range(0, len(self), _ROWS):
             rows = slice(at, at + _ROWS)
             length = lengths[rows]
-            offsets = self.end[rows, column] - width if right else self.first[rows, column]
+            offsets = end[rows] - width if right else first[rows]
             chars = gather(self.buffer, offsets, width)
             if right:  # the bytes before the cell: the low ones of the first words
                 drop = np.clip(width - length[:, None] - words, 0, 8).astype(np.uint64)
@@ -153,14 +165,12 @@ class CsvFile:
 
     def texts(self, column: int) -> list[str]:
         """The cells of ``column`` as Python strings."""
-        strings = self.strings(column)
-        if strings.dtype != object and not (strings.view(np.uint8) >= 0x80).any():  # ASCII: one conversion
-            return strings.astype(f"U{strings.itemsize}").tolist()
-        return [value.decode("utf-8") for value in strings.tolist()]
+        return decode_cells(self.strings(column))
 
     def empty(self, column: int) -> Mask:
         """Where the cells of ``column`` are empty, shape (M,)."""
-        return self.end[:, column] == self.first[:, column]
+        first, end = self.bounds(column)
+        return first == end
 
     def numbers(self, column: int, problems: Problems, *, required: bool = True) -> tuple[Array, Mask]:
         """The cells of ``column`` read by the number rule: values (NaN where empty or bad), and where empty.
@@ -184,6 +194,16 @@ class CsvFile:
         if bad.any():
             problems.add(bad, column, lambda row: _number_problem(self.cell(row, column)))
         return np.where(finite, values, np.nan), empty
+
+
+def decode_cells(strings: npt.NDArray[np.bytes_]) -> list[str]:
+    """The cells of a bytes array (:meth:`CsvFile.strings`) as Python strings: one decoding of them all."""
+    if strings.dtype == object or not len(strings):
+        return [value.decode("utf-8") for value in strings.tolist()]
+    width = strings.itemsize
+    chars = np.full((len(strings), width + 1), _NEWLINE, dtype=np.uint8)  # a cell holds no line break
+    chars[:, :width] = strings.view(np.uint8).reshape(len(strings), width)
+    return chars[chars != 0].tobytes().decode("utf-8").split("\n")[:-1]  # a cell holds no NUL: NUL is padding
 
 
 def _number_problem(cell: bytes) -> str:
@@ -234,8 +254,8 @@ def read_csv(content: bytes, path: Path | None) -> CsvFile:
     head, rows = int(content_lines[0]), content_lines[1:]
     header = tuple(split_special(bytes(view[starts[head] : ends[head]]), path, head + 1))
     _check_separator(header, path, head + 1)
-    buffer, first, end, counts = cut_rows(view, starts[rows], ends[rows], rows + 1, len(header), path)
-    return CsvFile(path, head + 1, header, comments, rows + 1, counts, buffer, first, end)
+    buffer, cuts, counts = cut_rows(view, starts[rows], ends[rows], rows + 1, len(header), path)
+    return CsvFile(path, head + 1, header, comments, rows + 1, counts, buffer, cuts)
 
 
 def _check_separator(header: tuple[str, ...], path: Path | None, line: int) -> None:
@@ -255,4 +275,4 @@ def _check_separator(header: tuple[str, ...], path: Path | None, line: int) -> N
             )
 
 
-__all__ = ["CsvFile", "Problems", "read_csv"]
+__all__ = ["CsvFile", "Problems", "decode_cells", "read_csv"]

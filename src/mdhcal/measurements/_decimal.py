@@ -40,8 +40,9 @@ _POSITIONS = np.uint64(0x0001020304050607)  # byte i holds 7 - i: a product's to
 
 
 @cache
-def _powers_of_ten() -> tuple[Array, Array]:
-    """``10**e`` for e = -280..280 as ``hi + lo``: hi the nearest double, lo the nearest double to the rest."""
+def _powers_of_ten() -> Array:
+    """``10**e`` for e = -280..280 as ``hi + lo`` (hi the nearest double, lo the nearest to the rest), and hi
+    cut in Dekker's two halves: shape (4, 561), rows hi, lo, hi's upper half, its lower half."""
     high, low = [], []
     for e in range(-_MAX_EXPONENT, _MAX_EXPONENT + 1):
         numerator, denominator = (10**e, 1) if e >= 0 else (1, 10**-e)
@@ -49,7 +50,8 @@ def _powers_of_ten() -> tuple[Array, Array]:
         a, b = hi.as_integer_ratio()
         high.append(hi)
         low.append((numerator * b - a * denominator) / (denominator * b))
-    return np.array(high), np.array(low)
+    upper, lower = _split(np.array(high))
+    return np.stack([np.array(high), np.array(low), upper, lower])
 
 
 def parse_decimals(chars: npt.NDArray[np.uint8], lengths: npt.NDArray[np.intp]) -> tuple[Array, Mask]:
@@ -171,36 +173,30 @@ def _drop_dot(
 
 def _scaled(mantissa: npt.NDArray[np.uint64], scale: npt.NDArray[np.intp], exact: Mask) -> tuple[Array, Mask]:
     """``mantissa * 10**scale`` correctly rounded, and where the double-double product decides it."""
-    high, low = _powers_of_ten()
-    p_hi, p_lo = high[scale + _MAX_EXPONENT], low[scale + _MAX_EXPONENT]
+    p_hi, p_lo, p_upper, p_lower = _powers_of_ten()[:, scale + _MAX_EXPONENT]
     m_hi = mantissa.astype(np.float64)
     m_lo = (mantissa.astype(np.int64) - m_hi.astype(np.int64)).astype(np.float64)  # exact: m < 2**63
+    m_upper, m_lower = _split(m_hi)
     with np.errstate(over="ignore", invalid="ignore"):
-        product, error = _two_product(m_hi, p_hi)
-        error = error + (m_hi * p_lo + m_lo * p_hi)
+        product = m_hi * p_hi  # and its rounding error, exactly (Dekker's product, without a fused multiply-add)
+        error = ((m_upper * p_upper - product) + m_upper * p_lower + m_lower * p_upper) + m_lower * p_lower
+        error += m_hi * p_lo + m_lo * p_hi
         hi = product + error
         lo = error - (hi - product)  # Knuth's exact sum (Fast2Sum: |product| >= |error|)
-        magnitude = np.abs(hi)
-        bits = magnitude.view(np.uint64)
-        gap = (bits & np.uint64(0x7FF0000000000000)).view(np.float64) * 2.0**-52  # hi's unit in the last place
-        below = ((bits & np.uint64(0x000FFFFFFFFFFFFF)) == 0) & (lo * hi < 0.0)  # a power of two: closer below
-        half = np.where(below, gap / 4.0, gap / 2.0)
-        decided = (np.abs(np.abs(lo) - half) > _TOLERANCE * magnitude) | (mantissa == 0)
+        magnitude, off = np.abs(hi), np.abs(lo)
+        gap = (magnitude.view(np.uint64) & np.uint64(0x7FF0000000000000)).view(np.float64) * 2.0**-52  # ulp(hi)
+        tolerance = _TOLERANCE * magnitude
+        # hi is the nearest double unless hi + lo lies near a midpoint: half a gap away, or a quarter below a
+        # power of two (where the gap below is half the one above; |lo| is never more than that quarter there)
+        decided = (np.abs(off - 0.5 * gap) > tolerance) & (np.abs(off - 0.25 * gap) > tolerance)
+        decided |= mantissa == 0
         decided &= (magnitude < 1e280) & ((magnitude > 1e-280) | (mantissa == 0))
     exact = exact & decided
     return np.where(exact, hi, np.nan), exact
 
 
-def _two_product(a: Array, b: Array) -> tuple[Array, Array]:
-    """``a * b`` and its rounding error, exactly (Dekker, without a fused multiply-add)."""
-    product = a * b
-    a_hi, a_lo = _split(a)
-    b_hi, b_lo = _split(b)
-    error = ((a_hi * b_hi - product) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo
-    return product, error
-
-
 def _split(a: Array) -> tuple[Array, Array]:
+    """``a`` as the sum of two doubles of 26 significant bits each (Veltkamp)."""
     c = _SPLIT * a
     hi = c - (c - a)
     return hi, a - hi

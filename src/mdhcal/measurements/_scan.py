@@ -7,6 +7,7 @@ offsets are 32-bit in a file below 2 GiB (:func:`offset_type`).
 from __future__ import annotations
 
 import csv
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -74,23 +75,64 @@ def split_special(line: bytes, path: Path | None, number: int) -> list[str]:
         raise InputError(f"invalid CSV: {err}", path=path, line=number) from err
 
 
+@dataclass(frozen=True, eq=False)
+class Cuts:
+    """Where the cells of the data rows are: a row's commas, or its cells cut by the csv module.
+
+    Attributes:
+        commas: Offsets of every comma in the buffer, ascending.
+        row_commas: Index in ``commas`` of each plain row's first comma, shape (M,); -1 for another row.
+        starts, ends: Each row's first byte and end, shape (M,) each.
+        quoted: (first, end) of each cell of a row with a quote or a carriage return (cut by the csv
+            module, its cells appended to the buffer), by row; only rows with the header's cell count.
+        n_columns: The header's cell count.
+        blank_rows: The rows with a blank byte (a cell of theirs may need stripping), ascending.
+    """
+
+    commas: Index
+    row_commas: Index
+    starts: Index
+    ends: Index
+    quoted: dict[int, Index]
+    n_columns: int
+    blank_rows: Index
+
+    def bounds(self, buffer: Bytes, column: int) -> tuple[Index, Index]:
+        """First and end offsets of the cells of ``column`` in ``buffer``, blanks stripped, shape (M,) each.
+
+        A row with another cell count than the header's has an empty cell (first == end == 0).
+        """
+        m, last = len(self.starts), self.n_columns - 1
+        plain = self.row_commas >= 0
+        rows = slice(None) if plain.all() else np.flatnonzero(plain)
+        at = self.row_commas[rows]
+        first, end = np.zeros(m, dtype=self.commas.dtype), np.zeros(m, dtype=self.commas.dtype)
+        first[rows] = self.starts[rows] if column == 0 else self.commas[at + (column - 1)] + 1
+        end[rows] = self.ends[rows] if column == last else self.commas[at + column]
+        for row, cells in self.quoted.items():
+            first[row], end[row] = cells[column]
+        rows = np.union1d(self.blank_rows, np.fromiter(self.quoted, dtype=np.intp, count=len(self.quoted)))
+        if len(rows):  # only a row with a blank byte has a cell to strip (a quoted one: its cells' own bytes)
+            some_first, some_end = first[rows], end[rows]
+            _strip(buffer, some_first, some_end)
+            first[rows], end[rows] = some_first, some_end
+        return first, end
+
+
 def cut_rows(
     view: Bytes, starts: Index, ends: Index, lines: Index, n_columns: int, path: Path | None
-) -> tuple[Bytes, Index, Index, Index]:
-    """The data cells: buffer, first and end offsets (M, C), and the cell count of each row (M,).
+) -> tuple[Bytes, Cuts, Index]:
+    """The data cells: buffer, where its cells are, and the cell count of each row (M,).
 
     A row with a quote or a carriage return inside is cut by the csv module; its cells are appended to the
-    buffer. The others are cut at their commas. Cells lose their blanks.
+    buffer. The others are cut at their commas.
     """
-    m = len(starts)
     commas = find(view, b",")
-    counts = np.searchsorted(commas, ends) - np.searchsorted(commas, starts) + 1
-    special_bytes = find(view, b'"\r')
-    row_of = np.searchsorted(starts, special_bytes, side="right") - 1
-    inside = (row_of >= 0) & (special_bytes < ends[np.maximum(row_of, 0)])
-    special = np.unique(row_of[inside])
+    row_commas = np.searchsorted(commas, starts).astype(commas.dtype)
+    counts = np.searchsorted(commas, ends) - row_commas + 1
+    special, blank_rows = _rows_with(view, b'"\r', starts, ends), _rows_with(view, b" \t\x0b\x0c", starts, ends)
     extra: list[bytes] = []
-    extra_cells: dict[int, list[tuple[int, int]]] = {}
+    quoted: dict[int, Index] = {}
     offset = len(view)
     for r in special.tolist():
         cells = split_special(bytes(view[starts[r] : ends[r]]), path, int(lines[r]))
@@ -100,33 +142,29 @@ def cut_rows(
             bounds.append((offset, offset + len(raw)))
             extra.append(raw)
             offset += len(raw)
-        extra_cells[r] = bounds
+        if len(cells) == n_columns:
+            quoted[r] = np.array(bounds)
         counts[r] = len(cells)
     buffer = np.concatenate((view, np.frombuffer(b"".join(extra), dtype=np.uint8))) if extra else view
+    row_commas[counts != n_columns] = -1
+    row_commas[special] = -1
     kind = offset_type(len(buffer))
-    first = np.zeros((m, n_columns), dtype=kind)
-    end = np.zeros((m, n_columns), dtype=kind)
-    plain = counts == n_columns
-    plain[special] = False
-    rows = np.flatnonzero(plain)
-    rows = slice(None) if len(rows) == m else rows  # every row plain: no index to follow
-    at = np.searchsorted(commas, starts[rows])
-    for k in range(n_columns - 1):  # column k ends at the row's k-th comma, column k + 1 starts after it
-        comma = commas[at + k]
-        end[rows, k] = comma
-        first[rows, k + 1] = comma + 1
-    first[rows, 0], end[rows, n_columns - 1] = starts[rows], ends[rows]
-    del commas
-    for r, bounds in extra_cells.items():
-        if len(bounds) == n_columns:
-            first[r], end[r] = np.array(bounds).T
-    for k in range(n_columns):
-        _strip(buffer, first[:, k], end[:, k])
-    return buffer, first, end, counts
+    cuts = Cuts(commas.astype(kind), row_commas, starts.astype(kind), ends.astype(kind), quoted, n_columns, blank_rows)
+    return buffer, cuts, counts
+
+
+def _rows_with(view: Bytes, values: bytes, starts: Index, ends: Index) -> Index:
+    """The rows (of first bytes ``starts`` and ends ``ends``) with one of the bytes ``values``, ascending."""
+    found = find(view, values)
+    if not len(found) or not len(starts):
+        return np.zeros(0, dtype=np.intp)
+    row_of = np.searchsorted(starts, found, side="right") - 1
+    inside = (row_of >= 0) & (found < ends[np.maximum(row_of, 0)])
+    return np.unique(row_of[inside])
 
 
 def _strip(buffer: Bytes, first: Index, end: Index) -> None:
-    """Move ``first`` and ``end`` (views of one column) past the blanks at either side of each cell, in place."""
+    """Move ``first`` and ``end`` (of one column) past the blanks at either side of each cell, in place."""
     todo = np.flatnonzero((first < end) & BLANK[buffer.take(first, mode="clip")])
     while len(todo):
         first[todo] += 1
@@ -152,4 +190,14 @@ def gather(buffer: Bytes, offsets: Index, width: int) -> Bytes:
     return chars
 
 
-__all__ = ["BLANK", "cut_rows", "find", "first_non_blank", "gather", "line_bounds", "offset_type", "split_special"]
+__all__ = [
+    "BLANK",
+    "Cuts",
+    "cut_rows",
+    "find",
+    "first_non_blank",
+    "gather",
+    "line_bounds",
+    "offset_type",
+    "split_special",
+]

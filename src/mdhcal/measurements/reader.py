@@ -18,7 +18,7 @@ from ..exceptions import InputError
 from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
 from ..units import MM, SI_FACTORS
-from ._cells import CsvFile, Problems, read_csv
+from ._cells import CsvFile, Problems, decode_cells, read_csv
 from ._joints import read_joints
 from ._layout import _Layout, parse_header
 from ._units import (
@@ -28,7 +28,7 @@ from ._units import (
     FRAMES,
     SET_NAMES,
 )
-from .comments import outliers_of, target_offsets_of
+from .comments import Comments, outliers_of, target_offsets_of
 from .dataset import MeasurementSet, pose_id_problem
 from .orientation import read_orientations
 from .temperature import read_temperatures
@@ -105,15 +105,20 @@ def _read(
     q = read_joints(cells, problems, layout.joints, layout.joint_units, table)
     points = _points(cells, problems, layout)
     sigma = _sigma(cells, problems, layout, points)
-    pose_ids = _pose_ids(cells, problems, layout)
+    id_cells = _pose_ids(cells, problems, layout)
     sets = _sets(cells, problems, layout)
     payload = _optional(cells, problems, layout, "payload_kg")
     temperature = read_temperatures(cells, problems, table.n_joints)
     orientation = read_orientations(cells, problems, *layout.orientation) if layout.orientation else (None, None)
+    comment_lines, n_rows = cells.comments, len(cells)
+    del cells  # the file's bytes and cell offsets: freed before the set's Python objects are made
+    if id_cells is None:
+        pose_ids = tuple(str(i + 1) for i in range(n_rows))
+    else:
+        pose_ids = unique_pose_ids(id_cells, problems, layout.optional["pose"])
     problems.raise_first()
-    offsets = _offsets(cells, points.shape[1]) if comments else None
-    outliers, lines = outliers_of(cells.comments) if comments else (), cells.lines
-    del cells, problems  # the file's bytes and cell offsets: freed before the set's Python objects are made
+    offsets = _offsets(comment_lines, points.shape[1], path) if comments else None
+    outliers, lines = outliers_of(comment_lines) if comments else (), problems.lines
     return MeasurementSet._checked(  # every field checked above, once
         q=q,
         points=points,
@@ -133,15 +138,15 @@ def _read(
     )
 
 
-def _offsets(cells: CsvFile, n_spheres: int) -> Array | None:
+def _offsets(comments: Comments, n_spheres: int, path: Path | None) -> Array | None:
     """The sphere offsets of the ``# target_offset_mm:`` comment [m], shape (S, 3), one per sphere of the data."""
-    found = target_offsets_of(cells.comments, cells.path)
+    found = target_offsets_of(comments, path)
     if found is None:
         return None
     offsets, line = found
     if len(offsets) != n_spheres:
         reason = f"the data have {n_spheres} spheres but the comment gives {len(offsets)} offsets"
-        raise InputError(reason, path=cells.path, line=line, field="target_offset_mm")
+        raise InputError(reason, path=path, line=line, field="target_offset_mm")
     return offsets
 
 
@@ -222,33 +227,43 @@ def _check_sigma(values_mm: Array, where: Mask, column: int, problems: Problems)
     problems.add(small, column, lambda row: f"sigma must be at least {_MIN_SIGMA / MM:g} mm, got {values_mm[row]:g}")
 
 
-def _pose_ids(cells: CsvFile, problems: Problems, layout: _Layout) -> tuple[str, ...]:
-    """The ``pose`` column (default "1", "2", ...): valid and unique."""
-    if "pose" not in layout.optional:
-        return tuple(str(i + 1) for i in range(len(cells)))
-    return pose_id_column(cells, problems, layout.optional["pose"])
+def _pose_ids(cells: CsvFile, problems: Problems, layout: _Layout) -> npt.NDArray[np.bytes_] | None:
+    """The cells of the ``pose`` column, each a valid id (:func:`pose_id_cells`); None without the column."""
+    return pose_id_cells(cells, problems, layout.optional["pose"]) if "pose" in layout.optional else None
 
 
 def pose_id_column(cells: CsvFile, problems: Problems, k: int) -> tuple[str, ...]:
     """The pose ids of column ``k``: each valid (:func:`pose_id_problem`) and unique, or a problem added."""
-    strings, ids = cells.strings(k), cells.texts(k)
+    return unique_pose_ids(pose_id_cells(cells, problems, k), problems, k)
+
+
+def pose_id_cells(cells: CsvFile, problems: Problems, k: int) -> npt.NDArray[np.bytes_]:
+    """The cells of column ``k`` as bytes, shape (M,); a problem added for each that is no valid pose id."""
+    strings = cells.strings(k)
     if strings.dtype == object:
-        doubtful = np.ones(len(ids), dtype=bool)
+        doubtful = np.ones(len(strings), dtype=bool)
     else:  # what pose_id_problem may refuse: empty, '#' first, a control, blank or non-ASCII byte
         chars = strings.view(np.uint8).reshape(len(strings), -1)
         doubtful = (chars[:, 0] == 0) | (chars[:, 0] == ord("#"))  # NUL: the padding of a shorter cell
         doubtful |= np.any((chars >= 0x80) | ((chars > 0) & (chars < 0x21)), axis=1)
-    odd = {row: pose_id_problem(ids[row]) for row in np.flatnonzero(doubtful).tolist()}
-    bad = np.zeros(len(ids), dtype=bool)
+    rows = np.flatnonzero(doubtful).tolist()
+    odd = {row: pose_id_problem(text) for row, text in zip(rows, decode_cells(strings[rows]), strict=True)}
+    bad = np.zeros(len(strings), dtype=bool)
     bad[[row for row, problem in odd.items() if problem]] = True
     problems.add(bad, k, lambda row: odd[row], "pose")
+    return strings
+
+
+def unique_pose_ids(strings: npt.NDArray[np.bytes_], problems: Problems, k: int) -> tuple[str, ...]:
+    """The pose ids of the cells ``strings`` (of column ``k``), a problem added for each repeated one."""
+    ids = decode_cells(strings)
     if len(set(ids)) < len(ids):  # a duplicate: where each id is first, to name its line
         keys = np.array(ids, dtype=object) if strings.dtype == object else strings
         _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
         first_row = first[inverse.reshape(-1)]
 
         def reason(row: int) -> str:
-            return f"duplicate pose id {brief(ids[row])} (first on line {cells.lines[first_row[row]]})"
+            return f"duplicate pose id {brief(ids[row])} (first on line {problems.lines[first_row[row]]})"
 
         problems.add(first_row != np.arange(len(ids)), k, reason, "pose")
     return tuple(ids)
