@@ -27,7 +27,7 @@ import numpy.typing as npt
 from .._text import brief, decode_text, read_bytes
 from ..exceptions import InputError
 from ._decimal import parse_decimals
-from ._scan import Cuts, cut_rows, first_non_blank, gather, line_bounds, split_special
+from ._scan import SCANNED, Cuts, cut_rows, find, first_non_blank, gather, line_bounds, split_special
 
 Array = npt.NDArray[np.float64]
 Index = npt.NDArray[np.intp]
@@ -189,11 +189,11 @@ class CsvFile:
         else:
             for rows, chars, length in self._chunks(column, width, right=True):
                 values[rows], ok[rows] = parse_decimals(chars, length)
-        finite = ok & np.isfinite(values)
-        bad = ~empty & ~finite
-        if bad.any():
-            problems.add(bad, column, lambda row: _number_problem(self.cell(row, column)))
-        return np.where(finite, values, np.nan), empty
+        ok &= np.isfinite(values)
+        values[~ok] = np.nan
+        if not ok.all():
+            problems.add(~empty & ~ok, column, lambda row: _number_problem(self.cell(row, column)))
+        return values, empty
 
 
 def decode_cells(strings: npt.NDArray[np.bytes_]) -> list[str]:
@@ -241,7 +241,8 @@ def read_csv(content: bytes, path: Path | None) -> CsvFile:
             path=path,
         )
     view = np.frombuffer(content, dtype=np.uint8, offset=skip)
-    starts, ends = line_bounds(view)
+    breaks, *found = find(view, *SCANNED)
+    starts, ends = line_bounds(view, breaks)
     lead = first_non_blank(view, starts, ends)
     blank = lead >= ends
     comment = ~blank & (view.take(np.minimum(lead, len(view) - 1), mode="clip") == _HASH)
@@ -254,7 +255,7 @@ def read_csv(content: bytes, path: Path | None) -> CsvFile:
     head, rows = int(content_lines[0]), content_lines[1:]
     header = tuple(split_special(bytes(view[starts[head] : ends[head]]), path, head + 1))
     _check_separator(header, path, head + 1)
-    buffer, cuts, counts = cut_rows(view, starts[rows], ends[rows], rows + 1, len(header), path)
+    buffer, cuts, counts = cut_rows(view, starts[rows], ends[rows], rows + 1, len(header), path, found)
     return CsvFile(path, head + 1, header, comments, rows + 1, counts, buffer, cuts)
 
 

@@ -22,7 +22,8 @@ Bytes = npt.NDArray[np.uint8]
 _NEWLINE, _COMMA, _CR, _QUOTE = (ord(c) for c in '\n,\r"')
 BLANK = np.zeros(256, dtype=bool)
 BLANK[[ord(c) for c in " \t\r\x0b\x0c"]] = True  # what strip() removes from an ASCII cell
-_SLICE = 1 << 22  # bytes scanned at once
+_SLICE = 1 << 20  # bytes scanned at once
+SCANNED = (b"\n", b",", b'"\r', b" \t\x0b\x0c")  # what a file is scanned for: line breaks, commas, quoted rows, blanks
 
 
 def offset_type(size: int) -> type[np.signedinteger]:
@@ -30,21 +31,29 @@ def offset_type(size: int) -> type[np.signedinteger]:
     return np.int32 if size < 2**31 - 1 else np.int64
 
 
-def find(view: Bytes, values: bytes) -> Index:
-    """Offsets of the bytes of ``view`` that are one of ``values``, ascending."""
-    kind, parts = offset_type(len(view)), []
+def find(view: Bytes, *groups: bytes) -> list[Index]:
+    """For each group of byte values, the offsets of the bytes of ``view`` that are one of them, ascending.
+
+    One pass over ``view``: each slice is compared with every group while it is in the cache.
+    """
+    kind, parts = offset_type(len(view)), [[] for _ in groups]
     for at in range(0, len(view), _SLICE):
         part = view[at : at + _SLICE]
-        hit = part == values[0]
-        for value in values[1:]:
-            hit |= part == value
-        parts.append(np.flatnonzero(hit).astype(kind) + kind(at))
-    return np.concatenate(parts) if parts else np.zeros(0, dtype=kind)
+        for found, values in zip(parts, groups, strict=True):
+            hit = part == values[0]
+            for value in values[1:]:
+                hit |= part == value
+            found.append(np.flatnonzero(hit).astype(kind) + kind(at))
+    return [np.concatenate(found) if found else np.zeros(0, dtype=kind) for found in parts]
 
 
-def line_bounds(view: Bytes) -> tuple[Index, Index]:
-    """First byte and end (line break and trailing carriage returns excluded) of each line, shape (L,) each."""
-    breaks = find(view, b"\n")
+def line_bounds(view: Bytes, breaks: Index) -> tuple[Index, Index]:
+    """First byte and end (line break and trailing carriage returns excluded) of each line, shape (L,) each.
+
+    Args:
+        view: The file's bytes.
+        breaks: The offsets of its line breaks (:func:`find`).
+    """
     kind = breaks.dtype.type
     starts = np.concatenate(([kind(0)], breaks + kind(1)))
     ends = np.concatenate((breaks, [kind(len(view))]))
@@ -120,17 +129,21 @@ class Cuts:
 
 
 def cut_rows(
-    view: Bytes, starts: Index, ends: Index, lines: Index, n_columns: int, path: Path | None
+    view: Bytes, starts: Index, ends: Index, lines: Index, n_columns: int, path: Path | None, found: list[Index]
 ) -> tuple[Bytes, Cuts, Index]:
     """The data cells: buffer, where its cells are, and the cell count of each row (M,).
 
     A row with a quote or a carriage return inside is cut by the csv module; its cells are appended to the
     buffer. The others are cut at their commas.
+
+    Args:
+        found: The offsets (:func:`find`) of the file's commas, of its quotes and carriage returns, and of
+            its blanks (:data:`SCANNED`).
     """
-    commas = find(view, b",")
+    commas, specials, blanks = found
     row_commas = np.searchsorted(commas, starts).astype(commas.dtype)
     counts = np.searchsorted(commas, ends) - row_commas + 1
-    special, blank_rows = _rows_with(view, b'"\r', starts, ends), _rows_with(view, b" \t\x0b\x0c", starts, ends)
+    special, blank_rows = _rows_with(specials, starts, ends), _rows_with(blanks, starts, ends)
     extra: list[bytes] = []
     quoted: dict[int, Index] = {}
     offset = len(view)
@@ -153,9 +166,8 @@ def cut_rows(
     return buffer, cuts, counts
 
 
-def _rows_with(view: Bytes, values: bytes, starts: Index, ends: Index) -> Index:
-    """The rows (of first bytes ``starts`` and ends ``ends``) with one of the bytes ``values``, ascending."""
-    found = find(view, values)
+def _rows_with(found: Index, starts: Index, ends: Index) -> Index:
+    """The rows (of first bytes ``starts`` and ends ``ends``) with a byte at one of the offsets ``found``."""
     if not len(found) or not len(starts):
         return np.zeros(0, dtype=np.intp)
     row_of = np.searchsorted(starts, found, side="right") - 1

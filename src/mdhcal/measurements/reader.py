@@ -184,8 +184,10 @@ def _points(cells: CsvFile, problems: Problems, layout: _Layout) -> Array:
             for axis, k in enumerate(columns):
                 problems.add(partly & (first_empty == axis), k, lambda row, reason=reason: reason)
         for axis, k in enumerate(columns):
-            values = cells.numbers(k, problems, required=not layout.numbered)[0] * factor
-            points[:, s, axis] = np.where(none, np.nan, values)
+            values = cells.numbers(k, problems, required=not layout.numbered)[0]
+            values *= factor
+            values[none] = np.nan
+            points[:, s, axis] = values
             far = np.abs(values) > _MAX_DISTANCE  # NaN is not far
 
             def reason(row: int, values: Array = values) -> str:
