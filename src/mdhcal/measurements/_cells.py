@@ -19,6 +19,7 @@ import codecs
 import re
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -37,8 +38,9 @@ _HASH, _NEWLINE = ord("#"), ord("\n")
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _NONFINITE_RE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
 _MAX_NUMBER = 64  # widest number column converted at once; a wider one is read one cell at a time
-_ROWS = 1 << 14  # rows of a column converted at once (their bytes stay in the cache)
-_ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
+# Bytes of a column's cells converted at once: each temporary stays in the cache and below the size from which
+# the C allocator maps fresh pages for it (128 KiB), which would cost more than the arithmetic.
+_SLICE_BYTES = 100_000
 
 
 class Problems:
@@ -137,20 +139,14 @@ class CsvFile:
 
         ``width`` is a multiple of 8: the padding is cleared a word of eight bytes at a time.
         """
-        (first, end), words = self.bounds(column), 8 * np.arange(width // 8)
-        lengths = (end - first).astype(np.intp)
-        for at in range(0, len(self), _ROWS):
-            rows = slice(at, at + _ROWS)
+        first, end = self.bounds(column)
+        lengths, keep = (end - first).astype(np.intp), _keep_masks(width, right)
+        step = 1 << max(9, (_SLICE_BYTES // width).bit_length() - 1)  # rows: a power of two
+        for at in range(0, len(self), step):
+            rows = slice(at, at + step)
             length = lengths[rows]
-            offsets = end[rows] - width if right else first[rows]
-            chars = gather(self.buffer, offsets, width)
-            if right:  # the bytes before the cell: the low ones of the first words
-                drop = np.clip(width - length[:, None] - words, 0, 8).astype(np.uint64)
-                keep = np.where(drop >= 8, np.uint64(0), _ALL << (np.uint64(8) * np.minimum(drop, np.uint64(7))))
-            else:  # the bytes after the cell: the high ones of the last words
-                count = np.clip(length[:, None] - words, 0, 8).astype(np.uint64)
-                keep = np.where(count >= 8, _ALL, (np.uint64(1) << (np.uint64(8) * np.minimum(count, 7))) - 1)
-            chars.view("<u8")[...] &= keep
+            chars = gather(self.buffer, end[rows] - width if right else first[rows], width)
+            chars.view("<u8")[...] &= keep.take(length, axis=0)  # NUL outside each cell
             yield rows, chars, length
 
     def strings(self, column: int) -> npt.NDArray[np.bytes_]:
@@ -194,6 +190,16 @@ class CsvFile:
         if not ok.all():
             problems.add(~empty & ~ok, column, lambda row: _number_problem(self.cell(row, column)))
         return values, empty
+
+
+@cache
+def _keep_masks(width: int, right: bool) -> npt.NDArray[np.uint64]:
+    """For each cell length 0..width, the words (of eight bytes) that keep a cell's bytes of a row of ``width``
+    bytes and clear the others: the first ``width - length`` bytes (``right``) or the last; shape (width + 1, K)."""
+    keep = np.arange(width)[None, :] >= (width - np.arange(width + 1))[:, None]
+    if not right:
+        keep = keep[:, ::-1]
+    return np.ascontiguousarray(np.where(keep, np.uint8(0xFF), np.uint8(0))).view("<u8")
 
 
 def decode_cells(strings: npt.NDArray[np.bytes_]) -> list[str]:

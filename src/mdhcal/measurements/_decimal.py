@@ -62,29 +62,27 @@ def parse_decimals(chars: npt.NDArray[np.uint8], lengths: npt.NDArray[np.intp]) 
         lengths: Each cell's byte count, shape (M,); 0 for an empty cell (which does not follow the rule).
 
     Returns:
-        ``float()`` of each cell that follows the rule (NaN elsewhere; inf where it overflows), and where
-        it does, shape (M,) each.
+        ``float()`` of each cell that follows the rule (inf where it overflows; any value for a cell that
+        does not), and where a cell follows it, shape (M,) each.
     """
     m, width = chars.shape
-    flat = chars.reshape(-1)
-    first = flat.take(np.arange(m) * width + np.minimum(width - lengths, width - 1))
+    flat, rows = chars.reshape(-1), np.arange(m) * width
+    first = flat.take(rows + np.minimum(width - lengths, width - 1))
     lead_sign = (lengths > 0) & ((first == _PLUS) | (first == _MINUS))
     is_digit = (chars - np.uint8(_ZERO)) < 10
     is_dot, is_exponent = chars == _DOT, (chars | np.uint8(0x20)) == _E
     is_sign = (chars == _PLUS) | (chars == _MINUS)
     is_bad = ~(is_digit | is_dot | is_exponent | is_sign) & (chars != 0)
     n_dot, dot_at = _tally(is_dot)
-    n_exponent, exponent_at = _tally(is_exponent)
+    n_exponent = _count(is_exponent)
     exponents = bool(n_exponent.any())
-    exponent_at = np.where(n_exponent > 0, exponent_at, width)
+    exponent_at, exponent_sign, n_exponent_digits = _exponent_part(flat, rows, is_exponent, n_exponent, exponents)
     dot_at = np.where(n_dot > 0, dot_at, exponent_at)
-    after = flat.take(np.arange(m) * width + np.minimum(exponent_at + 1, width - 1))
-    exponent_sign = (n_exponent > 0) & ((after == _PLUS) | (after == _MINUS))
-    n_exponent_digits = width - exponent_at - 1 - exponent_sign
-    ok = (_count(is_bad) == 0) & (lengths > 0) & (n_exponent <= 1) & (n_dot <= 1) & (dot_at <= exponent_at)
+    ok = (_count(is_bad) == 0) & (lengths > 0) & (n_dot <= 1) & (dot_at <= exponent_at)
     ok &= exponent_at - (width - lengths) - lead_sign - n_dot >= 1  # a digit in the mantissa
     ok &= _count(is_sign) == lead_sign.astype(np.intp) + exponent_sign
-    ok &= (n_exponent == 0) | (n_exponent_digits >= 1)
+    if exponents:
+        ok &= (n_exponent <= 1) & ((n_exponent == 0) | (n_exponent_digits >= 1))
     digits = (chars.view("<u8") & np.uint64(0x0F0F0F0F0F0F0F0F) & (is_digit.view("<u8") * np.uint64(0xFF))).T.copy()
     if exponents:
         digits = digits & _before(exponent_at, len(digits))
@@ -96,8 +94,21 @@ def parse_decimals(chars: npt.NDArray[np.uint8], lengths: npt.NDArray[np.intp]) 
     scale = exponent - n_fraction
     exact &= np.abs(scale) <= _MAX_EXPONENT
     values, exact = _scaled(mantissa, np.where(exact, scale, 0), exact)
-    values = np.where(first == _MINUS, -values, values)
+    np.negative(values, out=values, where=first == _MINUS)
     return _by_float(chars, lengths, values, ok & ~exact), ok
+
+
+def _exponent_part(
+    flat: npt.NDArray[np.uint8], rows: npt.NDArray[np.intp], is_exponent: Mask, count: npt.NDArray[np.intp], any_: bool
+) -> tuple[npt.NDArray[np.intp], Mask, npt.NDArray[np.intp]]:
+    """Where each row's ``e`` is (W without one), whether a sign follows it, and how many bytes after it."""
+    m, width = is_exponent.shape
+    if not any_:
+        return np.full(m, width), np.zeros(m, dtype=bool), np.zeros(m, dtype=np.intp)
+    at = np.where(count > 0, _tally(is_exponent)[1], width)
+    after = flat.take(rows + np.minimum(at + 1, width - 1))
+    signed = (count > 0) & ((after == _PLUS) | (after == _MINUS))
+    return at, signed, width - at - 1 - signed
 
 
 def _count(flags: Mask) -> npt.NDArray[np.intp]:
@@ -172,27 +183,27 @@ def _drop_dot(
 
 
 def _scaled(mantissa: npt.NDArray[np.uint64], scale: npt.NDArray[np.intp], exact: Mask) -> tuple[Array, Mask]:
-    """``mantissa * 10**scale`` correctly rounded, and where the double-double product decides it."""
-    p_hi, p_lo, p_upper, p_lower = _powers_of_ten()[:, scale + _MAX_EXPONENT]
+    """``mantissa * 10**scale`` correctly rounded, and where the double-double product decides it.
+
+    With ``mantissa < 2**63`` and ``|scale| <= 280`` every term below is a normal double: no overflow, no
+    subnormal.
+    """
+    p_hi, p_lo, p_upper, p_lower = _powers_of_ten().take(scale + _MAX_EXPONENT, axis=1)
     m_hi = mantissa.astype(np.float64)
-    m_lo = (mantissa.astype(np.int64) - m_hi.astype(np.int64)).astype(np.float64)  # exact: m < 2**63
+    m_lo = (mantissa - m_hi.astype(np.uint64)).view(np.int64).astype(np.float64)  # exact: |m - m_hi| <= 512
     m_upper, m_lower = _split(m_hi)
-    with np.errstate(over="ignore", invalid="ignore"):
-        product = m_hi * p_hi  # and its rounding error, exactly (Dekker's product, without a fused multiply-add)
-        error = ((m_upper * p_upper - product) + m_upper * p_lower + m_lower * p_upper) + m_lower * p_lower
-        error += m_hi * p_lo + m_lo * p_hi
-        hi = product + error
-        lo = error - (hi - product)  # Knuth's exact sum (Fast2Sum: |product| >= |error|)
-        magnitude, off = np.abs(hi), np.abs(lo)
-        gap = (magnitude.view(np.uint64) & np.uint64(0x7FF0000000000000)).view(np.float64) * 2.0**-52  # ulp(hi)
-        tolerance = _TOLERANCE * magnitude
-        # hi is the nearest double unless hi + lo lies near a midpoint: half a gap away, or a quarter below a
-        # power of two (where the gap below is half the one above; |lo| is never more than that quarter there)
-        decided = (np.abs(off - 0.5 * gap) > tolerance) & (np.abs(off - 0.25 * gap) > tolerance)
-        decided |= mantissa == 0
-        decided &= (magnitude < 1e280) & ((magnitude > 1e-280) | (mantissa == 0))
-    exact = exact & decided
-    return np.where(exact, hi, np.nan), exact
+    product = m_hi * p_hi  # and its rounding error, exactly (Dekker's product, without a fused multiply-add)
+    error = ((m_upper * p_upper - product) + m_upper * p_lower + m_lower * p_upper) + m_lower * p_lower
+    error += m_hi * p_lo + m_lo * p_hi
+    hi = product + error
+    lo = np.abs(error - (hi - product))  # Knuth's exact sum (Fast2Sum: |product| >= |error|)
+    gap = (hi.view(np.uint64) & np.uint64(0x7FF0000000000000)).view(np.float64) * 2.0**-53  # half of ulp(hi)
+    # hi is the nearest double unless hi + lo lies near a midpoint: half an ulp away, or a quarter below a
+    # power of two (where the gap below is half the one above; |lo| is never more than that quarter there).
+    # The product's error is below 2**-100 |hi|, under 2**-47 ulp(hi): the margin is 2**-38 ulp(hi).
+    margin = gap * 2.0**-37
+    exact = exact & (((np.abs(lo - gap) > margin) & (np.abs(lo - 0.5 * gap) > margin)) | (mantissa == 0))
+    return hi, exact
 
 
 def _split(a: Array) -> tuple[Array, Array]:
@@ -203,7 +214,10 @@ def _split(a: Array) -> tuple[Array, Array]:
 
 
 def _by_float(chars: npt.NDArray[np.uint8], lengths: npt.NDArray[np.intp], values: Array, rows: Mask) -> Array:
-    """``values`` with the cells of ``rows`` converted by ``float()`` (the few out of the fast reach)."""
+    """``values`` with the cells of ``rows`` converted by ``float()`` (the few out of the fast reach).
+
+    The values of cells that do not follow the rule are left as they are (the caller ignores them).
+    """
     width = chars.shape[1]
     for row in np.flatnonzero(rows).tolist():
         values[row] = float(chars[row, width - lengths[row] :].tobytes())
