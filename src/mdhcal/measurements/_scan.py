@@ -18,12 +18,18 @@ from ..exceptions import InputError
 
 Index = npt.NDArray[np.intp]
 Bytes = npt.NDArray[np.uint8]
+Mask = npt.NDArray[np.bool_]
 
 _NEWLINE, _COMMA, _CR, _QUOTE = (ord(c) for c in '\n,\r"')
 BLANK = np.zeros(256, dtype=bool)
 BLANK[[ord(c) for c in " \t\r\x0b\x0c"]] = True  # what strip() removes from an ASCII cell
 _SLICE = 1 << 20  # bytes scanned at once
-SCANNED = (b"\n", b",", b'"\r', b" \t\x0b\x0c")  # what a file is scanned for: line breaks, commas, quoted rows, blanks
+SCANNED = (
+    b"\n",
+    b",",
+    b'"\r',
+    b" \t\x0b\x0c",
+)  # what a file is scanned for: line breaks, commas, quoted rows, blanks
 
 
 def offset_type(size: int) -> type[np.signedinteger]:
@@ -89,8 +95,9 @@ class Cuts:
     """Where the cells of the data rows are: a row's commas, or its cells cut by the csv module.
 
     Attributes:
-        commas: Offsets of every comma in the buffer, ascending.
-        row_commas: Index in ``commas`` of each plain row's first comma, shape (M,); -1 for another row.
+        commas: Offset of each comma of a plain row from the row's first byte, shape (M, C - 1), in the
+            smallest integer type that holds the longest row (a byte for most files); 0 in another row.
+        plain: Where a row is cut at its commas (no quote, no carriage return, the header's cell count).
         starts, ends: Each row's first byte and end, shape (M,) each.
         quoted: (first, end) of each cell of a row with a quote or a carriage return (cut by the csv
             module, its cells appended to the buffer), by row; only rows with the header's cell count.
@@ -99,7 +106,7 @@ class Cuts:
     """
 
     commas: Index
-    row_commas: Index
+    plain: npt.NDArray[np.bool_]
     starts: Index
     ends: Index
     quoted: dict[int, Index]
@@ -112,15 +119,20 @@ class Cuts:
         A row with another cell count than the header's has an empty cell (first == end == 0).
         """
         m, last = len(self.starts), self.n_columns - 1
-        plain = self.row_commas >= 0
-        rows = slice(None) if plain.all() else np.flatnonzero(plain)
-        at = self.row_commas[rows]
-        first, end = np.zeros(m, dtype=self.commas.dtype), np.zeros(m, dtype=self.commas.dtype)
-        first[rows] = self.starts[rows] if column == 0 else self.commas[at + (column - 1)] + 1
-        end[rows] = self.ends[rows] if column == last else self.commas[at + column]
+        rows = slice(None) if self.plain.all() else np.flatnonzero(self.plain)
+        start = self.starts[rows]
+        first, end = (
+            np.zeros(m, dtype=self.starts.dtype),
+            np.zeros(m, dtype=self.starts.dtype),
+        )
+        first[rows] = start if column == 0 else start + self.commas[rows, column - 1] + 1
+        end[rows] = self.ends[rows] if column == last else start + self.commas[rows, column]
         for row, cells in self.quoted.items():
             first[row], end[row] = cells[column]
-        rows = np.union1d(self.blank_rows, np.fromiter(self.quoted, dtype=np.intp, count=len(self.quoted)))
+        rows = np.union1d(
+            self.blank_rows,
+            np.fromiter(self.quoted, dtype=np.intp, count=len(self.quoted)),
+        )
         if len(rows):  # only a row with a blank byte has a cell to strip (a quoted one: its cells' own bytes)
             some_first, some_end = first[rows], end[rows]
             _strip(buffer, some_first, some_end)
@@ -129,7 +141,13 @@ class Cuts:
 
 
 def cut_rows(
-    view: Bytes, starts: Index, ends: Index, lines: Index, n_columns: int, path: Path | None, found: list[Index]
+    view: Bytes,
+    starts: Index,
+    ends: Index,
+    lines: Index,
+    n_columns: int,
+    path: Path | None,
+    found: list[Index],
 ) -> tuple[Bytes, Cuts, Index]:
     """The data cells: buffer, where its cells are, and the cell count of each row (M,).
 
@@ -143,7 +161,10 @@ def cut_rows(
     commas, specials, blanks = found
     row_commas = np.searchsorted(commas, starts).astype(commas.dtype)
     counts = np.searchsorted(commas, ends) - row_commas + 1
-    special, blank_rows = _rows_with(specials, starts, ends), _rows_with(blanks, starts, ends)
+    special, blank_rows = (
+        _rows_with(specials, starts, ends),
+        _rows_with(blanks, starts, ends),
+    )
     extra: list[bytes] = []
     quoted: dict[int, Index] = {}
     offset = len(view)
@@ -159,11 +180,31 @@ def cut_rows(
             quoted[r] = np.array(bounds)
         counts[r] = len(cells)
     buffer = np.concatenate((view, np.frombuffer(b"".join(extra), dtype=np.uint8))) if extra else view
-    row_commas[counts != n_columns] = -1
-    row_commas[special] = -1
+    plain = counts == n_columns
+    plain[special] = False
     kind = offset_type(len(buffer))
-    cuts = Cuts(commas.astype(kind), row_commas, starts.astype(kind), ends.astype(kind), quoted, n_columns, blank_rows)
+    cuts = Cuts(
+        _row_commas(commas, row_commas, starts, ends, plain, n_columns),
+        plain,
+        starts.astype(kind),
+        ends.astype(kind),
+        quoted,
+        n_columns,
+        blank_rows,
+    )
     return buffer, cuts, counts
+
+
+def _row_commas(commas: Index, at: Index, starts: Index, ends: Index, plain: Mask, n_columns: int) -> Index:
+    """The commas of each plain row as offsets from its first byte, shape (M, C - 1) (:attr:`Cuts.commas`)."""
+    longest = int((ends - starts).max(initial=0))
+    kind = np.uint8 if longest < 2**8 else np.uint16 if longest < 2**16 else offset_type(longest)
+    offsets = np.zeros((len(starts), max(n_columns - 1, 0)), dtype=kind)
+    rows = slice(None) if plain.all() else np.flatnonzero(plain)
+    at, start = at[rows], starts[rows]
+    for k in range(n_columns - 1):  # a plain row has its C - 1 commas in a run from its first
+        offsets[rows, k] = commas[at + k] - start
+    return offsets
 
 
 def _rows_with(found: Index, starts: Index, ends: Index) -> Index:
