@@ -42,7 +42,8 @@ _POSITIONS = np.uint64(0x0001020304050607)  # byte i holds 7 - i: a product's to
 @cache
 def _powers_of_ten() -> Array:
     """``10**e`` for e = -280..280 as ``hi + lo`` (hi the nearest double, lo the nearest to the rest), and hi
-    cut in Dekker's two halves: shape (4, 561), rows hi, lo, hi's upper half, its lower half."""
+    cut in Dekker's two halves, then the same of ``-10**e``: shape (4, 1122), rows hi, lo, hi's upper half,
+    its lower half."""
     high, low = [], []
     for e in range(-_MAX_EXPONENT, _MAX_EXPONENT + 1):
         numerator, denominator = (10**e, 1) if e >= 0 else (1, 10**-e)
@@ -51,7 +52,8 @@ def _powers_of_ten() -> Array:
         high.append(hi)
         low.append((numerator * b - a * denominator) / (denominator * b))
     upper, lower = _split(np.array(high))
-    return np.stack([np.array(high), np.array(low), upper, lower])
+    table = np.stack([np.array(high), np.array(low), upper, lower])
+    return np.concatenate([table, -table], axis=1)  # then -10**e: a negative cell's product is negative
 
 
 def parse_decimals(chars: npt.NDArray[np.uint8], lengths: npt.NDArray[np.intp]) -> tuple[Array, Mask]:
@@ -72,13 +74,13 @@ def parse_decimals(chars: npt.NDArray[np.uint8], lengths: npt.NDArray[np.intp]) 
     is_digit = (chars - np.uint8(_ZERO)) < 10
     is_dot, is_exponent = chars == _DOT, (chars | np.uint8(0x20)) == _E
     is_sign = (chars == _PLUS) | (chars == _MINUS)
-    is_bad = ~(is_digit | is_dot | is_exponent | is_sign) & (chars != 0)
+    known = is_digit | is_dot | is_exponent | is_sign
     n_dot, dot_at = _tally(is_dot)
     n_exponent = _count(is_exponent)
     exponents = bool(n_exponent.any())
     exponent_at, exponent_sign, n_exponent_digits = _exponent_part(flat, rows, is_exponent, n_exponent, exponents)
     dot_at = np.where(n_dot > 0, dot_at, exponent_at)
-    ok = (_count(is_bad) == 0) & (lengths > 0) & (n_dot <= 1) & (dot_at <= exponent_at)
+    ok = (_count(known) == lengths) & (lengths > 0) & (n_dot <= 1) & (dot_at <= exponent_at)
     ok &= exponent_at - (width - lengths) - lead_sign - n_dot >= 1  # a digit in the mantissa
     ok &= _count(is_sign) == lead_sign.astype(np.intp) + exponent_sign
     if exponents:
@@ -93,8 +95,8 @@ def parse_decimals(chars: npt.NDArray[np.uint8], lengths: npt.NDArray[np.intp]) 
     mantissa = _drop_dot(mantissa, width - exponent_at if exponents else None, n_fraction, n_dot > 0, exact)
     scale = exponent - n_fraction
     exact &= np.abs(scale) <= _MAX_EXPONENT
-    values, exact = _scaled(mantissa, np.where(exact, scale, 0), exact)
-    np.negative(values, out=values, where=first == _MINUS)
+    table = np.where(exact, scale, 0) + np.where(first == _MINUS, 3 * _MAX_EXPONENT + 1, _MAX_EXPONENT)
+    values, exact = _scaled(mantissa, table, exact)
     return _by_float(chars, lengths, values, ok & ~exact), ok
 
 
@@ -182,20 +184,23 @@ def _drop_dot(
     return np.where(dot, upper * _POW10_U64[np.where(exact, n_fraction, 0)] + rest, total)
 
 
-def _scaled(mantissa: npt.NDArray[np.uint64], scale: npt.NDArray[np.intp], exact: Mask) -> tuple[Array, Mask]:
-    """``mantissa * 10**scale`` correctly rounded, and where the double-double product decides it.
+def _scaled(mantissa: npt.NDArray[np.uint64], power: npt.NDArray[np.intp], exact: Mask) -> tuple[Array, Mask]:
+    """``mantissa * (+-10**e)`` correctly rounded, and where the double-double product decides it.
 
-    With ``mantissa < 2**63`` and ``|scale| <= 280`` every term below is a normal double: no overflow, no
+    With ``mantissa < 2**63`` and ``|e| <= 280`` every term below is a normal double: no overflow, no
     subnormal.
+
+    Args:
+        power: The column of :func:`_powers_of_ten` of each row's ``+-10**e``.
     """
-    p_hi, p_lo, p_upper, p_lower = _powers_of_ten().take(scale + _MAX_EXPONENT, axis=1)
+    p_hi, p_lo, p_upper, p_lower = _powers_of_ten().take(power, axis=1)
     m_hi = mantissa.astype(np.float64)
     m_lo = (mantissa - m_hi.astype(np.uint64)).view(np.int64).astype(np.float64)  # exact: |m - m_hi| <= 512
     m_upper, m_lower = _split(m_hi)
     product = m_hi * p_hi  # and its rounding error, exactly (Dekker's product, without a fused multiply-add)
     error = ((m_upper * p_upper - product) + m_upper * p_lower + m_lower * p_upper) + m_lower * p_lower
     error += m_hi * p_lo + m_lo * p_hi
-    hi = product + error
+    hi = np.copysign(product + error, p_hi)  # -0.0 for a negative zero
     lo = np.abs(error - (hi - product))  # Knuth's exact sum (Fast2Sum: |product| >= |error|)
     gap = (hi.view(np.uint64) & np.uint64(0x7FF0000000000000)).view(np.float64) * 2.0**-53  # half of ulp(hi)
     # hi is the nearest double unless hi + lo lies near a midpoint: half an ulp away, or a quarter below a
