@@ -10,13 +10,14 @@ The value is the correctly rounded double of the decimal, as ``float()`` gives i
 - the mantissa's digits, the decimal point's slot counted as a 0, are summed eight bytes at a time
   (the SWAR digit sum, three multiplications per eight digits) into an exact integer ``m < 2**63``;
 - ``m * 10**e`` is computed in double-double arithmetic (Dekker's exact product, Knuth's exact sum)
-  from a table of ``10**e`` as two doubles: the result ``hi + lo`` is within 2**-100 of the exact
-  value, so ``hi`` is the correctly rounded double unless the exact value lies next to the midpoint
-  between two doubles.
+  from a table of ``10**e`` as two doubles: the result ``hi + lo`` is within ``2**-100 |hi|`` of the
+  exact value, so ``hi`` is the correctly rounded double unless the exact value lies next to the
+  midpoint between two doubles.
 
-A cell outside that reach (more than 18 significant digits, an exponent beyond +-280, a value next to
-a midpoint, an overflow to infinity) is converted by ``float()`` itself: a handful of cells in a
-file, none in most.
+A cell outside that reach (a mantissa of 9.2e18 or more, an exponent beyond +-280 or of more than four
+digits, a value within ``2**-38`` ulp of a midpoint, an overflow to infinity) is converted by
+``float()`` itself: a handful of cells in a file, none in most. ``tests/measurements/test_numbers.py``
+checks the values against ``float()``, midpoints and powers of two included.
 """
 
 from __future__ import annotations
@@ -33,7 +34,6 @@ _ZERO, _DOT, _PLUS, _MINUS, _E = (ord(c) for c in "0.+-e")
 _MAX_EXPONENT = 280  # |e| of m * 10**e within reach of the double-double product (no overflow, no subnormal)
 _MAX_EXPONENT_DIGITS = 4
 _SPLIT = 134217729.0  # 2**27 + 1: Dekker's split of a double into two halves of 26 bits
-_TOLERANCE = 2.0**-90  # relative distance to a midpoint below which float() decides (the error is < 2**-100)
 _POW10_U64 = np.array([10**k for k in range(20)], dtype=np.uint64)
 _LANES = np.uint64(0x0101010101010101)  # 1 in every byte of a word
 _POSITIONS = np.uint64(0x0001020304050607)  # byte i holds 7 - i: a product's top byte sums i over set bytes
@@ -95,8 +95,8 @@ def parse_decimals(chars: npt.NDArray[np.uint8], lengths: npt.NDArray[np.intp]) 
     mantissa = _drop_dot(mantissa, width - exponent_at if exponents else None, n_fraction, n_dot > 0, exact)
     scale = exponent - n_fraction
     exact &= np.abs(scale) <= _MAX_EXPONENT
-    table = np.where(exact, scale, 0) + np.where(first == _MINUS, 3 * _MAX_EXPONENT + 1, _MAX_EXPONENT)
-    values, exact = _scaled(mantissa, table, exact)
+    power = np.where(exact, scale, 0) + np.where(first == _MINUS, 3 * _MAX_EXPONENT + 1, _MAX_EXPONENT)
+    values, exact = _scaled(mantissa, power, exact)  # power: the column of +-10**scale in the table
     return _by_float(chars, lengths, values, ok & ~exact), ok
 
 
