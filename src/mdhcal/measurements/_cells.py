@@ -247,7 +247,8 @@ def read_csv(content: bytes, path: Path | None) -> CsvFile:
             path=path,
         )
     view = np.frombuffer(content, dtype=np.uint8, offset=skip)
-    breaks, *found = find(view, *SCANNED)
+    present = [bytes(value for value in group if content.find(value, skip) >= 0) for group in SCANNED]  # memchr
+    breaks, *found = find(view, *present)
     starts, ends = line_bounds(view, breaks)
     lead = first_non_blank(view, starts, ends)
     blank = lead >= ends

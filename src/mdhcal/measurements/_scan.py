@@ -46,6 +46,8 @@ def find(view: Bytes, *groups: bytes) -> list[Index]:
     for at in range(0, len(view), _SLICE):
         part = view[at : at + _SLICE]
         for found, values in zip(parts, groups, strict=True):
+            if not values:  # a group none of whose bytes the file has
+                continue
             hit = part == values[0]
             for value in values[1:]:
                 hit |= part == value

@@ -259,7 +259,8 @@ def pose_id_cells(cells: CsvFile, problems: Problems, k: int) -> npt.NDArray[np.
 def unique_pose_ids(strings: npt.NDArray[np.bytes_], problems: Problems, k: int) -> tuple[str, ...]:
     """The pose ids of the cells ``strings`` (of column ``k``), a problem added for each repeated one."""
     ids = decode_cells(strings)
-    if len(set(ids)) < len(ids):  # a duplicate: where each id is first, to name its line
+    ascending = strings.dtype != object and bool(np.all(strings[1:] > strings[:-1]))  # then each one differs
+    if not ascending and len(set(ids)) < len(ids):  # a duplicate: where each id is first, to name its line
         keys = np.array(ids, dtype=object) if strings.dtype == object else strings
         _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
         first_row = first[inverse.reshape(-1)]
