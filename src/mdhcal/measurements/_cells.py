@@ -4,7 +4,7 @@ Every CSV mdhcal reads (measurements, joint targets, working poses, planned pose
 :func:`read_csv`: UTF-8 with or without a byte-order mark; lines that start with ``#`` are comments (they
 count for line numbers), blank lines are skipped; the first other line is the header, each later one a row.
 A row is cut at its commas (a row with a double quote by the csv module's quoting rules), and each cell
-loses its surrounding blanks. The cells stay bytes in one buffer, as (first, end) offsets, shape (M, C):
+loses its surrounding blanks. The cells stay bytes in one buffer, found a column at a time (first, end):
 no Python object per cell.
 
 A number cell (:meth:`CsvFile.numbers`) holds an ASCII decimal ``[+-]digits[.digits][(e|E)[+-]digits]``:
@@ -16,10 +16,10 @@ in file order (line, then column), with the file, the line and the column.
 from __future__ import annotations
 
 import codecs
-import csv
 import re
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -27,26 +27,27 @@ import numpy.typing as npt
 
 from .._text import brief, decode_text, read_bytes
 from ..exceptions import InputError
+from ._decimal import parse_decimals
+from ._scan import SCANNED, Cuts, cut_rows, find, first_non_blank, gather, line_bounds, split_special
 
 Array = npt.NDArray[np.float64]
 Index = npt.NDArray[np.intp]
 Mask = npt.NDArray[np.bool_]
 
-_NEWLINE, _COMMA, _CR, _HASH, _QUOTE = (ord(c) for c in '\n,\r#"')
-_BLANK = np.zeros(256, dtype=bool)
-_BLANK[[ord(c) for c in " \t\r\x0b\x0c"]] = True  # what strip() removes from an ASCII cell
-_NUMERIC = np.zeros(256, dtype=bool)
-_NUMERIC[[0, *b"0123456789.+-eE"]] = True  # the alphabet of the number rule, and the padding NUL
+_HASH, _NEWLINE = ord("#"), ord("\n")
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _NONFINITE_RE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
 _MAX_NUMBER = 64  # widest number column converted at once; a wider one is read one cell at a time
+# Bytes of a column's cells converted at once (16,384 cells of 24 bytes): measured at 1M rows, slices of 100 kB
+# spend 20 % more (numpy's overhead a call), slices of 1.6 MB 70 % more (their temporaries leave the cache).
+_SLICE_BYTES = 400_000
 
 
 class Problems:
     """The first problem of a file in file order: checks add where they fail, :meth:`raise_first` raises it."""
 
     def __init__(self, table: CsvFile) -> None:
-        self.table = table
+        self.path, self.header, self.lines = table.path, table.header, table.lines  # not the file's bytes
         self._first: tuple[tuple[int, int], str, str | None] | None = None
 
     def add(self, bad: Mask, column: int, reason: Callable[[int], str], field: str | None = None) -> None:
@@ -63,14 +64,14 @@ class Problems:
             return
         key = (int(rows[0]), column)
         if self._first is None or key < self._first[0]:
-            name = field if field is not None else (self.table.header[column] if column >= 0 else None)
+            name = field if field is not None else (self.header[column] if column >= 0 else None)
             self._first = (key, reason(key[0]), name)
 
     def raise_first(self) -> None:
         """Raise the first problem added, naming the file, its line and its column; nothing when none was."""
         if self._first is not None:
             (row, _), reason, field = self._first
-            raise InputError(reason, path=self.table.path, line=int(self.table.lines[row]), field=field)
+            raise InputError(reason, path=self.path, line=int(self.lines[row]), field=field)
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,7 +86,7 @@ class CsvFile:
         lines: 1-based line of each data row, shape (M,).
         counts: The number of cells in each row, shape (M,).
         buffer: The cells' bytes.
-        first, end: Offsets of each cell in ``buffer``, shape (M, C); empty in a row with another count.
+        cuts: Where each cell is in ``buffer`` (:meth:`bounds` of a column).
     """
 
     path: Path | None
@@ -95,8 +96,8 @@ class CsvFile:
     lines: Index
     counts: Index
     buffer: npt.NDArray[np.uint8]
-    first: Index
-    end: Index
+    cuts: Cuts
+    _bounds: dict[int, tuple[Index, Index]] = field(default_factory=dict, repr=False)
 
     def __len__(self) -> int:
         return len(self.lines)
@@ -110,24 +111,62 @@ class CsvFile:
             field = self.header[count] if count < n else None
             problems.add(bad, -1, lambda row: f"expected {n} cells as in the header, got {self.counts[row]}", field)
 
+    def bounds(self, column: int) -> tuple[Index, Index]:
+        """First and end offsets in :attr:`buffer` of the cells of ``column``, shape (M,) each; empty in a row
+        with another cell count than the header's. The last two columns asked for are kept."""
+        if column not in self._bounds:
+            if len(self._bounds) >= 2:
+                del self._bounds[next(iter(self._bounds))]
+            self._bounds[column] = self.cuts.bounds(self.buffer, column)
+        return self._bounds[column]
+
+    def lengths(self, column: int) -> Index:
+        """The byte count of each cell of ``column``, shape (M,)."""
+        first, end = self.bounds(column)
+        return (end - first).astype(np.intp)
+
+    def cell(self, row: int, column: int) -> bytes:
+        """The bytes of one cell."""
+        first, end = self.bounds(column)
+        return self.buffer[first[row] : end[row]].tobytes()
+
+    def cell_text(self, row: int, column: int) -> str:
+        """The text of one cell."""
+        return self.cell(row, column).decode("utf-8")
+
+    def _chunks(self, column: int, width: int, *, right: bool) -> Iterator[tuple[slice, npt.NDArray[np.uint8], Index]]:
+        """(rows, their cells as a (rows, width) byte matrix, their lengths): left- or right-aligned, NUL-padded.
+
+        ``width`` is a multiple of 8: the padding is cleared a word of eight bytes at a time.
+        """
+        first, end = self.bounds(column)
+        lengths, keep = (end - first).astype(np.intp), _keep_masks(width, right)
+        step = 1 << max(9, (_SLICE_BYTES // width).bit_length() - 1)  # rows: a power of two
+        for at in range(0, len(self), step):
+            rows = slice(at, at + step)
+            length = lengths[rows]
+            chars = gather(self.buffer, end[rows] - width if right else first[rows], width)
+            chars.view("<u8")[...] &= keep.take(length, axis=0)  # NUL outside each cell
+            yield rows, chars, length
+
     def strings(self, column: int) -> npt.NDArray[np.bytes_]:
         """The cells of ``column`` as a bytes array, shape (M,)."""
-        first, length = self.first[:, column], self.end[:, column] - self.first[:, column]
-        width = max(1, int(length.max(initial=0)))
+        width = -(-max(1, int(self.lengths(column).max(initial=0))) // 8) * 8
         if width > 4096:  # a long text cell: one Python object each, the array would be too wide
-            return np.array([bytes(self.buffer[a:b]) for a, b in zip(first, first + length, strict=True)], dtype=object)
-        offsets = np.arange(width)
-        inside = offsets < length[:, None]
-        chars = np.where(inside, self.buffer.take(first[:, None] + offsets, mode="clip"), 0).astype(np.uint8)
-        return chars.view(f"S{width}").ravel()
+            return np.array([self.cell(row, column) for row in range(len(self))], dtype=object)
+        strings = np.zeros(len(self), dtype=f"S{width}")
+        for rows, chars, _ in self._chunks(column, width, right=False):
+            strings[rows] = chars.view(f"S{width}").ravel()
+        return strings
 
     def texts(self, column: int) -> list[str]:
         """The cells of ``column`` as Python strings."""
-        return [value.decode("utf-8") for value in self.strings(column).tolist()]
+        return decode_cells(self.strings(column))
 
     def empty(self, column: int) -> Mask:
         """Where the cells of ``column`` are empty, shape (M,)."""
-        return self.end[:, column] == self.first[:, column]
+        first, end = self.bounds(column)
+        return first == end
 
     def numbers(self, column: int, problems: Problems, *, required: bool = True) -> tuple[Array, Mask]:
         """The cells of ``column`` read by the number rule: values (NaN where empty or bad), and where empty.
@@ -137,25 +176,40 @@ class CsvFile:
         empty = self.empty(column)
         if required:
             problems.add(empty, column, lambda row: "empty cell")
-        strings = self.strings(column)
-        values = np.full(len(strings), np.nan)
-        if strings.dtype == object or strings.itemsize > _MAX_NUMBER:  # a long cell: the rule one cell at a time
-            texts = [cell.decode("utf-8", "replace") for cell in strings.tolist()]
+        width = -(-max(1, int(self.lengths(column).max(initial=0))) // 8) * 8
+        values, ok = np.full(len(self), np.nan), np.zeros(len(self), dtype=bool)
+        if width > _MAX_NUMBER:  # a long cell: the rule one cell at a time
+            texts = [cell.decode("utf-8", "replace") for cell in self.strings(column).tolist()]
             ok = np.array([_NUMBER_RE.fullmatch(text) is not None for text in texts], dtype=bool) & ~empty
             values[ok] = [float(text) for text, good in zip(texts, ok, strict=True) if good]
         else:
-            chars = strings.view(np.uint8).reshape(len(strings), -1)
-            ok = np.all(_NUMERIC[chars], axis=1) & ~empty
-            try:
-                values[ok] = strings[ok].astype(float)  # float()'s grammar on the rule's alphabet, float()'s rounding
-            except ValueError:  # a cell like '1.0.1' or '+-1': find them one by one
-                ok &= np.array([_NUMBER_RE.fullmatch(s.decode("ascii", "replace")) is not None for s in strings])
-                values[ok] = strings[ok].astype(float)
-        finite = np.isfinite(values)
-        bad = ~empty & ~finite
-        if bad.any():
-            problems.add(bad, column, lambda row: _number_problem(strings[row]))
-        return np.where(finite, values, np.nan), empty
+            for rows, chars, length in self._chunks(column, width, right=True):
+                values[rows], ok[rows] = parse_decimals(chars, length)
+        ok &= np.isfinite(values)
+        values[~ok] = np.nan
+        if not ok.all():
+            problems.add(~empty & ~ok, column, lambda row: _number_problem(self.cell(row, column)))
+        return values, empty
+
+
+@cache
+def _keep_masks(width: int, right: bool) -> npt.NDArray[np.uint64]:
+    """For each cell length 0..width, the words (of eight bytes) that keep a cell's bytes of a row of ``width``
+    bytes and clear the others: the first ``width - length`` bytes (``right``) or the last; shape (width + 1, K)."""
+    keep = np.arange(width)[None, :] >= (width - np.arange(width + 1))[:, None]
+    if not right:
+        keep = keep[:, ::-1]
+    return np.ascontiguousarray(np.where(keep, np.uint8(0xFF), np.uint8(0))).view("<u8")
+
+
+def decode_cells(strings: npt.NDArray[np.bytes_]) -> list[str]:
+    """The cells of a bytes array (:meth:`CsvFile.strings`) as Python strings: one decoding of them all."""
+    if strings.dtype == object or not len(strings):
+        return [value.decode("utf-8") for value in strings.tolist()]
+    width = strings.itemsize
+    chars = np.full((len(strings), width + 1), _NEWLINE, dtype=np.uint8)  # a cell holds no line break
+    chars[:, :width] = strings.view(np.uint8).reshape(len(strings), width)
+    return chars[chars != 0].tobytes().decode("utf-8").split("\n")[:-1]  # a cell holds no NUL: NUL is padding
 
 
 def _number_problem(cell: bytes) -> str:
@@ -183,17 +237,20 @@ def read_csv(content: bytes, path: Path | None) -> CsvFile:
     Raises:
         InputError: the file is not UTF-8, has no header row, or a quoted row breaks the csv module's rules.
     """
-    text = decode_text(content, path, encoding="utf-8-sig")  # the check that it is UTF-8
-    data = content[len(codecs.BOM_UTF8) :] if content.startswith(codecs.BOM_UTF8) else content
-    if b"\r" in data.rstrip(b"\r") and b"\n" not in data:
+    if not content.isascii() or b"\0" in content:  # ASCII without NUL is UTF-8 text: no decoded copy to check it
+        decode_text(content, path, encoding="utf-8-sig")
+    skip = len(codecs.BOM_UTF8) if content.startswith(codecs.BOM_UTF8) else 0
+    if b"\r" in content.rstrip(b"\r") and b"\n" not in content:
         raise InputError(
             "the lines end in a carriage return alone (old Mac line ends): mdhcal reads lines that end in LF "
             "or CR LF (save the file with those)",
             path=path,
         )
-    view = np.frombuffer(data, dtype=np.uint8)
-    starts, ends = _line_bounds(view)
-    lead = _first_non_blank(view, starts, ends)
+    view = np.frombuffer(content, dtype=np.uint8, offset=skip)
+    present = [bytes(value for value in group if content.find(value, skip) >= 0) for group in SCANNED]  # memchr
+    breaks, *found = find(view, *present)
+    starts, ends = line_bounds(view, breaks)
+    lead = first_non_blank(view, starts, ends)
     blank = lead >= ends
     comment = ~blank & (view.take(np.minimum(lead, len(view) - 1), mode="clip") == _HASH)
     content_lines = np.flatnonzero(~blank & ~comment)
@@ -203,11 +260,10 @@ def read_csv(content: bytes, path: Path | None) -> CsvFile:
     if not len(content_lines):
         raise InputError("no header row", path=path)
     head, rows = int(content_lines[0]), content_lines[1:]
-    header = tuple(_split_special(bytes(view[starts[head] : ends[head]]), path, head + 1))
+    header = tuple(split_special(bytes(view[starts[head] : ends[head]]), path, head + 1))
     _check_separator(header, path, head + 1)
-    del text
-    buffer, first, end, counts = _cut_rows(view, starts[rows], ends[rows], rows + 1, len(header), path)
-    return CsvFile(path, head + 1, header, comments, rows + 1, counts, buffer, first, end)
+    buffer, cuts, counts = cut_rows(view, starts[rows], ends[rows], rows + 1, len(header), path, found)
+    return CsvFile(path, head + 1, header, comments, rows + 1, counts, buffer, cuts)
 
 
 def _check_separator(header: tuple[str, ...], path: Path | None, line: int) -> None:
@@ -227,97 +283,4 @@ def _check_separator(header: tuple[str, ...], path: Path | None, line: int) -> N
             )
 
 
-def _line_bounds(view: npt.NDArray[np.uint8]) -> tuple[Index, Index]:
-    """First byte and end (line break and trailing carriage returns excluded) of each line, shape (L,) each."""
-    breaks = np.flatnonzero(view == _NEWLINE)
-    starts = np.concatenate(([0], breaks + 1))
-    ends = np.concatenate((breaks, [len(view)]))
-    if len(view) and view[-1] == _NEWLINE:  # no empty last line after the final break
-        starts, ends = starts[:-1], ends[:-1]
-    while True:
-        cr = (ends > starts) & (view.take(np.maximum(ends - 1, 0), mode="clip") == _CR)
-        if not cr.any():
-            return starts, ends
-        ends = ends - cr
-
-
-def _first_non_blank(view: npt.NDArray[np.uint8], starts: Index, ends: Index) -> Index:
-    """Offset of each line's first byte that is not a blank (``ends`` for a blank line)."""
-    lead = starts.copy()
-    todo = np.flatnonzero((lead < ends) & _BLANK[view.take(lead, mode="clip")])
-    while len(todo):
-        lead[todo] += 1
-        todo = todo[(lead[todo] < ends[todo]) & _BLANK[view.take(lead[todo], mode="clip")]]
-    return lead
-
-
-def _split_special(line: bytes, path: Path | None, number: int) -> list[str]:
-    """A line's cells by the csv module (quotes), blanks stripped."""
-    try:
-        return [cell.strip() for cell in next(csv.reader([line.decode("utf-8")], strict=True))]
-    except csv.Error as err:
-        raise InputError(f"invalid CSV: {err}", path=path, line=number) from err
-
-
-def _cut_rows(
-    view: npt.NDArray[np.uint8], starts: Index, ends: Index, lines: Index, n_columns: int, path: Path | None
-) -> tuple[npt.NDArray[np.uint8], Index, Index, Index]:
-    """The data cells: buffer, first and end offsets (M, C), and the cell count of each row (M,).
-
-    A row with a quote or a carriage return inside is cut by the csv module; its cells are appended to the
-    buffer. The others are cut at their commas. Cells lose their blanks.
-    """
-    m = len(starts)
-    commas = np.flatnonzero(view == _COMMA)
-    counts = np.searchsorted(commas, ends) - np.searchsorted(commas, starts) + 1
-    special_bytes = np.flatnonzero((view == _QUOTE) | (view == _CR))
-    row_of = np.searchsorted(starts, special_bytes, side="right") - 1
-    inside = (row_of >= 0) & (special_bytes < ends[np.maximum(row_of, 0)])
-    special = np.unique(row_of[inside])
-    extra: list[bytes] = []
-    extra_cells: dict[int, list[tuple[int, int]]] = {}
-    offset = len(view)
-    for r in special.tolist():
-        cells = _split_special(bytes(view[starts[r] : ends[r]]), path, int(lines[r]))
-        bounds = []
-        for cell in cells:
-            raw = cell.encode("utf-8")
-            bounds.append((offset, offset + len(raw)))
-            extra.append(raw)
-            offset += len(raw)
-        extra_cells[r] = bounds
-        counts[r] = len(cells)
-    buffer = np.concatenate((view, np.frombuffer(b"".join(extra), dtype=np.uint8))) if extra else view
-    first = np.zeros((m, n_columns), dtype=np.intp)
-    end = np.zeros((m, n_columns), dtype=np.intp)
-    plain = counts == n_columns
-    plain[special] = False
-    rows = np.flatnonzero(plain)
-    if len(rows) and n_columns > 1:
-        at = np.searchsorted(commas, starts[rows])
-        row_commas = commas[at[:, None] + np.arange(n_columns - 1)]
-        first[rows] = np.column_stack((starts[rows], row_commas + 1))
-        end[rows] = np.column_stack((row_commas, ends[rows]))
-    elif len(rows):
-        first[rows, 0], end[rows, 0] = starts[rows], ends[rows]
-    for r, bounds in extra_cells.items():
-        if len(bounds) == n_columns:
-            first[r], end[r] = np.array(bounds).T
-    _strip(buffer, first, end)
-    return buffer, first, end, counts
-
-
-def _strip(buffer: npt.NDArray[np.uint8], first: Index, end: Index) -> None:
-    """Move ``first`` and ``end`` past the blanks at either side of each cell, in place."""
-    flat_first, flat_end = first.reshape(-1), end.reshape(-1)
-    todo = np.flatnonzero((flat_first < flat_end) & _BLANK[buffer.take(flat_first, mode="clip")])
-    while len(todo):
-        flat_first[todo] += 1
-        todo = todo[(flat_first[todo] < flat_end[todo]) & _BLANK[buffer.take(flat_first[todo], mode="clip")]]
-    todo = np.flatnonzero((flat_first < flat_end) & _BLANK[buffer.take(flat_end - 1, mode="clip")])
-    while len(todo):
-        flat_end[todo] -= 1
-        todo = todo[(flat_first[todo] < flat_end[todo]) & _BLANK[buffer.take(flat_end[todo] - 1, mode="clip")]]
-
-
-__all__ = ["CsvFile", "Problems", "read_csv"]
+__all__ = ["CsvFile", "Problems", "decode_cells", "read_csv"]
