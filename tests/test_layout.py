@@ -25,6 +25,7 @@ STAGES = (
     (
         "_version",
         "_lazy",
+        "_blas",
         "exceptions",
         "units",
         "_arrays",

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from .._blas import one_blas_thread
+
 Array = npt.NDArray[np.float64]
 
 BLOCK_POSES = 1 << 13  # poses per block: some MB of Jacobian
@@ -71,7 +73,8 @@ def normal_equations(problem, x: Array, weights: Array | None = None) -> NormalE
     problem_ref, last_key, last = _LAST[0]
     if problem_ref() is problem and last_key == key:
         return last
-    equations, _ = _accumulate(problem, x, None if unit else weights)
+    with one_blas_thread():
+        equations, _ = _accumulate(problem, x, None if unit else weights)
     _LAST[0] = (weakref.ref(problem), key, equations)
     return equations
 
@@ -82,7 +85,8 @@ def triangular_factor(problem, x: Array, consistent: bool = False) -> Array:
     The same pass gives the normal equations at ``x`` (remembered for :func:`normal_equations`, whose
     first call the solver makes there).
     """
-    equations, factor = _accumulate(problem, x, None, consistent, with_factor=True)
+    with one_blas_thread():
+        equations, factor = _accumulate(problem, x, None, consistent, with_factor=True)
     if not consistent:
         _LAST[0] = (weakref.ref(problem), _key(x, None), equations)
     return factor
@@ -110,8 +114,9 @@ def _accumulate(
         squared += float(np.sum((r[: len(point_sigma)] * point_sigma) ** 2))  # the point rows: [m^2]
         point_rows += len(point_sigma)
         rows += len(r)
-        if with_factor:  # the R of each block stacked under the R so far
-            stacked = np.vstack([factor, jac])
+        if with_factor:  # the R of each block, then that R stacked under the R so far (TSQR)
+            block = scipy.linalg.qr(jac, mode="r", overwrite_a=True, check_finite=False)[0][: min(p, len(jac))]
+            stacked = np.vstack([factor, block])
             factor = scipy.linalg.qr(stacked, mode="r", overwrite_a=True, check_finite=False)[0][: min(p, len(stacked))]
     if with_factor and len(factor) < p:  # fewer rows than columns: pad to square, the missing singular values are 0
         factor = np.vstack([factor, np.zeros((p - len(factor), p))])

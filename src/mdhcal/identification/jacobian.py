@@ -49,10 +49,32 @@ def predict_points(robot: MdhRobot, q: npt.ArrayLike, target_offsets: npt.ArrayL
     q = np.atleast_2d(np.asarray(q, dtype=float))
     offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
     out = np.empty((len(q), len(offsets), 3))
-    for start in range(0, len(q), _BLOCK_ROWS):  # a block at a time: the (M, 4, 4) placements stay small
-        flange = robot.flange_poses(q[start : start + _BLOCK_ROWS])
-        out[start : start + _BLOCK_ROWS] = flange[:, None, :3, 3] + np.einsum("mij,sj->msi", flange[:, :3, :3], offsets)
+    for start in range(0, len(q), _BLOCK_ROWS):  # a block at a time: the frames stay small
+        rotations, origins = robot.joint_frames(q[start : start + _BLOCK_ROWS])
+        points = _sphere_points(robot.table, rotations, origins, offsets)[0]
+        out[start : start + _BLOCK_ROWS] = _pose_major(points, rotations.shape[-1])
     return out
+
+
+def _sphere_points(table, rotations: Array, origins: Array, offsets: Array) -> tuple[list[Array], Array]:
+    """The spheres' base positions, one (3, B) vector per sphere, and the flange rotation (3, 3, B).
+
+    Args:
+        table: The MD-H table (its flange and tool beyond ``link_N``).
+        rotations, origins: The joints' frames, component-major (:meth:`MdhRobot.joint_frames`).
+        offsets: Sphere centres in the flange frame [m], shape (S, 3).
+    """
+    flange = table.transform_flange_to_link_n()
+    rotation = sum(rotations[-1][:, j, None] * flange[j, :3, None] for j in range(3))  # (3, 3, B)
+    origin = origins[-1] + sum(rotations[-1][:, j] * flange[j, 3] for j in range(3))
+    return [origin + sum(rotation[:, j] * offset[j] for j in range(3)) for offset in offsets], rotation
+
+
+def _pose_major(points: list[Array], n_poses: int) -> Array:
+    """Per-sphere (3, B) vectors as positions of shape (B, S, 3)."""
+    if not points:
+        return np.empty((n_poses, 0, 3))
+    return np.stack(points, axis=1).transpose(2, 1, 0)
 
 
 def identification_jacobian(
@@ -68,77 +90,89 @@ def identification_jacobian(
 
     Returns:
         ``(points, jacobian)``: predicted positions [m], shape (M, S, 3), and
-        dp/dx, shape (M, S, 3, P), in m per SI unit of each parameter.
+        dp/dx, shape (M, S, 3, P), in m per SI unit of each parameter: a view of
+        a parameter-major array (:func:`column_array`), each column contiguous.
     """
     q = np.atleast_2d(np.asarray(q, dtype=float))
     offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
-    points, jac = np.empty((len(q), len(offsets), 3)), np.empty((len(q), len(offsets), 3, len(parameters)))
+    points, jac = np.empty((len(q), len(offsets), 3)), column_array((len(q), len(offsets), 3), len(parameters))
+    columns = np.moveaxis(jac, -1, 0)  # (P, M, S, 3), contiguous
     for start in range(0, len(q), _BLOCK_ROWS):  # a block at a time: the per-link arrays stay small
         block = slice(start, start + _BLOCK_ROWS)
-        points[block], jac[block] = _jacobian_block(robot, q[block], parameters, offsets)
+        points[block] = _jacobian_block(robot, q[block], parameters, offsets, columns[:, block])
     return points, jac
 
 
-def _jacobian_block(robot: MdhRobot, q: Array, parameters: ParameterSet, offsets: Array) -> tuple[Array, Array]:
-    """:func:`identification_jacobian` of a block of poses, offsets of shape (S, 3)."""
-    table = robot.table
-    joints = robot.joint_placements(q)  # (M, n, 4, 4): placement of link_i
-    flange = joints[:, -1] @ table.transform_flange_to_link_n()
-    points = flange[:, None, :3, 3] + np.einsum("mij,sj->msi", flange[:, :3, :3], offsets)
+def column_array(shape: tuple[int, ...], n_columns: int) -> Array:
+    """Zeros of shape ``shape + (n_columns,)``, stored parameter-major: ``np.moveaxis(out, -1, 0)`` is contiguous.
 
-    columns = _kinematic_columns(joints, table, points)
-    m, s = points.shape[:2]
-    jac = np.zeros((m, s, 3, len(parameters)))
+    Each column is one contiguous block, so a column is written at once, and the stacked Jacobian
+    (K, P) of every row is a view whose ``J^T J`` is one product, without a copy.
+    """
+    return np.moveaxis(np.zeros((n_columns, *shape)), 0, -1)
+
+
+def _jacobian_block(robot: MdhRobot, q: Array, parameters: ParameterSet, offsets: Array, out: Array) -> Array:
+    """:func:`identification_jacobian` of a block of B poses into ``out`` (P, B, S, 3); returns the points (B, S, 3).
+
+    The frames come component-major (each entry a vector over the poses, :meth:`MdhRobot.joint_frames`),
+    and every column is taken for all poses at once, as (3, B) vectors.
+    """
+    rotations, origins = robot.joint_frames(q)  # (n, 3, 3, B), (n, 3, B): link_i's frame
+    points, flange_rotation = _sphere_points(robot.table, rotations, origins, offsets)
+    links = _LinkColumns(rotations, origins, robot.table, points)
     for k, p in enumerate(parameters):
         if p.group == KINEMATIC:
-            jac[..., k] = columns[p.kind][p.index - 1]
+            for sphere, column in enumerate(links.column(p.kind, p.index - 1)):
+                out[k, :, sphere, :] = column.T
         elif p.group == TARGET:
             if p.kind in _POSITION_KINDS:  # the probe's rotation (probe_rx, ...) moves no sphere centre
-                jac[:, p.index - 1, :, k] = flange[:, :3, _POSITION_KINDS.index(p.kind)]
+                out[k, :, p.index - 1, :] = flange_rotation[:, _POSITION_KINDS.index(p.kind)].T
         else:
             raise ValueError(f"parameter group {p.group!r} has no Jacobian here ({p.name})")
-    return points, jac
+    return _pose_major(points, len(q))
 
 
-def _kinematic_columns(joints: Array, table, points: Array) -> dict[str, Array]:
-    """Per kind: dp/dparam for every link at once, shape (n, M, S, 3)."""
-    rotation = joints[:, :, :3, :3]  # (M, n, 3, 3)
-    origin = joints[:, :, :3, 3]  # (M, n, 3)
-    theta = np.array([link.theta_offset for link in table.links])
-    alpha = np.array([link.alpha for link in table.links])
-    d = np.array([link.d for link in table.links])
-    a = np.array([link.a for link in table.links])
-    c, s = np.cos(theta), np.sin(theta)
-    zeros = np.zeros_like(theta)
-    # x' = R Rz(theta_offset) e_x; y axis of frame i = R Rz(theta_offset) Rx(alpha) e_y (Ry keeps y)
-    x_local = np.stack([c, s, zeros], axis=1)
-    y_local = np.stack([-s * np.cos(alpha), c * np.cos(alpha), np.sin(alpha)], axis=1)
-    z = rotation[..., 2]
-    x_prime = _turn(rotation, x_local)
-    y_frame = _turn(rotation, y_local)
-    frame_origin = origin + d[None, :, None] * z + a[None, :, None] * x_prime
-    lever_joint = points[:, None, :, :] - origin[:, :, None, :]  # (M, n, S, 3)
-    lever_frame = points[:, None, :, :] - frame_origin[:, :, None, :]
-    shape = lever_joint.shape
-    columns = {
-        "theta": _cross(z[:, :, None, :], lever_joint),
-        "d": np.broadcast_to(z[:, :, None, :], shape),
-        "a": np.broadcast_to(x_prime[:, :, None, :], shape),
-        "alpha": _cross(x_prime[:, :, None, :], lever_frame),
-        "beta": _cross(y_frame[:, :, None, :], lever_frame),
-    }
-    return {kind: np.moveaxis(value, 1, 0) for kind, value in columns.items()}
+class _LinkColumns:
+    """The kinematic columns of one block, per link, each a (3, B) vector per sphere (Eq. 5, module docstring).
 
+    The axes of a link (z, x', y of frame i, frame i's origin) are taken once, when a column first needs them.
+    """
 
-def _turn(rotation: Array, local: Array) -> Array:
-    """R_i v_i per pose and link: rotations (M, n, 3, 3), local vectors (n, 3) -> (M, n, 3) (faster than einsum)."""
-    return sum(rotation[..., j] * local[:, j, None] for j in range(3))
+    def __init__(self, rotations: Array, origins: Array, table, points: list[Array]) -> None:
+        self.rotations, self.origins, self.table, self.points = rotations, origins, table, points
+        self._axes: dict[int, tuple[Array, Array, Array, Array]] = {}
+
+    def axes(self, i: int) -> tuple[Array, Array, Array, Array]:
+        """z, x' = R Rz(theta_offset) e_x, y of frame i = R Rz(theta_offset) Rx(alpha) e_y, and frame i's origin."""
+        if i not in self._axes:
+            link, rotation = self.table.links[i], self.rotations[i]
+            c, s = np.cos(link.theta_offset), np.sin(link.theta_offset)
+            z = rotation[:, 2]
+            x_prime = rotation[:, 0] * c + rotation[:, 1] * s
+            y_frame = rotation[:, 0] * (-s * np.cos(link.alpha)) + rotation[:, 1] * (c * np.cos(link.alpha))
+            y_frame += rotation[:, 2] * np.sin(link.alpha)
+            frame_origin = self.origins[i] + link.d * z + link.a * x_prime
+            self._axes[i] = z, x_prime, y_frame, frame_origin
+        return self._axes[i]
+
+    def column(self, kind: str, i: int) -> list[Array]:
+        """dp/d(kind of link i) for each sphere, (3, B) each."""
+        z, x_prime, y_frame, frame_origin = self.axes(i)
+        if kind == "d":
+            return [z] * len(self.points)
+        if kind == "a":
+            return [x_prime] * len(self.points)
+        if kind == "theta":
+            return [_cross(z, p - self.origins[i]) for p in self.points]
+        axis = {"alpha": x_prime, "beta": y_frame}[kind]
+        return [_cross(axis, p - frame_origin) for p in self.points]
 
 
 def _cross(u: Array, v: Array) -> Array:
-    """u x v over the last axis (of size 3), broadcast; written out, it is several times faster than np.cross."""
-    out = np.empty(np.broadcast_shapes(u.shape, v.shape))
-    out[..., 0] = u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1]
-    out[..., 1] = u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2]
-    out[..., 2] = u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+    """u x v of (3, B) vectors; written out, it is several times faster than np.cross."""
+    out = np.empty(v.shape)
+    out[0] = u[1] * v[2] - u[2] * v[1]
+    out[1] = u[2] * v[0] - u[0] * v[2]
+    out[2] = u[0] * v[1] - u[1] * v[0]
     return out

@@ -25,33 +25,29 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import IdentificationError
 from ..model.compliance import DEFAULT_PAYLOAD_COM
 from ..model.robot import MdhRobot
-from ..model.rotations import exp_so3, right_jacobian_so3
 from . import orientation as _orientation
-from . import thermal
+from ._group_columns import fixed_terms, geometric_columns, group_inputs, problem_columns
 from ._problem_inputs import (
     default_columns,
     measured_in_frame,
     payload_per_pose,
     point_sigma,
-    pose_torques,
     prior_precision,
     sphere_offsets,
 )
-from .deflection import deflection_columns, has_deflection, moves_joint, spread_to_joints
+from ._registration import base_perturbation, fill_base_columns, registration_start
+from ._registration import rigid_fit as rigid_fit  # the tests' and callers' name here
+from .deflection import spread_to_joints
 from .jacobian import identification_jacobian, predict_points
 from .options import DEFAULT_SIGMA as DEFAULT_SIGMA  # the default sigma is the options'
 from .options import IdentificationOptions, as_options, check_joint_options
 from .parameters import (
     BASE,
-    KINEMATIC,
     TARGET,
-    THERMAL,
     ParameterSet,
     apply_errors,
-    kinematic_parameter,
     probe_parameters,
 )
 
@@ -60,33 +56,6 @@ Array = npt.NDArray[np.float64]
 DEFAULT_PRIOR = {"m": 5e-3, "rad": 5e-3}  # [m], [rad] one-sigma size of MD-H errors
 _ALL = slice(None)  # every pose
 _POSITION_KINDS = ("x", "y", "z")
-
-
-def rigid_fit(source: Array, target: Array) -> Array:
-    """Closed-form rigid transform T minimising |T source - target| (Kabsch/Umeyama, no scale).
-
-    Args:
-        source, target: Corresponding points [m], shape (K, 3), K >= 3 not collinear.
-
-    Returns:
-        T, shape (4, 4).
-    """
-    from scipy.spatial.transform import Rotation
-
-    c_source, c_target = source.mean(axis=0), target.mean(axis=0)
-    rotation, _ = Rotation.align_vectors(target - c_target, source - c_source)
-    transform = np.eye(4)
-    transform[:3, :3] = rotation.as_matrix()
-    transform[:3, 3] = c_target - transform[:3, :3] @ c_source
-    return transform
-
-
-def base_perturbation(delta: Array) -> Array:
-    """Exp of the 6-vector (translation [m], rotation vector [rad]) as a 4x4 transform."""
-    transform = np.eye(4)
-    transform[:3, :3] = exp_so3(delta[3:])
-    transform[:3, 3] = delta[:3]
-    return transform
 
 
 @dataclass(frozen=True)
@@ -139,17 +108,15 @@ class IdentificationProblem:
     def __post_init__(self) -> None:
         object.__setattr__(self, "_work", self.nominal.with_table(self.nominal.table))
         object.__setattr__(self, "_cache", [])  # the last evaluations: solvers ask twice for the same x
-        terms, scales = None, None
-        if has_deflection(self.parameters):  # w_k(q) of :mod:`.deflection`, fixed: taken at the commanded q
-            payload = 0.0 if self.payload_kg is None else self.payload_kg
-            terms = deflection_columns(self.nominal, self.parameters, self.q, payload, self.payload_com, self.torques)
-        if self.temperature_delta is not None and thermal.has_thermal(self.parameters):
-            drift = thermal.joint_terms(self.parameters, self.temperature_delta)
-            terms = drift if terms is None else terms + drift
-            scales = thermal.length_scales(self.parameters, self.nominal.table, self.temperature_delta)
-            scales.setflags(write=False)
-        if terms is not None:
-            terms.setflags(write=False)
+        terms, scales = fixed_terms(
+            self.nominal,
+            self.parameters,
+            self.q,
+            self.payload_kg,
+            self.payload_com,
+            self.torques,
+            self.temperature_delta,
+        )
         object.__setattr__(self, "_joint_terms", terms)
         object.__setattr__(self, "_length_scales", scales)
 
@@ -266,50 +233,19 @@ class IdentificationProblem:
     def _evaluate(self, x: Array, consistent: bool, poses: slice = _ALL) -> tuple[Array, Array]:
         x = np.asarray(x, dtype=float)
         robot, offsets = self.model(x, copy=False)
-        geometric = ParameterSet(tuple(p for p in self.parameters if p.group in (KINEMATIC, TARGET)))
-        joints = sorted({p.index for p in self.parameters if moves_joint(p)})
-        joint_columns = ParameterSet(tuple(kinematic_parameter(self._joint_kind(j), j) for j in joints))
-        extra = [p for p in (*joint_columns, *thermal.length_axes(self.parameters)) if p.name not in geometric.names]
-        extra = ParameterSet(tuple({p.name: p for p in extra}.values()))
-        points, jac_all = identification_jacobian(
-            robot, self.q[poses] + self.deflection(x, poses), geometric + extra, offsets
-        )
-        columns = geometric.names + extra.names
+        taken = geometric_columns(self.nominal, self.parameters)
+        q = self.q[poses] + self.deflection(x, poses)
+        points, jac = identification_jacobian(robot, q, taken, offsets)
         measured = self.measured_in_base(x, poses)
-        if columns == self.parameters.names:  # geometric parameters only, in order: no copy
-            return measured - points, jac_all
-        jac = np.zeros(points.shape + (len(self.parameters),))
-        for k, p in enumerate(self.parameters):
-            if p.group in (KINEMATIC, TARGET):
-                jac[..., k] = jac_all[..., columns.index(p.name)]
-            elif moves_joint(p):  # exact: J_j(q + dq) w_k(q)
-                own = jac_all[..., columns.index(f"d{self._joint_kind(p.index)}{p.index}")]
-                jac[..., k] = own * self._joint_terms[poses, None, None, k]
-            elif p.group == THERMAL:  # exact: the length's axis u_k(q + dq) times L_k dT_k (a joint offset's drift
-                # column above neglects the lever of the length changes: a relative 1e-4, the residual is exact)
-                axis = jac_all[..., columns.index(f"d{p.kind}{p.index}")]
-                jac[..., k] = axis * self._length_scales[poses, None, None, k]
-                points = points + jac[..., k] * x[k]
-        base = self.parameters.group_indices(BASE)
-        if len(base):
-            # T p = Exp(w) (T0 p) + t, so d(T p)/dt = I and d(T p)/dw_k = (Jl(w) e_k) x (T p - t), with
-            # Jl the left Jacobian of SO(3) (right_jacobian_so3 is the right one, Jl = Jr^T). The residual
-            # is T p - model, so the "model" column is the negative.
-            columns = {"tx": 0, "ty": 1, "tz": 2}
-            delta = self.base_delta(x)
-            left_jacobian = right_jacobian_so3(delta[3:]).T
-            lever = (points if consistent else np.nan_to_num(measured)) - delta[:3]
-            for k in base:
-                kind = self.parameters.parameters[k].kind
-                if kind in columns:
-                    jac[..., columns[kind], k] = -1.0
-                else:
-                    jac[..., k] = -np.cross(left_jacobian[:, "xyz".index(kind[1])], lever)
+        if taken.names == self.parameters.names:  # geometric parameters only, in order: no copy
+            return measured - points, jac
+        terms = tuple(None if t is None else t[poses] for t in (self._joint_terms, self._length_scales))
+        points, jac = problem_columns(self.nominal, self.parameters, taken, jac, points, terms, x)
+        if len(self.parameters.group_indices(BASE)):
+            fill_base_columns(
+                jac, self.parameters, self.base_delta(x), points if consistent else np.nan_to_num(measured)
+            )
         return measured - points, jac
-
-    def _joint_kind(self, joint: int) -> str:
-        """The MD-H kind whose column is joint ``joint``'s own: ``d`` for a prismatic joint, else ``theta``."""
-        return "d" if self.nominal.table.links[joint - 1].is_prismatic else "theta"
 
     def stacked(
         self, x: Array, weights: Array | None = None, consistent: bool = False, poses: slice | None = None
@@ -333,12 +269,7 @@ class IdentificationProblem:
         weight = 1.0 / self.sigma[poses]
         if weights is not None:
             weight = weight * np.sqrt(weights[poses])
-        rows = self.visible[poses]
-        weight = weight[rows][:, None]  # (K, 1): the seen rows are picked first, one copy of the Jacobian
-        stacked_jac = jac[rows]
-        stacked_jac *= weight[..., None]
-        stacked_residual = (residual[rows] * weight).reshape(-1)
-        stacked_jac = stacked_jac.reshape(-1, len(self.parameters))
+        stacked_residual, stacked_jac = whitened_rows(residual, jac, weight, self.visible[poses])
         if self.orientation is None:
             return stacked_residual, stacked_jac
         turned_residual, turned_jac = _orientation.stacked_rows(self, x, poses, consistent, weights)
@@ -380,14 +311,13 @@ def build_identification_problem(
     payload = payload_per_pose(measurements, len(measured))
     q = np.asarray(measurements.q, dtype=float)
     visible = np.all(np.isfinite(measured), axis=2)
-    start = _registration_start(nominal, q, measured, visible, offsets, frame)
+    start = registration_start(nominal, q, measured, visible, offsets, frame)
     orientation = _orientation.orientation_observations(measurements, nominal, start)
     if parameters is None:
         parameters = default_columns(nominal, frame, identify_targets, n_targets, payload, options)
         if orientation is not None:
             parameters = parameters + probe_parameters()
     prior = DEFAULT_PRIOR if options.prior is None else options.prior
-    delta, reference = _temperatures(parameters, measurements, nominal.nq, options.reference_temperature_c)
     return IdentificationProblem(
         nominal=nominal,
         parameters=parameters,
@@ -400,32 +330,27 @@ def build_identification_problem(
         prior_mean=np.zeros(len(parameters)),
         prior_precision=prior_precision(parameters, prior),
         frame=frame,
-        torques=pose_torques(nominal, measurements, q, len(measured), parameters, options.torques, options.payload_com),
-        payload_kg=payload,
-        payload_com=np.asarray(options.payload_com, dtype=float).reshape(3),
         transform_tracker_to_base_start=start,
-        temperature_delta=delta,
-        reference_temperature_c=reference,
         orientation=orientation,
+        **group_inputs(nominal, measurements, q, parameters, options, payload),
     )
 
 
-def _temperatures(
-    parameters: ParameterSet, measurements, n_joints: int, reference_c: float | None
-) -> tuple[Array | None, float | None]:
-    """The rows' ``T - T_ref`` [K], shape (M, n), and ``T_ref`` [deg C] of the thermal group (:mod:`.thermal`)."""
-    temperature = getattr(measurements, "temperature_c", None)
-    return thermal.problem_temperatures(parameters, temperature, n_joints, reference_c)
+def whitened_rows(residual: Array, jac: Array, weight: Array, rows: Array) -> tuple[Array, Array]:
+    """The seen rows of a residual (B, S, 3) and Jacobian (B, S, 3, P), each times its weight (B, S).
 
-
-def _registration_start(
-    nominal: MdhRobot, q: Array, measured: Array, visible: Array, offsets: Array, frame: str
-) -> Array:
-    """The start of the tracker-to-base transform, shape (4, 4): the identity for base-frame points, else
-    the Kabsch fit of the measured (tracker) points onto the nominal (base) ones."""
-    if frame != "tracker":
-        return np.eye(4)
-    predicted = predict_points(nominal, q, offsets)
-    if visible.sum() < 3:
-        raise IdentificationError("the tracker frame needs at least 3 measured points", points=int(visible.sum()))
-    return rigid_fit(measured[visible], predicted[visible])
+    Returns:
+        The residual (K,) and the Jacobian (K, P), K = 3 x the spheres seen: a view of a
+        parameter-major array (one copy of the Jacobian, taken column by column), whose
+        ``J^T J`` is one product.
+    """
+    columns = np.moveaxis(jac, -1, 0)  # (P, B, S, 3): contiguous for a Jacobian of :func:`column_array`
+    if rows.all():
+        stacked_jac = np.multiply(columns, weight[None, :, :, None], order="C")
+        stacked_residual = residual * weight[..., None]
+    else:
+        weight = weight[rows]  # the seen rows are picked first, one copy of the Jacobian
+        stacked_jac = columns[:, rows]
+        stacked_jac *= weight[None, :, None]
+        stacked_residual = residual[rows] * weight[:, None]
+    return stacked_residual.reshape(-1), stacked_jac.reshape(len(columns), -1).T

@@ -17,6 +17,7 @@ from .._arrays import read_only
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
+from ._blocked import normal_equations
 from ._noise import sigma_ratio, with_estimated_noise
 from ._warnings import result_warnings
 from .deflection import has_deflection, joint_deflection
@@ -304,13 +305,20 @@ def _outliers(problem: IdentificationProblem, x: Array, free: Array, residuals: 
     sigma = problem.sigma[..., None]
 
     def jacobian(poses: slice) -> Array:  # a block at a time: the whole is (M, S, 3, F), 550 MB at 1M poses
-        return problem.evaluate_poses(x, poses)[1][..., free] / sigma[poses, ..., None]
+        columns = np.moveaxis(problem.evaluate_poses(x, poses)[1], -1, 0)[free]  # (F, B, S, 3): one copy
+        columns /= sigma[None, poses]
+        return np.moveaxis(columns, 0, -1)
 
+    known = None
+    if problem.orientation is None:  # the solver's normal equations at x hold the same rows (no rotation rows)
+        equations = normal_equations(problem, x)
+        known = equations.normal[np.ix_(free, free)], equations.gradient[free]
     test = flag_outliers(
         residuals / sigma,
         jacobian,
         problem.visible,
         problem.prior_precision[np.ix_(free, free)],
+        normal_equations=known,
     )
     miss = np.nanmax(np.linalg.norm(residuals, axis=2), axis=1)
     return tuple((problem.pose_ids[i], float(miss[i])) for i in test.flagged)

@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._arrays import read_only
+from .._blas import one_blas_thread
 
 Array = npt.NDArray[np.float64]
 
@@ -77,6 +78,7 @@ def flag_outliers(
     visible: Array,
     prior: Array | None = None,
     alpha: float = FLAG_ALPHA,
+    normal_equations: tuple[Array, Array] | None = None,
 ) -> OutlierTest:
     """Poses whose residual is improbably large, at a family-wise false-alarm rate ``alpha`` over all poses.
 
@@ -105,6 +107,9 @@ def flag_outliers(
         visible: shape (M, S).
         prior: Prior information of the free parameters in whitened units, shape (F, F); None for none.
         alpha: Family-wise false-alarm rate.
+        normal_equations: ``J^T J`` (F, F) and ``J^T r`` (F,) of the whitened rows of every seen sphere, when
+            known (the solver's, at the solution): the refit of a clean set that holds every tested pose takes
+            them instead of a pass over the Jacobian.
 
     Returns:
         The flagged poses, the statistics and the levels.
@@ -113,22 +118,41 @@ def flag_outliers(
     residuals = np.where(visible[..., None], np.nan_to_num(np.asarray(residuals, dtype=float)), 0.0)
     jacobian = _masked_blocks(jacobian, visible)
     rows = 3 * visible.sum(axis=1)
-    tested = rows > 0
-    per_pose = 1.0 - (1.0 - alpha) ** (1.0 / max(int(tested.sum()), 1))
+    per_pose = 1.0 - (1.0 - alpha) ** (1.0 / max(int(np.count_nonzero(rows)), 1))
     f = jacobian(slice(0, 1)).shape[-1]
     prior = np.zeros((f, f)) if prior is None else np.asarray(prior, dtype=float)
     clean, scale = _median_screen(residuals, visible, rows, per_pose)
-    statistic, rounds, noise = np.full(len(rows), np.nan), 0, scale**2
-    enough = f + int(rows.max(initial=3))  # clean equations needed to judge the others
+    with one_blas_thread():
+        clean, statistic, rounds, noise = _refits(residuals, jacobian, rows, clean, prior, per_pose, normal_equations)
+    if rounds == 0:
+        noise = scale**2
+    flagged = np.flatnonzero((rows > 0) & ~clean)
+    return OutlierTest(read_only(flagged, dtype=int), read_only(statistic), alpha, per_pose, rounds, math.sqrt(noise))
+
+
+def _refits(
+    residuals: Array,
+    jacobian: Callable[[slice], Array],
+    rows: Array,
+    clean: Array,
+    prior: Array,
+    per_pose: float,
+    known: tuple[Array, Array] | None,
+) -> tuple[Array, Array, int, float]:
+    """Steps 2-6 of :func:`flag_outliers` from the clean start: the clean set (M,) bool, T_i (M,), the rounds
+    and s^2 (NaN when no round ran). ``known``: the normal equations of every tested pose, or None."""
+    tested = rows > 0
+    statistic, rounds, noise = np.full(len(rows), np.nan), 0, float("nan")
+    enough = len(prior) + int(rows.max(initial=3))  # clean equations needed to judge the others
     while rounds < _FLAG_ROUNDS and rows[clean].sum() > enough:
         rounds += 1
-        statistic, p_values, noise = _deletion_test(residuals, jacobian, rows, clean, prior)
+        equations = known if np.array_equal(clean, tested) else None
+        statistic, p_values, noise = _deletion_test(residuals, jacobian, rows, clean, prior, equations)
         settled = tested & (p_values >= per_pose)
         if np.array_equal(settled, clean):
             break
         clean = settled
-    flagged = np.flatnonzero(tested & ~clean)
-    return OutlierTest(read_only(flagged, dtype=int), read_only(statistic), alpha, per_pose, rounds, math.sqrt(noise))
+    return clean, statistic, rounds, noise
 
 
 def _median_screen(residuals: Array, visible: Array, rows: Array, per_pose: float) -> tuple[Array, float]:
@@ -161,33 +185,44 @@ def _masked_blocks(jacobian: Array | Callable[[slice], Array], visible: Array) -
 
 
 def _deletion_test(
-    residuals: Array, jacobian: Callable[[slice], Array], rows: Array, clean: Array, prior: Array
+    residuals: Array,
+    jacobian: Callable[[slice], Array],
+    rows: Array,
+    clean: Array,
+    prior: Array,
+    known: tuple[Array, Array] | None = None,
 ) -> tuple[Array, Array, float]:
     """Step 2-4 of :func:`flag_outliers`: T_i, P(F > T_i) per pose, shape (M,) each, and s^2.
 
-    The Jacobian comes a block of poses at a time (``jacobian(poses)``, shape (B, S, 3, F)), twice.
+    The Jacobian comes a block of poses at a time (``jacobian(poses)``, shape (B, S, 3, F)): twice, or once
+    when the clean set's normal equations are ``known``. Each block's products are single matrix products of
+    its (3 S B, F) rows; only the leverage blocks (3 S, 3 S) are taken pose by pose.
     """
     from scipy.special import fdtrc  # the F distribution's tail
 
     m, s, _ = residuals.shape
-    f = len(prior)
-    e = residuals.reshape(m, 3 * s).copy()  # refitted below, a block at a time
+    f, width = len(prior), 3 * s
+    e = residuals.reshape(m, width).copy()  # refitted below, a block at a time
     blocks = [slice(k, k + _BLOCK_POSES) for k in range(0, m, _BLOCK_POSES)]  # bounded scratch arrays
-    normal, rhs = prior.copy(), np.zeros(f)
-    for block in blocks:
-        jac = jacobian(block).reshape(-1, 3 * s, f)
-        weighted = (jac * clean[block, None, None]).reshape(-1, f)
-        normal += weighted.T @ jac.reshape(-1, f)
-        rhs += weighted.T @ e[block].reshape(-1)
+    if known is None:
+        normal, rhs = prior.copy(), np.zeros(f)
+        for block in blocks:
+            jac = jacobian(block).reshape(-1, f)
+            chosen = np.repeat(clean[block], width)
+            normal += jac[chosen].T @ jac[chosen]
+            rhs += jac[chosen].T @ e[block].reshape(-1)[chosen]
+    else:
+        normal, rhs = prior + known[0], np.array(known[1], dtype=float)
     inverse = _inverse(normal)
     step = inverse @ rhs
     quadratic = np.empty(m)
     for block in blocks:
-        jac = jacobian(block).reshape(-1, 3 * s, f)
-        e[block] = e[block] - jac @ step
-        leverage = (jac @ inverse) @ jac.transpose(0, 2, 1)  # (B, 3S, 3S)
+        jac = jacobian(block).reshape(-1, f)  # (3 S B, F)
+        e[block] = e[block] - (jac @ step).reshape(-1, width)
+        mapped = (jac @ inverse).reshape(-1, width, f)
+        leverage = np.einsum("brf,bcf->brc", mapped, jac.reshape(-1, width, f))  # (B, 3S, 3S)
         sign = np.where(clean[block], -1.0, 1.0)[:, None, None]  # I - H for a fitted pose, I + H for a predicted
-        covariance = np.eye(3 * s) + sign * leverage
+        covariance = np.eye(width) + sign * leverage
         quadratic[block] = np.einsum("mr,mr->m", e[block], np.linalg.solve(covariance, e[block][..., None])[..., 0])
     rss = float(np.sum(e[clean] ** 2))
     dof = float(rows[clean].sum() - f)

@@ -103,6 +103,32 @@ def joint_placements(model: pin.Model, q: Array) -> Array | None:
     return out
 
 
+def joint_frames(model: pin.Model, q: Array) -> tuple[Array, Array] | None:
+    """Rotation and origin of every moving joint's frame in the base, component-major (configurations last).
+
+    The same products as :func:`joint_placements`, laid out so that each entry is one contiguous
+    vector over the configurations: what a column-by-column Jacobian reads.
+
+    Args:
+        model: A Pinocchio model of one-axis joints.
+        q: Joint values [rad or m], shape (N, nq).
+
+    Returns:
+        Rotations, shape (njoints - 1, 3, 3, N), and origins [m], shape (njoints - 1, 3, N); None for
+        other joint types.
+    """
+    axes = _joint_axes(model)
+    if axes is None:
+        return None
+    rotations, origins = np.empty((model.njoints - 1, 3, 3, len(q))), np.empty((model.njoints - 1, 3, len(q)))
+    for j, (rotation, translation) in _chain(model, q, axes).items():
+        for i in range(3):
+            origins[j - 1, i] = translation[i]
+            for k in range(3):
+                rotations[j - 1, i, k] = rotation[i][k]
+    return rotations, origins
+
+
 def frame_placements(model: pin.Model, q: Array, frame_id: int) -> Array | None:
     """Placement of one frame in the base for each configuration, shape (N, 4, 4); None as :func:`joint_placements`."""
     frame = model.frames[frame_id]

@@ -110,7 +110,9 @@ def figures(result: IdentificationResult, view: _Evaluation, sigma: float | None
 def pose_chart(view: _Evaluation, sigma: float | None, flagged: set[str]) -> str:
     """The per-pose figure: a bar pair per row up to :data:`MAX_BARS` rows, else bins (:func:`pose_bins`)."""
     before, after = (np.linalg.norm(r, axis=1) * MM_PER_M for r in (view.rows_before, view.rows_after))
-    marked = np.array([label.split("/")[0] in flagged for label in view.labels], dtype=bool)
+    marked = np.zeros(len(view.labels), dtype=bool)
+    if flagged:  # no per-row work without flags (a million rows)
+        marked = np.array([label.split("/")[0] in flagged for label in view.labels], dtype=bool)
     floor = None if sigma is None else _SQRT3 * sigma * MM_PER_M
     y_range, log = _error_range(before, after, floor)
     entries = [

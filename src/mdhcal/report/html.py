@@ -172,9 +172,13 @@ def _identification_rows(result: IdentificationResult) -> tuple[tuple[str, ...],
     """Visible sphere rows of the identification residuals [m], each labelled pose id (/ sphere)."""
     before, after = result.residuals_before, result.residuals_after
     n_spheres = before.shape[1]
-    labels = np.array([f"{pid}/{s + 1}" if n_spheres > 1 else pid for pid in result.pose_ids for s in range(n_spheres)])
+    labels = result.pose_ids
+    if n_spheres > 1:
+        labels = tuple(f"{pid}/{s + 1}" for pid in result.pose_ids for s in range(n_spheres))
     seen = (np.all(np.isfinite(before), axis=2) & np.all(np.isfinite(after), axis=2)).reshape(-1)
-    return tuple(labels[seen]), before.reshape(-1, 3)[seen], after.reshape(-1, 3)[seen]
+    if not seen.all():  # one label per seen row (a million rows: no per-row work when every sphere was seen)
+        labels = tuple(labels[i] for i in np.flatnonzero(seen))
+    return tuple(labels), before.reshape(-1, 3)[seen], after.reshape(-1, 3)[seen]
 
 
 def _noise_sigma(result: IdentificationResult) -> float | None:
