@@ -129,17 +129,22 @@ def bench_size(n: int, folder: Path, mdhcal: list[str]) -> list[tuple[str, float
 
 
 def verdicts(rows: list[tuple[str, float, float, float, str]], size_mb: float) -> list[str]:
-    """The targets of issue 24 judged on one size's rows (meant for 1M rows)."""
-    figures = {step: (wall, peak) for step, wall, _, peak, _ in rows}
+    """The targets of issue 24 judged on one size's rows (meant for 1M rows).
+
+    The times are wall times (the targets'); each comes with its CPU time, which a loaded machine
+    inflates less (the cores shared with other jobs slow the wall time, not the work).
+    """
+    figures = {step: (wall, cpu, peak) for step, wall, cpu, peak, _ in rows}
     checks = [
-        ("identify --no-report", figures["identify --no-report"][0], TARGET_IDENTIFY_S, "s"),
-        ("identify peak / file", figures["identify --no-report"][1] / size_mb, TARGET_IDENTIFY_RATIO, "x"),
-        ("validate", figures["validate"][0], TARGET_REPORT_S, "s"),
-        ("report alone", figures["report alone"][0], TARGET_REPORT_S, "s"),
+        ("identify --no-report", *figures["identify --no-report"][:2], TARGET_IDENTIFY_S, "s"),
+        ("identify peak / file", figures["identify --no-report"][2] / size_mb, None, TARGET_IDENTIFY_RATIO, "x"),
+        ("validate", *figures["validate"][:2], TARGET_REPORT_S, "s"),
+        ("report alone", *figures["report alone"][:2], TARGET_REPORT_S, "s"),
     ]
     return [
-        f"{name:<22}{value:>8.2f} {unit}  target <= {target:g} {unit}: {'ok' if value <= target else 'over'}"
-        for name, value, target, unit in checks
+        f"{name:<22}{value:>8.2f} {unit}{'' if cpu is None else f' (CPU {cpu:.1f} s)':<15}  "
+        f"target <= {target:g} {unit}: {'ok' if value <= target else 'over'}"
+        for name, value, cpu, target, unit in checks
     ]
 
 

@@ -159,11 +159,7 @@ def evaluate(data: MeasurementSet, calibration: Calibration) -> Evaluation:
     after, before = after[seen], before[seen]  # (K, 3): a million poses' (M, S, 3) copies go
     transform = np.eye(4) if data.frame == "base" else calibration.transform_tracker_to_base
     measured = (data.points @ transform[:3, :3].T + transform[:3, 3])[seen]
-    pose_ids = np.repeat(np.asarray(data.pose_ids, dtype=object)[:, None], data.n_targets, axis=1)
-    spheres = np.broadcast_to(np.arange(1, data.n_targets + 1), seen.shape)
-    labels = [
-        pid if data.n_targets == 1 else f"{pid}/{k}" for pid, k in zip(pose_ids[seen], spheres[seen], strict=True)
-    ]
+    labels = _labels(data.pose_ids, seen)
     metrics_before, metrics_after = compute_metrics(before), compute_metrics(after)
     return Evaluation(
         labels=tuple(labels),
@@ -174,6 +170,17 @@ def evaluate(data: MeasurementSet, calibration: Calibration) -> Evaluation:
         before=metrics_before,
         after=metrics_after,
     )
+
+
+def _labels(pose_ids: tuple[str, ...], seen: npt.NDArray[np.bool_]) -> tuple[str, ...]:
+    """The label of each seen sphere, in row order: the pose id, ``id/s`` for sphere s of several."""
+    n_poses, n_targets = seen.shape
+    if n_targets == 1 and seen.all():  # a million poses: no per-row work
+        return tuple(pose_ids)
+    rows, spheres = np.nonzero(seen)
+    if n_targets == 1:
+        return tuple(pose_ids[i] for i in rows)
+    return tuple(f"{pose_ids[i]}/{k + 1}" for i, k in zip(rows, spheres, strict=True))
 
 
 def representative_row(evaluation: Evaluation) -> int:

@@ -105,8 +105,10 @@ def _accumulate(
     p = len(problem.parameters)
     normal, gradient, cost, squared, rows, point_rows = np.zeros((p, p)), np.zeros(p), 0.0, 0.0, 0, 0
     factor = np.zeros((0, p))
+    residuals = np.empty(problem.measured.shape)  # kept for problem.residuals: the result's before and after
     for poses in pose_blocks(len(problem.q)):
-        r, jac = problem.stacked(x, weights, consistent, poses=poses)
+        residuals[poses], jac = problem.evaluate_poses(x, poses, consistent)
+        r, jac = problem.whitened(x, residuals[poses], jac, poses, weights, consistent, overwrite=True)
         normal += jac.T @ jac
         gradient += jac.T @ r
         cost += float(r @ r)
@@ -118,6 +120,7 @@ def _accumulate(
             block = scipy.linalg.qr(jac, mode="r", overwrite_a=True, check_finite=False)[0][: min(p, len(jac))]
             stacked = np.vstack([factor, block])
             factor = scipy.linalg.qr(stacked, mode="r", overwrite_a=True, check_finite=False)[0][: min(p, len(stacked))]
+    problem.remember_residuals(x, residuals)
     if with_factor and len(factor) < p:  # fewer rows than columns: pad to square, the missing singular values are 0
         factor = np.vstack([factor, np.zeros((p - len(factor), p))])
     return NormalEquations(normal, gradient, cost, squared, rows, point_rows), factor if with_factor else None

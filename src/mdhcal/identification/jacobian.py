@@ -50,7 +50,7 @@ def predict_points(robot: MdhRobot, q: npt.ArrayLike, target_offsets: npt.ArrayL
     offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
     out = np.empty((len(q), len(offsets), 3))
     for start in range(0, len(q), _BLOCK_ROWS):  # a block at a time: the frames stay small
-        rotations, origins = robot.joint_frames(q[start : start + _BLOCK_ROWS])
+        rotations, origins = robot.joint_frames(q[start : start + _BLOCK_ROWS], last_only=True)
         points = _sphere_points(robot.table, rotations, origins, offsets)[0]
         out[start : start + _BLOCK_ROWS] = _pose_major(points, rotations.shape[-1])
     return out

@@ -102,12 +102,14 @@ class IdentificationProblem:
     orientation: _orientation.OrientationObservations | None = None
     _work: MdhRobot = field(init=False, repr=False, compare=False)
     _cache: list = field(init=False, repr=False, compare=False)
+    _residuals: dict = field(init=False, repr=False, compare=False)
     _joint_terms: Array | None = field(init=False, repr=False, compare=False)
     _length_scales: Array | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_work", self.nominal.with_table(self.nominal.table))
         object.__setattr__(self, "_cache", [])  # the last evaluations: solvers ask twice for the same x
+        object.__setattr__(self, "_residuals", {})  # the residuals of passes over every pose (remember_residuals)
         terms, scales = fixed_terms(
             self.nominal,
             self.parameters,
@@ -198,7 +200,11 @@ class IdentificationProblem:
         return self.measured[poses] @ transform[:3, :3].T + transform[:3, 3]
 
     def residuals(self, x: Array) -> Array:
-        """Residuals (measured - model, base frame) [m], shape (M, S, 3), without the Jacobian."""
+        """Residuals (measured - model, base frame) [m], shape (M, S, 3), without the Jacobian (read-only when
+        a pass over every pose left them, :meth:`remember_residuals`)."""
+        remembered = self._residuals.get(np.asarray(x, dtype=float).tobytes())
+        if remembered is not None:
+            return remembered
         if self._length_scales is not None:  # the length changes need their axes: the Jacobian's columns
             return self._evaluate(x, False)[0]
         robot, offsets = self.model(x, copy=False)
@@ -229,6 +235,17 @@ class IdentificationProblem:
     def forget_evaluations(self) -> None:
         """Drop the remembered evaluations: two Jacobians of shape (M, S, 3, P), 1.4 GB at a million poses."""
         self._cache.clear()
+        self._residuals.clear()
+
+    def remember_residuals(self, x: Array, residual: Array) -> None:
+        """Keep the residuals [m], shape (M, S, 3), that a pass over every pose found at ``x`` for
+        :meth:`residuals` (made read-only): the nominal's (x = 0, the result's "before") and the last pass's."""
+        residual.setflags(write=False)
+        nominal = np.zeros(len(self.parameters)).tobytes()
+        kept = {key: value for key, value in self._residuals.items() if key == nominal}
+        self._residuals.clear()
+        self._residuals.update(kept)
+        self._residuals[np.asarray(x, dtype=float).tobytes()] = residual
 
     def _evaluate(self, x: Array, consistent: bool, poses: slice = _ALL) -> tuple[Array, Array]:
         x = np.asarray(x, dtype=float)
@@ -266,10 +283,26 @@ class IdentificationProblem:
             residual, jac = self.evaluate(x, consistent)
         else:
             residual, jac = self.evaluate_poses(x, poses, consistent)
+        return self.whitened(x, residual, jac, poses, weights, consistent)
+
+    def whitened(
+        self,
+        x: Array,
+        residual: Array,
+        jac: Array,
+        poses: slice,
+        weights: Array | None = None,
+        consistent: bool = False,
+        overwrite: bool = False,
+    ) -> tuple[Array, Array]:
+        """:meth:`stacked` of an evaluation at ``x`` of ``poses`` (residual (B, S, 3), Jacobian (B, S, 3, P)).
+
+        With ``overwrite`` the Jacobian (a fresh one, :meth:`evaluate_poses`) may be whitened in place.
+        """
         weight = 1.0 / self.sigma[poses]
         if weights is not None:
             weight = weight * np.sqrt(weights[poses])
-        stacked_residual, stacked_jac = whitened_rows(residual, jac, weight, self.visible[poses])
+        stacked_residual, stacked_jac = whitened_rows(residual, jac, weight, self.visible[poses], overwrite)
         if self.orientation is None:
             return stacked_residual, stacked_jac
         turned_residual, turned_jac = _orientation.stacked_rows(self, x, poses, consistent, weights)
@@ -336,8 +369,12 @@ def build_identification_problem(
     )
 
 
-def whitened_rows(residual: Array, jac: Array, weight: Array, rows: Array) -> tuple[Array, Array]:
+def whitened_rows(
+    residual: Array, jac: Array, weight: Array, rows: Array, overwrite: bool = False
+) -> tuple[Array, Array]:
     """The seen rows of a residual (B, S, 3) and Jacobian (B, S, 3, P), each times its weight (B, S).
+
+    With ``overwrite`` a Jacobian whose rows are all seen is whitened in place (no copy).
 
     Returns:
         The residual (K,) and the Jacobian (K, P), K = 3 x the spheres seen: a view of a
@@ -346,7 +383,8 @@ def whitened_rows(residual: Array, jac: Array, weight: Array, rows: Array) -> tu
     """
     columns = np.moveaxis(jac, -1, 0)  # (P, B, S, 3): contiguous for a Jacobian of :func:`column_array`
     if rows.all():
-        stacked_jac = np.multiply(columns, weight[None, :, :, None], order="C")
+        out = columns if overwrite and columns.flags.c_contiguous else None
+        stacked_jac = np.multiply(columns, weight[None, :, :, None], out=out, order="C")
         stacked_residual = residual * weight[..., None]
     else:
         weight = weight[rows]  # the seen rows are picked first, one copy of the Jacobian

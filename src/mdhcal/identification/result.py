@@ -262,8 +262,8 @@ def _package(
         nominal_table=problem.nominal.table,
         corrected_table=robot.table,
         target_offsets=read_only(offsets),
-        residuals_before=read_only(residual_before),
-        residuals_after=read_only(residual_after),
+        residuals_before=_frozen(residual_before),  # fresh arrays: no copy (24 MB each at a million poses)
+        residuals_after=_frozen(residual_after),
         pose_ids=problem.pose_ids,
         before=compute_metrics(pose_errors(residual_before)),
         after=compute_metrics(pose_errors(residual_after)),
@@ -283,6 +283,12 @@ def _package(
         reference_temperature_c=problem.reference_temperature_c,
         **_orientation_fields(problem, solution.values),
     )
+
+
+def _frozen(array: Array) -> Array:
+    """A fresh array of this module's made read-only in place (:func:`read_only` would copy it)."""
+    array.setflags(write=False)
+    return array
 
 
 def _orientation_fields(problem: IdentificationProblem, x: Array) -> dict[str, Array]:

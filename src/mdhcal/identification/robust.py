@@ -26,7 +26,7 @@ THRESHOLD = 2.7954834829151074  # sqrt(chi2.ppf(0.95, 3)): 95 % of clean 3-D res
 _CHI3_MEDIAN = 1.5381722544550522  # sqrt(chi2.ppf(0.5, 3))
 FLAG_ALPHA = 0.01  # family-wise false-alarm rate of the outlier flags: P(any clean pose flagged)
 _FLAG_ROUNDS = 10  # refits without the flagged poses, at most
-_BLOCK_POSES = 1 << 15  # poses whose leverage blocks are computed at once
+_BLOCK_POSES = 1 << 13  # poses whose leverage blocks are computed at once (some MB of Jacobian)
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,7 +115,7 @@ def flag_outliers(
         The flagged poses, the statistics and the levels.
     """
     visible = np.asarray(visible, dtype=bool)
-    residuals = np.where(visible[..., None], np.nan_to_num(np.asarray(residuals, dtype=float)), 0.0)
+    residuals = np.where(visible[..., None], np.asarray(residuals, dtype=float), 0.0)  # one copy; unseen: 0
     jacobian = _masked_blocks(jacobian, visible)
     rows = 3 * visible.sum(axis=1)
     per_pose = 1.0 - (1.0 - alpha) ** (1.0 / max(int(np.count_nonzero(rows)), 1))
@@ -220,11 +220,11 @@ def _deletion_test(
         jac = jacobian(block).reshape(-1, f)  # (3 S B, F)
         e[block] = e[block] - (jac @ step).reshape(-1, width)
         mapped = (jac @ inverse).reshape(-1, width, f)
-        leverage = np.einsum("brf,bcf->brc", mapped, jac.reshape(-1, width, f))  # (B, 3S, 3S)
+        leverage = np.matmul(mapped, jac.reshape(-1, width, f).transpose(0, 2, 1))  # (B, 3S, 3S)
         sign = np.where(clean[block], -1.0, 1.0)[:, None, None]  # I - H for a fitted pose, I + H for a predicted
         covariance = np.eye(width) + sign * leverage
         quadratic[block] = np.einsum("mr,mr->m", e[block], np.linalg.solve(covariance, e[block][..., None])[..., 0])
-    rss = float(np.sum(e[clean] ** 2))
+    rss = float(np.einsum("mr,mr,m->", e, e, clean.astype(float)))  # no (M, 3S) temporary
     dof = float(rows[clean].sum() - f)
     own_dof = np.where(clean, dof - rows, dof)
     noise = np.where(clean, rss - quadratic, rss) / np.maximum(own_dof, 1.0)

@@ -194,8 +194,11 @@ def check_points(problem: IdentificationProblem) -> tuple[Finding, ...]:
     rows, spheres = np.nonzero(problem.visible)
     if len(rows) == 0:
         return ()
-    measured = problem.measured[rows, spheres]
-    predicted = predict_points(problem.nominal, problem.q, problem.target_offsets)[rows, spheres]
+    predicted = predict_points(problem.nominal, problem.q, problem.target_offsets)
+    if len(rows) == problem.visible.size:  # every sphere seen: views, no copies (a million poses)
+        measured, predicted = problem.measured.reshape(-1, 3), predicted.reshape(-1, 3)
+    else:
+        measured, predicted = problem.measured[rows, spheres], predicted[rows, spheres]
     size = reach(problem.nominal.table, problem.target_offsets)
     findings = _point_findings(problem, measured, predicted, size, rows)
     radians = radian_finding(problem, rows, spheres, size) if findings else None  # the joints, not the points

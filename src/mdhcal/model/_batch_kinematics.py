@@ -103,7 +103,7 @@ def joint_placements(model: pin.Model, q: Array) -> Array | None:
     return out
 
 
-def joint_frames(model: pin.Model, q: Array) -> tuple[Array, Array] | None:
+def joint_frames(model: pin.Model, q: Array, last_only: bool = False) -> tuple[Array, Array] | None:
     """Rotation and origin of every moving joint's frame in the base, component-major (configurations last).
 
     The same products as :func:`joint_placements`, laid out so that each entry is one contiguous
@@ -112,6 +112,7 @@ def joint_frames(model: pin.Model, q: Array) -> tuple[Array, Array] | None:
     Args:
         model: A Pinocchio model of one-axis joints.
         q: Joint values [rad or m], shape (N, nq).
+        last_only: Only the last joint's frame (where the flange hangs): shapes (1, 3, 3, N) and (1, 3, N).
 
     Returns:
         Rotations, shape (njoints - 1, 3, 3, N), and origins [m], shape (njoints - 1, 3, N); None for
@@ -120,12 +121,15 @@ def joint_frames(model: pin.Model, q: Array) -> tuple[Array, Array] | None:
     axes = _joint_axes(model)
     if axes is None:
         return None
-    rotations, origins = np.empty((model.njoints - 1, 3, 3, len(q))), np.empty((model.njoints - 1, 3, len(q)))
-    for j, (rotation, translation) in _chain(model, q, axes).items():
+    chain = _chain(model, q, axes)
+    kept = [model.njoints - 1] if last_only else sorted(chain)
+    rotations, origins = np.empty((len(kept), 3, 3, len(q))), np.empty((len(kept), 3, len(q)))
+    for row, j in enumerate(kept):
+        rotation, translation = chain[j]
         for i in range(3):
-            origins[j - 1, i] = translation[i]
+            origins[row, i] = translation[i]
             for k in range(3):
-                rotations[j - 1, i, k] = rotation[i][k]
+                rotations[row, i, k] = rotation[i][k]
     return rotations, origins
 
 

@@ -193,13 +193,14 @@ class Robot:
                 out[k, j] = self.data.oMi[j + 1].homogeneous
         return out
 
-    def joint_frames(self, q: npt.ArrayLike) -> tuple[Array, Array]:
-        """:meth:`joint_placements` component-major: rotations (njoints, 3, 3, N) and origins [m] (njoints, 3, N)."""
+    def joint_frames(self, q: npt.ArrayLike, last_only: bool = False) -> tuple[Array, Array]:
+        """:meth:`joint_placements` component-major: rotations (njoints, 3, 3, N) and origins [m] (njoints, 3, N);
+        with ``last_only`` the last joint's alone (first axis of size 1)."""
         qs = _batch(q, self.nq)
-        batched = batch_kinematics.joint_frames(self.model, qs)  # all at once: one-axis joints
+        batched = batch_kinematics.joint_frames(self.model, qs, last_only)  # all at once: one-axis joints
         if batched is not None:
             return batched
-        placements = self.joint_placements(qs)
+        placements = self.joint_placements(qs)[:, -1:] if last_only else self.joint_placements(qs)
         return np.moveaxis(placements[:, :, :3, :3], 0, -1).copy(), np.moveaxis(placements[:, :, :3, 3], 0, -1).copy()
 
     # --- Jacobians --------------------------------------------------------
