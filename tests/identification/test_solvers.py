@@ -34,9 +34,9 @@ def problem(table: MdhTable, experiment) -> IdentificationProblem:
 class _UphillJacobian(IdentificationProblem):
     """The problem with the sign of its Jacobian flipped: every step the model proposes raises the cost."""
 
-    def stacked(self, x, weights=None, consistent=False, poses=None):
-        residual, jac = super().stacked(x, weights, consistent, poses)
-        return residual, -jac
+    def whitened(self, x, residual, jac, poses, weights=None, consistent=False, overwrite=False):
+        residual, jac = super().whitened(x, residual, jac, poses, weights, consistent, overwrite)
+        return residual, -jac  # the rows of stacked() and of the blocked passes alike
 
 
 def _uphill(problem: IdentificationProblem) -> IdentificationProblem:

@@ -57,8 +57,9 @@ class NormalEquations:
         return float(np.sqrt(self.squared_m / self.point_rows)) if self.point_rows else float("nan")
 
 
-def pose_blocks(n_poses: int, block: int = BLOCK_POSES):
-    """Slices of consecutive poses, ``block`` at a time."""
+def pose_blocks(n_poses: int, block: int | None = None):
+    """Slices of consecutive poses, ``block`` (default :data:`BLOCK_POSES`) at a time."""
+    block = block or BLOCK_POSES
     return (slice(start, start + block) for start in range(0, n_poses, block))
 
 

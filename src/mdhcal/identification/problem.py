@@ -8,14 +8,17 @@ In the base frame (the paper's set-up) ``T`` is the identity. In the tracker
 frame it is identified jointly: ``T = Exp(delta) . T0`` with ``T0`` from a
 closed-form rigid fit (Kabsch) of the nominal points onto the measured ones
 and ``delta`` = (base_tx, base_ty, base_tz, base_rx, base_ry, base_rz), a left
-perturbation in base axes.
+perturbation in base axes (:mod:`._registration`).
 
 The compliance, gravity and scale groups move the joints: the model point is
 ``p_model(q + dq)`` with ``dq`` linear in them (:mod:`.deflection`). The thermal group
 (:mod:`.thermal`) moves the joints by its joint-offset drifts and shifts the point by its
-length changes, both linear in it, from each row's temperature.
-``p_model(q + dq)`` with ``dq`` linear in them (:mod:`.deflection`). A 6-DoF
-probe's rotations add rows of their own, turned by the same ``T`` (:mod:`.orientation`).
+length changes, both linear in it, from each row's temperature (their inputs and
+columns: :mod:`._group_columns`). A 6-DoF probe's rotations add rows of their own,
+turned by the same ``T`` (:mod:`.orientation`).
+
+A million poses are evaluated a block at a time (:meth:`IdentificationProblem.evaluate_poses`,
+:mod:`._blocked`); the Jacobian is stored parameter-major (:func:`.jacobian.column_array`).
 """
 
 from __future__ import annotations

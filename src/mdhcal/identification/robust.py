@@ -115,7 +115,9 @@ def flag_outliers(
         The flagged poses, the statistics and the levels.
     """
     visible = np.asarray(visible, dtype=bool)
-    residuals = np.where(visible[..., None], np.asarray(residuals, dtype=float), 0.0)  # one copy; unseen: 0
+    residuals = np.asarray(residuals, dtype=float)
+    if not visible.all():  # unseen rows count as 0 (one copy; none when every sphere was seen)
+        residuals = np.where(visible[..., None], residuals, 0.0)
     jacobian = _masked_blocks(jacobian, visible)
     rows = 3 * visible.sum(axis=1)
     per_pose = 1.0 - (1.0 - alpha) ** (1.0 / max(int(np.count_nonzero(rows)), 1))
@@ -165,7 +167,7 @@ def _median_screen(residuals: Array, visible: Array, rows: Array, per_pose: floa
 
     norms = np.linalg.norm(residuals, axis=2)
     scale = robust_scale(norms[visible]) if visible.any() else 1.0
-    squared = (residuals**2).sum(axis=(1, 2)) / scale**2
+    squared = np.einsum("msk,msk->m", residuals, residuals) / scale**2  # no (M, S, 3) temporary
     p_values = gammaincc(np.maximum(rows, 1) / 2.0, squared / 2.0)  # chi-square tail, rows dof
     return (rows > 0) & (p_values >= per_pose), scale
 
