@@ -35,6 +35,17 @@ def read_bytes(path: str | Path) -> bytes:
         raise InputError(f"cannot read file: {err.strerror or err}", path=path) from err
 
 
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of the bytes of the file ``path``, read a MB at a time (a million-row file is not held twice)."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    with Path(path).open("rb") as stream:
+        for chunk in iter(lambda: stream.read(1 << 20), b""):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
 def decode_text(data: bytes, path: str | Path | None, *, encoding: str = "utf-8") -> str:
     """``data`` decoded as UTF-8, or an :class:`InputError` naming the line and byte of the first bad byte.
 

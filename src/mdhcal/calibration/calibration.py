@@ -10,7 +10,6 @@ the same calibration back, to the bit.
 from __future__ import annotations
 
 import datetime as _dt
-import hashlib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -18,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._arrays import read_only
-from .._text import brief
+from .._text import brief, file_sha256
 from .._version import __version__
 from ..exceptions import InputError, PayloadRequiredError
 from ..identification.deflection import joint_deflection
@@ -400,7 +399,7 @@ def _data_record(data_path: str | Path | None, n_poses: int, sha256: str | None 
     if data_path is None:
         return DataRecord(n_poses, sha256=sha256)
     path = Path(data_path)
-    return DataRecord(n_poses, str(path), sha256 or hashlib.sha256(path.read_bytes()).hexdigest())
+    return DataRecord(n_poses, str(path), sha256 or file_sha256(path))
 
 
 __all__ = ["Calibration", "field_values"]

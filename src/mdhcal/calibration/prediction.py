@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from .._blas import one_blas_thread
 from ..identification.problem import build_identification_problem
 from ..identification.result import IdentificationResult
 from ..model.robot import MdhRobot
@@ -52,10 +53,13 @@ def predicted_rmse(
         object.__setattr__(problem, "transform_tracker_to_base_start", np.asarray(result.transform_tracker_to_base))
     free, x = list(result.free), np.zeros(len(result.parameters))
     model_var = []
-    for start in range(0, len(problem.q), _BLOCK_POSES):  # a block at a time: the whole Jacobian is O(N P)
-        poses = slice(start, start + _BLOCK_POSES)
-        jf = problem.evaluate_poses(x, poses)[1][..., free][problem.visible[poses]]  # (K_block, 3, F)
-        model_var.append(np.einsum("kif,fg,kig->k", jf, result.covariance, jf))
+    with one_blas_thread():  # thin products: threads only wait for each other
+        for start in range(0, len(problem.q), _BLOCK_POSES):  # a block at a time: the whole Jacobian is O(N P)
+            poses = slice(start, start + _BLOCK_POSES)
+            columns = np.moveaxis(problem.evaluate_poses(x, poses)[1], -1, 0)[free]  # (F, B, S, 3)
+            rows = columns[:, problem.visible[poses]].reshape(len(free), -1).T  # (3 K_block, F)
+            variance = np.einsum("rf,rf->r", rows @ result.covariance, rows)  # J_f C J_f^T, row by row
+            model_var.append(variance.reshape(-1, 3).sum(axis=1))
     model_var = np.concatenate(model_var) if model_var else np.zeros(0)
     noise = problem.sigma * result.noise_scale if sigma is None else np.full(problem.sigma.shape, sigma)
     noise_var = 3 * noise[problem.visible] ** 2

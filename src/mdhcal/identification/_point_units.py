@@ -106,7 +106,8 @@ def _ratio(measured: Array, predicted: Array, size: float, frame: str) -> tuple[
 
 def from_median(points: Array) -> Array:
     """Distance of each point from the coordinate-wise median of the cloud [m], shape (K,)."""
-    return np.linalg.norm(points - np.median(points, axis=0), axis=1)
+    offsets = points - np.median(points, axis=0)
+    return np.sqrt(np.einsum("ki,ki->k", offsets, offsets))  # no second (K, 3) temporary
 
 
 __all__ = ["JOINT_UNITS", "UNITS", "UNIT_RATIO", "from_median", "radian_finding", "unit_finding"]

@@ -326,7 +326,7 @@ def _outliers(problem: IdentificationProblem, x: Array, free: Array, residuals: 
         problem.prior_precision[np.ix_(free, free)],
         normal_equations=known,
     )
-    miss = np.nanmax(np.linalg.norm(residuals, axis=2), axis=1)
+    miss = np.nanmax(np.sqrt(np.einsum("msk,msk->ms", residuals, residuals)), axis=1)  # largest |r| per pose
     return tuple((problem.pose_ids[i], float(miss[i])) for i in test.flagged)
 
 

@@ -165,7 +165,7 @@ def _median_screen(residuals: Array, visible: Array, rows: Array, per_pose: floa
     """
     from scipy.special import gammaincc  # scipy.special imports in ~0.1 s, scipy.stats in ~0.5 s
 
-    norms = np.linalg.norm(residuals, axis=2)
+    norms = np.sqrt(np.einsum("msk,msk->ms", residuals, residuals))  # |r| per sphere, no (M, S, 3) temporary
     scale = robust_scale(norms[visible]) if visible.any() else 1.0
     squared = np.einsum("msk,msk->m", residuals, residuals) / scale**2  # no (M, S, 3) temporary
     p_values = gammaincc(np.maximum(rows, 1) / 2.0, squared / 2.0)  # chi-square tail, rows dof
@@ -204,7 +204,7 @@ def _deletion_test(
 
     m, s, _ = residuals.shape
     f, width = len(prior), 3 * s
-    e = residuals.reshape(m, width).copy()  # refitted below, a block at a time
+    e = residuals.reshape(m, width)  # read only: each block is refitted into its own copy below
     blocks = [slice(k, k + _BLOCK_POSES) for k in range(0, m, _BLOCK_POSES)]  # bounded scratch arrays
     if known is None:
         normal, rhs = prior.copy(), np.zeros(f)
@@ -217,16 +217,16 @@ def _deletion_test(
         normal, rhs = prior + known[0], np.array(known[1], dtype=float)
     inverse = _inverse(normal)
     step = inverse @ rhs
-    quadratic = np.empty(m)
+    quadratic, rss = np.empty(m), 0.0
     for block in blocks:
         jac = jacobian(block).reshape(-1, f)  # (3 S B, F)
-        e[block] = e[block] - (jac @ step).reshape(-1, width)
+        refit = e[block] - (jac @ step).reshape(-1, width)
         mapped = (jac @ inverse).reshape(-1, width, f)
         leverage = np.matmul(mapped, jac.reshape(-1, width, f).transpose(0, 2, 1))  # (B, 3S, 3S)
         sign = np.where(clean[block], -1.0, 1.0)[:, None, None]  # I - H for a fitted pose, I + H for a predicted
         covariance = np.eye(width) + sign * leverage
-        quadratic[block] = np.einsum("mr,mr->m", e[block], np.linalg.solve(covariance, e[block][..., None])[..., 0])
-    rss = float(np.einsum("mr,mr,m->", e, e, clean.astype(float)))  # no (M, 3S) temporary
+        quadratic[block] = np.einsum("mr,mr->m", refit, np.linalg.solve(covariance, refit[..., None])[..., 0])
+        rss += float(np.einsum("mr,mr,m->", refit, refit, clean[block].astype(float)))
     dof = float(rows[clean].sum() - f)
     own_dof = np.where(clean, dof - rows, dof)
     noise = np.where(clean, rss - quadratic, rss) / np.maximum(own_dof, 1.0)
