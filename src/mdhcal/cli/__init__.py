@@ -102,7 +102,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OptionError as err:
         return _fail(args, f"mdhcal {args.command}: error: ", 2, str(err))
     except OptionsError as err:  # a library option: named by its flag
-        return _fail(args, f"mdhcal {args.command}: error: ", 2, str(option_error(err)))
+        return _fail(args, f"mdhcal {args.command}: error: ", 2, str(option_error(err, args.command)))
     except MdhcalError as err:
         where, what = _error_parts(err)
         return _fail(args, f"mdhcal: error: {where}", 1, what)

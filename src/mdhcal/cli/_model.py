@@ -23,13 +23,20 @@ class OptionError(MdhcalError):
 # The flag of each library option (an option without one here is ``--`` its name with dashes).
 FLAGS = {"payload_com": "--payload-com-mm", "target_offsets": "--target-offset-mm", "folds": "--folds"}
 FLAGS |= {"n_poses": "--poses", "pool_size": "--pool", "n_working": "--working-poses"}  # the counts
+FLAGS |= {"robot": "--model", "temperature_c": "--temp-c"}  # export-urdf
+FLAGS |= {"n_outliers": "--outliers", "orientation_sigma": "--sigma-deg", "mass_factors": "--mass-factor"}  # simulate
+FLAGS |= {"temperature_range_c": "--temp-range-c", "validation_temperature_c": "--validation-temp-c"}
+FLAGS |= {"thermal_lengths": "--thermal-ppm-k", "thermal_joints": "--thermal-urad-k"}
+# Where one command's flag differs from the others' for an option of the same name.
+COMMAND_FLAGS = {"simulate": {"scale": "--scale-ppm", "harmonic": "--harmonic-urad"}}
 
 
-def flag(option: str) -> str:
+def flag(option: str, command: str = "") -> str:
     """The command-line flag of a library option: ``payload_com`` -> ``--payload-com-mm``."""
-    return FLAGS.get(option, "--" + option.replace("_", "-"))
+    mine = COMMAND_FLAGS.get(command, {})
+    return mine.get(option) or FLAGS.get(option, "--" + option.replace("_", "-"))
 
 
-def option_error(err: OptionsError) -> OptionError:
-    """A library :class:`~mdhcal.exceptions.OptionsError` in command-line words (its options as flags)."""
-    return OptionError(flag(err.option), err.worded(flag))
+def option_error(err: OptionsError, command: str = "") -> OptionError:
+    """A library :class:`~mdhcal.exceptions.OptionsError` in command-line words (its options as ``command``'s flags)."""
+    return OptionError(flag(err.option, command), err.worded(lambda option: flag(option, command)))

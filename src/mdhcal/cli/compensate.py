@@ -1,4 +1,4 @@
-"""``mdhcal compensate``: corrected joint commands for nominal joint targets."""
+"""``mdhcal compensate``: corrected joint commands for joint targets, or the poses to send for TCP poses."""
 
 from __future__ import annotations
 
@@ -6,12 +6,13 @@ import argparse
 import sys
 
 from .._file_kinds import COMMANDS
+from ..calibration.cartesian import CartesianOptions
 from ..calibration.files import check_calibration_set, load_calibration
 from ..exceptions import MdhcalError
-from ..report.summary import deflection_text
+from ..model.rotations import transform_from_xyz_rpy
 from ..units import DEG, MM
 from ..workflow.commands import CompensateOptions, compensate, load_targets
-from ._cartesian import run_poses
+from ..workflow.pose_commands import compensate_poses, load_poses
 from ._common import note
 from ._model import OptionError
 from ._outputs import check_output, csv_input, shown, write_output
@@ -19,45 +20,55 @@ from ._trust import warn_untrusted_calibration
 
 
 def run(args: argparse.Namespace) -> int:
-    if (args.poses is None) == (args.targets is None):  # Cartesian targets: cli/_cartesian.py
+    if (args.poses is None) == (args.targets is None):
         raise OptionError("--targets", "give --targets (joint targets) or --poses (TCP poses), one of them")
-    if args.poses is not None:
-        return run_poses(args)
     for flag, given in (("--work", args.work is not None), ("--tool", args.tool is not None), ("--path", args.path)):
-        if given:  # joint targets have no work frame, TCP or path: the option would be ignored unsaid
+        if given and args.targets is not None:  # joint targets have no work frame, TCP or path
             raise OptionError(flag, "goes with --poses (TCP poses), not with --targets (joint targets)")
-    rules = {"kind": COMMANDS, "force": args.force, "inputs": [args.targets, args.calibration]}
+    source = args.targets if args.poses is None else args.poses
+    rules = {"kind": COMMANDS, "force": args.force, "inputs": [source, args.calibration]}
     check_output(args.output, **rules)  # before the work
     check_calibration_set(args.calibration)
     calibration = load_calibration(args.calibration)
     warn_untrusted_calibration(calibration, args.calibration)
-    path, text = csv_input(args.targets)
-    targets = load_targets(path, calibration.nominal_table, text=text)  # limits judged per row
-    options = CompensateOptions(args.max_correction_deg * DEG, args.max_correction_mm * MM)
-    commands = compensate(calibration, targets, options=options)
-    result = commands.result
+    path, text = csv_input(source)
+    bounds = {"max_correction": args.max_correction_deg * DEG, "max_prismatic_correction": args.max_correction_mm * MM}
+    if args.poses is None:
+        targets = load_targets(path, calibration.nominal_table, text=text)  # limits judged per row
+        commands = compensate(calibration, targets, options=CompensateOptions(**bounds))
+    else:
+        frames = {"transform_base_to_work": _frame(args.work), "transform_flange_to_tool": _frame(args.tool)}
+        options = CartesianOptions(**frames, path=args.path, **bounds)
+        commands = compensate_poses(
+            calibration, load_poses(path, calibration.nominal_table, text=text), options=options
+        )
     written = write_output(args.output, commands.csv_text(), **rules)
     info = sys.stderr if written is None else sys.stdout  # with '-o -' stdout holds the CSV alone
-    n, n_ok = len(result.status), result.n_ok
-    print(f"wrote {'the CSV to standard output' if written is None else written}: {n} rows, {n_ok} ok", file=info)
-    for text in commands.notes:
-        note(text)
-    if commands.payloads_kg:
-        payloads = ", ".join(f"{v:g}" for v in commands.payloads_kg)
-        without = "" if targets.payload_kg is not None else " (no payload_kg column: 0 kg)"
-        print(
-            f"  joint deflection compensated ({deflection_text(calibration)}) at payloads {payloads} kg{without}",
-            file=info,
-        )
-    if n_ok == 0:
-        where = "the CSV" if written is None else written
-        raise MdhcalError(f"{shown(args.targets)}: no target could be corrected (see the status column of {where})")
-    if n_ok < n:
-        bad = [pid for pid, ok in zip(targets.pose_ids, result.ok, strict=True) if not ok]
-        listed = ", ".join(bad[:5]) + (", ..." if len(bad) > 5 else "")
-        print(
-            f"mdhcal: warning: {n - n_ok} of {n} rows are not ok ({listed}); they have no commands, "
-            "see the status column",
-            file=sys.stderr,
-        )
+    print(commands.summary("the CSV to standard output" if written is None else written), file=info)
+    for line in commands.notes:
+        note(line)
+    for line in commands.details():
+        print(line, file=info)
+    _judge(args, commands.failed(), len(commands.result.status), "the CSV" if written is None else written)
     return 0
+
+
+def _frame(values: tuple[float, ...] | None):
+    """``X,Y,Z,R,P,Y`` in mm and deg as a transform, shape (4, 4); None for None."""
+    if values is None:
+        return None
+    return transform_from_xyz_rpy([v * MM for v in values[:3]], [v * DEG for v in values[3:]])
+
+
+def _judge(args: argparse.Namespace, failed: list[str], n: int, where: object) -> None:
+    """Refuse a file of which no row can be sent (exit 1); one warning line for the rows that cannot."""
+    joints = args.poses is None
+    if len(failed) == n and joints:
+        raise MdhcalError(f"{shown(args.targets)}: no target could be corrected (see the status column of {where})")
+    if len(failed) == n:
+        raise MdhcalError(f"{shown(args.poses)}: no pose could be compensated (see the status column)")
+    if failed:
+        listed = ", ".join(failed[:5]) + (", ..." if len(failed) > 5 else "")
+        rows = "rows are not ok ({}); they have no commands," if joints else "poses are not ok ({});"
+        message = f"{len(failed)} of {n} {rows.format(listed)} see the status column"
+        print(f"mdhcal: warning: {message}", file=sys.stderr)

@@ -1,63 +1,67 @@
-"""``mdhcal simulate``: write simulated laser-tracker data (CSV)."""
+"""``mdhcal simulate``: flags -> :class:`mdhcal.workflow.SimulateOptions` -> :func:`mdhcal.simulate` -> the CSV."""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
 
 from .._file_kinds import SIMULATED
-from ..exceptions import InputError
 from ..model.compliance import SIMULATOR_COMPLIANCE
-from ..simulation import load_errors
 from ..units import DEG, MM
-from ..workflow.simulating import (
-    DEFAULT_SPHERE_OFFSETS_MM,
-    TRACKER_TILT_DEG,
-    TRACKER_YAW_DEG,
-    SimulateOptions,
-    simulate,
-    tracker_pose,
-)
-from ._common import (
-    load_model_noted,
-)
+from ..workflow.simulate_options import DEFAULT_SPHERE_OFFSETS_MM, PER_MILLION, SimulateOptions
+from ..workflow.simulating import TRACKER_TILT_DEG, TRACKER_YAW_DEG, simulate, tracker_pose
+from ._common import load_model_noted
 from ._model import OptionError
 from ._outputs import check_output, is_stdio
-from ._thermal_flags import thermal_effects, thermal_option_error, thermal_options
-from .flags.simulate import COMPLIANCE_TEXT
 
 _TRACKER_OPTIONS = ("tracker_mm", "tracker_yaw_deg", "tracker_tilt_deg")
 
 
-_EFFECT_OPTIONS = {"missing": "--missing", "n_outliers": "--outliers", "orientation_sigma": "--sigma-deg"}
-_EFFECT_REASONS = {"missing": "needs --spheres 2 or more (every pose keeps at least one sphere)"}
+def run(args: argparse.Namespace) -> int:
+    model = load_model_noted(args.model)
+    simulation = simulate(model, args.poses, options=_options(args))
+    if is_stdio(args.output):
+        sys.stdout.write(simulation.csv_text())
+        sys.stdout.flush()
+        path = None
+    else:
+        path = check_output(args.output, kind=SIMULATED, force=args.force)
+        path = simulation.save(path, force=True)  # checked: the refusal names --force
+    info = sys.stderr if path is None else sys.stdout  # with '-o -' stdout holds the CSV alone
+    print(simulation.summary("the CSV to standard output" if path is None else path), file=info)
+    return 0
 
 
-def _joint_effects(args: argparse.Namespace, n_joints: int) -> dict:
-    """simulate_data's ``mass_factors``, ``scale`` and ``harmonic`` from --mass-factor, --scale-ppm, --harmonic-urad."""
-    out: dict = {"mass_factors": None, "scale": None, "harmonic": None}
-    if args.mass_factor is not None:
-        if not args.compliance:
-            raise OptionError("--mass-factor", "needs --compliance (the masses only matter for the deflection)")
-        if len(args.mass_factor) not in (1, n_joints):
-            raise OptionError("--mass-factor", f"give one factor or {n_joints} (one per link)")
-        out["mass_factors"] = args.mass_factor[0] if len(args.mass_factor) == 1 else args.mass_factor
-    if args.scale_ppm is not None:
-        if len(args.scale_ppm) > n_joints:
-            raise OptionError("--scale-ppm", f"{len(args.scale_ppm)} values but the model has {n_joints} joints")
-        out["scale"] = {j + 1: v * 1e-6 for j, v in enumerate(args.scale_ppm) if v != 0.0}
-    if args.harmonic_urad is not None:
-        beyond = [name for name in args.harmonic_urad if int(name[1:].split("_")[0]) > n_joints]
-        if beyond:
-            raise OptionError("--harmonic-urad", f"{beyond[0]} is for a joint the model ({n_joints} joints) lacks")
-        out["harmonic"] = {name: v * 1e-6 for name, v in args.harmonic_urad.items()}
-    return out
+def _options(args: argparse.Namespace) -> SimulateOptions:
+    """The library's options of the flags (mm, deg, ppm, urad -> SI); it refuses those that do not fit together."""
+    ppm = PER_MILLION  # also urad -> rad
+    return SimulateOptions(
+        errors=args.errors,
+        noise=args.noise_mm * MM,
+        seed=args.seed,
+        target_offsets=np.array(_offsets(args), dtype=float) * MM,
+        split=args.split,
+        transform_tracker_to_base=_tracker(args),
+        missing=args.missing,
+        n_outliers=args.outliers,
+        payloads_kg=tuple(args.payloads or ()),
+        compliance=SIMULATOR_COMPLIANCE if args.compliance else None,
+        payload_com=None if args.payload_com_mm is None else np.array(args.payload_com_mm) * MM,
+        mass_factors=args.mass_factor,
+        scale=None if args.scale_ppm is None else {j + 1: v * ppm for j, v in enumerate(args.scale_ppm)},
+        temperature_range_c=args.temp_range_c,
+        validation_temperature_c=args.validation_temp_c,
+        thermal_lengths=None if args.thermal_ppm_k is None else tuple(v * ppm for v in args.thermal_ppm_k),
+        thermal_joints=(args.thermal_urad_k or 0.0) * ppm,
+        orientation_sigma=None if args.sigma_deg is None else args.sigma_deg * DEG,
+        harmonic=None if args.harmonic_urad is None else {k: v * ppm for k, v in args.harmonic_urad.items()},
+    )
 
 
 def _offsets(args: argparse.Namespace) -> list[tuple[float, float, float]]:
+    """The spheres of --target-offset-mm, or the first --spheres of the default ones [mm]."""
     given = args.target_offset_mm
     n = args.spheres or (len(given) if given else 1)
     if given:
@@ -70,7 +74,8 @@ def _offsets(args: argparse.Namespace) -> list[tuple[float, float, float]]:
     return list(DEFAULT_SPHERE_OFFSETS_MM[:n])
 
 
-def _tracker(args: argparse.Namespace):
+def _tracker(args: argparse.Namespace) -> np.ndarray | None:
+    """The tracker-to-base transform of --frame tracker and --tracker-*, shape (4, 4); None: base-frame data."""
     given = [name for name in _TRACKER_OPTIONS if getattr(args, name) is not None]
     if args.frame != "tracker":
         if given:
@@ -79,84 +84,3 @@ def _tracker(args: argparse.Namespace):
     yaw = TRACKER_YAW_DEG if args.tracker_yaw_deg is None else args.tracker_yaw_deg
     tilt = TRACKER_TILT_DEG if args.tracker_tilt_deg is None else args.tracker_tilt_deg
     return tracker_pose(args.tracker_mm, yaw, tilt)
-
-
-def run(args: argparse.Namespace) -> int:
-    model = load_model_noted(args.model)
-    offsets = _offsets(args)
-    transform = _tracker(args)
-    if args.payload_com_mm is not None and not args.compliance:
-        raise OptionError("--payload-com-mm", "needs --compliance (the payload only matters for the deflection)")
-    if thermal_option_error(args):
-        raise OptionError(*thermal_option_error(args))
-    errors = args.errors if args.errors in ("table5", "random") else load_errors(args.errors, model.table)
-    options = SimulateOptions(
-        errors,
-        args.noise_mm * MM,
-        args.seed,
-        np.array(offsets, dtype=float) * MM,
-        args.split,
-        transform,
-        args.missing,
-        args.outliers,
-        tuple(args.payloads or ()),
-        SIMULATOR_COMPLIANCE if args.compliance else None,
-        np.array(args.payload_com_mm or (0.0, 0.0, 0.0)) * MM,
-        **_joint_effects(args, model.table.n_joints),
-        **thermal_options(args),
-        orientation_sigma=None if args.sigma_deg is None else args.sigma_deg * DEG,
-    )
-    try:
-        simulation = simulate(model, args.poses, options=options)
-    except InputError as err:
-        if err.path is None and err.field in _EFFECT_OPTIONS:
-            raise OptionError(_EFFECT_OPTIONS[err.field], _EFFECT_REASONS.get(err.field, err.reason)) from err
-        raise
-    source = args.errors if args.errors in ("table5", "random") else Path(args.errors).name
-    rows = f"{args.poses} identification + {args.poses} validation poses" if args.split else f"{args.poses} poses"
-    effects = _effects(args, len(offsets))
-    description = f"errors {source}, {rows}, noise {args.noise_mm:g} mm, seed {args.seed}, model {model.table.name}"
-    description += "".join(f", {e}" for e in effects)
-    if is_stdio(args.output):
-        sys.stdout.write(simulation.csv_text(description))
-        sys.stdout.flush()
-        path = None
-    else:
-        rules = {"kind": SIMULATED, "force": args.force}
-        path = check_output(args.output, **rules)
-        path = simulation.save(path, description=description, force=True)  # checked: the refusal names --force
-    info = sys.stderr if path is None else sys.stdout  # with '-o -' stdout holds the CSV alone
-    where = "the CSV to standard output" if path is None else path
-    print(
-        f"wrote {where}: {len(simulation.data)} rows ({rows}), errors {source}, noise {args.noise_mm:g} mm", file=info
-    )
-    if effects:
-        print(f"  {'; '.join(effects)}", file=info)
-    if simulation.outliers:
-        print(f"  outlier poses (see the '# outliers' comment): {', '.join(simulation.outliers)}", file=info)
-    return 0
-
-
-def _effects(args: argparse.Namespace, n_spheres: int) -> list[str]:
-    effects = []
-    if n_spheres > 1:
-        effects.append(f"{n_spheres} spheres")
-    if args.missing:
-        effects.append(f"{args.missing:.0%} of the sphere cells empty")
-    if args.frame == "tracker":
-        effects.append("tracker frame")
-    if args.sigma_deg is not None:
-        effects.append(f"6-DoF probe orientation, noise {args.sigma_deg:g} deg")
-    if args.outliers:
-        effects.append(f"{args.outliers} outlier poses (1-3 mm)")
-    if args.payloads:
-        effects.append(f"payloads {', '.join(f'{v:g}' for v in args.payloads)} kg")
-    if args.compliance:
-        effects.append(f"joint compliance {COMPLIANCE_TEXT} rad/(N m)")
-    if args.mass_factor:
-        effects.append(f"true masses x {', '.join(f'{v:g}' for v in args.mass_factor)}")
-    if args.scale_ppm:
-        effects.append(f"joint scale errors {', '.join(f'{v:g}' for v in args.scale_ppm)} ppm")
-    if args.harmonic_urad:
-        effects.append(f"harmonic joint errors {', '.join(f'{k} {v:g}' for k, v in args.harmonic_urad.items())} urad")
-    return effects + thermal_effects(args)

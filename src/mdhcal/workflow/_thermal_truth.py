@@ -10,43 +10,13 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InputError
 from ..identification import ThermalModel, thermal_parameters
 from ..model.mdh import MdhTable
-from ..units import temperature_problem
 
 Array = npt.NDArray[np.float64]
 
 _STREAM = 0x7E4A  # the thermal stream's key beside the seed
 TRUTH_REFERENCE_C = 20.0  # [deg C] the true errors hold at 20 deg C (ISO 1), whatever the rows' temperatures
-
-
-def check_thermal_options(
-    temperature_range_c: tuple[float, float] | None,
-    validation_temperature_c: float | None,
-    thermal_lengths: tuple[float, float] | None,
-    thermal_joints: float,
-) -> None:
-    """Temperatures a robot works at, a range low..high, and a truth only with temperatures.
-
-    Raises:
-        InputError: naming the option's field.
-    """
-    given = [] if temperature_range_c is None else list(temperature_range_c)
-    if temperature_range_c is not None and (len(given) != 2 or given[0] > given[1]):
-        raise InputError("expected two temperatures low, high [deg C], low <= high", field="temperature_range_c")
-    for field, values in (("temperature_range_c", given), ("validation_temperature_c", [validation_temperature_c])):
-        for value in values:
-            problem = None if value is None else temperature_problem(float(value))
-            if problem:
-                raise InputError(problem, field=field)
-    truth = thermal_lengths is not None or thermal_joints
-    if (truth or validation_temperature_c is not None) and temperature_range_c is None:
-        raise InputError(
-            "a thermal truth or validation temperature needs the rows' temperature range", field="temperature_range_c"
-        )
-    if thermal_lengths is not None and (len(thermal_lengths) != 2 or thermal_lengths[0] > thermal_lengths[1]):
-        raise InputError("expected two coefficients low, high [1/K], low <= high", field="thermal_lengths")
 
 
 def thermal_truth(

@@ -25,6 +25,7 @@ from ..calibration.payloads import compensation_csv
 from ..identification import temperature_note
 from ..measurements.targets import Targets
 from ..measurements.targets import load_targets as _load_targets
+from ..report.summary import deflection_text
 from ._inputs import as_calibration, as_table, as_targets, with_overrides
 
 WRITER = COMMANDS.writer
@@ -66,6 +67,23 @@ class Commands:
     def n_ok(self) -> int:
         """How many rows may be sent (status ``ok``)."""
         return self.result.n_ok
+
+    def failed(self) -> list[str]:
+        """The ids of the rows that have no command."""
+        return [pid for pid, ok in zip(self.targets.pose_ids, self.result.ok, strict=True) if not ok]
+
+    def summary(self, where: str | Path) -> str:
+        """``wrote <where>: N rows, K ok``."""
+        return f"wrote {where}: {len(self.result.status)} rows, {self.n_ok} ok"
+
+    def details(self) -> tuple[str, ...]:
+        """The payloads the joint deflection was compensated at (none when the calibration moves no joint)."""
+        if not self.payloads_kg:
+            return ()
+        payloads = ", ".join(f"{v:g}" for v in self.payloads_kg)
+        without = "" if self.targets.payload_kg is not None else " (no payload_kg column: 0 kg)"
+        moved = deflection_text(self.calibration)
+        return (f"  joint deflection compensated ({moved}) at payloads {payloads} kg{without}",)
 
     def csv_text(self) -> str:
         """The CSV :meth:`save` writes: pose, [payload_kg], joint commands, flange target, errors, status."""

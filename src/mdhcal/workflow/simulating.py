@@ -23,7 +23,7 @@ import numpy.typing as npt
 from .._file_kinds import SIMULATED
 from .._output_file import write_output_file
 from .._runs import run_comment
-from ..exceptions import InputError, MdhcalError
+from ..exceptions import InputError, MdhcalError, OptionsError
 from ..identification import ThermalModel
 from ..identification.parameters import HARMONIC, ParameterSet, parameter_from_name
 from ..measurements import MeasurementSet, concatenate
@@ -32,7 +32,15 @@ from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
-from ..simulation import corrupt, hide_cells, in_tracker_frame, sample_poses, simulate_measurements, true_table
+from ..simulation import (
+    corrupt,
+    hide_cells,
+    in_tracker_frame,
+    load_errors,
+    sample_poses,
+    simulate_measurements,
+    true_table,
+)
 from ..simulation import tracker_transform as _tracker_transform
 from ..simulation import with_orientations as _with_orientations
 from ..units import DEG_PER_RAD, MM, MM_PER_M
@@ -42,22 +50,14 @@ from ._simulated_file import SIMULATED_MARK as SIMULATED_MARK  # re-exported: th
 from ._simulated_file import format_offsets_mm as format_offsets_mm
 from ._simulated_file import is_simulated as is_simulated
 from ._simulated_file import simulated_csv
-from ._thermal_truth import TRUTH_REFERENCE_C, check_thermal_options, row_temperatures, thermal_comment, thermal_truth
-from .error_sensitivity import DEMO_TARGET_OFFSET_MM
+from ._thermal_truth import TRUTH_REFERENCE_C, row_temperatures, thermal_comment, thermal_truth
+from .simulate_options import DEFAULT_SPHERE_OFFSETS_MM as DEFAULT_SPHERE_OFFSETS_MM  # re-exported
+from .simulate_options import DEMO_NOISE_MM as DEMO_NOISE_MM
+from .simulate_options import DEMO_POSES as DEMO_POSES
+from .simulate_options import ERROR_KEYWORDS, SimulateOptions, compliance_text
 
 Array = npt.NDArray[np.float64]
 
-# Default sphere centres in the flange frame [mm] for several spheres without given offsets.
-DEFAULT_SPHERE_OFFSETS_MM = (
-    DEMO_TARGET_OFFSET_MM,
-    (-80.0, 50.0, 60.0),
-    (30.0, -90.0, 80.0),
-    (-60.0, -50.0, 120.0),
-    (100.0, 0.0, 40.0),
-    (0.0, 100.0, 140.0),
-)
-DEMO_POSES = 50
-DEMO_NOISE_MM = 0.01
 TRACKER_YAW_DEG, TRACKER_TILT_DEG = 130.0, 2.0
 
 
@@ -98,6 +98,7 @@ class Simulation:
         comments: Lines for the data file (truth a user can check the identification against).
         table: The nominal table the data are for (its controller map writes the joint columns).
         description: The file's first line after ``# simulated by mdhcal:``.
+        options: The cell simulated.
     """
 
     data: MeasurementSet
@@ -111,6 +112,17 @@ class Simulation:
     scale: Mapping[int, float] = field(default_factory=dict)
     table: MdhTable | None = None
     description: str = ""
+    options: SimulateOptions = field(default_factory=SimulateOptions)
+
+    def summary(self, where: str | Path) -> str:
+        """What ``mdhcal simulate`` prints once the data are written to ``where``: rows, errors, noise, effects."""
+        o = self.options
+        rows = rows_text(len(self.data) // (1 + o.split), o.split)
+        lines = [f"wrote {where}: {len(self.data)} rows ({rows}), errors {o.errors_name()}, noise {o.noise / MM:g} mm"]
+        lines += [f"  {'; '.join(o.effects())}"] if o.effects() else []
+        if self.outliers:
+            lines.append(f"  outlier poses (see the '# outliers' comment): {', '.join(self.outliers)}")
+        return "\n".join(lines)
 
     def csv_text(self, description: str | None = None, run_id: str | None = None) -> str:
         """The measurement CSV of the data, with the simulator's marks and the truth as comments.
@@ -133,58 +145,6 @@ class Simulation:
         return write_output_file(path, text, kind=SIMULATED, force=force)
 
 
-@dataclass(frozen=True)
-class SimulateOptions:
-    """The virtual cell of :func:`simulate`.
-
-    Attributes:
-        errors: ``table5`` (the paper's), ``random``, or MD-H error name -> value in mm / deg
-            (as an errors file holds them, :func:`mdhcal.simulation.load_errors`).
-        noise: Tracker noise std per axis [m].
-        seed: Seed of errors, poses, noise and cell effects.
-        target_offsets: Sphere centres in the flange frame [m], shape (S, 3).
-        split: ``n_poses`` identification then ``n_poses`` validation rows (two pose samples).
-        transform_tracker_to_base: Write tracker-frame points through this transform (:func:`tracker_pose`).
-        missing: Fraction of sphere observations left empty (every pose keeps one); needs S >= 2.
-        n_outliers: Identification poses whose points get a gross error of 1-3 mm.
-        payloads_kg: Payloads the poses are spread over, in turn (``payload_kg`` column) [kg].
-        compliance: Joint -> c [rad/(N m)]: the arm bends under gravity and payload.
-        payload_com: Payload centre of mass in the flange frame [m], shape (3,).
-        mass_factors: The true link masses are the model's times these (one, or one per link).
-        scale: Joint -> transmission error s [1]: the arm turns by (1 + s) q.
-        temperature_range_c: Rows at temperatures uniform in (low, high) [deg C] (``temp_c`` column); None: none.
-        validation_temperature_c: With ``split``: the validation rows all at this temperature [deg C].
-        thermal_lengths: True thermal coefficients of the link lengths, each uniform in (low, high) [1/K].
-        thermal_joints: True joint-offset drift rates, each uniform in +-this [rad/K].
-        orientation_sigma: A 6-DoF probe: write each pose's rotation with this noise per axis [rad]
-            (columns qw..qz, sigma_deg; a rigid arm only); None: points only.
-        probe_rotation: The probe's rotation in the flange frame, shape (3, 3) (default the identity).
-        harmonic: Harmonic joint errors, name (``h2_s2``) -> value [rad]
-            (:mod:`mdhcal.identification.harmonic`): the arm turns by ``q_j + h sin 2q_j``.
-    """
-
-    errors: str | Mapping[str, float] = "table5"
-    noise: float = DEMO_NOISE_MM * MM
-    seed: int = 0
-    target_offsets: npt.ArrayLike = (tuple(v * MM for v in DEMO_TARGET_OFFSET_MM),)
-    split: bool = False
-    transform_tracker_to_base: Array | None = None
-    missing: float = 0.0
-    n_outliers: int = 0
-    payloads_kg: Sequence[float] = ()
-    compliance: Mapping[int, float] | None = None
-    payload_com: Sequence[float] = (0.0, 0.0, 0.0)
-    mass_factors: float | Sequence[float] | None = None
-    scale: Mapping[int, float] | None = None
-    temperature_range_c: tuple[float, float] | None = None
-    validation_temperature_c: float | None = None
-    thermal_lengths: tuple[float, float] | None = None
-    thermal_joints: float = 0.0
-    orientation_sigma: float | None = None
-    probe_rotation: npt.ArrayLike = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
-    harmonic: Mapping[str, float] | None = None
-
-
 def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = None, **overrides: object) -> Simulation:
     """Simulated tracker data: ``n_poses`` rows, or ``n_poses`` identification + ``n_poses`` validation rows.
 
@@ -199,55 +159,62 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
         **overrides: Fields of :class:`SimulateOptions` to replace.
 
     Raises:
-        InputError: on effects that do not fit (outliers, missing cells; fields ``n_outliers``, ``missing``).
+        OptionsError: on options that do not fit the model or the poses (outliers, joints it lacks).
+        InputError: on a bad errors file.
         MdhcalError: when the errors do not fit the model or the poses cannot be sampled.
     """
     o = with_overrides(SimulateOptions, options, overrides)
     table, n_poses = as_table(robot), pose_count(n_poses)
     check_count("n_poses", n_poses * (1 + o.split), BYTES_PER_POSE, "poses")
     check_payload_com(o.payload_com, table)
+    _check_effects(o, n_poses, table)
+    errors = o.errors if isinstance(o.errors, Mapping) or o.errors in ERROR_KEYWORDS else load_errors(o.errors, table)
     source = robot.source if isinstance(robot, RobotModel) else table.name
-    offsets = np.asarray(o.target_offsets, dtype=float).reshape(-1, 3)
-    _check_effects(o, n_poses, len(offsets), table)
     rng_errors, rng_poses, rng_noise, rng_effects = np.random.default_rng(o.seed).spawn(4)
-    rng_missing, rng_outliers = rng_effects.spawn(2)
+    offsets = np.asarray(o.target_offsets, dtype=float).reshape(-1, 3)
     nominal = MdhRobot.from_table(table, offsets[0])
-    true, parameters, values, q_sets = _truth_and_poses(table, nominal, n_poses, o, (rng_errors, rng_poses), source)
-    true_robot = nominal.with_table(true)
-    if o.mass_factors is not None:
-        true_robot = MdhRobot.from_table(with_mass_factors(true, o.mass_factors), offsets[0])
-    com = np.asarray(o.payload_com, dtype=float)
-    joint_errors = (dict(o.scale or {}), dict(o.harmonic or {}))
-    truth = _Truth(true_robot, offsets, tuple(o.payloads_kg), o.compliance or None, com, *joint_errors)
-    truth, thermal_lines = _with_thermal(truth, table, o, [len(q) for q in q_sets])
+    true, parameters, values = _true_errors(table, errors, rng_errors, source)
+    q_sets = _pose_sets(table, nominal, n_poses, o.split, rng_poses, source)
+    truth, thermal_lines = _truth(nominal.with_table(true), offsets, o, [len(q) for q in q_sets])
     sets = _measure(truth, q_sets, rng_noise, o.noise / MM, o.split)
-    sets = _oriented(sets, o, true_robot)
-    if o.missing > 0.0:
-        sets = [hide_cells(s, o.missing, rng_missing) for s in sets]
-    corrupted = np.sort(rng_outliers.choice(n_poses, o.n_outliers, replace=False)) if o.n_outliers else np.zeros(0, int)
-    sets[0] = corrupt(sets[0], corrupted, rng_outliers) if o.n_outliers else sets[0]
-    if o.transform_tracker_to_base is not None:
-        sets = [in_tracker_frame(s, o.transform_tracker_to_base) for s in sets]
-    data = sets[0] if len(sets) == 1 else concatenate(*sets)
-    outliers = tuple(sets[0].pose_ids[i] for i in corrupted)
-    comments = _comments(outliers, o.transform_tracker_to_base, o.compliance, o.payloads_kg, com * MM_PER_M)
-    comments += _joint_comments(o.mass_factors if o.compliance else None, o.scale, o.harmonic) + thermal_lines
-    rows = f"{n_poses} identification + {n_poses} validation poses" if o.split else f"{n_poses} poses"
-    errors = o.errors if isinstance(o.errors, str) else "given"
-    description = f"errors {errors}, {rows}, noise {o.noise / MM:g} mm, seed {o.seed}, model {table.name}"
+    sets, outliers = _cell_effects(sets, o, truth.robot, rng_effects)
+    rows = rows_text(n_poses, o.split)
+    head = [f"errors {o.errors_name()}", rows, f"noise {o.noise / MM:g} mm", f"seed {o.seed}", f"model {table.name}"]
     return Simulation(
-        data,
+        sets[0] if len(sets) == 1 else concatenate(*sets),
         parameters,
         values,
         offsets,
         outliers,
         o.transform_tracker_to_base,
         dict(o.compliance or {}),
-        comments,
-        dict(o.scale or {}),
+        _comments(outliers, o, truth.payload_com) + thermal_lines,
+        o.moved_joints,
         table,
-        description,
+        ", ".join([*head, *o.effects()]),
+        o,
     )
+
+
+def rows_text(n_poses: int, split: bool) -> str:
+    """``50 poses``, or ``50 identification + 50 validation poses`` with ``split``."""
+    return f"{n_poses} identification + {n_poses} validation poses" if split else f"{n_poses} poses"
+
+
+def _cell_effects(
+    sets: list[MeasurementSet], o: SimulateOptions, true_robot: MdhRobot, rng: np.random.Generator
+) -> tuple[list[MeasurementSet], tuple[str, ...]]:
+    """The sets as the cell records them (probe rotations, empty cells, outliers, the tracker frame), and the
+    ids of the corrupted poses."""
+    rng_missing, rng_outliers = rng.spawn(2)
+    sets = _oriented(sets, o, true_robot)
+    if o.missing > 0.0:
+        sets = [hide_cells(s, o.missing, rng_missing) for s in sets]
+    corrupted = np.sort(rng_outliers.choice(len(sets[0]), o.n_outliers, replace=False)) if o.n_outliers else ()
+    sets[0] = corrupt(sets[0], np.asarray(corrupted, dtype=int), rng_outliers) if o.n_outliers else sets[0]
+    if o.transform_tracker_to_base is not None:
+        sets = [in_tracker_frame(s, o.transform_tracker_to_base) for s in sets]
+    return sets, tuple(sets[0].pose_ids[i] for i in corrupted)
 
 
 def _oriented(sets: list[MeasurementSet], o: SimulateOptions, true_robot: MdhRobot) -> list[MeasurementSet]:
@@ -260,26 +227,37 @@ def _oriented(sets: list[MeasurementSet], o: SimulateOptions, true_robot: MdhRob
     return [_with_orientations(s, true_robot, o.probe_rotation, sigma_deg, rng) for s in sets]
 
 
-def _check_effects(o: SimulateOptions, n_poses: int, n_spheres: int, table: MdhTable) -> None:
-    """Refuse cell effects that do not fit the cell (fields ``missing``, ``n_outliers``, a harmonic term's name)."""
+def _check_effects(o: SimulateOptions, n_poses: int, table: MdhTable) -> None:
+    """Refuse cell effects that do not fit the model or the poses (options ``harmonic``, ``scale``,
+    ``mass_factors``, ``n_outliers``)."""
+    n = table.n_joints
     for name in o.harmonic or {}:
-        joint = parameter_from_name(name).index
-        if parameter_from_name(name).group != HARMONIC or not 1 <= joint <= table.n_joints:
-            raise InputError(f"{name} is no harmonic term of the model's joints 1..{table.n_joints}", field=name)
-        if table.links[joint - 1].is_prismatic:
-            raise InputError(f"joint {joint} is prismatic: harmonic errors are of an angle", field=name)
-    if o.missing > 0.0 and n_spheres < 2:
-        raise InputError("needs 2 spheres or more (every pose keeps at least one sphere)", field="missing")
-    if o.orientation_sigma is not None and (o.compliance or o.scale or not o.orientation_sigma > 0.0):
-        reason = "must be > 0, and the 6-DoF rotations are simulated for a rigid arm (no compliance, no scale)"
-        raise InputError(reason, field="orientation_sigma")
+        term = parameter_from_name(name)
+        if term.group != HARMONIC:
+            raise OptionsError("harmonic", f"{name} is no harmonic term (h<joint>_s1, _c1, _s2 or _c2)")
+        if not 1 <= term.index <= n:
+            raise OptionsError("harmonic", f"{name} is for a joint the model ({n} joints) lacks")
+        if table.links[term.index - 1].is_prismatic:
+            raise OptionsError("harmonic", f"joint {term.index} is prismatic: harmonic errors are of an angle")
+    beyond = [j for j in o.scale or {} if not 1 <= j <= n]
+    if beyond:
+        raise OptionsError("scale", f"joint {beyond[0]} does not exist (the model has joints 1..{n})")
+    if o.mass_factors is not None and np.size(o.mass_factors) not in (1, n):
+        raise OptionsError("mass_factors", f"give one factor or {n} (one per link)")
     if o.n_outliers > n_poses:
-        raise InputError(f"{o.n_outliers} outlier poses but only {n_poses} identification poses", field="n_outliers")
-    check_thermal_options(o.temperature_range_c, o.validation_temperature_c, o.thermal_lengths, o.thermal_joints)
+        raise OptionsError("n_outliers", f"{o.n_outliers} outlier poses but only {n_poses} identification poses")
 
 
-def _with_thermal(truth: _Truth, table: MdhTable, o: SimulateOptions, counts: list[int]) -> tuple[_Truth, tuple]:
-    """The truth with the rows' temperatures and the thermal drift (:mod:`._thermal_truth`), and its comment."""
+def _truth(robot: MdhRobot, offsets: Array, o: SimulateOptions, counts: list[int]) -> tuple[_Truth, tuple]:
+    """What the cell really is: the true robot (its masses scaled), the joint effects, the rows' temperatures
+    and the thermal drift (:mod:`._thermal_truth`); and the thermal truth's comment line."""
+    table = robot.table
+    if o.mass_factors is not None:
+        robot = MdhRobot.from_table(with_mass_factors(table, o.mass_factors), offsets[0])
+    com = np.zeros(3) if o.payload_com is None else np.asarray(o.payload_com, dtype=float)
+    truth = _Truth(
+        robot, offsets, tuple(o.payloads_kg), o.compliance or None, com, o.moved_joints, dict(o.harmonic or {})
+    )
     if o.temperature_range_c is None:
         return truth, ()
     model = thermal_truth(table, o.seed, o.thermal_lengths, o.thermal_joints, TRUTH_REFERENCE_C)
@@ -287,19 +265,24 @@ def _with_thermal(truth: _Truth, table: MdhTable, o: SimulateOptions, counts: li
     return replace(truth, thermal=model, temperatures=tuple(temperatures)), thermal_comment(model)
 
 
-def _truth_and_poses(table: MdhTable, nominal: MdhRobot, n_poses: int, o: SimulateOptions, rngs, source) -> tuple:
-    """(true table, its parameters, their values, the pose sets), from the errors and pose streams."""
-    rng_errors, rng_poses = rngs
+def _true_errors(table: MdhTable, errors: object, rng: np.random.Generator, source: object) -> tuple:
+    """(true table, its parameters, their values) of the errors (:func:`mdhcal.simulation.true_table`)."""
     try:
-        true, parameters, values = true_table(table, o.errors, rng=rng_errors)
-        q_sets = [sample_poses(table, n_poses, rng_poses, robot=nominal)]
-        if o.split:
-            q_sets.append(sample_poses(table, n_poses, rng_poses, robot=nominal))
+        return true_table(table, errors, rng=rng)
     except InputError as err:
         raise MdhcalError(f"{source}: the errors do not fit the model: {err}") from err
+    except ValueError as err:
+        raise MdhcalError(f"{source}: cannot simulate: {err}") from err
+
+
+def _pose_sets(
+    table: MdhTable, nominal: MdhRobot, n_poses: int, split: bool, rng: np.random.Generator, source: object
+) -> list[Array]:
+    """One pose sample of ``n_poses``, two with ``split`` [rad or m], each shape (n_poses, N)."""
+    try:
+        return [sample_poses(table, n_poses, rng, robot=nominal) for _ in range(1 + split)]
     except ValueError as err:  # the pose sampler cannot meet its constraints
         raise MdhcalError(f"{source}: cannot simulate: {err}") from err
-    return true, parameters, values, q_sets
 
 
 @dataclass(frozen=True, eq=False)
@@ -346,30 +329,35 @@ def _measure(
     return out
 
 
-def _comments(outliers, transform_tracker_to_base, compliance, payloads_kg, payload_com_mm) -> tuple[str, ...]:
+def _comments(outliers: tuple[str, ...], o: SimulateOptions, payload_com: Array) -> tuple[str, ...]:
+    """The truth a user can check the identification against: outliers, tracker, compliance, joint effects."""
     lines = []
     if outliers:
         lines.append(f"outliers: {', '.join(outliers)}")
-    if transform_tracker_to_base is not None:
-        lines.append(f"true tracker transform (p_base = R p_tracker + t): {transform_text(transform_tracker_to_base)}")
-    if compliance:
-        values = ", ".join(f"c{j} = {c:g}" for j, c in sorted(compliance.items()))
-        com = ", ".join(f"{v:g}" for v in payload_com_mm)
-        lines.append(f"true compliance: {values} rad/(N m); payload centre of mass {com} mm in the flange frame")
-    return tuple(lines)
+    if o.transform_tracker_to_base is not None:
+        lines.append(
+            f"true tracker transform (p_base = R p_tracker + t): {transform_text(o.transform_tracker_to_base)}"
+        )
+    if o.compliance:
+        com = ", ".join(f"{v * MM_PER_M:g}" for v in payload_com)
+        lines.append(
+            f"true compliance: {compliance_text(o.compliance)} rad/(N m); payload centre of mass {com} mm in the "
+            "flange frame"
+        )
+    return tuple(lines) + _joint_comments(o)
 
 
-def _joint_comments(mass_factors, scale, harmonic=None) -> tuple[str, ...]:
+def _joint_comments(o: SimulateOptions) -> tuple[str, ...]:
     """The truth behind the joint effects a file's model cannot know: masses' factors, scale and harmonic errors."""
     lines = []
-    if mass_factors is not None:
-        factors = ", ".join(f"{v:g}" for v in np.atleast_1d(np.asarray(mass_factors, dtype=float)))
+    if o.mass_factors is not None:
+        factors = ", ".join(f"{v:g}" for v in np.atleast_1d(np.asarray(o.mass_factors, dtype=float)))
         lines.append(f"true link masses: the model's times {factors}")
-    if scale:
-        values = ", ".join(f"s{j} = {s * 1e6:g}" for j, s in sorted(scale.items()))
+    if o.moved_joints:
+        values = ", ".join(f"s{j} = {s * 1e6:g}" for j, s in sorted(o.moved_joints.items()))
         lines.append(f"true joint scale errors: {values} ppm")
-    if harmonic:
-        values = ", ".join(f"{name} = {v * 1e6:g}" for name, v in sorted(harmonic.items()))
+    if o.harmonic:
+        values = ", ".join(f"{name} = {v * 1e6:g}" for name, v in sorted(o.harmonic.items()))
         lines.append(f"true harmonic joint errors: {values} urad")
     return tuple(lines)
 
