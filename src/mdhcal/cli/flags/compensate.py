@@ -6,7 +6,7 @@ import argparse
 
 from ...units import MM
 from ...workflow.commands import CompensateOptions
-from ._shared import describe, numbers, positive
+from ._shared import add_output, checked, describe, numbers, positive
 
 _PRISMATIC_MM = CompensateOptions.max_prismatic_correction / MM
 
@@ -19,12 +19,7 @@ POSES_HELP = (
 )
 
 
-def frame(text: str) -> tuple[float, ...]:
-    """``X,Y,Z,R,P,Y``: a frame in mm and deg (URDF roll, pitch, yaw)."""
-    values = numbers(text)
-    if len(values) != 6:
-        raise argparse.ArgumentTypeError(f"expected X,Y,Z,ROLL,PITCH,YAW in mm and deg, got {text!r}")
-    return tuple(values)
+frame = checked(numbers, lambda v: len(v) == 6, "X,Y,Z,ROLL,PITCH,YAW in mm and deg")
 
 
 def add_cartesian(p: argparse.ArgumentParser) -> None:
@@ -61,8 +56,7 @@ def add(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--calibration", metavar="FILE", required=True, help="calibration.yaml")
     p.add_argument("--targets", metavar="FILE", help="nominal joint targets CSV ('-': stdin)")
-    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
-    p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not write it")
+    add_output(p, "the CSV file to write ('-': stdout)")
     p.add_argument(
         "--max-correction-deg",
         metavar="DEG",

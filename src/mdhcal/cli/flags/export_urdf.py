@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._shared import add_model, describe, non_negative
-from ._thermal import temperature_flag
+from ._shared import add_model, add_output, add_urdf_chain, describe, non_negative, temperature
 
 _EPILOG = (
     "A URDF has no place for joint deflection (compliance, --gravity) or joint scale errors. For such a\n"
@@ -38,13 +37,10 @@ def add(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--temp-c",
         metavar="T",
-        type=temperature_flag,
+        type=temperature,
         help="with a thermal calibration: the URDF at T [deg C] (default: its reference temperature)",
     )
     p.add_argument("--working", metavar="FILE", help="joint-target CSV: the region to fit over (default: recorded)")
-    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the URDF file to write")
-    p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not write it")
+    add_output(p, "the URDF file to write")
     add_model(p)
-    p.add_argument("--urdf", metavar="FILE", help="the robot's own URDF the calibration was identified with")
-    p.add_argument("--base-frame", metavar="B", help="with --urdf: the chain's first frame")
-    p.add_argument("--tip-frame", metavar="T", help="with --urdf: the chain's last frame")
+    add_urdf_chain(p, "the robot's own URDF the calibration was identified with")

@@ -7,17 +7,15 @@ import argparse
 from ...workflow import DEFAULT_FOLDS, DEFAULT_SEED, SELECTIONS
 from ._shared import (
     FRAMES,
-    LOSSES,
-    METHODS,
     SET_RULE,
-    add_accept_untrusted,
-    add_json,
-    add_limit_margin,
     add_model,
     add_offset,
+    add_payload_com,
+    add_set_flags,
+    add_solver,
+    add_urdf_chain,
     describe,
     joint_list,
-    mm_triple,
     positive_int,
     seed,
 )
@@ -48,9 +46,7 @@ _EPILOG = (
     "tracker's frame, a bad row), and a result that is not trustworthy: a rank below 0.9 of the rank\n"
     "the same parameters reach on well-spread poses, no convergence, residuals above 100 sigma.\n"
     "--accept-untrusted writes such a result anyway, marked in every output.\n\n"
-    "--frame: base (points in the robot base frame) or tracker (points in the tracker's own frame;\n"
-    "the tracker-to-base transform is identified with the errors). Default: the '# frame:' comment of\n"
-    "the data file, else base.\n"
+    "--frame tracker: the tracker-to-base transform is identified with the errors.\n"
     "--compliance 2,3: also identify the compliance c_i [rad/(N m)] of these joints, dq_i = -c_i tau_i,\n"
     "with tau the gravity torque of the arm and of the payload_kg column's payload at --payload-com-mm.\n"
     "--gravity 2,3: the same deflection without link masses (any URDF or MD-H file, with or without\n"
@@ -65,23 +61,17 @@ _EPILOG = (
     "export-urdf' writes it for another payload or region.\n\n"
     "--select cv: compares, by K-fold cross-validation (--folds K) over whole identification poses\n"
     "(folds seeded by --seed), the families geometric, + gravity (on the --gravity joints; default: every\n"
-    "joint whose axis is more than 1 deg from gravity in most poses), + scale (every joint), + both,\n"
-    "+ harmonic (every revolute joint), + gravity + harmonic, and with temperatures spanning 1 K or more\n"
-    "+ thermal and + both + thermal, each in full and as its\n"
-    "forward-selected subset (joint offsets and registration always; other MD-H errors and the family's\n"
-    "gravity, scale and harmonic columns one at a time while they lower the CV RMSE by 1 %); prints each one's CV\n"
-    "RMSE, identifies the best (the fewest parameters within one standard error of the lowest CV RMSE)\n"
-    "and reports its CV RMSE as the predicted hold-out accuracy; single-joint sweeps are dealt over all\n"
-    "folds, and held-out poses outside the joint ranges of their fit are named (the estimate then rests\n"
-    "on extrapolation).\n\n"
+    "joint whose axis is more than 1 deg from gravity in most poses), + scale, + harmonic, their pairs, and\n"
+    "+ thermal with temperatures spanning 1 K or more, each in full and as its forward-selected subset;\n"
+    "prints each one's CV RMSE, identifies the best (the fewest parameters within one standard error of\n"
+    "the lowest CV RMSE) and reports its CV RMSE as the predicted hold-out accuracy, naming held-out poses\n"
+    "outside the joint ranges of their fit (docs/models.md has the details).\n\n"
     "target offset: --target-offset-mm, else the '# target_offset_mm:' comment of the data file\n"
     "(mdhcal simulate writes one), else unknown: identified (several spheres or tracker frame) or 0,0,0.\n"
     "--identify-targets identifies them also when given (the given values are the start).\n\n"
     "--json: the keys of the identification result (parameters, identified, held, rank, base_transform,\n"
-    "target_offsets_mm, outliers, ...) plus validation {n_points, before, after, improvement_percent,\n"
-    "predicted_rmse_mm}, data and outputs, urdf_only {model, reason, payload_kg, region, rmse_mm, ...}\n"
-    "(with compliance, gravity or scale), and with --select cv model_selection {candidates, chosen,\n"
-    "parameters, predicted_rmse_mm, sweeps, extrapolation}.\n\n"
+    "target_offsets_mm, outliers, ...) plus validation, data, outputs, urdf_only and, with --select cv,\n"
+    "model_selection (docs/data-formats.md).\n\n"
     "--urdf robot.urdf --base-frame B --tip-frame T: any serial robot. The MD-H table of the chain\n"
     "B -> T is extracted from the URDF (beta for parallel axes, prismatic joints, base and tool\n"
     "transforms; other joints stay at 0); joint columns may be named after the URDF joints\n"
@@ -111,55 +101,26 @@ def add_selection(p: argparse.ArgumentParser) -> None:
 
 
 def add(p: argparse.ArgumentParser) -> None:
-    describe(
-        p,
-        _DESCRIPTION,
-        _EPILOG,
-    )
+    describe(p, _DESCRIPTION, _EPILOG)
     p.add_argument("--data", metavar="FILE", required=True, help="measurement CSV ('-': standard input)")
     p.add_argument("--out", metavar="DIR", required=True, help="output folder (created if needed)")
-    p.add_argument(
-        "--method",
-        choices=METHODS,
-        default="damped",
-        help="damped least squares (default), direct least squares (ls), gradient descent (gd)",
-    )
-    p.add_argument(
-        "--loss",
-        choices=LOSSES,
-        default="linear",
-        help="linear least squares (default), or a robust loss that down-weights outlier poses",
-    )
-    p.add_argument(
-        "--params",
-        metavar="LIST",
-        help="parameters to identify (default: kinematic, plus base for tracker-frame data, plus target "
-        "when the sphere offsets are not given and there are several spheres or the tracker frame, plus "
-        "the --compliance joints)",
-    )
+    add_solver(p)
+    p.add_argument("--params", metavar="LIST", help=_PARAMS_HELP)
     p.add_argument("--frame", choices=FRAMES, help="frame of the measured points (default: the file's '# frame:')")
     p.add_argument("--compliance", metavar="JOINTS", type=joint_list, help="identify these joints' compliance: 2,3")
-    p.add_argument(
-        "--gravity",
-        metavar="JOINTS",
-        type=joint_list,
-        help="identify these joints' gravity deflection without link masses: 2,3",
-    )
-    p.add_argument(
-        "--payload-com-mm", metavar="X,Y,Z", type=mm_triple, help="payload centre of mass in the flange frame [mm]"
-    )
+    p.add_argument("--gravity", metavar="JOINTS", type=joint_list, help=_GRAVITY_HELP)
+    add_payload_com(p)
     add_selection(p)
     add_offset(p, "see below")
-    p.add_argument(
-        "--identify-targets",
-        action="store_true",
-        help="identify the sphere offsets even when they are given (the given ones are the start)",
-    )
-    add_accept_untrusted(p, "rank far below the model's, not converged, residuals far above sigma")
-    add_json(p, "the result")
-    p.add_argument("--no-report", action="store_true", help="do not write report.html")
+    p.add_argument("--identify-targets", action="store_true", help=_IDENTIFY_TARGETS_HELP)
+    add_set_flags(p, "rank far below the model's, not converged, residuals far above sigma")
     add_model(p)
-    p.add_argument("--urdf", metavar="FILE", help="calibrate any serial robot: its URDF (instead of --model)")
-    p.add_argument("--base-frame", metavar="B", help="with --urdf: the frame the chain starts at (e.g. base_link)")
-    p.add_argument("--tip-frame", metavar="T", help="with --urdf: the frame that carries the targets (e.g. tool0)")
-    add_limit_margin(p)
+    add_urdf_chain(p, "calibrate any serial robot: its URDF (instead of --model)")
+
+
+_PARAMS_HELP = (
+    "parameters to identify (default: kinematic, plus base for tracker-frame data, plus target when the sphere "
+    "offsets are not given and there are several spheres or the tracker frame, plus the --compliance joints)"
+)
+_GRAVITY_HELP = "identify these joints' gravity deflection without link masses: 2,3"
+_IDENTIFY_TARGETS_HELP = "identify the sphere offsets even when they are given (the given ones are the start)"

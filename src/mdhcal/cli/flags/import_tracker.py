@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._shared import describe
+from ._shared import add_output, describe
 
 
 def add(p: argparse.ArgumentParser) -> None:
@@ -24,5 +24,4 @@ def add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", default="leica", choices=("leica", "spatialanalyzer"), help="the export's layout")
     p.add_argument("--columns", metavar="MAP", help="FIELD=HEADER,... naming columns the preset does not find")
     p.add_argument("--join", default="auto", choices=("auto", "rows", "id"), help="pair rows in order or by pose id")
-    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the measurement CSV to write")
-    p.add_argument("--force", action="store_true", help="replace an existing file that mdhcal did not write")
+    add_output(p, "the measurement CSV to write")

@@ -10,8 +10,10 @@ from ._shared import (
     FRAMES,
     add_model,
     add_offset,
+    add_output,
+    add_tracker,
+    checked,
     describe,
-    mm_triple,
     positive,
     positive_int,
     seed,
@@ -56,13 +58,9 @@ _EPILOG = (
 
 
 def add(p: argparse.ArgumentParser) -> None:
-    describe(
-        p,
-        _DESCRIPTION,
-        _EPILOG,
-    )
+    describe(p, _DESCRIPTION, _EPILOG)
     p.add_argument("--n", dest="n_poses", metavar="N", type=positive_int, required=True, help="number of poses")
-    p.add_argument("--tracker-mm", metavar="X,Y,Z", type=mm_triple, help="tracker head in the base frame [mm]")
+    add_tracker(p)
     p.add_argument(
         "--acceptance-deg",
         metavar="A",
@@ -90,14 +88,8 @@ def add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of the pool and the search (default 0)")
     p.add_argument("--frame", choices=FRAMES, help="frame the points will be measured in (see below)")
     add_offset(p, f"default {_OFFSET}")
-    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
-    p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not plan it")
+    add_output(p, "the CSV file to write ('-': stdout)", "plan")
     add_model(p)
 
 
-def _acceptance(text: str) -> float:
-    """An acceptance half-angle in (0, 180] deg."""
-    value = positive(text)
-    if value > 180.0:
-        raise argparse.ArgumentTypeError(f"expected an angle in (0, 180] deg, got {text!r}")
-    return value
+_acceptance = checked(positive, lambda v: v <= 180.0, "an angle in (0, 180] deg")

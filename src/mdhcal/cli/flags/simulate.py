@@ -8,36 +8,30 @@ import re
 from ...model.compliance import SIMULATOR_COMPLIANCE
 from ...simulation import tracker_position
 from ...units import MM_PER_M
-from ...workflow.simulating import (
-    DEFAULT_SPHERE_OFFSETS_MM,
-    TRACKER_TILT_DEG,
-    TRACKER_YAW_DEG,
-)
+from ...workflow.simulate_options import DEFAULT_SPHERE_OFFSETS_MM, compliance_text
+from ...workflow.simulating import TRACKER_TILT_DEG, TRACKER_YAW_DEG
 from ._shared import (
     FRAMES,
     add_model,
     add_offset,
+    add_output,
+    add_payload_com,
+    add_thermal,
+    add_tracker,
+    checked,
     count,
     describe,
     finite,
     fraction,
-    mm_triple,
     non_negative,
     numbers,
     payload_list,
     positive_int,
     seed,
 )
-from ._thermal import EPILOG as THERMAL_EPILOG
-from ._thermal import add_thermal_flags
 
-_SIGMA_DEG_HELP = "a 6-DoF probe: also write each pose's orientation (qw..qz, sigma_deg), noise per axis [deg]"
-COMPLIANCE_TEXT = ", ".join(f"c{j} = {c:g}" for j, c in sorted(SIMULATOR_COMPLIANCE.items()))
-
-
-# tracker_pose()'s
+COMPLIANCE_TEXT = compliance_text(SIMULATOR_COMPLIANCE)
 _DEFAULT_TRACKER_MM = ", ".join(f"{v * MM_PER_M:.0f}" for v in tracker_position(yaw_deg=TRACKER_YAW_DEG))
-
 
 _DESCRIPTION = (
     "Simulate a robot with known MD-H errors measured by a laser tracker, and write the data in the "
@@ -46,33 +40,32 @@ _DESCRIPTION = (
     "payloads and joint deflection."
 )
 
-
 _EPILOG = (
     "--errors FILE: YAML or JSON mapping MD-H error names to values in mm / deg, e.g.\n"
     "  dd2: 0.208\n  dtheta3: -0.102\n"
     "(names not given are 0), or a calibration.yaml (its identified values).\n"
-    "--split: N identification rows then N validation rows (2N in all, 'set' column).\n"
     "--frame tracker: the points are written in the tracker frame ('# frame: tracker'), the tracker head\n"
     f"  at --tracker-mm in the base frame (default {_DEFAULT_TRACKER_MM} mm: 4 m from the base axis at azimuth\n"
     "  yaw + 30 deg, 0.5 m high), turned by --tracker-yaw-deg about the base z axis and tilted by\n"
     "  --tracker-tilt-deg; the true transform is written as a comment.\n"
     "--spheres N: N target spheres (default offsets, or one --target-offset-mm per sphere);\n"
     "  --missing F leaves a fraction F of the sphere cells empty (every pose keeps one sphere).\n"
-    "--outliers K: K identification poses get a gross error of 1-3 mm; their ids are written in a\n"
-    "  '# outliers: ...' comment, to check against the flags of 'mdhcal identify --loss huber'.\n"
-    "--payloads 0,105,210: the poses take these payloads in turn (payload_kg column).\n"
+    "--outliers K: their ids are written in a '# outliers: ...' comment, to check against the flags of\n"
+    "  'mdhcal identify --loss huber'.\n"
     f"--compliance: the joints sag under gravity and payload, dq = -c tau, with {COMPLIANCE_TEXT}\n"
     "  rad/(N m) (stiffness 20 and 10 MN m/rad; about 2 mm at the flange at full reach with 210 kg);\n"
     "  identify them with 'mdhcal identify --compliance 2,3' (or, without the masses, --gravity 2,3).\n"
-    "--mass-factor 1.3,0.7,...: with --compliance, the true link masses are the model file's times these\n"
-    "  (one factor for all links, or one per link): a model whose masses are wrong.\n"
-    "--scale-ppm 200,200,200: joint transmission errors s1, s2, ... [ppm], the arm turns by (1 + s) q;\n"
-    "  identify them with 'mdhcal identify --params kinematic,scale'.\n"
-    f"{THERMAL_EPILOG}"
-    "--harmonic-urad h2_s2=40,h3_c1=-30: harmonic joint errors [urad], dq_j = h_s1 sin q_j + h_c1 cos q_j\n"
-    "  + h_s2 sin 2q_j + h_c2 cos 2q_j (reducer cyclic errors, a counterbalance); a joint angle, so urad,\n"
-    "  not um (the flange moves by the amplitude times the lever arm, which changes with the pose);\n"
-    "  identify them with 'mdhcal identify --params kinematic,harmonic' or '--select cv'.\n"
+    "--mass-factor 1.3,0.7,...: a model whose masses are wrong.\n"
+    "--scale-ppm 200,200,200: the arm turns by (1 + s) q; identify them with\n"
+    "  'mdhcal identify --params kinematic,scale'.\n"
+    "--temp-range-c 18,24 --validation-temp-c 32: row temperatures (temp_c column). With a thermal truth\n"
+    "  the link lengths grow by --thermal-ppm-k and the joint offsets drift by --thermal-urad-k, about\n"
+    "  20 deg C (the true MD-H errors hold there); identify them with 'mdhcal identify --params\n"
+    "  kinematic,thermal'.\n"
+    "--harmonic-urad h2_s2=40,h3_c1=-30: dq_j = h_s1 sin q_j + h_c1 cos q_j + h_s2 sin 2q_j + h_c2 cos 2q_j\n"
+    "  (reducer cyclic errors, a counterbalance); a joint angle, so urad, not um (the flange moves by the\n"
+    "  amplitude times the lever arm, which changes with the pose); identify them with\n"
+    "  'mdhcal identify --params kinematic,harmonic' or '--select cv'.\n"
     "The file starts with '# simulated by mdhcal' and '# target_offset_mm: X, Y, Z', which\n"
     "'mdhcal identify' reads. An existing file is only replaced if mdhcal simulated it (or with --force);\n"
     "a symbolic link never is. -o -: the CSV goes to standard output, the other lines to stderr.\n\n"
@@ -82,11 +75,7 @@ _EPILOG = (
 
 
 def add(p: argparse.ArgumentParser) -> None:
-    describe(
-        p,
-        _DESCRIPTION,
-        _EPILOG,
-    )
+    describe(p, _DESCRIPTION, _EPILOG)
     p.add_argument(
         "--poses", metavar="N", type=positive_int, required=True, help="number of poses (per set with --split)"
     )
@@ -103,9 +92,9 @@ def add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of errors, poses and noise (default 0)")
     add_offset(p, f"default {', '.join(f'{v:g}' for v in DEFAULT_SPHERE_OFFSETS_MM[0])} (more spheres: see below)")
     p.add_argument("--spheres", metavar="N", type=positive_int, help="number of target spheres (default 1)")
-    p.add_argument("--split", action="store_true", help="write N identification and N validation rows")
+    p.add_argument("--split", action="store_true", help="write N identification then N validation rows ('set')")
     p.add_argument("--frame", choices=FRAMES, default="base", help="frame of the written points (default base)")
-    p.add_argument("--tracker-mm", metavar="X,Y,Z", type=mm_triple, help="tracker head in the base frame [mm]")
+    add_tracker(p)
     p.add_argument(
         "--tracker-yaw-deg", metavar="A", type=finite, help=f"tracker yaw [deg] (default {TRACKER_YAW_DEG:g})"
     )
@@ -114,47 +103,26 @@ def add(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--missing", metavar="F", type=fraction, default=0.0, help="fraction of sphere cells left empty")
     p.add_argument("--outliers", metavar="K", type=count, default=0, help="identification poses corrupted by 1-3 mm")
-    p.add_argument("--payloads", metavar="KG,..", type=payload_list, help="payloads [kg] the poses are spread over")
+    p.add_argument("--payloads", metavar="KG,..", type=payload_list, help="payloads [kg] the poses take in turn")
     p.add_argument("--compliance", action="store_true", help=f"joint deflection: {COMPLIANCE_TEXT} rad/(N m)")
+    add_payload_com(p, " (default 0,0,0; give the same to 'identify')")
+    p.add_argument("--mass-factor", metavar="F,..", type=_factors, help=_MASS_FACTOR_HELP)
     p.add_argument(
-        "--payload-com-mm",
-        metavar="X,Y,Z",
-        type=mm_triple,
-        help="payload centre of mass in the flange frame [mm] (default 0,0,0; give the same to 'identify')",
+        "--scale-ppm", metavar="S1,..", type=_ppm, help="joint transmission errors [ppm] of joints 1, 2, ..."
     )
-    p.add_argument(
-        "--mass-factor",
-        metavar="F,..",
-        type=_factors,
-        help="true link masses = the model's times F (one, or one per link; needs --compliance)",
-    )
-    p.add_argument(
-        "--scale-ppm", metavar="S1,..", type=_ppm_list, help="joint transmission errors [ppm] of joints 1, 2, ..."
-    )
-    add_thermal_flags(p)
-    p.add_argument("--harmonic-urad", metavar="H=V,..", type=_harmonic_list, help="harmonic joint errors [urad]")
-    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
-    p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not simulate it")
+    add_thermal(p)
+    p.add_argument("--harmonic-urad", metavar="H=V,..", type=_harmonic, help="harmonic joint errors [urad], by term")
+    add_output(p, "the CSV file to write ('-': stdout)", "simulate")
     add_model(p)
 
 
-def _factors(text: str) -> tuple[float, ...]:
-    """``1.3,0.7``: mass factors, each finite and > 0."""
-    values = tuple(numbers(text))
-    if not values or min(values) <= 0.0:
-        raise argparse.ArgumentTypeError(f"expected mass factors > 0 such as 1.3,0.7, got {text!r}")
-    return values
+_SIGMA_DEG_HELP = "a 6-DoF probe: also write each pose's orientation (qw..qz, sigma_deg), noise per axis [deg]"
+_MASS_FACTOR_HELP = "true link masses = the model's times F (one, or one per link; needs --compliance)"
+_factors = checked(numbers, lambda v: len(v) > 0 and min(v) > 0.0, "mass factors > 0 such as 1.3,0.7")
+_ppm = checked(numbers, lambda v: len(v) > 0 and max(map(abs, v)) <= 1e5, "scale errors in ppm such as 200,-150,200")
 
 
-def _ppm_list(text: str) -> tuple[float, ...]:
-    """``200,-150,200``: one transmission error per joint from joint 1 [ppm], each within 10^5."""
-    values = tuple(numbers(text))
-    if not values or max(abs(v) for v in values) > 1e5:
-        raise argparse.ArgumentTypeError(f"expected scale errors in ppm such as 200,-150,200, got {text!r}")
-    return values
-
-
-def _harmonic_list(text: str) -> dict[str, float]:
+def _harmonic(text: str) -> dict[str, float]:
     """``h2_s2=40,h3_c1=-30``: harmonic term -> amplitude [urad], each finite and within 10^4 urad."""
     out = {}
     for item in text.replace(" ", "").split(","):

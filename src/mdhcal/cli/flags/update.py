@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._shared import LOSSES, METHODS, SET_RULE, add_accept_untrusted, add_json, add_limit_margin, describe
+from ._shared import SET_RULE, add_set_flags, add_solver, describe
 
 
 def add(p: argparse.ArgumentParser) -> None:
@@ -30,11 +30,6 @@ def add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--calibration", metavar="FILE", required=True, help="the previous calibration.yaml")
     p.add_argument("--data", metavar="FILE", required=True, help="measurement CSV of the new poses ('-': stdin)")
     p.add_argument("--out", metavar="DIR", required=True, help="output folder (not the previous one's)")
-    p.add_argument("--method", choices=METHODS, default="damped", help="solver (default damped)")
-    p.add_argument("--loss", choices=LOSSES, default="linear", help="linear (default) or a robust loss")
-    add_accept_untrusted(
-        p, "rank far below the model's, not converged, residuals far above sigma, a change far beyond its prior"
-    )
-    add_json(p, "the result")
-    p.add_argument("--no-report", action="store_true", help="do not write report.html")
-    add_limit_margin(p)
+    add_solver(p)
+    untrusted = "rank far below the model's, not converged, residuals far above sigma, a change far beyond its prior"
+    add_set_flags(p, untrusted)

@@ -4,15 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._shared import (
-    add_limit_margin,
-    add_model,
-    add_offset,
-    add_package_dir,
-    describe,
-    positive,
-    positive_int,
-)
+from ._shared import add_limit_margin, add_model, add_offset, add_package_dir, describe, positive, positive_int
 
 
 def add(p: argparse.ArgumentParser) -> None:
