@@ -9,7 +9,7 @@ import argparse
 import sys
 
 from ..exceptions import InputError
-from ..model.loading import RobotModel, load_model, load_urdf_chain, widen_limits
+from ..model.loading import RobotModel, load_robot, widen_limits
 from ..model.mdh import MdhTable
 from ._model import OptionError
 
@@ -41,9 +41,9 @@ def note(text: str) -> None:
     print(f"mdhcal: note: {text}", file=sys.stderr)
 
 
-def load_model_noted(path: str | None) -> RobotModel:
-    """:func:`._model.load_model`, its remarks printed as notes."""
-    model = load_model(path)
+def load_model_noted(path: str | None, base_frame: str | None = None, tip_frame: str | None = None) -> RobotModel:
+    """:func:`mdhcal.load_robot`, its remarks printed as notes."""
+    model = load_robot(path, base_frame=base_frame, tip_frame=tip_frame)
     for text in model.notes:
         note(text)
     return model
@@ -58,11 +58,8 @@ def load_model_of(args: argparse.Namespace) -> RobotModel:
     if not args.base_frame or not args.tip_frame:
         raise OptionError("--urdf", "needs --base-frame and --tip-frame")
     try:
-        model = load_urdf_chain(args.urdf, args.base_frame, args.tip_frame)
+        return load_model_noted(args.urdf, args.base_frame, args.tip_frame)
     except InputError as err:
         if err.field != "base_frame/tip_frame":
             raise
         raise InputError(err.reason, path=err.path, field="--base-frame/--tip-frame") from err
-    for text in model.notes:
-        note(text)
-    return model

@@ -14,6 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..calibration.calibration import Calibration
+from ..calibration.file_format.rigid import urdf_only_dict
+from ..calibration.urdf_choice import urdf_only_accuracy
 from ..identification.cross_validation import ModelChoice
 from ..identification.result import IdentificationResult
 from ..report.summary import tracker_to_base_mm_deg
@@ -122,6 +125,17 @@ def choice_dict(choice: ModelChoice, warning: str) -> dict:
         "stratified": choice.stratified,
         "extrapolation": warning or None,
     }
+
+
+def urdf_only_json(calibration: Calibration) -> dict | None:
+    """The ``urdf_only`` entry: what corrected.urdf carries (``rmse_mm``, ``payload_kg``, region, choice), and the
+    full model's figure (the printed lines: :meth:`mdhcal.CalibrationRun.summary`)."""
+    accuracy = urdf_only_accuracy(calibration)
+    if accuracy is None:
+        return None
+    out = urdf_only_dict(accuracy.record, calibration.nominal_table, calibration.parameters)
+    del out["errors"]
+    return {**out, "full_model_rmse_mm": accuracy.full_rmse * MM_PER_M, "full_model_on": accuracy.full_on}
 
 
 def _mm(value: float) -> float | None:

@@ -23,7 +23,7 @@ class OptionError(MdhcalError):
 # The flag of each library option (an option without one here is ``--`` its name with dashes).
 FLAGS = {"payload_com": "--payload-com-mm", "target_offsets": "--target-offset-mm", "folds": "--folds"}
 FLAGS |= {"n_poses": "--poses", "pool_size": "--pool", "n_working": "--working-poses"}  # the counts
-FLAGS |= {"robot": "--model", "temperature_c": "--temp-c"}  # export-urdf
+FLAGS |= {"robot": "--model", "temperature_c": "--temp-c", "nominal_urdf": "--urdf"}
 FLAGS |= {"n_outliers": "--outliers", "orientation_sigma": "--sigma-deg", "mass_factors": "--mass-factor"}  # simulate
 FLAGS |= {"temperature_range_c": "--temp-range-c", "validation_temperature_c": "--validation-temp-c"}
 FLAGS |= {"thermal_lengths": "--thermal-ppm-k", "thermal_joints": "--thermal-urad-k"}

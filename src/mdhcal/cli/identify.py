@@ -19,10 +19,9 @@ from ._common import (
     note,
     reading_table,
 )
-from ._json import choice_dict, result_json
+from ._json import choice_dict, result_json, urdf_only_json
 from ._outputs import load_data, shown
 from ._trust import accepted_note, refusals
-from ._urdf_only import urdf_only_json
 
 
 def run(args: argparse.Namespace) -> int:

@@ -9,10 +9,9 @@ import sys
 import numpy as np
 
 from ..calibration.files import load_calibration
-from ..measurements.comments import read_target_offsets_comment
 from ..units import MM, MM_PER_M
 from ..workflow.commands import load_targets
-from ..workflow.error_sensitivity import DEFAULT_POSES, DEMO_TARGET_OFFSET_MM, SensitivityOptions, sensitivity_text
+from ..workflow.error_sensitivity import DEFAULT_POSES, SensitivityOptions, sensitivity_text, sphere_offsets
 from ..workflow.error_sensitivity import sensitivity as table8
 from ._common import load_model_noted
 from ._model import OptionError
@@ -34,7 +33,11 @@ def run(args: argparse.Namespace) -> int:
         q, poses_text = load_targets(args.data, table, check_limits=True).q, f"the {{n}} poses of {args.data}"
     else:
         q, poses_text = None, f"{{n}} sampled poses (seed {args.seed or 0})"
-    offsets, offsets_text = _offsets(args, calibration)
+    if args.target_offset_mm:
+        offsets, offsets_text = np.array(args.target_offset_mm, dtype=float) * MM, "from --target-offset-mm"
+    else:
+        offsets, offsets_text = sphere_offsets(calibration, args.data)
+        offsets_text += "; --target-offset-mm to change" if offsets_text == "the default" else ""
     options = SensitivityOptions(args.poses or DEFAULT_POSES, args.seed or 0, offsets)
     sensitivity = table8(calibration or table, q, options=options)
     n = options.n_poses if q is None else len(q)
@@ -49,15 +52,3 @@ def run(args: argparse.Namespace) -> int:
     )
     print(sensitivity_text(sensitivity))
     return 0
-
-
-def _offsets(args: argparse.Namespace, calibration) -> tuple[np.ndarray, str]:
-    if args.target_offset_mm:
-        return np.array(args.target_offset_mm, dtype=float) * MM, "from --target-offset-mm"
-    if args.data:
-        comment = read_target_offsets_comment(args.data)
-        if comment is not None:
-            return comment[0], f"from the '# target_offset_mm' comment of {args.data}"
-    if calibration is not None:
-        return np.asarray(calibration.target_offsets), "from the calibration"
-    return np.array([DEMO_TARGET_OFFSET_MM]) * MM, "the default; --target-offset-mm to change"

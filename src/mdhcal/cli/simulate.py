@@ -10,13 +10,14 @@ import numpy as np
 from .._file_kinds import SIMULATED
 from ..model.compliance import SIMULATOR_COMPLIANCE
 from ..units import DEG, MM
-from ..workflow.simulate_options import DEFAULT_SPHERE_OFFSETS_MM, PER_MILLION, SimulateOptions
+from ..workflow.simulate_options import DEFAULT_SPHERE_OFFSETS_MM, SimulateOptions
 from ..workflow.simulating import TRACKER_TILT_DEG, TRACKER_YAW_DEG, simulate, tracker_pose
 from ._common import load_model_noted
 from ._model import OptionError
 from ._outputs import check_output, is_stdio
 
 _TRACKER_OPTIONS = ("tracker_mm", "tracker_yaw_deg", "tracker_tilt_deg")
+_PER_MILLION = 1e-6  # ppm -> 1, urad -> rad
 
 
 def run(args: argparse.Namespace) -> int:
@@ -36,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _options(args: argparse.Namespace) -> SimulateOptions:
     """The library's options of the flags (mm, deg, ppm, urad -> SI); it refuses those that do not fit together."""
-    ppm = PER_MILLION  # also urad -> rad
+    ppm = _PER_MILLION
     return SimulateOptions(
         errors=args.errors,
         noise=args.noise_mm * MM,

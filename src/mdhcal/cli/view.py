@@ -13,13 +13,9 @@ import numpy as np
 from .._file_kinds import SCENE
 from ..calibration.files import check_calibration_set, load_calibration
 from ..exceptions import MdhcalError
-from ..model.loading import RobotModel
 from ..units import MM
-from ..workflow.viewing import ViewOptions, nominal_view, view
-from ._common import (
-    load_model_noted,
-    reading_table,
-)
+from ..workflow.viewing import ViewOptions, nominal_view, set_urdfs, view
+from ._common import load_model_noted, reading_table
 from ._model import OptionError
 from ._outputs import check_output, load_data
 
@@ -49,7 +45,10 @@ def run(args: argparse.Namespace) -> int:
     if calibration is None:
         offsets = None if not args.target_offset_mm else np.array(args.target_offset_mm, dtype=float) * MM
         calibration = nominal_view(table, data, offsets)
-    nominal, corrected = _urdfs(args, model)
+    nominal = args.urdf
+    if nominal is None and model is not None and model.source.suffix.lower() == ".urdf" and model.urdf is not None:
+        nominal = model.source  # a URDF --model
+    nominal, corrected = set_urdfs(args.calibration, nominal)
     options = ViewOptions(args.pose, args.magnify, nominal, corrected, args.base_frame, tuple(args.package_dir))
     options = replace(options, register=args.register_poses)
     scene = view(calibration, data, html=args.html, options=replace(options, force=args.force))
@@ -57,20 +56,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {Path(args.html)}")
         return 0
     return _serve(scene, args.open, args.host)
-
-
-def _urdfs(args: argparse.Namespace, model: RobotModel | None) -> tuple[Path | None, Path | None]:
-    """The URDF files drawn: --urdf (or a URDF --model) and corrected.urdf beside --calibration."""
-    nominal = args.urdf
-    if nominal is None and model is not None and model.source.suffix.lower() == ".urdf" and model.urdf is not None:
-        nominal = model.source
-    corrected = nominal if not args.calibration else None  # no calibration: the nominal model, twice
-    if args.calibration:
-        beside = Path(args.calibration).with_name("corrected.urdf")
-        corrected = beside if beside.is_file() else None
-        if corrected is None and nominal is not None:
-            raise OptionError("--urdf", f"needs the corrected URDF of the calibration, {beside}, which does not exist")
-    return nominal, corrected
 
 
 def _serve(scene: Scene, open_browser: bool, host: str | None) -> int:

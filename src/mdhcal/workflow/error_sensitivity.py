@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import html
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
@@ -18,6 +19,7 @@ from ..analysis.sensitivity import Sensitivity, check_paper_claim, compute_sensi
 from ..calibration import Calibration
 from ..exceptions import InputError, MdhcalError
 from ..identification.parameters import KINEMATIC, ParameterSet
+from ..measurements import read_target_offsets_comment
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..simulation import sample_poses
@@ -85,6 +87,26 @@ def sensitivity(
         offsets = (DEFAULT_TARGET_OFFSET,) if options.target_offsets is None else options.target_offsets
     poses = sample_workspace(table, options.n_poses, options.seed) if q is None else np.asarray(q, dtype=float)
     return workspace_sensitivity(robot, poses, parameters, offsets)
+
+
+def sphere_offsets(calibration: Calibration | None, data_path: str | Path | None = None) -> tuple[Array, str]:
+    """The sphere centres :func:`sensitivity` is judged at when none are given, and where they come from.
+
+    Args:
+        calibration: The calibration evaluated, or None (the nominal model).
+        data_path: The file whose poses are used: its ``# target_offset_mm:`` comment comes first.
+
+    Returns:
+        (offsets in the flange frame [m], shape (S, 3); their source in words): the comment of
+        ``data_path``, else the calibration's offsets, else ``the default`` (:data:`DEFAULT_TARGET_OFFSET`).
+    """
+    if data_path is not None:
+        comment = read_target_offsets_comment(data_path)
+        if comment is not None:
+            return comment[0], f"from the '# target_offset_mm' comment of {data_path}"
+    if calibration is not None:
+        return np.asarray(calibration.target_offsets), "from the calibration"
+    return np.array([DEFAULT_TARGET_OFFSET]), "the default"
 
 
 def _calibration_or_none(model: object) -> Calibration | None:

@@ -18,10 +18,9 @@ from pathlib import Path
 
 from .._file_kinds import COMMANDS
 from .._output_file import write_output_file
-from ..calibration import Calibration
+from ..calibration import Calibration, cartesian_csv
 from ..calibration.cartesian import CartesianOptions, CartesianResult
 from ..calibration.cartesian import compensate_poses as _compensate_poses
-from ..calibration.pose_files import cartesian_csv
 from ..identification import temperature_note
 from ..measurements import TcpPoses
 from ..measurements import load_poses as _load_poses

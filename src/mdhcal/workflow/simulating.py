@@ -175,7 +175,7 @@ def simulate(robot: object, n_poses: int, *, options: SimulateOptions | None = N
     nominal = MdhRobot.from_table(table, offsets[0])
     true, parameters, values = _true_errors(table, errors, rng_errors, source)
     q_sets = _pose_sets(table, nominal, n_poses, o.split, rng_poses, source)
-    truth, thermal_lines = _truth(nominal.with_table(true), offsets, o, [len(q) for q in q_sets])
+    truth, thermal_lines = _truth(table, nominal.with_table(true), offsets, o, [len(q) for q in q_sets])
     sets = _measure(truth, q_sets, rng_noise, o.noise / MM, o.split)
     sets, outliers = _cell_effects(sets, o, truth.robot, rng_effects)
     rows = rows_text(n_poses, o.split)
@@ -248,12 +248,13 @@ def _check_effects(o: SimulateOptions, n_poses: int, table: MdhTable) -> None:
         raise OptionsError("n_outliers", f"{o.n_outliers} outlier poses but only {n_poses} identification poses")
 
 
-def _truth(robot: MdhRobot, offsets: Array, o: SimulateOptions, counts: list[int]) -> tuple[_Truth, tuple]:
+def _truth(
+    table: MdhTable, robot: MdhRobot, offsets: Array, o: SimulateOptions, counts: list[int]
+) -> tuple[_Truth, tuple]:
     """What the cell really is: the true robot (its masses scaled), the joint effects, the rows' temperatures
-    and the thermal drift (:mod:`._thermal_truth`); and the thermal truth's comment line."""
-    table = robot.table
+    and the thermal drift of the nominal ``table`` (:mod:`._thermal_truth`); and the thermal truth's comment."""
     if o.mass_factors is not None:
-        robot = MdhRobot.from_table(with_mass_factors(table, o.mass_factors), offsets[0])
+        robot = MdhRobot.from_table(with_mass_factors(robot.table, o.mass_factors), offsets[0])
     com = np.zeros(3) if o.payload_com is None else np.asarray(o.payload_com, dtype=float)
     truth = _Truth(
         robot, offsets, tuple(o.payloads_kg), o.compliance or None, com, o.moved_joints, dict(o.harmonic or {})

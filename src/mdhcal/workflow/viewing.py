@@ -184,6 +184,31 @@ def nominal_view(
     return nominal_calibration(table, offsets)
 
 
+def set_urdfs(
+    calibration_file: str | Path | None, nominal_urdf: str | Path | None = None
+) -> tuple[Path | None, Path | None]:
+    """The URDF files :func:`view` draws for a set: its options ``nominal_urdf`` and ``corrected_urdf``.
+
+    Args:
+        calibration_file: The ``calibration.yaml`` of a set: the corrected arm is its ``corrected.urdf``
+            (generated when the set has none); None: the nominal model alone, drawn twice.
+        nominal_urdf: The robot's own URDF; None: generated from the MD-H table.
+
+    Raises:
+        OptionsError: a ``nominal_urdf`` for a set without ``corrected.urdf`` (option ``nominal_urdf``).
+    """
+    nominal = None if nominal_urdf is None else Path(nominal_urdf)
+    if calibration_file is None:
+        return nominal, nominal
+    beside = Path(calibration_file).with_name("corrected.urdf")
+    if beside.is_file():
+        return nominal, beside
+    if nominal is not None:
+        reason = f"needs the corrected URDF of the calibration, {beside}, which does not exist"
+        raise OptionsError("nominal_urdf", reason)
+    return None, None
+
+
 def pose_row(pose: str, data: MeasurementSet) -> int:
     """The 0-based row of a pose id of ``data``, or of a 1-based row number.
 

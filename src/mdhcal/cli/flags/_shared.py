@@ -25,6 +25,8 @@ SET_RULE = (
     "so), and anything else in DIR (a file mdhcal did not write, a link) makes the run refuse. DIR's\n"
     "manifest.yaml holds the SHA-256 of each file: a reader refuses one edited by hand since."
 )
+FILE_RULE = "An existing FILE is only replaced when mdhcal wrote it (or with --force); a symbolic link never is."
+STDOUT_RULE = "-o -: the CSV goes to standard output, the other lines to stderr."
 EXIT_CODES = """exit codes:
   0  success
   1  bad input data, or a calibration that cannot be done (one line on stderr)

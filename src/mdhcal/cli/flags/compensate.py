@@ -6,7 +6,7 @@ import argparse
 
 from ...units import MM
 from ...workflow.commands import CompensateOptions
-from ._shared import add_output, checked, describe, numbers, positive
+from ._shared import FILE_RULE, STDOUT_RULE, add_output, checked, describe, numbers, positive
 
 _PRISMATIC_MM = CompensateOptions.max_prismatic_correction / MM
 
@@ -38,7 +38,7 @@ def add(p: argparse.ArgumentParser) -> None:
         "a controller that takes poses. When the calibration holds joint compliances, gravity or scale errors "
         "(identify --compliance, --gravity, --params ...,scale), "
         "the command also makes up for the joints' deflection under gravity and each row's payload.",
-        "targets CSV: comment lines '#', a header, one row per pose: q1_deg..q6_deg (required; or _rad, _mm,\n"
+        "targets CSV: '#' comment lines, a header, one row per pose: q1_deg..q6_deg (required; or _rad, _mm,\n"
         "_m, or the joint's name: torso_lift_joint_m), pose and payload_kg (optional; with a joint deflection\n"
         "in the calibration, rows are solved per payload, 0 kg without the column). A measurement CSV and a\n"
         "'mdhcal plan-poses' file work too.\n"
@@ -49,9 +49,7 @@ def add(p: argparse.ArgumentParser) -> None:
         "outside the model's joint limits, a command outside them, no convergence, or a correction larger\n"
         "than --max-correction-deg (revolute) / --max-correction-mm (prismatic).\n"
         "Exit 0 when at least one row is ok (the others are counted on stderr), 1 when none is.\n"
-        "'-' reads the targets from standard input (--targets -) or writes the CSV to standard output\n"
-        "(-o -; the other lines then go to stderr). An existing FILE is only replaced if mdhcal wrote it\n"
-        "(or with --force); a symbolic link never is.\n\n"
+        f"--targets -: read from standard input. {STDOUT_RULE} {FILE_RULE}\n\n"
         "example: mdhcal compensate --calibration calib/calibration.yaml --targets program.csv -o corrected.csv",
     )
     p.add_argument("--calibration", metavar="FILE", required=True, help="calibration.yaml")

@@ -4,21 +4,17 @@ from __future__ import annotations
 
 import argparse
 
-from ._shared import add_model, add_output, add_urdf_chain, describe, non_negative, temperature
+from ._shared import FILE_RULE, add_model, add_output, add_urdf_chain, describe, non_negative, temperature
 
 _EPILOG = (
     "A URDF has no place for joint deflection (compliance, --gravity) or joint scale errors. For such a\n"
     "calibration the URDF is its rigid equivalent: the rigid MD-H geometry that best reproduces mdhcal's\n"
-    "full model (flange position and orientation, 1 mrad counted as 0.1 mm) at --payload-kg over a dense\n"
-    "sample of the identification poses' joint ranges (recorded in calibration.yaml), or over the\n"
-    "configurations of --working FILE (a joint-target CSV: q1_deg..q6_deg, as 'mdhcal compensate' reads).\n"
-    "At the recorded payload and region it is the geometry corrected.urdf carries (the identification's\n"
-    "cross-validated choice, the rigid equivalent or the geometric-only fit), so the file is corrected.urdf\n"
-    "again. A rigid model cannot follow a configuration-dependent sag: the command prints what the URDF\n"
-    "holds against the full model. For a purely geometric calibration the URDF is its corrected.urdf.\n\n"
-    "--model / --urdf (with --base-frame, --tip-frame): the model the calibration was identified with, so\n"
-    "that the URDF is that robot's own file corrected (default: the arm shipped with mdhcal).\n"
-    "An existing FILE is only replaced when mdhcal wrote it (or with --force); a symbolic link never is.\n\n"
+    "full model (flange position and orientation, 1 mrad counted as 0.1 mm) at --payload-kg over the\n"
+    "identification poses' joint ranges (recorded in calibration.yaml) or the configurations of --working.\n"
+    "At the recorded payload and region the file is corrected.urdf again; the command prints what the URDF\n"
+    "holds against the full model. For a purely geometric calibration the URDF is its corrected.urdf.\n"
+    "--model / --urdf: the model the calibration was identified with, so that the URDF is that robot's\n"
+    f"own file corrected (default: the arm shipped with mdhcal). {FILE_RULE}\n\n"
     "example: mdhcal export-urdf --calibration calib/calibration.yaml --payload-kg 210 -o robot_210kg.urdf"
 )
 

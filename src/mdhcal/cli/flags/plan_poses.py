@@ -46,13 +46,11 @@ _EPILOG = (
     "rmse (the test-pose criterion of Klimchik et al.): the expected validation RMSE per axis at the\n"
     "working poses, sqrt(trace(J_W C J_W^T) / (3 M_W)), C = sigma^2 (J^T J + prior)^-1 the parameter\n"
     "covariance identify will report; the tracker transform is a nuisance (J_W has no column for it).\n"
-    "--working FILE: the poses that matter (a joint-target CSV: q1_deg..q6_deg, like --targets of\n"
-    "compensate; it implies --criterion rmse); without it, --working-poses poses drawn from the\n"
-    "workspace. Every criterion keeps away from singularities: the smallest singular value of the\n"
+    "--working FILE: the poses that matter (a joint-target CSV, as compensate --targets reads; it implies\n"
+    "--criterion rmse). Every criterion keeps away from singularities: the smallest singular value of the\n"
     "flange Jacobian (linear rows divided by the reach, 2.96 m for the shipped arm) is at least 0.03.\n"
-    f"--target-offset-mm: the sphere(s) of the plan (default {_OFFSET}); the facing check uses the first.\n"
-    "--frame tracker (default with --tracker-mm): the tracker-to-base transform is identified with\n"
-    "the errors, so its six columns are planned for too.\n\n"
+    "--target-offset-mm: the facing check uses the first sphere. --frame tracker (default with\n"
+    "--tracker-mm): the tracker-to-base transform's six columns are planned for too.\n\n"
     "example: mdhcal plan-poses --n 50 --tracker-mm -3759,1368,500 -o poses.csv"
 )
 

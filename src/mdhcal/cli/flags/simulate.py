@@ -8,10 +8,11 @@ import re
 from ...model.compliance import SIMULATOR_COMPLIANCE
 from ...simulation import tracker_position
 from ...units import MM_PER_M
-from ...workflow.simulate_options import DEFAULT_SPHERE_OFFSETS_MM, compliance_text
-from ...workflow.simulating import TRACKER_TILT_DEG, TRACKER_YAW_DEG
+from ...workflow.simulating import DEFAULT_SPHERE_OFFSETS_MM, TRACKER_TILT_DEG, TRACKER_YAW_DEG
 from ._shared import (
+    FILE_RULE,
     FRAMES,
+    STDOUT_RULE,
     add_model,
     add_offset,
     add_output,
@@ -30,7 +31,7 @@ from ._shared import (
     seed,
 )
 
-COMPLIANCE_TEXT = compliance_text(SIMULATOR_COMPLIANCE)
+COMPLIANCE_TEXT = ", ".join(f"c{j} = {c:g}" for j, c in sorted(SIMULATOR_COMPLIANCE.items()))
 _DEFAULT_TRACKER_MM = ", ".join(f"{v * MM_PER_M:.0f}" for v in tracker_position(yaw_deg=TRACKER_YAW_DEG))
 
 _DESCRIPTION = (
@@ -67,8 +68,7 @@ _EPILOG = (
     "  amplitude times the lever arm, which changes with the pose); identify them with\n"
     "  'mdhcal identify --params kinematic,harmonic' or '--select cv'.\n"
     "The file starts with '# simulated by mdhcal' and '# target_offset_mm: X, Y, Z', which\n"
-    "'mdhcal identify' reads. An existing file is only replaced if mdhcal simulated it (or with --force);\n"
-    "a symbolic link never is. -o -: the CSV goes to standard output, the other lines to stderr.\n\n"
+    f"'mdhcal identify' reads. {FILE_RULE}\n{STDOUT_RULE}\n\n"
     "examples:\n  mdhcal simulate --poses 50 --split -o data.csv\n"
     "  mdhcal simulate --poses 40 --split --frame tracker --spheres 3 --missing 0.1 --outliers 3 -o cell.csv"
 )
