@@ -10,9 +10,11 @@ worded with ``--force``.
 
 from __future__ import annotations
 
+import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TextIO
 
 from .._file_kinds import FileKind
 from .._output_file import ForeignFile, check_output_file, staged_output_file
@@ -69,13 +71,24 @@ def check_output(arg: str | Path, *, kind: FileKind, force: bool = False, inputs
         ) from err
 
 
-def write_output(arg: str | Path, text: str, **rules) -> Path | None:
-    """Write a CSV output (``-``: standard output) by the rules of :func:`check_output`; the path, or None."""
+def write_output(arg: str | Path, text: str, **rules) -> tuple[str, TextIO]:
+    """Write a CSV output (``-``: standard output) by the rules of :func:`check_output`.
+
+    Returns:
+        How the printed line names it, and the stream for the command's other lines (stderr when
+        standard output holds the CSV alone).
+    """
     path = check_output(arg, **rules)
     if path is None:
         sys.stdout.write(text)
         sys.stdout.flush()
-        return None
+        return "the CSV to standard output", sys.stderr
     with staged_output_file(path) as tmp:
         tmp.write_text(text, encoding="utf-8", newline="")
-    return path
+    return str(path), sys.stdout
+
+
+def print_json(payload: dict) -> None:
+    """``payload`` as indented JSON on standard output."""
+    json.dump(payload, sys.stdout, indent=2)
+    sys.stdout.write("\n")

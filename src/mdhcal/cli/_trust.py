@@ -14,6 +14,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from ..calibration.calibration import Calibration
+from ..calibration.files import check_calibration_set, load_calibration
 from ..exceptions import ImpossibleData, InputError, UntrustedResult
 from ..identification import Finding
 from ..measurements import MeasurementSet
@@ -57,6 +58,15 @@ def _worded(finding: Finding, data: MeasurementSet, frame_option: bool = True) -
     if finding.details.get("drop") and frame_option:  # identify: its --select cv and --params can do it
         return f"{finding.message} (--select cv, --params=-NAME)"
     return located(finding, data)
+
+
+def load_checked(path: str | Path) -> tuple[Calibration, str | None]:
+    """The calibration of a set, checked against its manifest, and the set's run id; a warning line when it
+    was written although not trustworthy."""
+    run_id = check_calibration_set(path)
+    calibration = load_calibration(path)
+    warn_untrusted_calibration(calibration, path)
+    return calibration, run_id
 
 
 def warn_untrusted_calibration(calibration: Calibration, path: str | Path) -> None:

@@ -7,7 +7,6 @@ import sys
 
 from .._file_kinds import COMMANDS
 from ..calibration.cartesian import CartesianOptions
-from ..calibration.files import check_calibration_set, load_calibration
 from ..exceptions import MdhcalError
 from ..model.rotations import transform_from_xyz_rpy
 from ..units import DEG, MM
@@ -15,8 +14,8 @@ from ..workflow.commands import CompensateOptions, compensate, load_targets
 from ..workflow.pose_commands import compensate_poses, load_poses
 from ._common import note
 from ._model import OptionError
-from ._outputs import check_output, csv_input, shown, write_output
-from ._trust import warn_untrusted_calibration
+from ._outputs import check_output, csv_input, is_stdio, shown, write_output
+from ._trust import load_checked
 
 
 def run(args: argparse.Namespace) -> int:
@@ -28,9 +27,7 @@ def run(args: argparse.Namespace) -> int:
     source = args.targets if args.poses is None else args.poses
     rules = {"kind": COMMANDS, "force": args.force, "inputs": [source, args.calibration]}
     check_output(args.output, **rules)  # before the work
-    check_calibration_set(args.calibration)
-    calibration = load_calibration(args.calibration)
-    warn_untrusted_calibration(calibration, args.calibration)
+    calibration, _ = load_checked(args.calibration)
     path, text = csv_input(source)
     bounds = {"max_correction": args.max_correction_deg * DEG, "max_prismatic_correction": args.max_correction_mm * MM}
     if args.poses is None:
@@ -42,14 +39,13 @@ def run(args: argparse.Namespace) -> int:
         commands = compensate_poses(
             calibration, load_poses(path, calibration.nominal_table, text=text), options=options
         )
-    written = write_output(args.output, commands.csv_text(), **rules)
-    info = sys.stderr if written is None else sys.stdout  # with '-o -' stdout holds the CSV alone
-    print(commands.summary("the CSV to standard output" if written is None else written), file=info)
+    where, info = write_output(args.output, commands.csv_text(), **rules)
+    print(commands.summary(where), file=info)
     for line in commands.notes:
         note(line)
     for line in commands.details():
         print(line, file=info)
-    _judge(args, commands.failed(), len(commands.result.status), "the CSV" if written is None else written)
+    _judge(args, commands.failed(), len(commands.result.status), "the CSV" if is_stdio(args.output) else where)
     return 0
 
 

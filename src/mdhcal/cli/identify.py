@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -20,7 +19,7 @@ from ._common import (
     reading_table,
 )
 from ._json import choice_dict, result_json, urdf_only_json
-from ._outputs import load_data, shown
+from ._outputs import load_data, print_json, shown
 from ._trust import accepted_note, refusals
 
 
@@ -52,8 +51,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"mdhcal: warning: {warning}", file=sys.stderr)
     print("wrote: " + ", ".join(str(p) for p in files.values()), file=text)
     if args.json:
-        json.dump(_payload(args, outcome, n_validation, files), sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(_payload(args, outcome, n_validation, files))
     return 0
 
 

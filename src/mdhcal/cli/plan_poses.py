@@ -14,10 +14,7 @@ from ..units import DEG, MM
 from ..workflow.commands import load_targets
 from ..workflow.error_sensitivity import DEMO_TARGET_OFFSET_MM
 from ..workflow.planning import PlanOptions, plan_poses
-from ._common import (
-    Progress,
-    load_model_noted,
-)
+from ._common import Progress, load_model_noted
 from ._model import OptionError
 from ._outputs import check_output, shown, write_output
 
@@ -46,9 +43,8 @@ def run(args: argparse.Namespace) -> int:
             f"cannot plan {args.n_poses} poses: {err} (--tracker-mm, --acceptance-deg, or a smaller --pool)"
         ) from err
     steps(f"writing {shown(args.output)}")
-    output = write_output(args.output, planned.csv_text(), **rules)
-    info = sys.stderr if output is None else sys.stdout  # with '-o -' stdout holds the CSV alone
-    print(f"wrote {'the CSV to standard output' if output is None else output}: {planned.summary()}", file=info)
+    where, info = write_output(args.output, planned.csv_text(), **rules)
+    print(f"wrote {where}: {planned.summary()}", file=info)
     return 0
 
 

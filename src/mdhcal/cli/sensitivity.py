@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 
 import numpy as np
 
@@ -15,6 +13,7 @@ from ..workflow.error_sensitivity import DEFAULT_POSES, SensitivityOptions, sens
 from ..workflow.error_sensitivity import sensitivity as table8
 from ._common import load_model_noted
 from ._model import OptionError
+from ._outputs import print_json
 
 
 def run(args: argparse.Namespace) -> int:
@@ -42,8 +41,7 @@ def run(args: argparse.Namespace) -> int:
     sensitivity = table8(calibration or table, q, options=options)
     n = options.n_poses if q is None else len(q)
     if args.json:
-        json.dump(sensitivity.to_dict(), sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(sensitivity.to_dict())
         return 0
     spheres = "; ".join("(" + ", ".join(f"{v * MM_PER_M:g}" for v in row) + ")" for row in offsets)
     print(

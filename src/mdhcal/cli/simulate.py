@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 import numpy as np
 
@@ -14,7 +13,7 @@ from ..workflow.simulate_options import DEFAULT_SPHERE_OFFSETS_MM, SimulateOptio
 from ..workflow.simulating import TRACKER_TILT_DEG, TRACKER_YAW_DEG, simulate, tracker_pose
 from ._common import load_model_noted
 from ._model import OptionError
-from ._outputs import check_output, is_stdio
+from ._outputs import write_output
 
 _TRACKER_OPTIONS = ("tracker_mm", "tracker_yaw_deg", "tracker_tilt_deg")
 _PER_MILLION = 1e-6  # ppm -> 1, urad -> rad
@@ -23,15 +22,8 @@ _PER_MILLION = 1e-6  # ppm -> 1, urad -> rad
 def run(args: argparse.Namespace) -> int:
     model = load_model_noted(args.model)
     simulation = simulate(model, args.poses, options=_options(args))
-    if is_stdio(args.output):
-        sys.stdout.write(simulation.csv_text())
-        sys.stdout.flush()
-        path = None
-    else:
-        path = check_output(args.output, kind=SIMULATED, force=args.force)
-        path = simulation.save(path, force=True)  # checked: the refusal names --force
-    info = sys.stderr if path is None else sys.stdout  # with '-o -' stdout holds the CSV alone
-    print(simulation.summary("the CSV to standard output" if path is None else path), file=info)
+    where, info = write_output(args.output, simulation.csv_text(), kind=SIMULATED, force=args.force)
+    print(simulation.summary(where), file=info)
     return 0
 
 

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 
 from ..calibration.files import check_calibration_set, load_calibration
 from ..workflow import prepare_set, update
 from ._common import Progress, note, reading_table
 from ._json import result_json
-from ._outputs import load_data, shown
+from ._outputs import load_data, print_json, shown
 from ._trust import accepted_note, refusals
 
 
@@ -52,6 +51,5 @@ def run(args: argparse.Namespace) -> int:
             "validation": None if outcome.on_validation is None else outcome.on_validation.to_dict(),
         }
         payload["outputs"] = {kind: str(path) for kind, path in files.items()}
-        json.dump(payload, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(payload)
     return 0

@@ -3,23 +3,19 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from .._runs import read_run_id
-from ..calibration.files import check_calibration_set, load_calibration
 from ..report.summary import metric_tables_text, orientation_score_text
 from ..workflow import register, validate
 from ._common import note, reading_table
-from ._outputs import load_data, shown
-from ._trust import warn_untrusted_calibration
+from ._outputs import load_data, print_json, shown
+from ._trust import load_checked
 
 
 def run(args: argparse.Namespace) -> int:
-    run_id = check_calibration_set(args.calibration)
-    calibration = load_calibration(args.calibration)
-    warn_untrusted_calibration(calibration, args.calibration)
+    calibration, run_id = load_checked(args.calibration)
     data, _ = load_data(args.data, reading_table(calibration.nominal_table, args))
     urdf = _urdf_path(args) if args.urdf_only else None
     registering = _registering(args, calibration)
@@ -37,8 +33,7 @@ def run(args: argparse.Namespace) -> int:
             **({"urdf_only": str(urdf)} if urdf is not None else {}),
             **check.to_dict(),
         }
-        json.dump(payload, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(payload)
         return 0
     if check.set_up_moved:
         note(

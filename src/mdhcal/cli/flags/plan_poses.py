@@ -34,23 +34,16 @@ _DESCRIPTION = (
 
 
 _EPILOG = (
-    "output CSV (a joint-target file): '#' comment lines, then the header pose,q1_deg,...,q6_deg and\n"
-    "one row per pose (ids M001, M002, ...). 'mdhcal compensate --targets' reads it as it is; after\n"
-    "measuring, add the columns x_mm, y_mm, z_mm (x1_mm, y1_mm, z1_mm, x2_mm, ... for several spheres)\n"
-    "and, for tracker-frame points, a '# frame: tracker' line: it is then a measurement CSV for\n"
-    "'mdhcal identify'. The comment lines record the plan; they do not set the sphere offset.\n\n"
-    "criteria: d = log det(J^T J) (D-optimal), o1 = det(J^T J)^(1/2F) / sqrt(N) (Borm & Menq); for a\n"
-    "fixed N they choose the same poses. J is the identification Jacobian with columns scaled by the\n"
-    "pool's RMS, over the F parameters the pool can separate (kinematic errors, and the tracker\n"
-    "transform and sphere offsets where identify will estimate them).\n"
-    "rmse (the test-pose criterion of Klimchik et al.): the expected validation RMSE per axis at the\n"
-    "working poses, sqrt(trace(J_W C J_W^T) / (3 M_W)), C = sigma^2 (J^T J + prior)^-1 the parameter\n"
-    "covariance identify will report; the tracker transform is a nuisance (J_W has no column for it).\n"
-    "--working FILE: the poses that matter (a joint-target CSV, as compensate --targets reads; it implies\n"
-    "--criterion rmse). Every criterion keeps away from singularities: the smallest singular value of the\n"
-    "flange Jacobian (linear rows divided by the reach, 2.96 m for the shipped arm) is at least 0.03.\n"
-    "--target-offset-mm: the facing check uses the first sphere. --frame tracker (default with\n"
-    "--tracker-mm): the tracker-to-base transform's six columns are planned for too.\n\n"
+    "output CSV (a joint-target file, ids M001, M002, ...): 'mdhcal compensate --targets' reads it as it is;\n"
+    "after measuring, add x_mm, y_mm, z_mm (x1_mm, ... for several spheres) and, for tracker-frame points,\n"
+    "'# frame: tracker': it is then a measurement CSV for 'mdhcal identify'.\n\n"
+    "criteria: d = log det(J^T J) (D-optimal), o1 = det(J^T J)^(1/2F) / sqrt(N) (Borm & Menq), with J the\n"
+    "identification Jacobian, columns scaled by the pool's RMS, over the F parameters the pool can separate;\n"
+    "rmse (the test-pose criterion of Klimchik et al.): the expected validation RMSE per axis at the working\n"
+    "poses, sqrt(trace(J_W C J_W^T) / (3 M_W)), C = sigma^2 (J^T J + prior)^-1 identify's covariance.\n"
+    "Every criterion keeps the smallest singular value of the flange Jacobian (linear rows divided by the\n"
+    "reach) at 0.03 or more. --frame tracker (default with --tracker-mm): the tracker transform's six\n"
+    "columns are planned for too; the facing check uses the first --target-offset-mm.\n\n"
     "example: mdhcal plan-poses --n 50 --tracker-mm -3759,1368,500 -o poses.csv"
 )
 
