@@ -76,6 +76,7 @@ def test_options_that_fit_are_kept() -> None:
     ("fields", "option", "words"),
     [
         ({"scale": {7: 1e-4}}, "scale", "joint 7 does not exist (the model has joints 1..6)"),
+        ({"scale": (1e-4,) * 7}, "scale", "7 values but the model has 6 joints"),
         ({"harmonic": {"h7_s1": 1e-5}}, "harmonic", "h7_s1 is for a joint the model (6 joints) lacks"),
         ({"harmonic": {"s2": 1e-5}}, "harmonic", "s2 is no harmonic term"),
         ({"mass_factors": (1.0, 2.0), "compliance": {2: 5e-8}}, "mass_factors", "give one factor or 6"),
@@ -132,7 +133,7 @@ def test_the_library_writes_the_command_lines_file(robot, tmp_path: Path) -> Non
         "target_offsets": np.array(mdhcal.workflow.DEFAULT_SPHERE_OFFSETS_MM[:2]) * 1e-3,
     }
     fields |= {"missing": 0.2, "payloads_kg": (0.0, 210.0), "compliance": mdhcal.model.SIMULATOR_COMPLIANCE}
-    fields |= {"scale": {1: 200e-6, 2: 0.0, 3: 150e-6}, "temperature_range_c": (18.0, 24.0)}
+    fields |= {"scale": (200e-6, 0.0, 150e-6), "temperature_range_c": (18.0, 24.0)}
     simulation = simulate(robot, 6, **fields)
     simulation.save(tmp_path / "lib.csv")
     assert (tmp_path / "lib.csv").read_bytes() == (tmp_path / "cli.csv").read_bytes()

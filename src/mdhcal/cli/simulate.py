@@ -43,7 +43,7 @@ def _options(args: argparse.Namespace) -> SimulateOptions:
         compliance=SIMULATOR_COMPLIANCE if args.compliance else None,
         payload_com=None if args.payload_com_mm is None else np.array(args.payload_com_mm) * MM,
         mass_factors=args.mass_factor,
-        scale=None if args.scale_ppm is None else {j + 1: v * ppm for j, v in enumerate(args.scale_ppm)},
+        scale=None if args.scale_ppm is None else tuple(v * ppm for v in args.scale_ppm),
         temperature_range_c=args.temp_range_c,
         validation_temperature_c=args.validation_temp_c,
         thermal_lengths=None if args.thermal_ppm_k is None else tuple(v * ppm for v in args.thermal_ppm_k),

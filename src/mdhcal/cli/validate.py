@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 
 from .._runs import read_run_id
-from ..report.summary import metric_tables_text, orientation_score_text
 from ..workflow import register, validate
 from ._common import note, reading_table
 from ._outputs import load_data, print_json, shown
@@ -22,18 +21,10 @@ def run(args: argparse.Namespace) -> int:
     check = validate(calibration, data, rows=args.rows, urdf=urdf, flange_frame=args.flange_frame, register=registering)
     if urdf is not None and read_run_id(urdf) != run_id:
         note(f"{urdf} is not this calibration's URDF (another run's, or not mdhcal's): scored as given")
-    which = check.rows
-    where = f"the {check.n_poses} {'' if which == 'all' else which + ' '}poses of {Path(shown(args.data)).name}"
     if args.json:
-        payload = {
-            "calibration": str(args.calibration),
-            "data": shown(args.data),
-            "rows": which,
-            "n_poses": check.n_poses,
-            **({"urdf_only": str(urdf)} if urdf is not None else {}),
-            **check.to_dict(),
-        }
-        print_json(payload)
+        urdf_only = {"urdf_only": str(urdf)} if urdf is not None else {}
+        head = {"calibration": str(args.calibration), "data": shown(args.data), "rows": check.rows}
+        print_json({**head, "n_poses": check.n_poses, **urdf_only, **check.to_dict()})
         return 0
     if check.set_up_moved:
         note(
@@ -44,16 +35,7 @@ def run(args: argparse.Namespace) -> int:
         note("these rows include identification poses: that part is the fit, not an independent check")
     for text in check.notes:
         note(text)
-    if urdf is not None:
-        where += f"; after: {urdf} alone (a URDF-only tool: no deflection, no scale)"
-    if check.registration is not None:
-        print("\n".join(check.registration.lines()), file=sys.stdout)
-        where += f", through the session's own registration on {len(check.registration.pose_ids)} others"
-    for warning in check.warnings:  # the calibration's mark, before its figures
-        print(f"WARNING: {warning}", file=sys.stdout)
-    print(metric_tables_text(check.before, check.after, where), file=sys.stdout)
-    if check.orientation is not None:
-        print(orientation_score_text(check.orientation), file=sys.stdout)
+    print(check.text(Path(shown(args.data)).name, urdf), file=sys.stdout)
     return 0
 
 

@@ -57,7 +57,8 @@ class SimulateOptions:
         payload_com: Payload centre of mass in the flange frame [m], shape (3,); needs ``compliance``;
             None: the flange.
         mass_factors: The true link masses are the model's times these (one, or one per link); needs ``compliance``.
-        scale: Joint -> transmission error s [1]: the arm turns by (1 + s) q (a joint at 0 turns true).
+        scale: Joint -> transmission error s [1], or s1, s2, ... from joint 1: the arm turns by (1 + s) q
+            (a joint at 0 turns true).
         temperature_range_c: Rows at temperatures uniform in (low, high) [deg C] (``temp_c`` column); None: none.
         validation_temperature_c: With ``split``: the validation rows all at this temperature [deg C].
         thermal_lengths: True thermal coefficients of the link lengths, each uniform in (low, high) [1/K].
@@ -84,7 +85,7 @@ class SimulateOptions:
     compliance: Mapping[int, float] | None = None
     payload_com: Sequence[float] | None = None
     mass_factors: float | Sequence[float] | None = None
-    scale: Mapping[int, float] | None = None
+    scale: Mapping[int, float] | Sequence[float] | None = None
     temperature_range_c: tuple[float, float] | None = None
     validation_temperature_c: float | None = None
     thermal_lengths: tuple[float, float] | None = None
@@ -115,9 +116,15 @@ class SimulateOptions:
         return len(np.asarray(self.target_offsets, dtype=float).reshape(-1, 3))
 
     @property
+    def scale_by_joint(self) -> dict[int, float]:
+        """``scale`` as joint -> s [1] (a sequence's joints counted from 1)."""
+        scale = self.scale if self.scale is not None else {}
+        return dict(scale) if isinstance(scale, Mapping) else {j + 1: float(s) for j, s in enumerate(scale)}
+
+    @property
     def moved_joints(self) -> dict[int, float]:
         """The joints whose transmission errs: ``scale`` without its zeros."""
-        return {j: s for j, s in (self.scale or {}).items() if s != 0.0}
+        return {j: s for j, s in self.scale_by_joint.items() if s != 0.0}
 
     def errors_name(self) -> str:
         """How the data file names the errors: ``table5``, ``random``, the errors file's name, or ``given``."""
@@ -138,8 +145,8 @@ class SimulateOptions:
             words.append(f"joint compliance {compliance_text(self.compliance)} rad/(N m)")
         if self.mass_factors is not None:
             words.append(f"true masses x {_listed(np.atleast_1d(self.mass_factors))}")
-        if self.scale:
-            ppm = _listed([s for _, s in sorted(self.scale.items())], 1 / PER_MILLION)
+        if self.scale_by_joint:
+            ppm = _listed([s for _, s in sorted(self.scale_by_joint.items())], 1 / PER_MILLION)
             words.append(f"joint scale errors {ppm} ppm")
         if self.harmonic:
             terms = ", ".join(f"{name} {v / PER_MILLION:g}" for name, v in self.harmonic.items())

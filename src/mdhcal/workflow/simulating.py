@@ -239,7 +239,9 @@ def _check_effects(o: SimulateOptions, n_poses: int, table: MdhTable) -> None:
             raise OptionsError("harmonic", f"{name} is for a joint the model ({n} joints) lacks")
         if table.links[term.index - 1].is_prismatic:
             raise OptionsError("harmonic", f"joint {term.index} is prismatic: harmonic errors are of an angle")
-    beyond = [j for j in o.scale or {} if not 1 <= j <= n]
+    if o.scale is not None and not isinstance(o.scale, Mapping) and len(o.scale) > n:
+        raise OptionsError("scale", f"{len(o.scale)} values but the model has {n} joints")
+    beyond = [j for j in o.scale_by_joint if not 1 <= j <= n]
     if beyond:
         raise OptionsError("scale", f"joint {beyond[0]} does not exist (the model has joints 1..{n})")
     if o.mass_factors is not None and np.size(o.mass_factors) not in (1, n):

@@ -29,6 +29,7 @@ from ..identification import temperature_note
 from ..identification.metrics import Metrics
 from ..measurements import MeasurementSet
 from ..model.urdf_layout import FLANGE_FRAME
+from ..report.summary import metric_tables_text, orientation_score_text
 from ._inputs import as_calibration, as_measurements
 
 ROWS = ("auto", "all", "validation", "identification")
@@ -100,6 +101,27 @@ class Validation:
         if self.orientation is not None:
             out["orientation"] = self.orientation.to_dict()
         return out
+
+    def text(self, data_name: str, urdf: str | Path | None = None) -> str:
+        """What ``mdhcal validate`` prints: the session's registration, a calibration's WARNING lines, Tables 6
+        and 7 before and after on these poses of ``data_name``, and a 6-DoF probe's rotation scores.
+
+        Args:
+            data_name: How the tables name the data file.
+            urdf: The URDF scored alone as "after", when it was (``urdf`` of :func:`validate`).
+        """
+        where = f"the {self.n_poses} {'' if self.rows == 'all' else self.rows + ' '}poses of {data_name}"
+        lines = []
+        if urdf is not None:
+            where += f"; after: {urdf} alone (a URDF-only tool: no deflection, no scale)"
+        if self.registration is not None:
+            lines += self.registration.lines()
+            where += f", through the session's own registration on {len(self.registration.pose_ids)} others"
+        lines += [f"WARNING: {warning}" for warning in self.warnings]  # the calibration's mark, before its figures
+        lines.append(metric_tables_text(self.before, self.after, where))
+        if self.orientation is not None:
+            lines.append(orientation_score_text(self.orientation))
+        return "\n".join(lines)
 
 
 def select_rows(data: MeasurementSet, which: str = "auto") -> tuple[MeasurementSet, str]:

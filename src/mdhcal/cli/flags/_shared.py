@@ -12,8 +12,6 @@ import math
 from collections.abc import Callable
 from typing import TypeVar
 
-from ...units import temperature_problem
-
 METHODS = ("damped", "ls", "gd")
 LOSSES = ("linear", "huber", "cauchy")
 FRAMES = ("base", "tracker")
@@ -88,6 +86,8 @@ def _floats(text: str) -> tuple[float, ...]:
 
 def temperature(text: str) -> float:
     """A temperature a robot works at [deg C]."""
+    from ...units import temperature_problem  # the library's bounds, imported once a command is chosen
+
     value = checked(float, lambda v: True, "a temperature in deg C such as 32")(text)
     problem = temperature_problem(value)
     if problem:
@@ -242,6 +242,8 @@ def add_limit_margin(p: argparse.ArgumentParser) -> None:
 
 def add_thermal(p: argparse.ArgumentParser) -> None:
     """``--temp-range-c``, ``--validation-temp-c``, ``--thermal-ppm-k``, ``--thermal-urad-k``: a warm cell."""
+    from ...units import temperature_problem
+
     temperatures = low_high("temperatures", "18,24", temperature_problem)
     p.add_argument("--temp-range-c", metavar="LOW,HIGH", type=temperatures, help=_TEMP_RANGE_HELP)
     p.add_argument(
