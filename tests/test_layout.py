@@ -404,3 +404,27 @@ def test_unit_check_flags(source: str) -> None:
 )
 def test_unit_check_passes(source: str) -> None:
     assert not unit_conversions(source), source
+
+
+# --- the command line's size: a shell over the library (issue 19) -------------------------------------------------
+
+CLI_TARGET_LINES = 2000  # issue 19: "cli/ is under 2,000 lines"
+CLI_HELD_LINES = 2300  # where cli/ stands (2,257 lines at 0.6.0): it may shrink, never grow past this
+
+
+def cli_lines() -> int:
+    """The lines of every .py file under src/mdhcal/cli/ (flags/ included)."""
+    return sum(len(path.read_text(encoding="utf-8").splitlines()) for path in (PACKAGE / "cli").rglob("*.py"))
+
+
+def test_cli_does_not_grow() -> None:
+    lines = cli_lines()
+    assert lines < CLI_HELD_LINES, f"src/mdhcal/cli/ has {lines} lines: move the work into the library"
+
+
+@pytest.mark.xfail(
+    strict=True, reason="issue 19's bar: cli/ is at about 2,260 lines; lower CLI_HELD_LINES as it shrinks"
+)
+def test_cli_is_under_2000_lines() -> None:
+    lines = cli_lines()
+    assert lines < CLI_TARGET_LINES, f"src/mdhcal/cli/ has {lines} lines, issue 19 asks for under {CLI_TARGET_LINES}"

@@ -11,6 +11,8 @@ from ._shared import FILE_RULE, STDOUT_RULE, add_output, checked, describe, numb
 _PRISMATIC_MM = CompensateOptions.max_prismatic_correction / MM
 
 
+_MAX_DEG_HELP = "largest allowed change of a revolute joint [deg] (default 5; more means a near-singular pose)"
+_MAX_MM_HELP = f"largest allowed change of a prismatic joint [mm] (default {_PRISMATIC_MM:g})"
 POSES_HELP = (
     "TCP poses CSV ('-': stdin), instead of --targets: x_mm,y_mm,z_mm and roll_deg,pitch_deg,yaw_deg (URDF rpy) "
     "or qw,qx,qy,qz, in the --work frame for the --tool; optional pose, payload_kg and a joint guess "
@@ -53,18 +55,6 @@ def add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--calibration", metavar="FILE", required=True, help="calibration.yaml")
     p.add_argument("--targets", metavar="FILE", help="nominal joint targets CSV ('-': stdin)")
     add_output(p, "the CSV file to write ('-': stdout)")
-    p.add_argument(
-        "--max-correction-deg",
-        metavar="DEG",
-        type=positive,
-        default=5.0,
-        help="largest allowed change of a revolute joint (default 5 deg; more means a near-singular pose)",
-    )
-    p.add_argument(
-        "--max-correction-mm",
-        metavar="MM",
-        type=positive,
-        default=_PRISMATIC_MM,
-        help=f"largest allowed change of a prismatic joint (default {_PRISMATIC_MM:g} mm)",
-    )
+    p.add_argument("--max-correction-deg", metavar="DEG", type=positive, default=5.0, help=_MAX_DEG_HELP)
+    p.add_argument("--max-correction-mm", metavar="MM", type=positive, default=_PRISMATIC_MM, help=_MAX_MM_HELP)
     add_cartesian(p)  # --poses, --work, --tool, --path

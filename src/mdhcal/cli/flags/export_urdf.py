@@ -30,12 +30,8 @@ def add(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--payload-kg", metavar="KG", type=non_negative, help="payload [kg] (default: the one calibration.yaml records)"
     )
-    p.add_argument(
-        "--temp-c",
-        metavar="T",
-        type=temperature,
-        help="with a thermal calibration: the URDF at T [deg C] (default: its reference temperature)",
-    )
+    at = "with a thermal calibration: the URDF at T [deg C] (default: its reference temperature)"
+    p.add_argument("--temp-c", metavar="T", type=temperature, help=at)
     p.add_argument("--working", metavar="FILE", help="joint-target CSV: the region to fit over (default: recorded)")
     add_output(p, "the URDF file to write")
     add_model(p)

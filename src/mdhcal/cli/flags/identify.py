@@ -72,12 +72,8 @@ def add_selection(p: argparse.ArgumentParser) -> None:
         choices=SELECTIONS,
         help="cv: choose the model by K-fold cross-validation on the identification rows (see below)",
     )
-    p.add_argument(
-        "--folds",
-        metavar="K",
-        type=positive_int,
-        help=f"with --select cv: folds of whole poses (default {DEFAULT_FOLDS})",
-    )
+    folds = f"with --select cv: folds of whole poses (default {DEFAULT_FOLDS})"
+    p.add_argument("--folds", metavar="K", type=positive_int, help=folds)
     p.add_argument(
         "--seed", metavar="N", type=seed, help=f"with --select cv: seed of the folds (default {DEFAULT_SEED})"
     )

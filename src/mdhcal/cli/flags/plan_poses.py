@@ -52,30 +52,12 @@ def add(p: argparse.ArgumentParser) -> None:
     describe(p, _DESCRIPTION, _EPILOG)
     p.add_argument("--n", dest="n_poses", metavar="N", type=positive_int, required=True, help="number of poses")
     add_tracker(p)
-    p.add_argument(
-        "--acceptance-deg",
-        metavar="A",
-        type=_acceptance,
-        default=30.0,
-        help="half-angle of the sphere's acceptance cone, with --tracker-mm (default 30)",
-    )
+    p.add_argument("--acceptance-deg", metavar="A", type=_acceptance, default=30.0, help=_ACCEPTANCE_HELP)
     p.add_argument("--pool", metavar="K", type=positive_int, default=5000, help="candidate poses (default 5000)")
     p.add_argument("--criterion", choices=CRITERIA, help="d (default), o1, or rmse (default with --working)")
     p.add_argument("--working", metavar="FILE", help="working poses (joint-target CSV) for the predicted RMSE")
-    p.add_argument(
-        "--working-poses",
-        metavar="N",
-        type=positive_int,
-        default=200,
-        help="without --working: workspace poses the RMSE is predicted at (default 200)",
-    )
-    p.add_argument(
-        "--sigma-mm",
-        metavar="S",
-        type=positive,
-        default=0.01,
-        help="tracker noise per axis of the predicted RMSE (default 0.01)",
-    )
+    p.add_argument("--working-poses", metavar="N", type=positive_int, default=200, help=_WORKING_POSES_HELP)
+    p.add_argument("--sigma-mm", metavar="S", type=positive, default=0.01, help="tracker noise per axis [mm] (0.01)")
     p.add_argument("--seed", metavar="K", type=seed, default=0, help="seed of the pool and the search (default 0)")
     p.add_argument("--frame", choices=FRAMES, help="frame the points will be measured in (see below)")
     add_offset(p, f"default {_OFFSET}")
@@ -83,4 +65,6 @@ def add(p: argparse.ArgumentParser) -> None:
     add_model(p)
 
 
+_ACCEPTANCE_HELP = "half-angle of the sphere's acceptance cone [deg], with --tracker-mm (default 30)"
+_WORKING_POSES_HELP = "without --working: workspace poses the RMSE is predicted at (default 200)"
 _acceptance = checked(positive, lambda v: v <= 180.0, "an angle in (0, 180] deg")

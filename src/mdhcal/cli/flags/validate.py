@@ -25,12 +25,8 @@ def add(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--calibration", metavar="FILE", required=True, help="calibration.yaml from 'mdhcal identify'")
     p.add_argument("--data", metavar="FILE", required=True, help="measurement CSV ('-': standard input)")
-    p.add_argument(
-        "--rows",
-        choices=("auto", "all", "validation", "identification"),
-        default="auto",
-        help="which rows to evaluate (default auto)",
-    )
+    rows = ("auto", "all", "validation", "identification")
+    p.add_argument("--rows", choices=rows, default="auto", help="which rows to evaluate (default auto)")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON on stdout")
     p.add_argument(
         "--urdf-only",
