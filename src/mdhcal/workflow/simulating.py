@@ -51,6 +51,7 @@ from ._simulated_file import format_offsets_mm as format_offsets_mm
 from ._simulated_file import is_simulated as is_simulated
 from ._simulated_file import simulated_csv
 from ._thermal_truth import TRUTH_REFERENCE_C, row_temperatures, thermal_comment, thermal_truth
+from .error_sensitivity import DEMO_TARGET_OFFSET_MM as DEMO_TARGET_OFFSET_MM  # re-exported: the paper's sphere
 from .simulate_options import DEFAULT_SPHERE_OFFSETS_MM as DEFAULT_SPHERE_OFFSETS_MM  # re-exported
 from .simulate_options import DEMO_NOISE_MM as DEMO_NOISE_MM
 from .simulate_options import DEMO_POSES as DEMO_POSES
