@@ -64,6 +64,11 @@ def _integers(text: str) -> tuple[int, ...]:
     return tuple(int(v) for v in text.replace(" ", "").split(","))
 
 
+def _one_number(text: str) -> float | None:
+    values = numbers(text)
+    return values[0] if len(values) == 1 else None
+
+
 mm_triple = checked(numbers, lambda v: len(v) == 3, "X,Y,Z in mm")
 joint_list = checked(_integers, lambda j: len(j) > 0 and min(j) >= 1, "joint numbers such as 2,3")
 payload_list = checked(numbers, lambda v: len(v) > 0 and min(v) >= 0.0, "payloads >= 0 in kg such as 0,105,210")
@@ -72,12 +77,7 @@ count = seed = checked(int, lambda v: v >= 0, "an integer >= 0")
 non_negative = checked(float, lambda v: 0.0 <= v < math.inf, "a number >= 0")
 positive = checked(float, lambda v: 0.0 < v < math.inf, "a number > 0")
 fraction = checked(non_negative, lambda v: v < 1.0, "a fraction in [0, 1)")
-finite = checked(lambda text: _one_number(text), lambda v: True, "a number")
-
-
-def _one_number(text: str) -> float | None:
-    values = numbers(text)
-    return values[0] if len(values) == 1 else None
+finite = checked(_one_number, lambda v: True, "a number")
 
 
 def _floats(text: str) -> tuple[float, ...]:
