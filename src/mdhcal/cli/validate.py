@@ -3,42 +3,28 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from .._runs import read_run_id
-from ..calibration.files import check_calibration_set, load_calibration
-from ..report.summary import metric_tables_text, orientation_score_text
 from ..workflow import register, validate
 from ._common import note, reading_table
-from ._outputs import load_data, shown
-from ._trust import warn_untrusted_calibration
+from ._outputs import load_data, print_json, shown
+from ._trust import load_checked
 
 
 def run(args: argparse.Namespace) -> int:
-    run_id = check_calibration_set(args.calibration)
-    calibration = load_calibration(args.calibration)
-    warn_untrusted_calibration(calibration, args.calibration)
+    calibration, run_id = load_checked(args.calibration)
     data, _ = load_data(args.data, reading_table(calibration.nominal_table, args))
     urdf = _urdf_path(args) if args.urdf_only else None
     registering = _registering(args, calibration)
     check = validate(calibration, data, rows=args.rows, urdf=urdf, flange_frame=args.flange_frame, register=registering)
     if urdf is not None and read_run_id(urdf) != run_id:
         note(f"{urdf} is not this calibration's URDF (another run's, or not mdhcal's): scored as given")
-    which = check.rows
-    where = f"the {check.n_poses} {'' if which == 'all' else which + ' '}poses of {Path(shown(args.data)).name}"
     if args.json:
-        payload = {
-            "calibration": str(args.calibration),
-            "data": shown(args.data),
-            "rows": which,
-            "n_poses": check.n_poses,
-            **({"urdf_only": str(urdf)} if urdf is not None else {}),
-            **check.to_dict(),
-        }
-        json.dump(payload, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        urdf_only = {"urdf_only": str(urdf)} if urdf is not None else {}
+        head = {"calibration": str(args.calibration), "data": shown(args.data), "rows": check.rows}
+        print_json({**head, "n_poses": check.n_poses, **urdf_only, **check.to_dict()})
         return 0
     if check.set_up_moved:
         note(
@@ -49,16 +35,7 @@ def run(args: argparse.Namespace) -> int:
         note("these rows include identification poses: that part is the fit, not an independent check")
     for text in check.notes:
         note(text)
-    if urdf is not None:
-        where += f"; after: {urdf} alone (a URDF-only tool: no deflection, no scale)"
-    if check.registration is not None:
-        print("\n".join(check.registration.lines()), file=sys.stdout)
-        where += f", through the session's own registration on {len(check.registration.pose_ids)} others"
-    for warning in check.warnings:  # the calibration's mark, before its figures
-        print(f"WARNING: {warning}", file=sys.stdout)
-    print(metric_tables_text(check.before, check.after, where), file=sys.stdout)
-    if check.orientation is not None:
-        print(orientation_score_text(check.orientation), file=sys.stdout)
+    print(check.text(Path(shown(args.data)).name, urdf), file=sys.stdout)
     return 0
 
 

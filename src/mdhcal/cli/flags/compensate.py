@@ -6,11 +6,13 @@ import argparse
 
 from ...units import MM
 from ...workflow.commands import CompensateOptions
-from ._shared import describe, numbers, positive
+from ._shared import FILE_RULE, STDOUT_RULE, add_output, checked, describe, numbers, positive
 
 _PRISMATIC_MM = CompensateOptions.max_prismatic_correction / MM
 
 
+_MAX_DEG_HELP = "largest allowed change of a revolute joint [deg] (default 5; more means a near-singular pose)"
+_MAX_MM_HELP = f"largest allowed change of a prismatic joint [mm] (default {_PRISMATIC_MM:g})"
 POSES_HELP = (
     "TCP poses CSV ('-': stdin), instead of --targets: x_mm,y_mm,z_mm and roll_deg,pitch_deg,yaw_deg (URDF rpy) "
     "or qw,qx,qy,qz, in the --work frame for the --tool; optional pose, payload_kg and a joint guess "
@@ -19,12 +21,7 @@ POSES_HELP = (
 )
 
 
-def frame(text: str) -> tuple[float, ...]:
-    """``X,Y,Z,R,P,Y``: a frame in mm and deg (URDF roll, pitch, yaw)."""
-    values = numbers(text)
-    if len(values) != 6:
-        raise argparse.ArgumentTypeError(f"expected X,Y,Z,ROLL,PITCH,YAW in mm and deg, got {text!r}")
-    return tuple(values)
+frame = checked(numbers, lambda v: len(v) == 6, "X,Y,Z,ROLL,PITCH,YAW in mm and deg")
 
 
 def add_cartesian(p: argparse.ArgumentParser) -> None:
@@ -43,38 +40,21 @@ def add(p: argparse.ArgumentParser) -> None:
         "a controller that takes poses. When the calibration holds joint compliances, gravity or scale errors "
         "(identify --compliance, --gravity, --params ...,scale), "
         "the command also makes up for the joints' deflection under gravity and each row's payload.",
-        "targets CSV: comment lines '#', a header, one row per pose: q1_deg..q6_deg (required; or _rad, _mm,\n"
-        "_m, or the joint's name: torso_lift_joint_m), pose and payload_kg (optional; with a joint deflection\n"
-        "in the calibration, rows are solved per payload, 0 kg without the column). A measurement CSV and a\n"
-        "'mdhcal plan-poses' file work too.\n"
-        "output CSV: pose, [payload_kg], the targets' joint columns (same names, order and units; corrected\n"
-        "controller values), x_mm, y_mm, z_mm, roll_deg, pitch_deg, yaw_deg (URDF rpy of the flange),\n"
-        "position_error_mm, orientation_error_deg, status.\n"
+        "targets CSV: q1_deg..q6_deg (or _rad, _mm, _m, or the joint's name: torso_lift_joint_m), optional pose\n"
+        "and payload_kg (rows are solved per payload; 0 kg without the column); a measurement CSV and a\n"
+        "'mdhcal plan-poses' file work too. output CSV: pose, [payload_kg], the corrected joint columns (same\n"
+        "names, order and units), the flange target x_mm..yaw_deg (URDF rpy), position_error_mm,\n"
+        "orientation_error_deg, status (docs/data-formats.md).\n"
         "Only rows whose status is 'ok' may be sent; other rows have empty commands and say why: a target\n"
         "outside the model's joint limits, a command outside them, no convergence, or a correction larger\n"
         "than --max-correction-deg (revolute) / --max-correction-mm (prismatic).\n"
         "Exit 0 when at least one row is ok (the others are counted on stderr), 1 when none is.\n"
-        "'-' reads the targets from standard input (--targets -) or writes the CSV to standard output\n"
-        "(-o -; the other lines then go to stderr). An existing FILE is only replaced if mdhcal wrote it\n"
-        "(or with --force); a symbolic link never is.\n\n"
+        f"--targets -: read from standard input. {STDOUT_RULE} {FILE_RULE}\n\n"
         "example: mdhcal compensate --calibration calib/calibration.yaml --targets program.csv -o corrected.csv",
     )
     p.add_argument("--calibration", metavar="FILE", required=True, help="calibration.yaml")
     p.add_argument("--targets", metavar="FILE", help="nominal joint targets CSV ('-': stdin)")
-    p.add_argument("-o", "--output", metavar="FILE", required=True, help="the CSV file to write ('-': stdout)")
-    p.add_argument("--force", action="store_true", help="replace FILE even if mdhcal did not write it")
-    p.add_argument(
-        "--max-correction-deg",
-        metavar="DEG",
-        type=positive,
-        default=5.0,
-        help="largest allowed change of a revolute joint (default 5 deg; more means a near-singular pose)",
-    )
-    p.add_argument(
-        "--max-correction-mm",
-        metavar="MM",
-        type=positive,
-        default=_PRISMATIC_MM,
-        help=f"largest allowed change of a prismatic joint (default {_PRISMATIC_MM:g} mm)",
-    )
+    add_output(p, "the CSV file to write ('-': stdout)")
+    p.add_argument("--max-correction-deg", metavar="DEG", type=positive, default=5.0, help=_MAX_DEG_HELP)
+    p.add_argument("--max-correction-mm", metavar="MM", type=positive, default=_PRISMATIC_MM, help=_MAX_MM_HELP)
     add_cartesian(p)  # --poses, --work, --tool, --path
