@@ -64,7 +64,7 @@ def test_identify_without_report_loads_no_heavy_library(tmp_path: Path) -> None:
         "import contextlib, io\nfrom mdhcal.cli import main\nwith contextlib.redirect_stdout(io.StringIO()):\n"
         "    assert main(['-q', 'identify', '--data', 'data.csv', '--out', 'out', '--no-report']) == 0"
     )
-    assert modules_loaded(code, *HEAVY, cwd=tmp_path) == []
+    assert modules_loaded(code, *HEAVY, "scipy", cwd=tmp_path) == []  # scipy alone imports in 0.3 s
     assert (tmp_path / "out" / "corrected.urdf").is_file()
 
 

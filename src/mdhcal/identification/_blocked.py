@@ -23,6 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from ._linalg import triangular_r
+
 Array = npt.NDArray[np.float64]
 
 BLOCK_POSES = 1 << 13  # poses per block: some MB of Jacobian
@@ -96,8 +98,6 @@ def _accumulate(
     problem, x: Array, weights: Array | None, consistent: bool = False, with_factor: bool = False
 ) -> tuple[NormalEquations, Array | None]:
     """The normal equations computed afresh, and the R factor (P, P) when asked for (else None)."""
-    import scipy.linalg
-
     p = len(problem.parameters)
     normal, gradient, cost, squared, rows, point_rows = np.zeros((p, p)), np.zeros(p), 0.0, 0.0, 0, 0
     factor = np.zeros((0, p))
@@ -112,7 +112,7 @@ def _accumulate(
         rows += len(r)
         if with_factor:  # the R of each block stacked under the R so far
             stacked = np.vstack([factor, jac])
-            factor = scipy.linalg.qr(stacked, mode="r", overwrite_a=True, check_finite=False)[0][: min(p, len(stacked))]
+            factor = triangular_r(stacked)[: min(p, len(stacked))]
     if with_factor and len(factor) < p:  # fewer rows than columns: pad to square, the missing singular values are 0
         factor = np.vstack([factor, np.zeros((p - len(factor), p))])
     return NormalEquations(normal, gradient, cost, squared, rows, point_rows), factor if with_factor else None

@@ -12,6 +12,7 @@ import numpy.typing as npt
 
 from ..exceptions import IdentificationError
 from ._blocked import normal_equations
+from ._linalg import inverse_positive
 from .problem import IdentificationProblem
 from .robust import robust_scale
 
@@ -51,24 +52,21 @@ def observation_norms(problem: IdentificationProblem, x: Array) -> Array:
 def normal_inverse(normal: Array) -> Array:
     """Inverse of the normal matrix (F, F): by Cholesky where it is positive definite, the usual case.
 
-    A 25 x 25 Cholesky solve takes a few tens of microseconds; ``scipy.linalg.inv``
-    (LU) took 50-150 ms now and then on a loaded machine (OpenBLAS threads), so
-    it is left for a matrix that Cholesky rejects, where it decides whether the
-    matrix is singular.
+    A 25 x 25 Cholesky solve takes a few tens of microseconds; an LU inverse
+    (``scipy.linalg.inv``) took 50-150 ms now and then on a loaded machine (OpenBLAS
+    threads), so it is left for a matrix that Cholesky rejects, where it decides
+    whether the matrix is singular.
 
     Raises:
         IdentificationError: when the matrix is singular.
     """
-    import scipy.linalg
-
     try:
-        cholesky = scipy.linalg.cho_factor(normal)
-    except scipy.linalg.LinAlgError:  # not positive definite in floating point
+        return inverse_positive(normal)
+    except np.linalg.LinAlgError:  # not positive definite in floating point
         try:
-            return scipy.linalg.inv(normal)
-        except scipy.linalg.LinAlgError as err:
+            return np.linalg.inv(normal)
+        except np.linalg.LinAlgError as err:
             raise IdentificationError("normal matrix is singular at the solution", parameters=len(normal)) from err
-    return scipy.linalg.cho_solve(cholesky, np.eye(len(normal)))
 
 
 def _covariance(problem: IdentificationProblem, x: Array, free: Array, weights: Array) -> tuple[Array, float]:

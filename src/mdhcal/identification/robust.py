@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._arrays import read_only
+from ._tails import chi2_sf, f_sf
 
 Array = npt.NDArray[np.float64]
 
@@ -137,12 +138,10 @@ def _median_screen(residuals: Array, visible: Array, rows: Array, per_pose: floa
     A pose is clean when its squared residual, in that scale, passes the chi-square test of
     its ``rows`` (3 k_i) degrees of freedom at the level ``per_pose``; poses with no sphere seen are not.
     """
-    from scipy.special import gammaincc  # scipy.special imports in ~0.1 s, scipy.stats in ~0.5 s
-
     norms = np.linalg.norm(residuals, axis=2)
     scale = robust_scale(norms[visible]) if visible.any() else 1.0
     squared = (residuals**2).sum(axis=(1, 2)) / scale**2
-    p_values = gammaincc(np.maximum(rows, 1) / 2.0, squared / 2.0)  # chi-square tail, rows dof
+    p_values = chi2_sf(squared, np.maximum(rows, 1))  # chi-square tail, rows dof
     return (rows > 0) & (p_values >= per_pose), scale
 
 
@@ -167,8 +166,6 @@ def _deletion_test(
 
     The Jacobian comes a block of poses at a time (``jacobian(poses)``, shape (B, S, 3, F)), twice.
     """
-    from scipy.special import fdtrc  # the F distribution's tail
-
     m, s, _ = residuals.shape
     f = len(prior)
     e = residuals.reshape(m, 3 * s).copy()  # refitted below, a block at a time
@@ -194,7 +191,7 @@ def _deletion_test(
     own_dof = np.where(clean, dof - rows, dof)
     noise = np.where(clean, rss - quadratic, rss) / np.maximum(own_dof, 1.0)
     statistic = np.where(rows > 0, quadratic / np.maximum(rows * noise, 1e-300), np.nan)
-    p_values = np.where(rows > 0, fdtrc(np.maximum(rows, 1), np.maximum(own_dof, 1.0), np.nan_to_num(statistic)), 1.0)
+    p_values = np.where(rows > 0, f_sf(np.nan_to_num(statistic), np.maximum(rows, 1), np.maximum(own_dof, 1.0)), 1.0)
     return statistic, p_values, rss / max(dof, 1.0)
 
 

@@ -28,6 +28,7 @@ import numpy.typing as npt
 
 from ..exceptions import IdentificationError
 from ._blocked import NormalEquations, normal_equations, triangular_factor
+from ._linalg import solve_positive
 from ._uncertainty import observation_norms, posterior_covariance
 from .identifiability import Identifiability, analyse
 from .parameters import BASE, TARGET
@@ -265,8 +266,6 @@ def _scaled(equations: NormalEquations, free: Array, scale: Array) -> tuple[Arra
 
 def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
     """Levenberg-Marquardt on Eq. (8)-(9) in column-scaled coordinates."""
-    import scipy.linalg
-
     x = x0.copy()
     prior = _prior_weights(problem, free)
     equations = normal_equations(problem, x, weights)
@@ -277,7 +276,7 @@ def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
         normal, gradient = _scaled(equations, free, scale)
         normal = normal + prior / np.outer(scale, scale)
         gradient = gradient - (prior @ (x[free] - mean[free])) / scale
-        step = scipy.linalg.solve(normal + damping * np.eye(len(free)), gradient, assume_a="pos")
+        step = solve_positive(normal + damping * np.eye(len(free)), gradient)
         trial = x.copy()
         trial[free] += step / scale
         trial_equations = normal_equations(problem, trial, weights)
@@ -294,7 +293,7 @@ def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
         else:
             # Rejected at the minimum itself (round-off): the undamped Gauss-Newton step
             # is negligible, or so is the decrease g^T N^-1 g that it promises.
-            undamped = scipy.linalg.solve(normal + MIN_DAMPING * np.eye(len(free)), gradient, assume_a="pos")
+            undamped = solve_positive(normal + MIN_DAMPING * np.eye(len(free)), gradient)
             if np.linalg.norm(undamped) < STEP_TOLERANCE or undamped @ gradient < tolerance * cost:
                 return x, history, StopReason.CONVERGED
             damping *= 10.0
@@ -305,8 +304,6 @@ def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
 
 def _least_squares(problem, free, scale, cap, tolerance, _damping, weights, x0):
     """Gauss-Newton with the direct normal-equation solve of Eq. (7)."""
-    import scipy.linalg
-
     x = x0.copy()
     equations = normal_equations(problem, x, weights)
     cost = equations.cost
@@ -314,8 +311,8 @@ def _least_squares(problem, free, scale, cap, tolerance, _damping, weights, x0):
     for k in range(1, cap + 1):
         normal, gradient = _scaled(equations, free, scale)
         try:
-            step = scipy.linalg.solve(normal, gradient, assume_a="pos")
-        except (np.linalg.LinAlgError, scipy.linalg.LinAlgError) as err:
+            step = solve_positive(normal, gradient)
+        except np.linalg.LinAlgError as err:
             s = np.sqrt(np.clip(np.linalg.eigvalsh(normal)[::-1], 0.0, None))  # the singular values of J
             raise IdentificationError(
                 "direct least squares: the normal matrix J^T J is singular",

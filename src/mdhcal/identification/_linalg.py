@@ -1,0 +1,66 @@
+"""Small dense linear algebra on numpy's LAPACK: positive-definite solves and the R of a QR.
+
+The solvers work on P x P normal matrices (P is some tens) and on the R factor
+of a few-thousand-row block of the Jacobian. numpy's LAPACK does these as well
+as ``scipy.linalg`` (the same Cholesky and Householder QR), and importing
+``scipy.linalg`` takes about 0.3 s, longer than identifying 50 poses takes
+(its array-API layer imports ``numpy.f2py`` and ``numpy.testing``). scipy stays
+where it has the tool: least-squares solvers, pivoted QR, rotations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+Array = npt.NDArray[np.float64]
+
+
+def solve_positive(matrix: Array, rhs: Array) -> Array:
+    """``matrix^-1 rhs`` for a symmetric positive-definite ``matrix`` (P, P), by its Cholesky factor.
+
+    As ``scipy.linalg.solve(matrix, rhs, assume_a="pos")``: the factor ``L L^T`` and two
+    triangular substitutions.
+
+    Args:
+        matrix: Symmetric positive definite, shape (P, P) (its lower triangle is read).
+        rhs: Right-hand side, shape (P,) or (P, K).
+
+    Returns:
+        The solution, shaped like ``rhs``.
+
+    Raises:
+        numpy.linalg.LinAlgError: when ``matrix`` is not positive definite in floating point.
+    """
+    lower = np.linalg.cholesky(np.asarray(matrix, dtype=float))
+    return _backward(lower, _forward(lower, np.asarray(rhs, dtype=float)))
+
+
+def inverse_positive(matrix: Array) -> Array:
+    """The inverse (P, P) of a symmetric positive-definite matrix, by its Cholesky factor.
+
+    Raises:
+        numpy.linalg.LinAlgError: when ``matrix`` is not positive definite in floating point.
+    """
+    return solve_positive(matrix, np.eye(len(matrix)))
+
+
+def triangular_r(matrix: Array) -> Array:
+    """The upper-triangular R (min(N, P), P) of the Householder QR ``matrix = Q R`` of an (N, P) matrix."""
+    return np.linalg.qr(matrix, mode="r")
+
+
+def _forward(lower: Array, rhs: Array) -> Array:
+    """``L^-1 rhs`` by forward substitution (L lower triangular, shape (P, P))."""
+    out = np.empty_like(rhs)
+    for i in range(len(lower)):
+        out[i] = (rhs[i] - lower[i, :i] @ out[:i]) / lower[i, i]
+    return out
+
+
+def _backward(lower: Array, rhs: Array) -> Array:
+    """``L^-T rhs`` by back substitution (L lower triangular, shape (P, P))."""
+    out = np.empty_like(rhs)
+    for i in range(len(lower) - 1, -1, -1):
+        out[i] = (rhs[i] - lower[i + 1 :, i] @ out[i + 1 :]) / lower[i, i]
+    return out
