@@ -80,3 +80,17 @@ def test_each_command_imports_first_in_a_fresh_interpreter() -> None:
     ]
     failed = {name: run.communicate(timeout=120)[1].decode()[-300:] for name, run in runs}
     assert {name: err for name, err in failed.items() if err or dict(runs)[name].returncode} == {}
+
+
+@pytest.mark.parametrize("given", [{}, {"OMP_NUM_THREADS": "2"}])
+def test_a_command_runs_with_one_blas_thread_unless_the_user_set_a_count(given: dict[str, str]) -> None:
+    """OpenBLAS's threads spin on matrices of tens of columns: the command line asks for one, before numpy loads."""
+    code = (
+        "import contextlib, io, os\nfrom mdhcal.cli import main\nwith contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert main(['--version']) == 0\nprint(os.environ.get('OPENBLAS_NUM_THREADS'))"
+    )
+    names = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    env = {k: v for k, v in child_env().items() if k not in names} | given
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=env)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == (["None"] if given else ["1"])

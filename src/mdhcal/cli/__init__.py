@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import re
 import sys
 import traceback
@@ -32,6 +33,7 @@ from .flags._shared import EXIT_CODES
 _SIGNED_OPTIONS = ("--target-offset-mm", "--tracker-mm", "--payload-com-mm", "--tracker-yaw-deg", "--tracker-tilt-deg")
 _SIGNED_VALUE = re.compile(r"-\.?[0-9][0-9eE.,+\- ]*")
 _CLOSED_STDOUT = "standard output is closed; mdhcal prints its results there (redirect it to a file or /dev/null)"
+_BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -81,6 +83,17 @@ class _Commands(argparse._SubParsersAction):
         super().__call__(parser, namespace, values, option_string)
 
 
+def _one_blas_thread() -> None:
+    """One BLAS thread for the command's process, unless the user set a count or numpy is already loaded.
+
+    mdhcal's matrices have some tens of columns (the Jacobian's blocks, P x P normal matrices), where
+    OpenBLAS's threads gain nothing and spin while they wait: ``identify --select cv`` on 50 poses took
+    three times the CPU with two threads on a loaded 2-core machine (scripts/bench_select.py).
+    """
+    if "numpy" not in sys.modules and not any(name in os.environ for name in _BLAS_THREADS):
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+
+
 def _run(args: argparse.Namespace) -> int:
     """The chosen command's ``run(args)``, its module (and so the library) imported now."""
     return importlib.import_module(f"{__name__}.{flags.module_name(args.command)}").run(args)
@@ -88,6 +101,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
+    _one_blas_thread()
     if sys.stdout is None:  # started with standard output closed ('>&-'): every command prints its results there
         print(f"mdhcal: error: {_CLOSED_STDOUT}", file=sys.stderr)
         return 1

@@ -75,6 +75,7 @@ class LinearisedFolds:
         self._at: list[str] | None = None
         self._x: Array | None = None  # the last linearisation's fit [SI], shape (P,): the next one's start
         self._fits: dict[frozenset[str], Array] = {}  # the fit of each set of columns linearised at so far
+        self._normals: dict[frozenset[str], list] = {}  # and the per-fold summaries there (some kB each)
 
     def linearise(self, at: ParameterSet) -> None:
         """Linearise at the fit of the columns ``at`` on all poses (the other columns at nominal).
@@ -87,6 +88,10 @@ class LinearisedFolds:
         if self._at == at.names:
             return
         key = frozenset(at.names)
+        self._at = at.names
+        if key in self._normals:  # the families' selections come back to each other's points
+            self._x, self._normal = self._fits[key], self._normals[key]
+            return
         x = self._fits.get(key)
         if x is None:
             x = self._fit(at)
@@ -94,15 +99,15 @@ class LinearisedFolds:
         self._x = x
         residual, jac = self._problem.stacked(x)  # whitened by 1 / sigma
         self._problem.forget_evaluations()
-        self._jac = np.array(jac)
-        self._b = residual + self._jac @ x
-        self._at = at.names
+        jac = np.array(jac)
+        b = residual + jac @ x
         # Per fold, the training part's Gram matrix and right-hand side over all columns: a subset's fit is
         # then a small eigenproblem, not a least-squares solve of the training rows.
         self._normal = []
         for held, scored in zip(self._held_out, self._scored, strict=True):
-            train = self._jac[~held]
-            self._normal.append((train.T @ train, train.T @ self._b[~held], self._jac[scored], self._b[scored]))
+            train = jac[~held]
+            self._normal.append((train.T @ train, train.T @ b[~held], jac[scored], b[scored]))
+        self._normals[key] = self._normal
 
     def _fit(self, at: ParameterSet) -> Array:
         """The fit [SI], shape (P,), of the columns ``at`` on all poses (the others at nominal)."""
