@@ -8,8 +8,10 @@ steadier on a busy machine) and their ratios to the baseline:
     mdhcal --help                           goal <= 1.0x (it imports neither numpy nor Pinocchio)
     mdhcal --version                        goal <= 1.0x
     mdhcal identify --no-report, 50 poses   goal <= 3x
+    mdhcal identify --select cv --no-report, 50 poses   goal <= 3 s, the whole command (not a ratio)
 
-and last the two ratios issue 24 sets goals for, each as wall-time and CPU-time ratio.
+and last the two ratios issue 24 sets goals for, each as wall-time and CPU-time ratio, and the
+load average of the machine (on a shared machine the wall times grow with it; the CPU times less).
 
 The data of the identify run are simulated first (``mdhcal simulate --poses
 50``, not timed) in a temporary folder. Every child writes its bytecode into
@@ -17,7 +19,7 @@ a temporary ``PYTHONPYCACHEPREFIX`` and one warm-up run precedes the timed
 ones, so a source checkout is timed with compiled modules, as an installed
 package is.
 
-    python scripts/bench_startup.py [--runs 9] [--poses 50]
+    python scripts/bench_startup.py [--runs 9] [--poses 50] [--select-runs 3]
 """
 
 from __future__ import annotations
@@ -32,7 +34,8 @@ import tempfile
 import time
 from pathlib import Path
 
-TARGETS = {"--help": 1.0, "--version": 1.0, "identify": 3.0}
+TARGETS = {"--help": 1.0, "--version": 1.0, "identify": 3.0}  # ratios to the baseline
+SECONDS = {"select": 3.0}  # whole-command times [s]
 
 
 def mdhcal_command() -> list[str]:
@@ -65,6 +68,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--runs", type=int, default=9, help="timed runs per command (default 9)")
     parser.add_argument("--poses", type=int, default=50, help="simulated poses for identify (default 50)")
+    parser.add_argument("--select-runs", type=int, default=3, help="timed runs of --select cv (default 3)")
     args = parser.parse_args()
     mdhcal = mdhcal_command()
     with tempfile.TemporaryDirectory(prefix="mdhcal-bench-") as tmp:
@@ -83,22 +87,31 @@ def main() -> int:
             "--help": [*mdhcal, "--help"],
             "--version": [*mdhcal, "--version"],
             "identify": [*mdhcal, "-q", "identify", "--data", str(data), "--out", str(work / "out"), "--no-report"],
+            "select": [*mdhcal, "-q", "identify", "--data", str(data), "--out", str(work / "cv"), "--no-report"]
+            + ["--select", "cv"],
         }
         labels = {
             "baseline": 'python -c "import pinocchio"',
             "--help": "mdhcal --help",
             "--version": "mdhcal --version",
             "identify": f"mdhcal identify --no-report ({args.poses} poses)",
+            "select": "  the same with --select cv (whole command)",
         }
         results = {}
         for key, command in commands.items():
-            results[key] = median_times(command, env, work, args.runs)
+            results[key] = median_times(command, env, work, args.runs if key != "select" else args.select_runs)
     base_wall, base_cpu = results["baseline"]
-    print(f"{sys.executable}, {package}, median of {args.runs} runs\n")
+    load = os.getloadavg()
+    print(f"{sys.executable}, {package}, median of {args.runs} runs ({args.select_runs} with --select cv)")
+    print(f"{os.cpu_count()} cores, load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} (1, 5, 15 min)\n")
     print(f"{'command':<42} {'wall [s]':>9} {'ratio':>6} {'cpu [s]':>8} {'ratio':>6}  target")
     for key, (wall, cpu) in results.items():
-        target = f"<= {TARGETS[key]:g}x" if key in TARGETS else ""
-        verdict = "" if key not in TARGETS else ("ok" if wall / base_wall <= TARGETS[key] else "MISSED")
+        target, verdict = "", ""
+        if key in TARGETS:
+            target, verdict = f"<= {TARGETS[key]:g}x", "ok" if wall / base_wall <= TARGETS[key] else "MISSED"
+        if key in SECONDS:
+            target, verdict = f"<= {SECONDS[key]:g} s", "ok" if wall <= SECONDS[key] else "MISSED"
+            verdict += f" (cpu: {'ok' if cpu <= SECONDS[key] else 'MISSED'})"
         ratios = f"{wall:9.3f} {wall / base_wall:5.2f}x {cpu:8.3f} {cpu / base_cpu:5.2f}x"
         print(f"{labels[key]:<42} {ratios}  {target} {verdict}")
     print()
@@ -108,6 +121,8 @@ def main() -> int:
             f"{labels[key]} / {labels['baseline']}: {wall / base_wall:.2f}x wall, {cpu / base_cpu:.2f}x cpu "
             f"(goal <= {TARGETS[key]:g}x)"
         )
+    wall, cpu = results["select"]
+    print(f"mdhcal identify --select cv ({args.poses} poses): {wall:.2f} s wall, {cpu:.2f} s cpu (goal <= 3 s)")
     return 0
 
 

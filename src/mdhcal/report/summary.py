@@ -8,9 +8,10 @@ each parameter's display unit.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from ..analysis.planning import PosePlan
 from ..calibration.calibration import Calibration
 from ..calibration.orientation import OrientationScore
 from ..calibration.records import Comparison
@@ -21,6 +22,9 @@ from ..identification.result import TRACKER_TO_BASE, IdentificationResult
 from ..identification.robust import outlier_level_text
 from ..model.rotations import matrix_to_rpy
 from ..units import DEG_PER_RAD, MM, MM_PER_M
+
+if TYPE_CHECKING:  # the planner's stage loads only for the plan's own text (identify prints no plan)
+    from ..analysis.planning import PosePlan
 
 
 def tracker_to_base_mm_deg(result: IdentificationResult) -> dict | None:

@@ -39,7 +39,6 @@ from ..report.summary import (
     validation_rmse_line,
 )
 from ..report.urdf_section import urdf_only_lines, urdf_only_section
-from .reports import report_source, write_identification_report
 from .sets import prepare_set, write_set
 
 Array = npt.NDArray[np.float64]
@@ -186,6 +185,8 @@ class CalibrationRun:
         return files, notes + written
 
     def _report(self, path: Path, run_id: str, scene: str | None) -> Path:
+        from .reports import report_source, write_identification_report  # the report's stages: only when written
+
         source = report_source(self.model.table.name, self.model.source, self.data, self.calibration)
         return write_identification_report(
             path,
