@@ -208,7 +208,7 @@ def fold_errors(
             target_offsets=train.target_offsets,
             transform_tracker_to_base_start=train.transform_tracker_to_base_start,
         )
-        residual = check.evaluate(x)[0]
+        residual = check.residuals(x)  # without the Jacobian, which the held-out poses do not need
         out.append(residual[check.visible])
     return tuple(out)
 
