@@ -34,6 +34,7 @@ from ..identification.parameters import KINEMATIC, ParameterSet, apply_errors
 from ..identification.result import residuals_in_base
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
+from ..model.rotations import rotation_vectors
 from .calibration import Calibration
 from .rigid_record import ORIENTATION_LENGTH, RIGID_EQUIVALENT, JointRegion, RigidEquivalent
 
@@ -182,8 +183,6 @@ def pose_residual(
         ``(r, J)``: residual [m], shape (M (3 S + 3),), and its derivative per SI unit, shape (M (3 S + 3), P).
         Position rows are divided by sqrt(S), orientation rows multiplied by ``ORIENTATION_LENGTH``.
     """
-    from scipy.spatial.transform import Rotation  # scipy loads only when a rigid equivalent is fitted
-
     centre = offsets.mean(axis=0)
     probes = np.vstack([offsets, centre, centre + np.eye(3)])  # spheres, then a point and one metre along each axis
     points, jac = identification_jacobian(robot, q, parameters, probes)
@@ -193,7 +192,7 @@ def pose_residual(
     # d(point at c + e_k) - d(point at c) = omega x e_k, and sum_k e_k x (omega x e_k) = 2 omega
     differences = jac[:, n_spheres + 1 :] - jac[:, n_spheres : n_spheres + 1]  # (M, 3, 3, P)
     omega = 0.5 * np.cross(np.moveaxis(axes, 2, 1)[..., None, :], np.moveaxis(differences, -1, -2), axis=-1).sum(1)
-    rotation = Rotation.from_matrix(target[:, :3, :3] @ np.transpose(axes, (0, 2, 1))).as_rotvec()
+    rotation = rotation_vectors(target[:, :3, :3] @ np.transpose(axes, (0, 2, 1)))  # numpy: no scipy.spatial
     position = _points(target, offsets) - points[:, :n_spheres]
     weight = 1.0 / np.sqrt(n_spheres)
     residual = np.concatenate([weight * position.reshape(len(q), -1), ORIENTATION_LENGTH * rotation], axis=1).reshape(
