@@ -185,6 +185,10 @@ def test_the_one_standard_error_rule() -> None:
     assert _choose([large, small]) == 1  # within one se of the lowest: the smaller model
     assert _choose([large, candidate("small", 3, 1.06, 0.05)]) == 0  # beyond it: the better one
     assert _choose([candidate("failed", 2, float("inf"), float("inf")), large]) == 1
+    tied = candidate("tied", 3, 1.04 * (1.0 + 1e-12), 0.05)  # an equivalent model: the same RMSE to round-off
+    assert _choose([large, tied, small]) == 1 and _choose([large, small, tied]) == 1  # the earlier of the tie
+    assert _choose([large, candidate("lower", 3, 1.04 * (1.0 - 1e-6), 0.05), small]) == 1  # beyond round-off
+    assert _choose([large, small, candidate("lower", 3, 1.04 * (1.0 - 1e-6), 0.05)]) == 2
 
 
 def test_families_are_defined_once_simplest_first() -> None:

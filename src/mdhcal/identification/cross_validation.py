@@ -49,6 +49,8 @@ from .selection import forward_selection
 
 Array = npt.NDArray[np.float64]
 
+TIE_RTOL = 1e-9  # CV RMSEs this close are equal: the refits' round-off (and the solver's tolerance) is below it
+
 
 @dataclass(frozen=True)
 class Family:
@@ -248,10 +250,16 @@ def _choose(candidates: Sequence[Candidate]) -> int:
 
     Models that predict equally well within the CV estimate's own noise are
     told apart by their size: the extra columns of the larger one fit noise.
+    CV RMSEs equal to round-off (``TIE_RTOL``) are a tie, which goes to the
+    earlier candidate: equivalent models (a joint-2 gravity column and the first
+    harmonic of q2 span the same columns) are then not chosen by round-off.
     """
     lowest = min(candidates, key=lambda c: c.cv_rmse)
     close = [k for k, c in enumerate(candidates) if c.cv_rmse <= lowest.cv_rmse + lowest.cv_rmse_se]
-    return min(close, key=lambda k: (len(candidates[k].parameters), candidates[k].cv_rmse))
+    fewest = min(len(candidates[k].parameters) for k in close)
+    smallest = [k for k in close if len(candidates[k].parameters) == fewest]
+    best = min(candidates[k].cv_rmse for k in smallest)
+    return next(k for k in smallest if candidates[k].cv_rmse <= best * (1.0 + TIE_RTOL))
 
 
 def _cross_validate(name, family, nominal, measurements, parameters, folds, options) -> Candidate:
