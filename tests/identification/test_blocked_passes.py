@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from threadpoolctl import threadpool_info, threadpool_limits
 
 from mdhcal import MdhRobot, load_default_table
-from mdhcal._blas import _thread_setters, one_blas_thread
+from mdhcal._blas import one_blas_thread
 from mdhcal.identification import _blocked
 from mdhcal.identification.problem import build_identification_problem
 from mdhcal.identification.robust import flag_outliers
@@ -70,12 +71,16 @@ def test_outlier_test_from_known_normal_equations_is_the_same(problem) -> None:
     assert shortcut.flagged.tolist() == plain.flagged.tolist() and shortcut.rounds == plain.rounds
 
 
-@pytest.mark.skipif(not _thread_setters(), reason="no OpenBLAS found in this process")
+def _blas_threads() -> list[int]:
+    return [pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"]
+
+
+@pytest.mark.skipif(not _blas_threads(), reason="no BLAS found by threadpoolctl in this process")
 def test_one_blas_thread_restores_the_count() -> None:
-    setter = _thread_setters()[0]
-    before = setter(2)  # a known count, whatever the machine's
-    with one_blas_thread():
-        with one_blas_thread():  # nested: the inner one restores 1
-            assert setter(1) == 1
-        assert setter(1) == 1
-    assert setter(before) == 2
+    with threadpool_limits(limits=2, user_api="blas"):  # a known count, whatever the machine's
+        before = _blas_threads()
+        with one_blas_thread():
+            with one_blas_thread():  # nested: the inner one restores 1
+                assert set(_blas_threads()) == {1}
+            assert set(_blas_threads()) == {1}
+        assert _blas_threads() == before

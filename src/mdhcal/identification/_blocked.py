@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._blas import one_blas_thread
+from ._linalg import triangular_r
 
 Array = npt.NDArray[np.float64]
 
@@ -101,8 +102,6 @@ def _accumulate(
     problem, x: Array, weights: Array | None, consistent: bool = False, with_factor: bool = False
 ) -> tuple[NormalEquations, Array | None]:
     """The normal equations computed afresh, and the R factor (P, P) when asked for (else None)."""
-    import scipy.linalg
-
     p = len(problem.parameters)
     normal, gradient, cost, squared, rows, point_rows = np.zeros((p, p)), np.zeros(p), 0.0, 0.0, 0, 0
     factor = np.zeros((0, p))
@@ -118,9 +117,9 @@ def _accumulate(
         point_rows += len(point_sigma)
         rows += len(r)
         if with_factor:  # the R of each block, then that R stacked under the R so far (TSQR)
-            block = scipy.linalg.qr(jac, mode="r", overwrite_a=True, check_finite=False)[0][: min(p, len(jac))]
+            block = triangular_r(jac)[: min(p, len(jac))]
             stacked = np.vstack([factor, block])
-            factor = scipy.linalg.qr(stacked, mode="r", overwrite_a=True, check_finite=False)[0][: min(p, len(stacked))]
+            factor = triangular_r(stacked)[: min(p, len(stacked))]
     problem.remember_residuals(x, residuals)
     if with_factor and len(factor) < p:  # fewer rows than columns: pad to square, the missing singular values are 0
         factor = np.vstack([factor, np.zeros((p - len(factor), p))])
