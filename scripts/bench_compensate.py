@@ -32,9 +32,10 @@ from mdhcal import MdhRobot, load_default_table
 from mdhcal.calibration import Calibration
 from mdhcal.calibration.compensation import CompensationResult, Deflection, solve_joint_commands
 from mdhcal.calibration.pose_files import compensate_pose_file
-from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet
+from mdhcal.identification.parameters import ParameterSet
 from mdhcal.measurements.targets import targets_csv
 from mdhcal.model.rotations import matrices_to_rpy
+from mdhcal.simulation import PAPER_TABLE5_MM_DEG
 from mdhcal.workflow.commands import compensate, load_targets
 
 TARGET_OFFSET = (0.06, 0.04, 0.1)  # [m]

@@ -18,7 +18,8 @@ from mdhcal.calibration.compensation import (
     solve_joint_commands,
 )
 from mdhcal.calibration.status import RowStatus, StatusCode
-from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
+from mdhcal.identification.parameters import ParameterSet, apply_errors
+from mdhcal.simulation import PAPER_TABLE5_MM_DEG
 
 OFFSET = np.array([0.06, 0.04, 0.1])  # measured point in the flange [m]
 DEG = np.pi / 180.0

@@ -20,9 +20,10 @@ from mdhcal.calibration.files import save_calibration
 from mdhcal.calibration.rigid_equivalent import pose_residual
 from mdhcal.calibration.urdf_choice import with_urdf_model
 from mdhcal.cli import main
-from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, parameter_from_name
+from mdhcal.identification.parameters import ParameterSet, parameter_from_name
 from mdhcal.model.robot import MdhRobot
 from mdhcal.resources import load_default_table
+from mdhcal.simulation import PAPER_TABLE5_MM_DEG
 from mdhcal.units import DEG, MM
 
 OFFSET = np.array([0.06, 0.04, 0.1])

@@ -19,10 +19,10 @@ from mdhcal._runs import mark_markup, read_run_id
 from mdhcal.calibration.files import corrected_urdf, load_calibration
 from mdhcal.cli import build_parser
 from mdhcal.identification.jacobian import predict_points
-from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
+from mdhcal.identification.parameters import ParameterSet, apply_errors
 from mdhcal.measurements import concatenate, load_measurements, save_measurements
 from mdhcal.model.urdf import urdf_to_string
-from mdhcal.simulation import in_tracker_frame, simulate_experiment, tracker_transform
+from mdhcal.simulation import PAPER_TABLE5_MM_DEG, in_tracker_frame, simulate_experiment, tracker_transform
 from mdhcal.units import MM
 
 from ..helpers import child_env, run

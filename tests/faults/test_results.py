@@ -18,11 +18,10 @@ import pytest
 
 from mdhcal import default_model_path
 from mdhcal.calibration.files import load_calibration
-from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG
 from mdhcal.measurements.writer import save_measurements
 from mdhcal.model.mdh_yaml import load_mdh_yaml
 from mdhcal.model.robot import MdhRobot
-from mdhcal.simulation import sample_poses, simulate_measurements, true_table
+from mdhcal.simulation import PAPER_TABLE5_MM_DEG, sample_poses, simulate_measurements, true_table
 
 from ..helpers import one_error_line, run, snapshot
 

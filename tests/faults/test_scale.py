@@ -23,7 +23,7 @@ from mdhcal.calibration import Calibration
 from mdhcal.calibration.evaluation import evaluate, nominal_calibration
 from mdhcal.calibration.payloads import compensation_csv
 from mdhcal.exceptions import OptionsError
-from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet
+from mdhcal.identification.parameters import ParameterSet
 from mdhcal.measurements import load_measurements
 from mdhcal.measurements.csv_columns import csv_text
 from mdhcal.measurements.targets import Targets, load_targets, targets_csv
@@ -31,6 +31,7 @@ from mdhcal.model.rotations import matrices_to_rpy, matrix_to_rpy, rotation_vect
 from mdhcal.report import _scene_sample as scene_sample
 from mdhcal.report._scene_sample import scene_pose_cap, spread_sample
 from mdhcal.report.calibration_scene import SceneSource, make_scene
+from mdhcal.simulation import PAPER_TABLE5_MM_DEG
 from mdhcal.units import DEG
 from mdhcal.workflow._counts import BYTES_PER_CANDIDATE, BYTES_PER_POSE, check_count, count_limit, physical_memory
 from mdhcal.workflow.commands import compensate

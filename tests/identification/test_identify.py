@@ -10,10 +10,10 @@ import pytest
 
 from mdhcal import IdentificationError, MdhRobot, MdhTable
 from mdhcal.identification.identifiability import UnidentifiableDirection
-from mdhcal.identification.parameters import PAPER_TABLE5_MM_DEG, ParameterSet, apply_errors
+from mdhcal.identification.parameters import ParameterSet, apply_errors
 from mdhcal.identification.result import identify, pose_errors
 from mdhcal.identification.solvers import build_identification_problem, solve
-from mdhcal.simulation import simulate_experiment
+from mdhcal.simulation import PAPER_TABLE5_MM_DEG, simulate_experiment
 from mdhcal.units import DEG, MM
 
 

@@ -9,8 +9,6 @@ the same calibration back, to the bit.
 
 from __future__ import annotations
 
-import datetime as _dt
-import hashlib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -19,7 +17,6 @@ import numpy.typing as npt
 
 from .._arrays import read_only
 from .._text import brief
-from .._version import __version__
 from ..exceptions import InputError, PayloadRequiredError
 from ..identification.deflection import joint_deflection
 from ..identification.parameters import COMPLIANCE, DEFLECTION_GROUPS, GRAVITY, ParameterSet, apply_errors
@@ -357,8 +354,8 @@ class Calibration:
         registration = (
             None if transform is None else TrackerRegistration.of(transform, result.transform_tracker_to_base_std())
         )
-        data = _data_record(data_path, len(result.pose_ids), data_sha256)
-        provenance = _provenance(data, target_offsets_source, parent, update)
+        data = DataRecord.of(data_path, len(result.pose_ids), data_sha256)
+        provenance = Provenance.now(data, target_offsets_source, parent, update)
         raw = cls(
             nominal_table=result.nominal_table,
             parameters=result.parameters,
@@ -386,21 +383,6 @@ class Calibration:
 def field_values(calibration: Calibration) -> dict[str, object]:
     """The calibration's fields by name (not copied)."""
     return {f.name: getattr(calibration, f.name) for f in fields(calibration)}
-
-
-def _provenance(
-    data: DataRecord, target_offsets_source: str | None, parent: ParentRecord | None, update: UpdateRecord | None
-) -> Provenance:
-    """A calibration's provenance, made now by this mdhcal."""
-    created = _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
-    return Provenance(created, __version__, data, target_offsets_source, parent, update)
-
-
-def _data_record(data_path: str | Path | None, n_poses: int, sha256: str | None = None) -> DataRecord:
-    if data_path is None:
-        return DataRecord(n_poses, sha256=sha256)
-    path = Path(data_path)
-    return DataRecord(n_poses, str(path), sha256 or hashlib.sha256(path.read_bytes()).hexdigest())
 
 
 __all__ = ["Calibration", "field_values"]

@@ -10,13 +10,17 @@ calibration file's mm and deg are made by its reader and writer alone
 
 from __future__ import annotations
 
+import datetime as _dt
+import hashlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 
 from .._arrays import read_only
+from .._version import __version__
 from ..identification.metrics import Metrics, improvement_percent
 from ..identification.result import IdentificationResult
 from ..model.rotations import transform_from_xyz_rpy, xyz_rpy_from_transform
@@ -99,6 +103,14 @@ class DataRecord:
     file: str | None = None
     sha256: str | None = None
 
+    @classmethod
+    def of(cls, data_path: str | Path | None, n_poses: int, sha256: str | None = None) -> DataRecord:
+        """The record of ``n_poses`` poses from ``data_path``, with ``sha256`` or the file's own (read now)."""
+        if data_path is None:
+            return cls(n_poses, sha256=sha256)
+        path = Path(data_path)
+        return cls(n_poses, str(path), sha256 or hashlib.sha256(path.read_bytes()).hexdigest())
+
 
 @dataclass(frozen=True)
 class ParentRecord:
@@ -151,6 +163,18 @@ class Provenance:
     target_offsets_source: str | None = None
     parent: ParentRecord | None = None
     update: UpdateRecord | None = None
+
+    @classmethod
+    def now(
+        cls,
+        data: DataRecord,
+        target_offsets_source: str | None,
+        parent: ParentRecord | None = None,
+        update: UpdateRecord | None = None,
+    ) -> Provenance:
+        """A calibration's provenance, made now (UTC, to the second) by this mdhcal."""
+        created = _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
+        return cls(created, __version__, data, target_offsets_source, parent, update)
 
 
 @dataclass(frozen=True)

@@ -250,36 +250,6 @@ def apply_errors(table: MdhTable, parameters: ParameterSet, values: npt.ArrayLik
     return replace(table, links=tuple(links))
 
 
-# The paper's Table 5 (mm and deg), the default true error of the simulator.
-PAPER_TABLE5_MM_DEG: dict[str, float] = {
-    "dtheta1": 0.000,
-    "dtheta2": 0.000,
-    "dtheta3": -0.102,
-    "dtheta4": -0.021,
-    "dtheta5": -0.018,
-    "dtheta6": 0.023,
-    "dd1": 0.626,
-    "dd2": 0.208,
-    "dd3": 0.162,
-    "dd4": 0.246,
-    "dd5": 0.028,
-    "dd6": 0.203,
-    "da1": 2.235,
-    "da2": -1.838,
-    "da3": -1.396,
-    "da4": 0.208,
-    "da5": 0.032,
-    "da6": -0.027,
-    "dalpha1": 0.000,
-    "dalpha2": 0.012,
-    "dalpha3": 0.021,
-    "dalpha4": -0.086,
-    "dalpha5": -0.075,
-    "dalpha6": 0.032,
-    "dbeta2": 0.000,
-}
-
-
 def parameter_from_name(name: str) -> Parameter:
     """The parameter a name stands for: ``dtheta3``, ``dbeta2``, ``target1_x``, ...
 
