@@ -440,25 +440,85 @@ def test_a_urdf_model_that_is_not_a_finite_well_formed_tree_is_refused(
     assert snapshot(out) == {}
 
 
-def test_a_loop_in_a_long_chain_is_refused_at_once(tmp_path: Path) -> None:
+class _CountedLookups(dict):
+    """The child link -> parent joint map of the tree check, counting its look-ups; over ``budget`` it raises."""
+
+    def __init__(self, items: dict, budget: int) -> None:
+        super().__init__(items)
+        self.lookups, self.budget = 0, budget
+
+    def _count(self) -> None:
+        self.lookups += 1
+        if self.lookups > self.budget:
+            raise _Hung(f"the loop check looked up more than {self.budget} parent joints")
+
+    def __contains__(self, key: object) -> bool:
+        self._count()
+        return super().__contains__(key)
+
+    def __getitem__(self, key: str):
+        self._count()
+        return super().__getitem__(key)
+
+
+# where the loop is -> (the extra links, the extra joints, the joint named as closing it, its link path)
+_LOOPS = {
+    "through the whole chain": (
+        "",
+        '<joint name="back" type="fixed"><parent link="l{n}"/><child link="l0"/></joint>',
+        "back",
+        r"l{n} -> l0",
+    ),
+    "after the chain": (
+        '<link name="a"/><link name="b"/>',
+        '<joint name="ab" type="fixed"><parent link="a"/><child link="b"/></joint>'
+        '<joint name="ba" type="fixed"><parent link="b"/><child link="a"/></joint>',
+        "ba",
+        "b -> a",
+    ),
+}
+
+
+@pytest.mark.parametrize("where", sorted(_LOOPS))
+def test_a_loop_in_a_long_chain_is_refused_at_once(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, where: str) -> None:
+    """Refused by the XML tree check, before yourdfpy reads the file, after a few look-ups per link.
+
+    Work is counted, not timed: a check that walks up from every link to the root makes
+    n^2 / 2 look-ups (4.5 million at n = 3000) before it finds a loop after the chain, and
+    a loop made the first checks spin for ever.
+    """
+    import yourdfpy
+
+    from mdhcal.model import _urdf_tree
     from mdhcal.model.extract import extract_mdh
 
     n = 3000
-    links = "".join(f'<link name="l{k}"/>' for k in range(n + 1))
+    extra_links, extra_joints, closing, path = (part.format(n=n) for part in _LOOPS[where])
+    links = "".join(f'<link name="l{k}"/>' for k in range(n + 1)) + extra_links
     joints = "".join(
         f'<joint name="j{k}" type="revolute"><parent link="l{k - 1}"/><child link="l{k}"/><axis xyz="0 0 1"/>'
         '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>\n'
         for k in range(1, n + 1)
     )
-    back = f'<joint name="back" type="fixed"><parent link="l{n}"/><child link="l0"/></joint>\n'
     urdf = tmp_path / "long.urdf"
-    urdf.write_text(f'<robot name="long">{links}\n{joints}{back}</robot>\n', encoding="utf-8")
-    import yourdfpy  # noqa: F401 -- imported before the clock starts
+    urdf.write_text(f'<robot name="long">{links}\n{joints}{extra_joints}\n</robot>\n', encoding="utf-8")
+    n_links = n + 1 + extra_links.count("<link")
+    checks: list[_CountedLookups] = []
+    check_no_loop = _urdf_tree._check_no_loop
 
-    start = time.perf_counter()
-    with _deadline(5.0), pytest.raises(InputError, match=rf"line {n + 2}: joint 'back' \(l{n} -> l0\) closes a loop"):
+    def counted(links, parent_joint, edges) -> None:
+        checks.append(_CountedLookups(parent_joint, budget=4 * n_links))
+        check_no_loop(links, checks[-1], edges)
+
+    def not_reached(*args, **kwargs):
+        raise AssertionError("yourdfpy read a URDF that the tree check should have refused")
+
+    monkeypatch.setattr(_urdf_tree, "_check_no_loop", counted)
+    monkeypatch.setattr(yourdfpy.URDF, "load", not_reached)
+    with pytest.raises(InputError, match=rf"line {n + 2}: joint '{closing}' \({path}\) closes a loop"):
         extract_mdh(urdf, "l0", f"l{n}")
-    assert time.perf_counter() - start < 1.0
+    # every link walked over once (a membership test and a look-up each), then the loop itself once
+    assert len(checks) == 1 and n_links <= checks[0].lookups <= 4 * n_links
 
 
 def test_a_robot_built_in_memory_is_checked_too(tmp_path: Path) -> None:
