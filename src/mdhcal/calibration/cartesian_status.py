@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 from ..units import DEG, MM
-from .status import StatusCode, joint_unit
+from .status import JointReason, StatusCode
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,7 @@ class Unreachable:
 
 
 @dataclass(frozen=True)
-class WristFlip:
+class WristFlip(JointReason):
     """The wrist joint's sine changes sign against the branch (the guess's, or the path's first point's).
 
     Attributes:
@@ -55,20 +55,17 @@ class WristFlip:
     """
 
     code: ClassVar[StatusCode] = StatusCode.BRANCH_CHANGE
-    joint: int
-    name: str
     value: float
     branch: float
 
     def format(self, joint_types: Sequence[str]) -> str:
         """``wrist flip: <name> = <value> deg, the branch has <value> deg``."""
-        factor, unit = joint_unit(joint_types[self.joint])
-        branch = f"the branch has {self.branch / factor:.3f} {unit}"
-        return f"wrist flip: {self.name} = {self.value / factor:.3f} {unit}, {branch}"
+        branch = f"the branch has {self.in_unit(self.branch, joint_types)}"
+        return f"wrist flip: {self.name} = {self.in_unit(self.value, joint_types)}, {branch}"
 
 
 @dataclass(frozen=True)
-class WristSingularity:
+class WristSingularity(JointReason):
     """The wrist joint is nearer its singularity (``sin q = 0``) than allowed.
 
     Attributes:
@@ -79,16 +76,13 @@ class WristSingularity:
     """
 
     code: ClassVar[StatusCode] = StatusCode.WRIST_SINGULARITY
-    joint: int
-    name: str
     value: float
     bound: float
 
     def format(self, joint_types: Sequence[str]) -> str:
         """``near a wrist singularity: <name> <value> deg from it (< <bound> deg)``."""
-        return (
-            f"near a wrist singularity: {self.name} {self.value / DEG:.3f} deg from it (< {self.bound / DEG:.3f} deg)"
-        )
+        bound = self.in_unit(self.bound, joint_types)
+        return f"near a wrist singularity: {self.name} {self.in_unit(self.value, joint_types)} from it (< {bound})"
 
 
 @dataclass(frozen=True)

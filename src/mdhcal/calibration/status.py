@@ -24,6 +24,7 @@ from ..units import DEG, JOINT_UNITS, MM, SI_FACTORS
 
 __all__ = [
     "JointLimitExceeded",
+    "JointReason",
     "LargeCorrection",
     "NotConverged",
     "PayloadOutsideRange",
@@ -101,7 +102,25 @@ class NotConverged:
 
 
 @dataclass(frozen=True)
-class JointLimitExceeded:
+class JointReason:
+    """A reason about one joint, whose values it writes in that joint's unit (deg or mm).
+
+    Attributes:
+        joint: 0-based joint index.
+        name: Joint name.
+    """
+
+    joint: int
+    name: str
+
+    def in_unit(self, value: float, joint_types: Sequence[str]) -> str:
+        """``value`` [rad, m for a prismatic joint] in the joint's unit: ``95.000 deg``, ``61.000 mm``."""
+        factor, unit = joint_unit(joint_types[self.joint])
+        return f"{value / factor:.3f} {unit}"
+
+
+@dataclass(frozen=True)
+class JointLimitExceeded(JointReason):
     """A command outside a joint limit.
 
     Attributes:
@@ -112,16 +131,13 @@ class JointLimitExceeded:
     """
 
     code: ClassVar[StatusCode] = StatusCode.JOINT_LIMIT
-    joint: int
-    name: str
     value: float
     limit: float
 
     def format(self, joint_types: Sequence[str]) -> str:
         """``<name> = <value> <unit> < or > <limit> <unit>``, deg or mm by the joint's type."""
-        factor, unit = joint_unit(joint_types[self.joint])
         side = "<" if self.value < self.limit else ">"
-        return f"{self.name} = {self.value / factor:.3f} {unit} {side} {self.limit / factor:.3f} {unit}"
+        return f"{self.name} = {self.in_unit(self.value, joint_types)} {side} {self.in_unit(self.limit, joint_types)}"
 
 
 @dataclass(frozen=True)
@@ -139,7 +155,7 @@ class TargetOutsideLimits(JointLimitExceeded):
 
 
 @dataclass(frozen=True)
-class LargeCorrection:
+class LargeCorrection(JointReason):
     """A joint that the correction moves further than allowed (a sign of a pose near a singularity).
 
     Attributes:
@@ -150,20 +166,16 @@ class LargeCorrection:
     """
 
     code: ClassVar[StatusCode] = StatusCode.CORRECTION_TOO_LARGE
-    joint: int
-    name: str
     amount: float
     limit: float
 
     def format(self, joint_types: Sequence[str]) -> str:
         """``<name> moves <amount> <unit>``, deg or mm by the joint's type."""
-        factor, unit = joint_unit(joint_types[self.joint])
-        return f"{self.name} moves {self.amount / factor:.3f} {unit}"
+        return f"{self.name} moves {self.in_unit(self.amount, joint_types)}"
 
     def limit_text(self, joint_types: Sequence[str]) -> str:
         """The bound in the joint's unit, e.g. ``5.000 deg``."""
-        factor, unit = joint_unit(joint_types[self.joint])
-        return f"{self.limit / factor:.3f} {unit}"
+        return self.in_unit(self.limit, joint_types)
 
 
 Reason = TargetOutsideLimits | NotConverged | JointLimitExceeded | LargeCorrection | PayloadOutsideRange
