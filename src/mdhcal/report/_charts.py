@@ -124,7 +124,7 @@ def pose_chart(view: _Evaluation, sigma: float | None, flagged: set[str]) -> str
     entries += [("dash", "#444", "noise floor √3σ")] if floor is not None else []
     entries += [("v", _FLAG, "flagged outlier")] if marked.any() else []
     draw = _binned if view.binned else _bars
-    body, height = draw(view, before, after, marked, y_range, log, floor)
+    body, height = draw(_PoseErrors(view, before, after, marked, y_range, log, floor))
     label = f"Comprehensive error at {len(before)} {view.rows_where} pose rows, before and after calibration"
     return svg(WIDTH, height, legend(entries, WIDTH) + body, label, "poses")
 
@@ -138,73 +138,82 @@ def _error_range(before: Array, after: Array, floor: float | None) -> tuple[tupl
     return (0.0, 1.08 * top if top > 0 else 1.0), ""
 
 
-def _bars(
-    view: _Evaluation,
-    before: Array,
-    after: Array,
-    marked: npt.NDArray[np.bool_],
-    y_range: tuple[float, float],
-    log: str,
-    floor: float | None,
-) -> tuple[str, float]:
-    """A bar pair per row (errors [mm], shape (K,)); the SVG body and its height [px]."""
-    n, labels = len(before), view.labels
+@dataclass(frozen=True)
+class _PoseErrors:
+    """What the per-pose figure draws, bars or bins alike.
+
+    Attributes:
+        view: The evaluation (its pose labels and where the rows come from).
+        before, after: Each row's comprehensive error before and after calibration [mm], shape (K,).
+        marked: The rows flagged as outliers, shape (K,).
+        y_range: The error axis [mm].
+        log: ``", log scale"`` on a log axis, else ``""``.
+        floor: The noise floor [mm], or None.
+    """
+
+    view: _Evaluation
+    before: Array
+    after: Array
+    marked: npt.NDArray[np.bool_]
+    y_range: tuple[float, float]
+    log: str
+    floor: float | None
+
+    def panel(self, x_range: tuple[float, float]) -> Panel:
+        """The plot area, rows along ``x_range``."""
+        return Panel((70.0, 58.0, WIDTH - 90.0, 300.0), x_range, self.y_range, log_y=bool(self.log))
+
+    def mark(self, panel: Panel) -> None:
+        """Draw the noise floor and a red mark above each flagged row (row k at x = k)."""
+        if self.floor is not None:
+            panel.hline(self.floor)
+        if self.marked.any():
+            rows = np.flatnonzero(self.marked)
+            tips = [f"{self.view.labels[k]}: flagged outlier" for k in rows]
+            panel.points(rows, np.maximum(self.before, self.after)[self.marked] * 1.3, _FLAG, "v", tips, cls="flag")
+
+    def frame(self, panel: Panel, ticks: list, x_label: str, **options: float) -> str:
+        """The panel's axes, ticks and labels around what was drawn."""
+        y_label = f"comprehensive error e [mm{self.log}]"
+        return panel.frame(ticks, _y_ticks(self.y_range, self.log), x_label=x_label, y_label=y_label, **options)
+
+
+def _bars(errors: _PoseErrors) -> tuple[str, float]:
+    """A bar pair per row; the SVG body and its height [px]."""
+    n, labels = len(errors.before), errors.view.labels
     label_px = min(max(text_width(s, 8.5) for s in labels), 110.0) + 12.0
-    panel = Panel((70.0, 58.0, WIDTH - 90.0, 300.0), (-0.7, n - 0.3), y_range, log_y=bool(log))
+    panel = errors.panel((-0.7, n - 0.3))
     x = np.arange(n)
-    for values, stage, color in ((before, "before", _BEFORE), (after, "after", _AFTER)):
+    for values, stage, color in ((errors.before, "before", _BEFORE), (errors.after, "after", _AFTER)):
         tips = [f"{pid}: {stage} {v:.4f} mm" for pid, v in zip(labels, values, strict=True)]
         panel.bars(x + (-0.2 if stage == "before" else 0.2), 0.4, values, color, tips, cls=f"bar {stage}")
-    if floor is not None:
-        panel.hline(floor)
-    if marked.any():
-        tips = [f"{labels[k]}: flagged outlier" for k in np.flatnonzero(marked)]
-        panel.points(x[marked], np.maximum(before, after)[marked] * 1.3, _FLAG, "v", tips, cls="flag")
+    errors.mark(panel)
     step = max(1, int(np.ceil(n / 60)))
-    ticks = [(k, "|" + labels[k], _FLAG if marked[k] else "#222") for k in range(0, n, step)]
-    body = panel.frame(
-        ticks,
-        _y_ticks(y_range, log),
-        x_label=f"{view.rows_where} pose id",
-        y_label=f"comprehensive error e [mm{log}]",
-        gap=label_px + 14.0,
-    )
+    ticks = [(k, "|" + labels[k], _FLAG if errors.marked[k] else "#222") for k in range(0, n, step)]
+    body = errors.frame(panel, ticks, f"{errors.view.rows_where} pose id", gap=label_px + 14.0)
     return body, 58.0 + 300.0 + label_px + 24.0
 
 
-def _binned(
-    view: _Evaluation,
-    before: Array,
-    after: Array,
-    marked: npt.NDArray[np.bool_],
-    y_range: tuple[float, float],
-    log: str,
-    floor: float | None,
-) -> tuple[str, float]:
+def _binned(errors: _PoseErrors) -> tuple[str, float]:
     """Bins of consecutive rows: median line, 5-95 % band, maximum ticks; the SVG body and its height [px]."""
-    n = len(before)
-    panel = Panel((70.0, 58.0, WIDTH - 90.0, 300.0), (-0.5, n - 0.5), y_range, log_y=bool(log))
-    for values, stage, color in ((before, "before", _BEFORE), (after, "after", _AFTER)):
+    n, labels = len(errors.before), errors.view.labels
+    panel = errors.panel((-0.5, n - 0.5))
+    for values, stage, color in ((errors.before, "before", _BEFORE), (errors.after, "after", _AFTER)):
         bins = pose_bins(values)
         low, middle, high, top = bins.stats.T
         panel.band(bins.centres, low, high, color)
         panel.line(bins.centres, middle, color, step=True)
         tips = [
-            f"rows {a + 1}-{b} ({view.labels[a]} to {view.labels[b - 1]}), {stage}: median {m:.4f} mm, "
+            f"rows {a + 1}-{b} ({labels[a]} to {labels[b - 1]}), {stage}: median {m:.4f} mm, "
             f"5-95 % {lo:.4f}-{hi:.4f} mm, max {t:.4f} mm"
             for a, b, lo, m, hi, t in zip(bins.edges[:-1], bins.edges[1:], low, middle, high, top, strict=True)
         ]
         panel.points(bins.centres, top, color, "-", tips, cls=f"bin {stage}")
-    if floor is not None:
-        panel.hline(floor)
-    if marked.any():
-        tips = [f"{view.labels[k]}: flagged outlier" for k in np.flatnonzero(marked)]
-        panel.points(np.flatnonzero(marked), np.maximum(before, after)[marked] * 1.3, _FLAG, "v", tips, cls="flag")
+    errors.mark(panel)
     n_bins = len(bins.centres)
     ticks = [(v, f"{int(v) + 1}", "#222") for v in nice_ticks(0, n - 1, 8) if v == int(v)]
-    xlabel = f"{view.rows_where} pose row, file order ({n} in {n_bins} bins of about {n // n_bins})"
-    body = panel.frame(ticks, _y_ticks(y_range, log), x_label=xlabel, y_label=f"comprehensive error e [mm{log}]")
-    return body, 58.0 + 300.0 + 46.0
+    xlabel = f"{errors.view.rows_where} pose row, file order ({n} in {n_bins} bins of about {n // n_bins})"
+    return errors.frame(panel, ticks, xlabel), 58.0 + 300.0 + 46.0
 
 
 def _y_ticks(y_range: tuple[float, float], log: str) -> list[float]:
