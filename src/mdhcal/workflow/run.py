@@ -18,7 +18,6 @@ import numpy.typing as npt
 from .._atomic import StagedSet
 from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation
-from ..calibration.files import export_calibration
 from ..identification.cross_validation import ModelChoice
 from ..identification.result import IdentificationResult
 from ..identification.trust import Finding
@@ -40,7 +39,7 @@ from ..report.summary import (
 )
 from ..report.urdf_section import urdf_only_lines, urdf_only_section
 from .reports import report_source, write_identification_report
-from .sets import prepare_set, write_set
+from .sets import write_calibration_set
 
 Array = npt.NDArray[np.float64]
 Progress = Callable[[str], None]
@@ -165,25 +164,16 @@ class CalibrationRun:
         Returns:
             Kind -> path, and notes (leftovers dealt with, an earlier set replaced).
         """
-        out = Path(folder)
-        notes = [] if staged is not None else prepare_set(out, [self.data.source, self.model.source])
-        progress(f"exporting the calibration to {out}")
-
-        def write(target: Path, run_id: str) -> dict[str, Path]:
-            files = export_calibration(
-                self.calibration,
-                target,
-                nominal_urdf=self.model.urdf,
-                urdf_text=corrected_urdf_text(self.model, self.calibration),
-                run_id=run_id,
-            )
-            if report:
-                progress("writing report.html")
-                files["report"] = self._report(target / "report.html", run_id, scene)
-            return files
-
-        files, written = write_set(out, write, staged)
-        return files, notes + written
+        return write_calibration_set(
+            Path(folder),
+            self.calibration,
+            [self.data.source, self.model.source],
+            urdf_text=corrected_urdf_text(self.model, self.calibration),
+            nominal_urdf=self.model.urdf,
+            report=(lambda path, run_id: self._report(path, run_id, scene)) if report else None,
+            progress=progress,
+            staged=staged,
+        )
 
     def _report(self, path: Path, run_id: str, scene: str | None) -> Path:
         source = report_source(self.model.table.name, self.model.source, self.data, self.calibration)

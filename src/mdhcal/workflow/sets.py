@@ -13,6 +13,8 @@ from pathlib import Path
 
 from .._atomic import ExistingSet, StagedSet, check_target, clean_leftovers, inspect_set
 from .._set_manifest import MANIFEST_NAME
+from ..calibration.calibration import Calibration
+from ..calibration.files import export_calibration
 from ..exceptions import OptionsError
 
 Writer = Callable[[Path, str], dict[str, Path]]
@@ -62,6 +64,47 @@ def write_set(out: str | Path, write: Writer, staged: StagedSet | None = None) -
         files = write(own.folder, own.run_id)
         replaced = own.commit()
     return {**_final(out, files), "manifest": out / MANIFEST_NAME}, replaced_notes(out, replaced) + own.notes
+
+
+def write_calibration_set(
+    out: str | Path,
+    calibration: Calibration,
+    inputs: Sequence[str | Path | None],
+    *,
+    urdf_text: Callable | None,
+    report: Callable[[Path, str], Path] | None,
+    progress: Callable[[str], None],
+    what: str = "calibration",
+    nominal_urdf: object = None,
+    staged: StagedSet | None = None,
+) -> tuple[dict[str, Path], list[str]]:
+    """The set of a calibration job (``identify``, ``update``): its files, then ``report.html``.
+
+    Args:
+        out: The set's folder.
+        calibration: What ``calibration.yaml`` and the corrected files hold (:func:`export_calibration`).
+        inputs: The run's input files, which the set must not replace (:func:`prepare_set`).
+        urdf_text, nominal_urdf: How ``corrected.urdf`` is written (:func:`export_calibration`).
+        report: ``report(path, run_id) -> path`` writes ``report.html``; None: no report.
+        progress: Called with a line before each step.
+        what: The job's result in the progress line (``exporting the <what> to <out>``).
+        staged: Write into this set (which holds more files) instead; its owner commits it.
+
+    Returns:
+        Kind -> path, and notes (leftovers dealt with, an earlier set replaced).
+    """
+    notes = [] if staged is not None else prepare_set(out, inputs)
+    progress(f"exporting the {what} to {out}")
+
+    def write(target: Path, run_id: str) -> dict[str, Path]:
+        files = export_calibration(calibration, target, nominal_urdf=nominal_urdf, urdf_text=urdf_text, run_id=run_id)
+        if report is not None:
+            progress("writing report.html")
+            files["report"] = report(target / "report.html", run_id)
+        return files
+
+    files, written = write_set(out, write, staged)
+    return files, notes + written
 
 
 def replaced_notes(out: Path, replaced: ExistingSet | None) -> list[str]:

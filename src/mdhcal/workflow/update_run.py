@@ -21,7 +21,7 @@ import numpy as np
 from .._text import brief
 from ..calibration import Calibration
 from ..calibration.evaluation import Evaluation, evaluate
-from ..calibration.files import check_calibration_set, export_calibration, load_calibration
+from ..calibration.files import check_calibration_set, load_calibration
 from ..calibration.records import Comparison, ParentRecord, ValidationRecord
 from ..calibration.update import changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
 from ..calibration.urdf_choice import updated_urdf_model, with_urdf_model
@@ -35,7 +35,7 @@ from ._inputs import with_overrides
 from .calibrating import LOSSES, METHODS
 from .reports import report_source, write_identification_report
 from .run import corrected_urdf_text
-from .sets import prepare_set, write_set
+from .sets import write_calibration_set
 from .trust import refuse_impossible_points, refuse_untrusted
 from .updating import changes, check_fit, compare, drift, largest
 
@@ -148,8 +148,7 @@ class UpdateRun:
             Kind (``calibration``, ``mdh``, ``urdf``, ``report``) -> path.
 
         Raises:
-            OutputError: when ``folder`` holds a file mdhcal did not write, is a symbolic
-                link, or holds an input of the run; nothing is written then.
+            OutputError: as :meth:`mdhcal.workflow.CalibrationRun.save`.
         """
         return self.write(folder, report=report)[0]
 
@@ -157,20 +156,15 @@ class UpdateRun:
         self, folder: str | Path, *, report: bool = True, progress: Progress = _silent
     ) -> tuple[dict[str, Path], list[str]]:
         """:meth:`save`, with the notes on what was dealt with and replaced; ``progress`` before each step."""
-        out = Path(folder)
-        notes = prepare_set(out, [self.data.source, self.previous_path])
-        progress(f"exporting the updated calibration to {out}")
-
-        def write(target: Path, run_id: str) -> dict[str, Path]:
-            text = corrected_urdf_text(None, self.calibration)
-            files = export_calibration(self.calibration, target, urdf_text=text, run_id=run_id)
-            if report:
-                progress("writing report.html")
-                files["report"] = self._report(target / "report.html", run_id)
-            return files
-
-        files, written = write_set(out, write)
-        return files, notes + written
+        return write_calibration_set(
+            Path(folder),
+            self.calibration,
+            [self.data.source, self.previous_path],
+            urdf_text=corrected_urdf_text(None, self.calibration),
+            report=self._report if report else None,
+            progress=progress,
+            what="updated calibration",
+        )
 
     def _report(self, path: Path, run_id: str) -> Path:
         section = ("Update of the previous calibration", update_report_html(self, self.previous_path))
