@@ -23,6 +23,8 @@ import pytest
 import mdhcal
 from mdhcal import MdhTable
 from mdhcal.cli import main
+from mdhcal.measurements import MeasurementSet
+from mdhcal.model.robot import MdhRobot
 
 ROOT = Path(__file__).resolve().parents[1]
 # Heavy to import, and needed only by some commands: imported inside the functions that use them.
@@ -150,3 +152,41 @@ def assert_same_to_the_bit(first: object, second: object, where: str = "") -> No
         assert isinstance(second, float) and np.float64(first).tobytes() == np.float64(second).tobytes(), where
     else:
         assert type(first) is type(second) and first == second, where
+
+
+# --- the shipped arm with the paper's Table 5 errors: a simulated cell ---------------------------------------------
+
+SPHERE_OFFSET = np.array([0.06, 0.04, 0.1])  # [m] the target sphere in the flange frame
+
+
+def table5_cell(offset: np.ndarray = SPHERE_OFFSET) -> tuple[MdhTable, MdhRobot, MdhRobot]:
+    """The shipped table, its nominal robot and the true one (Table 5's errors), sphere at ``offset`` [m]."""
+    from mdhcal.model.robot import MdhRobot
+    from mdhcal.resources import load_default_table
+    from mdhcal.simulation import true_table
+
+    table = load_default_table()
+    nominal = MdhRobot.from_table(table, offset)
+    return table, nominal, nominal.with_table(true_table(table, "table5")[0])
+
+
+def joint_sweeps(
+    cell: tuple[MdhTable, MdhRobot, MdhRobot], lengths: tuple[int, ...], seed: int, n_random: int = 0
+) -> MeasurementSet:
+    """Measurements of one sweep per joint from a common pose, each over +-40 deg, in a row (the way cells often
+    measure), then ``n_random`` random poses; all from ``np.random.default_rng(seed)``."""
+    from mdhcal.simulation import sample_poses, simulate_measurements
+    from mdhcal.units import DEG
+
+    table, nominal, true = cell
+    rng = np.random.default_rng(seed)
+    home = sample_poses(table, 1, rng, robot=nominal)[0]
+    rows = []
+    for joint, length in enumerate(lengths):
+        for value in np.linspace(-40.0, 40.0, length) * DEG:
+            q = home.copy()
+            q[joint] += value
+            rows.append(q)
+    if n_random:
+        rows.extend(sample_poses(table, n_random, rng, robot=nominal))
+    return simulate_measurements(true, np.array(rows), rng)

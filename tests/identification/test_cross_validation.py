@@ -20,19 +20,12 @@ from mdhcal.identification.parameters import ParameterSet, apply_errors, kinemat
 from mdhcal.identification.problem import build_identification_problem
 from mdhcal.measurements import MeasurementSet
 from mdhcal.model.robot import MdhRobot
-from mdhcal.resources import load_default_table
-from mdhcal.simulation import sample_poses, simulate_measurements, true_table
+from mdhcal.simulation import sample_poses, simulate_measurements
 from mdhcal.units import DEG
 
-OFFSET = np.array([0.06, 0.04, 0.1])  # [m]
+from ..helpers import SPHERE_OFFSET, joint_sweeps
 
-
-@pytest.fixture(scope="module")
-def cell():
-    table = load_default_table()
-    true, _, _ = true_table(table, "table5")
-    nominal = MdhRobot.from_table(table, OFFSET)
-    return table, nominal, nominal.with_table(true)
+OFFSET = SPHERE_OFFSET  # [m] the cell fixture's sphere
 
 
 def _offsets(spheres: int) -> np.ndarray:
@@ -48,16 +41,7 @@ def _random(cell, n: int, seed: int, spheres: int = 1) -> MeasurementSet:
 
 def _sweeps(cell, lengths=(8, 8, 8, 8, 8, 8), seed: int = 4) -> MeasurementSet:
     """One sweep per joint from a common pose, each over +-40 deg, in a row: the way cells often measure."""
-    table, nominal, true = cell
-    rng = np.random.default_rng(seed)
-    home = sample_poses(table, 1, rng, robot=nominal)[0]
-    rows = []
-    for joint, length in enumerate(lengths):
-        for value in np.linspace(-40.0, 40.0, length) * DEG:
-            q = home.copy()
-            q[joint] += value
-            rows.append(q)
-    return simulate_measurements(true, np.array(rows), rng)
+    return joint_sweeps(cell, lengths, seed)
 
 
 def test_folds_are_seeded_and_partition_whole_poses() -> None:

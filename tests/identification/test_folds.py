@@ -19,35 +19,14 @@ from mdhcal.identification.folds import (
 from mdhcal.identification.parameters import ParameterSet
 from mdhcal.identification.problem import build_identification_problem
 from mdhcal.identification.selection import forward_selection
-from mdhcal.model.robot import MdhRobot
-from mdhcal.resources import load_default_table
-from mdhcal.simulation import sample_poses, simulate_measurements, true_table
-from mdhcal.units import DEG
+from mdhcal.simulation import sample_poses, simulate_measurements
 
-OFFSET = np.array([0.06, 0.04, 0.1])  # [m]
-
-
-@pytest.fixture(scope="module")
-def cell():
-    table = load_default_table()
-    true, _, _ = true_table(table, "table5")
-    nominal = MdhRobot.from_table(table, OFFSET)
-    return table, nominal, nominal.with_table(true)
+from ..helpers import joint_sweeps
 
 
 def _sweeps(cell, length: int = 6, seed: int = 4):
     """One sweep per joint from a common pose, over +-40 deg each, then 6 random poses."""
-    table, nominal, true = cell
-    rng = np.random.default_rng(seed)
-    home = sample_poses(table, 1, rng, robot=nominal)[0]
-    rows = []
-    for joint in range(6):
-        for value in np.linspace(-40.0, 40.0, length) * DEG:
-            q = home.copy()
-            q[joint] += value
-            rows.append(q)
-    rows.extend(sample_poses(table, 6, rng, robot=nominal))
-    return simulate_measurements(true, np.array(rows), rng)
+    return joint_sweeps(cell, (length,) * 6, seed, n_random=6)
 
 
 def test_the_forward_selection_holds_out_the_poses_the_model_choice_does(cell) -> None:
