@@ -139,3 +139,32 @@ def test_sigma_per_sphere_weights_each_sphere(table: MdhTable) -> None:
         scores.append([_rmse(Calibration.from_result(r).residuals(check)) for r in (weighted, plain)])
     weighted_rmse, plain_rmse = np.mean(scores, axis=0)
     assert weighted_rmse < 0.8 * plain_rmse
+
+
+def test_a_chain_of_updates_keeps_the_prior_of_what_its_poses_cannot_see(table: MdhTable, tmp_path) -> None:
+    """Three poses see 9 numbers: the parameters they cannot see keep their value, std and covariance block."""
+    rng = np.random.default_rng(5)
+    nominal = MdhRobot.from_table(table, OFFSET[0])
+    true = MdhRobot.from_table(true_table(table, "table5")[0], OFFSET[0])
+    first = _calibrate(nominal, simulate_measurements(true, sample_poses(table, 50, rng), rng, target_offsets=OFFSET))
+    old = load_calibration(save_calibration(first, tmp_path / "old.yaml"))
+    few = simulate_measurements(true, sample_poses(table, 3, rng), rng, target_offsets=OFFSET)
+    result, once = update_calibration(old, few)
+    twice = update_calibration(load_calibration(save_calibration(once, tmp_path / "once.yaml")), few)[1]
+    unseen = [n for n in result.held if n in old.covariance.names]
+    assert len(unseen) >= 10  # the update held them: its poses cannot see them
+    before = {n: k for k, n in enumerate(old.covariance.names)}
+    for updated in (once, twice):
+        names = updated.covariance.names
+        assert set(old.covariance.names) <= set(names)  # nothing leaves the covariance
+        k_old, k_new = [before[n] for n in unseen], [names.index(n) for n in unseen]
+        np.testing.assert_allclose(
+            updated.covariance.matrix[np.ix_(k_new, k_new)], old.covariance.matrix[np.ix_(k_old, k_old)], rtol=1e-12
+        )
+        seen = [k for k, n in enumerate(names) if n not in unseen]
+        assert not updated.covariance.matrix[np.ix_(k_new, seen)].any()  # no correlation with the update's own
+        rows = [old.parameters.index(n) for n in unseen]
+        np.testing.assert_allclose(updated.std[rows], np.sqrt(np.diag(old.covariance.matrix)[k_old]), rtol=1e-12)
+        np.testing.assert_allclose(updated.values[rows], old.values[rows], rtol=0, atol=1e-15)
+        assert all(updated.status[k] == "identified" for k in rows)
+        assert_same_to_the_bit(load_calibration(save_calibration(updated, tmp_path / "again.yaml")), updated)

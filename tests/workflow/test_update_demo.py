@@ -7,6 +7,7 @@ import hashlib
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import mdhcal
@@ -50,6 +51,23 @@ def test_update_saves_the_files_of_the_command_line(previous_and_new, tmp_path: 
             assert manifest_names(written) == manifest_names(tmp_path / "cli" / written.name) == expected
             continue
         assert _without_run_id(written) == _without_run_id(tmp_path / "cli" / written.name), kind
+
+
+def test_a_chain_of_update_jobs_keeps_the_prior_of_what_the_new_poses_cannot_see(previous_and_new, tmp_path) -> None:
+    previous, new = previous_and_new
+    first = mdhcal.load_calibration(previous)
+    data = mdhcal.load_measurements(new, first.nominal_table)
+    once = mdhcal.update(previous, data)
+    twice = mdhcal.update(once.save(tmp_path / "once")["calibration"], data)
+    unseen = [n for n in once.result.held if n in first.covariance.names]
+    assert unseen  # 4 update poses cannot see every parameter
+    k_first = [first.covariance.names.index(n) for n in unseen]
+    for run in (once, twice):
+        covariance = run.calibration.covariance
+        assert set(first.covariance.names) <= set(covariance.names)
+        k = [covariance.names.index(n) for n in unseen]
+        expected = first.covariance.matrix[np.ix_(k_first, k_first)]  # read from the first file
+        np.testing.assert_allclose(covariance.matrix[np.ix_(k, k)], expected, rtol=1e-12)
 
 
 def test_update_refuses_points_in_mm_read_as_metres_and_writes_nothing(previous_and_new, tmp_path: Path) -> None:

@@ -32,7 +32,7 @@ from .registration import Registration, register, spread_poses
 from .rigid_equivalent import fit_rigid_equivalent
 from .rigid_record import SAG_NOTE, JointRegion, RigidEquivalent, rigid_description, sag_note
 from .status import RowStatus, StatusCode
-from .update import changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
+from .update import carried_prior, changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
 from .urdf_choice import choose_urdf_model, updated_urdf_model, urdf_only_accuracy, with_urdf_model
 from .urdf_export import export_urdf
 from .urdf_only import evaluate_urdf_only
@@ -82,6 +82,7 @@ __all__ = [
     "ParentRecord",
     "SAG_NOTE",
     "calibration_residuals",
+    "carried_prior",
     "changes_beyond_prior",
     "check_calibration_set",
     "check_prior_covariance",

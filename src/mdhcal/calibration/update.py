@@ -49,8 +49,9 @@ from ..identification.result import IdentificationResult, result_from_solution
 from ..identification.solvers import refine_start, solve
 from ..identification.trust import Finding
 from ..units import DEG, MM
-from .calibration import Calibration
-from .records import ParentRecord, UpdateRecord
+from .calibration import Calibration, field_values
+from .file_format import round_trip
+from .records import ParameterCovariance, ParentRecord, UpdateRecord
 
 Array = npt.NDArray[np.float64]
 
@@ -122,7 +123,42 @@ def update_calibration(
         parent=_parent_record(calibration, parent_path),
         update=record,
     )
-    return result, new
+    return result, carried_prior(calibration, new)
+
+
+def carried_prior(previous: Calibration, updated: Calibration) -> Calibration:
+    """``updated`` with the previous uncertainty of the parameters its poses could not see.
+
+    The update holds what its poses cannot see at the previous value (its prior mean), so
+    that value keeps its previous uncertainty too: each such parameter that the previous
+    covariance holds (not a tracker placement, which is registered afresh) stays
+    ``identified``, with its previous std and its previous covariance rows and columns
+    among the carried ones; its covariance with the parameters the update identified is
+    0 (the update's own covariance is conditional on the held values). Without this, a
+    held parameter would leave the covariance, and the next update of a chain would have
+    no prior on it.
+    """
+    if previous.covariance is None or updated.covariance is None:
+        return updated
+    parameters, before = updated.parameters, previous.covariance.names
+    carried = [
+        n
+        for n, status, p in zip(parameters.names, updated.status, parameters)
+        if status == "held" and n in before and p.group != BASE
+    ]
+    if not carried:
+        return updated
+    own, block = updated.covariance.names, [before.index(n) for n in carried]
+    names = tuple(n for n in parameters.names if n in own or n in carried)  # in the parameters' order
+    order = [names.index(n) for n in (*own, *carried)]
+    matrix = np.zeros((len(names), len(names)))
+    matrix[np.ix_(order[: len(own)], order[: len(own)])] = updated.covariance.matrix
+    matrix[np.ix_(order[len(own) :], order[len(own) :])] = previous.covariance.matrix[np.ix_(block, block)]
+    std = np.array(updated.std)
+    std[[parameters.index(n) for n in carried]] = np.sqrt(np.diag(previous.covariance.matrix)[block])
+    status = tuple("identified" if n in carried else s for n, s in zip(parameters.names, updated.status))
+    fields = {**field_values(updated), "status": status, "std": std, "covariance": ParameterCovariance(names, matrix)}
+    return Calibration(**round_trip(fields))  # the numbers its file will hold, as from_result's
 
 
 def check_prior_covariance(calibration: Calibration, path: str | Path | None = None) -> None:

@@ -23,7 +23,13 @@ from ..calibration import Calibration
 from ..calibration.evaluation import Evaluation, evaluate
 from ..calibration.files import check_calibration_set, load_calibration
 from ..calibration.records import Comparison, ParentRecord, ValidationRecord
-from ..calibration.update import changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
+from ..calibration.update import (
+    carried_prior,
+    changes_beyond_prior,
+    check_prior_covariance,
+    update_calibration,
+    update_problem,
+)
 from ..calibration.urdf_choice import updated_urdf_model, with_urdf_model
 from ..exceptions import IdentificationError, InputError, OptionsError
 from ..identification.result import IdentificationResult
@@ -307,7 +313,7 @@ def _compared(
 ) -> tuple[Calibration, Comparison, Comparison | None, Evaluation | None]:
     """The updated calibration (``records``: keywords of :meth:`Calibration.from_result`) with its
     rigid equivalent, compared with the previous one on the update rows and on the held-out rows."""
-    updated = Calibration.from_result(result, **records)
+    updated = carried_prior(previous, Calibration.from_result(result, **records))
     on_new, on_validation, evaluation = compare(previous, updated, ident), None, None
     if len(held_out):
         progress(f"comparing on {len(held_out)} held-out poses")
@@ -315,7 +321,7 @@ def _compared(
         record = ValidationRecord.of(
             len(held_out), len(evaluation.labels), evaluation.before, evaluation.after, previous=on_validation
         )
-        updated = Calibration.from_result(result, **records, validation=record)
+        updated = carried_prior(previous, Calibration.from_result(result, **records, validation=record))
     updated = with_urdf_model(updated, updated_urdf_model(updated, previous, ident, held_out))
     return updated, on_new, on_validation, evaluation
 
