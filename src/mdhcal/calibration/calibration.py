@@ -189,6 +189,18 @@ class Calibration:
             if v != 0.0 and (p.group == COMPLIANCE or (p.group == GRAVITY and p.kind in PAYLOAD_LABELS))
         )
 
+    @property
+    def checked_payload_range(self) -> tuple[float, float] | None:
+        """The identified payloads [kg] a compensated row must lie near (:func:`~.status.with_payload_reasons`).
+
+        None, and so no row is marked for its payload, when the range was not recorded or when
+        no identified term depends on the payload (no :attr:`payload_parameters`: scale, harmonic,
+        the arm's own gravity, thermal): such a model predicts the same at any payload, so no
+        payload is an extrapolation of it; what it does not model (the payload's sag) no
+        calibration identified without a payload can say.
+        """
+        return self.payload_range if self.payload_parameters else None
+
     def joint_deflection(self, q: npt.ArrayLike, payload_kg: npt.ArrayLike | None = None) -> Array:
         """The joint deflection of the full model: the arm sits at ``q + dq`` when commanded ``q``.
 

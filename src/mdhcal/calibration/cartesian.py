@@ -178,8 +178,7 @@ def compensate_poses(
     found, reached = _calibrated(arm, targets, first.q, payload, tolerances)
     tcp = np.linalg.inv(work) @ reached @ tool
     result = _result(nominal, calibrated, (work, tool, poses, tcp), first, found, branch, options)
-    identified = arm.calibration.payload_range if arm.moves_joints else None
-    return replace(result, status=with_payload_reasons(result.status, payload, identified))
+    return replace(result, status=with_payload_reasons(result.status, payload, arm.calibration.checked_payload_range))
 
 
 def _checked(

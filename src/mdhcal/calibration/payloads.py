@@ -84,7 +84,7 @@ def corrected_joint_commands(
     q, payload = calibration.prediction_inputs(q, payload_kg if calibration.moves_joints else None)
     drift, shift = _thermal_rows(calibration, q, temperature_c)
     result = _solved_per_payload(calibration, q, payload, bounds, (drift, shift))
-    return replace(result, status=with_payload_reasons(result.status, payload, calibration.payload_range))
+    return replace(result, status=with_payload_reasons(result.status, payload, calibration.checked_payload_range))
 
 
 def _solved_per_payload(

@@ -27,6 +27,8 @@ __all__ = [
     "JointReason",
     "LargeCorrection",
     "NotConverged",
+    "PAYLOAD_MARGIN",
+    "PAYLOAD_MARGIN_FLOOR_KG",
     "PayloadOutsideRange",
     "Reason",
     "RowStatus",
@@ -251,6 +253,8 @@ def joint_unit(joint_type: str) -> tuple[float, str]:
 
 
 PAYLOAD_MARGIN = 0.1  # beyond the largest identified payload, by this fraction of it, a row is not ok
+# ... or by this much [kg], whichever is more: the margin of a calibration identified at 0 kg only is not 0
+PAYLOAD_MARGIN_FLOOR_KG = 1.0
 
 
 def with_payload_reasons(
@@ -259,16 +263,19 @@ def with_payload_reasons(
     """The statuses with a :class:`PayloadOutsideRange` reason on each row beyond the identified payloads.
 
     The joint deflection is linear in the payload and was fitted on ``identified`` [kg]; a row within
-    :data:`PAYLOAD_MARGIN` of its largest payload beyond it is still trusted, one farther out is an
-    extrapolation of unknown error: its command is computed, but it is not ok. ``identified`` None
-    (not recorded: a geometric calibration, an earlier version's file) changes nothing.
+    the margin beyond it, :data:`PAYLOAD_MARGIN` of its largest payload but at least
+    :data:`PAYLOAD_MARGIN_FLOOR_KG`, is still trusted, one farther out is an extrapolation of unknown
+    error: its command is computed, but it is not ok. The floor keeps a calibration identified at one
+    payload (0 kg: [0, 0], whose 10 % is 0) from refusing a probe holder's or a cable's weight; at 10 kg
+    and more the 10 % rule alone holds. ``identified`` None (not recorded, or a deflection that does
+    not depend on the payload: :attr:`mdhcal.calibration.Calibration.checked_payload_range`) changes nothing.
     """
     status = list(status)
     if identified is None:
         return tuple(status)
     low, high = identified
     payload = [float(v) for v in payload_kg]
-    margin = PAYLOAD_MARGIN * high
+    margin = max(PAYLOAD_MARGIN * high, PAYLOAD_MARGIN_FLOOR_KG)
     for k, value in enumerate(payload):
         if value < low - margin or value > high + margin:
             status[k] = RowStatus((*status[k].reasons, PayloadOutsideRange(value, low, high)))
