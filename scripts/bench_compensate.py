@@ -12,7 +12,9 @@ process (the figure that does not depend on what else the machine runs) and in
 wall seconds; the target of issue 21 is at least 20,000 targets/s at 100,000
 targets. ``--cartesian`` times the Cartesian path too (``compensate_pose_file``
 on TCP poses with a joint guess per row, the nominal flange poses of the same
-targets). Then the accuracy of the ok rows, rigid and with a synthetic
+targets); ``--no-guess`` leaves the joint guesses out, so that each row starts from the row
+before it, and adds a smooth program (a sinusoidal sweep of every joint) beside the random
+targets, whose rows do not follow each other. Then the accuracy of the ok rows, rigid and with a synthetic
 gravity-compliance deflection hook (dq = c tau_gravity(q)).
 """
 
@@ -75,20 +77,22 @@ def joint_path(calibration: Calibration, folder: Path, q: np.ndarray) -> float:
     return rate
 
 
-def cartesian_path(calibration: Calibration, folder: Path, q: np.ndarray) -> None:
-    """Time ``mdhcal compensate --poses`` on the nominal flange poses of ``q``, each with ``q`` as its guess."""
+def cartesian_path(calibration: Calibration, folder: Path, q: np.ndarray, guesses: bool = True, label="") -> None:
+    """Time ``mdhcal compensate --poses`` on the nominal flange poses of ``q``, each with ``q`` as its guess
+    (or with none)."""
     poses = calibration.nominal_robot().flange_poses(q)
     position = poses[:, :3, 3] * 1e3
     rpy = np.rad2deg(matrices_to_rpy(poses[:, :3, :3]))
-    header = "pose,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg," + ",".join(f"q{j + 1}_deg" for j in range(len(q[0])))
-    rows = np.column_stack([position, rpy, np.rad2deg(q)])
+    header = "pose,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg"
+    header += "".join(f",q{j + 1}_deg" for j in range(len(q[0]))) if guesses else ""
+    rows = np.column_stack([position, rpy, np.rad2deg(q)] if guesses else [position, rpy])
     lines = [f"p{k}," + ",".join(repr(v) for v in row) for k, row in enumerate(rows.tolist())]
     source = folder / f"poses_{len(q)}.csv"
     source.write_text(header + "\n" + "\n".join(lines) + "\n", encoding="utf-8")
     stages: dict[str, tuple[float, float]] = {}
     _, result, text = _timed(stages, "read+solve+format", lambda: compensate_pose_file(calibration, source))
     _timed(stages, "write", lambda: (folder / "poses_out.csv").write_text(text, encoding="utf-8"))
-    _print_stages("TCP poses", len(q), stages)
+    _print_stages(f"TCP poses{label}", len(q), stages)
     print(f"  ok: {int(np.count_nonzero(result.ok)):,} of {len(q):,}")
 
 
@@ -111,6 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--targets", type=int, nargs="+", default=[10_000, 100_000])
     parser.add_argument("--cartesian", action="store_true", help="time the TCP-pose path too")
+    parser.add_argument("--no-guess", action="store_true", help="with --cartesian: TCP poses without joint guesses")
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args(argv)
 
@@ -128,7 +133,11 @@ def main(argv: list[str] | None = None) -> int:
             q = rng.uniform(table.lower_limits, table.upper_limits, size=(n, table.n_joints))
             rates[n] = joint_path(calibration, Path(folder), q)
             if args.cartesian:
-                cartesian_path(calibration, Path(folder), q)
+                cartesian_path(calibration, Path(folder), q, not args.no_guess, " (random)" if args.no_guess else "")
+            if args.cartesian and args.no_guess:
+                phase = np.linspace(0.0, 2.0 * np.pi, n)[:, None] * np.arange(1, 7) / 3.0
+                program = np.radians([10.0, -30.0, 40.0, 5.0, 40.0, 0.0]) + np.radians(60.0) * np.sin(phase)
+                cartesian_path(calibration, Path(folder), program, False, " (smooth program)")
     largest = max(rates)
     verdict = "ok" if rates[largest] >= GOAL else "BELOW"
     print(f"at {largest:,} targets: {rates[largest]:,.0f} targets/s CPU (goal >= {GOAL:,} at 100,000: {verdict})")

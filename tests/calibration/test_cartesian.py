@@ -238,6 +238,46 @@ def test_rows_without_a_guess_follow_the_previous_solution(cell) -> None:
     assert home.ok[0] and np.sin(home.q[0, 4]) > 0.0
 
 
+def _one_row_at_a_time(robot: MdhRobot, targets: np.ndarray, guess: np.ndarray, home: np.ndarray):
+    """The definition of the chained seeds, row by row: the guess, else the last converged solution, else home."""
+    q, converged, previous = np.zeros_like(guess), np.zeros(len(guess), dtype=bool), home
+    for k in range(len(targets)):
+        seed = guess[k] if np.all(np.isfinite(guess[k])) else previous
+        one = solve(robot, targets[k : k + 1], seed[None], None, 1e-7, 1e-7, 60)
+        q[k], converged[k] = one.q[0], one.converged[0]
+        previous = q[k] if converged[k] else previous
+    return q, converged
+
+
+@pytest.mark.parametrize("kind", ["program", "random"])
+def test_rows_without_a_guess_are_solved_in_batches_as_one_row_at_a_time(table: MdhTable, kind: str) -> None:
+    """A program that changes wrist branch, with guessed and unreachable rows among it; and random poses."""
+    from mdhcal.calibration._inverse_kinematics import solve_chained
+
+    robot = MdhRobot.from_table(table, OFFSETS[0])
+    n, rng = 200, np.random.default_rng(4)
+    if kind == "program":
+        phase = np.linspace(0.0, 2.0 * np.pi, n)[:, None] * np.arange(1, 7) / 3.0
+        q = np.radians([10.0, -30.0, 40.0, 5.0, 40.0, 0.0]) + np.radians(60.0) * np.sin(phase)
+    else:
+        q = rng.uniform(table.lower_limits, table.upper_limits, size=(n // 8, table.n_joints))
+    targets = robot.flange_poses(q)
+    targets[7, :3, 3] += [5.0, 0.0, 0.0]  # out of reach: its solve fails, the next row starts from row 6
+    guess = np.full(q.shape, np.nan)
+    guess[[50 % len(q), 120 % len(q)]] = q[[50 % len(q), 120 % len(q)]] + 0.01
+    home = np.radians([0.0, 0.0, 0.0, 0.0, 30.0, 0.0])
+    expected_q, expected_converged = _one_row_at_a_time(robot, targets, guess, home)
+    found, _ = solve_chained(robot, targets, guess, home, 1e-7, 1e-7, 60)
+    np.testing.assert_array_equal(found.converged, expected_converged)
+    assert not found.converged[7] and found.converged.sum() > len(q) // 2
+    reached, wanted = robot.flange_poses(found.q), robot.flange_poses(expected_q)
+    ok = expected_converged
+    np.testing.assert_allclose(reached[ok][:, :3, 3], wanted[ok][:, :3, 3], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(found.q[ok], expected_q[ok], rtol=0, atol=1e-9)  # the same branch, row by row
+    if kind == "program":
+        assert len(np.unique(np.sign(np.sin(found.q[ok, 4])))) == 2  # the wrist changes branch on the way
+
+
 def test_an_unreachable_path_point_does_not_flag_its_neighbours(cell) -> None:
     nominal, _, _, arm = cell
     program = line(nominal, NEAR_WRIST, [0.0, 1.0, 0.0], 21)

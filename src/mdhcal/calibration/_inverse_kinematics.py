@@ -116,6 +116,104 @@ def solve(
     return PoseSolution(q, position_error, orientation_error, converged, iterations, stalled & unconverged(error))
 
 
+SEED_TOLERANCE = 1e-9  # [rad, m]: a row whose seed moved less than this keeps its solution (LM reaches the same point)
+MAX_SOLVES_PER_ROW = 3  # batched solves per chained row of a window at most; then the rest of it row by row
+WINDOW = (1, 16, 4096)  # rows of a window of chained rows: least, first, most (doubled while rows settle fast)
+
+
+def solve_chained(
+    robot: MdhRobot,
+    targets: Array,
+    guess: Array,
+    home: Array,
+    position_tolerance: float,
+    orientation_tolerance: float,
+    max_iterations: int,
+) -> tuple[PoseSolution, Array]:
+    """:func:`solve` with each row seeded by its guess, else by the solution of the last converged row before it,
+    else by ``home``: the rows in order, as a controller would solve them, but in batches.
+
+    The guessed rows are one batch. The others go by windows of consecutive rows (:func:`_settle`): a
+    window's rows start from the last converged solution before it, then are solved again from their
+    predecessors' new solutions until no seed moves. A window that settles in a few rounds (rows near
+    each other) makes the next one twice as long; one that needs more, a quarter as long, down to one
+    row (rows whose branches wander, solved as one row at a time would).
+
+    Args:
+        robot, targets, position_tolerance, orientation_tolerance, max_iterations: As :func:`solve`'s.
+        guess: Seed of each row [rad, m], shape (N, n); a NaN row for none. home: Seed without one, (n,).
+
+    Returns:
+        The solution and each row's seed (its guess, else the one it was solved from), shape (N, n).
+    """
+    chained = ~np.all(np.isfinite(guess), axis=1)
+    m, n = guess.shape
+    found = {
+        "q": np.zeros((m, n)),
+        "position_error": np.full(m, np.inf),
+        "orientation_error": np.full(m, np.inf),
+        "converged": np.zeros(m, dtype=bool),
+        "iterations": np.zeros(m, dtype=np.int64),
+        "stalled": np.zeros(m, dtype=bool),
+    }
+    seeds = np.where(chained[:, None], np.nan, guess)
+    settings = (position_tolerance, orientation_tolerance, max_iterations)
+
+    def batch(rows: npt.NDArray[np.intp]) -> None:
+        solution = solve(robot, targets[rows], seeds[rows], None, *settings)
+        for name, values in found.items():
+            values[rows] = getattr(solution, name)
+
+    if not chained.all():
+        batch(np.flatnonzero(~chained))
+    start, size, previous = 0, WINDOW[1], np.asarray(home, dtype=float)
+    while start < m:
+        rows = slice(start, min(start + size, m))
+        rounds = _settle(rows, chained[rows], seeds, found, previous, batch)
+        size = min(2 * size, WINDOW[2]) if rounds <= 3 else max(size // 4, WINDOW[0])
+        converged = np.flatnonzero(found["converged"][rows])
+        previous = found["q"][start + converged[-1]] if converged.size else previous
+        start = rows.stop
+    return PoseSolution(**found), seeds
+
+
+def _settle(rows: slice, chained, seeds: Array, found: dict, previous: Array, batch) -> int:
+    """Solve the chained rows of the window ``rows`` until their seeds stop moving; the rounds it took.
+
+    ``previous`` is the last converged solution before the window. Each round seeds every chained row
+    with the last converged solution before it as the rows stand, and solves again, in one batch, those
+    whose seed moved by more than :data:`SEED_TOLERANCE` (LM from a seed that close reaches the same
+    point): the rows before the first moved seed are then as one row at a time gives them, so a round
+    settles a row at least. Past :data:`MAX_SOLVES_PER_ROW` solves per row the rest goes row by row.
+    """
+    own = np.flatnonzero(chained)
+    solved_from, budget, rounds = np.full((len(chained), seeds.shape[1]), np.nan), MAX_SOLVES_PER_ROW * len(own), 0
+    while True:
+        seeds[rows][own] = _previous_solutions(found["q"][rows], found["converged"][rows], previous)[own]
+        moved = own[~(np.abs(seeds[rows][own] - solved_from[own]).max(axis=1) <= SEED_TOLERANCE)]  # NaN: not solved
+        if not moved.size or moved.size > budget:
+            break
+        budget, rounds = budget - moved.size, rounds + 1
+        batch(rows.start + moved)
+        solved_from[moved] = seeds[rows][moved]
+    if moved.size:  # the window did not settle: the rest one row at a time, as it is defined
+        last = _previous_solutions(found["q"][rows], found["converged"][rows], previous)[moved[0]]
+        for k in range(rows.start + int(moved[0]), rows.stop):
+            if chained[k - rows.start]:
+                seeds[k] = last
+                batch(np.array([k]))
+            last = found["q"][k] if found["converged"][k] else last
+        rounds += len(own)
+    return rounds
+
+
+def _previous_solutions(q: Array, converged: npt.NDArray[np.bool_], before_first: Array) -> Array:
+    """Each row's chained seed: the solution of the last converged row before it, else ``before_first``, (N, n)."""
+    last = np.maximum.accumulate(np.where(converged, np.arange(len(q)), -1))  # the last converged row up to each
+    before = np.r_[-1, last[:-1]]
+    return np.where(before[:, None] >= 0, q[np.maximum(before, 0)], before_first)
+
+
 def damped_step(jac: Array, error: Array, scale: Array) -> Array:
     """Batched LM step ``-(J^T J + lambda I)^-1 J^T e``, ``lambda = scale (|e|^2 + min)``.
 

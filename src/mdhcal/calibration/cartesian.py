@@ -34,7 +34,7 @@ from .._arrays import read_only
 from ..exceptions import CompensationError
 from ..model.robot import MdhRobot
 from ..units import DEG
-from ._inverse_kinematics import PoseSolution, solve
+from ._inverse_kinematics import PoseSolution, solve, solve_chained
 from .arm import CalibratedArm
 from .calibration import Calibration
 from .cartesian_status import CorrectionJump, Unreachable, WristFlip, WristSingularity
@@ -226,33 +226,13 @@ def _home(nominal: MdhRobot, q_home: Array | None) -> Array:
 def _nominal_rows(
     nominal: MdhRobot, targets: Array, guess: Array, home: Array, tolerances
 ) -> tuple[PoseSolution, Array]:
-    """Nominal IK of independent rows: guessed rows in one batch, the others each from the previous solution.
+    """Nominal IK of independent rows: each seeded with its guess, else with the solution of the last
+    converged row before it (what a controller starts from), else with ``home`` (:func:`solve_chained`).
 
     Returns:
         The solution and the branch reference of each row (its guess, else its seed), shape (N, n).
     """
-    has_guess = np.all(np.isfinite(guess), axis=1)
-    seeds = np.where(has_guess[:, None], guess, np.nan)
-    q = np.zeros_like(seeds)
-    parts = {}
-    rows = np.flatnonzero(has_guess)
-    if rows.size:
-        batch = solve(nominal, targets[rows], seeds[rows], None, *tolerances, NOMINAL_MAX_ITERATIONS)
-        q[rows] = batch.q
-        parts.update({int(k): (batch, i) for i, k in enumerate(rows)})
-    previous = home
-    for k in range(len(targets)):
-        if not has_guess[k]:
-            seeds[k] = previous
-            one = solve(nominal, targets[k : k + 1], seeds[k : k + 1], None, *tolerances, NOMINAL_MAX_ITERATIONS)
-            q[k], parts[k] = one.q[0], (one, 0)
-        if parts[k][0].converged[parts[k][1]]:
-            previous = q[k]
-    fields = [np.array([getattr(parts[k][0], f)[parts[k][1]] for k in range(len(q))]) for f in _SOLUTION_FIELDS]
-    return PoseSolution(q, *fields), seeds
-
-
-_SOLUTION_FIELDS = ("position_error", "orientation_error", "converged", "iterations", "stalled")
+    return solve_chained(nominal, targets, guess, home, *tolerances, NOMINAL_MAX_ITERATIONS)
 
 
 def _calibrated(
