@@ -9,7 +9,6 @@ the same calibration back, to the bit.
 
 from __future__ import annotations
 
-import datetime as _dt
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -17,8 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._arrays import read_only
-from .._text import brief, file_sha256
-from .._version import __version__
+from .._text import brief
 from ..exceptions import InputError, PayloadRequiredError
 from ..identification.deflection import joint_deflection
 from ..identification.parameters import COMPLIANCE, DEFLECTION_GROUPS, GRAVITY, ParameterSet, apply_errors
@@ -191,6 +189,18 @@ class Calibration:
             if v != 0.0 and (p.group == COMPLIANCE or (p.group == GRAVITY and p.kind in PAYLOAD_LABELS))
         )
 
+    @property
+    def checked_payload_range(self) -> tuple[float, float] | None:
+        """The identified payloads [kg] a compensated row must lie near (:func:`~.status.with_payload_reasons`).
+
+        None, and so no row is marked for its payload, when the range was not recorded or when
+        no identified term depends on the payload (no :attr:`payload_parameters`: scale, harmonic,
+        the arm's own gravity, thermal): such a model predicts the same at any payload, so no
+        payload is an extrapolation of it; what it does not model (the payload's sag) no
+        calibration identified without a payload can say.
+        """
+        return self.payload_range if self.payload_parameters else None
+
     def joint_deflection(self, q: npt.ArrayLike, payload_kg: npt.ArrayLike | None = None) -> Array:
         """The joint deflection of the full model: the arm sits at ``q + dq`` when commanded ``q``.
 
@@ -356,8 +366,8 @@ class Calibration:
         registration = (
             None if transform is None else TrackerRegistration.of(transform, result.transform_tracker_to_base_std())
         )
-        data = _data_record(data_path, len(result.pose_ids), data_sha256)
-        provenance = _provenance(data, target_offsets_source, parent, update)
+        data = DataRecord.of(data_path, len(result.pose_ids), data_sha256)
+        provenance = Provenance.now(data, target_offsets_source, parent, update)
         raw = cls(
             nominal_table=result.nominal_table,
             parameters=result.parameters,
@@ -385,21 +395,6 @@ class Calibration:
 def field_values(calibration: Calibration) -> dict[str, object]:
     """The calibration's fields by name (not copied)."""
     return {f.name: getattr(calibration, f.name) for f in fields(calibration)}
-
-
-def _provenance(
-    data: DataRecord, target_offsets_source: str | None, parent: ParentRecord | None, update: UpdateRecord | None
-) -> Provenance:
-    """A calibration's provenance, made now by this mdhcal."""
-    created = _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
-    return Provenance(created, __version__, data, target_offsets_source, parent, update)
-
-
-def _data_record(data_path: str | Path | None, n_poses: int, sha256: str | None = None) -> DataRecord:
-    if data_path is None:
-        return DataRecord(n_poses, sha256=sha256)
-    path = Path(data_path)
-    return DataRecord(n_poses, str(path), sha256 or file_sha256(path))
 
 
 __all__ = ["Calibration", "field_values"]

@@ -24,8 +24,11 @@ from ..units import DEG, JOINT_UNITS, MM, SI_FACTORS
 
 __all__ = [
     "JointLimitExceeded",
+    "JointReason",
     "LargeCorrection",
     "NotConverged",
+    "PAYLOAD_MARGIN",
+    "PAYLOAD_MARGIN_FLOOR_KG",
     "PayloadOutsideRange",
     "Reason",
     "RowStatus",
@@ -101,7 +104,25 @@ class NotConverged:
 
 
 @dataclass(frozen=True)
-class JointLimitExceeded:
+class JointReason:
+    """A reason about one joint, whose values it writes in that joint's unit (deg or mm).
+
+    Attributes:
+        joint: 0-based joint index.
+        name: Joint name.
+    """
+
+    joint: int
+    name: str
+
+    def in_unit(self, value: float, joint_types: Sequence[str]) -> str:
+        """``value`` [rad, m for a prismatic joint] in the joint's unit: ``95.000 deg``, ``61.000 mm``."""
+        factor, unit = joint_unit(joint_types[self.joint])
+        return f"{value / factor:.3f} {unit}"
+
+
+@dataclass(frozen=True)
+class JointLimitExceeded(JointReason):
     """A command outside a joint limit.
 
     Attributes:
@@ -112,16 +133,13 @@ class JointLimitExceeded:
     """
 
     code: ClassVar[StatusCode] = StatusCode.JOINT_LIMIT
-    joint: int
-    name: str
     value: float
     limit: float
 
     def format(self, joint_types: Sequence[str]) -> str:
         """``<name> = <value> <unit> < or > <limit> <unit>``, deg or mm by the joint's type."""
-        factor, unit = joint_unit(joint_types[self.joint])
         side = "<" if self.value < self.limit else ">"
-        return f"{self.name} = {self.value / factor:.3f} {unit} {side} {self.limit / factor:.3f} {unit}"
+        return f"{self.name} = {self.in_unit(self.value, joint_types)} {side} {self.in_unit(self.limit, joint_types)}"
 
 
 @dataclass(frozen=True)
@@ -139,7 +157,7 @@ class TargetOutsideLimits(JointLimitExceeded):
 
 
 @dataclass(frozen=True)
-class LargeCorrection:
+class LargeCorrection(JointReason):
     """A joint that the correction moves further than allowed (a sign of a pose near a singularity).
 
     Attributes:
@@ -150,20 +168,16 @@ class LargeCorrection:
     """
 
     code: ClassVar[StatusCode] = StatusCode.CORRECTION_TOO_LARGE
-    joint: int
-    name: str
     amount: float
     limit: float
 
     def format(self, joint_types: Sequence[str]) -> str:
         """``<name> moves <amount> <unit>``, deg or mm by the joint's type."""
-        factor, unit = joint_unit(joint_types[self.joint])
-        return f"{self.name} moves {self.amount / factor:.3f} {unit}"
+        return f"{self.name} moves {self.in_unit(self.amount, joint_types)}"
 
     def limit_text(self, joint_types: Sequence[str]) -> str:
         """The bound in the joint's unit, e.g. ``5.000 deg``."""
-        factor, unit = joint_unit(joint_types[self.joint])
-        return f"{self.limit / factor:.3f} {unit}"
+        return self.in_unit(self.limit, joint_types)
 
 
 Reason = TargetOutsideLimits | NotConverged | JointLimitExceeded | LargeCorrection | PayloadOutsideRange
@@ -239,6 +253,8 @@ def joint_unit(joint_type: str) -> tuple[float, str]:
 
 
 PAYLOAD_MARGIN = 0.1  # beyond the largest identified payload, by this fraction of it, a row is not ok
+# ... or by this much [kg], whichever is more: the margin of a calibration identified at 0 kg only is not 0
+PAYLOAD_MARGIN_FLOOR_KG = 1.0
 
 
 def with_payload_reasons(
@@ -247,16 +263,19 @@ def with_payload_reasons(
     """The statuses with a :class:`PayloadOutsideRange` reason on each row beyond the identified payloads.
 
     The joint deflection is linear in the payload and was fitted on ``identified`` [kg]; a row within
-    :data:`PAYLOAD_MARGIN` of its largest payload beyond it is still trusted, one farther out is an
-    extrapolation of unknown error: its command is computed, but it is not ok. ``identified`` None
-    (not recorded: a geometric calibration, an earlier version's file) changes nothing.
+    the margin beyond it, :data:`PAYLOAD_MARGIN` of its largest payload but at least
+    :data:`PAYLOAD_MARGIN_FLOOR_KG`, is still trusted, one farther out is an extrapolation of unknown
+    error: its command is computed, but it is not ok. The floor keeps a calibration identified at one
+    payload (0 kg: [0, 0], whose 10 % is 0) from refusing a probe holder's or a cable's weight; at 10 kg
+    and more the 10 % rule alone holds. ``identified`` None (not recorded, or a deflection that does
+    not depend on the payload: :attr:`mdhcal.calibration.Calibration.checked_payload_range`) changes nothing.
     """
     status = list(status)
     if identified is None:
         return tuple(status)
     low, high = identified
     payload = [float(v) for v in payload_kg]
-    margin = PAYLOAD_MARGIN * high
+    margin = max(PAYLOAD_MARGIN * high, PAYLOAD_MARGIN_FLOOR_KG)
     for k, value in enumerate(payload):
         if value < low - margin or value > high + margin:
             status[k] = RowStatus((*status[k].reasons, PayloadOutsideRange(value, low, high)))

@@ -21,9 +21,15 @@ import numpy as np
 from .._text import brief
 from ..calibration import Calibration
 from ..calibration.evaluation import Evaluation, evaluate
-from ..calibration.files import check_calibration_set, export_calibration, load_calibration
+from ..calibration.files import check_calibration_set, load_calibration
 from ..calibration.records import Comparison, ParentRecord, ValidationRecord
-from ..calibration.update import changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
+from ..calibration.update import (
+    carried_prior,
+    changes_beyond_prior,
+    check_prior_covariance,
+    update_calibration,
+    update_problem,
+)
 from ..calibration.urdf_choice import updated_urdf_model, with_urdf_model
 from ..exceptions import IdentificationError, InputError, OptionsError
 from ..identification.result import IdentificationResult
@@ -35,7 +41,7 @@ from ._inputs import with_overrides
 from .calibrating import LOSSES, METHODS
 from .reports import report_source, write_identification_report
 from .run import corrected_urdf_text
-from .sets import prepare_set, write_set
+from .sets import write_calibration_set
 from .trust import refuse_impossible_points, refuse_untrusted
 from .updating import changes, check_fit, compare, drift, largest
 
@@ -148,8 +154,7 @@ class UpdateRun:
             Kind (``calibration``, ``mdh``, ``urdf``, ``report``) -> path.
 
         Raises:
-            OutputError: when ``folder`` holds a file mdhcal did not write, is a symbolic
-                link, or holds an input of the run; nothing is written then.
+            OutputError: as :meth:`mdhcal.workflow.CalibrationRun.save`.
         """
         return self.write(folder, report=report)[0]
 
@@ -157,20 +162,15 @@ class UpdateRun:
         self, folder: str | Path, *, report: bool = True, progress: Progress = _silent
     ) -> tuple[dict[str, Path], list[str]]:
         """:meth:`save`, with the notes on what was dealt with and replaced; ``progress`` before each step."""
-        out = Path(folder)
-        notes = prepare_set(out, [self.data.source, self.previous_path])
-        progress(f"exporting the updated calibration to {out}")
-
-        def write(target: Path, run_id: str) -> dict[str, Path]:
-            text = corrected_urdf_text(None, self.calibration)
-            files = export_calibration(self.calibration, target, urdf_text=text, run_id=run_id)
-            if report:
-                progress("writing report.html")
-                files["report"] = self._report(target / "report.html", run_id)
-            return files
-
-        files, written = write_set(out, write)
-        return files, notes + written
+        return write_calibration_set(
+            Path(folder),
+            self.calibration,
+            [self.data.source, self.previous_path],
+            urdf_text=corrected_urdf_text(None, self.calibration),
+            report=self._report if report else None,
+            progress=progress,
+            what="updated calibration",
+        )
 
     def _report(self, path: Path, run_id: str) -> Path:
         section = ("Update of the previous calibration", update_report_html(self, self.previous_path))
@@ -313,7 +313,7 @@ def _compared(
 ) -> tuple[Calibration, Comparison, Comparison | None, Evaluation | None]:
     """The updated calibration (``records``: keywords of :meth:`Calibration.from_result`) with its
     rigid equivalent, compared with the previous one on the update rows and on the held-out rows."""
-    updated = Calibration.from_result(result, **records)
+    updated = carried_prior(previous, Calibration.from_result(result, **records))
     on_new, on_validation, evaluation = compare(previous, updated, ident), None, None
     if len(held_out):
         progress(f"comparing on {len(held_out)} held-out poses")
@@ -321,7 +321,7 @@ def _compared(
         record = ValidationRecord.of(
             len(held_out), len(evaluation.labels), evaluation.before, evaluation.after, previous=on_validation
         )
-        updated = Calibration.from_result(result, **records, validation=record)
+        updated = carried_prior(previous, Calibration.from_result(result, **records, validation=record))
     updated = with_urdf_model(updated, updated_urdf_model(updated, previous, ident, held_out))
     return updated, on_new, on_validation, evaluation
 
