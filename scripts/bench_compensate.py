@@ -10,7 +10,7 @@ library path of the command is timed stage by stage (``load_targets``,
 ``compensate``, ``Commands.csv_text``, the file write), in CPU seconds of this
 process (the figure that does not depend on what else the machine runs) and in
 wall seconds; the target of issue 21 is at least 20,000 targets/s at 100,000
-targets. ``--cartesian`` times the Cartesian path too (``compensate_pose_file``
+targets. ``--cartesian`` times the Cartesian path too (``mdhcal.workflow.compensate_poses``
 on TCP poses with a joint guess per row, the nominal flange poses of the same
 targets); ``--no-guess`` leaves the joint guesses out, so that each row starts from the row
 before it, and adds a smooth program (a sinusoidal sweep of every joint) beside the random
@@ -33,11 +33,11 @@ import numpy as np
 from mdhcal import MdhRobot, load_default_table
 from mdhcal.calibration import Calibration
 from mdhcal.calibration.compensation import CompensationResult, Deflection, solve_joint_commands
-from mdhcal.calibration.pose_files import compensate_pose_file
 from mdhcal.identification.parameters import ParameterSet
 from mdhcal.measurements.targets import targets_csv
 from mdhcal.model.rotations import matrices_to_rpy
 from mdhcal.simulation import PAPER_TABLE5_MM_DEG
+from mdhcal.workflow import compensate_poses, load_poses
 from mdhcal.workflow.commands import compensate, load_targets
 
 TARGET_OFFSET = (0.06, 0.04, 0.1)  # [m]
@@ -90,7 +90,12 @@ def cartesian_path(calibration: Calibration, folder: Path, q: np.ndarray, guesse
     source = folder / f"poses_{len(q)}.csv"
     source.write_text(header + "\n" + "\n".join(lines) + "\n", encoding="utf-8")
     stages: dict[str, tuple[float, float]] = {}
-    _, result, text = _timed(stages, "read+solve+format", lambda: compensate_pose_file(calibration, source))
+
+    def solve():
+        commands = compensate_poses(calibration, load_poses(source, calibration.nominal_table))
+        return commands.result, commands.csv_text()
+
+    result, text = _timed(stages, "read+solve+format", solve)
     _timed(stages, "write", lambda: (folder / "poses_out.csv").write_text(text, encoding="utf-8"))
     _print_stages(f"TCP poses{label}", len(q), stages)
     print(f"  ok: {int(np.count_nonzero(result.ok)):,} of {len(q):,}")

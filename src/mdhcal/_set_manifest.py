@@ -21,13 +21,13 @@ known files that carry one run id.
 
 from __future__ import annotations
 
-import hashlib
 import os
 import re
 import stat
 from pathlib import Path
 
 from ._runs import read_run_id, run_comment
+from ._text import file_sha256
 from .exceptions import InputError
 
 MANIFEST_NAME = "manifest.yaml"
@@ -45,13 +45,7 @@ LEGACY_MEMBERS = (
 _ENTRY = re.compile(r"  (?P<name>[^\s:/][^:/]*): (?P<sha>[0-9a-f]{64})")
 
 
-def sha256_of(path: str | Path) -> str:
-    """The SHA-256 (hex) of a file's bytes."""
-    digest = hashlib.sha256()
-    with Path(path).open("rb") as stream:
-        for block in iter(lambda: stream.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
+sha256_of = file_sha256  # the SHA-256 (hex) of a file's bytes, read a MB at a time
 
 
 def manifest_text(folder: str | Path, run_id: str) -> str:

@@ -16,7 +16,7 @@ from .file_format.rigid import urdf_only_dict
 from .files import CALIBRATION_FORMAT, check_calibration_set, export_calibration, load_calibration, save_calibration
 from .orientation import OrientationScore, calibration_orientation_residuals, orientation_score
 from .payloads import COMPENSATION_COLUMNS, Compensation, compensate, compensation_csv, corrected_joint_commands
-from .pose_files import cartesian_csv, compensate_pose_file
+from .pose_files import cartesian_csv
 from .prediction import predicted_rmse
 from .records import (
     Comparison,
@@ -98,5 +98,4 @@ __all__ = [
     "urdf_only_dict",
     "with_urdf_model",
     "cartesian_csv",
-    "compensate_pose_file",
 ]

@@ -15,18 +15,15 @@ mistake; the status says why.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from ..measurements.csv_columns import csv_text
-from ..measurements.poses import ORIENTATIONS, POSITION_COLUMNS, TcpPoses, load_poses, matrix_to_quaternion
+from ..measurements.poses import ORIENTATIONS, POSITION_COLUMNS, TcpPoses, matrix_to_quaternion
 from ..measurements.targets import controller_columns, file_units
 from ..model.mdh import MdhTable
 from ..model.rotations import matrices_to_rpy
 from ..units import DEG_PER_RAD, MM_PER_M
-from .calibration import Calibration
-from .cartesian import CartesianOptions, CartesianResult, compensate_poses
+from .cartesian import CartesianResult
 from .payloads import COMPENSATION_COLUMNS
 
 
@@ -70,36 +67,4 @@ def _errors(result: CartesianResult) -> tuple[tuple[np.ndarray, float], ...]:
     return ((result.position_error, MM_PER_M), (result.orientation_error, DEG_PER_RAD))
 
 
-def compensate_pose_file(
-    calibration: Calibration,
-    path: str | Path,
-    *,
-    text: str | None = None,
-    options: CartesianOptions | None = None,
-) -> tuple[TcpPoses, CartesianResult, str]:
-    """Read a TCP pose file, compensate it and give the CSV text to write (one call for the command line).
-
-    Args:
-        calibration: The calibration.
-        path: The pose CSV (:mod:`mdhcal.measurements.poses`); with ``text``, only its name.
-        text: The file's text, already read (standard input).
-        options: Work and tool frames, path mode, bounds (SI); default :class:`CartesianOptions`.
-
-    Raises:
-        InputError: naming the file, line and column of a bad cell.
-        CompensationError: on a frame that is not rigid.
-    """
-    table, options = calibration.nominal_table, CartesianOptions() if options is None else options
-    poses = load_poses(path, table, text=text)
-    result = compensate_poses(
-        calibration,
-        poses.poses,
-        payload_kg=poses.payload_kg,
-        q_guess=poses.q_guess,
-        options=options,
-        temperature_c=poses.temperature_c,
-    )
-    return poses, result, cartesian_csv(table, poses, result)
-
-
-__all__ = ["cartesian_csv", "compensate_pose_file", "pose_values"]
+__all__ = ["cartesian_csv", "pose_values"]
