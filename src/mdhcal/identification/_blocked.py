@@ -97,12 +97,26 @@ def _key(x: Array, weights: Array | None) -> tuple[bytes, bytes]:
     return np.asarray(x, dtype=float).tobytes(), b"" if weights is None else np.asarray(weights, dtype=float).tobytes()
 
 
+def _triangle(rows: Array) -> Array:
+    """The R (min(K, P), P) of ``rows`` (K, P) = Q R, by LAPACK's Householder QR (``geqrf``), ``rows`` overwritten.
+
+    ``scipy.linalg.qr(mode="r")`` calls the same routine but returns R with all K rows (mostly zeros) and
+    copies it: twice the time of the factorisation for a block of thousands of rows.
+    """
+    from scipy.linalg import lapack
+
+    if len(rows) == 0:
+        return np.zeros((0, rows.shape[1]))
+    qr, _, _, info = lapack.dgeqrf(np.asfortranarray(rows), overwrite_a=True)
+    if info != 0:
+        raise ValueError(f"LAPACK dgeqrf failed (info {info})")  # only an illegal argument: a bug
+    return np.triu(qr[: min(rows.shape)])
+
+
 def _accumulate(
     problem, x: Array, weights: Array | None, consistent: bool = False, with_factor: bool = False
 ) -> tuple[NormalEquations, Array | None]:
     """The normal equations computed afresh, and the R factor (P, P) when asked for (else None)."""
-    import scipy.linalg
-
     p = len(problem.parameters)
     normal, gradient, cost, squared, rows, point_rows = np.zeros((p, p)), np.zeros(p), 0.0, 0.0, 0, 0
     factor = np.zeros((0, p))
@@ -118,9 +132,7 @@ def _accumulate(
         point_rows += len(point_sigma)
         rows += len(r)
         if with_factor:  # the R of each block, then that R stacked under the R so far (TSQR)
-            block = scipy.linalg.qr(jac, mode="r", overwrite_a=True, check_finite=False)[0][: min(p, len(jac))]
-            stacked = np.vstack([factor, block])
-            factor = scipy.linalg.qr(stacked, mode="r", overwrite_a=True, check_finite=False)[0][: min(p, len(stacked))]
+            factor = _triangle(np.vstack([factor, _triangle(jac)]))
     problem.remember_residuals(x, residuals)
     if with_factor and len(factor) < p:  # fewer rows than columns: pad to square, the missing singular values are 0
         factor = np.vstack([factor, np.zeros((p - len(factor), p))])

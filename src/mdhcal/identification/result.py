@@ -25,6 +25,7 @@ from .identifiability import UnidentifiableDirection
 from .jacobian import predict_points
 from .metrics import Metrics, compute_metrics
 from .parameters import BASE, COMPLIANCE, TARGET, ParameterSet
+from .problem import whitened_rows
 from .robust import FLAG_ALPHA, flag_outliers
 from .solvers import IdentificationProblem, Iteration, Solution, StopReason, refine_start, solve
 from .thermal import ThermalModel
@@ -311,9 +312,16 @@ def _outliers(problem: IdentificationProblem, x: Array, free: Array, residuals: 
     sigma = problem.sigma[..., None]
 
     def jacobian(poses: slice) -> Array:  # a block at a time: the whole is (M, S, 3, F), 550 MB at 1M poses
-        columns = np.moveaxis(problem.evaluate_poses(x, poses)[1], -1, 0)[free]  # (F, B, S, 3): one copy
-        columns /= sigma[None, poses]
-        return np.moveaxis(columns, 0, -1)
+        residual, jac = problem.evaluate_poses(x, poses)
+        seen = problem.visible[poses]
+        if not seen.all():  # the rows of every sphere, whitened (the unseen ones are set to 0 by the test)
+            columns = np.moveaxis(jac, -1, 0)[free]  # (F, B, S, 3): one copy
+            columns /= sigma[None, poses]
+            return np.moveaxis(columns, 0, -1)
+        # Whitened in place as the solver's passes do, then the free columns: one row-major copy, whose
+        # (B, S, 3, F) view the test reshapes to rows (3 S B, F) without another.
+        stacked = whitened_rows(residual, jac, 1.0 / problem.sigma[poses], seen, overwrite=True)[1]
+        return stacked[:, free].reshape(jac.shape[:-1] + (len(free),))
 
     known = None
     if problem.orientation is None:  # the solver's normal equations at x hold the same rows (no rotation rows)
