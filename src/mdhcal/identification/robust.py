@@ -200,8 +200,6 @@ def _deletion_test(
     when the clean set's normal equations are ``known``. Each block's products are single matrix products of
     its (3 S B, F) rows; only the leverage blocks (3 S, 3 S) are taken pose by pose.
     """
-    from scipy.special import fdtrc  # the F distribution's tail
-
     m, s, _ = residuals.shape
     f, width = len(prior), 3 * s
     e = residuals.reshape(m, width)  # read only: each block is refitted into its own copy below
@@ -228,11 +226,25 @@ def _deletion_test(
         quadratic[block] = np.einsum("mr,mr->m", refit, np.linalg.solve(covariance, refit[..., None])[..., 0])
         rss += float(np.einsum("mr,mr,m->", refit, refit, clean[block].astype(float)))
     dof = float(rows[clean].sum() - f)
+    statistic, p_values = quadratic, np.empty(m)  # T_i overwrites q_i: a block at a time, few (M,) temporaries
+    for block in blocks:
+        statistic[block], p_values[block] = _tails(quadratic[block], rows[block], clean[block], rss, dof)
+    return statistic, p_values, rss / max(dof, 1.0)
+
+
+def _tails(quadratic: Array, rows: Array, clean: Array, rss: float, dof: float) -> tuple[Array, Array]:
+    """Step 4 of :func:`flag_outliers` for a block of poses: T_i and P(F > T_i), shape (B,) each.
+
+    Args:
+        quadratic: q_i (B,); rows: 3 k_i (B,); clean: (B,) bool; rss, dof: of the clean poses.
+    """
+    from scipy.special import fdtrc  # the F distribution's tail
+
     own_dof = np.where(clean, dof - rows, dof)
     noise = np.where(clean, rss - quadratic, rss) / np.maximum(own_dof, 1.0)
     statistic = np.where(rows > 0, quadratic / np.maximum(rows * noise, 1e-300), np.nan)
     p_values = np.where(rows > 0, fdtrc(np.maximum(rows, 1), np.maximum(own_dof, 1.0), np.nan_to_num(statistic)), 1.0)
-    return statistic, p_values, rss / max(dof, 1.0)
+    return statistic, p_values
 
 
 def _inverse(normal: Array) -> Array:
