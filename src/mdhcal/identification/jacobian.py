@@ -123,8 +123,7 @@ def _jacobian_block(robot: MdhRobot, q: Array, parameters: ParameterSet, offsets
     links = _LinkColumns(rotations, origins, robot.table, points)
     for k, p in enumerate(parameters):
         if p.group == KINEMATIC:
-            for sphere, column in enumerate(links.column(p.kind, p.index - 1)):
-                out[k, :, sphere, :] = column.T
+            links.write(p.kind, p.index - 1, out[k])
         elif p.group == TARGET:
             if p.kind in _POSITION_KINDS:  # the probe's rotation (probe_rx, ...) moves no sphere centre
                 out[k, :, p.index - 1, :] = flange_rotation[:, _POSITION_KINDS.index(p.kind)].T
@@ -142,6 +141,7 @@ class _LinkColumns:
     def __init__(self, rotations: Array, origins: Array, table, points: list[Array]) -> None:
         self.rotations, self.origins, self.table, self.points = rotations, origins, table, points
         self._axes: dict[int, tuple[Array, Array, Array, Array]] = {}
+        self._levers: dict[tuple[int, bool], list[Array]] = {}
 
     def axes(self, i: int) -> tuple[Array, Array, Array, Array]:
         """z, x' = R Rz(theta_offset) e_x, y of frame i = R Rz(theta_offset) Rx(alpha) e_y, and frame i's origin."""
@@ -156,23 +156,28 @@ class _LinkColumns:
             self._axes[i] = z, x_prime, y_frame, frame_origin
         return self._axes[i]
 
-    def column(self, kind: str, i: int) -> list[Array]:
-        """dp/d(kind of link i) for each sphere, (3, B) each."""
+    def write(self, kind: str, i: int, out: Array) -> None:
+        """dp/d(kind of link i) for each sphere into ``out``, shape (B, S, 3), a component at a time."""
         z, x_prime, y_frame, frame_origin = self.axes(i)
-        if kind == "d":
-            return [z] * len(self.points)
-        if kind == "a":
-            return [x_prime] * len(self.points)
-        if kind == "theta":
-            return [_cross(z, p - self.origins[i]) for p in self.points]
-        axis = {"alpha": x_prime, "beta": y_frame}[kind]
-        return [_cross(axis, p - frame_origin) for p in self.points]
+        if kind in ("d", "a"):
+            for sphere in range(len(self.points)):
+                out[:, sphere, :] = (z if kind == "d" else x_prime).T
+            return
+        axis = {"theta": z, "alpha": x_prime, "beta": y_frame}[kind]
+        for sphere, lever in enumerate(self.levers(i, kind == "theta")):
+            _cross_into(axis, lever, out[:, sphere, :])
+
+    def levers(self, i: int, joint: bool) -> list[Array]:
+        """p - o_link_i (``joint``) or p - o_i for each sphere, (3, B) each, taken once per link."""
+        key = (i, joint)
+        if key not in self._levers:
+            origin = self.origins[i] if joint else self.axes(i)[3]
+            self._levers[key] = [p - origin for p in self.points]
+        return self._levers[key]
 
 
-def _cross(u: Array, v: Array) -> Array:
-    """u x v of (3, B) vectors; written out, it is several times faster than np.cross."""
-    out = np.empty(v.shape)
-    out[0] = u[1] * v[2] - u[2] * v[1]
-    out[1] = u[2] * v[0] - u[0] * v[2]
-    out[2] = u[0] * v[1] - u[1] * v[0]
-    return out
+def _cross_into(u: Array, v: Array, out: Array) -> None:
+    """u x v of (3, B) vectors into ``out`` (B, 3); written out, it is several times faster than np.cross."""
+    out[:, 0] = u[1] * v[2] - u[2] * v[1]
+    out[:, 1] = u[2] * v[0] - u[0] * v[2]
+    out[:, 2] = u[0] * v[1] - u[1] * v[0]
