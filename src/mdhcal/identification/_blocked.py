@@ -120,6 +120,7 @@ def _accumulate(
     p = len(problem.parameters)
     normal, gradient, cost, squared, rows, point_rows = np.zeros((p, p)), np.zeros(p), 0.0, 0.0, 0, 0
     factor = np.zeros((0, p))
+    problem.forget_pass_residuals()  # the last pass's: this one's replace them
     residuals = np.empty(problem.measured.shape)  # kept for problem.residuals: the result's before and after
     for poses in pose_blocks(len(problem.q)):
         residuals[poses], jac = problem.evaluate_poses(x, poses, consistent)

@@ -240,6 +240,14 @@ class IdentificationProblem:
         self._cache.clear()
         self._residuals.clear()
 
+    def forget_pass_residuals(self) -> None:
+        """Drop the remembered residuals but the nominal's, before a pass over every pose finds new ones
+        (:meth:`remember_residuals` would drop them after it): one (M, S, 3) array fewer during the pass."""
+        nominal = self._residuals.get(np.zeros(len(self.parameters)).tobytes())
+        self._residuals.clear()
+        if nominal is not None:
+            self._residuals[np.zeros(len(self.parameters)).tobytes()] = nominal
+
     def remember_residuals(self, x: Array, residual: Array) -> None:
         """Keep the residuals [m], shape (M, S, 3), that a pass over every pose found at ``x`` for
         :meth:`residuals` (made read-only): the nominal's (x = 0, the result's "before") and the last pass's."""

@@ -273,7 +273,7 @@ def _package(
         transform_tracker_to_base=(
             read_only(problem.transform_tracker_to_base(solution.values)) if problem.frame == "tracker" else None
         ),
-        weights=read_only(solution.weights),
+        weights=_frozen(solution.weights),  # the solver's own array (M, S): no copy
         outliers=_outliers(problem, solution.values, free, residual_after),
         free=tuple(int(i) for i in free),
         generic_rank=generic_rank(problem),
@@ -287,7 +287,7 @@ def _package(
 
 
 def _frozen(array: Array) -> Array:
-    """A fresh array of this module's made read-only in place (:func:`read_only` would copy it)."""
+    """A fresh array of this module's or the solver's made read-only in place (:func:`read_only` would copy it)."""
     array.setflags(write=False)
     return array
 

@@ -144,7 +144,7 @@ def _refits(
     """Steps 2-6 of :func:`flag_outliers` from the clean start: the clean set (M,) bool, T_i (M,), the rounds
     and s^2 (NaN when no round ran). ``known``: the normal equations of every tested pose, or None."""
     tested = rows > 0
-    statistic, rounds, noise = np.full(len(rows), np.nan), 0, float("nan")
+    statistic, rounds, noise = None, 0, float("nan")  # (M,) only once a round ran: not held during the first
     enough = len(prior) + int(rows.max(initial=3))  # clean equations needed to judge the others
     while rounds < _FLAG_ROUNDS and rows[clean].sum() > enough:
         rounds += 1
@@ -154,7 +154,7 @@ def _refits(
         if np.array_equal(settled, clean):
             break
         clean = settled
-    return clean, statistic, rounds, noise
+    return clean, np.full(len(rows), np.nan) if statistic is None else statistic, rounds, noise
 
 
 def _median_screen(residuals: Array, visible: Array, rows: Array, per_pose: float) -> tuple[Array, float]:
