@@ -26,7 +26,7 @@ THRESHOLD = 2.7954834829151074  # sqrt(chi2.ppf(0.95, 3)): 95 % of clean 3-D res
 _CHI3_MEDIAN = 1.5381722544550522  # sqrt(chi2.ppf(0.5, 3))
 FLAG_ALPHA = 0.01  # family-wise false-alarm rate of the outlier flags: P(any clean pose flagged)
 _FLAG_ROUNDS = 10  # refits without the flagged poses, at most
-_BLOCK_POSES = 1 << 13  # poses whose leverage blocks are computed at once (some MB of Jacobian)
+_BLOCK_POSES = 1 << 12  # poses whose leverage blocks are computed at once (some MB of Jacobian: the peak at 1M rows)
 
 
 @dataclass(frozen=True, eq=False)
