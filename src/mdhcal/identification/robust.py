@@ -167,7 +167,9 @@ def _median_screen(residuals: Array, visible: Array, rows: Array, per_pose: floa
 
     norms = np.sqrt(np.einsum("msk,msk->ms", residuals, residuals))  # |r| per sphere, no (M, S, 3) temporary
     scale = robust_scale(norms[visible]) if visible.any() else 1.0
-    squared = np.einsum("msk,msk->m", residuals, residuals) / scale**2  # no (M, S, 3) temporary
+    del norms  # not held with the (M,) temporaries of the tail below (a million poses)
+    squared = np.einsum("msk,msk->m", residuals, residuals)  # no (M, S, 3) temporary
+    squared /= scale**2  # in place: no (M,) temporary
     p_values = gammaincc(np.maximum(rows, 1) / 2.0, squared / 2.0)  # chi-square tail, rows dof
     return (rows > 0) & (p_values >= per_pose), scale
 
