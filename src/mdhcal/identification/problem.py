@@ -241,21 +241,15 @@ class IdentificationProblem:
         self._residuals.clear()
 
     def forget_pass_residuals(self) -> None:
-        """Drop the remembered residuals but the nominal's, before a pass over every pose finds new ones
-        (:meth:`remember_residuals` would drop them after it): one (M, S, 3) array fewer during the pass."""
-        nominal = self._residuals.get(np.zeros(len(self.parameters)).tobytes())
-        self._residuals.clear()
-        if nominal is not None:
-            self._residuals[np.zeros(len(self.parameters)).tobytes()] = nominal
+        """Drop the remembered residuals but the nominal's: a pass does before it allocates its own (M, S, 3)."""
+        nominal = np.zeros(len(self.parameters)).tobytes()
+        for key in [key for key in self._residuals if key != nominal]:
+            del self._residuals[key]
 
     def remember_residuals(self, x: Array, residual: Array) -> None:
-        """Keep the residuals [m], shape (M, S, 3), that a pass over every pose found at ``x`` for
-        :meth:`residuals` (made read-only): the nominal's (x = 0, the result's "before") and the last pass's."""
+        """Keep for :meth:`residuals` (read-only) those [m] (M, S, 3) a pass found at ``x``: nominal and last."""
         residual.setflags(write=False)
-        nominal = np.zeros(len(self.parameters)).tobytes()
-        kept = {key: value for key, value in self._residuals.items() if key == nominal}
-        self._residuals.clear()
-        self._residuals.update(kept)
+        self.forget_pass_residuals()
         self._residuals[np.asarray(x, dtype=float).tobytes()] = residual
 
     def _evaluate(self, x: Array, consistent: bool, poses: slice = _ALL) -> tuple[Array, Array]:
