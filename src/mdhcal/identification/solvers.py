@@ -206,7 +206,7 @@ def _reweighted(
 
     Returns:
         The values [SI] (P,), the history of all rounds, the stop reason and the
-        observation weights, shape (M, S) (all 1 for a linear loss).
+        observation weights, shape (M, S) (all 1 for a linear loss: a read-only view).
     """
     weights = np.ones(problem.visible.shape)
     history: list[Iteration] = []
@@ -224,8 +224,8 @@ def _reweighted(
     else:  # the weights never settled (a linear loss always breaks out)
         if reason == StopReason.CONVERGED:
             reason = StopReason.REWEIGHTING_LIMIT
-    if loss == "linear":
-        weights = np.ones(problem.visible.shape)
+    if loss == "linear":  # all 1: a read-only view, not an (M, S) array
+        weights = np.broadcast_to(1.0, problem.visible.shape)
     return x, history, reason, weights
 
 
