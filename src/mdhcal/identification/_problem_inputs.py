@@ -115,11 +115,11 @@ def default_columns(
 
 
 def payload_per_pose(measurements, n_poses: int) -> Array:
-    """Payload per pose [kg], shape (M,): the data's ``payload_kg``, zeros without."""
+    """Payload per pose [kg], shape (M,): the data's ``payload_kg`` (a read-only view, no copy), zeros without."""
     payload = getattr(measurements, "payload_kg", None)
     if payload is None or np.size(payload) == 0:
         return np.zeros(n_poses)
-    return np.broadcast_to(np.asarray(payload, dtype=float), (n_poses,)).copy()
+    return np.broadcast_to(np.asarray(payload, dtype=float), (n_poses,))
 
 
 def point_sigma(sigma: npt.ArrayLike | None, n_poses: int, n_targets: int, default_sigma: float) -> Array:
