@@ -119,7 +119,7 @@ def flag_outliers(
     if not visible.all():  # unseen rows count as 0 (one copy; none when every sphere was seen)
         residuals = np.where(visible[..., None], residuals, 0.0)
     jacobian = _masked_blocks(jacobian, visible)
-    rows = 3 * visible.sum(axis=1)
+    rows = 3 * visible.sum(axis=1, dtype=np.int32)  # 3 k_i per pose: int32 halves the (M,) arrays made of it
     per_pose = 1.0 - (1.0 - alpha) ** (1.0 / max(int(np.count_nonzero(rows)), 1))
     f = jacobian(slice(0, 1)).shape[-1]
     prior = np.zeros((f, f)) if prior is None else np.asarray(prior, dtype=float)
