@@ -240,14 +240,16 @@ class IdentificationProblem:
         self._cache.clear()
         self._residuals.clear()
 
-    def remember_residuals(self, x: Array, residual: Array) -> None:
-        """Keep the residuals [m], shape (M, S, 3), that a pass over every pose found at ``x`` for
-        :meth:`residuals` (made read-only): the nominal's (x = 0, the result's "before") and the last pass's."""
-        residual.setflags(write=False)
+    def forget_pass_residuals(self) -> None:
+        """Drop the remembered residuals but the nominal's: a pass does before it allocates its own (M, S, 3)."""
         nominal = np.zeros(len(self.parameters)).tobytes()
-        kept = {key: value for key, value in self._residuals.items() if key == nominal}
-        self._residuals.clear()
-        self._residuals.update(kept)
+        for key in [key for key in self._residuals if key != nominal]:
+            del self._residuals[key]
+
+    def remember_residuals(self, x: Array, residual: Array) -> None:
+        """Keep for :meth:`residuals` (read-only) those [m] (M, S, 3) a pass found at ``x``: nominal and last."""
+        residual.setflags(write=False)
+        self.forget_pass_residuals()
         self._residuals[np.asarray(x, dtype=float).tobytes()] = residual
 
     def _evaluate(self, x: Array, consistent: bool, poses: slice = _ALL) -> tuple[Array, Array]:

@@ -26,7 +26,7 @@ THRESHOLD = 2.7954834829151074  # sqrt(chi2.ppf(0.95, 3)): 95 % of clean 3-D res
 _CHI3_MEDIAN = 1.5381722544550522  # sqrt(chi2.ppf(0.5, 3))
 FLAG_ALPHA = 0.01  # family-wise false-alarm rate of the outlier flags: P(any clean pose flagged)
 _FLAG_ROUNDS = 10  # refits without the flagged poses, at most
-_BLOCK_POSES = 1 << 13  # poses whose leverage blocks are computed at once (some MB of Jacobian)
+_BLOCK_POSES = 1 << 12  # poses whose leverage blocks are computed at once (some MB of Jacobian: the peak at 1M rows)
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,7 +119,7 @@ def flag_outliers(
     if not visible.all():  # unseen rows count as 0 (one copy; none when every sphere was seen)
         residuals = np.where(visible[..., None], residuals, 0.0)
     jacobian = _masked_blocks(jacobian, visible)
-    rows = 3 * visible.sum(axis=1)
+    rows = 3 * visible.sum(axis=1, dtype=np.int32)  # 3 k_i per pose: int32 halves the (M,) arrays made of it
     per_pose = 1.0 - (1.0 - alpha) ** (1.0 / max(int(np.count_nonzero(rows)), 1))
     f = jacobian(slice(0, 1)).shape[-1]
     prior = np.zeros((f, f)) if prior is None else np.asarray(prior, dtype=float)
@@ -144,7 +144,7 @@ def _refits(
     """Steps 2-6 of :func:`flag_outliers` from the clean start: the clean set (M,) bool, T_i (M,), the rounds
     and s^2 (NaN when no round ran). ``known``: the normal equations of every tested pose, or None."""
     tested = rows > 0
-    statistic, rounds, noise = np.full(len(rows), np.nan), 0, float("nan")
+    statistic, rounds, noise = None, 0, float("nan")  # (M,) only once a round ran: not held during the first
     enough = len(prior) + int(rows.max(initial=3))  # clean equations needed to judge the others
     while rounds < _FLAG_ROUNDS and rows[clean].sum() > enough:
         rounds += 1
@@ -154,7 +154,7 @@ def _refits(
         if np.array_equal(settled, clean):
             break
         clean = settled
-    return clean, statistic, rounds, noise
+    return clean, np.full(len(rows), np.nan) if statistic is None else statistic, rounds, noise
 
 
 def _median_screen(residuals: Array, visible: Array, rows: Array, per_pose: float) -> tuple[Array, float]:
@@ -167,7 +167,9 @@ def _median_screen(residuals: Array, visible: Array, rows: Array, per_pose: floa
 
     norms = np.sqrt(np.einsum("msk,msk->ms", residuals, residuals))  # |r| per sphere, no (M, S, 3) temporary
     scale = robust_scale(norms[visible]) if visible.any() else 1.0
-    squared = np.einsum("msk,msk->m", residuals, residuals) / scale**2  # no (M, S, 3) temporary
+    del norms  # not held with the (M,) temporaries of the tail below (a million poses)
+    squared = np.einsum("msk,msk->m", residuals, residuals)  # no (M, S, 3) temporary
+    squared /= scale**2  # in place: no (M,) temporary
     p_values = gammaincc(np.maximum(rows, 1) / 2.0, squared / 2.0)  # chi-square tail, rows dof
     return (rows > 0) & (p_values >= per_pose), scale
 
@@ -200,8 +202,6 @@ def _deletion_test(
     when the clean set's normal equations are ``known``. Each block's products are single matrix products of
     its (3 S B, F) rows; only the leverage blocks (3 S, 3 S) are taken pose by pose.
     """
-    from scipy.special import fdtrc  # the F distribution's tail
-
     m, s, _ = residuals.shape
     f, width = len(prior), 3 * s
     e = residuals.reshape(m, width)  # read only: each block is refitted into its own copy below
@@ -228,11 +228,25 @@ def _deletion_test(
         quadratic[block] = np.einsum("mr,mr->m", refit, np.linalg.solve(covariance, refit[..., None])[..., 0])
         rss += float(np.einsum("mr,mr,m->", refit, refit, clean[block].astype(float)))
     dof = float(rows[clean].sum() - f)
+    statistic, p_values = quadratic, np.empty(m)  # T_i overwrites q_i: a block at a time, few (M,) temporaries
+    for block in blocks:
+        statistic[block], p_values[block] = _tails(quadratic[block], rows[block], clean[block], rss, dof)
+    return statistic, p_values, rss / max(dof, 1.0)
+
+
+def _tails(quadratic: Array, rows: Array, clean: Array, rss: float, dof: float) -> tuple[Array, Array]:
+    """Step 4 of :func:`flag_outliers` for a block of poses: T_i and P(F > T_i), shape (B,) each.
+
+    Args:
+        quadratic: q_i (B,); rows: 3 k_i (B,); clean: (B,) bool; rss, dof: of the clean poses.
+    """
+    from scipy.special import fdtrc  # the F distribution's tail
+
     own_dof = np.where(clean, dof - rows, dof)
     noise = np.where(clean, rss - quadratic, rss) / np.maximum(own_dof, 1.0)
     statistic = np.where(rows > 0, quadratic / np.maximum(rows * noise, 1e-300), np.nan)
     p_values = np.where(rows > 0, fdtrc(np.maximum(rows, 1), np.maximum(own_dof, 1.0), np.nan_to_num(statistic)), 1.0)
-    return statistic, p_values, rss / max(dof, 1.0)
+    return statistic, p_values
 
 
 def _inverse(normal: Array) -> Array:
