@@ -3,8 +3,8 @@
 :func:`parse_decimals` takes the cells of one column as a right-aligned byte matrix (each cell's last
 byte in the last column, NUL before its first) and checks every cell against the number rule of
 :mod:`._cells`, ``[+-]digits[.digits][(e|E)[+-]digits]``, in a few dozen numpy operations on the whole
-matrix (no Python object per cell); the cells that follow it are converted by Apache Arrow's string to
-float64 cast, which gives ``float()``'s value (correctly rounded).
+matrix (no Python object per cell); the cells that follow it are converted by numpy's string-to-float
+cast, which gives ``float()``'s value (correctly rounded).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import numpy.typing as npt
 Array = npt.NDArray[np.float64]
 Mask = npt.NDArray[np.bool_]
 
-_ZERO, _DOT, _PLUS, _MINUS, _E = (ord(c) for c in "0.+-e")
+_ZERO, _DOT, _PLUS, _MINUS, _E, _SPACE = (ord(c) for c in "0.+-e ")
 _LANES = np.uint64(0x0101010101010101)  # 1 in every byte of a word
 _POSITIONS = np.uint64(0x0001020304050607)  # byte i holds 7 - i: a product's top byte sums i over set bytes
 
@@ -51,25 +51,18 @@ def parse_decimals(chars: npt.NDArray[np.uint8], lengths: npt.NDArray[np.intp]) 
         ok &= (n_exponent <= 1) & ((n_exponent == 0) | (n_exponent_digits >= 1))
     values = np.zeros(m)
     if ok.any():
-        values[ok] = _converted(chars[ok], lengths[ok])
+        values[ok] = _converted(chars[ok])
     return values, ok
 
 
-def _converted(chars: npt.NDArray[np.uint8], lengths: npt.NDArray[np.intp]) -> Array:
-    """The value of each cell (rows of ``chars``, right-aligned, all following the rule) by Arrow's cast.
+def _converted(chars: npt.NDArray[np.uint8]) -> Array:
+    """The value of each cell (rows of ``chars``, right-aligned, all following the rule) by numpy's cast.
 
-    The cells' bytes, without the NULs before them, become one Arrow string array (no copy into Python
-    objects), and ``pyarrow.compute.cast`` converts it to float64 with the correctly rounded value that
-    ``float()`` gives; numpy's ``astype`` does the same about ten times slower.
+    The NULs before a cell become blanks, which the conversion skips as ``float()`` does; numpy's
+    string-to-float cast gives ``float()``'s correctly rounded value.
     """
-    import pyarrow as pa
-    import pyarrow.compute as pc
-
-    data = chars[chars != 0]  # row by row: each cell's bytes, in order
-    offsets = np.zeros(len(lengths) + 1, dtype=np.int64)
-    np.cumsum(lengths, out=offsets[1:])
-    strings = pa.Array.from_buffers(pa.large_string(), len(lengths), [None, pa.py_buffer(offsets), pa.py_buffer(data)])
-    return pc.cast(strings, pa.float64()).to_numpy(zero_copy_only=False)
+    cells = np.where(chars == 0, np.uint8(_SPACE), chars)
+    return cells.view(f"S{chars.shape[1]}").ravel().astype(np.float64)
 
 
 def _exponent_part(
