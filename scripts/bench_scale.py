@@ -44,7 +44,7 @@ LARGE_MB = 100.0  # files from which the memory target is judged (below, the ~10
 # Run in the child of the "report" step: identify with the report, the report timed alone.
 _REPORT_CHILD = r"""
 import json, sys, time
-import mdhcal.workflow.run as identification  # the set writer looks the report writer up here
+import mdhcal.workflow.reports as identification  # the set writer imports the report writer from here when it writes
 
 def _high_water_kb():
     with open("/proc/self/status") as status:
