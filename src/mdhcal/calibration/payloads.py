@@ -191,12 +191,7 @@ def compensation_csv(table: MdhTable, targets: Targets, result: CompensationResu
         model_units[j] = unit
     commands = controller_columns(table, result.q_commands, model_units)
     sent = [commands[j] for j in order] + [list(map(repr, values[name])) for name in CARTESIAN_COLUMNS]
-    for k in np.flatnonzero(~result.ok).tolist():  # nothing to send on a row that is not ok
-        for column in sent:
-            column[k] = ""
-    cells = [list(targets.pose_ids)]
-    cells += [list(map(repr, targets.payload_kg.tolist()))] if targets.payload_kg is not None else []
-    cells += sent
+    cells = leading_cells(targets.pose_ids, targets.payload_kg, sent, result.ok)
     cells += [[f"{v:.6g}" for v in values[name]] for name in ("position_error_mm", "orientation_error_deg")]
     cells.append(values["status"])
     return csv_text(header, cells)
@@ -208,3 +203,25 @@ def _joint_columns(table: MdhTable, targets: Targets) -> tuple[list[str], list[s
         return list(targets.joint_columns), list(targets.joint_units), list(targets.joint_indices)
     units = file_units(table)
     return [f"q{j + 1}_{u}" for j, u in enumerate(units)], units, list(range(table.n_joints))
+
+
+def leading_cells(
+    pose_ids: tuple[str, ...] | list[str],
+    payload_kg: npt.NDArray[np.float64] | None,
+    sent: list[list[str]],
+    ok: npt.NDArray[np.bool_],
+) -> list[list[str]]:
+    """The first columns of a compensation CSV: pose, [payload_kg], then what to send, blank on a row not ok.
+
+    Args:
+        pose_ids: The rows' pose ids.
+        payload_kg: Each row's payload [kg], or None (no column).
+        sent: The columns of what to send (text cells), blanked in place where ``ok`` is False.
+        ok: Whether each row was solved, shape (N,).
+    """
+    for k in np.flatnonzero(~np.asarray(ok)).tolist():  # nothing to send on a row that is not ok
+        for column in sent:
+            column[k] = ""
+    cells = [list(pose_ids)]
+    cells += [list(map(repr, payload_kg.tolist()))] if payload_kg is not None else []
+    return cells + sent

@@ -24,7 +24,7 @@ from ..model.mdh import MdhTable
 from ..model.rotations import matrices_to_rpy
 from ..units import DEG_PER_RAD, MM_PER_M
 from .cartesian import CartesianResult
-from .payloads import COMPENSATION_COLUMNS
+from .payloads import COMPENSATION_COLUMNS, leading_cells
 
 
 def pose_values(result: CartesianResult, poses: TcpPoses) -> np.ndarray:
@@ -51,12 +51,7 @@ def cartesian_csv(table: MdhTable, poses: TcpPoses, result: CartesianResult) -> 
     values = pose_values(result, poses)
     sent = [list(map(repr, values[:, i].tolist())) for i in range(values.shape[1])]
     sent += controller_columns(table, result.q, units)
-    for k in np.flatnonzero(~result.ok).tolist():  # nothing to send on a row that is not ok
-        for column in sent:
-            column[k] = ""
-    cells = [list(poses.pose_ids)]
-    cells += [list(map(repr, poses.payload_kg.tolist()))] if poses.payload_kg is not None else []
-    cells += sent
+    cells = leading_cells(poses.pose_ids, poses.payload_kg, sent, result.ok)
     cells += [[f"{v:.6g}" for v in (error * factor).tolist()] for error, factor in _errors(result)]
     cells.append(list(result.status_text))
     return csv_text(header, cells)
