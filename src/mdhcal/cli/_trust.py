@@ -11,14 +11,11 @@ from __future__ import annotations
 import contextlib
 import sys
 from collections.abc import Iterator, Sequence
-from pathlib import Path
 
-from ..calibration.calibration import Calibration
-from ..calibration.files import check_calibration_set, load_calibration
 from ..exceptions import ImpossibleData, InputError, UntrustedResult
 from ..identification import Finding
 from ..measurements import MeasurementSet
-from ..workflow import located, needs_tracker_frame
+from ..workflow import SavedCalibration, located, needs_tracker_frame, open_calibration
 from ._stderr import one_line
 from .flags._shared import ACCEPT_UNTRUSTED
 
@@ -60,19 +57,11 @@ def _worded(finding: Finding, data: MeasurementSet, frame_option: bool = True) -
     return located(finding, data)
 
 
-def load_checked(path: str | Path) -> tuple[Calibration, str | None]:
-    """The calibration of a set, checked against its manifest, and the set's run id; a warning line when it
-    was written although not trustworthy."""
-    run_id = check_calibration_set(path)
-    calibration = load_calibration(path)
-    warn_untrusted_calibration(calibration, path)
-    return calibration, run_id
-
-
-def warn_untrusted_calibration(calibration: Calibration, path: str | Path) -> None:
-    """One warning line on stderr when ``calibration`` was written although not trustworthy (its ``warnings``)."""
-    record = calibration.identification
-    if record is None or not record.warnings:
-        return
-    body = f"this calibration was written with {ACCEPT_UNTRUSTED}: " + "; ".join(record.warnings)
-    print(one_line(f"mdhcal: warning: {path}: ", body), file=sys.stderr)
+def load_checked(path: str) -> SavedCalibration:
+    """The calibration of a set (:func:`mdhcal.workflow.open_calibration`); a warning line when it was written
+    although not trustworthy."""
+    saved = open_calibration(path)
+    if saved.untrusted:
+        body = f"this calibration was written with {ACCEPT_UNTRUSTED}: " + "; ".join(saved.untrusted)
+        print(one_line(f"mdhcal: warning: {path}: ", body), file=sys.stderr)
+    return saved

@@ -7,7 +7,6 @@ import sys
 
 from .._file_kinds import COMMANDS
 from ..calibration.cartesian import CartesianOptions
-from ..exceptions import MdhcalError
 from ..model.rotations import transform_from_xyz_rpy
 from ..units import DEG, MM
 from ..workflow.commands import CompensateOptions, compensate, load_targets
@@ -27,7 +26,7 @@ def run(args: argparse.Namespace) -> int:
     source = args.targets if args.poses is None else args.poses
     rules = {"kind": COMMANDS, "force": args.force, "inputs": [source, args.calibration]}
     check_output(args.output, **rules)  # before the work
-    calibration, _ = load_checked(args.calibration)
+    calibration = load_checked(args.calibration).calibration
     path, text = csv_input(source)
     bounds = {"max_correction": args.max_correction_deg * DEG, "max_prismatic_correction": args.max_correction_mm * MM}
     if args.poses is None:
@@ -45,7 +44,12 @@ def run(args: argparse.Namespace) -> int:
         note(line)
     for line in commands.details():
         print(line, file=info)
-    _judge(args, commands.failed(), len(commands.result.status), "the CSV" if is_stdio(args.output) else where)
+    if args.poses is None:
+        commands.refuse_unsendable(shown(args.targets), "the CSV" if is_stdio(args.output) else where)
+    else:
+        commands.refuse_unsendable(shown(args.poses))
+    if commands.warning():
+        print(f"mdhcal: warning: {commands.warning()}", file=sys.stderr)
     return 0
 
 
@@ -54,17 +58,3 @@ def _frame(values: tuple[float, ...] | None):
     if values is None:
         return None
     return transform_from_xyz_rpy([v * MM for v in values[:3]], [v * DEG for v in values[3:]])
-
-
-def _judge(args: argparse.Namespace, failed: list[str], n: int, where: object) -> None:
-    """Refuse a file of which no row can be sent (exit 1); one warning line for the rows that cannot."""
-    joints = args.poses is None
-    if len(failed) == n and joints:
-        raise MdhcalError(f"{shown(args.targets)}: no target could be corrected (see the status column of {where})")
-    if len(failed) == n:
-        raise MdhcalError(f"{shown(args.poses)}: no pose could be compensated (see the status column)")
-    if failed:
-        listed = ", ".join(failed[:5]) + (", ..." if len(failed) > 5 else "")
-        rows = "rows are not ok ({}); they have no commands," if joints else "poses are not ok ({});"
-        message = f"{len(failed)} of {n} {rows.format(listed)} see the status column"
-        print(f"mdhcal: warning: {message}", file=sys.stderr)

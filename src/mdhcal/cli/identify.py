@@ -11,7 +11,7 @@ import numpy as np
 
 from ..report.urdf_section import urdf_only_lines
 from ..units import MM, MM_PER_M
-from ..workflow import CalibrationOptions, calibrate, prepare_set
+from ..workflow import CalibrationOptions, calibrate, calibrate_steps, prepare_set
 from ._common import (
     Progress,
     load_model_of,
@@ -28,9 +28,7 @@ def run(args: argparse.Namespace) -> int:
     options = _options(args)  # checked before the work
     model = load_model_of(args)
     data, _ = load_data(args.data, reading_table(model.table, args))
-    n_validation = sum(s == "validation" for s in data.sets)
-    steps = 2 + (n_validation > 0) + (not args.no_report) + (args.select is not None)
-    progress = Progress(steps, not args.quiet)
+    progress = Progress(calibrate_steps(data, options, report=not args.no_report), not args.quiet)
     notes = prepare_set(Path(args.out), [data.source, model.source])  # refused before the work
     if args.frame is not None and args.frame != data.frame:
         notes.append(
@@ -51,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"mdhcal: warning: {warning}", file=sys.stderr)
     print("wrote: " + ", ".join(str(p) for p in files.values()), file=text)
     if args.json:
-        print_json(_payload(args, outcome, n_validation, files))
+        print_json(_payload(args, outcome, files))
     return 0
 
 
@@ -75,7 +73,7 @@ def _options(args: argparse.Namespace) -> CalibrationOptions:
     )
 
 
-def _payload(args: argparse.Namespace, outcome, n_validation: int, files: dict) -> dict:
+def _payload(args: argparse.Namespace, outcome, files: dict) -> dict:
     payload = result_json(outcome.result)
     validation = None
     if outcome.validation is not None:
@@ -85,7 +83,7 @@ def _payload(args: argparse.Namespace, outcome, n_validation: int, files: dict) 
     payload["data"] = {
         "file": shown(args.data),
         "n_identification": outcome.n_identification,
-        "n_validation": n_validation,
+        "n_validation": outcome.n_validation,
         "target_offsets_source": outcome.offsets_source,
     }
     payload["outputs"] = {kind: str(path) for kind, path in files.items()}

@@ -9,7 +9,7 @@ import numpy as np
 from .._file_kinds import SIMULATED
 from ..model.compliance import SIMULATOR_COMPLIANCE
 from ..units import DEG, MM
-from ..workflow.simulate_options import DEFAULT_SPHERE_OFFSETS_MM, SimulateOptions
+from ..workflow.simulate_options import SimulateOptions
 from ..workflow.simulating import TRACKER_TILT_DEG, TRACKER_YAW_DEG, simulate, tracker_pose
 from ._common import load_model_noted
 from ._model import OptionError
@@ -34,7 +34,8 @@ def _options(args: argparse.Namespace) -> SimulateOptions:
         errors=args.errors,
         noise=args.noise_mm * MM,
         seed=args.seed,
-        target_offsets=np.array(_offsets(args), dtype=float) * MM,
+        target_offsets=None if args.target_offset_mm is None else np.array(args.target_offset_mm, dtype=float) * MM,
+        spheres=args.spheres,
         split=args.split,
         transform_tracker_to_base=_tracker(args),
         missing=args.missing,
@@ -51,20 +52,6 @@ def _options(args: argparse.Namespace) -> SimulateOptions:
         orientation_sigma=None if args.sigma_deg is None else args.sigma_deg * DEG,
         harmonic=None if args.harmonic_urad is None else {k: v * ppm for k, v in args.harmonic_urad.items()},
     )
-
-
-def _offsets(args: argparse.Namespace) -> list[tuple[float, float, float]]:
-    """The spheres of --target-offset-mm, or the first --spheres of the default ones [mm]."""
-    given = args.target_offset_mm
-    n = args.spheres or (len(given) if given else 1)
-    if given:
-        if len(given) != n:
-            raise OptionError("--target-offset-mm", f"--spheres {n} needs {n} offsets, {len(given)} given")
-        return given
-    if n > len(DEFAULT_SPHERE_OFFSETS_MM):
-        limit = len(DEFAULT_SPHERE_OFFSETS_MM)
-        raise OptionError("--spheres", f"more than {limit} spheres need one --target-offset-mm each")
-    return list(DEFAULT_SPHERE_OFFSETS_MM[:n])
 
 
 def _tracker(args: argparse.Namespace) -> np.ndarray | None:

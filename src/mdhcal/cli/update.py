@@ -6,8 +6,7 @@ import argparse
 import dataclasses
 import sys
 
-from ..calibration.files import check_calibration_set, load_calibration
-from ..workflow import prepare_set, update
+from ..workflow import UpdateOptions, open_calibration, prepare_set, update, update_steps
 from ._common import Progress, note, reading_table
 from ._json import result_json
 from ._outputs import load_data, print_json, shown
@@ -16,22 +15,13 @@ from ._trust import accepted_note, refusals
 
 def run(args: argparse.Namespace) -> int:
     text = sys.stderr if args.json else sys.stdout
-    check_calibration_set(args.calibration)
-    previous = load_calibration(args.calibration)
-    data, _ = load_data(args.data, reading_table(previous.nominal_table, args))
+    previous = open_calibration(args.calibration)
+    data, _ = load_data(args.data, reading_table(previous.calibration.nominal_table, args))
     notes = prepare_set(args.out, [data.source, args.calibration])  # refuse before the work
-    steps = 2 + any(s == "validation" for s in data.sets) + (not args.no_report)
-    progress = Progress(steps, not args.quiet)
+    progress = Progress(update_steps(data, report=not args.no_report), not args.quiet)
+    options = UpdateOptions(args.method, args.loss, args.accept_untrusted)
     with refusals(data.split()[0], frame_option=False):
-        outcome = update(
-            previous,
-            data,
-            path=args.calibration,
-            method=args.method,
-            loss=args.loss,
-            accept_untrusted=args.accept_untrusted,
-            progress=progress,
-        )
+        outcome = update(previous, data, options=options, progress=progress)
     if outcome.untrusted:
         notes.append(accepted_note(outcome.untrusted))
     files, written = outcome.write(args.out, report=not args.no_report, progress=progress)

@@ -6,7 +6,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from .._runs import read_run_id
 from ..workflow import register, validate
 from ._common import note, reading_table
 from ._outputs import load_data, print_json, shown
@@ -14,35 +13,22 @@ from ._trust import load_checked
 
 
 def run(args: argparse.Namespace) -> int:
-    calibration, run_id = load_checked(args.calibration)
-    data, _ = load_data(args.data, reading_table(calibration.nominal_table, args))
-    urdf = _urdf_path(args) if args.urdf_only else None
-    registering = _registering(args, calibration)
-    check = validate(calibration, data, rows=args.rows, urdf=urdf, flange_frame=args.flange_frame, register=registering)
-    if urdf is not None and read_run_id(urdf) != run_id:
+    saved = load_checked(args.calibration)
+    data, _ = load_data(args.data, reading_table(saved.calibration.nominal_table, args))
+    urdf = saved.file(args.urdf_only) if args.urdf_only else None
+    registering = _registering(args, saved.calibration)
+    check = validate(saved, data, rows=args.rows, urdf=urdf, flange_frame=args.flange_frame, register=registering)
+    if urdf is not None and not saved.wrote(urdf):
         note(f"{urdf} is not this calibration's URDF (another run's, or not mdhcal's): scored as given")
     if args.json:
         urdf_only = {"urdf_only": str(urdf)} if urdf is not None else {}
         head = {"calibration": str(args.calibration), "data": shown(args.data), "rows": check.rows}
         print_json({**head, "n_poses": check.n_poses, **urdf_only, **check.to_dict()})
         return 0
-    if check.set_up_moved:
-        note(
-            "the calibration is far worse than the nominal model on these points: if the tracker or the probe "
-            "moved since the calibration session, --register-poses K registers this session (calibration frozen)"
-        )
-    if check.includes_identification:
-        note("these rows include identification poses: that part is the fit, not an independent check")
-    for text in check.notes:
+    for text in check.remarks("--register-poses K"):
         note(text)
     print(check.text(Path(shown(args.data)).name, urdf), file=sys.stdout)
     return 0
-
-
-def _urdf_path(args: argparse.Namespace) -> Path:
-    """--urdf-only's file: a bare name is beside the calibration."""
-    given = Path(args.urdf_only)
-    return Path(args.calibration).parent / given if given.parent == Path(".") and not given.exists() else given
 
 
 def _registering(args: argparse.Namespace, calibration) -> object:

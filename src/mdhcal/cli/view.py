@@ -11,10 +11,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._file_kinds import SCENE
-from ..calibration.files import check_calibration_set, load_calibration
 from ..exceptions import MdhcalError
 from ..units import MM
-from ..workflow.viewing import ViewOptions, nominal_view, set_urdfs, view
+from ..workflow import ViewOptions, open_calibration, view
 from ._common import load_model_noted, reading_table
 from ._model import OptionError
 from ._outputs import check_output, load_data
@@ -32,26 +31,17 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("--host", "is for the live viewer; --html starts no server")
     if args.urdf and not (args.base_frame and args.calibration):
         raise OptionError("--urdf", "needs --base-frame and --calibration (which holds the robot's MD-H table)")
-    if args.calibration:
-        check_calibration_set(args.calibration)  # it is drawn with corrected.urdf beside it
-    calibration = load_calibration(args.calibration) if args.calibration else None
-    model = None if calibration else load_model_noted(args.model)
-    table = calibration.nominal_table if calibration else model.table
+    subject = open_calibration(args.calibration) if args.calibration else load_model_noted(args.model)
+    table = subject.calibration.nominal_table if args.calibration else subject.table
     if args.html:
         rules = {"kind": SCENE, "force": args.force}
         if check_output(args.html, inputs=[args.calibration, args.data], **rules) is None:
             raise MdhcalError("this output cannot go to standard output ('-'): give a file")
     data = load_data(args.data, reading_table(table, args))[0] if args.data else None
-    if calibration is None:
-        offsets = None if not args.target_offset_mm else np.array(args.target_offset_mm, dtype=float) * MM
-        calibration = nominal_view(table, data, offsets)
-    nominal = args.urdf
-    if nominal is None and model is not None and model.source.suffix.lower() == ".urdf" and model.urdf is not None:
-        nominal = model.source  # a URDF --model
-    nominal, corrected = set_urdfs(args.calibration, nominal)
-    options = ViewOptions(args.pose, args.magnify, nominal, corrected, args.base_frame, tuple(args.package_dir))
-    options = replace(options, register=args.register_poses)
-    scene = view(calibration, data, html=args.html, options=replace(options, force=args.force))
+    offsets = None if not args.target_offset_mm else np.array(args.target_offset_mm, dtype=float) * MM
+    options = ViewOptions(args.pose, args.magnify, args.urdf, None, args.base_frame, tuple(args.package_dir))
+    options = replace(options, register=args.register_poses, target_offsets=offsets, force=args.force)
+    scene = view(subject, data, html=args.html, options=options)
     if args.html:
         print(f"wrote {Path(args.html)}")
         return 0

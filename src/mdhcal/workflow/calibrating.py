@@ -172,6 +172,14 @@ def calibrate(
     )
 
 
+def calibrate_steps(data: MeasurementSet, options: CalibrationOptions | None = None, *, report: bool = True) -> int:
+    """How many lines :func:`calibrate` and :meth:`CalibrationRun.write` give ``progress``: the choice of the
+    model (``select``), the identification, the validation (when there are validation rows), the export, the
+    report (with ``report``)."""
+    select = options is not None and options.select is not None
+    return 2 + any(s == "validation" for s in data.sets) + bool(report) + select
+
+
 def _trusted(result: IdentificationResult, ident: MeasurementSet, accept: bool) -> tuple:
     """The result's trust findings; raises :class:`~mdhcal.exceptions.UntrustedResult` on any unless ``accept``."""
     untrusted = tuple(result.problems())

@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,6 +23,7 @@ from ..calibration.compensation import (
 )
 from ..calibration.payloads import compensate as _compensate
 from ..calibration.payloads import compensation_csv
+from ..exceptions import CompensationError
 from ..identification import temperature_note
 from ..measurements.targets import Targets
 from ..measurements.targets import load_targets as _load_targets
@@ -76,6 +78,23 @@ class Commands:
         """``wrote <where>: N rows, K ok``."""
         return f"wrote {where}: {len(self.result.status)} rows, {self.n_ok} ok"
 
+    def refuse_unsendable(self, name: str | Path, written: str | Path) -> None:
+        """Refuse commands of which no row may be sent: such a file is an error, not a result.
+
+        Args:
+            name: How the message names the targets file.
+            written: The file written, whose status column says why.
+
+        Raises:
+            CompensationError: when no row is ok.
+        """
+        if len(self.failed()) == len(self.result.status):
+            raise CompensationError(f"{name}: no target could be corrected (see the status column of {written})")
+
+    def warning(self) -> str:
+        """The warning for the rows that have no command (how many, the first ids), or ''."""
+        return unsent_warning(self.failed(), len(self.result.status), "rows are not ok ({}); they have no commands,")
+
     def details(self) -> tuple[str, ...]:
         """The payloads the joint deflection was compensated at (none when the calibration moves no joint)."""
         if not self.payloads_kg:
@@ -99,6 +118,14 @@ class Commands:
             OutputError: when the file may not be replaced.
         """
         return write_output_file(path, self.csv_text(), kind=COMMANDS, force=force, inputs=inputs)
+
+
+def unsent_warning(failed: Sequence[str], n: int, rows: str) -> str:
+    """``K of N <rows> see the status column`` with the first five of ``failed`` in ``rows``'s braces; '' for none."""
+    if not failed:
+        return ""
+    listed = ", ".join(failed[:5]) + (", ..." if len(failed) > 5 else "")
+    return f"{len(failed)} of {n} {rows.format(listed)} see the status column"
 
 
 def is_commands_file(path: Path) -> bool:

@@ -21,10 +21,12 @@ from .._output_file import write_output_file
 from ..calibration import Calibration, cartesian_csv
 from ..calibration.cartesian import CartesianOptions, CartesianResult
 from ..calibration.cartesian import compensate_poses as _compensate_poses
+from ..exceptions import CompensationError
 from ..identification import temperature_note
 from ..measurements import TcpPoses
 from ..measurements import load_poses as _load_poses
 from ._inputs import as_calibration, as_table, with_overrides
+from .commands import unsent_warning
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,6 +57,22 @@ class PoseCommands:
     def summary(self, where: str | Path) -> str:
         """``wrote <where>: N poses, K ok``."""
         return f"wrote {where}: {len(self.result.status)} poses, {self.n_ok} ok"
+
+    def refuse_unsendable(self, name: str | Path) -> None:
+        """Refuse poses of which none may be sent: such a file is an error, not a result.
+
+        Args:
+            name: How the message names the poses file.
+
+        Raises:
+            CompensationError: when no pose is ok.
+        """
+        if len(self.failed()) == len(self.result.status):
+            raise CompensationError(f"{name}: no pose could be compensated (see the status column)")
+
+    def warning(self) -> str:
+        """The warning for the poses that must not be sent (how many, the first ids), or ''."""
+        return unsent_warning(self.failed(), len(self.result.status), "poses are not ok ({});")
 
     def details(self) -> tuple[str, ...]:
         """The rows near a wrist singularity and the path's jumps, one line each (none when there are none)."""

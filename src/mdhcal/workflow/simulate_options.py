@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from numbers import Integral
 from pathlib import Path
 
 import numpy as np
@@ -47,7 +48,9 @@ class SimulateOptions:
             than those words: :func:`mdhcal.simulation.load_errors`), or MD-H error name -> value in mm / deg.
         noise: Tracker noise std per axis [m].
         seed: Seed of errors, poses, noise and cell effects.
-        target_offsets: Sphere centres in the flange frame [m], shape (S, 3).
+        target_offsets: Sphere centres in the flange frame [m], shape (S, 3); None: the first ``spheres`` of
+            :data:`DEFAULT_SPHERE_OFFSETS_MM` (the paper's sphere alone by default).
+        spheres: The number of target spheres; None: as many as ``target_offsets`` has, else 1.
         split: ``n_poses`` identification then ``n_poses`` validation rows (two pose samples).
         transform_tracker_to_base: Write tracker-frame points through this transform (:func:`tracker_pose`).
         missing: Fraction of sphere observations left empty (every pose keeps one); needs S >= 2.
@@ -76,7 +79,8 @@ class SimulateOptions:
     errors: str | Path | Mapping[str, float] = "table5"
     noise: float = DEMO_NOISE_MM * MM
     seed: int = 0
-    target_offsets: npt.ArrayLike = (tuple(v * MM for v in DEMO_TARGET_OFFSET_MM),)
+    target_offsets: npt.ArrayLike | None = None
+    spheres: int | None = None
     split: bool = False
     transform_tracker_to_base: Array | None = None
     missing: float = 0.0
@@ -95,6 +99,7 @@ class SimulateOptions:
     harmonic: Mapping[str, float] | None = None
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "target_offsets", _sphere_offsets(self.target_offsets, self.spheres))
         for name, reason in (
             ("payload_com", "needs {compliance} (the payload only matters for the deflection)"),
             ("mass_factors", "needs {compliance} (the masses only matter for the deflection)"),
@@ -152,6 +157,27 @@ class SimulateOptions:
             terms = ", ".join(f"{name} {v / PER_MILLION:g}" for name, v in self.harmonic.items())
             words.append(f"harmonic joint errors {terms} urad")
         return tuple(words) + _thermal_effects(self)
+
+
+def _sphere_offsets(given: npt.ArrayLike | None, spheres: int | None) -> npt.ArrayLike:
+    """The sphere centres [m]: ``given`` (``spheres`` of them, when that is given too), else the first
+    ``spheres`` (default 1) of :data:`DEFAULT_SPHERE_OFFSETS_MM`.
+
+    Raises:
+        OptionsError: a count that is not the given offsets' (``target_offsets``), or beyond the defaults (``spheres``).
+    """
+    if spheres is not None and (isinstance(spheres, bool) or not isinstance(spheres, Integral) or spheres < 1):
+        raise OptionsError("spheres", f"expected a whole number of spheres >= 1, got {spheres!r}")
+    if given is not None:
+        n_given = len(np.asarray(given, dtype=float).reshape(-1, 3))
+        if spheres is not None and spheres != n_given:
+            raise OptionsError("target_offsets", f"{{spheres}} {spheres} needs {spheres} offsets, {n_given} given")
+        return given
+    n = 1 if spheres is None else spheres
+    if n > len(DEFAULT_SPHERE_OFFSETS_MM):
+        limit = len(DEFAULT_SPHERE_OFFSETS_MM)
+        raise OptionsError("spheres", f"more than {limit} spheres need one {{target_offsets}} each")
+    return tuple(tuple(v * MM for v in row) for row in DEFAULT_SPHERE_OFFSETS_MM[:n])
 
 
 def compliance_text(compliance: Mapping[int, float]) -> str:

@@ -41,6 +41,7 @@ from ._inputs import with_overrides
 from .calibrating import LOSSES, METHODS
 from .reports import report_source, write_identification_report
 from .run import corrected_urdf_text
+from .saved_calibration import SavedCalibration
 from .sets import write_calibration_set
 from .trust import refuse_impossible_points, refuse_untrusted
 from .updating import changes, check_fit, compare, drift, largest
@@ -190,7 +191,7 @@ class UpdateRun:
 
 
 def update(
-    calibration: Calibration | str | Path,
+    calibration: Calibration | SavedCalibration | str | Path,
     data: MeasurementSet,
     *,
     options: UpdateOptions | None = None,
@@ -206,7 +207,8 @@ def update(
     comparison shows the change of the robot, not of the tracker.
 
     Args:
-        calibration: The previous calibration, or its ``calibration.yaml``.
+        calibration: The previous calibration, its ``calibration.yaml``, or the calibration read from its set
+            (:func:`mdhcal.workflow.open_calibration`).
         data: The new poses (:func:`mdhcal.load_measurements` with the calibration's table).
         options: How (:class:`UpdateOptions`); default the defaults.
         path: The previous calibration's file when ``calibration`` is loaded (recorded as the parent).
@@ -247,6 +249,12 @@ def update(
         identification=ident,
         inherited=inherited,
     )
+
+
+def update_steps(data: MeasurementSet, *, report: bool = True) -> int:
+    """How many lines :func:`update` and :meth:`UpdateRun.write` give ``progress``: the update, the comparison
+    on the validation rows (when there are any), the export, the report (with ``report``)."""
+    return 2 + any(s == "validation" for s in data.sets) + bool(report)
 
 
 def _judged(
@@ -326,10 +334,14 @@ def _compared(
     return updated, on_new, on_validation, evaluation
 
 
-def _previous(calibration: Calibration | str | Path, path: str | Path | None) -> tuple[Calibration, Path | None]:
+def _previous(
+    calibration: Calibration | SavedCalibration | str | Path, path: str | Path | None
+) -> tuple[Calibration, Path | None]:
     """The previous calibration and its file (read, with its set checked, when a path is given)."""
     if isinstance(calibration, Calibration):
         return calibration, None if path is None else Path(path)
+    if isinstance(calibration, SavedCalibration):
+        return calibration.calibration, calibration.path if path is None else Path(path)
     check_calibration_set(calibration)
     return load_calibration(calibration), Path(calibration)
 

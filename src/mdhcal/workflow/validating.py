@@ -88,6 +88,23 @@ class Validation:
         """Whether the calibration checked is trustworthy (not written with ``accept_untrusted``)."""
         return not self.warnings
 
+    def remarks(self, register: str = "register=K") -> tuple[str, ...]:
+        """What to know before reading the figures, one line each: points that look measured on another set-up
+        (:attr:`set_up_moved`), rows that include the fit's own, then :attr:`notes`.
+
+        Args:
+            register: How the remark names the way to register a new set-up (a command line: its flag).
+        """
+        lines = []
+        if self.set_up_moved:
+            lines.append(
+                "the calibration is far worse than the nominal model on these points: if the tracker or the probe "
+                f"moved since the calibration session, {register} registers this session (calibration frozen)"
+            )
+        if self.includes_identification:
+            lines.append("these rows include identification poses: that part is the fit, not an independent check")
+        return (*lines, *self.notes)
+
     def to_dict(self) -> dict:
         """``{before, after, improvement_percent, ..., trusted, warnings}`` in mm (the ``validate --json`` keys);
         ``registration`` (:meth:`Registration.to_dict`) when the session was registered, and

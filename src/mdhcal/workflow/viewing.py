@@ -12,7 +12,7 @@ writes the scene as one self-contained HTML file.
 from __future__ import annotations
 
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -32,6 +32,7 @@ from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
 from ..report.calibration_scene import SceneSource, make_scene, scene_source, write_scene_html
 from ._inputs import as_calibration, as_measurements, with_overrides
+from .saved_calibration import SavedCalibration
 
 if TYPE_CHECKING:
     from ..report.scene import Scene
@@ -57,6 +58,8 @@ class ViewOptions:
         register: A new set-up: register the data's tracker and sphere offsets on K spread poses
             (an int), on these pose ids, or as a given :class:`~mdhcal.calibration.Registration`,
             with the calibration frozen, and draw the points through it; None: the calibration's own.
+        target_offsets: For a robot drawn alone: the sphere centres in the flange frame [m], shape (S, 3);
+            None: the data's (``# target_offset_mm:``), else zero. A calibration holds its own.
     """
 
     pose: str | None = None
@@ -67,6 +70,7 @@ class ViewOptions:
     package_dirs: tuple[str | Path, ...] = ()
     force: bool = False
     register: int | tuple[str, ...] | Registration | None = None
+    target_offsets: npt.ArrayLike | None = None
 
 
 def view(
@@ -80,10 +84,12 @@ def view(
     """The scene of a calibration at the poses of ``data``; with ``html``, also written as one HTML file.
 
     Args:
-        calibration: A :class:`~mdhcal.calibration.Calibration` or the run :func:`mdhcal.calibrate` returns
-            (:func:`mdhcal.calibration.evaluation.nominal_calibration` for the nominal model alone).
+        calibration: A :class:`~mdhcal.calibration.Calibration` or the run :func:`mdhcal.calibrate` returns.
             A run whose table came from the user's URDF draws that URDF and that URDF corrected,
-            as ``mdhcal identify`` does (unless ``nominal_urdf`` is given).
+            as ``mdhcal identify`` does (unless ``nominal_urdf`` is given). A calibration read from its
+            set (:func:`mdhcal.workflow.open_calibration`) draws the set's ``corrected.urdf``
+            (:func:`set_urdfs`). A robot (:func:`mdhcal.load_robot`) is drawn alone, its own URDF
+            when it was loaded from one (:func:`nominal_view`).
         data: The poses drawn, with their measured points; None: the home pose alone.
         html: The self-contained HTML file to write (atomically; an existing file only when it is a
             scene, or one mdhcal did not write with ``force``; never a link, an input or a file of a set).
@@ -95,13 +101,15 @@ def view(
 
     Raises:
         OptionsError: a pose without data or not in them (option ``pose``), a magnification that
-            draws a link beyond 100 m (option ``magnify``).
+            draws a link beyond 100 m (option ``magnify``), sphere offsets given with a calibration
+            (option ``target_offsets``), see also :func:`nominal_view` and :func:`set_urdfs`.
         OutputError: when ``html`` may not be replaced.
     """
-    model = _own_urdf_model(calibration)
-    calibration = as_calibration(calibration)
     data = None if data is None else as_measurements(data)
     options = with_overrides(ViewOptions, options, overrides)
+    calibration, options = _drawn(calibration, data, options)
+    model = _own_urdf_model(calibration)
+    calibration = as_calibration(calibration)
     if options.pose is not None and data is None:
         raise OptionsError("pose", "needs {data}")
     inputs = () if data is None or data.source is None or not Path(data.source).is_file() else (data.source,)
@@ -123,6 +131,22 @@ def view(
         with staged_output_file(path) as tmp:
             write_scene_html(tmp, scene, run_id=new_run_id())
     return scene
+
+
+def _drawn(subject: object, data: MeasurementSet | None, options: ViewOptions) -> tuple[object, ViewOptions]:
+    """What :func:`view` draws, and its URDF files: a robot's own URDF, a set's ``corrected.urdf``."""
+    if isinstance(subject, RobotModel):
+        own = subject.source if subject.source.suffix.lower() == ".urdf" and subject.urdf is not None else None
+        nominal = own if options.nominal_urdf is None else options.nominal_urdf
+        corrected = nominal if options.corrected_urdf is None else options.corrected_urdf
+        calibration = nominal_view(subject.table, data, options.target_offsets)
+        return calibration, replace(options, nominal_urdf=nominal, corrected_urdf=corrected)
+    if options.target_offsets is not None:
+        raise OptionsError("target_offsets", "only for a robot drawn alone: a calibration holds its sphere offsets")
+    if isinstance(subject, SavedCalibration) and options.corrected_urdf is None:
+        nominal, corrected = set_urdfs(subject.path, options.nominal_urdf)
+        return subject, replace(options, nominal_urdf=nominal, corrected_urdf=corrected)
+    return subject, options
 
 
 def _source(options: ViewOptions) -> SceneSource:
