@@ -1,5 +1,6 @@
 """The option rules and printed words that moved from cli/ into the library (issue 19): SimulateOptions,
-export_robot_urdf, compensate_poses, set_urdfs and sphere_offsets.
+export_robot_urdf, compensate_poses, set_urdfs, sphere_offsets, and the refusal of commands none of which
+may be sent.
 
 A rule raises :class:`mdhcal.exceptions.OptionsError` naming the option's field (never a flag); the words are
 checked against numbers written here; and for the same inputs the library writes the command line's bytes.
@@ -17,7 +18,7 @@ import pytest
 
 import mdhcal
 from mdhcal.calibration.evaluation import nominal_calibration
-from mdhcal.exceptions import OptionsError
+from mdhcal.exceptions import CompensationError, OptionsError
 from mdhcal.workflow import (
     SimulateOptions,
     compensate_poses,
@@ -206,3 +207,54 @@ def test_sphere_offsets_come_from_the_file_then_the_calibration(robot, tmp_path:
     offsets, words = sphere_offsets(None)
     np.testing.assert_allclose(offsets, [[0.060, 0.040, 0.100]], atol=1e-15)
     assert words == "the default"
+
+
+def test_the_sphere_offsets_by_count() -> None:
+    """Without offsets, the first N default spheres (mm written here); with offsets, their count must be N."""
+    three = np.asarray(SimulateOptions(spheres=3).target_offsets)
+    np.testing.assert_allclose(three, [[0.060, 0.040, 0.100], [-0.080, 0.050, 0.060], [0.030, -0.090, 0.080]])
+    np.testing.assert_allclose(SimulateOptions().target_offsets, [[0.060, 0.040, 0.100]])  # the paper's sphere
+    assert SimulateOptions(target_offsets=TWO_SPHERES).n_spheres == 2
+    assert SimulateOptions(target_offsets=TWO_SPHERES, spheres=2).target_offsets == TWO_SPHERES
+    with pytest.raises(OptionsError, match=r"spheres 3 needs 3 offsets, 2 given") as caught:
+        SimulateOptions(target_offsets=TWO_SPHERES, spheres=3)
+    assert caught.value.option == "target_offsets"
+    with pytest.raises(OptionsError, match=r"more than 6 spheres need one target_offsets each") as caught:
+        SimulateOptions(spheres=7)
+    assert caught.value.option == "spheres"
+    with pytest.raises(OptionsError, match=r"expected a whole number of spheres >= 1, got 0"):
+        SimulateOptions(spheres=0)
+
+
+def test_commands_of_which_no_row_may_be_sent_are_refused(robot, tmp_path: Path) -> None:
+    calibration = mdhcal.load_calibration(IDENTIFIED)
+    header = "pose," + ",".join(f"q{j}_deg" for j in range(1, 7))
+    beyond = [f"B{k},500,20,-30,40,50,60" for k in range(1, 7)]  # q1 far outside its limits
+    program = tmp_path / "program.csv"
+    program.write_text("\n".join([header, "T1,10,20,-30,40,50,60", *beyond]) + "\n", encoding="utf-8")
+    commands = mdhcal.compensate(calibration, mdhcal.load_targets(program, robot))
+    assert commands.failed() == [f"B{k}" for k in range(1, 7)]
+    commands.refuse_unsendable("program.csv", "commands.csv")  # one row may be sent: no error
+    expected = "6 of 7 rows are not ok (B1, B2, B3, B4, B5, ...); they have no commands, see the status column"
+    assert commands.warning() == expected
+    program.write_text("\n".join([header, *beyond[:2]]) + "\n", encoding="utf-8")
+    none = mdhcal.compensate(calibration, mdhcal.load_targets(program, robot))
+    assert none.warning() == "2 of 2 rows are not ok (B1, B2); they have no commands, see the status column"
+    with pytest.raises(
+        CompensationError, match=r"^x.csv: no target could be corrected \(see the status column of y\)$"
+    ):
+        none.refuse_unsendable("x.csv", "y")
+
+
+def test_poses_of_which_none_may_be_sent_are_refused(robot, tmp_path: Path) -> None:
+    calibration = mdhcal.load_calibration(IDENTIFIED)
+    poses = tmp_path / "tcp.csv"
+    head = "pose,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg"
+    poses.write_text(f"{head}\nP1,1500,300,1200,180,0,0\nP2,9000,0,1000,180,0,0\n", encoding="utf-8")
+    some = compensate_poses(calibration, load_poses(poses, robot))
+    assert some.failed() == ["P2"]  # 9 m away: out of reach
+    some.refuse_unsendable("tcp.csv")
+    assert some.warning() == "1 of 2 poses are not ok (P2); see the status column"
+    poses.write_text(f"{head}\nP2,9000,0,1000,180,0,0\n", encoding="utf-8")
+    with pytest.raises(CompensationError, match=r"^tcp.csv: no pose could be compensated \(see the status column\)$"):
+        compensate_poses(calibration, load_poses(poses, robot)).refuse_unsendable("tcp.csv")

@@ -6,9 +6,8 @@ import argparse
 from pathlib import Path
 
 from .._file_kinds import URDF
-from ..calibration.files import check_calibration_set, load_calibration
 from ..measurements.targets import load_targets
-from ..workflow.exporting import export_robot_urdf
+from ..workflow import export_robot_urdf, open_calibration
 from ._common import load_model_of
 from ._model import OptionError
 from ._outputs import check_output, csv_input
@@ -19,15 +18,14 @@ def run(args: argparse.Namespace) -> int:
     path = check_output(args.output, kind=URDF, force=args.force, inputs=inputs)
     if path is None:
         raise OptionError("-o", "give a file (the URDF cannot go to standard output)")
-    run_id = check_calibration_set(args.calibration)
-    calibration = load_calibration(args.calibration)
+    saved = open_calibration(args.calibration)
     robot = load_model_of(args)
     working = None
     if args.working is not None:
         source, text = csv_input(args.working)
-        working = load_targets(source, calibration.nominal_table, text=text).q
+        working = load_targets(source, saved.calibration.nominal_table, text=text).q
     exported = export_robot_urdf(
-        calibration,
+        saved,
         path,
         robot=robot,
         payload_kg=args.payload_kg,
@@ -36,7 +34,6 @@ def run(args: argparse.Namespace) -> int:
         temperature_c=args.temp_c,
         force=args.force,
         inputs=inputs,
-        run_id=run_id,
     )
     print(exported.summary())
     return 0

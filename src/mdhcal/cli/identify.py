@@ -34,9 +34,8 @@ def run(args: argparse.Namespace) -> int:
         notes.append(
             f"--frame {args.frame}: the points are taken as {args.frame}-frame (the data file says {data.frame})"
         )
-    framed = data if args.frame is None else replace(data, frame=args.frame)
-    with refusals(framed):
-        outcome = calibrate(model, framed, options=options, progress=progress)
+    with refusals(data if args.frame is None else replace(data, frame=args.frame)):
+        outcome = calibrate(model, data, options=options, progress=progress)
     notes += outcome.notes
     if outcome.untrusted:
         notes.append(accepted_note(outcome.untrusted))

@@ -23,6 +23,7 @@ from ..exceptions import OptionsError
 from ..model.loading import RobotModel
 from ._inputs import as_calibration, as_robot
 from .run import corrected_urdf_text
+from .saved_calibration import SavedCalibration
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,7 +83,8 @@ def export_robot_urdf(
     moves the joints, else its corrected geometry (:func:`mdhcal.calibration.export_urdf`).
 
     Args:
-        calibration: A :class:`~mdhcal.calibration.Calibration` or the run :func:`mdhcal.calibrate` returns.
+        calibration: A :class:`~mdhcal.calibration.Calibration`, the run :func:`mdhcal.calibrate` returns, or
+            the calibration read from its set (:func:`mdhcal.workflow.open_calibration`: its run id by default).
         path: The URDF file to write (an existing one only when mdhcal wrote it, or with ``force``).
         robot: The model the calibration was identified with (:func:`mdhcal.load_robot`): its own URDF
             is written corrected; None: the URDF generated from the MD-H table.
@@ -92,13 +94,16 @@ def export_robot_urdf(
         temperature_c: With thermal parameters: the URDF at this temperature [deg C]; None: the reference one.
         force: Replace a file mdhcal did not write.
         inputs: Files never to write over.
-        run_id: The run comment of the file (that of the calibration's set, for its ``corrected.urdf`` again).
+        run_id: The run comment of the file (that of the calibration's set, for its ``corrected.urdf`` again);
+            None: a saved calibration's own.
 
     Raises:
         OptionsError: a ``robot`` with other joints than the calibration's, a ``temperature_c`` for a
             calibration without thermal parameters.
         OutputError: when ``path`` may not be written.
     """
+    if run_id is None and isinstance(calibration, SavedCalibration):
+        run_id = calibration.run_id
     calibration = as_calibration(calibration)
     robot = None if robot is None else as_robot(robot)
     if robot is not None and robot.table.joint_names != calibration.nominal_table.joint_names:
