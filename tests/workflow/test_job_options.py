@@ -27,6 +27,7 @@ from mdhcal.workflow import (
     set_urdfs,
     simulate,
     sphere_offsets,
+    tracker_pose,
     write_example,
 )
 
@@ -258,3 +259,17 @@ def test_poses_of_which_none_may_be_sent_are_refused(robot, tmp_path: Path) -> N
     poses.write_text(f"{head}\nP2,9000,0,1000,180,0,0\n", encoding="utf-8")
     with pytest.raises(CompensationError, match=r"^tcp.csv: no pose could be compensated \(see the status column\)$"):
         compensate_poses(calibration, load_poses(poses, robot)).refuse_unsendable("tcp.csv")
+
+
+def test_the_tracker_pose_takes_its_defaults_for_none() -> None:
+    """A yaw or tilt not given is the simulator's (130 deg, 2 deg); the head 4 m out at azimuth yaw + 30 deg."""
+    pose = tracker_pose(None, None, None)
+    yaw, tilt = np.radians(130.0), np.radians(2.0)
+    rz = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+    rx = np.array([[1, 0, 0], [0, np.cos(tilt), -np.sin(tilt)], [0, np.sin(tilt), np.cos(tilt)]])
+    np.testing.assert_allclose(pose[:3, :3], rx @ rz, atol=1e-12)  # yaw about the base z, then tilt about x
+    azimuth = np.radians(160.0)
+    np.testing.assert_allclose(pose[:3, 3], [4.0 * np.cos(azimuth), 4.0 * np.sin(azimuth), 0.5], atol=1e-12)
+    moved = tracker_pose((1000.0, -2000.0, 300.0), 160.0, None)
+    np.testing.assert_allclose(moved[:3, 3], [1.0, -2.0, 0.3], atol=1e-15)
+    np.testing.assert_array_equal(moved, tracker_pose((1000.0, -2000.0, 300.0), 160.0))

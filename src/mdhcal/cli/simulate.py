@@ -10,7 +10,7 @@ from .._file_kinds import SIMULATED
 from ..model.compliance import SIMULATOR_COMPLIANCE
 from ..units import DEG, MM
 from ..workflow.simulate_options import SimulateOptions
-from ..workflow.simulating import TRACKER_TILT_DEG, TRACKER_YAW_DEG, simulate, tracker_pose
+from ..workflow.simulating import simulate, tracker_pose
 from ._common import load_model_noted
 from ._model import OptionError
 from ._outputs import write_output
@@ -61,6 +61,4 @@ def _tracker(args: argparse.Namespace) -> np.ndarray | None:
         if given:
             raise OptionError(f"--{given[0].replace('_', '-')}", "needs --frame tracker")
         return None
-    yaw = TRACKER_YAW_DEG if args.tracker_yaw_deg is None else args.tracker_yaw_deg
-    tilt = TRACKER_TILT_DEG if args.tracker_tilt_deg is None else args.tracker_tilt_deg
-    return tracker_pose(args.tracker_mm, yaw, tilt)
+    return tracker_pose(args.tracker_mm, args.tracker_yaw_deg, args.tracker_tilt_deg)  # None: the default

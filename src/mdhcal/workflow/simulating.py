@@ -63,14 +63,19 @@ TRACKER_YAW_DEG, TRACKER_TILT_DEG = 130.0, 2.0
 
 
 def tracker_pose(
-    position_mm: Sequence[float] | None = None, yaw_deg: float = TRACKER_YAW_DEG, tilt_deg: float = TRACKER_TILT_DEG
+    position_mm: Sequence[float] | None = None,
+    yaw_deg: float | None = TRACKER_YAW_DEG,
+    tilt_deg: float | None = TRACKER_TILT_DEG,
 ) -> Array:
     """The simulated tracker-to-base transform (p_base = T p_tracker), shape (4, 4).
 
     The rotation is :func:`mdhcal.simulation.tracker_transform`'s (yaw about the
     base z axis, then tilt); the tracker head sits at ``position_mm`` in the
     base frame, by default 4 m from the base axis at azimuth yaw + 30 deg, 0.5 m high.
+    A yaw or tilt of None is the default one (:data:`TRACKER_YAW_DEG`, :data:`TRACKER_TILT_DEG`).
     """
+    yaw_deg = TRACKER_YAW_DEG if yaw_deg is None else yaw_deg
+    tilt_deg = TRACKER_TILT_DEG if tilt_deg is None else tilt_deg
     transform = _tracker_transform(yaw_deg=yaw_deg, tilt_deg=tilt_deg)
     if position_mm is not None:
         transform[:3, 3] = np.asarray(position_mm, dtype=float) * MM

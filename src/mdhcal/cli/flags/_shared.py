@@ -12,8 +12,6 @@ import math
 from collections.abc import Callable
 from typing import TypeVar
 
-METHODS = ("damped", "ls", "gd")
-LOSSES = ("linear", "huber", "cauchy")
 FRAMES = ("base", "tracker")
 ACCEPT_UNTRUSTED = "--accept-untrusted"
 
@@ -144,7 +142,9 @@ def add_output(p: argparse.ArgumentParser, what: str, verb: str = "write") -> No
 
 
 def add_solver(p: argparse.ArgumentParser) -> None:
-    """``--method`` and ``--loss`` of the identification."""
+    """``--method`` and ``--loss`` of the identification (the library's choices)."""
+    from ...workflow import LOSSES, METHODS  # imported once a command is chosen
+
     p.add_argument(
         "--method",
         choices=METHODS,
