@@ -410,7 +410,7 @@ def test_unit_check_passes(source: str) -> None:
 # --- the command line's size: a shell over the library (issue 19) -------------------------------------------------
 
 CLI_TARGET_LINES = 2000  # issue 19: "cli/ is under 2,000 lines"
-CLI_HELD_LINES = 2300  # where cli/ stands (2,257 lines at 0.6.0): it may shrink, never grow past this
+CLI_HELD_LINES = 2210  # where cli/ stands (2,274 lines at 0.6.0, 2,198 in 0.7.0): it may shrink, never grow past this
 
 
 def cli_lines() -> int:
@@ -424,7 +424,7 @@ def test_cli_does_not_grow() -> None:
 
 
 @pytest.mark.xfail(
-    strict=True, reason="issue 19's bar: cli/ is at about 2,260 lines; lower CLI_HELD_LINES as it shrinks"
+    strict=True, reason="issue 19's bar: cli/ is at about 2,200 lines; lower CLI_HELD_LINES as it shrinks"
 )
 def test_cli_is_under_2000_lines() -> None:
     lines = cli_lines()

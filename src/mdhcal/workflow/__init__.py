@@ -11,7 +11,9 @@ report) into the jobs ``mdhcal`` runs, so that a script does with
 - :func:`validate` (``mdhcal validate``) returns a :class:`Validation`;
 - :func:`update` (``mdhcal update``) returns an :class:`UpdateRun`, whose
   :meth:`~UpdateRun.save` writes the set;
-- :func:`demo` (``mdhcal demo``) writes the paper's experiment, simulated, as one set.
+- :func:`demo` (``mdhcal demo``) writes the paper's experiment, simulated, as one set;
+- :func:`open_calibration` reads a set's calibration back, checked, as a :class:`SavedCalibration`
+  that the jobs take wherever they take a calibration.
 """
 
 from __future__ import annotations
