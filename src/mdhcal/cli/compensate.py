@@ -9,8 +9,7 @@ from .._file_kinds import COMMANDS
 from ..calibration.cartesian import CartesianOptions
 from ..model.rotations import transform_from_xyz_rpy
 from ..units import DEG, MM
-from ..workflow.commands import CompensateOptions, compensate, load_targets
-from ..workflow.pose_commands import compensate_poses, load_poses
+from ..workflow import CompensateOptions, compensate, compensate_poses, load_poses, load_targets
 from ._common import note
 from ._model import OptionError
 from ._outputs import check_output, csv_input, is_stdio, shown, write_output

@@ -6,8 +6,7 @@ import argparse
 from pathlib import Path
 
 from .._file_kinds import URDF
-from ..measurements.targets import load_targets
-from ..workflow import export_robot_urdf, open_calibration
+from ..workflow import export_robot_urdf, load_targets, open_calibration
 from ._common import load_model_of
 from ._model import OptionError
 from ._outputs import check_output, csv_input

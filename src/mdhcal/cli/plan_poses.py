@@ -11,9 +11,7 @@ import numpy as np
 from .._file_kinds import PLAN
 from ..exceptions import MdhcalError, PoolTooSmall
 from ..units import DEG, MM
-from ..workflow.commands import load_targets
-from ..workflow.error_sensitivity import DEMO_TARGET_OFFSET_MM
-from ..workflow.planning import PlanOptions, plan_poses
+from ..workflow import DEMO_TARGET_OFFSET_MM, PlanOptions, load_targets, plan_poses
 from ._common import Progress, load_model_noted
 from ._model import OptionError
 from ._outputs import check_output, shown, write_output

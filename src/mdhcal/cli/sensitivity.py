@@ -8,9 +8,8 @@ import numpy as np
 
 from ..calibration.files import load_calibration
 from ..units import MM, MM_PER_M
-from ..workflow.commands import load_targets
-from ..workflow.error_sensitivity import DEFAULT_POSES, SensitivityOptions, sensitivity_text, sphere_offsets
-from ..workflow.error_sensitivity import sensitivity as table8
+from ..workflow import DEFAULT_POSES, SensitivityOptions, load_targets, sensitivity_text, sphere_offsets
+from ..workflow import sensitivity as table8
 from ._common import load_model_noted
 from ._model import OptionError
 from ._outputs import print_json

@@ -9,8 +9,7 @@ import numpy as np
 from .._file_kinds import SIMULATED
 from ..model.compliance import SIMULATOR_COMPLIANCE
 from ..units import DEG, MM
-from ..workflow.simulate_options import SimulateOptions
-from ..workflow.simulating import simulate, tracker_pose
+from ..workflow import SimulateOptions, simulate, tracker_pose
 from ._common import load_model_noted
 from ._model import OptionError
 from ._outputs import write_output

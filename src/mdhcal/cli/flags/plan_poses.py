@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ...workflow.error_sensitivity import DEMO_TARGET_OFFSET_MM
-from ...workflow.planning import CRITERIA
+from ...workflow import CRITERIA, DEMO_TARGET_OFFSET_MM
 from ._shared import (
     FRAMES,
     add_model,
