@@ -38,6 +38,7 @@ def cell(tmp_path_factory) -> tuple[Path, mdhcal.MeasurementSet, list[str]]:
     lines: list[str] = []
     run = mdhcal.calibrate(robot, data, progress=lines.append)
     run.write(folder / "calib", report=False, progress=lines.append)
+    assert run.urdf_warning == ""  # a geometric calibration: corrected.urdf is its model, nothing to warn of
     return folder / "calib", data, lines
 
 

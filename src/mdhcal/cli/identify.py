@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..report.urdf_section import urdf_only_lines
 from ..units import MM, MM_PER_M
 from ..workflow import CalibrationOptions, calibrate, calibrate_steps, prepare_set
 from ._common import (
@@ -43,9 +42,8 @@ def run(args: argparse.Namespace) -> int:
     for line in (*notes, *written):
         note(line)
     print(outcome.summary(shown(args.data)), file=text)
-    warning = urdf_only_lines(outcome.calibration)[1]
-    if warning:
-        print(f"mdhcal: warning: {warning}", file=sys.stderr)
+    if outcome.urdf_warning:
+        print(f"mdhcal: warning: {outcome.urdf_warning}", file=sys.stderr)
     print("wrote: " + ", ".join(str(p) for p in files.values()), file=text)
     if args.json:
         print_json(_payload(args, outcome, files))

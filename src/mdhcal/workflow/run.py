@@ -92,6 +92,12 @@ class CalibrationRun:
         """Number of validation rows."""
         return len(self.data) - self.n_identification
 
+    @property
+    def urdf_warning(self) -> str:
+        """The warning on what ``corrected.urdf`` cannot carry for a URDF-only tool, or '' (the second value
+        of :func:`mdhcal.report.urdf_only_lines`, which :meth:`summary` leaves out)."""
+        return urdf_only_lines(self.calibration)[1]
+
     def summary(self, data_name: str | None = None) -> str:
         """The text ``mdhcal identify`` prints: the data, the model choice, the identification, Tables 6
         and 7 (on the validation rows, else the fit), the outliers, and what ``corrected.urdf`` carries
