@@ -410,7 +410,7 @@ def test_unit_check_passes(source: str) -> None:
 # --- the command line's size: a shell over the library (issue 19) -------------------------------------------------
 
 CLI_TARGET_LINES = 2000  # issue 19: "cli/ is under 2,000 lines"
-CLI_HELD_LINES = 2210  # where cli/ stands (2,274 lines at 0.6.0, 2,198 in 0.7.0): it may shrink, never grow past this
+CLI_HELD_LINES = 2200  # where cli/ stands (2,274 lines at 0.6.0, 2,189 in 0.7.0): it may shrink, never grow past this
 
 
 def cli_lines() -> int:
