@@ -9,9 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..report.urdf_section import urdf_only_lines
 from ..units import MM, MM_PER_M
-from ..workflow import CalibrationOptions, calibrate, prepare_set
+from ..workflow import CalibrationOptions, calibrate, calibrate_steps, prepare_set
 from ._common import (
     Progress,
     load_model_of,
@@ -28,17 +27,14 @@ def run(args: argparse.Namespace) -> int:
     options = _options(args)  # checked before the work
     model = load_model_of(args)
     data, _ = load_data(args.data, reading_table(model.table, args))
-    n_validation = sum(s == "validation" for s in data.sets)
-    steps = 2 + (n_validation > 0) + (not args.no_report) + (args.select is not None)
-    progress = Progress(steps, not args.quiet)
+    progress = Progress(calibrate_steps(data, options, report=not args.no_report), not args.quiet)
     notes = prepare_set(Path(args.out), [data.source, model.source])  # refused before the work
     if args.frame is not None and args.frame != data.frame:
         notes.append(
             f"--frame {args.frame}: the points are taken as {args.frame}-frame (the data file says {data.frame})"
         )
-    framed = data if args.frame is None else replace(data, frame=args.frame)
-    with refusals(framed):
-        outcome = calibrate(model, framed, options=options, progress=progress)
+    with refusals(data if args.frame is None else replace(data, frame=args.frame)):
+        outcome = calibrate(model, data, options=options, progress=progress)
     notes += outcome.notes
     if outcome.untrusted:
         notes.append(accepted_note(outcome.untrusted))
@@ -46,12 +42,11 @@ def run(args: argparse.Namespace) -> int:
     for line in (*notes, *written):
         note(line)
     print(outcome.summary(shown(args.data)), file=text)
-    warning = urdf_only_lines(outcome.calibration)[1]
-    if warning:
-        print(f"mdhcal: warning: {warning}", file=sys.stderr)
+    if outcome.urdf_warning:
+        print(f"mdhcal: warning: {outcome.urdf_warning}", file=sys.stderr)
     print("wrote: " + ", ".join(str(p) for p in files.values()), file=text)
     if args.json:
-        print_json(_payload(args, outcome, n_validation, files))
+        print_json(_payload(args, outcome, files))
     return 0
 
 
@@ -75,7 +70,7 @@ def _options(args: argparse.Namespace) -> CalibrationOptions:
     )
 
 
-def _payload(args: argparse.Namespace, outcome, n_validation: int, files: dict) -> dict:
+def _payload(args: argparse.Namespace, outcome, files: dict) -> dict:
     payload = result_json(outcome.result)
     validation = None
     if outcome.validation is not None:
@@ -85,7 +80,7 @@ def _payload(args: argparse.Namespace, outcome, n_validation: int, files: dict) 
     payload["data"] = {
         "file": shown(args.data),
         "n_identification": outcome.n_identification,
-        "n_validation": n_validation,
+        "n_validation": outcome.n_validation,
         "target_offsets_source": outcome.offsets_source,
     }
     payload["outputs"] = {kind: str(path) for kind, path in files.items()}

@@ -9,8 +9,7 @@ import numpy as np
 from .._file_kinds import SIMULATED
 from ..model.compliance import SIMULATOR_COMPLIANCE
 from ..units import DEG, MM
-from ..workflow.simulate_options import DEFAULT_SPHERE_OFFSETS_MM, SimulateOptions
-from ..workflow.simulating import TRACKER_TILT_DEG, TRACKER_YAW_DEG, simulate, tracker_pose
+from ..workflow import SimulateOptions, simulate, tracker_pose
 from ._common import load_model_noted
 from ._model import OptionError
 from ._outputs import write_output
@@ -34,7 +33,8 @@ def _options(args: argparse.Namespace) -> SimulateOptions:
         errors=args.errors,
         noise=args.noise_mm * MM,
         seed=args.seed,
-        target_offsets=np.array(_offsets(args), dtype=float) * MM,
+        target_offsets=None if args.target_offset_mm is None else np.array(args.target_offset_mm, dtype=float) * MM,
+        spheres=args.spheres,
         split=args.split,
         transform_tracker_to_base=_tracker(args),
         missing=args.missing,
@@ -53,20 +53,6 @@ def _options(args: argparse.Namespace) -> SimulateOptions:
     )
 
 
-def _offsets(args: argparse.Namespace) -> list[tuple[float, float, float]]:
-    """The spheres of --target-offset-mm, or the first --spheres of the default ones [mm]."""
-    given = args.target_offset_mm
-    n = args.spheres or (len(given) if given else 1)
-    if given:
-        if len(given) != n:
-            raise OptionError("--target-offset-mm", f"--spheres {n} needs {n} offsets, {len(given)} given")
-        return given
-    if n > len(DEFAULT_SPHERE_OFFSETS_MM):
-        limit = len(DEFAULT_SPHERE_OFFSETS_MM)
-        raise OptionError("--spheres", f"more than {limit} spheres need one --target-offset-mm each")
-    return list(DEFAULT_SPHERE_OFFSETS_MM[:n])
-
-
 def _tracker(args: argparse.Namespace) -> np.ndarray | None:
     """The tracker-to-base transform of --frame tracker and --tracker-*, shape (4, 4); None: base-frame data."""
     given = [name for name in _TRACKER_OPTIONS if getattr(args, name) is not None]
@@ -74,6 +60,4 @@ def _tracker(args: argparse.Namespace) -> np.ndarray | None:
         if given:
             raise OptionError(f"--{given[0].replace('_', '-')}", "needs --frame tracker")
         return None
-    yaw = TRACKER_YAW_DEG if args.tracker_yaw_deg is None else args.tracker_yaw_deg
-    tilt = TRACKER_TILT_DEG if args.tracker_tilt_deg is None else args.tracker_tilt_deg
-    return tracker_pose(args.tracker_mm, yaw, tilt)
+    return tracker_pose(args.tracker_mm, args.tracker_yaw_deg, args.tracker_tilt_deg)  # None: the default

@@ -11,7 +11,9 @@ report) into the jobs ``mdhcal`` runs, so that a script does with
 - :func:`validate` (``mdhcal validate``) returns a :class:`Validation`;
 - :func:`update` (``mdhcal update``) returns an :class:`UpdateRun`, whose
   :meth:`~UpdateRun.save` writes the set;
-- :func:`demo` (``mdhcal demo``) writes the paper's experiment, simulated, as one set.
+- :func:`demo` (``mdhcal demo``) writes the paper's experiment, simulated, as one set;
+- :func:`open_calibration` reads a set's calibration back, checked, as a :class:`SavedCalibration`
+  that the jobs take wherever they take a calibration.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ _HOMES = {
     "SELECTIONS": "calibrating",
     "CalibrationOptions": "calibrating",
     "calibrate": "calibrating",
+    "calibrate_steps": "calibrating",
     "COMMANDS_WRITER": "commands:WRITER",
     "Commands": "commands",
     "CompensateOptions": "commands",
@@ -45,6 +48,8 @@ _HOMES = {
     "sensitivity": "error_sensitivity",
     "sensitivity_report_html": "error_sensitivity",
     "sensitivity_text": "error_sensitivity",
+    "SavedCalibration": "saved_calibration",
+    "open_calibration": "saved_calibration",
     "sphere_offsets": "error_sensitivity",
     "workspace_sensitivity": "error_sensitivity",
     "EXAMPLE_FILES": "example",
@@ -89,6 +94,7 @@ _HOMES = {
     "UpdateOptions": "update_run",
     "UpdateRun": "update_run",
     "update": "update_run",
+    "update_steps": "update_run",
     "update_report_html": "update_run",
     "changes": "updating",
     "check_fit": "updating",
@@ -137,10 +143,12 @@ __all__ = [
     "UpdateOptions",
     "UpdateRun",
     "Registration",
+    "SavedCalibration",
     "Validation",
     "ViewOptions",
     "as_calibration",
     "calibrate",
+    "calibrate_steps",
     "choice_record",
     "choose_parameters",
     "compensate",
@@ -153,6 +161,7 @@ __all__ = [
     "load_targets",
     "located",
     "nominal_view",
+    "open_calibration",
     "needs_tracker_frame",
     "paper_claim_sentence",
     "plan_poses",
@@ -170,6 +179,7 @@ __all__ = [
     "sensitivity_text",
     "simulate",
     "update",
+    "update_steps",
     "validate",
     "view",
     "workspace_sensitivity",
