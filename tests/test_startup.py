@@ -64,11 +64,8 @@ def test_identify_without_report_loads_no_heavy_library(tmp_path: Path) -> None:
         "import contextlib, io\nfrom mdhcal.cli import main\nwith contextlib.redirect_stdout(io.StringIO()):\n"
         "    assert main(['-q', 'identify', '--data', 'data.csv', '--out', 'out', '--no-report']) == 0"
     )
-    # scipy.special's tails (the outlier test) are imported; its heavier stages are not
-    assert (
-        modules_loaded(code, *HEAVY, "scipy.linalg", "scipy.stats", "scipy.optimize", "scipy.spatial", cwd=tmp_path)
-        == []
-    )
+    # no scipy at all: on clean data a bound decides every pose's outlier tail (mdhcal.identification._tails)
+    assert modules_loaded(code, *HEAVY, "scipy", cwd=tmp_path) == []
     assert (tmp_path / "out" / "corrected.urdf").is_file()
 
 

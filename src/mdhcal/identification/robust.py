@@ -16,6 +16,7 @@ import numpy.typing as npt
 
 from .._arrays import read_only
 from .._blas import one_blas_thread
+from ._tails import chi_square_reaches, f_reaches
 
 Array = npt.NDArray[np.float64]
 
@@ -149,8 +150,8 @@ def _refits(
     while rounds < _FLAG_ROUNDS and rows[clean].sum() > enough:
         rounds += 1
         equations = known if np.array_equal(clean, tested) else None
-        statistic, p_values, noise = _deletion_test(residuals, jacobian, rows, clean, prior, equations)
-        settled = tested & (p_values >= per_pose)
+        statistic, passed, noise = _deletion_test(residuals, jacobian, rows, clean, prior, equations, per_pose)
+        settled = tested & passed
         if np.array_equal(settled, clean):
             break
         clean = settled
@@ -163,15 +164,16 @@ def _median_screen(residuals: Array, visible: Array, rows: Array, per_pose: floa
     A pose is clean when its squared residual, in that scale, passes the chi-square test of
     its ``rows`` (3 k_i) degrees of freedom at the level ``per_pose``; poses with no sphere seen are not.
     """
-    from scipy.special import gammaincc  # scipy.special imports in ~0.1 s, scipy.stats in ~0.5 s
-
     norms = np.sqrt(np.einsum("msk,msk->ms", residuals, residuals))  # |r| per sphere, no (M, S, 3) temporary
     scale = robust_scale(norms[visible]) if visible.any() else 1.0
     del norms  # not held with the (M,) temporaries of the tail below (a million poses)
     squared = np.einsum("msk,msk->m", residuals, residuals)  # no (M, S, 3) temporary
     squared /= scale**2  # in place: no (M,) temporary
-    p_values = gammaincc(np.maximum(rows, 1) / 2.0, squared / 2.0)  # chi-square tail, rows dof
-    return (rows > 0) & (p_values >= per_pose), scale
+    clean = rows > 0
+    for block in (slice(k, k + _BLOCK_POSES) for k in range(0, len(rows), _BLOCK_POSES)):  # few (M,) temporaries
+        seen = np.flatnonzero(clean[block]) + (block.start or 0)
+        clean[seen] = chi_square_reaches(squared[seen], rows[seen], per_pose)  # chi-square tail, rows dof
+    return clean, scale
 
 
 def _masked_blocks(jacobian: Array | Callable[[slice], Array], visible: Array) -> Callable[[slice], Array]:
@@ -194,9 +196,10 @@ def _deletion_test(
     rows: Array,
     clean: Array,
     prior: Array,
-    known: tuple[Array, Array] | None = None,
-) -> tuple[Array, Array, float]:
-    """Step 2-4 of :func:`flag_outliers`: T_i, P(F > T_i) per pose, shape (M,) each, and s^2.
+    known: tuple[Array, Array] | None,
+    per_pose: float,
+) -> tuple[Array, npt.NDArray[np.bool_], float]:
+    """Step 2-4 of :func:`flag_outliers`: T_i, whether P(F > T_i) >= ``per_pose``, shape (M,) each, and s^2.
 
     The Jacobian comes a block of poses at a time (``jacobian(poses)``, shape (B, S, 3, F)): twice, or once
     when the clean set's normal equations are ``known``. Each block's products are single matrix products of
@@ -228,25 +231,27 @@ def _deletion_test(
         quadratic[block] = np.einsum("mr,mr->m", refit, np.linalg.solve(covariance, refit[..., None])[..., 0])
         rss += float(np.einsum("mr,mr,m->", refit, refit, clean[block].astype(float)))
     dof = float(rows[clean].sum() - f)
-    statistic, p_values = quadratic, np.empty(m)  # T_i overwrites q_i: a block at a time, few (M,) temporaries
+    statistic, passed = quadratic, np.empty(m, dtype=bool)  # T_i overwrites q_i: a block at a time
     for block in blocks:
-        statistic[block], p_values[block] = _tails(quadratic[block], rows[block], clean[block], rss, dof)
-    return statistic, p_values, rss / max(dof, 1.0)
+        statistic[block], passed[block] = _tails(quadratic[block], rows[block], clean[block], rss, dof, per_pose)
+    return statistic, passed, rss / max(dof, 1.0)
 
 
-def _tails(quadratic: Array, rows: Array, clean: Array, rss: float, dof: float) -> tuple[Array, Array]:
-    """Step 4 of :func:`flag_outliers` for a block of poses: T_i and P(F > T_i), shape (B,) each.
+def _tails(
+    quadratic: Array, rows: Array, clean: Array, rss: float, dof: float, per_pose: float
+) -> tuple[Array, npt.NDArray[np.bool_]]:
+    """Step 4 of :func:`flag_outliers` for a block of poses: T_i and whether P(F > T_i) >= ``per_pose``,
+    shape (B,) each (true where nothing was seen).
 
     Args:
         quadratic: q_i (B,); rows: 3 k_i (B,); clean: (B,) bool; rss, dof: of the clean poses.
     """
-    from scipy.special import fdtrc  # the F distribution's tail
-
     own_dof = np.where(clean, dof - rows, dof)
     noise = np.where(clean, rss - quadratic, rss) / np.maximum(own_dof, 1.0)
     statistic = np.where(rows > 0, quadratic / np.maximum(rows * noise, 1e-300), np.nan)
-    p_values = np.where(rows > 0, fdtrc(np.maximum(rows, 1), np.maximum(own_dof, 1.0), np.nan_to_num(statistic)), 1.0)
-    return statistic, p_values
+    passed, seen = np.ones(len(rows), dtype=bool), np.flatnonzero(rows > 0)  # true where nothing was seen
+    passed[seen] = f_reaches(np.nan_to_num(statistic[seen]), rows[seen], np.maximum(own_dof[seen], 1.0), per_pose)
+    return statistic, passed
 
 
 def _inverse(normal: Array) -> Array:
