@@ -10,19 +10,30 @@ with threadpoolctl, and puts the previous counts back after.
 
 The limit is the library's, not the Python thread's: a BLAS call of another
 thread during the pass runs on one thread too.
+
+Finding the loaded BLAS (threadpoolctl reads ``/proc/self/maps``) took 2-3 ms, and
+``identify --select cv`` enters the limit some 300 times: the libraries found are kept
+and looked for again only once a module was imported since (a shared library comes
+with an import).
 """
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import Any
+
+_found: list[tuple[int, Any]] = []  # [(len(sys.modules) when looked, the ThreadpoolController)], the last search
 
 
 @contextmanager
 def one_blas_thread() -> Iterator[None]:
     """Run the block with one BLAS thread, then restore the previous counts (nested uses are fine)."""
     import numpy  # noqa: F401  (the BLAS must be loaded before threadpoolctl looks for it)
-    from threadpoolctl import threadpool_limits
+    from threadpoolctl import ThreadpoolController
 
-    with threadpool_limits(limits=1, user_api="blas"):
+    if not _found or _found[0][0] != len(sys.modules):
+        _found[:] = [(len(sys.modules), ThreadpoolController())]
+    with _found[0][1].limit(limits=1, user_api="blas"):
         yield
