@@ -3,39 +3,73 @@ compensation of joint targets and of Cartesian targets and paths."""
 
 from __future__ import annotations
 
-from .calibration import Calibration
-from .cartesian import CartesianOptions, CartesianResult, compensate_poses
-from .compensation import (
-    DEFAULT_MAX_CORRECTION,
-    DEFAULT_MAX_PRISMATIC_CORRECTION,
-    CompensationResult,
-    solve_joint_commands,
-)
-from .evaluation import Evaluation, calibration_residuals, evaluate, nominal_calibration, representative_row
-from .file_format.rigid import urdf_only_dict
-from .files import CALIBRATION_FORMAT, check_calibration_set, export_calibration, load_calibration, save_calibration
-from .orientation import OrientationScore, calibration_orientation_residuals, orientation_score
-from .payloads import COMPENSATION_COLUMNS, Compensation, compensate, compensation_csv, corrected_joint_commands
-from .pose_files import cartesian_csv
-from .prediction import predicted_rmse
-from .records import (
-    Comparison,
-    CrossValidationRecord,
-    IdentificationRecord,
-    ParameterCovariance,
-    ParentRecord,
-    Provenance,
-    TrackerRegistration,
-    ValidationRecord,
-)
-from .registration import Registration, register, spread_poses
-from .rigid_equivalent import fit_rigid_equivalent
-from .rigid_record import SAG_NOTE, JointRegion, RigidEquivalent, rigid_description, sag_note
-from .status import RowStatus, StatusCode
-from .update import carried_prior, changes_beyond_prior, check_prior_covariance, update_calibration, update_problem
-from .urdf_choice import choose_urdf_model, updated_urdf_model, urdf_only_accuracy, with_urdf_model
-from .urdf_export import export_urdf
-from .urdf_only import evaluate_urdf_only
+from .._lazy import lazy_names
+
+# Each exported name and its module, imported on first use (PEP 562): a command loads the modules it
+# needs, not the whole stage (issue 24: identify on 50 poses at most 3x `import pinocchio`).
+_HOMES = {
+    "Calibration": "calibration",
+    "CartesianOptions": "cartesian",
+    "CartesianResult": "cartesian",
+    "compensate_poses": "cartesian",
+    "DEFAULT_MAX_CORRECTION": "compensation",
+    "DEFAULT_MAX_PRISMATIC_CORRECTION": "compensation",
+    "CompensationResult": "compensation",
+    "solve_joint_commands": "compensation",
+    "Evaluation": "evaluation",
+    "calibration_residuals": "evaluation",
+    "evaluate": "evaluation",
+    "nominal_calibration": "evaluation",
+    "representative_row": "evaluation",
+    "urdf_only_dict": "file_format.rigid",
+    "CALIBRATION_FORMAT": "files",
+    "check_calibration_set": "files",
+    "export_calibration": "files",
+    "load_calibration": "files",
+    "save_calibration": "files",
+    "OrientationScore": "orientation",
+    "calibration_orientation_residuals": "orientation",
+    "orientation_score": "orientation",
+    "COMPENSATION_COLUMNS": "payloads",
+    "Compensation": "payloads",
+    "compensate": "payloads",
+    "compensation_csv": "payloads",
+    "corrected_joint_commands": "payloads",
+    "cartesian_csv": "pose_files",
+    "predicted_rmse": "prediction",
+    "Comparison": "records",
+    "CrossValidationRecord": "records",
+    "IdentificationRecord": "records",
+    "ParameterCovariance": "records",
+    "ParentRecord": "records",
+    "Provenance": "records",
+    "TrackerRegistration": "records",
+    "ValidationRecord": "records",
+    "Registration": "registration",
+    "register": "registration",
+    "spread_poses": "registration",
+    "fit_rigid_equivalent": "rigid_equivalent",
+    "SAG_NOTE": "rigid_record",
+    "JointRegion": "rigid_record",
+    "RigidEquivalent": "rigid_record",
+    "rigid_description": "rigid_record",
+    "sag_note": "rigid_record",
+    "RowStatus": "status",
+    "StatusCode": "status",
+    "carried_prior": "update",
+    "changes_beyond_prior": "update",
+    "check_prior_covariance": "update",
+    "update_calibration": "update",
+    "update_problem": "update",
+    "choose_urdf_model": "urdf_choice",
+    "updated_urdf_model": "urdf_choice",
+    "urdf_only_accuracy": "urdf_choice",
+    "with_urdf_model": "urdf_choice",
+    "export_urdf": "urdf_export",
+    "evaluate_urdf_only": "urdf_only",
+}
+
+__getattr__, __dir__ = lazy_names(__name__, _HOMES, globals())
 
 __all__ = [
     "Calibration",

@@ -6,64 +6,93 @@ Build, then solve: :func:`build_identification_problem` returns the problem
 
 from __future__ import annotations
 
-from .cross_validation import Candidate, ModelChoice, choose_model, gravity_joints, model_families
-from .deflection import (
-    combined_payload_com,
-    deflection_function,
-    gravity_descriptions,
-    joint_deflection,
-    payload_com_estimates,
-)
-from .folds import make_folds
-from .harmonic import HARMONIC_TERMS, harmonic_columns, harmonic_deflection, harmonic_terms, independent_harmonics
-from .identifiability import RANK_RTOL, Identifiability, UnidentifiableDirection, analyse
-from .jacobian import identification_jacobian, predict_points
-from .metrics import ErrorStats, Metrics, compute_metrics, format_table6, format_table7, improvement_percent
-from .options import IdentificationOptions
-from .orientation import OrientationObservations, orientation_residuals
-from .parameter_spec import parameter_groups, select_parameters
-from .parameters import (
-    BASE,
-    COMPLIANCE,
-    DEFLECTION_GROUPS,
-    GRAVITY,
-    HARMONIC,
-    KINEMATIC,
-    SCALE,
-    TARGET,
-    THERMAL,
-    Parameter,
-    ParameterSet,
-    apply_errors,
-    base_parameters,
-    parameter_from_name,
-    parameter_misfit,
-    target_parameters,
-)
-from .problem import DEFAULT_PRIOR, DEFAULT_SIGMA, IdentificationProblem, build_identification_problem
-from .result import (
-    TRACKER_TO_BASE,
-    IdentificationResult,
-    identify,
-    pose_errors,
-    residuals_in_base,
-    result_from_solution,
-)
-from .robust import outlier_level_text
-from .selection import Selection, forward_selection
-from .solvers import StopReason, refine_start, solve
-from .thermal import (
-    ThermalModel,
-    has_thermal,
-    reference_of,
-    temperature_note,
-    temperature_per_joint,
-    thermal_family,
-    thermal_model,
-    thermal_parameters,
-    thermal_reference,
-)
-from .trust import BAD_ROW, FRAME, Finding, check_points, reach
+from .._lazy import lazy_names
+
+# Each exported name and its module, imported on first use (PEP 562): a command loads the modules it
+# needs, not the whole stage (issue 24: identify on 50 poses at most 3x `import pinocchio`).
+_HOMES = {
+    "Candidate": "cross_validation",
+    "ModelChoice": "cross_validation",
+    "choose_model": "cross_validation",
+    "gravity_joints": "cross_validation",
+    "model_families": "cross_validation",
+    "combined_payload_com": "deflection",
+    "deflection_function": "deflection",
+    "gravity_descriptions": "deflection",
+    "joint_deflection": "deflection",
+    "payload_com_estimates": "deflection",
+    "make_folds": "folds",
+    "HARMONIC_TERMS": "harmonic",
+    "harmonic_columns": "harmonic",
+    "harmonic_deflection": "harmonic",
+    "harmonic_terms": "harmonic",
+    "independent_harmonics": "harmonic",
+    "RANK_RTOL": "identifiability",
+    "Identifiability": "identifiability",
+    "UnidentifiableDirection": "identifiability",
+    "analyse": "identifiability",
+    "identification_jacobian": "jacobian",
+    "predict_points": "jacobian",
+    "ErrorStats": "metrics",
+    "Metrics": "metrics",
+    "compute_metrics": "metrics",
+    "format_table6": "metrics",
+    "format_table7": "metrics",
+    "improvement_percent": "metrics",
+    "IdentificationOptions": "options",
+    "OrientationObservations": "orientation",
+    "orientation_residuals": "orientation",
+    "parameter_groups": "parameter_spec",
+    "select_parameters": "parameter_spec",
+    "BASE": "parameters",
+    "COMPLIANCE": "parameters",
+    "DEFLECTION_GROUPS": "parameters",
+    "GRAVITY": "parameters",
+    "HARMONIC": "parameters",
+    "KINEMATIC": "parameters",
+    "SCALE": "parameters",
+    "TARGET": "parameters",
+    "THERMAL": "parameters",
+    "Parameter": "parameters",
+    "ParameterSet": "parameters",
+    "apply_errors": "parameters",
+    "base_parameters": "parameters",
+    "parameter_from_name": "parameters",
+    "parameter_misfit": "parameters",
+    "target_parameters": "parameters",
+    "DEFAULT_PRIOR": "problem",
+    "DEFAULT_SIGMA": "problem",
+    "IdentificationProblem": "problem",
+    "build_identification_problem": "problem",
+    "TRACKER_TO_BASE": "result",
+    "IdentificationResult": "result",
+    "identify": "result",
+    "pose_errors": "result",
+    "residuals_in_base": "result",
+    "result_from_solution": "result",
+    "outlier_level_text": "robust",
+    "Selection": "selection",
+    "forward_selection": "selection",
+    "StopReason": "solvers",
+    "refine_start": "solvers",
+    "solve": "solvers",
+    "ThermalModel": "thermal",
+    "has_thermal": "thermal",
+    "reference_of": "thermal",
+    "temperature_note": "thermal",
+    "temperature_per_joint": "thermal",
+    "thermal_family": "thermal",
+    "thermal_model": "thermal",
+    "thermal_parameters": "thermal",
+    "thermal_reference": "thermal",
+    "BAD_ROW": "trust",
+    "FRAME": "trust",
+    "Finding": "trust",
+    "check_points": "trust",
+    "reach": "trust",
+}
+
+__getattr__, __dir__ = lazy_names(__name__, _HOMES, globals())
 
 __all__ = [
     "OrientationObservations",

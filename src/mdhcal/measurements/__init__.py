@@ -24,25 +24,48 @@ points are given (default base). Inside the package everything is SI (m, rad).
 
 from __future__ import annotations
 
-from ._units import FRAMES, OPTIONAL_COLUMNS, SET_NAMES
-from .comments import read_outliers_comment, read_target_offsets_comment
-from .csv_columns import csv_text
-from .dataset import MeasurementSet, pose_id_problem
-from .joining import concatenate
-from .poses import ORIENTATIONS, POSITION_COLUMNS, TcpPoses, load_poses, matrix_to_quaternion
-from .reader import load_measurements, read_measurements
-from .targets import (
-    CARTESIAN_COLUMNS,
-    Targets,
-    controller_cells,
-    controller_columns,
-    file_units,
-    load_targets,
-    targets_csv,
-)
-from .tracker_exports import PRESETS, ExportTable, parse_column_map, read_export
-from .tracker_import import JOINS, JointTable, TrackerImport, import_tracker, read_joint_file
-from .writer import measurements_csv, save_measurements
+from .._lazy import lazy_names
+
+# Each exported name and its module, imported on first use (PEP 562): a command loads the modules it
+# needs, not the whole stage (issue 24: identify on 50 poses at most 3x `import pinocchio`).
+_HOMES = {
+    "FRAMES": "_units",
+    "OPTIONAL_COLUMNS": "_units",
+    "SET_NAMES": "_units",
+    "read_outliers_comment": "comments",
+    "read_target_offsets_comment": "comments",
+    "csv_text": "csv_columns",
+    "MeasurementSet": "dataset",
+    "pose_id_problem": "dataset",
+    "concatenate": "joining",
+    "ORIENTATIONS": "poses",
+    "POSITION_COLUMNS": "poses",
+    "TcpPoses": "poses",
+    "load_poses": "poses",
+    "matrix_to_quaternion": "poses",
+    "load_measurements": "reader",
+    "read_measurements": "reader",
+    "CARTESIAN_COLUMNS": "targets",
+    "Targets": "targets",
+    "controller_cells": "targets",
+    "controller_columns": "targets",
+    "file_units": "targets",
+    "load_targets": "targets",
+    "targets_csv": "targets",
+    "PRESETS": "tracker_exports",
+    "ExportTable": "tracker_exports",
+    "parse_column_map": "tracker_exports",
+    "read_export": "tracker_exports",
+    "JOINS": "tracker_import",
+    "JointTable": "tracker_import",
+    "TrackerImport": "tracker_import",
+    "import_tracker": "tracker_import",
+    "read_joint_file": "tracker_import",
+    "measurements_csv": "writer",
+    "save_measurements": "writer",
+}
+
+__getattr__, __dir__ = lazy_names(__name__, _HOMES, globals())
 
 __all__ = [
     "JOINS",

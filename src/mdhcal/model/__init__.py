@@ -5,32 +5,69 @@ The first stage: nothing here knows measurements or parameters.
 
 from __future__ import annotations
 
-from .compliance import DEFAULT_PAYLOAD_COM, SIMULATOR_COMPLIANCE, deflection, deflection_function, gravity_torques
-from .extract import MdhExtraction, extract_mdh
-from .gravity import PAYLOAD_LABELS, gravity_base, regressor_columns, with_mass_factors
-from .joints import JointMap
-from .loading import RobotModel, load_model, load_robot, load_urdf_chain, widen_limits
-from .mdh import PRISMATIC, REVOLUTE, ErrorLimits, LinkInertia, MdhLink, MdhTable, link_transform
-from .mdh_yaml import load_mdh_yaml, mdh_from_dict, mdh_to_dict, save_mdh_yaml
-from .packages import find_package_dirs
-from .robot import MdhRobot, Robot
-from .rotations import (
-    exp_so3,
-    log_so3,
-    log_so3_jacobian,
-    matrices_to_rpy,
-    matrix_to_rpy,
-    right_jacobian_so3,
-    rotation_vectors,
-    rpy_to_matrices,
-    rpy_to_matrix,
-    transform_from_xyz_rpy,
-    xyz_rpy_from_transform,
-)
-from .urdf import apply_table, load_urdf, set_target_offset, table_to_urdf, urdf_to_string, write_urdf
-from .urdf_correction import corrected_urdf_xml
-from .urdf_layout import FLANGE_FRAME, table_urdf_text
-from .visuals import RobotVisuals, Visual, load_visuals, magnified_placements
+from .._lazy import lazy_names
+
+# Each exported name and its module, imported on first use (PEP 562): a command loads the modules it
+# needs, not the whole stage (issue 24: identify on 50 poses at most 3x `import pinocchio`).
+_HOMES = {
+    "DEFAULT_PAYLOAD_COM": "compliance",
+    "SIMULATOR_COMPLIANCE": "compliance",
+    "deflection": "compliance",
+    "deflection_function": "compliance",
+    "gravity_torques": "compliance",
+    "MdhExtraction": "extract",
+    "extract_mdh": "extract",
+    "PAYLOAD_LABELS": "gravity",
+    "gravity_base": "gravity",
+    "regressor_columns": "gravity",
+    "with_mass_factors": "gravity",
+    "JointMap": "joints",
+    "RobotModel": "loading",
+    "load_model": "loading",
+    "load_robot": "loading",
+    "load_urdf_chain": "loading",
+    "widen_limits": "loading",
+    "PRISMATIC": "mdh",
+    "REVOLUTE": "mdh",
+    "ErrorLimits": "mdh",
+    "LinkInertia": "mdh",
+    "MdhLink": "mdh",
+    "MdhTable": "mdh",
+    "link_transform": "mdh",
+    "load_mdh_yaml": "mdh_yaml",
+    "mdh_from_dict": "mdh_yaml",
+    "mdh_to_dict": "mdh_yaml",
+    "save_mdh_yaml": "mdh_yaml",
+    "find_package_dirs": "packages",
+    "MdhRobot": "robot",
+    "Robot": "robot",
+    "exp_so3": "rotations",
+    "log_so3": "rotations",
+    "log_so3_jacobian": "rotations",
+    "matrices_to_rpy": "rotations",
+    "matrix_to_rpy": "rotations",
+    "right_jacobian_so3": "rotations",
+    "rotation_vectors": "rotations",
+    "rpy_to_matrices": "rotations",
+    "rpy_to_matrix": "rotations",
+    "transform_from_xyz_rpy": "rotations",
+    "xyz_rpy_from_transform": "rotations",
+    "apply_table": "urdf",
+    "load_urdf": "urdf",
+    "set_target_offset": "urdf",
+    "table_to_urdf": "urdf",
+    "urdf_to_string": "urdf",
+    "write_urdf": "urdf",
+    "corrected_urdf_xml": "urdf_correction",
+    "FLANGE_FRAME": "urdf_layout",
+    "table_urdf_text": "urdf_layout",
+    "RobotVisuals": "visuals",
+    "Visual": "visuals",
+    "load_visuals": "visuals",
+    "magnified_placements": "visuals",
+}
+
+__getattr__, __dir__ = lazy_names(__name__, _HOMES, globals())
 
 __all__ = [
     "JointMap",
