@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -32,7 +33,6 @@ import numpy.typing as npt
 from ..exceptions import IdentificationError
 from ..model.robot import MdhRobot
 from ._gravity_joints import gravity_joints
-from ._linearised_folds import LinearisedFolds
 from .folds import (
     CvScore,
     Extrapolation,
@@ -45,7 +45,9 @@ from .folds import (
 )
 from .parameters import BASE, KINEMATIC, TARGET, ParameterSet, kinematic_parameter
 from .problem import build_identification_problem
-from .selection import forward_selection
+
+if TYPE_CHECKING:  # imported where used: identify without --select loads this module for ModelChoice alone
+    from ._linearised_folds import LinearisedFolds
 
 Array = npt.NDArray[np.float64]
 
@@ -285,6 +287,8 @@ def _shared_screen(nominal, measurements, geometric, families, folds, options) -
     the same in every family, and their common first steps are fitted once. None when the union
     cannot make a problem (each family's forward subset is then left out).
     """
+    from ._linearised_folds import LinearisedFolds
+
     union = geometric
     for family in families:
         union = union + ParameterSet(tuple(p for p in family.extra if p.name not in set(union.names)))
@@ -312,6 +316,8 @@ def _forward_subset(
     always = kinematic.select(offsets) + registration
     if screen is None:
         return None
+    from .selection import forward_selection
+
     try:
 
         def significant(chosen: ParameterSet, larger: ParameterSet) -> bool:
