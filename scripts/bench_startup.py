@@ -11,7 +11,13 @@ steadier on a busy machine) and their ratios to the baseline:
     mdhcal identify --select cv --no-report, 50 poses   goal <= 3 s, the whole command (not a ratio)
 
 and last the two ratios issue 24 sets goals for, each as wall-time and CPU-time ratio, and the
-load average of the machine (on a shared machine the wall times grow with it; the CPU times less).
+load average of the machine at the end and at the start (on a shared machine the wall times grow
+with it; the CPU times less).
+
+The commands run in turn, one run of each per round (baseline, --help, --version, identify,
+--select cv while its runs last), so that a change of the machine's load during the run
+shifts all of them alike: each ratio is the median of the ratios within a round (paired),
+each time the median of the runs of its command.
 
 The data of the identify run are simulated first (``mdhcal simulate --poses
 50``, not timed) in a temporary folder. Every child writes its bytecode into
@@ -57,11 +63,24 @@ def timed(command: list[str], env: dict[str, str], cwd: Path) -> tuple[float, fl
     return wall, cpu
 
 
-def median_times(command: list[str], env: dict[str, str], cwd: Path, runs: int) -> tuple[float, float]:
-    """Median wall and CPU time [s] over ``runs`` runs, after one warm-up run."""
-    timed(command, env, cwd)
-    samples = [timed(command, env, cwd) for _ in range(runs)]
-    return statistics.median(s[0] for s in samples), statistics.median(s[1] for s in samples)
+def interleaved_times(
+    commands: dict[str, list[str]], env: dict[str, str], cwd: Path, runs: dict[str, int]
+) -> dict[str, list[tuple[float, float]]]:
+    """Wall and CPU times [s] of each command, ``runs[key]`` runs, one of each per round, after a warm-up run each."""
+    for command in commands.values():
+        timed(command, env, cwd)
+    samples: dict[str, list[tuple[float, float]]] = {key: [] for key in commands}
+    for round_ in range(max(runs.values())):
+        for key, command in commands.items():
+            if round_ < runs[key]:
+                samples[key].append(timed(command, env, cwd))
+    return samples
+
+
+def paired_ratios(samples: list[tuple[float, float]], baseline: list[tuple[float, float]]) -> tuple[float, float]:
+    """Median over the rounds of (wall, CPU) time over the baseline's in the same round."""
+    pairs = list(zip(samples, baseline))
+    return statistics.median(a[0] / b[0] for a, b in pairs), statistics.median(a[1] / b[1] for a, b in pairs)
 
 
 def main() -> int:
@@ -97,28 +116,33 @@ def main() -> int:
             "identify": f"mdhcal identify --no-report ({args.poses} poses)",
             "select": "  the same with --select cv (whole command)",
         }
-        results = {}
-        for key, command in commands.items():
-            results[key] = median_times(command, env, work, args.runs if key != "select" else args.select_runs)
-    base_wall, base_cpu = results["baseline"]
+        runs = {key: args.runs if key != "select" else args.select_runs for key in commands}
+        start_load = os.getloadavg()[0]
+        samples = interleaved_times(commands, env, work, runs)
+    results = {
+        key: (statistics.median(s[0] for s in t), statistics.median(s[1] for s in t)) for key, t in samples.items()
+    }
+    ratios = {key: paired_ratios(t, samples["baseline"]) for key, t in samples.items()}
     load = os.getloadavg()
     print(f"{sys.executable}, {package}, median of {args.runs} runs ({args.select_runs} with --select cv)")
-    print(f"{os.cpu_count()} cores, load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} (1, 5, 15 min)\n")
+    print(
+        f"{os.cpu_count()} cores, load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} (1, 5, 15 min; "
+        f"{start_load:.1f} at the start)\n"
+    )
     print(f"{'command':<42} {'wall [s]':>9} {'ratio':>6} {'cpu [s]':>8} {'ratio':>6}  target")
     for key, (wall, cpu) in results.items():
         target, verdict = "", ""
         if key in TARGETS:
-            target, verdict = f"<= {TARGETS[key]:g}x", "ok" if wall / base_wall <= TARGETS[key] else "MISSED"
+            target, verdict = f"<= {TARGETS[key]:g}x", "ok" if ratios[key][0] <= TARGETS[key] else "MISSED"
         if key in SECONDS:
             target, verdict = f"<= {SECONDS[key]:g} s", "ok" if wall <= SECONDS[key] else "MISSED"
             verdict += f" (cpu: {'ok' if cpu <= SECONDS[key] else 'MISSED'})"
-        ratios = f"{wall:9.3f} {wall / base_wall:5.2f}x {cpu:8.3f} {cpu / base_cpu:5.2f}x"
-        print(f"{labels[key]:<42} {ratios}  {target} {verdict}")
+        figures = f"{wall:9.3f} {ratios[key][0]:5.2f}x {cpu:8.3f} {ratios[key][1]:5.2f}x"
+        print(f"{labels[key]:<42} {figures}  {target} {verdict}")
     print()
     for key in ("--help", "identify"):
-        wall, cpu = results[key]
         print(
-            f"{labels[key]} / {labels['baseline']}: {wall / base_wall:.2f}x wall, {cpu / base_cpu:.2f}x cpu "
+            f"{labels[key]} / {labels['baseline']}: {ratios[key][0]:.2f}x wall, {ratios[key][1]:.2f}x cpu "
             f"(goal <= {TARGETS[key]:g}x)"
         )
     wall, cpu = results["select"]
