@@ -64,8 +64,10 @@ def test_identify_without_report_loads_no_heavy_library(tmp_path: Path) -> None:
         "import contextlib, io\nfrom mdhcal.cli import main\nwith contextlib.redirect_stdout(io.StringIO()):\n"
         "    assert main(['-q', 'identify', '--data', 'data.csv', '--out', 'out', '--no-report']) == 0"
     )
-    # no scipy at all: on clean data a bound decides every pose's outlier tail (mdhcal.identification._tails)
-    assert modules_loaded(code, *HEAVY, "scipy", cwd=tmp_path) == []
+    # no scipy at all: on clean data a bound decides every pose's outlier tail (mdhcal.identification._tails);
+    # the stages import their names on first use: none of the Cartesian compensation, the update or the choice
+    unused = ("mdhcal.calibration.cartesian", "mdhcal.calibration.update", "mdhcal.identification._linearised_folds")
+    assert modules_loaded(code, *HEAVY, "scipy", *unused, cwd=tmp_path) == []
     assert (tmp_path / "out" / "corrected.urdf").is_file()
 
 
