@@ -190,13 +190,27 @@ def _values_by_name(nodes: list[ast.AST]) -> dict[str, list[ast.AST]]:
     return values
 
 
+_LINE_END = re.compile(r"(?<=\r\n)|(?<=\n)|(?<=\r)(?!\n)")  # where ast's lines end: \r\n, \n or \r (not \f)
+
+
+def _segment(lines: list[str], node: ast.AST) -> str:
+    """``ast.get_source_segment`` on the source split once (it splits the whole source at every call)."""
+    first, last = node.lineno - 1, node.end_lineno - 1  # type: ignore[attr-defined]
+    start, end = node.col_offset, node.end_col_offset  # type: ignore[attr-defined]  (UTF-8 byte offsets)
+    if first == last:
+        return lines[first].encode()[start:end].decode()
+    return "".join(
+        [lines[first].encode()[start:].decode(), *lines[first + 1 : last], lines[last].encode()[:end].decode()]
+    )
+
+
 def raised_texts(source: str) -> list[tuple[int, str]]:
     """The source of every raised expression, with what its local names were given before.
 
     ``raise InputError(f"... --frame ...")`` and ``msg = f"... --frame ..."; raise InputError(msg)``
     read alike: the text of the ``raise`` line is followed by the values of the names it uses.
     """
-    tree = ast.parse(source)
+    tree, lines = ast.parse(source), _LINE_END.split(source)
     found = []
     for scope in (n for n in ast.walk(tree) if isinstance(n, _SCOPES)):
         nodes = _scope_nodes(scope)
@@ -204,7 +218,7 @@ def raised_texts(source: str) -> list[tuple[int, str]]:
         for node in nodes:
             if isinstance(node, ast.Raise) and node.exc is not None:
                 used = [v for n in ast.walk(node.exc) if isinstance(n, ast.Name) for v in values.get(n.id, [])]
-                text = "\n".join(ast.get_source_segment(source, part) or "" for part in (node.exc, *used))
+                text = "\n".join(_segment(lines, part) for part in (node.exc, *used))
                 found.append((node.lineno, text))
     return sorted(found)
 
