@@ -204,13 +204,14 @@ def _segment(lines: list[str], node: ast.AST) -> str:
     )
 
 
-def raised_texts(source: str) -> list[tuple[int, str]]:
+def raised_texts(source: str, tree: ast.Module | None = None) -> list[tuple[int, str]]:
     """The source of every raised expression, with what its local names were given before.
 
     ``raise InputError(f"... --frame ...")`` and ``msg = f"... --frame ..."; raise InputError(msg)``
-    read alike: the text of the ``raise`` line is followed by the values of the names it uses.
+    read alike: the text of the ``raise`` line is followed by the values of the names it uses. ``tree``: the
+    source's, when it is parsed already.
     """
-    tree, lines = ast.parse(source), _LINE_END.split(source)
+    tree, lines = tree or ast.parse(source), _LINE_END.split(source)
     found = []
     for scope in (n for n in ast.walk(tree) if isinstance(n, _SCOPES)):
         nodes = _scope_nodes(scope)
@@ -223,9 +224,9 @@ def raised_texts(source: str) -> list[tuple[int, str]]:
     return sorted(found)
 
 
-def cli_words_in_errors(source: str) -> list[int]:
+def cli_words_in_errors(source: str, tree: ast.Module | None = None) -> list[int]:
     """The lines of the raises whose message names a CLI flag ('--frame') or command ('mdhcal identify')."""
-    return [line for line, text in raised_texts(source) if _FLAG.search(text) or _COMMAND.search(text)]
+    return [line for line, text in raised_texts(source, tree) if _FLAG.search(text) or _COMMAND.search(text)]
 
 
 def test_library_errors_do_not_name_cli_flags_or_commands() -> None:
@@ -234,7 +235,7 @@ def test_library_errors_do_not_name_cli_flags_or_commands() -> None:
         f"{module_name(path)}:{line}"
         for path in MODULES
         if stage_key(module_name(path)) != "cli"
-        for line in cli_words_in_errors(path.read_text(encoding="utf-8"))
+        for line in cli_words_in_errors(path.read_text(encoding="utf-8"), parsed(path))
     ]
     assert not offenders, f"library errors that name CLI flags or commands: {offenders}"
 

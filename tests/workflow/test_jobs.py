@@ -1,7 +1,7 @@
 """The jobs of issue 19's script with ``import mdhcal`` alone: compensate, save the commands, write the scene.
 
-The calibration and the reference outputs come from the command line (run as
-a separate process); the library must write the same bytes, and its commands
+The calibration comes from the command line (run in this process), the reference
+outputs too (run as a separate process); the library must write the same bytes, and its commands
 must reach the nominal program's flange poses through a plain numpy MD-H
 product of the corrected table.
 """
@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 import mdhcal
+from tests.helpers import run
 
 ROOT = Path(__file__).resolve().parents[2]
 RUN_MARK = re.compile(r"<!-- mdhcal run: [^>]* -->")
@@ -66,9 +67,14 @@ def _md_h_flange(table: mdhcal.MdhTable, q: np.ndarray) -> np.ndarray:
 def cell(tmp_path_factory) -> Path:
     """A folder with data.csv (fit + validation), held.csv, program.csv and calib/ (mdhcal identify)."""
     folder = tmp_path_factory.mktemp("cell")
-    _cli("simulate", "--poses", 12, "--split", "--seed", 3, "-o", folder / "data.csv")
-    _cli("simulate", "--poses", 6, "--seed", 4, "-o", folder / "held.csv")
-    _cli("identify", "--data", folder / "data.csv", "--out", folder / "calib", "--no-report")
+    # in this process: the tests that compare bytes with the command line's run it as a separate one (_cli)
+    for args in (
+        ("simulate", "--poses", 12, "--split", "--seed", 3, "-o", folder / "data.csv"),
+        ("simulate", "--poses", 6, "--seed", 4, "-o", folder / "held.csv"),
+        ("identify", "--data", folder / "data.csv", "--out", folder / "calib", "--no-report"),
+    ):
+        code, _, err = run(*args, "-q")
+        assert code == 0, err
     rng = np.random.default_rng(11)
     table = mdhcal.load_default_table()
     lower, upper = np.degrees(table.lower_limits), np.degrees(table.upper_limits)
