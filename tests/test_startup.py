@@ -6,6 +6,7 @@ Facts about ``sys.modules`` in a fresh interpreter, not timings
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -72,18 +73,48 @@ def test_identify_without_report_loads_no_heavy_library(tmp_path: Path) -> None:
     assert (tmp_path / "out" / "corrected.urdf").is_file()
 
 
+# Imports each module in a child forked from an interpreter that holds the third-party libraries (numpy,
+# Pinocchio, ...) but no mdhcal module: a fresh mdhcal for each, without paying numpy's and Pinocchio's
+# start-up once per module. Prints each module's error, or nothing.
+_IMPORT_EACH_FIRST = """
+import importlib, os, sys, traceback
+import lxml.etree, numpy, pinocchio, yaml
+assert not [m for m in sys.modules if m.split('.')[0] == 'mdhcal'], 'the parent must hold no mdhcal module'
+children = []
+for name in sys.argv[1:]:  # all at once: the imports overlap on the cores (each child's error < a pipe's buffer)
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(read)
+        try:
+            importlib.import_module(name)
+        except BaseException:
+            os.write(write, traceback.format_exc()[-300:].encode())
+        os._exit(0)
+    os.close(write)
+    children.append((name, pid, read))
+for name, pid, read in children:
+    with os.fdopen(read, 'rb') as pipe:
+        err = pipe.read().decode()
+    status = os.waitpid(pid, 0)[1]
+    if err or status:
+        print(f'{name}: status {status}: {err}')
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="the probe forks a fresh mdhcal per module")
 def test_each_command_imports_first_in_a_fresh_interpreter() -> None:
     """With the names lazy, nothing imports a stage before a command's run does: a module imported first
     must not meet a cycle (mdhcal.resources <-> mdhcal.model did, for 'mdhcal example')."""
     from mdhcal.cli.flags import COMMANDS, module_name
 
     firsts = [f"mdhcal.cli.{module_name(c)}" for c in COMMANDS] + ["mdhcal.resources", "mdhcal.workflow.example"]
-    runs = [  # at once: each a fresh interpreter, their start-up times overlapped
-        (name, subprocess.Popen([sys.executable, "-c", f"import {name}"], stderr=subprocess.PIPE, env=child_env()))
-        for name in firsts
-    ]
-    failed = {name: run.communicate(timeout=120)[1].decode()[-300:] for name, run in runs}
-    assert {name: err for name, err in failed.items() if err or dict(runs)[name].returncode} == {}
+    env = child_env() | {"OPENBLAS_NUM_THREADS": "1"}  # no BLAS thread in the parent that forks
+    done = subprocess.run(
+        [sys.executable, "-c", _IMPORT_EACH_FIRST, *firsts], capture_output=True, text=True, timeout=120, env=env
+    )
+    assert done.returncode == 0 and done.stderr == "", done.stderr
+    assert done.stdout == "", done.stdout
 
 
 @pytest.mark.parametrize("given", [{}, {"OMP_NUM_THREADS": "2"}])
