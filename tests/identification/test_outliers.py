@@ -76,20 +76,25 @@ def _corrupted_cell(seed: int):
     return nominal, corrupt(data, bad, rng, 1.5, 3.0), {data.pose_ids[i] for i in bad}
 
 
+@pytest.fixture(scope="module")
+def corrupted_cells() -> list:
+    """The cells of seeds 0 to 19, simulated once for both losses."""
+    return [_corrupted_cell(seed) for seed in range(20)]
+
+
 @pytest.mark.parametrize("loss", ["linear", "huber"])
-def test_exactly_the_corrupted_poses_are_flagged(loss: str) -> None:
+def test_exactly_the_corrupted_poses_are_flagged(loss: str, corrupted_cells: list) -> None:
     """Issue 15's acceptance: 60 clean + 4 poses off by 1.5-3 mm, 20 seeds, exact flags in at least 19."""
     exact = 0
-    for seed in range(20):
-        nominal, data, truth = _corrupted_cell(seed)
+    for nominal, data, truth in corrupted_cells:
         result = identify(build_identification_problem(nominal, data), loss=loss)
         assert truth <= {pose for pose, _ in result.outliers}  # 150 sigma and more: never missed
         exact += {pose for pose, _ in result.outliers} == truth
     assert exact >= 19
 
 
-def test_the_level_is_printed_and_in_the_json() -> None:
-    nominal, data, truth = _corrupted_cell(0)
+def test_the_level_is_printed_and_in_the_json(corrupted_cells: list) -> None:
+    nominal, data, truth = corrupted_cells[0]
     result = identify(build_identification_problem(nominal, data))
     assert result.outlier_level == FLAG_ALPHA
     assert len(result.outliers) == 4
