@@ -1047,11 +1047,12 @@ def test_controller_joint_map_goes_through_simulate_plan_and_compensate(tmp_path
 def test_plan_poses_acceptance_angle(tmp_path: Path) -> None:
     from mdhcal.measurements.targets import load_targets
 
-    # A tracker 1 m above the base sees the sphere within 30 deg of its axis in 0.2 % of the samples.
-    narrow = ("plan-poses", "--n", 50, "--tracker-mm", "0,0,1000", "--pool", 500, "-o", tmp_path / "p.csv", "-q")
+    # A tracker 1 m above the base sees the sphere within 30 deg of its axis in 0.2 % of the samples: about 60
+    # of the 30,000 a pool of 100 may draw (a pool of 500 drew 110,000, 3.6 times as long, to show the same).
+    narrow = ("plan-poses", "--n", 50, "--tracker-mm", "0,0,1000", "--pool", 100, "-o", tmp_path / "p.csv", "-q")
     code, _, err = run(*narrow)
     assert code == 1
-    assert_one_line_error(err, "cannot plan 50 poses: only ", "of 500 poses pass", "--acceptance-deg", "--pool")
+    assert_one_line_error(err, "cannot plan 50 poses: only ", "of 100 poses pass", "--acceptance-deg", "--pool")
     assert not (tmp_path / "p.csv").exists()
     code, _, err = run(
         "plan-poses",
