@@ -115,3 +115,26 @@ def test_a_folder_given_for_a_file_is_named_as_a_folder(tmp_path, argv) -> None:
     line = one_error_line(err, "is a folder, not a file")
     assert "Is a directory" not in line
     assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize("content", [b"", b"\xef\xbb\xbf"], ids=["empty", "bom-only"])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("identify", "--data", "{bad}", "--out", "{tmp}/out", "--no-report"),
+        ("validate", "--calibration", "{calib}/calibration.yaml", "--data", "{bad}"),
+        ("compensate", "--calibration", "{calib}/calibration.yaml", "--targets", "{bad}", "-o", "{tmp}/c.csv"),
+        ("compensate", "--calibration", "{calib}/calibration.yaml", "--poses", "{bad}", "-o", "{tmp}/c.csv"),
+        ("import-tracker", "{bad}", "--joints", "{bad}", "-o", "{tmp}/i.csv"),
+    ],
+    ids=["identify", "validate", "targets", "poses", "import-tracker"],
+)
+def test_an_empty_csv_file_is_named_as_empty(content: bytes, argv, calibrated: Path, tmp_path: Path) -> None:
+    """An empty CSV (or a byte-order mark alone) was an internal IndexError of the line scanner."""
+    bad = tmp_path / "empty.csv"
+    bad.write_bytes(content)
+    before = snapshot(tmp_path)
+    code, _, err = run(*(a.format(bad=bad, calib=calibrated, tmp=tmp_path) for a in argv))
+    assert code == 1, err
+    one_error_line(err, str(bad), "empty")
+    assert snapshot(tmp_path) == before

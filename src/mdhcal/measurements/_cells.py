@@ -240,6 +240,8 @@ def read_csv(content: bytes, path: Path | None) -> CsvFile:
     if not content.isascii() or b"\0" in content:  # ASCII without NUL is UTF-8 text: no decoded copy to check it
         decode_text(content, path, encoding="utf-8-sig")
     skip = len(codecs.BOM_UTF8) if content.startswith(codecs.BOM_UTF8) else 0
+    if len(content) == skip:  # nothing to scan (numpy cannot take from an empty view)
+        raise InputError("the file is empty: no header row", path=path)
     if b"\r" in content.rstrip(b"\r") and b"\n" not in content:
         raise InputError(
             "the lines end in a carriage return alone (old Mac line ends): mdhcal reads lines that end in LF "
