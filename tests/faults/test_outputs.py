@@ -534,3 +534,54 @@ def test_bad_data_on_standard_input_names_stdin_and_the_line(
     )
     assert code == 1
     one_error_line(err, "<stdin>", "line 1", "q2_deg")
+
+
+# --- '-' for the single-file outputs that were left out: import-tracker -o -, example -, plan-poses' progress -----
+
+LEICA = "Point ID;X  [mm];Y  [mm];Z  [mm]\nP1;1234,5;-20,25;1500,0\nP2;1300;10;1400\n"
+JOINTS = "pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\nP2,1,2,3,4,5,6\nP1,0,0,0,0,30,0\n"
+
+
+def test_import_tracker_dash_is_standard_output(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """`import-tracker -o -` wrote a file named '-'; now the CSV alone goes to standard output."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "leica.csv").write_text(LEICA, encoding="utf-8")
+    (tmp_path / "joints.csv").write_text(JOINTS, encoding="utf-8")
+    code, out, err = run("import-tracker", "leica.csv", "--joints", "joints.csv", "-o", "-")
+    assert code == 0, err
+    assert not (tmp_path / "-").exists()
+    assert "wrote the CSV to standard output: 2 rows" in err and "--data - " in err
+    rows = list(csv.DictReader(io.StringIO("".join(x for x in out.splitlines(True) if not x.startswith("#")))))
+    got = [(r["pose"], float(r["x_mm"]), float(r["y_mm"]), float(r["q5_deg"])) for r in rows]
+    assert got == [("P1", 1234.5, -20.25, 30.0), ("P2", 1300.0, 10.0, 5.0)]  # joined by pose id
+    code, by_file, _ = run("import-tracker", "leica.csv", "--joints", "joints.csv", "-o", "joined.csv")
+    assert code == 0 and (tmp_path / "joined.csv").read_text(encoding="utf-8") == out  # the same bytes
+
+
+def test_import_tracker_names_the_force_flag(tmp_path: Path) -> None:
+    """Its refusal said 'or force' (the library's keyword); the command line names '--force'."""
+    (tmp_path / "leica.csv").write_text(LEICA, encoding="utf-8")
+    (tmp_path / "joints.csv").write_text(JOINTS, encoding="utf-8")
+    mine = tmp_path / "mine.csv"
+    mine.write_text("my own notes\n", encoding="utf-8")
+    code, _, err = run("import-tracker", tmp_path / "leica.csv", "--joints", tmp_path / "joints.csv", "-o", mine)
+    assert code == 1
+    one_error_line(err, str(mine), "not written by mdhcal import-tracker", "--force")
+    assert mine.read_text(encoding="utf-8") == "my own notes\n"
+
+
+def test_example_dash_is_refused_and_makes_no_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """`mdhcal example -` made a folder named '-' (the rule of `--out -` for a set)."""
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run("example", "-")
+    assert code == 2, err
+    assert err.startswith("mdhcal example: error: argument DIR: '-' stands for standard output")
+    assert len(err.strip().splitlines()) == 1 and list(tmp_path.iterdir()) == []
+
+
+def test_plan_poses_progress_names_standard_output(tmp_path: Path) -> None:
+    """`plan-poses -o -` said 'writing <stdin>' for its output."""
+    code, out, err = run("plan-poses", "--n", 8, "--pool", 60, "-o", "-")
+    assert code == 0, err
+    assert "[3/3] writing the CSV to standard output" in err and "<stdin>" not in err
+    assert out.startswith("# planned by mdhcal")

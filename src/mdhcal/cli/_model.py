@@ -28,7 +28,7 @@ FLAGS |= {"n_outliers": "--outliers", "orientation_sigma": "--sigma-deg", "mass_
 FLAGS |= {"temperature_range_c": "--temp-range-c", "validation_temperature_c": "--validation-temp-c"}
 FLAGS |= {"thermal_lengths": "--thermal-ppm-k", "thermal_joints": "--thermal-urad-k"}
 # Where one command's flag differs from the others' for an option of the same name.
-COMMAND_FLAGS = {"simulate": {"scale": "--scale-ppm", "harmonic": "--harmonic-urad"}}
+COMMAND_FLAGS = {"simulate": {"scale": "--scale-ppm", "harmonic": "--harmonic-urad"}, "example": {"folder": "DIR"}}
 
 
 def flag(option: str, command: str = "") -> str:

@@ -16,7 +16,7 @@ from ..workflow.error_sensitivity import DEMO_TARGET_OFFSET_MM
 from ..workflow.planning import PlanOptions, plan_poses
 from ._common import Progress, load_model_noted
 from ._model import OptionError
-from ._outputs import check_output, shown, write_output
+from ._outputs import check_output, is_stdio, write_output
 
 
 def run(args: argparse.Namespace) -> int:
@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
         raise MdhcalError(
             f"cannot plan {args.n_poses} poses: {err} (--tracker-mm, --acceptance-deg, or a smaller --pool)"
         ) from err
-    steps(f"writing {shown(args.output)}")
+    steps(f"writing {'the CSV to standard output' if is_stdio(args.output) else args.output}")
     where, info = write_output(args.output, planned.csv_text(), **rules)
     print(f"wrote {where}: {planned.summary()}", file=info)
     return 0

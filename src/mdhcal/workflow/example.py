@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .._output_file import make_output_dir, staged_output_file
-from ..exceptions import OutputError
+from ..exceptions import OptionsError, OutputError
 from ..resources import DATA_DIR
 
 EXAMPLES_DIR = DATA_DIR / "examples"
@@ -84,9 +84,16 @@ def write_example(folder: str | Path) -> list[ExampleFile]:
         The files, in the order of :data:`EXAMPLE_FILES`.
 
     Raises:
+        OptionsError: ``folder`` is ``-`` (standard output).
         OutputError: a file of the same name with other content (nothing is written
             then), a link, or a folder that cannot be created.
     """
+    if str(folder) == "-":  # not a folder named '-': the name stands for standard output, which holds one file
+        raise OptionsError(
+            "folder",
+            "'-' stands for standard output, but the example is a folder of several files: give a folder "
+            "(./- for a folder of that name)",
+        )
     folder = Path(folder)
     if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
         raise OutputError("is not a folder (the example writes its files into a folder)", path=folder)
