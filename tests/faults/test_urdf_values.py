@@ -52,6 +52,28 @@ CASES = [
     ),
     ('<axis xyz="0.0 0.0 1.0"/>', '<axis xyz="0 0 0"/>', 'axis xyz="0 0 0" is zero'),
 ]
+# Finite, but beyond any robot: 1e300 overflowed the kinematics (Pinocchio's parser printed its own errors and the
+# data were blamed for their units); a limit of 1e300 was refused after the fit, as a field of no file.
+HUGE = [
+    (
+        '<origin xyz="0.041 0.0 0.0"',
+        '<origin xyz="1e300 0.0 0.0"',
+        "joint 'joint_4': origin xyz=\"1e300 0.0 0.0\" is beyond +-100 m",
+    ),
+    ('<origin xyz="0.041 0.0 0.0"', '<origin xyz="0.0 -100.5 0.0"', 'origin xyz="0.0 -100.5 0.0" is beyond +-100 m'),
+    (
+        '<origin xyz="0.041 0.0 0.0" rpy="-1.5707963267948966',
+        '<origin xyz="0.041 0.0 0.0" rpy="63',
+        "joint 'joint_4': origin rpy=\"63 -0.0 0.0\" is beyond",
+    ),
+    (
+        J2_LIMIT,
+        'lower="-1e300" upper="1.4835298641951802"',
+        "joint 'joint_2': limit lower=\"-1e300\" is beyond +-62.8319 rad",
+    ),
+    ('<origin xyz="0.0 -0.5750000000000001 0.0"', '<origin xyz="0.0 -1e200 0.0"', "link 'link_2' inertial: origin xyz"),
+]
+CASES += HUGE
 
 
 @pytest.mark.parametrize(("old", "new", "fragment"), CASES)
@@ -102,3 +124,23 @@ def test_the_shipped_urdf_and_a_mesh_scale_of_one_number_pass(tmp_path) -> None:
     load_urdf(path)
     table = extract_mdh(URDF, "base_link", "flange").table
     assert table.links[1].q_min == pytest.approx(-0.8726646259971648)  # the file's limit, not a default
+
+
+@pytest.mark.parametrize(("old", "new", "fragment"), [HUGE[0], HUGE[3]], ids=["origin", "limit"])
+def test_identify_with_a_huge_urdf_value_gives_one_line_naming_the_urdf(tmp_path, old, new, fragment) -> None:
+    path = _edited(tmp_path, old, new)
+    data = tmp_path / "sim.csv"
+    assert run("simulate", "--poses", 12, "-o", data, "-q")[0] == 0
+    argv = ("--urdf", path, "--base-frame", "base_link", "--tip-frame", "flange", "--data", data)
+    code, _, err = run("identify", *argv, "--out", tmp_path / "out", "-q", "--no-report")
+    assert code == 1
+    one_error_line(err, f"{path}, line {_line_of(path, new)}", fragment)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_urdf_value_at_the_bounds_passes(tmp_path) -> None:
+    """100 m and ten turns are within the bounds (the shipped arm, moved, still loads)."""
+    path = _edited(
+        tmp_path, '<origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>', '<origin xyz="100 0.0 0.0" rpy="62.8 0 0"/>'
+    )
+    load_urdf(path)

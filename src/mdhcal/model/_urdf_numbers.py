@@ -11,6 +11,11 @@ with the file, its line, the element and the value:
 - links: ``inertial`` origin, ``mass value`` (finite, not negative) and the ``inertia``
   moments (finite, ixx, iyy, izz not negative); ``visual`` and ``collision`` origins and
   geometry sizes (finite, not negative; a mesh scale of one or three numbers).
+
+Every origin offset is also within the model file's length range (100 m), every origin angle and
+revolute limit within ten turns and every prismatic limit within 100 m: a value of 1e300 is finite,
+but overflowed the kinematics into NaN (Pinocchio's own parser then printed its errors) or was
+refused only after the fit, as a field of no file.
 """
 
 from __future__ import annotations
@@ -20,7 +25,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..exceptions import InputError, clipped
-from .mdh_yaml import MASS_LIMIT_KG
+from ..units import DEG, MM
+from .mdh_yaml import LENGTH_RANGE_MM, LIMIT_RANGE_DEG, MASS_LIMIT_KG
 
 if TYPE_CHECKING:
     from lxml import etree
@@ -36,6 +42,9 @@ _JOINT_SCALARS = {
 _INERTIA = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
 _GEOMETRY = {"box": (("size", 3),), "cylinder": (("radius", 1), ("length", 1)), "sphere": (("radius", 1),)}
 _QUOTED = 40  # characters of a bad value quoted in a message
+_MAX_LENGTH = LENGTH_RANGE_MM[1] * MM  # [m] an origin offset, a prismatic limit
+_MAX_ANGLE = LIMIT_RANGE_DEG[1] * DEG  # [rad] an origin angle, a revolute limit
+_BOUNDS = {"xyz": (_MAX_LENGTH, "m"), "rpy": (_MAX_ANGLE, "rad")}
 
 
 def check_urdf_numbers(root: etree._Element, source: str | Path) -> None:
@@ -58,6 +67,7 @@ def check_urdf_numbers(root: etree._Element, source: str | Path) -> None:
                 if positive and value is not None and value[0] < 0:
                     _refuse(element, where, f"{tag} {attribute}", "is negative", source)
         _check_limit_order(joint.find("limit"), where, source)
+        _check_limit_range(joint, where, source)
     for link in root.findall("link"):
         where = f"link '{clipped(link.get('name'))}'"
         _check_inertial(link.find("inertial"), where, source)
@@ -72,6 +82,17 @@ def _check_limit_order(limit: etree._Element | None, where: str, source: str | P
     if float(limit.get("lower")) > float(limit.get("upper")):
         reason = f'lower="{limit.get("lower")}" is above upper="{limit.get("upper")}"'
         raise InputError(f"{where}: limit {reason}", path=source, line=limit.sourceline, field="limit lower")
+
+
+def _check_limit_range(joint: etree._Element, where: str, source: str | Path) -> None:
+    limit = joint.find("limit")
+    if limit is None or joint.get("type") not in ("revolute", "prismatic"):  # a continuous joint has no limit
+        return
+    bound, unit = (_MAX_LENGTH, "m") if joint.get("type") == "prismatic" else (_MAX_ANGLE, "rad")
+    for attribute in ("lower", "upper"):
+        text = limit.get(attribute)
+        if text is not None and abs(float(text)) > bound:
+            _refuse(limit, where, f"limit {attribute}", f"is beyond +-{bound:g} {unit}", source)
 
 
 def _check_inertial(inertial: etree._Element | None, where: str, source: str | Path) -> None:
@@ -122,6 +143,9 @@ def _numbers(
     if len(values) != count or not all(math.isfinite(v) for v in values):
         what = "a finite number" if count == 1 else "three finite numbers"
         _refuse(element, where, f"{element.tag} {attribute}", f"is not {what}", source)
+    bound, unit = _BOUNDS.get(attribute, (math.inf, "")) if element.tag == "origin" else (math.inf, "")
+    if any(abs(v) > bound for v in values):
+        _refuse(element, where, f"{element.tag} {attribute}", f"is beyond +-{bound:g} {unit}", source)
     return values
 
 
