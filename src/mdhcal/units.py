@@ -65,6 +65,24 @@ def temperature_problem(value_c: float) -> str | None:
     return None
 
 
+MAX_TARGET_OFFSET = 100.0
+"""Farthest a target sphere may sit from the flange [m] (the model file's length range): beyond it the
+kinematics overflow, or the offset is in another unit."""
+
+
+def target_offset_problem(offsets: object) -> str | None:
+    """Why sphere offsets [m] (any shape, 3 per sphere) cannot be a target on a flange, or None when they can."""
+    import numpy as np  # here: the unit factors are imported by 'mdhcal --help'
+
+    values = np.asarray(offsets, dtype=float)
+    if not np.all(np.isfinite(values)):
+        return "the sphere offsets must be finite numbers"
+    if values.size and np.max(np.abs(values)) > MAX_TARGET_OFFSET:
+        far = np.max(np.abs(values)) * MM_PER_M
+        return f"a sphere offset of {far:g} mm is more than {MAX_TARGET_OFFSET:g} m from the flange (another unit?)"
+    return None
+
+
 def check_temperature_c(
     value_c: float, *, field: str = "temp_c", path: str | Path | None = None, line: int | None = None
 ) -> float:
@@ -84,6 +102,7 @@ __all__ = [
     "DEG",
     "DEG_PER_RAD",
     "JOINT_UNITS",
+    "MAX_TARGET_OFFSET",
     "MAX_TEMPERATURE_C",
     "MIN_TEMPERATURE_C",
     "MM",
@@ -91,5 +110,6 @@ __all__ = [
     "PER_SI",
     "SI_FACTORS",
     "check_temperature_c",
+    "target_offset_problem",
     "temperature_problem",
 ]

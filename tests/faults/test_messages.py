@@ -73,12 +73,12 @@ def test_data_in_degrees_are_not_taken_for_radians(data: Path, tmp_path: Path) -
 # --- view: two URDFs of different arms are named, not --magnify ---------------------------------------------------
 
 
-def _urdf_in_mm(tmp_path: Path) -> Path:
-    """The shipped URDF with every origin in mm, as a URDF written in the wrong unit is."""
+def _urdf_in_mm(tmp_path: Path, factor: float = 1000.0) -> Path:
+    """The shipped URDF with every origin in mm, as a URDF written in the wrong unit is (or times ``factor``)."""
     text = (ROOT / "urdf" / "kr210_r2700.urdf").read_text(encoding="utf-8")
 
     def mm(match: re.Match) -> str:
-        return 'xyz="' + " ".join(repr(float(v) * 1000.0) for v in match.group(1).split()) + '"'
+        return 'xyz="' + " ".join(repr(float(v) * factor) for v in match.group(1).split()) + '"'
 
     path = tmp_path / "mm.urdf"
     path.write_text(re.sub(r'xyz="([^"]*)"', mm, text), encoding="utf-8")
@@ -89,13 +89,22 @@ def _urdf_in_mm(tmp_path: Path) -> Path:
 def test_view_of_two_urdfs_of_different_arms_blames_the_urdfs_not_magnify(
     magnify: tuple[str, ...], calibrated: Path, tmp_path: Path
 ) -> None:
-    html, urdf = tmp_path / "scene.html", _urdf_in_mm(tmp_path)
+    html, urdf = tmp_path / "scene.html", _urdf_in_mm(tmp_path, 50.0)  # in mm its origins are beyond 100 m: below
     calibration = calibrated / "calibration.yaml"
     argv = ("view", "--calibration", calibration, "--urdf", urdf, "--base-frame", "base_link", *magnify)
     code, _, err = run(*argv, "--html", html)
     assert code == 1, err
     line = one_error_line(err, "true to scale", "not of one arm", "another unit", urdf.name)
     assert "--magnify" not in line and "argument" not in line
+    assert not html.exists()
+
+
+def test_view_of_a_urdf_in_mm_names_its_line_and_the_unit(calibrated: Path, tmp_path: Path) -> None:
+    html, urdf = tmp_path / "scene.html", _urdf_in_mm(tmp_path)
+    argv = ("view", "--calibration", calibrated / "calibration.yaml", "--urdf", urdf, "--base-frame", "base_link")
+    code, _, err = run(*argv, "--html", html)
+    assert code == 1, err
+    one_error_line(err, f"{urdf}, line ", "origin xyz", "is beyond +-100 m", "another unit")
     assert not html.exists()
 
 

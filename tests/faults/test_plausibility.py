@@ -237,3 +237,50 @@ def test_a_urdf_mass_of_1e30_is_refused_as_the_model_files_is(tmp_path) -> None:
     with pytest.raises(InputError, match=r'mass value="1e30" is above 100000 kg') as caught:
         Robot.from_urdf(path)
     assert caught.value.line == _line(path, '<mass value="1e30"/>') and caught.value.field == "mass value"
+
+
+# --- sphere offsets: finite is not enough (1e300 overflowed the kinematics into RuntimeWarnings and a 'units' blame) --
+
+
+def test_a_sphere_offset_comment_beyond_100_m_is_refused_with_its_line(data: Path, tmp_path: Path) -> None:
+    text = data.read_text(encoding="utf-8")
+    assert "# target_offset_mm: 60, 40, 100\n" in text
+    bad = tmp_path / "far.csv"
+    bad.write_text(text.replace("# target_offset_mm: 60, 40, 100", "# target_offset_mm: 60, 40, 100; 1e300, 0, 0"))
+    line = 1 + text.splitlines().index("# target_offset_mm: 60, 40, 100")
+    for argv in (("identify", "--data", bad, "--out", tmp_path / "out"), ("sensitivity", "--data", bad)):
+        code, _, err = run(*argv, "-q")
+        assert code == 1
+        one_error_line(err, f"{bad}, line {line}, field 'target_offset_mm'", "1e+300 mm is more than 100 m")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("identify", "--data", "{data}", "--out", "{tmp}/out"),
+        ("simulate", "--poses", "5", "-o", "{tmp}/s.csv"),
+        ("plan-poses", "--n", "10", "--pool", "60", "-o", "{tmp}/p.csv"),
+        ("sensitivity", "--poses", "20"),
+    ],
+    ids=["identify", "simulate", "plan-poses", "sensitivity"],
+)
+def test_a_target_offset_option_beyond_100_m_is_a_usage_error(argv, data: Path, tmp_path: Path) -> None:
+    code, out, err = run(*(a.format(data=data, tmp=tmp_path) for a in argv), "--target-offset-mm", "100001,0,0", "-q")
+    assert code == 2, err
+    assert err.startswith(f"mdhcal {argv[0]}: error: argument --target-offset-mm: a sphere offset of 100001 mm")
+    assert len(err.strip().splitlines()) == 1 and "RuntimeWarning" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_calibrate_refuses_a_far_or_nan_sphere_offset(data: Path) -> None:
+    import mdhcal
+    from mdhcal.exceptions import OptionsError
+
+    robot = mdhcal.load_robot()
+    fit, _ = mdhcal.load_measurements(data, robot).split()
+    for offsets in ([[100.001, 0.0, 0.0]], [[np.nan, 0.0, 0.0]]):
+        with pytest.raises(OptionsError, match="target_offsets"):
+            mdhcal.calibrate(robot, fit, target_offsets=offsets)
+    at_the_bound = mdhcal.calibrate(robot, fit, target_offsets=[[0.06, 0.04, 0.1]])  # the data's own offsets
+    assert at_the_bound.calibration.target_offsets.tolist() == [[0.06, 0.04, 0.1]]

@@ -12,6 +12,7 @@ from ..exceptions import IdentificationError, OptionsError
 from ..model.compliance import gravity_torques
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
+from ..units import target_offset_problem
 from .harmonic import harmonic_columns
 from .options import IdentificationOptions
 from .parameters import (
@@ -57,6 +58,8 @@ def sphere_offsets(
         identify_targets = target_offsets is None and (n_targets > 1 or frame == "tracker")
     if target_offsets is None:
         target_offsets = np.tile(nominal.target_offset, (n_targets, 1))
+    elif problem := target_offset_problem(target_offsets):
+        raise OptionsError("target_offsets", problem)
     return np.asarray(target_offsets, dtype=float).reshape(n_targets, 3), identify_targets
 
 

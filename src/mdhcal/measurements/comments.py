@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import InputError
-from ..units import MM
+from ..units import MM, target_offset_problem
 
 Array = npt.NDArray[np.float64]
 
@@ -81,6 +81,9 @@ def _offsets(path: str | Path | None, number: int, value: str) -> Array:
     if offsets.ndim != 2 or offsets.shape[1:] != (3,) or not np.all(np.isfinite(offsets)):
         reason = "expected X, Y, Z in mm (';' between spheres)"
         raise InputError(reason, path=path, line=number, field="target_offset_mm")
+    problem = target_offset_problem(offsets * MM)
+    if problem:
+        raise InputError(problem, path=path, line=number, field="target_offset_mm")
     return offsets
 
 

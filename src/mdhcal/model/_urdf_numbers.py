@@ -45,6 +45,7 @@ _QUOTED = 40  # characters of a bad value quoted in a message
 _MAX_LENGTH = LENGTH_RANGE_MM[1] * MM  # [m] an origin offset, a prismatic limit
 _MAX_ANGLE = LIMIT_RANGE_DEG[1] * DEG  # [rad] an origin angle, a revolute limit
 _BOUNDS = {"xyz": (_MAX_LENGTH, "m"), "rpy": (_MAX_ANGLE, "rad")}
+_UNIT_HINT = "(a URDF is in metres and radians: another unit?)"
 
 
 def check_urdf_numbers(root: etree._Element, source: str | Path) -> None:
@@ -92,7 +93,7 @@ def _check_limit_range(joint: etree._Element, where: str, source: str | Path) ->
     for attribute in ("lower", "upper"):
         text = limit.get(attribute)
         if text is not None and abs(float(text)) > bound:
-            _refuse(limit, where, f"limit {attribute}", f"is beyond +-{bound:g} {unit}", source)
+            _refuse(limit, where, f"limit {attribute}", f"is beyond +-{bound:g} {unit} {_UNIT_HINT}", source)
 
 
 def _check_inertial(inertial: etree._Element | None, where: str, source: str | Path) -> None:
@@ -145,7 +146,7 @@ def _numbers(
         _refuse(element, where, f"{element.tag} {attribute}", f"is not {what}", source)
     bound, unit = _BOUNDS.get(attribute, (math.inf, "")) if element.tag == "origin" else (math.inf, "")
     if any(abs(v) > bound for v in values):
-        _refuse(element, where, f"{element.tag} {attribute}", f"is beyond +-{bound:g} {unit}", source)
+        _refuse(element, where, f"{element.tag} {attribute}", f"is beyond +-{bound:g} {unit} {_UNIT_HINT}", source)
     return values
 
 

@@ -34,6 +34,7 @@ from ..measurements import MeasurementSet
 from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
+from ..units import target_offset_problem
 from ._inputs import as_measurements, as_robot, check_payload_com, joint_numbers, with_overrides
 from .run import CalibrationRun
 from .selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
@@ -237,6 +238,8 @@ def _target_offsets(options: CalibrationOptions, data: MeasurementSet) -> tuple[
     if len(offsets) != data.n_targets:
         reason = f"the data have {data.n_targets} spheres but {len(offsets)} offsets were given"
         raise OptionsError("target_offsets", reason)
+    if problem := target_offset_problem(offsets):
+        raise OptionsError("target_offsets", problem)
     return offsets, options.target_offsets_source
 
 

@@ -17,13 +17,13 @@ import numpy.typing as npt
 
 from ..analysis.sensitivity import Sensitivity, check_paper_claim, compute_sensitivity, format_ranking, format_table8
 from ..calibration import Calibration
-from ..exceptions import InputError, MdhcalError
+from ..exceptions import InputError, MdhcalError, OptionsError
 from ..identification.parameters import KINEMATIC, ParameterSet
 from ..measurements import read_target_offsets_comment
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..simulation import sample_poses
-from ..units import MM
+from ..units import MM, target_offset_problem
 from ._counts import BYTES_PER_CANDIDATE, check_count
 from ._inputs import as_calibration, as_table, with_overrides
 
@@ -48,6 +48,10 @@ class SensitivityOptions:
     n_poses: int = DEFAULT_POSES
     seed: int = 0
     target_offsets: npt.ArrayLike | None = None
+
+    def __post_init__(self) -> None:
+        if self.target_offsets is not None and (problem := target_offset_problem(self.target_offsets)):
+            raise OptionsError("target_offsets", problem)
 
 
 def sensitivity(

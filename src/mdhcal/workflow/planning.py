@@ -25,14 +25,14 @@ from .._file_kinds import PLANNED_MARK as PLANNED_MARK  # re-exported: the file'
 from .._output_file import write_output_file
 from .._text import brief
 from ..analysis.planning import PosePlan
-from ..exceptions import InputError, MdhcalError, PoolTooSmall
+from ..exceptions import InputError, MdhcalError, OptionsError, PoolTooSmall
 from ..identification.parameters import ParameterSet, base_parameters, target_parameters
 from ..identification.problem import DEFAULT_PRIOR, DEFAULT_SIGMA
 from ..measurements.targets import targets_csv
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..report.summary import plan_scores_text
-from ..units import DEG_PER_RAD, MM_PER_M
+from ..units import DEG_PER_RAD, MM_PER_M, target_offset_problem
 from ._counts import BYTES_PER_CANDIDATE, check_count
 from ._inputs import as_table, pose_count, with_overrides
 from .error_sensitivity import DEFAULT_TARGET_OFFSET, sample_workspace
@@ -74,6 +74,10 @@ class PlanOptions:
     working_source: str | Path | None = None
     n_working: int = 200
     sigma: float = DEFAULT_SIGMA
+
+    def __post_init__(self) -> None:
+        if problem := target_offset_problem(self.target_offsets):
+            raise OptionsError("target_offsets", problem)
 
 
 @dataclass(frozen=True, eq=False)

@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import OptionsError
-from ..units import DEG_PER_RAD, MM, temperature_problem
+from ..units import DEG_PER_RAD, MM, target_offset_problem, temperature_problem
 from .error_sensitivity import DEMO_TARGET_OFFSET_MM
 
 Array = npt.NDArray[np.float64]
@@ -101,6 +101,8 @@ class SimulateOptions:
         ):
             if getattr(self, name) is not None and not self.compliance:
                 raise OptionsError(name, reason)
+        if problem := target_offset_problem(self.target_offsets):
+            raise OptionsError("target_offsets", problem)
         if self.missing > 0.0 and self.n_spheres < 2:
             raise OptionsError("missing", "needs 2 spheres or more (every pose keeps at least one sphere)")
         if self.orientation_sigma is not None and (
