@@ -65,6 +65,10 @@ def temperature_problem(value_c: float) -> str | None:
     return None
 
 
+MAX_DISTANCE = 1e4
+"""Farthest a measured or programmed position may be from the base [m] (a tracker reads within about 100 m);
+a file in mm read as metres stays below it, so that the identification can say "units" rather than name a row."""
+
 MAX_TARGET_OFFSET = 100.0
 """Farthest a target sphere may sit from the flange [m] (the model file's length range): beyond it the
 kinematics overflow, or the offset is in another unit."""
@@ -102,6 +106,7 @@ __all__ = [
     "DEG",
     "DEG_PER_RAD",
     "JOINT_UNITS",
+    "MAX_DISTANCE",
     "MAX_TARGET_OFFSET",
     "MAX_TEMPERATURE_C",
     "MIN_TEMPERATURE_C",

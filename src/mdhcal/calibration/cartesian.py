@@ -33,7 +33,7 @@ import numpy.typing as npt
 from .._arrays import read_only
 from ..exceptions import CompensationError
 from ..model.robot import MdhRobot
-from ..units import DEG
+from ..units import DEG, MAX_DISTANCE, MM_PER_M
 from ._inverse_kinematics import PoseSolution, solve, solve_chained
 from .arm import CalibratedArm
 from .calibration import Calibration
@@ -208,6 +208,9 @@ def _frame(transform: Array | None, name: str) -> Array:
     rigid = matrix.shape == (4, 4) and np.allclose(matrix[:3, :3] @ matrix[:3, :3].T, np.eye(3), atol=1e-9)
     if not rigid or not np.allclose(matrix[3], [0.0, 0.0, 0.0, 1.0]):
         raise CompensationError(f"the {name} frame must be a 4x4 rigid transform")
+    if not np.max(np.abs(matrix[:3, 3])) <= MAX_DISTANCE:  # 1e300 overflowed the transforms into NaN rows
+        far = np.max(np.abs(matrix[:3, 3])) * MM_PER_M
+        raise CompensationError(f"the {name} frame's origin is {far:g} mm away, more than {MAX_DISTANCE:g} m")
     return matrix
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 
-from ..units import SI_FACTORS
+from ..units import MAX_DISTANCE, SI_FACTORS
 
 FRAMES = ("base", "tracker")
 SET_NAMES = ("identification", "validation")
@@ -12,8 +12,7 @@ OPTIONAL_COLUMNS = ("pose", "set", "payload_kg", "temp_c", "sigma_mm")  # temp<j
 # a tracker's weather station (mdhcal import-tracker writes them): kept in the file, not used by the model
 ENVIRONMENT_COLUMNS = ("pressure_hpa", "humidity_pct")
 
-_MAX_DISTANCE = 1e4  # [m] farthest a measured coordinate may be (a tracker reads within about 100 m); a file
-# in mm read as metres stays below it, so that the identification can say "units" rather than name one row
+_MAX_DISTANCE = MAX_DISTANCE  # [m] farthest a measured coordinate may be (mdhcal.units.MAX_DISTANCE)
 _MIN_SIGMA = 1e-9  # [m] least sigma, 1e-6 mm: smaller weights overflow the least squares
 _AXES = ("x", "y", "z")
 _JOINT_RE = re.compile(r"q([1-9][0-9]*)_(deg|rad|mm|m)")

@@ -33,7 +33,7 @@ import numpy.typing as npt
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
 from ..model.rotations import rpy_to_matrices
-from ..units import DEG, MM
+from ..units import DEG, MAX_DISTANCE, MM, MM_PER_M
 from ._cells import CsvFile, Problems, read_csv_file
 from ._joints import check_turns
 from ._layout import joint_column
@@ -104,7 +104,7 @@ def load_poses(path: str | Path, table: MdhTable, *, text: str | None = None) ->
     problems = Problems(cells)
     cells.check_counts(problems)
     poses = np.tile(np.eye(4), (len(cells), 1, 1))
-    poses[:, :3, 3] = _numbers(cells, problems, POSITION_COLUMNS) * MM
+    poses[:, :3, 3] = _positions(cells, problems)
     quaternions = None
     if orientation == "rpy":
         rpy = _numbers(cells, problems, RPY_COLUMNS) * DEG
@@ -164,6 +164,19 @@ def _numbers(cells: CsvFile, problems: Problems, names: Sequence[str]) -> Array:
     """The required number columns ``names``, shape (M, len(names)) (NaN where a cell is bad)."""
     header = list(cells.header)
     return np.stack([cells.numbers(header.index(name), problems)[0] for name in names], axis=1)
+
+
+def _positions(cells: CsvFile, problems: Problems) -> Array:
+    """The TCP positions [m], shape (M, 3); one beyond :data:`~mdhcal.units.MAX_DISTANCE` is a problem of its row."""
+    positions = _numbers(cells, problems, POSITION_COLUMNS) * MM
+    header = list(cells.header)
+    reason = f"is more than {MAX_DISTANCE:g} m from the base: not a TCP pose"
+    for k, name in enumerate(POSITION_COLUMNS):
+        column = positions[:, k].copy()
+        far = np.abs(column) > MAX_DISTANCE  # NaN (a bad cell, its own problem) is not far
+        problems.add(far, header.index(name), lambda row, column=column: f"{column[row] * MM_PER_M:g} mm {reason}")
+    positions[~(np.abs(positions) <= MAX_DISTANCE)] = 0.0  # a refused row's stand-in: no overflow before the refusal
+    return positions
 
 
 def _quaternions(cells: CsvFile, problems: Problems) -> Array:
