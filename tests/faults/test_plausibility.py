@@ -225,6 +225,13 @@ def test_compensate_marks_a_payload_beyond_the_identified_range(tmp_path) -> Non
     assert code == 0, err
     lines = sent.read_text(encoding="utf-8").splitlines()
     assert lines[1].endswith(",ok") and lines[2].endswith(",payload 2000 kg outside the identified 0 to 210 kg")
+    # export-urdf by the same rule: it wrote a rigid equivalent at 2000 kg (and at 1e300 kg) with exit 0
+    for kg in ("2000", "1e300"):
+        urdf = tmp_path / "robot.urdf"
+        code, _, err = run("export-urdf", "--calibration", out / "calibration.yaml", "--payload-kg", kg, "-o", urdf)
+        assert code == 2 and not urdf.exists()
+        assert err.startswith(f"mdhcal export-urdf: error: argument --payload-kg: payload {float(kg):g} kg outside")
+        assert "identified 0 to 210 kg" in err and len(err.strip().splitlines()) == 1
 
 
 def test_a_urdf_mass_of_1e30_is_refused_as_the_model_files_is(tmp_path) -> None:

@@ -24,11 +24,12 @@ import numpy.typing as npt
 from .._file_kinds import URDF
 from .._output_file import write_output_file
 from .._text import brief
-from ..exceptions import InputError
+from ..exceptions import InputError, OptionsError
 from .calibration import Calibration
 from .files import corrected_urdf_text
 from .rigid_equivalent import fit_rigid_equivalent
 from .rigid_record import JointRegion, RigidEquivalent
+from .status import RowStatus, with_payload_reasons
 from .temperature import at_temperature
 
 if TYPE_CHECKING:
@@ -55,6 +56,8 @@ def urdf_model_for(
     Raises:
         InputError: for a calibration with deflection or scale whose file records no region
             (written before the record existed) and no ``working``; for a negative payload.
+        OptionsError: for a payload beyond those the deflection was identified at (compensate marks
+            such rows not ok).
     """
     if not isinstance(calibration, Calibration):
         raise InputError(f"expected a Calibration (mdhcal.load_calibration), got {type(calibration).__name__}")
@@ -64,6 +67,8 @@ def urdf_model_for(
         return None
     if payload_kg is not None and not (np.isfinite(payload_kg) and payload_kg >= 0.0):
         raise InputError(f"a payload must be a finite number >= 0 kg, got {payload_kg}", field="payload_kg")
+    if payload_kg is not None:
+        _check_payload_range(calibration, float(payload_kg))
     record = calibration.urdf_model
     if working is not None:
         q = np.atleast_2d(np.asarray(working, dtype=float))
@@ -78,6 +83,21 @@ def urdf_model_for(
     if payload_kg is None or abs(payload_kg - record.payload_kg) <= 1e-9:
         return record
     return fit_rigid_equivalent(calibration, payload_kg, record.region, n_sample=record.n_sample or 2000)
+
+
+def _check_payload_range(calibration: Calibration, payload_kg: float) -> None:
+    """Refuse a payload beyond the identified ones (compensate's rule: :func:`~.status.with_payload_reasons`).
+
+    Raises:
+        OptionsError: naming the payload and the identified range (option ``payload_kg``).
+    """
+    (status,) = with_payload_reasons((RowStatus(),), (payload_kg,), calibration.checked_payload_range)
+    if not status.ok:
+        reason = (
+            f"{status.reasons[0].format()}: the joint deflection was fitted there, and a rigid equivalent "
+            "this far out is an extrapolation of unknown error (identify with rows at this payload)"
+        )
+        raise OptionsError("payload_kg", reason)
 
 
 def export_urdf(
