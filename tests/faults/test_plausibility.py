@@ -291,3 +291,23 @@ def test_calibrate_refuses_a_far_or_nan_sphere_offset(data: Path) -> None:
             mdhcal.calibrate(robot, fit, target_offsets=offsets)
     at_the_bound = mdhcal.calibrate(robot, fit, target_offsets=[[0.06, 0.04, 0.1]])  # the data's own offsets
     assert at_the_bound.calibration.target_offsets.tolist() == [[0.06, 0.04, 0.1]]
+
+
+# --- simulate values its own reader would refuse (its 10 km points) or no arm carries (100 t) ----------------------
+
+
+@pytest.mark.parametrize(
+    ("option", "message"),
+    [
+        (("--noise-mm", "1001"), "argument --noise-mm: must be within 0 to 1000 mm, got 1001"),
+        (("--compliance", "--payloads", "0,2e5"), "argument --payloads: 200000 kg is above 100000 kg"),
+        (("--frame", "tracker", "--tracker-mm", "0,2e7,0"), "argument --tracker-mm: 2e+07 mm from the base"),
+    ],
+    ids=["noise", "payload", "tracker"],
+)
+def test_simulate_refuses_what_its_reader_would_refuse(option, message, tmp_path: Path) -> None:
+    """1e300 mm of noise, a 1e300 kg payload or a tracker 1e300 mm away were simulated into a file no command reads."""
+    out = tmp_path / "sim.csv"
+    code, _, err = run("simulate", "--poses", 5, *option, "-o", out, "-q")
+    assert code == 2 and not out.exists()
+    assert err.startswith(f"mdhcal simulate: error: {message}") and len(err.strip().splitlines()) == 1

@@ -28,7 +28,11 @@ FLAGS |= {"n_outliers": "--outliers", "orientation_sigma": "--sigma-deg", "mass_
 FLAGS |= {"temperature_range_c": "--temp-range-c", "validation_temperature_c": "--validation-temp-c"}
 FLAGS |= {"thermal_lengths": "--thermal-ppm-k", "thermal_joints": "--thermal-urad-k"}
 # Where one command's flag differs from the others' for an option of the same name.
-COMMAND_FLAGS = {"simulate": {"scale": "--scale-ppm", "harmonic": "--harmonic-urad"}, "example": {"folder": "DIR"}}
+COMMAND_FLAGS = {
+    "simulate": {"scale": "--scale-ppm", "harmonic": "--harmonic-urad", "noise": "--noise-mm"},
+    "example": {"folder": "DIR"},
+}
+COMMAND_FLAGS["simulate"] |= {"payloads_kg": "--payloads", "transform_tracker_to_base": "--tracker-mm"}
 
 
 def flag(option: str, command: str = "") -> str:

@@ -11,7 +11,7 @@ from .gravity import PAYLOAD_LABELS, gravity_base, regressor_columns, with_mass_
 from .joints import JointMap
 from .loading import RobotModel, load_model, load_robot, load_urdf_chain, widen_limits
 from .mdh import PRISMATIC, REVOLUTE, ErrorLimits, LinkInertia, MdhLink, MdhTable, link_transform
-from .mdh_yaml import load_mdh_yaml, mdh_from_dict, mdh_to_dict, save_mdh_yaml
+from .mdh_yaml import MASS_LIMIT_KG, load_mdh_yaml, mdh_from_dict, mdh_to_dict, save_mdh_yaml
 from .packages import find_package_dirs
 from .robot import MdhRobot, Robot
 from .rotations import (
@@ -60,6 +60,7 @@ __all__ = [
     "write_urdf",
     # used by the later stages
     "DEFAULT_PAYLOAD_COM",
+    "MASS_LIMIT_KG",
     "FLANGE_FRAME",
     "PAYLOAD_LABELS",
     "PRISMATIC",

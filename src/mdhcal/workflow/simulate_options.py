@@ -17,7 +17,8 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import OptionsError
-from ..units import DEG_PER_RAD, MM, target_offset_problem, temperature_problem
+from ..model import MASS_LIMIT_KG
+from ..units import DEG_PER_RAD, MAX_DISTANCE, MM, MM_PER_M, target_offset_problem, temperature_problem
 from .error_sensitivity import DEMO_TARGET_OFFSET_MM
 
 Array = npt.NDArray[np.float64]
@@ -103,6 +104,7 @@ class SimulateOptions:
                 raise OptionsError(name, reason)
         if problem := target_offset_problem(self.target_offsets):
             raise OptionsError("target_offsets", problem)
+        _check_bounds(self)
         if self.missing > 0.0 and self.n_spheres < 2:
             raise OptionsError("missing", "needs 2 spheres or more (every pose keeps at least one sphere)")
         if self.orientation_sigma is not None and (
@@ -179,6 +181,23 @@ def _thermal_effects(o: SimulateOptions) -> tuple[str, ...]:
     if o.thermal_joints:
         words.append(f"joint offsets +-{o.thermal_joints / PER_MILLION:g} urad/K")
     return tuple(words)
+
+
+MAX_NOISE = 1.0  # [m] a tracker's noise per axis: beyond it the points are no measurement
+
+
+def _check_bounds(o: SimulateOptions) -> None:
+    """Refuse values that would write a file no arm gives: beyond the reader's 10 km, a payload above 100 t."""
+    if not 0.0 <= o.noise <= MAX_NOISE:
+        raise OptionsError("noise", f"must be within 0 to {MAX_NOISE * MM_PER_M:g} mm, got {o.noise * MM_PER_M:g}")
+    heavy = [kg for kg in o.payloads_kg if not kg <= MASS_LIMIT_KG]
+    if heavy:
+        raise OptionsError("payloads_kg", f"{heavy[0]:g} kg is above {MASS_LIMIT_KG:g} kg: no robot carries it")
+    if o.transform_tracker_to_base is not None:
+        far = float(np.max(np.abs(np.asarray(o.transform_tracker_to_base, dtype=float)[:3, 3])))
+        if not far <= MAX_DISTANCE:
+            reason = f"{far * MM_PER_M:g} mm from the base is beyond {MAX_DISTANCE:g} m"
+            raise OptionsError("transform_tracker_to_base", reason)
 
 
 def _check_thermal(o: SimulateOptions) -> None:
