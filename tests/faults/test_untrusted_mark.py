@@ -88,3 +88,17 @@ def test_an_update_built_on_an_untrusted_calibration_carries_the_mark(
     assert mark in mdhcal.load_calibration(out / "calibration.yaml").untrusted  # the new set's file carries it
     report = (out / "report.html").read_text(encoding="utf-8")
     assert "this update&#x27;s prior, was itself written although not trustworthy" in report
+
+
+def test_export_urdf_of_an_untrusted_calibration_warns(
+    untrusted: tuple[Path, list[str]], calibrated: Path, tmp_path: Path
+) -> None:
+    """export-urdf wrote the URDF of an untrusted calibration without a word (validate and compensate warn)."""
+    path, reasons = untrusted
+    code, stdout, err = run("export-urdf", "--calibration", path, "-o", tmp_path / "robot.urdf")
+    assert code == 0 and stdout.startswith("wrote ")
+    (line,) = err.strip().splitlines()
+    assert line.startswith(f"mdhcal: warning: {path}: this calibration was written with --accept-untrusted: ")
+    assert reasons[0][:60] in line
+    code, _, err = run("export-urdf", "--calibration", calibrated / "calibration.yaml", "-o", tmp_path / "good.urdf")
+    assert code == 0 and err == ""

@@ -6,12 +6,12 @@ import argparse
 from pathlib import Path
 
 from .._file_kinds import URDF
-from ..calibration.files import check_calibration_set, load_calibration
 from ..measurements.targets import load_targets
 from ..workflow.exporting import export_robot_urdf
 from ._common import load_model_of
 from ._model import OptionError
 from ._outputs import check_output, csv_input
+from ._trust import load_checked
 
 
 def run(args: argparse.Namespace) -> int:
@@ -19,8 +19,7 @@ def run(args: argparse.Namespace) -> int:
     path = check_output(args.output, kind=URDF, force=args.force, inputs=inputs)
     if path is None:
         raise OptionError("-o", "give a file (the URDF cannot go to standard output)")
-    run_id = check_calibration_set(args.calibration)
-    calibration = load_calibration(args.calibration)
+    calibration, run_id = load_checked(args.calibration)  # the warning of a calibration written untrusted
     robot = load_model_of(args)
     working = None
     if args.working is not None:
