@@ -75,3 +75,18 @@ def test_simulate_and_plan_need_a_whole_number_of_poses(loaded, n_poses) -> None
     for job in (mdhcal.simulate, mdhcal.plan_poses):
         with pytest.raises(OptionsError, match=r"option 'n_poses': expected a whole number of poses >= 1"):
             job(robot, n_poses)
+
+
+def test_calibrate_and_update_refuse_a_pose_of_no_sphere_seen(loaded, data: Path, calibrated: Path) -> None:
+    """A set built in Python may hold a pose whose x, y, z are all NaN (the reader refuses the row); calibrate
+    refused it as 'residuals 2282 times the measurement sigma', with RuntimeWarnings, and update wrote an update."""
+    robot = mdhcal.load_robot()
+    fit, _ = mdhcal.load_measurements(data, robot).split()
+    points = np.array(fit.points)
+    points[3] = np.nan
+    blind = mdhcal.MeasurementSet(q=fit.q, points=points, sigma=fit.sigma, pose_ids=fit.pose_ids)
+    previous = mdhcal.load_calibration(calibrated / "calibration.yaml")
+    for job in (lambda: mdhcal.calibrate(robot, blind), lambda: mdhcal.update(previous, blind)):
+        with pytest.raises(InputError, match=f"pose '{fit.pose_ids[3]}' has no sphere seen") as caught:
+            job()
+        assert caught.value.field == "points"

@@ -35,7 +35,7 @@ from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..units import target_offset_problem
-from ._inputs import as_measurements, as_robot, check_payload_com, joint_numbers, with_overrides
+from ._inputs import as_measurements, as_robot, check_every_pose_seen, check_payload_com, joint_numbers, with_overrides
 from .run import CalibrationRun
 from .selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
 from .trust import refuse_impossible_points, refuse_untrusted
@@ -139,6 +139,7 @@ def calibrate(
         MdhcalError: data that cannot be used, an identification that cannot be done.
     """
     robot, data = as_robot(robot), as_measurements(data)
+    check_every_pose_seen(data)
     options = with_overrides(CalibrationOptions, options, overrides)
     if options.frame is not None and options.frame != data.frame:
         data = replace(data, frame=options.frame)
