@@ -585,3 +585,14 @@ def test_plan_poses_progress_names_standard_output(tmp_path: Path) -> None:
     assert code == 0, err
     assert "[3/3] writing the CSV to standard output" in err and "<stdin>" not in err
     assert out.startswith("# planned by mdhcal")
+
+
+def test_example_refuses_a_set_folder(earlier: Path, data: Path) -> None:
+    """`mdhcal example calib` wrote 14 files beside a set, whose next run then refused to replace its folder."""
+    before = snapshot(earlier)
+    code, _, err = run("example", earlier, "-q")
+    assert code == 1
+    one_error_line(err, f"{earlier}: is the folder of the mdhcal set {earlier.name}/", "choose another folder")
+    assert snapshot(earlier) == before
+    code, _, err = run("identify", "--data", data, "--out", earlier, "--no-report", "-q")
+    assert code == 0, err  # the set is still replaced as a whole

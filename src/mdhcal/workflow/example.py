@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .._output_file import make_output_dir, staged_output_file
+from .._set_manifest import set_folder_of
 from ..exceptions import OptionsError, OutputError
 from ..resources import DATA_DIR
 
@@ -85,7 +86,7 @@ def write_example(folder: str | Path) -> list[ExampleFile]:
 
     Raises:
         OptionsError: ``folder`` is ``-`` (standard output).
-        OutputError: a file of the same name with other content (nothing is written
+        OutputError: the folder of a set; a file of the same name with other content (nothing is written
             then), a link, or a folder that cannot be created.
     """
     if str(folder) == "-":  # not a folder named '-': the name stands for standard output, which holds one file
@@ -97,6 +98,12 @@ def write_example(folder: str | Path) -> list[ExampleFile]:
     folder = Path(folder)
     if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
         raise OutputError("is not a folder (the example writes its files into a folder)", path=folder)
+    if folder.is_dir() and (found := set_folder_of(folder / EXAMPLE_FILES[0][0])) is not None:
+        raise OutputError(  # nothing joins a set's files: its next run could no longer replace it
+            f"is the folder of the mdhcal set {found[0].name}/, which holds the set's own files only "
+            "(choose another folder)",
+            path=folder,
+        )
     planned = []
     for name, source, what in EXAMPLE_FILES:
         target, content = folder / name, source.read_bytes()
