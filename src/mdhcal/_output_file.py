@@ -35,7 +35,7 @@ class ForeignFile(OutputError):
     def __init__(self, path: str | Path, what: str) -> None:
         self.what = what
         super().__init__(
-            f"exists and was not {what}; refusing to overwrite it (choose another file, or force)", path=path
+            f"exists and was not {what}; refusing to overwrite it (choose another file, or force=True)", path=path
         )
 
 

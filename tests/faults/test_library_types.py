@@ -90,3 +90,19 @@ def test_calibrate_and_update_refuse_a_pose_of_no_sphere_seen(loaded, data: Path
         with pytest.raises(InputError, match=f"pose '{fit.pose_ids[3]}' has no sphere seen") as caught:
             job()
         assert caught.value.field == "points"
+
+
+def test_a_library_save_over_a_foreign_file_names_the_keyword(loaded, tmp_path: Path) -> None:
+    """The library's refusal said 'or force'; in Python the way is the keyword force=True."""
+    _, measurements, calibration = loaded
+    program = tmp_path / "program.csv"
+    program.write_text("pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\nT1,10,20,-30,40,50,60\n", encoding="utf-8")
+    targets = mdhcal.load_targets(program, mdhcal.load_robot())
+    mine = tmp_path / "mine.csv"
+    mine.write_text("my notes\n", encoding="utf-8")
+    commands = mdhcal.compensate(calibration, targets)
+    with pytest.raises(mdhcal.MdhcalError, match=r"not written by mdhcal compensate; .*or force=True\)"):
+        commands.save(mine)
+    assert mine.read_text(encoding="utf-8") == "my notes\n"
+    commands.save(mine, force=True)
+    assert mine.read_text(encoding="utf-8").startswith("pose,")
