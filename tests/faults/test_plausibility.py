@@ -311,3 +311,11 @@ def test_simulate_refuses_what_its_reader_would_refuse(option, message, tmp_path
     code, _, err = run("simulate", "--poses", 5, *option, "-o", out, "-q")
     assert code == 2 and not out.exists()
     assert err.startswith(f"mdhcal simulate: error: {message}") and len(err.strip().splitlines()) == 1
+
+
+def test_plan_poses_refuses_a_sigma_above_1_m(tmp_path: Path) -> None:
+    """--sigma-mm 1e300 printed a RuntimeWarning (overflow) and wrote the plan."""
+    out = tmp_path / "plan.csv"
+    code, _, err = run("plan-poses", "--n", 10, "--pool", 60, "--sigma-mm", "1001", "-o", out, "-q")
+    assert code == 2 and not out.exists()
+    assert err.strip() == "mdhcal plan-poses: error: argument --sigma-mm: must be within 0 and 1000 mm, got 1001 mm"

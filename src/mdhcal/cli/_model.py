@@ -31,6 +31,7 @@ FLAGS |= {"thermal_lengths": "--thermal-ppm-k", "thermal_joints": "--thermal-ura
 COMMAND_FLAGS = {
     "simulate": {"scale": "--scale-ppm", "harmonic": "--harmonic-urad", "noise": "--noise-mm"},
     "example": {"folder": "DIR"},
+    "plan-poses": {"sigma": "--sigma-mm"},
 }
 COMMAND_FLAGS["simulate"] |= {"payloads_kg": "--payloads", "transform_tracker_to_base": "--tracker-mm"}
 

@@ -78,6 +78,8 @@ class PlanOptions:
     def __post_init__(self) -> None:
         if problem := target_offset_problem(self.target_offsets):
             raise OptionsError("target_offsets", problem)
+        if not 0.0 < self.sigma <= 1.0:  # [m] a tracker's noise; 1e300 overflowed the predicted RMSE
+            raise OptionsError("sigma", f"must be within 0 and 1000 mm, got {self.sigma * MM_PER_M:g} mm")
 
 
 @dataclass(frozen=True, eq=False)
