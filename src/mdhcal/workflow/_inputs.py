@@ -76,8 +76,8 @@ def as_measurements(data: object) -> MeasurementSet:
     raise InputError(f"expected a MeasurementSet (mdhcal.load_measurements), got {_kind(data)}")
 
 
-def check_every_pose_seen(data: MeasurementSet) -> None:
-    """Refuse a pose where no sphere was seen (every x, y, z NaN): it carries no measurement to fit.
+def check_every_pose_seen(data: MeasurementSet) -> MeasurementSet:
+    """``data``, after refusing a pose where no sphere was seen (every x, y, z NaN): it carries nothing to fit.
 
     The file reader refuses such a row; a set built in Python can hold one, and the fit then
     refused it as residuals far above sigma, with RuntimeWarnings.
@@ -87,7 +87,7 @@ def check_every_pose_seen(data: MeasurementSet) -> None:
     """
     seen = np.isfinite(data.points).all(axis=2).any(axis=1)
     if seen.all():
-        return
+        return data
     k = int(np.flatnonzero(~seen)[0])
     line = data.lines[k] if data.lines else None
     reason = f"pose '{data.pose_ids[k]}' has no sphere seen (every x, y, z NaN): drop the pose"

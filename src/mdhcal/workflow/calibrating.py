@@ -138,8 +138,7 @@ def calibrate(
         UntrustedResult: a result that is not trustworthy, unless ``accept_untrusted``.
         MdhcalError: data that cannot be used, an identification that cannot be done.
     """
-    robot, data = as_robot(robot), as_measurements(data)
-    check_every_pose_seen(data)
+    robot, data = as_robot(robot), check_every_pose_seen(as_measurements(data))
     options = with_overrides(CalibrationOptions, options, overrides)
     if options.frame is not None and options.frame != data.frame:
         data = replace(data, frame=options.frame)
