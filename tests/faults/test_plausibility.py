@@ -225,6 +225,13 @@ def test_compensate_marks_a_payload_beyond_the_identified_range(tmp_path) -> Non
     assert code == 0, err
     lines = sent.read_text(encoding="utf-8").splitlines()
     assert lines[1].endswith(",ok") and lines[2].endswith(",payload 2000 kg outside the identified 0 to 210 kg")
+    # export-urdf by the same rule: it wrote a rigid equivalent at 2000 kg (and at 1e300 kg) with exit 0
+    for kg in ("2000", "1e300"):
+        urdf = tmp_path / "robot.urdf"
+        code, _, err = run("export-urdf", "--calibration", out / "calibration.yaml", "--payload-kg", kg, "-o", urdf)
+        assert code == 2 and not urdf.exists()
+        assert err.startswith(f"mdhcal export-urdf: error: argument --payload-kg: payload {float(kg):g} kg outside")
+        assert "identified 0 to 210 kg" in err and len(err.strip().splitlines()) == 1
 
 
 def test_a_urdf_mass_of_1e30_is_refused_as_the_model_files_is(tmp_path) -> None:
@@ -237,3 +244,78 @@ def test_a_urdf_mass_of_1e30_is_refused_as_the_model_files_is(tmp_path) -> None:
     with pytest.raises(InputError, match=r'mass value="1e30" is above 100000 kg') as caught:
         Robot.from_urdf(path)
     assert caught.value.line == _line(path, '<mass value="1e30"/>') and caught.value.field == "mass value"
+
+
+# --- sphere offsets: finite is not enough (1e300 overflowed the kinematics into RuntimeWarnings and a 'units' blame) --
+
+
+def test_a_sphere_offset_comment_beyond_100_m_is_refused_with_its_line(data: Path, tmp_path: Path) -> None:
+    text = data.read_text(encoding="utf-8")
+    assert "# target_offset_mm: 60, 40, 100\n" in text
+    bad = tmp_path / "far.csv"
+    bad.write_text(text.replace("# target_offset_mm: 60, 40, 100", "# target_offset_mm: 60, 40, 100; 1e300, 0, 0"))
+    line = 1 + text.splitlines().index("# target_offset_mm: 60, 40, 100")
+    for argv in (("identify", "--data", bad, "--out", tmp_path / "out"), ("sensitivity", "--data", bad)):
+        code, _, err = run(*argv, "-q")
+        assert code == 1
+        one_error_line(err, f"{bad}, line {line}, field 'target_offset_mm'", "1e+300 mm is more than 100 m")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("identify", "--data", "{data}", "--out", "{tmp}/out"),
+        ("simulate", "--poses", "5", "-o", "{tmp}/s.csv"),
+        ("plan-poses", "--n", "10", "--pool", "60", "-o", "{tmp}/p.csv"),
+        ("sensitivity", "--poses", "20"),
+    ],
+    ids=["identify", "simulate", "plan-poses", "sensitivity"],
+)
+def test_a_target_offset_option_beyond_100_m_is_a_usage_error(argv, data: Path, tmp_path: Path) -> None:
+    code, out, err = run(*(a.format(data=data, tmp=tmp_path) for a in argv), "--target-offset-mm", "100001,0,0", "-q")
+    assert code == 2, err
+    assert err.startswith(f"mdhcal {argv[0]}: error: argument --target-offset-mm: a sphere offset of 100001 mm")
+    assert len(err.strip().splitlines()) == 1 and "RuntimeWarning" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_calibrate_refuses_a_far_or_nan_sphere_offset(data: Path) -> None:
+    import mdhcal
+    from mdhcal.exceptions import OptionsError
+
+    robot = mdhcal.load_robot()
+    fit, _ = mdhcal.load_measurements(data, robot).split()
+    for offsets in ([[100.001, 0.0, 0.0]], [[np.nan, 0.0, 0.0]]):
+        with pytest.raises(OptionsError, match="target_offsets"):
+            mdhcal.calibrate(robot, fit, target_offsets=offsets)
+    at_the_bound = mdhcal.calibrate(robot, fit, target_offsets=[[0.06, 0.04, 0.1]])  # the data's own offsets
+    assert at_the_bound.calibration.target_offsets.tolist() == [[0.06, 0.04, 0.1]]
+
+
+# --- simulate values its own reader would refuse (its 10 km points) or no arm carries (100 t) ----------------------
+
+
+@pytest.mark.parametrize(
+    ("option", "message"),
+    [
+        (("--noise-mm", "1001"), "argument --noise-mm: must be within 0 to 1000 mm, got 1001"),
+        (("--compliance", "--payloads", "0,2e5"), "argument --payloads: 200000 kg is above 100000 kg"),
+        (("--frame", "tracker", "--tracker-mm", "0,2e7,0"), "argument --tracker-mm: 2e+07 mm from the base"),
+    ],
+    ids=["noise", "payload", "tracker"],
+)
+def test_simulate_refuses_what_its_reader_would_refuse(option, message, tmp_path: Path) -> None:
+    """1e300 mm of noise, a 1e300 kg payload or a tracker 1e300 mm away were simulated into a file no command reads."""
+    out = tmp_path / "sim.csv"
+    code, _, err = run("simulate", "--poses", 5, *option, "-o", out, "-q")
+    assert code == 2 and not out.exists()
+    assert err.startswith(f"mdhcal simulate: error: {message}") and len(err.strip().splitlines()) == 1
+
+
+def test_plan_poses_refuses_a_sigma_above_1_m(tmp_path: Path) -> None:
+    """--sigma-mm 1e300 printed a RuntimeWarning (overflow) and wrote the plan."""
+    out = tmp_path / "plan.csv"
+    code, _, err = run("plan-poses", "--n", 10, "--pool", 60, "--sigma-mm", "1001", "-o", out, "-q")
+    assert code == 2 and not out.exists()
+    assert err.strip() == "mdhcal plan-poses: error: argument --sigma-mm: must be within 0 and 1000 mm, got 1001 mm"

@@ -6,10 +6,11 @@ import argparse
 from pathlib import Path
 
 from .._file_kinds import URDF
-from ..workflow import export_robot_urdf, load_targets, open_calibration
+from ..workflow import export_robot_urdf, load_targets
 from ._common import load_model_of
 from ._model import OptionError
 from ._outputs import check_output, csv_input
+from ._trust import load_checked
 
 
 def run(args: argparse.Namespace) -> int:
@@ -17,7 +18,7 @@ def run(args: argparse.Namespace) -> int:
     path = check_output(args.output, kind=URDF, force=args.force, inputs=inputs)
     if path is None:
         raise OptionError("-o", "give a file (the URDF cannot go to standard output)")
-    saved = open_calibration(args.calibration)
+    saved = load_checked(args.calibration)  # the warning of a calibration written untrusted
     robot = load_model_of(args)
     working = None
     if args.working is not None:

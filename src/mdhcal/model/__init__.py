@@ -34,6 +34,7 @@ _HOMES = {
     "MdhLink": "mdh",
     "MdhTable": "mdh",
     "link_transform": "mdh",
+    "MASS_LIMIT_KG": "mdh_yaml",
     "load_mdh_yaml": "mdh_yaml",
     "mdh_from_dict": "mdh_yaml",
     "mdh_to_dict": "mdh_yaml",
@@ -97,6 +98,7 @@ __all__ = [
     "write_urdf",
     # used by the later stages
     "DEFAULT_PAYLOAD_COM",
+    "MASS_LIMIT_KG",
     "FLANGE_FRAME",
     "PAYLOAD_LABELS",
     "PRISMATIC",

@@ -34,7 +34,8 @@ from ..measurements import MeasurementSet
 from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
-from ._inputs import as_measurements, as_robot, check_payload_com, joint_numbers, with_overrides
+from ..units import target_offset_problem
+from ._inputs import as_measurements, as_robot, check_every_pose_seen, check_payload_com, joint_numbers, with_overrides
 from .run import CalibrationRun
 from .selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
 from .trust import refuse_impossible_points, refuse_untrusted
@@ -137,7 +138,7 @@ def calibrate(
         UntrustedResult: a result that is not trustworthy, unless ``accept_untrusted``.
         MdhcalError: data that cannot be used, an identification that cannot be done.
     """
-    robot, data = as_robot(robot), as_measurements(data)
+    robot, data = as_robot(robot), check_every_pose_seen(as_measurements(data))
     options = with_overrides(CalibrationOptions, options, overrides)
     if options.frame is not None and options.frame != data.frame:
         data = replace(data, frame=options.frame)
@@ -245,6 +246,8 @@ def _target_offsets(options: CalibrationOptions, data: MeasurementSet) -> tuple[
     if len(offsets) != data.n_targets:
         reason = f"the data have {data.n_targets} spheres but {len(offsets)} offsets were given"
         raise OptionsError("target_offsets", reason)
+    if problem := target_offset_problem(offsets):
+        raise OptionsError("target_offsets", problem)
     return offsets, options.target_offsets_source
 
 
