@@ -4,6 +4,8 @@ AttributeError or TypeError from deep inside."""
 
 from __future__ import annotations
 
+import dataclasses
+import re
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +13,7 @@ import pytest
 
 import mdhcal
 from mdhcal.exceptions import InputError, OptionsError
+from mdhcal.workflow._inputs import check_poses
 from mdhcal.workflow.calibrating import CalibrationOptions
 
 
@@ -90,6 +93,27 @@ def test_calibrate_and_update_refuse_a_pose_of_no_sphere_seen(loaded, data: Path
         with pytest.raises(InputError, match=f"pose '{fit.pose_ids[3]}' has no sphere seen") as caught:
             job()
         assert caught.value.field == "points"
+
+
+def test_calibrate_and_update_refuse_joints_in_degrees_given_as_radians(loaded, data: Path, calibrated: Path) -> None:
+    """A set built in Python with q in degrees: the fit blamed a pose as 'a bad row, 1.906 m off'. A joint
+    value more than a turn past its limits cannot be the arm's: refused, naming the pose, joint and value."""
+    robot = mdhcal.load_robot()
+    fit, _ = mdhcal.load_measurements(data, robot).split()
+    degrees = np.degrees(fit.q)
+    link, j = next((link, j) for j, link in enumerate(robot.table.links) if np.abs(degrees[:, j]).max() > 0)
+    # the first pose whose value in degrees lies more than a turn past joint j's limits
+    k = int(np.flatnonzero((degrees[:, j] > link.q_max + 2 * np.pi) | (degrees[:, j] < link.q_min - 2 * np.pi))[0])
+    wrong = mdhcal.MeasurementSet(q=degrees, points=fit.points, sigma=fit.sigma, pose_ids=fit.pose_ids)
+    previous = mdhcal.load_calibration(calibrated / "calibration.yaml")
+    expected = f"pose '{fit.pose_ids[k]}': {link.joint_name or 'joint 1'} = {degrees[k, j]:g} rad is more than a turn"
+    for job in (lambda: mdhcal.calibrate(robot, wrong), lambda: mdhcal.update(previous, wrong)):
+        with pytest.raises(InputError, match=re.escape(expected)) as caught:
+            job()
+        assert caught.value.field == "q"
+    inside = np.array(fit.q)
+    inside[0, j] = link.q_max + 0.5  # past the limit by less than a turn: a reading margin, not a unit
+    assert check_poses(dataclasses.replace(fit, q=inside), robot.table).q[0, j] == link.q_max + 0.5
 
 
 def test_a_library_save_over_a_foreign_file_names_the_keyword(loaded, tmp_path: Path) -> None:

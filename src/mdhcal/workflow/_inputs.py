@@ -94,6 +94,39 @@ def check_every_pose_seen(data: MeasurementSet) -> MeasurementSet:
     raise InputError(reason, path=data.source, line=line, field="points")
 
 
+# How far past a joint limit a value may lie before it cannot be this arm's: a turn (revolute) or a
+# metre (prismatic), beyond any limit margin a reading allows; degrees taken as radians go past it
+# (30 deg read as 30 rad is 4.8 turns), and so do millimetres taken as metres.
+GROSS_JOINT_MARGIN = {"revolute": 2.0 * np.pi, "prismatic": 1.0}
+
+
+def check_poses(data: MeasurementSet, table: MdhTable) -> MeasurementSet:
+    """``data``, after refusing a pose no sphere saw (:func:`check_every_pose_seen`) and a joint value more
+    than a turn (a metre) past its joint's limits.
+
+    The file reader refuses any value past a limit (unless told a margin); a set built in Python
+    is not read, and the fit blamed such a pose as a far-off row.
+
+    Raises:
+        InputError: naming the pose, the joint and the value (and the file and line, when the set has them).
+    """
+    q = np.asarray(check_every_pose_seen(data).q, dtype=float)
+    for j, link in enumerate(table.links):
+        margin = GROSS_JOINT_MARGIN["prismatic" if link.is_prismatic else "revolute"]
+        far = np.flatnonzero((q[:, j] < link.q_min - margin) | (q[:, j] > link.q_max + margin))
+        if len(far) == 0:
+            continue
+        k, unit = int(far[0]), "m" if link.is_prismatic else "rad"
+        line = data.lines[k] if data.lines else None
+        reason = (
+            f"pose '{data.pose_ids[k]}': {link.joint_name or f'joint {j + 1}'} = {q[k, j]:g} {unit} is more than "
+            f"{'a metre' if link.is_prismatic else 'a turn'} past its limits [{link.q_min:g}, {link.q_max:g}] {unit}"
+            f"{'' if link.is_prismatic else ' (degrees given as radians?)'}; joint values are in rad and m"
+        )
+        raise InputError(reason, path=data.source, line=line, field="q")
+    return data
+
+
 def as_targets(targets: object) -> Targets | MeasurementSet:
     """``targets`` when it is :class:`~mdhcal.measurements.targets.Targets` (or measurements: their joints).
 

@@ -35,7 +35,7 @@ from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..units import target_offset_problem
-from ._inputs import as_measurements, as_robot, check_every_pose_seen, check_payload_com, joint_numbers, with_overrides
+from ._inputs import as_measurements, as_robot, check_payload_com, check_poses, joint_numbers, with_overrides
 from .run import CalibrationRun
 from .selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
 from .trust import refuse_impossible_points, refuse_untrusted
@@ -138,10 +138,9 @@ def calibrate(
         UntrustedResult: a result that is not trustworthy, unless ``accept_untrusted``.
         MdhcalError: data that cannot be used, an identification that cannot be done.
     """
-    robot, data = as_robot(robot), check_every_pose_seen(as_measurements(data))
+    robot = as_robot(robot)
     options = with_overrides(CalibrationOptions, options, overrides)
-    if options.frame is not None and options.frame != data.frame:
-        data = replace(data, frame=options.frame)
+    data = _framed(check_poses(as_measurements(data), robot.table), options.frame)
     offsets, source = _target_offsets(options, data)
     ident, validation = _split(data)
     nominal = MdhRobot.from_table(robot.table, (0.0, 0.0, 0.0) if offsets is None else offsets[0])
@@ -171,6 +170,11 @@ def calibrate(
         nominal=nominal,
         identification=ident,
     )
+
+
+def _framed(data: MeasurementSet, frame: str | None) -> MeasurementSet:
+    """``data`` with its points taken in ``frame`` (``"base"``, ``"tracker"``); as it says for None."""
+    return data if frame is None or frame == data.frame else replace(data, frame=frame)
 
 
 def calibrate_steps(data: MeasurementSet, options: CalibrationOptions | None = None, *, report: bool = True) -> int:

@@ -37,7 +37,7 @@ from ..identification.trust import Finding
 from ..measurements import MeasurementSet
 from ..report.summary import comparison_line, identifiability_text, outlier_line
 from ..units import MM_PER_M
-from ._inputs import check_every_pose_seen, with_overrides
+from ._inputs import check_poses, with_overrides
 from .calibrating import LOSSES, METHODS
 from .reports import report_source, write_identification_report
 from .run import corrected_urdf_text
@@ -225,7 +225,7 @@ def update(
     options = with_overrides(UpdateOptions, options, overrides)
     previous, previous_path = _previous(calibration, path)
     check_fit(previous, previous_path, data)
-    check_every_pose_seen(data)
+    check_poses(data, previous.nominal_table)
     ident, held_out = _split(data)
     name = previous_path.name if previous_path is not None else "the calibration"
     progress(f"updating {name} with {len(ident)} new poses ({options.method}, {options.loss} loss)")
