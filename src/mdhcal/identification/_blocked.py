@@ -18,6 +18,7 @@ poses, so that time is O(N P^2) and memory O(P^2) beyond the data:
 from __future__ import annotations
 
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +31,8 @@ Array = npt.NDArray[np.float64]
 
 BLOCK_POSES = 1 << 13  # poses per block: some MB of Jacobian
 _LAST: list = [(lambda: None, None, None)]  # (weak reference to the problem, key, NormalEquations)
+Visit = Callable[[slice, Array, Array], None]
+"""What a pass calls with each block: its poses, whitened residual rows (K_b,) and Jacobian rows (K_b, P)."""
 
 
 @dataclass(frozen=True)
@@ -64,11 +67,15 @@ def pose_blocks(n_poses: int, block: int | None = None):
     return (slice(start, start + block) for start in range(0, n_poses, block))
 
 
-def normal_equations(problem, x: Array, weights: Array | None = None) -> NormalEquations:
+def normal_equations(problem, x: Array, weights: Array | None = None, visit: Visit | None = None) -> NormalEquations:
     """``J^T J``, ``J^T r`` and ``r^T r`` of ``problem.stacked(x, weights)``, accumulated over blocks of poses.
 
     The last result is remembered (the solver's last point is where the covariance and the residual
     ratio are taken: one pass over a million poses saved each). Weights of 1 count as no weights.
+
+    Args:
+        visit: Called with each block's poses, whitened residual rows (K_b,) and Jacobian rows (K_b, P)
+            when the pass is taken (not when the result is remembered).
     """
     unit = weights is None or bool(np.all(weights == 1.0))
     key = _key(x, None if unit else weights)
@@ -76,7 +83,7 @@ def normal_equations(problem, x: Array, weights: Array | None = None) -> NormalE
     if problem_ref() is problem and last_key == key:
         return last
     with one_blas_thread():
-        equations, _ = _accumulate(problem, x, None if unit else weights)
+        equations, _ = _accumulate(problem, x, None if unit else weights, visit=visit)
     _LAST[0] = (weakref.ref(problem), key, equations)
     return equations
 
@@ -99,7 +106,7 @@ def _key(x: Array, weights: Array | None) -> tuple[bytes, bytes]:
 
 
 def _accumulate(
-    problem, x: Array, weights: Array | None, consistent: bool = False, with_factor: bool = False
+    problem, x: Array, weights: Array | None, consistent: bool = False, with_factor: bool = False, visit=None
 ) -> tuple[NormalEquations, Array | None]:
     """The normal equations computed afresh, and the R factor (P, P) when asked for (else None)."""
     p = len(problem.parameters)
@@ -117,6 +124,8 @@ def _accumulate(
         squared += float(np.sum((r[: len(point_sigma)] * point_sigma) ** 2))  # the point rows: [m^2]
         point_rows += len(point_sigma)
         rows += len(r)
+        if visit is not None:
+            visit(poses, r, jac)
         if with_factor:  # the R of each block, then that R stacked under the R so far (TSQR)
             block = triangular_r(jac)[: min(p, len(jac))]
             stacked = np.vstack([factor, block])

@@ -103,14 +103,14 @@ class IdentificationProblem:
     temperature_delta: Array | None = None
     reference_temperature_c: float | None = None
     orientation: _orientation.OrientationObservations | None = None
-    _work: MdhRobot = field(init=False, repr=False, compare=False)
+    _work: list = field(init=False, repr=False, compare=False)  # [working robot, the x whose table it holds]
     _cache: list = field(init=False, repr=False, compare=False)
     _residuals: dict = field(init=False, repr=False, compare=False)
     _joint_terms: Array | None = field(init=False, repr=False, compare=False)
     _length_scales: Array | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_work", self.nominal.with_table(self.nominal.table))
+        object.__setattr__(self, "_work", [self.nominal.with_table(self.nominal.table), None])
         object.__setattr__(self, "_cache", [])  # the last evaluations: solvers ask twice for the same x
         object.__setattr__(self, "_residuals", {})  # the residuals of passes over every pose (remember_residuals)
         terms, scales = fixed_terms(
@@ -173,15 +173,16 @@ class IdentificationProblem:
     def model(self, x: Array, *, copy: bool = True) -> tuple[MdhRobot, Array]:
         """The robot and target offsets at parameter values ``x`` (SI, shape (P,)).
 
-        With ``copy=False`` the problem's private working robot is reused
-        (valid until the next call); solvers use that in their inner loop.
+        With ``copy=False`` the problem's private working robot is reused (valid until the next call).
         """
-        table = apply_errors(self.nominal.table, self.parameters, x)
         if copy:
-            robot = self.nominal.with_table(table)
-        else:
-            robot = self._work
-            robot.assign_table(table)
+            robot = self.nominal.with_table(apply_errors(self.nominal.table, self.parameters, x))
+        else:  # a pass asks once per block of poses: the table is made and assigned once per x
+            robot, key = self._work[0], np.asarray(x, dtype=float).tobytes()
+            if self._work[1] != key:
+                self._work[1] = None  # not valid while assigning
+                robot.assign_table(apply_errors(self.nominal.table, self.parameters, x))
+                self._work[1] = key
         offsets = self.target_offsets.copy()
         for k in self.parameters.group_indices(TARGET):
             p = self.parameters.parameters[k]

@@ -17,16 +17,15 @@ from .._arrays import read_only
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..model.rotations import matrix_to_rpy
-from ._blocked import normal_equations
 from ._noise import sigma_ratio, with_estimated_noise
+from ._outlier_poses import flagged_poses
 from ._warnings import result_warnings
 from .deflection import has_deflection, joint_deflection
 from .identifiability import UnidentifiableDirection
 from .jacobian import predict_points
 from .metrics import Metrics, compute_metrics
 from .parameters import BASE, COMPLIANCE, TARGET, ParameterSet
-from .problem import whitened_rows
-from .robust import FLAG_ALPHA, flag_outliers
+from .robust import FLAG_ALPHA
 from .solvers import IdentificationProblem, Iteration, Solution, StopReason, refine_start, solve
 from .thermal import ThermalModel
 from .trust import Finding, generic_rank, joint_spread, result_problems
@@ -217,7 +216,7 @@ def identify(
     refined = refine_start(problem)
 
     def fit(candidate: IdentificationProblem) -> Solution:
-        return solve(candidate, method=method, loss=loss, **options)
+        return solve(candidate, method=method, loss=loss, outlier_round=True, **options)
 
     def ratio(candidate: IdentificationProblem, solution: Solution) -> tuple[float, int]:
         return sigma_ratio(candidate, solution, loss), candidate.n_equations - len(solution.free)
@@ -274,7 +273,7 @@ def _package(
             read_only(problem.transform_tracker_to_base(solution.values)) if problem.frame == "tracker" else None
         ),
         weights=_frozen(solution.weights),  # the solver's own array (M, S): no copy
-        outliers=_outliers(problem, solution.values, free, residual_after),
+        outliers=flagged_poses(problem, solution.values, free, residual_after),
         free=tuple(int(i) for i in free),
         generic_rank=generic_rank(problem),
         joint_spread=read_only(joint_spread(problem.q)),
@@ -305,37 +304,6 @@ def _orientation_fields(problem: IdentificationProblem, x: Array) -> dict[str, A
         "orientation_residuals_before": read_only(problem.orientation_residuals(np.zeros(len(x)))),
         "orientation_residuals_after": read_only(after),
     }
-
-
-def _outliers(problem: IdentificationProblem, x: Array, free: Array, residuals: Array) -> tuple[tuple[str, float], ...]:
-    """Flagged poses (:func:`mdhcal.identification.robust.flag_outliers`) with their largest sphere residual [m]."""
-    sigma = problem.sigma[..., None]
-
-    def jacobian(poses: slice) -> Array:  # a block at a time: the whole is (M, S, 3, F), 550 MB at 1M poses
-        residual, jac = problem.evaluate_poses(x, poses)
-        seen = problem.visible[poses]
-        if not seen.all():  # the rows of every sphere, whitened (the unseen ones are set to 0 by the test)
-            columns = np.moveaxis(jac, -1, 0)[free]  # (F, B, S, 3): one copy
-            columns /= sigma[None, poses]
-            return np.moveaxis(columns, 0, -1)
-        # Whitened in place as the solver's passes do, then the free columns: one row-major copy, whose
-        # (B, S, 3, F) view the test reshapes to rows (3 S B, F) without another.
-        stacked = whitened_rows(residual, jac, 1.0 / problem.sigma[poses], seen, overwrite=True)[1]
-        return stacked[:, free].reshape(jac.shape[:-1] + (len(free),))
-
-    known = None
-    if problem.orientation is None:  # the solver's normal equations at x hold the same rows (no rotation rows)
-        equations = normal_equations(problem, x)
-        known = equations.normal[np.ix_(free, free)], equations.gradient[free]
-    test = flag_outliers(
-        residuals / sigma,
-        jacobian,
-        problem.visible,
-        problem.prior_precision[np.ix_(free, free)],
-        normal_equations=known,
-    )
-    miss = np.nanmax(np.sqrt(np.einsum("msk,msk->ms", residuals, residuals)), axis=1)  # largest |r| per pose
-    return tuple((problem.pose_ids[i], float(miss[i])) for i in test.flagged)
 
 
 def residuals_in_base(

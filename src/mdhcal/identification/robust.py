@@ -16,6 +16,7 @@ import numpy.typing as npt
 
 from .._arrays import read_only
 from .._blas import one_blas_thread
+from ._deletion import cholesky_inverse, quadratics
 
 Array = npt.NDArray[np.float64]
 
@@ -79,6 +80,7 @@ def flag_outliers(
     prior: Array | None = None,
     alpha: float = FLAG_ALPHA,
     normal_equations: tuple[Array, Array] | None = None,
+    first_round: tuple[Array, float] | None = None,
 ) -> OutlierTest:
     """Poses whose residual is improbably large, at a family-wise false-alarm rate ``alpha`` over all poses.
 
@@ -107,9 +109,9 @@ def flag_outliers(
         visible: shape (M, S).
         prior: Prior information of the free parameters in whitened units, shape (F, F); None for none.
         alpha: Family-wise false-alarm rate.
-        normal_equations: ``J^T J`` (F, F) and ``J^T r`` (F,) of the whitened rows of every seen sphere, when
-            known (the solver's, at the solution): the refit of a clean set that holds every tested pose takes
-            them instead of a pass over the Jacobian.
+        normal_equations: ``J^T J`` (F, F) and ``J^T r`` (F,) of the whitened rows of every seen sphere, when known
+            (the solver's, at the solution): the refit of a clean set of every tested pose takes them, not a pass.
+        first_round: q_i (M,) and RSS of a first round of every tested pose, taken in a pass (:mod:`._deletion`).
 
     Returns:
         The flagged poses, the statistics and the levels.
@@ -125,7 +127,8 @@ def flag_outliers(
     prior = np.zeros((f, f)) if prior is None else np.asarray(prior, dtype=float)
     clean, scale = _median_screen(residuals, visible, rows, per_pose)
     with one_blas_thread():
-        clean, statistic, rounds, noise = _refits(residuals, jacobian, rows, clean, prior, per_pose, normal_equations)
+        found = _refits(residuals, jacobian, rows, clean, prior, per_pose, normal_equations, first_round)
+    clean, statistic, rounds, noise = found
     if rounds == 0:
         noise = scale**2
     flagged = np.flatnonzero((rows > 0) & ~clean)
@@ -140,16 +143,22 @@ def _refits(
     prior: Array,
     per_pose: float,
     known: tuple[Array, Array] | None,
+    first: tuple[Array, float] | None = None,
 ) -> tuple[Array, Array, int, float]:
     """Steps 2-6 of :func:`flag_outliers` from the clean start: the clean set (M,) bool, T_i (M,), the rounds
-    and s^2 (NaN when no round ran). ``known``: the normal equations of every tested pose, or None."""
+    and s^2 (NaN when no round ran). ``known``: the normal equations of every tested pose, or None;
+    ``first``: the first round's q_i and RSS with every tested pose clean, or None."""
     tested = rows > 0
     statistic, rounds, noise = None, 0, float("nan")  # (M,) only once a round ran: not held during the first
     enough = len(prior) + int(rows.max(initial=3))  # clean equations needed to judge the others
     while rounds < _FLAG_ROUNDS and rows[clean].sum() > enough:
         rounds += 1
-        equations = known if np.array_equal(clean, tested) else None
-        statistic, p_values, noise = _deletion_test(residuals, jacobian, rows, clean, prior, equations)
+        every = np.array_equal(clean, tested)
+        if rounds == 1 and every and first is not None:
+            statistic, p_values, noise = _statistics(first[0], rows, clean, first[1], len(prior))
+        else:
+            equations = known if every else None
+            statistic, p_values, noise = _deletion_test(residuals, jacobian, rows, clean, prior, equations)
         settled = tested & (p_values >= per_pose)
         if np.array_equal(settled, clean):
             break
@@ -215,21 +224,26 @@ def _deletion_test(
             rhs += jac[chosen].T @ e[block].reshape(-1)[chosen]
     else:
         normal, rhs = prior + known[0], np.array(known[1], dtype=float)
-    inverse = _inverse(normal)
+    inverse = cholesky_inverse(normal)
     step = inverse @ rhs
     quadratic, rss = np.empty(m), 0.0
     for block in blocks:
         jac = jacobian(block).reshape(-1, f)  # (3 S B, F)
         refit = e[block] - (jac @ step).reshape(-1, width)
-        mapped = (jac @ inverse).reshape(-1, width, f)
-        leverage = np.matmul(mapped, jac.reshape(-1, width, f).transpose(0, 2, 1))  # (B, 3S, 3S)
-        sign = np.where(clean[block], -1.0, 1.0)[:, None, None]  # I - H for a fitted pose, I + H for a predicted
-        covariance = np.eye(width) + sign * leverage
-        quadratic[block] = np.einsum("mr,mr->m", refit, np.linalg.solve(covariance, refit[..., None])[..., 0])
+        sign = np.where(clean[block], -1.0, 1.0)  # I - H for a fitted pose, I + H for a predicted
+        quadratic[block] = quadratics(refit, jac, inverse, sign)
         rss += float(np.einsum("mr,mr,m->", refit, refit, clean[block].astype(float)))
+    return _statistics(quadratic, rows, clean, rss, f)
+
+
+def _statistics(quadratic: Array, rows: Array, clean: Array, rss: float, f: int) -> tuple[Array, Array, float]:
+    """Step 4 of :func:`flag_outliers` from the q_i (M,) (overwritten by T_i) and the RSS of the clean poses:
+    T_i and P(F > T_i), shape (M,) each, and s^2."""
+    m = len(quadratic)
     dof = float(rows[clean].sum() - f)
     statistic, p_values = quadratic, np.empty(m)  # T_i overwrites q_i: a block at a time, few (M,) temporaries
-    for block in blocks:
+    for k in range(0, m, _BLOCK_POSES):
+        block = slice(k, k + _BLOCK_POSES)
         statistic[block], p_values[block] = _tails(quadratic[block], rows[block], clean[block], rss, dof)
     return statistic, p_values, rss / max(dof, 1.0)
 
@@ -247,16 +261,6 @@ def _tails(quadratic: Array, rows: Array, clean: Array, rss: float, dof: float) 
     statistic = np.where(rows > 0, quadratic / np.maximum(rows * noise, 1e-300), np.nan)
     p_values = np.where(rows > 0, fdtrc(np.maximum(rows, 1), np.maximum(own_dof, 1.0), np.nan_to_num(statistic)), 1.0)
     return statistic, p_values
-
-
-def _inverse(normal: Array) -> Array:
-    """Inverse of the (F, F) normal matrix by its Cholesky factor (numpy's LAPACK, fast for small matrices
-    also on a loaded machine); the pseudo-inverse if it is not positive definite."""
-    try:
-        inverse_lower = np.linalg.inv(np.linalg.cholesky(normal))
-    except np.linalg.LinAlgError:
-        return np.linalg.pinv(normal)
-    return inverse_lower.T @ inverse_lower
 
 
 def outlier_level_text(level: float, n_poses: int) -> str:

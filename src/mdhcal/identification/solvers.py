@@ -28,6 +28,7 @@ import numpy.typing as npt
 
 from ..exceptions import IdentificationError
 from ._blocked import NormalEquations, normal_equations, triangular_factor
+from ._deletion import last_step_round, one_pass_round
 from ._linalg import solve_positive
 from ._uncertainty import observation_norms, posterior_covariance
 from .identifiability import Identifiability, analyse
@@ -132,6 +133,7 @@ def solve(
     initial_damping: float = 1e-3,
     start: Array | None = None,
     known_sigma: bool = False,
+    outlier_round: bool = False,
 ) -> Solution:
     """Solve the identification problem.
 
@@ -145,6 +147,7 @@ def solve(
         start: Starting parameter values [SI], shape (P,); default zeros (nominal).
         known_sigma: Trust the stated measurement sigma (variance factor 1)
             instead of estimating it from the residuals; for updates with few poses.
+        outlier_round: Take the outlier test's first round in the last pass (:mod:`._deletion`; :func:`.identify`).
 
     Raises:
         IdentificationError: too few equations, non-finite data, a singular
@@ -159,6 +162,8 @@ def solve(
     solver = {"damped": _damped, "ls": _least_squares, "gd": _gradient_descent}[method]
     cap = max_iterations or (2000 if method == "gd" else 100)
     run = partial(solver, problem, free, scale[free], cap, tolerance, initial_damping)
+    if method == "damped" and loss == "linear" and outlier_round and one_pass_round(problem):
+        run = partial(run, outlier_round=True)
     x, history, reason, weights = _reweighted(problem, run, loss, x)
     covariance, factor = posterior_covariance(problem, x, free, weights, loss != "linear", known_sigma)
     return Solution(
@@ -248,11 +253,6 @@ def _check_problem(problem: IdentificationProblem, method: str, loss: str) -> No
         )
 
 
-def _prior_weights(problem: IdentificationProblem, free: Array) -> Array:
-    """Prior information of the free parameters in whitened units, shape (F, F)."""
-    return problem.prior_precision[np.ix_(free, free)]
-
-
 def _cost(equations: NormalEquations, x: Array, prior: Array, free: Array, mean: Array) -> float:
     offset = x[free] - mean[free]
     return float(equations.cost + offset @ prior @ offset)
@@ -264,10 +264,10 @@ def _scaled(equations: NormalEquations, free: Array, scale: Array) -> tuple[Arra
     return normal, equations.gradient[free] / scale
 
 
-def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
-    """Levenberg-Marquardt on Eq. (8)-(9) in column-scaled coordinates."""
+def _damped(problem, free, scale, cap, tolerance, damping, weights, x0, outlier_round=False):
+    """Levenberg-Marquardt on Eq. (8)-(9) in column-scaled coordinates (``outlier_round``: :func:`solve`)."""
     x = x0.copy()
-    prior = _prior_weights(problem, free)
+    prior = problem.prior_precision[np.ix_(free, free)]  # in whitened units, shape (F, F)
     equations = normal_equations(problem, x, weights)
     mean = problem.prior_mean
     cost = _cost(equations, x, prior, free, mean)
@@ -279,7 +279,9 @@ def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
         step = solve_positive(normal + damping * np.eye(len(free)), gradient)
         trial = x.copy()
         trial[free] += step / scale
-        trial_equations = normal_equations(problem, trial, weights)
+        step_model = (normal, gradient, step)  # the linear model's step, whose decrease it predicts
+        last = outlier_round and last_step_round(problem, free, equations, trial - x, step_model, tolerance * cost)
+        trial_equations = normal_equations(problem, trial, weights, visit=last or None)
         cost_new = _cost(trial_equations, trial, prior, free, mean)
         accepted = bool(np.isfinite(cost_new) and cost_new < cost)
         rms = (trial_equations if accepted else equations).rms
@@ -289,6 +291,8 @@ def _damped(problem, free, scale, cap, tolerance, damping, weights, x0):
             x, equations, cost = trial, trial_equations, cost_new
             damping = max(damping / 10.0, MIN_DAMPING)
             if decrease < tolerance or np.linalg.norm(step) < STEP_TOLERANCE:
+                if last:  # the outlier test's first round was taken at x
+                    last.keep(problem, x)
                 return x, history, StopReason.CONVERGED
         else:
             # Rejected at the minimum itself (round-off): the undamped Gauss-Newton step
