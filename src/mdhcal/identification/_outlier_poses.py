@@ -41,12 +41,14 @@ def flagged_poses(
         equations = normal_equations(problem, x)
         known = equations.normal[np.ix_(free, free)], equations.gradient[free]
     test = flag_outliers(
-        residuals / sigma,
+        residuals,
         jacobian,
         problem.visible,
         problem.prior_precision[np.ix_(free, free)],
         normal_equations=known,
         first_round=first_round(problem, x, free),  # taken in the solver's last pass, when it was
+        sigma=problem.sigma,  # whitened a block at a time: no (M, S, 3) copy
     )
-    miss = np.nanmax(np.sqrt(np.einsum("msk,msk->ms", residuals, residuals)), axis=1)  # largest |r| per pose
-    return tuple((problem.pose_ids[i], float(miss[i])) for i in test.flagged)
+    flagged = residuals[test.flagged]
+    miss = np.nanmax(np.sqrt(np.einsum("msk,msk->ms", flagged, flagged)), axis=1)  # largest |r| per pose
+    return tuple((problem.pose_ids[i], float(d)) for i, d in zip(test.flagged, miss, strict=True))

@@ -24,6 +24,7 @@ Array = npt.NDArray[np.float64]
 UNIT_RATIO = 10.0  # measured points this many times wider (or narrower) than the model's: another unit
 RADIAN_LOOKING = 2.0 * np.pi * DEG  # [rad] every revolute joint within this as read: radians read as degrees
 RADIAN_FIT = 2.0  # the spread ratio with the joints read as radians within this factor of 1: they fit
+_ROWS = 1 << 16  # points whose offsets are taken at once (bounded temporaries at a million poses)
 UNITS = "units"
 JOINT_UNITS = "joint_units"
 
@@ -104,10 +105,29 @@ def _ratio(measured: Array, predicted: Array, size: float, frame: str) -> tuple[
     return None, ""
 
 
+def distances(points: Array, others: Array) -> Array:
+    """Distance of each point from the other cloud's point of the same row [m], shape (K,), as ``np.linalg.norm``."""
+    squared = np.zeros(len(points))
+    for axis in range(points.shape[1]):  # a coordinate at a time: (K,) temporaries, no (K, 3) one
+        offset = points[:, axis] - others[:, axis]
+        squared += np.square(offset, out=offset)
+    return np.sqrt(squared, out=squared)
+
+
 def from_median(points: Array) -> Array:
     """Distance of each point from the coordinate-wise median of the cloud [m], shape (K,)."""
-    offsets = points - np.median(points, axis=0)
-    return np.sqrt(np.einsum("ki,ki->k", offsets, offsets))  # no second (K, 3) temporary
+    centre = np.array([np.median(points[:, axis]) for axis in range(points.shape[1])])  # copies a column, not all
+    return _norms(points, centre)
 
 
-__all__ = ["JOINT_UNITS", "UNITS", "UNIT_RATIO", "from_median", "radian_finding", "unit_finding"]
+def _norms(points: Array, centre: Array) -> Array:
+    """``|points - centre|`` of each row, shape (K,): a block of rows at a time (no (K, 3) temporary)."""
+    out = np.empty(len(points))
+    for start in range(0, len(points), _ROWS):
+        rows = slice(start, start + _ROWS)
+        offsets = points[rows] - centre
+        out[rows] = np.sqrt(np.einsum("ki,ki->k", offsets, offsets))
+    return out
+
+
+__all__ = ["JOINT_UNITS", "UNITS", "UNIT_RATIO", "distances", "from_median", "radian_finding", "unit_finding"]

@@ -81,6 +81,7 @@ def flag_outliers(
     alpha: float = FLAG_ALPHA,
     normal_equations: tuple[Array, Array] | None = None,
     first_round: tuple[Array, float] | None = None,
+    sigma: Array | None = None,
 ) -> OutlierTest:
     """Poses whose residual is improbably large, at a family-wise false-alarm rate ``alpha`` over all poses.
 
@@ -112,14 +113,13 @@ def flag_outliers(
         normal_equations: ``J^T J`` (F, F) and ``J^T r`` (F,) of the whitened rows of every seen sphere, when known
             (the solver's, at the solution): the refit of a clean set of every tested pose takes them, not a pass.
         first_round: q_i (M,) and RSS of a first round of every tested pose, taken in a pass (:mod:`._deletion`).
+        sigma: When given, ``residuals`` are in metres and these (M, S) whiten them a block at a time.
 
     Returns:
         The flagged poses, the statistics and the levels.
     """
     visible = np.asarray(visible, dtype=bool)
-    residuals = np.asarray(residuals, dtype=float)
-    if not visible.all():  # unseen rows count as 0 (one copy; none when every sphere was seen)
-        residuals = np.where(visible[..., None], residuals, 0.0)
+    residuals = _whitened_blocks(np.asarray(residuals, dtype=float), visible, sigma)  # no (M, S, 3) copy
     jacobian = _masked_blocks(jacobian, visible)
     rows = 3 * visible.sum(axis=1, dtype=np.int32)  # 3 k_i per pose: int32 halves the (M,) arrays made of it
     per_pose = 1.0 - (1.0 - alpha) ** (1.0 / max(int(np.count_nonzero(rows)), 1))
@@ -129,14 +129,14 @@ def flag_outliers(
     with one_blas_thread():
         found = _refits(residuals, jacobian, rows, clean, prior, per_pose, normal_equations, first_round)
     clean, statistic, rounds, noise = found
-    if rounds == 0:
-        noise = scale**2
+    noise = scale**2 if rounds == 0 else noise  # no round: the median-based scale
     flagged = np.flatnonzero((rows > 0) & ~clean)
-    return OutlierTest(read_only(flagged, dtype=int), read_only(statistic), alpha, per_pose, rounds, math.sqrt(noise))
+    statistic.setflags(write=False)  # its own (M,) array: no copy
+    return OutlierTest(read_only(flagged, dtype=int), statistic, alpha, per_pose, rounds, math.sqrt(noise))
 
 
 def _refits(
-    residuals: Array,
+    residuals: Callable[[slice], Array],
     jacobian: Callable[[slice], Array],
     rows: Array,
     clean: Array,
@@ -155,18 +155,20 @@ def _refits(
         rounds += 1
         every = np.array_equal(clean, tested)
         if rounds == 1 and every and first is not None:
-            statistic, p_values, noise = _statistics(first[0], rows, clean, first[1], len(prior))
+            statistic, passed, noise = _statistics(first[0], rows, clean, first[1], len(prior), per_pose)
         else:
             equations = known if every else None
-            statistic, p_values, noise = _deletion_test(residuals, jacobian, rows, clean, prior, equations)
-        settled = tested & (p_values >= per_pose)
+            statistic, passed, noise = _deletion_test(residuals, jacobian, rows, clean, prior, per_pose, equations)
+        settled = tested & passed
         if np.array_equal(settled, clean):
             break
         clean = settled
     return clean, np.full(len(rows), np.nan) if statistic is None else statistic, rounds, noise
 
 
-def _median_screen(residuals: Array, visible: Array, rows: Array, per_pose: float) -> tuple[Array, float]:
+def _median_screen(
+    residuals: Callable[[slice], Array], visible: Array, rows: Array, per_pose: float
+) -> tuple[Array, float]:
     """Step 1 of :func:`flag_outliers`: the clean start, shape (M,) bool, and its median-based scale.
 
     A pose is clean when its squared residual, in that scale, passes the chi-square test of
@@ -174,13 +176,32 @@ def _median_screen(residuals: Array, visible: Array, rows: Array, per_pose: floa
     """
     from scipy.special import gammaincc  # scipy.special imports in ~0.1 s, scipy.stats in ~0.5 s
 
-    norms = np.sqrt(np.einsum("msk,msk->ms", residuals, residuals))  # |r| per sphere, no (M, S, 3) temporary
+    blocks = [slice(k, k + _BLOCK_POSES) for k in range(0, len(rows), _BLOCK_POSES)]  # few (M,) temporaries
+    norms = np.empty(visible.shape)
+    for block in blocks:
+        whitened = residuals(block)
+        norms[block] = np.sqrt(np.einsum("msk,msk->ms", whitened, whitened))  # |r| per sphere
     scale = robust_scale(norms[visible]) if visible.any() else 1.0
-    del norms  # not held with the (M,) temporaries of the tail below (a million poses)
-    squared = np.einsum("msk,msk->m", residuals, residuals)  # no (M, S, 3) temporary
-    squared /= scale**2  # in place: no (M,) temporary
-    p_values = gammaincc(np.maximum(rows, 1) / 2.0, squared / 2.0)  # chi-square tail, rows dof
-    return (rows > 0) & (p_values >= per_pose), scale
+    del norms  # not held with the clean set below (a million poses)
+    clean = np.empty(len(rows), dtype=bool)
+    for block in blocks:
+        whitened = residuals(block)
+        squared = np.einsum("msk,msk->m", whitened, whitened) / scale**2
+        p_values = gammaincc(np.maximum(rows[block], 1) / 2.0, squared / 2.0)  # chi-square tail, rows dof
+        clean[block] = (rows[block] > 0) & (p_values >= per_pose)
+    return clean, scale
+
+
+def _whitened_blocks(residuals: Array, visible: Array, sigma: Array | None) -> Callable[[slice], Array]:
+    """The whitened residuals of a block of poses, shape (B, S, 3) (divided by ``sigma`` when given), 0 where
+    a sphere was not seen."""
+
+    def block(poses: slice) -> Array:
+        whitened = residuals[poses] if sigma is None else residuals[poses] / sigma[poses][..., None]
+        seen = visible[poses]
+        return whitened if seen.all() else np.where(seen[..., None], whitened, 0.0)
+
+    return block
 
 
 def _masked_blocks(jacobian: Array | Callable[[slice], Array], visible: Array) -> Callable[[slice], Array]:
@@ -198,22 +219,21 @@ def _masked_blocks(jacobian: Array | Callable[[slice], Array], visible: Array) -
 
 
 def _deletion_test(
-    residuals: Array,
+    residuals: Callable[[slice], Array],
     jacobian: Callable[[slice], Array],
     rows: Array,
     clean: Array,
     prior: Array,
+    per_pose: float,
     known: tuple[Array, Array] | None = None,
 ) -> tuple[Array, Array, float]:
-    """Step 2-4 of :func:`flag_outliers`: T_i, P(F > T_i) per pose, shape (M,) each, and s^2.
+    """Step 2-5 of :func:`flag_outliers`: T_i and whether P(F > T_i) >= ``per_pose``, shape (M,) each, and s^2.
 
     The Jacobian comes a block of poses at a time (``jacobian(poses)``, shape (B, S, 3, F)): twice, or once
     when the clean set's normal equations are ``known``. Each block's products are single matrix products of
     its (3 S B, F) rows; only the leverage blocks (3 S, 3 S) are taken pose by pose.
     """
-    m, s, _ = residuals.shape
-    f, width = len(prior), 3 * s
-    e = residuals.reshape(m, width)  # read only: each block is refitted into its own copy below
+    m, f, width = len(rows), len(prior), 3 * residuals(slice(0, 1)).shape[1]
     blocks = [slice(k, k + _BLOCK_POSES) for k in range(0, m, _BLOCK_POSES)]  # bounded scratch arrays
     if known is None:
         normal, rhs = prior.copy(), np.zeros(f)
@@ -221,7 +241,7 @@ def _deletion_test(
             jac = jacobian(block).reshape(-1, f)
             chosen = np.repeat(clean[block], width)
             normal += jac[chosen].T @ jac[chosen]
-            rhs += jac[chosen].T @ e[block].reshape(-1)[chosen]
+            rhs += jac[chosen].T @ residuals(block).reshape(-1)[chosen]
     else:
         normal, rhs = prior + known[0], np.array(known[1], dtype=float)
     inverse = cholesky_inverse(normal)
@@ -229,23 +249,26 @@ def _deletion_test(
     quadratic, rss = np.empty(m), 0.0
     for block in blocks:
         jac = jacobian(block).reshape(-1, f)  # (3 S B, F)
-        refit = e[block] - (jac @ step).reshape(-1, width)
+        refit = residuals(block).reshape(-1, width) - (jac @ step).reshape(-1, width)
         sign = np.where(clean[block], -1.0, 1.0)  # I - H for a fitted pose, I + H for a predicted
         quadratic[block] = quadratics(refit, jac, inverse, sign)
         rss += float(np.einsum("mr,mr,m->", refit, refit, clean[block].astype(float)))
-    return _statistics(quadratic, rows, clean, rss, f)
+    return _statistics(quadratic, rows, clean, rss, f, per_pose)
 
 
-def _statistics(quadratic: Array, rows: Array, clean: Array, rss: float, f: int) -> tuple[Array, Array, float]:
-    """Step 4 of :func:`flag_outliers` from the q_i (M,) (overwritten by T_i) and the RSS of the clean poses:
-    T_i and P(F > T_i), shape (M,) each, and s^2."""
+def _statistics(
+    quadratic: Array, rows: Array, clean: Array, rss: float, f: int, per_pose: float
+) -> tuple[Array, Array, float]:
+    """Step 4-5 of :func:`flag_outliers` from the q_i (M,) (overwritten by T_i) and the RSS of the clean poses:
+    T_i and whether P(F > T_i) >= ``per_pose``, shape (M,) each, and s^2."""
     m = len(quadratic)
     dof = float(rows[clean].sum() - f)
-    statistic, p_values = quadratic, np.empty(m)  # T_i overwrites q_i: a block at a time, few (M,) temporaries
+    statistic, passed = quadratic, np.empty(m, dtype=bool)  # T_i overwrites q_i: a block at a time
     for k in range(0, m, _BLOCK_POSES):
         block = slice(k, k + _BLOCK_POSES)
-        statistic[block], p_values[block] = _tails(quadratic[block], rows[block], clean[block], rss, dof)
-    return statistic, p_values, rss / max(dof, 1.0)
+        statistic[block], p_values = _tails(quadratic[block], rows[block], clean[block], rss, dof)
+        passed[block] = p_values >= per_pose
+    return statistic, passed, rss / max(dof, 1.0)
 
 
 def _tails(quadratic: Array, rows: Array, clean: Array, rss: float, dof: float) -> tuple[Array, Array]:

@@ -43,7 +43,7 @@ from ._gross_errors import error_limits, gross_errors, gross_message
 from ._point_units import JOINT_UNITS as JOINT_UNITS
 from ._point_units import UNIT_RATIO as UNIT_RATIO
 from ._point_units import UNITS as UNITS
-from ._point_units import from_median, radian_finding, unit_finding
+from ._point_units import distances, from_median, radian_finding, unit_finding
 from ._rank_advice import drop_text, parameters_to_drop
 from .identifiability import analyse
 from .jacobian import predict_points
@@ -243,7 +243,7 @@ def _point_findings(
 
 def _frame_findings(measured: Array, predicted: Array, size: float) -> tuple[Finding, ...]:
     """Base-frame points far from the arm: another frame when a rigid transform fits them, else another arm."""
-    off = np.linalg.norm(measured - predicted, axis=1)
+    off = distances(measured, predicted)
     if np.median(off) <= FAR_FRACTION * size:
         return ()
     if len(measured) >= 3:
