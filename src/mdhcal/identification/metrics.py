@@ -127,7 +127,10 @@ def compute_metrics(errors: npt.ArrayLike) -> Metrics:
     if not np.all(np.isfinite(values)):
         rows = np.flatnonzero(~np.all(np.isfinite(values), axis=1))
         raise ValueError(f"errors are not finite in rows {rows[:10].tolist()}")
-    magnitude = np.sqrt(np.sum(values**2, axis=1))  # Eq. (10)
+    magnitude = np.square(values[:, 0])  # Eq. (10), a coordinate at a time: no (M, 3) temporary
+    for k in (1, 2):
+        magnitude += np.square(values[:, k])
+    np.sqrt(magnitude, out=magnitude)
     per_axis = {axis: ErrorStats.of(np.abs(values[:, k])) for k, axis in enumerate(_AXES)}
     return Metrics(total=ErrorStats.of(magnitude), **per_axis)
 

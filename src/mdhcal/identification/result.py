@@ -185,7 +185,8 @@ class IdentificationResult:
 def pose_errors(residuals: Array) -> Array:
     """Visible sphere residuals stacked as rows [m], shape (K, 3)."""
     flat = residuals.reshape(-1, 3)
-    return flat[np.all(np.isfinite(flat), axis=1)]
+    seen = np.all(np.isfinite(flat), axis=1)
+    return flat if seen.all() else flat[seen]  # every sphere seen: the rows themselves, no copy
 
 
 def _pose_gradient(transform: Array) -> Array:

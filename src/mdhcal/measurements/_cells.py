@@ -113,10 +113,10 @@ class CsvFile:
 
     def bounds(self, column: int) -> tuple[Index, Index]:
         """First and end offsets in :attr:`buffer` of the cells of ``column``, shape (M,) each; empty in a row
-        with another cell count than the header's. The last two columns asked for are kept."""
+        with another cell count than the header's. The last column asked for is kept (its cells are read at once:
+        one column's 8 bytes a row more would add to the peak of a million-row read, while the file is held)."""
         if column not in self._bounds:
-            if len(self._bounds) >= 2:
-                del self._bounds[next(iter(self._bounds))]
+            self._bounds.clear()  # before the new column's: not two held at once
             self._bounds[column] = self.cuts.bounds(self.buffer, column)
         return self._bounds[column]
 

@@ -36,6 +36,8 @@ from .temperature import read_temperatures
 Array = npt.NDArray[np.float64]
 Mask = npt.NDArray[np.bool_]
 
+_ID_ROWS = 1 << 16  # pose-id cells checked at once
+
 
 def load_measurements(path: str | Path, robot: RobotModel | MdhTable, *, text: str | None = None) -> MeasurementSet:
     """Read a measurement CSV for a model: :func:`read_measurements` of the open file, and its data comments.
@@ -175,9 +177,10 @@ def _points(cells: CsvFile, problems: Problems, layout: _Layout) -> Array:
     points = np.full((m, len(layout.spheres), 3), np.nan)
     seen = np.zeros(m, dtype=bool)
     for s, columns in enumerate(layout.spheres):
-        empty = np.column_stack([cells.empty(k) for k in columns])
-        none = np.all(empty, axis=1) if layout.numbered else np.zeros(m, dtype=bool)
+        none = np.zeros(m, dtype=bool)
         if layout.numbered:  # a numbered sphere is given whole or not at all
+            empty = np.column_stack([cells.empty(k) for k in columns])
+            none = np.all(empty, axis=1)
             partly, first_empty = np.any(empty, axis=1) & ~none, np.argmax(empty, axis=1)
             given = ", ".join(names[k] for k in columns)
             reason = f"sphere partly empty: give all of {given} or leave all three empty"
@@ -247,7 +250,9 @@ def pose_id_cells(cells: CsvFile, problems: Problems, k: int) -> npt.NDArray[np.
     else:  # what pose_id_problem may refuse: empty, '#' first, a control, blank or non-ASCII byte
         chars = strings.view(np.uint8).reshape(len(strings), -1)
         doubtful = (chars[:, 0] == 0) | (chars[:, 0] == ord("#"))  # NUL: the padding of a shorter cell
-        doubtful |= np.any((chars >= 0x80) | ((chars > 0) & (chars < 0x21)), axis=1)
+        for at in range(0, len(chars), _ID_ROWS):  # a block of rows: (rows, width) temporaries, not (M, width)
+            block = chars[at : at + _ID_ROWS]
+            doubtful[at : at + _ID_ROWS] |= np.any((block >= 0x80) | ((block > 0) & (block < 0x21)), axis=1)
     rows = np.flatnonzero(doubtful).tolist()
     odd = {row: pose_id_problem(text) for row, text in zip(rows, decode_cells(strings[rows]), strict=True)}
     bad = np.zeros(len(strings), dtype=bool)
