@@ -12,7 +12,8 @@ import numpy.typing as npt
 
 from ._blocked import normal_equations
 from ._deletion import first_round
-from .problem import IdentificationProblem, whitened_rows
+from ._whitening import whitened_rows
+from .problem import IdentificationProblem
 from .robust import flag_outliers
 
 Array = npt.NDArray[np.float64]

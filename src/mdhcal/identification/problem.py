@@ -42,6 +42,7 @@ from ._problem_inputs import (
 )
 from ._registration import base_perturbation, fill_base_columns, registration_start
 from ._registration import rigid_fit as rigid_fit  # the tests' and callers' name here
+from ._whitening import whitened_rows
 from .deflection import spread_to_joints
 from .jacobian import identification_jacobian, predict_points
 from .options import DEFAULT_SIGMA as DEFAULT_SIGMA  # the default sigma is the options'
@@ -199,8 +200,11 @@ class IdentificationProblem:
         return spread_to_joints(self.parameters, terms, self.q.shape[1])
 
     def measured_in_base(self, x: Array, poses: slice = _ALL) -> Array:
-        """Measured points mapped to the base frame [m], shape (M, S, 3) (the rows of ``poses`` only)."""
+        """Measured points mapped to the base frame [m], shape (M, S, 3) (the rows of ``poses`` only; a view of
+        them, not to be written, where the transform is the identity: base-frame data without a base group)."""
         transform = self.transform_tracker_to_base(x)
+        if np.array_equal(transform, np.eye(4)):  # the product would give the same numbers (1 ms a block)
+            return self.measured[poses]
         return self.measured[poses] @ transform[:3, :3].T + transform[:3, 3]
 
     def residuals(self, x: Array) -> Array:
@@ -373,28 +377,3 @@ def build_identification_problem(
         orientation=orientation,
         **group_inputs(nominal, measurements, q, parameters, options, payload),
     )
-
-
-def whitened_rows(
-    residual: Array, jac: Array, weight: Array, rows: Array, overwrite: bool = False
-) -> tuple[Array, Array]:
-    """The seen rows of a residual (B, S, 3) and Jacobian (B, S, 3, P), each times its weight (B, S).
-
-    With ``overwrite`` a Jacobian whose rows are all seen is whitened in place (no copy).
-
-    Returns:
-        The residual (K,) and the Jacobian (K, P), K = 3 x the spheres seen: a view of a
-        parameter-major array (one copy of the Jacobian, taken column by column), whose
-        ``J^T J`` is one product.
-    """
-    columns = np.moveaxis(jac, -1, 0)  # (P, B, S, 3): contiguous for a Jacobian of :func:`column_array`
-    if rows.all():
-        out = columns if overwrite and columns.flags.c_contiguous else None
-        stacked_jac = np.multiply(columns, weight[None, :, :, None], out=out, order="C")
-        stacked_residual = residual * weight[..., None]
-    else:
-        weight = weight[rows]  # the seen rows are picked first, one copy of the Jacobian
-        stacked_jac = columns[:, rows]
-        stacked_jac *= weight[None, :, None]
-        stacked_residual = residual[rows] * weight[:, None]
-    return stacked_residual.reshape(-1), stacked_jac.reshape(len(columns), -1).T
