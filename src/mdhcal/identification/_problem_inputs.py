@@ -123,11 +123,12 @@ def payload_per_pose(measurements, n_poses: int) -> Array:
 
 
 def point_sigma(sigma: npt.ArrayLike | None, n_poses: int, n_targets: int, default_sigma: float) -> Array:
-    """Measurement std per pose and sphere [m], shape (M, S), from one per row, one per row and sphere, or none."""
+    """Measurement std per pose and sphere [m], shape (M, S), from one per row, one per row and sphere, or none:
+    a read-only view of the set's (no copy of a million rows')."""
     sigma = np.full(n_poses, default_sigma) if sigma is None else np.asarray(sigma, dtype=float)
     if sigma.ndim == 1:  # one sigma per row, or one per row and sphere
         sigma = sigma[:, None]
-    return np.array(np.broadcast_to(sigma, (n_poses, n_targets)))
+    return np.broadcast_to(sigma, (n_poses, n_targets))
 
 
 def prior_precision(parameters: ParameterSet, prior: dict[str, float]) -> Array:
