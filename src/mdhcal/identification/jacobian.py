@@ -140,30 +140,36 @@ class _LinkColumns:
 
     def __init__(self, rotations: Array, origins: Array, table, points: list[Array]) -> None:
         self.rotations, self.origins, self.table, self.points = rotations, origins, table, points
-        self._axes: dict[int, tuple[Array, Array, Array, Array]] = {}
+        self._axes: dict[int, tuple[Array, Array, Array]] = {}
         self._levers: dict[tuple[int, bool], list[Array]] = {}
 
-    def axes(self, i: int) -> tuple[Array, Array, Array, Array]:
-        """z, x' = R Rz(theta_offset) e_x, y of frame i = R Rz(theta_offset) Rx(alpha) e_y, and frame i's origin."""
+    def axes(self, i: int) -> tuple[Array, Array, Array]:
+        """z, x' = R Rz(theta_offset) e_x and frame i's origin."""
         if i not in self._axes:
             link, rotation = self.table.links[i], self.rotations[i]
             c, s = np.cos(link.theta_offset), np.sin(link.theta_offset)
             z = rotation[:, 2]
             x_prime = rotation[:, 0] * c + rotation[:, 1] * s
-            y_frame = rotation[:, 0] * (-s * np.cos(link.alpha)) + rotation[:, 1] * (c * np.cos(link.alpha))
-            y_frame += rotation[:, 2] * np.sin(link.alpha)
             frame_origin = self.origins[i] + link.d * z + link.a * x_prime
-            self._axes[i] = z, x_prime, y_frame, frame_origin
+            self._axes[i] = z, x_prime, frame_origin
         return self._axes[i]
+
+    def y_axis(self, i: int) -> Array:
+        """y of frame i = R Rz(theta_offset) Rx(alpha) e_y (the beta columns' axis only: taken when asked)."""
+        link, rotation = self.table.links[i], self.rotations[i]
+        c, s = np.cos(link.theta_offset), np.sin(link.theta_offset)
+        y_frame = rotation[:, 0] * (-s * np.cos(link.alpha)) + rotation[:, 1] * (c * np.cos(link.alpha))
+        y_frame += rotation[:, 2] * np.sin(link.alpha)
+        return y_frame
 
     def write(self, kind: str, i: int, out: Array) -> None:
         """dp/d(kind of link i) for each sphere into ``out``, shape (B, S, 3), a component at a time."""
-        z, x_prime, y_frame, frame_origin = self.axes(i)
+        z, x_prime, _ = self.axes(i)
         if kind in ("d", "a"):
             for sphere in range(len(self.points)):
                 out[:, sphere, :] = (z if kind == "d" else x_prime).T
             return
-        axis = {"theta": z, "alpha": x_prime, "beta": y_frame}[kind]
+        axis = self.y_axis(i) if kind == "beta" else z if kind == "theta" else x_prime
         for sphere, lever in enumerate(self.levers(i, kind == "theta")):
             _cross_into(axis, lever, out[:, sphere, :])
 
@@ -171,7 +177,7 @@ class _LinkColumns:
         """p - o_link_i (``joint``) or p - o_i for each sphere, (3, B) each, taken once per link."""
         key = (i, joint)
         if key not in self._levers:
-            origin = self.origins[i] if joint else self.axes(i)[3]
+            origin = self.origins[i] if joint else self.axes(i)[2]
             self._levers[key] = [p - origin for p in self.points]
         return self._levers[key]
 
