@@ -263,7 +263,8 @@ def read_csv(content: bytes, path: Path | None) -> CsvFile:
     header = tuple(split_special(bytes(view[starts[head] : ends[head]]), path, head + 1))
     _check_separator(header, path, head + 1)
     buffer, cuts, counts = cut_rows(view, starts[rows], ends[rows], rows + 1, len(header), path, found)
-    return CsvFile(path, head + 1, header, comments, rows + 1, counts, buffer, cuts)
+    lines = (rows + 1).astype(breaks.dtype)  # 32 bits below 2 GiB (held with the file's bytes while it is read)
+    return CsvFile(path, head + 1, header, comments, lines, counts, buffer, cuts)
 
 
 def _check_separator(header: tuple[str, ...], path: Path | None, line: int) -> None:

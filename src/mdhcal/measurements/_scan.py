@@ -162,7 +162,7 @@ def cut_rows(
     """
     commas, specials, blanks = found
     row_commas = np.searchsorted(commas, starts).astype(commas.dtype)
-    counts = np.searchsorted(commas, ends) - row_commas + 1
+    counts = (np.searchsorted(commas, ends) - row_commas + 1).astype(commas.dtype)  # 32 bits below 2 GiB
     special, blank_rows = (
         _rows_with(specials, starts, ends),
         _rows_with(blanks, starts, ends),
