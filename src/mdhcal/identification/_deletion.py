@@ -130,11 +130,6 @@ def first_round(problem, x: Array, free: Array) -> tuple[Array, float] | None:
     return found.quadratic, found.rss
 
 
-def forget() -> None:
-    """Drop a remembered round (its (M,) array)."""
-    _LAST[0] = (lambda: None, None, None)
-
-
 def cholesky_inverse(normal: Array) -> Array:
     """Inverse of the (F, F) normal matrix by its Cholesky factor; the pseudo-inverse if it is not positive definite."""
     try:

@@ -125,6 +125,11 @@ class CsvFile:
         first, end = self.bounds(column)
         return (end - first).astype(np.intp)
 
+    def widest(self, column: int) -> int:
+        """The byte count of the longest cell of ``column`` (0 for none)."""
+        first, end = self.bounds(column)
+        return int((end - first).max(initial=0))
+
     def cell(self, row: int, column: int) -> bytes:
         """The bytes of one cell."""
         first, end = self.bounds(column)
@@ -140,18 +145,18 @@ class CsvFile:
         ``width`` is a multiple of 8: the padding is cleared a word of eight bytes at a time.
         """
         first, end = self.bounds(column)
-        lengths, keep = (end - first).astype(np.intp), _keep_masks(width, right)
+        lengths, keep = end - first, _keep_masks(width, right)  # the offsets' type: 32 bits below 2 GiB
         step = 1 << max(9, (_SLICE_BYTES // width).bit_length() - 1)  # rows: a power of two
         for at in range(0, len(self), step):
             rows = slice(at, at + step)
-            length = lengths[rows]
+            length = lengths[rows].astype(np.intp)
             chars = gather(self.buffer, end[rows] - width if right else first[rows], width)
             chars.view("<u8")[...] &= keep.take(length, axis=0)  # NUL outside each cell
             yield rows, chars, length
 
     def strings(self, column: int) -> npt.NDArray[np.bytes_]:
         """The cells of ``column`` as a bytes array, shape (M,)."""
-        width = -(-max(1, int(self.lengths(column).max(initial=0))) // 8) * 8
+        width = -(-max(1, self.widest(column)) // 8) * 8
         if width > 4096:  # a long text cell: one Python object each, the array would be too wide
             return np.array([self.cell(row, column) for row in range(len(self))], dtype=object)
         strings = np.zeros(len(self), dtype=f"S{width}")
@@ -176,7 +181,7 @@ class CsvFile:
         empty = self.empty(column)
         if required:
             problems.add(empty, column, lambda row: "empty cell")
-        width = -(-max(1, int(self.lengths(column).max(initial=0))) // 8) * 8
+        width = -(-max(1, self.widest(column)) // 8) * 8
         values, ok = np.full(len(self), np.nan), np.zeros(len(self), dtype=bool)
         if width > _MAX_NUMBER:  # a long cell: the rule one cell at a time
             texts = [cell.decode("utf-8", "replace") for cell in self.strings(column).tolist()]
