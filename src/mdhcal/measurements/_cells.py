@@ -113,10 +113,10 @@ class CsvFile:
 
     def bounds(self, column: int) -> tuple[Index, Index]:
         """First and end offsets in :attr:`buffer` of the cells of ``column``, shape (M,) each; empty in a row
-        with another cell count than the header's. The last two columns asked for are kept."""
+        with another cell count than the header's. The last column asked for is kept (its cells are read at once:
+        one column's 8 bytes a row more would add to the peak of a million-row read, while the file is held)."""
         if column not in self._bounds:
-            if len(self._bounds) >= 2:
-                del self._bounds[next(iter(self._bounds))]
+            self._bounds.clear()  # before the new column's: not two held at once
             self._bounds[column] = self.cuts.bounds(self.buffer, column)
         return self._bounds[column]
 
@@ -124,6 +124,11 @@ class CsvFile:
         """The byte count of each cell of ``column``, shape (M,)."""
         first, end = self.bounds(column)
         return (end - first).astype(np.intp)
+
+    def widest(self, column: int) -> int:
+        """The byte count of the longest cell of ``column`` (0 for none)."""
+        first, end = self.bounds(column)
+        return int((end - first).max(initial=0))
 
     def cell(self, row: int, column: int) -> bytes:
         """The bytes of one cell."""
@@ -140,18 +145,18 @@ class CsvFile:
         ``width`` is a multiple of 8: the padding is cleared a word of eight bytes at a time.
         """
         first, end = self.bounds(column)
-        lengths, keep = (end - first).astype(np.intp), _keep_masks(width, right)
+        lengths, keep = end - first, _keep_masks(width, right)  # the offsets' type: 32 bits below 2 GiB
         step = 1 << max(9, (_SLICE_BYTES // width).bit_length() - 1)  # rows: a power of two
         for at in range(0, len(self), step):
             rows = slice(at, at + step)
-            length = lengths[rows]
+            length = lengths[rows].astype(np.intp)
             chars = gather(self.buffer, end[rows] - width if right else first[rows], width)
             chars.view("<u8")[...] &= keep.take(length, axis=0)  # NUL outside each cell
             yield rows, chars, length
 
     def strings(self, column: int) -> npt.NDArray[np.bytes_]:
         """The cells of ``column`` as a bytes array, shape (M,)."""
-        width = -(-max(1, int(self.lengths(column).max(initial=0))) // 8) * 8
+        width = -(-max(1, self.widest(column)) // 8) * 8
         if width > 4096:  # a long text cell: one Python object each, the array would be too wide
             return np.array([self.cell(row, column) for row in range(len(self))], dtype=object)
         strings = np.zeros(len(self), dtype=f"S{width}")
@@ -176,7 +181,7 @@ class CsvFile:
         empty = self.empty(column)
         if required:
             problems.add(empty, column, lambda row: "empty cell")
-        width = -(-max(1, int(self.lengths(column).max(initial=0))) // 8) * 8
+        width = -(-max(1, self.widest(column)) // 8) * 8
         values, ok = np.full(len(self), np.nan), np.zeros(len(self), dtype=bool)
         if width > _MAX_NUMBER:  # a long cell: the rule one cell at a time
             texts = [cell.decode("utf-8", "replace") for cell in self.strings(column).tolist()]
@@ -265,7 +270,8 @@ def read_csv(content: bytes, path: Path | None) -> CsvFile:
     header = tuple(split_special(bytes(view[starts[head] : ends[head]]), path, head + 1))
     _check_separator(header, path, head + 1)
     buffer, cuts, counts = cut_rows(view, starts[rows], ends[rows], rows + 1, len(header), path, found)
-    return CsvFile(path, head + 1, header, comments, rows + 1, counts, buffer, cuts)
+    lines = (rows + 1).astype(breaks.dtype)  # 32 bits below 2 GiB (held with the file's bytes while it is read)
+    return CsvFile(path, head + 1, header, comments, lines, counts, buffer, cuts)
 
 
 def _check_separator(header: tuple[str, ...], path: Path | None, line: int) -> None:
