@@ -182,7 +182,7 @@ def calibrate_steps(data: MeasurementSet, options: CalibrationOptions | None = N
     model (``select``), the identification, the validation (when there are validation rows), the export, the
     report (with ``report``)."""
     select = options is not None and options.select is not None
-    return 2 + any(s == "validation" for s in data.sets) + bool(report) + select
+    return 2 + ("validation" in data.sets) + bool(report) + select
 
 
 def _trusted(result: IdentificationResult, ident: MeasurementSet, accept: bool) -> tuple:

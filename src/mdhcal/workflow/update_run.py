@@ -255,7 +255,7 @@ def update(
 def update_steps(data: MeasurementSet, *, report: bool = True) -> int:
     """How many lines :func:`update` and :meth:`UpdateRun.write` give ``progress``: the update, the comparison
     on the validation rows (when there are any), the export, the report (with ``report``)."""
-    return 2 + any(s == "validation" for s in data.sets) + bool(report)
+    return 2 + ("validation" in data.sets) + bool(report)
 
 
 def _judged(
