@@ -579,6 +579,22 @@ def test_example_dash_is_refused_and_makes_no_folder(tmp_path: Path, monkeypatch
     assert len(err.strip().splitlines()) == 1 and list(tmp_path.iterdir()) == []
 
 
+def test_the_file_only_outputs_refuse_dash_as_a_usage_error(earlier: Path, tmp_path: Path, monkeypatch) -> None:
+    """`view --html -` exited 1 ('this output cannot go ...') where `export-urdf -o -` exits 2: both are a flag's
+    value that cannot be, one usage line naming the flag, and nothing is written."""
+    monkeypatch.chdir(tmp_path)
+    calibration = earlier / "calibration.yaml"
+    cases = (("view", "--html", "scene"), ("export-urdf", "-o", "URDF"))
+    for command, flag, what in cases:
+        code, out, err = run(command, "--calibration", calibration, flag, "-")
+        assert (code, out) == (2, "")
+        assert (
+            err.strip()
+            == f"mdhcal {command}: error: argument {flag}: give a file (the {what} cannot go to standard output)"
+        )
+    assert not (tmp_path / "-").exists()
+
+
 def test_plan_poses_progress_names_standard_output(tmp_path: Path) -> None:
     """`plan-poses -o -` said 'writing <stdin>' for its output."""
     code, out, err = run("plan-poses", "--n", 8, "--pool", 60, "-o", "-")

@@ -11,7 +11,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._file_kinds import SCENE
-from ..exceptions import MdhcalError
 from ..units import MM
 from ..workflow import ViewOptions, open_calibration, view
 from ._common import load_model_noted, reading_table
@@ -36,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     if args.html:
         rules = {"kind": SCENE, "force": args.force}
         if check_output(args.html, inputs=[args.calibration, args.data], **rules) is None:
-            raise MdhcalError("this output cannot go to standard output ('-'): give a file")
+            raise OptionError("--html", "give a file (the scene cannot go to standard output)")
     data = load_data(args.data, reading_table(table, args))[0] if args.data else None
     offsets = None if not args.target_offset_mm else np.array(args.target_offset_mm, dtype=float) * MM
     options = ViewOptions(args.pose, args.magnify, args.urdf, None, args.base_frame, tuple(args.package_dir))
