@@ -92,13 +92,13 @@ def _set_lines(folder: Path, name: str) -> list[str]:
 
 
 def test_demo_writes_the_set_of_the_command_line(tmp_path: Path) -> None:
-    demo = mdhcal.demo(tmp_path / "library", seed=3)
+    demo = mdhcal.demo(tmp_path / "lib", seed=3)  # a folder name as long as "cli": YAML wraps a long path
     code, _, err = run_cli("demo", "--out", tmp_path / "cli", "--seed", 3, "-q")
     assert code == 0, err
     names = {"data.csv", "true_errors.yaml", *mdhcal.workflow.OUTPUT_NAMES, "scene.html"}
     assert {p.name for p in demo.files.values()} == names
     assert {p.name for p in (tmp_path / "cli").iterdir()} == names
     for name in ("data.csv", "true_errors.yaml", "calibration.yaml", "corrected.mdh.yaml", "corrected.urdf"):
-        library, cli = (_set_lines(tmp_path / folder, name) for folder in ("library", "cli"))
+        library, cli = (_set_lines(tmp_path / folder, name) for folder in ("lib", "cli"))
         assert library == cli, name
     assert demo.calibration_run.n_validation == 50 and demo.calibration_run.n_identification == 50
