@@ -36,14 +36,17 @@ def _signed_cells(rng: np.random.Generator) -> list[str]:
     cells += ["0", "-0", "+0", "0.0", "-0.0", ".5", "5.", "-.5e3", "1E+05", "+1", "1e-999", "9007199.254740993"]
     cells += ["0.000000000000000000000000001", "00000000000000000000000001.5", "1234567.89012345678", "1e0005"]
     cells += ["1234567.890123456789", "-1234567.890123456789012", "-9999999.999999999"]
+    # each side of 2^53 digits and of 10^22 after the dot (where a fast exact path would end)
+    cells += ["9007199.254740991", "9007199.254740992", "-900719.9254740993", "90071.99254740993", ".9007199254740993"]
+    cells += ["0." + "0" * 21 + "7", "0." + "0" * 22 + "7", "-4." + "5" * 14, "4." + "5" * 15, "000000000000000.1"]
     return cells
 
 
 def _positive_cells(rng: np.random.Generator, n: int) -> list[str]:
     """Cells of a column without a bound: magnitudes from 1e-300 to 1e300."""
-    values = 10.0 ** rng.uniform(-300.0, 300.0, n - 4)
+    values = 10.0 ** rng.uniform(-300.0, 300.0, n - 6)
     cells = [repr(float(v)) if i % 2 else f"{v:.8e}" for i, v in enumerate(values)]
-    return cells + ["9007199254740993", "123456789012345678", "1234567890123456789", "12345678901234567890"]
+    return cells + ["9007199254740991", "9007199254740992", "9007199254740993", "123456789012345678", "1234567890123456789", "12345678901234567890"]
 
 
 @pytest.fixture(scope="module")
