@@ -536,6 +536,37 @@ def test_bad_data_on_standard_input_names_stdin_and_the_line(
     one_error_line(err, "<stdin>", "line 1", "q2_deg")
 
 
+def test_dash_is_standard_input_for_the_pose_files_of_sensitivity_and_plan_poses(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`sensitivity --data -` and `plan-poses --working -` read standard input (they looked for a file named '-')."""
+    monkeypatch.chdir(tmp_path)
+    assert (
+        run("simulate", "--poses", 12, "--seed", 3, "--target-offset-mm", "10,20,300", "-o", "poses.csv", "-q")[0] == 0
+    )
+    text = (tmp_path / "poses.csv").read_text(encoding="utf-8")
+    code, by_stdin, err = run_with_stdin(monkeypatch, text, "sensitivity", "--data", "-", "--json")
+    assert code == 0, err
+    code, given, err = run("sensitivity", "--data", "poses.csv", "--target-offset-mm", "10,20,300", "--json")
+    assert code == 0, err
+    assert by_stdin == given  # the poses and the sphere of the '# target_offset_mm' comment, read from stdin
+    code, by_default, _ = run("sensitivity", "--data", "poses.csv", "--target-offset-mm", "60,40,100", "--json")
+    assert by_default != given  # the sphere matters: the comparison above can fail
+    code, shown_text, err = run_with_stdin(monkeypatch, text, "sensitivity", "--data", "-")
+    assert code == 0, err
+    assert "the 12 poses of <stdin>" in shown_text and "comment of <stdin>" in shown_text
+    plan = ("plan-poses", "--n", 8, "--pool", 60, "-q")
+    code, _, err = run_with_stdin(monkeypatch, text, *plan, "--working", "-", "-o", "from_stdin.csv")
+    assert code == 0, err
+    assert run(*plan, "--working", "poses.csv", "-o", "from_file.csv")[0] == 0
+
+    def rows(name: str) -> list[str]:
+        return [x for x in (tmp_path / name).read_text(encoding="utf-8").splitlines() if not x.startswith("#")]
+
+    assert rows("from_stdin.csv") == rows("from_file.csv") and len(rows("from_file.csv")) == 9
+    assert not (tmp_path / "-").exists()
+
+
 # --- '-' for the single-file outputs that were left out: import-tracker -o -, example -, plan-poses' progress -----
 
 LEICA = "Point ID;X  [mm];Y  [mm];Z  [mm]\nP1;1234,5;-20,25;1500,0\nP2;1300;10;1400\n"

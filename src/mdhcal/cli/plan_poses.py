@@ -14,7 +14,7 @@ from ..units import DEG, MM
 from ..workflow import DEMO_TARGET_OFFSET_MM, PlanOptions, load_targets, plan_poses
 from ._common import Progress, load_model_noted
 from ._model import OptionError
-from ._outputs import check_output, is_stdio, write_output
+from ._outputs import check_output, csv_input, is_stdio, write_output
 
 
 def run(args: argparse.Namespace) -> int:
@@ -23,13 +23,14 @@ def run(args: argparse.Namespace) -> int:
     rules = {"kind": PLAN, "force": args.force}
     check_output(args.output, **rules)  # before the work
     model = load_model_noted(args.model)
-    working = None if args.working is None else load_targets(args.working, model.table, check_limits=True).q
+    source, text = (None, None) if args.working is None else csv_input(args.working)  # '-': standard input
+    working = None if source is None else load_targets(source, model.table, check_limits=True, text=text).q
     offsets_mm = np.array(args.target_offset_mm or [DEMO_TARGET_OFFSET_MM], dtype=float)
     tracker = None if args.tracker_mm is None else np.array(args.tracker_mm) * MM
     options = PlanOptions(
         args.pool, args.criterion, args.seed, tracker, args.acceptance_deg * DEG, offsets_mm * MM, args.frame
     )
-    options = replace(options, working=working, working_source=args.working, n_working=args.working_poses)
+    options = replace(options, working=working, working_source=source, n_working=args.working_poses)
     steps = Progress(3, not args.quiet)
     steps(f"drawing {args.pool} candidate poses{' the tracker can see' if tracker is not None else ''}")
     try:

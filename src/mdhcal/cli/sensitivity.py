@@ -12,7 +12,7 @@ from ..workflow import DEFAULT_POSES, SensitivityOptions, load_targets, sensitiv
 from ..workflow import sensitivity as table8
 from ._common import load_model_noted
 from ._model import OptionError
-from ._outputs import print_json
+from ._outputs import csv_input, print_json
 
 
 def run(args: argparse.Namespace) -> int:
@@ -27,14 +27,13 @@ def run(args: argparse.Namespace) -> int:
     else:
         table = load_model_noted(args.model).table
         model_text = f"nominal {table.name}"
-    if args.data:
-        q, poses_text = load_targets(args.data, table, check_limits=True).q, f"the {{n}} poses of {args.data}"
-    else:
-        q, poses_text = None, f"{{n}} sampled poses (seed {args.seed or 0})"
+    source, text = csv_input(args.data) if args.data else (None, None)  # '-': standard input
+    q = None if source is None else load_targets(source, table, check_limits=True, text=text).q
+    poses_text = f"the {{n}} poses of {source}" if source else f"{{n}} sampled poses (seed {args.seed or 0})"
     if args.target_offset_mm:
         offsets, offsets_text = np.array(args.target_offset_mm, dtype=float) * MM, "from --target-offset-mm"
     else:
-        offsets, offsets_text = sphere_offsets(calibration, args.data)
+        offsets, offsets_text = sphere_offsets(calibration, source, text)
         offsets_text += "; --target-offset-mm to change" if offsets_text == "the default" else ""
     options = SensitivityOptions(args.poses or DEFAULT_POSES, args.seed or 0, offsets)
     sensitivity = table8(calibration or table, q, options=options)

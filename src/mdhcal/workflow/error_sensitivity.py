@@ -93,19 +93,22 @@ def sensitivity(
     return workspace_sensitivity(robot, poses, parameters, offsets)
 
 
-def sphere_offsets(calibration: Calibration | None, data_path: str | Path | None = None) -> tuple[Array, str]:
+def sphere_offsets(
+    calibration: Calibration | None, data_path: str | Path | None = None, text: str | None = None
+) -> tuple[Array, str]:
     """The sphere centres :func:`sensitivity` is judged at when none are given, and where they come from.
 
     Args:
         calibration: The calibration evaluated, or None (the nominal model).
         data_path: The file whose poses are used: its ``# target_offset_mm:`` comment comes first.
+        text: That file's text, already read (standard input; ``data_path`` then only names it).
 
     Returns:
         (offsets in the flange frame [m], shape (S, 3); their source in words): the comment of
         ``data_path``, else the calibration's offsets, else ``the default`` (:data:`DEFAULT_TARGET_OFFSET`).
     """
     if data_path is not None:
-        comment = read_target_offsets_comment(data_path)
+        comment = read_target_offsets_comment(data_path, text)
         if comment is not None:
             return comment[0], f"from the '# target_offset_mm' comment of {data_path}"
     if calibration is not None:
