@@ -19,7 +19,7 @@ COMMANDS = {
     "identify": "identify the MD-H errors from tracker data",
     "validate": "accuracy before and after a calibration on measured poses",
     "update": "refresh a calibration with a few new poses",
-    "compensate": "corrected joint commands for nominal joint targets",
+    "compensate": "corrected joint commands or TCP poses for a nominal controller",
     "export-urdf": "the URDF of a calibration for a payload and region",
     "sensitivity": "Table 8: how far each MD-H error moves the measured point",
     "plan-poses": "plan the measurement poses (D-optimal, or for the least error at the working poses)",

@@ -10,8 +10,8 @@ from ._shared import add_limit_margin, add_model, add_offset, add_package_dir, d
 def add(p: argparse.ArgumentParser) -> None:
     describe(
         p,
-        "Draw the nominal URDF (ghost) and the exported corrected URDF (corrected.urdf beside the calibration, "
-        "else exported from it) with their own meshes, at every pose of --data (a slider steps through them: "
+        "Draw the nominal URDF (ghost) and the calibrated arm (the full model at each pose's payload; corrected.urdf "
+        "as a layer of its own when it differs) with their own meshes, at every pose of --data (a slider steps: "
         "the pose's measured points, coloured by their residual, its errors before and after as magnified "
         "arrows, its id and errors in mm). Opens a meshcat server on this machine only "
         "(127.0.0.1; --host to widen) and prints its URL (Ctrl-C or SIGTERM stops it), or writes the scene as one "
