@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from mdhcal import MdhRobot, default_model_path, load_default_table
 from mdhcal._runs import mark_markup, read_run_id
@@ -721,6 +722,22 @@ def test_identify_compliance_from_payload_column(compliant, loaded: Path, tmp_pa
     assert code == 2 and "joint 7 does not exist" in err
     code, _, err = run("identify", "--data", loaded, "--out", tmp_path / "o", "--payload-com-mm", "0,0,100")
     assert code == 2 and "--payload-com-mm" in err and "needs --compliance" in err
+
+
+def test_a_compliance_not_above_zero_by_two_sigma_gets_no_stiffness(tmp_path: Path) -> None:
+    """Data of a rigid arm: c2, c3 are 0 within their sigma, so no finite stiffness (it printed 4150 MN m/rad)."""
+    data = tmp_path / "rigid.csv"
+    assert run("simulate", "--poses", 50, "--split", "--seed", 7, "-o", data, "-q")[0] == 0
+    assert "compliance" not in data.read_text(encoding="utf-8")  # the truth has none: its stiffness is infinite
+    out = tmp_path / "c"
+    code, text, err = run("identify", "--data", data, "--out", out, "--compliance", "2,3", "--no-report")
+    assert code == 0, err
+    saved = yaml.safe_load((out / "calibration.yaml").read_text(encoding="utf-8"))["parameters"]
+    for name in ("c2", "c3"):
+        value, std = saved[name]["value"], saved[name]["std"]  # urad/(kN m)
+        assert abs(value) < 2 * std  # the file: not resolved from 0
+        line = next(x for x in text.splitlines() if x.startswith(f"joint compliance {name} = "))
+        assert line.endswith("; no stiffness: c is not above 0 by two sigma"), line
 
 
 @pytest.mark.slow  # several seconds: the README's command leaves it to .ci/run's slow run

@@ -186,10 +186,22 @@ def measurement_model_text(result: IdentificationResult, offsets_source: str, pa
         lines.append(f"  sphere {s + 1}: ({text}) mm")
     for k, p in enumerate(result.parameters):
         if p.group == COMPLIANCE and p.name in result.identified:
-            c, sigma = result.values[k], result.std[k]
-            stiffness = f"; stiffness {1e-6 / c:.3g} MN m/rad" if c > 0 else ""
-            lines.append(f"joint compliance {p.name} = {c:.4g} ± {sigma:.2g} rad/(N m){stiffness}")
+            lines.append(_compliance_line(p.name, float(result.values[k]), float(result.std[k])))
     return "\n".join([*lines, *_payload_com_lines(result, payload_com), ""])
+
+
+def _compliance_line(name: str, c: float, sigma: float) -> str:
+    """``joint compliance c2 = <c> ± <sigma> rad/(N m)``, and the stiffness 1/c only when c is above 0 by two sigma.
+
+    Args:
+        name: The parameter (``c2``).
+        c, sigma: Its value and standard deviation [rad/(N m)].
+    """
+    if c > 2.0 * sigma:
+        stiffness = f"; stiffness {1e-6 / c:.3g} MN m/rad"
+    else:  # 1/c of a compliance the data do not resolve from 0 (or a negative one) is no stiffness
+        stiffness = "; no stiffness: c is not above 0 by two sigma"
+    return f"joint compliance {name} = {c:.4g} ± {sigma:.2g} rad/(N m){stiffness}"
 
 
 def _payload_com_lines(result: IdentificationResult, payload_com) -> list[str]:
