@@ -15,7 +15,7 @@ _MAX_DEG_HELP = "largest allowed change of a revolute joint [deg] (default 5; mo
 _MAX_MM_HELP = f"largest allowed change of a prismatic joint [mm] (default {_PRISMATIC_MM:g})"
 POSES_HELP = (
     "TCP poses CSV ('-': stdin), instead of --targets: x_mm,y_mm,z_mm and roll_deg,pitch_deg,yaw_deg (URDF rpy) "
-    "or qw,qx,qy,qz, in the --work frame for the --tool; optional pose, payload_kg and a joint guess "
+    "or qw,qx,qy,qz, in the --work frame for the --tool; optional pose, payload_kg, temp_c and a joint guess "
     "q1_deg..qN_deg (the branch; else the previous row's solution). Output: the pose to send (same columns and "
     "convention), q1_deg.., position_error_mm, orientation_error_deg, status"
 )
