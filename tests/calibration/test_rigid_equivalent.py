@@ -149,7 +149,9 @@ def test_export_urdf_of_a_geometric_calibration_is_its_corrected_urdf(tmp_path, 
     calibration = tmp_path / "c" / "calibration.yaml"
     assert "urdf_only" not in calibration.read_text()
     out = tmp_path / "x.urdf"
+    capsys.readouterr()
     assert main(["-q", "export-urdf", "--calibration", str(calibration), "--payload-kg", "210", "-o", str(out)]) == 0
+    said = capsys.readouterr().out  # what the URDF holds: the calibration's figure on its validation poses
     assert out.read_bytes() == (tmp_path / "c" / "corrected.urdf").read_bytes()
     (tmp_path / "mine.urdf").write_text("<robot/>")
     code = main(["-q", "export-urdf", "--calibration", str(calibration), "-o", str(tmp_path / "mine.urdf")])
@@ -164,6 +166,7 @@ def test_export_urdf_of_a_geometric_calibration_is_its_corrected_urdf(tmp_path, 
 
     alone = json.loads(capsys.readouterr().out)
     assert alone["after"]["rmse_mm"] == pytest.approx(json.loads(plain)["after"]["rmse_mm"], rel=1e-9)
+    assert f"the URDF is its model), {alone['after']['rmse_mm']:.3f} mm RMSE on its 30 validation poses" in said
     model = pin.buildModelFromXML(out.read_text())
     assert model.nq == 6
 

@@ -162,6 +162,7 @@ def test_export_robot_urdf_refuses_options_that_do_not_fit(robot, tmp_path: Path
     assert exported.record is None and (tmp_path / "r.urdf").is_file()
     assert exported.summary() == (
         f"wrote {tmp_path / 'r.urdf'}: the corrected geometry (a purely geometric calibration: the URDF is its model)"
+        "; no validation poses measured its accuracy"
     )
 
 

@@ -21,6 +21,7 @@ import numpy.typing as npt
 from ..calibration import Calibration, RigidEquivalent, export_urdf, rigid_description
 from ..exceptions import OptionsError
 from ..model.loading import RobotModel
+from ..units import MM_PER_M
 from ._inputs import as_calibration, as_robot
 from .run import corrected_urdf_text
 from .saved_calibration import SavedCalibration
@@ -54,6 +55,7 @@ class UrdfExport:
         else:
             lines = [
                 f"wrote {self.path}: the corrected geometry (a purely geometric calibration: the URDF is its model)"
+                + _measured(self.calibration)
             ]
         if drift is not None and self.temperature_c is None:
             reference = drift.reference_c
@@ -64,6 +66,14 @@ class UrdfExport:
                 f"  at {self.temperature_c:g} deg C: the thermal drift folded into the geometry (reference {reference})"
             )
         return "\n".join(lines)
+
+
+def _measured(calibration: Calibration) -> str:
+    """``, 0.017 mm RMSE on its 50 validation poses``: the accuracy its record holds, or that it has none."""
+    record = calibration.validation
+    if record is None:
+        return "; no validation poses measured its accuracy"
+    return f", {record.after.total.rmse * MM_PER_M:.3f} mm RMSE on its {record.n_poses} validation poses"
 
 
 def export_robot_urdf(
