@@ -16,10 +16,11 @@ calibration file whose siblings come from another run.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from .._runs import mark_markup, read_run_id, run_comment
+from .._runs import RUN_ID, mark_markup, read_run_id, run_comment
 from .._set_manifest import MANIFEST_NAME, check_manifest
 from .._version import __version__
 from .._yaml import dump_yaml, read_yaml
@@ -35,6 +36,8 @@ if TYPE_CHECKING:
 
 # The files written beside calibration.yaml: those of every set, then those of some.
 SET_FILES = ("corrected.mdh.yaml", "corrected.urdf")
+# The folder a set is written into, or the earlier set moved aside, until the swap (:mod:`mdhcal._atomic`).
+_UNFINISHED = re.compile(rf".+\.(tmp|old)-{RUN_ID}")
 OTHER_SET_FILES = ("report.html", "scene.html", "data.csv", "true_errors.yaml", MANIFEST_NAME)
 
 
@@ -61,12 +64,14 @@ def save_calibration(calibration: Calibration, path: str | Path, *, run_id: str 
 
 
 def load_calibration(path: str | Path) -> Calibration:
-    """Read a calibration file.
+    """Read a calibration file, after checking the set it is in (:func:`check_calibration_set`).
 
     Raises:
-        InputError: naming the file, line and key of the first bad entry.
+        InputError: naming the file of the set that changed or comes from another run, the unfinished
+            folder of a stopped run, or the file, line and key of the first bad entry.
     """
     path = Path(path)
+    check_calibration_set(path)
     return calibration_from_data(read_yaml(path), path)
 
 
@@ -157,6 +162,12 @@ def check_calibration_set(path: str | Path) -> str | None:
             or the file of the set that changed.
     """
     path = Path(path)
+    if _UNFINISHED.fullmatch(path.parent.name):
+        raise InputError(
+            f"lies in {path.parent.name}, the folder of a run that did not finish (stopped while writing its "
+            "set, or the earlier set it replaced); read the set of the folder without the suffix",
+            path=path,
+        )
     own = read_run_id(path)
     for name in SET_FILES + OTHER_SET_FILES:
         sibling = path.parent / name
