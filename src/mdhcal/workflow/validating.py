@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 
 from .._text import brief, read_text
 from ..calibration.evaluation import Evaluation, evaluate
@@ -24,10 +25,12 @@ from ..calibration.orientation import OrientationScore, orientation_score
 from ..calibration.registration import Registration
 from ..calibration.registration import register as register_session
 from ..calibration.urdf_only import evaluate_urdf_only
-from ..exceptions import InputError, OptionsError
+from ..exceptions import ImpossibleData, InputError, OptionsError
 from ..identification import temperature_note
 from ..identification.metrics import Metrics
+from ..identification.trust import Finding, reach, unit_finding
 from ..measurements import MeasurementSet
+from ..model.mdh import MdhTable
 from ..model.urdf_layout import FLANGE_FRAME
 from ..report.summary import metric_tables_text, orientation_score_text
 from ._inputs import as_calibration, as_measurements
@@ -186,7 +189,8 @@ def validate(
 
     Raises:
         InputError: when no row is selected, or the data do not fit the calibration.
-        ImpossibleData: when the registration finds points that cannot be the arm's.
+        ImpossibleData: when the points are in another unit than the calibration's model (mm read as m),
+            or the registration finds points that cannot be the arm's.
     """
     calibration, data = as_calibration(calibration), as_measurements(data)
     registration = None
@@ -203,6 +207,7 @@ def validate(
     evaluation = (
         evaluate(selected, calibration) if urdf is None else _urdf_only(selected, calibration, urdf, flange_frame)
     )
+    _refuse_another_unit(evaluation, calibration.nominal_table, calibration.target_offsets, selected)
     return Validation(
         evaluation=evaluation,
         rows=which,
@@ -214,6 +219,19 @@ def validate(
         notes=tuple(n for n in [temperature_note(calibration.thermal, selected.temperature_c)] if n),
         orientation=orientation_score(calibration, selected) if urdf is None else None,
     )
+
+
+def _refuse_another_unit(
+    evaluation: Evaluation, table: MdhTable, target_offsets: npt.ArrayLike, data: MeasurementSet
+) -> None:
+    """Refuse points in another unit, as identify does (:func:`mdhcal.identification.trust.check_points`): the
+    measured cloud ``UNIT_RATIO`` times wider or narrower than the calibrated model's (both in the base frame).
+    Their score (a 'RMSE' of kilometres) measures the unit, not the calibration."""
+    if not len(evaluation.measured):
+        return
+    found = unit_finding(evaluation.measured, evaluation.predicted_after, reach(table, target_offsets), "base")
+    if found is not None:
+        raise ImpossibleData(found[1], findings=(Finding(*found),), path=data.source)
 
 
 def _urdf_only(data: MeasurementSet, calibration, urdf: str | Path, flange_frame: str) -> Evaluation:
