@@ -130,3 +130,52 @@ def test_a_library_save_over_a_foreign_file_names_the_keyword(loaded, tmp_path: 
     assert mine.read_text(encoding="utf-8") == "my notes\n"
     commands.save(mine, force=True)
     assert mine.read_text(encoding="utf-8").startswith("pose,")
+
+
+def test_an_untrusted_result_is_not_accepted_by_a_truthy_string(loaded, data: Path) -> None:
+    """accept_untrusted="no" (or "False") is truthy: it wrote a rank-3 calibration of one pose repeated."""
+    robot, measurements, _ = loaded
+    fit, _ = measurements.split()
+    same = mdhcal.MeasurementSet(q=np.tile(fit.q[:1], (30, 1)), points=np.tile(fit.points[:1], (30, 1, 1)))
+    with pytest.raises(mdhcal.UntrustedResult):
+        mdhcal.calibrate(robot, same)
+    for given in ("no", "False", 0, None):
+        with pytest.raises(OptionsError, match=r"option 'accept_untrusted': expected True or False, got"):
+            mdhcal.calibrate(robot, same, accept_untrusted=given)
+    assert mdhcal.calibrate(robot, same, accept_untrusted=np.bool_(True)).untrusted
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "expected"),
+    [
+        ("frame", "world", "'world' is none of None, base, tracker"),
+        ("target_offsets", [0.06, 0.04], r"expected sphere offsets \[m\] of shape \(S, 3\), got \[0.06, 0.04\]"),
+        ("target_offsets", "60,40,100", "expected sphere offsets"),
+        ("payload_com", "0,0,0.1", r"expected a centre of mass \[m\] of shape \(3,\), got '0,0,0.1'"),
+        ("folds", 2.5, "expected a whole number, got 2.5"),
+        ("seed", "a", "expected a whole number, got 'a'"),
+        ("identify_targets", "yes", "expected True or False, got 'yes'"),
+    ],
+)
+def test_calibrate_options_of_the_wrong_kind_name_the_option(loaded, option: str, value, expected: str) -> None:
+    """These were a raw ValueError or TypeError from numpy (frame, target_offsets, payload_com, seed), or taken
+    as something else (folds=2.5 ran 2 folds, identify_targets="yes" was truthy)."""
+    robot, measurements, _ = loaded
+    extra = {"select": "cv"} if option in ("folds", "seed") else {}
+    extra |= {"gravity": (2, 3)} if option == "payload_com" else {}
+    with pytest.raises(OptionsError, match=f"option '{option}': {expected}"):
+        mdhcal.calibrate(robot, measurements, **{option: value}, **extra)
+
+
+@pytest.mark.parametrize("bound", [float("nan"), 0.0, -1.0, "5"])
+def test_compensate_refuses_a_bound_that_is_not_a_positive_number(loaded, bound, tmp_path: Path) -> None:
+    """max_correction=nan let every correction pass (NaN compares false), 0 and -1 refused every row, "5" was
+    a numpy DTypePromotionError; the command line refuses all four as usage errors."""
+    _, _, calibration = loaded
+    program = tmp_path / "program.csv"
+    program.write_text("pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\nT2,0,80,-90,0,0,0\n", encoding="utf-8")
+    targets = mdhcal.load_targets(program, mdhcal.load_robot())
+    assert mdhcal.compensate(calibration, targets).n_ok == 0  # the wrist singularity: refused by the default
+    for name in ("max_correction", "max_prismatic_correction"):
+        with pytest.raises(OptionsError, match=f"option '{name}': expected a"):
+            mdhcal.compensate(calibration, targets, **{name: bound})

@@ -5,11 +5,12 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import fields, replace
-from numbers import Integral
+from numbers import Integral, Real
 from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
+import numpy.typing as npt
 
 from .._text import brief
 from ..calibration import Calibration
@@ -174,7 +175,7 @@ def check_payload_com(payload_com: object, table: MdhTable) -> None:
     """
     if payload_com is None:
         return
-    com = np.asarray(payload_com, dtype=float).reshape(-1)
+    com = real_array("payload_com", payload_com, "a centre of mass [m] of shape (3,)", 3).reshape(-1)
     size = reach(table, np.zeros((1, 3)))
     distance = float(np.linalg.norm(com)) if com.shape == (3,) and np.all(np.isfinite(com)) else np.inf
     if not distance <= size:
@@ -184,6 +185,22 @@ def check_payload_com(payload_com: object, table: MdhTable) -> None:
             f"({given}) mm is not a plausible payload centre of mass: within {size * MM_PER_M:.0f} mm of the "
             "flange (the arm's reach)",
         )
+
+
+def real_array(option: str, value: object, what: str, width: int) -> npt.NDArray[np.float64]:
+    """``value`` as rows of ``width`` floats, shape (K, width).
+
+    Raises:
+        OptionsError: naming ``option`` and ``what`` it takes, for text, a ragged list or a count not a
+            multiple of ``width`` (numpy's 'could not convert string to float' or 'cannot reshape').
+    """
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        array = None
+    if array is None or array.size == 0 or array.size % width or array.ndim > 2:
+        raise OptionsError(option, f"expected {what}, got {brief(value)}")
+    return array.reshape(-1, width)
 
 
 def _kind(value: object) -> str:
@@ -198,6 +215,7 @@ def with_overrides(kind: type[Options], options: Options | None, overrides: dict
 
     Raises:
         InputError: on a name ``kind`` does not have.
+        OptionsError: on a value not of its field's declared kind (:func:`check_kinds`).
     """
     base = kind() if options is None else options
     if not isinstance(base, kind):
@@ -206,4 +224,33 @@ def with_overrides(kind: type[Options], options: Options | None, overrides: dict
     unknown = sorted(set(overrides) - known)
     if unknown:
         raise InputError(f"{kind.__name__} has no option {', '.join(unknown)} (options: {', '.join(sorted(known))})")
-    return replace(base, **overrides)
+    return check_kinds(replace(base, **overrides))
+
+
+# The declared field types whose values are checked (``from __future__ import annotations``: the text).
+_KINDS = {"bool": "True or False", "int": "a whole number", "float": "a number (not NaN)"}
+
+
+def check_kinds(options: Options) -> Options:
+    """``options`` after checking each field declared ``bool``, ``int`` or ``float`` (or ``... | None``).
+
+    A truthy string (``accept_untrusted="no"``) accepted an untrusted result, a NaN bound
+    (``max_correction=nan``) let every correction pass, ``folds=2.5`` was taken as 2.
+
+    Raises:
+        OptionsError: naming the field, what it takes and the value given.
+    """
+    for item in fields(options):
+        kind, *rest = str(item.type).split(" | ")
+        value = getattr(options, item.name)
+        if kind not in _KINDS or rest not in ([], ["None"]) or (value is None and rest):
+            continue
+        if kind == "bool":
+            fits = isinstance(value, (bool, np.bool_))
+        elif kind == "int":
+            fits = isinstance(value, Integral) and not isinstance(value, (bool, np.bool_))
+        else:
+            fits = isinstance(value, Real) and not isinstance(value, (bool, np.bool_)) and not np.isnan(value)
+        if not fits:
+            raise OptionsError(item.name, f"expected {_KINDS[kind]}, got {brief(value)}")
+    return options

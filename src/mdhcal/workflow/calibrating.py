@@ -30,12 +30,20 @@ from ..identification.parameter_spec import select_parameters
 from ..identification.parameters import COMPLIANCE, GRAVITY, ParameterSet
 from ..identification.problem import IdentificationProblem, build_identification_problem
 from ..identification.result import IdentificationResult, identify
-from ..measurements import MeasurementSet
+from ..measurements import FRAMES, MeasurementSet
 from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
 from ..model.robot import MdhRobot
 from ..units import target_offset_problem
-from ._inputs import as_measurements, as_robot, check_payload_com, check_poses, joint_numbers, with_overrides
+from ._inputs import (
+    as_measurements,
+    as_robot,
+    check_payload_com,
+    check_poses,
+    joint_numbers,
+    real_array,
+    with_overrides,
+)
 from .run import CalibrationRun
 from .selection import DEFAULT_FOLDS, DEFAULT_SEED, choice_record, choose_parameters, extrapolation_text
 from .trust import refuse_impossible_points, refuse_untrusted
@@ -95,7 +103,8 @@ class CalibrationOptions:
     accept_untrusted: bool = False
 
     def __post_init__(self) -> None:
-        for name, allowed in (("method", METHODS), ("loss", LOSSES), ("select", (None, *SELECTIONS))):
+        kinds = (("method", METHODS), ("loss", LOSSES), ("select", (None, *SELECTIONS)), ("frame", (None, *FRAMES)))
+        for name, allowed in kinds:
             if getattr(self, name) not in allowed:
                 raise OptionsError(name, f"{brief(getattr(self, name))} is none of {', '.join(map(str, allowed))}")
         object.__setattr__(self, "compliance", joint_numbers("compliance", self.compliance))
@@ -246,7 +255,7 @@ def _target_offsets(options: CalibrationOptions, data: MeasurementSet) -> tuple[
             return None, "not given, start at zero"
         name = data.source.name if data.source is not None else "the data"
         return np.array(data.target_offsets), f"from the '# target_offset_mm' comment of {name}"
-    offsets = np.array(options.target_offsets, dtype=float).reshape(-1, 3)
+    offsets = real_array("target_offsets", options.target_offsets, "sphere offsets [m] of shape (S, 3)", 3)
     if len(offsets) != data.n_targets:
         reason = f"the data have {data.n_targets} spheres but {len(offsets)} offsets were given"
         raise OptionsError("target_offsets", reason)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from .._file_kinds import COMMANDS, read_head
 from .._output_file import write_output_file
+from .._text import brief
 from ..calibration import Calibration
 from ..calibration.compensation import (
     DEFAULT_MAX_CORRECTION,
@@ -23,12 +24,12 @@ from ..calibration.compensation import (
 )
 from ..calibration.payloads import compensate as _compensate
 from ..calibration.payloads import compensation_csv
-from ..exceptions import CompensationError
+from ..exceptions import CompensationError, OptionsError
 from ..identification import temperature_note
 from ..measurements.targets import Targets
 from ..measurements.targets import load_targets as _load_targets
 from ..report.summary import deflection_text
-from ._inputs import as_calibration, as_table, as_targets, with_overrides
+from ._inputs import as_calibration, as_table, as_targets, check_kinds, with_overrides
 
 WRITER = COMMANDS.writer
 
@@ -44,6 +45,12 @@ class CompensateOptions:
 
     max_correction: float = DEFAULT_MAX_CORRECTION
     max_prismatic_correction: float = DEFAULT_MAX_PRISMATIC_CORRECTION
+
+    def __post_init__(self) -> None:
+        check_kinds(self)
+        for name in ("max_correction", "max_prismatic_correction"):
+            if not getattr(self, name) > 0:  # 0 or less refused every row as a correction too large
+                raise OptionsError(name, f"expected a bound > 0, got {brief(getattr(self, name))}")
 
 
 @dataclass(frozen=True, eq=False)
