@@ -22,6 +22,7 @@ from pathlib import Path
 from ._atomic import clean_file_leftovers, staged_file
 from ._file_kinds import MEASURED, FileKind, kind_of
 from ._set_manifest import set_folder_of
+from ._text import as_path
 from .exceptions import MdhcalError, OutputError
 
 
@@ -65,9 +66,10 @@ def check_output_file(
         MdhcalError: an empty name.
         OutputError: when the file may not be replaced (:class:`ForeignFile` when only ``force`` would do).
     """
+    given = as_path(path, "path")
     if not str(path).strip():  # Path("") is the current folder: refused below as "." with no word of why
         raise MdhcalError("the output file name is empty (give a file)")
-    path = Path(path)
+    path = given
     guard_outputs([path], [Path(p) for p in inputs if p is not None])
     try:
         mode = os.lstat(path).st_mode

@@ -2,9 +2,22 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from .exceptions import ECHO_LIMIT, InputError, clipped
+
+
+def as_path(value: object, name: str) -> Path:
+    """``value``, a ``str`` or an ``os.PathLike`` of one, as a :class:`~pathlib.Path`.
+
+    Raises:
+        InputError: naming the argument ``name``, for anything else (None, a number, bytes, a list):
+            pathlib's TypeError named neither.
+    """
+    if isinstance(value, str) or (isinstance(value, os.PathLike) and isinstance(os.fspath(value), str)):
+        return Path(value)
+    raise InputError(f"expected a path (a str or pathlib.Path), got {brief(value)}", field=name)
 
 
 def read_text(path: str | Path, *, encoding: str = "utf-8") -> str:
@@ -86,4 +99,4 @@ def brief(value: object, limit: int = ECHO_LIMIT) -> str:
     return clipped(repr(value), limit)
 
 
-__all__ = ["ECHO_LIMIT", "brief", "clipped", "decode_text", "read_text"]
+__all__ = ["ECHO_LIMIT", "as_path", "brief", "clipped", "decode_text", "read_text"]

@@ -179,3 +179,32 @@ def test_compensate_refuses_a_bound_that_is_not_a_positive_number(loaded, bound,
     for name in ("max_correction", "max_prismatic_correction"):
         with pytest.raises(OptionsError, match=f"option '{name}': expected a"):
             mdhcal.compensate(calibration, targets, **{name: bound})
+
+
+@pytest.mark.parametrize("given", [123, None, b"data.csv", ["data.csv"]])
+def test_a_path_argument_of_the_wrong_type_names_the_argument(loaded, given, calibrated: Path, tmp_path: Path) -> None:
+    """pathlib's 'expected str, bytes or os.PathLike object, not int' came out of every loader and writer."""
+    robot, measurements, calibration = loaded
+    fit, held_out = measurements.split()
+    program = tmp_path / "program.csv"
+    program.write_text("pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\nT1,10,20,-30,40,50,60\n", encoding="utf-8")
+    commands = mdhcal.compensate(calibration, mdhcal.load_targets(program, robot))
+    run = mdhcal.calibrate(robot, measurements)
+    jobs = {
+        "path": [
+            lambda: mdhcal.load_measurements(given, robot),
+            lambda: mdhcal.load_targets(given, robot),
+            lambda: commands.save(given),
+        ],
+        "folder": [lambda: run.save(given)],
+        "html": [],
+    }
+    if given is not None:  # load_robot(None) is the shipped arm, view(html=None) draws no file
+        jobs["path"].append(lambda: mdhcal.load_robot(given))
+        jobs["html"].append(lambda: mdhcal.view(calibration, held_out, html=given))
+    for name, calls in jobs.items():
+        for call in calls:
+            with pytest.raises(InputError, match=r"expected a path \(a str or pathlib.Path\), got") as caught:
+                call()
+            assert caught.value.field == name
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["program.csv"]

@@ -13,7 +13,7 @@ from typing import BinaryIO
 import numpy as np
 import numpy.typing as npt
 
-from .._text import brief, read_bytes
+from .._text import as_path, brief, read_bytes
 from ..exceptions import InputError
 from ..model.loading import RobotModel
 from ..model.mdh import MdhTable
@@ -57,7 +57,7 @@ def load_measurements(path: str | Path, robot: RobotModel | MdhTable, *, text: s
         InputError: naming the file, the 1-based line and the column of the
             first problem (a target-offset comment whose spheres are not the data's too).
     """
-    path = Path(path)
+    path = as_path(path, "path")
     if not isinstance(robot, (RobotModel, MdhTable)):
         raise InputError(f"expected a RobotModel (mdhcal.load_robot) or an MdhTable, got {type(robot).__name__}")
     table = robot if isinstance(robot, MdhTable) else robot.table

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .._text import as_path
 from ..exceptions import InputError
 from ..model.mdh import MdhTable
 from ._cells import Problems, read_csv_file
@@ -92,7 +93,7 @@ def load_targets(path: str | Path, table: MdhTable, *, check_limits: bool = True
     Raises:
         InputError: naming the file, line and column of the first problem.
     """
-    path = Path(path)
+    path = as_path(path, "path")
     cells = read_csv_file(path, text)
     joints = _check_header(list(cells.header), table, path, cells.header_line)
     if not len(cells):

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._text import as_path
 from ..exceptions import InputError, ModelError
 from ..resources import default_model_path
 from ..units import DEG, MM
@@ -105,7 +106,7 @@ def load_urdf_chain(path: str | Path, base_frame: str, tip_frame: str) -> RobotM
     Raises:
         InputError: on a missing or unreadable URDF or unknown frames.
     """
-    path = Path(path)
+    path = as_path(path, "path")
     if path.is_dir():
         raise InputError("is a folder, not a file: give the URDF file inside it", path=path)
     if not path.is_file():
@@ -135,7 +136,7 @@ def load_model(path: str | Path | None) -> RobotModel:
     """
     if path is None:
         return RobotModel(load_mdh_yaml(default_model_path()), default_model_path())
-    path = Path(path)
+    path = as_path(path, "path")
     if path.is_dir():
         raise InputError("is a folder, not a file: give the model file inside it", path=path)
     if not path.is_file():

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from .._atomic import StagedSet
 from .._set_manifest import MANIFEST_NAME
+from .._text import as_path
 from ..measurements import load_measurements
 from ..model.loading import RobotModel, load_model
 from ..report.calibration_scene import write_run_scene
@@ -110,7 +111,7 @@ def demo(
         OutputError: when ``out`` holds a file mdhcal did not write (nothing is written).
     """
     model = load_model(None) if robot is None else robot
-    out = Path(out)
+    out = as_path(out, "out")
     notes = prepare_set(out, [model.source])
     progress(f"simulating {DEMO_POSES} + {DEMO_POSES} poses on {model.table.name} with Table 5 errors")
     simulation = simulate(model, DEMO_POSES, seed=seed, split=True)

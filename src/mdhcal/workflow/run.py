@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._atomic import StagedSet
+from .._text import as_path
 from ..calibration.calibration import Calibration
 from ..calibration.evaluation import Evaluation
 from ..identification.cross_validation import ModelChoice
@@ -170,7 +171,7 @@ class CalibrationRun:
             Kind -> path, and notes (leftovers dealt with, an earlier set replaced).
         """
         return write_calibration_set(
-            Path(folder),
+            as_path(folder, "folder"),
             self.calibration,
             [self.data.source, self.model.source],
             urdf_text=corrected_urdf_text(self.model, self.calibration),

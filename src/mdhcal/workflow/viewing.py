@@ -22,7 +22,7 @@ import numpy.typing as npt
 from .._file_kinds import SCENE
 from .._output_file import check_output_file, staged_output_file
 from .._runs import new_run_id
-from .._text import brief
+from .._text import as_path, brief
 from ..calibration import Calibration, Registration
 from ..calibration import register as register_session
 from ..calibration.evaluation import evaluate, nominal_calibration
@@ -116,7 +116,7 @@ def view(
     path = None
     if html is not None:
         rules = {"kind": SCENE, "force": options.force, "inputs": inputs}
-        path = check_output_file(html, **rules)  # before the work
+        path = check_output_file(as_path(html, "html"), **rules)  # before the work
     if options.register is not None and data is not None:
         registration = options.register
         if not isinstance(registration, Registration):
