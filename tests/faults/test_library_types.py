@@ -208,3 +208,20 @@ def test_a_path_argument_of_the_wrong_type_names_the_argument(loaded, given, cal
                 call()
             assert caught.value.field == name
     assert sorted(p.name for p in tmp_path.iterdir()) == ["program.csv"]
+
+
+def test_view_takes_a_row_number_as_an_int_and_refuses_a_factor_not_above_zero(loaded) -> None:
+    """pose=3 was an AttributeError ('int' object has no attribute 'isdigit'); magnify=-1 drew the error
+    mirrored and magnify=nan said 'at most 100 m (K <= nan)'; the command line refuses both factors."""
+    _, measurements, calibration = loaded
+    assert mdhcal.view(calibration, measurements, pose=3).start == 2
+    assert mdhcal.view(calibration, measurements, pose=np.int64(3)).start == 2
+    with pytest.raises(OptionsError, match=rf"option 'pose': no pose '{len(measurements) + 1}' in"):
+        mdhcal.view(calibration, measurements, pose=len(measurements) + 1)
+    with pytest.raises(OptionsError, match=r"option 'pose': expected a pose id or a 1-based row number, got 2.5"):
+        mdhcal.view(calibration, measurements, pose=2.5)
+    for factor, expected in [(-1.0, "expected a factor > 0, got -1"), (0.0, "expected a factor > 0, got 0")]:
+        with pytest.raises(OptionsError, match=f"option 'magnify': {expected}"):
+            mdhcal.view(calibration, measurements, magnify=factor)
+    with pytest.raises(OptionsError, match=r"option 'magnify': expected a number \(not NaN\), got nan"):
+        mdhcal.view(calibration, measurements, magnify=float("nan"))

@@ -236,6 +236,8 @@ def _magnified(
         raise InputError(_apart_text(apart, source))
     if magnify is None:
         magnify = max(error_scale(shifts, MAGNIFIED_SHIFT), 1.0)
+    if not magnify > 0:  # -1 drew the error mirrored, 0 no error, as the command line refuses
+        raise OptionsError("magnify", f"expected a factor > 0, got {magnify:g}")
     largest = magnify * apart  # [m] drawn
     if not largest <= MAGNIFIED_LIMIT:
         bound = magnify * MAGNIFIED_LIMIT / largest

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import tempfile
 from dataclasses import dataclass, replace
+from numbers import Integral
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -45,7 +46,7 @@ class ViewOptions:
     """What :func:`view` draws and how.
 
     Attributes:
-        pose: The pose shown first: a pose id of the data, or a 1-based row number as text;
+        pose: The pose shown first: a pose id of the data, or a 1-based row number (text or an int);
             None: the pose with the median error before calibration (the home pose without data).
         magnify: Draw the corrected arm's difference from the nominal this many times larger;
             None: a round factor that draws the largest displacement of a link about 15 cm.
@@ -62,7 +63,7 @@ class ViewOptions:
             None: the data's (``# target_offset_mm:``), else zero. A calibration holds its own.
     """
 
-    pose: str | None = None
+    pose: str | int | None = None
     magnify: float | None = None
     nominal_urdf: str | Path | None = None
     corrected_urdf: str | Path | None = None
@@ -233,12 +234,16 @@ def set_urdfs(
     return None, None
 
 
-def pose_row(pose: str, data: MeasurementSet) -> int:
-    """The 0-based row of a pose id of ``data``, or of a 1-based row number.
+def pose_row(pose: str | int, data: MeasurementSet) -> int:
+    """The 0-based row of a pose id of ``data``, or of a 1-based row number (as text or an int).
 
     Raises:
-        OptionsError: when ``data`` has no such pose (option ``pose``).
+        OptionsError: when ``data`` has no such pose (option ``pose``), or ``pose`` is neither text nor an int.
     """
+    if isinstance(pose, Integral) and not isinstance(pose, bool):  # an int was an AttributeError (isdigit)
+        pose = str(int(pose))
+    if not isinstance(pose, str):
+        raise OptionsError("pose", f"expected a pose id or a 1-based row number, got {brief(pose)}")
     if pose in data.pose_ids:
         return data.pose_ids.index(pose)
     if pose.isdigit() and 1 <= int(pose) <= len(data):
