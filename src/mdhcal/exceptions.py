@@ -127,6 +127,12 @@ class PayloadRequiredError(InputError):
         )
 
 
+class MeasurementsError(InputError, ValueError):
+    """A :class:`~mdhcal.measurements.MeasurementSet` built (or changed with ``dataclasses.replace``) in Python
+    whose fields do not make a set: a shape, a NaN joint value, a sigma of 0. Names the field; a ValueError
+    too, as the set raised before."""
+
+
 class OptionsError(MdhcalError, ValueError):
     """An option of a job that is wrong for this robot or these data (a joint that does not exist,
     a gravity joint that is prismatic, a parameter name the model does not have).

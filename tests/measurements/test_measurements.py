@@ -222,7 +222,7 @@ def test_arrays_are_read_only(tmp_path: Path, table: MdhTable) -> None:
         ({"sets": ("train", "")}, "sets must be"),
         ({"points": [[1.0, np.nan, 3.0], [1.0, 2.0, 3.0]]}, "all finite or all NaN"),
         ({"sigma": [1e-5, 0.0]}, "sigma must be finite and > 0"),
-        ({"payload_kg": [1.0]}, r"payload_kg: expected shape \(2,\)"),
+        ({"payload_kg": [1.0]}, r"field 'payload_kg': expected shape \(2,\)"),
         ({"frame": "world"}, "frame must be one of"),
         ({"lines": (3,)}, "expected 2 line numbers or none"),
     ],

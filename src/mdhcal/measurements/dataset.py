@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from .._text import brief
-from ..units import MAX_TEMPERATURE_C, MIN_TEMPERATURE_C
+from .._text import as_path, brief
+from ..exceptions import MeasurementsError
+from ..units import MAX_TEMPERATURE_C, MIN_TEMPERATURE_C, target_offset_problem
 from ._units import FRAMES, SET_NAMES
 
 Array = npt.NDArray[np.float64]
@@ -19,8 +20,16 @@ def _empty() -> Array:
     return np.zeros(0)
 
 
+def _floats(values: npt.ArrayLike, name: str) -> Array:
+    """``values`` as a new array of float; numpy's error named no field."""
+    try:
+        return np.array(values, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{name}: expected numbers, got {brief(values)} ({err})") from None
+
+
 def _read_only(values: npt.ArrayLike, shape: tuple[int, ...], name: str) -> Array:
-    out = np.array(values, dtype=float)
+    out = _floats(values, name)
     if out.shape != shape:
         raise ValueError(f"{name}: expected shape {shape}, got {out.shape}")
     out.setflags(write=False)
@@ -91,11 +100,28 @@ class MeasurementSet:
     orientation_sigma: Array | None = None
 
     def __post_init__(self) -> None:
-        q = np.array(self.q, dtype=float)  # q and points are copies of their own: frozen, not copied again
+        """Check and freeze the fields.
+
+        Raises:
+            MeasurementsError: naming the field that does not fit (a ValueError too).
+        """
+        try:
+            self._check_fields()
+        except (TypeError, ValueError) as err:  # numpy's "could not convert string to float" too
+            if isinstance(err, MeasurementsError):
+                raise
+            reason = str(err)
+            name = next((f.name for f in fields(self) if reason.startswith(f.name)), None)
+            if name is not None and reason.startswith(f"{name}: "):
+                reason = reason[len(name) + 2 :]
+            raise MeasurementsError(reason, field=name) from None
+
+    def _check_fields(self) -> None:
+        q = _floats(self.q, "q")  # q and points are copies of their own: frozen, not copied again
         if q.ndim != 2:
             raise ValueError(f"q: expected shape (M, N), got {q.shape}")
         m = len(q)
-        points = np.array(self.points, dtype=float)
+        points = _floats(self.points, "points")
         if points.ndim == 2:
             points = points[:, None, :].copy()
         if points.ndim != 3 or points.shape[0] != m or points.shape[1] < 1 or points.shape[2] != 3:
@@ -131,13 +157,15 @@ class MeasurementSet:
             self._set("sigma", sigma)
         if self.frame not in FRAMES:
             raise ValueError(f"frame must be one of {FRAMES}, got {self.frame!r}")
-        self._set("source", None if self.source is None else Path(self.source))
+        self._set("source", None if self.source is None else as_path(self.source, "source"))
         self._set("lines", tuple(int(n) for n in self.lines))
         if self.lines and len(self.lines) != m:
             raise ValueError(f"lines: expected {m} line numbers or none, got {len(self.lines)}")
         if self.target_offsets is not None:
             n = self.points.shape[1]
             self._set("target_offsets", _read_only(self.target_offsets, (n, 3), "target_offsets"))
+            if problem := target_offset_problem(self.target_offsets):  # NaN reached the URDF parser
+                raise ValueError(f"target_offsets: {problem}")
         self._set("outliers", tuple(str(p) for p in self.outliers))
         self._check_orientations(m)
 

@@ -111,6 +111,10 @@ def check_poses(data: MeasurementSet, table: MdhTable) -> MeasurementSet:
     Raises:
         InputError: naming the pose, the joint and the value (and the file and line, when the set has them).
     """
+    if data.n_joints != table.n_joints:  # q of (M, 0) was an IndexError below
+        raise InputError(
+            f"the data have {data.n_joints} joints, the robot {table.n_joints}", path=data.source, field="q"
+        )
     q = np.asarray(check_every_pose_seen(data).q, dtype=float)
     for j, link in enumerate(table.links):
         margin = GROSS_JOINT_MARGIN["prismatic" if link.is_prismatic else "revolute"]

@@ -158,7 +158,8 @@ def select_rows(data: MeasurementSet, which: str = "auto") -> tuple[MeasurementS
         which = "validation" if validation.any() else "all"
     mask = {"all": np.ones(len(data), bool), "validation": validation, "identification": ~validation}[which]
     if not mask.any():
-        raise InputError(f"no {which} rows (see the 'set' column)", path=data.source, field="set")
+        what = "rows at all" if which == "all" else f"{which} rows (see the 'set' column)"  # it said "no all rows"
+        raise InputError(f"no {what}", path=data.source, field=None if which == "all" else "set")
     return data.subset(mask), which
 
 
