@@ -68,3 +68,22 @@ def test_validate_on_no_rows_says_so(fit) -> None:
     calibration = mdhcal.calibrate(mdhcal.load_robot(), fit).calibration
     with pytest.raises(InputError, match=r": no rows at all$"):
         mdhcal.validate(calibration, fit.subset([]))
+
+
+@pytest.mark.parametrize("field", ["pose_ids", "payload_kg", "lines", "temperature_c"])
+def test_targets_of_another_row_count_name_the_field(field: str, tmp_path: Path) -> None:
+    """Targets changed with dataclasses.replace: compensate solved them and Commands.save failed with a raw
+    'expected 17 columns of one length' (pose_ids, payload_kg), or wrote rows with no lines (lines)."""
+    program = tmp_path / "program.csv"
+    program.write_text(
+        "pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,payload_kg,temp_c\nT1,10,20,-30,40,50,60,0,20\n"
+        "T2,-20,60,-40,10,30,0,0,21\n",
+        encoding="utf-8",
+    )
+    targets = mdhcal.load_targets(program, mdhcal.load_robot())
+    assert len(targets.pose_ids) == 2
+    one = {"pose_ids": ("T1",), "payload_kg": np.zeros(1), "lines": (2,), "temperature_c": np.full(1, 20.0)}
+    with pytest.raises(MeasurementsError, match=r"expected one per target row \(2\), got") as caught:
+        dataclasses.replace(targets, **{field: one[field]})
+    assert caught.value.field == field
+    assert list(tmp_path.iterdir()) == [program]

@@ -36,8 +36,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from .._text import as_path
-from ..exceptions import InputError
+from .._text import as_path, brief
+from ..exceptions import InputError, MeasurementsError
 from ..model.mdh import MdhTable
 from ._cells import Problems, read_csv_file
 from ._joints import read_joints
@@ -78,6 +78,27 @@ class Targets:
     joint_units: tuple[str, ...] = ()
     joint_indices: tuple[int, ...] = ()
     temperature_c: Array | None = None
+
+    def __post_init__(self) -> None:
+        """Refuse fields of another row count than ``q``'s (``dataclasses.replace``): the commands file's
+        writer failed on them with 'expected 17 columns of one length', or wrote the rows without lines.
+
+        Raises:
+            MeasurementsError: naming the field (a ValueError too).
+        """
+        n = np.shape(self.q)[0] if np.ndim(self.q) == 2 else None
+        if n is None:
+            raise MeasurementsError(f"expected joint targets of shape (N, n), got {np.shape(self.q)}", field="q")
+        sizes = {"pose_ids": len(self.pose_ids), "lines": len(self.lines) or n}
+        if self.payload_kg is not None:
+            sizes["payload_kg"] = np.shape(self.payload_kg)[0] if np.ndim(self.payload_kg) == 1 else -1
+        if self.temperature_c is not None:
+            sizes["temperature_c"] = np.shape(self.temperature_c)[0] if np.ndim(self.temperature_c) in (1, 2) else -1
+        for name, size in sizes.items():
+            if size != n:
+                raise MeasurementsError(
+                    f"expected one per target row ({n}), got {brief(getattr(self, name))}", field=name
+                )
 
 
 def load_targets(path: str | Path, table: MdhTable, *, check_limits: bool = True, text: str | None = None) -> Targets:
