@@ -16,6 +16,8 @@ from mdhcal.exceptions import InputError, OptionsError
 from mdhcal.workflow._inputs import check_poses
 from mdhcal.workflow.calibrating import CalibrationOptions
 
+from ..helpers import run
+
 
 @pytest.fixture(scope="module")
 def loaded(data: Path, calibrated: Path):
@@ -225,3 +227,15 @@ def test_view_takes_a_row_number_as_an_int_and_refuses_a_factor_not_above_zero(l
             mdhcal.view(calibration, measurements, magnify=factor)
     with pytest.raises(OptionsError, match=r"option 'magnify': expected a number \(not NaN\), got nan"):
         mdhcal.view(calibration, measurements, magnify=float("nan"))
+
+
+@pytest.mark.parametrize("params", ["", " , ", []])
+def test_an_empty_parameter_list_is_refused_not_the_default(loaded, params, data: Path, tmp_path: Path) -> None:
+    """params=[] (or --params "" from an unset shell variable) identified the default 25 parameters silently."""
+    robot, measurements, _ = loaded
+    with pytest.raises(OptionsError, match="option 'params': .* selects no parameter"):
+        mdhcal.calibrate(robot, measurements, params=params)
+    if isinstance(params, str):
+        code, _, err = run("identify", "--data", data, "--out", tmp_path / "calib", "--params", params, "-q")
+        assert code == 2 and "argument --params:" in err and "selects no parameter" in err
+        assert not (tmp_path / "calib").exists()

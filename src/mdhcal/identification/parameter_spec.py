@@ -57,7 +57,7 @@ def select_parameters(spec: str, table: MdhTable, default: ParameterSet, n_targe
     """
     groups = parameter_groups(table, n_targets)
     tokens = [t.strip() for t in spec.split(",") if t.strip()]
-    only_drops = all(t.startswith("-") for t in tokens)
+    only_drops = bool(tokens) and all(t.startswith("-") for t in tokens)  # "" is no list of drops: refused
     chosen: dict[str, Parameter] = {p.name: p for p in default} if only_drops else {}
     for token in tokens:
         name = token.lstrip("-")
