@@ -87,3 +87,17 @@ def test_targets_of_another_row_count_name_the_field(field: str, tmp_path: Path)
         dataclasses.replace(targets, **{field: one[field]})
     assert caught.value.field == field
     assert list(tmp_path.iterdir()) == [program]
+
+
+def test_a_prediction_of_text_joints_or_payload_names_the_field(fit) -> None:
+    """Calibration.joint_deflection('abc') and flange_pose(q, payload_kg='x') were numpy's raw ValueError."""
+    calibration = mdhcal.calibrate(mdhcal.load_robot(), fit).calibration
+    for call, field in [
+        (lambda: calibration.joint_deflection("abc", payload_kg=0), "q"),
+        (lambda: calibration.flange_pose([0, 0, 0, 0, 0, "a"], payload_kg=0), "q"),
+        (lambda: calibration.flange_pose([0.0] * 6, payload_kg="x"), "payload_kg"),
+    ]:
+        with pytest.raises(InputError, match="expected numbers, got") as caught:
+            call()
+        assert caught.value.field == field
+    assert calibration.flange_pose([0.0] * 6, payload_kg=0).shape == (4, 4)

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from .._arrays import read_only
+from .._arrays import floats, read_only
 from .._text import brief
 from ..exceptions import InputError, PayloadRequiredError
 from ..identification.deflection import joint_deflection
@@ -276,7 +276,7 @@ class Calibration:
             InputError: on values of the wrong shape, not finite, or a negative payload.
         """
         n = self.nominal_table.n_joints
-        joints = np.asarray(q, dtype=float)
+        joints = floats(q, "q")
         if joints.ndim not in (1, 2) or joints.shape[-1] != n or not np.all(np.isfinite(joints)):
             raise InputError(f"expected finite joint values of shape ({n},) or (M, {n}), got {joints.shape}", field="q")
         joints = np.atleast_2d(joints)
@@ -284,7 +284,7 @@ class Calibration:
             if self.payload_parameters:
                 raise PayloadRequiredError(self.payload_parameters)
             return joints, np.zeros(len(joints))
-        payload = np.asarray(payload_kg, dtype=float)
+        payload = floats(payload_kg, "payload_kg")
         if (
             payload.ndim > 1
             or payload.size not in (1, len(joints))
