@@ -90,6 +90,7 @@ _HOMES = {
     "Finding": "trust",
     "check_points": "trust",
     "reach": "trust",
+    "unit_finding": "trust",
 }
 
 __getattr__, __dir__ = lazy_names(__name__, _HOMES, globals())
@@ -114,6 +115,7 @@ __all__ = [
     "build_identification_problem",
     "check_points",
     "reach",
+    "unit_finding",
     "compute_metrics",
     "forward_selection",
     "identification_jacobian",

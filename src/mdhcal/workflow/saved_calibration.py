@@ -20,9 +20,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .._runs import read_run_id
-from .._yaml import read_yaml
 from ..calibration.calibration import Calibration
-from ..calibration.files import calibration_from_data, check_calibration_set
+from ..calibration.files import check_calibration_set, load_calibration
 
 CORRECTED_URDF = "corrected.urdf"
 
@@ -65,4 +64,4 @@ def open_calibration(path: str | Path) -> SavedCalibration:
             file, line and key of the first bad entry of the calibration.
     """
     run_id = check_calibration_set(path)
-    return SavedCalibration(Path(path), calibration_from_data(read_yaml(Path(path)), Path(path)), run_id)
+    return SavedCalibration(Path(path), load_calibration(path), run_id)  # which checks the set again (cheap)
