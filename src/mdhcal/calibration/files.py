@@ -25,7 +25,7 @@ from .._set_manifest import MANIFEST_NAME, check_manifest
 from .._version import __version__
 from .._yaml import dump_yaml, read_yaml
 from ..exceptions import InputError
-from ..model.mdh_yaml import save_mdh_yaml
+from ..model.mdh_yaml import mdh_yaml_text
 from ..model.urdf import apply_table, set_target_offset, table_to_urdf, urdf_to_string
 from .calibration import Calibration, field_values
 from .file_format import CALIBRATION_FORMAT, HEADER, from_file_dict, to_file_dict
@@ -141,7 +141,7 @@ def export_calibration(
     ) + f"Written by mdhcal {__version__} from {paths['calibration'].name}."
     if run_id is not None:
         header += "\n" + run_comment(run_id)[2:]  # save_mdh_yaml puts the '# '
-    save_mdh_yaml(calibration.urdf_table, paths["table"], header=header)
+    paths["table"].write_text(mdh_yaml_text(calibration.urdf_table, header), encoding="utf-8")  # a staged set's
     paths["urdf"].write_text(corrected_urdf_text(calibration, nominal_urdf, urdf_text, run_id), encoding="utf-8")
     return paths
 

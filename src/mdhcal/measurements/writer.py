@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._file_kinds import FileKind
+from .._output_file import write_output_file
 from ..model.mdh import REVOLUTE, MdhTable
 from ..units import DEG_PER_RAD, JOINT_UNITS, MM
 from ._units import _AXES, _UNITS
@@ -16,7 +18,12 @@ from .orientation import QUATERNION_COLUMNS, matrix_to_quaternion
 
 
 def save_measurements(
-    ms: MeasurementSet, path: str | Path, joint_names_count: int | None = None, table: MdhTable | None = None
+    ms: MeasurementSet,
+    path: str | Path,
+    joint_names_count: int | None = None,
+    table: MdhTable | None = None,
+    *,
+    force: bool = False,
 ) -> None:
     """Write a set in the format :func:`load_measurements` reads.
 
@@ -35,9 +42,18 @@ def save_measurements(
         joint_names_count: The model's joint count, when known: the set's q
             must have that many columns (a guard against the wrong model).
         table: The model, when known: prismatic joints are then written in mm.
+        force: Replace a file mdhcal did not write. Measured data, a file of another kind of mdhcal's or
+            of a set, and a symbolic link are never replaced (:func:`mdhcal._output_file.check_output_file`).
+
+    Raises:
+        OutputError: when ``path`` may not be replaced (it wrote through a link and over any file).
     """
     text = measurements_csv(ms, joint_names_count, table)
-    Path(path).write_text(text, encoding="utf-8", newline="")
+    write_output_file(path, text, kind=SAVED, force=force)
+
+
+# What save_measurements writes: measured data, which no output replaces (recognised as such, not as this kind).
+SAVED = FileKind("measurements", "measurements", "written by mdhcal.save_measurements", lambda head: False)
 
 
 def measurements_csv(ms: MeasurementSet, joint_names_count: int | None = None, table: MdhTable | None = None) -> str:

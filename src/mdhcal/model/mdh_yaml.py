@@ -355,10 +355,24 @@ def mdh_to_dict(table: MdhTable) -> dict:
     return out
 
 
-def save_mdh_yaml(table: MdhTable, path: str | Path, header: str = "") -> None:
-    """Write a table as YAML that :func:`load_mdh_yaml` reads back exactly."""
-    text = dump_yaml(mdh_to_dict(table), header=_comment_block(header or table.comment))
-    Path(path).write_text(text, encoding="utf-8")
+def save_mdh_yaml(table: MdhTable, path: str | Path, header: str = "", *, force: bool = False) -> None:
+    """Write a table as YAML that :func:`load_mdh_yaml` reads back exactly, as one new file (atomically).
+
+    Never through a symbolic link, into a set's folder, or over another kind of file; over a file mdhcal did
+    not write (a table without a run comment too) only with ``force`` (:func:`mdhcal._output_file.check_output_file`).
+
+    Raises:
+        OutputError: when ``path`` may not be replaced (it wrote through a link and over any file).
+    """
+    from .._file_kinds import MDH_TABLE
+    from .._output_file import write_output_file
+
+    write_output_file(path, mdh_yaml_text(table, header), kind=MDH_TABLE, force=force)
+
+
+def mdh_yaml_text(table: MdhTable, header: str = "") -> str:
+    """The text :func:`save_mdh_yaml` writes."""
+    return dump_yaml(mdh_to_dict(table), header=_comment_block(header or table.comment))
 
 
 def _comment_block(text: str) -> str:
