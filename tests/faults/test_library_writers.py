@@ -58,3 +58,29 @@ def test_a_plain_writer_never_writes_through_a_link_or_over_a_file_it_did_not_wr
         "notes.txt",
         "tracker.csv",
     ]
+
+
+def test_export_urdf_replaces_its_own_file_and_refuses_what_no_robot_carries(
+    measured, calibrated: Path, tmp_path: Path
+) -> None:
+    """mdhcal.export_urdf wrote no run comment, so a second export to the same file was refused as 'not written
+    by mdhcal'; a payload of -1 or NaN kg and 500 deg C were ignored for a geometric calibration (the command
+    line refuses them), and a calibration run was refused (temperature_c: an AttributeError)."""
+    calibration = mdhcal.load_calibration(calibrated / "calibration.yaml")
+    target = tmp_path / "robot.urdf"
+    mdhcal.export_urdf(calibration, target)
+    mdhcal.export_urdf(calibration, target)  # its own file: replaced
+    assert "<!-- mdhcal run: " in target.read_text(encoding="utf-8")
+    for keywords, field in [
+        ({"payload_kg": -1.0}, "payload_kg"),
+        ({"payload_kg": float("nan")}, "payload_kg"),
+        ({"temperature_c": 500.0}, "temperature_c"),
+        ({"temperature_c": "20"}, "temperature_c"),
+    ]:
+        with pytest.raises(mdhcal.InputError) as caught:
+            mdhcal.export_urdf(calibration, tmp_path / "never.urdf", **keywords)
+        assert caught.value.field == field
+    assert not (tmp_path / "never.urdf").exists()
+    run = mdhcal.calibrate(mdhcal.load_robot(), measured)
+    mdhcal.export_urdf(run, tmp_path / "run.urdf", temperature_c=20.0)  # as every other job takes a run
+    assert (tmp_path / "run.urdf").is_file()

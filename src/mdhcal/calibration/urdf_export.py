@@ -23,8 +23,10 @@ import numpy.typing as npt
 
 from .._file_kinds import URDF
 from .._output_file import write_output_file
+from .._runs import new_run_id
 from .._text import brief
 from ..exceptions import InputError, OptionsError
+from ..units import temperature_problem
 from .calibration import Calibration
 from .files import corrected_urdf_text
 from .rigid_equivalent import fit_rigid_equivalent
@@ -63,10 +65,10 @@ def urdf_model_for(
         raise InputError(f"expected a Calibration (mdhcal.load_calibration), got {type(calibration).__name__}")
     if payload_kg is not None and (isinstance(payload_kg, bool) or not isinstance(payload_kg, Real)):
         raise InputError(f"a payload must be a number of kg, got {brief(payload_kg)}", field="payload_kg")
+    if payload_kg is not None and not (np.isfinite(payload_kg) and payload_kg >= 0.0):  # a geometric one too
+        raise InputError(f"a payload must be a finite number >= 0 kg, got {payload_kg}", field="payload_kg")
     if not calibration.moves_joints:
         return None
-    if payload_kg is not None and not (np.isfinite(payload_kg) and payload_kg >= 0.0):
-        raise InputError(f"a payload must be a finite number >= 0 kg, got {payload_kg}", field="payload_kg")
     if payload_kg is not None:
         _check_payload_range(calibration, float(payload_kg))
     record = calibration.urdf_model
@@ -139,15 +141,26 @@ def export_urdf(
         What the URDF carries (None: a purely geometric calibration's corrected table).
 
     Raises:
-        InputError: as :func:`urdf_model_for`.
+        InputError: as :func:`urdf_model_for`; a temperature that is no robot's.
         OutputError: when ``path`` may not be written or replaced.
     """
+    calibration = getattr(calibration, "calibration", calibration)  # the run mdhcal.calibrate returns
     if temperature_c is not None:
+        _check_temperature(temperature_c)  # without thermal parameters too (it was ignored)
         calibration = at_temperature(calibration, temperature_c)
     record = urdf_model_for(calibration, payload_kg, working, working_source)
+    run_id = run_id or new_run_id()  # a file of no run was its own writer's 'file mdhcal did not write'
     text = corrected_urdf_text(replace_urdf_model(calibration, record), nominal_urdf, urdf_text, run_id)
     write_output_file(path, text, kind=URDF, force=force, inputs=inputs)
     return record
+
+
+def _check_temperature(temperature_c: object) -> None:
+    """Refuse a temperature [deg C] that is no number or no robot's (:func:`mdhcal.units.temperature_problem`)."""
+    fits = isinstance(temperature_c, Real) and not isinstance(temperature_c, bool)
+    problem = temperature_problem(float(temperature_c)) if fits else f"expected deg C, got {brief(temperature_c)}"
+    if problem:
+        raise InputError(problem, field="temperature_c")
 
 
 def replace_urdf_model(calibration: Calibration, record: RigidEquivalent | None) -> Calibration:
