@@ -239,3 +239,13 @@ def test_an_empty_parameter_list_is_refused_not_the_default(loaded, params, data
         code, _, err = run("identify", "--data", data, "--out", tmp_path / "calib", "--params", params, "-q")
         assert code == 2 and "argument --params:" in err and "selects no parameter" in err
         assert not (tmp_path / "calib").exists()
+
+
+def test_update_names_a_missing_calibration_or_data(loaded) -> None:
+    """update(None, data) was pathlib's TypeError, update(calibration, None) an AttributeError in check_fit."""
+    _, measurements, calibration = loaded
+    with pytest.raises(InputError, match=r"expected a path \(a str or pathlib.Path\), got None") as caught:
+        mdhcal.update(None, measurements)
+    assert caught.value.field == "calibration"
+    with pytest.raises(InputError, match=r"expected a MeasurementSet \(mdhcal.load_measurements\), got NoneType"):
+        mdhcal.update(calibration, None)

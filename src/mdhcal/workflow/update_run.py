@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .._text import brief
+from .._text import as_path, brief
 from ..calibration import Calibration
 from ..calibration.evaluation import Evaluation, evaluate
-from ..calibration.files import check_calibration_set, load_calibration
+from ..calibration.files import load_calibration
 from ..calibration.records import Comparison, ParentRecord, ValidationRecord
 from ..calibration.update import (
     carried_prior,
@@ -37,7 +37,7 @@ from ..identification.trust import Finding
 from ..measurements import MeasurementSet
 from ..report.summary import comparison_line, identifiability_text, outlier_line
 from ..units import MM_PER_M
-from ._inputs import check_poses, with_overrides
+from ._inputs import as_measurements, check_poses, with_overrides
 from .calibrating import LOSSES, METHODS
 from .reports import report_source, write_identification_report
 from .run import corrected_urdf_text
@@ -224,7 +224,7 @@ def update(
     """
     options = with_overrides(UpdateOptions, options, overrides)
     previous, previous_path = _previous(calibration, path)
-    check_fit(previous, previous_path, data)
+    check_fit(previous, previous_path, data := as_measurements(data))  # None: an AttributeError in check_fit
     check_poses(data, previous.nominal_table)
     ident, held_out = _split(data)
     name = previous_path.name if previous_path is not None else "the calibration"
@@ -343,8 +343,8 @@ def _previous(
         return calibration, None if path is None else Path(path)
     if isinstance(calibration, SavedCalibration):
         return calibration.calibration, calibration.path if path is None else Path(path)
-    check_calibration_set(calibration)
-    return load_calibration(calibration), Path(calibration)
+    calibration = as_path(calibration, "calibration")  # None: pathlib's TypeError; the set is checked on load
+    return load_calibration(calibration), calibration
 
 
 def _update(
