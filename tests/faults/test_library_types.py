@@ -249,3 +249,29 @@ def test_update_names_a_missing_calibration_or_data(loaded) -> None:
     assert caught.value.field == "calibration"
     with pytest.raises(InputError, match=r"expected a MeasurementSet \(mdhcal.load_measurements\), got NoneType"):
         mdhcal.update(calibration, None)
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "expected"),
+    [
+        ("payloads_kg", "0,210", r"expected payloads \[kg\], got '0,210'"),
+        ("payloads_kg", [float("nan")], "nan kg is outside 0..100000 kg"),
+        ("transform_tracker_to_base", np.eye(3), "expected a 4x4 rigid transform"),
+        ("transform_tracker_to_base", 2.0 * np.eye(4), "expected a 4x4 rigid transform"),
+        ("target_offsets", "60,40,100", r"expected sphere offsets \[m\] of shape \(S, 3\)"),
+        ("compliance", {9: 1e-7}, r"expected joints 1..6 and compliances >= 0 rad/\(N m\), got 9: 1e-07"),
+        ("compliance", {2: float("nan")}, r"expected joints 1..6 and compliances >= 0 rad/\(N m\), got 2: nan"),
+    ],
+)
+def test_simulate_options_of_the_wrong_kind_name_the_option(loaded, option: str, value, expected: str) -> None:
+    """Raw TypeError ('<=' between str and float), IndexError (a (3, 3) transform, joint 9) or ValueError from
+    numpy; twice the identity as the tracker pose and a NaN compliance simulated nonsense silently."""
+    robot = loaded[0]
+    with pytest.raises(OptionsError, match=f"option '{option}': {expected}"):
+        mdhcal.simulate(robot, 5, **{option: value})
+
+
+def test_simulate_refuses_a_nan_error_of_a_mapping(loaded) -> None:
+    """errors={'dd2': nan} simulated every point NaN (a file's NaN is refused on reading)."""
+    with pytest.raises(mdhcal.MdhcalError, match="field 'dd2': expected a finite number"):
+        mdhcal.simulate(loaded[0], 5, errors={"dd2": float("nan")})

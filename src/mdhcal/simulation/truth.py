@@ -100,6 +100,9 @@ def true_table(
     else:
         values = parameters.from_dict(errors, display_units=True)
     values = np.array(values, dtype=float)
+    if not np.all(np.isfinite(values)):  # a file's are checked on reading; a mapping's NaN simulated no point
+        bad = int(np.flatnonzero(~np.isfinite(values))[0])
+        raise InputError(f"expected a finite number (mm or deg), got {values[bad]}", field=parameters.names[bad])
     values.setflags(write=False)
     return apply_errors(nominal, parameters, values), parameters, values
 

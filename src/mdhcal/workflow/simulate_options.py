@@ -17,9 +17,11 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .._text import brief
 from ..exceptions import OptionsError
 from ..model import MASS_LIMIT_KG
 from ..units import DEG_PER_RAD, MAX_DISTANCE, MM, MM_PER_M, target_offset_problem, temperature_problem
+from ._inputs import real_array
 from .error_sensitivity import DEMO_TARGET_OFFSET_MM
 
 Array = npt.NDArray[np.float64]
@@ -173,7 +175,7 @@ def _sphere_offsets(given: npt.ArrayLike | None, spheres: int | None) -> npt.Arr
     if spheres is not None and (isinstance(spheres, bool) or not isinstance(spheres, Integral) or spheres < 1):
         raise OptionsError("spheres", f"expected a whole number of spheres >= 1, got {spheres!r}")
     if given is not None:
-        n_given = len(np.asarray(given, dtype=float).reshape(-1, 3))
+        n_given = len(real_array("target_offsets", given, "sphere offsets [m] of shape (S, 3)", 3))
         if spheres is not None and spheres != n_given:
             raise OptionsError("target_offsets", f"{{spheres}} {spheres} needs {spheres} offsets, {n_given} given")
         return given
@@ -216,14 +218,26 @@ def _check_bounds(o: SimulateOptions) -> None:
     """Refuse values that would write a file no arm gives: beyond the reader's 10 km, a payload above 100 t."""
     if not 0.0 <= o.noise <= MAX_NOISE:
         raise OptionsError("noise", f"must be within 0 to {MAX_NOISE * MM_PER_M:g} mm, got {o.noise * MM_PER_M:g}")
-    heavy = [kg for kg in o.payloads_kg if not kg <= MASS_LIMIT_KG]
+    payloads = real_array("payloads_kg", o.payloads_kg, "payloads [kg]", 1) if len(o.payloads_kg) else np.zeros(0)
+    heavy = [kg for kg in payloads.reshape(-1) if not 0.0 <= kg <= MASS_LIMIT_KG]  # NaN too
     if heavy:
-        raise OptionsError("payloads_kg", f"{heavy[0]:g} kg is above {MASS_LIMIT_KG:g} kg: no robot carries it")
+        raise OptionsError("payloads_kg", f"{heavy[0]:g} kg is outside 0..{MASS_LIMIT_KG:g} kg: no robot carries it")
     if o.transform_tracker_to_base is not None:
+        _check_rigid(o.transform_tracker_to_base)
         far = float(np.max(np.abs(np.asarray(o.transform_tracker_to_base, dtype=float)[:3, 3])))
         if not far <= MAX_DISTANCE:
             reason = f"{far * MM_PER_M:g} mm from the base is beyond {MAX_DISTANCE:g} m"
             raise OptionsError("transform_tracker_to_base", reason)
+
+
+def _check_rigid(transform: object) -> None:
+    """Refuse a tracker pose that is no 4x4 rigid transform (a (3, 3) one was an IndexError, twice the identity
+    simulated points twice as far apart)."""
+    t = real_array("transform_tracker_to_base", transform, "a 4x4 rigid transform", 4)
+    rotation = t[:3, :3] if t.shape == (4, 4) else np.zeros((3, 3))
+    rigid = np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-9) and np.linalg.det(rotation) > 0
+    if t.shape != (4, 4) or not rigid or not np.array_equal(t[3], [0.0, 0.0, 0.0, 1.0]):
+        raise OptionsError("transform_tracker_to_base", f"expected a 4x4 rigid transform, got {brief(transform)}")
 
 
 def _check_thermal(o: SimulateOptions) -> None:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from numbers import Integral, Real
 from pathlib import Path
 
 import numpy as np
@@ -252,6 +253,9 @@ def _check_effects(o: SimulateOptions, n_poses: int, table: MdhTable) -> None:
         raise OptionsError("scale", f"joint {beyond[0]} does not exist (the model has joints 1..{n})")
     if o.mass_factors is not None and np.size(o.mass_factors) not in (1, n):
         raise OptionsError("mass_factors", f"give one factor or {n} (one per link)")
+    for joint, c in (o.compliance or {}).items():  # joint 9 was an IndexError, NaN simulated NaN points
+        if not (isinstance(joint, Integral) and 1 <= joint <= n and isinstance(c, Real) and 0.0 <= c < np.inf):
+            raise OptionsError("compliance", f"expected joints 1..{n} and compliances >= 0 rad/(N m), got {joint}: {c}")
     if o.n_outliers > n_poses:
         raise OptionsError("n_outliers", f"{o.n_outliers} outlier poses but only {n_poses} identification poses")
 
