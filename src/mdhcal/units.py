@@ -78,7 +78,10 @@ def target_offset_problem(offsets: object) -> str | None:
     """Why sphere offsets [m] (any shape, 3 per sphere) cannot be a target on a flange, or None when they can."""
     import numpy as np  # here: the unit factors are imported by 'mdhcal --help'
 
-    values = np.asarray(offsets, dtype=float)
+    try:
+        values = np.asarray(offsets, dtype=float)
+    except (TypeError, ValueError):  # text ("60,40,100") was numpy's 'could not convert string to float'
+        return f"the sphere offsets must be numbers [m] of shape (S, 3), got {str(offsets)[:60]!r}"
     if not np.all(np.isfinite(values)):
         return "the sphere offsets must be finite numbers"
     if values.size and np.max(np.abs(values)) > MAX_TARGET_OFFSET:

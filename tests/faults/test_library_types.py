@@ -275,3 +275,13 @@ def test_simulate_refuses_a_nan_error_of_a_mapping(loaded) -> None:
     """errors={'dd2': nan} simulated every point NaN (a file's NaN is refused on reading)."""
     with pytest.raises(mdhcal.MdhcalError, match="field 'dd2': expected a finite number"):
         mdhcal.simulate(loaded[0], 5, errors={"dd2": float("nan")})
+
+
+def test_sensitivity_and_plan_name_text_given_for_numbers(loaded) -> None:
+    """sensitivity(target_offsets='a') was numpy's ValueError; plan_poses(tracker_position='1,2,3') said
+    'cannot plan 5 poses: could not convert string to float' without naming the option."""
+    robot = loaded[0]
+    with pytest.raises(OptionsError, match=r"option 'target_offsets': the sphere offsets must be numbers"):
+        mdhcal.sensitivity(robot, target_offsets="a")
+    with pytest.raises(OptionsError, match=r"option 'tracker_position': expected a position \[m\] of shape \(3,\)"):
+        mdhcal.plan_poses(robot, 5, pool_size=50, tracker_position="1,2,3")

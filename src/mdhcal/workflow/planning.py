@@ -34,7 +34,7 @@ from ..model.robot import MdhRobot
 from ..report.summary import plan_scores_text
 from ..units import DEG_PER_RAD, MM_PER_M, target_offset_problem
 from ._counts import BYTES_PER_CANDIDATE, check_count
-from ._inputs import as_table, pose_count, with_overrides
+from ._inputs import as_table, pose_count, real_array, with_overrides
 from .error_sensitivity import DEFAULT_TARGET_OFFSET, sample_workspace
 
 Array = npt.NDArray[np.float64]
@@ -78,6 +78,8 @@ class PlanOptions:
     def __post_init__(self) -> None:
         if problem := target_offset_problem(self.target_offsets):
             raise OptionsError("target_offsets", problem)
+        if self.tracker_position is not None:  # text was 'cannot plan 5 poses: could not convert string to float'
+            real_array("tracker_position", self.tracker_position, "a position [m] of shape (3,)", 3)
         if not 0.0 < self.sigma <= 1.0:  # [m] a tracker's noise; 1e300 overflowed the predicted RMSE
             raise OptionsError("sigma", f"must be within 0 and 1000 mm, got {self.sigma * MM_PER_M:g} mm")
 
