@@ -255,7 +255,7 @@ def test_update_names_a_missing_calibration_or_data(loaded) -> None:
     ("option", "value", "expected"),
     [
         ("payloads_kg", "0,210", r"expected payloads \[kg\], got '0,210'"),
-        ("payloads_kg", [float("nan")], "nan kg is outside 0..100000 kg"),
+        ("payloads_kg", [float("nan")], r"expected payloads >= 0 kg, got \[nan\]"),
         ("transform_tracker_to_base", np.eye(3), "expected a 4x4 rigid transform"),
         ("transform_tracker_to_base", 2.0 * np.eye(4), "expected a 4x4 rigid transform"),
         ("target_offsets", "60,40,100", r"expected sphere offsets \[m\] of shape \(S, 3\)"),

@@ -219,9 +219,11 @@ def _check_bounds(o: SimulateOptions) -> None:
     if not 0.0 <= o.noise <= MAX_NOISE:
         raise OptionsError("noise", f"must be within 0 to {MAX_NOISE * MM_PER_M:g} mm, got {o.noise * MM_PER_M:g}")
     payloads = real_array("payloads_kg", o.payloads_kg, "payloads [kg]", 1) if len(o.payloads_kg) else np.zeros(0)
-    heavy = [kg for kg in payloads.reshape(-1) if not 0.0 <= kg <= MASS_LIMIT_KG]  # NaN too
+    if not np.all(payloads >= 0.0):  # NaN too
+        raise OptionsError("payloads_kg", f"expected payloads >= 0 kg, got {brief(o.payloads_kg)}")
+    heavy = [kg for kg in payloads.reshape(-1) if not kg <= MASS_LIMIT_KG]
     if heavy:
-        raise OptionsError("payloads_kg", f"{heavy[0]:g} kg is outside 0..{MASS_LIMIT_KG:g} kg: no robot carries it")
+        raise OptionsError("payloads_kg", f"{heavy[0]:g} kg is above {MASS_LIMIT_KG:g} kg: no robot carries it")
     if o.transform_tracker_to_base is not None:
         _check_rigid(o.transform_tracker_to_base)
         far = float(np.max(np.abs(np.asarray(o.transform_tracker_to_base, dtype=float)[:3, 3])))
