@@ -16,6 +16,8 @@ from mdhcal.exceptions import InputError, OptionsError
 from mdhcal.workflow._inputs import check_poses
 from mdhcal.workflow.calibrating import CalibrationOptions
 
+from ..helpers import run
+
 
 @pytest.fixture(scope="module")
 def loaded(data: Path, calibrated: Path):
@@ -130,3 +132,156 @@ def test_a_library_save_over_a_foreign_file_names_the_keyword(loaded, tmp_path: 
     assert mine.read_text(encoding="utf-8") == "my notes\n"
     commands.save(mine, force=True)
     assert mine.read_text(encoding="utf-8").startswith("pose,")
+
+
+def test_an_untrusted_result_is_not_accepted_by_a_truthy_string(loaded, data: Path) -> None:
+    """accept_untrusted="no" (or "False") is truthy: it wrote a rank-3 calibration of one pose repeated."""
+    robot, measurements, _ = loaded
+    fit, _ = measurements.split()
+    same = mdhcal.MeasurementSet(q=np.tile(fit.q[:1], (30, 1)), points=np.tile(fit.points[:1], (30, 1, 1)))
+    with pytest.raises(mdhcal.UntrustedResult):
+        mdhcal.calibrate(robot, same)
+    for given in ("no", "False", 0, None):
+        with pytest.raises(OptionsError, match=r"option 'accept_untrusted': expected True or False, got"):
+            mdhcal.calibrate(robot, same, accept_untrusted=given)
+    assert mdhcal.calibrate(robot, same, accept_untrusted=np.bool_(True)).untrusted
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "expected"),
+    [
+        ("frame", "world", "'world' is none of None, base, tracker"),
+        ("target_offsets", [0.06, 0.04], r"expected sphere offsets \[m\] of shape \(S, 3\), got \[0.06, 0.04\]"),
+        ("target_offsets", "60,40,100", "expected sphere offsets"),
+        ("payload_com", "0,0,0.1", r"expected a centre of mass \[m\] of shape \(3,\), got '0,0,0.1'"),
+        ("folds", 2.5, "expected a whole number, got 2.5"),
+        ("seed", "a", "expected a whole number, got 'a'"),
+        ("identify_targets", "yes", "expected True or False, got 'yes'"),
+    ],
+)
+def test_calibrate_options_of_the_wrong_kind_name_the_option(loaded, option: str, value, expected: str) -> None:
+    """These were a raw ValueError or TypeError from numpy (frame, target_offsets, payload_com, seed), or taken
+    as something else (folds=2.5 ran 2 folds, identify_targets="yes" was truthy)."""
+    robot, measurements, _ = loaded
+    extra = {"select": "cv"} if option in ("folds", "seed") else {}
+    extra |= {"gravity": (2, 3)} if option == "payload_com" else {}
+    with pytest.raises(OptionsError, match=f"option '{option}': {expected}"):
+        mdhcal.calibrate(robot, measurements, **{option: value}, **extra)
+
+
+@pytest.mark.parametrize("bound", [float("nan"), 0.0, -1.0, "5"])
+def test_compensate_refuses_a_bound_that_is_not_a_positive_number(loaded, bound, tmp_path: Path) -> None:
+    """max_correction=nan let every correction pass (NaN compares false), 0 and -1 refused every row, "5" was
+    a numpy DTypePromotionError; the command line refuses all four as usage errors."""
+    _, _, calibration = loaded
+    program = tmp_path / "program.csv"
+    program.write_text("pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\nT2,0,80,-90,0,0,0\n", encoding="utf-8")
+    targets = mdhcal.load_targets(program, mdhcal.load_robot())
+    assert mdhcal.compensate(calibration, targets).n_ok == 0  # the wrist singularity: refused by the default
+    for name in ("max_correction", "max_prismatic_correction"):
+        with pytest.raises(OptionsError, match=f"option '{name}': expected a"):
+            mdhcal.compensate(calibration, targets, **{name: bound})
+
+
+@pytest.mark.parametrize("given", [123, None, b"data.csv", ["data.csv"]])
+def test_a_path_argument_of_the_wrong_type_names_the_argument(loaded, given, calibrated: Path, tmp_path: Path) -> None:
+    """pathlib's 'expected str, bytes or os.PathLike object, not int' came out of every loader and writer."""
+    robot, measurements, calibration = loaded
+    fit, held_out = measurements.split()
+    program = tmp_path / "program.csv"
+    program.write_text("pose,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\nT1,10,20,-30,40,50,60\n", encoding="utf-8")
+    commands = mdhcal.compensate(calibration, mdhcal.load_targets(program, robot))
+    run = mdhcal.calibrate(robot, measurements)
+    jobs = {
+        "path": [
+            lambda: mdhcal.load_measurements(given, robot),
+            lambda: mdhcal.load_targets(given, robot),
+            lambda: commands.save(given),
+        ],
+        "folder": [lambda: run.save(given)],
+        "html": [],
+    }
+    if given is not None:  # load_robot(None) is the shipped arm, view(html=None) draws no file
+        jobs["path"].append(lambda: mdhcal.load_robot(given))
+        jobs["html"].append(lambda: mdhcal.view(calibration, held_out, html=given))
+    for name, calls in jobs.items():
+        for call in calls:
+            with pytest.raises(InputError, match=r"expected a path \(a str or pathlib.Path\), got") as caught:
+                call()
+            assert caught.value.field == name
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["program.csv"]
+
+
+def test_view_takes_a_row_number_as_an_int_and_refuses_a_factor_not_above_zero(loaded) -> None:
+    """pose=3 was an AttributeError ('int' object has no attribute 'isdigit'); magnify=-1 drew the error
+    mirrored and magnify=nan said 'at most 100 m (K <= nan)'; the command line refuses both factors."""
+    _, measurements, calibration = loaded
+    assert mdhcal.view(calibration, measurements, pose=3).start == 2
+    assert mdhcal.view(calibration, measurements, pose=np.int64(3)).start == 2
+    with pytest.raises(OptionsError, match=rf"option 'pose': no pose '{len(measurements) + 1}' in"):
+        mdhcal.view(calibration, measurements, pose=len(measurements) + 1)
+    with pytest.raises(OptionsError, match=r"option 'pose': expected a pose id or a 1-based row number, got 2.5"):
+        mdhcal.view(calibration, measurements, pose=2.5)
+    for factor, expected in [(-1.0, "expected a factor > 0, got -1"), (0.0, "expected a factor > 0, got 0")]:
+        with pytest.raises(OptionsError, match=f"option 'magnify': {expected}"):
+            mdhcal.view(calibration, measurements, magnify=factor)
+    with pytest.raises(OptionsError, match=r"option 'magnify': expected a number \(not NaN\), got nan"):
+        mdhcal.view(calibration, measurements, magnify=float("nan"))
+
+
+@pytest.mark.parametrize("params", ["", " , ", []])
+def test_an_empty_parameter_list_is_refused_not_the_default(loaded, params, data: Path, tmp_path: Path) -> None:
+    """params=[] (or --params "" from an unset shell variable) identified the default 25 parameters silently."""
+    robot, measurements, _ = loaded
+    with pytest.raises(OptionsError, match="option 'params': .* selects no parameter"):
+        mdhcal.calibrate(robot, measurements, params=params)
+    if isinstance(params, str):
+        code, _, err = run("identify", "--data", data, "--out", tmp_path / "calib", "--params", params, "-q")
+        assert code == 2 and "argument --params:" in err and "selects no parameter" in err
+        assert not (tmp_path / "calib").exists()
+
+
+def test_update_names_a_missing_calibration_or_data(loaded) -> None:
+    """update(None, data) was pathlib's TypeError, update(calibration, None) an AttributeError in check_fit."""
+    _, measurements, calibration = loaded
+    with pytest.raises(InputError, match=r"expected a path \(a str or pathlib.Path\), got None") as caught:
+        mdhcal.update(None, measurements)
+    assert caught.value.field == "calibration"
+    with pytest.raises(InputError, match=r"expected a MeasurementSet \(mdhcal.load_measurements\), got NoneType"):
+        mdhcal.update(calibration, None)
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "expected"),
+    [
+        ("payloads_kg", "0,210", r"expected payloads \[kg\], got '0,210'"),
+        ("payloads_kg", [float("nan")], r"expected payloads >= 0 kg, got \[nan\]"),
+        ("transform_tracker_to_base", np.eye(3), "expected a 4x4 rigid transform"),
+        ("transform_tracker_to_base", 2.0 * np.eye(4), "expected a 4x4 rigid transform"),
+        ("target_offsets", "60,40,100", r"expected sphere offsets \[m\] of shape \(S, 3\)"),
+        ("compliance", {9: 1e-7}, r"expected joints 1..6 and compliances >= 0 rad/\(N m\), got 9: 1e-07"),
+        ("compliance", {2: float("nan")}, r"expected joints 1..6 and compliances >= 0 rad/\(N m\), got 2: nan"),
+    ],
+)
+def test_simulate_options_of_the_wrong_kind_name_the_option(loaded, option: str, value, expected: str) -> None:
+    """Raw TypeError ('<=' between str and float), IndexError (a (3, 3) transform, joint 9) or ValueError from
+    numpy; twice the identity as the tracker pose and a NaN compliance simulated nonsense silently."""
+    robot = loaded[0]
+    with pytest.raises(OptionsError, match=f"option '{option}': {expected}"):
+        mdhcal.simulate(robot, 5, **{option: value})
+
+
+def test_simulate_refuses_a_nan_error_of_a_mapping(loaded) -> None:
+    """errors={'dd2': nan} simulated every point NaN (a file's NaN is refused on reading)."""
+    with pytest.raises(mdhcal.MdhcalError, match="field 'dd2': expected a finite number"):
+        mdhcal.simulate(loaded[0], 5, errors={"dd2": float("nan")})
+
+
+def test_sensitivity_and_plan_name_text_given_for_numbers(loaded) -> None:
+    """sensitivity(target_offsets='a') was numpy's ValueError; plan_poses(tracker_position='1,2,3') said
+    'cannot plan 5 poses: could not convert string to float' without naming the option."""
+    robot = loaded[0]
+    with pytest.raises(OptionsError, match=r"option 'target_offsets': the sphere offsets must be numbers"):
+        mdhcal.sensitivity(robot, target_offsets="a")
+    with pytest.raises(OptionsError, match=r"option 'tracker_position': expected a position \[m\] of shape \(3,\)"):
+        mdhcal.plan_poses(robot, 5, pool_size=50, tracker_position="1,2,3")

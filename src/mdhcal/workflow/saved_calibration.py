@@ -64,4 +64,4 @@ def open_calibration(path: str | Path) -> SavedCalibration:
             file, line and key of the first bad entry of the calibration.
     """
     run_id = check_calibration_set(path)
-    return SavedCalibration(Path(path), load_calibration(path), run_id)
+    return SavedCalibration(Path(path), load_calibration(path), run_id)  # which checks the set again (cheap)
