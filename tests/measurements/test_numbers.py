@@ -46,7 +46,8 @@ def _positive_cells(rng: np.random.Generator, n: int) -> list[str]:
     """Cells of a column without a bound: magnitudes from 1e-300 to 1e300."""
     values = 10.0 ** rng.uniform(-300.0, 300.0, n - 6)
     cells = [repr(float(v)) if i % 2 else f"{v:.8e}" for i, v in enumerate(values)]
-    return cells + ["9007199254740991", "9007199254740992", "9007199254740993", "123456789012345678", "1234567890123456789", "12345678901234567890"]
+    cells += ["9007199254740991", "9007199254740992", "9007199254740993"]  # each side of 2^53
+    return cells + ["123456789012345678", "1234567890123456789", "12345678901234567890"]
 
 
 @pytest.fixture(scope="module")
