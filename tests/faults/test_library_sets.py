@@ -37,6 +37,6 @@ def test_load_calibration_refuses_the_folder_of_an_unfinished_run(kind: str, cal
     (left / "manifest.yaml").unlink()  # a save killed before it wrote the manifest and swapped
     with pytest.raises(InputError, match="the folder of a run that did not finish") as caught:
         mdhcal.load_calibration(left / "calibration.yaml")
-    assert caught.value.path == left / "calibration.yaml"
+    assert caught.value.path == left / "calibration.yaml" and "read the set in calib (" in str(caught.value)
     code, _, err = run("validate", "--calibration", left / "calibration.yaml", "--data", tmp_path / "nope.csv")
     assert code == 1 and err.count("\n") == 1 and "did not finish" in err

@@ -23,7 +23,8 @@ from pathlib import Path
 import pytest
 
 import mdhcal
-from mdhcal.calibration.files import load_calibration
+from mdhcal._yaml import read_yaml
+from mdhcal.calibration.files import calibration_from_data, load_calibration
 
 from ..helpers import one_error_line, run, snapshot
 
@@ -47,7 +48,8 @@ def assert_complete_set(folder: Path, names=SET[:3]) -> str:
     ids = run_ids(folder)
     assert sorted(ids) == sorted((*names, "manifest.yaml")), sorted(ids)
     assert len(set(ids.values())) == 1 and None not in ids.values(), ids
-    load_calibration(folder / "calibration.yaml")  # and it reads
+    path = folder / "calibration.yaml"
+    calibration_from_data(read_yaml(path), path)  # and it reads (load_calibration refuses an unfinished run's folder)
     return ids["calibration.yaml"]
 
 
@@ -169,7 +171,7 @@ def pause_at(name, real):
     return paused
 
 identification._solve = pause_at("solve", identification._solve)
-files.save_mdh_yaml = pause_at("mid-set", files.save_mdh_yaml)
+files.mdh_yaml_text = pause_at("mid-set", files.mdh_yaml_text)  # the table, after calibration.yaml
 html.write_report = pause_at("report", html.write_report)
 atomic._exchange = pause_at("swap", atomic._exchange)
 atomic._remove_tree = pause_at("removal", atomic._remove_tree)

@@ -37,7 +37,7 @@ if TYPE_CHECKING:
 # The files written beside calibration.yaml: those of every set, then those of some.
 SET_FILES = ("corrected.mdh.yaml", "corrected.urdf")
 # The folder a set is written into, or the earlier set moved aside, until the swap (:mod:`mdhcal._atomic`).
-_UNFINISHED = re.compile(rf".+\.(tmp|old)-{RUN_ID}")
+_UNFINISHED = re.compile(rf"(?P<out>.+)\.(tmp|old)-{RUN_ID}")
 OTHER_SET_FILES = ("report.html", "scene.html", "data.csv", "true_errors.yaml", MANIFEST_NAME)
 
 
@@ -162,10 +162,12 @@ def check_calibration_set(path: str | Path) -> str | None:
             or the file of the set that changed.
     """
     path = Path(path)
-    if _UNFINISHED.fullmatch(path.parent.name):
+    unfinished = _UNFINISHED.fullmatch(path.parent.name)
+    if unfinished:
         raise InputError(
             f"lies in {path.parent.name}, the folder of a run that did not finish (stopped while writing its "
-            "set, or the earlier set it replaced); read the set of the folder without the suffix",
+            f"set, or the earlier set it replaced); read the set in {unfinished['out']} (where that is missing, "
+            "the next mdhcal run that writes there moves the earlier set back)",
             path=path,
         )
     own = read_run_id(path)
