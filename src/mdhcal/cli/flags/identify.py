@@ -32,7 +32,7 @@ _EPILOG = (
     f"{SET_RULE}\n\n"
     "--params: comma-separated names (dd3, dalpha2, dbeta2, target1_x, base_rz, c2, ...) and groups:\n"
     "  kinematic  the MD-H errors of Eq. (4)      base    tracker-to-base transform (tracker-frame data)\n"
-    "  target     sphere offsets in the flange    compliance  joint compliance c2, c3 (needs payload_kg)\n"
+    "  target     sphere offsets in the flange    compliance  joint compliance c2, c3 (from link masses)\n"
     "  scale      joint transmission errors s1..s6, dq_j = s_j q_j (ppm)\n"
     "  thermal    lengths (ppm/K) and joint offsets (urad/K) against each row's temp_c (or temp1_c..),\n"
     "             about the mean temperature of the identification rows\n"
