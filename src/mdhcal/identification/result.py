@@ -85,6 +85,8 @@ class IdentificationResult:
             position-only; None without orientation data.
         rotation_sigma_ratio: The rotation rows' RMS per axis after the fit in their stated sigmas; None
             without orientation data.
+        start_stride: 1, or k: the iterations (``history``) started at the fit of every k-th pose, a large
+            problem's start (:mod:`mdhcal.identification._warm_start`).
     """
 
     method: str
@@ -129,6 +131,7 @@ class IdentificationResult:
     orientation_residuals_before: Array | None = None
     orientation_residuals_after: Array | None = None
     rotation_sigma_ratio: float | None = None
+    start_stride: int = 1
 
     @property
     def iterations(self) -> int:
@@ -282,6 +285,7 @@ def _package(
         noise_scale=noise_scale,
         prior_holds_unseen=problem.informative_prior,
         reference_temperature_c=problem.reference_temperature_c,
+        start_stride=solution.start_stride,
         **_orientation_fields(problem, solution.values),
     )
 

@@ -29,6 +29,7 @@ import numpy.typing as npt
 from ..exceptions import IdentificationError
 from ._blocked import NormalEquations, normal_equations, triangular_factor
 from ._deletion import last_step_round, one_pass_round
+from ._warm_start import subsample_start
 from ._linalg import solve_positive
 from ._uncertainty import observation_norms, posterior_covariance
 from .identifiability import Identifiability, analyse
@@ -117,6 +118,7 @@ class Solution:
     variance_factor: float
     free: Array = field(repr=False)
     weights: Array = field(repr=False, default=None)
+    start_stride: int = 1  # k > 1: the passes started at the fit of every k-th pose (:mod:`._warm_start`)
 
 
 SolverRun = tuple[Array, list[Iteration], StopReason]
@@ -149,16 +151,27 @@ def solve(
             instead of estimating it from the residuals; for updates with few poses.
         outlier_round: Take the outlier test's first round in the last pass (:mod:`._deletion`; :func:`.identify`).
 
+    A problem of more than some 130k poses starts at the (damped, least-squares) fit of a regular subsample
+    of them (:mod:`._warm_start`): the rank analysis is taken there, and the passes over every pose decide
+    the solution from there.
+
     Raises:
         IdentificationError: too few equations, non-finite data, a singular
             normal matrix (``ls``), or no improvement possible.
     """
     _check_problem(problem, method, loss)
     x = np.zeros(len(problem.parameters)) if start is None else np.array(start, dtype=float)
+    fit_subsample = partial(solve, tolerance=tolerance, initial_damping=initial_damping, known_sigma=known_sigma)
+    asked = x
+    x, stride, initial_damping = subsample_start(problem, asked, fit_subsample, initial_damping)  # near the solution
     analysis, scale = _identifiability(problem, x)
     free = np.array(analysis.base, dtype=int)
     if len(free) == 0:
         raise IdentificationError("no parameter moves the measured points", parameters=len(x))
+    held = np.setdiff1d(np.arange(len(x)), free)
+    if stride > 1 and not np.array_equal(x[held], asked[held]):  # what every pose cannot see stays as asked
+        x = x.copy()
+        x[held] = asked[held]
     solver = {"damped": _damped, "ls": _least_squares, "gd": _gradient_descent}[method]
     cap = max_iterations or (2000 if method == "gd" else 100)
     run = partial(solver, problem, free, scale[free], cap, tolerance, initial_damping)
@@ -176,6 +189,7 @@ def solve(
         variance_factor=factor,
         free=free,
         weights=weights,
+        start_stride=stride,
     )
 
 

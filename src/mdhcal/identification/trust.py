@@ -194,7 +194,7 @@ def check_points(problem: IdentificationProblem) -> tuple[Finding, ...]:
     rows, spheres = np.nonzero(problem.visible)
     if len(rows) == 0:
         return ()
-    predicted = predict_points(problem.nominal, problem.q, problem.target_offsets)
+    predicted = problem.nominal_points()
     if len(rows) == problem.visible.size:  # every sphere seen: views, no copies (a million poses)
         measured, predicted = problem.measured.reshape(-1, 3), predicted.reshape(-1, 3)
     else:

@@ -55,6 +55,8 @@ def identifiability_text(result: IdentificationResult) -> str:
         if result.converged
         else f"NOT converged after {result.iterations} iterations ({result.stop_reason.value})"
     )
+    if result.start_stride > 1:
+        state += f", started at the fit of 1 pose in {result.start_stride}"
     lines.append(
         f"Identification ({result.method}, {result.loss} loss): {state}; comprehensive RMSE on the "
         f"{len(result.pose_ids)} identification poses {result.before.total.rmse * MM_PER_M:.3f} -> "
