@@ -17,8 +17,10 @@ poses, so that time is O(N P^2) and memory O(P^2) beyond the data:
 
 from __future__ import annotations
 
+import os
 import weakref
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +32,7 @@ from ._linalg import triangular_r
 Array = npt.NDArray[np.float64]
 
 BLOCK_POSES = 1 << 13  # poses per block: some MB of Jacobian
+MAX_WORKERS = 2  # threads of a pass at most: numpy's products of a block hold the interpreter's lock between them
 _LAST: list = [(lambda: None, None, None)]  # (weak reference to the problem, key, NormalEquations)
 Visit = Callable[[slice, Array, Array], None]
 """What a pass calls with each block: its poses, whitened residual rows (K_b,) and Jacobian rows (K_b, P)."""
@@ -108,29 +111,68 @@ def _key(x: Array, weights: Array | None) -> tuple[bytes, bytes]:
 def _accumulate(
     problem, x: Array, weights: Array | None, consistent: bool = False, with_factor: bool = False, visit=None
 ) -> tuple[NormalEquations, Array | None]:
-    """The normal equations computed afresh, and the R factor (P, P) when asked for (else None)."""
+    """The normal equations computed afresh, and the R factor (P, P) when asked for (else None).
+
+    The blocks are evaluated by :func:`block_workers` threads; their sums are taken in the blocks' order,
+    so that the result does not depend on the thread count.
+    """
     p = len(problem.parameters)
     normal, gradient, cost, squared, rows, point_rows = np.zeros((p, p)), np.zeros(p), 0.0, 0.0, 0, 0
     factor = np.zeros((0, p))
     problem.forget_pass_residuals()  # the last pass's: this one's replace them
     residuals = np.empty(problem.measured.shape)  # kept for problem.residuals: the result's before and after
-    for poses in pose_blocks(len(problem.q)):
+    problem.model(x, copy=False)  # the working robot at x, made once: the blocks' threads only read it
+
+    def block(poses: slice) -> _Block:
         residuals[poses], jac = problem.evaluate_poses(x, poses, consistent)
         r, jac = problem.whitened(x, residuals[poses], jac, poses, weights, consistent, overwrite=True)
-        normal += jac.T @ jac
-        gradient += jac.T @ r
-        cost += float(r @ r)
         point_sigma = np.repeat(problem.sigma[poses][problem.visible[poses]], 3)
-        squared += float(np.sum((r[: len(point_sigma)] * point_sigma) ** 2))  # the point rows: [m^2]
-        point_rows += len(point_sigma)
-        rows += len(r)
         if visit is not None:
             visit(poses, r, jac)
-        if with_factor:  # the R of each block, then that R stacked under the R so far (TSQR)
-            block = triangular_r(jac)[: min(p, len(jac))]
-            stacked = np.vstack([factor, block])
-            factor = triangular_r(stacked)[: min(p, len(stacked))]
+        return _Block(
+            jac.T @ jac,
+            jac.T @ r,
+            float(r @ r),
+            float(np.sum((r[: len(point_sigma)] * point_sigma) ** 2)),  # the point rows: [m^2]
+            len(point_sigma),
+            len(r),
+            triangular_r(jac)[: min(p, len(jac))] if with_factor else None,  # the R of each block (TSQR)
+        )
+
+    with ThreadPoolExecutor(block_workers(problem)) as workers:
+        for part in workers.map(block, pose_blocks(len(problem.q))):
+            normal += part.normal
+            gradient += part.gradient
+            cost += part.cost
+            squared += part.squared_m
+            point_rows += part.point_rows
+            rows += part.rows
+            if with_factor:  # each block's R stacked under the R so far
+                stacked = np.vstack([factor, part.factor])
+                factor = triangular_r(stacked)[: min(p, len(stacked))]
     problem.remember_residuals(x, residuals)
     if with_factor and len(factor) < p:  # fewer rows than columns: pad to square, the missing singular values are 0
         factor = np.vstack([factor, np.zeros((p - len(factor), p))])
     return NormalEquations(normal, gradient, cost, squared, rows, point_rows), factor if with_factor else None
+
+
+@dataclass(frozen=True)
+class _Block:
+    """One block's share of a pass (:class:`NormalEquations`' sums, and its R when asked for)."""
+
+    normal: Array
+    gradient: Array
+    cost: float
+    squared_m: float
+    point_rows: int
+    rows: int
+    factor: Array | None
+
+
+def block_workers(problem) -> int:
+    """Threads for the blocks of a pass: up to :data:`MAX_WORKERS` (the usable cores) where the model's
+    kinematics is numpy's, which runs outside the interpreter's lock, and 1 where it is Pinocchio's loop
+    (one shared ``pin.Data``), for a 6-DoF probe's rotation rows, or for a single block."""
+    if len(problem.q) <= BLOCK_POSES or problem.orientation is not None or not problem.nominal.batched:
+        return 1
+    return max(1, min(MAX_WORKERS, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1))

@@ -77,7 +77,12 @@ class FirstRound:
         self.inverse = cholesky_inverse(normal)
         self.step = self.inverse @ rhs
         self.quadratic = np.empty(n_poses)  # q_i of each pose: (I - H) as every pose is in the fit
-        self.rss = 0.0
+        self._rss: dict[int, float] = {}  # each block's, by its first pose: the blocks may come from two threads
+
+    @property
+    def rss(self) -> float:
+        """The refitted residuals' sum of squares over the blocks seen, summed in the blocks' order."""
+        return float(sum(self._rss[start] for start in sorted(self._rss)))
 
     def __call__(self, poses: slice, residual: Array, jac: Array) -> None:
         """One block of the pass: whitened residual rows (3 S B,) and Jacobian rows (3 S B, P), pose-major."""
@@ -85,7 +90,7 @@ class FirstRound:
         jac = jac[:, self.free]  # one row-major copy of the free columns
         refit = residual.reshape(n, -1) - (jac @ self.step).reshape(n, -1)
         self.quadratic[poses] = quadratics(refit, jac, self.inverse, -1.0)
-        self.rss += float(np.einsum("mr,mr->", refit, refit))
+        self._rss[poses.start or 0] = float(np.einsum("mr,mr->", refit, refit))
 
     def keep(self, problem, x: Array) -> None:
         """Remember the round for :func:`first_round` of ``problem`` at ``x`` (the pass's point)."""

@@ -109,13 +109,11 @@ class IdentificationProblem:
     _residuals: dict = field(init=False, repr=False, compare=False)
     _joint_terms: Array | None = field(init=False, repr=False, compare=False)
     _length_scales: Array | None = field(init=False, repr=False, compare=False)
-    _nominal_points: list = field(init=False, repr=False, compare=False)  # [the nominal model's points, or None]
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_work", [self.nominal.with_table(self.nominal.table), None])
         object.__setattr__(self, "_cache", [])  # the last evaluations: solvers ask twice for the same x
         object.__setattr__(self, "_residuals", {})  # the residuals of passes over every pose (remember_residuals)
-        object.__setattr__(self, "_nominal_points", [None])
         terms, scales = fixed_terms(
             self.nominal,
             self.parameters,
@@ -210,13 +208,10 @@ class IdentificationProblem:
         return self.measured[poses] @ transform[:3, :3].T + transform[:3, 3]
 
     def nominal_points(self) -> Array:
-        """The nominal model's sphere centres at the measured joint values [m], shape (M, S, 3), read-only:
-        the model at x = 0 (the trust checks and the residuals before the fit share them)."""
-        if self._nominal_points[0] is None:
-            points = predict_points(self.nominal, self.q, self.target_offsets)
-            points.setflags(write=False)
-            self._nominal_points[0] = points
-        return self._nominal_points[0]
+        """The nominal model's sphere centres at the measured joint values [m], shape (M, S, 3): the model at
+        x = 0, from the residuals there (:meth:`residuals` keeps them: the trust checks and the result share them)."""
+        zero = np.zeros(len(self.parameters))
+        return self.measured_in_base(zero) - self.residuals(zero)
 
     def residuals(self, x: Array) -> Array:
         """Residuals (measured - model, base frame) [m], shape (M, S, 3), without the Jacobian (read-only when
@@ -225,10 +220,13 @@ class IdentificationProblem:
         remembered = self._residuals.get(x.tobytes())
         if remembered is not None:
             return remembered
+        if not x.any():  # the nominal model (every group 0), kept: the trust checks and the residuals before the fit
+            residual = self.measured_in_base(x) - predict_points(self.nominal, self.q, self.target_offsets)
+            self._residuals[x.tobytes()] = residual
+            residual.setflags(write=False)
+            return residual
         if self._length_scales is not None:  # the length changes need their axes: the Jacobian's columns
             return self._evaluate(x, False)[0]
-        if not x.any():  # the nominal model, whose points :meth:`nominal_points` keeps
-            return self.measured_in_base(x) - self.nominal_points()
         robot, offsets = self.model(x, copy=False)
         return self.measured_in_base(x) - predict_points(robot, self.q + self.deflection(x), offsets)
 
@@ -258,7 +256,6 @@ class IdentificationProblem:
         """Drop the remembered evaluations: two Jacobians of shape (M, S, 3, P), 1.4 GB at a million poses."""
         self._cache.clear()
         self._residuals.clear()
-        self._nominal_points[0] = None
 
     def forget_pass_residuals(self) -> None:
         """Drop the remembered residuals but the nominal's: a pass does before it allocates its own (M, S, 3)."""

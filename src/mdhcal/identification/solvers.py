@@ -29,9 +29,9 @@ import numpy.typing as npt
 from ..exceptions import IdentificationError
 from ._blocked import NormalEquations, normal_equations, triangular_factor
 from ._deletion import last_step_round, one_pass_round
-from ._warm_start import subsample_start
 from ._linalg import solve_positive
 from ._uncertainty import observation_norms, posterior_covariance
+from ._warm_start import subsample_start
 from .identifiability import Identifiability, analyse
 from .parameters import BASE, TARGET
 from .problem import DEFAULT_PRIOR, DEFAULT_SIGMA, IdentificationProblem, build_identification_problem

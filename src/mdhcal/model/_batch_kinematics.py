@@ -36,6 +36,11 @@ def _joint_axes(model: pin.Model) -> list[tuple[bool, int]] | None:
     return out
 
 
+def one_axis_joints(model: pin.Model) -> bool:
+    """Whether every moving joint of ``model`` is a one-axis joint: what this module takes."""
+    return _joint_axes(model) is not None
+
+
 def _local(placement: Array, q: Array, prismatic: bool, axis: int) -> tuple[list[list], list]:
     """jointPlacement . motion(q) as rotation entries [i][k] and translation entries [i], each a scalar or (N,)."""
     rotation = [[placement[i, k] for k in range(3)] for i in range(3)]

@@ -95,6 +95,12 @@ class Robot:
         return tuple(self.model.names[1:])
 
     @property
+    def batched(self) -> bool:
+        """Whether many configurations are taken at once with numpy (every joint a one-axis joint), not one at a
+        time through Pinocchio's loop and this robot's one ``pin.Data`` (which two threads cannot share)."""
+        return batch_kinematics.one_axis_joints(self.model)
+
+    @property
     def lower_limits(self) -> Array:
         return np.array(self.model.lowerPositionLimit, dtype=float)
 

@@ -1,0 +1,88 @@
+"""What a problem of many poses does differently, and the same answer it must give: its passes' blocks on threads
+(summed in the blocks' order: the same bits as one thread), and its start at the fit of a regular subsample
+(the same solution as from the nominal model)."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from mdhcal import MdhRobot, load_default_table
+from mdhcal.identification import _blocked, _warm_start
+from mdhcal.identification._deletion import FirstRound
+from mdhcal.identification.problem import build_identification_problem
+from mdhcal.identification.result import identify
+from mdhcal.identification.solvers import solve
+from mdhcal.report.summary import identifiability_text
+from mdhcal.simulation import sample_poses, simulate_measurements, true_table
+
+OFFSET = np.array([0.060, 0.040, 0.100])  # [m] sphere in the flange
+
+
+@pytest.fixture(scope="module")
+def problem():
+    table = load_default_table()
+    nominal = MdhRobot.from_table(table, OFFSET)
+    rng = np.random.default_rng(11)
+    q = sample_poses(table, 600, rng, robot=nominal)
+    data = simulate_measurements(nominal.with_table(true_table(table, "table5")[0]), q, rng, target_offsets=[OFFSET])
+    return build_identification_problem(nominal, data)
+
+
+def _pass(problem, x, workers: int, monkeypatch) -> tuple:
+    monkeypatch.setattr(_blocked, "block_workers", lambda _problem: workers)
+    problem.forget_evaluations()
+    n = len(problem.parameters)
+    free = np.arange(n)
+    visit = FirstRound(len(problem.q), free, np.eye(n) * 1e6, np.zeros(n))
+    equations, factor = _blocked._accumulate(problem, x, None, with_factor=True, visit=visit)
+    return equations, factor, visit.quadratic.copy(), visit.rss, problem.residuals(x).copy()
+
+
+def test_a_pass_on_threads_gives_the_bits_of_one_thread(problem, monkeypatch) -> None:
+    monkeypatch.setattr(_blocked, "BLOCK_POSES", 37)  # 17 blocks, the last one short
+    x = np.full(len(problem.parameters), 2e-5)
+    one = _pass(problem, x, 1, monkeypatch)
+    three = _pass(problem, x, 3, monkeypatch)
+    for field in ("normal", "gradient", "cost", "squared_m", "rows", "point_rows"):
+        np.testing.assert_array_equal(getattr(three[0], field), getattr(one[0], field))
+    for got, expected in zip(three[1:], one[1:], strict=True):
+        np.testing.assert_array_equal(got, expected)
+    residual_rows, jac_rows = problem.stacked(x)  # the whole problem at once: an independent sum
+    gram = jac_rows.T @ jac_rows
+    np.testing.assert_allclose(three[0].normal, jac_rows.T @ jac_rows, rtol=0, atol=1e-12 * np.abs(gram).max())
+    # R^T R = J^T J, whatever the signs and the order of the blocks' QR
+    np.testing.assert_allclose(three[1].T @ three[1], gram, rtol=0, atol=1e-12 * np.abs(gram).max())
+
+
+def test_a_pass_of_pinocchios_loop_or_a_probe_stays_on_one_thread(problem, monkeypatch) -> None:
+    monkeypatch.setattr(_blocked, "BLOCK_POSES", 37)
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+    assert problem.nominal.batched and _blocked.block_workers(problem) == min(_blocked.MAX_WORKERS, cores)
+    monkeypatch.setattr(type(problem.nominal), "batched", property(lambda _robot: False))
+    assert _blocked.block_workers(problem) == 1
+
+
+def test_a_large_problem_starts_at_a_subsample_fit_and_ends_at_the_same_solution(problem, monkeypatch) -> None:
+    cold = solve(problem)
+    assert cold.start_stride == 1  # 600 poses: no subsample
+    monkeypatch.setattr(_warm_start, "SUBSAMPLE_POSES", 100)  # 1 pose in 6
+    problem.forget_evaluations()
+    warm = solve(problem)
+    assert warm.start_stride == 6 and warm.converged
+    assert len(warm.history) < len(cold.history)  # the passes over every pose started near the solution
+    np.testing.assert_array_equal(warm.free, cold.free)
+    scale = np.sqrt(np.diag(cold.covariance))
+    np.testing.assert_array_less(np.abs(warm.values - cold.values)[cold.free], 1e-4 * scale)
+    result = identify(problem)
+    assert "started at the fit of 1 pose in 6" in identifiability_text(result)
+
+
+def test_a_subsample_that_cannot_be_fitted_leaves_the_start(problem, monkeypatch) -> None:
+    monkeypatch.setattr(_warm_start, "SUBSAMPLE_POSES", 2)  # 1 pose in 300: 2 poses, fewer equations than columns
+    x = np.zeros(len(problem.parameters))
+    start, stride, damping = _warm_start.subsample_start(problem, x, solve, 1e-3)
+    assert stride == 1 and damping == 1e-3 and start is x
+    assert solve(problem).start_stride == 1
