@@ -3,6 +3,7 @@ reader converts at once, and a set read from a file equal to the one the public 
 
 from __future__ import annotations
 
+import re
 from dataclasses import fields
 from decimal import Decimal, getcontext
 
@@ -121,3 +122,26 @@ def test_a_set_read_is_the_set_its_fields_build(tmp_path, table: MdhTable) -> No
             assert type(mine) is type(theirs) and mine == theirs, item.name
     assert read.pose_ids == ("A", "B", "C") and read.sets == ("identification", "validation", "")
     assert all(type(line) is int for line in read.lines) and read.lines == (5, 6, 7)
+
+
+def _random_cells(rng: np.random.Generator, n: int) -> list[str]:
+    """Short cells of digits, signs, dots, exponents, underscores, words and blanks: most break the rule."""
+    alphabet = np.array(list("0123456789.eE+-_ xnaifINFtyd\t"))
+    cells = {"".join(rng.choice(alphabet, size=int(rng.integers(1, 8)))).strip(" \t") for _ in range(n)}
+    cells |= {"1_0", "1e", ".e5", "1.e5", "+.", "0x10", "1d3", "nan", "-inf", "Infinity", "1e999", "-1e999", "1e-999"}
+    return sorted(cell for cell in cells if cell)
+
+
+def test_the_reader_accepts_exactly_the_cells_of_the_number_rule() -> None:
+    from mdhcal.measurements._cells import Problems, read_csv
+
+    cells = _random_cells(np.random.default_rng(8), 40_000)
+    table = read_csv(("x_mm\n" + "\n".join(cells) + "\n").encode(), None)
+    values, _ = table.numbers(0, Problems(table), required=False)
+    rule = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")  # the rule, written out again
+    expected = np.array([float(cell) if rule.fullmatch(cell) else np.nan for cell in cells])
+    expected[~np.isfinite(expected)] = np.nan  # a number beyond the largest double is refused as not finite
+    accepted = ~np.isnan(values)
+    assert accepted.tolist() == (~np.isnan(expected)).tolist()
+    np.testing.assert_array_equal(values[accepted], expected[accepted])
+    assert 500 < accepted.sum() < len(cells) - 500  # both kinds, many of each

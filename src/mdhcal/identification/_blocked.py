@@ -139,21 +139,34 @@ def _accumulate(
             triangular_r(jac)[: min(p, len(jac))] if with_factor else None,  # the R of each block (TSQR)
         )
 
-    with ThreadPoolExecutor(block_workers(problem)) as workers:
-        for part in workers.map(block, pose_blocks(len(problem.q))):
-            normal += part.normal
-            gradient += part.gradient
-            cost += part.cost
-            squared += part.squared_m
-            point_rows += part.point_rows
-            rows += part.rows
-            if with_factor:  # each block's R stacked under the R so far
-                stacked = np.vstack([factor, part.factor])
-                factor = triangular_r(stacked)[: min(p, len(stacked))]
+    for part in _in_order(block, list(pose_blocks(len(problem.q))), block_workers(problem)):
+        normal += part.normal
+        gradient += part.gradient
+        cost += part.cost
+        squared += part.squared_m
+        point_rows += part.point_rows
+        rows += part.rows
+        if with_factor:  # each block's R stacked under the R so far
+            stacked = np.vstack([factor, part.factor])
+            factor = triangular_r(stacked)[: min(p, len(stacked))]
     problem.remember_residuals(x, residuals)
     if with_factor and len(factor) < p:  # fewer rows than columns: pad to square, the missing singular values are 0
         factor = np.vstack([factor, np.zeros((p - len(factor), p))])
     return NormalEquations(normal, gradient, cost, squared, rows, point_rows), factor if with_factor else None
+
+
+def _in_order(work: Callable[[slice], _Block], blocks: list[slice], workers: int):
+    """``work`` of each block, yielded in the blocks' order; ``workers`` at a time: this thread takes the first
+    block of each group and ``workers - 1`` threads the others (fewer threads, fewer of malloc's arenas)."""
+    if workers <= 1:
+        yield from map(work, blocks)
+        return
+    with ThreadPoolExecutor(workers - 1) as pool:
+        for at in range(0, len(blocks), workers):
+            others = [pool.submit(work, poses) for poses in blocks[at + 1 : at + workers]]
+            yield work(blocks[at])
+            for other in others:
+                yield other.result()
 
 
 @dataclass(frozen=True)

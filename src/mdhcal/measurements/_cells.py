@@ -139,18 +139,18 @@ class CsvFile:
         """The text of one cell."""
         return self.cell(row, column).decode("utf-8")
 
-    def _chunks(self, column: int, width: int, *, right: bool) -> Iterator[tuple[slice, npt.NDArray[np.uint8], Index]]:
-        """(rows, their cells as a (rows, width) byte matrix, their lengths): left- or right-aligned, NUL-padded.
+    def _chunks(self, column: int, width: int) -> Iterator[tuple[slice, npt.NDArray[np.uint8], Index]]:
+        """(rows, their cells as a (rows, width) byte matrix, their lengths): left-aligned, NUL after each cell.
 
         ``width`` is a multiple of 8: the padding is cleared a word of eight bytes at a time.
         """
         first, end = self.bounds(column)
-        lengths, keep = end - first, _keep_masks(width, right)  # the offsets' type: 32 bits below 2 GiB
+        lengths, keep = end - first, _keep_masks(width)  # the offsets' type: 32 bits below 2 GiB
         step = 1 << max(9, (_SLICE_BYTES // width).bit_length() - 1)  # rows: a power of two
         for at in range(0, len(self), step):
             rows = slice(at, at + step)
             length = lengths[rows].astype(np.intp)
-            chars = gather(self.buffer, end[rows] - width if right else first[rows], width)
+            chars = gather(self.buffer, first[rows], width)
             chars.view("<u8")[...] &= keep.take(length, axis=0)  # NUL outside each cell
             yield rows, chars, length
 
@@ -160,7 +160,7 @@ class CsvFile:
         if width > 4096:  # a long text cell: one Python object each, the array would be too wide
             return np.array([self.cell(row, column) for row in range(len(self))], dtype=object)
         strings = np.zeros(len(self), dtype=f"S{width}")
-        for rows, chars, _ in self._chunks(column, width, right=False):
+        for rows, chars, _ in self._chunks(column, width):
             strings[rows] = chars.view(f"S{width}").ravel()
         return strings
 
@@ -188,7 +188,7 @@ class CsvFile:
             ok = np.array([_NUMBER_RE.fullmatch(text) is not None for text in texts], dtype=bool) & ~empty
             values[ok] = [float(text) for text, good in zip(texts, ok, strict=True) if good]
         else:
-            for rows, chars, length in self._chunks(column, width, right=True):
+            for rows, chars, length in self._chunks(column, width):
                 values[rows], ok[rows] = parse_decimals(chars, length)
         ok &= np.isfinite(values)
         values[~ok] = np.nan
@@ -198,12 +198,10 @@ class CsvFile:
 
 
 @cache
-def _keep_masks(width: int, right: bool) -> npt.NDArray[np.uint64]:
+def _keep_masks(width: int) -> npt.NDArray[np.uint64]:
     """For each cell length 0..width, the words (of eight bytes) that keep a cell's bytes of a row of ``width``
-    bytes and clear the others: the first ``width - length`` bytes (``right``) or the last; shape (width + 1, K)."""
-    keep = np.arange(width)[None, :] >= (width - np.arange(width + 1))[:, None]
-    if not right:
-        keep = keep[:, ::-1]
+    bytes and clear the others (the last ``width - length``); shape (width + 1, K)."""
+    keep = np.arange(width)[None, :] < np.arange(width + 1)[:, None]
     return np.ascontiguousarray(np.where(keep, np.uint8(0xFF), np.uint8(0))).view("<u8")
 
 
