@@ -9,8 +9,8 @@ import os
 import numpy as np
 import pytest
 
-from mdhcal import MdhRobot, load_default_table
-from mdhcal.identification import _blocked, _warm_start
+from mdhcal import MdhRobot, _threads, load_default_table
+from mdhcal.identification import _blocked, _warm_start, jacobian
 from mdhcal.identification._deletion import FirstRound
 from mdhcal.identification.problem import build_identification_problem
 from mdhcal.identification.result import identify
@@ -60,9 +60,20 @@ def test_a_pass_on_threads_gives_the_bits_of_one_thread(problem, monkeypatch) ->
 def test_a_pass_of_pinocchios_loop_or_a_probe_stays_on_one_thread(problem, monkeypatch) -> None:
     monkeypatch.setattr(_blocked, "BLOCK_POSES", 37)
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
-    assert problem.nominal.batched and _blocked.block_workers(problem) == min(_blocked.MAX_WORKERS, cores)
+    assert problem.nominal.batched and _blocked.block_workers(problem) == min(_threads.MAX_WORKERS, cores)
     monkeypatch.setattr(type(problem.nominal), "batched", property(lambda _robot: False))
     assert _blocked.block_workers(problem) == 1
+
+
+def test_points_of_many_blocks_on_threads_are_the_md_h_products(problem, monkeypatch) -> None:
+    monkeypatch.setattr(jacobian, "_BLOCK_ROWS", 37)
+    monkeypatch.setattr(jacobian, "usable_workers", lambda _blocks: 3)
+    robot, q = problem.nominal, problem.q
+    points = jacobian.predict_points(robot, q, [OFFSET, -OFFSET])
+    flange = np.stack([robot.table.flange_transform(pose) for pose in q])  # the plain MD-H product, pose by pose
+    for sphere, offset in enumerate((OFFSET, -OFFSET)):
+        expected = flange[:, :3, 3] + flange[:, :3, :3] @ offset
+        np.testing.assert_allclose(points[:, sphere], expected, rtol=0, atol=1e-12)
 
 
 def test_a_large_problem_starts_at_a_subsample_fit_and_ends_at_the_same_solution(problem, monkeypatch) -> None:

@@ -17,22 +17,20 @@ poses, so that time is O(N P^2) and memory O(P^2) beyond the data:
 
 from __future__ import annotations
 
-import os
 import weakref
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from .._blas import one_blas_thread
+from .._threads import in_order, usable_workers
 from ._linalg import triangular_r
 
 Array = npt.NDArray[np.float64]
 
 BLOCK_POSES = 1 << 13  # poses per block: some MB of Jacobian
-MAX_WORKERS = 2  # threads of a pass at most: numpy's products of a block hold the interpreter's lock between them
 _LAST: list = [(lambda: None, None, None)]  # (weak reference to the problem, key, NormalEquations)
 Visit = Callable[[slice, Array, Array], None]
 """What a pass calls with each block: its poses, whitened residual rows (K_b,) and Jacobian rows (K_b, P)."""
@@ -139,7 +137,7 @@ def _accumulate(
             triangular_r(jac)[: min(p, len(jac))] if with_factor else None,  # the R of each block (TSQR)
         )
 
-    for part in _in_order(block, list(pose_blocks(len(problem.q))), block_workers(problem)):
+    for part in in_order(block, list(pose_blocks(len(problem.q))), block_workers(problem)):
         normal += part.normal
         gradient += part.gradient
         cost += part.cost
@@ -153,20 +151,6 @@ def _accumulate(
     if with_factor and len(factor) < p:  # fewer rows than columns: pad to square, the missing singular values are 0
         factor = np.vstack([factor, np.zeros((p - len(factor), p))])
     return NormalEquations(normal, gradient, cost, squared, rows, point_rows), factor if with_factor else None
-
-
-def _in_order(work: Callable[[slice], _Block], blocks: list[slice], workers: int):
-    """``work`` of each block, yielded in the blocks' order; ``workers`` at a time: this thread takes the first
-    block of each group and ``workers - 1`` threads the others (fewer threads, fewer of malloc's arenas)."""
-    if workers <= 1:
-        yield from map(work, blocks)
-        return
-    with ThreadPoolExecutor(workers - 1) as pool:
-        for at in range(0, len(blocks), workers):
-            others = [pool.submit(work, poses) for poses in blocks[at + 1 : at + workers]]
-            yield work(blocks[at])
-            for other in others:
-                yield other.result()
 
 
 @dataclass(frozen=True)
@@ -183,9 +167,8 @@ class _Block:
 
 
 def block_workers(problem) -> int:
-    """Threads for the blocks of a pass: up to :data:`MAX_WORKERS` (the usable cores) where the model's
-    kinematics is numpy's, which runs outside the interpreter's lock, and 1 where it is Pinocchio's loop
-    (one shared ``pin.Data``), for a 6-DoF probe's rotation rows, or for a single block."""
-    if len(problem.q) <= BLOCK_POSES or problem.orientation is not None or not problem.nominal.batched:
+    """Threads for the blocks of a pass (:func:`mdhcal._threads.usable_workers`) where the model's kinematics
+    is numpy's, and 1 where it is Pinocchio's loop (one shared ``pin.Data``) or for a 6-DoF probe's rotation rows."""
+    if problem.orientation is not None or not problem.nominal.batched:
         return 1
-    return max(1, min(MAX_WORKERS, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1))
+    return usable_workers(-(-len(problem.q) // BLOCK_POSES))

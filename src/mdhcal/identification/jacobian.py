@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from .._threads import in_order, usable_workers
 from ..model.robot import MdhRobot
 from .parameters import KINEMATIC, TARGET, ParameterSet
 
@@ -49,10 +50,15 @@ def predict_points(robot: MdhRobot, q: npt.ArrayLike, target_offsets: npt.ArrayL
     q = np.atleast_2d(np.asarray(q, dtype=float))
     offsets = np.asarray(target_offsets, dtype=float).reshape(-1, 3)
     out = np.empty((len(q), len(offsets), 3))
-    for start in range(0, len(q), _BLOCK_ROWS):  # a block at a time: the frames stay small
-        rotations, origins = robot.joint_frames(q[start : start + _BLOCK_ROWS], last_only=True)
+
+    def block(poses: slice) -> None:  # a block at a time: the frames stay small
+        rotations, origins = robot.joint_frames(q[poses], last_only=True)
         points = _sphere_points(robot.table, rotations, origins, offsets)[0]
-        out[start : start + _BLOCK_ROWS] = _pose_major(points, rotations.shape[-1])
+        out[poses] = _pose_major(points, rotations.shape[-1])
+
+    blocks = [slice(start, start + _BLOCK_ROWS) for start in range(0, len(q), _BLOCK_ROWS)]
+    for _ in in_order(block, blocks, usable_workers(len(blocks)) if robot.batched else 1):
+        pass
     return out
 
 
