@@ -26,6 +26,7 @@ STAGES = (
         "_version",
         "_lazy",
         "_blas",
+        "_threads",
         "exceptions",
         "units",
         "_arrays",
