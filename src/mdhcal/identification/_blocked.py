@@ -13,6 +13,9 @@ poses, so that time is O(N P^2) and memory O(P^2) beyond the data:
   values, right singular vectors and column norms of ``J``, and a pivoted QR
   of ``R`` picks the same columns as one of ``J``: the rank decisions take it,
   not ``J^T J``.
+
+A pass evaluates its blocks on up to two threads (:mod:`mdhcal._threads`) and sums them in the blocks'
+order: the same numbers whatever the thread count.
 """
 
 from __future__ import annotations

@@ -240,6 +240,11 @@ def _figure_sections(result: IdentificationResult, view: _Evaluation, charts: di
         f"Residual RMS per coordinate (identification poses) at each iteration of the {result.method} solver, "
         f"and {steps.get(result.method, 'no damping (direct least squares, Eq. 7)')}."
     )
+    if result.start_stride > 1:
+        conv += (
+            f" Iteration 0 is the fit of 1 pose in {result.start_stride} (a large data set's start): the "
+            "iterations over every pose start there."
+        )
     return (
         _section("poses", "Per-pose error", _figure(charts["poses"], poses))
         + _section("axes", "Per-axis error histograms", _figure(charts["axes"], axes))
