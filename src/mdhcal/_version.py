@@ -6,6 +6,6 @@ than the rest of ``mdhcal --version``, and a source tree has no metadata.
 
 from __future__ import annotations
 
-__version__ = "0.7.0"
+__version__ = "0.8.0"
 
 __all__ = ["__version__"]

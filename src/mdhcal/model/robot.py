@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import replace
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -94,7 +95,7 @@ class Robot:
         """Names of the moving joints, in the order of q."""
         return tuple(self.model.names[1:])
 
-    @property
+    @cached_property  # the joints' kinds are the model's (placements change, kinds do not)
     def batched(self) -> bool:
         """Whether many configurations are taken at once with numpy (every joint a one-axis joint), not one at a
         time through Pinocchio's loop and this robot's one ``pin.Data`` (which two threads cannot share)."""
