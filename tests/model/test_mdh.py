@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from mdhcal import InputError, MdhTable, load_mdh_yaml, save_mdh_yaml
+from mdhcal import InputError, MdhTable, load_default_table, load_mdh_yaml, save_mdh_yaml
 from mdhcal.model.mdh import MdhLink, link_transform
 
 from ..helpers import ROOT, assert_tables_close, perturbed_table
@@ -172,3 +172,21 @@ def test_only_a_revolute_joint_may_be_without_limits() -> None:
     with pytest.raises(ValueError, match="only a revolute joint may be without limits"):
         MdhLink(0.0, 0.1, 0.2, 0.3, q_min=-np.inf, q_max=np.inf, joint_type="prismatic")
     assert MdhLink(0.0, 0.1, 0.2, 0.3, q_min=-np.inf, q_max=np.inf).is_continuous
+
+
+@pytest.mark.parametrize(
+    "base",
+    [
+        ((2.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0)),  # a scale
+        ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, float("nan")), (0.0, 0.0, 0.0, 1.0)),
+        ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),  # 3 x 3
+    ],
+)
+def test_a_base_tuple_is_checked_each_time_it_is_given(base) -> None:
+    table = load_default_table()
+    for _ in range(2):  # the checks of tuples are remembered: a refusal is not
+        with pytest.raises(ValueError, match="base must be"):
+            replace(table, base=base)
+    moved = np.eye(4)
+    moved[:3, 3] = [0.1, 0.2, 0.3]
+    assert replace(replace(table, base=moved), links=table.links).base == tuple(map(tuple, moved.tolist()))

@@ -24,6 +24,7 @@ YAML file (:mod:`mdhcal.model.mdh_yaml`) uses mm and deg, with the unit in each 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import numpy as np
 import numpy.typing as npt
@@ -292,6 +293,20 @@ class MdhTable:
 
 def _as_transform_tuple(value: object, name: str) -> Transform:
     """A rigid 4x4 transform as a tuple of row tuples, or ValueError."""
+    if isinstance(value, tuple):  # a table's own (``replace`` of a table): checked once, not at every copy
+        try:
+            return _checked_tuple(value, name)
+        except TypeError:  # an unhashable row: checked as any other value
+            pass
+    return _checked_transform(value, name)
+
+
+@lru_cache(maxsize=64)
+def _checked_tuple(value: tuple, name: str) -> Transform:
+    return _checked_transform(value, name)
+
+
+def _checked_transform(value: object, name: str) -> Transform:
     matrix = np.asarray(value, dtype=float)
     if matrix.shape != (4, 4) or not np.all(np.isfinite(matrix)):
         raise ValueError(f"{name} must be a finite 4x4 transform, got shape {matrix.shape}")
