@@ -97,3 +97,22 @@ def test_a_subsample_that_cannot_be_fitted_leaves_the_start(problem, monkeypatch
     start, stride, damping = _warm_start.subsample_start(problem, x, solve, 1e-3)
     assert stride == 1 and damping == 1e-3 and start is x
     assert solve(problem).start_stride == 1
+
+
+def test_a_subsample_start_holds_the_columns_a_cold_start_holds(monkeypatch) -> None:
+    # 100 poses six times over: the fitted start turned the tie between the parallel axes' dd2 and dd3 the other way
+    table = load_default_table()
+    nominal = MdhRobot.from_table(table, OFFSET)
+    rng = np.random.default_rng(11)
+    q = np.tile(sample_poses(table, 100, rng, robot=nominal), (6, 1))
+    data = simulate_measurements(nominal.with_table(true_table(table, "table5")[0]), q, rng, target_offsets=[OFFSET])
+    problem = build_identification_problem(nominal, data)
+    cold = solve(problem)
+    monkeypatch.setattr(_warm_start, "SUBSAMPLE_POSES", 100)  # 1 pose in 6
+    problem.forget_evaluations()
+    warm = solve(problem)
+    assert warm.start_stride == 6 and warm.converged and cold.converged
+    np.testing.assert_array_equal(warm.free, cold.free)
+    np.testing.assert_array_equal(warm.identifiability.singular_values, cold.identifiability.singular_values)
+    scale = np.sqrt(np.diag(cold.covariance))
+    np.testing.assert_array_less(np.abs(warm.values - cold.values)[cold.free], 1e-4 * scale)

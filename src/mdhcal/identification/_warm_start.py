@@ -1,11 +1,12 @@
 """A large problem's start: the fit of every k-th pose, so that the passes over every pose start near the solution.
 
 From the nominal model the damped solver needs four or five passes over the poses (a million poses: 2 s
-each); from the fit of a regular subsample of :data:`SUBSAMPLE_POSES` poses it needs three (the rank analysis
-and the normal equations at the start, one step, and the step that shows convergence). The solution is the same
-point: the passes over every pose decide it and its convergence, by the same tests; the subsample only moves
-the start (and the damped solver's damping: where the subsample's fit left it), and a subsample fit that fails
-or does not converge leaves the start as it was.
+each); from the fit of a regular subsample of :data:`SUBSAMPLE_POSES` poses it needs three (the normal equations
+at the fit, one step, and the step that shows convergence), and the rank analysis at the start asked one more
+(the held columns are the same as without the subsample). The solution is the same point: the passes over every
+pose decide it and its convergence, by the same tests; the subsample only moves the start (and the damped
+solver's damping: where the subsample's fit left it), and a subsample fit that fails or does not converge
+leaves the start as it was.
 """
 
 from __future__ import annotations

@@ -152,8 +152,8 @@ def solve(
         outlier_round: Take the outlier test's first round in the last pass (:mod:`._deletion`; :func:`.identify`).
 
     A problem of more than some 130k poses starts at the (damped, least-squares) fit of a regular subsample
-    of them (:mod:`._warm_start`): the rank analysis is taken there, and the passes over every pose decide
-    the solution from there.
+    of them (:mod:`._warm_start`): the passes over every pose decide the solution from there (the rank
+    analysis is taken at ``start``, as without the subsample).
 
     Raises:
         IdentificationError: too few equations, non-finite data, a singular
@@ -161,13 +161,15 @@ def solve(
     """
     _check_problem(problem, method, loss)
     x = np.zeros(len(problem.parameters)) if start is None else np.array(start, dtype=float)
-    fit_subsample = partial(solve, tolerance=tolerance, initial_damping=initial_damping, known_sigma=known_sigma)
-    asked = x
-    x, stride, initial_damping = subsample_start(problem, asked, fit_subsample, initial_damping)  # near the solution
+    # the rank analysis at the start asked, subsample or not: away from it, which of two exactly dependent
+    # columns is held is round-off's choice (a subsample fit's start held dd2 where the nominal held dd3)
     analysis, scale = _identifiability(problem, x)
     free = np.array(analysis.base, dtype=int)
     if len(free) == 0:
         raise IdentificationError("no parameter moves the measured points", parameters=len(x))
+    fit_subsample = partial(solve, tolerance=tolerance, initial_damping=initial_damping, known_sigma=known_sigma)
+    asked = x
+    x, stride, initial_damping = subsample_start(problem, asked, fit_subsample, initial_damping)  # near the solution
     held = np.setdiff1d(np.arange(len(x)), free)
     if stride > 1 and not np.array_equal(x[held], asked[held]):  # what every pose cannot see stays as asked
         x = x.copy()
