@@ -116,3 +116,12 @@ def test_a_subsample_start_holds_the_columns_a_cold_start_holds(monkeypatch) -> 
     np.testing.assert_array_equal(warm.identifiability.singular_values, cold.identifiability.singular_values)
     scale = np.sqrt(np.diag(cold.covariance))
     np.testing.assert_array_less(np.abs(warm.values - cold.values)[cold.free], 1e-4 * scale)
+
+
+def test_an_iteration_cap_caps_the_subsample_fit_too(problem, monkeypatch) -> None:
+    cold = solve(problem, max_iterations=1)
+    monkeypatch.setattr(_warm_start, "SUBSAMPLE_POSES", 100)
+    problem.forget_evaluations()
+    warm = solve(problem, max_iterations=1)  # the subsample's fit stops unconverged: the start asked
+    assert warm.start_stride == 1 and not warm.converged
+    np.testing.assert_array_equal(warm.values, cold.values)

@@ -167,7 +167,13 @@ def solve(
     free = np.array(analysis.base, dtype=int)
     if len(free) == 0:
         raise IdentificationError("no parameter moves the measured points", parameters=len(x))
-    fit_subsample = partial(solve, tolerance=tolerance, initial_damping=initial_damping, known_sigma=known_sigma)
+    fit_subsample = partial(  # the iteration cap too: max_iterations=1 is not a whole subsample fit and one step
+        solve,
+        max_iterations=max_iterations,
+        tolerance=tolerance,
+        initial_damping=initial_damping,
+        known_sigma=known_sigma,
+    )
     asked = x
     x, stride, initial_damping = subsample_start(problem, asked, fit_subsample, initial_damping)  # near the solution
     held = np.setdiff1d(np.arange(len(x)), free)
