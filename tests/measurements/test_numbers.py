@@ -145,3 +145,17 @@ def test_the_reader_accepts_exactly_the_cells_of_the_number_rule() -> None:
     assert accepted.tolist() == (~np.isnan(expected)).tolist()
     np.testing.assert_array_equal(values[accepted], expected[accepted])
     assert 500 < accepted.sum() < len(cells) - 500  # both kinds, many of each
+
+
+@pytest.mark.parametrize("cell", ["1\x1f", "\x1c1", "1\u00a0", "\u30001", "1\x85"])
+def test_a_quoted_row_strips_the_blanks_a_plain_row_strips(cell: str) -> None:
+    from mdhcal.measurements._cells import Problems, read_csv
+
+    for row in (f"P1,{cell}", f'"P1","{cell}"'):  # plain, and cut by the csv module
+        table = read_csv(f"pose,x_mm\n{row}\n".encode(), None)
+        problems = Problems(table)
+        values, _ = table.numbers(1, problems)
+        assert np.isnan(values[0])
+        with pytest.raises(InputError, match="not a number") as info:
+            problems.raise_first()
+        assert (info.value.line, info.value.field) == (2, "x_mm")

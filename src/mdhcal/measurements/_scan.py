@@ -21,8 +21,9 @@ Bytes = npt.NDArray[np.uint8]
 Mask = npt.NDArray[np.bool_]
 
 _NEWLINE, _COMMA, _CR, _QUOTE = (ord(c) for c in '\n,\r"')
+BLANKS = " \t\r\x0b\x0c"  # what a cell loses at its edges (not str.strip()'s: \x1c-\x1f, U+00A0, U+3000, ...)
 BLANK = np.zeros(256, dtype=bool)
-BLANK[[ord(c) for c in " \t\r\x0b\x0c"]] = True  # what strip() removes from an ASCII cell
+BLANK[[ord(c) for c in BLANKS]] = True
 _SLICE = 1 << 20  # bytes scanned at once
 SCANNED = (
     b"\n",
@@ -85,9 +86,9 @@ def first_non_blank(view: Bytes, starts: Index, ends: Index) -> Index:
 
 
 def split_special(line: bytes, path: Path | None, number: int) -> list[str]:
-    """A line's cells by the csv module (quotes), blanks stripped."""
+    """A line's cells by the csv module (quotes), blanks stripped (:data:`BLANKS`, as a plain row's)."""
     try:
-        return [cell.strip() for cell in next(csv.reader([line.decode("utf-8")], strict=True))]
+        return [cell.strip(BLANKS) for cell in next(csv.reader([line.decode("utf-8")], strict=True))]
     except csv.Error as err:
         raise InputError(f"invalid CSV: {err}", path=path, line=number) from err
 
@@ -247,6 +248,7 @@ def gather(buffer: Bytes, offsets: Index, width: int) -> Bytes:
 
 __all__ = [
     "BLANK",
+    "BLANKS",
     "Cuts",
     "cut_rows",
     "find",
