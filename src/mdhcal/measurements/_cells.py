@@ -7,10 +7,11 @@ A row is cut at its commas (a row with a double quote by the csv module's quotin
 loses its surrounding blanks. The cells stay bytes in one buffer, found a column at a time (first, end):
 no Python object per cell.
 
-A number cell (:meth:`CsvFile.numbers`) holds an ASCII decimal ``[+-]digits[.digits][(e|E)[+-]digits]``:
-no underscore (``1_0``), no digit of another script (Arabic-Indic, full-width), no hex, ``nan`` or
-``inf``. Each check marks the rows where it fails in a :class:`Problems`, which raises the first bad cell
-in file order (line, then column), with the file, the line and the column.
+A number cell (:meth:`CsvFile.numbers`) holds an ASCII decimal
+``[+-](digits[.[digits]] | .digits)[(e|E)[+-]digits]``: no underscore (``1_0``), no digit of another script
+(Arabic-Indic, full-width), no hex, ``nan`` or ``inf``. Each check marks the rows where it fails in a
+:class:`Problems`, which raises the first bad cell in file order (line, then column), with the file, the line
+and the column.
 """
 
 from __future__ import annotations

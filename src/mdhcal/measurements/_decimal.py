@@ -1,14 +1,14 @@
 """The number rule of a CSV cell on a whole column at once, by fastnumbers' conversion.
 
-The rule of :mod:`._cells`, ``[+-]digits[.digits][(e|E)[+-]digits]`` in ASCII, is the grammar of
-``float()`` on an ASCII cell without blanks inside, less three things: underscores between digits, and the
+The rule of :mod:`._cells`, ``[+-](digits[.[digits]] | .digits)[(e|E)[+-]digits]`` in ASCII, is the
+grammar of ``float()`` on an ASCII cell without blanks inside, less three things: underscores between digits, and the
 words ``nan`` and ``inf`` / ``infinity``. :func:`fastnumbers.try_array` parses that grammar without the
 underscores (its default) and gives ``float()``'s correctly rounded value (the fast_float algorithm, no
 Python object per cell, some 3.5 times as fast as numpy's string-to-float cast on 17-digit cells); a cell it
 cannot parse becomes NaN. The words give NaN or an infinity, as does a number beyond the largest double:
 a cell follows the rule and holds a finite number exactly where its value is finite. (The message of a cell
 that does not is the regular expressions' of :mod:`._cells`; tests/measurements hold the rule and this
-conversion to each other on a few hundred thousand random cells.)
+conversion to each other on some 28,000 random cells.)
 """
 
 from __future__ import annotations
