@@ -9,26 +9,24 @@ import os
 import numpy as np
 import pytest
 
-from mdhcal import MdhRobot, _threads, load_default_table
+from mdhcal import _threads
 from mdhcal.identification import _blocked, _warm_start, jacobian
 from mdhcal.identification._deletion import FirstRound
 from mdhcal.identification.problem import build_identification_problem
 from mdhcal.identification.result import identify
 from mdhcal.identification.solvers import solve
 from mdhcal.report.summary import identifiability_text
-from mdhcal.simulation import sample_poses, simulate_measurements, true_table
+from mdhcal.simulation import sample_poses, simulate_measurements
 
-OFFSET = np.array([0.060, 0.040, 0.100])  # [m] sphere in the flange
+from ..helpers import SPHERE_OFFSET as OFFSET
 
 
 @pytest.fixture(scope="module")
-def problem():
-    table = load_default_table()
-    nominal = MdhRobot.from_table(table, OFFSET)
+def problem(cell):
+    table, nominal, true = cell
     rng = np.random.default_rng(11)
     q = sample_poses(table, 600, rng, robot=nominal)
-    data = simulate_measurements(nominal.with_table(true_table(table, "table5")[0]), q, rng, target_offsets=[OFFSET])
-    return build_identification_problem(nominal, data)
+    return build_identification_problem(nominal, simulate_measurements(true, q, rng, target_offsets=[OFFSET]))
 
 
 def _pass(problem, x, workers: int, monkeypatch) -> tuple:
@@ -99,13 +97,12 @@ def test_a_subsample_that_cannot_be_fitted_leaves_the_start(problem, monkeypatch
     assert solve(problem).start_stride == 1
 
 
-def test_a_subsample_start_holds_the_columns_a_cold_start_holds(monkeypatch) -> None:
+def test_a_subsample_start_holds_the_columns_a_cold_start_holds(cell, monkeypatch) -> None:
     # 100 poses six times over: the fitted start turned the tie between the parallel axes' dd2 and dd3 the other way
-    table = load_default_table()
-    nominal = MdhRobot.from_table(table, OFFSET)
+    table, nominal, true = cell
     rng = np.random.default_rng(11)
     q = np.tile(sample_poses(table, 100, rng, robot=nominal), (6, 1))
-    data = simulate_measurements(nominal.with_table(true_table(table, "table5")[0]), q, rng, target_offsets=[OFFSET])
+    data = simulate_measurements(true, q, rng, target_offsets=[OFFSET])
     problem = build_identification_problem(nominal, data)
     cold = solve(problem)
     monkeypatch.setattr(_warm_start, "SUBSAMPLE_POSES", 100)  # 1 pose in 6
