@@ -74,3 +74,17 @@ def _spherical() -> pin.Model:
     model = pin.Model()
     model.addJoint(0, pin.JointModelSpherical(), pin.SE3.Identity(), "ball")
     return model
+
+
+def test_a_tall_r_by_slices_has_the_whole_matrixs_inner_products_and_singular_values(rng, monkeypatch) -> None:
+    from mdhcal.identification import _linalg
+
+    monkeypatch.setattr(_linalg, "QR_ROWS", 64)  # 1000 rows: 15 slices and a short rest
+    columns = rng.normal(size=(1000, 6)) * np.logspace(0, -6, 6)
+    matrix = np.column_stack([columns, columns[:, 1] - columns[:, 2]])  # rank 6 of 7
+    factor = _linalg.tall_triangular_r(matrix)
+    assert factor.shape == (7, 7) and np.allclose(np.tril(factor, -1), 0.0)
+    gram = matrix.T @ matrix
+    np.testing.assert_allclose(factor.T @ factor, gram, rtol=0, atol=1e-13 * np.abs(gram).max())
+    singular = np.linalg.svd(matrix, compute_uv=False)
+    np.testing.assert_allclose(np.linalg.svd(factor, compute_uv=False), singular, rtol=1e-9, atol=1e-13 * singular[0])

@@ -29,7 +29,7 @@ import numpy.typing as npt
 
 from .._blas import one_blas_thread
 from .._threads import in_order, usable_workers
-from ._linalg import triangular_r
+from ._linalg import tall_triangular_r, triangular_r
 
 Array = npt.NDArray[np.float64]
 
@@ -137,7 +137,7 @@ def _accumulate(
             float(np.sum((r[: len(point_sigma)] * point_sigma) ** 2)),  # the point rows: [m^2]
             len(point_sigma),
             len(r),
-            triangular_r(jac)[: min(p, len(jac))] if with_factor else None,  # the R of each block (TSQR)
+            tall_triangular_r(jac)[: min(p, len(jac))] if with_factor else None,  # the R of each block (TSQR)
         )
 
     for part in in_order(block, list(pose_blocks(len(problem.q))), block_workers(problem)):

@@ -15,6 +15,8 @@ import numpy.typing as npt
 
 Array = npt.NDArray[np.float64]
 
+QR_ROWS = 4096  # rows of a slice in :func:`tall_triangular_r`
+
 
 def solve_positive(matrix: Array, rhs: Array) -> Array:
     """``matrix^-1 rhs`` for a symmetric positive-definite ``matrix`` (P, P), by its Cholesky factor.
@@ -48,3 +50,18 @@ def inverse_positive(matrix: Array) -> Array:
 def triangular_r(matrix: Array) -> Array:
     """The upper-triangular R (min(N, P), P) of the Householder QR ``matrix = Q R`` of an (N, P) matrix."""
     return np.linalg.qr(matrix, mode="r")
+
+
+def tall_triangular_r(matrix: Array) -> Array:
+    """:func:`triangular_r` of a tall matrix, by slices: the R of each slice of :data:`QR_ROWS` rows (one
+    batched LAPACK call), then the R of those stacked (TSQR). The same R up to its rows' signs and round-off;
+    for a few tens of columns LAPACK's QR is unblocked, and a slice that stays in the cache takes half the time
+    (24,576 x 25: 17 ms at once, 8.6 ms in slices of 4,096)."""
+    n, p = matrix.shape
+    k = n // QR_ROWS
+    if k < 2 or QR_ROWS < 2 * p:
+        return triangular_r(matrix)
+    parts = [np.linalg.qr(matrix[: k * QR_ROWS].reshape(k, QR_ROWS, p), mode="r").reshape(-1, p)]
+    if n > k * QR_ROWS:
+        parts.append(triangular_r(matrix[k * QR_ROWS :]))
+    return triangular_r(np.vstack(parts))
