@@ -14,7 +14,7 @@ from ..helpers import run
 
 KEYS = (
     "method parameters identified held unidentifiable unidentifiable_directions individually_identifiable rank "
-    "n_parameters condition_number iterations converged stop_reason variance_factor sigma_ratio noise_scale history "
+    "n_parameters condition_number iterations start_stride converged stop_reason variance_factor sigma_ratio noise_scale history "
     "target_offsets_mm "
     "frame base_transform loss outliers outlier_level warnings problems n_poses before after orientation thermal"
 ).split()

@@ -81,6 +81,7 @@ def result_json(result: IdentificationResult) -> dict:
         "n_parameters": len(result.parameters),
         "condition_number": float(result.condition_number),
         "iterations": result.iterations,
+        "start_stride": result.start_stride,
         "converged": result.converged,
         "stop_reason": result.stop_reason.value,
         "variance_factor": result.variance_factor,
